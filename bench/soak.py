@@ -17,6 +17,7 @@ import glob
 import os
 import random
 import signal
+import socket
 import subprocess
 import sys
 import tempfile
@@ -24,6 +25,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -57,6 +59,43 @@ def child_pid(parent: int) -> int | None:
     return None
 
 
+def soak_scenario(rng: random.Random, sim_total_s: float, path: Path) -> tuple[Path, int]:
+    """The calm scenario with a current that steps to a new random speed (0-0.5 m/s) and
+    direction every 150-250 s, and a 1-3 s navigation dropout every 250-350 s (sim time)."""
+    sc = yaml.safe_load((ROOT / "config" / "scenarios" / "calm.yaml").read_text())
+    currents, t = [], 50.0
+    while t < sim_total_s:
+        nxt = t + rng.uniform(150, 250)
+        currents.append({"speed_ms": round(rng.uniform(0, 0.5), 2), "direction_deg": round(rng.uniform(0, 360)),
+                         "start_s": round(t), "end_s": round(nxt)})
+        t = nxt
+    drops, t = [], 120.0
+    while t < sim_total_s:
+        drops.append([round(t), round(rng.uniform(1, 3), 1)])
+        t += rng.uniform(250, 350)
+    sc.update(name="soak", description="soak: random current steps and nav dropouts", max_time_s=sim_total_s,
+              environment={"current": currents}, faults={"nav_dropout": drops})
+    path.write_text(yaml.safe_dump(sc, sort_keys=False))
+    return path, len(drops)
+
+
+def wait_for_autopilot(sitl: subprocess.Popen, port: int, timeout_s: float = 60.0):
+    """The autopilot's TCP link and pid, once it listens (start-up takes seconds on a loaded machine)."""
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        if sitl.poll() is not None:
+            raise SystemExit(f"soak: uuv-sitl exited with {sitl.returncode} before the autopilot came up")
+        try:
+            socket.create_connection(("127.0.0.1", port), timeout=1.0).close()
+        except OSError:
+            time.sleep(0.5)
+            continue
+        conn = mavutil.mavlink_connection(f"tcp:127.0.0.1:{port}", source_system=255, source_component=190,
+                                          dialect="common", autoreconnect=True)
+        return conn, child_pid(sitl.pid)
+    raise SystemExit(f"soak: no autopilot on tcp 127.0.0.1:{port} after {timeout_s:g} s")
+
+
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--minutes", type=float, default=10.0)
@@ -66,31 +105,18 @@ def main() -> int:
     args = ap.parse_args()
     rng = random.Random(args.seed)
     sim_total = args.minutes * 60 * args.speedup
-    extra = []
-    t = 50.0
-    while t < sim_total:
-        extra += ["--current-step", f"{t:.0f}", f"{rng.uniform(0, 0.5):.2f}", f"{rng.uniform(0, 360):.0f}"]
-        t += rng.uniform(150, 250)
-    t = 120.0
-    drops = 0
-    while t < sim_total:
-        extra += ["--nav-dropout", f"{t:.0f}", f"{rng.uniform(1, 3):.1f}"]
-        drops += 1
-        t += rng.uniform(250, 350)
     tmp = Path(tempfile.mkdtemp(prefix="soak-"))
+    scenario, drops = soak_scenario(rng, sim_total, tmp / "soak-scenario.yaml")
     port = 5760 + 10 * args.instance
     sitl = subprocess.Popen([sys.executable, "-m", "sitl.cli", "--autopilot", "--instance", str(args.instance),
                              "--mission", str(ROOT / "config" / "missions" / "paper.plan"), "--speedup", str(args.speedup),
-                             "--state-dir", str(tmp / "state"), "--log-dir", str(tmp / "logs"), "--quiet", *extra])
+                             "--scenario", str(scenario), "--state-dir", str(tmp / "state"), "--log-dir", str(tmp / "logs"), "--quiet"])
     completed = failsafes = 0
     rss = []
     try:
-        time.sleep(2.0)
-        pid = child_pid(sitl.pid)
-        conn = mavutil.mavlink_connection(f"tcp:127.0.0.1:{port}", source_system=255, source_component=190,
-                                          dialect="common", autoreconnect=True)
+        conn, pid = wait_for_autopilot(sitl, port)
         end = time.monotonic() + args.minutes * 60
-        last_beat = last_rss = 0.0
+        last_beat = last_rss = last_try = 0.0
         need_start, resume = True, False
         while time.monotonic() < end:
             now = time.monotonic()
@@ -100,7 +126,8 @@ def main() -> int:
             if pid and now - last_rss > 10:
                 rss.append(rss_kib(pid))
                 last_rss = now
-            if need_start:
+            if need_start and now - last_try > 1.0:  # retry once a second until accepted
+                last_try = now
                 conn.mav.command_long_send(1, 1, M.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0)
                 if resume:  # after a failsafe: AUTO again, from the item it was on
                     conn.mav.command_long_send(1, 1, M.MAV_CMD_DO_SET_MODE, 0, 1, 3, 0, 0, 0, 0, 0)
@@ -125,12 +152,14 @@ def main() -> int:
             sitl.wait(30)
         except subprocess.TimeoutExpired:
             sitl.kill()
-    held = []
+    held, late = [], []
     for f in sorted(glob.glob(str(tmp / "logs" / "control_*.csv"))):
-        tt = np.genfromtxt(f, delimiter=",", names=True, usecols=(0,))["t"]
-        d = np.diff(tt[np.isfinite(tt)])
-        held.append(np.abs(d - 0.02) < 1e-6)
+        log = np.genfromtxt(f, delimiter=",", names=True, usecols=(0, 22))
+        tt = log["t"][np.isfinite(log["t"])]
+        held.append(np.abs(np.diff(tt) - 0.02) < 1e-6)
+        late.append(log["loop_late_ms"][np.isfinite(log["loop_late_ms"])])
     held_share = float(np.mean(np.concatenate(held))) if held else float("nan")
+    late = np.concatenate(late) if late else np.array([np.nan])
     print(f"soak: {args.minutes:g} min wall at {args.speedup:g}x ({sim_total:.0f} s sim planned), seed {args.seed}")
     print(f"missions completed: {completed}; failsafes survived (mission restarted after): {failsafes} "
           f"of {drops} nav dropouts scheduled")
@@ -138,7 +167,8 @@ def main() -> int:
         half = rss[len(rss) // 2]
         print(f"autopilot RSS: start {rss[0] / 1024:.1f} MiB, half-way {half / 1024:.1f} MiB, end {rss[-1] / 1024:.1f} MiB "
               f"(second-half growth {(rss[-1] - half) / 1024:+.1f} MiB; {len(rss)} samples, every 10 s)")
-    print(f"control ticks exactly 20 ms of sim time apart: {held_share:.2%}")
+    print(f"control ticks exactly 20 ms of sim time apart: {held_share:.2%}; ticks started late: {int(np.sum(late > 1e-3))} "
+          f"of {late.size}, max {np.nanmax(late):.2f} ms (sim time: how far behind its deadline a tick started)")
     return 0
 
 

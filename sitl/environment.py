@@ -21,9 +21,10 @@ class Current:
     direction_rad: float = 0.0  # direction the water flows towards
     start_s: float = 0.0  # active from this time (a step change when > 0)
     rotation_rads: float = 0.0  # direction turns at this rate (time-varying current)
+    end_s: float = math.inf  # and until this time (a sequence of segments steps the current)
 
     def ne(self, t: float) -> tuple[float, float]:
-        if t < self.start_s:
+        if not self.start_s <= t < self.end_s:
             return 0.0, 0.0
         d = self.direction_rad + self.rotation_rads * (t - self.start_s)
         return self.speed_ms * math.cos(d), self.speed_ms * math.sin(d)
@@ -70,6 +71,7 @@ class Environment:
                 direction_rad=math.radians(_num(c, "direction_deg", 0.0, w)),
                 start_s=_num(c, "start_s", 0.0, w, lo=0.0),
                 rotation_rads=math.radians(_num(c, "rotation_dps", 0.0, w)),
+                end_s=_num(c, "end_s", math.inf, w, lo=0.0),
             ))
         for i, c in enumerate(_as_list(d.get("yaw_disturbance"), f"{source}.yaw_disturbance")):
             w = f"{source}.yaw_disturbance[{i}]"
@@ -87,7 +89,8 @@ class Environment:
     def describe(self) -> dict[str, Any]:
         return {
             "current": [{"speed_ms": c.speed_ms, "direction_deg": math.degrees(c.direction_rad), "start_s": c.start_s,
-                         "rotation_dps": math.degrees(c.rotation_rads)} for c in self.currents],
+                         "rotation_dps": math.degrees(c.rotation_rads),
+                         **({"end_s": c.end_s} if math.isfinite(c.end_s) else {})} for c in self.currents],
             "yaw_disturbance": [{"amplitude_nm": y.amplitude_nm, "period_s": y.period_s,
                                  "phase_deg": math.degrees(y.phase_rad), "bias_nm": y.bias_nm} for y in self.disturbances],
         }
@@ -104,11 +107,13 @@ def _as_list(x: Any, where: str) -> list[dict]:
 
 
 def _num(d: dict, key: str, default: float, where: str, lo: float | None = None) -> float:
-    allowed = {"speed_ms", "direction_deg", "start_s", "rotation_dps", "amplitude_nm", "period_s", "phase_deg", "bias_nm"}
+    allowed = {"speed_ms", "direction_deg", "start_s", "end_s", "rotation_dps", "amplitude_nm", "period_s", "phase_deg", "bias_nm"}
     for k in d:
         if k not in allowed:
             raise ConfigError(f"{where}: unknown key {k!r}")
-    v = d.get(key, default)
+    if key not in d:
+        return float(default)
+    v = d[key]
     if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
         raise ConfigError(f"{where}.{key}: expected a finite number, got {v!r}")
     if lo is not None and v < lo:

@@ -78,12 +78,20 @@ class Link:
         self.counters = {"rx": 0, "tx": 0, "bad": 0, "rejected_readonly": 0, "rejected_signature": 0}
 
     def feed(self, data: bytes) -> None:
+        mav = self.mav
         try:
-            msgs = self.mav.parse_buffer(data) or []
+            msgs = mav.parse_buffer(data) or []
         except Exception as exc:  # pymavlink raises on some malformed input even when robust
             self.counters["bad"] += 1
             LOG.debug("link %d: undecodable input (%s)", self.id, exc)
             return
+        finally:
+            # pymavlink frees its buffer only when a read ends exactly on a frame boundary; a TCP
+            # stream read under backlog rarely does, so drop the consumed bytes here: what is left
+            # is at most one partial frame.
+            if mav.buf_index:
+                del mav.buf[:mav.buf_index]
+                mav.buf_index = 0
         for msg in msgs:
             kind = msg.get_type()
             if kind == "BAD_DATA":
@@ -148,11 +156,17 @@ class _Udp(asyncio.DatagramProtocol):
         LOG.debug("udp %s: %s", self.spec.url, exc)  # e.g. nobody listening yet on udpout
 
 
-class _Tcp(asyncio.Protocol):
+class _Tcp(asyncio.BufferedProtocol):
+    """A TCP peer, read at most ``READ_BYTES`` at a time so a backlog is parsed in slices the
+    control loop's timer can run between (a 256 KiB read is ~6 000 frames in one callback)."""
+
+    READ_BYTES = 4096
+
     def __init__(self, owner: "LinkManager", spec: LinkSpec):
         self.owner, self.spec = owner, spec
         self.transport = None
         self.link: Link | None = None
+        self._buf = bytearray(self.READ_BYTES)
 
     def connection_made(self, transport):
         self.transport = transport
@@ -169,8 +183,11 @@ class _Tcp(asyncio.Protocol):
                 return  # a peer that does not read: drop rather than grow without bound
             self.transport.write(data)
 
-    def data_received(self, data):
-        self.link.feed(data)
+    def get_buffer(self, sizehint: int) -> memoryview:
+        return memoryview(self._buf)
+
+    def buffer_updated(self, nbytes: int) -> None:
+        self.link.feed(bytes(self._buf[:nbytes]))
 
     def connection_lost(self, exc):
         if self.link is not None:

@@ -74,3 +74,42 @@ def test_mission_completes_under_a_request_flood(tmp_path):
         gaps = [b - a for a, b in zip(beats, beats[1:])]
         assert len(beats) >= wall - 3 and max(gaps) < 2.0, gaps  # 1 Hz held under the flood
     assert summary.xtrack_rms_m < 0.5
+
+
+def test_a_gcs_that_answers_every_reply_does_not_starve_the_control_loop(tmp_path):
+    """A feedback storm: after the nav-dropout failsafe this GCS sends ARM + AUTO again for every
+    ACK or STATUSTEXT it gets, as fast as the vehicle answers (tens of thousands a second between
+    the two). The control loop must go on ticking and the failsafe clear when navigation comes
+    back. Before the link read TCP 4 KiB at a time, one 256 KiB read of this backlog was ~6 000
+    frames in a single callback: sim time stood still for 45 s and memory grew."""
+    from test_sitl_e2e import Sitl, arm_and_start, connect
+
+    sitl = Sitl(16, tmp_path, "--nav-dropout", "40", "2")
+    try:
+        conn = connect(16)
+        arm_and_start(conn)
+        storm = False
+        failsafe_at = cleared_at = None
+        sent = 0
+        end = time.monotonic() + 90
+        while time.monotonic() < end and cleared_at is None:
+            if storm:
+                conn.mav.command_long_send(1, 1, M.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0)
+                conn.mav.command_long_send(1, 1, M.MAV_CMD_DO_SET_MODE, 0, 1, 3, 0, 0, 0, 0, 0)
+                sent += 2
+            msg = conn.recv_match(type=["STATUSTEXT", "COMMAND_ACK"], blocking=True, timeout=0.5)
+            if msg is None or msg.get_type() != "STATUSTEXT":
+                continue
+            if msg.text.startswith("Failsafe: navigation"):
+                failsafe_at, storm = time.monotonic(), True
+            elif msg.text.startswith("Failsafe cleared: nav"):
+                cleared_at = time.monotonic()
+        conn.close()
+    finally:
+        sitl.close()
+    assert failsafe_at is not None, "the nav dropout never raised its failsafe"
+    assert cleared_at is not None, f"failsafe not cleared {time.monotonic() - failsafe_at:.0f} s into the storm"
+    print(f"\nstorm: {sent} commands sent; failsafe cleared {cleared_at - failsafe_at:.1f} s (wall) after it was raised")
+    assert sent > 1000  # it was a storm
+    # the 2 s dropout is 0.1 s of wall time at 20x; it clears in ~1 s here, and took 21 s before the fix
+    assert cleared_at - failsafe_at < 10.0
