@@ -52,6 +52,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--can-drop", type=float, default=0.0, metavar="RATE", help="fault: CAN frames lost at this rate (0-1)")
     p.add_argument("--current-step", nargs=3, type=float, action="append", metavar=("AT_S", "SPEED", "DIR_DEG"),
                    help="fault: an extra current from AT_S")
+    p.add_argument("--wall-clock", action="store_true",
+                   help="with --autopilot: the autopilot keeps its own wall clock and SITL free-runs at 1x, as on "
+                        "hardware (default: both on sim time, in lockstep)")
+    p.add_argument("--uvloop", action="store_true", help="with --autopilot: run the autopilot on uvloop")
     p.add_argument("--quiet", action="store_true")
     return p
 
@@ -93,7 +97,8 @@ def _autopilot_cmd(args, home: Home, tmp: Path) -> list[str]:
     cfg.write_text(
         "origin: {lat: %r, lon: %r, alt: 0.0}\n" % (home.lat_deg, home.lon_deg)
         + "can: {interface: udp_multicast, channel: '%s', options: {port: %d, hop_limit: 0}}\n" % (group, opts["port"]))
-    cmd = [sys.executable, "-m", "autopilot.runtime.cli", "--config", str(cfg), "--sim-clock",
+    cmd = [sys.executable, "-m", "autopilot.runtime.cli", "--config", str(cfg),
+           *([] if args.wall_clock else ["--sim-clock"]), *(["--uvloop"] if args.uvloop else []),
            "--nav", f"udpin:127.0.0.1:{p['nav']}",
            "--gcs", f"tcpin:127.0.0.1:{p['tcp']}", "--gcs", f"udpout:127.0.0.1:{p['udp']}",
            "--state-dir", args.state_dir or str(tmp / "state"), "--log-dir", args.log_dir or str(tmp / "logs")]
@@ -125,6 +130,8 @@ async def _amain(args) -> int:
         raise ConfigError("--auto needs --autopilot")
     if args.speedup <= 0 or not math.isfinite(args.speedup):
         raise ConfigError("--speedup: expected a positive number")
+    if args.wall_clock and args.speedup != 1.0:
+        raise ConfigError("--wall-clock runs the autopilot in real time: it needs --speedup 1")
     sc = _scenario(args)
     faults = _faults(args, sc)
     home = Home(*args.home) if args.home else DEFAULT_HOME
@@ -136,7 +143,8 @@ async def _amain(args) -> int:
     p = ports(args.instance)
     iface, group, opts = can_bus_for_instance(args.instance)
     bus = open_bus(iface, group, opts)
-    server = SitlServer(sc, bus, f"udpout:127.0.0.1:{p['nav']}", args.speedup, faults=faults)
+    server = SitlServer(sc, bus, f"udpout:127.0.0.1:{p['nav']}", args.speedup, faults=faults,
+                        lockstep=not args.wall_clock)
     loop = asyncio.get_running_loop()
     for sig in (signal.SIGINT, signal.SIGTERM):
         try:

@@ -14,6 +14,9 @@ from .rotating import RotatingFile
 COLUMNS = ("t", "x", "y", "psi", "u", "v", "r", "mode", "armed", "wp_index", "psi_d", "speed_d", "xtrack",
            "eso_hdg_z3", "eso_spd_z2", "tau_u_cmd", "tau_r_cmd", "tau_u", "tau_r", "rpm_port", "rpm_stbd",
            "loop_period_ms", "loop_late_ms", "nav_age_ms", "overruns")
+# t is the loop's clock: sim time, or time.monotonic() on the vehicle (days, in s): 0.1 ms
+# whatever its size. Positions to 1 mm however far from the origin. The rest: 6 digits.
+_FORMATS = tuple("{:.4f}" if c == "t" else "{:.3f}" if c in ("x", "y") else "{:.6g}" for c in COLUMNS)
 
 
 class ControlLog:
@@ -27,7 +30,7 @@ class ControlLog:
         return {"rows": c["records"], "dropped": c["dropped"], "files": c["files"]}
 
     def write(self, row: tuple) -> None:
-        self.file.write(",".join(f"{v:.6g}" if isinstance(v, float) else str(v) for v in row) + "\n")
+        self.file.write(",".join(f.format(v) if isinstance(v, float) else str(v) for f, v in zip(_FORMATS, row)) + "\n")
 
     def close(self) -> None:
         self.file.close()

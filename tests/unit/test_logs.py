@@ -63,3 +63,21 @@ def test_tlog_records_are_pymavlink_format_and_survive_a_full_disk(tmp_path):
     w2.write(frame)
     w2.file._f = FullDisk()
     w2.write(frame)  # must not raise
+
+
+def test_control_log_keeps_20_ms_ticks_apart_on_a_days_old_monotonic_clock(tmp_path):
+    """On the vehicle t is time.monotonic(): ~1e5-1e6 s. Six significant digits made ticks 50 ms
+    apart look 0 or 100 ms apart; the log must keep them 20 ms apart (and x, y to 1 mm)."""
+    log = ControlLog(tmp_path)
+    t0 = 864321.0  # ten days of uptime
+    for k in range(5):
+        row = [t0 + 0.02 * k, 12345.6781, -2345.0004] + [0.0] * 4 + ["AUTO", 1, 2] + [0.0] * (len(COLUMNS) - 10)
+        log.write(tuple(row))
+    log.close()
+    (path,) = tmp_path.glob("control_*.csv")
+    lines = path.read_text().splitlines()
+    assert lines[0].split(",") == list(COLUMNS)
+    rows = [line.split(",") for line in lines[1:]]
+    ts = [float(r[0]) for r in rows]
+    assert [round(b - a, 4) for a, b in zip(ts, ts[1:])] == [0.02] * 4
+    assert (float(rows[0][1]), float(rows[0][2])) == (12345.678, -2345.0)
