@@ -80,6 +80,8 @@ def main() -> int:
     ap.add_argument("--links", type=int, default=2, help="flooding GCS links (default 2)")
     ap.add_argument("--uvloop", action="store_true", help="run the autopilot on uvloop")
     ap.add_argument("--no-load", action="store_true", help="no flood: the baseline")
+    ap.add_argument("--nice-load", type=int, default=0, metavar="N",
+                    help="run the flooding GCS processes at nice N (they share this machine's cores with the autopilot)")
     ap.add_argument("--flood-child", type=int, metavar="PORT", help=argparse.SUPPRESS)
     ap.add_argument("--seconds", type=float, default=0.0, help=argparse.SUPPRESS)
     args = ap.parse_args()
@@ -101,7 +103,8 @@ def main() -> int:
         wait_port(TCP)
         t0 = time.monotonic()
         floods = [subprocess.Popen([sys.executable, __file__, "--flood-child", str(TCP + k), "--seconds", "100000"],
-                                   stdout=subprocess.PIPE, text=True) for k in range(1, links + 1)]
+                                   stdout=subprocess.PIPE, text=True, preexec_fn=lambda: os.nice(args.nice_load))
+                  for k in range(1, links + 1)]
         rc = sitl.wait()
         wall = time.monotonic() - t0
     finally:
@@ -110,7 +113,8 @@ def main() -> int:
         if sitl.poll() is None:
             sitl.send_signal(signal.SIGINT)
             sitl.wait(30)
-    stats = [json.loads(f.communicate(timeout=30)[0] or "{}") for f in floods]
+    stats = [json.loads(([ln for ln in f.communicate(timeout=30)[0].splitlines() if ln.startswith("{")] or ["{}"])[-1])
+             for f in floods]  # pymavlink prints its own lines too
     outcome = json.loads(summary.read_text()) if summary.exists() else {"mission_complete": False, "reason": f"rc {rc}"}
     late, over = [], 0
     for f in sorted(glob.glob(str(tmp / "logs" / "control_*.csv"))):
@@ -120,7 +124,7 @@ def main() -> int:
         over = max(over, int(np.max(log["overruns"])))
     late = np.concatenate(late) if late else np.array([np.nan])
     print(f"mission-load: paper mission in SITL at 1x, autopilot on the wall clock{' (uvloop)' if args.uvloop else ''}, "
-          f"{links} flooding link(s), {wall:.0f} s wall")
+          f"{links} flooding link(s) at nice {args.nice_load}, {wall:.0f} s wall, {os.cpu_count()} CPUs")
     print(f"mission: {'complete' if outcome.get('mission_complete') else 'NOT complete: ' + str(outcome.get('reason'))}; "
           f"xtrack RMS {outcome.get('xtrack_rms_m')} m")
     print(f"tick lateness while armed ({late.size} ticks): p50 {np.percentile(late, 50):.3f} ms, "

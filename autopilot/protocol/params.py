@@ -74,8 +74,11 @@ class ParamProtocol:
         if not addressed_to_us(msg, self.sysid, self.compid):
             return []
         if kind == "PARAM_REQUEST_LIST":
-            self._queue[peer.link] = 0  # a new request restarts that link's list
-            return self.tick(now)
+            # a new request restarts that link's list; only a fresh one is answered at once, so a
+            # GCS repeating the request costs one burst a tick, not one a request
+            fresh = peer.link not in self._queue
+            self._queue[peer.link] = 0
+            return self._burst(peer.link) if fresh else []
         if kind == "PARAM_REQUEST_READ":
             return self._read(msg, peer)
         return self._set(msg, peer)
@@ -83,14 +86,18 @@ class ParamProtocol:
     def tick(self, now: float) -> list:
         out = []
         for link in list(self._queue):
-            i = self._queue[link]
-            j = min(len(NAMES), i + LIST_BURST)
-            out += [Send(self.value_message(NAMES[k]), link) for k in range(i, j)]
-            if j >= len(NAMES):
-                del self._queue[link]
-            else:
-                self._queue[link] = j
+            out += self._burst(link)
         return out
+
+    def _burst(self, link: int) -> list:
+        """The next LIST_BURST values of ``link``'s list in progress."""
+        i = self._queue[link]
+        j = min(len(NAMES), i + LIST_BURST)
+        if j >= len(NAMES):
+            del self._queue[link]
+        else:
+            self._queue[link] = j
+        return [Send(self.value_message(NAMES[k]), link) for k in range(i, j)]
 
     def _read(self, msg, peer: Peer) -> list:
         index = int(msg.param_index)

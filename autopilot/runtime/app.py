@@ -76,7 +76,10 @@ class Autopilot:
         self.thrusters = thrusters or CanThrusterDriver(codec, cfg.can_interface, cfg.can_channel, clock.now,
                                                         self.params.params["FS_ESC_TOUT"], cfg.can_options)
         self.pilot = Pilot(self.params.params, h=1.0 / cfg.rate_hz)
-        self.loop = FixedRateLoop(clock, 1.0 / cfg.rate_hz, self.step)
+        # on the wall clock the GCS links pause just before each tick (a flood cannot delay it);
+        # on SITL's clock the tick waits for the simulator's time anyway
+        quiet = None if hasattr(clock, "advance") else self.gcs.links.pause_reading
+        self.loop = FixedRateLoop(clock, 1.0 / cfg.rate_hz, self.step, quiet=quiet)
         self.control_log = ControlLog(cfg.log_dir, int(cfg.control_log_max_mb * 2**20), cfg.log_keep)
         self.snapshot = Snapshot(origin=cfg.origin, home=self.missions.home)
         self.route: _Route | None = None

@@ -160,7 +160,7 @@ class _Tcp(asyncio.BufferedProtocol):
     """A TCP peer, read at most ``READ_BYTES`` at a time so a backlog is parsed in slices the
     control loop's timer can run between (a 256 KiB read is ~6 000 frames in one callback)."""
 
-    READ_BYTES = 4096
+    READ_BYTES = 1024
 
     def __init__(self, owner: "LinkManager", spec: LinkSpec):
         self.owner, self.spec = owner, spec
@@ -258,6 +258,18 @@ class LinkManager:
                 lk.send(msg)
         elif (lk := self.links.get(link)) is not None:
             lk.send(msg)
+
+    def pause_reading(self, paused: bool) -> None:
+        """Stop (True) or restart (False) reading every link; what arrives meanwhile waits in the
+        kernel's socket buffers."""
+        transports = [p.transport for p in self._tcp if p.transport is not None] + self._transports
+        for tr in transports:
+            if tr.is_closing():
+                continue
+            try:
+                tr.pause_reading() if paused else tr.resume_reading()
+            except (AttributeError, NotImplementedError, RuntimeError):
+                pass  # a transport that cannot pause just keeps reading
 
     def bound_ports(self) -> list[int]:
         """Local ports of the listening sockets (for tests that ask for port 0)."""

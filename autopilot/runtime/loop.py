@@ -62,10 +62,20 @@ class LoopStats:
 
 
 class FixedRateLoop:
-    def __init__(self, clock: Clock, period_s: float, step: Callable[[float], None], window: int = 3000):
+    """``step(t)`` every ``period_s`` of ``clock``.
+
+    ``quiet(True)`` is called ``quiet_s`` before each deadline and ``quiet(False)`` after the
+    step: the app pauses reading its GCS links in that window, so a flood of requests cannot
+    run into the tick (the links get the rest of the period; nothing is lost, the kernel holds
+    what arrives meanwhile).
+    """
+
+    def __init__(self, clock: Clock, period_s: float, step: Callable[[float], None], window: int = 3000,
+                 quiet: Callable[[bool], None] | None = None, quiet_s: float = 0.003):
         self.clock = clock
         self.period_s = period_s
         self.step = step
+        self.quiet, self.quiet_s = quiet, quiet_s
         self.stats = LoopStats()
         self.lateness: deque = deque(maxlen=window)  # s after each deadline the step started
         self._stop = False
@@ -80,6 +90,9 @@ class FixedRateLoop:
         last_start = math.nan
         while not self._stop and (ticks is None or self.stats.ticks < ticks):
             deadline = t0 + k * h
+            if self.quiet is not None:
+                await clock.sleep_until(deadline - self.quiet_s)
+                self.quiet(True)
             await clock.sleep_until(deadline)
             start = clock.now()
             late = start - deadline
@@ -90,7 +103,11 @@ class FixedRateLoop:
                 k += missed
                 deadline = t0 + k * h
                 late = start - deadline
-            self.step(start)
+            try:
+                self.step(start)
+            finally:
+                if self.quiet is not None:
+                    self.quiet(False)
             end = clock.now()
             st = self.stats
             st.ticks += 1

@@ -107,3 +107,20 @@ def test_16_character_names_round_trip_through_the_wire():
     decoded = m.MAVLink(None, 1, 1).parse_char(raw)
     p = ParamProtocol(ParamStore())
     assert of_type(p.handle(decoded, Gcs().peer, 0.0), "PARAM_VALUE")[0].param_id == long_name
+
+
+def test_a_repeated_list_request_costs_one_burst_a_tick_and_stays_on_its_link():
+    """A GCS flooding PARAM_REQUEST_LIST (1 000/s in the load test) restarts its own list; it must
+    not make the vehicle send a burst per request, nor touch another link's list."""
+    from autopilot.protocol.params import LIST_BURST
+
+    p, g1, g2 = ParamProtocol(ParamStore()), Gcs(link=1), Gcs(link=2)
+    out = p.handle(MAV.MAVLink_param_request_list_message(1, 1), g2.peer, 0.0)
+    for _ in range(100):
+        out += p.handle(MAV.MAVLink_param_request_list_message(1, 1), g1.peer, 0.0)
+    values = sends(out)
+    assert len(values) == 2 * LIST_BURST  # one first burst each
+    assert [s.msg.param_index for s in values if s.link == 2] == list(range(LIST_BURST))
+    out = p.tick(0.05)
+    assert [s.msg.param_index for s in sends(out) if s.link == 2] == list(range(LIST_BURST, 2 * LIST_BURST))
+    assert [s.msg.param_index for s in sends(out) if s.link == 1] == list(range(LIST_BURST))  # restarted

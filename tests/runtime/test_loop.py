@@ -43,3 +43,59 @@ def test_a_slow_step_is_an_overrun_and_missed_ticks_are_skipped_not_bunched():
     # the 4th tick starts late at 0.105, inside the slot of 0.10; then back on the 0.02 grid
     assert seen[3] == 0.105 and seen[4:] == [0.12, 0.14]
     assert loop.stats.skipped == 2 and loop.stats.overruns == 2 and loop.stats.overruns_in_a_row == 0
+
+
+def test_links_are_quiet_from_just_before_each_deadline_until_the_step_is_done():
+    clock = FakeClock()
+    events = []
+
+    def step(t):
+        events.append(("step", round(t - 100.0, 6)))
+        if len(events) == 5:
+            raise RuntimeError("a step that fails")
+
+    loop = FixedRateLoop(clock, 0.02, step, quiet=lambda on: events.append((on, round(clock.t - 100.0, 6))),
+                         quiet_s=0.003)
+    try:
+        asyncio.run(loop.run(ticks=3))
+    except RuntimeError:
+        pass
+    # tick 0 is due at once (its window starts in the past); then 3 ms before each deadline
+    assert events[:6] == [(True, 0.0), ("step", 0.0), (False, 0.0), (True, 0.017), ("step", 0.02), (False, 0.02)]
+    assert events[-1][0] is False  # a step that raises still ends the quiet window
+
+
+def test_a_paused_tcp_link_loses_nothing(tmp_path):
+    """pause_reading holds a GCS's frames in the kernel; resuming delivers every one, in order."""
+    from pymavlink.dialects.v20 import common as mavlink
+
+    from autopilot.runtime.links import LinkManager
+    from helpers import free_port
+
+    async def main():
+        got = []
+        port = free_port(1)
+        lm = LinkManager([f"tcpin:127.0.0.1:{port}"], 1, 1, lambda m, p: got.append(m.seq))
+        await lm.start()
+        reader, writer = await asyncio.open_connection("127.0.0.1", port)
+        sender = mavlink.MAVLink(None, 255, 190)
+        while not lm._tcp:
+            await asyncio.sleep(0.01)
+        lm.pause_reading(True)
+        for k in range(300):
+            writer.write(bytes(mavlink.MAVLink_mission_item_reached_message(k).pack(sender)))
+        await writer.drain()
+        await asyncio.sleep(0.2)
+        paused_got = len(got)
+        lm.pause_reading(False)
+        for _ in range(100):
+            if len(got) == 300:
+                break
+            await asyncio.sleep(0.02)
+        writer.close()
+        await lm.close()
+        return paused_got, got
+
+    paused_got, got = asyncio.run(main())
+    assert paused_got == 0
+    assert got == list(range(300))
