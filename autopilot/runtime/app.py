@@ -15,6 +15,7 @@ while in AUTO stops the vehicle in HOLD (start it again to follow the new one).
 
 from __future__ import annotations
 
+import asyncio
 import logging
 import math
 import time
@@ -34,6 +35,7 @@ from drivers.can_thrusters import CanThrusterDriver, ThrusterDriver
 from drivers.nav import NavSource
 
 from .control_log import ControlLog
+from .gcs import TICK_S as GCS_TICK_S
 from .gcs import GcsService
 from .links import LinkManager
 from .loop import Clock, FixedRateLoop
@@ -76,10 +78,14 @@ class Autopilot:
         self.thrusters = thrusters or CanThrusterDriver(codec, cfg.can_interface, cfg.can_channel, clock.now,
                                                         self.params.params["FS_ESC_TOUT"], cfg.can_options)
         self.pilot = Pilot(self.params.params, h=1.0 / cfg.rate_hz)
-        # on the wall clock the GCS links pause just before each tick (a flood cannot delay it);
-        # on SITL's clock the tick waits for the simulator's time anyway
-        quiet = None if hasattr(clock, "advance") else self.gcs.links.pause_reading
-        self.loop = FixedRateLoop(clock, 1.0 / cfg.rate_hz, self.step, quiet=quiet)
+        # On the wall clock the GCS gets the time between control ticks, as in ArduPilot's
+        # scheduler: its links pause just before each tick and its own tick (telemetry, parameter
+        # bursts) runs right after one, so a flood cannot delay the control step. On SITL's clock
+        # the step waits for the simulator's time anyway and the GCS keeps its own wall-time timer.
+        self._gcs_paced = not hasattr(clock, "advance")
+        self._gcs_last_tick = -math.inf
+        self.loop = FixedRateLoop(clock, 1.0 / cfg.rate_hz, self.step,
+                                  quiet=self._gcs_quiet if self._gcs_paced else None)
         self.control_log = ControlLog(cfg.log_dir, int(cfg.control_log_max_mb * 2**20), cfg.log_keep)
         self.snapshot = Snapshot(origin=cfg.origin, home=self.missions.home)
         self.route: _Route | None = None
@@ -91,8 +97,15 @@ class Autopilot:
     async def start(self) -> None:
         await self.thrusters.start()
         await self.nav_links.start()
-        await self.gcs.start()
+        await self.gcs.start(own_timer=not self._gcs_paced)
         self._started = True
+
+    def _gcs_quiet(self, quiet: bool) -> None:
+        self.gcs.links.pause_reading(quiet)
+        # every second control tick at 50 Hz: GCS_TICK_S (50 ms) rounded down to whole ticks
+        if not quiet and self.wall() - self._gcs_last_tick >= GCS_TICK_S - 0.5 / self.cfg.rate_hz:
+            self._gcs_last_tick = self.wall()
+            asyncio.get_running_loop().call_soon(self.gcs.tick)  # after this step, well before the next
 
     async def run(self) -> None:
         await self.start()

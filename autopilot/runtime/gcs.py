@@ -35,9 +35,18 @@ class GcsService:
         self.clock = clock
         self._task: asyncio.Task | None = None
 
-    async def start(self) -> None:
+    async def start(self, own_timer: bool = True) -> None:
+        """Open the links; with ``own_timer`` tick every TICK_S by itself, else the owner calls
+        :meth:`tick` (the app does, right after a control step, so the two never collide)."""
         await self.links.start()
-        self._task = asyncio.create_task(self._run())
+        if own_timer:
+            self._task = asyncio.create_task(self._run())
+
+    def tick(self) -> None:
+        try:
+            self.dispatch(self.endpoint.tick(self.clock(), self.snapshot()))
+        except Exception:
+            LOG.exception("endpoint tick failed")
 
     async def close(self) -> None:
         if self._task:
@@ -75,8 +84,5 @@ class GcsService:
 
     async def _run(self) -> None:
         while True:
-            try:
-                self.dispatch(self.endpoint.tick(self.clock(), self.snapshot()))
-            except Exception:
-                LOG.exception("endpoint tick failed")
+            self.tick()
             await asyncio.sleep(TICK_S)
