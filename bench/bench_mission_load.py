@@ -36,26 +36,16 @@ TCP = 5760 + 10 * INSTANCE
 
 def flood(port: int, seconds: float) -> None:
     """One flooding GCS (run as its own process): prints requests sent and heartbeat times."""
-    from pymavlink import mavutil
+    sys.path.insert(0, str(ROOT / "tests" / "e2e"))
+    from test_load import flood_round, mavutil  # the load test's flood, so the two measure the same thing
 
-    mavutil.set_dialect("common")
-    m = mavutil.mavlink
     conn = mavutil.mavlink_connection(f"tcp:127.0.0.1:{port}", source_system=200, source_component=190,
                                       dialect="common", autoreconnect=True)
     sent, beats = 0, []
     t0 = time.monotonic()
     try:
         while time.monotonic() - t0 < seconds:
-            for _ in range(20):
-                conn.mav.param_request_list_send(1, 1)
-                conn.mav.mission_request_list_send(1, 1, 0)
-                conn.mav.command_long_send(1, 1, m.MAV_CMD_REQUEST_MESSAGE, 0, m.MAVLINK_MSG_ID_AUTOPILOT_VERSION,
-                                           0, 0, 0, 0, 0, 0)
-                conn.mav.param_request_read_send(1, 1, b"LOS_DELTA", -1)
-                sent += 4
-            while (msg := conn.recv_match(blocking=False)) is not None:
-                if msg.get_type() == "HEARTBEAT" and msg.get_srcSystem() == 1:
-                    beats.append(time.monotonic())
+            sent += flood_round(conn, beats)
             time.sleep(0.02)
     except (KeyboardInterrupt, OSError):  # stopped by the parent, or the vehicle went away
         pass

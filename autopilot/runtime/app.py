@@ -103,8 +103,9 @@ class Autopilot:
     def _gcs_quiet(self, quiet: bool) -> None:
         self.gcs.links.pause_reading(quiet)
         # every second control tick at 50 Hz: GCS_TICK_S (50 ms) rounded down to whole ticks
-        if not quiet and self.wall() - self._gcs_last_tick >= GCS_TICK_S - 0.5 / self.cfg.rate_hz:
-            self._gcs_last_tick = self.wall()
+        now = self.wall()
+        if not quiet and now - self._gcs_last_tick >= GCS_TICK_S - 0.5 / self.cfg.rate_hz:
+            self._gcs_last_tick = now
             asyncio.get_running_loop().call_soon(self.gcs.tick)  # after this step, well before the next
 
     async def run(self) -> None:

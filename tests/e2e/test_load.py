@@ -18,21 +18,28 @@ INSTANCE = 15
 TCP = 5760 + 10 * INSTANCE
 
 
+def flood_round(conn, beats: list) -> int:
+    """One round of the flood (also bench/bench_mission_load.py's): 20 x (parameter list, mission
+    list, REQUEST_MESSAGE, parameter read), then drain what came back, noting the vehicle's
+    heartbeat times in ``beats``. Returns the requests sent."""
+    for _ in range(20):
+        conn.mav.param_request_list_send(1, 1)
+        conn.mav.mission_request_list_send(1, 1, 0)
+        conn.mav.command_long_send(1, 1, M.MAV_CMD_REQUEST_MESSAGE, 0, M.MAVLINK_MSG_ID_AUTOPILOT_VERSION,
+                                   0, 0, 0, 0, 0, 0)
+        conn.mav.param_request_read_send(1, 1, b"LOS_DELTA", -1)
+    while (m := conn.recv_match(blocking=False)) is not None:
+        if m.get_type() == "HEARTBEAT" and m.get_srcSystem() == 1:
+            beats.append(time.monotonic())
+    return 80
+
+
 def flood(url: str, stop: threading.Event, stats: dict, key: str) -> None:
     conn = mavutil.mavlink_connection(url, source_system=200 + len(stats), source_component=190, dialect="common",
                                       autoreconnect=True)
     sent, beats = 0, []
     while not stop.is_set():
-        for _ in range(20):
-            conn.mav.param_request_list_send(1, 1)
-            conn.mav.mission_request_list_send(1, 1, 0)
-            conn.mav.command_long_send(1, 1, M.MAV_CMD_REQUEST_MESSAGE, 0, M.MAVLINK_MSG_ID_AUTOPILOT_VERSION,
-                                       0, 0, 0, 0, 0, 0)
-            conn.mav.param_request_read_send(1, 1, b"LOS_DELTA", -1)
-            sent += 4
-        while (m := conn.recv_match(blocking=False)) is not None:
-            if m.get_type() == "HEARTBEAT" and m.get_srcSystem() == 1:
-                beats.append(time.monotonic())
+        sent += flood_round(conn, beats)
         time.sleep(0.02)
     stats[key] = (sent, beats)
     conn.close()
