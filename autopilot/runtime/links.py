@@ -150,7 +150,7 @@ class _Udp(asyncio.DatagramProtocol):
     def datagram_received(self, data, addr):
         if self.spec.kind == "udpin" and addr not in self.remotes:
             self.remotes = (self.remotes + [addr])[-8:]
-        self.link.feed(data)
+        self.owner._received(self.link, data)
 
     def error_received(self, exc):
         LOG.debug("udp %s: %s", self.spec.url, exc)  # e.g. nobody listening yet on udpout
@@ -187,7 +187,7 @@ class _Tcp(asyncio.BufferedProtocol):
         return memoryview(self._buf)
 
     def buffer_updated(self, nbytes: int) -> None:
-        self.link.feed(bytes(self._buf[:nbytes]))
+        self.owner._received(self.link, bytes(self._buf[:nbytes]))
 
     def connection_lost(self, exc):
         if self.link is not None:
@@ -211,6 +211,8 @@ class LinkManager:
         self._transports: list = []
         self._tasks: list = []
         self._tcp: set = set()
+        self._paused = False
+        self._held: list[tuple[Link, bytes]] = []  # reads that ran while paused, parsed on resume
 
     def _new_link(self, spec: LinkSpec, write) -> Link:
         link = Link(next(self._ids), spec, self.sysid, self.compid, self.key, self.on_message, write, self.tap)
@@ -219,6 +221,20 @@ class LinkManager:
 
     def _drop_link(self, link: Link) -> None:
         self.links.pop(link.id, None)
+
+    def _received(self, link: Link, data: bytes) -> None:
+        if self._paused:
+            self._held.append((link, data))
+        else:
+            link.feed(data)
+
+    def _feed_held(self) -> None:
+        if self._paused:
+            return  # paused again before this ran: the next resume feeds them
+        held, self._held = self._held, []
+        for link, data in held:
+            if link.id in self.links:  # not for a TCP peer gone meanwhile
+                link.feed(data)
 
     async def start(self) -> None:
         loop = asyncio.get_running_loop()
@@ -261,7 +277,13 @@ class LinkManager:
 
     def pause_reading(self, paused: bool) -> None:
         """Stop (True) or restart (False) reading every link; what arrives meanwhile waits in the
-        kernel's socket buffers."""
+        kernel's socket buffers. A read the event loop had already queued when the pause came is
+        held unparsed and parsed just after the resume, in order: parsing is the costly part."""
+        if paused == self._paused:
+            return
+        self._paused = paused
+        if not paused and self._held:
+            asyncio.get_running_loop().call_soon(self._feed_held)
         transports = [p.transport for p in self._tcp if p.transport is not None] + self._transports
         for tr in transports:
             if tr.is_closing():

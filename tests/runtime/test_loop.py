@@ -99,3 +99,40 @@ def test_a_paused_tcp_link_loses_nothing(tmp_path):
     paused_got, got = asyncio.run(main())
     assert paused_got == 0
     assert got == list(range(300))
+
+
+def test_a_read_already_queued_when_the_pause_came_is_parsed_only_after_the_resume():
+    """The event loop may run a read it queued before the pause; its frames wait, unparsed, and
+    come out after the resume, before anything read later, in order."""
+    from pymavlink.dialects.v20 import common as mavlink
+
+    from autopilot.runtime.links import LinkManager, LinkSpec, _Tcp
+
+    sender = mavlink.MAVLink(None, 255, 190)
+
+    def frame(k):
+        return bytes(mavlink.MAVLink_mission_item_reached_message(k).pack(sender))
+
+    async def main():
+        got = []
+        lm = LinkManager([], 1, 1, lambda m, p: got.append(m.seq))
+        proto = _Tcp(lm, LinkSpec.parse("tcpin:127.0.0.1:5760"))
+        proto.link = lm._new_link(proto.spec, lambda data: None)
+        lm.pause_reading(True)
+        for k in range(3):  # three reads the loop had queued
+            data = frame(k)
+            proto._buf[:len(data)] = data
+            proto.buffer_updated(len(data))
+        during = list(got)
+        lm.pause_reading(False)
+        right_after = list(got)  # the resume itself parses nothing (it runs inside the tick)
+        await asyncio.sleep(0)
+        data = frame(3)
+        proto._buf[:len(data)] = data
+        proto.buffer_updated(len(data))
+        return during, right_after, got
+
+    during, right_after, got = asyncio.run(main())
+    assert during == [] and right_after == []
+    assert got == [0, 1, 2, 3]
+
