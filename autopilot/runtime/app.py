@@ -272,7 +272,6 @@ class Autopilot:
         nan = math.nan
         g = out.guidance if out is not None else None
         st = self.loop.stats
-        late = self.loop.lateness[-1] * 1e3 if self.loop.lateness else nan
         v = self.endpoint.vehicle
         self.control_log.write((
             now, *(tuple(float(x) for x in (n.x_m, n.y_m, n.psi_rad, n.u_ms, n.v_ms, n.r_rads)) if n else (nan,) * 6),
@@ -280,5 +279,5 @@ class Autopilot:
             float(g.psi_d) if g else nan, float(g.speed_d) if g else nan, float(g.xtrack_m) if g else nan,
             float(out.heading.z3) if out else nan, float(out.surge.z2) if out else nan,
             float(out.tau_u_cmd) if out else 0.0, float(out.tau_r_cmd) if out else 0.0, float(tau_u), float(tau_r),
-            float(rpm_p), float(rpm_s), st.last_period_s * 1e3, late, sample.age_s * 1e3 if math.isfinite(sample.age_s) else nan,
+            float(rpm_p), float(rpm_s), st.last_period_s * 1e3, st.last_late_s * 1e3, sample.age_s * 1e3 if math.isfinite(sample.age_s) else nan,
             st.overruns))

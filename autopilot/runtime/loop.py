@@ -47,8 +47,9 @@ class LoopStats:
     overruns: int = 0
     overruns_in_a_row: int = 0
     skipped: int = 0
-    last_period_s: float = math.nan
-    last_step_s: float = math.nan
+    last_period_s: float = math.nan  # start to start, this tick's during its step
+    last_late_s: float = math.nan  # this tick's start after its deadline, during its step
+    last_step_s: float = math.nan  # the previous step's duration
     max_lateness_s: float = 0.0
 
     def summary(self, window: deque) -> dict:
@@ -103,17 +104,18 @@ class FixedRateLoop:
                 k += missed
                 deadline = t0 + k * h
                 late = start - deadline
+            st = self.stats
+            st.last_period_s = start - last_start
+            st.last_late_s = late
+            last_start = start
             try:
                 self.step(start)
             finally:
                 if self.quiet is not None:
                     self.quiet(False)
             end = clock.now()
-            st = self.stats
             st.ticks += 1
             st.last_step_s = end - start
-            st.last_period_s = start - last_start
-            last_start = start
             st.max_lateness_s = max(st.max_lateness_s, late)
             self.lateness.append(late)
             if skipped or late + st.last_step_s > h:  # missed a deadline, or ran into the next one

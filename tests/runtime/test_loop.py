@@ -136,3 +136,21 @@ def test_a_read_already_queued_when_the_pause_came_is_parsed_only_after_the_resu
     assert during == [] and right_after == []
     assert got == [0, 1, 2, 3]
 
+
+def test_the_step_sees_its_own_ticks_lateness_and_period():
+    """The control log writes these from inside the step: they must be this tick's, not the last."""
+
+    class LateClock(FakeClock):
+        async def sleep_until(self, t):
+            late = 0.004 if abs(t - 100.06) < 1e-9 else 0.0  # tick 3 wakes 4 ms late
+            self.t = max(self.t, t + late)
+            await asyncio.sleep(0)
+
+    clock = LateClock()
+    seen = []
+    loop = FixedRateLoop(clock, 0.02, lambda t: seen.append((loop.stats.last_late_s, loop.stats.last_period_s)))
+    asyncio.run(loop.run(ticks=5))
+    late = [round(x * 1e3, 6) for x, _ in seen]
+    period = [round(p * 1e3, 6) for _, p in seen[1:]]
+    assert late == [0.0, 0.0, 0.0, 4.0, 0.0]
+    assert period == [20.0, 20.0, 24.0, 16.0]
