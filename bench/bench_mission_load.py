@@ -1,6 +1,6 @@
 """Loop jitter on the wall clock while SITL flies the paper mission and GCS links flood the vehicle.
 
-  python bench/bench_mission_load.py [--links 2] [--uvloop] [--no-load]
+  python bench/bench_mission_load.py [--links 2] [--rt-priority N] [--uvloop] [--no-load]
 
 ``uuv-sitl --autopilot --wall-clock`` (SITL free-running at 1x, the autopilot on its own clock,
 as on the vehicle), the paper mission flown by the --auto runner, and each of ``--links`` extra
@@ -72,6 +72,8 @@ def main() -> int:
     ap.add_argument("--no-load", action="store_true", help="no flood: the baseline")
     ap.add_argument("--nice-load", type=int, default=0, metavar="N",
                     help="run the flooding GCS processes at nice N (they share this machine's cores with the autopilot)")
+    ap.add_argument("--rt-priority", type=int, default=0, metavar="N",
+                    help="run the autopilot under SCHED_FIFO at N, as the vehicle's systemd unit does (default 0: not)")
     ap.add_argument("--flood-child", type=int, metavar="PORT", help=argparse.SUPPRESS)
     ap.add_argument("--seconds", type=float, default=0.0, help=argparse.SUPPRESS)
     args = ap.parse_args()
@@ -87,7 +89,8 @@ def main() -> int:
     sitl = subprocess.Popen([sys.executable, "-m", "sitl.cli", "--autopilot", "--auto", "--wall-clock", "--instance",
                              str(INSTANCE), "--mission", str(ROOT / "config" / "missions" / "paper.plan"),
                              "--summary-json", str(summary), "--state-dir", str(tmp / "state"), "--log-dir",
-                             str(tmp / "logs"), "--quiet", *(["--uvloop"] if args.uvloop else []), *extra], cwd=ROOT)
+                             str(tmp / "logs"), "--quiet", *(["--uvloop"] if args.uvloop else []),
+                             "--rt-priority", str(args.rt_priority), *extra], cwd=ROOT)
     floods = []
     try:
         wait_port(TCP)
@@ -113,7 +116,8 @@ def main() -> int:
         late.append(log["loop_late_ms"][armed])
         over = max(over, int(np.max(log["overruns"])))
     late = np.concatenate(late) if late else np.array([np.nan])
-    print(f"mission-load: paper mission in SITL at 1x, autopilot on the wall clock{' (uvloop)' if args.uvloop else ''}, "
+    print(f"mission-load: paper mission in SITL at 1x, autopilot on the wall clock{' (uvloop)' if args.uvloop else ''}"
+          f"{f' at SCHED_FIFO {args.rt_priority}' if args.rt_priority else ' on the default scheduler'}, "
           f"{links} flooding link(s) at nice {args.nice_load}, {wall:.0f} s wall, {os.cpu_count()} CPUs")
     print(f"mission: {'complete' if outcome.get('mission_complete') else 'NOT complete: ' + str(outcome.get('reason'))}; "
           f"xtrack RMS {outcome.get('xtrack_rms_m')} m")

@@ -20,6 +20,7 @@ can:
     stbd: {node: 2, pole_pairs: 7, direction: 1}
 loop:
   rate_hz: 50
+  rt_priority: 0             # SCHED_FIFO priority 1-99 for the process; 0 = the OS default scheduler
 manual:
   timeout_s: 1.0             # MANUAL_CONTROL older than this: sticks centred
 logs:

@@ -56,6 +56,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="with --autopilot: the autopilot keeps its own wall clock and SITL free-runs at 1x, as on "
                         "hardware (default: both on sim time, in lockstep)")
     p.add_argument("--uvloop", action="store_true", help="with --autopilot: run the autopilot on uvloop")
+    p.add_argument("--rt-priority", type=int, metavar="N",
+                   help="with --autopilot: run the autopilot under SCHED_FIFO at priority N (as a vehicle's "
+                        "systemd unit does)")
     p.add_argument("--quiet", action="store_true")
     return p
 
@@ -99,6 +102,7 @@ def _autopilot_cmd(args, home: Home, tmp: Path) -> list[str]:
         + "can: {interface: udp_multicast, channel: '%s', options: {port: %d, hop_limit: 0}}\n" % (group, opts["port"]))
     cmd = [sys.executable, "-m", "autopilot.runtime.cli", "--config", str(cfg),
            *([] if args.wall_clock else ["--sim-clock"]), *(["--uvloop"] if args.uvloop else []),
+           *(["--rt-priority", str(args.rt_priority)] if args.rt_priority is not None else []),
            "--nav", f"udpin:127.0.0.1:{p['nav']}",
            "--gcs", f"tcpin:127.0.0.1:{p['tcp']}", "--gcs", f"udpout:127.0.0.1:{p['udp']}",
            "--state-dir", args.state_dir or str(tmp / "state"), "--log-dir", args.log_dir or str(tmp / "logs")]

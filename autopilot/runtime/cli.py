@@ -28,6 +28,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--log-dir", metavar="DIR", help="control log and .tlog directory")
     p.add_argument("--state-dir", metavar="DIR", help="persisted mission and parameters")
     p.add_argument("--uvloop", action="store_true", help="run on uvloop if installed")
+    p.add_argument("--rt-priority", type=int, metavar="N",
+                   help="run under SCHED_FIFO at priority N (1-99; 0 = the OS default; overrides loop.rt_priority)")
     p.add_argument("--sim-clock", action="store_true",
                    help="SITL: run the control loop on the simulator's clock (ODOMETRY/SYSTEM_TIME time stamps)")
     p.add_argument("-v", "--verbose", action="store_true")
@@ -47,10 +49,12 @@ def make_config(args):
             raise ConfigError(f"--can {args.can!r}: expected INTERFACE:CHANNEL, e.g. socketcan:can0")
     from .links import LinkSpec
 
+    if args.rt_priority is not None and not 0 <= args.rt_priority <= 99:
+        raise ConfigError(f"--rt-priority {args.rt_priority}: expected 0 (the OS default) to 99")
     for u in (args.gcs or []) + ([args.nav] if args.nav else []):
         LinkSpec.parse(u)
     return with_overrides(cfg, gcs=tuple(args.gcs) if args.gcs else None, nav=args.nav, can_interface=can_if,
-                          can_channel=can_ch, signing_key=args.signing_key,
+                          can_channel=can_ch, signing_key=args.signing_key, rt_priority=args.rt_priority,
                           log_dir=Path(args.log_dir) if args.log_dir else None,
                           state_dir=Path(args.state_dir) if args.state_dir else None)
 
@@ -60,7 +64,7 @@ def report(cfg, mission_file) -> str:
              f"  system {cfg.sysid} component {cfg.compid}; GCS links: {', '.join(cfg.gcs)}",
              f"  navigation (ODOMETRY): {cfg.nav}; origin {cfg.origin.lat_deg:.6f}, {cfg.origin.lon_deg:.6f}",
              f"  thrusters: CAN {cfg.can_interface}:{cfg.can_channel}",
-             f"  loop {cfg.rate_hz:g} Hz; logs in {cfg.log_dir}; state in {cfg.state_dir}"
+             f"  loop {cfg.rate_hz:g} Hz{f' at SCHED_FIFO {cfg.rt_priority}' if cfg.rt_priority else ''}; logs in {cfg.log_dir}; state in {cfg.state_dir}"
              + ("; MAVLink signing on" if cfg.signing_key else "")]
     if mission_file:
         lines.append(f"  mission file: {mission_file}")
@@ -95,6 +99,13 @@ def main(argv: list[str] | None = None) -> int:
                         format="%(asctime)s %(levelname)s %(name)s: %(message)s")
     try:
         cfg = make_config(args)
+        from .realtime import use_fifo
+        from .settings import with_overrides
+
+        why_not = use_fifo(cfg.rt_priority)  # before asyncio starts threads: they inherit it
+        if why_not:
+            print(f"uuv-autopilot: warning: {why_not}; running on the default scheduler", file=sys.stderr)
+            cfg = with_overrides(cfg, rt_priority=0)
         if args.uvloop:
             try:
                 import uvloop

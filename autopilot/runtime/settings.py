@@ -33,6 +33,7 @@ class AppConfig:
     can_channel: str
     can_options: dict
     rate_hz: float
+    rt_priority: int
     manual_timeout_s: float
     log_dir: Path
     control_log_max_mb: float
@@ -56,6 +57,13 @@ def _num(d: dict, key: str, where: str, lo: float, hi: float) -> float:
     if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or not lo <= v <= hi:
         raise ConfigError(f"{where}.{key}: expected a number in [{lo:g}, {hi:g}], got {v!r}")
     return float(v)
+
+
+def _int(d: dict, key: str, where: str, lo: int, hi: int) -> int:
+    v = d.get(key, 0)
+    if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
+        raise ConfigError(f"{where}.{key}: expected a whole number in [{lo}, {hi}], got {v!r}")
+    return v
 
 
 def _section(tree: dict, name: str, src: str) -> dict:
@@ -117,6 +125,7 @@ def load_app_config(path: str | Path | None = None) -> AppConfig:
                     _num(org, "alt", f"{src}: origin", -12000, 10000) if "alt" in org else 0.0),
         can=codec_part, can_interface=can["interface"], can_channel=can["channel"], can_options=opts,
         rate_hz=_num(_section(tree, "loop", src), "rate_hz", f"{src}: loop", 1, 1000),
+        rt_priority=_int(_section(tree, "loop", src), "rt_priority", f"{src}: loop", 0, 99),
         manual_timeout_s=_num(_section(tree, "manual", src), "timeout_s", f"{src}: manual", 0.05, 60),
         log_dir=Path(str(logs.get("dir", "logs"))),
         control_log_max_mb=_num(logs, "control_max_mb", f"{src}: logs", 0.01, 1e5),

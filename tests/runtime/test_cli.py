@@ -11,6 +11,8 @@ from autopilot.runtime.settings import load_app_config
     ("mavlink: {gcs: [udp:1.2.3.4:5]}\n", "expected udpout"),
     ("origin: {lat: 95, lon: 10}\n", "origin.lat"),
     ("loop: {rate_hz: 0}\n", "loop.rate_hz"),
+    ("loop: {rt_priority: 100}\n", "loop.rt_priority"),
+    ("loop: {rt_priority: 2.5}\n", "loop.rt_priority"),
     ("params: {guidance: {lookahead_m: -1}}\n", "guidance.lookahead_m"),
     ("can: {thrusters: {port: {node: 1}, stbd: {node: 1}}}\n", "different node"),
     ("cann: {}\n", "unknown section"),
@@ -31,6 +33,7 @@ def test_config_errors_name_the_field(tmp_path, capsys, yaml_text, needle):
     (["--gcs", "tcpin:127.0.0.1:notaport"], "not a number"),
     (["--signing-key", "abc"], "64 hex"),
     (["--mission", "/nonexistent/m.plan"], "cannot read"),
+    (["--rt-priority", "-1"], "--rt-priority -1"),
 ])
 def test_command_line_errors(tmp_path, capsys, args, needle):
     rc = main(args + ["--state-dir", str(tmp_path / "s"), "--log-dir", str(tmp_path / "l")])
@@ -52,3 +55,22 @@ def test_defaults_load_and_user_file_merges(tmp_path):
     cfg = load_app_config(f)
     assert cfg.sysid == 7 and cfg.compid == 1 and cfg.params["WP_RADIUS"] == 3.0
     assert "tcpin:127.0.0.1:5760" in cfg.gcs  # the default list survives a partial mavlink section
+
+
+def test_rt_priority_puts_the_process_under_sched_fifo_or_says_why_not():
+    """Run in a child: the scheduler is the process's. Either the kernel now reports SCHED_FIFO at
+    that priority, or use_fifo said why not and the scheduler is what it was."""
+    import subprocess
+    import sys
+
+    code = ("import os; from autopilot.runtime.realtime import use_fifo; before = os.sched_getscheduler(0); "
+            "why = use_fifo(7); print(repr(why), before, os.sched_getscheduler(0), os.sched_getparam(0).sched_priority, "
+            "os.SCHED_FIFO); print(repr(use_fifo(0)))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=True).stdout
+    first, second = out.splitlines()
+    why, before, after, prio, fifo = first.rsplit(" ", 4)
+    assert second == "None"  # 0 leaves the scheduler alone and is not an error
+    if why == "None":
+        assert int(after) == int(fifo) and int(prio) == 7
+    else:
+        assert "SCHED_FIFO" in why and int(after) == int(before)
