@@ -74,3 +74,31 @@ def test_rt_priority_puts_the_process_under_sched_fifo_or_says_why_not():
         assert int(after) == int(fifo) and int(prio) == 7
     else:
         assert "SCHED_FIFO" in why and int(after) == int(before)
+
+
+def test_uuv_autopilot_rt_priority_runs_the_process_under_sched_fifo(tmp_path):
+    """The flag reaches the running process: the kernel reports SCHED_FIFO for it, or it warned why not."""
+    import os
+    import signal
+    import subprocess
+    import sys
+
+    from helpers import free_port
+
+    ap = subprocess.Popen([sys.executable, "-m", "autopilot.runtime.cli", "--sim-clock", "--rt-priority", "3",
+                           "--can", "virtual:rt-test", "--nav", f"udpin:127.0.0.1:{free_port()}",
+                           "--gcs", f"udpout:127.0.0.1:{free_port()}", "--state-dir", str(tmp_path / "s"),
+                           "--log-dir", str(tmp_path / "l")],
+                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        report = [ap.stdout.readline() for _ in range(5)]  # the start-up report, after the scheduler is set
+        policy, prio = os.sched_getscheduler(ap.pid), os.sched_getparam(ap.pid).sched_priority
+    finally:
+        ap.send_signal(signal.SIGINT)
+        _, err = ap.communicate(timeout=30)
+    loop_line = next(ln for ln in report if "loop 50 Hz" in ln)
+    if policy == os.SCHED_FIFO:
+        assert prio == 3 and "at SCHED_FIFO 3" in loop_line
+    else:
+        assert "warning" in err and "SCHED_FIFO" in err and "SCHED_FIFO" not in loop_line
+    assert ap.returncode == 0
