@@ -1,6 +1,6 @@
 """Loop jitter on the wall clock while SITL flies the paper mission and GCS links flood the vehicle.
 
-  python bench/bench_mission_load.py [--links 2] [--rt-priority N] [--uvloop] [--no-load]
+  python bench/bench_mission_load.py [--links 2] [--rt-priority N] [--uvloop] [--no-load] [--trace]
 
 ``uuv-sitl --autopilot --wall-clock`` (SITL free-running at 1x, the autopilot on its own clock,
 as on the vehicle), the paper mission flown by the --auto runner, and each of ``--links`` extra
@@ -74,6 +74,9 @@ def main() -> int:
                     help="run the flooding GCS processes at nice N (they share this machine's cores with the autopilot)")
     ap.add_argument("--rt-priority", type=int, default=0, metavar="N",
                     help="run the autopilot under SCHED_FIFO at N, as the vehicle's systemd unit does (default 0: not)")
+    ap.add_argument("--trace", action="store_true",
+                    help="time every event-loop callback and epoll wait in the autopilot (bench/trace/) and print "
+                         "where the late ticks' time went (bench/trace_lateness.py)")
     ap.add_argument("--flood-child", type=int, metavar="PORT", help=argparse.SUPPRESS)
     ap.add_argument("--seconds", type=float, default=0.0, help=argparse.SUPPRESS)
     args = ap.parse_args()
@@ -86,11 +89,15 @@ def main() -> int:
     for k in range(1, links + 1):
         extra += ["--gcs", f"tcpin:127.0.0.1:{TCP + k}"]
     summary = tmp / "summary.json"
+    env = dict(os.environ)
+    if args.trace:
+        env["PYTHONPATH"] = os.pathsep.join([str(ROOT / "bench" / "trace")] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
+        env["UUV_TRACE_DIR"] = str(tmp)
     sitl = subprocess.Popen([sys.executable, "-m", "sitl.cli", "--autopilot", "--auto", "--wall-clock", "--instance",
                              str(INSTANCE), "--mission", str(ROOT / "config" / "missions" / "paper.plan"),
                              "--summary-json", str(summary), "--state-dir", str(tmp / "state"), "--log-dir",
                              str(tmp / "logs"), "--quiet", *(["--uvloop"] if args.uvloop else []),
-                             "--rt-priority", str(args.rt_priority), *extra], cwd=ROOT)
+                             "--rt-priority", str(args.rt_priority), *extra], cwd=ROOT, env=env)
     floods = []
     try:
         wait_port(TCP)
@@ -127,6 +134,10 @@ def main() -> int:
         gaps = np.diff(st.get("beats", []))
         print(f"flood link {k}: {st.get('sent', 0) / max(st.get('seconds', 1), 1e-9):.0f} requests/s; heartbeats "
               f"{len(st.get('beats', []))}, max gap {np.max(gaps) if gaps.size else float('nan'):.2f} s")
+    if args.trace:
+        for trace in glob.glob(str(tmp / "trace-*.npz")):
+            for log in sorted(glob.glob(str(tmp / "logs" / "control_*.csv"))):
+                subprocess.run([sys.executable, str(ROOT / "bench" / "trace_lateness.py"), trace, log], check=False)
     return 0 if outcome.get("mission_complete") else 1
 
 
