@@ -83,6 +83,8 @@ class Autopilot:
         # bursts) runs right after one, so a flood cannot delay the control step. On SITL's clock
         # the step waits for the simulator's time anyway and the GCS keeps its own wall-time timer.
         self._gcs_paced = not hasattr(clock, "advance")
+        if self._gcs_paced:
+            self.gcs.links.clock = clock.now  # the links hold reads from the loop's next quiet window on
         self._gcs_last_tick = -math.inf
         self.loop = FixedRateLoop(clock, 1.0 / cfg.rate_hz, self.step,
                                   quiet=self._gcs_quiet if self._gcs_paced else None)
@@ -101,7 +103,9 @@ class Autopilot:
         self._started = True
 
     def _gcs_quiet(self, quiet: bool) -> None:
-        self.gcs.links.pause_reading(quiet)
+        links = self.gcs.links
+        links.hold_from = self.loop.next_quiet
+        links.pause_reading(quiet)
         # every second control tick at 50 Hz: GCS_TICK_S (50 ms) rounded down to whole ticks
         now = self.wall()
         if not quiet and now - self._gcs_last_tick >= GCS_TICK_S - 0.5 / self.cfg.rate_hz:

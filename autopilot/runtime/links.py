@@ -19,7 +19,9 @@ from __future__ import annotations
 import asyncio
 import itertools
 import logging
+import math
 import socket
+import time
 from dataclasses import dataclass
 from typing import Callable
 
@@ -200,7 +202,7 @@ class LinkManager:
     """All GCS links; ``on_message(msg, peer)`` for what arrives, ``send(msg, link)`` to answer."""
 
     def __init__(self, urls: list[str], sysid: int, compid: int, on_message: Callable, key: bytes | None = None,
-                 tap: Callable[[bytes], None] | None = None):
+                 tap: Callable[[bytes], None] | None = None, clock: Callable[[], float] = time.monotonic):
         self.specs = [LinkSpec.parse(u) for u in urls]
         self.tap = tap  # every frame in and out, e.g. to a .tlog
         self.sysid, self.compid, self.key = sysid, compid, key
@@ -213,6 +215,8 @@ class LinkManager:
         self._tcp: set = set()
         self._paused = False
         self._held: list[tuple[Link, bytes]] = []  # reads that ran while paused, parsed on resume
+        self.clock = clock
+        self.hold_from = math.inf  # clock time from which reads pause the links (the next tick's quiet window)
 
     def _new_link(self, spec: LinkSpec, write) -> Link:
         link = Link(next(self._ids), spec, self.sysid, self.compid, self.key, self.on_message, write, self.tap)
@@ -223,6 +227,10 @@ class LinkManager:
         self.links.pop(link.id, None)
 
     def _received(self, link: Link, data: bytes) -> None:
+        if not self._paused and self.clock() >= self.hold_from:
+            # The quiet window has begun but the loop has not said so yet (it wakes after the
+            # callbacks ahead of it): pause now rather than parse into the tick.
+            self.pause_reading(True)
         if self._paused:
             self._held.append((link, data))
         else:
@@ -278,7 +286,8 @@ class LinkManager:
     def pause_reading(self, paused: bool) -> None:
         """Stop (True) or restart (False) reading every link; what arrives meanwhile waits in the
         kernel's socket buffers. A read the event loop had already queued when the pause came is
-        held unparsed and parsed just after the resume, in order: parsing is the costly part."""
+        held unparsed and parsed just after the resume, in order: parsing is the costly part.
+        Reads from ``hold_from`` on pause the links by themselves; set it before each resume."""
         if paused == self._paused:
             return
         self._paused = paused

@@ -68,7 +68,8 @@ class FixedRateLoop:
     ``quiet(True)`` is called ``quiet_s`` before each deadline and ``quiet(False)`` after the
     step: the app pauses reading its GCS links in that window, so a flood of requests cannot
     run into the tick (the links get the rest of the period; nothing is lost, the kernel holds
-    what arrives meanwhile).
+    what arrives meanwhile). ``next_quiet`` is the clock time the next window starts, set
+    before ``quiet(False)``, so the links can pause on time even if the loop wakes late.
     """
 
     def __init__(self, clock: Clock, period_s: float, step: Callable[[float], None], window: int = 3000,
@@ -79,6 +80,7 @@ class FixedRateLoop:
         self.quiet, self.quiet_s = quiet, quiet_s
         self.stats = LoopStats()
         self.lateness: deque = deque(maxlen=window)  # s after each deadline the step started
+        self.next_quiet = math.inf
         self._stop = False
 
     def stop(self) -> None:
@@ -112,6 +114,7 @@ class FixedRateLoop:
                 self.step(start)
             finally:
                 if self.quiet is not None:
+                    self.next_quiet = deadline + h - self.quiet_s
                     self.quiet(False)
             end = clock.now()
             st.ticks += 1

@@ -154,3 +154,50 @@ def test_the_step_sees_its_own_ticks_lateness_and_period():
     period = [round(p * 1e3, 6) for _, p in seen[1:]]
     assert late == [0.0, 0.0, 0.0, 4.0, 0.0]
     assert period == [20.0, 20.0, 24.0, 16.0]
+
+
+def test_reads_from_the_next_quiet_window_on_wait_even_before_the_loop_wakes_to_pause():
+    """The loop task may wake late, behind the very reads it should pause; those reads see the
+    time themselves: from ``hold_from`` on they are held, and come out after the resume."""
+    from pymavlink.dialects.v20 import common as mavlink
+
+    from autopilot.runtime.links import LinkManager, LinkSpec, _Tcp
+
+    sender = mavlink.MAVLink(None, 255, 190)
+    now = [5.0]
+
+    def read(proto, k):
+        data = bytes(mavlink.MAVLink_mission_item_reached_message(k).pack(sender))
+        proto._buf[:len(data)] = data
+        proto.buffer_updated(len(data))
+
+    async def main():
+        got = []
+        lm = LinkManager([], 1, 1, lambda m, p: got.append(m.seq), clock=lambda: now[0])
+        proto = _Tcp(lm, LinkSpec.parse("tcpin:127.0.0.1:5760"))
+        proto.link = lm._new_link(proto.spec, lambda data: None)
+        lm.hold_from = 10.0
+        read(proto, 0)  # before the window: parsed at once
+        now[0] = 10.0
+        read(proto, 1)  # the window has begun; nobody has paused yet
+        read(proto, 2)
+        before_resume = list(got)
+        lm.hold_from = 30.0  # what the loop sets after its step, then resumes
+        lm.pause_reading(True)
+        lm.pause_reading(False)
+        await asyncio.sleep(0)
+        read(proto, 3)
+        return before_resume, got
+
+    before_resume, got = asyncio.run(main())
+    assert before_resume == [0]
+    assert got == [0, 1, 2, 3]
+
+
+def test_the_loop_tells_when_the_next_quiet_window_starts():
+    clock = FakeClock()
+    seen = []
+    loop = FixedRateLoop(clock, 0.02, lambda t: None, quiet=lambda q: seen.append((q, loop.next_quiet)))
+    asyncio.run(loop.run(ticks=3))
+    resumes = [round(t - 100.0, 6) for q, t in seen if q is False]
+    assert resumes == [0.017, 0.037, 0.057]  # each deadline + 20 ms - 3 ms
