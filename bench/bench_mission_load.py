@@ -5,7 +5,7 @@
 ``uuv-sitl --autopilot --wall-clock`` (SITL free-running at 1x, the autopilot on its own clock,
 as on the vehicle), the paper mission flown by the --auto runner, and each of ``--links`` extra
 TCP links flooded by its own process (parameter list, mission list, REQUEST_MESSAGE and
-PARAM_REQUEST_READ, ~2 500 requests/s each). Prints from the autopilot's control log the
+PARAM_REQUEST_READ, ~3 400 requests/s each). Prints from the autopilot's control log the
 lateness of each tick after its deadline (p50, p99, max) and overruns, the flood's rate, the
 heartbeat gaps each flooding GCS saw, and the mission's outcome. Targets (runtime issue):
 p99 <= 1 ms, no overrun; the mission completes; heartbeats at 1 Hz.

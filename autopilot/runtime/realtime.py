@@ -1,9 +1,9 @@
 """Real-time scheduling for the vehicle process (SCHED_FIFO), as ArduPilot's Linux HAL does.
 
-Under the default time-sharing scheduler a process woken for its control tick waits for a core
-behind whatever else is runnable: on a busy 2-core computer that is 1-5 ms, several times the
-loop's 1 ms jitter budget. A SCHED_FIFO process preempts every time-sharing one as soon as it
-wakes. Linux's real-time throttling (``/proc/sys/kernel/sched_rt_runtime_us``, 95 % by default)
+Under the default time-sharing scheduler a process woken for its control tick may wait for a
+core behind whatever else is runnable: on a busy 2-core computer now and then 4-15 ms, against
+the loop's 1 ms jitter budget. A SCHED_FIFO process preempts every time-sharing one as soon as
+it wakes. Linux's real-time throttling (``/proc/sys/kernel/sched_rt_runtime_us``, 95 % by default)
 still leaves the rest of the system a share if the process ever spins.
 """
 
