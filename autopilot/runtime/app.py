@@ -104,7 +104,8 @@ class Autopilot:
 
     def _gcs_quiet(self, quiet: bool) -> None:
         links = self.gcs.links
-        links.hold_from = self.loop.next_quiet
+        if not quiet:
+            links.hold_from = self.loop.next_quiet  # reads pause themselves from the next window on
         links.pause_reading(quiet)
         # every second control tick at 50 Hz: GCS_TICK_S (50 ms) rounded down to whole ticks
         now = self.wall()
