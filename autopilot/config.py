@@ -69,6 +69,9 @@ PARAMS: tuple[ParamSpec, ...] = (
     # --- which laws run ---
     P("PILOT_CTRL", "pilot.controller", 0, 0, 2, "", "Heading/surge controller", integer=True, choices=CONTROLLERS),
     P("WP_SPEED", "pilot.cruise_speed_ms", 1.0, 0.0, 3.0, "m/s", "Cruise speed over ground (paper: 1 m/s)"),
+    # --- navigation timing (how late and slow samples are used) ---
+    P("NAV_PRED", "pilot.nav_timing", 1, 0, 1, "", "Use nav timestamps: observers take each sample once at its measurement time, states are predicted to the control instant (0: every tick's nav is new and current, the paper's form)", integer=True),
+    P("NAV_PRED_MAX", "pilot.nav_predict_max_s", 0.5, 0.0, 5.0, "s", "Longest a sample is carried forward; older, the observers coast on their own estimate"),
     # --- guidance (paper eq. 3-5) ---
     P("LOS_LAW", "guidance.law", 0, 0, 2, "", "Guidance law", integer=True, choices=GUIDANCE_LAWS),
     P("LOS_DELTA", "guidance.lookahead_m", 6.0, 0.5, 50.0, "m", "LOS lookahead distance Delta (paper: 2-6 hull lengths)"),
@@ -77,12 +80,14 @@ PARAMS: tuple[ParamSpec, ...] = (
     P("LOS_SS_U0", "guidance.sideslip_fade_start_ms", 0.2, 0.0, 3.0, "m/s", "Sideslip compensation off below this surge speed"),
     P("LOS_SS_U1", "guidance.sideslip_fade_full_ms", 0.5, 0.01, 3.0, "m/s", "Sideslip compensation fully on above this surge speed"),
     P("LOS_SS_TAU", "guidance.sideslip_filter_s", 0.5, 0.0, 60.0, "s", "Sideslip low-pass time constant (0: unfiltered, as printed)"),
+    P("LOS_SS_ORDER", "guidance.sideslip_filter_order", 1, 1, 2, "", "Sideslip low-pass order: 1 one stage of LOS_SS_TAU, 2 two stages of LOS_SS_TAU/2 (same lag, steeper roll-off for noisy or slow velocity)", integer=True),
     P("ILOS_SIGMA", "guidance.ilos_sigma", 1.0, 0.0, 10.0, "", "Integral LOS gain sigma (Borhaug et al. 2008)"),
     P("ALOS_GAMMA", "guidance.alos_gamma", 0.02, 0.0, 1.0, "1/(m s)", "Adaptive LOS sideslip adaptation gain (Fossen et al. 2015)"),
     P("ALOS_BMAX", "guidance.alos_beta_max_deg", 40.0, 0.0, 89.0, "deg", "Adaptive LOS sideslip estimate limit"),
     # --- DS-ADRC heading (eq. 12-32) ---
     P("ADH_TD_R", "ds_adrc.heading.td_r", 0.8, 0.01, 100.0, "rad/s^2", "Heading TD speed factor r"),
     P("ADH_TD_H", "ds_adrc.heading.td_h", 0.02, 0.001, 1.0, "s", "Heading TD filter step h0 of fhan"),
+    P("ADH_RATE_MAX", "ds_adrc.heading.td_rate_max_dps", 0.0, 0.0, 360.0, "deg/s", "Turn-rate limit on the heading TD's rate v12 (0: none, as eq. 12)"),
     P("ADH_DELTA", "ds_adrc.heading.fal_delta", 0.1, 1e-4, 10.0, "rad", "ESO fal linear band delta"),
     P("ADH_BETA1", "ds_adrc.heading.beta1", 100.0, 0.0, 1e5, "1/s", "ESO gain beta11"),
     P("ADH_BETA2", "ds_adrc.heading.beta2", 300.0, 0.0, 1e6, "", "ESO gain beta12"),
@@ -91,6 +96,7 @@ PARAMS: tuple[ParamSpec, ...] = (
     P("ADH_K1", "ds_adrc.heading.k1", 2.0, 0.0, 100.0, "1/s", "First surface gain k11"),
     P("ADH_K2", "ds_adrc.heading.k2", 2.0, 0.0, 100.0, "1/s", "Second surface gain k12"),
     P("ADH_TAU", "ds_adrc.heading.tau", 0.1, 0.001, 10.0, "s", "DSC filter time constant tau11"),
+    P("ADH_FB_EST", "ds_adrc.heading.feedback_from_eso", 0, 0, 1, "", "Surfaces use the ESO's psi, r (z11, z12) carried to the control instant instead of the measurement carried there (NAV_PRED = 1 only)", integer=True),
     P("ADH_ESO_SUB", "ds_adrc.heading.eso_substeps", 4, 1, 64, "", "ESO Euler substeps per control step", integer=True),
     # --- DS-ADRC surge (eq. 33) ---
     P("ADS_TD_R", "ds_adrc.surge.td_r", 0.8, 0.01, 100.0, "m/s^2", "Surge TD speed factor r"),
@@ -101,6 +107,7 @@ PARAMS: tuple[ParamSpec, ...] = (
     P("ADS_BETA2", "ds_adrc.surge.beta2", 1000.0, 0.0, 1e7, "", "ESO gain beta22"),
     P("ADS_B0", "ds_adrc.surge.b0", 0.0241, 1e-4, 10.0, "m/s^2/N", "Input gain b20 (model: 1/m11 = 0.0241; paper prints 0.06)"),
     P("ADS_K1", "ds_adrc.surge.k1", 5.0, 0.0, 100.0, "1/s", "Surface gain k21"),
+    P("ADS_FB_EST", "ds_adrc.surge.feedback_from_eso", 0, 0, 1, "", "Surface uses the ESO's speed z21 carried to the control instant instead of the measurement (NAV_PRED = 1 only)", integer=True),
     P("ADS_ESO_SUB", "ds_adrc.surge.eso_substeps", 4, 1, 64, "", "ESO Euler substeps per control step", integer=True),
     # --- DSC baseline (section 5), current-only gain set by default ---
     P("DSC_K11", "dsc.k11", 0.8, 0.0, 100.0, "1/s", "DSC first heading surface gain"),

@@ -13,9 +13,15 @@ from .core.elementwise import Value
 
 @dataclass(slots=True)
 class NavState:
-    """Navigation solution: position in the local north-east frame, body velocity over ground."""
+    """Navigation solution: position in the local north-east frame, body velocity over ground.
 
-    t_s: float  # time of validity (s)
+    Times are the instants the values were *measured* (time of validity, the caller's clock), not
+    when they arrived: the pilot compares them with the control instant to know each sample's age
+    and whether it is new. ``t_s`` is the time of position and velocity (a DVL-aided INS);
+    ``att_t_s`` that of heading and yaw rate (an AHRS), the same instant when None.
+    """
+
+    t_s: Value  # time of validity of x, y, u, v (s)
     x_m: Value  # north (m)
     y_m: Value  # east (m)
     psi_rad: Value  # heading, from north clockwise (rad)
@@ -24,6 +30,8 @@ class NavState:
     r_rads: Value  # yaw rate (rad/s)
     current_n_ms: Value = 0.0  # water current towards north, if known (DVL water track; SITL truth)
     current_e_ms: Value = 0.0  # ... towards east (m/s); only the model-based DSC baseline uses it
+    att_t_s: Value | None = None  # time of validity of psi, r (s); None: t_s
+    vel_ok: Value = True  # u, v measured (False: DVL bottom lock lost; u, v are the last good values)
 
 
 @dataclass(slots=True)

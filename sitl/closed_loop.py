@@ -1,7 +1,9 @@
 """In-process closed loop behind ``uuv-sim``: the Pilot against the MkII model, no I/O.
 
 Per tick of h = 0.02 s at time t: the nav state is read off the model (over-ground body
-velocity, as a DVL-aided INS gives it); the pilot steps; the thrusters lag towards its RPM
+velocity, as a DVL-aided INS gives it) -- exactly, as the paper assumes, or through
+:class:`sitl.sensors.NavSensor` with the scenario's nav conditions (rate, latency, noise, ...);
+the pilot steps at t with the sample it has; the thrusters lag towards its RPM
 and give the step's thrust; the hull integrates one RK4 step with the current at t and the
 external yaw moment at t + h/2. The run ends when the mission completes or at max_time_s.
 
@@ -21,15 +23,18 @@ import numpy as np
 
 from autopilot.config import Params
 from autopilot.core.pilot import CONTROL_STEP_S, Pilot
+from autopilot.core.thruster_health import ThrusterHealth
 from autopilot.types import NavState
 
 from .metrics import RunMetrics, run_metrics
 from .model import Hull, over_ground, rk4_components
 from .scenario import Scenario
+from .sensors import NavConditions, NavSensor
 from .thrusters import ThrusterBank, ThrusterSpec
 
 LOG_COLUMNS = ("t", "x", "y", "psi", "u", "v", "r", "psi_d", "xtrack", "tau_u_cmd", "tau_r_cmd", "tau_u", "tau_r",
-               "rpm_port", "rpm_stbd", "wp_index", "speed_d", "z_heading", "z_surge", "saturated")
+               "rpm_port", "rpm_stbd", "wp_index", "speed_d", "z_heading", "z_surge", "saturated",
+               "thrust_port", "thrust_stbd", "nav_age_ms")
 
 
 @dataclass
@@ -61,8 +66,10 @@ def _initial_state(scenario: Scenario, cur_n, cur_e) -> tuple:
 
 def simulate(scenario: Scenario, controller: str = "ds-adrc", guidance: str | None = None,
              params: Params | None = None, hull: Hull | None = None, thrusters: ThrusterSpec | None = None,
-             record: bool = True, progress: Callable[[float, float], None] | None = None) -> RunResult:
-    """One vehicle through ``scenario`` with ``controller`` (ds-adrc, dsc, pid)."""
+             record: bool = True, progress: Callable[[float, float], None] | None = None,
+             nav: NavConditions | None = None) -> RunResult:
+    """One vehicle through ``scenario`` with ``controller`` (ds-adrc, dsc, pid); navigation as
+    ``nav`` (default: the scenario's nav conditions)."""
     p = scenario.params_for(controller, params)
     if guidance:
         p = p.replace(LOS_LAW=guidance)
@@ -79,6 +86,9 @@ def simulate(scenario: Scenario, controller: str = "ds-adrc", guidance: str | No
     tau_r_log = np.empty(n_max)
     thrust_log = np.empty((n_max, 2))
     sat_log = np.empty(n_max, dtype=bool)
+    nav = scenario.nav if nav is None else nav
+    sensor = None if nav.is_ideal else NavSensor(nav, h)
+    health = ThrusterHealth(p["THR_MAX_N"], h)
 
     cur_n, cur_e = env.current_ne(0.0)
     s = _initial_state(scenario, cur_n, cur_e)
@@ -89,11 +99,14 @@ def simulate(scenario: Scenario, controller: str = "ds-adrc", guidance: str | No
     while i < n_max:
         t = i * h
         cur_n, cur_e = env.current_ne(t)
-        nav = _nav(t, s, cur_n, cur_e)
-        out = pilot.step(nav)
+        truth = _nav(t, s, cur_n, cur_e)
+        got = truth if sensor is None else sensor.observe(t, truth.x_m, truth.y_m, truth.psi_rad, truth.u_ms,
+                                                          truth.v_ms, truth.r_rads, cur_n, cur_e)
+        out = pilot.step(got, t)
         g, mix = out.guidance, out.mix
         if g.complete:
             break
+        health.update(mix.thrust_port_n, mix.thrust_stbd_n, mix.saturated)
         tp, ts = bank.step(out.command.rpm_port, out.command.rpm_stbd, h)
         tau_u, tau_r = tp + ts, arm * (tp - ts)
         eps_log[i], k_log[i] = g.xtrack_m, g.wp_index
@@ -101,9 +114,9 @@ def simulate(scenario: Scenario, controller: str = "ds-adrc", guidance: str | No
         thrust_log[i] = mix.thrust_port_n, mix.thrust_stbd_n
         sat_log[i] = mix.saturated
         if cols is not None:
-            row = (t, s[3], s[4], s[5], nav.u_ms, nav.v_ms, s[2], g.psi_d, g.xtrack_m, out.tau_u_cmd, out.tau_r_cmd,
-                   tau_u, tau_r, mix.rpm_port, mix.rpm_stbd, g.wp_index, g.speed_d, out.heading.z3, out.surge.z2,
-                   mix.saturated)
+            row = (t, s[3], s[4], s[5], truth.u_ms, truth.v_ms, s[2], g.psi_d, g.xtrack_m, out.tau_u_cmd,
+                   out.tau_r_cmd, tau_u, tau_r, mix.rpm_port, mix.rpm_stbd, g.wp_index, g.speed_d, out.heading.z3,
+                   out.surge.z2, mix.saturated, mix.thrust_port_n, mix.thrust_stbd_n, (t - got.t_s) * 1e3)
             for c, value in zip(LOG_COLUMNS, row):
                 cols[c][i] = value
         s = rk4_components(hull, s, tau_u, tau_r + env.yaw_moment(t + 0.5 * h), cur_n, cur_e, h)
@@ -113,7 +126,7 @@ def simulate(scenario: Scenario, controller: str = "ds-adrc", guidance: str | No
     wall = time.perf_counter() - wall0
     complete = bool(pilot.complete)
     metrics = run_metrics(h, eps_log[:i], k_log[:i], tau_u_log[:i], tau_r_log[:i], thrust_log[:i], sat_log[:i],
-                          complete, len(scenario.path))
+                          complete, len(scenario.path), health.figures())
     log = {c: v[:i] for c, v in cols.items()} if cols is not None else None
     return RunResult(scenario, controller, p.choice("LOS_LAW"), metrics, wall, log, p)
 
@@ -144,9 +157,12 @@ def monte_carlo_inputs(n: int, seed: int = 1, max_current_ms: float = 0.5, coef_
 def simulate_batch(scenario: Scenario, controller: str, current_speed: np.ndarray, current_dir: np.ndarray,
                    hull_factors: dict[str, np.ndarray] | None = None, guidance: str | None = None,
                    params: Params | None = None, thrusters: ThrusterSpec | None = None, hull: Hull | None = None,
-                   progress: Callable[[float, float], None] | None = None) -> BatchResult:
+                   progress: Callable[[float, float], None] | None = None, nav: NavConditions | None = None,
+                   nav_lanes: dict[str, np.ndarray] | None = None, seed: int = 1) -> BatchResult:
     """N vehicles at once, lane j in a constant current (speed_j, dir_j) plus the scenario's
-    yaw disturbance, with hull coefficients scaled by ``hull_factors[name][j]``."""
+    yaw disturbance, with hull coefficients scaled by ``hull_factors[name][j]``; navigation as
+    ``nav`` (default: the scenario's), its rates, latencies and sigmas per lane from ``nav_lanes``
+    (:func:`sitl.sensors.draw_conditions`)."""
     n = len(current_speed)
     p = scenario.params_for(controller, params)
     if guidance:
@@ -165,6 +181,9 @@ def simulate_batch(scenario: Scenario, controller: str, current_speed: np.ndarra
     ones = np.ones(n)
     s = (u - (cur_n * c + cur_e * sn), v - (-cur_n * sn + cur_e * c), r * ones, x * ones, y * ones, psi * ones)
     pilot.start_mission(_nav(0.0, s, cur_n, cur_e), scenario.path[:, 0], scenario.path[:, 1])
+    nav = scenario.nav if nav is None else nav
+    sensor = None if nav.is_ideal and not nav_lanes else NavSensor(nav, h, n, nav_lanes, seed)
+    health = ThrusterHealth(p["THR_MAX_N"], h, n)
     n_max = int(math.ceil(scenario.max_time_s / h)) + 1
     every = 5  # record at 10 Hz
     rows = n_max // every + 1
@@ -179,11 +198,14 @@ def simulate_batch(scenario: Scenario, controller: str, current_speed: np.ndarra
     i = 0
     while i < n_max:
         t = i * h
-        nav = _nav(t, s, cur_n, cur_e)
-        out = pilot.step(nav)
+        truth = _nav(t, s, cur_n, cur_e)
+        got = truth if sensor is None else sensor.observe(t, truth.x_m, truth.y_m, truth.psi_rad, truth.u_ms,
+                                                          truth.v_ms, truth.r_rads, cur_n, cur_e)
+        out = pilot.step(got, t)
         g = out.guidance
         if g.complete.all():
             break
+        health.update(out.mix.thrust_port_n, out.mix.thrust_stbd_n, out.mix.saturated, ~g.complete)
         tp, ts = bank.step(out.command.rpm_port, out.command.rpm_stbd, h)
         if i % every == 0:
             j = i // every
@@ -202,6 +224,7 @@ def simulate_batch(scenario: Scenario, controller: str, current_speed: np.ndarra
         a = alive[:, lane]
         last = int(np.nonzero(a)[0][-1]) + 1 if a.any() else 0
         metrics.append(run_metrics(h * every, eps[:last, lane], kk[:last, lane], tu[:last, lane], tr[:last, lane],
-                                   thrust[:last, lane], sat[:last, lane], bool(complete[lane]), m_wp))
+                                   thrust[:last, lane], sat[:last, lane], bool(complete[lane]), m_wp,
+                                   health.figures(lane)))
     return BatchResult(scenario, controller, p.choice("LOS_LAW"), metrics, wall, i * h,
                        np.asarray(current_speed), np.degrees(np.asarray(current_dir)))

@@ -15,6 +15,9 @@
 - chatter_fraction: share of steps at which a thruster's command reverses direction of change
   with both changes above 0.2 N -- step-to-step sawtooth. Smooth runs: < 1 % (the transients
   after waypoint switches); an ESO integrated by one Euler step at 0.02 s: > 90 %.
+- reversals_per_min (worst thruster; _port, _stbd each), thrust_step_rms_n: thruster health of
+  autopilot.core.thruster_health, counted at every control step (hard reversal: a thrust
+  command swinging between +25 % and -25 % of full thrust).
 """
 
 from __future__ import annotations
@@ -23,6 +26,8 @@ import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
+
+from autopilot.core.thruster_health import HealthFigures
 
 SETTLE_BAND_M = 0.1
 CHATTER_STEP_N = 0.2
@@ -42,6 +47,10 @@ class RunMetrics:
     chatter_n: float
     chatter_fraction: float
     legs_reached: int
+    reversals_per_min: float = math.nan
+    reversals_per_min_port: float = math.nan
+    reversals_per_min_stbd: float = math.nan
+    thrust_step_rms_n: float = math.nan
 
     def as_dict(self) -> dict:
         d = asdict(self)
@@ -52,7 +61,8 @@ class RunMetrics:
         return d
 
 
-def run_metrics(dt: float, eps, k, tau_u, tau_r, thrust, saturated, complete: bool, n_waypoints: int) -> RunMetrics:
+def run_metrics(dt: float, eps, k, tau_u, tau_r, thrust, saturated, complete: bool, n_waypoints: int,
+                health: HealthFigures | None = None) -> RunMetrics:
     eps = np.asarray(eps, float)
     k = np.asarray(k)
     n = len(eps)
@@ -92,4 +102,12 @@ def run_metrics(dt: float, eps, k, tau_u, tau_r, thrust, saturated, complete: bo
         settle_s=settle, tau_u_overshoot=over_u, tau_r_overshoot_nm=float(np.abs(tau_r).max()) - steady_r,
         saturation_fraction=float(np.mean(saturated)), chatter_n=chatter, chatter_fraction=chatter_frac,
         legs_reached=int(k.max()) + (1 if complete else 0),
+        **_health(health),
     )
+
+
+def _health(h: HealthFigures | None) -> dict:
+    if h is None:
+        return {}
+    return {"reversals_per_min": h.worst_reversals_per_min, "reversals_per_min_port": h.reversals_per_min[0],
+            "reversals_per_min_stbd": h.reversals_per_min[1], "thrust_step_rms_n": max(h.step_rms_n)}

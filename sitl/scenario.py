@@ -5,7 +5,9 @@ A scenario is given by name (a file shipped in ``config/scenarios``) or by a pat
 [[north, east], ...] (m), ``speed_ms``, ``environment`` (see sitl.environment),
 ``max_time_s``, ``params`` (parameter overrides for every controller), ``controller_params``
 {controller: overrides} (e.g. the paper's DSC gain set per case), ``hull`` (coefficient
-overrides of the simulated vehicle, e.g. ``current_coriolis: textbook``).
+overrides of the simulated vehicle, e.g. ``current_coriolis: textbook``), ``nav`` (how
+navigation reaches the pilot: a preset name ``ideal``/``ins``/``dvl`` or a mapping, see
+sitl.sensors; default ideal).
 """
 
 from __future__ import annotations
@@ -22,9 +24,10 @@ from autopilot.resources import config_dir, config_file
 
 from .environment import Environment
 from .model import Hull
+from .sensors import IDEAL, NavConditions, nav_conditions
 
 _KEYS = {"name", "description", "start", "path", "speed_ms", "environment", "max_time_s", "params",
-         "controller_params", "hull", "faults"}
+         "controller_params", "hull", "faults", "nav"}
 _START_KEYS = ("x_m", "y_m", "psi_deg", "u_ms", "v_ms", "r_dps")
 
 
@@ -41,6 +44,7 @@ class Scenario:
     controller_params: dict = field(default_factory=dict)
     hull: dict = field(default_factory=dict)
     faults: dict = field(default_factory=dict)  # for uuv-sitl: nav_dropout, esc_dead, can_drop
+    nav: NavConditions = IDEAL
     source: str = ""
 
     def params_for(self, controller: str, base: Params | None = None) -> Params:
@@ -67,7 +71,7 @@ class Scenario:
             "start": {"x_m": x, "y_m": y, "psi_deg": math.degrees(psi), "u_ms": u, "v_ms": v, "r_dps": math.degrees(r)},
             "path": self.path.tolist(), "speed_ms": self.speed_ms,
             "environment": self.environment.describe(), "max_time_s": self.max_time_s,
-            "hull": dict(self.hull),
+            "hull": dict(self.hull), "nav": self.nav.describe(),
         }
 
 
@@ -117,6 +121,7 @@ def scenario_from_mapping(d: Any, source: str = "scenario") -> Scenario:
         controller_params=cp,
         hull=d.get("hull") or {},
         faults=_faults(d.get("faults"), source),
+        nav=nav_conditions(d.get("nav"), f"{source}: nav"),
         source=source,
     )
     for c in CONTROLLERS:  # validate overrides now, not in the middle of a batch

@@ -94,6 +94,7 @@ class WaypointGuidance:
         self.y_int: Value = 0.0
         self.beta_hat: Value = 0.0
         self.beta_f: Value = 0.0  # low-passed measured sideslip (rad)
+        self.beta_f1: Value = 0.0  # first stage of the second-order low-pass (rad)
         self._lanes = None
 
     def set_params(self, params: Params) -> None:
@@ -104,6 +105,7 @@ class WaypointGuidance:
         self.switch_passed = params["WP_PASS"] >= 0.5
         self.ss_u0, self.ss_u1 = params["LOS_SS_U0"], params["LOS_SS_U1"]
         self.ss_tau = params["LOS_SS_TAU"]
+        self.ss_order = int(params["LOS_SS_ORDER"])
         self.sigma = params["ILOS_SIGMA"]
         self.gamma = params["ALOS_GAMMA"]
         self.beta_max = math.radians(params["ALOS_BMAX"])
@@ -141,6 +143,7 @@ class WaypointGuidance:
         self.y_int = zero
         self.beta_hat = zero
         self.beta_f = zero
+        self.beta_f1 = zero
 
     def _at(self, table: np.ndarray, j):
         if self._lanes is None:
@@ -186,7 +189,11 @@ class WaypointGuidance:
         if law == "los":
             alpha = los_angle(eps, D)
             beta_now = sideslip(u, v, self.ss_u0, self.ss_u1)
-            if self.ss_tau > 0.0:
+            if self.ss_tau > 0.0 and self.ss_order == 2:  # two stages of tau/2: same lag, -40 dB/decade
+                a = 1.0 - math.exp(-2.0 * h / self.ss_tau)
+                self.beta_f1 = self.beta_f1 + a * wrap_pi(beta_now - self.beta_f1)
+                self.beta_f = beta = self.beta_f + a * wrap_pi(self.beta_f1 - self.beta_f)
+            elif self.ss_tau > 0.0:
                 self.beta_f = self.beta_f + (1.0 - math.exp(-h / self.ss_tau)) * wrap_pi(beta_now - self.beta_f)
                 beta = self.beta_f
             else:

@@ -7,7 +7,11 @@ the mixer turns them into port/starboard RPM, giving up surge before yaw, and it
 and the force/moment it really allowed feed back to the controllers on the next step.
 
 The step uses the nominal h whatever the caller's clock says: the discrete TD and ESO gains
-are tuned for it, and the runtime keeps the rate. New parameters (``set_params``) take effect
+are tuned for it, and the runtime keeps the rate. Navigation is a *sample* with measurement
+times (NavState.t_s, att_t_s); the step's own time t comes from the caller. With NAV_PRED = 1
+guidance and the model-free laws see the sample carried to t by kinematics (core.nav_predict)
+and the DS-ADRC observers take each sample once at its measurement time and predict their
+states to t; with NAV_PRED = 0 every step's nav is taken as new and current (the paper). New parameters (``set_params``) take effect
 at the start of the next step; a change of controller or of controller gains re-engages the
 controllers bumplessly from the current nav state.
 
@@ -28,6 +32,7 @@ from .control.pid import PidHeading, PidSurge
 from .elementwise import Value, all_finite, where
 from .guidance import GuidanceInfo, WaypointGuidance
 from .mixer import Mixer, MixerOutput
+from .nav_predict import predict_nav
 
 CONTROL_STEP_S = 0.02
 
@@ -84,23 +89,29 @@ class Pilot:
         self.controller = kind
         if kind == "ds-adrc":
             hc, sc = DsAdrcHeading(p), DsAdrcSurge(p)
-            self._heading = lambda ref, nav, last, h: hc.step(ref, nav.psi_rad, nav.r_rads, last.tau_r_nm, h)
-            self._surge = lambda ref, nav, last, h: sc.step(ref, nav.u_ms, last.tau_u_n, h)
+            self._heading = lambda ref, nav, last, h, t: hc.step(ref, nav.psi_rad, nav.r_rads, last.tau_r_nm, h, t,
+                                                                 nav.t_s if nav.att_t_s is None else nav.att_t_s)
+            self._surge = lambda ref, nav, last, h, t: sc.step(ref, nav.u_ms, last.tau_u_n, h, t, nav.t_s, nav.vel_ok)
         elif kind == "dsc":
             hc, sc = DscHeading(p, hull), DscSurge(p, hull)
-            self._heading = lambda ref, nav, last, h: hc.step(ref, nav.psi_rad, nav.r_rads, nav.u_ms, nav.v_ms,
-                                                              nav.current_n_ms, nav.current_e_ms, h)
-            self._surge = lambda ref, nav, last, h: sc.step(ref, nav.u_ms, nav.psi_rad, nav.current_n_ms,
-                                                            nav.current_e_ms, nav.r_rads, h)
+            self._heading = lambda ref, nav, last, h, t: hc.step(ref, nav.psi_rad, nav.r_rads, nav.u_ms, nav.v_ms,
+                                                                 nav.current_n_ms, nav.current_e_ms, h)
+            self._surge = lambda ref, nav, last, h, t: sc.step(ref, nav.u_ms, nav.psi_rad, nav.current_n_ms,
+                                                               nav.current_e_ms, nav.r_rads, h)
         else:
             hc, sc = PidHeading(p), PidSurge(p)
-            self._heading = lambda ref, nav, last, h: hc.step(ref, nav.psi_rad, nav.r_rads, last.yaw_hi, last.yaw_lo, h)
-            self._surge = lambda ref, nav, last, h: sc.step(ref, nav.u_ms, last.surge_hi, last.surge_lo, h)
+            self._heading = lambda ref, nav, last, h, t: hc.step(ref, nav.psi_rad, nav.r_rads, last.yaw_hi,
+                                                                 last.yaw_lo, h)
+            self._surge = lambda ref, nav, last, h, t: sc.step(ref, nav.u_ms, last.surge_hi, last.surge_lo, h)
         self.heading_ctl, self.surge_ctl = hc, sc
 
     def _engage(self, nav: NavState) -> None:
-        self.heading_ctl.reset(nav.psi_rad, nav.r_rads)
-        self.surge_ctl.reset(nav.u_ms)
+        if self.controller == "ds-adrc":
+            self.heading_ctl.reset(nav.psi_rad, nav.r_rads, nav.t_s if nav.att_t_s is None else nav.att_t_s)
+            self.surge_ctl.reset(nav.u_ms, nav.t_s)
+        else:
+            self.heading_ctl.reset(nav.psi_rad, nav.r_rads)
+            self.surge_ctl.reset(nav.u_ms)
         self._last = _zero_mix(self.mixer, nav.x_m)
 
     # -- mission ---------------------------------------------------------------------
@@ -118,19 +129,23 @@ class Pilot:
         return self.guidance.complete
 
     # -- the step --------------------------------------------------------------------
-    def step(self, nav: NavState) -> PilotOutput:
-        """One control step for the nav state ``nav`` (its t_s is the step's time)."""
+    def step(self, nav: NavState, t_s: float | None = None) -> PilotOutput:
+        """One control step at time ``t_s`` (default: ``nav.t_s``) with the latest nav sample ``nav``."""
         if self._pending is not None:
             self._apply_pending(nav)
         h = self.h
+        t = nav.t_s if t_s is None else t_s
+        timed = self.params["NAV_PRED"] >= 1
         if self.guidance.n_waypoints == 0:  # no mission yet: hold the thrusters at zero
             mix = _zero_mix(self.mixer, nav.x_m)
             return PilotOutput(ThrusterCommand(mix.rpm_port, mix.rpm_stbd), mix.tau_u_n, mix.tau_r_nm, mix,
                                self.guidance.info, self.heading_ctl.info, self.surge_ctl.info, False)
-        g = self.guidance.step(nav.x_m, nav.y_m, nav.u_ms, nav.v_ms, h)
+        now = predict_nav(nav, t, self.params["NAV_PRED_MAX"]) if timed else nav
+        g = self.guidance.step(now.x_m, now.y_m, now.u_ms, now.v_ms, h)
         last = self._last
-        tau_r = self._heading(g.psi_d, nav, last, h)
-        tau_u = self._surge(g.speed_d, nav, last, h)
+        seen = nav if timed and self.controller == "ds-adrc" else now  # DS-ADRC predicts its own states
+        tau_r = self._heading(g.psi_d, seen, last, h, t if timed else None)
+        tau_u = self._surge(g.speed_d, seen, last, h, t if timed else None)
         # a nav state with a non-finite field, or a controller that could not answer, stops both
         # thrusters for this step (the runtime's failsafes decide what happens next)
         valid = all_finite(nav.x_m, nav.y_m, nav.psi_rad, nav.u_ms, nav.v_ms, nav.r_rads) & all_finite(tau_u, tau_r)

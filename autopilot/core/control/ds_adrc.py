@@ -14,6 +14,14 @@ Feedback uses the measured psi and r (x11, x12 of eq. 16-20); the ESO supplies z
 Anti-windup: the ESO is fed the force/moment the mixer actually allowed (``applied``), not the
 one asked for, so a saturated actuator never winds the disturbance estimate up.
 A non-finite input in a lane gives 0 output there and leaves that lane's state untouched.
+
+Real navigation (``NAV_PRED`` = 1; 0 is the paper's form, every tick's nav taken as new and
+current): the ESOs assimilate each sample once, at its measurement time, with the inputs
+applied since the previous one (:meth:`HeadingESO.correct`), and the feedback psi, r (u) is
+the measurement carried forward to the control instant by the ESO's model -- the estimated
+total disturbance plus the inputs already applied (:func:`predict_chain`), at most
+``NAV_PRED_MAX`` seconds. So latency and slow samples never enter the observer loop, and a held
+sample is not read as a vehicle standing still.
 """
 
 from __future__ import annotations
@@ -21,11 +29,14 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from autopilot.config import Params
 
 from ..angles import wrap_pi
 from ..elementwise import Value, all_finite, all_true, isfinite, where
-from .eso import HeadingESO, SurgeESO
+from .eso import HeadingESO, SurgeESO, predict_chain
+from .input_history import InputHistory
 from .td import TrackingDifferentiator
 
 
@@ -66,26 +77,52 @@ class DsAdrcHeading:
     """Heading DS-ADRC. ``step(psi_ref, psi, r, applied, h) -> tau_r`` (N m)."""
 
     def __init__(self, params: Params):
-        self.td = TrackingDifferentiator(params["ADH_TD_R"], params["ADH_TD_H"], angular=True)
+        self.td = TrackingDifferentiator(params["ADH_TD_R"], params["ADH_TD_H"], angular=True,
+                                         rate_max=math.radians(params["ADH_RATE_MAX"]))
         self.eso = HeadingESO(params["ADH_BETA1"], params["ADH_BETA2"], params["ADH_BETA3"], params["ADH_B0"],
                               params["ADH_DELTA"], int(params["ADH_ESO_SUB"]))
         self.b0 = params["ADH_B0"]
         self.k1, self.k2, self.tau = params["ADH_K1"], params["ADH_K2"], params["ADH_TAU"]
         self.alpha: Value = 0.0
         self.info = HeadingInfo()
+        self.timed = params["NAV_PRED"] >= 1
+        self.max_pred = params["NAV_PRED_MAX"]
+        self.fb_est = params["ADH_FB_EST"] >= 1
+        self.inputs = InputHistory()
+        self.t_prev: float | None = None
 
-    def reset(self, psi: Value, r: Value) -> None:
-        """Bumpless engagement: references start at the vehicle's heading and rate."""
+    def reset(self, psi: Value, r: Value, t: Value = 0.0) -> None:
+        """Bumpless engagement: references start at the vehicle's heading and rate (measured at t)."""
         self.td.reset(psi, r)
-        self.eso.reset(psi, r, 0.0 * psi)
+        self.eso.reset(psi, r, 0.0 * psi, t)
         self.alpha = r  # alpha_bar(0) with s11 = 0 and v12 = r: eq. 19's alpha11(0)
+        self.inputs.clear(0.0 * psi)
+        self.t_prev = None
 
-    def step(self, psi_ref: Value, psi: Value, r: Value, applied: Value, h: float) -> Value:
+    def step(self, psi_ref: Value, psi: Value, r: Value, applied: Value, h: float,
+             t: float | None = None, t_meas: Value | None = None) -> Value:
+        """``applied``: the moment (N m) that acted since the previous step; ``t``: this step's time,
+        ``t_meas``: when psi and r were measured (s; used when NAV_PRED = 1)."""
         ok = all_finite(psi_ref, psi, r, applied)
         td, eso = self.td, self.eso
-        old = (td.v1, td.v2, eso.z1, eso.z2, eso.z3, eso.y_prev, self.alpha)
+        old = (td.v1, td.v2, eso.z1, eso.z2, eso.z3, eso.y_prev, eso.t_obs, self.alpha)
         v1, v2 = td.step(psi_ref, h)
-        eso.update(psi, applied, h)
+        if self.timed and t is not None:
+            if self.t_prev is not None:
+                self.inputs.record(self.t_prev, where(ok, applied, 0.0))
+            self.t_prev = t
+            eso.correct(where(ok, psi, eso.y_prev), where(ok, t_meas, eso.t_obs), self.inputs)
+            lost = t - eso.t_obs > self.max_pred  # no sample for too long: the observer's own estimate
+            if np.any(lost):
+                eso.coast(t, self.inputs, lost)
+            if self.fb_est:  # feedback from the observer's estimate, carried to t
+                psi_p, r_p = predict_chain(eso.z1, eso.z2, eso.z3, self.b0, eso.t_obs, t, self.inputs)
+                psi_p = wrap_pi(psi_p)
+            else:
+                psi_p, r_p = predict_chain(psi, r, eso.z3, self.b0, t_meas, t, self.inputs)
+            psi, r = where(lost, eso.z1, psi_p), where(lost, eso.z2, r_p)
+        else:
+            eso.update(psi, applied, h)
         s1 = wrap_pi(psi - v1)
         alpha_bar = v2 - self.k1 * s1
         alpha_dot = (alpha_bar - self.alpha) / self.tau
@@ -95,9 +132,9 @@ class DsAdrcHeading:
         alpha_new = alpha_bar + (self.alpha - alpha_bar) * math.exp(-h / self.tau)
         ok = ok & isfinite(out)
         if not all_true(ok):  # restore the lanes that saw bad input (all of them for one vehicle)
-            td.v1, td.v2, eso.z1, eso.z2, eso.z3, eso.y_prev, alpha_new = (
+            td.v1, td.v2, eso.z1, eso.z2, eso.z3, eso.y_prev, eso.t_obs, alpha_new = (
                 where(ok, new, prev)
-                for new, prev in zip((td.v1, td.v2, eso.z1, eso.z2, eso.z3, eso.y_prev, alpha_new), old))
+                for new, prev in zip((td.v1, td.v2, eso.z1, eso.z2, eso.z3, eso.y_prev, eso.t_obs, alpha_new), old))
             out = where(ok, out, 0.0)
         self.alpha = alpha_new
         i = self.info
@@ -116,24 +153,51 @@ class DsAdrcSurge:
         self.b0 = params["ADS_B0"]
         self.k1 = params["ADS_K1"]
         self.info = SurgeInfo()
+        self.timed = params["NAV_PRED"] >= 1
+        self.max_pred = params["NAV_PRED_MAX"]
+        self.fb_est = params["ADS_FB_EST"] >= 1
+        self.inputs = InputHistory()
+        self.t_prev: float | None = None
 
-    def reset(self, u: Value) -> None:
+    def reset(self, u: Value, t: Value = 0.0) -> None:
         self.td.reset(u, 0.0 * u)
-        self.eso.reset(u, 0.0 * u)
+        self.eso.reset(u, 0.0 * u, t)
+        self.inputs.clear(0.0 * u)
+        self.t_prev = None
 
-    def step(self, speed_ref: Value, u: Value, applied: Value, h: float) -> Value:
+    def step(self, speed_ref: Value, u: Value, applied: Value, h: float,
+             t: float | None = None, t_meas: Value | None = None, u_ok: Value = True) -> Value:
+        """``applied``: the force (N) that acted since the previous step; ``t``: this step's time,
+        ``t_meas``: when u was measured, ``u_ok``: whether it was (DVL bottom lock; NAV_PRED = 1)."""
         ok = all_finite(speed_ref, u, applied)
         td, eso = self.td, self.eso
-        old = (td.v1, td.v2, eso.z1, eso.z2, eso.y_prev)
+        old = (td.v1, td.v2, eso.z1, eso.z2, eso.y_prev, eso.t_obs)
         v1, v2 = td.step(speed_ref, h)
-        eso.update(u, applied, h)
+        if self.timed and t is not None:
+            if self.t_prev is not None:
+                self.inputs.record(self.t_prev, where(ok, applied, 0.0))
+            self.t_prev = t
+            eso.correct(where(ok, u, eso.y_prev), where(ok, t_meas, eso.t_obs), self.inputs, u_ok)
+            # without bottom lock (or samples) for too long the speed is the observer's own estimate
+            lost = ~u_ok | (t - eso.t_obs > self.max_pred) if not isinstance(u_ok, bool) else \
+                (not u_ok) or (t - eso.t_obs > self.max_pred)
+            if np.any(lost):
+                eso.coast(t, self.inputs, lost)
+            if self.fb_est:
+                u_p, _ = predict_chain(eso.z1, None, eso.z2, self.b0, eso.t_obs, t, self.inputs)
+            else:
+                u_p, _ = predict_chain(u, None, eso.z2, self.b0, t_meas, t, self.inputs)
+            u = where(lost, eso.z1, u_p)
+        else:
+            eso.update(u, applied, h)
         s1 = u - v1
         u0 = v2 - self.k1 * s1
         out = (u0 - eso.z2) / self.b0
         ok = ok & isfinite(out)
         if not all_true(ok):
-            td.v1, td.v2, eso.z1, eso.z2, eso.y_prev = (
-                where(ok, new, prev) for new, prev in zip((td.v1, td.v2, eso.z1, eso.z2, eso.y_prev), old))
+            td.v1, td.v2, eso.z1, eso.z2, eso.y_prev, eso.t_obs = (
+                where(ok, new, prev)
+                for new, prev in zip((td.v1, td.v2, eso.z1, eso.z2, eso.y_prev, eso.t_obs), old))
             out = where(ok, out, 0.0)
         i = self.info
         i.speed_ref, i.v1, i.v2, i.s1, i.z1, i.z2, i.u0, i.out, i.valid = speed_ref, td.v1, td.v2, s1, eso.z1, eso.z2, u0, out, ok

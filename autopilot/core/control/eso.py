@@ -12,6 +12,16 @@ measurement at the *same* instant. (Holding the new sample over all substeps wou
 z1(t + j h/n) with y(t) and bias z3 in proportion to the rate.) The estimates thus belong to the
 latest sample's time; with one substep this is exactly the paper's eq. 14, one tick later.
 ``discrete_matrix`` gives the linearised update for a direct stability test.
+
+Timed use (``NAV_PRED`` = 1, real navigation): ``correct(y, t_meas, inputs)`` assimilates a
+sample at its *measurement* instant. The observer lives at the time of the last sample it took:
+it integrates from there to t_meas with the inputs really applied in between (an
+:class:`~.input_history.InputHistory`), ``substeps`` Euler steps per tick's piece, against the
+measurement interpolated between the two samples -- the same scheme as above over the true
+sample interval, so a late sample is compared with the estimate *of its own instant* and the
+latency never enters the observer's loop. A held sample (no newer time) is not assimilated
+again. ``predict_chain`` then carries a measured state forward to the control instant with the
+estimated disturbance and the inputs applied since (the ESO's own model).
 """
 
 from __future__ import annotations
@@ -19,7 +29,31 @@ from __future__ import annotations
 import numpy as np
 
 from ..angles import wrap_pi
-from ..elementwise import Value, sign, sqrt, where
+from ..elementwise import Value, clip, maximum, minimum, sign, sqrt, where
+from .input_history import InputHistory
+
+_NEW_S = 1e-9  # a sample must be this much newer than the last one taken to count as new
+
+
+def _span(t_from: Value, t_to: Value) -> tuple[float, float]:
+    lo, hi = np.min(t_from), np.max(t_to)
+    return float(lo), float(hi)
+
+
+def predict_chain(x1: Value, x2: Value | None, accel: Value, b0: float, t_from: Value, t_to: float,
+                  inputs: InputHistory) -> tuple[Value, Value | None]:
+    """Carry x1 (and its rate x2, for a second-order chain) from t_from to t_to (s): the highest
+    derivative is ``accel + b0 u`` with u the inputs applied over the interval (piecewise constant)."""
+    lo, hi = _span(t_from, t_to)
+    for a, b, u in inputs.segments(lo, hi):
+        dt = clip(minimum(b, t_to) - maximum(a, t_from), 0.0, np.inf)
+        acc = accel + b0 * u
+        if x2 is None:
+            x1 = x1 + acc * dt
+        else:
+            x1 = x1 + dt * (x2 + 0.5 * acc * dt)
+            x2 = x2 + acc * dt
+    return x1, x2
 
 
 def fal(e: Value, alpha: float, delta: float) -> Value:
@@ -37,7 +71,7 @@ def fal(e: Value, alpha: float, delta: float) -> Value:
 class HeadingESO:
     """Third-order ESO (eq. 14): z1 ~ psi (rad), z2 ~ r (rad/s), z3 ~ total disturbance (rad/s^2)."""
 
-    __slots__ = ("beta1", "beta2", "beta3", "b0", "delta", "substeps", "z1", "z2", "z3", "y_prev")
+    __slots__ = ("beta1", "beta2", "beta3", "b0", "delta", "substeps", "z1", "z2", "z3", "y_prev", "t_obs")
 
     def __init__(self, beta1: float, beta2: float, beta3: float, b0: float, delta: float, substeps: int = 4):
         self.beta1, self.beta2, self.beta3 = beta1, beta2, beta3
@@ -46,10 +80,48 @@ class HeadingESO:
         self.z2: Value = 0.0
         self.z3: Value = 0.0
         self.y_prev: Value = 0.0  # previous heading sample (rad)
+        self.t_obs: Value = 0.0  # its measurement time (s; timed use)
 
-    def reset(self, psi: Value, r: Value = 0.0, disturbance: Value = 0.0) -> None:
+    def reset(self, psi: Value, r: Value = 0.0, disturbance: Value = 0.0, t: Value = 0.0) -> None:
         self.z1, self.z2, self.z3 = psi, r, disturbance
         self.y_prev = psi
+        self.t_obs = t
+
+    def correct(self, psi: Value, t_meas: Value, inputs: InputHistory) -> None:
+        """Assimilate heading ``psi`` (rad) measured at ``t_meas`` (s), if newer than the last sample."""
+        t0 = self.t_obs
+        new = t_meas > t0 + _NEW_S
+        if not np.any(new):
+            return
+        span = where(new, t_meas - t0, 1.0)
+        y0 = self.y_prev
+        slope = where(new, wrap_pi(psi - y0), 0.0) / span  # rad/s between the two samples
+        end = where(new, t_meas, t0)
+        z1 = y0 + wrap_pi(self.z1 - y0)
+        z2, z3 = self.z2, self.z3
+        n = self.substeps
+        lo, hi = _span(t0, end)
+        for a, b, u in inputs.segments(lo, hi):
+            start = maximum(a, t0)
+            hs = clip(minimum(b, end) - start, 0.0, np.inf) / n
+            bu = self.b0 * u
+            for j in range(n):
+                e = z1 - (y0 + slope * (start + j * hs - t0))
+                fe = fal(e, 0.5, self.delta)
+                fe1 = fal(e, 0.25, self.delta)
+                z1, z2, z3 = (z1 + hs * (z2 - self.beta1 * e),
+                              z2 + hs * (z3 - self.beta2 * fe + bu),
+                              z3 - hs * self.beta3 * fe1)
+        self.z1, self.z2, self.z3 = wrap_pi(z1), z2, z3
+        self.y_prev = where(new, psi, y0)
+        self.t_obs = end
+
+    def coast(self, t: float, inputs: InputHistory, lanes: Value = True) -> None:
+        """Without samples: carry the estimate open-loop to t (s) in ``lanes``; the next sample is
+        then compared with this estimate rather than with a sample from before the gap."""
+        z1, z2 = predict_chain(self.z1, self.z2, self.z3, self.b0, self.t_obs, t, inputs)
+        self.z1, self.z2 = where(lanes, wrap_pi(z1), self.z1), where(lanes, z2, self.z2)
+        self.y_prev, self.t_obs = where(lanes, self.z1, self.y_prev), where(lanes, t, self.t_obs)
 
     def update(self, psi: Value, u: Value, h: float) -> None:
         """Assimilate heading ``psi`` (rad); ``u`` (N m) was applied since the previous sample."""
@@ -82,7 +154,7 @@ class HeadingESO:
 class SurgeESO:
     """Second-order ESO for eq. 33: z1 ~ surge speed (m/s), z2 ~ total disturbance (m/s^2)."""
 
-    __slots__ = ("beta1", "beta2", "b0", "alpha", "delta", "substeps", "z1", "z2", "y_prev")
+    __slots__ = ("beta1", "beta2", "b0", "alpha", "delta", "substeps", "z1", "z2", "y_prev", "t_obs")
 
     def __init__(self, beta1: float, beta2: float, b0: float, alpha: float, delta: float, substeps: int = 4):
         self.beta1, self.beta2, self.b0 = beta1, beta2, b0
@@ -90,10 +162,42 @@ class SurgeESO:
         self.z1: Value = 0.0
         self.z2: Value = 0.0
         self.y_prev: Value = 0.0  # previous speed sample (m/s)
+        self.t_obs: Value = 0.0  # its measurement time (s; timed use)
 
-    def reset(self, u: Value, disturbance: Value = 0.0) -> None:
+    def reset(self, u: Value, disturbance: Value = 0.0, t: Value = 0.0) -> None:
         self.z1, self.z2 = u, disturbance
         self.y_prev = u
+        self.t_obs = t
+
+    def correct(self, speed: Value, t_meas: Value, inputs: InputHistory, ok: Value = True) -> None:
+        """Assimilate ``speed`` (m/s) measured at ``t_meas`` (s), if newer and ``ok`` (bottom lock)."""
+        t0 = self.t_obs
+        new = (t_meas > t0 + _NEW_S) & ok
+        if not np.any(new):
+            return
+        span = where(new, t_meas - t0, 1.0)
+        y0 = self.y_prev
+        slope = where(new, speed - y0, 0.0) / span
+        end = where(new, t_meas, t0)
+        z1, z2 = self.z1, self.z2
+        n = self.substeps
+        lo, hi = _span(t0, end)
+        for a, b, u in inputs.segments(lo, hi):
+            start = maximum(a, t0)
+            hs = clip(minimum(b, end) - start, 0.0, np.inf) / n
+            bu = self.b0 * u
+            for j in range(n):
+                e = z1 - (y0 + slope * (start + j * hs - t0))
+                z1, z2 = z1 + hs * (z2 - self.beta1 * e + bu), z2 - hs * self.beta2 * fal(e, self.alpha, self.delta)
+        self.z1, self.z2 = z1, z2
+        self.y_prev = where(new, speed, y0)
+        self.t_obs = end
+
+    def coast(self, t: float, inputs: InputHistory, lanes: Value = True) -> None:
+        """As :meth:`HeadingESO.coast`: the estimate carried open-loop to t (s) in ``lanes``."""
+        z1, _ = predict_chain(self.z1, None, self.z2, self.b0, self.t_obs, t, inputs)
+        self.z1 = where(lanes, z1, self.z1)
+        self.y_prev, self.t_obs = where(lanes, self.z1, self.y_prev), where(lanes, t, self.t_obs)
 
     def update(self, speed: Value, u: Value, h: float) -> None:
         """Assimilate measured ``speed`` (m/s); force ``u`` (N) was applied since the previous sample."""

@@ -9,7 +9,7 @@ acceleration r and v2 = dv1/dt, with no overshoot.
 from __future__ import annotations
 
 from ..angles import wrap_pi
-from ..elementwise import Value, sign, sqrt, where
+from ..elementwise import Value, clip, sign, sqrt, where
 
 
 def fhan(x1: Value, x2: Value, r: float, h: float) -> Value:
@@ -26,15 +26,17 @@ class TrackingDifferentiator:
     """v1 tracks the target with |dv2/dt| <= r; v2 is v1's derivative (eq. 12).
 
     ``angular=True`` wraps the error to (-pi, pi] and keeps v1 wrapped, so a target crossing
-    +/-180 deg is approached the short way round.
+    +/-180 deg is approached the short way round. ``rate_max`` > 0 bounds |v2| (a turn-rate
+    limit: fhan then decelerates from the limited rate; 0 = unbounded, as eq. 12).
     """
 
-    __slots__ = ("r", "h0", "angular", "v1", "v2")
+    __slots__ = ("r", "h0", "angular", "rate_max", "v1", "v2")
 
-    def __init__(self, r: float, h0: float, angular: bool = False):
+    def __init__(self, r: float, h0: float, angular: bool = False, rate_max: float = 0.0):
         self.r = r
         self.h0 = h0
         self.angular = angular
+        self.rate_max = rate_max
         self.v1: Value = 0.0
         self.v2: Value = 0.0
 
@@ -50,5 +52,8 @@ class TrackingDifferentiator:
         fh = fhan(e, self.v2, self.r, self.h0)
         v1 = self.v1 + h * self.v2
         self.v1 = wrap_pi(v1) if self.angular else v1
-        self.v2 = self.v2 + h * fh
+        v2 = self.v2 + h * fh
+        if self.rate_max > 0.0:
+            v2 = clip(v2, -self.rate_max, self.rate_max)
+        self.v2 = v2
         return self.v1, self.v2

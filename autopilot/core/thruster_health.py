@@ -1,0 +1,89 @@
+"""What the thrusters feel: hard reversals, time at a limit, step-to-step thrust change. Pure.
+
+A controller whose cross-track error is perfect while its thrusters swing between full ahead
+and full astern several times a second is broken; these figures say so wherever cross-track
+error is reported (uuv-sim table, JSON, Monte Carlo, uuv-sitl summary, control log).
+
+- *hard reversal*: a thruster's thrust command swings from above +25 % of full thrust to below
+  -25 % (or back). Hysteresis: the command must cross the far threshold, so dithering about
+  zero or about one threshold is not counted. Reported per minute per thruster.
+- *saturated*: share of steps with a thruster at its limit (the mixer's flags, or |thrust| at
+  full thrust when only commands are known, as from CAN frames).
+- *step RMS*: RMS of the step-to-step change of each thruster's thrust command (N).
+
+Works on floats (one vehicle) or (N,) arrays (lanes); ``alive`` freezes lanes that finished.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+REVERSAL_FRACTION = 0.25  # of full thrust, each side of zero
+SATURATED_FRACTION = 0.999  # |thrust| at or above this share of full thrust counts as at the limit
+
+
+@dataclass
+class HealthFigures:
+    """Thruster health of one run (per thruster, port then starboard)."""
+
+    reversals: tuple[int, int]
+    reversals_per_min: tuple[float, float]
+    saturation_fraction: float  # steps with either thruster at a limit
+    step_rms_n: tuple[float, float]
+    duration_s: float
+
+    @property
+    def worst_reversals_per_min(self) -> float:
+        return max(self.reversals_per_min)
+
+    def as_dict(self) -> dict:
+        return {"reversals_per_min": round(self.worst_reversals_per_min, 3),
+                "reversals_per_min_port": round(self.reversals_per_min[0], 3),
+                "reversals_per_min_stbd": round(self.reversals_per_min[1], 3),
+                "reversals_port": self.reversals[0], "reversals_stbd": self.reversals[1],
+                "thrust_step_rms_n": round(max(self.step_rms_n), 4),
+                "saturation_fraction": round(self.saturation_fraction, 6)}
+
+
+class ThrusterHealth:
+    """Accumulates thruster health step by step for one vehicle or N lanes."""
+
+    def __init__(self, max_thrust_n: float, dt_s: float, n: int | None = None):
+        self.limit = REVERSAL_FRACTION * max_thrust_n
+        self.max_thrust_n = max_thrust_n
+        self.dt = dt_s
+        shape = (2,) if n is None else (2, n)
+        self.side = np.zeros(shape)  # -1 / 0 / +1: beyond which threshold the command last was
+        self.reversals = np.zeros(shape, np.int64)
+        self.sq = np.zeros(shape)
+        self.last = np.full(shape, np.nan)
+        self.steps = np.zeros(shape[1:], np.int64)
+        self.sat_steps = np.zeros(shape[1:], np.int64)
+
+    def update(self, thrust_port_n, thrust_stbd_n, saturated=None, alive=True) -> None:
+        """One step's thrust commands (N); ``saturated`` from the mixer (None: |T| >= full thrust)."""
+        t = np.array([thrust_port_n, thrust_stbd_n], float)
+        live = np.broadcast_to(np.asarray(alive, bool), self.steps.shape)
+        side = np.where(t > self.limit, 1.0, np.where(t < -self.limit, -1.0, self.side))
+        flipped = (side * self.side) < 0.0
+        self.reversals += flipped & live
+        self.side = np.where(live, side, self.side)
+        d = np.where(np.isnan(self.last), 0.0, t - self.last)
+        self.sq += np.where(live, d * d, 0.0)
+        self.last = np.where(live, t, self.last)
+        if saturated is None:
+            saturated = (np.abs(t) >= SATURATED_FRACTION * self.max_thrust_n).any(axis=0)
+        self.sat_steps += np.asarray(saturated, bool) & live
+        self.steps += live
+
+    def figures(self, lane: int | None = None) -> HealthFigures:
+        sel = (slice(None),) if lane is None else (slice(None), lane)
+        rev = self.reversals[sel]
+        steps = int(self.steps if lane is None else self.steps[lane])
+        sat = int(self.sat_steps if lane is None else self.sat_steps[lane])
+        minutes = steps * self.dt / 60.0
+        per_min = tuple(float(x) / minutes if minutes > 0 else 0.0 for x in rev)
+        rms = tuple(float(np.sqrt(x / max(steps - 1, 1))) for x in self.sq[sel])
+        return HealthFigures((int(rev[0]), int(rev[1])), per_min, sat / steps if steps else 0.0, rms, steps * self.dt)

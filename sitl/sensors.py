@@ -1,0 +1,263 @@
+"""Navigation as a real vehicle gets it: rate, latency, noise, bias, dropouts, bottom-lock loss. Pure.
+
+Two channel groups reach the pilot, each sampled at its own rate and delivered after its own
+latency, as an AHRS and a DVL do:
+
+- *attitude*: heading psi and yaw rate r (AHRS / INS: fast, short latency);
+- *velocity*: position x, y and velocity over ground u, v (DVL-aided INS: 4-15 Hz, tens of ms).
+
+A sample is the true state at its measurement instant (linear interpolation between simulation
+steps) plus Gaussian noise drawn once per sample, so a held sample is held, not redrawn. Heading
+also carries a constant bias and a random walk. ``dropouts`` are windows with no navigation at
+all; ``bottom_lock_lost`` windows deliver position but no velocity over ground (``vel_ok``
+False, u and v hold their last good values). Measurement times go with the sample (the
+:class:`~autopilot.types.NavState`'s ``t_s`` and ``att_t_s``), as MAVLink ODOMETRY's time_usec.
+
+:class:`NavConditions` is the configuration (``nav:`` in a scenario, ``--nav`` presets);
+:class:`NavSensor` turns the true state per simulation step into the held sample, for one vehicle
+or N lanes (the Monte Carlo draws conditions per lane with :func:`draw_conditions`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, fields, replace
+from typing import Any
+
+import numpy as np
+
+from autopilot.config import ConfigError
+from autopilot.core.angles import wrap_pi
+from autopilot.types import NavState
+
+# (x, y, psi, u, v, r) rows of the true-state history
+_X, _Y, _PSI, _U, _V, _R = range(6)
+_EPS_S = 1e-9  # a sample due at exactly a step's time is delivered at that step
+
+
+@dataclass(frozen=True)
+class NavConditions:
+    """How navigation reaches the pilot. Rates in Hz, latencies in s, sigmas per sample."""
+
+    name: str = "ideal"
+    rate_hz: float = 50.0  # heading and yaw rate
+    latency_s: float = 0.0
+    velocity_rate_hz: float = 50.0  # position and velocity over ground
+    velocity_latency_s: float = 0.0
+    position_sigma_m: float = 0.0
+    heading_sigma_deg: float = 0.0
+    velocity_sigma_ms: float = 0.0  # u and v each
+    yaw_rate_sigma_dps: float = 0.0
+    heading_bias_deg: float = 0.0
+    heading_walk_deg_per_sqrt_s: float = 0.0
+    dropouts: tuple[tuple[float, float], ...] = ()  # [(start_s, duration_s)]: no navigation
+    bottom_lock_lost: tuple[tuple[float, float], ...] = ()  # [(start_s, duration_s)]: no u, v
+    seed: int = 1
+
+    @property
+    def is_ideal(self) -> bool:
+        """What the paper assumes: the true state at every 50 Hz step, no latency, no noise."""
+        d = asdict(self)
+        return all(d[k] == v for k, v in asdict(IDEAL).items() if k not in ("name", "seed"))
+
+    def describe(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["dropouts"] = [list(w) for w in self.dropouts]
+        d["bottom_lock_lost"] = [list(w) for w in self.bottom_lock_lost]
+        return d
+
+
+IDEAL = NavConditions()
+PRESETS: dict[str, NavConditions] = {
+    "ideal": IDEAL,
+    # a tactical INS with DVL aiding, fused at 50 Hz
+    "ins": NavConditions("ins", 50.0, 0.02, 50.0, 0.02, 0.0, 0.2, 0.01, 0.2),
+    # an AHRS at 50 Hz as `ins`, position and velocity straight from a DVL at 5 Hz
+    "dvl": NavConditions("dvl", 50.0, 0.02, 5.0, 0.06, 0.0, 0.2, 0.02, 0.2),
+}
+_NUMBERS = {f.name: f for f in fields(NavConditions) if f.type in ("float", "int")}
+_POSITIVE = ("rate_hz", "velocity_rate_hz")
+
+
+def nav_conditions(value: Any, source: str = "nav") -> NavConditions:
+    """A preset name, or a mapping ``{preset: NAME, <field>: value, ...}``; errors name the field."""
+    if value is None:
+        return IDEAL
+    if isinstance(value, str):
+        return _preset(value, source)
+    if not isinstance(value, dict):
+        raise ConfigError(f"{source}: expected a preset name ({', '.join(PRESETS)}) or a mapping")
+    d = dict(value)
+    base = _preset(d.pop("preset"), f"{source}.preset") if "preset" in d else IDEAL
+    kw: dict[str, Any] = {"name": str(d.pop("name", base.name if "preset" in value else "custom"))}
+    for key, v in d.items():
+        where = f"{source}.{key}"
+        if key in ("dropouts", "bottom_lock_lost"):
+            kw[key] = _windows(v, where)
+        elif key in _NUMBERS:
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise ConfigError(f"{where}: expected a finite number, got {v!r}")
+            if key == "seed":
+                if v != int(v):
+                    raise ConfigError(f"{where}: expected an integer, got {v!r}")
+                kw[key] = int(v)
+                continue
+            if key in _POSITIVE and not 0.1 <= v <= 1000.0:
+                raise ConfigError(f"{where}: {v:g} is outside [0.1, 1000] Hz")
+            if key not in _POSITIVE and key != "heading_bias_deg" and v < 0:
+                raise ConfigError(f"{where}: expected a non-negative number, got {v!r}")
+            if key.endswith("latency_s") and v > 5.0:
+                raise ConfigError(f"{where}: {v:g} is outside [0, 5] s")
+            kw[key] = float(v)
+        else:
+            known = ", ".join(["preset", "name", *[f.name for f in fields(NavConditions) if f.name != "name"]])
+            raise ConfigError(f"{source}: unknown key {key!r} (known: {known})")
+    return replace(base, **kw)
+
+
+def _preset(name: Any, where: str) -> NavConditions:
+    key = str(name).strip().lower()
+    if key not in PRESETS:
+        raise ConfigError(f"{where}: unknown nav preset {name!r} (presets: {', '.join(PRESETS)})")
+    return PRESETS[key]
+
+
+def _windows(v: Any, where: str) -> tuple[tuple[float, float], ...]:
+    ok = isinstance(v, (list, tuple)) and all(
+        isinstance(w, (list, tuple)) and len(w) == 2
+        and all(not isinstance(x, bool) and isinstance(x, (int, float)) and math.isfinite(x) for x in w)
+        and w[1] >= 0 for w in v)
+    if not ok:
+        raise ConfigError(f"{where}: expected a list of [start_s, duration_s] with duration >= 0, got {v!r}")
+    return tuple((float(a), float(b)) for a, b in v)
+
+
+def draw_conditions(n: int, rng: np.random.Generator, hi: NavConditions = PRESETS["dvl"]) -> dict[str, np.ndarray]:
+    """Per-lane nav conditions between ``ideal`` and ``hi`` (default ``dvl``): each latency and sigma
+    uniform in [0, hi's], the velocity rate log-uniform in [hi's, 50 Hz]. Arrays of shape (n,)."""
+    lo_rate = math.log(min(hi.velocity_rate_hz, 50.0))
+    return {
+        "rate_hz": np.full(n, hi.rate_hz),
+        "latency_s": rng.uniform(0.0, hi.latency_s, n),
+        "velocity_rate_hz": np.exp(rng.uniform(lo_rate, math.log(50.0), n)),
+        "velocity_latency_s": rng.uniform(0.0, hi.velocity_latency_s, n),
+        "position_sigma_m": rng.uniform(0.0, hi.position_sigma_m, n),
+        "heading_sigma_deg": rng.uniform(0.0, hi.heading_sigma_deg, n),
+        "velocity_sigma_ms": rng.uniform(0.0, hi.velocity_sigma_ms, n),
+        "yaw_rate_sigma_dps": rng.uniform(0.0, hi.yaw_rate_sigma_dps, n),
+    }
+
+
+class _Group:
+    """One channel group's schedule: sample instants phase + k / rate, delivered latency later."""
+
+    def __init__(self, rate_hz, latency_s, n: int):
+        self.period = 1.0 / np.broadcast_to(np.asarray(rate_hz, float), (n,))
+        self.latency = np.broadcast_to(np.asarray(latency_s, float), (n,)).copy()
+        self.k = np.full(n, -1, np.int64)  # index of the sample held now (-1: the initial state)
+
+    def due(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """(index, measurement instant) of the latest sample delivered by time t."""
+        k = np.floor((t - self.latency) / self.period + _EPS_S).astype(np.int64)
+        return k, k * self.period
+
+
+class NavSensor:
+    """The held nav sample per simulation step of h seconds, for ``n`` lanes (None: one vehicle).
+
+    ``observe(t, x, y, psi, u, v, r, cur_n, cur_e)`` takes the true state at step time t (over-ground
+    body velocities) and returns the NavState the pilot has at t. ``conditions`` may be overridden
+    per lane with ``lanes`` (arrays from :func:`draw_conditions`).
+    """
+
+    def __init__(self, conditions: NavConditions, h: float, n: int | None = None,
+                 lanes: dict[str, np.ndarray] | None = None, seed: int | None = None):
+        c = conditions
+        self.scalar = n is None
+        self.n = m = 1 if n is None else n
+        self.h = h
+        per = {f: np.broadcast_to(np.asarray((lanes or {}).get(f, getattr(c, f)), float), (m,))
+               for f in ("rate_hz", "latency_s", "velocity_rate_hz", "velocity_latency_s", "position_sigma_m",
+                         "heading_sigma_deg", "velocity_sigma_ms", "yaw_rate_sigma_dps")}
+        self.att = _Group(per["rate_hz"], per["latency_s"], m)
+        self.vel = _Group(per["velocity_rate_hz"], per["velocity_latency_s"], m)
+        self.sigma = np.stack([per["position_sigma_m"], per["position_sigma_m"], np.radians(per["heading_sigma_deg"]),
+                               per["velocity_sigma_ms"], per["velocity_sigma_ms"], np.radians(per["yaw_rate_sigma_dps"])])
+        self.bias = math.radians(c.heading_bias_deg)
+        self.walk_sigma = math.radians(c.heading_walk_deg_per_sqrt_s) * math.sqrt(h)
+        self.walk = np.zeros(m)
+        self.dropouts, self.bottom_lock_lost = c.dropouts, c.bottom_lock_lost
+        self.rng = np.random.default_rng(c.seed if seed is None else seed)
+        oldest = float(np.max(self.vel.latency + self.vel.period)), float(np.max(self.att.latency + self.att.period))
+        self.depth = int(math.ceil(max(oldest) / h)) + 3
+        self.hist = np.zeros((self.depth, 6, m))
+        self.steps = 0  # steps recorded; step j is at time j * h
+        self.held = np.zeros((6, m))
+        self.t_att = np.zeros(m)
+        self.t_vel = np.zeros(m)
+        self.vel_ok = np.ones(m, bool)
+        self.delivered = {"attitude": 0, "velocity": 0}
+
+    def _record(self, state: np.ndarray) -> None:
+        if self.steps == 0:  # before the first step the vehicle sat in its initial state
+            self.hist[:] = state
+            self.held[:] = state
+        self.hist[self.steps % self.depth] = state
+        self.walk += self.walk_sigma * self.rng.standard_normal(self.n) if self.walk_sigma else 0.0
+        self.steps += 1
+
+    def _truth_at(self, ts: np.ndarray, rows: slice) -> np.ndarray:
+        """The true state rows at instants ts (one per lane), interpolated between steps."""
+        pos = np.clip(ts / self.h, self.steps - self.depth + 1, self.steps - 1)
+        j = np.floor(pos).astype(np.int64)
+        w = pos - j
+        lanes = np.arange(self.n)
+        a = self.hist[j % self.depth, :, lanes].T[rows]
+        b = self.hist[(j + 1) % self.depth, :, lanes].T[rows]
+        out = a + w * (b - a)
+        if rows.start == _PSI:  # heading: interpolate the short way round
+            out[0] = a[0] + w * wrap_pi(b[0] - a[0])
+        return out
+
+    def observe(self, t: float, x, y, psi, u, v, r, cur_n=0.0, cur_e=0.0) -> NavState:
+        self._record(np.array([x, y, psi, u, v, r], float).reshape(6, -1) * np.ones(self.n))
+        held, rng = self.held, self.rng
+        k, ts = self.att.due(t)
+        new = (k != self.att.k) & (ts >= 0.0) & ~_inside(ts, self.dropouts)
+        if new.any():
+            m = self._truth_at(ts, slice(_PSI, _U))  # psi; r is row _R
+            rr = self._truth_at(ts, slice(_R, _R + 1))[0]
+            noise = self.sigma[[_PSI, _R]] * rng.standard_normal((2, self.n))
+            held[_PSI] = np.where(new, wrap_pi(m[0] + self.bias + self.walk + noise[0]), held[_PSI])
+            held[_R] = np.where(new, rr + noise[1], held[_R])
+            self.t_att = np.where(new, ts, self.t_att)
+            self.att.k = np.where(new, k, self.att.k)
+            self.delivered["attitude"] += int(new.sum())
+        k, ts = self.vel.due(t)
+        new = (k != self.vel.k) & (ts >= 0.0) & ~_inside(ts, self.dropouts)
+        if new.any():
+            m = self._truth_at(ts, slice(_X, _PSI + 1))
+            uv = self._truth_at(ts, slice(_U, _R))
+            noise = self.sigma[[_X, _Y, _U, _V]] * rng.standard_normal((4, self.n))
+            lock = ~_inside(ts, self.bottom_lock_lost)
+            held[_X] = np.where(new, m[0] + noise[0], held[_X])
+            held[_Y] = np.where(new, m[1] + noise[1], held[_Y])
+            held[_U] = np.where(new & lock, uv[0] + noise[2], held[_U])
+            held[_V] = np.where(new & lock, uv[1] + noise[3], held[_V])
+            self.vel_ok = np.where(new, lock, self.vel_ok)
+            self.t_vel = np.where(new, ts, self.t_vel)
+            self.vel.k = np.where(new, k, self.vel.k)
+            self.delivered["velocity"] += int(new.sum())
+        if self.scalar:
+            hx, hy, hp, hu, hv, hr = (float(a[0]) for a in held)
+            return NavState(float(self.t_vel[0]), hx, hy, hp, hu, hv, hr, cur_n, cur_e,
+                            float(self.t_att[0]), bool(self.vel_ok[0]))
+        return NavState(self.t_vel.copy(), *(a.copy() for a in held), cur_n, cur_e, self.t_att.copy(),
+                        self.vel_ok.copy())
+
+
+def _inside(ts: np.ndarray, windows) -> np.ndarray:
+    out = np.zeros(ts.shape, bool)
+    for start, dur in windows:
+        out |= (ts >= start) & (ts < start + dur)
+    return out
