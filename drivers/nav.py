@@ -1,4 +1,4 @@
-"""Navigation input: MAVLink ODOMETRY on its own link -> NavState, with staleness.
+"""Navigation input: MAVLink ODOMETRY (and ATTITUDE) on its own link -> NavState, with staleness.
 
 Expected (DESIGN.md): ``frame_id`` MAV_FRAME_LOCAL_NED (x north, y east, m, from the home
 point), ``child_frame_id`` MAV_FRAME_BODY_FRD (vx = surge u, vy = sway v over ground, m/s),
@@ -8,13 +8,29 @@ or another frame convention is refused and counted, never passed on.
 
 ``latest(now)`` gives the last good state and whether it is fresh (younger than the timeout on
 the caller's clock). ``sim_time_s`` is the last ``time_usec``: SITL's clock.
+
+Velocity NaN in an ODOMETRY (vx and vy both) means position without velocity over ground
+(a DVL that lost bottom lock): accepted, NavState.vel_ok False, u and v the last measured.
+
+Times. ``time_usec`` is when the sample was *measured*; the pilot needs it on its own clock to
+know the sample's age. On the simulator's clock (``uuv-autopilot --sim-clock``) the stamps are
+that clock already. Otherwise the sender's clock is mapped to ours as ArduPilot maps offboard
+timestamps (AP_RTC's JitterCorrection): the offset is the smallest (arrival - stamp) seen,
+re-taken every 100 samples for drift, and an estimate more than 0.5 s in the past is clamped
+there. A constant transport latency is thus absorbed into the offset (clocks that are not
+synchronised cannot tell it apart); what varies -- a DVL sample held, a late packet -- is seen.
+
+An AHRS beside the position/velocity source (a 50 Hz heading with a 5 Hz DVL) sends ATTITUDE
+on the same link: once one has been seen, heading and yaw rate come from ATTITUDE
+(``time_boot_ms`` its measurement time, ``yaw``, ``yawspeed``) and position and velocity from
+ODOMETRY, each with its own time (NavState.att_t_s and t_s). Freshness follows ODOMETRY.
 """
 
 from __future__ import annotations
 
 import logging
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from pymavlink.dialects.v20 import common as mavlink
 
@@ -38,17 +54,52 @@ class NavSample:
     age_s: float
 
 
+class StampMapper:
+    """Sender timestamps (s) -> our clock (s), as ArduPilot's JitterCorrection. Pure."""
+
+    def __init__(self, max_lag_s: float = 0.5, convergence: int = 100):
+        self.max_lag_s, self.convergence = max_lag_s, convergence
+        self.offset: float | None = None
+        self._min = math.inf
+        self._count = 0
+
+    def local(self, stamp_s: float, arrival_s: float) -> float:
+        diff = arrival_s - stamp_s
+        if self.offset is None or diff < self.offset:  # a stamp "from the future": the offset was too large
+            self.offset = diff
+        estimate = stamp_s + self.offset
+        if estimate + self.max_lag_s < arrival_s:  # too far in the past: assume the largest lag
+            estimate = arrival_s - self.max_lag_s
+            self.offset = estimate - stamp_s
+        self._min = min(self._min, diff) if self._count else diff
+        self._count += 1
+        if self._count == self.convergence:  # re-take the offset now and then: the clocks drift
+            self.offset, self._count = self._min, 0
+        return estimate
+
+
 class NavSource:
-    def __init__(self, timeout_s: float = 0.5):
+    """``same_clock``: the senders stamp on our clock (SITL's sim clock); otherwise StampMapper."""
+
+    def __init__(self, timeout_s: float = 0.5, same_clock: bool = False):
         self.timeout_s = timeout_s
+        self.same_clock = same_clock
         self.nav: NavState | None = None
         self.received_at = -math.inf
         self.sim_time_s: float | None = None
-        self.counters = {"odometry": 0, "refused": 0}
+        self.counters = {"odometry": 0, "attitude": 0, "refused": 0}
         self._warned = False
+        self._odo_clock, self._att_clock = StampMapper(), StampMapper()
+        self._att: tuple[float, float, float] | None = None  # psi (rad), r (rad/s), measured at (s, ours)
+
+    def _local(self, mapper: StampMapper, stamp_s: float, now: float) -> float:
+        return stamp_s if self.same_clock else mapper.local(stamp_s, now)
 
     def on_message(self, msg, peer=None, now: float = 0.0) -> NavState | None:
-        if msg.get_type() != "ODOMETRY":
+        kind = msg.get_type()
+        if kind == "ATTITUDE":
+            return self._on_attitude(msg, now)
+        if kind != "ODOMETRY":
             return None
         nav = odometry_to_nav(msg)
         if nav is None:
@@ -58,10 +109,31 @@ class NavSource:
                 self._warned = True
             return None
         self.counters["odometry"] += 1
+        t = self._local(self._odo_clock, msg.time_usec * 1e-6, now)
+        nav = replace(nav, t_s=t, att_t_s=t)
+        if not nav.vel_ok:  # hold the last velocity measured (the pilot knows it is not new)
+            last = self.nav
+            nav = replace(nav, u_ms=last.u_ms if last else 0.0, v_ms=last.v_ms if last else 0.0)
+            self.counters["no_velocity"] = self.counters.get("no_velocity", 0) + 1
+        if self._att is not None:
+            psi, r, t_att = self._att
+            nav = replace(nav, psi_rad=psi, r_rads=r, att_t_s=t_att)
         self.nav = nav
         self.received_at = now
         self.sim_time_s = msg.time_usec * 1e-6
         return nav
+
+    def _on_attitude(self, msg, now: float) -> NavState | None:
+        vals = (msg.yaw, msg.yawspeed)
+        if not all(math.isfinite(v) for v in vals):
+            self.counters["refused"] += 1
+            return None
+        self.counters["attitude"] += 1
+        t = self._local(self._att_clock, msg.time_boot_ms * 1e-3, now)
+        self._att = (math.remainder(float(msg.yaw), 2.0 * math.pi), float(msg.yawspeed), t)
+        if self.nav is not None:
+            self.nav = replace(self.nav, psi_rad=self._att[0], r_rads=self._att[1], att_t_s=t)
+        return self.nav
 
     def latest(self, now: float) -> NavSample:
         age = now - self.received_at
@@ -79,10 +151,20 @@ def odometry_to_nav(msg) -> NavState | None:
         vx, vy = vx * c + vy * s, -vx * s + vy * c
     elif msg.child_frame_id != mavlink.MAV_FRAME_BODY_FRD:
         return None
+    # velocity NaN (both): position good, no velocity over ground (a DVL without bottom lock)
+    vel_ok = not (math.isnan(msg.vx) and math.isnan(msg.vy))
+    if not vel_ok:
+        vx = vy = 0.0
     vals = (msg.x, msg.y, psi, vx, vy, msg.yawspeed)
     if not all(math.isfinite(v) for v in vals) or not all(math.isfinite(v) for v in q):
         return None
-    return NavState(msg.time_usec * 1e-6, float(msg.x), float(msg.y), psi, float(vx), float(vy), float(msg.yawspeed))
+    return NavState(msg.time_usec * 1e-6, float(msg.x), float(msg.y), psi, float(vx), float(vy), float(msg.yawspeed),
+                    vel_ok=vel_ok)
+
+
+def attitude_message(t_s: float, psi: float, r: float):
+    """An ATTITUDE from an AHRS: heading ``psi`` and yaw rate ``r`` measured at ``t_s`` (s)."""
+    return mavlink.MAVLink_attitude_message(int(round(t_s * 1e3)), 0.0, 0.0, psi, 0.0, 0.0, r)
 
 
 def odometry_message(t_s: float, x: float, y: float, psi: float, u: float, v: float, r: float):

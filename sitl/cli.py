@@ -26,6 +26,7 @@ from autopilot.core.mission_files import MissionFileError, load_mission_file
 
 from .environment import Current, YawDisturbance
 from .scenario import load_scenario, scenario_names
+from .sensors import load_nav
 from .server import Faults, SitlServer, can_bus_for_instance
 
 
@@ -46,6 +47,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--summary-json", metavar="PATH", help="with --auto: write the run's summary")
     p.add_argument("--state-dir", metavar="DIR", help="autopilot state directory (default: a fresh temporary one)")
     p.add_argument("--log-dir", metavar="DIR", help="autopilot log directory (default: a temporary one)")
+    p.add_argument("--nav", metavar="PRESET|FILE",
+                   help="how navigation reaches the autopilot: ideal, ins, dvl, or a YAML nav mapping "
+                        "(rate, latency, noise, bottom-lock loss; default: the scenario's, ideal)")
     p.add_argument("--nav-dropout", nargs=2, type=float, action="append", metavar=("START_S", "DURATION_S"),
                    help="fault: no ODOMETRY for DURATION_S from START_S (sim time)")
     p.add_argument("--esc-dead", nargs=2, action="append", metavar=("port|stbd", "FROM_S"), help="fault: an ESC dies")
@@ -137,6 +141,7 @@ async def _amain(args) -> int:
     if args.wall_clock and args.speedup != 1.0:
         raise ConfigError("--wall-clock runs the autopilot in real time: it needs --speedup 1")
     sc = _scenario(args)
+    nav = load_nav(args.nav) if args.nav else sc.nav
     faults = _faults(args, sc)
     home = Home(*args.home) if args.home else DEFAULT_HOME
     mission = None
@@ -148,7 +153,7 @@ async def _amain(args) -> int:
     iface, group, opts = can_bus_for_instance(args.instance)
     bus = open_bus(iface, group, opts)
     server = SitlServer(sc, bus, f"udpout:127.0.0.1:{p['nav']}", args.speedup, faults=faults,
-                        lockstep=not args.wall_clock)
+                        lockstep=not args.wall_clock, nav=nav)
     loop = asyncio.get_running_loop()
     for sig in (signal.SIGINT, signal.SIGTERM):
         try:
@@ -189,8 +194,15 @@ async def _amain(args) -> int:
                 print(f"\nuuv-sitl: mission {'complete' if summary.mission_complete else 'FAILED: ' + summary.reason}: "
                       f"{summary.items_reached} waypoints, xtrack RMS {summary.xtrack_rms_m:.3f} m max "
                       f"{summary.xtrack_max_m:.3f} m, {summary.duration_sim_s:.0f} s sim in {summary.wall_s:.1f} s wall")
+            health = server.health.figures()
+            if not args.quiet:
+                print(f"  thrusters (from the SET_RPM frames received): {health.reversals_per_min[0]:.1f} / "
+                      f"{health.reversals_per_min[1]:.1f} hard reversals per minute (port / stbd), "
+                      f"{health.saturation_fraction:.1%} of steps at a limit, step RMS "
+                      f"{max(health.step_rms_n):.2f} N; nav {nav.name}")
             if args.summary_json:
-                Path(args.summary_json).write_text(json.dumps(summary.as_dict(), indent=2) + "\n")
+                Path(args.summary_json).write_text(json.dumps({**summary.as_dict(), "nav": nav.name,
+                                                               "thrusters": health.as_dict()}, indent=2) + "\n")
             rc = 0 if summary.mission_complete else 1
             server.stop()
         await sim

@@ -115,6 +115,22 @@ def nav_conditions(value: Any, source: str = "nav") -> NavConditions:
     return replace(base, **kw)
 
 
+def load_nav(arg: str, source: str = "--nav") -> NavConditions:
+    """``--nav``: a preset name or a YAML file holding a nav mapping (or a scenario with ``nav:``)."""
+    from pathlib import Path
+
+    from autopilot.config import load_yaml
+
+    if arg.strip().lower() in PRESETS:
+        return PRESETS[arg.strip().lower()]
+    if not Path(arg).exists():
+        raise ConfigError(f"{source} {arg}: not a preset ({', '.join(PRESETS)}) nor a file")
+    tree = load_yaml(arg)
+    if isinstance(tree, dict) and "nav" in tree:
+        tree = tree["nav"]
+    return nav_conditions(tree, f"{arg}: nav")
+
+
 def _preset(name: Any, where: str) -> NavConditions:
     key = str(name).strip().lower()
     if key not in PRESETS:

@@ -6,8 +6,15 @@ Each step of h = 0.02 s of simulated time (run every h / speedup of wall time):
   stopped, as a real ESC does; each live ESC sends STATUS_1 (ERPM from the lagged motor RPM);
 - the thruster model and the hull (sitl.model, RK4) advance one step in the scenario's
   environment (current, yaw disturbance);
-- ODOMETRY (frame LOCAL_NED / BODY_FRD, time_usec = sim time) and SYSTEM_TIME (the sim clock,
-  sent even during a nav dropout so the autopilot's loop keeps its clock) go out on the nav link.
+- SYSTEM_TIME (the sim clock, sent even during a nav dropout so the autopilot's loop keeps its
+  clock) and navigation go out on the nav link. Navigation passes through
+  :class:`sitl.sensors.NavSensor` with the scenario's nav conditions: an ODOMETRY (frame
+  LOCAL_NED / BODY_FRD) for each new position/velocity sample, stamped (time_usec) with the
+  instant it was *measured*, and -- when heading has its own rate or latency (an AHRS beside a
+  DVL) -- an ATTITUDE for each new heading sample, time_boot_ms its measurement instant. With
+  ``ideal`` nav: one ODOMETRY of the true state every step, as before.
+- Thruster health (autopilot.core.thruster_health) is counted from the SET_RPM commands the
+  simulator really received, once per step from the first command on.
 
 Lockstep (default): after sending step k's navigation the simulator waits -- at most
 ``lockstep_timeout_s`` of wall time -- for a fresh command to both thrusters before it
@@ -34,10 +41,12 @@ import can
 from autopilot.runtime.links import LinkManager
 from autopilot.runtime.loop import WallClock
 from drivers.can_codec import CodecError, ThrusterCodec
-from drivers.nav import odometry_message
+from autopilot.core.thruster_health import ThrusterHealth
+from drivers.nav import attitude_message, odometry_message
 
 from .model import Hull, over_ground, rk4_components
 from .scenario import Scenario
+from .sensors import NavConditions, NavSensor
 from .thrusters import ThrusterBank, ThrusterSpec
 
 LOG = logging.getLogger(__name__)
@@ -67,7 +76,7 @@ class SitlServer:
     def __init__(self, scenario: Scenario, bus: can.BusABC, nav_url: str, speedup: float = 1.0,
                  codec: ThrusterCodec | None = None, hull: Hull | None = None, thrusters: ThrusterSpec | None = None,
                  faults: Faults | None = None, arm_m: float = 0.2, seed: int = 1, lockstep: bool = True,
-                 lockstep_timeout_s: float = 0.02):
+                 lockstep_timeout_s: float = 0.02, nav: NavConditions | None = None):
         self.scenario = scenario
         self.bus = bus
         self.codec = codec or ThrusterCodec()
@@ -92,6 +101,12 @@ class SitlServer:
         self.cmd_time = {"port": -math.inf, "stbd": -math.inf}
         self.counters = {"steps": 0, "cmd_rx": 0, "cmd_dropped": 0, "status_tx": 0, "status_dropped": 0, "odometry": 0,
                          "late_steps": 0, "lockstep_timeouts": 0}
+        self.nav = scenario.nav if nav is None else nav
+        self.sensor = None if self.nav.is_ideal else NavSensor(self.nav, H)
+        n = self.nav
+        self._split = (n.rate_hz, n.latency_s) != (n.velocity_rate_hz, n.velocity_latency_s)
+        self.health = ThrusterHealth(self.spec.max_thrust_n, H)
+        self._commanded = False
         self._notifier: can.Notifier | None = None
         self._stop = False
         self._loop: asyncio.AbstractEventLoop | None = None
@@ -142,6 +157,10 @@ class SitlServer:
         for name in ("port", "stbd"):
             live = f.esc_alive(name, t) and t - self.cmd_time[name] < self.spec.command_timeout_s
             cmds[name] = self.cmd[name] if live else 0.0
+        if self._commanded or self.counters["cmd_rx"]:
+            self._commanded = True
+            k = self.spec.k
+            self.health.update(k * self.cmd["port"] * abs(self.cmd["port"]), k * self.cmd["stbd"] * abs(self.cmd["stbd"]))
         tp, ts = self.bank.step(cmds["port"], cmds["stbd"], H)
         cn, ce = env.current_ne(t)
         self.state = rk4_components(self.hull, self.state, tp + ts, self.arm_m * (tp - ts) + env.yaw_moment(t + 0.5 * H),
@@ -164,8 +183,21 @@ class SitlServer:
         if self.faults.nav_out(self.t):
             return
         x, y, psi, u, v, r = self.nav_state()
-        self.links.send(odometry_message(self.t, x, y, math.remainder(psi, 2 * math.pi), u, v, r))
-        self.counters["odometry"] += 1
+        if self.sensor is None:
+            self.links.send(odometry_message(self.t, x, y, math.remainder(psi, 2 * math.pi), u, v, r))
+            self.counters["odometry"] += 1
+            return
+        sensor = self.sensor
+        before = dict(sensor.delivered)
+        got = sensor.observe(self.t, x, y, psi, u, v, r)
+        if self._split and sensor.delivered["attitude"] > before["attitude"]:
+            self.links.send(attitude_message(got.att_t_s, got.psi_rad, got.r_rads))
+            self.counters["attitude"] = self.counters.get("attitude", 0) + 1
+        if sensor.delivered["velocity"] > before["velocity"]:
+            # without bottom lock a DVL has no velocity: NaN, which the autopilot refuses (nav goes stale)
+            u_s, v_s = (got.u_ms, got.v_ms) if got.vel_ok else (math.nan, math.nan)
+            self.links.send(odometry_message(got.t_s, got.x_m, got.y_m, got.psi_rad, u_s, v_s, got.r_rads))
+            self.counters["odometry"] += 1
 
     # -- running ----------------------------------------------------------------------------
     async def start(self) -> None:

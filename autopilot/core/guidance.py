@@ -43,7 +43,7 @@ import numpy as np
 from autopilot.config import Params
 
 from .angles import wrap_pi
-from .elementwise import Value, asin, atan2, clip, sign, sin, sqrt, where
+from .elementwise import Value, asin, atan2, clip, exp, sign, sin, sqrt, where
 
 HALF_PI = 0.5 * math.pi
 
@@ -155,8 +155,9 @@ class WaypointGuidance:
         """A per-waypoint value (shared by all lanes) of the active waypoint."""
         return float(table[k]) if type(k) is int else table[k]
 
-    def step(self, x: Value, y: Value, u: Value, v: Value, h: float) -> GuidanceInfo:
-        """Guidance for the vehicle at (x, y) with over-ground body velocity (u, v)."""
+    def step(self, x: Value, y: Value, u: Value, v: Value, h: float, ss_tau: Value | None = None) -> GuidanceInfo:
+        """Guidance for the vehicle at (x, y) with over-ground body velocity (u, v); ``ss_tau``
+        (s) replaces LOS_SS_TAU for this step (the pilot schedules it with the nav rate)."""
         if self._px is None:
             raise RuntimeError("no mission started")
         k = self.k
@@ -189,12 +190,13 @@ class WaypointGuidance:
         if law == "los":
             alpha = los_angle(eps, D)
             beta_now = sideslip(u, v, self.ss_u0, self.ss_u1)
+            tau = self.ss_tau if ss_tau is None else ss_tau
             if self.ss_tau > 0.0 and self.ss_order == 2:  # two stages of tau/2: same lag, -40 dB/decade
-                a = 1.0 - math.exp(-2.0 * h / self.ss_tau)
+                a = 1.0 - exp(-2.0 * h / tau)
                 self.beta_f1 = self.beta_f1 + a * wrap_pi(beta_now - self.beta_f1)
                 self.beta_f = beta = self.beta_f + a * wrap_pi(self.beta_f1 - self.beta_f)
             elif self.ss_tau > 0.0:
-                self.beta_f = self.beta_f + (1.0 - math.exp(-h / self.ss_tau)) * wrap_pi(beta_now - self.beta_f)
+                self.beta_f = self.beta_f + (1.0 - exp(-h / tau)) * wrap_pi(beta_now - self.beta_f)
                 beta = self.beta_f
             else:
                 beta = self.beta_f = beta_now

@@ -29,7 +29,7 @@ from sitl.model import Hull
 from .control.ds_adrc import DsAdrcHeading, DsAdrcSurge, HeadingInfo, SurgeInfo
 from .control.dsc import DscHeading, DscSurge
 from .control.pid import PidHeading, PidSurge
-from .elementwise import Value, all_finite, where
+from .elementwise import Value, all_finite, clip, maximum, where
 from .guidance import GuidanceInfo, WaypointGuidance
 from .mixer import Mixer, MixerOutput
 from .nav_predict import predict_nav
@@ -67,6 +67,8 @@ class Pilot:
         self._build_controllers()
         self.active: Value = False
         self._last = _zero_mix(self.mixer, 0.0)
+        self._vel_t: Value = -1e308  # time of the last new velocity sample (s)
+        self._vel_dt: Value = h  # the interval between the last two (s)
 
     # -- configuration ---------------------------------------------------------------
     def set_params(self, params: Params) -> None:
@@ -120,6 +122,7 @@ class Pilot:
         self.guidance.start(nav.x_m, nav.y_m, wps_x, wps_y, radius, speed)
         self._engage(nav)
         self.active = True if type(nav.x_m) is float else (0.0 * nav.x_m == 0.0)
+        self._vel_t, self._vel_dt = -1e308 + 0.0 * nav.x_m, self.h + 0.0 * nav.x_m
 
     def stop(self) -> None:
         self.active = False
@@ -127,6 +130,16 @@ class Pilot:
     @property
     def complete(self) -> Value:
         return self.guidance.complete
+
+    def _sideslip_tau(self, nav: NavState) -> Value:
+        """LOS_SS_TAU, or LOS_SS_SAMPLES velocity sample intervals if longer: a 5 Hz DVL's sideslip
+        is averaged over as many samples as a 50 Hz INS's (the interval is measured from t_s)."""
+        t_prev, dt = self._vel_t, self._vel_dt
+        new = nav.t_s > t_prev + 1e-9
+        self._vel_dt = dt = where(new & (t_prev > -1e300), clip(nav.t_s - t_prev, self.h, 1.0), dt)
+        self._vel_t = where(new, nav.t_s, t_prev)
+        p = self.params
+        return maximum(p["LOS_SS_TAU"], p["LOS_SS_SAMPLES"] * dt)
 
     # -- the step --------------------------------------------------------------------
     def step(self, nav: NavState, t_s: float | None = None) -> PilotOutput:
@@ -140,8 +153,13 @@ class Pilot:
             mix = _zero_mix(self.mixer, nav.x_m)
             return PilotOutput(ThrusterCommand(mix.rpm_port, mix.rpm_stbd), mix.tau_u_n, mix.tau_r_nm, mix,
                                self.guidance.info, self.heading_ctl.info, self.surge_ctl.info, False)
-        now = predict_nav(nav, t, self.params["NAV_PRED_MAX"]) if timed else nav
-        g = self.guidance.step(now.x_m, now.y_m, now.u_ms, now.v_ms, h)
+        ss_tau = None
+        if timed:
+            now = predict_nav(nav, t, self.params["NAV_PRED_MAX"])
+            ss_tau = self._sideslip_tau(nav)
+        else:
+            now = nav
+        g = self.guidance.step(now.x_m, now.y_m, now.u_ms, now.v_ms, h, ss_tau)
         last = self._last
         seen = nav if timed and self.controller == "ds-adrc" else now  # DS-ADRC predicts its own states
         tau_r = self._heading(g.psi_d, seen, last, h, t if timed else None)

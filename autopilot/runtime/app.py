@@ -35,6 +35,7 @@ from drivers.can_thrusters import CanThrusterDriver, ThrusterDriver
 from drivers.nav import NavSource
 
 from .control_log import ControlLog
+from autopilot.core.thruster_health import ThrusterHealth
 from .gcs import TICK_S as GCS_TICK_S
 from .gcs import GcsService
 from .links import LinkManager
@@ -72,7 +73,7 @@ class Autopilot:
         self.tlog = TlogWriter(cfg.log_dir, int(cfg.tlog_max_mb * 2**20), cfg.log_keep)
         self.gcs = GcsService(self.endpoint, list(cfg.gcs), self.key, snapshot=lambda: self.snapshot,
                               on_event=self.on_event, clock=wall_clock, tap=self.tlog.write)
-        self.nav = NavSource(self.params.params["FS_NAV_TOUT"])
+        self.nav = NavSource(self.params.params["FS_NAV_TOUT"], same_clock=hasattr(self.clock, "advance"))
         self.nav_links = LinkManager([cfg.nav], cfg.sysid, cfg.compid, self._on_nav)
         codec = ThrusterCodec.from_mapping(cfg.can, cfg.base_dir)
         self.thrusters = thrusters or CanThrusterDriver(codec, cfg.can_interface, cfg.can_channel, clock.now,
@@ -89,6 +90,7 @@ class Autopilot:
         self.loop = FixedRateLoop(clock, 1.0 / cfg.rate_hz, self.step,
                                   quiet=self._gcs_quiet if self._gcs_paced else None)
         self.control_log = ControlLog(cfg.log_dir, int(cfg.control_log_max_mb * 2**20), cfg.log_keep)
+        self.health = ThrusterHealth(self.pilot.mixer.max_thrust_n, 1.0 / cfg.rate_hz)
         self.snapshot = Snapshot(origin=cfg.origin, home=self.missions.home)
         self.route: _Route | None = None
         self.manual = ManualInput(0.0, 0.0, -math.inf)
@@ -219,7 +221,7 @@ class Autopilot:
             and v.mode in (Mode.AUTO, Mode.GUIDED, Mode.RTL)
         if following:
             k_before = self.pilot.guidance.k
-            out = self.pilot.step(sample.nav)
+            out = self.pilot.step(sample.nav, now)
             g = out.guidance
             if not math.isfinite(out.tau_r_cmd) or not math.isfinite(out.tau_u_cmd):
                 self._announce(v.failsafes(FailsafeInputs(True, True, controller_ok=False), self.fs_settings))
@@ -242,7 +244,11 @@ class Autopilot:
             rpm_p, rpm_s, tau_u, tau_r = mix.rpm_port, mix.rpm_stbd, mix.tau_u_n, mix.tau_r_nm
         self.thrusters.send(rpm_p, rpm_s)
         self._update_snapshot(now, sample, th, out, rpm_p, rpm_s, tau_u, tau_r)
-        self._log(now, sample, out, rpm_p, rpm_s, tau_u, tau_r)
+        k = self.pilot.mixer.k
+        thrust_p, thrust_s = k * rpm_p * abs(rpm_p), k * rpm_s * abs(rpm_s)
+        if v.armed:
+            self.health.update(thrust_p, thrust_s)
+        self._log(now, sample, out, rpm_p, rpm_s, tau_u, tau_r, thrust_p, thrust_s)
 
     def _update_snapshot(self, now, sample, th, out, rpm_p, rpm_s, tau_u, tau_r) -> None:
         s = self.snapshot
@@ -272,7 +278,7 @@ class Autopilot:
         else:
             s.psi_d_rad = s.xtrack_m = s.wp_dist_m = s.target_bearing_rad = math.nan
 
-    def _log(self, now, sample, out, rpm_p, rpm_s, tau_u, tau_r) -> None:
+    def _log(self, now, sample, out, rpm_p, rpm_s, tau_u, tau_r, thrust_p, thrust_s) -> None:
         n = sample.nav
         nan = math.nan
         g = out.guidance if out is not None else None
@@ -285,4 +291,5 @@ class Autopilot:
             float(out.heading.z3) if out else nan, float(out.surge.z2) if out else nan,
             float(out.tau_u_cmd) if out else 0.0, float(out.tau_r_cmd) if out else 0.0, float(tau_u), float(tau_r),
             float(rpm_p), float(rpm_s), st.last_period_s * 1e3, st.last_late_s * 1e3, sample.age_s * 1e3 if math.isfinite(sample.age_s) else nan,
-            st.overruns))
+            st.overruns, (now - n.t_s) * 1e3 if n else nan, thrust_p, thrust_s, int(self.health.reversals[0]),
+            int(self.health.reversals[1])))

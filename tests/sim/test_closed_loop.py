@@ -1,8 +1,8 @@
 """Closed loop on the paper's scenarios: the claims of the paper as numbers.
 
-Thresholds are the measured values (uuv-sim, defaults) with margin:
-  DS-ADRC xtrack_ss 0.0070 m in both cases; DSC 0.0076 m (current) and 0.096 m (disturbance);
-  PID 0.047 m; DS-ADRC with a 1.0 N m disturbance 0.0071 m.
+Thresholds are the measured values (uuv-sim, defaults, ideal navigation) with margin:
+  DS-ADRC xtrack_ss 0.0096 m in both cases; DSC 0.0082 m (current) and 0.096 m (disturbance);
+  PID 0.020 m; DS-ADRC with a 1.0 N m disturbance 0.0099 m.
 """
 
 import math
@@ -11,7 +11,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from autopilot.config import Params
+from autopilot.config import Params, load_yaml, params_from_mapping
+from autopilot.resources import config_file
 from sitl.closed_loop import monte_carlo_inputs, simulate, simulate_batch
 from sitl.environment import YawDisturbance
 from sitl.scenario import load_scenario
@@ -60,11 +61,13 @@ def test_a_five_times_larger_moment_is_still_rejected():
 
 
 def test_single_euler_step_eso_chatters_and_substeps_do_not():
-    # eq. 14 by one forward-Euler step of 0.02 s: the fast observer pole sits at -0.80 and the
-    # thrust commands saw-tooth on ~11 % of the steps; four substeps: ~0.5 %
+    # eq. 14 by one forward-Euler step of 0.02 s with the paper's observer gains (beta 100/300/1000):
+    # the fast observer pole sits at -0.80 and the thrust commands saw-tooth on ~11 % of the
+    # steps; four substeps: ~0.5 %
     s = load_scenario("paper-disturbance")
-    one = simulate(s, "ds-adrc", params=Params().replace(ADH_ESO_SUB=1, ADS_ESO_SUB=1), record=False).metrics
-    four = simulate(s, "ds-adrc", record=False).metrics
+    fast = params_from_mapping(load_yaml(config_file("params", "perfect-nav.yaml")))
+    one = simulate(s, "ds-adrc", params=fast.replace(ADH_ESO_SUB=1, ADS_ESO_SUB=1), record=False).metrics
+    four = simulate(s, "ds-adrc", params=fast, record=False).metrics
     assert one.chatter_fraction > 0.05
     assert four.chatter_fraction < 0.2 * one.chatter_fraction
 

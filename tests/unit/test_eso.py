@@ -100,3 +100,70 @@ def test_heading_eso_wraps_the_innovation():
     assert across.z3 == pytest.approx(plain.z3, rel=1e-9)
     assert across.z2 == pytest.approx(plain.z2, rel=1e-9)
     assert -math.pi < across.z1 <= math.pi
+
+
+# --- timed use: samples at their measurement instants (NAV_PRED = 1) ---------------------------
+
+from autopilot.core.control.eso import predict_chain  # noqa: E402
+from autopilot.core.control.input_history import InputHistory  # noqa: E402
+
+
+def _timed_run(make, samples, inputs, late_ticks, h=0.02):
+    """Feed ``make()``'s observer sample k (measured at k h) at tick k + late_ticks, with the inputs."""
+    eso, hist = make(), InputHistory()
+    states = []
+    eso.reset(samples[0], 0.0, *([0.0, 0.0] if isinstance(eso, HeadingESO) else [0.0]))
+    for k in range(1, len(samples)):
+        hist.record((k - 1) * h, inputs[k - 1])
+        j = k - late_ticks
+        if j >= 1:
+            eso.correct(samples[j], j * h, hist)
+        states.append((eso.z1, eso.z2, getattr(eso, "z3", 0.0)))
+    return states
+
+
+def test_a_late_sample_meets_the_estimate_of_its_own_instant():
+    """An observer fed every sample 3 ticks late ends exactly where the on-time one was 3 ticks
+    earlier: the latency does not enter the observer loop (it did with the per-tick update)."""
+    rng = np.random.default_rng(4)
+    n = 400
+    inputs = rng.uniform(-5, 5, n)
+    psi = np.cumsum(np.cumsum(0.02 * 0.0595 * inputs) * 0.02)  # a heading the moments could have made
+    make = lambda: HeadingESO(24.0, 60.0, 90.0, 0.0595, 0.1, 4)  # noqa: E731
+    on_time = _timed_run(make, psi, inputs, 0)
+    late = _timed_run(make, psi, inputs, 3)
+    for k in (50, 200, 395):
+        assert late[k + 3] == pytest.approx(on_time[k], abs=1e-12)
+    assert late[200] != pytest.approx(on_time[200], abs=1e-6)  # (and the states do move)
+    u = 1.0 + np.cumsum(0.02 * 0.0241 * inputs)
+    smake = lambda: SurgeESO(16.0, 20.0, 0.0241, 0.5, 0.1, 4)  # noqa: E731
+    assert _timed_run(smake, u, inputs, 2)[300 + 2] == pytest.approx(_timed_run(smake, u, inputs, 0)[300], abs=1e-12)
+
+
+def test_a_held_sample_is_not_assimilated_twice():
+    eso, hist = HeadingESO(24.0, 60.0, 90.0, 0.0595, 0.1, 4), InputHistory()
+    eso.reset(0.0, 0.0, 0.0, 0.0)
+    hist.record(0.0, 3.0)
+    eso.correct(0.01, 0.02, hist)
+    state = (eso.z1, eso.z2, eso.z3, eso.t_obs)
+    hist.record(0.02, 3.0)
+    eso.correct(0.01, 0.02, hist)  # the same sample again (5 Hz DVL held): no change
+    assert (eso.z1, eso.z2, eso.z3, eso.t_obs) == state
+
+
+def test_predict_chain_is_the_exact_integral_of_piecewise_constant_inputs():
+    hist = InputHistory()
+    hist.record(0.0, 10.0)
+    hist.record(0.02, -4.0)
+    hist.record(0.04, 2.0)
+    b0, a = 0.05, 0.3
+    x1, x2 = predict_chain(1.0, 0.5, a, b0, 0.01, 0.05, hist)
+    # pieces: 0.01 s at 10, 0.02 s at -4, 0.01 s at 2 (acceleration a + b0 u on each)
+    pieces = [(0.01, 10.0), (0.02, -4.0), (0.01, 2.0)]
+    p, r = 1.0, 0.5
+    for dt, u in pieces:
+        acc = a + b0 * u
+        p, r = p + r * dt + 0.5 * acc * dt * dt, r + acc * dt
+    assert (x1, x2) == pytest.approx((p, r), abs=1e-15)
+    v, none = predict_chain(1.0, None, a, b0, 0.01, 0.05, hist)
+    assert none is None and v == pytest.approx(1.0 + sum((a + b0 * u) * dt for dt, u in pieces), abs=1e-15)

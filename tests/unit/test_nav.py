@@ -30,7 +30,7 @@ def test_bad_frames_are_refused_and_counted():
     nan_pos = odometry_message(0.0, math.nan, 0.0, 0.0, 1.0, 0.0, 0.0)
     for msg in (wrong_frame, nan_pos):
         assert src.on_message(msg, None, 0.0) is None
-    assert src.counters == {"odometry": 0, "refused": 2} and src.nav is None
+    assert src.counters["odometry"] == 0 and src.counters["refused"] == 2 and src.nav is None
 
 
 def test_staleness_on_the_callers_clock():
