@@ -46,10 +46,11 @@ class RunResult:
     wall_s: float
     log: dict[str, np.ndarray] | None = None  # LOG_COLUMNS at loop rate
     params: Params | None = None
+    nav: NavConditions = field(default_factory=NavConditions)
 
     def summary(self) -> dict:
         return {"scenario": self.scenario.name, "controller": self.controller, "guidance": self.guidance,
-                **self.metrics.as_dict(), "wall_s": round(self.wall_s, 4)}
+                "nav": self.nav.name, **self.metrics.as_dict(), "wall_s": round(self.wall_s, 4)}
 
 
 def _nav(t: float, s: tuple, cur_n, cur_e) -> NavState:
@@ -88,7 +89,6 @@ def simulate(scenario: Scenario, controller: str = "ds-adrc", guidance: str | No
     sat_log = np.empty(n_max, dtype=bool)
     nav = scenario.nav if nav is None else nav
     sensor = None if nav.is_ideal else NavSensor(nav, h)
-    health = ThrusterHealth(p["THR_MAX_N"], h)
 
     cur_n, cur_e = env.current_ne(0.0)
     s = _initial_state(scenario, cur_n, cur_e)
@@ -106,7 +106,6 @@ def simulate(scenario: Scenario, controller: str = "ds-adrc", guidance: str | No
         g, mix = out.guidance, out.mix
         if g.complete:
             break
-        health.update(mix.thrust_port_n, mix.thrust_stbd_n, mix.saturated)
         tp, ts = bank.step(out.command.rpm_port, out.command.rpm_stbd, h)
         tau_u, tau_r = tp + ts, arm * (tp - ts)
         eps_log[i], k_log[i] = g.xtrack_m, g.wp_index
@@ -126,9 +125,10 @@ def simulate(scenario: Scenario, controller: str = "ds-adrc", guidance: str | No
     wall = time.perf_counter() - wall0
     complete = bool(pilot.complete)
     metrics = run_metrics(h, eps_log[:i], k_log[:i], tau_u_log[:i], tau_r_log[:i], thrust_log[:i], sat_log[:i],
-                          complete, len(scenario.path), health.figures())
+                          complete, len(scenario.path),
+                          ThrusterHealth.from_series(thrust_log[:i], p["THR_MAX_N"], h, sat_log[:i]))
     log = {c: v[:i] for c, v in cols.items()} if cols is not None else None
-    return RunResult(scenario, controller, p.choice("LOS_LAW"), metrics, wall, log, p)
+    return RunResult(scenario, controller, p.choice("LOS_LAW"), metrics, wall, log, p, nav)
 
 
 @dataclass

@@ -1,5 +1,7 @@
 """Figures like the paper's 4-11: paths against the planned path, cross-track error, force and
-moment over time, the controllers of one scenario side by side. matplotlib, Agg back end."""
+moment over time, the controllers of one scenario side by side -- and what the thrusters feel:
+thrust per thruster against time with the thrust limits and the +/-25 % hard-reversal band, the
+hard reversals per minute in the legend. matplotlib, Agg back end."""
 
 from __future__ import annotations
 
@@ -47,7 +49,31 @@ def plot_scenario(runs: list, out_dir: Path, stem: str) -> list[Path]:
         ax.legend()
         ax.set_title(f"{scenario.name}: {label}")
         files.append(_save(fig, out_dir / f"{stem}_{name}.png"))
+    files.append(_thrust_figure([(r.controller, r.log["t"], r.log["thrust_port"], r.log["thrust_stbd"],
+                                  r.metrics.reversals_per_min_port, r.metrics.reversals_per_min_stbd) for r in runs],
+                                runs[0].params["THR_MAX_N"] if runs[0].params else 80.0,
+                                f"{scenario.name} (nav {runs[0].nav.name})", out_dir / f"{stem}_thrust.png"))
     return files
+
+
+def _thrust_figure(series, max_thrust_n: float, title: str, path: Path) -> Path:
+    """One panel per run: port and starboard thrust command (N) against time, limits drawn."""
+    from autopilot.core.thruster_health import REVERSAL_FRACTION
+
+    fig, axes = plt.subplots(len(series), 1, figsize=(9, 2.6 * len(series) + 0.6), sharex=True, squeeze=False)
+    for ax, (label, t, port, stbd, rev_p, rev_s) in zip(axes[:, 0], series):
+        ax.plot(t, port, lw=0.8, label=f"port ({rev_p:.1f} hard reversals/min)")
+        ax.plot(t, stbd, lw=0.8, label=f"stbd ({rev_s:.1f}/min)")
+        for y, style in ((max_thrust_n, "k-"), (-max_thrust_n, "k-"), (REVERSAL_FRACTION * max_thrust_n, "k:"),
+                         (-REVERSAL_FRACTION * max_thrust_n, "k:")):
+            ax.axhline(y, color=style[0], ls=style[1:], lw=0.8)
+        ax.set_ylabel(f"{label}\nthrust (N)")
+        ax.set_ylim(-1.1 * max_thrust_n, 1.1 * max_thrust_n)
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="upper right", fontsize=8)
+    axes[-1, 0].set_xlabel("time (s)")
+    axes[0, 0].set_title(f"{title}: thrust per thruster (limits solid, +/-25 % reversal band dotted)")
+    return _save(fig, path)
 
 
 def _save(fig, path: Path) -> Path:
@@ -82,4 +108,13 @@ def plot_control_log(path: Path, out_dir: Path) -> list[Path]:
         ax.grid(True, alpha=0.3)
         ax.legend()
         files.append(_save(fig, out_dir / f"{stem}_{name}.png"))
+    if "thrust_port" in (data.dtype.names or ()):
+        from autopilot.core.thruster_health import ThrusterHealth
+
+        dt = float(np.median(np.diff(data["t"]))) if len(data) > 1 else 0.02
+        thrust = np.column_stack((data["thrust_port"], data["thrust_stbd"]))
+        armed = data["armed"] > 0 if "armed" in data.dtype.names else np.ones(len(data), bool)
+        f = ThrusterHealth.from_series(thrust[armed], 80.0, dt)
+        files.append(_thrust_figure([("autopilot", data["t"], data["thrust_port"], data["thrust_stbd"],
+                                      *f.reversals_per_min)], 80.0, stem, out_dir / f"{stem}_thrust.png"))
     return files

@@ -20,6 +20,7 @@ from autopilot.config import CONTROLLERS, GUIDANCE_LAWS, ConfigError, Params, SP
 from .closed_loop import LOG_COLUMNS, monte_carlo_inputs, simulate, simulate_batch
 from .model import Hull
 from .scenario import load_scenario, scenario_names
+from .sensors import PRESETS, draw_conditions, load_nav
 
 DEFAULT_SCENARIOS = ("paper-current", "paper-disturbance")
 
@@ -38,9 +39,13 @@ def build_parser() -> argparse.ArgumentParser:
                    help="one parameter override by MAVLink name, e.g. LOS_DELTA=6 (repeatable)")
     p.add_argument("--hull-model", choices=("paper", "textbook"),
                    help="current term of the simulated hull: paper (A has -m*uc*r, default) or textbook")
+    p.add_argument("--nav", metavar="PRESET|FILE",
+                   help=f"navigation the pilot gets: {', '.join(PRESETS)} or a YAML nav mapping (rate, latency, "
+                        "noise, bias, dropouts, bottom-lock loss); default: each scenario's (ideal)")
     p.add_argument("--monte-carlo", type=int, metavar="N",
                    help="N vehicles at once per scenario x controller: current 0-0.5 m/s any direction, "
-                        "+/-30%% error in every hydrodynamic coefficient")
+                        "+/-30%% error in every hydrodynamic coefficient, nav conditions drawn between ideal "
+                        "and dvl (unless --nav is given)")
     p.add_argument("--seed", type=int, default=1, help="Monte Carlo seed (default 1)")
     p.add_argument("--json", metavar="PATH|-", help="write machine-readable results (- for stdout)")
     p.add_argument("--log", metavar="DIR", help="one CSV per run at loop rate, plus a scenario sidecar")
@@ -98,10 +103,11 @@ def _run(args) -> int:
     scenarios = [load_scenario(s) for s in (args.scenario or DEFAULT_SCENARIOS)]
     controllers = args.controller or list(CONTROLLERS)
     params = _base_params(args)
+    nav = load_nav(args.nav) if args.nav else None
     show = not args.quiet
     progress_ok = show and sys.stderr.isatty()
     if args.monte_carlo:
-        return _monte_carlo(args, scenarios, controllers, params, show)
+        return _monte_carlo(args, scenarios, controllers, params, show, nav)
     results = []
     t0 = time.perf_counter()
     for sc in scenarios:
@@ -109,7 +115,7 @@ def _run(args) -> int:
         for c in controllers:
             label = f"{sc.name} / {c}"
             r = simulate(sc, c, args.guidance, params, hull=hull, record=bool(args.log or args.plot),
-                         progress=_progress(label) if progress_ok else None)
+                         progress=_progress(label) if progress_ok else None, nav=nav or sc.nav)
             if progress_ok:
                 print(f"\r{'':60s}\r", end="", file=sys.stderr)
             results.append(r)
@@ -156,6 +162,9 @@ ROWS = (
     ("tau_u_overshoot", "tau_u overshoot (x steady)", "{:.2f}"),
     ("tau_r_overshoot_nm", "tau_r overshoot (N m)", "{:.2f}"),
     ("saturation_fraction", "saturated (fraction)", "{:.3f}"),
+    ("reversals_per_min_port", "reversals/min port", "{:.1f}"),
+    ("reversals_per_min_stbd", "reversals/min stbd", "{:.1f}"),
+    ("thrust_step_rms_n", "thrust step RMS (N)", "{:.2f}"),
     ("chatter_n", "chatter (N/step^2 RMS)", "{:.3f}"),
     ("chatter_fraction", "chatter (fraction of steps)", "{:.4f}"),
     ("wall_s", "wall (s)", "{:.3f}"),
@@ -165,7 +174,8 @@ ROWS = (
 def format_table(summaries: list[dict]) -> str:
     head = ["", *[f"{s['scenario']}" for s in summaries]]
     sub = ["", *[f"{s['controller']} ({s['guidance']})" for s in summaries]]
-    lines = [head, sub]
+    navs = ["nav", *[s.get("nav", "ideal") for s in summaries]]
+    lines = [head, sub, navs]
     for key, label, fmt in ROWS:
         row = [label]
         for s in summaries:
@@ -181,7 +191,7 @@ def format_table(summaries: list[dict]) -> str:
     out = []
     for j, r in enumerate(lines):
         out.append("  ".join(c.ljust(widths[i]) if i == 0 else c.rjust(widths[i]) for i, c in enumerate(r)))
-        if j == 1:
+        if j == 2:
             out.append("-" * len(out[-1]))
     return "\n".join(out)
 
@@ -211,31 +221,41 @@ def _pct(values, q):
     return float(np.percentile(a, q)) if a.size else math.nan
 
 
-def _monte_carlo(args, scenarios, controllers, params, show) -> int:
+def _monte_carlo(args, scenarios, controllers, params, show, nav=None) -> int:
     n = args.monte_carlo
     speed, direction, factors = monte_carlo_inputs(n, args.seed)
+    lanes = None if nav is not None else draw_conditions(n, np.random.default_rng(args.seed + 1))
     out = []
     for sc in scenarios:
         for c in controllers:
             b = simulate_batch(sc, c, speed, direction, factors, args.guidance, params, hull=_hull(args, sc),
-                               progress=_progress(f"{sc.name} / {c} x {n}") if sys.stderr.isatty() and show else None)
+                               progress=_progress(f"{sc.name} / {c} x {n}") if sys.stderr.isatty() and show else None,
+                               nav=nav, nav_lanes=lanes, seed=args.seed)
             ss = [m.xtrack_ss_m for m in b.metrics]
+            rev = [m.reversals_per_min for m in b.metrics]
             done = sum(m.mission_complete for m in b.metrics)
             row = {"scenario": sc.name, "controller": c, "guidance": b.guidance, "n": n,
+                   "nav": nav.name if nav is not None else "drawn (ideal..dvl)",
                    "complete_fraction": done / n, "xtrack_ss_p50_m": _pct(ss, 50), "xtrack_ss_p95_m": _pct(ss, 95),
                    "xtrack_ss_max_m": _pct(ss, 100), "xtrack_rms_p95_m": _pct([m.xtrack_rms_m for m in b.metrics], 95),
+                   "reversals_per_min_p50": _pct(rev, 50), "reversals_per_min_p95": _pct(rev, 95),
+                   "reversals_per_min_max": _pct(rev, 100),
+                   "saturation_p95": _pct([m.saturation_fraction for m in b.metrics], 95),
+                   "thrust_step_rms_p95_n": _pct([m.thrust_step_rms_n for m in b.metrics], 95),
                    "wall_s": round(b.wall_s, 3), "sim_s": b.sim_s,
                    "vehicle_s_per_wall_s": round(n * b.sim_s / b.wall_s, 1)}
             out.append(row)
             if show and sys.stderr.isatty():
                 print(f"\r{'':70s}\r", end="", file=sys.stderr)
     if show:
-        print(f"Monte Carlo: {n} vehicles, current 0-0.5 m/s any direction, +/-30% hull coefficients, seed {args.seed}")
+        print(f"Monte Carlo: {n} vehicles, current 0-0.5 m/s any direction, +/-30% hull coefficients, "
+              f"nav {out[0]['nav'] if out else ''}, seed {args.seed}")
         print(f"{'scenario':20s} {'controller':10s} {'complete':>9s} {'ss p50 (m)':>11s} {'ss p95 (m)':>11s} "
-              f"{'ss max (m)':>11s} {'veh-s/s':>9s}")
+              f"{'ss max (m)':>11s} {'rev/min p95':>12s} {'rev/min max':>12s} {'sat p95':>8s} {'veh-s/s':>9s}")
         for r in out:
             print(f"{r['scenario']:20s} {r['controller']:10s} {r['complete_fraction']:9.1%} {r['xtrack_ss_p50_m']:11.4f} "
-                  f"{r['xtrack_ss_p95_m']:11.4f} {r['xtrack_ss_max_m']:11.4f} {r['vehicle_s_per_wall_s']:9.0f}")
+                  f"{r['xtrack_ss_p95_m']:11.4f} {r['xtrack_ss_max_m']:11.4f} {r['reversals_per_min_p95']:12.1f} "
+                  f"{r['reversals_per_min_max']:12.1f} {r['saturation_p95']:8.3f} {r['vehicle_s_per_wall_s']:9.0f}")
     if args.json:
         _write_json(args.json, {"monte_carlo": out})
     return 0 if all(r["complete_fraction"] == 1.0 for r in out) else 1

@@ -155,8 +155,10 @@ class Pilot:
                                self.guidance.info, self.heading_ctl.info, self.surge_ctl.info, False)
         ss_tau = None
         if timed:
-            now = predict_nav(nav, t, self.params["NAV_PRED_MAX"])
-            ss_tau = self._sideslip_tau(nav)
+            fresh = nav.t_s == t and (nav.att_t_s is None or nav.att_t_s == t) if type(t) is float else False
+            now = nav if fresh else predict_nav(nav, t, self.params["NAV_PRED_MAX"])
+            ss_tau = None if fresh and self.params["LOS_SS_SAMPLES"] * self.h <= self.params["LOS_SS_TAU"] \
+                else self._sideslip_tau(nav)
         else:
             now = nav
         g = self.guidance.step(now.x_m, now.y_m, now.u_ms, now.v_ms, h, ss_tau)

@@ -64,6 +64,8 @@ class ThrusterHealth:
 
     def update(self, thrust_port_n, thrust_stbd_n, saturated=None, alive=True) -> None:
         """One step's thrust commands (N); ``saturated`` from the mixer (None: |T| >= full thrust)."""
+        if self.steps.ndim == 0 and alive is True:
+            return self._update_one(float(thrust_port_n), float(thrust_stbd_n), saturated)
         t = np.array([thrust_port_n, thrust_stbd_n], float)
         live = np.broadcast_to(np.asarray(alive, bool), self.steps.shape)
         side = np.where(t > self.limit, 1.0, np.where(t < -self.limit, -1.0, self.side))
@@ -77,6 +79,41 @@ class ThrusterHealth:
             saturated = (np.abs(t) >= SATURATED_FRACTION * self.max_thrust_n).any(axis=0)
         self.sat_steps += np.asarray(saturated, bool) & live
         self.steps += live
+
+    def _update_one(self, tp: float, ts: float, saturated) -> None:
+        """The same for one vehicle on floats (the control loop's rate: no numpy per step)."""
+        lim, side, last = self.limit, self.side, self.last
+        for i, t in ((0, tp), (1, ts)):
+            s = 1.0 if t > lim else -1.0 if t < -lim else side[i]
+            if s * side[i] < 0.0:
+                self.reversals[i] += 1
+            side[i] = s
+            if last[i] == last[i]:  # not NaN: a previous step exists
+                self.sq[i] += (t - last[i]) ** 2
+            last[i] = t
+        if saturated is None:
+            saturated = max(abs(tp), abs(ts)) >= SATURATED_FRACTION * self.max_thrust_n
+        if saturated:
+            self.sat_steps += 1
+        self.steps += 1
+
+    @classmethod
+    def from_series(cls, thrust_n: np.ndarray, max_thrust_n: float, dt_s: float, saturated=None) -> HealthFigures:
+        """The figures of a whole recorded run at once: ``thrust_n`` (steps, 2) port/stbd (N)."""
+        t = np.asarray(thrust_n, float).reshape(-1, 2)
+        lim = REVERSAL_FRACTION * max_thrust_n
+        n = len(t)
+        rev = []
+        for k in range(2):
+            side = np.where(t[:, k] > lim, 1.0, np.where(t[:, k] < -lim, -1.0, 0.0))
+            marked = side[side != 0.0]  # the sides the command reached, in order (hysteresis)
+            rev.append(int(np.count_nonzero(marked[1:] != marked[:-1])))
+        sat = (np.abs(t) >= SATURATED_FRACTION * max_thrust_n).any(axis=1) if saturated is None else np.asarray(saturated)
+        minutes = n * dt_s / 60.0
+        d = np.diff(t, axis=0)
+        rms = tuple(float(np.sqrt(np.mean(d[:, k] ** 2))) if n > 1 else 0.0 for k in range(2))
+        per_min = tuple(r / minutes if minutes > 0 else 0.0 for r in rev)
+        return HealthFigures((rev[0], rev[1]), per_min, float(np.mean(sat)) if n else 0.0, rms, n * dt_s)
 
     def figures(self, lane: int | None = None) -> HealthFigures:
         sel = (slice(None),) if lane is None else (slice(None), lane)

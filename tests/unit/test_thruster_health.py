@@ -57,3 +57,16 @@ def test_lanes_count_independently_and_stop_when_told():
         h.update(np.array([v, v]), np.array([0.0, 0.0]), alive=np.array([True, k < 5]))
     assert h.figures(0).reversals[0] == 9 and h.figures(1).reversals[0] == 4
     assert h.figures(1).duration_s == pytest.approx(5 * DT)
+
+
+def test_the_recorded_series_gives_what_the_step_by_step_count_gives():
+    rng = np.random.default_rng(5)
+    t = np.zeros((4000, 2))
+    for k in range(1, 4000):  # a wandering command that hits its limits now and then
+        t[k] = (0.97 * t[k - 1] + rng.normal(0, 12.0, 2)).clip(-80, 80)
+    h = ThrusterHealth(80.0, DT)
+    for row in t:
+        h.update(row[0], row[1])
+    step, whole = h.figures(), ThrusterHealth.from_series(t, 80.0, DT)
+    assert step.reversals == whole.reversals and step.reversals[0] > 5
+    assert step.step_rms_n == pytest.approx(whole.step_rms_n) and step.saturation_fraction == whole.saturation_fraction

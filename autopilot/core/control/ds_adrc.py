@@ -29,13 +29,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numpy as np
 
 from autopilot.config import Params
 
 from ..angles import wrap_pi
 from ..elementwise import Value, all_finite, all_true, isfinite, where
-from .eso import HeadingESO, SurgeESO, predict_chain
+from .eso import HeadingESO, SurgeESO, any_true, predict_chain
 from .input_history import InputHistory
 from .td import TrackingDifferentiator
 
@@ -108,12 +107,16 @@ class DsAdrcHeading:
         old = (td.v1, td.v2, eso.z1, eso.z2, eso.z3, eso.y_prev, eso.t_obs, self.alpha)
         v1, v2 = td.step(psi_ref, h)
         if self.timed and t is not None:
+            good = all_true(ok)
             if self.t_prev is not None:
-                self.inputs.record(self.t_prev, where(ok, applied, 0.0))
+                self.inputs.record(self.t_prev, applied if good else where(ok, applied, 0.0))
             self.t_prev = t
-            eso.correct(where(ok, psi, eso.y_prev), where(ok, t_meas, eso.t_obs), self.inputs)
+            if good:
+                eso.correct(psi, t_meas, self.inputs)
+            else:  # lanes with bad input take no sample
+                eso.correct(where(ok, psi, eso.y_prev), where(ok, t_meas, eso.t_obs), self.inputs)
             lost = t - eso.t_obs > self.max_pred  # no sample for too long: the observer's own estimate
-            if np.any(lost):
+            if any_true(lost):
                 eso.coast(t, self.inputs, lost)
             if self.fb_est:  # feedback from the observer's estimate, carried to t
                 psi_p, r_p = predict_chain(eso.z1, eso.z2, eso.z3, self.b0, eso.t_obs, t, self.inputs)
@@ -174,14 +177,18 @@ class DsAdrcSurge:
         old = (td.v1, td.v2, eso.z1, eso.z2, eso.y_prev, eso.t_obs)
         v1, v2 = td.step(speed_ref, h)
         if self.timed and t is not None:
+            good = all_true(ok)
             if self.t_prev is not None:
-                self.inputs.record(self.t_prev, where(ok, applied, 0.0))
+                self.inputs.record(self.t_prev, applied if good else where(ok, applied, 0.0))
             self.t_prev = t
-            eso.correct(where(ok, u, eso.y_prev), where(ok, t_meas, eso.t_obs), self.inputs, u_ok)
+            if good:
+                eso.correct(u, t_meas, self.inputs, u_ok)
+            else:
+                eso.correct(where(ok, u, eso.y_prev), where(ok, t_meas, eso.t_obs), self.inputs, u_ok)
             # without bottom lock (or samples) for too long the speed is the observer's own estimate
-            lost = ~u_ok | (t - eso.t_obs > self.max_pred) if not isinstance(u_ok, bool) else \
-                (not u_ok) or (t - eso.t_obs > self.max_pred)
-            if np.any(lost):
+            late = t - eso.t_obs > self.max_pred
+            lost = (not u_ok) or bool(late) if type(u_ok) is bool and type(late) is bool else ~u_ok | late
+            if any_true(lost):
                 eso.coast(t, self.inputs, lost)
             if self.fb_est:
                 u_p, _ = predict_chain(eso.z1, None, eso.z2, self.b0, eso.t_obs, t, self.inputs)

@@ -26,6 +26,8 @@ estimated disturbance and the inputs applied since (the ESO's own model).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..angles import wrap_pi
@@ -36,8 +38,12 @@ _NEW_S = 1e-9  # a sample must be this much newer than the last one taken to cou
 
 
 def _span(t_from: Value, t_to: Value) -> tuple[float, float]:
-    lo, hi = np.min(t_from), np.max(t_to)
-    return float(lo), float(hi)
+    lo = t_from if type(t_from) is float else float(np.min(t_from))
+    return lo, (t_to if type(t_to) is float else float(np.max(t_to)))
+
+
+def any_true(x) -> bool:
+    return x if type(x) is bool else bool(np.any(x))
 
 
 def predict_chain(x1: Value, x2: Value | None, accel: Value, b0: float, t_from: Value, t_to: float,
@@ -45,8 +51,9 @@ def predict_chain(x1: Value, x2: Value | None, accel: Value, b0: float, t_from: 
     """Carry x1 (and its rate x2, for a second-order chain) from t_from to t_to (s): the highest
     derivative is ``accel + b0 u`` with u the inputs applied over the interval (piecewise constant)."""
     lo, hi = _span(t_from, t_to)
+    scalar = type(t_from) is float
     for a, b, u in inputs.segments(lo, hi):
-        dt = clip(minimum(b, t_to) - maximum(a, t_from), 0.0, np.inf)
+        dt = (min(b, t_to) - max(a, t_from)) if scalar else clip(minimum(b, t_to) - maximum(a, t_from), 0.0, np.inf)
         acc = accel + b0 * u
         if x2 is None:
             x1 = x1 + acc * dt
@@ -58,6 +65,12 @@ def predict_chain(x1: Value, x2: Value | None, accel: Value, b0: float, t_from: 
 
 def fal(e: Value, alpha: float, delta: float) -> Value:
     """Han's fal (eq. 15): |e|^alpha sign(e), linear e/delta^(1-alpha) inside |e| <= delta."""
+    if type(e) is float:  # one vehicle: the observers' inner loop, kept free of numpy calls
+        a = abs(e)
+        if a <= delta:
+            return e * delta ** (alpha - 1.0)
+        p = math.sqrt(a) if alpha == 0.5 else math.sqrt(math.sqrt(a)) if alpha == 0.25 else a**alpha
+        return p if e > 0.0 else -p
     a = abs(e)
     if alpha == 0.5:
         p = sqrt(a)
@@ -91,19 +104,25 @@ class HeadingESO:
         """Assimilate heading ``psi`` (rad) measured at ``t_meas`` (s), if newer than the last sample."""
         t0 = self.t_obs
         new = t_meas > t0 + _NEW_S
-        if not np.any(new):
+        if not any_true(new):
             return
-        span = where(new, t_meas - t0, 1.0)
         y0 = self.y_prev
-        slope = where(new, wrap_pi(psi - y0), 0.0) / span  # rad/s between the two samples
-        end = where(new, t_meas, t0)
+        if new is True:  # one vehicle (floats)
+            slope, end = wrap_pi(psi - y0) / (t_meas - t0), t_meas  # rad/s between the two samples
+        else:
+            slope = where(new, wrap_pi(psi - y0), 0.0) / where(new, t_meas - t0, 1.0)
+            end = where(new, t_meas, t0)
         z1 = y0 + wrap_pi(self.z1 - y0)
         z2, z3 = self.z2, self.z3
         n = self.substeps
         lo, hi = _span(t0, end)
         for a, b, u in inputs.segments(lo, hi):
-            start = maximum(a, t0)
-            hs = clip(minimum(b, end) - start, 0.0, np.inf) / n
+            if new is True:
+                start = max(a, t0)
+                hs = (min(b, end) - start) / n
+            else:
+                start = maximum(a, t0)
+                hs = clip(minimum(b, end) - start, 0.0, np.inf) / n
             bu = self.b0 * u
             for j in range(n):
                 e = z1 - (y0 + slope * (start + j * hs - t0))
@@ -113,7 +132,7 @@ class HeadingESO:
                               z2 + hs * (z3 - self.beta2 * fe + bu),
                               z3 - hs * self.beta3 * fe1)
         self.z1, self.z2, self.z3 = wrap_pi(z1), z2, z3
-        self.y_prev = where(new, psi, y0)
+        self.y_prev = psi if new is True else where(new, psi, y0)
         self.t_obs = end
 
     def coast(self, t: float, inputs: InputHistory, lanes: Value = True) -> None:
@@ -173,24 +192,30 @@ class SurgeESO:
         """Assimilate ``speed`` (m/s) measured at ``t_meas`` (s), if newer and ``ok`` (bottom lock)."""
         t0 = self.t_obs
         new = (t_meas > t0 + _NEW_S) & ok
-        if not np.any(new):
+        if not any_true(new):
             return
-        span = where(new, t_meas - t0, 1.0)
         y0 = self.y_prev
-        slope = where(new, speed - y0, 0.0) / span
-        end = where(new, t_meas, t0)
+        if new is True:
+            slope, end = (speed - y0) / (t_meas - t0), t_meas
+        else:
+            slope = where(new, speed - y0, 0.0) / where(new, t_meas - t0, 1.0)
+            end = where(new, t_meas, t0)
         z1, z2 = self.z1, self.z2
         n = self.substeps
         lo, hi = _span(t0, end)
         for a, b, u in inputs.segments(lo, hi):
-            start = maximum(a, t0)
-            hs = clip(minimum(b, end) - start, 0.0, np.inf) / n
+            if new is True:
+                start = max(a, t0)
+                hs = (min(b, end) - start) / n
+            else:
+                start = maximum(a, t0)
+                hs = clip(minimum(b, end) - start, 0.0, np.inf) / n
             bu = self.b0 * u
             for j in range(n):
                 e = z1 - (y0 + slope * (start + j * hs - t0))
                 z1, z2 = z1 + hs * (z2 - self.beta1 * e + bu), z2 - hs * self.beta2 * fal(e, self.alpha, self.delta)
         self.z1, self.z2 = z1, z2
-        self.y_prev = where(new, speed, y0)
+        self.y_prev = speed if new is True else where(new, speed, y0)
         self.t_obs = end
 
     def coast(self, t: float, inputs: InputHistory, lanes: Value = True) -> None:
