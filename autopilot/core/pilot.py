@@ -155,7 +155,7 @@ class Pilot:
                                self.guidance.info, self.heading_ctl.info, self.surge_ctl.info, False)
         ss_tau = None
         if timed:
-            fresh = nav.t_s == t and (nav.att_t_s is None or nav.att_t_s == t) if type(t) is float else False
+            fresh = type(nav.t_s) is float and nav.t_s == t and (nav.att_t_s is None or nav.att_t_s == t)
             now = nav if fresh else predict_nav(nav, t, self.params["NAV_PRED_MAX"])
             ss_tau = None if fresh and self.params["LOS_SS_SAMPLES"] * self.h <= self.params["LOS_SS_TAU"] \
                 else self._sideslip_tau(nav)
