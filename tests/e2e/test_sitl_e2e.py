@@ -103,14 +103,31 @@ def arm_and_start(conn, timeout=60):
     raise AssertionError("the vehicle would not arm")
 
 
-def test_paper_mission_end_to_end_with_can_traffic(tmp_path):
+def reversals_per_minute_from_frames(frames, pole_pairs=7):
+    """Hard reversals per minute of each thruster, counted from the sniffed VESC SET_RPM frames
+    (one per thruster per 20 ms step of sim time, lockstep), from its first non-zero command on."""
+    out = {}
+    for node in (1, 2):
+        rpm = np.array([struct.unpack(">i", f[2][:4])[0] / pole_pairs for f in frames if f[1] == (3 << 8) | node])
+        moving = np.nonzero(rpm)[0]
+        rpm = rpm[moving[0]:moving[-1] + 1] if moving.size else rpm[:0]
+        thrust = 80.0 * (rpm / 2000.0) * np.abs(rpm / 2000.0)
+        side = np.where(thrust > 20.0, 1, np.where(thrust < -20.0, -1, 0))
+        marked = side[side != 0]
+        minutes = len(rpm) * 0.02 / 60.0
+        out[node] = int(np.count_nonzero(marked[1:] != marked[:-1])) / minutes if minutes else 0.0
+    return out
+
+
+def fly_paper_mission(tmp_path, instance, *extra):
+    """Upload the plan, arm, start, follow to 'mission complete'; returns (xtrack list, CAN frames)."""
     home, mission = load_mission_file(PLAN)
     legs = plan_legs(mission, home)
-    sniff = CanSniffer(11)
+    sniff = CanSniffer(instance)
     sniff.start()
-    sitl = Sitl(11, tmp_path)
+    sitl = Sitl(instance, tmp_path, *extra)
     try:
-        conn = connect(11)
+        conn = connect(instance)
         assert upload_plan(conn, mission) == M.MAV_MISSION_ACCEPTED
         arm_and_start(conn)
         reached, xt, texts = set(), [], []
@@ -136,17 +153,38 @@ def test_paper_mission_end_to_end_with_can_traffic(tmp_path):
             conn.mav.heartbeat_send(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0) if kind == "HEARTBEAT" else None
         assert done, f"no 'mission complete'; statustexts: {texts[-8:]}"
         assert reached == set(legs.item_seq)  # every waypoint, by its mission item number
-        xt = np.abs(np.array(xt))
-        assert np.sqrt(np.mean(xt**2)) < 0.5 and xt.max() < 3.0  # uuv-sim: RMS 0.235 m, max 1.99 m (calm: less)
         conn.close()
     finally:
         sitl.close()
         sniff.stop = True
         sniff.join(5)
-    cmds = [f for f in sniff.frames if f[1] >> 8 == 3]
-    status = [f for f in sniff.frames if f[1] >> 8 == 9]
+    return np.abs(np.array(xt)), sniff.frames
+
+
+def test_paper_mission_end_to_end_with_can_traffic(tmp_path):
+    xt, frames = fly_paper_mission(tmp_path, 11)
+    assert np.sqrt(np.mean(xt**2)) < 0.5 and xt.max() < 3.0  # uuv-sim: RMS 0.235 m, max 1.99 m (calm: less)
+    # the thrusters as the ESCs see them: before navigation timing, 1 184 reversals in 311 s
+    rev = reversals_per_minute_from_frames(frames)
+    assert rev[1] <= 3.0 and rev[2] <= 3.0, rev
+    cmds = [f for f in frames if f[1] >> 8 == 3]
+    status = [f for f in frames if f[1] >> 8 == 9]
     assert {f[1] & 0xFF for f in cmds} == {1, 2} and {f[1] & 0xFF for f in status} == {1, 2}
     assert max(abs(struct.unpack(">i", f[2][:4])[0]) for f in cmds) > 0  # thrust was commanded
+
+
+def test_a_5_hz_dvl_with_an_ahrs_flies_the_mission_without_slamming_the_thrusters(tmp_path):
+    """--nav dvl: ODOMETRY at 5 Hz stamped 60 ms in the past, ATTITUDE at 50 Hz, noise; the paper's
+    current and disturbance. Reversals counted from the SET_RPM frames on the bus."""
+    xt, frames = fly_paper_mission(tmp_path, 17, "--nav", "dvl", "--scenario", "paper-disturbance")
+    assert np.sqrt(np.mean(xt**2)) < 0.6 and xt.max() < 3.0
+    rev = reversals_per_minute_from_frames(frames)
+    assert rev[1] <= 3.0 and rev[2] <= 3.0, rev
+    import csv
+
+    rows = list(csv.DictReader(next((tmp_path / "logs").glob("control_*.csv")).open()))
+    ages = np.array([float(r["nav_meas_age_ms"]) for r in rows if r["armed"] == "1"])
+    assert 55 < np.median(ages) < 200  # the autopilot saw the DVL's samples as 60-260 ms old
 
 
 def test_nav_dropout_stops_the_thrusters(tmp_path):
