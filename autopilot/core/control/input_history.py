@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from collections.abc import Iterator
 
 from ..elementwise import Value
 
@@ -40,11 +39,13 @@ class InputHistory:
         self._t.append(t_start)
         self._u.append(u)
 
-    def segments(self, lo: float, hi: float) -> Iterator[tuple[float, float, Value]]:
-        """(start, end, input) of the pieces of constant input covering [lo, hi] (s)."""
+    def segments(self, lo: float, hi: float) -> list[tuple[float, float, Value]]:
+        """(start, end, input) of the pieces of constant input covering [lo, hi] (s), in order."""
         if hi <= lo:
-            return
+            return []
         ts, us = self._t, self._u
+        if ts and lo >= ts[-1]:  # the usual case at 50 Hz: all within the last tick's input
+            return [(lo, hi, us[-1])]
         n = len(ts)
         pieces = []
         end = math.inf
@@ -60,4 +61,5 @@ class InputHistory:
         else:
             if lo < end:  # before the oldest record (or with none): the input we started with
                 pieces.append((lo, min(end, hi), us[0] if n == ts.maxlen else self.initial))
-        yield from reversed(pieces)
+        pieces.reverse()
+        return pieces
