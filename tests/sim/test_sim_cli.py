@@ -33,7 +33,8 @@ def test_json_logs_and_plots(tmp_path, scenario_file, capsys):
     assert [r["controller"] for r in runs] == ["ds-adrc", "pid"]
     keys = {"scenario", "controller", "guidance", "mission_complete", "duration_s", "wall_s", "xtrack_rms_m",
             "xtrack_max_m", "xtrack_ss_m", "settle_s", "tau_u_overshoot", "tau_r_overshoot_nm",
-            "saturation_fraction"}
+            "saturation_fraction", "nav", "reversals_per_min", "reversals_per_min_port", "reversals_per_min_stbd",
+            "thrust_step_rms_n"}
     assert keys <= set(runs[0])
     assert runs[0]["mission_complete"] is True and len(runs[0]["settle_s"]) == 1
     csv_file = tmp_path / "logs" / "short_ds-adrc_los.csv"
@@ -46,7 +47,8 @@ def test_json_logs_and_plots(tmp_path, scenario_file, capsys):
     side = yaml.safe_load((tmp_path / "logs" / "short_ds-adrc_los.scenario.yaml").read_text())
     assert side["scenario"]["environment"]["current"][0]["speed_ms"] == 0.3
     assert side["scenario"]["start"]["x_m"] == 0.0
-    for name in ("path", "xtrack", "force", "moment"):
+    assert "reversals/min port" in table and runs[0]["nav"] == "ideal"
+    for name in ("path", "xtrack", "force", "moment", "thrust"):
         png = tmp_path / "plots" / f"short_{name}.png"
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
@@ -63,12 +65,26 @@ def test_monte_carlo_json(scenario_file, capsys):
                  "--json", "-"]) == 0
     row = json.loads(capsys.readouterr().out)["monte_carlo"][0]
     assert row["n"] == 6 and row["complete_fraction"] == 1.0 and row["xtrack_ss_p95_m"] >= row["xtrack_ss_p50_m"]
+    assert row["nav"].startswith("drawn") and row["reversals_per_min_p95"] >= row["reversals_per_min_p50"] >= 0.0
+
+
+def test_nav_preset_and_file(tmp_path, scenario_file, capsys):
+    assert main(["--scenario", scenario_file, "--controller", "ds-adrc", "--nav", "dvl", "--quiet", "--json", "-"]) == 0
+    assert json.loads(capsys.readouterr().out)["runs"][0]["nav"] == "dvl"
+    f = tmp_path / "nav.yaml"
+    f.write_text("nav: {preset: ins, velocity_rate_hz: 10, name: ten}\n")
+    assert main(["--scenario", scenario_file, "--controller", "ds-adrc", "--nav", str(f), "--quiet", "--json", "-"]) == 0
+    assert json.loads(capsys.readouterr().out)["runs"][0]["nav"] == "ten"
+    f.write_text("nav: {velocity_latency_s: -1}\n")
+    assert main(["--scenario", scenario_file, "--nav", str(f), "--quiet"]) == 2
+    assert "nav.velocity_latency_s" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("args,needle", [
     (["--param", "LOS_DELTA=0"], "LOS_DELTA"),
     (["--param", "NOPE=1"], "NOPE"),
     (["--scenario", "nowhere"], "unknown scenario"),
+    (["--nav", "fog"], "--nav fog"),
 ])
 def test_bad_input_is_one_clear_line(args, needle, capsys):
     assert main(args + ["--quiet"]) == 2

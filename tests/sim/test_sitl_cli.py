@@ -11,6 +11,7 @@ from sitl.cli import main
     (["--speedup", "0"], "--speedup"),
     (["--can-drop", "1.5"], "--can-drop"),
     (["--esc-dead", "left", "10"], "--esc-dead left"),
+    (["--nav", "fog"], "--nav fog"),
 ])
 def test_bad_arguments_are_one_clear_line(args, needle, capsys):
     assert main(args + ["--quiet"]) == 2

@@ -39,3 +39,47 @@ def test_staleness_on_the_callers_clock():
     src.on_message(odometry_message(100.0, 1.0, 2.0, 0.0, 1.0, 0.0, 0.0), None, 10.0)
     assert src.latest(10.4).fresh and not src.latest(10.6).fresh
     assert src.latest(10.6).nav.x_m == 1.0 and src.sim_time_s == 100.0
+
+
+# --- measurement times, ATTITUDE beside ODOMETRY, bottom-lock loss ---------------------------
+
+from drivers.nav import StampMapper, attitude_message  # noqa: E402
+
+
+def test_stamps_on_the_sim_clock_are_taken_as_they_are():
+    src = NavSource(same_clock=True)
+    nav = src.on_message(odometry_message(9.94, 1.0, 2.0, 0.3, 1.0, 0.0, 0.0), None, now=10.0)
+    assert nav.t_s == pytest.approx(9.94) and nav.att_t_s == pytest.approx(9.94)
+
+
+def test_sender_stamps_map_to_our_clock_as_ardupilots_jitter_correction():
+    """A sender 1000 s ahead of us, sampling at 5 Hz, packets 20-80 ms in transit: the offset is
+    the smallest transit seen, so each sample's age on our clock is its extra delay."""
+    mapper = StampMapper()
+    delays = [0.05, 0.02, 0.08, 0.03, 0.02, 0.06]
+    for k, d in enumerate(delays):
+        stamp = 1000.0 + 0.2 * k
+        local = mapper.local(stamp, arrival_s=0.2 * k + d)
+    assert local == pytest.approx(0.2 * 5 + 0.02)  # measured at 1.02 on our clock (min delay 20 ms absorbed)
+    assert mapper.local(1000.0 + 0.2 * 6, arrival_s=1.2 + 0.5) == pytest.approx(1.22)  # a late packet: still its own time
+    assert mapper.local(1000.0 + 0.2 * 7, arrival_s=1.4 + 0.9) == pytest.approx(2.3 - 0.5)  # older than 0.5 s: clamped
+
+
+def test_attitude_gives_heading_and_rate_with_its_own_time():
+    src = NavSource(same_clock=True)
+    src.on_message(odometry_message(1.00, 5.0, 6.0, 0.1, 1.0, 0.1, 0.0), None, now=1.06)
+    nav = src.on_message(attitude_message(1.04, 0.5, 0.02), None, now=1.06)
+    assert (nav.psi_rad, nav.r_rads, nav.att_t_s, nav.t_s, nav.x_m) == (pytest.approx(0.5), pytest.approx(0.02),
+                                                                       pytest.approx(1.04), pytest.approx(1.0), 5.0)
+    nav = src.on_message(odometry_message(1.20, 5.2, 6.0, 0.1, 1.0, 0.1, 0.0), None, now=1.26)
+    assert nav.psi_rad == pytest.approx(0.5) and nav.att_t_s == pytest.approx(1.04)  # ODOMETRY's q no longer used
+    assert src.latest(1.3).fresh and src.counters["attitude"] == 1
+
+
+def test_nan_velocity_is_position_without_bottom_lock():
+    src = NavSource(same_clock=True)
+    src.on_message(odometry_message(1.0, 5.0, 6.0, 0.1, 0.9, 0.1, 0.0), None, now=1.0)
+    nav = src.on_message(odometry_message(1.2, 5.2, 6.0, 0.1, math.nan, math.nan, 0.0), None, now=1.2)
+    assert nav is not None and not nav.vel_ok and nav.x_m == 5.2
+    assert (nav.u_ms, nav.v_ms) == (0.9, pytest.approx(0.1))  # the last measured velocity, held
+    assert src.on_message(odometry_message(1.4, 5.4, 6.0, 0.1, math.nan, 0.0, 0.0), None, now=1.4) is None  # one NaN: bad
