@@ -29,7 +29,9 @@ from sitl.closed_loop import monte_carlo_inputs, simulate, simulate_batch  # noq
 from sitl.scenario import load_scenario  # noqa: E402
 
 
-def step_cost_us(n_steps: int = 20000) -> float:
+def step_cost_us(n_steps: int = 20000, dvl: bool = False) -> float:
+    """Median cost of one Pilot.step; ``dvl``: position/velocity samples at 5 Hz 60 ms late and
+    heading 20 ms late (the observers integrate over the sample intervals and predict)."""
     sc = load_scenario("paper-disturbance")
     pilot = Pilot(sc.params_for("ds-adrc"))
     nav = NavState(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
@@ -37,9 +39,12 @@ def step_cost_us(n_steps: int = 20000) -> float:
     samples = []
     x = 0.0
     for i in range(n_steps):
-        nav = NavState(i * 0.02, x, 0.1 * math.sin(i * 1e-3), 0.05 * math.sin(i * 2e-3), 1.0, 0.01, 0.001)
+        t = i * 0.02
+        nav = NavState(t, x, 0.1 * math.sin(i * 1e-3), 0.05 * math.sin(i * 2e-3), 1.0, 0.01, 0.001)
+        if dvl:
+            nav.t_s, nav.att_t_s = max(0.0, math.floor((t - 0.06) / 0.2) * 0.2), max(0.0, t - 0.02)
         t0 = time.perf_counter_ns()
-        pilot.step(nav)
+        pilot.step(nav, t)
         samples.append(time.perf_counter_ns() - t0)
         x += 0.02
     return statistics.median(samples) / 1e3
@@ -53,6 +58,8 @@ def main() -> int:
 
     us = step_cost_us()
     print(f"(a) control step, one vehicle: median {us:.1f} us  (target <= 50 us: {'OK' if us <= 50 else 'MISS'})")
+    us_dvl = step_cost_us(dvl=True)
+    print(f"    the same with a 5 Hz DVL 60 ms late and heading 20 ms late: median {us_dvl:.1f} us")
 
     sc = load_scenario("paper-disturbance")
     r = simulate(sc, "ds-adrc", record=False)

@@ -36,7 +36,7 @@ from .nav_predict import predict_nav
 
 CONTROL_STEP_S = 0.02
 
-_CONTROLLER_PARAMS = ("PILOT_CTRL", "ADH_", "ADS_", "DSC_", "PID_")
+_CONTROLLER_PARAMS = ("PILOT_CTRL", "ADH_", "ADS_", "DSC_", "PID_", "NAV_")
 
 
 @dataclass(slots=True)
@@ -64,6 +64,7 @@ class Pilot:
         self._pending: Params | None = None
         self.guidance = WaypointGuidance(self.params)
         self.mixer = Mixer(self.params)
+        self._cache_params()
         self._build_controllers()
         self.active: Value = False
         self._last = _zero_mix(self.mixer, 0.0)
@@ -81,9 +82,16 @@ class Pilot:
         self.params = new
         self.guidance.set_params(new)
         self.mixer = Mixer(new)
+        self._cache_params()
         if any(k.startswith(_CONTROLLER_PARAMS) for k in changed):
             self._build_controllers()
             self._engage(nav)
+
+    def _cache_params(self) -> None:
+        p = self.params  # read once per parameter change, not per step
+        self._timed = p["NAV_PRED"] >= 1
+        self._pred_max = p["NAV_PRED_MAX"]
+        self._ss_one_tick = p["LOS_SS_SAMPLES"] * self.h <= p["LOS_SS_TAU"]  # at 50 Hz the schedule is moot
 
     def _build_controllers(self) -> None:
         p, hull = self.params, self.hull
@@ -148,7 +156,7 @@ class Pilot:
             self._apply_pending(nav)
         h = self.h
         t = nav.t_s if t_s is None else t_s
-        timed = self.params["NAV_PRED"] >= 1
+        timed = self._timed
         if self.guidance.n_waypoints == 0:  # no mission yet: hold the thrusters at zero
             mix = _zero_mix(self.mixer, nav.x_m)
             return PilotOutput(ThrusterCommand(mix.rpm_port, mix.rpm_stbd), mix.tau_u_n, mix.tau_r_nm, mix,
@@ -156,9 +164,8 @@ class Pilot:
         ss_tau = None
         if timed:
             fresh = type(nav.t_s) is float and nav.t_s == t and (nav.att_t_s is None or nav.att_t_s == t)
-            now = nav if fresh else predict_nav(nav, t, self.params["NAV_PRED_MAX"])
-            ss_tau = None if fresh and self.params["LOS_SS_SAMPLES"] * self.h <= self.params["LOS_SS_TAU"] \
-                else self._sideslip_tau(nav)
+            now = nav if fresh else predict_nav(nav, t, self._pred_max)
+            ss_tau = None if fresh and self._ss_one_tick else self._sideslip_tau(nav)
         else:
             now = nav
         g = self.guidance.step(now.x_m, now.y_m, now.u_ms, now.v_ms, h, ss_tau)

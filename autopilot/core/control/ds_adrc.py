@@ -123,7 +123,7 @@ class DsAdrcHeading:
                 psi_p = wrap_pi(psi_p)
             else:
                 psi_p, r_p = predict_chain(psi, r, eso.z3, self.b0, t_meas, t, self.inputs)
-            psi, r = where(lost, eso.z1, psi_p), where(lost, eso.z2, r_p)
+            psi, r = (psi_p, r_p) if lost is False else (where(lost, eso.z1, psi_p), where(lost, eso.z2, r_p))
         else:
             eso.update(psi, applied, h)
         s1 = wrap_pi(psi - v1)
@@ -194,7 +194,7 @@ class DsAdrcSurge:
                 u_p, _ = predict_chain(eso.z1, None, eso.z2, self.b0, eso.t_obs, t, self.inputs)
             else:
                 u_p, _ = predict_chain(u, None, eso.z2, self.b0, t_meas, t, self.inputs)
-            u = where(lost, eso.z1, u_p)
+            u = u_p if lost is False else where(lost, eso.z1, u_p)
         else:
             eso.update(u, applied, h)
         s1 = u - v1

@@ -50,8 +50,10 @@ def predict_chain(x1: Value, x2: Value | None, accel: Value, b0: float, t_from: 
                   inputs: InputHistory) -> tuple[Value, Value | None]:
     """Carry x1 (and its rate x2, for a second-order chain) from t_from to t_to (s): the highest
     derivative is ``accel + b0 u`` with u the inputs applied over the interval (piecewise constant)."""
-    lo, hi = _span(t_from, t_to)
     scalar = type(t_from) is float
+    if scalar and t_from >= t_to:  # nothing to carry (a sample of this very instant)
+        return x1, x2
+    lo, hi = _span(t_from, t_to)
     for a, b, u in inputs.segments(lo, hi):
         dt = (min(b, t_to) - max(a, t_from)) if scalar else clip(minimum(b, t_to) - maximum(a, t_from), 0.0, np.inf)
         acc = accel + b0 * u
