@@ -59,6 +59,7 @@ class ThrusterHealth:
         self.reversals = np.zeros(shape, np.int64)
         self.sq = np.zeros(shape)
         self.last = np.full(shape, np.nan)
+        self._started = False  # a previous step exists (lanes: all start together)
         self.steps = np.zeros(shape[1:], np.int64)
         self.sat_steps = np.zeros(shape[1:], np.int64)
 
@@ -66,19 +67,31 @@ class ThrusterHealth:
         """One step's thrust commands (N); ``saturated`` from the mixer (None: |T| >= full thrust)."""
         if self.steps.ndim == 0 and alive is True:
             return self._update_one(float(thrust_port_n), float(thrust_stbd_n), saturated)
-        t = np.array([thrust_port_n, thrust_stbd_n], float)
-        live = np.broadcast_to(np.asarray(alive, bool), self.steps.shape)
-        side = np.where(t > self.limit, 1.0, np.where(t < -self.limit, -1.0, self.side))
-        flipped = (side * self.side) < 0.0
-        self.reversals += flipped & live
-        self.side = np.where(live, side, self.side)
-        d = np.where(np.isnan(self.last), 0.0, t - self.last)
-        self.sq += np.where(live, d * d, 0.0)
-        self.last = np.where(live, t, self.last)
+        t = np.stack((np.asarray(thrust_port_n, float), np.asarray(thrust_stbd_n, float)))
+        beyond = np.abs(t) > self.limit
+        side = np.where(beyond, np.sign(t), self.side)
+        flipped = beyond & (side != self.side) & (self.side != 0.0)
         if saturated is None:
             saturated = (np.abs(t) >= SATURATED_FRACTION * self.max_thrust_n).any(axis=0)
-        self.sat_steps += np.asarray(saturated, bool) & live
-        self.steps += live
+        d = t - self.last
+        if np.ndim(alive) == 0 and alive:  # every lane still running: no masks
+            self.reversals += flipped
+            self.side = side
+            if self._started:
+                self.sq += d * d
+            self.sat_steps += np.asarray(saturated, bool)
+            self.steps += 1
+        else:
+            live = np.broadcast_to(np.asarray(alive, bool), self.steps.shape)
+            self.reversals += flipped & live
+            self.side = np.where(live, side, self.side)
+            if self._started:
+                self.sq += np.where(live, d * d, 0.0)
+            self.sat_steps += np.asarray(saturated, bool) & live
+            self.steps += live
+            t = np.where(live, t, self.last)
+        self.last = t
+        self._started = True
 
     def _update_one(self, tp: float, ts: float, saturated) -> None:
         """The same for one vehicle on floats (the control loop's rate: no numpy per step)."""

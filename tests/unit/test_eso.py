@@ -167,3 +167,20 @@ def test_predict_chain_is_the_exact_integral_of_piecewise_constant_inputs():
     assert (x1, x2) == pytest.approx((p, r), abs=1e-15)
     v, none = predict_chain(1.0, None, a, b0, 0.01, 0.05, hist)
     assert none is None and v == pytest.approx(1.0 + sum((a + b0 * u) * dt for dt, u in pieces), abs=1e-15)
+
+
+def test_one_tick_correct_is_the_per_tick_update():
+    """At 50 Hz with no latency the timed observer is the per-tick one (the fast path relies on it)."""
+    rng = np.random.default_rng(9)
+    a, b = HeadingESO(19.5, 40.0, 48.8, 0.0595, 0.1, 4), HeadingESO(19.5, 40.0, 48.8, 0.0595, 0.1, 4)
+    sa, sb = SurgeESO(8.0, 5.06, 0.0241, 0.5, 0.1, 4), SurgeESO(8.0, 5.06, 0.0241, 0.5, 0.1, 4)
+    hist = InputHistory()
+    for k in range(1, 300):
+        u, y, v = rng.uniform(-5, 5), 0.3 * math.sin(0.05 * k), 1.0 + 0.1 * math.cos(0.03 * k)
+        hist.record((k - 1) * 0.02, u)
+        a.update(y, u, 0.02)
+        b.correct(y, k * 0.02, hist)
+        sa.update(v, u, 0.02)
+        sb.correct(v, k * 0.02, hist)
+    assert (a.z1, a.z2, a.z3) == pytest.approx((b.z1, b.z2, b.z3), abs=1e-12)
+    assert (sa.z1, sa.z2) == pytest.approx((sb.z1, sb.z2), abs=1e-12)

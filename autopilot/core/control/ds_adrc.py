@@ -111,7 +111,10 @@ class DsAdrcHeading:
             if self.t_prev is not None:
                 self.inputs.record(self.t_prev, applied if good else where(ok, applied, 0.0))
             self.t_prev = t
-            if good:
+            if good and type(t_meas) is float and abs(t_meas - eso.t_obs - h) < 1e-9 and self.inputs.last_start == eso.t_obs:
+                eso.update(psi, applied, h)  # the sample one tick after the last, the input of that tick:
+                eso.t_obs = t_meas  # exactly correct()'s integration, without the bookkeeping
+            elif good:
                 eso.correct(psi, t_meas, self.inputs)
             else:  # lanes with bad input take no sample
                 eso.correct(where(ok, psi, eso.y_prev), where(ok, t_meas, eso.t_obs), self.inputs)
@@ -181,7 +184,11 @@ class DsAdrcSurge:
             if self.t_prev is not None:
                 self.inputs.record(self.t_prev, applied if good else where(ok, applied, 0.0))
             self.t_prev = t
-            if good:
+            if good and u_ok is True and type(t_meas) is float and abs(t_meas - eso.t_obs - h) < 1e-9 \
+                    and self.inputs.last_start == eso.t_obs:
+                eso.update(u, applied, h)  # as in the heading controller
+                eso.t_obs = t_meas
+            elif good:
                 eso.correct(u, t_meas, self.inputs, u_ok)
             else:
                 eso.correct(where(ok, u, eso.y_prev), where(ok, t_meas, eso.t_obs), self.inputs, u_ok)

@@ -39,6 +39,11 @@ class InputHistory:
         self._t.append(t_start)
         self._u.append(u)
 
+    @property
+    def last_start(self) -> float:
+        """When the newest input began to act (s; -inf before any)."""
+        return self._t[-1] if self._t else -math.inf
+
     def segments(self, lo: float, hi: float) -> list[tuple[float, float, Value]]:
         """(start, end, input) of the pieces of constant input covering [lo, hi] (s), in order."""
         if hi <= lo:
