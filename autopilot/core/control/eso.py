@@ -46,6 +46,30 @@ def any_true(x) -> bool:
     return x if type(x) is bool else bool(np.any(x))
 
 
+def _slope_and_end(new: Value, dy: Value, t_meas: Value, t0: Value) -> tuple[Value, Value]:
+    """Rate of the measurement between the previous sample (t0) and this one, and the new
+    observer time (lanes without a new sample: rate 0, time unchanged)."""
+    if new is True:  # one vehicle (floats)
+        return dy / (t_meas - t0), t_meas
+    return where(new, dy, 0.0) / where(new, t_meas - t0, 1.0), where(new, t_meas, t0)
+
+
+def _substeps(t0: Value, end: Value, scalar: bool, inputs: InputHistory, n: int):
+    """(time since t0, length, input) of each Euler substep from t0 to end (s): n substeps over
+    each piece of constant input, so every substep sees the input that really acted."""
+    lo, hi = _span(t0, end)
+    for a, b, u in inputs.segments(lo, hi):
+        if scalar:
+            start = max(a, t0)
+            hs = (min(b, end) - start) / n
+        else:
+            start = maximum(a, t0)
+            hs = clip(minimum(b, end) - start, 0.0, np.inf) / n
+        since = start - t0
+        for j in range(n):
+            yield since + j * hs, hs, u
+
+
 def predict_chain(x1: Value, x2: Value | None, accel: Value, b0: float, t_from: Value, t_to: float,
                   inputs: InputHistory) -> tuple[Value, Value | None]:
     """Carry x1 (and its rate x2, for a second-order chain) from t_from to t_to (s): the highest
@@ -109,30 +133,16 @@ class HeadingESO:
         if not any_true(new):
             return
         y0 = self.y_prev
-        if new is True:  # one vehicle (floats)
-            slope, end = wrap_pi(psi - y0) / (t_meas - t0), t_meas  # rad/s between the two samples
-        else:
-            slope = where(new, wrap_pi(psi - y0), 0.0) / where(new, t_meas - t0, 1.0)
-            end = where(new, t_meas, t0)
+        slope, end = _slope_and_end(new, wrap_pi(psi - y0), t_meas, t0)  # rad/s between the two samples
         z1 = y0 + wrap_pi(self.z1 - y0)
         z2, z3 = self.z2, self.z3
-        n = self.substeps
-        lo, hi = _span(t0, end)
-        for a, b, u in inputs.segments(lo, hi):
-            if new is True:
-                start = max(a, t0)
-                hs = (min(b, end) - start) / n
-            else:
-                start = maximum(a, t0)
-                hs = clip(minimum(b, end) - start, 0.0, np.inf) / n
-            bu = self.b0 * u
-            for j in range(n):
-                e = z1 - (y0 + slope * (start + j * hs - t0))
-                fe = fal(e, 0.5, self.delta)
-                fe1 = fal(e, 0.25, self.delta)
-                z1, z2, z3 = (z1 + hs * (z2 - self.beta1 * e),
-                              z2 + hs * (z3 - self.beta2 * fe + bu),
-                              z3 - hs * self.beta3 * fe1)
+        for since, hs, u in _substeps(t0, end, new is True, inputs, self.substeps):
+            e = z1 - (y0 + slope * since)
+            fe = fal(e, 0.5, self.delta)
+            fe1 = fal(e, 0.25, self.delta)
+            z1, z2, z3 = (z1 + hs * (z2 - self.beta1 * e),
+                          z2 + hs * (z3 - self.beta2 * fe + self.b0 * u),
+                          z3 - hs * self.beta3 * fe1)
         self.z1, self.z2, self.z3 = wrap_pi(z1), z2, z3
         self.y_prev = psi if new is True else where(new, psi, y0)
         self.t_obs = end
@@ -197,25 +207,12 @@ class SurgeESO:
         if not any_true(new):
             return
         y0 = self.y_prev
-        if new is True:
-            slope, end = (speed - y0) / (t_meas - t0), t_meas
-        else:
-            slope = where(new, speed - y0, 0.0) / where(new, t_meas - t0, 1.0)
-            end = where(new, t_meas, t0)
+        slope, end = _slope_and_end(new, speed - y0, t_meas, t0)
         z1, z2 = self.z1, self.z2
-        n = self.substeps
-        lo, hi = _span(t0, end)
-        for a, b, u in inputs.segments(lo, hi):
-            if new is True:
-                start = max(a, t0)
-                hs = (min(b, end) - start) / n
-            else:
-                start = maximum(a, t0)
-                hs = clip(minimum(b, end) - start, 0.0, np.inf) / n
-            bu = self.b0 * u
-            for j in range(n):
-                e = z1 - (y0 + slope * (start + j * hs - t0))
-                z1, z2 = z1 + hs * (z2 - self.beta1 * e + bu), z2 - hs * self.beta2 * fal(e, self.alpha, self.delta)
+        for since, hs, u in _substeps(t0, end, new is True, inputs, self.substeps):
+            e = z1 - (y0 + slope * since)
+            z1, z2 = (z1 + hs * (z2 - self.beta1 * e + self.b0 * u),
+                      z2 - hs * self.beta2 * fal(e, self.alpha, self.delta))
         self.z1, self.z2 = z1, z2
         self.y_prev = speed if new is True else where(new, speed, y0)
         self.t_obs = end
