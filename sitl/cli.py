@@ -26,7 +26,7 @@ from autopilot.core.mission_files import MissionFileError, load_mission_file
 
 from .environment import Current, YawDisturbance
 from .scenario import load_scenario, scenario_names
-from .sensors import load_nav
+from .sensors import load_nav, with_overrides
 from .server import Faults, SitlServer, can_bus_for_instance
 
 
@@ -50,6 +50,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--nav", metavar="PRESET|FILE",
                    help="how navigation reaches the autopilot: ideal, ins, dvl, or a YAML nav mapping "
                         "(rate, latency, noise, bottom-lock loss; default: the scenario's, ideal)")
+    p.add_argument("--nav-set", action="append", default=[], metavar="FIELD=VALUE",
+                   help="override one nav field of --nav (or of the scenario's), e.g. velocity_rate_hz=8, "
+                        "velocity_latency_s=0.1, bottom_lock_lost=[[100,10]] (repeatable)")
     p.add_argument("--nav-dropout", nargs=2, type=float, action="append", metavar=("START_S", "DURATION_S"),
                    help="fault: no ODOMETRY for DURATION_S from START_S (sim time)")
     p.add_argument("--esc-dead", nargs=2, action="append", metavar=("port|stbd", "FROM_S"), help="fault: an ESC dies")
@@ -141,7 +144,7 @@ async def _amain(args) -> int:
     if args.wall_clock and args.speedup != 1.0:
         raise ConfigError("--wall-clock runs the autopilot in real time: it needs --speedup 1")
     sc = _scenario(args)
-    nav = load_nav(args.nav) if args.nav else sc.nav
+    nav = with_overrides(load_nav(args.nav) if args.nav else sc.nav, args.nav_set)
     faults = _faults(args, sc)
     home = Home(*args.home) if args.home else DEFAULT_HOME
     mission = None

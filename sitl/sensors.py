@@ -131,6 +131,26 @@ def load_nav(arg: str, source: str = "--nav") -> NavConditions:
     return nav_conditions(tree, f"{arg}: nav")
 
 
+def with_overrides(base: NavConditions, items: list[str], source: str = "--nav-set") -> NavConditions:
+    """``FIELD=VALUE`` strings (VALUE in YAML: ``velocity_rate_hz=8``, ``dropouts=[[10, 2]]``) over ``base``."""
+    import yaml
+
+    if not items:
+        return base
+    tree: dict[str, Any] = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise ConfigError(f"{source} {item!r}: expected FIELD=VALUE")
+        try:
+            tree[key.strip()] = yaml.safe_load(value)
+        except yaml.YAMLError:
+            raise ConfigError(f"{source} {item!r}: the value is not a number or a list") from None
+    kw = {f.name: getattr(base, f.name) for f in fields(NavConditions)}
+    kw["name"] = tree.pop("name", f"{base.name}+")
+    return nav_conditions({**kw, **tree}, source)
+
+
 def _preset(name: Any, where: str) -> NavConditions:
     key = str(name).strip().lower()
     if key not in PRESETS:

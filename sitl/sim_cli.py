@@ -20,7 +20,7 @@ from autopilot.config import CONTROLLERS, GUIDANCE_LAWS, ConfigError, Params, SP
 from .closed_loop import LOG_COLUMNS, monte_carlo_inputs, simulate, simulate_batch
 from .model import Hull
 from .scenario import load_scenario, scenario_names
-from .sensors import PRESETS, draw_conditions, load_nav
+from .sensors import PRESETS, draw_conditions, load_nav, with_overrides
 
 DEFAULT_SCENARIOS = ("paper-current", "paper-disturbance")
 
@@ -42,6 +42,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--nav", metavar="PRESET|FILE",
                    help=f"navigation the pilot gets: {', '.join(PRESETS)} or a YAML nav mapping (rate, latency, "
                         "noise, bias, dropouts, bottom-lock loss); default: each scenario's (ideal)")
+    p.add_argument("--nav-set", action="append", default=[], metavar="FIELD=VALUE",
+                   help="override one nav field of --nav (or of the scenario's), e.g. velocity_rate_hz=8, "
+                        "velocity_latency_s=0.1, bottom_lock_lost=[[100,10]] (repeatable)")
     p.add_argument("--monte-carlo", type=int, metavar="N",
                    help="N vehicles at once per scenario x controller: current 0-0.5 m/s any direction, "
                         "+/-30%% error in every hydrodynamic coefficient, nav conditions drawn between ideal "
@@ -104,6 +107,8 @@ def _run(args) -> int:
     controllers = args.controller or list(CONTROLLERS)
     params = _base_params(args)
     nav = load_nav(args.nav) if args.nav else None
+    if args.nav_set:  # over --nav, or else over the first scenario's nav
+        nav = with_overrides(nav or scenarios[0].nav, args.nav_set)
     show = not args.quiet
     progress_ok = show and sys.stderr.isatty()
     if args.monte_carlo:

@@ -75,6 +75,11 @@ def test_nav_preset_and_file(tmp_path, scenario_file, capsys):
     f.write_text("nav: {preset: ins, velocity_rate_hz: 10, name: ten}\n")
     assert main(["--scenario", scenario_file, "--controller", "ds-adrc", "--nav", str(f), "--quiet", "--json", "-"]) == 0
     assert json.loads(capsys.readouterr().out)["runs"][0]["nav"] == "ten"
+    assert main(["--scenario", scenario_file, "--controller", "ds-adrc", "--nav", "dvl", "--nav-set",
+                 "velocity_rate_hz=8", "--nav-set", "bottom_lock_lost=[[20, 5]]", "--quiet", "--json", "-"]) == 0
+    assert json.loads(capsys.readouterr().out)["runs"][0]["nav"] == "dvl+"
+    assert main(["--scenario", scenario_file, "--nav-set", "velocity_rate_hz=fast", "--quiet"]) == 2
+    assert "velocity_rate_hz" in capsys.readouterr().err
     f.write_text("nav: {velocity_latency_s: -1}\n")
     assert main(["--scenario", scenario_file, "--nav", str(f), "--quiet"]) == 2
     assert "nav.velocity_latency_s" in capsys.readouterr().err
