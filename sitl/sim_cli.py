@@ -8,6 +8,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 import time
 from pathlib import Path
@@ -89,7 +90,35 @@ def _base_params(args) -> Params:
     return params
 
 
+def _say(args, text: str) -> None:
+    """The table and notes: on stdout, or on stderr when stdout carries the JSON (--json -)."""
+    print(text, file=sys.stderr if args.json == "-" else sys.stdout)
+
+
+def _check_outputs(args) -> None:
+    """Refuse bad counts and unwritable outputs before any simulation runs."""
+    if args.monte_carlo is not None and args.monte_carlo < 1:
+        raise ConfigError(f"--monte-carlo {args.monte_carlo}: expected a number of vehicles >= 1")
+    if args.json and args.json != "-":
+        dest = Path(args.json)
+        parent = dest.parent if str(dest.parent) else Path(".")
+        if dest.is_dir():
+            raise ConfigError(f"--json {args.json}: is a directory")
+        if not parent.is_dir() or not os.access(parent, os.W_OK):
+            raise ConfigError(f"--json {args.json}: cannot write there ({parent} is not a writable directory)")
+    for option, d in (("--plot", args.plot), ("--log", args.log)):
+        if not d:
+            continue
+        try:
+            Path(d).mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise ConfigError(f"{option} {d}: cannot create the directory ({exc.strerror or exc})") from None
+        if not os.access(d, os.W_OK):
+            raise ConfigError(f"{option} {d}: the directory is not writable")
+
+
 def _run(args) -> int:
+    _check_outputs(args)
     if args.control_log:
         if not args.plot:
             raise ConfigError("--control-log needs --plot DIR")
@@ -101,7 +130,7 @@ def _run(args) -> int:
             except (OSError, ValueError) as exc:
                 raise ConfigError(f"--control-log {f}: cannot read ({exc})") from None
             if not args.quiet:
-                print("plots: " + ", ".join(str(x) for x in files))
+                _say(args, "plots: " + ", ".join(str(x) for x in files))
         return 0
     scenarios = [load_scenario(s) for s in (args.scenario or DEFAULT_SCENARIOS)]
     controllers = args.controller or list(CONTROLLERS)
@@ -126,8 +155,8 @@ def _run(args) -> int:
             results.append(r)
     wall = time.perf_counter() - t0
     if show:
-        print(format_table([r.summary() for r in results]))
-        print(f"\n{len(results)} runs in {wall:.2f} s wall")
+        _say(args, format_table([r.summary() for r in results]))
+        _say(args, f"\n{len(results)} runs in {wall:.2f} s wall")
     if args.log:
         _write_logs(Path(args.log), results)
     if args.plot:
@@ -135,7 +164,7 @@ def _run(args) -> int:
             runs = [r for r in results if r.scenario is sc]
             files = __import__("sitl.plots", fromlist=["plot_scenario"]).plot_scenario(runs, Path(args.plot), sc.name)
             if show:
-                print("plots: " + ", ".join(str(f) for f in files))
+                _say(args, "plots: " + ", ".join(str(f) for f in files))
     if args.json:
         _write_json(args.json, {"runs": [r.summary() for r in results], "wall_s": round(wall, 3)})
     return 0 if all(r.metrics.mission_complete for r in results) else 1
@@ -253,12 +282,12 @@ def _monte_carlo(args, scenarios, controllers, params, show, nav=None) -> int:
             if show and sys.stderr.isatty():
                 print(f"\r{'':70s}\r", end="", file=sys.stderr)
     if show:
-        print(f"Monte Carlo: {n} vehicles, current 0-0.5 m/s any direction, +/-30% hull coefficients, "
+        _say(args, f"Monte Carlo: {n} vehicles, current 0-0.5 m/s any direction, +/-30% hull coefficients, "
               f"nav {out[0]['nav'] if out else ''}, seed {args.seed}")
-        print(f"{'scenario':20s} {'controller':10s} {'complete':>9s} {'ss p50 (m)':>11s} {'ss p95 (m)':>11s} "
+        _say(args, f"{'scenario':20s} {'controller':10s} {'complete':>9s} {'ss p50 (m)':>11s} {'ss p95 (m)':>11s} "
               f"{'ss max (m)':>11s} {'rev/min p95':>12s} {'rev/min max':>12s} {'sat p95':>8s} {'veh-s/s':>9s}")
         for r in out:
-            print(f"{r['scenario']:20s} {r['controller']:10s} {r['complete_fraction']:9.1%} {r['xtrack_ss_p50_m']:11.4f} "
+            _say(args, f"{r['scenario']:20s} {r['controller']:10s} {r['complete_fraction']:9.1%} {r['xtrack_ss_p50_m']:11.4f} "
                   f"{r['xtrack_ss_p95_m']:11.4f} {r['xtrack_ss_max_m']:11.4f} {r['reversals_per_min_p95']:12.1f} "
                   f"{r['reversals_per_min_max']:12.1f} {r['saturation_p95']:8.3f} {r['vehicle_s_per_wall_s']:9.0f}")
     if args.json:

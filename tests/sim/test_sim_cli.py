@@ -102,3 +102,27 @@ def test_config_file_overrides(tmp_path, scenario_file, capsys):
     cfg.write_text("guidance:\n  lookahead_m: nine\n")
     assert main(["--scenario", scenario_file, "--config", str(cfg), "--quiet"]) == 2
     assert "guidance.lookahead_m" in capsys.readouterr().err
+
+
+def test_json_to_stdout_keeps_the_table_off_stdout(scenario_file, capsys):
+    assert main(["--scenario", scenario_file, "--controller", "ds-adrc", "--json", "-"]) == 0
+    out, err = capsys.readouterr()
+    assert json.loads(out)["runs"][0]["controller"] == "ds-adrc"  # stdout is the JSON alone
+    assert "xtrack steady (m)" in err
+
+
+@pytest.mark.parametrize("count", ["0", "-3"])
+def test_a_bad_vehicle_count_is_refused(scenario_file, count, capsys):
+    assert main(["--scenario", scenario_file, "--monte-carlo", count]) == 2
+    out, err = capsys.readouterr()
+    assert "--monte-carlo" in err and "Traceback" not in err and out == ""
+
+
+@pytest.mark.parametrize("option,leaf", [("--plot", "plots"), ("--log", "logs"), ("--json", "x.json")])
+def test_unwritable_outputs_are_refused_before_any_simulation(tmp_path, scenario_file, option, leaf, capsys):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("not a directory")
+    assert main(["--scenario", scenario_file, option, str(blocker / leaf)]) == 2
+    out, err = capsys.readouterr()
+    assert option in err and "Traceback" not in err
+    assert "xtrack" not in out  # refused before the runs, not after
