@@ -17,6 +17,7 @@ import signal
 import subprocess
 import sys
 import tempfile
+import time
 from dataclasses import replace
 from pathlib import Path
 
@@ -28,6 +29,9 @@ from .environment import Current, YawDisturbance
 from .scenario import load_scenario, scenario_names
 from .sensors import load_nav, with_overrides
 from .server import Faults, SitlServer, can_bus_for_instance
+
+
+PROGRESS_EVERY_S = 5.0  # wall seconds between progress lines when stdout is not a terminal
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -184,9 +188,18 @@ async def _amain(args) -> int:
                 raise ConfigError("--auto needs --mission")
             from .mission_runner import run_mission
 
+            tty = sys.stdout.isatty()
+            last_line = [-math.inf]
+
             def show(k, n, xt, dist, t):
-                if not args.quiet and sys.stdout.isatty():
-                    print(f"\r  leg {k} of {n}  xtrack {xt:+7.3f} m  to go {dist:6.1f} m  t {t:6.1f} s ", end="", flush=True)
+                if args.quiet:
+                    return
+                text = f"  leg {k} of {n}  xtrack {xt:+7.3f} m  to go {dist:6.1f} m  t {t:6.1f} s "
+                if tty:
+                    print(f"\r{text}", end="", flush=True)
+                elif time.monotonic() - last_line[0] >= PROGRESS_EVERY_S:  # piped, or under systemd
+                    last_line[0] = time.monotonic()
+                    print(text.strip(), flush=True)
 
             from autopilot.runtime.signing import load_key
 

@@ -229,3 +229,18 @@ def test_auto_exits_non_zero_when_an_esc_dies(tmp_path):
     summary = json.loads(out.read_text())
     assert rc == 1 and summary["mission_complete"] is False
     assert "stbd" in summary["reason"] or "Disarmed" in summary["reason"]
+
+
+def test_auto_prints_plain_progress_lines_when_piped(tmp_path):
+    """Under systemd or a pipe there is no terminal: --auto still says where it is, a line every 5 s."""
+    plan = tmp_path / "short.waypoints"
+    plan.write_text("QGC WPL 110\n"
+                    "0\t1\t0\t16\t0\t0\t0\t0\t59.88000000\t10.65000000\t0.0\t1\n"
+                    "1\t0\t3\t16\t0\t0\t0\t0\t59.88054000\t10.65000000\t0.0\t1\n")  # 60 m north
+    out = subprocess.run([sys.executable, "-m", "sitl.cli", "--autopilot", "--auto", "--instance", "18",
+                          "--mission", str(plan), "--speedup", "5", "--state-dir", str(tmp_path / "s"),
+                          "--log-dir", str(tmp_path / "l")], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr[-2000:]
+    lines = [ln for ln in out.stdout.splitlines() if ln.startswith("leg 1 of 1")]
+    assert len(lines) >= 2 and "\r" not in out.stdout  # plain lines, several during the ~13 s of wall time
+    assert "mission complete" in out.stdout and "hard reversals per minute" in out.stdout
