@@ -13,10 +13,12 @@ import argparse
 import asyncio
 import json
 import math
+import os
 import signal
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -162,19 +164,34 @@ async def _amain(args) -> int:
     server = SitlServer(sc, bus, f"udpout:127.0.0.1:{p['nav']}", args.speedup, faults=faults,
                         lockstep=not args.wall_clock, nav=nav)
     loop = asyncio.get_running_loop()
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        try:
-            loop.add_signal_handler(sig, server.stop)
-        except (NotImplementedError, RuntimeError):
-            pass
     tmp = Path(tempfile.mkdtemp(prefix=f"uuv-sitl-{args.instance}-"))
     ap = None
     rc = 0
+    got: list[int] = []  # the signal that stopped us
+    stopping = threading.Event()  # tells the mission runner's thread
+
+    def on_signal(sig: int) -> None:
+        if got:  # a second Ctrl-C while stopping: kill at once
+            if ap is not None and ap.poll() is None:
+                ap.kill()
+            os._exit(128 + sig)
+        got.append(sig)
+        stopping.set()
+        server.stop()
+        if ap is not None and ap.poll() is None:
+            ap.send_signal(sig)  # the autopilot runs in its own process group: it hears it from us, once
+
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        try:
+            loop.add_signal_handler(sig, on_signal, sig)
+        except (NotImplementedError, RuntimeError):
+            pass
     await server.start()
     try:
         if args.autopilot:
             ap = subprocess.Popen(_autopilot_cmd(args, home, tmp), stdout=None if not args.quiet else subprocess.DEVNULL,
-                                  stderr=None if not args.quiet else subprocess.DEVNULL)
+                                  stderr=None if not args.quiet else subprocess.DEVNULL,
+                                  process_group=0, preexec_fn=_die_with_parent)
         if not args.quiet:
             print(f"uuv-sitl: instance {args.instance}, scenario {sc.name}, speedup {args.speedup:g}; "
                   f"CAN udp_multicast {group}:{opts['port']}; ODOMETRY -> udp 127.0.0.1:{p['nav']}")
@@ -205,7 +222,7 @@ async def _amain(args) -> int:
 
             key = load_key(args.signing_key) if args.signing_key else None
             summary = await asyncio.to_thread(run_mission, f"tcp:127.0.0.1:{p['tcp']}", mission, home,
-                                              sc.max_time_s, show, key=key)
+                                              sc.max_time_s, show, key=key, stop=stopping)
             if not args.quiet:
                 print(f"\nuuv-sitl: mission {'complete' if summary.mission_complete else 'FAILED: ' + summary.reason}: "
                       f"{summary.items_reached} waypoints, xtrack RMS {summary.xtrack_rms_m:.3f} m max "
@@ -224,14 +241,26 @@ async def _amain(args) -> int:
         await sim
     finally:
         if ap is not None:
-            ap.send_signal(signal.SIGINT)
+            if ap.poll() is None and not got:
+                ap.send_signal(signal.SIGINT)  # the mission is over: stop it (it sends zero RPM)
             try:
-                ap.wait(10)
+                await asyncio.to_thread(ap.wait, 1.5)
             except subprocess.TimeoutExpired:
                 ap.kill()
+                ap.wait()
         await server.close()
         bus.shutdown()
-    return rc
+    return 128 + got[0] if got else rc  # 130 after SIGINT, 143 after SIGTERM
+
+
+def _die_with_parent() -> None:
+    """In the autopilot child: SIGTERM when uuv-sitl dies, however it dies (Linux prctl)."""
+    try:
+        import ctypes
+
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
 
 
 if __name__ == "__main__":

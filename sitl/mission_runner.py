@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 import os
+import threading
 import time
 from dataclasses import dataclass, field
 
@@ -46,7 +47,9 @@ def cross_track(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
 
 
 def run_mission(url: str, mission: Mission, origin: Home, max_sim_s: float, progress=None,
-                connect_timeout_s: float = 30.0, key: bytes | None = None) -> RunSummary:
+                connect_timeout_s: float = 30.0, key: bytes | None = None,
+                stop: threading.Event | None = None) -> RunSummary:
+    """Fly ``mission``; returns within ~0.5 s of ``stop`` being set (reason "interrupted")."""
     from pymavlink import mavutil
 
     mavutil.set_dialect("common")
@@ -55,30 +58,31 @@ def run_mission(url: str, mission: Mission, origin: Home, max_sim_s: float, prog
     wall0 = time.monotonic()
     legs = plan_legs(mission, origin)
     n_wp = len(legs)
+    stop = stop or threading.Event()
     conn = mavutil.mavlink_connection(url, source_system=254, source_component=190, dialect="common",
                                       autoreconnect=True)
     if key is not None:
         conn.setup_signing(key, sign_outgoing=True)
     try:
         end = time.monotonic() + connect_timeout_s
-        while time.monotonic() < end:
+        while time.monotonic() < end and not stop.is_set():
             conn.mav.heartbeat_send(m.MAV_TYPE_GCS, m.MAV_AUTOPILOT_INVALID, 0, 0, 0)
             hb = conn.recv_match(type="HEARTBEAT", blocking=True, timeout=0.5)
             if hb is not None and hb.get_srcSystem() == 1:
                 break
         else:
-            out.reason = "no heartbeat from the autopilot"
+            out.reason = "interrupted" if stop.is_set() else "no heartbeat from the autopilot"
             return out
         # arm (pre-arm checks pass once nav and ESC status flow), then start the mission
         armed = False
         end = time.monotonic() + connect_timeout_s
-        while time.monotonic() < end and not armed:
+        while time.monotonic() < end and not armed and not stop.is_set():
             conn.mav.command_long_send(1, 1, m.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0)
-            ack = conn.recv_match(type="COMMAND_ACK", blocking=True, timeout=1.0)
+            ack = conn.recv_match(type="COMMAND_ACK", blocking=True, timeout=0.5)
             armed = ack is not None and ack.command == 400 and ack.result == m.MAV_RESULT_ACCEPTED
             conn.mav.heartbeat_send(m.MAV_TYPE_GCS, m.MAV_AUTOPILOT_INVALID, 0, 0, 0)
         if not armed:
-            out.reason = "arming refused"
+            out.reason = "interrupted" if stop.is_set() else "arming refused"
             return out
         conn.mav.command_long_send(1, 1, m.MAV_CMD_MISSION_START, 0, 0, 0, 0, 0, 0, 0, 0)
         start_pos = None
@@ -87,17 +91,22 @@ def run_mission(url: str, mission: Mission, origin: Home, max_sim_s: float, prog
         reached = set()
         last_hb = 0.0
         t_sim = 0.0
+        silent_since = time.monotonic()
         while True:
             now = time.monotonic()
+            if stop.is_set():
+                out.reason = "interrupted"
+                break
             if now - last_hb > 0.5:
                 conn.mav.heartbeat_send(m.MAV_TYPE_GCS, m.MAV_AUTOPILOT_INVALID, 0, 0, 0)
                 last_hb = now
-            msg = conn.recv_match(blocking=True, timeout=2.0)
+            msg = conn.recv_match(blocking=True, timeout=0.5)
             if msg is None:
-                if time.monotonic() - now > 1.5:
+                if time.monotonic() - silent_since > 2.0:
                     out.reason = "autopilot silent"
                     break
                 continue
+            silent_since = time.monotonic()
             if msg.get_srcSystem() != 1:
                 continue
             kind = msg.get_type()
@@ -135,6 +144,12 @@ def run_mission(url: str, mission: Mission, origin: Home, max_sim_s: float, prog
         if not out.mission_complete and not out.reason:
             out.reason = "mission not complete"
         return out
+    except OSError as exc:  # the autopilot went away: pymavlink's reconnect is refused
+        out.reason = "interrupted" if stop.is_set() else f"link to the autopilot lost ({exc.strerror or exc})"
+        return out
     finally:
         out.wall_s = time.monotonic() - wall0
-        conn.close()
+        try:
+            conn.close()
+        except (AttributeError, OSError):  # pymavlink's tcp link after a failed reconnect has no socket
+            pass

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import asyncio
 import logging
+import os
 import signal
 import sys
 
@@ -81,16 +82,24 @@ async def _amain(cfg, args, clock=None) -> int:
         clock = SimClock() if args.sim_clock else WallClock()
     app = Autopilot(cfg, clock, mission_file=args.mission)
     loop = asyncio.get_running_loop()
+    got: list[int] = []
+
+    def on_signal(sig: int) -> None:
+        if got:  # a second Ctrl-C while stopping: go now
+            os._exit(128 + sig)
+        got.append(sig)
+        app.stop()  # the loop ends even if its clock stopped moving; close() sends zero RPM
+
     for sig in (signal.SIGINT, signal.SIGTERM):
         try:
-            loop.add_signal_handler(sig, app.stop)
+            loop.add_signal_handler(sig, on_signal, sig)
         except (NotImplementedError, RuntimeError):
             pass
     print(report(cfg, args.mission), flush=True)
     await app.run()
     st = app.loop.stats
     print(f"uuv-autopilot: stopped after {st.ticks} ticks, {st.overruns} overruns; thrusters at zero", flush=True)
-    return 0
+    return 128 + got[0] if got else 0  # 130 after SIGINT, 143 after SIGTERM, as a shell reports them
 
 
 def main(argv: list[str] | None = None) -> int:

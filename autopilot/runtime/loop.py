@@ -82,11 +82,28 @@ class FixedRateLoop:
         self.lateness: deque = deque(maxlen=window)  # s after each deadline the step started
         self.next_quiet = math.inf
         self._stop = False
+        self._task: asyncio.Task | None = None
 
     def stop(self) -> None:
+        """End ``run`` now, even while it waits for a clock that no longer moves (a simulator that
+        stopped ticking): the wait is cancelled; a step in progress is never interrupted."""
         self._stop = True
+        task = self._task
+        if task is not None and not task.done() and task is not asyncio.current_task():
+            task.cancel()
 
     async def run(self, ticks: int | None = None) -> None:
+        self._task = asyncio.current_task()
+        try:
+            await self._run(ticks)
+        except asyncio.CancelledError:
+            if not self._stop:  # cancelled by someone else: pass it on
+                raise
+            self._task.uncancel()  # our own stop(): the task goes on to close down cleanly
+        finally:
+            self._task = None
+
+    async def _run(self, ticks: int | None) -> None:
         clock, h = self.clock, self.period_s
         t0 = clock.now()
         k = 0

@@ -244,3 +244,4 @@ def test_auto_prints_plain_progress_lines_when_piped(tmp_path):
     lines = [ln for ln in out.stdout.splitlines() if ln.startswith("leg 1 of 1")]
     assert len(lines) >= 2 and "\r" not in out.stdout  # plain lines, several during the ~13 s of wall time
     assert "mission complete" in out.stdout and "hard reversals per minute" in out.stdout
+    assert "uuv-autopilot: stopped after" in out.stdout  # stopped by SIGINT at the end, not SIGKILLed

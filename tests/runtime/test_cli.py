@@ -101,4 +101,4 @@ def test_uuv_autopilot_rt_priority_runs_the_process_under_sched_fifo(tmp_path):
         assert prio == 3 and "at SCHED_FIFO 3" in loop_line
     else:
         assert "warning" in err and "SCHED_FIFO" in err and "SCHED_FIFO" not in loop_line
-    assert ap.returncode == 0
+    assert ap.returncode == 130  # stopped by SIGINT
