@@ -64,7 +64,17 @@ def open_bus(interface: str, channel: str, options: dict[str, Any] | None = None
     try:
         return can.Bus(interface=interface, channel=channel, **opts)
     except (can.CanError, OSError, ValueError, ImportError, TypeError) as exc:
-        raise ConfigError(f"can: cannot open {interface}:{channel} ({exc})") from None
+        raise ConfigError(f"can: cannot open {interface}:{channel} ({exc}); {_what_to_check(interface, channel)}") from None
+
+
+def _what_to_check(interface: str, channel: str) -> str:
+    if interface == "socketcan":
+        return (f"check that {channel} exists and is up (`ip link show {channel}`; bring it up with "
+                f"`sudo ip link set {channel} up type can bitrate 500000`) and that the kernel modules are "
+                f"loaded (`lsmod | grep can`: can, can_raw and the adapter's driver, e.g. gs_usb or mcp251x)")
+    if interface == "udp_multicast":
+        return "check that the host has multicast on loopback (`ip route get 239.74.163.2`) and msgpack is installed"
+    return f"check the python-can interface name and channel (can.Bus(interface={interface!r}, channel={channel!r}))"
 
 
 class CanThrusterDriver(ThrusterDriver):

@@ -196,7 +196,9 @@ async def _amain(args) -> int:
             print(f"uuv-sitl: instance {args.instance}, scenario {sc.name}, speedup {args.speedup:g}; "
                   f"CAN udp_multicast {group}:{opts['port']}; ODOMETRY -> udp 127.0.0.1:{p['nav']}")
             if args.autopilot:
-                print(f"  connect QGroundControl: UDP (it listens on {p['udp']}) or TCP 127.0.0.1:{p['tcp']}\n"
+                qgc = ("UDP: it listens on 14550 by default" if p["udp"] == 14550 else
+                       f"add a UDP link listening on port {p['udp']} (QGC's default 14550 is instance 0's)")
+                print(f"  connect QGroundControl: {qgc}, or TCP 127.0.0.1:{p['tcp']}\n"
                       f"  MAVProxy: mavproxy.py --master=tcp:127.0.0.1:{p['tcp']}\n"
                       f"  MAVSDK:   add_any_connection('tcpout://127.0.0.1:{p['tcp']}')", flush=True)
         sim = asyncio.create_task(server.run())

@@ -113,7 +113,8 @@ class Link:
                 continue
             self._on_message(msg, Peer(self.id, msg.get_srcSystem(), msg.get_srcComponent()))
 
-    def send(self, msg) -> None:
+    def send(self, msg, tap: bool = True) -> None:
+        """Send ``msg``; ``tap``: also hand the frame to the tap (a .tlog records a broadcast once)."""
         try:
             data = msg.pack(self.mav)
         except Exception:
@@ -121,7 +122,7 @@ class Link:
             return
         self.counters["tx"] += 1
         data = bytes(data)
-        if self._tap is not None:
+        if tap and self._tap is not None:
             self._tap(data)
         self._write(data)
 
@@ -277,9 +278,9 @@ class LinkManager:
             await asyncio.sleep(2.0)
 
     def send(self, msg, link: int | None = None) -> None:
-        if link is None:
-            for lk in list(self.links.values()):
-                lk.send(msg)
+        if link is None:  # to every link; recorded once
+            for i, lk in enumerate(list(self.links.values())):
+                lk.send(msg, tap=i == 0)
         elif (lk := self.links.get(link)) is not None:
             lk.send(msg)
 

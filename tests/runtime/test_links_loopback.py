@@ -87,3 +87,30 @@ def test_read_only_link_streams_but_does_not_write(tmp_path):
 def test_bad_link_strings(url, needle):
     with pytest.raises(ConfigError, match=needle):
         LinkSpec.parse(url)
+
+
+def test_a_broadcast_is_tapped_once_however_many_links():
+    """The .tlog records what the vehicle said, not how many links it said it on."""
+    import asyncio
+
+    from pymavlink.dialects.v20 import common as m
+
+    from autopilot.runtime.links import LinkManager
+
+    frames = []
+
+    async def run():
+        mgr = LinkManager([f"udpout:127.0.0.1:{free_port()}", f"udpout:127.0.0.1:{free_port()}"], 1, 1,
+                          lambda msg, peer: None, tap=frames.append)
+        await mgr.start()
+        try:
+            mgr.send(m.MAVLink_heartbeat_message(12, 3, 0, 0, 3, 3))
+            assert len(frames) == 1
+            first = next(iter(mgr.links))
+            mgr.send(m.MAVLink_heartbeat_message(12, 3, 0, 0, 3, 3), link=first)  # to one link: tapped too
+            assert len(frames) == 2
+            assert all(lk.counters["tx"] >= 1 for lk in mgr.links.values())  # but sent on both
+        finally:
+            await mgr.close()
+
+    asyncio.run(run())

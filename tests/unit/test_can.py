@@ -145,9 +145,10 @@ def test_send_errors_are_counted_not_raised():
     asyncio.run(run())
 
 
-def test_missing_interface_is_a_config_error():
-    with pytest.raises(ConfigError, match="cannot open socketcan:nosuchcan0"):
+def test_missing_interface_is_a_config_error_that_says_what_to_check():
+    with pytest.raises(ConfigError, match="cannot open socketcan:nosuchcan0") as err:
         open_bus("socketcan", "nosuchcan0")
+    assert "ip link show nosuchcan0" in str(err.value) and "kernel modules" in str(err.value)
 
 
 def test_esc_side_round_trip_is_the_inverse_of_the_autopilot_side():
