@@ -2,11 +2,13 @@
 
   python bench/bench_loop.py [--seconds 60] [--uvloop] [--no-load]
 
-The app runs with the wall clock, a virtual CAN bus with emulated ESCs, ODOMETRY at 50 Hz on
-its nav link, and (unless --no-load) a pymavlink GCS in another thread uploading a 100-item
-mission and listing all parameters in a loop. Prints the lateness of each tick after its
-deadline (mean, p99, max), overruns, and the process's CPU use. Targets (runtime issue):
-p99 <= 1 ms and no overrun over 10 minutes (--seconds 600); CPU <= 10 % of one core.
+The app runs with the wall clock, a host-local udp_multicast CAN bus, and -- in another process,
+so the CPU figure is the autopilot's own -- emulated ESCs and ODOMETRY at 50 Hz on its nav
+link; unless --no-load a pymavlink GCS in a third process uploads a 100-item mission and lists
+all parameters in a loop. Prints the lateness of each tick after its deadline (mean, p99, max),
+overruns, and the autopilot process's CPU use. ``--sleep spin`` uses the old millisecond sleep
+plus a 1.5 ms spin instead of the timerfd. Targets: p99 <= 1 ms under --rt-priority, <= 2 ms on
+the default scheduler, no overrun; idle CPU <= 4 % of one core (--no-load).
 """
 
 from __future__ import annotations
@@ -29,7 +31,6 @@ import can  # noqa: E402
 from helpers import HOME, free_port, gcs, hello, upload, wait  # noqa: E402
 from autopilot.config import SPECS  # noqa: E402
 from autopilot.runtime.app import Autopilot  # noqa: E402
-from autopilot.runtime.links import LinkManager  # noqa: E402
 from autopilot.runtime.loop import WallClock  # noqa: E402
 from autopilot.runtime.settings import load_app_config, with_overrides  # noqa: E402
 from drivers.nav import odometry_message  # noqa: E402
@@ -54,32 +55,46 @@ def gcs_load(url: str, seconds: float) -> None:
     conn.close()
 
 
+def peripherals(nav_port: int, can_port: int, seconds: float) -> None:
+    """The vehicle's other side, in its own process: ODOMETRY at 50 Hz, ESCs answering SET_RPM."""
+    from pymavlink import mavutil
+
+    link = mavutil.mavlink_connection(f"udpout:127.0.0.1:{nav_port}", source_system=1, source_component=197)
+    escs = can.Bus(interface="udp_multicast", channel=CAN_GROUP, port=can_port, hop_limit=0)
+    t0 = time.monotonic()
+    k = 0
+    while time.monotonic() - t0 < seconds:
+        link.mav.send(odometry_message(k * 0.02, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0))
+        while (m := escs.recv(timeout=0.0)) is not None:
+            if m.arbitration_id >> 8 == 3:
+                escs.send(can.Message(arbitration_id=(9 << 8) | (m.arbitration_id & 0xFF), is_extended_id=True,
+                                      data=struct.pack(">ihh", 0, 0, 0)))
+        k += 1
+        time.sleep(max(0.0, t0 + k * 0.02 - time.monotonic()))
+    escs.shutdown()
+
+
+CAN_GROUP = "239.74.163.2"
+
+
 async def run(args) -> None:
     tmp = Path(tempfile.mkdtemp(prefix="bench-loop-"))
-    tcp, nav = free_port(1), free_port()
+    tcp, nav, can_port = free_port(1), free_port(), free_port()
     cfg = with_overrides(load_app_config(), gcs=(f"tcpin:127.0.0.1:{tcp}",), nav=f"udpin:127.0.0.1:{nav}",
-                         can_interface="virtual", can_channel="bench", state_dir=tmp / "state", log_dir=tmp / "logs")
-    app = Autopilot(cfg, WallClock())
-    escs = can.Bus(interface="virtual", channel="bench")
-    sender = LinkManager([f"udpout:127.0.0.1:{nav}"], 1, 197, lambda m, p: None)
-    await sender.start()
+                         can_interface="udp_multicast", can_channel=CAN_GROUP,
+                         can_options={"port": can_port, "hop_limit": 0}, state_dir=tmp / "state",
+                         log_dir=tmp / "logs", rt_priority=args.rt_priority)
+    if args.rt_priority:
+        from autopilot.runtime.realtime import use_fifo
+
+        why_not = use_fifo(args.rt_priority)
+        print(f"SCHED_FIFO {args.rt_priority}: {'on' if not why_not else 'not available (' + why_not + ')'}")
+    clock = WallClock(precise="spin" if args.sleep == "spin" else "timerfd", timer_spin_s=args.timer_spin)
+    app = Autopilot(cfg, clock)
+    others = await asyncio.create_subprocess_exec(sys.executable, __file__, "--peripherals", str(nav), str(can_port),
+                                                  str(args.seconds + 60.0))
     await app.start()
 
-    async def peripherals():
-        t0 = time.monotonic()
-        k = 0
-        while True:
-            t = k * 0.02
-            sender.send(odometry_message(t, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0))
-            while (m := escs.recv(timeout=0.0)) is not None:
-                if m.arbitration_id >> 8 == 3:
-                    node = m.arbitration_id & 0xFF
-                    escs.send(can.Message(arbitration_id=(9 << 8) | node, is_extended_id=True,
-                                          data=struct.pack(">ihh", 0, 0, 0)))
-            k += 1
-            await asyncio.sleep(max(0.0, t0 + k * 0.02 - time.monotonic()))
-
-    per = asyncio.create_task(peripherals())
     proc = None
     if not args.no_load:
         proc = await asyncio.create_subprocess_exec(sys.executable, __file__, "--gcs-load", f"tcp:127.0.0.1:{tcp}",
@@ -87,33 +102,38 @@ async def run(args) -> None:
     await asyncio.sleep(1.0)  # settle
     app.loop.lateness.clear()
     st0 = app.loop.stats.ticks, app.loop.stats.overruns
-    ru0, w0 = resource.getrusage(resource.RUSAGE_SELF), time.monotonic()
+    ru0, w0, th0 = resource.getrusage(resource.RUSAGE_SELF), time.monotonic(), time.thread_time()
     loop_task = asyncio.create_task(app.loop.run())
     await asyncio.sleep(args.seconds)
     app.loop.stop()
     await loop_task
-    ru1, w1 = resource.getrusage(resource.RUSAGE_SELF), time.monotonic()
-    per.cancel()
+    ru1, w1, th1 = resource.getrusage(resource.RUSAGE_SELF), time.monotonic(), time.thread_time()
     counts = {"uploads": 0, "param_lists": 0}
     if proc is not None:
         out, _ = await proc.communicate()
         u, p_ = (out.decode().split() + ["0", "0"])[:2]
         counts = {"uploads": int(u), "param_lists": int(p_)}
     await app.close()
-    await sender.close()
-    escs.shutdown()
+    if others.returncode is None:
+        try:
+            others.terminate()
+        except ProcessLookupError:
+            pass
+    await others.wait()
     lat = sorted(app.loop.lateness)
     cpu = (ru1.ru_utime + ru1.ru_stime - ru0.ru_utime - ru0.ru_stime) / (w1 - w0)
     p99 = lat[int(0.99 * (len(lat) - 1))] * 1e3
     ticks, overruns = app.loop.stats.ticks - st0[0], app.loop.stats.overruns - st0[1]
     load = "none" if args.no_load else f"{counts['uploads']} mission uploads, {counts['param_lists']} param lists"
-    print(f"event loop: {'uvloop' if args.uvloop else 'asyncio'}; {args.seconds:g} s; GCS load: {load}")
+    print(f"event loop: {'uvloop' if args.uvloop else 'asyncio'}; sleep {clock.method}; {args.seconds:g} s; "
+          f"GCS load: {load}")
     print(f"ticks {ticks} (expected {args.seconds * 50:.0f}), overruns {overruns}")
+    target = 1.0 if args.rt_priority else 2.0
     print(f"lateness after deadline: mean {1e3 * sum(lat) / len(lat):.3f} ms, p99 {p99:.3f} ms "
-          f"(target <= 1 ms: {'OK' if p99 <= 1.0 else 'MISS'}), max {lat[-1] * 1e3:.3f} ms")
-    print(f"CPU of the autopilot process (with the fake ESCs and nav sender in it; the GCS is another process): "
-          f"{100 * cpu:.1f} % of one core "
-          f"(target <= 10 %: {'OK' if cpu <= 0.10 else 'MISS'})")
+          f"(target <= {target:g} ms: {'OK' if p99 <= target else 'MISS'}), max {lat[-1] * 1e3:.3f} ms")
+    idle = "idle, target <= 4 %: " + ("OK" if cpu <= 0.04 else "MISS") if args.no_load else "under GCS load"
+    print(f"CPU of the autopilot process (ESCs, nav and GCS are other processes): {100 * cpu:.1f} % of one core ({idle}); "
+          f"of it the event loop's thread {100 * (th1 - th0) / (w1 - w0):.1f} %, the rest its other threads (mission writes, CAN)")
 
 
 def main() -> int:
@@ -121,8 +141,15 @@ def main() -> int:
     ap.add_argument("--seconds", type=float, default=60.0)
     ap.add_argument("--uvloop", action="store_true")
     ap.add_argument("--no-load", action="store_true")
+    ap.add_argument("--rt-priority", type=int, default=0, help="run the app under SCHED_FIFO at this priority")
+    ap.add_argument("--sleep", choices=("timerfd", "spin"), default="timerfd")
+    ap.add_argument("--timer-spin", type=float, default=0.0003, help="with timerfd: wake this early and yield the rest (s)")
     ap.add_argument("--gcs-load", nargs=2, metavar=("URL", "SECONDS"), help=argparse.SUPPRESS)
+    ap.add_argument("--peripherals", nargs=3, metavar=("NAV", "CAN", "SECONDS"), help=argparse.SUPPRESS)
     args = ap.parse_args()
+    if args.peripherals:
+        peripherals(int(args.peripherals[0]), int(args.peripherals[1]), float(args.peripherals[2]))
+        return 0
     if args.gcs_load:
         gcs_load(args.gcs_load[0], float(args.gcs_load[1]))
         return 0

@@ -2,6 +2,8 @@
 
 import asyncio
 
+import pytest
+
 from autopilot.runtime.loop import FixedRateLoop
 
 
@@ -201,3 +203,46 @@ def test_the_loop_tells_when_the_next_quiet_window_starts():
     asyncio.run(loop.run(ticks=3))
     resumes = [round(t - 100.0, 6) for q, t in seen if q is False]
     assert resumes == [0.017, 0.037, 0.057]  # each deadline + 20 ms - 3 ms
+
+
+@pytest.mark.parametrize("precise", ["timerfd", "spin"])
+def test_the_wall_clock_never_wakes_before_the_deadline(precise):
+    """timerfd (the kernel wakes the loop 0.3 ms early, it yields the rest) or the millisecond
+    sleep plus a spin: either way a deadline is never missed on the early side."""
+    import time
+
+    from autopilot.runtime.loop import WallClock
+
+    clock = WallClock(precise=precise)
+    assert clock.method == precise or (precise == "timerfd" and clock.method == "spin")  # no timerfd: spin
+
+    async def run():
+        early = []
+        t0 = time.monotonic() + 0.01
+        for k in range(50):
+            d = t0 + k * 0.0037  # deadlines off any millisecond grid
+            await clock.sleep_until(d)
+            early.append(time.monotonic() - d)
+            await clock.sleep_near(d + 0.002)
+        return early
+
+    lateness = asyncio.run(run())
+    clock.close()
+    assert min(lateness) >= 0.0
+
+
+def test_a_loop_on_the_wall_clock_stops_while_it_sleeps():
+    from autopilot.runtime.loop import FixedRateLoop, WallClock
+
+    clock = WallClock()
+
+    async def run():
+        loop = FixedRateLoop(clock, 10.0, lambda t: None)  # a tick every 10 s: it is asleep
+        task = asyncio.create_task(loop.run())
+        await asyncio.sleep(0.05)
+        loop.stop()
+        await asyncio.wait_for(task, 2.0)
+        return loop.stats.ticks
+
+    assert asyncio.run(run()) == 1
+    clock.close()
