@@ -35,6 +35,7 @@ from drivers.can_thrusters import CanThrusterDriver, ThrusterDriver
 from drivers.nav import NavSource
 
 from .control_log import ControlLog
+from .sdnotify import SystemdNotifier
 from autopilot.core.thruster_health import ThrusterHealth
 from .gcs import TICK_S as GCS_TICK_S
 from .gcs import GcsService
@@ -90,6 +91,7 @@ class Autopilot:
         self.loop = FixedRateLoop(clock, 1.0 / cfg.rate_hz, self.step,
                                   quiet=self._gcs_quiet if self._gcs_paced else None)
         self.control_log = ControlLog(cfg.log_dir, int(cfg.control_log_max_mb * 2**20), cfg.log_keep)
+        self.systemd = SystemdNotifier()
         self.health = ThrusterHealth(self.pilot.mixer.max_thrust_n, 1.0 / cfg.rate_hz)
         self.snapshot = Snapshot(origin=cfg.origin, home=self.missions.home)
         self.route: _Route | None = None
@@ -103,6 +105,7 @@ class Autopilot:
         await self.nav_links.start()
         await self.gcs.start(own_timer=not self._gcs_paced)
         self._started = True
+        self.systemd.ready(f"loop {self.cfg.rate_hz:g} Hz")
 
     def _gcs_quiet(self, quiet: bool) -> None:
         links = self.gcs.links
@@ -126,6 +129,7 @@ class Autopilot:
         self.loop.stop()
 
     async def close(self) -> None:
+        self.systemd.stopping()
         self.loop.stop()
         await self.thrusters.close()  # zeros first
         await self.gcs.close()
@@ -203,6 +207,7 @@ class Autopilot:
 
     # -- the control tick -------------------------------------------------------------------
     def step(self, now: float) -> None:
+        self.systemd.tick(self.wall())  # the watchdog hears from the loop itself: a stalled loop is restarted
         v = self.endpoint.vehicle
         sample = self.nav.latest(now)
         th = self.thrusters.health(now)

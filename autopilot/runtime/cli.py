@@ -8,6 +8,7 @@ import logging
 import os
 import signal
 import sys
+from pathlib import Path
 
 from autopilot.config import ConfigError
 from autopilot.core.mission_files import MissionFileError
@@ -33,8 +34,43 @@ def build_parser() -> argparse.ArgumentParser:
                    help="run under SCHED_FIFO at priority N (1-99; 0 = the OS default; overrides loop.rt_priority)")
     p.add_argument("--sim-clock", action="store_true",
                    help="SITL: run the control loop on the simulator's clock (ODOMETRY/SYSTEM_TIME time stamps)")
+    p.add_argument("--write-service", metavar="PATH|-",
+                   help="write a systemd unit for this installation (its real path) to PATH and exit; "
+                        "see docs/vehicle.md")
+    p.add_argument("--service-user", default="uuv", metavar="USER", help="with --write-service: the unit's User=")
+    p.add_argument("--service-can", default="can0:500000", metavar="IFACE:BITRATE",
+                   help="with --write-service: the CAN interface the unit brings up (default can0:500000)")
     p.add_argument("-v", "--verbose", action="store_true")
     return p
+
+
+def write_service(dest: str, user: str, can_spec: str) -> int:
+    """The shipped unit (config/systemd) with this installation's uuv-autopilot in ExecStart."""
+    import re
+    import shutil
+
+    from autopilot.resources import config_file
+
+    iface, _, bitrate = can_spec.partition(":")
+    if not re.fullmatch(r"[A-Za-z0-9_.-]{1,15}", iface) or not (bitrate or "500000").isdigit():
+        raise ConfigError(f"--service-can {can_spec!r}: expected IFACE:BITRATE, e.g. can0:500000")
+    if not re.fullmatch(r"[a-z_][a-z0-9_-]{0,31}", user):
+        raise ConfigError(f"--service-user {user!r}: not a valid user name")
+    exe = shutil.which("uuv-autopilot", path=os.path.dirname(sys.executable)) or shutil.which("uuv-autopilot")
+    exe = os.path.abspath(exe) if exe else f"{os.path.abspath(sys.executable)} -m autopilot.runtime.cli"
+    text = config_file("systemd", "uuv-autopilot.service").read_text()
+    text = (text.replace("@EXEC@", exe).replace("@USER@", user).replace("@CAN@", iface)
+            .replace("@BITRATE@", bitrate or "500000"))
+    if dest == "-":
+        sys.stdout.write(text)
+    else:
+        try:
+            Path(dest).write_text(text)
+        except OSError as exc:
+            raise ConfigError(f"--write-service {dest}: cannot write ({exc.strerror or exc})") from None
+        print(f"uuv-autopilot: wrote {dest} (ExecStart={exe}); install it with "
+              f"`sudo cp {dest} /etc/systemd/system/ && sudo systemctl daemon-reload`")
+    return 0
 
 
 def make_config(args):
@@ -104,6 +140,12 @@ async def _amain(cfg, args, clock=None) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    if args.write_service:
+        try:
+            return write_service(args.write_service, args.service_user, args.service_can)
+        except ConfigError as exc:
+            print(f"uuv-autopilot: error: {exc}", file=sys.stderr)
+            return 2
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO,
                         format="%(asctime)s %(levelname)s %(name)s: %(message)s")
     try:
