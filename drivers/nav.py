@@ -19,6 +19,7 @@ timestamps (AP_RTC's JitterCorrection): the offset is the smallest (arrival - st
 re-taken every 100 samples for drift, and an estimate more than 0.5 s in the past is clamped
 there. A constant transport latency is thus absorbed into the offset (clocks that are not
 synchronised cannot tell it apart); what varies -- a DVL sample held, a late packet -- is seen.
+A bridge that leaves ``time_usec`` at 0 (or repeats it) gets its samples timed by arrival.
 
 An AHRS beside the position/velocity source (a 50 Hz heading with a 5 Hz DVL) sends ATTITUDE
 on the same link: once one has been seen, heading and yaw rate come from ATTITUDE
@@ -91,6 +92,7 @@ class NavSource:
         self._warned = False
         self._odo_clock, self._att_clock = StampMapper(), StampMapper()
         self._att: tuple[float, float, float] | None = None  # psi (rad), r (rad/s), measured at (s, ours)
+        self._last_stamp: float | None = None  # the last ODOMETRY time_usec (s, the sender's)
 
     def _local(self, mapper: StampMapper, stamp_s: float, now: float) -> float:
         return stamp_s if self.same_clock else mapper.local(stamp_s, now)
@@ -109,7 +111,13 @@ class NavSource:
                 self._warned = True
             return None
         self.counters["odometry"] += 1
-        t = self._local(self._odo_clock, msg.time_usec * 1e-6, now)
+        stamp = msg.time_usec * 1e-6
+        if msg.time_usec == 0 or (self._last_stamp is not None and stamp <= self._last_stamp):
+            t = now  # no usable stamp (0, or not advancing): the sample is as old as its arrival
+            self.counters["unstamped"] = self.counters.get("unstamped", 0) + 1
+        else:
+            t = self._local(self._odo_clock, stamp, now)
+        self._last_stamp = stamp if msg.time_usec else self._last_stamp
         nav = replace(nav, t_s=t, att_t_s=t)
         if not nav.vel_ok:  # hold the last velocity measured (the pilot knows it is not new)
             last = self.nav

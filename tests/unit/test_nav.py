@@ -83,3 +83,15 @@ def test_nan_velocity_is_position_without_bottom_lock():
     assert nav is not None and not nav.vel_ok and nav.x_m == 5.2
     assert (nav.u_ms, nav.v_ms) == (0.9, pytest.approx(0.1))  # the last measured velocity, held
     assert src.on_message(odometry_message(1.4, 5.4, 6.0, 0.1, math.nan, 0.0, 0.0), None, now=1.4) is None  # one NaN: bad
+
+
+def test_a_bridge_without_timestamps_is_timed_by_arrival():
+    """time_usec = 0 (common in hand-written bridges) or not advancing: each sample is as old as its
+    arrival, so the pilot still sees new samples (a stuck stamp would freeze its observers)."""
+    src = NavSource()
+    for k, now in enumerate((5.00, 5.02, 5.04)):
+        nav = src.on_message(odometry_message(0.0, 1.0 + k, 0.0, 0.0, 1.0, 0.0, 0.0), None, now=now)
+        assert nav.t_s == pytest.approx(now)
+    src.on_message(odometry_message(7.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0), None, now=5.06)
+    nav = src.on_message(odometry_message(7.0, 2.0, 0.0, 0.0, 1.0, 0.0, 0.0), None, now=5.08)  # repeated stamp
+    assert nav.t_s == pytest.approx(5.08) and src.counters["unstamped"] == 4
