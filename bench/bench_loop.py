@@ -132,7 +132,9 @@ async def run(args) -> None:
     print(f"lateness after deadline: mean {1e3 * sum(lat) / len(lat):.3f} ms, p99 {p99:.3f} ms "
           f"(target <= {target:g} ms: {'OK' if p99 <= target else 'MISS'}), max {lat[-1] * 1e3:.3f} ms")
     idle = "idle, target <= 4 %: " + ("OK" if cpu <= 0.04 else "MISS") if args.no_load else "under GCS load"
-    print(f"CPU of the autopilot process (ESCs, nav and GCS are other processes): {100 * cpu:.1f} % of one core ({idle}); "
+    user = (ru1.ru_utime - ru0.ru_utime) / (w1 - w0)
+    print(f"CPU of the autopilot process (ESCs, nav and GCS are other processes): {100 * cpu:.1f} % of one core ({idle}; "
+          f"user {100 * user:.1f} %, kernel {100 * (cpu - user):.1f} %); "
           f"of it the event loop's thread {100 * (th1 - th0) / (w1 - w0):.1f} %, the rest its other threads (mission writes, CAN)")
 
 

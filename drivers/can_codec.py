@@ -93,6 +93,7 @@ class ThrusterCodec:
         self.channels = {c.name: c for c in channels}
         self._by_node = {c.node: c for c in channels}
         self._status_base = self.status.frame_id & ~self.mask
+        self._last_command: dict[str, tuple[int, tuple[int, bytes, bool]]] = {}
 
     def _scale(self, c: ThrusterChannel) -> int:
         """Frame units per mechanical RPM: pole pairs for ERPM, 1 for plain RPM."""
@@ -106,8 +107,13 @@ class ThrusterCodec:
         c = self.channels[name]
         value = 0 if not math.isfinite(rpm) else int(round(c.direction * rpm * self._scale(c)))
         value = max(-INT32, min(INT32, value))
+        last = self._last_command.get(name)
+        if last is not None and last[0] == value:  # the same command as last tick (idle: zero): no re-encoding
+            return last[1]
         data = self.cmd.encode({self.protocol.command_signal: value}, strict=False)
-        return self.command_id(name), bytes(data), self.cmd.is_extended_frame
+        frame = (self.command_id(name), bytes(data), self.cmd.is_extended_frame)
+        self._last_command[name] = (value, frame)
+        return frame
 
     def decode_status(self, arbitration_id: int, data: bytes) -> EscStatus | None:
         """An ESC status of one of our thrusters, None for any other frame."""
