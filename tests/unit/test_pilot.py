@@ -58,3 +58,14 @@ def test_non_finite_nav_gives_zero_thrust_not_an_exception():
         assert out.command.rpm_port == 0.0 and out.command.rpm_stbd == 0.0
     out = p.step(nav(0.1))  # and it recovers on the next good sample
     assert out.command.rpm_port > 0
+
+
+def test_switching_nav_timing_rebuilds_the_controllers():
+    """NAV_PRED set over MAVLink takes effect at the next step (controllers read it when built)."""
+    pilot = Pilot()
+    pilot.start_mission(nav(u=0.5), [50.0], [0.0])
+    pilot.step(nav(u=0.5), 0.0)
+    assert pilot.heading_ctl.timed and pilot.surge_ctl.timed
+    pilot.set_params(pilot.params.replace(NAV_PRED=0))
+    pilot.step(nav(t=0.02, x=0.01, u=0.5), 0.02)
+    assert not pilot.heading_ctl.timed and not pilot.surge_ctl.timed
