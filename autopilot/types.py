@@ -33,6 +33,11 @@ class NavState:
     att_t_s: Value | None = None  # time of validity of psi, r (s); None: t_s
     vel_ok: Value = True  # u, v measured (False: DVL bottom lock lost; u, v are the last good values)
 
+    @property
+    def att_time_s(self) -> Value:
+        """When psi and r were measured (s)."""
+        return self.t_s if self.att_t_s is None else self.att_t_s
+
 
 @dataclass(slots=True)
 class Wrench:

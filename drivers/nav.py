@@ -118,14 +118,13 @@ class NavSource:
         else:
             t = self._local(self._odo_clock, stamp, now)
         self._last_stamp = stamp if msg.time_usec else self._last_stamp
-        nav = replace(nav, t_s=t, att_t_s=t)
+        nav.t_s = nav.att_t_s = t  # a fresh object of ours: set in place
         if not nav.vel_ok:  # hold the last velocity measured (the pilot knows it is not new)
             last = self.nav
-            nav = replace(nav, u_ms=last.u_ms if last else 0.0, v_ms=last.v_ms if last else 0.0)
+            nav.u_ms, nav.v_ms = (last.u_ms, last.v_ms) if last else (0.0, 0.0)
             self.counters["no_velocity"] = self.counters.get("no_velocity", 0) + 1
         if self._att is not None:
-            psi, r, t_att = self._att
-            nav = replace(nav, psi_rad=psi, r_rads=r, att_t_s=t_att)
+            nav.psi_rad, nav.r_rads, nav.att_t_s = self._att
         self.nav = nav
         self.received_at = now
         self.sim_time_s = msg.time_usec * 1e-6

@@ -100,8 +100,7 @@ def simulate(scenario: Scenario, controller: str = "ds-adrc", guidance: str | No
         t = i * h
         cur_n, cur_e = env.current_ne(t)
         truth = _nav(t, s, cur_n, cur_e)
-        got = truth if sensor is None else sensor.observe(t, truth.x_m, truth.y_m, truth.psi_rad, truth.u_ms,
-                                                          truth.v_ms, truth.r_rads, cur_n, cur_e)
+        got = truth if sensor is None else sensor.sample(truth)
         out = pilot.step(got, t)
         g, mix = out.guidance, out.mix
         if g.complete:
@@ -199,8 +198,7 @@ def simulate_batch(scenario: Scenario, controller: str, current_speed: np.ndarra
     while i < n_max:
         t = i * h
         truth = _nav(t, s, cur_n, cur_e)
-        got = truth if sensor is None else sensor.observe(t, truth.x_m, truth.y_m, truth.psi_rad, truth.u_ms,
-                                                          truth.v_ms, truth.r_rads, cur_n, cur_e)
+        got = truth if sensor is None else sensor.sample(truth)
         out = pilot.step(got, t)
         g = out.guidance
         if g.complete.all():

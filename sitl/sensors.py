@@ -255,6 +255,11 @@ class NavSensor:
             out[0] = a[0] + w * wrap_pi(b[0] - a[0])
         return out
 
+    def sample(self, truth: NavState) -> NavState:
+        """:meth:`observe` for a true NavState (its t_s is the step's time)."""
+        return self.observe(truth.t_s, truth.x_m, truth.y_m, truth.psi_rad, truth.u_ms, truth.v_ms, truth.r_rads,
+                            truth.current_n_ms, truth.current_e_ms)
+
     def observe(self, t: float, x, y, psi, u, v, r, cur_n=0.0, cur_e=0.0) -> NavState:
         self._record(np.array([x, y, psi, u, v, r], float).reshape(6, -1) * np.ones(self.n))
         held, rng = self.held, self.rng

@@ -47,7 +47,7 @@ from drivers.nav import attitude_message, odometry_message
 from .model import Hull, over_ground, rk4_components
 from .scenario import Scenario
 from .sensors import NavConditions, NavSensor
-from .thrusters import ThrusterBank, ThrusterSpec
+from .thrusters import ThrusterBank, ThrusterSpec, thrust_n
 
 LOG = logging.getLogger(__name__)
 H = 0.02
@@ -159,8 +159,7 @@ class SitlServer:
             cmds[name] = self.cmd[name] if live else 0.0
         if self._commanded or self.counters["cmd_rx"]:
             self._commanded = True
-            k = self.spec.k
-            self.health.update(k * self.cmd["port"] * abs(self.cmd["port"]), k * self.cmd["stbd"] * abs(self.cmd["stbd"]))
+            self.health.update(thrust_n(self.spec, self.cmd["port"]), thrust_n(self.spec, self.cmd["stbd"]))
         tp, ts = self.bank.step(cmds["port"], cmds["stbd"], H)
         cn, ce = env.current_ne(t)
         self.state = rk4_components(self.hull, self.state, tp + ts, self.arm_m * (tp - ts) + env.yaw_moment(t + 0.5 * H),

@@ -45,6 +45,10 @@ class Mixer:
         self.max_rpm = params["THR_MAX_RPM"]
         self.k = self.max_thrust_n / self.max_rpm**2  # N/rpm^2
 
+    def thrust_n(self, rpm: Value) -> Value:
+        """The thrust (N) a thruster commanded to ``rpm`` gives: k n |n| (the inverse of the RPM below)."""
+        return self.k * rpm * abs(rpm)
+
     @property
     def max_moment_nm(self) -> float:
         return 2.0 * self.arm_m * self.max_thrust_n

@@ -20,7 +20,7 @@ from .elementwise import clip
 
 def sample_ages(nav: NavState, t: float, max_s: float):
     """(age of x, y, u, v; age of psi, r) at time t (s), clipped to [0, max_s]."""
-    t_att = nav.t_s if nav.att_t_s is None else nav.att_t_s
+    t_att = nav.att_time_s
     return clip(t - nav.t_s, 0.0, max_s), clip(t - t_att, 0.0, max_s)
 
 

@@ -100,7 +100,7 @@ class Pilot:
         if kind == "ds-adrc":
             hc, sc = DsAdrcHeading(p), DsAdrcSurge(p)
             self._heading = lambda ref, nav, last, h, t: hc.step(ref, nav.psi_rad, nav.r_rads, last.tau_r_nm, h, t,
-                                                                 nav.t_s if nav.att_t_s is None else nav.att_t_s)
+                                                                 nav.att_time_s)
             self._surge = lambda ref, nav, last, h, t: sc.step(ref, nav.u_ms, last.tau_u_n, h, t, nav.t_s, nav.vel_ok)
         elif kind == "dsc":
             hc, sc = DscHeading(p, hull), DscSurge(p, hull)
@@ -117,7 +117,7 @@ class Pilot:
 
     def _engage(self, nav: NavState) -> None:
         if self.controller == "ds-adrc":
-            self.heading_ctl.reset(nav.psi_rad, nav.r_rads, nav.t_s if nav.att_t_s is None else nav.att_t_s)
+            self.heading_ctl.reset(nav.psi_rad, nav.r_rads, nav.att_time_s)
             self.surge_ctl.reset(nav.u_ms, nav.t_s)
         else:
             self.heading_ctl.reset(nav.psi_rad, nav.r_rads)
@@ -163,7 +163,7 @@ class Pilot:
                                self.guidance.info, self.heading_ctl.info, self.surge_ctl.info, False)
         ss_tau = None
         if timed:
-            fresh = type(nav.t_s) is float and nav.t_s == t and (nav.att_t_s is None or nav.att_t_s == t)
+            fresh = type(nav.t_s) is float and nav.t_s == t and nav.att_time_s == t
             now = nav if fresh else predict_nav(nav, t, self._pred_max)
             ss_tau = None if fresh and self._ss_one_tick else self._sideslip_tau(nav)
         else:

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 from autopilot.core.mission import plan_legs
 from autopilot.core.mission_files import load_mission_file
 from autopilot.core.pilot import Pilot
+from autopilot.core.thruster_health import ThrusterHealth
 from autopilot.core.vehicle import FailsafeInputs, FailsafeSettings, Health, Mode, Transition
 from autopilot.protocol.common import MAV
 from autopilot.protocol.endpoint import GuidedTarget, HomeSet, ManualInput, MissionStart, SpeedChange, VehicleEndpoint
@@ -36,7 +37,6 @@ from drivers.nav import NavSource
 
 from .control_log import ControlLog
 from .sdnotify import SystemdNotifier
-from autopilot.core.thruster_health import ThrusterHealth
 from .gcs import TICK_S as GCS_TICK_S
 from .gcs import GcsService
 from .links import LinkManager
@@ -249,8 +249,7 @@ class Autopilot:
             rpm_p, rpm_s, tau_u, tau_r = mix.rpm_port, mix.rpm_stbd, mix.tau_u_n, mix.tau_r_nm
         self.thrusters.send(rpm_p, rpm_s)
         self._update_snapshot(now, sample, th, out, rpm_p, rpm_s, tau_u, tau_r)
-        k = self.pilot.mixer.k
-        thrust_p, thrust_s = k * rpm_p * abs(rpm_p), k * rpm_s * abs(rpm_s)
+        thrust_p, thrust_s = self.pilot.mixer.thrust_n(rpm_p), self.pilot.mixer.thrust_n(rpm_s)
         if v.armed:
             self.health.update(thrust_p, thrust_s)
         self._log(now, sample, out, rpm_p, rpm_s, tau_u, tau_r, thrust_p, thrust_s)

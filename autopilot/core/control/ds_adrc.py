@@ -29,6 +29,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
 
 from autopilot.config import Params
 
@@ -37,6 +38,30 @@ from ..elementwise import Value, all_finite, all_true, isfinite, where
 from .eso import HeadingESO, SurgeESO, any_true, predict_chain
 from .input_history import InputHistory
 from .td import TrackingDifferentiator
+
+
+def _take_sample(ctl, y: Value, applied: Value, ok, h: float, t: float, t_meas: Value, measured: Value = True):
+    """For a timed controller (NAV_PRED = 1): record the input that acted since its last step and
+    let its ESO take the sample y measured at t_meas (lanes with bad input, or ``measured``
+    False, take none). Returns the lanes whose estimate coasts to t instead: no sample for more
+    than NAV_PRED_MAX, or none measured."""
+    eso, good = ctl.eso, all_true(ok)
+    if ctl.t_prev is not None:
+        ctl.inputs.record(ctl.t_prev, applied if good else where(ok, applied, 0.0))
+    ctl.t_prev = t
+    if good and measured is True and type(t_meas) is float and abs(t_meas - eso.t_obs - h) < 1e-9 \
+            and ctl.inputs.last_start == eso.t_obs:
+        eso.update(y, applied, h)  # the sample one tick after the last, the input of that tick:
+        eso.t_obs = t_meas  # exactly correct()'s integration, without the bookkeeping
+    elif good:
+        eso.correct(y, t_meas, ctl.inputs, measured)
+    else:
+        eso.correct(where(ok, y, eso.y_prev), where(ok, t_meas, eso.t_obs), ctl.inputs, measured)
+    late = t - eso.t_obs > ctl.max_pred
+    lost = late if measured is True else np.logical_or(np.logical_not(measured), late)
+    if any_true(lost):
+        eso.coast(t, ctl.inputs, lost)
+    return lost
 
 
 @dataclass(slots=True)
@@ -107,20 +132,7 @@ class DsAdrcHeading:
         old = (td.v1, td.v2, eso.z1, eso.z2, eso.z3, eso.y_prev, eso.t_obs, self.alpha)
         v1, v2 = td.step(psi_ref, h)
         if self.timed and t is not None:
-            good = all_true(ok)
-            if self.t_prev is not None:
-                self.inputs.record(self.t_prev, applied if good else where(ok, applied, 0.0))
-            self.t_prev = t
-            if good and type(t_meas) is float and abs(t_meas - eso.t_obs - h) < 1e-9 and self.inputs.last_start == eso.t_obs:
-                eso.update(psi, applied, h)  # the sample one tick after the last, the input of that tick:
-                eso.t_obs = t_meas  # exactly correct()'s integration, without the bookkeeping
-            elif good:
-                eso.correct(psi, t_meas, self.inputs)
-            else:  # lanes with bad input take no sample
-                eso.correct(where(ok, psi, eso.y_prev), where(ok, t_meas, eso.t_obs), self.inputs)
-            lost = t - eso.t_obs > self.max_pred  # no sample for too long: the observer's own estimate
-            if any_true(lost):
-                eso.coast(t, self.inputs, lost)
+            lost = _take_sample(self, psi, applied, ok, h, t, t_meas)
             if self.fb_est:  # feedback from the observer's estimate, carried to t
                 psi_p, r_p = predict_chain(eso.z1, eso.z2, eso.z3, self.b0, eso.t_obs, t, self.inputs)
                 psi_p = wrap_pi(psi_p)
@@ -180,23 +192,7 @@ class DsAdrcSurge:
         old = (td.v1, td.v2, eso.z1, eso.z2, eso.y_prev, eso.t_obs)
         v1, v2 = td.step(speed_ref, h)
         if self.timed and t is not None:
-            good = all_true(ok)
-            if self.t_prev is not None:
-                self.inputs.record(self.t_prev, applied if good else where(ok, applied, 0.0))
-            self.t_prev = t
-            if good and u_ok is True and type(t_meas) is float and abs(t_meas - eso.t_obs - h) < 1e-9 \
-                    and self.inputs.last_start == eso.t_obs:
-                eso.update(u, applied, h)  # as in the heading controller
-                eso.t_obs = t_meas
-            elif good:
-                eso.correct(u, t_meas, self.inputs, u_ok)
-            else:
-                eso.correct(where(ok, u, eso.y_prev), where(ok, t_meas, eso.t_obs), self.inputs, u_ok)
-            # without bottom lock (or samples) for too long the speed is the observer's own estimate
-            late = t - eso.t_obs > self.max_pred
-            lost = (not u_ok) or bool(late) if type(u_ok) is bool and type(late) is bool else ~u_ok | late
-            if any_true(lost):
-                eso.coast(t, self.inputs, lost)
+            lost = _take_sample(self, u, applied, ok, h, t, t_meas, u_ok)  # no bottom lock: coast too
             if self.fb_est:
                 u_p, _ = predict_chain(eso.z1, None, eso.z2, self.b0, eso.t_obs, t, self.inputs)
             else:

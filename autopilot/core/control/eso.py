@@ -126,10 +126,10 @@ class HeadingESO:
         self.y_prev = psi
         self.t_obs = t
 
-    def correct(self, psi: Value, t_meas: Value, inputs: InputHistory) -> None:
-        """Assimilate heading ``psi`` (rad) measured at ``t_meas`` (s), if newer than the last sample."""
+    def correct(self, psi: Value, t_meas: Value, inputs: InputHistory, ok: Value = True) -> None:
+        """Assimilate heading ``psi`` (rad) measured at ``t_meas`` (s), if newer than the last sample and ``ok``."""
         t0 = self.t_obs
-        new = t_meas > t0 + _NEW_S
+        new = (t_meas > t0 + _NEW_S) & ok
         if not any_true(new):
             return
         y0 = self.y_prev
