@@ -134,6 +134,8 @@ PARAMS: tuple[ParamSpec, ...] = (
     P("FS_GCS_TOUT", "failsafe.gcs_timeout_s", 5.0, 1.0, 600.0, "s", "No GCS heartbeat for this long (after one was seen): FS_GCS_ACT"),
     P("FS_GCS_ACT", "failsafe.gcs_action", 1, 0, 2, "", "Action on GCS loss", integer=True, choices=("continue", "hold", "rtl")),
     P("FS_OVR_BURST", "failsafe.overrun_burst", 5, 0, 1000, "", "Consecutive loop overruns that stop the thrusters (0: off)", integer=True),
+    # --- logging ---
+    P("LOG_DISARMED", "log.disarmed", 0, 0, 1, "", "Write the control log while disarmed too (as ArduPilot's LOG_DISARMED; 0: from arming to disarming only)", integer=True),
     # --- MAVLink ---
     P("MIS_ITEM0_HOME", "mavlink.item0_is_home", 0, 0, 1, "", "Mission item 0 is the home position (ArduPilot, MAVProxy, Mission Planner) instead of the first item (spec, PX4, QGC for a generic autopilot)", integer=True),
     # --- mixer and thrusters ---

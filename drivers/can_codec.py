@@ -94,6 +94,7 @@ class ThrusterCodec:
         self._by_node = {c.node: c for c in channels}
         self._status_base = self.status.frame_id & ~self.mask
         self._last_command: dict[str, tuple[int, tuple[int, bytes, bool]]] = {}
+        self._last_status: dict[int, tuple[bytes, EscStatus]] = {}
 
     def _scale(self, c: ThrusterChannel) -> int:
         """Frame units per mechanical RPM: pole pairs for ERPM, 1 for plain RPM."""
@@ -124,13 +125,19 @@ class ThrusterCodec:
             return None
         if len(data) < self.status.length:
             raise CodecError(f"status frame 0x{arbitration_id:x}: {len(data)} bytes, expected {self.status.length}")
+        payload = bytes(data[: self.status.length])
+        last = self._last_status.get(arbitration_id)
+        if last is not None and last[0] == payload:  # the same report as last time (idle: all zero): no decoding
+            return last[1]
         try:
-            d = self.status.decode(bytes(data[: self.status.length]), decode_choices=False)
+            d = self.status.decode(payload, decode_choices=False)
         except Exception as exc:
             raise CodecError(f"status frame 0x{arbitration_id:x}: {exc}") from None
         p = self.protocol
-        return EscStatus(c.name, c.direction * float(d[p.status_rpm_signal]) / self._scale(c), float(d[p.status_current_signal]),
-                         float(d[p.status_duty_signal]))
+        st = EscStatus(c.name, c.direction * float(d[p.status_rpm_signal]) / self._scale(c), float(d[p.status_current_signal]),
+                       float(d[p.status_duty_signal]))
+        self._last_status[arbitration_id] = (payload, st)
+        return st
 
     # -- the ESC side (SITL's emulated ESCs use the same DBC) -------------------------------
     def decode_command(self, arbitration_id: int, data: bytes) -> tuple[str, float] | None:

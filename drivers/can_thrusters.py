@@ -1,11 +1,14 @@
-"""The thrusters on CAN: python-can bus, DBC frames (drivers.can_codec), ESC status via can.Notifier.
+"""The thrusters on CAN: python-can bus, DBC frames (drivers.can_codec), ESC status read each tick.
 
 A :class:`ThrusterDriver` takes a command every control tick and answers, at any time, whether
 the thrusters are healthy. :class:`CanThrusterDriver` is the real one; any python-can interface
 works (``socketcan``/``can0`` on a vehicle, ``udp_multicast`` between SITL processes, ``virtual``
 in tests). Every tick sends a frame to each ESC, zeros included while disarmed: ESCs expect a
-continuous stream and stop by themselves when it ends. ESC status frames arrive through
-``can.Notifier`` and are handled on the event loop.
+continuous stream and stop by themselves when it ends. ESC status frames wait in the bus's
+receive queue and are read, without blocking, when the control tick asks for the health: the
+tick is the only reader, so the event loop is not woken for every frame (each wake-up of the
+process costs more CPU than the frame's handling; the autopilot wakes once a tick instead of
+five times). A frame is stamped with the tick's time, at most one period after its arrival.
 
 Nothing raises into the control loop: a bus that cannot be opened is a ConfigError at start-up;
 a send that fails, an error frame, bus-off, or an ESC whose status stops arriving is counted
@@ -15,10 +18,8 @@ and reported in :class:`ThrusterHealth`, which the failsafes read.
 from __future__ import annotations
 
 import abc
-import asyncio
 import logging
 import math
-import threading
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
@@ -85,28 +86,33 @@ class CanThrusterDriver(ThrusterDriver):
         self.clock = clock
         self.status_timeout_s = status_timeout_s
         self.bus = bus
-        self._notifier: can.Notifier | None = None
-        self._loop: asyncio.AbstractEventLoop | None = None
-        self._loop_thread: int | None = None
         self.last_status: dict[str, EscStatus] = {}
         self.last_seen: dict[str, float] = {}
-        self.counters = {"tx": 0, "tx_errors": 0, "rx_status": 0, "rx_bad": 0, "error_frames": 0}
+        self.counters = {"tx": 0, "tx_errors": 0, "rx_status": 0, "rx_bad": 0, "rx_errors": 0, "error_frames": 0}
         self._consecutive_tx_errors = 0
         self._closed = False
 
+    MAX_FRAMES_A_POLL = 256  # a flooded bus cannot hold up the tick; the rest waits for the next
+
     async def start(self) -> None:
-        self._loop = asyncio.get_running_loop()
-        self._loop_thread = threading.get_ident()
         if self.bus is None:
             self.bus = open_bus(self.interface, self.channel, self.bus_options)
-        self._notifier = can.Notifier(self.bus, [self._on_frame], loop=self._loop)
         LOG.info("thrusters: CAN %s:%s, ESC nodes port %d stbd %d", self.interface, self.channel,
                  self.codec.channels["port"].node, self.codec.channels["stbd"].node)
 
-    def _on_frame(self, msg: can.Message) -> None:
-        if threading.get_ident() != self._loop_thread and self._loop is not None:
-            self._loop.call_soon_threadsafe(self._handle, msg)
-        else:
+    def poll(self) -> None:
+        """Read every frame waiting on the bus (up to MAX_FRAMES_A_POLL) without blocking."""
+        if self.bus is None or self._closed:
+            return
+        for _ in range(self.MAX_FRAMES_A_POLL):
+            try:
+                msg = self.bus.recv(timeout=0.0)
+            except (can.CanError, OSError) as exc:  # a frame it cannot unpack, an interface gone down
+                self.counters["rx_errors"] += 1
+                LOG.debug("thrusters: receive failed (%s)", exc)
+                return  # the rest waits for the next tick
+            if msg is None:
+                return
             self._handle(msg)
 
     def _handle(self, msg: can.Message) -> None:
@@ -150,6 +156,8 @@ class CanThrusterDriver(ThrusterDriver):
         return state != can.BusState.ERROR and self._consecutive_tx_errors < 10
 
     def health(self, now: float) -> ThrusterHealth:
+        """The thrusters' state at ``now``, after reading what the ESCs have sent since the last call."""
+        self.poll()
         ages = {n: (now - self.last_seen[n]) if n in self.last_seen else math.inf for n in ("port", "stbd")}
         rpm = {n: s.rpm for n, s in self.last_status.items()}
         bus_ok = self.bus_state_ok()
@@ -165,8 +173,6 @@ class CanThrusterDriver(ThrusterDriver):
             return
         self.send(0.0, 0.0)
         self._closed = True
-        if self._notifier is not None:
-            self._notifier.stop(timeout=1.0)
         try:
             self.bus.shutdown()
         except Exception:  # shutting down must not fail the shutdown

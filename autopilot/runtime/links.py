@@ -218,6 +218,7 @@ class LinkManager:
         self._held: list[tuple[Link, bytes]] = []  # reads that ran while paused, parsed on resume
         self.clock = clock
         self.hold_from = math.inf  # clock time from which reads pause the links (the next tick's quiet window)
+        self.read_since = False  # anything read since the owner last cleared this (is a GCS busy?)
 
     def _new_link(self, spec: LinkSpec, write) -> Link:
         link = Link(next(self._ids), spec, self.sysid, self.compid, self.key, self.on_message, write, self.tap)
@@ -228,6 +229,7 @@ class LinkManager:
         self.links.pop(link.id, None)
 
     def _received(self, link: Link, data: bytes) -> None:
+        self.read_since = True
         if not self._paused and self.clock() >= self.hold_from:
             # The quiet window has begun but the loop has not said so yet (it wakes after the
             # callbacks ahead of it): pause now rather than parse into the tick.

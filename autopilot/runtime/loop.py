@@ -177,14 +177,19 @@ class FixedRateLoop:
     run into the tick (the links get the rest of the period; nothing is lost, the kernel holds
     what arrives meanwhile). ``next_quiet`` is the clock time the next window starts, set
     before ``quiet(False)``, so the links can pause on time even if the loop wakes late.
+    ``busy()`` (default: always) says whether the window needs the loop to wake for it: the
+    app's links pause themselves on their first read from ``next_quiet`` on anyway, so with
+    idle links the extra wake-up per tick only costs CPU; under a flood waking on time to pause
+    them all at once keeps the tick's lateness lower (docs/reliability.md).
     """
 
     def __init__(self, clock: Clock, period_s: float, step: Callable[[float], None], window: int = 3000,
-                 quiet: Callable[[bool], None] | None = None, quiet_s: float = 0.003):
+                 quiet: Callable[[bool], None] | None = None, quiet_s: float = 0.003,
+                 busy: Callable[[], bool] | None = None):
         self.clock = clock
         self.period_s = period_s
         self.step = step
-        self.quiet, self.quiet_s = quiet, quiet_s
+        self.quiet, self.quiet_s, self.busy = quiet, quiet_s, busy
         self.stats = LoopStats()
         self.lateness: deque = deque(maxlen=window)  # s after each deadline the step started
         self.next_quiet = math.inf
@@ -217,7 +222,7 @@ class FixedRateLoop:
         last_start = math.nan
         while not self._stop and (ticks is None or self.stats.ticks < ticks):
             deadline = t0 + k * h
-            if self.quiet is not None:
+            if self.quiet is not None and (self.busy is None or self.busy()):
                 await getattr(clock, "sleep_near", clock.sleep_until)(deadline - self.quiet_s)
                 self.quiet(True)
             await clock.sleep_until(deadline)

@@ -246,3 +246,16 @@ def test_a_loop_on_the_wall_clock_stops_while_it_sleeps():
 
     assert asyncio.run(run()) == 1
     clock.close()
+
+
+def test_the_loop_wakes_for_the_quiet_window_only_after_a_busy_period():
+    clock = FakeClock()
+    events = []
+    busy = iter([False, True, False])
+    loop = FixedRateLoop(clock, 0.02, lambda t: events.append(("step", round(t - 100.0, 6))),
+                         quiet=lambda on: events.append((on, round(clock.t - 100.0, 6))), quiet_s=0.003,
+                         busy=lambda: next(busy))
+    asyncio.run(loop.run(ticks=3))
+    # idle: no wake 3 ms ahead, the window still ends after the step (links resume, GCS tick)
+    assert events == [("step", 0.0), (False, 0.0), (True, 0.017), ("step", 0.02), (False, 0.02),
+                      ("step", 0.04), (False, 0.04)]

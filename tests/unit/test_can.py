@@ -159,3 +159,57 @@ def test_esc_side_round_trip_is_the_inverse_of_the_autopilot_side():
         arb, data, _ = codec.encode_status(name, rpm, 3.2, 0.25)
         st = codec.decode_status(arb, data)
         assert st.name == name and st.rpm == pytest.approx(rpm, abs=0.5) and st.current_a == pytest.approx(3.2)
+
+
+def test_a_repeated_status_reuses_its_decoding_and_a_new_one_is_decoded():
+    codec = ThrusterCodec()
+    a = codec.decode_status((9 << 8) | 1, struct.pack(">ihh", 700, 0, 0))
+    assert codec.decode_status((9 << 8) | 1, struct.pack(">ihh", 700, 0, 0)) is a
+    assert codec.decode_status((9 << 8) | 1, struct.pack(">ihh", 1400, 5, 0)).rpm == 200.0
+    assert codec.decode_status((9 << 8) | 2, struct.pack(">ihh", 700, 0, 0)).name == "stbd"  # per ESC
+
+
+def test_health_reads_what_waits_on_the_bus_a_bounded_batch_a_tick():
+    """The tick is the bus's only reader: a flood is read MAX_FRAMES_A_POLL at a time, never
+    all at once inside one tick, and nothing of it is lost."""
+    async def run():
+        clock = Clock()
+        drv = CanThrusterDriver(CODEC, "virtual", "vt-poll", clock)
+        await drv.start()
+        peer = can.Bus(interface="virtual", channel="vt-poll")
+        n = CanThrusterDriver.MAX_FRAMES_A_POLL + 44
+        for k in range(n):
+            peer.send(can.Message(arbitration_id=(9 << 8) | 1 + k % 2, is_extended_id=True,
+                                  data=struct.pack(">ihh", 7 * k, 0, 0)))
+        drv.health(0.0)
+        first = drv.counters["rx_status"]
+        h = drv.health(0.0)
+        peer.shutdown()
+        await drv.close()
+        return first, drv.counters["rx_status"], h
+
+    first, total, h = asyncio.run(run())
+    assert first == CanThrusterDriver.MAX_FRAMES_A_POLL and total == CanThrusterDriver.MAX_FRAMES_A_POLL + 44
+    assert h.ok and h.rpm == {"port": (CanThrusterDriver.MAX_FRAMES_A_POLL + 42), "stbd": (CanThrusterDriver.MAX_FRAMES_A_POLL + 43)}
+
+
+def test_a_receive_that_fails_is_counted_and_the_tick_goes_on():
+    class Garbled(can.BusABC):
+        def __init__(self):
+            super().__init__(channel="garbled")
+
+        def send(self, msg, timeout=None):
+            pass
+
+        def _recv_internal(self, timeout):
+            raise can.CanOperationError("could not unpack received message")
+
+    async def run():
+        drv = CanThrusterDriver(CODEC, "virtual", "x", Clock(), bus=Garbled())
+        await drv.start()
+        h = [drv.health(0.0) for _ in range(3)]
+        await drv.close()
+        return drv.counters, h[-1]
+
+    counters, h = asyncio.run(run())
+    assert counters["rx_errors"] == 3 and not h.ok and "no ESC status" in h.reason
