@@ -22,12 +22,13 @@ from typing import Callable
 import numpy as np
 
 from autopilot.config import Params
+from autopilot.core.hull import Hull
 from autopilot.core.pilot import CONTROL_STEP_S, Pilot
 from autopilot.core.thruster_health import ThrusterHealth
 from autopilot.types import NavState
 
 from .metrics import RunMetrics, run_metrics
-from .model import Hull, over_ground, rk4_components
+from .model import over_ground, rk4_components
 from .scenario import Scenario
 from .sensors import NavConditions, NavSensor
 from .thrusters import ThrusterBank, ThrusterSpec
@@ -144,7 +145,7 @@ class BatchResult:
 
 def monte_carlo_inputs(n: int, seed: int = 1, max_current_ms: float = 0.5, coef_error: float = 0.3):
     """Random current (speed U(0, max), direction U(0, 360) deg) and hull factors U(1 -/+ err)."""
-    from .model import COEFFICIENTS
+    from autopilot.core.hull import COEFFICIENTS
 
     rng = np.random.default_rng(seed)
     speed = rng.uniform(0.0, max_current_ms, n)

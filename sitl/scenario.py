@@ -23,7 +23,7 @@ from autopilot.config import CONTROLLERS, ConfigError, Params, load_yaml, params
 from autopilot.resources import config_dir, config_file
 
 from .environment import Environment
-from .model import Hull
+from autopilot.core.hull import Hull
 from .sensors import IDEAL, NavConditions, nav_conditions
 
 _KEYS = {"name", "description", "start", "path", "speed_ms", "environment", "max_time_s", "params",

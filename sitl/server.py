@@ -38,13 +38,14 @@ from dataclasses import dataclass, field
 
 import can
 
+from autopilot.core.hull import Hull
+from autopilot.core.thruster_health import ThrusterHealth
 from autopilot.runtime.links import LinkManager
 from autopilot.runtime.loop import WallClock
 from drivers.can_codec import CodecError, ThrusterCodec
-from autopilot.core.thruster_health import ThrusterHealth
 from drivers.nav import attitude_message, odometry_message
 
-from .model import Hull, over_ground, rk4_components
+from .model import over_ground, rk4_components
 from .scenario import Scenario
 from .sensors import NavConditions, NavSensor
 from .thrusters import ThrusterBank, ThrusterSpec, thrust_n

@@ -19,7 +19,7 @@ import yaml
 from autopilot.config import CONTROLLERS, GUIDANCE_LAWS, ConfigError, Params, SPECS, load_yaml, params_from_mapping
 
 from .closed_loop import LOG_COLUMNS, monte_carlo_inputs, simulate, simulate_batch
-from .model import Hull
+from autopilot.core.hull import Hull
 from .scenario import load_scenario, scenario_names
 from .sensors import PRESETS, draw_conditions, load_nav, with_overrides
 

@@ -1,4 +1,4 @@
-"""THE control step: nav state + time in, thruster RPM + telemetry info out (DESIGN.md).
+"""THE control step: nav state + time in, thruster RPM + telemetry info out (docs/architecture.md).
 
 One :class:`Pilot` runs in the in-process simulator, in SITL and on the vehicle. Per step of
 h = 0.02 s: waypoint guidance (LOS, eq. 3-5) gives psi_d and the speed reference; the heading
@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 from autopilot.config import Params
 from autopilot.types import NavState, ThrusterCommand
-from sitl.model import Hull
+from .hull import Hull
 
 from .control.ds_adrc import DsAdrcHeading, DsAdrcSurge, HeadingInfo, SurgeInfo
 from .control.dsc import DscHeading, DscSurge

@@ -5,7 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from sitl.model import Hull, MkIIModel, accelerations, over_ground, rk4_components
+from autopilot.core.hull import Hull, accelerations
+from sitl.model import MkIIModel, over_ground, rk4_components
 from sitl.thrusters import ThrusterBank, ThrusterSpec, thrust_n
 
 

@@ -1,4 +1,4 @@
-"""Model-based dynamic surface control: the paper's baseline (section 5), as PAPER_NOTES reads it.
+"""Model-based dynamic surface control: the paper's baseline (section 5), as docs/method.md reads it.
 
 The same TD references and two-surface DSC as DS-ADRC, but the model's nominal dynamics
 f(.) are cancelled instead of an ESO estimate: tau_r = (u10 - f1_nominal)/b1_nominal and
@@ -18,7 +18,7 @@ from __future__ import annotations
 import math
 
 from autopilot.config import Params
-from sitl.model import Hull, accelerations  # the plant's own equations, at nominal coefficients
+from autopilot.core.hull import Hull, accelerations  # the hull's own equations, at nominal coefficients
 
 from ..angles import wrap_pi
 from ..elementwise import Value, all_finite, all_true, cos, isfinite, sin, where

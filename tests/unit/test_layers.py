@@ -1,0 +1,74 @@
+"""The layers import downwards only (docs/architecture.md): read from every module's own imports.
+
+The autopilot and the drivers never import the simulator: SITL stands in for the hardware, so
+it may use the autopilot's pieces (the hull, the pilot), never the reverse. The pure core
+imports no protocol, runtime or driver module; the protocol layer no runtime or driver.
+"""
+
+import ast
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+
+# layer -> the project's layers it may import (stdlib and third-party packages are not checked)
+ALLOWED = {
+    "autopilot.core": {"autopilot.config", "autopilot.types"},
+    "autopilot.types": {"autopilot.core"},  # NavState's components are core.elementwise values
+    "autopilot.config": set(),
+    "autopilot.resources": set(),
+    "autopilot.protocol": {"autopilot.config", "autopilot.core", "autopilot.types"},
+    "drivers": {"autopilot.config", "autopilot.core", "autopilot.resources", "autopilot.types"},
+    "autopilot.runtime": {"autopilot.config", "autopilot.core", "autopilot.protocol", "autopilot.resources",
+                          "autopilot.types", "drivers"},
+}
+
+
+def _layer(module: str) -> str:
+    parts = module.split(".")
+    return ".".join(parts[:2]) if parts[0] == "autopilot" and len(parts) > 1 else parts[0]
+
+
+def _imports(path: Path) -> list[tuple[int, str]]:
+    module = ".".join(path.relative_to(ROOT).with_suffix("").parts)
+    package = module.split(".") if path.name == "__init__.py" else module.split(".")[:-1]
+    out = []
+    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        if isinstance(node, ast.Import):
+            out += [(node.lineno, a.name) for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:  # relative: resolve against this module's package
+                base = package[:len(package) - node.level + 1]
+                out.append((node.lineno, ".".join(base + ([node.module] if node.module else []))))
+            else:
+                out.append((node.lineno, node.module))
+    return out
+
+
+def _modules():
+    for top in ("autopilot", "drivers"):
+        yield from sorted((ROOT / top).rglob("*.py"))
+
+
+def test_the_layer_check_sees_a_forbidden_import(tmp_path):
+    """The checker itself: a relative import out of the core into runtime is caught."""
+    fake = ROOT / "autopilot" / "core" / "_layer_probe.py"
+    fake.write_text("from ..runtime import loop\nimport sitl.model\n")
+    try:
+        found = [name for _, name in _imports(fake)]
+    finally:
+        fake.unlink()
+    assert found == ["autopilot.runtime", "sitl.model"]
+
+
+def test_no_module_of_the_autopilot_or_the_drivers_imports_the_simulator_or_a_layer_above_it():
+    bad = []
+    for path in _modules():
+        own = _layer(".".join(path.relative_to(ROOT).with_suffix("").parts))
+        for line, name in _imports(path):
+            layer = _layer(name)
+            if not layer.startswith(("autopilot", "drivers", "sitl")) or layer == own:
+                continue
+            if layer not in ALLOWED[own]:
+                bad.append(f"{path.relative_to(ROOT)}:{line} imports {name} ({own} may import "
+                           f"{', '.join(sorted(ALLOWED[own])) or 'nothing of the project'})")
+    assert not bad, "\n".join(bad)
