@@ -1,4 +1,4 @@
-"""Effect of the LOS lookahead Delta (PAPER_NOTES: the paper gives none) on the paper mission.
+"""Effect of the LOS lookahead Delta (docs/method.md: the paper gives none) on the paper mission.
 
   python bench/sweep_lookahead.py [--scenario paper-disturbance] [--controller ds-adrc]
 """

@@ -1,6 +1,6 @@
 """Navigation input: MAVLink ODOMETRY (and ATTITUDE) on its own link -> NavState, with staleness.
 
-Expected (DESIGN.md): ``frame_id`` MAV_FRAME_LOCAL_NED (x north, y east, m, from the home
+Expected (docs/architecture.md, "Processes and wires"): ``frame_id`` MAV_FRAME_LOCAL_NED (x north, y east, m, from the home
 point), ``child_frame_id`` MAV_FRAME_BODY_FRD (vx = surge u, vy = sway v over ground, m/s),
 yaw in the quaternion, ``yawspeed`` = r (rad/s), ``time_usec`` the time of validity. Velocities
 given in MAV_FRAME_LOCAL_NED instead are rotated into the body. A frame with a non-finite field
@@ -175,7 +175,7 @@ def attitude_message(t_s: float, psi: float, r: float):
 
 
 def odometry_message(t_s: float, x: float, y: float, psi: float, u: float, v: float, r: float):
-    """An ODOMETRY as DESIGN.md specifies it (what SITL sends; what an INS/DVL bridge should send)."""
+    """An ODOMETRY as docs/architecture.md specifies it (what SITL sends; what an INS/DVL bridge should send)."""
     nan9 = [math.nan] * 21
     return mavlink.MAVLink_odometry_message(int(t_s * 1e6), mavlink.MAV_FRAME_LOCAL_NED, mavlink.MAV_FRAME_BODY_FRD,
                                             x, y, 0.0, quaternion_from_yaw(psi), u, v, 0.0, 0.0, 0.0, r, nan9, nan9, 0,

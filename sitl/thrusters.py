@@ -1,6 +1,6 @@
 """Thruster plant: RPM command -> motor lag -> thrust. Pure; vectorised like the hull model.
 
-Thrust T = k n |n| with k = T_max / n_max^2 (80 N at 2000 rpm, PAPER_NOTES), commands clipped
+Thrust T = k n |n| with k = T_max / n_max^2 (80 N at 2000 rpm, docs/method.md), commands clipped
 to +/- n_max, and a first-order motor lag tau_m (s) integrated exactly over each step. The
 thrust handed to the hull for the step is the one at the step's mean RPM: the mean of the
 exponential approach, so a slow lag and a fast one both apply the right impulse.

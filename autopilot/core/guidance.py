@@ -18,7 +18,7 @@ when the mission started (as ArduPilot and PX4 do), so the paper's path has 7 le
 
 Sideslip beta is computed from velocity *over ground* in body axes (the crab angle a DVL with
 bottom lock gives): with water-relative u, v the current's cross-track error would remain
-(PAPER_NOTES). It is undefined at rest, so it fades in linearly with surge speed between
+(docs/method.md). It is undefined at rest, so it fades in linearly with surge speed between
 LOS_SS_U0 and LOS_SS_U1 (0 below, full above).
 
 Laws (LOS_LAW):

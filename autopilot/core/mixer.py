@@ -1,6 +1,6 @@
 """Skid-steer mixer: (tau_u, tau_r) -> port/starboard thrust -> RPM, yaw first.
 
-Geometry (PAPER_NOTES): tau_u = T_port + T_stbd, tau_r = arm (T_port - T_stbd), so positive
+Geometry (docs/method.md): tau_u = T_port + T_stbd, tau_r = arm (T_port - T_stbd), so positive
 tau_r (more port thrust) turns to starboard. Each thruster gives |T| <= T_max at n_max rpm with
 T = k n |n|, k = T_max / n_max^2.
 

@@ -13,47 +13,20 @@ commands against :attr:`health`, which the runtime keeps current.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 from autopilot.core.geo import Home
+from autopilot.core.mission_store import MissionStore
+from autopilot.core.requests import GuidedTarget, HomeSet, ManualInput, MissionStart, ParamsChanged, SpeedChange
 from autopilot.core.vehicle import Health, Mode, Transition, Vehicle
 
 from .commands import ACCEPTED, DENIED, TEMPORARILY_REJECTED, UNSUPPORTED, Answer, CommandProtocol
 from .common import MAV, Peer, Send, statustext
-from .mission import MissionProtocol, MissionStore
-from .params import ParamProtocol, ParamsChanged, ParamStore
+from .mission import MissionProtocol
+from .params import ParamProtocol, ParamStore
 from .telemetry import BUILDERS, Snapshot, Telemetry
 
 MODE_NAMES = {m.value: m for m in Mode}
-
-
-@dataclass(frozen=True)
-class HomeSet:
-    home: Home
-
-
-@dataclass(frozen=True)
-class GuidedTarget:
-    north_m: float
-    east_m: float
-    speed_ms: float  # <= 0: the cruise speed
-
-
-@dataclass(frozen=True)
-class SpeedChange:
-    speed_ms: float
-
-
-@dataclass(frozen=True)
-class MissionStart:
-    first_index: int  # index into the mission items
-
-
-@dataclass(frozen=True)
-class ManualInput:
-    surge: float  # -1 .. 1 (x / 1000)
-    yaw: float  # -1 .. 1 (r / 1000), positive to starboard
-    time_s: float
+__all__ = ["GuidedTarget", "HomeSet", "ManualInput", "MissionStart", "SpeedChange", "VehicleEndpoint"]
 
 
 class VehicleEndpoint:
@@ -104,14 +77,11 @@ class VehicleEndpoint:
         out = [Send(m) for m in self.telemetry.due(now, s)]
         return out + self.missions.tick(now) + self.params.tick(now)
 
-    def item_reached(self, index: int, next_index: int | None) -> list:
-        """The pilot passed mission item ``index``: MISSION_ITEM_REACHED, then MISSION_CURRENT."""
-        off = self.missions.offset
-        out = [Send(MAV.MAVLink_mission_item_reached_message(index + off))]
-        if next_index is not None:
-            self.missions.store.current = next_index
-        out.append(Send(self.missions.mission_current_message()))
-        return out
+    def item_reached(self, index: int) -> list:
+        """The vehicle passed mission item ``index`` (the store has moved on): MISSION_ITEM_REACHED,
+        then MISSION_CURRENT."""
+        return [Send(MAV.MAVLink_mission_item_reached_message(index + self.missions.offset)),
+                Send(self.missions.mission_current_message())]
 
     def announce(self, items: list) -> list:
         """STATUSTEXT for every Transition among ``items`` (the application's own events too)."""
@@ -152,7 +122,7 @@ class VehicleEndpoint:
             return Answer(DENIED, f"mission start: no item {first}")
         if not self.vehicle.armed:
             return Answer(DENIED, "mission start: vehicle disarmed")
-        self.missions.store.current = index
+        self.missions.store.set_current(index)
         why, tr = self.vehicle.set_mode(Mode.AUTO, self.health)
         if why:
             return Answer(DENIED, why)

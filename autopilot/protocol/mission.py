@@ -30,8 +30,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from autopilot.core.geo import Home
 from autopilot.core.mission import MAX_ITEMS, Cmd, Frame, GLOBAL_FRAMES, Mission, MissionItem, Result, check_item
+from autopilot.core.mission_store import MissionStore, StoreError
+from autopilot.core.requests import CurrentItemSet, MissionReplaced
 
 from .common import MAV, Peer, Send, addressed_to_us, statustext
 
@@ -39,31 +40,7 @@ RETRY_S = 1.0
 MAX_RETRIES = 5
 UPLOAD_TIMEOUT_S = 8.0
 TYPE_MISSION = MAV.MAV_MISSION_TYPE_MISSION
-
-
-class StoreError(Exception):
-    """The store could not keep a mission (e.g. the disk refused it)."""
-
-
-class MissionStore:
-    """The accepted mission, the home position and the current item; in memory.
-
-    ``replace`` is the one way to change the mission; a subclass persists it (runtime). A store
-    with ``deferred = True`` persists off the event loop: the protocol then emits
-    :class:`PersistMission` and sends the ACK only when :meth:`MissionProtocol.persisted`
-    reports the write done (``write`` on a worker thread, then ``commit`` on the loop).
-    """
-
-    deferred = False
-
-    def __init__(self, mission: Mission | None = None, home: Home | None = None):
-        self.mission = mission or Mission()
-        self.home = home
-        self.current = 0  # index into mission.items of the active item
-
-    def replace(self, mission: Mission) -> None:
-        self.mission = mission
-        self.current = 0
+__all__ = ["CurrentItemSet", "MissionProtocol", "MissionReplaced", "MissionStore", "PersistMission", "StoreError"]
 
 
 @dataclass(frozen=True)
@@ -72,17 +49,6 @@ class PersistMission:
 
     mission: Mission
     source: Peer
-
-
-@dataclass(frozen=True)
-class MissionReplaced:
-    mission: Mission
-    source: Peer
-
-
-@dataclass(frozen=True)
-class CurrentItemSet:
-    index: int  # index into mission.items
 
 
 @dataclass
@@ -287,7 +253,7 @@ class MissionProtocol:
         link = peer.link if peer else None
         if not 0 <= index < n:
             return statustext(MAV.MAV_SEVERITY_WARNING, f"Mission item {seq} does not exist (0-{n - 1 + self.offset})", link)
-        self.store.current = index
+        self.store.set_current(index)
         return [CurrentItemSet(index), Send(self.mission_current_message())]
 
     def mission_current_message(self):

@@ -18,12 +18,11 @@ Rules of this file:
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 from autopilot.config import PARAMS, SPECS, ConfigError, Params
+from autopilot.core.mission_store import StoreError
+from autopilot.core.requests import ParamsChanged
 
 from .common import MAV, Peer, Send, addressed_to_us, statustext
-from .mission import StoreError
 
 NAMES = tuple(s.name for s in PARAMS)
 LIST_BURST = 16
@@ -38,12 +37,6 @@ class ParamStore:
 
     def replace(self, params: Params) -> None:
         self.params = params
-
-
-@dataclass(frozen=True)
-class ParamsChanged:
-    params: Params
-    name: str
 
 
 def _decode_id(raw) -> str:

@@ -1,16 +1,12 @@
-"""uuv-autopilot wired together: nav in, the pilot at a fixed rate, thrusters out, GCS alongside.
+"""uuv-autopilot wired together: nav in, the vehicle's tick at a fixed rate, thrusters out, GCS alongside.
 
-Per control tick (the injected clock, 50 Hz by default):
-  nav sample -> health -> failsafes -> what the mode asks for -> Pilot.step or manual mix
-  -> thruster command (every tick; zeros when disarmed or stopped) -> telemetry snapshot, log.
-The GCS service runs beside it on wall time (heartbeats, protocol timeouts) and hands the
-endpoint's events here (new mission, parameters, mode changes, guided target, manual input).
-
-Modes: AUTO follows the mission from its current item; GUIDED one leg to the DO_REPOSITION
-target; RTL one leg to home; each ends in HOLD. MANUAL mixes the sticks straight to thrust
-(full stick = both thrusters' full surge force / the pair's full moment); sticks older than
-``manual.timeout_s`` count as centred. HOLD and disarmed: zero thrust. A mission replaced
-while in AUTO stops the vehicle in HOLD (start it again to follow the new one).
+Wiring only. Per control tick (the injected clock, 50 Hz by default): the nav sample, the
+thrusters' health and the GCS heartbeat's age go into the vehicle's behaviour
+(autopilot.core.behaviour: modes, routes, manual mixing, failsafes); its RPM go to the
+thrusters (every tick; zeros when disarmed or stopped), its transitions to STATUSTEXT, its items
+reached to MISSION_ITEM_REACHED, its state to the telemetry snapshot and the control log. The
+GCS service runs beside it on wall time (heartbeats, protocol timeouts) and hands the
+endpoint's requests to the behaviour.
 """
 
 from __future__ import annotations
@@ -19,17 +15,13 @@ import asyncio
 import logging
 import math
 import time
-from dataclasses import dataclass
 
-from autopilot.core.mission import plan_legs
+from autopilot.core.behaviour import ItemReached, TickInput, TickOutput, VehicleBehaviour
 from autopilot.core.mission_files import load_mission_file
-from autopilot.core.pilot import Pilot
-from autopilot.core.thruster_health import ThrusterHealth
-from autopilot.core.vehicle import FailsafeInputs, FailsafeSettings, Health, Mode, Transition
+from autopilot.core.requests import HomeSet, ParamsChanged
+from autopilot.core.vehicle import Transition
 from autopilot.protocol.common import MAV
-from autopilot.protocol.endpoint import GuidedTarget, HomeSet, ManualInput, MissionStart, SpeedChange, VehicleEndpoint
-from autopilot.protocol.mission import CurrentItemSet, MissionReplaced
-from autopilot.protocol.params import ParamsChanged
+from autopilot.protocol.endpoint import VehicleEndpoint
 from autopilot.protocol.telemetry import Snapshot
 from drivers.can_codec import ThrusterCodec
 from drivers.can_thrusters import CanThrusterDriver, ThrusterDriver
@@ -43,18 +35,10 @@ from .links import LinkManager
 from .loop import Clock, FixedRateLoop
 from .settings import AppConfig
 from .signing import load_key
-from .storage import FileMissionStore, FileParamStore
+from .storage import FileParamStore, file_mission_store
 from .tlog import TlogWriter
 
 LOG = logging.getLogger(__name__)
-
-
-@dataclass
-class _Route:
-    """What the pilot is following: mission legs, or one leg (GUIDED / RTL)."""
-
-    kind: str  # "mission" | "guided" | "rtl"
-    item_seq: tuple = ()
 
 
 class Autopilot:
@@ -65,12 +49,15 @@ class Autopilot:
         self.wall = wall_clock
         self.key = load_key(cfg.signing_key) if cfg.signing_key else None
         self.params = FileParamStore(cfg.state_dir, cfg.params)
-        self.missions = FileMissionStore(cfg.state_dir, cfg.origin)
+        self.missions = file_mission_store(cfg.state_dir, cfg.origin)
         if mission_file:
             home, mission = load_mission_file(mission_file)  # MissionFileError names the line
             self.missions.replace(mission)
             LOG.info("mission: %d items from %s", len(mission), mission_file)
-        self.endpoint = VehicleEndpoint(self.params, self.missions, cfg.sysid, cfg.compid)
+        self.vehicle = VehicleBehaviour(self.params.params, self.missions, cfg.origin, h=1.0 / cfg.rate_hz,
+                                        manual_timeout_s=cfg.manual_timeout_s)
+        self.pilot = self.vehicle.pilot
+        self.endpoint = VehicleEndpoint(self.params, self.missions, cfg.sysid, cfg.compid, vehicle=self.vehicle.vehicle)
         self.tlog = TlogWriter(cfg.log_dir, int(cfg.tlog_max_mb * 2**20), cfg.log_keep)
         self.gcs = GcsService(self.endpoint, list(cfg.gcs), self.key, snapshot=lambda: self.snapshot,
                               on_event=self.on_event, clock=wall_clock, tap=self.tlog.write)
@@ -79,24 +66,21 @@ class Autopilot:
         codec = ThrusterCodec.from_mapping(cfg.can, cfg.base_dir)
         self.thrusters = thrusters or CanThrusterDriver(codec, cfg.can_interface, cfg.can_channel, clock.now,
                                                         self.params.params["FS_ESC_TOUT"], cfg.can_options)
-        self.pilot = Pilot(self.params.params, h=1.0 / cfg.rate_hz)
         # On the wall clock the GCS gets the time between control ticks, as in ArduPilot's
-        # scheduler: its links pause just before each tick and its own tick (telemetry, parameter
-        # bursts) runs right after one, so a flood cannot delay the control step. On SITL's clock
+        # scheduler: its links pause just before each tick (the loop wakes for that only when a
+        # GCS sent something in the last period; an idle link pauses itself on its first read
+        # in the window) and its own tick (telemetry, parameter bursts) runs right after one,
+        # so a flood cannot delay the control step. On SITL's clock
         # the step waits for the simulator's time anyway and the GCS keeps its own wall-time timer.
         self._gcs_paced = not hasattr(clock, "advance")
         if self._gcs_paced:
             self.gcs.links.clock = clock.now  # the links hold reads from the loop's next quiet window on
         self._gcs_last_tick = -math.inf
         self.loop = FixedRateLoop(clock, 1.0 / cfg.rate_hz, self.step,
-                                  quiet=self._gcs_quiet if self._gcs_paced else None)
+                                  quiet=self._gcs_quiet if self._gcs_paced else None, busy=self._gcs_busy)
         self.control_log = ControlLog(cfg.log_dir, int(cfg.control_log_max_mb * 2**20), cfg.log_keep)
         self.systemd = SystemdNotifier()
-        self.health = ThrusterHealth(self.pilot.mixer.max_thrust_n, 1.0 / cfg.rate_hz)
         self.snapshot = Snapshot(origin=cfg.origin, home=self.missions.home)
-        self.route: _Route | None = None
-        self.manual = ManualInput(0.0, 0.0, -math.inf)
-        self.fs_settings = FailsafeSettings.from_params(self.params.params)
         self._started = False
 
     # -- life cycle --------------------------------------------------------------------
@@ -107,10 +91,16 @@ class Autopilot:
         self._started = True
         self.systemd.ready(f"loop {self.cfg.rate_hz:g} Hz")
 
+    def _gcs_busy(self) -> bool:
+        """Did a GCS send anything during the last period? Only then does the loop wake for the
+        quiet window: an idle link costs no extra wake-up (a read would pause it anyway)."""
+        return self.gcs.links.read_since
+
     def _gcs_quiet(self, quiet: bool) -> None:
         links = self.gcs.links
         if not quiet:
             links.hold_from = self.loop.next_quiet  # reads pause themselves from the next window on
+            links.read_since = False
         links.pause_reading(quiet)
         # every second control tick at 50 Hz: GCS_TICK_S (50 ms) rounded down to whole ticks
         now = self.wall()
@@ -149,119 +139,50 @@ class Autopilot:
 
     # -- events from the GCS side ----------------------------------------------------------
     def on_event(self, ev) -> None:
-        v = self.endpoint.vehicle
-        if isinstance(ev, ParamsChanged):
-            self.pilot.set_params(ev.params)
+        if isinstance(ev, ParamsChanged):  # the drivers' timeouts; the vehicle takes the rest
             self.nav.timeout_s = ev.params["FS_NAV_TOUT"]
             if isinstance(self.thrusters, CanThrusterDriver):
                 self.thrusters.status_timeout_s = ev.params["FS_ESC_TOUT"]
-            self.fs_settings = FailsafeSettings.from_params(ev.params)
-        elif isinstance(ev, MissionReplaced):
-            if self.route is not None and self.route.kind == "mission":
-                self.route = None
-                self._announce(v.fall_back(Mode.HOLD, "mission replaced"))
-        elif isinstance(ev, (MissionStart, CurrentItemSet)):
-            # (re)start from that item at the next tick, once armed in AUTO with fresh navigation
-            self.missions.current = ev.first_index if isinstance(ev, MissionStart) else ev.index
-            if self.route is not None and self.route.kind == "mission":
-                self.route = None
-        elif isinstance(ev, GuidedTarget):
-            self._start_leg("guided", ev.north_m, ev.east_m, ev.speed_ms)
-        elif isinstance(ev, Transition):
-            if not ev.armed:
-                self.route = None
-            elif ev.mode is Mode.RTL and (self.route is None or self.route.kind != "rtl"):
-                home = self.missions.home or self.cfg.origin
-                n, e = self.cfg.origin.to_ne(home.lat_deg, home.lon_deg)
-                self._start_leg("rtl", n, e, -1.0)
-            elif ev.mode not in (Mode.AUTO, Mode.GUIDED, Mode.RTL):
-                self.route = None
         elif isinstance(ev, HomeSet):
             self.snapshot.home = ev.home
-        elif isinstance(ev, SpeedChange):
-            self.pilot.set_params(self.pilot.params.replace(WP_SPEED=ev.speed_ms))
-        elif isinstance(ev, ManualInput):
-            self.manual = ManualInput(ev.surge, ev.yaw, self.clock.now())
+        elif isinstance(ev, Transition):  # an arming or mode command the endpoint carried out and announced
+            LOG.info("vehicle: %s", ev.text)
+            return
+        self._announce(self.vehicle.request(ev, self.clock.now()))
 
     def _announce(self, transitions: list) -> None:
         for t in transitions:
             LOG.info("vehicle: %s", t.text)
         self.gcs.dispatch(self.endpoint.announce(transitions))
 
-    def _start_mission(self, first_index: int) -> None:
-        nav = self.nav.nav
-        legs = plan_legs(self.missions.mission, self.cfg.origin, first_index)
-        if nav is None or len(legs) == 0:
-            self._announce(self.endpoint.vehicle.fall_back(Mode.HOLD, "no waypoint to follow"))
-            return
-        self.pilot.start_mission(nav, legs.north, legs.east, legs.radius, legs.speed)
-        self.route = _Route("mission", legs.item_seq)
-        self.missions.current = legs.item_seq[0]
-
-    def _start_leg(self, kind: str, north: float, east: float, speed: float) -> None:
-        nav = self.nav.nav
-        if nav is None:
-            return
-        self.pilot.start_mission(nav, [north], [east], None, [speed if speed > 0 else math.nan])
-        self.route = _Route(kind)
-
     # -- the control tick -------------------------------------------------------------------
     def step(self, now: float) -> None:
         self.systemd.tick(self.wall())  # the watchdog hears from the loop itself: a stalled loop is restarted
-        v = self.endpoint.vehicle
         sample = self.nav.latest(now)
         th = self.thrusters.health(now)
-        mission = self.missions.mission
-        self.endpoint.health = Health(sample.fresh, th.ok, mission.has_waypoints, self.missions.home is not None)
         gcs_seen = max(self.endpoint.gcs_seen.values(), default=None)
-        fs_in = FailsafeInputs(sample.fresh, th.ok, th.reason, None if gcs_seen is None else self.wall() - gcs_seen,
-                               self.loop.stats.overruns_in_a_row, True, self.missions.home is not None)
-        self._announce(v.failsafes(fs_in, self.fs_settings))
-        if v.mode is Mode.AUTO and self.route is None and v.armed and sample.fresh:
-            self._start_mission(self.missions.current)
-        out = None
-        tau_u = tau_r = 0.0
-        rpm_p = rpm_s = 0.0
-        following = v.armed and not v.stop_thrusters and self.route is not None and sample.fresh \
-            and v.mode in (Mode.AUTO, Mode.GUIDED, Mode.RTL)
-        if following:
-            k_before = self.pilot.guidance.k
-            out = self.pilot.step(sample.nav, now)
-            g = out.guidance
-            if not math.isfinite(out.tau_r_cmd) or not math.isfinite(out.tau_u_cmd):
-                self._announce(v.failsafes(FailsafeInputs(True, True, controller_ok=False), self.fs_settings))
-            if g.switched and self.route.kind == "mission":
-                seqs = self.route.item_seq
-                nxt = seqs[self.pilot.guidance.k - 1] if not g.complete else None
-                self.gcs.dispatch(self.endpoint.item_reached(seqs[k_before - 1], nxt))
-            if g.complete:
-                what = {"mission": "mission complete", "guided": "guided target reached", "rtl": "home reached"}
-                self._announce(v.fall_back(Mode.HOLD, what[self.route.kind]))
-                self.route = None
-            elif out.active:
-                rpm_p, rpm_s = out.command.rpm_port, out.command.rpm_stbd
-                tau_u, tau_r = out.mix.tau_u_n, out.mix.tau_r_nm
-        elif v.armed and not v.stop_thrusters and v.mode is Mode.MANUAL:
-            fresh = now - self.manual.time_s <= self.cfg.manual_timeout_s
-            s, y = (self.manual.surge, self.manual.yaw) if fresh else (0.0, 0.0)
-            mixer = self.pilot.mixer
-            mix = mixer.mix(s * 2.0 * mixer.max_thrust_n, y * mixer.max_moment_nm)
-            rpm_p, rpm_s, tau_u, tau_r = mix.rpm_port, mix.rpm_stbd, mix.tau_u_n, mix.tau_r_nm
-        self.thrusters.send(rpm_p, rpm_s)
-        self._update_snapshot(now, sample, th, out, rpm_p, rpm_s, tau_u, tau_r)
-        thrust_p, thrust_s = self.pilot.mixer.thrust_n(rpm_p), self.pilot.mixer.thrust_n(rpm_s)
-        if v.armed:
-            self.health.update(thrust_p, thrust_s)
-        self._log(now, sample, out, rpm_p, rpm_s, tau_u, tau_r, thrust_p, thrust_s)
+        out = self.vehicle.tick(TickInput(now, sample.nav, sample.fresh, th.ok, th.reason,
+                                          None if gcs_seen is None else self.wall() - gcs_seen,
+                                          self.loop.stats.overruns_in_a_row))
+        self.endpoint.health = self.vehicle.health
+        for ev in out.events:
+            if isinstance(ev, ItemReached):
+                self.gcs.dispatch(self.endpoint.item_reached(ev.index))
+            else:
+                self._announce([ev])
+        self.thrusters.send(out.rpm_port, out.rpm_stbd)
+        self._update_snapshot(now, sample, th, out)
+        if self.vehicle.vehicle.armed or self.pilot.params["LOG_DISARMED"]:  # a vehicle sits disarmed for hours: no log by default
+            self._log(now, sample, out)
 
-    def _update_snapshot(self, now, sample, th, out, rpm_p, rpm_s, tau_u, tau_r) -> None:
+    def _update_snapshot(self, now: float, sample, th, out: TickOutput) -> None:
         s = self.snapshot
-        v = self.endpoint.vehicle
+        v = self.vehicle.vehicle
         s.time_s = now
         s.nav = sample.nav
         s.home = self.missions.home
         s.nav_ok, s.thrusters_ok = sample.fresh, th.ok
-        s.rpm_port, s.rpm_stbd, s.tau_u_n, s.tau_r_nm = rpm_p, rpm_s, tau_u, tau_r
+        s.rpm_port, s.rpm_stbd, s.tau_u_n, s.tau_r_nm = out.rpm_port, out.rpm_stbd, out.tau_u_n, out.tau_r_nm
         s.max_rpm = self.pilot.params["THR_MAX_RPM"]
         s.system_status = (MAV.MAV_STATE_CRITICAL if v.active else MAV.MAV_STATE_ACTIVE if v.armed
                            else MAV.MAV_STATE_STANDBY)
@@ -273,27 +194,31 @@ class Autopilot:
         s.mission_total = n + off if n else 0
         s.mission_seq = self.missions.current + off if n else 0
         s.mission_state = (MAV.MISSION_STATE_NO_MISSION if not n else MAV.MISSION_STATE_ACTIVE
-                           if self.route is not None and self.route.kind == "mission" else MAV.MISSION_STATE_NOT_STARTED)
-        if out is not None:
-            g = out.guidance
+                           if self.missions.running else MAV.MISSION_STATE_NOT_STARTED)
+        p = out.pilot
+        if p is not None:
+            g = p.guidance
             s.psi_d_rad, s.xtrack_m, s.wp_dist_m = g.psi_d, g.xtrack_m, g.dist_m
             s.target_bearing_rad = g.beta_i
-            s.eso_heading, s.eso_surge = out.heading.z3, out.surge.z2
+            s.eso_heading, s.eso_surge = p.heading.z3, p.surge.z2
         else:
             s.psi_d_rad = s.xtrack_m = s.wp_dist_m = s.target_bearing_rad = math.nan
 
-    def _log(self, now, sample, out, rpm_p, rpm_s, tau_u, tau_r, thrust_p, thrust_s) -> None:
+    def _log(self, now: float, sample, out: TickOutput) -> None:
         n = sample.nav
         nan = math.nan
-        g = out.guidance if out is not None else None
+        p = out.pilot
+        g = p.guidance if p is not None else None
         st = self.loop.stats
-        v = self.endpoint.vehicle
+        v = self.vehicle.vehicle
+        rev = self.vehicle.thrust_health.reversals
         self.control_log.write((
             now, *(tuple(float(x) for x in (n.x_m, n.y_m, n.psi_rad, n.u_ms, n.v_ms, n.r_rads)) if n else (nan,) * 6),
             v.mode.name, int(v.armed), int(g.wp_index) if g else -1,
             float(g.psi_d) if g else nan, float(g.speed_d) if g else nan, float(g.xtrack_m) if g else nan,
-            float(out.heading.z3) if out else nan, float(out.surge.z2) if out else nan,
-            float(out.tau_u_cmd) if out else 0.0, float(out.tau_r_cmd) if out else 0.0, float(tau_u), float(tau_r),
-            float(rpm_p), float(rpm_s), st.last_period_s * 1e3, st.last_late_s * 1e3, sample.age_s * 1e3 if math.isfinite(sample.age_s) else nan,
-            st.overruns, (now - n.t_s) * 1e3 if n else nan, thrust_p, thrust_s, int(self.health.reversals[0]),
-            int(self.health.reversals[1])))
+            float(p.heading.z3) if p else nan, float(p.surge.z2) if p else nan,
+            float(p.tau_u_cmd) if p else 0.0, float(p.tau_r_cmd) if p else 0.0, float(out.tau_u_n), float(out.tau_r_nm),
+            float(out.rpm_port), float(out.rpm_stbd), st.last_period_s * 1e3, st.last_late_s * 1e3,
+            sample.age_s * 1e3 if math.isfinite(sample.age_s) else nan,
+            st.overruns, (now - n.t_s) * 1e3 if n else nan, out.thrust_port_n, out.thrust_stbd_n, int(rev[0]),
+            int(rev[1])))

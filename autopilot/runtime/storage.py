@@ -1,4 +1,5 @@
-"""Persisted mission and parameters: the stores of the protocol layer, written to disk atomically.
+"""Persisted mission and parameters, written to disk atomically: the mission store's persistence
+(core.mission_store.MissionPersistence) and the protocol's parameter store.
 
 Each accepted mission or parameter set is written to a temporary file in the state directory,
 flushed and fsynced, then renamed over the old file (POSIX rename is atomic), so a crash or a
@@ -21,7 +22,7 @@ from autopilot.config import SPECS, ConfigError, Params, params_from_mapping
 from autopilot.core.geo import Home
 from autopilot.core.mission import Mission
 from autopilot.core.mission_files import MissionFileError, format_plan, load_mission_text
-from autopilot.protocol.mission import MissionStore, StoreError
+from autopilot.core.mission_store import MissionStore, StoreError
 from autopilot.protocol.params import ParamStore
 
 LOG = logging.getLogger(__name__)
@@ -52,34 +53,38 @@ def atomic_write(path: Path, text: str) -> None:
         raise
 
 
-class FileMissionStore(MissionStore):
-    def __init__(self, state_dir: str | Path, home: Home):
-        self.path = Path(state_dir) / MISSION_FILE
-        super().__init__(Mission(), home)
-        if self.path.exists():
-            try:
-                stored_home, mission = load_mission_text(self.path.read_text(encoding="utf-8"), str(self.path))
-                self.mission = mission
-                LOG.info("mission: %d items from %s", len(mission), self.path)
-            except (OSError, MissionFileError) as exc:
-                LOG.error("mission: %s unreadable, starting without a mission (%s)", self.path, exc)
+class MissionFile:
+    """The mission's persistence (core.mission_store.MissionPersistence): STATE_DIR/mission.plan."""
 
     deferred = True  # the GCS service writes on a worker thread; the control loop never waits for the disk
 
-    def write(self, mission: Mission) -> None:
+    def __init__(self, state_dir: str | Path):
+        self.path = Path(state_dir) / MISSION_FILE
+
+    def load(self) -> Mission:
+        """The stored mission; an empty one (and one error line) if there is none or it is unreadable."""
+        if not self.path.exists():
+            return Mission()
+        try:
+            _home, mission = load_mission_text(self.path.read_text(encoding="utf-8"), str(self.path))
+        except (OSError, MissionFileError) as exc:
+            LOG.error("mission: %s unreadable, starting without a mission (%s)", self.path, exc)
+            return Mission()
+        LOG.info("mission: %d items from %s", len(mission), self.path)
+        return mission
+
+    def write(self, home: Home | None, mission: Mission) -> None:
         """Persist ``mission`` (any thread); StoreError when the disk refuses."""
         try:
-            atomic_write(self.path, format_plan(self.home or Home(0.0, 0.0), mission))
+            atomic_write(self.path, format_plan(home or Home(0.0, 0.0), mission))
         except OSError as exc:
             raise StoreError(f"cannot write {self.path.name} ({exc.strerror or exc})") from None
 
-    def commit(self, mission: Mission) -> None:
-        """Make the persisted ``mission`` the current one (event loop)."""
-        MissionStore.replace(self, mission)
 
-    def replace(self, mission: Mission) -> None:
-        self.write(mission)
-        self.commit(mission)
+def file_mission_store(state_dir: str | Path, home: Home) -> MissionStore:
+    """The vehicle's mission store, persisted in ``state_dir`` and loaded from it."""
+    persistence = MissionFile(state_dir)
+    return MissionStore(persistence.load(), home, persistence)
 
 
 class FileParamStore(ParamStore):

@@ -203,8 +203,11 @@ def test_item0_convention_follows_its_parameter():
 
 @pytest.mark.parametrize("home_item0,offset", [(False, 0), (True, 1)])
 def test_item_reached_and_mission_current_carry_the_wire_seq(home_item0, offset):
-    ep = VehicleEndpoint(ParamStore(), MissionStore(MISSION, HOME), home_item0=home_item0)
-    out = ep.item_reached(0, 1)
+    store = MissionStore(MISSION, HOME)
+    ep = VehicleEndpoint(ParamStore(), store, home_item0=home_item0)
+    store.start(HOME, 0)
+    assert store.advance(1) == (0, 1)  # the vehicle reached item 0; item 1 is current
+    out = ep.item_reached(0)
     (r,) = of_type(out, "MISSION_ITEM_REACHED")
     (c,) = of_type(out, "MISSION_CURRENT")
     assert r.seq == 0 + offset and c.seq == 1 + offset and c.total == 2 + offset

@@ -255,15 +255,16 @@ def test_a_store_that_cannot_persist_keeps_the_old_mission():
 
 
 def test_deferred_store_acks_only_after_the_write():
-    class Deferred(MissionStore):
+    class Disk:
         deferred = True
+        written = []
 
-        def commit(self, mission):
-            MissionStore.replace(self, mission)
+        def write(self, home, mission):
+            self.written.append(mission)
 
     from autopilot.protocol.mission import PersistMission
 
-    p, g, other = MissionProtocol(Deferred(OLD, HOME)), Gcs(), Gcs(link=1, sysid=254)
+    p, g, other = MissionProtocol(MissionStore(OLD, HOME, Disk())), Gcs(), Gcs(link=1, sysid=254)
     out = upload(p, g, PTS)
     (req,) = events(out, PersistMission)
     assert not acks(out) and p.store.mission is OLD and p.upload_in_progress

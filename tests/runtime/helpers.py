@@ -17,7 +17,7 @@ from autopilot.core.geo import Home  # noqa: E402
 from autopilot.core.vehicle import Health  # noqa: E402
 from autopilot.protocol.endpoint import VehicleEndpoint  # noqa: E402
 from autopilot.runtime.gcs import GcsService  # noqa: E402
-from autopilot.runtime.storage import FileMissionStore, FileParamStore  # noqa: E402
+from autopilot.runtime.storage import FileParamStore, file_mission_store  # noqa: E402
 
 HOME = Home(59.88, 10.65)
 
@@ -46,7 +46,7 @@ class VehicleThread:
 
     async def _start(self):
         params = FileParamStore(self.state_dir)
-        missions = FileMissionStore(self.state_dir, HOME)
+        missions = file_mission_store(self.state_dir, HOME)
         self.endpoint = VehicleEndpoint(params, missions, home_item0=self.home_item0)
         self.endpoint.health = self.health
         self.service = GcsService(self.endpoint, self.urls, self.key, on_event=self.events.append)

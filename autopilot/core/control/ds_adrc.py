@@ -5,7 +5,7 @@ disturbance z13; two dynamic surfaces s11 = psi - v11 and s12 = r - alpha11, wit
 first-order filter (eq. 19, tau11) of the virtual control alpha_bar = v12 - k11 s11, give
 u10 = d(alpha11)/dt - k12 s12 and the moment u1 = (u10 - z13)/b10 (eq. 31, second form).
 
-Surge (eq. 33, typos read as in PAPER_NOTES): the TD shapes the speed reference into
+Surge (eq. 33, typos read as docs/method.md says): the TD shapes the speed reference into
 (v21, v22), the second-order ESO estimates z22, s21 = u - v21, u20 = v22 - k21 s21,
 u2 = (u20 - z22)/b20. The regulated speed is surge over ground u (what a DVL or SITL's
 ODOMETRY measures); the current's effect lands in the ESO's total disturbance.

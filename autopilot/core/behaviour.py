@@ -1,0 +1,198 @@
+"""What the vehicle does each control tick: modes, routes, manual mixing, failsafes. Pure.
+
+:class:`VehicleBehaviour` is the vehicle between its inputs and outputs. Every control tick the
+runtime hands it the time, the latest navigation sample, the thrusters' health, the age of the
+last GCS heartbeat and the loop's overrun count (:class:`TickInput`), and sends on what it
+returns (:class:`TickOutput`): an RPM for each thruster (zeros when disarmed or stopped), and in
+order the mode/arming transitions (STATUSTEXT, the log) and the mission items reached. Between
+ticks the GCS side hands it requests (core.requests, via :meth:`request`): a new mission or
+current item, parameters, a GUIDED target, a cruise speed, sticks.
+
+One tick, in this order:
+  1. one failsafe evaluation (core.vehicle.Vehicle.failsafes): stale navigation, ESC loss, GCS
+     loss, an overrun burst, a non-finite controller output on the tick before;
+  2. the route follows the mode: a route belongs to one mode (the mission run to AUTO, a
+     target to GUIDED, the leg home to RTL) and ends when the vehicle leaves that mode or is
+     disarmed; entering AUTO (armed, fresh navigation) starts a run from the current item,
+     entering RTL a leg to home, a GUIDED target a leg to it;
+  3. what the mode asks for: AUTO/GUIDED/RTL -> Pilot.step on the route; MANUAL -> the sticks
+     mixed straight to thrust (full stick = both thrusters' full surge force / the pair's full
+     moment; sticks older than ``manual_timeout_s`` count as centred); HOLD or disarmed -> zero.
+     A route that ends switches to HOLD; a mission replaced while it runs, too.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from enum import Enum
+
+from autopilot.config import Params
+from autopilot.types import NavState
+
+from .geo import Home
+from .mission_store import MissionStore
+from .pilot import Pilot, PilotOutput
+from .requests import (CurrentItemSet, GuidedTarget, ManualInput, MissionReplaced, MissionStart, ParamsChanged,
+                       SpeedChange)
+from .thruster_health import ThrusterHealth
+from .vehicle import FailsafeInputs, FailsafeSettings, Health, Mode, Transition, Vehicle
+
+
+@dataclass(frozen=True)
+class TickInput:
+    now: float  # the control loop's clock (s)
+    nav: NavState | None  # the latest navigation sample
+    nav_fresh: bool  # ... and it is recent enough to steer by (FS_NAV_TOUT)
+    thrusters_ok: bool  # both ESCs answering, the bus working
+    thrusters_reason: str = ""  # why not
+    gcs_age_s: float | None = None  # since the last GCS heartbeat (None: none seen yet)
+    overruns_in_a_row: int = 0
+
+
+@dataclass(frozen=True)
+class ItemReached:
+    index: int  # the mission item passed (index into mission.items)
+    next_index: int | None  # the item now current, None at the end of the run
+
+
+@dataclass
+class TickOutput:
+    rpm_port: float = 0.0
+    rpm_stbd: float = 0.0
+    tau_u_n: float = 0.0  # the surge force the thrusters are commanded to give (N)
+    tau_r_nm: float = 0.0  # ... and the yaw moment (N m)
+    thrust_port_n: float = 0.0  # the thrust of each commanded RPM (N)
+    thrust_stbd_n: float = 0.0
+    pilot: PilotOutput | None = None  # the pilot's step, when a route was followed
+    events: list = field(default_factory=list)  # Transition and ItemReached, in the order they happened
+
+
+class Route(Enum):
+    """What the pilot follows, and the mode it belongs to."""
+
+    MISSION = Mode.AUTO
+    GUIDED = Mode.GUIDED
+    RTL = Mode.RTL
+
+
+_ROUTE_DONE = {Route.MISSION: "mission complete", Route.GUIDED: "guided target reached", Route.RTL: "home reached"}
+
+
+class VehicleBehaviour:
+    def __init__(self, params: Params, missions: MissionStore, origin: Home, h: float = 0.02,
+                 manual_timeout_s: float = 0.5, vehicle: Vehicle | None = None, pilot: Pilot | None = None):
+        self.vehicle = vehicle or Vehicle()
+        self.missions = missions
+        self.origin = origin  # the nav frame's origin: nav x, y are metres north/east of it
+        self.h = h
+        self.manual_timeout_s = manual_timeout_s
+        self.params = params  # the latest accepted set, with a DO_CHANGE_SPEED applied
+        self.pilot = pilot or Pilot(params, h=h)
+        self.fs_settings = FailsafeSettings.from_params(params)
+        self.thrust_health = ThrusterHealth(self.pilot.mixer.max_thrust_n, h)
+        self.route: Route | None = None
+        self.health = Health()  # what the pre-arm and mode checks see, as of the last tick
+        self._guided: GuidedTarget | None = None  # a target waiting for its leg to start
+        self._manual = ManualInput(0.0, 0.0, -math.inf)
+        self._controller_ok = True  # the last pilot step's output was finite
+
+    # -- between ticks ------------------------------------------------------------------
+    def request(self, req, now: float) -> list[Transition]:
+        """Take a request from the GCS side (``now``: the control clock); returns transitions
+        it caused at once (a mission replaced while running: HOLD)."""
+        if isinstance(req, ParamsChanged):
+            self.params = req.params
+            self.pilot.set_params(req.params)
+            self.fs_settings = FailsafeSettings.from_params(req.params)
+        elif isinstance(req, MissionReplaced):
+            if self.route is Route.MISSION:
+                self._end_route()
+                return self.vehicle.fall_back(Mode.HOLD, "mission replaced")
+        elif isinstance(req, (MissionStart, CurrentItemSet)):
+            # (re)start from that item at the next tick, once armed in AUTO with fresh navigation
+            self.missions.set_current(req.first_index if isinstance(req, MissionStart) else req.index)
+            if self.route is Route.MISSION:
+                self._end_route()
+        elif isinstance(req, GuidedTarget):
+            self._guided = req
+            if self.route is Route.GUIDED:
+                self._end_route()  # a new target: a new leg at the next tick
+        elif isinstance(req, SpeedChange):  # on the latest set: one still pending for the pilot is kept
+            self.params = self.params.replace(WP_SPEED=req.speed_ms)
+            self.pilot.set_params(self.params)
+        elif isinstance(req, ManualInput):
+            self._manual = ManualInput(req.surge, req.yaw, now)
+        return []
+
+    # -- the tick -----------------------------------------------------------------------
+    def tick(self, inp: TickInput) -> TickOutput:
+        v, out = self.vehicle, TickOutput()
+        mission, home = self.missions.mission, self.missions.home
+        self.health = Health(inp.nav_fresh, inp.thrusters_ok, mission.has_waypoints, home is not None)
+        out.events += v.failsafes(FailsafeInputs(inp.nav_fresh, inp.thrusters_ok, inp.thrusters_reason, inp.gcs_age_s,
+                                                 inp.overruns_in_a_row, self._controller_ok, home is not None),
+                                  self.fs_settings)
+        self._controller_ok = True
+        self._follow_mode(inp, out)
+        if self.route is not None and v.armed and not v.stop_thrusters and inp.nav_fresh:
+            self._follow_route(inp, out)
+        elif v.armed and not v.stop_thrusters and v.mode is Mode.MANUAL:
+            fresh = inp.now - self._manual.time_s <= self.manual_timeout_s
+            s, y = (self._manual.surge, self._manual.yaw) if fresh else (0.0, 0.0)
+            mixer = self.pilot.mixer
+            mix = mixer.mix(s * 2.0 * mixer.max_thrust_n, y * mixer.max_moment_nm)
+            out.rpm_port, out.rpm_stbd, out.tau_u_n, out.tau_r_nm = mix.rpm_port, mix.rpm_stbd, mix.tau_u_n, mix.tau_r_nm
+        mixer = self.pilot.mixer
+        out.thrust_port_n, out.thrust_stbd_n = mixer.thrust_n(out.rpm_port), mixer.thrust_n(out.rpm_stbd)
+        if v.armed:
+            self.thrust_health.update(out.thrust_port_n, out.thrust_stbd_n)
+        return out
+
+    def _follow_mode(self, inp: TickInput, out: TickOutput) -> None:
+        v = self.vehicle
+        if self.route is not None and (not v.armed or self.route.value is not v.mode):
+            self._end_route()
+        if v.mode is not Mode.GUIDED:
+            self._guided = None  # a target is for the GUIDED it was sent in
+        if self.route is not None or not v.armed or not inp.nav_fresh or inp.nav is None:
+            return
+        if v.mode is Mode.AUTO:
+            legs = self.missions.start(self.origin)
+            if len(legs) == 0:
+                out.events += v.fall_back(Mode.HOLD, "no waypoint to follow")
+                return
+            self.pilot.start_mission(inp.nav, legs.north, legs.east, legs.radius, legs.speed)
+            self.route = Route.MISSION
+        elif v.mode is Mode.RTL:
+            home = self.missions.home or self.origin
+            n, e = self.origin.to_ne(home.lat_deg, home.lon_deg)
+            self._start_leg(inp.nav, Route.RTL, n, e, -1.0)
+        elif v.mode is Mode.GUIDED and self._guided is not None:
+            g, self._guided = self._guided, None
+            self._start_leg(inp.nav, Route.GUIDED, g.north_m, g.east_m, g.speed_ms)
+
+    def _start_leg(self, nav: NavState, route: Route, north: float, east: float, speed: float) -> None:
+        self.pilot.start_mission(nav, [north], [east], None, [speed if speed > 0 else math.nan])
+        self.route = route
+
+    def _end_route(self) -> None:
+        if self.route is Route.MISSION:
+            self.missions.finish()
+        self.route = None
+
+    def _follow_route(self, inp: TickInput, out: TickOutput) -> None:
+        k_before = self.pilot.guidance.k
+        p = self.pilot.step(inp.nav, inp.now)
+        out.pilot = p
+        g = p.guidance
+        self._controller_ok = math.isfinite(p.tau_r_cmd) and math.isfinite(p.tau_u_cmd)
+        if g.switched and self.route is Route.MISSION:
+            item, nxt = self.missions.advance(k_before)
+            out.events.append(ItemReached(item, None if g.complete else nxt))
+        if g.complete:
+            out.events += self.vehicle.fall_back(Mode.HOLD, _ROUTE_DONE[self.route])
+            self._end_route()
+        elif p.active:
+            out.rpm_port, out.rpm_stbd = p.command.rpm_port, p.command.rpm_stbd
+            out.tau_u_n, out.tau_r_nm = p.mix.tau_u_n, p.mix.tau_r_nm

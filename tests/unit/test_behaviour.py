@@ -1,0 +1,315 @@
+"""The vehicle per tick (core.behaviour): every mode, the transitions between them, every failsafe
+raised and cleared. Expected values come from the mixer's equations and the mission's items,
+not from a run of the code."""
+
+import math
+
+import pytest
+
+from autopilot.config import Params
+from autopilot.core.behaviour import ItemReached, Route, TickInput, VehicleBehaviour
+from autopilot.core.geo import Home
+from autopilot.core.mission import Mission, MissionItem
+from autopilot.core.mission_store import MissionStore
+from autopilot.core.requests import (CurrentItemSet, GuidedTarget, ManualInput, MissionReplaced, MissionStart,
+                                     ParamsChanged, SpeedChange)
+from autopilot.core.vehicle import Mode, Transition
+from autopilot.types import NavState
+
+ORIGIN = Home(59.88, 10.65)
+H = 0.02
+P = Params()
+MAX_N, MAX_RPM, ARM = P["THR_MAX_N"], P["THR_MAX_RPM"], P["MIX_ARM"]
+
+
+def wp(north, east):
+    lat, lon = ORIGIN.to_latlon(north, east)
+    return MissionItem(16, 6, x=lat, y=lon)
+
+
+# items 0 and 2 are waypoints 20 m and 40 m north; item 1 is a DO_CHANGE_SPEED (not a waypoint)
+MISSION = Mission((wp(20.0, 0.0), MissionItem(178, 2, param2=0.8), wp(40.0, 0.0)))
+
+
+class Sim:
+    """Time and a nav state the test moves by hand; one tick() per control step."""
+
+    def __init__(self, mission=MISSION, params=P, home=ORIGIN):
+        self.store = MissionStore(mission, home)
+        self.b = VehicleBehaviour(params, self.store, ORIGIN, h=H, manual_timeout_s=0.5)
+        self.t = 100.0
+        self.x = self.y = 0.0
+        self.nav_fresh, self.thr_ok, self.gcs_age, self.overruns = True, True, None, 0
+
+    def nav(self):
+        return NavState(self.t, self.x, self.y, 0.0, 0.0, 0.0, 0.0)
+
+    def tick(self, **kw):
+        self.t += H
+        inp = dict(now=self.t, nav=self.nav(), nav_fresh=self.nav_fresh, thrusters_ok=self.thr_ok,
+                   thrusters_reason="" if self.thr_ok else "no ESC status from stbd", gcs_age_s=self.gcs_age,
+                   overruns_in_a_row=self.overruns)
+        inp.update(kw)
+        return self.b.tick(TickInput(**inp))
+
+    def armed_in(self, mode):
+        self.tick()  # one tick with fresh nav and thrusters: the health the checks read
+        v = self.b.vehicle
+        assert v.arm(self.b.health) == (None, [Transition(f"Armed in {v.mode.name}", True, v.mode)])
+        if mode is not v.mode:
+            why, _ = v.set_mode(mode, self.b.health)
+            assert why is None
+        return self
+
+
+def texts(out):
+    return [e.text for e in out.events if isinstance(e, Transition)]
+
+
+def reached(out):
+    return [e for e in out.events if isinstance(e, ItemReached)]
+
+
+# -- HOLD, disarmed -------------------------------------------------------------------------
+def test_disarmed_and_hold_command_zero_whatever_the_sticks():
+    s = Sim()
+    s.b.request(ManualInput(1.0, 1.0, 0.0), s.t)
+    out = s.tick()
+    assert (out.rpm_port, out.rpm_stbd, out.events) == (0.0, 0.0, [])
+    s.armed_in(Mode.HOLD)
+    s.b.request(ManualInput(1.0, 1.0, 0.0), s.t)
+    out = s.tick()
+    assert (out.rpm_port, out.rpm_stbd, out.pilot, s.b.route) == (0.0, 0.0, None, None)
+
+
+# -- MANUAL ---------------------------------------------------------------------------------
+@pytest.mark.parametrize("surge,yaw,tp,ts", [
+    (1.0, 0.0, MAX_N, MAX_N),  # full surge stick: both thrusters' full force
+    (0.5, 0.0, MAX_N / 2, MAX_N / 2),
+    (0.0, 1.0, MAX_N, -MAX_N),  # full yaw stick: the pair's full moment, 2 arm T_max
+    (0.0, -0.25, -MAX_N / 4, MAX_N / 4),
+])
+def test_manual_mixes_the_sticks_to_thrust(surge, yaw, tp, ts):
+    s = Sim().armed_in(Mode.MANUAL)
+    s.b.request(ManualInput(surge, yaw, -1.0), s.t)
+    out = s.tick()
+    k = MAX_N / MAX_RPM**2  # T = k n |n|
+    assert out.thrust_port_n == pytest.approx(tp) and out.thrust_stbd_n == pytest.approx(ts)
+    assert out.rpm_port == pytest.approx(math.copysign(math.sqrt(abs(tp) / k), tp))
+    assert out.tau_u_n == pytest.approx(tp + ts) and out.tau_r_nm == pytest.approx(ARM * (tp - ts))
+
+
+def test_manual_sticks_older_than_the_timeout_count_as_centred():
+    s = Sim().armed_in(Mode.MANUAL)
+    s.b.request(ManualInput(1.0, 0.0, -1.0), s.t)  # stamped with the control clock, not the sender's
+    for _ in range(int(0.5 / H) - 1):
+        assert s.tick().rpm_port == pytest.approx(MAX_RPM)
+    for _ in range(3):
+        out = s.tick()
+    assert (out.rpm_port, out.rpm_stbd) == (0.0, 0.0)
+
+
+# -- AUTO -----------------------------------------------------------------------------------
+def test_auto_runs_the_mission_item_by_item_and_ends_in_hold():
+    s = Sim().armed_in(Mode.AUTO)
+    out = s.tick()
+    assert s.b.route is Route.MISSION and s.store.running and s.store.current == 0
+    assert out.pilot is not None and out.rpm_port > 0.0 and out.rpm_stbd > 0.0  # ahead to 20 m north
+    s.x = 19.5  # inside WP_RADIUS (2 m) of item 0
+    out = s.tick()
+    assert reached(out) == [ItemReached(0, 2)] and s.store.current == 2  # item 1 is no waypoint
+    s.x = 39.5
+    out = s.tick()
+    assert reached(out) == [ItemReached(2, None)]
+    assert texts(out) == ["Mode HOLD: mission complete"] and s.b.vehicle.mode is Mode.HOLD
+    assert (out.rpm_port, out.rpm_stbd) == (0.0, 0.0) and not s.store.running and s.store.current == 2
+    assert out.events.index(reached(out)[0]) < len(out.events) - 1  # reached, then complete
+
+
+def test_leaving_auto_ends_the_run_where_it_was_and_auto_again_resumes_there():
+    s = Sim().armed_in(Mode.AUTO)
+    s.tick()
+    s.x = 19.5
+    s.tick()
+    assert s.store.current == 2
+    s.b.vehicle.set_mode(Mode.HOLD, s.b.health)
+    out = s.tick()
+    assert s.b.route is None and not s.store.running and (out.rpm_port, out.rpm_stbd) == (0.0, 0.0)
+    s.b.vehicle.set_mode(Mode.AUTO, s.b.health)
+    s.b.request(MissionStart(s.store.current), s.t)  # what the endpoint sends with AUTO
+    s.tick()
+    assert s.store.running and s.store.current == 2 and s.b.pilot.guidance.n_waypoints == 1  # only item 2 left
+
+
+def test_a_current_item_set_while_running_restarts_the_run_there():
+    s = Sim().armed_in(Mode.AUTO)
+    s.tick()
+    s.store.set_current(2)  # what the mission protocol does, then it emits the event
+    s.b.request(CurrentItemSet(2), s.t)
+    assert s.b.route is None
+    s.tick()
+    assert s.b.route is Route.MISSION and s.store.current == 2 and s.b.pilot.guidance.n_waypoints == 1
+
+
+def test_a_mission_replaced_while_running_stops_the_vehicle_in_hold():
+    s = Sim().armed_in(Mode.AUTO)
+    s.tick()
+    new = Mission((wp(5.0, 5.0),))
+    s.store.replace(new)
+    tr = s.b.request(MissionReplaced(new, None), s.t)
+    assert [t.text for t in tr] == ["Mode HOLD: mission replaced"] and s.b.route is None
+    assert s.tick().rpm_port == 0.0
+
+
+def test_auto_without_a_waypoint_from_the_current_item_falls_back_to_hold():
+    s = Sim(Mission((wp(20.0, 0.0), MissionItem(178, 2, param2=0.8))))
+    s.armed_in(Mode.AUTO)
+    s.store.set_current(1)  # only a DO_CHANGE_SPEED from here on
+    out = s.tick()
+    assert texts(out) == ["Mode HOLD: no waypoint to follow"] and s.b.route is None
+
+
+def test_disarming_ends_the_route():
+    s = Sim().armed_in(Mode.AUTO)
+    s.tick()
+    s.b.vehicle.disarm("by command")
+    out = s.tick()
+    assert s.b.route is None and not s.store.running and (out.rpm_port, out.rpm_stbd) == (0.0, 0.0)
+
+
+# -- GUIDED ---------------------------------------------------------------------------------
+def test_guided_goes_to_the_target_then_holds():
+    s = Sim().armed_in(Mode.GUIDED)
+    out = s.tick()
+    assert s.b.route is None and (out.rpm_port, out.rpm_stbd) == (0.0, 0.0)  # no target yet: stay put
+    s.b.request(GuidedTarget(0.0, 30.0, 0.5), s.t)
+    out = s.tick()
+    assert s.b.route is Route.GUIDED and out.rpm_port > out.rpm_stbd  # target due east: turn to starboard
+    assert s.b.pilot.guidance.n_waypoints == 1
+    s.y = 29.0
+    out = s.tick()
+    assert texts(out) == ["Mode HOLD: guided target reached"] and reached(out) == []  # no mission item
+
+
+def test_a_new_guided_target_replaces_the_leg():
+    s = Sim().armed_in(Mode.GUIDED)
+    s.b.request(GuidedTarget(0.0, 30.0, 0.5), s.t)
+    s.tick()
+    s.b.request(GuidedTarget(0.0, -30.0, 0.5), s.t)
+    out = s.tick()
+    assert s.b.route is Route.GUIDED and out.rpm_stbd > out.rpm_port  # now due west: turn to port
+
+
+# -- RTL ------------------------------------------------------------------------------------
+def test_rtl_goes_home_then_holds():
+    home = Home(*ORIGIN.to_latlon(-30.0, 0.0))
+    s = Sim(home=home).armed_in(Mode.RTL)
+    s.x = 0.0
+    out = s.tick()
+    assert s.b.route is Route.RTL and texts(out) == []
+    assert s.b.pilot.guidance.n_waypoints == 1
+    s.x = -29.5
+    out = s.tick()
+    assert texts(out) == ["Mode HOLD: home reached"] and not s.store.running
+
+
+# -- failsafes ------------------------------------------------------------------------------
+def test_stale_navigation_stops_the_thrusters_and_holds_until_it_returns():
+    s = Sim().armed_in(Mode.AUTO)
+    assert s.tick().rpm_port > 0.0
+    s.nav_fresh = False
+    out = s.tick()
+    assert texts(out) == ["Failsafe: navigation stale, thrusters stopped", "Mode HOLD: navigation failsafe"]
+    assert (out.rpm_port, out.rpm_stbd) == (0.0, 0.0) and s.b.route is None
+    s.nav_fresh = True
+    out = s.tick()
+    assert texts(out) == ["Failsafe cleared: nav"] and s.b.vehicle.mode is Mode.HOLD  # it does not resume
+
+
+def test_lost_esc_status_disarms():
+    s = Sim().armed_in(Mode.AUTO)
+    s.tick()
+    s.thr_ok = False
+    out = s.tick()
+    assert texts(out) == ["Failsafe: no ESC status from stbd: disarming", "Disarmed: ESC failsafe"]
+    assert not s.b.vehicle.armed and (out.rpm_port, out.rpm_stbd) == (0.0, 0.0)
+    s.thr_ok = True
+    assert texts(s.tick()) == ["Failsafe cleared: esc"]
+
+
+@pytest.mark.parametrize("action,mode", [(0, Mode.AUTO), (1, Mode.HOLD)])
+def test_gcs_loss_continues_or_holds(action, mode):
+    s = Sim(params=P.replace(FS_GCS_ACT=action)).armed_in(Mode.AUTO)
+    s.gcs_age = 1.0
+    s.tick()
+    s.gcs_age = P["FS_GCS_TOUT"] + 0.1
+    out = s.tick()
+    assert texts(out)[0] == "Failsafe: no GCS heartbeat for 5 s, action " + ("continue", "hold")[action]
+    assert s.b.vehicle.mode is mode
+    s.gcs_age = 0.5
+    assert texts(s.tick()) == ["Failsafe cleared: gcs"]
+
+
+def test_gcs_loss_with_rtl_really_goes_home():
+    """Before the redesign the failsafe's RTL kept following the mission (the route was only
+    started from a GCS's mode command)."""
+    home = Home(*ORIGIN.to_latlon(-30.0, 0.0))
+    s = Sim(params=P.replace(FS_GCS_ACT=2), home=home).armed_in(Mode.AUTO)
+    s.gcs_age = 1.0
+    s.tick()
+    s.gcs_age = 10.0
+    out = s.tick()
+    assert "Mode RTL: GCS failsafe" in texts(out) and s.b.route is Route.RTL
+    assert s.b.pilot.guidance.n_waypoints == 1  # the leg home, not the mission's two waypoints
+    assert out.rpm_port != out.rpm_stbd  # home is astern: turning
+
+
+def test_an_overrun_burst_holds_and_clears():
+    s = Sim().armed_in(Mode.AUTO)
+    s.tick()
+    s.overruns = int(P["FS_OVR_BURST"])
+    out = s.tick()
+    assert texts(out) == [f"Failsafe: {int(P['FS_OVR_BURST'])} loop overruns in a row", "Mode HOLD: loop overrun failsafe"]
+    s.overruns = 0
+    assert texts(s.tick()) == ["Failsafe cleared: overrun"]
+
+
+def test_a_non_finite_controller_output_holds_on_the_next_tick_with_zero_thrust_meanwhile():
+    s = Sim().armed_in(Mode.AUTO)
+    s.tick()
+    s.b.pilot.heading_ctl.step = lambda *a, **k: math.nan  # a controller that cannot answer
+    out = s.tick()
+    assert (out.rpm_port, out.rpm_stbd) == (0.0, 0.0) and texts(out) == []
+    out = s.tick()
+    assert texts(out) == ["Failsafe: controller output not finite, thrusters stopped", "Mode HOLD: controller failsafe"]
+    assert texts(s.tick()) == ["Failsafe cleared: controller"]
+
+
+def test_one_failsafe_evaluation_a_tick_a_controller_fault_does_not_clear_an_active_gcs_failsafe():
+    """Regression: the runtime evaluated the failsafes a second time in a tick with made-up
+    inputs after a non-finite output, which cleared an active GCS failsafe ("Failsafe cleared:
+    gcs") and raised it again on the next tick."""
+    s = Sim(params=P.replace(FS_GCS_ACT=0)).armed_in(Mode.AUTO)  # continue: keep following
+    s.gcs_age = 1.0
+    s.tick()
+    s.gcs_age = 10.0
+    assert texts(s.tick())[0].startswith("Failsafe: no GCS heartbeat")
+    s.b.pilot.heading_ctl.step = lambda *a, **k: math.nan
+    seen = []
+    for _ in range(3):
+        seen += texts(s.tick())
+    assert "Failsafe cleared: gcs" not in seen and not any(t.startswith("Failsafe: no GCS") for t in seen)
+    assert "gcs" in s.b.vehicle.active
+
+
+# -- requests ---------------------------------------------------------------------------------
+def test_parameters_and_speed_reach_the_pilot_and_the_failsafes_at_the_next_step():
+    """A DO_CHANGE_SPEED right after a parameter write keeps the write (it was lost: the speed
+    was applied to the pilot's old set, replacing the pending one)."""
+    s = Sim()
+    s.b.request(ParamsChanged(P.replace(FS_GCS_TOUT=20.0, WP_SPEED=0.7), "FS_GCS_TOUT"), s.t)
+    assert s.b.fs_settings.gcs_timeout_s == 20.0
+    s.b.request(SpeedChange(1.3), s.t)
+    s.armed_in(Mode.AUTO)
+    s.tick()
+    assert s.b.pilot.params["WP_SPEED"] == 1.3 and s.b.pilot.params["FS_GCS_TOUT"] == 20.0
