@@ -114,8 +114,8 @@ def simulate(scenario: Scenario, controller: str = "ds-adrc", guidance: str | No
         sat_log[i] = mix.saturated
         if cols is not None:
             row = (t, s[3], s[4], s[5], truth.u_ms, truth.v_ms, s[2], g.psi_d, g.xtrack_m, out.tau_u_cmd,
-                   out.tau_r_cmd, tau_u, tau_r, mix.rpm_port, mix.rpm_stbd, g.wp_index, g.speed_d, out.heading.z3,
-                   out.surge.z2, mix.saturated, mix.thrust_port_n, mix.thrust_stbd_n, (t - got.t_s) * 1e3)
+                   out.tau_r_cmd, tau_u, tau_r, mix.rpm_port, mix.rpm_stbd, g.wp_index, g.speed_d, out.heading.disturbance,
+                   out.surge.disturbance, mix.saturated, mix.thrust_port_n, mix.thrust_stbd_n, (t - got.t_s) * 1e3)
             for c, value in zip(LOG_COLUMNS, row):
                 cols[c][i] = value
         s = rk4_components(hull, s, tau_u, tau_r + env.yaw_moment(t + 0.5 * h), cur_n, cur_e, h)

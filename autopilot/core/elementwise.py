@@ -95,3 +95,11 @@ def all_finite(*xs: Value):
 def all_true(ok) -> bool:
     """True when every lane of ``ok`` holds (the common case: skip the per-lane repair)."""
     return ok if type(ok) is bool else bool(ok.all())
+
+
+def keep_good(ok, new: tuple, old: tuple) -> tuple:
+    """``new`` in the lanes where ``ok`` holds, ``old`` elsewhere, element by element: a step
+    that saw bad input leaves those lanes' state as it was (all of it for one vehicle)."""
+    if all_true(ok):
+        return new
+    return tuple(where(ok, n, o) for n, o in zip(new, old))

@@ -26,7 +26,8 @@ from autopilot.config import Params
 from autopilot.types import NavState, ThrusterCommand
 from .hull import Hull
 
-from .control.ds_adrc import DsAdrcHeading, DsAdrcSurge, HeadingInfo, SurgeInfo
+from .control.controller import Controller, ControllerInfo
+from .control.ds_adrc import DsAdrcHeading, DsAdrcSurge
 from .control.dsc import DscHeading, DscSurge
 from .control.pid import PidHeading, PidSurge
 from .elementwise import Value, all_finite, clip, maximum, where
@@ -46,8 +47,8 @@ class PilotOutput:
     tau_r_cmd: Value  # yaw moment the controller asked for (N m)
     mix: MixerOutput  # what the thrusters are commanded to give, and saturation flags
     guidance: GuidanceInfo
-    heading: HeadingInfo
-    surge: SurgeInfo
+    heading: ControllerInfo
+    surge: ControllerInfo
     active: Value  # a mission is followed with a valid nav state (False: zero thrust this step)
 
 
@@ -94,34 +95,21 @@ class Pilot:
         self._ss_one_tick = p["LOS_SS_SAMPLES"] * self.h <= p["LOS_SS_TAU"]  # at 50 Hz the schedule is moot
 
     def _build_controllers(self) -> None:
-        p, hull = self.params, self.hull
+        p = self.params
         kind = p.choice("PILOT_CTRL")
         self.controller = kind
         if kind == "ds-adrc":
             hc, sc = DsAdrcHeading(p), DsAdrcSurge(p)
-            self._heading = lambda ref, nav, last, h, t: hc.step(ref, nav.psi_rad, nav.r_rads, last.tau_r_nm, h, t,
-                                                                 nav.att_time_s)
-            self._surge = lambda ref, nav, last, h, t: sc.step(ref, nav.u_ms, last.tau_u_n, h, t, nav.t_s, nav.vel_ok)
         elif kind == "dsc":
-            hc, sc = DscHeading(p, hull), DscSurge(p, hull)
-            self._heading = lambda ref, nav, last, h, t: hc.step(ref, nav.psi_rad, nav.r_rads, nav.u_ms, nav.v_ms,
-                                                                 nav.current_n_ms, nav.current_e_ms, h)
-            self._surge = lambda ref, nav, last, h, t: sc.step(ref, nav.u_ms, nav.psi_rad, nav.current_n_ms,
-                                                               nav.current_e_ms, nav.r_rads, h)
+            hc, sc = DscHeading(p, self.hull), DscSurge(p, self.hull)
         else:
             hc, sc = PidHeading(p), PidSurge(p)
-            self._heading = lambda ref, nav, last, h, t: hc.step(ref, nav.psi_rad, nav.r_rads, last.yaw_hi,
-                                                                 last.yaw_lo, h)
-            self._surge = lambda ref, nav, last, h, t: sc.step(ref, nav.u_ms, last.surge_hi, last.surge_lo, h)
-        self.heading_ctl, self.surge_ctl = hc, sc
+        self.heading_ctl: Controller = hc
+        self.surge_ctl: Controller = sc
 
     def _engage(self, nav: NavState) -> None:
-        if self.controller == "ds-adrc":
-            self.heading_ctl.reset(nav.psi_rad, nav.r_rads, nav.att_time_s)
-            self.surge_ctl.reset(nav.u_ms, nav.t_s)
-        else:
-            self.heading_ctl.reset(nav.psi_rad, nav.r_rads)
-            self.surge_ctl.reset(nav.u_ms)
+        self.heading_ctl.engage(nav)
+        self.surge_ctl.engage(nav)
         self._last = _zero_mix(self.mixer, nav.x_m)
 
     # -- mission ---------------------------------------------------------------------
@@ -171,8 +159,8 @@ class Pilot:
         g = self.guidance.step(now.x_m, now.y_m, now.u_ms, now.v_ms, h, ss_tau)
         last = self._last
         seen = nav if timed and self.controller == "ds-adrc" else now  # DS-ADRC predicts its own states
-        tau_r = self._heading(g.psi_d, seen, last, h, t if timed else None)
-        tau_u = self._surge(g.speed_d, seen, last, h, t if timed else None)
+        tau_r = self.heading_ctl.control(g.psi_d, seen, last, h, t if timed else None)
+        tau_u = self.surge_ctl.control(g.speed_d, seen, last, h, t if timed else None)
         # a nav state with a non-finite field, or a controller that could not answer, stops both
         # thrusters for this step (the runtime's failsafes decide what happens next)
         valid = all_finite(nav.x_m, nav.y_m, nav.psi_rad, nav.u_ms, nav.v_ms, nav.r_rads) & all_finite(tau_u, tau_r)

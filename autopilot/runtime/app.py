@@ -200,7 +200,7 @@ class Autopilot:
             g = p.guidance
             s.psi_d_rad, s.xtrack_m, s.wp_dist_m = g.psi_d, g.xtrack_m, g.dist_m
             s.target_bearing_rad = g.beta_i
-            s.eso_heading, s.eso_surge = p.heading.z3, p.surge.z2
+            s.eso_heading, s.eso_surge = p.heading.disturbance, p.surge.disturbance
         else:
             s.psi_d_rad = s.xtrack_m = s.wp_dist_m = s.target_bearing_rad = math.nan
 
@@ -216,7 +216,7 @@ class Autopilot:
             now, *(tuple(float(x) for x in (n.x_m, n.y_m, n.psi_rad, n.u_ms, n.v_ms, n.r_rads)) if n else (nan,) * 6),
             v.mode.name, int(v.armed), int(g.wp_index) if g else -1,
             float(g.psi_d) if g else nan, float(g.speed_d) if g else nan, float(g.xtrack_m) if g else nan,
-            float(p.heading.z3) if p else nan, float(p.surge.z2) if p else nan,
+            float(p.heading.disturbance) if p else nan, float(p.surge.disturbance) if p else nan,
             float(p.tau_u_cmd) if p else 0.0, float(p.tau_r_cmd) if p else 0.0, float(out.tau_u_n), float(out.tau_r_nm),
             float(out.rpm_port), float(out.rpm_stbd), st.last_period_s * 1e3, st.last_late_s * 1e3,
             sample.age_s * 1e3 if math.isfinite(sample.age_s) else nan,

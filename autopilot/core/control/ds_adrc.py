@@ -27,14 +27,16 @@ sample is not read as a vehicle standing still.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
 from autopilot.config import Params
+from autopilot.types import NavState
 
 from ..angles import wrap_pi
-from ..elementwise import Value, all_finite, all_true, isfinite, where
+from ..elementwise import Value, all_finite, all_true, isfinite, keep_good, where
+from ..mixer import MixerOutput
+from .controller import ControllerInfo
 from .eso import HeadingESO, SurgeESO, any_true, predict_chain
 from .input_history import InputHistory
 from .td import TrackingDifferentiator
@@ -64,39 +66,6 @@ def _take_sample(ctl, y: Value, applied: Value, ok, h: float, t: float, t_meas: 
     return lost
 
 
-@dataclass(slots=True)
-class HeadingInfo:
-    """One heading step, for logs and telemetry (rad, rad/s, N m)."""
-
-    psi_ref: Value = 0.0  # desired heading into the TD
-    v1: Value = 0.0  # TD heading
-    v2: Value = 0.0  # TD heading rate
-    s1: Value = 0.0  # first surface psi - v1
-    s2: Value = 0.0  # second surface r - alpha
-    alpha: Value = 0.0  # filtered virtual rate
-    z1: Value = 0.0
-    z2: Value = 0.0
-    z3: Value = 0.0  # total disturbance estimate (rad/s^2); 0 for model-based laws
-    u0: Value = 0.0  # virtual acceleration (rad/s^2)
-    out: Value = 0.0  # moment asked for (N m)
-    valid: Value = True
-
-
-@dataclass(slots=True)
-class SurgeInfo:
-    """One surge step (m/s, m/s^2, N)."""
-
-    speed_ref: Value = 0.0
-    v1: Value = 0.0
-    v2: Value = 0.0
-    s1: Value = 0.0
-    z1: Value = 0.0
-    z2: Value = 0.0
-    u0: Value = 0.0
-    out: Value = 0.0
-    valid: Value = True
-
-
 class DsAdrcHeading:
     """Heading DS-ADRC. ``step(psi_ref, psi, r, applied, h) -> tau_r`` (N m)."""
 
@@ -108,7 +77,7 @@ class DsAdrcHeading:
         self.b0 = params["ADH_B0"]
         self.k1, self.k2, self.tau = params["ADH_K1"], params["ADH_K2"], params["ADH_TAU"]
         self.alpha: Value = 0.0
-        self.info = HeadingInfo()
+        self.info = ControllerInfo()
         self.timed = params["NAV_PRED"] >= 1
         self.max_pred = params["NAV_PRED_MAX"]
         self.fb_est = params["ADH_FB_EST"] >= 1
@@ -149,16 +118,21 @@ class DsAdrcHeading:
         out = (u0 - eso.z3) / self.b0
         alpha_new = alpha_bar + (self.alpha - alpha_bar) * math.exp(-h / self.tau)
         ok = ok & isfinite(out)
-        if not all_true(ok):  # restore the lanes that saw bad input (all of them for one vehicle)
-            td.v1, td.v2, eso.z1, eso.z2, eso.z3, eso.y_prev, eso.t_obs, alpha_new = (
-                where(ok, new, prev)
-                for new, prev in zip((td.v1, td.v2, eso.z1, eso.z2, eso.z3, eso.y_prev, eso.t_obs, alpha_new), old))
-            out = where(ok, out, 0.0)
+        td.v1, td.v2, eso.z1, eso.z2, eso.z3, eso.y_prev, eso.t_obs, alpha_new = keep_good(
+            ok, (td.v1, td.v2, eso.z1, eso.z2, eso.z3, eso.y_prev, eso.t_obs, alpha_new), old)
+        out = where(ok, out, 0.0)
         self.alpha = alpha_new
         i = self.info
-        i.psi_ref, i.v1, i.v2, i.s1, i.s2, i.alpha = psi_ref, td.v1, td.v2, s1, s2, self.alpha
-        i.z1, i.z2, i.z3, i.u0, i.out, i.valid = eso.z1, eso.z2, eso.z3, u0, out, ok
+        i.ref, i.v1, i.v2, i.s1, i.s2, i.alpha = psi_ref, td.v1, td.v2, s1, s2, self.alpha
+        i.z1, i.z2, i.z3, i.disturbance, i.u0, i.out, i.valid = eso.z1, eso.z2, eso.z3, eso.z3, u0, out, ok
         return out
+
+    # -- the controller interface (core.control.Controller) --------------------------------
+    def engage(self, nav: NavState) -> None:
+        self.reset(nav.psi_rad, nav.r_rads, nav.att_time_s)
+
+    def control(self, ref: Value, nav: NavState, applied: MixerOutput, h: float, t: float | None) -> Value:
+        return self.step(ref, nav.psi_rad, nav.r_rads, applied.tau_r_nm, h, t, nav.att_time_s)
 
 
 class DsAdrcSurge:
@@ -170,7 +144,7 @@ class DsAdrcSurge:
                             params["ADS_DELTA"], int(params["ADS_ESO_SUB"]))
         self.b0 = params["ADS_B0"]
         self.k1 = params["ADS_K1"]
-        self.info = SurgeInfo()
+        self.info = ControllerInfo()
         self.timed = params["NAV_PRED"] >= 1
         self.max_pred = params["NAV_PRED_MAX"]
         self.fb_est = params["ADS_FB_EST"] >= 1
@@ -204,11 +178,17 @@ class DsAdrcSurge:
         u0 = v2 - self.k1 * s1
         out = (u0 - eso.z2) / self.b0
         ok = ok & isfinite(out)
-        if not all_true(ok):
-            td.v1, td.v2, eso.z1, eso.z2, eso.y_prev, eso.t_obs = (
-                where(ok, new, prev)
-                for new, prev in zip((td.v1, td.v2, eso.z1, eso.z2, eso.y_prev, eso.t_obs), old))
-            out = where(ok, out, 0.0)
+        td.v1, td.v2, eso.z1, eso.z2, eso.y_prev, eso.t_obs = keep_good(
+            ok, (td.v1, td.v2, eso.z1, eso.z2, eso.y_prev, eso.t_obs), old)
+        out = where(ok, out, 0.0)
         i = self.info
-        i.speed_ref, i.v1, i.v2, i.s1, i.z1, i.z2, i.u0, i.out, i.valid = speed_ref, td.v1, td.v2, s1, eso.z1, eso.z2, u0, out, ok
+        i.ref, i.v1, i.v2, i.s1, i.z1, i.z2, i.disturbance, i.u0, i.out, i.valid = (
+            speed_ref, td.v1, td.v2, s1, eso.z1, eso.z2, eso.z2, u0, out, ok)
         return out
+
+    # -- the controller interface (core.control.Controller) --------------------------------
+    def engage(self, nav: NavState) -> None:
+        self.reset(nav.u_ms, nav.t_s)
+
+    def control(self, ref: Value, nav: NavState, applied: MixerOutput, h: float, t: float | None) -> Value:
+        return self.step(ref, nav.u_ms, applied.tau_u_n, h, t, nav.t_s, nav.vel_ok)

@@ -19,10 +19,12 @@ import math
 
 from autopilot.config import Params
 from autopilot.core.hull import Hull, accelerations  # the hull's own equations, at nominal coefficients
+from autopilot.types import NavState
 
 from ..angles import wrap_pi
-from ..elementwise import Value, all_finite, all_true, cos, isfinite, sin, where
-from .ds_adrc import HeadingInfo, SurgeInfo
+from ..elementwise import Value, all_finite, cos, isfinite, keep_good, sin, where
+from ..mixer import MixerOutput
+from .controller import ControllerInfo
 from .td import TrackingDifferentiator
 
 
@@ -36,7 +38,7 @@ class DscHeading:
         self.b = hull.b_yaw
         self.knows_current = params["DSC_KNOW_CUR"] >= 0.5
         self.alpha: Value = 0.0
-        self.info = HeadingInfo()
+        self.info = ControllerInfo()
 
     def reset(self, psi: Value, r: Value) -> None:
         self.td.reset(psi, r)
@@ -61,14 +63,19 @@ class DscHeading:
         out = (u0 - f1) / self.b
         alpha_new = alpha_bar + (self.alpha - alpha_bar) * math.exp(-h / self.tau)
         ok = ok & isfinite(out)
-        if not all_true(ok):
-            self.td.v1, self.td.v2, alpha_new = (where(ok, a, b) for a, b in zip((self.td.v1, self.td.v2, alpha_new), (*old, self.alpha)))
-            out = where(ok, out, 0.0)
+        self.td.v1, self.td.v2, alpha_new = keep_good(ok, (self.td.v1, self.td.v2, alpha_new), (*old, self.alpha))
+        out = where(ok, out, 0.0)
         self.alpha = alpha_new
         i = self.info
-        i.psi_ref, i.v1, i.v2, i.s1, i.s2, i.alpha, i.z3, i.u0, i.out, i.valid = (
-            psi_ref, self.td.v1, self.td.v2, s1, s2, self.alpha, 0.0 * s1, u0, out, ok)
+        i.ref, i.v1, i.v2, i.s1, i.s2, i.alpha, i.z3, i.disturbance, i.u0, i.out, i.valid = (
+            psi_ref, self.td.v1, self.td.v2, s1, s2, self.alpha, 0.0 * s1, 0.0 * s1, u0, out, ok)
         return out
+
+    def engage(self, nav: NavState) -> None:
+        self.reset(nav.psi_rad, nav.r_rads)
+
+    def control(self, ref: Value, nav: NavState, applied: MixerOutput, h: float, t: float | None) -> Value:
+        return self.step(ref, nav.psi_rad, nav.r_rads, nav.u_ms, nav.v_ms, nav.current_n_ms, nav.current_e_ms, h)
 
 
 class DscSurge:
@@ -80,7 +87,7 @@ class DscSurge:
         self.hull = hull
         self.b = hull.b_surge
         self.knows_current = params["DSC_KNOW_CUR"] >= 0.5
-        self.info = SurgeInfo()
+        self.info = ControllerInfo()
 
     def reset(self, u: Value) -> None:
         self.td.reset(u, 0.0 * u)
@@ -101,9 +108,14 @@ class DscSurge:
         f2 = du_c - (hull.X_u + hull.X_uu * abs(u_r)) * u_r / hull.m11  # d(u)/dt = d(u_r)/dt + d(u_c)/dt
         out = (u0 - f2) / self.b
         ok = ok & isfinite(out)
-        if not all_true(ok):
-            self.td.v1, self.td.v2 = (where(ok, a, b) for a, b in zip((self.td.v1, self.td.v2), old))
-            out = where(ok, out, 0.0)
+        self.td.v1, self.td.v2 = keep_good(ok, (self.td.v1, self.td.v2), old)
+        out = where(ok, out, 0.0)
         i = self.info
-        i.speed_ref, i.v1, i.v2, i.s1, i.u0, i.out, i.valid = speed_ref, self.td.v1, self.td.v2, s1, u0, out, ok
+        i.ref, i.v1, i.v2, i.s1, i.u0, i.out, i.valid = speed_ref, self.td.v1, self.td.v2, s1, u0, out, ok
         return out
+
+    def engage(self, nav: NavState) -> None:
+        self.reset(nav.u_ms)
+
+    def control(self, ref: Value, nav: NavState, applied: MixerOutput, h: float, t: float | None) -> Value:
+        return self.step(ref, nav.u_ms, nav.psi_rad, nav.current_n_ms, nav.current_e_ms, nav.r_rads, h)

@@ -14,7 +14,10 @@ from autopilot.config import Params
 
 from ..angles import wrap_pi
 from ..elementwise import Value, all_finite, clip, where
-from .ds_adrc import HeadingInfo, SurgeInfo
+from autopilot.types import NavState
+
+from ..mixer import MixerOutput
+from .controller import ControllerInfo
 
 
 def _integrate(i_term, gain_err_h, imax, limit_hi, limit_lo):
@@ -33,7 +36,7 @@ class PidHeading:
         self.imax = params["PID_STR_IMAX"]
         self.i_term: Value = 0.0
         self.prev_err: Value = 0.0
-        self.info = HeadingInfo()
+        self.info = ControllerInfo()
 
     def reset(self, psi: Value, r: Value) -> None:
         self.i_term = 0.0 * psi
@@ -49,9 +52,15 @@ class PidHeading:
         self.i_term = where(ok, i_new, self.i_term)
         self.prev_err = where(ok, err, self.prev_err)
         out = where(ok, out, 0.0)
-        i = self.info
-        i.psi_ref, i.v1, i.v2, i.s1, i.s2, i.z3, i.u0, i.out, i.valid = psi_ref, psi_ref, rate_ref, -err_psi, err, 0.0 * err, rate_ref, out, ok
+        i = self.info  # no TD, observer or virtual acceleration: the errors and the desired turn rate
+        i.ref, i.v1, i.s1, i.alpha, i.s2, i.out, i.valid = psi_ref, psi_ref, -err_psi, rate_ref, -err, out, ok
         return out
+
+    def engage(self, nav: NavState) -> None:
+        self.reset(nav.psi_rad, nav.r_rads)
+
+    def control(self, ref: Value, nav: NavState, applied: MixerOutput, h: float, t: float | None) -> Value:
+        return self.step(ref, nav.psi_rad, nav.r_rads, applied.yaw_hi, applied.yaw_lo, h)
 
 
 class PidSurge:
@@ -61,7 +70,7 @@ class PidSurge:
         self.ff, self.p, self.i = params["PID_SPD_FF"], params["PID_SPD_P"], params["PID_SPD_I"]
         self.imax = params["PID_SPD_IMAX"]
         self.i_term: Value = 0.0
-        self.info = SurgeInfo()
+        self.info = ControllerInfo()
 
     def reset(self, u: Value) -> None:
         self.i_term = 0.0 * u
@@ -74,5 +83,11 @@ class PidSurge:
         self.i_term = where(ok, i_new, self.i_term)
         out = where(ok, out, 0.0)
         i = self.info
-        i.speed_ref, i.v1, i.s1, i.out, i.valid = speed_ref, speed_ref, -err, out, ok
+        i.ref, i.v1, i.s1, i.out, i.valid = speed_ref, speed_ref, -err, out, ok
         return out
+
+    def engage(self, nav: NavState) -> None:
+        self.reset(nav.u_ms)
+
+    def control(self, ref: Value, nav: NavState, applied: MixerOutput, h: float, t: float | None) -> Value:
+        return self.step(ref, nav.u_ms, applied.surge_hi, applied.surge_lo, h)
