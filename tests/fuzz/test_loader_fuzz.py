@@ -3,6 +3,7 @@ message), never a traceback; the CAN status decoder takes any frame. Seeds: test
 
 from __future__ import annotations
 
+import math
 import struct
 from pathlib import Path
 
@@ -10,7 +11,7 @@ import pytest
 import yaml
 from hypothesis import HealthCheck, given, settings, strategies as st
 
-from autopilot.config import ConfigError, params_from_mapping
+from autopilot.config import PARAMS, ConfigError, params_from_mapping
 from autopilot.core.mission_files import MissionFileError, load_mission_text
 from autopilot.runtime.settings import load_app_config
 from drivers.can_codec import CodecError, EscStatus, ThrusterCodec
@@ -71,18 +72,20 @@ def test_app_config_fails_cleanly(tmp_path, doc):
     try:
         load_app_config(f)
     except ConfigError as exc:
-        assert str(exc)
+        msg = str(exc)  # one line that says where: the file (and its field), or the link's URL
+        assert "\n" not in msg and (msg.startswith(f"{f}: ") or msg.startswith("link ")), msg
 
 
 @settings(max_examples=300, deadline=None)
 @given(yaml_tree)
 def test_params_mapping_fails_cleanly(tree):
     try:
-        p = params_from_mapping(tree if isinstance(tree, dict) else {"x": tree})
+        p = params_from_mapping(tree if isinstance(tree, dict) else {"x": tree}, source="fz")
     except ConfigError as exc:
-        assert str(exc)
-    else:
-        assert p is not None
+        assert str(exc).startswith("fz") and "\n" not in str(exc), str(exc)
+    else:  # accepted: every value is one its spec allows
+        for s in PARAMS:
+            assert s.min <= p[s.name] <= s.max and math.isfinite(p[s.name]), s.name
 
 
 @settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
@@ -105,11 +108,18 @@ def test_corpus_config_is_refused_with_a_field_name(tmp_path):
 @settings(max_examples=1000, deadline=None)
 @given(st.integers(0, 2**29 - 1), st.binary(max_size=64))
 def test_can_status_decoder_takes_any_frame(arb, data):
-    try:
-        st_ = CODEC.decode_status(arb, data)
-    except CodecError:
+    ours = arb >> 8 == 9 and arb & 0xFF in (1, 2)  # STATUS_1 of node 1 (port) or 2 (stbd)
+    if ours and len(data) < 8:
+        with pytest.raises(CodecError, match="bytes"):
+            CODEC.decode_status(arb, data)
         return
-    assert st_ is None or isinstance(st_, EscStatus)
+    st_ = CODEC.decode_status(arb, data)
+    if not ours:
+        assert st_ is None  # any other frame on the bus is none of ours, never an error
+    else:
+        erpm, cur, duty = struct.unpack(">ihh", bytes(data[:8]))
+        assert isinstance(st_, EscStatus) and st_.name == ("port", "stbd")[(arb & 0xFF) - 1]
+        assert st_.rpm == pytest.approx(erpm / 7) and st_.current_a == pytest.approx(cur / 10)
 
 
 @given(st.integers(-(2**31), 2**31 - 1), st.integers(-32768, 32767), st.integers(-32768, 32767), st.sampled_from([1, 2]))

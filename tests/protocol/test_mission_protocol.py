@@ -166,6 +166,28 @@ def test_slow_but_steady_upload_completes_and_silence_is_cancelled():
     assert got == [Result.OPERATION_CANCELLED] and len(p.store.mission) == 12
 
 
+def test_an_upload_that_keeps_talking_without_progress_is_cancelled_after_8_s_exactly():
+    """The no-progress limit on its own: a GCS that answers every request with an item ahead of
+    the one asked for keeps the retry path from running out (each answer is re-requested), so
+    only UPLOAD_TIMEOUT_S can end it -- at 8 s after the last item that counted, not before."""
+    assert UPLOAD_TIMEOUT_S == 8.0
+    p, g = proto(mission=OLD), Gcs()
+    p.handle(g.count(5), g.peer, 0.0)
+    p.handle(g.item_int(0, *PTS[0]), g.peer, 0.1)
+    p.handle(g.item_int(1, *PTS[1]), g.peer, 0.2)  # the last progress
+    cancelled_at = None
+    t = 0.2
+    while t < 20.0 and cancelled_at is None:
+        t = round(t + 0.05, 2)
+        if round(t * 100) % 50 == 0:  # every 0.5 s: item 4, while 2 is wanted
+            assert [m.seq for m in of_type(p.handle(g.item_int(4, *PTS[2]), g.peer, t), "MISSION_REQUEST_INT")] == [2]
+        if acks(out := p.tick(t)):
+            assert acks(out) == [Result.OPERATION_CANCELLED]
+            cancelled_at = t
+    assert cancelled_at == pytest.approx(0.2 + UPLOAD_TIMEOUT_S, abs=0.051)
+    assert p.store.mission is OLD and not p.upload_in_progress
+
+
 def test_duplicate_ignored_and_out_of_order_re_requests():
     p, g = proto(), Gcs()
     p.handle(g.count(3), g.peer, 0.0)

@@ -85,6 +85,23 @@ def test_reset_is_bumpless():
     assert s.step(0.7, 0.7, 0.0, H) == pytest.approx(0.0, abs=1e-12)
 
 
+@pytest.mark.parametrize("law", ["ds-adrc", "dsc"])
+@pytest.mark.parametrize("r0", [0.1, -0.25])
+def test_engaging_while_turning_starts_the_virtual_rate_at_the_turn_rate(law, r0):
+    """Eq. 19's alpha11(0) = v12(0) = r at engagement: the second surface s12 = r - alpha starts at
+    exactly 0 when the vehicle is already turning, so the first moment does not fight the turn.
+    (A reset to alpha = 0 gives s12 = r0 and a kick of -k12 r0 / b10.)"""
+    c = DsAdrcHeading(Params()) if law == "ds-adrc" else DscHeading(Params(), HULL)
+    c.reset(0.4, r0)
+    assert c.alpha == r0 and c.td.v1 == 0.4 and c.td.v2 == r0
+    step = (lambda: c.step(0.4 + r0 * H, 0.4 + r0 * H, r0, 0.0, H)) if law == "ds-adrc" else \
+        (lambda: c.step(0.4 + r0 * H, 0.4 + r0 * H, r0, 0.0, 0.0, 0.0, 0.0, H))
+    step()
+    assert c.info.s2 == 0.0
+    # the TD moves v12 by at most r h (fhan's acceleration bound), so alpha stays near r0
+    assert c.info.alpha == pytest.approx(r0, abs=Params()["ADH_TD_R"] * H + Params()["ADH_K1"] * abs(c.info.s1) + 1e-9)
+
+
 def test_feeding_the_applied_moment_prevents_windup():
     # a 2 N m actuator limit: the ESO must see what the hull got, or z3 "explains" the missing
     # moment as a disturbance and winds up
