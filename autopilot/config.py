@@ -23,6 +23,27 @@ class ConfigError(ValueError):
     """Bad user input in a config file or parameter write; the message names the field."""
 
 
+def check_number(value: Any, where: str, lo: float | None = None, hi: float | None = None, integer: bool = False,
+                 unit: str = "") -> float:
+    """``value`` (from YAML, a command line, a MAVLink write) as a finite number in [lo, hi], a whole
+    one if ``integer``; else ConfigError naming ``where`` and what was expected. The one number
+    check of the project: parameters, the app config, scenarios, hulls, CAN settings."""
+    kind = "an integer" if integer else "a number"
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        bounds = f" in [{lo:g}, {hi:g}]" if lo is not None and hi is not None else f" >= {lo:g}" if lo is not None else ""
+        raise ConfigError(f"{where}: expected {kind}{bounds}, got {value!r}")
+    x = float(value)
+    if not math.isfinite(x):
+        raise ConfigError(f"{where}: expected a finite number, got {value!r}")
+    if integer and x != round(x):
+        raise ConfigError(f"{where}: expected an integer, got {value!r}")
+    if lo is not None and hi is None and x < lo:
+        raise ConfigError(f"{where}: must be >= {lo:g}, got {value!r}")
+    if lo is not None and hi is not None and not lo <= x <= hi:
+        raise ConfigError(f"{where}: {x:g} is outside [{lo:g}, {hi:g}] {unit}".rstrip())
+    return x
+
+
 @dataclass(frozen=True)
 class ParamSpec:
     name: str  # MAVLink param_id, at most 16 characters
@@ -43,16 +64,9 @@ class ParamSpec:
             if key not in self.choices:
                 raise ConfigError(f"{where}: expected one of {', '.join(self.choices)}, got {value!r}")
             return float(self.choices.index(key))
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
+        if self.choices and (isinstance(value, bool) or not isinstance(value, (int, float))):
             raise ConfigError(f"{where}: expected {self._expected()}, got {value!r}")
-        x = float(value)
-        if not math.isfinite(x):
-            raise ConfigError(f"{where}: expected a finite number, got {value!r}")
-        if self.integer and x != round(x):
-            raise ConfigError(f"{where}: expected an integer, got {value!r}")
-        if not (self.min <= x <= self.max):
-            raise ConfigError(f"{where}: {x:g} is outside [{self.min:g}, {self.max:g}] {self.unit}".rstrip())
-        return x
+        return check_number(value, where, self.min, self.max, self.integer, self.unit)
 
     def _expected(self) -> str:
         if self.choices:
@@ -194,7 +208,7 @@ def params_from_mapping(tree: Mapping[str, Any], base: Params | None = None, sou
     are the same setting. Unknown keys are errors (a typo must not be silently ignored).
     """
     values: dict[str, float] = {}
-    for path, value in _flatten(tree):
+    for path, value in _flatten(tree, "", source):
         spec = _BY_PATH.get(path) or SPECS.get(path)
         if spec is None:
             raise ConfigError(f"{source}: unknown parameter {path!r}")
@@ -202,15 +216,16 @@ def params_from_mapping(tree: Mapping[str, Any], base: Params | None = None, sou
     return (base or Params()).replace(**values)
 
 
-def _flatten(tree: Any, prefix: str = "") -> Iterator[tuple[str, Any]]:
+def _flatten(tree: Any, prefix: str, source: str) -> Iterator[tuple[str, Any]]:
+    where = f"{source}: {prefix}" if prefix else source
     if not isinstance(tree, Mapping):
-        raise ConfigError(f"{prefix or 'config'}: expected a mapping, got {tree!r}")
+        raise ConfigError(f"{where}: expected a mapping, got {tree!r}")
     for key, value in tree.items():
         if not isinstance(key, str):
-            raise ConfigError(f"{prefix or 'config'}: key {key!r} is not a string")
+            raise ConfigError(f"{where}: key {key!r} is not a string")
         path = f"{prefix}.{key}" if prefix else key
         if isinstance(value, Mapping):
-            yield from _flatten(value, path)
+            yield from _flatten(value, path, source)
         else:
             yield path, value
 

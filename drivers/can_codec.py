@@ -19,7 +19,7 @@ from typing import Any
 
 import cantools
 
-from autopilot.config import ConfigError
+from autopilot.config import ConfigError, check_number
 from autopilot.resources import config_file
 
 INT32 = 2**31 - 1
@@ -194,6 +194,4 @@ class ThrusterCodec:
 
 
 def _int(v: Any, where: str, lo: int, hi: int) -> int:
-    if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
-        raise ConfigError(f"{where}: expected an integer in [{lo}, {hi}], got {v!r}")
-    return v
+    return int(check_number(v, where, lo, hi, integer=True))

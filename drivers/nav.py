@@ -35,6 +35,7 @@ from dataclasses import dataclass, replace
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from autopilot.core.angles import ne_to_body
 from autopilot.types import NavState
 
 LOG = logging.getLogger(__name__)
@@ -154,8 +155,7 @@ def odometry_to_nav(msg) -> NavState | None:
     psi = yaw_from_quaternion(*q)
     vx, vy = msg.vx, msg.vy
     if msg.child_frame_id == mavlink.MAV_FRAME_LOCAL_NED:
-        c, s = math.cos(psi), math.sin(psi)
-        vx, vy = vx * c + vy * s, -vx * s + vy * c
+        vx, vy = ne_to_body(vx, vy, psi)
     elif msg.child_frame_id != mavlink.MAV_FRAME_BODY_FRD:
         return None
     # velocity NaN (both): position good, no velocity over ground (a DVL without bottom lock)

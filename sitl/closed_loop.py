@@ -22,6 +22,7 @@ from typing import Callable
 import numpy as np
 
 from autopilot.config import Params
+from autopilot.core.angles import ne_to_body
 from autopilot.core.hull import Hull
 from autopilot.core.pilot import CONTROL_STEP_S, Pilot
 from autopilot.core.thruster_health import ThrusterHealth
@@ -62,8 +63,8 @@ def _nav(t: float, s: tuple, cur_n, cur_e) -> NavState:
 def _initial_state(scenario: Scenario, cur_n, cur_e) -> tuple:
     """Start state given over ground (the paper's 'at rest'); the model wants it through the water."""
     x, y, psi, u, v, r = scenario.start
-    c, sn = math.cos(psi), math.sin(psi)
-    return (u - (cur_n * c + cur_e * sn), v - (-cur_n * sn + cur_e * c), r, x, y, psi)
+    u_c, v_c = ne_to_body(cur_n, cur_e, psi)
+    return (u - u_c, v - v_c, r, x, y, psi)
 
 
 def simulate(scenario: Scenario, controller: str = "ds-adrc", guidance: str | None = None,
@@ -177,9 +178,9 @@ def simulate_batch(scenario: Scenario, controller: str, current_speed: np.ndarra
     cur_n = np.asarray(current_speed, float) * np.cos(current_dir)
     cur_e = np.asarray(current_speed, float) * np.sin(current_dir)
     x, y, psi, u, v, r = scenario.start
-    c, sn = math.cos(psi), math.sin(psi)
+    u_c, v_c = ne_to_body(cur_n, cur_e, psi)
     ones = np.ones(n)
-    s = (u - (cur_n * c + cur_e * sn), v - (-cur_n * sn + cur_e * c), r * ones, x * ones, y * ones, psi * ones)
+    s = (u - u_c, v - v_c, r * ones, x * ones, y * ones, psi * ones)
     pilot.start_mission(_nav(0.0, s, cur_n, cur_e), scenario.path[:, 0], scenario.path[:, 1])
     nav = scenario.nav if nav is None else nav
     sensor = None if nav.is_ideal and not nav_lanes else NavSensor(nav, h, n, nav_lanes, seed)

@@ -12,7 +12,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from autopilot.config import ConfigError
+from autopilot.config import ConfigError, check_number
 
 
 @dataclass(frozen=True)
@@ -113,9 +113,4 @@ def _num(d: dict, key: str, default: float, where: str, lo: float | None = None)
             raise ConfigError(f"{where}: unknown key {k!r}")
     if key not in d:
         return float(default)
-    v = d[key]
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-        raise ConfigError(f"{where}.{key}: expected a finite number, got {v!r}")
-    if lo is not None and v < lo:
-        raise ConfigError(f"{where}.{key}: must be >= {lo:g}, got {v!r}")
-    return float(v)
+    return check_number(d[key], f"{where}.{key}", lo)

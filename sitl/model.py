@@ -20,7 +20,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from autopilot.core.elementwise import Value, cos, sin
+from autopilot.core.angles import body_to_ne, heading_cs, ne_to_body
+from autopilot.core.elementwise import Value
 from autopilot.core.hull import Hull, accelerations  # the autopilot's model of the hull, Table 1 and eq. 1-2
 
 STATE_FIELDS = ("u_r", "v_r", "r", "x", "y", "psi")
@@ -28,12 +29,12 @@ STATE_FIELDS = ("u_r", "v_r", "r", "x", "y", "psi")
 
 def _derivative(hull, s, tau_u, tau_r, cur_n, cur_e):
     u_r, v_r, r, _x, _y, psi = s
-    c, sn = cos(psi), sin(psi)
-    u_c = cur_n * c + cur_e * sn  # current in body axes
-    v_c = -cur_n * sn + cur_e * c
+    cs = heading_cs(psi)
+    u_c, v_c = ne_to_body(cur_n, cur_e, psi, cs)  # current in body axes
     du, dv, dr = accelerations(hull, u_r, v_r, r, tau_u, tau_r, u_c)
     u, v = u_r + u_c, v_r + v_c  # over ground
-    return du, dv, dr, u * c - v * sn, u * sn + v * c, r
+    dx, dy = body_to_ne(u, v, psi, cs)
+    return du, dv, dr, dx, dy, r
 
 
 def rk4_components(hull: Hull, s: tuple, tau_u, tau_r, cur_n, cur_e, h: float) -> tuple:
@@ -49,8 +50,8 @@ def rk4_components(hull: Hull, s: tuple, tau_u, tau_r, cur_n, cur_e, h: float) -
 def over_ground(s: tuple, cur_n: Value, cur_e: Value) -> tuple[Value, Value]:
     """Body-frame velocity over ground (u, v) from state components and the current."""
     u_r, v_r, _r, _x, _y, psi = s
-    c, sn = cos(psi), sin(psi)
-    return u_r + cur_n * c + cur_e * sn, v_r - cur_n * sn + cur_e * c
+    u_c, v_c = ne_to_body(cur_n, cur_e, psi)
+    return u_r + u_c, v_r + v_c
 
 
 class MkIIModel:

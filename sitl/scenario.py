@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from autopilot.config import CONTROLLERS, ConfigError, Params, load_yaml, params_from_mapping
+from autopilot.config import CONTROLLERS, ConfigError, Params, check_number, load_yaml, params_from_mapping
 from autopilot.resources import config_dir, config_file
 
 from .environment import Environment
@@ -154,6 +154,4 @@ def _faults(f: Any, source: str) -> dict:
 
 
 def _finite(v: Any, where: str) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-        raise ConfigError(f"{where}: expected a finite number, got {v!r}")
-    return float(v)
+    return check_number(v, where)

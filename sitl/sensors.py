@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from autopilot.config import ConfigError
+from autopilot.config import ConfigError, check_number
 from autopilot.core.angles import wrap_pi
 from autopilot.types import NavState
 
@@ -95,20 +95,14 @@ def nav_conditions(value: Any, source: str = "nav") -> NavConditions:
         if key in ("dropouts", "bottom_lock_lost"):
             kw[key] = _windows(v, where)
         elif key in _NUMBERS:
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-                raise ConfigError(f"{where}: expected a finite number, got {v!r}")
             if key == "seed":
-                if v != int(v):
-                    raise ConfigError(f"{where}: expected an integer, got {v!r}")
-                kw[key] = int(v)
-                continue
-            if key in _POSITIVE and not 0.1 <= v <= 1000.0:
-                raise ConfigError(f"{where}: {v:g} is outside [0.1, 1000] Hz")
-            if key not in _POSITIVE and key != "heading_bias_deg" and v < 0:
-                raise ConfigError(f"{where}: expected a non-negative number, got {v!r}")
-            if key.endswith("latency_s") and v > 5.0:
-                raise ConfigError(f"{where}: {v:g} is outside [0, 5] s")
-            kw[key] = float(v)
+                kw[key] = int(check_number(v, where, integer=True))
+            elif key in _POSITIVE:
+                kw[key] = check_number(v, where, 0.1, 1000.0, unit="Hz")
+            elif key.endswith("latency_s"):
+                kw[key] = check_number(v, where, 0.0, 5.0, unit="s")
+            else:
+                kw[key] = check_number(v, where, None if key == "heading_bias_deg" else 0.0)
         else:
             known = ", ".join(["preset", "name", *[f.name for f in fields(NavConditions) if f.name != "name"]])
             raise ConfigError(f"{source}: unknown key {key!r} (known: {known})")

@@ -38,6 +38,7 @@ from dataclasses import dataclass, field
 
 import can
 
+from autopilot.core.angles import ne_to_body
 from autopilot.core.hull import Hull
 from autopilot.core.thruster_health import ThrusterHealth
 from autopilot.runtime.links import LinkManager
@@ -95,8 +96,8 @@ class SitlServer:
         env = scenario.environment
         cn, ce = env.current_ne(0.0)
         x, y, psi, u, v, r = scenario.start
-        c, s = math.cos(psi), math.sin(psi)
-        self.state = (u - (cn * c + ce * s), v - (-cn * s + ce * c), r, x, y, psi)
+        u_c, v_c = ne_to_body(cn, ce, psi)
+        self.state = (u - u_c, v - v_c, r, x, y, psi)
         self.t = 0.0
         self.cmd = {"port": 0.0, "stbd": 0.0}
         self.cmd_time = {"port": -math.inf, "stbd": -math.inf}

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from autopilot.config import ConfigError
+from autopilot.config import ConfigError, check_number
 
 
 @dataclass(frozen=True)
@@ -38,9 +38,7 @@ class ThrusterSpec:
         for key, value in d.items():
             if key not in cls.__dataclass_fields__:
                 raise ConfigError(f"{source}: unknown setting {key!r}")
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
-                raise ConfigError(f"{source}.{key}: expected a non-negative number, got {value!r}")
-            kw[key] = float(value)
+            kw[key] = check_number(value, f"{source}.{key}", 0.0)
         spec = cls(**kw)
         if spec.max_rpm <= 0 or spec.max_thrust_n <= 0:
             raise ConfigError(f"{source}: max_rpm and max_thrust_n must be positive")

@@ -38,13 +38,18 @@ def saturate(x: Value, limit: Value) -> Value:
     return clip(x, -limit, limit)
 
 
-def body_to_ne(u: Value, v: Value, psi: Value) -> tuple[Value, Value]:
+def heading_cs(psi: Value) -> tuple[Value, Value]:
+    """(cos psi, sin psi): for a caller that rotates both ways at one heading (``cs=``)."""
+    return cos(psi), sin(psi)
+
+
+def body_to_ne(u: Value, v: Value, psi: Value, cs: tuple[Value, Value] | None = None) -> tuple[Value, Value]:
     """Body (surge u, sway v) -> north-east components for heading psi (rad)."""
-    c, s = cos(psi), sin(psi)
+    c, s = cs if cs is not None else (cos(psi), sin(psi))
     return u * c - v * s, u * s + v * c
 
 
-def ne_to_body(n: Value, e: Value, psi: Value) -> tuple[Value, Value]:
+def ne_to_body(n: Value, e: Value, psi: Value, cs: tuple[Value, Value] | None = None) -> tuple[Value, Value]:
     """North-east components -> body (surge, sway) for heading psi (rad)."""
-    c, s = cos(psi), sin(psi)
+    c, s = cs if cs is not None else (cos(psi), sin(psi))
     return n * c + e * s, -n * s + e * c

@@ -15,7 +15,7 @@ from __future__ import annotations
 from dataclasses import dataclass, fields, replace
 from typing import Any
 
-from autopilot.config import ConfigError
+from autopilot.config import ConfigError, check_number
 from autopilot.core.elementwise import Value
 
 COEFFICIENTS = ("X_udot", "Y_vdot", "Y_rdot", "N_rdot", "X_u", "X_uu", "Y_v", "Y_vv", "Y_r", "N_v", "N_r", "N_rr")
@@ -98,9 +98,7 @@ class Hull:
                     raise ConfigError(f"{source}.current_coriolis: expected paper or textbook, got {value!r}")
                 kw["paper_current_term"] = value == "paper"
             elif key in known:
-                if isinstance(value, bool) or not isinstance(value, (int, float)):
-                    raise ConfigError(f"{source}.{key}: expected a number, got {value!r}")
-                kw[key] = float(value)
+                kw[key] = check_number(value, f"{source}.{key}")
             else:
                 raise ConfigError(f"{source}: unknown coefficient {key!r}")
         hull = cls(**kw)

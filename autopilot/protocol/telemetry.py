@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from autopilot.core.angles import body_to_ne
 from autopilot.core.geo import Home
 from autopilot.core.vehicle import Mode
 from autopilot.types import NavState
@@ -153,8 +154,7 @@ class Telemetry:
         if pos is None:
             return []
         n = s.nav
-        c, sn = math.cos(n.psi_rad), math.sin(n.psi_rad)
-        vn, ve = n.u_ms * c - n.v_ms * sn, n.u_ms * sn + n.v_ms * c
+        vn, ve = body_to_ne(n.u_ms, n.v_ms, n.psi_rad)
         hdg = _i(math.degrees(n.psi_rad) % 360.0 * 100.0, 0, 35999)
         alt = _i((s.origin or s.home).alt_m * 1000.0, -(2**31), 2**31 - 1)
         return [MAV.MAVLink_global_position_int_message(_i(s.time_s * 1e3, 0, 2**32 - 1), _i(pos[0] * 1e7, -900000000, 900000000),
@@ -165,9 +165,8 @@ class Telemetry:
         if s.nav is None:
             return []
         n = s.nav
-        c, sn = math.cos(n.psi_rad), math.sin(n.psi_rad)
-        return [MAV.MAVLink_local_position_ned_message(_i(s.time_s * 1e3, 0, 2**32 - 1), n.x_m, n.y_m, 0.0,
-                                                       n.u_ms * c - n.v_ms * sn, n.u_ms * sn + n.v_ms * c, 0.0)]
+        vn, ve = body_to_ne(n.u_ms, n.v_ms, n.psi_rad)
+        return [MAV.MAVLink_local_position_ned_message(_i(s.time_s * 1e3, 0, 2**32 - 1), n.x_m, n.y_m, 0.0, vn, ve, 0.0)]
 
     def attitude(self, s: Snapshot) -> list:
         if s.nav is None:

@@ -6,12 +6,11 @@ The shipped ``config/autopilot.yaml`` holds the defaults; a user file overrides 
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from autopilot.config import ConfigError, Params, load_yaml, params_from_mapping
+from autopilot.config import ConfigError, Params, check_number, load_yaml, params_from_mapping
 from autopilot.core.geo import Home
 from autopilot.resources import config_file
 
@@ -53,17 +52,11 @@ def _merge(base: dict, over: dict) -> dict:
 
 
 def _num(d: dict, key: str, where: str, lo: float, hi: float) -> float:
-    v = d.get(key)
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or not lo <= v <= hi:
-        raise ConfigError(f"{where}.{key}: expected a number in [{lo:g}, {hi:g}], got {v!r}")
-    return float(v)
+    return check_number(d.get(key), f"{where}.{key}", lo, hi)
 
 
 def _int(d: dict, key: str, where: str, lo: int, hi: int) -> int:
-    v = d.get(key, 0)
-    if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
-        raise ConfigError(f"{where}.{key}: expected a whole number in [{lo}, {hi}], got {v!r}")
-    return v
+    return int(check_number(d.get(key, 0), f"{where}.{key}", lo, hi, integer=True))
 
 
 def _section(tree: dict, name: str, src: str) -> dict:

@@ -21,8 +21,8 @@ from autopilot.config import Params
 from autopilot.core.hull import Hull, accelerations  # the hull's own equations, at nominal coefficients
 from autopilot.types import NavState
 
-from ..angles import wrap_pi
-from ..elementwise import Value, all_finite, cos, isfinite, keep_good, sin, where
+from ..angles import ne_to_body, wrap_pi
+from ..elementwise import Value, all_finite, isfinite, keep_good, where
 from ..mixer import MixerOutput
 from .controller import ControllerInfo
 from .td import TrackingDifferentiator
@@ -50,8 +50,7 @@ class DscHeading:
         ok = all_finite(psi_ref, psi, r, u, v)
         u_c = v_c = 0.0
         if self.knows_current:
-            c, s = cos(psi), sin(psi)
-            u_c, v_c = cur_n * c + cur_e * s, -cur_n * s + cur_e * c
+            u_c, v_c = ne_to_body(cur_n, cur_e, psi)
         old = (self.td.v1, self.td.v2)
         v1, v2 = self.td.step(psi_ref, h)
         s1 = wrap_pi(psi - v1)
@@ -97,9 +96,9 @@ class DscSurge:
         ok = all_finite(speed_ref, u)
         u_r, du_c = u, 0.0
         if self.knows_current:
-            c, s = cos(psi), sin(psi)
-            u_r = u - (cur_n * c + cur_e * s)
-            du_c = r * (-cur_n * s + cur_e * c)
+            u_c, v_c = ne_to_body(cur_n, cur_e, psi)
+            u_r = u - u_c
+            du_c = r * v_c
         old = (self.td.v1, self.td.v2)
         v1, v2 = self.td.step(speed_ref, h)
         s1 = u - v1
