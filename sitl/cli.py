@@ -25,7 +25,8 @@ from pathlib import Path
 
 from autopilot.config import ConfigError
 from autopilot.core.geo import DEFAULT_HOME, Home
-from autopilot.core.mission_files import MissionFileError, load_mission_file
+from autopilot.core.mission_files import MissionFileError
+from autopilot.runtime.storage import load_mission_file
 
 from .environment import Current, YawDisturbance
 from .scenario import load_scenario, scenario_names

@@ -23,6 +23,7 @@ import numpy as np
 
 from autopilot.config import Params
 from autopilot.core.angles import ne_to_body
+from autopilot.core.elementwise import all_true
 from autopilot.core.hull import Hull
 from autopilot.core.pilot import CONTROL_STEP_S, Pilot
 from autopilot.core.thruster_health import ThrusterHealth
@@ -67,6 +68,33 @@ def _initial_state(scenario: Scenario, cur_n, cur_e) -> tuple:
     return (u - u_c, v - v_c, r, x, y, psi)
 
 
+def _fly(pilot: Pilot, hull: Hull, bank: ThrusterBank, scenario: Scenario, s: tuple, current: Callable, sensor,
+         arm: float, record: Callable, progress: Callable[[float, float], None] | None) -> int:
+    """The closed loop, for one vehicle (floats) or N lanes (arrays): per step of h the nav
+    sample (truth, or the sensor's), Pilot.step, the thrusters, ``record(i, t, s, truth, got, out,
+    thrust_port, thrust_stbd)``, then RK4 with the scenario's yaw disturbance; ``current(t)`` is
+    (north, east) m/s. Ends when every lane's mission is complete or at the scenario's time
+    limit; returns the number of steps recorded."""
+    env, h = scenario.environment, CONTROL_STEP_S
+    n_max = int(math.ceil(scenario.max_time_s / h)) + 1
+    i = 0
+    while i < n_max:
+        t = i * h
+        cur_n, cur_e = current(t)
+        truth = _nav(t, s, cur_n, cur_e)
+        got = truth if sensor is None else sensor.sample(truth)
+        out = pilot.step(got, t)
+        if all_true(out.guidance.complete):
+            break
+        tp, ts = bank.step(out.command.rpm_port, out.command.rpm_stbd, h)
+        record(i, t, s, truth, got, out, tp, ts)
+        s = rk4_components(hull, s, tp + ts, arm * (tp - ts) + env.yaw_moment(t + 0.5 * h), cur_n, cur_e, h)
+        i += 1
+        if progress is not None and i % 2500 == 0:
+            progress(t, scenario.max_time_s)
+    return i
+
+
 def simulate(scenario: Scenario, controller: str = "ds-adrc", guidance: str | None = None,
              params: Params | None = None, hull: Hull | None = None, thrusters: ThrusterSpec | None = None,
              record: bool = True, progress: Callable[[float, float], None] | None = None,
@@ -95,34 +123,23 @@ def simulate(scenario: Scenario, controller: str = "ds-adrc", guidance: str | No
     cur_n, cur_e = env.current_ne(0.0)
     s = _initial_state(scenario, cur_n, cur_e)
     pilot.start_mission(_nav(0.0, s, cur_n, cur_e), scenario.path[:, 0], scenario.path[:, 1])
-    wall0 = time.perf_counter()
-    i = 0
-    t = 0.0
-    while i < n_max:
-        t = i * h
-        cur_n, cur_e = env.current_ne(t)
-        truth = _nav(t, s, cur_n, cur_e)
-        got = truth if sensor is None else sensor.sample(truth)
-        out = pilot.step(got, t)
+
+    def keep(i, t, s, truth, got, out, tp, ts):
         g, mix = out.guidance, out.mix
-        if g.complete:
-            break
-        tp, ts = bank.step(out.command.rpm_port, out.command.rpm_stbd, h)
-        tau_u, tau_r = tp + ts, arm * (tp - ts)
         eps_log[i], k_log[i] = g.xtrack_m, g.wp_index
         tau_u_log[i], tau_r_log[i] = out.tau_u_cmd, out.tau_r_cmd
         thrust_log[i] = mix.thrust_port_n, mix.thrust_stbd_n
         sat_log[i] = mix.saturated
         if cols is not None:
             row = (t, s[3], s[4], s[5], truth.u_ms, truth.v_ms, s[2], g.psi_d, g.xtrack_m, out.tau_u_cmd,
-                   out.tau_r_cmd, tau_u, tau_r, mix.rpm_port, mix.rpm_stbd, g.wp_index, g.speed_d, out.heading.disturbance,
-                   out.surge.disturbance, mix.saturated, mix.thrust_port_n, mix.thrust_stbd_n, (t - got.t_s) * 1e3)
+                   out.tau_r_cmd, tp + ts, arm * (tp - ts), mix.rpm_port, mix.rpm_stbd, g.wp_index, g.speed_d,
+                   out.heading.disturbance, out.surge.disturbance, mix.saturated, mix.thrust_port_n,
+                   mix.thrust_stbd_n, (t - got.t_s) * 1e3)
             for c, value in zip(LOG_COLUMNS, row):
                 cols[c][i] = value
-        s = rk4_components(hull, s, tau_u, tau_r + env.yaw_moment(t + 0.5 * h), cur_n, cur_e, h)
-        i += 1
-        if progress is not None and i % 2500 == 0:
-            progress(t, scenario.max_time_s)
+
+    wall0 = time.perf_counter()
+    i = _fly(pilot, hull, bank, scenario, s, env.current_ne, sensor, arm, keep, progress)
     wall = time.perf_counter() - wall0
     complete = bool(pilot.complete)
     metrics = run_metrics(h, eps_log[:i], k_log[:i], tau_u_log[:i], tau_r_log[:i], thrust_log[:i], sat_log[:i],
@@ -173,7 +190,7 @@ def simulate_batch(scenario: Scenario, controller: str, current_speed: np.ndarra
         hull = hull.scaled(hull_factors)
     bank = ThrusterBank(thrusters or ThrusterSpec(), n)
     pilot = Pilot(p)
-    env, h = scenario.environment, CONTROL_STEP_S
+    h = CONTROL_STEP_S
     arm = p["MIX_ARM"]
     cur_n = np.asarray(current_speed, float) * np.cos(current_dir)
     cur_e = np.asarray(current_speed, float) * np.sin(current_dir)
@@ -195,27 +212,17 @@ def simulate_batch(scenario: Scenario, controller: str, current_speed: np.ndarra
     thrust = np.zeros((rows, n, 2), np.float32)
     sat = np.zeros((rows, n), bool)
     alive = np.zeros((rows, n), bool)
-    wall0 = time.perf_counter()
-    i = 0
-    while i < n_max:
-        t = i * h
-        truth = _nav(t, s, cur_n, cur_e)
-        got = truth if sensor is None else sensor.sample(truth)
-        out = pilot.step(got, t)
-        g = out.guidance
-        if g.complete.all():
-            break
-        health.update(out.mix.thrust_port_n, out.mix.thrust_stbd_n, out.mix.saturated, ~g.complete)
-        tp, ts = bank.step(out.command.rpm_port, out.command.rpm_stbd, h)
+    def keep(i, t, s, truth, got, out, tp, ts):
+        g, mix = out.guidance, out.mix
+        health.update(mix.thrust_port_n, mix.thrust_stbd_n, mix.saturated, ~g.complete)
         if i % every == 0:
             j = i // every
             eps[j], kk[j], tu[j], tr[j] = g.xtrack_m, g.wp_index, out.tau_u_cmd, out.tau_r_cmd
-            thrust[j, :, 0], thrust[j, :, 1] = out.mix.thrust_port_n, out.mix.thrust_stbd_n
-            sat[j], alive[j] = out.mix.saturated, ~g.complete
-        s = rk4_components(hull, s, tp + ts, arm * (tp - ts) + env.yaw_moment(t + 0.5 * h), cur_n, cur_e, h)
-        i += 1
-        if progress is not None and i % 2500 == 0:
-            progress(t, scenario.max_time_s)
+            thrust[j, :, 0], thrust[j, :, 1] = mix.thrust_port_n, mix.thrust_stbd_n
+            sat[j], alive[j] = mix.saturated, ~g.complete
+
+    wall0 = time.perf_counter()
+    i = _fly(pilot, hull, bank, scenario, s, lambda t: (cur_n, cur_e), sensor, arm, keep, progress)
     wall = time.perf_counter() - wall0
     complete = np.asarray(pilot.complete)
     metrics = []

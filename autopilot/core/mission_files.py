@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import json
 import math
-from pathlib import Path
 
 from .geo import Home
 from .mission import Mission, MissionItem, check_item
@@ -31,15 +30,6 @@ def load_mission_text(text: str, name: str = "mission") -> tuple[Home | None, Mi
     if stripped.startswith("QGC WPL"):
         return parse_wpl(text, name)
     raise MissionFileError(f"{name}: not a mission file (expected a '{WPL_HEADER}' header or a .plan JSON document)")
-
-
-def load_mission_file(path: str | Path) -> tuple[Home | None, Mission]:
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise MissionFileError(f"{path}: cannot read ({getattr(exc, 'strerror', None) or exc})") from None
-    return load_mission_text(text, str(path))
 
 
 def _validate(items: list[MissionItem], name: str, offset: int, unit: str) -> Mission:

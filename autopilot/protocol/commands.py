@@ -109,53 +109,94 @@ class CommandProtocol:
         return [*out, *ans.sends, *ans.events]
 
     def _dispatch(self, c: Command, peer: Peer) -> Answer:
-        t = self.target
-        n = c.command
-        if n == MAV.MAV_CMD_COMPONENT_ARM_DISARM:
-            if c.p(1) not in (0.0, 1.0):
-                return Answer(DENIED, "arm: param1 must be 0 or 1")
-            return t.cmd_arm(c.p(1) == 1.0, c.p(2) == FORCE_MAGIC)
-        if n == MAV.MAV_CMD_DO_SET_MODE:
-            base, custom = _int_param(c.p(1)), _int_param(c.p(2))
-            if base is None or custom is None:
-                return Answer(DENIED, "set mode: base and custom mode must be integers")
-            return t.cmd_set_mode(base, custom)
-        if n == MAV.MAV_CMD_MISSION_START:
-            first = _int_param(c.p(1)) if math.isfinite(c.p(1)) else 0
-            last = _int_param(c.p(2)) if math.isfinite(c.p(2)) else -1
-            if first is None or last is None:
-                return Answer(DENIED, "mission start: items must be integers")
-            return t.cmd_mission_start(first, last)
-        if n == MAV.MAV_CMD_DO_SET_MISSION_CURRENT:
-            seq = _int_param(c.p(1))
-            if seq is None or seq < 0:
-                return Answer(DENIED, "set mission current: param1 must be an item number")
-            return t.cmd_set_mission_current(seq)
-        if n == MAV.MAV_CMD_DO_SET_HOME:
-            use_current = c.p(1) == 1.0
-            if not use_current and not (_finite(c.p(5), c.p(6)) and abs(c.p(5)) <= 90 and abs(c.p(6)) <= 180):
-                return Answer(DENIED, "set home: latitude/longitude missing or out of range")
-            return t.cmd_set_home(use_current, c.p(5), c.p(6), c.p(7) if math.isfinite(c.p(7)) else 0.0)
-        if n == MAV.MAV_CMD_DO_REPOSITION:
-            if not (_finite(c.p(5), c.p(6)) and abs(c.p(5)) <= 90 and abs(c.p(6)) <= 180):
-                return Answer(DENIED, "reposition: latitude/longitude missing or out of range")
-            return t.cmd_reposition(c.p(1) if math.isfinite(c.p(1)) else -1.0, c.p(5), c.p(6))
-        if n == MAV.MAV_CMD_DO_CHANGE_SPEED:
-            if not math.isfinite(c.p(2)):
-                return Answer(DENIED, "change speed: param2 (m/s) missing")
-            return t.cmd_change_speed(c.p(2))
-        if n == MAV.MAV_CMD_NAV_RETURN_TO_LAUNCH:
-            return t.cmd_rtl()
-        if n == MAV.MAV_CMD_REQUEST_MESSAGE:
-            msg_id = _int_param(c.p(1))
-            if msg_id is None or msg_id < 0:
-                return Answer(DENIED, "request message: param1 must be a message id")
-            return t.cmd_request_message(msg_id, peer)
-        if n == MAV.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES:
-            return t.cmd_request_message(MAV.MAVLINK_MSG_ID_AUTOPILOT_VERSION, peer)
-        if n == MAV.MAV_CMD_SET_MESSAGE_INTERVAL:
-            msg_id = _int_param(c.p(1))
-            if msg_id is None or not math.isfinite(c.p(2)):
-                return Answer(DENIED, "message interval: param1 id and param2 interval (us) needed")
-            return t.cmd_set_message_interval(msg_id, c.p(2))
-        return Answer(UNSUPPORTED)
+        handler = _COMMANDS.get(c.command)
+        return Answer(UNSUPPORTED) if handler is None else handler(self.target, c, peer)
+
+
+# -- one function a command: check its parameters, hand it to the target ---------------------
+def _arm(t: CommandTarget, c: Command, peer: Peer) -> Answer:
+    if c.p(1) not in (0.0, 1.0):
+        return Answer(DENIED, "arm: param1 must be 0 or 1")
+    return t.cmd_arm(c.p(1) == 1.0, c.p(2) == FORCE_MAGIC)
+
+
+def _set_mode(t: CommandTarget, c: Command, peer: Peer) -> Answer:
+    base, custom = _int_param(c.p(1)), _int_param(c.p(2))
+    if base is None or custom is None:
+        return Answer(DENIED, "set mode: base and custom mode must be integers")
+    return t.cmd_set_mode(base, custom)
+
+
+def _mission_start(t: CommandTarget, c: Command, peer: Peer) -> Answer:
+    first = _int_param(c.p(1)) if math.isfinite(c.p(1)) else 0
+    last = _int_param(c.p(2)) if math.isfinite(c.p(2)) else -1
+    if first is None or last is None:
+        return Answer(DENIED, "mission start: items must be integers")
+    return t.cmd_mission_start(first, last)
+
+
+def _set_mission_current(t: CommandTarget, c: Command, peer: Peer) -> Answer:
+    seq = _int_param(c.p(1))
+    if seq is None or seq < 0:
+        return Answer(DENIED, "set mission current: param1 must be an item number")
+    return t.cmd_set_mission_current(seq)
+
+
+def _lat_lon_ok(c: Command) -> bool:
+    return _finite(c.p(5), c.p(6)) and abs(c.p(5)) <= 90 and abs(c.p(6)) <= 180
+
+
+def _set_home(t: CommandTarget, c: Command, peer: Peer) -> Answer:
+    use_current = c.p(1) == 1.0
+    if not use_current and not _lat_lon_ok(c):
+        return Answer(DENIED, "set home: latitude/longitude missing or out of range")
+    return t.cmd_set_home(use_current, c.p(5), c.p(6), c.p(7) if math.isfinite(c.p(7)) else 0.0)
+
+
+def _reposition(t: CommandTarget, c: Command, peer: Peer) -> Answer:
+    if not _lat_lon_ok(c):
+        return Answer(DENIED, "reposition: latitude/longitude missing or out of range")
+    return t.cmd_reposition(c.p(1) if math.isfinite(c.p(1)) else -1.0, c.p(5), c.p(6))
+
+
+def _change_speed(t: CommandTarget, c: Command, peer: Peer) -> Answer:
+    if not math.isfinite(c.p(2)):
+        return Answer(DENIED, "change speed: param2 (m/s) missing")
+    return t.cmd_change_speed(c.p(2))
+
+
+def _rtl(t: CommandTarget, c: Command, peer: Peer) -> Answer:
+    return t.cmd_rtl()
+
+
+def _request_message(t: CommandTarget, c: Command, peer: Peer) -> Answer:
+    msg_id = _int_param(c.p(1))
+    if msg_id is None or msg_id < 0:
+        return Answer(DENIED, "request message: param1 must be a message id")
+    return t.cmd_request_message(msg_id, peer)
+
+
+def _request_capabilities(t: CommandTarget, c: Command, peer: Peer) -> Answer:
+    return t.cmd_request_message(MAV.MAVLINK_MSG_ID_AUTOPILOT_VERSION, peer)
+
+
+def _set_message_interval(t: CommandTarget, c: Command, peer: Peer) -> Answer:
+    msg_id = _int_param(c.p(1))
+    if msg_id is None or not math.isfinite(c.p(2)):
+        return Answer(DENIED, "message interval: param1 id and param2 interval (us) needed")
+    return t.cmd_set_message_interval(msg_id, c.p(2))
+
+
+_COMMANDS = {
+    MAV.MAV_CMD_COMPONENT_ARM_DISARM: _arm,
+    MAV.MAV_CMD_DO_SET_MODE: _set_mode,
+    MAV.MAV_CMD_MISSION_START: _mission_start,
+    MAV.MAV_CMD_DO_SET_MISSION_CURRENT: _set_mission_current,
+    MAV.MAV_CMD_DO_SET_HOME: _set_home,
+    MAV.MAV_CMD_DO_REPOSITION: _reposition,
+    MAV.MAV_CMD_DO_CHANGE_SPEED: _change_speed,
+    MAV.MAV_CMD_NAV_RETURN_TO_LAUNCH: _rtl,
+    MAV.MAV_CMD_REQUEST_MESSAGE: _request_message,
+    MAV.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: _request_capabilities,
+    MAV.MAV_CMD_SET_MESSAGE_INTERVAL: _set_message_interval,
+}

@@ -17,7 +17,6 @@ import math
 import time
 
 from autopilot.core.behaviour import ItemReached, TickInput, TickOutput, VehicleBehaviour
-from autopilot.core.mission_files import load_mission_file
 from autopilot.core.requests import HomeSet, ParamsChanged
 from autopilot.core.vehicle import Transition
 from autopilot.protocol.common import MAV
@@ -35,7 +34,7 @@ from .links import LinkManager
 from .loop import Clock, FixedRateLoop
 from .settings import AppConfig
 from .signing import load_key
-from .storage import FileParamStore, file_mission_store
+from .storage import FileParamStore, file_mission_store, load_mission_file
 from .tlog import TlogWriter
 
 LOG = logging.getLogger(__name__)

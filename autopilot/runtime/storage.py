@@ -31,6 +31,16 @@ MISSION_FILE = "mission.plan"
 PARAMS_FILE = "params.yaml"
 
 
+def load_mission_file(path: str | Path) -> tuple[Home | None, Mission]:
+    """(home or None, mission) from a .plan or .waypoints file; MissionFileError names the line."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise MissionFileError(f"{path}: cannot read ({getattr(exc, 'strerror', None) or exc})") from None
+    return load_mission_text(text, str(path))
+
+
 def atomic_write(path: Path, text: str) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)

@@ -11,7 +11,7 @@ import time
 
 from test_sitl_e2e import PLAN, M, mavutil
 
-from autopilot.core.mission_files import load_mission_file
+from autopilot.runtime.storage import load_mission_file
 from sitl.mission_runner import run_mission
 
 INSTANCE = 15

@@ -19,7 +19,7 @@ os.environ.setdefault("MAVLINK20", "1")
 from pymavlink import mavutil  # noqa: E402
 
 from autopilot.core.mission import plan_legs  # noqa: E402
-from autopilot.core.mission_files import load_mission_file  # noqa: E402
+from autopilot.runtime.storage import load_mission_file  # noqa: E402
 from autopilot.resources import config_file  # noqa: E402
 from sitl.mission_runner import cross_track  # noqa: E402
 from sitl.server import can_bus_for_instance  # noqa: E402

@@ -72,3 +72,19 @@ def test_no_module_of_the_autopilot_or_the_drivers_imports_the_simulator_or_a_la
                 bad.append(f"{path.relative_to(ROOT)}:{line} imports {name} ({own} may import "
                            f"{', '.join(sorted(ALLOWED[own])) or 'nothing of the project'})")
     assert not bad, "\n".join(bad)
+
+
+FORBIDDEN_IN_CORE = ("open(", ".read_text(", ".write_text(", "import asyncio", "import socket", "time.monotonic",
+                     "time.time(", "print(")
+
+
+def test_the_core_and_the_protocol_do_no_io_and_read_no_clock():
+    """Files are read at the edge (runtime.storage), time is passed in: the pure layers never
+    touch a file, a socket, the event loop or a clock."""
+    bad = []
+    for layer in ("core", "protocol"):
+        for path in sorted((ROOT / "autopilot" / layer).rglob("*.py")):
+            for n, line in enumerate(path.read_text().splitlines(), 1):
+                code = line.split("#", 1)[0]
+                bad += [f"{path.relative_to(ROOT)}:{n}: {w}" for w in FORBIDDEN_IN_CORE if w in code]
+    assert not bad, "\n".join(bad)

@@ -7,8 +7,8 @@ import pytest
 
 from autopilot.core.geo import Home
 from autopilot.core.mission import Cmd, Frame, Mission, MissionItem, plan_legs
-from autopilot.core.mission_files import (MissionFileError, format_plan, format_wpl, load_mission_file,
-                                          load_mission_text, parse_plan, parse_wpl)
+from autopilot.core.mission_files import MissionFileError, format_plan, format_wpl, load_mission_text, parse_plan, parse_wpl
+from autopilot.runtime.storage import load_mission_file
 from autopilot.resources import config_file
 
 HOME = Home(59.88, 10.65)
