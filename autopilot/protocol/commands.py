@@ -17,7 +17,7 @@ import math
 from dataclasses import dataclass
 from typing import Protocol
 
-from .common import MAV, Peer, Send, addressed_to_us, statustext
+from .common import MAV, Peer, Reply, Send, addressed_to_us, statustext
 
 ACCEPTED = MAV.MAV_RESULT_ACCEPTED
 DENIED = MAV.MAV_RESULT_DENIED
@@ -73,25 +73,25 @@ class CommandProtocol:
         self.sysid, self.compid = sysid, compid
         self.counters = {"commands": 0, "refused": 0}
 
-    def handle(self, msg, peer: Peer, now: float) -> list:
+    def handle(self, msg, peer: Peer, now: float) -> Reply:
         kind = msg.get_type()
         if kind == "COMMAND_LONG":
             if not addressed_to_us(msg, self.sysid, self.compid):
-                return []
+                return Reply()
             cmd = Command(msg.command, (msg.param1, msg.param2, msg.param3, msg.param4, msg.param5, msg.param6,
                                         msg.param7))
         elif kind == "COMMAND_INT":
             if not addressed_to_us(msg, self.sysid, self.compid):
-                return []
+                return Reply()
             cmd = Command(msg.command, (msg.param1, msg.param2, msg.param3, msg.param4, msg.x * 1e-7, msg.y * 1e-7,
                                         msg.z), msg.frame)
         elif kind == "SET_MODE":
             if msg.target_system not in (0, self.sysid):
-                return []
+                return Reply()
             ans = self.target.cmd_set_mode(msg.base_mode, msg.custom_mode)
             return self._reply(MAV.MAVLINK_MSG_ID_SET_MODE, ans, peer)
         else:
-            return []
+            return Reply()
         self.counters["commands"] += 1
         try:
             ans = self._dispatch(cmd, peer)
@@ -99,14 +99,14 @@ class CommandProtocol:
             ans = Answer(DENIED, f"command {cmd.command}: bad parameter")
         return self._reply(cmd.command, ans, peer)
 
-    def _reply(self, command: int, ans: Answer, peer: Peer) -> list:
+    def _reply(self, command: int, ans: Answer, peer: Peer) -> Reply:
         if ans.result != ACCEPTED:
             self.counters["refused"] += 1
-        out: list = [Send(MAV.MAVLink_command_ack_message(command, ans.result, 0, 0, peer.sysid, peer.compid), peer.link)]
+        out = [Send(MAV.MAVLink_command_ack_message(command, ans.result, 0, 0, peer.sysid, peer.compid), peer.link)]
         if ans.text:
             sev = MAV.MAV_SEVERITY_INFO if ans.result == ACCEPTED else MAV.MAV_SEVERITY_WARNING
             out += statustext(sev, ans.text, peer.link)
-        return [*out, *ans.sends, *ans.events]
+        return Reply([*out, *ans.sends], list(ans.events))
 
     def _dispatch(self, c: Command, peer: Peer) -> Answer:
         handler = _COMMANDS.get(c.command)

@@ -1,15 +1,15 @@
 """What every sans-I/O protocol object shares: who sent a message, what to send, STATUSTEXT.
 
 The protocol objects take decoded pymavlink messages, the :class:`Peer` that sent them and the
-time, and return a list of :class:`Send` (a message and the link it goes to, ``None`` for every
-link) and events (plain dataclasses the application acts on). They never open a connection
-and never read a clock.
+time, and return a :class:`Reply`: the :class:`Send` s (a message and the link it goes to,
+``None`` for every link), in order, and the events (the core's requests and the protocol's own
+records the application acts on). They never open a connection and never read a clock.
 """
 
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from pymavlink.dialects.v20 import common as mavlink
 
@@ -31,6 +31,20 @@ class Peer:
 class Send:
     msg: object  # a pymavlink MAVLink_*_message
     link: int | None = None  # None: every GCS link
+
+
+@dataclass
+class Reply:
+    """What a protocol handler returns: messages to send, in order, and events, in order."""
+
+    sends: list[Send] = field(default_factory=list)
+    events: list = field(default_factory=list)
+
+    def __add__(self, other: "Reply") -> "Reply":
+        return Reply(self.sends + other.sends, self.events + other.events)
+
+    def __bool__(self) -> bool:
+        return bool(self.sends) or bool(self.events)
 
 
 _statustext_ids = itertools.count(1)

@@ -20,7 +20,7 @@ from autopilot.core.requests import GuidedTarget, HomeSet, ManualInput, MissionS
 from autopilot.core.vehicle import Health, Mode, Transition, Vehicle
 
 from .commands import ACCEPTED, DENIED, TEMPORARILY_REJECTED, UNSUPPORTED, Answer, CommandProtocol
-from .common import MAV, Peer, Send, statustext
+from .common import MAV, Peer, Reply, Send, statustext
 from .mission import MissionProtocol
 from .params import ParamProtocol, ParamStore
 from .telemetry import BUILDERS, Snapshot, Telemetry
@@ -46,63 +46,62 @@ class VehicleEndpoint:
         self._last_tick = -math.inf
 
     # -- messages in ------------------------------------------------------------------
-    def handle(self, msg, peer: Peer, now: float) -> list:
+    def handle(self, msg, peer: Peer, now: float) -> Reply:
         kind = msg.get_type()
         if kind == "HEARTBEAT":
             if msg.type == MAV.MAV_TYPE_GCS:
                 self.gcs_seen[peer.link] = now
-            return []
+            return Reply()
         if kind == "MANUAL_CONTROL":
             if msg.target not in (0, self.sysid) or self.vehicle.mode is not Mode.MANUAL:
-                return []
+                return Reply()
             clamp = lambda v: max(-1.0, min(1.0, v / 1000.0))  # noqa: E731
-            return [ManualInput(clamp(msg.x), clamp(msg.r), now)]
+            return Reply(events=[ManualInput(clamp(msg.x), clamp(msg.r), now)])
         if kind.startswith("MISSION_"):
             return self.missions.handle(msg, peer, now)
         if kind.startswith("PARAM_"):
             out = self.params.handle(msg, peer, now)
-            for ev in out:
+            for ev in out.events:
                 if isinstance(ev, ParamsChanged) and ev.name == "MIS_ITEM0_HOME":
                     self.missions.home_item0 = ev.params["MIS_ITEM0_HOME"] >= 0.5
             return out
         if kind in ("COMMAND_LONG", "COMMAND_INT", "SET_MODE"):
             return self.commands.handle(msg, peer, now)
-        return []
+        return Reply()
 
-    def tick(self, now: float, snapshot: Snapshot | None = None) -> list:
+    def tick(self, now: float, snapshot: Snapshot | None = None) -> Reply:
         if snapshot is not None:
             self.snapshot = snapshot
         s = self.snapshot
         s.armed, s.mode = self.vehicle.armed, self.vehicle.mode
-        out = [Send(m) for m in self.telemetry.due(now, s)]
-        return out + self.missions.tick(now) + self.params.tick(now)
+        return Reply([Send(m) for m in self.telemetry.due(now, s)]) + self.missions.tick(now) + self.params.tick(now)
 
-    def item_reached(self, index: int) -> list:
+    def item_reached(self, index: int) -> Reply:
         """The vehicle passed mission item ``index`` (the store has moved on): MISSION_ITEM_REACHED,
         then MISSION_CURRENT."""
-        return [Send(MAV.MAVLink_mission_item_reached_message(index + self.missions.offset)),
-                Send(self.missions.mission_current_message())]
+        return Reply([Send(MAV.MAVLink_mission_item_reached_message(index + self.missions.offset)),
+                      Send(self.missions.mission_current_message())])
 
-    def announce(self, items: list) -> list:
-        """STATUSTEXT for every Transition among ``items`` (the application's own events too)."""
+    def announce(self, transitions: list) -> Reply:
+        """STATUSTEXT for every Transition among ``transitions``."""
         out = []
-        for it in items:
+        for it in transitions:
             if isinstance(it, Transition):
                 out += statustext(MAV.MAV_SEVERITY_NOTICE, it.text)
-        return out
+        return Reply(out)
 
     # -- CommandTarget ------------------------------------------------------------------
     def _with_transitions(self, refusal: str | None, transitions: list, extra: tuple = ()) -> Answer:
         if refusal:
             return Answer(DENIED if self.health.nav_fresh else TEMPORARILY_REJECTED, refusal)
-        return Answer(ACCEPTED, events=tuple(transitions) + extra, sends=tuple(self.announce(transitions)))
+        return Answer(ACCEPTED, events=tuple(transitions) + extra, sends=tuple(self.announce(transitions).sends))
 
     def cmd_arm(self, arm: bool, force: bool) -> Answer:
         if arm:
             why, tr = self.vehicle.arm(self.health, force)
             return self._with_transitions(why, tr)
         tr = self.vehicle.disarm("by command")
-        return Answer(ACCEPTED, events=tuple(tr), sends=tuple(self.announce(tr)))
+        return Answer(ACCEPTED, events=tuple(tr), sends=tuple(self.announce(tr).sends))
 
     def cmd_set_mode(self, base_mode: int, custom_mode: int) -> Answer:
         if not base_mode & MAV.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
@@ -114,7 +113,7 @@ class VehicleEndpoint:
         if why:
             return Answer(DENIED, why)
         extra = (MissionStart(self.missions.store.current),) if mode is Mode.AUTO and tr else ()
-        return Answer(ACCEPTED, events=tuple(tr) + extra, sends=tuple(self.announce(tr)))
+        return Answer(ACCEPTED, events=tuple(tr) + extra, sends=tuple(self.announce(tr).sends))
 
     def cmd_mission_start(self, first: int, last: int) -> Answer:
         index = max(0, first - self.missions.offset)
@@ -126,15 +125,13 @@ class VehicleEndpoint:
         why, tr = self.vehicle.set_mode(Mode.AUTO, self.health)
         if why:
             return Answer(DENIED, why)
-        return Answer(ACCEPTED, events=(*tr, MissionStart(index)), sends=tuple(self.announce(tr)))
+        return Answer(ACCEPTED, events=(*tr, MissionStart(index)), sends=tuple(self.announce(tr).sends))
 
     def cmd_set_mission_current(self, seq: int) -> Answer:
         out = self.missions.set_current(seq, None)
-        sends = tuple(o for o in out if isinstance(o, Send))
-        evs = tuple(o for o in out if not isinstance(o, Send))
-        if not evs:
+        if not out.events:
             return Answer(DENIED, f"set mission current: no item {seq}")
-        return Answer(ACCEPTED, sends=sends, events=evs)
+        return Answer(ACCEPTED, sends=tuple(out.sends), events=tuple(out.events))
 
     def cmd_set_home(self, use_current: bool, lat: float, lon: float, alt: float) -> Answer:
         store = self.missions.store
@@ -163,7 +160,7 @@ class VehicleEndpoint:
         if why:
             return Answer(DENIED, why)
         n, e = home.to_ne(lat, lon)
-        return Answer(ACCEPTED, events=(*tr, GuidedTarget(n, e, speed)), sends=tuple(self.announce(tr)))
+        return Answer(ACCEPTED, events=(*tr, GuidedTarget(n, e, speed)), sends=tuple(self.announce(tr).sends))
 
     def cmd_change_speed(self, speed: float) -> Answer:
         if speed == -1.0:
@@ -176,7 +173,7 @@ class VehicleEndpoint:
         why, tr = self.vehicle.set_mode(Mode.RTL, self.health)
         if why:
             return Answer(DENIED, why)
-        return Answer(ACCEPTED, events=tuple(tr), sends=tuple(self.announce(tr)))
+        return Answer(ACCEPTED, events=tuple(tr), sends=tuple(self.announce(tr).sends))
 
     def cmd_request_message(self, msg_id: int, peer: Peer) -> Answer:
         if msg_id not in BUILDERS:

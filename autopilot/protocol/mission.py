@@ -34,7 +34,7 @@ from autopilot.core.mission import MAX_ITEMS, Cmd, Frame, GLOBAL_FRAMES, Mission
 from autopilot.core.mission_store import MissionStore, StoreError
 from autopilot.core.requests import CurrentItemSet, MissionReplaced
 
-from .common import MAV, Peer, Send, addressed_to_us, statustext
+from .common import MAV, Peer, Reply, Send, addressed_to_us, statustext
 
 RETRY_S = 1.0
 MAX_RETRIES = 5
@@ -81,86 +81,86 @@ class MissionProtocol:
         return self._upload is not None or self._persisting is not None
 
     # -- entry points ----------------------------------------------------------------
-    def handle(self, msg, peer: Peer, now: float) -> list:
+    def handle(self, msg, peer: Peer, now: float) -> Reply:
         kind = msg.get_type()
         handler = _HANDLERS.get(kind)
         if handler is None or not addressed_to_us(msg, self.sysid, self.compid):
-            return []
+            return Reply()
         return handler(self, msg, peer, now)
 
-    def tick(self, now: float) -> list:
+    def tick(self, now: float) -> Reply:
         up = self._upload
         if up is None:
-            return []
+            return Reply()
         if now - up.last_progress >= UPLOAD_TIMEOUT_S or (now - up.last_request >= RETRY_S and up.retries >= MAX_RETRIES):
             self._upload = None
             self.counters["uploads_failed"] += 1
-            return [self._ack(up.peer, Result.OPERATION_CANCELLED),
-                    *statustext(MAV.MAV_SEVERITY_WARNING, f"Mission upload timed out at item {len(up.items)}", up.peer.link)]
+            return Reply([self._ack(up.peer, Result.OPERATION_CANCELLED),
+                          *statustext(MAV.MAV_SEVERITY_WARNING, f"Mission upload timed out at item {len(up.items)}", up.peer.link)])
         if now - up.last_request >= RETRY_S:
             up.retries += 1
             key = (up.peer.sysid, up.peer.compid)
             if up.retries >= 1 and key not in self._legacy:
                 self._legacy.add(key)  # no answer to _INT: try the legacy request too
             return self._request(up, now)
-        return []
+        return Reply()
 
     # -- helpers ---------------------------------------------------------------------
     def _ack(self, peer: Peer, result: int, mission_type: int = TYPE_MISSION) -> Send:
         return Send(MAV.MAVLink_mission_ack_message(peer.sysid, peer.compid, int(result), mission_type), peer.link)
 
-    def _request(self, up: _Upload, now: float) -> list:
+    def _request(self, up: _Upload, now: float) -> Reply:
         up.last_request = now
         seq = len(up.items)
         p = up.peer
         out = [Send(MAV.MAVLink_mission_request_int_message(p.sysid, p.compid, seq, TYPE_MISSION), p.link)]
         if (p.sysid, p.compid) in self._legacy:
             out.append(Send(MAV.MAVLink_mission_request_message(p.sysid, p.compid, seq, TYPE_MISSION), p.link))
-        return out
+        return Reply(out)
 
-    def _fail(self, up: _Upload, result: Result, text: str) -> list:
+    def _fail(self, up: _Upload, result: Result, text: str) -> Reply:
         self._upload = None
         self.counters["uploads_failed"] += 1
-        return [self._ack(up.peer, result), *statustext(MAV.MAV_SEVERITY_ERROR, text, up.peer.link)]
+        return Reply([self._ack(up.peer, result), *statustext(MAV.MAV_SEVERITY_ERROR, text, up.peer.link)])
 
-    def _unsupported_type(self, msg, peer: Peer) -> list | None:
+    def _unsupported_type(self, msg, peer: Peer) -> Reply | None:
         mt = getattr(msg, "mission_type", TYPE_MISSION)
         if mt == TYPE_MISSION:
             return None
-        return [self._ack(peer, Result.UNSUPPORTED, mt)]
+        return Reply([self._ack(peer, Result.UNSUPPORTED, mt)])
 
     # -- upload ----------------------------------------------------------------------
-    def _on_count(self, msg, peer: Peer, now: float) -> list:
+    def _on_count(self, msg, peer: Peer, now: float) -> Reply:
         if (r := self._unsupported_type(msg, peer)) is not None:
             return r
         up = self._upload
         if self._persisting is not None:
-            return [self._ack(peer, Result.DENIED),
-                    *statustext(MAV.MAV_SEVERITY_WARNING, "Mission upload denied: still storing the last one", peer.link)]
+            return Reply([self._ack(peer, Result.DENIED),
+                          *statustext(MAV.MAV_SEVERITY_WARNING, "Mission upload denied: still storing the last one", peer.link)])
         if up is not None and (up.peer.sysid, up.peer.compid, up.peer.link) != (peer.sysid, peer.compid, peer.link):
-            return [self._ack(peer, Result.DENIED),
-                    *statustext(MAV.MAV_SEVERITY_WARNING, "Mission upload denied: another upload in progress", peer.link)]
+            return Reply([self._ack(peer, Result.DENIED),
+                          *statustext(MAV.MAV_SEVERITY_WARNING, "Mission upload denied: another upload in progress", peer.link)])
         count = int(msg.count)
         if count - self.offset > MAX_ITEMS:
             self._upload = None
-            return [self._ack(peer, Result.NO_SPACE),
-                    *statustext(MAV.MAV_SEVERITY_ERROR, f"Mission of {count} items: at most {MAX_ITEMS}", peer.link)]
+            return Reply([self._ack(peer, Result.NO_SPACE),
+                          *statustext(MAV.MAV_SEVERITY_ERROR, f"Mission of {count} items: at most {MAX_ITEMS}", peer.link)])
         if count <= self.offset:
             self._upload = None
             return self._accept(Mission(), peer)
         self._upload = _Upload(peer, count, now, last_progress=now)
         return self._request(self._upload, now)
 
-    def _on_item(self, msg, peer: Peer, now: float) -> list:
+    def _on_item(self, msg, peer: Peer, now: float) -> Reply:
         up = self._upload
         if getattr(msg, "mission_type", TYPE_MISSION) != TYPE_MISSION:
-            return [self._ack(peer, Result.UNSUPPORTED, msg.mission_type)]
+            return Reply([self._ack(peer, Result.UNSUPPORTED, msg.mission_type)])
         if up is None or (up.peer.sysid, up.peer.compid, up.peer.link) != (peer.sysid, peer.compid, peer.link):
-            return []  # not uploading, or not from the uploader: nothing to answer (spec)
+            return Reply()  # not uploading, or not from the uploader: nothing to answer (spec)
         expected = len(up.items)
         seq = int(msg.seq)
         if seq < expected:
-            return []  # a duplicate (e.g. answer to both request kinds): already have it
+            return Reply()  # a duplicate (e.g. answer to both request kinds): already have it
         if seq > expected:
             return self._request(up, now)  # out of order: ask again for the one we need
         if msg.get_type() == "MISSION_ITEM":
@@ -180,51 +180,52 @@ class MissionProtocol:
         self._upload = None
         return self._accept(Mission(tuple(up.items[self.offset:])), peer)
 
-    def _accept(self, mission: Mission, peer: Peer) -> list:
+    def _accept(self, mission: Mission, peer: Peer) -> Reply:
         if self.store.deferred:
             self._persisting = PersistMission(mission, peer)
-            return [self._persisting]
+            return Reply(events=[self._persisting])
         try:
             self.store.replace(mission)
         except StoreError as exc:
             return self._store_failed(peer, exc)
         return self._accepted(mission, peer)
 
-    def persisted(self, request: PersistMission, error: Exception | None) -> list:
+    def persisted(self, request: PersistMission, error: Exception | None) -> Reply:
         """The runtime wrote (or failed to write) ``request.mission``: commit and ACK."""
         if request is not self._persisting:
-            return []
+            return Reply()
         self._persisting = None
         if error is not None:
             return self._store_failed(request.source, error)
         self.store.commit(request.mission)
         return self._accepted(request.mission, request.source)
 
-    def _store_failed(self, peer: Peer, exc: Exception) -> list:
+    def _store_failed(self, peer: Peer, exc: Exception) -> Reply:
         self.counters["uploads_failed"] += 1
-        return [self._ack(peer, Result.ERROR), *statustext(MAV.MAV_SEVERITY_ERROR, f"Mission not stored: {exc}", peer.link)]
+        return Reply([self._ack(peer, Result.ERROR), *statustext(MAV.MAV_SEVERITY_ERROR, f"Mission not stored: {exc}", peer.link)])
 
-    def _accepted(self, mission: Mission, peer: Peer) -> list:
+    def _accepted(self, mission: Mission, peer: Peer) -> Reply:
         self.counters["uploads_accepted"] += 1
-        return [self._ack(peer, Result.ACCEPTED), MissionReplaced(mission, peer),
-                *statustext(MAV.MAV_SEVERITY_INFO, f"Mission accepted: {len(mission)} items", peer.link)]
+        return Reply([self._ack(peer, Result.ACCEPTED),
+                      *statustext(MAV.MAV_SEVERITY_INFO, f"Mission accepted: {len(mission)} items", peer.link)],
+                     [MissionReplaced(mission, peer)])
 
     # -- download --------------------------------------------------------------------
-    def _on_request_list(self, msg, peer: Peer, now: float) -> list:
+    def _on_request_list(self, msg, peer: Peer, now: float) -> Reply:
         if (r := self._unsupported_type(msg, peer)) is not None:
             return r
         self.counters["downloads"] += 1
         count = len(self.store.mission) + self.offset
-        return [Send(MAV.MAVLink_mission_count_message(peer.sysid, peer.compid, count, TYPE_MISSION), peer.link)]
+        return Reply([Send(MAV.MAVLink_mission_count_message(peer.sysid, peer.compid, count, TYPE_MISSION), peer.link)])
 
-    def _on_request(self, msg, peer: Peer, now: float) -> list:
+    def _on_request(self, msg, peer: Peer, now: float) -> Reply:
         if (r := self._unsupported_type(msg, peer)) is not None:
             return r
         seq = int(msg.seq)
         index = seq - self.offset
         items = self.store.mission.items
         if seq < 0 or index >= len(items):
-            return [self._ack(peer, Result.INVALID_SEQUENCE)]
+            return Reply([self._ack(peer, Result.INVALID_SEQUENCE)])
         if index < 0:
             home = self.store.home
             item = MissionItem(Cmd.NAV_WAYPOINT, Frame.GLOBAL, x=home.lat_deg if home else 0.0,
@@ -232,29 +233,29 @@ class MissionProtocol:
         else:
             item = items[index]
         as_int = msg.get_type() == "MISSION_REQUEST_INT"
-        return [Send(message_from_item(item, seq, peer, as_int, current=index == self.store.current), peer.link)]
+        return Reply([Send(message_from_item(item, seq, peer, as_int, current=index == self.store.current), peer.link)])
 
-    def _on_ack(self, msg, peer: Peer, now: float) -> list:
-        return []  # the end of a download; nothing to do
+    def _on_ack(self, msg, peer: Peer, now: float) -> Reply:
+        return Reply()  # the end of a download; nothing to do
 
     # -- clear / set current -----------------------------------------------------------
-    def _on_clear_all(self, msg, peer: Peer, now: float) -> list:
+    def _on_clear_all(self, msg, peer: Peer, now: float) -> Reply:
         if (r := self._unsupported_type(msg, peer)) is not None:
             return r
         return self._accept(Mission(), peer)
 
-    def _on_set_current(self, msg, peer: Peer, now: float) -> list:
+    def _on_set_current(self, msg, peer: Peer, now: float) -> Reply:
         return self.set_current(int(msg.seq), peer)
 
-    def set_current(self, seq: int, peer: Peer | None) -> list:
+    def set_current(self, seq: int, peer: Peer | None) -> Reply:
         """Make wire seq ``seq`` the active item; MISSION_CURRENT to all, or a STATUSTEXT."""
         index = seq - self.offset
         n = len(self.store.mission)
         link = peer.link if peer else None
         if not 0 <= index < n:
-            return statustext(MAV.MAV_SEVERITY_WARNING, f"Mission item {seq} does not exist (0-{n - 1 + self.offset})", link)
+            return Reply(statustext(MAV.MAV_SEVERITY_WARNING, f"Mission item {seq} does not exist (0-{n - 1 + self.offset})", link))
         self.store.set_current(index)
-        return [CurrentItemSet(index), Send(self.mission_current_message())]
+        return Reply([Send(self.mission_current_message())], [CurrentItemSet(index)])
 
     def mission_current_message(self):
         n = len(self.store.mission)

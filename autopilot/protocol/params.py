@@ -22,7 +22,7 @@ from autopilot.config import PARAMS, SPECS, ConfigError, Params
 from autopilot.core.mission_store import StoreError
 from autopilot.core.requests import ParamsChanged
 
-from .common import MAV, Peer, Send, addressed_to_us, statustext
+from .common import MAV, Peer, Reply, Send, addressed_to_us, statustext
 
 NAMES = tuple(s.name for s in PARAMS)
 LIST_BURST = 16
@@ -60,29 +60,29 @@ class ParamProtocol:
         return MAV.MAVLink_param_value_message(name.encode(), float(self.store.params[name]), param_type(name),
                                                len(NAMES), INDEX[name])
 
-    def handle(self, msg, peer: Peer, now: float) -> list:
+    def handle(self, msg, peer: Peer, now: float) -> Reply:
         kind = msg.get_type()
         if kind not in ("PARAM_REQUEST_LIST", "PARAM_REQUEST_READ", "PARAM_SET"):
-            return []
+            return Reply()
         if not addressed_to_us(msg, self.sysid, self.compid):
-            return []
+            return Reply()
         if kind == "PARAM_REQUEST_LIST":
             # a new request restarts that link's list; only a fresh one is answered at once, so a
             # GCS repeating the request costs one burst a tick, not one a request
             fresh = peer.link not in self._queue
             self._queue[peer.link] = 0
-            return self._burst(peer.link) if fresh else []
+            return Reply(self._burst(peer.link) if fresh else [])
         if kind == "PARAM_REQUEST_READ":
-            return self._read(msg, peer)
+            return Reply(self._read(msg, peer))
         return self._set(msg, peer)
 
-    def tick(self, now: float) -> list:
+    def tick(self, now: float) -> Reply:
         out = []
         for link in list(self._queue):
             out += self._burst(link)
-        return out
+        return Reply(out)
 
-    def _burst(self, link: int) -> list:
+    def _burst(self, link: int) -> list[Send]:
         """The next LIST_BURST values of ``link``'s list in progress."""
         i = self._queue[link]
         j = min(len(NAMES), i + LIST_BURST)
@@ -92,7 +92,7 @@ class ParamProtocol:
             self._queue[link] = j
         return [Send(self.value_message(NAMES[k]), link) for k in range(i, j)]
 
-    def _read(self, msg, peer: Peer) -> list:
+    def _read(self, msg, peer: Peer) -> list[Send]:
         index = int(msg.param_index)
         if index >= 0:
             if index >= len(NAMES):
@@ -103,17 +103,17 @@ class ParamProtocol:
             return statustext(MAV.MAV_SEVERITY_WARNING, f"No parameter {name[:30]}", peer.link)
         return [Send(self.value_message(name), peer.link)]
 
-    def _set(self, msg, peer: Peer) -> list:
+    def _set(self, msg, peer: Peer) -> Reply:
         name = _decode_id(msg.param_id)
         if name not in INDEX:
             self.counters["sets_refused"] += 1
-            return statustext(MAV.MAV_SEVERITY_WARNING, f"No parameter {name[:30]}", peer.link)
+            return Reply(statustext(MAV.MAV_SEVERITY_WARNING, f"No parameter {name[:30]}", peer.link))
         try:
             new = self.store.params.replace(**{name: float(msg.param_value)})
             self.store.replace(new)
         except (ConfigError, StoreError) as exc:
             self.counters["sets_refused"] += 1
-            return [Send(self.value_message(name), peer.link),
-                    *statustext(MAV.MAV_SEVERITY_WARNING, f"{name} refused: {str(exc).split(': ', 1)[-1]}", peer.link)]
+            return Reply([Send(self.value_message(name), peer.link),
+                          *statustext(MAV.MAV_SEVERITY_WARNING, f"{name} refused: {str(exc).split(': ', 1)[-1]}", peer.link)])
         self.counters["sets_accepted"] += 1
-        return [Send(self.value_message(name)), ParamsChanged(new, name)]
+        return Reply([Send(self.value_message(name))], [ParamsChanged(new, name)])

@@ -2,7 +2,7 @@
 
 ``GcsService`` owns a :class:`~autopilot.runtime.links.LinkManager` and a
 :class:`~autopilot.protocol.endpoint.VehicleEndpoint`. Every decoded message goes to the
-endpoint; what it returns is sent (``Send``) or handed to ``on_event``. A task ticks the
+endpoint; what it returns (a ``Reply``) is sent, and its events handed to ``on_event``. A task ticks the
 endpoint at 20 Hz of the injected wall clock with the snapshot ``snapshot()`` returns.
 """
 
@@ -13,7 +13,7 @@ import logging
 import time
 from typing import Callable
 
-from autopilot.protocol.common import Send
+from autopilot.protocol.common import Reply
 from autopilot.protocol.endpoint import VehicleEndpoint
 from autopilot.protocol.mission import PersistMission
 from autopilot.protocol.telemetry import Snapshot
@@ -65,14 +65,15 @@ class GcsService:
             return
         self.dispatch(out)
 
-    def dispatch(self, out: list) -> None:
-        for item in out:
-            if isinstance(item, Send):
-                self.links.send(item.msg, item.link)
-            elif isinstance(item, PersistMission):
-                asyncio.get_running_loop().create_task(self._persist(item))
+    def dispatch(self, out: Reply) -> None:
+        """Send the reply's messages, then act on its events (a mission to persist; the rest to ``on_event``)."""
+        for s in out.sends:
+            self.links.send(s.msg, s.link)
+        for ev in out.events:
+            if isinstance(ev, PersistMission):
+                asyncio.get_running_loop().create_task(self._persist(ev))
             else:
-                self.on_event(item)
+                self.on_event(ev)
 
     async def _persist(self, req: PersistMission) -> None:
         error = None

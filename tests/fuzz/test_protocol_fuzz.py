@@ -96,9 +96,9 @@ class Ledger(MissionStore):
 
 def check_outputs(out):
     mav = MAV.MAVLink(None, 1, 1)
-    for o in out:
-        if isinstance(o, Send):
-            o.msg.pack(mav)  # every reply is a well-formed message
+    assert all(isinstance(o, Send) for o in out.sends) and not any(isinstance(e, Send) for e in out.events)
+    for o in out.sends:
+        o.msg.pack(mav)  # every reply is a well-formed message
 
 
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -115,7 +115,7 @@ def test_endpoint_never_raises_and_keeps_its_invariants(seq, home_item0, healthy
         check_outputs(out)
         out = ep.tick(now)
         check_outputs(out)
-        for ev in out:
+        for ev in out.events:
             assert not isinstance(ev, MissionReplaced)  # tick never replaces a mission
         assert len(ep.params._queue) <= 3 and len(ep.missions._legacy) <= 2
     for mission in store.replaced:
@@ -140,17 +140,17 @@ def test_an_upload_is_acked_or_timed_out_whatever_the_timing(gaps, count):
     acks = []
     out = ep.handle(g.count(count), g.peer, now)
     for gap in gaps:
-        reqs = [o.msg for o in out if isinstance(o, Send) and o.msg.get_type() == "MISSION_REQUEST_INT"]
-        acks += [o.msg.type for o in out if isinstance(o, Send) and o.msg.get_type() == "MISSION_ACK"]
+        reqs = [o.msg for o in out.sends if o.msg.get_type() == "MISSION_REQUEST_INT"]
+        acks += [o.msg.type for o in out.sends if o.msg.get_type() == "MISSION_ACK"]
         now += gap
         out = ep.tick(now)
         if reqs:
             out += ep.handle(g.item_int(reqs[-1].seq, 59.88 + 1e-4 * reqs[-1].seq, 10.65), g.peer, now)
-    acks += [o.msg.type for o in out if isinstance(o, Send) and o.msg.get_type() == "MISSION_ACK"]
+    acks += [o.msg.type for o in out.sends if o.msg.get_type() == "MISSION_ACK"]
     t = now
     while ep.missions.upload_in_progress and t < now + 20:
         t += 0.1
-        acks += [o.msg.type for o in ep.tick(t) if isinstance(o, Send) and o.msg.get_type() == "MISSION_ACK"]
+        acks += [o.msg.type for o in ep.tick(t).sends if o.msg.get_type() == "MISSION_ACK"]
     assert acks and acks[-1] in (MAV.MAV_MISSION_ACCEPTED, MAV.MAV_MISSION_OPERATION_CANCELLED)
     if acks[-1] == MAV.MAV_MISSION_ACCEPTED:
         assert len(store.mission) == count

@@ -47,12 +47,13 @@ class Gcs:
 
 
 def sends(out):
-    return [o for o in out if isinstance(o, Send)]
+    assert all(isinstance(o, Send) for o in out.sends)
+    return out.sends
 
 
 def events(out, kind=None):
-    evs = [o for o in out if not isinstance(o, Send)]
-    return [e for e in evs if kind is None or isinstance(e, kind)]
+    assert not any(isinstance(e, Send) for e in out.events)
+    return [e for e in out.events if kind is None or isinstance(e, kind)]
 
 
 def of_type(out, name):

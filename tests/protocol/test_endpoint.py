@@ -7,7 +7,7 @@ import pytest
 from autopilot.core.geo import Home
 from autopilot.core.mission import Mission, MissionItem
 from autopilot.core.vehicle import Health, Mode, Transition
-from autopilot.protocol.common import MAV
+from autopilot.protocol.common import MAV, Reply
 from autopilot.protocol.endpoint import GuidedTarget, HomeSet, ManualInput, MissionStart, VehicleEndpoint
 from autopilot.protocol.mission import MissionStore
 from autopilot.protocol.params import ParamStore
@@ -108,7 +108,7 @@ def test_every_command_gets_one_ack_unknown_is_unsupported():
     assert ack(out).result == MAV.MAV_RESULT_UNSUPPORTED
     out = ep.handle(g.command_long(400, 0.5), g.peer, 0.0)
     assert ack(out).result == MAV.MAV_RESULT_DENIED
-    assert ep.handle(Gcs(target=(9, 1)).command_long(400, 1), g.peer, 0.0) == []  # not us: no ack
+    assert ep.handle(Gcs(target=(9, 1)).command_long(400, 1), g.peer, 0.0) == Reply()  # not us: no ack
 
 
 def test_mavsdk_style_autopilot_version_request_with_nan_params():
@@ -162,7 +162,7 @@ def test_home_reposition_and_position_telemetry():
 def test_manual_control_only_in_manual_and_gcs_heartbeats_tracked():
     ep, g = endpoint(), Gcs(link=4)
     mc = MAV.MAVLink_manual_control_message(1, 500, 0, 0, -250, 0)
-    assert ep.handle(mc, g.peer, 0.0) == []
+    assert ep.handle(mc, g.peer, 0.0) == Reply()
     ep.handle(g.command_long(MAV.MAV_CMD_DO_SET_MODE, 1, 19), g.peer, 0.0)
     (mi,) = events(ep.handle(mc, g.peer, 0.5), ManualInput)
     assert (mi.surge, mi.yaw) == (0.5, -0.25)
@@ -177,7 +177,7 @@ def test_all_default_telemetry_packs():
     ep = endpoint()
     snap = Snapshot(nav=NavState(0, 1.0, 2.0, -3.0, 1.0, 0.1, 0.01), home=HOME, psi_d_rad=0.3, xtrack_m=0.2,
                     wp_dist_m=12.0, rpm_port=900.0, rpm_stbd=-300.0)
-    out = ep.tick(0.0, snap)
+    out = ep.tick(0.0, snap).sends
     names = {s.msg.get_type() for s in out}
     for want in ("HEARTBEAT", "SYS_STATUS", "GLOBAL_POSITION_INT", "LOCAL_POSITION_NED", "ATTITUDE", "VFR_HUD",
                  "HOME_POSITION", "NAV_CONTROLLER_OUTPUT", "MISSION_CURRENT", "SERVO_OUTPUT_RAW", "NAMED_VALUE_FLOAT"):

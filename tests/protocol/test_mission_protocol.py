@@ -4,7 +4,7 @@ import pytest
 
 from autopilot.core.geo import Home
 from autopilot.core.mission import Mission, MissionItem, Result
-from autopilot.protocol.common import MAV
+from autopilot.protocol.common import MAV, Reply
 from autopilot.protocol.mission import (MAX_RETRIES, RETRY_S, UPLOAD_TIMEOUT_S, CurrentItemSet, MissionProtocol,
                                         MissionReplaced, MissionStore, StoreError)
 
@@ -22,7 +22,7 @@ def upload(p, gcs, points, now=0.0, first_seq=0, with_home=False, kind="int"):
     """Answer every request the vehicle makes, as a GCS would; returns all outputs."""
     wire = ([("home", HOME.lat_deg, HOME.lon_deg)] if with_home else []) + [("wp", la, lo) for la, lo in points]
     out = p.handle(gcs.count(len(wire)), gcs.peer, now)
-    log = list(out)
+    log = out
     while True:
         reqs = of_type(out, "MISSION_REQUEST_INT") + of_type(out, "MISSION_REQUEST")
         if not reqs:
@@ -129,7 +129,7 @@ def test_too_many_items_is_no_space():
 def test_missing_item_is_re_requested_then_legacy_then_cancelled():
     p, g = proto(mission=OLD), Gcs()
     p.handle(g.count(3), g.peer, 0.0)
-    assert p.tick(RETRY_S * 0.9) == []
+    assert p.tick(RETRY_S * 0.9) == Reply()
     out = p.tick(RETRY_S)
     # no answer to _INT: ask again with both kinds (MAVProxy answers only the legacy one)
     assert [m.seq for m in of_type(out, "MISSION_REQUEST_INT")] == [0]
@@ -192,7 +192,7 @@ def test_duplicate_ignored_and_out_of_order_re_requests():
     p, g = proto(), Gcs()
     p.handle(g.count(3), g.peer, 0.0)
     p.handle(g.item_int(0, *PTS[0]), g.peer, 0.0)
-    assert p.handle(g.item_int(0, *PTS[0]), g.peer, 0.0) == []  # duplicate
+    assert p.handle(g.item_int(0, *PTS[0]), g.peer, 0.0) == Reply()  # duplicate
     out = p.handle(g.item_int(2, *PTS[2]), g.peer, 0.0)  # ahead of the one we asked for
     assert [m.seq for m in of_type(out, "MISSION_REQUEST_INT")] == [1]
     p.handle(g.item_int(1, *PTS[1]), g.peer, 0.0)
@@ -207,7 +207,7 @@ def test_second_uploader_is_denied_and_the_first_completes():
     (ack,) = of_type(out, "MISSION_ACK")
     assert ack.type == Result.DENIED and (ack.target_system, ack.target_component) == (254, 191)
     assert sends(out)[0].link == 1
-    assert p.handle(b.item_int(0, *PTS[0]), b.peer, 0.2) == []  # items from the intruder are ignored
+    assert p.handle(b.item_int(0, *PTS[0]), b.peer, 0.2) == Reply()  # items from the intruder are ignored
     p.handle(a.item_int(0, *PTS[0]), a.peer, 0.3)
     out = p.handle(a.item_int(1, *PTS[1]), a.peer, 0.4)
     assert acks(out) == [Result.ACCEPTED] and len(p.store.mission) == 2
@@ -260,8 +260,8 @@ def test_clear_all_and_set_current():
 
 def test_messages_for_another_vehicle_are_ignored():
     p, g = proto(), Gcs(target=(7, 1))
-    assert p.handle(g.count(3), g.peer, 0.0) == []
-    assert p.handle(Gcs(target=(1, 5)).request_list(), g.peer, 0.0) == []
+    assert p.handle(g.count(3), g.peer, 0.0) == Reply()
+    assert p.handle(Gcs(target=(1, 5)).request_list(), g.peer, 0.0) == Reply()
     assert of_type(p.handle(Gcs(target=(0, 0)).request_list(), g.peer, 0.0), "MISSION_COUNT")  # broadcast
 
 

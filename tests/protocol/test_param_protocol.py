@@ -5,7 +5,7 @@ import math
 import pytest
 
 from autopilot.config import PARAMS, SPECS, Params
-from autopilot.protocol.common import MAV
+from autopilot.protocol.common import MAV, Reply
 from autopilot.protocol.mission import StoreError
 from autopilot.protocol.params import ParamProtocol, ParamsChanged, ParamStore
 
@@ -26,7 +26,7 @@ def test_list_sends_every_parameter_once_with_index_and_count():
     assert 0 < len(of_type(out, "PARAM_VALUE")) < len(PARAMS)  # streamed, not all at once
     for k in range(1, 10):
         out += p.tick(0.05 * k)
-    assert p.tick(1.0) == []
+    assert p.tick(1.0) == Reply()
     values = of_type(out, "PARAM_VALUE")
     assert [v.param_id for v in values] == [s.name for s in PARAMS]
     assert {v.param_count for v in values} == {len(PARAMS)}
