@@ -30,7 +30,7 @@ from .control_log import ControlLog
 from .sdnotify import SystemdNotifier
 from .gcs import TICK_S as GCS_TICK_S
 from .gcs import GcsService
-from .links import LinkManager
+from .links import LinkManager, LinkSpec, PolledUdpIn
 from .loop import Clock, FixedRateLoop
 from .settings import AppConfig
 from .signing import load_key
@@ -61,7 +61,13 @@ class Autopilot:
         self.gcs = GcsService(self.endpoint, list(cfg.gcs), self.key, snapshot=lambda: self.snapshot,
                               on_event=self.on_event, clock=wall_clock, tap=self.tlog.write)
         self.nav = NavSource(self.params.params["FS_NAV_TOUT"], same_clock=hasattr(self.clock, "advance"))
-        self.nav_links = LinkManager([cfg.nav], cfg.sysid, cfg.compid, self._on_nav)
+        # On the wall clock a udpin nav link is read by the tick itself (each datagram kept with its
+        # kernel arrival time): the sample is only used there, and a wake-up per datagram costs
+        # more CPU than the datagram. On SITL's clock the nav messages drive the clock: read at once.
+        nav_spec = LinkSpec.parse(cfg.nav)
+        self.nav_poll = (PolledUdpIn(nav_spec, cfg.sysid, cfg.compid)
+                         if nav_spec.kind == "udpin" and not hasattr(clock, "advance") else None)
+        self.nav_links = LinkManager([] if self.nav_poll else [cfg.nav], cfg.sysid, cfg.compid, self._on_nav)
         codec = ThrusterCodec.from_mapping(cfg.can, cfg.base_dir)
         self.thrusters = thrusters or CanThrusterDriver(codec, cfg.can_interface, cfg.can_channel, clock.now,
                                                         self.params.params["FS_ESC_TOUT"], cfg.can_options)
@@ -86,6 +92,8 @@ class Autopilot:
     async def start(self) -> None:
         await self.thrusters.start()
         await self.nav_links.start()
+        if self.nav_poll is not None:
+            self.nav_poll.start()
         await self.gcs.start(own_timer=not self._gcs_paced)
         self._started = True
         self.systemd.ready(f"loop {self.cfg.rate_hz:g} Hz")
@@ -123,6 +131,8 @@ class Autopilot:
         await self.thrusters.close()  # zeros first
         await self.gcs.close()
         await self.nav_links.close()
+        if self.nav_poll is not None:
+            self.nav_poll.close()
         self.control_log.close()
         self.tlog.close()
 
@@ -157,6 +167,9 @@ class Autopilot:
     # -- the control tick -------------------------------------------------------------------
     def step(self, now: float) -> None:
         self.systemd.tick(self.wall())  # the watchdog hears from the loop itself: a stalled loop is restarted
+        if self.nav_poll is not None:
+            for msg, peer, arrival in self.nav_poll.poll(now):
+                self.nav.on_message(msg, peer, arrival)
         sample = self.nav.latest(now)
         th = self.thrusters.health(now)
         gcs_seen = max(self.endpoint.gcs_seen.values(), default=None)

@@ -21,6 +21,7 @@ import itertools
 import logging
 import math
 import socket
+import struct
 import time
 from dataclasses import dataclass
 from typing import Callable
@@ -327,3 +328,81 @@ class LinkManager:
         for srv in self._servers:
             await srv.wait_closed()
         self.links.clear()
+
+
+SO_TIMESTAMPNS = getattr(socket, "SO_TIMESTAMPNS", 35)  # Linux
+_TIMESPEC = struct.Struct("@ll")  # struct timespec, native (as python-can's udp_multicast reads it)
+
+
+class PolledUdpIn:
+    """A ``udpin`` MAVLink link read by its owner's control tick instead of the event loop.
+
+    For a sender whose messages are only used at the tick (the nav sample): each datagram would
+    otherwise wake the process once (on the development VM a wake-up costs ~0.28 ms of CPU).
+    Every datagram keeps its arrival time from the kernel (SO_TIMESTAMPNS, CLOCK_REALTIME,
+    mapped to time.monotonic at the poll and kept within the last ``max_age_s``), so the nav
+    sample's age is what it was at arrival, not at the tick. At most ``max_datagrams`` a poll;
+    the rest waits in the socket for the next one.
+    """
+
+    def __init__(self, spec: LinkSpec, sysid: int, compid: int, max_datagrams: int = 64, max_age_s: float = 0.5):
+        if spec.kind != "udpin":
+            raise ValueError(f"PolledUdpIn reads udpin links, not {spec.kind}")
+        self.spec = spec
+        self.max_datagrams, self.max_age_s = max_datagrams, max_age_s
+        self._got: list = []
+        self.link = Link(0, spec, sysid, compid, None, lambda msg, peer: self._got.append((msg, peer)), self._write)
+        self._sock: socket.socket | None = None
+        self._peer_addr = None
+        self.counters = {"datagrams": 0, "errors": 0}
+
+    def start(self) -> None:
+        s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        try:
+            s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+            s.setsockopt(socket.SOL_SOCKET, SO_TIMESTAMPNS, 1)
+            s.bind((self.spec.host, self.spec.port))
+        except OSError as exc:
+            s.close()
+            raise ConfigError(f"link {self.spec.url}: cannot open ({exc.strerror or exc})") from None
+        s.setblocking(False)
+        self._sock = s
+        LOG.info("MAVLink link %s (read each tick)", self.spec.url)
+
+    def _write(self, data: bytes) -> None:
+        if self._sock is not None and self._peer_addr is not None:
+            try:
+                self._sock.sendto(data, self._peer_addr)
+            except OSError:
+                pass
+
+    def poll(self, now: float) -> list[tuple[object, Peer, float]]:
+        """(message, peer, arrival time on time.monotonic's clock) for what came since the last poll."""
+        out: list = []
+        if self._sock is None:
+            return out
+        offset = time.time() - time.monotonic()
+        for _ in range(self.max_datagrams):
+            try:
+                data, anc, _flags, addr = self._sock.recvmsg(65535, 64)
+            except BlockingIOError:
+                break
+            except OSError:
+                self.counters["errors"] += 1
+                break
+            self.counters["datagrams"] += 1
+            self._peer_addr = addr
+            arrival = now
+            for level, kind, raw in anc:
+                if level == socket.SOL_SOCKET and kind == SO_TIMESTAMPNS and len(raw) >= _TIMESPEC.size:
+                    sec, nsec = _TIMESPEC.unpack(raw[:_TIMESPEC.size])
+                    arrival = min(now, max(now - self.max_age_s, sec + nsec * 1e-9 - offset))
+            self._got.clear()
+            self.link.feed(data)
+            out += [(msg, peer, arrival) for msg, peer in self._got]
+        return out
+
+    def close(self) -> None:
+        if self._sock is not None:
+            self._sock.close()
+            self._sock = None

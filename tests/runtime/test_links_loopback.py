@@ -114,3 +114,41 @@ def test_a_broadcast_is_tapped_once_however_many_links():
             await mgr.close()
 
     asyncio.run(run())
+
+
+def test_a_polled_nav_link_hands_each_datagram_over_at_the_tick_with_its_kernel_arrival_time():
+    """PolledUdpIn: nothing is read until poll(); then every ODOMETRY, in order, each stamped with
+    when the kernel received it (after it was sent, not later than the poll), at most
+    max_datagrams a poll."""
+    import socket as _socket
+    import time as _time
+
+    from autopilot.runtime.links import LinkSpec, PolledUdpIn
+    from drivers.nav import odometry_message
+    from pymavlink.dialects.v20 import common as mavlink
+
+    port = free_port()
+    link = PolledUdpIn(LinkSpec.parse(f"udpin:127.0.0.1:{port}"), 1, 1, max_datagrams=5)
+    link.start()
+    tx = _socket.socket(_socket.AF_INET, _socket.SOCK_DGRAM)
+    mav = mavlink.MAVLink(None, 1, 197)
+    try:
+        sent = []
+        for k in range(7):
+            sent.append(_time.monotonic())
+            tx.sendto(bytes(odometry_message(0.1 * k, float(k), 0.0, 0.0, 0.0, 0.0, 0.0).pack(mav)), ("127.0.0.1", port))
+            _time.sleep(0.01)
+        _time.sleep(0.05)
+        now = _time.monotonic()
+        first = link.poll(now)
+        rest = link.poll(_time.monotonic())
+        assert link.poll(_time.monotonic()) == []
+    finally:
+        tx.close()
+        link.close()
+    got = first + rest
+    assert len(first) == 5 and len(rest) == 2
+    assert [m.get_type() for m, _, _ in got] == ["ODOMETRY"] * 7 and [m.x for m, _, _ in got] == [float(k) for k in range(7)]
+    arrivals = [t for _, _, t in got]
+    assert all(s - 0.002 <= t <= now + 1e-6 for s, t in zip(sent, arrivals[:5]))  # clocks read apart: 2 ms slack
+    assert all(b - a >= 0.005 for a, b in zip(arrivals, arrivals[1:]))  # 10 ms apart as sent, not bunched at the poll
