@@ -17,7 +17,7 @@ import math
 from dataclasses import dataclass
 from typing import Protocol
 
-from .common import MAV, Peer, Reply, Send, addressed_to_us, statustext
+from .common import MAV, MSG_ID_PROTOCOL_VERSION, Peer, Reply, Send, addressed_to_us, statustext
 
 ACCEPTED = MAV.MAV_RESULT_ACCEPTED
 DENIED = MAV.MAV_RESULT_DENIED
@@ -180,6 +180,10 @@ def _request_capabilities(t: CommandTarget, c: Command, peer: Peer) -> Answer:
     return t.cmd_request_message(MAV.MAVLINK_MSG_ID_AUTOPILOT_VERSION, peer)
 
 
+def _request_protocol_version(t: CommandTarget, c: Command, peer: Peer) -> Answer:
+    return t.cmd_request_message(MSG_ID_PROTOCOL_VERSION, peer)
+
+
 def _set_message_interval(t: CommandTarget, c: Command, peer: Peer) -> Answer:
     msg_id = _int_param(c.p(1))
     if msg_id is None or not math.isfinite(c.p(2)):
@@ -198,5 +202,6 @@ _COMMANDS = {
     MAV.MAV_CMD_NAV_RETURN_TO_LAUNCH: _rtl,
     MAV.MAV_CMD_REQUEST_MESSAGE: _request_message,
     MAV.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: _request_capabilities,
+    MAV.MAV_CMD_REQUEST_PROTOCOL_VERSION: _request_protocol_version,
     MAV.MAV_CMD_SET_MESSAGE_INTERVAL: _set_message_interval,
 }

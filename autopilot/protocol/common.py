@@ -9,6 +9,7 @@ records the application acts on). They never open a connection and never read a 
 from __future__ import annotations
 
 import itertools
+import struct
 from dataclasses import dataclass, field
 
 from pymavlink.dialects.v20 import common as mavlink
@@ -45,6 +46,34 @@ class Reply:
 
     def __bool__(self) -> bool:
         return bool(self.sends) or bool(self.events)
+
+
+MSG_ID_PROTOCOL_VERSION = 300
+
+
+class ProtocolVersionMessage(mavlink.MAVLink_message):
+    """PROTOCOL_VERSION (#300), which pymavlink's dialects leave out (common.xml imports it from
+    minimal.xml, which this pymavlink does not generate): 22 bytes, CRC extra 217 as in the
+    MAVLink C headers; every version field uint16, then the two 8-byte hashes."""
+
+    id = MSG_ID_PROTOCOL_VERSION
+    msgname = "PROTOCOL_VERSION"
+    fieldnames = ["version", "min_version", "max_version", "spec_version_hash", "library_version_hash"]
+    ordered_fieldnames = fieldnames
+    crc_extra = 217
+    unpacker = struct.Struct("<HHH8s8s")
+
+    def __init__(self, version: int, min_version: int, max_version: int, spec_version_hash: bytes = bytes(8),
+                 library_version_hash: bytes = bytes(8)):
+        mavlink.MAVLink_message.__init__(self, self.id, self.msgname)
+        self._fieldnames = self.fieldnames
+        self.version, self.min_version, self.max_version = version, min_version, max_version
+        self.spec_version_hash, self.library_version_hash = spec_version_hash, library_version_hash
+
+    def pack(self, mav, force_mavlink1: bool = False) -> bytes:
+        return self._pack(mav, self.crc_extra, self.unpacker.pack(self.version, self.min_version, self.max_version,
+                                                                  self.spec_version_hash, self.library_version_hash),
+                          force_mavlink1=force_mavlink1)
 
 
 _statustext_ids = itertools.count(1)

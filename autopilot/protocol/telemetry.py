@@ -20,7 +20,7 @@ from autopilot.core.geo import Home
 from autopilot.core.vehicle import Mode
 from autopilot.types import NavState
 
-from .common import MAV
+from .common import MAV, MSG_ID_PROTOCOL_VERSION, ProtocolVersionMessage
 
 VERSION = (0, 1, 0)
 
@@ -131,6 +131,11 @@ class Telemetry:
         return [MAV.MAVLink_heartbeat_message(MAV.MAV_TYPE_SUBMARINE, MAV.MAV_AUTOPILOT_GENERIC, base, int(s.mode),
                                               s.system_status, 3)]
 
+    def protocol_version(self, s: Snapshot) -> list:
+        """MAVLink 2 spoken, 1 understood (QGroundControl falls back to MAVLink 1, signing off, when
+        this goes unanswered). The spec's hashes of the definitions are not known here: zeros."""
+        return [ProtocolVersionMessage(200, 100, 200)]
+
     def autopilot_version(self, s: Snapshot) -> list:
         sw = (VERSION[0] << 24) | (VERSION[1] << 16) | (VERSION[2] << 8) | 255  # FIRMWARE_VERSION_TYPE_OFFICIAL
         return [MAV.MAVLink_autopilot_version_message(CAPABILITIES, sw, 0, 0, 0, b"\0" * 8, b"\0" * 8, b"\0" * 8, 0, 0,
@@ -215,6 +220,7 @@ class Telemetry:
 BUILDERS = {
     MAV.MAVLINK_MSG_ID_HEARTBEAT: Telemetry.heartbeat,
     MAV.MAVLINK_MSG_ID_AUTOPILOT_VERSION: Telemetry.autopilot_version,
+    MSG_ID_PROTOCOL_VERSION: Telemetry.protocol_version,
     MAV.MAVLINK_MSG_ID_SYS_STATUS: Telemetry.sys_status,
     MAV.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: Telemetry.global_position_int,
     MAV.MAVLINK_MSG_ID_LOCAL_POSITION_NED: Telemetry.local_position_ned,

@@ -1,6 +1,7 @@
 """Heartbeat, commands, manual control and telemetry of the vehicle endpoint, back to back."""
 
 import math
+import struct
 
 import pytest
 
@@ -124,6 +125,33 @@ def test_mavsdk_style_autopilot_version_request_with_nan_params():
     assert not v.capabilities & (MAV.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE | MAV.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY)
     out = ep.handle(g.command_long(MAV.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES, 1), g.peer, 0.0)
     assert of_type(out, "AUTOPILOT_VERSION") and ack(out).result == MAV.MAV_RESULT_ACCEPTED
+
+
+@pytest.mark.parametrize("how", ["request_message", "request_protocol_version"])
+def test_protocol_version_is_answered_so_qgc_keeps_mavlink_2(how):
+    """QGroundControl's connect sequence (InitialConnectStateMachine::_stateRequestProtocolVersion)
+    sends REQUEST_MESSAGE(PROTOCOL_VERSION) and reads max_version; unanswered, it drops the link
+    to MAVLink 1 (and with it signing). Older clients send MAV_CMD_REQUEST_PROTOCOL_VERSION."""
+    ep, g = endpoint(), Gcs(link=1)
+    cmd = (g.command_long(MAV.MAV_CMD_REQUEST_MESSAGE, 300) if how == "request_message"
+           else g.command_long(MAV.MAV_CMD_REQUEST_PROTOCOL_VERSION, 1))
+    out = ep.handle(cmd, g.peer, 0.0)
+    assert ack(out).result == MAV.MAV_RESULT_ACCEPTED
+    (pv,) = of_type(out, "PROTOCOL_VERSION")
+    assert (pv.version, pv.min_version, pv.max_version) == (200, 100, 200)
+    assert all(s.link == 1 for s in out.sends if s.msg.get_type() == "PROTOCOL_VERSION")  # to the asker
+    # on the wire as the MAVLink C library frames it: MAVLink 2, id 300, 22-byte payload, CRC extra 217
+    from pymavlink.generator.mavcrc import x25crc
+
+    frame = bytes(pv.pack(MAV.MAVLink(None, 1, 1)))
+    assert frame[0] == 0xFD and int.from_bytes(frame[7:10], "little") == 300
+    n = frame[1]
+    payload = frame[10:10 + n]
+    # MAVLink 2 trims the payload's trailing zeros; padded back it is the 22-byte layout
+    assert payload + bytes(22 - n) == struct.pack("<HHH8s8s", 200, 100, 200, bytes(8), bytes(8))
+    crc = x25crc(frame[1:10 + n])
+    crc.accumulate(bytes([217]))
+    assert int.from_bytes(frame[10 + n:12 + n], "little") == crc.crc
 
 
 def test_set_message_interval_changes_the_stream():
