@@ -21,6 +21,7 @@ from autopilot.core.vehicle import Health, Mode, Transition, Vehicle
 
 from .commands import ACCEPTED, DENIED, TEMPORARILY_REJECTED, UNSUPPORTED, Answer, CommandProtocol
 from .common import MAV, Peer, Reply, Send, statustext
+from .ftp import FtpProtocol
 from .mission import MissionProtocol
 from .params import ParamProtocol, ParamStore
 from .telemetry import BUILDERS, Snapshot, Telemetry
@@ -39,6 +40,7 @@ class VehicleEndpoint:
             home_item0 = params.params["MIS_ITEM0_HOME"] >= 0.5
         self.missions = MissionProtocol(missions, sysid, compid, home_item0)
         self.commands = CommandProtocol(self, sysid, compid)
+        self.ftp = FtpProtocol(sysid, compid)
         self.telemetry = Telemetry(sysid, compid)
         self.health = Health()
         self.snapshot = Snapshot()
@@ -67,6 +69,8 @@ class VehicleEndpoint:
             return out
         if kind in ("COMMAND_LONG", "COMMAND_INT", "SET_MODE"):
             return self.commands.handle(msg, peer, now)
+        if kind == "FILE_TRANSFER_PROTOCOL":
+            return self.ftp.handle(msg, peer, now)
         return Reply()
 
     def tick(self, now: float, snapshot: Snapshot | None = None) -> Reply:

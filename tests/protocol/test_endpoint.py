@@ -239,3 +239,42 @@ def test_item_reached_and_mission_current_carry_the_wire_seq(home_item0, offset)
     (r,) = of_type(out, "MISSION_ITEM_REACHED")
     (c,) = of_type(out, "MISSION_CURRENT")
     assert r.seq == 0 + offset and c.seq == 1 + offset and c.total == 2 + offset
+
+
+FTP_CASES = [  # (request opcode, reply opcode, NAK error): pymavlink.mavftp_op numbers
+    (1, 128, None),  # TerminateSession: ACK
+    (2, 128, None),  # ResetSessions: ACK
+    (4, 129, 10),  # OpenFileRO "@PARAM/param.pck" (MAVProxy's parameter download): FileNotFound
+    (3, 129, 10),  # ListDirectory: FileNotFound
+    (6, 129, 10),  # CreateFile: FileNotFound
+    (5, 129, 4),  # ReadFile, no open session: InvalidSession
+    (15, 129, 4),  # BurstReadFile: InvalidSession
+    (99, 129, 7),  # no such opcode: UnknownCommand
+]
+
+
+@pytest.mark.parametrize("opcode,reply,err", FTP_CASES)
+def test_every_ftp_request_is_answered_at_once_as_the_spec_frames_it(opcode, reply, err):
+    from pymavlink.mavftp_op import FTP_OP
+
+    ep, g = endpoint(), Gcs(link=2)
+    req = bytes(FTP_OP(41, 3, opcode, 16, 0, 0, 0, bytearray(b"@PARAM/param.pck")).pack())
+    msg = MAV.MAVLink_file_transfer_protocol_message(0, 1, 1, req + bytes(251 - len(req)))
+    out = ep.handle(msg, g.peer, 0.0)
+    (r,) = of_type(out, "FILE_TRANSFER_PROTOCOL")
+    assert (r.target_system, r.target_component) == (g.peer.sysid, g.peer.compid)
+    assert all(s.link == 2 for s in out.sends)
+    seq, session, op, size, req_op = struct.unpack_from("<HBBBB", bytes(r.payload))
+    assert (seq, session, op, req_op) == (42, 3, reply, opcode)  # seq + 1, the same session
+    assert (size, bytes(r.payload)[12] if size else None) == ((1, err) if err is not None else (0, None))
+    r.pack(MAV.MAVLink(None, 1, 1))
+
+
+def test_ftp_replies_and_requests_for_others_get_no_answer():
+    from pymavlink.mavftp_op import FTP_OP
+
+    ep, g = endpoint(), Gcs()
+    ack = bytes(FTP_OP(1, 0, 128, 0, 4, 0, 0, None).pack())
+    assert ep.handle(MAV.MAVLink_file_transfer_protocol_message(0, 1, 1, ack + bytes(251 - len(ack))), g.peer, 0.0) == Reply()
+    req = bytes(FTP_OP(1, 0, 4, 0, 0, 0, 0, None).pack())
+    assert ep.handle(MAV.MAVLink_file_transfer_protocol_message(0, 7, 1, req + bytes(251 - len(req))), g.peer, 0.0) == Reply()
