@@ -144,7 +144,9 @@ class Telemetry:
     def sys_status(self, s: Snapshot) -> list:
         gps, motors = MAV.MAV_SYS_STATUS_SENSOR_GPS, MAV.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
         present = gps | motors
-        health = (gps if s.nav_ok else 0) | (motors if s.thrusters_ok else 0)
+        # no fence, so none breached: the GEOFENCE health bit is set, as ArduPilot sets it whenever
+        # no fence is breached (MAVProxy starts "fence healthy" and says "fence breach" if it is not)
+        health = (gps if s.nav_ok else 0) | (motors if s.thrusters_ok else 0) | MAV.MAV_SYS_STATUS_GEOFENCE
         return [MAV.MAVLink_sys_status_message(present, present, health, s.load_permille, 0xFFFF, -1, -1, 0, 0,
                                                0, 0, 0, 0)]
 

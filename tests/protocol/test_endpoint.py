@@ -278,3 +278,14 @@ def test_ftp_replies_and_requests_for_others_get_no_answer():
     assert ep.handle(MAV.MAVLink_file_transfer_protocol_message(0, 1, 1, ack + bytes(251 - len(ack))), g.peer, 0.0) == Reply()
     req = bytes(FTP_OP(1, 0, 4, 0, 0, 0, 0, None).pack())
     assert ep.handle(MAV.MAVLink_file_transfer_protocol_message(0, 7, 1, req + bytes(251 - len(req))), g.peer, 0.0) == Reply()
+
+
+def test_sys_status_reports_no_fence_and_no_breach():
+    """No fence present or enabled, and the GEOFENCE health bit set (none breached), as ArduPilot
+    reports it: MAVProxy's fence module starts healthy and announced "fence breach" otherwise."""
+    ep = endpoint()
+    (st,) = of_type(ep.tick(0.0, Snapshot(nav_ok=True, thrusters_ok=False)), "SYS_STATUS")
+    fence, gps, motors = MAV.MAV_SYS_STATUS_GEOFENCE, MAV.MAV_SYS_STATUS_SENSOR_GPS, MAV.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
+    assert not st.onboard_control_sensors_present & fence and not st.onboard_control_sensors_enabled & fence
+    assert st.onboard_control_sensors_health & fence
+    assert st.onboard_control_sensors_health & gps and not st.onboard_control_sensors_health & motors
