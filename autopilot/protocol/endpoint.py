@@ -71,7 +71,32 @@ class VehicleEndpoint:
             return self.commands.handle(msg, peer, now)
         if kind == "FILE_TRANSFER_PROTOCOL":
             return self.ftp.handle(msg, peer, now)
+        if kind == "SET_POSITION_TARGET_GLOBAL_INT":
+            return self._position_target(msg, peer)
         return Reply()
+
+    def _position_target(self, msg, peer: Peer) -> Reply:
+        """SET_POSITION_TARGET_GLOBAL_INT as ArduPilot Rover takes it: in GUIDED, a new go-to point
+        (altitude, velocity, acceleration and yaw fields ignored: the vehicle steers in the
+        horizontal plane); anywhere else, or without a position, refused with a STATUSTEXT."""
+        if msg.target_system not in (0, self.sysid) or msg.target_component not in (0, self.compid):
+            return Reply()
+        warn = lambda text: Reply(statustext(MAV.MAV_SEVERITY_WARNING, f"Position target: {text}", peer.link))  # noqa: E731
+        xy_ignored = MAV.POSITION_TARGET_TYPEMASK_X_IGNORE | MAV.POSITION_TARGET_TYPEMASK_Y_IGNORE
+        if self.vehicle.mode is not Mode.GUIDED or not self.vehicle.armed:
+            return warn("only while armed in GUIDED")
+        if msg.type_mask & xy_ignored:
+            return warn("no position, only velocity")
+        if msg.coordinate_frame not in (MAV.MAV_FRAME_GLOBAL, MAV.MAV_FRAME_GLOBAL_INT, MAV.MAV_FRAME_GLOBAL_RELATIVE_ALT,
+                                        MAV.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, MAV.MAV_FRAME_GLOBAL_TERRAIN_ALT,
+                                        MAV.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT):
+            return warn(f"frame {msg.coordinate_frame} is not global")
+        lat, lon = msg.lat_int * 1e-7, msg.lon_int * 1e-7
+        origin = self.snapshot.origin or self.missions.store.home
+        if origin is None or not (abs(lat) <= 90.0 and abs(lon) <= 180.0):
+            return warn("latitude/longitude out of range" if origin is not None else "no home position yet")
+        n, e = origin.to_ne(lat, lon)
+        return Reply(events=[GuidedTarget(n, e, -1.0)])
 
     def tick(self, now: float, snapshot: Snapshot | None = None) -> Reply:
         if snapshot is not None:

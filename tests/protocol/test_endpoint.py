@@ -289,3 +289,25 @@ def test_sys_status_reports_no_fence_and_no_breach():
     assert not st.onboard_control_sensors_present & fence and not st.onboard_control_sensors_enabled & fence
     assert st.onboard_control_sensors_health & fence
     assert st.onboard_control_sensors_health & gps and not st.onboard_control_sensors_health & motors
+
+
+def _position_target(lat, lon, frame=6, mask=0b110111111000, target=(1, 1)):
+    return MAV.MAVLink_set_position_target_global_int_message(0, *target, frame, mask, int(lat * 1e7), int(lon * 1e7),
+                                                              0.0, 0, 0, 0, 0, 0, 0, 0, 0)
+
+
+def test_a_position_target_in_guided_is_a_go_to_and_elsewhere_refused_with_the_reason():
+    ep, g = endpoint(), Gcs()
+    ep.snapshot = Snapshot(origin=HOME)
+    lat, lon = HOME.to_latlon(30.0, -40.0)
+    out = ep.handle(_position_target(lat, lon), g.peer, 0.0)
+    assert events(out) == [] and "only while armed in GUIDED" in texts(out)[0]
+    ep.vehicle.arm(GOOD)
+    ep.vehicle.set_mode(Mode.GUIDED, GOOD)
+    (tgt,) = events(ep.handle(_position_target(lat, lon), g.peer, 0.0), GuidedTarget)
+    assert (tgt.north_m, tgt.east_m) == (pytest.approx(30.0, abs=0.02), pytest.approx(-40.0, abs=0.02))
+    assert tgt.speed_ms < 0  # the cruise speed
+    velocity_only = 0b110111000111
+    assert "no position" in texts(ep.handle(_position_target(lat, lon, mask=velocity_only), g.peer, 0.0))[0]
+    assert "not global" in texts(ep.handle(_position_target(lat, lon, frame=1), g.peer, 0.0))[0]
+    assert ep.handle(_position_target(lat, lon, target=(7, 1)), g.peer, 0.0) == Reply()  # not us
