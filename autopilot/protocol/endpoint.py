@@ -27,6 +27,7 @@ from .params import ParamProtocol, ParamStore
 from .telemetry import BUILDERS, Snapshot, Telemetry
 
 MODE_NAMES = {m.value: m for m in Mode}
+RC_CENTRE_US, RC_HALF_RANGE_US = 1500.0, 400.0  # ArduSub's RC range, 1100-1900 us
 __all__ = ["GuidedTarget", "HomeSet", "ManualInput", "MissionStart", "SpeedChange", "VehicleEndpoint"]
 
 
@@ -45,6 +46,7 @@ class VehicleEndpoint:
         self.health = Health()
         self.snapshot = Snapshot()
         self.gcs_seen: dict[int, float] = {}  # link -> time of the last GCS heartbeat
+        self._rc = [0.0, 0.0]  # the last sticks (surge, yaw), -1 .. 1, from MANUAL_CONTROL or RC overrides
         self._last_tick = -math.inf
 
     # -- messages in ------------------------------------------------------------------
@@ -58,7 +60,10 @@ class VehicleEndpoint:
             if msg.target not in (0, self.sysid) or self.vehicle.mode is not Mode.MANUAL:
                 return Reply()
             clamp = lambda v: max(-1.0, min(1.0, v / 1000.0))  # noqa: E731
-            return Reply(events=[ManualInput(clamp(msg.x), clamp(msg.r), now)])
+            self._rc = [clamp(msg.x), clamp(msg.r)]
+            return Reply(events=[ManualInput(*self._rc, now)])
+        if kind == "RC_CHANNELS_OVERRIDE":
+            return self._rc_override(msg, now)
         if kind.startswith("MISSION_"):
             return self.missions.handle(msg, peer, now)
         if kind.startswith("PARAM_"):
@@ -74,6 +79,19 @@ class VehicleEndpoint:
         if kind == "SET_POSITION_TARGET_GLOBAL_INT":
             return self._position_target(msg, peer)
         return Reply()
+
+    def _rc_override(self, msg, now: float) -> Reply:
+        """RC_CHANNELS_OVERRIDE (MAVProxy's ``rc``) in MANUAL, on ArduSub's default channel map:
+        channel 5 forward, channel 4 yaw, 1100-1900 us around 1500. A channel at 0 is released
+        (centred); at 65535 it is left as it was (the spec's "ignore")."""
+        if msg.target_system not in (0, self.sysid) or self.vehicle.mode is not Mode.MANUAL:
+            return Reply()
+        for i, pwm in enumerate((msg.chan5_raw, msg.chan4_raw)):  # surge, yaw
+            if pwm == 0:
+                self._rc[i] = 0.0
+            elif pwm != 65535:
+                self._rc[i] = max(-1.0, min(1.0, (pwm - RC_CENTRE_US) / RC_HALF_RANGE_US))
+        return Reply(events=[ManualInput(*self._rc, now)])
 
     def _position_target(self, msg, peer: Peer) -> Reply:
         """SET_POSITION_TARGET_GLOBAL_INT as ArduPilot Rover takes it: in GUIDED, a new go-to point

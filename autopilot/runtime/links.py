@@ -34,7 +34,7 @@ from .signing import make_mavlink
 LOG = logging.getLogger(__name__)
 
 WRITE_MESSAGES = frozenset({
-    "COMMAND_LONG", "COMMAND_INT", "SET_MODE", "MANUAL_CONTROL", "PARAM_SET", "MISSION_COUNT", "MISSION_ITEM",
+    "COMMAND_LONG", "COMMAND_INT", "SET_MODE", "MANUAL_CONTROL", "RC_CHANNELS_OVERRIDE", "PARAM_SET", "MISSION_COUNT", "MISSION_ITEM",
     "MISSION_ITEM_INT", "MISSION_CLEAR_ALL", "MISSION_SET_CURRENT", "MISSION_WRITE_PARTIAL_LIST", "SET_HOME_POSITION",
     "SET_POSITION_TARGET_GLOBAL_INT", "SET_POSITION_TARGET_LOCAL_NED", "SETUP_SIGNING", "FILE_TRANSFER_PROTOCOL",
 })
@@ -342,7 +342,8 @@ class PolledUdpIn:
     Every datagram keeps its arrival time from the kernel (SO_TIMESTAMPNS, CLOCK_REALTIME,
     mapped to time.monotonic at the poll and kept within the last ``max_age_s``), so the nav
     sample's age is what it was at arrival, not at the tick. At most ``max_datagrams`` a poll;
-    the rest waits in the socket for the next one.
+    the rest waits in the socket for the next one. (Linux enables receive timestamps a moment
+    after the first socket asks; a datagram read before that is stamped at the read, i.e. the tick.)
     """
 
     def __init__(self, spec: LinkSpec, sysid: int, compid: int, max_datagrams: int = 64, max_age_s: float = 0.5):

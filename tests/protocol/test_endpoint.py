@@ -199,6 +199,27 @@ def test_manual_control_only_in_manual_and_gcs_heartbeats_tracked():
     assert ep.gcs_seen == {4: 7.0}
 
 
+def _rc(ch4, ch5, target=1):
+    chans = [65535] * 18
+    chans[3], chans[4] = ch4, ch5
+    return MAV.MAVLink_rc_channels_override_message(target, 1, *chans)
+
+
+def test_rc_overrides_steer_in_manual_on_ardusubs_channel_map():
+    """MAVProxy's `rc 5 1700` / `rc 4 1300`: channel 5 forward, 4 yaw, 400 us from 1500 = full stick;
+    65535 leaves a channel as it was, 0 releases it (centred)."""
+    ep, g = endpoint(), Gcs()
+    assert ep.handle(_rc(1300, 1700), g.peer, 0.0) == Reply()  # not in MANUAL
+    ep.handle(g.command_long(MAV.MAV_CMD_DO_SET_MODE, 1, 19), g.peer, 0.0)
+    (mi,) = events(ep.handle(_rc(1300, 1700), g.peer, 1.0), ManualInput)
+    assert (mi.surge, mi.yaw, mi.time_s) == (0.5, -0.5, 1.0)
+    (mi,) = events(ep.handle(_rc(65535, 2100), g.peer, 1.1), ManualInput)
+    assert (mi.surge, mi.yaw) == (1.0, -0.5)  # clamped; yaw kept
+    (mi,) = events(ep.handle(_rc(0, 65535), g.peer, 1.2), ManualInput)
+    assert (mi.surge, mi.yaw) == (1.0, 0.0)  # yaw released
+    assert ep.handle(_rc(1300, 1700, target=9), g.peer, 1.3) == Reply()  # for another vehicle
+
+
 def test_all_default_telemetry_packs():
     from pymavlink.dialects.v20 import common as m
 

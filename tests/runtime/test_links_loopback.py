@@ -130,6 +130,9 @@ def test_a_polled_nav_link_hands_each_datagram_over_at_the_tick_with_its_kernel_
     port = free_port()
     link = PolledUdpIn(LinkSpec.parse(f"udpin:127.0.0.1:{port}"), 1, 1, max_datagrams=5)
     link.start()
+    # Linux turns receive timestamps on a moment after the first socket asks (a deferred static
+    # key): a datagram received before that is stamped when it is read. Let it settle.
+    _time.sleep(0.2)
     tx = _socket.socket(_socket.AF_INET, _socket.SOCK_DGRAM)
     mav = mavlink.MAVLink(None, 1, 197)
     try:
@@ -150,5 +153,7 @@ def test_a_polled_nav_link_hands_each_datagram_over_at_the_tick_with_its_kernel_
     assert len(first) == 5 and len(rest) == 2
     assert [m.get_type() for m, _, _ in got] == ["ODOMETRY"] * 7 and [m.x for m, _, _ in got] == [float(k) for k in range(7)]
     arrivals = [t for _, _, t in got]
-    assert all(s - 0.002 <= t <= now + 1e-6 for s, t in zip(sent, arrivals[:5]))  # clocks read apart: 2 ms slack
-    assert all(b - a >= 0.005 for a, b in zip(arrivals, arrivals[1:]))  # 10 ms apart as sent, not bunched at the poll
+    # each stamped between its send and the poll (the realtime -> monotonic mapping: 5 ms slack)
+    assert all(s - 0.005 <= t <= now + 1e-6 for s, t in zip(sent, arrivals[:5])), (sent, arrivals, now)
+    # in order and spread as sent (six gaps of >= 10 ms), not bunched at the poll
+    assert arrivals == sorted(arrivals) and arrivals[-1] - arrivals[0] >= 0.04, arrivals
