@@ -20,7 +20,7 @@ from autopilot.core.requests import GuidedTarget, HomeSet, ManualInput, MissionS
 from autopilot.core.vehicle import Health, Mode, Transition, Vehicle
 
 from .commands import ACCEPTED, DENIED, TEMPORARILY_REJECTED, UNSUPPORTED, Answer, CommandProtocol
-from .common import MAV, Peer, Reply, Send, statustext
+from .common import MAV, Peer, Reply, Send, addressed_to_us, statustext
 from .ftp import FtpProtocol
 from .mission import MissionProtocol
 from .params import ParamProtocol, ParamStore
@@ -84,7 +84,7 @@ class VehicleEndpoint:
         """RC_CHANNELS_OVERRIDE (MAVProxy's ``rc``) in MANUAL, on ArduSub's default channel map:
         channel 5 forward, channel 4 yaw, 1100-1900 us around 1500. A channel at 0 is released
         (centred); at 65535 it is left as it was (the spec's "ignore")."""
-        if msg.target_system not in (0, self.sysid) or self.vehicle.mode is not Mode.MANUAL:
+        if not addressed_to_us(msg, self.sysid, self.compid, has_component=False) or self.vehicle.mode is not Mode.MANUAL:
             return Reply()
         for i, pwm in enumerate((msg.chan5_raw, msg.chan4_raw)):  # surge, yaw
             if pwm == 0:
@@ -97,7 +97,7 @@ class VehicleEndpoint:
         """SET_POSITION_TARGET_GLOBAL_INT as ArduPilot Rover takes it: in GUIDED, a new go-to point
         (altitude, velocity, acceleration and yaw fields ignored: the vehicle steers in the
         horizontal plane); anywhere else, or without a position, refused with a STATUSTEXT."""
-        if msg.target_system not in (0, self.sysid) or msg.target_component not in (0, self.compid):
+        if not addressed_to_us(msg, self.sysid, self.compid):
             return Reply()
         warn = lambda text: Reply(statustext(MAV.MAV_SEVERITY_WARNING, f"Position target: {text}", peer.link))  # noqa: E731
         xy_ignored = MAV.POSITION_TARGET_TYPEMASK_X_IGNORE | MAV.POSITION_TARGET_TYPEMASK_Y_IGNORE

@@ -60,13 +60,14 @@ class Autopilot:
         self.tlog = TlogWriter(cfg.log_dir, int(cfg.tlog_max_mb * 2**20), cfg.log_keep)
         self.gcs = GcsService(self.endpoint, list(cfg.gcs), self.key, snapshot=lambda: self.snapshot,
                               on_event=self.on_event, clock=wall_clock, tap=self.tlog.write)
-        self.nav = NavSource(self.params.params["FS_NAV_TOUT"], same_clock=hasattr(self.clock, "advance"))
+        sim_clock = hasattr(clock, "advance")  # SITL's clock: the simulator's time drives the loop
+        self.nav = NavSource(self.params.params["FS_NAV_TOUT"], same_clock=sim_clock)
         # On the wall clock a udpin nav link is read by the tick itself (each datagram kept with its
         # kernel arrival time): the sample is only used there, and a wake-up per datagram costs
         # more CPU than the datagram. On SITL's clock the nav messages drive the clock: read at once.
         nav_spec = LinkSpec.parse(cfg.nav)
         self.nav_poll = (PolledUdpIn(nav_spec, cfg.sysid, cfg.compid)
-                         if nav_spec.kind == "udpin" and not hasattr(clock, "advance") else None)
+                         if nav_spec.kind == "udpin" and not sim_clock else None)
         self.nav_links = LinkManager([] if self.nav_poll else [cfg.nav], cfg.sysid, cfg.compid, self._on_nav)
         codec = ThrusterCodec.from_mapping(cfg.can, cfg.base_dir)
         self.thrusters = thrusters or CanThrusterDriver(codec, cfg.can_interface, cfg.can_channel, clock.now,
@@ -77,7 +78,7 @@ class Autopilot:
         # in the window) and its own tick (telemetry, parameter bursts) runs right after one,
         # so a flood cannot delay the control step. On SITL's clock
         # the step waits for the simulator's time anyway and the GCS keeps its own wall-time timer.
-        self._gcs_paced = not hasattr(clock, "advance")
+        self._gcs_paced = not sim_clock
         if self._gcs_paced:
             self.gcs.links.clock = clock.now  # the links hold reads from the loop's next quiet window on
         self._gcs_last_tick = -math.inf

@@ -382,7 +382,7 @@ class PolledUdpIn:
         out: list = []
         if self._sock is None:
             return out
-        offset = time.time() - time.monotonic()
+        offset = None  # CLOCK_REALTIME - time.monotonic, read once a poll, only when a datagram came
         for _ in range(self.max_datagrams):
             try:
                 data, anc, _flags, addr = self._sock.recvmsg(65535, 64)
@@ -397,6 +397,8 @@ class PolledUdpIn:
             for level, kind, raw in anc:
                 if level == socket.SOL_SOCKET and kind == SO_TIMESTAMPNS and len(raw) >= _TIMESPEC.size:
                     sec, nsec = _TIMESPEC.unpack(raw[:_TIMESPEC.size])
+                    if offset is None:
+                        offset = time.time() - time.monotonic()
                     arrival = min(now, max(now - self.max_age_s, sec + nsec * 1e-9 - offset))
             self._got.clear()
             self.link.feed(data)
