@@ -153,6 +153,9 @@ PARAMS: tuple[ParamSpec, ...] = (
     P("FS_ESC_TOUT", "failsafe.esc_timeout_s", 0.5, 0.05, 10.0, "s", "ESC status older than this (or a bus fault) while armed: disarm"),
     P("FS_GCS_TOUT", "failsafe.gcs_timeout_s", 5.0, 1.0, 600.0, "s", "No GCS heartbeat for this long (after one was seen): FS_GCS_ACT"),
     P("FS_GCS_ACT", "failsafe.gcs_action", 1, 0, 2, "", "Action on GCS loss", integer=True, choices=("continue", "hold", "rtl")),
+    P("FS_POS_SIGMA", "failsafe.position_sigma_m", 20.0, 0.0, 10000.0, "m", "Estimated position uncertainty (one sigma, onboard estimator) above this: navigation failsafe (0: no limit)"),
+    P("FS_DVL_TOUT", "failsafe.velocity_timeout_s", 2.0, 0.0, 600.0, "s", "Velocity over ground not measured (DVL bottom lock lost) this long: FS_DVL_ACT"),
+    P("FS_DVL_ACT", "failsafe.velocity_action", 0, 0, 2, "", "Action when bottom lock is lost: crab (go on; LOS learns the crab angle from the cross-track error, as ALOS), hold, or loiter", integer=True, choices=("crab", "hold", "loiter")),
     P("FS_OVR_BURST", "failsafe.overrun_burst", 5, 0, 1000, "", "Consecutive loop overruns that stop the thrusters (0: off)", integer=True),
     # --- battery (ArduPilot's BATT_* names; voltage and current from the ESCs' status frames) ---
     P("BATT_CAPACITY", "battery.capacity_mah", 18000.0, 0.0, 1e6, "mAh", "Pack capacity (0: remaining unknown; default a Blue Robotics 18 Ah pack)"),

@@ -8,6 +8,14 @@ mavlink:
   nav: udpin:127.0.0.1:14660                              # ODOMETRY from the INS/DVL bridge or SITL
   signing_key: null                                        # 64 hex chars or a file; null = unsigned
 origin: {lat: 59.88, lon: 10.65, alt: 0.0}   # the nav frame's origin (ODOMETRY x, y are metres from it)
+navigation:
+  source: odometry           # odometry: ODOMETRY (and ATTITUDE) on mavlink.nav from an external estimator;
+                             # sensors: the AHRS on mavlink.nav, the DVL and GPS below, the onboard estimator
+  ahrs: {sysid: 0, yaw_offset_deg: 0.0}        # ATTITUDE / ATTITUDE_QUATERNION on mavlink.nav (sysid 0: any)
+  dvl: null                  # e.g. {host: 192.168.194.95, port: 16171, mount_yaw_deg: 0.0, max_fom_ms: 0.05}
+  gps: null                  # e.g. {link: "serial:/dev/ttyUSB0:9600", uere_m: 2.5} (udp:HOST:PORT, tcp:HOST:PORT)
+  estimator: {heading_sigma_deg: 0.5, velocity_sigma_ms: 0.02, lock_timeout_s: 1.0, lost_sigma_ms: 0.1,
+              initial_sigma_m: 0.0}   # initial_sigma_m 0: launched at the origin; large: wait for a GPS fix
 can:
   interface: socketcan
   channel: can0

@@ -3,7 +3,8 @@
   uuv-sitl [--scenario NAME|FILE] [--speedup X] [--instance N] [--autopilot [--auto]] ...
 
 Instance N offsets every port like ArduPilot's -I: CAN bus udp_multicast 239.74.163.2 port
-43113+N (hop_limit 0: never leaves the host), nav (ODOMETRY) udp 14660+10N, and with
+43113+N (hop_limit 0: never leaves the host), nav (ODOMETRY) udp 14660+10N, with --sensors the DVL A50 tcp 16171+10N and the GPS
+(NMEA) udp 10110+10N, and with
 --autopilot the autopilot's GCS links tcpin:127.0.0.1:5760+10N and udpout:127.0.0.1:14550+10N.
 """
 
@@ -32,7 +33,7 @@ from .battery import PackSpec
 from .environment import Current, YawDisturbance
 from .scenario import load_scenario, scenario_names
 from .sensors import load_nav, with_overrides
-from .server import Faults, SitlServer, can_bus_for_instance
+from .server import Faults, SitlServer, can_bus_for_instance, sensor_ports_for_instance
 
 
 PROGRESS_EVERY_S = 5.0  # wall seconds between progress lines when stdout is not a terminal
@@ -58,6 +59,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--nav", metavar="PRESET|FILE",
                    help="how navigation reaches the autopilot: ideal, ins, dvl, or a YAML nav mapping "
                         "(rate, latency, noise, bottom-lock loss; default: the scenario's, ideal)")
+    p.add_argument("--sensors", action="store_true",
+                   help="emulate the vehicle's sensors instead of sending ODOMETRY: the AHRS as ATTITUDE on the nav "
+                        "link, a DVL A50 on TCP 16171+10N, a GPS as NMEA on UDP 10110+10N (fixes only inside the "
+                        "nav conditions' surfaced windows); with --autopilot it navigates with its drivers and "
+                        "onboard estimator")
+    p.add_argument("--truth-log", metavar="CSV", help="write the true state (t, x, y, psi, u, v, r) at 10 Hz, to "
+                   "compare with the autopilot's control log (its estimate)")
     p.add_argument("--nav-set", action="append", default=[], metavar="FIELD=VALUE",
                    help="override one nav field of --nav (or of the scenario's), e.g. velocity_rate_hz=8, "
                         "velocity_latency_s=0.1, bottom_lock_lost=[[100,10]] (repeatable)")
@@ -114,9 +122,13 @@ def _autopilot_cmd(args, home: Home, tmp: Path) -> list[str]:
     p = ports(args.instance)
     _, group, opts = can_bus_for_instance(args.instance)
     cfg = tmp / "autopilot-sitl.yaml"
-    cfg.write_text(
-        "origin: {lat: %r, lon: %r, alt: 0.0}\n" % (home.lat_deg, home.lon_deg)
-        + "can: {interface: udp_multicast, channel: '%s', options: {port: %d, hop_limit: 0}}\n" % (group, opts["port"]))
+    text = ("origin: {lat: %r, lon: %r, alt: 0.0}\n" % (home.lat_deg, home.lon_deg)
+            + "can: {interface: udp_multicast, channel: '%s', options: {port: %d, hop_limit: 0}}\n" % (group, opts["port"]))
+    if args.sensors:
+        sp = sensor_ports_for_instance(args.instance)
+        text += ("navigation: {source: sensors, dvl: {host: 127.0.0.1, port: %d}, gps: {link: 'udp:127.0.0.1:%d'}}\n"
+                 % (sp.dvl_port, sp.gps_port))
+    cfg.write_text(text)
     cmd = [sys.executable, "-m", "autopilot.runtime.cli", "--config", str(cfg),
            *([] if args.wall_clock else ["--sim-clock"]), *(["--uvloop"] if args.uvloop else []),
            *(["--rt-priority", str(args.rt_priority)] if args.rt_priority is not None else []),
@@ -169,7 +181,9 @@ async def _amain(args) -> int:
     if args.battery and not (args.battery[0] > 0 and 0.0 <= args.battery[1] <= 1.0):
         raise ConfigError("--battery: capacity must be > 0 Ah and the charge within 0-1")
     server = SitlServer(sc, bus, f"udpout:127.0.0.1:{p['nav']}", args.speedup, faults=faults,
-                        lockstep=not args.wall_clock, nav=nav, pack=pack)
+                        lockstep=not args.wall_clock, nav=nav, pack=pack,
+                        sensors=sensor_ports_for_instance(args.instance) if args.sensors else None, home=home,
+                        truth_log=args.truth_log)
     loop = asyncio.get_running_loop()
     tmp = Path(tempfile.mkdtemp(prefix=f"uuv-sitl-{args.instance}-"))
     ap = None
@@ -201,7 +215,10 @@ async def _amain(args) -> int:
                                   process_group=0, preexec_fn=_die_with_parent)
         if not args.quiet:
             print(f"uuv-sitl: instance {args.instance}, scenario {sc.name}, speedup {args.speedup:g}; "
-                  f"CAN udp_multicast {group}:{opts['port']}; ODOMETRY -> udp 127.0.0.1:{p['nav']}")
+                  f"CAN udp_multicast {group}:{opts['port']}; "
+                  + (f"ATTITUDE -> udp 127.0.0.1:{p['nav']}, DVL A50 tcp 127.0.0.1:{server.sensors.dvl_port}, "
+                     f"GPS NMEA -> udp 127.0.0.1:{server.sensors.gps_port}" if args.sensors
+                     else f"ODOMETRY -> udp 127.0.0.1:{p['nav']}"))
             if args.autopilot:
                 qgc = ("UDP: it listens on 14550 by default" if p["udp"] == 14550 else
                        f"add a UDP link listening on port {p['udp']} (QGC's default 14550 is instance 0's)")
@@ -231,11 +248,14 @@ async def _amain(args) -> int:
 
             key = load_key(args.signing_key) if args.signing_key else None
             summary = await asyncio.to_thread(run_mission, f"tcp:127.0.0.1:{p['tcp']}", mission, home,
-                                              sc.max_time_s, show, key=key, stop=stopping)
+                                              sc.max_time_s, show, key=key, stop=stopping,
+                                              truth=lambda: server.nav_state()[:2])
             if not args.quiet:
                 print(f"\nuuv-sitl: mission {'complete' if summary.mission_complete else 'FAILED: ' + summary.reason}: "
                       f"{summary.items_reached} waypoints, xtrack RMS {summary.xtrack_rms_m:.3f} m max "
-                      f"{summary.xtrack_max_m:.3f} m, {summary.duration_sim_s:.0f} s sim in {summary.wall_s:.1f} s wall")
+                      f"{summary.xtrack_max_m:.3f} m, steady {summary.xtrack_ss_m:.3f} m (true position: RMS "
+                      f"{summary.true_xtrack_rms_m:.3f} m, steady {summary.true_xtrack_ss_m:.3f} m), "
+                      f"{summary.duration_sim_s:.0f} s sim in {summary.wall_s:.1f} s wall")
             health = server.health.figures()
             if not args.quiet:
                 print(f"  thrusters (from the SET_RPM frames received): {health.reversals_per_min[0]:.1f} / "

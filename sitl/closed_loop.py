@@ -98,9 +98,10 @@ def _fly(pilot: Pilot, hull: Hull, bank: ThrusterBank, scenario: Scenario, s: tu
 def simulate(scenario: Scenario, controller: str = "ds-adrc", guidance: str | None = None,
              params: Params | None = None, hull: Hull | None = None, thrusters: ThrusterSpec | None = None,
              record: bool = True, progress: Callable[[float, float], None] | None = None,
-             nav: NavConditions | None = None) -> RunResult:
+             nav: NavConditions | None = None, sensor=None) -> RunResult:
     """One vehicle through ``scenario`` with ``controller`` (ds-adrc, dsc, pid); navigation as
-    ``nav`` (default: the scenario's nav conditions)."""
+    ``nav`` (default: the scenario's nav conditions), or from ``sensor`` (an object whose
+    ``sample(truth)`` gives the nav state: sitl.estimated_nav.EstimatedNav)."""
     p = scenario.params_for(controller, params)
     if guidance:
         p = p.replace(LOS_LAW=guidance)
@@ -118,7 +119,8 @@ def simulate(scenario: Scenario, controller: str = "ds-adrc", guidance: str | No
     thrust_log = np.empty((n_max, 2))
     sat_log = np.empty(n_max, dtype=bool)
     nav = scenario.nav if nav is None else nav
-    sensor = None if nav.is_ideal else NavSensor(nav, h)
+    if sensor is None:
+        sensor = None if nav.is_ideal else NavSensor(nav, h)
 
     cur_n, cur_e = env.current_ne(0.0)
     s = _initial_state(scenario, cur_n, cur_e)

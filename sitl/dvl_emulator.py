@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import asyncio
 import json
+import socket
 import logging
 
 LOG = logging.getLogger(__name__)
@@ -75,6 +76,9 @@ class DvlEmulator:
             w.write(line)
 
     async def _serve(self, reader: asyncio.StreamReader, writer: asyncio.StreamWriter) -> None:
+        sock = writer.get_extra_info("socket")
+        if sock is not None:  # each report goes out as it is made (Nagle would hold it up to ~40 ms,
+            sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)  # seconds of sim time at 20x)
         self._clients.add(writer)
         try:
             while line := await reader.readline():

@@ -17,6 +17,7 @@ from autopilot.core.geo import Home
 from autopilot.core.mission import Mission, plan_legs
 
 os.environ.setdefault("MAVLINK20", "1")
+AUTO_MODE = 10  # core.vehicle.Mode.AUTO (ArduPilot Rover's number)
 
 
 @dataclass
@@ -29,12 +30,26 @@ class RunSummary:
     wall_s: float = 0.0
     reason: str = ""
     samples: int = 0
+    xtrack_ss_m: float = math.nan  # RMS over the second half of every leg after the first
+    true_xtrack_rms_m: float = math.nan  # the same figures for the true position (when SITL's truth is given)
+    true_xtrack_ss_m: float = math.nan
     statustexts: list = field(default_factory=list)
 
     def as_dict(self) -> dict:
         r = lambda v: None if isinstance(v, float) and not math.isfinite(v) else (round(v, 4) if isinstance(v, float) else v)  # noqa: E731
         return {k: r(getattr(self, k)) for k in ("mission_complete", "items_reached", "xtrack_rms_m", "xtrack_max_m",
+                                                  "xtrack_ss_m", "true_xtrack_rms_m", "true_xtrack_ss_m",
                                                   "duration_sim_s", "wall_s", "reason")}
+
+
+def steady_rms(values, legs) -> float:
+    """RMS of ``values`` over the second half (in samples) of every leg after the first."""
+    v, k = np.asarray(values, float), np.asarray(legs)
+    sel = np.zeros(len(v), bool)
+    for leg in np.unique(k[k > 0]):
+        idx = np.nonzero(k == leg)[0]
+        sel[idx[0] + idx.size // 2:idx[-1] + 1] = True
+    return float(np.sqrt(np.mean(v[sel] ** 2))) if sel.any() else math.nan
 
 
 def cross_track(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
@@ -48,8 +63,10 @@ def cross_track(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
 
 def run_mission(url: str, mission: Mission, origin: Home, max_sim_s: float, progress=None,
                 connect_timeout_s: float = 30.0, key: bytes | None = None,
-                stop: threading.Event | None = None) -> RunSummary:
-    """Fly ``mission``; returns within ~0.5 s of ``stop`` being set (reason "interrupted")."""
+                stop: threading.Event | None = None, truth=None) -> RunSummary:
+    """Fly ``mission``; returns within ~0.5 s of ``stop`` being set (reason "interrupted").
+    ``truth()``: SITL's true (north, east) m, read beside each reported position, for the true
+    cross-track error (the vehicle reports its estimate)."""
     from pymavlink import mavutil
 
     mavutil.set_dialect("common")
@@ -88,7 +105,11 @@ def run_mission(url: str, mission: Mission, origin: Home, max_sim_s: float, prog
         start_pos = None
         t_start = None
         xt: list[float] = []
+        xt_true: list[float] = []
+        ks: list[int] = []
         reached = set()
+        failsafe = ""
+        in_auto = False
         last_hb = 0.0
         t_sim = 0.0
         silent_since = time.monotonic()
@@ -112,11 +133,19 @@ def run_mission(url: str, mission: Mission, origin: Home, max_sim_s: float, prog
             kind = msg.get_type()
             if kind == "STATUSTEXT":
                 out.statustexts.append(msg.text)
-                if "Failsafe:" in msg.text or msg.text.startswith("Disarmed"):
+                if "Failsafe:" in msg.text:
+                    failsafe = msg.text  # the run fails if it takes the vehicle out of AUTO
+                if msg.text.startswith("Disarmed"):
                     out.reason = msg.text
                     break
                 if "mission complete" in msg.text:
                     out.mission_complete = len(reached) >= n_wp
+                    break
+            elif kind == "HEARTBEAT":
+                if msg.custom_mode == AUTO_MODE:
+                    in_auto = True
+                elif in_auto:
+                    out.reason = failsafe or f"left AUTO (mode {msg.custom_mode})"
                     break
             elif kind == "MISSION_ITEM_REACHED":
                 reached.add(msg.seq)
@@ -131,6 +160,9 @@ def run_mission(url: str, mission: Mission, origin: Home, max_sim_s: float, prog
                 b = np.array([legs.north[k], legs.east[k]])
                 e_x = cross_track(p, a, b)
                 xt.append(e_x)
+                ks.append(k)
+                if truth is not None:
+                    xt_true.append(cross_track(np.asarray(truth(), float), a, b))
                 if progress is not None:
                     progress(k + 1, n_wp, e_x, float(math.hypot(*(b - p))), t_sim - (t_start or t_sim))
                 if t_start is not None and t_sim - t_start > max_sim_s:
@@ -140,6 +172,10 @@ def run_mission(url: str, mission: Mission, origin: Home, max_sim_s: float, prog
         if xt:
             a = np.abs(np.array(xt))
             out.xtrack_rms_m, out.xtrack_max_m, out.samples = float(np.sqrt(np.mean(a**2))), float(a.max()), len(xt)
+            out.xtrack_ss_m = steady_rms(xt, ks)
+        if xt_true:
+            out.true_xtrack_rms_m = float(np.sqrt(np.mean(np.square(xt_true))))
+            out.true_xtrack_ss_m = steady_rms(xt_true, ks)
         out.duration_sim_s = t_sim - (t_start or t_sim)
         if not out.mission_complete and not out.reason:
             out.reason = "mission not complete"

@@ -52,6 +52,9 @@ class NavConditions:
     heading_walk_deg_per_sqrt_s: float = 0.0
     dropouts: tuple[tuple[float, float], ...] = ()  # [(start_s, duration_s)]: no navigation
     bottom_lock_lost: tuple[tuple[float, float], ...] = ()  # [(start_s, duration_s)]: no u, v
+    surfaced: tuple[tuple[float, float], ...] = ()  # [(start_s, duration_s)]: at the surface, GPS fixes
+    gps_rate_hz: float = 1.0
+    gps_sigma_m: float = 1.5  # each fix, north and east each
     seed: int = 1
 
     @property
@@ -62,8 +65,8 @@ class NavConditions:
 
     def describe(self) -> dict[str, Any]:
         d = asdict(self)
-        d["dropouts"] = [list(w) for w in self.dropouts]
-        d["bottom_lock_lost"] = [list(w) for w in self.bottom_lock_lost]
+        for key in _WINDOWS:
+            d[key] = [list(w) for w in getattr(self, key)]
         return d
 
 
@@ -76,7 +79,8 @@ PRESETS: dict[str, NavConditions] = {
     "dvl": NavConditions("dvl", 50.0, 0.02, 5.0, 0.06, 0.0, 0.2, 0.02, 0.2),
 }
 _NUMBERS = {f.name: f for f in fields(NavConditions) if f.type in ("float", "int")}
-_POSITIVE = ("rate_hz", "velocity_rate_hz")
+_POSITIVE = ("rate_hz", "velocity_rate_hz", "gps_rate_hz")
+_WINDOWS = ("dropouts", "bottom_lock_lost", "surfaced")
 
 
 def nav_conditions(value: Any, source: str = "nav") -> NavConditions:
@@ -92,7 +96,7 @@ def nav_conditions(value: Any, source: str = "nav") -> NavConditions:
     kw: dict[str, Any] = {"name": str(d.pop("name", base.name if "preset" in value else "custom"))}
     for key, v in d.items():
         where = f"{source}.{key}"
-        if key in ("dropouts", "bottom_lock_lost"):
+        if key in _WINDOWS:
             kw[key] = _windows(v, where)
         elif key in _NUMBERS:
             if key == "seed":

@@ -23,6 +23,15 @@ sees every step (a free-running simulator at 20x delivered two steps in one even
 quarter of the time, and the loop skipped them). Without an autopilot on the bus each step
 just waits out the timeout; ``lockstep=False`` free-runs.
 
+Sensors instead of ODOMETRY (``sensors``, ``uuv-sitl --sensors``): the vehicle's own sensors at
+protocol level, for the autopilot's drivers and onboard estimator. Each new heading sample is an
+ATTITUDE on the nav link (the AHRS / flight controller); each new velocity sample a Water Linked
+DVL A50 velocity report on a loopback TCP port (sitl.dvl_emulator; velocity in the DVL's axes,
+its figure of merit the velocity sigma, ``velocity_valid`` False while bottom lock is lost,
+``time_of_validity`` the sim time of the measurement); once a second an NMEA GGA on UDP
+(sitl.gps_emulator): a fix of the true position plus noise while ``surfaced``, no fix otherwise.
+No ODOMETRY is sent; SYSTEM_TIME still carries the sim clock.
+
 Faults (scenario ``faults:`` or the CLI): nav dropout [start, duration] s, an ESC dead from a
 time, CAN frames dropped at a rate (both directions), a current step at a time.
 """
@@ -34,9 +43,10 @@ import logging
 import math
 import random
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import can
+import numpy as np
 
 from autopilot.core.angles import ne_to_body
 from autopilot.core.hull import Hull
@@ -47,13 +57,29 @@ from drivers.can_codec import CodecError, ThrusterCodec
 from drivers.nav import attitude_message, odometry_message
 
 from .battery import Pack, PackSpec
+from .dvl_emulator import DvlEmulator, velocity_report
+from .gps_emulator import UERE_M, GpsEmulator, gga
 from .model import over_ground, rk4_components
 from .scenario import Scenario
-from .sensors import NavConditions, NavSensor
+from .sensors import NavConditions, NavSensor, _inside
 from .thrusters import ThrusterBank, ThrusterSpec, thrust_n
 
 LOG = logging.getLogger(__name__)
 H = 0.02
+
+
+@dataclass(frozen=True)
+class SensorPorts:
+    """Where the emulated sensors are served (loopback): the DVL's TCP port, the GPS's UDP target."""
+
+    dvl_port: int
+    gps_port: int
+    mount_yaw_rad: float = 0.0  # the DVL's x axis from the hull's (the autopilot must be told the same)
+
+
+def sensor_ports_for_instance(instance: int) -> SensorPorts:
+    """Water Linked's port 16171 and NMEA's 10110, offset by 10 per instance."""
+    return SensorPorts(16171 + 10 * instance, 10110 + 10 * instance)
 CAN_GROUP = "239.74.163.2"
 CAN_PORT = 43113
 
@@ -82,7 +108,8 @@ class SitlServer:
     def __init__(self, scenario: Scenario, bus: can.BusABC, nav_url: str, speedup: float = 1.0,
                  codec: ThrusterCodec | None = None, hull: Hull | None = None, thrusters: ThrusterSpec | None = None,
                  faults: Faults | None = None, arm_m: float = 0.2, seed: int = 1, lockstep: bool = True,
-                 lockstep_timeout_s: float = 0.02, nav: NavConditions | None = None, pack: PackSpec | None = None):
+                 lockstep_timeout_s: float = 0.02, nav: NavConditions | None = None, pack: PackSpec | None = None,
+                 sensors: SensorPorts | None = None, home=None, truth_log: str | None = None):
         self.scenario = scenario
         self.bus = bus
         self.codec = codec or ThrusterCodec()
@@ -110,7 +137,16 @@ class SitlServer:
         self.counters = {"steps": 0, "cmd_rx": 0, "cmd_dropped": 0, "status_tx": 0, "status_dropped": 0, "odometry": 0,
                          "late_steps": 0, "lockstep_timeouts": 0}
         self.nav = scenario.nav if nav is None else nav
-        self.sensor = None if self.nav.is_ideal else NavSensor(self.nav, H)
+        self.sensors = sensors
+        self.sensor = None if self.nav.is_ideal and sensors is None else NavSensor(self.nav, H)
+        self.home = home
+        self._truth = open(truth_log, "w", buffering=1 << 16) if truth_log else None  # noqa: SIM115 - closed in close()
+        if self._truth is not None:
+            self._truth.write("t,x,y,psi,u,v,r\n")
+        self.dvl = None
+        self.gps = None
+        self._gps_rng = random.Random(seed + 1)
+        self._next_fix = 0.0
         n = self.nav
         self._split = (n.rate_hz, n.latency_s) != (n.velocity_rate_hz, n.velocity_latency_s)
         self.health = ThrusterHealth(self.spec.max_thrust_n, H)
@@ -182,6 +218,8 @@ class SitlServer:
         self.counters["steps"] += 1
         self._send_status()
         self._send_nav()
+        if self._truth is not None and self.counters["steps"] % 5 == 0:  # 10 Hz
+            self._truth.write("%.2f,%.4f,%.4f,%.5f,%.4f,%.4f,%.5f\n" % (self.t, *self.nav_state()))
 
     def nav_state(self) -> tuple[float, float, float, float, float, float]:
         cn, ce = self.scenario.environment.current_ne(self.t)
@@ -196,6 +234,9 @@ class SitlServer:
         if self.faults.nav_out(self.t):
             return
         x, y, psi, u, v, r = self.nav_state()
+        if self.sensors is not None:
+            self._send_sensors(x, y, psi, u, v, r)
+            return
         if self.sensor is None:
             self.links.send(odometry_message(self.t, x, y, math.remainder(psi, 2 * math.pi), u, v, r))
             self.counters["odometry"] += 1
@@ -212,10 +253,38 @@ class SitlServer:
             self.links.send(odometry_message(got.t_s, got.x_m, got.y_m, got.psi_rad, u_s, v_s, got.r_rads))
             self.counters["odometry"] += 1
 
+    def _send_sensors(self, x: float, y: float, psi: float, u: float, v: float, r: float) -> None:
+        sensor = self.sensor
+        before = dict(sensor.delivered)
+        got = sensor.observe(self.t, x, y, psi, u, v, r)
+        if sensor.delivered["attitude"] > before["attitude"]:
+            self.links.send(attitude_message(got.att_t_s, got.psi_rad, got.r_rads))
+            self.counters["attitude"] = self.counters.get("attitude", 0) + 1
+        if sensor.delivered["velocity"] > before["velocity"] and self.dvl is not None:
+            a = self.sensors.mount_yaw_rad
+            vx = got.u_ms * math.cos(a) + got.v_ms * math.sin(a)
+            vy = -got.u_ms * math.sin(a) + got.v_ms * math.cos(a)
+            fom = max(self.nav.velocity_sigma_ms, 0.001)
+            self.dvl.publish(velocity_report(got.t_s, self.t, vx, vy, 0.0, fom, bool(got.vel_ok), 10.0,
+                                             1e3 / self.nav.velocity_rate_hz))
+            self.counters["dvl"] = self.counters.get("dvl", 0) + 1
+        if self.gps is not None and self.t >= self._next_fix - 1e-9:
+            self._next_fix = self.t + 1.0 / self.nav.gps_rate_hz
+            sigma = self.nav.gps_sigma_m
+            if _inside(np.array([self.t]), self.nav.surfaced)[0] and self.home is not None:
+                lat, lon = self.home.to_latlon(x + self._gps_rng.gauss(0.0, sigma), y + self._gps_rng.gauss(0.0, sigma))
+                self.gps.send(gga(self.t, lat, lon, max(sigma, 0.01) / UERE_M))
+            else:
+                self.gps.send(gga(self.t, None, None, 0.0))
+
     # -- running ----------------------------------------------------------------------------
     async def start(self) -> None:
         self._loop = asyncio.get_running_loop()
         await self.links.start()
+        if self.sensors is not None:
+            self.dvl = DvlEmulator("127.0.0.1", self.sensors.dvl_port)
+            self.sensors = replace(self.sensors, dvl_port=await self.dvl.start())
+            self.gps = GpsEmulator("127.0.0.1", self.sensors.gps_port)
         self._notifier = can.Notifier(self.bus, [self._on_frame], loop=self._loop)
 
     def stop(self) -> None:
@@ -245,3 +314,10 @@ class SitlServer:
         if self._notifier is not None:
             self._notifier.stop(timeout=1.0)
         await self.links.close()
+        if self.dvl is not None:
+            await self.dvl.close()
+        if self.gps is not None:
+            self.gps.close()
+        if self._truth is not None:
+            self._truth.close()
+            self._truth = None

@@ -134,6 +134,7 @@ class VehicleBehaviour:
         self._manual = ManualInput(0.0, 0.0, -math.inf)
         self._controller_ok = True  # the last pilot step's output was finite
         self._motor_test: tuple[MotorTest, float] | None = None  # the test and when it ends (control clock)
+        self._vel_lost_since = math.inf  # when the nav samples began to come without velocity (control clock)
 
     # -- between ticks ------------------------------------------------------------------
     def request(self, req, now: float) -> list[Transition]:
@@ -197,9 +198,13 @@ class VehicleBehaviour:
         self.health = Health(inp.nav_fresh, inp.thrusters_ok, mission.has_waypoints, home is not None,
                              not self.fence_breached)
         batt = self.battery.update(inp.now, inp.battery_v, inp.battery_a)
+        if inp.nav is None or bool(inp.nav.vel_ok):
+            self._vel_lost_since = math.inf
+        elif self._vel_lost_since == math.inf:
+            self._vel_lost_since = inp.now
         out.events += v.failsafes(FailsafeInputs(inp.nav_fresh, inp.thrusters_ok, inp.thrusters_reason, inp.gcs_age_s,
                                                  inp.overruns_in_a_row, self._controller_ok, home is not None, batt.level,
-                                                 self.fence_breached),
+                                                 self.fence_breached, max(0.0, inp.now - self._vel_lost_since)),
                                   self.fs_settings)
         self._controller_ok = True
         self._follow_mode(inp, out)

@@ -7,17 +7,29 @@ Samples come with their measurement times (s, the autopilot's clock):
   ``mount_yaw_rad`` from the vehicle's (to starboard positive), so the body velocity is
       u = vx cos a - vy sin a,   v = vx sin a + vy cos a;
   a sample without bottom lock or with fom above ``max_fom_ms`` is not used (``rejected``);
-- GPS: a position fix (lat, lon -> north, east m from the origin) with its standard deviation,
-  while surfaced.
-Between samples the position is carried forward with the last body velocity rotated by the
-heading at each step (dead reckoning: x' = u cos psi - v sin psi, y' = u sin psi + v cos psi),
-and its variance grows as (sigma_v^2 + (|V| sigma_psi)^2) dt^2 a step (velocity noise and heading
-error both turn into position error). A fix is blended in as a scalar Kalman update on each
-axis: K = P / (P + sigma_fix^2), x += K (z - x), P = (1 - K) P.
+- GPS: a position fix (north, east m from the origin) with its standard deviation, while surfaced.
 
-One vehicle (floats). :meth:`nav` gives the NavState with the measurement times of the last
-velocity (t_s) and attitude (att_t_s) samples and ``vel_ok`` False once bottom lock has been
-lost longer than ``lock_timeout_s``.
+Between samples the position is carried forward with the last body velocity rotated by the
+heading at each step (dead reckoning: x' = u cos psi - v sin psi, y' = u sin psi + v cos psi).
+
+Uncertainty (one standard deviation per horizontal axis, m), as the errors really behave:
+- a DVL sample's error is held for as long as the sample is used (dt_k, ~0.2 s at 5 Hz), so
+  each sample adds (fom dt_k)^2 to the variance: a random walk, sigma ~ fom sqrt(T dt);
+- a heading error does not average out (an AHRS's bias, a compass's deviation): it turns the
+  distance travelled d into a sideways error heading_sigma d, growing linearly;
+- while bottom lock is lost the held velocity is wrong by up to ``lost_sigma_ms``, an error
+  that also grows linearly: lost_sigma_ms x the time without lock;
+  sigma^2 = P + (heading_sigma d)^2 + (lost_sigma t_lost)^2, P the random-walk part.
+A fix is blended in as a scalar Kalman update on each axis with that total:
+K = sigma^2 / (sigma^2 + sigma_fix^2), x += K (z - x), P = (1 - K) sigma^2, d = t_lost = 0.
+
+One vehicle (floats). :meth:`nav` gives the NavState the pilot uses. With bottom lock, position
+and velocity are those *at the last DVL sample's time* (t_s = its measurement time; the pilot
+carries them to the control instant, and its observers take each velocity once); heading and
+yaw rate at the last AHRS sample's (att_t_s). Without lock for longer than ``lock_timeout_s``
+(vel_ok False) dead reckoning goes on with the velocity low-passed over ``hold_tau_s`` before
+the loss (one sample's noise held for a minute would be a metre), and the position is the
+dead-reckoned one at the last AHRS sample (u, v that held velocity, which the observers ignore).
 """
 
 from __future__ import annotations
@@ -35,16 +47,21 @@ class EstimatorSettings:
     mount_yaw_rad: float = 0.0  # DVL x axis from the vehicle's x, positive to starboard
     max_fom_ms: float = 0.05  # DVL samples with a worse figure of merit are not used
     velocity_sigma_ms: float = 0.02  # when the DVL gives no fom
-    heading_sigma_rad: float = math.radians(0.5)  # the AHRS's heading error, for the position's growth
+    heading_sigma_rad: float = math.radians(0.5)  # the AHRS's heading error (a bias: it does not average out)
     lock_timeout_s: float = 1.0  # bottom lock lost this long: velocity not measured (vel_ok False)
+    lost_sigma_ms: float = 0.1  # how wrong the held velocity may be while bottom lock is lost
+    max_sample_s: float = 1.0  # a DVL sample is held at most this long in the random-walk term
+    hold_tau_s: float = 20.0  # without lock, dead reckoning goes on with the velocity low-passed over this
 
 
 @dataclass(frozen=True)
 class EstimatorHealth:
     position_sigma_m: float
     velocity_ok: bool  # bottom lock within lock_timeout_s
-    attitude_age_s: float
-    velocity_age_s: float
+    attitude_age_s: float  # since the last AHRS sample's measurement
+    velocity_age_s: float  # since the last accepted DVL sample's
+    fom_ms: float  # the last accepted DVL sample's figure of merit
+    fixes: int  # GPS fixes taken
 
 
 class DeadReckoning:
@@ -52,33 +69,55 @@ class DeadReckoning:
                  position_sigma_m: float = 0.0):
         self.s = settings
         self.x, self.y = x_m, y_m
-        self.p = position_sigma_m**2  # position variance, each axis (m^2)
+        self.p = position_sigma_m**2  # random-walk variance, each axis (m^2)
+        self.dist = 0.0  # travelled since the last fix (m): the heading error's part
+        self.lost_s = 0.0  # dead reckoned without lock since the last fix (s)
         self.psi = self.r = 0.0
         self.u = self.v = 0.0
+        self.u_hold = self.v_hold = 0.0  # the velocity low-passed (hold_tau_s): what is held without lock
         self.t = None  # the instant the position refers to
         self.att_t = -math.inf
         self.vel_t = -math.inf  # last accepted DVL sample
+        self.vel_x = self.vel_y = 0.0  # the position at vel_t
         self.sigma_v = settings.velocity_sigma_ms
         self.counters = {"ahrs": 0, "dvl": 0, "rejected": 0, "fixes": 0}
 
     # -- samples -----------------------------------------------------------------------------
     def ahrs(self, t: float, psi_rad: float, r_rads: float) -> None:
-        if not (math.isfinite(psi_rad) and math.isfinite(r_rads)):
+        if not (math.isfinite(t) and math.isfinite(psi_rad) and math.isfinite(r_rads)):
             return
         self._advance(t)
-        self.psi, self.r, self.att_t = wrap_pi(psi_rad), r_rads, t
+        self.psi, self.r, self.att_t = wrap_pi(psi_rad), r_rads, max(t, self.att_t)
         self.counters["ahrs"] += 1
 
     def dvl(self, t: float, vx: float, vy: float, fom_ms: float | None, valid: bool) -> bool:
         """A DVL velocity; False when it was not used (no bottom lock, fom too large, not finite)."""
         fom = self.s.velocity_sigma_ms if fom_ms is None else fom_ms
-        if not valid or not (math.isfinite(vx) and math.isfinite(vy) and math.isfinite(fom)) or fom > self.s.max_fom_ms:
+        if (not valid or not (math.isfinite(t) and math.isfinite(vx) and math.isfinite(vy) and math.isfinite(fom))
+                or fom > self.s.max_fom_ms or t <= self.vel_t):
             self.counters["rejected"] += 1
             return False
         self._advance(t)
+        held = min(t - self.vel_t, self.s.max_sample_s) if math.isfinite(self.vel_t) else 0.0
+        self.p += (self.sigma_v * held) ** 2  # the sample now replaced was wrong by ~its fom all along
         a = self.s.mount_yaw_rad
-        self.u = vx * math.cos(a) - vy * math.sin(a)
-        self.v = vx * math.sin(a) + vy * math.cos(a)
+        u = vx * math.cos(a) - vy * math.sin(a)
+        v = vx * math.sin(a) + vy * math.cos(a)
+        # a late sample (the AHRS already carried the position past t): the position at t, and the
+        # stretch since t redone with the new velocity
+        late = self.t - t
+        c, s = math.cos(self.psi), math.sin(self.psi)
+        self.vel_x = self.x - (self.u * c - self.v * s) * late
+        self.vel_y = self.y - (self.u * s + self.v * c) * late
+        self.x = self.vel_x + (u * c - v * s) * late
+        self.y = self.vel_y + (u * s + v * c) * late
+        if math.isfinite(self.vel_t) and self.s.hold_tau_s > 0:
+            a = 1.0 - math.exp(-(t - self.vel_t) / self.s.hold_tau_s)
+            self.u_hold += a * (u - self.u_hold)
+            self.v_hold += a * (v - self.v_hold)
+        else:
+            self.u_hold, self.v_hold = u, v
+        self.u, self.v = u, v
         self.vel_t, self.sigma_v = t, max(fom, 1e-6)
         self.counters["dvl"] += 1
         return True
@@ -88,11 +127,13 @@ class DeadReckoning:
         if not (math.isfinite(north_m) and math.isfinite(east_m) and math.isfinite(sigma_m) and sigma_m > 0):
             return
         self._advance(t)
+        total = self.variance()
         r = sigma_m**2
-        k = self.p / (self.p + r) if self.p + r > 0 else 1.0
+        k = total / (total + r)
         self.x += k * (north_m - self.x)
         self.y += k * (east_m - self.y)
-        self.p = (1.0 - k) * self.p
+        self.vel_x, self.vel_y = self.vel_x + k * (north_m - self.vel_x), self.vel_y + k * (east_m - self.vel_y)
+        self.p, self.dist, self.lost_s = (1.0 - k) * total, 0.0, 0.0
         self.counters["fixes"] += 1
 
     # -- the state ---------------------------------------------------------------------------
@@ -105,20 +146,62 @@ class DeadReckoning:
         if dt <= 0.0:
             return
         c, s = math.cos(self.psi), math.sin(self.psi)
-        self.x += (self.u * c - self.v * s) * dt
-        self.y += (self.u * s + self.v * c) * dt
-        speed = math.hypot(self.u, self.v)
-        self.p += (self.sigma_v**2 + (speed * self.s.heading_sigma_rad) ** 2) * dt * dt
+        u, v = self.u, self.v
+        if not self.velocity_ok(t):
+            self.lost_s += dt
+            u, v = self.u_hold, self.v_hold  # one sample's noise held for minutes is metres: the average
+        self.x += (u * c - v * s) * dt
+        self.y += (u * s + v * c) * dt
+        self.dist += math.hypot(u, v) * dt
         self.t = t
+
+    def variance(self) -> float:
+        """Position variance, each axis (m^2)."""
+        s = self.s
+        return self.p + (s.heading_sigma_rad * self.dist) ** 2 + (s.lost_sigma_ms * self.lost_s) ** 2
 
     def velocity_ok(self, now: float) -> bool:
         return now - self.vel_t <= self.s.lock_timeout_s
 
     def nav(self, now: float) -> NavState:
-        """The state carried to ``now`` (times: the samples' own)."""
-        self._advance(now)
-        return NavState(now, self.x, self.y, self.psi, self.u, self.v, self.r, att_t_s=self.att_t,
-                        vel_ok=self.velocity_ok(now))
+        """The state for the control instant ``now`` (times: the samples' own; see the module)."""
+        if self.t is not None and now > self.t and not self.velocity_ok(now):
+            self._advance(now)  # without lock nothing else moves the position on
+        if self.velocity_ok(now):
+            return NavState(self.vel_t, self.vel_x, self.vel_y, self.psi, self.u, self.v, self.r, att_t_s=self.att_t)
+        t = self.t if self.t is not None else now
+        return NavState(t, self.x, self.y, self.psi, self.u_hold, self.v_hold, self.r, att_t_s=self.att_t, vel_ok=False)
 
     def health(self, now: float) -> EstimatorHealth:
-        return EstimatorHealth(math.sqrt(self.p), self.velocity_ok(now), now - self.att_t, now - self.vel_t)
+        return EstimatorHealth(math.sqrt(self.variance()), self.velocity_ok(now), now - self.att_t, now - self.vel_t,
+                               self.sigma_v, self.counters["fixes"])
+
+
+@dataclass(frozen=True)
+class EstimatorStatus:
+    """What the ground station is told about the onboard estimator (EKF_STATUS_REPORT, SYS_STATUS).
+
+    Ratios as ArduPilot's EKF reports its test ratios: 0 good, 1 at the limit."""
+
+    attitude_ok: bool  # the AHRS heard within FS_NAV_TOUT
+    velocity_ok: bool  # bottom lock: velocity over ground measured
+    position_ok: bool  # the position's uncertainty within FS_POS_SIGMA (and the AHRS heard)
+    attitude_ratio: float  # attitude age / FS_NAV_TOUT
+    velocity_ratio: float  # the DVL's figure of merit / its gate (max_fom_ms)
+    position_ratio: float  # position sigma / FS_POS_SIGMA (sigma / 20 m with no limit)
+    position_sigma_m: float
+    gps: bool | None = None  # a GPS fix in the last GPS_FRESH_S (None: no GPS configured)
+
+
+GPS_FRESH_S = 5.0
+
+
+def estimator_status(est: DeadReckoning, now: float, attitude_timeout_s: float, max_sigma_m: float,
+                     gps_last_s: float | None = None) -> EstimatorStatus:
+    h = est.health(now)
+    att_ok = h.attitude_age_s <= attitude_timeout_s
+    limit = max_sigma_m if max_sigma_m > 0 else 20.0
+    return EstimatorStatus(att_ok, h.velocity_ok, att_ok and (max_sigma_m <= 0 or h.position_sigma_m <= max_sigma_m),
+                           min(h.attitude_age_s / attitude_timeout_s, 99.0), h.fom_ms / est.s.max_fom_ms,
+                           h.position_sigma_m / limit, h.position_sigma_m,
+                           None if gps_last_s is None else now - gps_last_s <= GPS_FRESH_S)

@@ -166,9 +166,13 @@ class WaypointGuidance:
         """A per-waypoint value (shared by all lanes) of the active waypoint."""
         return float(table[k]) if type(k) is int else table[k]
 
-    def step(self, x: Value, y: Value, u: Value, v: Value, h: float, ss_tau: Value | None = None) -> GuidanceInfo:
+    def step(self, x: Value, y: Value, u: Value, v: Value, h: float, ss_tau: Value | None = None,
+             learn_crab: Value = False) -> GuidanceInfo:
         """Guidance for the vehicle at (x, y) with over-ground body velocity (u, v); ``ss_tau``
-        (s) replaces LOS_SS_TAU for this step (the pilot schedules it with the nav rate)."""
+        (s) replaces LOS_SS_TAU for this step (the pilot schedules it with the nav rate).
+        ``learn_crab`` (LOS only; per lane): the velocity is not measured (bottom lock lost), so
+        the sideslip is learned from the cross-track error as ALOS does, starting from the last
+        measured one; when velocity returns the filter starts from the learned crab (no jump)."""
         if self._px is None:
             raise RuntimeError("no mission started")
         k = self.k
@@ -211,6 +215,16 @@ class WaypointGuidance:
                 beta = self.beta_f
             else:
                 beta = self.beta_f = beta_now
+            if learn_crab is False:
+                self.beta_hat = beta  # the seed, should the velocity be lost
+            else:
+                grown = clip(self.beta_hat + h * self.gamma * D * eps / sqrt(D * D + eps * eps),
+                             -self.beta_max, self.beta_max)
+                self.beta_hat = where(learn_crab, grown, beta)
+                beta = where(learn_crab, self.beta_hat, beta)
+                alpha = where(learn_crab, atan2(eps, D), alpha)
+                self.beta_f = where(learn_crab, self.beta_hat, self.beta_f)
+                self.beta_f1 = where(learn_crab, self.beta_hat, self.beta_f1)
         elif law == "ilos":
             e_int = eps + self.sigma * self.y_int
             alpha = atan2(e_int, D)

@@ -30,7 +30,7 @@ from .control.controller import Controller, ControllerInfo
 from .control.ds_adrc import DsAdrcHeading, DsAdrcSurge
 from .control.dsc import DscHeading, DscSurge
 from .control.pid import PidHeading, PidSurge
-from .elementwise import Value, all_finite, clip, maximum, where
+from .elementwise import Value, all_finite, clip, maximum, minimum, where
 from .guidance import GuidanceInfo, WaypointGuidance
 from .loiter import LoiterInfo, StationKeeping
 from .mixer import Mixer, MixerOutput
@@ -77,6 +77,7 @@ class Pilot:
         self._last = _zero_mix(self.mixer, 0.0)
         self._vel_t: Value = -1e308  # time of the last new velocity sample (s)
         self._vel_dt: Value = h  # the interval between the last two (s)
+        self._lost_since: Value = 1e308  # since when the velocity has not been measured (s; 1e308: it is)
 
     # -- configuration ---------------------------------------------------------------
     def set_params(self, params: Params) -> None:
@@ -100,6 +101,7 @@ class Pilot:
         self._timed = p["NAV_PRED"] >= 1
         self._pred_max = p["NAV_PRED_MAX"]
         self._ss_one_tick = p["LOS_SS_SAMPLES"] * self.h <= p["LOS_SS_TAU"]  # at 50 Hz the schedule is moot
+        self._crab_after = p["FS_DVL_TOUT"] if p.choice("FS_DVL_ACT") == "crab" else None
 
     def _build_controllers(self) -> None:
         p = self.params
@@ -157,6 +159,17 @@ class Pilot:
         p = self.params
         return maximum(p["LOS_SS_TAU"], p["LOS_SS_SAMPLES"] * dt)
 
+    def _learn_crab(self, nav: NavState, t: float) -> Value:
+        """True (per lane) once velocity has not been measured for FS_DVL_TOUT with FS_DVL_ACT
+        crab: the guidance learns the crab angle from the cross-track error instead."""
+        ok = nav.vel_ok
+        if ok is True and type(self._lost_since) is float and self._lost_since == 1e308:
+            return False
+        self._lost_since = since = where(ok, 1e308, minimum(self._lost_since, t + 0.0 * nav.x_m))
+        if self._crab_after is None:
+            return False
+        return (t - since) > self._crab_after
+
     # -- the step --------------------------------------------------------------------
     def step(self, nav: NavState, t_s: float | None = None) -> PilotOutput:
         """One control step at time ``t_s`` (default: ``nav.t_s``) with the latest nav sample ``nav``."""
@@ -178,7 +191,7 @@ class Pilot:
             ss_tau = None if fresh and self._ss_one_tick else self._sideslip_tau(nav)
         else:
             now = nav
-        g = self.guidance.step(now.x_m, now.y_m, now.u_ms, now.v_ms, h, ss_tau)
+        g = self.guidance.step(now.x_m, now.y_m, now.u_ms, now.v_ms, h, ss_tau, self._learn_crab(nav, t))
         last = self._last
         seen = nav if timed and self.controller == "ds-adrc" else now  # DS-ADRC predicts its own states
         tau_r = self.heading_ctl.control(g.psi_d, seen, last, h, t if timed else None)

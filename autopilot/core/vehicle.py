@@ -26,6 +26,9 @@ Failsafes (:meth:`Vehicle.failsafes`, every control tick, armed only):
 - outside the geofence (core.geofence, FENCE_ENABLE): FENCE_ACTION -- report, RTL (HOLD if there
   is no home), HOLD, LOITER;
 - non-finite controller output: HOLD and report.
+- velocity over ground not measured (a DVL without bottom lock) for FS_DVL_TOUT: FS_DVL_ACT --
+  crab (report; the mission goes on and the pilot's LOS learns the crab angle from the
+  cross-track error, core.pilot), HOLD or LOITER (both keep station by position alone).
 Each failsafe reports once when it starts and once when it clears.
 """
 
@@ -78,6 +81,7 @@ class FailsafeInputs:
     home_set: bool = False
     battery: BatteryLevel = BatteryLevel.UNKNOWN
     fence_breached: bool = False
+    velocity_lost_s: float = 0.0  # how long velocity over ground has not been measured (bottom lock)
 
 
 @dataclass(frozen=True)
@@ -88,11 +92,13 @@ class FailsafeSettings:
     battery_low_action: str = "none"  # none | rtl | hold
     battery_critical_action: str = "hold"
     fence_action: str = "rtl"  # report | rtl | hold | loiter
+    velocity_timeout_s: float = 2.0
+    velocity_action: str = "crab"  # crab | hold | loiter
 
     @classmethod
     def from_params(cls, p) -> "FailsafeSettings":
         return cls(p["FS_GCS_TOUT"], p.choice("FS_GCS_ACT"), int(p["FS_OVR_BURST"]), p.choice("BATT_FS_LOW_ACT"),
-                   p.choice("BATT_FS_CRT_ACT"), p.choice("FENCE_ACTION"))
+                   p.choice("BATT_FS_CRT_ACT"), p.choice("FENCE_ACTION"), p["FS_DVL_TOUT"], p.choice("FS_DVL_ACT"))
 
 
 class Vehicle:
@@ -146,6 +152,12 @@ class Vehicle:
                 out += self.fall_back(Mode.LOITER, "geofence failsafe")
             elif s.fence_action != "report":
                 out += self._safe_action(s.fence_action, f.home_set, "geofence")
+        lost = f.nav_fresh and f.velocity_lost_s > s.velocity_timeout_s
+        act = s.velocity_action
+        what = "learning the crab angle from the cross-track error" if act == "crab" else f"action {act}"
+        if edge("velocity", lost, f"bottom lock lost for {s.velocity_timeout_s:g} s, {what}"):
+            if act in ("hold", "loiter") and self.mode in (Mode.AUTO, Mode.GUIDED, Mode.RTL):
+                out += self.fall_back(Mode.HOLD if act == "hold" else Mode.LOITER, "bottom lock failsafe")
         gcs_lost = f.gcs_age_s is not None and f.gcs_age_s > s.gcs_timeout_s
         if edge("gcs", gcs_lost, f"no GCS heartbeat for {s.gcs_timeout_s:g} s, action {s.gcs_action}"):
             if s.gcs_action == "rtl" and f.home_set:

@@ -16,7 +16,10 @@ import math
 from dataclasses import dataclass, field
 
 from autopilot.core.angles import body_to_ne
+from pymavlink.dialects.v20 import ardupilotmega as APM
+
 from autopilot.core.battery import BatteryLevel, BatteryState
+from autopilot.core.estimator import EstimatorStatus
 from autopilot.core.geo import Home
 from autopilot.core.vehicle import Mode
 from autopilot.types import NavState
@@ -76,6 +79,7 @@ class Snapshot:
     fence_enabled: bool = False  # ... and FENCE_ENABLE
     fence_breached: bool = False
     load_permille: int = 0
+    estimator: EstimatorStatus | None = None  # the onboard estimator's (None: navigation from ODOMETRY)
 
 
 DEFAULT_INTERVALS_S = {
@@ -91,6 +95,7 @@ DEFAULT_INTERVALS_S = {
     MAV.MAVLINK_MSG_ID_MISSION_CURRENT: 1.0,
     MAV.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: 0.5,
     MAV.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT: 0.5,
+    APM.MAVLINK_MSG_ID_EKF_STATUS_REPORT: 0.5,
 }
 
 
@@ -164,9 +169,29 @@ class Telemetry:
         # (MAVProxy starts "fence healthy" and says "fence breach" when it is not)
         health = ((gps if s.nav_ok else 0) | (motors if s.thrusters_ok else 0) | (0 if s.fence_breached else fence)
                   | (batt if b.voltage_v is not None and b.level <= BatteryLevel.OK else 0))
+        e = s.estimator
+        if e is not None:  # the sensors themselves: the AHRS, the DVL (as ArduSub's, a vision position source), a GPS
+            ahrs, dvl = MAV.MAV_SYS_STATUS_AHRS, MAV.MAV_SYS_STATUS_SENSOR_VISION_POSITION
+            sensors = ahrs | dvl | (gps if e.gps is not None else 0)
+            present = (present & ~gps) | sensors
+            enabled = (enabled & ~gps) | sensors
+            health = ((health & ~gps) | (ahrs if e.attitude_ok else 0) | (dvl if e.velocity_ok else 0)
+                      | (gps if e.gps else 0))
         mv, ca, pct = _battery_fields(b)
         return [MAV.MAVLink_sys_status_message(present, enabled, health, s.load_permille, mv, ca, pct, 0, 0,
                                                0, 0, 0, 0)]
+
+    def ekf_status_report(self, s: Snapshot) -> list:
+        """EKF_STATUS_REPORT as ArduPilot sends it (flags; test ratios, 1 = at the limit), for the
+        onboard estimator; nothing while navigation comes as ODOMETRY from an external one."""
+        e = s.estimator
+        if e is None:
+            return []
+        flags = ((APM.EKF_ATTITUDE if e.attitude_ok else 0) | (APM.EKF_VELOCITY_HORIZ if e.velocity_ok else 0)
+                 | (APM.EKF_POS_HORIZ_REL | APM.EKF_POS_HORIZ_ABS | APM.EKF_PRED_POS_HORIZ_REL
+                    | APM.EKF_PRED_POS_HORIZ_ABS if e.position_ok else 0))
+        return [APM.MAVLink_ekf_status_report_message(flags, e.velocity_ratio, e.position_ratio, 0.0,
+                                                      e.attitude_ratio, 0.0)]
 
     def battery_status(self, s: Snapshot) -> list:
         """BATTERY_STATUS of the one pack, as the ESCs see it (QGC's and MAVSDK's battery)."""
@@ -253,6 +278,7 @@ BUILDERS = {
     MSG_ID_PROTOCOL_VERSION: Telemetry.protocol_version,
     MAV.MAVLINK_MSG_ID_SYS_STATUS: Telemetry.sys_status,
     MAV.MAVLINK_MSG_ID_BATTERY_STATUS: Telemetry.battery_status,
+    APM.MAVLINK_MSG_ID_EKF_STATUS_REPORT: Telemetry.ekf_status_report,
     MAV.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: Telemetry.global_position_int,
     MAV.MAVLINK_MSG_ID_LOCAL_POSITION_NED: Telemetry.local_position_ned,
     MAV.MAVLINK_MSG_ID_ATTITUDE: Telemetry.attitude,

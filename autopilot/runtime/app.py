@@ -25,6 +25,7 @@ from autopilot.protocol.telemetry import Snapshot
 from drivers.can_codec import ThrusterCodec
 from drivers.can_thrusters import CanThrusterDriver, ThrusterDriver
 from drivers.nav import NavSource
+from drivers.sensor_nav import SensorNavSource
 
 from .control_log import ControlLog
 from .sdnotify import SystemdNotifier
@@ -63,7 +64,12 @@ class Autopilot:
         self.gcs = GcsService(self.endpoint, list(cfg.gcs), self.key, snapshot=lambda: self.snapshot,
                               on_event=self.on_event, clock=wall_clock, tap=self.tlog.write)
         sim_clock = hasattr(clock, "advance")  # SITL's clock: the simulator's time drives the loop
-        self.nav = NavSource(self.params.params["FS_NAV_TOUT"], same_clock=sim_clock)
+        p = self.params.params
+        if cfg.nav_source == "sensors":  # the vehicle's own AHRS, DVL and GPS into the onboard estimator
+            self.nav = SensorNavSource(cfg.sensors, cfg.origin, p["FS_NAV_TOUT"], p["FS_POS_SIGMA"],
+                                       same_clock=sim_clock, clock=clock.now)
+        else:
+            self.nav = NavSource(p["FS_NAV_TOUT"], same_clock=sim_clock)
         # On the wall clock a udpin nav link is read by the tick itself (each datagram kept with its
         # kernel arrival time): the sample is only used there, and a wake-up per datagram costs
         # more CPU than the datagram. On SITL's clock the nav messages drive the clock: read at once.
@@ -95,6 +101,8 @@ class Autopilot:
     async def start(self) -> None:
         await self.thrusters.start()
         await self.nav_links.start()
+        if isinstance(self.nav, SensorNavSource):
+            await self.nav.start()
         if self.nav_poll is not None:
             self.nav_poll.start()
         await self.gcs.start(own_timer=not self._gcs_paced)
@@ -134,6 +142,8 @@ class Autopilot:
         await self.thrusters.close()  # zeros first
         await self.gcs.close()
         await self.nav_links.close()
+        if isinstance(self.nav, SensorNavSource):
+            await self.nav.close()
         if self.nav_poll is not None:
             self.nav_poll.close()
         self.control_log.close()
@@ -153,6 +163,8 @@ class Autopilot:
     def on_event(self, ev) -> None:
         if isinstance(ev, ParamsChanged):  # the drivers' timeouts; the vehicle takes the rest
             self.nav.timeout_s = ev.params["FS_NAV_TOUT"]
+            if isinstance(self.nav, SensorNavSource):
+                self.nav.max_sigma_m = ev.params["FS_POS_SIGMA"]
             if isinstance(self.thrusters, CanThrusterDriver):
                 self.thrusters.status_timeout_s = ev.params["FS_ESC_TOUT"]
         elif isinstance(ev, HomeSet):
@@ -198,6 +210,8 @@ class Autopilot:
         s.nav = sample.nav
         s.home = self.missions.home
         s.nav_ok, s.thrusters_ok = sample.fresh, th.ok
+        if isinstance(self.nav, SensorNavSource):
+            s.estimator = self.nav.status(now)
         s.battery = self.vehicle.battery.state
         s.fence_present = not self.fence.fence.empty
         s.fence_enabled = self.vehicle.fence_active

@@ -6,6 +6,7 @@ The shipped ``config/autopilot.yaml`` holds the defaults; a user file overrides 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -14,9 +15,13 @@ from autopilot.config import ConfigError, Params, check_number, load_yaml, param
 from autopilot.core.geo import Home
 from autopilot.resources import config_file
 
+from drivers.sensor_nav import SensorNavSettings
+from autopilot.core.estimator import EstimatorSettings
+
 from .links import LinkSpec
 
-TOP_KEYS = {"mavlink", "origin", "can", "loop", "manual", "logs", "state_dir", "params"}
+TOP_KEYS = {"mavlink", "origin", "navigation", "can", "loop", "manual", "logs", "state_dir", "params"}
+NAV_SOURCES = ("odometry", "sensors")
 
 
 @dataclass(frozen=True)
@@ -25,6 +30,8 @@ class AppConfig:
     compid: int
     gcs: tuple[str, ...]
     nav: str
+    nav_source: str  # "odometry" (ODOMETRY on the nav link) or "sensors" (drivers + the onboard estimator)
+    sensors: SensorNavSettings
     signing_key: str | None
     origin: Home
     can: dict
@@ -64,6 +71,70 @@ def _section(tree: dict, name: str, src: str) -> dict:
     if not isinstance(v, dict):
         raise ConfigError(f"{src}: {name}: expected a mapping")
     return v
+
+
+def _keys(d: dict, where: str, known: tuple[str, ...]) -> None:
+    unknown = [str(k) for k in d if k not in known]
+    if unknown:
+        raise ConfigError(f"{where}: unknown key(s) {', '.join(unknown)} (known: {', '.join(known)})")
+
+
+def _navigation(tree: dict, src: str) -> tuple[str, SensorNavSettings]:
+    """The ``navigation:`` section: which source, and the sensors' settings; errors name the field."""
+    where = f"{src}: navigation"
+    nav = _section(tree, "navigation", src)
+    _keys(nav, where, ("source", "ahrs", "dvl", "gps", "estimator"))
+    source = nav.get("source", "odometry")
+    if source not in NAV_SOURCES:
+        raise ConfigError(f"{where}.source: expected one of {', '.join(NAV_SOURCES)}, got {source!r}")
+    sub = {}
+    for name in ("ahrs", "dvl", "gps", "estimator"):
+        v = nav.get(name)
+        if v is not None and not isinstance(v, dict):
+            raise ConfigError(f"{where}.{name}: expected a mapping (or null)")
+        sub[name] = v
+    ahrs = sub["ahrs"] or {}
+    _keys(ahrs, f"{where}.ahrs", ("sysid", "yaw_offset_deg"))
+    dvl = sub["dvl"]
+    if dvl is not None:
+        _keys(dvl, f"{where}.dvl", ("host", "port", "mount_yaw_deg", "max_fom_ms"))
+        if not isinstance(dvl.get("host"), str) or not dvl["host"]:
+            raise ConfigError(f"{where}.dvl.host: expected the DVL's address (e.g. 192.168.194.95)")
+    gps = sub["gps"]
+    if gps is not None:
+        _keys(gps, f"{where}.gps", ("link", "uere_m"))
+        link = gps.get("link")
+        if not isinstance(link, str) or link.partition(":")[0] not in ("udp", "tcp", "serial"):
+            raise ConfigError(f"{where}.gps.link: expected udp:HOST:PORT, tcp:HOST:PORT or serial:DEVICE[:BAUD], "
+                              f"got {link!r}")
+    est = sub["estimator"] or {}
+    _keys(est, f"{where}.estimator", ("heading_sigma_deg", "velocity_sigma_ms", "lock_timeout_s", "lost_sigma_ms",
+                                      "initial_sigma_m"))
+    d = EstimatorSettings()
+    w = f"{where}.estimator"
+    settings = SensorNavSettings(
+        ahrs_sysid=_int(ahrs, "sysid", f"{where}.ahrs", 0, 255),
+        ahrs_yaw_offset_rad=math.radians(check_number(ahrs.get("yaw_offset_deg", 0.0), f"{where}.ahrs.yaw_offset_deg",
+                                                      -180, 180)),
+        dvl_host=dvl["host"] if dvl else None,
+        dvl_port=_int({"port": (dvl or {}).get("port", 16171)}, "port", f"{where}.dvl", 1, 65535),
+        gps_link=gps["link"] if gps else None,
+        gps_uere_m=check_number((gps or {}).get("uere_m", 2.5), f"{where}.gps.uere_m", 0.01, 100, unit="m"),
+        initial_sigma_m=check_number(est.get("initial_sigma_m", 0.0), f"{w}.initial_sigma_m", 0, 1e5, unit="m"),
+        estimator=EstimatorSettings(
+            mount_yaw_rad=math.radians(check_number((dvl or {}).get("mount_yaw_deg", 0.0), f"{where}.dvl.mount_yaw_deg",
+                                                    -180, 180)),
+            max_fom_ms=check_number((dvl or {}).get("max_fom_ms", d.max_fom_ms), f"{where}.dvl.max_fom_ms", 0.001, 10),
+            velocity_sigma_ms=check_number(est.get("velocity_sigma_ms", d.velocity_sigma_ms), f"{w}.velocity_sigma_ms",
+                                           0.0, 10),
+            heading_sigma_rad=math.radians(check_number(est.get("heading_sigma_deg", math.degrees(d.heading_sigma_rad)),
+                                                        f"{w}.heading_sigma_deg", 0.0, 45)),
+            lock_timeout_s=check_number(est.get("lock_timeout_s", d.lock_timeout_s), f"{w}.lock_timeout_s", 0.05, 60,
+                                        unit="s"),
+            lost_sigma_ms=check_number(est.get("lost_sigma_ms", d.lost_sigma_ms), f"{w}.lost_sigma_ms", 0.0, 10)))
+    if source == "sensors" and settings.dvl_host is None:
+        raise ConfigError(f"{where}.dvl: source 'sensors' needs a DVL (navigation.dvl.host)")
+    return source, settings
 
 
 def load_app_config(path: str | Path | None = None) -> AppConfig:
@@ -110,10 +181,11 @@ def load_app_config(path: str | Path | None = None) -> AppConfig:
     codec_part = {k: v for k, v in can.items() if k not in ("interface", "channel", "options")}
     logs = _section(tree, "logs", src)
     params = params_from_mapping(tree.get("params") or {}, Params(), f"{src}: params")
+    nav_source, sensors = _navigation(tree, src)
     return AppConfig(
         sysid=int(_num(mav, "sysid", f"{src}: mavlink", 1, 255)),
         compid=int(_num(mav, "compid", f"{src}: mavlink", 1, 255)),
-        gcs=tuple(gcs), nav=nav, signing_key=key,
+        gcs=tuple(gcs), nav=nav, nav_source=nav_source, sensors=sensors, signing_key=key,
         origin=Home(_num(org, "lat", f"{src}: origin", -90, 90), _num(org, "lon", f"{src}: origin", -180, 180),
                     _num(org, "alt", f"{src}: origin", -12000, 10000) if "alt" in org else 0.0),
         can=codec_part, can_interface=can["interface"], can_channel=can["channel"], can_options=opts,

@@ -400,3 +400,29 @@ def test_motor_test_refused_armed_unknown_motor_or_type():
     ep.handle(g.command_long(400, 1), g.peer, 0.0)
     out = ep.handle(g.command_long(MAV.MAV_CMD_DO_MOTOR_TEST, 1, 0, 10, 1), g.peer, 0.0)
     assert ack(out).result == MAV.MAV_RESULT_DENIED and "disarmed" in "".join(texts(out))
+
+
+def test_the_onboard_estimators_health_goes_out_as_ardupilot_sends_it():
+    """EKF_STATUS_REPORT (ardupilotmega #193): flags per the estimator's state and the test ratios;
+    SYS_STATUS names the AHRS and the DVL (a vision position source, as ArduSub's) in place of a GPS."""
+    from pymavlink.dialects.v20 import ardupilotmega as apm
+
+    from autopilot.core.estimator import EstimatorStatus
+
+    ep = endpoint()
+    assert not of_type(ep.tick(0.0, Snapshot(nav_ok=True)), "EKF_STATUS_REPORT")  # ODOMETRY: not ours to report
+    lock = EstimatorStatus(True, True, True, 0.1, 0.4, 0.05, 1.0, gps=None)
+    (r,) = of_type(ep.tick(10.0, Snapshot(nav_ok=True, estimator=lock)), "EKF_STATUS_REPORT")
+    want = (apm.EKF_ATTITUDE | apm.EKF_VELOCITY_HORIZ | apm.EKF_POS_HORIZ_REL | apm.EKF_POS_HORIZ_ABS
+            | apm.EKF_PRED_POS_HORIZ_REL | apm.EKF_PRED_POS_HORIZ_ABS)
+    assert r.flags == want and (r.velocity_variance, r.pos_horiz_variance, r.compass_variance) == pytest.approx(
+        (0.4, 0.05, 0.1))
+    r.pack(apm.MAVLink(None, 1, 1))
+    lost = EstimatorStatus(True, False, True, 0.1, 0.4, 0.05, 1.0, gps=False)
+    out = ep.tick(20.0, Snapshot(nav_ok=True, estimator=lost))
+    (r,) = of_type(out, "EKF_STATUS_REPORT")
+    assert not r.flags & apm.EKF_VELOCITY_HORIZ and r.flags & apm.EKF_POS_HORIZ_REL
+    (st,) = of_type(out, "SYS_STATUS")
+    ahrs, dvl, gps = MAV.MAV_SYS_STATUS_AHRS, MAV.MAV_SYS_STATUS_SENSOR_VISION_POSITION, MAV.MAV_SYS_STATUS_SENSOR_GPS
+    assert st.onboard_control_sensors_present & (ahrs | dvl | gps) == ahrs | dvl | gps
+    assert st.onboard_control_sensors_health & (ahrs | dvl | gps) == ahrs  # no lock, no recent fix

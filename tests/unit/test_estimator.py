@@ -73,11 +73,48 @@ def test_a_gps_fix_is_blended_by_its_uncertainty():
     assert est.health(0.0).position_sigma_m < 2e-3
 
 
-def test_the_position_variance_grows_with_velocity_noise_and_heading_error():
+def test_the_variance_is_a_random_walk_of_held_dvl_errors_plus_a_heading_error_that_grows_with_distance():
     s = EstimatorSettings(heading_sigma_rad=math.radians(0.5))
     est = DeadReckoning(s)
-    est.ahrs(0.0, 0.0, 0.0)
-    est.dvl(0.0, 1.0, 0.0, 0.02, True)
-    est.nav(0.2)
-    expected = (0.02**2 + (1.0 * math.radians(0.5)) ** 2) * 0.2**2
-    assert est.p == pytest.approx(expected)
+    t = run(est, 10.0, fom=0.02)  # 51 samples at 5 Hz, each replaced one held 0.2 s
+    walk = 50 * (0.02 * 0.2) ** 2
+    assert est.p == pytest.approx(walk)
+    assert est.health(t).position_sigma_m == pytest.approx(math.sqrt(walk + (math.radians(0.5) * 10.0) ** 2))
+
+
+def test_a_late_dvl_sample_gives_the_position_at_its_own_time_and_redoes_the_stretch_since():
+    est = DeadReckoning()
+    for i in range(11):  # AHRS to 0.2 s heading north, DVL 1 m/s at 0
+        if i == 0:
+            est.ahrs(0.0, 0.0, 0.0)
+            est.dvl(0.0, 1.0, 0.0, 0.01, True)
+        else:
+            est.ahrs(i * 0.02, 0.0, 0.0)
+    est.ahrs(0.26, 0.0, 0.0)  # x = 0.26 at 1 m/s
+    assert est.dvl(0.2, 2.0, 0.0, 0.01, True)  # measured at 0.2, arrives after the AHRS at 0.26
+    n = est.nav(0.26)
+    assert (n.t_s, n.x_m, n.u_ms) == (0.2, pytest.approx(0.2), 2.0)  # the position at the sample's time
+    assert est.x == pytest.approx(0.2 + 2.0 * 0.06)  # and now, with the new velocity since 0.2
+    assert not est.dvl(0.1, 1.0, 0.0, 0.01, True)  # older than the one taken: refused
+
+
+def test_without_lock_the_uncertainty_grows_with_the_time_lost_and_the_nav_time_moves_on():
+    s = EstimatorSettings(heading_sigma_rad=0.0, lock_timeout_s=1.0, lost_sigma_ms=0.1)
+    est = DeadReckoning(s)
+    t = run(est, 2.0, fom=1e-6)
+    t = run(est, 11.0, valid=False, t0=t + 0.02)
+    n = est.nav(t)
+    assert not n.vel_ok and n.t_s == pytest.approx(t)  # the dead-reckoned position, now
+    assert est.lost_s == pytest.approx(11.0 + 0.02 - 1.0, abs=0.03)  # lock_timeout_s after the last sample
+    assert est.health(t).position_sigma_m == pytest.approx(0.1 * est.lost_s, rel=1e-3)
+
+
+def test_a_fix_is_weighed_against_the_whole_uncertainty_and_resets_its_growth():
+    est = DeadReckoning(EstimatorSettings(heading_sigma_rad=math.radians(1.0), velocity_sigma_ms=0.0))
+    t = run(est, 100.0, fom=1e-6)  # 100 m: sigma ~ 1.75 m from the heading alone
+    sigma2 = est.variance()
+    assert math.sqrt(sigma2) == pytest.approx(math.radians(1.0) * 100.0, rel=1e-3)
+    x0 = est.x
+    est.fix(t, x0 + 4.0, 0.0, sigma_m=math.sqrt(sigma2))  # as uncertain as the estimate: halfway
+    assert est.x == pytest.approx(x0 + 2.0)
+    assert est.variance() == pytest.approx(sigma2 / 2.0) and est.dist == 0.0

@@ -150,3 +150,33 @@ def test_batch_lanes_agree_with_single_vehicle():
             s = one.step(float(xs[j]), float(ys[j]), float(us[j]), float(vs[j]), H)
         assert b.psi_d[j] == pytest.approx(s.psi_d, abs=1e-12) and b.wp_index[j] == s.wp_index
         assert bool(b.complete[j]) == s.complete
+
+
+def test_without_measured_velocity_los_learns_the_crab_from_the_cross_track_error_and_hands_back_smoothly():
+    """LOS with learn_crab (bottom lock lost): starts from the last measured sideslip (no jump in
+    psi_d), then moves it as ALOS does (d beta/dt = gamma Delta eps / sqrt(Delta^2 + eps^2)); when
+    velocity returns, the measured sideslip's filter starts from the learned value."""
+    g = WaypointGuidance(Params().replace(LOS_DELTA=DELTA, LOS_SS_TAU=1.0, ALOS_GAMMA=0.1))
+    north_leg(g)
+    u, v = 1.0, 0.3  # a crab of atan(0.3) measured
+    for _ in range(2000):
+        i = g.step(10.0, 0.0, u, v, H)
+    measured = i.beta
+    assert measured == pytest.approx(math.atan2(v, u), abs=1e-6)
+    psi_before = i.psi_d
+    i = g.step(10.0, 0.0, u, v, H, learn_crab=True)  # on the path: nothing to learn yet
+    assert i.psi_d == pytest.approx(psi_before, abs=1e-9) and i.beta == pytest.approx(measured)
+    i = g.step(10.0, 1.0, u, v, H, learn_crab=True)  # 1 m right of the path
+    grown = measured + H * 0.1 * DELTA * 1.0 / math.sqrt(DELTA**2 + 1.0)
+    assert g.beta_hat == pytest.approx(grown) and i.alpha == pytest.approx(math.atan2(1.0, DELTA))
+    i = g.step(10.0, 1.0, 1.0, 0.0, H)  # velocity back (a different crab): filtered from the learned one
+    assert i.beta == pytest.approx(grown + (1.0 - math.exp(-H / 1.0)) * (0.0 - grown))
+
+
+def test_the_learning_is_per_lane():
+    g = guidance(ALOS_GAMMA=0.1)
+    g.start(np.zeros(2), np.zeros(2), [100.0], [0.0])
+    g.step(np.array([10.0, 10.0]), np.array([1.0, 1.0]), np.ones(2), np.full(2, 0.3), H)
+    i = g.step(np.array([10.0, 10.0]), np.array([1.0, 1.0]), np.ones(2), np.full(2, 0.3), H,
+               learn_crab=np.array([True, False]))
+    assert i.beta[1] == pytest.approx(math.atan2(0.3, 1.0)) and i.beta[0] > i.beta[1]

@@ -66,3 +66,19 @@ def test_overrun_burst_and_bad_controller_output():
 def test_disarmed_vehicle_has_no_failsafe_actions():
     v = Vehicle()
     assert v.failsafes(FailsafeInputs(nav_fresh=False, thrusters_ok=False), S) == [] and not v.stop_thrusters
+
+
+def test_bottom_lock_lost_past_its_timeout_reports_and_acts_per_fs_dvl_act():
+    from dataclasses import replace
+
+    lost = replace(OK, velocity_lost_s=2.5)
+    v = armed_auto()
+    assert v.failsafes(replace(OK, velocity_lost_s=1.9), replace(S, velocity_timeout_s=2.0)) == []
+    tr = v.failsafes(lost, replace(S, velocity_timeout_s=2.0, velocity_action="crab"))
+    assert v.mode is Mode.AUTO and not v.stop_thrusters  # the mission goes on
+    assert [t.text for t in tr] == ["Failsafe: bottom lock lost for 2 s, learning the crab angle from the cross-track error"]
+    assert [t.text for t in v.failsafes(OK, S)] == ["Failsafe cleared: velocity"]
+    for action, mode in (("hold", Mode.HOLD), ("loiter", Mode.LOITER)):
+        v = armed_auto()
+        tr = v.failsafes(lost, replace(S, velocity_timeout_s=2.0, velocity_action=action))
+        assert v.mode is mode and tr[-1].text == f"Mode {mode.name}: bottom lock failsafe"

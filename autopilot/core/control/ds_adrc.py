@@ -135,6 +135,10 @@ class DsAdrcHeading:
         return self.step(ref, nav.psi_rad, nav.r_rads, applied.tau_r_nm, h, t, nav.att_time_s)
 
 
+HOLD_TAU_S = 10.0
+HOLD_A = 1.0 - math.exp(-0.02 / HOLD_TAU_S)  # per 50 Hz step
+
+
 class DsAdrcSurge:
     """Surge-speed DS-ADRC. ``step(speed_ref, u, applied, h) -> tau_u`` (N)."""
 
@@ -150,12 +154,14 @@ class DsAdrcSurge:
         self.fb_est = params["ADS_FB_EST"] >= 1
         self.inputs = InputHistory()
         self.t_prev: float | None = None
+        self.z2_avg: Value | None = None  # the ESO's disturbance low-passed over HOLD_TAU_S: held while coasting
 
     def reset(self, u: Value, t: Value = 0.0) -> None:
         self.td.reset(u, 0.0 * u)
         self.eso.reset(u, 0.0 * u, t)
         self.inputs.clear(0.0 * u)
         self.t_prev = None
+        self.z2_avg = None
 
     def step(self, speed_ref: Value, u: Value, applied: Value, h: float,
              t: float | None = None, t_meas: Value | None = None, u_ok: Value = True) -> Value:
@@ -167,6 +173,15 @@ class DsAdrcSurge:
         v1, v2 = td.step(speed_ref, h)
         if self.timed and t is not None:
             lost = _take_sample(self, u, applied, ok, h, t, t_meas, u_ok)  # no bottom lock: coast too
+            # Coasting (bottom lock lost, or no sample for NAV_PRED_MAX), the ESO keeps its last
+            # disturbance estimate -- one noisy sample's -- and that would set the force for as
+            # long as the loss lasts. It coasts on the estimate low-passed over HOLD_TAU_S instead:
+            # the force, hence the speed through the water, stays what it was on average, which
+            # is what dead reckoning assumes; when samples return the ESO goes on from there.
+            avg = eso.z2 if self.z2_avg is None else self.z2_avg
+            self.z2_avg = where(lost, avg, avg + HOLD_A * (eso.z2 - avg))
+            if lost is not False:
+                eso.z2 = where(lost, avg, eso.z2)
             if self.fb_est:
                 u_p, _ = predict_chain(eso.z1, None, eso.z2, self.b0, eso.t_obs, t, self.inputs)
             else:

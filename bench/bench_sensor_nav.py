@@ -1,0 +1,129 @@
+"""Navigation through the onboard estimator: the paper mission on emulated DVL + AHRS, dead-reckoning
+drift, a surface GPS fix, 60 s of bottom-lock loss. Prints each figure beside its target.
+
+    python bench/bench_sensor_nav.py
+
+In process (sitl.closed_loop with sitl.estimated_nav: NavSensor's samples into
+autopilot.core.estimator, then the Pilot): the DVL A50 at 5 Hz, velocity sigma 0.02 m/s, 60 ms
+latency; the AHRS at 50 Hz, heading sigma 0.2 deg, 20 ms. Cross-track is measured twice: the
+pilot's (against the estimate) and the truth's (the true position against the leg), and every
+line carries thruster health (hard reversals per minute, port / stbd; share of steps at a limit).
+SITL through the real drivers and sockets: tests/e2e/test_sitl_sensors.py.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from sitl.closed_loop import simulate  # noqa: E402
+from sitl.estimated_nav import EstimatedNav  # noqa: E402
+from sitl.scenario import Scenario, load_scenario  # noqa: E402
+from sitl.sensors import PRESETS  # noqa: E402
+
+A50 = PRESETS["dvl"]  # the DVL at 5 Hz, 0.02 m/s, 60 ms; the AHRS at 50 Hz, 0.2 deg, 20 ms
+assert (A50.velocity_rate_hz, A50.velocity_sigma_ms, A50.velocity_latency_s, A50.rate_hz, A50.heading_sigma_deg) == (
+    5.0, 0.02, 0.06, 50.0, 0.2)
+
+
+def true_xtrack(sc: Scenario, log: dict) -> np.ndarray:
+    """The true position's signed distance from the leg being followed (m, > 0 right of it)."""
+    pts = np.vstack([np.asarray(sc.start[:2]), sc.path])
+    k = log["wp_index"].astype(int)
+    a, b = pts[k], pts[k + 1]
+    d = b - a
+    rel = np.stack([log["x"], log["y"]], axis=1) - a
+    return (d[:, 0] * rel[:, 1] - d[:, 1] * rel[:, 0]) / np.hypot(d[:, 0], d[:, 1])
+
+
+def steady(x: np.ndarray, k: np.ndarray, n_legs: int) -> float:
+    """RMS over the second half of every leg after the first (sitl.metrics' xtrack_ss_m)."""
+    sel = np.zeros(len(x), bool)
+    for leg in range(1, n_legs):
+        idx = np.nonzero(k == leg)[0]
+        if idx.size:
+            sel[idx[0] + (idx.size // 2):idx[-1] + 1] = True
+    return float(np.sqrt(np.mean(x[sel] ** 2)))
+
+
+def fly(sc: Scenario, cond, **kw):
+    en = EstimatedNav(cond, 0.02, start_xy=tuple(sc.start[:2]))
+    r = simulate(sc, nav=cond, sensor=en, **kw)
+    return r, en
+
+
+def ok(flag: bool) -> str:
+    return "OK" if flag else "MISS"
+
+
+def mission_through_sensors() -> None:
+    print("1. Paper mission, DVL 5 Hz sigma 0.02 m/s 60 ms + AHRS 50 Hz sigma 0.2 deg, through the estimator")
+    for name in ("paper-current", "paper-disturbance"):
+        sc = load_scenario(name)
+        r, en = fly(sc, A50)
+        m, log = r.metrics, r.log
+        xt = true_xtrack(sc, log)
+        ss_true = steady(xt, log["wp_index"].astype(int), len(sc.path))
+        rev = max(m.reversals_per_min_port, m.reversals_per_min_stbd)
+        print(f"   {name:18s} complete {m.mission_complete}  xtrack steady: pilot {m.xtrack_ss_m:.3f} m, "
+              f"truth {ss_true:.3f} m  (target <= 0.05: {ok(ss_true <= 0.05)})  "
+              f"{m.reversals_per_min_port:.1f} / {m.reversals_per_min_stbd:.1f} rev/min (<= 3: {ok(rev <= 3)}), "
+              f"{m.saturation_fraction:.1%} at a limit; estimate off by {en.error_m(log['x'][-1], log['y'][-1]):.2f} m at the end")
+
+
+def drift_and_fix() -> None:
+    print("2. Dead-reckoning drift with a 0.2 deg heading bias (paper-current), then a surface GPS fix")
+    sc = load_scenario("paper-current")
+    cond = replace(A50, heading_bias_deg=0.2)
+    r, en = fly(sc, cond)
+    log = r.log
+    dist = float(np.sum(np.hypot(np.diff(log["x"]), np.diff(log["y"]))))
+    err = en.error_m(log["x"][-1], log["y"][-1])
+    print(f"   travelled {dist:.0f} m, estimate off by {err:.2f} m = {100 * err / dist:.2f} % of distance "
+          f"(target <= 1 %: {ok(err / dist <= 0.01)}); reported sigma {math.sqrt(en.est.variance()):.2f} m")
+    # the same run surfacing for the last 20 s: GPS at 1 Hz, sigma 1.5 m
+    t_end = float(log["t"][-1])
+    cond = replace(cond, surfaced=((t_end - 20.0, 40.0),))
+    r, en = fly(sc, cond)
+    err2 = en.error_m(r.log["x"][-1], r.log["y"][-1])
+    sigma = math.sqrt(en.est.variance())
+    print(f"   surfaced for the last 20 s ({en.delivered['fixes']} fixes, 1.5 m each): off by {err2:.2f} m, "
+          f"reported sigma {sigma:.2f} m (target: within 2 sigma of the fix: {ok(err2 <= 2 * 1.5)})")
+
+
+def lock_loss() -> None:
+    print("3. 60 s of bottom-lock loss in the middle of a 300 m leg (0.5 m/s current at 45 deg to the leg)")
+    base = load_scenario("paper-current")
+    sc = replace(base, name="long-leg", path=np.array([[300.0, 0.0]]), max_time_s=400.0)
+    for action in ("crab", "no-learning"):
+        cond = replace(A50, bottom_lock_lost=((100.0, 60.0),))
+        params = sc.params_for("ds-adrc").replace(FS_DVL_ACT="crab") if action == "crab" else \
+            sc.params_for("ds-adrc").replace(FS_DVL_TOUT=600.0)
+        r, en = fly(sc, cond, params=params)
+        log, m = r.log, r.metrics
+        t = log["t"]
+        xt = true_xtrack(sc, log)
+        during = (t >= 100.0) & (t < 160.0)
+        after = (t >= 190.0) & (t < 250.0)
+        back = t >= 160.0
+        out = np.nonzero(np.abs(log["xtrack"][back]) > 0.05)[0]
+        settle = float(t[back][out[-1]] - 160.0) if out.size else 0.0
+        pilot_after = np.abs(log["xtrack"][after]).max()
+        print(f"   {action:11s} during the loss: truth max {np.abs(xt[during]).max():.2f} m (target <= 1: "
+              f"{ok(np.abs(xt[during]).max() <= 1.0)}), pilot max {np.abs(log['xtrack'][during]).max():.3f} m; "
+              f"after: the pilot's within 0.05 m {settle:.1f} s after lock returns (target <= 30 s: {ok(settle <= 30)}), "
+              f"30-90 s after: pilot max {pilot_after:.3f} m, truth max {np.abs(xt[after]).max():.3f} m (the "
+              f"estimate's offset, kept until a position fix); "
+              f"{m.reversals_per_min_port:.1f} / {m.reversals_per_min_stbd:.1f} rev/min")
+
+
+if __name__ == "__main__":
+    mission_through_sensors()
+    drift_and_fix()
+    lock_loss()

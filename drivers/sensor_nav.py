@@ -1,0 +1,122 @@
+"""The vehicle's own sensors -> the onboard estimator -> the nav samples the control loop uses.
+
+The edge around :class:`autopilot.core.estimator.DeadReckoning`, with the same interface as
+drivers.nav.NavSource (``on_message``, ``latest(now)``, ``timeout_s``), so the runtime takes
+either. Sources (``navigation:`` in the autopilot's YAML, :class:`SensorNavSettings`):
+
+- the AHRS over MAVLink on the nav link (drivers.ahrs: ATTITUDE / ATTITUDE_QUATERNION);
+- a Water Linked DVL A50/A125 over TCP (drivers.dvl_a50): velocity reports, timed by their
+  ``time_of_validity`` (mapped onto our clock like ODOMETRY's stamps, or taken as they are on
+  SITL's clock), gated by figure of merit and bottom lock in the estimator;
+- an NMEA 0183 GPS (drivers.nmea: GGA / RMC over UDP, TCP or serial), while surfaced: each valid
+  fix is a position reset weighted by its uncertainty HDOP x ``gps_uere_m``, timed by arrival.
+
+A sample is fresh (the pilot may steer by it) when the AHRS was heard within ``timeout_s``
+(FS_NAV_TOUT: no heading, no control -- the nav failsafe stops the thrusters) and the position's
+uncertainty is within ``max_sigma_m`` (FS_POS_SIGMA, 0: no limit). Bottom lock lost is not
+staleness: position goes on by dead reckoning and ``vel_ok`` says the velocity is not measured
+(the pilot's crab-angle fallback, FS_DVL_*).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass
+
+from autopilot.core.estimator import DeadReckoning, EstimatorHealth, EstimatorSettings, EstimatorStatus, estimator_status
+from autopilot.core.geo import Home
+
+from .ahrs import AhrsReader
+from .dvl_a50 import PORT as DVL_PORT
+from .dvl_a50 import DvlClient, DvlVelocity
+from .nav import NavSample, StampMapper
+from .nmea import GpsFix, NmeaLink
+
+LOG = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class SensorNavSettings:
+    ahrs_sysid: int = 0  # 0: any system's ATTITUDE on the nav link
+    ahrs_yaw_offset_rad: float = 0.0  # the AHRS's x axis from the hull's, to starboard
+    dvl_host: str | None = None  # None: no DVL
+    dvl_port: int = DVL_PORT
+    gps_link: str | None = None  # udp:HOST:PORT, tcp:HOST:PORT, serial:DEVICE[:BAUD]; None: no GPS
+    gps_uere_m: float = 2.5  # one fix's error per unit of HDOP (m)
+    initial_sigma_m: float = 0.0  # the start position's uncertainty (0: launched at the origin)
+    estimator: EstimatorSettings = EstimatorSettings()
+
+
+class SensorNavSource:
+    def __init__(self, settings: SensorNavSettings, origin: Home, timeout_s: float = 0.5, max_sigma_m: float = 0.0,
+                 same_clock: bool = False, clock=None):
+        self.settings = s = settings
+        self.origin = origin
+        self.timeout_s, self.max_sigma_m, self.same_clock = timeout_s, max_sigma_m, same_clock
+        self.est = DeadReckoning(s.estimator, position_sigma_m=s.initial_sigma_m)
+        self.ahrs = AhrsReader(s.ahrs_sysid, s.ahrs_yaw_offset_rad, same_clock)
+        self._dvl_clock = StampMapper()
+        self.clock = clock
+        self.dvl = (DvlClient(s.dvl_host, s.dvl_port, self._on_dvl, clock=clock) if s.dvl_host else None)
+        self.gps = NmeaLink(s.gps_link, self._on_gps, clock=clock) if s.gps_link else None
+        self.counters = {"dvl_used": 0, "dvl_refused": 0, "fixes": 0, "no_fix": 0}
+        self.nav = None
+        self.gps_last_s = -math.inf if self.gps is not None else None
+        self.sim_time_s: float | None = None
+
+    async def start(self) -> None:
+        if self.dvl is not None:
+            await self.dvl.start()
+        if self.gps is not None:
+            await self.gps.start()
+
+    async def close(self) -> None:
+        if self.dvl is not None:
+            await self.dvl.close()
+        if self.gps is not None:
+            await self.gps.close()
+
+    # -- samples in --------------------------------------------------------------------------
+    def on_message(self, msg, peer=None, now: float = 0.0):
+        sample = self.ahrs.on_message(msg, now)
+        if sample is not None:
+            self.est.ahrs(sample.t_s, sample.psi_rad, sample.r_rads)
+        return None
+
+    def _on_dvl(self, report, arrival_s: float) -> None:
+        if not isinstance(report, DvlVelocity):
+            return
+        tov = report.time_of_validity_s
+        t = tov if self.same_clock else self._dvl_clock.local(tov, arrival_s)
+        used = self.est.dvl(t, report.vx, report.vy, report.fom, report.valid)
+        self.counters["dvl_used" if used else "dvl_refused"] += 1
+
+    def _on_gps(self, item, arrival_s: float) -> None:
+        if not isinstance(item, GpsFix):
+            return
+        if not item.valid:
+            self.counters["no_fix"] += 1
+            return
+        north, east = self.origin.to_ne(item.lat_deg, item.lon_deg)
+        hdop = item.hdop if item.hdop is not None and math.isfinite(item.hdop) and item.hdop > 0 else 1.0
+        self.est.fix(arrival_s, north, east, hdop * self.settings.gps_uere_m)
+        self.counters["fixes"] += 1
+        self.gps_last_s = arrival_s
+
+    # -- the sample out ------------------------------------------------------------------------
+    def latest(self, now: float) -> NavSample:
+        est = self.est
+        if est.t is None:  # nothing heard from the AHRS yet
+            return NavSample(None, False, math.inf)
+        nav = self.nav = est.nav(now)
+        age = now - est.att_t
+        sigma = math.sqrt(est.variance())
+        fresh = age <= self.timeout_s and (self.max_sigma_m <= 0.0 or sigma <= self.max_sigma_m)
+        return NavSample(nav, fresh, age)
+
+    def health(self, now: float) -> EstimatorHealth:
+        return self.est.health(now)
+
+    def status(self, now: float) -> EstimatorStatus:
+        return estimator_status(self.est, now, self.timeout_s, self.max_sigma_m, self.gps_last_s)

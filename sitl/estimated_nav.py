@@ -1,0 +1,66 @@
+"""Navigation through the onboard estimator, in process: emulated AHRS, DVL and GPS samples into
+autopilot.core.estimator, for the fast simulator and the benches. Pure.
+
+The same estimator the vehicle runs (drivers.sensor_nav wraps it on the vehicle and in SITL)
+takes the samples :class:`sitl.sensors.NavSensor` draws from the true state with the nav
+conditions' rates, latencies, noise, heading bias and bottom-lock loss: each new attitude sample
+(heading, yaw rate) as an AHRS sample, each new velocity sample as a DVL velocity in the DVL's
+frame (turned by ``mount_yaw_rad``; bottom lock as its validity; its figure of merit the
+velocity sigma), and -- inside the ``surfaced`` windows -- a GPS fix every 1 / gps_rate_hz s
+(true position plus Gaussian noise of gps_sigma_m, reported with that sigma). The position the
+NavSensor draws is not used: the estimator dead-reckons its own. One vehicle.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from autopilot.core.estimator import DeadReckoning, EstimatorSettings
+from autopilot.types import NavState
+
+from .sensors import NavConditions, NavSensor, _inside
+
+MIN_FOM_MS = 0.001  # a noiseless DVL still reports some figure of merit
+
+
+class EstimatedNav:
+    def __init__(self, conditions: NavConditions, h: float, settings: EstimatorSettings | None = None,
+                 start_xy: tuple[float, float] = (0.0, 0.0), start_sigma_m: float = 0.0):
+        self.c = conditions
+        self.settings = settings or EstimatorSettings(velocity_sigma_ms=max(conditions.velocity_sigma_ms, MIN_FOM_MS))
+        self.sensor = NavSensor(conditions, h)
+        self.est = DeadReckoning(self.settings, *start_xy, position_sigma_m=start_sigma_m)
+        self.fom = max(conditions.velocity_sigma_ms, MIN_FOM_MS)
+        self.rng = np.random.default_rng(conditions.seed + 7919)
+        self._next_fix = 0.0
+        self.delivered = {"attitude": 0, "velocity": 0, "fixes": 0}
+
+    def sample(self, truth: NavState) -> NavState:
+        """The estimator's nav state at ``truth.t_s`` (the true state at that step)."""
+        sensor, est = self.sensor, self.est
+        before = dict(sensor.delivered)
+        got = sensor.sample(truth)
+        t = truth.t_s
+        if sensor.delivered["attitude"] > before["attitude"]:
+            est.ahrs(got.att_time_s, got.psi_rad, got.r_rads)
+            self.delivered["attitude"] += 1
+        if sensor.delivered["velocity"] > before["velocity"]:
+            a = self.settings.mount_yaw_rad  # the body velocity seen in the DVL's axes
+            vx = got.u_ms * math.cos(a) + got.v_ms * math.sin(a)
+            vy = -got.u_ms * math.sin(a) + got.v_ms * math.cos(a)
+            est.dvl(got.t_s, vx, vy, self.fom, bool(got.vel_ok))
+            self.delivered["velocity"] += 1
+        c = self.c
+        if c.surfaced and t >= self._next_fix - 1e-9:
+            self._next_fix = t + 1.0 / c.gps_rate_hz
+            if _inside(np.array([t]), c.surfaced)[0]:
+                noise = c.gps_sigma_m * self.rng.standard_normal(2)
+                est.fix(t, truth.x_m + noise[0], truth.y_m + noise[1], max(c.gps_sigma_m, 0.01))
+                self.delivered["fixes"] += 1
+        return est.nav(t)
+
+    def error_m(self, x_m: float, y_m: float) -> float:
+        """Horizontal distance between the estimate (now) and the true position (m)."""
+        return math.hypot(self.est.x - x_m, self.est.y - y_m)

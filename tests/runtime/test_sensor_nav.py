@@ -1,0 +1,115 @@
+"""The onboard-estimator nav source (drivers.sensor_nav) on real loopback sockets: the emulated
+DVL A50 on TCP, NMEA GGA on UDP, ATTITUDE as MAVLink messages; freshness from the AHRS and the
+uncertainty limit; and the ``navigation:`` YAML section's errors naming the field."""
+
+import asyncio
+import math
+import socket
+
+import pytest
+from pymavlink.dialects.v20 import common as mavlink
+
+from autopilot.config import ConfigError
+from autopilot.core.geo import Home
+from autopilot.runtime.settings import load_app_config
+from drivers.sensor_nav import SensorNavSettings, SensorNavSource
+from sitl.dvl_emulator import DvlEmulator, velocity_report
+from sitl.gps_emulator import GpsEmulator, gga
+
+HOME = Home(59.88, 10.65)
+
+
+def free_udp_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def attitude(t_s, yaw):
+    m = mavlink.MAVLink_attitude_message(int(round(t_s * 1e3)), 0.0, 0.0, yaw, 0.0, 0.0, 0.0)
+    m._header = mavlink.MAVLink_header(m.id, srcSystem=1)
+    return m
+
+
+async def until(cond, timeout=5.0):
+    end = asyncio.get_running_loop().time() + timeout
+    while not cond():
+        if asyncio.get_running_loop().time() > end:
+            raise AssertionError("timed out")
+        await asyncio.sleep(0.01)
+
+
+def test_dvl_gps_and_ahrs_through_their_sockets_into_the_estimate():
+    async def run():
+        now = [0.0]
+        dvl = DvlEmulator()
+        port = await dvl.start()
+        gps_port = free_udp_port()
+        src = SensorNavSource(SensorNavSettings(dvl_host="127.0.0.1", dvl_port=port, gps_link=f"udp:127.0.0.1:{gps_port}",
+                                                initial_sigma_m=1000.0),
+                              HOME, timeout_s=0.5, max_sigma_m=20.0, same_clock=True, clock=lambda: now[0])
+        gps = GpsEmulator("127.0.0.1", gps_port)
+        try:
+            await src.start()
+            assert src.latest(0.0).nav is None and not src.latest(0.0).fresh  # nothing heard yet
+            src.on_message(attitude(0.0, 0.0), now=0.0)
+            assert not src.latest(0.0).fresh  # 1000 m uncertain: over FS_POS_SIGMA
+            await until(lambda: src.dvl.connected)
+            # a fix 30 m north, 40 m east of the origin, HDOP 0.4 x 2.5 m = 1 m
+            lat, lon = HOME.to_latlon(30.0, 40.0)
+            gps.send(gga(0.0, lat, lon, 0.4))
+            await until(lambda: src.counters["fixes"] == 1)
+            sample = src.latest(0.0)
+            assert sample.fresh and (sample.nav.x_m, sample.nav.y_m) == (pytest.approx(30.0, abs=0.01),
+                                                                         pytest.approx(40.0, abs=0.01))
+            # 1 m/s ahead for 2 s, heading east; the DVL's samples at 5 Hz, stamped with their validity
+            for k in range(1, 101):
+                now[0] = t = 0.02 * k
+                src.on_message(attitude(t, math.pi / 2), now=t)
+                if k % 10 == 0:
+                    dvl.publish(velocity_report(t, t, 1.0, 0.0, 0.0, 0.005, True, 12.0, 200.0))
+                    await until(lambda: src.counters["dvl_used"] == k // 10)
+            s = src.latest(2.0)
+            assert s.fresh and s.nav.vel_ok and s.nav.t_s == pytest.approx(2.0)
+            assert (s.nav.x_m, s.nav.y_m) == (pytest.approx(30.0, abs=0.01), pytest.approx(41.8, abs=0.01))
+            assert (s.nav.u_ms, s.nav.v_ms) == (1.0, 0.0)
+            dvl.publish(velocity_report(2.2, 2.2, 0.0, 0.0, 0.0, 2.0, False, -1.0, 200.0))  # lock lost
+            await until(lambda: src.counters["dvl_refused"] == 1)
+            st = src.status(2.2)
+            assert st.attitude_ok and st.velocity_ok and st.gps  # lock_timeout_s (1 s) not over yet
+            assert not src.status(3.5).velocity_ok
+            assert not src.latest(2.6).fresh  # the AHRS last heard at 2.0 s: 0.6 s > FS_NAV_TOUT
+        finally:
+            gps.close()
+            await src.close()
+            await dvl.close()
+
+    asyncio.run(run())
+
+
+@pytest.mark.parametrize("text, needle", [
+    ("navigation: {source: dvl}", "navigation.source: expected one of odometry, sensors"),
+    ("navigation: {source: sensors}", "navigation.dvl: source 'sensors' needs a DVL"),
+    ("navigation: {dvl: {port: 16171}}", "navigation.dvl.host"),
+    ("navigation: {dvl: {host: 10.0.0.2, mount_yaw_deg: 400}}", "navigation.dvl.mount_yaw_deg"),
+    ("navigation: {gps: {link: /dev/ttyUSB0}}", "navigation.gps.link: expected udp:HOST:PORT"),
+    ("navigation: {estimator: {heading_sigma: 1}}", "navigation.estimator: unknown key(s) heading_sigma"),
+    ("navigation: {ahrs: {sysid: 300}}", "navigation.ahrs.sysid"),
+])
+def test_the_navigation_section_names_what_is_wrong(tmp_path, text, needle):
+    f = tmp_path / "c.yaml"
+    f.write_text(text + "\n")
+    with pytest.raises(ConfigError) as e:
+        load_app_config(f)
+    assert needle in str(e.value)
+
+
+def test_a_sensor_configuration_loads_with_its_units_converted(tmp_path):
+    f = tmp_path / "c.yaml"
+    f.write_text("navigation:\n  source: sensors\n  dvl: {host: 192.168.194.95, mount_yaw_deg: 45}\n"
+                 "  gps: {link: 'serial:/dev/ttyUSB0:9600', uere_m: 3}\n  ahrs: {sysid: 1, yaw_offset_deg: -90}\n")
+    cfg = load_app_config(f)
+    s = cfg.sensors
+    assert cfg.nav_source == "sensors" and s.dvl_host == "192.168.194.95" and s.dvl_port == 16171
+    assert s.estimator.mount_yaw_rad == pytest.approx(math.pi / 4) and s.ahrs_yaw_offset_rad == pytest.approx(-math.pi / 2)
+    assert s.gps_link == "serial:/dev/ttyUSB0:9600" and s.gps_uere_m == 3.0 and s.ahrs_sysid == 1

@@ -1,0 +1,58 @@
+"""The MAVLink AHRS reader (drivers.ahrs): ATTITUDE and ATTITUDE_QUATERNION into heading samples,
+the mounting offset, another system's attitude kept out, bad messages refused and counted, the
+flight controller's boot clock mapped onto ours (and a reboot)."""
+
+import math
+
+import pytest
+from pymavlink.dialects.v20 import common as mavlink
+
+from drivers.ahrs import AhrsReader
+from drivers.nav import quaternion_from_yaw
+
+
+def attitude(t_ms, yaw, r=0.0, src=1):
+    m = mavlink.MAVLink_attitude_message(t_ms, 0.0, 0.0, yaw, 0.0, 0.0, r)
+    m._header = mavlink.MAVLink_header(m.id, srcSystem=src)
+    return m
+
+
+def quaternion(t_ms, q, r=0.0):
+    m = mavlink.MAVLink_attitude_quaternion_message(t_ms, *q, 0.0, 0.0, r)
+    m._header = mavlink.MAVLink_header(m.id, srcSystem=1)
+    return m
+
+
+def test_attitude_gives_heading_and_yaw_rate_at_the_measurement_time_on_sitls_clock():
+    rd = AhrsReader(same_clock=True)
+    s = rd.on_message(attitude(12_340, 0.5, 0.1), arrival_s=99.0)
+    assert (s.t_s, s.psi_rad, s.r_rads) == (pytest.approx(12.34), 0.5, pytest.approx(0.1))
+
+
+def test_a_quaternion_gives_the_same_heading_and_one_not_of_unit_norm_is_refused():
+    rd = AhrsReader(same_clock=True)
+    assert rd.on_message(quaternion(1000, quaternion_from_yaw(-2.0)), 0.0).psi_rad == pytest.approx(-2.0)
+    assert rd.on_message(quaternion(1020, [0.5, 0.0, 0.0, 0.0]), 0.0) is None
+    assert rd.counters["refused"] == 1 and "norm" in rd.last_error
+
+
+def test_the_mounting_offset_is_taken_off_and_the_heading_wrapped():
+    rd = AhrsReader(yaw_offset_rad=math.radians(90.0), same_clock=True)
+    assert rd.on_message(attitude(0, math.radians(-135.0)), 0.0).psi_rad == pytest.approx(math.radians(135.0))
+
+
+def test_another_systems_attitude_and_non_finite_fields_are_not_used():
+    rd = AhrsReader(sysid=1, same_clock=True)
+    assert rd.on_message(attitude(0, 0.1, src=255), 0.0) is None and rd.counters["other_system"] == 1
+    assert rd.on_message(attitude(20, math.nan), 0.0) is None and rd.counters["refused"] == 1
+    assert rd.on_message(mavlink.MAVLink_system_time_message(0, 0), 0.0) is None  # not an attitude: ignored
+
+
+def test_the_boot_clock_is_mapped_onto_ours_and_a_reboot_starts_over():
+    rd = AhrsReader()
+    # the FC's clock 1000 s behind ours, 5 ms transport: the mapping takes the smallest lag
+    for k in range(10):
+        s = rd.on_message(attitude(1_000_000 + 20 * k, 0.0), 2000.0 + 0.02 * k + 0.005)
+    assert s.t_s == pytest.approx(2000.0 + 0.18 + 0.005)
+    s = rd.on_message(attitude(500, 0.0), 2000.3)  # rebooted: its clock back near zero
+    assert rd.counters["reboots"] == 1 and s.t_s == pytest.approx(2000.3)
