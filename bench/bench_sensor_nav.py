@@ -62,19 +62,25 @@ def ok(flag: bool) -> str:
     return "OK" if flag else "MISS"
 
 
-def mission_through_sensors() -> None:
-    print("1. Paper mission, DVL 5 Hz sigma 0.02 m/s 60 ms + AHRS 50 Hz sigma 0.2 deg, through the estimator")
+def mission_through_sensors(seeds: int = 6) -> None:
+    print(f"1. Paper mission, DVL 5 Hz sigma 0.02 m/s 60 ms + AHRS 50 Hz sigma 0.2 deg, through the estimator "
+          f"({seeds} noise seeds each: mean / worst)")
     for name in ("paper-current", "paper-disturbance"):
         sc = load_scenario(name)
-        r, en = fly(sc, A50)
-        m, log = r.metrics, r.log
-        xt = true_xtrack(sc, log)
-        ss_true = steady(xt, log["wp_index"].astype(int), len(sc.path))
-        rev = max(m.reversals_per_min_port, m.reversals_per_min_stbd)
-        print(f"   {name:18s} complete {m.mission_complete}  xtrack steady: pilot {m.xtrack_ss_m:.3f} m, "
-              f"truth {ss_true:.3f} m  (target <= 0.05: {ok(ss_true <= 0.05)})  "
-              f"{m.reversals_per_min_port:.1f} / {m.reversals_per_min_stbd:.1f} rev/min (<= 3: {ok(rev <= 3)}), "
-              f"{m.saturation_fraction:.1%} at a limit; estimate off by {en.error_m(log['x'][-1], log['y'][-1]):.2f} m at the end")
+        rows = []
+        for seed in range(1, seeds + 1):
+            r, en = fly(sc, replace(A50, seed=seed))
+            m, log = r.metrics, r.log
+            ss_true = steady(true_xtrack(sc, log), log["wp_index"].astype(int), len(sc.path))
+            rows.append((m.mission_complete, m.xtrack_ss_m, ss_true, m.reversals_per_min_port, m.reversals_per_min_stbd,
+                         m.saturation_fraction, en.error_m(log["x"][-1], log["y"][-1])))
+        a = np.array(rows, float)
+        rev = a[:, 3:5].max()
+        print(f"   {name:18s} complete {int(a[:, 0].sum())}/{seeds}  xtrack steady: pilot {a[:, 1].mean():.3f} / "
+              f"{a[:, 1].max():.3f} m, truth {a[:, 2].mean():.3f} / {a[:, 2].max():.3f} m (target <= 0.05: "
+              f"{ok(a[:, 2].max() <= 0.05)})  rev/min port {a[:, 3].mean():.1f} / {a[:, 3].max():.1f}, stbd "
+              f"{a[:, 4].mean():.1f} / {a[:, 4].max():.1f} (<= 3: {ok(rev <= 3)}), at a limit {a[:, 5].max():.1%}; "
+              f"estimate off at the end {a[:, 6].mean():.2f} / {a[:, 6].max():.2f} m")
 
 
 def drift_and_fix() -> None:

@@ -264,6 +264,8 @@ async def _amain(args) -> int:
                       f"{max(health.step_rms_n):.2f} N; nav {nav.name}")
             if args.summary_json:
                 Path(args.summary_json).write_text(json.dumps({**summary.as_dict(), "nav": nav.name,
+                                                               "sensors": bool(args.sensors),
+                                                               "statustexts": summary.statustexts,
                                                                "thrusters": health.as_dict()}, indent=2) + "\n")
             rc = 0 if summary.mission_complete else 1
             server.stop()

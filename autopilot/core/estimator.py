@@ -10,7 +10,9 @@ Samples come with their measurement times (s, the autopilot's clock):
 - GPS: a position fix (north, east m from the origin) with its standard deviation, while surfaced.
 
 Between samples the position is carried forward with the last body velocity rotated by the
-heading at each step (dead reckoning: x' = u cos psi - v sin psi, y' = u sin psi + v cos psi).
+heading at each step (dead reckoning: x' = u cos psi - v sin psi, y' = u sin psi + v cos psi);
+when the next sample comes, the stretch between the two is taken on their mean (trapezoidal:
+the velocity changed along it).
 
 Uncertainty (one standard deviation per horizontal axis, m), as the errors really behave:
 - a DVL sample's error is held for as long as the sample is used (dt_k, ~0.2 s at 5 Hz), so
@@ -27,8 +29,9 @@ One vehicle (floats). :meth:`nav` gives the NavState the pilot uses. With bottom
 and velocity are those *at the last DVL sample's time* (t_s = its measurement time; the pilot
 carries them to the control instant, and its observers take each velocity once); heading and
 yaw rate at the last AHRS sample's (att_t_s). Without lock for longer than ``lock_timeout_s``
-(vel_ok False) dead reckoning goes on with the velocity low-passed over ``hold_tau_s`` before
-the loss (one sample's noise held for a minute would be a metre), and the position is the
+(vel_ok False) dead reckoning goes on with the velocity averaged over ``hold_tau_s`` before
+the loss, or since the last turn if that is shorter (one sample's noise held for a minute would
+be a metre; a turn changes the body-frame velocity over ground), and the position is the
 dead-reckoned one at the last AHRS sample (u, v that held velocity, which the observers ignore).
 """
 
@@ -42,6 +45,10 @@ from autopilot.types import NavState
 from .angles import wrap_pi
 
 
+MAX_SPEED_MS = 10.0  # a DVL velocity beyond this is not this vehicle's (a corrupted report)
+MAX_RATE_RADS = 20.0  # ... nor a yaw rate beyond this
+
+
 @dataclass(frozen=True)
 class EstimatorSettings:
     mount_yaw_rad: float = 0.0  # DVL x axis from the vehicle's x, positive to starboard
@@ -51,7 +58,9 @@ class EstimatorSettings:
     lock_timeout_s: float = 1.0  # bottom lock lost this long: velocity not measured (vel_ok False)
     lost_sigma_ms: float = 0.1  # how wrong the held velocity may be while bottom lock is lost
     max_sample_s: float = 1.0  # a DVL sample is held at most this long in the random-walk term
-    hold_tau_s: float = 20.0  # without lock, dead reckoning goes on with the velocity low-passed over this
+    hold_tau_s: float = 20.0  # without lock, dead reckoning goes on with the velocity averaged over this ...
+    hold_turn_rad: float = math.radians(10.0)  # ... or since the heading last changed by more than this
+    trapezoid: bool = True  # the stretch between two DVL samples on their mean (False: on the first)
 
 
 @dataclass(frozen=True)
@@ -74,7 +83,10 @@ class DeadReckoning:
         self.lost_s = 0.0  # dead reckoned without lock since the last fix (s)
         self.psi = self.r = 0.0
         self.u = self.v = 0.0
-        self.u_hold = self.v_hold = 0.0  # the velocity low-passed (hold_tau_s): what is held without lock
+        self.u_hold = self.v_hold = 0.0  # the velocity averaged (hold_tau_s): what is held without lock
+        self._n_hold = 0  # samples in that average since the last turn
+        self._psi_hold = 0.0  # the heading when that average began (rad)
+        self._psi_vel = 0.0  # the heading when the last DVL sample was taken in (rad)
         self.t = None  # the instant the position refers to
         self.att_t = -math.inf
         self.vel_t = -math.inf  # last accepted DVL sample
@@ -84,7 +96,8 @@ class DeadReckoning:
 
     # -- samples -----------------------------------------------------------------------------
     def ahrs(self, t: float, psi_rad: float, r_rads: float) -> None:
-        if not (math.isfinite(t) and math.isfinite(psi_rad) and math.isfinite(r_rads)):
+        if not (math.isfinite(t) and math.isfinite(psi_rad) and abs(r_rads) <= MAX_RATE_RADS):
+            self.counters["rejected"] += 1
             return
         self._advance(t)
         self.psi, self.r, self.att_t = wrap_pi(psi_rad), r_rads, max(t, self.att_t)
@@ -93,8 +106,8 @@ class DeadReckoning:
     def dvl(self, t: float, vx: float, vy: float, fom_ms: float | None, valid: bool) -> bool:
         """A DVL velocity; False when it was not used (no bottom lock, fom too large, not finite)."""
         fom = self.s.velocity_sigma_ms if fom_ms is None else fom_ms
-        if (not valid or not (math.isfinite(t) and math.isfinite(vx) and math.isfinite(vy) and math.isfinite(fom))
-                or fom > self.s.max_fom_ms or t <= self.vel_t):
+        if (not valid or not (math.isfinite(t) and abs(vx) <= MAX_SPEED_MS and abs(vy) <= MAX_SPEED_MS
+                              and math.isfinite(fom)) or fom > self.s.max_fom_ms or t <= self.vel_t):
             self.counters["rejected"] += 1
             return False
         self._advance(t)
@@ -109,14 +122,28 @@ class DeadReckoning:
         c, s = math.cos(self.psi), math.sin(self.psi)
         self.vel_x = self.x - (self.u * c - self.v * s) * late
         self.vel_y = self.y - (self.u * s + self.v * c) * late
+        if self.s.trapezoid and 0.0 < held < self.s.max_sample_s and self.velocity_ok(t):
+            # the stretch from the last sample to this one was carried on the last velocity alone:
+            # take it on the mean of the two (trapezoidal), as the velocity changed along it
+            # (a turn in a current turns the body-frame velocity over ground); heading: its middle
+            mid = self._psi_vel + 0.5 * wrap_pi(self.psi - self._psi_vel)
+            cm, sm = math.cos(mid), math.sin(mid)
+            du, dv = 0.5 * (u - self.u) * held, 0.5 * (v - self.v) * held
+            self.vel_x += du * cm - dv * sm
+            self.vel_y += du * sm + dv * cm
         self.x = self.vel_x + (u * c - v * s) * late
         self.y = self.vel_y + (u * s + v * c) * late
-        if math.isfinite(self.vel_t) and self.s.hold_tau_s > 0:
-            a = 1.0 - math.exp(-(t - self.vel_t) / self.s.hold_tau_s)
+        self._psi_vel = self.psi
+        # the average held if lock is lost: over hold_tau_s, or since the last turn (the body-frame
+        # velocity over ground changes in a turn as the current's part turns with the hull)
+        if (math.isfinite(self.vel_t) and self.s.hold_tau_s > 0
+                and abs(wrap_pi(self.psi - self._psi_hold)) <= self.s.hold_turn_rad):
+            self._n_hold += 1
+            a = max(1.0 / self._n_hold, 1.0 - math.exp(-(t - self.vel_t) / self.s.hold_tau_s))
             self.u_hold += a * (u - self.u_hold)
             self.v_hold += a * (v - self.v_hold)
         else:
-            self.u_hold, self.v_hold = u, v
+            self.u_hold, self.v_hold, self._n_hold, self._psi_hold = u, v, 1, self.psi
         self.u, self.v = u, v
         self.vel_t, self.sigma_v = t, max(fom, 1e-6)
         self.counters["dvl"] += 1

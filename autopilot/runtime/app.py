@@ -254,4 +254,5 @@ class Autopilot:
             float(out.rpm_port), float(out.rpm_stbd), st.last_period_s * 1e3, st.last_late_s * 1e3,
             sample.age_s * 1e3 if math.isfinite(sample.age_s) else nan,
             st.overruns, (now - n.t_s) * 1e3 if n else nan, out.thrust_port_n, out.thrust_stbd_n, int(rev[0]),
-            int(rev[1])))
+            int(rev[1]), int(bool(n.vel_ok)) if n else 0,
+            self.snapshot.estimator.position_sigma_m if self.snapshot.estimator is not None else nan))

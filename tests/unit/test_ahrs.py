@@ -56,3 +56,29 @@ def test_the_boot_clock_is_mapped_onto_ours_and_a_reboot_starts_over():
     assert s.t_s == pytest.approx(2000.0 + 0.18 + 0.005)
     s = rd.on_message(attitude(500, 0.0), 2000.3)  # rebooted: its clock back near zero
     assert rd.counters["reboots"] == 1 and s.t_s == pytest.approx(2000.3)
+
+
+def test_ten_thousand_fuzzed_attitude_messages_never_raise_and_bad_ones_are_counted():
+    """Random fields (NaN, inf, huge, denormal, random quaternions, clocks jumping about), as a
+    flight controller gone wrong or a corrupted link could send them: every sample that comes out
+    is finite and wrapped, every other one is counted."""
+    import random
+
+    rng = random.Random(15)
+    specials = [math.nan, math.inf, -math.inf, 1e308, -1e308, 5e-324, 0.0, 3.4e38]
+    val = lambda: rng.choice(specials) if rng.random() < 0.3 else rng.uniform(-10, 10)  # noqa: E731
+    rd = AhrsReader(sysid=1)
+    out = 0
+    for k in range(10_000):
+        t_ms = rng.choice([0, 2**32 - 1, rng.randrange(2**32), 20 * k])
+        if rng.random() < 0.5:
+            m = mavlink.MAVLink_attitude_message(t_ms, val(), val(), val(), val(), val(), val())
+        else:
+            m = mavlink.MAVLink_attitude_quaternion_message(t_ms, val(), val(), val(), val(), val(), val(), val())
+        m._header = mavlink.MAVLink_header(m.id, srcSystem=rng.choice([1, 1, 1, 2]))
+        s = rd.on_message(m, 0.02 * k)
+        if s is not None:
+            out += 1
+            assert math.isfinite(s.t_s) and -math.pi <= s.psi_rad <= math.pi and math.isfinite(s.r_rads)
+    c = rd.counters
+    assert out == c["attitude"] and out + c["refused"] + c["other_system"] == 10_000 and c["refused"] > 1000

@@ -93,8 +93,9 @@ def test_a_late_dvl_sample_gives_the_position_at_its_own_time_and_redoes_the_str
     est.ahrs(0.26, 0.0, 0.0)  # x = 0.26 at 1 m/s
     assert est.dvl(0.2, 2.0, 0.0, 0.01, True)  # measured at 0.2, arrives after the AHRS at 0.26
     n = est.nav(0.26)
-    assert (n.t_s, n.x_m, n.u_ms) == (0.2, pytest.approx(0.2), 2.0)  # the position at the sample's time
-    assert est.x == pytest.approx(0.2 + 2.0 * 0.06)  # and now, with the new velocity since 0.2
+    # the position at the sample's time, the stretch from 0 to 0.2 s on the mean of 1 and 2 m/s
+    assert (n.t_s, n.x_m, n.u_ms) == (0.2, pytest.approx(0.3), 2.0)
+    assert est.x == pytest.approx(0.3 + 2.0 * 0.06)  # and now, with the new velocity since 0.2
     assert not est.dvl(0.1, 1.0, 0.0, 0.01, True)  # older than the one taken: refused
 
 
@@ -118,3 +119,29 @@ def test_a_fix_is_weighed_against_the_whole_uncertainty_and_resets_its_growth():
     est.fix(t, x0 + 4.0, 0.0, sigma_m=math.sqrt(sigma2))  # as uncertain as the estimate: halfway
     assert est.x == pytest.approx(x0 + 2.0)
     assert est.variance() == pytest.approx(sigma2 / 2.0) and est.dist == 0.0
+
+
+def test_without_lock_the_held_velocity_is_the_average_since_the_last_turn():
+    """Noisy samples averaged (one sample's noise held for a minute is metres); a turn of more than
+    hold_turn_rad restarts the average (the body-frame velocity over ground is another after it)."""
+    est = DeadReckoning(EstimatorSettings(hold_tau_s=20.0, lock_timeout_s=0.5))
+    for k in range(50):  # heading 0, vy alternating +-0.1 around 0.3
+        est.ahrs(0.2 * k, 0.0, 0.0)
+        est.dvl(0.2 * k, 1.0, 0.3 + (0.1 if k % 2 else -0.1), 0.02, True)
+    assert est.v_hold == pytest.approx(0.3, abs=0.01) and est.v == pytest.approx(0.4)
+    for k in range(50, 60):  # turned 90 deg: a new average from the first sample after the turn
+        est.ahrs(0.2 * k, math.pi / 2, 0.0)
+        est.dvl(0.2 * k, 1.0, -0.2, 0.02, True)
+    assert (est.u_hold, est.v_hold) == (pytest.approx(1.0), pytest.approx(-0.2))
+    n = est.nav(0.2 * 59 + 2.0)  # lock lost: the average is what is held
+    assert not n.vel_ok and (n.u_ms, n.v_ms) == (pytest.approx(1.0), pytest.approx(-0.2))
+
+
+def test_values_no_vehicle_has_are_refused_so_one_corrupt_report_cannot_ruin_the_estimate():
+    est = DeadReckoning()
+    est.ahrs(0.0, 0.0, 0.0)
+    assert est.dvl(0.0, 1.0, 0.0, 0.01, True)
+    assert not est.dvl(0.2, 1e308, 0.0, 0.01, True) and not est.dvl(0.4, 0.0, -50.0, 0.01, True)
+    est.ahrs(0.5, 0.0, 1e300)  # refused: the last good rate stays
+    n = est.nav(0.5)
+    assert (n.u_ms, n.r_rads) == (1.0, 0.0) and est.counters["rejected"] == 3
