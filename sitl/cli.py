@@ -207,8 +207,8 @@ async def _amain(args) -> int:
             loop.add_signal_handler(sig, on_signal, sig)
         except (NotImplementedError, RuntimeError):
             pass
-    await server.start()
     try:
+        await server.start()
         if args.autopilot:
             ap = subprocess.Popen(_autopilot_cmd(args, home, tmp), stdout=None if not args.quiet else subprocess.DEVNULL,
                                   stderr=None if not args.quiet else subprocess.DEVNULL,

@@ -48,6 +48,7 @@ from dataclasses import dataclass, field, replace
 import can
 import numpy as np
 
+from autopilot.config import ConfigError
 from autopilot.core.angles import ne_to_body
 from autopilot.core.hull import Hull
 from autopilot.core.thruster_health import ThrusterHealth
@@ -283,7 +284,12 @@ class SitlServer:
         await self.links.start()
         if self.sensors is not None:
             self.dvl = DvlEmulator("127.0.0.1", self.sensors.dvl_port)
-            self.sensors = replace(self.sensors, dvl_port=await self.dvl.start())
+            try:
+                self.sensors = replace(self.sensors, dvl_port=await self.dvl.start())
+            except OSError as exc:
+                self.dvl = None
+                raise ConfigError(f"the emulated DVL cannot listen on 127.0.0.1:{self.sensors.dvl_port} "
+                                  f"({exc.strerror}): another SITL instance? (--instance N moves every port)") from None
             self.gps = GpsEmulator("127.0.0.1", self.sensors.gps_port)
         self._notifier = can.Notifier(self.bus, [self._on_frame], loop=self._loop)
 

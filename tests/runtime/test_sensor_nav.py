@@ -113,3 +113,28 @@ def test_a_sensor_configuration_loads_with_its_units_converted(tmp_path):
     assert cfg.nav_source == "sensors" and s.dvl_host == "192.168.194.95" and s.dvl_port == 16171
     assert s.estimator.mount_yaw_rad == pytest.approx(math.pi / 4) and s.ahrs_yaw_offset_rad == pytest.approx(-math.pi / 2)
     assert s.gps_link == "serial:/dev/ttyUSB0:9600" and s.gps_uere_m == 3.0 and s.ahrs_sysid == 1
+
+
+def test_sitl_says_which_port_is_taken_when_its_dvl_cannot_listen():
+    import can
+
+    from sitl.scenario import load_scenario
+    from sitl.server import SensorPorts, SitlServer
+
+    async def run():
+        taken = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        bus = can.Bus(interface="virtual", channel="dvl-taken")
+        server = SitlServer(load_scenario("calm"), bus, f"udpout:127.0.0.1:{free_udp_port()}",
+                            sensors=SensorPorts(port, free_udp_port()), home=HOME)
+        try:
+            with pytest.raises(ConfigError, match=f"127.0.0.1:{port}.*--instance"):
+                await server.start()
+        finally:
+            await server.close()
+            bus.shutdown()
+            taken.close()
+
+    asyncio.run(run())
