@@ -69,13 +69,15 @@ def _initial_state(scenario: Scenario, cur_n, cur_e) -> tuple:
 
 
 def _fly(pilot: Pilot, hull: Hull, bank: ThrusterBank, scenario: Scenario, s: tuple, current: Callable, sensor,
-         arm: float, record: Callable, progress: Callable[[float, float], None] | None) -> int:
+         arm: float, record: Callable, progress: Callable[[float, float], None] | None,
+         yaw_moment: Callable | None = None) -> int:
     """The closed loop, for one vehicle (floats) or N lanes (arrays): per step of h the nav
     sample (truth, or the sensor's), Pilot.step, the thrusters, ``record(i, t, s, truth, got, out,
     thrust_port, thrust_stbd)``, then RK4 with the scenario's yaw disturbance; ``current(t)`` is
     (north, east) m/s. Ends when every lane's mission is complete or at the scenario's time
     limit; returns the number of steps recorded."""
     env, h = scenario.environment, CONTROL_STEP_S
+    yaw_moment = yaw_moment or env.yaw_moment
     n_max = int(math.ceil(scenario.max_time_s / h)) + 1
     i = 0
     while i < n_max:
@@ -88,7 +90,7 @@ def _fly(pilot: Pilot, hull: Hull, bank: ThrusterBank, scenario: Scenario, s: tu
             break
         tp, ts = bank.step(out.command.rpm_port, out.command.rpm_stbd, h)
         record(i, t, s, truth, got, out, tp, ts)
-        s = rk4_components(hull, s, tp + ts, arm * (tp - ts) + env.yaw_moment(t + 0.5 * h), cur_n, cur_e, h)
+        s = rk4_components(hull, s, tp + ts, arm * (tp - ts) + yaw_moment(t + 0.5 * h), cur_n, cur_e, h)
         i += 1
         if progress is not None and i % 2500 == 0:
             progress(t, scenario.max_time_s)
@@ -178,11 +180,15 @@ def simulate_batch(scenario: Scenario, controller: str, current_speed: np.ndarra
                    hull_factors: dict[str, np.ndarray] | None = None, guidance: str | None = None,
                    params: Params | None = None, thrusters: ThrusterSpec | None = None, hull: Hull | None = None,
                    progress: Callable[[float, float], None] | None = None, nav: NavConditions | None = None,
-                   nav_lanes: dict[str, np.ndarray] | None = None, seed: int = 1) -> BatchResult:
+                   nav_lanes: dict[str, np.ndarray] | None = None, seed: int = 1, nav_noise=None,
+                   yaw_moment: Callable | None = None, start_psi: np.ndarray | None = None) -> BatchResult:
     """N vehicles at once, lane j in a constant current (speed_j, dir_j) plus the scenario's
     yaw disturbance, with hull coefficients scaled by ``hull_factors[name][j]``; navigation as
     ``nav`` (default: the scenario's), its rates, latencies and sigmas per lane from ``nav_lanes``
-    (:func:`sitl.sensors.draw_conditions`)."""
+    (:func:`sitl.sensors.draw_conditions`), its noise per lane from ``nav_noise``
+    (sitl.counter_rng.LaneNoise: a campaign's, the same whatever the lanes beside); ``yaw_moment(t)``
+    (N m, per lane) replaces the scenario's disturbance and ``start_psi`` (rad, per lane) its start
+    heading."""
     n = len(current_speed)
     p = scenario.params_for(controller, params)
     if guidance:
@@ -197,12 +203,14 @@ def simulate_batch(scenario: Scenario, controller: str, current_speed: np.ndarra
     cur_n = np.asarray(current_speed, float) * np.cos(current_dir)
     cur_e = np.asarray(current_speed, float) * np.sin(current_dir)
     x, y, psi, u, v, r = scenario.start
+    if start_psi is not None:
+        psi = np.asarray(start_psi, float)
     u_c, v_c = ne_to_body(cur_n, cur_e, psi)
     ones = np.ones(n)
     s = (u - u_c, v - v_c, r * ones, x * ones, y * ones, psi * ones)
     pilot.start_mission(_nav(0.0, s, cur_n, cur_e), scenario.path[:, 0], scenario.path[:, 1])
     nav = scenario.nav if nav is None else nav
-    sensor = None if nav.is_ideal and not nav_lanes else NavSensor(nav, h, n, nav_lanes, seed)
+    sensor = None if nav.is_ideal and not nav_lanes else NavSensor(nav, h, n, nav_lanes, seed, nav_noise)
     health = ThrusterHealth(p["THR_MAX_N"], h, n)
     n_max = int(math.ceil(scenario.max_time_s / h)) + 1
     every = 5  # record at 10 Hz
@@ -224,7 +232,7 @@ def simulate_batch(scenario: Scenario, controller: str, current_speed: np.ndarra
             sat[j], alive[j] = mix.saturated, ~g.complete
 
     wall0 = time.perf_counter()
-    i = _fly(pilot, hull, bank, scenario, s, lambda t: (cur_n, cur_e), sensor, arm, keep, progress)
+    i = _fly(pilot, hull, bank, scenario, s, lambda t: (cur_n, cur_e), sensor, arm, keep, progress, yaw_moment)
     wall = time.perf_counter() - wall0
     complete = np.asarray(pilot.complete)
     metrics = []

@@ -32,6 +32,7 @@ from autopilot.types import NavState
 
 # (x, y, psi, u, v, r) rows of the true-state history
 _X, _Y, _PSI, _U, _V, _R = range(6)
+_WALK = 6  # the heading random walk's noise stream (LaneNoise)
 _EPS_S = 1e-9  # a sample due at exactly a step's time is delivered at that step
 
 
@@ -205,7 +206,7 @@ class NavSensor:
     """
 
     def __init__(self, conditions: NavConditions, h: float, n: int | None = None,
-                 lanes: dict[str, np.ndarray] | None = None, seed: int | None = None):
+                 lanes: dict[str, np.ndarray] | None = None, seed: int | None = None, noise=None):
         c = conditions
         self.scalar = n is None
         self.n = m = 1 if n is None else n
@@ -222,6 +223,7 @@ class NavSensor:
         self.walk = np.zeros(m)
         self.dropouts, self.bottom_lock_lost = c.dropouts, c.bottom_lock_lost
         self.rng = np.random.default_rng(c.seed if seed is None else seed)
+        self.noise = noise  # sitl.counter_rng.LaneNoise: each lane's noise from its run index, not from rng
         oldest = float(np.max(self.vel.latency + self.vel.period)), float(np.max(self.att.latency + self.att.period))
         self.depth = int(math.ceil(max(oldest) / h)) + 3
         self.hist = np.zeros((self.depth, 6, m))
@@ -237,7 +239,9 @@ class NavSensor:
             self.hist[:] = state
             self.held[:] = state
         self.hist[self.steps % self.depth] = state
-        self.walk += self.walk_sigma * self.rng.standard_normal(self.n) if self.walk_sigma else 0.0
+        if self.walk_sigma:
+            z = self.rng.standard_normal(self.n) if self.noise is None else self.noise.normal(_WALK, self.steps)
+            self.walk += self.walk_sigma * z
         self.steps += 1
 
     def _truth_at(self, ts: np.ndarray, rows: slice) -> np.ndarray:
@@ -266,7 +270,8 @@ class NavSensor:
         if new.any():
             m = self._truth_at(ts, slice(_PSI, _U))  # psi; r is row _R
             rr = self._truth_at(ts, slice(_R, _R + 1))[0]
-            noise = self.sigma[[_PSI, _R]] * rng.standard_normal((2, self.n))
+            noise = self.sigma[[_PSI, _R]] * (rng.standard_normal((2, self.n)) if self.noise is None else
+                                              self.noise.normal((_PSI, _R), k))
             held[_PSI] = np.where(new, wrap_pi(m[0] + self.bias + self.walk + noise[0]), held[_PSI])
             held[_R] = np.where(new, rr + noise[1], held[_R])
             self.t_att = np.where(new, ts, self.t_att)
@@ -277,7 +282,8 @@ class NavSensor:
         if new.any():
             m = self._truth_at(ts, slice(_X, _PSI + 1))
             uv = self._truth_at(ts, slice(_U, _R))
-            noise = self.sigma[[_X, _Y, _U, _V]] * rng.standard_normal((4, self.n))
+            noise = self.sigma[[_X, _Y, _U, _V]] * (rng.standard_normal((4, self.n)) if self.noise is None else
+                                                    self.noise.normal((_X, _Y, _U, _V), k))
             lock = ~_inside(ts, self.bottom_lock_lost)
             held[_X] = np.where(new, m[0] + noise[0], held[_X])
             held[_Y] = np.where(new, m[1] + noise[1], held[_Y])

@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import sys
 import time
@@ -18,10 +17,10 @@ import yaml
 
 from autopilot.config import CONTROLLERS, GUIDANCE_LAWS, ConfigError, Params, SPECS, load_yaml, params_from_mapping
 
-from .closed_loop import LOG_COLUMNS, monte_carlo_inputs, simulate, simulate_batch
+from .closed_loop import LOG_COLUMNS, simulate
 from autopilot.core.hull import Hull
 from .scenario import load_scenario, scenario_names
-from .sensors import PRESETS, draw_conditions, load_nav, with_overrides
+from .sensors import PRESETS, load_nav, with_overrides
 
 DEFAULT_SCENARIOS = ("paper-current", "paper-disturbance")
 
@@ -50,7 +49,17 @@ def build_parser() -> argparse.ArgumentParser:
                    help="N vehicles at once per scenario x controller: current 0-0.5 m/s any direction, "
                         "+/-30%% error in every hydrodynamic coefficient, nav conditions drawn between ideal "
                         "and dvl (unless --nav is given)")
-    p.add_argument("--seed", type=int, default=1, help="Monte Carlo seed (default 1)")
+    p.add_argument("--seed", type=int, help="Monte Carlo / campaign seed (default 1, or the campaign file's)")
+    p.add_argument("--campaign", metavar="FILE",
+                   help="run a Monte Carlo campaign (YAML: scenarios, controllers, draws, grid, n, seed; "
+                        "docs/campaigns.md); --monte-carlo N is the built-in one")
+    p.add_argument("--n", type=int, metavar="N", help="with --campaign: the number of runs (replaces the file's)")
+    p.add_argument("--chunk", type=int, metavar="RUNS", help="runs simulated together as lanes (default 1000)")
+    p.add_argument("--workers", type=int, default=0, metavar="K", help="run the chunks in K local processes")
+    p.add_argument("--dask", metavar="ADDRESS", help="run the chunks on the Dask scheduler at ADDRESS (tcp://host:8786)")
+    p.add_argument("--out", metavar="DIR",
+                   help="campaign results: chunks (kept: a second run resumes), runs.csv, summary.json "
+                        "(default: campaign-NAME-seedS for --campaign, a temporary directory for --monte-carlo)")
     p.add_argument("--json", metavar="PATH|-", help="write machine-readable results (- for stdout)")
     p.add_argument("--log", metavar="DIR", help="one CSV per run at loop rate, plus a scenario sidecar")
     p.add_argument("--plot", metavar="DIR", help="PNG figures like the paper's Figures 4-11")
@@ -140,8 +149,8 @@ def _run(args) -> int:
         nav = with_overrides(nav or scenarios[0].nav, args.nav_set)
     show = not args.quiet
     progress_ok = show and sys.stderr.isatty()
-    if args.monte_carlo:
-        return _monte_carlo(args, scenarios, controllers, params, show, nav)
+    if args.monte_carlo or args.campaign:
+        return _campaign(args, scenarios, controllers, params, show, nav)
     results = []
     t0 = time.perf_counter()
     for sc in scenarios:
@@ -250,49 +259,56 @@ def _write_json(dest: str, payload: dict) -> None:
         Path(dest).write_text(text + "\n")
 
 
-def _pct(values, q):
-    a = np.asarray([v for v in values if v is not None and math.isfinite(v)], float)
-    return float(np.percentile(a, q)) if a.size else math.nan
+def _campaign(args, scenarios, controllers, params, show, nav=None) -> int:
+    """``--campaign FILE``, or ``--monte-carlo N``: the built-in campaign with this command line's
+    scenarios, controllers, guidance, parameters, nav and hull model."""
+    import tempfile
+    from dataclasses import replace
 
+    from .campaign import default_campaign, load_campaign
+    from .campaign_runner import plot_campaign, print_summary, run_campaign
 
-def _monte_carlo(args, scenarios, controllers, params, show, nav=None) -> int:
-    n = args.monte_carlo
-    speed, direction, factors = monte_carlo_inputs(n, args.seed)
-    lanes = None if nav is not None else draw_conditions(n, np.random.default_rng(args.seed + 1))
-    out = []
-    for sc in scenarios:
-        for c in controllers:
-            b = simulate_batch(sc, c, speed, direction, factors, args.guidance, params, hull=_hull(args, sc),
-                               progress=_progress(f"{sc.name} / {c} x {n}") if sys.stderr.isatty() and show else None,
-                               nav=nav, nav_lanes=lanes, seed=args.seed)
-            ss = [m.xtrack_ss_m for m in b.metrics]
-            rev = [m.reversals_per_min for m in b.metrics]
-            done = sum(m.mission_complete for m in b.metrics)
-            row = {"scenario": sc.name, "controller": c, "guidance": b.guidance, "n": n,
-                   "nav": nav.name if nav is not None else "drawn (ideal..dvl)",
-                   "complete_fraction": done / n, "xtrack_ss_p50_m": _pct(ss, 50), "xtrack_ss_p95_m": _pct(ss, 95),
-                   "xtrack_ss_max_m": _pct(ss, 100), "xtrack_rms_p95_m": _pct([m.xtrack_rms_m for m in b.metrics], 95),
-                   "reversals_per_min_p50": _pct(rev, 50), "reversals_per_min_p95": _pct(rev, 95),
-                   "reversals_per_min_max": _pct(rev, 100),
-                   "saturation_p95": _pct([m.saturation_fraction for m in b.metrics], 95),
-                   "thrust_step_rms_p95_n": _pct([m.thrust_step_rms_n for m in b.metrics], 95),
-                   "wall_s": round(b.wall_s, 3), "sim_s": b.sim_s,
-                   "vehicle_s_per_wall_s": round(n * b.sim_s / b.wall_s, 1)}
-            out.append(row)
-            if show and sys.stderr.isatty():
-                print(f"\r{'':70s}\r", end="", file=sys.stderr)
+    if args.workers < 0:
+        raise ConfigError(f"--workers {args.workers}: expected a number of processes >= 0")
+    if args.chunk is not None and args.chunk < 1:
+        raise ConfigError(f"--chunk {args.chunk}: expected a number of runs >= 1")
+    if args.campaign:
+        c = load_campaign(args.campaign, n=args.n, seed=args.seed)
+    else:
+        defaults = Params()
+        changed = {k: params[k] for k in params if params[k] != defaults[k]}
+        c = replace(default_campaign(args.monte_carlo, 1 if args.seed is None else args.seed),
+                    scenarios=tuple(args.scenario or DEFAULT_SCENARIOS),
+                    controllers=tuple(controllers), guidance=args.guidance, params=changed,
+                    nav="drawn" if nav is None else nav, hull_model=args.hull_model)
+    if args.chunk:
+        c = replace(c, chunk=args.chunk)
+    out = args.out or (f"campaign-{c.name}-seed{c.seed}" if args.campaign else tempfile.mkdtemp(prefix="uuv-mc-"))
+    res = run_campaign(c, out, workers=args.workers, dask=args.dask, quiet=not show)
+    if res.interrupted:
+        print(f"uuv-sim: interrupted: {res.done} of {res.total} chunks done, kept in {out} (run again to resume)",
+              file=sys.stderr)
+        return 130
+    rows = res.summary
+    nav_name = "drawn (ideal..dvl)" if c.nav == "drawn" else c.nav.name
+    for r in rows:
+        r["nav"] = nav_name
     if show:
-        _say(args, f"Monte Carlo: {n} vehicles, current 0-0.5 m/s any direction, +/-30% hull coefficients, "
-              f"nav {out[0]['nav'] if out else ''}, seed {args.seed}")
-        _say(args, f"{'scenario':20s} {'controller':10s} {'complete':>9s} {'ss p50 (m)':>11s} {'ss p95 (m)':>11s} "
-              f"{'ss max (m)':>11s} {'rev/min p95':>12s} {'rev/min max':>12s} {'sat p95':>8s} {'veh-s/s':>9s}")
-        for r in out:
-            _say(args, f"{r['scenario']:20s} {r['controller']:10s} {r['complete_fraction']:9.1%} {r['xtrack_ss_p50_m']:11.4f} "
-                  f"{r['xtrack_ss_p95_m']:11.4f} {r['xtrack_ss_max_m']:11.4f} {r['reversals_per_min_p95']:12.1f} "
-                  f"{r['reversals_per_min_max']:12.1f} {r['saturation_p95']:8.3f} {r['vehicle_s_per_wall_s']:9.0f}")
+        _say(args, f"campaign {c.name}: {c.n} runs per scenario x controller x grid point, seed {c.seed}, nav "
+                   f"{nav_name}; {res.runs_simulated} simulated in {res.wall_s:.1f} s "
+                   f"({res.skipped} chunks from an earlier run); results in {out}")
+        import io
+
+        buf = io.StringIO()
+        print_summary(rows, [g[0] for g in c.grid], buf)
+        _say(args, buf.getvalue().rstrip())
+    if args.plot:
+        files = plot_campaign(c, out, args.plot)
+        if show:
+            _say(args, "plots: " + ", ".join(str(f) for f in files))
     if args.json:
-        _write_json(args.json, {"monte_carlo": out})
-    return 0 if all(r["complete_fraction"] == 1.0 for r in out) else 1
+        _write_json(args.json, {"monte_carlo" if args.monte_carlo else "campaign": rows})
+    return 0 if all(r["complete_fraction"] == 1.0 for r in rows) else 1
 
 
 if __name__ == "__main__":

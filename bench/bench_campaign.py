@@ -1,0 +1,109 @@
+"""Campaign figures: identical results however the work is cut and run, the speed-up of worker
+processes, the cost of a lane-step, memory. Prints each figure beside its target.
+
+    python bench/bench_campaign.py [--n 10000] [--sim-s 20] [--skip-dask]
+
+The campaign is the built-in one (nav drawn between ideal and dvl, current 0-0.5 m/s, +/-30 % hull)
+on paper-disturbance cut to ``--sim-s`` seconds of simulated time (the issue's measurement), one
+controller (DS-ADRC). Identity: the per-run tables of chunk sizes 100 / 1 000 / 10 000 in process,
+of --workers 2 and of a Dask LocalCluster (2 workers) compared bitwise. Throughput: runs per second
+in process and with --workers 2 at the same N. Memory: peak resident set of this process and of
+its children (ru_maxrss), i.e. one chunk's lanes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import resource
+import sys
+import tempfile
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from sitl.campaign import default_campaign  # noqa: E402
+from sitl.campaign_runner import load_runs, run_campaign  # noqa: E402
+from sitl.closed_loop import simulate  # noqa: E402
+from sitl.scenario import load_scenario  # noqa: E402
+
+
+def short_scenario(tmp: Path, sim_s: float) -> str:
+    from autopilot.resources import config_file
+
+    tree = yaml.safe_load(Path(config_file("scenarios", "paper-disturbance.yaml")).read_text())
+    tree["name"] = f"paper-disturbance-{sim_s:g}s"
+    tree["max_time_s"] = sim_s
+    f = tmp / "short.yaml"
+    f.write_text(yaml.safe_dump(tree))
+    return str(f)
+
+
+def same(a: dict, b: dict) -> bool:
+    return a.keys() == b.keys() and all(np.array_equal(a[k], b[k], equal_nan=a[k].dtype.kind == "f") for k in a)
+
+
+def rss_mib(who) -> float:
+    return resource.getrusage(who).ru_maxrss / 1024.0
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--n", type=int, default=10_000)
+    ap.add_argument("--sim-s", type=float, default=20.0)
+    ap.add_argument("--skip-dask", action="store_true")
+    args = ap.parse_args()
+    tmp = Path(tempfile.mkdtemp(prefix="bench-campaign-"))
+    sc = short_scenario(tmp, args.sim_s)
+    base = replace(default_campaign(args.n, 1), scenarios=(sc,), controllers=("ds-adrc",))
+    steps = int(round(args.sim_s / 0.02)) + 1
+
+    print(f"campaign: {args.n} runs of {args.sim_s:g} s simulated ({steps} steps), nav drawn, DS-ADRC")
+    timing = {}
+    ref = None
+    for chunk in (100, 1000, 10_000):
+        if chunk > args.n:
+            continue
+        c = replace(base, chunk=chunk)
+        t = time.perf_counter()
+        run_campaign(c, tmp / f"c{chunk}", quiet=True)
+        timing[chunk] = time.perf_counter() - t
+        runs = load_runs(c, tmp / f"c{chunk}")
+        ok = True if ref is None else same(ref, runs)
+        ref = runs if ref is None else ref
+        us = timing[chunk] / (args.n * steps) * 1e6
+        print(f"  in process, chunks of {chunk:6d}: {timing[chunk]:7.1f} s, {args.n / timing[chunk]:7.1f} runs/s, "
+              f"{us:.3f} us per vehicle-step; identical to chunks of 100: {ok}")
+    c = replace(base, chunk=1000)
+    t = time.perf_counter()
+    run_campaign(c, tmp / "w2", workers=2, quiet=True)
+    w2 = time.perf_counter() - t
+    print(f"  --workers 2, chunks of 1000: {w2:7.1f} s, {args.n / w2:7.1f} runs/s; identical: "
+          f"{same(ref, load_runs(c, tmp / 'w2'))}; speed-up over in process (chunks of 1000): "
+          f"{timing.get(1000, np.nan) / w2:.2f}x (target >= 1.7x)")
+    if not args.skip_dask:
+        from distributed import LocalCluster
+
+        with LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None, host="127.0.0.1") as cl:
+            t = time.perf_counter()
+            run_campaign(c, tmp / "dask", dask=cl.scheduler_address, quiet=True)
+            dk = time.perf_counter() - t
+        print(f"  Dask LocalCluster (2 workers), chunks of 1000: {dk:7.1f} s, {args.n / dk:7.1f} runs/s; identical: "
+              f"{same(ref, load_runs(c, tmp / 'dask'))}")
+    # one vehicle, the whole paper mission
+    sc_full = load_scenario("paper-disturbance")
+    t = time.perf_counter()
+    r = simulate(sc_full, "ds-adrc", record=False)
+    one = time.perf_counter() - t
+    print(f"  one vehicle, the paper mission ({r.metrics.duration_s:.0f} s simulated): {one:.2f} s wall, "
+          f"{r.metrics.duration_s / one:.0f}x real time (target >= 500x)")
+    print(f"  peak resident memory: this process {rss_mib(resource.RUSAGE_SELF):.0f} MiB, its worker processes "
+          f"{rss_mib(resource.RUSAGE_CHILDREN):.0f} MiB (the largest child)")
+
+
+if __name__ == "__main__":
+    main()

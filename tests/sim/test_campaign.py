@@ -1,0 +1,159 @@
+"""Campaigns (sitl.campaign, sitl.campaign_runner): draws from (seed, run) alone, so per-run results
+are bitwise the same whatever the chunk size, the executor (this process, worker processes, a Dask
+LocalCluster) and the order; the grid sees the same draws at every point; resume skips what is
+done; a bad file names the field."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+import yaml
+
+from autopilot.config import ConfigError
+from sitl import counter_rng
+from sitl.campaign import Chunk, chunks, draws, load_campaign, run_chunk
+from sitl.campaign_runner import load_runs, run_campaign
+from sitl.sim_cli import main
+
+SHORT = {
+    "name": "short", "path": [[5, 0], [15, 5]], "speed_ms": 1.0, "max_time_s": 40,
+    "environment": {"current": {"speed_ms": 0.3, "direction_deg": 90}},
+}
+
+
+@pytest.fixture
+def scenario(tmp_path):
+    f = tmp_path / "short.yaml"
+    f.write_text(yaml.safe_dump(SHORT))
+    return str(f)
+
+
+def campaign(scenario, **kw):
+    tree = {"name": "t", "scenarios": [scenario], "controllers": ["ds-adrc"], "n": 6, "seed": 3, "chunk": 6,
+            "draws": {"current_speed_ms": {"uniform": [0.0, 0.4]}, "disturbance_amp_nm": {"uniform": [0, 5]},
+                      "disturbance_period_s": {"uniform": [10, 30]}, "start_psi_deg": {"normal": [0, 20]},
+                      "nav": {"drawn": "dvl"}}}
+    tree.update(kw)
+    return load_campaign(tree)
+
+
+def same(a: dict, b: dict) -> None:
+    assert a.keys() == b.keys()
+    for k in a:
+        assert np.array_equal(a[k], b[k], equal_nan=a[k].dtype.kind == "f"), k
+
+
+def test_counter_draws_depend_on_seed_stream_and_index_only():
+    idx = np.arange(10_000)
+    u = counter_rng.uniform(1, 2, idx)
+    assert np.array_equal(u[5000:5010], counter_rng.uniform(1, 2, idx[5000:5010]))  # no state
+    assert not np.array_equal(u, counter_rng.uniform(1, 3, idx)) and not np.array_equal(u, counter_rng.uniform(2, 2, idx))
+    assert abs(u.mean() - 0.5) < 0.01 and abs(u.var() - 1 / 12) < 0.003 and 0.0 <= u.min() and u.max() < 1.0
+    z = counter_rng.normal(1, 2, idx)
+    assert abs(z.mean()) < 0.03 and abs(z.std() - 1.0) < 0.03
+
+
+def test_a_runs_draws_do_not_depend_on_the_runs_beside_it(scenario):
+    c = campaign(scenario)
+    whole = draws(c, np.arange(6))
+    part = draws(c, np.array([4, 1]))
+    for k, v in whole.items():
+        assert np.array_equal(v[[4, 1]], part[k]), k
+    assert 0.0 <= whole["current_speed_ms"].min() and whole["current_speed_ms"].max() < 0.4
+    assert all(0.7 <= whole[f"hull_{n}"].min() and whole[f"hull_{n}"].max() < 1.3 for n in ("X_u", "N_r"))
+
+
+def test_per_run_results_are_bitwise_the_same_for_any_chunking(scenario):
+    c = campaign(scenario)
+    whole = run_chunk(c, Chunk(scenario, "ds-adrc", 0, 0, 6))
+    a, b = run_chunk(c, Chunk(scenario, "ds-adrc", 0, 0, 2)), run_chunk(c, Chunk(scenario, "ds-adrc", 0, 2, 6))
+    same(whole, {k: np.concatenate([a[k], b[k]]) for k in whole})
+    assert whole["complete"].all()
+
+
+def test_in_process_worker_processes_and_a_dask_cluster_give_the_same_table(scenario, tmp_path):
+    distributed = pytest.importorskip("distributed")
+    c = campaign(scenario, chunk=3)
+    run_campaign(c, tmp_path / "here", quiet=True)
+    run_campaign(c, tmp_path / "procs", workers=2, quiet=True)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                                  host="127.0.0.1") as cluster:
+        res = run_campaign(c, tmp_path / "dask", dask=cluster.scheduler_address, quiet=True)
+    assert res.done == res.total == 2
+    ref = load_runs(c, tmp_path / "here")
+    same(ref, load_runs(c, tmp_path / "procs"))
+    same(ref, load_runs(c, tmp_path / "dask"))
+    lines = (tmp_path / "here" / "runs.csv").read_text().splitlines()
+    assert len(lines) == 7 and lines[0].startswith("scenario,controller,grid_point,run,")
+
+
+def test_a_grid_gives_every_point_the_same_draws_and_its_own_parameters(scenario, tmp_path):
+    c = campaign(scenario, n=3, chunk=3, grid={"LOS_DELTA": [3, 9]})
+    assert len(chunks(c)) == 2
+    res = run_campaign(c, tmp_path / "g", quiet=True)
+    runs = load_runs(c, tmp_path / "g")
+    p0, p1 = runs["grid_point"] == 0, runs["grid_point"] == 1
+    assert np.array_equal(runs["current_speed_ms"][p0], runs["current_speed_ms"][p1])
+    assert set(runs["LOS_DELTA"][p0]) == {3.0} and set(runs["LOS_DELTA"][p1]) == {9.0}
+    assert not np.array_equal(runs["xtrack_rms_m"][p0], runs["xtrack_rms_m"][p1])  # the gain did something
+    assert [r["LOS_DELTA"] for r in res.summary] == [3.0, 9.0]
+
+
+def test_a_second_run_resumes_skipping_the_chunks_already_done(scenario, tmp_path):
+    c = campaign(scenario, chunk=3)
+    seen = []
+    first = run_campaign(c, tmp_path / "r", quiet=True, on_chunk=seen.append)
+    assert first.runs_simulated == 6 and len(seen) == 2
+    (tmp_path / "r" / "chunks" / f"{seen[1].key}.npz").unlink()  # as if interrupted before the second
+    again = run_campaign(c, tmp_path / "r", quiet=True)
+    assert again.skipped == 1 and again.runs_simulated == 3 and again.done == again.total
+
+
+def test_ctrl_c_keeps_what_finished(scenario, tmp_path):
+    c = campaign(scenario, chunk=2)
+
+    def stop_after_first(chunk):
+        raise KeyboardInterrupt
+
+    res = run_campaign(c, tmp_path / "i", quiet=True, on_chunk=stop_after_first)
+    assert res.interrupted and res.done == 1 and not res.summary
+    assert len(list((tmp_path / "i" / "chunks").glob("*.npz"))) == 1
+
+
+@pytest.mark.parametrize("tree, needle", [
+    ({"n": 0}, "n: 0 is outside [1, "),
+    ({"controllers": ["lqr"]}, "controllers: unknown 'lqr'"),
+    ({"draws": {"current_speed_ms": {"uniform": [0.5, 0.1]}}}, "draws.current_speed_ms.uniform: expected a <= b"),
+    ({"draws": {"current_speed_ms": {"gamma": [1, 2]}}}, "draws.current_speed_ms: expected a number or one of"),
+    ({"draws": {"currents": 1}}, "draws: unknown key(s) currents"),
+    ({"grid": {"LOS_DELTAX": [1, 2]}}, "grid: unknown parameter 'LOS_DELTAX'"),
+    ({"grid": {"LOS_DELTA": [0.1]}}, "grid.LOS_DELTA"),
+    ({"scenarios": ["atlantis"]}, "scenarios:"),
+    ({"draws": {"nav": {"preset": "fast"}}}, "draws.nav.preset: unknown nav preset"),
+    ({"turbo": True}, "unknown key(s) turbo"),
+])
+def test_a_bad_campaign_file_is_one_error_naming_the_field(tmp_path, tree, needle):
+    f = tmp_path / "c.yaml"
+    f.write_text(yaml.safe_dump(tree))
+    with pytest.raises(ConfigError) as e:
+        load_campaign(f)
+    assert needle in str(e.value) and str(f) in str(e.value)
+
+
+def test_uuv_sim_campaign_end_to_end_with_json_plots_and_a_clear_error(scenario, tmp_path, capsys):
+    f = tmp_path / "c.yaml"
+    f.write_text(yaml.safe_dump({"name": "e2e", "scenarios": [scenario], "controllers": ["ds-adrc", "pid"], "n": 2,
+                                 "grid": {"LOS_DELTA": [4, 8]}, "draws": {"nav": "ideal"}}))
+    rc = main(["--campaign", str(f), "--out", str(tmp_path / "out"), "--plot", str(tmp_path / "plots"), "--json", "-",
+               "--quiet"])
+    rows = json.loads(capsys.readouterr().out)["campaign"]
+    assert rc == 0 and len(rows) == 4 and {r["controller"] for r in rows} == {"ds-adrc", "pid"}
+    assert all(r["n"] == 2 and r["complete_fraction"] == 1.0 and math.isfinite(r["xtrack_ss_p95_m"]) for r in rows)
+    names = sorted(p.name for p in (tmp_path / "plots").iterdir())
+    assert len(names) == 2 and names[0].startswith("e2e_short-") and names[0].endswith("_cdf.png")
+    assert names[1].endswith("_grid.png")
+    f.write_text("n: -3\n")
+    assert main(["--campaign", str(f), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "n: -3 is outside" in err and "Traceback" not in err
