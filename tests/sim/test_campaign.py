@@ -157,3 +157,12 @@ def test_uuv_sim_campaign_end_to_end_with_json_plots_and_a_clear_error(scenario,
     assert main(["--campaign", str(f), "--quiet"]) == 2
     err = capsys.readouterr().err
     assert "n: -3 is outside" in err and "Traceback" not in err
+
+
+def test_with_pyarrow_the_table_is_also_parquet_with_the_same_rows(scenario, tmp_path):
+    pq = pytest.importorskip("pyarrow.parquet")
+    c = campaign(scenario, n=2, chunk=2)
+    run_campaign(c, tmp_path / "p", quiet=True)
+    t = pq.read_table(tmp_path / "p" / "runs.parquet").to_pydict()
+    runs = load_runs(c, tmp_path / "p")
+    assert t.keys() == runs.keys() and t["run"] == [0, 1] and t["xtrack_ss_m"] == list(runs["xtrack_ss_m"])
