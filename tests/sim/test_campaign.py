@@ -166,3 +166,27 @@ def test_with_pyarrow_the_table_is_also_parquet_with_the_same_rows(scenario, tmp
     t = pq.read_table(tmp_path / "p" / "runs.parquet").to_pydict()
     runs = load_runs(c, tmp_path / "p")
     assert t.keys() == runs.keys() and t["run"] == [0, 1] and t["xtrack_ss_m"] == list(runs["xtrack_ss_m"])
+
+
+def test_a_dask_worker_killed_mid_campaign_costs_only_its_chunk(scenario, tmp_path):
+    """SIGKILL one worker process of a LocalCluster as the first chunk arrives: its nanny
+    restarts it, the scheduler runs the chunk it held again, and the table is the same as in
+    process."""
+    import os
+    import signal
+
+    distributed = pytest.importorskip("distributed")
+    c = campaign(scenario, n=8, chunk=2)
+    run_campaign(c, tmp_path / "ref", quiet=True)
+    killed = []
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                                  host="127.0.0.1") as cluster:
+        def kill_one(chunk):
+            if not killed:
+                nanny = next(iter(cluster.workers.values()))
+                os.kill(nanny.process.process.pid, signal.SIGKILL)
+                killed.append(chunk)
+
+        res = run_campaign(c, tmp_path / "k", dask=cluster.scheduler_address, quiet=True, on_chunk=kill_one)
+    assert killed and res.done == res.total == 4 and not res.interrupted
+    same(load_runs(c, tmp_path / "ref"), load_runs(c, tmp_path / "k"))
