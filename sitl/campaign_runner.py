@@ -49,8 +49,9 @@ class CampaignResult:
 
 def _save(out: Path, chunk: Chunk, table: dict) -> None:
     path = out / "chunks" / f"{chunk.key}.npz"
-    tmp = path.with_suffix(".tmp.npz")
-    np.savez(tmp, **table)
+    tmp = path.with_name(path.name + ".partial")  # not *.npz: never taken for a result
+    with open(tmp, "wb") as f:
+        np.savez(f, **table)
     tmp.replace(path)  # a chunk file is whole or absent: an interrupted write is not a result
 
 
@@ -99,6 +100,8 @@ def run_campaign(c: Campaign, out: str | Path, workers: int = 0, dask: str | Non
     cleanly (what finished is kept; ``interrupted`` says so)."""
     out = Path(out)
     (out / "chunks").mkdir(parents=True, exist_ok=True)
+    for stale in (out / "chunks").glob("*.partial"):  # a write an interruption cut short
+        stale.unlink()
     (out / "campaign.json").write_text(json.dumps(c.describe(), indent=2) + "\n")
     todo, have = [], 0
     all_chunks = chunks(c)
@@ -158,6 +161,10 @@ def _run_processes(c: Campaign, todo: list[Chunk], workers: int, took) -> None:
         except KeyboardInterrupt:
             for fut in pending:
                 fut.cancel()
+            # a running chunk can take a minute: stop its process rather than wait for it (the
+            # executor has no public way; what it kept of that chunk is nothing, by design)
+            for proc in list(getattr(pool, "_processes", {}).values()):
+                proc.terminate()
             pool.shutdown(wait=False, cancel_futures=True)
             raise
 
@@ -290,13 +297,9 @@ def plot_campaign(c: Campaign, out: str | Path, plot_dir: str | Path) -> list[Pa
         axes[0].set_xscale("log")
         axes[1].legend(fontsize=7)
         fig.suptitle(f"{c.name}: {scenario_label(sc)}, {c.n} runs")
-        fig.tight_layout()
-        p = plot_dir / f"{c.name}_{scenario_label(sc)}_cdf.png"
-        fig.savefig(p, dpi=110)
-        plt.close(fig)
-        paths.append(p)
+        paths.append(_finish(fig, plot_dir / f"{c.name}_{scenario_label(sc)}_cdf.png"))
     if c.grid and len(c.grid) <= 2:
-        rows = summarise(c, out)
+        rows = json.loads((Path(out) / "summary.json").read_text())["summary"]
         names = [g[0] for g in c.grid]
         for sc in c.scenarios:
             fig, ax = plt.subplots(figsize=(6, 4))
@@ -318,9 +321,14 @@ def plot_campaign(c: Campaign, out: str | Path, plot_dir: str | Path) -> list[Pa
                 ax.set_ylabel("steady-state cross-track p95 (m)")
                 ax.legend()
             ax.set_title(f"{c.name}: {scenario_label(sc)}")
-            fig.tight_layout()
-            p = plot_dir / f"{c.name}_{scenario_label(sc)}_grid.png"
-            fig.savefig(p, dpi=110)
-            plt.close(fig)
-            paths.append(p)
+            paths.append(_finish(fig, plot_dir / f"{c.name}_{scenario_label(sc)}_grid.png"))
     return paths
+
+
+def _finish(fig, path: Path) -> Path:
+    import matplotlib.pyplot as plt
+
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

@@ -190,3 +190,41 @@ def test_a_dask_worker_killed_mid_campaign_costs_only_its_chunk(scenario, tmp_pa
         res = run_campaign(c, tmp_path / "k", dask=cluster.scheduler_address, quiet=True, on_chunk=kill_one)
     assert killed and res.done == res.total == 4 and not res.interrupted
     same(load_runs(c, tmp_path / "ref"), load_runs(c, tmp_path / "k"))
+
+
+def test_ctrl_c_stops_uuv_sim_and_its_workers_and_a_rerun_resumes(scenario, tmp_path):
+    """A real SIGINT to `uuv-sim --campaign --workers 2` once a chunk is on disk: exit 130 with
+    what is kept, every worker process gone; the same command again finishes the rest only."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    psutil = pytest.importorskip("psutil")
+    f = tmp_path / "c.yaml"
+    f.write_text(yaml.safe_dump({"name": "stop", "scenarios": [scenario], "controllers": ["ds-adrc"], "n": 12,
+                                 "chunk": 1, "draws": {"nav": "ideal"}}))
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "sitl.sim_cli", "--campaign", str(f), "--workers", "2", "--out", str(out), "--quiet"]
+    p = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True)
+    try:
+        end = time.monotonic() + 120
+        while not list((out / "chunks").glob("*.npz")) if (out / "chunks").exists() else True:
+            assert time.monotonic() < end and p.poll() is None, "no chunk finished"
+            time.sleep(0.05)
+        children = psutil.Process(p.pid).children(recursive=True)
+        assert children  # the worker processes (and the forkserver)
+        p.send_signal(signal.SIGINT)
+        _, err = p.communicate(timeout=60)
+        assert p.returncode == 130 and "interrupted" in err and "Traceback" not in err, err
+        gone, alive = psutil.wait_procs(children, timeout=10)
+        assert not alive, alive
+        kept = len(list((out / "chunks").glob("*.npz")))
+        assert 1 <= kept < 12
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+    rc = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert rc.returncode == 0 and len(list((out / "chunks").glob("*.npz"))) == 12
+    assert len((out / "runs.csv").read_text().splitlines()) == 13
