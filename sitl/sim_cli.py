@@ -59,7 +59,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--dask", metavar="ADDRESS", help="run the chunks on the Dask scheduler at ADDRESS (tcp://host:8786)")
     p.add_argument("--out", metavar="DIR",
                    help="campaign results: chunks (kept: a second run resumes), runs.csv, summary.json "
-                        "(default: campaign-NAME-seedS for --campaign, a temporary directory for --monte-carlo)")
+                        "(default: campaign-NAME-seedS for --campaign; --monte-carlo keeps nothing without it)")
     p.add_argument("--json", metavar="PATH|-", help="write machine-readable results (- for stdout)")
     p.add_argument("--log", metavar="DIR", help="one CSV per run at loop rate, plus a scenario sidecar")
     p.add_argument("--plot", metavar="DIR", help="PNG figures like the paper's Figures 4-11")
@@ -283,6 +283,7 @@ def _campaign(args, scenarios, controllers, params, show, nav=None) -> int:
                     nav="drawn" if nav is None else nav, hull_model=args.hull_model)
     if args.chunk:
         c = replace(c, chunk=args.chunk)
+    scratch = not args.out and not args.campaign  # --monte-carlo without --out: results not kept
     out = args.out or (f"campaign-{c.name}-seed{c.seed}" if args.campaign else tempfile.mkdtemp(prefix="uuv-mc-"))
     res = run_campaign(c, out, workers=args.workers, dask=args.dask, quiet=not show)
     if res.interrupted:
@@ -296,7 +297,7 @@ def _campaign(args, scenarios, controllers, params, show, nav=None) -> int:
     if show:
         _say(args, f"campaign {c.name}: {c.n} runs per scenario x controller x grid point, seed {c.seed}, nav "
                    f"{nav_name}; {res.runs_simulated} simulated in {res.wall_s:.1f} s "
-                   f"({res.skipped} chunks from an earlier run); results in {out}")
+                   f"({res.skipped} chunks from an earlier run)" + ("" if scratch else f"; results in {out}"))
         import io
 
         buf = io.StringIO()
@@ -308,6 +309,10 @@ def _campaign(args, scenarios, controllers, params, show, nav=None) -> int:
             _say(args, "plots: " + ", ".join(str(f) for f in files))
     if args.json:
         _write_json(args.json, {"monte_carlo" if args.monte_carlo else "campaign": rows})
+    if scratch:
+        import shutil
+
+        shutil.rmtree(out, ignore_errors=True)
     return 0 if all(r["complete_fraction"] == 1.0 for r in rows) else 1
 
 

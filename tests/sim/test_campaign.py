@@ -228,3 +228,12 @@ def test_ctrl_c_stops_uuv_sim_and_its_workers_and_a_rerun_resumes(scenario, tmp_
     rc = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     assert rc.returncode == 0 and len(list((out / "chunks").glob("*.npz"))) == 12
     assert len((out / "runs.csv").read_text().splitlines()) == 13
+
+
+def test_monte_carlo_without_out_leaves_nothing_behind(scenario, tmp_path, monkeypatch):
+    import tempfile
+
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    assert main(["--scenario", scenario, "--controller", "ds-adrc", "--monte-carlo", "2", "--nav", "ideal",
+                 "--quiet"]) == 0
+    assert list(tmp_path.iterdir()) == [tmp_path / "short.yaml"]
