@@ -51,12 +51,40 @@ def rss_mib(who) -> float:
     return resource.getrusage(who).ru_maxrss / 1024.0
 
 
+def lane_costs(n: int, sim_s: float) -> None:
+    """simulate_batch alone (no campaign around it): us per vehicle-step at n lanes with ideal and
+    with drawn nav, and the fixed cost of a step (one lane)."""
+    from autopilot.core.hull import COEFFICIENTS
+    from sitl.closed_loop import monte_carlo_inputs, simulate_batch
+    from sitl.sensors import draw_conditions
+
+    sc = replace(load_scenario("paper-disturbance"), max_time_s=sim_s)
+    steps = int(round(sim_s / 0.02)) + 1
+    speed, direction, factors = monte_carlo_inputs(n, 1)
+    lanes = draw_conditions(n, np.random.default_rng(2))
+    for label, kw in (("ideal nav", {}), ("drawn nav", {"nav_lanes": lanes})):
+        t = time.perf_counter()
+        simulate_batch(sc, "ds-adrc", speed, direction, factors, **kw)
+        w = time.perf_counter() - t
+        print(f"  simulate_batch, {n} lanes, {label}: {w:.2f} s = {w / (n * steps) * 1e6:.3f} us per vehicle-step "
+              f"(target <= 0.3 us, ideal nav)")
+    one = {k: v[:1] for k, v in factors.items() if k in COEFFICIENTS}
+    t = time.perf_counter()
+    simulate_batch(sc, "ds-adrc", speed[:1], direction[:1], one)
+    w = time.perf_counter() - t
+    print(f"  simulate_batch, 1 lane: {w / steps * 1e6:.0f} us per step, the fixed cost (target <= 200 us)")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--n", type=int, default=10_000)
     ap.add_argument("--sim-s", type=float, default=20.0)
     ap.add_argument("--skip-dask", action="store_true")
+    ap.add_argument("--lanes-only", action="store_true", help="only the lane-step and fixed per-step costs")
     args = ap.parse_args()
+    lane_costs(args.n, args.sim_s)
+    if args.lanes_only:
+        return
     tmp = Path(tempfile.mkdtemp(prefix="bench-campaign-"))
     sc = short_scenario(tmp, args.sim_s)
     base = replace(default_campaign(args.n, 1), scenarios=(sc,), controllers=("ds-adrc",))
