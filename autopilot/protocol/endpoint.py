@@ -13,6 +13,7 @@ commands against :attr:`health`, which the runtime keeps current.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 from autopilot.core.geo import Home
 from autopilot.core.geofence import FenceStore
@@ -177,6 +178,14 @@ class VehicleEndpoint:
         return Reply(out)
 
     # -- CommandTarget ------------------------------------------------------------------
+    def _live_health(self) -> Health:
+        """:attr:`health` as of the last control tick, with what this endpoint itself knows now:
+        a GCS that uploads a mission and starts it in the next breath (MAVSDK does) must not be
+        refused "no mission" because the upload landed between two ticks."""
+        store = self.missions.store
+        return replace(self.health, mission_ready=store.mission.has_waypoints, home_set=store.home is not None)
+
+    # -- CommandTarget ------------------------------------------------------------------
     def _with_transitions(self, refusal: str | None, transitions: list, extra: tuple = ()) -> Answer:
         if refusal:
             return Answer(DENIED if self.health.nav_fresh else TEMPORARILY_REJECTED, refusal)
@@ -184,7 +193,7 @@ class VehicleEndpoint:
 
     def cmd_arm(self, arm: bool, force: bool) -> Answer:
         if arm:
-            why, tr = self.vehicle.arm(self.health, force)
+            why, tr = self.vehicle.arm(self._live_health(), force)
             return self._with_transitions(why, tr)
         tr = self.vehicle.disarm("by command")
         return Answer(ACCEPTED, events=tuple(tr), sends=tuple(self.announce(tr).sends))
@@ -197,7 +206,7 @@ class VehicleEndpoint:
             name = ROVER_ONLY_MODES.get(int(custom_mode))
             what = f"{name} is not available on this vehicle" if name else f"unknown mode {custom_mode}"
             return Answer(DENIED, f"set mode: {what} ({', '.join(f'{m.name} {m.value}' for m in Mode)})")
-        why, tr = self.vehicle.set_mode(mode, self.health)
+        why, tr = self.vehicle.set_mode(mode, self._live_health())
         if why:
             return Answer(DENIED, why)
         extra = (MissionStart(),) if mode is Mode.AUTO and tr else ()
@@ -212,7 +221,7 @@ class VehicleEndpoint:
             return Answer(DENIED, f"mission start: no item {first}")
         if not self.vehicle.armed:
             return Answer(DENIED, "mission start: vehicle disarmed")
-        why, tr = self.vehicle.set_mode(Mode.AUTO, self.health)
+        why, tr = self.vehicle.set_mode(Mode.AUTO, self._live_health())
         if why:
             return Answer(DENIED, why)
         return Answer(ACCEPTED, events=(*tr, MissionStart(index)), sends=tuple(self.announce(tr).sends))
@@ -246,7 +255,7 @@ class VehicleEndpoint:
             return Answer(TEMPORARILY_REJECTED, "reposition: no home position yet")
         if not self.vehicle.armed:
             return Answer(DENIED, "reposition: vehicle disarmed")
-        why, tr = self.vehicle.set_mode(Mode.GUIDED, self.health)
+        why, tr = self.vehicle.set_mode(Mode.GUIDED, self._live_health())
         if why:
             return Answer(DENIED, why)
         n, e = home.to_ne(lat, lon)
@@ -262,7 +271,7 @@ class VehicleEndpoint:
                       events=(SpeedChange(used),))
 
     def cmd_rtl(self) -> Answer:
-        why, tr = self.vehicle.set_mode(Mode.RTL, self.health)
+        why, tr = self.vehicle.set_mode(Mode.RTL, self._live_health())
         if why:
             return Answer(DENIED, why)
         return Answer(ACCEPTED, events=tuple(tr), sends=tuple(self.announce(tr).sends))

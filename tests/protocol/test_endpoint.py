@@ -426,3 +426,14 @@ def test_the_onboard_estimators_health_goes_out_as_ardupilot_sends_it():
     ahrs, dvl, gps = MAV.MAV_SYS_STATUS_AHRS, MAV.MAV_SYS_STATUS_SENSOR_VISION_POSITION, MAV.MAV_SYS_STATUS_SENSOR_GPS
     assert st.onboard_control_sensors_present & (ahrs | dvl | gps) == ahrs | dvl | gps
     assert st.onboard_control_sensors_health & (ahrs | dvl | gps) == ahrs  # no lock, no recent fix
+
+
+def test_a_mission_uploaded_between_two_ticks_can_be_started_at_once():
+    """MAVSDK sends the AUTO mode change as soon as its upload is acknowledged, before the next
+    control tick refreshes the health: the endpoint checks the mission it has, not the tick's
+    picture of it (CI saw `AUTO refused: no mission with a waypoint` once)."""
+    ep = endpoint(health=Health(nav_fresh=True, thrusters_ok=True, mission_ready=False, home_set=True),
+                  mission=Mission(()))
+    assert ep.cmd_set_mode(MAV.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, int(Mode.AUTO)).result == MAV.MAV_RESULT_DENIED
+    ep.missions.store.replace(MISSION)  # the upload completes; no tick since
+    assert ep.cmd_set_mode(MAV.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, int(Mode.AUTO)).result == MAV.MAV_RESULT_ACCEPTED
