@@ -24,6 +24,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from sitl.closed_loop import simulate  # noqa: E402
 from sitl.estimated_nav import EstimatedNav  # noqa: E402
+from sitl.metrics import second_halves  # noqa: E402
 from sitl.scenario import Scenario, load_scenario  # noqa: E402
 from sitl.sensors import PRESETS  # noqa: E402
 
@@ -44,11 +45,7 @@ def true_xtrack(sc: Scenario, log: dict) -> np.ndarray:
 
 def steady(x: np.ndarray, k: np.ndarray, n_legs: int) -> float:
     """RMS over the second half of every leg after the first (sitl.metrics' xtrack_ss_m)."""
-    sel = np.zeros(len(x), bool)
-    for leg in range(1, n_legs):
-        idx = np.nonzero(k == leg)[0]
-        if idx.size:
-            sel[idx[0] + (idx.size // 2):idx[-1] + 1] = True
+    sel = second_halves(k, range(1, n_legs))
     return float(np.sqrt(np.mean(x[sel] ** 2)))
 
 

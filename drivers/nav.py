@@ -147,6 +147,17 @@ class NavSource:
         age = now - self.received_at
         return NavSample(self.nav, self.nav is not None and age <= self.timeout_s, age)
 
+    # what drivers.sensor_nav.SensorNavSource has too: no sockets of its own (the runtime owns the
+    # nav link), and no estimator to report (EKF_STATUS_REPORT is the external estimator's to send)
+    async def start(self) -> None:
+        pass
+
+    async def close(self) -> None:
+        pass
+
+    def status(self, now: float) -> None:
+        return None
+
 
 def odometry_to_nav(msg) -> NavState | None:
     if msg.frame_id != mavlink.MAV_FRAME_LOCAL_NED:

@@ -33,7 +33,7 @@ from autopilot.core.hull import COEFFICIENTS
 
 from . import counter_rng
 from .scenario import load_scenario
-from .sensors import PRESETS, NavConditions, nav_conditions
+from .sensors import DRAWN, PRESETS, NavConditions, conditions_from_uniforms, nav_conditions
 
 # stream ids of the draws (fixed: a campaign file's results must not change when a field is added)
 _STREAMS = {"current_speed_ms": 1, "current_dir_deg": 2, "disturbance_amp_nm": 3, "disturbance_period_s": 4,
@@ -41,8 +41,7 @@ _STREAMS = {"current_speed_ms": 1, "current_dir_deg": 2, "disturbance_amp_nm": 3
 _HULL_STREAM = 20  # + coefficient index
 _NAV_STREAM = 50  # + nav field index
 NAV_NOISE_SEED_OFFSET = 7919  # the nav noise's seed: the campaign's plus this
-NAV_DRAWN = ("latency_s", "velocity_rate_hz", "velocity_latency_s", "position_sigma_m", "heading_sigma_deg",
-             "velocity_sigma_ms", "yaw_rate_sigma_dps")
+NAV_DRAWN = DRAWN  # their streams: _NAV_STREAM + the index here
 
 
 @dataclass(frozen=True)
@@ -238,14 +237,9 @@ def draws(c: Campaign, runs: np.ndarray) -> dict[str, np.ndarray]:
     for j, name in enumerate(COEFFICIENTS):
         out[f"hull_{name}"] = 1.0 - e + 2.0 * e * counter_rng.uniform(c.seed, _HULL_STREAM + j, runs)
     if c.nav == "drawn":
-        hi = c.nav_hi
-        for j, name in enumerate(NAV_DRAWN):
-            u = counter_rng.uniform(c.seed, _NAV_STREAM + j, runs)
-            if name == "velocity_rate_hz":  # log-uniform between hi's rate and 50 Hz
-                lo_rate = math.log(min(hi.velocity_rate_hz, 50.0))
-                out[f"nav_{name}"] = np.exp(lo_rate + u * (math.log(50.0) - lo_rate))
-            else:
-                out[f"nav_{name}"] = u * getattr(hi, name)
+        lanes = conditions_from_uniforms(
+            lambda name: counter_rng.uniform(c.seed, _NAV_STREAM + NAV_DRAWN.index(name), runs), len(runs), c.nav_hi)
+        out.update({f"nav_{name}": lanes[name] for name in NAV_DRAWN})
     return out
 
 

@@ -17,6 +17,7 @@ import math
 
 import numpy as np
 
+from autopilot.core.angles import ne_to_body
 from autopilot.core.estimator import DeadReckoning, EstimatorSettings
 from autopilot.types import NavState
 
@@ -48,8 +49,7 @@ class EstimatedNav:
             self.delivered["attitude"] += 1
         if sensor.delivered["velocity"] > before["velocity"]:
             a = self.settings.mount_yaw_rad  # the body velocity seen in the DVL's axes
-            vx = got.u_ms * math.cos(a) + got.v_ms * math.sin(a)
-            vy = -got.u_ms * math.sin(a) + got.v_ms * math.cos(a)
+            vx, vy = ne_to_body(got.u_ms, got.v_ms, a)
             est.dvl(got.t_s, vx, vy, self.fom, bool(got.vel_ok))
             self.delivered["velocity"] += 1
         c = self.c

@@ -61,6 +61,19 @@ class RunMetrics:
         return d
 
 
+def second_halves(k, legs) -> np.ndarray:
+    """The samples in the second half (in time) of each leg in ``legs``, from the leg index of
+    every sample: where the steady state is measured."""
+    k = np.asarray(k)
+    sel = np.zeros(len(k), bool)
+    for leg in legs:
+        idx = np.nonzero(k == leg)[0]
+        if idx.size:
+            lo, hi = idx[0], idx[-1] + 1
+            sel[lo + (hi - lo) // 2:hi] = True
+    return sel
+
+
 def run_metrics(dt: float, eps, k, tau_u, tau_r, thrust, saturated, complete: bool, n_waypoints: int,
                 health: HealthFigures | None = None) -> RunMetrics:
     eps = np.asarray(eps, float)
@@ -69,7 +82,7 @@ def run_metrics(dt: float, eps, k, tau_u, tau_r, thrust, saturated, complete: bo
     if n == 0:
         return RunMetrics(complete, 0.0, math.nan, math.nan, math.nan, [], math.nan, math.nan, math.nan, math.nan, math.nan, 0)
     a = np.abs(eps)
-    second = np.zeros(n, bool)
+    second = second_halves(k, range(1, n_waypoints))
     settle: list = []
     for leg in range(1, n_waypoints):
         idx = np.nonzero(k == leg)[0]
@@ -77,7 +90,6 @@ def run_metrics(dt: float, eps, k, tau_u, tau_r, thrust, saturated, complete: bo
             settle.append(None)
             continue
         lo, hi = idx[0], idx[-1] + 1
-        second[lo + (hi - lo) // 2:hi] = True
         out = np.nonzero(a[lo:hi] >= SETTLE_BAND_M)[0]
         if out.size == 0:
             settle.append(0.0)

@@ -16,6 +16,8 @@ import numpy as np
 from autopilot.core.geo import Home
 from autopilot.core.mission import Mission, plan_legs
 
+from .metrics import second_halves
+
 os.environ.setdefault("MAVLINK20", "1")
 AUTO_MODE = 10  # core.vehicle.Mode.AUTO (ArduPilot Rover's number)
 
@@ -43,12 +45,10 @@ class RunSummary:
 
 
 def steady_rms(values, legs) -> float:
-    """RMS of ``values`` over the second half (in samples) of every leg after the first."""
+    """RMS of ``values`` over the second half of every leg after the first (``legs``: the leg of
+    each sample), as sitl.metrics measures the steady state."""
     v, k = np.asarray(values, float), np.asarray(legs)
-    sel = np.zeros(len(v), bool)
-    for leg in np.unique(k[k > 0]):
-        idx = np.nonzero(k == leg)[0]
-        sel[idx[0] + idx.size // 2:idx[-1] + 1] = True
+    sel = second_halves(k, np.unique(k[k > 0]))
     return float(np.sqrt(np.mean(v[sel] ** 2))) if sel.any() else math.nan
 
 

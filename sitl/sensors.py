@@ -167,20 +167,26 @@ def _windows(v: Any, where: str) -> tuple[tuple[float, float], ...]:
     return tuple((float(a), float(b)) for a, b in v)
 
 
-def draw_conditions(n: int, rng: np.random.Generator, hi: NavConditions = PRESETS["dvl"]) -> dict[str, np.ndarray]:
-    """Per-lane nav conditions between ``ideal`` and ``hi`` (default ``dvl``): each latency and sigma
-    uniform in [0, hi's], the velocity rate log-uniform in [hi's, 50 Hz]. Arrays of shape (n,)."""
+DRAWN = ("latency_s", "velocity_rate_hz", "velocity_latency_s", "position_sigma_m", "heading_sigma_deg",
+         "velocity_sigma_ms", "yaw_rate_sigma_dps")  # the fields drawn per lane, in drawing order
+
+
+def conditions_from_uniforms(uniform, n: int, hi: NavConditions = PRESETS["dvl"]) -> dict[str, np.ndarray]:
+    """Per-lane nav conditions between ``ideal`` and ``hi``: each latency and sigma uniform in
+    [0, hi's], the velocity rate log-uniform in [hi's, 50 Hz], from ``uniform(field)`` (n values
+    in [0, 1) per field of DRAWN, asked for in that order). Arrays of shape (n,)."""
     lo_rate = math.log(min(hi.velocity_rate_hz, 50.0))
-    return {
-        "rate_hz": np.full(n, hi.rate_hz),
-        "latency_s": rng.uniform(0.0, hi.latency_s, n),
-        "velocity_rate_hz": np.exp(rng.uniform(lo_rate, math.log(50.0), n)),
-        "velocity_latency_s": rng.uniform(0.0, hi.velocity_latency_s, n),
-        "position_sigma_m": rng.uniform(0.0, hi.position_sigma_m, n),
-        "heading_sigma_deg": rng.uniform(0.0, hi.heading_sigma_deg, n),
-        "velocity_sigma_ms": rng.uniform(0.0, hi.velocity_sigma_ms, n),
-        "yaw_rate_sigma_dps": rng.uniform(0.0, hi.yaw_rate_sigma_dps, n),
-    }
+    out = {"rate_hz": np.full(n, hi.rate_hz)}
+    for name in DRAWN:
+        u = uniform(name)
+        out[name] = (np.exp(lo_rate + (math.log(50.0) - lo_rate) * u) if name == "velocity_rate_hz"
+                     else getattr(hi, name) * u)
+    return out
+
+
+def draw_conditions(n: int, rng: np.random.Generator, hi: NavConditions = PRESETS["dvl"]) -> dict[str, np.ndarray]:
+    """:func:`conditions_from_uniforms` with the uniforms from ``rng``."""
+    return conditions_from_uniforms(lambda name: rng.random(n), n, hi)
 
 
 class _Group:

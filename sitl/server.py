@@ -59,6 +59,7 @@ from drivers.nav import attitude_message, odometry_message
 
 from .battery import Pack, PackSpec
 from .dvl_emulator import DvlEmulator, velocity_report
+from .estimated_nav import MIN_FOM_MS
 from .gps_emulator import UERE_M, GpsEmulator, gga
 from .model import over_ground, rk4_components
 from .scenario import Scenario
@@ -263,9 +264,8 @@ class SitlServer:
             self.counters["attitude"] = self.counters.get("attitude", 0) + 1
         if sensor.delivered["velocity"] > before["velocity"] and self.dvl is not None:
             a = self.sensors.mount_yaw_rad
-            vx = got.u_ms * math.cos(a) + got.v_ms * math.sin(a)
-            vy = -got.u_ms * math.sin(a) + got.v_ms * math.cos(a)
-            fom = max(self.nav.velocity_sigma_ms, 0.001)
+            vx, vy = ne_to_body(got.u_ms, got.v_ms, a)
+            fom = max(self.nav.velocity_sigma_ms, MIN_FOM_MS)
             self.dvl.publish(velocity_report(got.t_s, self.t, vx, vy, 0.0, fom, bool(got.vel_ok), 10.0,
                                              1e3 / self.nav.velocity_rate_hz))
             self.counters["dvl"] = self.counters.get("dvl", 0) + 1

@@ -42,7 +42,7 @@ from dataclasses import dataclass
 
 from autopilot.types import NavState
 
-from .angles import wrap_pi
+from .angles import body_to_ne, heading_cs, wrap_pi
 
 
 MAX_SPEED_MS = 10.0  # a DVL velocity beyond this is not this vehicle's (a corrupted report)
@@ -113,26 +113,25 @@ class DeadReckoning:
         self._advance(t)
         held = min(t - self.vel_t, self.s.max_sample_s) if math.isfinite(self.vel_t) else 0.0
         self.p += (self.sigma_v * held) ** 2  # the sample now replaced was wrong by ~its fom all along
-        a = self.s.mount_yaw_rad
-        u = vx * math.cos(a) - vy * math.sin(a)
-        v = vx * math.sin(a) + vy * math.cos(a)
+        u, v = body_to_ne(vx, vy, self.s.mount_yaw_rad)  # the DVL's axes turned onto the hull's
         # a late sample (the AHRS already carried the position past t): the position at t, and the
         # stretch since t redone with the new velocity
         late = self.t - t
-        c, s = math.cos(self.psi), math.sin(self.psi)
-        self.vel_x = self.x - (self.u * c - self.v * s) * late
-        self.vel_y = self.y - (self.u * s + self.v * c) * late
+        cs = heading_cs(self.psi)
+        n_old, e_old = body_to_ne(self.u, self.v, self.psi, cs)
+        self.vel_x = self.x - n_old * late
+        self.vel_y = self.y - e_old * late
         if self.s.trapezoid and 0.0 < held < self.s.max_sample_s and self.velocity_ok(t):
             # the stretch from the last sample to this one was carried on the last velocity alone:
             # take it on the mean of the two (trapezoidal), as the velocity changed along it
             # (a turn in a current turns the body-frame velocity over ground); heading: its middle
             mid = self._psi_vel + 0.5 * wrap_pi(self.psi - self._psi_vel)
-            cm, sm = math.cos(mid), math.sin(mid)
-            du, dv = 0.5 * (u - self.u) * held, 0.5 * (v - self.v) * held
-            self.vel_x += du * cm - dv * sm
-            self.vel_y += du * sm + dv * cm
-        self.x = self.vel_x + (u * c - v * s) * late
-        self.y = self.vel_y + (u * s + v * c) * late
+            dn, de = body_to_ne(0.5 * (u - self.u) * held, 0.5 * (v - self.v) * held, mid)
+            self.vel_x += dn
+            self.vel_y += de
+        n_new, e_new = body_to_ne(u, v, self.psi, cs)
+        self.x = self.vel_x + n_new * late
+        self.y = self.vel_y + e_new * late
         self._psi_vel = self.psi
         # the average held if lock is lost: over hold_tau_s, or since the last turn (the body-frame
         # velocity over ground changes in a turn as the current's part turns with the hull)
@@ -172,13 +171,13 @@ class DeadReckoning:
         dt = t - self.t
         if dt <= 0.0:
             return
-        c, s = math.cos(self.psi), math.sin(self.psi)
         u, v = self.u, self.v
         if not self.velocity_ok(t):
             self.lost_s += dt
             u, v = self.u_hold, self.v_hold  # one sample's noise held for minutes is metres: the average
-        self.x += (u * c - v * s) * dt
-        self.y += (u * s + v * c) * dt
+        n, e = body_to_ne(u, v, self.psi)
+        self.x += n * dt
+        self.y += e * dt
         self.dist += math.hypot(u, v) * dt
         self.t = t
 

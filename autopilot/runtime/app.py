@@ -101,8 +101,7 @@ class Autopilot:
     async def start(self) -> None:
         await self.thrusters.start()
         await self.nav_links.start()
-        if isinstance(self.nav, SensorNavSource):
-            await self.nav.start()
+        await self.nav.start()
         if self.nav_poll is not None:
             self.nav_poll.start()
         await self.gcs.start(own_timer=not self._gcs_paced)
@@ -142,8 +141,7 @@ class Autopilot:
         await self.thrusters.close()  # zeros first
         await self.gcs.close()
         await self.nav_links.close()
-        if isinstance(self.nav, SensorNavSource):
-            await self.nav.close()
+        await self.nav.close()
         if self.nav_poll is not None:
             self.nav_poll.close()
         self.control_log.close()
@@ -210,8 +208,7 @@ class Autopilot:
         s.nav = sample.nav
         s.home = self.missions.home
         s.nav_ok, s.thrusters_ok = sample.fresh, th.ok
-        if isinstance(self.nav, SensorNavSource):
-            s.estimator = self.nav.status(now)
+        s.estimator = self.nav.status(now)
         s.battery = self.vehicle.battery.state
         s.fence_present = not self.fence.fence.empty
         s.fence_enabled = self.vehicle.fence_active
