@@ -29,7 +29,7 @@ from autopilot.core.pilot import CONTROL_STEP_S, Pilot
 from autopilot.core.thruster_health import ThrusterHealth
 from autopilot.types import NavState
 
-from .metrics import RunMetrics, run_metrics
+from .metrics import RunMetrics, batch_metrics, run_metrics
 from .model import over_ground, rk4_components
 from .scenario import Scenario
 from .sensors import NavConditions, NavSensor
@@ -234,14 +234,9 @@ def simulate_batch(scenario: Scenario, controller: str, current_speed: np.ndarra
     wall0 = time.perf_counter()
     i = _fly(pilot, hull, bank, scenario, s, lambda t: (cur_n, cur_e), sensor, arm, keep, progress, yaw_moment)
     wall = time.perf_counter() - wall0
-    complete = np.asarray(pilot.complete)
-    metrics = []
-    m_wp = len(scenario.path)
-    for lane in range(n):
-        a = alive[:, lane]
-        last = int(np.nonzero(a)[0][-1]) + 1 if a.any() else 0
-        metrics.append(run_metrics(h * every, eps[:last, lane], kk[:last, lane], tu[:last, lane], tr[:last, lane],
-                                   thrust[:last, lane], sat[:last, lane], bool(complete[lane]), m_wp,
-                                   health.figures(lane)))
+    complete = np.broadcast_to(np.asarray(pilot.complete), (n,))
+    ran = alive.any(axis=0)
+    length = np.where(ran, len(alive) - np.argmax(alive[::-1], axis=0), 0)  # rows up to the last alive one
+    metrics = batch_metrics(h * every, eps, kk, tu, tr, thrust, sat, length, complete, len(scenario.path), health)
     return BatchResult(scenario, controller, p.choice("LOS_LAW"), metrics, wall, i * h,
                        np.asarray(current_speed), np.degrees(np.asarray(current_dir)))

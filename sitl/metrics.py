@@ -27,7 +27,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from autopilot.core.thruster_health import HealthFigures
+from autopilot.core.thruster_health import HealthFigures, ThrusterHealth
 
 SETTLE_BAND_M = 0.1
 CHATTER_STEP_N = 0.2
@@ -116,6 +116,96 @@ def run_metrics(dt: float, eps, k, tau_u, tau_r, thrust, saturated, complete: bo
         legs_reached=int(k.max()) + (1 if complete else 0),
         **_health(health),
     )
+
+
+def batch_metrics(dt: float, eps, k, tau_u, tau_r, thrust, saturated, length, complete, n_waypoints: int,
+                  health: ThrusterHealth | None = None, block: int = 1024) -> list[RunMetrics]:
+    """:func:`run_metrics` of N lanes at once: arrays (rows, N) (``thrust`` (rows, N, 2)), lane j's
+    run being its first ``length[j]`` rows; column by column, so a lane's figures do not depend on
+    the lanes beside it (equal to run_metrics' up to summation order, ~1e-15 relative). Lanes go
+    ``block`` at a time to bound the float64 temporaries."""
+    length = np.asarray(length, np.int64)
+    complete = np.asarray(complete, bool)
+    n = len(length)
+    cols: dict[str, list] = {}
+    for lo in range(0, n, block):
+        sl = slice(lo, min(lo + block, n))
+        rows = max(int(length[sl].max(initial=0)), 1)  # lanes of no rows are replaced below
+        part = _block_metrics(dt, eps[:rows, sl], k[:rows, sl], tau_u[:rows, sl], tau_r[:rows, sl],
+                              thrust[:rows, sl], saturated[:rows, sl], length[sl], complete[sl], n_waypoints)
+        for key, v in part.items():
+            cols.setdefault(key, []).extend(v)
+    figures = health.lane_figures() if health is not None else None
+    out = []
+    for j in range(n):
+        if length[j] == 0:
+            out.append(RunMetrics(bool(complete[j]), 0.0, math.nan, math.nan, math.nan, [], math.nan, math.nan,
+                                  math.nan, math.nan, math.nan, 0))
+            continue
+        out.append(RunMetrics(**{key: v[j] for key, v in cols.items()},
+                              **({} if figures is None else _health(figures[j]))))
+    return out
+
+
+def _block_metrics(dt, eps, k, tau_u, tau_r, thrust, saturated, length, complete, n_waypoints) -> dict[str, list]:
+    rows, n = eps.shape
+    row = np.arange(rows)[:, None]
+    valid = row < length[None, :]
+    count = np.maximum(length, 1)
+    eps = np.where(valid, eps.astype(float), 0.0)
+    a = np.abs(eps)
+    second = np.zeros((rows, n), bool)
+    settle = []
+    for leg in range(1, n_waypoints):
+        on = (k == leg) & valid
+        has = on.any(axis=0)
+        first = np.argmax(on, axis=0)
+        end = rows - np.argmax(on[::-1], axis=0)
+        second |= (row >= first + (end - first) // 2) & (row < end) & has
+        out = (a >= SETTLE_BAND_M) & (row >= first) & (row < end)
+        last_out = rows - 1 - np.argmax(out[::-1], axis=0)
+        any_out = out.any(axis=0)
+        settle.append([None if not h else 0.0 if not o else None if lst == e - 1 else float(lst - f + 1) * dt
+                       for h, o, lst, f, e in zip(has.tolist(), any_out.tolist(), last_out.tolist(), first.tolist(),
+                                                  end.tolist())])
+    n_second = second.sum(axis=0)
+    some = n_second > 0
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ss = np.where(some, np.sqrt(np.where(second, eps * eps, 0.0).sum(axis=0) / n_second), math.nan)
+        tau_u = tau_u.astype(float)
+        tau_r = np.where(valid, tau_r.astype(float), 0.0)
+        steady_u = _masked_median(tau_u, second, n_second)
+        max_u = np.where(valid, tau_u, -np.inf).max(axis=0)
+        over_u = np.where(steady_u != 0.0, (max_u - steady_u) / np.abs(steady_u), math.nan)
+        steady_r = np.where(some, np.sqrt(np.where(second, tau_r * tau_r, 0.0).sum(axis=0) / n_second), math.nan)
+        over_r = np.abs(tau_r).max(axis=0, initial=0.0) - steady_r
+        thrust = thrust.astype(float)
+        d1 = np.diff(thrust, axis=0)
+        d2 = np.diff(d1, axis=0)
+        ok2 = (row[:-2] < (length - 2)[None, :])[..., None]  # second differences inside the run
+        chatter = np.sqrt(np.where(ok2, d2 * d2, 0.0).sum(axis=(0, 2)) / np.maximum(2 * (length - 2), 1))
+        saw = (d1[1:] * d1[:-1] < 0.0) & (np.abs(d1[1:]) > CHATTER_STEP_N) & (np.abs(d1[:-1]) > CHATTER_STEP_N)
+        saw_frac = (saw.any(axis=2) & ok2[..., 0]).sum(axis=0) / np.maximum(length - 2, 1)
+    long = length > 2
+    return {
+        "mission_complete": complete.tolist(), "duration_s": (length * dt).tolist(),
+        "xtrack_rms_m": np.sqrt((eps * eps).sum(axis=0) / count).tolist(), "xtrack_max_m": a.max(axis=0).tolist(),
+        "xtrack_ss_m": ss.tolist(), "settle_s": [list(s) for s in zip(*settle)] if settle else [[] for _ in range(n)],
+        "tau_u_overshoot": over_u.tolist(), "tau_r_overshoot_nm": over_r.tolist(),
+        "saturation_fraction": ((saturated & valid).sum(axis=0) / count).tolist(),
+        "chatter_n": np.where(long, chatter, 0.0).tolist(), "chatter_fraction": np.where(long, saw_frac, 0.0).tolist(),
+        "legs_reached": (np.where(valid, k, np.iinfo(k.dtype).min).max(axis=0).astype(np.int64) + complete).tolist(),
+    }
+
+
+def _masked_median(x, mask, count):
+    """np.median of each column's masked values (NaN where none), as np.median takes it: the
+    middle value, or the mean of the two middle ones."""
+    s = np.sort(np.where(mask, x, np.inf), axis=0)
+    lo = np.take_along_axis(s, np.maximum((count - 1) // 2, 0)[None, :], axis=0)[0]
+    hi = np.take_along_axis(s, np.minimum(count // 2, len(s) - 1)[None, :], axis=0)[0]
+    with np.errstate(invalid="ignore"):
+        return np.where(count > 0, np.where(count % 2 == 1, lo, (lo + hi) / 2.0), math.nan)
 
 
 def _health(h: HealthFigures | None) -> dict:
