@@ -57,10 +57,12 @@ class LaneNoise:
         self.seed = seed
         self.runs = np.asarray(runs, dtype=np.int64)
 
-    def normal(self, stream, k) -> np.ndarray:
+    def normal(self, stream, k, lanes: np.ndarray | None = None) -> np.ndarray:
         """Noise for sample k (per lane, or one k for all) of channel ``stream``: shape (n,), or
-        (m, n) for a sequence of m streams (one call: what a sample of several channels needs)."""
+        (m, n) for a sequence of m streams (one call: what a sample of several channels needs);
+        with ``lanes`` (indices), those lanes' only (k then per lane of ``lanes``)."""
         k = np.maximum(np.asarray(k, dtype=np.int64), 0)
+        runs = self.runs if lanes is None else self.runs[lanes]
         if np.ndim(stream):
-            return normal(self.seed, np.asarray(stream)[:, None], self.runs[None, :], k)
-        return normal(self.seed, stream, self.runs, k)
+            return normal(self.seed, np.asarray(stream)[:, None], runs[None, :], k)
+        return normal(self.seed, stream, runs, k)

@@ -240,27 +240,33 @@ class NavSensor:
         self.vel_ok = np.ones(m, bool)
         self.delivered = {"attitude": 0, "velocity": 0}
 
-    def _record(self, state: np.ndarray) -> None:
+    def _record(self, state: tuple) -> None:
+        slot = self.hist[self.steps % self.depth]
+        for row, value in enumerate(state):
+            slot[row] = value
         if self.steps == 0:  # before the first step the vehicle sat in its initial state
-            self.hist[:] = state
-            self.held[:] = state
-        self.hist[self.steps % self.depth] = state
+            self.hist[:] = slot
+            self.held[:] = slot
         if self.walk_sigma:
             z = self.rng.standard_normal(self.n) if self.noise is None else self.noise.normal(_WALK, self.steps)
             self.walk += self.walk_sigma * z
         self.steps += 1
 
-    def _truth_at(self, ts: np.ndarray, rows: slice) -> np.ndarray:
-        """The true state rows at instants ts (one per lane), interpolated between steps."""
+    def _truth_at(self, ts: np.ndarray, rows: tuple[int, ...], lanes: np.ndarray) -> list[np.ndarray]:
+        """The true state ``rows`` at instants ts (one per lane in ``lanes``), interpolated between
+        steps; the heading the short way round. Only those lanes' values are gathered."""
         pos = np.clip(ts / self.h, self.steps - self.depth + 1, self.steps - 1)
         j = np.floor(pos).astype(np.int64)
         w = pos - j
-        lanes = np.arange(self.n)
-        a = self.hist[j % self.depth, :, lanes].T[rows]
-        b = self.hist[(j + 1) % self.depth, :, lanes].T[rows]
-        out = a + w * (b - a)
-        if rows.start == _PSI:  # heading: interpolate the short way round
-            out[0] = a[0] + w * wrap_pi(b[0] - a[0])
+        flat = self.hist.reshape(-1)
+        stride = 6 * self.n
+        at_a = (j % self.depth) * stride + lanes
+        at_b = ((j + 1) % self.depth) * stride + lanes
+        out = []
+        for row in rows:
+            a = flat.take(at_a + row * self.n)
+            b = flat.take(at_b + row * self.n)
+            out.append(a + w * (wrap_pi(b - a) if row == _PSI else b - a))
         return out
 
     def sample(self, truth: NavState) -> NavState:
@@ -269,42 +275,50 @@ class NavSensor:
                             truth.current_n_ms, truth.current_e_ms)
 
     def observe(self, t: float, x, y, psi, u, v, r, cur_n=0.0, cur_e=0.0) -> NavState:
-        self._record(np.array([x, y, psi, u, v, r], float).reshape(6, -1) * np.ones(self.n))
-        held, rng = self.held, self.rng
+        self._record((x, y, psi, u, v, r))
+        held = self.held
         k, ts = self.att.due(t)
         new = (k != self.att.k) & (ts >= 0.0) & ~_inside(ts, self.dropouts)
-        if new.any():
-            m = self._truth_at(ts, slice(_PSI, _U))  # psi; r is row _R
-            rr = self._truth_at(ts, slice(_R, _R + 1))[0]
-            noise = self.sigma[[_PSI, _R]] * (rng.standard_normal((2, self.n)) if self.noise is None else
-                                              self.noise.normal((_PSI, _R), k))
-            held[_PSI] = np.where(new, wrap_pi(m[0] + self.bias + self.walk + noise[0]), held[_PSI])
-            held[_R] = np.where(new, rr + noise[1], held[_R])
-            self.t_att = np.where(new, ts, self.t_att)
-            self.att.k = np.where(new, k, self.att.k)
-            self.delivered["attitude"] += int(new.sum())
+        got = np.flatnonzero(new)  # the lanes with a new sample: only theirs are interpolated and noised
+        if got.size:
+            tg = ts[got]
+            m_psi, m_r = self._truth_at(tg, (_PSI, _R), got)
+            noise = self.sigma[[_PSI, _R]][:, got] * self._noise((_PSI, _R), k, got)
+            held[_PSI, got] = wrap_pi(m_psi + self.bias + self.walk[got] + noise[0])
+            held[_R, got] = m_r + noise[1]
+            self.t_att[got] = tg
+            self.att.k[got] = k[got]
+            self.delivered["attitude"] += int(got.size)
         k, ts = self.vel.due(t)
         new = (k != self.vel.k) & (ts >= 0.0) & ~_inside(ts, self.dropouts)
-        if new.any():
-            m = self._truth_at(ts, slice(_X, _PSI + 1))
-            uv = self._truth_at(ts, slice(_U, _R))
-            noise = self.sigma[[_X, _Y, _U, _V]] * (rng.standard_normal((4, self.n)) if self.noise is None else
-                                                    self.noise.normal((_X, _Y, _U, _V), k))
-            lock = ~_inside(ts, self.bottom_lock_lost)
-            held[_X] = np.where(new, m[0] + noise[0], held[_X])
-            held[_Y] = np.where(new, m[1] + noise[1], held[_Y])
-            held[_U] = np.where(new & lock, uv[0] + noise[2], held[_U])
-            held[_V] = np.where(new & lock, uv[1] + noise[3], held[_V])
-            self.vel_ok = np.where(new, lock, self.vel_ok)
-            self.t_vel = np.where(new, ts, self.t_vel)
-            self.vel.k = np.where(new, k, self.vel.k)
-            self.delivered["velocity"] += int(new.sum())
+        got = np.flatnonzero(new)
+        if got.size:
+            tg = ts[got]
+            m_x, m_y, m_u, m_v = self._truth_at(tg, (_X, _Y, _U, _V), got)
+            noise = self.sigma[[_X, _Y, _U, _V]][:, got] * self._noise((_X, _Y, _U, _V), k, got)
+            lock = ~_inside(tg, self.bottom_lock_lost)
+            held[_X, got] = m_x + noise[0]
+            held[_Y, got] = m_y + noise[1]
+            held[_U, got[lock]] = (m_u + noise[2])[lock]
+            held[_V, got[lock]] = (m_v + noise[3])[lock]
+            self.vel_ok[got] = lock
+            self.t_vel[got] = tg
+            self.vel.k[got] = k[got]
+            self.delivered["velocity"] += int(got.size)
         if self.scalar:
             hx, hy, hp, hu, hv, hr = (float(a[0]) for a in held)
             return NavState(float(self.t_vel[0]), hx, hy, hp, hu, hv, hr, cur_n, cur_e,
                             float(self.t_att[0]), bool(self.vel_ok[0]))
         return NavState(self.t_vel.copy(), *(a.copy() for a in held), cur_n, cur_e, self.t_att.copy(),
                         self.vel_ok.copy())
+
+    def _noise(self, streams: tuple[int, ...], k: np.ndarray, lanes: np.ndarray) -> np.ndarray:
+        """Standard normals (len(streams), len(lanes)) for sample k of the given lanes: from the
+        campaign's counter noise, or from rng (drawn for every lane, so its stream does not depend
+        on which lanes had a sample)."""
+        if self.noise is None:
+            return self.rng.standard_normal((len(streams), self.n))[:, lanes]
+        return self.noise.normal(streams, k[lanes], lanes)
 
 
 def _inside(ts: np.ndarray, windows) -> np.ndarray:

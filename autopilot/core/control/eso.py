@@ -54,20 +54,28 @@ def _slope_and_end(new: Value, dy: Value, t_meas: Value, t0: Value) -> tuple[Val
     return where(new, dy, 0.0) / where(new, t_meas - t0, 1.0), where(new, t_meas, t0)
 
 
-def _substeps(t0: Value, end: Value, scalar: bool, inputs: InputHistory, n: int):
-    """(time since t0, length, input) of each Euler substep from t0 to end (s): n substeps over
-    each piece of constant input, so every substep sees the input that really acted."""
+def _pieces(t0: Value, end: Value, scalar: bool, inputs: InputHistory, n: int):
+    """(lanes, time since t0, substep length, input) of each piece of constant input from t0 to
+    end (s), to be integrated in n substeps, so every substep sees the input that really acted.
+    One vehicle: lanes is None. Lanes: only the lanes the piece overlaps (indices; a lane outside
+    it would take substeps of zero length, which leave its estimates exactly as they are)."""
     lo, hi = _span(t0, end)
     for a, b, u in inputs.segments(lo, hi):
         if scalar:
             start = max(a, t0)
-            hs = (min(b, end) - start) / n
-        else:
-            start = maximum(a, t0)
-            hs = clip(minimum(b, end) - start, 0.0, np.inf) / n
-        since = start - t0
-        for j in range(n):
-            yield since + j * hs, hs, u
+            yield None, start - t0, (min(b, end) - start) / n, u
+            continue
+        start = np.maximum(a, t0)
+        length = np.minimum(b, end) - start
+        start, length = np.broadcast_arrays(start, length)
+        lanes = np.flatnonzero(length > 0.0)
+        if lanes.size:
+            yield lanes, start[lanes] - (t0[lanes] if np.ndim(t0) else t0), length[lanes] / n, u[lanes] if np.ndim(u) else u
+
+
+def _own(x: Value, n: int) -> np.ndarray:
+    """A private (n,) float copy of x, to be written lane by lane."""
+    return np.array(np.broadcast_to(x, (n,)), float)
 
 
 def predict_chain(x1: Value, x2: Value | None, accel: Value, b0: float, t_from: Value, t_to: float,
@@ -136,16 +144,31 @@ class HeadingESO:
         slope, end = _slope_and_end(new, wrap_pi(psi - y0), t_meas, t0)  # rad/s between the two samples
         z1 = y0 + wrap_pi(self.z1 - y0)
         z2, z3 = self.z2, self.z3
-        for since, hs, u in _substeps(t0, end, new is True, inputs, self.substeps):
-            e = z1 - (y0 + slope * since)
+        one = np.ndim(new) == 0  # one vehicle (its flag may be a numpy bool)
+        if not one:
+            n = len(new)
+            z1, z2, z3, y0, slope = _own(z1, n), _own(z2, n), _own(z3, n), _own(y0, n), _own(slope, n)
+        for lanes, since, hs, u in _pieces(t0, end, one, inputs, self.substeps):
+            if one:
+                z1, z2, z3 = self._piece(z1, z2, z3, y0, slope, since, hs, u)
+            else:
+                z1[lanes], z2[lanes], z3[lanes] = self._piece(z1[lanes], z2[lanes], z3[lanes], y0[lanes],
+                                                              slope[lanes], since, hs, u)
+        self.z1, self.z2, self.z3 = wrap_pi(z1), z2, z3
+        self.y_prev = psi if new is True else where(new, psi, y0)
+        self.t_obs = end
+
+    def _piece(self, z1, z2, z3, y0, slope, since, hs, u):
+        """The Euler substeps over one piece of constant input u (N m), the measurement y0 +
+        slope * (time since the previous sample)."""
+        for j in range(self.substeps):
+            e = z1 - (y0 + slope * (since + j * hs))
             fe = fal(e, 0.5, self.delta)
             fe1 = fal(e, 0.25, self.delta)
             z1, z2, z3 = (z1 + hs * (z2 - self.beta1 * e),
                           z2 + hs * (z3 - self.beta2 * fe + self.b0 * u),
                           z3 - hs * self.beta3 * fe1)
-        self.z1, self.z2, self.z3 = wrap_pi(z1), z2, z3
-        self.y_prev = psi if new is True else where(new, psi, y0)
-        self.t_obs = end
+        return z1, z2, z3
 
     def coast(self, t: float, inputs: InputHistory, lanes: Value = True) -> None:
         """Without samples: carry the estimate open-loop to t (s) in ``lanes``; the next sample is
@@ -209,13 +232,26 @@ class SurgeESO:
         y0 = self.y_prev
         slope, end = _slope_and_end(new, speed - y0, t_meas, t0)
         z1, z2 = self.z1, self.z2
-        for since, hs, u in _substeps(t0, end, new is True, inputs, self.substeps):
-            e = z1 - (y0 + slope * since)
-            z1, z2 = (z1 + hs * (z2 - self.beta1 * e + self.b0 * u),
-                      z2 - hs * self.beta2 * fal(e, self.alpha, self.delta))
+        one = np.ndim(new) == 0  # one vehicle (its flag may be a numpy bool)
+        if not one:
+            n = len(new)
+            z1, z2, y0, slope = _own(z1, n), _own(z2, n), _own(y0, n), _own(slope, n)
+        for lanes, since, hs, u in _pieces(t0, end, one, inputs, self.substeps):
+            if one:
+                z1, z2 = self._piece(z1, z2, y0, slope, since, hs, u)
+            else:
+                z1[lanes], z2[lanes] = self._piece(z1[lanes], z2[lanes], y0[lanes], slope[lanes], since, hs, u)
         self.z1, self.z2 = z1, z2
         self.y_prev = speed if new is True else where(new, speed, y0)
         self.t_obs = end
+
+    def _piece(self, z1, z2, y0, slope, since, hs, u):
+        """The Euler substeps over one piece of constant force u (N)."""
+        for j in range(self.substeps):
+            e = z1 - (y0 + slope * (since + j * hs))
+            z1, z2 = (z1 + hs * (z2 - self.beta1 * e + self.b0 * u),
+                      z2 - hs * self.beta2 * fal(e, self.alpha, self.delta))
+        return z1, z2
 
     def coast(self, t: float, inputs: InputHistory, lanes: Value = True) -> None:
         """As :meth:`HeadingESO.coast`: the estimate carried open-loop to t (s) in ``lanes``."""
