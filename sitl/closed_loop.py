@@ -22,7 +22,7 @@ from typing import Callable
 import numpy as np
 
 from autopilot.config import Params
-from autopilot.core.angles import ne_to_body
+from autopilot.core.angles import heading_cs, ne_to_body
 from autopilot.core.elementwise import all_true
 from autopilot.core.hull import Hull
 from autopilot.core.pilot import CONTROL_STEP_S, Pilot
@@ -30,7 +30,7 @@ from autopilot.core.thruster_health import ThrusterHealth
 from autopilot.types import NavState
 
 from .metrics import RunMetrics, batch_metrics, run_metrics
-from .model import over_ground, rk4_components
+from .model import over_ground, rk4_step
 from .scenario import Scenario
 from .sensors import NavConditions, NavSensor
 from .thrusters import ThrusterBank, ThrusterSpec
@@ -56,8 +56,8 @@ class RunResult:
                 "nav": self.nav.name, **self.metrics.as_dict(), "wall_s": round(self.wall_s, 4)}
 
 
-def _nav(t: float, s: tuple, cur_n, cur_e) -> NavState:
-    u, v = over_ground(s, cur_n, cur_e)
+def _nav(t: float, s: tuple, cur_n, cur_e, cs=None) -> NavState:
+    u, v = over_ground(s, cur_n, cur_e, cs)
     return NavState(t, s[3], s[4], s[5], u, v, s[2], cur_n, cur_e)
 
 
@@ -83,14 +83,15 @@ def _fly(pilot: Pilot, hull: Hull, bank: ThrusterBank, scenario: Scenario, s: tu
     while i < n_max:
         t = i * h
         cur_n, cur_e = current(t)
-        truth = _nav(t, s, cur_n, cur_e)
+        cs = heading_cs(s[5])  # the nav read and the first RK4 stage rotate at the same heading
+        truth = _nav(t, s, cur_n, cur_e, cs)
         got = truth if sensor is None else sensor.sample(truth)
         out = pilot.step(got, t)
         if all_true(out.guidance.complete):
             break
         tp, ts = bank.step(out.command.rpm_port, out.command.rpm_stbd, h)
         record(i, t, s, truth, got, out, tp, ts)
-        s = rk4_components(hull, s, tp + ts, arm * (tp - ts) + yaw_moment(t + 0.5 * h), cur_n, cur_e, h)
+        s = rk4_step(hull, s, tp + ts, arm * (tp - ts) + yaw_moment(t + 0.5 * h), cur_n, cur_e, h, cs)
         i += 1
         if progress is not None and i % 2500 == 0:
             progress(t, scenario.max_time_s)

@@ -24,12 +24,14 @@ from autopilot.core.angles import body_to_ne, heading_cs, ne_to_body
 from autopilot.core.elementwise import Value
 from autopilot.core.hull import Hull, accelerations  # the autopilot's model of the hull, Table 1 and eq. 1-2
 
+from . import compiled_model
+
 STATE_FIELDS = ("u_r", "v_r", "r", "x", "y", "psi")
 
 
-def _derivative(hull, s, tau_u, tau_r, cur_n, cur_e):
+def _derivative(hull, s, tau_u, tau_r, cur_n, cur_e, cs=None):
     u_r, v_r, r, _x, _y, psi = s
-    cs = heading_cs(psi)
+    cs = cs or heading_cs(psi)
     u_c, v_c = ne_to_body(cur_n, cur_e, psi, cs)  # current in body axes
     du, dv, dr = accelerations(hull, u_r, v_r, r, tau_u, tau_r, u_c)
     u, v = u_r + u_c, v_r + v_c  # over ground
@@ -37,20 +39,47 @@ def _derivative(hull, s, tau_u, tau_r, cur_n, cur_e):
     return du, dv, dr, dx, dy, r
 
 
-def rk4_components(hull: Hull, s: tuple, tau_u, tau_r, cur_n, cur_e, h: float) -> tuple:
-    """One RK4 step of the state components ``s`` (6 floats or 6 arrays); inputs held."""
-    k1 = _derivative(hull, s, tau_u, tau_r, cur_n, cur_e)
-    k2 = _derivative(hull, tuple(a + 0.5 * h * b for a, b in zip(s, k1)), tau_u, tau_r, cur_n, cur_e)
-    k3 = _derivative(hull, tuple(a + 0.5 * h * b for a, b in zip(s, k2)), tau_u, tau_r, cur_n, cur_e)
-    k4 = _derivative(hull, tuple(a + h * b for a, b in zip(s, k3)), tau_u, tau_r, cur_n, cur_e)
+def _ahead(s: tuple, k: tuple, c: float) -> tuple:
+    """s + c k, component by component (written out: this runs four times a step)."""
+    return (s[0] + c * k[0], s[1] + c * k[1], s[2] + c * k[2], s[3] + c * k[3], s[4] + c * k[4], s[5] + c * k[5])
+
+
+def rk4_components(hull: Hull, s: tuple, tau_u, tau_r, cur_n, cur_e, h: float, cs=None) -> tuple:
+    """One RK4 step of the state components ``s`` (6 floats or 6 arrays); inputs held. ``cs``:
+    (cos, sin) of s's heading when the caller has them already (heading_cs)."""
+    k1 = _derivative(hull, s, tau_u, tau_r, cur_n, cur_e, cs)
+    k2 = _derivative(hull, _ahead(s, k1, 0.5 * h), tau_u, tau_r, cur_n, cur_e)
+    k3 = _derivative(hull, _ahead(s, k2, 0.5 * h), tau_u, tau_r, cur_n, cur_e)
+    k4 = _derivative(hull, _ahead(s, k3, h), tau_u, tau_r, cur_n, cur_e)
     h6 = h / 6.0
     return tuple(a + h6 * (b1 + 2.0 * b2 + 2.0 * b3 + b4) for a, b1, b2, b3, b4 in zip(s, k1, k2, k3, k4))
 
 
-def over_ground(s: tuple, cur_n: Value, cur_e: Value) -> tuple[Value, Value]:
-    """Body-frame velocity over ground (u, v) from state components and the current."""
+_packed: tuple = (None, 0, None)  # (hull, lanes, its packed coefficients): the last hull stepped
+
+
+def rk4_step(hull: Hull, s: tuple, tau_u, tau_r, cur_n, cur_e, h: float, cs=None) -> tuple:
+    """:func:`rk4_components`, compiled when numba is installed (sitl.compiled_model: the same
+    operations, one loop over the lanes); ``cs`` is only the reference's shortcut."""
+    if not compiled_model.AVAILABLE:
+        return rk4_components(hull, s, tau_u, tau_r, cur_n, cur_e, h, cs)
+    global _packed
+    one = np.ndim(s[0]) == 0
+    n = 0 if one else len(s[0])  # 0: one vehicle on floats
+    if _packed[0] is not hull or _packed[1] != n:
+        _packed = (hull, n, compiled_model.pack(hull, 1)[:, 0].copy() if one else compiled_model.pack(hull, n))
+    k = _packed[2]
+    if one:
+        return compiled_model.rk4_one(k, hull.paper_current_term, tuple(float(v) for v in s), float(tau_u),
+                                      float(tau_r), float(cur_n), float(cur_e), h)
+    return compiled_model.rk4_lanes(k, hull.paper_current_term, s, tau_u, tau_r, cur_n, cur_e, h)
+
+
+def over_ground(s: tuple, cur_n: Value, cur_e: Value, cs=None) -> tuple[Value, Value]:
+    """Body-frame velocity over ground (u, v) from state components and the current (``cs``: as
+    for rk4_components)."""
     u_r, v_r, _r, _x, _y, psi = s
-    u_c, v_c = ne_to_body(cur_n, cur_e, psi)
+    u_c, v_c = ne_to_body(cur_n, cur_e, psi, cs)
     return u_r + u_c, v_r + v_c
 
 

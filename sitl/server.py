@@ -61,7 +61,7 @@ from .battery import Pack, PackSpec
 from .dvl_emulator import DvlEmulator, velocity_report
 from .estimated_nav import MIN_FOM_MS
 from .gps_emulator import UERE_M, GpsEmulator, gga
-from .model import over_ground, rk4_components
+from .model import over_ground, rk4_step
 from .scenario import Scenario
 from .sensors import NavConditions, NavSensor, _inside
 from .thrusters import ThrusterBank, ThrusterSpec, thrust_n
@@ -214,8 +214,8 @@ class SitlServer:
             self._esc_current[name] = self.pack.esc_current_a(rpm, self.spec.max_rpm) if f.esc_alive(name, t) else 0.0
         self.pack.step(sum(self._esc_current.values()), H)
         cn, ce = env.current_ne(t)
-        self.state = rk4_components(self.hull, self.state, tp + ts, self.arm_m * (tp - ts) + env.yaw_moment(t + 0.5 * H),
-                                    cn, ce, H)
+        self.state = rk4_step(self.hull, self.state, tp + ts, self.arm_m * (tp - ts) + env.yaw_moment(t + 0.5 * H),
+                              cn, ce, H)
         self.t = t = (self.counters["steps"] + 1) * H
         self.counters["steps"] += 1
         self._send_status()

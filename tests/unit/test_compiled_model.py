@@ -1,0 +1,70 @@
+"""sitl.compiled_model (numba) against the reference RK4 of sitl.model, to 1e-12."""
+
+import os
+import subprocess
+import sys
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from autopilot.core.hull import COEFFICIENTS, Hull
+from sitl import compiled_model
+from sitl.model import rk4_components, rk4_step
+
+pytestmark = pytest.mark.skipif(not compiled_model.AVAILABLE, reason="numba not installed (pip install .[jit])")
+H = 0.02
+
+
+def lanes(n=257, seed=5):
+    rng = np.random.default_rng(seed)
+    s = (rng.uniform(-0.5, 2.5, n), rng.uniform(-0.8, 0.8, n), rng.uniform(-1.0, 1.0, n),
+         rng.uniform(-300, 300, n), rng.uniform(-300, 300, n), rng.uniform(-7.0, 7.0, n))
+    inputs = (rng.uniform(-150, 150, n), rng.uniform(-40, 40, n), rng.uniform(-0.5, 0.5, n), rng.uniform(-0.5, 0.5, n))
+    factors = {name: rng.uniform(0.7, 1.3, n) for name in COEFFICIENTS}
+    return s, inputs, factors
+
+
+def close(a, b):
+    for x, y in zip(a, b):
+        np.testing.assert_allclose(x, y, rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize("paper", [True, False])
+def test_lanes_with_a_perturbed_hull_each_equal_the_reference(paper):
+    s, (tau_u, tau_r, cn, ce), factors = lanes()
+    hull = replace(Hull(), paper_current_term=paper).scaled(factors)
+    got = compiled_model.rk4_lanes(compiled_model.pack(hull, len(s[0])), paper, s, tau_u, tau_r, cn, ce, H)
+    close(got, rk4_components(hull, s, tau_u, tau_r, cn, ce, H))
+
+
+def test_lanes_of_one_hull_and_scalar_inputs_equal_the_reference():
+    s, (tau_u, tau_r, _, _), _ = lanes(33)
+    hull = Hull()
+    got = compiled_model.rk4_lanes(compiled_model.pack(hull, 33), True, s, tau_u, 3.0, 0.2, -0.1, H)
+    close(got, rk4_components(hull, s, tau_u, 3.0, 0.2, -0.1, H))
+
+
+def test_one_vehicle_on_floats_equals_the_reference_over_a_thousand_steps():
+    hull = Hull()
+    s_ref = s_jit = (0.0, 0.0, 0.0, 0.0, 0.0, 0.3)
+    for i in range(1000):  # a turning, accelerating vehicle in a current: every term of eq. 1-2 active
+        tau_u, tau_r = 40.0 + 20.0 * np.sin(i / 50.0), 8.0 * np.cos(i / 30.0)
+        s_ref = rk4_components(hull, s_ref, tau_u, tau_r, 0.3, -0.2, H)
+        s_jit = rk4_step(hull, s_jit, tau_u, tau_r, 0.3, -0.2, H)
+    assert all(type(v) is float for v in s_jit)
+    close(s_jit, s_ref)
+
+
+def test_rk4_step_on_lanes_follows_a_new_hull():
+    s, (tau_u, tau_r, cn, ce), factors = lanes(8)
+    a, b = Hull(), Hull().scaled({k: v[:8] for k, v in factors.items()})
+    for hull in (a, b, a):  # the packed coefficients are cached per hull: a new hull must not reuse them
+        close(rk4_step(hull, s, tau_u, tau_r, cn, ce, H), rk4_components(hull, s, tau_u, tau_r, cn, ce, H))
+
+
+def test_uuv_numba_0_runs_the_reference():
+    code = "from sitl import compiled_model; print(compiled_model.AVAILABLE)"
+    out = subprocess.run([sys.executable, "-c", code], env={**os.environ, "UUV_NUMBA": "0"}, capture_output=True,
+                         text=True, timeout=60, check=True).stdout
+    assert out.strip() == "False"
