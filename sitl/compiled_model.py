@@ -93,7 +93,8 @@ def pack(hull, n: int) -> np.ndarray:
 def rk4_lanes(coefficients: np.ndarray, paper: bool, s: tuple, tau_u, tau_r, cur_n, cur_e, h: float) -> tuple:
     """One RK4 step of N lanes (``s``: 6 arrays (N,), inputs arrays or floats); the new state."""
     n = coefficients.shape[1]
-    lanes = [np.broadcast_to(np.asarray(v, float), (n,)) for v in (*s, tau_u, tau_r, cur_n, cur_e)]
+    lanes = [v if type(v) is np.ndarray and v.shape == (n,) and v.dtype == np.float64 else
+             np.broadcast_to(np.asarray(v, float), (n,)) for v in (*s, tau_u, tau_r, cur_n, cur_e)]
     out = np.empty((6, n))
     _rk4_lanes(*lanes, float(h), coefficients, bool(paper), out)
     return tuple(out)

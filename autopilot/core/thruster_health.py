@@ -70,7 +70,7 @@ class ThrusterHealth:
         t = np.stack((np.asarray(thrust_port_n, float), np.asarray(thrust_stbd_n, float)))
         beyond = np.abs(t) > self.limit
         side = np.where(beyond, np.sign(t), self.side)
-        flipped = beyond & (side != self.side) & (self.side != 0.0)
+        flipped = side * self.side < 0.0  # beyond a threshold now, the other one before (0 * x: never)
         if saturated is None:
             saturated = (np.abs(t) >= SATURATED_FRACTION * self.max_thrust_n).any(axis=0)
         d = t - self.last
