@@ -1,7 +1,8 @@
 """Campaign figures: identical results however the work is cut and run, the speed-up of worker
 processes, the cost of a lane-step, memory. Prints each figure beside its target.
 
-    python bench/bench_campaign.py [--n 10000] [--sim-s 20] [--skip-dask]
+    python bench/bench_campaign.py [--n 10000] [--sim-s 20] [--skip-dask] [--lanes-only]
+    UUV_NUMBA=0 python bench/bench_campaign.py --lanes-only   # the numpy reference plant
 
 The campaign is the built-in one (nav drawn between ideal and dvl, current 0-0.5 m/s, +/-30 % hull)
 on paper-disturbance cut to ``--sim-s`` seconds of simulated time (the issue's measurement), one
@@ -62,17 +63,30 @@ def lane_costs(n: int, sim_s: float) -> None:
     steps = int(round(sim_s / 0.02)) + 1
     speed, direction, factors = monte_carlo_inputs(n, 1)
     lanes = draw_conditions(n, np.random.default_rng(2))
+    warm = replace(sc, max_time_s=0.1)  # load (or compile) the numba kernels before timing
+    simulate_batch(warm, "ds-adrc", speed[:2], direction[:2], {k: v[:2] for k, v in factors.items()})
+    simulate(warm, "ds-adrc", record=False)
+
+    def best(run, repeat: int) -> float:  # the machine is shared: the least disturbed of a few
+        times = []
+        for _ in range(repeat):
+            t = time.perf_counter()
+            run()
+            times.append(time.perf_counter() - t)
+        return min(times)
+
     for label, kw in (("ideal nav", {}), ("drawn nav", {"nav_lanes": lanes})):
-        t = time.perf_counter()
-        simulate_batch(sc, "ds-adrc", speed, direction, factors, **kw)
-        w = time.perf_counter() - t
+        w = best(lambda: simulate_batch(sc, "ds-adrc", speed, direction, factors, **kw), 2)
         print(f"  simulate_batch, {n} lanes, {label}: {w:.2f} s = {w / (n * steps) * 1e6:.3f} us per vehicle-step "
-              f"(target <= 0.3 us, ideal nav)")
+              f"(target <= 0.3 us; best of 2)")
     one = {k: v[:1] for k, v in factors.items() if k in COEFFICIENTS}
-    t = time.perf_counter()
-    simulate_batch(sc, "ds-adrc", speed[:1], direction[:1], one)
-    w = time.perf_counter() - t
+    w = best(lambda: simulate_batch(sc, "ds-adrc", speed[:1], direction[:1], one), 3)
     print(f"  simulate_batch, 1 lane: {w / steps * 1e6:.0f} us per step, the fixed cost (target <= 200 us)")
+    sc_full = load_scenario("paper-disturbance")
+    r = simulate(sc_full, "ds-adrc", record=False)
+    one = best(lambda: simulate(sc_full, "ds-adrc", record=False), 3)
+    print(f"  one vehicle, the paper mission ({r.metrics.duration_s:.0f} s simulated): {one:.2f} s wall, "
+          f"{r.metrics.duration_s / one:.0f}x real time (target >= 500x)")
 
 
 def main() -> None:
@@ -82,6 +96,10 @@ def main() -> None:
     ap.add_argument("--skip-dask", action="store_true")
     ap.add_argument("--lanes-only", action="store_true", help="only the lane-step and fixed per-step costs")
     args = ap.parse_args()
+    from sitl import compiled_model
+
+    print(f"the plant's RK4: {'compiled (numba)' if compiled_model.AVAILABLE else 'numpy reference'} "
+          f"(UUV_NUMBA=0 for the reference)")
     lane_costs(args.n, args.sim_s)
     if args.lanes_only:
         return
@@ -122,13 +140,6 @@ def main() -> None:
             dk = time.perf_counter() - t
         print(f"  Dask LocalCluster (2 workers), chunks of 1000: {dk:7.1f} s, {args.n / dk:7.1f} runs/s; identical: "
               f"{same(ref, load_runs(c, tmp / 'dask'))}")
-    # one vehicle, the whole paper mission
-    sc_full = load_scenario("paper-disturbance")
-    t = time.perf_counter()
-    r = simulate(sc_full, "ds-adrc", record=False)
-    one = time.perf_counter() - t
-    print(f"  one vehicle, the paper mission ({r.metrics.duration_s:.0f} s simulated): {one:.2f} s wall, "
-          f"{r.metrics.duration_s / one:.0f}x real time (target >= 500x)")
     print(f"  peak resident memory: this process {rss_mib(resource.RUSAGE_SELF):.0f} MiB, its worker processes "
           f"{rss_mib(resource.RUSAGE_CHILDREN):.0f} MiB (the largest child)")
 

@@ -161,13 +161,14 @@ class HeadingESO:
     def _piece(self, z1, z2, z3, y0, slope, since, hs, u):
         """The Euler substeps over one piece of constant input u (N m), the measurement y0 +
         slope * (time since the previous sample)."""
+        bu, hb3 = self.b0 * u, hs * self.beta3  # the same every substep (lanes: one array each, not four)
         for j in range(self.substeps):
             e = z1 - (y0 + slope * (since + j * hs))
             fe = fal(e, 0.5, self.delta)
             fe1 = fal(e, 0.25, self.delta)
             z1, z2, z3 = (z1 + hs * (z2 - self.beta1 * e),
-                          z2 + hs * (z3 - self.beta2 * fe + self.b0 * u),
-                          z3 - hs * self.beta3 * fe1)
+                          z2 + hs * (z3 - self.beta2 * fe + bu),
+                          z3 - hb3 * fe1)
         return z1, z2, z3
 
     def coast(self, t: float, inputs: InputHistory, lanes: Value = True) -> None:
@@ -247,10 +248,11 @@ class SurgeESO:
 
     def _piece(self, z1, z2, y0, slope, since, hs, u):
         """The Euler substeps over one piece of constant force u (N)."""
+        bu, hb2 = self.b0 * u, hs * self.beta2  # the same every substep
         for j in range(self.substeps):
             e = z1 - (y0 + slope * (since + j * hs))
-            z1, z2 = (z1 + hs * (z2 - self.beta1 * e + self.b0 * u),
-                      z2 - hs * self.beta2 * fal(e, self.alpha, self.delta))
+            z1, z2 = (z1 + hs * (z2 - self.beta1 * e + bu),
+                      z2 - hb2 * fal(e, self.alpha, self.delta))
         return z1, z2
 
     def coast(self, t: float, inputs: InputHistory, lanes: Value = True) -> None:
