@@ -96,6 +96,7 @@ class WaypointGuidance:
         self.beta_f: Value = 0.0  # low-passed measured sideslip (rad)
         self.beta_f1: Value = 0.0  # first stage of the second-order low-pass (rad)
         self._lanes = None
+        self._ends_of = None  # (k, xk, yk, x0, y0) of the lanes' active legs
 
     def set_params(self, params: Params) -> None:
         self.law = params.choice("LOS_LAW")
@@ -138,6 +139,7 @@ class WaypointGuidance:
             self.k = np.ones(n, dtype=np.int64)
             self.complete = np.zeros(n, dtype=bool)
             zero = np.zeros(n)
+        self._ends_of = None
         self._rad = np.concatenate(([np.nan], rad))
         self._spd = np.concatenate(([np.nan], spd))
         self.y_int = zero
@@ -161,6 +163,16 @@ class WaypointGuidance:
             return float(table[j])
         return table[self._lanes, j]
 
+    def _ends(self, k) -> tuple:
+        """The active leg's end and start points (xk, yk, x0, y0; m). Lanes: gathered again only
+        when k is a new array (it is replaced, never changed in place, when a waypoint is reached)."""
+        if self._lanes is None:
+            return self._at(self._px, k), self._at(self._py, k), self._at(self._px, k - 1), self._at(self._py, k - 1)
+        if self._ends_of is None or self._ends_of[0] is not k:
+            self._ends_of = (k, self._at(self._px, k), self._at(self._py, k), self._at(self._px, k - 1),
+                             self._at(self._py, k - 1))
+        return self._ends_of[1:]
+
     @staticmethod
     def _leg(table: np.ndarray, k):
         """A per-waypoint value (shared by all lanes) of the active waypoint."""
@@ -176,8 +188,7 @@ class WaypointGuidance:
         if self._px is None:
             raise RuntimeError("no mission started")
         k = self.k
-        xk, yk = self._at(self._px, k), self._at(self._py, k)
-        x0, y0 = self._at(self._px, k - 1), self._at(self._py, k - 1)
+        xk, yk, x0, y0 = self._ends(k)
         radius = self._leg(self._rad, k)
         radius = where(radius == radius, radius, self.radius)  # NaN -> parameter
         d = sqrt((xk - x) ** 2 + (yk - y) ** 2)
@@ -193,8 +204,7 @@ class WaypointGuidance:
             self.k = k
             self.y_int = where(reached, 0.0, self.y_int)
             self.beta_hat = where(reached, 0.0, self.beta_hat)
-            xk, yk = self._at(self._px, k), self._at(self._py, k)
-            x0, y0 = self._at(self._px, k - 1), self._at(self._py, k - 1)
+            xk, yk, x0, y0 = self._ends(k)
             d = sqrt((xk - x) ** 2 + (yk - y) ** 2)
 
         beta_i = atan2(yk - y0, xk - x0)

@@ -237,3 +237,11 @@ def test_monte_carlo_without_out_leaves_nothing_behind(scenario, tmp_path, monke
     assert main(["--scenario", scenario, "--controller", "ds-adrc", "--monte-carlo", "2", "--nav", "ideal",
                  "--quiet"]) == 0
     assert list(tmp_path.iterdir()) == [tmp_path / "short.yaml"]
+
+
+@pytest.mark.parametrize("name, n", [("lookahead-sweep", 2000), ("paper-100k", 100_000)])
+def test_the_shipped_campaign_files_load(name, n):
+    from autopilot.resources import config_file
+
+    c = load_campaign(config_file("campaigns", f"{name}.yaml"))
+    assert c.n == n and c.name == name
