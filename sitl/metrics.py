@@ -119,7 +119,7 @@ def run_metrics(dt: float, eps, k, tau_u, tau_r, thrust, saturated, complete: bo
 
 
 def batch_metrics(dt: float, eps, k, tau_u, tau_r, thrust, saturated, length, complete, n_waypoints: int,
-                  health: ThrusterHealth | None = None, block: int = 1024) -> list[RunMetrics]:
+                  health: ThrusterHealth | None = None, block: int = 256) -> list[RunMetrics]:
     """:func:`run_metrics` of N lanes at once: arrays (rows, N) (``thrust`` (rows, N, 2)), lane j's
     run being its first ``length[j]`` rows; column by column, so a lane's figures do not depend on
     the lanes beside it (equal to run_metrics' up to summation order, ~1e-15 relative). Lanes go
@@ -204,8 +204,9 @@ def _masked_median(x, mask, count):
     s = np.sort(np.where(mask, x, np.inf), axis=0)
     lo = np.take_along_axis(s, np.maximum((count - 1) // 2, 0)[None, :], axis=0)[0]
     hi = np.take_along_axis(s, np.minimum(count // 2, len(s) - 1)[None, :], axis=0)[0]
+    nan = (mask & np.isnan(x)).any(axis=0) | (count == 0)  # np.median of values with a NaN is NaN
     with np.errstate(invalid="ignore"):
-        return np.where(count > 0, np.where(count % 2 == 1, lo, (lo + hi) / 2.0), math.nan)
+        return np.where(nan, math.nan, np.where(count % 2 == 1, lo, (lo + hi) / 2.0))
 
 
 def _health(h: HealthFigures | None) -> dict:

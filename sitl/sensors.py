@@ -28,6 +28,7 @@ import numpy as np
 
 from autopilot.config import ConfigError, check_number
 from autopilot.core.angles import wrap_pi
+from autopilot.core.elementwise import clip
 from autopilot.types import NavState
 
 # (x, y, psi, u, v, r) rows of the true-state history
@@ -255,7 +256,7 @@ class NavSensor:
     def _truth_at(self, ts: np.ndarray, rows: tuple[int, ...], lanes: np.ndarray) -> list[np.ndarray]:
         """The true state ``rows`` at instants ts (one per lane in ``lanes``), interpolated between
         steps; the heading the short way round. Only those lanes' values are gathered."""
-        pos = np.clip(ts / self.h, self.steps - self.depth + 1, self.steps - 1)
+        pos = clip(ts / self.h, self.steps - self.depth + 1, self.steps - 1)
         j = np.floor(pos).astype(np.int64)
         w = pos - j
         flat = self.hist.reshape(-1)

@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from autopilot.config import ConfigError, check_number
+from autopilot.core.elementwise import clip
 
 
 @dataclass(frozen=True)
@@ -66,8 +67,8 @@ class ThrusterBank:
         """Advance the motors h seconds towards the commands; return (T_port, T_stbd) in N."""
         spec = self.spec
         lim = spec.max_rpm
-        cp = min(max(cmd_port, -lim), lim) if type(cmd_port) is float else np.clip(cmd_port, -lim, lim)
-        cs = min(max(cmd_stbd, -lim), lim) if type(cmd_stbd) is float else np.clip(cmd_stbd, -lim, lim)
+        cp = clip(cmd_port, -lim, lim)
+        cs = clip(cmd_stbd, -lim, lim)
         tau = spec.time_constant_s
         if tau <= 0.0:
             decay, mean_w = 0.0, 0.0

@@ -39,6 +39,8 @@ def sign(x: Value) -> Value:
 def clip(x: Value, lo: Value, hi: Value) -> Value:
     if type(x) is float:
         return lo if x < lo else hi if x > hi else x
+    if np.size(x) <= 64:  # np.clip's definition, without its Python-level wrapper (~1 us a call);
+        return np.minimum(np.maximum(x, lo), hi)  # for long arrays np.clip's one pass is the faster
     return np.clip(x, lo, hi)
 
 

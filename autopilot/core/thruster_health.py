@@ -67,7 +67,8 @@ class ThrusterHealth:
         """One step's thrust commands (N); ``saturated`` from the mixer (None: |T| >= full thrust)."""
         if self.steps.ndim == 0 and alive is True:
             return self._update_one(float(thrust_port_n), float(thrust_stbd_n), saturated)
-        t = np.stack((np.asarray(thrust_port_n, float), np.asarray(thrust_stbd_n, float)))
+        t = np.empty(self.side.shape)  # (2, N): port, starboard
+        t[0], t[1] = thrust_port_n, thrust_stbd_n
         beyond = np.abs(t) > self.limit
         side = np.where(beyond, np.sign(t), self.side)
         flipped = side * self.side < 0.0  # beyond a threshold now, the other one before (0 * x: never)

@@ -26,6 +26,9 @@ def lanes(n=40, rows=120, n_wp=5, seed=3):
     eps[:, 4] = 0.01  # always settled
     tau_u = rng.normal(20.0, 3.0, (rows, n)).astype(np.float32)
     tau_u[:, 5] = 0.0  # a zero steady surge force: no overshoot ratio
+    k[:, 6] = 1
+    k[rows // 2:, 6] = 2
+    tau_u[rows - 3, 6] = np.nan  # in leg 2's second half (the steady state): overshoot NaN, as run_metrics'
     tau_r = rng.normal(0.0, 2.0, (rows, n)).astype(np.float32)
     thrust = rng.normal(0.0, 1.0, (rows, n, 2)).astype(np.float32).cumsum(axis=0)
     sat = rng.random((rows, n)) < 0.05
@@ -46,7 +49,7 @@ def same(a, b):
     return a == pytest.approx(b, rel=1e-12, abs=1e-12)
 
 
-@pytest.mark.parametrize("block", [1024, 7])
+@pytest.mark.parametrize("block", [256, 7])
 def test_every_lane_equals_its_own_run_metrics(block):
     eps, k, tau_u, tau_r, thrust, sat, length, complete, n_wp = lanes()
     got = batch_metrics(DT, eps, k, tau_u, tau_r, thrust, sat, length, complete, n_wp, block=block)

@@ -70,7 +70,8 @@ def _pieces(t0: Value, end: Value, scalar: bool, inputs: InputHistory, n: int):
         start, length = np.broadcast_arrays(start, length)
         lanes = np.flatnonzero(length > 0.0)
         if lanes.size:
-            yield lanes, start[lanes] - (t0[lanes] if np.ndim(t0) else t0), length[lanes] / n, u[lanes] if np.ndim(u) else u
+            since = start[lanes] - (t0[lanes] if np.ndim(t0) else t0)
+            yield lanes, since, length[lanes] / n, u[lanes] if np.ndim(u) else u
 
 
 def _own(x: Value, n: int) -> np.ndarray:
