@@ -131,6 +131,14 @@ def main() -> None:
     print(f"  --workers 2, chunks of 1000: {w2:7.1f} s, {args.n / w2:7.1f} runs/s; identical: "
           f"{same(ref, load_runs(c, tmp / 'w2'))}; speed-up over in process (chunks of 1000): "
           f"{timing.get(1000, np.nan) / w2:.2f}x (target >= 1.7x)")
+    if 10_000 in timing and args.n % 2 == 0:  # two chunks, one a worker, against the one big chunk in process
+        c2 = replace(base, chunk=args.n // 2)
+        t = time.perf_counter()
+        run_campaign(c2, tmp / "w2big", workers=2, quiet=True)
+        w2b = time.perf_counter() - t
+        print(f"  --workers 2, chunks of {args.n // 2}: {w2b:7.1f} s, {args.n / w2b:7.1f} runs/s; identical: "
+              f"{same(ref, load_runs(c2, tmp / 'w2big'))}; speed-up over in process (chunks of 10000): "
+              f"{timing[10_000] / w2b:.2f}x")
     if not args.skip_dask:
         from distributed import LocalCluster
 

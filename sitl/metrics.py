@@ -119,7 +119,7 @@ def run_metrics(dt: float, eps, k, tau_u, tau_r, thrust, saturated, complete: bo
 
 
 def batch_metrics(dt: float, eps, k, tau_u, tau_r, thrust, saturated, length, complete, n_waypoints: int,
-                  health: ThrusterHealth | None = None, block: int = 256) -> list[RunMetrics]:
+                  health: ThrusterHealth | None = None, block: int = 64) -> list[RunMetrics]:
     """:func:`run_metrics` of N lanes at once: arrays (rows, N) (``thrust`` (rows, N, 2)), lane j's
     run being its first ``length[j]`` rows; column by column, so a lane's figures do not depend on
     the lanes beside it (equal to run_metrics' up to summation order, ~1e-15 relative). Lanes go

@@ -49,7 +49,7 @@ def same(a, b):
     return a == pytest.approx(b, rel=1e-12, abs=1e-12)
 
 
-@pytest.mark.parametrize("block", [256, 7])
+@pytest.mark.parametrize("block", [64, 7])
 def test_every_lane_equals_its_own_run_metrics(block):
     eps, k, tau_u, tau_r, thrust, sat, length, complete, n_wp = lanes()
     got = batch_metrics(DT, eps, k, tau_u, tau_r, thrust, sat, length, complete, n_wp, block=block)
