@@ -10,7 +10,9 @@ rounding of the trigonometric functions (~1e-16 relative per step; tests/unit/te
 holds them to 1e-12).
 
 The coefficients are the hull's fields (floats, or (N,) arrays for a perturbed hull per lane),
-packed once per hull into a (15, N) array in the order of ``_COEFFICIENTS``.
+packed once per hull into a (15, N) array in the order of ``_COEFFICIENTS``. numba caches the
+compiled kernels on disk (``sitl/__pycache__``, or ``NUMBA_CACHE_DIR``), read or written at the
+first call in a process: the only I/O here.
 """
 
 from __future__ import annotations

@@ -9,6 +9,8 @@ current's north/east velocity (m/s) and an external yaw moment (N m).
 The equations are written once over components that are Python floats (one vehicle, fast) or
 numpy arrays (N vehicles, shape (N,)); :meth:`MkIIModel.step` takes the (N, 6) array form.
 Hull coefficients may be arrays too: one perturbed vehicle per lane (the Monte Carlo).
+:func:`rk4_components` is the reference; :func:`rk4_step`, what the simulators call, runs the same
+operations compiled (sitl.compiled_model) when numba is installed.
 
 Integration is classic RK4 at the control step h = 0.02 s with the input held over the step
 (the fastest closed-loop mode, ~8 rad/s of the ESO-compensated heading loop, gives
