@@ -124,21 +124,18 @@ def main() -> None:
         us = timing[chunk] / (args.n * steps) * 1e6
         print(f"  in process, chunks of {chunk:6d}: {timing[chunk]:7.1f} s, {args.n / timing[chunk]:7.1f} runs/s, "
               f"{us:.3f} us per vehicle-step; identical to chunks of 100: {ok}")
-    c = replace(base, chunk=1000)
-    t = time.perf_counter()
-    run_campaign(c, tmp / "w2", workers=2, quiet=True)
-    w2 = time.perf_counter() - t
-    print(f"  --workers 2, chunks of 1000: {w2:7.1f} s, {args.n / w2:7.1f} runs/s; identical: "
-          f"{same(ref, load_runs(c, tmp / 'w2'))}; speed-up over in process (chunks of 1000): "
-          f"{timing.get(1000, np.nan) / w2:.2f}x (target >= 1.7x)")
-    if 10_000 in timing and args.n % 2 == 0:  # two chunks, one a worker, against the one big chunk in process
-        c2 = replace(base, chunk=args.n // 2)
+    def two_workers(chunk: int, against: int, note: str = "") -> None:
+        c = replace(base, chunk=chunk)
         t = time.perf_counter()
-        run_campaign(c2, tmp / "w2big", workers=2, quiet=True)
-        w2b = time.perf_counter() - t
-        print(f"  --workers 2, chunks of {args.n // 2}: {w2b:7.1f} s, {args.n / w2b:7.1f} runs/s; identical: "
-              f"{same(ref, load_runs(c2, tmp / 'w2big'))}; speed-up over in process (chunks of 10000): "
-              f"{timing[10_000] / w2b:.2f}x")
+        run_campaign(c, tmp / f"w2-{chunk}", workers=2, quiet=True)
+        w2 = time.perf_counter() - t
+        print(f"  --workers 2, chunks of {chunk}: {w2:7.1f} s, {args.n / w2:7.1f} runs/s; identical: "
+              f"{same(ref, load_runs(c, tmp / f'w2-{chunk}'))}; speed-up over in process (chunks of {against}): "
+              f"{timing.get(against, np.nan) / w2:.2f}x{note}")
+
+    two_workers(1000, 1000, " (target >= 1.7x)")
+    if 10_000 in timing and args.n % 2 == 0:  # two chunks, one a worker, against the one big chunk in process
+        two_workers(args.n // 2, 10_000)
     if not args.skip_dask:
         from distributed import LocalCluster
 

@@ -177,7 +177,6 @@ class VehicleEndpoint:
                 out += statustext(MAV.MAV_SEVERITY_NOTICE, it.text)
         return Reply(out)
 
-    # -- CommandTarget ------------------------------------------------------------------
     def _live_health(self) -> Health:
         """:attr:`health` as of the last control tick, with what this endpoint itself knows now:
         a GCS that uploads a mission and starts it in the next breath (MAVSDK does) must not be

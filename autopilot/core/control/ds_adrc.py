@@ -179,10 +179,11 @@ class DsAdrcSurge:
             # the force, hence the speed through the water, stays what it was on average, which
             # is what dead reckoning assumes; when samples return the ESO goes on from there.
             avg = eso.z2 if self.z2_avg is None else self.z2_avg
-            if lost is False:  # one vehicle, measured: the common case, kept cheap
-                self.z2_avg = avg + HOLD_A * (eso.z2 - avg)
+            grown = avg + HOLD_A * (eso.z2 - avg)
+            if lost is False:  # one vehicle, measured: the common case, kept free of where()
+                self.z2_avg = grown
             else:
-                self.z2_avg = where(lost, avg, avg + HOLD_A * (eso.z2 - avg))
+                self.z2_avg = where(lost, avg, grown)
                 eso.z2 = where(lost, avg, eso.z2)
             if self.fb_est:
                 u_p, _ = predict_chain(eso.z1, None, eso.z2, self.b0, eso.t_obs, t, self.inputs)

@@ -74,9 +74,22 @@ def _pieces(t0: Value, end: Value, scalar: bool, inputs: InputHistory, n: int):
             yield lanes, since, length[lanes] / n, u[lanes] if np.ndim(u) else u
 
 
-def _own(x: Value, n: int) -> np.ndarray:
-    """A private (n,) float copy of x, to be written lane by lane."""
-    return np.array(np.broadcast_to(x, (n,)), float)
+def _catch_up(piece, z: tuple, y0: Value, slope: Value, new: Value, t0: Value, end: Value, inputs: InputHistory,
+              n: int) -> tuple:
+    """The estimates ``z`` integrated from t0 to end by ``piece(z, y0, slope, since, hs, u)`` over
+    each piece of constant input; lanes: each piece on the lanes it overlaps only, written into
+    private copies (the old arrays may still be held, e.g. for keep_good)."""
+    if np.ndim(new) == 0:  # one vehicle (its flag may be a numpy bool)
+        for _, since, hs, u in _pieces(t0, end, True, inputs, n):
+            z = piece(z, y0, slope, since, hs, u)
+        return z
+    m = len(new)
+    z = tuple(np.array(np.broadcast_to(a, (m,)), float) for a in z)
+    y0, slope = np.broadcast_to(y0, (m,)), np.broadcast_to(slope, (m,))
+    for lanes, since, hs, u in _pieces(t0, end, False, inputs, n):
+        for a, v in zip(z, piece(tuple(a[lanes] for a in z), y0[lanes], slope[lanes], since, hs, u)):
+            a[lanes] = v
+    return z
 
 
 def predict_chain(x1: Value, x2: Value | None, accel: Value, b0: float, t_from: Value, t_to: float,
@@ -143,25 +156,16 @@ class HeadingESO:
             return
         y0 = self.y_prev
         slope, end = _slope_and_end(new, wrap_pi(psi - y0), t_meas, t0)  # rad/s between the two samples
-        z1 = y0 + wrap_pi(self.z1 - y0)
-        z2, z3 = self.z2, self.z3
-        one = np.ndim(new) == 0  # one vehicle (its flag may be a numpy bool)
-        if not one:
-            n = len(new)
-            z1, z2, z3, y0, slope = _own(z1, n), _own(z2, n), _own(z3, n), _own(y0, n), _own(slope, n)
-        for lanes, since, hs, u in _pieces(t0, end, one, inputs, self.substeps):
-            if one:
-                z1, z2, z3 = self._piece(z1, z2, z3, y0, slope, since, hs, u)
-            else:
-                z1[lanes], z2[lanes], z3[lanes] = self._piece(z1[lanes], z2[lanes], z3[lanes], y0[lanes],
-                                                              slope[lanes], since, hs, u)
+        z1, z2, z3 = _catch_up(self._piece, (y0 + wrap_pi(self.z1 - y0), self.z2, self.z3), y0, slope, new, t0,
+                               end, inputs, self.substeps)
         self.z1, self.z2, self.z3 = wrap_pi(z1), z2, z3
         self.y_prev = psi if new is True else where(new, psi, y0)
         self.t_obs = end
 
-    def _piece(self, z1, z2, z3, y0, slope, since, hs, u):
-        """The Euler substeps over one piece of constant input u (N m), the measurement y0 +
-        slope * (time since the previous sample)."""
+    def _piece(self, z, y0, slope, since, hs, u):
+        """The Euler substeps of (z1, z2, z3) over one piece of constant input u (N m), the
+        measurement y0 + slope * (time since the previous sample)."""
+        z1, z2, z3 = z
         bu, hb3 = self.b0 * u, hs * self.beta3  # the same every substep (lanes: one array each, not four)
         for j in range(self.substeps):
             e = z1 - (y0 + slope * (since + j * hs))
@@ -233,22 +237,13 @@ class SurgeESO:
             return
         y0 = self.y_prev
         slope, end = _slope_and_end(new, speed - y0, t_meas, t0)
-        z1, z2 = self.z1, self.z2
-        one = np.ndim(new) == 0  # one vehicle (its flag may be a numpy bool)
-        if not one:
-            n = len(new)
-            z1, z2, y0, slope = _own(z1, n), _own(z2, n), _own(y0, n), _own(slope, n)
-        for lanes, since, hs, u in _pieces(t0, end, one, inputs, self.substeps):
-            if one:
-                z1, z2 = self._piece(z1, z2, y0, slope, since, hs, u)
-            else:
-                z1[lanes], z2[lanes] = self._piece(z1[lanes], z2[lanes], y0[lanes], slope[lanes], since, hs, u)
-        self.z1, self.z2 = z1, z2
+        self.z1, self.z2 = _catch_up(self._piece, (self.z1, self.z2), y0, slope, new, t0, end, inputs, self.substeps)
         self.y_prev = speed if new is True else where(new, speed, y0)
         self.t_obs = end
 
-    def _piece(self, z1, z2, y0, slope, since, hs, u):
-        """The Euler substeps over one piece of constant force u (N)."""
+    def _piece(self, z, y0, slope, since, hs, u):
+        """The Euler substeps of (z1, z2) over one piece of constant force u (N)."""
+        z1, z2 = z
         bu, hb2 = self.b0 * u, hs * self.beta2  # the same every substep
         for j in range(self.substeps):
             e = z1 - (y0 + slope * (since + j * hs))
