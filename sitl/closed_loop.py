@@ -29,11 +29,14 @@ from autopilot.core.pilot import CONTROL_STEP_S, Pilot
 from autopilot.core.thruster_health import ThrusterHealth
 from autopilot.types import NavState
 
+from . import compiled_pilot
 from .metrics import RunMetrics, batch_metrics, run_metrics
 from .model import over_ground, rk4_step
 from .scenario import Scenario
 from .sensors import NavConditions, NavSensor
 from .thrusters import ThrusterBank, ThrusterSpec
+
+compiled_pilot.install()  # lanes run the pilot's ESOs and TDs compiled when numba is here
 
 LOG_COLUMNS = ("t", "x", "y", "psi", "u", "v", "r", "psi_d", "xtrack", "tau_u_cmd", "tau_r_cmd", "tau_u", "tau_r",
                "rpm_port", "rpm_stbd", "wp_index", "speed_d", "z_heading", "z_surge", "saturated",

@@ -78,7 +78,23 @@ def _rk4_lanes(u_r, v_r, r, x, y, psi, tau_u, tau_r, cur_n, cur_e, h, k, paper, 
             u_r[j], v_r[j], r[j], x[j], y[j], psi[j], tau_u[j], tau_r[j], cur_n[j], cur_e[j], h, k[:, j], paper)
 
 
+def _thrusters_lanes(cmd_p, cmd_s, rpm_p, rpm_s, lim, decay, mean_w, k, out):
+    """sitl.thrusters.ThrusterBank.step per lane: out = (rpm port, rpm stbd, thrust port, thrust stbd)."""
+    for j in range(out.shape[1]):
+        for i in range(2):
+            c = cmd_p[j] if i == 0 else cmd_s[j]
+            if c < -lim:  # np.clip (a NaN stays NaN)
+                c = -lim
+            if c > lim:
+                c = lim
+            rpm = rpm_p[j] if i == 0 else rpm_s[j]
+            mean = c + (rpm - c) * mean_w
+            out[i, j] = c + (rpm - c) * decay
+            out[2 + i, j] = k * mean * abs(mean)
+
+
 if AVAILABLE:
+    _thrusters_lanes = numba.njit(cache=True)(_thrusters_lanes)
     _derivative = numba.njit(cache=True)(_derivative)
     _rk4_lane = numba.njit(cache=True)(_rk4_lane)
     _rk4_lanes = numba.njit(cache=True)(_rk4_lanes)
@@ -99,6 +115,16 @@ def rk4_lanes(coefficients: np.ndarray, paper: bool, s: tuple, tau_u, tau_r, cur
              np.broadcast_to(np.asarray(v, float), (n,)) for v in (*s, tau_u, tau_r, cur_n, cur_e)]
     out = np.empty((6, n))
     _rk4_lanes(*lanes, float(h), coefficients, bool(paper), out)
+    return tuple(out)
+
+
+def thrusters_lanes(cmd_port, cmd_stbd, rpm_port, rpm_stbd, lim: float, decay: float, mean_w: float, k: float):
+    """One step of N lanes' thrusters (sitl.thrusters): (rpm port, rpm stbd, thrust port, thrust stbd)."""
+    n = len(rpm_port)
+    lanes = [v if type(v) is np.ndarray and v.shape == (n,) and v.dtype == np.float64 else
+             np.broadcast_to(np.asarray(v, float), (n,)) for v in (cmd_port, cmd_stbd, rpm_port, rpm_stbd)]
+    out = np.empty((4, n))
+    _thrusters_lanes(*lanes, float(lim), float(decay), float(mean_w), float(k), out)
     return tuple(out)
 
 

@@ -20,6 +20,8 @@ import numpy as np
 from autopilot.config import ConfigError, check_number
 from autopilot.core.elementwise import clip
 
+from . import compiled_model
+
 
 @dataclass(frozen=True)
 class ThrusterSpec:
@@ -75,6 +77,10 @@ class ThrusterBank:
         else:
             decay = math.exp(-h / tau)
             mean_w = tau / h * (1.0 - decay)  # mean over the step of exp(-t/tau)
+        if compiled_model.AVAILABLE and type(self.rpm_port) is np.ndarray and self.rpm_port.ndim:  # lanes, compiled
+            self.rpm_port, self.rpm_stbd, tp, ts = compiled_model.thrusters_lanes(
+                cmd_port, cmd_stbd, self.rpm_port, self.rpm_stbd, lim, decay, mean_w, spec.k)
+            return tp, ts
         mean_p = cp + (self.rpm_port - cp) * mean_w
         mean_s = cs + (self.rpm_stbd - cs) * mean_w
         self.rpm_port = cp + (self.rpm_port - cp) * decay

@@ -96,7 +96,7 @@ class WaypointGuidance:
         self.beta_f: Value = 0.0  # low-passed measured sideslip (rad)
         self.beta_f1: Value = 0.0  # first stage of the second-order low-pass (rad)
         self._lanes = None
-        self._ends_of = None  # (k, xk, yk, x0, y0) of the lanes' active legs
+        self._ends_of = None  # (k, xk, yk, x0, y0, beta_i) of the lanes' active legs
 
     def set_params(self, params: Params) -> None:
         self.law = params.choice("LOS_LAW")
@@ -164,13 +164,17 @@ class WaypointGuidance:
         return table[self._lanes, j]
 
     def _ends(self, k) -> tuple:
-        """The active leg's end and start points (xk, yk, x0, y0; m). Lanes: gathered again only
-        when k is a new array (it is replaced, never changed in place, when a waypoint is reached)."""
+        """The active leg's end and start points and its direction (xk, yk, x0, y0 in m, beta_i in
+        rad). Lanes: formed again only when k is a new array (it is replaced, never changed in
+        place, when a waypoint is reached)."""
         if self._lanes is None:
-            return self._at(self._px, k), self._at(self._py, k), self._at(self._px, k - 1), self._at(self._py, k - 1)
+            xk, yk, x0, y0 = self._at(self._px, k), self._at(self._py, k), self._at(self._px, k - 1), \
+                self._at(self._py, k - 1)
+            return xk, yk, x0, y0, atan2(yk - y0, xk - x0)
         if self._ends_of is None or self._ends_of[0] is not k:
-            self._ends_of = (k, self._at(self._px, k), self._at(self._py, k), self._at(self._px, k - 1),
-                             self._at(self._py, k - 1))
+            xk, yk, x0, y0 = self._at(self._px, k), self._at(self._py, k), self._at(self._px, k - 1), \
+                self._at(self._py, k - 1)
+            self._ends_of = (k, xk, yk, x0, y0, atan2(yk - y0, xk - x0))
         return self._ends_of[1:]
 
     @staticmethod
@@ -188,7 +192,7 @@ class WaypointGuidance:
         if self._px is None:
             raise RuntimeError("no mission started")
         k = self.k
-        xk, yk, x0, y0 = self._ends(k)
+        xk, yk, x0, y0, beta_i = self._ends(k)
         radius = self._leg(self._rad, k)
         radius = where(radius == radius, radius, self.radius)  # NaN -> parameter
         d = sqrt((xk - x) ** 2 + (yk - y) ** 2)
@@ -204,10 +208,9 @@ class WaypointGuidance:
             self.k = k
             self.y_int = where(reached, 0.0, self.y_int)
             self.beta_hat = where(reached, 0.0, self.beta_hat)
-            xk, yk, x0, y0 = self._ends(k)
+            xk, yk, x0, y0, beta_i = self._ends(k)
             d = sqrt((xk - x) ** 2 + (yk - y) ** 2)
 
-        beta_i = atan2(yk - y0, xk - x0)
         delta_ang = wrap_pi(beta_i - atan2(yk - y, xk - x))
         eps = d * sin(delta_ang)
         D = self.delta

@@ -24,6 +24,9 @@ from dataclasses import dataclass
 
 from autopilot.config import Params
 
+import numpy as np
+
+from . import lane_kernels
 from .elementwise import Value, all_finite, clip, minimum, sign, sqrt, where
 
 
@@ -65,6 +68,8 @@ class Mixer:
         return 2.0 * self.arm_m * self.max_thrust_n
 
     def mix(self, tau_u: Value, tau_r: Value, reverse_max: float = 1.0) -> MixerOutput:
+        if lane_kernels.mix is not None and type(tau_u) is np.ndarray and tau_u.ndim:  # lanes, compiled
+            return MixerOutput(*lane_kernels.mix(tau_u, tau_r, self.arm_m, self.max_thrust_n, self.k, reverse_max))
         ok = all_finite(tau_u, tau_r)
         tau_u = where(ok, tau_u, 0.0)
         tau_r = where(ok, tau_r, 0.0)

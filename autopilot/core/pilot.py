@@ -30,7 +30,7 @@ from .control.controller import Controller, ControllerInfo
 from .control.ds_adrc import DsAdrcHeading, DsAdrcSurge
 from .control.dsc import DscHeading, DscSurge
 from .control.pid import PidHeading, PidSurge
-from .elementwise import Value, all_finite, clip, maximum, minimum, where
+from .elementwise import Value, all_finite, all_true, clip, maximum, minimum, where
 from .guidance import GuidanceInfo, WaypointGuidance
 from .loiter import LoiterInfo, StationKeeping
 from .mixer import Mixer, MixerOutput
@@ -203,7 +203,8 @@ class Pilot:
             run = self.active is True and valid and not g.complete
         else:
             run = self.active & valid & ~g.complete
-        mix = self.mixer.mix(where(run, tau_u, 0.0), where(run, tau_r, 0.0))
+        mix = self.mixer.mix(tau_u, tau_r) if all_true(run) else self.mixer.mix(where(run, tau_u, 0.0),
+                                                                                where(run, tau_r, 0.0))
         self._last = mix
         return PilotOutput(ThrusterCommand(mix.rpm_port, mix.rpm_stbd), tau_u, tau_r, mix, g,
                            self.heading_ctl.info, self.surge_ctl.info, run)

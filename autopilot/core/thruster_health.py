@@ -20,6 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import lane_kernels
+
 REVERSAL_FRACTION = 0.25  # of full thrust, each side of zero
 SATURATED_FRACTION = 0.999  # |thrust| at or above this share of full thrust counts as at the limit
 
@@ -67,6 +69,12 @@ class ThrusterHealth:
         """One step's thrust commands (N); ``saturated`` from the mixer (None: |T| >= full thrust)."""
         if self.steps.ndim == 0 and alive is True:
             return self._update_one(float(thrust_port_n), float(thrust_stbd_n), saturated)
+        if lane_kernels.health_update is not None and self.steps.ndim == 1:  # lanes, compiled
+            lane_kernels.health_update(thrust_port_n, thrust_stbd_n, saturated, alive, self.limit,
+                                       SATURATED_FRACTION * self.max_thrust_n, self._started, self.side,
+                                       self.reversals, self.sq, self.last, self.sat_steps, self.steps)
+            self._started = True
+            return
         t = np.empty(self.side.shape)  # (2, N): port, starboard
         t[0], t[1] = thrust_port_n, thrust_stbd_n
         beyond = np.abs(t) > self.limit

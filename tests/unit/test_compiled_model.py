@@ -68,3 +68,24 @@ def test_uuv_numba_0_runs_the_reference():
     out = subprocess.run([sys.executable, "-c", code], env={**os.environ, "UUV_NUMBA": "0"}, capture_output=True,
                          text=True, timeout=60, check=True).stdout
     assert out.strip() == "False"
+
+
+def test_the_thrusters_lag_on_lanes_equals_the_reference(monkeypatch):
+    from sitl.thrusters import ThrusterBank, ThrusterSpec
+
+    rng = np.random.default_rng(11)
+    commands = [(rng.uniform(-2600, 2600, 70), rng.uniform(-2600, 2600, 70)) for _ in range(50)]
+    commands[10][0][:3] = (np.nan, np.inf, -np.inf)
+
+    def run():
+        bank = ThrusterBank(ThrusterSpec(), 70)
+        out = []
+        for port, stbd in commands:  # commands beyond max_rpm are clipped; a NaN stays NaN
+            out.extend(bank.step(port, stbd, H))
+        return out + [bank.rpm_port, bank.rpm_stbd]
+
+    got = run()
+    monkeypatch.setattr(compiled_model, "AVAILABLE", False)
+    ref = run()
+    for a, b in zip(ref, got):
+        np.testing.assert_allclose(b, a, rtol=1e-12, atol=1e-12, equal_nan=True)

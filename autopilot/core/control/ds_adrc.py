@@ -120,7 +120,7 @@ class DsAdrcHeading:
         ok = ok & isfinite(out)
         td.v1, td.v2, eso.z1, eso.z2, eso.z3, eso.y_prev, eso.t_obs, alpha_new = keep_good(
             ok, (td.v1, td.v2, eso.z1, eso.z2, eso.z3, eso.y_prev, eso.t_obs, alpha_new), old)
-        out = where(ok, out, 0.0)
+        out = out if all_true(ok) else where(ok, out, 0.0)
         self.alpha = alpha_new
         i = self.info
         i.ref, i.v1, i.v2, i.s1, i.s2, i.alpha = psi_ref, td.v1, td.v2, s1, s2, self.alpha
@@ -198,7 +198,7 @@ class DsAdrcSurge:
         ok = ok & isfinite(out)
         td.v1, td.v2, eso.z1, eso.z2, eso.y_prev, eso.t_obs = keep_good(
             ok, (td.v1, td.v2, eso.z1, eso.z2, eso.y_prev, eso.t_obs), old)
-        out = where(ok, out, 0.0)
+        out = out if all_true(ok) else where(ok, out, 0.0)
         i = self.info
         i.ref, i.v1, i.v2, i.s1, i.z1, i.z2, i.disturbance, i.u0, i.out, i.valid = (
             speed_ref, td.v1, td.v2, s1, eso.z1, eso.z2, eso.z2, u0, out, ok)

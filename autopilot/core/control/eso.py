@@ -30,6 +30,7 @@ import math
 
 import numpy as np
 
+from .. import lane_kernels
 from ..angles import wrap_pi
 from ..elementwise import Value, clip, maximum, minimum, sign, sqrt, where
 from .input_history import InputHistory
@@ -75,14 +76,17 @@ def _pieces(t0: Value, end: Value, scalar: bool, inputs: InputHistory, n: int):
 
 
 def _catch_up(piece, z: tuple, y0: Value, slope: Value, new: Value, t0: Value, end: Value, inputs: InputHistory,
-              n: int) -> tuple:
+              n: int, compiled=None, gains: tuple = ()) -> tuple:
     """The estimates ``z`` integrated from t0 to end by ``piece(z, y0, slope, since, hs, u)`` over
     each piece of constant input; lanes: each piece on the lanes it overlaps only, written into
-    private copies (the old arrays may still be held, e.g. for keep_good)."""
+    private copies (the old arrays may still be held, e.g. for keep_good), or all of it by
+    ``compiled(*z, y0, slope, t0, end, segments, *gains, n)`` (a core.lane_kernels slot) if given."""
     if np.ndim(new) == 0:  # one vehicle (its flag may be a numpy bool)
         for _, since, hs, u in _pieces(t0, end, True, inputs, n):
             z = piece(z, y0, slope, since, hs, u)
         return z
+    if compiled is not None:
+        return compiled(*z, y0, slope, t0, end, inputs.segments(*_span(t0, end)), *gains, n)
     m = len(new)
     z = tuple(np.array(np.broadcast_to(a, (m,)), float) for a in z)
     y0, slope = np.broadcast_to(y0, (m,)), np.broadcast_to(slope, (m,))
@@ -100,6 +104,8 @@ def predict_chain(x1: Value, x2: Value | None, accel: Value, b0: float, t_from: 
     if scalar and t_from >= t_to:  # nothing to carry (a sample of this very instant)
         return x1, x2
     lo, hi = _span(t_from, t_to)
+    if lane_kernels.predict_chain is not None and type(t_from) is np.ndarray and t_from.ndim:  # lanes, compiled
+        return lane_kernels.predict_chain(x1, x2, accel, b0, t_from, t_to, inputs.segments(lo, hi))
     for a, b, u in inputs.segments(lo, hi):
         dt = (min(b, t_to) - max(a, t_from)) if scalar else clip(minimum(b, t_to) - maximum(a, t_from), 0.0, np.inf)
         acc = accel + b0 * u
@@ -157,7 +163,8 @@ class HeadingESO:
         y0 = self.y_prev
         slope, end = _slope_and_end(new, wrap_pi(psi - y0), t_meas, t0)  # rad/s between the two samples
         z1, z2, z3 = _catch_up(self._piece, (y0 + wrap_pi(self.z1 - y0), self.z2, self.z3), y0, slope, new, t0,
-                               end, inputs, self.substeps)
+                               end, inputs, self.substeps, lane_kernels.heading_catch_up,
+                               (self.beta1, self.beta2, self.beta3, self.b0, self.delta))
         self.z1, self.z2, self.z3 = wrap_pi(z1), z2, z3
         self.y_prev = psi if new is True else where(new, psi, y0)
         self.t_obs = end
@@ -185,6 +192,12 @@ class HeadingESO:
 
     def update(self, psi: Value, u: Value, h: float) -> None:
         """Assimilate heading ``psi`` (rad); ``u`` (N m) was applied since the previous sample."""
+        if lane_kernels.heading_update is not None and type(self.z1) is np.ndarray and self.z1.ndim:  # lanes
+            self.z1, self.z2, self.z3 = lane_kernels.heading_update(
+                self.z1, self.z2, self.z3, self.y_prev, psi, u, h, self.beta1, self.beta2, self.beta3, self.b0,
+                self.delta, self.substeps)
+            self.y_prev = psi
+            return
         n = self.substeps
         hs = h / n
         y0 = self.y_prev
@@ -237,7 +250,9 @@ class SurgeESO:
             return
         y0 = self.y_prev
         slope, end = _slope_and_end(new, speed - y0, t_meas, t0)
-        self.z1, self.z2 = _catch_up(self._piece, (self.z1, self.z2), y0, slope, new, t0, end, inputs, self.substeps)
+        gains = (self.beta1, self.beta2, self.b0, self.alpha, self.delta)
+        self.z1, self.z2 = _catch_up(self._piece, (self.z1, self.z2), y0, slope, new, t0, end, inputs, self.substeps,
+                                     lane_kernels.surge_catch_up, gains)
         self.y_prev = speed if new is True else where(new, speed, y0)
         self.t_obs = end
 
@@ -259,6 +274,11 @@ class SurgeESO:
 
     def update(self, speed: Value, u: Value, h: float) -> None:
         """Assimilate measured ``speed`` (m/s); force ``u`` (N) was applied since the previous sample."""
+        if lane_kernels.surge_update is not None and type(self.z1) is np.ndarray and self.z1.ndim:  # lanes
+            self.z1, self.z2 = lane_kernels.surge_update(self.z1, self.z2, self.y_prev, speed, u, h, self.beta1,
+                                                         self.beta2, self.b0, self.alpha, self.delta, self.substeps)
+            self.y_prev = speed
+            return
         n = self.substeps
         hs = h / n
         y0 = self.y_prev

@@ -1,0 +1,52 @@
+"""Slots for compiled versions of the lane code a batch of vehicles spends its time in.
+
+The core is numpy only: on (N,) arrays its functions are the reference. A simulator may fill
+these slots with compiled functions of the *same arithmetic* (sitl.compiled_pilot, numba), which
+its tests hold equal to the reference; empty slots (None) run the numpy code. One vehicle on
+floats never looks here: the vehicle flies the reference.
+
+The slots (each as the function named, on arrays; times in s):
+
+- ``heading_catch_up(z1, z2, z3, y0, slope, t0, end, segments, beta1, beta2, beta3, b0, delta, n)``,
+  ``surge_catch_up(z1, z2, y0, slope, t0, end, segments, beta1, beta2, b0, alpha, delta, n)``:
+  an ESO's timed correction from t0 to end over ``segments`` (InputHistory.segments), as
+  core.control.eso._catch_up; the new estimates.
+- ``heading_update(z1, z2, z3, y_prev, psi, u, h, beta1, beta2, beta3, b0, delta, n)``,
+  ``surge_update(z1, z2, y_prev, speed, u, h, beta1, beta2, b0, alpha, delta, n)``: an ESO's
+  update over one tick, as HeadingESO.update, SurgeESO.update; the new estimates.
+- ``predict_chain(x1, x2, accel, b0, t_from, t_to, segments)``: core.control.eso.predict_chain
+  with t_from per lane over ``segments`` (InputHistory.segments); (x1, x2), x2 None if given None.
+- ``td_step(v1, v2, target, r, h0, h, angular, rate_max)``: TrackingDifferentiator.step; (v1, v2).
+- ``mix(tau_u, tau_r, arm, max_thrust, k, reverse_max)``: core.mixer.Mixer.mix; MixerOutput's
+  ten fields in order.
+- ``health_update(tp, ts, saturated, alive, limit, sat_limit, started, side, reversals, sq, last,
+  sat_steps, steps)``: ThrusterHealth.update, its accumulators updated in place.
+"""
+
+from __future__ import annotations
+
+from typing import Callable
+
+heading_catch_up: Callable | None = None
+surge_catch_up: Callable | None = None
+heading_update: Callable | None = None
+surge_update: Callable | None = None
+predict_chain: Callable | None = None
+td_step: Callable | None = None
+mix: Callable | None = None
+health_update: Callable | None = None
+
+NAMES = ("heading_catch_up", "surge_catch_up", "heading_update", "surge_update", "predict_chain", "td_step", "mix",
+         "health_update")
+
+
+def install(kernels: dict[str, Callable | None]) -> None:
+    """Fill (or, with None, empty) the named slots."""
+    unknown = set(kernels) - set(NAMES)
+    if unknown:
+        raise KeyError(f"no lane kernel slot {sorted(unknown)}")
+    globals().update(kernels)
+
+
+def installed() -> dict[str, Callable | None]:
+    return {name: globals()[name] for name in NAMES}

@@ -1,0 +1,373 @@
+"""The pilot's hottest lane code compiled by numba: optional, the same arithmetic as the core's.
+
+A batch of N vehicles runs the core's control code on (N,) arrays, each operation one numpy
+call over all lanes. Most of a step goes to the DS-ADRC observers' timed correction (per tick
+``substeps`` Euler steps of the ESO with two fal evaluations each: ~120 numpy calls for the
+heading ESO alone) and the two tracking differentiators. This module writes those functions out
+per lane, in the core's operation order (no fast-math, no fused multiply-add), and fills the
+slots of :mod:`autopilot.core.lane_kernels` with them; the core stays numpy only and its code
+is the reference (tests/unit/test_compiled_pilot.py holds the two equal to 1e-12; here they are
+bitwise equal). One vehicle on floats never runs this: it flies the core's own code.
+
+``install()`` (called when sitl.closed_loop is imported) fills the slots if numba imports and
+``UUV_NUMBA`` is not 0 (sitl.compiled_model decides); ``uninstall()`` empties them.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from autopilot.core import lane_kernels
+
+from .compiled_model import AVAILABLE, numba
+
+_PI = math.pi
+_TWO_PI = 2.0 * math.pi
+_INV_TWO_PI = 1.0 / _TWO_PI
+
+
+def _wrap_pi(a):
+    """core.angles.wrap_pi's array form on one float."""
+    return a - _TWO_PI * np.ceil(a * _INV_TWO_PI - 0.5)
+
+
+def _sign(x):
+    return (x > 0.0) - (x < 0.0) + 0.0
+
+
+def _fal(e, alpha, delta, linear):
+    """core.control.eso.fal's array form on one float; ``linear`` = delta ** (alpha - 1)."""
+    a = abs(e)
+    if a <= delta:
+        return e * linear
+    if alpha == 0.5:
+        p = math.sqrt(a)
+    elif alpha == 0.25:
+        p = math.sqrt(math.sqrt(a))
+    else:
+        p = a**alpha
+    return p * _sign(e)
+
+
+def _overlap(a, b, t0, end, n):
+    """eso._pieces for one lane: whether the input piece [a, b] overlaps the lane's [t0, end] (s),
+    the time from t0 to where it starts there, and the substep length over the overlap."""
+    start = a if a > t0 else t0  # as np.maximum and np.minimum: a NaN time gives NaN, no overlap
+    length = (b if b < end else end) - start
+    return length > 0.0, start - t0, length / n
+
+
+def _fal_half_quarter(e, delta, lin5, lin25):
+    """(fal(e, 0.5), fal(e, 0.25)) of the heading ESO: sqrt(sqrt(a)) starts from sqrt(a), so one
+    square root serves both (the same values as two calls)."""
+    a = abs(e)
+    if a <= delta:
+        return e * lin5, e * lin25
+    p = math.sqrt(a)
+    s = _sign(e)
+    return p * s, math.sqrt(p) * s
+
+
+def _heading_lanes(z1, z2, z3, y0, slope, t0, end, seg_a, seg_b, seg_u, b1, b2, b3, b0, delta, lin5, lin25, n):
+    """eso._catch_up(HeadingESO._piece) per lane: the pieces the lane overlaps, in order."""
+    m = z1.shape[0]
+    o1, o2, o3 = np.empty(m), np.empty(m), np.empty(m)
+    for lane in range(m):
+        a1, a2, a3 = z1[lane], z2[lane], z3[lane]
+        ya, sl, ta, tb = y0[lane], slope[lane], t0[lane], end[lane]
+        for k in range(seg_a.shape[0]):
+            overlaps, since, hs = _overlap(seg_a[k], seg_b[k], ta, tb, n)
+            if not overlaps:
+                continue
+            bu = b0 * seg_u[k, lane]
+            hb3 = hs * b3
+            for j in range(n):
+                e = a1 - (ya + sl * (since + j * hs))
+                fe, fe1 = _fal_half_quarter(e, delta, lin5, lin25)
+                a1, a2, a3 = a1 + hs * (a2 - b1 * e), a2 + hs * (a3 - b2 * fe + bu), a3 - hb3 * fe1
+        o1[lane], o2[lane], o3[lane] = a1, a2, a3
+    return o1, o2, o3
+
+
+def _surge_lanes(z1, z2, y0, slope, t0, end, seg_a, seg_b, seg_u, b1, b2, b0, alpha, delta, lin, n):
+    """eso._catch_up(SurgeESO._piece) per lane."""
+    m = z1.shape[0]
+    o1, o2 = np.empty(m), np.empty(m)
+    for lane in range(m):
+        a1, a2 = z1[lane], z2[lane]
+        ya, sl, ta, tb = y0[lane], slope[lane], t0[lane], end[lane]
+        for k in range(seg_a.shape[0]):
+            overlaps, since, hs = _overlap(seg_a[k], seg_b[k], ta, tb, n)
+            if not overlaps:
+                continue
+            bu = b0 * seg_u[k, lane]
+            hb2 = hs * b2
+            for j in range(n):
+                e = a1 - (ya + sl * (since + j * hs))
+                a1, a2 = a1 + hs * (a2 - b1 * e + bu), a2 - hb2 * _fal(e, alpha, delta, lin)
+        o1[lane], o2[lane] = a1, a2
+    return o1, o2
+
+
+def _heading_update_lanes(z1, z2, z3, y_prev, psi, u, h, b1, b2, b3, b0, delta, lin5, lin25, n):
+    """HeadingESO.update per lane."""
+    m = z1.shape[0]
+    o1, o2, o3 = np.empty(m), np.empty(m), np.empty(m)
+    hs = h / n
+    for lane in range(m):
+        y0 = y_prev[lane]
+        dy = _wrap_pi(psi[lane] - y0) / n
+        a1 = y0 + _wrap_pi(z1[lane] - y0)
+        a2, a3 = z2[lane], z3[lane]
+        bu = b0 * u[lane]
+        for j in range(n):
+            e = a1 - (y0 + j * dy)
+            fe, fe1 = _fal_half_quarter(e, delta, lin5, lin25)
+            a1, a2, a3 = a1 + hs * (a2 - b1 * e), a2 + hs * (a3 - b2 * fe + bu), a3 - hs * b3 * fe1
+        o1[lane], o2[lane], o3[lane] = _wrap_pi(a1), a2, a3
+    return o1, o2, o3
+
+
+def _surge_update_lanes(z1, z2, y_prev, speed, u, h, b1, b2, b0, alpha, delta, lin, n):
+    """SurgeESO.update per lane."""
+    m = z1.shape[0]
+    o1, o2 = np.empty(m), np.empty(m)
+    hs = h / n
+    for lane in range(m):
+        y0 = y_prev[lane]
+        dy = (speed[lane] - y0) / n
+        a1, a2 = z1[lane], z2[lane]
+        bu = b0 * u[lane]
+        for j in range(n):
+            e = a1 - (y0 + j * dy)
+            a1, a2 = a1 + hs * (a2 - b1 * e + bu), a2 - hs * b2 * _fal(e, alpha, delta, lin)
+        o1[lane], o2[lane] = a1, a2
+    return o1, o2
+
+
+def _predict_lanes(x1, x2, accel, b0, t_from, t_to, seg_a, seg_b, seg_u, second):
+    """eso.predict_chain per lane (t_from per lane, t_to common); x2 only if ``second``."""
+    m = x1.shape[0]
+    o1, o2 = np.empty(m), np.empty(m)
+    for lane in range(m):
+        a1, a2, tf = x1[lane], x2[lane], t_from[lane]
+        for k in range(seg_a.shape[0]):
+            b = seg_b[k] if seg_b[k] < t_to else t_to
+            dt = b - (seg_a[k] if seg_a[k] > tf else tf)  # np.maximum: a NaN time gives NaN
+            if dt < 0.0:
+                dt = 0.0
+            acc = accel[lane] + b0 * seg_u[k, lane]
+            if second:
+                a1 = a1 + dt * (a2 + 0.5 * acc * dt)
+                a2 = a2 + acc * dt
+            else:
+                a1 = a1 + acc * dt
+        o1[lane], o2[lane] = a1, a2
+    return o1, o2
+
+
+def _fhan(x1, x2, r, h):
+    """core.control.td.fhan on floats (its array form: both branches' arithmetic as numpy's)."""
+    d = r * h
+    d0 = h * d
+    y = x1 + h * x2
+    a0 = math.sqrt(d * d + 8.0 * r * abs(y))
+    a = x2 + 0.5 * (a0 - d) * _sign(y) if abs(y) > d0 else x2 + y / h
+    return -r * _sign(a) if abs(a) > d else -r * a / d
+
+
+def _td_lanes(v1, v2, target, r, h0, h, angular, rate_max):
+    """TrackingDifferentiator.step per lane."""
+    m = v1.shape[0]
+    o1, o2 = np.empty(m), np.empty(m)
+    for lane in range(m):
+        e = v1[lane] - target[lane]
+        if angular:
+            e = _wrap_pi(e)
+        fh = _fhan(e, v2[lane], r, h0)
+        w1 = v1[lane] + h * v2[lane]
+        o1[lane] = _wrap_pi(w1) if angular else w1
+        w2 = v2[lane] + h * fh
+        if rate_max > 0.0:
+            if w2 < -rate_max:
+                w2 = -rate_max
+            if w2 > rate_max:
+                w2 = rate_max
+        o2[lane] = w2
+    return o1, o2
+
+
+def _mix_lanes(tau_u, tau_r, arm, tmax, k, reverse_max, out, flags):
+    """Mixer.mix per lane: out = (rpm port, rpm stbd, thrust port, thrust stbd, tau_u, tau_r),
+    flags = (surge_hi, surge_lo, yaw_hi, yaw_lo)."""
+    tmin = -reverse_max * tmax
+    for lane in range(tau_u.shape[0]):
+        qu, qr = tau_u[lane], tau_r[lane]
+        if not (math.isfinite(qu) and math.isfinite(qr)):
+            qu, qr = 0.0, 0.0
+        if reverse_max >= 1.0:
+            mmax = 2.0 * arm * tmax
+            tr = _clip(qr, -mmax, mmax)
+            umax = 2.0 * tmax - abs(tr) / arm
+            tu = _clip(qu, -umax, umax)
+        else:
+            tu = _clip(qu, 2.0 * tmin, 2.0 * tmax)
+            mmax = arm * min(2.0 * tmax - tu, tu - 2.0 * tmin)
+            tr = _clip(qr, -mmax, mmax)
+        tp = _clip(0.5 * tu + 0.5 * tr / arm, tmin, tmax)
+        ts = _clip(0.5 * tu - 0.5 * tr / arm, tmin, tmax)
+        out[0, lane] = np.sign(tp) * math.sqrt(abs(tp) / k)
+        out[1, lane] = np.sign(ts) * math.sqrt(abs(ts) / k)
+        out[2, lane], out[3, lane] = tp, ts
+        out[4, lane], out[5, lane] = tp + ts, arm * (tp - ts)
+        flags[0, lane], flags[1, lane] = qu > tu, qu < tu
+        flags[2, lane], flags[3, lane] = qr > tr, qr < tr
+
+
+def _clip(x, lo, hi):
+    """np.clip on floats (a NaN stays NaN)."""
+    if x < lo:
+        x = lo
+    if x > hi:
+        x = hi
+    return x
+
+
+def _health_lanes(tp, ts, saturated, use_saturated, alive, limit, sat_limit, started, side, reversals, sq, last,
+                  sat_steps, steps):
+    """ThrusterHealth.update per lane, in place on its (2, N) and (N,) accumulators."""
+    for lane in range(tp.shape[0]):
+        live = alive[lane]
+        at_limit = False
+        for i in range(2):
+            x = tp[lane] if i == 0 else ts[lane]
+            before = side[i, lane]
+            s = np.sign(x) if abs(x) > limit else before
+            at_limit = at_limit or abs(x) >= sat_limit
+            if live:
+                if s * before < 0.0:
+                    reversals[i, lane] += 1
+                side[i, lane] = s
+                if started:
+                    d = x - last[i, lane]
+                    sq[i, lane] += d * d
+                last[i, lane] = x
+        if live:
+            if saturated[lane] if use_saturated else at_limit:
+                sat_steps[lane] += 1
+            steps[lane] += 1
+
+
+if AVAILABLE:
+    _wrap_pi = numba.njit(cache=True)(_wrap_pi)
+    _clip = numba.njit(cache=True)(_clip)
+    _overlap = numba.njit(cache=True)(_overlap)
+    _fal_half_quarter = numba.njit(cache=True)(_fal_half_quarter)
+    _mix_lanes = numba.njit(cache=True)(_mix_lanes)
+    _health_lanes = numba.njit(cache=True)(_health_lanes)
+    _sign = numba.njit(cache=True)(_sign)
+    _fal = numba.njit(cache=True)(_fal)
+    _fhan = numba.njit(cache=True)(_fhan)
+    _heading_lanes = numba.njit(cache=True)(_heading_lanes)
+    _surge_lanes = numba.njit(cache=True)(_surge_lanes)
+    _td_lanes = numba.njit(cache=True)(_td_lanes)
+    _predict_lanes = numba.njit(cache=True)(_predict_lanes)
+    _heading_update_lanes = numba.njit(cache=True)(_heading_update_lanes)
+    _surge_update_lanes = numba.njit(cache=True)(_surge_update_lanes)
+
+
+def _lanes(x, m: int) -> np.ndarray:
+    if type(x) is np.ndarray and x.dtype == np.float64 and x.shape == (m,):
+        return x
+    return np.broadcast_to(np.asarray(x, float), (m,))
+
+
+def _segments(segments: list, m: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    seg_a = np.array([s[0] for s in segments], float)
+    seg_b = np.array([s[1] for s in segments], float)
+    seg_u = np.empty((len(segments), m))
+    for k, s in enumerate(segments):
+        seg_u[k] = s[2]
+    return seg_a, seg_b, seg_u
+
+
+def heading_catch_up(z1, z2, z3, y0, slope, t0, end, segments, beta1, beta2, beta3, b0, delta, n):
+    """lane_kernels.heading_catch_up (see there): (z1, z2, z3) arrays."""
+    m = max(np.size(v) for v in (z1, z2, z3, y0, slope, t0, end))
+    return _heading_lanes(*(_lanes(v, m) for v in (z1, z2, z3, y0, slope, t0, end)), *_segments(segments, m),
+                          beta1, beta2, beta3, b0, delta, delta ** (0.5 - 1.0), delta ** (0.25 - 1.0), int(n))
+
+
+def surge_catch_up(z1, z2, y0, slope, t0, end, segments, beta1, beta2, b0, alpha, delta, n):
+    """lane_kernels.surge_catch_up (see there): (z1, z2) arrays."""
+    m = max(np.size(v) for v in (z1, z2, y0, slope, t0, end))
+    return _surge_lanes(*(_lanes(v, m) for v in (z1, z2, y0, slope, t0, end)), *_segments(segments, m),
+                        beta1, beta2, b0, float(alpha), delta, delta ** (alpha - 1.0), int(n))
+
+
+def heading_update(z1, z2, z3, y_prev, psi, u, h, beta1, beta2, beta3, b0, delta, n):
+    """lane_kernels.heading_update (see there): (z1, z2, z3) arrays."""
+    m = max(np.size(v) for v in (z1, z2, z3, y_prev, psi, u))
+    return _heading_update_lanes(*(_lanes(v, m) for v in (z1, z2, z3, y_prev, psi, u)), float(h), beta1, beta2, beta3,
+                                 b0, delta, delta ** (0.5 - 1.0), delta ** (0.25 - 1.0), int(n))
+
+
+def surge_update(z1, z2, y_prev, speed, u, h, beta1, beta2, b0, alpha, delta, n):
+    """lane_kernels.surge_update (see there): (z1, z2) arrays."""
+    m = max(np.size(v) for v in (z1, z2, y_prev, speed, u))
+    return _surge_update_lanes(*(_lanes(v, m) for v in (z1, z2, y_prev, speed, u)), float(h), beta1, beta2, b0,
+                               float(alpha), delta, delta ** (alpha - 1.0), int(n))
+
+
+def predict_chain(x1, x2, accel, b0, t_from, t_to, segments):
+    """lane_kernels.predict_chain (see there): (x1, x2) arrays, x2 None if given None."""
+    second = x2 is not None
+    m = max(np.size(v) for v in (x1, x2 if second else 0.0, accel, t_from))
+    o1, o2 = _predict_lanes(_lanes(x1, m), _lanes(x2 if second else 0.0, m), _lanes(accel, m), float(b0),
+                            _lanes(t_from, m), float(t_to), *_segments(segments, m), second)
+    return o1, (o2 if second else None)
+
+
+def td_step(v1, v2, target, r, h0, h, angular, rate_max):
+    """lane_kernels.td_step (see there): (v1, v2) arrays."""
+    m = max(np.size(v1), np.size(v2), np.size(target))
+    return _td_lanes(_lanes(v1, m), _lanes(v2, m), _lanes(target, m), float(r), float(h0), float(h), bool(angular),
+                     float(rate_max))
+
+
+def mix(tau_u, tau_r, arm, max_thrust, k, reverse_max):
+    """lane_kernels.mix (see there): (rpm_port, rpm_stbd, thrust_port, thrust_stbd, tau_u, tau_r,
+    surge_hi, surge_lo, yaw_hi, yaw_lo) arrays."""
+    m = max(np.size(tau_u), np.size(tau_r))
+    out, flags = np.empty((6, m)), np.empty((4, m), bool)
+    _mix_lanes(_lanes(tau_u, m), _lanes(tau_r, m), float(arm), float(max_thrust), float(k), float(reverse_max), out,
+               flags)
+    return (*out, *flags)
+
+
+def health_update(tp, ts, saturated, alive, limit, sat_limit, started, side, reversals, sq, last, sat_steps, steps):
+    """lane_kernels.health_update (see there): the accumulators updated in place."""
+    m = steps.shape[0]
+    use = saturated is not None
+    sat = np.broadcast_to(np.asarray(saturated if use else False, bool), (m,))
+    live = np.broadcast_to(np.asarray(alive, bool), (m,))
+    _health_lanes(_lanes(tp, m), _lanes(ts, m), sat, use, live, float(limit), float(sat_limit), bool(started), side,
+                  reversals, sq, last, sat_steps, steps)
+
+
+KERNELS = {"heading_catch_up": heading_catch_up, "surge_catch_up": surge_catch_up, "heading_update": heading_update,
+           "surge_update": surge_update, "predict_chain": predict_chain, "td_step": td_step, "mix": mix,
+           "health_update": health_update}
+
+
+def install() -> bool:
+    """Fill core.lane_kernels' slots with this module's kernels if numba is here; True if it did."""
+    if AVAILABLE:
+        lane_kernels.install(KERNELS)
+    return AVAILABLE
+
+
+def uninstall() -> None:
+    lane_kernels.install(dict.fromkeys(lane_kernels.NAMES))

@@ -1,0 +1,235 @@
+"""sitl.compiled_pilot (numba) against the core's numpy lane code, the reference, to 1e-12.
+
+Each slot of autopilot.core.lane_kernels is driven through the core object that uses it (an ESO,
+a TD, the mixer, the thruster health), once with the slots empty and once filled; a counter
+proves the compiled function really ran. Edge lanes: no new sample, a NaN sample, samples
+between input records, inputs beyond the thrusters' limits, non-finite requests, finished lanes.
+"""
+
+from contextlib import contextmanager
+from dataclasses import asdict, replace
+
+import numpy as np
+import pytest
+
+from autopilot.config import Params
+from autopilot.core import lane_kernels
+from autopilot.core.control.eso import HeadingESO, SurgeESO, predict_chain
+from autopilot.core.control.input_history import InputHistory
+from autopilot.core.control.td import TrackingDifferentiator
+from autopilot.core.mixer import Mixer
+from autopilot.core.thruster_health import ThrusterHealth
+from sitl import compiled_model, compiled_pilot
+
+pytestmark = pytest.mark.skipif(not compiled_model.AVAILABLE, reason="numba not installed (pip install .[jit])")
+H = 0.02
+N = 67  # odd, more than 64 (clip changes method there)
+
+
+@contextmanager
+def kernels(on: bool):
+    """The slots empty (the reference) or filled with counting wrappers of the compiled kernels."""
+    saved = lane_kernels.installed()
+    calls = dict.fromkeys(lane_kernels.NAMES, 0)
+
+    def counted(name, fn):
+        def call(*args):
+            calls[name] += 1
+            return fn(*args)
+        return call
+
+    try:
+        lane_kernels.install({k: counted(k, f) if on else None for k, f in compiled_pilot.KERNELS.items()})
+        yield calls
+    finally:
+        lane_kernels.install(saved)
+
+
+def both(run, slot: str):
+    """run() with the reference, then with the compiled kernels (which must be called)."""
+    with kernels(False):
+        ref = run()
+    with kernels(True) as calls:
+        got = run()
+    assert calls[slot] > 0, f"{slot} was not used"
+    return ref, got
+
+
+def close(ref, got):
+    assert len(ref) == len(got)
+    for a, b in zip(ref, got):
+        np.testing.assert_allclose(np.asarray(b, float), np.asarray(a, float), rtol=1e-12, atol=1e-12,
+                                   equal_nan=True)
+
+
+def history(rng, ticks: int) -> InputHistory:
+    h = InputHistory(depth=16)
+    for i in range(ticks):
+        h.record(i * H, rng.uniform(-30.0, 30.0, N))
+    return h
+
+
+def timed_samples(rng, t: float):
+    """Per lane: a measurement time between 0.13 s before t and t, some lanes with none newer."""
+    t_meas = t - rng.uniform(0.0, 0.13, N)
+    t_meas[:5] = 0.0  # no sample since the reset
+    return t_meas
+
+
+def test_heading_eso_timed_correction_equals_the_reference():
+    def run():
+        rng = np.random.default_rng(1)
+        eso = HeadingESO(60.0, 900.0, 3000.0, 0.8, 0.02, 4)
+        eso.reset(rng.uniform(-3.1, 3.1, N), rng.uniform(-0.3, 0.3, N), rng.uniform(-1, 1, N), 0.0)
+        inputs = history(rng, 12)
+        psi = rng.uniform(-3.14, 3.14, N)  # far from the estimate: fal outside its linear band too
+        psi[7] = np.nan
+        ok = rng.uniform(size=N) > 0.1
+        eso.correct(psi, timed_samples(rng, 11 * H), inputs, ok)
+        eso.correct(psi + 0.01, np.full(N, 11.5 * H), inputs)  # a second sample, inside one input piece
+        return eso.z1, eso.z2, eso.z3, eso.y_prev, eso.t_obs
+
+    close(*both(run, "heading_catch_up"))
+
+
+def test_surge_eso_timed_correction_equals_the_reference_for_any_fal_exponent():
+    for alpha in (0.5, 0.25, 0.7):
+        def run():
+            rng = np.random.default_rng(2)
+            eso = SurgeESO(8.0, 25.0, 0.02, alpha, 0.05, 4)
+            eso.reset(rng.uniform(0.0, 2.0, N), rng.uniform(-1, 1, N), 0.0)
+            inputs = history(rng, 12)
+            speed = rng.uniform(0.0, 2.5, N)
+            speed[3] = np.nan
+            eso.correct(speed, timed_samples(rng, 11 * H), inputs)
+            return eso.z1, eso.z2, eso.y_prev, eso.t_obs
+
+        close(*both(run, "surge_catch_up"))
+
+
+def test_the_per_tick_eso_updates_equal_the_reference():
+    def run():
+        rng = np.random.default_rng(3)
+        heading, surge = HeadingESO(60.0, 900.0, 3000.0, 0.8, 0.02, 4), SurgeESO(8.0, 25.0, 0.02, 0.5, 0.05, 4)
+        heading.reset(rng.uniform(-3.1, 3.1, N), 0.0 * np.ones(N))
+        surge.reset(rng.uniform(0.0, 2.0, N))
+        psi, u = heading.z1.copy(), surge.z1.copy()
+        for _ in range(200):  # the heading crosses +/-pi in some lanes
+            psi = psi + rng.normal(0.0, 0.05, N)
+            psi = np.where(psi > np.pi, psi - 2 * np.pi, psi)
+            u = u + rng.normal(0.0, 0.02, N)
+            heading.update(psi, rng.uniform(-20, 20, N), H)
+            surge.update(u, rng.uniform(-100, 100, N), H)
+        return heading.z1, heading.z2, heading.z3, heading.y_prev, surge.z1, surge.z2, surge.y_prev
+
+    ref, got = both(run, "heading_update")
+    close(ref, got)
+
+
+@pytest.mark.parametrize("second", [True, False])
+def test_the_prediction_to_the_control_instant_equals_the_reference(second):
+    def run():
+        rng = np.random.default_rng(9)
+        inputs = history(rng, 12)
+        t_from = timed_samples(rng, 11 * H)
+        t_from[2] = np.nan  # a lane never measured
+        x2 = rng.uniform(-0.4, 0.4, N) if second else None
+        return [v for v in predict_chain(rng.uniform(-3, 3, N), x2, rng.uniform(-2, 2, N), 0.7, t_from, 11.3 * H,
+                                         inputs) if v is not None]
+
+    ref, got = both(run, "predict_chain")
+    assert len(ref) == (2 if second else 1)
+    close(ref, got)
+
+
+@pytest.mark.parametrize("angular, rate_max", [(True, 0.35), (False, 0.0), (True, 0.0)])
+def test_the_tracking_differentiator_equals_the_reference(angular, rate_max):
+    def run():
+        rng = np.random.default_rng(4)
+        td = TrackingDifferentiator(2.0, 0.05, angular=angular, rate_max=rate_max)
+        td.reset(rng.uniform(-3.1, 3.1, N), rng.uniform(-0.5, 0.5, N))
+        out, target = [], None
+        for i in range(300):  # targets that jump across +/-pi, then a scalar target
+            if i % 50 == 0:
+                target = rng.uniform(-3.14, 3.14, N)
+            out.extend(td.step(3.1 if i > 250 else target, H))
+        return out
+
+    close(*both(run, "td_step"))
+
+
+@pytest.mark.parametrize("reverse_max", [1.0, 0.2])
+def test_the_mixer_equals_the_reference(reverse_max):
+    def run():
+        rng = np.random.default_rng(5)
+        mixer = Mixer(Params())
+        tau_u, tau_r = rng.uniform(-250, 250, N), rng.uniform(-90, 90, N)
+        tau_u[:3], tau_r[3:6] = (np.nan, np.inf, -np.inf), (np.nan, np.inf, 0.0)
+        tau_u[6:9] = 0.0
+        m = mixer.mix(tau_u, tau_r, reverse_max)
+        return list(asdict(m).values())
+
+    ref, got = both(run, "mix")
+    close(ref, got)
+    assert all(a.dtype == b.dtype for a, b in zip(ref, got))
+
+
+@pytest.mark.parametrize("given", [True, False])
+def test_the_thruster_health_equals_the_reference(given):
+    def run():
+        rng = np.random.default_rng(6)
+        health = ThrusterHealth(80.0, H, N)
+        alive = np.ones(N, bool)
+        for i in range(400):
+            tp = rng.uniform(-85, 85, N) * (1 + np.sin(i / 20.0)) / 2
+            ts = np.clip(rng.normal(0, 40, N), -80, 80)
+            if i == 100:
+                alive[:10] = False  # lanes whose mission completed
+            sat = (np.abs(tp) >= 79.9) | (np.abs(ts) >= 79.9) if given else None
+            health.update(tp, ts, sat, alive if i >= 100 else True)
+        return health.side, health.reversals, health.sq, health.last, health.sat_steps, health.steps
+
+    ref, got = both(run, "health_update")
+    close(ref, got)
+    assert all(np.array_equal(a, b) for a, b in zip(ref, got) if a.dtype.kind == "i")
+
+
+def test_a_batch_of_vehicles_with_ideal_and_drawn_nav_equals_the_reference():
+    """Ideal nav takes the per-tick ESO updates, drawn nav the timed corrections: every slot runs."""
+    from sitl.closed_loop import monte_carlo_inputs, simulate_batch
+    from sitl.scenario import load_scenario
+    from sitl.sensors import draw_conditions
+
+    sc = replace(load_scenario("paper-disturbance"), max_time_s=12.0)
+    speed, direction, factors = monte_carlo_inputs(12, 7)
+    lanes = draw_conditions(12, np.random.default_rng(8))
+
+    def run():
+        return [[asdict(m) for m in simulate_batch(sc, "ds-adrc", speed, direction, factors, **kw).metrics]
+                for kw in ({}, {"nav_lanes": lanes})]
+
+    with kernels(False):
+        ref = run()
+    with kernels(True) as calls:
+        got = run()
+    assert all(calls[name] > 0 for name in lane_kernels.NAMES), calls
+    for a, b in zip(sum(ref, []), sum(got, [])):
+        assert a.keys() == b.keys()
+        for key in a:
+            if isinstance(a[key], float):
+                assert b[key] == pytest.approx(a[key], rel=1e-9, abs=1e-12, nan_ok=True), key
+            else:
+                assert a[key] == b[key], key
+
+
+def test_uninstall_empties_every_slot_and_install_fills_them():
+    saved = lane_kernels.installed()
+    try:
+        compiled_pilot.uninstall()
+        assert all(v is None for v in lane_kernels.installed().values())
+        assert compiled_pilot.install()
+        assert all(v is not None for v in lane_kernels.installed().values())
+        with pytest.raises(KeyError):
+            lane_kernels.install({"no_such_slot": None})
+    finally:
+        lane_kernels.install(saved)
