@@ -26,6 +26,7 @@ from .compiled_model import AVAILABLE, numba
 _PI = math.pi
 _TWO_PI = 2.0 * math.pi
 _INV_TWO_PI = 1.0 / _TWO_PI
+_HALF_PI = 0.5 * math.pi
 
 
 def _wrap_pi(a):
@@ -34,21 +35,32 @@ def _wrap_pi(a):
 
 
 def _sign(x):
-    return (x > 0.0) - (x < 0.0) + 0.0
+    """np.sign on one float: -1, 0 (for either zero) or +1, NaN for NaN (numba's np.sign keeps -0.0)."""
+    return x if x != x else (x > 0.0) - (x < 0.0) + 0.0
 
 
 def _fal(e, alpha, delta, linear):
-    """core.control.eso.fal's array form on one float; ``linear`` = delta ** (alpha - 1)."""
+    """core.control.eso.fal's array form on one float; ``linear`` = delta ** (alpha - 1). Both
+    sides are formed and one chosen (a select, not a branch: the lane loops vectorise)."""
     a = abs(e)
-    if a <= delta:
-        return e * linear
     if alpha == 0.5:
         p = math.sqrt(a)
     elif alpha == 0.25:
         p = math.sqrt(math.sqrt(a))
     else:
         p = a**alpha
-    return p * _sign(e)
+    return e * linear if a <= delta else p * _sign(e)
+
+
+def _fal_half_quarter(e, delta, lin5, lin25):
+    """(fal(e, 0.5), fal(e, 0.25)) of the heading ESO: sqrt(sqrt(a)) starts from sqrt(a), so one
+    square root serves both (the same values as two calls)."""
+    a = abs(e)
+    p = math.sqrt(a)
+    q = math.sqrt(p)
+    s = _sign(e)
+    inside = a <= delta
+    return (e * lin5 if inside else p * s), (e * lin25 if inside else q * s)
 
 
 def _overlap(a, b, t0, end, n):
@@ -59,92 +71,93 @@ def _overlap(a, b, t0, end, n):
     return length > 0.0, start - t0, length / n
 
 
-def _fal_half_quarter(e, delta, lin5, lin25):
-    """(fal(e, 0.5), fal(e, 0.25)) of the heading ESO: sqrt(sqrt(a)) starts from sqrt(a), so one
-    square root serves both (the same values as two calls)."""
-    a = abs(e)
-    if a <= delta:
-        return e * lin5, e * lin25
-    p = math.sqrt(a)
-    s = _sign(e)
-    return p * s, math.sqrt(p) * s
+def _piece_lanes(a, b, u, t0, end, b0, n, on, since, hs, bu):
+    """_overlap of the input piece [a, b] (input u per lane) for every lane, into on, since, hs
+    and bu = b0 u."""
+    for lane in range(t0.shape[0]):
+        on[lane], since[lane], hs[lane] = _overlap(a, b, t0[lane], end[lane], n)
+        bu[lane] = b0 * u[lane]
 
+
+# The ESO kernels run substep by substep over all lanes (the lane loop innermost, without
+# branches), as numpy does, rather than lane by lane: the lanes then vectorise, and a lane's
+# fal inside or outside its linear band costs no mispredicted branch.
 
 def _heading_lanes(z1, z2, z3, y0, slope, t0, end, seg_a, seg_b, seg_u, b1, b2, b3, b0, delta, lin5, lin25, n):
-    """eso._catch_up(HeadingESO._piece) per lane: the pieces the lane overlaps, in order."""
+    """eso._catch_up(HeadingESO._piece): each piece of input on the lanes it overlaps, in order."""
     m = z1.shape[0]
-    o1, o2, o3 = np.empty(m), np.empty(m), np.empty(m)
-    for lane in range(m):
-        a1, a2, a3 = z1[lane], z2[lane], z3[lane]
-        ya, sl, ta, tb = y0[lane], slope[lane], t0[lane], end[lane]
-        for k in range(seg_a.shape[0]):
-            overlaps, since, hs = _overlap(seg_a[k], seg_b[k], ta, tb, n)
-            if not overlaps:
-                continue
-            bu = b0 * seg_u[k, lane]
-            hb3 = hs * b3
-            for j in range(n):
-                e = a1 - (ya + sl * (since + j * hs))
+    a1, a2, a3 = z1.copy(), z2.copy(), z3.copy()
+    on, since, hs, bu = np.empty(m, np.bool_), np.empty(m), np.empty(m), np.empty(m)
+    for k in range(seg_a.shape[0]):
+        _piece_lanes(seg_a[k], seg_b[k], seg_u[k], t0, end, b0, n, on, since, hs, bu)
+        for j in range(n):
+            for lane in range(m):
+                h, x1, x2, x3 = hs[lane], a1[lane], a2[lane], a3[lane]
+                e = x1 - (y0[lane] + slope[lane] * (since[lane] + j * h))
                 fe, fe1 = _fal_half_quarter(e, delta, lin5, lin25)
-                a1, a2, a3 = a1 + hs * (a2 - b1 * e), a2 + hs * (a3 - b2 * fe + bu), a3 - hb3 * fe1
-        o1[lane], o2[lane], o3[lane] = a1, a2, a3
-    return o1, o2, o3
+                go = on[lane]
+                a1[lane] = x1 + h * (x2 - b1 * e) if go else x1
+                a2[lane] = x2 + h * (x3 - b2 * fe + bu[lane]) if go else x2
+                a3[lane] = x3 - (h * b3) * fe1 if go else x3
+    return a1, a2, a3
 
 
 def _surge_lanes(z1, z2, y0, slope, t0, end, seg_a, seg_b, seg_u, b1, b2, b0, alpha, delta, lin, n):
-    """eso._catch_up(SurgeESO._piece) per lane."""
+    """eso._catch_up(SurgeESO._piece)."""
     m = z1.shape[0]
-    o1, o2 = np.empty(m), np.empty(m)
-    for lane in range(m):
-        a1, a2 = z1[lane], z2[lane]
-        ya, sl, ta, tb = y0[lane], slope[lane], t0[lane], end[lane]
-        for k in range(seg_a.shape[0]):
-            overlaps, since, hs = _overlap(seg_a[k], seg_b[k], ta, tb, n)
-            if not overlaps:
-                continue
-            bu = b0 * seg_u[k, lane]
-            hb2 = hs * b2
-            for j in range(n):
-                e = a1 - (ya + sl * (since + j * hs))
-                a1, a2 = a1 + hs * (a2 - b1 * e + bu), a2 - hb2 * _fal(e, alpha, delta, lin)
-        o1[lane], o2[lane] = a1, a2
-    return o1, o2
+    a1, a2 = z1.copy(), z2.copy()
+    on, since, hs, bu = np.empty(m, np.bool_), np.empty(m), np.empty(m), np.empty(m)
+    for k in range(seg_a.shape[0]):
+        _piece_lanes(seg_a[k], seg_b[k], seg_u[k], t0, end, b0, n, on, since, hs, bu)
+        for j in range(n):
+            for lane in range(m):
+                h, x1, x2 = hs[lane], a1[lane], a2[lane]
+                e = x1 - (y0[lane] + slope[lane] * (since[lane] + j * h))
+                f = _fal(e, alpha, delta, lin)
+                go = on[lane]
+                a1[lane] = x1 + h * (x2 - b1 * e + bu[lane]) if go else x1
+                a2[lane] = x2 - (h * b2) * f if go else x2
+    return a1, a2
 
 
 def _heading_update_lanes(z1, z2, z3, y_prev, psi, u, h, b1, b2, b3, b0, delta, lin5, lin25, n):
-    """HeadingESO.update per lane."""
+    """HeadingESO.update."""
     m = z1.shape[0]
-    o1, o2, o3 = np.empty(m), np.empty(m), np.empty(m)
     hs = h / n
+    a1, a2, a3, dy, bu = np.empty(m), z2.copy(), z3.copy(), np.empty(m), np.empty(m)
     for lane in range(m):
         y0 = y_prev[lane]
-        dy = _wrap_pi(psi[lane] - y0) / n
-        a1 = y0 + _wrap_pi(z1[lane] - y0)
-        a2, a3 = z2[lane], z3[lane]
-        bu = b0 * u[lane]
-        for j in range(n):
-            e = a1 - (y0 + j * dy)
+        dy[lane] = _wrap_pi(psi[lane] - y0) / n
+        a1[lane] = y0 + _wrap_pi(z1[lane] - y0)
+        bu[lane] = b0 * u[lane]
+    for j in range(n):
+        for lane in range(m):
+            x1, x2, x3 = a1[lane], a2[lane], a3[lane]
+            e = x1 - (y_prev[lane] + j * dy[lane])
             fe, fe1 = _fal_half_quarter(e, delta, lin5, lin25)
-            a1, a2, a3 = a1 + hs * (a2 - b1 * e), a2 + hs * (a3 - b2 * fe + bu), a3 - hs * b3 * fe1
-        o1[lane], o2[lane], o3[lane] = _wrap_pi(a1), a2, a3
-    return o1, o2, o3
+            a1[lane] = x1 + hs * (x2 - b1 * e)
+            a2[lane] = x2 + hs * (x3 - b2 * fe + bu[lane])
+            a3[lane] = x3 - hs * b3 * fe1
+    for lane in range(m):
+        a1[lane] = _wrap_pi(a1[lane])
+    return a1, a2, a3
 
 
 def _surge_update_lanes(z1, z2, y_prev, speed, u, h, b1, b2, b0, alpha, delta, lin, n):
-    """SurgeESO.update per lane."""
+    """SurgeESO.update."""
     m = z1.shape[0]
-    o1, o2 = np.empty(m), np.empty(m)
     hs = h / n
+    a1, a2, dy, bu = z1.copy(), z2.copy(), np.empty(m), np.empty(m)
     for lane in range(m):
-        y0 = y_prev[lane]
-        dy = (speed[lane] - y0) / n
-        a1, a2 = z1[lane], z2[lane]
-        bu = b0 * u[lane]
-        for j in range(n):
-            e = a1 - (y0 + j * dy)
-            a1, a2 = a1 + hs * (a2 - b1 * e + bu), a2 - hs * b2 * _fal(e, alpha, delta, lin)
-        o1[lane], o2[lane] = a1, a2
-    return o1, o2
+        dy[lane] = (speed[lane] - y_prev[lane]) / n
+        bu[lane] = b0 * u[lane]
+    for j in range(n):
+        for lane in range(m):
+            x1, x2 = a1[lane], a2[lane]
+            e = x1 - (y_prev[lane] + j * dy[lane])
+            a1[lane] = x1 + hs * (x2 - b1 * e + bu[lane])
+            a2[lane] = x2 - hs * b2 * _fal(e, alpha, delta, lin)
+    return a1, a2
 
 
 def _predict_lanes(x1, x2, accel, b0, t_from, t_to, seg_a, seg_b, seg_u, second):
@@ -166,6 +179,90 @@ def _predict_lanes(x1, x2, accel, b0, t_from, t_to, seg_a, seg_b, seg_u, second)
                 a1 = a1 + acc * dt
         o1[lane], o2[lane] = a1, a2
     return o1, o2
+
+
+def _heading_law_lanes(psi, r, v1, v2, alpha, z3, ok, k1, k2, tau, b0, decay):
+    """DsAdrcHeading.step's law per lane (eq. 31-32), after the TD and the ESO."""
+    m = psi.shape[0]
+    s1, s2, u0, out, alpha_new = np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m)
+    good = np.empty(m, np.bool_)
+    for lane in range(m):
+        a = alpha[lane]
+        e1 = _wrap_pi(psi[lane] - v1[lane])
+        alpha_bar = v2[lane] - k1 * e1
+        e2 = r[lane] - a
+        w0 = (alpha_bar - a) / tau - k2 * e2
+        o = (w0 - z3[lane]) / b0
+        s1[lane], s2[lane], u0[lane], out[lane] = e1, e2, w0, o
+        alpha_new[lane] = alpha_bar + (a - alpha_bar) * decay
+        good[lane] = ok[lane] and math.isfinite(o)
+    return s1, s2, u0, out, alpha_new, good
+
+
+def _all_finite_lanes(xs):
+    """elementwise.all_finite over a tuple of (N,) arrays."""
+    m = xs[0].shape[0]
+    ok = np.ones(m, np.bool_)
+    for x in xs:
+        for lane in range(m):
+            if not math.isfinite(x[lane]):
+                ok[lane] = False
+    return ok
+
+
+def _leg_check_lanes(x, y, xk, yk, x0, y0, radius, default_radius, complete, switch_passed):
+    """WaypointGuidance.step's leg test per lane: (distance to the leg's end, waypoint reached)."""
+    m = x.shape[0]
+    d, reached = np.empty(m), np.empty(m, np.bool_)
+    for lane in range(m):
+        rad = radius[lane] if radius[lane] == radius[lane] else default_radius  # NaN -> parameter
+        dx, dy = xk[lane] - x[lane], yk[lane] - y[lane]
+        dist = math.sqrt(dx * dx + dy * dy)
+        near = dist < rad
+        if switch_passed:
+            near = near or (x[lane] - xk[lane]) * (xk[lane] - x0[lane]) + (y[lane] - yk[lane]) * (yk[lane] - y0[lane]) >= 0.0
+        d[lane], reached[lane] = dist, near and not complete[lane]
+    return d, reached
+
+
+def _los_angle_parts_lanes(d, beta_i, at, delta):
+    """The LOS law's cross-track error and what its asin needs: (eps, eps/Delta clipped, |eps| <= Delta)."""
+    m = d.shape[0]
+    eps, q, inside = np.empty(m), np.empty(m), np.empty(m, np.bool_)
+    for lane in range(m):
+        e = d[lane] * math.sin(_wrap_pi(beta_i[lane] - at[lane]))
+        eps[lane], q[lane], inside[lane] = e, _clip(e / delta, -1.0, 1.0), abs(e) <= delta
+    return eps, q, inside
+
+
+def _los_tail_lanes(eps, inside, asin_q, atan_vu, u, beta_i, beta_f, beta_f1, a, order, u0, u1, speed_leg, cruise,
+                    complete):
+    """The rest of the LOS step per lane (eq. 4-5): the LOS angle, the sideslip faded in with speed
+    and low-passed (order 0, 1 or 2 stages; a = the stage's 1 - exp(-h/tau)), psi_d, the speed."""
+    m = eps.shape[0]
+    alpha, beta, f_out, f1_out, psi_d, speed_d = np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m), \
+        np.empty(m)
+    span = u1 - u0
+    for lane in range(m):
+        al = asin_q[lane] if inside[lane] else _HALF_PI * _sign(eps[lane])
+        if span > 0.0:
+            w = _clip((u[lane] - u0) / span, 0.0, 1.0)
+        else:
+            w = 1.0 if u[lane] >= u1 else 0.0
+        now = w * atan_vu[lane]
+        f1 = beta_f1[lane]
+        if order == 2:
+            f1 = f1 + a[lane] * _wrap_pi(now - f1)
+            f = beta_f[lane] + a[lane] * _wrap_pi(f1 - beta_f[lane])
+        elif order == 1:
+            f = beta_f[lane] + a[lane] * _wrap_pi(now - beta_f[lane])
+        else:
+            f = now
+        speed = speed_leg[lane] if speed_leg[lane] == speed_leg[lane] else cruise
+        alpha[lane], beta[lane], f_out[lane], f1_out[lane] = al, f, f, f1
+        psi_d[lane] = _wrap_pi(beta_i[lane] - al - f)
+        speed_d[lane] = 0.0 if complete[lane] else speed
+    return alpha, beta, f_out, f1_out, psi_d, speed_d
 
 
 def _fhan(x1, x2, r, h):
@@ -218,8 +315,8 @@ def _mix_lanes(tau_u, tau_r, arm, tmax, k, reverse_max, out, flags):
             tr = _clip(qr, -mmax, mmax)
         tp = _clip(0.5 * tu + 0.5 * tr / arm, tmin, tmax)
         ts = _clip(0.5 * tu - 0.5 * tr / arm, tmin, tmax)
-        out[0, lane] = np.sign(tp) * math.sqrt(abs(tp) / k)
-        out[1, lane] = np.sign(ts) * math.sqrt(abs(ts) / k)
+        out[0, lane] = _sign(tp) * math.sqrt(abs(tp) / k)
+        out[1, lane] = _sign(ts) * math.sqrt(abs(ts) / k)
         out[2, lane], out[3, lane] = tp, ts
         out[4, lane], out[5, lane] = tp + ts, arm * (tp - ts)
         flags[0, lane], flags[1, lane] = qu > tu, qu < tu
@@ -244,7 +341,7 @@ def _health_lanes(tp, ts, saturated, use_saturated, alive, limit, sat_limit, sta
         for i in range(2):
             x = tp[lane] if i == 0 else ts[lane]
             before = side[i, lane]
-            s = np.sign(x) if abs(x) > limit else before
+            s = _sign(x) if abs(x) > limit else before
             at_limit = at_limit or abs(x) >= sat_limit
             if live:
                 if s * before < 0.0:
@@ -264,6 +361,7 @@ if AVAILABLE:
     _wrap_pi = numba.njit(cache=True)(_wrap_pi)
     _clip = numba.njit(cache=True)(_clip)
     _overlap = numba.njit(cache=True)(_overlap)
+    _piece_lanes = numba.njit(cache=True)(_piece_lanes)
     _fal_half_quarter = numba.njit(cache=True)(_fal_half_quarter)
     _mix_lanes = numba.njit(cache=True)(_mix_lanes)
     _health_lanes = numba.njit(cache=True)(_health_lanes)
@@ -274,6 +372,11 @@ if AVAILABLE:
     _surge_lanes = numba.njit(cache=True)(_surge_lanes)
     _td_lanes = numba.njit(cache=True)(_td_lanes)
     _predict_lanes = numba.njit(cache=True)(_predict_lanes)
+    _heading_law_lanes = numba.njit(cache=True)(_heading_law_lanes)
+    _all_finite_lanes = numba.njit(cache=True)(_all_finite_lanes)
+    _leg_check_lanes = numba.njit(cache=True)(_leg_check_lanes)
+    _los_angle_parts_lanes = numba.njit(cache=True)(_los_angle_parts_lanes)
+    _los_tail_lanes = numba.njit(cache=True)(_los_tail_lanes)
     _heading_update_lanes = numba.njit(cache=True)(_heading_update_lanes)
     _surge_update_lanes = numba.njit(cache=True)(_surge_update_lanes)
 
@@ -330,6 +433,49 @@ def predict_chain(x1, x2, accel, b0, t_from, t_to, segments):
     return o1, (o2 if second else None)
 
 
+def heading_law(psi, r, v1, v2, alpha, z3, ok, k1, k2, tau, b0, decay):
+    """lane_kernels.heading_law (see there)."""
+    m = max(np.size(v) for v in (psi, r, v1, v2, alpha, z3, ok))
+    good = np.broadcast_to(np.asarray(ok, bool), (m,))
+    return _heading_law_lanes(*(_lanes(v, m) for v in (psi, r, v1, v2, alpha, z3)), good, float(k1), float(k2),
+                              float(tau), float(b0), float(decay))
+
+
+def all_finite(xs):
+    """lane_kernels.all_finite (see there): a bool array."""
+    m = max(np.size(x) for x in xs)
+    # one array type for the tuple (numba compiles a kernel per tuple type)
+    return _all_finite_lanes(tuple(x if type(x) is np.ndarray and x.dtype == np.float64 and x.shape == (m,)
+                                   and x.flags.c_contiguous else np.full(m, x, float) for x in xs))
+
+
+def _bools(x, m: int) -> np.ndarray:
+    if type(x) is np.ndarray and x.dtype == np.bool_ and x.shape == (m,):
+        return x
+    return np.broadcast_to(np.asarray(x, bool), (m,))
+
+
+def leg_check(x, y, xk, yk, x0, y0, radius, default_radius, complete, switch_passed):
+    """lane_kernels.leg_check (see there)."""
+    m = max(np.size(v) for v in (x, y, xk, yk, x0, y0, radius, complete))
+    return _leg_check_lanes(*(_lanes(v, m) for v in (x, y, xk, yk, x0, y0, radius)), float(default_radius),
+                            _bools(complete, m), bool(switch_passed))
+
+
+def los_angle_parts(d, beta_i, at, delta):
+    """lane_kernels.los_angle_parts (see there)."""
+    m = max(np.size(v) for v in (d, beta_i, at))
+    return _los_angle_parts_lanes(_lanes(d, m), _lanes(beta_i, m), _lanes(at, m), float(delta))
+
+
+def los_tail(eps, inside, asin_q, atan_vu, u, beta_i, beta_f, beta_f1, a, order, u0, u1, speed_leg, cruise, complete):
+    """lane_kernels.los_tail (see there)."""
+    m = max(np.size(v) for v in (eps, asin_q, atan_vu, u, beta_i, beta_f, beta_f1, speed_leg))
+    return _los_tail_lanes(_lanes(eps, m), _bools(inside, m), *(_lanes(v, m) for v in (
+        asin_q, atan_vu, u, beta_i, beta_f, beta_f1, a)), int(order), float(u0), float(u1), _lanes(speed_leg, m),
+        float(cruise), _bools(complete, m))
+
+
 def td_step(v1, v2, target, r, h0, h, angular, rate_max):
     """lane_kernels.td_step (see there): (v1, v2) arrays."""
     m = max(np.size(v1), np.size(v2), np.size(target))
@@ -359,7 +505,8 @@ def health_update(tp, ts, saturated, alive, limit, sat_limit, started, side, rev
 
 KERNELS = {"heading_catch_up": heading_catch_up, "surge_catch_up": surge_catch_up, "heading_update": heading_update,
            "surge_update": surge_update, "predict_chain": predict_chain, "td_step": td_step, "mix": mix,
-           "health_update": health_update}
+           "health_update": health_update, "heading_law": heading_law, "all_finite": all_finite,
+           "leg_check": leg_check, "los_angle_parts": los_angle_parts, "los_tail": los_tail}
 
 
 def install() -> bool:

@@ -15,6 +15,8 @@ import math
 
 import numpy as np
 
+from . import lane_kernels
+
 Value = float | np.ndarray
 
 
@@ -88,6 +90,8 @@ def isfinite(x: Value):
 
 def all_finite(*xs: Value):
     """Per lane: True where every one of ``xs`` is finite."""
+    if lane_kernels.all_finite is not None and type(xs[0]) is np.ndarray and xs[0].ndim:  # lanes, compiled
+        return lane_kernels.all_finite(xs)
     ok = isfinite(xs[0])
     for x in xs[1:]:
         ok = ok & isfinite(x)

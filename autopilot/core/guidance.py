@@ -42,6 +42,7 @@ import numpy as np
 
 from autopilot.config import Params
 
+from . import lane_kernels
 from .angles import wrap_pi
 from .elementwise import Value, asin, atan2, clip, exp, sign, sin, sqrt, where
 
@@ -194,12 +195,17 @@ class WaypointGuidance:
         k = self.k
         xk, yk, x0, y0, beta_i = self._ends(k)
         radius = self._leg(self._rad, k)
-        radius = where(radius == radius, radius, self.radius)  # NaN -> parameter
-        d = sqrt((xk - x) ** 2 + (yk - y) ** 2)
-        near = d < radius
-        if self.switch_passed:
-            near = near | ((x - xk) * (xk - x0) + (y - yk) * (yk - y0) >= 0.0)
-        reached = near & ~self.complete if self._lanes is not None else (near and not self.complete)
+        compiled = self._lanes is not None and lane_kernels.leg_check is not None
+        if compiled:
+            d, reached = lane_kernels.leg_check(x, y, xk, yk, x0, y0, radius, self.radius, self.complete,
+                                                self.switch_passed)
+        else:
+            radius = where(radius == radius, radius, self.radius)  # NaN -> parameter
+            d = sqrt((xk - x) ** 2 + (yk - y) ** 2)
+            near = d < radius
+            if self.switch_passed:
+                near = near | ((x - xk) * (xk - x0) + (y - yk) * (yk - y0) >= 0.0)
+            reached = near & ~self.complete if self._lanes is not None else (near and not self.complete)
         last = self.n_waypoints
         if reached is True or (reached is not False and reached.any()):
             at_end = k >= last
@@ -211,10 +217,12 @@ class WaypointGuidance:
             xk, yk, x0, y0, beta_i = self._ends(k)
             d = sqrt((xk - x) ** 2 + (yk - y) ** 2)
 
-        delta_ang = wrap_pi(beta_i - atan2(yk - y, xk - x))
-        eps = d * sin(delta_ang)
         D = self.delta
         law = self.law
+        if compiled and law == "los" and learn_crab is False:
+            return self._los_compiled(x, y, u, v, h, ss_tau, k, xk, yk, beta_i, d, reached)
+        delta_ang = wrap_pi(beta_i - atan2(yk - y, xk - x))
+        eps = d * sin(delta_ang)
         if law == "los":
             alpha = los_angle(eps, D)
             beta_now = sideslip(u, v, self.ss_u0, self.ss_u1)
@@ -253,6 +261,24 @@ class WaypointGuidance:
         i = self.info
         i.psi_d = wrap_pi(beta_i - alpha - beta)
         i.speed_d = where(self.complete, 0.0, speed)
+        i.xtrack_m, i.dist_m, i.beta_i, i.alpha, i.beta = eps, d, beta_i, alpha, beta
+        i.wp_index, i.complete, i.switched = k - 1, self.complete, reached
+        return i
+
+    def _los_compiled(self, x, y, u, v, h, ss_tau, k, xk, yk, beta_i, d, reached) -> GuidanceInfo:
+        """The LOS law's step on lanes through core.lane_kernels: the arithmetic compiled, the
+        transcendental functions numpy's as in :meth:`step` (numpy's atan2, asin and exp need not
+        round as a C library's do), the same numbers."""
+        eps, q, inside = lane_kernels.los_angle_parts(d, beta_i, atan2(yk - y, xk - x), self.delta)
+        tau = self.ss_tau if ss_tau is None else ss_tau
+        order = 0 if self.ss_tau <= 0.0 else 2 if self.ss_order == 2 else 1
+        a = 0.0 if order == 0 else 1.0 - exp((-2.0 if order == 2 else -1.0) * h / tau)
+        alpha, beta, self.beta_f, self.beta_f1, psi_d, speed_d = lane_kernels.los_tail(
+            eps, inside, asin(q), atan2(v, where(u > 0.0, u, 1.0)), u, beta_i, self.beta_f, self.beta_f1, a, order,
+            self.ss_u0, self.ss_u1, self._leg(self._spd, k), self.cruise, self.complete)
+        self.beta_hat = beta  # the seed, should the velocity be lost
+        i = self.info
+        i.psi_d, i.speed_d = psi_d, speed_d
         i.xtrack_m, i.dist_m, i.beta_i, i.alpha, i.beta = eps, d, beta_i, alpha, beta
         i.wp_index, i.complete, i.switched = k - 1, self.complete, reached
         return i

@@ -16,6 +16,17 @@ The slots (each as the function named, on arrays; times in s):
   update over one tick, as HeadingESO.update, SurgeESO.update; the new estimates.
 - ``predict_chain(x1, x2, accel, b0, t_from, t_to, segments)``: core.control.eso.predict_chain
   with t_from per lane over ``segments`` (InputHistory.segments); (x1, x2), x2 None if given None.
+- ``heading_law(psi, r, v1, v2, alpha, z3, ok, k1, k2, tau, b0, decay)``: the DS-ADRC heading
+  law after its TD and ESO (core.control.ds_adrc.DsAdrcHeading.step; decay = exp(-h/tau));
+  (s1, s2, u0, out, alpha_new, ok & isfinite(out)).
+- ``all_finite(xs)``: core.elementwise.all_finite of the tuple ``xs``.
+- ``leg_check(x, y, xk, yk, x0, y0, radius, default_radius, complete, switch_passed)``:
+  core.guidance.WaypointGuidance.step's leg test; (distance to the waypoint, reached).
+- ``los_angle_parts(d, beta_i, atan, delta)``: the LOS law's (eps, clip(eps/Delta), |eps| <= Delta)
+  from atan2 of the line of sight; ``los_tail(eps, inside, asin_q, atan_vu, u, beta_i, beta_f,
+  beta_f1, a, order, u0, u1, speed_leg, cruise, complete)``: the rest of its step with the asin and
+  the sideslip's atan2 given (WaypointGuidance._los_compiled); (alpha, beta, beta_f, beta_f1,
+  psi_d, speed_d). The transcendental functions other than sin and cos stay numpy's.
 - ``td_step(v1, v2, target, r, h0, h, angular, rate_max)``: TrackingDifferentiator.step; (v1, v2).
 - ``mix(tau_u, tau_r, arm, max_thrust, k, reverse_max)``: core.mixer.Mixer.mix; MixerOutput's
   ten fields in order.
@@ -35,9 +46,14 @@ predict_chain: Callable | None = None
 td_step: Callable | None = None
 mix: Callable | None = None
 health_update: Callable | None = None
+heading_law: Callable | None = None
+all_finite: Callable | None = None
+leg_check: Callable | None = None
+los_angle_parts: Callable | None = None
+los_tail: Callable | None = None
 
-NAMES = ("heading_catch_up", "surge_catch_up", "heading_update", "surge_update", "predict_chain", "td_step", "mix",
-         "health_update")
+NAMES = ("heading_catch_up", "surge_catch_up", "heading_update", "surge_update", "predict_chain", "heading_law",
+         "td_step", "mix", "health_update", "all_finite", "leg_check", "los_angle_parts", "los_tail")
 
 
 def install(kernels: dict[str, Callable | None]) -> None:

@@ -45,13 +45,14 @@ def kernels(on: bool):
         lane_kernels.install(saved)
 
 
-def both(run, slot: str):
-    """run() with the reference, then with the compiled kernels (which must be called)."""
+def both(run, *slots: str):
+    """run() with the reference, then with the compiled kernels (``slots`` must be called)."""
     with kernels(False):
         ref = run()
     with kernels(True) as calls:
         got = run()
-    assert calls[slot] > 0, f"{slot} was not used"
+    for slot in slots:
+        assert calls[slot] > 0, f"{slot} was not used"
     return ref, got
 
 
@@ -156,6 +157,79 @@ def test_the_tracking_differentiator_equals_the_reference(angular, rate_max):
         return out
 
     close(*both(run, "td_step"))
+
+
+@pytest.mark.parametrize("settings", [{}, {"LOS_SS_ORDER": 2}, {"LOS_SS_TAU": 0.0, "WP_PASS": 0},
+                                      {"LOS_SS_U0": 0.5, "LOS_SS_U1": 0.5}])
+def test_los_guidance_on_lanes_equals_the_reference(settings):
+    """Lanes crossing waypoints (switching, completing the mission), a waypoint with its own
+    radius and speed, others NaN (the parameters), a sideslip filter time per lane."""
+    from autopilot.core.guidance import WaypointGuidance
+
+    params = Params().replace(**settings)
+    wps_x, wps_y = np.array([20.0, 40.0, 40.0]), np.array([0.0, 15.0, 40.0])
+
+    def run():
+        rng = np.random.default_rng(10)
+        g = WaypointGuidance(params)
+        x, y = rng.uniform(-5, 35, N), rng.uniform(-12, 12, N)  # off the first leg, inside and outside Delta
+        g.start(np.zeros(N), np.zeros(N), wps_x, wps_y, radius=np.array([np.nan, 4.0, np.nan]),
+                speed=np.array([1.2, np.nan, 0.8]))
+        out = []
+        for i in range(400):
+            u, v = rng.uniform(-0.2, 1.5, N), rng.uniform(-0.3, 0.3, N)
+            u[:4] = params["LOS_SS_U1"]  # at the end of the fade exactly
+            info = g.step(x, y, u, v, H, rng.uniform(0.5, 2.0, N) if i % 2 else None)
+            out += [info.psi_d, info.speed_d, info.xtrack_m, info.dist_m, info.alpha, info.beta, info.wp_index,
+                    info.complete, info.switched]
+            heading = info.psi_d + rng.normal(0, 0.2, N)
+            x, y = x + 0.3 * np.cos(heading), y + 0.3 * np.sin(heading)
+        return out + [g.k, g.complete, g.beta_f, g.beta_f1, g.beta_hat]
+
+    ref, got = both(run, "leg_check", "los_angle_parts", "los_tail")
+    close(ref, got)
+    eps = np.abs(np.array(ref[2:-5:9]))
+    assert ((eps > 0.9 * params["LOS_DELTA"]) & (eps < params["LOS_DELTA"])).any()  # both sides of Delta seen
+    assert ref[-5].max() > 2 and ref[-4].any()  # waypoints were switched and missions completed
+
+
+def test_the_heading_law_and_the_finite_test_equal_the_reference():
+    from autopilot.core.control.ds_adrc import DsAdrcHeading
+
+    def run():
+        rng = np.random.default_rng(12)
+        ctl = DsAdrcHeading(Params().replace(NAV_PRED=0))
+        psi = rng.uniform(-3.1, 3.1, N)
+        ctl.reset(psi, rng.uniform(-0.2, 0.2, N))
+        out = []
+        target = rng.uniform(-3.14, 3.14, N)
+        for i in range(200):
+            psi = psi + rng.normal(0.0, 0.02, N)
+            psi = np.where(psi > np.pi, psi - 2 * np.pi, psi)
+            r = rng.normal(0.0, 0.1, N)
+            if i == 50:
+                r[4], psi[5] = np.nan, np.inf  # lanes with bad input: 0 out, state kept
+            with np.errstate(invalid="ignore"):
+                tau = ctl.step(target, psi, r, rng.uniform(-20, 20, N), H)
+            i_ = ctl.info
+            out += [tau, i_.s1, i_.s2, i_.u0, i_.alpha, i_.valid, i_.z3]
+            psi[5] = 0.0 if i == 50 else psi[5]
+        return out
+
+    ref, got = both(run, "heading_law", "all_finite", "heading_update", "td_step")
+    close(ref, got)
+    assert not ref[5 + 7 * 50][4] and ref[5 + 7 * 51][4]  # the bad lane was invalid for that step only
+
+
+def test_the_finite_test_of_lanes_equals_the_reference():
+    from autopilot.core.elementwise import all_finite
+
+    rng = np.random.default_rng(13)
+    xs = [rng.normal(size=N) for _ in range(5)]
+    xs[0][1], xs[2][3], xs[4][5], xs[1][6] = np.nan, np.inf, -np.inf, np.nan
+    for args in (xs, xs[:1], (xs[0], 2.0, xs[1]), (xs[0], np.nan)):
+        ref, got = both(lambda: [all_finite(*args)], "all_finite")
+        assert ref[0].dtype == got[0].dtype == bool and np.array_equal(ref[0], got[0])
 
 
 @pytest.mark.parametrize("reverse_max", [1.0, 0.2])

@@ -33,6 +33,7 @@ import numpy as np
 from autopilot.config import Params
 from autopilot.types import NavState
 
+from .. import lane_kernels
 from ..angles import wrap_pi
 from ..elementwise import Value, all_finite, all_true, isfinite, keep_good, where
 from ..mixer import MixerOutput
@@ -110,14 +111,19 @@ class DsAdrcHeading:
             psi, r = (psi_p, r_p) if lost is False else (where(lost, eso.z1, psi_p), where(lost, eso.z2, r_p))
         else:
             eso.update(psi, applied, h)
-        s1 = wrap_pi(psi - v1)
-        alpha_bar = v2 - self.k1 * s1
-        alpha_dot = (alpha_bar - self.alpha) / self.tau
-        s2 = r - self.alpha
-        u0 = alpha_dot - self.k2 * s2
-        out = (u0 - eso.z3) / self.b0
-        alpha_new = alpha_bar + (self.alpha - alpha_bar) * math.exp(-h / self.tau)
-        ok = ok & isfinite(out)
+        decay = math.exp(-h / self.tau)
+        if lane_kernels.heading_law is not None and type(psi) is np.ndarray and psi.ndim:  # lanes, compiled
+            s1, s2, u0, out, alpha_new, ok = lane_kernels.heading_law(psi, r, v1, v2, self.alpha, eso.z3, ok, self.k1,
+                                                                      self.k2, self.tau, self.b0, decay)
+        else:
+            s1 = wrap_pi(psi - v1)
+            alpha_bar = v2 - self.k1 * s1
+            alpha_dot = (alpha_bar - self.alpha) / self.tau
+            s2 = r - self.alpha
+            u0 = alpha_dot - self.k2 * s2
+            out = (u0 - eso.z3) / self.b0
+            alpha_new = alpha_bar + (self.alpha - alpha_bar) * decay
+            ok = ok & isfinite(out)
         td.v1, td.v2, eso.z1, eso.z2, eso.z3, eso.y_prev, eso.t_obs, alpha_new = keep_good(
             ok, (td.v1, td.v2, eso.z1, eso.z2, eso.z3, eso.y_prev, eso.t_obs, alpha_new), old)
         out = out if all_true(ok) else where(ok, out, 0.0)
