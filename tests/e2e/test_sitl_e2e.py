@@ -64,8 +64,11 @@ class CanSniffer(threading.Thread):
 
 
 def connect(instance, timeout=60):
+    # pymavlink tries a TCP connect `retries` times a second apart (3 by default): give the SITL
+    # process the whole timeout to start listening, as a slow machine may need
     conn = mavutil.mavlink_connection(f"tcp:127.0.0.1:{5760 + 10 * instance}", source_system=255,
-                                      source_component=190, dialect="common", autoreconnect=True)
+                                      source_component=190, dialect="common", autoreconnect=True,
+                                      retries=timeout)
     end = time.monotonic() + timeout
     while time.monotonic() < end:
         conn.mav.heartbeat_send(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0)

@@ -48,7 +48,7 @@ def test_the_estimators_health_reaches_the_ground_station(tmp_path):
                           "--state-dir", str(tmp_path / "s"), "--log-dir", str(tmp_path / "l")])
     conn = None
     try:
-        conn = mavutil.mavlink_connection("tcp:127.0.0.1:6050", source_system=255, source_component=190,
+        conn = mavutil.mavlink_connection("tcp:127.0.0.1:6050", source_system=255, source_component=190, retries=60,
                                           dialect="ardupilotmega", autoreconnect=True)
         want = apm.EKF_ATTITUDE | apm.EKF_VELOCITY_HORIZ | apm.EKF_POS_HORIZ_REL
         ekf = st = None

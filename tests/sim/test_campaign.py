@@ -192,7 +192,7 @@ def test_a_dask_worker_killed_mid_campaign_costs_only_its_chunk(scenario, tmp_pa
     same(load_runs(c, tmp_path / "ref"), load_runs(c, tmp_path / "k"))
 
 
-def test_ctrl_c_stops_uuv_sim_and_its_workers_and_a_rerun_resumes(scenario, tmp_path):
+def test_ctrl_c_stops_uuv_sim_and_its_workers_and_a_rerun_resumes(tmp_path):
     """A real SIGINT to `uuv-sim --campaign --workers 2` once a chunk is on disk: exit 130 with
     what is kept, every worker process gone; the same command again finishes the rest only."""
     import signal
@@ -201,8 +201,13 @@ def test_ctrl_c_stops_uuv_sim_and_its_workers_and_a_rerun_resumes(scenario, tmp_
     import time
 
     psutil = pytest.importorskip("psutil")
+    # chunks of ~1 s each (6 000 steps of one lane): the 11 left after the first take ~6 s on two
+    # workers, ample time for the signal (with the 40 s scenario they all finished within ~1 s)
+    long = tmp_path / "long.yaml"
+    long.write_text(yaml.safe_dump({**SHORT, "name": "long", "path": [[5, 0], [15, 5], [40, 5], [60, 20]],
+                                    "max_time_s": 120}))
     f = tmp_path / "c.yaml"
-    f.write_text(yaml.safe_dump({"name": "stop", "scenarios": [scenario], "controllers": ["ds-adrc"], "n": 12,
+    f.write_text(yaml.safe_dump({"name": "stop", "scenarios": [str(long)], "controllers": ["ds-adrc"], "n": 12,
                                  "chunk": 1, "draws": {"nav": "ideal"}}))
     out = tmp_path / "out"
     cmd = [sys.executable, "-m", "sitl.sim_cli", "--campaign", str(f), "--workers", "2", "--out", str(out), "--quiet"]
