@@ -202,7 +202,7 @@ def test_ctrl_c_stops_uuv_sim_and_its_workers_and_a_rerun_resumes(tmp_path):
 
     psutil = pytest.importorskip("psutil")
     # chunks of ~1 s each (6 000 steps of one lane): the 11 left after the first take ~6 s on two
-    # workers, ample time for the signal (with the 40 s scenario they all finished within ~1 s)
+    # workers, ample time for the signal on a loaded machine (40 s ones all finish within ~1.5 s)
     long = tmp_path / "long.yaml"
     long.write_text(yaml.safe_dump({**SHORT, "name": "long", "path": [[5, 0], [15, 5], [40, 5], [60, 20]],
                                     "max_time_s": 120}))
@@ -211,7 +211,10 @@ def test_ctrl_c_stops_uuv_sim_and_its_workers_and_a_rerun_resumes(tmp_path):
                                  "chunk": 1, "draws": {"nav": "ideal"}}))
     out = tmp_path / "out"
     cmd = [sys.executable, "-m", "sitl.sim_cli", "--campaign", str(f), "--workers", "2", "--out", str(out), "--quiet"]
-    p = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True)
+    # a test run started in the background (`cmd &` without job control) inherits SIGINT ignored,
+    # and Python then installs no KeyboardInterrupt: give the child the default a terminal gives
+    p = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         end = time.monotonic() + 120
         while not list((out / "chunks").glob("*.npz")) if (out / "chunks").exists() else True:
