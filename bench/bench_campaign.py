@@ -1,7 +1,7 @@
 """Campaign figures: identical results however the work is cut and run, the speed-up of worker
 processes, the cost of a lane-step, memory. Prints each figure beside its target.
 
-    python bench/bench_campaign.py [--n 10000] [--sim-s 20] [--skip-dask] [--lanes-only]
+    python bench/bench_campaign.py [--n 10000] [--sim-s 20] [--skip-dask] [--lanes-only] [--repeat 2]
     UUV_NUMBA=0 python bench/bench_campaign.py --lanes-only   # the numpy reference plant
 
 The campaign is the built-in one (nav drawn between ideal and dvl, current 0-0.5 m/s, +/-30 % hull)
@@ -95,6 +95,7 @@ def main() -> None:
     ap.add_argument("--sim-s", type=float, default=20.0)
     ap.add_argument("--skip-dask", action="store_true")
     ap.add_argument("--lanes-only", action="store_true", help="only the lane-step and fixed per-step costs")
+    ap.add_argument("--repeat", type=int, default=2, help="rounds of the in-process / --workers 2 comparison")
     args = ap.parse_args()
     from sitl import compiled_model
 
@@ -124,14 +125,26 @@ def main() -> None:
         us = timing[chunk] / (args.n * steps) * 1e6
         print(f"  in process, chunks of {chunk:6d}: {timing[chunk]:7.1f} s, {args.n / timing[chunk]:7.1f} runs/s, "
               f"{us:.3f} us per vehicle-step; identical to chunks of 100: {ok}")
-    def two_workers(chunk: int, against: int, note: str = "") -> None:
-        c = replace(base, chunk=chunk)
+    def timed(c, where: str, workers: int = 0) -> float:
         t = time.perf_counter()
-        run_campaign(c, tmp / f"w2-{chunk}", workers=2, quiet=True)
-        w2 = time.perf_counter() - t
+        run_campaign(c, tmp / where, workers=workers, quiet=True)
+        return time.perf_counter() - t
+
+    def two_workers(chunk: int, against: int, note: str = "") -> None:
+        """--workers 2 against the in-process run of `against`-run chunks, the two alternated
+        `--repeat` times and the best of each kept: on a shared machine a neighbour's burst
+        otherwise decides the ratio (single pairs here ranged 1.4x-2.0x)."""
+        c, ref_c = replace(base, chunk=chunk), replace(base, chunk=against)
+        one, two = [timing[against]], []
+        for r in range(args.repeat):
+            two.append(timed(c, f"w2-{chunk}-{r}", workers=2))
+            if r + 1 < args.repeat:
+                one.append(timed(ref_c, f"again-{against}-{r}"))
+        w2 = min(two)
         print(f"  --workers 2, chunks of {chunk}: {w2:7.1f} s, {args.n / w2:7.1f} runs/s; identical: "
-              f"{same(ref, load_runs(c, tmp / f'w2-{chunk}'))}; speed-up over in process (chunks of {against}): "
-              f"{timing.get(against, np.nan) / w2:.2f}x{note}")
+              f"{same(ref, load_runs(c, tmp / f'w2-{chunk}-0'))}; speed-up over in process (chunks of {against}): "
+              f"{min(one) / w2:.2f}x{note} (best of {args.repeat} each, alternated: in process "
+              f"{', '.join(f'{x:.1f}' for x in one)} s, --workers 2 {', '.join(f'{x:.1f}' for x in two)} s)")
 
     two_workers(1000, 1000, " (target >= 1.7x)")
     if 10_000 in timing and args.n % 2 == 0:  # two chunks, one a worker, against the one big chunk in process
@@ -140,6 +153,7 @@ def main() -> None:
         from distributed import LocalCluster
 
         with LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None, host="127.0.0.1") as cl:
+            c = replace(base, chunk=1000)  # (the loop above left c at its last chunk size, one chunk)
             t = time.perf_counter()
             run_campaign(c, tmp / "dask", dask=cl.scheduler_address, quiet=True)
             dk = time.perf_counter() - t
