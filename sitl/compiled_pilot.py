@@ -381,8 +381,17 @@ if AVAILABLE:
     _surge_update_lanes = numba.njit(cache=True)(_surge_update_lanes)
 
 
+def _count(*vs) -> int:
+    """The lane count of a kernel's inputs: max(np.size(v)), without np.size's Python-level cost
+    (~30 calls a step: most of a one-lane step's wrapper time)."""
+    return max([v.size if type(v) is np.ndarray else 1 for v in vs])
+
+
+_F8, _B1 = np.dtype(np.float64), np.dtype(np.bool_)  # "is": another equal dtype takes the slow, same, path
+
+
 def _lanes(x, m: int) -> np.ndarray:
-    if type(x) is np.ndarray and x.dtype == np.float64 and x.shape == (m,):
+    if type(x) is np.ndarray and x.dtype is _F8 and x.ndim == 1 and x.shape[0] == m:
         return x
     return np.broadcast_to(np.asarray(x, float), (m,))
 
@@ -398,28 +407,28 @@ def _segments(segments: list, m: int) -> tuple[np.ndarray, np.ndarray, np.ndarra
 
 def heading_catch_up(z1, z2, z3, y0, slope, t0, end, segments, beta1, beta2, beta3, b0, delta, n):
     """lane_kernels.heading_catch_up (see there): (z1, z2, z3) arrays."""
-    m = max(np.size(v) for v in (z1, z2, z3, y0, slope, t0, end))
+    m = _count(z1, z2, z3, y0, slope, t0, end)
     return _heading_lanes(*(_lanes(v, m) for v in (z1, z2, z3, y0, slope, t0, end)), *_segments(segments, m),
                           beta1, beta2, beta3, b0, delta, delta ** (0.5 - 1.0), delta ** (0.25 - 1.0), int(n))
 
 
 def surge_catch_up(z1, z2, y0, slope, t0, end, segments, beta1, beta2, b0, alpha, delta, n):
     """lane_kernels.surge_catch_up (see there): (z1, z2) arrays."""
-    m = max(np.size(v) for v in (z1, z2, y0, slope, t0, end))
+    m = _count(z1, z2, y0, slope, t0, end)
     return _surge_lanes(*(_lanes(v, m) for v in (z1, z2, y0, slope, t0, end)), *_segments(segments, m),
                         beta1, beta2, b0, float(alpha), delta, delta ** (alpha - 1.0), int(n))
 
 
 def heading_update(z1, z2, z3, y_prev, psi, u, h, beta1, beta2, beta3, b0, delta, n):
     """lane_kernels.heading_update (see there): (z1, z2, z3) arrays."""
-    m = max(np.size(v) for v in (z1, z2, z3, y_prev, psi, u))
+    m = _count(z1, z2, z3, y_prev, psi, u)
     return _heading_update_lanes(*(_lanes(v, m) for v in (z1, z2, z3, y_prev, psi, u)), float(h), beta1, beta2, beta3,
                                  b0, delta, delta ** (0.5 - 1.0), delta ** (0.25 - 1.0), int(n))
 
 
 def surge_update(z1, z2, y_prev, speed, u, h, beta1, beta2, b0, alpha, delta, n):
     """lane_kernels.surge_update (see there): (z1, z2) arrays."""
-    m = max(np.size(v) for v in (z1, z2, y_prev, speed, u))
+    m = _count(z1, z2, y_prev, speed, u)
     return _surge_update_lanes(*(_lanes(v, m) for v in (z1, z2, y_prev, speed, u)), float(h), beta1, beta2, b0,
                                float(alpha), delta, delta ** (alpha - 1.0), int(n))
 
@@ -427,7 +436,7 @@ def surge_update(z1, z2, y_prev, speed, u, h, beta1, beta2, b0, alpha, delta, n)
 def predict_chain(x1, x2, accel, b0, t_from, t_to, segments):
     """lane_kernels.predict_chain (see there): (x1, x2) arrays, x2 None if given None."""
     second = x2 is not None
-    m = max(np.size(v) for v in (x1, x2 if second else 0.0, accel, t_from))
+    m = _count(x1, x2 if second else 0.0, accel, t_from)
     o1, o2 = _predict_lanes(_lanes(x1, m), _lanes(x2 if second else 0.0, m), _lanes(accel, m), float(b0),
                             _lanes(t_from, m), float(t_to), *_segments(segments, m), second)
     return o1, (o2 if second else None)
@@ -435,7 +444,7 @@ def predict_chain(x1, x2, accel, b0, t_from, t_to, segments):
 
 def heading_law(psi, r, v1, v2, alpha, z3, ok, k1, k2, tau, b0, decay):
     """lane_kernels.heading_law (see there)."""
-    m = max(np.size(v) for v in (psi, r, v1, v2, alpha, z3, ok))
+    m = _count(psi, r, v1, v2, alpha, z3, ok)
     good = np.broadcast_to(np.asarray(ok, bool), (m,))
     return _heading_law_lanes(*(_lanes(v, m) for v in (psi, r, v1, v2, alpha, z3)), good, float(k1), float(k2),
                               float(tau), float(b0), float(decay))
@@ -443,34 +452,34 @@ def heading_law(psi, r, v1, v2, alpha, z3, ok, k1, k2, tau, b0, decay):
 
 def all_finite(xs):
     """lane_kernels.all_finite (see there): a bool array."""
-    m = max(np.size(x) for x in xs)
+    m = _count(*xs)
     # one array type for the tuple (numba compiles a kernel per tuple type)
-    return _all_finite_lanes(tuple(x if type(x) is np.ndarray and x.dtype == np.float64 and x.shape == (m,)
+    return _all_finite_lanes(tuple(x if type(x) is np.ndarray and x.dtype is _F8 and x.ndim == 1 and x.shape[0] == m
                                    and x.flags.c_contiguous else np.full(m, x, float) for x in xs))
 
 
 def _bools(x, m: int) -> np.ndarray:
-    if type(x) is np.ndarray and x.dtype == np.bool_ and x.shape == (m,):
+    if type(x) is np.ndarray and x.dtype is _B1 and x.ndim == 1 and x.shape[0] == m:
         return x
     return np.broadcast_to(np.asarray(x, bool), (m,))
 
 
 def leg_check(x, y, xk, yk, x0, y0, radius, default_radius, complete, switch_passed):
     """lane_kernels.leg_check (see there)."""
-    m = max(np.size(v) for v in (x, y, xk, yk, x0, y0, radius, complete))
+    m = _count(x, y, xk, yk, x0, y0, radius, complete)
     return _leg_check_lanes(*(_lanes(v, m) for v in (x, y, xk, yk, x0, y0, radius)), float(default_radius),
                             _bools(complete, m), bool(switch_passed))
 
 
 def los_angle_parts(d, beta_i, at, delta):
     """lane_kernels.los_angle_parts (see there)."""
-    m = max(np.size(v) for v in (d, beta_i, at))
+    m = _count(d, beta_i, at)
     return _los_angle_parts_lanes(_lanes(d, m), _lanes(beta_i, m), _lanes(at, m), float(delta))
 
 
 def los_tail(eps, inside, asin_q, atan_vu, u, beta_i, beta_f, beta_f1, a, order, u0, u1, speed_leg, cruise, complete):
     """lane_kernels.los_tail (see there)."""
-    m = max(np.size(v) for v in (eps, asin_q, atan_vu, u, beta_i, beta_f, beta_f1, speed_leg))
+    m = _count(eps, asin_q, atan_vu, u, beta_i, beta_f, beta_f1, speed_leg)
     return _los_tail_lanes(_lanes(eps, m), _bools(inside, m), *(_lanes(v, m) for v in (
         asin_q, atan_vu, u, beta_i, beta_f, beta_f1, a)), int(order), float(u0), float(u1), _lanes(speed_leg, m),
         float(cruise), _bools(complete, m))
@@ -478,7 +487,7 @@ def los_tail(eps, inside, asin_q, atan_vu, u, beta_i, beta_f, beta_f1, a, order,
 
 def td_step(v1, v2, target, r, h0, h, angular, rate_max):
     """lane_kernels.td_step (see there): (v1, v2) arrays."""
-    m = max(np.size(v1), np.size(v2), np.size(target))
+    m = _count(v1, v2, target)
     return _td_lanes(_lanes(v1, m), _lanes(v2, m), _lanes(target, m), float(r), float(h0), float(h), bool(angular),
                      float(rate_max))
 
@@ -486,7 +495,7 @@ def td_step(v1, v2, target, r, h0, h, angular, rate_max):
 def mix(tau_u, tau_r, arm, max_thrust, k, reverse_max):
     """lane_kernels.mix (see there): (rpm_port, rpm_stbd, thrust_port, thrust_stbd, tau_u, tau_r,
     surge_hi, surge_lo, yaw_hi, yaw_lo) arrays."""
-    m = max(np.size(tau_u), np.size(tau_r))
+    m = _count(tau_u, tau_r)
     out, flags = np.empty((6, m)), np.empty((4, m), bool)
     _mix_lanes(_lanes(tau_u, m), _lanes(tau_r, m), float(arm), float(max_thrust), float(k), float(reverse_max), out,
                flags)
