@@ -79,8 +79,11 @@ class Link:
         self._write = write
         self._tap = tap
         self.counters = {"rx": 0, "tx": 0, "bad": 0, "rejected_readonly": 0, "rejected_signature": 0}
+        self._datagrams = spec.kind in ("udpin", "udpout")
+        self._idle_length = self.mav.expected_length  # what the parser waits for between frames
 
     def feed(self, data: bytes) -> None:
+        """Parse one read: a TCP segment (frames may span reads) or a UDP datagram (whole frames)."""
         mav = self.mav
         try:
             msgs = mav.parse_buffer(data) or []
@@ -89,10 +92,20 @@ class Link:
             LOG.debug("link %d: undecodable input (%s)", self.id, exc)
             return
         finally:
-            # pymavlink frees its buffer only when a read ends exactly on a frame boundary; a TCP
-            # stream read under backlog rarely does, so drop the consumed bytes here: what is left
-            # is at most one partial frame.
-            if mav.buf_index:
+            if self._datagrams:
+                # a datagram carries whole frames (every MAVLink sender fills them so): what is left
+                # is a broken one. Kept, it would swallow the next datagrams -- a header of junk
+                # claiming 253 bytes eats ~12 GCS frames, and pymavlink rescans what it ate byte by
+                # byte, so a run of 0xFD bytes left a UDP link deaf for minutes (the fuzz test).
+                if mav.buf:
+                    mav.buf = bytearray()
+                mav.buf_index = 0
+                mav.expected_length = self._idle_length
+                mav.have_prefix_error = False
+            elif mav.buf_index:
+                # pymavlink frees its buffer only when a read ends exactly on a frame boundary; a TCP
+                # stream read under backlog rarely does, so drop the consumed bytes here: what is
+                # left is at most one partial frame.
                 del mav.buf[:mav.buf_index]
                 mav.buf_index = 0
         for msg in msgs:
