@@ -37,14 +37,14 @@ def test_a_broken_frame_at_a_datagrams_end_does_not_swallow_the_next_datagrams()
     next 0xFD of the run. Each good frame in a later datagram is decoded at once, and a TCP
     stream still carries a frame cut across reads."""
     good = _frames(3)
-    for url, expect in (("udpin:127.0.0.1:14550", [0.0, 1.0, 2.0]), ("udpout:127.0.0.1:14550", [0.0, 1.0, 2.0])):
+    third = len(good) // 3  # one frame
+    for url in ("udpin:127.0.0.1:14550", "udpout:127.0.0.1:14550"):
         got = []
         link = Link(0, LinkSpec.parse(url), 1, 1, None, lambda m, p: got.append(m.param7), write=lambda b: None)
-        link.feed(b"\xfd" * 40 + good[3:len(good) // 3])  # the fuzz test's kind of junk: a mangled frame
-        third = len(good) // 3
+        link.feed(b"\xfd" * 40 + good[3:third])  # the fuzz test's kind of junk: a mangled frame
         for k in range(3):
             link.feed(good[k * third:(k + 1) * third])
-            assert got == expect[:k + 1], (url, k, got)
+            assert got == [0.0, 1.0, 2.0][:k + 1], (url, k, got)
         assert link.mav.buf == bytearray() and link.mav.buf_index == 0
     # a stream keeps the partial frame: the same frame cut in two reads is one message
     got = []
