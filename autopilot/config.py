@@ -182,6 +182,11 @@ PARAMS: tuple[ParamSpec, ...] = (
     # --- geofence (MISSION_TYPE_FENCE; ArduPilot's names) ---
     P("FENCE_ENABLE", "fence.enable", 1, 0, 1, "", "Act on the uploaded fence (no fence uploaded: nothing to breach)", integer=True),
     P("FENCE_ACTION", "fence.action", 1, 0, 3, "", "On a breach: report only, RTL (HOLD without a home), HOLD, or LOITER where the breach was seen (3 is this vehicle's, not Rover's)", integer=True, choices=("report", "rtl", "hold", "loiter")),
+    # --- identification manoeuvre (SYSID mode, core.sysid) ---
+    P("SID_SPEED", "sysid.speed_ms", 1.0, 0.1, 3.0, "m/s", "Cruise speed of the identification manoeuvre's settle and yaw segments (SYSID mode)"),
+    P("SID_MOMENT", "sysid.moment_percent", 12.0, 1.0, 50.0, "%", "The manoeuvre's yaw-moment excitation, as a share of the pair's full moment (2 MIX_ARM THR_MAX_N)"),
+    P("SID_ZZ_DEG", "sysid.zigzag_deg", 10.0, 2.0, 45.0, "deg", "The zigzag's heading switch angle either side of its start (the classic 10/10)"),
+    P("SID_RADIUS", "sysid.radius_m", 300.0, 10.0, 10000.0, "m", "SYSID ends in HOLD when the vehicle is farther than this from where the manoeuvre began (it drifts with the water: 0.5 m/s of current is 180 m in its 6 minutes)"),
     # --- logging ---
     P("LOG_DISARMED", "log.disarmed", 0, 0, 1, "", "Write the control log while disarmed too (as ArduPilot's LOG_DISARMED; 0: from arming to disarming only)", integer=True),
     # --- MAVLink ---

@@ -55,7 +55,7 @@ def run(current_ms: float, direction_deg: float, minutes: float, nav: str, distu
     dist = []
     cut = [0]
 
-    def keep(i, t, s, truth, got, out, tp, ts):
+    def keep(i, t, s, truth, got, out, tp, ts, esc):
         dist.append(math.hypot(s[3], s[4]))
         health.update(out.mix.thrust_port_n, out.mix.thrust_stbd_n)  # at a limit: |T| at full thrust
         cut[0] += bool(out.mix.saturated)

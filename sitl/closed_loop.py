@@ -73,14 +73,16 @@ def _initial_state(scenario: Scenario, cur_n, cur_e) -> tuple:
 
 def _fly(pilot: Pilot, hull: Hull, bank: ThrusterBank, scenario: Scenario, s: tuple, current: Callable, sensor,
          arm: float, record: Callable, progress: Callable[[float, float], None] | None,
-         yaw_moment: Callable | None = None) -> int:
+         yaw_moment: Callable | None = None, step: Callable | None = None) -> int:
     """The closed loop, for one vehicle (floats) or N lanes (arrays): per step of h the nav
-    sample (truth, or the sensor's), Pilot.step, the thrusters, ``record(i, t, s, truth, got, out,
-    thrust_port, thrust_stbd)``, then RK4 with the scenario's yaw disturbance; ``current(t, x, y)``
-    is (north, east) m/s where the vehicle is. Ends when every lane's mission is complete or at the scenario's time
-    limit; returns the number of steps recorded."""
+    sample (truth, or the sensor's), the pilot's step (``step(got, t)``, default Pilot.step), the
+    thrusters, ``record(i, t, s, truth, got, out, thrust_port, thrust_stbd, esc_rpm)`` (esc_rpm:
+    the motors' RPM at t, as ESCs report it), then RK4 with the scenario's yaw disturbance;
+    ``current(t, x, y)`` is (north, east) m/s where the vehicle is. Ends when every lane's route
+    is complete or at the scenario's time limit; returns the number of steps recorded."""
     env, h = scenario.environment, CONTROL_STEP_S
     yaw_moment = yaw_moment or env.yaw_moment
+    step = step or pilot.step
     n_max = int(math.ceil(scenario.max_time_s / h)) + 1
     i = 0
     while i < n_max:
@@ -89,13 +91,14 @@ def _fly(pilot: Pilot, hull: Hull, bank: ThrusterBank, scenario: Scenario, s: tu
         cs = heading_cs(s[5])  # the nav read and the first RK4 stage rotate at the same heading
         truth = _nav(t, s, cur_n, cur_e, cs)
         got = truth if sensor is None else sensor.sample(truth)
-        out = pilot.step(got, t)
+        out = step(got, t)
         if all_true(out.guidance.complete):
             break
+        esc = (bank.rpm_port, bank.rpm_stbd)
         tp, ts = bank.step(out.command.rpm_port, out.command.rpm_stbd, h)
         if hasattr(sensor, "thrust"):  # an onboard estimator is told what the thrusters give (its water model)
             sensor.thrust(t, tp + ts, arm * (tp - ts))
-        record(i, t, s, truth, got, out, tp, ts)
+        record(i, t, s, truth, got, out, tp, ts, esc)
         s = rk4_step(hull, s, tp + ts, arm * (tp - ts) + yaw_moment(t + 0.5 * h), cur_n, cur_e, h, cs)
         i += 1
         if progress is not None and i % 2500 == 0:
@@ -137,7 +140,7 @@ def simulate(scenario: Scenario, controller: str = "ds-adrc", guidance: str | No
     s = _initial_state(scenario, cur_n, cur_e)
     pilot.start_mission(_nav(0.0, s, cur_n, cur_e), scenario.path[:, 0], scenario.path[:, 1])
 
-    def keep(i, t, s, truth, got, out, tp, ts):
+    def keep(i, t, s, truth, got, out, tp, ts, esc):
         g, mix = out.guidance, out.mix
         eps_log[i], k_log[i] = g.xtrack_m, g.wp_index
         leg_log[i], arc_log[i] = g.xtrack_leg_m, g.on_arc
@@ -148,6 +151,7 @@ def simulate(scenario: Scenario, controller: str = "ds-adrc", guidance: str | No
             rec = tick_record(t, truth, out, tp + ts, arm * (tp - ts), mix.rpm_port, mix.rpm_stbd, mix.thrust_port_n,
                               mix.thrust_stbd_n)
             rec.nav_meas_age_ms, rec.vel_ok = (t - got.t_s) * 1e3, int(bool(got.vel_ok))
+            rec.esc_rpm_port, rec.esc_rpm_stbd = float(esc[0]), float(esc[1])
             for c in LOG_COLUMNS:
                 cols[c][i] = getattr(rec, c)
 
@@ -234,7 +238,7 @@ def simulate_batch(scenario: Scenario, controller: str, current_speed: np.ndarra
     thrust = np.zeros((rows, n, 2), np.float32)
     sat = np.zeros((rows, n), bool)
     alive = np.zeros((rows, n), bool)
-    def keep(i, t, s, truth, got, out, tp, ts):
+    def keep(i, t, s, truth, got, out, tp, ts, esc):
         g, mix = out.guidance, out.mix
         health.update(mix.thrust_port_n, mix.thrust_stbd_n, mix.saturated, ~g.complete)
         if i % every == 0:

@@ -185,9 +185,10 @@ class VehicleBehaviour:
         rec.reversals_port, rec.reversals_stbd = (int(n) for n in self.thrust_health.reversals)
         return rec
 
-    def step_pilot(self, inp: TickInput, out: TickOutput) -> PilotOutput:
-        """The pilot's step on the route the mode follows."""
-        p = self.pilot.step(inp.nav, inp.now)
+    def step_pilot(self, inp: TickInput, out: TickOutput, excitation=None) -> PilotOutput:
+        """The pilot's step on the route the mode follows, or of the identification manoeuvre
+        (``excitation``: a core.sysid.Excitation)."""
+        p = self.pilot.step(inp.nav, inp.now) if excitation is None else self.pilot.excite(inp.nav, inp.now, excitation)
         out.pilot = p
         self._controller_ok = math.isfinite(p.tau_r_cmd) and math.isfinite(p.tau_u_cmd)
         return p

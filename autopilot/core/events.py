@@ -43,6 +43,8 @@ class Cause(Enum):
     NO_WAYPOINT = "no waypoint to follow"
     GUIDED_TARGET_REACHED = "guided target reached"
     HOME_REACHED = "home reached"
+    SYSID_COMPLETE = "identification manoeuvre complete"
+    SYSID_RADIUS = "identification manoeuvre left SID_RADIUS"
 
 
 @dataclass(frozen=True)

@@ -21,6 +21,7 @@ import math
 from enum import Enum, IntEnum
 
 from .events import Cause, Event, Kind
+from .sysid import Manoeuvre, SysidSettings
 
 
 class Mode(IntEnum):
@@ -32,6 +33,7 @@ class Mode(IntEnum):
     AUTO = 10
     RTL = 11
     GUIDED = 15
+    SYSID = 25  # not Rover's: ArduPilot Copter's System ID mode number (Rover has none)
 
 
 class Route(Enum):
@@ -299,8 +301,56 @@ class AutoMode(VehicleMode):
         self.running = False
 
 
+class SysidMode(VehicleMode):
+    number = Mode.SYSID
+    summary = ("fly the identification manoeuvre where the vehicle is (core.sysid: surge steps, yaw PRBS at two "
+               "speeds, a 10/10 zigzag, a spin; 6 min) for uuv-identify, then HOLD; any failsafe in force, or "
+               "leaving SID_RADIUS, ends it in HOLD")
+    requires_position = True
+    auto = True
+
+    @classmethod
+    def failsafes(cls) -> list:
+        from .failsafes import Failsafe
+
+        return list(Failsafe)  # it ends itself in HOLD on any of them (follow), whatever the table's action
+
+    def __init__(self, b):
+        super().__init__(b)
+        self.manoeuvre: Manoeuvre | None = None
+        self.origin = (0.0, 0.0)  # where it began (m N, E)
+        self._tau_u = 0.0  # the surge force given on the tick before (N)
+
+    def start(self, inp, out) -> None:
+        nav = inp.nav
+        self.manoeuvre = Manoeuvre(SysidSettings.from_params(self.b.params), inp.now, float(nav.psi_rad))
+        self.origin = (float(nav.x_m), float(nav.y_m))
+        self._tau_u = 0.0
+        self.b.pilot.start_excite(nav)
+        self.running = True
+
+    def follow(self, inp, out) -> None:
+        b, m = self.b, self.manoeuvre
+        if b.failsafes.active:  # even one that only reports: an excitation is no time to fly on regardless
+            out.events += b.vehicle.fall_back(Mode.HOLD, failsafe=min(b.failsafes.active, key=lambda f: f.value))
+            return
+        nav = inp.nav
+        if math.hypot(float(nav.x_m) - self.origin[0], float(nav.y_m) - self.origin[1]) > m.s.radius_m:
+            out.events += b.vehicle.fall_back(Mode.HOLD, Cause.SYSID_RADIUS)
+            return
+        ex = m.step(inp.now, float(nav.psi_rad), self._tau_u)
+        if ex.done:
+            self.end(complete=True)
+            out.events += b.vehicle.fall_back(Mode.HOLD, Cause.SYSID_COMPLETE)
+            return
+        p = b.step_pilot(inp, out, ex)
+        self._tau_u = float(p.mix.tau_u_n)
+        if p.active:
+            out.command(p)
+
+
 MODES: dict[Mode, type[VehicleMode]] = {cls.number: cls for cls in (
-    ManualMode, HoldMode, LoiterMode, AutoMode, RtlMode, GuidedMode)}
+    ManualMode, HoldMode, LoiterMode, AutoMode, RtlMode, GuidedMode, SysidMode)}
 
 
 def mode_table() -> str:

@@ -34,6 +34,7 @@ from .elementwise import Value, all_finite, all_true, clip, maximum, minimum, wh
 from .failsafes import BottomLockTimer, crab_after_s
 from .guidance import GuidanceInfo, WaypointGuidance
 from .station_keeping import LoiterInfo, StationKeeping
+from .sysid import Excitation
 from .mixer import Mixer, MixerOutput
 from .nav_predict import predict_nav
 
@@ -51,7 +52,7 @@ class PilotOutput:
     tau_u_cmd: Value  # surge force the controller asked for (N)
     tau_r_cmd: Value  # yaw moment the controller asked for (N m)
     mix: MixerOutput  # what the thrusters are commanded to give, and saturation flags
-    guidance: GuidanceInfo | LoiterInfo  # the waypoint guidance's, or station keeping's while loitering
+    guidance: GuidanceInfo | LoiterInfo | Excitation  # the waypoint guidance's, station keeping's, or the manoeuvre's
     heading: ControllerInfo
     surge: ControllerInfo
     active: Value  # a mission is followed with a valid nav state (False: zero thrust this step)
@@ -143,6 +144,12 @@ class Pilot:
         self._engage(nav)
         self.active = True
 
+    def start_excite(self, nav: NavState) -> None:
+        """Fly the identification manoeuvre (core.sysid) from now on: :meth:`excite` each step. One vehicle."""
+        self.loitering = False
+        self._engage(nav)
+        self.active = True
+
     def stop(self) -> None:
         self.active = False
 
@@ -205,6 +212,29 @@ class Pilot:
                                                                                 where(run, tau_r, 0.0))
         self._last = mix
         return PilotOutput(ThrusterCommand(mix.rpm_port, mix.rpm_stbd), tau_u, tau_r, mix, g,
+                           self.heading_ctl.info, self.surge_ctl.info, run)
+
+    def excite(self, nav: NavState, t: float, ex: Excitation) -> PilotOutput:
+        """One step of the identification manoeuvre: the controllers hold ``ex.psi_d`` and
+        ``ex.speed_d``, and an open-loop ``ex.tau_r`` / ``ex.tau_u`` replaces a controller's
+        output. Both controllers run every step, their observers fed what the thrusters were
+        given, so a loop closes again without a bump. One vehicle."""
+        if self._pending is not None:
+            self._apply_pending(nav)
+        h, timed = self.h, self._timed
+        now = predict_nav(nav, t, self._pred_max) if timed else nav
+        seen = nav if timed and self.controller == "ds-adrc" else now
+        psi_ref = float(now.psi_rad) if ex.tau_r is not None else ex.psi_d
+        speed_ref = float(now.u_ms) if ex.tau_u is not None else ex.speed_d
+        tau_r = self.heading_ctl.control(psi_ref, seen, self._last, h, t if timed else None)
+        tau_u = self.surge_ctl.control(speed_ref, seen, self._last, h, t if timed else None)
+        tau_r = tau_r if ex.tau_r is None else ex.tau_r
+        tau_u = tau_u if ex.tau_u is None else ex.tau_u
+        valid = all_finite(nav.x_m, nav.y_m, nav.psi_rad, nav.u_ms, nav.v_ms, nav.r_rads) & all_finite(tau_u, tau_r)
+        run = self.active is True and valid and not ex.done
+        mix = self.mixer.mix(tau_u if run else 0.0, tau_r if run else 0.0)
+        self._last = mix
+        return PilotOutput(ThrusterCommand(mix.rpm_port, mix.rpm_stbd), tau_u, tau_r, mix, ex,
                            self.heading_ctl.info, self.surge_ctl.info, run)
 
     def _loiter_step(self, nav: NavState, t: float) -> PilotOutput:

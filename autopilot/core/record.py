@@ -58,6 +58,9 @@ class TickRecord:
     saturated: int = 0  # the mixer limited a thruster this step
     wp_dist: float = nan  # to the waypoint, or to the station-keeping point (m)
     target_bearing: float = nan  # bearing to it (rad)
+    esc_rpm_port: float = nan  # the RPM the ESCs report (NaN: no report; uuv-sim: the motor's)
+    esc_rpm_stbd: float = nan
+    sysid: int = 0  # the identification manoeuvre's segment (core.sysid.Segment; 0: not flying it)
 
 
 COLUMNS: tuple[str, ...] = tuple(f.name for f in fields(TickRecord))
@@ -86,6 +89,7 @@ def tick_record(t: float, nav, p, tau_u: float, tau_r: float, rpm_port: float, r
         rec.eso_hdg_z3, rec.eso_spd_z2 = float(p.heading.disturbance), float(p.surge.disturbance)
         rec.tau_u_cmd, rec.tau_r_cmd = float(p.tau_u_cmd), float(p.tau_r_cmd)
         rec.saturated = int(bool(p.mix.saturated))
+        rec.sysid = int(getattr(g, "segment", 0))
     return rec
 
 

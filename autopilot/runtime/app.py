@@ -145,6 +145,7 @@ class Autopilot:
         st = self.loop.stats
         rec.loop_period_ms, rec.loop_late_ms, rec.overruns = st.last_period_s * 1e3, st.last_late_s * 1e3, st.overruns
         rec.nav_age_ms = sample.age_s * 1e3 if math.isfinite(sample.age_s) else math.nan
+        rec.esc_rpm_port, rec.esc_rpm_stbd = (float(th.rpm.get(k, math.nan)) for k in ("port", "stbd"))
         estimator = self.nav.status(now)
         if estimator is not None:
             rec.pos_sigma_m, rec.fixes, rec.fixes_refused = (estimator.position_sigma_m, estimator.fixes,

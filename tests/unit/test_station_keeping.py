@@ -129,7 +129,7 @@ def test_loiter_in_half_a_metre_per_second_of_current_stays_near_the_point_witho
     health = ThrusterHealth(pilot.mixer.max_thrust_n, pilot.h)
     dist = []
 
-    def keep(i, t, s, truth, got, out, tp, ts):
+    def keep(i, t, s, truth, got, out, tp, ts, esc):
         dist.append(math.hypot(s[3], s[4]))
         health.update(out.mix.thrust_port_n, out.mix.thrust_stbd_n)
 

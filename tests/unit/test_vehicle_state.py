@@ -84,7 +84,8 @@ def test_set_mode_and_fall_back_tell_the_listener_at_once_and_disarm_too():
 def test_the_registry_numbers_every_mode_and_its_heartbeat_flags():
     assert sorted(MODES) == list(Mode) and all(cls.number is m for m, cls in MODES.items())
     assert [m for m, c in MODES.items() if c.manual_input] == [Mode.MANUAL]
-    assert [m for m, c in MODES.items() if c.auto] == [Mode.LOITER, Mode.AUTO, Mode.RTL]
+    # SYSID flies itself (ArduPilot Copter's SystemId adds its excitation to a pilot's sticks; ours has none)
+    assert [m for m, c in MODES.items() if c.auto] == [Mode.LOITER, Mode.AUTO, Mode.RTL, Mode.SYSID]
     assert not MODES[Mode.HOLD].guided and MODES[Mode.GUIDED].guided and not MODES[Mode.GUIDED].auto
 
 

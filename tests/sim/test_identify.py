@@ -1,0 +1,117 @@
+"""Identification (sitl.identify) of a hull flown through the SYSID manoeuvre in process: against the
+hull it was really flown with, not against what the fit printed before.
+
+- Ideal navigation on the MkII: the equations are the simulator's, so the fit must give back
+  Table 1 itself (to a fraction of a percent) and the thrusters' lag.
+- The issue's unknown vehicle (every coefficient off the MkII's by up to 40 %, thrust astern
+  70 %, a slower spin-down) under a 5 Hz DVL's noise in 0.5 m/s of current, with the MkII as
+  the prior: the issue's targets (b0 within 5 %, m11 m22 m66 d11 d66 within 10 %, the astern
+  ratio within 5 %), and standard errors that cover the truth.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from autopilot.config import Params
+from autopilot.core.hull import Hull
+from sitl.identify import IdentifyError, Prior, identify, manoeuvre_series, read_control_log
+from sitl.scenario import load_scenario
+from sitl.sensors import load_nav
+from sitl.sysid_flight import fly_sysid
+from sitl.thrusters import ThrusterSpec
+
+UNKNOWN = {"m": 1.2, "Iz": 1.3, "X_udot": 1.3, "Y_vdot": 0.7, "Y_rdot": 1.4, "N_rdot": 1.35, "X_u": 1.2, "X_uu": 1.4,
+           "Y_v": 0.6, "Y_vv": 1.3, "Y_r": 0.8, "N_v": 1.3, "N_r": 0.7, "N_rr": 1.4}
+
+
+@pytest.fixture(scope="module")
+def mkii_ideal():
+    flight = fly_sysid(load_scenario("calm"))
+    return flight, identify(flight.log, Prior.from_params(Params()))
+
+
+@pytest.fixture(scope="module")
+def unknown_dvl():
+    true = Hull().scaled(UNKNOWN)
+    spec = ThrusterSpec(astern_ratio=0.7, spin_down_s=0.2)
+    flight = fly_sysid(load_scenario("paper-current"), hull=true, thrusters=spec, nav=load_nav("dvl"))
+    return true, flight, identify(flight.log, Prior(Hull(m=true.m)))  # weighed: the dry mass; the rest the MkII's
+
+
+def test_the_manoeuvre_stays_bounded_and_gentle_on_the_thrusters(mkii_ideal):
+    flight, _ = mkii_ideal
+    assert flight.complete and flight.log["t"][-1] <= 600.0
+    assert flight.max_speed_ms < 1.6  # SID_SPEED 1 m/s; the largest surge step x 2.2 of its force
+    assert flight.max_distance_m < 300.0  # SID_RADIUS
+    assert flight.health.worst_reversals_per_min <= 3.0 and flight.health.saturation_fraction < 0.01
+
+
+def test_ideal_navigation_gives_back_table_1(mkii_ideal):
+    _, ident = mkii_ideal
+    h = Hull()
+    for name, true in (("m11", h.m11), ("m22", h.m22), ("m26", h.m26), ("m66", h.m66), ("X_uu", h.X_uu),
+                       ("Y_v", h.Y_v), ("Y_vv", h.Y_vv), ("Y_r", h.Y_r), ("N_v", h.N_v), ("N_r", h.N_r),
+                       ("N_rr", h.N_rr)):
+        assert ident.value(name) == pytest.approx(true, rel=0.01), name
+    assert ident.value("astern_ratio") == pytest.approx(1.0, abs=0.005)
+    assert ident.fit.dead_band_rpm == 0.0
+    assert ident.tau_up_s == pytest.approx(0.1, rel=0.02) and ident.tau_down_s == pytest.approx(0.1, rel=0.02)
+    b = ident.b0()
+    assert b["surge"][0] == pytest.approx(h.b_surge, rel=0.002) and b["yaw"][0] == pytest.approx(h.b_yaw, rel=0.002)
+    v = ident.validation
+    assert v["rms_u"] < 0.005 and v["rms_v"] < 0.005 and v["rms_r"] < math.radians(0.5)
+
+
+def test_an_unknown_hull_under_dvl_noise_meets_the_targets(unknown_dvl):
+    true, _, ident = unknown_dvl
+    b = ident.b0()
+    checks = [("b0 surge", b["surge"], true.b_surge, 0.05), ("b0 yaw", b["yaw"], true.b_yaw, 0.05),
+              ("m11", (ident.value("m11"), ident.se("m11")), true.m11, 0.10),
+              ("m22", (ident.value("m22"), ident.se("m22")), true.m22, 0.10),
+              ("m66", (ident.value("m66"), ident.se("m66")), true.m66, 0.10),
+              ("d11", ident.d11(1.0), true.X_u + true.X_uu * 1.0, 0.10),
+              ("d66", ident.d66(0.2), true.N_r + true.N_rr * 0.2, 0.10),
+              ("astern", (ident.value("astern_ratio"), ident.se("astern_ratio")), 0.7, 0.05)]
+    for name, (value, se), truth, rel in checks:
+        assert value == pytest.approx(truth, rel=rel), name
+        assert abs(value - truth) <= 3.0 * se, f"{name}: {value:.4g} +/- {se:.2g} does not cover {truth:.4g}"
+    for name in ("m11", "m22", "m66", "X_uu", "astern_ratio"):
+        assert ident.identified(name), name
+    assert ident.tau_down_s == pytest.approx(0.2, rel=0.05) and ident.tau_up_s == pytest.approx(0.1, rel=0.05)
+    assert ident.validation["rms_u"] < 0.03 and ident.validation["rms_r"] < math.radians(1.0)
+
+
+def test_the_identified_hull_is_the_vehicle_the_file_describes(unknown_dvl):
+    true, _, ident = unknown_dvl
+    h = ident.hull()
+    assert h.m == true.m and h.m11 == pytest.approx(ident.value("m11"))
+    assert h.b_yaw == pytest.approx(ident.b0()["yaw"][0])
+
+
+def test_a_log_without_the_manoeuvre_is_refused_by_name(tmp_path):
+    log = tmp_path / "control.csv"
+    log.write_text("t,psi,u,v,r,rpm_port,rpm_stbd,sysid\n" + "".join(f"{i * 0.02},0,1,0,0,500,500,0\n" for i in range(600)))
+    with pytest.raises(IdentifyError, match="no identification manoeuvre"):
+        manoeuvre_series(read_control_log(log))
+    bad = tmp_path / "other.csv"
+    bad.write_text("a,b\n1,2\n")
+    with pytest.raises(IdentifyError, match="missing t, psi"):
+        read_control_log(bad)
+    with pytest.raises(IdentifyError, match="nothing.csv"):
+        read_control_log(tmp_path / "nothing.csv")
+
+
+def test_the_manoeuvre_series_takes_velocity_at_its_measurement_time():
+    """A 5 Hz velocity repeated on the ticks between samples is placed at the time it was measured."""
+    n = 600
+    t = np.arange(n) * 0.02
+    meas = np.floor(t / 0.2) * 0.2 - 0.06  # 5 Hz, 60 ms late
+    true_u = lambda x: 0.5 + 0.1 * x  # noqa: E731
+    log = {"t": t, "psi": np.zeros(n), "u": true_u(meas), "v": np.zeros(n), "r": np.zeros(n),
+           "rpm_port": np.zeros(n), "rpm_stbd": np.zeros(n), "sysid": np.ones(n),
+           "nav_meas_age_ms": (t - meas) * 1e3}
+    s = manoeuvre_series(log)[0]
+    inside = (t > 0.3) & (t <= meas[-1])  # beyond the last sample nothing is known: held
+    assert np.allclose(s.u[inside], true_u(t[inside]), atol=1e-9)  # linear in time: interpolation is exact
