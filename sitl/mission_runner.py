@@ -113,6 +113,122 @@ def _why(health: str, texts: list) -> str:
     return (f" (unhealthy: {health})" if health else "") + (f"; last message: {texts[-1]}" if texts else "")
 
 
+def connect_and_arm(conn, timeout_s: float, stop: threading.Event, before_arming=lambda: None):
+    """Wait for the autopilot's heartbeat, run ``before_arming()``, then arm (the pre-arm checks
+    pass once nav and ESC status flow); its result, or why not (a str)."""
+    from pymavlink import mavutil
+
+    m = mavutil.mavlink
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end and not stop.is_set():
+        conn.mav.heartbeat_send(m.MAV_TYPE_GCS, m.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+        hb = conn.recv_match(type="HEARTBEAT", blocking=True, timeout=0.5)
+        if hb is not None and hb.get_srcSystem() == 1:
+            break
+    else:
+        return "interrupted" if stop.is_set() else "no heartbeat from the autopilot"
+    got = before_arming()
+    armed = False
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end and not armed and not stop.is_set():
+        conn.mav.command_long_send(1, 1, m.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0)
+        ack = conn.recv_match(type="COMMAND_ACK", blocking=True, timeout=0.5)
+        armed = ack is not None and ack.command == 400 and ack.result == m.MAV_RESULT_ACCEPTED
+        conn.mav.heartbeat_send(m.MAV_TYPE_GCS, m.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+    if not armed:
+        return "interrupted" if stop.is_set() else "arming refused"
+    return got
+
+
+@dataclass
+class SysidSummary:
+    complete: bool = False
+    reason: str = ""
+    duration_sim_s: float = 0.0  # in SYSID mode, on the vehicle's clock
+    wall_s: float = 0.0
+    statustexts: list = field(default_factory=list)
+
+    def as_dict(self) -> dict:
+        return {"sysid_complete": self.complete, "reason": self.reason,
+                "duration_sim_s": round(self.duration_sim_s, 2), "wall_s": round(self.wall_s, 2)}
+
+
+def run_sysid(url: str, connect_timeout_s: float = 30.0, key: bytes | None = None,
+              stop: threading.Event | None = None, progress=None) -> SysidSummary:
+    """Arm, switch to SYSID (DO_SET_MODE, custom mode 25) and wait until the vehicle leaves it:
+    complete when it flew the whole manoeuvre (core.sysid.TOTAL_S of its own clock), else the
+    reason its STATUSTEXT gave."""
+    from pymavlink import mavutil
+
+    from autopilot.core.sysid import TOTAL_S
+
+    mavutil.set_dialect("common")
+    m = mavutil.mavlink
+    out = SysidSummary()
+    wall0 = time.monotonic()
+    stop = stop or threading.Event()
+    conn = mavutil.mavlink_connection(url, source_system=254, source_component=190, dialect="common",
+                                      autoreconnect=True)
+    if key is not None:
+        conn.setup_signing(key, sign_outgoing=True)
+    try:
+        why = connect_and_arm(conn, connect_timeout_s, stop)
+        if isinstance(why, str):
+            out.reason = why
+            return out
+        conn.mav.command_long_send(1, 1, m.MAV_CMD_DO_SET_MODE, 0, m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+                                   int(Mode.SYSID), 0, 0, 0, 0, 0)
+        t0 = t_now = None
+        last_hb = 0.0
+        silent_since = time.monotonic()
+        while True:
+            now = time.monotonic()
+            if stop.is_set():
+                out.reason = "interrupted"
+                break
+            if now - last_hb > 0.5:
+                conn.mav.heartbeat_send(m.MAV_TYPE_GCS, m.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+                last_hb = now
+            msg = conn.recv_match(blocking=True, timeout=0.5)
+            if msg is None:
+                if time.monotonic() - silent_since > 2.0:
+                    out.reason = "autopilot silent"
+                    break
+                continue
+            silent_since = time.monotonic()
+            if msg.get_srcSystem() != 1:
+                continue
+            kind = msg.get_type()
+            if kind == "STATUSTEXT":
+                out.statustexts.append(msg.text)
+            elif kind == "COMMAND_ACK" and msg.command == m.MAV_CMD_DO_SET_MODE and msg.result != m.MAV_RESULT_ACCEPTED:
+                out.reason = "SYSID refused" + (f": {out.statustexts[-1]}" if out.statustexts else "")
+                break
+            elif kind == "GLOBAL_POSITION_INT":
+                t_now = msg.time_boot_ms * 1e-3
+                if progress is not None and t0 is not None:
+                    progress(t_now - t0, TOTAL_S)
+            elif kind == "HEARTBEAT":
+                if msg.custom_mode == int(Mode.SYSID):
+                    t0 = t_now if t0 is None else t0
+                elif t0 is not None:  # it left SYSID
+                    out.duration_sim_s = (t_now or t0) - t0
+                    out.complete = out.duration_sim_s >= TOTAL_S - 2.0
+                    if not out.complete:
+                        out.reason = "left SYSID" + (f": {out.statustexts[-1]}" if out.statustexts else "")
+                    break
+        return out
+    except OSError as exc:
+        out.reason = "interrupted" if stop.is_set() else f"link to the autopilot lost ({exc.strerror or exc})"
+        return out
+    finally:
+        out.wall_s = time.monotonic() - wall0
+        try:
+            conn.close()
+        except (AttributeError, OSError):
+            pass
+
+
 def run_mission(url: str, mission: Mission, origin: Home, max_sim_s: float, progress=None,
                 connect_timeout_s: float = 30.0, key: bytes | None = None,
                 stop: threading.Event | None = None, truth=None) -> RunSummary:
@@ -133,27 +249,11 @@ def run_mission(url: str, mission: Mission, origin: Home, max_sim_s: float, prog
     if key is not None:
         conn.setup_signing(key, sign_outgoing=True)
     try:
-        end = time.monotonic() + connect_timeout_s
-        while time.monotonic() < end and not stop.is_set():
-            conn.mav.heartbeat_send(m.MAV_TYPE_GCS, m.MAV_AUTOPILOT_INVALID, 0, 0, 0)
-            hb = conn.recv_match(type="HEARTBEAT", blocking=True, timeout=0.5)
-            if hb is not None and hb.get_srcSystem() == 1:
-                break
-        else:
-            out.reason = "interrupted" if stop.is_set() else "no heartbeat from the autopilot"
+        why = connect_and_arm(conn, connect_timeout_s, stop, lambda: _fetch_params(conn, PATH_PARAMS))
+        if isinstance(why, str):
+            out.reason = why
             return out
-        params = _fetch_params(conn, PATH_PARAMS)
-        # arm (pre-arm checks pass once nav and ESC status flow), then start the mission
-        armed = False
-        end = time.monotonic() + connect_timeout_s
-        while time.monotonic() < end and not armed and not stop.is_set():
-            conn.mav.command_long_send(1, 1, m.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0)
-            ack = conn.recv_match(type="COMMAND_ACK", blocking=True, timeout=0.5)
-            armed = ack is not None and ack.command == 400 and ack.result == m.MAV_RESULT_ACCEPTED
-            conn.mav.heartbeat_send(m.MAV_TYPE_GCS, m.MAV_AUTOPILOT_INVALID, 0, 0, 0)
-        if not armed:
-            out.reason = "interrupted" if stop.is_set() else "arming refused"
-            return out
+        params = why
         conn.mav.command_long_send(1, 1, m.MAV_CMD_MISSION_START, 0, 0, 0, 0, 0, 0, 0, 0)
         start_pos = None
         t_start = None

@@ -22,6 +22,7 @@ from autopilot.core.record import format_values
 from .closed_loop import LOG_COLUMNS, simulate
 from .scenario import load_scenario, scenario_names
 from .sensors import PRESETS, load_nav, with_overrides
+from .vehicle import load_vehicle
 
 DEFAULT_SCENARIOS = ("paper-current", "paper-disturbance")
 
@@ -38,6 +39,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--config", metavar="FILE", help="YAML parameter overrides (same keys as the autopilot config)")
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                    help="one parameter override by MAVLink name, e.g. LOS_DELTA=6 (repeatable)")
+    p.add_argument("--vehicle", metavar="NAME|FILE",
+                   help="the simulated vehicle's hull and thrusters (config/vehicle/, or a file uuv-identify wrote; "
+                        "default: the MkII of the paper); a scenario's own hull: entries still apply on top")
+    p.add_argument("--sysid", metavar="CSV",
+                   help="fly SYSID mode's identification manoeuvre (not the mission) in the first scenario's "
+                        "water and navigation, and write its control log here, for uuv-identify")
     p.add_argument("--hull-model", choices=("paper", "textbook"),
                    help="current term of the simulated hull: paper (A has -m*uc*r, default) or textbook")
     p.add_argument("--nav", metavar="PRESET|FILE",
@@ -143,12 +150,17 @@ def _run(args) -> int:
                 _say(args, "plots: " + ", ".join(str(x) for x in files))
         return 0
     scenarios = [load_scenario(s) for s in (args.scenario or DEFAULT_SCENARIOS)]
+    if args.vehicle:
+        vehicle = load_vehicle(args.vehicle)
+        scenarios = [vehicle.fly_in(s) for s in scenarios]
     controllers = args.controller or list(CONTROLLERS)
     params = _base_params(args)
     nav = load_nav(args.nav) if args.nav else None
     if args.nav_set:  # over --nav, or else over the first scenario's nav
         nav = with_overrides(nav or scenarios[0].nav, args.nav_set)
     show = not args.quiet
+    if args.sysid:
+        return _sysid(args, scenarios[0], params, nav, show)
     progress_ok = show and sys.stderr.isatty()
     if args.monte_carlo or args.campaign:
         return _campaign(args, scenarios, controllers, params, show, nav)
@@ -178,6 +190,20 @@ def _run(args) -> int:
     if args.json:
         _write_json(args.json, {"runs": [r.summary() for r in results], "wall_s": round(wall, 3)})
     return 0 if all(r.metrics.mission_complete for r in results) else 1
+
+
+def _sysid(args, scenario, params, nav, show: bool) -> int:
+    from .sysid_flight import fly_sysid
+
+    dest = Path(args.sysid)
+    if dest.is_dir() or not os.access(dest.parent if str(dest.parent) else Path("."), os.W_OK):
+        raise ConfigError(f"--sysid {args.sysid}: cannot write a file there")
+    flight = fly_sysid(scenario, params, hull=_hull(args, scenario), nav=nav or scenario.nav, seed=args.seed or 1)
+    cols = [flight.log[c].tolist() for c in LOG_COLUMNS]
+    dest.write_text("\n".join((",".join(LOG_COLUMNS), *(format_values(row) for row in zip(*cols)))) + "\n")
+    if show:
+        _say(args, f"uuv-sim: {flight.summary()}; wrote {dest} (fit it: uuv-identify {dest})")
+    return 0 if flight.complete else 1
 
 
 def _hull(args, scenario) -> Hull:

@@ -54,7 +54,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--mission", metavar="FILE", help="mission for the autopilot (.plan or .waypoints)")
     p.add_argument("--gcs", action="append", metavar="URL", help="extra GCS link for the autopilot (repeatable)")
     p.add_argument("--signing-key", metavar="KEY|FILE", help="passed to the autopilot")
-    p.add_argument("--summary-json", metavar="PATH", help="with --auto: write the run's summary")
+    p.add_argument("--sysid", action="store_true",
+                   help="with --autopilot: arm, fly SYSID mode's identification manoeuvre (6 min), exit 0 when it "
+                        "completes; the autopilot's control log (--log-dir) is then uuv-identify's input")
+    p.add_argument("--vehicle", metavar="NAME|FILE",
+                   help="the simulated vehicle's hull and thrusters (config/vehicle/, or a file uuv-identify "
+                        "wrote; default: the MkII); the autopilot is not told")
+    p.add_argument("--summary-json", metavar="PATH", help="with --auto or --sysid: write the run's summary")
     p.add_argument("--state-dir", metavar="DIR", help="autopilot state directory (default: a fresh temporary one)")
     p.add_argument("--log-dir", metavar="DIR", help="autopilot log directory (default: a temporary one)")
     p.add_argument("--nav", metavar="PRESET|FILE",
@@ -101,6 +107,10 @@ def ports(instance: int) -> dict:
 
 def _scenario(args):
     sc = load_scenario(args.scenario)
+    if args.vehicle:
+        from .vehicle import load_vehicle
+
+        sc = load_vehicle(args.vehicle).fly_in(sc)
     env = sc.environment
     if args.current:
         env = replace(env, currents=(Current(args.current[0], math.radians(args.current[1])),))
@@ -180,8 +190,10 @@ async def _amain(args) -> int:
 
     from drivers.can_thrusters import open_bus
 
-    if args.auto and not args.autopilot:
-        raise ConfigError("--auto needs --autopilot")
+    if (args.auto or args.sysid) and not args.autopilot:
+        raise ConfigError("--auto and --sysid need --autopilot")
+    if args.auto and args.sysid:
+        raise ConfigError("--auto flies the mission, --sysid the identification manoeuvre: one of them")
     if args.speedup <= 0 or not math.isfinite(args.speedup):
         raise ConfigError("--speedup: expected a positive number")
     if args.wall_clock and args.speedup != 1.0:
@@ -249,6 +261,9 @@ async def _amain(args) -> int:
                       f"  MAVProxy: mavproxy.py --master=tcp:127.0.0.1:{p['tcp']}\n"
                       f"  MAVSDK:   add_any_connection('tcpout://127.0.0.1:{p['tcp']}')", flush=True)
         sim = asyncio.create_task(server.run())
+        if args.sysid:
+            rc = await _fly_sysid(args, p, server, stopping, nav)
+            server.stop()
         if args.auto:
             if mission is None:
                 raise ConfigError("--auto needs --mission")
@@ -305,6 +320,33 @@ async def _amain(args) -> int:
         await server.close()
         bus.shutdown()
     return 128 + got[0] if got else rc  # 130 after SIGINT, 143 after SIGTERM
+
+
+async def _fly_sysid(args, p, server, stopping, nav) -> int:
+    from autopilot.runtime.signing import load_key
+
+    from .mission_runner import run_sysid
+
+    tty = sys.stdout.isatty()
+
+    def show(t, total):
+        if not args.quiet and tty:
+            print(f"\r  SYSID  t {t:6.1f} s of {total:.0f} s ", end="", flush=True)
+
+    key = load_key(args.signing_key) if args.signing_key else None
+    summary = await asyncio.to_thread(run_sysid, f"tcp:127.0.0.1:{p['tcp']}", key=key, stop=stopping, progress=show)
+    health = server.health.figures()
+    if not args.quiet:
+        print(f"\nuuv-sitl: identification manoeuvre {'complete' if summary.complete else 'FAILED: ' + summary.reason}: "
+              f"{summary.duration_sim_s:.0f} s sim in {summary.wall_s:.1f} s wall; thrusters (from the SET_RPM "
+              f"frames received): {health.reversals_per_min[0]:.1f} / {health.reversals_per_min[1]:.1f} hard "
+              f"reversals per minute (port / stbd), {health.saturation_fraction:.1%} of steps at a limit; nav {nav.name}"
+              + (f"\n  fit it: uuv-identify {args.log_dir}/control_*.csv" if args.log_dir else ""))
+    if args.summary_json:
+        Path(args.summary_json).write_text(json.dumps({**summary.as_dict(), "nav": nav.name, "sensors": bool(args.sensors),
+                                                       "statustexts": summary.statustexts,
+                                                       "thrusters": health.as_dict()}, indent=2) + "\n")
+    return 0 if summary.complete else 1
 
 
 def _die_with_parent() -> None:

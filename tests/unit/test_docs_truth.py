@@ -17,16 +17,17 @@ FLAG = re.compile(r"--[a-z][a-z0-9-]*(?![\w-])")
 def _parsers():
     from autopilot.runtime.cli import build_parser as autopilot
     from sitl.sim_cli import build_parser as sim
+    from sitl.identify_cli import build_parser as identify
     from sitl.sitl_cli import build_parser as sitl
 
-    return {"uuv-autopilot": autopilot(), "uuv-sitl": sitl(), "uuv-sim": sim()}
+    return {"uuv-autopilot": autopilot(), "uuv-sitl": sitl(), "uuv-sim": sim(), "uuv-identify": identify()}
 
 
 def _mentions(text: str):
     """(program, the rest of its line or code span) for each mention of a program as a command."""
     for span in re.findall(r"`([^`\n]+)`", text) + [line for block in re.findall(r"```[a-z]*\n(.*?)```", text, re.S)
                                                      for line in block.replace("\\\n", " ").splitlines()]:
-        for m in re.finditer(r"(?<![\w/.-])(?:\S*/)?(uuv-(?:autopilot|sitl|sim))(?=\s|$)(.*)", span):
+        for m in re.finditer(r"(?<![\w/.-])(?:\S*/)?(uuv-(?:autopilot|sitl|sim|identify))(?=\s|$)(.*)", span):
             rest = re.split(r"\s(?:#|&&|\||;)\s?", m.group(2))[0]
             yield m.group(1), rest
 
@@ -41,7 +42,7 @@ def _documented():
 
 def test_the_docs_mention_the_programs_with_flags():
     found = _documented()
-    assert len(found) > 50 and {p for _, p, _ in found} == {"uuv-autopilot", "uuv-sitl", "uuv-sim"}
+    assert len(found) > 50 and {p for _, p, _ in found} == {"uuv-autopilot", "uuv-sitl", "uuv-sim", "uuv-identify"}
 
 
 def test_every_documented_flag_is_an_option_of_its_program():
@@ -78,7 +79,7 @@ def test_a_usage_synopsis_in_the_docs_lists_every_option_its_program_has():
     seen = 0
     for f in DOCS:
         for block in re.findall(r"```[a-z]*\n(.*?)```", f.read_text(), re.S):
-            m = re.match(r"(uuv-(?:autopilot|sitl|sim)) \[", block)
+            m = re.match(r"(uuv-(?:autopilot|sitl|sim|identify)) \[", block)
             if not m:
                 continue
             seen += 1
@@ -108,6 +109,7 @@ def test_the_scenario_nav_and_the_campaign_in_the_docs_load():
     import yaml
 
     from sitl.campaign import load_campaign
+    from sitl.vehicle import load_vehicle
     from sitl.sensors import nav_conditions
 
     (nav,) = _yaml_blocks("navigation.md")
@@ -143,13 +145,12 @@ def test_every_parameter_the_docs_name_exists():
 
 def test_every_shipped_config_file_loads_as_its_kind_is_loaded():
     import cantools
-    import yaml
 
-    from autopilot.core.hull import Hull
     from autopilot.runtime.settings import load_app_config
     from autopilot.runtime.storage import load_mission_file
     from sitl.campaign import load_campaign
     from sitl.scenario import load_scenario
+    from sitl.vehicle import load_vehicle
 
     cfg = ROOT / "config"
     load_app_config(cfg / "autopilot.yaml")
@@ -161,7 +162,7 @@ def test_every_shipped_config_file_loads_as_its_kind_is_loaded():
         _home, mission = load_mission_file(f)
         assert len(mission) > 0, f.name
     for f in sorted((cfg / "vehicle").glob("*.yaml")):
-        Hull.from_mapping(yaml.safe_load(f.read_text())["hull"], f.name)
+        load_vehicle(str(f))
     cantools.database.load_file(str(cfg / "vesc.dbc"))
     # a script or file a header names is there
     for f in sorted(cfg.rglob("*")):
