@@ -48,4 +48,6 @@ logs:
   tlog_max_mb: 50
   keep: 10
 state_dir: state
+# vehicle: config/vehicle/mkii.yaml   # the autopilot's own hull model (the DSC's, the estimator's water
+                                    # model): a vehicle file, e.g. one uuv-identify wrote; default the MkII
 params: {}

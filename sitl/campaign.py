@@ -108,10 +108,15 @@ class Campaign:
     grid: tuple[tuple[str, tuple[float, ...]], ...] = ()  # (MAVLink param name, values)
     params: dict = field(default_factory=dict)  # parameter overrides for every run
     hull_model: str | None = None  # the simulated hull's current term: paper, textbook (None: the scenario's)
+    vehicle: str | None = None  # a vehicle file flown in every scenario (sitl.vehicle; None: the scenario's hull)
+    hull_sd: tuple[tuple[str, float], ...] = ()  # (coefficient, relative sd): normal hull draws instead of hull_error's
+    points: tuple[tuple[tuple[str, float], ...], ...] = ()  # explicit grid points (several parameters each; uuv-tune)
     source: str = "built-in"
 
     @property
     def grid_points(self) -> list[dict[str, float]]:
+        if self.points:
+            return [dict(pt) for pt in self.points]
         if not self.grid:
             return [{}]
         names = [g[0] for g in self.grid]
@@ -123,10 +128,11 @@ class Campaign:
                 "draws": {k: (getattr(self, k).describe() if getattr(self, k) is not None else None)
                           for k in _STREAMS}, "hull_error": self.hull_error,
                 "nav": self.nav if isinstance(self.nav, str) else self.nav.describe(),
-                "grid": {k: list(v) for k, v in self.grid}, "params": dict(self.params)}
+                "grid": {k: list(v) for k, v in self.grid}, "params": dict(self.params), "vehicle": self.vehicle,
+                "hull_sd": dict(self.hull_sd), "points": self.grid_points if self.points else []}
 
 
-_TOP = ("name", "scenarios", "controllers", "guidance", "n", "seed", "chunk", "draws", "grid", "params")
+_TOP = ("name", "scenarios", "controllers", "guidance", "n", "seed", "chunk", "draws", "grid", "params", "vehicle")
 _DRAWS = (*_STREAMS, "hull_error", "nav")
 
 
@@ -202,6 +208,14 @@ def load_campaign(source: str | Path | dict, n: int | None = None, seed: int | N
             raise ConfigError(f"{src}: params: expected a mapping")
         params_from_mapping(tree["params"], Params(), f"{src}: params")  # the check; kept as given
         kw["params"] = dict(tree["params"])
+    if tree.get("vehicle") is not None:
+        from .vehicle import load_vehicle
+
+        try:
+            load_vehicle(str(tree["vehicle"]))
+        except ConfigError as exc:
+            raise ConfigError(f"{src}: vehicle: {exc}") from None
+        kw["vehicle"] = str(tree["vehicle"])
     if n is not None:
         kw["n"] = n
     if seed is not None:
@@ -234,8 +248,12 @@ def draws(c: Campaign, runs: np.ndarray) -> dict[str, np.ndarray]:
         if dist is not None:
             out[key] = dist.draw(c.seed, stream, runs)
     e = c.hull_error
+    sd = dict(c.hull_sd)
     for j, name in enumerate(COEFFICIENTS):
-        out[f"hull_{name}"] = 1.0 - e + 2.0 * e * counter_rng.uniform(c.seed, _HULL_STREAM + j, runs)
+        if c.hull_sd:  # an identified hull's uncertainty: normal, each coefficient its own standard error
+            out[f"hull_{name}"] = np.maximum(0.05, 1.0 + sd.get(name, 0.0) * counter_rng.normal(c.seed, _HULL_STREAM + j, runs))
+        else:
+            out[f"hull_{name}"] = 1.0 - e + 2.0 * e * counter_rng.uniform(c.seed, _HULL_STREAM + j, runs)
     if c.nav == "drawn":
         lanes = conditions_from_uniforms(
             lambda name: counter_rng.uniform(c.seed, _NAV_STREAM + NAV_DRAWN.index(name), runs), len(runs), c.nav_hi)
@@ -288,6 +306,10 @@ def run_chunk(c: Campaign, chunk: Chunk) -> dict[str, np.ndarray]:
     runs = np.arange(chunk.start, chunk.stop, dtype=np.int64)
     dr = draws(c, runs)
     sc = load_scenario(chunk.scenario)
+    if c.vehicle:
+        from .vehicle import load_vehicle
+
+        sc = load_vehicle(c.vehicle).fly_in(sc)
     point = c.grid_points[chunk.grid_index]
     base = params_from_mapping(c.params, Params(), "params") if c.params else None
     params = sc.params_for(chunk.controller, base)

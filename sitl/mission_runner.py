@@ -156,11 +156,14 @@ class SysidSummary:
 def run_sysid(url: str, connect_timeout_s: float = 30.0, key: bytes | None = None,
               stop: threading.Event | None = None, progress=None) -> SysidSummary:
     """Arm, switch to SYSID (DO_SET_MODE, custom mode 25) and wait until the vehicle leaves it:
-    complete when it flew the whole manoeuvre (core.sysid.TOTAL_S of its own clock), else the
-    reason its STATUSTEXT gave."""
+    complete when its STATUSTEXT is the manoeuvre's completion event's (the text derived from
+    Event(MODE, HOLD, SYSID_COMPLETE), as the vehicle derives it), else the reason it gave."""
     from pymavlink import mavutil
 
+    from autopilot.core.events import Cause, Event, Kind
     from autopilot.core.sysid import TOTAL_S
+
+    done_text = Event(Kind.MODE, True, Mode.HOLD, Cause.SYSID_COMPLETE).text
 
     mavutil.set_dialect("common")
     m = mavutil.mavlink
@@ -211,9 +214,9 @@ def run_sysid(url: str, connect_timeout_s: float = 30.0, key: bytes | None = Non
             elif kind == "HEARTBEAT":
                 if msg.custom_mode == int(Mode.SYSID):
                     t0 = t_now if t0 is None else t0
-                elif t0 is not None:  # it left SYSID
+                elif t0 is not None:  # it left SYSID (a heartbeat is a wall second: at 10x, 10 s late)
                     out.duration_sim_s = (t_now or t0) - t0
-                    out.complete = out.duration_sim_s >= TOTAL_S - 2.0
+                    out.complete = done_text in out.statustexts
                     if not out.complete:
                         out.reason = "left SYSID" + (f": {out.statustexts[-1]}" if out.statustexts else "")
                     break

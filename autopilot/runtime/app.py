@@ -16,6 +16,7 @@ import math
 import time
 
 from autopilot.core.behaviour import VehicleBehaviour
+from autopilot.core.pilot import Pilot
 from autopilot.core.events import Event, Kind
 from autopilot.core.requests import HomeSet, ParamsChanged
 from autopilot.core.tick import ItemReached, TickInput
@@ -54,7 +55,8 @@ class Autopilot:
         self.fence = file_fence_store(cfg.state_dir)
         p = self.params.params
         self.vehicle = VehicleBehaviour(p, self.missions, cfg.origin, h=1.0 / cfg.rate_hz,
-                                        manual_timeout_s=cfg.manual_timeout_s, fence=self.fence)
+                                        manual_timeout_s=cfg.manual_timeout_s, fence=self.fence,
+                                        pilot=Pilot(p, cfg.hull, h=1.0 / cfg.rate_hz))
         self.pilot = self.vehicle.pilot
         self.tlog = TlogWriter(cfg.log_dir, int(cfg.tlog_max_mb * 2**20), cfg.log_keep)
         self.control_log = ControlLog(cfg.log_dir, int(cfg.control_log_max_mb * 2**20), cfg.log_keep)

@@ -13,6 +13,7 @@ from typing import Any
 
 from autopilot.config import PARAMS, ConfigError, Params, check_number, load_yaml, params_from_mapping
 from autopilot.core.geo import Home
+from autopilot.core.hull import Hull
 from autopilot.resources import config_file
 
 from drivers.sensor_nav import SensorNavSettings
@@ -22,7 +23,7 @@ from autopilot.core.estimator import EstimatorSettings
 
 from .links import LinkSpec
 
-TOP_KEYS = {"mavlink", "origin", "navigation", "can", "loop", "manual", "logs", "state_dir", "params"}
+TOP_KEYS = {"mavlink", "origin", "navigation", "can", "loop", "manual", "logs", "state_dir", "params", "vehicle"}
 # parameter sections a config may also give at the top level, as a parameter file does (mavlink.*
 # parameters, sharing the links' section name, must sit under params:)
 PARAM_SECTIONS = frozenset(p.path.split(".")[0] for p in PARAMS) - TOP_KEYS
@@ -55,6 +56,7 @@ class AppConfig:
     params: Params
     source: str = ""
     base_dir: Path = field(default=Path("."))
+    hull: Hull = field(default_factory=Hull)  # the autopilot's own model: the DSC's terms, the estimator's water model
 
 
 # the estimator's current and error model (core.estimator.EstimatorSettings: m/s, m/s or rad per sqrt s)
@@ -255,8 +257,27 @@ def load_app_config(path: str | Path | None = None) -> AppConfig:
         tlog_max_mb=_num(logs, "tlog_max_mb", f"{src}: logs", 0.01, 1e5),
         log_keep=int(_num(logs, "keep", f"{src}: logs", 1, 10000)),
         state_dir=Path(str(tree.get("state_dir") or "state")),
-        params=params, source=src, base_dir=base_dir,
+        params=params, source=src, base_dir=base_dir, hull=_hull(tree.get("vehicle"), base_dir, src),
     )
+
+
+def _hull(vehicle, base_dir: Path, src: str) -> Hull:
+    """``vehicle: FILE``: a vehicle file (config/vehicle/, or uuv-identify's) whose ``hull:`` is the
+    autopilot's model; none: the MkII's Table 1."""
+    if vehicle is None:
+        return Hull()
+    if not isinstance(vehicle, str):
+        raise ConfigError(f"{src}: vehicle: expected the path of a vehicle file")
+    path = Path(vehicle)
+    if not path.is_absolute():
+        path = base_dir / path
+        shipped = config_file("vehicle", vehicle if path.suffix else f"{vehicle}.yaml")
+        if not path.exists() and shipped.exists():
+            path = shipped
+    tree = load_yaml(path)
+    if not isinstance(tree, dict) or not isinstance(tree.get("hull"), dict):
+        raise ConfigError(f"{src}: vehicle: {path} has no hull: section")
+    return Hull.from_mapping(tree["hull"], f"{path}: hull")
 
 
 def with_overrides(cfg: AppConfig, **kw: Any) -> AppConfig:

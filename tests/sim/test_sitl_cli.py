@@ -7,7 +7,9 @@ from sitl.sitl_cli import main
 
 @pytest.mark.parametrize("args,needle", [
     (["--autopilot", "--wall-clock", "--speedup", "20"], "--wall-clock"),
-    (["--auto"], "--auto needs --autopilot"),
+    (["--auto"], "--auto and --sysid need --autopilot"),
+    (["--sysid"], "--auto and --sysid need --autopilot"),
+    (["--autopilot", "--auto", "--sysid"], "one of them"),
     (["--speedup", "0"], "--speedup"),
     (["--can-drop", "1.5"], "--can-drop"),
     (["--esc-dead", "left", "10"], "--esc-dead left"),

@@ -53,3 +53,22 @@ def test_uuv_identify_exits_2_with_the_reason(tmp_path, capsys):
     assert "absent.csv" in capsys.readouterr().err
     assert identify_main([str(bad), "--prior", "submarine"]) == 2
     assert "unknown vehicle 'submarine'" in capsys.readouterr().err
+
+
+def test_the_autopilot_takes_its_hull_model_from_a_vehicle_file(tmp_path):
+    from autopilot.runtime.settings import load_app_config
+
+    assert load_app_config().hull == Hull()  # the MkII's by default
+    cfg = tmp_path / "vehicle.yaml"
+    cfg.write_text("vehicle: survey-pod\n")  # a shipped name
+    assert load_app_config(cfg).hull == load_vehicle("survey-pod").hull
+    (tmp_path / "mine.yaml").write_text("hull: {m: 55.0}\n")
+    cfg.write_text("vehicle: mine.yaml\n")  # beside the config file
+    assert load_app_config(cfg).hull.m == 55.0
+    cfg.write_text("vehicle: nowhere.yaml\n")
+    with pytest.raises(ConfigError, match="nowhere.yaml"):
+        load_app_config(cfg)
+    (tmp_path / "bad.yaml").write_text("thrusters: {}\n")
+    cfg.write_text("vehicle: bad.yaml\n")
+    with pytest.raises(ConfigError, match="has no hull: section"):
+        load_app_config(cfg)

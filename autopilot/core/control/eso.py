@@ -120,6 +120,17 @@ def predict_chain(x1: Value, x2: Value | None, accel: Value, b0: float, t_from: 
     return x1, x2
 
 
+def heading_gains(w: float, delta: float) -> tuple[float, float, float]:
+    """(beta11, beta12, beta13) of the heading ESO placed at bandwidth ``w`` (rad/s) in fal's
+    linear band |e| <= ``delta``: 3w, 3w^2 delta^0.5, w^3 delta^0.75 (docs/method.md)."""
+    return 3.0 * w, 3.0 * w * w * delta**0.5, w**3 * delta**0.75
+
+
+def surge_gains(w: float, delta: float) -> tuple[float, float]:
+    """(beta21, beta22) of the surge ESO at bandwidth ``w`` (rad/s): 2w, w^2 delta^0.5."""
+    return 2.0 * w, w * w * delta**0.5
+
+
 def fal(e: Value, alpha: float, delta: float) -> Value:
     """Han's fal (eq. 15): |e|^alpha sign(e), linear e/delta^(1-alpha) inside |e| <= delta."""
     if type(e) is float:  # one vehicle: the observers' inner loop, kept free of numpy calls
