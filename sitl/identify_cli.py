@@ -146,7 +146,7 @@ def main(argv: list[str] | None = None) -> int:
     res = result(ident, args.logs)
     if args.out:
         Path(args.out).write_text(vehicle_yaml(ident, spec, res))
-        print(f"wrote {args.out} (fly it: uuv-sim --vehicle {args.out})")
+        print(f"wrote {args.out} (fly it: uuv-sim --vehicle {args.out}; tune on it: uuv-tune {args.out})")
     if args.json:
         text = json.dumps(res, indent=1, default=float)
         print(text) if args.json == "-" else Path(args.json).write_text(text)

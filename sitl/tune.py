@@ -5,12 +5,15 @@ Every candidate carries the fit's b0 for both loops and its astern ratio (THR_AS
 mixer asks for astern thrust with the RPM that gives it), and a point of a grid over what a
 heavier hull or slower thrusters move: the heading observer's bandwidth w (its three gains
 placed from it, core.control.eso.heading_gains), the heading surfaces' gains k11 = k12, and
-tau11. The MkII's defaults fly beside them as candidate 0, so the result is measured side by
+the heading TD's acceleration r (how hard a turn is asked for: with thrust that is slower to
+reverse, the turns are where the thrusters swing). The MkII's defaults fly beside them as candidate 0, so the result is measured side by
 side. Each candidate flies the same N draws of a campaign (sitl.campaign: the vehicle file's
 hull, each coefficient drawn around the fitted value with its standard error, so a gain set that
 suits only the fitted numbers does not win). The choice: among candidates that complete every
-run with p95 hard reversals <= REVERSALS_MAX per minute and p95 saturation <= SATURATION_MAX,
-the smallest p95 steady cross-track; if none does, the fewest reversals.
+run with p95 hard reversals <= REVERSALS_MAX per minute and p95 saturation no more than
+SATURATION_MAX or the defaults' own on this vehicle (a heavier hull may saturate on the paper's
+sharp corners whatever the gains), the smallest p95 steady cross-track; if none does, the fewest
+reversals.
 """
 
 from __future__ import annotations
@@ -28,9 +31,9 @@ from .scenario import load_scenario
 from .sensors import NavConditions
 from .vehicle import Vehicle
 
-HEADING_W = (3.0, 4.5, 6.5)  # rad/s
-SURFACE_K = (1.0, 1.5, 2.0, 3.0)  # k11 = k12 (1/s)
-TAU = (0.15, 0.3)  # tau11 (s)
+HEADING_W = (4.5, 6.5)  # rad/s
+SURFACE_K = (1.0, 1.5, 2.0)  # k11 = k12 (1/s)
+TD_R = (0.3, 0.5, 0.8)  # the heading TD's acceleration limit r (the paper's 0.8)
 REVERSALS_MAX = 3.0  # per minute per thruster, p95
 SATURATION_MAX = 0.02  # share of steps, p95
 
@@ -72,9 +75,9 @@ def candidates(vehicle: Vehicle, base: Params | None = None) -> list[dict[str, f
     for w in HEADING_W:
         b1, b2, b3 = heading_gains(w, delta)
         for k in SURFACE_K:
-            for tau in TAU:
+            for r in TD_R:
                 out.append({**known, "ADH_BETA1": round(b1, 4), "ADH_BETA2": round(b2, 4), "ADH_BETA3": round(b3, 4),
-                            "ADH_K1": k, "ADH_K2": k, "ADH_TAU": tau})
+                            "ADH_K1": k, "ADH_K2": k, "ADH_TD_R": r})
     return out
 
 
@@ -104,9 +107,11 @@ class Choice:
 
 def choose(rows: list[dict[str, Any]]) -> Choice:
     """The candidate to write (rows: the campaign summary, one per candidate, in order)."""
+    sat_max = max(SATURATION_MAX, rows[0]["saturation_p95"])
+
     def ok(r):
         return (r["complete_fraction"] >= 1.0 and r["reversals_per_min_p95"] <= REVERSALS_MAX
-                and r["saturation_p95"] <= SATURATION_MAX)
+                and r["saturation_p95"] <= sat_max)
 
     tuned = list(enumerate(rows))[1:]
     feasible = [(i, r) for i, r in tuned if ok(r)]

@@ -23,7 +23,7 @@ from .sensors import PRESETS, load_nav
 from .tune import REVERSALS_MAX, SATURATION_MAX, choose, tune_campaign
 from .vehicle import load_vehicle
 
-SHOWN = ("ADH_B0", "ADS_B0", "THR_ASTERN", "ADH_BETA1", "ADH_K1", "ADH_TAU")
+SHOWN = ("ADH_B0", "ADS_B0", "THR_ASTERN", "ADH_BETA1", "ADH_K1", "ADH_TD_R")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -81,7 +81,7 @@ def main(argv: list[str] | None = None) -> int:
               f"defaults' {d['xtrack_ss_p95_m']:.4f} m; hard reversals p95 {ch.row['reversals_per_min_p95']:.1f} "
               f"(defaults {d['reversals_per_min_p95']:.1f}) per minute"
               + ("" if ch.feasible else f"; NO candidate kept p95 reversals <= {REVERSALS_MAX:g}/min and "
-                                        f"saturation <= {SATURATION_MAX:.0%}: the fewest reversals chosen"))
+                                        f"saturation <= {SATURATION_MAX:.0%} (or the defaults'): the fewest reversals chosen"))
     chosen = {k: float(ch.row[k]) for k in camp.grid_points[ch.index]}
     note = (f"uuv-tune {args.vehicle} --scenario {args.scenario} --nav {args.nav} --runs {args.runs} --seed {args.seed}:\n"
             f"candidate {ch.index}, steady cross-track p95 {ch.row['xtrack_ss_p95_m']:.4f} m, "

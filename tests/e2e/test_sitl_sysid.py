@@ -1,14 +1,17 @@
-"""The identification path a team runs, end to end: uuv-sitl flies a vehicle the autopilot does not
-know (config/vehicle/survey-pod.yaml: every coefficient off the MkII's by up to 40 %, thrust astern
+"""The bring-up path a team runs, end to end: uuv-sitl flies a vehicle the autopilot does not know
+(config/vehicle/survey-pod.yaml: every coefficient off the MkII's by up to 40 %, thrust astern
 70 %, a slower spin-down) through the real uuv-autopilot's SYSID mode, over CAN, with a DVL's
-navigation on its own clock; uuv-identify fits the autopilot's control log; the fit meets the
-issue's targets against the vehicle file's truth."""
+navigation on its own clock; uuv-identify fits the autopilot's control log and meets the
+issue's targets against the vehicle file's truth; uuv-tune tunes on the fit; the parameters go
+to the vehicle over MAVLink the way MAVProxy's `param load` sends them (pymavlink's mavparm);
+and the vehicle, restarted, flies the paper mission with them."""
 
 from __future__ import annotations
 
 import json
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -18,23 +21,32 @@ ROOT = Path(__file__).resolve().parents[2]
 INSTANCE = 38
 
 
-def test_sysid_through_the_autopilot_identifies_the_unknown_vehicle(tmp_path):
-    from sitl.vehicle import load_vehicle
+def sitl(*args, tmp: Path, timeout: float = 600) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "sitl.sitl_cli", "--autopilot", "--vehicle", "survey-pod", "--speedup",
+                           "10", "--instance", str(INSTANCE), "--log-dir", str(tmp / "logs"), "--state-dir",
+                           str(tmp / "state"), "--quiet", *args], cwd=ROOT, timeout=timeout)
 
-    run = subprocess.run([sys.executable, "-m", "sitl.sitl_cli", "--autopilot", "--sysid", "--vehicle", "survey-pod",
-                          "--scenario", "calm", "--nav", "dvl", "--speedup", "10", "--instance", str(INSTANCE),
-                          "--log-dir", str(tmp_path / "logs"), "--state-dir", str(tmp_path / "state"), "--quiet",
-                          "--summary-json", str(tmp_path / "summary.json")], cwd=ROOT, timeout=600)
-    summary = json.loads((tmp_path / "summary.json").read_text())
+
+@pytest.fixture(scope="module")
+def flown(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("sysid")
+    run = sitl("--sysid", "--scenario", "calm", "--nav", "dvl", "--summary-json", str(tmp / "summary.json"), tmp=tmp)
+    summary = json.loads((tmp / "summary.json").read_text())
     assert run.returncode == 0 and summary["sysid_complete"], summary
-    assert summary["thrusters"]["reversals_per_min"] <= 3.0  # the manoeuvre is gentle on them too
-    logs = sorted((tmp_path / "logs").glob("control_*.csv"))
-    out = tmp_path / "pod.yaml"
+    out = tmp / "pod.yaml"
+    logs = sorted((tmp / "logs").glob("control_*.csv"))
     fit = subprocess.run([sys.executable, "-m", "sitl.identify_cli", *map(str, logs), "--prior", "mkii",
-                          "--out", str(out), "--json", str(tmp_path / "fit.json")], cwd=ROOT, timeout=120,
+                          "--out", str(out), "--json", str(tmp / "fit.json")], cwd=ROOT, timeout=120,
                          capture_output=True, text=True)
     assert fit.returncode == 0, fit.stderr
-    res = json.loads((tmp_path / "fit.json").read_text())
+    return tmp, summary, json.loads((tmp / "fit.json").read_text()), out
+
+
+def test_sysid_through_the_autopilot_identifies_the_unknown_vehicle(flown):
+    from sitl.vehicle import load_vehicle
+
+    _, summary, res, out = flown
+    assert summary["thrusters"]["reversals_per_min"] <= 3.0  # the manoeuvre is gentle on the thrusters too
     true = load_vehicle("survey-pod").hull
     b_s, b_y = res["b0_surge"], res["b0_yaw"]
     for name, got, truth, rel in (("b0 surge", b_s, true.b_surge, 0.05), ("b0 yaw", b_y, true.b_yaw, 0.05),
@@ -46,7 +58,55 @@ def test_sysid_through_the_autopilot_identifies_the_unknown_vehicle(tmp_path):
                              ("astern_ratio", 0.7, 0.05)):
         assert c[name]["value"] == pytest.approx(truth, rel=rel), name
     assert res["spin_down_s"] == pytest.approx(0.2, rel=0.1)
-    # the file written is a vehicle file the simulators fly
-    identified = load_vehicle(str(out))
+    identified = load_vehicle(str(out))  # the file written is a vehicle file the simulators fly
     assert identified.thrusters.astern_ratio == pytest.approx(0.7, rel=0.05)
     assert yaml.safe_load(out.read_text())["identified"]["b0_yaw"]["param"] == "ADH_B0"
+
+
+def test_tuned_on_the_fit_loaded_over_mavlink_and_flown(flown, tmp_path):
+    from pymavlink import mavutil
+    from pymavlink.mavparm import MAVParmDict
+
+    _, _, res, vehicle_file = flown
+    # tuned on a short mission (the bench tunes on the paper's, with 2000 runs)
+    short = tmp_path / "short.yaml"
+    short.write_text("name: short\npath: [[25, 0], [25, 25]]\nspeed_ms: 1.0\nmax_time_s: 90\n"
+                     "environment: {current: {speed_ms: 0.2, direction_deg: 90}}\n")
+    parm = tmp_path / "tuned.parm"
+    tune = subprocess.run([sys.executable, "-m", "sitl.tune_cli", str(vehicle_file), "--scenario", str(short),
+                           "--runs", "19", "--workers", "2", "--mavproxy", str(parm), "--quiet"], cwd=ROOT, timeout=300)
+    assert tune.returncode in (0, 1) and parm.exists()  # 1: no candidate met the limits on so few runs
+    tuned = {line.split()[0]: float(line.split()[1]) for line in parm.read_text().splitlines() if not line.startswith("#")}
+    assert tuned["ADH_B0"] == pytest.approx(res["b0_yaw"]["value"], rel=1e-4) and tuned["THR_ASTERN"] < 0.75
+
+    state = tmp_path / "vehicle"
+    up = subprocess.Popen([sys.executable, "-m", "sitl.sitl_cli", "--autopilot", "--vehicle", "survey-pod",
+                           "--instance", str(INSTANCE), "--state-dir", str(state / "state"), "--log-dir",
+                           str(state / "logs"), "--quiet"], cwd=ROOT)
+    try:
+        conn = mavutil.mavlink_connection(f"tcp:127.0.0.1:{5760 + 10 * INSTANCE}", source_system=255, autoreconnect=True)
+        assert conn.wait_heartbeat(timeout=60) is not None
+        assert MAVParmDict().load(str(parm), mav=conn, check=False)  # MAVProxy's `param load`: PARAM_SET each
+        got = {}
+        end = time.monotonic() + 20
+        while time.monotonic() < end and len(got) < len(tuned):
+            for name in set(tuned) - set(got):
+                conn.mav.param_request_read_send(1, 1, name.encode(), -1)
+            m = conn.recv_match(type="PARAM_VALUE", blocking=True, timeout=1)
+            if m is not None and m.param_id in tuned:
+                got[m.param_id] = m.param_value
+        conn.close()
+    finally:
+        up.terminate()
+        up.wait(30)
+    assert got == pytest.approx(tuned, rel=1e-5)  # the vehicle holds them (float32 on the wire)
+
+    # restarted with the same state: the accepted parameters fly the paper mission
+    run = subprocess.run([sys.executable, "-m", "sitl.sitl_cli", "--autopilot", "--auto", "--vehicle", "survey-pod",
+                          "--scenario", "paper-disturbance", "--mission", str(ROOT / "config/missions/paper.plan"),
+                          "--speedup", "10", "--instance", str(INSTANCE), "--state-dir", str(state / "state"),
+                          "--log-dir", str(state / "logs2"), "--quiet", "--summary-json", str(tmp_path / "m.json")],
+                         cwd=ROOT, timeout=600)
+    m = json.loads((tmp_path / "m.json").read_text())
+    assert run.returncode == 0 and m["mission_complete"], m
+    assert m["thrusters"]["reversals_per_min"] <= 3.0, m["thrusters"]

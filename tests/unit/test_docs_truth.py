@@ -19,15 +19,17 @@ def _parsers():
     from sitl.sim_cli import build_parser as sim
     from sitl.identify_cli import build_parser as identify
     from sitl.sitl_cli import build_parser as sitl
+    from sitl.tune_cli import build_parser as tune
 
-    return {"uuv-autopilot": autopilot(), "uuv-sitl": sitl(), "uuv-sim": sim(), "uuv-identify": identify()}
+    return {"uuv-autopilot": autopilot(), "uuv-sitl": sitl(), "uuv-sim": sim(), "uuv-identify": identify(),
+            "uuv-tune": tune()}
 
 
 def _mentions(text: str):
     """(program, the rest of its line or code span) for each mention of a program as a command."""
     for span in re.findall(r"`([^`\n]+)`", text) + [line for block in re.findall(r"```[a-z]*\n(.*?)```", text, re.S)
                                                      for line in block.replace("\\\n", " ").splitlines()]:
-        for m in re.finditer(r"(?<![\w/.-])(?:\S*/)?(uuv-(?:autopilot|sitl|sim|identify))(?=\s|$)(.*)", span):
+        for m in re.finditer(r"(?<![\w/.-])(?:\S*/)?(uuv-(?:autopilot|sitl|sim|identify|tune))(?=\s|$)(.*)", span):
             rest = re.split(r"\s(?:#|&&|\||;)\s?", m.group(2))[0]
             yield m.group(1), rest
 
@@ -42,7 +44,7 @@ def _documented():
 
 def test_the_docs_mention_the_programs_with_flags():
     found = _documented()
-    assert len(found) > 50 and {p for _, p, _ in found} == {"uuv-autopilot", "uuv-sitl", "uuv-sim", "uuv-identify"}
+    assert len(found) > 50 and {p for _, p, _ in found} == {"uuv-autopilot", "uuv-sitl", "uuv-sim", "uuv-identify", "uuv-tune"}
 
 
 def test_every_documented_flag_is_an_option_of_its_program():
@@ -79,7 +81,7 @@ def test_a_usage_synopsis_in_the_docs_lists_every_option_its_program_has():
     seen = 0
     for f in DOCS:
         for block in re.findall(r"```[a-z]*\n(.*?)```", f.read_text(), re.S):
-            m = re.match(r"(uuv-(?:autopilot|sitl|sim|identify)) \[", block)
+            m = re.match(r"(uuv-(?:autopilot|sitl|sim|identify|tune)) \[", block)
             if not m:
                 continue
             seen += 1

@@ -81,6 +81,8 @@ def test_the_choice_is_the_best_candidate_that_keeps_the_thrusters_healthy():
     rows = [row(0.05, 2.0), row(0.01, 9.0), row(0.02, 2.5), row(0.015, 2.9, sat=0.05), row(0.03, 1.0)]
     ch = choose(rows)
     assert ch.index == 2 and ch.feasible and ch.defaults is rows[0]  # 1 reverses, 3 saturates
+    heavy = [row(0.05, 2.0, sat=0.04), row(0.02, 2.5, sat=0.035), row(0.01, 2.5, sat=0.06)]
+    assert choose(heavy).index == 1  # saturating no more than the defaults on this hull is allowed
     none = choose([row(0.05, 2.0), row(0.01, 9.0), row(0.02, 5.0)])
     assert not none.feasible and none.index == 2  # the fewest reversals; the defaults never "win"
     assert choose([row(0.05, 2.0), row(0.01, 1.0, complete=0.9), row(0.02, 1.0)]).index == 2
