@@ -15,6 +15,7 @@ ALLOWED = {
     "autopilot.core": {"autopilot.config", "autopilot.types"},
     "autopilot.types": {"autopilot.core"},  # NavState's components are core.elementwise values
     "autopilot.config": set(),
+    "autopilot.param_files": {"autopilot.config"},  # parameter sets as the files ground stations load
     "autopilot.reference": {"autopilot.config", "autopilot.core"},  # prints the generated docs tables
     "autopilot.resources": set(),
     "autopilot.protocol": {"autopilot.config", "autopilot.core", "autopilot.types"},
