@@ -18,9 +18,10 @@ from pathlib import Path
 
 import yaml
 
-from autopilot.config import ConfigError, Params, SPECS, load_yaml, params_from_mapping
+from autopilot.config import ConfigError
 
 from .identify import UNKNOWNS, IdentifyError, Identification, Prior, concat, identify, read_control_log
+from .sim_cli import base_params
 from .thrusters import ThrusterSpec
 from .vehicle import hull_mapping, load_vehicle
 
@@ -38,16 +39,6 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", metavar="VEHICLE.yaml", help="write the identified vehicle file here")
     p.add_argument("--plot", metavar="PNG", help="plot the validation (measured and simulated u, v, r)")
     p.add_argument("--json", metavar="PATH|-", help="write the result as JSON")
-    return p
-
-
-def _params(args) -> Params:
-    p = params_from_mapping(load_yaml(args.config), None, args.config) if args.config else Params()
-    for item in args.param:
-        name, sep, value = item.partition("=")
-        if not sep or name.strip().upper() not in SPECS:
-            raise ConfigError(f"--param {item!r}: expected NAME=VALUE with a parameter's name")
-        p = p.replace(**{name.strip().upper(): value.strip()})
     return p
 
 
@@ -129,7 +120,7 @@ def plot(ident: Identification, log: dict, path: str) -> None:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        params = _params(args)
+        params = base_params(args)
         vehicle = load_vehicle(args.prior)
         logs = [read_control_log(p) for p in args.logs]
         log = concat(logs) if len(logs) > 1 else logs[0]

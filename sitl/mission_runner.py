@@ -113,6 +113,39 @@ def _why(health: str, texts: list) -> str:
     return (f" (unhealthy: {health})" if health else "") + (f"; last message: {texts[-1]}" if texts else "")
 
 
+class _Stream:
+    """The autopilot's (system 1's) messages, a GCS heartbeat sent at least every 0.5 s between
+    them; the iteration ends when ``stop`` is set or the autopilot is silent for 2 s, ``ended``
+    saying which ("" while it runs, or when the caller broke off)."""
+
+    def __init__(self, conn, stop: threading.Event):
+        self.conn, self.stop, self.ended = conn, stop, ""
+
+    def __iter__(self):
+        from pymavlink import mavutil
+
+        m = mavutil.mavlink
+        last_hb = 0.0
+        silent_since = time.monotonic()
+        while True:
+            now = time.monotonic()
+            if self.stop.is_set():
+                self.ended = "interrupted"
+                return
+            if now - last_hb > 0.5:
+                self.conn.mav.heartbeat_send(m.MAV_TYPE_GCS, m.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+                last_hb = now
+            msg = self.conn.recv_match(blocking=True, timeout=0.5)
+            if msg is None:
+                if time.monotonic() - silent_since > 2.0:
+                    self.ended = "autopilot silent"
+                    return
+                continue
+            silent_since = time.monotonic()
+            if msg.get_srcSystem() == 1:
+                yield msg
+
+
 def connect_and_arm(conn, timeout_s: float, stop: threading.Event, before_arming=lambda: None):
     """Wait for the autopilot's heartbeat, run ``before_arming()``, then arm (the pre-arm checks
     pass once nav and ESC status flow); its result, or why not (a str)."""
@@ -182,25 +215,8 @@ def run_sysid(url: str, connect_timeout_s: float = 30.0, key: bytes | None = Non
         conn.mav.command_long_send(1, 1, m.MAV_CMD_DO_SET_MODE, 0, m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
                                    int(Mode.SYSID), 0, 0, 0, 0, 0)
         t0 = t_now = None
-        last_hb = 0.0
-        silent_since = time.monotonic()
-        while True:
-            now = time.monotonic()
-            if stop.is_set():
-                out.reason = "interrupted"
-                break
-            if now - last_hb > 0.5:
-                conn.mav.heartbeat_send(m.MAV_TYPE_GCS, m.MAV_AUTOPILOT_INVALID, 0, 0, 0)
-                last_hb = now
-            msg = conn.recv_match(blocking=True, timeout=0.5)
-            if msg is None:
-                if time.monotonic() - silent_since > 2.0:
-                    out.reason = "autopilot silent"
-                    break
-                continue
-            silent_since = time.monotonic()
-            if msg.get_srcSystem() != 1:
-                continue
+        stream = _Stream(conn, stop)
+        for msg in stream:
             kind = msg.get_type()
             if kind == "STATUSTEXT":
                 out.statustexts.append(msg.text)
@@ -220,6 +236,7 @@ def run_sysid(url: str, connect_timeout_s: float = 30.0, key: bytes | None = Non
                     if not out.complete:
                         out.reason = "left SYSID" + (f": {out.statustexts[-1]}" if out.statustexts else "")
                     break
+        out.reason = out.reason or stream.ended
         return out
     except OSError as exc:
         out.reason = "interrupted" if stop.is_set() else f"link to the autopilot lost ({exc.strerror or exc})"
@@ -269,26 +286,9 @@ def run_mission(url: str, mission: Mission, origin: Home, max_sim_s: float, prog
         in_auto = False
         armed_now = True
         left_auto_at = None  # (wall time, mode) the vehicle left AUTO: its MISSION_CURRENT says why
-        last_hb = 0.0
         t_sim = 0.0
-        silent_since = time.monotonic()
-        while True:
-            now = time.monotonic()
-            if stop.is_set():
-                out.reason = "interrupted"
-                break
-            if now - last_hb > 0.5:
-                conn.mav.heartbeat_send(m.MAV_TYPE_GCS, m.MAV_AUTOPILOT_INVALID, 0, 0, 0)
-                last_hb = now
-            msg = conn.recv_match(blocking=True, timeout=0.5)
-            if msg is None:
-                if time.monotonic() - silent_since > 2.0:
-                    out.reason = "autopilot silent"
-                    break
-                continue
-            silent_since = time.monotonic()
-            if msg.get_srcSystem() != 1:
-                continue
+        stream = _Stream(conn, stop)
+        for msg in stream:
             kind = msg.get_type()
             # judged by what MAVLink's own fields carry, as a ground station does; the STATUSTEXTs
             # are kept for the person reading the summary
@@ -337,6 +337,7 @@ def run_mission(url: str, mission: Mission, origin: Home, max_sim_s: float, prog
                 if t_start is not None and t_sim - t_start > max_sim_s:
                     out.reason = f"mission not complete after {max_sim_s:g} s"
                     break
+        out.reason = out.reason or stream.ended
         out.items_reached = len(reached)
         if xt:
             a = np.abs(np.array(xt))

@@ -89,7 +89,8 @@ def main(argv: list[str] | None = None) -> int:
         return 130
 
 
-def _base_params(args) -> Params:
+def base_params(args) -> Params:
+    """Params from ``args.config`` (a parameter file, or a config with params:) and ``args.param`` (NAME=VALUE)."""
     params = Params()
     if args.config:
         tree = load_yaml(args.config) or {}
@@ -154,7 +155,7 @@ def _run(args) -> int:
         vehicle = load_vehicle(args.vehicle)
         scenarios = [vehicle.fly_in(s) for s in scenarios]
     controllers = args.controller or list(CONTROLLERS)
-    params = _base_params(args)
+    params = base_params(args)
     nav = load_nav(args.nav) if args.nav else None
     if args.nav_set:  # over --nav, or else over the first scenario's nav
         nav = with_overrides(nav or scenarios[0].nav, args.nav_set)

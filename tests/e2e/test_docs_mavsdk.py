@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import csv
 import re
-import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -17,7 +16,7 @@ from pathlib import Path
 import pytest
 
 sys.path.insert(0, __file__.rsplit("/", 2)[0] + "/runtime")
-from helpers import free_port  # noqa: E402
+from helpers import free_port, stop  # noqa: E402
 
 pytest.importorskip("mavsdk.asyncio", reason="MAVSDK not installed (pip install -e '.[test]')")
 
@@ -47,13 +46,7 @@ def test_the_docs_mavsdk_example_flies_against_sitl(tmp_path):
     try:
         run = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=300)
     finally:
-        if sitl.poll() is None:
-            sitl.send_signal(signal.SIGINT)
-            try:
-                sitl.wait(20)
-            except subprocess.TimeoutExpired:
-                sitl.kill()
-                sitl.wait(5)
+        stop(sitl)
     assert run.returncode == 0, f"the docs' MAVSDK example failed:\n{run.stdout}\n{run.stderr}"
     # what the vehicle did, from its own log: every mode the example asks for, in its order
     rows = [r for f in sorted((tmp_path / "logs").glob("control_*.csv")) for r in csv.DictReader(f.open())]

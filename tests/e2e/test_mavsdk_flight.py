@@ -15,14 +15,13 @@ from __future__ import annotations
 import asyncio
 import csv
 import math
-import signal
 import subprocess
 import sys
 
 import pytest
 
 sys.path.insert(0, __file__.rsplit("/", 2)[0] + "/runtime")
-from helpers import free_port  # noqa: E402
+from helpers import free_port, stop  # noqa: E402
 
 pytest.importorskip("mavsdk.asyncio", reason="MAVSDK not installed (pip install -e '.[test]')")
 
@@ -154,13 +153,7 @@ def test_mavsdk_flies_pauses_resumes_returns_and_goes_to(tmp_path):
     try:
         asyncio.run(asyncio.wait_for(gcs(), 400))
     finally:
-        if sitl.poll() is None:
-            sitl.send_signal(signal.SIGINT)
-            try:
-                sitl.wait(20)
-            except subprocess.TimeoutExpired:
-                sitl.kill()
-                sitl.wait(5)
+        stop(sitl)
     seen["pause_worst_m"] = pause_worst_m(tmp_path / "logs")
     print(seen)
     assert seen["initial"].name == "HOLD"

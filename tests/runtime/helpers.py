@@ -116,3 +116,19 @@ def download(conn, timeout=5.0):
         items.append(wait(conn, "MISSION_ITEM_INT", timeout, lambda m, s=seq: m.seq == s))
     conn.mav.mission_ack_send(1, 1, 0, 0)
     return items
+
+
+def stop(proc, timeout_s: float = 20.0) -> None:
+    """Stop a process the test started as Ctrl-C would (uuv-sitl then stops its autopilot), and
+    kill it if it does not end in ``timeout_s``; nothing if it has ended."""
+    import signal
+    import subprocess
+
+    if proc.poll() is not None:
+        return
+    proc.send_signal(signal.SIGINT)
+    try:
+        proc.wait(timeout_s)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait(5)
