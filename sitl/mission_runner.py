@@ -113,6 +113,17 @@ def _why(health: str, texts: list) -> str:
     return (f" (unhealthy: {health})" if health else "") + (f"; last message: {texts[-1]}" if texts else "")
 
 
+def _connect(url: str, key: bytes | None):
+    """A GCS's link to the autopilot (system 254, signing with ``key`` when given)."""
+    from pymavlink import mavutil
+
+    conn = mavutil.mavlink_connection(url, source_system=254, source_component=190, dialect="common",
+                                      autoreconnect=True)
+    if key is not None:
+        conn.setup_signing(key, sign_outgoing=True)
+    return conn
+
+
 class _Stream:
     """The autopilot's (system 1's) messages, a GCS heartbeat sent at least every 0.5 s between
     them; the iteration ends when ``stop`` is set or the autopilot is silent for 2 s, ``ended``
@@ -203,10 +214,7 @@ def run_sysid(url: str, connect_timeout_s: float = 30.0, key: bytes | None = Non
     out = SysidSummary()
     wall0 = time.monotonic()
     stop = stop or threading.Event()
-    conn = mavutil.mavlink_connection(url, source_system=254, source_component=190, dialect="common",
-                                      autoreconnect=True)
-    if key is not None:
-        conn.setup_signing(key, sign_outgoing=True)
+    conn = _connect(url, key)
     try:
         why = connect_and_arm(conn, connect_timeout_s, stop)
         if isinstance(why, str):
@@ -264,10 +272,7 @@ def run_mission(url: str, mission: Mission, origin: Home, max_sim_s: float, prog
     legs = plan_legs(mission, origin)
     n_wp = len(legs)
     stop = stop or threading.Event()
-    conn = mavutil.mavlink_connection(url, source_system=254, source_component=190, dialect="common",
-                                      autoreconnect=True)
-    if key is not None:
-        conn.setup_signing(key, sign_outgoing=True)
+    conn = _connect(url, key)
     try:
         why = connect_and_arm(conn, connect_timeout_s, stop, lambda: _fetch_params(conn, PATH_PARAMS))
         if isinstance(why, str):
