@@ -9,6 +9,7 @@ import math
 import os
 import threading
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -124,6 +125,25 @@ def _connect(url: str, key: bytes | None):
     return conn
 
 
+@contextmanager
+def _session(url: str, key: bytes | None, stop: threading.Event, out):
+    """One run's link to the autopilot: an OSError (the autopilot went away, pymavlink's reconnect
+    refused) ends the run with that as ``out.reason``; ``out.wall_s`` is set and the link closed
+    however the run ends."""
+    wall0 = time.monotonic()
+    conn = _connect(url, key)
+    try:
+        yield conn
+    except OSError as exc:
+        out.reason = "interrupted" if stop.is_set() else f"link to the autopilot lost ({exc.strerror or exc})"
+    finally:
+        out.wall_s = time.monotonic() - wall0
+        try:
+            conn.close()
+        except (AttributeError, OSError):  # pymavlink's tcp link after a failed reconnect has no socket
+            pass
+
+
 class _Stream:
     """The autopilot's (system 1's) messages, a GCS heartbeat sent at least every 0.5 s between
     them; the iteration ends when ``stop`` is set or the autopilot is silent for 2 s, ``ended``
@@ -212,10 +232,8 @@ def run_sysid(url: str, connect_timeout_s: float = 30.0, key: bytes | None = Non
     mavutil.set_dialect("common")
     m = mavutil.mavlink
     out = SysidSummary()
-    wall0 = time.monotonic()
     stop = stop or threading.Event()
-    conn = _connect(url, key)
-    try:
+    with _session(url, key, stop, out) as conn:
         why = connect_and_arm(conn, connect_timeout_s, stop)
         if isinstance(why, str):
             out.reason = why
@@ -246,15 +264,7 @@ def run_sysid(url: str, connect_timeout_s: float = 30.0, key: bytes | None = Non
                     break
         out.reason = out.reason or stream.ended
         return out
-    except OSError as exc:
-        out.reason = "interrupted" if stop.is_set() else f"link to the autopilot lost ({exc.strerror or exc})"
-        return out
-    finally:
-        out.wall_s = time.monotonic() - wall0
-        try:
-            conn.close()
-        except (AttributeError, OSError):
-            pass
+    return out  # the link failed (_session says why)
 
 
 def run_mission(url: str, mission: Mission, origin: Home, max_sim_s: float, progress=None,
@@ -268,12 +278,10 @@ def run_mission(url: str, mission: Mission, origin: Home, max_sim_s: float, prog
     mavutil.set_dialect("common")
     m = mavutil.mavlink
     out = RunSummary()
-    wall0 = time.monotonic()
     legs = plan_legs(mission, origin)
     n_wp = len(legs)
     stop = stop or threading.Event()
-    conn = _connect(url, key)
-    try:
+    with _session(url, key, stop, out) as conn:
         why = connect_and_arm(conn, connect_timeout_s, stop, lambda: _fetch_params(conn, PATH_PARAMS))
         if isinstance(why, str):
             out.reason = why
@@ -355,12 +363,4 @@ def run_mission(url: str, mission: Mission, origin: Home, max_sim_s: float, prog
         if not out.mission_complete and not out.reason:
             out.reason = "mission not complete"
         return out
-    except OSError as exc:  # the autopilot went away: pymavlink's reconnect is refused
-        out.reason = "interrupted" if stop.is_set() else f"link to the autopilot lost ({exc.strerror or exc})"
-        return out
-    finally:
-        out.wall_s = time.monotonic() - wall0
-        try:
-            conn.close()
-        except (AttributeError, OSError):  # pymavlink's tcp link after a failed reconnect has no socket
-            pass
+    return out  # the link failed (_session says why)

@@ -200,8 +200,7 @@ def _sysid(args, scenario, params, nav, show: bool) -> int:
     if dest.is_dir() or not os.access(dest.parent if str(dest.parent) else Path("."), os.W_OK):
         raise ConfigError(f"--sysid {args.sysid}: cannot write a file there")
     flight = fly_sysid(scenario, params, hull=_hull(args, scenario), nav=nav or scenario.nav, seed=args.seed or 1)
-    cols = [flight.log[c].tolist() for c in LOG_COLUMNS]
-    dest.write_text("\n".join((",".join(LOG_COLUMNS), *(format_values(row) for row in zip(*cols)))) + "\n")
+    dest.write_text(_csv(flight.log))
     if show:
         _say(args, f"uuv-sim: {flight.summary()}; wrote {dest} (fit it: uuv-identify {dest})")
     return 0 if flight.complete else 1
@@ -267,13 +266,17 @@ def format_table(summaries: list[dict]) -> str:
     return "\n".join(out)
 
 
+def _csv(log: dict) -> str:
+    """A run's log (LOG_COLUMNS arrays) as the control log's CSV."""
+    cols = [log[c].tolist() for c in LOG_COLUMNS]
+    return "\n".join((",".join(LOG_COLUMNS), *(format_values(row) for row in zip(*cols)))) + "\n"
+
+
 def _write_logs(d: Path, results) -> None:
     d.mkdir(parents=True, exist_ok=True)
     for r in results:
         stem = f"{r.scenario.name}_{r.controller}_{r.guidance}"
-        cols = [r.log[c].tolist() for c in LOG_COLUMNS]
-        rows = (format_values(row) for row in zip(*cols))
-        (d / f"{stem}.csv").write_text("\n".join((",".join(LOG_COLUMNS), *rows)) + "\n")
+        (d / f"{stem}.csv").write_text(_csv(r.log))
         changed = {k: v for k, v in r.params.items() if v != SPECS[k].default}
         side = {"scenario": r.scenario.describe(), "controller": r.controller, "guidance": r.guidance,
                 "params_changed_from_default": changed, "metrics": r.metrics.as_dict()}

@@ -294,17 +294,7 @@ async def _amain(args) -> int:
                       f"{summary.xtrack_max_m:.3f} m, steady {summary.xtrack_ss_m:.3f} m (true position: RMS "
                       f"{summary.true_xtrack_rms_m:.3f} m, steady {summary.true_xtrack_ss_m:.3f} m), "
                       f"{summary.duration_sim_s:.0f} s sim in {summary.wall_s:.1f} s wall")
-            health = server.health.figures()
-            if not args.quiet:
-                print(f"  thrusters (from the SET_RPM frames received): {health.reversals_per_min[0]:.1f} / "
-                      f"{health.reversals_per_min[1]:.1f} hard reversals per minute (port / stbd), "
-                      f"{health.saturation_fraction:.1%} of steps at a limit, step RMS "
-                      f"{max(health.step_rms_n):.2f} N; nav {nav.name}")
-            if args.summary_json:
-                Path(args.summary_json).write_text(json.dumps({**summary.as_dict(), "nav": nav.name,
-                                                               "sensors": bool(args.sensors),
-                                                               "statustexts": summary.statustexts,
-                                                               "thrusters": health.as_dict()}, indent=2) + "\n")
+            _report(args, summary, server.health.figures(), nav)
             rc = 0 if summary.mission_complete else 1
             server.stop()
         await sim
@@ -335,18 +325,27 @@ async def _fly_sysid(args, p, server, stopping, nav) -> int:
 
     key = load_key(args.signing_key) if args.signing_key else None
     summary = await asyncio.to_thread(run_sysid, f"tcp:127.0.0.1:{p['tcp']}", key=key, stop=stopping, progress=show)
-    health = server.health.figures()
     if not args.quiet:
         print(f"\nuuv-sitl: identification manoeuvre {'complete' if summary.complete else 'FAILED: ' + summary.reason}: "
-              f"{summary.duration_sim_s:.0f} s sim in {summary.wall_s:.1f} s wall; thrusters (from the SET_RPM "
-              f"frames received): {health.reversals_per_min[0]:.1f} / {health.reversals_per_min[1]:.1f} hard "
-              f"reversals per minute (port / stbd), {health.saturation_fraction:.1%} of steps at a limit; nav {nav.name}"
-              + (f"\n  fit it: uuv-identify {args.log_dir}/control_*.csv" if args.log_dir else ""))
+              f"{summary.duration_sim_s:.0f} s sim in {summary.wall_s:.1f} s wall")
+    _report(args, summary, server.health.figures(), nav)
+    if not args.quiet and args.log_dir:
+        print(f"  fit it: uuv-identify {args.log_dir}/control_*.csv")
+    return 0 if summary.complete else 1
+
+
+def _report(args, summary, health, nav) -> None:
+    """A run's thruster health as the ESCs saw it (printed), and its summary (--summary-json)."""
+    if not args.quiet:
+        print(f"  thrusters (from the SET_RPM frames received): {health.reversals_per_min[0]:.1f} / "
+              f"{health.reversals_per_min[1]:.1f} hard reversals per minute (port / stbd), "
+              f"{health.saturation_fraction:.1%} of steps at a limit, step RMS "
+              f"{max(health.step_rms_n):.2f} N; nav {nav.name}")
     if args.summary_json:
-        Path(args.summary_json).write_text(json.dumps({**summary.as_dict(), "nav": nav.name, "sensors": bool(args.sensors),
+        Path(args.summary_json).write_text(json.dumps({**summary.as_dict(), "nav": nav.name,
+                                                       "sensors": bool(args.sensors),
                                                        "statustexts": summary.statustexts,
                                                        "thrusters": health.as_dict()}, indent=2) + "\n")
-    return 0 if summary.complete else 1
 
 
 def _die_with_parent() -> None:

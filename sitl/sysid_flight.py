@@ -29,8 +29,7 @@ from .thrusters import ThrusterBank, ThrusterSpec
 @dataclass
 class SysidFlight:
     log: dict[str, np.ndarray]  # core.record.COLUMNS at 50 Hz; x..r the nav the pilot had, esc_rpm_* the motors'
-    truth: dict[str, np.ndarray]  # t, x, y, psi, u_r, v_r, r (the model's state, through the water)
-    max_distance_m: float  # from where it began
+    max_distance_m: float  # from where it began (the true position)
     max_speed_ms: float  # over ground
     health: HealthFigures
     complete: bool
@@ -60,15 +59,18 @@ def fly_sysid(scenario: Scenario, params: Params | None = None, hull: Hull | Non
     pilot.start_excite(nav0)
     manoeuvre = Manoeuvre(SysidSettings.from_params(p), 0.0, float(nav0.psi_rad))
     given = [0.0]  # the surge force the thrusters were asked for on the tick before
+    done = [False]  # the manoeuvre's last excitation said it is over
 
     def step(got, t):
-        out = pilot.excite(got, t, manoeuvre.step(t, float(got.psi_rad), given[0]))
+        ex = manoeuvre.step(t, float(got.psi_rad), given[0])
+        done[0] = ex.done
+        out = pilot.excite(got, t, ex)
         given[0] = float(out.mix.tau_u_n)
         return out
 
     n_max = int(math.ceil((TOTAL_S + 1.0) / h)) + 1
     cols = {c: np.full(n_max, "SYSID", dtype=object) if c == "mode" else np.empty(n_max) for c in COLUMNS}
-    truth = {c: np.empty(n_max) for c in ("t", "x", "y", "psi", "u_r", "v_r", "r")}
+    true_xy = np.empty((n_max, 2))
     thrust = np.zeros((n_max, 2))
     sat = np.zeros(n_max, bool)
 
@@ -81,16 +83,13 @@ def fly_sysid(scenario: Scenario, params: Params | None = None, hull: Hull | Non
         rec.esc_rpm_port, rec.esc_rpm_stbd = float(esc[0]), float(esc[1])
         for c in COLUMNS:
             cols[c][i] = getattr(rec, c)
-        for c, v in zip(("t", "u_r", "v_r", "r", "x", "y", "psi"), (t, *s)):
-            truth[c][i] = v
+        true_xy[i] = s[3], s[4]
         thrust[i] = mix.thrust_port_n, mix.thrust_stbd_n
         sat[i] = bool(mix.saturated)
 
     long_enough = replace(scenario, max_time_s=TOTAL_S + 1.0)
     i = _fly(pilot, hull, bank, long_enough, s, env.current_ne, sensor, arm, keep, None, step=step)
     log = {c: v[:i] for c, v in cols.items()}
-    tr = {c: v[:i] for c, v in truth.items()}
-    dist = np.hypot(tr["x"] - tr["x"][0], tr["y"] - tr["y"][0])
+    dist = np.hypot(*(true_xy[:i] - true_xy[0]).T)
     health = ThrusterHealth.from_series(thrust[:i], p["THR_MAX_N"], h, sat[:i])
-    return SysidFlight(log, tr, float(dist.max()), float(np.hypot(log["u"], log["v"]).max()), health,
-                       bool(manoeuvre._where(i * h) is None))
+    return SysidFlight(log, float(dist.max()), float(np.hypot(log["u"], log["v"]).max()), health, done[0])

@@ -24,7 +24,6 @@ from typing import Any
 
 from autopilot.config import Params
 from autopilot.core.control.eso import heading_gains
-from autopilot.core.hull import COEFFICIENTS
 
 from .campaign import Campaign, Dist
 from .scenario import load_scenario
@@ -52,7 +51,6 @@ def hull_sd(vehicle: Vehicle) -> tuple[tuple[str, float], ...]:
         value = abs(float(getattr(vehicle.hull, name)))
         if se is not None and value > 0:
             out.append((name, min(0.5, float(se) / value)))
-    assert all(n in COEFFICIENTS for n, _ in out)
     return tuple(out)
 
 

@@ -33,9 +33,7 @@ class Vehicle:
 
     def fly_in(self, scenario: Scenario) -> Scenario:
         """``scenario`` with this hull under its own hull entries, and these thrusters."""
-        base = {k: v for k, v in asdict(self.hull).items() if k != "paper_current_term"}
-        base["current_coriolis"] = "paper" if self.hull.paper_current_term else "textbook"
-        return replace(scenario, hull={**base, **scenario.hull}, thrusters=self.thrusters)
+        return replace(scenario, hull={**hull_mapping(self.hull), **scenario.hull}, thrusters=self.thrusters)
 
 
 def hull_mapping(hull: Hull) -> dict[str, Any]:

@@ -31,6 +31,8 @@ import math
 from dataclasses import dataclass
 from enum import IntEnum
 
+from .angles import wrap_pi
+
 SURGE_LEVELS = (1.0, 0.4, 1.6, 2.2, 0.7, 0.0, -0.8, 0.0)  # x F, 15 s each
 SURGE_STEP_S = 15.0
 SETTLE_S = 20.0
@@ -94,10 +96,6 @@ class Excitation:
     @property
     def complete(self) -> bool:
         return self.done
-
-
-def _wrap(a: float) -> float:
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def prbs_switches(duration_s: float, seed: int = _PRBS_SEED) -> list[float]:
@@ -169,7 +167,7 @@ class Manoeuvre:
         if seg is Segment.ZIGZAG:
             if self._zz_psi0 is None:
                 self._zz_psi0 = psi_rad
-            off = _wrap(psi_rad - self._zz_psi0)
+            off = wrap_pi(psi_rad - self._zz_psi0)
             if self._zz_sign > 0 and off >= self.s.zigzag_rad:
                 self._zz_sign = -1.0
             elif self._zz_sign < 0 and off <= -self.s.zigzag_rad:
