@@ -21,6 +21,15 @@ bottom lock gives): with water-relative u, v the current's cross-track error wou
 (docs/method.md). It is undefined at rest, so it fades in linearly with surge speed between
 LOS_SS_U0 and LOS_SS_U1 (0 below, full above).
 
+With LOS_SS_SRC = 1 the crab is split by the current triangle: beta = beta_w + beta_c, beta_w the
+sideslip through the water (over-ground velocity less the current estimate, in body axes;
+low-passed by LOS_SS_TAU) and beta_c = asin(c_perp / U_w) the crab the current needs on the
+desired course chi_d = beta_path - alpha (c_perp the current across chi_d, U_w the water speed,
+low-passed over WATER_SPEED_TAU_S). The steady state is the same course (an error in the
+estimate lands in beta_w), but the current's part no longer turns with the heading: measured
+over ground, a heading change moves atan2(v, u), and so psi_d, by the along-track current over
+the speed over ground, a positive feedback the heading loop must overcome (docs/method.md).
+
 Laws (LOS_LAW):
 - ``los``: the paper's eq. 3-5.
 - ``ilos``: integral LOS (Borhaug, Pavlov, Pettersen, CDC 2008):
@@ -58,6 +67,7 @@ from .elementwise import Value, asin, atan2, clip, cos, exp, maximum, minimum, s
 from .path import FILLET, NONE, PIVOT, Corners, corners_for, leg_piece, planned_path
 
 HALF_PI = 0.5 * math.pi
+WATER_SPEED_TAU_S = 2.0  # the current triangle's water speed low-pass (s): slower than the surge's wobble
 PIVOT_DONE_RAD = math.radians(10.0)  # a pivot ends within this of the next leg (ArduPilot's AR_PivotTurn)
 
 
@@ -84,11 +94,34 @@ def los_angle(eps: Value, delta: float) -> Value:
     return where(abs(eps) <= delta, asin(clip(eps / delta, -1.0, 1.0)), HALF_PI * sign(eps))
 
 
+def fade_in(u: Value, fade_start: float, fade_full: float) -> Value:
+    """The sideslip compensation's weight at surge speed u (m/s): 0 below fade_start, 1 above
+    fade_full, linear between (the crab angle is undefined at rest)."""
+    span = fade_full - fade_start
+    return clip((u - fade_start) / span, 0.0, 1.0) if span > 0.0 else where(u >= fade_full, 1.0, 0.0)
+
+
 def sideslip(u: Value, v: Value, fade_start: float, fade_full: float) -> Value:
     """Over-ground crab angle atan2(v, u), faded in with surge speed (rad)."""
-    span = fade_full - fade_start
-    w = clip((u - fade_start) / span, 0.0, 1.0) if span > 0.0 else where(u >= fade_full, 1.0, 0.0)
-    return w * atan2(v, where(u > 0.0, u, 1.0))
+    return fade_in(u, fade_start, fade_full) * atan2(v, where(u > 0.0, u, 1.0))
+
+
+def water_sideslip(u: Value, v: Value, psi: Value, cur_n: Value, cur_e: Value) -> tuple[Value, Value]:
+    """The sideslip through the water (rad) and the water speed (m/s): the angle and length of
+    the water-relative body velocity, (u, v) over ground less the current (cur_n, cur_e; m/s,
+    NED) turned into body axes at the heading psi (rad)."""
+    c, s = cos(psi), sin(psi)
+    u_w = u - (c * cur_n + s * cur_e)
+    v_w = v - (c * cur_e - s * cur_n)
+    return atan2(v_w, where(u_w > 0.0, u_w, 1.0)), sqrt(u_w * u_w + v_w * v_w)
+
+
+def current_crab(cur_n: Value, cur_e: Value, chi_d: Value, speed_w: Value) -> Value:
+    """The crab angle (rad) a current (m/s, NED) needs for the course chi_d (rad) at the water
+    speed speed_w (m/s): asin(c_perp / U_w), c_perp its component across chi_d (> 0 from port:
+    the bow turns to port, into it). Capped at asin(0.95) where the current is too strong."""
+    across = cos(chi_d) * cur_e - sin(chi_d) * cur_n
+    return asin(clip(across / maximum(speed_w, 1e-3), -0.95, 0.95))
 
 
 class WaypointGuidance:
@@ -112,6 +145,7 @@ class WaypointGuidance:
         self.beta_hat: Value = 0.0
         self.beta_f: Value = 0.0  # low-passed measured sideslip (rad)
         self.beta_f1: Value = 0.0  # first stage of the second-order low-pass (rad)
+        self.speed_wf: Value = math.nan  # low-passed water speed (LOS_SS_SRC = 1; m/s; NaN: none yet)
         self._lanes = None
         self._ends_of = None  # (k, xk, yk, x0, y0, beta_i) of the lanes' active legs
         self.corners: Corners | None = None  # the corner paths (None: none, the polyline's legs)
@@ -129,6 +163,7 @@ class WaypointGuidance:
         self.ss_u0, self.ss_u1 = params["LOS_SS_U0"], params["LOS_SS_U1"]
         self.ss_tau = params["LOS_SS_TAU"]
         self.ss_order = int(params["LOS_SS_ORDER"])
+        self.ss_triangle = params["LOS_SS_SRC"] >= 0.5
         self.sigma = params["ILOS_SIGMA"]
         self.gamma = params["ALOS_GAMMA"]
         self.beta_max = math.radians(params["ALOS_BMAX"])
@@ -172,6 +207,7 @@ class WaypointGuidance:
         self.beta_hat = zero
         self.beta_f = zero
         self.beta_f1 = zero
+        self.speed_wf = zero + math.nan
         self.pivoting = False if self._lanes is None else np.zeros(n, dtype=bool)
         self.pivot_psi = zero
         self._build_corners()
@@ -229,20 +265,23 @@ class WaypointGuidance:
         return float(table[k]) if type(k) is int else table[k]
 
     def step(self, x: Value, y: Value, u: Value, v: Value, h: float, ss_tau: Value | None = None,
-             learn_crab: Value = False, psi: Value = 0.0) -> GuidanceInfo:
+             learn_crab: Value = False, psi: Value = 0.0, cur_n: Value = 0.0, cur_e: Value = 0.0) -> GuidanceInfo:
         """Guidance for the vehicle at (x, y) with over-ground body velocity (u, v); ``ss_tau``
         (s) replaces LOS_SS_TAU for this step (the pilot schedules it with the nav rate).
         ``learn_crab`` (LOS only; per lane): the velocity is not measured (bottom lock lost), so
         the sideslip is learned from the cross-track error as ALOS does, starting from the last
         measured one; when velocity returns the filter starts from the learned crab (no jump).
-        ``psi`` (rad): the heading, where a pivot turn starts from."""
+        ``psi`` (rad): the heading, where a pivot turn starts from and (LOS_SS_SRC = 1) what turns
+        the current into body axes; ``cur_n``, ``cur_e`` (m/s, NED): the current's estimate, which
+        LOS_SS_SRC = 1 compensates on the desired course."""
         if self._px is None:
             raise RuntimeError("no mission started")
         k = self.k
         xk, yk, x0, y0, beta_i = self._ends(k)
         radius = self._leg(self._rad, k)
         corners = self._c
-        compiled = self._lanes is not None and lane_kernels.leg_check is not None and corners is None
+        compiled = self._lanes is not None and lane_kernels.leg_check is not None and corners is None \
+            and not self.ss_triangle
         if corners is not None:
             d, reached = self._corner_reached(x, y, k, xk, yk, x0, y0, radius)
         elif compiled:
@@ -284,7 +323,12 @@ class WaypointGuidance:
             on_arc = False
         if law == "los":
             alpha = los_angle(eps, D)
-            beta_now = sideslip(u, v, self.ss_u0, self.ss_u1)
+            if self.ss_triangle:
+                fade = fade_in(u, self.ss_u0, self.ss_u1)
+                beta_now, speed_w = water_sideslip(u, v, psi, cur_n, cur_e)
+                beta_now = fade * beta_now
+            else:
+                beta_now = sideslip(u, v, self.ss_u0, self.ss_u1)
             tau = self.ss_tau if ss_tau is None else ss_tau
             if self.ss_tau > 0.0 and self.ss_order == 2:  # two stages of tau/2: same lag, -40 dB/decade
                 a = 1.0 - exp(-2.0 * h / tau)
@@ -295,6 +339,13 @@ class WaypointGuidance:
                 beta = self.beta_f
             else:
                 beta = self.beta_f = beta_now
+            if self.ss_triangle:
+                # the current's part on the desired course, at the low-passed water speed (the
+                # surge's wobble as the heading swings would otherwise move it)
+                wf = self.speed_wf
+                self.speed_wf = where(wf == wf, wf + (1.0 - exp(-h / WATER_SPEED_TAU_S)) * (speed_w - wf), speed_w)
+                beta_c = fade * current_crab(cur_n, cur_e, beta_path - alpha, self.speed_wf)
+                beta = beta + beta_c
             if learn_crab is False:
                 self.beta_hat = beta  # the seed, should the velocity be lost
             else:
@@ -303,8 +354,11 @@ class WaypointGuidance:
                 self.beta_hat = where(learn_crab, grown, beta)
                 beta = where(learn_crab, self.beta_hat, beta)
                 alpha = where(learn_crab, atan2(eps, D), alpha)
-                self.beta_f = where(learn_crab, self.beta_hat, self.beta_f)
-                self.beta_f1 = where(learn_crab, self.beta_hat, self.beta_f1)
+                # the filter restarts from the learned crab less what it does not filter (the
+                # current's part, LOS_SS_SRC = 1), so beta does not jump when velocity returns
+                rest = self.beta_hat - (beta_c if self.ss_triangle else 0.0)
+                self.beta_f = where(learn_crab, rest, self.beta_f)
+                self.beta_f1 = where(learn_crab, rest, self.beta_f1)
         elif law == "ilos":
             e_int = eps + self.sigma * self.y_int
             alpha = atan2(e_int, D)

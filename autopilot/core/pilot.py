@@ -196,7 +196,7 @@ class Pilot:
         else:
             now = nav
         g = self.guidance.step(now.x_m, now.y_m, now.u_ms, now.v_ms, h, ss_tau, self._learn_crab(nav, t),
-                                now.psi_rad)
+                                now.psi_rad, now.current_n_ms, now.current_e_ms)
         last = self._last
         seen = nav if timed and self.controller == "ds-adrc" else now  # DS-ADRC predicts its own states
         tau_r = self.heading_ctl.control(g.psi_d, seen, last, h, t if timed else None)

@@ -13,7 +13,7 @@ DELTA = 6.0
 
 
 def guidance(**kw):
-    g = WaypointGuidance(Params().replace(LOS_DELTA=DELTA, LOS_SS_TAU=0.0, **kw))
+    g = WaypointGuidance(Params().replace(**{"LOS_DELTA": DELTA, "LOS_SS_TAU": 0.0, **kw}))
     return g
 
 
@@ -180,3 +180,85 @@ def test_the_learning_is_per_lane():
     i = g.step(np.array([10.0, 10.0]), np.array([1.0, 1.0]), np.ones(2), np.full(2, 0.3), H,
                learn_crab=np.array([True, False]))
     assert i.beta[1] == pytest.approx(math.atan2(0.3, 1.0)) and i.beta[0] > i.beta[1]
+
+
+def _crabbing(psi, water_body, current):
+    """Over-ground body velocity (u, v) of a hull at heading psi moving through the water at
+    water_body (body axes) in a current (NED), and the course it makes good (rad)."""
+    c, s = math.cos(psi), math.sin(psi)
+    vn = c * water_body[0] - s * water_body[1] + current[0]
+    ve = s * water_body[0] + c * water_body[1] + current[1]
+    return c * vn + s * ve, -s * vn + c * ve, math.atan2(ve, vn)
+
+
+def _on_course(chi, **kw):
+    """A guidance on a leg along chi from the origin (LOS_SS_TAU 0), and a point on it."""
+    g = guidance(**kw)
+    g.start(0.0, 0.0, [200.0 * math.cos(chi)], [200.0 * math.sin(chi)])
+    return g, 50.0 * math.cos(chi), 50.0 * math.sin(chi)
+
+
+def test_the_current_crab_is_the_triangle_s_angle():
+    from autopilot.core.guidance import current_crab
+    # heading north through water at 1 m/s, a 0.5 m/s current from the west: bow 30 deg to port
+    assert current_crab(0.0, 0.5, 0.0, 1.0) == pytest.approx(math.asin(0.5))
+    assert current_crab(0.0, -0.5, 0.0, 1.0) == pytest.approx(-math.asin(0.5))
+    assert current_crab(0.5, 0.0, 0.0, 1.0) == pytest.approx(0.0)  # along the course: no crab
+    assert current_crab(0.0, 2.0, 0.0, 1.0) == pytest.approx(math.asin(0.95))  # too strong: capped
+
+
+@pytest.mark.parametrize("estimate_error", [(0.0, 0.0), (0.1, -0.15)])
+def test_on_the_course_the_triangle_asks_the_heading_the_vehicle_has(estimate_error):
+    """A hull crabbing along its leg (on the path, on course): with LOS_SS_SRC = 1 psi_d is its
+    heading, as with the measured crab, also when the current estimate is wrong (the error lands
+    in the water sideslip: the course made good is the same)."""
+    current = (0.35, 0.35)
+    psi = math.radians(100.0)
+    u, v, chi = _crabbing(psi, (0.8, 0.03), current)
+    for src in (0, 1):
+        g, x, y = _on_course(chi, LOS_SS_SRC=src)
+        for _ in range(3):
+            i = g.step(x, y, u, v, H, psi=psi, cur_n=current[0] + estimate_error[0],
+                       cur_e=current[1] + estimate_error[1])
+        assert i.xtrack_m == pytest.approx(0.0, abs=1e-9)
+        assert i.psi_d == pytest.approx(psi, abs=1e-9)
+
+
+def test_a_heading_change_moves_the_measured_crab_by_the_current_s_share_but_not_the_triangle():
+    """The loop LOS_SS_SRC = 1 removes: the hull turns by d (its water velocity turns with it), the
+    current stays. Measured over ground, psi_d follows the heading by c_along / U_og (the first
+    order of atan2(v, u) in d); from the triangle it does not move."""
+    current = (0.5, 0.0)  # along the leg (north), as on the survey pod's leg with the current
+    water = (0.5, 0.0)
+    _, _, chi = _crabbing(0.0, water, current)
+    d = math.radians(2.0)
+    u, v, _ = _crabbing(d, water, current)  # the same water velocity, the hull turned by d
+    moved = {}
+    for src in (0, 1):
+        g, x, y = _on_course(chi, LOS_SS_SRC=src)
+        u0, v0, _ = _crabbing(0.0, water, current)
+        for _ in range(2000):  # the water speed's low-pass settled
+            before = g.step(x, y, u0, v0, H, psi=0.0, cur_n=current[0], cur_e=current[1]).psi_d
+        moved[src] = g.step(x, y, u, v, H, psi=d, cur_n=current[0], cur_e=current[1]).psi_d - before
+    assert moved[0] == pytest.approx(0.5 / 1.0 * d, rel=0.01)  # c_along / U_og = 0.5 / 1.0
+    assert moved[1] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_the_triangle_on_lanes_agrees_with_single_vehicles():
+    rng = np.random.default_rng(3)
+    n = 16
+    xs, ys = rng.uniform(5, 60, n), rng.uniform(-5, 5, n)
+    us, vs, psis = rng.uniform(0.3, 1.5, n), rng.uniform(-0.3, 0.3, n), rng.uniform(-1, 1, n)
+    cn, ce = rng.uniform(-0.5, 0.5, n), rng.uniform(-0.5, 0.5, n)
+    kw = dict(WP_RADIUS=3.0, LOS_SS_SRC=1, LOS_SS_TAU=0.5)
+    batch = guidance(**kw)
+    batch.start(np.zeros(n), np.zeros(n), [100.0], [0.0])
+    for _ in range(5):
+        b = batch.step(xs, ys, us, vs, H, psi=psis, cur_n=cn, cur_e=ce)
+    for j in range(n):
+        one = guidance(**kw)
+        one.start(0.0, 0.0, [100.0], [0.0])
+        for _ in range(5):
+            s = one.step(float(xs[j]), float(ys[j]), float(us[j]), float(vs[j]), H, psi=float(psis[j]),
+                         cur_n=float(cn[j]), cur_e=float(ce[j]))
+        assert b.psi_d[j] == pytest.approx(s.psi_d, abs=1e-12)
