@@ -109,6 +109,7 @@ PARAMS: tuple[ParamSpec, ...] = (
     P("LOS_SS_SAMPLES", "guidance.sideslip_filter_samples", 5.0, 0.0, 100.0, "", "Sideslip low-pass spans at least this many velocity sample intervals (NAV_PRED = 1): longer for a slow DVL"),
     P("LOS_SS_ORDER", "guidance.sideslip_filter_order", 1, 1, 2, "", "Sideslip low-pass order: 1 one stage of LOS_SS_TAU, 2 two stages of LOS_SS_TAU/2 (same lag, steeper roll-off for noisy or slow velocity)", integer=True),
     P("LOS_SS_SRC", "guidance.sideslip_source", 0, 0, 1, "", "Sideslip compensation: 0 the crab measured over ground, atan2(v, u) (the paper); 1 the current triangle, the sideslip through the water plus the crab the current estimate needs on the desired course (for a hull whose heading and crab fight when the current is a large part of the speed over ground)", integer=True),
+    P("LOS_SS_WTAU", "guidance.sideslip_water_filter_s", 10.0, 0.5, 120.0, "s", "LOS_SS_SRC = 1: low-pass of the water-relative sideslip and speed the current triangle is drawn with (longer than the sway's transient after a turn)"),
     P("ILOS_SIGMA", "guidance.ilos_sigma", 1.0, 0.0, 10.0, "", "Integral LOS gain sigma (Borhaug et al. 2008)"),
     P("ALOS_GAMMA", "guidance.alos_gamma", 0.02, 0.0, 1.0, "1/(m s)", "Adaptive LOS sideslip adaptation gain (Fossen et al. 2015)"),
     P("ALOS_BMAX", "guidance.alos_beta_max_deg", 40.0, 0.0, 89.0, "deg", "Adaptive LOS sideslip estimate limit"),

@@ -21,14 +21,18 @@ bottom lock gives): with water-relative u, v the current's cross-track error wou
 (docs/method.md). It is undefined at rest, so it fades in linearly with surge speed between
 LOS_SS_U0 and LOS_SS_U1 (0 below, full above).
 
-With LOS_SS_SRC = 1 the crab is split by the current triangle: beta = beta_w + beta_c, beta_w the
-sideslip through the water (over-ground velocity less the current estimate, in body axes;
-low-passed by LOS_SS_TAU) and beta_c = asin(c_perp / U_w) the crab the current needs on the
-desired course chi_d = beta_path - alpha (c_perp the current across chi_d, U_w the water speed,
-low-passed over WATER_SPEED_TAU_S). The steady state is the same course (an error in the
-estimate lands in beta_w), but the current's part no longer turns with the heading: measured
-over ground, a heading change moves atan2(v, u), and so psi_d, by the along-track current over
-the speed over ground, a positive feedback the heading loop must overcome (docs/method.md).
+With LOS_SS_SRC = 1 (not the paper's) the current's share of the crab is taken from the current
+triangle rather than left in the measurement. Measured over ground, a heading change turns the
+current's body components at once, so atan2(v, u) and psi_d follow the heading by c_along /
+U_og, a positive feedback the heading loop must overcome (0.5 on a leg run with a current half
+the speed over ground). So beta = LP(atan2(v, u) - crab_psi) + crab_chi: crab_psi, the crab the
+triangle gives at the present heading, is taken out before the LOS_SS_TAU low-pass, and
+crab_chi, the one it gives on the desired course chi_d = beta_path - alpha, is added after it.
+Both are drawn with the estimated current and the hull's water velocity (its sideslip
+atan2(v_w, u_w) and speed U_w, over-ground velocity less the current in body axes) low-passed
+over LOS_SS_WTAU, so a sway transient stays in the measured part as in the paper's law. In
+steady state crab_psi is the measured crab (an error of the current estimate lands in the water
+sideslip), beta = crab_chi, and the course made good is chi_d as with the measured crab.
 
 Laws (LOS_LAW):
 - ``los``: the paper's eq. 3-5.
@@ -67,7 +71,6 @@ from .elementwise import Value, asin, atan2, clip, cos, exp, maximum, minimum, s
 from .path import FILLET, NONE, PIVOT, Corners, corners_for, leg_piece, planned_path
 
 HALF_PI = 0.5 * math.pi
-WATER_SPEED_TAU_S = 2.0  # the current triangle's water speed low-pass (s): slower than the surge's wobble
 PIVOT_DONE_RAD = math.radians(10.0)  # a pivot ends within this of the next leg (ArduPilot's AR_PivotTurn)
 
 
@@ -146,6 +149,7 @@ class WaypointGuidance:
         self.beta_f: Value = 0.0  # low-passed measured sideslip (rad)
         self.beta_f1: Value = 0.0  # first stage of the second-order low-pass (rad)
         self.speed_wf: Value = math.nan  # low-passed water speed (LOS_SS_SRC = 1; m/s; NaN: none yet)
+        self.beta_wf: Value = 0.0  # low-passed water sideslip (LOS_SS_SRC = 1; rad)
         self._lanes = None
         self._ends_of = None  # (k, xk, yk, x0, y0, beta_i) of the lanes' active legs
         self.corners: Corners | None = None  # the corner paths (None: none, the polyline's legs)
@@ -164,6 +168,7 @@ class WaypointGuidance:
         self.ss_tau = params["LOS_SS_TAU"]
         self.ss_order = int(params["LOS_SS_ORDER"])
         self.ss_triangle = params["LOS_SS_SRC"] >= 0.5
+        self.ss_water_tau = params["LOS_SS_WTAU"]
         self.sigma = params["ILOS_SIGMA"]
         self.gamma = params["ALOS_GAMMA"]
         self.beta_max = math.radians(params["ALOS_BMAX"])
@@ -208,6 +213,7 @@ class WaypointGuidance:
         self.beta_f = zero
         self.beta_f1 = zero
         self.speed_wf = zero + math.nan
+        self.beta_wf = zero
         self.pivoting = False if self._lanes is None else np.zeros(n, dtype=bool)
         self.pivot_psi = zero
         self._build_corners()
@@ -324,9 +330,7 @@ class WaypointGuidance:
         if law == "los":
             alpha = los_angle(eps, D)
             if self.ss_triangle:
-                fade = fade_in(u, self.ss_u0, self.ss_u1)
-                beta_now, speed_w = water_sideslip(u, v, psi, cur_n, cur_e)
-                beta_now = fade * beta_now
+                beta_now, crab_d = self._triangle(u, v, psi, cur_n, cur_e, beta_path - alpha, h)
             else:
                 beta_now = sideslip(u, v, self.ss_u0, self.ss_u1)
             tau = self.ss_tau if ss_tau is None else ss_tau
@@ -340,12 +344,7 @@ class WaypointGuidance:
             else:
                 beta = self.beta_f = beta_now
             if self.ss_triangle:
-                # the current's part on the desired course, at the low-passed water speed (the
-                # surge's wobble as the heading swings would otherwise move it)
-                wf = self.speed_wf
-                self.speed_wf = where(wf == wf, wf + (1.0 - exp(-h / WATER_SPEED_TAU_S)) * (speed_w - wf), speed_w)
-                beta_c = fade * current_crab(cur_n, cur_e, beta_path - alpha, self.speed_wf)
-                beta = beta + beta_c
+                beta = beta + crab_d
             if learn_crab is False:
                 self.beta_hat = beta  # the seed, should the velocity be lost
             else:
@@ -356,7 +355,7 @@ class WaypointGuidance:
                 alpha = where(learn_crab, atan2(eps, D), alpha)
                 # the filter restarts from the learned crab less what it does not filter (the
                 # current's part, LOS_SS_SRC = 1), so beta does not jump when velocity returns
-                rest = self.beta_hat - (beta_c if self.ss_triangle else 0.0)
+                rest = self.beta_hat - (crab_d if self.ss_triangle else 0.0)
                 self.beta_f = where(learn_crab, rest, self.beta_f)
                 self.beta_f1 = where(learn_crab, rest, self.beta_f1)
         elif law == "ilos":
@@ -399,6 +398,26 @@ class WaypointGuidance:
         if self._lanes is None:
             return d, (passed if fillet else (near or (self.switch_passed and passed))) and not self.complete
         return d, np.where(fillet, passed, near | (passed & self.switch_passed)) & ~self.complete
+
+    def _triangle(self, u, v, psi, cur_n, cur_e, chi_d, h):
+        """LOS_SS_SRC = 1: (what the sideslip filter takes, what is added after it; rad). The
+        measured crab atan2(v, u) less the crab the current triangle gives at this heading, and
+        plus the one it gives on the desired course chi_d; the triangle's water velocity is the
+        hull's without its sway transients and the velocity's noise (its sideslip and speed
+        low-passed over LOS_SS_WTAU)."""
+        beta_w, speed_w = water_sideslip(u, v, psi, cur_n, cur_e)
+        bf, wf = self.beta_wf, self.speed_wf
+        first = wf != wf  # NaN: the first step of the mission
+        a = 1.0 - math.exp(-h / self.ss_water_tau)
+        self.beta_wf = bf = where(first, beta_w, bf + a * wrap_pi(beta_w - bf))
+        self.speed_wf = wf = where(first, speed_w, wf + a * (speed_w - wf))
+        heading_w = psi + bf  # where the water velocity points (rad, from north)
+        crab_here = atan2(wf * sin(heading_w) + cur_e, wf * cos(heading_w) + cur_n) - psi
+        # the measured crab fades in with the speed over ground as LOS_SS_SRC = 0's; the triangle's
+        # with the speed through the water (drifting at rest, the current would ask for 72 deg)
+        fade_w = fade_in(wf, self.ss_u0, self.ss_u1)
+        measured = sideslip(u, v, self.ss_u0, self.ss_u1)
+        return wrap_pi(measured - fade_w * crab_here), fade_w * (bf + current_crab(cur_n, cur_e, chi_d, wf))
 
     def _corner_path(self, x, y, k, x0, y0, beta_i, eps_leg):
         """On leg k with its corners: (eps (m), the path's direction (rad), the speed allowed (m/s),
