@@ -60,6 +60,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--vehicle", metavar="NAME|FILE",
                    help="the simulated vehicle's hull and thrusters (config/vehicle/, or a file uuv-identify "
                         "wrote; default: the MkII); the autopilot is not told")
+    p.add_argument("--autopilot-vehicle", metavar="NAME|FILE",
+                   help="with --autopilot: the vehicle file the autopilot is given (its configuration's vehicle:, "
+                        "as on a vehicle brought up with uuv-identify: its DSC's terms and its estimator's water "
+                        "model; default: none, the MkII's)")
     p.add_argument("--summary-json", metavar="PATH", help="with --auto or --sysid: write the run's summary")
     p.add_argument("--state-dir", metavar="DIR", help="autopilot state directory (default: a fresh temporary one)")
     p.add_argument("--log-dir", metavar="DIR", help="autopilot log directory (default: a temporary one)")
@@ -149,6 +153,9 @@ def _autopilot_cmd(args, home: Home, tmp: Path, server=None) -> list[str]:
     cfg = tmp / "autopilot-sitl.yaml"
     text = ("origin: {lat: %r, lon: %r, alt: 0.0}\n" % (home.lat_deg, home.lon_deg)
             + "can: {interface: udp_multicast, channel: '%s', options: {port: %d, hop_limit: 0}}\n" % (group, opts["port"]))
+    if args.autopilot_vehicle:
+        named = Path(args.autopilot_vehicle)
+        text += "vehicle: %s\n" % json.dumps(str(named.resolve()) if named.exists() else args.autopilot_vehicle)
     if args.sensors:
         sp = server.sensors if server is not None else sensor_ports_for_instance(args.instance)
         # the Underwater GPS (when the nav conditions have acoustic fixes): polled on the wall clock,
