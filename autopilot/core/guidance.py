@@ -150,6 +150,8 @@ class WaypointGuidance:
         self.beta_f1: Value = 0.0  # first stage of the second-order low-pass (rad)
         self.speed_wf: Value = math.nan  # low-passed water speed (LOS_SS_SRC = 1; m/s; NaN: none yet)
         self.beta_wf: Value = 0.0  # low-passed water sideslip (LOS_SS_SRC = 1; rad)
+        self.cur_nf: Value = 0.0  # ... and current estimate (m/s, NED)
+        self.cur_ef: Value = 0.0
         self._lanes = None
         self._ends_of = None  # (k, xk, yk, x0, y0, beta_i) of the lanes' active legs
         self.corners: Corners | None = None  # the corner paths (None: none, the polyline's legs)
@@ -213,7 +215,7 @@ class WaypointGuidance:
         self.beta_f = zero
         self.beta_f1 = zero
         self.speed_wf = zero + math.nan
-        self.beta_wf = zero
+        self.beta_wf = self.cur_nf = self.cur_ef = zero
         self.pivoting = False if self._lanes is None else np.zeros(n, dtype=bool)
         self.pivot_psi = zero
         self._build_corners()
@@ -404,11 +406,15 @@ class WaypointGuidance:
         measured crab atan2(v, u) less the crab the current triangle gives at this heading, and
         plus the one it gives on the desired course chi_d; the triangle's water velocity is the
         hull's without its sway transients and the velocity's noise (its sideslip and speed
-        low-passed over LOS_SS_WTAU)."""
-        beta_w, speed_w = water_sideslip(u, v, psi, cur_n, cur_e)
+        low-passed over LOS_SS_WTAU), and so is the current estimate it is drawn with: a filter's
+        estimate moves at each velocity sample, and its noise over the water speed would go
+        straight into psi_d."""
         bf, wf = self.beta_wf, self.speed_wf
         first = wf != wf  # NaN: the first step of the mission
         a = 1.0 - math.exp(-h / self.ss_water_tau)
+        self.cur_nf = cur_n = where(first, cur_n, self.cur_nf + a * (cur_n - self.cur_nf))
+        self.cur_ef = cur_e = where(first, cur_e, self.cur_ef + a * (cur_e - self.cur_ef))
+        beta_w, speed_w = water_sideslip(u, v, psi, cur_n, cur_e)
         self.beta_wf = bf = where(first, beta_w, bf + a * wrap_pi(beta_w - bf))
         self.speed_wf = wf = where(first, speed_w, wf + a * (speed_w - wf))
         heading_w = psi + bf  # where the water velocity points (rad, from north)

@@ -262,3 +262,17 @@ def test_the_triangle_on_lanes_agrees_with_single_vehicles():
             s = one.step(float(xs[j]), float(ys[j]), float(us[j]), float(vs[j]), H, psi=float(psis[j]),
                          cur_n=float(cn[j]), cur_e=float(ce[j]))
         assert b.psi_d[j] == pytest.approx(s.psi_d, abs=1e-12)
+
+
+def test_the_triangle_waits_for_speed_through_the_water():
+    """Drifting at rest in a 0.35 m/s current across a leg to the north (no way through the water):
+    the triangle must not ask for the crab that current needs at no water speed (asin capped:
+    72 deg); it fades in with the water speed. Heading east, with the current, the over-ground
+    surge is the current's (above LOS_SS_U0), and still nothing is asked."""
+    g, x, y = _on_course(0.0, LOS_SS_SRC=1)
+    for _ in range(50):
+        i = g.step(x, y, 0.0, 0.35, H, psi=0.0, cur_n=0.0, cur_e=0.35)  # heading north: the current on the beam
+    assert abs(i.beta) < 1e-9
+    for _ in range(50):
+        i = g.step(x, y, 0.35, 0.0, H, psi=math.pi / 2, cur_n=0.0, cur_e=0.35)  # heading along it
+    assert abs(i.beta) < 1e-9
