@@ -3,7 +3,7 @@ the autopilot does not know, the log fitted, the gains tuned on the fit, and the
 flown on the true hull with the MkII's defaults, the tuned gains, and the gains tuned on the true
 model, side by side.
 
-  python bench/bench_tune.py [--vehicle survey-pod] [--runs 2000] [--workers 2] [--seed 1]
+  python bench/bench_tune.py [--vehicle survey-pod] [--runs 2000] [--workers 2] [--seed 1] [--from DIR]
 
 The targets (the issue's): the tuned controller's steady cross-track within 20 % of the one tuned
 on the true model, <= 3 hard reversals per minute per thruster, clearly better than the defaults.
@@ -25,7 +25,9 @@ sys.path.insert(0, str(ROOT))
 
 from autopilot.config import Params, params_from_mapping  # noqa: E402
 from autopilot.core.hull import Hull  # noqa: E402
+from bench_sensor_nav import steady, true_xtrack  # noqa: E402
 from sitl.closed_loop import simulate  # noqa: E402
+from sitl.estimated_nav import EstimatedNav  # noqa: E402
 from sitl.identify import Prior, identify  # noqa: E402
 from sitl.identify_cli import result, vehicle_yaml  # noqa: E402
 from sitl.scenario import load_scenario  # noqa: E402
@@ -50,10 +52,26 @@ def main() -> int:
     ap.add_argument("--runs", type=int, default=2000)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--from", dest="reuse", metavar="DIR",
+                    help="fly the files an earlier run left in DIR (identified.yaml, tuned.yaml, tuned-true.yaml) "
+                         "instead of identifying and tuning again")
     args = ap.parse_args()
-    d = Path(tempfile.mkdtemp(prefix="bench-tune-"))
     truth = load_vehicle(args.vehicle)
+    if args.reuse:
+        d = Path(args.reuse)
+        fitted = d / "identified.yaml"
+        tuned, ref = (yaml.safe_load((d / f).read_text()) for f in ("tuned.yaml", "tuned-true.yaml"))
+        print(f"1-3. the fit and the tuned parameters of {d}")
+    else:
+        d = Path(tempfile.mkdtemp(prefix="bench-tune-"))
+        fitted, tuned, ref = identify_and_tune(args, d, truth)
+    fly_side_by_side(args, truth, fitted, tuned, ref)
+    print(f"files in {d}")
+    return 0
 
+
+def identify_and_tune(args, d: Path, truth):
+    """Steps 1-3: SYSID flown, fitted, tuned on the fit and on the truth; (fit file, tuned, ref)."""
     # 1. the manoeuvre and the fit (in process; bench_identify.py --sitl flies it through SITL)
     flight = fly_sysid(truth.fly_in(load_scenario("calm")), nav=load_nav("dvl"), seed=args.seed)
     print(f"1. SYSID on {args.vehicle} (calm, dvl nav): {flight.summary()}")
@@ -71,29 +89,45 @@ def main() -> int:
     print(f"3. uuv-tune on the fit: {args.runs} runs in {wall:.0f} s on {args.workers} workers (target 300 s){note}")
     ref, wall_ref, note_ref = tune(args.vehicle, args.runs, args.workers, args.seed, d / "tuned-true.yaml")
     print(f"   uuv-tune on the true model: {wall_ref:.0f} s{note_ref}")
+    return fitted, tuned, ref
 
-    # 3. the paper mission on the true hull, side by side
-    sets = [("MkII defaults", Params()), ("tuned on the fit", params_from_mapping(tuned, None, "tuned.yaml")),
-            ("tuned on the true model", params_from_mapping(ref, None, "tuned-true.yaml"))]
+
+def fly_side_by_side(args, truth, fitted: Path, tuned: dict, ref: dict) -> None:
+    """The paper mission on the true hull with the three gain sets: the pilot given the nav
+    presets (the true current), and through the onboard estimator (DVL and AHRS samples, its own
+    current estimate with the water model of the vehicle file the autopilot has: none for the
+    defaults, the fit's for the tuned)."""
+    sets = [("MkII defaults", Params(), Hull()),
+            ("tuned on the fit", params_from_mapping(tuned, None, "tuned.yaml"), load_vehicle(str(fitted)).hull),
+            ("tuned on the true model", params_from_mapping(ref, None, "tuned-true.yaml"), truth.hull)]
     sc = truth.fly_in(load_scenario("paper-disturbance"))
-    print(f"4. paper-disturbance on the true {args.vehicle}:")
-    print(f"   {'gains':26s} {'nav':6s} {'complete':>8s} {'ss (m)':>8s} {'RMS (m)':>8s} {'rev/min p, s':>13s} {'sat':>6s}")
+    print(f"4. paper-disturbance on the true {args.vehicle} (estimator: the pilot's steady cross-track, the "
+          "true one in brackets):")
+    print(f"   {'gains':26s} {'nav':9s} {'complete':>8s} {'ss (m)':>16s} {'RMS (m)':>8s} {'rev/min p, s':>13s} "
+          f"{'sat':>6s}")
     figures = {}
-    for nav in ("ideal", "dvl"):
-        for label, p in sets:
-            m = simulate(sc, "ds-adrc", params=p, nav=load_nav(nav), record=False).metrics
+    for nav in ("ideal", "dvl", "estimator"):
+        for label, p, hull in sets:
+            if nav == "estimator":
+                cond = load_nav("dvl")
+                en = EstimatedNav(cond, 0.02, start_xy=tuple(sc.start[:2]), hull=hull)
+                r = simulate(sc, "ds-adrc", params=p, nav=cond, sensor=en)
+                m = r.metrics
+                true_ss = steady(true_xtrack(sc, r.log), r.log["wp_index"].astype(int), len(sc.path))
+                ss = f"{m.xtrack_ss_m:.4f} ({true_ss:.4f})"
+            else:
+                m = simulate(sc, "ds-adrc", params=p, nav=load_nav(nav), record=False).metrics
+                ss = f"{m.xtrack_ss_m:.4f}"
             figures[(label, nav)] = m
-            print(f"   {label:26s} {nav:6s} {str(m.mission_complete):>8s} {m.xtrack_ss_m:8.4f} {m.xtrack_rms_m:8.3f} "
+            print(f"   {label:26s} {nav:9s} {str(m.mission_complete):>8s} {ss:>16s} {m.xtrack_rms_m:8.3f} "
                   f"{m.reversals_per_min_port:6.1f},{m.reversals_per_min_stbd:5.1f} {m.saturation_fraction:6.3f}")
-    for nav in ("ideal", "dvl"):
+    for nav in ("ideal", "dvl", "estimator"):
         a, r, base = (figures[(k, nav)] for k in ("tuned on the fit", "tuned on the true model", "MkII defaults"))
         within = a.xtrack_ss_m <= 1.2 * r.xtrack_ss_m
         healthy = max(a.reversals_per_min_port, a.reversals_per_min_stbd) <= 3.0
         print(f"   {nav}: tuned-on-fit / tuned-on-truth = {a.xtrack_ss_m / r.xtrack_ss_m:.2f} (target <= 1.2: "
               f"{'OK' if within else 'MISS'}); reversals <= 3/min: {'OK' if healthy else 'MISS'}; against the defaults "
               f"{a.xtrack_ss_m / base.xtrack_ss_m:.2f}x their cross-track")
-    print(f"files in {d}")
-    return 0
 
 
 if __name__ == "__main__":

@@ -6,8 +6,11 @@ mixer asks for astern thrust with the RPM that gives it), and a point of a grid 
 heavier hull or slower thrusters move: the heading observer's bandwidth w (its three gains
 placed from it, core.control.eso.heading_gains), the heading surfaces' gains k11 = k12, and
 the heading TD's acceleration r (how hard a turn is asked for: with thrust that is slower to
-reverse, the turns are where the thrusters swing). The MkII's defaults fly beside them as candidate 0, so the result is measured side by
-side. Each candidate flies the same N draws of a campaign (sitl.campaign: the vehicle file's
+reverse, the turns are where the thrusters swing), and the sideslip compensation (the crab
+measured over ground, or with the current's share on the desired course: a hull whose sway
+answers a turn strongly oscillates on the measured crab where the current is a large share of
+the speed over ground). The MkII's defaults fly beside them as candidate 0, so the result is
+measured side by side. Each candidate flies the same N draws of a campaign (sitl.campaign: the vehicle file's
 hull, each coefficient drawn around the fitted value with its standard error, so a gain set that
 suits only the fitted numbers does not win). The choice: among candidates that complete every
 run with p95 hard reversals <= REVERSALS_MAX per minute and p95 saturation no more than
@@ -30,9 +33,15 @@ from .scenario import load_scenario
 from .sensors import NavConditions
 from .vehicle import Vehicle
 
-HEADING_W = (4.5, 6.5)  # rad/s
-SURFACE_K = (1.0, 1.5, 2.0)  # k11 = k12 (1/s)
-TD_R = (0.3, 0.5, 0.8)  # the heading TD's acceleration limit r (the paper's 0.8)
+# each campaign chunk (one candidate) costs about 11 s of fixed per-step overhead beside 0.13 s
+# a run (2 workers): 25 candidates keep 2000 runs inside the 5 minutes
+HEADING_W = (4.5, 6.5)  # rad/s (the MkII's defaults are placed from 4.5)
+SURFACE_K = (1.0, 1.5)  # k11 = k12 (1/s; the MkII's 2)
+TD_R = (0.3, 0.5)  # the heading TD's acceleration limit r (the paper's 0.8)
+# (LOS_SS_SRC, LOS_SS_TAU s): the crab measured over ground as shipped, and with the current's
+# share on the desired course (core.guidance; docs/identification.md §3), its measured part
+# low-passed as shipped and 4x longer (steadier thrusters under DVL noise)
+SIDESLIP = ((0, 0.5), (1, 0.5), (1, 2.0))
 REVERSALS_MAX = 3.0  # per minute per thruster, p95
 SATURATION_MAX = 0.02  # share of steps, p95
 
@@ -74,8 +83,10 @@ def candidates(vehicle: Vehicle, base: Params | None = None) -> list[dict[str, f
         b1, b2, b3 = heading_gains(w, delta)
         for k in SURFACE_K:
             for r in TD_R:
-                out.append({**known, "ADH_BETA1": round(b1, 4), "ADH_BETA2": round(b2, 4), "ADH_BETA3": round(b3, 4),
-                            "ADH_K1": k, "ADH_K2": k, "ADH_TD_R": r})
+                for src, tau in SIDESLIP:
+                    out.append({**known, "ADH_BETA1": round(b1, 4), "ADH_BETA2": round(b2, 4),
+                                "ADH_BETA3": round(b3, 4), "ADH_K1": k, "ADH_K2": k, "ADH_TD_R": r,
+                                "LOS_SS_SRC": src, "LOS_SS_TAU": tau})
     return out
 
 

@@ -4,7 +4,8 @@
 navigation on its own clock; uuv-identify fits the autopilot's control log and meets the
 issue's targets against the vehicle file's truth; uuv-tune tunes on the fit; the parameters go
 to the vehicle over MAVLink the way MAVProxy's `param load` sends them (pymavlink's mavparm);
-and the vehicle, restarted, flies the paper mission with them."""
+and the vehicle, restarted with the fit's vehicle file and its own sensors, flies the paper
+mission with them."""
 
 from __future__ import annotations
 
@@ -101,8 +102,11 @@ def test_tuned_on_the_fit_loaded_over_mavlink_and_flown(flown, tmp_path):
         up.wait(30)
     assert got == pytest.approx(tuned, rel=1e-5)  # the vehicle holds them (float32 on the wire)
 
-    # restarted with the same state: the accepted parameters fly the paper mission
+    # restarted with the same state: the accepted parameters fly the paper mission, the autopilot
+    # given the fit's vehicle file and navigating by its sensors, so its estimator learns the
+    # current with the fit's water model (what LOS_SS_SRC = 1, if chosen, steers by)
     run = subprocess.run([sys.executable, "-m", "sitl.sitl_cli", "--autopilot", "--auto", "--vehicle", "survey-pod",
+                          "--autopilot-vehicle", str(vehicle_file), "--sensors",
                           "--scenario", "paper-disturbance", "--mission", str(ROOT / "config/missions/paper.plan"),
                           "--speedup", "10", "--instance", str(INSTANCE), "--state-dir", str(state / "state"),
                           "--log-dir", str(state / "logs2"), "--quiet", "--summary-json", str(tmp_path / "m.json")],
