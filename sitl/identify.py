@@ -23,6 +23,9 @@ What is fitted, and how (docs/identification.md has the derivation):
   by the residual's correlation time (the filtered rows are not independent); a Gaussian prior
   on each unknown (the prior hull, +/-100 %), so a coefficient the manoeuvre does not excite is
   held at its prior and says so (its posterior standard error stays near the prior's).
+- **Current term**: the paper's -m u_c r (sway) or the textbook's none, whichever fits the
+  manoeuvre better by CURRENT_TERM_CHI2; in still water the two are the same equations and the
+  prior's is kept.
 - **Dead band**: the fit is repeated over dead bands 0-400 rpm, the best kept. **Lag**: first
   order from the commanded to the reported RPM, spinning up and down apart.
 - **Validation**: the identified model is simulated from the logged thrust and current over
@@ -49,6 +52,7 @@ PRIOR_REL_SIGMA = 1.0  # each unknown's prior standard deviation, as a share of 
 ASTERN_PRIOR = (0.8, 0.3)  # mean, sigma: real propellers give 60-80 % astern
 DEAD_BANDS_RPM = tuple(range(0, 401, 25))
 DEAD_BAND_CHI2 = 4.0  # a larger dead band is kept only if it lowers the fit's chi-square by more
+CURRENT_TERM_CHI2 = 10.0  # one current term is taken over the prior's only if it fits this much better
 FILTER_SIGMA_S = 0.6  # the Gaussian kernel's standard deviation
 IDENTIFIED_SHARE = 0.5  # posterior sigma below this share of the prior's: identified by the manoeuvre
 VALIDATION_WINDOW_S = 10.0
@@ -409,6 +413,8 @@ class Identification:
     validation: dict[str, float]  # rms_u, rms_v (m/s), rms_r (rad/s) on the held-out segment
     seconds: float  # of manoeuvre fitted
     paper_term: bool
+    # which current term, from where (manoeuvre, prior or given), and each one's chi-square
+    current_term: dict = field(default_factory=dict)
 
     def value(self, name: str) -> float:
         return float(self.fit.theta[UNKNOWNS.index(name)])
@@ -468,6 +474,10 @@ class Identification:
                   f"{'d11 at 1 m/s':<13s} {d11[0]:10.4g} {d11[1]:9.2g}",
                   f"{'d66 at 0.2/s':<13s} {d66[0]:10.4g} {d66[1]:9.2g}",
                   f"{'dead band':<13s} {self.fit.dead_band_rpm:10.0f} rpm",
+                  f"{'current term':<13s} {self.current_term.get('term', '?'):>10s}   (from the "
+                  f"{self.current_term.get('from', '?')}" + (f"; chi-square {self.current_term['chi2_paper']:g} "
+                  f"paper, {self.current_term['chi2_textbook']:g} textbook)" if "chi2_paper" in self.current_term
+                  else ")"),
                   f"{'spin-up':<13s} {self.tau_up_s:10.3f} s   ({self.lag_ticks[0]} ticks)",
                   f"{'spin-down':<13s} {self.tau_down_s:10.3f} s   ({self.lag_ticks[1]} ticks)"]
         v = self.validation
@@ -478,11 +488,30 @@ class Identification:
         return "\n".join(lines)
 
 
-def identify(log: dict[str, np.ndarray], prior: Prior, paper_term: bool = True,
+def choose_current_term(held: list[Series], prior: Prior, sigma_s: float = FILTER_SIGMA_S) -> dict:
+    """The current term (the paper's -m u_c r in the sway equation, or the textbook's none) that
+    fits the manoeuvre: both fitted (plain least squares, no dead band), their chi-squares under
+    the same weights; the prior's unless the other is CURRENT_TERM_CHI2 better. In still water
+    u_c = 0 and the two are the same equations: the prior's it is."""
+    paper = fit(held, prior, 0.0, sigma_s, True, iv_passes=0)
+    textbook = fit(held, prior, 0.0, sigma_s, False, paper.weights, iv_passes=0)
+    shown = abs(paper.cost - textbook.cost) > CURRENT_TERM_CHI2
+    chosen = paper.cost < textbook.cost if shown else bool(prior.hull.paper_current_term)
+    return {"term": "paper" if chosen else "textbook", "from": "manoeuvre" if shown else "prior",
+            "chi2_paper": round(paper.cost, 1), "chi2_textbook": round(textbook.cost, 1)}
+
+
+def identify(log: dict[str, np.ndarray], prior: Prior, paper_term: bool | None = None,
              sigma_s: float = FILTER_SIGMA_S) -> Identification:
-    """Fit the hull and thrusters to a log holding one or more SYSID manoeuvres."""
+    """Fit the hull and thrusters to a log holding one or more SYSID manoeuvres; the current
+    term as given, or (None) the one the manoeuvre shows (:func:`choose_current_term`)."""
     series = manoeuvre_series(log)
     held = [p for s in series for p in s.parts(s.segment != HELD_OUT)]
+    if paper_term is None:
+        term = choose_current_term(held, prior, sigma_s)
+        paper_term = term["term"] == "paper"
+    else:
+        term = {"term": "paper" if paper_term else "textbook", "from": "given"}
     scale = None  # every dead band's residuals against the first fit's weights
     fits = []
     for db in DEAD_BANDS_RPM:  # the search by plain least squares; the instruments once it is chosen
@@ -493,7 +522,8 @@ def identify(log: dict[str, np.ndarray], prior: Prior, paper_term: bool = True,
     db = next(f for f in fits if f.cost <= least + DEAD_BAND_CHI2).dead_band_rpm  # the smallest the data cannot tell from the best
     best = fit(held, prior, db, sigma_s, paper_term)
     tu, td, nu, nd = fit_lag(series)
-    ident = Identification(prior, best, tu, td, (nu, nd), {}, float(sum(s.t[-1] - s.t[0] for s in series)), paper_term)
+    ident = Identification(prior, best, tu, td, (nu, nd), {}, float(sum(s.t[-1] - s.t[0] for s in series)), paper_term,
+                           term)
     ident.validation = validate(ident, [p for s in series for p in s.parts(s.segment == HELD_OUT)])
     ident.fit = fit(series, prior, best.dead_band_rpm, sigma_s, paper_term)  # the result: all the data
     return ident

@@ -34,8 +34,10 @@ def build_parser() -> argparse.ArgumentParser:
                         "its thrusters' max_rpm and max_thrust_n give the thrust coefficient (default: mkii)")
     p.add_argument("--config", metavar="FILE", help="the vehicle's parameter file (MIX_ARM: the thrusters' arm)")
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE", help="one parameter, e.g. MIX_ARM=0.25")
-    p.add_argument("--textbook", action="store_true",
-                   help="fit the textbook current term (without the paper's -m*uc*r; docs/method.md)")
+    p.add_argument("--current-term", choices=("auto", "paper", "textbook"), default="auto",
+                   help="the current term of the sway equation: the paper's -m*uc*r, the textbook's none "
+                        "(docs/method.md), or auto (default): the one the manoeuvre fits better, the prior's if "
+                        "it cannot tell (still water)")
     p.add_argument("--out", metavar="VEHICLE.yaml", help="write the identified vehicle file here")
     p.add_argument("--plot", metavar="PNG", help="plot the validation (measured and simulated u, v, r)")
     p.add_argument("--json", metavar="PATH|-", help="write the result as JSON")
@@ -64,7 +66,7 @@ def result(ident: Identification, logs: list[str]) -> dict:
             "dead_band_rpm": ident.fit.dead_band_rpm, "spin_up_s": ident.tau_up_s, "spin_down_s": ident.tau_down_s,
             "residual_sigma": {"surge_n": float(ident.fit.sigma_eq[0]), "sway_n": float(ident.fit.sigma_eq[1]),
                                "yaw_nm": float(ident.fit.sigma_eq[2])},
-            "validation": ident.validation})
+            "current_term": ident.current_term, "validation": ident.validation})
 
 
 def vehicle_yaml(ident: Identification, prior_thrusters: ThrusterSpec, res: dict) -> str:
@@ -86,7 +88,8 @@ def vehicle_yaml(ident: Identification, prior_thrusters: ThrusterSpec, res: dict
         head += (f"# Validated on the held-out zigzag: RMS u {v['rms_u']:.3f} m/s, v {v['rms_v']:.3f} m/s, "
                  f"r {math.degrees(v['rms_r']):.2f} deg/s.\n")
     body = {"hull": hull, "thrusters": th, "identified": {k: res[k] for k in (
-        "coefficients", "b0_surge", "b0_yaw", "d11_at_1ms", "d66_at_0.2rads", "residual_sigma", "validation")}}
+        "coefficients", "b0_surge", "b0_yaw", "d11_at_1ms", "d66_at_0.2rads", "residual_sigma", "current_term",
+        "validation")}}
     return head + yaml.safe_dump(body, sort_keys=False, default_flow_style=None, width=100)
 
 
@@ -127,7 +130,7 @@ def main(argv: list[str] | None = None) -> int:
         spec = vehicle.thrusters
         prior = Prior(vehicle.hull, spec.max_thrust_n / spec.max_rpm**2, params["MIX_ARM"], spec.max_rpm, spec.max_thrust_n)
         t0 = time.perf_counter()
-        ident = identify(log, prior, paper_term=not args.textbook)
+        ident = identify(log, prior, paper_term={"auto": None, "paper": True, "textbook": False}[args.current_term])
         wall = time.perf_counter() - t0
     except (ConfigError, IdentifyError) as e:
         print(f"uuv-identify: {e}", file=sys.stderr)

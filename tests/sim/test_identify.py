@@ -9,6 +9,7 @@ hull it was really flown with, not against what the fit printed before.
   ratio within 5 %), and standard errors that cover the truth.
 """
 
+import dataclasses
 import math
 
 import numpy as np
@@ -88,6 +89,23 @@ def test_the_identified_hull_is_the_vehicle_the_file_describes(unknown_dvl):
     h = ident.hull()
     assert h.m == true.m and h.m11 == pytest.approx(ident.value("m11"))
     assert h.b_yaw == pytest.approx(ident.b0()["yaw"][0])
+
+
+def test_the_current_term_is_the_one_the_manoeuvre_shows(unknown_dvl, mkii_ideal):
+    """In 0.5 m/s of current the fit tells the paper's -m u_c r from the textbook's none (the
+    unknown hull is flown with the paper's, the prior is the MkII's, also the paper's); a hull
+    flown with the textbook term in the same water is found textbook against that prior; in
+    still water the two are the same equations and the prior's is kept."""
+    _, _, ident = unknown_dvl
+    assert ident.current_term["term"] == "paper" and ident.current_term["from"] == "manoeuvre"
+    assert ident.current_term["chi2_textbook"] > ident.current_term["chi2_paper"] + 100
+    assert mkii_ideal[1].current_term["from"] == "prior" and mkii_ideal[1].paper_term
+    true = dataclasses.replace(Hull().scaled(UNKNOWN), paper_current_term=False)
+    flight = fly_sysid(load_scenario("paper-current"), hull=true, thrusters=ThrusterSpec(astern_ratio=0.7),
+                       nav=load_nav("dvl"))
+    ident = identify(flight.log, Prior(Hull(m=true.m)))
+    assert ident.current_term["term"] == "textbook" and not ident.hull().paper_current_term
+    assert ident.b0()["yaw"][0] == pytest.approx(true.b_yaw, rel=0.05)
 
 
 def test_a_log_without_the_manoeuvre_is_refused_by_name(tmp_path):
