@@ -23,7 +23,7 @@ from .sensors import PRESETS, load_nav
 from .tune import REVERSALS_MAX, SATURATION_MAX, choose, tune_campaign
 from .vehicle import load_vehicle
 
-SHOWN = ("ADH_B0", "ADS_B0", "THR_ASTERN", "ADH_BETA1", "ADH_K1", "ADH_TD_R")
+SHOWN = ("ADH_B0", "ADS_B0", "THR_ASTERN", "ADH_BETA1", "ADH_K1", "ADH_TD_R", "LOS_SS_SRC", "LOS_SS_TAU")
 
 
 def build_parser() -> argparse.ArgumentParser:
