@@ -332,7 +332,7 @@ class WaypointGuidance:
         if law == "los":
             alpha = los_angle(eps, D)
             if self.ss_triangle:
-                beta_now, crab_d = self._triangle(u, v, psi, cur_n, cur_e, beta_path - alpha, h)
+                beta_now, crab_d = self._triangle(u, v, psi, cur_n, cur_e, beta_path - alpha, h, on_arc)
             else:
                 beta_now = sideslip(u, v, self.ss_u0, self.ss_u1)
             tau = self.ss_tau if ss_tau is None else ss_tau
@@ -401,7 +401,7 @@ class WaypointGuidance:
             return d, (passed if fillet else (near or (self.switch_passed and passed))) and not self.complete
         return d, np.where(fillet, passed, near | (passed & self.switch_passed)) & ~self.complete
 
-    def _triangle(self, u, v, psi, cur_n, cur_e, chi_d, h):
+    def _triangle(self, u, v, psi, cur_n, cur_e, chi_d, h, on_arc=False):
         """LOS_SS_SRC = 1: (what the sideslip filter takes, what is added after it; rad). The
         measured crab atan2(v, u) less the crab the current triangle gives at this heading, and
         plus the one it gives on the desired course chi_d; the triangle's water velocity is the
@@ -415,10 +415,15 @@ class WaypointGuidance:
         self.cur_nf = cur_n = where(first, cur_n, self.cur_nf + a * (cur_n - self.cur_nf))
         self.cur_ef = cur_e = where(first, cur_e, self.cur_ef + a * (cur_e - self.cur_ef))
         beta_w, speed_w = water_sideslip(u, v, psi, cur_n, cur_e)
-        self.beta_wf = bf = where(first, beta_w, bf + a * wrap_pi(beta_w - bf))
         self.speed_wf = wf = where(first, speed_w, wf + a * (speed_w - wf))
+        # the water sideslip starts at 0 (it is undefined at rest) and is learned only under way
+        # through the water, and not on a corner's arc: the sideslip of the turn is not the next
+        # leg's, and the filter would carry it LOS_SS_WTAU into that leg (0.03-0.08 m off the
+        # legs after arcs in SITL)
+        learn = where(on_arc, 0.0, a * fade_in(speed_w, self.ss_u0, self.ss_u1))
+        self.beta_wf = bf = bf + learn * wrap_pi(beta_w - bf)
         heading_w = psi + bf  # where the water velocity points (rad, from north)
-        crab_here = atan2(wf * sin(heading_w) + cur_e, wf * cos(heading_w) + cur_n) - psi
+        crab_here = wrap_pi(atan2(wf * sin(heading_w) + cur_e, wf * cos(heading_w) + cur_n) - psi)  # scaled below
         # the measured crab fades in with the speed over ground as LOS_SS_SRC = 0's; the triangle's
         # with the speed through the water (drifting at rest, the current would ask for 72 deg)
         fade_w = fade_in(wf, self.ss_u0, self.ss_u1)

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from autopilot.config import Params
+from autopilot.core.angles import wrap_pi as wrap
 from autopilot.core.guidance import WaypointGuidance, los_angle, sideslip
 
 H = 0.02
@@ -211,13 +212,14 @@ def test_the_current_crab_is_the_triangle_s_angle():
 def test_on_the_course_the_triangle_asks_the_heading_the_vehicle_has(estimate_error):
     """A hull crabbing along its leg (on the path, on course): with LOS_SS_SRC = 1 psi_d is its
     heading, as with the measured crab, also when the current estimate is wrong (the error lands
-    in the water sideslip: the course made good is the same)."""
+    in the water sideslip: the course made good is the same), once the triangle's low-passes have
+    settled (LOS_SS_WTAU, 10 s: 200 s of steps)."""
     current = (0.35, 0.35)
     psi = math.radians(100.0)
     u, v, chi = _crabbing(psi, (0.8, 0.03), current)
     for src in (0, 1):
         g, x, y = _on_course(chi, LOS_SS_SRC=src)
-        for _ in range(3):
+        for _ in range(10000):
             i = g.step(x, y, u, v, H, psi=psi, cur_n=current[0] + estimate_error[0],
                        cur_e=current[1] + estimate_error[1])
         assert i.xtrack_m == pytest.approx(0.0, abs=1e-9)
@@ -276,3 +278,20 @@ def test_the_triangle_waits_for_speed_through_the_water():
     for _ in range(50):
         i = g.step(x, y, 0.35, 0.0, H, psi=math.pi / 2, cur_n=0.0, cur_e=0.35)  # heading along it
     assert abs(i.beta) < 1e-9
+
+
+@pytest.mark.parametrize("psi_deg", [178.0, -178.0])
+def test_the_triangle_fading_in_near_south_stays_near_the_course(psi_deg):
+    """Heading about south (the course's angle wraps at +/-180 deg) at a water speed inside the
+    fade (half weight): the triangle's crab at the heading is an angle near zero, not near 360
+    deg, so the half-weighted sum stays where the measured crab's fade puts it, as with
+    LOS_SS_SRC = 0 (found: psi_d spun the vehicle round at a mission's start in SITL)."""
+    current = (0.0, 0.05)
+    psi = math.radians(psi_deg)
+    u, v, chi = _crabbing(psi, (0.35, 0.0), current)
+    psi_d = {}
+    for src in (0, 1):
+        g, x, y = _on_course(chi, LOS_SS_SRC=src)
+        for _ in range(3):
+            psi_d[src] = g.step(x, y, u, v, H, psi=psi, cur_n=current[0], cur_e=current[1]).psi_d
+    assert abs(wrap(psi_d[1] - psi_d[0])) < math.radians(1.0), psi_d
