@@ -92,10 +92,8 @@ def main() -> int:
         print(f"  dead band {ident.fit.dead_band_rpm:.0f} rpm (truth {veh.thrusters.dead_band_rpm:.0f}); spin-up "
               f"{ident.tau_up_s:.3f} s (truth {veh.thrusters.time_constant_s}), spin-down {ident.tau_down_s:.3f} s "
               f"(truth {veh.thrusters.spin_down_s})")
-        c = ident.current_term
-        print(f"  current term {c['term']} (truth {'paper' if veh.hull.paper_current_term else 'textbook'}; from the "
-              f"{c['from']}" + (f", chi-square {c['chi2_paper']:g} paper / {c['chi2_textbook']:g} textbook)"
-                                 if "chi2_paper" in c else ")"))
+        print(f"  current term {ident.current_term_text()}; truth "
+              f"{'paper' if veh.hull.paper_current_term else 'textbook'}")
         v = ident.validation
         print(f"  validation on the held-out zigzag: RMS u {v['rms_u']:.3f} m/s, v {v['rms_v']:.3f} m/s, "
               f"r {v['rms_r'] * 57.29578:.2f} deg/s")

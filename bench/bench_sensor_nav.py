@@ -24,23 +24,13 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from sitl.closed_loop import simulate  # noqa: E402
 from sitl.estimated_nav import EstimatedNav  # noqa: E402
-from sitl.metrics import second_halves  # noqa: E402
+from sitl.metrics import second_halves, true_xtrack  # noqa: E402
 from sitl.scenario import Scenario, load_scenario  # noqa: E402
 from sitl.sensors import PRESETS  # noqa: E402
 
 A50 = PRESETS["dvl"]  # the DVL at 5 Hz, 0.02 m/s, 60 ms; the AHRS at 50 Hz, 0.2 deg, 20 ms
 assert (A50.velocity_rate_hz, A50.velocity_sigma_ms, A50.velocity_latency_s, A50.rate_hz, A50.heading_sigma_deg) == (
     5.0, 0.02, 0.06, 50.0, 0.2)
-
-
-def true_xtrack(sc: Scenario, log: dict) -> np.ndarray:
-    """The true position's signed distance from the leg being followed (m, > 0 right of it)."""
-    pts = np.vstack([np.asarray(sc.start[:2]), sc.path])
-    k = log["wp_index"].astype(int)
-    a, b = pts[k], pts[k + 1]
-    d = b - a
-    rel = np.stack([log["x"], log["y"]], axis=1) - a
-    return (d[:, 0] * rel[:, 1] - d[:, 1] * rel[:, 0]) / np.hypot(d[:, 0], d[:, 1])
 
 
 def steady(x: np.ndarray, k: np.ndarray, n_legs: int) -> float:

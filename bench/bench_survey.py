@@ -28,10 +28,11 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from bench_sensor_nav import A50, ok, steady, true_xtrack  # noqa: E402
+from bench_sensor_nav import A50, ok, steady  # noqa: E402
 from sitl.closed_loop import simulate  # noqa: E402
 from sitl.environment import Current, Environment  # noqa: E402
 from sitl.estimated_nav import EstimatedNav  # noqa: E402
+from sitl.metrics import true_xtrack  # noqa: E402
 from sitl.scenario import load_scenario  # noqa: E402
 
 LINE_M, SPACING_M, LINES = 280.0, 20.0, 12

@@ -25,9 +25,10 @@ sys.path.insert(0, str(ROOT))
 
 from autopilot.config import Params, params_from_mapping  # noqa: E402
 from autopilot.core.hull import Hull  # noqa: E402
-from bench_sensor_nav import steady, true_xtrack  # noqa: E402
+from bench_sensor_nav import steady  # noqa: E402
 from sitl.closed_loop import simulate  # noqa: E402
 from sitl.estimated_nav import EstimatedNav  # noqa: E402
+from sitl.metrics import true_xtrack  # noqa: E402
 from sitl.identify import Prior, identify  # noqa: E402
 from sitl.identify_cli import result, vehicle_yaml  # noqa: E402
 from sitl.scenario import load_scenario  # noqa: E402

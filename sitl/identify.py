@@ -430,6 +430,12 @@ class Identification:
     def hull(self) -> Hull:
         return hull_of(self.fit.theta, self.prior, self.paper_term)
 
+    def current_term_text(self) -> str:
+        """Which current term and why, e.g. 'paper (from the manoeuvre; chi-square 689 paper, 2048 textbook)'."""
+        c = self.current_term
+        why = f"; chi-square {c['chi2_paper']:g} paper, {c['chi2_textbook']:g} textbook" if "chi2_paper" in c else ""
+        return f"{c.get('term', '?')} (from the {c.get('from', '?')}{why})"
+
     def b0(self) -> dict[str, tuple[float, float]]:
         """The controllers' input gains with standard errors (delta method): surge 1/m11, yaw
         m22 / (m22 m66 - m26^2)."""
@@ -474,10 +480,7 @@ class Identification:
                   f"{'d11 at 1 m/s':<13s} {d11[0]:10.4g} {d11[1]:9.2g}",
                   f"{'d66 at 0.2/s':<13s} {d66[0]:10.4g} {d66[1]:9.2g}",
                   f"{'dead band':<13s} {self.fit.dead_band_rpm:10.0f} rpm",
-                  f"{'current term':<13s} {self.current_term.get('term', '?'):>10s}   (from the "
-                  f"{self.current_term.get('from', '?')}" + (f"; chi-square {self.current_term['chi2_paper']:g} "
-                  f"paper, {self.current_term['chi2_textbook']:g} textbook)" if "chi2_paper" in self.current_term
-                  else ")"),
+                  f"{'current term':<13s} {self.current_term_text()}",
                   f"{'spin-up':<13s} {self.tau_up_s:10.3f} s   ({self.lag_ticks[0]} ticks)",
                   f"{'spin-down':<13s} {self.tau_down_s:10.3f} s   ({self.lag_ticks[1]} ticks)"]
         v = self.validation

@@ -81,6 +81,18 @@ def second_halves(k, legs, straight=None) -> np.ndarray:
     return sel
 
 
+def true_xtrack(scenario, log: dict) -> np.ndarray:
+    """The logged position's signed distance from the leg being followed (m, > 0 right of it):
+    ``scenario``'s start and path, the log's x, y and wp_index (the true position where the log
+    is the simulator's truth, as closed_loop.simulate's with an estimator is)."""
+    pts = np.vstack([np.asarray(scenario.start[:2]), scenario.path])
+    k = log["wp_index"].astype(int)
+    a, b = pts[k], pts[k + 1]
+    d = b - a
+    rel = np.stack([log["x"], log["y"]], axis=1) - a
+    return (d[:, 0] * rel[:, 1] - d[:, 1] * rel[:, 0]) / np.hypot(d[:, 0], d[:, 1])
+
+
 def run_metrics(dt: float, eps, k, tau_u, tau_r, thrust, saturated, complete: bool, n_waypoints: int,
                 health: HealthFigures | None = None, on_arc=None, eps_leg=None) -> RunMetrics:
     """``on_arc`` (bool per sample): on a corner arc; ``eps_leg``: cross-track from the leg's line

@@ -423,7 +423,8 @@ class WaypointGuidance:
         learn = where(on_arc, 0.0, a * fade_in(speed_w, self.ss_u0, self.ss_u1))
         self.beta_wf = bf = bf + learn * wrap_pi(beta_w - bf)
         heading_w = psi + bf  # where the water velocity points (rad, from north)
-        crab_here = wrap_pi(atan2(wf * sin(heading_w) + cur_e, wf * cos(heading_w) + cur_n) - psi)  # scaled below
+        # wrapped here: it is scaled by fade_w below, where a 2 pi offset would not wrap away
+        crab_here = wrap_pi(atan2(wf * sin(heading_w) + cur_e, wf * cos(heading_w) + cur_n) - psi)
         # the measured crab fades in with the speed over ground as LOS_SS_SRC = 0's; the triangle's
         # with the speed through the water (drifting at rest, the current would ask for 72 deg)
         fade_w = fade_in(wf, self.ss_u0, self.ss_u1)

@@ -18,29 +18,13 @@ import pytest
 from autopilot.config import Params
 from sitl.closed_loop import simulate
 from sitl.estimated_nav import EstimatedNav
+from sitl.metrics import second_halves, true_xtrack
 from sitl.scenario import load_scenario
 from sitl.sensors import load_nav
 from sitl.vehicle import load_vehicle
 
 POD_GAINS = dict(ADH_BETA1=13.5, ADH_BETA2=19.2108, ADH_BETA3=16.2046, ADH_K1=1.0, ADH_K2=1.0, ADH_TD_R=0.3,
                  THR_ASTERN=0.7)
-
-
-def _true_xtrack(sc, log) -> np.ndarray:
-    pts = np.vstack([np.asarray(sc.start[:2]), sc.path])
-    k = log["wp_index"].astype(int)
-    d = pts[k + 1] - pts[k]
-    rel = np.stack([log["x"], log["y"]], axis=1) - pts[k]
-    return (d[:, 0] * rel[:, 1] - d[:, 1] * rel[:, 0]) / np.hypot(d[:, 0], d[:, 1])
-
-
-def _second_halves(log, legs) -> np.ndarray:
-    k = log["wp_index"].astype(int)
-    sel = np.zeros(k.size, bool)
-    for leg in legs:
-        on = np.flatnonzero(k == leg)
-        sel[on[on.size // 2:]] = True
-    return sel
 
 
 @pytest.fixture(scope="module")
@@ -64,9 +48,9 @@ def test_the_triangle_quiets_the_leg_with_the_current_and_halves_the_cross_track
         assert m.mission_complete
         assert max(m.reversals_per_min_port, m.reversals_per_min_stbd) <= 3.0, m
         assert m.saturation_fraction <= 0.02
-        e = _true_xtrack(sc, log)
-        true_ss = float(np.sqrt(np.mean(e[_second_halves(log, range(1, len(sc.path)))] ** 2)))
-        along = _second_halves(log, [1])  # the leg to (50, 50), with the 0.5 m/s current
+        e, k = true_xtrack(sc, log), log["wp_index"].astype(int)
+        true_ss = float(np.sqrt(np.mean(e[second_halves(k, range(1, len(sc.path)))] ** 2)))
+        along = second_halves(k, [1])  # the leg to (50, 50), with the 0.5 m/s current
         figures[src] = m.xtrack_ss_m, true_ss, float(np.degrees(np.std(np.unwrap(log["psi"][along]))))
     (ss0, true0, psi0), (ss1, true1, psi1) = figures[0], figures[1]
     assert psi1 < 0.6 * psi0, figures
