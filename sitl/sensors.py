@@ -237,6 +237,7 @@ class NavSensor:
         self.walk_sigma = math.radians(c.heading_walk_deg_per_sqrt_s) * math.sqrt(h)
         self.walk = np.zeros(m)
         self.dropouts, self.bottom_lock_lost = c.dropouts, c.bottom_lock_lost
+        self.epoch: float | None = 0.0  # the windows' t = 0 in sim time; None: not yet, every window reads t = 0
         self.rng = np.random.default_rng(c.seed if seed is None else seed)
         self.noise = noise  # sitl.counter_rng.LaneNoise: each lane's noise from its run index, not from rng
         oldest = float(np.max(self.vel.latency + self.vel.period)), float(np.max(self.att.latency + self.att.period))
@@ -278,6 +279,13 @@ class NavSensor:
             out.append(a + w * (wrap_pi(b - a) if row == _PSI else b - a))
         return out
 
+    def window_t(self, ts: np.ndarray) -> np.ndarray:
+        """Sim times ts (s) on the windows' clock (``dropouts``, ``bottom_lock_lost``): from
+        :attr:`epoch` on, 0 before it and while it is not yet known."""
+        if self.epoch is None:
+            return np.zeros_like(ts)
+        return np.maximum(ts - self.epoch, 0.0) if self.epoch else ts
+
     def sample(self, truth: NavState) -> NavState:
         """:meth:`observe` for a true NavState (its t_s is the step's time)."""
         return self.observe(truth.t_s, truth.x_m, truth.y_m, truth.psi_rad, truth.u_ms, truth.v_ms, truth.r_rads,
@@ -287,7 +295,7 @@ class NavSensor:
         self._record((x, y, psi, u, v, r))
         held = self.held
         k, ts = self.att.due(t)
-        new = (k != self.att.k) & (ts >= 0.0) & ~_inside(ts, self.dropouts)
+        new = (k != self.att.k) & (ts >= 0.0) & ~_inside(self.window_t(ts), self.dropouts)
         got = np.flatnonzero(new)  # the lanes with a new sample: only theirs are interpolated and noised
         if got.size:
             tg = ts[got]
@@ -299,13 +307,13 @@ class NavSensor:
             self.att.k[got] = k[got]
             self.delivered["attitude"] += int(got.size)
         k, ts = self.vel.due(t)
-        new = (k != self.vel.k) & (ts >= 0.0) & ~_inside(ts, self.dropouts)
+        new = (k != self.vel.k) & (ts >= 0.0) & ~_inside(self.window_t(ts), self.dropouts)
         got = np.flatnonzero(new)
         if got.size:
             tg = ts[got]
             m_x, m_y, m_u, m_v = self._truth_at(tg, (_X, _Y, _U, _V), got)
             noise = self.sigma[[_X, _Y, _U, _V]][:, got] * self._noise((_X, _Y, _U, _V), k, got)
-            lock = ~_inside(tg, self.bottom_lock_lost)
+            lock = ~_inside(self.window_t(tg), self.bottom_lock_lost)
             held[_X, got] = m_x + noise[0]
             held[_Y, got] = m_y + noise[1]
             held[_U, got[lock]] = (m_u + noise[2])[lock]

@@ -42,6 +42,13 @@ drives ``uuv-autopilot --sim-clock``); the autopilot is told nothing else about 
 
 Faults (scenario ``faults:`` or the CLI): nav dropout [start, duration] s, an ESC dead from a
 time, CAN frames dropped at a rate (both directions), a current step at a time.
+
+The scenario's clock: every time a scenario gives (the environment's current steps and yaw
+disturbance, the nav conditions' windows, the faults) counts from the step the thrusters are
+first commanded to turn -- the mission's (or manoeuvre's) start, t = 0 as in uuv-sim -- and
+before it the scenario stands at t = 0 (``scenario_clock="thrust"``, the default). How long
+after the simulator's start a ground station arms a vehicle is wall time, so SITL's own clock
+(``scenario_clock="sitl"``) puts a fault at a different point of the mission in every run.
 """
 
 from __future__ import annotations
@@ -114,6 +121,7 @@ def can_bus_for_instance(instance: int) -> tuple[str, str, dict]:
     return "udp_multicast", CAN_GROUP, {"port": CAN_PORT + instance, "hop_limit": 0}
 
 
+SCENARIO_CLOCKS = ("thrust", "sitl")  # the scenario's t = 0: the first thrust command, or the simulator's start
 DEFAULT_CLOCKS = SensorClocks.own(1000.0, 50.0)  # the nav peer 1000 s ahead and 50 ppm fast; the DVL on Unix time
 POWER_EVERY_STEPS = 5  # the ESCs' supply frames (STATUS_4, STATUS_5) every 5 steps: 10 Hz
 
@@ -124,7 +132,9 @@ class SitlServer:
                  faults: Faults | None = None, arm_m: float = 0.2, seed: int = 1, lockstep: bool = True,
                  lockstep_timeout_s: float = 0.02, nav: NavConditions | None = None, pack: PackSpec | None = None,
                  sensors: SensorPorts | None = None, home=None, truth_log: str | None = None,
-                 clocks: SensorClocks = DEFAULT_CLOCKS):
+                 clocks: SensorClocks = DEFAULT_CLOCKS, scenario_clock: str = "thrust"):
+        if scenario_clock not in SCENARIO_CLOCKS:
+            raise ConfigError(f"scenario clock {scenario_clock!r}: expected one of {', '.join(SCENARIO_CLOCKS)}")
         self.scenario = scenario
         self.bus = bus
         self.codec = codec or ThrusterCodec()
@@ -149,6 +159,7 @@ class SitlServer:
         u_c, v_c = ne_to_body(cn, ce, psi)
         self.state = (u - u_c, v - v_c, r, x, y, psi)
         self.t = 0.0
+        self.epoch_s: float | None = None if scenario_clock == "thrust" else 0.0  # the scenario's t = 0 (sim s)
         self.cmd = {"port": 0.0, "stbd": 0.0}
         self.cmd_time = {"port": -math.inf, "stbd": -math.inf}
         self.counters = {"steps": 0, "cmd_rx": 0, "cmd_dropped": 0, "status_tx": 0, "status_dropped": 0, "odometry": 0,
@@ -156,6 +167,8 @@ class SitlServer:
         self.nav = scenario.nav if nav is None else nav
         self.sensors = sensors
         self.sensor = None if self.nav.is_ideal and sensors is None else NavSensor(self.nav, H)
+        if self.sensor is not None:
+            self.sensor.epoch = self.epoch_s
         self.home = home
         self._truth = open(truth_log, "w", buffering=1 << 16) if truth_log else None  # noqa: SIM115 - closed in close()
         if self._truth is not None:
@@ -201,7 +214,7 @@ class SitlServer:
 
     def _send_status(self) -> None:
         for name, rpm in (("port", self.bank.rpm_port), ("stbd", self.bank.rpm_stbd)):
-            if not self.faults.esc_alive(name, self.t):
+            if not self.faults.esc_alive(name, self.scenario_t(self.t)):
                 continue
             if self.faults.can_drop_rate and self.rng.random() < self.faults.can_drop_rate:
                 self.counters["status_dropped"] += 1
@@ -233,22 +246,31 @@ class SitlServer:
             self.counters["timesync"] = self.counters.get("timesync", 0) + 1
 
     # -- one simulation step ----------------------------------------------------------------
+    def scenario_t(self, t: float) -> float:
+        """Sim time t (s) on the scenario's clock: from :attr:`epoch_s`, 0 before it is known."""
+        return 0.0 if self.epoch_s is None else max(t - self.epoch_s, 0.0)
+
     def step(self) -> None:
         t, f, env = self.t, self.faults, self.scenario.environment
+        if self.epoch_s is None and (self.cmd["port"] or self.cmd["stbd"]):
+            self.epoch_s = t  # the thrusters are asked to turn: the scenario starts
+            if self.sensor is not None:
+                self.sensor.epoch = t
+        ts = self.scenario_t(t)
         cmds = {}
         for name in ("port", "stbd"):
-            live = f.esc_alive(name, t) and t - self.cmd_time[name] < self.spec.command_timeout_s
+            live = f.esc_alive(name, ts) and t - self.cmd_time[name] < self.spec.command_timeout_s
             cmds[name] = self.cmd[name] if live else 0.0
         if self._commanded or self.counters["cmd_rx"]:
             self._commanded = True
             self.health.update(thrust_n(self.spec, self.cmd["port"]), thrust_n(self.spec, self.cmd["stbd"]))
-        tp, ts = self.bank.step(cmds["port"], cmds["stbd"], H)
+        tp, t_s = self.bank.step(cmds["port"], cmds["stbd"], H)  # thrust (N), port and starboard
         for name, rpm in (("port", self.bank.rpm_port), ("stbd", self.bank.rpm_stbd)):
-            self._esc_current[name] = self.pack.esc_current_a(rpm, self.spec.max_rpm) if f.esc_alive(name, t) else 0.0
+            self._esc_current[name] = self.pack.esc_current_a(rpm, self.spec.max_rpm) if f.esc_alive(name, ts) else 0.0
         self.pack.step(sum(self._esc_current.values()), H)
-        cn, ce = env.current_ne(t, self.state[3], self.state[4])
-        self.state = rk4_step(self.hull, self.state, tp + ts, self.arm_m * (tp - ts) + env.yaw_moment(t + 0.5 * H),
-                              cn, ce, H)
+        cn, ce = env.current_ne(ts, self.state[3], self.state[4])
+        tau_ext = env.yaw_moment(self.scenario_t(t + 0.5 * H))
+        self.state = rk4_step(self.hull, self.state, tp + t_s, self.arm_m * (tp - t_s) + tau_ext, cn, ce, H)
         self.t = t = (self.counters["steps"] + 1) * H
         self._step_wall = time.monotonic()
         self.counters["steps"] += 1
@@ -258,7 +280,7 @@ class SitlServer:
             self._truth.write("%.2f,%.4f,%.4f,%.5f,%.4f,%.4f,%.5f\n" % (self.t, *self.nav_state()))
 
     def nav_state(self) -> tuple[float, float, float, float, float, float]:
-        cn, ce = self.scenario.environment.current_ne(self.t, self.state[3], self.state[4])
+        cn, ce = self.scenario.environment.current_ne(self.scenario_t(self.t), self.state[3], self.state[4])
         u, v = over_ground(self.state, cn, ce)
         s = self.state
         return s[3], s[4], s[5], u, v, s[2]
@@ -267,7 +289,7 @@ class SitlServer:
         from pymavlink.dialects.v20 import common as mavlink
 
         self.links.send(mavlink.MAVLink_system_time_message(int(time.time() * 1e6), int(round(self.t * 1e3))))
-        if self.faults.nav_out(self.t):
+        if self.faults.nav_out(self.scenario_t(self.t)):
             return
         x, y, psi, u, v, r = self.nav_state()
         if self.sensors is not None:
@@ -308,7 +330,7 @@ class SitlServer:
         if self.gps is not None and self.t >= self._next_fix - 1e-9:
             self._next_fix = self.t + 1.0 / self.nav.gps_rate_hz
             sigma = self.nav.gps_sigma_m
-            if _inside(np.array([self.t]), self.nav.surfaced)[0] and self.home is not None:
+            if _inside(np.array([self.scenario_t(self.t)]), self.nav.surfaced)[0] and self.home is not None:
                 lat, lon = self.home.to_latlon(x + self._gps_rng.gauss(0.0, sigma), y + self._gps_rng.gauss(0.0, sigma))
                 self.gps.send(gga(self.t, lat, lon, max(sigma, 0.01) / UERE_M))
             else:

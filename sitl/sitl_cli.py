@@ -34,7 +34,7 @@ from .clocks import SHARED, SensorClocks
 from .environment import Current, YawDisturbance
 from .scenario import load_scenario, scenario_names
 from .sensors import load_nav, with_overrides
-from .server import Faults, SitlServer, can_bus_for_instance, sensor_ports_for_instance
+from .server import SCENARIO_CLOCKS, Faults, SitlServer, can_bus_for_instance, sensor_ports_for_instance
 
 
 PROGRESS_EVERY_S = 5.0  # wall seconds between progress lines when stdout is not a terminal
@@ -82,11 +82,15 @@ def build_parser() -> argparse.ArgumentParser:
                    help="override one nav field of --nav (or of the scenario's), e.g. velocity_rate_hz=8, "
                         "velocity_latency_s=0.1, bottom_lock_lost=[[100,10]] (repeatable)")
     p.add_argument("--nav-dropout", nargs=2, type=float, action="append", metavar=("START_S", "DURATION_S"),
-                   help="fault: no ODOMETRY for DURATION_S from START_S (sim time)")
+                   help="fault: no ODOMETRY for DURATION_S from START_S (the scenario's clock, below)")
     p.add_argument("--esc-dead", nargs=2, action="append", metavar=("port|stbd", "FROM_S"), help="fault: an ESC dies")
     p.add_argument("--can-drop", type=float, default=0.0, metavar="RATE", help="fault: CAN frames lost at this rate (0-1)")
     p.add_argument("--current-step", nargs=3, type=float, action="append", metavar=("AT_S", "SPEED", "DIR_DEG"),
                    help="fault: an extra current from AT_S")
+    p.add_argument("--scenario-clock", choices=SCENARIO_CLOCKS, default="thrust",
+                   help="what the scenario's times (current steps, disturbance, nav windows, faults) count from: "
+                        "thrust (default) the first step the thrusters are asked to turn, the mission's start as "
+                        "t = 0 is in uuv-sim, the scenario standing at t = 0 before it; sitl the simulator's start")
     p.add_argument("--battery", nargs=2, type=float, metavar=("CAPACITY_AH", "CHARGE"),
                    help="the emulated 4S pack: capacity (Ah) and state of charge at the start (0-1); default 18 1")
     p.add_argument("--wall-clock", action="store_true",
@@ -223,7 +227,7 @@ async def _amain(args) -> int:
     server = SitlServer(sc, bus, f"udpout:127.0.0.1:{p['nav']}", args.speedup, faults=faults,
                         lockstep=not args.wall_clock, nav=nav, pack=pack,
                         sensors=sensor_ports_for_instance(args.instance) if args.sensors else None, home=home,
-                        truth_log=args.truth_log, clocks=_clocks(args))
+                        truth_log=args.truth_log, clocks=_clocks(args), scenario_clock=args.scenario_clock)
     loop = asyncio.get_running_loop()
     tmp = Path(tempfile.mkdtemp(prefix=f"uuv-sitl-{args.instance}-"))
     ap = None

@@ -23,21 +23,20 @@ PLAN = config_file("missions", "paper.plan")
 
 def test_the_paper_mission_through_the_emulated_sensors_rides_through_a_bottom_lock_loss(tmp_path):
     """A 5 Hz DVL (0.02 m/s, 60 ms) and a 50 Hz AHRS (0.2 deg); 20 s without bottom lock from
-    149 s: the failsafe reports, the mission goes on (FS_DVL_ACT crab) and completes; the thrusters
+    140 s: the failsafe reports, the mission goes on (FS_DVL_ACT crab) and completes; the thrusters
     stay healthy; the true position stays within a metre of the path (dead reckoning, no fix).
 
-    The loss lies on the straight part of the longest leg (waypoint 3 to 4 between its corner
-    arcs, 128.9-170.2 s after the mission starts, from the control log's on_arc) whenever the
-    mission starts between 0 and ~20 s of sim time: the SITL clock runs from its own start, and
-    the GCS's upload and arming take wall time (at 20x speed-up 3-16 s of sim time measured, more
-    in a loaded full suite, where the loss then fell into an arc: 1.09 and 1.98 m off; at 10x
-    half of that).
-    A loss *through a turn* in the current dead-reckons on the straight leg's body velocity and
-    drifts 1-5 m (docs/navigation.md); at 120 s it sometimes was, and the test failed at random."""
+    The loss lies in the middle of the straight part of the longest leg (waypoint 3 to 4 between
+    its corner arcs, 128.9-170.2 s after the mission starts, from the control log's on_arc): the
+    scenario's clock starts with the first thrust command, so it does in every run. On SITL's own
+    clock (the default until the loss at 149 s once fell into an arc in a loaded full suite: the
+    GCS's upload and arming take wall time, 3-16 s of sim time and more under load) the true
+    cross-track was 0.53 m where it is 0.27 m. A loss *through a turn* in the current
+    dead-reckons on the straight leg's body velocity and drifts 1-5 m (docs/navigation.md)."""
     out = tmp_path / "summary.json"
     rc = subprocess.run([sys.executable, "-m", "sitl.sitl_cli", "--autopilot", "--auto", "--sensors", "--quiet",
                          "--instance", "28", "--mission", str(PLAN), "--scenario", "paper-current", "--speedup", "10",
-                         "--nav", "dvl", "--nav-set", "bottom_lock_lost=[[149, 20]]", "--summary-json", str(out),
+                         "--nav", "dvl", "--nav-set", "bottom_lock_lost=[[140, 20]]", "--summary-json", str(out),
                          "--state-dir", str(tmp_path / "s"), "--log-dir", str(tmp_path / "l")], timeout=240).returncode
     s = json.loads(out.read_text())
     print({k: s.get(k) for k in ("true_xtrack_rms_m", "xtrack_ss_m", "duration_sim_s", "wall_s")})
