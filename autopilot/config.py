@@ -198,6 +198,8 @@ PARAMS: tuple[ParamSpec, ...] = (
     P("THR_MAX_N", "mixer.max_thrust_n", 80.0, 1.0, 1000.0, "N", "Thrust of one thruster at full RPM"),
     P("THR_MAX_RPM", "mixer.max_rpm", 2000.0, 1.0, 20000.0, "rpm", "RPM limit of one thruster"),
     P("THR_ASTERN", "mixer.astern_ratio", 1.0, 0.1, 1.0, "", "Thrust astern over thrust ahead at the same RPM (real propellers 0.6-0.8; 1: the MkII's symmetric curve)"),
+    P("THR_TAU_UP", "mixer.lag_up_s", 0.0, 0.0, 2.0, "s", "The motors' lag spinning up (|RPM| growing towards the command): DS-ADRC's observers are told the thrust through this lag instead of the command (uuv-identify's spin-up; 0: the command, as the paper)"),
+    P("THR_TAU_DN", "mixer.lag_down_s", 0.0, 0.0, 2.0, "s", "The motors' lag spinning down or reversing (uuv-identify's spin-down; 0: THR_TAU_UP)"),
 )
 del P
 

@@ -6,7 +6,8 @@ assumes the MkII's symmetric k n|n| unless told THR_ASTERN: each departure alone
 In process (sitl.closed_loop, ideal navigation): the scenario's ``thrusters:`` section
 (sitl.thrusters) with 70 % thrust astern, a 150 rpm dead band, a spin-down three times slower
 than the spin-up (0.3 s against 0.1 s); with and without the mixer told the astern ratio
-(THR_ASTERN). Each row: steady cross-track, hard reversals per minute (the worse thruster) and
+(THR_ASTERN) and the motors' lag (THR_TAU_UP / THR_TAU_DN: what DS-ADRC's observers are told
+acted). Each row: steady cross-track, hard reversals per minute (the worse thruster) and
 the share of steps at a limit, per controller.
 """
 
@@ -23,26 +24,30 @@ from sitl.scenario import load_scenario  # noqa: E402
 from sitl.thrusters import ThrusterSpec  # noqa: E402
 
 ALL = {"astern_ratio": 0.7, "dead_band_rpm": 150.0, "spin_down_s": 0.3}
-# (name, the simulated thrusters, what the mixer is told: THR_ASTERN)
-CASES = [("the MkII's (symmetric)", {}, 1.0), ("astern 70 %", {"astern_ratio": 0.7}, 1.0),
-         ("astern 70 %, THR_ASTERN 0.7", {"astern_ratio": 0.7}, 0.7),
-         ("dead band 150 rpm", {"dead_band_rpm": 150.0}, 1.0), ("spin-down 0.3 s (up 0.1 s)", {"spin_down_s": 0.3}, 1.0),
-         ("all three", ALL, 1.0), ("all three, THR_ASTERN 0.7", ALL, 0.7)]
+LAG = {"THR_TAU_UP": 0.1, "THR_TAU_DN": 0.3}  # the observers told the motors' lag (core.thrust_lag)
+# (name, the simulated thrusters, what the autopilot is told: THR_ASTERN, THR_TAU_UP / _DN)
+CASES = [("the MkII's (symmetric)", {}, {}), ("the MkII's, THR_TAU 0.1 s", {}, {"THR_TAU_UP": 0.1}),
+         ("astern 70 %", {"astern_ratio": 0.7}, {}),
+         ("astern 70 %, THR_ASTERN 0.7", {"astern_ratio": 0.7}, {"THR_ASTERN": 0.7}),
+         ("dead band 150 rpm", {"dead_band_rpm": 150.0}, {}), ("spin-down 0.3 s (up 0.1 s)", {"spin_down_s": 0.3}, {}),
+         ("spin-down 0.3 s, THR_TAU", {"spin_down_s": 0.3}, LAG),
+         ("all three", ALL, {}), ("all three, THR_ASTERN 0.7", ALL, {"THR_ASTERN": 0.7}),
+         ("all three, THR_ASTERN, THR_TAU", ALL, {"THR_ASTERN": 0.7, **LAG})]
 
 
 def main() -> None:
     base = load_scenario("paper-disturbance")
-    print(f"{'thrusters':<28}" + "".join(f"{c + ': ss m / rev/min / sat':>32}" for c in ("ds-adrc", "dsc", "pid")))
-    for name, kw, astern in CASES:
+    print(f"{'thrusters':<32}" + "".join(f"{c + ': ss m / rev/min / sat':>32}" for c in ("ds-adrc", "dsc", "pid")))
+    for name, kw, told in CASES:
         sc = replace(base, thrusters=ThrusterSpec(**kw))
         cells = []
         for controller in ("ds-adrc", "dsc", "pid"):
-            m = simulate(sc, controller, params=sc.params_for(controller).replace(THR_ASTERN=astern),
+            m = simulate(sc, controller, params=sc.params_for(controller).replace(**told),
                          record=False).metrics
             rev = max(m.reversals_per_min_port, m.reversals_per_min_stbd)
             cells.append(f"{m.xtrack_ss_m:.4f} / {rev:4.1f} / {100 * m.saturation_fraction:4.1f} %"
                          + ("" if m.mission_complete else " (incomplete)"))
-        print(f"{name:<28}" + "".join(f"{c:>32}" for c in cells))
+        print(f"{name:<32}" + "".join(f"{c:>32}" for c in cells))
 
 
 if __name__ == "__main__":

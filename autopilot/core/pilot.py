@@ -37,6 +37,7 @@ from .station_keeping import LoiterInfo, StationKeeping
 from .sysid import Excitation
 from .mixer import Mixer, MixerOutput
 from .nav_predict import predict_nav
+from .thrust_lag import ThrustLag
 
 CONTROL_STEP_S = 0.02
 # station keeping pivots and brakes gently: at most this share of full thrust astern per thruster
@@ -73,6 +74,7 @@ class Pilot:
         self.station = StationKeeping(self.params)
         self.loitering = False  # keeping station (start_loiter) instead of following waypoints
         self.mixer = Mixer(self.params)
+        self.thrust_lag = ThrustLag(self.params)  # what the controllers are told acted: the command through the motors' lag
         self._cache_params()
         self._build_controllers()
         self.active: Value = False
@@ -93,6 +95,7 @@ class Pilot:
         self.guidance.set_params(new)
         self.station.set_params(new)
         self.mixer = Mixer(new)
+        self.thrust_lag.set_params(new)
         self._cache_params()
         if any(k.startswith(_CONTROLLER_PARAMS) for k in changed):
             self._build_controllers()
@@ -186,6 +189,7 @@ class Pilot:
             return self._loiter_step(nav, t)
         if self.guidance.n_waypoints == 0:  # no mission yet: hold the thrusters at zero
             mix = _zero_mix(self.mixer, nav.x_m)
+            self._last = self.thrust_lag.applied(mix, h)
             return PilotOutput(ThrusterCommand(mix.rpm_port, mix.rpm_stbd), mix.tau_u_n, mix.tau_r_nm, mix,
                                self.guidance.info, self.heading_ctl.info, self.surge_ctl.info, False)
         ss_tau = None
@@ -210,7 +214,7 @@ class Pilot:
             run = self.active & valid & ~g.complete
         mix = self.mixer.mix(tau_u, tau_r) if all_true(run) else self.mixer.mix(where(run, tau_u, 0.0),
                                                                                 where(run, tau_r, 0.0))
-        self._last = mix
+        self._last = self.thrust_lag.applied(mix, h)
         return PilotOutput(ThrusterCommand(mix.rpm_port, mix.rpm_stbd), tau_u, tau_r, mix, g,
                            self.heading_ctl.info, self.surge_ctl.info, run)
 
@@ -233,7 +237,7 @@ class Pilot:
         valid = all_finite(nav.x_m, nav.y_m, nav.psi_rad, nav.u_ms, nav.v_ms, nav.r_rads) & all_finite(tau_u, tau_r)
         run = self.active is True and valid and not ex.done
         mix = self.mixer.mix(tau_u if run else 0.0, tau_r if run else 0.0)
-        self._last = mix
+        self._last = self.thrust_lag.applied(mix, h)
         return PilotOutput(ThrusterCommand(mix.rpm_port, mix.rpm_stbd), tau_u, tau_r, mix, ex,
                            self.heading_ctl.info, self.surge_ctl.info, run)
 
@@ -248,7 +252,7 @@ class Pilot:
             self._engage(nav)
         if not g.approach:
             mix = _zero_mix(self.mixer, 0.0)
-            self._last = mix
+            self._last = self.thrust_lag.applied(mix, h)
             return PilotOutput(ThrusterCommand(mix.rpm_port, mix.rpm_stbd), 0.0, 0.0, mix, g,
                                self.heading_ctl.info, self.surge_ctl.info, False)
         seen = nav if timed and self.controller == "ds-adrc" else now
@@ -257,6 +261,6 @@ class Pilot:
         valid = all_finite(nav.x_m, nav.y_m, nav.psi_rad, nav.u_ms, nav.v_ms, nav.r_rads) & all_finite(tau_u, tau_r)
         run = self.active is True and valid
         mix = self.mixer.mix(tau_u if run else 0.0, tau_r if run else 0.0, LOITER_REVERSE_MAX)
-        self._last = mix
+        self._last = self.thrust_lag.applied(mix, h)
         return PilotOutput(ThrusterCommand(mix.rpm_port, mix.rpm_stbd), tau_u, tau_r, mix, g,
                            self.heading_ctl.info, self.surge_ctl.info, run)
