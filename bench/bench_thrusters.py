@@ -1,9 +1,9 @@
 """The paper mission (case 2) on thrusters like real ones, against the autopilot's mixer that
 assumes the MkII's symmetric k n|n| unless told THR_ASTERN: each departure alone, then all three.
 
-    python bench/bench_thrusters.py
+    python bench/bench_thrusters.py [--nav ideal|ins|dvl|FILE]
 
-In process (sitl.closed_loop, ideal navigation): the scenario's ``thrusters:`` section
+In process (sitl.closed_loop, ideal navigation unless --nav): the scenario's ``thrusters:`` section
 (sitl.thrusters) with 70 % thrust astern, a 150 rpm dead band, a spin-down three times slower
 than the spin-up (0.3 s against 0.1 s); with and without the mixer told the astern ratio
 (THR_ASTERN) and the motors' lag (THR_TAU_UP / THR_TAU_DN: what DS-ADRC's observers are told
@@ -13,6 +13,7 @@ the share of steps at a limit, per controller.
 
 from __future__ import annotations
 
+import argparse
 import sys
 from dataclasses import replace
 from pathlib import Path
@@ -21,6 +22,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from sitl.closed_loop import simulate  # noqa: E402
 from sitl.scenario import load_scenario  # noqa: E402
+from sitl.sensors import load_nav  # noqa: E402
 from sitl.thrusters import ThrusterSpec  # noqa: E402
 
 ALL = {"astern_ratio": 0.7, "dead_band_rpm": 150.0, "spin_down_s": 0.3}
@@ -36,7 +38,11 @@ CASES = [("the MkII's (symmetric)", {}, {}), ("the MkII's, THR_TAU 0.1 s", {}, {
 
 
 def main() -> None:
-    base = load_scenario("paper-disturbance")
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--nav", default="ideal", help="navigation preset or file (default ideal)")
+    args = ap.parse_args()
+    base = replace(load_scenario("paper-disturbance"), nav=load_nav(args.nav))
+    print(f"nav {args.nav}")
     print(f"{'thrusters':<32}" + "".join(f"{c + ': ss m / rev/min / sat':>32}" for c in ("ds-adrc", "dsc", "pid")))
     for name, kw, told in CASES:
         sc = replace(base, thrusters=ThrusterSpec(**kw))
