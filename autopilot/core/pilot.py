@@ -4,7 +4,8 @@ One :class:`Pilot` runs in the in-process simulator, in SITL and on the vehicle.
 h = 0.02 s: waypoint guidance (LOS, eq. 3-5) gives psi_d and the speed reference; the heading
 and surge controllers (DS-ADRC, or the DSC / PID baselines, PILOT_CTRL) give tau_r and tau_u;
 the mixer turns them into port/starboard RPM, giving up surge before yaw, and its saturation
-and the force/moment it really allowed feed back to the controllers on the next step.
+and the force/moment it really allowed feed back to the controllers on the next step (through
+the motors' lag when THR_TAU_UP > 0: core.thrust_lag).
 
 The step uses the nominal h whatever the caller's clock says: the discrete TD and ESO gains
 are tuned for it, and the runtime keeps the rate. Navigation is a *sample* with measurement
