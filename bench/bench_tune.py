@@ -98,13 +98,18 @@ def fly_side_by_side(args, truth, fitted: Path, tuned: dict, ref: dict) -> None:
     presets (the true current), and through the onboard estimator (DVL and AHRS samples, its own
     current estimate with the water model of the vehicle file the autopilot has: none for the
     defaults, the fit's for the tuned)."""
+    fit = load_vehicle(str(fitted))
+    on_fit = params_from_mapping(tuned, None, "tuned.yaml")
+    th = fit.thrusters  # the fitted motor lags, told to the observers (core.thrust_lag), which uuv-tune does not do
+    told = on_fit.replace(THR_TAU_UP=th.time_constant_s, THR_TAU_DN=th.spin_down_s or th.time_constant_s)
     sets = [("MkII defaults", Params(), Hull()),
-            ("tuned on the fit", params_from_mapping(tuned, None, "tuned.yaml"), load_vehicle(str(fitted)).hull),
-            ("tuned on the true model", params_from_mapping(ref, None, "tuned-true.yaml"), truth.hull)]
+            ("tuned on the fit", on_fit, fit.hull),
+            ("tuned on the true model", params_from_mapping(ref, None, "tuned-true.yaml"), truth.hull),
+            ("tuned on the fit, THR_TAU", told, fit.hull)]
     sc = truth.fly_in(load_scenario("paper-disturbance"))
     print(f"4. paper-disturbance on the true {args.vehicle} (estimator: the pilot's steady cross-track, the "
           "true one in brackets):")
-    print(f"   {'gains':26s} {'nav':9s} {'complete':>8s} {'ss (m)':>16s} {'RMS (m)':>8s} {'rev/min p, s':>13s} "
+    print(f"   {'gains':28s} {'nav':9s} {'complete':>8s} {'ss (m)':>16s} {'RMS (m)':>8s} {'rev/min p, s':>13s} "
           f"{'sat':>6s}")
     figures = {}
     for nav in ("ideal", "dvl", "estimator"):
@@ -120,7 +125,7 @@ def fly_side_by_side(args, truth, fitted: Path, tuned: dict, ref: dict) -> None:
                 m = simulate(sc, "ds-adrc", params=p, nav=load_nav(nav), record=False).metrics
                 ss = f"{m.xtrack_ss_m:.4f}"
             figures[(label, nav)] = m
-            print(f"   {label:26s} {nav:9s} {str(m.mission_complete):>8s} {ss:>16s} {m.xtrack_rms_m:8.3f} "
+            print(f"   {label:28s} {nav:9s} {str(m.mission_complete):>8s} {ss:>16s} {m.xtrack_rms_m:8.3f} "
                   f"{m.reversals_per_min_port:6.1f},{m.reversals_per_min_stbd:5.1f} {m.saturation_fraction:6.3f}")
     for nav in ("ideal", "dvl", "estimator"):
         a, r, base = (figures[(k, nav)] for k in ("tuned on the fit", "tuned on the true model", "MkII defaults"))

@@ -83,8 +83,7 @@ def vehicle_yaml(ident: Identification, prior_thrusters: ThrusterSpec, res: dict
     head = (f"# Identified by uuv-identify on {datetime.date.today().isoformat()} from {', '.join(res['logs'])}\n"
             f"# ({res['seconds']:.0f} s of SYSID manoeuvre). m and Iz are the prior's (weighed, not identified):\n"
             f"# the added masses carry what the fit found beyond them. Controllers: ADS_B0 "
-            f"{res['b0_surge']['value']:.5g}, ADH_B0 {res['b0_yaw']['value']:.5g}, THR_ASTERN {th['astern_ratio']:g},\n"
-            f"# THR_TAU_UP {th['time_constant_s']:g}, THR_TAU_DN {th['spin_down_s']:g}.\n")
+            f"{res['b0_surge']['value']:.5g}, ADH_B0 {res['b0_yaw']['value']:.5g}, THR_ASTERN {th['astern_ratio']:g}.\n")
     if v:
         head += (f"# Validated on the held-out zigzag: RMS u {v['rms_u']:.3f} m/s, v {v['rms_v']:.3f} m/s, "
                  f"r {math.degrees(v['rms_r']):.2f} deg/s.\n")

@@ -1,9 +1,8 @@
 """Gains tuned on an identified vehicle (``uuv-tune``): the candidates, the campaign that flies
 them, the choice.
 
-Every candidate carries the fit's b0 for both loops, its astern ratio (THR_ASTERN, so the
-mixer asks for astern thrust with the RPM that gives it) and its motor lags (THR_TAU_UP /
-THR_TAU_DN, so the observers are told the thrust that acted), and a point of a grid over what a
+Every candidate carries the fit's b0 for both loops and its astern ratio (THR_ASTERN, so the
+mixer asks for astern thrust with the RPM that gives it), and a point of a grid over what a
 heavier hull or slower thrusters move: the heading observer's bandwidth w (its three gains
 placed from it, core.control.eso.heading_gains), the heading surfaces' gains k11 = k12, and
 the heading TD's acceleration r (how hard a turn is asked for: with thrust that is slower to
@@ -66,15 +65,13 @@ def hull_sd(vehicle: Vehicle) -> tuple[tuple[str, float], ...]:
 
 def model_params(vehicle: Vehicle) -> dict[str, float]:
     """What the vehicle file says the controllers and the mixer must know: b0 of both loops (the
-    fit's, or the hull's own), the astern ratio and the motors' lags (what the observers are told
-    acted, core.thrust_lag)."""
-    ident, th = vehicle.identified or {}, vehicle.thrusters
+    fit's, or the hull's own) and the astern ratio. Not the motors' lags (THR_TAU_UP / _DN): told
+    them, the gains tuned on the survey pod (spin-down twice the spin-up) did 10-17 % worse."""
+    ident = vehicle.identified or {}
     b_yaw = (ident.get("b0_yaw") or {}).get("value", vehicle.hull.b_yaw)
     b_surge = (ident.get("b0_surge") or {}).get("value", vehicle.hull.b_surge)
     return {"ADH_B0": round(float(b_yaw), 6), "ADS_B0": round(float(b_surge), 6),
-            "THR_ASTERN": round(float(vehicle.thrusters.astern_ratio), 4),
-            "THR_TAU_UP": round(float(th.time_constant_s), 4),
-            "THR_TAU_DN": round(float(th.time_constant_s if th.spin_down_s is None else th.spin_down_s), 4)}
+            "THR_ASTERN": round(float(vehicle.thrusters.astern_ratio), 4)}
 
 
 def candidates(vehicle: Vehicle, base: Params | None = None) -> list[dict[str, float]]:

@@ -56,7 +56,7 @@ def test_candidate_0_is_the_mkii_defaults_and_the_rest_carry_the_vehicles_model(
     assert c[0] == {"ADH_B0": P["ADH_B0"], "ADS_B0": P["ADS_B0"], "THR_ASTERN": 1.0}
     model = model_params(pod)  # no identified section: the hull's own b0
     assert model == {"ADH_B0": pytest.approx(pod.hull.b_yaw, rel=1e-4), "ADS_B0": pytest.approx(pod.hull.b_surge, rel=1e-4),
-                     "THR_ASTERN": 0.7, "THR_TAU_UP": 0.1, "THR_TAU_DN": 0.2}  # the pod's motors: 0.1 s up, 0.2 s down
+                     "THR_ASTERN": 0.7}
     assert all({k: cand[k] for k in model} == model for cand in c[1:]) and len(c) > 10
     for cand in c[1:]:
         w = cand["ADH_BETA1"] / 3.0
