@@ -39,6 +39,7 @@ class ThrustLag:
         self.mixer = Mixer(params)
         self.tau_up = params["THR_TAU_UP"]
         self.tau_dn = params["THR_TAU_DN"] if params["THR_TAU_DN"] > 0.0 else self.tau_up
+        self._w: tuple = (None,)  # (h, the up lag's step weights, the down lag's), computed once per h
 
     @property
     def enabled(self) -> bool:
@@ -54,8 +55,9 @@ class ThrustLag:
         return replace(mix, thrust_port_n=tp, thrust_stbd_n=ts, tau_u_n=tp + ts, tau_r_nm=self.mixer.arm_m * (tp - ts))
 
     def _one(self, cmd: Value, rpm: Value, h: float) -> tuple[Value, Value]:
-        up_decay, up_mean = _weights(self.tau_up, h)
-        dn_decay, dn_mean = _weights(self.tau_dn, h)
+        if self._w[0] != h:
+            self._w = (h, *_weights(self.tau_up, h), *_weights(self.tau_dn, h))
+        _, up_decay, up_mean, dn_decay, dn_mean = self._w
         up = (cmd * rpm >= 0.0) & (abs(cmd) > abs(rpm))
         decay, mean_w = where(up, up_decay, dn_decay), where(up, up_mean, dn_mean)
         mean = cmd + (rpm - cmd) * mean_w
