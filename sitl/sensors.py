@@ -280,11 +280,8 @@ class NavSensor:
         return out
 
     def window_t(self, ts: np.ndarray) -> np.ndarray:
-        """Sim times ts (s) on the windows' clock (``dropouts``, ``bottom_lock_lost``): from
-        :attr:`epoch` on, 0 before it and while it is not yet known."""
-        if self.epoch is None:
-            return np.zeros_like(ts)
-        return np.maximum(ts - self.epoch, 0.0) if self.epoch else ts
+        """Sim times ts (s) on the windows' clock (``dropouts``, ``bottom_lock_lost``)."""
+        return scenario_time(ts, self.epoch)
 
     def sample(self, truth: NavState) -> NavState:
         """:meth:`observe` for a true NavState (its t_s is the step's time)."""
@@ -336,6 +333,14 @@ class NavSensor:
         if self.noise is None:
             return self.rng.standard_normal((len(streams), self.n))[:, lanes]
         return self.noise.normal(streams, k[lanes], lanes)
+
+
+def scenario_time(t, epoch: float | None):
+    """Sim time t (s; float or array) on a scenario's clock that starts at sim time ``epoch``: 0
+    before it, and while ``epoch`` is None (not started yet)."""
+    if epoch is None:
+        return 0.0 * t
+    return t if epoch == 0.0 else np.maximum(t - epoch, 0.0)
 
 
 def _inside(ts: np.ndarray, windows) -> np.ndarray:

@@ -80,7 +80,7 @@ from .gps_emulator import UERE_M, GpsEmulator, gga
 from .ugps_emulator import UgpsEmulator
 from .model import over_ground, rk4_step
 from .scenario import Scenario
-from .sensors import NavConditions, NavSensor, _inside
+from .sensors import NavConditions, NavSensor, _inside, scenario_time
 from .thrusters import ThrusterBank, ThrusterSpec, thrust_n
 
 LOG = logging.getLogger(__name__)
@@ -159,7 +159,6 @@ class SitlServer:
         u_c, v_c = ne_to_body(cn, ce, psi)
         self.state = (u - u_c, v - v_c, r, x, y, psi)
         self.t = 0.0
-        self.epoch_s: float | None = None if scenario_clock == "thrust" else 0.0  # the scenario's t = 0 (sim s)
         self.cmd = {"port": 0.0, "stbd": 0.0}
         self.cmd_time = {"port": -math.inf, "stbd": -math.inf}
         self.counters = {"steps": 0, "cmd_rx": 0, "cmd_dropped": 0, "status_tx": 0, "status_dropped": 0, "odometry": 0,
@@ -167,8 +166,7 @@ class SitlServer:
         self.nav = scenario.nav if nav is None else nav
         self.sensors = sensors
         self.sensor = None if self.nav.is_ideal and sensors is None else NavSensor(self.nav, H)
-        if self.sensor is not None:
-            self.sensor.epoch = self.epoch_s
+        self._start_scenario(None if scenario_clock == "thrust" else 0.0)
         self.home = home
         self._truth = open(truth_log, "w", buffering=1 << 16) if truth_log else None  # noqa: SIM115 - closed in close()
         if self._truth is not None:
@@ -246,31 +244,35 @@ class SitlServer:
             self.counters["timesync"] = self.counters.get("timesync", 0) + 1
 
     # -- one simulation step ----------------------------------------------------------------
+    def _start_scenario(self, epoch_s: float | None) -> None:
+        """The scenario's t = 0 is sim time ``epoch_s`` (None: not started), for the nav sensor too."""
+        self.epoch_s = epoch_s
+        if self.sensor is not None:
+            self.sensor.epoch = epoch_s
+
     def scenario_t(self, t: float) -> float:
         """Sim time t (s) on the scenario's clock: from :attr:`epoch_s`, 0 before it is known."""
-        return 0.0 if self.epoch_s is None else max(t - self.epoch_s, 0.0)
+        return scenario_time(t, self.epoch_s)
 
     def step(self) -> None:
         t, f, env = self.t, self.faults, self.scenario.environment
         if self.epoch_s is None and (self.cmd["port"] or self.cmd["stbd"]):
-            self.epoch_s = t  # the thrusters are asked to turn: the scenario starts
-            if self.sensor is not None:
-                self.sensor.epoch = t
-        ts = self.scenario_t(t)
+            self._start_scenario(t)  # the thrusters are asked to turn: the scenario starts
+        t_sc = self.scenario_t(t)
         cmds = {}
         for name in ("port", "stbd"):
-            live = f.esc_alive(name, ts) and t - self.cmd_time[name] < self.spec.command_timeout_s
+            live = f.esc_alive(name, t_sc) and t - self.cmd_time[name] < self.spec.command_timeout_s
             cmds[name] = self.cmd[name] if live else 0.0
         if self._commanded or self.counters["cmd_rx"]:
             self._commanded = True
             self.health.update(thrust_n(self.spec, self.cmd["port"]), thrust_n(self.spec, self.cmd["stbd"]))
-        tp, t_s = self.bank.step(cmds["port"], cmds["stbd"], H)  # thrust (N), port and starboard
+        tp, ts = self.bank.step(cmds["port"], cmds["stbd"], H)
         for name, rpm in (("port", self.bank.rpm_port), ("stbd", self.bank.rpm_stbd)):
-            self._esc_current[name] = self.pack.esc_current_a(rpm, self.spec.max_rpm) if f.esc_alive(name, ts) else 0.0
+            self._esc_current[name] = self.pack.esc_current_a(rpm, self.spec.max_rpm) if f.esc_alive(name, t_sc) else 0.0
         self.pack.step(sum(self._esc_current.values()), H)
-        cn, ce = env.current_ne(ts, self.state[3], self.state[4])
+        cn, ce = env.current_ne(t_sc, self.state[3], self.state[4])
         tau_ext = env.yaw_moment(self.scenario_t(t + 0.5 * H))
-        self.state = rk4_step(self.hull, self.state, tp + t_s, self.arm_m * (tp - t_s) + tau_ext, cn, ce, H)
+        self.state = rk4_step(self.hull, self.state, tp + ts, self.arm_m * (tp - ts) + tau_ext, cn, ce, H)
         self.t = t = (self.counters["steps"] + 1) * H
         self._step_wall = time.monotonic()
         self.counters["steps"] += 1

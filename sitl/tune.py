@@ -66,7 +66,8 @@ def hull_sd(vehicle: Vehicle) -> tuple[tuple[str, float], ...]:
 def model_params(vehicle: Vehicle) -> dict[str, float]:
     """What the vehicle file says the controllers and the mixer must know: b0 of both loops (the
     fit's, or the hull's own) and the astern ratio. Not the motors' lags (THR_TAU_UP / _DN): told
-    them, the gains tuned on the survey pod (spin-down twice the spin-up) did 10-17 % worse."""
+    them, the gains tuned on the survey pod (spin-down twice the spin-up) did 5-9 % worse
+    (bench/bench_tune.py's "THR_TAU" rows)."""
     ident = vehicle.identified or {}
     b_yaw = (ident.get("b0_yaw") or {}).get("value", vehicle.hull.b_yaw)
     b_surge = (ident.get("b0_surge") or {}).get("value", vehicle.hull.b_surge)

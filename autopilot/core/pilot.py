@@ -75,7 +75,7 @@ class Pilot:
         self.station = StationKeeping(self.params)
         self.loitering = False  # keeping station (start_loiter) instead of following waypoints
         self.mixer = Mixer(self.params)
-        self.thrust_lag = ThrustLag(self.params)  # what the controllers are told acted: the command through the motors' lag
+        self.thrust_lag = ThrustLag(self.params, self.mixer)  # what the controllers are told acted: the command through the motors' lag
         self._cache_params()
         self._build_controllers()
         self.active: Value = False
@@ -96,7 +96,7 @@ class Pilot:
         self.guidance.set_params(new)
         self.station.set_params(new)
         self.mixer = Mixer(new)
-        self.thrust_lag.set_params(new)
+        self.thrust_lag.set_params(new, self.mixer)
         self._cache_params()
         if any(k.startswith(_CONTROLLER_PARAMS) for k in changed):
             self._build_controllers()

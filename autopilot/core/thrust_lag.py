@@ -29,14 +29,14 @@ from .mixer import Mixer, MixerOutput
 
 
 class ThrustLag:
-    def __init__(self, params: Params):
+    def __init__(self, params: Params, mixer: Mixer):
         self.rpm_port: Value = 0.0  # the model's motor RPM
         self.rpm_stbd: Value = 0.0
-        self.set_params(params)
+        self.set_params(params, mixer)
 
-    def set_params(self, params: Params) -> None:
-        """New lags and thrust curve; the motors' state is kept (they go on turning)."""
-        self.mixer = Mixer(params)
+    def set_params(self, params: Params, mixer: Mixer) -> None:
+        """New lags and ``mixer``'s thrust curve; the motors' state is kept (they go on turning)."""
+        self.mixer = mixer
         self.tau_up = params["THR_TAU_UP"]
         self.tau_dn = params["THR_TAU_DN"] if params["THR_TAU_DN"] > 0.0 else self.tau_up
         self._w: tuple = (None,)  # (h, the up lag's step weights, the down lag's), computed once per h

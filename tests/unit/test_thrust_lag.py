@@ -25,12 +25,12 @@ def _mix(p: Params, rpm_port: float, rpm_stbd: float):
 def test_without_a_lag_the_command_is_what_acted():
     p = Params()
     mix = _mix(p, 1000.0, -500.0)
-    assert ThrustLag(p).applied(mix, H) is mix
+    assert ThrustLag(p, Mixer(p)).applied(mix, H) is mix
 
 
 def test_a_step_spins_up_with_the_up_lag_and_down_with_the_down_lag():
     p = Params().replace(THR_TAU_UP=0.1, THR_TAU_DN=0.3)
-    lag = ThrustLag(p)
+    lag = ThrustLag(p, Mixer(p))
     n = 1500.0
     mix = _mix(p, n, n)
     out = lag.applied(mix, H)
@@ -52,7 +52,7 @@ def test_a_step_spins_up_with_the_up_lag_and_down_with_the_down_lag():
 
 def test_a_reversal_takes_the_down_lag_and_astern_thrust_the_astern_ratio():
     p = Params().replace(THR_TAU_UP=0.1, THR_TAU_DN=0.3, THR_ASTERN=0.7)
-    lag = ThrustLag(p)
+    lag = ThrustLag(p, Mixer(p))
     lag.rpm_port = lag.rpm_stbd = 100.0
     m = Mixer(p)
     mix = m.mix(2.0 * m.thrust_n(-1000.0), 0.0)  # both astern at 1000 rpm
@@ -75,7 +75,7 @@ def test_the_model_follows_the_plants_thrusters():
     """The same commands through sitl.thrusters' bank with those lags give the same thrust."""
     p = Params().replace(THR_TAU_UP=0.1, THR_TAU_DN=0.3, THR_ASTERN=0.7)
     bank = ThrusterBank(ThrusterSpec(time_constant_s=0.1, spin_down_s=0.3, astern_ratio=0.7))
-    lag = ThrustLag(p)
+    lag = ThrustLag(p, Mixer(p))
     rng = np.random.default_rng(3)
     for _ in range(300):
         a, b = rng.uniform(-2000.0, 2000.0, 2) * (rng.random() < 0.1) + 0.0
@@ -91,8 +91,8 @@ def test_lanes_are_the_single_vehicles_side_by_side():
     m = Mixer(p)
     tu = np.array([40.0, -20.0, 0.0, 10.0])
     tr = np.array([2.0, -5.0, 8.0, 0.0])
-    lanes = ThrustLag(p)
-    singles = [ThrustLag(p) for _ in tu]
+    lanes = ThrustLag(p, Mixer(p))
+    singles = [ThrustLag(p, Mixer(p)) for _ in tu]
     for step in range(30):
         s = 1.0 if step < 15 else -1.0
         out = lanes.applied(m.mix(s * tu, tr), H)
