@@ -36,15 +36,18 @@ What is fitted, and how (docs/identification.md has the derivation):
 from __future__ import annotations
 
 import csv
+import gzip
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
 from autopilot.config import Params
 from autopilot.core.angles import ne_to_body
 from autopilot.core.hull import Hull, accelerations
+from autopilot.core.pilot import CONTROL_STEP_S
 from autopilot.core.sysid import Segment
 
 UNKNOWNS = ("m11", "X_u", "X_uu", "astern_ratio", "m22", "m26", "m66", "Y_r", "Y_v", "Y_vv", "N_v", "N_r", "N_rr")
@@ -58,7 +61,13 @@ IDENTIFIED_SHARE = 0.5  # posterior sigma below this share of the prior's: ident
 VALIDATION_WINDOW_S = 10.0
 IV_PASSES = 2
 IV_RESET_S = 30.0  # the instruments' simulation restarts from the measured state this often (s)
+DEPARTURE_SHARE = 0.5  # a simulation farther than this share of a state's measured span from it has left it
+DEPARTURE_FLOOR = (0.1, 0.05, 0.05)  # m/s, m/s, rad/s: the least such distance
+DEPARTURES_NOTED_S = 30.0  # restarts more often than once in this many seconds are noted
 HELD_OUT = Segment.ZIGZAG
+MIN_SERIES_S = 10.0  # a stretch shorter than this is not fitted
+ESC_FROZEN_S = 0.2  # an ESC report held this long while its command is away from it: the ESC is silent
+ESC_FROZEN_GAP_RPM = 100.0
 NEEDED = ("t", "psi", "u", "v", "r", "rpm_port", "rpm_stbd", "sysid")
 
 
@@ -68,12 +77,13 @@ class IdentifyError(ValueError):
 
 # -- the logs ---------------------------------------------------------------------------------
 def read_control_log(path: str | Path) -> dict[str, np.ndarray]:
-    """A control log (core.record's columns, CSV) as arrays; ``mode`` as strings."""
+    """A control log (core.record's columns, CSV, gzipped if its name ends in .gz) as arrays;
+    ``mode`` as strings."""
     path = Path(path)
     try:
-        with path.open(newline="") as f:
+        with (gzip.open(path, "rt", newline="") if path.suffix == ".gz" else path.open(newline="")) as f:
             rows = list(csv.DictReader(f))
-    except OSError as e:
+    except (OSError, EOFError) as e:
         raise IdentifyError(f"{path}: {e.strerror or e}") from e
     if not rows:
         raise IdentifyError(f"{path}: no rows")
@@ -134,36 +144,100 @@ class Series:
                 for run in np.split(idx, np.flatnonzero(np.diff(idx) > 1) + 1)]
 
 
-def manoeuvre_series(log: dict[str, np.ndarray], gap_s: float = 0.5) -> list[Series]:
-    """The SYSID stretches of a log (rows whose ``sysid`` column is a segment), split at gaps."""
+def manoeuvre_series(log: dict[str, np.ndarray], gap_s: float = 0.5, notes: list[str] | None = None) -> list[Series]:
+    """The SYSID stretches of a log (rows whose ``sysid`` column is a segment), split wherever
+    the log cannot be fitted across: a gap in time over ``gap_s``, a stamp that does not move
+    forward, a row whose state or command is not a number, a stretch where an ESC that
+    reported falls silent (no report, or the same value held while its command moves away).
+    Stretches under MIN_SERIES_S are left out. What was cut, and why, is appended to ``notes``."""
+    notes = [] if notes is None else notes
     seg = np.nan_to_num(log["sysid"]).astype(int)
-    idx = np.flatnonzero(seg > 0)
-    if len(idx) == 0:
+    if not (seg > 0).any():
         raise IdentifyError("no identification manoeuvre in the log (the sysid column is 0 throughout: fly SYSID mode)")
     t_all = log["t"]
-    breaks = np.flatnonzero((np.diff(t_all[idx]) > gap_s) | (np.diff(idx) > 1)) + 1
+    finite = np.logical_and.reduce([np.isfinite(log[c]) for c in NEEDED])
+    _note_cut(notes, seg, (seg > 0) & ~finite, "a state or command that is not a number")
+    idx = np.flatnonzero((seg > 0) & finite)
+    dt = np.diff(t_all[idx])
+    if (dt <= 0.0).any():
+        k = int(np.flatnonzero(dt <= 0.0)[0])
+        notes.append(f"the log's time does not move forward {int((dt <= 0.0).sum())} times (first at t = "
+                     f"{t_all[idx[k]]:.2f} s, in {_segment(seg[idx[k]])}): the manoeuvre is split there")
+    breaks = np.flatnonzero((dt > gap_s) | (dt <= 0.0) | (np.diff(idx) > 1)) + 1
+    ep, es = log.get("esc_rpm_port"), log.get("esc_rpm_stbd")
     out = []
     for part in np.split(idx, breaks):
-        if len(part) < 500:  # under 10 s at 50 Hz: nothing to fit
-            continue
-        t = t_all[part]
-        age = log.get("nav_meas_age_ms")
-        tm = t - (np.nan_to_num(age[part]) * 1e-3 if age is not None else 0.0)
-        new = np.r_[True, np.diff(tm) > 1e-6]  # a new velocity sample (a 5 Hz DVL repeats it for 10 ticks)
-        u = np.interp(t, tm[new], log["u"][part][new])
-        v = np.interp(t, tm[new], log["v"][part][new])
-        psi = np.unwrap(log["psi"][part])
-        cn = np.nan_to_num(log["current_n"][part]) if "current_n" in log else np.zeros(len(part))
-        ce = np.nan_to_num(log["current_e"][part]) if "current_e" in log else np.zeros(len(part))
-        u_c, v_c = ne_to_body(cn, ce, psi)
-        cp, cs = log["rpm_port"][part], log["rpm_stbd"][part]
-        ep, es = log.get("esc_rpm_port"), log.get("esc_rpm_stbd")
-        reported = ep is not None and es is not None and bool(np.isfinite(ep[part]).all() and np.isfinite(es[part]).all())
-        out.append(Series(t, seg[part], psi, u, v, log["r"][part], np.asarray(u_c), np.asarray(v_c),
-                          ep[part] if reported else cp, es[part] if reported else cs, cp, cs, reported))
+        if ep is None or es is None:
+            pieces, reported = [part], False
+        else:
+            silent = (_esc_silent(ep[part], log["rpm_port"][part]) | _esc_silent(es[part], log["rpm_stbd"][part]))
+            reported = not silent.all()
+            if reported and silent.any():
+                _note_cut(notes, seg[part], silent, "an ESC that stopped reporting")
+                pieces = [part[run] for run in _runs(~silent)]
+            else:
+                pieces = [part]
+            if not reported and len(part) >= MIN_SERIES_S / CONTROL_STEP_S:
+                notes.append(f"no ESC reports in {_segment_names_of(seg[part])}: the commanded RPM is fitted "
+                             "(the motors' lag is in the hull's coefficients)")
+        for piece in pieces:
+            if len(piece) * CONTROL_STEP_S < MIN_SERIES_S:
+                continue
+            out.append(_series(log, piece, seg, reported))
     if not out:
-        raise IdentifyError("the manoeuvre in the log is too short to fit (under 10 s)")
+        raise IdentifyError(f"no stretch of the manoeuvre in the log is long enough to fit (at least {MIN_SERIES_S:g} s "
+                            "without a gap" + "".join(f"; {n}" for n in notes) + ")")
     return out
+
+
+def _series(log: dict[str, np.ndarray], part: np.ndarray, seg: np.ndarray, reported: bool) -> Series:
+    t = log["t"][part]
+    age = log.get("nav_meas_age_ms")
+    tm = t - (np.nan_to_num(age[part]) * 1e-3 if age is not None else 0.0)
+    # a new velocity sample (a 5 Hz DVL repeats it for 10 ticks), later than every one before it
+    new = np.r_[True, tm[1:] > np.maximum.accumulate(tm)[:-1] + 1e-6]
+    u = np.interp(t, tm[new], log["u"][part][new])
+    v = np.interp(t, tm[new], log["v"][part][new])
+    psi = np.unwrap(log["psi"][part])
+    cn = np.nan_to_num(log["current_n"][part]) if "current_n" in log else np.zeros(len(part))
+    ce = np.nan_to_num(log["current_e"][part]) if "current_e" in log else np.zeros(len(part))
+    u_c, v_c = ne_to_body(cn, ce, psi)
+    cp, cs = log["rpm_port"][part], log["rpm_stbd"][part]
+    n_port = log["esc_rpm_port"][part] if reported else cp
+    n_stbd = log["esc_rpm_stbd"][part] if reported else cs
+    return Series(t, seg[part], psi, u, v, log["r"][part], np.asarray(u_c), np.asarray(v_c), n_port, n_stbd,
+                  cp, cs, reported)
+
+
+def _esc_silent(reported: np.ndarray, command: np.ndarray) -> np.ndarray:
+    """Ticks where an ESC's report is missing, or frozen: the same value for ESC_FROZEN_S or
+    more while the command stays over ESC_FROZEN_GAP_RPM from it (a live motor would have moved)."""
+    missing = ~np.isfinite(reported)
+    x = np.where(missing, np.nan, reported)
+    run = np.cumsum(np.r_[True, ~(x[1:] == x[:-1])])  # NaN never equals: each missing tick its own run
+    length = np.bincount(run)
+    apart = np.bincount(run, weights=np.abs(command - x) <= ESC_FROZEN_GAP_RPM) == 0
+    frozen = (length[run] * CONTROL_STEP_S >= ESC_FROZEN_S) & apart[run]
+    return missing | frozen
+
+
+def _runs(mask: np.ndarray) -> list[np.ndarray]:
+    """Index runs where ``mask`` holds."""
+    idx = np.flatnonzero(mask)
+    return [r for r in np.split(idx, np.flatnonzero(np.diff(idx) > 1) + 1) if len(r)]
+
+
+def _segment(x: int) -> str:
+    return Segment(int(x)).name if int(x) in Segment._value2member_map_ else f"segment {int(x)}"
+
+
+def _segment_names_of(seg: np.ndarray) -> str:
+    return ", ".join(_segment(x) for x in np.unique(seg[seg > 0]))
+
+
+def _note_cut(notes: list[str], seg: np.ndarray, cut: np.ndarray, why: str) -> None:
+    if cut.any():
+        notes.append(f"{cut.sum() * CONTROL_STEP_S:.1f} s left out for {why} (in {_segment_names_of(seg[cut])})")
 
 
 # -- the filter ---------------------------------------------------------------------------------
@@ -217,15 +291,18 @@ def _rows(s: Series, prior: Prior, dead_band: float, sigma_s: float, paper_term:
     """([Phi surge, sway, yaw], [y ...]) of one series: the filtered equations, one row per tick
     away from the ends. ``states`` (u_r, v_r, r) replace the measured ones in Phi: the
     instruments, from the model simulated on the logged thrust."""
-    dt = float(np.median(np.diff(s.t)))
+    n = len(s.t)
+    dt = float(np.median(np.diff(s.t))) if n > 1 else CONTROL_STEP_S
     g, dg = _kernels(dt, sigma_s)
     f = lambda x: _filt(x, g)  # noqa: E731
     d = lambda x: _filt(x, dg)  # noqa: E731
+    edge = len(g) // 2 + 1
+    if n <= 2 * edge:  # a stretch shorter than the kernel gives no row away from its ends
+        return [np.empty((0, len(UNKNOWNS)))] * 3, [np.empty(0)] * 3
     ur, vr, r = (s.u_r, s.v_r, s.r) if states is None else states
     pp, pm = _thrust_terms(s.n_port, dead_band)
     sp, sm = _thrust_terms(s.n_stbd, dead_band)
     k, arm, m = prior.k, prior.arm_m, prior.hull.m
-    n = len(s.t)
     z = np.zeros(n)
     dur, dvr, dr = d(ur), d(vr), d(r)
     fur, fvr, fr = f(ur), f(vr), f(r)
@@ -236,7 +313,6 @@ def _rows(s: Series, prior: Prior, dead_band: float, sigma_s: float, paper_term:
     y_sway = -m * f(s.u_c * s.r) if paper_term else z
     y_yaw = arm * k * f(pp - sp)
     keep = np.zeros(n, bool)
-    edge = len(g) // 2 + 1
     keep[edge:n - edge] = True
     keep &= s.segment != 0
     cols = [np.column_stack(c)[keep] for c in (surge, sway, yaw)]
@@ -268,6 +344,7 @@ class Fit:
     weights: np.ndarray  # per equation: 1 / (sigma^2 x the residual's correlation time in rows)
     dead_band_rpm: float
     rows: int
+    notes: list[str] = field(default_factory=list)  # what the fit could not do as designed, and what it did instead
 
 
 def hull_of(theta: np.ndarray, prior: Prior, paper_term: bool = True) -> Hull:
@@ -287,19 +364,50 @@ def thrust_of(n, k: float, astern: float, dead_band: float):
     return np.where(n < 0.0, astern * q, q)
 
 
+class Simulated(NamedTuple):
+    """A hull's relative velocities simulated on a series' logged thrust (m/s, m/s, rad/s)."""
+
+    u_r: np.ndarray
+    v_r: np.ndarray
+    r: np.ndarray
+    departures: np.ndarray  # tick indices where the model left the measured motion and was restarted from it
+
+
+def departure_bounds(series: list[Series]) -> tuple[float, float, float]:
+    """How far (u_r, v_r, r) of a simulation may stray from the measured motion before it is
+    taken to have left it: DEPARTURE_SHARE of each state's measured span, at least
+    DEPARTURE_FLOOR (m/s, m/s, rad/s). A model that tracks a manoeuvre stays well inside; one
+    that diverges (an unstable hull open loop, where the vehicle's own controller held it)
+    crosses it within seconds, long before it overflows."""
+    out = []
+    for name, floor in zip(("u_r", "v_r", "r"), DEPARTURE_FLOOR):
+        x = np.concatenate([getattr(s, name) for s in series])
+        out.append(max(DEPARTURE_SHARE * float(np.ptp(x)), floor))
+    return out[0], out[1], out[2]
+
+
 def simulate_states(s: Series, hull: Hull, k: float, arm: float, astern: float, dead_band: float,
-                    reset_s: float = math.inf):
+                    reset_s: float = math.inf, bounds: tuple[float, float, float] | None = None) -> Simulated:
     """(u_r, v_r, r) of ``hull`` driven by the series' thrust and current (Heun, tick by tick),
-    from its measured state at the start and every ``reset_s`` after."""
+    from its measured state at the start and every ``reset_s`` after; with ``bounds`` (see
+    :func:`departure_bounds`) also wherever it strays farther than them from the measurement
+    (or stops being finite): those ticks are the result's ``departures``."""
     tp, ts = thrust_of(s.n_port, k, astern, dead_band), thrust_of(s.n_stbd, k, astern, dead_band)
     tu, tr = tp + ts, arm * (tp - ts)
     n = len(s.t)
     out = np.empty((3, n))
-    ur, vr, r = s.u_r[0], s.v_r[0], s.r[0]
+    mu, mv, mr = s.u_r, s.v_r, s.r
+    bounded = bounds is not None
+    bu, bv, br = bounds if bounded else (math.inf, math.inf, math.inf)
+    departures = []
+    ur, vr, r = mu[0], mv[0], mr[0]
     t_reset = s.t[0]
     for j in range(n):
         if s.t[j] - t_reset >= reset_s:
-            ur, vr, r, t_reset = s.u_r[j], s.v_r[j], s.r[j], s.t[j]
+            ur, vr, r, t_reset = mu[j], mv[j], mr[j], s.t[j]
+        elif bounded and not (abs(ur - mu[j]) <= bu and abs(vr - mv[j]) <= bv and abs(r - mr[j]) <= br):  # NaN fails too
+            departures.append(j)
+            ur, vr, r, t_reset = mu[j], mv[j], mr[j], s.t[j]
         out[0, j], out[1, j], out[2, j] = ur, vr, r
         if j == n - 1:
             break
@@ -309,7 +417,22 @@ def simulate_states(s: Series, hull: Hull, k: float, arm: float, astern: float, 
         ur += 0.5 * dt * (a1[0] + a2[0])
         vr += 0.5 * dt * (a1[1] + a2[1])
         r += 0.5 * dt * (a1[2] + a2[2])
-    return out[0], out[1], out[2]
+    return Simulated(out[0], out[1], out[2], np.array(departures, int))
+
+
+def instrument_hull(theta: np.ndarray, prior: Prior, paper_term: bool) -> Hull:
+    """The hull the instruments are simulated with: the estimate's, made dissipative (its
+    quadratic damping at least 0: with X_uu, Y_vv or N_rr below 0 an open-loop simulation runs
+    away in finite time), or the prior's where the estimate's mass matrix is not positive
+    definite. Any hull gives valid instruments (the measurement noise does not reach them);
+    the closer to the vehicle, the stronger they are."""
+    th = np.array(theta, float)
+    for name in ("X_uu", "Y_vv", "N_rr"):
+        th[UNKNOWNS.index(name)] = max(th[UNKNOWNS.index(name)], 0.0)
+    v = dict(zip(UNKNOWNS, th))
+    if not (np.isfinite(th).all() and v["m11"] > 0.0 and v["m22"] > 0.0 and v["m22"] * v["m66"] > v["m26"] ** 2):
+        th = prior.values()
+    return hull_of(th, prior, paper_term)
 
 
 def fit(series: list[Series], prior: Prior, dead_band: float = 0.0, sigma_s: float = FILTER_SIGMA_S,
@@ -319,7 +442,11 @@ def fit(series: list[Series], prior: Prior, dead_band: float = 0.0, sigma_s: flo
     towards zero: the masses came out 3-13 % low under a DVL's noise), so the normal equations
     are formed with the same regressors computed from the model simulated on the logged thrust,
     which the measurement noise does not reach. ``cost`` is the residuals' chi-square under
-    ``weights`` per equation (default: the fit's own, 1 / (sigma^2 x correlation time))."""
+    ``weights`` per equation (default: the fit's own, 1 / (sigma^2 x correlation time)).
+
+    The simulation restarts from the measurement wherever it leaves it (:func:`simulate_states`);
+    a pass whose estimate is not finite, or not a hull (its mass matrix not positive definite),
+    is not taken: the estimate before it is kept, and the fit's ``notes`` say so."""
     rows = [_rows(s, prior, dead_band, sigma_s, paper_term) for s in series]
     Phi = [np.vstack([r[0][e] for r in rows]) for e in range(3)]
     Y = [np.concatenate([r[1][e] for r in rows]) for e in range(3)]
@@ -334,7 +461,10 @@ def fit(series: list[Series], prior: Prior, dead_band: float = 0.0, sigma_s: flo
         for e in range(3):
             A += w[e] * Z[e].T @ Phi[e]
             b += w[e] * Z[e].T @ Y[e]
-        return np.linalg.solve(A, b)
+        try:
+            return np.linalg.solve(A, b)
+        except np.linalg.LinAlgError:
+            return np.full(len(th0), math.nan)
 
     def residual_weights(theta):
         res = [Y[e] - Phi[e] @ theta for e in range(3)]
@@ -347,15 +477,36 @@ def fit(series: list[Series], prior: Prior, dead_band: float = 0.0, sigma_s: flo
     for _ in range(3):  # weights from the residuals, then the fit again
         theta = solve(Phi, w)
         res, sig, w = residual_weights(theta)
+    if not np.isfinite(theta).all():
+        raise IdentifyError(f"the least-squares fit of {_segment_names(series)} is singular (the log's columns "
+                            "are constant or not finite)")
     Z = Phi
-    for _ in range(iv_passes):
-        hull = hull_of(theta, prior, paper_term)
+    notes: list[str] = []
+    bounds = departure_bounds(series)
+    departed: dict[Segment, int] = {}
+    for k in range(iv_passes):
+        hull = instrument_hull(theta, prior, paper_term)
         a = float(np.clip(theta[UNKNOWNS.index("astern_ratio")], 0.05, 1.5))
-        Z = [np.vstack(z) for z in zip(*(
-            _rows(s, prior, dead_band, sigma_s, paper_term,
-                  simulate_states(s, hull, prior.k, prior.arm_m, a, dead_band, IV_RESET_S))[0] for s in series))]
-        theta = solve(Z, w)
+        sims = [simulate_states(s, hull, prior.k, prior.arm_m, a, dead_band, IV_RESET_S, bounds) for s in series]
+        Z_k = [np.vstack(z) for z in zip(*(_rows(s, prior, dead_band, sigma_s, paper_term, sim[:3])[0]
+                                           for s, sim in zip(series, sims)))]
+        theta_k = solve(Z_k, w)
+        if not _is_hull(theta_k):
+            notes.append(f"instrumental-variable pass {k + 1} gave {_what_is_wrong(theta_k)}: the "
+                         f"{'least-squares' if k == 0 else 'previous pass'}' estimate is kept (the masses may "
+                         "be a few percent low under noisy velocities)")
+            break
+        departed = _departures(series, sims)
+        Z, theta = Z_k, theta_k
         res, sig, w = residual_weights(theta)
+    if departed:
+        seconds = sum(s.t[-1] - s.t[0] for s in series)
+        total = sum(departed.values())
+        if total > seconds / DEPARTURES_NOTED_S:
+            notes.append("the model left the measured motion open loop and was restarted from it "
+                         + ", ".join(f"{n} times in {seg.name}" for seg, n in departed.items())
+                         + " (an open-loop unstable hull where the vehicle's controller held it: the "
+                         "instruments are weaker there)")
     A = P0.copy()
     B = P0.copy()
     for e in range(3):
@@ -365,7 +516,38 @@ def fit(series: list[Series], prior: Prior, dead_band: float = 0.0, sigma_s: flo
     cov = Ainv @ B @ Ainv.T  # the instrumental-variable estimator's (= (Phi' W Phi + P0)^-1 without them)
     ref = w if weights is None else weights
     cost = float(sum(ref[e] * (r @ r) for e, r in enumerate(res)))
-    return Fit(theta, cov, cost, sig, w, dead_band, len(Y[0]))
+    return Fit(theta, cov, cost, sig, w, dead_band, len(Y[0]), notes)
+
+
+def _segment_names(series: list[Series]) -> str:
+    return "the segments " + _segment_names_of(np.concatenate([s.segment for s in series]))
+
+
+def _departures(series: list[Series], sims: list[Simulated]) -> dict[Segment, int]:
+    out: dict[Segment, int] = {}
+    for s, sim in zip(series, sims):
+        for x in s.segment[sim.departures]:
+            if int(x) in Segment._value2member_map_:
+                out[Segment(int(x))] = out.get(Segment(int(x)), 0) + 1
+    return out
+
+
+def _is_hull(theta: np.ndarray) -> bool:
+    return _what_is_wrong(theta) == ""
+
+
+def _what_is_wrong(theta: np.ndarray) -> str:
+    """'' for unknowns that make a hull, else what does not: non-finite values, or a mass
+    matrix that is not positive definite."""
+    bad = [n for n, x in zip(UNKNOWNS, theta) if not math.isfinite(x)]
+    if bad:
+        return "non-finite " + ", ".join(bad)
+    v = dict(zip(UNKNOWNS, theta))
+    if v["m11"] <= 0.0:
+        return f"a surge mass m11 of {v['m11']:.3g} kg"
+    if v["m22"] <= 0.0 or v["m22"] * v["m66"] <= v["m26"] ** 2:
+        return f"a sway-yaw mass matrix that is not positive definite (m22 {v['m22']:.3g}, m26 {v['m26']:.3g}, m66 {v['m66']:.3g})"
+    return ""
 
 
 # -- the thrusters' lag -------------------------------------------------------------------------
@@ -415,6 +597,7 @@ class Identification:
     paper_term: bool
     # which current term, from where (manoeuvre, prior or given), and each one's chi-square
     current_term: dict = field(default_factory=dict)
+    notes: list[str] = field(default_factory=list)  # what the fit could not do as designed (printed as warnings)
 
     def value(self, name: str) -> float:
         return float(self.fit.theta[UNKNOWNS.index(name)])
@@ -508,7 +691,8 @@ def identify(log: dict[str, np.ndarray], prior: Prior, paper_term: bool | None =
              sigma_s: float = FILTER_SIGMA_S) -> Identification:
     """Fit the hull and thrusters to a log holding one or more SYSID manoeuvres; the current
     term as given, or (None) the one the manoeuvre shows (:func:`choose_current_term`)."""
-    series = manoeuvre_series(log)
+    notes: list[str] = []
+    series = manoeuvre_series(log, notes=notes)
     held = [p for s in series for p in s.parts(s.segment != HELD_OUT)]
     if paper_term is None:
         term = choose_current_term(held, prior, sigma_s)
@@ -527,27 +711,57 @@ def identify(log: dict[str, np.ndarray], prior: Prior, paper_term: bool | None =
     tu, td, nu, nd = fit_lag(series)
     ident = Identification(prior, best, tu, td, (nu, nd), {}, float(sum(s.t[-1] - s.t[0] for s in series)), paper_term,
                            term)
-    ident.validation = validate(ident, [p for s in series for p in s.parts(s.segment == HELD_OUT)])
+    ident.validation = validate(ident, [p for s in series for p in s.parts(s.segment == HELD_OUT)],
+                                departure_bounds(series))
     ident.fit = fit(series, prior, best.dead_band_rpm, sigma_s, paper_term)  # the result: all the data
+    ident.notes = list(dict.fromkeys(notes + best.notes + ident.fit.notes))
+    if ident.validation.get("departures"):
+        ident.notes.append(f"the identified model left the held-out {HELD_OUT.name.lower()}'s measured motion "
+                           f"{ident.validation['departures']:.0f} times open loop (restarted from it each time)")
+    _refuse_unless_finite(ident, series)
+    from_prior = [n for n in UNKNOWNS if not ident.identified(n)]
+    if len(from_prior) == len(UNKNOWNS):
+        raise IdentifyError(f"the manoeuvre in the log ({_segment_names(series)}) excited none of the unknowns: "
+                            "every coefficient would be the prior's; no vehicle file written")
+    unexcited = [n for n in ("m11", "m22", "m66") if n in from_prior]
+    if unexcited:
+        ident.notes.append(f"{', '.join(unexcited)} are the prior's: the manoeuvre in the log "
+                           f"({_segment_names(series)}) did not excite them")
     return ident
 
 
-def validate(ident: Identification, series: list[Series]) -> dict[str, float]:
+def _refuse_unless_finite(ident: Identification, series: list[Series]) -> None:
+    """An IdentifyError unless every figure a vehicle file takes is finite."""
+    figures = {n: (ident.value(n), ident.se(n)) for n in UNKNOWNS}
+    b = ident.b0()
+    figures.update({"b0 surge": b["surge"], "b0 yaw": b["yaw"], "d11": ident.d11(), "d66": ident.d66()})
+    bad = [n for n, (v, se) in figures.items() if not (math.isfinite(v) and math.isfinite(se))]
+    wrong = _what_is_wrong(ident.fit.theta)
+    if bad or wrong:
+        raise IdentifyError(f"the fit of {_segment_names(series)} gave {wrong or 'non-finite ' + ', '.join(bad)}: "
+                            "no vehicle file written" + "".join(f"; {n}" for n in ident.notes))
+
+
+def validate(ident: Identification, series: list[Series], bounds: tuple[float, float, float] | None = None
+             ) -> dict[str, float]:
     """Simulate the identified model from the logged thrust and current over windows of
-    VALIDATION_WINDOW_S, each from the measured state; RMS against the measurement."""
+    VALIDATION_WINDOW_S, each from the measured state; RMS against the measurement, and how
+    many times it left the measurement by more than ``bounds`` (and was restarted from it)."""
     hull = ident.hull()
     eu, ev, er = [], [], []
-    windows = 0
+    windows = departures = 0
     for s in series:
         if len(s.t) < 50:
             continue
-        ur, vr, r = simulate_states(s, hull, ident.prior.k, ident.prior.arm_m, ident.value("astern_ratio"),
-                                    ident.fit.dead_band_rpm, VALIDATION_WINDOW_S)
+        ur, vr, r, dep = simulate_states(s, hull, ident.prior.k, ident.prior.arm_m, ident.value("astern_ratio"),
+                                         ident.fit.dead_band_rpm, VALIDATION_WINDOW_S, bounds)
         eu.append(ur + s.u_c - s.u)
         ev.append(vr + s.v_c - s.v)
         er.append(r - s.r)
         windows += int(math.ceil((s.t[-1] - s.t[0]) / VALIDATION_WINDOW_S))
+        departures += len(dep)
     if not eu:
         return {}
     rms = lambda e: float(np.sqrt(np.mean(np.square(np.concatenate(e)))))  # noqa: E731
-    return {"rms_u": rms(eu), "rms_v": rms(ev), "rms_r": rms(er), "windows": float(windows)}
+    return {"rms_u": rms(eu), "rms_v": rms(ev), "rms_r": rms(er), "windows": float(windows),
+            "departures": float(departures)}

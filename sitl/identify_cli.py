@@ -20,7 +20,7 @@ import yaml
 
 from autopilot.config import ConfigError
 
-from .identify import UNKNOWNS, IdentifyError, Identification, Prior, concat, identify, read_control_log
+from .identify import UNKNOWNS, Identification, IdentifyError, Prior, concat, identify, read_control_log
 from .sim_cli import base_params
 from .thrusters import ThrusterSpec
 from .vehicle import hull_mapping, load_vehicle
@@ -66,7 +66,7 @@ def result(ident: Identification, logs: list[str]) -> dict:
             "dead_band_rpm": ident.fit.dead_band_rpm, "spin_up_s": ident.tau_up_s, "spin_down_s": ident.tau_down_s,
             "residual_sigma": {"surge_n": float(ident.fit.sigma_eq[0]), "sway_n": float(ident.fit.sigma_eq[1]),
                                "yaw_nm": float(ident.fit.sigma_eq[2])},
-            "current_term": ident.current_term, "validation": ident.validation})
+            "current_term": ident.current_term, "validation": ident.validation, "notes": ident.notes})
 
 
 def vehicle_yaml(ident: Identification, prior_thrusters: ThrusterSpec, res: dict) -> str:
@@ -89,8 +89,20 @@ def vehicle_yaml(ident: Identification, prior_thrusters: ThrusterSpec, res: dict
                  f"r {math.degrees(v['rms_r']):.2f} deg/s.\n")
     body = {"hull": hull, "thrusters": th, "identified": {k: res[k] for k in (
         "coefficients", "b0_surge", "b0_yaw", "d11_at_1ms", "d66_at_0.2rads", "residual_sigma", "current_term",
-        "validation")}}
+        "validation", "notes")}}
+    bad = _non_finite(body)
+    if bad:
+        raise IdentifyError(f"the vehicle file would hold non-finite values ({', '.join(bad)}): not written")
     return head + yaml.safe_dump(body, sort_keys=False, default_flow_style=None, width=100)
+
+
+def _non_finite(x, where: str = "") -> list[str]:
+    """The dotted keys of a nested mapping whose numbers are not finite."""
+    if isinstance(x, dict):
+        return [b for k, v in x.items() for b in _non_finite(v, f"{where}.{k}" if where else str(k))]
+    if isinstance(x, (list, tuple)):
+        return [b for i, v in enumerate(x) for b in _non_finite(v, f"{where}[{i}]")]
+    return [where] if isinstance(x, float) and not math.isfinite(x) else []
 
 
 def plot(ident: Identification, log: dict, path: str) -> None:
@@ -105,8 +117,8 @@ def plot(ident: Identification, log: dict, path: str) -> None:
     parts = [p for s in manoeuvre_series(log) for p in s.parts(s.segment == HELD_OUT)]
     fig, ax = plt.subplots(3, 1, sharex=True, figsize=(9, 7))
     for s in parts:
-        ur, vr, r = simulate_states(s, ident.hull(), ident.prior.k, ident.prior.arm_m, ident.value("astern_ratio"),
-                                    ident.fit.dead_band_rpm, VALIDATION_WINDOW_S)
+        ur, vr, r, _ = simulate_states(s, ident.hull(), ident.prior.k, ident.prior.arm_m,
+                                       ident.value("astern_ratio"), ident.fit.dead_band_rpm, VALIDATION_WINDOW_S)
         t = s.t - parts[0].t[0]
         for a, meas, sim, label in ((ax[0], s.u, ur + s.u_c, "u (m/s)"), (ax[1], s.v, vr + s.v_c, "v (m/s)"),
                                     (ax[2], np.degrees(s.r), np.degrees(r), "r (deg/s)")):
@@ -135,11 +147,18 @@ def main(argv: list[str] | None = None) -> int:
     except (ConfigError, IdentifyError) as e:
         print(f"uuv-identify: {e}", file=sys.stderr)
         return 2
+    for note in ident.notes:
+        print(f"uuv-identify: warning: {note}", file=sys.stderr)
     print(ident.table())
     print(f"({ident.seconds:.0f} s of manoeuvre fitted in {wall:.1f} s)")
     res = result(ident, args.logs)
     if args.out:
-        Path(args.out).write_text(vehicle_yaml(ident, spec, res))
+        try:
+            text = vehicle_yaml(ident, spec, res)
+        except IdentifyError as e:
+            print(f"uuv-identify: {e}", file=sys.stderr)
+            return 2
+        Path(args.out).write_text(text)
         print(f"wrote {args.out} (fly it: uuv-sim --vehicle {args.out}; tune on it: uuv-tune {args.out})")
     if args.json:
         text = json.dumps(res, indent=1, default=float)
