@@ -43,6 +43,7 @@ from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from autopilot.config import Params
 from autopilot.core.angles import ne_to_body
@@ -690,7 +691,16 @@ def choose_current_term(held: list[Series], prior: Prior, sigma_s: float = FILTE
 def identify(log: dict[str, np.ndarray], prior: Prior, paper_term: bool | None = None,
              sigma_s: float = FILTER_SIGMA_S) -> Identification:
     """Fit the hull and thrusters to a log holding one or more SYSID manoeuvres; the current
-    term as given, or (None) the one the manoeuvre shows (:func:`choose_current_term`)."""
+    term as given, or (None) the one the manoeuvre shows (:func:`choose_current_term`).
+
+    BLAS runs on one thread: the fit's products are 13 columns wide, where more threads only
+    wait on each other, and on a machine whose other core is busy they spin (the fit took 3x
+    as long there, measured)."""
+    with threadpool_limits(limits=1, user_api="blas"):
+        return _identify(log, prior, paper_term, sigma_s)
+
+
+def _identify(log: dict[str, np.ndarray], prior: Prior, paper_term: bool | None, sigma_s: float) -> Identification:
     notes: list[str] = []
     series = manoeuvre_series(log, notes=notes)
     held = [p for s in series for p in s.parts(s.segment != HELD_OUT)]

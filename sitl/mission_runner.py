@@ -97,6 +97,10 @@ class PlannedPath:
 
 
 MISSION_STATE_COMPLETE = 5  # MAVLink MISSION_STATE
+CONNECT_TIMEOUT_S = 120.0  # for the autopilot to listen, then for its heartbeat, then to arm (wall s each)
+CONNECT_RETRY_S = 0.25  # between tries to open the link to an autopilot that is still starting (wall s)
+RECONNECT_TRIES = 3
+SILENT_S = 10.0  # an autopilot that sends nothing for this long has gone (wall s; a busy machine stalls seconds)  # pymavlink's tries to reopen a TCP link that was lost
 LEFT_AUTO_WAIT_S = 2.0  # after the vehicle leaves AUTO, how long to wait for its MISSION_CURRENT (wall s)
 
 
@@ -114,24 +118,47 @@ def _why(health: str, texts: list) -> str:
     return (f" (unhealthy: {health})" if health else "") + (f"; last message: {texts[-1]}" if texts else "")
 
 
-def _connect(url: str, key: bytes | None):
-    """A GCS's link to the autopilot (system 254, signing with ``key`` when given)."""
+def gcs_link(url: str, key: bytes | None = None, timeout_s: float = CONNECT_TIMEOUT_S,
+             stop: threading.Event | None = None, alive=None):
+    """A GCS's link to the autopilot (system 254, signing with ``key`` when given), opened as a
+    ground station opens one to a vehicle that is still starting: tried again every
+    CONNECT_RETRY_S until ``timeout_s``, ``stop`` or ``alive()`` turning False ends the wait,
+    each with an OSError that says which."""
     from pymavlink import mavutil
 
-    conn = mavutil.mavlink_connection(url, source_system=254, source_component=190, dialect="common",
-                                      autoreconnect=True)
+    end = time.monotonic() + timeout_s
+    while True:
+        try:
+            conn = mavutil.mavlink_connection(url, source_system=254, source_component=190, dialect="common",
+                                              autoreconnect=True, retries=0)  # one try each: the wait is ours
+            break
+        except OSError as exc:
+            if stop is not None and stop.is_set():
+                raise OSError("interrupted") from None
+            if alive is not None and not alive():
+                raise OSError(f"the autopilot exited before it accepted a link on {url}") from None
+            if time.monotonic() >= end:
+                raise OSError(f"nothing accepted a link on {url} in {timeout_s:g} s "
+                              f"({exc.strerror or exc}): is the autopilot running?") from None
+            time.sleep(CONNECT_RETRY_S)
+    conn.retries = RECONNECT_TRIES  # once up, a lost link is tried again as pymavlink does
     if key is not None:
         conn.setup_signing(key, sign_outgoing=True)
     return conn
 
 
 @contextmanager
-def _session(url: str, key: bytes | None, stop: threading.Event, out):
-    """One run's link to the autopilot: an OSError (the autopilot went away, pymavlink's reconnect
-    refused) ends the run with that as ``out.reason``; ``out.wall_s`` is set and the link closed
+def _session(url: str, key: bytes | None, stop: threading.Event, out, connect_timeout_s: float, alive=None):
+    """One run's link to the autopilot, or None with ``out.reason`` saying why there is none (it
+    never listened, or exited first); an OSError in the run (the link lost, pymavlink's reconnect
+    refused) ends it with that as ``out.reason``; ``out.wall_s`` is set and the link closed
     however the run ends."""
     wall0 = time.monotonic()
-    conn = _connect(url, key)
+    try:
+        conn = gcs_link(url, key, connect_timeout_s, stop, alive)
+    except OSError as exc:
+        conn = None
+        out.reason = "interrupted" if stop.is_set() else str(exc)
     try:
         yield conn
     except OSError as exc:
@@ -139,14 +166,15 @@ def _session(url: str, key: bytes | None, stop: threading.Event, out):
     finally:
         out.wall_s = time.monotonic() - wall0
         try:
-            conn.close()
+            if conn is not None:
+                conn.close()
         except (AttributeError, OSError):  # pymavlink's tcp link after a failed reconnect has no socket
             pass
 
 
 class _Stream:
     """The autopilot's (system 1's) messages, a GCS heartbeat sent at least every 0.5 s between
-    them; the iteration ends when ``stop`` is set or the autopilot is silent for 2 s, ``ended``
+    them; the iteration ends when ``stop`` is set or the autopilot is silent for SILENT_S, ``ended``
     saying which ("" while it runs, or when the caller broke off)."""
 
     def __init__(self, conn, stop: threading.Event):
@@ -168,7 +196,7 @@ class _Stream:
                 last_hb = now
             msg = self.conn.recv_match(blocking=True, timeout=0.5)
             if msg is None:
-                if time.monotonic() - silent_since > 2.0:
+                if time.monotonic() - silent_since > SILENT_S:
                     self.ended = "autopilot silent"
                     return
                 continue
@@ -217,8 +245,8 @@ class SysidSummary:
                 "duration_sim_s": round(self.duration_sim_s, 2), "wall_s": round(self.wall_s, 2)}
 
 
-def run_sysid(url: str, connect_timeout_s: float = 30.0, key: bytes | None = None,
-              stop: threading.Event | None = None, progress=None) -> SysidSummary:
+def run_sysid(url: str, connect_timeout_s: float = CONNECT_TIMEOUT_S, key: bytes | None = None,
+              stop: threading.Event | None = None, progress=None, alive=None) -> SysidSummary:
     """Arm, switch to SYSID (DO_SET_MODE, custom mode 25) and wait until the vehicle leaves it:
     complete when its STATUSTEXT is the manoeuvre's completion event's (the text derived from
     Event(MODE, HOLD, SYSID_COMPLETE), as the vehicle derives it), else the reason it gave."""
@@ -233,7 +261,9 @@ def run_sysid(url: str, connect_timeout_s: float = 30.0, key: bytes | None = Non
     m = mavutil.mavlink
     out = SysidSummary()
     stop = stop or threading.Event()
-    with _session(url, key, stop, out) as conn:
+    with _session(url, key, stop, out, connect_timeout_s, alive) as conn:
+        if conn is None:
+            return out
         why = connect_and_arm(conn, connect_timeout_s, stop)
         if isinstance(why, str):
             out.reason = why
@@ -268,8 +298,8 @@ def run_sysid(url: str, connect_timeout_s: float = 30.0, key: bytes | None = Non
 
 
 def run_mission(url: str, mission: Mission, origin: Home, max_sim_s: float, progress=None,
-                connect_timeout_s: float = 30.0, key: bytes | None = None,
-                stop: threading.Event | None = None, truth=None) -> RunSummary:
+                connect_timeout_s: float = CONNECT_TIMEOUT_S, key: bytes | None = None,
+                stop: threading.Event | None = None, truth=None, alive=None) -> RunSummary:
     """Fly ``mission``; returns within ~0.5 s of ``stop`` being set (reason "interrupted").
     ``truth()``: SITL's true (north, east) m, read beside each reported position, for the true
     cross-track error (the vehicle reports its estimate)."""
@@ -281,7 +311,9 @@ def run_mission(url: str, mission: Mission, origin: Home, max_sim_s: float, prog
     legs = plan_legs(mission, origin)
     n_wp = len(legs)
     stop = stop or threading.Event()
-    with _session(url, key, stop, out) as conn:
+    with _session(url, key, stop, out, connect_timeout_s, alive) as conn:
+        if conn is None:
+            return out
         why = connect_and_arm(conn, connect_timeout_s, stop, lambda: _fetch_params(conn, PATH_PARAMS))
         if isinstance(why, str):
             out.reason = why

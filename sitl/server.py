@@ -16,12 +16,15 @@ Each step of h = 0.02 s of simulated time (run every h / speedup of wall time):
 - Thruster health (autopilot.core.thruster_health) is counted from the SET_RPM commands the
   simulator really received, once per step from the first command on.
 
-Lockstep (default): after sending step k's navigation the simulator waits -- at most
-``lockstep_timeout_s`` of wall time -- for a fresh command to both thrusters before it
-integrates step k+1, as PX4's lockstep SITL does, so at any speedup the autopilot's 50 Hz loop
-sees every step (a free-running simulator at 20x delivered two steps in one event-loop pass a
-quarter of the time, and the loop skipped them). Without an autopilot on the bus each step
-just waits out the timeout; ``lockstep=False`` free-runs.
+Lockstep (default): after sending step k's navigation the simulator waits for a fresh command
+to both thrusters before it integrates step k+1, as PX4's lockstep SITL does, so at any speedup
+the autopilot's 50 Hz loop sees every step (a free-running simulator at 20x delivered two steps
+in one event-loop pass a quarter of the time, and the loop skipped them). Once the autopilot
+answers, the wait is ``lockstep_patience_s`` of wall time, long enough for a machine busy with
+other work: how fast the machine runs does not change what is simulated. Until it answers (no
+autopilot on the bus yet, or one that stopped answering for that long) each step waits at
+most ``lockstep_timeout_s``. A command frame the faults drop still counts as the autopilot's
+answer: its content is lost, not the step. ``lockstep=False`` free-runs.
 
 Sensors instead of ODOMETRY (``sensors``, ``uuv-sitl --sensors``): the vehicle's own sensors at
 protocol level, for the autopilot's drivers and onboard estimator. Each new heading sample is an
@@ -130,7 +133,7 @@ class SitlServer:
     def __init__(self, scenario: Scenario, bus: can.BusABC, nav_url: str, speedup: float = 1.0,
                  codec: ThrusterCodec | None = None, hull: Hull | None = None, thrusters: ThrusterSpec | None = None,
                  faults: Faults | None = None, arm_m: float = 0.2, seed: int = 1, lockstep: bool = True,
-                 lockstep_timeout_s: float = 0.02, nav: NavConditions | None = None, pack: PackSpec | None = None,
+                 lockstep_timeout_s: float = 0.02, lockstep_patience_s: float = 5.0, nav: NavConditions | None = None, pack: PackSpec | None = None,
                  sensors: SensorPorts | None = None, home=None, truth_log: str | None = None,
                  clocks: SensorClocks = DEFAULT_CLOCKS, scenario_clock: str = "thrust"):
         if scenario_clock not in SCENARIO_CLOCKS:
@@ -146,7 +149,8 @@ class SitlServer:
         self.faults = faults or Faults()
         self.arm_m = arm_m
         self.speedup = speedup
-        self.lockstep, self.lockstep_timeout_s = lockstep, lockstep_timeout_s
+        self.lockstep, self.lockstep_timeout_s, self.lockstep_patience_s = lockstep, lockstep_timeout_s, lockstep_patience_s
+        self._answering = False  # the autopilot answered the last step (lockstep waits patiently)
         self._fresh: set[str] = set()  # thrusters commanded since the last step
         self._both = asyncio.Event()
         self.rng = random.Random(seed)
@@ -162,7 +166,8 @@ class SitlServer:
         self.cmd = {"port": 0.0, "stbd": 0.0}
         self.cmd_time = {"port": -math.inf, "stbd": -math.inf}
         self.counters = {"steps": 0, "cmd_rx": 0, "cmd_dropped": 0, "status_tx": 0, "status_dropped": 0, "odometry": 0,
-                         "late_steps": 0, "lockstep_timeouts": 0}
+                         "late_steps": 0, "lockstep_timeouts": 0,
+                         "lockstep_gave_up": 0}  # steps the answering autopilot was not waited for (wall time decided them)
         self.nav = scenario.nav if nav is None else nav
         self.sensors = sensors
         self.sensor = None if self.nav.is_ideal and sensors is None else NavSensor(self.nav, H)
@@ -199,16 +204,16 @@ class SitlServer:
             return
         if got is None:
             return
+        name, rpm = got
+        self._fresh.add(name)  # the autopilot answered, whether or not the frame survives the faults
+        if len(self._fresh) == 2:
+            self._both.set()
         if self.faults.can_drop_rate and self.rng.random() < self.faults.can_drop_rate:
             self.counters["cmd_dropped"] += 1
             return
-        name, rpm = got
         self.cmd[name] = rpm
         self.cmd_time[name] = self.t
         self.counters["cmd_rx"] += 1
-        self._fresh.add(name)
-        if len(self._fresh) == 2:
-            self._both.set()
 
     def _send_status(self) -> None:
         for name, rpm in (("port", self.bank.rpm_port), ("stbd", self.bank.rpm_stbd)):
@@ -393,9 +398,16 @@ class SitlServer:
             k += 1
             if self.lockstep:
                 try:
-                    await asyncio.wait_for(self._both.wait(), self.lockstep_timeout_s)
+                    await asyncio.wait_for(self._both.wait(), self.lockstep_patience_s if self._answering
+                                           else self.lockstep_timeout_s)
+                    self._answering = True
                 except asyncio.TimeoutError:
                     self.counters["lockstep_timeouts"] += 1
+                    if self._answering:
+                        self.counters["lockstep_gave_up"] += 1
+                        LOG.warning("sitl: the autopilot did not answer step %d in %.1f s of wall time; not "
+                                    "waiting for it until it answers again", k, self.lockstep_patience_s)
+                    self._answering = False
             self._send_dvl()
 
     async def close(self) -> None:

@@ -273,7 +273,7 @@ async def _amain(args) -> int:
                       f"  MAVSDK:   add_any_connection('tcpout://127.0.0.1:{p['tcp']}')", flush=True)
         sim = asyncio.create_task(server.run())
         if args.sysid:
-            rc = await _fly_sysid(args, p, server, stopping, nav)
+            rc = await _fly_sysid(args, p, server, stopping, nav, ap)
             server.stop()
         if args.auto:
             if mission is None:
@@ -298,14 +298,17 @@ async def _amain(args) -> int:
             key = load_key(args.signing_key) if args.signing_key else None
             summary = await asyncio.to_thread(run_mission, f"tcp:127.0.0.1:{p['tcp']}", mission, home,
                                               sc.max_time_s, show, key=key, stop=stopping,
-                                              truth=lambda: server.nav_state()[:2])
+                                              truth=lambda: server.nav_state()[:2],
+                                              alive=lambda: ap is None or ap.poll() is None)
             if not args.quiet:
                 print(f"\nuuv-sitl: mission {'complete' if summary.mission_complete else 'FAILED: ' + summary.reason}: "
                       f"{summary.items_reached} waypoints, xtrack RMS {summary.xtrack_rms_m:.3f} m max "
                       f"{summary.xtrack_max_m:.3f} m, steady {summary.xtrack_ss_m:.3f} m (true position: RMS "
                       f"{summary.true_xtrack_rms_m:.3f} m, steady {summary.true_xtrack_ss_m:.3f} m), "
                       f"{summary.duration_sim_s:.0f} s sim in {summary.wall_s:.1f} s wall")
-            _report(args, summary, server.health.figures(), nav)
+            if args.quiet and not summary.mission_complete:
+                print(f"uuv-sitl: mission FAILED: {summary.reason}", file=sys.stderr)
+            _report(args, summary, server.health.figures(), nav, server.counters)
             rc = 0 if summary.mission_complete else 1
             server.stop()
         await sim
@@ -323,7 +326,7 @@ async def _amain(args) -> int:
     return 128 + got[0] if got else rc  # 130 after SIGINT, 143 after SIGTERM
 
 
-async def _fly_sysid(args, p, server, stopping, nav) -> int:
+async def _fly_sysid(args, p, server, stopping, nav, ap) -> int:
     from autopilot.runtime.signing import load_key
 
     from .mission_runner import run_sysid
@@ -335,17 +338,20 @@ async def _fly_sysid(args, p, server, stopping, nav) -> int:
             print(f"\r  SYSID  t {t:6.1f} s of {total:.0f} s ", end="", flush=True)
 
     key = load_key(args.signing_key) if args.signing_key else None
-    summary = await asyncio.to_thread(run_sysid, f"tcp:127.0.0.1:{p['tcp']}", key=key, stop=stopping, progress=show)
+    summary = await asyncio.to_thread(run_sysid, f"tcp:127.0.0.1:{p['tcp']}", key=key, stop=stopping, progress=show,
+                                      alive=lambda: ap is None or ap.poll() is None)
     if not args.quiet:
         print(f"\nuuv-sitl: identification manoeuvre {'complete' if summary.complete else 'FAILED: ' + summary.reason}: "
               f"{summary.duration_sim_s:.0f} s sim in {summary.wall_s:.1f} s wall")
-    _report(args, summary, server.health.figures(), nav)
+    if args.quiet and not summary.complete:
+        print(f"uuv-sitl: identification manoeuvre FAILED: {summary.reason}", file=sys.stderr)
+    _report(args, summary, server.health.figures(), nav, server.counters)
     if not args.quiet and args.log_dir:
         print(f"  fit it: uuv-identify {args.log_dir}/control_*.csv")
     return 0 if summary.complete else 1
 
 
-def _report(args, summary, health, nav) -> None:
+def _report(args, summary, health, nav, counters: dict) -> None:
     """A run's thruster health as the ESCs saw it (printed), and its summary (--summary-json)."""
     if not args.quiet:
         print(f"  thrusters (from the SET_RPM frames received): {health.reversals_per_min[0]:.1f} / "
@@ -356,7 +362,8 @@ def _report(args, summary, health, nav) -> None:
         Path(args.summary_json).write_text(json.dumps({**summary.as_dict(), "nav": nav.name,
                                                        "sensors": bool(args.sensors),
                                                        "statustexts": summary.statustexts,
-                                                       "thrusters": health.as_dict()}, indent=2) + "\n")
+                                                       "thrusters": health.as_dict(),
+                                                       "sitl": dict(counters)}, indent=2) + "\n")
 
 
 def _die_with_parent() -> None:

@@ -22,7 +22,7 @@ ROOT = Path(__file__).resolve().parents[2]
 INSTANCE = 38
 
 
-def sitl(*args, tmp: Path, timeout: float = 600) -> subprocess.CompletedProcess:
+def sitl(*args, tmp: Path, timeout: float = 1200) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "sitl.sitl_cli", "--autopilot", "--vehicle", "survey-pod", "--speedup",
                            "10", "--instance", str(INSTANCE), "--log-dir", str(tmp / "logs"), "--state-dir",
                            str(tmp / "state"), "--quiet", *args], cwd=ROOT, timeout=timeout)
@@ -34,10 +34,13 @@ def flown(tmp_path_factory):
     run = sitl("--sysid", "--scenario", "calm", "--nav", "dvl", "--summary-json", str(tmp / "summary.json"), tmp=tmp)
     summary = json.loads((tmp / "summary.json").read_text())
     assert run.returncode == 0 and summary["sysid_complete"], summary
+    # every step of the manoeuvre waited for the autopilot's answer: the log is decided by sim
+    # time, not by how fast this machine ran the lockstep
+    assert summary["sitl"]["lockstep_gave_up"] == 0, summary["sitl"]
     out = tmp / "pod.yaml"
     logs = sorted((tmp / "logs").glob("control_*.csv"))
     fit = subprocess.run([sys.executable, "-m", "sitl.identify_cli", *map(str, logs), "--prior", "mkii",
-                          "--out", str(out), "--json", str(tmp / "fit.json")], cwd=ROOT, timeout=120,
+                          "--out", str(out), "--json", str(tmp / "fit.json")], cwd=ROOT, timeout=600,
                          capture_output=True, text=True)
     assert fit.returncode == 0, fit.stderr
     return tmp, summary, json.loads((tmp / "fit.json").read_text()), out
@@ -65,8 +68,9 @@ def test_sysid_through_the_autopilot_identifies_the_unknown_vehicle(flown):
 
 
 def test_tuned_on_the_fit_loaded_over_mavlink_and_flown(flown, tmp_path):
-    from pymavlink import mavutil
     from pymavlink.mavparm import MAVParmDict
+
+    from sitl.mission_runner import gcs_link
 
     _, _, res, vehicle_file = flown
     # tuned on a short mission (the bench tunes on the paper's, with 2000 runs)
@@ -75,7 +79,7 @@ def test_tuned_on_the_fit_loaded_over_mavlink_and_flown(flown, tmp_path):
                      "environment: {current: {speed_ms: 0.2, direction_deg: 90}}\n")
     parm = tmp_path / "tuned.parm"
     tune = subprocess.run([sys.executable, "-m", "sitl.tune_cli", str(vehicle_file), "--scenario", str(short),
-                           "--runs", "19", "--workers", "2", "--mavproxy", str(parm), "--quiet"], cwd=ROOT, timeout=300)
+                           "--runs", "19", "--workers", "2", "--mavproxy", str(parm), "--quiet"], cwd=ROOT, timeout=900)
     assert tune.returncode in (0, 1) and parm.exists()  # 1: no candidate met the limits on so few runs
     tuned = {line.split()[0]: float(line.split()[1]) for line in parm.read_text().splitlines() if not line.startswith("#")}
     assert tuned["ADH_B0"] == pytest.approx(res["b0_yaw"]["value"], rel=1e-4) and tuned["THR_ASTERN"] < 0.75
@@ -85,11 +89,11 @@ def test_tuned_on_the_fit_loaded_over_mavlink_and_flown(flown, tmp_path):
                            "--instance", str(INSTANCE), "--state-dir", str(state / "state"), "--log-dir",
                            str(state / "logs"), "--quiet"], cwd=ROOT)
     try:
-        conn = mavutil.mavlink_connection(f"tcp:127.0.0.1:{5760 + 10 * INSTANCE}", source_system=255, autoreconnect=True)
-        assert conn.wait_heartbeat(timeout=60) is not None
+        conn = gcs_link(f"tcp:127.0.0.1:{5760 + 10 * INSTANCE}", alive=lambda: up.poll() is None)  # waits for it to listen
+        assert conn.wait_heartbeat(timeout=120) is not None
         assert MAVParmDict().load(str(parm), mav=conn, check=False)  # MAVProxy's `param load`: PARAM_SET each
         got = {}
-        end = time.monotonic() + 20
+        end = time.monotonic() + 120
         while time.monotonic() < end and len(got) < len(tuned):
             for name in set(tuned) - set(got):
                 conn.mav.param_request_read_send(1, 1, name.encode(), -1)
@@ -110,7 +114,7 @@ def test_tuned_on_the_fit_loaded_over_mavlink_and_flown(flown, tmp_path):
                           "--scenario", "paper-disturbance", "--mission", str(ROOT / "config/missions/paper.plan"),
                           "--speedup", "10", "--instance", str(INSTANCE), "--state-dir", str(state / "state"),
                           "--log-dir", str(state / "logs2"), "--quiet", "--summary-json", str(tmp_path / "m.json")],
-                         cwd=ROOT, timeout=600)
+                         cwd=ROOT, timeout=1200)
     m = json.loads((tmp_path / "m.json").read_text())
     assert run.returncode == 0 and m["mission_complete"], m
     assert m["thrusters"]["reversals_per_min"] <= 3.0, m["thrusters"]

@@ -55,7 +55,10 @@ def test_the_autopilot_tells_systemd_it_is_ready_alive_and_stopping(tmp_path):
                            "--state-dir", str(tmp_path / "s"), "--log-dir", str(tmp_path / "l")],
                           env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     try:
-        got = received(sock, 2.0)
+        got: list[str] = []
+        end = time.monotonic() + 120  # a busy machine takes seconds to start it: wait for what it says
+        while time.monotonic() < end and ap.poll() is None and got.count("WATCHDOG=1") < 4:
+            got += received(sock, 0.2)
         ap.send_signal(signal.SIGINT)
         ap.wait(20)
         got += received(sock, 0.5)
