@@ -87,6 +87,9 @@ from .sensors import NavConditions, NavSensor, _inside, scenario_time
 from .thrusters import ThrusterBank, ThrusterSpec, thrust_n
 
 LOG = logging.getLogger(__name__)
+# wall s a lockstep step waits for an autopilot that has been answering: a loaded machine stalls a
+# process for tenths of a second; a dead autopilot freezes the simulation this long, then it runs on
+LOCKSTEP_PATIENCE_S = 2.0
 H = 0.02
 
 
@@ -133,7 +136,7 @@ class SitlServer:
     def __init__(self, scenario: Scenario, bus: can.BusABC, nav_url: str, speedup: float = 1.0,
                  codec: ThrusterCodec | None = None, hull: Hull | None = None, thrusters: ThrusterSpec | None = None,
                  faults: Faults | None = None, arm_m: float = 0.2, seed: int = 1, lockstep: bool = True,
-                 lockstep_timeout_s: float = 0.02, lockstep_patience_s: float = 5.0, nav: NavConditions | None = None, pack: PackSpec | None = None,
+                 lockstep_timeout_s: float = 0.02, lockstep_patience_s: float = LOCKSTEP_PATIENCE_S, nav: NavConditions | None = None, pack: PackSpec | None = None,
                  sensors: SensorPorts | None = None, home=None, truth_log: str | None = None,
                  clocks: SensorClocks = DEFAULT_CLOCKS, scenario_clock: str = "thrust"):
         if scenario_clock not in SCENARIO_CLOCKS:

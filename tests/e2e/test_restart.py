@@ -8,6 +8,7 @@ import subprocess
 import sys
 import time
 
+from sitl.server import LOCKSTEP_PATIENCE_S
 from test_sitl_e2e import PLAN, CanSniffer, M, arm_and_start, connect
 
 INSTANCE = 14
@@ -45,7 +46,7 @@ def test_sigkill_and_restart(tmp_path):
         ap.send_signal(signal.SIGKILL)
         ap.wait(10)
         t_kill = time.monotonic()
-        time.sleep(2.0)
+        time.sleep(LOCKSTEP_PATIENCE_S + 2.0)
         cfg = tmp_path / "ap.yaml"
         ap = subprocess.Popen([sys.executable, "-m", "autopilot.runtime.cli", "--config", str(cfg), "--sim-clock",
                                "--nav", f"udpin:127.0.0.1:{14660 + 10 * INSTANCE}",
@@ -74,6 +75,8 @@ def test_sigkill_and_restart(tmp_path):
     # while the autopilot was dead no command reached the ESCs (they stop after 0.5 s by themselves)
     gap = [f for f in sniff.frames if f[1] >> 8 == 3 and t_kill + 0.2 < f[0] < t_kill + 1.8]
     assert gap == []
-    status = [f for f in sniff.frames if f[1] >> 8 == 9 and t_kill + 1.0 < f[0] < t_kill + 1.8]
+    # SITL's lockstep waits LOCKSTEP_PATIENCE_S for the autopilot before it runs on without it; then
     # the motors spin down (0.1 s lag after the ESCs' 0.5 s timeout): under 20 rpm (ERPM 140)
+    after = t_kill + LOCKSTEP_PATIENCE_S
+    status = [f for f in sniff.frames if f[1] >> 8 == 9 and after + 1.0 < f[0] < after + 1.8]
     assert status and all(abs(int.from_bytes(f[2][:4], "big", signed=True)) < 140 for f in status)
