@@ -151,6 +151,7 @@ def simulate(scenario: Scenario, controller: str = "ds-adrc", guidance: str | No
             rec = tick_record(t, truth, out, tp + ts, arm * (tp - ts), mix.rpm_port, mix.rpm_stbd, mix.thrust_port_n,
                               mix.thrust_stbd_n)
             rec.nav_meas_age_ms, rec.vel_ok = (t - got.t_s) * 1e3, int(bool(got.vel_ok))
+            rec.att_meas_age_ms = (t - got.att_time_s) * 1e3
             rec.esc_rpm_port, rec.esc_rpm_stbd = float(esc[0]), float(esc[1])
             for c in LOG_COLUMNS:
                 cols[c][i] = getattr(rec, c)

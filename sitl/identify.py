@@ -193,21 +193,30 @@ def manoeuvre_series(log: dict[str, np.ndarray], gap_s: float = 0.5, notes: list
 
 def _series(log: dict[str, np.ndarray], part: np.ndarray, seg: np.ndarray, reported: bool) -> Series:
     t = log["t"][part]
-    age = log.get("nav_meas_age_ms")
-    tm = t - (np.nan_to_num(age[part]) * 1e-3 if age is not None else 0.0)
-    # a new velocity sample (a 5 Hz DVL repeats it for 10 ticks), later than every one before it
-    new = np.r_[True, tm[1:] > np.maximum.accumulate(tm)[:-1] + 1e-6]
-    u = np.interp(t, tm[new], log["u"][part][new])
-    v = np.interp(t, tm[new], log["v"][part][new])
-    psi = np.unwrap(log["psi"][part])
+    u, v = _at_measurement(log, part, "nav_meas_age_ms", ("u", "v"))
+    psi, r = _at_measurement(log, part, "att_meas_age_ms", ("psi", "r"))
     cn = np.nan_to_num(log["current_n"][part]) if "current_n" in log else np.zeros(len(part))
     ce = np.nan_to_num(log["current_e"][part]) if "current_e" in log else np.zeros(len(part))
     u_c, v_c = ne_to_body(cn, ce, psi)
     cp, cs = log["rpm_port"][part], log["rpm_stbd"][part]
     n_port = log["esc_rpm_port"][part] if reported else cp
     n_stbd = log["esc_rpm_stbd"][part] if reported else cs
-    return Series(t, seg[part], psi, u, v, log["r"][part], np.asarray(u_c), np.asarray(v_c), n_port, n_stbd,
-                  cp, cs, reported)
+    return Series(t, seg[part], psi, u, v, r, np.asarray(u_c), np.asarray(v_c), n_port, n_stbd, cp, cs, reported)
+
+
+def _at_measurement(log: dict[str, np.ndarray], part: np.ndarray, age_column: str, columns: tuple[str, ...]):
+    """The log's ``columns`` (heading unwrapped) at the ticks' times, interpolated between the
+    samples at their measurement times (tick time less ``age_column``; at the tick without it)."""
+    t = log["t"][part]
+    age = log.get(age_column)
+    tm = t - (np.nan_to_num(age[part]) * 1e-3 if age is not None else 0.0)
+    # a new sample (a 5 Hz DVL repeats it for 10 ticks), later than every one before it
+    new = np.r_[True, tm[1:] > np.maximum.accumulate(tm)[:-1] + 1e-6]
+    out = []
+    for c in columns:
+        x = np.unwrap(log[c][part]) if c == "psi" else log[c][part]
+        out.append(np.interp(t, tm[new], x[new]))
+    return out
 
 
 def _esc_silent(reported: np.ndarray, command: np.ndarray) -> np.ndarray:

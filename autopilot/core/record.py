@@ -42,7 +42,8 @@ class TickRecord:
     loop_late_ms: float = nan
     nav_age_ms: float = nan  # since the last nav sample arrived (the vehicle)
     overruns: int = 0  # loop overruns so far
-    nav_meas_age_ms: float = nan  # since the sample steered by was measured
+    nav_meas_age_ms: float = nan  # since the sample steered by was measured (position, velocity)
+    att_meas_age_ms: float = nan  # since its heading and yaw rate were measured (an AHRS beside a DVL)
     thrust_port: float = 0.0  # the thrust of the commanded RPM (N)
     thrust_stbd: float = 0.0
     reversals_port: int = 0  # hard reversals so far (core.thruster_health; the vehicle)
@@ -79,6 +80,7 @@ def tick_record(t: float, nav, p, tau_u: float, tau_r: float, rpm_port: float, r
         rec.x, rec.y, rec.psi = float(nav.x_m), float(nav.y_m), float(nav.psi_rad)
         rec.u, rec.v, rec.r = float(nav.u_ms), float(nav.v_ms), float(nav.r_rads)
         rec.nav_meas_age_ms = (t - nav.t_s) * 1e3
+        rec.att_meas_age_ms = (t - nav.att_time_s) * 1e3
         rec.vel_ok = int(bool(nav.vel_ok))
     if p is not None:
         g = p.guidance

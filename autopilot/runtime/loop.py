@@ -262,8 +262,14 @@ class SimClock:
     """SITL's clock: time is what the simulator last said it is (ODOMETRY / SYSTEM_TIME).
 
     ``sleep_until(t)`` returns once the simulator's time has reached t, so the control loop
-    runs at 50 Hz of simulated time however fast or slow the simulator goes.
+    runs at 50 Hz of simulated time however fast or slow the simulator goes. SYSTEM_TIME says
+    whole milliseconds: a deadline within half of one is reached (t0 + k h in floating point
+    is a hair above the step's k h ms for 5-12 % of k once t0 is not 0, and the tick waited a
+    step: SITL's lockstep went on without the autopilot's answer, which a loaded machine, on
+    which the simulator is ahead when the loop starts, made common).
     """
+
+    RESOLUTION_S = 1e-3  # SYSTEM_TIME's time_boot_ms
 
     def __init__(self, start: float = 0.0):
         self.t = start
@@ -278,6 +284,6 @@ class SimClock:
             self._event.set()
 
     async def sleep_until(self, t: float) -> None:
-        while self.t < t:
+        while self.t < t - 0.5 * self.RESOLUTION_S:
             self._event.clear()
             await self._event.wait()

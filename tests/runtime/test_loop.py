@@ -259,3 +259,33 @@ def test_the_loop_wakes_for_the_quiet_window_only_after_a_busy_period():
     # idle: no wake 3 ms ahead, the window still ends after the step (links resume, GCS tick)
     assert events == [("step", 0.0), (False, 0.0), (True, 0.017), ("step", 0.02), (False, 0.02),
                       ("step", 0.04), (False, 0.04)]
+
+
+@pytest.mark.parametrize("start_ms", [0, 10760, 123456])
+def test_on_sitls_clock_each_step_is_answered_in_that_step(start_ms):
+    """SITL's lockstep: the simulator says its time in whole ms (SYSTEM_TIME) and waits for the
+    tick of that step. Started after the simulator (t0 not 0), t0 + k h lies a hair above
+    k h ms for 5-12 % of k: the tick must still come in the step, not one step later."""
+    from autopilot.runtime.loop import SimClock
+
+    clock = SimClock()
+    clock.advance(start_ms * 1e-3)  # the simulator was ahead when the loop started
+    ticked = []
+    loop = FixedRateLoop(clock, 0.02, ticked.append)
+    late = []
+
+    async def simulator():
+        task = asyncio.ensure_future(loop.run())
+        await asyncio.sleep(0)
+        for k in range(1, 2001):
+            n = len(ticked)
+            clock.advance((start_ms + 20 * k) * 1e-3)
+            for _ in range(5):  # the loop's tick runs within a few passes of the event loop
+                await asyncio.sleep(0)
+            if len(ticked) != n + 1:
+                late.append(k)
+        loop.stop()
+        await task
+
+    asyncio.run(simulator())
+    assert late == [] and loop.stats.skipped == 0
