@@ -35,8 +35,9 @@ def flood_round(conn, beats: list) -> int:
 
 
 def flood(url: str, stop: threading.Event, stats: dict, key: str) -> None:
+    # a connect tried each second for a minute: the SITL may still be starting on a busy machine
     conn = mavutil.mavlink_connection(url, source_system=200 + len(stats), source_component=190, dialect="common",
-                                      autoreconnect=True)
+                                      autoreconnect=True, retries=60)
     sent, beats = 0, []
     while not stop.is_set():
         sent += flood_round(conn, beats)

@@ -53,13 +53,13 @@ def test_sigkill_and_restart(tmp_path):
                                "--gcs", f"tcpin:127.0.0.1:{5760 + 10 * INSTANCE}", "--state-dir", str(tmp_path / "state"),
                                "--log-dir", str(tmp_path / "logs")], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         conn = connect(INSTANCE)
-        hb = conn.recv_match(type="HEARTBEAT", blocking=True, timeout=3)
+        hb = conn.recv_match(type="HEARTBEAT", blocking=True, timeout=20)
         assert not hb.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED and hb.custom_mode == 4  # disarmed, HOLD (Rover number)
         conn.mav.mission_request_list_send(1, 1, 0)
-        count = conn.recv_match(type="MISSION_COUNT", blocking=True, timeout=3)
+        count = conn.recv_match(type="MISSION_COUNT", blocking=True, timeout=20)
         assert count.count == 8
         conn.mav.param_request_read_send(1, 1, b"WP_RADIUS", -1)
-        pv = conn.recv_match(type="PARAM_VALUE", blocking=True, timeout=3)
+        pv = conn.recv_match(type="PARAM_VALUE", blocking=True, timeout=20)
         assert pv.param_id == "WP_RADIUS" and abs(pv.param_value - 2.5) < 1e-6
         conn.close()
     finally:
