@@ -13,7 +13,7 @@
 
 from __future__ import annotations
 
-from typing import Mapping
+from collections.abc import Mapping
 
 import yaml
 
@@ -56,8 +56,16 @@ def to_mavproxy(params: Mapping[str, float], comment: str = "") -> str:
 
 def to_qgc(params: Mapping[str, float], comment: str = "", system_id: int = 1, component_id: int = 1) -> str:
     _check(params)
-    head = [f"# Onboard parameters for Vehicle {system_id}", "#", *(f"# {line}" for line in comment.splitlines()),
-            "#", "# Vehicle-Id Component-Id Name Value Type"]
-    rows = [f"{system_id}\t{component_id}\t{name}\t{_number(name, params[name])}\t"
-            f"{MAV_PARAM_TYPE_INT32 if SPECS[name].integer else MAV_PARAM_TYPE_REAL32}" for name in sorted(params)]
+    head = [
+        f"# Onboard parameters for Vehicle {system_id}",
+        "#",
+        *(f"# {line}" for line in comment.splitlines()),
+        "#",
+        "# Vehicle-Id Component-Id Name Value Type",
+    ]
+    rows = [
+        f"{system_id}\t{component_id}\t{name}\t{_number(name, params[name])}\t"
+        f"{MAV_PARAM_TYPE_INT32 if SPECS[name].integer else MAV_PARAM_TYPE_REAL32}"
+        for name in sorted(params)
+    ]
     return "\n".join(head + rows) + "\n"

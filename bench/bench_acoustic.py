@@ -34,11 +34,35 @@ ACOUSTIC = ["acoustic_rate_hz=1", "acoustic_latency_s=1.5", "acoustic_sigma_m=1"
 
 def fly(tmp: Path, speedup: float, acoustic: bool, seed: int, instance: int) -> dict:
     logs, truth, summary = tmp / "logs", tmp / "truth.csv", tmp / "summary.json"
-    cmd = [sys.executable, "-m", "sitl.sitl_cli", "--autopilot", "--auto", "--quiet", "--sensors",
-           "--instance", str(instance), "--mission", str(ROOT / "config/missions/paper.plan"),
-           "--scenario", "paper-current", "--speedup", str(speedup), "--nav", "dvl",
-           "--nav-set", f"bottom_lock_lost=[[{LOSS[0]:g}, {LOSS[1]:g}]]", "--nav-set", f"seed={seed}",
-           "--truth-log", str(truth), "--log-dir", str(logs), "--summary-json", str(summary)]
+    cmd = [
+        sys.executable,
+        "-m",
+        "sitl.sitl_cli",
+        "--autopilot",
+        "--auto",
+        "--quiet",
+        "--sensors",
+        "--instance",
+        str(instance),
+        "--mission",
+        str(ROOT / "config/missions/paper.plan"),
+        "--scenario",
+        "paper-current",
+        "--speedup",
+        str(speedup),
+        "--nav",
+        "dvl",
+        "--nav-set",
+        f"bottom_lock_lost=[[{LOSS[0]:g}, {LOSS[1]:g}]]",
+        "--nav-set",
+        f"seed={seed}",
+        "--truth-log",
+        str(truth),
+        "--log-dir",
+        str(logs),
+        "--summary-json",
+        str(summary),
+    ]
     for item in ACOUSTIC if acoustic else []:
         cmd += ["--nav-set", item]
     subprocess.run(cmd, cwd=ROOT, timeout=1800, check=False)
@@ -47,8 +71,10 @@ def fly(tmp: Path, speedup: float, acoustic: bool, seed: int, instance: int) -> 
 
 def measure(logs: Path, truth_csv: Path, summary: dict) -> dict:
     truth = np.genfromtxt(truth_csv, delimiter=",", names=True)
-    parts = [np.genfromtxt(f, delimiter=",", names=True, dtype=None, encoding=None)
-             for f in sorted(glob.glob(str(logs / "control_*.csv")))]
+    parts = [
+        np.genfromtxt(f, delimiter=",", names=True, dtype=None, encoding=None)
+        for f in sorted(glob.glob(str(logs / "control_*.csv")))
+    ]
     d = np.concatenate(parts)
     d = d[d["armed"] == 1]
     t, x, y, sig = d["t"], d["x"], d["y"], d["pos_sigma_m"]
@@ -67,12 +93,19 @@ def measure(logs: Path, truth_csv: Path, summary: dict) -> dict:
     t0 = truth["t"][0]
     k_end = int(np.searchsorted(t, t0 + LOSS[0] + LOSS[1]))
     th = summary.get("thrusters", {})
-    return {"err_end_of_loss_m": float(err[min(k_end, len(err) - 1)]), "err_p95_m": float(np.percentile(err, 95)),
-            "err_max_m": float(err.max()), "within_2_sigma": float(np.mean(err <= 2.0 * sig)),
-            "fixes": int(d["fixes"][-1]), "refused": int(d["fixes_refused"][-1]),
-            "max_step_m": float(np.max(steps)) if len(steps) else float("nan"),
-            "true_xtrack_ss_m": summary.get("true_xtrack_ss_m"), "complete": summary.get("mission_complete"),
-            "rev_min": th.get("reversals_per_min"), "sat": th.get("saturation_fraction")}
+    return {
+        "err_end_of_loss_m": float(err[min(k_end, len(err) - 1)]),
+        "err_p95_m": float(np.percentile(err, 95)),
+        "err_max_m": float(err.max()),
+        "within_2_sigma": float(np.mean(err <= 2.0 * sig)),
+        "fixes": int(d["fixes"][-1]),
+        "refused": int(d["fixes_refused"][-1]),
+        "max_step_m": float(np.max(steps)) if len(steps) else float("nan"),
+        "true_xtrack_ss_m": summary.get("true_xtrack_ss_m"),
+        "complete": summary.get("mission_complete"),
+        "rev_min": th.get("reversals_per_min"),
+        "sat": th.get("saturation_fraction"),
+    }
 
 
 def main() -> None:
@@ -81,17 +114,21 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, nargs="+", default=[1])
     args = ap.parse_args()
     os.environ.setdefault("MAVLINK20", "1")
-    print(f"{'case':<22}{'seed':>5}{'err@end':>9}{'p95':>7}{'max':>7}{'in 2sig':>8}{'fixes':>7}{'refused':>8}"
-          f"{'step':>7}{'true ss':>8}{'rev/min':>8}{'sat':>7}")
+    print(
+        f"{'case':<22}{'seed':>5}{'err@end':>9}{'p95':>7}{'max':>7}{'in 2sig':>8}{'fixes':>7}{'refused':>8}"
+        f"{'step':>7}{'true ss':>8}{'rev/min':>8}{'sat':>7}"
+    )
     for seed in args.seeds:
         for acoustic in (False, True):
             with tempfile.TemporaryDirectory() as tmp:
                 m = fly(Path(tmp), args.speedup, acoustic, seed, 40 + seed % 20)
             name = "acoustic 1 Hz, 10 % out" if acoustic else "DVL + AHRS only"
-            print(f"{name:<22}{seed:>5}{m['err_end_of_loss_m']:>9.2f}{m['err_p95_m']:>7.2f}{m['err_max_m']:>7.2f}"
-                  f"{100 * m['within_2_sigma']:>7.0f}%{m['fixes']:>7}{m['refused']:>8}{m['max_step_m']:>7.3f}"
-                  f"{(m['true_xtrack_ss_m'] or float('nan')):>8.3f}{(m['rev_min'] or float('nan')):>8.1f}"
-                  f"{100 * (m['sat'] or 0.0):>6.1f}%" + ("" if m["complete"] else "  (not complete)"))
+            print(
+                f"{name:<22}{seed:>5}{m['err_end_of_loss_m']:>9.2f}{m['err_p95_m']:>7.2f}{m['err_max_m']:>7.2f}"
+                f"{100 * m['within_2_sigma']:>7.0f}%{m['fixes']:>7}{m['refused']:>8}{m['max_step_m']:>7.3f}"
+                f"{(m['true_xtrack_ss_m'] or float('nan')):>8.3f}{(m['rev_min'] or float('nan')):>8.1f}"
+                f"{100 * (m['sat'] or 0.0):>6.1f}%" + ("" if m["complete"] else "  (not complete)")
+            )
 
 
 if __name__ == "__main__":

@@ -77,16 +77,20 @@ def lane_costs(n: int, sim_s: float) -> None:
 
     for label, kw in (("ideal nav", {}), ("drawn nav", {"nav_lanes": lanes})):
         w = best(lambda: simulate_batch(sc, "ds-adrc", speed, direction, factors, **kw), 2)
-        print(f"  simulate_batch, {n} lanes, {label}: {w:.2f} s = {w / (n * steps) * 1e6:.3f} us per vehicle-step "
-              f"(target <= 0.3 us; best of 2)")
+        print(
+            f"  simulate_batch, {n} lanes, {label}: {w:.2f} s = {w / (n * steps) * 1e6:.3f} us per vehicle-step "
+            f"(target <= 0.3 us; best of 2)"
+        )
     one = {k: v[:1] for k, v in factors.items() if k in COEFFICIENTS}
     w = best(lambda: simulate_batch(sc, "ds-adrc", speed[:1], direction[:1], one), 3)
     print(f"  simulate_batch, 1 lane: {w / steps * 1e6:.0f} us per step, the fixed cost (target <= 200 us)")
     sc_full = load_scenario("paper-disturbance")
     r = simulate(sc_full, "ds-adrc", record=False)
     one = best(lambda: simulate(sc_full, "ds-adrc", record=False), 3)
-    print(f"  one vehicle, the paper mission ({r.metrics.duration_s:.0f} s simulated): {one:.2f} s wall, "
-          f"{r.metrics.duration_s / one:.0f}x real time (target >= 500x)")
+    print(
+        f"  one vehicle, the paper mission ({r.metrics.duration_s:.0f} s simulated): {one:.2f} s wall, "
+        f"{r.metrics.duration_s / one:.0f}x real time (target >= 500x)"
+    )
 
 
 def main() -> None:
@@ -99,8 +103,10 @@ def main() -> None:
     args = ap.parse_args()
     from sitl import compiled_model
 
-    print(f"the plant's RK4: {'compiled (numba)' if compiled_model.AVAILABLE else 'numpy reference'} "
-          f"(UUV_NUMBA=0 for the reference)")
+    print(
+        f"the plant's RK4: {'compiled (numba)' if compiled_model.AVAILABLE else 'numpy reference'} "
+        f"(UUV_NUMBA=0 for the reference)"
+    )
     lane_costs(args.n, args.sim_s)
     if args.lanes_only:
         return
@@ -123,8 +129,11 @@ def main() -> None:
         ok = True if ref is None else same(ref, runs)
         ref = runs if ref is None else ref
         us = timing[chunk] / (args.n * steps) * 1e6
-        print(f"  in process, chunks of {chunk:6d}: {timing[chunk]:7.1f} s, {args.n / timing[chunk]:7.1f} runs/s, "
-              f"{us:.3f} us per vehicle-step; identical to chunks of 100: {ok}")
+        print(
+            f"  in process, chunks of {chunk:6d}: {timing[chunk]:7.1f} s, {args.n / timing[chunk]:7.1f} runs/s, "
+            f"{us:.3f} us per vehicle-step; identical to chunks of 100: {ok}"
+        )
+
     def timed(c, where: str, workers: int = 0) -> float:
         t = time.perf_counter()
         run_campaign(c, tmp / where, workers=workers, quiet=True)
@@ -141,10 +150,12 @@ def main() -> None:
             if r + 1 < args.repeat:
                 one.append(timed(ref_c, f"again-{against}-{r}"))
         w2 = min(two)
-        print(f"  --workers 2, chunks of {chunk}: {w2:7.1f} s, {args.n / w2:7.1f} runs/s; identical: "
-              f"{same(ref, load_runs(c, tmp / f'w2-{chunk}-0'))}; speed-up over in process (chunks of {against}): "
-              f"{min(one) / w2:.2f}x{note} (best of {args.repeat} each, alternated: in process "
-              f"{', '.join(f'{x:.1f}' for x in one)} s, --workers 2 {', '.join(f'{x:.1f}' for x in two)} s)")
+        print(
+            f"  --workers 2, chunks of {chunk}: {w2:7.1f} s, {args.n / w2:7.1f} runs/s; identical: "
+            f"{same(ref, load_runs(c, tmp / f'w2-{chunk}-0'))}; speed-up over in process (chunks of {against}): "
+            f"{min(one) / w2:.2f}x{note} (best of {args.repeat} each, alternated: in process "
+            f"{', '.join(f'{x:.1f}' for x in one)} s, --workers 2 {', '.join(f'{x:.1f}' for x in two)} s)"
+        )
 
     two_workers(1000, 1000, " (target >= 1.7x)")
     if 10_000 in timing and args.n % 2 == 0:  # two chunks, one a worker, against the one big chunk in process
@@ -157,10 +168,14 @@ def main() -> None:
             t = time.perf_counter()
             run_campaign(c, tmp / "dask", dask=cl.scheduler_address, quiet=True)
             dk = time.perf_counter() - t
-        print(f"  Dask LocalCluster (2 workers), chunks of 1000: {dk:7.1f} s, {args.n / dk:7.1f} runs/s; identical: "
-              f"{same(ref, load_runs(c, tmp / 'dask'))}")
-    print(f"  peak resident memory: this process {rss_mib(resource.RUSAGE_SELF):.0f} MiB, its worker processes "
-          f"{rss_mib(resource.RUSAGE_CHILDREN):.0f} MiB (the largest child)")
+        print(
+            f"  Dask LocalCluster (2 workers), chunks of 1000: {dk:7.1f} s, {args.n / dk:7.1f} runs/s; identical: "
+            f"{same(ref, load_runs(c, tmp / 'dask'))}"
+        )
+    print(
+        f"  peak resident memory: this process {rss_mib(resource.RUSAGE_SELF):.0f} MiB, its worker processes "
+        f"{rss_mib(resource.RUSAGE_CHILDREN):.0f} MiB (the largest child)"
+    )
 
 
 if __name__ == "__main__":

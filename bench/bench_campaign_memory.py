@@ -70,8 +70,10 @@ def main() -> None:
     wall = time.perf_counter() - t0
     runs = sum(1 for _ in open(out / "c" / "runs.csv")) - 1 if (out / "c" / "runs.csv").exists() else 0
     print(f"  exit {proc.returncode}; {runs} runs in {wall:.0f} s wall = {runs / wall:.1f} runs/s")
-    print(f"  peak resident memory, all processes together: {peak / 2**20:.0f} MiB ({peak_n} processes) "
-          f"(target: 100 000 runs of the paper mission within 2048 MiB)")
+    print(
+        f"  peak resident memory, all processes together: {peak / 2**20:.0f} MiB ({peak_n} processes) "
+        f"(target: 100 000 runs of the paper mission within 2048 MiB)"
+    )
     shutil.rmtree(out, ignore_errors=True)
 
 

@@ -25,8 +25,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from autopilot.core.pilot import Pilot  # noqa: E402
 from autopilot.types import NavState  # noqa: E402
-from sitl.closed_loop import monte_carlo_inputs, simulate, simulate_batch  # noqa: E402
 from sitl import compiled_model  # noqa: E402
+from sitl.closed_loop import monte_carlo_inputs, simulate, simulate_batch  # noqa: E402
 from sitl.scenario import load_scenario  # noqa: E402
 
 
@@ -65,16 +65,20 @@ def main() -> int:
     us_dvl = step_cost_us(dvl=True)
     print(f"    the same with a 5 Hz DVL 60 ms late and heading 20 ms late: median {us_dvl:.1f} us")
     us_arcs = step_cost_us(arcs=True)
-    print(f"    the same on corner arcs (WP_FILLET 1, the vehicle's default): median {us_arcs:.1f} us  "
-          f"(ratio {us_arcs / us:.2f})")
+    print(
+        f"    the same on corner arcs (WP_FILLET 1, the vehicle's default): median {us_arcs:.1f} us  "
+        f"(ratio {us_arcs / us:.2f})"
+    )
 
     sc = load_scenario("paper-disturbance")
     simulate(replace(sc, max_time_s=0.1), "ds-adrc", record=False)  # load (or compile) the numba plant first
     r = min((simulate(sc, "ds-adrc", record=False) for _ in range(3)), key=lambda r: r.wall_s)  # a shared machine
     rate = r.metrics.duration_s / r.wall_s
-    print(f"(b) one vehicle, paper mission: {r.metrics.duration_s:.0f} s sim in {r.wall_s:.3f} s wall = "
-          f"{rate:.0f}x real time, best of 3  (target >= 500x: {'OK' if rate >= 500 else 'MISS'}; "
-          f"plant {'compiled' if compiled_model.AVAILABLE else 'numpy'})")
+    print(
+        f"(b) one vehicle, paper mission: {r.metrics.duration_s:.0f} s sim in {r.wall_s:.3f} s wall = "
+        f"{rate:.0f}x real time, best of 3  (target >= 500x: {'OK' if rate >= 500 else 'MISS'}; "
+        f"plant {'compiled' if compiled_model.AVAILABLE else 'numpy'})"
+    )
 
     n = args.vehicles
     batch_sc = replace(sc, max_time_s=60.0) if args.quick else sc
@@ -85,10 +89,14 @@ def main() -> int:
     _, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
     vs = n * b.sim_s / b.wall_s
-    print(f"(c) {n} vehicles together: {b.sim_s:.0f} s sim in {b.wall_s:.2f} s wall = {vs:,.0f} vehicle-s/s "
-          f"= {b.sim_s / b.wall_s:.1f}x real time for the batch  (target >= 20 000: {'OK' if vs >= 20000 else 'MISS'})")
+    print(
+        f"(c) {n} vehicles together: {b.sim_s:.0f} s sim in {b.wall_s:.2f} s wall = {vs:,.0f} vehicle-s/s "
+        f"= {b.sim_s / b.wall_s:.1f}x real time for the batch  (target >= 20 000: {'OK' if vs >= 20000 else 'MISS'})"
+    )
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    print(f"(d) peak memory: process max RSS {rss:.0f} MiB; traced peak of a 20 s {n}-vehicle run {peak / 2**20:.1f} MiB")
+    print(
+        f"(d) peak memory: process max RSS {rss:.0f} MiB; traced peak of a 20 s {n}-vehicle run {peak / 2**20:.1f} MiB"
+    )
 
     t0 = time.perf_counter()
     for name in ("paper-current", "paper-disturbance"):
@@ -96,8 +104,10 @@ def main() -> int:
         for c in ("ds-adrc", "dsc", "pid"):
             simulate(s, c, record=True)
     table = time.perf_counter() - t0
-    print(f"(e) paper table (2 scenarios x 3 controllers, logged): {table:.2f} s wall  "
-          f"(target < 10 s: {'OK' if table < 10 else 'MISS'})")
+    print(
+        f"(e) paper table (2 scenarios x 3 controllers, logged): {table:.2f} s wall  "
+        f"(target < 10 s: {'OK' if table < 10 else 'MISS'})"
+    )
     return 0
 
 

@@ -46,13 +46,19 @@ def main() -> None:
         est.nav(t)
         (with_fix if fix else plain).append(time.perf_counter() - t0)
     p, f = np.array(plain) * 1e6, np.array(with_fix) * 1e6
-    print(f"estimator per tick over {args.seconds:g} s: median {np.median(p):.1f} us, p99 {np.percentile(p, 99):.1f} us, "
-          f"max {p.max():.1f} us")
-    print(f"a tick with an acoustic fix (history lookup and shift): median {np.median(f):.1f} us, "
-          f"p99 {np.percentile(f, 99):.1f} us, max {f.max():.1f} us")
+    print(
+        f"estimator per tick over {args.seconds:g} s: median {np.median(p):.1f} us, p99 {np.percentile(p, 99):.1f} us, "
+        f"max {p.max():.1f} us"
+    )
+    print(
+        f"a tick with an acoustic fix (history lookup and shift): median {np.median(f):.1f} us, "
+        f"p99 {np.percentile(f, 99):.1f} us, max {f.max():.1f} us"
+    )
     worst = max(np.percentile(p, 99), np.percentile(f, 99))
-    print(f"p99 against the {TARGET_US:g} us target: {worst / TARGET_US:.2f}x of it "
-          f"(fixes taken {est.counters['fixes']}, refused {est.counters['fixes_refused']})")
+    print(
+        f"p99 against the {TARGET_US:g} us target: {worst / TARGET_US:.2f}x of it "
+        f"(fixes taken {est.counters['fixes']}, refused {est.counters['fixes_refused']})"
+    )
 
 
 if __name__ == "__main__":

@@ -34,23 +34,49 @@ from sitl.vehicle import load_vehicle  # noqa: E402
 def targets(ident, true: Hull, astern: float):
     """(name, value, se, truth, tolerance as a share) for each of the issue's targets."""
     b = ident.b0()
-    return [("b0 surge (ADS_B0)", *b["surge"], true.b_surge, 0.05), ("b0 yaw (ADH_B0)", *b["yaw"], true.b_yaw, 0.05),
-            ("m11", ident.value("m11"), ident.se("m11"), true.m11, 0.10),
-            ("m22", ident.value("m22"), ident.se("m22"), true.m22, 0.10),
-            ("m66", ident.value("m66"), ident.se("m66"), true.m66, 0.10),
-            ("d11 at 1 m/s", *ident.d11(1.0), true.X_u + true.X_uu, 0.10),
-            ("d66 at 0.2 rad/s", *ident.d66(0.2), true.N_r + true.N_rr * 0.2, 0.10),
-            ("astern ratio", ident.value("astern_ratio"), ident.se("astern_ratio"), astern, 0.05)]
+    return [
+        ("b0 surge (ADS_B0)", *b["surge"], true.b_surge, 0.05),
+        ("b0 yaw (ADH_B0)", *b["yaw"], true.b_yaw, 0.05),
+        ("m11", ident.value("m11"), ident.se("m11"), true.m11, 0.10),
+        ("m22", ident.value("m22"), ident.se("m22"), true.m22, 0.10),
+        ("m66", ident.value("m66"), ident.se("m66"), true.m66, 0.10),
+        ("d11 at 1 m/s", *ident.d11(1.0), true.X_u + true.X_uu, 0.10),
+        ("d66 at 0.2 rad/s", *ident.d66(0.2), true.N_r + true.N_rr * 0.2, 0.10),
+        ("astern ratio", ident.value("astern_ratio"), ident.se("astern_ratio"), astern, 0.05),
+    ]
 
 
 def fly_in_sitl(vehicle: str, scenario: str, nav: str, speedup: float, seed: int) -> tuple[dict, str]:
     d = Path(tempfile.mkdtemp(prefix="bench-identify-"))
-    cmd = [sys.executable, "-m", "sitl.sitl_cli", "--autopilot", "--sysid", "--vehicle", vehicle, "--scenario", scenario,
-           "--nav", nav, "--speedup", str(speedup), "--instance", str(50 + seed), "--log-dir", str(d / "logs"),
-           "--state-dir", str(d / "state"), "--quiet", "--summary-json", str(d / "summary.json")]
+    cmd = [
+        sys.executable,
+        "-m",
+        "sitl.sitl_cli",
+        "--autopilot",
+        "--sysid",
+        "--vehicle",
+        vehicle,
+        "--scenario",
+        scenario,
+        "--nav",
+        nav,
+        "--speedup",
+        str(speedup),
+        "--instance",
+        str(50 + seed),
+        "--log-dir",
+        str(d / "logs"),
+        "--state-dir",
+        str(d / "state"),
+        "--quiet",
+        "--summary-json",
+        str(d / "summary.json"),
+    ]
     rc = subprocess.run(cmd, cwd=ROOT, timeout=1800).returncode
     if rc != 0:
-        raise SystemExit(f"uuv-sitl --sysid exited {rc}: {(d / 'summary.json').read_text() if (d / 'summary.json').exists() else ''}")
+        raise SystemExit(
+            f"uuv-sitl --sysid exited {rc}: {(d / 'summary.json').read_text() if (d / 'summary.json').exists() else ''}"
+        )
     logs = sorted((d / "logs").glob("control_*.csv"))
     return concat([read_control_log(f) for f in logs]) if len(logs) > 1 else read_control_log(logs[0]), str(d)
 
@@ -67,8 +93,10 @@ def main() -> int:
     veh = load_vehicle(args.vehicle)
     true, astern = veh.hull, veh.thrusters.astern_ratio
     prior = Prior.from_params(Params(), Hull(m=true.m))  # the MkII, weighed
-    print(f"vehicle {args.vehicle} (the truth, not told to the fit); scenario {args.scenario}; nav {args.nav}; "
-          f"{'SITL + uuv-autopilot' if args.sitl else 'in process'}")
+    print(
+        f"vehicle {args.vehicle} (the truth, not told to the fit); scenario {args.scenario}; nav {args.nav}; "
+        f"{'SITL + uuv-autopilot' if args.sitl else 'in process'}"
+    )
     worst = {}
     for seed in args.seeds:
         if args.sitl:
@@ -87,16 +115,24 @@ def main() -> int:
             err = (value - truth) / truth
             ok = abs(err) <= tol and abs(value - truth) <= 3.0 * se
             worst[name] = max(worst.get(name, 0.0), abs(err))
-            print(f"  {name:18s} {value:9.4g} {se:9.2g} {truth:9.4g} {100 * err:+7.1f}% {abs(value - truth) / se:6.1f}"
-                  f"  {100 * tol:.0f} %, 3 se: {'OK' if ok else 'MISS'}")
-        print(f"  dead band {ident.fit.dead_band_rpm:.0f} rpm (truth {veh.thrusters.dead_band_rpm:.0f}); spin-up "
-              f"{ident.tau_up_s:.3f} s (truth {veh.thrusters.time_constant_s}), spin-down {ident.tau_down_s:.3f} s "
-              f"(truth {veh.thrusters.spin_down_s})")
-        print(f"  current term {ident.current_term_text()}; truth "
-              f"{'paper' if veh.hull.paper_current_term else 'textbook'}")
+            print(
+                f"  {name:18s} {value:9.4g} {se:9.2g} {truth:9.4g} {100 * err:+7.1f}% {abs(value - truth) / se:6.1f}"
+                f"  {100 * tol:.0f} %, 3 se: {'OK' if ok else 'MISS'}"
+            )
+        print(
+            f"  dead band {ident.fit.dead_band_rpm:.0f} rpm (truth {veh.thrusters.dead_band_rpm:.0f}); spin-up "
+            f"{ident.tau_up_s:.3f} s (truth {veh.thrusters.time_constant_s}), spin-down {ident.tau_down_s:.3f} s "
+            f"(truth {veh.thrusters.spin_down_s})"
+        )
+        print(
+            f"  current term {ident.current_term_text()}; truth "
+            f"{'paper' if veh.hull.paper_current_term else 'textbook'}"
+        )
         v = ident.validation
-        print(f"  validation on the held-out zigzag: RMS u {v['rms_u']:.3f} m/s, v {v['rms_v']:.3f} m/s, "
-              f"r {v['rms_r'] * 57.29578:.2f} deg/s")
+        print(
+            f"  validation on the held-out zigzag: RMS u {v['rms_u']:.3f} m/s, v {v['rms_v']:.3f} m/s, "
+            f"r {v['rms_r'] * 57.29578:.2f} deg/s"
+        )
     print("\nworst error over the seeds: " + ", ".join(f"{k} {100 * e:.1f} %" for k, e in worst.items()))
     return 0
 

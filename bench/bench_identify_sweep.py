@@ -29,6 +29,8 @@ KINDS = ("gap", "nan", "clock_back", "silent_esc", "segments", "noise")
 
 
 def one(k: int, damage: bool) -> list[tuple]:
+    from test_identify_robust import FACTORS, damaged
+
     from autopilot.config import Params
     from autopilot.core.hull import Hull
     from sitl.identify import IdentifyError, Prior, identify
@@ -36,13 +38,17 @@ def one(k: int, damage: bool) -> list[tuple]:
     from sitl.sensors import load_nav
     from sitl.sysid_flight import fly_sysid
     from sitl.thrusters import ThrusterSpec
-    from test_identify_robust import FACTORS, damaged
 
     rng = np.random.default_rng(1000 + k)
     true = Hull().scaled({f: float(rng.uniform(0.6, 1.4)) for f in FACTORS})
     nav, scenario = NAVS[k % len(NAVS)], SCENARIOS[(k // len(NAVS)) % len(SCENARIOS)]
-    flight = fly_sysid(load_scenario(scenario), hull=true, thrusters=ThrusterSpec(astern_ratio=float(rng.uniform(0.6, 1.0))),
-                       nav=load_nav(nav), seed=k + 1)
+    flight = fly_sysid(
+        load_scenario(scenario),
+        hull=true,
+        thrusters=ThrusterSpec(astern_ratio=float(rng.uniform(0.6, 1.0))),
+        nav=load_nav(nav),
+        seed=k + 1,
+    )
     logs = [("as flown", flight.log)]
     if damage:
         kinds = list(rng.choice(KINDS, size=int(rng.integers(1, 4)), replace=False))
@@ -57,8 +63,18 @@ def one(k: int, damage: bool) -> list[tuple]:
         b = ident.b0()
         figures = [ident.value(n) for n in ("m11", "m22", "m66")] + [x for v in b.values() for x in v]
         finite = all(math.isfinite(x) for x in figures)
-        out.append((k, nav, scenario, what, "fitted" if finite else "NON-FINITE", "",
-                    b["surge"][0] / true.b_surge - 1.0, b["yaw"][0] / true.b_yaw - 1.0))
+        out.append(
+            (
+                k,
+                nav,
+                scenario,
+                what,
+                "fitted" if finite else "NON-FINITE",
+                "",
+                b["surge"][0] / true.b_surge - 1.0,
+                b["yaw"][0] / true.b_yaw - 1.0,
+            )
+        )
     return out
 
 
@@ -72,8 +88,10 @@ def main() -> int:
     with ProcessPoolExecutor(args.workers) as pool:
         rows = [r for rs in pool.map(one, range(args.logs), [args.damage] * args.logs) for r in rs]
     verdicts = Counter(r[4] for r in rows)
-    print(f"{len(rows)} fits of {args.logs} manoeuvres in {time.perf_counter() - t0:.0f} s: "
-          + ", ".join(f"{n} {v}" for v, n in verdicts.items()))
+    print(
+        f"{len(rows)} fits of {args.logs} manoeuvres in {time.perf_counter() - t0:.0f} s: "
+        + ", ".join(f"{n} {v}" for v, n in verdicts.items())
+    )
     for r in rows:
         if r[4] != "fitted":
             print(f"  log {r[0]} ({r[1]}, {r[2]}, {r[3]}): {r[4]} {r[5]}")
@@ -83,8 +101,10 @@ def main() -> int:
             continue
         for i, name in ((6, "b0 surge"), (7, "b0 yaw")):
             e = np.abs([r[i] for r in sel]) * 100
-            print(f"{what:>9s} {name}: |error| median {np.median(e):.2f} %, p95 {np.percentile(e, 95):.2f} %, "
-                  f"max {e.max():.2f} %, within 5 %: {np.mean(e <= 5.0):.0%} of {len(sel)}")
+            print(
+                f"{what:>9s} {name}: |error| median {np.median(e):.2f} %, p95 {np.percentile(e, 95):.2f} %, "
+                f"max {e.max():.2f} %, within 5 %: {np.mean(e <= 5.0):.0%} of {len(sel)}"
+            )
     return 0 if verdicts.get("NON-FINITE", 0) == 0 else 1
 
 

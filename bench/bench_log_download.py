@@ -27,6 +27,7 @@ sys.path.insert(0, str(ROOT / "tests" / "runtime"))
 
 from bench_loop import app_config  # noqa: E402
 from helpers import free_port  # noqa: E402
+
 from autopilot.runtime.app import Autopilot  # noqa: E402
 from autopilot.runtime.loop import WallClock  # noqa: E402
 
@@ -52,9 +53,15 @@ def write_tlog(directory: Path, mb: float) -> Path:
 
 async def mavproxy(tcp: int, cwd: Path, spawned) -> tuple[str, float]:
     exe = shutil.which("mavproxy.py", path=str(Path(sys.executable).parent)) or shutil.which("mavproxy.py")
-    p = await asyncio.create_subprocess_exec(exe, f"--master=tcp:127.0.0.1:{tcp}", "--source-system=250", cwd=cwd,
-                                             stdin=asyncio.subprocess.PIPE, stdout=asyncio.subprocess.PIPE,
-                                             stderr=asyncio.subprocess.STDOUT)
+    p = await asyncio.create_subprocess_exec(
+        exe,
+        f"--master=tcp:127.0.0.1:{tcp}",
+        "--source-system=250",
+        cwd=cwd,
+        stdin=asyncio.subprocess.PIPE,
+        stdout=asyncio.subprocess.PIPE,
+        stderr=asyncio.subprocess.STDOUT,
+    )
     spawned()
 
     async def until(pattern: str, timeout: float) -> str:
@@ -78,7 +85,7 @@ async def mavproxy(tcp: int, cwd: Path, spawned) -> tuple[str, float]:
         p.stdin.write(b"exit\n")
         try:
             await asyncio.wait_for(p.wait(), 5.0)
-        except asyncio.TimeoutError:
+        except TimeoutError:
             p.kill()
             await p.wait()
 
@@ -91,8 +98,9 @@ async def run(args) -> None:
     cfg = app_config(tmp, tcp, nav, can_port, args.rt_priority)
     clock = WallClock()
     app = Autopilot(cfg, clock)
-    others = await asyncio.create_subprocess_exec(sys.executable, str(ROOT / "bench" / "bench_loop.py"), "--peripherals",
-                                                  str(nav), str(can_port), "600")
+    others = await asyncio.create_subprocess_exec(
+        sys.executable, str(ROOT / "bench" / "bench_loop.py"), "--peripherals", str(nav), str(can_port), "600"
+    )
     await app.start()
     loop_task = asyncio.create_task(app.loop.run())
     try:
@@ -124,10 +132,14 @@ async def run(args) -> None:
     print(f"MAVProxy: {line}")
     if args.verbose:
         print("ticks > 2 ms late (s into the run, ms):", [(round(t, 2), round(x, 1)) for t, x in late_ticks])
-    print(f"{size / 1e6:.2f} MB in {wall:.1f} s from the command: {rate:.0f} kB/s (target >= 200: "
-          f"{'OK' if rate >= 200 else 'MISS'}); byte for byte: {'yes' if same else 'NO'}")
-    print(f"control loop during the download: {len(lat)} ticks, lateness p99 {p99:.3f} ms (target <= {target:g} ms: "
-          f"{'OK' if p99 <= target else 'MISS'}), max {lat[-1] * 1e3:.3f} ms, overruns {overruns}")
+    print(
+        f"{size / 1e6:.2f} MB in {wall:.1f} s from the command: {rate:.0f} kB/s (target >= 200: "
+        f"{'OK' if rate >= 200 else 'MISS'}); byte for byte: {'yes' if same else 'NO'}"
+    )
+    print(
+        f"control loop during the download: {len(lat)} ticks, lateness p99 {p99:.3f} ms (target <= {target:g} ms: "
+        f"{'OK' if p99 <= target else 'MISS'}), max {lat[-1] * 1e3:.3f} ms, overruns {overruns}"
+    )
 
 
 def main() -> int:

@@ -35,14 +35,21 @@ from sitl.sensors import PRESETS, NavSensor  # noqa: E402
 from sitl.thrusters import ThrusterBank, ThrusterSpec  # noqa: E402
 
 
-def run(current_ms: float, direction_deg: float, minutes: float, nav: str, disturbance: bool,
-        params: Params) -> dict:
+def run(current_ms: float, direction_deg: float, minutes: float, nav: str, disturbance: bool, params: Params) -> dict:
     env = {"current": {"speed_ms": current_ms, "direction_deg": direction_deg}}
     if disturbance:
         env["yaw_disturbance"] = load_scenario("paper-disturbance").describe()["environment"]["yaw_disturbance"]
-    sc = scenario_from_mapping({"name": "loiter", "description": "loiter", "path": [[1e6, 0]], "speed_ms": 1.0,
-                                "start": {"x_m": 0, "y_m": 0, "psi_deg": 0, "u_ms": 0, "v_ms": 0, "r_dps": 0},
-                                "environment": env, "max_time_s": minutes * 60.0})
+    sc = scenario_from_mapping(
+        {
+            "name": "loiter",
+            "description": "loiter",
+            "path": [[1e6, 0]],
+            "speed_ms": 1.0,
+            "start": {"x_m": 0, "y_m": 0, "psi_deg": 0, "u_ms": 0, "v_ms": 0, "r_dps": 0},
+            "environment": env,
+            "max_time_s": minutes * 60.0,
+        }
+    )
     hull = sc.make_hull()
     bank = ThrusterBank(ThrusterSpec())
     pilot = Pilot(params)
@@ -63,8 +70,14 @@ def run(current_ms: float, direction_deg: float, minutes: float, nav: str, distu
     _fly(pilot, hull, bank, sc, s, sc.environment.current_ne, sensor, params["MIX_ARM"], keep, None)
     d = np.asarray(dist)
     f = health.figures()
-    return {"dir": direction_deg, "rms": float(np.sqrt(np.mean(d ** 2))), "max": float(d.max()),
-            "rev": f.worst_reversals_per_min, "sat": f.saturation_fraction, "cut": cut[0] / max(len(d), 1)}
+    return {
+        "dir": direction_deg,
+        "rms": float(np.sqrt(np.mean(d**2))),
+        "max": float(d.max()),
+        "rev": f.worst_reversals_per_min,
+        "sat": f.saturation_fraction,
+        "cut": cut[0] / max(len(d), 1),
+    }
 
 
 def main() -> None:
@@ -77,17 +90,25 @@ def main() -> None:
     ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="a parameter (repeatable)")
     a = ap.parse_args()
     params = Params().replace(**{k: float(v) for k, v in (x.split("=", 1) for x in a.set)})
-    print(f"LOITER, current {a.current:g} m/s, nav {a.nav}, {a.minutes:g} min, LOIT_RADIUS {params['LOIT_RADIUS']:g} m"
-          + (", paper yaw disturbance" if a.disturbance else ""))
+    print(
+        f"LOITER, current {a.current:g} m/s, nav {a.nav}, {a.minutes:g} min, LOIT_RADIUS {params['LOIT_RADIUS']:g} m"
+        + (", paper yaw disturbance" if a.disturbance else "")
+    )
     print(f"{'towards':>8} {'RMS m':>7} {'max m':>7} {'rev/min':>8} {'limit %':>8} {'cut %':>6}")
     rows = []
     for k in range(a.directions):
         r = run(a.current, 360.0 * k / a.directions, a.minutes, a.nav, a.disturbance, params)
         rows.append(r)
-        print(f"{r['dir']:8.0f} {r['rms']:7.2f} {r['max']:7.2f} {r['rev']:8.2f} {100 * r['sat']:8.2f} {100 * r['cut']:6.1f}")
-    print(f"{'worst':>8} {max(r['rms'] for r in rows):7.2f} {max(r['max'] for r in rows):7.2f} "
-          f"{max(r['rev'] for r in rows):8.2f} {100 * max(r['sat'] for r in rows):8.2f} {100 * max(r['cut'] for r in rows):6.1f}"
-          "   (target: RMS <= 3 m, <= 3 rev/min)")
+        print(
+            f"{r['dir']:8.0f} {r['rms']:7.2f} {r['max']:7.2f} {r['rev']:8.2f} {100 * r['sat']:8.2f} "
+            f"{100 * r['cut']:6.1f}"
+        )
+    print(
+        f"{'worst':>8} {max(r['rms'] for r in rows):7.2f} {max(r['max'] for r in rows):7.2f} "
+        f"{max(r['rev'] for r in rows):8.2f} {100 * max(r['sat'] for r in rows):8.2f} "
+        f"{100 * max(r['cut'] for r in rows):6.1f}"
+        "   (target: RMS <= 3 m, <= 3 rev/min)"
+    )
 
 
 if __name__ == "__main__":

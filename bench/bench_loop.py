@@ -27,8 +27,8 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests" / "runtime"))
 
 import can  # noqa: E402
-
 from helpers import HOME, free_port, gcs, hello, upload, wait  # noqa: E402
+
 from autopilot.config import SPECS  # noqa: E402
 from autopilot.runtime.app import Autopilot  # noqa: E402
 from autopilot.runtime.loop import WallClock  # noqa: E402
@@ -67,8 +67,13 @@ def peripherals(nav_port: int, can_port: int, seconds: float) -> None:
         link.mav.send(odometry_message(k * 0.02, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0))
         while (m := escs.recv(timeout=0.0)) is not None:
             if m.arbitration_id >> 8 == 3:
-                escs.send(can.Message(arbitration_id=(9 << 8) | (m.arbitration_id & 0xFF), is_extended_id=True,
-                                      data=struct.pack(">ihh", 0, 0, 0)))
+                escs.send(
+                    can.Message(
+                        arbitration_id=(9 << 8) | (m.arbitration_id & 0xFF),
+                        is_extended_id=True,
+                        data=struct.pack(">ihh", 0, 0, 0),
+                    )
+                )
         k += 1
         time.sleep(max(0.0, t0 + k * 0.02 - time.monotonic()))
     escs.shutdown()
@@ -80,10 +85,17 @@ CAN_GROUP = "239.74.163.2"
 def app_config(tmp: Path, tcp: int, nav: int, can_port: int, rt_priority: int):
     """The app's config for a bench on loopback: GCS on TCP, nav on UDP, CAN on udp_multicast
     (host-local), state and logs in ``tmp``; under SCHED_FIFO at ``rt_priority`` if not 0 (said)."""
-    cfg = with_overrides(load_app_config(), gcs=(f"tcpin:127.0.0.1:{tcp}",), nav=f"udpin:127.0.0.1:{nav}",
-                         can_interface="udp_multicast", can_channel=CAN_GROUP,
-                         can_options={"port": can_port, "hop_limit": 0}, state_dir=tmp / "state",
-                         log_dir=tmp / "logs", rt_priority=rt_priority)
+    cfg = with_overrides(
+        load_app_config(),
+        gcs=(f"tcpin:127.0.0.1:{tcp}",),
+        nav=f"udpin:127.0.0.1:{nav}",
+        can_interface="udp_multicast",
+        can_channel=CAN_GROUP,
+        can_options={"port": can_port, "hop_limit": 0},
+        state_dir=tmp / "state",
+        log_dir=tmp / "logs",
+        rt_priority=rt_priority,
+    )
     if rt_priority:
         from autopilot.runtime.realtime import use_fifo
 
@@ -98,14 +110,21 @@ async def run(args) -> None:
     cfg = app_config(tmp, tcp, nav, can_port, args.rt_priority)
     clock = WallClock(precise="spin" if args.sleep == "spin" else "timerfd", timer_spin_s=args.timer_spin)
     app = Autopilot(cfg, clock)
-    others = await asyncio.create_subprocess_exec(sys.executable, __file__, "--peripherals", str(nav), str(can_port),
-                                                  str(args.seconds + 60.0))
+    others = await asyncio.create_subprocess_exec(
+        sys.executable, __file__, "--peripherals", str(nav), str(can_port), str(args.seconds + 60.0)
+    )
     await app.start()
 
     proc = None
     if not args.no_load:
-        proc = await asyncio.create_subprocess_exec(sys.executable, __file__, "--gcs-load", f"tcp:127.0.0.1:{tcp}",
-                                                    str(args.seconds + 2.0), stdout=asyncio.subprocess.PIPE)
+        proc = await asyncio.create_subprocess_exec(
+            sys.executable,
+            __file__,
+            "--gcs-load",
+            f"tcp:127.0.0.1:{tcp}",
+            str(args.seconds + 2.0),
+            stdout=asyncio.subprocess.PIPE,
+        )
     await asyncio.sleep(1.0)  # settle
     app.loop.lateness.clear()
     st0 = app.loop.stats.ticks, app.loop.stats.overruns
@@ -132,17 +151,24 @@ async def run(args) -> None:
     p99 = lat[int(0.99 * (len(lat) - 1))] * 1e3
     ticks, overruns = app.loop.stats.ticks - st0[0], app.loop.stats.overruns - st0[1]
     load = "none" if args.no_load else f"{counts['uploads']} mission uploads, {counts['param_lists']} param lists"
-    print(f"event loop: {'uvloop' if args.uvloop else 'asyncio'}; sleep {clock.method}; {args.seconds:g} s; "
-          f"GCS load: {load}")
+    print(
+        f"event loop: {'uvloop' if args.uvloop else 'asyncio'}; sleep {clock.method}; {args.seconds:g} s; "
+        f"GCS load: {load}"
+    )
     print(f"ticks {ticks} (expected {args.seconds * 50:.0f}), overruns {overruns}")
     target = 1.0 if args.rt_priority else 2.0
-    print(f"lateness after deadline: mean {1e3 * sum(lat) / len(lat):.3f} ms, p99 {p99:.3f} ms "
-          f"(target <= {target:g} ms: {'OK' if p99 <= target else 'MISS'}), max {lat[-1] * 1e3:.3f} ms")
+    print(
+        f"lateness after deadline: mean {1e3 * sum(lat) / len(lat):.3f} ms, p99 {p99:.3f} ms "
+        f"(target <= {target:g} ms: {'OK' if p99 <= target else 'MISS'}), max {lat[-1] * 1e3:.3f} ms"
+    )
     idle = "idle, target <= 4 %: " + ("OK" if cpu <= 0.04 else "MISS") if args.no_load else "under GCS load"
     user = (ru1.ru_utime - ru0.ru_utime) / (w1 - w0)
-    print(f"CPU of the autopilot process (ESCs, nav and GCS are other processes): {100 * cpu:.1f} % of one core ({idle}; "
-          f"user {100 * user:.1f} %, kernel {100 * (cpu - user):.1f} %); "
-          f"of it the event loop's thread {100 * (th1 - th0) / (w1 - w0):.1f} %, the rest its other threads (mission writes, CAN)")
+    print(
+        f"CPU of the autopilot process (ESCs, nav and GCS are other processes): {100 * cpu:.1f} % of one core ({idle}; "
+        f"user {100 * user:.1f} %, kernel {100 * (cpu - user):.1f} %); "
+        f"of it the event loop's thread {100 * (th1 - th0) / (w1 - w0):.1f} %, the rest its other threads (mission "
+        "writes, CAN)"
+    )
 
 
 def main() -> int:
@@ -152,7 +178,9 @@ def main() -> int:
     ap.add_argument("--no-load", action="store_true")
     ap.add_argument("--rt-priority", type=int, default=0, help="run the app under SCHED_FIFO at this priority")
     ap.add_argument("--sleep", choices=("timerfd", "spin"), default="timerfd")
-    ap.add_argument("--timer-spin", type=float, default=0.0003, help="with timerfd: wake this early and yield the rest (s)")
+    ap.add_argument(
+        "--timer-spin", type=float, default=0.0003, help="with timerfd: wake this early and yield the rest (s)"
+    )
     ap.add_argument("--gcs-load", nargs=2, metavar=("URL", "SECONDS"), help=argparse.SUPPRESS)
     ap.add_argument("--peripherals", nargs=3, metavar=("NAV", "CAN", "SECONDS"), help=argparse.SUPPRESS)
     args = ap.parse_args()

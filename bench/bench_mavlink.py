@@ -21,8 +21,9 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests" / "runtime"))
 
-from autopilot.config import SPECS  # noqa: E402
 from helpers import HOME, VehicleThread, free_port, gcs, hello, mavutil, upload, wait  # noqa: E402
+
+from autopilot.config import SPECS  # noqa: E402
 
 
 def main() -> int:
@@ -56,10 +57,14 @@ def main() -> int:
             lists.append(time.perf_counter() - t0)
         conn.close()
     up, pl = statistics.median(ups), statistics.median(lists)
-    print(f"{args.transport}: 100-item mission upload median {up * 1000:.1f} ms (target < 1000 ms: "
-          f"{'OK' if up < 1 else 'MISS'}), ratio {1 / up:.0f}x under target")
-    print(f"{args.transport}: parameter list ({len(SPECS)} values) median {pl * 1000:.1f} ms (target < 1000 ms: "
-          f"{'OK' if pl < 1 else 'MISS'})")
+    print(
+        f"{args.transport}: 100-item mission upload median {up * 1000:.1f} ms (target < 1000 ms: "
+        f"{'OK' if up < 1 else 'MISS'}), ratio {1 / up:.0f}x under target"
+    )
+    print(
+        f"{args.transport}: parameter list ({len(SPECS)} values) median {pl * 1000:.1f} ms (target < 1000 ms: "
+        f"{'OK' if pl < 1 else 'MISS'})"
+    )
     return 0
 
 

@@ -40,14 +40,22 @@ def one(ftp: bool) -> tuple[float, float, float]:
 
         def timed(msg, peer, now):
             kind = msg.get_type()
-            if kind == ("FILE_TRANSFER_PROTOCOL" if ftp else "PARAM_REQUEST_LIST") or (not ftp and kind.startswith("PARAM_")):
+            if kind == ("FILE_TRANSFER_PROTOCOL" if ftp else "PARAM_REQUEST_LIST") or (
+                not ftp and kind.startswith("PARAM_")
+            ):
                 seen.append(time.monotonic())
             return handle(msg, peer, now)
 
         v.endpoint.handle = timed
         t0 = time.monotonic()
-        p = subprocess.Popen([MAVPROXY, f"--master=tcp:127.0.0.1:{port}", "--source-system=250"], cwd=tmp,
-                             stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        p = subprocess.Popen(
+            [MAVPROXY, f"--master=tcp:127.0.0.1:{port}", "--source-system=250"],
+            cwd=tmp,
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+        )
         try:
             rx = re.compile(r"Received \d+ parameters")
             online = None
@@ -75,12 +83,16 @@ def main() -> int:
     runs = {way: [one(way) for _ in range(args.runs)] for way in (True, False)}
     ftp, listed = (statistics.median(r[0] for r in runs[w]) for w in (True, False))
     ftp_all, listed_all = (statistics.median(r[1] for r in runs[w]) for w in (True, False))
-    print(f"vehicle seen to all parameters: FTP {ftp:.3f} s, PARAM_VALUE list {listed:.3f} s (median of {args.runs}); "
-          f"ratio {listed / ftp:.1f}x (target >= 5x: {'OK' if listed / ftp >= 5 else 'MISS'})")
+    print(
+        f"vehicle seen to all parameters: FTP {ftp:.3f} s, PARAM_VALUE list {listed:.3f} s (median of {args.runs}); "
+        f"ratio {listed / ftp:.1f}x (target >= 5x: {'OK' if listed / ftp >= 5 else 'MISS'})"
+    )
     print(f"MAVProxy's whole start (process to parameters): FTP {ftp_all:.2f} s, list {listed_all:.2f} s")
     ftp_own, list_own = (statistics.median(r[2] for r in runs[w]) for w in (True, False))
-    print(f"from the first request of the download to the parameters: FTP {ftp_own:.3f} s, list {list_own:.3f} s "
-          f"({list_own / ftp_own:.0f}x): the rest of the time above is MAVProxy's before it asks")
+    print(
+        f"from the first request of the download to the parameters: FTP {ftp_own:.3f} s, list {list_own:.3f} s "
+        f"({list_own / ftp_own:.0f}x): the rest of the time above is MAVProxy's before it asks"
+    )
     return 0
 
 

@@ -39,8 +39,9 @@ def flood(port: int, seconds: float) -> None:
     sys.path.insert(0, str(ROOT / "tests" / "e2e"))
     from test_load import flood_round, mavutil  # the load test's flood, so the two measure the same thing
 
-    conn = mavutil.mavlink_connection(f"tcp:127.0.0.1:{port}", source_system=200, source_component=190,
-                                      dialect="common", autoreconnect=True)
+    conn = mavutil.mavlink_connection(
+        f"tcp:127.0.0.1:{port}", source_system=200, source_component=190, dialect="common", autoreconnect=True
+    )
     sent, beats = 0, []
     t0 = time.monotonic()
     try:
@@ -70,13 +71,26 @@ def main() -> int:
     ap.add_argument("--links", type=int, default=2, help="flooding GCS links (default 2)")
     ap.add_argument("--uvloop", action="store_true", help="run the autopilot on uvloop")
     ap.add_argument("--no-load", action="store_true", help="no flood: the baseline")
-    ap.add_argument("--nice-load", type=int, default=0, metavar="N",
-                    help="run the flooding GCS processes at nice N (they share this machine's cores with the autopilot)")
-    ap.add_argument("--rt-priority", type=int, default=0, metavar="N",
-                    help="run the autopilot under SCHED_FIFO at N, as the vehicle's systemd unit does (default 0: not)")
-    ap.add_argument("--trace", action="store_true",
-                    help="time every event-loop callback and epoll wait in the autopilot (bench/trace/) and print "
-                         "where the late ticks' time went (bench/trace_lateness.py)")
+    ap.add_argument(
+        "--nice-load",
+        type=int,
+        default=0,
+        metavar="N",
+        help="run the flooding GCS processes at nice N (they share this machine's cores with the autopilot)",
+    )
+    ap.add_argument(
+        "--rt-priority",
+        type=int,
+        default=0,
+        metavar="N",
+        help="run the autopilot under SCHED_FIFO at N, as the vehicle's systemd unit does (default 0: not)",
+    )
+    ap.add_argument(
+        "--trace",
+        action="store_true",
+        help="time every event-loop callback and epoll wait in the autopilot (bench/trace/) and print "
+        "where the late ticks' time went (bench/trace_lateness.py)",
+    )
     ap.add_argument("--flood-child", type=int, metavar="PORT", help=argparse.SUPPRESS)
     ap.add_argument("--seconds", type=float, default=0.0, help=argparse.SUPPRESS)
     args = ap.parse_args()
@@ -91,20 +105,50 @@ def main() -> int:
     summary = tmp / "summary.json"
     env = dict(os.environ)
     if args.trace:
-        env["PYTHONPATH"] = os.pathsep.join([str(ROOT / "bench" / "trace")] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
+        env["PYTHONPATH"] = os.pathsep.join(
+            [str(ROOT / "bench" / "trace")] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else [])
+        )
         env["UUV_TRACE_DIR"] = str(tmp)
-    sitl = subprocess.Popen([sys.executable, "-m", "sitl.sitl_cli", "--autopilot", "--auto", "--wall-clock", "--instance",
-                             str(INSTANCE), "--mission", str(ROOT / "config" / "missions" / "paper.plan"),
-                             "--summary-json", str(summary), "--state-dir", str(tmp / "state"), "--log-dir",
-                             str(tmp / "logs"), "--quiet", *(["--uvloop"] if args.uvloop else []),
-                             "--rt-priority", str(args.rt_priority), *extra], cwd=ROOT, env=env)
+    sitl = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "sitl.sitl_cli",
+            "--autopilot",
+            "--auto",
+            "--wall-clock",
+            "--instance",
+            str(INSTANCE),
+            "--mission",
+            str(ROOT / "config" / "missions" / "paper.plan"),
+            "--summary-json",
+            str(summary),
+            "--state-dir",
+            str(tmp / "state"),
+            "--log-dir",
+            str(tmp / "logs"),
+            "--quiet",
+            *(["--uvloop"] if args.uvloop else []),
+            "--rt-priority",
+            str(args.rt_priority),
+            *extra,
+        ],
+        cwd=ROOT,
+        env=env,
+    )
     floods = []
     try:
         wait_port(TCP)
         t0 = time.monotonic()
-        floods = [subprocess.Popen([sys.executable, __file__, "--flood-child", str(TCP + k), "--seconds", "100000"],
-                                   stdout=subprocess.PIPE, text=True, preexec_fn=lambda: os.nice(args.nice_load))
-                  for k in range(1, links + 1)]
+        floods = [
+            subprocess.Popen(
+                [sys.executable, __file__, "--flood-child", str(TCP + k), "--seconds", "100000"],
+                stdout=subprocess.PIPE,
+                text=True,
+                preexec_fn=lambda: os.nice(args.nice_load),
+            )
+            for k in range(1, links + 1)
+        ]
         rc = sitl.wait()
         wall = time.monotonic() - t0
     finally:
@@ -113,8 +157,10 @@ def main() -> int:
         if sitl.poll() is None:
             sitl.send_signal(signal.SIGINT)
             sitl.wait(30)
-    stats = [json.loads(([ln for ln in f.communicate(timeout=30)[0].splitlines() if ln.startswith("{")] or ["{}"])[-1])
-             for f in floods]  # pymavlink prints its own lines too
+    stats = [
+        json.loads(([ln for ln in f.communicate(timeout=30)[0].splitlines() if ln.startswith("{")] or ["{}"])[-1])
+        for f in floods
+    ]  # pymavlink prints its own lines too
     outcome = json.loads(summary.read_text()) if summary.exists() else {"mission_complete": False, "reason": f"rc {rc}"}
     late, over = [], 0
     for f in sorted(glob.glob(str(tmp / "logs" / "control_*.csv"))):
@@ -123,17 +169,25 @@ def main() -> int:
         late.append(log["loop_late_ms"][armed])
         over = max(over, int(np.max(log["overruns"])))
     late = np.concatenate(late) if late else np.array([np.nan])
-    print(f"mission-load: paper mission in SITL at 1x, autopilot on the wall clock{' (uvloop)' if args.uvloop else ''}"
-          f"{f' at SCHED_FIFO {args.rt_priority}' if args.rt_priority else ' on the default scheduler'}, "
-          f"{links} flooding link(s) at nice {args.nice_load}, {wall:.0f} s wall, {os.cpu_count()} CPUs")
-    print(f"mission: {'complete' if outcome.get('mission_complete') else 'NOT complete: ' + str(outcome.get('reason'))}; "
-          f"xtrack RMS {outcome.get('xtrack_rms_m')} m")
-    print(f"tick lateness while armed ({late.size} ticks): p50 {np.percentile(late, 50):.3f} ms, "
-          f"p99 {np.percentile(late, 99):.3f} ms, max {np.max(late):.3f} ms; overruns {over}  (target p99 <= 1 ms)")
+    print(
+        f"mission-load: paper mission in SITL at 1x, autopilot on the wall clock{' (uvloop)' if args.uvloop else ''}"
+        f"{f' at SCHED_FIFO {args.rt_priority}' if args.rt_priority else ' on the default scheduler'}, "
+        f"{links} flooding link(s) at nice {args.nice_load}, {wall:.0f} s wall, {os.cpu_count()} CPUs"
+    )
+    print(
+        f"mission: {'complete' if outcome.get('mission_complete') else 'NOT complete: ' + str(outcome.get('reason'))}; "
+        f"xtrack RMS {outcome.get('xtrack_rms_m')} m"
+    )
+    print(
+        f"tick lateness while armed ({late.size} ticks): p50 {np.percentile(late, 50):.3f} ms, "
+        f"p99 {np.percentile(late, 99):.3f} ms, max {np.max(late):.3f} ms; overruns {over}  (target p99 <= 1 ms)"
+    )
     for k, st in enumerate(stats, 1):
         gaps = np.diff(st.get("beats", []))
-        print(f"flood link {k}: {st.get('sent', 0) / max(st.get('seconds', 1), 1e-9):.0f} requests/s; heartbeats "
-              f"{len(st.get('beats', []))}, max gap {np.max(gaps) if gaps.size else float('nan'):.2f} s")
+        print(
+            f"flood link {k}: {st.get('sent', 0) / max(st.get('seconds', 1), 1e-9):.0f} requests/s; heartbeats "
+            f"{len(st.get('beats', []))}, max gap {np.max(gaps) if gaps.size else float('nan'):.2f} s"
+        )
     if args.trace:
         for trace in glob.glob(str(tmp / "trace-*.npz")):
             for log in sorted(glob.glob(str(tmp / "logs" / "control_*.csv"))):

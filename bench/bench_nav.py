@@ -37,14 +37,17 @@ def _params(config: str | None) -> Params | None:
 
 def _run(job):
     controller, nav, config = job
-    m = simulate(load_scenario(SCENARIO), controller, params=_params(config), record=False,
-                 nav=nav_conditions(nav)).metrics
+    m = simulate(
+        load_scenario(SCENARIO), controller, params=_params(config), record=False, nav=nav_conditions(nav)
+    ).metrics
     return job, m
 
 
 def _row(m) -> str:
-    return (f"{'yes' if m.mission_complete else 'NO':>4s} {m.xtrack_ss_m:8.4f} {m.xtrack_rms_m:7.3f} "
-            f"{m.reversals_per_min:8.1f} {m.saturation_fraction:7.3f} {m.thrust_step_rms_n:7.2f}")
+    return (
+        f"{'yes' if m.mission_complete else 'NO':>4s} {m.xtrack_ss_m:8.4f} {m.xtrack_rms_m:7.3f} "
+        f"{m.reversals_per_min:8.1f} {m.saturation_fraction:7.3f} {m.thrust_step_rms_n:7.2f}"
+    )
 
 
 HEAD = f"{'done':>4s} {'ss (m)':>8s} {'RMS (m)':>7s} {'rev/min':>8s} {'sat':>7s} {'step N':>7s}"
@@ -59,11 +62,18 @@ def presets(pool, config) -> bool:
         print(f"{n:6s} {c:9s} {_row(m)}")
     for n in PRESETS:
         a, pid = res[("ds-adrc", n, config)], res[("pid", n, config)]
-        hit = (a.mission_complete and a.xtrack_ss_m <= PRESET_TARGET_SS[n] and a.reversals_per_min <= 3.0
-               and a.saturation_fraction <= 0.02 and a.xtrack_ss_m <= pid.xtrack_ss_m)
+        hit = (
+            a.mission_complete
+            and a.xtrack_ss_m <= PRESET_TARGET_SS[n]
+            and a.reversals_per_min <= 3.0
+            and a.saturation_fraction <= 0.02
+            and a.xtrack_ss_m <= pid.xtrack_ss_m
+        )
         ok &= hit
-        print(f"  target {n}: DS-ADRC ss <= {PRESET_TARGET_SS[n]} m and <= PID's ({pid.xtrack_ss_m:.4f}), "
-              f"<= 3 reversals/min per thruster, <= 2 % saturated: {'OK' if hit else 'MISS'}")
+        print(
+            f"  target {n}: DS-ADRC ss <= {PRESET_TARGET_SS[n]} m and <= PID's ({pid.xtrack_ss_m:.4f}), "
+            f"<= 3 reversals/min per thruster, <= 2 % saturated: {'OK' if hit else 'MISS'}"
+        )
     return ok
 
 
@@ -72,8 +82,12 @@ SWEEP_LATENCIES = (0.0, 0.02, 0.04, 0.06)
 
 
 def _sweep_nav(rate, latency, noise):
-    d = {"name": f"{rate:g}Hz/{latency * 1e3:g}ms/{'noise' if noise else 'clean'}",
-         "velocity_rate_hz": rate, "velocity_latency_s": latency, "latency_s": min(latency, 0.02)}
+    d = {
+        "name": f"{rate:g}Hz/{latency * 1e3:g}ms/{'noise' if noise else 'clean'}",
+        "velocity_rate_hz": rate,
+        "velocity_latency_s": latency,
+        "latency_s": min(latency, 0.02),
+    }
     if noise:
         d.update(heading_sigma_deg=0.2, velocity_sigma_ms=0.02, yaw_rate_sigma_dps=0.2)
     return d
@@ -84,20 +98,26 @@ def sweep(pool, config) -> bool:
     cells = list(itertools.product(SWEEP_RATES, SWEEP_LATENCIES, (False, True)))
     jobs = [("ds-adrc", _sweep_nav(*cell), config) for cell in cells]
     res = [m for _, m in pool.map(_run, jobs)]
-    print("\nSweep (DS-ADRC; velocity and position at the rate, heading 50 Hz; noise: heading 0.2 deg, "
-          "velocity 0.02 m/s, rate 0.2 deg/s):")
+    print(
+        "\nSweep (DS-ADRC; velocity and position at the rate, heading 50 Hz; noise: heading 0.2 deg, "
+        "velocity 0.02 m/s, rate 0.2 deg/s):"
+    )
     print("| rate | latency | noise | complete | xtrack_ss (m) | reversals/min | saturated |")
     print("|---|---|---|---|---|---|---|")
     ok = True
     for (rate, lat, noise), m in zip(cells, res):
         hit = m.mission_complete and m.xtrack_ss_m <= 0.05 and m.reversals_per_min <= 6.0
         ok &= hit
-        print(f"| {rate:g} Hz | {lat * 1e3:g} ms | {'on' if noise else 'off'} | {'yes' if m.mission_complete else 'NO'} "
-              f"| {m.xtrack_ss_m:.4f} | {m.reversals_per_min:.1f} | {m.saturation_fraction:.3f} |{'' if hit else ' MISS'}")
+        print(
+            f"| {rate:g} Hz | {lat * 1e3:g} ms | {'on' if noise else 'off'} | {'yes' if m.mission_complete else 'NO'} "
+            f"| {m.xtrack_ss_m:.4f} | {m.reversals_per_min:.1f} | {m.saturation_fraction:.3f} |{'' if hit else ' MISS'}"
+        )
     worst_ss = max(m.xtrack_ss_m for m in res)
     worst_rev = max(m.reversals_per_min for m in res)
-    print(f"  target: every cell completes, xtrack_ss <= 0.05 m (worst {worst_ss:.4f}), <= 6 reversals/min "
-          f"(worst {worst_rev:.1f}): {'OK' if ok else 'MISS'}")
+    print(
+        f"  target: every cell completes, xtrack_ss <= 0.05 m (worst {worst_ss:.4f}), <= 6 reversals/min "
+        f"(worst {worst_rev:.1f}): {'OK' if ok else 'MISS'}"
+    )
     return ok
 
 
@@ -106,9 +126,16 @@ def _mc_chunk(args):
     speed, direction, factors = monte_carlo_inputs(n_total, seed)
     lanes = draw_conditions(n_total, np.random.default_rng(seed + 1))
     sl = slice(lo, hi)
-    b = simulate_batch(load_scenario(SCENARIO), "ds-adrc", speed[sl], direction[sl],
-                       {k: v[sl] for k, v in factors.items()}, params=_params(config),
-                       nav_lanes={k: v[sl] for k, v in lanes.items()}, seed=seed + lo)
+    b = simulate_batch(
+        load_scenario(SCENARIO),
+        "ds-adrc",
+        speed[sl],
+        direction[sl],
+        {k: v[sl] for k, v in factors.items()},
+        params=_params(config),
+        nav_lanes={k: v[sl] for k, v in lanes.items()},
+        seed=seed + lo,
+    )
     return b.metrics, b.sim_s, b.wall_s
 
 
@@ -116,7 +143,9 @@ def monte_carlo(pool, n, seed, jobs, config) -> bool:
     """As ``uuv-sim --monte-carlo N`` (its draws), lanes split between the workers."""
     t0 = time.perf_counter()
     edges = np.linspace(0, n, jobs + 1).astype(int)
-    parts = list(pool.map(_mc_chunk, [(int(a), int(b), n, seed, config) for a, b in zip(edges[:-1], edges[1:]) if b > a]))
+    parts = list(
+        pool.map(_mc_chunk, [(int(a), int(b), n, seed, config) for a, b in zip(edges[:-1], edges[1:]) if b > a])
+    )
     wall = time.perf_counter() - t0
     ms = [m for part in parts for m in part[0]]
     ss = np.array([m.xtrack_ss_m for m in ms])
@@ -124,12 +153,16 @@ def monte_carlo(pool, n, seed, jobs, config) -> bool:
     sat = np.array([m.saturation_fraction for m in ms])
     done = np.mean([m.mission_complete for m in ms])
     sim_s = max(p[1] for p in parts)
-    print(f"\nMonte Carlo: {n} vehicles, DS-ADRC, {SCENARIO}, current 0-0.5 m/s any direction, +/-30 % hull, "
-          f"nav drawn between ideal and dvl, seed {seed} ({wall:.0f} s wall on {jobs} workers, "
-          f"{n * sim_s / wall:,.0f} vehicle-s/s)")
-    print(f"  complete {done:.1%}; xtrack_ss p50 {np.percentile(ss, 50):.4f} p95 {np.percentile(ss, 95):.4f} "
-          f"max {ss.max():.4f} m; reversals/min p50 {np.percentile(rev, 50):.1f} p95 {np.percentile(rev, 95):.1f} "
-          f"max {rev.max():.1f}; saturated p95 {np.percentile(sat, 95):.3f}")
+    print(
+        f"\nMonte Carlo: {n} vehicles, DS-ADRC, {SCENARIO}, current 0-0.5 m/s any direction, +/-30 % hull, "
+        f"nav drawn between ideal and dvl, seed {seed} ({wall:.0f} s wall on {jobs} workers, "
+        f"{n * sim_s / wall:,.0f} vehicle-s/s)"
+    )
+    print(
+        f"  complete {done:.1%}; xtrack_ss p50 {np.percentile(ss, 50):.4f} p95 {np.percentile(ss, 95):.4f} "
+        f"max {ss.max():.4f} m; reversals/min p50 {np.percentile(rev, 50):.1f} p95 {np.percentile(rev, 95):.1f} "
+        f"max {rev.max():.1f}; saturated p95 {np.percentile(sat, 95):.3f}"
+    )
     ok = done == 1.0 and np.percentile(ss, 95) <= 0.05 and np.percentile(rev, 95) <= 6.0
     print(f"  target: 100 % complete, p95 xtrack_ss <= 0.05 m, p95 reversals <= 6/min: {'OK' if ok else 'MISS'}")
     return ok

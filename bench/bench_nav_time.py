@@ -14,7 +14,8 @@
 Each figure comes with thruster health; each table ends with the issue's targets and OK / MISS:
 wall clock <= 3 hard reversals per minute per thruster and xtrack_ss no more than 20 % over the
 same run on SITL's clock's (the vehicle's path no worse than SITL's; it may be better: SITL's
-lockstep delivers a step's ODOMETRY to the tick after, measured 0.036 vs 0.023 m wall); every channel at 5 Hz <= 6 reversals per minute and xtrack_ss <= 0.05 m.
+lockstep delivers a step's ODOMETRY to the tick after, measured 0.036 vs 0.023 m wall);
+every channel at 5 Hz <= 6 reversals per minute and xtrack_ss <= 0.05 m.
 """
 
 from __future__ import annotations
@@ -34,30 +35,56 @@ from sitl.sensors import nav_conditions  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 PLAN = ROOT / "config" / "missions" / "paper.plan"
-PATHS = {"sensors, DVL 0.19 s": ["--sensors", "--nav", "dvl", "--nav-set", "velocity_latency_s=0.19"],
-         "ODOMETRY 5 Hz 60 ms": ["--nav", "dvl"]}
+PATHS = {
+    "sensors, DVL 0.19 s": ["--sensors", "--nav", "dvl", "--nav-set", "velocity_latency_s=0.19"],
+    "ODOMETRY 5 Hz 60 ms": ["--nav", "dvl"],
+}
 
 
 def _sitl(tmp: Path, name: str, instance: int, wall: bool, extra: list[str]) -> subprocess.Popen:
     d = tmp / name
     clock = ["--wall-clock"] if wall else ["--speedup", "20"]
-    return subprocess.Popen([sys.executable, "-m", "sitl.sitl_cli", "--autopilot", "--auto", "--quiet", "--instance",
-                             str(instance), "--mission", str(PLAN), "--scenario", "paper-disturbance", *clock,
-                             "--summary-json", str(d / "s.json"), "--state-dir", str(d / "state"),
-                             "--log-dir", str(d / "logs"), *extra], cwd=ROOT, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL)
+    return subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "sitl.sitl_cli",
+            "--autopilot",
+            "--auto",
+            "--quiet",
+            "--instance",
+            str(instance),
+            "--mission",
+            str(PLAN),
+            "--scenario",
+            "paper-disturbance",
+            *clock,
+            "--summary-json",
+            str(d / "s.json"),
+            "--state-dir",
+            str(d / "state"),
+            "--log-dir",
+            str(d / "logs"),
+            *extra,
+        ],
+        cwd=ROOT,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
 
 
 def sitl_table(instance: int, wall_clock: bool) -> bool:
     print("(a) uuv-sitl + uuv-autopilot, paper mission, paper-disturbance, devices on their own clocks")
-    print(f"{'nav path':22s} {'clock':6s} {'done':>4s} {'ss veh':>7s} {'ss true':>7s} {'rev/min p/s':>12s} "
-          f"{'sat':>6s} {'step N':>6s}")
+    print(
+        f"{'nav path':22s} {'clock':6s} {'done':>4s} {'ss veh':>7s} {'ss true':>7s} {'rev/min p/s':>12s} "
+        f"{'sat':>6s} {'step N':>6s}"
+    )
     ok = True
     with tempfile.TemporaryDirectory() as tmp_s:
         tmp = Path(tmp_s)
         procs = {}
         # SITL's clock first (seconds at 20x; beside the wall-clock runs they would starve them of CPU)
-        for wall in ((False, True) if wall_clock else (False,)):
+        for wall in (False, True) if wall_clock else (False,):
             phase = []
             for k, (name, extra) in enumerate(PATHS.items()):
                 tag = f"{k}-{'wall' if wall else 'sim'}"
@@ -66,11 +93,11 @@ def sitl_table(instance: int, wall_clock: bool) -> bool:
             for p in phase:
                 p.wait(timeout=900)
         res = {}
-        for key, (tag, p) in procs.items():
+        for key, (tag, _) in procs.items():
             f = tmp / tag / "s.json"
             res[key] = json.loads(f.read_text()) if f.exists() else None
     for name in PATHS:
-        for wall in ((False, True) if wall_clock else (False,)):
+        for wall in (False, True) if wall_clock else (False,):
             s = res[(name, wall)]
             if s is None:
                 print(f"{name:22s} {'wall' if wall else 'sim':6s} no summary")
@@ -78,19 +105,23 @@ def sitl_table(instance: int, wall_clock: bool) -> bool:
                 continue
             th = s["thrusters"]
             true_ss = s.get("true_xtrack_ss_m")
-            print(f"{name:22s} {'wall' if wall else 'sim':6s} {'yes' if s['mission_complete'] else 'NO':>4s} "
-                  f"{s['xtrack_ss_m']:7.4f} {true_ss if true_ss is not None else float('nan'):7.4f} "
-                  f"{th['reversals_per_min_port']:5.1f} /{th['reversals_per_min_stbd']:5.1f} "
-                  f"{th['saturation_fraction']:6.3f} {th['thrust_step_rms_n']:6.2f}")
+            print(
+                f"{name:22s} {'wall' if wall else 'sim':6s} {'yes' if s['mission_complete'] else 'NO':>4s} "
+                f"{s['xtrack_ss_m']:7.4f} {true_ss if true_ss is not None else float('nan'):7.4f} "
+                f"{th['reversals_per_min_port']:5.1f} /{th['reversals_per_min_stbd']:5.1f} "
+                f"{th['saturation_fraction']:6.3f} {th['thrust_step_rms_n']:6.2f}"
+            )
         if wall_clock and res[(name, True)] and res[(name, False)]:
             w, s = res[(name, True)], res[(name, False)]
             rev = max(w["thrusters"]["reversals_per_min_port"], w["thrusters"]["reversals_per_min_stbd"])
             ratio = w["xtrack_ss_m"] / s["xtrack_ss_m"]
             good = w["mission_complete"] and rev <= 3.0 and ratio <= 1.2
             ok &= good
-            print(f"  target: wall clock <= 3 reversals/min per thruster ({rev:.1f}), xtrack_ss no more than 20 % "
-                  f"over SITL's clock's (x{ratio:.2f}{'; better by more than 20 %' if ratio < 0.8 else ''}): "
-                  f"{'OK' if good else 'MISS'}")
+            print(
+                f"  target: wall clock <= 3 reversals/min per thruster ({rev:.1f}), xtrack_ss no more than 20 % "
+                f"over SITL's clock's (x{ratio:.2f}{'; better by more than 20 %' if ratio < 0.8 else ''}): "
+                f"{'OK' if good else 'MISS'}"
+            )
     return ok
 
 
@@ -100,15 +131,29 @@ def slow_table() -> bool:
     ok = True
     sc = load_scenario("paper-disturbance")
     for lat in (0.0, 0.03, 0.06):
-        nav = nav_conditions({"preset": "dvl", "rate_hz": 5.0, "latency_s": lat, "velocity_latency_s": lat,
-                              "heading_sigma_deg": 0.5, "velocity_sigma_ms": 0.02, "name": "slow"})
+        nav = nav_conditions(
+            {
+                "preset": "dvl",
+                "rate_hz": 5.0,
+                "latency_s": lat,
+                "velocity_latency_s": lat,
+                "heading_sigma_deg": 0.5,
+                "velocity_sigma_ms": 0.02,
+                "name": "slow",
+            }
+        )
         m = simulate(sc, "ds-adrc", record=False, nav=nav).metrics
-        good = (m.mission_complete and max(m.reversals_per_min_port, m.reversals_per_min_stbd) <= 6.0
-                and m.xtrack_ss_m <= 0.05)
+        good = (
+            m.mission_complete
+            and max(m.reversals_per_min_port, m.reversals_per_min_stbd) <= 6.0
+            and m.xtrack_ss_m <= 0.05
+        )
         ok &= good
-        print(f"{lat * 1e3:6.0f}ms {'yes' if m.mission_complete else 'NO':>4s} {m.xtrack_ss_m:7.4f} "
-              f"{m.reversals_per_min_port:5.1f} /{m.reversals_per_min_stbd:5.1f} {m.saturation_fraction:6.3f} "
-              f"{m.thrust_step_rms_n:6.2f}  {'OK' if good else 'MISS'}")
+        print(
+            f"{lat * 1e3:6.0f}ms {'yes' if m.mission_complete else 'NO':>4s} {m.xtrack_ss_m:7.4f} "
+            f"{m.reversals_per_min_port:5.1f} /{m.reversals_per_min_stbd:5.1f} {m.saturation_fraction:6.3f} "
+            f"{m.thrust_step_rms_n:6.2f}  {'OK' if good else 'MISS'}"
+        )
     print("  target: <= 6 reversals/min per thruster, xtrack_ss <= 0.05 m")
     return ok
 

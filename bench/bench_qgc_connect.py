@@ -66,7 +66,7 @@ def ftp_get(conn, path: str, session: int = 7, timeout: float = 3.0) -> bytes | 
                 raw = bytes(m.payload)
                 _, sess, opc, size, req, burst, _, ofs = struct.unpack_from("<HBBBBBBI", raw)
                 if sess == session:
-                    yield opc, req, burst, ofs, raw[12:12 + size]
+                    yield opc, req, burst, ofs, raw[12 : 12 + size]
 
     send(4, len(path), 0, path.encode())
     opened = next((r for r in replies() if r[1] == 4), None)
@@ -80,7 +80,7 @@ def ftp_get(conn, path: str, session: int = 7, timeout: float = 3.0) -> bytes | 
                 continue
             if opc == 129:
                 break
-            got[ofs:ofs + len(data)] = data
+            got[ofs : ofs + len(data)] = data
             if burst:
                 break
         else:
@@ -107,28 +107,35 @@ def connect_like_qgc(conn, timeout=10.0) -> dict:
     a = _ack(conn, M.MAV_CMD_REQUEST_MESSAGE)
     # pymavlink's dialects lack PROTOCOL_VERSION (minimal.xml): it arrives as UNKNOWN_300, payload
     # version, min_version, max_version (uint16 LE) then the two 8-byte hashes
-    pv = conn.recv_match(type=["PROTOCOL_VERSION", "UNKNOWN_300"], blocking=True, timeout=3.0) if a and a.result == 0 else None
+    pv = (
+        conn.recv_match(type=["PROTOCOL_VERSION", "UNKNOWN_300"], blocking=True, timeout=3.0)
+        if a and a.result == 0
+        else None
+    )
     max_v = None
     if pv is not None:
         if hasattr(pv, "max_version"):
             max_v = pv.max_version
         else:  # .data is the whole MAVLink 2 frame: 10 header bytes, then the (zero-truncated) payload
             frame = bytes(pv.data)
-            payload = frame[10:10 + frame[1]].ljust(22, b"\0")
+            payload = frame[10 : 10 + frame[1]].ljust(22, b"\0")
             max_v = int.from_bytes(payload[4:6], "little")
     got["protocol_version"] = (a.result if a else None, max_v, time.monotonic() - t0)
     request(MSG_COMPONENT_METADATA)
     a = _ack(conn, M.MAV_CMD_REQUEST_MESSAGE)
     described = None
-    meta = conn.recv_match(type=["COMPONENT_METADATA", "UNKNOWN_397"], blocking=True, timeout=3.0) \
-        if a and a.result == 0 else None
+    meta = (
+        conn.recv_match(type=["COMPONENT_METADATA", "UNKNOWN_397"], blocking=True, timeout=3.0)
+        if a and a.result == 0
+        else None
+    )
     if meta is not None:  # not in pymavlink's dialect: the frame's payload, time_boot_ms u32, file_crc u32, uri
         import json
         import re
 
         frame = bytes(meta.data)
-        uri = frame[10:10 + frame[1]].ljust(108, b"\0")[8:].rstrip(b"\0").decode()
-        path = lambda u: re.sub(r"^/??\[;comp=\d+\]", "", "/" + u[len("mftp://"):])  # noqa: E731  FTPManager::_parseURI
+        uri = frame[10 : 10 + frame[1]].ljust(108, b"\0")[8:].rstrip(b"\0").decode()
+        path = lambda u: re.sub(r"^/??\[;comp=\d+\]", "", "/" + u[len("mftp://") :])  # noqa: E731  FTPManager::_parseURI
         general = ftp_get(conn, path(uri))
         types = json.loads(general)["metadataTypes"] if general else []
         param = next((t for t in types if t["type"] == 1), None)

@@ -39,17 +39,44 @@ def main() -> int:
     # the autopilot in SITL flies its own parameters (corner arcs): uuv-sim without the scenario's
     # parameter overrides (the paper's scenarios keep the paper's legs) flies the same
     ref = simulate(replace(load_scenario(args.scenario), params={}), "ds-adrc", record=False).metrics
-    print(f"uuv-sim {args.scenario}: xtrack RMS {ref.xtrack_rms_m:.3f} m, max {ref.xtrack_max_m:.3f} m, "
-          f"{ref.duration_s:.0f} s")
-    print(f"{'speedup':>7s} {'complete':>8s} {'RMS (m)':>8s} {'dRMS (m)':>8s} {'max (m)':>8s} {'sim s':>6s} {'wall s':>6s} "
-          f"{'x real':>6s} {'50 Hz held':>10s}")
+    print(
+        f"uuv-sim {args.scenario}: xtrack RMS {ref.xtrack_rms_m:.3f} m, max {ref.xtrack_max_m:.3f} m, "
+        f"{ref.duration_s:.0f} s"
+    )
+    print(
+        f"{'speedup':>7s} {'complete':>8s} {'RMS (m)':>8s} {'dRMS (m)':>8s} {'max (m)':>8s} {'sim s':>6s} "
+        f"{'wall s':>6s} "
+        f"{'x real':>6s} {'50 Hz held':>10s}"
+    )
     for i, s in enumerate(args.speedups):
         with tempfile.TemporaryDirectory() as d:
             summary = Path(d) / "s.json"
-            subprocess.run([sys.executable, "-m", "sitl.sitl_cli", "--autopilot", "--auto", "--quiet", "--instance", str(20 + i),
-                            "--mission", str(ROOT / "config" / "missions" / "paper.plan"), "--scenario", args.scenario,
-                            "--speedup", str(s), "--summary-json", str(summary), "--log-dir", f"{d}/logs",
-                            "--state-dir", f"{d}/state"], timeout=900, check=False)
+            subprocess.run(
+                [
+                    sys.executable,
+                    "-m",
+                    "sitl.sitl_cli",
+                    "--autopilot",
+                    "--auto",
+                    "--quiet",
+                    "--instance",
+                    str(20 + i),
+                    "--mission",
+                    str(ROOT / "config" / "missions" / "paper.plan"),
+                    "--scenario",
+                    args.scenario,
+                    "--speedup",
+                    str(s),
+                    "--summary-json",
+                    str(summary),
+                    "--log-dir",
+                    f"{d}/logs",
+                    "--state-dir",
+                    f"{d}/state",
+                ],
+                timeout=900,
+                check=False,
+            )
             r = json.loads(summary.read_text()) if summary.exists() else {}
             held = float("nan")
             logs = glob.glob(f"{d}/logs/control_*.csv")
@@ -60,8 +87,10 @@ def main() -> int:
         rms = r.get("xtrack_rms_m") or float("nan")
         wall = r.get("wall_s") or float("nan")
         sim = r.get("duration_sim_s") or float("nan")
-        print(f"{s:7g} {str(r.get('mission_complete')):>8s} {rms:8.3f} {rms - ref.xtrack_rms_m:+8.3f} "
-              f"{(r.get('xtrack_max_m') or float('nan')):8.3f} {sim:6.0f} {wall:6.1f} {sim / wall:6.1f} {held:10.1%}")
+        print(
+            f"{s:7g} {str(r.get('mission_complete')):>8s} {rms:8.3f} {rms - ref.xtrack_rms_m:+8.3f} "
+            f"{(r.get('xtrack_max_m') or float('nan')):8.3f} {sim:6.0f} {wall:6.1f} {sim / wall:6.1f} {held:10.1%}"
+        )
     return 0
 
 

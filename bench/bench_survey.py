@@ -29,6 +29,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from bench_sensor_nav import A50, ok, steady  # noqa: E402
+
 from sitl.closed_loop import simulate  # noqa: E402
 from sitl.environment import Current, Environment  # noqa: E402
 from sitl.estimated_nav import EstimatedNav  # noqa: E402
@@ -66,10 +67,21 @@ def fly(seed: int, acoustic: bool) -> dict:
     base = load_scenario("paper-current")
     # 0.3 m/s at the start, turning 90 deg over the hour and 0.3 m/s per km faster eastward (+0.07 m/s
     # across the survey's 220 m): a current that changes with time and place
-    cur = Current(0.3, math.radians(45.0), rotation_rads=math.radians(90.0) / 3600.0, gradient_ms_per_km=0.3,
-                  gradient_direction_rad=math.radians(90.0))
-    sc = replace(base, name="survey", start=(0.0, 0.0, 0.0, 0.0, 0.0, 0.0), path=lawnmower(),
-                 environment=Environment(currents=(cur,)), max_time_s=5400.0)
+    cur = Current(
+        0.3,
+        math.radians(45.0),
+        rotation_rads=math.radians(90.0) / 3600.0,
+        gradient_ms_per_km=0.3,
+        gradient_direction_rad=math.radians(90.0),
+    )
+    sc = replace(
+        base,
+        name="survey",
+        start=(0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+        path=lawnmower(),
+        environment=Environment(currents=(cur,)),
+        max_time_s=5400.0,
+    )
     cond = replace(A50, seed=seed, heading_bias_deg=0.2, **(ACOUSTIC if acoustic else {}))
     en = Recorded(cond, 0.02, start_xy=(0.0, 0.0))
     t0 = time.perf_counter()
@@ -87,41 +99,65 @@ def fly(seed: int, acoustic: bool) -> dict:
     out = en.outcomes
     big = [o for o in out if o[2] > 5.0]
     dist = float(np.sum(np.hypot(np.diff(log["x"]), np.diff(log["y"]))))
-    return {"complete": bool(m.mission_complete), "dist_km": dist / 1e3, "sim_s": float(log["t"][-1]),
-            "err_p95": float(np.percentile(err, 95)), "err_max": float(err.max()), "err_end": float(err[-1]),
-            "in_2sig": float(np.mean(err <= 2.0 * sig)), "step_max": float(step.max()), "fed_max": en.est.fed_max_m,
-            "fixes": len(out), "taken": sum(o[3] for o in out), "big": len(big), "big_refused": sum(not o[3] for o in big),
-            "ss": ss, "rev": max(m.reversals_per_min_port, m.reversals_per_min_stbd), "sat": m.saturation_fraction,
-            "current": (en.est.cn, en.est.ce), "true_current": cur.ne(float(log["t"][-1]), log["x"][-1], log["y"][-1]),
-            "wall_s": wall}
+    return {
+        "complete": bool(m.mission_complete),
+        "dist_km": dist / 1e3,
+        "sim_s": float(log["t"][-1]),
+        "err_p95": float(np.percentile(err, 95)),
+        "err_max": float(err.max()),
+        "err_end": float(err[-1]),
+        "in_2sig": float(np.mean(err <= 2.0 * sig)),
+        "step_max": float(step.max()),
+        "fed_max": en.est.fed_max_m,
+        "fixes": len(out),
+        "taken": sum(o[3] for o in out),
+        "big": len(big),
+        "big_refused": sum(not o[3] for o in big),
+        "ss": ss,
+        "rev": max(m.reversals_per_min_port, m.reversals_per_min_stbd),
+        "sat": m.saturation_fraction,
+        "current": (en.est.cn, en.est.ce),
+        "true_current": cur.ne(float(log["t"][-1]), log["x"][-1], log["y"][-1]),
+        "wall_s": wall,
+    }
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, nargs="+", default=[1])
     args = ap.parse_args()
-    print(f"Lawnmower survey: {LINES} lines of {LINE_M:g} m, {SPACING_M:g} m apart; 0.3 m/s current turning 90 deg "
-          "in the hour, 0.3 m/s per km faster eastward; DVL 5 Hz, AHRS 0.2 deg + 0.2 deg bias")
+    print(
+        f"Lawnmower survey: {LINES} lines of {LINE_M:g} m, {SPACING_M:g} m apart; 0.3 m/s current turning 90 deg "
+        "in the hour, 0.3 m/s per km faster eastward; DVL 5 Hz, AHRS 0.2 deg + 0.2 deg bias"
+    )
     for seed in args.seeds:
         for acoustic in (False, True):
             m = fly(seed, acoustic)
             name = "acoustic 1 Hz, 10 % out" if acoustic else "DVL + AHRS only"
             cn, ce = m["current"]
             tn, te = m["true_current"]
-            print(f"  seed {seed} {name}: {m['dist_km']:.2f} km in {m['sim_s']:.0f} s"
-                  f"{'' if m['complete'] else ' (NOT complete)'} ({m['wall_s']:.0f} s wall)")
-            print(f"    true position error p95 {m['err_p95']:.2f} m (target <= 1.5: {ok(m['err_p95'] <= 1.5)}), "
-                  f"max {m['err_max']:.2f}, at the end {m['err_end']:.2f} m; within 2 sigma {100 * m['in_2sig']:.0f} % "
-                  f"(target >= 95: {ok(m['in_2sig'] >= 0.95)})")
+            print(
+                f"  seed {seed} {name}: {m['dist_km']:.2f} km in {m['sim_s']:.0f} s"
+                f"{'' if m['complete'] else ' (NOT complete)'} ({m['wall_s']:.0f} s wall)"
+            )
+            print(
+                f"    true position error p95 {m['err_p95']:.2f} m (target <= 1.5: {ok(m['err_p95'] <= 1.5)}), "
+                f"max {m['err_max']:.2f}, at the end {m['err_end']:.2f} m; within 2 sigma {100 * m['in_2sig']:.0f} % "
+                f"(target >= 95: {ok(m['in_2sig'] >= 0.95)})"
+            )
             if acoustic:
-                print(f"    fixes {m['fixes']}, taken {m['taken']}; more than 5 m off: {m['big']}, refused "
-                      f"{m['big_refused']} (target all: {ok(m['big_refused'] == m['big'])})")
-            print(f"    largest correction fed into the position in a tick {m['fed_max']:.3f} m (target <= 0.05: "
-                  f"{ok(m['fed_max'] <= 0.05)}; the estimate carried to the control instant against the truth's motion: "
-                  f"{m['step_max']:.3f} m, its floor without any fix ~0.05 m); "
-                  f"true steady cross-track RMS {m['ss']:.3f} m (target <= 0.15: {ok(m['ss'] <= 0.15)}); "
-                  f"hard reversals {m['rev']:.1f} / min (target <= 3: {ok(m['rev'] <= 3)}), at a limit "
-                  f"{100 * m['sat']:.1f} %; current {cn:+.2f} {ce:+.2f} m/s (true {tn:+.2f} {te:+.2f})")
+                print(
+                    f"    fixes {m['fixes']}, taken {m['taken']}; more than 5 m off: {m['big']}, refused "
+                    f"{m['big_refused']} (target all: {ok(m['big_refused'] == m['big'])})"
+                )
+            print(
+                f"    largest correction fed into the position in a tick {m['fed_max']:.3f} m (target <= 0.05: "
+                f"{ok(m['fed_max'] <= 0.05)}; the estimate carried to the control instant against the truth's motion: "
+                f"{m['step_max']:.3f} m, its floor without any fix ~0.05 m); "
+                f"true steady cross-track RMS {m['ss']:.3f} m (target <= 0.15: {ok(m['ss'] <= 0.15)}); "
+                f"hard reversals {m['rev']:.1f} / min (target <= 3: {ok(m['rev'] <= 3)}), at a limit "
+                f"{100 * m['sat']:.1f} %; current {cn:+.2f} {ce:+.2f} m/s (true {tn:+.2f} {te:+.2f})"
+            )
 
 
 if __name__ == "__main__":

@@ -28,13 +28,18 @@ from sitl.thrusters import ThrusterSpec  # noqa: E402
 ALL = {"astern_ratio": 0.7, "dead_band_rpm": 150.0, "spin_down_s": 0.3}
 LAG = {"THR_TAU_UP": 0.1, "THR_TAU_DN": 0.3}  # the observers told the motors' lag (core.thrust_lag)
 # (name, the simulated thrusters, what the autopilot is told: THR_ASTERN, THR_TAU_UP / _DN)
-CASES = [("the MkII's (symmetric)", {}, {}), ("the MkII's, THR_TAU 0.1 s", {}, {"THR_TAU_UP": 0.1}),
-         ("astern 70 %", {"astern_ratio": 0.7}, {}),
-         ("astern 70 %, THR_ASTERN 0.7", {"astern_ratio": 0.7}, {"THR_ASTERN": 0.7}),
-         ("dead band 150 rpm", {"dead_band_rpm": 150.0}, {}), ("spin-down 0.3 s (up 0.1 s)", {"spin_down_s": 0.3}, {}),
-         ("spin-down 0.3 s, THR_TAU", {"spin_down_s": 0.3}, LAG),
-         ("all three", ALL, {}), ("all three, THR_ASTERN 0.7", ALL, {"THR_ASTERN": 0.7}),
-         ("all three, THR_ASTERN, THR_TAU", ALL, {"THR_ASTERN": 0.7, **LAG})]
+CASES = [
+    ("the MkII's (symmetric)", {}, {}),
+    ("the MkII's, THR_TAU 0.1 s", {}, {"THR_TAU_UP": 0.1}),
+    ("astern 70 %", {"astern_ratio": 0.7}, {}),
+    ("astern 70 %, THR_ASTERN 0.7", {"astern_ratio": 0.7}, {"THR_ASTERN": 0.7}),
+    ("dead band 150 rpm", {"dead_band_rpm": 150.0}, {}),
+    ("spin-down 0.3 s (up 0.1 s)", {"spin_down_s": 0.3}, {}),
+    ("spin-down 0.3 s, THR_TAU", {"spin_down_s": 0.3}, LAG),
+    ("all three", ALL, {}),
+    ("all three, THR_ASTERN 0.7", ALL, {"THR_ASTERN": 0.7}),
+    ("all three, THR_ASTERN, THR_TAU", ALL, {"THR_ASTERN": 0.7, **LAG}),
+]
 
 
 def main() -> None:
@@ -48,11 +53,12 @@ def main() -> None:
         sc = replace(base, thrusters=ThrusterSpec(**kw))
         cells = []
         for controller in ("ds-adrc", "dsc", "pid"):
-            m = simulate(sc, controller, params=sc.params_for(controller).replace(**told),
-                         record=False).metrics
+            m = simulate(sc, controller, params=sc.params_for(controller).replace(**told), record=False).metrics
             rev = max(m.reversals_per_min_port, m.reversals_per_min_stbd)
-            cells.append(f"{m.xtrack_ss_m:.4f} / {rev:4.1f} / {100 * m.saturation_fraction:4.1f} %"
-                         + ("" if m.mission_complete else " (incomplete)"))
+            cells.append(
+                f"{m.xtrack_ss_m:.4f} / {rev:4.1f} / {100 * m.saturation_fraction:4.1f} %"
+                + ("" if m.mission_complete else " (incomplete)")
+            )
         print(f"{name:<32}" + "".join(f"{c:>32}" for c in cells))
 
 

@@ -23,14 +23,15 @@ import yaml
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from bench_sensor_nav import steady  # noqa: E402
+
 from autopilot.config import Params, params_from_mapping  # noqa: E402
 from autopilot.core.hull import Hull  # noqa: E402
-from bench_sensor_nav import steady  # noqa: E402
 from sitl.closed_loop import simulate  # noqa: E402
 from sitl.estimated_nav import EstimatedNav  # noqa: E402
-from sitl.metrics import true_xtrack  # noqa: E402
 from sitl.identify import Prior, identify  # noqa: E402
 from sitl.identify_cli import result, vehicle_yaml  # noqa: E402
+from sitl.metrics import true_xtrack  # noqa: E402
 from sitl.scenario import load_scenario  # noqa: E402
 from sitl.sensors import load_nav  # noqa: E402
 from sitl.sysid_flight import fly_sysid  # noqa: E402
@@ -39,8 +40,24 @@ from sitl.vehicle import load_vehicle  # noqa: E402
 
 def tune(vehicle: str, runs: int, workers: int, seed: int, out: Path) -> tuple[dict, float, str]:
     t0 = time.perf_counter()
-    r = subprocess.run([sys.executable, "-m", "sitl.tune_cli", vehicle, "--runs", str(runs), "--workers", str(workers),
-                        "--seed", str(seed), "--out", str(out), "--quiet"], cwd=ROOT)
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "sitl.tune_cli",
+            vehicle,
+            "--runs",
+            str(runs),
+            "--workers",
+            str(workers),
+            "--seed",
+            str(seed),
+            "--out",
+            str(out),
+            "--quiet",
+        ],
+        cwd=ROOT,
+    )
     wall = time.perf_counter() - t0
     if r.returncode not in (0, 1):
         raise SystemExit(f"uuv-tune {vehicle} exited {r.returncode}")
@@ -53,9 +70,13 @@ def main() -> int:
     ap.add_argument("--runs", type=int, default=2000)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--seed", type=int, default=1)
-    ap.add_argument("--from", dest="reuse", metavar="DIR",
-                    help="fly the files an earlier run left in DIR (identified.yaml, tuned.yaml, tuned-true.yaml) "
-                         "instead of identifying and tuning again")
+    ap.add_argument(
+        "--from",
+        dest="reuse",
+        metavar="DIR",
+        help="fly the files an earlier run left in DIR (identified.yaml, tuned.yaml, tuned-true.yaml) "
+        "instead of identifying and tuning again",
+    )
     args = ap.parse_args()
     truth = load_vehicle(args.vehicle)
     if args.reuse:
@@ -81,9 +102,11 @@ def identify_and_tune(args, d: Path, truth):
     fitted = d / "identified.yaml"
     fitted.write_text(vehicle_yaml(ident, truth.thrusters, result(ident, ["(in process)"])))
     b = ident.b0()
-    print(f"2. fitted in {time.perf_counter() - t0:.1f} s: b0 yaw {b['yaw'][0]:.4g} (truth {truth.hull.b_yaw:.4g}), "
-          f"b0 surge {b['surge'][0]:.4g} (truth {truth.hull.b_surge:.4g}), astern {ident.value('astern_ratio'):.3f} "
-          f"(truth {truth.thrusters.astern_ratio}); {fitted}")
+    print(
+        f"2. fitted in {time.perf_counter() - t0:.1f} s: b0 yaw {b['yaw'][0]:.4g} (truth {truth.hull.b_yaw:.4g}), "
+        f"b0 surge {b['surge'][0]:.4g} (truth {truth.hull.b_surge:.4g}), astern {ident.value('astern_ratio'):.3f} "
+        f"(truth {truth.thrusters.astern_ratio}); {fitted}"
+    )
 
     # 2. tuned on the fit, and on the truth
     tuned, wall, note = tune(str(fitted), args.runs, args.workers, args.seed, d / "tuned.yaml")
@@ -102,15 +125,21 @@ def fly_side_by_side(args, truth, fitted: Path, tuned: dict, ref: dict) -> None:
     on_fit = params_from_mapping(tuned, None, "tuned.yaml")
     th = fit.thrusters  # the fitted motor lags, told to the observers (core.thrust_lag), which uuv-tune does not do
     told = on_fit.replace(THR_TAU_UP=th.time_constant_s, THR_TAU_DN=th.spin_down_s or th.time_constant_s)
-    sets = [("MkII defaults", Params(), Hull()),
-            ("tuned on the fit", on_fit, fit.hull),
-            ("tuned on the true model", params_from_mapping(ref, None, "tuned-true.yaml"), truth.hull),
-            ("tuned on the fit, THR_TAU", told, fit.hull)]
+    sets = [
+        ("MkII defaults", Params(), Hull()),
+        ("tuned on the fit", on_fit, fit.hull),
+        ("tuned on the true model", params_from_mapping(ref, None, "tuned-true.yaml"), truth.hull),
+        ("tuned on the fit, THR_TAU", told, fit.hull),
+    ]
     sc = truth.fly_in(load_scenario("paper-disturbance"))
-    print(f"4. paper-disturbance on the true {args.vehicle} (estimator: the pilot's steady cross-track, the "
-          "true one in brackets):")
-    print(f"   {'gains':28s} {'nav':9s} {'complete':>8s} {'ss (m)':>16s} {'RMS (m)':>8s} {'rev/min p, s':>13s} "
-          f"{'sat':>6s}")
+    print(
+        f"4. paper-disturbance on the true {args.vehicle} (estimator: the pilot's steady cross-track, the "
+        "true one in brackets):"
+    )
+    print(
+        f"   {'gains':28s} {'nav':9s} {'complete':>8s} {'ss (m)':>16s} {'RMS (m)':>8s} {'rev/min p, s':>13s} "
+        f"{'sat':>6s}"
+    )
     figures = {}
     for nav in ("ideal", "dvl", "estimator"):
         for label, p, hull in sets:
@@ -125,15 +154,19 @@ def fly_side_by_side(args, truth, fitted: Path, tuned: dict, ref: dict) -> None:
                 m = simulate(sc, "ds-adrc", params=p, nav=load_nav(nav), record=False).metrics
                 ss = f"{m.xtrack_ss_m:.4f}"
             figures[(label, nav)] = m
-            print(f"   {label:28s} {nav:9s} {str(m.mission_complete):>8s} {ss:>16s} {m.xtrack_rms_m:8.3f} "
-                  f"{m.reversals_per_min_port:6.1f},{m.reversals_per_min_stbd:5.1f} {m.saturation_fraction:6.3f}")
+            print(
+                f"   {label:28s} {nav:9s} {str(m.mission_complete):>8s} {ss:>16s} {m.xtrack_rms_m:8.3f} "
+                f"{m.reversals_per_min_port:6.1f},{m.reversals_per_min_stbd:5.1f} {m.saturation_fraction:6.3f}"
+            )
     for nav in ("ideal", "dvl", "estimator"):
         a, r, base = (figures[(k, nav)] for k in ("tuned on the fit", "tuned on the true model", "MkII defaults"))
         within = a.xtrack_ss_m <= 1.2 * r.xtrack_ss_m
         healthy = max(a.reversals_per_min_port, a.reversals_per_min_stbd) <= 3.0
-        print(f"   {nav}: tuned-on-fit / tuned-on-truth = {a.xtrack_ss_m / r.xtrack_ss_m:.2f} (target <= 1.2: "
-              f"{'OK' if within else 'MISS'}); reversals <= 3/min: {'OK' if healthy else 'MISS'}; against the defaults "
-              f"{a.xtrack_ss_m / base.xtrack_ss_m:.2f}x their cross-track")
+        print(
+            f"   {nav}: tuned-on-fit / tuned-on-truth = {a.xtrack_ss_m / r.xtrack_ss_m:.2f} (target <= 1.2: "
+            f"{'OK' if within else 'MISS'}); reversals <= 3/min: {'OK' if healthy else 'MISS'}; against the defaults "
+            f"{a.xtrack_ss_m / base.xtrack_ss_m:.2f}x their cross-track"
+        )
 
 
 if __name__ == "__main__":

@@ -22,9 +22,12 @@ from sitl.turns import cases, scenario
 
 def row(name, m):
     f = lambda v, d=3: "-" if not math.isfinite(v) else f"{v:.{d}f}"  # noqa: E731
-    print(f"{name:24s} {m.reversals_per_min_port:5.1f} / {m.reversals_per_min_stbd:<5.1f} {100 * m.saturation_fraction:6.2f} "
-          f"{f(m.xtrack_ss_m, 4):>8s} {f(m.xtrack_turn_rms_m):>7s} {f(m.xtrack_leg_rms_m):>7s} {m.duration_s:7.1f}"
-          f" {'yes' if m.mission_complete else 'NO'}")
+    print(
+        f"{name:24s} {m.reversals_per_min_port:5.1f} / {m.reversals_per_min_stbd:<5.1f} "
+        f"{100 * m.saturation_fraction:6.2f} "
+        f"{f(m.xtrack_ss_m, 4):>8s} {f(m.xtrack_turn_rms_m):>7s} {f(m.xtrack_leg_rms_m):>7s} {m.duration_s:7.1f}"
+        f" {'yes' if m.mission_complete else 'NO'}"
+    )
 
 
 def main() -> None:
@@ -37,14 +40,20 @@ def main() -> None:
             m = simulate(scenario(path), "ds-adrc", params=p, record=False).metrics
             row(name, m)
             if fillet:
-                ok = (max(m.reversals_per_min_port, m.reversals_per_min_stbd) <= 3.0 and m.saturation_fraction <= 0.02
-                      and m.xtrack_ss_m <= 0.05 and m.xtrack_turn_rms_m <= 0.15 and m.mission_complete)
+                ok = (
+                    max(m.reversals_per_min_port, m.reversals_per_min_stbd) <= 3.0
+                    and m.saturation_fraction <= 0.02
+                    and m.xtrack_ss_m <= 0.05
+                    and m.xtrack_turn_rms_m <= 0.15
+                    and m.mission_complete
+                )
                 if not ok:
                     misses.append(name)
     print(f"\ntargets (arcs): {'OK' if not misses else 'MISS: ' + ', '.join(misses)}")
     print(f"\npivots instead of arcs above 120 deg (WP_PIVOT_ANGLE = 120)\n{head}")
-    m = simulate(scenario(cases()["150 deg zigzag"]), "ds-adrc", params=Params().replace(WP_PIVOT_ANGLE=120.0),
-                 record=False).metrics
+    m = simulate(
+        scenario(cases()["150 deg zigzag"]), "ds-adrc", params=Params().replace(WP_PIVOT_ANGLE=120.0), record=False
+    ).metrics
     row("150 deg zigzag, pivots", m)
     print(f"\nthe paper's mission (uuv-sim paper-current, 0.5 m/s current)\n{head}")
     for fillet in (0, 1):

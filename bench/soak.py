@@ -66,15 +66,26 @@ def soak_scenario(rng: random.Random, sim_total_s: float, path: Path) -> tuple[P
     currents, t = [], 50.0
     while t < sim_total_s:
         nxt = t + rng.uniform(150, 250)
-        currents.append({"speed_ms": round(rng.uniform(0, 0.5), 2), "direction_deg": round(rng.uniform(0, 360)),
-                         "start_s": round(t), "end_s": round(nxt)})
+        currents.append(
+            {
+                "speed_ms": round(rng.uniform(0, 0.5), 2),
+                "direction_deg": round(rng.uniform(0, 360)),
+                "start_s": round(t),
+                "end_s": round(nxt),
+            }
+        )
         t = nxt
     drops, t = [], 120.0
     while t < sim_total_s:
         drops.append([round(t), round(rng.uniform(1, 3), 1)])
         t += rng.uniform(250, 350)
-    sc.update(name="soak", description="soak: random current steps and nav dropouts", max_time_s=sim_total_s,
-              environment={"current": currents}, faults={"nav_dropout": drops})
+    sc.update(
+        name="soak",
+        description="soak: random current steps and nav dropouts",
+        max_time_s=sim_total_s,
+        environment={"current": currents},
+        faults={"nav_dropout": drops},
+    )
     path.write_text(yaml.safe_dump(sc, sort_keys=False))
     return path, len(drops)
 
@@ -90,8 +101,9 @@ def wait_for_autopilot(sitl: subprocess.Popen, port: int, timeout_s: float = 60.
         except OSError:
             time.sleep(0.5)
             continue
-        conn = mavutil.mavlink_connection(f"tcp:127.0.0.1:{port}", source_system=255, source_component=190,
-                                          dialect="common", autoreconnect=True)
+        conn = mavutil.mavlink_connection(
+            f"tcp:127.0.0.1:{port}", source_system=255, source_component=190, dialect="common", autoreconnect=True
+        )
         return conn, child_pid(sitl.pid)
     raise SystemExit(f"soak: no autopilot on tcp 127.0.0.1:{port} after {timeout_s:g} s")
 
@@ -108,9 +120,27 @@ def main() -> int:
     tmp = Path(tempfile.mkdtemp(prefix="soak-"))
     scenario, drops = soak_scenario(rng, sim_total, tmp / "soak-scenario.yaml")
     port = 5760 + 10 * args.instance
-    sitl = subprocess.Popen([sys.executable, "-m", "sitl.sitl_cli", "--autopilot", "--instance", str(args.instance),
-                             "--mission", str(ROOT / "config" / "missions" / "paper.plan"), "--speedup", str(args.speedup),
-                             "--scenario", str(scenario), "--state-dir", str(tmp / "state"), "--log-dir", str(tmp / "logs"), "--quiet"])
+    sitl = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "sitl.sitl_cli",
+            "--autopilot",
+            "--instance",
+            str(args.instance),
+            "--mission",
+            str(ROOT / "config" / "missions" / "paper.plan"),
+            "--speedup",
+            str(args.speedup),
+            "--scenario",
+            str(scenario),
+            "--state-dir",
+            str(tmp / "state"),
+            "--log-dir",
+            str(tmp / "logs"),
+            "--quiet",
+        ]
+    )
     completed = failsafes = 0
     rss = []
     try:
@@ -161,14 +191,22 @@ def main() -> int:
     held_share = float(np.mean(np.concatenate(held))) if held else float("nan")
     late = np.concatenate(late) if late else np.array([np.nan])
     print(f"soak: {args.minutes:g} min wall at {args.speedup:g}x ({sim_total:.0f} s sim planned), seed {args.seed}")
-    print(f"missions completed: {completed}; failsafes survived (mission restarted after): {failsafes} "
-          f"of {drops} nav dropouts scheduled")
+    print(
+        f"missions completed: {completed}; failsafes survived (mission restarted after): {failsafes} "
+        f"of {drops} nav dropouts scheduled"
+    )
     if rss:
         half = rss[len(rss) // 2]
-        print(f"autopilot RSS: start {rss[0] / 1024:.1f} MiB, half-way {half / 1024:.1f} MiB, end {rss[-1] / 1024:.1f} MiB "
-              f"(second-half growth {(rss[-1] - half) / 1024:+.1f} MiB; {len(rss)} samples, every 10 s)")
-    print(f"control ticks exactly 20 ms of sim time apart: {held_share:.2%}; ticks started late: {int(np.sum(late > 1e-3))} "
-          f"of {late.size}, max {np.nanmax(late):.2f} ms (sim time: how far behind its deadline a tick started)")
+        print(
+            f"autopilot RSS: start {rss[0] / 1024:.1f} MiB, half-way {half / 1024:.1f} MiB, end {rss[-1] / 1024:.1f} "
+            "MiB "
+            f"(second-half growth {(rss[-1] - half) / 1024:+.1f} MiB; {len(rss)} samples, every 10 s)"
+        )
+    print(
+        f"control ticks exactly 20 ms of sim time apart: {held_share:.2%}; ticks started late: "
+        f"{int(np.sum(late > 1e-3))} "
+        f"of {late.size}, max {np.nanmax(late):.2f} ms (sim time: how far behind its deadline a tick started)"
+    )
     return 0
 
 

@@ -47,8 +47,10 @@ def main() -> int:
             g = gcs[(gcs[:, 0] < w1) & (gcs[:, 0] + gcs[:, 1] > w0)]
             in_gc += overlap(g[:, 0], g[:, 0] + g[:, 1], w0, w1).sum()
     total = late_s[late_idx].sum()
-    print(f"{len(late_idx)} of {len(late_s)} ticks more than {args.over_ms:g} ms late; summed lateness "
-          f"{total * 1e3:.0f} ms")
+    print(
+        f"{len(late_idx)} of {len(late_s)} ticks more than {args.over_ms:g} ms late; summed lateness "
+        f"{total * 1e3:.0f} ms"
+    )
     if total <= 0:
         return 0
     rest = total - in_select - sum(shares.values())

@@ -77,28 +77,40 @@ DEFAULT_CHANNELS = (ThrusterChannel("port", 1, 7, 1), ThrusterChannel("stbd", 2,
 
 
 class ThrusterCodec:
-    def __init__(self, protocol: CanProtocol = CanProtocol(), channels: tuple[ThrusterChannel, ...] = DEFAULT_CHANNELS,
-                 base_dir: Path | None = None):
+    def __init__(
+        self,
+        protocol: CanProtocol = CanProtocol(),
+        channels: tuple[ThrusterChannel, ...] = DEFAULT_CHANNELS,
+        base_dir: Path | None = None,
+    ):
         path = Path(protocol.dbc)
         if not path.is_absolute():
             path = (base_dir / path) if base_dir and (base_dir / path).exists() else config_file(protocol.dbc)
         try:
             self.db = cantools.database.load_file(str(path))
         except (OSError, cantools.database.UnsupportedDatabaseFormatError, Exception) as exc:
-            raise ConfigError(f"can.dbc: cannot load {path} ({str(exc).splitlines()[0] if str(exc) else type(exc).__name__})") from None
+            raise ConfigError(
+                f"can.dbc: cannot load {path} ({str(exc).splitlines()[0] if str(exc) else type(exc).__name__})"
+            ) from None
         self.protocol = protocol
         try:
             self.cmd = self.db.get_message_by_name(protocol.command_message)
             self.status = self.db.get_message_by_name(protocol.status_message)
         except KeyError as exc:
             raise ConfigError(f"can: message {exc} not in {path.name}") from None
-        for msg, sig in ((self.cmd, protocol.command_signal), (self.status, protocol.status_rpm_signal),
-                         (self.status, protocol.status_current_signal), (self.status, protocol.status_duty_signal)):
+        for msg, sig in (
+            (self.cmd, protocol.command_signal),
+            (self.status, protocol.status_rpm_signal),
+            (self.status, protocol.status_current_signal),
+            (self.status, protocol.status_duty_signal),
+        ):
             if sig not in [s.name for s in msg.signals]:
                 raise ConfigError(f"can: signal {sig!r} not in message {msg.name} of {path.name}")
         self.power_msgs: dict[int, tuple[Any, str, str]] = {}  # frame id base -> (message, signal, field)
-        for name, sig, fld in ((protocol.voltage_message, protocol.voltage_signal, "voltage_v"),
-                               (protocol.input_current_message, protocol.input_current_signal, "current_a")):
+        for name, sig, fld in (
+            (protocol.voltage_message, protocol.voltage_signal, "voltage_v"),
+            (protocol.input_current_message, protocol.input_current_signal, "current_a"),
+        ):
             if not name:
                 continue
             try:
@@ -161,8 +173,12 @@ class ThrusterCodec:
         except Exception as exc:
             raise CodecError(f"status frame 0x{arbitration_id:x}: {exc}") from None
         p = self.protocol
-        st = EscStatus(c.name, c.direction * float(d[p.status_rpm_signal]) / self._scale(c), float(d[p.status_current_signal]),
-                       float(d[p.status_duty_signal]))
+        st = EscStatus(
+            c.name,
+            c.direction * float(d[p.status_rpm_signal]) / self._scale(c),
+            float(d[p.status_current_signal]),
+            float(d[p.status_duty_signal]),
+        )
         self._last_status[arbitration_id] = (payload, st)
         return st
 
@@ -204,12 +220,15 @@ class ThrusterCodec:
         d = self.cmd.decode(bytes(data[: self.cmd.length]), decode_choices=False)
         return c.name, c.direction * float(d[self.protocol.command_signal]) / self._scale(c)
 
-    def encode_status(self, name: str, rpm: float, current_a: float = 0.0, duty: float = 0.0) -> tuple[int, bytes, bool]:
+    def encode_status(
+        self, name: str, rpm: float, current_a: float = 0.0, duty: float = 0.0
+    ) -> tuple[int, bytes, bool]:
         c = self.channels[name]
         p = self.protocol
         erpm = max(-INT32, min(INT32, int(round(c.direction * rpm * self._scale(c)))))
-        data = self.status.encode({p.status_rpm_signal: erpm, p.status_current_signal: current_a,
-                                   p.status_duty_signal: duty}, strict=False)
+        data = self.status.encode(
+            {p.status_rpm_signal: erpm, p.status_current_signal: current_a, p.status_duty_signal: duty}, strict=False
+        )
         return self._status_base | c.node, bytes(data), self.status.is_extended_frame
 
     @classmethod
@@ -222,9 +241,11 @@ class ThrusterCodec:
         cmd, st, pw = d.get("command") or {}, d.get("status") or {}, d.get("power") or {}
         proto = CanProtocol(
             dbc=str(d.get("dbc", "vesc.dbc")),
-            command_message=str(cmd.get("message", "VESC_SET_RPM")), command_signal=str(cmd.get("signal", "ERPM")),
+            command_message=str(cmd.get("message", "VESC_SET_RPM")),
+            command_signal=str(cmd.get("signal", "ERPM")),
             command_scale=str(cmd.get("scale", "pole_pairs")),
-            status_message=str(st.get("message", "VESC_STATUS_1")), status_rpm_signal=str(st.get("rpm_signal", "ERPM")),
+            status_message=str(st.get("message", "VESC_STATUS_1")),
+            status_rpm_signal=str(st.get("rpm_signal", "ERPM")),
             status_current_signal=str(st.get("current_signal", "CURRENT")),
             status_duty_signal=str(st.get("duty_signal", "DUTY")),
             node_bits=_int(d.get("node_bits", 8), "can.node_bits", 1, 28),
@@ -243,9 +264,14 @@ class ThrusterCodec:
             unknown = set(spec) - {"node", "pole_pairs", "direction"}
             if unknown:
                 raise ConfigError(f"can.thrusters.{name}: unknown key(s) {', '.join(sorted(unknown))}")
-            channels.append(ThrusterChannel(str(name), _int(spec.get("node"), f"can.thrusters.{name}.node", 0, 2**28),
-                                            _int(spec.get("pole_pairs", 7), f"can.thrusters.{name}.pole_pairs", 1, 1000),
-                                            _int(spec.get("direction", 1), f"can.thrusters.{name}.direction", -1, 1)))
+            channels.append(
+                ThrusterChannel(
+                    str(name),
+                    _int(spec.get("node"), f"can.thrusters.{name}.node", 0, 2**28),
+                    _int(spec.get("pole_pairs", 7), f"can.thrusters.{name}.pole_pairs", 1, 1000),
+                    _int(spec.get("direction", 1), f"can.thrusters.{name}.direction", -1, 1),
+                )
+            )
         return cls(proto, tuple(channels), base_dir)
 
 

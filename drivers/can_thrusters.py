@@ -20,8 +20,9 @@ from __future__ import annotations
 import abc
 import logging
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import Any
 
 import can
 
@@ -54,7 +55,7 @@ class ThrusterDriver(abc.ABC):
     @abc.abstractmethod
     def health(self, now: float) -> ThrusterStatus: ...
 
-    def set_params(self, params) -> None:
+    def set_params(self, params) -> None:  # noqa: B027 (optional: most drivers take nothing)
         """A parameter set was accepted (a driver takes what it uses; default nothing)."""
 
     @abc.abstractmethod
@@ -70,22 +71,34 @@ def open_bus(interface: str, channel: str, options: dict[str, Any] | None = None
     try:
         return can.Bus(interface=interface, channel=channel, **opts)
     except (can.CanError, OSError, ValueError, ImportError, TypeError) as exc:
-        raise ConfigError(f"can: cannot open {interface}:{channel} ({exc}); {_what_to_check(interface, channel)}") from None
+        raise ConfigError(
+            f"can: cannot open {interface}:{channel} ({exc}); {_what_to_check(interface, channel)}"
+        ) from None
 
 
 def _what_to_check(interface: str, channel: str) -> str:
     if interface == "socketcan":
-        return (f"check that {channel} exists and is up (`ip link show {channel}`; bring it up with "
-                f"`sudo ip link set {channel} up type can bitrate 500000`) and that the kernel modules are "
-                f"loaded (`lsmod | grep can`: can, can_raw and the adapter's driver, e.g. gs_usb or mcp251x)")
+        return (
+            f"check that {channel} exists and is up (`ip link show {channel}`; bring it up with "
+            f"`sudo ip link set {channel} up type can bitrate 500000`) and that the kernel modules are "
+            f"loaded (`lsmod | grep can`: can, can_raw and the adapter's driver, e.g. gs_usb or mcp251x)"
+        )
     if interface == "udp_multicast":
         return "check that the host has multicast on loopback (`ip route get 239.74.163.2`) and msgpack is installed"
     return f"check the python-can interface name and channel (can.Bus(interface={interface!r}, channel={channel!r}))"
 
 
 class CanThrusterDriver(ThrusterDriver):
-    def __init__(self, codec: ThrusterCodec, interface: str, channel: str, clock: Callable[[], float],
-                 status_timeout_s: float = 0.5, bus_options: dict | None = None, bus: can.BusABC | None = None):
+    def __init__(
+        self,
+        codec: ThrusterCodec,
+        interface: str,
+        channel: str,
+        clock: Callable[[], float],
+        status_timeout_s: float = 0.5,
+        bus_options: dict | None = None,
+        bus: can.BusABC | None = None,
+    ):
         self.codec = codec
         self.interface, self.channel, self.bus_options = interface, channel, bus_options
         self.clock = clock
@@ -107,8 +120,13 @@ class CanThrusterDriver(ThrusterDriver):
     async def start(self) -> None:
         if self.bus is None:
             self.bus = open_bus(self.interface, self.channel, self.bus_options)
-        LOG.info("thrusters: CAN %s:%s, ESC nodes port %d stbd %d", self.interface, self.channel,
-                 self.codec.channels["port"].node, self.codec.channels["stbd"].node)
+        LOG.info(
+            "thrusters: CAN %s:%s, ESC nodes port %d stbd %d",
+            self.interface,
+            self.channel,
+            self.codec.channels["port"].node,
+            self.codec.channels["stbd"].node,
+        )
 
     def poll(self) -> None:
         """Read every frame waiting on the bus (up to MAX_FRAMES_A_POLL) without blocking."""
@@ -155,8 +173,10 @@ class CanThrusterDriver(ThrusterDriver):
     def battery(self, now: float) -> tuple[float | None, float | None]:
         """(voltage, current) of the pack from the ESCs' reports younger than the status timeout:
         the mean of the input voltages (one pack feeds both), the sum of the input currents."""
+
         def fresh(fld: str) -> list[float]:
             return [v for (name, f), (v, t) in self.power.items() if f == fld and now - t <= self.status_timeout_s]
+
         volts, amps = fresh("voltage_v"), fresh("current_a")
         return (sum(volts) / len(volts) if volts else None), (sum(amps) if amps else None)
 

@@ -27,8 +27,9 @@ import asyncio
 import json
 import logging
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any
 
 from .background import stop_task
 from .lines import LineParser
@@ -112,15 +113,25 @@ def parse_report(obj: Any) -> DvlVelocity | DvlDeadReckoning | DvlResponse:
         beams = obj.get("transducers", [])
         if not isinstance(beams, list):
             raise DvlError(f"{w}: field 'transducers' is not a list")
-        return DvlVelocity(_num(obj, "time_of_validity", w) * 1e-6, _num(obj, "time_of_transmission", w) * 1e-6,
-                           _num(obj, "vx", w), _num(obj, "vy", w), _num(obj, "vz", w), _num(obj, "fom", w),
-                           _bool(obj, "velocity_valid", w), _num(obj, "altitude", w), covariance,
-                           sum(1 for b in beams if isinstance(b, dict) and b.get("beam_valid") is True),
-                           int(_num(obj, "status", w)))
+        return DvlVelocity(
+            _num(obj, "time_of_validity", w) * 1e-6,
+            _num(obj, "time_of_transmission", w) * 1e-6,
+            _num(obj, "vx", w),
+            _num(obj, "vy", w),
+            _num(obj, "vz", w),
+            _num(obj, "fom", w),
+            _bool(obj, "velocity_valid", w),
+            _num(obj, "altitude", w),
+            covariance,
+            sum(1 for b in beams if isinstance(b, dict) and b.get("beam_valid") is True),
+            int(_num(obj, "status", w)),
+        )
     if kind == "position_local":
         w = "dead-reckoning report"
-        return DvlDeadReckoning(*(_num(obj, k, w) for k in ("ts", "x", "y", "z", "std", "roll", "pitch", "yaw")),
-                                int(_num(obj, "status", w)))
+        return DvlDeadReckoning(
+            *(_num(obj, k, w) for k in ("ts", "x", "y", "z", "std", "roll", "pitch", "yaw")),
+            int(_num(obj, "status", w)),
+        )
     if kind == "response":
         w = "command response"
         to, msg = obj.get("response_to"), obj.get("error_message", "")
@@ -165,8 +176,15 @@ class DvlClient:
     ``clock`` gives the arrival time (the autopilot's monotonic clock). A lost connection is
     retried after ``retry_s`` doubling up to ``retry_max_s``; ``connected`` says whether one is up."""
 
-    def __init__(self, host: str, port: int = PORT, on_report: Callable[[Any, float], None] = lambda r, t: None,
-                 clock: Callable[[], float] | None = None, retry_s: float = 0.5, retry_max_s: float = 5.0):
+    def __init__(
+        self,
+        host: str,
+        port: int = PORT,
+        on_report: Callable[[Any, float], None] = lambda r, t: None,
+        clock: Callable[[], float] | None = None,
+        retry_s: float = 0.5,
+        retry_max_s: float = 5.0,
+    ):
         self.host, self.port = host, port
         self.on_report = on_report
         self.clock = clock or (lambda: asyncio.get_running_loop().time())

@@ -29,7 +29,7 @@ class LineParser:
         out = []
         while (end := self._buf.find(b"\n")) >= 0:
             line = bytes(self._buf[:end]).strip()
-            del self._buf[:end + 1]
+            del self._buf[: end + 1]
             if line and (item := self.parse_line(line)) is not None:
                 out.append(item)
         if len(self._buf) > self.max_line:

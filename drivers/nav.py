@@ -1,7 +1,7 @@
 """Navigation input: MAVLink ODOMETRY (and ATTITUDE) on its own link -> NavState, with staleness.
 
-Expected (docs/architecture.md, "Processes and wires"): ``frame_id`` MAV_FRAME_LOCAL_NED (x north, y east, m, from the home
-point), ``child_frame_id`` MAV_FRAME_BODY_FRD (vx = surge u, vy = sway v over ground, m/s),
+Expected (docs/architecture.md, "Processes and wires"): ``frame_id`` MAV_FRAME_LOCAL_NED (x north, y east, m,
+from the home point), ``child_frame_id`` MAV_FRAME_BODY_FRD (vx = surge u, vy = sway v over ground, m/s),
 yaw in the quaternion, ``yawspeed`` = r (rad/s), ``time_usec`` the time of validity. Velocities
 given in MAV_FRAME_LOCAL_NED instead are rotated into the body. A frame with a non-finite field
 or another frame convention is refused and counted, never passed on.
@@ -79,7 +79,9 @@ class NavSource:
         if nav is None:
             self.counters["refused"] += 1
             if not self._warned:
-                LOG.warning("nav: refused an ODOMETRY (frame %s/%s or a non-finite field)", msg.frame_id, msg.child_frame_id)
+                LOG.warning(
+                    "nav: refused an ODOMETRY (frame %s/%s or a non-finite field)", msg.frame_id, msg.child_frame_id
+                )
                 self._warned = True
             return None
         self.counters["odometry"] += 1
@@ -154,8 +156,9 @@ def odometry_to_nav(msg) -> NavState | None:
     vals = (msg.x, msg.y, psi, vx, vy, msg.yawspeed)
     if not all(math.isfinite(v) for v in vals) or not all(math.isfinite(v) for v in q):
         return None
-    return NavState(msg.time_usec * 1e-6, float(msg.x), float(msg.y), psi, float(vx), float(vy), float(msg.yawspeed),
-                    vel_ok=vel_ok)
+    return NavState(
+        msg.time_usec * 1e-6, float(msg.x), float(msg.y), psi, float(vx), float(vy), float(msg.yawspeed), vel_ok=vel_ok
+    )
 
 
 def attitude_message(t_s: float, psi: float, r: float):
@@ -166,6 +169,23 @@ def attitude_message(t_s: float, psi: float, r: float):
 def odometry_message(t_s: float, x: float, y: float, psi: float, u: float, v: float, r: float):
     """An ODOMETRY as docs/architecture.md specifies it (what SITL sends; what an INS/DVL bridge should send)."""
     nan9 = [math.nan] * 21
-    return mavlink.MAVLink_odometry_message(int(t_s * 1e6), mavlink.MAV_FRAME_LOCAL_NED, mavlink.MAV_FRAME_BODY_FRD,
-                                            x, y, 0.0, quaternion_from_yaw(psi), u, v, 0.0, 0.0, 0.0, r, nan9, nan9, 0,
-                                            mavlink.MAV_ESTIMATOR_TYPE_VIO, 100)
+    return mavlink.MAVLink_odometry_message(
+        int(t_s * 1e6),
+        mavlink.MAV_FRAME_LOCAL_NED,
+        mavlink.MAV_FRAME_BODY_FRD,
+        x,
+        y,
+        0.0,
+        quaternion_from_yaw(psi),
+        u,
+        v,
+        0.0,
+        0.0,
+        0.0,
+        r,
+        nan9,
+        nan9,
+        0,
+        mavlink.MAV_ESTIMATOR_TYPE_VIO,
+        100,
+    )

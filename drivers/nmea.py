@@ -21,8 +21,9 @@ import asyncio
 import logging
 import math
 import threading
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any
 
 import pynmea2
 
@@ -117,7 +118,7 @@ class NmeaParser(LineParser):
 
 
 class _Udp(asyncio.DatagramProtocol):
-    def __init__(self, link: "NmeaLink"):
+    def __init__(self, link: NmeaLink):
         self.link = link
 
     def datagram_received(self, data: bytes, addr) -> None:
@@ -127,8 +128,13 @@ class _Udp(asyncio.DatagramProtocol):
 class NmeaLink:
     """One NMEA source; ``on_data(item, arrival_s)`` for each fix or heading."""
 
-    def __init__(self, url: str, on_data: Callable[[Any, float], None], clock: Callable[[], float] | None = None,
-                 retry_s: float = 0.5):
+    def __init__(
+        self,
+        url: str,
+        on_data: Callable[[Any, float], None],
+        clock: Callable[[], float] | None = None,
+        retry_s: float = 0.5,
+    ):
         kind, _, rest = url.partition(":")
         if kind not in ("udp", "tcp", "serial") or not rest:
             raise ValueError(f"nmea link {url!r}: expected udp:HOST:PORT, tcp:HOST:PORT or serial:DEVICE[:BAUD]")
@@ -159,8 +165,11 @@ class NmeaLink:
         else:
             import serial  # pyserial
 
-            device, _, baud = self.rest.rpartition(":") if self.rest.count(":") and self.rest.rsplit(":", 1)[1].isdigit() \
+            device, _, baud = (
+                self.rest.rpartition(":")
+                if self.rest.count(":") and self.rest.rsplit(":", 1)[1].isdigit()
                 else (self.rest, "", "4800")
+            )
             port = self.serial_port = serial.serial_for_url(device, baudrate=int(baud), timeout=0.2)
             thread = threading.Thread(target=self._serial, args=(port,), name="nmea-serial", daemon=True)
             thread.start()

@@ -34,8 +34,15 @@ import logging
 import math
 from dataclasses import dataclass
 
-from autopilot.core.estimator import (AcousticReport, DeadReckoning, EstimatorHealth, EstimatorSettings, EstimatorStatus,
-                                      RefusalNotice, estimator_status)
+from autopilot.core.estimator import (
+    AcousticReport,
+    DeadReckoning,
+    EstimatorHealth,
+    EstimatorSettings,
+    EstimatorStatus,
+    RefusalNotice,
+    estimator_status,
+)
 from autopilot.core.geo import Home
 from autopilot.core.hull import Hull
 
@@ -43,8 +50,8 @@ from .ahrs import AhrsReader
 from .dvl_a50 import PORT as DVL_PORT
 from .dvl_a50 import DvlClient, DvlVelocity
 from .nav import NavSample
-from .timesync import NavClock
 from .nmea import GpsFix, NmeaLink
+from .timesync import NavClock
 from .ugps import AcousticFix, UgpsClient
 
 LOG = logging.getLogger(__name__)
@@ -75,8 +82,16 @@ class SensorNavSettings:
 
 
 class SensorNavSource:
-    def __init__(self, settings: SensorNavSettings, origin: Home, timeout_s: float = 0.5, max_sigma_m: float = 0.0,
-                 nav_clock: NavClock | None = None, clock=None, hull: Hull | None = None):
+    def __init__(
+        self,
+        settings: SensorNavSettings,
+        origin: Home,
+        timeout_s: float = 0.5,
+        max_sigma_m: float = 0.0,
+        nav_clock: NavClock | None = None,
+        clock=None,
+        hull: Hull | None = None,
+    ):
         self.settings = s = settings
         self.origin = origin
         self.timeout_s, self.max_sigma_m = timeout_s, max_sigma_m
@@ -84,13 +99,17 @@ class SensorNavSource:
         self.nav_clock = nav_clock or NavClock("jitter")
         self.ahrs = AhrsReader(s.ahrs_sysid, s.ahrs_yaw_offset_rad, self.nav_clock)
         self.clock = clock
-        self.dvl = (DvlClient(s.dvl_host, s.dvl_port, self._on_dvl, clock=clock) if s.dvl_host else None)
+        self.dvl = DvlClient(s.dvl_host, s.dvl_port, self._on_dvl, clock=clock) if s.dvl_host else None
         self.gps = NmeaLink(s.gps_link, self._on_gps, clock=clock) if s.gps_link else None
-        self.ugps = (UgpsClient(s.ugps_url, self._on_acoustic, clock or _no_clock, s.ugps_rate_hz, s.ugps_latency_s,
-                                s.ugps_depth_m) if s.ugps_url else None)
+        self.ugps = (
+            UgpsClient(
+                s.ugps_url, self._on_acoustic, clock or _no_clock, s.ugps_rate_hz, s.ugps_latency_s, s.ugps_depth_m
+            )
+            if s.ugps_url
+            else None
+        )
         self.usbl = NmeaLink(s.usbl_link, self._on_usbl, clock=clock) if s.usbl_link else None
-        self.counters = {"dvl_used": 0, "dvl_refused": 0, "fixes": 0, "no_fix": 0, "acoustic": 0,
-                         "acoustic_refused": 0}
+        self.counters = {"dvl_used": 0, "dvl_refused": 0, "fixes": 0, "no_fix": 0, "acoustic": 0, "acoustic_refused": 0}
         self.acoustic: AcousticReport | None = None  # the last acoustic fix as it came
         self.refusals = RefusalNotice()
         self.nav = None
@@ -117,8 +136,9 @@ class SensorNavSource:
     def _on_dvl(self, report, arrival_s: float) -> None:
         if not isinstance(report, DvlVelocity):
             return
-        t = self.nav_clock.local_stated(DVL_PEER, "DVL velocity", report.time_of_validity_s,
-                                        report.time_of_transmission_s, arrival_s)
+        t = self.nav_clock.local_stated(
+            DVL_PEER, "DVL velocity", report.time_of_validity_s, report.time_of_transmission_s, arrival_s
+        )
         used = self.est.dvl(t, report.vx, report.vy, report.fom, report.valid)
         self.counters["dvl_used" if used else "dvl_refused"] += 1
 

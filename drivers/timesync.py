@@ -81,8 +81,15 @@ class TimeSync:
     more than ``max_jump_s`` is refused; ``jump_count`` of them in a row mean the peer's clock
     jumped (a reboot) and the estimate starts again from them."""
 
-    def __init__(self, max_rtt_s: float = 0.05, window: int = 20, converged_after: int = 3,
-                 max_drift: float = 500e-6, max_jump_s: float = 0.1, jump_count: int = 5):
+    def __init__(
+        self,
+        max_rtt_s: float = 0.05,
+        window: int = 20,
+        converged_after: int = 3,
+        max_drift: float = 500e-6,
+        max_jump_s: float = 0.1,
+        jump_count: int = 5,
+    ):
         self.max_rtt_s, self.window, self.converged_after = max_rtt_s, window, converged_after
         self.max_drift, self.max_jump_s, self.jump_count = max_drift, max_jump_s, jump_count
         self.samples: deque[tuple[float, float, float]] = deque(maxlen=window)  # (our mid time, offset, rtt)
@@ -125,8 +132,9 @@ class TimeSync:
             self._off_line.append(sample)
             if len(self._off_line) < self.jump_count:
                 return False
-            LOG.warning("timesync: the peer's clock jumped by %+.3f s; estimate started again",
-                        sample[1] - self.offset_at(mid))
+            LOG.warning(
+                "timesync: the peer's clock jumped by %+.3f s; estimate started again", sample[1] - self.offset_at(mid)
+            )
             self.samples.clear()
             self.samples.extend(self._off_line)
             self.counters["resets"] += 1
@@ -168,9 +176,17 @@ class NavClock:
     ``local(peer, stream, stamp_s, arrival_s)`` maps one stamp. ``epoch_offset()``: Unix time
     minus our clock (``synced`` stamps in Unix time)."""
 
-    def __init__(self, mode: str = "timesync", max_rtt_s: float = 0.05, max_age_s: float = 5.0,
-                 epoch_offset=lambda: 0.0, interval_s: float = 1.0, fast_interval_s: float = 0.1,
-                 future_tolerance_s: float = 0.05, warn_after_s: float = 5.0):
+    def __init__(
+        self,
+        mode: str = "timesync",
+        max_rtt_s: float = 0.05,
+        max_age_s: float = 5.0,
+        epoch_offset=lambda: 0.0,
+        interval_s: float = 1.0,
+        fast_interval_s: float = 0.1,
+        future_tolerance_s: float = 0.05,
+        warn_after_s: float = 5.0,
+    ):
         if mode not in TIME_MODES:
             raise ValueError(f"navigation time {mode!r}: expected one of {', '.join(TIME_MODES)}")
         self.mode = mode
@@ -178,8 +194,17 @@ class NavClock:
         self.interval_s, self.fast_interval_s = interval_s, fast_interval_s
         self.future_tolerance_s, self.warn_after_s = future_tolerance_s, warn_after_s
         self.peers: dict[tuple[int, int], TimeSync] = {}
-        self.counters = {"requests": 0, "answers": 0, "not_ours": 0, "answered_peer": 0, "by_timesync": 0,
-                         "by_jitter": 0, "synced": 0, "by_stated_delay": 0, "bad_stamp": 0}
+        self.counters = {
+            "requests": 0,
+            "answers": 0,
+            "not_ours": 0,
+            "answered_peer": 0,
+            "by_timesync": 0,
+            "by_jitter": 0,
+            "synced": 0,
+            "by_stated_delay": 0,
+            "bad_stamp": 0,
+        }
         self._streams: dict[tuple, _Stream] = {}
         self._sent: deque[tuple[int, float]] = deque(maxlen=16)  # (ts1 ns, our send time s)
         self._next_request = -math.inf
@@ -195,12 +220,19 @@ class NavClock:
         self._next_request = now + (self.fast_interval_s if fast else self.interval_s)
         if self._first_request is None:
             self._first_request = now
-        elif (not self.peers and not self._warned_silent and self.counters["by_jitter"]
-              and now - self._first_request >= self.warn_after_s):  # a sender is there and does not answer
+        elif (
+            not self.peers
+            and not self._warned_silent
+            and self.counters["by_jitter"]
+            and now - self._first_request >= self.warn_after_s
+        ):  # a sender is there and does not answer
             self._warned_silent = True
-            LOG.warning("nav: no TIMESYNC answer on the nav link in %.0f s: sample ages come from the jitter "
-                        "correction, so a constant latency of the senders is not seen (navigation.time: synced "
-                        "if their clocks are ours)", now - self._first_request)
+            LOG.warning(
+                "nav: no TIMESYNC answer on the nav link in %.0f s: sample ages come from the jitter "
+                "correction, so a constant latency of the senders is not seen (navigation.time: synced "
+                "if their clocks are ours)",
+                now - self._first_request,
+            )
         ts1 = int(round(now * 1e9))
         self._sent.append((ts1, now))
         self.counters["requests"] += 1
@@ -234,8 +266,13 @@ class NavClock:
             if self._plausible(t, arrival_s):
                 self.counters["synced"] += 1
                 return t
-            self._bad(st, peer, stream, f"are not on the vehicle's clock (one is {t - arrival_s:+.3f} s from its "
-                      "arrival)", "taken at their arrival")
+            self._bad(
+                st,
+                peer,
+                stream,
+                f"are not on the vehicle's clock (one is {t - arrival_s:+.3f} s from its arrival)",
+                "taken at their arrival",
+            )
             return arrival_s
         sync = self.peers.get(peer)
         if self.mode == "timesync" and sync is not None and sync.converged and not st.no_timesync:
@@ -244,13 +281,19 @@ class NavClock:
                 self.counters["by_timesync"] += 1
                 return t
             st.no_timesync = True
-            self._bad(st, peer, stream, f"are not on the clock it answers TIMESYNC with (one mapped "
-                      f"{t - arrival_s:+.3f} s from its arrival)", "timed by the jitter correction from now on")
+            self._bad(
+                st,
+                peer,
+                stream,
+                f"are not on the clock it answers TIMESYNC with (one mapped {t - arrival_s:+.3f} s from its arrival)",
+                "timed by the jitter correction from now on",
+            )
         self.counters["by_jitter"] += 1
         return st.jitter.local(stamp_s, arrival_s)
 
-    def local_stated(self, peer, stream: str, valid_s: float, sent_s: float, arrival_s: float,
-                     max_delay_s: float = 2.0) -> float:
+    def local_stated(
+        self, peer, stream: str, valid_s: float, sent_s: float, arrival_s: float, max_delay_s: float = 2.0
+    ) -> float:
         """Our time of a sample from a sender that states its own delay: valid at ``valid_s``, sent at
         ``sent_s``, both on its clock (a Water Linked DVL's time_of_validity and time_of_transmission).
         The transmission is mapped by the jitter correction (the hop from the sender is a few ms:
@@ -261,8 +304,13 @@ class NavClock:
         delay = sent_s - valid_s
         st = self._stream(peer, stream)
         if not 0.0 <= delay <= max_delay_s:
-            self._bad(st, peer, stream, f"state a delay of {delay:.3f} s (outside [0, {max_delay_s:g}] s)",
-                      "the delay is not believed: the validity time is mapped by the jitter correction")
+            self._bad(
+                st,
+                peer,
+                stream,
+                f"state a delay of {delay:.3f} s (outside [0, {max_delay_s:g}] s)",
+                "the delay is not believed: the validity time is mapped by the jitter correction",
+            )
             delay = 0.0
             sent_s = valid_s
         self.counters["by_stated_delay"] += 1
@@ -291,10 +339,15 @@ class NavClock:
 
     def summary(self) -> str:
         """One line: the mode, each peer's offset, drift and last round trip, how stamps were mapped."""
-        peers = "; ".join(f"system {k[0]} component {k[1]}: offset {p.offset_at(p.samples[-1][0]) if p.samples else math.nan:+.6f} s, drift "
-                          f"{p.drift * 1e6:+.1f} ppm, rtt {p.last_rtt_s * 1e3:.2f} ms"
-                          + ("" if p.converged else " (not converged)") for k, p in self.peers.items())
+        peers = "; ".join(
+            f"system {k[0]} component {k[1]}: offset {p.offset_at(p.samples[-1][0]) if p.samples else math.nan:+.6f} "
+            "s, drift "
+            f"{p.drift * 1e6:+.1f} ppm, rtt {p.last_rtt_s * 1e3:.2f} ms" + ("" if p.converged else " (not converged)")
+            for k, p in self.peers.items()
+        )
         c = self.counters
-        return (f"{self.mode}; {peers or 'no TIMESYNC peer'}; stamps by TIMESYNC {c['by_timesync']}, by jitter "
-                f"correction {c['by_jitter']}, synced {c['synced']}, by stated delay {c['by_stated_delay']}, "
-                f"refused {c['bad_stamp']}")
+        return (
+            f"{self.mode}; {peers or 'no TIMESYNC peer'}; stamps by TIMESYNC {c['by_timesync']}, by jitter "
+            f"correction {c['by_jitter']}, synced {c['synced']}, by stated delay {c['by_stated_delay']}, "
+            f"refused {c['bad_stamp']}"
+        )

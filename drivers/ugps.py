@@ -28,8 +28,8 @@ import asyncio
 import json
 import logging
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import h11
 
@@ -97,6 +97,7 @@ def _num(obj: dict, key: str, where: str) -> float:
 
 MAX_POLL_GAP_S = 1.0  # polls further apart than this (a reconnect, a stall): the fix is dated by its arrival
 
+
 class UgpsProtocol:
     """One keep-alive HTTP/1.1 connection's worth of the API, without I/O.
 
@@ -137,10 +138,14 @@ class UgpsProtocol:
         if path == DEPTH_PATH:
             body = json.dumps({"depth": self.depth_m, "temp": 10.0}).encode()
             headers += [("Content-Type", "application/json"), ("Content-Length", str(len(body)))]
-            return (self.conn.send(h11.Request(method="PUT", target=path, headers=headers))
-                    + self.conn.send(h11.Data(data=body)) + self.conn.send(h11.EndOfMessage()))
-        return (self.conn.send(h11.Request(method="GET", target=path, headers=headers))
-                + self.conn.send(h11.EndOfMessage()))
+            return (
+                self.conn.send(h11.Request(method="PUT", target=path, headers=headers))
+                + self.conn.send(h11.Data(data=body))
+                + self.conn.send(h11.EndOfMessage())
+            )
+        return self.conn.send(h11.Request(method="GET", target=path, headers=headers)) + self.conn.send(
+            h11.EndOfMessage()
+        )
 
     def receive(self, data: bytes) -> tuple[bytes, bool]:
         """Feed bytes read (b"": the peer closed). Returns (bytes to send next, whether the poll is
@@ -175,7 +180,9 @@ class UgpsProtocol:
         poll's ``arrival_s`` and this one's); None when the topside has no valid acoustic position or
         it repeats the last one. Raises UgpsError on a bad body."""
         prev, self._prev_arrival = self._prev_arrival, arrival_s
-        published = arrival_s if prev is None or not 0.0 <= arrival_s - prev <= MAX_POLL_GAP_S else 0.5 * (prev + arrival_s)
+        published = (
+            arrival_s if prev is None or not 0.0 <= arrival_s - prev <= MAX_POLL_GAP_S else 0.5 * (prev + arrival_s)
+        )
         try:
             std, valid = parse_acoustic(self.bodies[ACOUSTIC_PATH])
             if not valid or not std > 0.0:  # no acoustic position (the global one is then not the locator's)
@@ -202,9 +209,18 @@ class UgpsClient:
     """Polls the topside at ``rate_hz``; ``on_fix(fix)`` for every new fix (``clock``: the
     autopilot's monotonic clock, for the arrival time)."""
 
-    def __init__(self, url: str, on_fix: Callable[[AcousticFix], None], clock: Callable[[], float],
-                 rate_hz: float = 4.0, latency_s: float = 1.5, depth_m: float | None = None,
-                 timeout_s: float = 1.0, retry_s: float = 0.5, retry_max_s: float = 5.0):
+    def __init__(
+        self,
+        url: str,
+        on_fix: Callable[[AcousticFix], None],
+        clock: Callable[[], float],
+        rate_hz: float = 4.0,
+        latency_s: float = 1.5,
+        depth_m: float | None = None,
+        timeout_s: float = 1.0,
+        retry_s: float = 0.5,
+        retry_max_s: float = 5.0,
+    ):
         self.host, self.port = parse_url(url)
         self.on_fix, self.clock = on_fix, clock
         self.period_s, self.latency_s, self.depth_m = 1.0 / rate_hz, latency_s, depth_m
@@ -241,7 +257,7 @@ class UgpsClient:
                     async with asyncio.timeout(self.timeout_s):
                         await self._poll(proto, reader, writer)
                     await asyncio.sleep(max(0.0, due - loop.time()))
-            except asyncio.TimeoutError:
+            except TimeoutError:
                 self.counters["timeouts"] += 1
                 self.last_error = f"no answer within {self.timeout_s:g} s"
             except (OSError, UgpsError, h11.LocalProtocolError) as exc:

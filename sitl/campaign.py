@@ -27,8 +27,16 @@ from typing import Any
 
 import numpy as np
 
-from autopilot.config import CONTROLLERS, GUIDANCE_LAWS, ConfigError, Params, SPECS, check_number, load_yaml
-from autopilot.config import params_from_mapping
+from autopilot.config import (
+    CONTROLLERS,
+    GUIDANCE_LAWS,
+    SPECS,
+    ConfigError,
+    Params,
+    check_number,
+    load_yaml,
+    params_from_mapping,
+)
 from autopilot.core.hull import COEFFICIENTS
 
 from . import counter_rng
@@ -36,8 +44,14 @@ from .scenario import load_scenario
 from .sensors import DRAWN, PRESETS, NavConditions, conditions_from_uniforms, nav_conditions
 
 # stream ids of the draws (fixed: a campaign file's results must not change when a field is added)
-_STREAMS = {"current_speed_ms": 1, "current_dir_deg": 2, "disturbance_amp_nm": 3, "disturbance_period_s": 4,
-            "disturbance_phase_deg": 5, "start_psi_deg": 6}
+_STREAMS = {
+    "current_speed_ms": 1,
+    "current_dir_deg": 2,
+    "disturbance_amp_nm": 3,
+    "disturbance_period_s": 4,
+    "disturbance_phase_deg": 5,
+    "start_psi_deg": 6,
+}
 _HULL_STREAM = 20  # + coefficient index
 _NAV_STREAM = 50  # + nav field index
 NAV_NOISE_SEED_OFFSET = 7919  # the nav noise's seed: the campaign's plus this
@@ -70,7 +84,7 @@ def _dist(v: Any, where: str, lo: float | None = None) -> Dist:
     if isinstance(v, (int, float)) and not isinstance(v, bool):
         return Dist("const", check_number(v, where, lo))
     if isinstance(v, dict) and len(v) == 1:
-        (kind, args), = v.items()
+        ((kind, args),) = v.items()
         if kind in ("uniform", "normal", "loguniform"):
             if not (isinstance(args, (list, tuple)) and len(args) == 2):
                 raise ConfigError(f"{where}.{kind}: expected [a, b]")
@@ -83,8 +97,10 @@ def _dist(v: Any, where: str, lo: float | None = None) -> Dist:
             if kind == "loguniform" and a <= 0:
                 raise ConfigError(f"{where}.loguniform: expected a > 0, got {a:g}")
             return Dist(kind, a, b)
-    raise ConfigError(f"{where}: expected a number or one of {{uniform: [a, b]}}, {{normal: [mean, sd]}}, "
-                      f"{{loguniform: [a, b]}}, got {v!r}")
+    raise ConfigError(
+        f"{where}: expected a number or one of {{uniform: [a, b]}}, {{normal: [mean, sd]}}, "
+        f"{{loguniform: [a, b]}}, got {v!r}"
+    )
 
 
 @dataclass(frozen=True)
@@ -123,13 +139,23 @@ class Campaign:
         return [dict(zip(names, combo)) for combo in itertools.product(*(g[1] for g in self.grid))]
 
     def describe(self) -> dict:
-        return {"name": self.name, "scenarios": list(self.scenarios), "controllers": list(self.controllers),
-                "guidance": self.guidance, "n": self.n, "seed": self.seed, "chunk": self.chunk,
-                "draws": {k: (getattr(self, k).describe() if getattr(self, k) is not None else None)
-                          for k in _STREAMS}, "hull_error": self.hull_error,
-                "nav": self.nav if isinstance(self.nav, str) else self.nav.describe(),
-                "grid": {k: list(v) for k, v in self.grid}, "params": dict(self.params), "vehicle": self.vehicle,
-                "hull_sd": dict(self.hull_sd), "points": self.grid_points if self.points else []}
+        return {
+            "name": self.name,
+            "scenarios": list(self.scenarios),
+            "controllers": list(self.controllers),
+            "guidance": self.guidance,
+            "n": self.n,
+            "seed": self.seed,
+            "chunk": self.chunk,
+            "draws": {k: (getattr(self, k).describe() if getattr(self, k) is not None else None) for k in _STREAMS},
+            "hull_error": self.hull_error,
+            "nav": self.nav if isinstance(self.nav, str) else self.nav.describe(),
+            "grid": {k: list(v) for k, v in self.grid},
+            "params": dict(self.params),
+            "vehicle": self.vehicle,
+            "hull_sd": dict(self.hull_sd),
+            "points": self.grid_points if self.points else [],
+        }
 
 
 _TOP = ("name", "scenarios", "controllers", "guidance", "n", "seed", "chunk", "draws", "grid", "params", "vehicle")
@@ -182,10 +208,18 @@ def load_campaign(source: str | Path | dict, n: int | None = None, seed: int | N
     for key in _STREAMS:
         if key in draws:
             v = draws[key]
-            kw[key] = None if v is None and key in ("disturbance_amp_nm", "start_psi_deg") else _dist(
-                v, f"{src}: draws.{key}", 0.0 if key in ("current_speed_ms", "disturbance_period_s") else None)
-    if "disturbance_period_s" in kw and kw["disturbance_period_s"].kind in ("const", "uniform", "loguniform") \
-            and kw["disturbance_period_s"].a <= 0:
+            kw[key] = (
+                None
+                if v is None and key in ("disturbance_amp_nm", "start_psi_deg")
+                else _dist(
+                    v, f"{src}: draws.{key}", 0.0 if key in ("current_speed_ms", "disturbance_period_s") else None
+                )
+            )
+    if (
+        "disturbance_period_s" in kw
+        and kw["disturbance_period_s"].kind in ("const", "uniform", "loguniform")
+        and kw["disturbance_period_s"].a <= 0
+    ):
         raise ConfigError(f"{src}: draws.disturbance_period_s: periods must be > 0")
     if "hull_error" in draws:
         kw["hull_error"] = check_number(draws["hull_error"], f"{src}: draws.hull_error", 0.0, 0.9)
@@ -251,12 +285,15 @@ def draws(c: Campaign, runs: np.ndarray) -> dict[str, np.ndarray]:
     sd = dict(c.hull_sd)
     for j, name in enumerate(COEFFICIENTS):
         if c.hull_sd:  # an identified hull's uncertainty: normal, each coefficient its own standard error
-            out[f"hull_{name}"] = np.maximum(0.05, 1.0 + sd.get(name, 0.0) * counter_rng.normal(c.seed, _HULL_STREAM + j, runs))
+            out[f"hull_{name}"] = np.maximum(
+                0.05, 1.0 + sd.get(name, 0.0) * counter_rng.normal(c.seed, _HULL_STREAM + j, runs)
+            )
         else:
             out[f"hull_{name}"] = 1.0 - e + 2.0 * e * counter_rng.uniform(c.seed, _HULL_STREAM + j, runs)
     if c.nav == "drawn":
         lanes = conditions_from_uniforms(
-            lambda name: counter_rng.uniform(c.seed, _NAV_STREAM + NAV_DRAWN.index(name), runs), len(runs), c.nav_hi)
+            lambda name: counter_rng.uniform(c.seed, _NAV_STREAM + NAV_DRAWN.index(name), runs), len(runs), c.nav_hi
+        )
         out.update({f"nav_{name}": lanes[name] for name in NAV_DRAWN})
     return out
 
@@ -281,7 +318,8 @@ class Chunk:
     def key(self) -> str:
         """A file-name-safe identity (the resume key); a scenario given as a file is named by its
         file name and a checksum of its path (two short.yaml in two folders are two scenarios)."""
-        return f"{scenario_label(self.scenario)}__{self.controller}__g{self.grid_index:03d}__{self.start:09d}-{self.stop:09d}"
+        span = f"{self.start:09d}-{self.stop:09d}"
+        return f"{scenario_label(self.scenario)}__{self.controller}__g{self.grid_index:03d}__{span}"
 
 
 def chunks(c: Campaign) -> list[Chunk]:
@@ -294,9 +332,20 @@ def chunks(c: Campaign) -> list[Chunk]:
     return out
 
 
-METRICS = ("complete", "xtrack_rms_m", "xtrack_max_m", "xtrack_ss_m", "settle_mean_s", "legs_reached",
-           "reversals_per_min", "reversals_per_min_port", "reversals_per_min_stbd", "saturation_fraction",
-           "thrust_step_rms_n", "duration_s")
+METRICS = (
+    "complete",
+    "xtrack_rms_m",
+    "xtrack_max_m",
+    "xtrack_ss_m",
+    "settle_mean_s",
+    "legs_reached",
+    "reversals_per_min",
+    "reversals_per_min_port",
+    "reversals_per_min_stbd",
+    "saturation_fraction",
+    "thrust_step_rms_n",
+    "duration_s",
+)
 
 
 def run_chunk(c: Campaign, chunk: Chunk) -> dict[str, np.ndarray]:
@@ -336,19 +385,44 @@ def run_chunk(c: Campaign, chunk: Chunk) -> dict[str, np.ndarray]:
         from dataclasses import replace
 
         hull = replace(hull, paper_current_term=c.hull_model == "paper")
-    b = simulate_batch(sc, chunk.controller, dr["current_speed_ms"], np.radians(dr["current_dir_deg"]), factors,
-                       c.guidance, params, hull=hull, nav=nav, nav_lanes=lanes, nav_noise=noise, yaw_moment=yaw,
-                       start_psi=np.radians(dr["start_psi_deg"]) if "start_psi_deg" in dr else None)
+    b = simulate_batch(
+        sc,
+        chunk.controller,
+        dr["current_speed_ms"],
+        np.radians(dr["current_dir_deg"]),
+        factors,
+        c.guidance,
+        params,
+        hull=hull,
+        nav=nav,
+        nav_lanes=lanes,
+        nav_noise=noise,
+        yaw_moment=yaw,
+        start_psi=np.radians(dr["start_psi_deg"]) if "start_psi_deg" in dr else None,
+    )
     out: dict[str, np.ndarray] = {"run": runs}
     for name, v in point.items():
         out[name] = np.full(len(runs), v)
     out.update(dr)
     ms = b.metrics
     out["complete"] = np.array([m.mission_complete for m in ms])
-    for key in ("xtrack_rms_m", "xtrack_max_m", "xtrack_ss_m", "legs_reached", "reversals_per_min",
-                "reversals_per_min_port", "reversals_per_min_stbd", "saturation_fraction", "thrust_step_rms_n",
-                "duration_s"):
+    for key in (
+        "xtrack_rms_m",
+        "xtrack_max_m",
+        "xtrack_ss_m",
+        "legs_reached",
+        "reversals_per_min",
+        "reversals_per_min_port",
+        "reversals_per_min_stbd",
+        "saturation_fraction",
+        "thrust_step_rms_n",
+        "duration_s",
+    ):
         out[key] = np.array([getattr(m, key) for m in ms], dtype=float)
-    out["settle_mean_s"] = np.array([np.mean([s for s in m.settle_s if s is not None]) if any(
-        s is not None for s in m.settle_s) else math.nan for m in ms])
+    out["settle_mean_s"] = np.array(
+        [
+            np.mean([s for s in m.settle_s if s is not None]) if any(s is not None for s in m.settle_s) else math.nan
+            for m in ms
+        ]
+    )
     return out

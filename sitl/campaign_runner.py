@@ -21,9 +21,9 @@ import json
 import math
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 
@@ -71,8 +71,9 @@ class _Progress:
         if not quiet and sys.stderr.isatty():
             from tqdm import tqdm
 
-            self.bar = tqdm(total=total_runs, initial=already, unit="run", unit_scale=True, dynamic_ncols=True,
-                            file=sys.stderr)
+            self.bar = tqdm(
+                total=total_runs, initial=already, unit="run", unit_scale=True, dynamic_ncols=True, file=sys.stderr
+            )
 
     def add(self, runs: int) -> None:
         self.done += runs
@@ -86,16 +87,25 @@ class _Progress:
             self.last = now
             rate = (self.done) / max(now - self.t0, 1e-9)
             eta = (self.total - self.done) / rate if rate > 0 else math.inf
-            print(f"campaign: {self.done}/{self.total} runs, {rate:.0f} runs/s, ETA {eta:.0f} s", file=sys.stderr,
-                  flush=True)
+            print(
+                f"campaign: {self.done}/{self.total} runs, {rate:.0f} runs/s, ETA {eta:.0f} s",
+                file=sys.stderr,
+                flush=True,
+            )
 
     def close(self) -> None:
         if self.bar is not None:
             self.bar.close()
 
 
-def run_campaign(c: Campaign, out: str | Path, workers: int = 0, dask: str | None = None, quiet: bool = False,
-                 on_chunk: Callable[[Chunk], None] | None = None) -> CampaignResult:
+def run_campaign(
+    c: Campaign,
+    out: str | Path,
+    workers: int = 0,
+    dask: str | None = None,
+    quiet: bool = False,
+    on_chunk: Callable[[Chunk], None] | None = None,
+) -> CampaignResult:
     """Run every chunk of ``c`` not already in ``out``; join and sum up. KeyboardInterrupt stops
     cleanly (what finished is kept; ``interrupted`` says so)."""
     out = Path(out)
@@ -179,8 +189,14 @@ def _run_dask(c: Campaign, todo: list[Chunk], address: str, took) -> None:
     except OSError as exc:
         raise ConfigError(f"--dask {address}: no Dask scheduler there ({exc})") from None
     try:
-        futures = client.map(run_chunk, [c] * len(todo), todo, key=[f"uuv-{c.name}-{c.seed}-{ch.key}" for ch in todo],
-                             retries=3, pure=False)
+        futures = client.map(
+            run_chunk,
+            [c] * len(todo),
+            todo,
+            key=[f"uuv-{c.name}-{c.seed}-{ch.key}" for ch in todo],
+            retries=3,
+            pure=False,
+        )
         by_key = {f.key: ch for f, ch in zip(futures, todo)}
         try:
             for fut in as_completed(futures):
@@ -201,8 +217,12 @@ def load_runs(c: Campaign, out: str | Path) -> dict[str, np.ndarray]:
     for ch in chunks(c):
         t = _load(out / "chunks" / f"{ch.key}.npz")
         n = len(t["run"])
-        t = {"scenario": np.array([ch.scenario] * n), "controller": np.array([ch.controller] * n),
-             "grid_point": np.full(n, ch.grid_index), **t}
+        t = {
+            "scenario": np.array([ch.scenario] * n),
+            "controller": np.array([ch.controller] * n),
+            "grid_point": np.full(n, ch.grid_index),
+            **t,
+        }
         parts.append(t)
     keys = list(parts[0])
     return {k: np.concatenate([p[k] for p in parts]) for k in keys}
@@ -216,8 +236,14 @@ def write_table(runs: dict[str, np.ndarray], out: Path) -> list[Path]:
         w.writerow(keys)
         cols = [runs[k] for k in keys]
         for row in zip(*cols):
-            w.writerow([repr(float(v)) if isinstance(v, np.floating) else
-                        (int(v) if isinstance(v, (np.integer, np.bool_)) else v) for v in row])
+            w.writerow(
+                [
+                    repr(float(v))
+                    if isinstance(v, np.floating)
+                    else (int(v) if isinstance(v, (np.integer, np.bool_)) else v)
+                    for v in row
+                ]
+            )
     try:
         import pyarrow as pa
         import pyarrow.parquet as pq
@@ -244,27 +270,44 @@ def summarise(c: Campaign, out: str | Path) -> list[dict]:
             for gi, point in enumerate(points):
                 sel = (runs["scenario"] == sc) & (runs["controller"] == ctl) & (runs["grid_point"] == gi)
                 ss, rev = runs["xtrack_ss_m"][sel], runs["reversals_per_min"][sel]
-                rows.append({"scenario": sc, "controller": ctl, **point, "n": int(sel.sum()),
-                             "complete_fraction": float(runs["complete"][sel].mean()),
-                             "xtrack_ss_p50_m": _pct(ss, 50), "xtrack_ss_p95_m": _pct(ss, 95), "xtrack_ss_max_m": _pct(ss, 100),
-                             "xtrack_rms_p95_m": _pct(runs["xtrack_rms_m"][sel], 95),
-                             "reversals_per_min_p50": _pct(rev, 50), "reversals_per_min_p95": _pct(rev, 95),
-                             "reversals_per_min_max": _pct(rev, 100),
-                             "saturation_p95": _pct(runs["saturation_fraction"][sel], 95),
-                             "thrust_step_rms_p95_n": _pct(runs["thrust_step_rms_n"][sel], 95)})
+                rows.append(
+                    {
+                        "scenario": sc,
+                        "controller": ctl,
+                        **point,
+                        "n": int(sel.sum()),
+                        "complete_fraction": float(runs["complete"][sel].mean()),
+                        "xtrack_ss_p50_m": _pct(ss, 50),
+                        "xtrack_ss_p95_m": _pct(ss, 95),
+                        "xtrack_ss_max_m": _pct(ss, 100),
+                        "xtrack_rms_p95_m": _pct(runs["xtrack_rms_m"][sel], 95),
+                        "reversals_per_min_p50": _pct(rev, 50),
+                        "reversals_per_min_p95": _pct(rev, 95),
+                        "reversals_per_min_max": _pct(rev, 100),
+                        "saturation_p95": _pct(runs["saturation_fraction"][sel], 95),
+                        "thrust_step_rms_p95_n": _pct(runs["thrust_step_rms_n"][sel], 95),
+                    }
+                )
     (out / "summary.json").write_text(json.dumps({"campaign": c.describe(), "summary": rows}, indent=2) + "\n")
     return rows
 
 
 def print_summary(rows: list[dict], grid_names: list[str], file=sys.stdout) -> None:
     head = f"{'scenario':20s} {'controller':10s} " + "".join(f"{g:>12s} " for g in grid_names)
-    print(head + f"{'complete':>9s} {'ss p50 (m)':>11s} {'ss p95 (m)':>11s} {'ss max (m)':>11s} {'rev/min p95':>12s} "
-          f"{'rev/min max':>12s} {'sat p95':>8s}", file=file)
+    print(
+        head + f"{'complete':>9s} {'ss p50 (m)':>11s} {'ss p95 (m)':>11s} {'ss max (m)':>11s} {'rev/min p95':>12s} "
+        f"{'rev/min max':>12s} {'sat p95':>8s}",
+        file=file,
+    )
     for r in rows:
-        print(f"{scenario_label(r['scenario']):20s} {r['controller']:10s} " + "".join(f"{r[g]:12g} " for g in grid_names)
-              + f"{r['complete_fraction']:9.1%} {r['xtrack_ss_p50_m']:11.4f} {r['xtrack_ss_p95_m']:11.4f} "
-              f"{r['xtrack_ss_max_m']:11.4f} {r['reversals_per_min_p95']:12.1f} {r['reversals_per_min_max']:12.1f} "
-              f"{r['saturation_p95']:8.3f}", file=file)
+        print(
+            f"{scenario_label(r['scenario']):20s} {r['controller']:10s} "
+            + "".join(f"{r[g]:12g} " for g in grid_names)
+            + f"{r['complete_fraction']:9.1%} {r['xtrack_ss_p50_m']:11.4f} {r['xtrack_ss_p95_m']:11.4f} "
+            f"{r['xtrack_ss_max_m']:11.4f} {r['reversals_per_min_p95']:12.1f} {r['reversals_per_min_max']:12.1f} "
+            f"{r['saturation_p95']:8.3f}",
+            file=file,
+        )
 
 
 def plot_campaign(c: Campaign, out: str | Path, plot_dir: str | Path) -> list[Path]:
@@ -310,8 +353,15 @@ def plot_campaign(c: Campaign, out: str | Path, plot_dir: str | Path) -> list[Pa
                     ax.set_xlabel(names[0])
                 else:
                     xs, ys = sorted({r[names[0]] for r in mine}), sorted({r[names[1]] for r in mine})
-                    z = np.array([[next(r["xtrack_ss_p95_m"] for r in mine if r[names[0]] == x and r[names[1]] == y)
-                                   for x in xs] for y in ys])
+                    z = np.array(
+                        [
+                            [
+                                next(r["xtrack_ss_p95_m"] for r in mine if r[names[0]] == x and r[names[1]] == y)
+                                for x in xs
+                            ]
+                            for y in ys
+                        ]
+                    )
                     im = ax.imshow(z, origin="lower", aspect="auto", extent=(min(xs), max(xs), min(ys), max(ys)))
                     fig.colorbar(im, ax=ax, label=f"{ctl}: ss p95 (m)")
                     ax.set_xlabel(names[0])

@@ -32,7 +32,7 @@ class SensorClocks:
     dvl: DeviceClock = DeviceClock()
 
     @classmethod
-    def own(cls, offset_s: float, drift_ppm: float) -> "SensorClocks":
+    def own(cls, offset_s: float, drift_ppm: float) -> SensorClocks:
         """The nav peer ``offset_s`` ahead and ``drift_ppm`` fast; the DVL on Unix time, as far off
         the other way (so no two clocks agree)."""
         return cls(DeviceClock(offset_s, drift_ppm), DeviceClock(UNIX_2026_S + offset_s, -drift_ppm))

@@ -16,8 +16,8 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 
 import numpy as np
 
@@ -55,8 +55,14 @@ class RunResult:
     nav: NavConditions = field(default_factory=NavConditions)
 
     def summary(self) -> dict:
-        return {"scenario": self.scenario.name, "controller": self.controller, "guidance": self.guidance,
-                "nav": self.nav.name, **self.metrics.as_dict(), "wall_s": round(self.wall_s, 4)}
+        return {
+            "scenario": self.scenario.name,
+            "controller": self.controller,
+            "guidance": self.guidance,
+            "nav": self.nav.name,
+            **self.metrics.as_dict(),
+            "wall_s": round(self.wall_s, 4),
+        }
 
 
 def _nav(t: float, s: tuple, cur_n, cur_e, cs=None) -> NavState:
@@ -71,9 +77,20 @@ def _initial_state(scenario: Scenario, cur_n, cur_e) -> tuple:
     return (u - u_c, v - v_c, r, x, y, psi)
 
 
-def _fly(pilot: Pilot, hull: Hull, bank: ThrusterBank, scenario: Scenario, s: tuple, current: Callable, sensor,
-         arm: float, record: Callable, progress: Callable[[float, float], None] | None,
-         yaw_moment: Callable | None = None, step: Callable | None = None) -> int:
+def _fly(
+    pilot: Pilot,
+    hull: Hull,
+    bank: ThrusterBank,
+    scenario: Scenario,
+    s: tuple,
+    current: Callable,
+    sensor,
+    arm: float,
+    record: Callable,
+    progress: Callable[[float, float], None] | None,
+    yaw_moment: Callable | None = None,
+    step: Callable | None = None,
+) -> int:
     """The closed loop, for one vehicle (floats) or N lanes (arrays): per step of h the nav
     sample (truth, or the sensor's), the pilot's step (``step(got, t)``, default Pilot.step), the
     thrusters, ``record(i, t, s, truth, got, out, thrust_port, thrust_stbd, esc_rpm)`` (esc_rpm:
@@ -106,10 +123,18 @@ def _fly(pilot: Pilot, hull: Hull, bank: ThrusterBank, scenario: Scenario, s: tu
     return i
 
 
-def simulate(scenario: Scenario, controller: str = "ds-adrc", guidance: str | None = None,
-             params: Params | None = None, hull: Hull | None = None, thrusters: ThrusterSpec | None = None,
-             record: bool = True, progress: Callable[[float, float], None] | None = None,
-             nav: NavConditions | None = None, sensor=None) -> RunResult:
+def simulate(
+    scenario: Scenario,
+    controller: str = "ds-adrc",
+    guidance: str | None = None,
+    params: Params | None = None,
+    hull: Hull | None = None,
+    thrusters: ThrusterSpec | None = None,
+    record: bool = True,
+    progress: Callable[[float, float], None] | None = None,
+    nav: NavConditions | None = None,
+    sensor=None,
+) -> RunResult:
     """One vehicle through ``scenario`` with ``controller`` (ds-adrc, dsc, pid); navigation as
     ``nav`` (default: the scenario's nav conditions), or from ``sensor`` (an object whose
     ``sample(truth)`` gives the nav state: sitl.estimated_nav.EstimatedNav)."""
@@ -122,8 +147,7 @@ def simulate(scenario: Scenario, controller: str = "ds-adrc", guidance: str | No
     env, h = scenario.environment, CONTROL_STEP_S
     arm = p["MIX_ARM"]
     n_max = int(math.ceil(scenario.max_time_s / h)) + 1
-    cols = ({c: np.full(n_max, "AUTO") if c == "mode" else np.empty(n_max) for c in LOG_COLUMNS}
-            if record else None)
+    cols = {c: np.full(n_max, "AUTO") if c == "mode" else np.empty(n_max) for c in LOG_COLUMNS} if record else None
     eps_log = np.empty(n_max)
     k_log = np.empty(n_max, dtype=np.int16)
     leg_log = np.empty(n_max)
@@ -148,8 +172,17 @@ def simulate(scenario: Scenario, controller: str = "ds-adrc", guidance: str | No
         thrust_log[i] = mix.thrust_port_n, mix.thrust_stbd_n
         sat_log[i] = mix.saturated
         if cols is not None:
-            rec = tick_record(t, truth, out, tp + ts, arm * (tp - ts), mix.rpm_port, mix.rpm_stbd, mix.thrust_port_n,
-                              mix.thrust_stbd_n)
+            rec = tick_record(
+                t,
+                truth,
+                out,
+                tp + ts,
+                arm * (tp - ts),
+                mix.rpm_port,
+                mix.rpm_stbd,
+                mix.thrust_port_n,
+                mix.thrust_stbd_n,
+            )
             rec.nav_meas_age_ms, rec.vel_ok = (t - got.t_s) * 1e3, int(bool(got.vel_ok))
             rec.att_meas_age_ms = (t - got.att_time_s) * 1e3
             rec.esc_rpm_port, rec.esc_rpm_stbd = float(esc[0]), float(esc[1])
@@ -160,10 +193,20 @@ def simulate(scenario: Scenario, controller: str = "ds-adrc", guidance: str | No
     i = _fly(pilot, hull, bank, scenario, s, env.current_ne, sensor, arm, keep, progress)
     wall = time.perf_counter() - wall0
     complete = bool(pilot.complete)
-    metrics = run_metrics(h, eps_log[:i], k_log[:i], tau_u_log[:i], tau_r_log[:i], thrust_log[:i], sat_log[:i],
-                          complete, len(scenario.path),
-                          ThrusterHealth.from_series(thrust_log[:i], p["THR_MAX_N"], h, sat_log[:i]), arc_log[:i],
-                          leg_log[:i])
+    metrics = run_metrics(
+        h,
+        eps_log[:i],
+        k_log[:i],
+        tau_u_log[:i],
+        tau_r_log[:i],
+        thrust_log[:i],
+        sat_log[:i],
+        complete,
+        len(scenario.path),
+        ThrusterHealth.from_series(thrust_log[:i], p["THR_MAX_N"], h, sat_log[:i]),
+        arc_log[:i],
+        leg_log[:i],
+    )
     log = {c: v[:i] for c, v in cols.items()} if cols is not None else None
     return RunResult(scenario, controller, p.choice("LOS_LAW"), metrics, wall, log, p, nav)
 
@@ -191,12 +234,24 @@ def monte_carlo_inputs(n: int, seed: int = 1, max_current_ms: float = 0.5, coef_
     return speed, direction, factors
 
 
-def simulate_batch(scenario: Scenario, controller: str, current_speed: np.ndarray, current_dir: np.ndarray,
-                   hull_factors: dict[str, np.ndarray] | None = None, guidance: str | None = None,
-                   params: Params | None = None, thrusters: ThrusterSpec | None = None, hull: Hull | None = None,
-                   progress: Callable[[float, float], None] | None = None, nav: NavConditions | None = None,
-                   nav_lanes: dict[str, np.ndarray] | None = None, seed: int = 1, nav_noise=None,
-                   yaw_moment: Callable | None = None, start_psi: np.ndarray | None = None) -> BatchResult:
+def simulate_batch(
+    scenario: Scenario,
+    controller: str,
+    current_speed: np.ndarray,
+    current_dir: np.ndarray,
+    hull_factors: dict[str, np.ndarray] | None = None,
+    guidance: str | None = None,
+    params: Params | None = None,
+    thrusters: ThrusterSpec | None = None,
+    hull: Hull | None = None,
+    progress: Callable[[float, float], None] | None = None,
+    nav: NavConditions | None = None,
+    nav_lanes: dict[str, np.ndarray] | None = None,
+    seed: int = 1,
+    nav_noise=None,
+    yaw_moment: Callable | None = None,
+    start_psi: np.ndarray | None = None,
+) -> BatchResult:
     """N vehicles at once, lane j in a constant current (speed_j, dir_j) plus the scenario's
     yaw disturbance, with hull coefficients scaled by ``hull_factors[name][j]``; navigation as
     ``nav`` (default: the scenario's), its rates, latencies and sigmas per lane from ``nav_lanes``
@@ -239,6 +294,7 @@ def simulate_batch(scenario: Scenario, controller: str, current_speed: np.ndarra
     thrust = np.zeros((rows, n, 2), np.float32)
     sat = np.zeros((rows, n), bool)
     alive = np.zeros((rows, n), bool)
+
     def keep(i, t, s, truth, got, out, tp, ts, esc):
         g, mix = out.guidance, out.mix
         health.update(mix.thrust_port_n, mix.thrust_stbd_n, mix.saturated, ~g.complete)
@@ -255,7 +311,28 @@ def simulate_batch(scenario: Scenario, controller: str, current_speed: np.ndarra
     complete = np.broadcast_to(np.asarray(pilot.complete), (n,))
     ran = alive.any(axis=0)
     length = np.where(ran, len(alive) - np.argmax(alive[::-1], axis=0), 0)  # rows up to the last alive one
-    metrics = batch_metrics(h * every, eps, kk, tu, tr, thrust, sat, length, complete, len(scenario.path), health,
-                            on_arc=on_arc, eps_leg=eps_leg)
-    return BatchResult(scenario, controller, p.choice("LOS_LAW"), metrics, wall, i * h,
-                       np.asarray(current_speed), np.degrees(np.asarray(current_dir)))
+    metrics = batch_metrics(
+        h * every,
+        eps,
+        kk,
+        tu,
+        tr,
+        thrust,
+        sat,
+        length,
+        complete,
+        len(scenario.path),
+        health,
+        on_arc=on_arc,
+        eps_leg=eps_leg,
+    )
+    return BatchResult(
+        scenario,
+        controller,
+        p.choice("LOS_LAW"),
+        metrics,
+        wall,
+        i * h,
+        np.asarray(current_speed),
+        np.degrees(np.asarray(current_dir)),
+    )

@@ -11,16 +11,23 @@ holds them to 1e-12).
 
 The coefficients are the hull's fields (floats, or (N,) arrays for a perturbed hull per lane),
 packed once per hull into a (15, N) array in the order of ``_COEFFICIENTS``. numba caches the
-compiled kernels on disk (``sitl/__pycache__``, or ``NUMBA_CACHE_DIR``), read or written at the
-first call in a process: the only I/O here.
+compiled kernels on disk, read or written at the first call in a process: the only I/O here. The
+cache lives outside the checkout, in ``$XDG_CACHE_HOME/uuv-autopilot/numba`` (``~/.cache/...``),
+unless ``NUMBA_CACHE_DIR`` says otherwise: a checkout stays as git left it.
 """
 
 from __future__ import annotations
 
 import math
 import os
+from pathlib import Path
 
 import numpy as np
+
+# read by numba when it is imported: the compiled kernels go to the user's cache, not the source tree
+os.environ.setdefault(
+    "NUMBA_CACHE_DIR", str(Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "uuv-autopilot" / "numba")
+)
 
 try:
     if os.environ.get("UUV_NUMBA", "1") == "0":
@@ -60,22 +67,31 @@ def _rk4_lane(u_r, v_r, r, x, y, psi, tau_u, tau_r, cur_n, cur_e, h, k, paper):
     """sitl.model.rk4_components for one lane on floats."""
     a1, b1, c1, d1, e1, f1 = _derivative(u_r, v_r, r, psi, tau_u, tau_r, cur_n, cur_e, k, paper)
     hh = 0.5 * h
-    a2, b2, c2, d2, e2, f2 = _derivative(u_r + hh * a1, v_r + hh * b1, r + hh * c1, psi + hh * f1,
-                                         tau_u, tau_r, cur_n, cur_e, k, paper)
-    a3, b3, c3, d3, e3, f3 = _derivative(u_r + hh * a2, v_r + hh * b2, r + hh * c2, psi + hh * f2,
-                                         tau_u, tau_r, cur_n, cur_e, k, paper)
-    a4, b4, c4, d4, e4, f4 = _derivative(u_r + h * a3, v_r + h * b3, r + h * c3, psi + h * f3,
-                                         tau_u, tau_r, cur_n, cur_e, k, paper)
+    a2, b2, c2, d2, e2, f2 = _derivative(
+        u_r + hh * a1, v_r + hh * b1, r + hh * c1, psi + hh * f1, tau_u, tau_r, cur_n, cur_e, k, paper
+    )
+    a3, b3, c3, d3, e3, f3 = _derivative(
+        u_r + hh * a2, v_r + hh * b2, r + hh * c2, psi + hh * f2, tau_u, tau_r, cur_n, cur_e, k, paper
+    )
+    a4, b4, c4, d4, e4, f4 = _derivative(
+        u_r + h * a3, v_r + h * b3, r + h * c3, psi + h * f3, tau_u, tau_r, cur_n, cur_e, k, paper
+    )
     h6 = h / 6.0
-    return (u_r + h6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4), v_r + h6 * (b1 + 2.0 * b2 + 2.0 * b3 + b4),
-            r + h6 * (c1 + 2.0 * c2 + 2.0 * c3 + c4), x + h6 * (d1 + 2.0 * d2 + 2.0 * d3 + d4),
-            y + h6 * (e1 + 2.0 * e2 + 2.0 * e3 + e4), psi + h6 * (f1 + 2.0 * f2 + 2.0 * f3 + f4))
+    return (
+        u_r + h6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4),
+        v_r + h6 * (b1 + 2.0 * b2 + 2.0 * b3 + b4),
+        r + h6 * (c1 + 2.0 * c2 + 2.0 * c3 + c4),
+        x + h6 * (d1 + 2.0 * d2 + 2.0 * d3 + d4),
+        y + h6 * (e1 + 2.0 * e2 + 2.0 * e3 + e4),
+        psi + h6 * (f1 + 2.0 * f2 + 2.0 * f3 + f4),
+    )
 
 
 def _rk4_lanes(u_r, v_r, r, x, y, psi, tau_u, tau_r, cur_n, cur_e, h, k, paper, out):
     for j in range(out.shape[1]):
         out[0, j], out[1, j], out[2, j], out[3, j], out[4, j], out[5, j] = _rk4_lane(
-            u_r[j], v_r[j], r[j], x[j], y[j], psi[j], tau_u[j], tau_r[j], cur_n[j], cur_e[j], h, k[:, j], paper)
+            u_r[j], v_r[j], r[j], x[j], y[j], psi[j], tau_u[j], tau_r[j], cur_n[j], cur_e[j], h, k[:, j], paper
+        )
 
 
 def _thrusters_lanes(cmd_p, cmd_s, rpm_p, rpm_s, lim, decay, mean_w, k, out):
@@ -111,8 +127,12 @@ def pack(hull, n: int) -> np.ndarray:
 def rk4_lanes(coefficients: np.ndarray, paper: bool, s: tuple, tau_u, tau_r, cur_n, cur_e, h: float) -> tuple:
     """One RK4 step of N lanes (``s``: 6 arrays (N,), inputs arrays or floats); the new state."""
     n = coefficients.shape[1]
-    lanes = [v if type(v) is np.ndarray and v.shape == (n,) and v.dtype == np.float64 else
-             np.broadcast_to(np.asarray(v, float), (n,)) for v in (*s, tau_u, tau_r, cur_n, cur_e)]
+    lanes = [
+        v
+        if type(v) is np.ndarray and v.shape == (n,) and v.dtype == np.float64
+        else np.broadcast_to(np.asarray(v, float), (n,))
+        for v in (*s, tau_u, tau_r, cur_n, cur_e)
+    ]
     out = np.empty((6, n))
     _rk4_lanes(*lanes, float(h), coefficients, bool(paper), out)
     return tuple(out)
@@ -121,14 +141,19 @@ def rk4_lanes(coefficients: np.ndarray, paper: bool, s: tuple, tau_u, tau_r, cur
 def thrusters_lanes(cmd_port, cmd_stbd, rpm_port, rpm_stbd, lim: float, decay: float, mean_w: float, k: float):
     """One step of N lanes' thrusters (sitl.thrusters): (rpm port, rpm stbd, thrust port, thrust stbd)."""
     n = len(rpm_port)
-    lanes = [v if type(v) is np.ndarray and v.shape == (n,) and v.dtype == np.float64 else
-             np.broadcast_to(np.asarray(v, float), (n,)) for v in (cmd_port, cmd_stbd, rpm_port, rpm_stbd)]
+    lanes = [
+        v
+        if type(v) is np.ndarray and v.shape == (n,) and v.dtype == np.float64
+        else np.broadcast_to(np.asarray(v, float), (n,))
+        for v in (cmd_port, cmd_stbd, rpm_port, rpm_stbd)
+    ]
     out = np.empty((4, n))
     _thrusters_lanes(*lanes, float(lim), float(decay), float(mean_w), float(k), out)
     return tuple(out)
 
 
-def rk4_one(coefficients: np.ndarray, paper: bool, s: tuple, tau_u: float, tau_r: float, cur_n: float,
-            cur_e: float, h: float) -> tuple:
+def rk4_one(
+    coefficients: np.ndarray, paper: bool, s: tuple, tau_u: float, tau_r: float, cur_n: float, cur_e: float, h: float
+) -> tuple:
     """One RK4 step of one vehicle on floats (``coefficients``: pack(hull, 1)[:, 0])."""
     return _rk4_lane(*s, tau_u, tau_r, cur_n, cur_e, h, coefficients, paper)

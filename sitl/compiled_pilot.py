@@ -84,6 +84,7 @@ def _piece_lanes(a, b, u, t0, end, b0, n, on, since, hs, bu):
 # branches), as numpy does, rather than lane by lane: the lanes then vectorise, and a lane's
 # fal inside or outside its linear band costs no mispredicted branch.
 
+
 def _heading_lanes(z1, z2, z3, y0, slope, t0, end, seg_a, seg_b, seg_u, b1, b2, b3, b0, delta, lin5, lin25, n):
     """eso._catch_up(HeadingESO._piece): each piece of input on the lanes it overlaps, in order."""
     m = z1.shape[0]
@@ -221,7 +222,10 @@ def _leg_check_lanes(x, y, xk, yk, x0, y0, radius, default_radius, complete, swi
         dist = math.sqrt(dx * dx + dy * dy)
         near = dist < rad
         if switch_passed:
-            near = near or (x[lane] - xk[lane]) * (xk[lane] - x0[lane]) + (y[lane] - yk[lane]) * (yk[lane] - y0[lane]) >= 0.0
+            near = (
+                near
+                or (x[lane] - xk[lane]) * (xk[lane] - x0[lane]) + (y[lane] - yk[lane]) * (yk[lane] - y0[lane]) >= 0.0
+            )
         d[lane], reached[lane] = dist, near and not complete[lane]
     return d, reached
 
@@ -236,13 +240,20 @@ def _los_angle_parts_lanes(d, beta_i, at, delta):
     return eps, q, inside
 
 
-def _los_tail_lanes(eps, inside, asin_q, atan_vu, u, beta_i, beta_f, beta_f1, a, order, u0, u1, speed_leg, cruise,
-                    complete):
+def _los_tail_lanes(
+    eps, inside, asin_q, atan_vu, u, beta_i, beta_f, beta_f1, a, order, u0, u1, speed_leg, cruise, complete
+):
     """The rest of the LOS step per lane (eq. 4-5): the LOS angle, the sideslip faded in with speed
     and low-passed (order 0, 1 or 2 stages; a = the stage's 1 - exp(-h/tau)), psi_d, the speed."""
     m = eps.shape[0]
-    alpha, beta, f_out, f1_out, psi_d, speed_d = np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m), \
-        np.empty(m)
+    alpha, beta, f_out, f1_out, psi_d, speed_d = (
+        np.empty(m),
+        np.empty(m),
+        np.empty(m),
+        np.empty(m),
+        np.empty(m),
+        np.empty(m),
+    )
     span = u1 - u0
     for lane in range(m):
         al = asin_q[lane] if inside[lane] else _HALF_PI * _sign(eps[lane])
@@ -333,8 +344,9 @@ def _clip(x, lo, hi):
     return x
 
 
-def _health_lanes(tp, ts, saturated, use_saturated, alive, limit, sat_limit, started, side, reversals, sq, last,
-                  sat_steps, steps):
+def _health_lanes(
+    tp, ts, saturated, use_saturated, alive, limit, sat_limit, started, side, reversals, sq, last, sat_steps, steps
+):
     """ThrusterHealth.update per lane, in place on its (2, N) and (N,) accumulators."""
     for lane in range(tp.shape[0]):
         live = alive[lane]
@@ -358,8 +370,35 @@ def _health_lanes(tp, ts, saturated, use_saturated, alive, limit, sat_limit, sta
             steps[lane] += 1
 
 
-def _schedule_lanes(t1, t0, y1, y0, chain, n_int, n_d, interval, abs_d, y, t, ok, k, max_gap, angular, min_d,
-                    gauss, clip, w_cfg, w_ref, density_ref, power, full, tau, tau_samples, scale, tau_now):
+def _schedule_lanes(
+    t1,
+    t0,
+    y1,
+    y0,
+    chain,
+    n_int,
+    n_d,
+    interval,
+    abs_d,
+    y,
+    t,
+    ok,
+    k,
+    max_gap,
+    angular,
+    min_d,
+    gauss,
+    clip,
+    w_cfg,
+    w_ref,
+    density_ref,
+    power,
+    full,
+    tau,
+    tau_samples,
+    scale,
+    tau_now,
+):
     """ChannelStats.update per lane in place (its state arrays), then for the lanes that took a
     sample bandwidth_scale into ``scale`` and tau11's schedule into ``tau_now``; whether any took one."""
     took = False
@@ -453,37 +492,83 @@ def _segments(segments: list, m: int) -> tuple[np.ndarray, np.ndarray, np.ndarra
 def heading_catch_up(z1, z2, z3, y0, slope, t0, end, segments, beta1, beta2, beta3, b0, delta, n):
     """lane_kernels.heading_catch_up (see there): (z1, z2, z3) arrays."""
     m = _count(z1, z2, z3, y0, slope, t0, end)
-    return _heading_lanes(*(_lanes(v, m) for v in (z1, z2, z3, y0, slope, t0, end)), *_segments(segments, m),
-                          beta1, beta2, beta3, b0, delta, delta ** (0.5 - 1.0), delta ** (0.25 - 1.0), int(n))
+    return _heading_lanes(
+        *(_lanes(v, m) for v in (z1, z2, z3, y0, slope, t0, end)),
+        *_segments(segments, m),
+        beta1,
+        beta2,
+        beta3,
+        b0,
+        delta,
+        delta ** (0.5 - 1.0),
+        delta ** (0.25 - 1.0),
+        int(n),
+    )
 
 
 def surge_catch_up(z1, z2, y0, slope, t0, end, segments, beta1, beta2, b0, alpha, delta, n):
     """lane_kernels.surge_catch_up (see there): (z1, z2) arrays."""
     m = _count(z1, z2, y0, slope, t0, end)
-    return _surge_lanes(*(_lanes(v, m) for v in (z1, z2, y0, slope, t0, end)), *_segments(segments, m),
-                        beta1, beta2, b0, float(alpha), delta, delta ** (alpha - 1.0), int(n))
+    return _surge_lanes(
+        *(_lanes(v, m) for v in (z1, z2, y0, slope, t0, end)),
+        *_segments(segments, m),
+        beta1,
+        beta2,
+        b0,
+        float(alpha),
+        delta,
+        delta ** (alpha - 1.0),
+        int(n),
+    )
 
 
 def heading_update(z1, z2, z3, y_prev, psi, u, h, beta1, beta2, beta3, b0, delta, n):
     """lane_kernels.heading_update (see there): (z1, z2, z3) arrays."""
     m = _count(z1, z2, z3, y_prev, psi, u)
-    return _heading_update_lanes(*(_lanes(v, m) for v in (z1, z2, z3, y_prev, psi, u)), float(h), beta1, beta2, beta3,
-                                 b0, delta, delta ** (0.5 - 1.0), delta ** (0.25 - 1.0), int(n))
+    return _heading_update_lanes(
+        *(_lanes(v, m) for v in (z1, z2, z3, y_prev, psi, u)),
+        float(h),
+        beta1,
+        beta2,
+        beta3,
+        b0,
+        delta,
+        delta ** (0.5 - 1.0),
+        delta ** (0.25 - 1.0),
+        int(n),
+    )
 
 
 def surge_update(z1, z2, y_prev, speed, u, h, beta1, beta2, b0, alpha, delta, n):
     """lane_kernels.surge_update (see there): (z1, z2) arrays."""
     m = _count(z1, z2, y_prev, speed, u)
-    return _surge_update_lanes(*(_lanes(v, m) for v in (z1, z2, y_prev, speed, u)), float(h), beta1, beta2, b0,
-                               float(alpha), delta, delta ** (alpha - 1.0), int(n))
+    return _surge_update_lanes(
+        *(_lanes(v, m) for v in (z1, z2, y_prev, speed, u)),
+        float(h),
+        beta1,
+        beta2,
+        b0,
+        float(alpha),
+        delta,
+        delta ** (alpha - 1.0),
+        int(n),
+    )
 
 
 def predict_chain(x1, x2, accel, b0, t_from, t_to, segments):
     """lane_kernels.predict_chain (see there): (x1, x2) arrays, x2 None if given None."""
     second = x2 is not None
     m = _count(x1, x2 if second else 0.0, accel, t_from)
-    o1, o2 = _predict_lanes(_lanes(x1, m), _lanes(x2 if second else 0.0, m), _lanes(accel, m), float(b0),
-                            _lanes(t_from, m), float(t_to), *_segments(segments, m), second)
+    o1, o2 = _predict_lanes(
+        _lanes(x1, m),
+        _lanes(x2 if second else 0.0, m),
+        _lanes(accel, m),
+        float(b0),
+        _lanes(t_from, m),
+        float(t_to),
+        *_segments(segments, m),
+        second,
+    )
     return o1, (o2 if second else None)
 
 
@@ -491,16 +576,29 @@ def heading_law(psi, r, v1, v2, alpha, z3, ok, k1, k2, tau, b0, decay):
     """lane_kernels.heading_law (see there)."""
     m = _count(psi, r, v1, v2, alpha, z3, ok)
     good = np.broadcast_to(np.asarray(ok, bool), (m,))
-    return _heading_law_lanes(*(_lanes(v, m) for v in (psi, r, v1, v2, alpha, z3)), good, float(k1), float(k2),
-                              float(tau), float(b0), float(decay))
+    return _heading_law_lanes(
+        *(_lanes(v, m) for v in (psi, r, v1, v2, alpha, z3)),
+        good,
+        float(k1),
+        float(k2),
+        float(tau),
+        float(b0),
+        float(decay),
+    )
 
 
 def all_finite(xs):
     """lane_kernels.all_finite (see there): a bool array."""
     m = _count(*xs)
     # one array type for the tuple (numba compiles a kernel per tuple type)
-    return _all_finite_lanes(tuple(x if type(x) is np.ndarray and x.dtype is _F8 and x.ndim == 1 and x.shape[0] == m
-                                   and x.flags.c_contiguous else np.full(m, x, float) for x in xs))
+    return _all_finite_lanes(
+        tuple(
+            x
+            if type(x) is np.ndarray and x.dtype is _F8 and x.ndim == 1 and x.shape[0] == m and x.flags.c_contiguous
+            else np.full(m, x, float)
+            for x in xs
+        )
+    )
 
 
 def _bools(x, m: int) -> np.ndarray:
@@ -512,8 +610,12 @@ def _bools(x, m: int) -> np.ndarray:
 def leg_check(x, y, xk, yk, x0, y0, radius, default_radius, complete, switch_passed):
     """lane_kernels.leg_check (see there)."""
     m = _count(x, y, xk, yk, x0, y0, radius, complete)
-    return _leg_check_lanes(*(_lanes(v, m) for v in (x, y, xk, yk, x0, y0, radius)), float(default_radius),
-                            _bools(complete, m), bool(switch_passed))
+    return _leg_check_lanes(
+        *(_lanes(v, m) for v in (x, y, xk, yk, x0, y0, radius)),
+        float(default_radius),
+        _bools(complete, m),
+        bool(switch_passed),
+    )
 
 
 def los_angle_parts(d, beta_i, at, delta):
@@ -525,16 +627,25 @@ def los_angle_parts(d, beta_i, at, delta):
 def los_tail(eps, inside, asin_q, atan_vu, u, beta_i, beta_f, beta_f1, a, order, u0, u1, speed_leg, cruise, complete):
     """lane_kernels.los_tail (see there)."""
     m = _count(eps, asin_q, atan_vu, u, beta_i, beta_f, beta_f1, speed_leg)
-    return _los_tail_lanes(_lanes(eps, m), _bools(inside, m), *(_lanes(v, m) for v in (
-        asin_q, atan_vu, u, beta_i, beta_f, beta_f1, a)), int(order), float(u0), float(u1), _lanes(speed_leg, m),
-        float(cruise), _bools(complete, m))
+    return _los_tail_lanes(
+        _lanes(eps, m),
+        _bools(inside, m),
+        *(_lanes(v, m) for v in (asin_q, atan_vu, u, beta_i, beta_f, beta_f1, a)),
+        int(order),
+        float(u0),
+        float(u1),
+        _lanes(speed_leg, m),
+        float(cruise),
+        _bools(complete, m),
+    )
 
 
 def td_step(v1, v2, target, r, h0, h, angular, rate_max):
     """lane_kernels.td_step (see there): (v1, v2) arrays."""
     m = _count(v1, v2, target)
-    return _td_lanes(_lanes(v1, m), _lanes(v2, m), _lanes(target, m), float(r), float(h0), float(h), bool(angular),
-                     float(rate_max))
+    return _td_lanes(
+        _lanes(v1, m), _lanes(v2, m), _lanes(target, m), float(r), float(h0), float(h), bool(angular), float(rate_max)
+    )
 
 
 def mix(tau_u, tau_r, arm, max_thrust, k, reverse_max):
@@ -542,8 +653,9 @@ def mix(tau_u, tau_r, arm, max_thrust, k, reverse_max):
     surge_hi, surge_lo, yaw_hi, yaw_lo) arrays."""
     m = _count(tau_u, tau_r)
     out, flags = np.empty((6, m)), np.empty((4, m), bool)
-    _mix_lanes(_lanes(tau_u, m), _lanes(tau_r, m), float(arm), float(max_thrust), float(k), float(reverse_max), out,
-               flags)
+    _mix_lanes(
+        _lanes(tau_u, m), _lanes(tau_r, m), float(arm), float(max_thrust), float(k), float(reverse_max), out, flags
+    )
     return (*out, *flags)
 
 
@@ -553,8 +665,22 @@ def health_update(tp, ts, saturated, alive, limit, sat_limit, started, side, rev
     use = saturated is not None
     sat = np.broadcast_to(np.asarray(saturated if use else False, bool), (m,))
     live = np.broadcast_to(np.asarray(alive, bool), (m,))
-    _health_lanes(_lanes(tp, m), _lanes(ts, m), sat, use, live, float(limit), float(sat_limit), bool(started), side,
-                  reversals, sq, last, sat_steps, steps)
+    _health_lanes(
+        _lanes(tp, m),
+        _lanes(ts, m),
+        sat,
+        use,
+        live,
+        float(limit),
+        float(sat_limit),
+        bool(started),
+        side,
+        reversals,
+        sq,
+        last,
+        sat_steps,
+        steps,
+    )
 
 
 def _full(w_cfg, w_ref, density_ref, order) -> float:
@@ -567,19 +693,53 @@ def channel_schedule(stats, y, t, ok, w_cfg, w_ref, density_ref, order, tau, tau
     in the lanes that took a sample; whether any did."""
     m = _count(y, t)
     stats.materialise(m)
-    return _schedule_lanes(stats.t1, stats.t0, stats.y1, stats.y0, stats.chain, stats.n_int, stats.n_d,
-                           stats.interval_s, stats.abs_d, _lanes(y, m), _lanes(t, m), _bools(ok, m), stats.k,
-                           float(stats.max_gap_s), bool(stats.angular), float(stats.min_differences),
-                           math.sqrt(math.pi / 2.0), CLIP, float(w_cfg), float(w_ref), float(density_ref),
-                           1.0 / (2 * order - 1), _full(w_cfg, w_ref, density_ref, order), float(tau),
-                           float(tau_samples), scale, tau_now)
+    return _schedule_lanes(
+        stats.t1,
+        stats.t0,
+        stats.y1,
+        stats.y0,
+        stats.chain,
+        stats.n_int,
+        stats.n_d,
+        stats.interval_s,
+        stats.abs_d,
+        _lanes(y, m),
+        _lanes(t, m),
+        _bools(ok, m),
+        stats.k,
+        float(stats.max_gap_s),
+        bool(stats.angular),
+        float(stats.min_differences),
+        math.sqrt(math.pi / 2.0),
+        CLIP,
+        float(w_cfg),
+        float(w_ref),
+        float(density_ref),
+        1.0 / (2 * order - 1),
+        _full(w_cfg, w_ref, density_ref, order),
+        float(tau),
+        float(tau_samples),
+        scale,
+        tau_now,
+    )
 
 
-KERNELS = {"heading_catch_up": heading_catch_up, "surge_catch_up": surge_catch_up, "heading_update": heading_update,
-           "surge_update": surge_update, "predict_chain": predict_chain, "td_step": td_step, "mix": mix,
-           "health_update": health_update, "heading_law": heading_law, "all_finite": all_finite,
-           "leg_check": leg_check, "los_angle_parts": los_angle_parts, "los_tail": los_tail,
-           "channel_schedule": channel_schedule}
+KERNELS = {
+    "heading_catch_up": heading_catch_up,
+    "surge_catch_up": surge_catch_up,
+    "heading_update": heading_update,
+    "surge_update": surge_update,
+    "predict_chain": predict_chain,
+    "td_step": td_step,
+    "mix": mix,
+    "health_update": health_update,
+    "heading_law": heading_law,
+    "all_finite": all_finite,
+    "leg_check": leg_check,
+    "los_angle_parts": los_angle_parts,
+    "los_tail": los_tail,
+    "channel_schedule": channel_schedule,
+}
 
 
 def install() -> bool:

@@ -32,7 +32,9 @@ def bits(seed: int, stream, index, sub=0) -> np.ndarray:
     with np.errstate(over="ignore"):
         idx = np.asarray(index, dtype=np.uint64)
         sub = np.asarray(sub, dtype=np.uint64)
-        key = _splitmix(np.uint64(seed & 0xFFFFFFFFFFFFFFFF) * _GOLDEN + np.asarray(stream, dtype=np.uint64) * _K_STREAM)
+        key = _splitmix(
+            np.uint64(seed & 0xFFFFFFFFFFFFFFFF) * _GOLDEN + np.asarray(stream, dtype=np.uint64) * _K_STREAM
+        )
         return _splitmix(_splitmix(key ^ (idx * _GOLDEN)) ^ (sub * _K_SUB))
 
 

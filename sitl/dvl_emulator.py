@@ -13,38 +13,84 @@ from __future__ import annotations
 
 import asyncio
 import json
-import socket
 import logging
+import socket
 
 LOG = logging.getLogger(__name__)
 FORMAT = "json_v3.1"
 
 
-def velocity_report(time_of_validity_s: float, time_of_transmission_s: float, vx: float, vy: float, vz: float,
-                    fom: float, valid: bool, altitude_m: float, since_last_ms: float) -> dict:
+def velocity_report(
+    time_of_validity_s: float,
+    time_of_transmission_s: float,
+    vx: float,
+    vy: float,
+    vz: float,
+    fom: float,
+    valid: bool,
+    altitude_m: float,
+    since_last_ms: float,
+) -> dict:
     """A velocity report as the DVL writes it (velocities in its frame, m/s; times Unix s)."""
     sigma2 = fom * fom
-    beams = [{"id": i, "velocity": 0.0, "distance": altitude_m if valid else -1.0, "rssi": -30.0 if valid else -90.0,
-              "nsd": -90.0, "beam_valid": valid} for i in range(4)]
-    return {"time": since_last_ms, "vx": vx if valid else 0.0, "vy": vy if valid else 0.0, "vz": vz if valid else 0.0,
-            "fom": fom if valid else 2.0,
-            "covariance": [[sigma2, 0.0, 0.0], [0.0, sigma2, 0.0], [0.0, 0.0, sigma2]],
-            "altitude": altitude_m if valid else -1.0, "transducers": beams, "velocity_valid": valid, "status": 0,
-            "format": FORMAT, "type": "velocity", "time_of_validity": int(round(time_of_validity_s * 1e6)),
-            "time_of_transmission": int(round(time_of_transmission_s * 1e6))}
+    beams = [
+        {
+            "id": i,
+            "velocity": 0.0,
+            "distance": altitude_m if valid else -1.0,
+            "rssi": -30.0 if valid else -90.0,
+            "nsd": -90.0,
+            "beam_valid": valid,
+        }
+        for i in range(4)
+    ]
+    return {
+        "time": since_last_ms,
+        "vx": vx if valid else 0.0,
+        "vy": vy if valid else 0.0,
+        "vz": vz if valid else 0.0,
+        "fom": fom if valid else 2.0,
+        "covariance": [[sigma2, 0.0, 0.0], [0.0, sigma2, 0.0], [0.0, 0.0, sigma2]],
+        "altitude": altitude_m if valid else -1.0,
+        "transducers": beams,
+        "velocity_valid": valid,
+        "status": 0,
+        "format": FORMAT,
+        "type": "velocity",
+        "time_of_validity": int(round(time_of_validity_s * 1e6)),
+        "time_of_transmission": int(round(time_of_transmission_s * 1e6)),
+    }
 
 
-def dead_reckoning_report(ts_s: float, x: float, y: float, z: float, std: float, roll: float, pitch: float,
-                          yaw: float) -> dict:
-    return {"ts": ts_s, "x": x, "y": y, "z": z, "std": std, "roll": roll, "pitch": pitch, "yaw": yaw,
-            "type": "position_local", "status": 0, "format": FORMAT}
+def dead_reckoning_report(
+    ts_s: float, x: float, y: float, z: float, std: float, roll: float, pitch: float, yaw: float
+) -> dict:
+    return {
+        "ts": ts_s,
+        "x": x,
+        "y": y,
+        "z": z,
+        "std": std,
+        "roll": roll,
+        "pitch": pitch,
+        "yaw": yaw,
+        "type": "position_local",
+        "status": 0,
+        "format": FORMAT,
+    }
 
 
 class DvlEmulator:
     def __init__(self, host: str = "127.0.0.1", port: int = 0):
         self.host, self.port = host, port
-        self.config = {"speed_of_sound": 1475.0, "acoustic_enabled": True, "dark_mode_enabled": False,
-                       "mounting_rotation_offset": 0.0, "range_mode": "auto", "periodic_cycling_enabled": True}
+        self.config = {
+            "speed_of_sound": 1475.0,
+            "acoustic_enabled": True,
+            "dark_mode_enabled": False,
+            "mounting_rotation_offset": 0.0,
+            "range_mode": "auto",
+            "periodic_cycling_enabled": True,
+        }
         self.commands: list[str] = []
         self.dead_reckoning_resets = 0
         self._clients: set[asyncio.StreamWriter] = set()
@@ -91,8 +137,14 @@ class DvlEmulator:
 
     def _answer(self, line: bytes) -> dict:
         def response(to: str, ok: bool, error: str = "", result=None) -> dict:
-            return {"response_to": to, "success": ok, "error_message": error, "result": result, "format": FORMAT,
-                    "type": "response"}
+            return {
+                "response_to": to,
+                "success": ok,
+                "error_message": error,
+                "result": result,
+                "format": FORMAT,
+                "type": "response",
+            }
 
         try:
             cmd = json.loads(line)

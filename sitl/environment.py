@@ -76,23 +76,27 @@ class Environment:
         currents, dists = [], []
         for i, c in enumerate(_as_list(d.get("current"), f"{source}.current")):
             w = f"{source}.current[{i}]"
-            currents.append(Current(
-                speed_ms=_num(c, "speed_ms", 0.0, w, lo=0.0),
-                direction_rad=math.radians(_num(c, "direction_deg", 0.0, w)),
-                start_s=_num(c, "start_s", 0.0, w, lo=0.0),
-                rotation_rads=math.radians(_num(c, "rotation_dps", 0.0, w)),
-                end_s=_num(c, "end_s", math.inf, w, lo=0.0),
-                gradient_ms_per_km=_num(c, "gradient_ms_per_km", 0.0, w),
-                gradient_direction_rad=math.radians(_num(c, "gradient_direction_deg", 0.0, w)),
-            ))
+            currents.append(
+                Current(
+                    speed_ms=_num(c, "speed_ms", 0.0, w, lo=0.0),
+                    direction_rad=math.radians(_num(c, "direction_deg", 0.0, w)),
+                    start_s=_num(c, "start_s", 0.0, w, lo=0.0),
+                    rotation_rads=math.radians(_num(c, "rotation_dps", 0.0, w)),
+                    end_s=_num(c, "end_s", math.inf, w, lo=0.0),
+                    gradient_ms_per_km=_num(c, "gradient_ms_per_km", 0.0, w),
+                    gradient_direction_rad=math.radians(_num(c, "gradient_direction_deg", 0.0, w)),
+                )
+            )
         for i, c in enumerate(_as_list(d.get("yaw_disturbance"), f"{source}.yaw_disturbance")):
             w = f"{source}.yaw_disturbance[{i}]"
-            dists.append(YawDisturbance(
-                amplitude_nm=_num(c, "amplitude_nm", 0.0, w),
-                period_s=_num(c, "period_s", 20.0 * math.pi, w, lo=1e-6),
-                phase_rad=math.radians(_num(c, "phase_deg", 0.0, w)),
-                bias_nm=_num(c, "bias_nm", 0.0, w),
-            ))
+            dists.append(
+                YawDisturbance(
+                    amplitude_nm=_num(c, "amplitude_nm", 0.0, w),
+                    period_s=_num(c, "period_s", 20.0 * math.pi, w, lo=1e-6),
+                    phase_rad=math.radians(_num(c, "phase_deg", 0.0, w)),
+                    bias_nm=_num(c, "bias_nm", 0.0, w),
+                )
+            )
         unknown = set(d) - {"current", "yaw_disturbance"}
         if unknown:
             raise ConfigError(f"{source}: unknown key(s) {', '.join(sorted(unknown))}")
@@ -100,14 +104,33 @@ class Environment:
 
     def describe(self) -> dict[str, Any]:
         return {
-            "current": [{"speed_ms": c.speed_ms, "direction_deg": math.degrees(c.direction_rad), "start_s": c.start_s,
-                         "rotation_dps": math.degrees(c.rotation_rads),
-                         **({"gradient_ms_per_km": c.gradient_ms_per_km,
-                             "gradient_direction_deg": math.degrees(c.gradient_direction_rad)}
-                            if c.gradient_ms_per_km else {}),
-                         **({"end_s": c.end_s} if math.isfinite(c.end_s) else {})} for c in self.currents],
-            "yaw_disturbance": [{"amplitude_nm": y.amplitude_nm, "period_s": y.period_s,
-                                 "phase_deg": math.degrees(y.phase_rad), "bias_nm": y.bias_nm} for y in self.disturbances],
+            "current": [
+                {
+                    "speed_ms": c.speed_ms,
+                    "direction_deg": math.degrees(c.direction_rad),
+                    "start_s": c.start_s,
+                    "rotation_dps": math.degrees(c.rotation_rads),
+                    **(
+                        {
+                            "gradient_ms_per_km": c.gradient_ms_per_km,
+                            "gradient_direction_deg": math.degrees(c.gradient_direction_rad),
+                        }
+                        if c.gradient_ms_per_km
+                        else {}
+                    ),
+                    **({"end_s": c.end_s} if math.isfinite(c.end_s) else {}),
+                }
+                for c in self.currents
+            ],
+            "yaw_disturbance": [
+                {
+                    "amplitude_nm": y.amplitude_nm,
+                    "period_s": y.period_s,
+                    "phase_deg": math.degrees(y.phase_rad),
+                    "bias_nm": y.bias_nm,
+                }
+                for y in self.disturbances
+            ],
         }
 
 
@@ -122,8 +145,19 @@ def _as_list(x: Any, where: str) -> list[dict]:
 
 
 def _num(d: dict, key: str, default: float, where: str, lo: float | None = None) -> float:
-    allowed = {"speed_ms", "direction_deg", "start_s", "end_s", "rotation_dps", "gradient_ms_per_km",
-               "gradient_direction_deg", "amplitude_nm", "period_s", "phase_deg", "bias_nm"}
+    allowed = {
+        "speed_ms",
+        "direction_deg",
+        "start_s",
+        "end_s",
+        "rotation_dps",
+        "gradient_ms_per_km",
+        "gradient_direction_deg",
+        "amplitude_nm",
+        "period_s",
+        "phase_deg",
+        "bias_nm",
+    }
     for k in d:
         if k not in allowed:
             raise ConfigError(f"{where}: unknown key {k!r}")

@@ -24,10 +24,9 @@ import numpy as np
 
 from autopilot.core.angles import ne_to_body
 from autopilot.core.estimator import DeadReckoning, EstimatorSettings
+from autopilot.core.geo import Home
 from autopilot.core.hull import Hull
 from autopilot.types import NavState
-
-from autopilot.core.geo import Home
 
 from .sensors import NavConditions, NavSensor, _inside
 from .ugps_emulator import UgpsEmulator
@@ -36,8 +35,15 @@ MIN_FOM_MS = 0.001  # a noiseless DVL still reports some figure of merit
 
 
 class EstimatedNav:
-    def __init__(self, conditions: NavConditions, h: float, settings: EstimatorSettings | None = None,
-                 start_xy: tuple[float, float] = (0.0, 0.0), start_sigma_m: float = 0.0, hull: Hull | None = None):
+    def __init__(
+        self,
+        conditions: NavConditions,
+        h: float,
+        settings: EstimatorSettings | None = None,
+        start_xy: tuple[float, float] = (0.0, 0.0),
+        start_sigma_m: float = 0.0,
+        hull: Hull | None = None,
+    ):
         self.c = conditions
         self.settings = settings or EstimatorSettings(velocity_sigma_ms=max(conditions.velocity_sigma_ms, MIN_FOM_MS))
         self.sensor = NavSensor(conditions, h)
@@ -46,9 +52,18 @@ class EstimatedNav:
         self.rng = np.random.default_rng(conditions.seed + 7919)
         self._next_fix = 0.0
         self.delivered = {"attitude": 0, "velocity": 0, "fixes": 0, "acoustic": 0}
-        self.acoustic = (UgpsEmulator(Home(0.0, 0.0), conditions.acoustic_rate_hz, conditions.acoustic_latency_s,
-                                      conditions.acoustic_sigma_m, conditions.acoustic_outlier_rate, conditions.seed)
-                         if conditions.acoustic_rate_hz > 0 else None)
+        self.acoustic = (
+            UgpsEmulator(
+                Home(0.0, 0.0),
+                conditions.acoustic_rate_hz,
+                conditions.acoustic_latency_s,
+                conditions.acoustic_sigma_m,
+                conditions.acoustic_outlier_rate,
+                conditions.seed,
+            )
+            if conditions.acoustic_rate_hz > 0
+            else None
+        )
         self._truth: deque = deque(maxlen=500)  # the last 10 s of truth (t, x, y): a fix's error at its time
         self.outcomes: list[tuple[float, bool, float, bool]] = []  # per acoustic fix: (t, outlier, error m, taken)
 

@@ -82,7 +82,7 @@ def read_control_log(path: str | Path) -> dict[str, np.ndarray]:
     ``mode`` as strings."""
     path = Path(path)
     try:
-        with (gzip.open(path, "rt", newline="") if path.suffix == ".gz" else path.open(newline="")) as f:
+        with gzip.open(path, "rt", newline="") if path.suffix == ".gz" else path.open(newline="") as f:
             rows = list(csv.DictReader(f))
     except (OSError, EOFError) as e:
         raise IdentifyError(f"{path}: {e.strerror or e}") from e
@@ -104,8 +104,8 @@ def read_control_log(path: str | Path) -> dict[str, np.ndarray]:
 
 
 def concat(logs: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
-    keys = set.intersection(*(set(l) for l in logs))
-    return {k: np.concatenate([l[k] for l in logs]) for k in keys}
+    keys = set.intersection(*(set(log) for log in logs))
+    return {k: np.concatenate([log[k] for log in logs]) for k in keys}
 
 
 @dataclass
@@ -139,10 +139,29 @@ class Series:
         idx = np.flatnonzero(mask)
         if len(idx) == 0:
             return []
-        return [Series(*(getattr(self, f)[run] for f in ("t", "segment", "psi", "u", "v", "r", "u_c", "v_c",
-                                                          "n_port", "n_stbd", "cmd_port", "cmd_stbd")),
-                       self.reported)
-                for run in np.split(idx, np.flatnonzero(np.diff(idx) > 1) + 1)]
+        return [
+            Series(
+                *(
+                    getattr(self, f)[run]
+                    for f in (
+                        "t",
+                        "segment",
+                        "psi",
+                        "u",
+                        "v",
+                        "r",
+                        "u_c",
+                        "v_c",
+                        "n_port",
+                        "n_stbd",
+                        "cmd_port",
+                        "cmd_stbd",
+                    )
+                ),
+                self.reported,
+            )
+            for run in np.split(idx, np.flatnonzero(np.diff(idx) > 1) + 1)
+        ]
 
 
 def manoeuvre_series(log: dict[str, np.ndarray], gap_s: float = 0.5, notes: list[str] | None = None) -> list[Series]:
@@ -162,8 +181,10 @@ def manoeuvre_series(log: dict[str, np.ndarray], gap_s: float = 0.5, notes: list
     dt = np.diff(t_all[idx])
     if (dt <= 0.0).any():
         k = int(np.flatnonzero(dt <= 0.0)[0])
-        notes.append(f"the log's time does not move forward {int((dt <= 0.0).sum())} times (first at t = "
-                     f"{t_all[idx[k]]:.2f} s, in {_segment(seg[idx[k]])}): the manoeuvre is split there")
+        notes.append(
+            f"the log's time does not move forward {int((dt <= 0.0).sum())} times (first at t = "
+            f"{t_all[idx[k]]:.2f} s, in {_segment(seg[idx[k]])}): the manoeuvre is split there"
+        )
     breaks = np.flatnonzero((dt > gap_s) | (dt <= 0.0) | (np.diff(idx) > 1)) + 1
     ep, es = log.get("esc_rpm_port"), log.get("esc_rpm_stbd")
     out = []
@@ -171,7 +192,7 @@ def manoeuvre_series(log: dict[str, np.ndarray], gap_s: float = 0.5, notes: list
         if ep is None or es is None:
             pieces, reported = [part], False
         else:
-            silent = (_esc_silent(ep[part], log["rpm_port"][part]) | _esc_silent(es[part], log["rpm_stbd"][part]))
+            silent = _esc_silent(ep[part], log["rpm_port"][part]) | _esc_silent(es[part], log["rpm_stbd"][part])
             reported = not silent.all()
             if reported and silent.any():
                 _note_cut(notes, seg[part], silent, "an ESC that stopped reporting")
@@ -179,15 +200,19 @@ def manoeuvre_series(log: dict[str, np.ndarray], gap_s: float = 0.5, notes: list
             else:
                 pieces = [part]
             if not reported and len(part) >= MIN_SERIES_S / CONTROL_STEP_S:
-                notes.append(f"no ESC reports in {_segment_names_of(seg[part])}: the commanded RPM is fitted "
-                             "(the motors' lag is in the hull's coefficients)")
+                notes.append(
+                    f"no ESC reports in {_segment_names_of(seg[part])}: the commanded RPM is fitted "
+                    "(the motors' lag is in the hull's coefficients)"
+                )
         for piece in pieces:
             if len(piece) * CONTROL_STEP_S < MIN_SERIES_S:
                 continue
             out.append(_series(log, piece, seg, reported))
     if not out:
-        raise IdentifyError(f"no stretch of the manoeuvre in the log is long enough to fit (at least {MIN_SERIES_S:g} s "
-                            "without a gap" + "".join(f"; {n}" for n in notes) + ")")
+        raise IdentifyError(
+            f"no stretch of the manoeuvre in the log is long enough to fit (at least {MIN_SERIES_S:g} s "
+            "without a gap" + "".join(f"; {n}" for n in notes) + ")"
+        )
     return out
 
 
@@ -278,12 +303,16 @@ class Prior:
 
     @classmethod
     def from_params(cls, p: Params, hull: Hull | None = None) -> Prior:
-        return cls(hull or Hull(), p["THR_MAX_N"] / p["THR_MAX_RPM"] ** 2, p["MIX_ARM"], p["THR_MAX_RPM"], p["THR_MAX_N"])
+        return cls(
+            hull or Hull(), p["THR_MAX_N"] / p["THR_MAX_RPM"] ** 2, p["MIX_ARM"], p["THR_MAX_RPM"], p["THR_MAX_N"]
+        )
 
     def values(self) -> np.ndarray:
         h = self.hull
-        return np.array([h.m11, h.X_u, h.X_uu, ASTERN_PRIOR[0], h.m22, h.m26, h.m66, h.Y_r, h.Y_v, h.Y_vv,
-                         h.N_v, h.N_r, h.N_rr], float)
+        return np.array(
+            [h.m11, h.X_u, h.X_uu, ASTERN_PRIOR[0], h.m22, h.m26, h.m66, h.Y_r, h.Y_v, h.Y_vv, h.N_v, h.N_r, h.N_rr],
+            float,
+        )
 
     def sigmas(self) -> np.ndarray:
         v = np.abs(self.values()) * PRIOR_REL_SIGMA
@@ -323,7 +352,7 @@ def _rows(s: Series, prior: Prior, dead_band: float, sigma_s: float, paper_term:
     y_sway = -m * f(s.u_c * s.r) if paper_term else z
     y_yaw = arm * k * f(pp - sp)
     keep = np.zeros(n, bool)
-    keep[edge:n - edge] = True
+    keep[edge : n - edge] = True
     keep &= s.segment != 0
     cols = [np.column_stack(c)[keep] for c in (surge, sway, yaw)]
     ys = [y[keep] for y in (y_surge, y_sway, y_yaw)]
@@ -362,10 +391,24 @@ def hull_of(theta: np.ndarray, prior: Prior, paper_term: bool = True) -> Hull:
     identified): the added masses take what the fit found beyond them."""
     h = prior.hull
     v = dict(zip(UNKNOWNS, (float(x) for x in theta)))
-    return Hull(m=h.m, Iz=h.Iz, X_udot=h.m - v["m11"], Y_vdot=h.m - v["m22"], Y_rdot=-v["m26"],
-                N_rdot=h.Iz - v["m66"], N_vdot=h.N_vdot, X_u=v["X_u"], X_uu=v["X_uu"], Y_v=v["Y_v"],
-                Y_vv=v["Y_vv"], Y_r=v["Y_r"], N_v=v["N_v"], N_r=v["N_r"], N_rr=v["N_rr"],
-                paper_current_term=paper_term)
+    return Hull(
+        m=h.m,
+        Iz=h.Iz,
+        X_udot=h.m - v["m11"],
+        Y_vdot=h.m - v["m22"],
+        Y_rdot=-v["m26"],
+        N_rdot=h.Iz - v["m66"],
+        N_vdot=h.N_vdot,
+        X_u=v["X_u"],
+        X_uu=v["X_uu"],
+        Y_v=v["Y_v"],
+        Y_vv=v["Y_vv"],
+        Y_r=v["Y_r"],
+        N_v=v["N_v"],
+        N_r=v["N_r"],
+        N_rr=v["N_rr"],
+        paper_current_term=paper_term,
+    )
 
 
 def thrust_of(n, k: float, astern: float, dead_band: float):
@@ -396,8 +439,16 @@ def departure_bounds(series: list[Series]) -> tuple[float, float, float]:
     return out[0], out[1], out[2]
 
 
-def simulate_states(s: Series, hull: Hull, k: float, arm: float, astern: float, dead_band: float,
-                    reset_s: float = math.inf, bounds: tuple[float, float, float] | None = None) -> Simulated:
+def simulate_states(
+    s: Series,
+    hull: Hull,
+    k: float,
+    arm: float,
+    astern: float,
+    dead_band: float,
+    reset_s: float = math.inf,
+    bounds: tuple[float, float, float] | None = None,
+) -> Simulated:
     """(u_r, v_r, r) of ``hull`` driven by the series' thrust and current (Heun, tick by tick),
     from its measured state at the start and every ``reset_s`` after; with ``bounds`` (see
     :func:`departure_bounds`) also wherever it strays farther than them from the measurement
@@ -415,7 +466,9 @@ def simulate_states(s: Series, hull: Hull, k: float, arm: float, astern: float, 
     for j in range(n):
         if s.t[j] - t_reset >= reset_s:
             ur, vr, r, t_reset = mu[j], mv[j], mr[j], s.t[j]
-        elif bounded and not (abs(ur - mu[j]) <= bu and abs(vr - mv[j]) <= bv and abs(r - mr[j]) <= br):  # NaN fails too
+        elif bounded and not (
+            abs(ur - mu[j]) <= bu and abs(vr - mv[j]) <= bv and abs(r - mr[j]) <= br
+        ):  # NaN fails too
             departures.append(j)
             ur, vr, r, t_reset = mu[j], mv[j], mr[j], s.t[j]
         out[0, j], out[1, j], out[2, j] = ur, vr, r
@@ -445,8 +498,15 @@ def instrument_hull(theta: np.ndarray, prior: Prior, paper_term: bool) -> Hull:
     return hull_of(th, prior, paper_term)
 
 
-def fit(series: list[Series], prior: Prior, dead_band: float = 0.0, sigma_s: float = FILTER_SIGMA_S,
-        paper_term: bool = True, weights: np.ndarray | None = None, iv_passes: int = IV_PASSES) -> Fit:
+def fit(
+    series: list[Series],
+    prior: Prior,
+    dead_band: float = 0.0,
+    sigma_s: float = FILTER_SIGMA_S,
+    paper_term: bool = True,
+    weights: np.ndarray | None = None,
+    iv_passes: int = IV_PASSES,
+) -> Fit:
     """The weighted least-squares fit with priors, then ``iv_passes`` instrumental-variable
     passes: the measured velocities in the regressors are noisy (they bias plain least squares
     towards zero: the masses came out 3-13 % low under a DVL's noise), so the normal equations
@@ -488,8 +548,10 @@ def fit(series: list[Series], prior: Prior, dead_band: float = 0.0, sigma_s: flo
         theta = solve(Phi, w)
         res, sig, w = residual_weights(theta)
     if not np.isfinite(theta).all():
-        raise IdentifyError(f"the least-squares fit of {_segment_names(series)} is singular (the log's columns "
-                            "are constant or not finite)")
+        raise IdentifyError(
+            f"the least-squares fit of {_segment_names(series)} is singular (the log's columns "
+            "are constant or not finite)"
+        )
     Z = Phi
     notes: list[str] = []
     bounds = departure_bounds(series)
@@ -498,13 +560,17 @@ def fit(series: list[Series], prior: Prior, dead_band: float = 0.0, sigma_s: flo
         hull = instrument_hull(theta, prior, paper_term)
         a = float(np.clip(theta[UNKNOWNS.index("astern_ratio")], 0.05, 1.5))
         sims = [simulate_states(s, hull, prior.k, prior.arm_m, a, dead_band, IV_RESET_S, bounds) for s in series]
-        Z_k = [np.vstack(z) for z in zip(*(_rows(s, prior, dead_band, sigma_s, paper_term, sim[:3])[0]
-                                           for s, sim in zip(series, sims)))]
+        Z_k = [
+            np.vstack(z)
+            for z in zip(*(_rows(s, prior, dead_band, sigma_s, paper_term, sim[:3])[0] for s, sim in zip(series, sims)))
+        ]
         theta_k = solve(Z_k, w)
         if not _is_hull(theta_k):
-            notes.append(f"instrumental-variable pass {k + 1} gave {_what_is_wrong(theta_k)}: the "
-                         f"{'least-squares' if k == 0 else 'previous pass'}' estimate is kept (the masses may "
-                         "be a few percent low under noisy velocities)")
+            notes.append(
+                f"instrumental-variable pass {k + 1} gave {_what_is_wrong(theta_k)}: the "
+                f"{'least-squares' if k == 0 else 'previous pass'}' estimate is kept (the masses may "
+                "be a few percent low under noisy velocities)"
+            )
             break
         departed = _departures(series, sims)
         Z, theta = Z_k, theta_k
@@ -513,10 +579,12 @@ def fit(series: list[Series], prior: Prior, dead_band: float = 0.0, sigma_s: flo
         seconds = sum(s.t[-1] - s.t[0] for s in series)
         total = sum(departed.values())
         if total > seconds / DEPARTURES_NOTED_S:
-            notes.append("the model left the measured motion open loop and was restarted from it "
-                         + ", ".join(f"{n} times in {seg.name}" for seg, n in departed.items())
-                         + " (an open-loop unstable hull where the vehicle's controller held it: the "
-                         "instruments are weaker there)")
+            notes.append(
+                "the model left the measured motion open loop and was restarted from it "
+                + ", ".join(f"{n} times in {seg.name}" for seg, n in departed.items())
+                + " (an open-loop unstable hull where the vehicle's controller held it: the "
+                "instruments are weaker there)"
+            )
     A = P0.copy()
     B = P0.copy()
     for e in range(3):
@@ -556,7 +624,8 @@ def _what_is_wrong(theta: np.ndarray) -> str:
     if v["m11"] <= 0.0:
         return f"a surge mass m11 of {v['m11']:.3g} kg"
     if v["m22"] <= 0.0 or v["m22"] * v["m66"] <= v["m26"] ** 2:
-        return f"a sway-yaw mass matrix that is not positive definite (m22 {v['m22']:.3g}, m26 {v['m26']:.3g}, m66 {v['m66']:.3g})"
+        masses = f"m22 {v['m22']:.3g}, m26 {v['m26']:.3g}, m66 {v['m66']:.3g}"
+        return f"a sway-yaw mass matrix that is not positive definite ({masses})"
     return ""
 
 
@@ -664,23 +733,29 @@ class Identification:
         lines = [f"{'unknown':<13s} {'value':>10s} {'std err':>9s} {'prior':>9s}  from"]
         pv = self.prior.values()
         for i, n in enumerate(UNKNOWNS):
-            lines.append(f"{n:<13s} {self.value(n):10.4g} {self.se(n):9.2g} {pv[i]:9.4g}  "
-                         f"{'the manoeuvre' if self.identified(n) else 'the prior (not excited enough)'}")
+            lines.append(
+                f"{n:<13s} {self.value(n):10.4g} {self.se(n):9.2g} {pv[i]:9.4g}  "
+                f"{'the manoeuvre' if self.identified(n) else 'the prior (not excited enough)'}"
+            )
         b = self.b0()
         d11, d66 = self.d11(), self.d66()
-        lines += [f"{'b0 surge':<13s} {b['surge'][0]:10.4g} {b['surge'][1]:9.2g}  (1/m11; ADS_B0)",
-                  f"{'b0 yaw':<13s} {b['yaw'][0]:10.4g} {b['yaw'][1]:9.2g}  (m22/(m22 m66 - m26^2); ADH_B0)",
-                  f"{'d11 at 1 m/s':<13s} {d11[0]:10.4g} {d11[1]:9.2g}",
-                  f"{'d66 at 0.2/s':<13s} {d66[0]:10.4g} {d66[1]:9.2g}",
-                  f"{'dead band':<13s} {self.fit.dead_band_rpm:10.0f} rpm",
-                  f"{'current term':<13s} {self.current_term_text()}",
-                  f"{'spin-up':<13s} {self.tau_up_s:10.3f} s   ({self.lag_ticks[0]} ticks)",
-                  f"{'spin-down':<13s} {self.tau_down_s:10.3f} s   ({self.lag_ticks[1]} ticks)"]
+        lines += [
+            f"{'b0 surge':<13s} {b['surge'][0]:10.4g} {b['surge'][1]:9.2g}  (1/m11; ADS_B0)",
+            f"{'b0 yaw':<13s} {b['yaw'][0]:10.4g} {b['yaw'][1]:9.2g}  (m22/(m22 m66 - m26^2); ADH_B0)",
+            f"{'d11 at 1 m/s':<13s} {d11[0]:10.4g} {d11[1]:9.2g}",
+            f"{'d66 at 0.2/s':<13s} {d66[0]:10.4g} {d66[1]:9.2g}",
+            f"{'dead band':<13s} {self.fit.dead_band_rpm:10.0f} rpm",
+            f"{'current term':<13s} {self.current_term_text()}",
+            f"{'spin-up':<13s} {self.tau_up_s:10.3f} s   ({self.lag_ticks[0]} ticks)",
+            f"{'spin-down':<13s} {self.tau_down_s:10.3f} s   ({self.lag_ticks[1]} ticks)",
+        ]
         v = self.validation
         if v:
-            lines.append(f"validation on the held-out {HELD_OUT.name.lower()} ({v['windows']:.0f} windows of "
-                         f"{VALIDATION_WINDOW_S:g} s): RMS u {v['rms_u']:.3f} m/s, v {v['rms_v']:.3f} m/s, "
-                         f"r {math.degrees(v['rms_r']):.2f} deg/s")
+            lines.append(
+                f"validation on the held-out {HELD_OUT.name.lower()} ({v['windows']:.0f} windows of "
+                f"{VALIDATION_WINDOW_S:g} s): RMS u {v['rms_u']:.3f} m/s, v {v['rms_v']:.3f} m/s, "
+                f"r {math.degrees(v['rms_r']):.2f} deg/s"
+            )
         return "\n".join(lines)
 
 
@@ -693,12 +768,17 @@ def choose_current_term(held: list[Series], prior: Prior, sigma_s: float = FILTE
     textbook = fit(held, prior, 0.0, sigma_s, False, paper.weights, iv_passes=0)
     shown = abs(paper.cost - textbook.cost) > CURRENT_TERM_CHI2
     chosen = paper.cost < textbook.cost if shown else bool(prior.hull.paper_current_term)
-    return {"term": "paper" if chosen else "textbook", "from": "manoeuvre" if shown else "prior",
-            "chi2_paper": round(paper.cost, 1), "chi2_textbook": round(textbook.cost, 1)}
+    return {
+        "term": "paper" if chosen else "textbook",
+        "from": "manoeuvre" if shown else "prior",
+        "chi2_paper": round(paper.cost, 1),
+        "chi2_textbook": round(textbook.cost, 1),
+    }
 
 
-def identify(log: dict[str, np.ndarray], prior: Prior, paper_term: bool | None = None,
-             sigma_s: float = FILTER_SIGMA_S) -> Identification:
+def identify(
+    log: dict[str, np.ndarray], prior: Prior, paper_term: bool | None = None, sigma_s: float = FILTER_SIGMA_S
+) -> Identification:
     """Fit the hull and thrusters to a log holding one or more SYSID manoeuvres; the current
     term as given, or (None) the one the manoeuvre shows (:func:`choose_current_term`).
 
@@ -725,27 +805,37 @@ def _identify(log: dict[str, np.ndarray], prior: Prior, paper_term: bool | None,
         scale = f.weights if scale is None else scale
         fits.append(f)
     least = min(f.cost for f in fits)
-    db = next(f for f in fits if f.cost <= least + DEAD_BAND_CHI2).dead_band_rpm  # the smallest the data cannot tell from the best
+    db = next(
+        f for f in fits if f.cost <= least + DEAD_BAND_CHI2
+    ).dead_band_rpm  # the smallest the data cannot tell from the best
     best = fit(held, prior, db, sigma_s, paper_term)
     tu, td, nu, nd = fit_lag(series)
-    ident = Identification(prior, best, tu, td, (nu, nd), {}, float(sum(s.t[-1] - s.t[0] for s in series)), paper_term,
-                           term)
-    ident.validation = validate(ident, [p for s in series for p in s.parts(s.segment == HELD_OUT)],
-                                departure_bounds(series))
+    ident = Identification(
+        prior, best, tu, td, (nu, nd), {}, float(sum(s.t[-1] - s.t[0] for s in series)), paper_term, term
+    )
+    ident.validation = validate(
+        ident, [p for s in series for p in s.parts(s.segment == HELD_OUT)], departure_bounds(series)
+    )
     ident.fit = fit(series, prior, best.dead_band_rpm, sigma_s, paper_term)  # the result: all the data
     ident.notes = list(dict.fromkeys(notes + best.notes + ident.fit.notes))
     if ident.validation.get("departures"):
-        ident.notes.append(f"the identified model left the held-out {HELD_OUT.name.lower()}'s measured motion "
-                           f"{ident.validation['departures']:.0f} times open loop (restarted from it each time)")
+        ident.notes.append(
+            f"the identified model left the held-out {HELD_OUT.name.lower()}'s measured motion "
+            f"{ident.validation['departures']:.0f} times open loop (restarted from it each time)"
+        )
     _refuse_unless_finite(ident, series)
     from_prior = [n for n in UNKNOWNS if not ident.identified(n)]
     if len(from_prior) == len(UNKNOWNS):
-        raise IdentifyError(f"the manoeuvre in the log ({_segment_names(series)}) excited none of the unknowns: "
-                            "every coefficient would be the prior's; no vehicle file written")
+        raise IdentifyError(
+            f"the manoeuvre in the log ({_segment_names(series)}) excited none of the unknowns: "
+            "every coefficient would be the prior's; no vehicle file written"
+        )
     unexcited = [n for n in ("m11", "m22", "m66") if n in from_prior]
     if unexcited:
-        ident.notes.append(f"{', '.join(unexcited)} are the prior's: the manoeuvre in the log "
-                           f"({_segment_names(series)}) did not excite them")
+        ident.notes.append(
+            f"{', '.join(unexcited)} are the prior's: the manoeuvre in the log "
+            f"({_segment_names(series)}) did not excite them"
+        )
     return ident
 
 
@@ -757,12 +847,15 @@ def _refuse_unless_finite(ident: Identification, series: list[Series]) -> None:
     bad = [n for n, (v, se) in figures.items() if not (math.isfinite(v) and math.isfinite(se))]
     wrong = _what_is_wrong(ident.fit.theta)
     if bad or wrong:
-        raise IdentifyError(f"the fit of {_segment_names(series)} gave {wrong or 'non-finite ' + ', '.join(bad)}: "
-                            "no vehicle file written" + "".join(f"; {n}" for n in ident.notes))
+        raise IdentifyError(
+            f"the fit of {_segment_names(series)} gave {wrong or 'non-finite ' + ', '.join(bad)}: "
+            "no vehicle file written" + "".join(f"; {n}" for n in ident.notes)
+        )
 
 
-def validate(ident: Identification, series: list[Series], bounds: tuple[float, float, float] | None = None
-             ) -> dict[str, float]:
+def validate(
+    ident: Identification, series: list[Series], bounds: tuple[float, float, float] | None = None
+) -> dict[str, float]:
     """Simulate the identified model from the logged thrust and current over windows of
     VALIDATION_WINDOW_S, each from the measured state; RMS against the measurement, and how
     many times it left the measurement by more than ``bounds`` (and was restarted from it)."""
@@ -772,8 +865,16 @@ def validate(ident: Identification, series: list[Series], bounds: tuple[float, f
     for s in series:
         if len(s.t) < 50:
             continue
-        ur, vr, r, dep = simulate_states(s, hull, ident.prior.k, ident.prior.arm_m, ident.value("astern_ratio"),
-                                         ident.fit.dead_band_rpm, VALIDATION_WINDOW_S, bounds)
+        ur, vr, r, dep = simulate_states(
+            s,
+            hull,
+            ident.prior.k,
+            ident.prior.arm_m,
+            ident.value("astern_ratio"),
+            ident.fit.dead_band_rpm,
+            VALIDATION_WINDOW_S,
+            bounds,
+        )
         eu.append(ur + s.u_c - s.u)
         ev.append(vr + s.v_c - s.v)
         er.append(r - s.r)
@@ -782,5 +883,10 @@ def validate(ident: Identification, series: list[Series], bounds: tuple[float, f
     if not eu:
         return {}
     rms = lambda e: float(np.sqrt(np.mean(np.square(np.concatenate(e)))))  # noqa: E731
-    return {"rms_u": rms(eu), "rms_v": rms(ev), "rms_r": rms(er), "windows": float(windows),
-            "departures": float(departures)}
+    return {
+        "rms_u": rms(eu),
+        "rms_v": rms(ev),
+        "rms_r": rms(er),
+        "windows": float(windows),
+        "departures": float(departures),
+    }

@@ -77,7 +77,7 @@ def second_halves(k, legs, straight=None) -> np.ndarray:
         idx = np.nonzero((k == leg) if straight is None else (k == leg) & straight)[0]
         if idx.size:
             lo, hi = idx[0], idx[-1] + 1
-            sel[lo + (hi - lo) // 2:hi] = True
+            sel[lo + (hi - lo) // 2 : hi] = True
     return sel
 
 
@@ -93,15 +93,29 @@ def true_xtrack(scenario, log: dict) -> np.ndarray:
     return (d[:, 0] * rel[:, 1] - d[:, 1] * rel[:, 0]) / np.hypot(d[:, 0], d[:, 1])
 
 
-def run_metrics(dt: float, eps, k, tau_u, tau_r, thrust, saturated, complete: bool, n_waypoints: int,
-                health: HealthFigures | None = None, on_arc=None, eps_leg=None) -> RunMetrics:
+def run_metrics(
+    dt: float,
+    eps,
+    k,
+    tau_u,
+    tau_r,
+    thrust,
+    saturated,
+    complete: bool,
+    n_waypoints: int,
+    health: HealthFigures | None = None,
+    on_arc=None,
+    eps_leg=None,
+) -> RunMetrics:
     """``on_arc`` (bool per sample): on a corner arc; ``eps_leg``: cross-track from the leg's line
     (default: eps, no corners)."""
     eps = np.asarray(eps, float)
     k = np.asarray(k)
     n = len(eps)
     if n == 0:
-        return RunMetrics(complete, 0.0, math.nan, math.nan, math.nan, [], math.nan, math.nan, math.nan, math.nan, math.nan, 0)
+        return RunMetrics(
+            complete, 0.0, math.nan, math.nan, math.nan, [], math.nan, math.nan, math.nan, math.nan, math.nan, 0
+        )
     a = np.abs(eps)
     arc = np.zeros(n, bool) if on_arc is None else np.asarray(on_arc, bool)
     off_line = eps if eps_leg is None else np.asarray(eps_leg, float)
@@ -132,10 +146,17 @@ def run_metrics(dt: float, eps, k, tau_u, tau_r, thrust, saturated, complete: bo
     saw = (d1[1:] * d1[:-1] < 0.0) & (np.abs(d1[1:]) > CHATTER_STEP_N) & (np.abs(d1[:-1]) > CHATTER_STEP_N)
     chatter_frac = float(saw.any(axis=1).mean()) if n > 2 else 0.0
     return RunMetrics(
-        mission_complete=bool(complete), duration_s=n * dt,
-        xtrack_rms_m=float(np.sqrt(np.mean(eps**2))), xtrack_max_m=float(a.max()), xtrack_ss_m=ss,
-        settle_s=settle, tau_u_overshoot=over_u, tau_r_overshoot_nm=float(np.abs(tau_r).max()) - steady_r,
-        saturation_fraction=float(np.mean(saturated)), chatter_n=chatter, chatter_fraction=chatter_frac,
+        mission_complete=bool(complete),
+        duration_s=n * dt,
+        xtrack_rms_m=float(np.sqrt(np.mean(eps**2))),
+        xtrack_max_m=float(a.max()),
+        xtrack_ss_m=ss,
+        settle_s=settle,
+        tau_u_overshoot=over_u,
+        tau_r_overshoot_nm=float(np.abs(tau_r).max()) - steady_r,
+        saturation_fraction=float(np.mean(saturated)),
+        chatter_n=chatter,
+        chatter_fraction=chatter_frac,
         legs_reached=int(k.max()) + (1 if complete else 0),
         **_health(health),
         xtrack_turn_rms_m=float(np.sqrt(np.mean(eps[arc] ** 2))) if arc.any() else math.nan,
@@ -143,9 +164,22 @@ def run_metrics(dt: float, eps, k, tau_u, tau_r, thrust, saturated, complete: bo
     )
 
 
-def batch_metrics(dt: float, eps, k, tau_u, tau_r, thrust, saturated, length, complete, n_waypoints: int,
-                  health: ThrusterHealth | None = None, block: int = 64, on_arc=None,
-                  eps_leg=None) -> list[RunMetrics]:
+def batch_metrics(
+    dt: float,
+    eps,
+    k,
+    tau_u,
+    tau_r,
+    thrust,
+    saturated,
+    length,
+    complete,
+    n_waypoints: int,
+    health: ThrusterHealth | None = None,
+    block: int = 64,
+    on_arc=None,
+    eps_leg=None,
+) -> list[RunMetrics]:
     """:func:`run_metrics` of N lanes at once: arrays (rows, N) (``thrust`` (rows, N, 2)), lane j's
     run being its first ``length[j]`` rows; column by column, so a lane's figures do not depend on
     the lanes beside it (equal to run_metrics' up to summation order, ~1e-15 relative). Lanes go
@@ -159,25 +193,52 @@ def batch_metrics(dt: float, eps, k, tau_u, tau_r, thrust, saturated, length, co
         rows = max(int(length[sl].max(initial=0)), 1)  # lanes of no rows are replaced below
         arc = np.zeros((rows, sl.stop - sl.start), bool) if on_arc is None else on_arc[:rows, sl]
         leg = eps[:rows, sl] if eps_leg is None else eps_leg[:rows, sl]
-        part = _block_metrics(dt, eps[:rows, sl], k[:rows, sl], tau_u[:rows, sl], tau_r[:rows, sl],
-                              thrust[:rows, sl], saturated[:rows, sl], length[sl], complete[sl], n_waypoints, arc,
-                              leg)
+        part = _block_metrics(
+            dt,
+            eps[:rows, sl],
+            k[:rows, sl],
+            tau_u[:rows, sl],
+            tau_r[:rows, sl],
+            thrust[:rows, sl],
+            saturated[:rows, sl],
+            length[sl],
+            complete[sl],
+            n_waypoints,
+            arc,
+            leg,
+        )
         for key, v in part.items():
             cols.setdefault(key, []).extend(v)
     figures = health.lane_figures() if health is not None else None
     out = []
     for j in range(n):
         if length[j] == 0:
-            out.append(RunMetrics(bool(complete[j]), 0.0, math.nan, math.nan, math.nan, [], math.nan, math.nan,
-                                  math.nan, math.nan, math.nan, 0))
+            out.append(
+                RunMetrics(
+                    bool(complete[j]),
+                    0.0,
+                    math.nan,
+                    math.nan,
+                    math.nan,
+                    [],
+                    math.nan,
+                    math.nan,
+                    math.nan,
+                    math.nan,
+                    math.nan,
+                    0,
+                )
+            )
             continue
-        out.append(RunMetrics(**{key: v[j] for key, v in cols.items()},
-                              **({} if figures is None else _health(figures[j]))))
+        out.append(
+            RunMetrics(**{key: v[j] for key, v in cols.items()}, **({} if figures is None else _health(figures[j])))
+        )
     return out
 
 
-def _block_metrics(dt, eps, k, tau_u, tau_r, thrust, saturated, length, complete, n_waypoints, arc,
-                   leg) -> dict[str, list]:
+def _block_metrics(
+    dt, eps, k, tau_u, tau_r, thrust, saturated, length, complete, n_waypoints, arc, leg
+) -> dict[str, list]:
     rows, n = eps.shape
     row = np.arange(rows)[:, None]
     valid = row < length[None, :]
@@ -202,9 +263,14 @@ def _block_metrics(dt, eps, k, tau_u, tau_r, thrust, saturated, length, complete
         out = (a >= SETTLE_BAND_M) & (row >= first) & (row < end)
         last_out = rows - 1 - np.argmax(out[::-1], axis=0)
         any_out = out.any(axis=0)
-        settle.append([None if not h else 0.0 if not o else None if lst == e - 1 else float(lst - f + 1) * dt
-                       for h, o, lst, f, e in zip(has.tolist(), any_out.tolist(), last_out.tolist(), first.tolist(),
-                                                  end.tolist())])
+        settle.append(
+            [
+                None if not h else 0.0 if not o else None if lst == e - 1 else float(lst - f + 1) * dt
+                for h, o, lst, f, e in zip(
+                    has.tolist(), any_out.tolist(), last_out.tolist(), first.tolist(), end.tolist()
+                )
+            ]
+        )
     n_second = second.sum(axis=0)
     some = n_second > 0
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -225,15 +291,21 @@ def _block_metrics(dt, eps, k, tau_u, tau_r, thrust, saturated, length, complete
         saw_frac = (saw.any(axis=2) & ok2[..., 0]).sum(axis=0) / np.maximum(length - 2, 1)
     long = length > 2
     return {
-        "mission_complete": complete.tolist(), "duration_s": (length * dt).tolist(),
-        "xtrack_rms_m": np.sqrt((eps * eps).sum(axis=0) / count).tolist(), "xtrack_max_m": a.max(axis=0).tolist(),
-        "xtrack_ss_m": ss.tolist(), "settle_s": [list(s) for s in zip(*settle)] if settle else [[] for _ in range(n)],
-        "tau_u_overshoot": over_u.tolist(), "tau_r_overshoot_nm": over_r.tolist(),
+        "mission_complete": complete.tolist(),
+        "duration_s": (length * dt).tolist(),
+        "xtrack_rms_m": np.sqrt((eps * eps).sum(axis=0) / count).tolist(),
+        "xtrack_max_m": a.max(axis=0).tolist(),
+        "xtrack_ss_m": ss.tolist(),
+        "settle_s": [list(s) for s in zip(*settle)] if settle else [[] for _ in range(n)],
+        "tau_u_overshoot": over_u.tolist(),
+        "tau_r_overshoot_nm": over_r.tolist(),
         "saturation_fraction": ((saturated & valid).sum(axis=0) / count).tolist(),
-        "chatter_n": np.where(long, chatter, 0.0).tolist(), "chatter_fraction": np.where(long, saw_frac, 0.0).tolist(),
+        "chatter_n": np.where(long, chatter, 0.0).tolist(),
+        "chatter_fraction": np.where(long, saw_frac, 0.0).tolist(),
         "legs_reached": (np.where(valid, k, np.iinfo(k.dtype).min).max(axis=0).astype(np.int64) + complete).tolist(),
-        "xtrack_turn_rms_m": np.where(n_arc > 0, np.sqrt(np.where(arc, eps * eps, 0.0).sum(axis=0)
-                                                         / np.maximum(n_arc, 1)), math.nan).tolist(),
+        "xtrack_turn_rms_m": np.where(
+            n_arc > 0, np.sqrt(np.where(arc, eps * eps, 0.0).sum(axis=0) / np.maximum(n_arc, 1)), math.nan
+        ).tolist(),
         "xtrack_leg_rms_m": np.sqrt((leg * leg).sum(axis=0) / count).tolist(),
     }
 
@@ -252,5 +324,9 @@ def _masked_median(x, mask, count):
 def _health(h: HealthFigures | None) -> dict:
     if h is None:
         return {}
-    return {"reversals_per_min": h.worst_reversals_per_min, "reversals_per_min_port": h.reversals_per_min[0],
-            "reversals_per_min_stbd": h.reversals_per_min[1], "thrust_step_rms_n": max(h.step_rms_n)}
+    return {
+        "reversals_per_min": h.worst_reversals_per_min,
+        "reversals_per_min_port": h.reversals_per_min[0],
+        "reversals_per_min_stbd": h.reversals_per_min[1],
+        "thrust_step_rms_n": max(h.step_rms_n),
+    }

@@ -14,8 +14,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from autopilot.core.geo import Home
 from autopilot.config import Params
+from autopilot.core.geo import Home
 from autopilot.core.mission import Mission, plan_legs
 from autopilot.core.modes import Mode
 from autopilot.core.path import corners_for, path_error
@@ -42,10 +42,26 @@ class RunSummary:
     statustexts: list = field(default_factory=list)
 
     def as_dict(self) -> dict:
-        r = lambda v: None if isinstance(v, float) and not math.isfinite(v) else (round(v, 4) if isinstance(v, float) else v)  # noqa: E731
-        return {k: r(getattr(self, k)) for k in ("mission_complete", "items_reached", "xtrack_rms_m", "xtrack_max_m",
-                                                  "xtrack_ss_m", "true_xtrack_rms_m", "true_xtrack_ss_m",
-                                                  "duration_sim_s", "wall_s", "reason")}
+        def r(v):
+            if isinstance(v, float):
+                return round(v, 4) if math.isfinite(v) else None
+            return v
+
+        return {
+            k: r(getattr(self, k))
+            for k in (
+                "mission_complete",
+                "items_reached",
+                "xtrack_rms_m",
+                "xtrack_max_m",
+                "xtrack_ss_m",
+                "true_xtrack_rms_m",
+                "true_xtrack_ss_m",
+                "duration_sim_s",
+                "wall_s",
+                "reason",
+            )
+        }
 
 
 def steady_rms(values, legs, straight=None) -> float:
@@ -99,8 +115,8 @@ class PlannedPath:
 MISSION_STATE_COMPLETE = 5  # MAVLink MISSION_STATE
 CONNECT_TIMEOUT_S = 120.0  # for the autopilot to listen, then for its heartbeat, then to arm (wall s each)
 CONNECT_RETRY_S = 0.25  # between tries to open the link to an autopilot that is still starting (wall s)
-RECONNECT_TRIES = 3
-SILENT_S = 10.0  # an autopilot that sends nothing for this long has gone (wall s; a busy machine stalls seconds)  # pymavlink's tries to reopen a TCP link that was lost
+RECONNECT_TRIES = 3  # pymavlink's tries to reopen a TCP link that was lost
+SILENT_S = 10.0  # an autopilot that sends nothing for this long has gone (wall s; a busy machine stalls seconds)
 LEFT_AUTO_WAIT_S = 2.0  # after the vehicle leaves AUTO, how long to wait for its MISSION_CURRENT (wall s)
 
 
@@ -118,8 +134,13 @@ def _why(health: str, texts: list) -> str:
     return (f" (unhealthy: {health})" if health else "") + (f"; last message: {texts[-1]}" if texts else "")
 
 
-def gcs_link(url: str, key: bytes | None = None, timeout_s: float = CONNECT_TIMEOUT_S,
-             stop: threading.Event | None = None, alive=None):
+def gcs_link(
+    url: str,
+    key: bytes | None = None,
+    timeout_s: float = CONNECT_TIMEOUT_S,
+    stop: threading.Event | None = None,
+    alive=None,
+):
     """A GCS's link to the autopilot (system 254, signing with ``key`` when given), opened as a
     ground station opens one to a vehicle that is still starting: tried again every
     CONNECT_RETRY_S until ``timeout_s``, ``stop`` or ``alive()`` turning False ends the wait,
@@ -129,8 +150,9 @@ def gcs_link(url: str, key: bytes | None = None, timeout_s: float = CONNECT_TIME
     end = time.monotonic() + timeout_s
     while True:
         try:
-            conn = mavutil.mavlink_connection(url, source_system=254, source_component=190, dialect="common",
-                                              autoreconnect=True, retries=0)  # one try each: the wait is ours
+            conn = mavutil.mavlink_connection(
+                url, source_system=254, source_component=190, dialect="common", autoreconnect=True, retries=0
+            )  # one try each: the wait is ours
             break
         except OSError as exc:
             if stop is not None and stop.is_set():
@@ -138,8 +160,10 @@ def gcs_link(url: str, key: bytes | None = None, timeout_s: float = CONNECT_TIME
             if alive is not None and not alive():
                 raise OSError(f"the autopilot exited before it accepted a link on {url}") from None
             if time.monotonic() >= end:
-                raise OSError(f"nothing accepted a link on {url} in {timeout_s:g} s "
-                              f"({exc.strerror or exc}): is the autopilot running?") from None
+                raise OSError(
+                    f"nothing accepted a link on {url} in {timeout_s:g} s "
+                    f"({exc.strerror or exc}): is the autopilot running?"
+                ) from None
             time.sleep(CONNECT_RETRY_S)
     conn.retries = RECONNECT_TRIES  # once up, a lost link is tried again as pymavlink does
     if key is not None:
@@ -241,12 +265,22 @@ class SysidSummary:
     statustexts: list = field(default_factory=list)
 
     def as_dict(self) -> dict:
-        return {"sysid_complete": self.complete, "reason": self.reason,
-                "duration_sim_s": round(self.duration_sim_s, 2), "wall_s": round(self.wall_s, 2)}
+        return {
+            "sysid_complete": self.complete,
+            "reason": self.reason,
+            "duration_sim_s": round(self.duration_sim_s, 2),
+            "wall_s": round(self.wall_s, 2),
+        }
 
 
-def run_sysid(url: str, connect_timeout_s: float = CONNECT_TIMEOUT_S, key: bytes | None = None,
-              stop: threading.Event | None = None, progress=None, alive=None) -> SysidSummary:
+def run_sysid(
+    url: str,
+    connect_timeout_s: float = CONNECT_TIMEOUT_S,
+    key: bytes | None = None,
+    stop: threading.Event | None = None,
+    progress=None,
+    alive=None,
+) -> SysidSummary:
     """Arm, switch to SYSID (DO_SET_MODE, custom mode 25) and wait until the vehicle leaves it:
     complete when its STATUSTEXT is the manoeuvre's completion event's (the text derived from
     Event(MODE, HOLD, SYSID_COMPLETE), as the vehicle derives it), else the reason it gave."""
@@ -268,8 +302,9 @@ def run_sysid(url: str, connect_timeout_s: float = CONNECT_TIMEOUT_S, key: bytes
         if isinstance(why, str):
             out.reason = why
             return out
-        conn.mav.command_long_send(1, 1, m.MAV_CMD_DO_SET_MODE, 0, m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
-                                   int(Mode.SYSID), 0, 0, 0, 0, 0)
+        conn.mav.command_long_send(
+            1, 1, m.MAV_CMD_DO_SET_MODE, 0, m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, int(Mode.SYSID), 0, 0, 0, 0, 0
+        )
         t0 = t_now = None
         stream = _Stream(conn, stop)
         for msg in stream:
@@ -297,9 +332,18 @@ def run_sysid(url: str, connect_timeout_s: float = CONNECT_TIMEOUT_S, key: bytes
     return out  # the link failed (_session says why)
 
 
-def run_mission(url: str, mission: Mission, origin: Home, max_sim_s: float, progress=None,
-                connect_timeout_s: float = CONNECT_TIMEOUT_S, key: bytes | None = None,
-                stop: threading.Event | None = None, truth=None, alive=None) -> RunSummary:
+def run_mission(
+    url: str,
+    mission: Mission,
+    origin: Home,
+    max_sim_s: float,
+    progress=None,
+    connect_timeout_s: float = CONNECT_TIMEOUT_S,
+    key: bytes | None = None,
+    stop: threading.Event | None = None,
+    truth=None,
+    alive=None,
+) -> RunSummary:
     """Fly ``mission``; returns within ~0.5 s of ``stop`` being set (reason "interrupted").
     ``truth()``: SITL's true (north, east) m, read beside each reported position, for the true
     cross-track error (the vehicle reports its estimate)."""
@@ -353,8 +397,9 @@ def run_mission(url: str, mission: Mission, origin: Home, max_sim_s: float, prog
                     in_auto = True
                 elif in_auto and left_auto_at is None:  # ask for MISSION_CURRENT: complete, or left mid-run?
                     left_auto_at = (time.monotonic(), msg.custom_mode, msg.system_status)
-                    conn.mav.command_long_send(1, 1, m.MAV_CMD_REQUEST_MESSAGE, 0,
-                                               m.MAVLINK_MSG_ID_MISSION_CURRENT, 0, 0, 0, 0, 0, 0)
+                    conn.mav.command_long_send(
+                        1, 1, m.MAV_CMD_REQUEST_MESSAGE, 0, m.MAVLINK_MSG_ID_MISSION_CURRENT, 0, 0, 0, 0, 0, 0
+                    )
             if left_auto_at is not None and time.monotonic() - left_auto_at[0] > LEFT_AUTO_WAIT_S:
                 _, mode, status = left_auto_at
                 failsafe = " on a failsafe (system status CRITICAL)" if status == m.MAV_STATE_CRITICAL else ""

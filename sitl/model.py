@@ -72,8 +72,16 @@ def rk4_step(hull: Hull, s: tuple, tau_u, tau_r, cur_n, cur_e, h: float, cs=None
         _packed = (hull, n, compiled_model.pack(hull, 1)[:, 0].copy() if one else compiled_model.pack(hull, n))
     k = _packed[2]
     if one:
-        return compiled_model.rk4_one(k, hull.paper_current_term, tuple(float(v) for v in s), float(tau_u),
-                                      float(tau_r), float(cur_n), float(cur_e), h)
+        return compiled_model.rk4_one(
+            k,
+            hull.paper_current_term,
+            tuple(float(v) for v in s),
+            float(tau_u),
+            float(tau_r),
+            float(cur_n),
+            float(cur_e),
+            h,
+        )
     return compiled_model.rk4_lanes(k, hull.paper_current_term, s, tau_u, tau_r, cur_n, cur_e, h)
 
 
@@ -91,17 +99,27 @@ class MkIIModel:
     def __init__(self, hull: Hull | None = None):
         self.hull = hull or Hull()
 
-    def step(self, state: np.ndarray, tau_u, tau_r, current_ne=(0.0, 0.0), tau_r_ext=0.0, h: float = 0.02) -> np.ndarray:
+    def step(
+        self, state: np.ndarray, tau_u, tau_r, current_ne=(0.0, 0.0), tau_r_ext=0.0, h: float = 0.02
+    ) -> np.ndarray:
         """Advance (N, 6) ``state`` by h seconds; inputs broadcast over the N vehicles."""
         state = np.asarray(state, dtype=float)
         s = tuple(state[:, i] for i in range(6))
-        out = rk4_components(self.hull, s, np.asarray(tau_u, float), np.asarray(tau_r, float) + tau_r_ext,
-                             current_ne[0], current_ne[1], h)
+        out = rk4_components(
+            self.hull,
+            s,
+            np.asarray(tau_u, float),
+            np.asarray(tau_r, float) + tau_r_ext,
+            current_ne[0],
+            current_ne[1],
+            h,
+        )
         return np.stack(out, axis=1)
 
     def derivative(self, state: np.ndarray, tau_u, tau_r, current_ne=(0.0, 0.0), tau_r_ext=0.0) -> np.ndarray:
         state = np.asarray(state, dtype=float)
         s = tuple(state[:, i] for i in range(6))
-        d = _derivative(self.hull, s, np.asarray(tau_u, float), np.asarray(tau_r, float) + tau_r_ext,
-                        current_ne[0], current_ne[1])
+        d = _derivative(
+            self.hull, s, np.asarray(tau_u, float), np.asarray(tau_r, float) + tau_r_ext, current_ne[0], current_ne[1]
+        )
         return np.stack(np.broadcast_arrays(*d), axis=1)

@@ -46,9 +46,11 @@ def plot_scenario(runs: list, out_dir: Path, stem: str) -> list[Path]:
     ax.set_title(f"{scenario.name}: path following")
     files.append(_save(fig, out_dir / f"{stem}_path.png"))
 
-    for col, label, unit, name in (("xtrack", "cross-track error", "m", "xtrack"),
-                                   ("tau_u_cmd", "surge force", "N", "force"),
-                                   ("tau_r_cmd", "yaw moment", "N m", "moment")):
+    for col, label, unit, name in (
+        ("xtrack", "cross-track error", "m", "xtrack"),
+        ("tau_u_cmd", "surge force", "N", "force"),
+        ("tau_r_cmd", "yaw moment", "N m", "moment"),
+    ):
         fig, ax = plt.subplots(figsize=(9, 4))
         for r in runs:
             ax.plot(r.log["t"], r.log[col], lw=1.0, label=r.controller)
@@ -58,10 +60,24 @@ def plot_scenario(runs: list, out_dir: Path, stem: str) -> list[Path]:
         ax.legend()
         ax.set_title(f"{scenario.name}: {label}")
         files.append(_save(fig, out_dir / f"{stem}_{name}.png"))
-    files.append(_thrust_figure([(r.controller, r.log["t"], r.log["thrust_port"], r.log["thrust_stbd"],
-                                  r.metrics.reversals_per_min_port, r.metrics.reversals_per_min_stbd) for r in runs],
-                                runs[0].params["THR_MAX_N"] if runs[0].params else 80.0,
-                                f"{scenario.name} (nav {runs[0].nav.name})", out_dir / f"{stem}_thrust.png"))
+    files.append(
+        _thrust_figure(
+            [
+                (
+                    r.controller,
+                    r.log["t"],
+                    r.log["thrust_port"],
+                    r.log["thrust_stbd"],
+                    r.metrics.reversals_per_min_port,
+                    r.metrics.reversals_per_min_stbd,
+                )
+                for r in runs
+            ],
+            runs[0].params["THR_MAX_N"] if runs[0].params else 80.0,
+            f"{scenario.name} (nav {runs[0].nav.name})",
+            out_dir / f"{stem}_thrust.png",
+        )
+    )
     return files
 
 
@@ -73,8 +89,12 @@ def _thrust_figure(series, max_thrust_n: float, title: str, path: Path) -> Path:
     for ax, (label, t, port, stbd, rev_p, rev_s) in zip(axes[:, 0], series):
         ax.plot(t, port, lw=0.8, label=f"port ({rev_p:.1f} hard reversals/min)")
         ax.plot(t, stbd, lw=0.8, label=f"stbd ({rev_s:.1f}/min)")
-        for y, style in ((max_thrust_n, "k-"), (-max_thrust_n, "k-"), (REVERSAL_FRACTION * max_thrust_n, "k:"),
-                         (-REVERSAL_FRACTION * max_thrust_n, "k:")):
+        for y, style in (
+            (max_thrust_n, "k-"),
+            (-max_thrust_n, "k-"),
+            (REVERSAL_FRACTION * max_thrust_n, "k:"),
+            (-REVERSAL_FRACTION * max_thrust_n, "k:"),
+        ):
             ax.axhline(y, color=style[0], ls=style[1:], lw=0.8)
         ax.set_ylabel(f"{label}\nthrust (N)")
         ax.set_ylim(-1.1 * max_thrust_n, 1.1 * max_thrust_n)
@@ -106,9 +126,11 @@ def plot_control_log(path: Path, out_dir: Path) -> list[Path]:
     ax.grid(True, alpha=0.3)
     ax.set_title(f"{stem}: path")
     files.append(_save(fig, out_dir / f"{stem}_path.png"))
-    for cols, label, name in ((("xtrack",), "cross-track error (m)", "xtrack"),
-                              (("tau_u_cmd", "tau_u"), "surge force (N)", "force"),
-                              (("tau_r_cmd", "tau_r"), "yaw moment (N m)", "moment")):
+    for cols, label, name in (
+        (("xtrack",), "cross-track error (m)", "xtrack"),
+        (("tau_u_cmd", "tau_u"), "surge force (N)", "force"),
+        (("tau_r_cmd", "tau_r"), "yaw moment (N m)", "moment"),
+    ):
         fig, ax = plt.subplots(figsize=(9, 4))
         for c in cols:
             ax.plot(data["t"], data[c], lw=1.0, label=c)
@@ -124,6 +146,12 @@ def plot_control_log(path: Path, out_dir: Path) -> list[Path]:
         thrust = np.column_stack((data["thrust_port"], data["thrust_stbd"]))
         armed = data["armed"] > 0 if "armed" in data.dtype.names else np.ones(len(data), bool)
         f = ThrusterHealth.from_series(thrust[armed], 80.0, dt)
-        files.append(_thrust_figure([("autopilot", data["t"], data["thrust_port"], data["thrust_stbd"],
-                                      *f.reversals_per_min)], 80.0, stem, out_dir / f"{stem}_thrust.png"))
+        files.append(
+            _thrust_figure(
+                [("autopilot", data["t"], data["thrust_port"], data["thrust_stbd"], *f.reversals_per_min)],
+                80.0,
+                stem,
+                out_dir / f"{stem}_thrust.png",
+            )
+        )
     return files

@@ -20,15 +20,28 @@ from typing import Any
 import numpy as np
 
 from autopilot.config import CONTROLLERS, ConfigError, Params, check_number, load_yaml, params_from_mapping
+from autopilot.core.hull import Hull
 from autopilot.resources import config_dir, config_file
 
 from .environment import Environment
-from autopilot.core.hull import Hull
 from .sensors import IDEAL, NavConditions, nav_conditions
 from .thrusters import ThrusterSpec
 
-_KEYS = {"name", "description", "start", "path", "speed_ms", "environment", "max_time_s", "params",
-         "controller_params", "hull", "faults", "nav", "thrusters"}
+_KEYS = {
+    "name",
+    "description",
+    "start",
+    "path",
+    "speed_ms",
+    "environment",
+    "max_time_s",
+    "params",
+    "controller_params",
+    "hull",
+    "faults",
+    "nav",
+    "thrusters",
+}
 _START_KEYS = ("x_m", "y_m", "psi_deg", "u_ms", "v_ms", "r_dps")
 
 
@@ -69,11 +82,15 @@ class Scenario:
     def describe(self) -> dict[str, Any]:
         x, y, psi, u, v, r = self.start
         return {
-            "name": self.name, "description": self.description,
+            "name": self.name,
+            "description": self.description,
             "start": {"x_m": x, "y_m": y, "psi_deg": math.degrees(psi), "u_ms": u, "v_ms": v, "r_dps": math.degrees(r)},
-            "path": self.path.tolist(), "speed_ms": self.speed_ms,
-            "environment": self.environment.describe(), "max_time_s": self.max_time_s,
-            "hull": dict(self.hull), "nav": self.nav.describe(),
+            "path": self.path.tolist(),
+            "speed_ms": self.speed_ms,
+            "environment": self.environment.describe(),
+            "max_time_s": self.max_time_s,
+            "hull": dict(self.hull),
+            "nav": self.nav.describe(),
         }
 
 
@@ -94,7 +111,9 @@ def load_scenario(name_or_path: str) -> Scenario:
     if not p.suffix and not p.exists():
         p = config_file("scenarios", f"{name_or_path}.yaml")
         if not p.exists():
-            raise ConfigError(f"unknown scenario {name_or_path!r} (shipped: {', '.join(scenario_names())}; or give a file)")
+            raise ConfigError(
+                f"unknown scenario {name_or_path!r} (shipped: {', '.join(scenario_names())}; or give a file)"
+            )
     return scenario_from_mapping(load_yaml(p), str(p))
 
 
@@ -152,7 +171,9 @@ def _faults(f: Any, source: str) -> dict:
     nd = f.get("nav_dropout") or []
     if not isinstance(nd, list) or not all(isinstance(p, list) and len(p) == 2 for p in nd):
         raise ConfigError(f"{source}: faults.nav_dropout: expected a list of [start_s, duration_s]")
-    out["nav_dropout"] = [(_finite(a, f"{source}: faults.nav_dropout"), _finite(b, f"{source}: faults.nav_dropout")) for a, b in nd]
+    out["nav_dropout"] = [
+        (_finite(a, f"{source}: faults.nav_dropout"), _finite(b, f"{source}: faults.nav_dropout")) for a, b in nd
+    ]
     ed = f.get("esc_dead") or {}
     if not isinstance(ed, dict) or set(ed) - {"port", "stbd"}:
         raise ConfigError(f"{source}: faults.esc_dead: expected {{port|stbd: from_s}}")

@@ -57,7 +57,9 @@ class NavConditions:
     surfaced: tuple[tuple[float, float], ...] = ()  # [(start_s, duration_s)]: at the surface, GPS fixes
     gps_rate_hz: float = 1.0
     gps_sigma_m: float = 1.5  # each fix, north and east each
-    acoustic_rate_hz: float = 0.0  # acoustic positioning fixes underwater (uuv-sitl --sensors: an Underwater GPS); 0: none
+    acoustic_rate_hz: float = (
+        0.0  # acoustic positioning fixes underwater (uuv-sitl --sensors: an Underwater GPS); 0: none
+    )
     acoustic_latency_s: float = 1.5  # from the fix's measurement to its publication
     acoustic_sigma_m: float = 1.0  # each fix, north and east each
     acoustic_outlier_rate: float = 0.0  # the share of fixes that are multipath outliers 5-20 m off
@@ -168,16 +170,26 @@ def _preset(name: Any, where: str) -> NavConditions:
 
 def _windows(v: Any, where: str) -> tuple[tuple[float, float], ...]:
     ok = isinstance(v, (list, tuple)) and all(
-        isinstance(w, (list, tuple)) and len(w) == 2
+        isinstance(w, (list, tuple))
+        and len(w) == 2
         and all(not isinstance(x, bool) and isinstance(x, (int, float)) and math.isfinite(x) for x in w)
-        and w[1] >= 0 for w in v)
+        and w[1] >= 0
+        for w in v
+    )
     if not ok:
         raise ConfigError(f"{where}: expected a list of [start_s, duration_s] with duration >= 0, got {v!r}")
     return tuple((float(a), float(b)) for a, b in v)
 
 
-DRAWN = ("latency_s", "velocity_rate_hz", "velocity_latency_s", "position_sigma_m", "heading_sigma_deg",
-         "velocity_sigma_ms", "yaw_rate_sigma_dps")  # the fields drawn per lane, in drawing order
+DRAWN = (
+    "latency_s",
+    "velocity_rate_hz",
+    "velocity_latency_s",
+    "position_sigma_m",
+    "heading_sigma_deg",
+    "velocity_sigma_ms",
+    "yaw_rate_sigma_dps",
+)  # the fields drawn per lane, in drawing order
 
 
 def conditions_from_uniforms(uniform, n: int, hi: NavConditions = PRESETS["dvl"]) -> dict[str, np.ndarray]:
@@ -188,8 +200,9 @@ def conditions_from_uniforms(uniform, n: int, hi: NavConditions = PRESETS["dvl"]
     out = {"rate_hz": np.full(n, hi.rate_hz)}
     for name in DRAWN:
         u = uniform(name)
-        out[name] = (np.exp(lo_rate + (math.log(50.0) - lo_rate) * u) if name == "velocity_rate_hz"
-                     else getattr(hi, name) * u)
+        out[name] = (
+            np.exp(lo_rate + (math.log(50.0) - lo_rate) * u) if name == "velocity_rate_hz" else getattr(hi, name) * u
+        )
     return out
 
 
@@ -220,19 +233,44 @@ class NavSensor:
     per lane with ``lanes`` (arrays from :func:`draw_conditions`).
     """
 
-    def __init__(self, conditions: NavConditions, h: float, n: int | None = None,
-                 lanes: dict[str, np.ndarray] | None = None, seed: int | None = None, noise=None):
+    def __init__(
+        self,
+        conditions: NavConditions,
+        h: float,
+        n: int | None = None,
+        lanes: dict[str, np.ndarray] | None = None,
+        seed: int | None = None,
+        noise=None,
+    ):
         c = conditions
         self.scalar = n is None
         self.n = m = 1 if n is None else n
         self.h = h
-        per = {f: np.broadcast_to(np.asarray((lanes or {}).get(f, getattr(c, f)), float), (m,))
-               for f in ("rate_hz", "latency_s", "velocity_rate_hz", "velocity_latency_s", "position_sigma_m",
-                         "heading_sigma_deg", "velocity_sigma_ms", "yaw_rate_sigma_dps")}
+        per = {
+            f: np.broadcast_to(np.asarray((lanes or {}).get(f, getattr(c, f)), float), (m,))
+            for f in (
+                "rate_hz",
+                "latency_s",
+                "velocity_rate_hz",
+                "velocity_latency_s",
+                "position_sigma_m",
+                "heading_sigma_deg",
+                "velocity_sigma_ms",
+                "yaw_rate_sigma_dps",
+            )
+        }
         self.att = _Group(per["rate_hz"], per["latency_s"], m)
         self.vel = _Group(per["velocity_rate_hz"], per["velocity_latency_s"], m)
-        self.sigma = np.stack([per["position_sigma_m"], per["position_sigma_m"], np.radians(per["heading_sigma_deg"]),
-                               per["velocity_sigma_ms"], per["velocity_sigma_ms"], np.radians(per["yaw_rate_sigma_dps"])])
+        self.sigma = np.stack(
+            [
+                per["position_sigma_m"],
+                per["position_sigma_m"],
+                np.radians(per["heading_sigma_deg"]),
+                per["velocity_sigma_ms"],
+                per["velocity_sigma_ms"],
+                np.radians(per["yaw_rate_sigma_dps"]),
+            ]
+        )
         self.bias = math.radians(c.heading_bias_deg)
         self.walk_sigma = math.radians(c.heading_walk_deg_per_sqrt_s) * math.sqrt(h)
         self.walk = np.zeros(m)
@@ -285,8 +323,17 @@ class NavSensor:
 
     def sample(self, truth: NavState) -> NavState:
         """:meth:`observe` for a true NavState (its t_s is the step's time)."""
-        return self.observe(truth.t_s, truth.x_m, truth.y_m, truth.psi_rad, truth.u_ms, truth.v_ms, truth.r_rads,
-                            truth.current_n_ms, truth.current_e_ms)
+        return self.observe(
+            truth.t_s,
+            truth.x_m,
+            truth.y_m,
+            truth.psi_rad,
+            truth.u_ms,
+            truth.v_ms,
+            truth.r_rads,
+            truth.current_n_ms,
+            truth.current_e_ms,
+        )
 
     def observe(self, t: float, x, y, psi, u, v, r, cur_n=0.0, cur_e=0.0) -> NavState:
         self._record((x, y, psi, u, v, r))
@@ -321,10 +368,12 @@ class NavSensor:
             self.delivered["velocity"] += int(got.size)
         if self.scalar:
             hx, hy, hp, hu, hv, hr = (float(a[0]) for a in held)
-            return NavState(float(self.t_vel[0]), hx, hy, hp, hu, hv, hr, cur_n, cur_e,
-                            float(self.t_att[0]), bool(self.vel_ok[0]))
-        return NavState(self.t_vel.copy(), *(a.copy() for a in held), cur_n, cur_e, self.t_att.copy(),
-                        self.vel_ok.copy())
+            return NavState(
+                float(self.t_vel[0]), hx, hy, hp, hu, hv, hr, cur_n, cur_e, float(self.t_att[0]), bool(self.vel_ok[0])
+            )
+        return NavState(
+            self.t_vel.copy(), *(a.copy() for a in held), cur_n, cur_e, self.t_att.copy(), self.vel_ok.copy()
+        )
 
     def _noise(self, streams: tuple[int, ...], k: np.ndarray, lanes: np.ndarray) -> np.ndarray:
         """Standard normals (len(streams), len(lanes)) for sample k of the given lanes: from the

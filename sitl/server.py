@@ -10,8 +10,8 @@ Each step of h = 0.02 s of simulated time (run every h / speedup of wall time):
   clock) and navigation go out on the nav link. Navigation passes through
   :class:`sitl.sensors.NavSensor` with the scenario's nav conditions: an ODOMETRY (frame
   LOCAL_NED / BODY_FRD) for each new position/velocity sample, stamped (time_usec) with the
-  instant it was *measured* (on the nav peer's clock, below), and -- when heading has its own rate or latency (an AHRS beside a
-  DVL) -- an ATTITUDE for each new heading sample, time_boot_ms its measurement instant. With
+  instant it was *measured* (on the nav peer's clock, below), and -- when heading has its own rate or
+  latency (an AHRS beside a DVL) -- an ATTITUDE for each new heading sample, time_boot_ms its measurement instant. With
   ``ideal`` nav: one ODOMETRY of the true state every step, as before.
 - Thruster health (autopilot.core.thruster_health) is counted from the SET_RPM commands the
   simulator really received, once per step from the first command on.
@@ -31,7 +31,8 @@ protocol level, for the autopilot's drivers and onboard estimator. Each new head
 ATTITUDE on the nav link (the AHRS / flight controller); each new velocity sample a Water Linked
 DVL A50 velocity report on a loopback TCP port (sitl.dvl_emulator; velocity in the DVL's axes,
 its figure of merit the velocity sigma, ``velocity_valid`` False while bottom lock is lost,
-``time_of_validity`` the DVL clock's time of the measurement, ``time_of_transmission`` of sending); once a second an NMEA GGA on UDP
+``time_of_validity`` the DVL clock's time of the measurement, ``time_of_transmission`` of sending);
+once a second an NMEA GGA on UDP
 (sitl.gps_emulator): a fix of the true position plus noise while ``surfaced``, no fix otherwise.
 No ODOMETRY is sent; SYSTEM_TIME still carries the sim clock.
 
@@ -80,11 +81,11 @@ from .clocks import SensorClocks
 from .dvl_emulator import DvlEmulator, velocity_report
 from .estimated_nav import MIN_FOM_MS
 from .gps_emulator import UERE_M, GpsEmulator, gga
-from .ugps_emulator import UgpsEmulator
 from .model import over_ground, rk4_step
 from .scenario import Scenario
 from .sensors import NavConditions, NavSensor, _inside, scenario_time
 from .thrusters import ThrusterBank, ThrusterSpec, thrust_n
+from .ugps_emulator import UgpsEmulator
 
 LOG = logging.getLogger(__name__)
 # wall s a lockstep step waits for an autopilot that has been answering: a loaded machine stalls a
@@ -106,6 +107,8 @@ class SensorPorts:
 def sensor_ports_for_instance(instance: int) -> SensorPorts:
     """Water Linked's DVL port 16171, NMEA's 10110 and the Underwater GPS's HTTP 16175, offset by 10 per instance."""
     return SensorPorts(16171 + 10 * instance, 10110 + 10 * instance, ugps_port=16175 + 10 * instance)
+
+
 CAN_GROUP = "239.74.163.2"
 CAN_PORT = 43113
 
@@ -133,12 +136,29 @@ POWER_EVERY_STEPS = 5  # the ESCs' supply frames (STATUS_4, STATUS_5) every 5 st
 
 
 class SitlServer:
-    def __init__(self, scenario: Scenario, bus: can.BusABC, nav_url: str, speedup: float = 1.0,
-                 codec: ThrusterCodec | None = None, hull: Hull | None = None, thrusters: ThrusterSpec | None = None,
-                 faults: Faults | None = None, arm_m: float = 0.2, seed: int = 1, lockstep: bool = True,
-                 lockstep_timeout_s: float = 0.02, lockstep_patience_s: float = LOCKSTEP_PATIENCE_S, nav: NavConditions | None = None, pack: PackSpec | None = None,
-                 sensors: SensorPorts | None = None, home=None, truth_log: str | None = None,
-                 clocks: SensorClocks = DEFAULT_CLOCKS, scenario_clock: str = "thrust"):
+    def __init__(
+        self,
+        scenario: Scenario,
+        bus: can.BusABC,
+        nav_url: str,
+        speedup: float = 1.0,
+        codec: ThrusterCodec | None = None,
+        hull: Hull | None = None,
+        thrusters: ThrusterSpec | None = None,
+        faults: Faults | None = None,
+        arm_m: float = 0.2,
+        seed: int = 1,
+        lockstep: bool = True,
+        lockstep_timeout_s: float = 0.02,
+        lockstep_patience_s: float = LOCKSTEP_PATIENCE_S,
+        nav: NavConditions | None = None,
+        pack: PackSpec | None = None,
+        sensors: SensorPorts | None = None,
+        home=None,
+        truth_log: str | None = None,
+        clocks: SensorClocks = DEFAULT_CLOCKS,
+        scenario_clock: str = "thrust",
+    ):
         if scenario_clock not in SCENARIO_CLOCKS:
             raise ConfigError(f"scenario clock {scenario_clock!r}: expected one of {', '.join(SCENARIO_CLOCKS)}")
         self.scenario = scenario
@@ -152,7 +172,11 @@ class SitlServer:
         self.faults = faults or Faults()
         self.arm_m = arm_m
         self.speedup = speedup
-        self.lockstep, self.lockstep_timeout_s, self.lockstep_patience_s = lockstep, lockstep_timeout_s, lockstep_patience_s
+        self.lockstep, self.lockstep_timeout_s, self.lockstep_patience_s = (
+            lockstep,
+            lockstep_timeout_s,
+            lockstep_patience_s,
+        )
         self._answering = False  # the autopilot answered the last step (lockstep waits patiently)
         self._fresh: set[str] = set()  # thrusters commanded since the last step
         self._both = asyncio.Event()
@@ -168,9 +192,17 @@ class SitlServer:
         self.t = 0.0
         self.cmd = {"port": 0.0, "stbd": 0.0}
         self.cmd_time = {"port": -math.inf, "stbd": -math.inf}
-        self.counters = {"steps": 0, "cmd_rx": 0, "cmd_dropped": 0, "status_tx": 0, "status_dropped": 0, "odometry": 0,
-                         "late_steps": 0, "lockstep_timeouts": 0,
-                         "lockstep_gave_up": 0}  # steps the answering autopilot was not waited for (wall time decided them)
+        self.counters = {
+            "steps": 0,
+            "cmd_rx": 0,
+            "cmd_dropped": 0,
+            "status_tx": 0,
+            "status_dropped": 0,
+            "odometry": 0,
+            "late_steps": 0,
+            "lockstep_timeouts": 0,
+            "lockstep_gave_up": 0,
+        }  # steps the answering autopilot was not waited for (wall time decided them)
         self.nav = scenario.nav if nav is None else nav
         self.sensors = sensors
         self.sensor = None if self.nav.is_ideal and sensors is None else NavSensor(self.nav, H)
@@ -247,8 +279,9 @@ class SitlServer:
         if msg.get_type() == "TIMESYNC" and msg.tc1 == 0:  # a request: our (the nav peer's) clock, ts1 mirrored
             from pymavlink.dialects.v20 import common as mavlink
 
-            self.links.send(mavlink.MAVLink_timesync_message(int(round(self.clocks.nav.at(self.sim_now()) * 1e9)),
-                                                             msg.ts1))
+            self.links.send(
+                mavlink.MAVLink_timesync_message(int(round(self.clocks.nav.at(self.sim_now()) * 1e9)), msg.ts1)
+            )
             self.counters["timesync"] = self.counters.get("timesync", 0) + 1
 
     # -- one simulation step ----------------------------------------------------------------
@@ -276,7 +309,9 @@ class SitlServer:
             self.health.update(thrust_n(self.spec, self.cmd["port"]), thrust_n(self.spec, self.cmd["stbd"]))
         tp, ts = self.bank.step(cmds["port"], cmds["stbd"], H)
         for name, rpm in (("port", self.bank.rpm_port), ("stbd", self.bank.rpm_stbd)):
-            self._esc_current[name] = self.pack.esc_current_a(rpm, self.spec.max_rpm) if f.esc_alive(name, t_sc) else 0.0
+            self._esc_current[name] = (
+                self.pack.esc_current_a(rpm, self.spec.max_rpm) if f.esc_alive(name, t_sc) else 0.0
+            )
         self.pack.step(sum(self._esc_current.values()), H)
         cn, ce = env.current_ne(t_sc, self.state[3], self.state[4])
         tau_ext = env.yaw_moment(self.scenario_t(t + 0.5 * H))
@@ -334,8 +369,19 @@ class SitlServer:
             vx, vy = ne_to_body(got.u_ms, got.v_ms, a)
             fom = max(self.nav.velocity_sigma_ms, MIN_FOM_MS)
             dvl_clock = self.clocks.dvl.at  # validity: the ping's centre; transmission: now
-            self._dvl_out.append(velocity_report(dvl_clock(got.t_s), dvl_clock(self.t), vx, vy, 0.0, fom,
-                                                 bool(got.vel_ok), 10.0, 1e3 / self.nav.velocity_rate_hz))
+            self._dvl_out.append(
+                velocity_report(
+                    dvl_clock(got.t_s),
+                    dvl_clock(self.t),
+                    vx,
+                    vy,
+                    0.0,
+                    fom,
+                    bool(got.vel_ok),
+                    10.0,
+                    1e3 / self.nav.velocity_rate_hz,
+                )
+            )
             self.counters["dvl"] = self.counters.get("dvl", 0) + 1
         if self.gps is not None and self.t >= self._next_fix - 1e-9:
             self._next_fix = self.t + 1.0 / self.nav.gps_rate_hz
@@ -366,20 +412,31 @@ class SitlServer:
                 self.sensors = replace(self.sensors, dvl_port=await self.dvl.start())
             except OSError as exc:
                 self.dvl = None
-                raise ConfigError(f"the emulated DVL cannot listen on 127.0.0.1:{self.sensors.dvl_port} "
-                                  f"({exc.strerror}): another SITL instance? (--instance N moves every port)") from None
+                raise ConfigError(
+                    f"the emulated DVL cannot listen on 127.0.0.1:{self.sensors.dvl_port} "
+                    f"({exc.strerror}): another SITL instance? (--instance N moves every port)"
+                ) from None
             self.gps = GpsEmulator("127.0.0.1", self.sensors.gps_port)
             if self.nav.acoustic_rate_hz > 0 and self.home is not None:
                 c = self.nav
-                self.ugps = UgpsEmulator(self.home, c.acoustic_rate_hz, c.acoustic_latency_s, c.acoustic_sigma_m,
-                                         c.acoustic_outlier_rate, c.seed)
+                self.ugps = UgpsEmulator(
+                    self.home,
+                    c.acoustic_rate_hz,
+                    c.acoustic_latency_s,
+                    c.acoustic_sigma_m,
+                    c.acoustic_outlier_rate,
+                    c.seed,
+                )
                 try:
-                    self.sensors = replace(self.sensors, ugps_port=await self.ugps.start("127.0.0.1",
-                                                                                        self.sensors.ugps_port))
+                    self.sensors = replace(
+                        self.sensors, ugps_port=await self.ugps.start("127.0.0.1", self.sensors.ugps_port)
+                    )
                 except OSError as exc:
                     self.ugps = None
-                    raise ConfigError(f"the emulated Underwater GPS cannot listen on 127.0.0.1:{self.sensors.ugps_port} "
-                                      f"({exc.strerror}): another SITL instance? (--instance N moves every port)") from None
+                    raise ConfigError(
+                        f"the emulated Underwater GPS cannot listen on 127.0.0.1:{self.sensors.ugps_port} "
+                        f"({exc.strerror}): another SITL instance? (--instance N moves every port)"
+                    ) from None
         self._notifier = can.Notifier(self.bus, [self._on_frame], loop=self._loop)
 
     def stop(self) -> None:
@@ -401,15 +458,20 @@ class SitlServer:
             k += 1
             if self.lockstep:
                 try:
-                    await asyncio.wait_for(self._both.wait(), self.lockstep_patience_s if self._answering
-                                           else self.lockstep_timeout_s)
+                    await asyncio.wait_for(
+                        self._both.wait(), self.lockstep_patience_s if self._answering else self.lockstep_timeout_s
+                    )
                     self._answering = True
-                except asyncio.TimeoutError:
+                except TimeoutError:
                     self.counters["lockstep_timeouts"] += 1
                     if self._answering:
                         self.counters["lockstep_gave_up"] += 1
-                        LOG.warning("sitl: the autopilot did not answer step %d in %.1f s of wall time; not "
-                                    "waiting for it until it answers again", k, self.lockstep_patience_s)
+                        LOG.warning(
+                            "sitl: the autopilot did not answer step %d in %.1f s of wall time; not "
+                            "waiting for it until it answers again",
+                            k,
+                            self.lockstep_patience_s,
+                        )
                     self._answering = False
             self._send_dvl()
 

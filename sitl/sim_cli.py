@@ -14,8 +14,7 @@ from pathlib import Path
 
 import yaml
 
-from autopilot.config import CONTROLLERS, GUIDANCE_LAWS, ConfigError, Params, SPECS, load_yaml, params_from_mapping
-
+from autopilot.config import CONTROLLERS, GUIDANCE_LAWS, SPECS, ConfigError, Params, load_yaml, params_from_mapping
 from autopilot.core.hull import Hull
 from autopilot.core.record import format_values
 
@@ -28,51 +27,97 @@ DEFAULT_SCENARIOS = ("paper-current", "paper-disturbance")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="uuv-sim", description=__doc__.split("\n\n")[0],
-                                formatter_class=argparse.RawDescriptionHelpFormatter,
-                                epilog=f"shipped scenarios: {', '.join(scenario_names())}")
-    p.add_argument("--scenario", action="append", metavar="NAME|FILE",
-                   help=f"scenario to run (repeatable; default: {' and '.join(DEFAULT_SCENARIOS)})")
-    p.add_argument("--controller", action="append", choices=CONTROLLERS,
-                   help="controller to run (repeatable; default: all)")
+    p = argparse.ArgumentParser(
+        prog="uuv-sim",
+        description=__doc__.split("\n\n")[0],
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog=f"shipped scenarios: {', '.join(scenario_names())}",
+    )
+    p.add_argument(
+        "--scenario",
+        action="append",
+        metavar="NAME|FILE",
+        help=f"scenario to run (repeatable; default: {' and '.join(DEFAULT_SCENARIOS)})",
+    )
+    p.add_argument(
+        "--controller", action="append", choices=CONTROLLERS, help="controller to run (repeatable; default: all)"
+    )
     p.add_argument("--guidance", choices=GUIDANCE_LAWS, help="guidance law (default: the parameter LOS_LAW, los)")
     p.add_argument("--config", metavar="FILE", help="YAML parameter overrides (same keys as the autopilot config)")
-    p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
-                   help="one parameter override by MAVLink name, e.g. LOS_DELTA=6 (repeatable)")
-    p.add_argument("--vehicle", metavar="NAME|FILE",
-                   help="the simulated vehicle's hull and thrusters (config/vehicle/, or a file uuv-identify wrote; "
-                        "default: the MkII of the paper); a scenario's own hull: entries still apply on top")
-    p.add_argument("--sysid", metavar="CSV",
-                   help="fly SYSID mode's identification manoeuvre (not the mission) in the first scenario's "
-                        "water and navigation, and write its control log here, for uuv-identify")
-    p.add_argument("--hull-model", choices=("paper", "textbook"),
-                   help="current term of the simulated hull: paper (A has -m*uc*r, default) or textbook")
-    p.add_argument("--nav", metavar="PRESET|FILE",
-                   help=f"navigation the pilot gets: {', '.join(PRESETS)} or a YAML nav mapping (rate, latency, "
-                        "noise, bias, dropouts, bottom-lock loss); default: each scenario's (ideal)")
-    p.add_argument("--nav-set", action="append", default=[], metavar="FIELD=VALUE",
-                   help="override one nav field of --nav (or of the scenario's), e.g. velocity_rate_hz=8, "
-                        "velocity_latency_s=0.1, bottom_lock_lost=[[100,10]] (repeatable)")
-    p.add_argument("--monte-carlo", type=int, metavar="N",
-                   help="N vehicles at once per scenario x controller: current 0-0.5 m/s any direction, "
-                        "+/-30%% error in every hydrodynamic coefficient, nav conditions drawn between ideal "
-                        "and dvl (unless --nav is given)")
+    p.add_argument(
+        "--param",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="one parameter override by MAVLink name, e.g. LOS_DELTA=6 (repeatable)",
+    )
+    p.add_argument(
+        "--vehicle",
+        metavar="NAME|FILE",
+        help="the simulated vehicle's hull and thrusters (config/vehicle/, or a file uuv-identify wrote; "
+        "default: the MkII of the paper); a scenario's own hull: entries still apply on top",
+    )
+    p.add_argument(
+        "--sysid",
+        metavar="CSV",
+        help="fly SYSID mode's identification manoeuvre (not the mission) in the first scenario's "
+        "water and navigation, and write its control log here, for uuv-identify",
+    )
+    p.add_argument(
+        "--hull-model",
+        choices=("paper", "textbook"),
+        help="current term of the simulated hull: paper (A has -m*uc*r, default) or textbook",
+    )
+    p.add_argument(
+        "--nav",
+        metavar="PRESET|FILE",
+        help=f"navigation the pilot gets: {', '.join(PRESETS)} or a YAML nav mapping (rate, latency, "
+        "noise, bias, dropouts, bottom-lock loss); default: each scenario's (ideal)",
+    )
+    p.add_argument(
+        "--nav-set",
+        action="append",
+        default=[],
+        metavar="FIELD=VALUE",
+        help="override one nav field of --nav (or of the scenario's), e.g. velocity_rate_hz=8, "
+        "velocity_latency_s=0.1, bottom_lock_lost=[[100,10]] (repeatable)",
+    )
+    p.add_argument(
+        "--monte-carlo",
+        type=int,
+        metavar="N",
+        help="N vehicles at once per scenario x controller: current 0-0.5 m/s any direction, "
+        "+/-30%% error in every hydrodynamic coefficient, nav conditions drawn between ideal "
+        "and dvl (unless --nav is given)",
+    )
     p.add_argument("--seed", type=int, help="Monte Carlo / campaign seed (default 1, or the campaign file's)")
-    p.add_argument("--campaign", metavar="FILE",
-                   help="run a Monte Carlo campaign (YAML: scenarios, controllers, draws, grid, n, seed; "
-                        "docs/campaigns.md); --monte-carlo N is the built-in one")
+    p.add_argument(
+        "--campaign",
+        metavar="FILE",
+        help="run a Monte Carlo campaign (YAML: scenarios, controllers, draws, grid, n, seed; "
+        "docs/campaigns.md); --monte-carlo N is the built-in one",
+    )
     p.add_argument("--n", type=int, metavar="N", help="with --campaign: the number of runs (replaces the file's)")
     p.add_argument("--chunk", type=int, metavar="RUNS", help="runs simulated together as lanes (default 1000)")
     p.add_argument("--workers", type=int, default=0, metavar="K", help="run the chunks in K local processes")
-    p.add_argument("--dask", metavar="ADDRESS", help="run the chunks on the Dask scheduler at ADDRESS (tcp://host:8786)")
-    p.add_argument("--out", metavar="DIR",
-                   help="campaign results: chunks (kept: a second run resumes), runs.csv, summary.json "
-                        "(default: campaign-NAME-seedS for --campaign; --monte-carlo keeps nothing without it)")
+    p.add_argument(
+        "--dask", metavar="ADDRESS", help="run the chunks on the Dask scheduler at ADDRESS (tcp://host:8786)"
+    )
+    p.add_argument(
+        "--out",
+        metavar="DIR",
+        help="campaign results: chunks (kept: a second run resumes), runs.csv, summary.json "
+        "(default: campaign-NAME-seedS for --campaign; --monte-carlo keeps nothing without it)",
+    )
     p.add_argument("--json", metavar="PATH|-", help="write machine-readable results (- for stdout)")
     p.add_argument("--log", metavar="DIR", help="one CSV per run at loop rate, plus a scenario sidecar")
     p.add_argument("--plot", metavar="DIR", help="PNG figures like the paper's Figures 4-11")
-    p.add_argument("--control-log", action="append", metavar="CSV",
-                   help="with --plot: plot an autopilot control log instead of running simulations (repeatable)")
+    p.add_argument(
+        "--control-log",
+        action="append",
+        metavar="CSV",
+        help="with --plot: plot an autopilot control log instead of running simulations (repeatable)",
+    )
     p.add_argument("--quiet", action="store_true", help="no table, no progress")
     return p
 
@@ -171,8 +216,16 @@ def _run(args) -> int:
         hull = _hull(args, sc)
         for c in controllers:
             label = f"{sc.name} / {c}"
-            r = simulate(sc, c, args.guidance, params, hull=hull, record=bool(args.log or args.plot),
-                         progress=_progress(label) if progress_ok else None, nav=nav or sc.nav)
+            r = simulate(
+                sc,
+                c,
+                args.guidance,
+                params,
+                hull=hull,
+                record=bool(args.log or args.plot),
+                progress=_progress(label) if progress_ok else None,
+                nav=nav or sc.nav,
+            )
             if progress_ok:
                 print(f"\r{'':60s}\r", end="", file=sys.stderr)
             results.append(r)
@@ -278,8 +331,13 @@ def _write_logs(d: Path, results) -> None:
         stem = f"{r.scenario.name}_{r.controller}_{r.guidance}"
         (d / f"{stem}.csv").write_text(_csv(r.log))
         changed = {k: v for k, v in r.params.items() if v != SPECS[k].default}
-        side = {"scenario": r.scenario.describe(), "controller": r.controller, "guidance": r.guidance,
-                "params_changed_from_default": changed, "metrics": r.metrics.as_dict()}
+        side = {
+            "scenario": r.scenario.describe(),
+            "controller": r.controller,
+            "guidance": r.guidance,
+            "params_changed_from_default": changed,
+            "metrics": r.metrics.as_dict(),
+        }
         (d / f"{stem}.scenario.yaml").write_text(yaml.safe_dump(side, sort_keys=False))
 
 
@@ -309,27 +367,37 @@ def _campaign(args, scenarios, controllers, params, show, nav=None) -> int:
     else:
         defaults = Params()
         changed = {k: params[k] for k in params if params[k] != defaults[k]}
-        c = replace(default_campaign(args.monte_carlo, 1 if args.seed is None else args.seed),
-                    scenarios=tuple(args.scenario or DEFAULT_SCENARIOS),
-                    controllers=tuple(controllers), guidance=args.guidance, params=changed,
-                    nav="drawn" if nav is None else nav, hull_model=args.hull_model)
+        c = replace(
+            default_campaign(args.monte_carlo, 1 if args.seed is None else args.seed),
+            scenarios=tuple(args.scenario or DEFAULT_SCENARIOS),
+            controllers=tuple(controllers),
+            guidance=args.guidance,
+            params=changed,
+            nav="drawn" if nav is None else nav,
+            hull_model=args.hull_model,
+        )
     if args.chunk:
         c = replace(c, chunk=args.chunk)
     scratch = not args.out and not args.campaign  # --monte-carlo without --out: results not kept
     out = args.out or (f"campaign-{c.name}-seed{c.seed}" if args.campaign else tempfile.mkdtemp(prefix="uuv-mc-"))
     res = run_campaign(c, out, workers=args.workers, dask=args.dask, quiet=not show)
     if res.interrupted:
-        print(f"uuv-sim: interrupted: {res.done} of {res.total} chunks done, kept in {out} (run again to resume)",
-              file=sys.stderr)
+        print(
+            f"uuv-sim: interrupted: {res.done} of {res.total} chunks done, kept in {out} (run again to resume)",
+            file=sys.stderr,
+        )
         return 130
     rows = res.summary
     nav_name = "drawn (ideal..dvl)" if c.nav == "drawn" else c.nav.name
     for r in rows:
         r["nav"] = nav_name
     if show:
-        _say(args, f"campaign {c.name}: {c.n} runs per scenario x controller x grid point, seed {c.seed}, nav "
-                   f"{nav_name}; {res.runs_simulated} simulated in {res.wall_s:.1f} s "
-                   f"({res.skipped} chunks from an earlier run)" + ("" if scratch else f"; results in {out}"))
+        _say(
+            args,
+            f"campaign {c.name}: {c.n} runs per scenario x controller x grid point, seed {c.seed}, nav "
+            f"{nav_name}; {res.runs_simulated} simulated in {res.wall_s:.1f} s "
+            f"({res.skipped} chunks from an earlier run)" + ("" if scratch else f"; results in {out}"),
+        )
         import io
 
         buf = io.StringIO()

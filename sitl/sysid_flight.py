@@ -36,14 +36,22 @@ class SysidFlight:
 
     def summary(self) -> str:
         h = self.health
-        return (f"manoeuvre {'complete' if self.complete else 'NOT complete'}: {self.log['t'][-1]:.0f} s, "
-                f"at most {self.max_distance_m:.0f} m from its start, {self.max_speed_ms:.2f} m/s; thrusters "
-                f"{h.reversals_per_min[0]:.1f} / {h.reversals_per_min[1]:.1f} hard reversals per minute "
-                f"(port / stbd, the PRBS's own switching included), {100 * h.saturation_fraction:.1f} % of steps at a limit")
+        return (
+            f"manoeuvre {'complete' if self.complete else 'NOT complete'}: {self.log['t'][-1]:.0f} s, "
+            f"at most {self.max_distance_m:.0f} m from its start, {self.max_speed_ms:.2f} m/s; thrusters "
+            f"{h.reversals_per_min[0]:.1f} / {h.reversals_per_min[1]:.1f} hard reversals per minute "
+            f"(port / stbd, the PRBS's own switching included), {100 * h.saturation_fraction:.1f} % of steps at a limit"
+        )
 
 
-def fly_sysid(scenario: Scenario, params: Params | None = None, hull: Hull | None = None,
-              thrusters: ThrusterSpec | None = None, nav: NavConditions | None = None, seed: int = 1) -> SysidFlight:
+def fly_sysid(
+    scenario: Scenario,
+    params: Params | None = None,
+    hull: Hull | None = None,
+    thrusters: ThrusterSpec | None = None,
+    nav: NavConditions | None = None,
+    seed: int = 1,
+) -> SysidFlight:
     """Fly the manoeuvre from the scenario's start in its environment; the scenario's path is not used."""
     p = scenario.params_for("ds-adrc", params)
     hull = hull or scenario.make_hull()
@@ -76,8 +84,9 @@ def fly_sysid(scenario: Scenario, params: Params | None = None, hull: Hull | Non
 
     def keep(i, t, s, tr, got, out, tp, ts, esc):
         mix = out.mix
-        rec = tick_record(t, got, out, tp + ts, arm * (tp - ts), mix.rpm_port, mix.rpm_stbd, mix.thrust_port_n,
-                          mix.thrust_stbd_n)
+        rec = tick_record(
+            t, got, out, tp + ts, arm * (tp - ts), mix.rpm_port, mix.rpm_stbd, mix.thrust_port_n, mix.thrust_stbd_n
+        )
         rec.mode = "SYSID"
         rec.current_n, rec.current_e = float(tr.current_n_ms), float(tr.current_e_ms)  # as a current estimate
         rec.esc_rpm_port, rec.esc_rpm_stbd = float(esc[0]), float(esc[1])

@@ -43,8 +43,11 @@ class ThrusterSpec:
     @property
     def symmetric(self) -> bool:
         """The ideal thruster of the paper (what the compiled lane kernel integrates)."""
-        return (self.astern_ratio == 1.0 and self.dead_band_rpm == 0.0
-                and (self.spin_down_s is None or self.spin_down_s == self.time_constant_s))
+        return (
+            self.astern_ratio == 1.0
+            and self.dead_band_rpm == 0.0
+            and (self.spin_down_s is None or self.spin_down_s == self.time_constant_s)
+        )
 
     @property
     def k(self) -> float:
@@ -106,7 +109,8 @@ class ThrusterBank:
             return self._step_real(cp, cs, h)
         if compiled_model.AVAILABLE and type(self.rpm_port) is np.ndarray and self.rpm_port.ndim:  # lanes, compiled
             self.rpm_port, self.rpm_stbd, tp, ts = compiled_model.thrusters_lanes(
-                cmd_port, cmd_stbd, self.rpm_port, self.rpm_stbd, lim, decay, mean_w, spec.k)
+                cmd_port, cmd_stbd, self.rpm_port, self.rpm_stbd, lim, decay, mean_w, spec.k
+            )
             return tp, ts
         mean_p = cp + (self.rpm_port - cp) * mean_w
         mean_s = cs + (self.rpm_stbd - cs) * mean_w

@@ -46,8 +46,20 @@ REVERSALS_MAX = 3.0  # per minute per thruster, p95
 SATURATION_MAX = 0.02  # share of steps, p95
 
 # the fit's unknowns and the Hull coefficient each one's standard error moves
-_COEF_OF = {"m11": "X_udot", "m22": "Y_vdot", "m26": "Y_rdot", "m66": "N_rdot", "X_u": "X_u", "X_uu": "X_uu",
-            "Y_v": "Y_v", "Y_vv": "Y_vv", "Y_r": "Y_r", "N_v": "N_v", "N_r": "N_r", "N_rr": "N_rr"}
+_COEF_OF = {
+    "m11": "X_udot",
+    "m22": "Y_vdot",
+    "m26": "Y_rdot",
+    "m66": "N_rdot",
+    "X_u": "X_u",
+    "X_uu": "X_uu",
+    "Y_v": "Y_v",
+    "Y_vv": "Y_vv",
+    "Y_r": "Y_r",
+    "N_v": "N_v",
+    "N_r": "N_r",
+    "N_rr": "N_rr",
+}
 
 
 def hull_sd(vehicle: Vehicle) -> tuple[tuple[str, float], ...]:
@@ -71,8 +83,11 @@ def model_params(vehicle: Vehicle) -> dict[str, float]:
     ident = vehicle.identified or {}
     b_yaw = (ident.get("b0_yaw") or {}).get("value", vehicle.hull.b_yaw)
     b_surge = (ident.get("b0_surge") or {}).get("value", vehicle.hull.b_surge)
-    return {"ADH_B0": round(float(b_yaw), 6), "ADS_B0": round(float(b_surge), 6),
-            "THR_ASTERN": round(float(vehicle.thrusters.astern_ratio), 4)}
+    return {
+        "ADH_B0": round(float(b_yaw), 6),
+        "ADS_B0": round(float(b_surge), 6),
+        "THR_ASTERN": round(float(vehicle.thrusters.astern_ratio), 4),
+    }
 
 
 def candidates(vehicle: Vehicle, base: Params | None = None) -> list[dict[str, float]]:
@@ -86,14 +101,31 @@ def candidates(vehicle: Vehicle, base: Params | None = None) -> list[dict[str, f
         for k in SURFACE_K:
             for r in TD_R:
                 for src, tau in SIDESLIP:
-                    out.append({**known, "ADH_BETA1": round(b1, 4), "ADH_BETA2": round(b2, 4),
-                                "ADH_BETA3": round(b3, 4), "ADH_K1": k, "ADH_K2": k, "ADH_TD_R": r,
-                                "LOS_SS_SRC": src, "LOS_SS_TAU": tau})
+                    out.append(
+                        {
+                            **known,
+                            "ADH_BETA1": round(b1, 4),
+                            "ADH_BETA2": round(b2, 4),
+                            "ADH_BETA3": round(b3, 4),
+                            "ADH_K1": k,
+                            "ADH_K2": k,
+                            "ADH_TD_R": r,
+                            "LOS_SS_SRC": src,
+                            "LOS_SS_TAU": tau,
+                        }
+                    )
     return out
 
 
-def tune_campaign(vehicle_file: str, vehicle: Vehicle, scenario: str, nav: NavConditions, runs: int, seed: int = 1,
-                  base: Params | None = None) -> Campaign:
+def tune_campaign(
+    vehicle_file: str,
+    vehicle: Vehicle,
+    scenario: str,
+    nav: NavConditions,
+    runs: int,
+    seed: int = 1,
+    base: Params | None = None,
+) -> Campaign:
     """The campaign: every candidate on ``runs`` / len(candidates) draws of the vehicle, in the
     scenario's own water (its current and disturbance), with ``nav``."""
     sc = load_scenario(scenario)
@@ -102,10 +134,21 @@ def tune_campaign(vehicle_file: str, vehicle: Vehicle, scenario: str, nav: NavCo
     pts = candidates(vehicle, base)
     n = max(1, math.ceil(runs / len(pts)))
     sd = hull_sd(vehicle)
-    return Campaign(name="tune", scenarios=(scenario,), controllers=("ds-adrc",), n=n, seed=seed, chunk=n,
-                    current_speed_ms=Dist("const", speed), current_dir_deg=Dist("const", direction),
-                    hull_error=0.0, hull_sd=sd, nav=nav, vehicle=vehicle_file,
-                    points=tuple(tuple(sorted(p.items())) for p in pts))
+    return Campaign(
+        name="tune",
+        scenarios=(scenario,),
+        controllers=("ds-adrc",),
+        n=n,
+        seed=seed,
+        chunk=n,
+        current_speed_ms=Dist("const", speed),
+        current_dir_deg=Dist("const", direction),
+        hull_error=0.0,
+        hull_sd=sd,
+        nav=nav,
+        vehicle=vehicle_file,
+        points=tuple(tuple(sorted(p.items())) for p in pts),
+    )
 
 
 @dataclass
@@ -121,8 +164,11 @@ def choose(rows: list[dict[str, Any]]) -> Choice:
     sat_max = max(SATURATION_MAX, rows[0]["saturation_p95"])
 
     def ok(r):
-        return (r["complete_fraction"] >= 1.0 and r["reversals_per_min_p95"] <= REVERSALS_MAX
-                and r["saturation_p95"] <= sat_max)
+        return (
+            r["complete_fraction"] >= 1.0
+            and r["reversals_per_min_p95"] <= REVERSALS_MAX
+            and r["saturation_p95"] <= sat_max
+        )
 
     tuned = list(enumerate(rows))[1:]
     feasible = [(i, r) for i, r in tuned if ok(r)]

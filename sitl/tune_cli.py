@@ -29,11 +29,21 @@ SHOWN = ("ADH_B0", "ADS_B0", "THR_ASTERN", "ADH_BETA1", "ADH_K1", "ADH_TD_R", "L
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="uuv-tune", description=__doc__.split("\n\n")[0])
     p.add_argument("vehicle", metavar="VEHICLE", help="vehicle file (uuv-identify --out), or a shipped name")
-    p.add_argument("--scenario", default="paper-disturbance", metavar="NAME|FILE",
-                   help="the mission and water to tune on (default paper-disturbance)")
-    p.add_argument("--nav", default="dvl", metavar="PRESET|FILE",
-                   help=f"navigation the pilot gets while tuning: {', '.join(PRESETS)} or a file (default dvl)")
-    p.add_argument("--runs", type=int, default=2000, metavar="N", help="runs in all, shared by the candidates (default 2000)")
+    p.add_argument(
+        "--scenario",
+        default="paper-disturbance",
+        metavar="NAME|FILE",
+        help="the mission and water to tune on (default paper-disturbance)",
+    )
+    p.add_argument(
+        "--nav",
+        default="dvl",
+        metavar="PRESET|FILE",
+        help=f"navigation the pilot gets while tuning: {', '.join(PRESETS)} or a file (default dvl)",
+    )
+    p.add_argument(
+        "--runs", type=int, default=2000, metavar="N", help="runs in all, shared by the candidates (default 2000)"
+    )
     p.add_argument("--workers", type=int, default=2, metavar="K", help="local processes (default 2)")
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--campaign-dir", metavar="DIR", help="keep the campaign here (default: a temporary directory)")
@@ -67,25 +77,41 @@ def main(argv: list[str] | None = None) -> int:
     rows = res.summary
     ch = choose(rows)
     if not args.quiet:
-        print(f"uuv-tune: {len(rows)} candidates x {camp.n} runs of {args.scenario} with nav {args.nav} on "
-              f"{args.vehicle} ({camp.n * len(rows)} runs in {wall:.0f} s, {args.workers} workers)")
-        print(f"  {'#':>3s} " + "".join(f"{k:>11s}" for k in SHOWN)
-              + f" {'ss p50 (m)':>11s} {'ss p95 (m)':>11s} {'rev/min p95':>12s} {'sat p95':>8s}")
+        print(
+            f"uuv-tune: {len(rows)} candidates x {camp.n} runs of {args.scenario} with nav {args.nav} on "
+            f"{args.vehicle} ({camp.n * len(rows)} runs in {wall:.0f} s, {args.workers} workers)"
+        )
+        print(
+            f"  {'#':>3s} "
+            + "".join(f"{k:>11s}" for k in SHOWN)
+            + f" {'ss p50 (m)':>11s} {'ss p95 (m)':>11s} {'rev/min p95':>12s} {'sat p95':>8s}"
+        )
         for i, r in enumerate(rows):
             mark = " <- chosen" if i == ch.index else "  (MkII defaults)" if i == 0 else ""
-            print(f"  {i:3d} " + "".join(f"{r.get(k, float('nan')):11.4g}" for k in SHOWN)
-                  + f" {r['xtrack_ss_p50_m']:11.4f} {r['xtrack_ss_p95_m']:11.4f} {r['reversals_per_min_p95']:12.1f}"
-                  f" {r['saturation_p95']:8.3f}{mark}")
+            print(
+                f"  {i:3d} "
+                + "".join(f"{r.get(k, float('nan')):11.4g}" for k in SHOWN)
+                + f" {r['xtrack_ss_p50_m']:11.4f} {r['xtrack_ss_p95_m']:11.4f} {r['reversals_per_min_p95']:12.1f}"
+                f" {r['saturation_p95']:8.3f}{mark}"
+            )
         d = ch.defaults
-        print(f"chosen #{ch.index}: steady cross-track p95 {ch.row['xtrack_ss_p95_m']:.4f} m against the MkII "
-              f"defaults' {d['xtrack_ss_p95_m']:.4f} m; hard reversals p95 {ch.row['reversals_per_min_p95']:.1f} "
-              f"(defaults {d['reversals_per_min_p95']:.1f}) per minute"
-              + ("" if ch.feasible else f"; NO candidate kept p95 reversals <= {REVERSALS_MAX:g}/min and "
-                                        f"saturation <= {SATURATION_MAX:.0%} (or the defaults'): the fewest reversals chosen"))
+        print(
+            f"chosen #{ch.index}: steady cross-track p95 {ch.row['xtrack_ss_p95_m']:.4f} m against the MkII "
+            f"defaults' {d['xtrack_ss_p95_m']:.4f} m; hard reversals p95 {ch.row['reversals_per_min_p95']:.1f} "
+            f"(defaults {d['reversals_per_min_p95']:.1f}) per minute"
+            + (
+                ""
+                if ch.feasible
+                else f"; NO candidate kept p95 reversals <= {REVERSALS_MAX:g}/min and "
+                f"saturation <= {SATURATION_MAX:.0%} (or the defaults'): the fewest reversals chosen"
+            )
+        )
     chosen = {k: float(ch.row[k]) for k in camp.grid_points[ch.index]}
-    note = (f"uuv-tune {args.vehicle} --scenario {args.scenario} --nav {args.nav} --runs {args.runs} --seed {args.seed}:\n"
-            f"candidate {ch.index}, steady cross-track p95 {ch.row['xtrack_ss_p95_m']:.4f} m, "
-            f"hard reversals p95 {ch.row['reversals_per_min_p95']:.1f}/min")
+    note = (
+        f"uuv-tune {args.vehicle} --scenario {args.scenario} --nav {args.nav} --runs {args.runs} --seed {args.seed}:\n"
+        f"candidate {ch.index}, steady cross-track p95 {ch.row['xtrack_ss_p95_m']:.4f} m, "
+        f"hard reversals p95 {ch.row['reversals_per_min_p95']:.1f}/min"
+    )
     for path, text in ((args.out, to_yaml), (args.mavproxy, to_mavproxy), (args.qgc, to_qgc)):
         if path:
             Path(path).write_text(text(chosen, note))

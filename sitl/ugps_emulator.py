@@ -25,8 +25,16 @@ OUTLIER_M = (5.0, 20.0)  # how far off a multipath outlier is
 
 
 class UgpsEmulator:
-    def __init__(self, origin: Home, rate_hz: float = 1.0, latency_s: float = 1.5, sigma_m: float = 1.0,
-                 outlier_rate: float = 0.0, seed: int = 1, topside_ne: tuple[float, float] = (0.0, 0.0)):
+    def __init__(
+        self,
+        origin: Home,
+        rate_hz: float = 1.0,
+        latency_s: float = 1.5,
+        sigma_m: float = 1.0,
+        outlier_rate: float = 0.0,
+        seed: int = 1,
+        topside_ne: tuple[float, float] = (0.0, 0.0),
+    ):
         self.origin = origin
         self.period_s = 1.0 / rate_hz
         self.latency_s, self.sigma_m, self.outlier_rate = latency_s, sigma_m, outlier_rate
@@ -65,23 +73,47 @@ class UgpsEmulator:
         self.counters["requests"] += 1
         if method == "GET" and path == "/api/v1/position/global":
             if self.published is None:
-                return 200, {"lat": 0.0, "lon": 0.0, "fix_quality": 0, "numsats": -1, "hdop": -1, "cog": -1,
-                             "sog": -1, "orientation": -1}
+                return 200, {
+                    "lat": 0.0,
+                    "lon": 0.0,
+                    "fix_quality": 0,
+                    "numsats": -1,
+                    "hdop": -1,
+                    "cog": -1,
+                    "sog": -1,
+                    "orientation": -1,
+                }
             lat, lon = self.origin.to_latlon(*self.published)
-            return 200, {"lat": lat, "lon": lon, "fix_quality": 1, "numsats": 12, "hdop": 0.8, "cog": -1,
-                         "sog": -1, "orientation": 0.0}
+            return 200, {
+                "lat": lat,
+                "lon": lon,
+                "fix_quality": 1,
+                "numsats": 12,
+                "hdop": 0.8,
+                "cog": -1,
+                "sog": -1,
+                "orientation": 0.0,
+            }
         if method == "GET" and path == "/api/v1/position/acoustic/filtered":
             if self.published is None:
                 return 200, {"x": 0.0, "y": 0.0, "z": 0.0, "std": 0.0, "position_valid": False}
             n, e = self.published
-            return 200, {"x": n - self.topside[0], "y": e - self.topside[1], "z": self.depth_m or 0.0,
-                         "std": max(self.sigma_m, 0.01), "position_valid": True, "receiver_distance": [], "receiver_nsd": [],
-                         "receiver_rssi": [], "receiver_valid": []}
+            return 200, {
+                "x": n - self.topside[0],
+                "y": e - self.topside[1],
+                "z": self.depth_m or 0.0,
+                "std": max(self.sigma_m, 0.01),
+                "position_valid": True,
+                "receiver_distance": [],
+                "receiver_nsd": [],
+                "receiver_rssi": [],
+                "receiver_valid": [],
+            }
         if method == "PUT" and path == "/api/v1/external/depth":
             try:
                 self.depth_m = float(json.loads(body)["depth"])
             except (ValueError, KeyError, TypeError):
-                return 400, {"message": "expected {\"depth\": m, \"temp\": degC}"}
+                return 400, {"message": 'expected {"depth": m, "temp": degC}'}
             return 200, {}
         self.counters["not_found"] += 1
         return 404, {"message": f"{method} {path}: no such endpoint"}
@@ -118,8 +150,14 @@ class UgpsEmulator:
                 elif isinstance(ev, h11.EndOfMessage):
                     status, obj = self.answer(request.method.decode(), request.target.decode(), bytes(body))
                     payload = json.dumps(obj).encode()
-                    writer.write(conn.send(h11.Response(status_code=status, headers=[
-                        ("Content-Type", "application/json"), ("Content-Length", str(len(payload)))])))
+                    writer.write(
+                        conn.send(
+                            h11.Response(
+                                status_code=status,
+                                headers=[("Content-Type", "application/json"), ("Content-Length", str(len(payload)))],
+                            )
+                        )
+                    )
                     writer.write(conn.send(h11.Data(data=payload)) + conn.send(h11.EndOfMessage()))
                     await writer.drain()
                     if conn.our_state is h11.MUST_CLOSE:

@@ -47,8 +47,10 @@ def vehicle_from_mapping(d: Any, source: str = "vehicle") -> Vehicle:
         raise ConfigError(f"{source}: expected a mapping with a hull: section")
     unknown = set(d) - _KEYS
     if unknown:
-        raise ConfigError(f"{source}: unknown section(s) {', '.join(sorted(map(str, unknown)))} "
-                          f"(a vehicle file has {', '.join(sorted(_KEYS))})")
+        raise ConfigError(
+            f"{source}: unknown section(s) {', '.join(sorted(map(str, unknown)))} "
+            f"(a vehicle file has {', '.join(sorted(_KEYS))})"
+        )
     if not isinstance(d.get("hull"), dict):
         raise ConfigError(f"{source}: hull: expected a mapping of Table 1's coefficients")
     th = d.get("thrusters") or {}
@@ -57,8 +59,12 @@ def vehicle_from_mapping(d: Any, source: str = "vehicle") -> Vehicle:
     ident = d.get("identified")
     if ident is not None and not isinstance(ident, dict):
         raise ConfigError(f"{source}: identified: expected a mapping")
-    return Vehicle(Hull.from_mapping(d["hull"], f"{source}: hull"), ThrusterSpec.from_mapping(th, f"{source}: thrusters"),
-                   ident, source)
+    return Vehicle(
+        Hull.from_mapping(d["hull"], f"{source}: hull"),
+        ThrusterSpec.from_mapping(th, f"{source}: thrusters"),
+        ident,
+        source,
+    )
 
 
 def load_vehicle(name_or_path: str) -> Vehicle:

@@ -69,8 +69,12 @@ class BatteryMonitor:
         left_mah = None if remaining is None else self.capacity_mah - self.consumed_mah
         self._low_since = self._below(self._low_since, voltage_v, self.low_v, now)
         self._crt_since = self._below(self._crt_since, voltage_v, self.crt_v, now)
-        crt = self._held(self._crt_since, now) or (left_mah is not None and self.crt_mah > 0 and left_mah < self.crt_mah)
-        low = self._held(self._low_since, now) or (left_mah is not None and self.low_mah > 0 and left_mah < self.low_mah)
+        crt = self._held(self._crt_since, now) or (
+            left_mah is not None and self.crt_mah > 0 and left_mah < self.crt_mah
+        )
+        low = self._held(self._low_since, now) or (
+            left_mah is not None and self.low_mah > 0 and left_mah < self.low_mah
+        )
         level = BatteryLevel.CRITICAL if crt else BatteryLevel.LOW if low else BatteryLevel.OK
         self.level = max(self.level, level)
         self.state = BatteryState(voltage_v, current_a, self.consumed_mah, remaining, self.level)

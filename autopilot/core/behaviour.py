@@ -32,17 +32,33 @@ from .mission_store import MissionStore
 from .modes import MODES, Mode, Route, VehicleMode
 from .pilot import Pilot, PilotOutput
 from .record import TickRecord, tick_record
-from .requests import (CurrentItemSet, GuidedTarget, ManualInput, MissionReplaced, MissionStart, MotorTest,
-                       ParamsChanged, SpeedChange)
+from .requests import (
+    CurrentItemSet,
+    GuidedTarget,
+    ManualInput,
+    MissionReplaced,
+    MissionStart,
+    MotorTest,
+    ParamsChanged,
+    SpeedChange,
+)
 from .thruster_health import ThrusterHealth
 from .tick import TickInput, TickOutput
 from .vehicle_state import Health, VehicleState
 
 
 class VehicleBehaviour:
-    def __init__(self, params: Params, missions: MissionStore, origin: Home, h: float = 0.02,
-                 manual_timeout_s: float = 0.5, vehicle: VehicleState | None = None, pilot: Pilot | None = None,
-                 fence: FenceStore | None = None):
+    def __init__(
+        self,
+        params: Params,
+        missions: MissionStore,
+        origin: Home,
+        h: float = 0.02,
+        manual_timeout_s: float = 0.5,
+        vehicle: VehicleState | None = None,
+        pilot: Pilot | None = None,
+        fence: FenceStore | None = None,
+    ):
         self.vehicle = vehicle or VehicleState()
         self.vehicle.listener = self
         self.missions = missions
@@ -131,9 +147,16 @@ class VehicleBehaviour:
         live = req.duration_s > 0.0 and not self.vehicle.armed
         self._motor_test = (req, now + req.duration_s) if live else None
 
-    _HANDLERS = {ParamsChanged: _params_changed, MissionReplaced: _mission_replaced, MissionStart: _mission_start,
-                 CurrentItemSet: _current_item_set, GuidedTarget: _guided_target, SpeedChange: _speed_change,
-                 ManualInput: _manual_input, MotorTest: _motor_test_asked}
+    _HANDLERS = {
+        ParamsChanged: _params_changed,
+        MissionReplaced: _mission_replaced,
+        MissionStart: _mission_start,
+        CurrentItemSet: _current_item_set,
+        GuidedTarget: _guided_target,
+        SpeedChange: _speed_change,
+        ManualInput: _manual_input,
+        MotorTest: _motor_test_asked,
+    }
 
     @property
     def fence_active(self) -> bool:
@@ -157,15 +180,34 @@ class VehicleBehaviour:
             self.fence_breached = False
         elif inp.nav is not None and inp.nav_fresh:
             self.fence_breached = not self._fence_ne().contains(float(inp.nav.x_m), float(inp.nav.y_m))
-        self.health = Health(inp.nav_fresh, inp.thrusters_ok, mission.has_waypoints, home is not None,
-                             not self.fence_breached, not self.fs_settings.position_uncertain(inp.position_sigma_m))
+        self.health = Health(
+            inp.nav_fresh,
+            inp.thrusters_ok,
+            mission.has_waypoints,
+            home is not None,
+            not self.fence_breached,
+            not self.fs_settings.position_uncertain(inp.position_sigma_m),
+        )
         batt = self.battery.update(inp.now, inp.battery_v, inp.battery_a)
         lock = self.pilot.bottom_lock
         lock.update(inp.now, True if inp.nav is None else bool(inp.nav.vel_ok))
         out.events += self.failsafes.evaluate(
-            v, FailsafeInputs(inp.nav_fresh, inp.thrusters_ok, inp.thrusters_reason, inp.gcs_age_s,
-                              inp.overruns_in_a_row, self._controller_ok, home is not None, batt.level,
-                              self.fence_breached, lock.lost_s(inp.now), inp.position_sigma_m), self.fs_settings)
+            v,
+            FailsafeInputs(
+                inp.nav_fresh,
+                inp.thrusters_ok,
+                inp.thrusters_reason,
+                inp.gcs_age_s,
+                inp.overruns_in_a_row,
+                self._controller_ok,
+                home is not None,
+                batt.level,
+                self.fence_breached,
+                lock.lost_s(inp.now),
+                inp.position_sigma_m,
+            ),
+            self.fs_settings,
+        )
         self._controller_ok = True
         if v.armed:
             self.current.update(inp, out)
@@ -179,8 +221,17 @@ class VehicleBehaviour:
 
     def record(self, inp: TickInput, out: TickOutput) -> TickRecord:
         """The tick's record (core.record), as far as the vehicle knows it."""
-        rec = tick_record(inp.now, inp.nav, out.pilot, out.tau_u_n, out.tau_r_nm, out.rpm_port, out.rpm_stbd,
-                          out.thrust_port_n, out.thrust_stbd_n)
+        rec = tick_record(
+            inp.now,
+            inp.nav,
+            out.pilot,
+            out.tau_u_n,
+            out.tau_r_nm,
+            out.rpm_port,
+            out.rpm_stbd,
+            out.thrust_port_n,
+            out.thrust_stbd_n,
+        )
         rec.mode, rec.armed = self.vehicle.mode.name, int(self.vehicle.armed)
         rec.reversals_port, rec.reversals_stbd = (int(n) for n in self.thrust_health.reversals)
         return rec

@@ -1,4 +1,5 @@
-"""Dead reckoning from an AHRS, a DVL and the hull's speed through the water, with the water current, corrected by position fixes (GPS, acoustic): the nav state the pilot uses. Pure.
+"""Dead reckoning from an AHRS, a DVL and the hull's speed through the water, with the water
+current, corrected by position fixes (GPS, acoustic): the nav state the pilot uses. Pure.
 
 Samples come with their measurement times (s, the autopilot's clock):
 - AHRS: heading psi (rad, from north) and yaw rate r (rad/s) -- taken as they are;
@@ -145,8 +146,14 @@ class EstimatorHealth:
 
 
 class DeadReckoning:
-    def __init__(self, settings: EstimatorSettings = EstimatorSettings(), x_m: float = 0.0, y_m: float = 0.0,
-                 position_sigma_m: float = 0.0, hull: Hull | None = None):
+    def __init__(
+        self,
+        settings: EstimatorSettings = EstimatorSettings(),
+        x_m: float = 0.0,
+        y_m: float = 0.0,
+        position_sigma_m: float = 0.0,
+        hull: Hull | None = None,
+    ):
         self.s = settings
         self.x, self.y = x_m, y_m
         self.cn = self.ce = 0.0  # the water current, north and east (m/s)
@@ -154,8 +161,15 @@ class DeadReckoning:
         self._F = np.eye(5)  # the step's transition matrix (kept: only its coupling terms change)
         # covariance of (north, east, current north, current east, heading bias): the position's
         # random walk, the current and the bias, with what dead reckoning on them couples
-        self.P = np.diag([position_sigma_m**2, position_sigma_m**2, settings.current_sigma_ms**2,
-                          settings.current_sigma_ms**2, settings.heading_sigma_rad**2])
+        self.P = np.diag(
+            [
+                position_sigma_m**2,
+                position_sigma_m**2,
+                settings.current_sigma_ms**2,
+                settings.current_sigma_ms**2,
+                settings.heading_sigma_rad**2,
+            ]
+        )
         self.water = WaterSpeed(hull) if hull is not None else None  # speed through the water (None: no model)
         self.lost_sd = 0.0  # the held or modelled velocity's error integrated since the last fix (m)
         self.on_water = False  # without lock: dead reckoning on the water model plus the current
@@ -170,8 +184,15 @@ class DeadReckoning:
         self.vel_t = -math.inf  # last accepted DVL sample
         self.vel_x = self.vel_y = 0.0  # the position at vel_t
         self.sigma_v = settings.velocity_sigma_ms
-        self.counters = {"ahrs": 0, "dvl": 0, "rejected": 0, "fixes": 0, "fixes_refused": 0, "fixes_late": 0,
-                         "current": 0}
+        self.counters = {
+            "ahrs": 0,
+            "dvl": 0,
+            "rejected": 0,
+            "fixes": 0,
+            "fixes_refused": 0,
+            "fixes_late": 0,
+            "current": 0,
+        }
         self.history: deque = deque()  # (t, x, y) of the estimate, history_s long, less the shift below
         self._shift_n = self._shift_e = 0.0  # every correction taken so far: the kept estimates move with them
         self.pending_n = self.pending_e = 0.0  # the part of the fixes' corrections not fed in yet (m)
@@ -206,8 +227,12 @@ class DeadReckoning:
     def dvl(self, t: float, vx: float, vy: float, fom_ms: float | None, valid: bool) -> bool:
         """A DVL velocity; False when it was not used (no bottom lock, fom too large, not finite)."""
         fom = self.s.velocity_sigma_ms if fom_ms is None else fom_ms
-        if (not valid or not (math.isfinite(t) and abs(vx) <= MAX_SPEED_MS and abs(vy) <= MAX_SPEED_MS
-                              and math.isfinite(fom)) or fom > self.s.max_fom_ms or t <= self.vel_t):
+        if (
+            not valid
+            or not (math.isfinite(t) and abs(vx) <= MAX_SPEED_MS and abs(vy) <= MAX_SPEED_MS and math.isfinite(fom))
+            or fom > self.s.max_fom_ms
+            or t <= self.vel_t
+        ):
             self.counters["rejected"] += 1
             return False
         self._advance(t)
@@ -238,8 +263,11 @@ class DeadReckoning:
         self._psi_vel = psi
         # the average held if lock is lost: over hold_tau_s, or since the last turn (the body-frame
         # velocity over ground changes in a turn as the current's part turns with the hull)
-        if (math.isfinite(self.vel_t) and self.s.hold_tau_s > 0
-                and abs(wrap_pi(self.psi - self._psi_hold)) <= self.s.hold_turn_rad):
+        if (
+            math.isfinite(self.vel_t)
+            and self.s.hold_tau_s > 0
+            and abs(wrap_pi(self.psi - self._psi_hold)) <= self.s.hold_turn_rad
+        ):
             self._n_hold += 1
             a = max(1.0 / self._n_hold, 1.0 - math.exp(-(t - self.vel_t) / self.s.hold_tau_s))
             self.u_hold += a * (u - self.u_hold)
@@ -286,8 +314,13 @@ class DeadReckoning:
         other (then the estimate had drifted, and is reset to them). The correction is the same
         at t and now (dead reckoning carries positions by velocity alone) and is fed in over
         ``spread_s`` (at once when the estimate was more than ``snap_sigma_m`` uncertain)."""
-        if not (math.isfinite(t) and math.isfinite(north_m) and math.isfinite(east_m) and math.isfinite(sigma_m)
-                and sigma_m > 0):
+        if not (
+            math.isfinite(t)
+            and math.isfinite(north_m)
+            and math.isfinite(east_m)
+            and math.isfinite(sigma_m)
+            and sigma_m > 0
+        ):
             return False
         at = self.position_at(t)
         if at is None:
@@ -344,7 +377,7 @@ class DeadReckoning:
 
     def _agree(self, sigma_m: float) -> bool:
         """The last fix_gate_reset refused innovations lie within a few fix sigmas of each other."""
-        last = self._refused[-self.s.fix_gate_reset:]
+        last = self._refused[-self.s.fix_gate_reset :]
         mn = sum(d[0] for d in last) / len(last)
         me = sum(d[1] for d in last) / len(last)
         return all(math.hypot(d[0] - mn, d[1] - me) <= 3.0 * sigma_m for d in last)
@@ -438,8 +471,13 @@ class DeadReckoning:
         F[0, 4], F[1, 4] = he * dt, -hn * dt
         s = self.s
         P = F @ self.P @ F.T
-        P[_DIAG] += (s.position_walk_ms**2 * dt, s.position_walk_ms**2 * dt, s.current_walk_ms**2 * dt,
-                     s.current_walk_ms**2 * dt, s.heading_walk_rads**2 * dt)
+        P[_DIAG] += (
+            s.position_walk_ms**2 * dt,
+            s.position_walk_ms**2 * dt,
+            s.current_walk_ms**2 * dt,
+            s.current_walk_ms**2 * dt,
+            s.heading_walk_rads**2 * dt,
+        )
         self.P = P
 
     def variance(self) -> float:
@@ -469,21 +507,43 @@ class DeadReckoning:
         if self.t is not None and now > self.t and not self.velocity_ok(now):
             self._advance(now)  # without lock nothing else moves the position on
         if self.velocity_ok(now):
-            return NavState(self.vel_t, self.vel_x, self.vel_y, self.heading, self.u, self.v, self.r, self.cn, self.ce,
-                            att_t_s=self.att_t)
+            return NavState(
+                self.vel_t,
+                self.vel_x,
+                self.vel_y,
+                self.heading,
+                self.u,
+                self.v,
+                self.r,
+                self.cn,
+                self.ce,
+                att_t_s=self.att_t,
+            )
         t = self.t if self.t is not None else now
         u, v = self.u_hold, self.v_hold
         if self.on_water:  # the water model's velocity plus the current, in the body frame
             cn, ce = ne_to_body(self.cn, self.ce, self.heading)
             u, v = self.water.u_r + cn, self.water.v_r + ce
-        return NavState(t, self.x, self.y, self.heading, u, v, self.r, self.cn, self.ce, att_t_s=self.att_t,
-                        vel_ok=False)
+        return NavState(
+            t, self.x, self.y, self.heading, u, v, self.r, self.cn, self.ce, att_t_s=self.att_t, vel_ok=False
+        )
 
     def health(self, now: float) -> EstimatorHealth:
         c = self.counters
-        return EstimatorHealth(self.position_sigma(), self.velocity_ok(now), now - self.att_t, now - self.vel_t,
-                               self.sigma_v, c["fixes"], c["fixes_refused"] + c["fixes_late"], self.fix_ratio,
-                               self.cn, self.ce, self.current_sigma(), self.b)
+        return EstimatorHealth(
+            self.position_sigma(),
+            self.velocity_ok(now),
+            now - self.att_t,
+            now - self.vel_t,
+            self.sigma_v,
+            c["fixes"],
+            c["fixes_refused"] + c["fixes_late"],
+            self.fix_ratio,
+            self.cn,
+            self.ce,
+            self.current_sigma(),
+            self.b,
+        )
 
 
 @dataclass(frozen=True)
@@ -542,8 +602,14 @@ GPS_FRESH_S = 5.0
 FIX_FRESH_S = 10.0  # a fix this recent gives EKF_STATUS_REPORT's position ratio its innovation
 
 
-def estimator_status(est: DeadReckoning, now: float, attitude_timeout_s: float, max_sigma_m: float,
-                     gps_last_s: float | None = None, acoustic: AcousticReport | None = None) -> EstimatorStatus:
+def estimator_status(
+    est: DeadReckoning,
+    now: float,
+    attitude_timeout_s: float,
+    max_sigma_m: float,
+    gps_last_s: float | None = None,
+    acoustic: AcousticReport | None = None,
+) -> EstimatorStatus:
     """The ratios from the filter's own innovations where it has them, as ArduPilot's EKF reports:
     velocity, the last current measurement's (bottom track against the water model; the DVL's
     figure of merit over its gate without the model); position, the last fix's while fixes come
@@ -554,7 +620,20 @@ def estimator_status(est: DeadReckoning, now: float, attitude_timeout_s: float, 
     measured = est.water is not None and est.water.driven(now) and h.velocity_ok and est.counters["current"] > 0
     vel_ratio = est.vel_ratio if measured else h.fom_ms / est.s.max_fom_ms
     pos_ratio = est.fix_ratio if now - est.fix_t <= FIX_FRESH_S else h.position_sigma_m / limit
-    return EstimatorStatus(att_ok, h.velocity_ok, att_ok and (max_sigma_m <= 0 or h.position_sigma_m <= max_sigma_m),
-                           min(h.attitude_age_s / attitude_timeout_s, 99.0), vel_ratio, pos_ratio, h.position_sigma_m,
-                           None if gps_last_s is None else now - gps_last_s <= GPS_FRESH_S, h.fixes, h.fixes_refused,
-                           h.current_n_ms, h.current_e_ms, h.current_sigma_ms, h.heading_bias_rad, acoustic)
+    return EstimatorStatus(
+        att_ok,
+        h.velocity_ok,
+        att_ok and (max_sigma_m <= 0 or h.position_sigma_m <= max_sigma_m),
+        min(h.attitude_age_s / attitude_timeout_s, 99.0),
+        vel_ratio,
+        pos_ratio,
+        h.position_sigma_m,
+        None if gps_last_s is None else now - gps_last_s <= GPS_FRESH_S,
+        h.fixes,
+        h.fixes_refused,
+        h.current_n_ms,
+        h.current_e_ms,
+        h.current_sigma_ms,
+        h.heading_bias_rad,
+        acoustic,
+    )

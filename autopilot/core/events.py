@@ -28,7 +28,9 @@ class Kind(Enum):
     HOME_SET = "home set"  # a mission's DO_SET_HOME took effect (``detail``: where, which item)
     ARRIVED = "arrived"  # RTL or GUIDED reached its point and keeps station there (cause says which)
     MOTOR_TEST_DONE = "motor test done"
-    FIX_REFUSED = "position fix refused"  # the estimator's innovation gate refused fixes (``detail``: how many, how far)
+    FIX_REFUSED = (
+        "position fix refused"  # the estimator's innovation gate refused fixes (``detail``: how many, how far)
+    )
 
 
 class Cause(Enum):
@@ -51,9 +53,9 @@ class Cause(Enum):
 class Event:
     kind: Kind
     armed: bool  # the state after the event
-    mode: "Mode"
+    mode: Mode
     cause: Cause | None = None
-    failsafe: "Failsafe | None" = None  # for FAILSAFE*, and a mode change or disarm a failsafe made
+    failsafe: Failsafe | None = None  # for FAILSAFE*, and a mode change or disarm a failsafe made
     detail: str = ""  # what the text says beyond kind and cause: a failsafe's reading, a position
 
     @property

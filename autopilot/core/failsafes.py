@@ -18,9 +18,9 @@ changes mode as ArduPilot's failsafes do, with the failsafe as the cause
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from enum import Enum
-from typing import Callable, Mapping
 
 from .battery import BatteryLevel
 from .elementwise import Value, minimum, where
@@ -48,10 +48,18 @@ class Failsafe(Enum):
         return _LABELS[self]
 
 
-_LABELS = {Failsafe.ESC: "ESC", Failsafe.NAV: "navigation", Failsafe.CONTROLLER: "controller",
-           Failsafe.OVERRUN: "loop overrun", Failsafe.BATTERY_LOW: "battery low",
-           Failsafe.BATTERY_CRITICAL: "battery critical", Failsafe.FENCE: "geofence",
-           Failsafe.VELOCITY: "bottom lock", Failsafe.POSITION: "position uncertainty", Failsafe.GCS: "GCS"}
+_LABELS = {
+    Failsafe.ESC: "ESC",
+    Failsafe.NAV: "navigation",
+    Failsafe.CONTROLLER: "controller",
+    Failsafe.OVERRUN: "loop overrun",
+    Failsafe.BATTERY_LOW: "battery low",
+    Failsafe.BATTERY_CRITICAL: "battery critical",
+    Failsafe.FENCE: "geofence",
+    Failsafe.VELOCITY: "bottom lock",
+    Failsafe.POSITION: "position uncertainty",
+    Failsafe.GCS: "GCS",
+}
 
 
 class Action(Enum):
@@ -63,7 +71,7 @@ class Action(Enum):
     DISARM = "disarm"
 
     @classmethod
-    def of(cls, choice: str) -> "Action":
+    def of(cls, choice: str) -> Action:
         """A failsafe action parameter's choice (FS_GCS_ACT continue, BATT_FS_*_ACT none, ...)."""
         return cls.REPORT if choice in ("continue", "none") else cls(choice)
 
@@ -99,10 +107,19 @@ class FailsafeSettings:
     position_action: str = "hold"  # report | hold
 
     @classmethod
-    def from_params(cls, p) -> "FailsafeSettings":
-        return cls(p["FS_GCS_TOUT"], p.choice("FS_GCS_ACT"), int(p["FS_OVR_BURST"]), p.choice("BATT_FS_LOW_ACT"),
-                   p.choice("BATT_FS_CRT_ACT"), p.choice("FENCE_ACTION"), p["FS_DVL_TOUT"], p.choice("FS_DVL_ACT"),
-                   p["FS_POS_SIGMA"], p.choice("FS_POS_ACT"))
+    def from_params(cls, p) -> FailsafeSettings:
+        return cls(
+            p["FS_GCS_TOUT"],
+            p.choice("FS_GCS_ACT"),
+            int(p["FS_OVR_BURST"]),
+            p.choice("BATT_FS_LOW_ACT"),
+            p.choice("BATT_FS_CRT_ACT"),
+            p.choice("FENCE_ACTION"),
+            p["FS_DVL_TOUT"],
+            p.choice("FS_DVL_ACT"),
+            p["FS_POS_SIGMA"],
+            p.choice("FS_POS_ACT"),
+        )
 
     def position_uncertain(self, sigma_m: float) -> bool:
         """The position is known worse than FS_POS_SIGMA (NaN, not reported: never)."""
@@ -139,46 +156,115 @@ def _velocity_says(f: FailsafeInputs, s: FailsafeSettings) -> str:
 
 
 TABLE: tuple[Row, ...] = (
-    Row(Failsafe.ESC, "an ESC's status missing or a CAN bus fault", "FS_ESC_TOUT (the thruster driver)", "",
-        lambda f, s: not f.thrusters_ok, lambda s: Action.DISARM,
-        lambda f, s: f"{f.thrusters_reason or 'ESC fault'}: disarming", (Action.DISARM,), stops_thrusters=True,
-        clears="on disarming"),
-    Row(Failsafe.NAV, "navigation stale (no heading: the AHRS, or ODOMETRY, not heard within FS_NAV_TOUT)",
-        "FS_NAV_TOUT (the nav source)", "", lambda f, s: not f.nav_fresh, lambda s: Action.HOLD,
-        lambda f, s: "navigation stale, thrusters stopped", (Action.HOLD,), stops_thrusters=True,
-        clears="when navigation is fresh again (the mode stays HOLD)"),
-    Row(Failsafe.CONTROLLER, "the controller's output not finite on the tick before", "-", "",
-        lambda f, s: not f.controller_ok, lambda s: Action.HOLD,
-        lambda f, s: "controller output not finite, thrusters stopped", (Action.HOLD,), stops_thrusters=True),
-    Row(Failsafe.OVERRUN, "FS_OVR_BURST control loop overruns in a row (0: off)", "FS_OVR_BURST (ticks)", "",
-        lambda f, s: s.overrun_burst > 0 and f.overruns_in_a_row >= s.overrun_burst, lambda s: Action.HOLD,
-        lambda f, s: f"{f.overruns_in_a_row} loop overruns in a row", (Action.HOLD,)),
-    Row(Failsafe.BATTERY_LOW, "battery low (core.battery)", "BATT_LOW_TIMER", "BATT_FS_LOW_ACT",
-        lambda f, s: f.battery >= BatteryLevel.LOW, lambda s: Action.of(s.battery_low_action),
-        lambda f, s: f"battery low, action {s.battery_low_action}", (Action.REPORT, Action.RTL, Action.HOLD)),
-    Row(Failsafe.BATTERY_CRITICAL, "battery critical (core.battery)", "BATT_LOW_TIMER", "BATT_FS_CRT_ACT",
-        lambda f, s: f.battery >= BatteryLevel.CRITICAL, lambda s: Action.of(s.battery_critical_action),
+    Row(
+        Failsafe.ESC,
+        "an ESC's status missing or a CAN bus fault",
+        "FS_ESC_TOUT (the thruster driver)",
+        "",
+        lambda f, s: not f.thrusters_ok,
+        lambda s: Action.DISARM,
+        lambda f, s: f"{f.thrusters_reason or 'ESC fault'}: disarming",
+        (Action.DISARM,),
+        stops_thrusters=True,
+        clears="on disarming",
+    ),
+    Row(
+        Failsafe.NAV,
+        "navigation stale (no heading: the AHRS, or ODOMETRY, not heard within FS_NAV_TOUT)",
+        "FS_NAV_TOUT (the nav source)",
+        "",
+        lambda f, s: not f.nav_fresh,
+        lambda s: Action.HOLD,
+        lambda f, s: "navigation stale, thrusters stopped",
+        (Action.HOLD,),
+        stops_thrusters=True,
+        clears="when navigation is fresh again (the mode stays HOLD)",
+    ),
+    Row(
+        Failsafe.CONTROLLER,
+        "the controller's output not finite on the tick before",
+        "-",
+        "",
+        lambda f, s: not f.controller_ok,
+        lambda s: Action.HOLD,
+        lambda f, s: "controller output not finite, thrusters stopped",
+        (Action.HOLD,),
+        stops_thrusters=True,
+    ),
+    Row(
+        Failsafe.OVERRUN,
+        "FS_OVR_BURST control loop overruns in a row (0: off)",
+        "FS_OVR_BURST (ticks)",
+        "",
+        lambda f, s: s.overrun_burst > 0 and f.overruns_in_a_row >= s.overrun_burst,
+        lambda s: Action.HOLD,
+        lambda f, s: f"{f.overruns_in_a_row} loop overruns in a row",
+        (Action.HOLD,),
+    ),
+    Row(
+        Failsafe.BATTERY_LOW,
+        "battery low (core.battery)",
+        "BATT_LOW_TIMER",
+        "BATT_FS_LOW_ACT",
+        lambda f, s: f.battery >= BatteryLevel.LOW,
+        lambda s: Action.of(s.battery_low_action),
+        lambda f, s: f"battery low, action {s.battery_low_action}",
+        (Action.REPORT, Action.RTL, Action.HOLD),
+    ),
+    Row(
+        Failsafe.BATTERY_CRITICAL,
+        "battery critical (core.battery)",
+        "BATT_LOW_TIMER",
+        "BATT_FS_CRT_ACT",
+        lambda f, s: f.battery >= BatteryLevel.CRITICAL,
+        lambda s: Action.of(s.battery_critical_action),
         lambda f, s: f"battery critical, action {s.battery_critical_action}",
-        (Action.REPORT, Action.RTL, Action.HOLD)),
-    Row(Failsafe.FENCE, "outside the geofence (FENCE_ENABLE, core.geofence)", "-", "FENCE_ACTION",
-        lambda f, s: f.fence_breached, lambda s: Action.of(s.fence_action),
+        (Action.REPORT, Action.RTL, Action.HOLD),
+    ),
+    Row(
+        Failsafe.FENCE,
+        "outside the geofence (FENCE_ENABLE, core.geofence)",
+        "-",
+        "FENCE_ACTION",
+        lambda f, s: f.fence_breached,
+        lambda s: Action.of(s.fence_action),
         lambda f, s: f"outside the geofence, action {s.fence_action}",
-        (Action.REPORT, Action.RTL, Action.HOLD, Action.LOITER)),
-    Row(Failsafe.VELOCITY, "velocity over ground not measured (a DVL without bottom lock), navigation fresh",
-        "FS_DVL_TOUT (BottomLockTimer)", "FS_DVL_ACT",
+        (Action.REPORT, Action.RTL, Action.HOLD, Action.LOITER),
+    ),
+    Row(
+        Failsafe.VELOCITY,
+        "velocity over ground not measured (a DVL without bottom lock), navigation fresh",
+        "FS_DVL_TOUT (BottomLockTimer)",
+        "FS_DVL_ACT",
         lambda f, s: f.nav_fresh and f.velocity_lost_s > s.velocity_timeout_s,
-        lambda s: Action.of(s.velocity_action), _velocity_says, (Action.CRAB, Action.HOLD, Action.LOITER),
-        acts_in={Action.HOLD: ROUTE_MODES, Action.LOITER: ROUTE_MODES}),
-    Row(Failsafe.POSITION, "the onboard estimator's position uncertainty above FS_POS_SIGMA, navigation fresh",
-        "- (the estimator's sigma)", "FS_POS_ACT",
-        lambda f, s: f.nav_fresh and s.position_uncertain(f.position_sigma_m), lambda s: Action.of(s.position_action),
-        _position_says, (Action.REPORT, Action.HOLD), stops_thrusters=frozenset({Action.HOLD}),
-        clears="when the uncertainty is within FS_POS_SIGMA again (a fix; the mode stays HOLD)"),
-    Row(Failsafe.GCS, "no GCS heartbeat, once a GCS has been seen", "FS_GCS_TOUT", "FS_GCS_ACT",
-        lambda f, s: f.gcs_age_s is not None and f.gcs_age_s > s.gcs_timeout_s, lambda s: Action.of(s.gcs_action),
+        lambda s: Action.of(s.velocity_action),
+        _velocity_says,
+        (Action.CRAB, Action.HOLD, Action.LOITER),
+        acts_in={Action.HOLD: ROUTE_MODES, Action.LOITER: ROUTE_MODES},
+    ),
+    Row(
+        Failsafe.POSITION,
+        "the onboard estimator's position uncertainty above FS_POS_SIGMA, navigation fresh",
+        "- (the estimator's sigma)",
+        "FS_POS_ACT",
+        lambda f, s: f.nav_fresh and s.position_uncertain(f.position_sigma_m),
+        lambda s: Action.of(s.position_action),
+        _position_says,
+        (Action.REPORT, Action.HOLD),
+        stops_thrusters=frozenset({Action.HOLD}),
+        clears="when the uncertainty is within FS_POS_SIGMA again (a fix; the mode stays HOLD)",
+    ),
+    Row(
+        Failsafe.GCS,
+        "no GCS heartbeat, once a GCS has been seen",
+        "FS_GCS_TOUT",
+        "FS_GCS_ACT",
+        lambda f, s: f.gcs_age_s is not None and f.gcs_age_s > s.gcs_timeout_s,
+        lambda s: Action.of(s.gcs_action),
         lambda f, s: f"no GCS heartbeat for {s.gcs_timeout_s:g} s, action {s.gcs_action}",
         (Action.REPORT, Action.HOLD, Action.RTL),
-        acts_in={Action.HOLD: frozenset({Mode.AUTO, Mode.GUIDED, Mode.MANUAL})}),
+        acts_in={Action.HOLD: frozenset({Mode.AUTO, Mode.GUIDED, Mode.MANUAL})},
+    ),
 )
 
 _TARGET = {Action.HOLD: Mode.HOLD, Action.LOITER: Mode.LOITER, Action.RTL: Mode.RTL}
@@ -256,6 +342,7 @@ class BottomLockTimer:
 
 def acting_in(mode: Mode) -> list[Failsafe]:
     """The failsafes whose action can take effect in ``mode`` (core.modes reads this)."""
+
     def acts(r: Row, a: Action) -> bool:
         return (a in _TARGET or a is Action.DISARM) and mode in r.acts_in.get(a, (mode,))
 
@@ -276,16 +363,23 @@ def _thrusters(stops: bool | frozenset) -> str:
 
 def failsafe_table() -> str:
     """The failsafe section of docs/vehicle.md, made from :data:`TABLE`."""
-    lines = ["| failsafe | when (armed) | timed by | action | acts in | thrusters | clears |",
-             "|---|---|---|---|---|---|---|"]
+    lines = [
+        "| failsafe | when (armed) | timed by | action | acts in | thrusters | clears |",
+        "|---|---|---|---|---|---|---|",
+    ]
     from autopilot.config import PARAMS, Params
 
     defaults, choices = Params(), {p.name: p.choices for p in PARAMS}
     for r in TABLE:
         p = r.action_param
-        action = (f"`{p}` ({', '.join(choices[p])}; default {defaults.choice(p)})" if p
-                  else ", ".join(a.value for a in r.actions))
+        action = (
+            f"`{p}` ({', '.join(choices[p])}; default {defaults.choice(p)})"
+            if p
+            else ", ".join(a.value for a in r.actions)
+        )
         acts = "; ".join(f"{a.value}: {', '.join(m.name for m in sorted(ms))}" for a, ms in r.acts_in.items())
-        lines.append(f"| {r.failsafe.value} | {r.condition} | {r.timer} | {action} | {acts or 'any mode'} | "
-                     f"{_thrusters(r.stops_thrusters)} | {r.clears} |")
+        lines.append(
+            f"| {r.failsafe.value} | {r.condition} | {r.timer} | {action} | {acts or 'any mode'} | "
+            f"{_thrusters(r.stops_thrusters)} | {r.clears} |"
+        )
     return "\n".join(lines) + "\n"

@@ -40,7 +40,7 @@ class Zone:
     centre: tuple[float, float] | None = None  # circle
     radius_m: float = 0.0
 
-    def in_frame(self, ref: Home) -> "_ZoneNE":
+    def in_frame(self, ref: Home) -> _ZoneNE:
         """This zone in north/east metres from ``ref``."""
         if self.centre is not None:
             return _ZoneNE(self.inclusion, (), ref.to_ne(*self.centre), self.radius_m)
@@ -109,8 +109,9 @@ def fence_error(items: tuple[MissionItem, ...]) -> ItemError | None:
             return ItemError(Result.UNSUPPORTED, f"{name}: command {it.command} is not a fence item")
         if it.frame not in GLOBAL_FRAMES:
             return ItemError(Result.UNSUPPORTED_FRAME, f"{name}: frame {it.frame} is not global")
-        if not (math.isfinite(it.x) and -90.0 <= it.x <= 90.0 and math.isfinite(it.y) and -180.0 <= it.y <= 180.0) \
-                or (it.x == 0.0 and it.y == 0.0):
+        if not (math.isfinite(it.x) and -90.0 <= it.x <= 90.0 and math.isfinite(it.y) and -180.0 <= it.y <= 180.0) or (
+            it.x == 0.0 and it.y == 0.0
+        ):
             return ItemError(Result.INVALID_PARAM5_X, f"{name}: {it.x:g}, {it.y:g} is not a position")
         if cmd in (FenceCmd.CIRCLE_INCLUSION, FenceCmd.CIRCLE_EXCLUSION):
             if not (math.isfinite(it.param1) and it.param1 > 0.0):
@@ -119,10 +120,12 @@ def fence_error(items: tuple[MissionItem, ...]) -> ItemError | None:
             n = it.param1
             if not (math.isfinite(n) and n == int(n) and n >= 3):
                 return ItemError(Result.INVALID_PARAM1, f"{name}: polygon vertex count {n:g} must be an integer >= 3")
-            group = items[i:i + int(n)]
+            group = items[i : i + int(n)]
             if len(group) < n or any(g.command != it.command or g.param1 != n for g in group):
-                return ItemError(Result.INVALID_PARAM1, f"{name}: polygon of {int(n)} vertices is not {int(n)} "
-                                                        "consecutive items of one kind")
+                return ItemError(
+                    Result.INVALID_PARAM1,
+                    f"{name}: polygon of {int(n)} vertices is not {int(n)} consecutive items of one kind",
+                )
             for k, g in enumerate(group[1:], 1):
                 if g.frame not in GLOBAL_FRAMES or not (math.isfinite(g.x) and math.isfinite(g.y)):
                     return ItemError(Result.INVALID_PARAM5_X, f"fence item {i + k}: not a global position")
@@ -142,7 +145,7 @@ def fence_from_items(items: tuple[MissionItem, ...]) -> Fence:
             zones.append(Zone(it.command == FenceCmd.CIRCLE_INCLUSION, centre=(it.x, it.y), radius_m=it.param1))
         elif it.command in (FenceCmd.POLYGON_INCLUSION, FenceCmd.POLYGON_EXCLUSION):
             n = int(it.param1)
-            zones.append(Zone(it.command == FenceCmd.POLYGON_INCLUSION, tuple((g.x, g.y) for g in items[i:i + n])))
+            zones.append(Zone(it.command == FenceCmd.POLYGON_INCLUSION, tuple((g.x, g.y) for g in items[i : i + n])))
             i += n
             continue
         i += 1
@@ -173,8 +176,11 @@ class FenceStore:
 
     def check(self, item: MissionItem, index: int, count: int) -> ItemError | None:
         """An item on its own (the polygon groups are checked when the upload is complete)."""
-        return fence_error((item,)) if item.command not in (FenceCmd.POLYGON_INCLUSION, FenceCmd.POLYGON_EXCLUSION) \
+        return (
+            fence_error((item,))
+            if item.command not in (FenceCmd.POLYGON_INCLUSION, FenceCmd.POLYGON_EXCLUSION)
             else None
+        )
 
     def replace(self, items: Mission) -> None:
         err = fence_error(items.items)

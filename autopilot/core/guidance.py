@@ -226,8 +226,13 @@ class WaypointGuidance:
         self.corners = c if c.any else None
         # one vehicle reads its tables as Python lists: a float from a list costs a fraction of
         # a numpy scalar's, and a step reads ~20 of them
-        self._c = None if self.corners is None else c if self._lanes is not None else \
-            Corners(**{f.name: getattr(c, f.name).tolist() for f in fields(Corners)})
+        self._c = (
+            None
+            if self.corners is None
+            else c
+            if self._lanes is not None
+            else Corners(**{f.name: getattr(c, f.name).tolist() for f in fields(Corners)})
+        )
 
     def planned_path(self, spacing_m: float = 0.25) -> np.ndarray:
         """The path meant to be flown (one vehicle): (K, 2) points north, east (m), from the start
@@ -258,12 +263,20 @@ class WaypointGuidance:
         rad). Lanes: formed again only when k is a new array (it is replaced, never changed in
         place, when a waypoint is reached)."""
         if self._lanes is None:
-            xk, yk, x0, y0 = self._at(self._px, k), self._at(self._py, k), self._at(self._px, k - 1), \
-                self._at(self._py, k - 1)
+            xk, yk, x0, y0 = (
+                self._at(self._px, k),
+                self._at(self._py, k),
+                self._at(self._px, k - 1),
+                self._at(self._py, k - 1),
+            )
             return xk, yk, x0, y0, atan2(yk - y0, xk - x0)
         if self._ends_of is None or self._ends_of[0] is not k:
-            xk, yk, x0, y0 = self._at(self._px, k), self._at(self._py, k), self._at(self._px, k - 1), \
-                self._at(self._py, k - 1)
+            xk, yk, x0, y0 = (
+                self._at(self._px, k),
+                self._at(self._py, k),
+                self._at(self._px, k - 1),
+                self._at(self._py, k - 1),
+            )
             self._ends_of = (k, xk, yk, x0, y0, atan2(yk - y0, xk - x0))
         return self._ends_of[1:]
 
@@ -272,8 +285,19 @@ class WaypointGuidance:
         """A per-waypoint value (shared by all lanes) of the active waypoint."""
         return float(table[k]) if type(k) is int else table[k]
 
-    def step(self, x: Value, y: Value, u: Value, v: Value, h: float, ss_tau: Value | None = None,
-             learn_crab: Value = False, psi: Value = 0.0, cur_n: Value = 0.0, cur_e: Value = 0.0) -> GuidanceInfo:
+    def step(
+        self,
+        x: Value,
+        y: Value,
+        u: Value,
+        v: Value,
+        h: float,
+        ss_tau: Value | None = None,
+        learn_crab: Value = False,
+        psi: Value = 0.0,
+        cur_n: Value = 0.0,
+        cur_e: Value = 0.0,
+    ) -> GuidanceInfo:
         """Guidance for the vehicle at (x, y) with over-ground body velocity (u, v); ``ss_tau``
         (s) replaces LOS_SS_TAU for this step (the pilot schedules it with the nav rate).
         ``learn_crab`` (LOS only; per lane): the velocity is not measured (bottom lock lost), so
@@ -288,13 +312,15 @@ class WaypointGuidance:
         xk, yk, x0, y0, beta_i = self._ends(k)
         radius = self._leg(self._rad, k)
         corners = self._c
-        compiled = self._lanes is not None and lane_kernels.leg_check is not None and corners is None \
-            and not self.ss_triangle
+        compiled = (
+            self._lanes is not None and lane_kernels.leg_check is not None and corners is None and not self.ss_triangle
+        )
         if corners is not None:
             d, reached = self._corner_reached(x, y, k, xk, yk, x0, y0, radius)
         elif compiled:
-            d, reached = lane_kernels.leg_check(x, y, xk, yk, x0, y0, radius, self.radius, self.complete,
-                                                self.switch_passed)
+            d, reached = lane_kernels.leg_check(
+                x, y, xk, yk, x0, y0, radius, self.radius, self.complete, self.switch_passed
+            )
         else:
             radius = where(radius == radius, radius, self.radius)  # NaN -> parameter
             d = sqrt((xk - x) ** 2 + (yk - y) ** 2)
@@ -350,8 +376,9 @@ class WaypointGuidance:
             if learn_crab is False:
                 self.beta_hat = beta  # the seed, should the velocity be lost
             else:
-                grown = clip(self.beta_hat + h * self.gamma * D * eps / sqrt(D * D + eps * eps),
-                             -self.beta_max, self.beta_max)
+                grown = clip(
+                    self.beta_hat + h * self.gamma * D * eps / sqrt(D * D + eps * eps), -self.beta_max, self.beta_max
+                )
                 self.beta_hat = where(learn_crab, grown, beta)
                 beta = where(learn_crab, self.beta_hat, beta)
                 alpha = where(learn_crab, atan2(eps, D), alpha)
@@ -368,8 +395,9 @@ class WaypointGuidance:
         else:  # alos
             alpha = atan2(eps, D)
             beta = self.beta_hat
-            self.beta_hat = clip(self.beta_hat + h * self.gamma * D * eps / sqrt(D * D + eps * eps),
-                                 -self.beta_max, self.beta_max)
+            self.beta_hat = clip(
+                self.beta_hat + h * self.gamma * D * eps / sqrt(D * D + eps * eps), -self.beta_max, self.beta_max
+            )
         speed = self._leg(self._spd, k)
         speed = where(speed == speed, speed, self.cruise)
         psi_d = wrap_pi(beta_path - alpha - beta)
@@ -440,8 +468,10 @@ class WaypointGuidance:
         kind_p, kind_k = at(c.kind, k - 1), at(c.kind, k)
         v_p, v_k = at(c.speed, k - 1), at(c.speed, k)
         big = 1e9
-        cap = minimum(where(kind_p != NONE, sqrt(v_p * v_p + 2.0 * a * maximum(s, 0.0)), big),
-                      where(kind_k != NONE, sqrt(v_k * v_k + 2.0 * a * maximum(length - s, 0.0)), big))
+        cap = minimum(
+            where(kind_p != NONE, sqrt(v_p * v_p + 2.0 * a * maximum(s, 0.0)), big),
+            where(kind_k != NONE, sqrt(v_k * v_k + 2.0 * a * maximum(length - s, 0.0)), big),
+        )
         if on_prev is False and on_next is False:
             return eps, beta, cap, False
         cap = where(on_prev, v_p, where(on_next, v_k, cap))
@@ -467,8 +497,22 @@ class WaypointGuidance:
         order = 0 if self.ss_tau <= 0.0 else 2 if self.ss_order == 2 else 1
         a = 0.0 if order == 0 else 1.0 - exp((-2.0 if order == 2 else -1.0) * h / tau)
         alpha, beta, self.beta_f, self.beta_f1, psi_d, speed_d = lane_kernels.los_tail(
-            eps, inside, asin(q), atan2(v, where(u > 0.0, u, 1.0)), u, beta_i, self.beta_f, self.beta_f1, a, order,
-            self.ss_u0, self.ss_u1, self._leg(self._spd, k), self.cruise, self.complete)
+            eps,
+            inside,
+            asin(q),
+            atan2(v, where(u > 0.0, u, 1.0)),
+            u,
+            beta_i,
+            self.beta_f,
+            self.beta_f1,
+            a,
+            order,
+            self.ss_u0,
+            self.ss_u1,
+            self._leg(self._spd, k),
+            self.cruise,
+            self.complete,
+        )
         self.beta_hat = beta  # the seed, should the velocity be lost
         i = self.info
         i.psi_d, i.speed_d = psi_d, speed_d

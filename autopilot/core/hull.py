@@ -108,7 +108,9 @@ class Hull:
         return hull
 
 
-def accelerations(hull: Hull, u_r: Value, v_r: Value, r: Value, tau_u: Value, tau_r: Value, u_c: Value) -> tuple[Value, Value, Value]:
+def accelerations(
+    hull: Hull, u_r: Value, v_r: Value, r: Value, tau_u: Value, tau_r: Value, u_c: Value
+) -> tuple[Value, Value, Value]:
     """Paper eq. 1-2: (u_r_dot, v_r_dot, r_dot) for relative velocities and body-x current u_c."""
     inv_m11, m66_det, m26_det, m22_det = hull._k
     d11 = hull.X_u + hull.X_uu * abs(u_r)

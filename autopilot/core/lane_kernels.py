@@ -40,7 +40,7 @@ The slots (each as the function named, on arrays; times in s):
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 heading_catch_up: Callable | None = None
 surge_catch_up: Callable | None = None
@@ -57,9 +57,22 @@ los_angle_parts: Callable | None = None
 los_tail: Callable | None = None
 channel_schedule: Callable | None = None
 
-NAMES = ("heading_catch_up", "surge_catch_up", "heading_update", "surge_update", "predict_chain", "heading_law",
-         "td_step", "mix", "health_update", "all_finite", "leg_check", "los_angle_parts", "los_tail",
-         "channel_schedule")
+NAMES = (
+    "heading_catch_up",
+    "surge_catch_up",
+    "heading_update",
+    "surge_update",
+    "predict_chain",
+    "heading_law",
+    "td_step",
+    "mix",
+    "health_update",
+    "all_finite",
+    "leg_check",
+    "los_angle_parts",
+    "los_tail",
+    "channel_schedule",
+)
 
 
 def install(kernels: dict[str, Callable | None]) -> None:

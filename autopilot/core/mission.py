@@ -31,9 +31,9 @@ MISSION (2) and any of those for DO_ items.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from enum import IntEnum
-from typing import Callable
 
 import numpy as np
 
@@ -127,8 +127,9 @@ def check_item(item: MissionItem, index: int, count: int) -> ItemError | None:
     return spec.check(item, index, count, f"item {index}")
 
 
-def _check_seconds(value: float, name: str, what: str, param: Result = Result.INVALID_PARAM1,
-                   extra: str = "") -> ItemError | None:
+def _check_seconds(
+    value: float, name: str, what: str, param: Result = Result.INVALID_PARAM1, extra: str = ""
+) -> ItemError | None:
     if math.isfinite(value) and 0.0 <= value <= HOLD_MAX_S:
         return None
     return ItemError(param, f"{name}: {what} {value:g} s outside 0-{HOLD_MAX_S:g}{extra}")
@@ -315,17 +316,31 @@ class _Planner:
         self.homes.append([])
 
     def legs(self) -> Legs:
-        return Legs(np.array(self.north), np.array(self.east), np.array(self.radius), np.array(self.speed),
-                    tuple(self.seqs), tuple(tuple(x) for x in self.stops), tuple(tuple(x) for x in self.homes),
-                    tuple(self.first_stops), tuple(self.first_homes), tuple(dict.fromkeys(self.clamped)),
-                    tuple(self.delayed))
+        return Legs(
+            np.array(self.north),
+            np.array(self.east),
+            np.array(self.radius),
+            np.array(self.speed),
+            tuple(self.seqs),
+            tuple(tuple(x) for x in self.stops),
+            tuple(tuple(x) for x in self.homes),
+            tuple(self.first_stops),
+            tuple(self.first_homes),
+            tuple(dict.fromkeys(self.clamped)),
+            tuple(self.delayed),
+        )
 
 
 def _plan_place(pl: _Planner, it: MissionItem, i: int) -> int | None:
     n, e = pl.home.to_ne(it.x, it.y) if it.frame in GLOBAL_FRAMES else (it.x, it.y)
     hold = math.inf if it.command == Cmd.NAV_LOITER_UNLIM else it.param1
-    pl.add_leg(i, n, e, it.param2 if it.command == Cmd.NAV_WAYPOINT and it.param2 > 0.0 else math.nan,
-               [Stop(i, hold)] if hold > 0.0 else [])
+    pl.add_leg(
+        i,
+        n,
+        e,
+        it.param2 if it.command == Cmd.NAV_WAYPOINT and it.param2 > 0.0 else math.nan,
+        [Stop(i, hold)] if hold > 0.0 else [],
+    )
     return None
 
 

@@ -47,7 +47,9 @@ def _validate(items: list[MissionItem], name: str, offset: int, unit: str) -> Mi
 def parse_wpl(text: str, name: str = "mission.waypoints") -> tuple[Home | None, Mission]:
     lines = text.splitlines()
     if not lines or lines[0].strip() != WPL_HEADER:
-        raise MissionFileError(f"{name}: line 1: expected '{WPL_HEADER}', got {lines[0][:40]!r}" if lines else f"{name}: empty")
+        raise MissionFileError(
+            f"{name}: line 1: expected '{WPL_HEADER}', got {lines[0][:40]!r}" if lines else f"{name}: empty"
+        )
     home: Home | None = None
     items: list[MissionItem] = []
     expected = 0
@@ -78,8 +80,19 @@ def parse_wpl(text: str, name: str = "mission.waypoints") -> tuple[Home | None, 
 def format_wpl(home: Home, mission: Mission) -> str:
     rows = [WPL_HEADER, _wpl_row(0, 1, 0, 16, (0, 0, 0, 0), home.lat_deg, home.lon_deg, home.alt_m, 1)]
     for i, it in enumerate(mission.items, start=1):
-        rows.append(_wpl_row(i, 0, it.frame, it.command, (it.param1, it.param2, it.param3, it.param4), it.x, it.y,
-                             it.z, it.autocontinue))
+        rows.append(
+            _wpl_row(
+                i,
+                0,
+                it.frame,
+                it.command,
+                (it.param1, it.param2, it.param3, it.param4),
+                it.x,
+                it.y,
+                it.z,
+                it.autocontinue,
+            )
+        )
     return "\n".join(rows) + "\n"
 
 
@@ -115,8 +128,10 @@ def parse_plan(text: str, name: str = "mission.plan") -> tuple[Home | None, Miss
         if not isinstance(entry, dict):
             raise MissionFileError(f"{where}: expected an object")
         if entry.get("type") != "SimpleItem":
-            raise MissionFileError(f"{where}: type {entry.get('type')!r} not supported (only SimpleItem; "
-                                   "complex items such as surveys must be converted to waypoints in the GCS)")
+            raise MissionFileError(
+                f"{where}: type {entry.get('type')!r} not supported (only SimpleItem; "
+                "complex items such as surveys must be converted to waypoints in the GCS)"
+            )
         params = entry.get("params")
         if not isinstance(params, list) or len(params) != 7:
             raise MissionFileError(f"{where}.params: expected 7 values")
@@ -135,18 +150,34 @@ def parse_plan(text: str, name: str = "mission.plan") -> tuple[Home | None, Miss
 def format_plan(home: Home, mission: Mission, cruise_speed: float = 1.0) -> str:
     items = []
     for i, it in enumerate(mission.items):
-        items.append({
-            "type": "SimpleItem", "autoContinue": bool(it.autocontinue), "command": int(it.command),
-            "doJumpId": i + 1, "frame": int(it.frame),
-            "params": [_json_num(v) for v in (it.param1, it.param2, it.param3, it.param4, it.x, it.y, it.z)],
-            "Altitude": it.z, "AltitudeMode": 1, "AMSLAltAboveTerrain": None,
-        })
+        items.append(
+            {
+                "type": "SimpleItem",
+                "autoContinue": bool(it.autocontinue),
+                "command": int(it.command),
+                "doJumpId": i + 1,
+                "frame": int(it.frame),
+                "params": [_json_num(v) for v in (it.param1, it.param2, it.param3, it.param4, it.x, it.y, it.z)],
+                "Altitude": it.z,
+                "AltitudeMode": 1,
+                "AMSLAltAboveTerrain": None,
+            }
+        )
     doc = {
-        "fileType": "Plan", "version": 1, "groundStation": "uuv-autopilot",
-        "mission": {"version": 2, "firmwareType": 0, "vehicleType": 12, "cruiseSpeed": cruise_speed,
-                    "hoverSpeed": cruise_speed, "globalPlanAltitudeMode": 1,
-                    "plannedHomePosition": [home.lat_deg, home.lon_deg, home.alt_m], "items": items,
-                    ITEM0_HOME_KEY: mission.home_item0},
+        "fileType": "Plan",
+        "version": 1,
+        "groundStation": "uuv-autopilot",
+        "mission": {
+            "version": 2,
+            "firmwareType": 0,
+            "vehicleType": 12,
+            "cruiseSpeed": cruise_speed,
+            "hoverSpeed": cruise_speed,
+            "globalPlanAltitudeMode": 1,
+            "plannedHomePosition": [home.lat_deg, home.lon_deg, home.alt_m],
+            "items": items,
+            ITEM0_HOME_KEY: mission.home_item0,
+        },
         "geoFence": {"version": 2, "circles": [], "polygons": []},
         "rallyPoints": {"version": 2, "points": []},
     }

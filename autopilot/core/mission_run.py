@@ -146,7 +146,9 @@ class MissionRunner:
             alt = self.missions.home.alt_m if self.missions.home is not None else 0.0
             self.missions.home = Home(lat, lon, alt)
             v = self.vehicle
-            out.events.append(Event(Kind.HOME_SET, v.armed, v.mode, detail=f"{lat:.7f}, {lon:.7f} (mission item {c.item})"))
+            out.events.append(
+                Event(Kind.HOME_SET, v.armed, v.mode, detail=f"{lat:.7f}, {lon:.7f} (mission item {c.item})")
+            )
 
     def _schedule(self, after: int, now: float) -> None:
         """Waypoint ``after`` was reached (-1: the run began): start the delays of the DO items behind it."""
@@ -169,4 +171,4 @@ class MissionRunner:
                 while end < len(planned) and np.array_equal(planned[end], planned[first], equal_nan=True):
                     end += 1  # up to the next DO_CHANGE_SPEED that was not delayed
                 run.speed[first:end] = d.speed_ms
-                self.pilot.guidance.set_speeds(run.speed[run.seg_first:run.seg_last + 1])
+                self.pilot.guidance.set_speeds(run.speed[run.seg_first : run.seg_last + 1])

@@ -50,8 +50,9 @@ class MissionPersistence(Protocol):
 
 
 class MissionStore:
-    def __init__(self, mission: Mission | None = None, home: Home | None = None,
-                 persistence: MissionPersistence | None = None):
+    def __init__(
+        self, mission: Mission | None = None, home: Home | None = None, persistence: MissionPersistence | None = None
+    ):
         self._mission = mission or Mission()
         self.home = home
         self.persistence = persistence

@@ -22,9 +22,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from autopilot.config import Params
-
 import numpy as np
+
+from autopilot.config import Params
 
 from . import lane_kernels
 from .elementwise import Value, all_finite, clip, minimum, sign, sqrt, where
@@ -80,8 +80,9 @@ class Mixer:
         return self.arm_m * (1.0 + self.astern) * self.max_thrust_n
 
     def mix(self, tau_u: Value, tau_r: Value, reverse_max: float = 1.0) -> MixerOutput:
-        if (lane_kernels.mix is not None and type(tau_u) is np.ndarray and tau_u.ndim
-                and self.astern == 1.0):  # lanes, compiled (the symmetric curve)
+        if (
+            lane_kernels.mix is not None and type(tau_u) is np.ndarray and tau_u.ndim and self.astern == 1.0
+        ):  # lanes, compiled (the symmetric curve)
             return MixerOutput(*lane_kernels.mix(tau_u, tau_r, self.arm_m, self.max_thrust_n, self.k, reverse_max))
         ok = all_finite(tau_u, tau_r)
         tau_u = where(ok, tau_u, 0.0)
@@ -110,7 +111,12 @@ class Mixer:
         return MixerOutput(
             rpm_port=self.rpm(tp),
             rpm_stbd=self.rpm(ts),
-            thrust_port_n=tp, thrust_stbd_n=ts,
-            tau_u_n=tp + ts, tau_r_nm=arm * (tp - ts),
-            surge_hi=tau_u > tu, surge_lo=tau_u < tu, yaw_hi=tau_r > tr, yaw_lo=tau_r < tr,
+            thrust_port_n=tp,
+            thrust_stbd_n=ts,
+            tau_u_n=tp + ts,
+            tau_r_nm=arm * (tp - ts),
+            surge_hi=tau_u > tu,
+            surge_lo=tau_u < tu,
+            yaw_hi=tau_r > tr,
+            yaw_lo=tau_r < tr,
         )

@@ -134,8 +134,10 @@ class VehicleMode:
 
 class ManualMode(VehicleMode):
     number = Mode.MANUAL
-    summary = ("surge and yaw from the sticks (MANUAL_CONTROL, RC_CHANNELS_OVERRIDE), mixed straight to thrust: "
-               "full stick is both thrusters' full surge force / the pair's full moment")
+    summary = (
+        "surge and yaw from the sticks (MANUAL_CONTROL, RC_CHANNELS_OVERRIDE), mixed straight to thrust: "
+        "full stick is both thrusters' full surge force / the pair's full moment"
+    )
     manual_input = True
 
     def __init__(self, b):
@@ -171,8 +173,10 @@ class StationMode(VehicleMode):
 
 class HoldMode(StationMode):
     number = Mode.HOLD
-    summary = ("stop where it is: with HOLD_KEEP_POS = 1 (default) keep station where HOLD began (as LOITER); "
-               "0: thrusters stopped, the vehicle drifts (Rover's Hold)")
+    summary = (
+        "stop where it is: with HOLD_KEEP_POS = 1 (default) keep station where HOLD began (as LOITER); "
+        "0: thrusters stopped, the vehicle drifts (Rover's Hold)"
+    )
     route = Route.HOLD
 
     def update(self, inp, out) -> None:
@@ -186,7 +190,10 @@ class HoldMode(StationMode):
 
 class LoiterMode(StationMode):
     number = Mode.LOITER
-    summary = "keep station at a point (where it began, or a finished mission's last waypoint): approach it when pushed outside LOIT_RADIUS"
+    summary = (
+        "keep station at a point (where it began, or a finished mission's last waypoint): "
+        "approach it when pushed outside LOIT_RADIUS"
+    )
     requires_position = True
     auto = guided = True
     route = Route.LOITER
@@ -268,8 +275,10 @@ class GuidedMode(LegMode):
 
 class AutoMode(VehicleMode):
     number = Mode.AUTO
-    summary = ("follow the mission (core.mission_run); then HOLD or LOITER (MIS_DONE_BEHAVE); left mid-leg, "
-               "the mission is paused and resumes that leg")
+    summary = (
+        "follow the mission (core.mission_run); then HOLD or LOITER (MIS_DONE_BEHAVE); left mid-leg, "
+        "the mission is paused and resumes that leg"
+    )
     requires_position = requires_mission = True
     auto = guided = True
     route = Route.MISSION
@@ -303,9 +312,11 @@ class AutoMode(VehicleMode):
 
 class SysidMode(VehicleMode):
     number = Mode.SYSID
-    summary = ("fly the identification manoeuvre where the vehicle is (core.sysid: surge steps, yaw PRBS at two "
-               "speeds, a 10/10 zigzag, a spin; 6 min) for uuv-identify, then HOLD; any failsafe in force, or "
-               "leaving SID_RADIUS, ends it in HOLD")
+    summary = (
+        "fly the identification manoeuvre where the vehicle is (core.sysid: surge steps, yaw PRBS at two "
+        "speeds, a 10/10 zigzag, a spin; 6 min) for uuv-identify, then HOLD; any failsafe in force, or "
+        "leaving SID_RADIUS, ends it in HOLD"
+    )
     requires_position = True
     auto = True
 
@@ -349,16 +360,26 @@ class SysidMode(VehicleMode):
             out.command(p)
 
 
-MODES: dict[Mode, type[VehicleMode]] = {cls.number: cls for cls in (
-    ManualMode, HoldMode, LoiterMode, AutoMode, RtlMode, GuidedMode, SysidMode)}
+MODES: dict[Mode, type[VehicleMode]] = {
+    cls.number: cls for cls in (ManualMode, HoldMode, LoiterMode, AutoMode, RtlMode, GuidedMode, SysidMode)
+}
 
 
 def mode_table() -> str:
     """The modes section of docs/vehicle.md, made from :data:`MODES` and the failsafe table."""
     lines = ["| mode | number | what it does | needs | failsafes that change it |", "|---|---|---|---|---|"]
     for number, cls in sorted(MODES.items()):
-        needs = [w for w, on in (("position", cls.requires_position), ("mission", cls.requires_mission),
-                                 ("home", cls.requires_home)) if on]
-        lines.append(f"| {number.name} | {int(number)} | {cls.summary} | {', '.join(needs) or '-'} | "
-                     f"{', '.join(f.value for f in cls.failsafes()) or '-'} |")
+        needs = [
+            w
+            for w, on in (
+                ("position", cls.requires_position),
+                ("mission", cls.requires_mission),
+                ("home", cls.requires_home),
+            )
+            if on
+        ]
+        lines.append(
+            f"| {number.name} | {int(number)} | {cls.summary} | {', '.join(needs) or '-'} | "
+            f"{', '.join(f.value for f in cls.failsafes()) or '-'} |"
+        )
     return "\n".join(lines) + "\n"

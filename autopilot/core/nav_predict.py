@@ -29,5 +29,16 @@ def predict_nav(nav: NavState, t: float, max_s: float) -> NavState:
     age_p, age_a = sample_ages(nav, t, max_s)
     psi = wrap_pi(nav.psi_rad + nav.r_rads * age_a)
     dn, de = body_to_ne(nav.u_ms, nav.v_ms, psi - 0.5 * nav.r_rads * age_p)
-    return NavState(t, nav.x_m + dn * age_p, nav.y_m + de * age_p, psi, nav.u_ms, nav.v_ms, nav.r_rads,
-                    nav.current_n_ms, nav.current_e_ms, t, nav.vel_ok)
+    return NavState(
+        t,
+        nav.x_m + dn * age_p,
+        nav.y_m + de * age_p,
+        psi,
+        nav.u_ms,
+        nav.v_ms,
+        nav.r_rads,
+        nav.current_n_ms,
+        nav.current_e_ms,
+        t,
+        nav.vel_ok,
+    )

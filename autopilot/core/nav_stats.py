@@ -25,7 +25,7 @@ import math
 import numpy as np
 
 from .angles import wrap_pi
-from .elementwise import Value, minimum, where
+from .elementwise import Value, where
 
 _NEW_S = 1e-9
 CLIP = 4.0  # a second difference counts at most this many times the mean so far (3.2 sigma of Gaussian noise):
@@ -41,8 +41,7 @@ class ChannelStats:
     is no sample interval: the chain of samples starts again after it, the figures are kept.
     Sigma is known after ``min_differences`` second differences (nan before)."""
 
-    def __init__(self, angular: bool = False, window: float = 50.0, max_gap_s: float = 1.0,
-                 min_differences: int = 25):
+    def __init__(self, angular: bool = False, window: float = 50.0, max_gap_s: float = 1.0, min_differences: int = 25):
         self.angular, self.window, self.max_gap_s, self.min_differences = angular, window, max_gap_s, min_differences
         self.k = 1.0 / window  # the followers' gain per new sample
         self.t1: Value = _NEVER  # the last two samples' times (s) and values

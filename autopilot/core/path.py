@@ -68,8 +68,16 @@ class Corners:
         return bool((self.kind != NONE).any())
 
 
-def build_corners(px: np.ndarray, py: np.ndarray, accept_m: np.ndarray, leg_speed: np.ndarray,
-                  rate_max_rads: float, pivot_angle_rad: float, fillet: bool = True, stops=None) -> Corners:
+def build_corners(
+    px: np.ndarray,
+    py: np.ndarray,
+    accept_m: np.ndarray,
+    leg_speed: np.ndarray,
+    rate_max_rads: float,
+    pivot_angle_rad: float,
+    fillet: bool = True,
+    stops=None,
+) -> Corners:
     """The corners of the polyline through points ``px, py`` (..., M + 1) (point 0 the start).
 
     ``accept_m`` (M + 1,): each waypoint's acceptance radius (m, the corner cut allowed);
@@ -82,8 +90,10 @@ def build_corners(px: np.ndarray, py: np.ndarray, accept_m: np.ndarray, leg_spee
     shape = px.shape
     z = np.zeros(shape)
     kind = np.zeros(shape, np.int64)
-    out = {k: z.copy() for k in ("sigma", "radius", "cx", "cy", "in_x", "in_y", "out_x", "out_y", "mid_x",
-                                 "mid_y", "deflection")}
+    out = {
+        k: z.copy()
+        for k in ("sigma", "radius", "cx", "cy", "in_x", "in_y", "out_x", "out_y", "mid_x", "mid_y", "deflection")
+    }
     out["in_x"][...], out["in_y"][...] = px, py
     out["out_x"][...], out["out_y"][...] = px, py
     speed = np.broadcast_to(np.asarray(leg_speed, float), shape).copy()
@@ -117,10 +127,18 @@ def build_corners(px: np.ndarray, py: np.ndarray, accept_m: np.ndarray, leg_spee
         k[pivot] = PIVOT
         pxj, pyj = px[..., j], py[..., j]
         with np.errstate(invalid="ignore", divide="ignore"):  # the NaN of corners that are not arcs: not kept
-            values = (("sigma", np.sign(turn)), ("radius", r), ("cx", pxj + bx / bl * to_centre),
-                      ("cy", pyj + by / bl * to_centre), ("in_x", pxj - e1x * t), ("in_y", pyj - e1y * t),
-                      ("out_x", pxj + e2x * t), ("out_y", pyj + e2y * t), ("mid_x", mx / ml),
-                      ("mid_y", my / ml))
+            values = (
+                ("sigma", np.sign(turn)),
+                ("radius", r),
+                ("cx", pxj + bx / bl * to_centre),
+                ("cy", pyj + by / bl * to_centre),
+                ("in_x", pxj - e1x * t),
+                ("in_y", pyj - e1y * t),
+                ("out_x", pxj + e2x * t),
+                ("out_y", pyj + e2y * t),
+                ("mid_x", mx / ml),
+                ("mid_y", my / ml),
+            )
         for name, value in values:
             o = out[name][..., j]
             o[arc] = value[arc]
@@ -140,9 +158,16 @@ def corners_for(px, py, radius, speed, params, stops=None) -> Corners:
     ATC_STR_RAT_MAX, WP_PIVOT_ANGLE."""
     radius = np.asarray(radius, float)
     speed = np.asarray(speed, float)
-    return build_corners(px, py, np.where(np.isnan(radius), params["WP_RADIUS"], radius),
-                         np.where(np.isnan(speed), params["WP_SPEED"], speed), math.radians(params["ATC_STR_RAT_MAX"]),
-                         math.radians(params["WP_PIVOT_ANGLE"]), params["WP_FILLET"] >= 0.5, stops)
+    return build_corners(
+        px,
+        py,
+        np.where(np.isnan(radius), params["WP_RADIUS"], radius),
+        np.where(np.isnan(speed), params["WP_SPEED"], speed),
+        math.radians(params["ATC_STR_RAT_MAX"]),
+        math.radians(params["WP_PIVOT_ANGLE"]),
+        params["WP_FILLET"] >= 0.5,
+        stops,
+    )
 
 
 def leg_piece(c: Corners, at, k, x, y, beta_i, eps_leg):
@@ -197,7 +222,9 @@ def planned_path(px, py, corners: Corners, spacing_m: float = 0.25) -> np.ndarra
         sweep = corners.sigma[j] * corners.deflection[j]
         n = max(2, int(math.ceil(abs(sweep) * corners.radius[j] / spacing_m)) + 1)
         for a in a0 + np.linspace(0.0, sweep, n):
-            pts.append((corners.cx[j] + corners.radius[j] * math.cos(a), corners.cy[j] + corners.radius[j] * math.sin(a)))
+            pts.append(
+                (corners.cx[j] + corners.radius[j] * math.cos(a), corners.cy[j] + corners.radius[j] * math.sin(a))
+            )
     return np.array(pts)
 
 
@@ -210,8 +237,8 @@ def distance_to_path(x, y, path: np.ndarray, chunk: int = 1024) -> np.ndarray:
     ll = dx * dx + dy * dy
     out = np.empty(x.shape[0])
     for lo in range(0, x.shape[0], chunk):
-        px, py = x[lo:lo + chunk, None], y[lo:lo + chunk, None]
+        px, py = x[lo : lo + chunk, None], y[lo : lo + chunk, None]
         with np.errstate(invalid="ignore", divide="ignore"):
             s = np.clip(np.where(ll > 0.0, ((px - ax) * dx + (py - ay) * dy) / ll, 0.0), 0.0, 1.0)
-        out[lo:lo + chunk] = np.sqrt((px - ax - s * dx) ** 2 + (py - ay - s * dy) ** 2).min(axis=1)
+        out[lo : lo + chunk] = np.sqrt((px - ax - s * dx) ** 2 + (py - ay - s * dy) ** 2).min(axis=1)
     return out

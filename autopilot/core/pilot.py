@@ -12,7 +12,8 @@ are tuned for it, and the runtime keeps the rate. Navigation is a *sample* with 
 times (NavState.t_s, att_t_s); the step's own time t comes from the caller. With NAV_PRED = 1
 guidance and the model-free laws see the sample carried to t by kinematics (core.nav_predict)
 and the DS-ADRC observers take each sample once at its measurement time and predict their
-states to t; with NAV_PRED = 0 every step's nav is taken as new and current (the paper). New parameters (``set_params``) take effect
+states to t; with NAV_PRED = 0 every step's nav is taken as new and current (the paper).
+New parameters (``set_params``) take effect
 at the start of the next step; a change of controller or of controller gains re-engages the
 controllers bumplessly from the current nav state.
 
@@ -25,19 +26,19 @@ from dataclasses import dataclass
 
 from autopilot.config import Params
 from autopilot.types import NavState, ThrusterCommand
-from .hull import Hull
 
 from .control.controller import Controller, ControllerInfo
 from .control.ds_adrc import DsAdrcHeading, DsAdrcSurge
 from .control.dsc import DscHeading, DscSurge
 from .control.pid import PidHeading, PidSurge
-from .elementwise import Value, all_finite, all_true, clip, maximum, minimum, where
+from .elementwise import Value, all_finite, all_true, clip, maximum, where
 from .failsafes import BottomLockTimer, crab_after_s
 from .guidance import GuidanceInfo, WaypointGuidance
-from .station_keeping import LoiterInfo, StationKeeping
-from .sysid import Excitation
+from .hull import Hull
 from .mixer import Mixer, MixerOutput
 from .nav_predict import predict_nav
+from .station_keeping import LoiterInfo, StationKeeping
+from .sysid import Excitation
 from .thrust_lag import ThrustLag
 
 CONTROL_STEP_S = 0.02
@@ -75,7 +76,9 @@ class Pilot:
         self.station = StationKeeping(self.params)
         self.loitering = False  # keeping station (start_loiter) instead of following waypoints
         self.mixer = Mixer(self.params)
-        self.thrust_lag = ThrustLag(self.params, self.mixer)  # what the controllers are told acted: the command through the motors' lag
+        self.thrust_lag = ThrustLag(
+            self.params, self.mixer
+        )  # what the controllers are told acted: the command through the motors' lag
         self._cache_params()
         self._build_controllers()
         self.active: Value = False
@@ -191,8 +194,16 @@ class Pilot:
         if self.guidance.n_waypoints == 0:  # no mission yet: hold the thrusters at zero
             mix = _zero_mix(self.mixer, nav.x_m)
             self._last = self.thrust_lag.applied(mix, h)
-            return PilotOutput(ThrusterCommand(mix.rpm_port, mix.rpm_stbd), mix.tau_u_n, mix.tau_r_nm, mix,
-                               self.guidance.info, self.heading_ctl.info, self.surge_ctl.info, False)
+            return PilotOutput(
+                ThrusterCommand(mix.rpm_port, mix.rpm_stbd),
+                mix.tau_u_n,
+                mix.tau_r_nm,
+                mix,
+                self.guidance.info,
+                self.heading_ctl.info,
+                self.surge_ctl.info,
+                False,
+            )
         ss_tau = None
         if timed:
             fresh = type(nav.t_s) is float and nav.t_s == t and nav.att_time_s == t
@@ -200,8 +211,18 @@ class Pilot:
             ss_tau = None if fresh and self._ss_one_tick else self._sideslip_tau(nav)
         else:
             now = nav
-        g = self.guidance.step(now.x_m, now.y_m, now.u_ms, now.v_ms, h, ss_tau, self._learn_crab(nav, t),
-                                now.psi_rad, now.current_n_ms, now.current_e_ms)
+        g = self.guidance.step(
+            now.x_m,
+            now.y_m,
+            now.u_ms,
+            now.v_ms,
+            h,
+            ss_tau,
+            self._learn_crab(nav, t),
+            now.psi_rad,
+            now.current_n_ms,
+            now.current_e_ms,
+        )
         last = self._last
         seen = nav if timed and self.controller == "ds-adrc" else now  # DS-ADRC predicts its own states
         tau_r = self.heading_ctl.control(g.psi_d, seen, last, h, t if timed else None)
@@ -213,11 +234,22 @@ class Pilot:
             run = self.active is True and valid and not g.complete
         else:
             run = self.active & valid & ~g.complete
-        mix = self.mixer.mix(tau_u, tau_r) if all_true(run) else self.mixer.mix(where(run, tau_u, 0.0),
-                                                                                where(run, tau_r, 0.0))
+        mix = (
+            self.mixer.mix(tau_u, tau_r)
+            if all_true(run)
+            else self.mixer.mix(where(run, tau_u, 0.0), where(run, tau_r, 0.0))
+        )
         self._last = self.thrust_lag.applied(mix, h)
-        return PilotOutput(ThrusterCommand(mix.rpm_port, mix.rpm_stbd), tau_u, tau_r, mix, g,
-                           self.heading_ctl.info, self.surge_ctl.info, run)
+        return PilotOutput(
+            ThrusterCommand(mix.rpm_port, mix.rpm_stbd),
+            tau_u,
+            tau_r,
+            mix,
+            g,
+            self.heading_ctl.info,
+            self.surge_ctl.info,
+            run,
+        )
 
     def excite(self, nav: NavState, t: float, ex: Excitation) -> PilotOutput:
         """One step of the identification manoeuvre: the controllers hold ``ex.psi_d`` and
@@ -239,8 +271,16 @@ class Pilot:
         run = self.active is True and valid and not ex.done
         mix = self.mixer.mix(tau_u if run else 0.0, tau_r if run else 0.0)
         self._last = self.thrust_lag.applied(mix, h)
-        return PilotOutput(ThrusterCommand(mix.rpm_port, mix.rpm_stbd), tau_u, tau_r, mix, ex,
-                           self.heading_ctl.info, self.surge_ctl.info, run)
+        return PilotOutput(
+            ThrusterCommand(mix.rpm_port, mix.rpm_stbd),
+            tau_u,
+            tau_r,
+            mix,
+            ex,
+            self.heading_ctl.info,
+            self.surge_ctl.info,
+            run,
+        )
 
     def _loiter_step(self, nav: NavState, t: float) -> PilotOutput:
         """Station keeping: the controllers run only while approaching the point; drifting, the
@@ -254,8 +294,16 @@ class Pilot:
         if not g.approach:
             mix = _zero_mix(self.mixer, 0.0)
             self._last = self.thrust_lag.applied(mix, h)
-            return PilotOutput(ThrusterCommand(mix.rpm_port, mix.rpm_stbd), 0.0, 0.0, mix, g,
-                               self.heading_ctl.info, self.surge_ctl.info, False)
+            return PilotOutput(
+                ThrusterCommand(mix.rpm_port, mix.rpm_stbd),
+                0.0,
+                0.0,
+                mix,
+                g,
+                self.heading_ctl.info,
+                self.surge_ctl.info,
+                False,
+            )
         seen = nav if timed and self.controller == "ds-adrc" else now
         tau_r = self.heading_ctl.control(g.psi_d, seen, self._last, h, t if timed else None)
         tau_u = self.surge_ctl.control(g.speed_d, seen, self._last, h, t if timed else None)
@@ -263,5 +311,13 @@ class Pilot:
         run = self.active is True and valid
         mix = self.mixer.mix(tau_u if run else 0.0, tau_r if run else 0.0, LOITER_REVERSE_MAX)
         self._last = self.thrust_lag.applied(mix, h)
-        return PilotOutput(ThrusterCommand(mix.rpm_port, mix.rpm_stbd), tau_u, tau_r, mix, g,
-                           self.heading_ctl.info, self.surge_ctl.info, run)
+        return PilotOutput(
+            ThrusterCommand(mix.rpm_port, mix.rpm_stbd),
+            tau_u,
+            tau_r,
+            mix,
+            g,
+            self.heading_ctl.info,
+            self.surge_ctl.info,
+            run,
+        )

@@ -70,12 +70,28 @@ COLUMNS: tuple[str, ...] = tuple(f.name for f in fields(TickRecord))
 FORMATS: tuple[str, ...] = tuple("{:.4f}" if c == "t" else "{:.3f}" if c in ("x", "y") else "{:.6g}" for c in COLUMNS)
 
 
-def tick_record(t: float, nav, p, tau_u: float, tau_r: float, rpm_port: float, rpm_stbd: float,
-                thrust_port: float, thrust_stbd: float) -> TickRecord:
+def tick_record(
+    t: float,
+    nav,
+    p,
+    tau_u: float,
+    tau_r: float,
+    rpm_port: float,
+    rpm_stbd: float,
+    thrust_port: float,
+    thrust_stbd: float,
+) -> TickRecord:
     """The record of a tick at ``t`` from the nav state ``nav`` (None: none yet), the pilot's step
     ``p`` (core.pilot.PilotOutput; None: no route followed) and what went to the thrusters."""
-    rec = TickRecord(t, tau_u=float(tau_u), tau_r=float(tau_r), rpm_port=float(rpm_port), rpm_stbd=float(rpm_stbd),
-                     thrust_port=float(thrust_port), thrust_stbd=float(thrust_stbd))
+    rec = TickRecord(
+        t,
+        tau_u=float(tau_u),
+        tau_r=float(tau_r),
+        rpm_port=float(rpm_port),
+        rpm_stbd=float(rpm_stbd),
+        thrust_port=float(thrust_port),
+        thrust_stbd=float(thrust_stbd),
+    )
     if nav is not None:
         rec.x, rec.y, rec.psi = float(nav.x_m), float(nav.y_m), float(nav.psi_rad)
         rec.u, rec.v, rec.r = float(nav.u_ms), float(nav.v_ms), float(nav.r_rads)
@@ -84,7 +100,12 @@ def tick_record(t: float, nav, p, tau_u: float, tau_r: float, rpm_port: float, r
         rec.vel_ok = int(bool(nav.vel_ok))
     if p is not None:
         g = p.guidance
-        rec.wp_index, rec.psi_d, rec.speed_d, rec.xtrack = int(g.wp_index), float(g.psi_d), float(g.speed_d), float(g.xtrack_m)
+        rec.wp_index, rec.psi_d, rec.speed_d, rec.xtrack = (
+            int(g.wp_index),
+            float(g.psi_d),
+            float(g.speed_d),
+            float(g.xtrack_m),
+        )
         rec.wp_dist, rec.target_bearing = float(g.dist_m), float(g.beta_i)
         rec.xtrack_leg = float(getattr(g, "xtrack_leg_m", nan))  # station keeping has no leg
         rec.on_arc = int(bool(getattr(g, "on_arc", False)))

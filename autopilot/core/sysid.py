@@ -52,8 +52,14 @@ class Segment(IntEnum):
     SPIN = 6
 
 
-DURATION_S = {Segment.SETTLE: SETTLE_S, Segment.SURGE: SURGE_STEP_S * len(SURGE_LEVELS),
-              Segment.YAW_SLOW: 60.0, Segment.YAW: 60.0, Segment.ZIGZAG: 60.0, Segment.SPIN: 40.0}
+DURATION_S = {
+    Segment.SETTLE: SETTLE_S,
+    Segment.SURGE: SURGE_STEP_S * len(SURGE_LEVELS),
+    Segment.YAW_SLOW: 60.0,
+    Segment.YAW: 60.0,
+    Segment.ZIGZAG: 60.0,
+    Segment.SPIN: 40.0,
+}
 TOTAL_S = sum(DURATION_S.values())
 
 
@@ -68,8 +74,13 @@ class SysidSettings:
     @classmethod
     def from_params(cls, p) -> SysidSettings:
         full_moment = 2.0 * p["MIX_ARM"] * p["THR_MAX_N"]
-        return cls(p["SID_SPEED"], p["SID_MOMENT"] / 100.0 * full_moment, math.radians(p["SID_ZZ_DEG"]),
-                   p["SID_RADIUS"], 2.0 * p["THR_MAX_N"])
+        return cls(
+            p["SID_SPEED"],
+            p["SID_MOMENT"] / 100.0 * full_moment,
+            math.radians(p["SID_ZZ_DEG"]),
+            p["SID_RADIUS"],
+            2.0 * p["THR_MAX_N"],
+        )
 
 
 @dataclass(slots=True)
@@ -120,8 +131,10 @@ class Manoeuvre:
         self.force_n = math.nan  # F, known once SETTLE is over
         self._settle_sum = 0.0
         self._settle_n = 0
-        self._switches = {seg: prbs_switches(DURATION_S[seg], _PRBS_SEED + int(seg))
-                      for seg in (Segment.YAW_SLOW, Segment.YAW, Segment.SPIN)}
+        self._switches = {
+            seg: prbs_switches(DURATION_S[seg], _PRBS_SEED + int(seg))
+            for seg in (Segment.YAW_SLOW, Segment.YAW, Segment.SPIN)
+        }
         self._zz_sign = 1.0
         self._zz_psi0: float | None = None
         self.segment = Segment.SETTLE

@@ -41,12 +41,15 @@ class HealthFigures:
         return max(self.reversals_per_min)
 
     def as_dict(self) -> dict:
-        return {"reversals_per_min": round(self.worst_reversals_per_min, 3),
-                "reversals_per_min_port": round(self.reversals_per_min[0], 3),
-                "reversals_per_min_stbd": round(self.reversals_per_min[1], 3),
-                "reversals_port": self.reversals[0], "reversals_stbd": self.reversals[1],
-                "thrust_step_rms_n": round(max(self.step_rms_n), 4),
-                "saturation_fraction": round(self.saturation_fraction, 6)}
+        return {
+            "reversals_per_min": round(self.worst_reversals_per_min, 3),
+            "reversals_per_min_port": round(self.reversals_per_min[0], 3),
+            "reversals_per_min_stbd": round(self.reversals_per_min[1], 3),
+            "reversals_port": self.reversals[0],
+            "reversals_stbd": self.reversals[1],
+            "thrust_step_rms_n": round(max(self.step_rms_n), 4),
+            "saturation_fraction": round(self.saturation_fraction, 6),
+        }
 
 
 class ThrusterHealth:
@@ -70,9 +73,21 @@ class ThrusterHealth:
         if self.steps.ndim == 0 and alive is True:
             return self._update_one(float(thrust_port_n), float(thrust_stbd_n), saturated)
         if lane_kernels.health_update is not None and self.steps.ndim == 1:  # lanes, compiled
-            lane_kernels.health_update(thrust_port_n, thrust_stbd_n, saturated, alive, self.limit,
-                                       SATURATED_FRACTION * self.max_thrust_n, self._started, self.side,
-                                       self.reversals, self.sq, self.last, self.sat_steps, self.steps)
+            lane_kernels.health_update(
+                thrust_port_n,
+                thrust_stbd_n,
+                saturated,
+                alive,
+                self.limit,
+                SATURATED_FRACTION * self.max_thrust_n,
+                self._started,
+                self.side,
+                self.reversals,
+                self.sq,
+                self.last,
+                self.sat_steps,
+                self.steps,
+            )
             self._started = True
             return
         t = np.empty(self.side.shape)  # (2, N): port, starboard
@@ -130,7 +145,9 @@ class ThrusterHealth:
             side = np.where(t[:, k] > lim, 1.0, np.where(t[:, k] < -lim, -1.0, 0.0))
             marked = side[side != 0.0]  # the sides the command reached, in order (hysteresis)
             rev.append(int(np.count_nonzero(marked[1:] != marked[:-1])))
-        sat = (np.abs(t) >= SATURATED_FRACTION * max_thrust_n).any(axis=1) if saturated is None else np.asarray(saturated)
+        sat = (
+            (np.abs(t) >= SATURATED_FRACTION * max_thrust_n).any(axis=1) if saturated is None else np.asarray(saturated)
+        )
         minutes = n * dt_s / 60.0
         d = np.diff(t, axis=0)
         rms = tuple(float(np.sqrt(np.mean(d[:, k] ** 2))) if n > 1 else 0.0 for k in range(2))
@@ -145,8 +162,12 @@ class ThrusterHealth:
             per_min = np.where(minutes > 0, self.reversals / minutes, 0.0)
             sat = np.where(steps > 0, self.sat_steps / steps, 0.0)
         rms = np.sqrt(self.sq / np.maximum(self.steps - 1, 1))
-        return [HealthFigures((r0, r1), (p0, p1), s, (q0, q1), n * self.dt) for r0, r1, p0, p1, s, q0, q1, n in
-                zip(*self.reversals.tolist(), *per_min.tolist(), sat.tolist(), *rms.tolist(), self.steps.tolist())]
+        return [
+            HealthFigures((r0, r1), (p0, p1), s, (q0, q1), n * self.dt)
+            for r0, r1, p0, p1, s, q0, q1, n in zip(
+                *self.reversals.tolist(), *per_min.tolist(), sat.tolist(), *rms.tolist(), self.steps.tolist()
+            )
+        ]
 
     def figures(self, lane: int | None = None) -> HealthFigures:
         sel = (slice(None),) if lane is None else (slice(None), lane)

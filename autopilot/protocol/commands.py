@@ -80,13 +80,17 @@ class CommandProtocol:
         if kind == "COMMAND_LONG":
             if not addressed_to_us(msg, self.sysid, self.compid):
                 return Reply()
-            cmd = Command(msg.command, (msg.param1, msg.param2, msg.param3, msg.param4, msg.param5, msg.param6,
-                                        msg.param7))
+            cmd = Command(
+                msg.command, (msg.param1, msg.param2, msg.param3, msg.param4, msg.param5, msg.param6, msg.param7)
+            )
         elif kind == "COMMAND_INT":
             if not addressed_to_us(msg, self.sysid, self.compid):
                 return Reply()
-            cmd = Command(msg.command, (msg.param1, msg.param2, msg.param3, msg.param4, msg.x * 1e-7, msg.y * 1e-7,
-                                        msg.z), msg.frame)
+            cmd = Command(
+                msg.command,
+                (msg.param1, msg.param2, msg.param3, msg.param4, msg.x * 1e-7, msg.y * 1e-7, msg.z),
+                msg.frame,
+            )
         elif kind == "SET_MODE":
             if msg.target_system not in (0, self.sysid):
                 return Reply()

@@ -41,7 +41,7 @@ class Reply:
     sends: list[Send] = field(default_factory=list)
     events: list = field(default_factory=list)
 
-    def __add__(self, other: "Reply") -> "Reply":
+    def __add__(self, other: Reply) -> Reply:
         return Reply(self.sends + other.sends, self.events + other.events)
 
     def __bool__(self) -> bool:
@@ -63,17 +63,28 @@ class ProtocolVersionMessage(mavlink.MAVLink_message):
     crc_extra = 217
     unpacker = struct.Struct("<HHH8s8s")
 
-    def __init__(self, version: int, min_version: int, max_version: int, spec_version_hash: bytes = bytes(8),
-                 library_version_hash: bytes = bytes(8)):
+    def __init__(
+        self,
+        version: int,
+        min_version: int,
+        max_version: int,
+        spec_version_hash: bytes = bytes(8),
+        library_version_hash: bytes = bytes(8),
+    ):
         mavlink.MAVLink_message.__init__(self, self.id, self.msgname)
         self._fieldnames = self.fieldnames
         self.version, self.min_version, self.max_version = version, min_version, max_version
         self.spec_version_hash, self.library_version_hash = spec_version_hash, library_version_hash
 
     def pack(self, mav, force_mavlink1: bool = False) -> bytes:
-        return self._pack(mav, self.crc_extra, self.unpacker.pack(self.version, self.min_version, self.max_version,
-                                                                  self.spec_version_hash, self.library_version_hash),
-                          force_mavlink1=force_mavlink1)
+        return self._pack(
+            mav,
+            self.crc_extra,
+            self.unpacker.pack(
+                self.version, self.min_version, self.max_version, self.spec_version_hash, self.library_version_hash
+            ),
+            force_mavlink1=force_mavlink1,
+        )
 
 
 MSG_ID_COMPONENT_METADATA = 397
@@ -97,8 +108,12 @@ class ComponentMetadataMessage(mavlink.MAVLink_message):
         self.time_boot_ms, self.file_crc, self.uri = time_boot_ms, file_crc, uri
 
     def pack(self, mav, force_mavlink1: bool = False) -> bytes:
-        return self._pack(mav, self.crc_extra, self.unpacker.pack(self.time_boot_ms & 0xFFFFFFFF, self.file_crc,
-                                                                  self.uri.encode("ascii")), force_mavlink1=force_mavlink1)
+        return self._pack(
+            mav,
+            self.crc_extra,
+            self.unpacker.pack(self.time_boot_ms & 0xFFFFFFFF, self.file_crc, self.uri.encode("ascii")),
+            force_mavlink1=force_mavlink1,
+        )
 
 
 _statustext_ids = itertools.count(1)
@@ -110,7 +125,7 @@ def statustext(severity: int, text: str, link: int | None = None) -> list[Send]:
     if len(data) <= STATUSTEXT_LEN:
         return [Send(mavlink.MAVLink_statustext_message(severity, data, 0, 0), link)]
     msg_id = next(_statustext_ids) % 65535 + 1
-    chunks = [data[i:i + STATUSTEXT_LEN] for i in range(0, len(data), STATUSTEXT_LEN)]
+    chunks = [data[i : i + STATUSTEXT_LEN] for i in range(0, len(data), STATUSTEXT_LEN)]
     return [Send(mavlink.MAVLink_statustext_message(severity, c, msg_id, k), link) for k, c in enumerate(chunks)]
 
 

@@ -15,42 +15,82 @@ from __future__ import annotations
 import math
 from dataclasses import replace
 
+from autopilot.core.events import Cause, Event
 from autopilot.core.geo import Home
 from autopilot.core.geofence import FenceStore
 from autopilot.core.mission import clamped_speed
 from autopilot.core.mission_store import MissionStore
-from autopilot.core.requests import GuidedTarget, HomeSet, ManualInput, MissionStart, MotorTest, ParamsChanged, SpeedChange
-from autopilot.core.events import Cause, Event
 from autopilot.core.modes import MODES, Mode
+from autopilot.core.requests import (
+    GuidedTarget,
+    HomeSet,
+    ManualInput,
+    MissionStart,
+    MotorTest,
+    ParamsChanged,
+    SpeedChange,
+)
 from autopilot.core.vehicle_state import Health, VehicleState
 
+from . import metadata
 from .commands import ACCEPTED, DENIED, FAILED, TEMPORARILY_REJECTED, UNSUPPORTED, Answer, CommandProtocol
-from .common import MAV, MSG_ID_COMPONENT_METADATA, ComponentMetadataMessage, Peer, Reply, Send, addressed_to_us, statustext
+from .common import (
+    MAV,
+    MSG_ID_COMPONENT_METADATA,
+    ComponentMetadataMessage,
+    Peer,
+    Reply,
+    Send,
+    addressed_to_us,
+    statustext,
+)
 from .fence import TYPE_FENCE, FenceProtocol
 from .ftp import FtpProtocol
 from .logs import LogProtocol, LogSource, NoLogs
-from . import metadata
-from .param_pack import pack_params
 from .mission import MissionProtocol
+from .param_pack import pack_params
 from .params import ParamProtocol, ParamStore
 from .telemetry import BUILDERS, Snapshot, Telemetry
 
 MODE_NAMES = {int(m): m for m in MODES}  # custom_mode -> Mode, from the mode registry
 # the global frames a go-to point may come in (its altitude is ignored: the vehicle steers in the plane)
-TARGET_FRAMES = frozenset({MAV.MAV_FRAME_GLOBAL, MAV.MAV_FRAME_GLOBAL_INT, MAV.MAV_FRAME_GLOBAL_RELATIVE_ALT,
-                           MAV.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, MAV.MAV_FRAME_GLOBAL_TERRAIN_ALT,
-                           MAV.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT})
+TARGET_FRAMES = frozenset(
+    {
+        MAV.MAV_FRAME_GLOBAL,
+        MAV.MAV_FRAME_GLOBAL_INT,
+        MAV.MAV_FRAME_GLOBAL_RELATIVE_ALT,
+        MAV.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+        MAV.MAV_FRAME_GLOBAL_TERRAIN_ALT,
+        MAV.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT,
+    }
+)
 # ArduPilot Rover's other modes, offered by a GCS's mode menu for this MAV_TYPE: refused by name
-ROVER_ONLY_MODES = {1: "ACRO", 3: "STEERING", 6: "FOLLOW", 7: "SIMPLE", 8: "DOCK", 9: "CIRCLE", 12: "SMART_RTL",
-                    16: "INITIALISING"}
+ROVER_ONLY_MODES = {
+    1: "ACRO",
+    3: "STEERING",
+    6: "FOLLOW",
+    7: "SIMPLE",
+    8: "DOCK",
+    9: "CIRCLE",
+    12: "SMART_RTL",
+    16: "INITIALISING",
+}
 RC_CENTRE_US, RC_HALF_RANGE_US = 1500.0, 400.0  # ArduPilot's default RC range, 1100-1900 us
 __all__ = ["GuidedTarget", "HomeSet", "ManualInput", "MissionStart", "SpeedChange", "VehicleEndpoint"]
 
 
 class VehicleEndpoint:
-    def __init__(self, params: ParamStore, missions: MissionStore, sysid: int = 1, compid: int = 1,
-                 item0: int | None = None, vehicle: VehicleState | None = None, fence: FenceStore | None = None,
-                 logs: LogSource | None = None):
+    def __init__(
+        self,
+        params: ParamStore,
+        missions: MissionStore,
+        sysid: int = 1,
+        compid: int = 1,
+        item0: int | None = None,
+        vehicle: VehicleState | None = None,
+        fence: FenceStore | None = None,
+        logs: LogSource | None = None,
+    ):
         self.sysid, self.compid = sysid, compid
         self.vehicle = vehicle or VehicleState()
         self.params = ParamProtocol(params, sysid, compid)
@@ -120,7 +160,10 @@ class VehicleEndpoint:
         """RC_CHANNELS_OVERRIDE (MAVProxy's ``rc``) in MANUAL, on ArduPilot Rover's default channel
         map (RCMAP_ROLL 1 steering, RCMAP_THROTTLE 3 throttle), 1100-1900 us around 1500. A
         channel at 0 is released (centred); at 65535 it is left as it was (the spec's "ignore")."""
-        if not addressed_to_us(msg, self.sysid, self.compid, has_component=False) or self.vehicle.mode is not Mode.MANUAL:
+        if (
+            not addressed_to_us(msg, self.sysid, self.compid, has_component=False)
+            or self.vehicle.mode is not Mode.MANUAL
+        ):
             return Reply()
         for i, pwm in enumerate((msg.chan3_raw, msg.chan1_raw)):  # surge, yaw
             if pwm == 0:
@@ -161,7 +204,9 @@ class VehicleEndpoint:
 
         def ack(result: int, text: str = "") -> Reply:
             out = [Send(MAV.MAVLink_mission_ack_message(peer.sysid, peer.compid, result, mt), peer.link)]
-            return Reply(out + (statustext(MAV.MAV_SEVERITY_WARNING, f"Go-to refused: {text}", peer.link) if text else []))
+            return Reply(
+                out + (statustext(MAV.MAV_SEVERITY_WARNING, f"Go-to refused: {text}", peer.link) if text else [])
+            )
 
         if msg.current == 3:
             return ack(MAV.MAV_MISSION_ACCEPTED)
@@ -181,14 +226,23 @@ class VehicleEndpoint:
         s = self.snapshot
         s.armed, s.mode = self.vehicle.armed, self.vehicle.mode
         self.logs.armed = self.vehicle.armed
-        return (Reply([Send(m) for m in self.telemetry.due(now, s)]) + self.missions.tick(now) + self.fence.tick(now)
-                + self.params.tick(now) + self.logs.tick(now))
+        return (
+            Reply([Send(m) for m in self.telemetry.due(now, s)])
+            + self.missions.tick(now)
+            + self.fence.tick(now)
+            + self.params.tick(now)
+            + self.logs.tick(now)
+        )
 
     def item_reached(self, index: int) -> Reply:
         """The vehicle passed mission item ``index`` (the store has moved on): MISSION_ITEM_REACHED,
         then MISSION_CURRENT."""
-        return Reply([Send(MAV.MAVLink_mission_item_reached_message(index + self.missions.offset)),
-                      Send(self.missions.mission_current_message())])
+        return Reply(
+            [
+                Send(MAV.MAVLink_mission_item_reached_message(index + self.missions.offset)),
+                Send(self.missions.mission_current_message()),
+            ]
+        )
 
     def announce(self, transitions: list) -> Reply:
         """STATUSTEXT for every Event among ``transitions``."""
@@ -261,8 +315,12 @@ class VehicleEndpoint:
             lat, lon = origin.to_latlon(float(nav.x_m), float(nav.y_m))
         new = Home(lat, lon, alt)
         store.home = new
-        return Answer(ACCEPTED, f"Home set to {lat:.7f}, {lon:.7f}", events=(HomeSet(new),),
-                      sends=tuple(Send(m) for m in self.telemetry.build(MAV.MAVLINK_MSG_ID_HOME_POSITION, self._snap_home())))
+        return Answer(
+            ACCEPTED,
+            f"Home set to {lat:.7f}, {lon:.7f}",
+            events=(HomeSet(new),),
+            sends=tuple(Send(m) for m in self.telemetry.build(MAV.MAVLINK_MSG_ID_HOME_POSITION, self._snap_home())),
+        )
 
     def _snap_home(self) -> Snapshot:
         s = self.snapshot
@@ -287,8 +345,11 @@ class VehicleEndpoint:
         if not speed > 0.0:
             return Answer(DENIED, f"change speed: {speed:g} m/s must be > 0")
         used = clamped_speed(speed)
-        return Answer(ACCEPTED, f"change speed: {speed:g} m/s clamped to {used:g}" if used < speed else "",
-                      events=(SpeedChange(used),))
+        return Answer(
+            ACCEPTED,
+            f"change speed: {speed:g} m/s clamped to {used:g}" if used < speed else "",
+            events=(SpeedChange(used),),
+        )
 
     def cmd_rtl(self) -> Answer:
         why, tr = self.vehicle.set_mode(Mode.RTL, self._live_health())
@@ -298,8 +359,11 @@ class VehicleEndpoint:
 
     def cmd_request_message(self, msg_id: int, peer: Peer) -> Answer:
         if msg_id == MSG_ID_COMPONENT_METADATA:  # where the metadata files are (QGC asks at connect)
-            msg = ComponentMetadataMessage(int(self.snapshot.time_s * 1e3), metadata.crc(metadata.general_json()),
-                                           metadata.uri(metadata.GENERAL_PATH))
+            msg = ComponentMetadataMessage(
+                int(self.snapshot.time_s * 1e3),
+                metadata.crc(metadata.general_json()),
+                metadata.uri(metadata.GENERAL_PATH),
+            )
             return Answer(ACCEPTED, sends=(Send(msg, peer.link),))
         if msg_id not in BUILDERS:
             return Answer(UNSUPPORTED, f"request message: {msg_id} not available")

@@ -22,7 +22,7 @@ metadata files). What MAVProxy's ftp module and ArduPilot's GCS_FTP.cpp do:
 from __future__ import annotations
 
 import struct
-from typing import Callable
+from collections.abc import Callable
 
 from pymavlink import mavftp_op as op
 
@@ -35,8 +35,17 @@ MAX_SESSIONS = 4
 _HEADER = struct.Struct("<HBBBBBBI")  # seq, session, opcode, size, req_opcode, burst_complete, padding, offset
 
 _ACKED = {op.OP_TerminateSession, op.OP_ResetSessions}
-_NAMED = {op.OP_ListDirectory, op.OP_CreateFile, op.OP_RemoveFile, op.OP_CreateDirectory,
-          op.OP_RemoveDirectory, op.OP_OpenFileWO, op.OP_TruncateFile, op.OP_Rename, op.OP_CalcFileCRC32}
+_NAMED = {
+    op.OP_ListDirectory,
+    op.OP_CreateFile,
+    op.OP_RemoveFile,
+    op.OP_CreateDirectory,
+    op.OP_RemoveDirectory,
+    op.OP_OpenFileWO,
+    op.OP_TruncateFile,
+    op.OP_Rename,
+    op.OP_CalcFileCRC32,
+}
 _IN_SESSION = {op.OP_ReadFile, op.OP_WriteFile, op.OP_BurstReadFile}
 
 
@@ -57,7 +66,10 @@ class FtpProtocol:
         if opcode in (op.OP_Ack, op.OP_Nack):
             return Reply()  # a reply, not a request
         self.counters["requests"] += 1
-        ack = lambda data=b"", ofs=0, complete=0: self._reply(peer, seq, session, op.OP_Ack, opcode, data, ofs, complete)  # noqa: E731
+
+        def ack(data=b"", ofs=0, complete=0):
+            return self._reply(peer, seq, session, op.OP_Ack, opcode, data, ofs, complete)
+
         nak = lambda err: self._reply(peer, seq, session, op.OP_Nack, opcode, bytes([err]))  # noqa: E731
         if opcode == op.OP_TerminateSession:
             self._open.pop(session, None)
@@ -66,7 +78,7 @@ class FtpProtocol:
             self._open.clear()
             return Reply([ack()])
         if opcode == op.OP_OpenFileRO:
-            path = payload[_HEADER.size:_HEADER.size + size].split(b"\0", 1)[0].decode("utf-8", "replace")
+            path = payload[_HEADER.size : _HEADER.size + size].split(b"\0", 1)[0].decode("utf-8", "replace")
             content = self.files(path)
             if content is None:
                 return Reply([nak(ERR_FILE_NOT_FOUND)])
@@ -80,8 +92,20 @@ class FtpProtocol:
             if content is None or opcode == op.OP_WriteFile:
                 return Reply([nak(ERR_INVALID_SESSION)])
             if offset >= len(content):
-                return Reply([self._reply(peer, seq, session, op.OP_Nack, opcode, bytes([ERR_EOF]), offset,
-                                          1 if opcode == op.OP_BurstReadFile else 0)])
+                return Reply(
+                    [
+                        self._reply(
+                            peer,
+                            seq,
+                            session,
+                            op.OP_Nack,
+                            opcode,
+                            bytes([ERR_EOF]),
+                            offset,
+                            1 if opcode == op.OP_BurstReadFile else 0,
+                        )
+                    ]
+                )
             step = min(size or MAX_DATA, MAX_DATA)
             if opcode == op.OP_ReadFile:
                 return Reply([self._data(ack, content, offset, step)])
@@ -98,14 +122,31 @@ class FtpProtocol:
         return Reply([nak(ERR_UNKNOWN_COMMAND)])
 
     def _data(self, ack, content: bytes, offset: int, step: int, complete: int = 0) -> Send:
-        data = content[offset:offset + step]
+        data = content[offset : offset + step]
         self.counters["bytes"] += len(data)
         return ack(data, offset, complete)
 
-    def _reply(self, peer: Peer, seq: int, session: int, opcode: int, req_opcode: int, data: bytes = b"",
-               offset: int = 0, complete: int = 0) -> Send:
-        reply = op.FTP_OP((seq + 1) & 0xFFFF, session, opcode, len(data), req_opcode, complete, offset,
-                          bytearray(data) if data else None)
+    def _reply(
+        self,
+        peer: Peer,
+        seq: int,
+        session: int,
+        opcode: int,
+        req_opcode: int,
+        data: bytes = b"",
+        offset: int = 0,
+        complete: int = 0,
+    ) -> Send:
+        reply = op.FTP_OP(
+            (seq + 1) & 0xFFFF,
+            session,
+            opcode,
+            len(data),
+            req_opcode,
+            complete,
+            offset,
+            bytearray(data) if data else None,
+        )
         raw = bytes(reply.pack())
         raw += bytes(251 - len(raw))
         return Send(MAV.MAVLink_file_transfer_protocol_message(0, peer.sysid, peer.compid, raw), peer.link)

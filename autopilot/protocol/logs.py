@@ -83,8 +83,9 @@ class LogProtocol:
 
     def handle(self, msg, peer: Peer, now: float) -> Reply:
         kind = msg.get_type()
-        if kind not in ("LOG_REQUEST_LIST", "LOG_REQUEST_DATA", "LOG_REQUEST_END", "LOG_ERASE") \
-                or not addressed_to_us(msg, self.sysid, self.compid):
+        if kind not in ("LOG_REQUEST_LIST", "LOG_REQUEST_DATA", "LOG_REQUEST_END", "LOG_ERASE") or not addressed_to_us(
+            msg, self.sysid, self.compid
+        ):
             return Reply()
         if self.armed:
             self.counters["refused_armed"] += 1
@@ -113,8 +114,12 @@ class LogProtocol:
         if n == 0:
             return Reply([Send(MAV.MAVLink_log_entry_message(0, 0, 0, 0, 0), peer.link)])
         first, last = max(1, int(msg.start)), min(n, int(msg.end))
-        return Reply([Send(MAV.MAVLink_log_entry_message(i, n, last, logs[i - 1].time_utc, logs[i - 1].size), peer.link)
-                      for i in range(first, last + 1)])
+        return Reply(
+            [
+                Send(MAV.MAVLink_log_entry_message(i, n, last, logs[i - 1].time_utc, logs[i - 1].size), peer.link)
+                for i in range(first, last + 1)
+            ]
+        )
 
     def _request_data(self, msg, peer: Peer, now: float) -> Reply:
         logs = self.source.logs()
@@ -148,8 +153,9 @@ class LogProtocol:
         while t is not None and self._credit >= CHUNK:
             n = min(CHUNK, t.remaining)
             data = self.source.read(t.log_id, t.offset, n) if n else b""
-            out.append(Send(MAV.MAVLink_log_data_message(t.log_id, t.offset, len(data), data.ljust(CHUNK, b"\0")),
-                            t.peer.link))
+            out.append(
+                Send(MAV.MAVLink_log_data_message(t.log_id, t.offset, len(data), data.ljust(CHUNK, b"\0")), t.peer.link)
+            )
             self._credit -= CHUNK
             self.counters["bytes"] += len(data)
             t.offset += len(data)

@@ -37,9 +37,16 @@ def uri(path: str) -> str:
 def parameter_json() -> bytes:
     out = []
     for s in PARAMS:
-        p = {"name": s.name, "type": "Int32" if s.integer else "Float", "shortDesc": s.description,
-             "longDesc": f"{s.description}. YAML: {s.path}.", "default": s.default, "min": s.min, "max": s.max,
-             "group": s.path.split(".", 1)[0]}
+        p = {
+            "name": s.name,
+            "type": "Int32" if s.integer else "Float",
+            "shortDesc": s.description,
+            "longDesc": f"{s.description}. YAML: {s.path}.",
+            "default": s.default,
+            "min": s.min,
+            "max": s.max,
+            "group": s.path.split(".", 1)[0],
+        }
         if s.unit:
             p["units"] = s.unit
         if s.choices:
@@ -50,9 +57,15 @@ def parameter_json() -> bytes:
 
 @functools.cache
 def general_json() -> bytes:
-    return json.dumps({"version": 1, "metadataTypes": [
-        {"type": COMP_METADATA_TYPE_PARAMETER, "uri": uri(PARAMETER_PATH), "fileCrc": crc(parameter_json())},
-    ]}, indent=1).encode()
+    return json.dumps(
+        {
+            "version": 1,
+            "metadataTypes": [
+                {"type": COMP_METADATA_TYPE_PARAMETER, "uri": uri(PARAMETER_PATH), "fileCrc": crc(parameter_json())},
+            ],
+        },
+        indent=1,
+    ).encode()
 
 
 def crc(data: bytes) -> int:

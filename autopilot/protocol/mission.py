@@ -43,8 +43,17 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from autopilot.core.mission import (MAX_ITEMS, Cmd, Frame, GLOBAL_FRAMES, Mission, MissionItem, Result, check_item,
-                                    clamped_speed)
+from autopilot.core.mission import (
+    GLOBAL_FRAMES,
+    MAX_ITEMS,
+    Cmd,
+    Frame,
+    Mission,
+    MissionItem,
+    Result,
+    check_item,
+    clamped_speed,
+)
 from autopilot.core.mission_store import MissionStore, StoreError
 from autopilot.core.requests import CurrentItemSet, MissionReplaced
 
@@ -131,11 +140,19 @@ class MissionProtocol:
         up = self._upload
         if up is None:
             return Reply()
-        if now - up.last_progress >= UPLOAD_TIMEOUT_S or (now - up.last_request >= RETRY_S and up.retries >= MAX_RETRIES):
+        if now - up.last_progress >= UPLOAD_TIMEOUT_S or (
+            now - up.last_request >= RETRY_S and up.retries >= MAX_RETRIES
+        ):
             self._upload = None
             self.counters["uploads_failed"] += 1
-            return Reply([self._ack(up.peer, Result.OPERATION_CANCELLED),
-                          *statustext(MAV.MAV_SEVERITY_WARNING, f"Mission upload timed out at item {len(up.items)}", up.peer.link)])
+            return Reply(
+                [
+                    self._ack(up.peer, Result.OPERATION_CANCELLED),
+                    *statustext(
+                        MAV.MAV_SEVERITY_WARNING, f"Mission upload timed out at item {len(up.items)}", up.peer.link
+                    ),
+                ]
+            )
         if now - up.last_request >= RETRY_S:
             up.retries += 1
             key = (up.peer.sysid, up.peer.compid)
@@ -176,17 +193,33 @@ class MissionProtocol:
             return r
         up = self._upload
         if self._persisting is not None:
-            return Reply([self._ack(peer, Result.DENIED),
-                          *statustext(MAV.MAV_SEVERITY_WARNING, "Mission upload denied: still storing the last one", peer.link)])
+            return Reply(
+                [
+                    self._ack(peer, Result.DENIED),
+                    *statustext(
+                        MAV.MAV_SEVERITY_WARNING, "Mission upload denied: still storing the last one", peer.link
+                    ),
+                ]
+            )
         if up is not None and (up.peer.sysid, up.peer.compid, up.peer.link) != (peer.sysid, peer.compid, peer.link):
-            return Reply([self._ack(peer, Result.DENIED),
-                          *statustext(MAV.MAV_SEVERITY_WARNING, "Mission upload denied: another upload in progress", peer.link)])
+            return Reply(
+                [
+                    self._ack(peer, Result.DENIED),
+                    *statustext(
+                        MAV.MAV_SEVERITY_WARNING, "Mission upload denied: another upload in progress", peer.link
+                    ),
+                ]
+            )
         count = int(msg.count)
         offset = None if self.item0 == AUTO else int(self.item0 == HOME)
         if count - (offset or 0) > MAX_ITEMS + (offset is None):
             self._upload = None
-            return Reply([self._ack(peer, Result.NO_SPACE),
-                          *statustext(MAV.MAV_SEVERITY_ERROR, f"Mission of {count} items: at most {MAX_ITEMS}", peer.link)])
+            return Reply(
+                [
+                    self._ack(peer, Result.NO_SPACE),
+                    *statustext(MAV.MAV_SEVERITY_ERROR, f"Mission of {count} items: at most {MAX_ITEMS}", peer.link),
+                ]
+            )
         if count <= 0 or (offset == 1 and count == 1):  # nothing, or the home alone
             self._upload = None
             return self._accept(Mission(home_item0=count == 1), peer)
@@ -227,10 +260,15 @@ class MissionProtocol:
         if len(up.items) < up.count:
             return self._request(up, now)
         self._upload = None
-        new = Mission(tuple(up.items[up.offset:]), home_item0=bool(up.offset))
+        new = Mission(tuple(up.items[up.offset :]), home_item0=bool(up.offset))
         if (err := self._check_list(new)) is not None:
             self.counters["uploads_failed"] += 1
-            return Reply([self._ack(up.peer, err.result), *statustext(MAV.MAV_SEVERITY_ERROR, f"Rejected: {err.text}", up.peer.link)])
+            return Reply(
+                [
+                    self._ack(up.peer, err.result),
+                    *statustext(MAV.MAV_SEVERITY_ERROR, f"Rejected: {err.text}", up.peer.link),
+                ]
+            )
         return self._accept(new, peer)
 
     # -- what differs from one list to the other (protocol.fence overrides these) ------------
@@ -266,16 +304,26 @@ class MissionProtocol:
 
     def _store_failed(self, peer: Peer, exc: Exception) -> Reply:
         self.counters["uploads_failed"] += 1
-        return Reply([self._ack(peer, Result.ERROR), *statustext(MAV.MAV_SEVERITY_ERROR, f"Mission not stored: {exc}", peer.link)])
+        return Reply(
+            [
+                self._ack(peer, Result.ERROR),
+                *statustext(MAV.MAV_SEVERITY_ERROR, f"Mission not stored: {exc}", peer.link),
+            ]
+        )
 
     def _accepted(self, mission: Mission, peer: Peer) -> Reply:
         self.counters["uploads_accepted"] += 1
-        out = [self._ack(peer, Result.ACCEPTED),
-               *statustext(MAV.MAV_SEVERITY_INFO, f"{self.list_name} accepted: {len(mission)} items", peer.link)]
+        out = [
+            self._ack(peer, Result.ACCEPTED),
+            *statustext(MAV.MAV_SEVERITY_INFO, f"{self.list_name} accepted: {len(mission)} items", peer.link),
+        ]
         for i, it in enumerate(mission.items):
             if it.command == Cmd.DO_CHANGE_SPEED and clamped_speed(it.param2) < it.param2:
-                out += statustext(MAV.MAV_SEVERITY_WARNING, f"Item {i + self.offset}: speed {it.param2:g} m/s clamped to "
-                                                            f"{clamped_speed(it.param2):g}", peer.link)
+                out += statustext(
+                    MAV.MAV_SEVERITY_WARNING,
+                    f"Item {i + self.offset}: speed {it.param2:g} m/s clamped to {clamped_speed(it.param2):g}",
+                    peer.link,
+                )
         return Reply(out, [self._replaced(mission, peer)])
 
     # -- download --------------------------------------------------------------------
@@ -284,7 +332,9 @@ class MissionProtocol:
             return r
         self.counters["downloads"] += 1
         count = len(self.store.mission) + self.offset
-        return Reply([Send(MAV.MAVLink_mission_count_message(peer.sysid, peer.compid, count, self.mission_type), peer.link)])
+        return Reply(
+            [Send(MAV.MAVLink_mission_count_message(peer.sysid, peer.compid, count, self.mission_type), peer.link)]
+        )
 
     def _on_request(self, msg, peer: Peer, now: float) -> Reply:
         if (r := self._unsupported_type(msg, peer)) is not None:
@@ -296,13 +346,26 @@ class MissionProtocol:
             return Reply([self._ack(peer, Result.INVALID_SEQUENCE)])
         if index < 0:
             home = self.store.home
-            item = MissionItem(Cmd.NAV_WAYPOINT, Frame.GLOBAL, x=home.lat_deg if home else 0.0,
-                               y=home.lon_deg if home else 0.0, z=home.alt_m if home else 0.0)
+            item = MissionItem(
+                Cmd.NAV_WAYPOINT,
+                Frame.GLOBAL,
+                x=home.lat_deg if home else 0.0,
+                y=home.lon_deg if home else 0.0,
+                z=home.alt_m if home else 0.0,
+            )
         else:
             item = items[index]
         as_int = msg.get_type() == "MISSION_REQUEST_INT"
-        return Reply([Send(message_from_item(item, seq, peer, as_int, current=index == self.store.current,
-                                             mission_type=self.mission_type), peer.link)])
+        return Reply(
+            [
+                Send(
+                    message_from_item(
+                        item, seq, peer, as_int, current=index == self.store.current, mission_type=self.mission_type
+                    ),
+                    peer.link,
+                )
+            ]
+        )
 
     def _on_ack(self, msg, peer: Peer, now: float) -> Reply:
         return Reply()  # the end of a download; nothing to do
@@ -322,7 +385,11 @@ class MissionProtocol:
         n = len(self.store.mission)
         link = peer.link if peer else None
         if not 0 <= index < n:
-            return Reply(statustext(MAV.MAV_SEVERITY_WARNING, f"Mission item {seq} does not exist (0-{n - 1 + self.offset})", link))
+            return Reply(
+                statustext(
+                    MAV.MAV_SEVERITY_WARNING, f"Mission item {seq} does not exist (0-{n - 1 + self.offset})", link
+                )
+            )
         self.store.set_current(index)
         return Reply([Send(self.mission_current_message())], [CurrentItemSet(index)])
 
@@ -330,8 +397,9 @@ class MissionProtocol:
         """MISSION_CURRENT: the current item, the item count and the mission state (MAVSDK reads
         COMPLETE as finished), on the wire's item-0 convention."""
         n = len(self.store.mission)
-        return MAV.MAVLink_mission_current_message(self.store.current + self.offset if n else 0, n + self.offset if n else 0,
-                                                   int(self.store.state), 0)
+        return MAV.MAVLink_mission_current_message(
+            self.store.current + self.offset if n else 0, n + self.offset if n else 0, int(self.store.state), 0
+        )
 
 
 _HANDLERS = {
@@ -353,18 +421,41 @@ def item_from_message(msg) -> MissionItem:
     if msg.get_type() == "MISSION_ITEM_INT":
         scale = 1e-7 if msg.frame in GLOBAL_FRAMES else 1e-4
         x, y = x * scale, y * scale
-    return MissionItem(int(msg.command), int(msg.frame), float(msg.param1), float(msg.param2), float(msg.param3),
-                       float(msg.param4), x, y, float(msg.z), int(msg.autocontinue))
+    return MissionItem(
+        int(msg.command),
+        int(msg.frame),
+        float(msg.param1),
+        float(msg.param2),
+        float(msg.param3),
+        float(msg.param4),
+        x,
+        y,
+        float(msg.z),
+        int(msg.autocontinue),
+    )
 
 
-def message_from_item(item: MissionItem, seq: int, peer: Peer, as_int: bool, current: bool = False,
-                      mission_type: int = TYPE_MISSION):
-    args = (peer.sysid, peer.compid, seq, item.frame, item.command, int(current), item.autocontinue,
-            item.param1, item.param2, item.param3, item.param4)
+def message_from_item(
+    item: MissionItem, seq: int, peer: Peer, as_int: bool, current: bool = False, mission_type: int = TYPE_MISSION
+):
+    args = (
+        peer.sysid,
+        peer.compid,
+        seq,
+        item.frame,
+        item.command,
+        int(current),
+        item.autocontinue,
+        item.param1,
+        item.param2,
+        item.param3,
+        item.param4,
+    )
     if as_int:
         scale = 1e7 if item.frame in GLOBAL_FRAMES else 1e4
-        return MAV.MAVLink_mission_item_int_message(*args, _int32(item.x * scale), _int32(item.y * scale), item.z,
-                                                    mission_type)
+        return MAV.MAVLink_mission_item_int_message(
+            *args, _int32(item.x * scale), _int32(item.y * scale), item.z, mission_type
+        )
     return MAV.MAVLink_mission_item_message(*args, item.x, item.y, item.z, mission_type)
 
 

@@ -57,8 +57,9 @@ class ParamProtocol:
         self._queue: dict[int, int] = {}  # link -> next param index of a list in progress
 
     def value_message(self, name: str):
-        return MAV.MAVLink_param_value_message(name.encode(), float(self.store.params[name]), param_type(name),
-                                               len(NAMES), INDEX[name])
+        return MAV.MAVLink_param_value_message(
+            name.encode(), float(self.store.params[name]), param_type(name), len(NAMES), INDEX[name]
+        )
 
     def handle(self, msg, peer: Peer, now: float) -> Reply:
         kind = msg.get_type()
@@ -113,7 +114,11 @@ class ParamProtocol:
             self.store.replace(new)
         except (ConfigError, StoreError) as exc:
             self.counters["sets_refused"] += 1
-            return Reply([Send(self.value_message(name), peer.link),
-                          *statustext(MAV.MAV_SEVERITY_WARNING, f"{name} refused: {str(exc).split(': ', 1)[-1]}", peer.link)])
+            return Reply(
+                [
+                    Send(self.value_message(name), peer.link),
+                    *statustext(MAV.MAV_SEVERITY_WARNING, f"{name} refused: {str(exc).split(': ', 1)[-1]}", peer.link),
+                ]
+            )
         self.counters["sets_accepted"] += 1
         return Reply([Send(self.value_message(name))], [ParamsChanged(new, name)])

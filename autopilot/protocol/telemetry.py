@@ -19,9 +19,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from autopilot.core.angles import body_to_ne
 from pymavlink.dialects.v20 import ardupilotmega as APM
 
+from autopilot.core.angles import body_to_ne
 from autopilot.core.battery import BatteryLevel, BatteryState
 from autopilot.core.estimator import FIX_FRESH_S, EstimatorStatus
 from autopilot.core.geo import Home
@@ -39,12 +39,20 @@ BASE_CUSTOM = MAV.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
 MAV_TYPE = MAV.MAV_TYPE_SURFACE_BOAT
 MAV_AUTOPILOT = MAV.MAV_AUTOPILOT_ARDUPILOTMEGA
 # HEARTBEAT's base_mode flags of each mode, from what the mode's class says of itself (core.modes)
-MODE_FLAGS = {m: (MAV.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED if cls.manual_input else 0)
-              | (MAV.MAV_MODE_FLAG_AUTO_ENABLED if cls.auto else 0)
-              | (MAV.MAV_MODE_FLAG_GUIDED_ENABLED if cls.guided else 0) for m, cls in MODES.items()}
-CAPABILITIES = (MAV.MAV_PROTOCOL_CAPABILITY_MISSION_INT | MAV.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
-                | MAV.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT | MAV.MAV_PROTOCOL_CAPABILITY_MAVLINK2
-                | MAV.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE | MAV.MAV_PROTOCOL_CAPABILITY_FTP)
+MODE_FLAGS = {
+    m: (MAV.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED if cls.manual_input else 0)
+    | (MAV.MAV_MODE_FLAG_AUTO_ENABLED if cls.auto else 0)
+    | (MAV.MAV_MODE_FLAG_GUIDED_ENABLED if cls.guided else 0)
+    for m, cls in MODES.items()
+}
+CAPABILITIES = (
+    MAV.MAV_PROTOCOL_CAPABILITY_MISSION_INT
+    | MAV.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+    | MAV.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
+    | MAV.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+    | MAV.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE
+    | MAV.MAV_PROTOCOL_CAPABILITY_FTP
+)
 # not claimed: MISSION_RALLY (answered UNSUPPORTED), FTP (answered with NAKs), SET_POSITION_TARGET_*
 
 
@@ -86,8 +94,12 @@ class Snapshot:
         pilot follows a route, the guidance's figures (NaN without one; the ESOs keep their last)."""
         self.time_s = rec.t
         self.rpm_port, self.rpm_stbd, self.tau_u_n, self.tau_r_nm = rec.rpm_port, rec.rpm_stbd, rec.tau_u, rec.tau_r
-        self.psi_d_rad, self.xtrack_m, self.wp_dist_m, self.target_bearing_rad = (rec.psi_d, rec.xtrack, rec.wp_dist,
-                                                                                  rec.target_bearing)
+        self.psi_d_rad, self.xtrack_m, self.wp_dist_m, self.target_bearing_rad = (
+            rec.psi_d,
+            rec.xtrack,
+            rec.wp_dist,
+            rec.target_bearing,
+        )
         if rec.wp_index >= 0:
             self.eso_heading, self.eso_surge = rec.eso_hdg_z3, rec.eso_spd_z2
 
@@ -157,8 +169,7 @@ class Telemetry:
     # -- builders --------------------------------------------------------------------
     def heartbeat(self, s: Snapshot) -> list:
         base = BASE_CUSTOM | MODE_FLAGS[s.mode] | (MAV.MAV_MODE_FLAG_SAFETY_ARMED if s.armed else 0)
-        return [MAV.MAVLink_heartbeat_message(MAV_TYPE, MAV_AUTOPILOT, base, int(s.mode),
-                                              s.system_status, 3)]
+        return [MAV.MAVLink_heartbeat_message(MAV_TYPE, MAV_AUTOPILOT, base, int(s.mode), s.system_status, 3)]
 
     def protocol_version(self, s: Snapshot) -> list:
         """MAVLink 2 spoken, 1 understood (QGroundControl falls back to MAVLink 1, signing off, when
@@ -167,8 +178,11 @@ class Telemetry:
 
     def autopilot_version(self, s: Snapshot) -> list:
         sw = (VERSION[0] << 24) | (VERSION[1] << 16) | (VERSION[2] << 8) | 255  # FIRMWARE_VERSION_TYPE_OFFICIAL
-        return [MAV.MAVLink_autopilot_version_message(CAPABILITIES, sw, 0, 0, 0, b"\0" * 8, b"\0" * 8, b"\0" * 8, 0, 0,
-                                                      self.sysid, b"\0" * 18)]
+        return [
+            MAV.MAVLink_autopilot_version_message(
+                CAPABILITIES, sw, 0, 0, 0, b"\0" * 8, b"\0" * 8, b"\0" * 8, 0, 0, self.sysid, b"\0" * 18
+            )
+        ]
 
     def sys_status(self, s: Snapshot) -> list:
         gps, motors = MAV.MAV_SYS_STATUS_SENSOR_GPS, MAV.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
@@ -178,19 +192,25 @@ class Telemetry:
         enabled = present & ~(0 if s.fence_enabled else fence)
         # the GEOFENCE health bit is set whenever no fence is breached, as ArduPilot sets it
         # (MAVProxy starts "fence healthy" and says "fence breach" when it is not)
-        health = ((gps if s.nav_ok else 0) | (motors if s.thrusters_ok else 0) | (0 if s.fence_breached else fence)
-                  | (batt if b.voltage_v is not None and b.level <= BatteryLevel.OK else 0))
+        health = (
+            (gps if s.nav_ok else 0)
+            | (motors if s.thrusters_ok else 0)
+            | (0 if s.fence_breached else fence)
+            | (batt if b.voltage_v is not None and b.level <= BatteryLevel.OK else 0)
+        )
         e = s.estimator
         if e is not None:  # the sensors themselves: the AHRS, the DVL (as ArduSub's, a vision position source), a GPS
             ahrs, dvl = MAV.MAV_SYS_STATUS_AHRS, MAV.MAV_SYS_STATUS_SENSOR_VISION_POSITION
             sensors = ahrs | dvl | (gps if e.gps is not None else 0)
             present = (present & ~gps) | sensors
             enabled = (enabled & ~gps) | sensors
-            health = ((health & ~gps) | (ahrs if e.attitude_ok else 0) | (dvl if e.velocity_ok else 0)
-                      | (gps if e.gps else 0))
+            health = (
+                (health & ~gps) | (ahrs if e.attitude_ok else 0) | (dvl if e.velocity_ok else 0) | (gps if e.gps else 0)
+            )
         mv, ca, pct = _battery_fields(b)
-        return [MAV.MAVLink_sys_status_message(present, enabled, health, s.load_permille, mv, ca, pct, 0, 0,
-                                               0, 0, 0, 0)]
+        return [
+            MAV.MAVLink_sys_status_message(present, enabled, health, s.load_permille, mv, ca, pct, 0, 0, 0, 0, 0, 0)
+        ]
 
     def ekf_status_report(self, s: Snapshot) -> list:
         """EKF_STATUS_REPORT as ArduPilot sends it (flags; test ratios, 1 = at the limit), for the
@@ -198,11 +218,18 @@ class Telemetry:
         e = s.estimator
         if e is None:
             return []
-        flags = ((APM.EKF_ATTITUDE if e.attitude_ok else 0) | (APM.EKF_VELOCITY_HORIZ if e.velocity_ok else 0)
-                 | (APM.EKF_POS_HORIZ_REL | APM.EKF_POS_HORIZ_ABS | APM.EKF_PRED_POS_HORIZ_REL
-                    | APM.EKF_PRED_POS_HORIZ_ABS if e.position_ok else 0))
-        return [APM.MAVLink_ekf_status_report_message(flags, e.velocity_ratio, e.position_ratio, 0.0,
-                                                      e.attitude_ratio, 0.0)]
+        flags = (
+            (APM.EKF_ATTITUDE if e.attitude_ok else 0)
+            | (APM.EKF_VELOCITY_HORIZ if e.velocity_ok else 0)
+            | (
+                APM.EKF_POS_HORIZ_REL | APM.EKF_POS_HORIZ_ABS | APM.EKF_PRED_POS_HORIZ_REL | APM.EKF_PRED_POS_HORIZ_ABS
+                if e.position_ok
+                else 0
+            )
+        )
+        return [
+            APM.MAVLink_ekf_status_report_message(flags, e.velocity_ratio, e.position_ratio, 0.0, e.attitude_ratio, 0.0)
+        ]
 
     def gps2_raw(self, s: Snapshot) -> list:
         """The last acoustic position fix (Underwater GPS, USBL) as it came, before the estimator
@@ -215,10 +242,23 @@ class Telemetry:
         lat, lon = origin.to_latlon(a.north_m, a.east_m)
         fresh = s.time_s - a.t_s <= FIX_FRESH_S
         fix = MAV.GPS_FIX_TYPE_2D_FIX if a.taken and fresh else MAV.GPS_FIX_TYPE_NO_FIX
-        return [MAV.MAVLink_gps2_raw_message(_i(a.t_s * 1e6, 0, 2**63 - 1), fix, _i(lat * 1e7, -900000000, 900000000),
-                                             _i(lon * 1e7, -1800000000, 1800000000),
-                                             _i(origin.alt_m * 1000.0, -(2**31), 2**31 - 1), 65535, 65535, 65535,
-                                             65535, 255, 0, 0, h_acc=_i(a.sigma_m * 1000.0, 0, 2**32 - 1))]
+        return [
+            MAV.MAVLink_gps2_raw_message(
+                _i(a.t_s * 1e6, 0, 2**63 - 1),
+                fix,
+                _i(lat * 1e7, -900000000, 900000000),
+                _i(lon * 1e7, -1800000000, 1800000000),
+                _i(origin.alt_m * 1000.0, -(2**31), 2**31 - 1),
+                65535,
+                65535,
+                65535,
+                65535,
+                255,
+                0,
+                0,
+                h_acc=_i(a.sigma_m * 1000.0, 0, 2**32 - 1),
+            )
+        ]
 
     def battery_status(self, s: Snapshot) -> list:
         """BATTERY_STATUS of the one pack, as the ESCs see it (QGC's and MAVSDK's battery)."""
@@ -226,9 +266,21 @@ class Telemetry:
         if b.voltage_v is None and b.level is BatteryLevel.UNKNOWN:
             return []
         mv, ca, pct = _battery_fields(b)
-        return [MAV.MAVLink_battery_status_message(0, MAV.MAV_BATTERY_FUNCTION_ALL, MAV.MAV_BATTERY_TYPE_LION, 0x7FFF,
-                                                   [mv] + [0xFFFF] * 9, ca, _i(b.consumed_mah, 0, 2**31 - 1), -1, pct, 0,
-                                                   int(b.level))]
+        return [
+            MAV.MAVLink_battery_status_message(
+                0,
+                MAV.MAV_BATTERY_FUNCTION_ALL,
+                MAV.MAV_BATTERY_TYPE_LION,
+                0x7FFF,
+                [mv] + [0xFFFF] * 9,
+                ca,
+                _i(b.consumed_mah, 0, 2**31 - 1),
+                -1,
+                pct,
+                0,
+                int(b.level),
+            )
+        ]
 
     def _pos(self, s: Snapshot):
         origin = s.origin or s.home
@@ -244,23 +296,38 @@ class Telemetry:
         vn, ve = body_to_ne(n.u_ms, n.v_ms, n.psi_rad)
         hdg = _i(math.degrees(n.psi_rad) % 360.0 * 100.0, 0, 35999)
         alt = _i((s.origin or s.home).alt_m * 1000.0, -(2**31), 2**31 - 1)
-        return [MAV.MAVLink_global_position_int_message(_i(s.time_s * 1e3, 0, 2**32 - 1), _i(pos[0] * 1e7, -900000000, 900000000),
-                                                        _i(pos[1] * 1e7, -1800000000, 1800000000), alt, 0,
-                                                        _i(vn * 100, -32768, 32767), _i(ve * 100, -32768, 32767), 0, hdg)]
+        return [
+            MAV.MAVLink_global_position_int_message(
+                _i(s.time_s * 1e3, 0, 2**32 - 1),
+                _i(pos[0] * 1e7, -900000000, 900000000),
+                _i(pos[1] * 1e7, -1800000000, 1800000000),
+                alt,
+                0,
+                _i(vn * 100, -32768, 32767),
+                _i(ve * 100, -32768, 32767),
+                0,
+                hdg,
+            )
+        ]
 
     def local_position_ned(self, s: Snapshot) -> list:
         if s.nav is None:
             return []
         n = s.nav
         vn, ve = body_to_ne(n.u_ms, n.v_ms, n.psi_rad)
-        return [MAV.MAVLink_local_position_ned_message(_i(s.time_s * 1e3, 0, 2**32 - 1), n.x_m, n.y_m, 0.0, vn, ve, 0.0)]
+        return [
+            MAV.MAVLink_local_position_ned_message(_i(s.time_s * 1e3, 0, 2**32 - 1), n.x_m, n.y_m, 0.0, vn, ve, 0.0)
+        ]
 
     def attitude(self, s: Snapshot) -> list:
         if s.nav is None:
             return []
         n = s.nav
-        return [MAV.MAVLink_attitude_message(_i(s.time_s * 1e3, 0, 2**32 - 1), 0.0, 0.0, math.remainder(n.psi_rad, 2 * math.pi),
-                                             0.0, 0.0, n.r_rads)]
+        return [
+            MAV.MAVLink_attitude_message(
+                _i(s.time_s * 1e3, 0, 2**32 - 1), 0.0, 0.0, math.remainder(n.psi_rad, 2 * math.pi), 0.0, 0.0, n.r_rads
+            )
+        ]
 
     def vfr_hud(self, s: Snapshot) -> list:
         if s.nav is None:
@@ -268,21 +335,44 @@ class Telemetry:
         n = s.nav
         throttle = _i(50.0 * (abs(s.rpm_port) + abs(s.rpm_stbd)) / s.max_rpm, 0, 100)
         speed = math.hypot(n.u_ms, n.v_ms)
-        return [MAV.MAVLink_vfr_hud_message(speed, speed, _i(math.degrees(n.psi_rad) % 360.0, 0, 359), throttle, 0.0, 0.0)]
+        return [
+            MAV.MAVLink_vfr_hud_message(speed, speed, _i(math.degrees(n.psi_rad) % 360.0, 0, 359), throttle, 0.0, 0.0)
+        ]
 
     def home_position(self, s: Snapshot) -> list:
         if s.home is None:
             return []
         h = s.home
-        return [MAV.MAVLink_home_position_message(_i(h.lat_deg * 1e7, -900000000, 900000000),
-                                                  _i(h.lon_deg * 1e7, -1800000000, 1800000000), _i(h.alt_m * 1e3, -(2**31), 2**31 - 1),
-                                                  0.0, 0.0, 0.0, [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, _i(s.time_s * 1e6, 0, 2**63 - 1))]
+        return [
+            MAV.MAVLink_home_position_message(
+                _i(h.lat_deg * 1e7, -900000000, 900000000),
+                _i(h.lon_deg * 1e7, -1800000000, 1800000000),
+                _i(h.alt_m * 1e3, -(2**31), 2**31 - 1),
+                0.0,
+                0.0,
+                0.0,
+                [1.0, 0.0, 0.0, 0.0],
+                0.0,
+                0.0,
+                0.0,
+                _i(s.time_s * 1e6, 0, 2**63 - 1),
+            )
+        ]
 
     def nav_controller_output(self, s: Snapshot) -> list:
         deg = lambda a: _i(math.degrees(a), -18000, 18000) if math.isfinite(a) else 0  # noqa: E731
-        return [MAV.MAVLink_nav_controller_output_message(0.0, 0.0, deg(s.psi_d_rad), deg(s.target_bearing_rad),
-                                                          _i(s.wp_dist_m, 0, 65535), 0.0, 0.0,
-                                                          s.xtrack_m if math.isfinite(s.xtrack_m) else 0.0)]
+        return [
+            MAV.MAVLink_nav_controller_output_message(
+                0.0,
+                0.0,
+                deg(s.psi_d_rad),
+                deg(s.target_bearing_rad),
+                _i(s.wp_dist_m, 0, 65535),
+                0.0,
+                0.0,
+                s.xtrack_m if math.isfinite(s.xtrack_m) else 0.0,
+            )
+        ]
 
     def mission_current(self, s: Snapshot) -> list:
         return [MAV.MAVLink_mission_current_message(s.mission_seq, s.mission_total, s.mission_state, 0)]
@@ -293,14 +383,27 @@ class Telemetry:
 
     def named_values(self, s: Snapshot) -> list:
         t = _i(s.time_s * 1e3, 0, 2**32 - 1)
-        vals = (("psi_d", math.degrees(s.psi_d_rad) if math.isfinite(s.psi_d_rad) else math.nan), ("xtrack", s.xtrack_m),
-                ("eso_hdg", s.eso_heading), ("eso_spd", s.eso_surge), ("tau_u", s.tau_u_n), ("tau_r", s.tau_r_nm),
-                ("loop_dt", s.loop_period_ms))
+        vals = (
+            ("psi_d", math.degrees(s.psi_d_rad) if math.isfinite(s.psi_d_rad) else math.nan),
+            ("xtrack", s.xtrack_m),
+            ("eso_hdg", s.eso_heading),
+            ("eso_spd", s.eso_surge),
+            ("tau_u", s.tau_u_n),
+            ("tau_r", s.tau_r_nm),
+            ("loop_dt", s.loop_period_ms),
+        )
         e = s.estimator
         if e is not None:
-            vals += (("cur_n", e.current_n_ms), ("cur_e", e.current_e_ms), ("cur_sd", e.current_sigma_ms),
-                     ("pos_sd", e.position_sigma_m), ("hdg_bias", math.degrees(e.heading_bias_rad)))
-        return [MAV.MAVLink_named_value_float_message(t, name.encode(), float(v)) for name, v in vals if math.isfinite(v)]
+            vals += (
+                ("cur_n", e.current_n_ms),
+                ("cur_e", e.current_e_ms),
+                ("cur_sd", e.current_sigma_ms),
+                ("pos_sd", e.position_sigma_m),
+                ("hdg_bias", math.degrees(e.heading_bias_rad)),
+            )
+        return [
+            MAV.MAVLink_named_value_float_message(t, name.encode(), float(v)) for name, v in vals if math.isfinite(v)
+        ]
 
 
 BUILDERS = {

@@ -16,8 +16,8 @@ import math
 import time
 
 from autopilot.core.behaviour import VehicleBehaviour
-from autopilot.core.pilot import Pilot
 from autopilot.core.events import Event, Kind
+from autopilot.core.pilot import Pilot
 from autopilot.core.requests import HomeSet, ParamsChanged
 from autopilot.core.tick import ItemReached, TickInput
 from autopilot.protocol.common import MAV
@@ -42,8 +42,14 @@ LOG = logging.getLogger(__name__)
 
 
 class Autopilot:
-    def __init__(self, cfg: AppConfig, clock: Clock, thrusters: ThrusterDriver | None = None,
-                 mission_file: str | None = None, wall_clock=time.monotonic):
+    def __init__(
+        self,
+        cfg: AppConfig,
+        clock: Clock,
+        thrusters: ThrusterDriver | None = None,
+        mission_file: str | None = None,
+        wall_clock=time.monotonic,
+    ):
         self.cfg, self.clock, self.wall = cfg, clock, wall_clock
         self.key = load_key(cfg.signing_key) if cfg.signing_key else None
         self.params = FileParamStore(cfg.state_dir, cfg.params)
@@ -54,27 +60,47 @@ class Autopilot:
             LOG.info("mission: %d items from %s", len(mission), mission_file)
         self.fence = file_fence_store(cfg.state_dir)
         p = self.params.params
-        self.vehicle = VehicleBehaviour(p, self.missions, cfg.origin, h=1.0 / cfg.rate_hz,
-                                        manual_timeout_s=cfg.manual_timeout_s, fence=self.fence,
-                                        pilot=Pilot(p, cfg.hull, h=1.0 / cfg.rate_hz))
+        self.vehicle = VehicleBehaviour(
+            p,
+            self.missions,
+            cfg.origin,
+            h=1.0 / cfg.rate_hz,
+            manual_timeout_s=cfg.manual_timeout_s,
+            fence=self.fence,
+            pilot=Pilot(p, cfg.hull, h=1.0 / cfg.rate_hz),
+        )
         self.pilot = self.vehicle.pilot
         self.tlog = TlogWriter(cfg.log_dir, int(cfg.tlog_max_mb * 2**20), cfg.log_keep)
         self.control_log = ControlLog(cfg.log_dir, int(cfg.control_log_max_mb * 2**20), cfg.log_keep)
         self.corner_paths = CornerPathLog(cfg.log_dir)
         # the log files a GCS may download (MAVLink log protocol), all but the ones being written erasable
         logs = DirectoryLogs(cfg.log_dir, lambda: (self.tlog.file.path, self.control_log.file.path))
-        self.endpoint = VehicleEndpoint(self.params, self.missions, cfg.sysid, cfg.compid, vehicle=self.vehicle.vehicle,
-                                        fence=self.fence, logs=logs)
+        self.endpoint = VehicleEndpoint(
+            self.params, self.missions, cfg.sysid, cfg.compid, vehicle=self.vehicle.vehicle, fence=self.fence, logs=logs
+        )
         self.snapshot = Snapshot(origin=cfg.origin, home=self.missions.home)
-        self.gcs = GcsService(self.endpoint, list(cfg.gcs), self.key, snapshot=lambda: self.snapshot,
-                              on_event=self.on_event, clock=wall_clock, tap=self.tlog.write)
+        self.gcs = GcsService(
+            self.endpoint,
+            list(cfg.gcs),
+            self.key,
+            snapshot=lambda: self.snapshot,
+            on_event=self.on_event,
+            clock=wall_clock,
+            tap=self.tlog.write,
+        )
         self.nav = NavInput(cfg, clock, p, self.pilot.hull)
         codec = ThrusterCodec.from_mapping(cfg.can, cfg.base_dir)
-        self.thrusters = thrusters or CanThrusterDriver(codec, cfg.can_interface, cfg.can_channel, clock.now,
-                                                        p["FS_ESC_TOUT"], cfg.can_options)
+        self.thrusters = thrusters or CanThrusterDriver(
+            codec, cfg.can_interface, cfg.can_channel, clock.now, p["FS_ESC_TOUT"], cfg.can_options
+        )
         self.pacing = None if self.nav.sim_clock else GcsPacing(self.gcs, cfg.rate_hz, clock.now, wall_clock)
-        self.loop = FixedRateLoop(clock, 1.0 / cfg.rate_hz, self.step, quiet=self.pacing and self.pacing.quiet,
-                                  busy=self.pacing and self.pacing.busy)
+        self.loop = FixedRateLoop(
+            clock,
+            1.0 / cfg.rate_hz,
+            self.step,
+            quiet=self.pacing and self.pacing.quiet,
+            busy=self.pacing and self.pacing.busy,
+        )
         if self.pacing is not None:
             self.pacing.loop = self.loop
         self.systemd = SystemdNotifier()
@@ -130,9 +156,18 @@ class Autopilot:
         sample = self.nav.latest(now)
         th = self.thrusters.health(now)
         gcs_seen = max(self.endpoint.gcs_seen.values(), default=None)
-        inp = TickInput(now, sample.nav, sample.fresh, th.ok, th.reason,
-                        None if gcs_seen is None else self.wall() - gcs_seen, self.loop.stats.overruns_in_a_row,
-                        getattr(th, "voltage_v", None), getattr(th, "current_a", None), sample.sigma_m)
+        inp = TickInput(
+            now,
+            sample.nav,
+            sample.fresh,
+            th.ok,
+            th.reason,
+            None if gcs_seen is None else self.wall() - gcs_seen,
+            self.loop.stats.overruns_in_a_row,
+            getattr(th, "voltage_v", None),
+            getattr(th, "current_a", None),
+            sample.sigma_m,
+        )
         out = self.vehicle.tick(inp)
         self.endpoint.health = self.vehicle.health
         for ev in out.events:
@@ -150,15 +185,20 @@ class Autopilot:
         rec.esc_rpm_port, rec.esc_rpm_stbd = (float(th.rpm.get(k, math.nan)) for k in ("port", "stbd"))
         estimator = self.nav.status(now)
         if estimator is not None:
-            rec.pos_sigma_m, rec.fixes, rec.fixes_refused = (estimator.position_sigma_m, estimator.fixes,
-                                                             estimator.fixes_refused)
+            rec.pos_sigma_m, rec.fixes, rec.fixes_refused = (
+                estimator.position_sigma_m,
+                estimator.fixes,
+                estimator.fixes_refused,
+            )
             rec.current_n, rec.current_e = estimator.current_n_ms, estimator.current_e_ms
             refused = self.nav.refusal_news(now)
             if refused is not None:
                 v = self.vehicle.vehicle
                 self._announce([Event(Kind.FIX_REFUSED, v.armed, v.mode, detail=refused)])
         self._update_snapshot(rec, sample, th, estimator)
-        if self.vehicle.vehicle.armed or self.pilot.params["LOG_DISARMED"]:  # a vehicle sits disarmed for hours: no log by default
+        if (
+            self.vehicle.vehicle.armed or self.pilot.params["LOG_DISARMED"]
+        ):  # a vehicle sits disarmed for hours: no log by default
             self.control_log.write(rec)
 
     def _thrust(self, th, out) -> tuple[float, float]:
@@ -172,15 +212,32 @@ class Autopilot:
     def _update_snapshot(self, rec, sample, th, estimator) -> None:
         s, b = self.snapshot, self.vehicle
         s.take(rec)
-        s.nav, s.home, s.nav_ok, s.thrusters_ok, s.estimator = sample.nav, self.missions.home, sample.fresh, th.ok, estimator
+        s.nav, s.home, s.nav_ok, s.thrusters_ok, s.estimator = (
+            sample.nav,
+            self.missions.home,
+            sample.fresh,
+            th.ok,
+            estimator,
+        )
         s.battery = b.battery.state
-        s.fence_present, s.fence_enabled, s.fence_breached = not self.fence.fence.empty, b.fence_active, b.fence_breached
+        s.fence_present, s.fence_enabled, s.fence_breached = (
+            not self.fence.fence.empty,
+            b.fence_active,
+            b.fence_breached,
+        )
         s.max_rpm = self.pilot.params["THR_MAX_RPM"]
-        s.system_status = (MAV.MAV_STATE_CRITICAL if b.failsafes.active else MAV.MAV_STATE_ACTIVE if b.vehicle.armed
-                           else MAV.MAV_STATE_STANDBY)
+        s.system_status = (
+            MAV.MAV_STATE_CRITICAL
+            if b.failsafes.active
+            else MAV.MAV_STATE_ACTIVE
+            if b.vehicle.armed
+            else MAV.MAV_STATE_STANDBY
+        )
         st = self.loop.stats
         s.loop_period_ms = st.last_period_s * 1e3
-        s.load_permille = int(min(1000, 1000 * st.last_step_s * self.cfg.rate_hz)) if math.isfinite(st.last_step_s) else 0
+        s.load_permille = (
+            int(min(1000, 1000 * st.last_step_s * self.cfg.rate_hz)) if math.isfinite(st.last_step_s) else 0
+        )
         n, off = len(self.missions.mission), self.endpoint.missions.offset
         s.mission_total = n + off if n else 0
         s.mission_seq = self.missions.current + off if n else 0

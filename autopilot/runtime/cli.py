@@ -19,27 +19,47 @@ LOG = logging.getLogger("uuv-autopilot")
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="uuv-autopilot", description=__doc__)
     p.add_argument("--config", metavar="FILE", help="YAML configuration (overrides config/autopilot.yaml)")
-    p.add_argument("--gcs", action="append", metavar="URL",
-                   help="GCS link, pymavlink style (repeatable; replaces the config's list). "
-                        "Default udpout:127.0.0.1:14550 and tcpin:127.0.0.1:5760; append ,ro for read-only")
+    p.add_argument(
+        "--gcs",
+        action="append",
+        metavar="URL",
+        help="GCS link, pymavlink style (repeatable; replaces the config's list). "
+        "Default udpout:127.0.0.1:14550 and tcpin:127.0.0.1:5760; append ,ro for read-only",
+    )
     p.add_argument("--nav", metavar="URL", help="navigation (ODOMETRY) link, default udpin:127.0.0.1:14660")
-    p.add_argument("--can", metavar="INTERFACE:CHANNEL", help="python-can bus, e.g. socketcan:can0, virtual:test, "
-                                                              "udp_multicast:239.74.163.2")
+    p.add_argument(
+        "--can",
+        metavar="INTERFACE:CHANNEL",
+        help="python-can bus, e.g. socketcan:can0, virtual:test, udp_multicast:239.74.163.2",
+    )
     p.add_argument("--mission", metavar="FILE", help="load this mission (.plan or .waypoints) at start-up")
     p.add_argument("--signing-key", metavar="KEY|FILE", help="MAVLink 2 signing key: 64 hex characters or a file")
     p.add_argument("--log-dir", metavar="DIR", help="control log and .tlog directory")
     p.add_argument("--state-dir", metavar="DIR", help="persisted mission and parameters")
     p.add_argument("--uvloop", action="store_true", help="run on uvloop if installed")
-    p.add_argument("--rt-priority", type=int, metavar="N",
-                   help="run under SCHED_FIFO at priority N (1-99; 0 = the OS default; overrides loop.rt_priority)")
-    p.add_argument("--sim-clock", action="store_true",
-                   help="SITL: run the control loop on the simulator's clock (ODOMETRY/SYSTEM_TIME time stamps)")
-    p.add_argument("--write-service", metavar="PATH|-",
-                   help="write a systemd unit for this installation (its real path) to PATH and exit; "
-                        "see docs/vehicle.md")
+    p.add_argument(
+        "--rt-priority",
+        type=int,
+        metavar="N",
+        help="run under SCHED_FIFO at priority N (1-99; 0 = the OS default; overrides loop.rt_priority)",
+    )
+    p.add_argument(
+        "--sim-clock",
+        action="store_true",
+        help="SITL: run the control loop on the simulator's clock (ODOMETRY/SYSTEM_TIME time stamps)",
+    )
+    p.add_argument(
+        "--write-service",
+        metavar="PATH|-",
+        help="write a systemd unit for this installation (its real path) to PATH and exit; see docs/vehicle.md",
+    )
     p.add_argument("--service-user", default="uuv", metavar="USER", help="with --write-service: the unit's User=")
-    p.add_argument("--service-can", default="can0:500000", metavar="IFACE:BITRATE",
-                   help="with --write-service: the CAN interface the unit brings up (default can0:500000)")
+    p.add_argument(
+        "--service-can",
+        default="can0:500000",
+        metavar="IFACE:BITRATE",
+        help="with --write-service: the CAN interface the unit brings up (default can0:500000)",
+    )
     p.add_argument("-v", "--verbose", action="store_true")
     return p
 
@@ -59,8 +79,12 @@ def write_service(dest: str, user: str, can_spec: str) -> int:
     exe = shutil.which("uuv-autopilot", path=os.path.dirname(sys.executable)) or shutil.which("uuv-autopilot")
     exe = os.path.abspath(exe) if exe else f"{os.path.abspath(sys.executable)} -m autopilot.runtime.cli"
     text = config_file("systemd", "uuv-autopilot.service").read_text()
-    text = (text.replace("@EXEC@", exe).replace("@USER@", user).replace("@CAN@", iface)
-            .replace("@BITRATE@", bitrate or "500000"))
+    text = (
+        text.replace("@EXEC@", exe)
+        .replace("@USER@", user)
+        .replace("@CAN@", iface)
+        .replace("@BITRATE@", bitrate or "500000")
+    )
     if dest == "-":
         sys.stdout.write(text)
     else:
@@ -68,8 +92,10 @@ def write_service(dest: str, user: str, can_spec: str) -> int:
             Path(dest).write_text(text)
         except OSError as exc:
             raise ConfigError(f"--write-service {dest}: cannot write ({exc.strerror or exc})") from None
-        print(f"uuv-autopilot: wrote {dest} (ExecStart={exe}); install it with "
-              f"`sudo cp {dest} /etc/systemd/system/ && sudo systemctl daemon-reload`")
+        print(
+            f"uuv-autopilot: wrote {dest} (ExecStart={exe}); install it with "
+            f"`sudo cp {dest} /etc/systemd/system/ && sudo systemctl daemon-reload`"
+        )
     return 0
 
 
@@ -90,19 +116,28 @@ def make_config(args):
         raise ConfigError(f"--rt-priority {args.rt_priority}: expected 0 (the OS default) to 99")
     for u in (args.gcs or []) + ([args.nav] if args.nav else []):
         LinkSpec.parse(u)
-    return with_overrides(cfg, gcs=tuple(args.gcs) if args.gcs else None, nav=args.nav, can_interface=can_if,
-                          can_channel=can_ch, signing_key=args.signing_key, rt_priority=args.rt_priority,
-                          log_dir=Path(args.log_dir) if args.log_dir else None,
-                          state_dir=Path(args.state_dir) if args.state_dir else None)
+    return with_overrides(
+        cfg,
+        gcs=tuple(args.gcs) if args.gcs else None,
+        nav=args.nav,
+        can_interface=can_if,
+        can_channel=can_ch,
+        signing_key=args.signing_key,
+        rt_priority=args.rt_priority,
+        log_dir=Path(args.log_dir) if args.log_dir else None,
+        state_dir=Path(args.state_dir) if args.state_dir else None,
+    )
 
 
 def report(cfg, mission_file) -> str:
-    lines = [f"uuv-autopilot: config {cfg.source}",
-             f"  system {cfg.sysid} component {cfg.compid}; GCS links: {', '.join(cfg.gcs)}",
-             f"  navigation (ODOMETRY): {cfg.nav}; origin {cfg.origin.lat_deg:.6f}, {cfg.origin.lon_deg:.6f}",
-             f"  thrusters: CAN {cfg.can_interface}:{cfg.can_channel}",
-             f"  loop {cfg.rate_hz:g} Hz{f' at SCHED_FIFO {cfg.rt_priority}' if cfg.rt_priority else ''}; logs in {cfg.log_dir}; state in {cfg.state_dir}"
-             + ("; MAVLink signing on" if cfg.signing_key else "")]
+    lines = [
+        f"uuv-autopilot: config {cfg.source}",
+        f"  system {cfg.sysid} component {cfg.compid}; GCS links: {', '.join(cfg.gcs)}",
+        f"  navigation (ODOMETRY): {cfg.nav}; origin {cfg.origin.lat_deg:.6f}, {cfg.origin.lon_deg:.6f}",
+        f"  thrusters: CAN {cfg.can_interface}:{cfg.can_channel}",
+        f"  loop {cfg.rate_hz:g} Hz{f' at SCHED_FIFO {cfg.rt_priority}' if cfg.rt_priority else ''}; logs in "
+        f"{cfg.log_dir}; state in {cfg.state_dir}" + ("; MAVLink signing on" if cfg.signing_key else ""),
+    ]
     if mission_file:
         lines.append(f"  mission file: {mission_file}")
     return "\n".join(lines)
@@ -146,8 +181,9 @@ def main(argv: list[str] | None = None) -> int:
         except ConfigError as exc:
             print(f"uuv-autopilot: error: {exc}", file=sys.stderr)
             return 2
-    logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO,
-                        format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+    logging.basicConfig(
+        level=logging.DEBUG if args.verbose else logging.INFO, format="%(asctime)s %(levelname)s %(name)s: %(message)s"
+    )
     try:
         cfg = make_config(args)
         from .realtime import use_fifo

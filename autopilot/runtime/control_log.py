@@ -27,8 +27,9 @@ LOG = logging.getLogger(__name__)
 
 class ControlLog:
     def __init__(self, directory: str | Path, max_bytes: int = 20 << 20, keep: int = 10, retry_s: float = 30.0):
-        self.file = RotatingFile(directory, "control", "csv", max_bytes, keep, header=",".join(COLUMNS) + "\n",
-                                 retry_s=retry_s)
+        self.file = RotatingFile(
+            directory, "control", "csv", max_bytes, keep, header=",".join(COLUMNS) + "\n", retry_s=retry_s
+        )
 
     @property
     def counters(self) -> dict:
@@ -65,6 +66,13 @@ class CornerPathLog:
             where_to = str(name)
         except OSError as e:
             where_to = f"not written ({e})"
-        LOG.info("corner path: %d arcs (radius %.1f-%.1f m, %.2f-%.2f m/s), %d pivots; points: %s", arcs.sum(),
-                 c.radius[arcs].min(initial=math.inf), c.radius[arcs].max(initial=0.0),
-                 c.speed[arcs].min(initial=math.inf), c.speed[arcs].max(initial=0.0), pivots.sum(), where_to)
+        LOG.info(
+            "corner path: %d arcs (radius %.1f-%.1f m, %.2f-%.2f m/s), %d pivots; points: %s",
+            arcs.sum(),
+            c.radius[arcs].min(initial=math.inf),
+            c.radius[arcs].max(initial=0.0),
+            c.speed[arcs].min(initial=math.inf),
+            c.speed[arcs].max(initial=0.0),
+            pivots.sum(),
+            where_to,
+        )

@@ -11,7 +11,7 @@ from __future__ import annotations
 import asyncio
 import logging
 import time
-from typing import Callable
+from collections.abc import Callable
 
 from autopilot.protocol.common import Reply
 from autopilot.protocol.endpoint import VehicleEndpoint
@@ -25,9 +25,16 @@ TICK_S = 0.05
 
 
 class GcsService:
-    def __init__(self, endpoint: VehicleEndpoint, urls: list[str], key: bytes | None = None,
-                 snapshot: Callable[[], Snapshot] | None = None, on_event: Callable[[object], None] | None = None,
-                 clock: Callable[[], float] = time.monotonic, tap: Callable[[bytes], None] | None = None):
+    def __init__(
+        self,
+        endpoint: VehicleEndpoint,
+        urls: list[str],
+        key: bytes | None = None,
+        snapshot: Callable[[], Snapshot] | None = None,
+        on_event: Callable[[object], None] | None = None,
+        clock: Callable[[], float] = time.monotonic,
+        tap: Callable[[bytes], None] | None = None,
+    ):
         self.endpoint = endpoint
         self.links = LinkManager(urls, endpoint.sysid, endpoint.compid, self._on_message, key, tap)
         self.snapshot = snapshot or (lambda: endpoint.snapshot)

@@ -25,8 +25,8 @@ import math
 import socket
 import struct
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 from autopilot.config import ConfigError
 from autopilot.protocol.common import Peer
@@ -35,12 +35,28 @@ from .signing import make_mavlink
 
 LOG = logging.getLogger(__name__)
 
-WRITE_MESSAGES = frozenset({
-    "COMMAND_LONG", "COMMAND_INT", "SET_MODE", "MANUAL_CONTROL", "RC_CHANNELS_OVERRIDE", "PARAM_SET", "MISSION_COUNT", "MISSION_ITEM",
-    "MISSION_ITEM_INT", "MISSION_CLEAR_ALL", "MISSION_SET_CURRENT", "MISSION_WRITE_PARTIAL_LIST", "SET_HOME_POSITION",
-    "SET_POSITION_TARGET_GLOBAL_INT", "SET_POSITION_TARGET_LOCAL_NED", "SETUP_SIGNING", "FILE_TRANSFER_PROTOCOL",
-    "LOG_ERASE",
-})
+WRITE_MESSAGES = frozenset(
+    {
+        "COMMAND_LONG",
+        "COMMAND_INT",
+        "SET_MODE",
+        "MANUAL_CONTROL",
+        "RC_CHANNELS_OVERRIDE",
+        "PARAM_SET",
+        "MISSION_COUNT",
+        "MISSION_ITEM",
+        "MISSION_ITEM_INT",
+        "MISSION_CLEAR_ALL",
+        "MISSION_SET_CURRENT",
+        "MISSION_WRITE_PARTIAL_LIST",
+        "SET_HOME_POSITION",
+        "SET_POSITION_TARGET_GLOBAL_INT",
+        "SET_POSITION_TARGET_LOCAL_NED",
+        "SETUP_SIGNING",
+        "FILE_TRANSFER_PROTOCOL",
+        "LOG_ERASE",
+    }
+)
 LOG_DATA_ID = 120  # MAVLINK_MSG_ID_LOG_DATA
 
 
@@ -63,8 +79,10 @@ class LinkSpec:
         kind, sep, rest = text.partition(":")
         host, sep2, port = rest.rpartition(":")
         if kind not in ("udpout", "udpin", "tcpin", "tcp") or not sep or not sep2:
-            raise ConfigError(f"link {url!r}: expected udpout:HOST:PORT, udpin:HOST:PORT, tcpin:HOST:PORT, tcp:HOST:PORT "
-                              "or serial:DEVICE:BAUD")
+            raise ConfigError(
+                f"link {url!r}: expected udpout:HOST:PORT, udpin:HOST:PORT, tcpin:HOST:PORT, tcp:HOST:PORT "
+                "or serial:DEVICE:BAUD"
+            )
         try:
             p = int(port)
         except ValueError:
@@ -78,9 +96,9 @@ class LinkSpec:
         """serial:DEVICE[:BAUD][,ro] or pymavlink's DEVICE[,BAUD][,ro] (host: the device, port: the baud)."""
         parts = [o.strip() for o in opts.split(",")] if opts else []
         if text.startswith("serial:"):
-            device, _, baud = text[len("serial:"):].rpartition(":")
+            device, _, baud = text[len("serial:") :].rpartition(":")
             if not device or not baud.isdigit():  # serial:/dev/ttyUSB0 (no baud)
-                device, baud = text[len("serial:"):], "57600"
+                device, baud = text[len("serial:") :], "57600"
         else:
             device = text
             baud = parts.pop(0) if parts and parts[0].isdigit() else "57600"
@@ -96,8 +114,17 @@ class LinkSpec:
 class Link:
     """One MAVLink peer (or, for udpin, the set of addresses that have talked to us)."""
 
-    def __init__(self, link_id: int, spec: LinkSpec, sysid: int, compid: int, key: bytes | None,
-                 on_message: Callable, write: Callable[[bytes], None], tap: Callable[[bytes], None] | None = None):
+    def __init__(
+        self,
+        link_id: int,
+        spec: LinkSpec,
+        sysid: int,
+        compid: int,
+        key: bytes | None,
+        on_message: Callable,
+        write: Callable[[bytes], None],
+        tap: Callable[[bytes], None] | None = None,
+    ):
         self.id = link_id
         self.spec = spec
         self.mav = make_mavlink(sysid, compid, key, link_id)
@@ -132,7 +159,7 @@ class Link:
                 # pymavlink frees its buffer only when a read ends exactly on a frame boundary; a TCP
                 # stream read under backlog rarely does, so drop the consumed bytes here: what is
                 # left is at most one partial frame.
-                del mav.buf[:mav.buf_index]
+                del mav.buf[: mav.buf_index]
                 mav.buf_index = 0
         for msg in msgs:
             kind = msg.get_type()
@@ -169,7 +196,7 @@ class Link:
 
 
 class _Udp(asyncio.DatagramProtocol):
-    def __init__(self, owner: "LinkManager", spec: LinkSpec):
+    def __init__(self, owner: LinkManager, spec: LinkSpec):
         self.owner, self.spec = owner, spec
         self.transport = None
         self.link: Link | None = None
@@ -206,7 +233,7 @@ class _Tcp(asyncio.BufferedProtocol):
 
     READ_BYTES = 1024
 
-    def __init__(self, owner: "LinkManager", spec: LinkSpec):
+    def __init__(self, owner: LinkManager, spec: LinkSpec):
         self.owner, self.spec = owner, spec
         self.transport = None
         self.link: Link | None = None
@@ -248,7 +275,7 @@ class _Serial:
     READ_BYTES = 1024
     REOPEN_S = 2.0
 
-    def __init__(self, owner: "LinkManager", spec: LinkSpec):
+    def __init__(self, owner: LinkManager, spec: LinkSpec):
         self.owner, self.spec = owner, spec
         self.port = None
         self.link: Link | None = None
@@ -331,8 +358,16 @@ class _Serial:
 class LinkManager:
     """All GCS links; ``on_message(msg, peer)`` for what arrives, ``send(msg, link)`` to answer."""
 
-    def __init__(self, urls: list[str], sysid: int, compid: int, on_message: Callable, key: bytes | None = None,
-                 tap: Callable[[bytes], None] | None = None, clock: Callable[[], float] = time.monotonic):
+    def __init__(
+        self,
+        urls: list[str],
+        sysid: int,
+        compid: int,
+        on_message: Callable,
+        key: bytes | None = None,
+        tap: Callable[[bytes], None] | None = None,
+        clock: Callable[[], float] = time.monotonic,
+    ):
         self.specs = [LinkSpec.parse(u) for u in urls]
         self.tap = tap  # every frame in and out, e.g. to a .tlog
         self.sysid, self.compid, self.key = sysid, compid, key
@@ -382,19 +417,23 @@ class LinkManager:
         for spec in self.specs:
             try:
                 if spec.kind == "udpout":
-                    tr, _ = await loop.create_datagram_endpoint(lambda s=spec: _Udp(self, s),
-                                                                remote_addr=(spec.host, spec.port))
+                    tr, _ = await loop.create_datagram_endpoint(
+                        lambda s=spec: _Udp(self, s), remote_addr=(spec.host, spec.port)
+                    )
                     self._transports.append(tr)
                 elif spec.kind == "udpin":
-                    tr, _ = await loop.create_datagram_endpoint(lambda s=spec: _Udp(self, s),
-                                                                local_addr=(spec.host, spec.port))
+                    tr, _ = await loop.create_datagram_endpoint(
+                        lambda s=spec: _Udp(self, s), local_addr=(spec.host, spec.port)
+                    )
                     self._transports.append(tr)
                 elif spec.kind == "serial":
                     ser = _Serial(self, spec)
                     ser.open()
                     self._serials.append(ser)
                 elif spec.kind == "tcpin":
-                    srv = await loop.create_server(lambda s=spec: _Tcp(self, s), spec.host, spec.port, reuse_address=True)
+                    srv = await loop.create_server(
+                        lambda s=spec: _Tcp(self, s), spec.host, spec.port, reuse_address=True
+                    )
                     self._servers.append(srv)
                 else:
                     self._tasks.append(asyncio.create_task(self._tcp_client(spec)))
@@ -535,7 +574,7 @@ class PolledUdpIn:
             arrival = now
             for level, kind, raw in anc:
                 if level == socket.SOL_SOCKET and kind == SO_TIMESTAMPNS and len(raw) >= _TIMESPEC.size:
-                    sec, nsec = _TIMESPEC.unpack(raw[:_TIMESPEC.size])
+                    sec, nsec = _TIMESPEC.unpack(raw[: _TIMESPEC.size])
                     if offset is None:
                         offset = time.time() - time.monotonic()
                     arrival = min(now, max(now - self.max_age_s, sec + nsec * 1e-9 - offset))

@@ -10,8 +10,8 @@ lists again; ArduPilot's numbers do not move, its logs are not rotated away unde
 from __future__ import annotations
 
 import logging
+from collections.abc import Callable, Iterable
 from pathlib import Path
-from typing import Callable, Iterable
 
 from autopilot.protocol.logs import LogFile
 

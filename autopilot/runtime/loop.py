@@ -17,8 +17,9 @@ import asyncio
 import math
 import time
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable, Protocol
+from typing import Protocol
 
 
 class Clock(Protocol):
@@ -164,9 +165,15 @@ class LoopStats:
             return {"ticks": self.ticks, "overruns": self.overruns}
         lat = sorted(window)
         p = lambda q: lat[min(len(lat) - 1, int(q * len(lat)))]  # noqa: E731
-        return {"ticks": self.ticks, "overruns": self.overruns, "skipped": self.skipped,
-                "lateness_mean_ms": 1e3 * sum(lat) / len(lat), "lateness_p99_ms": 1e3 * p(0.99),
-                "lateness_max_ms": 1e3 * lat[-1], "last_period_ms": 1e3 * self.last_period_s}
+        return {
+            "ticks": self.ticks,
+            "overruns": self.overruns,
+            "skipped": self.skipped,
+            "lateness_mean_ms": 1e3 * sum(lat) / len(lat),
+            "lateness_p99_ms": 1e3 * p(0.99),
+            "lateness_max_ms": 1e3 * lat[-1],
+            "last_period_ms": 1e3 * self.last_period_s,
+        }
 
 
 class FixedRateLoop:
@@ -183,9 +190,16 @@ class FixedRateLoop:
     them all at once keeps the tick's lateness lower (docs/reliability.md).
     """
 
-    def __init__(self, clock: Clock, period_s: float, step: Callable[[float], None], window: int = 3000,
-                 quiet: Callable[[bool], None] | None = None, quiet_s: float = 0.003,
-                 busy: Callable[[], bool] | None = None):
+    def __init__(
+        self,
+        clock: Clock,
+        period_s: float,
+        step: Callable[[float], None],
+        window: int = 3000,
+        quiet: Callable[[bool], None] | None = None,
+        quiet_s: float = 0.003,
+        busy: Callable[[], bool] | None = None,
+    ):
         self.clock = clock
         self.period_s = period_s
         self.step = step

@@ -29,16 +29,23 @@ class NavInput:
     def __init__(self, cfg: AppConfig, clock: Clock, params, hull=None):
         self.clock = clock
         self.sim_clock = isinstance(clock, SimClock)
-        self.nav_clock = NavClock(cfg.nav_time.mode, cfg.nav_time.max_rtt_s,
-                                  epoch_offset=lambda: time.time() - clock.now())
+        self.nav_clock = NavClock(
+            cfg.nav_time.mode, cfg.nav_time.max_rtt_s, epoch_offset=lambda: time.time() - clock.now()
+        )
         if cfg.nav_source == "sensors":
-            self.source = SensorNavSource(cfg.sensors, cfg.origin, params["FS_NAV_TOUT"], params["FS_POS_SIGMA"],
-                                          nav_clock=self.nav_clock, clock=clock.now, hull=hull)
+            self.source = SensorNavSource(
+                cfg.sensors,
+                cfg.origin,
+                params["FS_NAV_TOUT"],
+                params["FS_POS_SIGMA"],
+                nav_clock=self.nav_clock,
+                clock=clock.now,
+                hull=hull,
+            )
         else:
             self.source = NavSource(params["FS_NAV_TOUT"], clock=self.nav_clock)
         spec = LinkSpec.parse(cfg.nav)
-        self.poller = (PolledUdpIn(spec, cfg.sysid, cfg.compid)
-                       if spec.kind == "udpin" and not self.sim_clock else None)
+        self.poller = PolledUdpIn(spec, cfg.sysid, cfg.compid) if spec.kind == "udpin" and not self.sim_clock else None
         self.links = LinkManager([] if self.poller else [cfg.nav], cfg.sysid, cfg.compid, self._on_message)
         self._out = self.poller or self.links  # where TIMESYNC goes: the nav link, read either way
 

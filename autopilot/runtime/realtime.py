@@ -23,8 +23,10 @@ def use_fifo(priority: int) -> str | None:
     try:
         os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
     except PermissionError:
-        return (f"no permission for SCHED_FIFO priority {priority} (needs CAP_SYS_NICE or an rtprio limit, "
-                "e.g. systemd's CPUSchedulingPolicy=fifo)")
+        return (
+            f"no permission for SCHED_FIFO priority {priority} (needs CAP_SYS_NICE or an rtprio limit, "
+            "e.g. systemd's CPUSchedulingPolicy=fifo)"
+        )
     except OSError as exc:
         return f"SCHED_FIFO priority {priority}: {exc.strerror or exc}"
     return None

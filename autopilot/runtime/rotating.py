@@ -16,8 +16,17 @@ LOG = logging.getLogger(__name__)
 
 
 class RotatingFile:
-    def __init__(self, directory: str | Path, prefix: str, suffix: str, max_bytes: int, keep: int,
-                 binary: bool = False, header: str = "", retry_s: float = 30.0):
+    def __init__(
+        self,
+        directory: str | Path,
+        prefix: str,
+        suffix: str,
+        max_bytes: int,
+        keep: int,
+        binary: bool = False,
+        header: str = "",
+        retry_s: float = 30.0,
+    ):
         self.dir = Path(directory)
         self.prefix, self.suffix, self.binary, self.header = prefix, suffix, binary, header
         self.max_bytes, self.keep, self.retry_s = max_bytes, keep, retry_s
@@ -31,7 +40,9 @@ class RotatingFile:
         self.dir.mkdir(parents=True, exist_ok=True)
         self._n += 1
         path = self.dir / f"{self.prefix}_{time.strftime('%Y%m%d_%H%M%S')}_{self._n:03d}.{self.suffix}"
-        self._f = path.open("wb" if self.binary else "w", buffering=1 << 16, **({} if self.binary else {"encoding": "ascii"}))
+        self._f = path.open(
+            "wb" if self.binary else "w", buffering=1 << 16, **({} if self.binary else {"encoding": "ascii"})
+        )
         self._written = 0
         self.counters["files"] += 1
         if self.header:

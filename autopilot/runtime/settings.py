@@ -12,14 +12,13 @@ from pathlib import Path
 from typing import Any
 
 from autopilot.config import PARAMS, ConfigError, Params, check_number, load_yaml, params_from_mapping
+from autopilot.core.estimator import EstimatorSettings
 from autopilot.core.geo import Home
 from autopilot.core.hull import Hull
 from autopilot.resources import config_file
-
 from drivers.sensor_nav import SensorNavSettings
 from drivers.timesync import TIME_MODES
 from drivers.ugps import UgpsError, parse_url
-from autopilot.core.estimator import EstimatorSettings
 
 from .links import LinkSpec
 
@@ -61,6 +60,7 @@ class AppConfig:
 
 # the estimator's current and error model (core.estimator.EstimatorSettings: m/s, m/s or rad per sqrt s)
 WALKS = ("current_sigma_ms", "current_walk_ms", "water_sigma_ms", "position_walk_ms", "heading_walk_rads")
+
 
 def _merge(base: dict, over: dict) -> dict:
     out = dict(base)
@@ -132,8 +132,9 @@ def _navigation(tree: dict, src: str) -> tuple[str, SensorNavSettings, NavTimeSe
         _keys(gps, f"{where}.gps", ("link", "uere_m"))
         link = gps.get("link")
         if not isinstance(link, str) or link.partition(":")[0] not in ("udp", "tcp", "serial"):
-            raise ConfigError(f"{where}.gps.link: expected udp:HOST:PORT, tcp:HOST:PORT or serial:DEVICE[:BAUD], "
-                              f"got {link!r}")
+            raise ConfigError(
+                f"{where}.gps.link: expected udp:HOST:PORT, tcp:HOST:PORT or serial:DEVICE[:BAUD], got {link!r}"
+            )
     ugps, usbl = sub["ugps"], sub["usbl"]
     if ugps is not None:
         _keys(ugps, f"{where}.ugps", ("url", "rate_hz", "latency_s", "depth_m"))
@@ -145,8 +146,9 @@ def _navigation(tree: dict, src: str) -> tuple[str, SensorNavSettings, NavTimeSe
         _keys(usbl, f"{where}.usbl", ("link", "sigma_m", "latency_s"))
         link = usbl.get("link")
         if not isinstance(link, str) or link.partition(":")[0] not in ("udp", "tcp", "serial"):
-            raise ConfigError(f"{where}.usbl.link: expected udp:HOST:PORT, tcp:HOST:PORT or serial:DEVICE[:BAUD], "
-                              f"got {link!r}")
+            raise ConfigError(
+                f"{where}.usbl.link: expected udp:HOST:PORT, tcp:HOST:PORT or serial:DEVICE[:BAUD], got {link!r}"
+            )
     u, b = ugps or {}, usbl or {}
     depth = u.get("depth_m")
     acoustic = dict(
@@ -156,16 +158,21 @@ def _navigation(tree: dict, src: str) -> tuple[str, SensorNavSettings, NavTimeSe
         ugps_depth_m=None if depth is None else check_number(depth, f"{where}.ugps.depth_m", 0.0, 1000, unit="m"),
         usbl_link=b.get("link"),
         usbl_sigma_m=check_number(b.get("sigma_m", 2.0), f"{where}.usbl.sigma_m", 0.01, 100, unit="m"),
-        usbl_latency_s=check_number(b.get("latency_s", 1.0), f"{where}.usbl.latency_s", 0.0, 10, unit="s"))
+        usbl_latency_s=check_number(b.get("latency_s", 1.0), f"{where}.usbl.latency_s", 0.0, 10, unit="s"),
+    )
     est = sub["estimator"] or {}
-    _keys(est, f"{where}.estimator", ("heading_sigma_deg", "velocity_sigma_ms", "lock_timeout_s", "lost_sigma_ms",
-                                      "initial_sigma_m") + WALKS)
+    _keys(
+        est,
+        f"{where}.estimator",
+        ("heading_sigma_deg", "velocity_sigma_ms", "lock_timeout_s", "lost_sigma_ms", "initial_sigma_m") + WALKS,
+    )
     d = EstimatorSettings()
     w = f"{where}.estimator"
     settings = SensorNavSettings(
         ahrs_sysid=_int(ahrs, "sysid", f"{where}.ahrs", 0, 255),
-        ahrs_yaw_offset_rad=math.radians(check_number(ahrs.get("yaw_offset_deg", 0.0), f"{where}.ahrs.yaw_offset_deg",
-                                                      -180, 180)),
+        ahrs_yaw_offset_rad=math.radians(
+            check_number(ahrs.get("yaw_offset_deg", 0.0), f"{where}.ahrs.yaw_offset_deg", -180, 180)
+        ),
         dvl_host=dvl["host"] if dvl else None,
         dvl_port=_int({"port": (dvl or {}).get("port", 16171)}, "port", f"{where}.dvl", 1, 65535),
         gps_link=gps["link"] if gps else None,
@@ -173,17 +180,25 @@ def _navigation(tree: dict, src: str) -> tuple[str, SensorNavSettings, NavTimeSe
         initial_sigma_m=check_number(est.get("initial_sigma_m", 0.0), f"{w}.initial_sigma_m", 0, 1e5, unit="m"),
         **acoustic,
         estimator=EstimatorSettings(
-            mount_yaw_rad=math.radians(check_number((dvl or {}).get("mount_yaw_deg", 0.0), f"{where}.dvl.mount_yaw_deg",
-                                                    -180, 180)),
+            mount_yaw_rad=math.radians(
+                check_number((dvl or {}).get("mount_yaw_deg", 0.0), f"{where}.dvl.mount_yaw_deg", -180, 180)
+            ),
             max_fom_ms=check_number((dvl or {}).get("max_fom_ms", d.max_fom_ms), f"{where}.dvl.max_fom_ms", 0.001, 10),
-            velocity_sigma_ms=check_number(est.get("velocity_sigma_ms", d.velocity_sigma_ms), f"{w}.velocity_sigma_ms",
-                                           0.0, 10),
-            heading_sigma_rad=math.radians(check_number(est.get("heading_sigma_deg", math.degrees(d.heading_sigma_rad)),
-                                                        f"{w}.heading_sigma_deg", 0.0, 45)),
-            lock_timeout_s=check_number(est.get("lock_timeout_s", d.lock_timeout_s), f"{w}.lock_timeout_s", 0.05, 60,
-                                        unit="s"),
+            velocity_sigma_ms=check_number(
+                est.get("velocity_sigma_ms", d.velocity_sigma_ms), f"{w}.velocity_sigma_ms", 0.0, 10
+            ),
+            heading_sigma_rad=math.radians(
+                check_number(
+                    est.get("heading_sigma_deg", math.degrees(d.heading_sigma_rad)), f"{w}.heading_sigma_deg", 0.0, 45
+                )
+            ),
+            lock_timeout_s=check_number(
+                est.get("lock_timeout_s", d.lock_timeout_s), f"{w}.lock_timeout_s", 0.05, 60, unit="s"
+            ),
             lost_sigma_ms=check_number(est.get("lost_sigma_ms", d.lost_sigma_ms), f"{w}.lost_sigma_ms", 0.0, 10),
-            **{k: check_number(est.get(k, getattr(d, k)), f"{w}.{k}", 0.0, 10) for k in WALKS}))
+            **{k: check_number(est.get(k, getattr(d, k)), f"{w}.{k}", 0.0, 10) for k in WALKS},
+        ),
+    )
     if source == "sensors" and settings.dvl_host is None:
         raise ConfigError(f"{where}.dvl: source 'sensors' needs a DVL (navigation.dvl.host)")
     return source, settings, _nav_time(nav, where)
@@ -209,9 +224,11 @@ def load_app_config(path: str | Path | None = None) -> AppConfig:
             user["params"] = _merge(moved, given)
         unknown = set(user) - TOP_KEYS
         if unknown:
-            raise ConfigError(f"{path}: unknown section(s) {', '.join(sorted(map(str, unknown)))} "
-                              f"(expected {', '.join(sorted(TOP_KEYS))}, or a parameter section: "
-                              f"{', '.join(sorted(PARAM_SECTIONS))})")
+            raise ConfigError(
+                f"{path}: unknown section(s) {', '.join(sorted(map(str, unknown)))} "
+                f"(expected {', '.join(sorted(TOP_KEYS))}, or a parameter section: "
+                f"{', '.join(sorted(PARAM_SECTIONS))})"
+            )
         tree = _merge(defaults, user)
         src = str(path)
         base_dir = Path(path).resolve().parent
@@ -245,10 +262,21 @@ def load_app_config(path: str | Path | None = None) -> AppConfig:
     return AppConfig(
         sysid=int(_num(mav, "sysid", f"{src}: mavlink", 1, 255)),
         compid=int(_num(mav, "compid", f"{src}: mavlink", 1, 255)),
-        gcs=tuple(gcs), nav=nav, nav_source=nav_source, sensors=sensors, nav_time=nav_time, signing_key=key,
-        origin=Home(_num(org, "lat", f"{src}: origin", -90, 90), _num(org, "lon", f"{src}: origin", -180, 180),
-                    _num(org, "alt", f"{src}: origin", -12000, 10000) if "alt" in org else 0.0),
-        can=codec_part, can_interface=can["interface"], can_channel=can["channel"], can_options=opts,
+        gcs=tuple(gcs),
+        nav=nav,
+        nav_source=nav_source,
+        sensors=sensors,
+        nav_time=nav_time,
+        signing_key=key,
+        origin=Home(
+            _num(org, "lat", f"{src}: origin", -90, 90),
+            _num(org, "lon", f"{src}: origin", -180, 180),
+            _num(org, "alt", f"{src}: origin", -12000, 10000) if "alt" in org else 0.0,
+        ),
+        can=codec_part,
+        can_interface=can["interface"],
+        can_channel=can["channel"],
+        can_options=opts,
         rate_hz=_num(_section(tree, "loop", src), "rate_hz", f"{src}: loop", 1, 1000),
         rt_priority=_int(_section(tree, "loop", src), "rt_priority", f"{src}: loop", 0, 99),
         manual_timeout_s=_num(_section(tree, "manual", src), "timeout_s", f"{src}: manual", 0.05, 60),
@@ -257,7 +285,10 @@ def load_app_config(path: str | Path | None = None) -> AppConfig:
         tlog_max_mb=_num(logs, "tlog_max_mb", f"{src}: logs", 0.01, 1e5),
         log_keep=int(_num(logs, "keep", f"{src}: logs", 1, 10000)),
         state_dir=Path(str(tree.get("state_dir") or "state")),
-        params=params, source=src, base_dir=base_dir, hull=_hull(tree.get("vehicle"), base_dir, src),
+        params=params,
+        source=src,
+        base_dir=base_dir,
+        hull=_hull(tree.get("vehicle"), base_dir, src),
     )
 
 

@@ -114,8 +114,17 @@ class FenceFile:
             return Mission()
         try:
             raw = json.loads(self.path.read_text(encoding="utf-8"))
-            items = tuple(MissionItem(int(d["command"]), int(d["frame"]), *(float(v) for v in d["params"]),
-                                      float(d["x"]), float(d["y"]), float(d.get("z", 0.0))) for d in raw["items"])
+            items = tuple(
+                MissionItem(
+                    int(d["command"]),
+                    int(d["frame"]),
+                    *(float(v) for v in d["params"]),
+                    float(d["x"]),
+                    float(d["y"]),
+                    float(d.get("z", 0.0)),
+                )
+                for d in raw["items"]
+            )
         except (OSError, ValueError, KeyError, TypeError) as exc:
             LOG.error("fence: %s unreadable, starting without a fence (%s)", self.path, exc)
             return Mission()
@@ -126,8 +135,19 @@ class FenceFile:
         return Mission(items)
 
     def write(self, items: Mission) -> None:
-        doc = {"items": [{"command": it.command, "frame": it.frame, "params": [it.param1, it.param2, it.param3, it.param4],
-                          "x": it.x, "y": it.y, "z": it.z} for it in items.items]}
+        doc = {
+            "items": [
+                {
+                    "command": it.command,
+                    "frame": it.frame,
+                    "params": [it.param1, it.param2, it.param3, it.param4],
+                    "x": it.x,
+                    "y": it.y,
+                    "z": it.z,
+                }
+                for it in items.items
+            ]
+        }
         try:
             atomic_write(self.path, json.dumps(doc, indent=1) + "\n")
         except OSError as exc:

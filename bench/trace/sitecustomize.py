@@ -13,13 +13,12 @@ import os
 
 if os.environ.get("UUV_TRACE_DIR"):
     import array
+    import asyncio.events
     import atexit
     import gc
     import selectors
     import sys
     import time
-
-    import asyncio.events
 
     _mono, _cpu = time.monotonic, time.thread_time
     _handles, _selects, _gcs = array.array("d"), array.array("d"), array.array("d")
@@ -58,8 +57,12 @@ if os.environ.get("UUV_TRACE_DIR"):
             return  # only the autopilot (python -m autopilot.runtime.cli)
         import numpy as np
 
-        np.savez(os.path.join(os.environ["UUV_TRACE_DIR"], f"trace-{os.getpid()}.npz"),
-                 handles=np.frombuffer(_handles).reshape(-1, 4), selects=np.frombuffer(_selects).reshape(-1, 4),
-                 gc=np.frombuffer(_gcs).reshape(-1, 3), kinds=np.array(sorted(_kinds, key=_kinds.get)))
+        np.savez(
+            os.path.join(os.environ["UUV_TRACE_DIR"], f"trace-{os.getpid()}.npz"),
+            handles=np.frombuffer(_handles).reshape(-1, 4),
+            selects=np.frombuffer(_selects).reshape(-1, 4),
+            gc=np.frombuffer(_gcs).reshape(-1, 3),
+            kinds=np.array(sorted(_kinds, key=_kinds.get)),
+        )
 
     atexit.register(_dump)

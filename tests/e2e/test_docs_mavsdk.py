@@ -27,7 +27,7 @@ DOC_URL = "udpin://127.0.0.1:14550"
 
 def docs_snippet() -> str:
     text = (ROOT / "docs" / "sitl.md").read_text()
-    section = text[text.index("## MAVSDK (Python)"):]
+    section = text[text.index("## MAVSDK (Python)") :]
     m = re.search(r"```python\n(.*?)```", section, re.S)
     assert m, "docs/sitl.md's MAVSDK section has no python block"
     return m.group(1)
@@ -39,10 +39,28 @@ def test_the_docs_mavsdk_example_flies_against_sitl(tmp_path):
     port = free_port()
     script = tmp_path / "mavsdk_example.py"
     script.write_text(code.replace(DOC_URL, f"udpin://127.0.0.1:{port}"))
-    sitl = subprocess.Popen([sys.executable, "-m", "sitl.sitl_cli", "--autopilot", "--instance", str(INSTANCE),
-                             "--scenario", "calm", "--speedup", "10", "--gcs", f"udpout:127.0.0.1:{port}",
-                             "--state-dir", str(tmp_path / "state"), "--log-dir", str(tmp_path / "logs"), "--quiet"],
-                            cwd=ROOT)
+    sitl = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "sitl.sitl_cli",
+            "--autopilot",
+            "--instance",
+            str(INSTANCE),
+            "--scenario",
+            "calm",
+            "--speedup",
+            "10",
+            "--gcs",
+            f"udpout:127.0.0.1:{port}",
+            "--state-dir",
+            str(tmp_path / "state"),
+            "--log-dir",
+            str(tmp_path / "logs"),
+            "--quiet",
+        ],
+        cwd=ROOT,
+    )
     try:
         run = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=300)
     finally:

@@ -25,8 +25,9 @@ def flood_round(conn, beats: list) -> int:
     for _ in range(20):
         conn.mav.param_request_list_send(1, 1)
         conn.mav.mission_request_list_send(1, 1, 0)
-        conn.mav.command_long_send(1, 1, M.MAV_CMD_REQUEST_MESSAGE, 0, M.MAVLINK_MSG_ID_AUTOPILOT_VERSION,
-                                   0, 0, 0, 0, 0, 0)
+        conn.mav.command_long_send(
+            1, 1, M.MAV_CMD_REQUEST_MESSAGE, 0, M.MAVLINK_MSG_ID_AUTOPILOT_VERSION, 0, 0, 0, 0, 0, 0
+        )
         conn.mav.param_request_read_send(1, 1, b"LOS_DELTA", -1)
     while (m := conn.recv_match(blocking=False)) is not None:
         if m.get_type() == "HEARTBEAT" and m.get_srcSystem() == 1:
@@ -36,8 +37,9 @@ def flood_round(conn, beats: list) -> int:
 
 def flood(url: str, stop: threading.Event, stats: dict, key: str) -> None:
     # a connect tried each second for a minute: the SITL may still be starting on a busy machine
-    conn = mavutil.mavlink_connection(url, source_system=200 + len(stats), source_component=190, dialect="common",
-                                      autoreconnect=True, retries=60)
+    conn = mavutil.mavlink_connection(
+        url, source_system=200 + len(stats), source_component=190, dialect="common", autoreconnect=True, retries=60
+    )
     sent, beats = 0, []
     while not stop.is_set():
         sent += flood_round(conn, beats)
@@ -47,16 +49,37 @@ def flood(url: str, stop: threading.Event, stats: dict, key: str) -> None:
 
 
 def test_mission_completes_under_a_request_flood(tmp_path):
-    sitl = subprocess.Popen([sys.executable, "-m", "sitl.sitl_cli", "--autopilot", "--instance", str(INSTANCE), "--mission",
-                             str(PLAN), "--speedup", "20", "--gcs", f"tcpin:127.0.0.1:{TCP + 1}", "--gcs",
-                             f"tcpin:127.0.0.1:{TCP + 2}", "--state-dir", str(tmp_path / "s"), "--log-dir",
-                             str(tmp_path / "l"), "--quiet"])
+    sitl = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "sitl.sitl_cli",
+            "--autopilot",
+            "--instance",
+            str(INSTANCE),
+            "--mission",
+            str(PLAN),
+            "--speedup",
+            "20",
+            "--gcs",
+            f"tcpin:127.0.0.1:{TCP + 1}",
+            "--gcs",
+            f"tcpin:127.0.0.1:{TCP + 2}",
+            "--state-dir",
+            str(tmp_path / "s"),
+            "--log-dir",
+            str(tmp_path / "l"),
+            "--quiet",
+        ]
+    )
     stop = threading.Event()
     stats: dict = {}
     try:
         time.sleep(2.0)
-        floods = [threading.Thread(target=flood, args=(f"tcp:127.0.0.1:{TCP + k}", stop, stats, f"link{k}"), daemon=True)
-                  for k in (1, 2)]
+        floods = [
+            threading.Thread(target=flood, args=(f"tcp:127.0.0.1:{TCP + k}", stop, stats, f"link{k}"), daemon=True)
+            for k in (1, 2)
+        ]
         for t in floods:
             t.start()
         home, mission = load_mission_file(PLAN)
@@ -76,7 +99,10 @@ def test_mission_completes_under_a_request_flood(tmp_path):
     assert summary.mission_complete, summary.reason
     total = sum(s for s, _ in stats.values())
     rate = total / wall
-    print(f"\nflood: {total} requests in {wall:.1f} s = {rate:.0f}/s over 2 links; xtrack RMS {summary.xtrack_rms_m:.3f} m")
+    print(
+        f"\nflood: {total} requests in {wall:.1f} s = {rate:.0f}/s over 2 links; xtrack RMS "
+        f"{summary.xtrack_rms_m:.3f} m"
+    )
     assert rate > 1000  # thousands of messages a second, as asked
     for _, beats in stats.values():
         gaps = [b - a for a, b in zip(beats, beats[1:])]
@@ -117,7 +143,9 @@ def test_a_gcs_that_answers_every_reply_does_not_starve_the_control_loop(tmp_pat
         sitl.close()
     assert failsafe_at is not None, "the nav dropout never raised its failsafe"
     assert cleared_at is not None, f"failsafe not cleared {time.monotonic() - failsafe_at:.0f} s into the storm"
-    print(f"\nstorm: {sent} commands sent; failsafe cleared {cleared_at - failsafe_at:.1f} s (wall) after it was raised")
+    print(
+        f"\nstorm: {sent} commands sent; failsafe cleared {cleared_at - failsafe_at:.1f} s (wall) after it was raised"
+    )
     assert sent > 1000  # it was a storm
     # the 2 s dropout is 0.1 s of wall time at 20x; it clears in ~1 s here, and took 21 s before the fix
     assert cleared_at - failsafe_at < 10.0

@@ -73,10 +73,27 @@ def test_mavsdk_flies_pauses_resumes_returns_and_goes_to(tmp_path):
     from mavsdk.asyncio.plugins.telemetry import FlightMode, TelemetryAsync
 
     port = free_port()
-    sitl = subprocess.Popen([sys.executable, "-m", "sitl.sitl_cli", "--autopilot", "--instance", str(INSTANCE),
-                             "--scenario", "paper-current", "--speedup", str(SPEEDUP),
-                             "--gcs", f"udpout:127.0.0.1:{port}", "--state-dir", str(tmp_path / "state"),
-                             "--log-dir", str(tmp_path / "logs"), "--quiet"])
+    sitl = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "sitl.sitl_cli",
+            "--autopilot",
+            "--instance",
+            str(INSTANCE),
+            "--scenario",
+            "paper-current",
+            "--speedup",
+            str(SPEEDUP),
+            "--gcs",
+            f"udpout:127.0.0.1:{port}",
+            "--state-dir",
+            str(tmp_path / "state"),
+            "--log-dir",
+            str(tmp_path / "logs"),
+            "--quiet",
+        ]
+    )
     seen = {}
 
     async def gcs():

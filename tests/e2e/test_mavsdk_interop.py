@@ -17,8 +17,8 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "runtime"))
 from helpers import VehicleThread, free_port  # noqa: E402
 
-from autopilot.runtime.storage import load_mission_file  # noqa: E402
 from autopilot.resources import config_file  # noqa: E402
+from autopilot.runtime.storage import load_mission_file  # noqa: E402
 
 mavsdk = pytest.importorskip("mavsdk.asyncio", reason="MAVSDK not installed (pip install -e '.[test]')")
 

@@ -8,25 +8,47 @@ import subprocess
 import sys
 import time
 
-from sitl.server import LOCKSTEP_PATIENCE_S
 from test_sitl_e2e import PLAN, CanSniffer, M, arm_and_start, connect
+
+from sitl.server import LOCKSTEP_PATIENCE_S
 
 INSTANCE = 14
 
 
 def autopilot(tmp):
     cfg = tmp / "ap.yaml"
-    cfg.write_text("can: {interface: udp_multicast, channel: '239.74.163.2', options: {port: %d, hop_limit: 0}}\n"
-                   % (43113 + INSTANCE))
-    return subprocess.Popen([sys.executable, "-m", "autopilot.runtime.cli", "--config", str(cfg), "--sim-clock",
-                             "--nav", f"udpin:127.0.0.1:{14660 + 10 * INSTANCE}",
-                             "--gcs", f"tcpin:127.0.0.1:{5760 + 10 * INSTANCE}", "--state-dir", str(tmp / "state"),
-                             "--log-dir", str(tmp / "logs"), "--mission", str(PLAN)],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    cfg.write_text(
+        "can: {interface: udp_multicast, channel: '239.74.163.2', options: {port: %d, hop_limit: 0}}\n"
+        % (43113 + INSTANCE)
+    )
+    return subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "autopilot.runtime.cli",
+            "--config",
+            str(cfg),
+            "--sim-clock",
+            "--nav",
+            f"udpin:127.0.0.1:{14660 + 10 * INSTANCE}",
+            "--gcs",
+            f"tcpin:127.0.0.1:{5760 + 10 * INSTANCE}",
+            "--state-dir",
+            str(tmp / "state"),
+            "--log-dir",
+            str(tmp / "logs"),
+            "--mission",
+            str(PLAN),
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
 
 
 def test_sigkill_and_restart(tmp_path):
-    sim = subprocess.Popen([sys.executable, "-m", "sitl.sitl_cli", "--instance", str(INSTANCE), "--speedup", "10", "--quiet"])
+    sim = subprocess.Popen(
+        [sys.executable, "-m", "sitl.sitl_cli", "--instance", str(INSTANCE), "--speedup", "10", "--quiet"]
+    )
     sniff = CanSniffer(INSTANCE)
     sniff.start()
     ap = autopilot(tmp_path)
@@ -48,10 +70,26 @@ def test_sigkill_and_restart(tmp_path):
         t_kill = time.monotonic()
         time.sleep(LOCKSTEP_PATIENCE_S + 2.0)
         cfg = tmp_path / "ap.yaml"
-        ap = subprocess.Popen([sys.executable, "-m", "autopilot.runtime.cli", "--config", str(cfg), "--sim-clock",
-                               "--nav", f"udpin:127.0.0.1:{14660 + 10 * INSTANCE}",
-                               "--gcs", f"tcpin:127.0.0.1:{5760 + 10 * INSTANCE}", "--state-dir", str(tmp_path / "state"),
-                               "--log-dir", str(tmp_path / "logs")], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        ap = subprocess.Popen(
+            [
+                sys.executable,
+                "-m",
+                "autopilot.runtime.cli",
+                "--config",
+                str(cfg),
+                "--sim-clock",
+                "--nav",
+                f"udpin:127.0.0.1:{14660 + 10 * INSTANCE}",
+                "--gcs",
+                f"tcpin:127.0.0.1:{5760 + 10 * INSTANCE}",
+                "--state-dir",
+                str(tmp_path / "state"),
+                "--log-dir",
+                str(tmp_path / "logs"),
+            ],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
         conn = connect(INSTANCE)
         hb = conn.recv_match(type="HEARTBEAT", blocking=True, timeout=20)
         assert not hb.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED and hb.custom_mode == 4  # disarmed, HOLD (Rover number)

@@ -20,8 +20,8 @@ from pymavlink import mavutil  # noqa: E402
 
 from autopilot.config import Params  # noqa: E402
 from autopilot.core.mission import plan_legs  # noqa: E402
-from autopilot.runtime.storage import load_mission_file  # noqa: E402
 from autopilot.resources import config_file  # noqa: E402
+from autopilot.runtime.storage import load_mission_file  # noqa: E402
 from sitl.mission_runner import PlannedPath  # noqa: E402
 from sitl.server import can_bus_for_instance  # noqa: E402
 
@@ -33,9 +33,26 @@ PLAN = config_file("missions", "paper.plan")
 class Sitl:
     def __init__(self, instance, tmp, *extra):
         self.instance = instance
-        self.p = subprocess.Popen([sys.executable, "-m", "sitl.sitl_cli", "--autopilot", "--instance", str(instance),
-                                   "--mission", str(PLAN), "--speedup", "20", "--state-dir", str(tmp / "state"),
-                                   "--log-dir", str(tmp / "logs"), "--quiet", *extra])
+        self.p = subprocess.Popen(
+            [
+                sys.executable,
+                "-m",
+                "sitl.sitl_cli",
+                "--autopilot",
+                "--instance",
+                str(instance),
+                "--mission",
+                str(PLAN),
+                "--speedup",
+                "20",
+                "--state-dir",
+                str(tmp / "state"),
+                "--log-dir",
+                str(tmp / "logs"),
+                "--quiet",
+                *extra,
+            ]
+        )
 
     def close(self):
         if self.p.poll() is None:
@@ -67,9 +84,14 @@ class CanSniffer(threading.Thread):
 def connect(instance, timeout=60):
     # pymavlink tries a TCP connect `retries` times a second apart (3 by default): give the SITL
     # process the whole timeout to start listening, as a slow machine may need
-    conn = mavutil.mavlink_connection(f"tcp:127.0.0.1:{5760 + 10 * instance}", source_system=255,
-                                      source_component=190, dialect="common", autoreconnect=True,
-                                      retries=timeout)
+    conn = mavutil.mavlink_connection(
+        f"tcp:127.0.0.1:{5760 + 10 * instance}",
+        source_system=255,
+        source_component=190,
+        dialect="common",
+        autoreconnect=True,
+        retries=timeout,
+    )
     end = time.monotonic() + timeout
     while time.monotonic() < end:
         conn.mav.heartbeat_send(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0)
@@ -83,15 +105,32 @@ def upload_plan(conn, mission):
     conn.mav.mission_count_send(1, 1, len(mission), 0)
     end = time.monotonic() + 20
     while time.monotonic() < end:
-        msg = conn.recv_match(type=["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"], blocking=True, timeout=0.5)
+        msg = conn.recv_match(
+            type=["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"], blocking=True, timeout=0.5
+        )
         if msg is None:
             continue
         if msg.get_type() == "MISSION_ACK":
             return msg.type
         it = mission.items[msg.seq]
         scale = 1e7 if it.frame in (0, 3, 5, 6) else 1e4
-        conn.mav.mission_item_int_send(1, 1, msg.seq, it.frame, it.command, 0, 1, it.param1, it.param2, it.param3,
-                                       it.param4, int(round(it.x * scale)), int(round(it.y * scale)), it.z, 0)
+        conn.mav.mission_item_int_send(
+            1,
+            1,
+            msg.seq,
+            it.frame,
+            it.command,
+            0,
+            1,
+            it.param1,
+            it.param2,
+            it.param3,
+            it.param4,
+            int(round(it.x * scale)),
+            int(round(it.y * scale)),
+            it.z,
+            0,
+        )
     return None
 
 
@@ -114,7 +153,7 @@ def reversals_per_minute_from_frames(frames, pole_pairs=7):
     for node in (1, 2):
         rpm = np.array([struct.unpack(">i", f[2][:4])[0] / pole_pairs for f in frames if f[1] == (3 << 8) | node])
         moving = np.nonzero(rpm)[0]
-        rpm = rpm[moving[0]:moving[-1] + 1] if moving.size else rpm[:0]
+        rpm = rpm[moving[0] : moving[-1] + 1] if moving.size else rpm[:0]
         thrust = 80.0 * (rpm / 2000.0) * np.abs(rpm / 2000.0)
         side = np.where(thrust > 20.0, 1, np.where(thrust < -20.0, -1, 0))
         marked = side[side != 0]
@@ -217,7 +256,9 @@ def test_nav_dropout_stops_the_thrusters(tmp_path):
         sitl.close()
         sniff.stop = True
         sniff.join(5)
-    after = [struct.unpack(">i", f[2][:4])[0] for f in sniff.frames if f[1] >> 8 == 3 and t_fs + 0.1 < f[0] < t_fs + 1.0]
+    after = [
+        struct.unpack(">i", f[2][:4])[0] for f in sniff.frames if f[1] >> 8 == 3 and t_fs + 0.1 < f[0] < t_fs + 1.0
+    ]
     before = [struct.unpack(">i", f[2][:4])[0] for f in sniff.frames if f[1] >> 8 == 3 and f[0] < t_fs - 0.2]
     assert after and all(v == 0 for v in after), "thrust must be zero while navigation is stale"
     assert any(v != 0 for v in before)
@@ -225,10 +266,32 @@ def test_nav_dropout_stops_the_thrusters(tmp_path):
 
 def test_auto_exits_non_zero_when_an_esc_dies(tmp_path):
     out = tmp_path / "summary.json"
-    rc = subprocess.run([sys.executable, "-m", "sitl.sitl_cli", "--autopilot", "--auto", "--quiet", "--instance", "13",
-                         "--mission", str(PLAN), "--speedup", "20", "--esc-dead", "stbd", "60",
-                         "--summary-json", str(out), "--state-dir", str(tmp_path / "s"), "--log-dir", str(tmp_path / "l")],
-                        timeout=180).returncode
+    rc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "sitl.sitl_cli",
+            "--autopilot",
+            "--auto",
+            "--quiet",
+            "--instance",
+            "13",
+            "--mission",
+            str(PLAN),
+            "--speedup",
+            "20",
+            "--esc-dead",
+            "stbd",
+            "60",
+            "--summary-json",
+            str(out),
+            "--state-dir",
+            str(tmp_path / "s"),
+            "--log-dir",
+            str(tmp_path / "l"),
+        ],
+        timeout=180,
+    ).returncode
     import json
 
     summary = json.loads(out.read_text())
@@ -239,12 +302,33 @@ def test_auto_exits_non_zero_when_an_esc_dies(tmp_path):
 def test_auto_prints_plain_progress_lines_when_piped(tmp_path):
     """Under systemd or a pipe there is no terminal: --auto still says where it is, a line every 5 s."""
     plan = tmp_path / "short.waypoints"
-    plan.write_text("QGC WPL 110\n"
-                    "0\t1\t0\t16\t0\t0\t0\t0\t59.88000000\t10.65000000\t0.0\t1\n"
-                    "1\t0\t3\t16\t0\t0\t0\t0\t59.88054000\t10.65000000\t0.0\t1\n")  # 60 m north
-    out = subprocess.run([sys.executable, "-m", "sitl.sitl_cli", "--autopilot", "--auto", "--instance", "18",
-                          "--mission", str(plan), "--speedup", "5", "--state-dir", str(tmp_path / "s"),
-                          "--log-dir", str(tmp_path / "l")], capture_output=True, text=True, timeout=120)
+    plan.write_text(
+        "QGC WPL 110\n"
+        "0\t1\t0\t16\t0\t0\t0\t0\t59.88000000\t10.65000000\t0.0\t1\n"
+        "1\t0\t3\t16\t0\t0\t0\t0\t59.88054000\t10.65000000\t0.0\t1\n"
+    )  # 60 m north
+    out = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "sitl.sitl_cli",
+            "--autopilot",
+            "--auto",
+            "--instance",
+            "18",
+            "--mission",
+            str(plan),
+            "--speedup",
+            "5",
+            "--state-dir",
+            str(tmp_path / "s"),
+            "--log-dir",
+            str(tmp_path / "l"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert out.returncode == 0, out.stderr[-2000:]
     lines = [ln for ln in out.stdout.splitlines() if ln.startswith("leg 1 of 1")]
     assert len(lines) >= 2 and "\r" not in out.stdout  # plain lines, several during the ~13 s of wall time

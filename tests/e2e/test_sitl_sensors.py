@@ -34,10 +34,36 @@ def test_the_paper_mission_through_the_emulated_sensors_rides_through_a_bottom_l
     cross-track was 0.53 m where it is 0.27 m. A loss *through a turn* in the current
     dead-reckons on the straight leg's body velocity and drifts 1-5 m (docs/navigation.md)."""
     out = tmp_path / "summary.json"
-    rc = subprocess.run([sys.executable, "-m", "sitl.sitl_cli", "--autopilot", "--auto", "--sensors", "--quiet",
-                         "--instance", "28", "--mission", str(PLAN), "--scenario", "paper-current", "--speedup", "10",
-                         "--nav", "dvl", "--nav-set", "bottom_lock_lost=[[140, 20]]", "--summary-json", str(out),
-                         "--state-dir", str(tmp_path / "s"), "--log-dir", str(tmp_path / "l")], timeout=240).returncode
+    rc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "sitl.sitl_cli",
+            "--autopilot",
+            "--auto",
+            "--sensors",
+            "--quiet",
+            "--instance",
+            "28",
+            "--mission",
+            str(PLAN),
+            "--scenario",
+            "paper-current",
+            "--speedup",
+            "10",
+            "--nav",
+            "dvl",
+            "--nav-set",
+            "bottom_lock_lost=[[140, 20]]",
+            "--summary-json",
+            str(out),
+            "--state-dir",
+            str(tmp_path / "s"),
+            "--log-dir",
+            str(tmp_path / "l"),
+        ],
+        timeout=240,
+    ).returncode
     s = json.loads(out.read_text())
     print({k: s.get(k) for k in ("true_xtrack_rms_m", "xtrack_ss_m", "duration_sim_s", "wall_s")})
     assert rc == 0 and s["mission_complete"] and s["sensors"], s
@@ -52,13 +78,38 @@ def test_the_paper_mission_through_the_emulated_sensors_rides_through_a_bottom_l
 def test_the_estimators_health_reaches_the_ground_station(tmp_path):
     """EKF_STATUS_REPORT with attitude, horizontal velocity and position; SYS_STATUS with the AHRS
     and the DVL healthy and the GPS present but without a fix (underwater: GGA with quality 0)."""
-    p = subprocess.Popen([sys.executable, "-m", "sitl.sitl_cli", "--autopilot", "--sensors", "--instance", "29",
-                          "--scenario", "calm", "--speedup", "5", "--nav", "dvl", "--quiet",
-                          "--state-dir", str(tmp_path / "s"), "--log-dir", str(tmp_path / "l")])
+    p = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "sitl.sitl_cli",
+            "--autopilot",
+            "--sensors",
+            "--instance",
+            "29",
+            "--scenario",
+            "calm",
+            "--speedup",
+            "5",
+            "--nav",
+            "dvl",
+            "--quiet",
+            "--state-dir",
+            str(tmp_path / "s"),
+            "--log-dir",
+            str(tmp_path / "l"),
+        ]
+    )
     conn = None
     try:
-        conn = mavutil.mavlink_connection("tcp:127.0.0.1:6050", source_system=255, source_component=190, retries=60,
-                                          dialect="ardupilotmega", autoreconnect=True)
+        conn = mavutil.mavlink_connection(
+            "tcp:127.0.0.1:6050",
+            source_system=255,
+            source_component=190,
+            retries=60,
+            dialect="ardupilotmega",
+            autoreconnect=True,
+        )
         want = apm.EKF_ATTITUDE | apm.EKF_VELOCITY_HORIZ | apm.EKF_POS_HORIZ_REL
         ekf = st = None
         end = time.monotonic() + 60
@@ -72,7 +123,11 @@ def test_the_estimators_health_reaches_the_ground_station(tmp_path):
                     st = m
         assert ekf is not None and ekf.flags & want == want, ekf
         assert 0.0 <= ekf.pos_horiz_variance < 1.0 and 0.0 <= ekf.velocity_variance < 1.0
-        ahrs, dvl, gps = apm.MAV_SYS_STATUS_AHRS, apm.MAV_SYS_STATUS_SENSOR_VISION_POSITION, apm.MAV_SYS_STATUS_SENSOR_GPS
+        ahrs, dvl, gps = (
+            apm.MAV_SYS_STATUS_AHRS,
+            apm.MAV_SYS_STATUS_SENSOR_VISION_POSITION,
+            apm.MAV_SYS_STATUS_SENSOR_GPS,
+        )
         assert st.onboard_control_sensors_present & (ahrs | dvl | gps) == ahrs | dvl | gps
         assert st.onboard_control_sensors_health & (ahrs | dvl | gps) == ahrs | dvl
     finally:

@@ -23,9 +23,28 @@ INSTANCE = 38
 
 
 def sitl(*args, tmp: Path, timeout: float = 1200) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "sitl.sitl_cli", "--autopilot", "--vehicle", "survey-pod", "--speedup",
-                           "10", "--instance", str(INSTANCE), "--log-dir", str(tmp / "logs"), "--state-dir",
-                           str(tmp / "state"), "--quiet", *args], cwd=ROOT, timeout=timeout)
+    return subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "sitl.sitl_cli",
+            "--autopilot",
+            "--vehicle",
+            "survey-pod",
+            "--speedup",
+            "10",
+            "--instance",
+            str(INSTANCE),
+            "--log-dir",
+            str(tmp / "logs"),
+            "--state-dir",
+            str(tmp / "state"),
+            "--quiet",
+            *args,
+        ],
+        cwd=ROOT,
+        timeout=timeout,
+    )
 
 
 @pytest.fixture(scope="module")
@@ -39,9 +58,24 @@ def flown(tmp_path_factory):
     assert summary["sitl"]["lockstep_gave_up"] == 0, summary["sitl"]
     out = tmp / "pod.yaml"
     logs = sorted((tmp / "logs").glob("control_*.csv"))
-    fit = subprocess.run([sys.executable, "-m", "sitl.identify_cli", *map(str, logs), "--prior", "mkii",
-                          "--out", str(out), "--json", str(tmp / "fit.json")], cwd=ROOT, timeout=600,
-                         capture_output=True, text=True)
+    fit = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "sitl.identify_cli",
+            *map(str, logs),
+            "--prior",
+            "mkii",
+            "--out",
+            str(out),
+            "--json",
+            str(tmp / "fit.json"),
+        ],
+        cwd=ROOT,
+        timeout=600,
+        capture_output=True,
+        text=True,
+    )
     assert fit.returncode == 0, fit.stderr
     return tmp, summary, json.loads((tmp / "fit.json").read_text()), out
 
@@ -53,13 +87,20 @@ def test_sysid_through_the_autopilot_identifies_the_unknown_vehicle(flown):
     assert summary["thrusters"]["reversals_per_min"] <= 3.0  # the manoeuvre is gentle on the thrusters too
     true = load_vehicle("survey-pod").hull
     b_s, b_y = res["b0_surge"], res["b0_yaw"]
-    for name, got, truth, rel in (("b0 surge", b_s, true.b_surge, 0.05), ("b0 yaw", b_y, true.b_yaw, 0.05),
-                                  ("d11", res["d11_at_1ms"], true.X_u + true.X_uu, 0.10)):
+    for name, got, truth, rel in (
+        ("b0 surge", b_s, true.b_surge, 0.05),
+        ("b0 yaw", b_y, true.b_yaw, 0.05),
+        ("d11", res["d11_at_1ms"], true.X_u + true.X_uu, 0.10),
+    ):
         assert got["value"] == pytest.approx(truth, rel=rel), name
         assert abs(got["value"] - truth) <= 3.0 * got["se"], name
     c = res["coefficients"]
-    for name, truth, rel in (("m11", true.m11, 0.10), ("m22", true.m22, 0.10), ("m66", true.m66, 0.10),
-                             ("astern_ratio", 0.7, 0.05)):
+    for name, truth, rel in (
+        ("m11", true.m11, 0.10),
+        ("m22", true.m22, 0.10),
+        ("m66", true.m66, 0.10),
+        ("astern_ratio", 0.7, 0.05),
+    ):
         assert c[name]["value"] == pytest.approx(truth, rel=rel), name
     assert res["spin_down_s"] == pytest.approx(0.2, rel=0.1)
     identified = load_vehicle(str(out))  # the file written is a vehicle file the simulators fly
@@ -75,21 +116,59 @@ def test_tuned_on_the_fit_loaded_over_mavlink_and_flown(flown, tmp_path):
     _, _, res, vehicle_file = flown
     # tuned on a short mission (the bench tunes on the paper's, with 2000 runs)
     short = tmp_path / "short.yaml"
-    short.write_text("name: short\npath: [[25, 0], [25, 25]]\nspeed_ms: 1.0\nmax_time_s: 90\n"
-                     "environment: {current: {speed_ms: 0.2, direction_deg: 90}}\n")
+    short.write_text(
+        "name: short\npath: [[25, 0], [25, 25]]\nspeed_ms: 1.0\nmax_time_s: 90\n"
+        "environment: {current: {speed_ms: 0.2, direction_deg: 90}}\n"
+    )
     parm = tmp_path / "tuned.parm"
-    tune = subprocess.run([sys.executable, "-m", "sitl.tune_cli", str(vehicle_file), "--scenario", str(short),
-                           "--runs", "19", "--workers", "2", "--mavproxy", str(parm), "--quiet"], cwd=ROOT, timeout=900)
+    tune = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "sitl.tune_cli",
+            str(vehicle_file),
+            "--scenario",
+            str(short),
+            "--runs",
+            "19",
+            "--workers",
+            "2",
+            "--mavproxy",
+            str(parm),
+            "--quiet",
+        ],
+        cwd=ROOT,
+        timeout=900,
+    )
     assert tune.returncode in (0, 1) and parm.exists()  # 1: no candidate met the limits on so few runs
-    tuned = {line.split()[0]: float(line.split()[1]) for line in parm.read_text().splitlines() if not line.startswith("#")}
+    tuned = {
+        line.split()[0]: float(line.split()[1]) for line in parm.read_text().splitlines() if not line.startswith("#")
+    }
     assert tuned["ADH_B0"] == pytest.approx(res["b0_yaw"]["value"], rel=1e-4) and tuned["THR_ASTERN"] < 0.75
 
     state = tmp_path / "vehicle"
-    up = subprocess.Popen([sys.executable, "-m", "sitl.sitl_cli", "--autopilot", "--vehicle", "survey-pod",
-                           "--instance", str(INSTANCE), "--state-dir", str(state / "state"), "--log-dir",
-                           str(state / "logs"), "--quiet"], cwd=ROOT)
+    up = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "sitl.sitl_cli",
+            "--autopilot",
+            "--vehicle",
+            "survey-pod",
+            "--instance",
+            str(INSTANCE),
+            "--state-dir",
+            str(state / "state"),
+            "--log-dir",
+            str(state / "logs"),
+            "--quiet",
+        ],
+        cwd=ROOT,
+    )
     try:
-        conn = gcs_link(f"tcp:127.0.0.1:{5760 + 10 * INSTANCE}", alive=lambda: up.poll() is None)  # waits for it to listen
+        conn = gcs_link(
+            f"tcp:127.0.0.1:{5760 + 10 * INSTANCE}", alive=lambda: up.poll() is None
+        )  # waits for it to listen
         assert conn.wait_heartbeat(timeout=120) is not None
         assert MAVParmDict().load(str(parm), mav=conn, check=False)  # MAVProxy's `param load`: PARAM_SET each
         got = {}
@@ -109,12 +188,37 @@ def test_tuned_on_the_fit_loaded_over_mavlink_and_flown(flown, tmp_path):
     # restarted with the same state: the accepted parameters fly the paper mission, the autopilot
     # given the fit's vehicle file and navigating by its sensors, so its estimator learns the
     # current with the fit's water model (what LOS_SS_SRC = 1, if chosen, steers by)
-    run = subprocess.run([sys.executable, "-m", "sitl.sitl_cli", "--autopilot", "--auto", "--vehicle", "survey-pod",
-                          "--autopilot-vehicle", str(vehicle_file), "--sensors",
-                          "--scenario", "paper-disturbance", "--mission", str(ROOT / "config/missions/paper.plan"),
-                          "--speedup", "10", "--instance", str(INSTANCE), "--state-dir", str(state / "state"),
-                          "--log-dir", str(state / "logs2"), "--quiet", "--summary-json", str(tmp_path / "m.json")],
-                         cwd=ROOT, timeout=1200)
+    run = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "sitl.sitl_cli",
+            "--autopilot",
+            "--auto",
+            "--vehicle",
+            "survey-pod",
+            "--autopilot-vehicle",
+            str(vehicle_file),
+            "--sensors",
+            "--scenario",
+            "paper-disturbance",
+            "--mission",
+            str(ROOT / "config/missions/paper.plan"),
+            "--speedup",
+            "10",
+            "--instance",
+            str(INSTANCE),
+            "--state-dir",
+            str(state / "state"),
+            "--log-dir",
+            str(state / "logs2"),
+            "--quiet",
+            "--summary-json",
+            str(tmp_path / "m.json"),
+        ],
+        cwd=ROOT,
+        timeout=1200,
+    )
     m = json.loads((tmp_path / "m.json").read_text())
     assert run.returncode == 0 and m["mission_complete"], m
     assert m["thrusters"]["reversals_per_min"] <= 3.0, m["thrusters"]

@@ -29,11 +29,34 @@ def test_told_the_motors_lag_the_autopilot_keeps_slow_thrusters_calm(tmp_path):
     (tmp_path / "state").mkdir()
     (tmp_path / "state" / "params.yaml").write_text("THR_TAU_UP: 0.1\nTHR_TAU_DN: 0.3\n")
     out = tmp_path / "summary.json"
-    rc = subprocess.run([sys.executable, "-m", "sitl.sitl_cli", "--autopilot", "--auto", "--quiet", "--instance", "39",
-                         "--mission", str(config_file("missions", "paper.plan")), "--scenario", "paper-disturbance",
-                         "--vehicle", str(vfile), "--speedup", "10", "--summary-json", str(out),
-                         "--state-dir", str(tmp_path / "state"), "--log-dir", str(tmp_path / "logs")],
-                        cwd=ROOT, timeout=240).returncode
+    rc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "sitl.sitl_cli",
+            "--autopilot",
+            "--auto",
+            "--quiet",
+            "--instance",
+            "39",
+            "--mission",
+            str(config_file("missions", "paper.plan")),
+            "--scenario",
+            "paper-disturbance",
+            "--vehicle",
+            str(vfile),
+            "--speedup",
+            "10",
+            "--summary-json",
+            str(out),
+            "--state-dir",
+            str(tmp_path / "state"),
+            "--log-dir",
+            str(tmp_path / "logs"),
+        ],
+        cwd=ROOT,
+        timeout=240,
+    ).returncode
     s = json.loads(out.read_text())
     assert rc == 0 and s["mission_complete"], s
     th = s["thrusters"]

@@ -43,10 +43,30 @@ def start(tmp, name: str, instance: int, mission: str, wall: bool, *extra: str) 
     (d / "s").mkdir(parents=True)
     (d / "s" / "params.yaml").write_text("WP_FILLET: 0\n")
     clock = ["--wall-clock"] if wall else ["--speedup", "20"]
-    return subprocess.Popen([sys.executable, "-m", "sitl.sitl_cli", "--autopilot", "--auto", "--quiet", *clock,
-                             "--instance", str(instance), "--mission", mission, "--scenario", "paper-disturbance",
-                             "--summary-json", str(d / "summary.json"), "--state-dir", str(d / "s"),
-                             "--log-dir", str(d / "l"), *extra])
+    return subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "sitl.sitl_cli",
+            "--autopilot",
+            "--auto",
+            "--quiet",
+            *clock,
+            "--instance",
+            str(instance),
+            "--mission",
+            mission,
+            "--scenario",
+            "paper-disturbance",
+            "--summary-json",
+            str(d / "summary.json"),
+            "--state-dir",
+            str(d / "s"),
+            "--log-dir",
+            str(d / "l"),
+            *extra,
+        ]
+    )
 
 
 def sample_ages_ms(tmp, name: str) -> np.ndarray:
@@ -69,8 +89,10 @@ def test_on_the_wall_clock_samples_are_dated_at_their_measurement_and_the_thrust
     rcs = {}
     # SITL's clock first (seconds at 20x; run beside the wall-clock ones they would starve them of CPU)
     for wall in (False, True):
-        runs = {(name, wall): start(tmp_path, f"{name}-{'wall' if wall else 'sim'}", 30 + k, mission, wall, *extra)
-                for k, (name, extra) in enumerate(cases.items())}
+        runs = {
+            (name, wall): start(tmp_path, f"{name}-{'wall' if wall else 'sim'}", 30 + k, mission, wall, *extra)
+            for k, (name, extra) in enumerate(cases.items())
+        }
         try:
             rcs.update({key: p.wait(timeout=200) for key, p in runs.items()})
         finally:
@@ -91,8 +113,11 @@ def test_on_the_wall_clock_samples_are_dated_at_their_measurement_and_the_thrust
         # within a point of SITL's clock, or the issue's own bar of 2 %: how long the vehicle drifts
         # in the current before it is armed differs between the clocks, and with it the first corner
         # (from 5 m off the first waypoint, a tight arc flown slower than the current: 1.25 % once)
-        assert w["thrusters"]["saturation_fraction"] <= max(sim["thrusters"]["saturation_fraction"] + 0.01, 0.02), \
-            (name, w["thrusters"], sim["thrusters"])
+        assert w["thrusters"]["saturation_fraction"] <= max(sim["thrusters"]["saturation_fraction"] + 0.01, 0.02), (
+            name,
+            w["thrusters"],
+            sim["thrusters"],
+        )
         assert w["xtrack_ss_m"] <= 1.5 * sim["xtrack_ss_m"] + 0.02, (name, w["xtrack_ss_m"], sim["xtrack_ss_m"])
     # a report is first used 0.19 s after its ping at the least, 0.19 + 0.2 + a tick (+ jitter) at the most
     dvl = sample_ages_ms(tmp_path, "dvl-wall")

@@ -51,9 +51,26 @@ def last_rpm_commands(frames) -> dict[int, int]:
 
 
 def start_sitl(tmp_path, instance, *extra):
-    return subprocess.Popen([sys.executable, "-m", "sitl.sitl_cli", "--autopilot", "--instance", str(instance),
-                             "--mission", str(PLAN), "--state-dir", str(tmp_path / "s"), "--log-dir",
-                             str(tmp_path / "l"), *extra], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    return subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "sitl.sitl_cli",
+            "--autopilot",
+            "--instance",
+            str(instance),
+            "--mission",
+            str(PLAN),
+            "--state-dir",
+            str(tmp_path / "s"),
+            "--log-dir",
+            str(tmp_path / "l"),
+            *extra,
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
 
 
 def wait_for_thrust(sniff, timeout=60.0):
@@ -65,11 +82,14 @@ def wait_for_thrust(sniff, timeout=60.0):
     raise AssertionError("the vehicle never moved")
 
 
-@pytest.mark.parametrize("sig,extra,instance", [
-    (signal.SIGINT, ("--auto", "--speedup", "20"), 21),
-    (signal.SIGTERM, ("--auto", "--speedup", "20"), 22),
-    (signal.SIGINT, ("--auto", "--wall-clock"), 23),
-])
+@pytest.mark.parametrize(
+    "sig,extra,instance",
+    [
+        (signal.SIGINT, ("--auto", "--speedup", "20"), 21),
+        (signal.SIGTERM, ("--auto", "--speedup", "20"), 22),
+        (signal.SIGINT, ("--auto", "--wall-clock"), 23),
+    ],
+)
 def test_one_signal_stops_sitl_and_the_autopilot(tmp_path, sig, extra, instance):
     sniff = CanSniffer(instance)
     sniff.start()
@@ -141,11 +161,30 @@ def test_the_autopilot_stops_when_its_simulator_has_stalled(tmp_path, sig):
     group = "239.74.163.2"
     bus = can.Bus(interface="udp_multicast", channel=group, port=port, hop_limit=0)
     cfg = tmp_path / "c.yaml"
-    cfg.write_text("can: {interface: udp_multicast, channel: '%s', options: {port: %d, hop_limit: 0}}\n" % (group, port))
-    ap = subprocess.Popen([sys.executable, "-m", "autopilot.runtime.cli", "--config", str(cfg), "--sim-clock",
-                           "--nav", f"udpin:127.0.0.1:{free_port()}", "--gcs", f"udpout:127.0.0.1:{free_port()}",
-                           "--state-dir", str(tmp_path / "s"), "--log-dir", str(tmp_path / "l")],
-                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    cfg.write_text(
+        "can: {interface: udp_multicast, channel: '%s', options: {port: %d, hop_limit: 0}}\n" % (group, port)
+    )
+    ap = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "autopilot.runtime.cli",
+            "--config",
+            str(cfg),
+            "--sim-clock",
+            "--nav",
+            f"udpin:127.0.0.1:{free_port()}",
+            "--gcs",
+            f"udpout:127.0.0.1:{free_port()}",
+            "--state-dir",
+            str(tmp_path / "s"),
+            "--log-dir",
+            str(tmp_path / "l"),
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         for _ in range(5):
             ap.stdout.readline()  # the start-up report: it is running

@@ -10,16 +10,20 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "runtime"))
 from helpers import VehicleThread, free_port, gcs, hello, wait  # noqa: E402
-
 from pymavlink.dialects.v20 import common as m  # noqa: E402
 
 
 def garbage(rng: random.Random, n: int) -> list[bytes]:
     """Random bytes, and real frames with bytes flipped, truncated or run together."""
     tx = m.MAVLink(None, 255, 190)
-    good = [bytes(x.pack(tx)) for x in (m.MAVLink_param_request_list_message(1, 1),
-                                         m.MAVLink_mission_count_message(1, 1, 3, 0),
-                                         m.MAVLink_command_long_message(1, 1, 400, 0, 1, 0, 0, 0, 0, 0, 0))]
+    good = [
+        bytes(x.pack(tx))
+        for x in (
+            m.MAVLink_param_request_list_message(1, 1),
+            m.MAVLink_mission_count_message(1, 1, 3, 0),
+            m.MAVLink_command_long_message(1, 1, 400, 0, 1, 0, 0, 0, 0, 0, 0),
+        )
+    ]
     out = []
     for _ in range(n):
         kind = rng.randrange(4)

@@ -9,7 +9,8 @@ from pathlib import Path
 
 import pytest
 import yaml
-from hypothesis import HealthCheck, given, settings, strategies as st
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from autopilot.config import PARAMS, ConfigError, params_from_mapping
 from autopilot.core.mission_files import MissionFileError, load_mission_text
@@ -31,9 +32,9 @@ def mutate(text: str, data) -> str:
         if op == 0:
             s = s[:pos] + ins + s[pos:]
         elif op == 1:
-            s = s[:pos] + s[pos + 1:]
+            s = s[:pos] + s[pos + 1 :]
         else:
-            s = s[:pos] + ins + s[pos + len(ins):]
+            s = s[:pos] + ins + s[pos + len(ins) :]
     return s
 
 
@@ -49,10 +50,34 @@ def test_mission_files_fail_cleanly(data):
 
 
 yaml_leaf = st.one_of(st.none(), st.booleans(), st.integers(), st.floats(), st.text(max_size=8))
-yaml_tree = st.recursive(yaml_leaf, lambda c: st.one_of(st.lists(c, max_size=3),
-                                                       st.dictionaries(st.text(max_size=12), c, max_size=4)), max_leaves=12)
-KEYS = ["mavlink", "origin", "can", "loop", "manual", "logs", "state_dir", "params", "gcs", "nav", "sysid", "lat",
-        "thrusters", "port", "node", "guidance", "lookahead_m", "LOS_DELTA", "rate_hz", "interface", "channel"]
+yaml_tree = st.recursive(
+    yaml_leaf,
+    lambda c: st.one_of(st.lists(c, max_size=3), st.dictionaries(st.text(max_size=12), c, max_size=4)),
+    max_leaves=12,
+)
+KEYS = [
+    "mavlink",
+    "origin",
+    "can",
+    "loop",
+    "manual",
+    "logs",
+    "state_dir",
+    "params",
+    "gcs",
+    "nav",
+    "sysid",
+    "lat",
+    "thrusters",
+    "port",
+    "node",
+    "guidance",
+    "lookahead_m",
+    "LOS_DELTA",
+    "rate_hz",
+    "interface",
+    "channel",
+]
 
 
 @st.composite
@@ -64,7 +89,9 @@ def config_docs(draw):
     return tree
 
 
-@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+@settings(
+    max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture]
+)
 @given(config_docs())
 def test_app_config_fails_cleanly(tmp_path, doc):
     f = tmp_path / "c.yaml"
@@ -88,7 +115,9 @@ def test_params_mapping_fails_cleanly(tree):
             assert s.min <= p[s.name] <= s.max and math.isfinite(p[s.name]), s.name
 
 
-@settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+@settings(
+    max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture]
+)
 @given(st.data())
 def test_dbc_loader_fails_cleanly(tmp_path, data):
     seed = (Path(__file__).resolve().parents[2] / "config" / "vesc.dbc").read_text()
@@ -122,7 +151,9 @@ def test_can_status_decoder_takes_any_frame(arb, data):
         assert st_.rpm == pytest.approx(erpm / 7) and st_.current_a == pytest.approx(cur / 10)
 
 
-@given(st.integers(-(2**31), 2**31 - 1), st.integers(-32768, 32767), st.integers(-32768, 32767), st.sampled_from([1, 2]))
+@given(
+    st.integers(-(2**31), 2**31 - 1), st.integers(-32768, 32767), st.integers(-32768, 32767), st.sampled_from([1, 2])
+)
 def test_can_status_of_every_value_decodes(erpm, cur, duty, node):
     s = CODEC.decode_status((9 << 8) | node, struct.pack(">ihh", erpm, cur, duty))
     assert s.rpm == pytest.approx(erpm / 7) and s.current_a == pytest.approx(cur / 10)
@@ -132,8 +163,15 @@ _LINK_CHARS = st.text(alphabet=st.sampled_from(list("/:,serialdevtyUSB0123456789
 
 
 @settings(max_examples=2000, deadline=None)
-@given(st.one_of(_LINK_CHARS, st.text(max_size=30), _LINK_CHARS.map(lambda s: "serial:" + s),
-                 _LINK_CHARS.map(lambda s: "/" + s), _LINK_CHARS.map(lambda s: "udpin:" + s)))
+@given(
+    st.one_of(
+        _LINK_CHARS,
+        st.text(max_size=30),
+        _LINK_CHARS.map(lambda s: "serial:" + s),
+        _LINK_CHARS.map(lambda s: "/" + s),
+        _LINK_CHARS.map(lambda s: "udpin:" + s),
+    )
+)
 def test_any_link_string_is_a_link_or_a_config_error_naming_it(text):
     from autopilot.runtime.links import LinkSpec
 

@@ -11,7 +11,8 @@ import math
 import sys
 from pathlib import Path
 
-from hypothesis import HealthCheck, example, given, settings, strategies as st
+from hypothesis import HealthCheck, example, given, settings
+from hypothesis import strategies as st
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "protocol"))
 from gcs_double import Gcs  # noqa: E402
@@ -43,14 +44,41 @@ def messages(draw):
     if kind == 0:
         m = g.count(draw(st.integers(0, 70000)), mt)
     elif kind == 1:
-        m = MAV.MAVLink_mission_item_int_message(ts, tc, seq, draw(u8), draw(st.integers(0, 65535)), draw(u8), draw(u8),
-                                                 draw(floats), draw(floats), draw(floats), draw(floats),
-                                                 draw(st.integers(-(2**31), 2**31 - 1)), draw(st.integers(-(2**31), 2**31 - 1)),
-                                                 draw(floats), mt)
+        m = MAV.MAVLink_mission_item_int_message(
+            ts,
+            tc,
+            seq,
+            draw(u8),
+            draw(st.integers(0, 65535)),
+            draw(u8),
+            draw(u8),
+            draw(floats),
+            draw(floats),
+            draw(floats),
+            draw(floats),
+            draw(st.integers(-(2**31), 2**31 - 1)),
+            draw(st.integers(-(2**31), 2**31 - 1)),
+            draw(floats),
+            mt,
+        )
     elif kind == 2:
-        m = MAV.MAVLink_mission_item_message(ts, tc, seq, draw(u8), draw(st.integers(0, 65535)), 0, 1, draw(floats),
-                                             draw(floats), draw(floats), draw(floats), draw(floats), draw(floats),
-                                             draw(floats), mt)
+        m = MAV.MAVLink_mission_item_message(
+            ts,
+            tc,
+            seq,
+            draw(u8),
+            draw(st.integers(0, 65535)),
+            0,
+            1,
+            draw(floats),
+            draw(floats),
+            draw(floats),
+            draw(floats),
+            draw(floats),
+            draw(floats),
+            draw(floats),
+            mt,
+        )
     elif kind == 3:
         m = g.request_list(mt)
     elif kind == 4:
@@ -67,18 +95,32 @@ def messages(draw):
         name = draw(st.sampled_from([s.name for s in PARAMS] + ["", "X" * 16, "LOS_DELT"]))
         m = MAV.MAVLink_param_set_message(ts, tc, name.encode(), draw(floats), draw(u8))
     elif kind == 10:
-        m = MAV.MAVLink_param_request_read_message(ts, tc, draw(st.sampled_from([b"WP_RADIUS", b"", b"NOPE"])),
-                                                   draw(st.integers(-1, 200)))
+        m = MAV.MAVLink_param_request_read_message(
+            ts, tc, draw(st.sampled_from([b"WP_RADIUS", b"", b"NOPE"])), draw(st.integers(-1, 200))
+        )
     elif kind == 11:
         m = MAV.MAVLink_param_request_list_message(ts, tc)
     elif kind == 12:
-        m = MAV.MAVLink_command_long_message(ts, tc, draw(st.sampled_from([400, 176, 300, 224, 179, 192, 178, 20, 512, 511,
-                                                                           520, 31000])), draw(u8),
-                                             *[draw(floats) for _ in range(7)])
+        m = MAV.MAVLink_command_long_message(
+            ts,
+            tc,
+            draw(st.sampled_from([400, 176, 300, 224, 179, 192, 178, 20, 512, 511, 520, 31000])),
+            draw(u8),
+            *[draw(floats) for _ in range(7)],
+        )
     else:
-        m = MAV.MAVLink_command_int_message(ts, tc, draw(u8), draw(st.sampled_from([192, 179, 400, 176])), 0, 0,
-                                            *[draw(floats) for _ in range(4)], draw(st.integers(-(2**31), 2**31 - 1)),
-                                            draw(st.integers(-(2**31), 2**31 - 1)), draw(floats))
+        m = MAV.MAVLink_command_int_message(
+            ts,
+            tc,
+            draw(u8),
+            draw(st.sampled_from([192, 179, 400, 176])),
+            0,
+            0,
+            *[draw(floats) for _ in range(4)],
+            draw(st.integers(-(2**31), 2**31 - 1)),
+            draw(st.integers(-(2**31), 2**31 - 1)),
+            draw(floats),
+        )
     return m, g.peer
 
 

@@ -17,8 +17,20 @@ class Gcs:
         return MAV.MAVLink_mission_count_message(self.ts, self.tc, n, mission_type)
 
     def item_int(self, seq, lat, lon, command=16, frame=6, p=(0, 0, 0, 0), current=0, mission_type=0):
-        return MAV.MAVLink_mission_item_int_message(self.ts, self.tc, seq, frame, command, current, 1, *p,
-                                                    int(round(lat * 1e7)), int(round(lon * 1e7)), 0.0, mission_type)
+        return MAV.MAVLink_mission_item_int_message(
+            self.ts,
+            self.tc,
+            seq,
+            frame,
+            command,
+            current,
+            1,
+            *p,
+            int(round(lat * 1e7)),
+            int(round(lon * 1e7)),
+            0.0,
+            mission_type,
+        )
 
     def item_float(self, seq, x, y, command=16, frame=3, p=(0, 0, 0, 0), current=0):
         return MAV.MAVLink_mission_item_message(self.ts, self.tc, seq, frame, command, current, 1, *p, x, y, 0.0, 0)

@@ -4,10 +4,11 @@ import math
 import struct
 
 import pytest
+from gcs_double import Gcs, events, of_type, sends, texts
 
+from autopilot.core.events import Event
 from autopilot.core.geo import Home
 from autopilot.core.mission import Mission, MissionItem
-from autopilot.core.events import Event
 from autopilot.core.modes import Mode
 from autopilot.core.vehicle_state import Health
 from autopilot.protocol.common import MAV, Reply
@@ -16,8 +17,6 @@ from autopilot.protocol.mission import MissionStore
 from autopilot.protocol.params import ParamStore
 from autopilot.protocol.telemetry import Snapshot
 from autopilot.types import NavState
-
-from gcs_double import Gcs, events, of_type, sends, texts
 
 HOME = Home(59.88, 10.65)
 MISSION = Mission((MissionItem(16, 6, x=59.8801, y=10.65), MissionItem(16, 6, x=59.8802, y=10.651)))
@@ -111,7 +110,10 @@ def test_set_mode_message_and_unknown_modes():
     out = ep.handle(g.command_long(MAV.MAV_CMD_DO_SET_MODE, 0, 10), g.peer, 0.0)
     assert ack(out).result == MAV.MAV_RESULT_DENIED
     for number, mode in ((4, Mode.HOLD), (5, Mode.LOITER), (11, Mode.RTL), (15, Mode.GUIDED), (10, Mode.AUTO)):
-        assert ack(ep.handle(g.command_long(MAV.MAV_CMD_DO_SET_MODE, 1, number), g.peer, 0.0)).result == MAV.MAV_RESULT_ACCEPTED
+        assert (
+            ack(ep.handle(g.command_long(MAV.MAV_CMD_DO_SET_MODE, 1, number), g.peer, 0.0)).result
+            == MAV.MAV_RESULT_ACCEPTED
+        )
         assert ep.vehicle.mode is mode
 
 
@@ -127,13 +129,20 @@ def test_every_command_gets_one_ack_unknown_is_unsupported():
 def test_mavsdk_style_autopilot_version_request_with_nan_params():
     ep, g = endpoint(), Gcs(link=1)
     nan = math.nan
-    out = ep.handle(g.command_long(MAV.MAV_CMD_REQUEST_MESSAGE, MAV.MAVLINK_MSG_ID_AUTOPILOT_VERSION, nan, nan, nan,
-                                   nan, nan, nan), g.peer, 0.0)
+    out = ep.handle(
+        g.command_long(MAV.MAV_CMD_REQUEST_MESSAGE, MAV.MAVLINK_MSG_ID_AUTOPILOT_VERSION, nan, nan, nan, nan, nan, nan),
+        g.peer,
+        0.0,
+    )
     assert ack(out).result == MAV.MAV_RESULT_ACCEPTED
     (v,) = of_type(out, "AUTOPILOT_VERSION")
-    for bit in (MAV.MAV_PROTOCOL_CAPABILITY_MISSION_INT, MAV.MAV_PROTOCOL_CAPABILITY_COMMAND_INT,
-                MAV.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT, MAV.MAV_PROTOCOL_CAPABILITY_MAVLINK2,
-                MAV.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE):
+    for bit in (
+        MAV.MAV_PROTOCOL_CAPABILITY_MISSION_INT,
+        MAV.MAV_PROTOCOL_CAPABILITY_COMMAND_INT,
+        MAV.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT,
+        MAV.MAV_PROTOCOL_CAPABILITY_MAVLINK2,
+        MAV.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE,
+    ):
         assert v.capabilities & bit
     assert not v.capabilities & MAV.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY
     out = ep.handle(g.command_long(MAV.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES, 1), g.peer, 0.0)
@@ -146,8 +155,11 @@ def test_protocol_version_is_answered_so_qgc_keeps_mavlink_2(how):
     sends REQUEST_MESSAGE(PROTOCOL_VERSION) and reads max_version; unanswered, it drops the link
     to MAVLink 1 (and with it signing). Older clients send MAV_CMD_REQUEST_PROTOCOL_VERSION."""
     ep, g = endpoint(), Gcs(link=1)
-    cmd = (g.command_long(MAV.MAV_CMD_REQUEST_MESSAGE, 300) if how == "request_message"
-           else g.command_long(MAV.MAV_CMD_REQUEST_PROTOCOL_VERSION, 1))
+    cmd = (
+        g.command_long(MAV.MAV_CMD_REQUEST_MESSAGE, 300)
+        if how == "request_message"
+        else g.command_long(MAV.MAV_CMD_REQUEST_PROTOCOL_VERSION, 1)
+    )
     out = ep.handle(cmd, g.peer, 0.0)
     assert ack(out).result == MAV.MAV_RESULT_ACCEPTED
     (pv,) = of_type(out, "PROTOCOL_VERSION")
@@ -159,12 +171,12 @@ def test_protocol_version_is_answered_so_qgc_keeps_mavlink_2(how):
     frame = bytes(pv.pack(MAV.MAVLink(None, 1, 1)))
     assert frame[0] == 0xFD and int.from_bytes(frame[7:10], "little") == 300
     n = frame[1]
-    payload = frame[10:10 + n]
+    payload = frame[10 : 10 + n]
     # MAVLink 2 trims the payload's trailing zeros; padded back it is the 22-byte layout
     assert payload + bytes(22 - n) == struct.pack("<HHH8s8s", 200, 100, 200, bytes(8), bytes(8))
-    crc = x25crc(frame[1:10 + n])
+    crc = x25crc(frame[1 : 10 + n])
     crc.accumulate(bytes([217]))
-    assert int.from_bytes(frame[10 + n:12 + n], "little") == crc.crc
+    assert int.from_bytes(frame[10 + n : 12 + n], "little") == crc.crc
 
 
 def test_set_message_interval_changes_the_stream():
@@ -193,8 +205,11 @@ def test_home_reposition_and_position_telemetry():
     assert of_type(out, "HOME_POSITION")
     ep.handle(g.command_long(400, 1), g.peer, 0.0)
     tgt = ep.missions.store.home.to_latlon(30.0, 40.0)
-    out = ep.handle(g.command_int(MAV.MAV_CMD_DO_REPOSITION, 6, (-1, 0, 0, 0), round(tgt[0] * 1e7), round(tgt[1] * 1e7)),
-                    g.peer, 0.0)
+    out = ep.handle(
+        g.command_int(MAV.MAV_CMD_DO_REPOSITION, 6, (-1, 0, 0, 0), round(tgt[0] * 1e7), round(tgt[1] * 1e7)),
+        g.peer,
+        0.0,
+    )
     assert ack(out).result == MAV.MAV_RESULT_ACCEPTED and ep.vehicle.mode is Mode.GUIDED
     (gt,) = events(out, GuidedTarget)
     assert gt.north_m == pytest.approx(30.0, abs=0.02) and gt.east_m == pytest.approx(40.0, abs=0.02)
@@ -253,12 +268,30 @@ def test_all_default_telemetry_packs():
     from pymavlink.dialects.v20 import common as m
 
     ep = endpoint()
-    snap = Snapshot(nav=NavState(0, 1.0, 2.0, -3.0, 1.0, 0.1, 0.01), home=HOME, psi_d_rad=0.3, xtrack_m=0.2,
-                    wp_dist_m=12.0, rpm_port=900.0, rpm_stbd=-300.0)
+    snap = Snapshot(
+        nav=NavState(0, 1.0, 2.0, -3.0, 1.0, 0.1, 0.01),
+        home=HOME,
+        psi_d_rad=0.3,
+        xtrack_m=0.2,
+        wp_dist_m=12.0,
+        rpm_port=900.0,
+        rpm_stbd=-300.0,
+    )
     out = ep.tick(0.0, snap).sends
     names = {s.msg.get_type() for s in out}
-    for want in ("HEARTBEAT", "SYS_STATUS", "GLOBAL_POSITION_INT", "LOCAL_POSITION_NED", "ATTITUDE", "VFR_HUD",
-                 "HOME_POSITION", "NAV_CONTROLLER_OUTPUT", "MISSION_CURRENT", "SERVO_OUTPUT_RAW", "NAMED_VALUE_FLOAT"):
+    for want in (
+        "HEARTBEAT",
+        "SYS_STATUS",
+        "GLOBAL_POSITION_INT",
+        "LOCAL_POSITION_NED",
+        "ATTITUDE",
+        "VFR_HUD",
+        "HOME_POSITION",
+        "NAV_CONTROLLER_OUTPUT",
+        "MISSION_CURRENT",
+        "SERVO_OUTPUT_RAW",
+        "NAMED_VALUE_FLOAT",
+    ):
         assert want in names
     mav = m.MAVLink(None, 1, 1)
     for s in out:
@@ -330,7 +363,7 @@ def _ftp(ep, g, seq, session, opcode, size=0, offset=0, data=None):
     for r in of_type(out, "FILE_TRANSFER_PROTOCOL"):
         raw = bytes(r.payload)
         rseq, rsession, rop, rsize, rreq, burst, _, rofs = struct.unpack_from("<HBBBBBBI", raw)
-        replies.append((rseq, rsession, rop, rreq, burst, rofs, raw[12:12 + rsize]))
+        replies.append((rseq, rsession, rop, rreq, burst, rofs, raw[12 : 12 + rsize]))
     return replies
 
 
@@ -382,7 +415,7 @@ def _qgc_path(uri: str) -> str:
     kept, a leading [;comp=N] off."""
     import re
 
-    p = "/" + uri[len("mftp://"):] if uri.lower().startswith("mftp://") else uri
+    p = "/" + uri[len("mftp://") :] if uri.lower().startswith("mftp://") else uri
     return re.sub(r"^/??\[;comp=\d+\]", "", p)
 
 
@@ -420,10 +453,10 @@ def test_qgc_finds_every_parameter_s_metadata_through_component_metadata_and_ftp
     frame = bytes(meta.pack(MAV.MAVLink(None, 1, 1)))  # MAVLink 2: trailing zeros of the 108 bytes cut
     n = frame[1]
     assert frame[0] == 0xFD and len(frame) == 10 + n + 2 and int.from_bytes(frame[7:10], "little") == 397
-    crc = x25crc(frame[1:10 + n])
+    crc = x25crc(frame[1 : 10 + n])
     crc.accumulate(bytes([182]))  # CRC extra of common.xml's COMPONENT_METADATA
-    assert int.from_bytes(frame[10 + n:12 + n], "little") == crc.crc
-    assert frame[18:10 + n].rstrip(b"\0").decode() == meta.uri
+    assert int.from_bytes(frame[10 + n : 12 + n], "little") == crc.crc
+    assert frame[18 : 10 + n].rstrip(b"\0").decode() == meta.uri
     general = _ftp_get(ep, g, _qgc_path(meta.uri))
     assert zlib.crc32(general) == meta.file_crc
     doc = json.loads(general)
@@ -448,9 +481,15 @@ def test_ftp_replies_and_requests_for_others_get_no_answer():
 
     ep, g = endpoint(), Gcs()
     ack = bytes(FTP_OP(1, 0, 128, 0, 4, 0, 0, None).pack())
-    assert ep.handle(MAV.MAVLink_file_transfer_protocol_message(0, 1, 1, ack + bytes(251 - len(ack))), g.peer, 0.0) == Reply()
+    assert (
+        ep.handle(MAV.MAVLink_file_transfer_protocol_message(0, 1, 1, ack + bytes(251 - len(ack))), g.peer, 0.0)
+        == Reply()
+    )
     req = bytes(FTP_OP(1, 0, 4, 0, 0, 0, 0, None).pack())
-    assert ep.handle(MAV.MAVLink_file_transfer_protocol_message(0, 7, 1, req + bytes(251 - len(req))), g.peer, 0.0) == Reply()
+    assert (
+        ep.handle(MAV.MAVLink_file_transfer_protocol_message(0, 7, 1, req + bytes(251 - len(req))), g.peer, 0.0)
+        == Reply()
+    )
 
 
 def test_sys_status_reports_no_fence_and_no_breach():
@@ -458,15 +497,20 @@ def test_sys_status_reports_no_fence_and_no_breach():
     reports it: MAVProxy's fence module starts healthy and announced "fence breach" otherwise."""
     ep = endpoint()
     (st,) = of_type(ep.tick(0.0, Snapshot(nav_ok=True, thrusters_ok=False)), "SYS_STATUS")
-    fence, gps, motors = MAV.MAV_SYS_STATUS_GEOFENCE, MAV.MAV_SYS_STATUS_SENSOR_GPS, MAV.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
+    fence, gps, motors = (
+        MAV.MAV_SYS_STATUS_GEOFENCE,
+        MAV.MAV_SYS_STATUS_SENSOR_GPS,
+        MAV.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS,
+    )
     assert not st.onboard_control_sensors_present & fence and not st.onboard_control_sensors_enabled & fence
     assert st.onboard_control_sensors_health & fence
     assert st.onboard_control_sensors_health & gps and not st.onboard_control_sensors_health & motors
 
 
 def _position_target(lat, lon, frame=6, mask=0b110111111000, target=(1, 1)):
-    return MAV.MAVLink_set_position_target_global_int_message(0, *target, frame, mask, int(lat * 1e7), int(lon * 1e7),
-                                                              0.0, 0, 0, 0, 0, 0, 0, 0, 0)
+    return MAV.MAVLink_set_position_target_global_int_message(
+        0, *target, frame, mask, int(lat * 1e7), int(lon * 1e7), 0.0, 0, 0, 0, 0, 0, 0, 0, 0
+    )
 
 
 def test_a_position_target_in_guided_is_a_go_to_and_elsewhere_refused_with_the_reason():
@@ -525,16 +569,25 @@ def test_motor_test_numbers_the_motors_as_ardupilot_rover_and_is_bounded(motor, 
     assert ack(out).result == MAV.MAV_RESULT_ACCEPTED
     (mt,) = events(out, MotorTest)
     assert (mt.port, mt.stbd, mt.duration_s) == (0.2 * port, 0.2 * stbd, 3.0)
-    out = ep.handle(g.command_long(MAV.MAV_CMD_DO_MOTOR_TEST, motor, 1, 1100.0, 60.0, 0, 0), g.peer, 0.0)  # PWM full astern
+    out = ep.handle(
+        g.command_long(MAV.MAV_CMD_DO_MOTOR_TEST, motor, 1, 1100.0, 60.0, 0, 0), g.peer, 0.0
+    )  # PWM full astern
     (mt,) = events(out, MotorTest)
-    assert (mt.port, mt.stbd, mt.duration_s) == (-0.3 * port, -0.3 * stbd, 10.0)  # MOT_TEST_MAX 30 %, MOT_TEST_TMAX 10 s
+    assert (mt.port, mt.stbd, mt.duration_s) == (
+        -0.3 * port,
+        -0.3 * stbd,
+        10.0,
+    )  # MOT_TEST_MAX 30 %, MOT_TEST_TMAX 10 s
     assert "cut to -30 %" in "".join(texts(out)) and "cut to 10 s" in "".join(texts(out))
 
 
 def test_motor_test_refused_armed_unknown_motor_or_type():
     ep, g = endpoint(), Gcs()
-    for args, needle in (((5, 0, 10, 1), "motor 5 does not exist"), ((1, 2, 10, 1), "throttle type 2"),
-                         ((1, 0, 10, 1, 4), "one motor at a time")):
+    for args, needle in (
+        ((5, 0, 10, 1), "motor 5 does not exist"),
+        ((1, 2, 10, 1), "throttle type 2"),
+        ((1, 0, 10, 1, 4), "one motor at a time"),
+    ):
         out = ep.handle(g.command_long(MAV.MAV_CMD_DO_MOTOR_TEST, *args), g.peer, 0.0)
         assert ack(out).result == MAV.MAV_RESULT_DENIED and needle in "".join(texts(out))
     ep.handle(g.command_long(400, 1), g.peer, 0.0)
@@ -553,10 +606,17 @@ def test_the_onboard_estimators_health_goes_out_as_ardupilot_sends_it():
     assert not of_type(ep.tick(0.0, Snapshot(nav_ok=True)), "EKF_STATUS_REPORT")  # ODOMETRY: not ours to report
     lock = EstimatorStatus(True, True, True, 0.1, 0.4, 0.05, 1.0, gps=None)
     (r,) = of_type(ep.tick(10.0, Snapshot(nav_ok=True, estimator=lock)), "EKF_STATUS_REPORT")
-    want = (apm.EKF_ATTITUDE | apm.EKF_VELOCITY_HORIZ | apm.EKF_POS_HORIZ_REL | apm.EKF_POS_HORIZ_ABS
-            | apm.EKF_PRED_POS_HORIZ_REL | apm.EKF_PRED_POS_HORIZ_ABS)
+    want = (
+        apm.EKF_ATTITUDE
+        | apm.EKF_VELOCITY_HORIZ
+        | apm.EKF_POS_HORIZ_REL
+        | apm.EKF_POS_HORIZ_ABS
+        | apm.EKF_PRED_POS_HORIZ_REL
+        | apm.EKF_PRED_POS_HORIZ_ABS
+    )
     assert r.flags == want and (r.velocity_variance, r.pos_horiz_variance, r.compass_variance) == pytest.approx(
-        (0.4, 0.05, 0.1))
+        (0.4, 0.05, 0.1)
+    )
     r.pack(apm.MAVLink(None, 1, 1))
     lost = EstimatorStatus(True, False, True, 0.1, 0.4, 0.05, 1.0, gps=False)
     out = ep.tick(20.0, Snapshot(nav_ok=True, estimator=lost))
@@ -576,8 +636,20 @@ def test_the_acoustic_fix_goes_out_as_gps2_raw_and_the_current_as_named_values()
 
     ep = endpoint()
     fix = AcousticReport(99.0, 100.0, -50.0, 1.2, True)
-    st = EstimatorStatus(True, True, True, 0.1, 0.4, 0.05, 1.0, current_n_ms=0.25, current_e_ms=-0.1,
-                         current_sigma_ms=0.02, heading_bias_rad=math.radians(0.2), acoustic=fix)
+    st = EstimatorStatus(
+        True,
+        True,
+        True,
+        0.1,
+        0.4,
+        0.05,
+        1.0,
+        current_n_ms=0.25,
+        current_e_ms=-0.1,
+        current_sigma_ms=0.02,
+        heading_bias_rad=math.radians(0.2),
+        acoustic=fix,
+    )
     out = ep.tick(100.0, Snapshot(time_s=100.0, nav_ok=True, origin=HOME, estimator=st))
     (g,) = of_type(out, "GPS2_RAW")
     lat, lon = HOME.to_latlon(100.0, -50.0)
@@ -586,21 +658,31 @@ def test_the_acoustic_fix_goes_out_as_gps2_raw_and_the_current_as_named_values()
     g.pack(MAV.MAVLink(None, 1, 1))
     values = {m.name: m.value for m in of_type(out, "NAMED_VALUE_FLOAT")}
     assert (values["cur_n"], values["cur_e"], values["cur_sd"], values["pos_sd"], values["hdg_bias"]) == pytest.approx(
-        (0.25, -0.1, 0.02, 1.0, 0.2))
-    refused = EstimatorStatus(True, True, True, 0.1, 0.4, 0.05, 1.0, acoustic=AcousticReport(101.0, 0.0, 0.0, 1.0, False))
+        (0.25, -0.1, 0.02, 1.0, 0.2)
+    )
+    refused = EstimatorStatus(
+        True, True, True, 0.1, 0.4, 0.05, 1.0, acoustic=AcousticReport(101.0, 0.0, 0.0, 1.0, False)
+    )
     (g,) = of_type(ep.tick(102.0, Snapshot(time_s=102.0, nav_ok=True, origin=HOME, estimator=refused)), "GPS2_RAW")
     assert g.fix_type == MAV.GPS_FIX_TYPE_NO_FIX
-    assert not of_type(ep.tick(110.0, Snapshot(time_s=110.0, nav_ok=True, origin=HOME,
-                                               estimator=EstimatorStatus(True, True, True, 0.1, 0.4, 0.05, 1.0))),
-                       "GPS2_RAW")  # no acoustic positioning: no GPS2_RAW
+    assert not of_type(
+        ep.tick(
+            110.0,
+            Snapshot(
+                time_s=110.0, nav_ok=True, origin=HOME, estimator=EstimatorStatus(True, True, True, 0.1, 0.4, 0.05, 1.0)
+            ),
+        ),
+        "GPS2_RAW",
+    )  # no acoustic positioning: no GPS2_RAW
 
 
 def test_a_mission_uploaded_between_two_ticks_can_be_started_at_once():
     """MAVSDK sends the AUTO mode change as soon as its upload is acknowledged, before the next
     control tick refreshes the health: the endpoint checks the mission it has, not the tick's
     picture of it (CI saw `AUTO refused: no mission with a waypoint` once)."""
-    ep = endpoint(health=Health(nav_fresh=True, thrusters_ok=True, mission_ready=False, home_set=True),
-                  mission=Mission(()))
+    ep = endpoint(
+        health=Health(nav_fresh=True, thrusters_ok=True, mission_ready=False, home_set=True), mission=Mission(())
+    )
     assert ep.cmd_set_mode(MAV.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, int(Mode.AUTO)).result == MAV.MAV_RESULT_DENIED
     ep.missions.store.replace(MISSION)  # the upload completes; no tick since
     assert ep.cmd_set_mode(MAV.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, int(Mode.AUTO)).result == MAV.MAV_RESULT_ACCEPTED

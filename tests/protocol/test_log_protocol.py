@@ -1,10 +1,10 @@
 """The MAVLink log protocol against ArduPilot's behaviour (AP_Logger_MAVLinkLogTransfer.cpp)."""
 
 import pytest
+from gcs_double import Gcs, of_type, texts
 
 from autopilot.protocol.common import MAV
 from autopilot.protocol.logs import CHUNK, LogFile, LogProtocol
-from gcs_double import Gcs, of_type, texts
 
 
 class Source:
@@ -16,7 +16,7 @@ class Source:
         return [LogFile(len(b), 1_700_000_000 + i) for i, b in enumerate(self.blobs)]
 
     def read(self, log_id, offset, n):
-        return self.blobs[log_id - 1][offset:offset + n]
+        return self.blobs[log_id - 1][offset : offset + n]
 
     def erase(self):
         n, self.blobs = len(self.blobs), []
@@ -46,7 +46,11 @@ def download(p, g, log_id, ofs=0, count=0xFFFFFFFF, t0=0.0, ticks=2000):
 def test_list_numbers_the_logs_1_to_n_as_ardupilot_and_clamps_the_range():
     p, g = LogProtocol(Source(b"a" * 10, b"b" * 20, b"c" * 30)), Gcs()
     entries = of_type(p.handle(req_list(g), g.peer, 0.0), "LOG_ENTRY")
-    assert [(e.id, e.num_logs, e.last_log_num, e.size) for e in entries] == [(1, 3, 3, 10), (2, 3, 3, 20), (3, 3, 3, 30)]
+    assert [(e.id, e.num_logs, e.last_log_num, e.size) for e in entries] == [
+        (1, 3, 3, 10),
+        (2, 3, 3, 20),
+        (3, 3, 3, 30),
+    ]
     assert entries[0].time_utc == 1_700_000_000
     assert [e.id for e in of_type(p.handle(req_list(g, 2, 2), g.peer, 0.0), "LOG_ENTRY")] == [2]
 
@@ -62,7 +66,7 @@ def test_data_comes_in_90_byte_chunks_byte_for_byte_and_ends_short(size):
     blob = bytes((i * 7) & 0xFF for i in range(size))
     p, g = LogProtocol(Source(blob)), Gcs()
     got, _ = download(p, g, 1)
-    assert b"".join(bytes(m.data[:m.count]) for m in got) == blob
+    assert b"".join(bytes(m.data[: m.count]) for m in got) == blob
     assert [m.ofs for m in got] == list(range(0, len(got) * CHUNK, CHUNK))
     assert all(m.count == CHUNK for m in got[:-1]) and all(len(m.data) == CHUNK for m in got)
     if size % CHUNK == 0:  # ArduPilot ends on the last full chunk; MAVProxy asks from the end and gets 0
@@ -85,7 +89,7 @@ def test_pacing_sends_the_rate_per_second_not_all_at_once():
     blob = bytes(300_000)
     p, g = LogProtocol(Source(blob), rate_bps=90_000.0), Gcs()
     got, t = download(p, g, 1)
-    assert b"".join(bytes(m.data[:m.count]) for m in got) == blob
+    assert b"".join(bytes(m.data[: m.count]) for m in got) == blob
     assert t == pytest.approx(300_000 / 90_000.0, abs=0.15)  # 3.3 s at 90 kB/s in 50 ms ticks
     first = of_type(LogProtocol(Source(blob), rate_bps=90_000.0).handle(req_data(g, 1), g.peer, 0.0), "LOG_DATA")
     assert len(first) == 1  # a request is answered at once, then paced

@@ -1,14 +1,24 @@
 """Vehicle-side mission protocol against the MAVLink spec, driven by a GCS double and a fake clock."""
 
 import pytest
+from gcs_double import Gcs, events, of_type, sends, texts
 
 from autopilot.core.geo import Home
 from autopilot.core.mission import Mission, MissionItem, Result
 from autopilot.protocol.common import MAV, Reply
-from autopilot.protocol.mission import (AUTO, HOME as HOME_ITEM0, MAX_RETRIES, RETRY_S, SPEC, UPLOAD_TIMEOUT_S,
-                                        CurrentItemSet, MissionProtocol, MissionReplaced, MissionStore, StoreError)
-
-from gcs_double import Gcs, events, of_type, sends, texts
+from autopilot.protocol.mission import (
+    AUTO,
+    MAX_RETRIES,
+    RETRY_S,
+    SPEC,
+    UPLOAD_TIMEOUT_S,
+    CurrentItemSet,
+    MissionProtocol,
+    MissionReplaced,
+    MissionStore,
+    StoreError,
+)
+from autopilot.protocol.mission import HOME as HOME_ITEM0
 
 HOME = Home(59.88, 10.65)
 PTS = [(59.88005, 10.65), (59.8804, 10.6508), (59.8804, 10.6517)]
@@ -29,7 +39,11 @@ def upload(p, gcs, points, now=0.0, first_seq=0, with_home=False, kind="int"):
             return log
         seq = reqs[0].seq
         _, la, lo = wire[seq]
-        msg = gcs.item_int(seq, la, lo, frame=0 if seq == 0 and with_home else 6) if kind == "int" else gcs.item_float(seq, la, lo)
+        msg = (
+            gcs.item_int(seq, la, lo, frame=0 if seq == 0 and with_home else 6)
+            if kind == "int"
+            else gcs.item_float(seq, la, lo)
+        )
         out = p.handle(msg, gcs.peer, now)
         log += out
 
@@ -77,7 +91,9 @@ def test_home_item0_convention_drops_the_home_and_offsets_seq():
 
 
 @pytest.mark.parametrize("with_home,count", [(True, 4), (False, 3)])
-def test_auto_convention_takes_an_absolute_altitude_waypoint_0_as_the_home_and_downloads_as_it_was_sent(with_home, count):
+def test_auto_convention_takes_an_absolute_altitude_waypoint_0_as_the_home_and_downloads_as_it_was_sent(
+    with_home, count
+):
     """QGC (for ArduPilot), MAVProxy, Mission Planner write the home as item 0 in MAV_FRAME_GLOBAL;
     MAVSDK's Mission plugin sends its first waypoint as item 0 in GLOBAL_RELATIVE_ALT_INT."""
     p, g = proto(item0=AUTO), Gcs()
@@ -87,7 +103,8 @@ def test_auto_convention_takes_an_absolute_altitude_waypoint_0_as_the_home_and_d
     assert p.offset == int(with_home)
     assert of_type(p.handle(g.request_list(), g.peer, 1.0), "MISSION_COUNT")[0].count == count
     assert of_type(p.handle(g.request_int(0), g.peer, 1.0), "MISSION_ITEM_INT")[0].x == round(
-        (HOME.lat_deg if with_home else PTS[0][0]) * 1e7)
+        (HOME.lat_deg if with_home else PTS[0][0]) * 1e7
+    )
 
 
 def test_auto_convention_an_upload_of_the_home_alone_clears_the_mission():
@@ -140,13 +157,16 @@ def test_mavproxy_style_upload_non_int_frames_inside_item_int_with_home_current(
 OLD = Mission((MissionItem(16, 6, x=59.9, y=10.7),))
 
 
-@pytest.mark.parametrize("item_kw,result,needle", [
-    (dict(command=31000), Result.UNSUPPORTED, "command 31000"),
-    (dict(command=2000), Result.UNSUPPORTED, "command 2000 not supported (IMAGE_START_CAPTURE)"),
-    (dict(frame=10), Result.UNSUPPORTED_FRAME, "frame 10"),
-    (dict(p=(-5, 0, 0, 0)), Result.INVALID_PARAM1, "hold time -5 s"),
-    (dict(p=(0, -3, 0, 0)), Result.INVALID_PARAM2, "acceptance radius"),
-])
+@pytest.mark.parametrize(
+    "item_kw,result,needle",
+    [
+        (dict(command=31000), Result.UNSUPPORTED, "command 31000"),
+        (dict(command=2000), Result.UNSUPPORTED, "command 2000 not supported (IMAGE_START_CAPTURE)"),
+        (dict(frame=10), Result.UNSUPPORTED_FRAME, "frame 10"),
+        (dict(p=(-5, 0, 0, 0)), Result.INVALID_PARAM1, "hold time -5 s"),
+        (dict(p=(0, -3, 0, 0)), Result.INVALID_PARAM2, "acceptance radius"),
+    ],
+)
 def test_bad_item_is_rejected_with_its_result_and_the_old_mission_stays(item_kw, result, needle):
     p, g = proto(mission=OLD), Gcs()
     p.handle(g.count(2), g.peer, 0.0)

@@ -3,13 +3,12 @@
 import math
 
 import pytest
+from gcs_double import Gcs, events, of_type, sends, texts
 
 from autopilot.config import PARAMS, SPECS, Params
 from autopilot.protocol.common import MAV, Reply
 from autopilot.protocol.mission import StoreError
 from autopilot.protocol.params import ParamProtocol, ParamsChanged, ParamStore
-
-from gcs_double import Gcs, events, of_type, sends, texts
 
 
 def read(g, name=b"", index=-1):
@@ -59,13 +58,16 @@ def test_accepted_set_answers_on_every_link_and_changes_the_store():
     assert ev.params["LOS_DELTA"] == 4.5 and store.params is ev.params and ev.name == "LOS_DELTA"
 
 
-@pytest.mark.parametrize("name,value,needle", [
-    ("LOS_DELTA", 1e6, "outside"),
-    ("LOS_DELTA", math.nan, "finite"),
-    ("LOS_DELTA", math.inf, "finite"),
-    ("ADH_ESO_SUB", 2.5, "integer"),
-    ("PILOT_CTRL", 7.0, "outside"),
-])
+@pytest.mark.parametrize(
+    "name,value,needle",
+    [
+        ("LOS_DELTA", 1e6, "outside"),
+        ("LOS_DELTA", math.nan, "finite"),
+        ("LOS_DELTA", math.inf, "finite"),
+        ("ADH_ESO_SUB", 2.5, "integer"),
+        ("PILOT_CTRL", 7.0, "outside"),
+    ],
+)
 def test_refused_set_answers_the_unchanged_value_and_says_why(name, value, needle):
     store = ParamStore()
     before = store.params

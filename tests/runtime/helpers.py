@@ -94,7 +94,9 @@ def upload(conn, points, timeout=5.0, legacy=False):
     conn.mav.mission_count_send(1, 1, len(points), 0)
     end = time.monotonic() + timeout
     while time.monotonic() < end:
-        msg = conn.recv_match(type=["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"], blocking=True, timeout=0.2)
+        msg = conn.recv_match(
+            type=["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"], blocking=True, timeout=0.2
+        )
         if msg is None:
             continue
         if msg.get_type() == "MISSION_ACK":
@@ -102,8 +104,23 @@ def upload(conn, points, timeout=5.0, legacy=False):
         if legacy and msg.get_type() == "MISSION_REQUEST_INT":
             continue  # behave like MAVProxy: answer only the legacy request
         lat, lon = points[msg.seq]
-        conn.mav.mission_item_int_send(1, 1, msg.seq, m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, m.MAV_CMD_NAV_WAYPOINT,
-                                       0, 1, 0, 0, 0, 0, int(round(lat * 1e7)), int(round(lon * 1e7)), 0.0, 0)
+        conn.mav.mission_item_int_send(
+            1,
+            1,
+            msg.seq,
+            m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+            m.MAV_CMD_NAV_WAYPOINT,
+            0,
+            1,
+            0,
+            0,
+            0,
+            0,
+            int(round(lat * 1e7)),
+            int(round(lon * 1e7)),
+            0.0,
+            0,
+        )
     return None
 
 

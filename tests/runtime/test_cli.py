@@ -2,40 +2,47 @@
 
 import pytest
 
-from autopilot.runtime.cli import main
 from autopilot.config import ConfigError
+from autopilot.runtime.cli import main
 from autopilot.runtime.settings import load_app_config
 
 
-@pytest.mark.parametrize("yaml_text,needle", [
-    ("mavlink: {sysid: 300}\n", "mavlink.sysid"),
-    ("mavlink: {gcs: [udp:1.2.3.4:5]}\n", "expected udpout"),
-    ("origin: {lat: 95, lon: 10}\n", "origin.lat"),
-    ("loop: {rate_hz: 0}\n", "loop.rate_hz"),
-    ("loop: {rt_priority: 100}\n", "loop.rt_priority"),
-    ("loop: {rt_priority: 2.5}\n", "loop.rt_priority"),
-    ("params: {guidance: {lookahead_m: -1}}\n", "guidance.lookahead_m"),
-    ("can: {thrusters: {port: {node: 1}, stbd: {node: 1}}}\n", "different node"),
-    ("cann: {}\n", "unknown section"),
-    ("mavlink: [1, 2\n", "invalid YAML"),
-])
+@pytest.mark.parametrize(
+    "yaml_text,needle",
+    [
+        ("mavlink: {sysid: 300}\n", "mavlink.sysid"),
+        ("mavlink: {gcs: [udp:1.2.3.4:5]}\n", "expected udpout"),
+        ("origin: {lat: 95, lon: 10}\n", "origin.lat"),
+        ("loop: {rate_hz: 0}\n", "loop.rate_hz"),
+        ("loop: {rt_priority: 100}\n", "loop.rt_priority"),
+        ("loop: {rt_priority: 2.5}\n", "loop.rt_priority"),
+        ("params: {guidance: {lookahead_m: -1}}\n", "guidance.lookahead_m"),
+        ("can: {thrusters: {port: {node: 1}, stbd: {node: 1}}}\n", "different node"),
+        ("cann: {}\n", "unknown section"),
+        ("mavlink: [1, 2\n", "invalid YAML"),
+    ],
+)
 def test_config_errors_name_the_field(tmp_path, capsys, yaml_text, needle):
     f = tmp_path / "bad.yaml"
     f.write_text(yaml_text)
-    rc = main(["--config", str(f), "--can", "virtual:t", "--state-dir", str(tmp_path / "s"), "--log-dir",
-               str(tmp_path / "l")])
+    rc = main(
+        ["--config", str(f), "--can", "virtual:t", "--state-dir", str(tmp_path / "s"), "--log-dir", str(tmp_path / "l")]
+    )
     err = capsys.readouterr().err
     assert rc == 2 and needle in err and "Traceback" not in err
     assert len(err.strip().splitlines()) == 1
 
 
-@pytest.mark.parametrize("args,needle", [
-    (["--can", "socketcan"], "INTERFACE:CHANNEL"),
-    (["--gcs", "tcpin:127.0.0.1:notaport"], "not a number"),
-    (["--signing-key", "abc"], "64 hex"),
-    (["--mission", "/nonexistent/m.plan"], "cannot read"),
-    (["--rt-priority", "-1"], "--rt-priority -1"),
-])
+@pytest.mark.parametrize(
+    "args,needle",
+    [
+        (["--can", "socketcan"], "INTERFACE:CHANNEL"),
+        (["--gcs", "tcpin:127.0.0.1:notaport"], "not a number"),
+        (["--signing-key", "abc"], "64 hex"),
+        (["--mission", "/nonexistent/m.plan"], "cannot read"),
+        (["--rt-priority", "-1"], "--rt-priority -1"),
+    ],
+)
 def test_command_line_errors(tmp_path, capsys, args, needle):
     rc = main(args + ["--state-dir", str(tmp_path / "s"), "--log-dir", str(tmp_path / "l")])
     err = capsys.readouterr().err
@@ -64,9 +71,11 @@ def test_rt_priority_puts_the_process_under_sched_fifo_or_says_why_not():
     import subprocess
     import sys
 
-    code = ("import os; from autopilot.runtime.realtime import use_fifo; before = os.sched_getscheduler(0); "
-            "why = use_fifo(7); print(repr(why), before, os.sched_getscheduler(0), os.sched_getparam(0).sched_priority, "
-            "os.SCHED_FIFO); print(repr(use_fifo(0)))")
+    code = (
+        "import os; from autopilot.runtime.realtime import use_fifo; before = os.sched_getscheduler(0); "
+        "why = use_fifo(7); print(repr(why), before, os.sched_getscheduler(0), os.sched_getparam(0).sched_priority, "
+        "os.SCHED_FIFO); print(repr(use_fifo(0)))"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=True).stdout
     first, second = out.splitlines()
     why, before, after, prio, fifo = first.rsplit(" ", 4)
@@ -86,11 +95,29 @@ def test_uuv_autopilot_rt_priority_runs_the_process_under_sched_fifo(tmp_path):
 
     from helpers import free_port
 
-    ap = subprocess.Popen([sys.executable, "-m", "autopilot.runtime.cli", "--sim-clock", "--rt-priority", "3",
-                           "--can", "virtual:rt-test", "--nav", f"udpin:127.0.0.1:{free_port()}",
-                           "--gcs", f"udpout:127.0.0.1:{free_port()}", "--state-dir", str(tmp_path / "s"),
-                           "--log-dir", str(tmp_path / "l")],
-                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    ap = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "autopilot.runtime.cli",
+            "--sim-clock",
+            "--rt-priority",
+            "3",
+            "--can",
+            "virtual:rt-test",
+            "--nav",
+            f"udpin:127.0.0.1:{free_port()}",
+            "--gcs",
+            f"udpout:127.0.0.1:{free_port()}",
+            "--state-dir",
+            str(tmp_path / "s"),
+            "--log-dir",
+            str(tmp_path / "l"),
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         report = [ap.stdout.readline() for _ in range(5)]  # the start-up report, after the scheduler is set
         policy, prio = os.sched_getscheduler(ap.pid), os.sched_getparam(ap.pid).sched_priority

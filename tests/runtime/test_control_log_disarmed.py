@@ -3,20 +3,27 @@
 import asyncio
 
 import pytest
+from helpers import free_port
 
 from autopilot.runtime.app import Autopilot
 from autopilot.runtime.loop import WallClock
 from autopilot.runtime.settings import load_app_config, with_overrides
-from helpers import free_port
 
 
 @pytest.mark.parametrize("log_disarmed,rows", [(0, 0), (1, 25)])
 def test_disarmed_ticks_are_logged_only_with_log_disarmed(tmp_path, log_disarmed, rows):
     cfg = load_app_config()
-    cfg = with_overrides(cfg, gcs=(f"udpin:127.0.0.1:{free_port()}",), nav=f"udpin:127.0.0.1:{free_port()}",
-                         can_interface="virtual", can_channel=f"log-disarmed-{log_disarmed}", can_options={},
-                         state_dir=tmp_path / "state", log_dir=tmp_path / "logs",
-                         params=cfg.params.replace(LOG_DISARMED=log_disarmed))
+    cfg = with_overrides(
+        cfg,
+        gcs=(f"udpin:127.0.0.1:{free_port()}",),
+        nav=f"udpin:127.0.0.1:{free_port()}",
+        can_interface="virtual",
+        can_channel=f"log-disarmed-{log_disarmed}",
+        can_options={},
+        state_dir=tmp_path / "state",
+        log_dir=tmp_path / "logs",
+        params=cfg.params.replace(LOG_DISARMED=log_disarmed),
+    )
 
     async def run():
         clock = WallClock()

@@ -8,20 +8,22 @@ from autopilot.runtime.links import Link, LinkSpec
 
 def _frames(n: int) -> bytes:
     sender = mavlink.MAVLink(None, srcSystem=255, srcComponent=190)
-    return b"".join(bytes(mavlink.MAVLink_command_long_message(1, 1, 400, 0, 1, 0, 0, 0, 0, 0, k).pack(sender))
-                    for k in range(n))
+    return b"".join(
+        bytes(mavlink.MAVLink_command_long_message(1, 1, 400, 0, 1, 0, 0, 0, 0, 0, k).pack(sender)) for k in range(n)
+    )
 
 
 def test_stream_cut_mid_frame_decodes_every_frame_and_keeps_the_buffer_bounded():
     got = []
-    link = Link(0, LinkSpec.parse("tcpin:127.0.0.1:5760"), 1, 1, None, lambda m, p: got.append(m.param7),
-                write=lambda b: None)
+    link = Link(
+        0, LinkSpec.parse("tcpin:127.0.0.1:5760"), 1, 1, None, lambda m, p: got.append(m.param7), write=lambda b: None
+    )
     stream = _frames(20000)  # 980 kB
     peak = 0
     cuts = [7, 4096, 97, 1, 300, 45]  # reads that end mid-frame, as TCP under backlog delivers them
     i = k = 0
     while i < len(stream):
-        link.feed(stream[i:i + cuts[k % len(cuts)]])
+        link.feed(stream[i : i + cuts[k % len(cuts)]])
         i += cuts[k % len(cuts)]
         k += 1
         peak = max(peak, len(link.mav.buf))
@@ -43,13 +45,14 @@ def test_a_broken_frame_at_a_datagrams_end_does_not_swallow_the_next_datagrams()
         link = Link(0, LinkSpec.parse(url), 1, 1, None, lambda m, p: got.append(m.param7), write=lambda b: None)
         link.feed(b"\xfd" * 40 + good[3:third])  # the fuzz test's kind of junk: a mangled frame
         for k in range(3):
-            link.feed(good[k * third:(k + 1) * third])
-            assert got == [0.0, 1.0, 2.0][:k + 1], (url, k, got)
+            link.feed(good[k * third : (k + 1) * third])
+            assert got == [0.0, 1.0, 2.0][: k + 1], (url, k, got)
         assert link.mav.buf == bytearray() and link.mav.buf_index == 0
     # a stream keeps the partial frame: the same frame cut in two reads is one message
     got = []
-    link = Link(0, LinkSpec.parse("tcpin:127.0.0.1:5760"), 1, 1, None, lambda m, p: got.append(m.param7),
-                write=lambda b: None)
+    link = Link(
+        0, LinkSpec.parse("tcpin:127.0.0.1:5760"), 1, 1, None, lambda m, p: got.append(m.param7), write=lambda b: None
+    )
     link.feed(good[:10])
     link.feed(good[10:])
     assert got == [0.0, 1.0, 2.0]

@@ -4,12 +4,10 @@ import math
 import time
 
 import pytest
-
-from autopilot.config import SPECS
-from autopilot.runtime.links import LinkSpec
-from autopilot.config import ConfigError
-
 from helpers import HOME, VehicleThread, download, free_port, gcs, hello, mavutil, upload, wait
+
+from autopilot.config import SPECS, ConfigError
+from autopilot.runtime.links import LinkSpec
 
 PTS = [HOME.to_latlon(5.0 * k, 3.0 * math.sin(k)) for k in range(1, 101)]
 
@@ -80,11 +78,17 @@ def test_read_only_link_streams_but_does_not_write(tmp_path):
         conn.close()
 
 
-@pytest.mark.parametrize("url,needle", [
-    ("udp:1.2.3.4:5", "expected udpout"), ("tcpin:127.0.0.1:x", "not a number"),
-    ("udpout:127.0.0.1:99999", "out of range"), ("udpin:127.0.0.1:14550,rw", "unknown option"),
-    ("/dev/ttyACM0,115200,rw", "expected serial:DEVICE:BAUD"), ("serial:/dev/ttyUSB0:10", "baud rate 10 out of range"),
-])
+@pytest.mark.parametrize(
+    "url,needle",
+    [
+        ("udp:1.2.3.4:5", "expected udpout"),
+        ("tcpin:127.0.0.1:x", "not a number"),
+        ("udpout:127.0.0.1:99999", "out of range"),
+        ("udpin:127.0.0.1:14550,rw", "unknown option"),
+        ("/dev/ttyACM0,115200,rw", "expected serial:DEVICE:BAUD"),
+        ("serial:/dev/ttyUSB0:10", "baud rate 10 out of range"),
+    ],
+)
 def test_bad_link_strings(url, needle):
     with pytest.raises(ConfigError, match=needle):
         LinkSpec.parse(url)
@@ -101,8 +105,13 @@ def test_a_broadcast_is_tapped_once_however_many_links():
     frames = []
 
     async def run():
-        mgr = LinkManager([f"udpout:127.0.0.1:{free_port()}", f"udpout:127.0.0.1:{free_port()}"], 1, 1,
-                          lambda msg, peer: None, tap=frames.append)
+        mgr = LinkManager(
+            [f"udpout:127.0.0.1:{free_port()}", f"udpout:127.0.0.1:{free_port()}"],
+            1,
+            1,
+            lambda msg, peer: None,
+            tap=frames.append,
+        )
         await mgr.start()
         try:
             mgr.send(m.MAVLink_heartbeat_message(12, 3, 0, 0, 3, 3))
@@ -124,9 +133,10 @@ def test_a_polled_nav_link_hands_each_datagram_over_at_the_tick_with_its_kernel_
     import socket as _socket
     import time as _time
 
+    from pymavlink.dialects.v20 import common as mavlink
+
     from autopilot.runtime.links import LinkSpec, PolledUdpIn
     from drivers.nav import odometry_message
-    from pymavlink.dialects.v20 import common as mavlink
 
     port = free_port()
     link = PolledUdpIn(LinkSpec.parse(f"udpin:127.0.0.1:{port}"), 1, 1, max_datagrams=5)
@@ -140,7 +150,9 @@ def test_a_polled_nav_link_hands_each_datagram_over_at_the_tick_with_its_kernel_
         sent = []
         for k in range(7):
             sent.append(_time.monotonic())
-            tx.sendto(bytes(odometry_message(0.1 * k, float(k), 0.0, 0.0, 0.0, 0.0, 0.0).pack(mav)), ("127.0.0.1", port))
+            tx.sendto(
+                bytes(odometry_message(0.1 * k, float(k), 0.0, 0.0, 0.0, 0.0, 0.0).pack(mav)), ("127.0.0.1", port)
+            )
             _time.sleep(0.01)
         _time.sleep(0.05)
         now = _time.monotonic()
@@ -152,7 +164,9 @@ def test_a_polled_nav_link_hands_each_datagram_over_at_the_tick_with_its_kernel_
         link.close()
     got = first + rest
     assert len(first) == 5 and len(rest) == 2
-    assert [m.get_type() for m, _, _ in got] == ["ODOMETRY"] * 7 and [m.x for m, _, _ in got] == [float(k) for k in range(7)]
+    assert [m.get_type() for m, _, _ in got] == ["ODOMETRY"] * 7 and [m.x for m, _, _ in got] == [
+        float(k) for k in range(7)
+    ]
     arrivals = [t for _, _, t in got]
     # each stamped between its send and the poll (the realtime -> monotonic mapping: 5 ms slack)
     assert all(s - 0.005 <= t <= now + 1e-6 for s, t in zip(sent, arrivals[:5])), (sent, arrivals, now)
@@ -160,12 +174,15 @@ def test_a_polled_nav_link_hands_each_datagram_over_at_the_tick_with_its_kernel_
     assert arrivals == sorted(arrivals) and arrivals[-1] - arrivals[0] >= 0.04, arrivals
 
 
-@pytest.mark.parametrize("url,want", [
-    ("serial:/dev/ttyUSB0:57600", ("/dev/ttyUSB0", 57600, False)),
-    ("/dev/ttyACM0,115200", ("/dev/ttyACM0", 115200, False)),  # pymavlink's (and MAVProxy's --master) form
-    ("/dev/ttyACM0,115200,ro", ("/dev/ttyACM0", 115200, True)),
-    ("serial:/dev/serial/by-id/usb-3DR_Radio-if00:57600,ro", ("/dev/serial/by-id/usb-3DR_Radio-if00", 57600, True)),
-])
+@pytest.mark.parametrize(
+    "url,want",
+    [
+        ("serial:/dev/ttyUSB0:57600", ("/dev/ttyUSB0", 57600, False)),
+        ("/dev/ttyACM0,115200", ("/dev/ttyACM0", 115200, False)),  # pymavlink's (and MAVProxy's --master) form
+        ("/dev/ttyACM0,115200,ro", ("/dev/ttyACM0", 115200, True)),
+        ("serial:/dev/serial/by-id/usb-3DR_Radio-if00:57600,ro", ("/dev/serial/by-id/usb-3DR_Radio-if00", 57600, True)),
+    ],
+)
 def test_serial_link_strings(url, want):
     spec = LinkSpec.parse(url)
     assert spec.kind == "serial" and (spec.host, spec.port, spec.readonly) == want
@@ -199,7 +216,11 @@ def test_a_serial_link_carries_mavlink_both_ways_over_a_pseudo_terminal(tmp_path
         with VehicleThread([f"serial:{name}:115200"], tmp_path) as v:
             send(mavutil.mavlink.MAVLink_heartbeat_message(6, 8, 0, 0, 4, 3))
             assert expect("HEARTBEAT", cond=lambda m: m.get_srcSystem() == 1) is not None
-            send(mavutil.mavlink.MAVLink_param_set_message(1, 1, b"LOS_DELTA", 4.5, mavutil.mavlink.MAV_PARAM_TYPE_REAL32))
+            send(
+                mavutil.mavlink.MAVLink_param_set_message(
+                    1, 1, b"LOS_DELTA", 4.5, mavutil.mavlink.MAV_PARAM_TYPE_REAL32
+                )
+            )
             pv = expect("PARAM_VALUE", cond=lambda m: m.param_id == "LOS_DELTA")
             assert pv is not None and pv.param_value == 4.5
             send(mavutil.mavlink.MAVLink_command_long_message(1, 1, 400, 0, 1, 0, 0, 0, 0, 0, 0))
@@ -210,9 +231,25 @@ def test_a_serial_link_carries_mavlink_both_ways_over_a_pseudo_terminal(tmp_path
                 req = expect("MISSION_REQUEST_INT", cond=lambda m: m.seq == seq)
                 assert req is not None, f"item {seq} not asked for"
                 lat, lon = PTS[seq]
-                send(mavutil.mavlink.MAVLink_mission_item_int_message(
-                    1, 1, seq, mavutil.mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, 16, 0, 1, 0, 0, 0, 0,
-                    round(lat * 1e7), round(lon * 1e7), 0.0, 0))
+                send(
+                    mavutil.mavlink.MAVLink_mission_item_int_message(
+                        1,
+                        1,
+                        seq,
+                        mavutil.mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+                        16,
+                        0,
+                        1,
+                        0,
+                        0,
+                        0,
+                        0,
+                        round(lat * 1e7),
+                        round(lon * 1e7),
+                        0.0,
+                        0,
+                    )
+                )
             ack = expect("MISSION_ACK")
             assert ack is not None and ack.type == mavutil.mavlink.MAV_MISSION_ACCEPTED
             assert len(v.endpoint.missions.store.mission) == 2

@@ -56,8 +56,9 @@ def test_links_are_quiet_from_just_before_each_deadline_until_the_step_is_done()
         if len(events) == 5:
             raise RuntimeError("a step that fails")
 
-    loop = FixedRateLoop(clock, 0.02, step, quiet=lambda on: events.append((on, round(clock.t - 100.0, 6))),
-                         quiet_s=0.003)
+    loop = FixedRateLoop(
+        clock, 0.02, step, quiet=lambda on: events.append((on, round(clock.t - 100.0, 6))), quiet_s=0.003
+    )
     try:
         asyncio.run(loop.run(ticks=3))
     except RuntimeError:
@@ -69,10 +70,10 @@ def test_links_are_quiet_from_just_before_each_deadline_until_the_step_is_done()
 
 def test_a_paused_tcp_link_loses_nothing(tmp_path):
     """pause_reading holds a GCS's frames in the kernel; resuming delivers every one, in order."""
+    from helpers import free_port
     from pymavlink.dialects.v20 import common as mavlink
 
     from autopilot.runtime.links import LinkManager
-    from helpers import free_port
 
     async def main():
         got = []
@@ -123,14 +124,14 @@ def test_a_read_already_queued_when_the_pause_came_is_parsed_only_after_the_resu
         lm.pause_reading(True)
         for k in range(3):  # three reads the loop had queued
             data = frame(k)
-            proto._buf[:len(data)] = data
+            proto._buf[: len(data)] = data
             proto.buffer_updated(len(data))
         during = list(got)
         lm.pause_reading(False)
         right_after = list(got)  # the resume itself parses nothing (it runs inside the tick)
         await asyncio.sleep(0)
         data = frame(3)
-        proto._buf[:len(data)] = data
+        proto._buf[: len(data)] = data
         proto.buffer_updated(len(data))
         return during, right_after, got
 
@@ -170,7 +171,7 @@ def test_reads_from_the_next_quiet_window_on_wait_even_before_the_loop_wakes_to_
 
     def read(proto, k):
         data = bytes(mavlink.MAVLink_mission_item_reached_message(k).pack(sender))
-        proto._buf[:len(data)] = data
+        proto._buf[: len(data)] = data
         proto.buffer_updated(len(data))
 
     async def main():
@@ -252,13 +253,25 @@ def test_the_loop_wakes_for_the_quiet_window_only_after_a_busy_period():
     clock = FakeClock()
     events = []
     busy = iter([False, True, False])
-    loop = FixedRateLoop(clock, 0.02, lambda t: events.append(("step", round(t - 100.0, 6))),
-                         quiet=lambda on: events.append((on, round(clock.t - 100.0, 6))), quiet_s=0.003,
-                         busy=lambda: next(busy))
+    loop = FixedRateLoop(
+        clock,
+        0.02,
+        lambda t: events.append(("step", round(t - 100.0, 6))),
+        quiet=lambda on: events.append((on, round(clock.t - 100.0, 6))),
+        quiet_s=0.003,
+        busy=lambda: next(busy),
+    )
     asyncio.run(loop.run(ticks=3))
     # idle: no wake 3 ms ahead, the window still ends after the step (links resume, GCS tick)
-    assert events == [("step", 0.0), (False, 0.0), (True, 0.017), ("step", 0.02), (False, 0.02),
-                      ("step", 0.04), (False, 0.04)]
+    assert events == [
+        ("step", 0.0),
+        (False, 0.0),
+        (True, 0.017),
+        ("step", 0.02),
+        (False, 0.02),
+        ("step", 0.04),
+        (False, 0.04),
+    ]
 
 
 @pytest.mark.parametrize("start_ms", [0, 10760, 123456])

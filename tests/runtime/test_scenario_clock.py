@@ -11,7 +11,7 @@ from autopilot.config import ConfigError
 from drivers.can_codec import ThrusterCodec
 from sitl.environment import Current
 from sitl.scenario import load_scenario
-from sitl.server import H, Faults, SitlServer
+from sitl.server import Faults, H, SitlServer
 
 WAIT_S = 7.3  # the vehicle sits this long before the thrusters are asked to turn
 
@@ -22,8 +22,9 @@ def _run(clock: str, channel: str):
     sc = load_scenario("calm")
     sc = replace(sc, environment=replace(sc.environment, currents=(Current(0.5, 0.0, start_s=4.0),)))
     bus = can.Bus(interface="virtual", channel=channel)
-    server = SitlServer(sc, bus, "udpout:127.0.0.1:9", faults=Faults(nav_dropouts=[(2.0, 1.0)]), lockstep=False,
-                        scenario_clock=clock)
+    server = SitlServer(
+        sc, bus, "udpout:127.0.0.1:9", faults=Faults(nav_dropouts=[(2.0, 1.0)]), lockstep=False, scenario_clock=clock
+    )
     codec = ThrusterCodec()
     rows = []
     try:
@@ -78,7 +79,7 @@ def test_a_window_from_zero_is_in_force_while_the_vehicle_waits():
     ok = [sensor.observe(4.0 + k * H, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0).vel_ok for k in range(1, 400)]
     t_back = 4.0 + H * (1 + ok.index(True))
     assert t_back == pytest.approx(4.0 + 5.0, abs=0.1 + 2 * H)  # ... and 5 s of the mission, then lock is back
-    assert all(ok[ok.index(True):])
+    assert all(ok[ok.index(True) :])
 
 
 def test_an_unknown_scenario_clock_is_named():

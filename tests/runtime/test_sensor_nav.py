@@ -46,9 +46,16 @@ def test_dvl_gps_and_ahrs_through_their_sockets_into_the_estimate():
         dvl = DvlEmulator()
         port = await dvl.start()
         gps_port = free_udp_port()
-        src = SensorNavSource(SensorNavSettings(dvl_host="127.0.0.1", dvl_port=port, gps_link=f"udp:127.0.0.1:{gps_port}",
-                                                initial_sigma_m=1000.0),
-                              HOME, timeout_s=0.5, max_sigma_m=20.0, nav_clock=NavClock("synced"), clock=lambda: now[0])
+        src = SensorNavSource(
+            SensorNavSettings(
+                dvl_host="127.0.0.1", dvl_port=port, gps_link=f"udp:127.0.0.1:{gps_port}", initial_sigma_m=1000.0
+            ),
+            HOME,
+            timeout_s=0.5,
+            max_sigma_m=20.0,
+            nav_clock=NavClock("synced"),
+            clock=lambda: now[0],
+        )
         gps = GpsEmulator("127.0.0.1", gps_port)
         try:
             await src.start()
@@ -62,8 +69,10 @@ def test_dvl_gps_and_ahrs_through_their_sockets_into_the_estimate():
             gps.send(gga(0.0, lat, lon, 0.4))
             await until(lambda: src.counters["fixes"] == 1)
             sample = src.latest(0.0)
-            assert sample.fresh and (sample.nav.x_m, sample.nav.y_m) == (pytest.approx(30.0, abs=0.01),
-                                                                         pytest.approx(40.0, abs=0.01))
+            assert sample.fresh and (sample.nav.x_m, sample.nav.y_m) == (
+                pytest.approx(30.0, abs=0.01),
+                pytest.approx(40.0, abs=0.01),
+            )
             # 1 m/s ahead for 2 s, heading east; the DVL's samples at 5 Hz, stamped with their validity
             for k in range(1, 101):
                 now[0] = t = 0.02 * k
@@ -89,21 +98,24 @@ def test_dvl_gps_and_ahrs_through_their_sockets_into_the_estimate():
     asyncio.run(run())
 
 
-@pytest.mark.parametrize("text, needle", [
-    ("navigation: {source: dvl}", "navigation.source: expected one of odometry, sensors"),
-    ("navigation: {source: sensors}", "navigation.dvl: source 'sensors' needs a DVL"),
-    ("navigation: {dvl: {port: 16171}}", "navigation.dvl.host"),
-    ("navigation: {dvl: {host: 10.0.0.2, mount_yaw_deg: 400}}", "navigation.dvl.mount_yaw_deg"),
-    ("navigation: {gps: {link: /dev/ttyUSB0}}", "navigation.gps.link: expected udp:HOST:PORT"),
-    ("navigation: {estimator: {heading_sigma: 1}}", "navigation.estimator: unknown key(s) heading_sigma"),
-    ("navigation: {ahrs: {sysid: 300}}", "navigation.ahrs.sysid"),
-    ("navigation: {ugps: {url: 192.168.2.94}}", "navigation.ugps.url: expected http://HOST[:PORT]"),
-    ("navigation: {ugps: {url: 'http://10.0.0.3', latency_s: 30}}", "navigation.ugps.latency_s"),
-    ("navigation: {ugps: {url: 'http://10.0.0.3', rate: 4}}", "navigation.ugps: unknown key(s) rate"),
-    ("navigation: {usbl: {link: /dev/ttyUSB1}}", "navigation.usbl.link: expected udp:HOST:PORT"),
-    ("navigation: {estimator: {water_sigma_ms: -0.1}}", "navigation.estimator.water_sigma_ms"),
-    ("navigation: {estimator: {current_walk_ms: fast}}", "navigation.estimator.current_walk_ms"),
-])
+@pytest.mark.parametrize(
+    "text, needle",
+    [
+        ("navigation: {source: dvl}", "navigation.source: expected one of odometry, sensors"),
+        ("navigation: {source: sensors}", "navigation.dvl: source 'sensors' needs a DVL"),
+        ("navigation: {dvl: {port: 16171}}", "navigation.dvl.host"),
+        ("navigation: {dvl: {host: 10.0.0.2, mount_yaw_deg: 400}}", "navigation.dvl.mount_yaw_deg"),
+        ("navigation: {gps: {link: /dev/ttyUSB0}}", "navigation.gps.link: expected udp:HOST:PORT"),
+        ("navigation: {estimator: {heading_sigma: 1}}", "navigation.estimator: unknown key(s) heading_sigma"),
+        ("navigation: {ahrs: {sysid: 300}}", "navigation.ahrs.sysid"),
+        ("navigation: {ugps: {url: 192.168.2.94}}", "navigation.ugps.url: expected http://HOST[:PORT]"),
+        ("navigation: {ugps: {url: 'http://10.0.0.3', latency_s: 30}}", "navigation.ugps.latency_s"),
+        ("navigation: {ugps: {url: 'http://10.0.0.3', rate: 4}}", "navigation.ugps: unknown key(s) rate"),
+        ("navigation: {usbl: {link: /dev/ttyUSB1}}", "navigation.usbl.link: expected udp:HOST:PORT"),
+        ("navigation: {estimator: {water_sigma_ms: -0.1}}", "navigation.estimator.water_sigma_ms"),
+        ("navigation: {estimator: {current_walk_ms: fast}}", "navigation.estimator.current_walk_ms"),
+    ],
+)
 def test_the_navigation_section_names_what_is_wrong(tmp_path, text, needle):
     f = tmp_path / "c.yaml"
     f.write_text(text + "\n")
@@ -114,12 +126,16 @@ def test_the_navigation_section_names_what_is_wrong(tmp_path, text, needle):
 
 def test_a_sensor_configuration_loads_with_its_units_converted(tmp_path):
     f = tmp_path / "c.yaml"
-    f.write_text("navigation:\n  source: sensors\n  dvl: {host: 192.168.194.95, mount_yaw_deg: 45}\n"
-                 "  gps: {link: 'serial:/dev/ttyUSB0:9600', uere_m: 3}\n  ahrs: {sysid: 1, yaw_offset_deg: -90}\n")
+    f.write_text(
+        "navigation:\n  source: sensors\n  dvl: {host: 192.168.194.95, mount_yaw_deg: 45}\n"
+        "  gps: {link: 'serial:/dev/ttyUSB0:9600', uere_m: 3}\n  ahrs: {sysid: 1, yaw_offset_deg: -90}\n"
+    )
     cfg = load_app_config(f)
     s = cfg.sensors
     assert cfg.nav_source == "sensors" and s.dvl_host == "192.168.194.95" and s.dvl_port == 16171
-    assert s.estimator.mount_yaw_rad == pytest.approx(math.pi / 4) and s.ahrs_yaw_offset_rad == pytest.approx(-math.pi / 2)
+    assert s.estimator.mount_yaw_rad == pytest.approx(math.pi / 4) and s.ahrs_yaw_offset_rad == pytest.approx(
+        -math.pi / 2
+    )
     assert s.gps_link == "serial:/dev/ttyUSB0:9600" and s.gps_uere_m == 3.0 and s.ahrs_sysid == 1
 
 
@@ -137,9 +153,11 @@ def test_the_shipped_configuration_states_the_estimators_defaults():
 
 def test_acoustic_positioning_loads(tmp_path):
     f = tmp_path / "c.yaml"
-    f.write_text("navigation:\n  source: sensors\n  dvl: {host: 192.168.194.95}\n"
-                 "  ugps: {url: 'http://192.168.2.94', latency_s: 1.2, depth_m: 8}\n"
-                 "  usbl: {link: 'udp:0.0.0.0:10120', sigma_m: 3}\n")
+    f.write_text(
+        "navigation:\n  source: sensors\n  dvl: {host: 192.168.194.95}\n"
+        "  ugps: {url: 'http://192.168.2.94', latency_s: 1.2, depth_m: 8}\n"
+        "  usbl: {link: 'udp:0.0.0.0:10120', sigma_m: 3}\n"
+    )
     s = load_app_config(f).sensors
     assert (s.ugps_url, s.ugps_latency_s, s.ugps_depth_m, s.ugps_rate_hz) == ("http://192.168.2.94", 1.2, 8.0, 4.0)
     assert (s.usbl_link, s.usbl_sigma_m, s.usbl_latency_s) == ("udp:0.0.0.0:10120", 3.0, 1.0)
@@ -154,10 +172,20 @@ def test_underwater_gps_fixes_reach_the_estimate_at_their_measurement_time_and_o
         port = await dvl.start()
         emu = UgpsEmulator(HOME, rate_hz=2.0, latency_s=1.0, sigma_m=0.02)  # (equal answers are one fix)
         ugps_port = await emu.start()
-        src = SensorNavSource(SensorNavSettings(dvl_host="127.0.0.1", dvl_port=port,
-                                                ugps_url=f"http://127.0.0.1:{ugps_port}", ugps_rate_hz=50.0,
-                                                ugps_latency_s=1.0, initial_sigma_m=2.0),
-                              HOME, timeout_s=0.5, nav_clock=NavClock("synced"), clock=lambda: now[0])
+        src = SensorNavSource(
+            SensorNavSettings(
+                dvl_host="127.0.0.1",
+                dvl_port=port,
+                ugps_url=f"http://127.0.0.1:{ugps_port}",
+                ugps_rate_hz=50.0,
+                ugps_latency_s=1.0,
+                initial_sigma_m=2.0,
+            ),
+            HOME,
+            timeout_s=0.5,
+            nav_clock=NavClock("synced"),
+            clock=lambda: now[0],
+        )
         try:
             await src.start()
             src.on_message(attitude(0.0, 0.0), now=0.0)
@@ -176,8 +204,10 @@ def test_underwater_gps_fixes_reach_the_estimate_at_their_measurement_time_and_o
             await until(lambda: src.counters["acoustic_refused"] == 1)
             assert src.counters["acoustic"] == fixes
             est = src.est
-            assert (est.x + est.pending_n, est.y + est.pending_e) == (pytest.approx(3.0, abs=0.1),
-                                                                     pytest.approx(1.0, abs=0.1))
+            assert (est.x + est.pending_n, est.y + est.pending_e) == (
+                pytest.approx(3.0, abs=0.1),
+                pytest.approx(1.0, abs=0.1),
+            )
         finally:
             await src.close()
             await emu.close()
@@ -198,8 +228,13 @@ def test_sitl_says_which_port_is_taken_when_its_dvl_cannot_listen():
         taken.listen()
         port = taken.getsockname()[1]
         bus = can.Bus(interface="virtual", channel="dvl-taken")
-        server = SitlServer(load_scenario("calm"), bus, f"udpout:127.0.0.1:{free_udp_port()}",
-                            sensors=SensorPorts(port, free_udp_port()), home=HOME)
+        server = SitlServer(
+            load_scenario("calm"),
+            bus,
+            f"udpout:127.0.0.1:{free_udp_port()}",
+            sensors=SensorPorts(port, free_udp_port()),
+            home=HOME,
+        )
         try:
             with pytest.raises(ConfigError, match=f"127.0.0.1:{port}.*--instance"):
                 await server.start()

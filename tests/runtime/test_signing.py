@@ -3,12 +3,11 @@
 import time
 
 import pytest
+from helpers import VehicleThread, free_port, gcs, hello, mavutil, wait
 from pymavlink.dialects.v20 import common as m
 
 from autopilot.config import ConfigError
 from autopilot.runtime.signing import VerifyingMAVLink, load_key, make_mavlink, signing_timestamp
-
-from helpers import VehicleThread, free_port, gcs, hello, mavutil, wait
 
 KEY = bytes(range(32))
 WRONG = bytes(32 * [7])
@@ -86,7 +85,7 @@ def test_signed_vehicle_over_udp(tmp_path):
         assert hb.type == mavutil.mavlink.MAV_TYPE_SURFACE_BOAT
         assert v.endpoint.gcs_seen  # our unsigned heartbeat was let through
         before = v.endpoint.missions.store.mission
-        for kind, conn in (("unsigned", plain), ("wrong key", gcs(f"udpout:127.0.0.1:{port}", WRONG))):
+        for _kind, conn in (("unsigned", plain), ("wrong key", gcs(f"udpout:127.0.0.1:{port}", WRONG))):
             # every write path: parameter, command (int and long), mode, mission, manual control
             conn.mav.param_set_send(1, 1, b"WP_RADIUS", 3.0, mavutil.mavlink.MAV_PARAM_TYPE_REAL32)
             conn.mav.command_long_send(1, 1, 400, 0, 1, 0, 0, 0, 0, 0, 0)

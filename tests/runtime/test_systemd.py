@@ -10,10 +10,10 @@ import sys
 import time
 
 import pytest
+from helpers import free_port
 
 from autopilot.runtime.cli import main
 from autopilot.runtime.sdnotify import SystemdNotifier
-from helpers import free_port
 
 
 def notify_socket(tmp_path):
@@ -29,7 +29,7 @@ def received(sock, seconds):
     while time.monotonic() < end:
         try:
             out.append(sock.recv(4096).decode())
-        except socket.timeout:
+        except TimeoutError:
             pass
     return out
 
@@ -50,10 +50,27 @@ def test_the_notifier_speaks_the_protocol(tmp_path):
 def test_the_autopilot_tells_systemd_it_is_ready_alive_and_stopping(tmp_path):
     sock, path = notify_socket(tmp_path)
     env = {"NOTIFY_SOCKET": path, "WATCHDOG_USEC": "400000", "PATH": "/usr/bin:/bin"}
-    ap = subprocess.Popen([sys.executable, "-m", "autopilot.runtime.cli", "--can", "virtual:sd-test",
-                           "--nav", f"udpin:127.0.0.1:{free_port()}", "--gcs", f"udpout:127.0.0.1:{free_port()}",
-                           "--state-dir", str(tmp_path / "s"), "--log-dir", str(tmp_path / "l")],
-                          env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    ap = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "autopilot.runtime.cli",
+            "--can",
+            "virtual:sd-test",
+            "--nav",
+            f"udpin:127.0.0.1:{free_port()}",
+            "--gcs",
+            f"udpout:127.0.0.1:{free_port()}",
+            "--state-dir",
+            str(tmp_path / "s"),
+            "--log-dir",
+            str(tmp_path / "l"),
+        ],
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         got: list[str] = []
         end = time.monotonic() + 120  # a busy machine takes seconds to start it: wait for what it says
@@ -79,8 +96,17 @@ def test_the_written_unit_carries_this_installation_and_verifies(tmp_path, capsy
     exec_line = next(ln for ln in text.splitlines() if ln.startswith("ExecStart="))
     exe = exec_line.split("=", 1)[1].split()[0]
     assert exe.startswith("/") and shutil.which(exe)  # the real, installed command: no hard-coded /usr/local
-    for needle in ("Type=notify", "WatchdogSec=", "User=uuv", "StateDirectory=uuv", "LogsDirectory=uuv",
-                   "RestartPreventExitStatus=2", "bitrate 250000", "can1", "AmbientCapabilities=CAP_SYS_NICE"):
+    for needle in (
+        "Type=notify",
+        "WatchdogSec=",
+        "User=uuv",
+        "StateDirectory=uuv",
+        "LogsDirectory=uuv",
+        "RestartPreventExitStatus=2",
+        "bitrate 250000",
+        "can1",
+        "AmbientCapabilities=CAP_SYS_NICE",
+    ):
         assert needle in text, needle
     assert "@" not in exec_line and "@CAN@" not in text and "@USER@" not in text
     assert main(["--write-service", str(unit), "--service-can", "can 0"]) == 2

@@ -17,7 +17,10 @@ from sitl.campaign_runner import load_runs, run_campaign
 from sitl.sim_cli import main
 
 SHORT = {
-    "name": "short", "path": [[5, 0], [15, 5]], "speed_ms": 1.0, "max_time_s": 40,
+    "name": "short",
+    "path": [[5, 0], [15, 5]],
+    "speed_ms": 1.0,
+    "max_time_s": 40,
     "environment": {"current": {"speed_ms": 0.3, "direction_deg": 90}},
 }
 
@@ -30,10 +33,21 @@ def scenario(tmp_path):
 
 
 def campaign(scenario, **kw):
-    tree = {"name": "t", "scenarios": [scenario], "controllers": ["ds-adrc"], "n": 6, "seed": 3, "chunk": 6,
-            "draws": {"current_speed_ms": {"uniform": [0.0, 0.4]}, "disturbance_amp_nm": {"uniform": [0, 5]},
-                      "disturbance_period_s": {"uniform": [10, 30]}, "start_psi_deg": {"normal": [0, 20]},
-                      "nav": {"drawn": "dvl"}}}
+    tree = {
+        "name": "t",
+        "scenarios": [scenario],
+        "controllers": ["ds-adrc"],
+        "n": 6,
+        "seed": 3,
+        "chunk": 6,
+        "draws": {
+            "current_speed_ms": {"uniform": [0.0, 0.4]},
+            "disturbance_amp_nm": {"uniform": [0, 5]},
+            "disturbance_period_s": {"uniform": [10, 30]},
+            "start_psi_deg": {"normal": [0, 20]},
+            "nav": {"drawn": "dvl"},
+        },
+    }
     tree.update(kw)
     return load_campaign(tree)
 
@@ -48,7 +62,9 @@ def test_counter_draws_depend_on_seed_stream_and_index_only():
     idx = np.arange(10_000)
     u = counter_rng.uniform(1, 2, idx)
     assert np.array_equal(u[5000:5010], counter_rng.uniform(1, 2, idx[5000:5010]))  # no state
-    assert not np.array_equal(u, counter_rng.uniform(1, 3, idx)) and not np.array_equal(u, counter_rng.uniform(2, 2, idx))
+    assert not np.array_equal(u, counter_rng.uniform(1, 3, idx)) and not np.array_equal(
+        u, counter_rng.uniform(2, 2, idx)
+    )
     assert abs(u.mean() - 0.5) < 0.01 and abs(u.var() - 1 / 12) < 0.003 and 0.0 <= u.min() and u.max() < 1.0
     z = counter_rng.normal(1, 2, idx)
     assert abs(z.mean()) < 0.03 and abs(z.std() - 1.0) < 0.03
@@ -77,8 +93,9 @@ def test_in_process_worker_processes_and_a_dask_cluster_give_the_same_table(scen
     c = campaign(scenario, chunk=3)
     run_campaign(c, tmp_path / "here", quiet=True)
     run_campaign(c, tmp_path / "procs", workers=2, quiet=True)
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
-                                  host="127.0.0.1") as cluster:
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None, host="127.0.0.1"
+    ) as cluster:
         res = run_campaign(c, tmp_path / "dask", dask=cluster.scheduler_address, quiet=True)
     assert res.done == res.total == 2
     ref = load_runs(c, tmp_path / "here")
@@ -121,18 +138,21 @@ def test_ctrl_c_keeps_what_finished(scenario, tmp_path):
     assert len(list((tmp_path / "i" / "chunks").glob("*.npz"))) == 1
 
 
-@pytest.mark.parametrize("tree, needle", [
-    ({"n": 0}, "n: 0 is outside [1, "),
-    ({"controllers": ["lqr"]}, "controllers: unknown 'lqr'"),
-    ({"draws": {"current_speed_ms": {"uniform": [0.5, 0.1]}}}, "draws.current_speed_ms.uniform: expected a <= b"),
-    ({"draws": {"current_speed_ms": {"gamma": [1, 2]}}}, "draws.current_speed_ms: expected a number or one of"),
-    ({"draws": {"currents": 1}}, "draws: unknown key(s) currents"),
-    ({"grid": {"LOS_DELTAX": [1, 2]}}, "grid: unknown parameter 'LOS_DELTAX'"),
-    ({"grid": {"LOS_DELTA": [0.1]}}, "grid.LOS_DELTA"),
-    ({"scenarios": ["atlantis"]}, "scenarios:"),
-    ({"draws": {"nav": {"preset": "fast"}}}, "draws.nav.preset: unknown nav preset"),
-    ({"turbo": True}, "unknown key(s) turbo"),
-])
+@pytest.mark.parametrize(
+    "tree, needle",
+    [
+        ({"n": 0}, "n: 0 is outside [1, "),
+        ({"controllers": ["lqr"]}, "controllers: unknown 'lqr'"),
+        ({"draws": {"current_speed_ms": {"uniform": [0.5, 0.1]}}}, "draws.current_speed_ms.uniform: expected a <= b"),
+        ({"draws": {"current_speed_ms": {"gamma": [1, 2]}}}, "draws.current_speed_ms: expected a number or one of"),
+        ({"draws": {"currents": 1}}, "draws: unknown key(s) currents"),
+        ({"grid": {"LOS_DELTAX": [1, 2]}}, "grid: unknown parameter 'LOS_DELTAX'"),
+        ({"grid": {"LOS_DELTA": [0.1]}}, "grid.LOS_DELTA"),
+        ({"scenarios": ["atlantis"]}, "scenarios:"),
+        ({"draws": {"nav": {"preset": "fast"}}}, "draws.nav.preset: unknown nav preset"),
+        ({"turbo": True}, "unknown key(s) turbo"),
+    ],
+)
 def test_a_bad_campaign_file_is_one_error_naming_the_field(tmp_path, tree, needle):
     f = tmp_path / "c.yaml"
     f.write_text(yaml.safe_dump(tree))
@@ -143,10 +163,31 @@ def test_a_bad_campaign_file_is_one_error_naming_the_field(tmp_path, tree, needl
 
 def test_uuv_sim_campaign_end_to_end_with_json_plots_and_a_clear_error(scenario, tmp_path, capsys):
     f = tmp_path / "c.yaml"
-    f.write_text(yaml.safe_dump({"name": "e2e", "scenarios": [scenario], "controllers": ["ds-adrc", "pid"], "n": 2,
-                                 "grid": {"LOS_DELTA": [4, 8]}, "draws": {"nav": "ideal"}}))
-    rc = main(["--campaign", str(f), "--out", str(tmp_path / "out"), "--plot", str(tmp_path / "plots"), "--json", "-",
-               "--quiet"])
+    f.write_text(
+        yaml.safe_dump(
+            {
+                "name": "e2e",
+                "scenarios": [scenario],
+                "controllers": ["ds-adrc", "pid"],
+                "n": 2,
+                "grid": {"LOS_DELTA": [4, 8]},
+                "draws": {"nav": "ideal"},
+            }
+        )
+    )
+    rc = main(
+        [
+            "--campaign",
+            str(f),
+            "--out",
+            str(tmp_path / "out"),
+            "--plot",
+            str(tmp_path / "plots"),
+            "--json",
+            "-",
+            "--quiet",
+        ]
+    )
     rows = json.loads(capsys.readouterr().out)["campaign"]
     assert rc == 0 and len(rows) == 4 and {r["controller"] for r in rows} == {"ds-adrc", "pid"}
     assert all(r["n"] == 2 and r["complete_fraction"] == 1.0 and math.isfinite(r["xtrack_ss_p95_m"]) for r in rows)
@@ -179,8 +220,10 @@ def test_a_dask_worker_killed_mid_campaign_costs_only_its_chunk(scenario, tmp_pa
     c = campaign(scenario, n=8, chunk=2)
     run_campaign(c, tmp_path / "ref", quiet=True)
     killed = []
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
-                                  host="127.0.0.1") as cluster:
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None, host="127.0.0.1"
+    ) as cluster:
+
         def kill_one(chunk):
             if not killed:
                 nanny = next(iter(cluster.workers.values()))
@@ -204,17 +247,29 @@ def test_ctrl_c_stops_uuv_sim_and_its_workers_and_a_rerun_resumes(tmp_path):
     # chunks of ~1 s each (6 000 steps of one lane): the 11 left after the first take ~6 s on two
     # workers, ample time for the signal on a loaded machine (40 s ones all finish within ~1.5 s)
     long = tmp_path / "long.yaml"
-    long.write_text(yaml.safe_dump({**SHORT, "name": "long", "path": [[5, 0], [15, 5], [40, 5], [60, 20]],
-                                    "max_time_s": 120}))
+    long.write_text(
+        yaml.safe_dump({**SHORT, "name": "long", "path": [[5, 0], [15, 5], [40, 5], [60, 20]], "max_time_s": 120})
+    )
     f = tmp_path / "c.yaml"
-    f.write_text(yaml.safe_dump({"name": "stop", "scenarios": [str(long)], "controllers": ["ds-adrc"], "n": 12,
-                                 "chunk": 1, "draws": {"nav": "ideal"}}))
+    f.write_text(
+        yaml.safe_dump(
+            {
+                "name": "stop",
+                "scenarios": [str(long)],
+                "controllers": ["ds-adrc"],
+                "n": 12,
+                "chunk": 1,
+                "draws": {"nav": "ideal"},
+            }
+        )
+    )
     out = tmp_path / "out"
     cmd = [sys.executable, "-m", "sitl.sim_cli", "--campaign", str(f), "--workers", "2", "--out", str(out), "--quiet"]
     # a test run started in the background (`cmd &` without job control) inherits SIGINT ignored,
     # and Python then installs no KeyboardInterrupt: give the child the default a terminal gives
-    p = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True,
-                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    p = subprocess.Popen(
+        cmd, stderr=subprocess.PIPE, text=True, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL)
+    )
     try:
         end = time.monotonic() + 120
         while not list((out / "chunks").glob("*.npz")) if (out / "chunks").exists() else True:
@@ -242,8 +297,10 @@ def test_monte_carlo_without_out_leaves_nothing_behind(scenario, tmp_path, monke
     import tempfile
 
     monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
-    assert main(["--scenario", scenario, "--controller", "ds-adrc", "--monte-carlo", "2", "--nav", "ideal",
-                 "--quiet"]) == 0
+    assert (
+        main(["--scenario", scenario, "--controller", "ds-adrc", "--monte-carlo", "2", "--nav", "ideal", "--quiet"])
+        == 0
+    )
     assert list(tmp_path.iterdir()) == [tmp_path / "short.yaml"]
 
 

@@ -23,8 +23,9 @@ from sitl.scenario import load_scenario
 from sitl.sensors import load_nav
 from sitl.vehicle import load_vehicle
 
-POD_GAINS = dict(ADH_BETA1=13.5, ADH_BETA2=19.2108, ADH_BETA3=16.2046, ADH_K1=1.0, ADH_K2=1.0, ADH_TD_R=0.3,
-                 THR_ASTERN=0.7)
+POD_GAINS = dict(
+    ADH_BETA1=13.5, ADH_BETA2=19.2108, ADH_BETA3=16.2046, ADH_K1=1.0, ADH_K2=1.0, ADH_TD_R=0.3, THR_ASTERN=0.7
+)
 
 
 @pytest.fixture(scope="module")

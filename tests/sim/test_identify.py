@@ -23,8 +23,22 @@ from sitl.sensors import load_nav
 from sitl.sysid_flight import fly_sysid
 from sitl.thrusters import ThrusterSpec
 
-UNKNOWN = {"m": 1.2, "Iz": 1.3, "X_udot": 1.3, "Y_vdot": 0.7, "Y_rdot": 1.4, "N_rdot": 1.35, "X_u": 1.2, "X_uu": 1.4,
-           "Y_v": 0.6, "Y_vv": 1.3, "Y_r": 0.8, "N_v": 1.3, "N_r": 0.7, "N_rr": 1.4}
+UNKNOWN = {
+    "m": 1.2,
+    "Iz": 1.3,
+    "X_udot": 1.3,
+    "Y_vdot": 0.7,
+    "Y_rdot": 1.4,
+    "N_rdot": 1.35,
+    "X_u": 1.2,
+    "X_uu": 1.4,
+    "Y_v": 0.6,
+    "Y_vv": 1.3,
+    "Y_r": 0.8,
+    "N_v": 1.3,
+    "N_r": 0.7,
+    "N_rr": 1.4,
+}
 
 
 @pytest.fixture(scope="module")
@@ -52,9 +66,19 @@ def test_the_manoeuvre_stays_bounded_and_gentle_on_the_thrusters(mkii_ideal):
 def test_ideal_navigation_gives_back_table_1(mkii_ideal):
     _, ident = mkii_ideal
     h = Hull()
-    for name, true in (("m11", h.m11), ("m22", h.m22), ("m26", h.m26), ("m66", h.m66), ("X_uu", h.X_uu),
-                       ("Y_v", h.Y_v), ("Y_vv", h.Y_vv), ("Y_r", h.Y_r), ("N_v", h.N_v), ("N_r", h.N_r),
-                       ("N_rr", h.N_rr)):
+    for name, true in (
+        ("m11", h.m11),
+        ("m22", h.m22),
+        ("m26", h.m26),
+        ("m66", h.m66),
+        ("X_uu", h.X_uu),
+        ("Y_v", h.Y_v),
+        ("Y_vv", h.Y_vv),
+        ("Y_r", h.Y_r),
+        ("N_v", h.N_v),
+        ("N_r", h.N_r),
+        ("N_rr", h.N_rr),
+    ):
         assert ident.value(name) == pytest.approx(true, rel=0.01), name
     assert ident.value("astern_ratio") == pytest.approx(1.0, abs=0.005)
     assert ident.fit.dead_band_rpm == 0.0
@@ -68,13 +92,16 @@ def test_ideal_navigation_gives_back_table_1(mkii_ideal):
 def test_an_unknown_hull_under_dvl_noise_meets_the_targets(unknown_dvl):
     true, _, ident = unknown_dvl
     b = ident.b0()
-    checks = [("b0 surge", b["surge"], true.b_surge, 0.05), ("b0 yaw", b["yaw"], true.b_yaw, 0.05),
-              ("m11", (ident.value("m11"), ident.se("m11")), true.m11, 0.10),
-              ("m22", (ident.value("m22"), ident.se("m22")), true.m22, 0.10),
-              ("m66", (ident.value("m66"), ident.se("m66")), true.m66, 0.10),
-              ("d11", ident.d11(1.0), true.X_u + true.X_uu * 1.0, 0.10),
-              ("d66", ident.d66(0.2), true.N_r + true.N_rr * 0.2, 0.10),
-              ("astern", (ident.value("astern_ratio"), ident.se("astern_ratio")), 0.7, 0.05)]
+    checks = [
+        ("b0 surge", b["surge"], true.b_surge, 0.05),
+        ("b0 yaw", b["yaw"], true.b_yaw, 0.05),
+        ("m11", (ident.value("m11"), ident.se("m11")), true.m11, 0.10),
+        ("m22", (ident.value("m22"), ident.se("m22")), true.m22, 0.10),
+        ("m66", (ident.value("m66"), ident.se("m66")), true.m66, 0.10),
+        ("d11", ident.d11(1.0), true.X_u + true.X_uu * 1.0, 0.10),
+        ("d66", ident.d66(0.2), true.N_r + true.N_rr * 0.2, 0.10),
+        ("astern", (ident.value("astern_ratio"), ident.se("astern_ratio")), 0.7, 0.05),
+    ]
     for name, (value, se), truth, rel in checks:
         assert value == pytest.approx(truth, rel=rel), name
         assert abs(value - truth) <= 3.0 * se, f"{name}: {value:.4g} +/- {se:.2g} does not cover {truth:.4g}"
@@ -101,8 +128,9 @@ def test_the_current_term_is_the_one_the_manoeuvre_shows(unknown_dvl, mkii_ideal
     assert ident.current_term["chi2_textbook"] > ident.current_term["chi2_paper"] + 100
     assert mkii_ideal[1].current_term["from"] == "prior" and mkii_ideal[1].paper_term
     true = dataclasses.replace(Hull().scaled(UNKNOWN), paper_current_term=False)
-    flight = fly_sysid(load_scenario("paper-current"), hull=true, thrusters=ThrusterSpec(astern_ratio=0.7),
-                       nav=load_nav("dvl"))
+    flight = fly_sysid(
+        load_scenario("paper-current"), hull=true, thrusters=ThrusterSpec(astern_ratio=0.7), nav=load_nav("dvl")
+    )
     ident = identify(flight.log, Prior(Hull(m=true.m)))
     assert ident.current_term["term"] == "textbook" and not ident.hull().paper_current_term
     assert ident.b0()["yaw"][0] == pytest.approx(true.b_yaw, rel=0.05)
@@ -110,7 +138,9 @@ def test_the_current_term_is_the_one_the_manoeuvre_shows(unknown_dvl, mkii_ideal
 
 def test_a_log_without_the_manoeuvre_is_refused_by_name(tmp_path):
     log = tmp_path / "control.csv"
-    log.write_text("t,psi,u,v,r,rpm_port,rpm_stbd,sysid\n" + "".join(f"{i * 0.02},0,1,0,0,500,500,0\n" for i in range(600)))
+    log.write_text(
+        "t,psi,u,v,r,rpm_port,rpm_stbd,sysid\n" + "".join(f"{i * 0.02},0,1,0,0,500,500,0\n" for i in range(600))
+    )
     with pytest.raises(IdentifyError, match="no identification manoeuvre"):
         manoeuvre_series(read_control_log(log))
     bad = tmp_path / "other.csv"
@@ -127,9 +157,17 @@ def test_the_manoeuvre_series_takes_velocity_at_its_measurement_time():
     t = np.arange(n) * 0.02
     meas = np.floor(t / 0.2) * 0.2 - 0.06  # 5 Hz, 60 ms late
     true_u = lambda x: 0.5 + 0.1 * x  # noqa: E731
-    log = {"t": t, "psi": np.zeros(n), "u": true_u(meas), "v": np.zeros(n), "r": np.zeros(n),
-           "rpm_port": np.zeros(n), "rpm_stbd": np.zeros(n), "sysid": np.ones(n),
-           "nav_meas_age_ms": (t - meas) * 1e3}
+    log = {
+        "t": t,
+        "psi": np.zeros(n),
+        "u": true_u(meas),
+        "v": np.zeros(n),
+        "r": np.zeros(n),
+        "rpm_port": np.zeros(n),
+        "rpm_stbd": np.zeros(n),
+        "sysid": np.ones(n),
+        "nav_meas_age_ms": (t - meas) * 1e3,
+    }
     s = manoeuvre_series(log)[0]
     inside = (t > 0.3) & (t <= meas[-1])  # beyond the last sample nothing is known: held
     assert np.allclose(s.u[inside], true_u(t[inside]), atol=1e-9)  # linear in time: interpolation is exact

@@ -79,8 +79,21 @@ def test_a_hull_that_runs_away_open_loop_is_restarted_from_the_measurement():
     series = manoeuvre_series(read_control_log(FIXTURE))
     s = series[0]
     prior = Prior()
-    first_pass = dict(m11=50.473, X_u=0.155, X_uu=11.469, astern_ratio=0.696, m22=78.592, m26=4.476, m66=23.033,
-                      Y_r=2.769, Y_v=5.114, Y_vv=279.399, N_v=50.367, N_r=10.225, N_rr=-16.545)
+    first_pass = dict(
+        m11=50.473,
+        X_u=0.155,
+        X_uu=11.469,
+        astern_ratio=0.696,
+        m22=78.592,
+        m26=4.476,
+        m66=23.033,
+        Y_r=2.769,
+        Y_v=5.114,
+        Y_vv=279.399,
+        N_v=50.367,
+        N_r=10.225,
+        N_rr=-16.545,
+    )
     bad = hull_of(np.array([first_pass[n] for n in UNKNOWNS]), prior)
     with np.errstate(all="ignore"):
         free = simulate_states(s, bad, prior.k, prior.arm_m, 0.696, 0.0, IV_RESET_S)
@@ -106,7 +119,10 @@ def draw_hull(rng: np.random.Generator) -> Hull:
 
 
 FLIGHTS = [  # (hull seed, scenario, nav preset, nav seed)
-    (11, "paper-current", "dvl", 1), (12, "calm", "ins", 2), (13, "paper-current", "ideal", 3)]
+    (11, "paper-current", "dvl", 1),
+    (12, "calm", "ins", 2),
+    (13, "paper-current", "ideal", 3),
+]
 
 
 @pytest.fixture(scope="module")
@@ -114,8 +130,9 @@ def flights():
     out = []
     for hull_seed, scenario, nav, seed in FLIGHTS:
         true = draw_hull(np.random.default_rng(hull_seed))
-        f = fly_sysid(load_scenario(scenario), hull=true, thrusters=ThrusterSpec(astern_ratio=0.75), nav=load_nav(nav),
-                      seed=seed)
+        f = fly_sysid(
+            load_scenario(scenario), hull=true, thrusters=ThrusterSpec(astern_ratio=0.75), nav=load_nav(nav), seed=seed
+        )
         out.append((true, f.log))
     return out
 
@@ -142,7 +159,7 @@ def damaged(log: dict, rng: np.random.Generator, kinds: list[str]) -> dict:
         span = int(rng.integers(5, 400))
         if kind == "gap":  # rows lost (a stalled logger): the time jumps
             keep = np.ones(n, bool)
-            keep[at:at + span] = False
+            keep[at : at + span] = False
             log = {k: v[keep] for k, v in log.items()}
             n = len(log["t"])
         elif kind == "nan":  # a state not a number (a navigation sample lost)
@@ -152,7 +169,7 @@ def damaged(log: dict, rng: np.random.Generator, kinds: list[str]) -> dict:
             log["t"][at:] -= float(rng.uniform(0.01, 5.0))
         elif kind == "silent_esc":  # an ESC stops reporting: no report, or its last one held
             col = str(rng.choice(["esc_rpm_port", "esc_rpm_stbd"]))
-            log[col][at:at + span] = np.nan if rng.random() < 0.5 else log[col][at]
+            log[col][at : at + span] = np.nan if rng.random() < 0.5 else log[col][at]
         elif kind == "segments":  # a manoeuvre cut short: some segments missing
             gone = rng.choice([int(s) for s in Segment], size=int(rng.integers(1, 5)), replace=False)
             log["sysid"][np.isin(log["sysid"], gone)] = 0
@@ -162,8 +179,9 @@ def damaged(log: dict, rng: np.random.Generator, kinds: list[str]) -> dict:
     return log
 
 
-DAMAGE = st.lists(st.sampled_from(["gap", "nan", "clock_back", "silent_esc", "segments", "noise"]),
-                  min_size=1, max_size=4)
+DAMAGE = st.lists(
+    st.sampled_from(["gap", "nan", "clock_back", "silent_esc", "segments", "noise"]), min_size=1, max_size=4
+)
 
 
 @settings(max_examples=14, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.function_scoped_fixture])
@@ -185,9 +203,18 @@ def test_a_damaged_log_fits_finite_or_is_refused_by_name(flights, i, kinds, seed
 
 def test_what_was_cut_from_a_log_is_said():
     t = np.arange(3000) * 0.02
-    log = {"t": t, "psi": np.zeros(3000), "u": np.ones(3000), "v": np.zeros(3000), "r": np.zeros(3000),
-           "rpm_port": np.full(3000, 800.0), "rpm_stbd": np.full(3000, 800.0), "sysid": np.full(3000, 2.0),
-           "esc_rpm_port": np.full(3000, 790.0), "esc_rpm_stbd": np.full(3000, 790.0)}
+    log = {
+        "t": t,
+        "psi": np.zeros(3000),
+        "u": np.ones(3000),
+        "v": np.zeros(3000),
+        "r": np.zeros(3000),
+        "rpm_port": np.full(3000, 800.0),
+        "rpm_stbd": np.full(3000, 800.0),
+        "sysid": np.full(3000, 2.0),
+        "esc_rpm_port": np.full(3000, 790.0),
+        "esc_rpm_stbd": np.full(3000, 790.0),
+    }
     log["t"][1500:] -= 1.0  # the clock steps back a second
     log["esc_rpm_stbd"][2000:2100] = 100.0  # frozen while commanded 800
     log["u"][700] = np.nan
@@ -203,7 +230,15 @@ def test_what_was_cut_from_a_log_is_said():
 
 def test_a_log_with_nothing_excited_is_refused():
     n = 3000
-    log = {"t": np.arange(n) * 0.02, "psi": np.zeros(n), "u": np.zeros(n), "v": np.zeros(n), "r": np.zeros(n),
-           "rpm_port": np.zeros(n), "rpm_stbd": np.zeros(n), "sysid": np.full(n, 1.0)}
+    log = {
+        "t": np.arange(n) * 0.02,
+        "psi": np.zeros(n),
+        "u": np.zeros(n),
+        "v": np.zeros(n),
+        "r": np.zeros(n),
+        "rpm_port": np.zeros(n),
+        "rpm_stbd": np.zeros(n),
+        "sysid": np.full(n, 1.0),
+    }
     with pytest.raises(IdentifyError, match="SETTLE"):
         identify(log, Prior())

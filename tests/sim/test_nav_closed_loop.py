@@ -58,8 +58,9 @@ def test_timestamps_are_what_copes_with_latency(scenario):
     not only the lower observer gains, is what keeps the thrusters healthy."""
     nav = nav_conditions({"velocity_rate_hz": 5.0, "velocity_latency_s": 0.06, "latency_s": 0.06, "name": "slow"})
     timed = simulate(scenario, "ds-adrc", record=False, nav=nav).metrics
-    blind = simulate(scenario, "ds-adrc", params=scenario.params_for("ds-adrc").replace(NAV_PRED=0), record=False,
-                     nav=nav).metrics
+    blind = simulate(
+        scenario, "ds-adrc", params=scenario.params_for("ds-adrc").replace(NAV_PRED=0), record=False, nav=nav
+    ).metrics
     assert blind.reversals_per_min > 6.0
     assert timed.reversals_per_min <= 3.0 and timed.xtrack_ss_m <= 0.03
 
@@ -71,8 +72,17 @@ def test_every_channel_at_5_hz_with_noise_keeps_the_thrusters_calm(scenario, lat
     interval and noise (NAV_SCHED = 0) the heading ESO at 6.5 rad/s passes the noise to the
     thrusters: 59 hard reversals per minute measured; with it <= 6 and xtrack_ss <= 0.05 m
     (measured 2.3-3.7 / 0.038-0.046 m)."""
-    nav = nav_conditions({"preset": "dvl", "rate_hz": 5.0, "latency_s": latency_s, "velocity_latency_s": latency_s,
-                          "heading_sigma_deg": 0.5, "velocity_sigma_ms": 0.02, "name": "slow"})
+    nav = nav_conditions(
+        {
+            "preset": "dvl",
+            "rate_hz": 5.0,
+            "latency_s": latency_s,
+            "velocity_latency_s": latency_s,
+            "heading_sigma_deg": 0.5,
+            "velocity_sigma_ms": 0.02,
+            "name": "slow",
+        }
+    )
     m = simulate(scenario, "ds-adrc", record=False, nav=nav).metrics
     assert m.mission_complete
     assert m.reversals_per_min_port <= 6.0 and m.reversals_per_min_stbd <= 6.0, m

@@ -10,7 +10,10 @@ from sitl.closed_loop import LOG_COLUMNS
 from sitl.sim_cli import main
 
 SHORT = {
-    "name": "short", "path": [[5, 0], [20, 10]], "speed_ms": 1.0, "max_time_s": 120,
+    "name": "short",
+    "path": [[5, 0], [20, 10]],
+    "speed_ms": 1.0,
+    "max_time_s": 120,
     "environment": {"current": {"speed_ms": 0.3, "direction_deg": 90}},
 }
 
@@ -24,17 +27,47 @@ def scenario_file(tmp_path):
 
 def test_json_logs_and_plots(tmp_path, scenario_file, capsys):
     out = tmp_path / "res.json"
-    rc = main(["--scenario", scenario_file, "--controller", "ds-adrc", "--controller", "pid",
-               "--json", str(out), "--log", str(tmp_path / "logs"), "--plot", str(tmp_path / "plots")])
+    rc = main(
+        [
+            "--scenario",
+            scenario_file,
+            "--controller",
+            "ds-adrc",
+            "--controller",
+            "pid",
+            "--json",
+            str(out),
+            "--log",
+            str(tmp_path / "logs"),
+            "--plot",
+            str(tmp_path / "plots"),
+        ]
+    )
     assert rc == 0
     table = capsys.readouterr().out
     assert "xtrack steady (m)" in table and "ds-adrc (los)" in table and "pid (los)" in table
     runs = json.loads(out.read_text())["runs"]
     assert [r["controller"] for r in runs] == ["ds-adrc", "pid"]
-    keys = {"scenario", "controller", "guidance", "mission_complete", "duration_s", "wall_s", "xtrack_rms_m",
-            "xtrack_max_m", "xtrack_ss_m", "settle_s", "tau_u_overshoot", "tau_r_overshoot_nm",
-            "saturation_fraction", "nav", "reversals_per_min", "reversals_per_min_port", "reversals_per_min_stbd",
-            "thrust_step_rms_n"}
+    keys = {
+        "scenario",
+        "controller",
+        "guidance",
+        "mission_complete",
+        "duration_s",
+        "wall_s",
+        "xtrack_rms_m",
+        "xtrack_max_m",
+        "xtrack_ss_m",
+        "settle_s",
+        "tau_u_overshoot",
+        "tau_r_overshoot_nm",
+        "saturation_fraction",
+        "nav",
+        "reversals_per_min",
+        "reversals_per_min_port",
+        "reversals_per_min_stbd",
+        "thrust_step_rms_n",
+    }
     assert keys <= set(runs[0])
     assert runs[0]["mission_complete"] is True and len(runs[0]["settle_s"]) == 1
     csv_file = tmp_path / "logs" / "short_ds-adrc_los.csv"
@@ -54,15 +87,19 @@ def test_json_logs_and_plots(tmp_path, scenario_file, capsys):
 
 
 def test_json_to_stdout_and_guidance_choice(scenario_file, capsys):
-    assert main(["--scenario", scenario_file, "--controller", "ds-adrc", "--guidance", "alos", "--quiet",
-                 "--json", "-"]) == 0
+    assert (
+        main(["--scenario", scenario_file, "--controller", "ds-adrc", "--guidance", "alos", "--quiet", "--json", "-"])
+        == 0
+    )
     data = json.loads(capsys.readouterr().out)
     assert data["runs"][0]["guidance"] == "alos"
 
 
 def test_monte_carlo_json(scenario_file, capsys):
-    assert main(["--scenario", scenario_file, "--controller", "ds-adrc", "--monte-carlo", "6", "--quiet",
-                 "--json", "-"]) == 0
+    assert (
+        main(["--scenario", scenario_file, "--controller", "ds-adrc", "--monte-carlo", "6", "--quiet", "--json", "-"])
+        == 0
+    )
     row = json.loads(capsys.readouterr().out)["monte_carlo"][0]
     assert row["n"] == 6 and row["complete_fraction"] == 1.0 and row["xtrack_ss_p95_m"] >= row["xtrack_ss_p50_m"]
     assert row["nav"].startswith("drawn") and row["reversals_per_min_p95"] >= row["reversals_per_min_p50"] >= 0.0
@@ -73,10 +110,30 @@ def test_nav_preset_and_file(tmp_path, scenario_file, capsys):
     assert json.loads(capsys.readouterr().out)["runs"][0]["nav"] == "dvl"
     f = tmp_path / "nav.yaml"
     f.write_text("nav: {preset: ins, velocity_rate_hz: 10, name: ten}\n")
-    assert main(["--scenario", scenario_file, "--controller", "ds-adrc", "--nav", str(f), "--quiet", "--json", "-"]) == 0
+    assert (
+        main(["--scenario", scenario_file, "--controller", "ds-adrc", "--nav", str(f), "--quiet", "--json", "-"]) == 0
+    )
     assert json.loads(capsys.readouterr().out)["runs"][0]["nav"] == "ten"
-    assert main(["--scenario", scenario_file, "--controller", "ds-adrc", "--nav", "dvl", "--nav-set",
-                 "velocity_rate_hz=8", "--nav-set", "bottom_lock_lost=[[20, 5]]", "--quiet", "--json", "-"]) == 0
+    assert (
+        main(
+            [
+                "--scenario",
+                scenario_file,
+                "--controller",
+                "ds-adrc",
+                "--nav",
+                "dvl",
+                "--nav-set",
+                "velocity_rate_hz=8",
+                "--nav-set",
+                "bottom_lock_lost=[[20, 5]]",
+                "--quiet",
+                "--json",
+                "-",
+            ]
+        )
+        == 0
+    )
     assert json.loads(capsys.readouterr().out)["runs"][0]["nav"] == "dvl+"
     assert main(["--scenario", scenario_file, "--nav-set", "velocity_rate_hz=fast", "--quiet"]) == 2
     assert "velocity_rate_hz" in capsys.readouterr().err
@@ -85,12 +142,15 @@ def test_nav_preset_and_file(tmp_path, scenario_file, capsys):
     assert "nav.velocity_latency_s" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("args,needle", [
-    (["--param", "LOS_DELTA=0"], "LOS_DELTA"),
-    (["--param", "NOPE=1"], "NOPE"),
-    (["--scenario", "nowhere"], "unknown scenario"),
-    (["--nav", "fog"], "--nav fog"),
-])
+@pytest.mark.parametrize(
+    "args,needle",
+    [
+        (["--param", "LOS_DELTA=0"], "LOS_DELTA"),
+        (["--param", "NOPE=1"], "NOPE"),
+        (["--scenario", "nowhere"], "unknown scenario"),
+        (["--nav", "fog"], "--nav fog"),
+    ],
+)
 def test_bad_input_is_one_clear_line(args, needle, capsys):
     assert main(args + ["--quiet"]) == 2
     err = capsys.readouterr().err

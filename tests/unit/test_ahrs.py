@@ -8,8 +8,8 @@ import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
 from drivers.ahrs import AhrsReader
-from drivers.timesync import NavClock
 from drivers.nav import quaternion_from_yaw
+from drivers.timesync import NavClock
 
 
 def attitude(t_ms, yaw, r=0.0, src=1):

@@ -48,8 +48,9 @@ def test_a_voltage_sag_shorter_than_the_timer_is_not_a_low_battery_a_longer_one_
 
 
 def test_remaining_charge_thresholds_and_silence():
-    m = BatteryMonitor(P.replace(BATT_CAPACITY=1000.0, BATT_LOW_MAH=300.0, BATT_CRT_MAH=100.0, BATT_LOW_VOLT=0.0,
-                                 BATT_CRT_VOLT=0.0))
+    m = BatteryMonitor(
+        P.replace(BATT_CAPACITY=1000.0, BATT_LOW_MAH=300.0, BATT_CRT_MAH=100.0, BATT_LOW_VOLT=0.0, BATT_CRT_VOLT=0.0)
+    )
     m.update(0.0, 15.0, 36.0)
     assert m.update(72.0, 15.0, 36.0).level is BatteryLevel.LOW  # 36 A x 72 s = 720 mAh used, 280 left
     before = m.consumed_mah
@@ -58,12 +59,15 @@ def test_remaining_charge_thresholds_and_silence():
     assert m.update(220.0, 15.0, 36.0).level is BatteryLevel.CRITICAL  # 200 more: 80 left
 
 
-@pytest.mark.parametrize("low_act,crt_act,level,mode", [
-    ("none", "hold", BatteryLevel.LOW, Mode.AUTO),
-    ("rtl", "hold", BatteryLevel.LOW, Mode.RTL),
-    ("none", "hold", BatteryLevel.CRITICAL, Mode.HOLD),
-    ("hold", "none", BatteryLevel.LOW, Mode.HOLD),
-])
+@pytest.mark.parametrize(
+    "low_act,crt_act,level,mode",
+    [
+        ("none", "hold", BatteryLevel.LOW, Mode.AUTO),
+        ("rtl", "hold", BatteryLevel.LOW, Mode.RTL),
+        ("none", "hold", BatteryLevel.CRITICAL, Mode.HOLD),
+        ("hold", "none", BatteryLevel.LOW, Mode.HOLD),
+    ],
+)
 def test_battery_failsafe_actions(low_act, crt_act, level, mode):
     v = VehicleState(Mode.AUTO)
     v.armed = True
@@ -73,8 +77,10 @@ def test_battery_failsafe_actions(low_act, crt_act, level, mode):
     tr = fs.evaluate(v, FailsafeInputs(True, True, home_set=True, battery=level), s)
     assert v.mode is mode
     assert any(e.kind is Kind.FAILSAFE and e.failsafe in battery for e in tr)
-    assert not any(e.kind is Kind.FAILSAFE and e.failsafe in battery for e in fs.evaluate(
-        v, FailsafeInputs(True, True, home_set=True, battery=level), s))  # reported once
+    assert not any(
+        e.kind is Kind.FAILSAFE and e.failsafe in battery
+        for e in fs.evaluate(v, FailsafeInputs(True, True, home_set=True, battery=level), s)
+    )  # reported once
 
 
 def test_sys_status_and_battery_status_carry_it_with_the_specs_unknown_values():

@@ -13,9 +13,16 @@ from autopilot.core.failsafes import Failsafe as F
 from autopilot.core.geo import Home
 from autopilot.core.mission import Mission, MissionItem
 from autopilot.core.mission_store import MissionState, MissionStore
-from autopilot.core.requests import (CurrentItemSet, GuidedTarget, ManualInput, MissionReplaced, MissionStart,
-                                     ParamsChanged, SpeedChange)
 from autopilot.core.modes import Mode, Route
+from autopilot.core.requests import (
+    CurrentItemSet,
+    GuidedTarget,
+    ManualInput,
+    MissionReplaced,
+    MissionStart,
+    ParamsChanged,
+    SpeedChange,
+)
 from autopilot.core.tick import ItemReached, TickInput
 from autopilot.types import NavState
 
@@ -49,9 +56,15 @@ class Sim:
 
     def tick(self, **kw):
         self.t += H
-        inp = dict(now=self.t, nav=self.nav(), nav_fresh=self.nav_fresh, thrusters_ok=self.thr_ok,
-                   thrusters_reason="" if self.thr_ok else "no ESC status from stbd", gcs_age_s=self.gcs_age,
-                   overruns_in_a_row=self.overruns)
+        inp = dict(
+            now=self.t,
+            nav=self.nav(),
+            nav_fresh=self.nav_fresh,
+            thrusters_ok=self.thr_ok,
+            thrusters_reason="" if self.thr_ok else "no ESC status from stbd",
+            gcs_age_s=self.gcs_age,
+            overruns_in_a_row=self.overruns,
+        )
         inp.update(kw)
         return self.b.tick(TickInput(**inp))
 
@@ -110,12 +123,15 @@ def test_hold_stops_keeping_station_when_hold_keep_pos_is_cleared():
 
 
 # -- MANUAL ---------------------------------------------------------------------------------
-@pytest.mark.parametrize("surge,yaw,tp,ts", [
-    (1.0, 0.0, MAX_N, MAX_N),  # full surge stick: both thrusters' full force
-    (0.5, 0.0, MAX_N / 2, MAX_N / 2),
-    (0.0, 1.0, MAX_N, -MAX_N),  # full yaw stick: the pair's full moment, 2 arm T_max
-    (0.0, -0.25, -MAX_N / 4, MAX_N / 4),
-])
+@pytest.mark.parametrize(
+    "surge,yaw,tp,ts",
+    [
+        (1.0, 0.0, MAX_N, MAX_N),  # full surge stick: both thrusters' full force
+        (0.5, 0.0, MAX_N / 2, MAX_N / 2),
+        (0.0, 1.0, MAX_N, -MAX_N),  # full yaw stick: the pair's full moment, 2 arm T_max
+        (0.0, -0.25, -MAX_N / 4, MAX_N / 4),
+    ],
+)
 def test_manual_mixes_the_sticks_to_thrust(surge, yaw, tp, ts):
     s = Sim().armed_in(Mode.MANUAL)
     s.b.request(ManualInput(surge, yaw, -1.0), s.t)
@@ -148,7 +164,9 @@ def test_auto_runs_the_mission_item_by_item_and_ends_in_hold():
     s.x = 39.5
     out = s.tick()
     assert reached(out) == [ItemReached(2, None)]
-    assert said(out) == [(Kind.MODE, Cause.MISSION_COMPLETE, Mode.HOLD)] and s.b.vehicle.mode is Mode.HOLD  # MIS_DONE_BEHAVE 0
+    assert (
+        said(out) == [(Kind.MODE, Cause.MISSION_COMPLETE, Mode.HOLD)] and s.b.vehicle.mode is Mode.HOLD
+    )  # MIS_DONE_BEHAVE 0
     assert (out.rpm_port, out.rpm_stbd) == (0.0, 0.0) and not s.store.running and s.store.current == 2
     assert out.events.index(reached(out)[0]) < len(out.events) - 1  # reached, then complete
     assert s.store.state is MissionState.COMPLETE
@@ -356,7 +374,9 @@ def test_stale_navigation_stops_the_thrusters_and_holds_until_it_returns():
     assert (out.rpm_port, out.rpm_stbd) == (0.0, 0.0) and s.b.route is None
     s.nav_fresh = True
     out = s.tick()
-    assert said(out) == [(Kind.FAILSAFE_CLEARED, F.NAV, Mode.HOLD)] and s.b.vehicle.mode is Mode.HOLD  # it does not resume
+    assert (
+        said(out) == [(Kind.FAILSAFE_CLEARED, F.NAV, Mode.HOLD)] and s.b.vehicle.mode is Mode.HOLD
+    )  # it does not resume
 
 
 def test_lost_esc_status_disarms():
@@ -474,8 +494,9 @@ def test_a_waypoint_hold_keeps_station_there_with_the_waypoint_current_then_goes
 
 
 def test_a_nav_delay_is_current_while_it_lasts_and_reached_when_it_ends():
-    s = Sim(Mission((wp(20.0, 0.0), MissionItem(93, 2, param1=2.0, param2=-1, param3=-1, param4=-1),
-                     wp(40.0, 0.0)))).armed_in(Mode.AUTO)
+    s = Sim(
+        Mission((wp(20.0, 0.0), MissionItem(93, 2, param1=2.0, param2=-1, param3=-1, param4=-1), wp(40.0, 0.0)))
+    ).armed_in(Mode.AUTO)
     s.tick()
     s.x = 19.5
     out = s.tick()
@@ -522,8 +543,16 @@ def test_a_hold_on_the_last_waypoint_completes_the_mission_when_it_ends():
 
 def test_do_set_home_takes_effect_at_the_waypoint_before_it():
     new_home = ORIGIN.to_latlon(-5.0, 5.0)
-    s = Sim(Mission((wp(20.0, 0.0), MissionItem(179, 0, x=new_home[0], y=new_home[1]), wp(40.0, 0.0),
-                     MissionItem(179, 2, param1=1.0)))).armed_in(Mode.AUTO)
+    s = Sim(
+        Mission(
+            (
+                wp(20.0, 0.0),
+                MissionItem(179, 0, x=new_home[0], y=new_home[1]),
+                wp(40.0, 0.0),
+                MissionItem(179, 2, param1=1.0),
+            )
+        )
+    ).armed_in(Mode.AUTO)
     s.tick()
     assert s.store.home == ORIGIN
     s.x = 19.5
@@ -554,8 +583,18 @@ def test_a_motor_test_turns_the_thrusters_while_disarmed_for_its_time_and_arming
 
 def test_a_condition_delay_holds_back_the_do_items_after_it():
     # wp 20 N; CONDITION_DELAY 2 s; DO_CHANGE_SPEED 0.6; wp 40 N; DO_CHANGE_SPEED 0.9 (not delayed); wp 60 N
-    s = Sim(Mission((wp(20.0, 0.0), MissionItem(112, 2, param1=2.0), MissionItem(178, 2, param2=0.6), wp(40.0, 0.0),
-                     MissionItem(178, 2, param2=0.9), wp(60.0, 0.0)))).armed_in(Mode.AUTO)
+    s = Sim(
+        Mission(
+            (
+                wp(20.0, 0.0),
+                MissionItem(112, 2, param1=2.0),
+                MissionItem(178, 2, param2=0.6),
+                wp(40.0, 0.0),
+                MissionItem(178, 2, param2=0.9),
+                wp(60.0, 0.0),
+            )
+        )
+    ).armed_in(Mode.AUTO)
     s.tick()
     s.x = 19.5
     s.tick()  # item 0 reached: the delay starts

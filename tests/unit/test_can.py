@@ -8,7 +8,7 @@ import can
 import pytest
 
 from autopilot.config import ConfigError
-from drivers.can_codec import CodecError, ThrusterChannel, ThrusterCodec, CanProtocol
+from drivers.can_codec import CanProtocol, CodecError, ThrusterChannel, ThrusterCodec
 from drivers.can_thrusters import CanThrusterDriver, open_bus
 
 CODEC = ThrusterCodec()
@@ -38,15 +38,18 @@ def test_mirrored_propeller_direction():
     assert codec.decode_status((9 << 8) | 2, struct.pack(">ihh", -700, 0, 0)).rpm == 100.0
 
 
-@pytest.mark.parametrize("cfg,needle", [
-    ({"dbc": "nope.dbc"}, "cannot load"),
-    ({"command": {"message": "NOPE"}}, "NOPE"),
-    ({"command": {"signal": "RPMX"}}, "RPMX"),
-    ({"thrusters": {"port": {"node": 1}, "stbd": {"node": 1}}}, "different node"),
-    ({"thrusters": {"port": {"node": 1}, "stbd": {"node": 2, "direction": 0}}}, "direction"),
-    ({"thrusters": {"port": {"node": "a"}, "stbd": {"node": 2}}}, "node"),
-    ({"speed": 3}, "can.speed"),
-])
+@pytest.mark.parametrize(
+    "cfg,needle",
+    [
+        ({"dbc": "nope.dbc"}, "cannot load"),
+        ({"command": {"message": "NOPE"}}, "NOPE"),
+        ({"command": {"signal": "RPMX"}}, "RPMX"),
+        ({"thrusters": {"port": {"node": 1}, "stbd": {"node": 1}}}, "different node"),
+        ({"thrusters": {"port": {"node": 1}, "stbd": {"node": 2, "direction": 0}}}, "direction"),
+        ({"thrusters": {"port": {"node": "a"}, "stbd": {"node": 2}}}, "node"),
+        ({"speed": 3}, "can.speed"),
+    ],
+)
 def test_bad_can_config_is_named(cfg, needle):
     with pytest.raises(ConfigError, match=needle):
         ThrusterCodec.from_mapping(cfg)
@@ -68,8 +71,11 @@ class FakeEscs:
             erpm = struct.unpack(">i", bytes(m.data[:4]))[0]
             self.commands[node] = erpm
             if node not in self.dead:
-                self.bus.send(can.Message(arbitration_id=(9 << 8) | node, is_extended_id=True,
-                                          data=struct.pack(">ihh", erpm, 10, 100)))
+                self.bus.send(
+                    can.Message(
+                        arbitration_id=(9 << 8) | node, is_extended_id=True, data=struct.pack(">ihh", erpm, 10, 100)
+                    )
+                )
 
 
 class Clock:
@@ -172,6 +178,7 @@ def test_a_repeated_status_reuses_its_decoding_and_a_new_one_is_decoded():
 def test_health_reads_what_waits_on_the_bus_a_bounded_batch_a_tick():
     """The tick is the bus's only reader: a flood is read MAX_FRAMES_A_POLL at a time, never
     all at once inside one tick, and nothing of it is lost."""
+
     async def run():
         clock = Clock()
         drv = CanThrusterDriver(CODEC, "virtual", "vt-poll", clock)
@@ -179,8 +186,11 @@ def test_health_reads_what_waits_on_the_bus_a_bounded_batch_a_tick():
         peer = can.Bus(interface="virtual", channel="vt-poll")
         n = CanThrusterDriver.MAX_FRAMES_A_POLL + 44
         for k in range(n):
-            peer.send(can.Message(arbitration_id=(9 << 8) | 1 + k % 2, is_extended_id=True,
-                                  data=struct.pack(">ihh", 7 * k, 0, 0)))
+            peer.send(
+                can.Message(
+                    arbitration_id=(9 << 8) | 1 + k % 2, is_extended_id=True, data=struct.pack(">ihh", 7 * k, 0, 0)
+                )
+            )
         drv.health(0.0)
         first = drv.counters["rx_status"]
         h = drv.health(0.0)
@@ -190,7 +200,10 @@ def test_health_reads_what_waits_on_the_bus_a_bounded_batch_a_tick():
 
     first, total, h = asyncio.run(run())
     assert first == CanThrusterDriver.MAX_FRAMES_A_POLL and total == CanThrusterDriver.MAX_FRAMES_A_POLL + 44
-    assert h.ok and h.rpm == {"port": (CanThrusterDriver.MAX_FRAMES_A_POLL + 42), "stbd": (CanThrusterDriver.MAX_FRAMES_A_POLL + 43)}
+    assert h.ok and h.rpm == {
+        "port": (CanThrusterDriver.MAX_FRAMES_A_POLL + 42),
+        "stbd": (CanThrusterDriver.MAX_FRAMES_A_POLL + 43),
+    }
 
 
 def test_a_receive_that_fails_is_counted_and_the_tick_goes_on():

@@ -18,8 +18,14 @@ H = 0.02
 
 def lanes(n=257, seed=5):
     rng = np.random.default_rng(seed)
-    s = (rng.uniform(-0.5, 2.5, n), rng.uniform(-0.8, 0.8, n), rng.uniform(-1.0, 1.0, n),
-         rng.uniform(-300, 300, n), rng.uniform(-300, 300, n), rng.uniform(-7.0, 7.0, n))
+    s = (
+        rng.uniform(-0.5, 2.5, n),
+        rng.uniform(-0.8, 0.8, n),
+        rng.uniform(-1.0, 1.0, n),
+        rng.uniform(-300, 300, n),
+        rng.uniform(-300, 300, n),
+        rng.uniform(-7.0, 7.0, n),
+    )
     inputs = (rng.uniform(-150, 150, n), rng.uniform(-40, 40, n), rng.uniform(-0.5, 0.5, n), rng.uniform(-0.5, 0.5, n))
     factors = {name: rng.uniform(0.7, 1.3, n) for name in COEFFICIENTS}
     return s, inputs, factors
@@ -65,8 +71,14 @@ def test_rk4_step_on_lanes_follows_a_new_hull():
 
 def test_uuv_numba_0_runs_the_reference():
     code = "from sitl import compiled_model; print(compiled_model.AVAILABLE)"
-    out = subprocess.run([sys.executable, "-c", code], env={**os.environ, "UUV_NUMBA": "0"}, capture_output=True,
-                         text=True, timeout=60, check=True).stdout
+    out = subprocess.run(
+        [sys.executable, "-c", code],
+        env={**os.environ, "UUV_NUMBA": "0"},
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=True,
+    ).stdout
     assert out.strip() == "False"
 
 

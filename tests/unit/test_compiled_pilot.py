@@ -36,6 +36,7 @@ def kernels(on: bool):
         def call(*args):
             calls[name] += 1
             return fn(*args)
+
         return call
 
     try:
@@ -59,8 +60,7 @@ def both(run, *slots: str):
 def close(ref, got):
     assert len(ref) == len(got)
     for a, b in zip(ref, got):
-        np.testing.assert_allclose(np.asarray(b, float), np.asarray(a, float), rtol=1e-12, atol=1e-12,
-                                   equal_nan=True)
+        np.testing.assert_allclose(np.asarray(b, float), np.asarray(a, float), rtol=1e-12, atol=1e-12, equal_nan=True)
 
 
 def history(rng, ticks: int) -> InputHistory:
@@ -95,6 +95,7 @@ def test_heading_eso_timed_correction_equals_the_reference():
 
 def test_surge_eso_timed_correction_equals_the_reference_for_any_fal_exponent():
     for alpha in (0.5, 0.25, 0.7):
+
         def run():
             rng = np.random.default_rng(2)
             eso = SurgeESO(8.0, 25.0, 0.02, alpha, 0.05, 4)
@@ -135,8 +136,11 @@ def test_the_prediction_to_the_control_instant_equals_the_reference(second):
         t_from = timed_samples(rng, 11 * H)
         t_from[2] = np.nan  # a lane never measured
         x2 = rng.uniform(-0.4, 0.4, N) if second else None
-        return [v for v in predict_chain(rng.uniform(-3, 3, N), x2, rng.uniform(-2, 2, N), 0.7, t_from, 11.3 * H,
-                                         inputs) if v is not None]
+        return [
+            v
+            for v in predict_chain(rng.uniform(-3, 3, N), x2, rng.uniform(-2, 2, N), 0.7, t_from, 11.3 * H, inputs)
+            if v is not None
+        ]
 
     ref, got = both(run, "predict_chain")
     assert len(ref) == (2 if second else 1)
@@ -159,8 +163,9 @@ def test_the_tracking_differentiator_equals_the_reference(angular, rate_max):
     close(*both(run, "td_step"))
 
 
-@pytest.mark.parametrize("settings", [{}, {"LOS_SS_ORDER": 2}, {"LOS_SS_TAU": 0.0, "WP_PASS": 0},
-                                      {"LOS_SS_U0": 0.5, "LOS_SS_U1": 0.5}])
+@pytest.mark.parametrize(
+    "settings", [{}, {"LOS_SS_ORDER": 2}, {"LOS_SS_TAU": 0.0, "WP_PASS": 0}, {"LOS_SS_U0": 0.5, "LOS_SS_U1": 0.5}]
+)
 def test_los_guidance_on_lanes_equals_the_reference(settings):
     """Lanes crossing waypoints (switching, completing the mission), a waypoint with its own
     radius and speed, others NaN (the parameters), a sideslip filter time per lane. The kernels
@@ -174,15 +179,30 @@ def test_los_guidance_on_lanes_equals_the_reference(settings):
         rng = np.random.default_rng(10)
         g = WaypointGuidance(params)
         x, y = rng.uniform(-5, 35, N), rng.uniform(-12, 12, N)  # off the first leg, inside and outside Delta
-        g.start(np.zeros(N), np.zeros(N), wps_x, wps_y, radius=np.array([np.nan, 4.0, np.nan]),
-                speed=np.array([1.2, np.nan, 0.8]))
+        g.start(
+            np.zeros(N),
+            np.zeros(N),
+            wps_x,
+            wps_y,
+            radius=np.array([np.nan, 4.0, np.nan]),
+            speed=np.array([1.2, np.nan, 0.8]),
+        )
         out = []
         for i in range(400):
             u, v = rng.uniform(-0.2, 1.5, N), rng.uniform(-0.3, 0.3, N)
             u[:4] = params["LOS_SS_U1"]  # at the end of the fade exactly
             info = g.step(x, y, u, v, H, rng.uniform(0.5, 2.0, N) if i % 2 else None)
-            out += [info.psi_d, info.speed_d, info.xtrack_m, info.dist_m, info.alpha, info.beta, info.wp_index,
-                    info.complete, info.switched]
+            out += [
+                info.psi_d,
+                info.speed_d,
+                info.xtrack_m,
+                info.dist_m,
+                info.alpha,
+                info.beta,
+                info.wp_index,
+                info.complete,
+                info.switched,
+            ]
             heading = info.psi_d + rng.normal(0, 0.2, N)
             x, y = x + 0.3 * np.cos(heading), y + 0.3 * np.sin(heading)
         return out + [g.k, g.complete, g.beta_f, g.beta_f1, g.beta_hat]
@@ -280,8 +300,10 @@ def test_a_batch_of_vehicles_with_ideal_and_drawn_nav_equals_the_reference():
     lanes = draw_conditions(12, np.random.default_rng(8))
 
     def run():
-        return [[asdict(m) for m in simulate_batch(sc, "ds-adrc", speed, direction, factors, **kw).metrics]
-                for kw in ({}, {"nav_lanes": lanes})]
+        return [
+            [asdict(m) for m in simulate_batch(sc, "ds-adrc", speed, direction, factors, **kw).metrics]
+            for kw in ({}, {"nav_lanes": lanes})
+        ]
 
     with kernels(False):
         ref = run()
@@ -328,7 +350,9 @@ def test_the_observer_schedule_on_lanes():
         tau_r = tau_u = np.zeros(N)
         for k in range(1, 400):
             t = k * H
-            due = (np.floor(t * rate + 1e-9) > np.floor((t - H) * rate + 1e-9)) & ~((t > 3.0) & (t < 4.5) & (rate == 5.0))
+            due = (np.floor(t * rate + 1e-9) > np.floor((t - H) * rate + 1e-9)) & ~(
+                (t > 3.0) & (t < 4.5) & (rate == 5.0)
+            )
             t_meas = np.where(due, t, t_meas)
             y = 0.2 * np.sin(0.3 * t_meas) + sigma * noise.normal(size=N)
             u = 1.0 + 0.5 * sigma * noise.normal(size=N)
@@ -336,9 +360,18 @@ def test_the_observer_schedule_on_lanes():
             tau_r = heading.step(np.full(N, 0.1), np.where(ok, y, np.nan), np.zeros(N), tau_r, H, t, t_meas)
             tau_u = surge.step(np.full(N, 1.0), u, tau_u, H, t, t_meas)
         hs, ss = heading.stats, surge.stats
-        return (hs.interval_s, hs.abs_d, hs.n_d, np.broadcast_to(heading.eso.scale, (N,)),
-                np.broadcast_to(heading.tau_now, (N,)), ss.interval_s, ss.abs_d,
-                np.broadcast_to(surge.eso.scale, (N,)), tau_r, tau_u)
+        return (
+            hs.interval_s,
+            hs.abs_d,
+            hs.n_d,
+            np.broadcast_to(heading.eso.scale, (N,)),
+            np.broadcast_to(heading.tau_now, (N,)),
+            ss.interval_s,
+            ss.abs_d,
+            np.broadcast_to(surge.eso.scale, (N,)),
+            tau_r,
+            tau_u,
+        )
 
     ref, got = both(run, "channel_schedule")
     close(ref, got)

@@ -25,16 +25,19 @@ def test_nested_dotted_and_mavlink_keys_are_the_same_setting():
     assert a["LOS_DELTA"] == b["LOS_DELTA"] == c["LOS_DELTA"] == 4.0
 
 
-@pytest.mark.parametrize("tree,needle", [
-    ({"guidance": {"lookahead_m": "far"}}, "guidance.lookahead_m"),
-    ({"guidance": {"lookahed_m": 3}}, "lookahed_m"),
-    ({"pilot": {"controller": "lqr"}}, "pilot.controller: expected one of ds-adrc, dsc, pid"),
-    ({"WP_RADIUS": -1}, "outside [0.1, 50]"),
-    ({"ADH_ESO_SUB": 2.5}, "expected an integer"),
-    ({"ADH_K1": math.nan}, "finite"),
-    ({"ADH_K1": True}, "ADH_K1"),
-    ({"guidance": 3}, None),
-])
+@pytest.mark.parametrize(
+    "tree,needle",
+    [
+        ({"guidance": {"lookahead_m": "far"}}, "guidance.lookahead_m"),
+        ({"guidance": {"lookahed_m": 3}}, "lookahed_m"),
+        ({"pilot": {"controller": "lqr"}}, "pilot.controller: expected one of ds-adrc, dsc, pid"),
+        ({"WP_RADIUS": -1}, "outside [0.1, 50]"),
+        ({"ADH_ESO_SUB": 2.5}, "expected an integer"),
+        ({"ADH_K1": math.nan}, "finite"),
+        ({"ADH_K1": True}, "ADH_K1"),
+        ({"guidance": 3}, None),
+    ],
+)
 def test_bad_values_are_refused_with_the_field_named(tree, needle):
     with pytest.raises(ConfigError) as e:
         params_from_mapping(tree, source="my.yaml")
@@ -73,17 +76,20 @@ def test_shipped_config_is_found_and_scenarios_load():
     assert load_scenario(str(config_file("scenarios", "calm.yaml"))).name == "calm"
 
 
-@pytest.mark.parametrize("doc,needle", [
-    ({"path": [[1, 2, 3]]}, "path"),
-    ({"path": []}, "path"),
-    ({"path": [[0, 1]], "start": {"x": 1}}, "start"),
-    ({"path": [[0, 1]], "environment": {"current": {"speed_ms": -1}}}, "speed_ms"),
-    ({"path": [[0, 1]], "environment": {"wind": 3}}, "wind"),
-    ({"path": [[0, 1]], "controller_params": {"mpc": {}}}, "controller_params"),
-    ({"path": [[0, 1]], "params": {"LOS_DELTA": 0}}, "LOS_DELTA"),
-    ({"path": [[0, 1]], "hull": {"m": -3}}, "hull.m"),
-    ({"path": [[0, 1]], "colour": "red"}, "colour"),
-])
+@pytest.mark.parametrize(
+    "doc,needle",
+    [
+        ({"path": [[1, 2, 3]]}, "path"),
+        ({"path": []}, "path"),
+        ({"path": [[0, 1]], "start": {"x": 1}}, "start"),
+        ({"path": [[0, 1]], "environment": {"current": {"speed_ms": -1}}}, "speed_ms"),
+        ({"path": [[0, 1]], "environment": {"wind": 3}}, "wind"),
+        ({"path": [[0, 1]], "controller_params": {"mpc": {}}}, "controller_params"),
+        ({"path": [[0, 1]], "params": {"LOS_DELTA": 0}}, "LOS_DELTA"),
+        ({"path": [[0, 1]], "hull": {"m": -3}}, "hull.m"),
+        ({"path": [[0, 1]], "colour": "red"}, "colour"),
+    ],
+)
 def test_bad_scenarios_are_refused_with_the_field_named(doc, needle):
     with pytest.raises(ConfigError, match=needle):
         scenario_from_mapping(doc, "s.yaml")
@@ -102,9 +108,15 @@ def test_parameter_reference_in_docs_is_current():
 
 def test_scenario_faults_are_validated():
     base = {"path": [[0, 1]]}
-    s = scenario_from_mapping({**base, "faults": {"nav_dropout": [[10, 5]], "esc_dead": {"stbd": 30}, "can_drop": 0.05}})
+    s = scenario_from_mapping(
+        {**base, "faults": {"nav_dropout": [[10, 5]], "esc_dead": {"stbd": 30}, "can_drop": 0.05}}
+    )
     assert s.faults == {"nav_dropout": [(10.0, 5.0)], "esc_dead": {"stbd": 30.0}, "can_drop": 0.05}
-    for bad, needle in (({"can_drop": 2}, "can_drop"), ({"esc_dead": {"left": 1}}, "esc_dead"),
-                        ({"nav_dropout": [[1]]}, "nav_dropout"), ({"lightning": 1}, "faults")):
+    for bad, needle in (
+        ({"can_drop": 2}, "can_drop"),
+        ({"esc_dead": {"left": 1}}, "esc_dead"),
+        ({"nav_dropout": [[1]]}, "nav_dropout"),
+        ({"lightning": 1}, "faults"),
+    ):
         with pytest.raises(ConfigError, match=needle):
             scenario_from_mapping({**base, "faults": bad})

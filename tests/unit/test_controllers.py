@@ -67,7 +67,12 @@ def test_nan_input_gives_zero_and_leaves_the_state_alone():
     c.reset(0.3, 0.01)
     c.step(0.5, 0.3, 0.01, 0.0, H)
     before = (c.td.v1, c.td.v2, c.eso.z1, c.eso.z2, c.eso.z3, c.alpha)
-    for bad in [(math.nan, 0.3, 0.01, 0.0), (0.5, math.nan, 0.01, 0.0), (0.5, 0.3, math.inf, 0.0), (0.5, 0.3, 0.0, math.nan)]:
+    for bad in [
+        (math.nan, 0.3, 0.01, 0.0),
+        (0.5, math.nan, 0.01, 0.0),
+        (0.5, 0.3, math.inf, 0.0),
+        (0.5, 0.3, 0.0, math.nan),
+    ]:
         assert c.step(*bad, H) == 0.0
         assert not c.info.valid
         assert (c.td.v1, c.td.v2, c.eso.z1, c.eso.z2, c.eso.z3, c.alpha) == before
@@ -94,8 +99,11 @@ def test_engaging_while_turning_starts_the_virtual_rate_at_the_turn_rate(law, r0
     c = DsAdrcHeading(Params()) if law == "ds-adrc" else DscHeading(Params(), HULL)
     c.reset(0.4, r0)
     assert c.alpha == r0 and c.td.v1 == 0.4 and c.td.v2 == r0
-    step = (lambda: c.step(0.4 + r0 * H, 0.4 + r0 * H, r0, 0.0, H)) if law == "ds-adrc" else \
-        (lambda: c.step(0.4 + r0 * H, 0.4 + r0 * H, r0, 0.0, 0.0, 0.0, 0.0, H))
+    step = (
+        (lambda: c.step(0.4 + r0 * H, 0.4 + r0 * H, r0, 0.0, H))
+        if law == "ds-adrc"
+        else (lambda: c.step(0.4 + r0 * H, 0.4 + r0 * H, r0, 0.0, 0.0, 0.0, 0.0, H))
+    )
     step()
     assert c.info.s2 == 0.0
     # the TD moves v12 by at most r h (fhan's acceleration bound), so alpha stays near r0
@@ -108,8 +116,9 @@ def test_feeding_the_applied_moment_prevents_windup():
     def run(feed_applied):
         c = DsAdrcHeading(Params())
         c.reset(0.0, 0.0)
-        log = yaw_plant(lambda psi, r, v, applied: c.step(ref, psi, r, applied if feed_applied else c.info.out, H),
-                        60.0, limit=2.0)
+        log = yaw_plant(
+            lambda psi, r, v, applied: c.step(ref, psi, r, applied if feed_applied else c.info.out, H), 60.0, limit=2.0
+        )
         return log, c
 
     ref = math.radians(90.0)

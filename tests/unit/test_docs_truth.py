@@ -16,19 +16,27 @@ FLAG = re.compile(r"--[a-z][a-z0-9-]*(?![\w-])")
 
 def _parsers():
     from autopilot.runtime.cli import build_parser as autopilot
-    from sitl.sim_cli import build_parser as sim
     from sitl.identify_cli import build_parser as identify
+    from sitl.sim_cli import build_parser as sim
     from sitl.sitl_cli import build_parser as sitl
     from sitl.tune_cli import build_parser as tune
 
-    return {"uuv-autopilot": autopilot(), "uuv-sitl": sitl(), "uuv-sim": sim(), "uuv-identify": identify(),
-            "uuv-tune": tune()}
+    return {
+        "uuv-autopilot": autopilot(),
+        "uuv-sitl": sitl(),
+        "uuv-sim": sim(),
+        "uuv-identify": identify(),
+        "uuv-tune": tune(),
+    }
 
 
 def _mentions(text: str):
     """(program, the rest of its line or code span) for each mention of a program as a command."""
-    for span in re.findall(r"`([^`\n]+)`", text) + [line for block in re.findall(r"```[a-z]*\n(.*?)```", text, re.S)
-                                                     for line in block.replace("\\\n", " ").splitlines()]:
+    for span in re.findall(r"`([^`\n]+)`", text) + [
+        line
+        for block in re.findall(r"```[a-z]*\n(.*?)```", text, re.S)
+        for line in block.replace("\\\n", " ").splitlines()
+    ]:
         for m in re.finditer(r"(?<![\w/.-])(?:\S*/)?(uuv-(?:autopilot|sitl|sim|identify|tune))(?=\s|$)(.*)", span):
             rest = re.split(r"\s(?:#|&&|\||;)\s?", m.group(2))[0]
             yield m.group(1), rest
@@ -44,15 +52,23 @@ def _documented():
 
 def test_the_docs_mention_the_programs_with_flags():
     found = _documented()
-    assert len(found) > 50 and {p for _, p, _ in found} == {"uuv-autopilot", "uuv-sitl", "uuv-sim", "uuv-identify", "uuv-tune"}
+    assert len(found) > 50 and {p for _, p, _ in found} == {
+        "uuv-autopilot",
+        "uuv-sitl",
+        "uuv-sim",
+        "uuv-identify",
+        "uuv-tune",
+    }
 
 
 def test_every_documented_flag_is_an_option_of_its_program():
     parsers = _parsers()
-    missing = sorted({(f, prog, flag) for f, prog, flag in _documented()
-                      if flag not in parsers[prog]._option_string_actions})
+    missing = sorted(
+        {(f, prog, flag) for f, prog, flag in _documented() if flag not in parsers[prog]._option_string_actions}
+    )
     assert not missing, "flags the docs give that the program does not have: " + ", ".join(
-        f"{f}: {p} {flag}" for f, p, flag in missing)
+        f"{f}: {p} {flag}" for f, p, flag in missing
+    )
 
 
 @pytest.mark.parametrize("script", sorted((ROOT / "bench").glob("*.py")), ids=lambda p: p.name)
@@ -88,7 +104,9 @@ def test_a_usage_synopsis_in_the_docs_lists_every_option_its_program_has():
             # each option once, by the name a synopsis gives it (its first: -v for -v/--verbose)
             have = {a.option_strings[0] for a in parsers[m.group(1)]._actions if a.option_strings[0] != "-h"}
             listed = set(FLAG.findall(block)) | set(re.findall(r"\[(-[a-z])\]", block))
-            assert listed == have, f"{f.name}: {m.group(1)} synopsis: missing {sorted(have - listed)}, extra {sorted(listed - have)}"
+            assert listed == have, (
+                f"{f.name}: {m.group(1)} synopsis: missing {sorted(have - listed)}, extra {sorted(listed - have)}"
+            )
     assert seen >= 3
 
 
@@ -111,7 +129,6 @@ def test_the_scenario_nav_and_the_campaign_in_the_docs_load():
     import yaml
 
     from sitl.campaign import load_campaign
-    from sitl.vehicle import load_vehicle
     from sitl.sensors import nav_conditions
 
     (nav,) = _yaml_blocks("navigation.md")
@@ -121,8 +138,10 @@ def test_the_scenario_nav_and_the_campaign_in_the_docs_load():
 
 
 # names the docs use that look like parameters and are not ours, on purpose
-NOT_PARAMETERS = {"FS_EKF_ACTION",  # ArduPilot Rover's, named as the model for FS_POS_ACT
-                  "LOG_DIR"}  # a placeholder for a directory
+NOT_PARAMETERS = {
+    "FS_EKF_ACTION",  # ArduPilot Rover's, named as the model for FS_POS_ACT
+    "LOG_DIR",
+}  # a placeholder for a directory
 
 
 def test_every_parameter_the_docs_name_exists():
@@ -134,13 +153,21 @@ def test_every_parameter_the_docs_name_exists():
     from autopilot.config import SPECS
 
     prefixes = {n.split("_")[0] + "_" for n in SPECS}
-    mavlink = ({v.name for e in mav.enums.values() for v in e.values()} | set(mav.enums)
-               | {t.msgname for t in mav.mavlink_map.values()})
+    mavlink = (
+        {v.name for e in mav.enums.values() for v in e.values()}
+        | set(mav.enums)
+        | {t.msgname for t in mav.mavlink_map.values()}
+    )
     unknown = set()
     for f in DOCS:
         for tok in re.findall(r"\b[A-Z][A-Z0-9]*_[A-Z0-9_]+\b", f.read_text()):
-            if (any(tok.startswith(p) for p in prefixes) and tok not in SPECS and tok not in NOT_PARAMETERS
-                    and tok not in mavlink and f"MAV_CMD_{tok}" not in mavlink):
+            if (
+                any(tok.startswith(p) for p in prefixes)
+                and tok not in SPECS
+                and tok not in NOT_PARAMETERS
+                and tok not in mavlink
+                and f"MAV_CMD_{tok}" not in mavlink
+            ):
                 unknown.add(f"{f.name}: {tok}")
     assert not unknown, sorted(unknown)
 

@@ -8,30 +8,69 @@ import random
 
 import pytest
 
-from drivers.dvl_a50 import (DvlClient, DvlDeadReckoning, DvlParser, DvlResponse, DvlVelocity, encode_command,
-                             parse_report)
+from drivers.dvl_a50 import (
+    DvlClient,
+    DvlDeadReckoning,
+    DvlParser,
+    DvlResponse,
+    DvlVelocity,
+    encode_command,
+    parse_report,
+)
 
 # the samples of Water Linked's documentation (docs.waterlinked.com/dvl/dvl-json-protocol), as
 # waterlinked/waterlinked_dvl's tests quote them
 VELOCITY = {
-    "time": 106.3935775756836, "vx": -3.713480691658333e-05, "vy": 5.703703573090024e-05, "vz": 2.4990416932269e-05,
+    "time": 106.3935775756836,
+    "vx": -3.713480691658333e-05,
+    "vy": 5.703703573090024e-05,
+    "vz": 2.4990416932269e-05,
     "fom": 0.00016016385052353144,
-    "covariance": [[2.4471841442164077e-08, -3.3937477272871774e-09, -1.6659699175747278e-09],
-                   [-3.3937477272871774e-09, 1.4654466085062268e-08, 4.0409570134514183e-10],
-                   [-1.6659699175747278e-09, 4.0409570134514183e-10, 1.5971971523143225e-09]],
+    "covariance": [
+        [2.4471841442164077e-08, -3.3937477272871774e-09, -1.6659699175747278e-09],
+        [-3.3937477272871774e-09, 1.4654466085062268e-08, 4.0409570134514183e-10],
+        [-1.6659699175747278e-09, 4.0409570134514183e-10, 1.5971971523143225e-09],
+    ],
     "altitude": 0.4949815273284912,
-    "transducers": [{"id": i, "velocity": 0.0001, "distance": 0.55, "rssi": -30.5, "nsd": -88.7, "beam_valid": i != 3}
-                    for i in range(4)],
-    "velocity_valid": True, "status": 0, "format": "json_v3.1", "type": "velocity",
-    "time_of_validity": 1638191471563017, "time_of_transmission": 1638191471752336,
+    "transducers": [
+        {"id": i, "velocity": 0.0001, "distance": 0.55, "rssi": -30.5, "nsd": -88.7, "beam_valid": i != 3}
+        for i in range(4)
+    ],
+    "velocity_valid": True,
+    "status": 0,
+    "format": "json_v3.1",
+    "type": "velocity",
+    "time_of_validity": 1638191471563017,
+    "time_of_transmission": 1638191471752336,
 }
-DEAD_RECKONING = {"ts": 49056.809, "x": 12.43563613697886467, "y": 64.617631152402609587, "z": 1.767641898933798075,
-                  "std": 0.001959984190762043, "roll": 0.6173566579818726, "pitch": 0.6173566579818726,
-                  "yaw": 0.6173566579818726, "type": "position_local", "status": 0, "format": "json_v3.1"}
-RESPONSE = {"response_to": "get_config", "success": True, "error_message": "",
-            "result": {"speed_of_sound": 1475.00, "acoustic_enabled": True, "dark_mode_enabled": False,
-                       "mounting_rotation_offset": 20.00, "range_mode": "auto", "periodic_cycling_enabled": True},
-            "format": "json_v3.1", "type": "response"}
+DEAD_RECKONING = {
+    "ts": 49056.809,
+    "x": 12.43563613697886467,
+    "y": 64.617631152402609587,
+    "z": 1.767641898933798075,
+    "std": 0.001959984190762043,
+    "roll": 0.6173566579818726,
+    "pitch": 0.6173566579818726,
+    "yaw": 0.6173566579818726,
+    "type": "position_local",
+    "status": 0,
+    "format": "json_v3.1",
+}
+RESPONSE = {
+    "response_to": "get_config",
+    "success": True,
+    "error_message": "",
+    "result": {
+        "speed_of_sound": 1475.00,
+        "acoustic_enabled": True,
+        "dark_mode_enabled": False,
+        "mounting_rotation_offset": 20.00,
+        "range_mode": "auto",
+        "periodic_cycling_enabled": True,
+    },
+    "format": "json_v3.1",
+    "type": "response",
+}
 
 
 def line(obj) -> bytes:
@@ -44,8 +83,11 @@ def test_the_documented_reports_parse_to_their_values():
     assert v.time_of_validity_s == pytest.approx(1638191471.563017) and v.beams_valid == 3
     assert v.covariance[0][1] == VELOCITY["covariance"][0][1] and v.altitude_m == VELOCITY["altitude"]
     d = parse_report(DEAD_RECKONING)
-    assert isinstance(d, DvlDeadReckoning) and (d.x_m, d.std_m, d.yaw_deg) == (DEAD_RECKONING["x"], DEAD_RECKONING["std"],
-                                                                              DEAD_RECKONING["yaw"])
+    assert isinstance(d, DvlDeadReckoning) and (d.x_m, d.std_m, d.yaw_deg) == (
+        DEAD_RECKONING["x"],
+        DEAD_RECKONING["std"],
+        DEAD_RECKONING["yaw"],
+    )
     r = parse_report(RESPONSE)
     assert isinstance(r, DvlResponse) and r.success and r.result["range_mode"] == "auto"
 
@@ -59,13 +101,16 @@ def test_any_split_of_the_stream_gives_the_same_reports():
     assert p.counters == {"lines": 3, "velocity": 1, "dead_reckoning": 1, "responses": 1, "bad": 0}
 
 
-@pytest.mark.parametrize("mutate,needle", [
-    (lambda o: o.pop("vx"), "field 'vx' missing"),
-    (lambda o: o.update(fom="high"), "field 'fom' is not a finite number"),
-    (lambda o: o.update(velocity_valid=1), "'velocity_valid' is not true/false"),
-    (lambda o: o.update(covariance=[[1, 2], [3, 4]]), "3x3"),
-    (lambda o: o.update(type="bogus"), "unknown report type 'bogus'"),
-])
+@pytest.mark.parametrize(
+    "mutate,needle",
+    [
+        (lambda o: o.pop("vx"), "field 'vx' missing"),
+        (lambda o: o.update(fom="high"), "field 'fom' is not a finite number"),
+        (lambda o: o.update(velocity_valid=1), "'velocity_valid' is not true/false"),
+        (lambda o: o.update(covariance=[[1, 2], [3, 4]]), "3x3"),
+        (lambda o: o.update(type="bogus"), "unknown report type 'bogus'"),
+    ],
+)
 def test_a_bad_line_is_counted_with_the_field_named_and_the_stream_goes_on(mutate, needle):
     bad = json.loads(json.dumps(VELOCITY))
     mutate(bad)
@@ -104,7 +149,9 @@ def test_ten_thousand_fuzzed_frames_never_raise():
 
 def test_commands_are_json_lines_and_unknown_ones_refused():
     assert json.loads(encode_command("set_config", {"acoustic_enabled": False})) == {
-        "command": "set_config", "parameters": {"acoustic_enabled": False}}
+        "command": "set_config",
+        "parameters": {"acoustic_enabled": False},
+    }
     assert encode_command("reset_dead_reckoning").endswith(b"\n")
     with pytest.raises(ValueError, match="unknown"):
         encode_command("self_destruct")

@@ -18,10 +18,14 @@ def test_current_is_active_on_its_half_open_interval_only():
 
 
 def test_segments_step_the_current_instead_of_adding_up():
-    env = Environment.from_mapping({"current": [
-        {"speed_ms": 0.2, "direction_deg": 0.0, "end_s": 200.0},
-        {"speed_ms": 0.4, "direction_deg": 180.0, "start_s": 200.0, "end_s": 400.0},
-    ]})
+    env = Environment.from_mapping(
+        {
+            "current": [
+                {"speed_ms": 0.2, "direction_deg": 0.0, "end_s": 200.0},
+                {"speed_ms": 0.4, "direction_deg": 180.0, "start_s": 200.0, "end_s": 400.0},
+            ]
+        }
+    )
     assert env.current_ne(199.0) == pytest.approx((0.2, 0.0))
     assert env.current_ne(200.0) == pytest.approx((-0.4, 0.0), abs=1e-12)
     assert env.current_ne(400.0) == (0.0, 0.0)
@@ -29,19 +33,23 @@ def test_segments_step_the_current_instead_of_adding_up():
     assert "end_s" not in Environment.from_mapping({"current": {"speed_ms": 0.1}}).describe()["current"][0]
 
 
-@pytest.mark.parametrize("bad, needle", [
-    ({"current": {"speed_ms": 0.1, "end_s": "later"}}, "current[0].end_s"),
-    ({"current": {"speed_ms": 0.1, "end_s": -1}}, "must be >= 0"),
-    ({"current": {"speed_ms": 0.1, "until": 5}}, "unknown key 'until'"),
-])
+@pytest.mark.parametrize(
+    "bad, needle",
+    [
+        ({"current": {"speed_ms": 0.1, "end_s": "later"}}, "current[0].end_s"),
+        ({"current": {"speed_ms": 0.1, "end_s": -1}}, "must be >= 0"),
+        ({"current": {"speed_ms": 0.1, "until": 5}}, "unknown key 'until'"),
+    ],
+)
 def test_bad_current_names_the_field(bad, needle):
     with pytest.raises(ConfigError, match=r".*" + needle.replace("[", r"\[").replace("]", r"\]")):
         Environment.from_mapping(bad)
 
 
 def test_a_current_with_a_gradient_changes_speed_across_the_area_never_below_zero():
-    env = Environment.from_mapping({"current": {"speed_ms": 0.3, "direction_deg": 90.0, "gradient_ms_per_km": 0.5,
-                                                "gradient_direction_deg": 0.0}})
+    env = Environment.from_mapping(
+        {"current": {"speed_ms": 0.3, "direction_deg": 90.0, "gradient_ms_per_km": 0.5, "gradient_direction_deg": 0.0}}
+    )
     assert env.current_ne(0.0) == pytest.approx((0.0, 0.3), abs=1e-12)
     assert env.current_ne(0.0, 200.0, 50.0) == pytest.approx((0.0, 0.4), abs=1e-12)  # 0.2 km north: +0.1 m/s
     assert env.current_ne(0.0, -1000.0, 0.0) == pytest.approx((0.0, 0.0), abs=1e-12)  # 0.3 - 0.5: none, not reversed

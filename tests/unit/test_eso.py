@@ -35,7 +35,7 @@ def test_fal_is_continuous_and_linear_inside_delta():
     for a in (0.25, 0.5, 0.7):
         assert fal(d, a, d) == pytest.approx(d**a)
         assert fal(d * (1 + 1e-9), a, d) == pytest.approx(d**a, rel=1e-6)
-        assert fal(0.5 * d, a, d) == pytest.approx(0.5 * d ** a)
+        assert fal(0.5 * d, a, d) == pytest.approx(0.5 * d**a)
         assert fal(-4.0, a, d) == pytest.approx(-(4.0**a))
 
 

@@ -71,7 +71,9 @@ def test_a_gps_fix_is_blended_by_its_uncertainty():
     est = DeadReckoning(EstimatorSettings(spread_s=0.0, fix_gate=0.0), position_sigma_m=2.0)
     est.ahrs(0.0, 0.0, 0.0)
     est.fix(0.0, 10.0, -4.0, sigma_m=2.0)  # P = R: halfway
-    assert (est.x, est.y) == (pytest.approx(5.0), pytest.approx(-2.0)) and est.P[0, 0] == est.P[1, 1] == pytest.approx(2.0)
+    assert (est.x, est.y) == (pytest.approx(5.0), pytest.approx(-2.0)) and est.P[0, 0] == est.P[1, 1] == pytest.approx(
+        2.0
+    )
     est.fix(0.0, 5.0, -2.0, sigma_m=1e-3)  # a precise fix: taken
     assert est.health(0.0).position_sigma_m < 2e-3
 
@@ -83,7 +85,7 @@ def test_the_variance_is_a_random_walk_of_held_dvl_errors_plus_a_heading_error_t
     walk = 50 * (0.02 * 0.2) ** 2 + 0.03**2 * 10.0  # ... and the unmodelled errors' walk over 10 s
     side = (math.radians(0.5) * 10.0) ** 2  # a heading bias turns 10 m run into a sideways error b x 10 m
     assert est.P[0, 0] == pytest.approx(walk) and est.P[1, 1] == pytest.approx(walk + side)
-    assert est.P[1, 4] == pytest.approx(-math.radians(0.5) ** 2 * 10.0)  # east error = -b x distance north
+    assert est.P[1, 4] == pytest.approx(-(math.radians(0.5) ** 2) * 10.0)  # east error = -b x distance north
     assert est.health(t).position_sigma_m == pytest.approx(math.sqrt(walk + side / 2.0))  # each axis: the mean
 
 
@@ -117,8 +119,15 @@ def test_without_lock_the_uncertainty_grows_with_the_time_lost_and_the_nav_time_
 
 
 def test_a_fix_is_weighed_against_the_whole_uncertainty_and_tells_the_heading_bias():
-    est = DeadReckoning(EstimatorSettings(heading_sigma_rad=math.radians(1.0), heading_walk_rads=0.0,
-                                          velocity_sigma_ms=0.0, spread_s=0.0, position_walk_ms=0.0))
+    est = DeadReckoning(
+        EstimatorSettings(
+            heading_sigma_rad=math.radians(1.0),
+            heading_walk_rads=0.0,
+            velocity_sigma_ms=0.0,
+            spread_s=0.0,
+            position_walk_ms=0.0,
+        )
+    )
     t = run(est, 100.0, fom=1e-6)  # 100 m north: 1.75 m sideways (east) from the heading alone
     side2 = est.P[1, 1]
     assert math.sqrt(side2) == pytest.approx(math.radians(1.0) * 100.0, rel=1e-3)
@@ -307,7 +316,7 @@ def test_a_current_learnt_wrong_shows_in_the_position_uncertainty_while_lock_is_
     # walk on top: P_pp(T) = P_pp(0) + P_cc(0) T^2 + q T^3 / 3 (a random walk integrated)
     T, q = 40.0, s.current_walk_ms**2
     expected = at_loss["pp"] + at_loss["cc"] * T**2 + q * T**3 / 3.0
-    assert est.health(101.0).position_sigma_m**2 == pytest.approx(expected, rel=0.03)
+    assert est.health(101.0).position_sigma_m ** 2 == pytest.approx(expected, rel=0.03)
 
 
 def test_no_thrust_told_no_water_model():
@@ -351,7 +360,8 @@ def test_the_status_ratios_are_the_filters_innovations():
     st = estimator_status(est, 1.0, 0.5, 20.0)
     assert st.position_ratio == pytest.approx(1.5 * math.sqrt(2.0) / 3.0)
     assert estimator_status(est, 20.0, 100.0, 20.0).position_ratio == pytest.approx(
-        est.health(20.0).position_sigma_m / 20.0)  # no fix for 10 s: the sigma over FS_POS_SIGMA
+        est.health(20.0).position_sigma_m / 20.0
+    )  # no fix for 10 s: the sigma over FS_POS_SIGMA
 
 
 def test_one_vehicles_nav_state_stays_in_floats_through_fixes_and_current_updates():
@@ -369,5 +379,7 @@ def test_one_vehicles_nav_state_stays_in_floats_through_fixes_and_current_update
         if i % 50 == 49:
             est.fix(t - 1.0, 1.0, 0.5, 1.0)
         n = est.nav(t)
-        assert all(type(getattr(n, f)) is float for f in ("t_s", "x_m", "y_m", "psi_rad", "u_ms", "v_ms", "r_rads",
-                                                            "current_n_ms", "current_e_ms")), n
+        assert all(
+            type(getattr(n, f)) is float
+            for f in ("t_s", "x_m", "y_m", "psi_rad", "u_ms", "v_ms", "r_rads", "current_n_ms", "current_e_ms")
+        ), n

@@ -10,12 +10,12 @@ from autopilot.config import Params
 from autopilot.core.behaviour import VehicleBehaviour
 from autopilot.core.events import Kind
 from autopilot.core.failsafes import Failsafe
-from autopilot.core.tick import TickInput
 from autopilot.core.geo import Home
 from autopilot.core.geofence import Fence, FenceCmd, FenceStore, Zone, fence_error, fence_from_items
 from autopilot.core.mission import Mission, MissionItem, Result
 from autopilot.core.mission_store import MissionStore
 from autopilot.core.modes import Mode
+from autopilot.core.tick import TickInput
 from autopilot.protocol.common import MAV
 from autopilot.protocol.endpoint import VehicleEndpoint
 from autopilot.protocol.fence import FenceReplaced
@@ -27,12 +27,12 @@ from autopilot.types import NavState
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "protocol"))
 from gcs_double import Gcs, events, of_type  # noqa: E402
 
-O = Home(59.88, 10.65)
+HOME = Home(59.88, 10.65)
 P = Params()
 
 
 def ll(n, e):
-    return O.to_latlon(n, e)
+    return HOME.to_latlon(n, e)
 
 
 def square(cmd, half, n0=0.0, e0=0.0):
@@ -49,8 +49,9 @@ def circle(cmd, radius, n0=0.0, e0=0.0):
 AREA = square(FenceCmd.POLYGON_INCLUSION, 100.0) + (circle(FenceCmd.CIRCLE_EXCLUSION, 10.0, 50.0, 50.0),)
 
 
-@pytest.mark.parametrize("n,e,inside", [(0, 0, True), (99, -99, True), (101, 0, False), (0, -100.5, False),
-                                        (50, 50, False), (50, 61, True)])
+@pytest.mark.parametrize(
+    "n,e,inside", [(0, 0, True), (99, -99, True), (101, 0, False), (0, -100.5, False), (50, 50, False), (50, 61, True)]
+)
 def test_inside_every_inclusion_zone_and_outside_every_exclusion_zone(n, e, inside):
     fence = fence_from_items(AREA)
     assert fence.contains(*ll(n, e)) is inside
@@ -64,13 +65,20 @@ def test_a_concave_polygon_by_ray_casting():
     assert Fence().contains(*ll(1e4, 1e4))  # no zone: nothing to leave
 
 
-@pytest.mark.parametrize("items,result,needle", [
-    (AREA[:3], Result.INVALID_PARAM1, "polygon of 4 vertices"),
-    ((circle(FenceCmd.CIRCLE_INCLUSION, 0.0),), Result.INVALID_PARAM1, "radius"),
-    ((MissionItem(16, 0, x=59.9, y=10.7),), Result.UNSUPPORTED, "not a fence item"),
-    ((MissionItem(5003, 1, param1=5.0, x=10.0, y=10.0),), Result.UNSUPPORTED_FRAME, "frame 1"),
-    (tuple(MissionItem(5001, 0, param1=2.0, x=59.9, y=10.7 + k * 1e-3) for k in range(2)), Result.INVALID_PARAM1, ">= 3"),
-])
+@pytest.mark.parametrize(
+    "items,result,needle",
+    [
+        (AREA[:3], Result.INVALID_PARAM1, "polygon of 4 vertices"),
+        ((circle(FenceCmd.CIRCLE_INCLUSION, 0.0),), Result.INVALID_PARAM1, "radius"),
+        ((MissionItem(16, 0, x=59.9, y=10.7),), Result.UNSUPPORTED, "not a fence item"),
+        ((MissionItem(5003, 1, param1=5.0, x=10.0, y=10.0),), Result.UNSUPPORTED_FRAME, "frame 1"),
+        (
+            tuple(MissionItem(5001, 0, param1=2.0, x=59.9, y=10.7 + k * 1e-3) for k in range(2)),
+            Result.INVALID_PARAM1,
+            ">= 3",
+        ),
+    ],
+)
 def test_items_that_are_not_a_fence_say_why(items, result, needle):
     err = fence_error(items)
     assert err.result == result and needle in err.text
@@ -78,7 +86,7 @@ def test_items_that_are_not_a_fence_say_why(items, result, needle):
 
 def test_qgc_style_fence_upload_and_download_through_the_endpoint_and_a_bad_one_changes_nothing():
     store = FenceStore()
-    ep = VehicleEndpoint(ParamStore(), MissionStore(Mission(), O), fence=store)
+    ep = VehicleEndpoint(ParamStore(), MissionStore(Mission(), HOME), fence=store)
     g = Gcs()
     ft = MAV.MAV_MISSION_TYPE_FENCE
 
@@ -88,8 +96,13 @@ def test_qgc_style_fence_upload_and_download_through_the_endpoint_and_a_bad_one_
             (req,) = of_type(out, "MISSION_REQUEST_INT")
             assert req.mission_type == ft
             it = items[req.seq]
-            out = ep.handle(g.item_int(req.seq, it.x, it.y, command=it.command, frame=it.frame,
-                                       p=(it.param1, 0, 0, 0), mission_type=ft), g.peer, 0.0)
+            out = ep.handle(
+                g.item_int(
+                    req.seq, it.x, it.y, command=it.command, frame=it.frame, p=(it.param1, 0, 0, 0), mission_type=ft
+                ),
+                g.peer,
+                0.0,
+            )
         return out
 
     out = upload(AREA)
@@ -108,7 +121,7 @@ def test_qgc_style_fence_upload_and_download_through_the_endpoint_and_a_bad_one_
 
 class Sim:
     def __init__(self, params=P, fence_items=AREA):
-        self.b = VehicleBehaviour(params, MissionStore(Mission(), O), O, fence=FenceStore(Mission(fence_items)))
+        self.b = VehicleBehaviour(params, MissionStore(Mission(), HOME), HOME, fence=FenceStore(Mission(fence_items)))
         self.t, self.x, self.y = 0.0, 0.0, 0.0
 
     def tick(self):
@@ -119,7 +132,7 @@ class Sim:
 @pytest.mark.parametrize("action,mode", [(0, Mode.MANUAL), (1, Mode.RTL), (2, Mode.HOLD), (3, Mode.LOITER)])
 def test_a_breach_takes_fence_action(action, mode):
     s = Sim(P.replace(FENCE_ACTION=action))
-    s.b.missions.home = O
+    s.b.missions.home = HOME
     s.tick()
     v = s.b.vehicle
     assert v.arm(s.b.health)[0] is None
@@ -146,7 +159,9 @@ def test_sys_status_geofence_bits_are_true():
     bit = MAV.MAV_SYS_STATUS_GEOFENCE
     (st,) = tel.build(MAV.MAVLINK_MSG_ID_SYS_STATUS, Snapshot())
     assert not st.onboard_control_sensors_present & bit and st.onboard_control_sensors_health & bit  # none: healthy
-    (st,) = tel.build(MAV.MAVLINK_MSG_ID_SYS_STATUS, Snapshot(fence_present=True, fence_enabled=True, fence_breached=True))
+    (st,) = tel.build(
+        MAV.MAVLINK_MSG_ID_SYS_STATUS, Snapshot(fence_present=True, fence_enabled=True, fence_breached=True)
+    )
     assert st.onboard_control_sensors_present & bit and st.onboard_control_sensors_enabled & bit
     assert not st.onboard_control_sensors_health & bit
     (st,) = tel.build(MAV.MAVLINK_MSG_ID_SYS_STATUS, Snapshot(fence_present=True, fence_enabled=False))

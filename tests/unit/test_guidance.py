@@ -178,8 +178,9 @@ def test_the_learning_is_per_lane():
     g = guidance(ALOS_GAMMA=0.1)
     g.start(np.zeros(2), np.zeros(2), [100.0], [0.0])
     g.step(np.array([10.0, 10.0]), np.array([1.0, 1.0]), np.ones(2), np.full(2, 0.3), H)
-    i = g.step(np.array([10.0, 10.0]), np.array([1.0, 1.0]), np.ones(2), np.full(2, 0.3), H,
-               learn_crab=np.array([True, False]))
+    i = g.step(
+        np.array([10.0, 10.0]), np.array([1.0, 1.0]), np.ones(2), np.full(2, 0.3), H, learn_crab=np.array([True, False])
+    )
     assert i.beta[1] == pytest.approx(math.atan2(0.3, 1.0)) and i.beta[0] > i.beta[1]
 
 
@@ -201,6 +202,7 @@ def _on_course(chi, **kw):
 
 def test_the_current_crab_is_the_triangle_s_angle():
     from autopilot.core.guidance import current_crab
+
     # heading north through water at 1 m/s, a 0.5 m/s current from the west: bow 30 deg to port
     assert current_crab(0.0, 0.5, 0.0, 1.0) == pytest.approx(math.asin(0.5))
     assert current_crab(0.0, -0.5, 0.0, 1.0) == pytest.approx(-math.asin(0.5))
@@ -220,8 +222,9 @@ def test_on_the_course_the_triangle_asks_the_heading_the_vehicle_has(estimate_er
     for src in (0, 1):
         g, x, y = _on_course(chi, LOS_SS_SRC=src)
         for _ in range(10000):
-            i = g.step(x, y, u, v, H, psi=psi, cur_n=current[0] + estimate_error[0],
-                       cur_e=current[1] + estimate_error[1])
+            i = g.step(
+                x, y, u, v, H, psi=psi, cur_n=current[0] + estimate_error[0], cur_e=current[1] + estimate_error[1]
+            )
         assert i.xtrack_m == pytest.approx(0.0, abs=1e-9)
         assert i.psi_d == pytest.approx(psi, abs=1e-9)
 
@@ -261,8 +264,16 @@ def test_the_triangle_on_lanes_agrees_with_single_vehicles():
         one = guidance(**kw)
         one.start(0.0, 0.0, [100.0], [0.0])
         for _ in range(5):
-            s = one.step(float(xs[j]), float(ys[j]), float(us[j]), float(vs[j]), H, psi=float(psis[j]),
-                         cur_n=float(cn[j]), cur_e=float(ce[j]))
+            s = one.step(
+                float(xs[j]),
+                float(ys[j]),
+                float(us[j]),
+                float(vs[j]),
+                H,
+                psi=float(psis[j]),
+                cur_n=float(cn[j]),
+                cur_e=float(ce[j]),
+            )
         assert b.psi_d[j] == pytest.approx(s.psi_d, abs=1e-12)
 
 

@@ -20,8 +20,14 @@ ALLOWED = {
     "autopilot.resources": set(),
     "autopilot.protocol": {"autopilot.config", "autopilot.core", "autopilot.types"},
     "drivers": {"autopilot.config", "autopilot.core", "autopilot.resources", "autopilot.types"},
-    "autopilot.runtime": {"autopilot.config", "autopilot.core", "autopilot.protocol", "autopilot.resources",
-                          "autopilot.types", "drivers"},
+    "autopilot.runtime": {
+        "autopilot.config",
+        "autopilot.core",
+        "autopilot.protocol",
+        "autopilot.resources",
+        "autopilot.types",
+        "drivers",
+    },
 }
 
 
@@ -30,8 +36,8 @@ def _layer(module: str) -> str:
     return ".".join(parts[:2]) if parts[0] == "autopilot" and len(parts) > 1 else parts[0]
 
 
-def _imports(path: Path) -> list[tuple[int, str]]:
-    module = ".".join(path.relative_to(ROOT).with_suffix("").parts)
+def _imports(path: Path, root: Path = ROOT) -> list[tuple[int, str]]:
+    module = ".".join(path.relative_to(root).with_suffix("").parts)
     package = module.split(".") if path.name == "__init__.py" else module.split(".")[:-1]
     out = []
     for node in ast.walk(ast.parse(path.read_text(), str(path))):
@@ -39,7 +45,7 @@ def _imports(path: Path) -> list[tuple[int, str]]:
             out += [(node.lineno, a.name) for a in node.names]
         elif isinstance(node, ast.ImportFrom):
             if node.level:  # relative: resolve against this module's package
-                base = package[:len(package) - node.level + 1]
+                base = package[: len(package) - node.level + 1]
                 out.append((node.lineno, ".".join(base + ([node.module] if node.module else []))))
             else:
                 out.append((node.lineno, node.module))
@@ -52,13 +58,12 @@ def _modules():
 
 
 def test_the_layer_check_sees_a_forbidden_import(tmp_path):
-    """The checker itself: a relative import out of the core into runtime is caught."""
-    fake = ROOT / "autopilot" / "core" / "_layer_probe.py"
+    """The checker itself: a relative import out of the core into runtime is caught (the probe
+    is written to a copy of the package's place, never into the source tree)."""
+    fake = tmp_path / "autopilot" / "core" / "_layer_probe.py"
+    fake.parent.mkdir(parents=True)
     fake.write_text("from ..runtime import loop\nimport sitl.model\n")
-    try:
-        found = [name for _, name in _imports(fake)]
-    finally:
-        fake.unlink()
+    found = [name for _, name in _imports(fake, root=tmp_path)]
     assert found == ["autopilot.runtime", "sitl.model"]
 
 
@@ -71,13 +76,23 @@ def test_no_module_of_the_autopilot_or_the_drivers_imports_the_simulator_or_a_la
             if not layer.startswith(("autopilot", "drivers", "sitl")) or layer == own:
                 continue
             if layer not in ALLOWED[own]:
-                bad.append(f"{path.relative_to(ROOT)}:{line} imports {name} ({own} may import "
-                           f"{', '.join(sorted(ALLOWED[own])) or 'nothing of the project'})")
+                bad.append(
+                    f"{path.relative_to(ROOT)}:{line} imports {name} ({own} may import "
+                    f"{', '.join(sorted(ALLOWED[own])) or 'nothing of the project'})"
+                )
     assert not bad, "\n".join(bad)
 
 
-FORBIDDEN_IN_CORE = ("open(", ".read_text(", ".write_text(", "import asyncio", "import socket", "time.monotonic",
-                     "time.time(", "print(")
+FORBIDDEN_IN_CORE = (
+    "open(",
+    ".read_text(",
+    ".write_text(",
+    "import asyncio",
+    "import socket",
+    "time.monotonic",
+    "time.time(",
+    "print(",
+)
 
 
 def test_the_core_and_the_protocol_do_no_io_and_read_no_clock():
@@ -103,11 +118,16 @@ def test_the_vehicle_modules_import_upwards_only():
     for i, name in enumerate(VEHICLE_ORDER):
         path = ROOT / "autopilot" / "core" / f"{name}.py"
         tree = ast.parse(path.read_text())
-        deferred = {id(n) for f in ast.walk(tree) if isinstance(f, (ast.FunctionDef, ast.If))
-                    for n in ast.walk(f) if isinstance(n, ast.ImportFrom)}  # TYPE_CHECKING and lazy imports
+        deferred = {
+            id(n)
+            for f in ast.walk(tree)
+            if isinstance(f, (ast.FunctionDef, ast.If))
+            for n in ast.walk(f)
+            if isinstance(n, ast.ImportFrom)
+        }  # TYPE_CHECKING and lazy imports
         for node in ast.walk(tree):
             if isinstance(node, ast.ImportFrom) and node.level == 1 and id(node) not in deferred:
-                later = node.module in VEHICLE_ORDER[i + 1:] or node.module == name
+                later = node.module in VEHICLE_ORDER[i + 1 :] or node.module == name
                 if later:
                     bad.append(f"core/{name}.py:{node.lineno} imports core.{node.module}")
     assert not bad, "\n".join(bad)

@@ -91,5 +91,11 @@ def test_the_control_log_writes_by_field_name():
 
     rec = TickRecord(5.0, mode="GUIDED", armed=0, xtrack_leg=0.25, on_arc=1, reversals_stbd=7)
     row = dict(zip(COLUMNS, format_row(rec).split(",")))
-    assert (row["mode"], row["armed"], row["xtrack_leg"], row["on_arc"], row["reversals_stbd"]) == ("GUIDED", "0", "0.25", "1", "7")
+    assert (row["mode"], row["armed"], row["xtrack_leg"], row["on_arc"], row["reversals_stbd"]) == (
+        "GUIDED",
+        "0",
+        "0.25",
+        "1",
+        "7",
+    )
     assert math.isnan(float(row["psi_d"])) and row["t"] == "5.0000"

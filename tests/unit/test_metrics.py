@@ -19,15 +19,15 @@ def lanes(n=40, rows=120, n_wp=5, seed=3):
         for s in switches:
             k[s:, j] += 1
     k[:, 1] = 2  # starts on leg 2: legs 1, 3, 4 never seen
-    k[rows // 2:, 2] = 1  # back and forth: a leg's span is from its first to its last sample
-    k[rows // 3: rows // 2, 2] = 3
+    k[rows // 2 :, 2] = 1  # back and forth: a leg's span is from its first to its last sample
+    k[rows // 3 : rows // 2, 2] = 3
     eps = (rng.normal(0.0, 0.08, (rows, n)) * np.exp(-np.arange(rows) / 40.0)[:, None]).astype(np.float32)
     eps[:, 3] = 0.5  # never settles
     eps[:, 4] = 0.01  # always settled
     tau_u = rng.normal(20.0, 3.0, (rows, n)).astype(np.float32)
     tau_u[:, 5] = 0.0  # a zero steady surge force: no overshoot ratio
     k[:, 6] = 1
-    k[rows // 2:, 6] = 2
+    k[rows // 2 :, 6] = 2
     tau_u[rows - 3, 6] = np.nan  # in leg 2's second half (the steady state): overshoot NaN, as run_metrics'
     tau_r = rng.normal(0.0, 2.0, (rows, n)).astype(np.float32)
     thrust = rng.normal(0.0, 1.0, (rows, n, 2)).astype(np.float32).cumsum(axis=0)
@@ -56,8 +56,9 @@ def test_every_lane_equals_its_own_run_metrics(block):
     assert len(got) == eps.shape[1]
     for j, m in enumerate(got):
         n = length[j]
-        ref = run_metrics(DT, eps[:n, j], k[:n, j], tau_u[:n, j], tau_r[:n, j], thrust[:n, j], sat[:n, j],
-                          bool(complete[j]), n_wp)
+        ref = run_metrics(
+            DT, eps[:n, j], k[:n, j], tau_u[:n, j], tau_r[:n, j], thrust[:n, j], sat[:n, j], bool(complete[j]), n_wp
+        )
         for field in ref.__dataclass_fields__:
             assert same(getattr(m, field), getattr(ref, field)), (j, field, getattr(m, field), getattr(ref, field))
 

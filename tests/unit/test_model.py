@@ -133,11 +133,14 @@ def test_a_real_thruster_gives_less_astern_none_in_its_dead_band_and_spins_down_
         assert tp[i] == pytest.approx(one.step(float(c), 0.0, 0.02)[0])
 
 
-@pytest.mark.parametrize("section,needle", [
-    ({"astern_ratio": 1.3}, "astern_ratio: expected a share in (0, 1]"),
-    ({"dead_band_rpm": 5000}, "dead_band_rpm: must be below max_rpm"),
-    ({"astern": 0.7}, "unknown setting 'astern'"),
-])
+@pytest.mark.parametrize(
+    "section,needle",
+    [
+        ({"astern_ratio": 1.3}, "astern_ratio: expected a share in (0, 1]"),
+        ({"dead_band_rpm": 5000}, "dead_band_rpm: must be below max_rpm"),
+        ({"astern": 0.7}, "unknown setting 'astern'"),
+    ],
+)
 def test_a_scenarios_thrusters_section_names_what_is_wrong(section, needle):
     from autopilot.config import ConfigError
     from sitl.scenario import scenario_from_mapping

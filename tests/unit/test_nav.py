@@ -16,7 +16,14 @@ def test_quaternion_yaw_round_trip(psi):
 
 def test_body_frd_and_local_ned_velocities():
     nav = odometry_to_nav(odometry_message(12.5, 3.0, -4.0, math.pi / 2, 1.0, 0.2, 0.05))
-    assert (nav.t_s, nav.x_m, nav.y_m, nav.u_ms, nav.v_ms, nav.r_rads) == (12.5, 3.0, -4.0, 1.0, pytest.approx(0.2), pytest.approx(0.05))
+    assert (nav.t_s, nav.x_m, nav.y_m, nav.u_ms, nav.v_ms, nav.r_rads) == (
+        12.5,
+        3.0,
+        -4.0,
+        1.0,
+        pytest.approx(0.2),
+        pytest.approx(0.05),
+    )
     ned = odometry_message(0.0, 0.0, 0.0, math.pi / 2, 0.0, 1.0, 0.0)  # moving east while heading east
     ned.child_frame_id = m.MAV_FRAME_LOCAL_NED
     nav = odometry_to_nav(ned)
@@ -62,7 +69,9 @@ def test_sender_stamps_map_to_our_clock_as_ardupilots_jitter_correction():
         stamp = 1000.0 + 0.2 * k
         local = mapper.local(stamp, arrival_s=0.2 * k + d)
     assert local == pytest.approx(0.2 * 5 + 0.02)  # measured at 1.02 on our clock (min delay 20 ms absorbed)
-    assert mapper.local(1000.0 + 0.2 * 6, arrival_s=1.2 + 0.5) == pytest.approx(1.22)  # a late packet: still its own time
+    assert mapper.local(1000.0 + 0.2 * 6, arrival_s=1.2 + 0.5) == pytest.approx(
+        1.22
+    )  # a late packet: still its own time
     assert mapper.local(1000.0 + 0.2 * 7, arrival_s=1.4 + 0.9) == pytest.approx(2.3 - 0.5)  # older than 0.5 s: clamped
 
 
@@ -70,8 +79,13 @@ def test_attitude_gives_heading_and_rate_with_its_own_time():
     src = NavSource(clock=NavClock("synced"))
     src.on_message(odometry_message(1.00, 5.0, 6.0, 0.1, 1.0, 0.1, 0.0), None, now=1.06)
     nav = src.on_message(attitude_message(1.04, 0.5, 0.02), None, now=1.06)
-    assert (nav.psi_rad, nav.r_rads, nav.att_t_s, nav.t_s, nav.x_m) == (pytest.approx(0.5), pytest.approx(0.02),
-                                                                       pytest.approx(1.04), pytest.approx(1.0), 5.0)
+    assert (nav.psi_rad, nav.r_rads, nav.att_t_s, nav.t_s, nav.x_m) == (
+        pytest.approx(0.5),
+        pytest.approx(0.02),
+        pytest.approx(1.04),
+        pytest.approx(1.0),
+        5.0,
+    )
     nav = src.on_message(odometry_message(1.20, 5.2, 6.0, 0.1, 1.0, 0.1, 0.0), None, now=1.26)
     assert nav.psi_rad == pytest.approx(0.5) and nav.att_t_s == pytest.approx(1.04)  # ODOMETRY's q no longer used
     assert src.latest(1.3).fresh and src.counters["attitude"] == 1
@@ -83,7 +97,9 @@ def test_nan_velocity_is_position_without_bottom_lock():
     nav = src.on_message(odometry_message(1.2, 5.2, 6.0, 0.1, math.nan, math.nan, 0.0), None, now=1.2)
     assert nav is not None and not nav.vel_ok and nav.x_m == 5.2
     assert (nav.u_ms, nav.v_ms) == (0.9, pytest.approx(0.1))  # the last measured velocity, held
-    assert src.on_message(odometry_message(1.4, 5.4, 6.0, 0.1, math.nan, 0.0, 0.0), None, now=1.4) is None  # one NaN: bad
+    assert (
+        src.on_message(odometry_message(1.4, 5.4, 6.0, 0.1, math.nan, 0.0, 0.0), None, now=1.4) is None
+    )  # one NaN: bad
 
 
 def test_a_bridge_without_timestamps_is_timed_by_arrival():

@@ -77,9 +77,10 @@ def test_the_bandwidth_follows_the_noise_density_as_its_order_says():
 def test_a_scaled_observer_has_its_poles_scaled():
     """The linearised heading ESO's continuous poles are the roots of l^3 + b1 l^2 + g2 l + g3;
     scaling beta_i by s^i scales every pole by s (the default gains: a triple pole at -6.5)."""
+
     def poles(eso):
         b1, b2, b3 = eso.gains()
-        return np.sort_complex(np.roots([1.0, b1, b2 / eso.delta ** 0.5, b3 / eso.delta ** 0.75]))
+        return np.sort_complex(np.roots([1.0, b1, b2 / eso.delta**0.5, b3 / eso.delta**0.75]))
 
     eso = HeadingESO(19.5, 40.08, 48.84, 0.0595, 0.1)
     assert eso.bandwidth == pytest.approx(6.5, rel=1e-3)

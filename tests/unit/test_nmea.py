@@ -16,7 +16,9 @@ def nmea(body: str) -> str:
     return f"${body}*{functools.reduce(operator.xor, body.encode(), 0):02X}"
 
 
-GGA = "$GPGGA,123519,4807.038,N,01131.000,E,1,08,0.9,545.4,M,46.9,M,,*47"  # the classic example, 48 07.038 N 11 31.000 E
+GGA = (
+    "$GPGGA,123519,4807.038,N,01131.000,E,1,08,0.9,545.4,M,46.9,M,,*47"  # the classic example, 48 07.038 N 11 31.000 E
+)
 RMC = "$GPRMC,123519,A,4807.038,N,01131.000,E,022.4,084.4,230394,003.1,W*6A"
 HDT = nmea("HEHDT,274.07,T")
 THS = nmea("INTHS,123.4,A")
@@ -59,7 +61,7 @@ def test_ten_thousand_fuzzed_frames_never_raise():
         elif k == 2:
             f = f[: rng.randrange(1, len(f))]
         elif k == 3:  # a field garbled but the checksum recomputed: the parser, not the checksum, must catch it
-            body = f[1:f.index(b"*")].decode().split(",")
+            body = f[1 : f.index(b"*")].decode().split(",")
             body[rng.randrange(1, len(body))] = rng.choice(["", "x", "99999", "-1", "1e999", "nan", "4807.0.38"])
             f = bytearray(nmea(",".join(body)).encode())
         n_out += len(p.feed(bytes(f) + b"\r\n"))
@@ -84,8 +86,13 @@ def test_the_udp_tcp_and_serial_links_deliver_with_arrival_times():
             writer.close()
 
         server = await asyncio.start_server(serve, "127.0.0.1", 0)
-        links.append(NmeaLink(f"tcp:127.0.0.1:{server.sockets[0].getsockname()[1]}",
-                              lambda x, t: got["tcp"].append((x, t)), retry_s=0.05))
+        links.append(
+            NmeaLink(
+                f"tcp:127.0.0.1:{server.sockets[0].getsockname()[1]}",
+                lambda x, t: got["tcp"].append((x, t)),
+                retry_s=0.05,
+            )
+        )
         links.append(NmeaLink("serial:loop://:4800", lambda x, t: got["serial"].append((x, t))))
         try:
             for link in links:

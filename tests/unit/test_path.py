@@ -16,8 +16,9 @@ RATE = math.radians(8.0)
 def corners(pts, accept=2.0, speed=1.0, pivot_deg=0.0, fillet=True):
     pts = np.asarray(pts, float)
     m = len(pts)
-    return build_corners(pts[:, 0], pts[:, 1], np.full(m, accept), np.full(m, speed), RATE, math.radians(pivot_deg),
-                         fillet)
+    return build_corners(
+        pts[:, 0], pts[:, 1], np.full(m, accept), np.full(m, speed), RATE, math.radians(pivot_deg), fillet
+    )
 
 
 def test_a_right_angle_gets_the_arc_that_cuts_exactly_the_acceptance_radius():
@@ -46,9 +47,9 @@ def test_the_chords_of_a_circle_give_that_circle_back():
     np.testing.assert_allclose(c.cx[inner], 0.0, atol=1e-9)
     np.testing.assert_allclose(c.cy[inner], radius, atol=1e-9)
     # each arc ends where the next begins: the chord's middle
-    np.testing.assert_allclose(c.out_x[1:n - 1], c.in_x[2:n], atol=1e-9)
-    np.testing.assert_allclose(c.out_y[1:n - 1], c.in_y[2:n], atol=1e-9)
-    np.testing.assert_allclose(c.in_x[2:n], 0.5 * (pts[1:n - 1, 0] + pts[2:n, 0]), atol=1e-9)
+    np.testing.assert_allclose(c.out_x[1 : n - 1], c.in_x[2:n], atol=1e-9)
+    np.testing.assert_allclose(c.out_y[1 : n - 1], c.in_y[2:n], atol=1e-9)
+    np.testing.assert_allclose(c.in_x[2:n], 0.5 * (pts[1 : n - 1, 0] + pts[2:n, 0]), atol=1e-9)
 
 
 def test_short_legs_bound_the_arc_to_half_of_each():
@@ -70,7 +71,7 @@ def test_on_the_arc_the_guidance_heads_along_its_tangent_and_psi_d_is_continuous
     g.start(0.0, 0.0, [50.0, 50.0], [0.0, 50.0])
     c = g.corners
     r, cx, cy = c.radius[1], c.cx[1], c.cy[1]
-    before = after = None
+    before = after = last = None
     for phi in np.linspace(-math.pi / 2, 0.0, 181)[1:-1]:  # along the arc, from its entry to its exit
         x, y = cx + r * math.cos(phi), cy + r * math.sin(phi)
         i = g.step(x, y, 1.0, 0.0, H)
@@ -132,5 +133,6 @@ def test_path_error_is_what_the_guidance_reports():
     np.testing.assert_allclose(got, eps, atol=1e-12)
     assert list(on_arc) == arcs and any(arcs) and not all(arcs)
     from autopilot.core.path import distance_to_path
+
     # beyond the first metre (before the start point a line's distance is not the segment's)
     np.testing.assert_allclose(distance_to_path(xs[20:], ys[20:], path), np.abs(eps[20:]), atol=0.01)

@@ -55,7 +55,7 @@ def test_sample_instants_between_steps_are_interpolated():
 def test_noise_is_drawn_once_per_sample_and_has_the_given_sigma():
     cond = NavConditions("x", velocity_rate_hz=5.0, velocity_sigma_ms=0.05, heading_sigma_deg=1.0)
     held, errs = {}, []
-    for t, nav in drive(cond, 400.0, truth=lambda t: (0.0, 0.0, 0.0, 1.0, 0.0, 0.0)):
+    for _, nav in drive(cond, 400.0, truth=lambda t: (0.0, 0.0, 0.0, 1.0, 0.0, 0.0)):
         if nav.t_s in held:
             assert held[nav.t_s] == nav.u_ms  # held between samples, not redrawn every step
         else:
@@ -82,7 +82,7 @@ def test_dropouts_deliver_nothing_new():
 
 def test_heading_bias_and_random_walk():
     cond = NavConditions("x", heading_bias_deg=2.0)
-    for t, nav in drive(cond, 1.0, truth=lambda t: (0, 0, 0.0, 1, 0, 0)):
+    for _, nav in drive(cond, 1.0, truth=lambda t: (0, 0, 0.0, 1, 0, 0)):
         assert nav.psi_rad == pytest.approx(math.radians(2.0))
     walk = NavConditions("x", heading_walk_deg_per_sqrt_s=1.0)
     ends = [nav.psi_rad for _, nav in drive(walk, 100.0, n=400, truth=lambda t: (0, 0, 0.0, 1, 0, 0))][-1]
@@ -104,13 +104,21 @@ def test_draws_stay_between_ideal_and_dvl():
     assert d["velocity_sigma_ms"].max() <= 0.02 and d["heading_sigma_deg"].max() <= 0.2
 
 
-@pytest.mark.parametrize("spec, field", [
-    ({"rate_hz": 0}, "nav.rate_hz"), ({"velocity_rate_hz": "fast"}, "nav.velocity_rate_hz"),
-    ({"latency_s": -0.1}, "nav.latency_s"), ({"velocity_sigma_ms": float("nan")}, "nav.velocity_sigma_ms"),
-    ({"dropouts": [[1, -2]]}, "nav.dropouts"), ({"bottom_lock_lost": "yes"}, "nav.bottom_lock_lost"),
-    ({"preset": "gps"}, "nav.preset"), ({"sigma": 1}, "unknown key 'sigma'"), ("fog", "unknown nav preset"),
-    ({"seed": 1.5}, "nav.seed"),
-])
+@pytest.mark.parametrize(
+    "spec, field",
+    [
+        ({"rate_hz": 0}, "nav.rate_hz"),
+        ({"velocity_rate_hz": "fast"}, "nav.velocity_rate_hz"),
+        ({"latency_s": -0.1}, "nav.latency_s"),
+        ({"velocity_sigma_ms": float("nan")}, "nav.velocity_sigma_ms"),
+        ({"dropouts": [[1, -2]]}, "nav.dropouts"),
+        ({"bottom_lock_lost": "yes"}, "nav.bottom_lock_lost"),
+        ({"preset": "gps"}, "nav.preset"),
+        ({"sigma": 1}, "unknown key 'sigma'"),
+        ("fog", "unknown nav preset"),
+        ({"seed": 1.5}, "nav.seed"),
+    ],
+)
 def test_bad_nav_values_name_the_field(spec, field):
     with pytest.raises(ConfigError, match=field.replace(".", r"\.")):
         nav_conditions(spec, "nav")

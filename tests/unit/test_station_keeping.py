@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from autopilot.config import Params
-from autopilot.core.station_keeping import R_STOP_FRACTION, StationKeeping
 from autopilot.core.mixer import Mixer
 from autopilot.core.pilot import LOITER_REVERSE_MAX, Pilot
+from autopilot.core.station_keeping import R_STOP_FRACTION, StationKeeping
 from autopilot.core.thruster_health import ThrusterHealth
 
 P = Params()
@@ -85,8 +85,9 @@ def test_entered_at_speed_it_brakes_first_holding_its_heading():
     assert not i.approach and not sk.braking  # stopped inside the radius: drift
 
 
-@pytest.mark.parametrize("tau_u,tau_r", [(0.0, 40.0), (0.0, -40.0), (-200.0, 0.0), (50.0, 30.0), (200.0, -5.0),
-                                         (-20.0, 10.0)])
+@pytest.mark.parametrize(
+    "tau_u,tau_r", [(0.0, 40.0), (0.0, -40.0), (-200.0, 0.0), (50.0, 30.0), (200.0, -5.0), (-20.0, 10.0)]
+)
 def test_bounded_astern_thrust_surge_first(tau_u, tau_r):
     m = Mixer(P)
     tmax, arm, f = m.max_thrust_n, m.arm_m, LOITER_REVERSE_MAX
@@ -119,9 +120,17 @@ def test_loiter_in_half_a_metre_per_second_of_current_stays_near_the_point_witho
     env = {"current": {"speed_ms": 0.5, "direction_deg": towards}}
     if disturbance:
         env["yaw_disturbance"] = {"amplitude_nm": 0.2, "period_s": 62.83185307179586}
-    sc = scenario_from_mapping({"name": "loiter", "description": "", "path": [[1e6, 0]], "speed_ms": 1.0,
-                                "start": {"x_m": 0, "y_m": 0, "psi_deg": 0, "u_ms": 0, "v_ms": 0, "r_dps": 0},
-                                "environment": env, "max_time_s": 120.0})
+    sc = scenario_from_mapping(
+        {
+            "name": "loiter",
+            "description": "",
+            "path": [[1e6, 0]],
+            "speed_ms": 1.0,
+            "start": {"x_m": 0, "y_m": 0, "psi_deg": 0, "u_ms": 0, "v_ms": 0, "r_dps": 0},
+            "environment": env,
+            "max_time_s": 120.0,
+        }
+    )
     pilot = Pilot(P)
     cn, ce = sc.environment.current_ne(0.0)
     s = _initial_state(sc, cn, ce)
@@ -134,11 +143,21 @@ def test_loiter_in_half_a_metre_per_second_of_current_stays_near_the_point_witho
         health.update(out.mix.thrust_port_n, out.mix.thrust_stbd_n)
 
     sensor = None if nav is None else NavSensor(PRESETS[nav], pilot.h)
-    _fly(pilot, sc.make_hull(), ThrusterBank(ThrusterSpec()), sc, s, sc.environment.current_ne, sensor, P["MIX_ARM"],
-         keep, None)
+    _fly(
+        pilot,
+        sc.make_hull(),
+        ThrusterBank(ThrusterSpec()),
+        sc,
+        s,
+        sc.environment.current_ne,
+        sensor,
+        P["MIX_ARM"],
+        keep,
+        None,
+    )
     d = np.asarray(dist)
     assert len(d) >= 6000
-    assert np.sqrt(np.mean(d ** 2)) <= 3.0 and d.max() <= 4 * R
+    assert np.sqrt(np.mean(d**2)) <= 3.0 and d.max() <= 4 * R
     assert health.figures().worst_reversals_per_min <= 3.0
     drift_only = 0.5 * 120.0  # what the current alone would have carried it
     assert d[-1] < 0.1 * drift_only

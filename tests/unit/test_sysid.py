@@ -4,15 +4,25 @@ against its table, the excitation each segment gives, and how the mode ends."""
 import math
 
 import pytest
+from test_behaviour import ARM, MAX_N, Sim, said
 
 from autopilot.config import Params
 from autopilot.core.events import Cause, Kind
 from autopilot.core.failsafes import Failsafe as F
 from autopilot.core.modes import Mode
-from autopilot.core.sysid import (DURATION_S, PRBS_S, SETTLE_MEAN_S, SETTLE_S, SURGE_LEVELS, SURGE_STEP_S, TOTAL_S,
-                                  Manoeuvre, Segment, SysidSettings, prbs_switches)
-
-from test_behaviour import ARM, MAX_N, Sim, said
+from autopilot.core.sysid import (
+    DURATION_S,
+    PRBS_S,
+    SETTLE_MEAN_S,
+    SETTLE_S,
+    SURGE_LEVELS,
+    SURGE_STEP_S,
+    TOTAL_S,
+    Manoeuvre,
+    Segment,
+    SysidSettings,
+    prbs_switches,
+)
 
 S = SysidSettings.from_params(Params())
 
@@ -79,9 +89,12 @@ def test_the_zigzag_reverses_the_moment_when_the_heading_passes_the_switch_angle
     t0 = sum(DURATION_S[s] for s in (Segment.SETTLE, Segment.SURGE, Segment.YAW_SLOW, Segment.YAW))
     psi0 = 1.0
     zz = S.zigzag_rad
-    signs = [math.copysign(1.0, m.step(t0 + 0.02 * i, psi, 0.0).tau_r)
-             for i, psi in enumerate([psi0, psi0 + 0.5 * zz, psi0 + 1.01 * zz, psi0 + 0.5 * zz, psi0 - 0.5 * zz,
-                                      psi0 - 1.01 * zz, psi0])]
+    signs = [
+        math.copysign(1.0, m.step(t0 + 0.02 * i, psi, 0.0).tau_r)
+        for i, psi in enumerate(
+            [psi0, psi0 + 0.5 * zz, psi0 + 1.01 * zz, psi0 + 0.5 * zz, psi0 - 0.5 * zz, psi0 - 1.01 * zz, psi0]
+        )
+    ]
     assert signs == [1, 1, -1, -1, -1, 1, 1]
 
 
@@ -105,6 +118,7 @@ def test_sysid_flies_the_manoeuvre_with_the_pilots_mixer_and_logs_its_segment():
     assert out.pilot is not None and out.pilot.guidance.segment is Segment.SETTLE
     assert out.rpm_port > 0.0 and out.rpm_stbd > 0.0  # holding SID_SPEED from rest: both ahead
     from autopilot.core.tick import TickInput
+
     rec = s.b.record(TickInput(inp_t, s.nav(), True, True), out)
     assert (rec.mode, rec.sysid) == ("SYSID", int(Segment.SETTLE))
 

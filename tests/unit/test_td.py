@@ -22,7 +22,7 @@ def test_step_reached_in_time_optimal_time(A, r):
     n_opt = 2.0 * math.sqrt(A / r) / H
     settled = np.abs(hist[:, 0] - A) <= 1e-9 * A
     first = int(np.argmax(settled)) + 1
-    assert settled[first - 1:].all(), "it must stay at the target once there"
+    assert settled[first - 1 :].all(), "it must stay at the target once there"
     # eq. 12 updates v1 with the previous v2 (one step of delay), so the discrete optimum is
     # n_opt + 1; fhan's final linear zone may take one step more
     assert n_opt <= first <= n_opt + 2

@@ -39,7 +39,9 @@ def test_a_step_spins_up_with_the_up_lag_and_down_with_the_down_lag():
     mean = n * (1.0 - 0.1 / H * (1.0 - e))
     assert lag.rpm_port == pytest.approx(n * (1.0 - e), rel=1e-12)
     assert out.thrust_port_n == pytest.approx(K * mean * mean, rel=1e-9)
-    assert out.tau_u_n == pytest.approx(2.0 * K * mean * mean, rel=1e-9) and out.tau_r_nm == pytest.approx(0.0, abs=1e-12)
+    assert out.tau_u_n == pytest.approx(2.0 * K * mean * mean, rel=1e-9) and out.tau_r_nm == pytest.approx(
+        0.0, abs=1e-12
+    )
     assert out.rpm_port == mix.rpm_port  # the command itself is not touched
     for _ in range(400):  # 8 s: at the command
         out = lag.applied(mix, H)

@@ -1,15 +1,13 @@
 """uuv-tune's pure parts (sitl.tune) and the parameter files it writes (autopilot.param_files),
 the MAVProxy one read back by pymavlink's own loader (what MAVProxy's `param load` runs)."""
 
-import math
-
 import pytest
 import yaml
 
 from autopilot.config import Params, params_from_mapping
 from autopilot.core.control.eso import heading_gains, surge_gains
 from autopilot.param_files import to_mavproxy, to_qgc, to_yaml
-from sitl.tune import choose, candidates, hull_sd, model_params
+from sitl.tune import candidates, choose, hull_sd, model_params
 from sitl.vehicle import load_vehicle, vehicle_from_mapping
 
 P = Params()
@@ -17,7 +15,9 @@ CHOSEN = {"ADH_B0": 0.0451, "ADS_B0": 0.0197, "THR_ASTERN": 0.7, "ADH_K1": 1.5, 
 
 
 def test_the_observer_gains_of_a_bandwidth_are_the_shipped_defaults_at_theirs():
-    assert heading_gains(6.5, P["ADH_DELTA"]) == pytest.approx((P["ADH_BETA1"], P["ADH_BETA2"], P["ADH_BETA3"]), rel=1e-3)
+    assert heading_gains(6.5, P["ADH_DELTA"]) == pytest.approx(
+        (P["ADH_BETA1"], P["ADH_BETA2"], P["ADH_BETA3"]), rel=1e-3
+    )
     assert surge_gains(4.0, P["ADS_DELTA"]) == pytest.approx((P["ADS_BETA1"], P["ADS_BETA2"]), rel=1e-3)
 
 
@@ -35,7 +35,7 @@ def test_the_qgc_file_has_qgcs_header_and_five_tab_columns_with_mavlink_types():
     text = to_qgc(CHOSEN, "tuned")
     lines = text.splitlines()
     assert lines[0] == "# Onboard parameters for Vehicle 1" and "# Vehicle-Id Component-Id Name Value Type" in lines
-    rows = [l.split("\t") for l in lines if not l.startswith("#")]
+    rows = [line.split("\t") for line in lines if not line.startswith("#")]
     assert all(len(r) == 5 and r[:2] == ["1", "1"] for r in rows)
     types = {r[2]: int(r[4]) for r in rows}
     assert types["NAV_PRED"] == 6 and types["PILOT_CTRL"] == 6 and types["ADH_B0"] == 9  # INT32, REAL32
@@ -55,8 +55,11 @@ def test_candidate_0_is_the_mkii_defaults_and_the_rest_carry_the_vehicles_model(
     c = candidates(pod, P)
     assert c[0] == {"ADH_B0": P["ADH_B0"], "ADS_B0": P["ADS_B0"], "THR_ASTERN": 1.0}
     model = model_params(pod)  # no identified section: the hull's own b0
-    assert model == {"ADH_B0": pytest.approx(pod.hull.b_yaw, rel=1e-4), "ADS_B0": pytest.approx(pod.hull.b_surge, rel=1e-4),
-                     "THR_ASTERN": 0.7}
+    assert model == {
+        "ADH_B0": pytest.approx(pod.hull.b_yaw, rel=1e-4),
+        "ADS_B0": pytest.approx(pod.hull.b_surge, rel=1e-4),
+        "THR_ASTERN": 0.7,
+    }
     assert all({k: cand[k] for k in model} == model for cand in c[1:]) and len(c) > 10
     for cand in c[1:]:
         w = cand["ADH_BETA1"] / 3.0
@@ -67,8 +70,10 @@ def test_candidate_0_is_the_mkii_defaults_and_the_rest_carry_the_vehicles_model(
 def test_the_draws_spread_follows_the_identified_standard_errors():
     pod = load_vehicle("survey-pod")
     assert hull_sd(pod) == ()  # no identified section: taken as exact
-    doc = {"hull": {"m": 48.0, "X_udot": -2.0, "N_r": 4.0}, "identified": {"coefficients": {
-        "m11": {"value": 50.0, "se": 0.5}, "N_r": {"value": 4.0, "se": 0.4}}}}
+    doc = {
+        "hull": {"m": 48.0, "X_udot": -2.0, "N_r": 4.0},
+        "identified": {"coefficients": {"m11": {"value": 50.0, "se": 0.5}, "N_r": {"value": 4.0, "se": 0.4}}},
+    }
     sd = dict(hull_sd(vehicle_from_mapping(doc)))
     assert sd == pytest.approx({"X_udot": 0.25, "N_r": 0.1})  # m11's 0.5 kg on X_udot's 2 kg; 10 % of N_r
 

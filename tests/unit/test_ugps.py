@@ -19,13 +19,16 @@ def test_the_bodies_as_the_api_documents_them():
     assert parse_acoustic(b'{"x": 1.0, "y": -2.0, "z": 3.0, "std": 0.8, "position_valid": true}') == (0.8, True)
 
 
-@pytest.mark.parametrize("body, needle", [
-    (b"<html>", "not JSON"),
-    (b"[1, 2]", "expected a JSON object"),
-    (b'{"lat": "59.9", "lon": 10.7}', "lat '59.9' is not a number"),
-    (b'{"lat": 59.9}', "lon None is not a number"),
-    (b'{"lat": 95.0, "lon": 10.7}', "is not a position"),
-])
+@pytest.mark.parametrize(
+    "body, needle",
+    [
+        (b"<html>", "not JSON"),
+        (b"[1, 2]", "expected a JSON object"),
+        (b'{"lat": "59.9", "lon": 10.7}', "lat '59.9' is not a number"),
+        (b'{"lat": 59.9}', "lon None is not a number"),
+        (b'{"lat": 95.0, "lon": 10.7}', "is not a position"),
+    ],
+)
 def test_a_bad_global_body_is_an_error_naming_the_field(body, needle):
     with pytest.raises(UgpsError, match=needle):
         parse_global(body)
@@ -36,8 +39,10 @@ def test_a_global_position_of_0_0_is_none_yet_not_an_error():
     and whose acoustic GET just after saw it (the loopback test caught the client reconnecting)."""
     assert parse_global(b'{"lat": 0, "lon": 0, "fix_quality": 0}') is None
     p = UgpsProtocol("topside", latency_s=1.5)
-    p.bodies = {"/api/v1/position/global": _body({"lat": 0.0, "lon": 0.0}),
-                "/api/v1/position/acoustic/filtered": _body({"std": 0.7, "position_valid": True})}
+    p.bodies = {
+        "/api/v1/position/global": _body({"lat": 0.0, "lon": 0.0}),
+        "/api/v1/position/acoustic/filtered": _body({"std": 0.7, "position_valid": True}),
+    }
     assert p.fix(10.0) is None and p.counters["invalid"] == 1 and p.counters["bad"] == 0
 
 
@@ -46,8 +51,9 @@ def test_a_bad_acoustic_body_names_the_field():
         parse_acoustic(b'{"std": 1.0, "position_valid": 1}')
 
 
-@pytest.mark.parametrize("url", ["https://10.0.0.2", "http://", "10.0.0.2", "http://h:port", "http://h:70000",
-                                 "http://h/api"])
+@pytest.mark.parametrize(
+    "url", ["https://10.0.0.2", "http://", "10.0.0.2", "http://h:port", "http://h:70000", "http://h/api"]
+)
 def test_a_url_that_is_not_http_host_port_is_refused(url):
     with pytest.raises(UgpsError, match="expected http://HOST"):
         parse_url(url)
@@ -64,8 +70,10 @@ def _body(obj) -> bytes:
 
 def test_a_fix_is_dated_latency_before_it_arrived_and_a_repeat_is_not_a_new_fix():
     p = UgpsProtocol("topside", latency_s=1.5)
-    p.bodies = {"/api/v1/position/global": _body({"lat": 59.88, "lon": 10.65}),
-                "/api/v1/position/acoustic/filtered": _body({"std": 0.7, "position_valid": True})}
+    p.bodies = {
+        "/api/v1/position/global": _body({"lat": 59.88, "lon": 10.65}),
+        "/api/v1/position/acoustic/filtered": _body({"std": 0.7, "position_valid": True}),
+    }
     fix = p.fix(100.0)
     assert (fix.t_s, fix.lat_deg, fix.lon_deg, fix.sigma_m) == (98.5, 59.88, 10.65, 0.7)
     assert p.fix(100.25) is None and p.counters["repeats"] == 1
@@ -91,8 +99,9 @@ def test_over_loopback_every_published_fix_arrives_once_with_the_depth_told():
         emu = UgpsEmulator(HOME, rate_hz=5.0, latency_s=0.4, sigma_m=0.0)
         port = await emu.start()
         t, fixes = [0.0], []
-        client = UgpsClient(f"http://127.0.0.1:{port}", fixes.append, lambda: t[0], rate_hz=50.0, latency_s=0.4,
-                            depth_m=12.5)
+        client = UgpsClient(
+            f"http://127.0.0.1:{port}", fixes.append, lambda: t[0], rate_hz=50.0, latency_s=0.4, depth_m=12.5
+        )
         await client.start()
         try:
             await _until(lambda: client.protocol is not None)
@@ -124,8 +133,15 @@ def test_a_topside_that_stalls_times_out_without_holding_the_loop_and_one_that_r
 
         server = await asyncio.start_server(silent, "127.0.0.1", 0)
         port = server.sockets[0].getsockname()[1]
-        client = UgpsClient(f"http://127.0.0.1:{port}", lambda f: None, lambda: 0.0, rate_hz=10.0, timeout_s=0.2,
-                            retry_s=0.05, retry_max_s=0.05)
+        client = UgpsClient(
+            f"http://127.0.0.1:{port}",
+            lambda f: None,
+            lambda: 0.0,
+            rate_hz=10.0,
+            timeout_s=0.2,
+            retry_s=0.05,
+            retry_max_s=0.05,
+        )
         ticks = [0]
 
         async def control_loop():  # a 50 Hz loop beside it: it must keep ticking
@@ -163,8 +179,9 @@ def test_an_http_error_is_reported_and_the_connection_retried():
         emu = UgpsEmulator(HOME)
         emu.answer = lambda method, path, body: (500, {"message": "internal"})
         port = await emu.start()
-        client = UgpsClient(f"http://127.0.0.1:{port}", lambda f: None, lambda: 0.0, rate_hz=20.0, retry_s=0.02,
-                            retry_max_s=0.02)
+        client = UgpsClient(
+            f"http://127.0.0.1:{port}", lambda f: None, lambda: 0.0, rate_hz=20.0, retry_s=0.02, retry_max_s=0.02
+        )
         await client.start()
         try:
             await _until(lambda: client.counters["errors"] >= 2)

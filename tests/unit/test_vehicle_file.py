@@ -25,15 +25,18 @@ def test_a_vehicle_flies_in_a_scenario_under_the_scenarios_own_hull_entries():
     assert own.make_hull().X_uu == 5.0 and own.make_hull().m == 48.0
 
 
-@pytest.mark.parametrize("doc, says", [
-    ({"hull": {"m": 40.0}, "engine": {}}, "unknown section(s) engine"),
-    ({"thrusters": {}}, "hull: expected a mapping"),
-    ({"hull": {"m": -1.0}}, "hull.m"),
-    ({"hull": {"X_uuu": 1.0}}, "unknown coefficient 'X_uuu'"),
-    ({"hull": {}, "thrusters": {"astern_ratio": 1.5}}, "astern_ratio"),
-    ({"hull": {}, "identified": 3}, "identified: expected a mapping"),
-    ([1, 2], "expected a mapping"),
-])
+@pytest.mark.parametrize(
+    "doc, says",
+    [
+        ({"hull": {"m": 40.0}, "engine": {}}, "unknown section(s) engine"),
+        ({"thrusters": {}}, "hull: expected a mapping"),
+        ({"hull": {"m": -1.0}}, "hull.m"),
+        ({"hull": {"X_uuu": 1.0}}, "unknown coefficient 'X_uuu'"),
+        ({"hull": {}, "thrusters": {"astern_ratio": 1.5}}, "astern_ratio"),
+        ({"hull": {}, "identified": 3}, "identified: expected a mapping"),
+        ([1, 2], "expected a mapping"),
+    ],
+)
 def test_a_bad_vehicle_file_is_refused_naming_what_is_wrong(doc, says):
     with pytest.raises(ConfigError, match=says.replace("(", r"\(").replace(")", r"\)")):
         vehicle_from_mapping(doc, "v.yaml")

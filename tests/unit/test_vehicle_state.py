@@ -8,8 +8,17 @@ import pytest
 
 from autopilot.core.battery import BatteryLevel
 from autopilot.core.events import Cause, Event, Kind
-from autopilot.core.failsafes import (TABLE, Action, BottomLockTimer, Failsafe, FailsafeInputs, Failsafes,
-                                      FailsafeSettings, acting_in, failsafe_table)
+from autopilot.core.failsafes import (
+    TABLE,
+    Action,
+    BottomLockTimer,
+    Failsafe,
+    FailsafeInputs,
+    Failsafes,
+    FailsafeSettings,
+    acting_in,
+    failsafe_table,
+)
 from autopilot.core.modes import MODES, Mode, mode_table
 from autopilot.core.vehicle_state import Health, VehicleState
 
@@ -42,12 +51,15 @@ def test_pre_arm_checks_say_why():
     assert why is None and v.armed and tr == [Event(Kind.ARMED, True, Mode.MANUAL)]
 
 
-@pytest.mark.parametrize("mode,health,why", [
-    (Mode.AUTO, replace(GOOD, mission_ready=False), "AUTO refused: no mission with a waypoint"),
-    (Mode.RTL, replace(GOOD, home_set=False), "RTL refused: no home position"),
-    (Mode.LOITER, replace(GOOD, nav_fresh=False), "LOITER refused: navigation not fresh"),
-    (Mode.GUIDED, replace(GOOD, nav_fresh=False), "GUIDED refused: navigation not fresh"),
-])
+@pytest.mark.parametrize(
+    "mode,health,why",
+    [
+        (Mode.AUTO, replace(GOOD, mission_ready=False), "AUTO refused: no mission with a waypoint"),
+        (Mode.RTL, replace(GOOD, home_set=False), "RTL refused: no home position"),
+        (Mode.LOITER, replace(GOOD, nav_fresh=False), "LOITER refused: navigation not fresh"),
+        (Mode.GUIDED, replace(GOOD, nav_fresh=False), "GUIDED refused: navigation not fresh"),
+    ],
+)
 def test_a_mode_is_refused_for_what_its_class_requires(mode, health, why):
     v = VehicleState()
     assert v.set_mode(mode, health) == (why, []) and v.mode is Mode.HOLD
@@ -103,19 +115,28 @@ def test_nav_stale_stops_thrusters_at_once_and_falls_back_to_hold():
 
 def test_esc_loss_disarms_and_nothing_else_is_evaluated_that_tick():
     v, fs = armed_in(), Failsafes()
-    tr = fs.evaluate(v, FailsafeInputs(nav_fresh=False, thrusters_ok=False, thrusters_reason="no ESC status from stbd"), S)
+    tr = fs.evaluate(
+        v, FailsafeInputs(nav_fresh=False, thrusters_ok=False, thrusters_reason="no ESC status from stbd"), S
+    )
     assert not v.armed and fs.stop_thrusters and v.mode is Mode.AUTO  # nav's HOLD never came
     assert said(tr) == [(Kind.FAILSAFE, Failsafe.ESC, Mode.AUTO), (Kind.DISARMED, Failsafe.ESC, Mode.AUTO)]
     assert "no ESC status from stbd" in tr[0].detail
     assert said(fs.evaluate(v, OK, S)) == [(Kind.FAILSAFE_CLEARED, Failsafe.ESC, Mode.AUTO)]  # disarmed: all clear
 
 
-@pytest.mark.parametrize("action,start,expect", [
-    ("continue", Mode.AUTO, Mode.AUTO), ("hold", Mode.AUTO, Mode.HOLD), ("rtl", Mode.AUTO, Mode.RTL),
-    ("hold", Mode.MANUAL, Mode.HOLD), ("hold", Mode.GUIDED, Mode.HOLD),
-    ("hold", Mode.LOITER, Mode.LOITER), ("hold", Mode.RTL, Mode.RTL),  # HOLD acts in AUTO, GUIDED, MANUAL only
-    ("rtl", Mode.LOITER, Mode.RTL),  # RTL in any mode
-])
+@pytest.mark.parametrize(
+    "action,start,expect",
+    [
+        ("continue", Mode.AUTO, Mode.AUTO),
+        ("hold", Mode.AUTO, Mode.HOLD),
+        ("rtl", Mode.AUTO, Mode.RTL),
+        ("hold", Mode.MANUAL, Mode.HOLD),
+        ("hold", Mode.GUIDED, Mode.HOLD),
+        ("hold", Mode.LOITER, Mode.LOITER),
+        ("hold", Mode.RTL, Mode.RTL),  # HOLD acts in AUTO, GUIDED, MANUAL only
+        ("rtl", Mode.LOITER, Mode.RTL),  # RTL in any mode
+    ],
+)
 def test_gcs_loss_acts_per_fs_gcs_act_in_the_modes_its_row_lists(action, start, expect):
     v, fs = armed_in(start), Failsafes()
     s = FailsafeSettings(5.0, action, 5)
@@ -152,9 +173,16 @@ def test_a_non_finite_controller_output_stops_the_thrusters_and_holds():
     assert fs.stop_thrusters and v.mode is Mode.HOLD and tr[0].failsafe is Failsafe.CONTROLLER
 
 
-@pytest.mark.parametrize("action,home,expect", [("report", True, Mode.AUTO), ("rtl", True, Mode.RTL),
-                                                ("rtl", False, Mode.HOLD), ("hold", True, Mode.HOLD),
-                                                ("loiter", True, Mode.LOITER)])
+@pytest.mark.parametrize(
+    "action,home,expect",
+    [
+        ("report", True, Mode.AUTO),
+        ("rtl", True, Mode.RTL),
+        ("rtl", False, Mode.HOLD),
+        ("hold", True, Mode.HOLD),
+        ("loiter", True, Mode.LOITER),
+    ],
+)
 def test_fence_breach_acts_per_fence_action_in_any_mode(action, home, expect):
     for start in (Mode.AUTO, Mode.MANUAL):
         v, fs = armed_in(start), Failsafes()
@@ -197,11 +225,14 @@ def test_a_position_known_worse_than_fs_pos_sigma_says_so_and_acts_per_fs_pos_ac
     assert tr[0].text == ("Failsafe: position uncertain, sigma 23.4 m above FS_POS_SIGMA 20 m, thrusters stopped")
     assert fs.stop_thrusters and v.mode is Mode.HOLD  # not keeping station on a position it does not know
     assert said(fs.evaluate(v, replace(OK, position_sigma_m=1.0), s)) == [
-        (Kind.FAILSAFE_CLEARED, Failsafe.POSITION, Mode.HOLD)]  # a fix brought it back
+        (Kind.FAILSAFE_CLEARED, Failsafe.POSITION, Mode.HOLD)
+    ]  # a fix brought it back
     v, fs = armed_in(), Failsafes()
     tr = fs.evaluate(v, replace(OK, position_sigma_m=23.4), replace(s, position_action="report"))
     assert v.mode is Mode.AUTO and not fs.stop_thrusters and "flying on by dead reckoning" in tr[0].text
-    assert Failsafes().evaluate(armed_in(), replace(OK, position_sigma_m=1e4), replace(s, position_limit_m=0.0)) == []  # off
+    assert (
+        Failsafes().evaluate(armed_in(), replace(OK, position_sigma_m=1e4), replace(s, position_limit_m=0.0)) == []
+    )  # off
 
 
 def test_arming_is_refused_while_the_position_is_not_known_well_enough():
@@ -244,20 +275,28 @@ def test_the_bottom_lock_timer_counts_from_the_first_sample_without_velocity():
 
 
 # -- the events' text -------------------------------------------------------------------------
-@pytest.mark.parametrize("event,text", [
-    (Event(Kind.ARMED, True, Mode.HOLD), "Armed in HOLD"),
-    (Event(Kind.ARMED, True, Mode.AUTO, Cause.FORCED), "Armed in AUTO (forced)"),
-    (Event(Kind.DISARMED, False, Mode.AUTO, Cause.COMMAND), "Disarmed: by command"),
-    (Event(Kind.DISARMED, False, Mode.AUTO, Cause.FAILSAFE, Failsafe.ESC), "Disarmed: ESC failsafe"),
-    (Event(Kind.MODE, True, Mode.GUIDED), "Mode GUIDED"),
-    (Event(Kind.MODE, True, Mode.HOLD, Cause.MISSION_COMPLETE), "Mode HOLD: mission complete"),
-    (Event(Kind.MODE, True, Mode.HOLD, Cause.FAILSAFE, Failsafe.VELOCITY), "Mode HOLD: bottom lock failsafe"),
-    (Event(Kind.FAILSAFE, True, Mode.AUTO, Cause.FAILSAFE, Failsafe.NAV, "navigation stale, thrusters stopped"),
-     "Failsafe: navigation stale, thrusters stopped"),
-    (Event(Kind.FAILSAFE_CLEARED, True, Mode.AUTO, Cause.FAILSAFE, Failsafe.BATTERY_LOW), "Failsafe cleared: battery_low"),
-    (Event(Kind.ARRIVED, True, Mode.RTL, Cause.HOME_REACHED), "RTL: home reached, keeping station there"),
-    (Event(Kind.MOTOR_TEST_DONE, False, Mode.HOLD), "Motor test finished"),
-])
+@pytest.mark.parametrize(
+    "event,text",
+    [
+        (Event(Kind.ARMED, True, Mode.HOLD), "Armed in HOLD"),
+        (Event(Kind.ARMED, True, Mode.AUTO, Cause.FORCED), "Armed in AUTO (forced)"),
+        (Event(Kind.DISARMED, False, Mode.AUTO, Cause.COMMAND), "Disarmed: by command"),
+        (Event(Kind.DISARMED, False, Mode.AUTO, Cause.FAILSAFE, Failsafe.ESC), "Disarmed: ESC failsafe"),
+        (Event(Kind.MODE, True, Mode.GUIDED), "Mode GUIDED"),
+        (Event(Kind.MODE, True, Mode.HOLD, Cause.MISSION_COMPLETE), "Mode HOLD: mission complete"),
+        (Event(Kind.MODE, True, Mode.HOLD, Cause.FAILSAFE, Failsafe.VELOCITY), "Mode HOLD: bottom lock failsafe"),
+        (
+            Event(Kind.FAILSAFE, True, Mode.AUTO, Cause.FAILSAFE, Failsafe.NAV, "navigation stale, thrusters stopped"),
+            "Failsafe: navigation stale, thrusters stopped",
+        ),
+        (
+            Event(Kind.FAILSAFE_CLEARED, True, Mode.AUTO, Cause.FAILSAFE, Failsafe.BATTERY_LOW),
+            "Failsafe cleared: battery_low",
+        ),
+        (Event(Kind.ARRIVED, True, Mode.RTL, Cause.HOME_REACHED), "RTL: home reached, keeping station there"),
+        (Event(Kind.MOTOR_TEST_DONE, False, Mode.HOLD), "Motor test finished"),
+    ],
+)
 def test_the_statustext_is_derived_from_the_event(event, text):
     assert event.text == text
 

@@ -42,11 +42,11 @@ from .. import lane_kernels
 from ..angles import wrap_pi
 from ..elementwise import Value, all_finite, all_true, isfinite, keep_good, maximum, where
 from ..mixer import MixerOutput
+from ..nav_stats import ChannelStats, bandwidth_scale
 from .controller import ControllerInfo
 from .eso import HeadingESO, SurgeESO, any_true, predict_chain
 from .input_history import InputHistory
 from .td import TrackingDifferentiator
-from ..nav_stats import ChannelStats, bandwidth_scale
 
 # The noise densities at which ADH_ESO_WN / ADS_ESO_WN give the observers' bandwidth (unit^2 s):
 HEADING_NOISE_REF = 1e-5  # rad^2 s: 0.45 deg at 5 Hz, 0.14 deg at 50 Hz
@@ -67,8 +67,9 @@ def _held(x: Value) -> Value:
     return x if type(x) is float else x.copy()
 
 
-def _schedule(ctl, y: Value, t_meas: Value, ok, order: int, noise_ref: float, tau: float = 0.0,
-              tau_samples: float = 0.0) -> None:
+def _schedule(
+    ctl, y: Value, t_meas: Value, ok, order: int, noise_ref: float, tau: float = 0.0, tau_samples: float = 0.0
+) -> None:
     """NAV_SCHED: the channel's measured interval and noise set the ESO's bandwidth scale and (heading)
     tau11's floor ``tau_samples`` x interval, when a new sample came."""
     eso, stats = ctl.eso, ctl.stats
@@ -77,8 +78,9 @@ def _schedule(ctl, y: Value, t_meas: Value, ok, order: int, noise_ref: float, ta
         if ctl._scale_lanes is None or ctl._scale_lanes[0].shape != (m,):
             ctl._scale_lanes = (np.ones(m), np.full(m, tau))
         scale, tau_now = ctl._scale_lanes
-        if lane_kernels.channel_schedule(stats, y, t_meas, ok, eso.bandwidth, ctl.w_noise, noise_ref, order, tau,
-                                         tau_samples, scale, tau_now):
+        if lane_kernels.channel_schedule(
+            stats, y, t_meas, ok, eso.bandwidth, ctl.w_noise, noise_ref, order, tau, tau_samples, scale, tau_now
+        ):
             eso.scale = _held(_one_if_uniform(scale))  # (the kernel writes these arrays again next time)
             ctl.tau_now = _held(_one_if_uniform(tau_now))
         return
@@ -102,8 +104,13 @@ def _take_sample(ctl, y: Value, applied: Value, ok, h: float, t: float, t_meas: 
     if ctl.t_prev is not None:
         ctl.inputs.record(ctl.t_prev, applied if good else where(ok, applied, 0.0))
     ctl.t_prev = t
-    if good and measured is True and type(t_meas) is float and abs(t_meas - eso.t_obs - h) < 1e-9 \
-            and ctl.inputs.last_start == eso.t_obs:
+    if (
+        good
+        and measured is True
+        and type(t_meas) is float
+        and abs(t_meas - eso.t_obs - h) < 1e-9
+        and ctl.inputs.last_start == eso.t_obs
+    ):
         eso.update(y, applied, h)  # the sample one tick after the last, the input of that tick:
         eso.t_obs = t_meas  # exactly correct()'s integration, without the bookkeeping
     elif good:
@@ -121,10 +128,17 @@ class DsAdrcHeading:
     """Heading DS-ADRC. ``step(psi_ref, psi, r, applied, h) -> tau_r`` (N m)."""
 
     def __init__(self, params: Params):
-        self.td = TrackingDifferentiator(params["ADH_TD_R"], params["ADH_TD_H"], angular=True,
-                                         rate_max=math.radians(params["ADH_RATE_MAX"]))
-        self.eso = HeadingESO(params["ADH_BETA1"], params["ADH_BETA2"], params["ADH_BETA3"], params["ADH_B0"],
-                              params["ADH_DELTA"], int(params["ADH_ESO_SUB"]))
+        self.td = TrackingDifferentiator(
+            params["ADH_TD_R"], params["ADH_TD_H"], angular=True, rate_max=math.radians(params["ADH_RATE_MAX"])
+        )
+        self.eso = HeadingESO(
+            params["ADH_BETA1"],
+            params["ADH_BETA2"],
+            params["ADH_BETA3"],
+            params["ADH_B0"],
+            params["ADH_DELTA"],
+            int(params["ADH_ESO_SUB"]),
+        )
         self.b0 = params["ADH_B0"]
         self.k1, self.k2, self.tau = params["ADH_K1"], params["ADH_K2"], params["ADH_TAU"]
         self.alpha: Value = 0.0
@@ -149,8 +163,16 @@ class DsAdrcHeading:
         self.inputs.clear(0.0 * psi)
         self.t_prev = None
 
-    def step(self, psi_ref: Value, psi: Value, r: Value, applied: Value, h: float,
-             t: float | None = None, t_meas: Value | None = None) -> Value:
+    def step(
+        self,
+        psi_ref: Value,
+        psi: Value,
+        r: Value,
+        applied: Value,
+        h: float,
+        t: float | None = None,
+        t_meas: Value | None = None,
+    ) -> Value:
         """``applied``: the moment (N m) that acted since the previous step; ``t``: this step's time,
         ``t_meas``: when psi and r were measured (s; used when NAV_PRED = 1)."""
         ok = all_finite(psi_ref, psi, r, applied)
@@ -171,10 +193,12 @@ class DsAdrcHeading:
             eso.update(psi, applied, h)
         tau = self.tau_now
         decay = math.exp(-h / tau) if type(tau) is float else np.exp(-h / tau)
-        if lane_kernels.heading_law is not None and type(psi) is np.ndarray and psi.ndim \
-                and type(tau) is float:  # lanes, compiled (one tau11 for all)
-            s1, s2, u0, out, alpha_new, ok = lane_kernels.heading_law(psi, r, v1, v2, self.alpha, eso.z3, ok, self.k1,
-                                                                      self.k2, tau, self.b0, decay)
+        if (
+            lane_kernels.heading_law is not None and type(psi) is np.ndarray and psi.ndim and type(tau) is float
+        ):  # lanes, compiled (one tau11 for all)
+            s1, s2, u0, out, alpha_new, ok = lane_kernels.heading_law(
+                psi, r, v1, v2, self.alpha, eso.z3, ok, self.k1, self.k2, tau, self.b0, decay
+            )
         else:
             s1 = wrap_pi(psi - v1)
             alpha_bar = v2 - self.k1 * s1
@@ -185,7 +209,8 @@ class DsAdrcHeading:
             alpha_new = alpha_bar + (self.alpha - alpha_bar) * decay
             ok = ok & isfinite(out)
         td.v1, td.v2, eso.z1, eso.z2, eso.z3, eso.y_prev, eso.t_obs, alpha_new = keep_good(
-            ok, (td.v1, td.v2, eso.z1, eso.z2, eso.z3, eso.y_prev, eso.t_obs, alpha_new), old)
+            ok, (td.v1, td.v2, eso.z1, eso.z2, eso.z3, eso.y_prev, eso.t_obs, alpha_new), old
+        )
         out = out if all_true(ok) else where(ok, out, 0.0)
         self.alpha = alpha_new
         i = self.info
@@ -214,8 +239,14 @@ class DsAdrcSurge:
 
     def __init__(self, params: Params):
         self.td = TrackingDifferentiator(params["ADS_TD_R"], params["ADS_TD_H"])
-        self.eso = SurgeESO(params["ADS_BETA1"], params["ADS_BETA2"], params["ADS_B0"], params["ADS_ALPHA"],
-                            params["ADS_DELTA"], int(params["ADS_ESO_SUB"]))
+        self.eso = SurgeESO(
+            params["ADS_BETA1"],
+            params["ADS_BETA2"],
+            params["ADS_B0"],
+            params["ADS_ALPHA"],
+            params["ADS_DELTA"],
+            int(params["ADS_ESO_SUB"]),
+        )
         self.b0 = params["ADS_B0"]
         self.k1 = params["ADS_K1"]
         self.info = ControllerInfo()
@@ -239,8 +270,16 @@ class DsAdrcSurge:
         self.t_prev = None
         self.z2_avg = None
 
-    def step(self, speed_ref: Value, u: Value, applied: Value, h: float,
-             t: float | None = None, t_meas: Value | None = None, u_ok: Value = True) -> Value:
+    def step(
+        self,
+        speed_ref: Value,
+        u: Value,
+        applied: Value,
+        h: float,
+        t: float | None = None,
+        t_meas: Value | None = None,
+        u_ok: Value = True,
+    ) -> Value:
         """``applied``: the force (N) that acted since the previous step; ``t``: this step's time,
         ``t_meas``: when u was measured, ``u_ok``: whether it was (DVL bottom lock; NAV_PRED = 1)."""
         ok = all_finite(speed_ref, u, applied)
@@ -277,11 +316,22 @@ class DsAdrcSurge:
         out = (u0 - eso.z2) / self.b0
         ok = ok & isfinite(out)
         td.v1, td.v2, eso.z1, eso.z2, eso.y_prev, eso.t_obs = keep_good(
-            ok, (td.v1, td.v2, eso.z1, eso.z2, eso.y_prev, eso.t_obs), old)
+            ok, (td.v1, td.v2, eso.z1, eso.z2, eso.y_prev, eso.t_obs), old
+        )
         out = out if all_true(ok) else where(ok, out, 0.0)
         i = self.info
         i.ref, i.v1, i.v2, i.s1, i.z1, i.z2, i.disturbance, i.u0, i.out, i.valid = (
-            speed_ref, td.v1, td.v2, s1, eso.z1, eso.z2, eso.z2, u0, out, ok)
+            speed_ref,
+            td.v1,
+            td.v2,
+            s1,
+            eso.z1,
+            eso.z2,
+            eso.z2,
+            u0,
+            out,
+            ok,
+        )
         return out
 
     # -- the controller interface (core.control.Controller) --------------------------------

@@ -44,8 +44,9 @@ class DscHeading:
         self.td.reset(psi, r)
         self.alpha = r
 
-    def step(self, psi_ref: Value, psi: Value, r: Value, u: Value, v: Value, cur_n: Value, cur_e: Value,
-             h: float) -> Value:
+    def step(
+        self, psi_ref: Value, psi: Value, r: Value, u: Value, v: Value, cur_n: Value, cur_e: Value, h: float
+    ) -> Value:
         """u, v: over-ground body velocity (m/s); cur_n, cur_e: the current (m/s, NED)."""
         ok = all_finite(psi_ref, psi, r, u, v)
         u_c = v_c = 0.0
@@ -67,7 +68,18 @@ class DscHeading:
         self.alpha = alpha_new
         i = self.info
         i.ref, i.v1, i.v2, i.s1, i.s2, i.alpha, i.z3, i.disturbance, i.u0, i.out, i.valid = (
-            psi_ref, self.td.v1, self.td.v2, s1, s2, self.alpha, 0.0 * s1, 0.0 * s1, u0, out, ok)
+            psi_ref,
+            self.td.v1,
+            self.td.v2,
+            s1,
+            s2,
+            self.alpha,
+            0.0 * s1,
+            0.0 * s1,
+            u0,
+            out,
+            ok,
+        )
         return out
 
     def engage(self, nav: NavState) -> None:

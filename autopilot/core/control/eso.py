@@ -5,7 +5,8 @@ derivative of the last state that is not b0*u). The paper integrates eq. 14 by f
 at h = 0.02 s. Linearised in fal's linear band, the heading ESO's poles are about
 -90 and -4.9 +/- 6.2j (1/s); forward Euler maps -90 to 1 - 90 h, which at h = 0.02 is -0.80
 where any extra loop gain (b0 below the true input gain, as with the paper's printed b10) or
-the sublinear fal outside its band pushes it to the unit circle and beyond. So each 50 Hz tick runs ``substeps`` Euler steps of h/substeps (default 4: the fast pole maps
+the sublinear fal outside its band pushes it to the unit circle and beyond. So each 50 Hz tick runs ``substeps`` Euler
+steps of h/substeps (default 4: the fast pole maps
 to 0.55) over the interval the input was applied, from the previous sample to this one, with the
 measurement interpolated linearly between the two samples: every substep compares z1 with the
 measurement at the *same* instant. (Holding the new sample over all substeps would compare
@@ -75,8 +76,19 @@ def _pieces(t0: Value, end: Value, scalar: bool, inputs: InputHistory, n: int):
             yield lanes, since, length[lanes] / n, u[lanes] if np.ndim(u) else u
 
 
-def _catch_up(piece, z: tuple, y0: Value, slope: Value, new: Value, t0: Value, end: Value, inputs: InputHistory,
-              n: int, compiled=None, gains: tuple = ()) -> tuple:
+def _catch_up(
+    piece,
+    z: tuple,
+    y0: Value,
+    slope: Value,
+    new: Value,
+    t0: Value,
+    end: Value,
+    inputs: InputHistory,
+    n: int,
+    compiled=None,
+    gains: tuple = (),
+) -> tuple:
     """The estimates ``z`` integrated from t0 to end by ``piece(z, y0, slope, since, hs, u)`` over
     each piece of constant input; lanes: each piece on the lanes it overlaps only, written into
     private copies (the old arrays may still be held, e.g. for keep_good), or all of it by
@@ -99,8 +111,9 @@ def _catch_up(piece, z: tuple, y0: Value, slope: Value, new: Value, t0: Value, e
     return z
 
 
-def predict_chain(x1: Value, x2: Value | None, accel: Value, b0: float, t_from: Value, t_to: float,
-                  inputs: InputHistory) -> tuple[Value, Value | None]:
+def predict_chain(
+    x1: Value, x2: Value | None, accel: Value, b0: float, t_from: Value, t_to: float, inputs: InputHistory
+) -> tuple[Value, Value | None]:
     """Carry x1 (and its rate x2, for a second-order chain) from t_from to t_to (s): the highest
     derivative is ``accel + b0 u`` with u the inputs applied over the interval (piecewise constant)."""
     scalar = type(t_from) is float
@@ -172,7 +185,7 @@ class HeadingESO:
     @property
     def bandwidth(self) -> float:
         """The configured gains' bandwidth (rad/s): the cube root of the linearised beta3 (the poles' product)."""
-        return (self.beta3 / self.delta ** 0.75) ** (1.0 / 3.0)
+        return (self.beta3 / self.delta**0.75) ** (1.0 / 3.0)
 
     def gains(self) -> tuple:
         """(beta1, beta2, beta3) at the current bandwidth scale."""
@@ -189,9 +202,19 @@ class HeadingESO:
             return
         y0 = self.y_prev
         slope, end = _slope_and_end(new, wrap_pi(psi - y0), t_meas, t0)  # rad/s between the two samples
-        z1, z2, z3 = _catch_up(self._piece, (y0 + wrap_pi(self.z1 - y0), self.z2, self.z3), y0, slope, new, t0,
-                               end, inputs, self.substeps, lane_kernels.heading_catch_up,
-                               (*self.gains(), self.b0, self.delta))
+        z1, z2, z3 = _catch_up(
+            self._piece,
+            (y0 + wrap_pi(self.z1 - y0), self.z2, self.z3),
+            y0,
+            slope,
+            new,
+            t0,
+            end,
+            inputs,
+            self.substeps,
+            lane_kernels.heading_catch_up,
+            (*self.gains(), self.b0, self.delta),
+        )
         self.z1, self.z2, self.z3 = wrap_pi(z1), z2, z3
         self.y_prev = psi if new is True else where(new, psi, y0)
         self.t_obs = end
@@ -206,9 +229,7 @@ class HeadingESO:
             e = z1 - (y0 + slope * (since + j * hs))
             fe = fal(e, 0.5, delta)
             fe1 = fal(e, 0.25, delta)
-            z1, z2, z3 = (z1 + hs * (z2 - b1 * e),
-                          z2 + hs * (z3 - b2 * fe + bu),
-                          z3 - hb3 * fe1)
+            z1, z2, z3 = (z1 + hs * (z2 - b1 * e), z2 + hs * (z3 - b2 * fe + bu), z3 - hb3 * fe1)
         return z1, z2, z3
 
     def coast(self, t: float, inputs: InputHistory, lanes: Value = True) -> None:
@@ -221,10 +242,12 @@ class HeadingESO:
     def update(self, psi: Value, u: Value, h: float) -> None:
         """Assimilate heading ``psi`` (rad); ``u`` (N m) was applied since the previous sample."""
         b1, b2, b3 = self.gains()
-        if lane_kernels.heading_update is not None and type(self.z1) is np.ndarray and self.z1.ndim \
-                and not np.ndim(b1):  # lanes, one set of gains
+        if (
+            lane_kernels.heading_update is not None and type(self.z1) is np.ndarray and self.z1.ndim and not np.ndim(b1)
+        ):  # lanes, one set of gains
             self.z1, self.z2, self.z3 = lane_kernels.heading_update(
-                self.z1, self.z2, self.z3, self.y_prev, psi, u, h, b1, b2, b3, self.b0, self.delta, self.substeps)
+                self.z1, self.z2, self.z3, self.y_prev, psi, u, h, b1, b2, b3, self.b0, self.delta, self.substeps
+            )
             self.y_prev = psi
             return
         n = self.substeps
@@ -238,9 +261,7 @@ class HeadingESO:
             e = z1 - (y0 + j * dy)
             fe = fal(e, 0.5, self.delta)
             fe1 = fal(e, 0.25, self.delta)
-            z1, z2, z3 = (z1 + hs * (z2 - b1 * e),
-                          z2 + hs * (z3 - b2 * fe + bu),
-                          z3 - hs * b3 * fe1)
+            z1, z2, z3 = (z1 + hs * (z2 - b1 * e), z2 + hs * (z3 - b2 * fe + bu), z3 - hs * b3 * fe1)
         self.z1, self.z2, self.z3 = wrap_pi(z1), z2, z3
         self.y_prev = psi
 
@@ -248,8 +269,8 @@ class HeadingESO:
         """Linearised (|e| <= delta) observer-error update e(k+1) = M e(k) over one control step (the
         gains at the current scale, one vehicle)."""
         b1, b2, b3 = self.gains()
-        g2 = b2 / self.delta ** 0.5
-        g3 = b3 / self.delta ** 0.75
+        g2 = b2 / self.delta**0.5
+        g3 = b3 / self.delta**0.75
         hs = h / self.substeps
         a = np.array([[-b1, 1.0, 0.0], [-g2, 0.0, 1.0], [-g3, 0.0, 0.0]])
         return np.linalg.matrix_power(np.eye(3) + hs * a, self.substeps)
@@ -295,8 +316,19 @@ class SurgeESO:
         y0 = self.y_prev
         slope, end = _slope_and_end(new, speed - y0, t_meas, t0)
         gains = (*self.gains(), self.b0, self.alpha, self.delta)
-        self.z1, self.z2 = _catch_up(self._piece, (self.z1, self.z2), y0, slope, new, t0, end, inputs, self.substeps,
-                                     lane_kernels.surge_catch_up, gains)
+        self.z1, self.z2 = _catch_up(
+            self._piece,
+            (self.z1, self.z2),
+            y0,
+            slope,
+            new,
+            t0,
+            end,
+            inputs,
+            self.substeps,
+            lane_kernels.surge_catch_up,
+            gains,
+        )
         self.y_prev = speed if new is True else where(new, speed, y0)
         self.t_obs = end
 
@@ -308,8 +340,7 @@ class SurgeESO:
         bu, hb2 = b0 * u, hs * b2  # the same every substep
         for j in range(self.substeps):
             e = z1 - (y0 + slope * (since + j * hs))
-            z1, z2 = (z1 + hs * (z2 - b1 * e + bu),
-                      z2 - hb2 * fal(e, alpha, delta))
+            z1, z2 = (z1 + hs * (z2 - b1 * e + bu), z2 - hb2 * fal(e, alpha, delta))
         return z1, z2
 
     def coast(self, t: float, inputs: InputHistory, lanes: Value = True) -> None:
@@ -321,10 +352,12 @@ class SurgeESO:
     def update(self, speed: Value, u: Value, h: float) -> None:
         """Assimilate measured ``speed`` (m/s); force ``u`` (N) was applied since the previous sample."""
         b1, b2 = self.gains()
-        if lane_kernels.surge_update is not None and type(self.z1) is np.ndarray and self.z1.ndim \
-                and not np.ndim(b1):  # lanes, one set of gains
-            self.z1, self.z2 = lane_kernels.surge_update(self.z1, self.z2, self.y_prev, speed, u, h, b1, b2, self.b0,
-                                                         self.alpha, self.delta, self.substeps)
+        if (
+            lane_kernels.surge_update is not None and type(self.z1) is np.ndarray and self.z1.ndim and not np.ndim(b1)
+        ):  # lanes, one set of gains
+            self.z1, self.z2 = lane_kernels.surge_update(
+                self.z1, self.z2, self.y_prev, speed, u, h, b1, b2, self.b0, self.alpha, self.delta, self.substeps
+            )
             self.y_prev = speed
             return
         n = self.substeps

@@ -11,11 +11,10 @@ from __future__ import annotations
 import math
 
 from autopilot.config import Params
+from autopilot.types import NavState
 
 from ..angles import wrap_pi
 from ..elementwise import Value, all_finite, clip, where
-from autopilot.types import NavState
-
 from ..mixer import MixerOutput
 from .controller import ControllerInfo
 
@@ -32,7 +31,12 @@ class PidHeading:
     def __init__(self, params: Params):
         self.hdg_p = params["PID_HDG_P"]
         self.rate_max = math.radians(params["PID_RATE_MAX"])
-        self.ff, self.p, self.i, self.d = params["PID_STR_FF"], params["PID_STR_P"], params["PID_STR_I"], params["PID_STR_D"]
+        self.ff, self.p, self.i, self.d = (
+            params["PID_STR_FF"],
+            params["PID_STR_P"],
+            params["PID_STR_I"],
+            params["PID_STR_D"],
+        )
         self.imax = params["PID_STR_IMAX"]
         self.i_term: Value = 0.0
         self.prev_err: Value = 0.0

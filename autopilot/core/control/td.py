@@ -50,8 +50,9 @@ class TrackingDifferentiator:
     def step(self, target: Value, h: float) -> tuple[Value, Value]:
         """Advance one control step of h seconds; returns (v1, v2)."""
         if lane_kernels.td_step is not None and type(self.v1) is np.ndarray and self.v1.ndim:  # lanes, compiled
-            self.v1, self.v2 = lane_kernels.td_step(self.v1, self.v2, target, self.r, self.h0, h, self.angular,
-                                                    self.rate_max)
+            self.v1, self.v2 = lane_kernels.td_step(
+                self.v1, self.v2, target, self.r, self.h0, h, self.angular, self.rate_max
+            )
             return self.v1, self.v2
         e = self.v1 - target
         if self.angular:
