@@ -681,7 +681,7 @@ PARAMS: tuple[ParamSpec, ...] = (
         integer=True,
         choices=("report", "rtl", "hold", "loiter"),
     ),
-    # --- identification manoeuvre (SYSID mode, core.sysid) ---
+    # --- identification manoeuvre (SYSID mode, core.guidance.sysid) ---
     P(
         "SID_SPEED",
         "sysid.speed_ms",

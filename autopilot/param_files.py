@@ -17,7 +17,7 @@ from collections.abc import Mapping
 
 import yaml
 
-from .config import SPECS
+from autopilot.config import SPECS
 
 MAV_PARAM_TYPE_INT32 = 6
 MAV_PARAM_TYPE_REAL32 = 9

@@ -6,8 +6,8 @@ is printed by ``python -m autopilot.config``.
 
 import sys
 
-from autopilot.core.failsafes import failsafe_table
-from autopilot.core.modes import mode_table
+from autopilot.core.vehicle.failsafes import failsafe_table
+from autopilot.core.vehicle.modes import mode_table
 
 TABLES = {"failsafes": failsafe_table, "modes": mode_table}
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .core.elementwise import Value
+from autopilot.core.lanes.elementwise import Value
 
 
 @dataclass(slots=True)

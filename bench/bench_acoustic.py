@@ -37,7 +37,7 @@ def fly(tmp: Path, speedup: float, acoustic: bool, seed: int, instance: int) -> 
     cmd = [
         sys.executable,
         "-m",
-        "sitl.sitl_cli",
+        "sitl.cli.uuv_sitl",
         "--autopilot",
         "--auto",
         "--quiet",

@@ -27,10 +27,10 @@ import yaml
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from sitl.campaign import default_campaign  # noqa: E402
-from sitl.campaign_runner import load_runs, run_campaign  # noqa: E402
-from sitl.closed_loop import simulate  # noqa: E402
-from sitl.scenario import load_scenario  # noqa: E402
+from sitl.scenarios.scenario import load_scenario  # noqa: E402
+from sitl.sim.campaign import default_campaign  # noqa: E402
+from sitl.sim.campaign_runner import load_runs, run_campaign  # noqa: E402
+from sitl.sim.closed_loop import simulate  # noqa: E402
 
 
 def short_scenario(tmp: Path, sim_s: float) -> str:
@@ -55,9 +55,9 @@ def rss_mib(who) -> float:
 def lane_costs(n: int, sim_s: float) -> None:
     """simulate_batch alone (no campaign around it): us per vehicle-step at n lanes with ideal and
     with drawn nav, and the fixed cost of a step (one lane)."""
-    from autopilot.core.hull import COEFFICIENTS
-    from sitl.closed_loop import monte_carlo_inputs, simulate_batch
-    from sitl.sensors import draw_conditions
+    from autopilot.core.model.hull import COEFFICIENTS
+    from sitl.plant.sensors import draw_conditions
+    from sitl.sim.closed_loop import monte_carlo_inputs, simulate_batch
 
     sc = replace(load_scenario("paper-disturbance"), max_time_s=sim_s)
     steps = int(round(sim_s / 0.02)) + 1
@@ -101,7 +101,7 @@ def main() -> None:
     ap.add_argument("--lanes-only", action="store_true", help="only the lane-step and fixed per-step costs")
     ap.add_argument("--repeat", type=int, default=2, help="rounds of the in-process / --workers 2 comparison")
     args = ap.parse_args()
-    from sitl import compiled_model
+    from sitl.plant import compiled_model
 
     print(
         f"the plant's RK4: {'compiled (numba)' if compiled_model.AVAILABLE else 'numpy reference'} "

@@ -49,7 +49,7 @@ def main() -> None:
     ap.add_argument("--dask")
     args = ap.parse_args()
     out = Path(tempfile.mkdtemp(prefix="bench-campaign-memory-"))
-    cmd = [sys.executable, "-m", "sitl.sim_cli", "--campaign", args.campaign, "--out", str(out / "c"), "--quiet"]
+    cmd = [sys.executable, "-m", "sitl.cli.uuv_sim", "--campaign", args.campaign, "--out", str(out / "c"), "--quiet"]
     cmd += ["--n", str(args.n)] if args.n else []
     cmd += ["--chunk", str(args.chunk)] if args.chunk else []
     cmd += ["--dask", args.dask] if args.dask else (["--workers", str(args.workers)] if args.workers > 1 else [])

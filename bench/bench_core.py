@@ -25,9 +25,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from autopilot.core.pilot import Pilot  # noqa: E402
 from autopilot.types import NavState  # noqa: E402
-from sitl import compiled_model  # noqa: E402
-from sitl.closed_loop import monte_carlo_inputs, simulate, simulate_batch  # noqa: E402
-from sitl.scenario import load_scenario  # noqa: E402
+from sitl.plant import compiled_model  # noqa: E402
+from sitl.scenarios.scenario import load_scenario  # noqa: E402
+from sitl.sim.closed_loop import monte_carlo_inputs, simulate, simulate_batch  # noqa: E402
 
 
 def step_cost_us(n_steps: int = 20000, dvl: bool = False, arcs: bool = False) -> float:

@@ -20,7 +20,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from autopilot.core.estimator import DeadReckoning, EstimatorSettings  # noqa: E402
+from autopilot.core.navigation.estimator import DeadReckoning, EstimatorSettings  # noqa: E402
 
 TARGET_US = 200.0
 

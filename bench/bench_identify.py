@@ -4,7 +4,7 @@ fitted by uuv-identify's code, every target of the issue printed against the tru
   python bench/bench_identify.py [--vehicle survey-pod] [--scenario paper-current] [--nav dvl]
                                  [--seeds 1 2 3] [--sitl] [--speedup 10]
 
-In process by default (sitl.sysid_flight: the vehicle's pilot and manoeuvre against the model);
+In process by default (sitl.bringup.sysid_flight: the vehicle's pilot and manoeuvre against the model);
 ``--sitl`` flies it through uuv-sitl and the real uuv-autopilot instead (ODOMETRY on its own
 clock, the thrusters on CAN) and fits the autopilot's control log. The prior is the MkII with
 the vehicle's weighed dry mass.
@@ -23,12 +23,12 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from autopilot.config import Params  # noqa: E402
-from autopilot.core.hull import Hull  # noqa: E402
-from sitl.identify import Prior, concat, identify, read_control_log  # noqa: E402
-from sitl.scenario import load_scenario  # noqa: E402
-from sitl.sensors import load_nav  # noqa: E402
-from sitl.sysid_flight import fly_sysid  # noqa: E402
-from sitl.vehicle import load_vehicle  # noqa: E402
+from autopilot.core.model.hull import Hull  # noqa: E402
+from sitl.bringup.identify import Prior, concat, identify, read_control_log  # noqa: E402
+from sitl.bringup.sysid_flight import fly_sysid  # noqa: E402
+from sitl.plant.sensors import load_nav  # noqa: E402
+from sitl.scenarios.scenario import load_scenario  # noqa: E402
+from sitl.scenarios.vehicle import load_vehicle  # noqa: E402
 
 
 def targets(ident, true: Hull, astern: float):
@@ -51,7 +51,7 @@ def fly_in_sitl(vehicle: str, scenario: str, nav: str, speedup: float, seed: int
     cmd = [
         sys.executable,
         "-m",
-        "sitl.sitl_cli",
+        "sitl.cli.uuv_sitl",
         "--autopilot",
         "--sysid",
         "--vehicle",

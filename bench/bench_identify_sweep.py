@@ -32,12 +32,12 @@ def one(k: int, damage: bool) -> list[tuple]:
     from test_identify_robust import FACTORS, damaged
 
     from autopilot.config import Params
-    from autopilot.core.hull import Hull
-    from sitl.identify import IdentifyError, Prior, identify
-    from sitl.scenario import load_scenario
-    from sitl.sensors import load_nav
-    from sitl.sysid_flight import fly_sysid
-    from sitl.thrusters import ThrusterSpec
+    from autopilot.core.model.hull import Hull
+    from sitl.bringup.identify import IdentifyError, Prior, identify
+    from sitl.bringup.sysid_flight import fly_sysid
+    from sitl.plant.sensors import load_nav
+    from sitl.plant.thrusters import ThrusterSpec
+    from sitl.scenarios.scenario import load_scenario
 
     rng = np.random.default_rng(1000 + k)
     true = Hull().scaled({f: float(rng.uniform(0.6, 1.4)) for f in FACTORS})

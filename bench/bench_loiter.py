@@ -1,6 +1,6 @@
 """LOITER in a current: distance to the loiter point and thruster health (issue 14 target).
 
-The real Pilot (station keeping, core.station_keeping) against the MkII model, in-process: the vehicle
+The real Pilot (station keeping, core.guidance.station_keeping) against the MkII model, in-process: the vehicle
 starts on the point at rest, heading north, in a current of --current m/s from each of
 --directions directions, with the paper's yaw disturbance optional and navigation ideal or a
 preset (ins: 10 Hz, dvl: 5 Hz + latency + noise). Prints per run the RMS and largest distance
@@ -28,11 +28,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from autopilot.config import Params  # noqa: E402
 from autopilot.core.pilot import CONTROL_STEP_S, Pilot  # noqa: E402
-from autopilot.core.thruster_health import ThrusterHealth  # noqa: E402
-from sitl.closed_loop import _fly, _initial_state, _nav  # noqa: E402
-from sitl.scenario import load_scenario, scenario_from_mapping  # noqa: E402
-from sitl.sensors import PRESETS, NavSensor  # noqa: E402
-from sitl.thrusters import ThrusterBank, ThrusterSpec  # noqa: E402
+from autopilot.core.vehicle.thruster_health import ThrusterHealth  # noqa: E402
+from sitl.plant.sensors import PRESETS, NavSensor  # noqa: E402
+from sitl.plant.thrusters import ThrusterBank, ThrusterSpec  # noqa: E402
+from sitl.scenarios.scenario import load_scenario, scenario_from_mapping  # noqa: E402
+from sitl.sim.closed_loop import _fly, _initial_state, _nav  # noqa: E402
 
 
 def run(current_ms: float, direction_deg: float, minutes: float, nav: str, disturbance: bool, params: Params) -> dict:

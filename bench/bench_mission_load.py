@@ -113,7 +113,7 @@ def main() -> int:
         [
             sys.executable,
             "-m",
-            "sitl.sitl_cli",
+            "sitl.cli.uuv_sitl",
             "--autopilot",
             "--auto",
             "--wall-clock",

@@ -2,7 +2,7 @@
 
     python bench/bench_nav.py [--presets] [--sweep] [--monte-carlo N] [--jobs K] [--config FILE]
 
-Every figure is uuv-sim's (sitl.closed_loop) on paper-disturbance, and every cross-track figure
+Every figure is uuv-sim's (sitl.sim.closed_loop) on paper-disturbance, and every cross-track figure
 comes with thruster health: hard reversals per minute (the worse thruster), share of steps at a
 limit, RMS of the step-to-step thrust change. Each table ends with the targets of the
 real-navigation issue and OK / MISS. Runs go to K worker processes (default: the CPUs).
@@ -23,9 +23,9 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from autopilot.config import Params, load_yaml, params_from_mapping  # noqa: E402
-from sitl.closed_loop import monte_carlo_inputs, simulate, simulate_batch  # noqa: E402
-from sitl.scenario import load_scenario  # noqa: E402
-from sitl.sensors import PRESETS, draw_conditions, nav_conditions  # noqa: E402
+from sitl.plant.sensors import PRESETS, draw_conditions, nav_conditions  # noqa: E402
+from sitl.scenarios.scenario import load_scenario  # noqa: E402
+from sitl.sim.closed_loop import monte_carlo_inputs, simulate, simulate_batch  # noqa: E402
 
 SCENARIO = "paper-disturbance"
 PRESET_TARGET_SS = {"ideal": 0.01, "ins": 0.015, "dvl": 0.03}

@@ -29,9 +29,9 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from sitl.closed_loop import simulate  # noqa: E402
-from sitl.scenario import load_scenario  # noqa: E402
-from sitl.sensors import nav_conditions  # noqa: E402
+from sitl.plant.sensors import nav_conditions  # noqa: E402
+from sitl.scenarios.scenario import load_scenario  # noqa: E402
+from sitl.sim.closed_loop import simulate  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 PLAN = ROOT / "config" / "missions" / "paper.plan"
@@ -48,7 +48,7 @@ def _sitl(tmp: Path, name: str, instance: int, wall: bool, extra: list[str]) -> 
         [
             sys.executable,
             "-m",
-            "sitl.sitl_cli",
+            "sitl.cli.uuv_sitl",
             "--autopilot",
             "--auto",
             "--quiet",

@@ -3,8 +3,8 @@ drift, a surface GPS fix, 60 s of bottom-lock loss. Prints each figure beside it
 
     python bench/bench_sensor_nav.py
 
-In process (sitl.closed_loop with sitl.estimated_nav: NavSensor's samples into
-autopilot.core.estimator, then the Pilot): the DVL A50 at 5 Hz, velocity sigma 0.02 m/s, 60 ms
+In process (sitl.sim.closed_loop with sitl.devices.estimated_nav: NavSensor's samples into
+autopilot.core.navigation.estimator, then the Pilot): the DVL A50 at 5 Hz, velocity sigma 0.02 m/s, 60 ms
 latency; the AHRS at 50 Hz, heading sigma 0.2 deg, 20 ms. Cross-track is measured twice: the
 pilot's (against the estimate) and the truth's (the true position against the leg), and every
 line carries thruster health (hard reversals per minute, port / stbd; share of steps at a limit).
@@ -22,11 +22,11 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from sitl.closed_loop import simulate  # noqa: E402
-from sitl.estimated_nav import EstimatedNav  # noqa: E402
-from sitl.metrics import second_halves, true_xtrack  # noqa: E402
-from sitl.scenario import Scenario, load_scenario  # noqa: E402
-from sitl.sensors import PRESETS  # noqa: E402
+from sitl.devices.estimated_nav import EstimatedNav  # noqa: E402
+from sitl.plant.sensors import PRESETS  # noqa: E402
+from sitl.scenarios.scenario import Scenario, load_scenario  # noqa: E402
+from sitl.sim.closed_loop import simulate  # noqa: E402
+from sitl.sim.metrics import second_halves, true_xtrack  # noqa: E402
 
 A50 = PRESETS["dvl"]  # the DVL at 5 Hz, 0.02 m/s, 60 ms; the AHRS at 50 Hz, 0.2 deg, 20 ms
 assert (A50.velocity_rate_hz, A50.velocity_sigma_ms, A50.velocity_latency_s, A50.rate_hz, A50.heading_sigma_deg) == (
@@ -39,7 +39,7 @@ assert (A50.velocity_rate_hz, A50.velocity_sigma_ms, A50.velocity_latency_s, A50
 
 
 def steady(x: np.ndarray, k: np.ndarray, n_legs: int) -> float:
-    """RMS over the second half of every leg after the first (sitl.metrics' xtrack_ss_m)."""
+    """RMS over the second half of every leg after the first (sitl.sim.metrics' xtrack_ss_m)."""
     sel = second_halves(k, range(1, n_legs))
     return float(np.sqrt(np.mean(x[sel] ** 2)))
 

@@ -27,8 +27,8 @@ sys.path.insert(0, str(ROOT))
 
 from dataclasses import replace  # noqa: E402
 
-from sitl.closed_loop import simulate  # noqa: E402
-from sitl.scenario import load_scenario  # noqa: E402
+from sitl.scenarios.scenario import load_scenario  # noqa: E402
+from sitl.sim.closed_loop import simulate  # noqa: E402
 
 
 def main() -> int:
@@ -55,7 +55,7 @@ def main() -> int:
                 [
                     sys.executable,
                     "-m",
-                    "sitl.sitl_cli",
+                    "sitl.cli.uuv_sitl",
                     "--autopilot",
                     "--auto",
                     "--quiet",

@@ -3,11 +3,11 @@ issue 27's survey targets, each figure printed beside its target.
 
     python bench/bench_survey.py [--seeds 1 2]
 
-In process (sitl.closed_loop with sitl.estimated_nav): twelve 280 m lines 20 m apart (3.58 km,
+In process (sitl.sim.closed_loop with sitl.devices.estimated_nav): twelve 280 m lines 20 m apart (3.58 km,
 about an hour at 1 m/s), a 0.3 m/s current whose direction turns 90 deg over the hour and whose
-speed grows 0.3 m/s per km eastward (sitl.environment, taken where the vehicle is); the DVL
+speed grows 0.3 m/s per km eastward (sitl.plant.environment, taken where the vehicle is); the DVL
 A50 at 5 Hz, 0.02 m/s, 60 ms; the AHRS at 50 Hz, 0.2 deg of noise and 0.2 deg of bias; acoustic
-fixes (sitl.ugps_emulator's) at 1 Hz, 1.5 s late, sigma 1 m, 10 % multipath outliers 5-20 m
+fixes (sitl.devices.ugps_emulator's) at 1 Hz, 1.5 s late, sigma 1 m, 10 % multipath outliers 5-20 m
 off. The estimate is compared with the truth at the estimate's own time; the step into the pilot
 is the correction fed into the position in one tick (and, for scale, the estimate carried to the
 control instant against the truth's motion that tick, which moves ~0.05 m with no fix at all). SITL runs
@@ -30,11 +30,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from bench_sensor_nav import A50, ok, steady  # noqa: E402
 
-from sitl.closed_loop import simulate  # noqa: E402
-from sitl.environment import Current, Environment  # noqa: E402
-from sitl.estimated_nav import EstimatedNav  # noqa: E402
-from sitl.metrics import true_xtrack  # noqa: E402
-from sitl.scenario import load_scenario  # noqa: E402
+from sitl.devices.estimated_nav import EstimatedNav  # noqa: E402
+from sitl.plant.environment import Current, Environment  # noqa: E402
+from sitl.scenarios.scenario import load_scenario  # noqa: E402
+from sitl.sim.closed_loop import simulate  # noqa: E402
+from sitl.sim.metrics import true_xtrack  # noqa: E402
 
 LINE_M, SPACING_M, LINES = 280.0, 20.0, 12
 ACOUSTIC = dict(acoustic_rate_hz=1.0, acoustic_latency_s=1.5, acoustic_sigma_m=1.0, acoustic_outlier_rate=0.1)

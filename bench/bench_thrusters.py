@@ -3,8 +3,8 @@ assumes the MkII's symmetric k n|n| unless told THR_ASTERN: each departure alone
 
     python bench/bench_thrusters.py [--nav ideal|ins|dvl|FILE]
 
-In process (sitl.closed_loop, ideal navigation unless --nav): the scenario's ``thrusters:`` section
-(sitl.thrusters) with 70 % thrust astern, a 150 rpm dead band, a spin-down three times slower
+In process (sitl.sim.closed_loop, ideal navigation unless --nav): the scenario's ``thrusters:`` section
+(sitl.plant.thrusters) with 70 % thrust astern, a 150 rpm dead band, a spin-down three times slower
 than the spin-up (0.3 s against 0.1 s); with and without the mixer told the astern ratio
 (THR_ASTERN) and the motors' lag (THR_TAU_UP / THR_TAU_DN: what DS-ADRC's observers are told
 acted). Each row: steady cross-track, hard reversals per minute (the worse thruster) and
@@ -20,13 +20,13 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from sitl.closed_loop import simulate  # noqa: E402
-from sitl.scenario import load_scenario  # noqa: E402
-from sitl.sensors import load_nav  # noqa: E402
-from sitl.thrusters import ThrusterSpec  # noqa: E402
+from sitl.plant.sensors import load_nav  # noqa: E402
+from sitl.plant.thrusters import ThrusterSpec  # noqa: E402
+from sitl.scenarios.scenario import load_scenario  # noqa: E402
+from sitl.sim.closed_loop import simulate  # noqa: E402
 
 ALL = {"astern_ratio": 0.7, "dead_band_rpm": 150.0, "spin_down_s": 0.3}
-LAG = {"THR_TAU_UP": 0.1, "THR_TAU_DN": 0.3}  # the observers told the motors' lag (core.thrust_lag)
+LAG = {"THR_TAU_UP": 0.1, "THR_TAU_DN": 0.3}  # the observers told the motors' lag (core.model.thrust_lag)
 # (name, the simulated thrusters, what the autopilot is told: THR_ASTERN, THR_TAU_UP / _DN)
 CASES = [
     ("the MkII's (symmetric)", {}, {}),

@@ -26,16 +26,16 @@ sys.path.insert(0, str(ROOT))
 from bench_sensor_nav import steady  # noqa: E402
 
 from autopilot.config import Params, params_from_mapping  # noqa: E402
-from autopilot.core.hull import Hull  # noqa: E402
-from sitl.closed_loop import simulate  # noqa: E402
-from sitl.estimated_nav import EstimatedNav  # noqa: E402
-from sitl.identify import Prior, identify  # noqa: E402
-from sitl.identify_cli import result, vehicle_yaml  # noqa: E402
-from sitl.metrics import true_xtrack  # noqa: E402
-from sitl.scenario import load_scenario  # noqa: E402
-from sitl.sensors import load_nav  # noqa: E402
-from sitl.sysid_flight import fly_sysid  # noqa: E402
-from sitl.vehicle import load_vehicle  # noqa: E402
+from autopilot.core.model.hull import Hull  # noqa: E402
+from sitl.bringup.identify import Prior, identify  # noqa: E402
+from sitl.bringup.sysid_flight import fly_sysid  # noqa: E402
+from sitl.cli.uuv_identify import result, vehicle_yaml  # noqa: E402
+from sitl.devices.estimated_nav import EstimatedNav  # noqa: E402
+from sitl.plant.sensors import load_nav  # noqa: E402
+from sitl.scenarios.scenario import load_scenario  # noqa: E402
+from sitl.scenarios.vehicle import load_vehicle  # noqa: E402
+from sitl.sim.closed_loop import simulate  # noqa: E402
+from sitl.sim.metrics import true_xtrack  # noqa: E402
 
 
 def tune(vehicle: str, runs: int, workers: int, seed: int, out: Path) -> tuple[dict, float, str]:
@@ -44,7 +44,7 @@ def tune(vehicle: str, runs: int, workers: int, seed: int, out: Path) -> tuple[d
         [
             sys.executable,
             "-m",
-            "sitl.tune_cli",
+            "sitl.cli.uuv_tune",
             vehicle,
             "--runs",
             str(runs),
@@ -123,7 +123,9 @@ def fly_side_by_side(args, truth, fitted: Path, tuned: dict, ref: dict) -> None:
     defaults, the fit's for the tuned)."""
     fit = load_vehicle(str(fitted))
     on_fit = params_from_mapping(tuned, None, "tuned.yaml")
-    th = fit.thrusters  # the fitted motor lags, told to the observers (core.thrust_lag), which uuv-tune does not do
+    th = (
+        fit.thrusters
+    )  # the fitted motor lags, told to the observers (core.model.thrust_lag), which uuv-tune does not do
     told = on_fit.replace(THR_TAU_UP=th.time_constant_s, THR_TAU_DN=th.spin_down_s or th.time_constant_s)
     sets = [
         ("MkII defaults", Params(), Hull()),

@@ -1,4 +1,4 @@
-"""Turns the hull can follow: planner polylines (sitl.turns) flown in uuv-sim, calm water, ideal
+"""Turns the hull can follow: planner polylines (sitl.scenarios.turns) flown in uuv-sim, calm water, ideal
 navigation, DS-ADRC, on the polyline's legs (WP_FILLET 0) and on corner arcs (1, the default).
 
 Prints per case: hard reversals per minute (port / stbd), saturated steps, cross-track steady
@@ -15,9 +15,9 @@ import math
 from dataclasses import replace
 
 from autopilot.config import Params
-from sitl.closed_loop import simulate
-from sitl.scenario import load_scenario
-from sitl.turns import cases, scenario
+from sitl.scenarios.scenario import load_scenario
+from sitl.scenarios.turns import cases, scenario
+from sitl.sim.closed_loop import simulate
 
 
 def row(name, m):

@@ -124,7 +124,7 @@ def main() -> int:
         [
             sys.executable,
             "-m",
-            "sitl.sitl_cli",
+            "sitl.cli.uuv_sitl",
             "--autopilot",
             "--instance",
             str(args.instance),

@@ -12,8 +12,8 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from autopilot.config import Params  # noqa: E402
-from sitl.closed_loop import simulate  # noqa: E402
-from sitl.scenario import load_scenario  # noqa: E402
+from sitl.scenarios.scenario import load_scenario  # noqa: E402
+from sitl.sim.closed_loop import simulate  # noqa: E402
 
 
 def main() -> int:

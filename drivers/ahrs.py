@@ -17,8 +17,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .nav import yaw_from_quaternion
-from .timesync import NavClock
+from drivers.nav import yaw_from_quaternion
+from drivers.timesync import NavClock
 
 KINDS = ("ATTITUDE", "ATTITUDE_QUATERNION")
 

@@ -27,8 +27,7 @@ from typing import Any
 import can
 
 from autopilot.config import ConfigError
-
-from .can_codec import CodecError, EscPower, EscStatus, ThrusterCodec
+from drivers.can_codec import CodecError, EscPower, EscStatus, ThrusterCodec
 
 LOG = logging.getLogger(__name__)
 

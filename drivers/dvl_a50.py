@@ -31,8 +31,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from .background import stop_task
-from .lines import LineParser
+from drivers.background import stop_task
+from drivers.lines import LineParser
 
 LOG = logging.getLogger(__name__)
 

@@ -32,10 +32,9 @@ from dataclasses import dataclass, replace
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.core.angles import ne_to_body
+from autopilot.core.geometry.angles import ne_to_body
 from autopilot.types import NavState
-
-from .timesync import NavClock
+from drivers.timesync import NavClock
 
 LOG = logging.getLogger(__name__)
 

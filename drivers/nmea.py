@@ -27,8 +27,8 @@ from typing import Any
 
 import pynmea2
 
-from .background import stop_task
-from .lines import LineParser
+from drivers.background import stop_task
+from drivers.lines import LineParser
 
 LOG = logging.getLogger(__name__)
 MAX_SENTENCE = 120  # NMEA says 82; some talkers run longer, none this long

@@ -1,6 +1,6 @@
 """The vehicle's own sensors -> the onboard estimator -> the nav samples the control loop uses.
 
-The edge around :class:`autopilot.core.estimator.DeadReckoning`, with the same interface as
+The edge around :class:`autopilot.core.navigation.estimator.DeadReckoning`, with the same interface as
 drivers.nav.NavSource (``on_message``, ``latest(now)``, ``timeout_s``), so the runtime takes
 either. Sources (``navigation:`` in the autopilot's YAML, :class:`SensorNavSettings`):
 
@@ -17,12 +17,12 @@ either. Sources (``navigation:`` in the autopilot's YAML, :class:`SensorNavSetti
   (drivers.ugps: the locator's position, its std, dated ``ugps_latency_s`` before the answer), or a
   USBL's fixes as NMEA GGA from any bridge (``usbl_link``, sigma ``usbl_sigma_m``, dated
   ``usbl_latency_s`` before arrival). The estimator places each fix at its measurement time and
-  refuses outliers by its innovation gate (core.estimator).
+  refuses outliers by its innovation gate (core.navigation.estimator).
 
 A sample is fresh (the pilot may steer by it) when the AHRS was heard within ``timeout_s``
 (FS_NAV_TOUT: no heading, no control -- the nav failsafe stops the thrusters); it carries the
 position's uncertainty (``sigma_m``), which the position failsafe holds against FS_POS_SIGMA
-(core.failsafes: arming refused, FS_POS_ACT armed). Bottom lock lost is not
+(core.vehicle.failsafes: arming refused, FS_POS_ACT armed). Bottom lock lost is not
 staleness: position goes on by dead reckoning and ``vel_ok`` says the velocity is not measured
 (the pilot's crab-angle fallback, FS_DVL_*).
 """
@@ -34,7 +34,9 @@ import logging
 import math
 from dataclasses import dataclass
 
-from autopilot.core.estimator import (
+from autopilot.core.geometry.geo import Home
+from autopilot.core.model.hull import Hull
+from autopilot.core.navigation.estimator import (
     AcousticReport,
     DeadReckoning,
     EstimatorHealth,
@@ -43,16 +45,13 @@ from autopilot.core.estimator import (
     RefusalNotice,
     estimator_status,
 )
-from autopilot.core.geo import Home
-from autopilot.core.hull import Hull
-
-from .ahrs import AhrsReader
-from .dvl_a50 import PORT as DVL_PORT
-from .dvl_a50 import DvlClient, DvlVelocity
-from .nav import NavSample
-from .nmea import GpsFix, NmeaLink
-from .timesync import NavClock
-from .ugps import AcousticFix, UgpsClient
+from drivers.ahrs import AhrsReader
+from drivers.dvl_a50 import PORT as DVL_PORT
+from drivers.dvl_a50 import DvlClient, DvlVelocity
+from drivers.nav import NavSample
+from drivers.nmea import GpsFix, NmeaLink
+from drivers.timesync import NavClock
+from drivers.ugps import AcousticFix, UgpsClient
 
 LOG = logging.getLogger(__name__)
 DVL_PEER = (-1, 0)  # the DVL's clock, among the nav link's (system, component) keys
@@ -179,7 +178,7 @@ class SensorNavSource:
             return NavSample(None, False, math.inf)
         nav = self.nav = est.nav(now)
         age = now - est.att_t
-        # a position known worse than FS_POS_SIGMA is the position failsafe's (core.failsafes), not staleness
+        # a position known worse than FS_POS_SIGMA is the position failsafe's (core.vehicle.failsafes), not staleness
         return NavSample(nav, age <= self.timeout_s, age, est.position_sigma())
 
     def refusal_news(self, now: float) -> str | None:

@@ -33,7 +33,7 @@ from dataclasses import dataclass
 
 import h11
 
-from .background import stop_task
+from drivers.background import stop_task
 
 LOG = logging.getLogger(__name__)
 GLOBAL_PATH = "/api/v1/position/global"

@@ -5,12 +5,12 @@ h = 0.02 s: waypoint guidance (LOS, eq. 3-5) gives psi_d and the speed reference
 and surge controllers (DS-ADRC, or the DSC / PID baselines, PILOT_CTRL) give tau_r and tau_u;
 the mixer turns them into port/starboard RPM, giving up surge before yaw, and its saturation
 and the force/moment it really allowed feed back to the controllers on the next step (through
-the motors' lag when THR_TAU_UP > 0: core.thrust_lag).
+the motors' lag when THR_TAU_UP > 0: core.model.thrust_lag).
 
 The step uses the nominal h whatever the caller's clock says: the discrete TD and ESO gains
 are tuned for it, and the runtime keeps the rate. Navigation is a *sample* with measurement
 times (NavState.t_s, att_t_s); the step's own time t comes from the caller. With NAV_PRED = 1
-guidance and the model-free laws see the sample carried to t by kinematics (core.nav_predict)
+guidance and the model-free laws see the sample carried to t by kinematics (core.navigation.nav_predict)
 and the DS-ADRC observers take each sample once at its measurement time and predict their
 states to t; with NAV_PRED = 0 every step's nav is taken as new and current (the paper).
 New parameters (``set_params``) take effect
@@ -25,21 +25,20 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from autopilot.config import Params
+from autopilot.core.control.controller import Controller, ControllerInfo
+from autopilot.core.control.ds_adrc import DsAdrcHeading, DsAdrcSurge
+from autopilot.core.control.dsc import DscHeading, DscSurge
+from autopilot.core.control.pid import PidHeading, PidSurge
+from autopilot.core.guidance.los import GuidanceInfo, WaypointGuidance
+from autopilot.core.guidance.station_keeping import LoiterInfo, StationKeeping
+from autopilot.core.guidance.sysid import Excitation
+from autopilot.core.lanes.elementwise import Value, all_finite, all_true, clip, maximum, where
+from autopilot.core.model.hull import Hull
+from autopilot.core.model.mixer import Mixer, MixerOutput
+from autopilot.core.model.thrust_lag import ThrustLag
+from autopilot.core.navigation.bottom_lock import BottomLockTimer, crab_after_s
+from autopilot.core.navigation.nav_predict import predict_nav
 from autopilot.types import NavState, ThrusterCommand
-
-from .control.controller import Controller, ControllerInfo
-from .control.ds_adrc import DsAdrcHeading, DsAdrcSurge
-from .control.dsc import DscHeading, DscSurge
-from .control.pid import PidHeading, PidSurge
-from .elementwise import Value, all_finite, all_true, clip, maximum, where
-from .failsafes import BottomLockTimer, crab_after_s
-from .guidance import GuidanceInfo, WaypointGuidance
-from .hull import Hull
-from .mixer import Mixer, MixerOutput
-from .nav_predict import predict_nav
-from .station_keeping import LoiterInfo, StationKeeping
-from .sysid import Excitation
-from .thrust_lag import ThrustLag
 
 CONTROL_STEP_S = 0.02
 # station keeping pivots and brakes gently: at most this share of full thrust astern per thruster
@@ -145,14 +144,14 @@ class Pilot:
         self._vel_t, self._vel_dt = -1e308 + 0.0 * nav.x_m, self.h + 0.0 * nav.x_m
 
     def start_loiter(self, nav: NavState, x_p: float, y_p: float) -> None:
-        """Keep station at (x_p, y_p) m north/east (core.station_keeping). One vehicle."""
+        """Keep station at (x_p, y_p) m north/east (core.guidance.station_keeping). One vehicle."""
         self.loitering = True
         self.station.start(x_p, y_p)
         self._engage(nav)
         self.active = True
 
     def start_excite(self, nav: NavState) -> None:
-        """Fly the identification manoeuvre (core.sysid) from now on: :meth:`excite` each step. One vehicle."""
+        """Fly the identification manoeuvre (core.guidance.sysid) from now on: :meth:`excite` each step. One vehicle."""
         self.loitering = False
         self._engage(nav)
         self.active = True

@@ -17,7 +17,7 @@ import math
 from dataclasses import dataclass
 from typing import Protocol
 
-from .common import MAV, MSG_ID_PROTOCOL_VERSION, Peer, Reply, Send, addressed_to_us, statustext
+from autopilot.protocol.common import MAV, MSG_ID_PROTOCOL_VERSION, Peer, Reply, Send, addressed_to_us, statustext
 
 ACCEPTED = MAV.MAV_RESULT_ACCEPTED
 DENIED = MAV.MAV_RESULT_DENIED

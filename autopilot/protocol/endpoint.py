@@ -15,13 +15,13 @@ from __future__ import annotations
 import math
 from dataclasses import replace
 
-from autopilot.core.events import Cause, Event
-from autopilot.core.geo import Home
-from autopilot.core.geofence import FenceStore
-from autopilot.core.mission import clamped_speed
-from autopilot.core.mission_store import MissionStore
-from autopilot.core.modes import MODES, Mode
-from autopilot.core.requests import (
+from autopilot.core.geometry.geo import Home
+from autopilot.core.mission.geofence import FenceStore
+from autopilot.core.mission.items import clamped_speed
+from autopilot.core.mission.store import MissionStore
+from autopilot.core.vehicle.events import Cause, Event
+from autopilot.core.vehicle.modes import MODES, Mode
+from autopilot.core.vehicle.requests import (
     GuidedTarget,
     HomeSet,
     ManualInput,
@@ -30,11 +30,18 @@ from autopilot.core.requests import (
     ParamsChanged,
     SpeedChange,
 )
-from autopilot.core.vehicle_state import Health, VehicleState
-
-from . import metadata
-from .commands import ACCEPTED, DENIED, FAILED, TEMPORARILY_REJECTED, UNSUPPORTED, Answer, CommandProtocol
-from .common import (
+from autopilot.core.vehicle.vehicle_state import Health, VehicleState
+from autopilot.protocol import metadata
+from autopilot.protocol.commands import (
+    ACCEPTED,
+    DENIED,
+    FAILED,
+    TEMPORARILY_REJECTED,
+    UNSUPPORTED,
+    Answer,
+    CommandProtocol,
+)
+from autopilot.protocol.common import (
     MAV,
     MSG_ID_COMPONENT_METADATA,
     ComponentMetadataMessage,
@@ -44,13 +51,13 @@ from .common import (
     addressed_to_us,
     statustext,
 )
-from .fence import TYPE_FENCE, FenceProtocol
-from .ftp import FtpProtocol
-from .logs import LogProtocol, LogSource, NoLogs
-from .mission import MissionProtocol
-from .param_pack import pack_params
-from .params import ParamProtocol, ParamStore
-from .telemetry import BUILDERS, Snapshot, Telemetry
+from autopilot.protocol.fence import TYPE_FENCE, FenceProtocol
+from autopilot.protocol.ftp import FtpProtocol
+from autopilot.protocol.logs import LogProtocol, LogSource, NoLogs
+from autopilot.protocol.mission import MissionProtocol
+from autopilot.protocol.param_pack import pack_params
+from autopilot.protocol.params import ParamProtocol, ParamStore
+from autopilot.protocol.telemetry import BUILDERS, Snapshot, Telemetry
 
 MODE_NAMES = {int(m): m for m in MODES}  # custom_mode -> Mode, from the mode registry
 # the global frames a go-to point may come in (its altitude is ignored: the vehicle steers in the plane)

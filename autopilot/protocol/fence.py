@@ -3,7 +3,7 @@
 The same transfer as the mission (protocol.mission: requests, retries, timeouts, one upload at a
 time, atomic replacement, every reply to its sender), for the other list a GCS keeps on the
 vehicle: QGroundControl's GeoFence editor and MAVSDK's Geofence plugin upload inclusion /
-exclusion polygons and circles this way (core.geofence says what they mean). Item 0 is the
+exclusion polygons and circles this way (core.mission.geofence says what they mean). Item 0 is the
 first fence item (no home in this list); a list that is not a fence (a polygon whose vertex
 count does not match its items, a circle without a radius, a mission command) is refused with
 the MAV_MISSION_RESULT that says why, and the old fence stays.
@@ -13,11 +13,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from autopilot.core.geofence import FenceStore, fence_error
-from autopilot.core.mission import Mission, MissionItem
-
-from .common import MAV, Peer
-from .mission import SPEC, MissionProtocol
+from autopilot.core.mission.geofence import FenceStore, fence_error
+from autopilot.core.mission.items import Mission, MissionItem
+from autopilot.protocol.common import MAV, Peer
+from autopilot.protocol.mission import SPEC, MissionProtocol
 
 TYPE_FENCE = MAV.MAV_MISSION_TYPE_FENCE
 

@@ -26,7 +26,7 @@ from collections.abc import Callable
 
 from pymavlink import mavftp_op as op
 
-from .common import MAV, Peer, Reply, Send, addressed_to_us
+from autopilot.protocol.common import MAV, Peer, Reply, Send, addressed_to_us
 
 ERR_INVALID_SESSION, ERR_EOF, ERR_UNKNOWN_COMMAND, ERR_FILE_NOT_FOUND = 4, 6, 7, 10
 MAX_DATA = 239  # the payload's data field

@@ -25,7 +25,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Protocol
 
-from .common import MAV, Peer, Reply, Send, addressed_to_us, statustext
+from autopilot.protocol.common import MAV, Peer, Reply, Send, addressed_to_us, statustext
 
 CHUNK = 90  # LOG_DATA's data field
 DEFAULT_RATE_BPS = 300_000.0

@@ -43,7 +43,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from autopilot.core.mission import (
+from autopilot.core.mission.items import (
     GLOBAL_FRAMES,
     MAX_ITEMS,
     Cmd,
@@ -54,10 +54,9 @@ from autopilot.core.mission import (
     check_item,
     clamped_speed,
 )
-from autopilot.core.mission_store import MissionStore, StoreError
-from autopilot.core.requests import CurrentItemSet, MissionReplaced
-
-from .common import MAV, Peer, Reply, Send, addressed_to_us, statustext
+from autopilot.core.mission.store import MissionStore, StoreError
+from autopilot.core.vehicle.requests import CurrentItemSet, MissionReplaced
+from autopilot.protocol.common import MAV, Peer, Reply, Send, addressed_to_us, statustext
 
 RETRY_S = 1.0
 MAX_RETRIES = 5

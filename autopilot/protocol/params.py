@@ -19,10 +19,9 @@ Rules of this file:
 from __future__ import annotations
 
 from autopilot.config import PARAMS, SPECS, ConfigError, Params
-from autopilot.core.mission_store import StoreError
-from autopilot.core.requests import ParamsChanged
-
-from .common import MAV, Peer, Reply, Send, addressed_to_us, statustext
+from autopilot.core.mission.store import StoreError
+from autopilot.core.vehicle.requests import ParamsChanged
+from autopilot.protocol.common import MAV, Peer, Reply, Send, addressed_to_us, statustext
 
 NAMES = tuple(s.name for s in PARAMS)
 LIST_BURST = 16

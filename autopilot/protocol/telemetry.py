@@ -21,24 +21,23 @@ from dataclasses import dataclass, field
 
 from pymavlink.dialects.v20 import ardupilotmega as APM
 
-from autopilot.core.angles import body_to_ne
-from autopilot.core.battery import BatteryLevel, BatteryState
-from autopilot.core.estimator import FIX_FRESH_S, EstimatorStatus
-from autopilot.core.geo import Home
-from autopilot.core.modes import MODES, Mode
+from autopilot.core.geometry.angles import body_to_ne
+from autopilot.core.geometry.geo import Home
+from autopilot.core.navigation.estimator import FIX_FRESH_S, EstimatorStatus
+from autopilot.core.vehicle.battery import BatteryLevel, BatteryState
+from autopilot.core.vehicle.modes import MODES, Mode
+from autopilot.protocol.common import MAV, MSG_ID_PROTOCOL_VERSION, ProtocolVersionMessage
 from autopilot.types import NavState
-
-from .common import MAV, MSG_ID_PROTOCOL_VERSION, ProtocolVersionMessage
 
 VERSION = (0, 1, 0)
 
 BASE_CUSTOM = MAV.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
 # The identity the ground stations key their behaviour on (docs/mavlink.md): ArduPilot's
 # autopilot type with a boat's MAV_TYPE, so QGroundControl (ArduRover plugin), MAVSDK and
-# MAVProxy read and set the modes from ArduPilot Rover's table, whose numbers core.modes.Mode uses.
+# MAVProxy read and set the modes from ArduPilot Rover's table, whose numbers core.vehicle.modes.Mode uses.
 MAV_TYPE = MAV.MAV_TYPE_SURFACE_BOAT
 MAV_AUTOPILOT = MAV.MAV_AUTOPILOT_ARDUPILOTMEGA
-# HEARTBEAT's base_mode flags of each mode, from what the mode's class says of itself (core.modes)
+# HEARTBEAT's base_mode flags of each mode, from what the mode's class says of itself (core.vehicle.modes)
 MODE_FLAGS = {
     m: (MAV.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED if cls.manual_input else 0)
     | (MAV.MAV_MODE_FLAG_AUTO_ENABLED if cls.auto else 0)
@@ -90,7 +89,7 @@ class Snapshot:
     estimator: EstimatorStatus | None = None  # the onboard estimator's (None: navigation from ODOMETRY)
 
     def take(self, rec) -> None:
-        """The control tick's record (core.record.TickRecord): what was commanded and, while the
+        """The control tick's record (core.vehicle.record.TickRecord): what was commanded and, while the
         pilot follows a route, the guidance's figures (NaN without one; the ESOs keep their last)."""
         self.time_s = rec.t
         self.rpm_port, self.rpm_stbd, self.tau_u_n, self.tau_r_nm = rec.rpm_port, rec.rpm_stbd, rec.tau_u, rec.tau_r

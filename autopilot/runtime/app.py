@@ -2,9 +2,9 @@
 
 Wiring only. Per control tick (the injected clock, 50 Hz by default): the nav sample
 (runtime.nav_input), the thrusters' health and the GCS heartbeat's age go into the vehicle's
-behaviour (autopilot.core.behaviour: modes, failsafes, the mission run); its RPM go to the
+behaviour (autopilot.core.vehicle.behaviour: modes, failsafes, the mission run); its RPM go to the
 thrusters (every tick; zeros when disarmed or stopped), its events to STATUSTEXT, its items
-reached to MISSION_ITEM_REACHED, its record (core.record) to the telemetry snapshot and the
+reached to MISSION_ITEM_REACHED, its record (core.vehicle.record) to the telemetry snapshot and the
 control log. The GCS service runs beside it (runtime.gcs; on the wall clock paced between the
 ticks, runtime.gcs_pacing) and hands the endpoint's requests to the behaviour.
 """
@@ -15,28 +15,27 @@ import logging
 import math
 import time
 
-from autopilot.core.behaviour import VehicleBehaviour
-from autopilot.core.events import Event, Kind
 from autopilot.core.pilot import Pilot
-from autopilot.core.requests import HomeSet, ParamsChanged
-from autopilot.core.tick import ItemReached, TickInput
+from autopilot.core.vehicle.behaviour import VehicleBehaviour
+from autopilot.core.vehicle.events import Event, Kind
+from autopilot.core.vehicle.requests import HomeSet, ParamsChanged
+from autopilot.core.vehicle.tick import ItemReached, TickInput
 from autopilot.protocol.common import MAV
 from autopilot.protocol.endpoint import VehicleEndpoint
 from autopilot.protocol.telemetry import Snapshot
+from autopilot.runtime.control_log import ControlLog, CornerPathLog
+from autopilot.runtime.gcs import GcsService
+from autopilot.runtime.gcs_pacing import GcsPacing
+from autopilot.runtime.log_files import DirectoryLogs
+from autopilot.runtime.loop import Clock, FixedRateLoop
+from autopilot.runtime.nav_input import NavInput
+from autopilot.runtime.sdnotify import SystemdNotifier
+from autopilot.runtime.settings import AppConfig
+from autopilot.runtime.signing import load_key
+from autopilot.runtime.storage import FileParamStore, file_fence_store, file_mission_store, load_mission_file
+from autopilot.runtime.tlog import TlogWriter
 from drivers.can_codec import ThrusterCodec
 from drivers.can_thrusters import CanThrusterDriver, ThrusterDriver
-
-from .control_log import ControlLog, CornerPathLog
-from .gcs import GcsService
-from .gcs_pacing import GcsPacing
-from .log_files import DirectoryLogs
-from .loop import Clock, FixedRateLoop
-from .nav_input import NavInput
-from .sdnotify import SystemdNotifier
-from .settings import AppConfig
-from .signing import load_key
-from .storage import FileParamStore, file_fence_store, file_mission_store, load_mission_file
-from .tlog import TlogWriter
 
 LOG = logging.getLogger(__name__)
 

@@ -11,7 +11,7 @@ import sys
 from pathlib import Path
 
 from autopilot.config import ConfigError
-from autopilot.core.mission_files import MissionFileError
+from autopilot.core.mission.files import MissionFileError
 
 LOG = logging.getLogger("uuv-autopilot")
 
@@ -102,7 +102,7 @@ def write_service(dest: str, user: str, can_spec: str) -> int:
 def make_config(args):
     from pathlib import Path
 
-    from .settings import load_app_config, with_overrides
+    from autopilot.runtime.settings import load_app_config, with_overrides
 
     cfg = load_app_config(args.config)
     can_if = can_ch = None
@@ -110,7 +110,7 @@ def make_config(args):
         can_if, sep, can_ch = args.can.partition(":")
         if not sep or not can_if or not can_ch:
             raise ConfigError(f"--can {args.can!r}: expected INTERFACE:CHANNEL, e.g. socketcan:can0")
-    from .links import LinkSpec
+    from autopilot.runtime.links import LinkSpec
 
     if args.rt_priority is not None and not 0 <= args.rt_priority <= 99:
         raise ConfigError(f"--rt-priority {args.rt_priority}: expected 0 (the OS default) to 99")
@@ -144,11 +144,11 @@ def report(cfg, mission_file) -> str:
 
 
 async def _amain(cfg, args, clock=None) -> int:
-    from .app import Autopilot
-    from .loop import WallClock
+    from autopilot.runtime.app import Autopilot
+    from autopilot.runtime.loop import WallClock
 
     if clock is None:
-        from .loop import SimClock
+        from autopilot.runtime.loop import SimClock
 
         clock = SimClock() if args.sim_clock else WallClock()
     app = Autopilot(cfg, clock, mission_file=args.mission)
@@ -186,8 +186,8 @@ def main(argv: list[str] | None = None) -> int:
     )
     try:
         cfg = make_config(args)
-        from .realtime import use_fifo
-        from .settings import with_overrides
+        from autopilot.runtime.realtime import use_fifo
+        from autopilot.runtime.settings import with_overrides
 
         why_not = use_fifo(cfg.rt_priority)  # before asyncio starts threads: they inherit it
         if why_not:

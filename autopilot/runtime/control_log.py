@@ -14,14 +14,13 @@ from pathlib import Path
 
 import numpy as np
 
-from autopilot.core.path import FILLET, PIVOT
-from autopilot.core.record import COLUMNS, TickRecord, format_row
-
-from .rotating import RotatingFile
+from autopilot.core.guidance.path import FILLET, PIVOT
+from autopilot.core.vehicle.record import COLUMNS, TickRecord, format_row
+from autopilot.runtime.rotating import RotatingFile
 
 LOG = logging.getLogger(__name__)
 
-# The columns are core.record.TickRecord's, by name (docs/architecture.md lists them with their
+# The columns are core.vehicle.record.TickRecord's, by name (docs/architecture.md lists them with their
 # units); the corner path itself goes to corner_path_*.csv beside this log.
 
 
@@ -50,7 +49,7 @@ class CornerPathLog:
 
     def __init__(self, directory: str | Path):
         self.dir = Path(directory)
-        self._logged = None  # the core.path.Corners last logged
+        self._logged = None  # the core.guidance.path.Corners last logged
 
     def update(self, guidance) -> None:
         c = guidance.corners

@@ -17,8 +17,7 @@ from autopilot.protocol.common import Reply
 from autopilot.protocol.endpoint import VehicleEndpoint
 from autopilot.protocol.mission import PersistMission
 from autopilot.protocol.telemetry import Snapshot
-
-from .links import LinkManager
+from autopilot.runtime.links import LinkManager
 
 LOG = logging.getLogger(__name__)
 TICK_S = 0.05

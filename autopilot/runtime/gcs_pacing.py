@@ -13,7 +13,7 @@ from __future__ import annotations
 import asyncio
 import math
 
-from .gcs import TICK_S, GcsService
+from autopilot.runtime.gcs import TICK_S, GcsService
 
 
 class GcsPacing:

@@ -30,8 +30,7 @@ from dataclasses import dataclass
 
 from autopilot.config import ConfigError
 from autopilot.protocol.common import Peer
-
-from .signing import make_mavlink
+from autopilot.runtime.signing import make_mavlink
 
 LOG = logging.getLogger(__name__)
 

@@ -16,13 +16,12 @@ from __future__ import annotations
 
 import time
 
+from autopilot.runtime.links import LinkManager, LinkSpec, PolledUdpIn
+from autopilot.runtime.loop import Clock, SimClock
+from autopilot.runtime.settings import AppConfig
 from drivers.nav import NavSource
 from drivers.sensor_nav import SensorNavSource
 from drivers.timesync import NavClock
-
-from .links import LinkManager, LinkSpec, PolledUdpIn
-from .loop import Clock, SimClock
-from .settings import AppConfig
 
 
 class NavInput:

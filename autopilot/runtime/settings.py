@@ -12,15 +12,14 @@ from pathlib import Path
 from typing import Any
 
 from autopilot.config import PARAMS, ConfigError, Params, check_number, load_yaml, params_from_mapping
-from autopilot.core.estimator import EstimatorSettings
-from autopilot.core.geo import Home
-from autopilot.core.hull import Hull
+from autopilot.core.geometry.geo import Home
+from autopilot.core.model.hull import Hull
+from autopilot.core.navigation.estimator import EstimatorSettings
 from autopilot.resources import config_file
+from autopilot.runtime.links import LinkSpec
 from drivers.sensor_nav import SensorNavSettings
 from drivers.timesync import TIME_MODES
 from drivers.ugps import UgpsError, parse_url
-
-from .links import LinkSpec
 
 TOP_KEYS = {"mavlink", "origin", "navigation", "can", "loop", "manual", "logs", "state_dir", "params", "vehicle"}
 # parameter sections a config may also give at the top level, as a parameter file does (mavlink.*
@@ -58,7 +57,7 @@ class AppConfig:
     hull: Hull = field(default_factory=Hull)  # the autopilot's own model: the DSC's terms, the estimator's water model
 
 
-# the estimator's current and error model (core.estimator.EstimatorSettings: m/s, m/s or rad per sqrt s)
+# the estimator's current and error model (core.navigation.estimator.EstimatorSettings: m/s, m/s or rad per sqrt s)
 WALKS = ("current_sigma_ms", "current_walk_ms", "water_sigma_ms", "position_walk_ms", "heading_walk_rads")
 
 

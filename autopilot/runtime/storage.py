@@ -1,5 +1,5 @@
 """Persisted mission and parameters, written to disk atomically: the mission store's persistence
-(core.mission_store.MissionPersistence) and the protocol's parameter store.
+(core.mission.store.MissionPersistence) and the protocol's parameter store.
 
 Each accepted mission or parameter set is written to a temporary file in the state directory,
 flushed and fsynced, then renamed over the old file (POSIX rename is atomic), so a crash or a
@@ -20,11 +20,11 @@ from pathlib import Path
 import yaml
 
 from autopilot.config import SPECS, ConfigError, Params, params_from_mapping
-from autopilot.core.geo import Home
-from autopilot.core.geofence import FenceStore, fence_error
-from autopilot.core.mission import Mission, MissionItem
-from autopilot.core.mission_files import MissionFileError, format_plan, load_mission_text
-from autopilot.core.mission_store import MissionStore, StoreError
+from autopilot.core.geometry.geo import Home
+from autopilot.core.mission.files import MissionFileError, format_plan, load_mission_text
+from autopilot.core.mission.geofence import FenceStore, fence_error
+from autopilot.core.mission.items import Mission, MissionItem
+from autopilot.core.mission.store import MissionStore, StoreError
 from autopilot.protocol.params import ParamStore
 
 LOG = logging.getLogger(__name__)
@@ -66,7 +66,7 @@ def atomic_write(path: Path, text: str) -> None:
 
 
 class MissionFile:
-    """The mission's persistence (core.mission_store.MissionPersistence): STATE_DIR/mission.plan."""
+    """The mission's persistence (core.mission.store.MissionPersistence): STATE_DIR/mission.plan."""
 
     deferred = True  # the GCS service writes on a worker thread; the control loop never waits for the disk
 
@@ -103,7 +103,7 @@ FENCE_FILE = "fence.json"
 
 
 class FenceFile:
-    """The geofence's persistence (core.geofence.FencePersistence): STATE_DIR/fence.json, the items
+    """The geofence's persistence (core.mission.geofence.FencePersistence): STATE_DIR/fence.json, the items
     as uploaded (command, frame, params, x = latitude, y = longitude)."""
 
     def __init__(self, state_dir: str | Path):

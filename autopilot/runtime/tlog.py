@@ -11,7 +11,7 @@ import struct
 import time
 from pathlib import Path
 
-from .rotating import RotatingFile
+from autopilot.runtime.rotating import RotatingFile
 
 
 class TlogWriter:

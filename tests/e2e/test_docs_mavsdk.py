@@ -43,7 +43,7 @@ def test_the_docs_mavsdk_example_flies_against_sitl(tmp_path):
         [
             sys.executable,
             "-m",
-            "sitl.sitl_cli",
+            "sitl.cli.uuv_sitl",
             "--autopilot",
             "--instance",
             str(INSTANCE),

@@ -12,7 +12,7 @@ import time
 from test_sitl_e2e import PLAN, M, mavutil
 
 from autopilot.runtime.storage import load_mission_file
-from sitl.mission_runner import run_mission
+from sitl.ground_station import run_mission
 
 INSTANCE = 15
 TCP = 5760 + 10 * INSTANCE
@@ -53,7 +53,7 @@ def test_mission_completes_under_a_request_flood(tmp_path):
         [
             sys.executable,
             "-m",
-            "sitl.sitl_cli",
+            "sitl.cli.uuv_sitl",
             "--autopilot",
             "--instance",
             str(INSTANCE),

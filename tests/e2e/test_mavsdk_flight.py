@@ -77,7 +77,7 @@ def test_mavsdk_flies_pauses_resumes_returns_and_goes_to(tmp_path):
         [
             sys.executable,
             "-m",
-            "sitl.sitl_cli",
+            "sitl.cli.uuv_sitl",
             "--autopilot",
             "--instance",
             str(INSTANCE),

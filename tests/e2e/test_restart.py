@@ -10,7 +10,7 @@ import time
 
 from test_sitl_e2e import PLAN, CanSniffer, M, arm_and_start, connect
 
-from sitl.server import LOCKSTEP_PATIENCE_S
+from sitl.devices.server import LOCKSTEP_PATIENCE_S
 
 INSTANCE = 14
 
@@ -47,7 +47,7 @@ def autopilot(tmp):
 
 def test_sigkill_and_restart(tmp_path):
     sim = subprocess.Popen(
-        [sys.executable, "-m", "sitl.sitl_cli", "--instance", str(INSTANCE), "--speedup", "10", "--quiet"]
+        [sys.executable, "-m", "sitl.cli.uuv_sitl", "--instance", str(INSTANCE), "--speedup", "10", "--quiet"]
     )
     sniff = CanSniffer(INSTANCE)
     sniff.start()

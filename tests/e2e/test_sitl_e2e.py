@@ -19,11 +19,11 @@ os.environ.setdefault("MAVLINK20", "1")
 from pymavlink import mavutil  # noqa: E402
 
 from autopilot.config import Params  # noqa: E402
-from autopilot.core.mission import plan_legs  # noqa: E402
+from autopilot.core.mission.items import plan_legs  # noqa: E402
 from autopilot.resources import config_file  # noqa: E402
 from autopilot.runtime.storage import load_mission_file  # noqa: E402
-from sitl.mission_runner import PlannedPath  # noqa: E402
-from sitl.server import can_bus_for_instance  # noqa: E402
+from sitl.devices.server import can_bus_for_instance  # noqa: E402
+from sitl.ground_station import PlannedPath  # noqa: E402
 
 mavutil.set_dialect("common")
 M = mavutil.mavlink
@@ -37,7 +37,7 @@ class Sitl:
             [
                 sys.executable,
                 "-m",
-                "sitl.sitl_cli",
+                "sitl.cli.uuv_sitl",
                 "--autopilot",
                 "--instance",
                 str(instance),
@@ -270,7 +270,7 @@ def test_auto_exits_non_zero_when_an_esc_dies(tmp_path):
         [
             sys.executable,
             "-m",
-            "sitl.sitl_cli",
+            "sitl.cli.uuv_sitl",
             "--autopilot",
             "--auto",
             "--quiet",
@@ -311,7 +311,7 @@ def test_auto_prints_plain_progress_lines_when_piped(tmp_path):
         [
             sys.executable,
             "-m",
-            "sitl.sitl_cli",
+            "sitl.cli.uuv_sitl",
             "--autopilot",
             "--auto",
             "--instance",

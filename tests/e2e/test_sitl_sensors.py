@@ -38,7 +38,7 @@ def test_the_paper_mission_through_the_emulated_sensors_rides_through_a_bottom_l
         [
             sys.executable,
             "-m",
-            "sitl.sitl_cli",
+            "sitl.cli.uuv_sitl",
             "--autopilot",
             "--auto",
             "--sensors",
@@ -82,7 +82,7 @@ def test_the_estimators_health_reaches_the_ground_station(tmp_path):
         [
             sys.executable,
             "-m",
-            "sitl.sitl_cli",
+            "sitl.cli.uuv_sitl",
             "--autopilot",
             "--sensors",
             "--instance",

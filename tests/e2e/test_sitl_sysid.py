@@ -27,7 +27,7 @@ def sitl(*args, tmp: Path, timeout: float = 1200) -> subprocess.CompletedProcess
         [
             sys.executable,
             "-m",
-            "sitl.sitl_cli",
+            "sitl.cli.uuv_sitl",
             "--autopilot",
             "--vehicle",
             "survey-pod",
@@ -62,7 +62,7 @@ def flown(tmp_path_factory):
         [
             sys.executable,
             "-m",
-            "sitl.identify_cli",
+            "sitl.cli.uuv_identify",
             *map(str, logs),
             "--prior",
             "mkii",
@@ -81,7 +81,7 @@ def flown(tmp_path_factory):
 
 
 def test_sysid_through_the_autopilot_identifies_the_unknown_vehicle(flown):
-    from sitl.vehicle import load_vehicle
+    from sitl.scenarios.vehicle import load_vehicle
 
     _, summary, res, out = flown
     assert summary["thrusters"]["reversals_per_min"] <= 3.0  # the manoeuvre is gentle on the thrusters too
@@ -111,7 +111,7 @@ def test_sysid_through_the_autopilot_identifies_the_unknown_vehicle(flown):
 def test_tuned_on_the_fit_loaded_over_mavlink_and_flown(flown, tmp_path):
     from pymavlink.mavparm import MAVParmDict
 
-    from sitl.mission_runner import gcs_link
+    from sitl.ground_station import gcs_link
 
     _, _, res, vehicle_file = flown
     # tuned on a short mission (the bench tunes on the paper's, with 2000 runs)
@@ -125,7 +125,7 @@ def test_tuned_on_the_fit_loaded_over_mavlink_and_flown(flown, tmp_path):
         [
             sys.executable,
             "-m",
-            "sitl.tune_cli",
+            "sitl.cli.uuv_tune",
             str(vehicle_file),
             "--scenario",
             str(short),
@@ -151,7 +151,7 @@ def test_tuned_on_the_fit_loaded_over_mavlink_and_flown(flown, tmp_path):
         [
             sys.executable,
             "-m",
-            "sitl.sitl_cli",
+            "sitl.cli.uuv_sitl",
             "--autopilot",
             "--vehicle",
             "survey-pod",
@@ -192,7 +192,7 @@ def test_tuned_on_the_fit_loaded_over_mavlink_and_flown(flown, tmp_path):
         [
             sys.executable,
             "-m",
-            "sitl.sitl_cli",
+            "sitl.cli.uuv_sitl",
             "--autopilot",
             "--auto",
             "--vehicle",

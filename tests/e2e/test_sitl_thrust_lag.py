@@ -33,7 +33,7 @@ def test_told_the_motors_lag_the_autopilot_keeps_slow_thrusters_calm(tmp_path):
         [
             sys.executable,
             "-m",
-            "sitl.sitl_cli",
+            "sitl.cli.uuv_sitl",
             "--autopilot",
             "--auto",
             "--quiet",

@@ -20,7 +20,7 @@ import sys
 
 import numpy as np
 
-from autopilot.core.geo import DEFAULT_HOME
+from autopilot.core.geometry.geo import DEFAULT_HOME
 
 POINTS_NE = [(5.0, 0.0), (30.0, 25.0), (30.0, 50.0)]  # m from home; start (0, 0) heading north
 
@@ -47,7 +47,7 @@ def start(tmp, name: str, instance: int, mission: str, wall: bool, *extra: str) 
         [
             sys.executable,
             "-m",
-            "sitl.sitl_cli",
+            "sitl.cli.uuv_sitl",
             "--autopilot",
             "--auto",
             "--quiet",

@@ -55,7 +55,7 @@ def start_sitl(tmp_path, instance, *extra):
         [
             sys.executable,
             "-m",
-            "sitl.sitl_cli",
+            "sitl.cli.uuv_sitl",
             "--autopilot",
             "--instance",
             str(instance),

@@ -13,7 +13,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from autopilot.config import PARAMS, ConfigError, params_from_mapping
-from autopilot.core.mission_files import MissionFileError, load_mission_text
+from autopilot.core.mission.files import MissionFileError, load_mission_text
 from autopilot.runtime.settings import load_app_config
 from drivers.can_codec import CodecError, EscStatus, ThrusterCodec
 

@@ -18,9 +18,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "protocol"))
 from gcs_double import Gcs  # noqa: E402
 
 from autopilot.config import PARAMS  # noqa: E402
-from autopilot.core.geo import Home  # noqa: E402
-from autopilot.core.mission import Mission, MissionItem  # noqa: E402
-from autopilot.core.vehicle_state import Health  # noqa: E402
+from autopilot.core.geometry.geo import Home  # noqa: E402
+from autopilot.core.mission.items import Mission, MissionItem  # noqa: E402
+from autopilot.core.vehicle.vehicle_state import Health  # noqa: E402
 from autopilot.protocol.common import MAV, Send  # noqa: E402
 from autopilot.protocol.endpoint import VehicleEndpoint  # noqa: E402
 from autopilot.protocol.mission import MissionReplaced, MissionStore  # noqa: E402

@@ -6,11 +6,11 @@ import struct
 import pytest
 from gcs_double import Gcs, events, of_type, sends, texts
 
-from autopilot.core.events import Event
-from autopilot.core.geo import Home
-from autopilot.core.mission import Mission, MissionItem
-from autopilot.core.modes import Mode
-from autopilot.core.vehicle_state import Health
+from autopilot.core.geometry.geo import Home
+from autopilot.core.mission.items import Mission, MissionItem
+from autopilot.core.vehicle.events import Event
+from autopilot.core.vehicle.modes import Mode
+from autopilot.core.vehicle.vehicle_state import Health
 from autopilot.protocol.common import MAV, Reply
 from autopilot.protocol.endpoint import GuidedTarget, HomeSet, ManualInput, MissionStart, SpeedChange, VehicleEndpoint
 from autopilot.protocol.mission import MissionStore
@@ -562,7 +562,7 @@ def test_qgc_go_to_location_on_ardupilot_is_a_guided_mission_item_with_current_2
 
 @pytest.mark.parametrize("motor,port,stbd", [(1, 1, 1), (2, 1, -1), (3, 1, 0), (4, 0, 1)])
 def test_motor_test_numbers_the_motors_as_ardupilot_rover_and_is_bounded(motor, port, stbd):
-    from autopilot.core.requests import MotorTest
+    from autopilot.core.vehicle.requests import MotorTest
 
     ep, g = endpoint(), Gcs()
     out = ep.handle(g.command_long(MAV.MAV_CMD_DO_MOTOR_TEST, motor, 0, 20.0, 3.0, 1, 0), g.peer, 0.0)
@@ -600,7 +600,7 @@ def test_the_onboard_estimators_health_goes_out_as_ardupilot_sends_it():
     SYS_STATUS names the AHRS and the DVL (a vision position source, as ArduSub's) in place of a GPS."""
     from pymavlink.dialects.v20 import ardupilotmega as apm
 
-    from autopilot.core.estimator import EstimatorStatus
+    from autopilot.core.navigation.estimator import EstimatorStatus
 
     ep = endpoint()
     assert not of_type(ep.tick(0.0, Snapshot(nav_ok=True)), "EKF_STATUS_REPORT")  # ODOMETRY: not ours to report
@@ -632,7 +632,7 @@ def test_the_acoustic_fix_goes_out_as_gps2_raw_and_the_current_as_named_values()
     """GPS2_RAW (common #124) carries the last acoustic fix where it put the vehicle, h_acc its
     sigma in mm, 2D fix while taken and recent, NO_FIX once refused; NAMED_VALUE_FLOAT cur_n,
     cur_e, cur_sd and pos_sd carry the estimator's current and sigmas."""
-    from autopilot.core.estimator import AcousticReport, EstimatorStatus
+    from autopilot.core.navigation.estimator import AcousticReport, EstimatorStatus
 
     ep = endpoint()
     fix = AcousticReport(99.0, 100.0, -50.0, 1.2, True)

@@ -3,8 +3,8 @@
 import pytest
 from gcs_double import Gcs, events, of_type, sends, texts
 
-from autopilot.core.geo import Home
-from autopilot.core.mission import Mission, MissionItem, Result
+from autopilot.core.geometry.geo import Home
+from autopilot.core.mission.items import Mission, MissionItem, Result
 from autopilot.protocol.common import MAV, Reply
 from autopilot.protocol.mission import (
     AUTO,

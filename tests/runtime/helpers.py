@@ -13,8 +13,8 @@ from pymavlink import mavutil  # noqa: E402
 
 mavutil.set_dialect("common")
 
-from autopilot.core.geo import Home  # noqa: E402
-from autopilot.core.vehicle_state import Health  # noqa: E402
+from autopilot.core.geometry.geo import Home  # noqa: E402
+from autopilot.core.vehicle.vehicle_state import Health  # noqa: E402
 from autopilot.protocol.endpoint import VehicleEndpoint  # noqa: E402
 from autopilot.runtime.gcs import GcsService  # noqa: E402
 from autopilot.runtime.log_files import DirectoryLogs  # noqa: E402

@@ -9,9 +9,9 @@ import pytest
 
 from autopilot.config import ConfigError
 from drivers.can_codec import ThrusterCodec
-from sitl.environment import Current
-from sitl.scenario import load_scenario
-from sitl.server import Faults, H, SitlServer
+from sitl.devices.server import Faults, H, SitlServer
+from sitl.plant.environment import Current
+from sitl.scenarios.scenario import load_scenario
 
 WAIT_S = 7.3  # the vehicle sits this long before the thrusters are asked to turn
 
@@ -69,7 +69,7 @@ def test_the_simulators_clock_is_kept_on_request():
 
 def test_a_window_from_zero_is_in_force_while_the_vehicle_waits():
     """surfaced from 0 for 5 s: GPS fixes at the surface before the dive and 5 s into the mission."""
-    from sitl.sensors import NavConditions, NavSensor
+    from sitl.plant.sensors import NavConditions, NavSensor
 
     sensor = NavSensor(NavConditions("x", velocity_rate_hz=10.0, bottom_lock_lost=((0.0, 5.0),)), H)
     sensor.epoch = None

@@ -10,12 +10,12 @@ import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.config import ConfigError
-from autopilot.core.geo import Home
+from autopilot.core.geometry.geo import Home
 from autopilot.runtime.settings import load_app_config
 from drivers.sensor_nav import SensorNavSettings, SensorNavSource
 from drivers.timesync import NavClock
-from sitl.dvl_emulator import DvlEmulator, velocity_report
-from sitl.gps_emulator import GpsEmulator, gga
+from sitl.devices.dvl_emulator import DvlEmulator, velocity_report
+from sitl.devices.gps_emulator import GpsEmulator, gga
 
 HOME = Home(59.88, 10.65)
 
@@ -144,7 +144,7 @@ def test_the_shipped_configuration_states_the_estimators_defaults():
     tells the truth about the values in force."""
     from dataclasses import replace
 
-    from autopilot.core.estimator import EstimatorSettings
+    from autopilot.core.navigation.estimator import EstimatorSettings
     from autopilot.resources import config_file
 
     got = load_app_config(config_file("autopilot.yaml")).sensors.estimator
@@ -164,7 +164,7 @@ def test_acoustic_positioning_loads(tmp_path):
 
 
 def test_underwater_gps_fixes_reach_the_estimate_at_their_measurement_time_and_outliers_are_refused():
-    from sitl.ugps_emulator import UgpsEmulator
+    from sitl.devices.ugps_emulator import UgpsEmulator
 
     async def run():
         now = [0.0]
@@ -219,8 +219,8 @@ def test_underwater_gps_fixes_reach_the_estimate_at_their_measurement_time_and_o
 def test_sitl_says_which_port_is_taken_when_its_dvl_cannot_listen():
     import can
 
-    from sitl.scenario import load_scenario
-    from sitl.server import SensorPorts, SitlServer
+    from sitl.devices.server import SensorPorts, SitlServer
+    from sitl.scenarios.scenario import load_scenario
 
     async def run():
         taken = socket.socket(socket.AF_INET, socket.SOCK_STREAM)

@@ -1,4 +1,4 @@
-"""Campaigns (sitl.campaign, sitl.campaign_runner): draws from (seed, run) alone, so per-run results
+"""Campaigns (sitl.sim.campaign, sitl.sim.campaign_runner): draws from (seed, run) alone, so per-run results
 are bitwise the same whatever the chunk size, the executor (this process, worker processes, a Dask
 LocalCluster) and the order; the grid sees the same draws at every point; resume skips what is
 done; a bad file names the field."""
@@ -11,10 +11,10 @@ import pytest
 import yaml
 
 from autopilot.config import ConfigError
-from sitl import counter_rng
-from sitl.campaign import Chunk, chunks, draws, load_campaign, run_chunk
-from sitl.campaign_runner import load_runs, run_campaign
-from sitl.sim_cli import main
+from sitl.cli.uuv_sim import main
+from sitl.sim import counter_rng
+from sitl.sim.campaign import Chunk, chunks, draws, load_campaign, run_chunk
+from sitl.sim.campaign_runner import load_runs, run_campaign
 
 SHORT = {
     "name": "short",
@@ -264,7 +264,18 @@ def test_ctrl_c_stops_uuv_sim_and_its_workers_and_a_rerun_resumes(tmp_path):
         )
     )
     out = tmp_path / "out"
-    cmd = [sys.executable, "-m", "sitl.sim_cli", "--campaign", str(f), "--workers", "2", "--out", str(out), "--quiet"]
+    cmd = [
+        sys.executable,
+        "-m",
+        "sitl.cli.uuv_sim",
+        "--campaign",
+        str(f),
+        "--workers",
+        "2",
+        "--out",
+        str(out),
+        "--quiet",
+    ]
     # a test run started in the background (`cmd &` without job control) inherits SIGINT ignored,
     # and Python then installs no KeyboardInterrupt: give the child the default a terminal gives
     p = subprocess.Popen(

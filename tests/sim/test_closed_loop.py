@@ -13,9 +13,9 @@ import pytest
 
 from autopilot.config import Params, load_yaml, params_from_mapping
 from autopilot.resources import config_file
-from sitl.closed_loop import monte_carlo_inputs, simulate, simulate_batch
-from sitl.environment import YawDisturbance
-from sitl.scenario import load_scenario
+from sitl.plant.environment import YawDisturbance
+from sitl.scenarios.scenario import load_scenario
+from sitl.sim.closed_loop import monte_carlo_inputs, simulate, simulate_batch
 
 
 @pytest.fixture(scope="module")

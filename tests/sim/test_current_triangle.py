@@ -16,12 +16,12 @@ import numpy as np
 import pytest
 
 from autopilot.config import Params
-from sitl.closed_loop import simulate
-from sitl.estimated_nav import EstimatedNav
-from sitl.metrics import second_halves, true_xtrack
-from sitl.scenario import load_scenario
-from sitl.sensors import load_nav
-from sitl.vehicle import load_vehicle
+from sitl.devices.estimated_nav import EstimatedNav
+from sitl.plant.sensors import load_nav
+from sitl.scenarios.scenario import load_scenario
+from sitl.scenarios.vehicle import load_vehicle
+from sitl.sim.closed_loop import simulate
+from sitl.sim.metrics import second_halves, true_xtrack
 
 POD_GAINS = dict(
     ADH_BETA1=13.5, ADH_BETA2=19.2108, ADH_BETA3=16.2046, ADH_K1=1.0, ADH_K2=1.0, ADH_TD_R=0.3, THR_ASTERN=0.7

@@ -1,4 +1,4 @@
-"""Identification (sitl.identify) of a hull flown through the SYSID manoeuvre in process: against the
+"""Identification (sitl.bringup.identify) of a hull flown through the SYSID manoeuvre in process: against the
 hull it was really flown with, not against what the fit printed before.
 
 - Ideal navigation on the MkII: the equations are the simulator's, so the fit must give back
@@ -16,12 +16,12 @@ import numpy as np
 import pytest
 
 from autopilot.config import Params
-from autopilot.core.hull import Hull
-from sitl.identify import IdentifyError, Prior, identify, manoeuvre_series, read_control_log
-from sitl.scenario import load_scenario
-from sitl.sensors import load_nav
-from sitl.sysid_flight import fly_sysid
-from sitl.thrusters import ThrusterSpec
+from autopilot.core.model.hull import Hull
+from sitl.bringup.identify import IdentifyError, Prior, identify, manoeuvre_series, read_control_log
+from sitl.bringup.sysid_flight import fly_sysid
+from sitl.plant.sensors import load_nav
+from sitl.plant.thrusters import ThrusterSpec
+from sitl.scenarios.scenario import load_scenario
 
 UNKNOWN = {
     "m": 1.2,

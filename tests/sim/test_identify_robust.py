@@ -23,9 +23,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from autopilot.config import Params
-from autopilot.core.hull import Hull
-from autopilot.core.sysid import Segment
-from sitl.identify import (
+from autopilot.core.guidance.sysid import Segment
+from autopilot.core.model.hull import Hull
+from sitl.bringup.identify import (
     IV_RESET_S,
     UNKNOWNS,
     IdentifyError,
@@ -38,12 +38,12 @@ from sitl.identify import (
     read_control_log,
     simulate_states,
 )
-from sitl.identify_cli import main as identify_main
-from sitl.scenario import load_scenario
-from sitl.sensors import load_nav
-from sitl.sysid_flight import fly_sysid
-from sitl.thrusters import ThrusterSpec
-from sitl.vehicle import load_vehicle
+from sitl.bringup.sysid_flight import fly_sysid
+from sitl.cli.uuv_identify import main as identify_main
+from sitl.plant.sensors import load_nav
+from sitl.plant.thrusters import ThrusterSpec
+from sitl.scenarios.scenario import load_scenario
+from sitl.scenarios.vehicle import load_vehicle
 
 FIXTURE = Path(__file__).resolve().parents[1] / "fixtures" / "sysid-survey-pod-sitl.csv.gz"
 

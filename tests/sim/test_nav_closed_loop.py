@@ -15,9 +15,9 @@ import pytest
 
 from autopilot.config import load_yaml, params_from_mapping
 from autopilot.resources import config_file
-from sitl.closed_loop import simulate
-from sitl.scenario import load_scenario
-from sitl.sensors import PRESETS, nav_conditions
+from sitl.plant.sensors import PRESETS, nav_conditions
+from sitl.scenarios.scenario import load_scenario
+from sitl.sim.closed_loop import simulate
 
 SS_LIMIT = {"ideal": 0.01, "ins": 0.015, "dvl": 0.03}
 

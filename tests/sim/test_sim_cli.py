@@ -6,8 +6,8 @@ import json
 import pytest
 import yaml
 
-from sitl.closed_loop import LOG_COLUMNS
-from sitl.sim_cli import main
+from sitl.cli.uuv_sim import main
+from sitl.sim.closed_loop import LOG_COLUMNS
 
 SHORT = {
     "name": "short",

@@ -2,7 +2,7 @@
 
 import pytest
 
-from sitl.sitl_cli import main
+from sitl.cli.uuv_sitl import main
 
 
 @pytest.mark.parametrize(

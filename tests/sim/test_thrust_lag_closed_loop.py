@@ -1,7 +1,7 @@
-"""DS-ADRC on thrusters that spin down slower than up (sitl.thrusters: 0.1 s up, 0.3 s down), the
+"""DS-ADRC on thrusters that spin down slower than up (sitl.plant.thrusters: 0.1 s up, 0.3 s down), the
 paper's case 2: told the command as what acted, the heading observer takes every turn's lag for
 a disturbance and the loop reverses the thrusters tens of times a minute; told the motors' lag
-(THR_TAU_UP / THR_TAU_DN, core.thrust_lag) the thrusters stay calm. Measured (bench/bench_thrusters.py,
+(THR_TAU_UP / THR_TAU_DN, core.model.thrust_lag) the thrusters stay calm. Measured (bench/bench_thrusters.py,
 ideal nav): 29.1 against 1.4 hard reversals per minute, steady cross-track 0.0210 against 0.0109 m;
 under the dvl preset 13.1 against 3.1 per minute."""
 
@@ -9,10 +9,10 @@ from dataclasses import replace
 
 import pytest
 
-from sitl.closed_loop import simulate
-from sitl.scenario import load_scenario
-from sitl.sensors import load_nav
-from sitl.thrusters import ThrusterSpec
+from sitl.plant.sensors import load_nav
+from sitl.plant.thrusters import ThrusterSpec
+from sitl.scenarios.scenario import load_scenario
+from sitl.sim.closed_loop import simulate
 
 LAG = {"THR_TAU_UP": 0.1, "THR_TAU_DN": 0.3}
 

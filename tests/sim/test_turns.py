@@ -5,8 +5,8 @@ polyline's legs the chorded U-turn swings the thrusters (what the arcs are for).
 import pytest
 
 from autopilot.config import Params
-from sitl.closed_loop import simulate
-from sitl.turns import cases, scenario, u_turn
+from sitl.scenarios.turns import cases, scenario, u_turn
+from sitl.sim.closed_loop import simulate
 
 CASES = cases()
 

@@ -1,4 +1,4 @@
-"""The battery (core.battery, its failsafes, its telemetry, the VESC frames it comes in, SITL's
+"""The battery (core.vehicle.battery, its failsafes, its telemetry, the VESC frames it comes in, SITL's
 pack): checked against hand arithmetic, the VESC firmware's frame layout and the MAVLink spec."""
 
 import math
@@ -7,16 +7,16 @@ import can
 import pytest
 
 from autopilot.config import Params
-from autopilot.core.battery import BatteryLevel, BatteryMonitor
-from autopilot.core.events import Kind
-from autopilot.core.failsafes import Failsafe, FailsafeInputs, Failsafes, FailsafeSettings
-from autopilot.core.modes import Mode
-from autopilot.core.vehicle_state import VehicleState
+from autopilot.core.vehicle.battery import BatteryLevel, BatteryMonitor
+from autopilot.core.vehicle.events import Kind
+from autopilot.core.vehicle.failsafes import Failsafe, FailsafeInputs, Failsafes, FailsafeSettings
+from autopilot.core.vehicle.modes import Mode
+from autopilot.core.vehicle.vehicle_state import VehicleState
 from autopilot.protocol.common import MAV
 from autopilot.protocol.telemetry import Snapshot, Telemetry
 from drivers.can_codec import CanProtocol, ThrusterCodec
 from drivers.can_thrusters import CanThrusterDriver
-from sitl.battery import Pack, PackSpec
+from sitl.plant.battery import Pack, PackSpec
 
 P = Params()
 

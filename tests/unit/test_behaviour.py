@@ -1,4 +1,4 @@
-"""The vehicle per tick (core.behaviour): every mode, the transitions between them, every failsafe
+"""The vehicle per tick (core.vehicle.behaviour): every mode, the transitions between them, every failsafe
 raised and cleared. Expected values come from the mixer's equations and the mission's items,
 not from a run of the code."""
 
@@ -7,14 +7,14 @@ import math
 import pytest
 
 from autopilot.config import Params
-from autopilot.core.behaviour import VehicleBehaviour
-from autopilot.core.events import Cause, Event, Kind
-from autopilot.core.failsafes import Failsafe as F
-from autopilot.core.geo import Home
-from autopilot.core.mission import Mission, MissionItem
-from autopilot.core.mission_store import MissionState, MissionStore
-from autopilot.core.modes import Mode, Route
-from autopilot.core.requests import (
+from autopilot.core.geometry.geo import Home
+from autopilot.core.mission.items import Mission, MissionItem
+from autopilot.core.mission.store import MissionState, MissionStore
+from autopilot.core.vehicle.behaviour import VehicleBehaviour
+from autopilot.core.vehicle.events import Cause, Event, Kind
+from autopilot.core.vehicle.failsafes import Failsafe as F
+from autopilot.core.vehicle.modes import Mode, Route
+from autopilot.core.vehicle.requests import (
     CurrentItemSet,
     GuidedTarget,
     ManualInput,
@@ -23,7 +23,7 @@ from autopilot.core.requests import (
     ParamsChanged,
     SpeedChange,
 )
-from autopilot.core.tick import ItemReached, TickInput
+from autopilot.core.vehicle.tick import ItemReached, TickInput
 from autopilot.types import NavState
 
 ORIGIN = Home(59.88, 10.65)
@@ -270,7 +270,7 @@ def test_disarming_ends_the_route():
     assert s.b.route is None and not s.store.running and (out.rpm_port, out.rpm_stbd) == (0.0, 0.0)
 
 
-# -- a mode change runs exit and enter at once (core.modes) ---------------------------------
+# -- a mode change runs exit and enter at once (core.vehicle.modes) ---------------------------------
 def test_leaving_auto_mid_leg_pauses_the_mission_at_once_not_at_the_next_tick():
     s = Sim().armed_in(Mode.AUTO)
     s.tick()
@@ -313,7 +313,7 @@ def test_leaving_loiter_forgets_the_finished_missions_point():
 
 
 def test_each_mode_is_an_object_of_its_class_and_the_current_one_follows_the_vehicle():
-    from autopilot.core.modes import MODES
+    from autopilot.core.vehicle.modes import MODES
 
     s = Sim()
     s.tick()  # the health the mode checks read
@@ -566,7 +566,7 @@ def test_do_set_home_takes_effect_at_the_waypoint_before_it():
 
 # -- motor test -------------------------------------------------------------------------------
 def test_a_motor_test_turns_the_thrusters_while_disarmed_for_its_time_and_arming_ends_it():
-    from autopilot.core.requests import MotorTest
+    from autopilot.core.vehicle.requests import MotorTest
 
     s = Sim()
     s.b.request(MotorTest(0.25, -0.1, 1.0), s.t)

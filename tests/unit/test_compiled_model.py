@@ -1,4 +1,4 @@
-"""sitl.compiled_model (numba) against the reference RK4 of sitl.model, to 1e-12."""
+"""sitl.plant.compiled_model (numba) against the reference RK4 of sitl.plant.model, to 1e-12."""
 
 import os
 import subprocess
@@ -8,9 +8,9 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from autopilot.core.hull import COEFFICIENTS, Hull
-from sitl import compiled_model
-from sitl.model import rk4_components, rk4_step
+from autopilot.core.model.hull import COEFFICIENTS, Hull
+from sitl.plant import compiled_model
+from sitl.plant.model import rk4_components, rk4_step
 
 pytestmark = pytest.mark.skipif(not compiled_model.AVAILABLE, reason="numba not installed (pip install .[jit])")
 H = 0.02
@@ -70,7 +70,7 @@ def test_rk4_step_on_lanes_follows_a_new_hull():
 
 
 def test_uuv_numba_0_runs_the_reference():
-    code = "from sitl import compiled_model; print(compiled_model.AVAILABLE)"
+    code = "from sitl.plant import compiled_model; print(compiled_model.AVAILABLE)"
     out = subprocess.run(
         [sys.executable, "-c", code],
         env={**os.environ, "UUV_NUMBA": "0"},
@@ -83,7 +83,7 @@ def test_uuv_numba_0_runs_the_reference():
 
 
 def test_the_thrusters_lag_on_lanes_equals_the_reference(monkeypatch):
-    from sitl.thrusters import ThrusterBank, ThrusterSpec
+    from sitl.plant.thrusters import ThrusterBank, ThrusterSpec
 
     rng = np.random.default_rng(11)
     commands = [(rng.uniform(-2600, 2600, 70), rng.uniform(-2600, 2600, 70)) for _ in range(50)]

@@ -1,6 +1,6 @@
-"""sitl.compiled_pilot (numba) against the core's numpy lane code, the reference, to 1e-12.
+"""sitl.sim.compiled_pilot (numba) against the core's numpy lane code, the reference, to 1e-12.
 
-Each slot of autopilot.core.lane_kernels is driven through the core object that uses it (an ESO,
+Each slot of autopilot.core.lanes.kernels is driven through the core object that uses it (an ESO,
 a TD, the mixer, the thruster health), once with the slots empty and once filled; a counter
 proves the compiled function really ran. Edge lanes: no new sample, a NaN sample, samples
 between input records, inputs beyond the thrusters' limits, non-finite requests, finished lanes.
@@ -13,13 +13,14 @@ import numpy as np
 import pytest
 
 from autopilot.config import Params
-from autopilot.core import lane_kernels
 from autopilot.core.control.eso import HeadingESO, SurgeESO, predict_chain
 from autopilot.core.control.input_history import InputHistory
 from autopilot.core.control.td import TrackingDifferentiator
-from autopilot.core.mixer import Mixer
-from autopilot.core.thruster_health import ThrusterHealth
-from sitl import compiled_model, compiled_pilot
+from autopilot.core.lanes import kernels as lane_kernels
+from autopilot.core.model.mixer import Mixer
+from autopilot.core.vehicle.thruster_health import ThrusterHealth
+from sitl.plant import compiled_model
+from sitl.sim import compiled_pilot
 
 pytestmark = pytest.mark.skipif(not compiled_model.AVAILABLE, reason="numba not installed (pip install .[jit])")
 H = 0.02
@@ -170,7 +171,7 @@ def test_los_guidance_on_lanes_equals_the_reference(settings):
     """Lanes crossing waypoints (switching, completing the mission), a waypoint with its own
     radius and speed, others NaN (the parameters), a sideslip filter time per lane. The kernels
     are the straight legs' (WP_FILLET = 0): corner arcs run the reference's numpy code."""
-    from autopilot.core.guidance import WaypointGuidance
+    from autopilot.core.guidance.los import WaypointGuidance
 
     params = Params().replace(WP_FILLET=0, **settings)
     wps_x, wps_y = np.array([20.0, 40.0, 40.0]), np.array([0.0, 15.0, 40.0])
@@ -243,7 +244,7 @@ def test_the_heading_law_and_the_finite_test_equal_the_reference():
 
 
 def test_the_finite_test_of_lanes_equals_the_reference():
-    from autopilot.core.elementwise import all_finite
+    from autopilot.core.lanes.elementwise import all_finite
 
     rng = np.random.default_rng(13)
     xs = [rng.normal(size=N) for _ in range(5)]
@@ -291,9 +292,9 @@ def test_the_thruster_health_equals_the_reference(given):
 
 def test_a_batch_of_vehicles_with_ideal_and_drawn_nav_equals_the_reference():
     """Ideal nav takes the per-tick ESO updates, drawn nav the timed corrections: every slot runs."""
-    from sitl.closed_loop import monte_carlo_inputs, simulate_batch
-    from sitl.scenario import load_scenario
-    from sitl.sensors import draw_conditions
+    from sitl.plant.sensors import draw_conditions
+    from sitl.scenarios.scenario import load_scenario
+    from sitl.sim.closed_loop import monte_carlo_inputs, simulate_batch
 
     sc = replace(load_scenario("paper-disturbance"), max_time_s=12.0)
     speed, direction, factors = monte_carlo_inputs(12, 7)

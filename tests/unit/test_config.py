@@ -6,7 +6,7 @@ import pytest
 
 from autopilot.config import PARAMS, SPECS, ConfigError, Params, load_yaml, params_from_mapping
 from autopilot.resources import config_dir, config_file
-from sitl.scenario import load_scenario, scenario_from_mapping, scenario_names
+from sitl.scenarios.scenario import load_scenario, scenario_from_mapping, scenario_names
 
 
 def test_declarations_fit_mavlink_and_defaults_are_in_range():

@@ -9,8 +9,8 @@ from autopilot.config import Params
 from autopilot.core.control.ds_adrc import DsAdrcHeading, DsAdrcSurge
 from autopilot.core.control.dsc import DscHeading
 from autopilot.core.control.pid import PidHeading, PidSurge
-from autopilot.core.hull import Hull
-from sitl.model import rk4_components
+from autopilot.core.model.hull import Hull
+from sitl.plant.model import rk4_components
 
 H = 0.02
 HULL = Hull()

@@ -16,10 +16,10 @@ FLAG = re.compile(r"--[a-z][a-z0-9-]*(?![\w-])")
 
 def _parsers():
     from autopilot.runtime.cli import build_parser as autopilot
-    from sitl.identify_cli import build_parser as identify
-    from sitl.sim_cli import build_parser as sim
-    from sitl.sitl_cli import build_parser as sitl
-    from sitl.tune_cli import build_parser as tune
+    from sitl.cli.uuv_identify import build_parser as identify
+    from sitl.cli.uuv_sim import build_parser as sim
+    from sitl.cli.uuv_sitl import build_parser as sitl
+    from sitl.cli.uuv_tune import build_parser as tune
 
     return {
         "uuv-autopilot": autopilot(),
@@ -128,8 +128,8 @@ def test_the_vehicle_configs_in_the_docs_load_as_the_autopilot_loads_them(tmp_pa
 def test_the_scenario_nav_and_the_campaign_in_the_docs_load():
     import yaml
 
-    from sitl.campaign import load_campaign
-    from sitl.sensors import nav_conditions
+    from sitl.plant.sensors import nav_conditions
+    from sitl.sim.campaign import load_campaign
 
     (nav,) = _yaml_blocks("navigation.md")
     nav_conditions(yaml.safe_load(nav)["nav"])
@@ -177,9 +177,9 @@ def test_every_shipped_config_file_loads_as_its_kind_is_loaded():
 
     from autopilot.runtime.settings import load_app_config
     from autopilot.runtime.storage import load_mission_file
-    from sitl.campaign import load_campaign
-    from sitl.scenario import load_scenario
-    from sitl.vehicle import load_vehicle
+    from sitl.scenarios.scenario import load_scenario
+    from sitl.scenarios.vehicle import load_vehicle
+    from sitl.sim.campaign import load_campaign
 
     cfg = ROOT / "config"
     load_app_config(cfg / "autopilot.yaml")

@@ -197,7 +197,7 @@ def test_the_client_reads_reports_sends_commands_and_reconnects():
 
 
 def test_sitls_emulated_dvl_talks_the_protocol_the_driver_reads():
-    from sitl.dvl_emulator import DvlEmulator, dead_reckoning_report, velocity_report
+    from sitl.devices.dvl_emulator import DvlEmulator, dead_reckoning_report, velocity_report
 
     async def run():
         emu = DvlEmulator()
@@ -238,7 +238,7 @@ def test_sitls_emulated_dvl_talks_the_protocol_the_driver_reads():
 
 
 def test_the_emulated_dvl_refuses_what_the_real_one_refuses():
-    from sitl.dvl_emulator import DvlEmulator
+    from sitl.devices.dvl_emulator import DvlEmulator
 
     emu = DvlEmulator()
     assert emu._answer(b'{"command": "self_destruct"}')["success"] is False

@@ -1,4 +1,4 @@
-"""Current segments and the environment section of a scenario (sitl/environment.py)."""
+"""Current segments and the environment section of a scenario (sitl/plant/environment.py)."""
 
 import math
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from autopilot.config import ConfigError
-from sitl.environment import Current, Environment
+from sitl.plant.environment import Current, Environment
 
 
 def test_current_is_active_on_its_half_open_interval_only():

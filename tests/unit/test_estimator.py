@@ -1,4 +1,4 @@
-"""Dead reckoning (core.estimator) against hand results: straight lines, the DVL's mounting, a
+"""Dead reckoning (core.navigation.estimator) against hand results: straight lines, the DVL's mounting, a
 heading bias's drift, figure-of-merit gating, a GPS fix's Kalman blend, the variance's growth,
 bottom lock lost."""
 
@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from autopilot.core.estimator import DeadReckoning, EstimatorSettings
+from autopilot.core.navigation.estimator import DeadReckoning, EstimatorSettings
 
 
 def run(est, seconds, dvl_hz=5.0, ahrs_hz=50.0, psi=0.0, vx=1.0, vy=0.0, fom=0.01, valid=True, t0=0.0):
@@ -256,11 +256,11 @@ def test_a_reset_after_agreeing_refusals_is_fed_in_not_stepped():
 
 
 def _turn_in_a_current(est, hull, cur=(0.0, 0.5), lost=(60.0, 120.0), t_end=120.0, bias=None, watch=None):
-    """The MkII (sitl.model's RK4 of eq. 1-2) driven at 40 N surge for t_end s, a 90 deg turn to
+    """The MkII (sitl.plant.model's RK4 of eq. 1-2) driven at 40 N surge for t_end s, a 90 deg turn to
     port 70-85 s (tau_r -6 N m) in a cross-current ``cur``; AHRS at 50 Hz, bottom track at 5 Hz
     (truth, fom 0.01) except inside ``lost``, the thrust told to the estimator each tick.
     Returns the truth's (x, y) at t_end and the true error at the end of the loss."""
-    from sitl.model import over_ground, rk4_components
+    from sitl.plant.model import over_ground, rk4_components
 
     s = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     h = 0.02
@@ -284,7 +284,7 @@ def _turn_in_a_current(est, hull, cur=(0.0, 0.5), lost=(60.0, 120.0), t_end=120.
 
 
 def test_without_lock_it_dead_reckons_on_the_hull_model_plus_the_current_it_learnt_across_a_turn():
-    from autopilot.core.hull import Hull
+    from autopilot.core.model.hull import Hull
 
     hull = Hull()
     est = DeadReckoning(EstimatorSettings(heading_sigma_rad=0.0), hull=hull)
@@ -299,7 +299,7 @@ def test_without_lock_it_dead_reckons_on_the_hull_model_plus_the_current_it_lear
 
 
 def test_a_current_learnt_wrong_shows_in_the_position_uncertainty_while_lock_is_lost():
-    from autopilot.core.hull import Hull
+    from autopilot.core.model.hull import Hull
 
     hull = Hull()
     s = EstimatorSettings(heading_sigma_rad=0.0, water_sigma_ms=0.0, position_walk_ms=0.0)
@@ -320,7 +320,7 @@ def test_a_current_learnt_wrong_shows_in_the_position_uncertainty_while_lock_is_
 
 
 def test_no_thrust_told_no_water_model():
-    from autopilot.core.hull import Hull
+    from autopilot.core.model.hull import Hull
 
     est = DeadReckoning(EstimatorSettings(), hull=Hull())
     t = run(est, 10.0, fom=0.01)  # the DVL, never the thrust
@@ -330,7 +330,7 @@ def test_no_thrust_told_no_water_model():
 
 
 def test_refused_fixes_are_told_at_the_first_then_at_most_every_10_s_with_how_many():
-    from autopilot.core.estimator import RefusalNotice
+    from autopilot.core.navigation.estimator import RefusalNotice
 
     est = DeadReckoning(EstimatorSettings(spread_s=0.0), position_sigma_m=1.0)
     note = RefusalNotice(10.0)
@@ -352,7 +352,7 @@ def test_refused_fixes_are_told_at_the_first_then_at_most_every_10_s_with_how_ma
 
 def test_the_status_ratios_are_the_filters_innovations():
     """EKF_STATUS_REPORT's ratios as ArduPilot's: innovation over its gate (a fix 3 sigma off is 1.0)."""
-    from autopilot.core.estimator import estimator_status
+    from autopilot.core.navigation.estimator import estimator_status
 
     est = DeadReckoning(EstimatorSettings(spread_s=0.0, fix_gate=3.0, heading_sigma_rad=0.0), position_sigma_m=0.0)
     est.ahrs(0.0, 0.0, 0.0)
@@ -365,9 +365,9 @@ def test_the_status_ratios_are_the_filters_innovations():
 
 
 def test_one_vehicles_nav_state_stays_in_floats_through_fixes_and_current_updates():
-    """The pilot takes floats as one vehicle and arrays as lanes (core.elementwise): a numpy scalar
+    """The pilot takes floats as one vehicle and arrays as lanes (core.lanes.elementwise): a numpy scalar
     leaking from the filter's matrices into x made SITL's pilot stop its thrusters."""
-    from autopilot.core.hull import Hull
+    from autopilot.core.model.hull import Hull
 
     est = DeadReckoning(EstimatorSettings(), hull=Hull())
     for i in range(200):

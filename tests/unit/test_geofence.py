@@ -7,15 +7,15 @@ from pathlib import Path
 import pytest
 
 from autopilot.config import Params
-from autopilot.core.behaviour import VehicleBehaviour
-from autopilot.core.events import Kind
-from autopilot.core.failsafes import Failsafe
-from autopilot.core.geo import Home
-from autopilot.core.geofence import Fence, FenceCmd, FenceStore, Zone, fence_error, fence_from_items
-from autopilot.core.mission import Mission, MissionItem, Result
-from autopilot.core.mission_store import MissionStore
-from autopilot.core.modes import Mode
-from autopilot.core.tick import TickInput
+from autopilot.core.geometry.geo import Home
+from autopilot.core.mission.geofence import Fence, FenceCmd, FenceStore, Zone, fence_error, fence_from_items
+from autopilot.core.mission.items import Mission, MissionItem, Result
+from autopilot.core.mission.store import MissionStore
+from autopilot.core.vehicle.behaviour import VehicleBehaviour
+from autopilot.core.vehicle.events import Kind
+from autopilot.core.vehicle.failsafes import Failsafe
+from autopilot.core.vehicle.modes import Mode
+from autopilot.core.vehicle.tick import TickInput
 from autopilot.protocol.common import MAV
 from autopilot.protocol.endpoint import VehicleEndpoint
 from autopilot.protocol.fence import FenceReplaced

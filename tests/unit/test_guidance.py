@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from autopilot.config import Params
-from autopilot.core.angles import wrap_pi as wrap
-from autopilot.core.guidance import WaypointGuidance, los_angle, sideslip
+from autopilot.core.geometry.angles import wrap_pi as wrap
+from autopilot.core.guidance.los import WaypointGuidance, los_angle, sideslip
 
 H = 0.02
 DELTA = 6.0
@@ -201,7 +201,7 @@ def _on_course(chi, **kw):
 
 
 def test_the_current_crab_is_the_triangle_s_angle():
-    from autopilot.core.guidance import current_crab
+    from autopilot.core.guidance.los import current_crab
 
     # heading north through water at 1 m/s, a 0.5 m/s current from the west: bow 30 deg to port
     assert current_crab(0.0, 0.5, 0.0, 1.0) == pytest.approx(math.asin(0.5))

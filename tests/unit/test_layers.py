@@ -10,30 +10,40 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
 
+# the core's packages bottom up: each may import those before it (and the config, the types)
+CORE_ORDER = ("lanes", "geometry", "model", "navigation", "guidance", "control", "pilot", "mission", "vehicle")
+CORE = tuple(f"autopilot.core.{name}" for name in CORE_ORDER)
+# SITL's packages bottom up: each may import those before it and any layer of the autopilot and
+# the drivers (it stands in for the hardware around the real autopilot)
+SITL_ORDER = ("plant", "scenarios", "devices", "sim", "bringup", "ground_station", "cli")
+SITL = tuple(f"sitl.{name}" for name in SITL_ORDER)
+AUTOPILOT = {"autopilot.config", "autopilot.types", *CORE}
+
 # layer -> the project's layers it may import (stdlib and third-party packages are not checked)
 ALLOWED = {
-    "autopilot.core": {"autopilot.config", "autopilot.types"},
-    "autopilot.types": {"autopilot.core"},  # NavState's components are core.elementwise values
+    **{layer: {"autopilot.config", "autopilot.types", *CORE[:k]} for k, layer in enumerate(CORE)},
+    "autopilot.types": {"autopilot.core.lanes"},  # NavState's components are elementwise values
     "autopilot.config": set(),
     "autopilot.param_files": {"autopilot.config"},  # parameter sets as the files ground stations load
-    "autopilot.reference": {"autopilot.config", "autopilot.core"},  # prints the generated docs tables
+    "autopilot.reference": {"autopilot.config", *CORE},  # prints the generated docs tables
     "autopilot.resources": set(),
-    "autopilot.protocol": {"autopilot.config", "autopilot.core", "autopilot.types"},
-    "drivers": {"autopilot.config", "autopilot.core", "autopilot.resources", "autopilot.types"},
-    "autopilot.runtime": {
-        "autopilot.config",
-        "autopilot.core",
-        "autopilot.protocol",
-        "autopilot.resources",
-        "autopilot.types",
-        "drivers",
-    },
+    "autopilot.protocol": AUTOPILOT,
+    "drivers": {*AUTOPILOT, "autopilot.resources"},
+    "autopilot.runtime": {*AUTOPILOT, "autopilot.protocol", "autopilot.resources", "drivers"},
 }
+ALLOWED["autopilot.core.lanes"] = set()  # below the types: floats and arrays only
+EDGE = set(ALLOWED) | {"autopilot.param_files", "autopilot.reference", "autopilot.resources"}
+ALLOWED |= {layer: EDGE | set(SITL[:k]) for k, layer in enumerate(SITL)}
 
 
 def _layer(module: str) -> str:
+    """The layer a module belongs to: a core or SITL package, else the top two names."""
     parts = module.split(".")
-    return ".".join(parts[:2]) if parts[0] == "autopilot" and len(parts) > 1 else parts[0]
+    if parts[:2] == ["autopilot", "core"] and len(parts) > 2:
+        return ".".join(parts[:3])
+    if parts[0] in ("autopilot", "sitl") and len(parts) > 1:
+        return ".".join(parts[:2])
+    return parts[0]
 
 
 def _imports(path: Path, root: Path = ROOT) -> list[tuple[int, str]]:
@@ -53,7 +63,7 @@ def _imports(path: Path, root: Path = ROOT) -> list[tuple[int, str]]:
 
 
 def _modules():
-    for top in ("autopilot", "drivers"):
+    for top in ("autopilot", "drivers", "sitl"):
         yield from sorted((ROOT / top).rglob("*.py"))
 
 
@@ -62,12 +72,13 @@ def test_the_layer_check_sees_a_forbidden_import(tmp_path):
     is written to a copy of the package's place, never into the source tree)."""
     fake = tmp_path / "autopilot" / "core" / "_layer_probe.py"
     fake.parent.mkdir(parents=True)
-    fake.write_text("from ..runtime import loop\nimport sitl.model\n")
+    fake.write_text("from ..runtime import loop\nimport sitl.plant.model\n")
     found = [name for _, name in _imports(fake, root=tmp_path)]
-    assert found == ["autopilot.runtime", "sitl.model"]
+    assert found == ["autopilot.runtime", "sitl.plant.model"]
 
 
-def test_no_module_of_the_autopilot_or_the_drivers_imports_the_simulator_or_a_layer_above_it():
+def test_every_module_imports_only_the_layers_below_its_own():
+    """The autopilot and the drivers never the simulator; the core's and SITL's packages downwards."""
     bad = []
     for path in _modules():
         own = _layer(".".join(path.relative_to(ROOT).with_suffix("").parts))
@@ -116,7 +127,7 @@ VEHICLE_ORDER = ("events", "modes", "failsafes", "vehicle_state", "tick", "missi
 def test_the_vehicle_modules_import_upwards_only():
     bad = []
     for i, name in enumerate(VEHICLE_ORDER):
-        path = ROOT / "autopilot" / "core" / f"{name}.py"
+        path = ROOT / "autopilot" / "core" / "vehicle" / f"{name}.py"
         tree = ast.parse(path.read_text())
         deferred = {
             id(n)
@@ -126,14 +137,16 @@ def test_the_vehicle_modules_import_upwards_only():
             if isinstance(n, ast.ImportFrom)
         }  # TYPE_CHECKING and lazy imports
         for node in ast.walk(tree):
-            if isinstance(node, ast.ImportFrom) and node.level == 1 and id(node) not in deferred:
-                later = node.module in VEHICLE_ORDER[i + 1 :] or node.module == name
-                if later:
-                    bad.append(f"core/{name}.py:{node.lineno} imports core.{node.module}")
+            if isinstance(node, ast.ImportFrom) and id(node) not in deferred:
+                module = node.module.removeprefix("autopilot.core.vehicle.")
+                if module in VEHICLE_ORDER[i + 1 :] or module == name:
+                    bad.append(f"core/vehicle/{name}.py:{node.lineno} imports {node.module}")
     assert not bad, "\n".join(bad)
 
 
 def test_the_protocol_reads_the_mode_registry_not_the_behaviour():
     for path in sorted((ROOT / "autopilot" / "protocol").glob("*.py")):
         names = [name for _, name in _imports(path)]
-        assert not any(n.startswith(("autopilot.core.behaviour", "autopilot.core.mission_run")) for n in names), path
+        assert not any(
+            n.startswith(("autopilot.core.vehicle.behaviour", "autopilot.core.vehicle.mission_run")) for n in names
+        ), path

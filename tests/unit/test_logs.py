@@ -6,7 +6,7 @@ import struct
 
 import pytest
 
-from autopilot.core.record import COLUMNS, TickRecord, format_row
+from autopilot.core.vehicle.record import COLUMNS, TickRecord, format_row
 from autopilot.runtime.control_log import ControlLog
 from autopilot.runtime.tlog import TlogWriter
 

@@ -1,12 +1,12 @@
-"""sitl.metrics: the figures of N lanes at once equal each lane's own run_metrics."""
+"""sitl.sim.metrics: the figures of N lanes at once equal each lane's own run_metrics."""
 
 import math
 
 import numpy as np
 import pytest
 
-from autopilot.core.thruster_health import ThrusterHealth
-from sitl.metrics import batch_metrics, run_metrics
+from autopilot.core.vehicle.thruster_health import ThrusterHealth
+from sitl.sim.metrics import batch_metrics, run_metrics
 
 DT = 0.1
 

@@ -5,9 +5,8 @@ import math
 
 import pytest
 
-from autopilot.core.geo import Home
-from autopilot.core.mission import Cmd, Frame, Mission, MissionItem, plan_legs
-from autopilot.core.mission_files import (
+from autopilot.core.geometry.geo import Home
+from autopilot.core.mission.files import (
     MissionFileError,
     format_plan,
     format_wpl,
@@ -15,6 +14,7 @@ from autopilot.core.mission_files import (
     parse_plan,
     parse_wpl,
 )
+from autopilot.core.mission.items import Cmd, Frame, Mission, MissionItem, plan_legs
 from autopilot.resources import config_file
 from autopilot.runtime.storage import load_mission_file
 

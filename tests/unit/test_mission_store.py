@@ -3,9 +3,9 @@ persistence interface (a refused write keeps the old mission whole)."""
 
 import pytest
 
-from autopilot.core.geo import Home
-from autopilot.core.mission import Mission, MissionItem
-from autopilot.core.mission_store import MissionStore, StoreError
+from autopilot.core.geometry.geo import Home
+from autopilot.core.mission.items import Mission, MissionItem
+from autopilot.core.mission.store import MissionStore, StoreError
 
 HOME = Home(59.88, 10.65)
 

@@ -8,7 +8,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from autopilot.config import Params
-from autopilot.core.mixer import Mixer
+from autopilot.core.model.mixer import Mixer
 
 MIX = Mixer(Params())  # arm 0.2 m, 80 N, 2000 rpm
 ARM, TMAX = 0.2, 80.0

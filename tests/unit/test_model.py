@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from autopilot.core.hull import Hull, accelerations
-from sitl.model import MkIIModel, over_ground, rk4_components
-from sitl.thrusters import ThrusterBank, ThrusterSpec, thrust_n
+from autopilot.core.model.hull import Hull, accelerations
+from sitl.plant.model import MkIIModel, over_ground, rk4_components
+from sitl.plant.thrusters import ThrusterBank, ThrusterSpec, thrust_n
 
 
 def test_input_gains_match_paper_notes():
@@ -143,7 +143,7 @@ def test_a_real_thruster_gives_less_astern_none_in_its_dead_band_and_spins_down_
 )
 def test_a_scenarios_thrusters_section_names_what_is_wrong(section, needle):
     from autopilot.config import ConfigError
-    from sitl.scenario import scenario_from_mapping
+    from sitl.scenarios.scenario import scenario_from_mapping
 
     base = {"path": [[10, 0]], "thrusters": section}
     with pytest.raises(ConfigError) as e:

@@ -8,7 +8,7 @@ import pytest
 from autopilot.config import Params
 from autopilot.core.control.ds_adrc import DsAdrcHeading
 from autopilot.core.control.eso import HeadingESO, SurgeESO
-from autopilot.core.nav_stats import ChannelStats, bandwidth_scale
+from autopilot.core.navigation.nav_stats import ChannelStats, bandwidth_scale
 
 
 def sampled(rate_hz: float, sigma: float, n: int = 600, jitter: float = 0.1, seed: int = 2, psi0: float = 0.0):

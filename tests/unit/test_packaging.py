@@ -34,4 +34,4 @@ def test_wheel_contains_every_config_file(tmp_path):
         if p.is_file() and p.suffix in (".yaml", ".dbc", ".plan", ".waypoints")
     }
     assert shipped and shipped <= names, sorted(shipped - names)
-    assert "autopilot/core/pilot.py" in names and "sitl/model.py" in names
+    assert "autopilot/core/pilot.py" in names and "sitl/plant/model.py" in names

@@ -1,4 +1,4 @@
-"""Corner paths (core.path) against their geometry, and the guidance flying them."""
+"""Corner paths (core.guidance.path) against their geometry, and the guidance flying them."""
 
 import math
 
@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from autopilot.config import Params
-from autopilot.core.guidance import WaypointGuidance
-from autopilot.core.path import FILLET, NONE, PIVOT, build_corners, path_error, planned_path
+from autopilot.core.guidance.los import WaypointGuidance
+from autopilot.core.guidance.path import FILLET, NONE, PIVOT, build_corners, path_error, planned_path
 
 H = 0.02
 RATE = math.radians(8.0)
@@ -132,7 +132,7 @@ def test_path_error_is_what_the_guidance_reports():
     got, on_arc = path_error([p[0] for p in pts], [p[1] for p in pts], g.corners, ks, xs, ys)
     np.testing.assert_allclose(got, eps, atol=1e-12)
     assert list(on_arc) == arcs and any(arcs) and not all(arcs)
-    from autopilot.core.path import distance_to_path
+    from autopilot.core.guidance.path import distance_to_path
 
     # beyond the first metre (before the start point a line's distance is not the segment's)
     np.testing.assert_allclose(distance_to_path(xs[20:], ys[20:], path), np.abs(eps[20:]), atol=0.01)

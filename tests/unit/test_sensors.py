@@ -1,4 +1,4 @@
-"""Nav sensor model (sitl/sensors.py): sample instants, latency, holding, noise, outages, config errors."""
+"""Nav sensor model (sitl/plant/sensors.py): sample instants, latency, holding, noise, outages, config errors."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from autopilot.config import ConfigError
-from sitl.scenario import scenario_from_mapping
-from sitl.sensors import IDEAL, PRESETS, NavConditions, NavSensor, draw_conditions, nav_conditions
+from sitl.plant.sensors import IDEAL, PRESETS, NavConditions, NavSensor, draw_conditions, nav_conditions
+from sitl.scenarios.scenario import scenario_from_mapping
 
 H = 0.02
 

@@ -1,4 +1,4 @@
-"""Station keeping (core.station_keeping) and the mixer's bounded astern thrust it uses: the law's
+"""Station keeping (core.guidance.station_keeping) and the mixer's bounded astern thrust it uses: the law's
 geometry by hand, the mixer against its limits, and the closed loop in a current."""
 
 import math
@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from autopilot.config import Params
-from autopilot.core.mixer import Mixer
+from autopilot.core.guidance.station_keeping import R_STOP_FRACTION, StationKeeping
+from autopilot.core.model.mixer import Mixer
 from autopilot.core.pilot import LOITER_REVERSE_MAX, Pilot
-from autopilot.core.station_keeping import R_STOP_FRACTION, StationKeeping
-from autopilot.core.thruster_health import ThrusterHealth
+from autopilot.core.vehicle.thruster_health import ThrusterHealth
 
 P = Params()
 R, GAIN, VMIN, VMAX = P["LOIT_RADIUS"], P["LOIT_SPEED_GAIN"], P["LOIT_SPEED_MIN"], P["WP_SPEED"]
@@ -112,10 +112,10 @@ def test_loiter_in_half_a_metre_per_second_of_current_stays_near_the_point_witho
     """The closed loop (Pilot + MkII model), 2 min in 0.5 m/s of current; also from astern with
     10 Hz navigation and the paper's yaw disturbance (which once drove a stern-first approach
     away for ever). The issue's bar is 3 m RMS over 5 min (bench/bench_loiter.py measures that)."""
-    from sitl.closed_loop import _fly, _initial_state, _nav
-    from sitl.scenario import scenario_from_mapping
-    from sitl.sensors import PRESETS, NavSensor
-    from sitl.thrusters import ThrusterBank, ThrusterSpec
+    from sitl.plant.sensors import PRESETS, NavSensor
+    from sitl.plant.thrusters import ThrusterBank, ThrusterSpec
+    from sitl.scenarios.scenario import scenario_from_mapping
+    from sitl.sim.closed_loop import _fly, _initial_state, _nav
 
     env = {"current": {"speed_ms": 0.5, "direction_deg": towards}}
     if disturbance:

@@ -1,4 +1,4 @@
-"""The identification manoeuvre (core.sysid) and SYSID mode (core.modes.SysidMode): the schedule
+"""The identification manoeuvre (core.guidance.sysid) and SYSID mode (core.vehicle.modes.SysidMode): the schedule
 against its table, the excitation each segment gives, and how the mode ends."""
 
 import math
@@ -7,10 +7,7 @@ import pytest
 from test_behaviour import ARM, MAX_N, Sim, said
 
 from autopilot.config import Params
-from autopilot.core.events import Cause, Kind
-from autopilot.core.failsafes import Failsafe as F
-from autopilot.core.modes import Mode
-from autopilot.core.sysid import (
+from autopilot.core.guidance.sysid import (
     DURATION_S,
     PRBS_S,
     SETTLE_MEAN_S,
@@ -23,6 +20,9 @@ from autopilot.core.sysid import (
     SysidSettings,
     prbs_switches,
 )
+from autopilot.core.vehicle.events import Cause, Kind
+from autopilot.core.vehicle.failsafes import Failsafe as F
+from autopilot.core.vehicle.modes import Mode
 
 S = SysidSettings.from_params(Params())
 
@@ -117,7 +117,7 @@ def test_sysid_flies_the_manoeuvre_with_the_pilots_mixer_and_logs_its_segment():
     out = s.tick()
     assert out.pilot is not None and out.pilot.guidance.segment is Segment.SETTLE
     assert out.rpm_port > 0.0 and out.rpm_stbd > 0.0  # holding SID_SPEED from rest: both ahead
-    from autopilot.core.tick import TickInput
+    from autopilot.core.vehicle.tick import TickInput
 
     rec = s.b.record(TickInput(inp_t, s.nav(), True, True), out)
     assert (rec.mode, rec.sysid) == ("SYSID", int(Segment.SETTLE))

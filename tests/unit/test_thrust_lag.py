@@ -1,5 +1,5 @@
-"""core.thrust_lag: the commanded thrust through the motors' first-order lag, against the lag's
-closed form and against the SITL plant's thruster model (sitl.thrusters), which it mirrors."""
+"""core.model.thrust_lag: the commanded thrust through the motors' first-order lag, against the lag's
+closed form and against the SITL plant's thruster model (sitl.plant.thrusters), which it mirrors."""
 
 import math
 
@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from autopilot.config import Params
-from autopilot.core.mixer import Mixer
-from autopilot.core.thrust_lag import ThrustLag
-from sitl.thrusters import ThrusterBank, ThrusterSpec
+from autopilot.core.model.mixer import Mixer
+from autopilot.core.model.thrust_lag import ThrustLag
+from sitl.plant.thrusters import ThrusterBank, ThrusterSpec
 
 H = 0.02
 K = 80.0 / 2000.0**2  # N/rpm^2, the MkII's thrusters
@@ -74,7 +74,7 @@ def test_a_reversal_takes_the_down_lag_and_astern_thrust_the_astern_ratio():
 
 
 def test_the_model_follows_the_plants_thrusters():
-    """The same commands through sitl.thrusters' bank with those lags give the same thrust."""
+    """The same commands through sitl.plant.thrusters' bank with those lags give the same thrust."""
     p = Params().replace(THR_TAU_UP=0.1, THR_TAU_DN=0.3, THR_ASTERN=0.7)
     bank = ThrusterBank(ThrusterSpec(time_constant_s=0.1, spin_down_s=0.3, astern_ratio=0.7))
     lag = ThrustLag(p, Mixer(p))

@@ -1,11 +1,11 @@
-"""Thruster health (autopilot/core/thruster_health.py) against hand-counted signals."""
+"""Thruster health (autopilot/core/vehicle/thruster_health.py) against hand-counted signals."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from autopilot.core.thruster_health import ThrusterHealth
+from autopilot.core.vehicle.thruster_health import ThrusterHealth
 
 DT = 0.02
 

@@ -1,4 +1,4 @@
-"""uuv-tune's pure parts (sitl.tune) and the parameter files it writes (autopilot.param_files),
+"""uuv-tune's pure parts (sitl.bringup.tune) and the parameter files it writes (autopilot.param_files),
 the MAVProxy one read back by pymavlink's own loader (what MAVProxy's `param load` runs)."""
 
 import pytest
@@ -7,8 +7,8 @@ import yaml
 from autopilot.config import Params, params_from_mapping
 from autopilot.core.control.eso import heading_gains, surge_gains
 from autopilot.param_files import to_mavproxy, to_qgc, to_yaml
-from sitl.tune import candidates, choose, hull_sd, model_params
-from sitl.vehicle import load_vehicle, vehicle_from_mapping
+from sitl.bringup.tune import candidates, choose, hull_sd, model_params
+from sitl.scenarios.vehicle import load_vehicle, vehicle_from_mapping
 
 P = Params()
 CHOSEN = {"ADH_B0": 0.0451, "ADS_B0": 0.0197, "THR_ASTERN": 0.7, "ADH_K1": 1.5, "PILOT_CTRL": 0, "NAV_PRED": 1}

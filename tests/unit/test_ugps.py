@@ -1,15 +1,15 @@
 """The Water Linked Underwater GPS driver (drivers.ugps) against its published API: the bodies,
 the fixes' dating, repeats, no fix yet, the locator's depth, and a topside that errs, stalls or
-goes away -- over real loopback sockets against the emulated topside (sitl.ugps_emulator)."""
+goes away -- over real loopback sockets against the emulated topside (sitl.devices.ugps_emulator)."""
 
 import asyncio
 import json
 
 import pytest
 
-from autopilot.core.geo import Home
+from autopilot.core.geometry.geo import Home
 from drivers.ugps import UgpsClient, UgpsError, UgpsProtocol, parse_acoustic, parse_global, parse_url
-from sitl.ugps_emulator import UgpsEmulator
+from sitl.devices.ugps_emulator import UgpsEmulator
 
 HOME = Home(59.88, 10.65)
 

@@ -1,14 +1,14 @@
-"""Vehicle files (sitl.vehicle) and uuv-identify's command line: bad input is refused by name."""
+"""Vehicle files (sitl.scenarios.vehicle) and uuv-identify's command line: bad input is refused by name."""
 
 from dataclasses import replace
 
 import pytest
 
 from autopilot.config import ConfigError
-from autopilot.core.hull import Hull
-from sitl.identify_cli import main as identify_main
-from sitl.scenario import load_scenario
-from sitl.vehicle import load_vehicle, vehicle_from_mapping
+from autopilot.core.model.hull import Hull
+from sitl.cli.uuv_identify import main as identify_main
+from sitl.scenarios.scenario import load_scenario
+from sitl.scenarios.vehicle import load_vehicle, vehicle_from_mapping
 
 
 def test_the_shipped_vehicles_load_and_the_mkii_is_table_1():

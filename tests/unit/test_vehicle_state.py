@@ -1,17 +1,18 @@
-"""Arming, modes and each row of the failsafe table (core.vehicle_state, core.modes, core.failsafes);
-the events they make and the text derived from them (core.events)."""
+"""Arming, modes and each row of the failsafe table (core.vehicle.vehicle_state, core.vehicle.modes,
+core.vehicle.failsafes); the events they make and the text derived from them (core.vehicle.events)."""
 
 from dataclasses import replace
 from pathlib import Path
 
 import pytest
 
-from autopilot.core.battery import BatteryLevel
-from autopilot.core.events import Cause, Event, Kind
-from autopilot.core.failsafes import (
+from autopilot.config import PARAMS, Params
+from autopilot.core.navigation.bottom_lock import BottomLockTimer, crab_after_s
+from autopilot.core.vehicle.battery import BatteryLevel
+from autopilot.core.vehicle.events import Cause, Event, Kind
+from autopilot.core.vehicle.failsafes import (
     TABLE,
     Action,
-    BottomLockTimer,
     Failsafe,
     FailsafeInputs,
     Failsafes,
@@ -19,8 +20,8 @@ from autopilot.core.failsafes import (
     acting_in,
     failsafe_table,
 )
-from autopilot.core.modes import MODES, Mode, mode_table
-from autopilot.core.vehicle_state import Health, VehicleState
+from autopilot.core.vehicle.modes import MODES, Mode, mode_table
+from autopilot.core.vehicle.vehicle_state import Health, VehicleState
 
 GOOD = Health(nav_fresh=True, thrusters_ok=True, mission_ready=True, home_set=True)
 OK = FailsafeInputs(nav_fresh=True, thrusters_ok=True, gcs_age_s=0.5, home_set=True)
@@ -305,3 +306,13 @@ def test_the_docs_carry_the_generated_failsafe_and_mode_tables():
     doc = (DOCS / "vehicle.md").read_text()
     assert failsafe_table() in doc, "run: python -m autopilot.reference failsafes (into docs/vehicle.md)"
     assert mode_table() in doc, "run: python -m autopilot.reference modes (into docs/vehicle.md)"
+
+
+def test_the_pilot_learns_the_crab_exactly_when_the_bottom_lock_row_says_crab():
+    """crab_after_s (navigation, below the failsafes) reads FS_DVL_ACT's choice: it agrees with
+    the failsafe table's Action for every choice the parameter has."""
+    spec = next(q for q in PARAMS if q.name == "FS_DVL_ACT")
+    for k, choice in enumerate(spec.choices):
+        p = Params().replace(FS_DVL_ACT=k, FS_DVL_TOUT=4.0)
+        assert (crab_after_s(p) == 4.0) is (Action.of(choice) is Action.CRAB), choice
+        assert crab_after_s(p) is None or Action.of(choice) is Action.CRAB

@@ -15,10 +15,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Protocol
 
+from autopilot.core.lanes.elementwise import Value
+from autopilot.core.model.mixer import MixerOutput
 from autopilot.types import NavState
-
-from ..elementwise import Value
-from ..mixer import MixerOutput
 
 
 @dataclass(slots=True)

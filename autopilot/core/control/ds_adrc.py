@@ -24,7 +24,7 @@ total disturbance plus the inputs already applied (:func:`predict_chain`), at mo
 sample is not read as a vehicle standing still.
 
 Observers scheduled by their samples (``NAV_SCHED`` = 1, timed use): each controller measures its
-channel's sample interval and noise (core.nav_stats.ChannelStats) and lowers its ESO's bandwidth
+channel's sample interval and noise (core.navigation.nav_stats.ChannelStats) and lowers its ESO's bandwidth
 where the noise density calls for it (ADH_ESO_WN, ADS_ESO_WN: bandwidth_scale); the heading's
 tau11 spans at least ADH_TAU_SMP heading sample intervals. docs/navigation.md has the rule.
 """
@@ -36,17 +36,16 @@ import math
 import numpy as np
 
 from autopilot.config import Params
+from autopilot.core.control.controller import ControllerInfo
+from autopilot.core.control.eso import HeadingESO, SurgeESO, any_true, predict_chain
+from autopilot.core.control.input_history import InputHistory
+from autopilot.core.control.td import TrackingDifferentiator
+from autopilot.core.geometry.angles import wrap_pi
+from autopilot.core.lanes import kernels as lane_kernels
+from autopilot.core.lanes.elementwise import Value, all_finite, all_true, isfinite, keep_good, maximum, where
+from autopilot.core.model.mixer import MixerOutput
+from autopilot.core.navigation.nav_stats import ChannelStats, bandwidth_scale
 from autopilot.types import NavState
-
-from .. import lane_kernels
-from ..angles import wrap_pi
-from ..elementwise import Value, all_finite, all_true, isfinite, keep_good, maximum, where
-from ..mixer import MixerOutput
-from ..nav_stats import ChannelStats, bandwidth_scale
-from .controller import ControllerInfo
-from .eso import HeadingESO, SurgeESO, any_true, predict_chain
-from .input_history import InputHistory
-from .td import TrackingDifferentiator
 
 # The noise densities at which ADH_ESO_WN / ADS_ESO_WN give the observers' bandwidth (unit^2 s):
 HEADING_NOISE_REF = 1e-5  # rad^2 s: 0.45 deg at 5 Hz, 0.14 deg at 50 Hz

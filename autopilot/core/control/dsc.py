@@ -18,14 +18,13 @@ from __future__ import annotations
 import math
 
 from autopilot.config import Params
-from autopilot.core.hull import Hull, accelerations  # the hull's own equations, at nominal coefficients
+from autopilot.core.control.controller import ControllerInfo
+from autopilot.core.control.td import TrackingDifferentiator
+from autopilot.core.geometry.angles import ne_to_body, wrap_pi
+from autopilot.core.lanes.elementwise import Value, all_finite, isfinite, keep_good, where
+from autopilot.core.model.hull import Hull, accelerations  # the hull's own equations, at nominal coefficients
+from autopilot.core.model.mixer import MixerOutput
 from autopilot.types import NavState
-
-from ..angles import ne_to_body, wrap_pi
-from ..elementwise import Value, all_finite, isfinite, keep_good, where
-from ..mixer import MixerOutput
-from .controller import ControllerInfo
-from .td import TrackingDifferentiator
 
 
 class DscHeading:

@@ -31,10 +31,10 @@ import math
 
 import numpy as np
 
-from .. import lane_kernels
-from ..angles import wrap_pi
-from ..elementwise import Value, clip, maximum, minimum, sign, sqrt, where
-from .input_history import InputHistory
+from autopilot.core.control.input_history import InputHistory
+from autopilot.core.geometry.angles import wrap_pi
+from autopilot.core.lanes import kernels as lane_kernels
+from autopilot.core.lanes.elementwise import Value, clip, maximum, minimum, sign, sqrt, where
 
 _NEW_S = 1e-9  # a sample must be this much newer than the last one taken to count as new
 
@@ -92,7 +92,7 @@ def _catch_up(
     """The estimates ``z`` integrated from t0 to end by ``piece(z, y0, slope, since, hs, u)`` over
     each piece of constant input; lanes: each piece on the lanes it overlaps only, written into
     private copies (the old arrays may still be held, e.g. for keep_good), or all of it by
-    ``compiled(*z, y0, slope, t0, end, segments, *gains, n)`` (a core.lane_kernels slot) if given
+    ``compiled(*z, y0, slope, t0, end, segments, *gains, n)`` (a core.lanes.kernels slot) if given
     and the gains are the same in every lane."""
     if np.ndim(new) == 0:  # one vehicle (its flag may be a numpy bool)
         for _, since, hs, u in _pieces(t0, end, True, inputs, n):

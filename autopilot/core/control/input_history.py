@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 from collections import deque
 
-from ..elementwise import Value
+from autopilot.core.lanes.elementwise import Value
 
 
 class InputHistory:

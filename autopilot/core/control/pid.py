@@ -11,12 +11,11 @@ from __future__ import annotations
 import math
 
 from autopilot.config import Params
+from autopilot.core.control.controller import ControllerInfo
+from autopilot.core.geometry.angles import wrap_pi
+from autopilot.core.lanes.elementwise import Value, all_finite, clip, where
+from autopilot.core.model.mixer import MixerOutput
 from autopilot.types import NavState
-
-from ..angles import wrap_pi
-from ..elementwise import Value, all_finite, clip, where
-from ..mixer import MixerOutput
-from .controller import ControllerInfo
 
 
 def _integrate(i_term, gain_err_h, imax, limit_hi, limit_lo):

@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import lane_kernels
-from ..angles import wrap_pi
-from ..elementwise import Value, clip, sign, sqrt, where
+from autopilot.core.geometry.angles import wrap_pi
+from autopilot.core.lanes import kernels as lane_kernels
+from autopilot.core.lanes.elementwise import Value, clip, sign, sqrt, where
 
 
 def fhan(x1: Value, x2: Value, r: float, h: float) -> Value:

@@ -1,0 +1,1 @@
+"""Angles, frames and latitude/longitude around a home point. Pure."""

@@ -1,0 +1,87 @@
+"""Slots for compiled versions of the lane code a batch of vehicles spends its time in.
+
+The core is numpy only: on (N,) arrays its functions are the reference. A simulator may fill
+these slots with compiled functions of the *same arithmetic* (sitl.sim.compiled_pilot, numba), which
+its tests hold equal to the reference; empty slots (None) run the numpy code. One vehicle on
+floats never looks here: the vehicle flies the reference.
+
+The slots (each as the function named, on arrays; times in s):
+
+- ``heading_catch_up(z1, z2, z3, y0, slope, t0, end, segments, beta1, beta2, beta3, b0, delta, n)``,
+  ``surge_catch_up(z1, z2, y0, slope, t0, end, segments, beta1, beta2, b0, alpha, delta, n)``:
+  an ESO's timed correction from t0 to end over ``segments`` (InputHistory.segments), as
+  core.control.eso._catch_up; the new estimates.
+- ``heading_update(z1, z2, z3, y_prev, psi, u, h, beta1, beta2, beta3, b0, delta, n)``,
+  ``surge_update(z1, z2, y_prev, speed, u, h, beta1, beta2, b0, alpha, delta, n)``: an ESO's
+  update over one tick, as HeadingESO.update, SurgeESO.update; the new estimates.
+- ``predict_chain(x1, x2, accel, b0, t_from, t_to, segments)``: core.control.eso.predict_chain
+  with t_from per lane over ``segments`` (InputHistory.segments); (x1, x2), x2 None if given None.
+- ``heading_law(psi, r, v1, v2, alpha, z3, ok, k1, k2, tau, b0, decay)``: the DS-ADRC heading
+  law after its TD and ESO (core.control.ds_adrc.DsAdrcHeading.step; decay = exp(-h/tau));
+  (s1, s2, u0, out, alpha_new, ok & isfinite(out)).
+- ``all_finite(xs)``: core.lanes.elementwise.all_finite of the tuple ``xs``.
+- ``leg_check(x, y, xk, yk, x0, y0, radius, default_radius, complete, switch_passed)``:
+  core.guidance.los.WaypointGuidance.step's leg test; (distance to the waypoint, reached).
+- ``los_angle_parts(d, beta_i, atan, delta)``: the LOS law's (eps, clip(eps/Delta), |eps| <= Delta)
+  from atan2 of the line of sight; ``los_tail(eps, inside, asin_q, atan_vu, u, beta_i, beta_f,
+  beta_f1, a, order, u0, u1, speed_leg, cruise, complete)``: the rest of its step with the asin and
+  the sideslip's atan2 given (WaypointGuidance._los_compiled); (alpha, beta, beta_f, beta_f1,
+  psi_d, speed_d). The transcendental functions other than sin and cos stay numpy's.
+- ``td_step(v1, v2, target, r, h0, h, angular, rate_max)``: TrackingDifferentiator.step; (v1, v2).
+- ``mix(tau_u, tau_r, arm, max_thrust, k, reverse_max)``: core.model.mixer.Mixer.mix; MixerOutput's
+  ten fields in order.
+- ``health_update(tp, ts, saturated, alive, limit, sat_limit, started, side, reversals, sq, last,
+  sat_steps, steps)``: ThrusterHealth.update, its accumulators updated in place.
+- ``channel_schedule(stats, y, t, ok, w_cfg, w_ref, density_ref, order, tau, tau_samples, scale,
+  tau_now)``: core.navigation.nav_stats.ChannelStats.update on lanes, then bandwidth_scale and tau11's
+  floor into ``scale`` / ``tau_now`` (arrays, in place) where a sample was taken; whether one was
+  (core.control.ds_adrc._schedule).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+heading_catch_up: Callable | None = None
+surge_catch_up: Callable | None = None
+heading_update: Callable | None = None
+surge_update: Callable | None = None
+predict_chain: Callable | None = None
+td_step: Callable | None = None
+mix: Callable | None = None
+health_update: Callable | None = None
+heading_law: Callable | None = None
+all_finite: Callable | None = None
+leg_check: Callable | None = None
+los_angle_parts: Callable | None = None
+los_tail: Callable | None = None
+channel_schedule: Callable | None = None
+
+NAMES = (
+    "heading_catch_up",
+    "surge_catch_up",
+    "heading_update",
+    "surge_update",
+    "predict_chain",
+    "heading_law",
+    "td_step",
+    "mix",
+    "health_update",
+    "all_finite",
+    "leg_check",
+    "los_angle_parts",
+    "los_tail",
+    "channel_schedule",
+)
+
+
+def install(kernels: dict[str, Callable | None]) -> None:
+    """Fill (or, with None, empty) the named slots."""
+    unknown = set(kernels) - set(NAMES)
+    if unknown:
+        raise KeyError(f"no lane kernel slot {sorted(unknown)}")
+    globals().update(kernels)
+
+
+def installed() -> dict[str, Callable | None]:
+    return {name: globals()[name] for name in NAMES}

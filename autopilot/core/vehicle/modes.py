@@ -1,0 +1,385 @@
+"""The vehicle's modes, one class each: what a mode requires, what it flies, how it begins and ends. Pure.
+
+Modes carry ArduPilot Rover's custom_mode numbers and meanings (docs/mavlink.md says why: the
+ground stations read a MAV_TYPE_SURFACE_BOAT's modes from Rover's table, and these are the
+modes of an underactuated vehicle steering in the horizontal plane). As in Rover's mode
+classes, each mode is an object of the vehicle (core.vehicle.behaviour.VehicleBehaviour, ``b`` here):
+
+- :meth:`VehicleMode.enter` / :meth:`VehicleMode.exit` run at once when the mode changes
+  (core.vehicle.vehicle_state.VehicleState.set_mode and fall_back call the behaviour, which calls them); exit
+  ends the mode's route, so a mission left mid-leg is paused there;
+- :meth:`VehicleMode.update` runs every armed control tick: it starts the mode's route once it
+  can (navigation fresh) and follows it; a route also ends on disarming.
+
+:data:`MODES` is the registry the protocol (mode numbers, HEARTBEAT flags), the telemetry and
+the documentation (:func:`mode_table`) read.
+"""
+
+from __future__ import annotations
+
+import math
+from enum import Enum, IntEnum
+
+from autopilot.core.guidance.sysid import Manoeuvre, SysidSettings
+from autopilot.core.vehicle.events import Cause, Event, Kind
+
+
+class Mode(IntEnum):
+    """A mode's number: ArduPilot Rover's custom_mode."""
+
+    MANUAL = 0
+    HOLD = 4
+    LOITER = 5
+    AUTO = 10
+    RTL = 11
+    GUIDED = 15
+    SYSID = 25  # not Rover's: ArduPilot Copter's System ID mode number (Rover has none)
+
+
+class Route(Enum):
+    """What the pilot follows, and the mode it belongs to."""
+
+    MISSION = Mode.AUTO
+    GUIDED = Mode.GUIDED
+    RTL = Mode.RTL
+    LOITER = Mode.LOITER  # station keeping
+    HOLD = Mode.HOLD  # station keeping where HOLD began (HOLD_KEEP_POS = 1)
+
+
+class VehicleMode:
+    """One mode of the vehicle ``b`` (a VehicleBehaviour: its pilot, mission runner and vehicle)."""
+
+    number: Mode
+    summary: str = ""  # one line for the documentation
+    requires_position = False  # navigation fresh to enter it: it steers by position
+    requires_mission = False  # a mission with a waypoint
+    requires_home = False
+    manual_input = False  # HEARTBEAT base_mode: MANUAL_INPUT_ENABLED
+    auto = False  # ... AUTO_ENABLED
+    guided = False  # ... GUIDED_ENABLED
+    route: Route | None = None  # what it follows once started
+
+    def __init__(self, b):
+        self.b = b
+        self.running = False  # its route is started
+
+    @property
+    def name(self) -> str:
+        return self.number.name
+
+    @classmethod
+    def refusal(cls, health) -> str | None:
+        """Why the mode cannot be entered now (core.vehicle.vehicle_state.Health), or None."""
+        if cls.requires_mission and not health.mission_ready:
+            return "no mission with a waypoint"
+        if cls.requires_home and not health.home_set:
+            return "no home position"
+        if cls.requires_position and not health.nav_fresh:
+            return "navigation not fresh"
+        return None
+
+    @classmethod
+    def failsafes(cls) -> list:
+        """The failsafes whose action can take effect in this mode (from core.vehicle.failsafes' table)."""
+        from autopilot.core.vehicle.failsafes import acting_in  # the table names the modes; the modes do not import it
+
+        return acting_in(cls.number)
+
+    @classmethod
+    def pre_arm_failure(cls, health) -> str | None:
+        """What arming in this mode needs beyond the vehicle's own checks (its mission, its home)."""
+        if cls.requires_mission and not health.mission_ready:
+            return f"no mission with a waypoint for {cls.number.name}"
+        if cls.requires_home and not health.home_set:
+            return f"no home position for {cls.number.name}"
+        return None
+
+    def enter(self) -> None:
+        """The mode begins (the route starts at the first armed tick with fresh navigation)."""
+
+    def exit(self) -> None:
+        """The mode ends: so does its route."""
+        self.end()
+
+    def update(self, inp, out) -> None:
+        """One armed control tick (core.vehicle.tick.TickInput in, TickOutput filled)."""
+        b = self.b
+        if not self.running and inp.nav_fresh and inp.nav is not None:
+            self.start(inp, out)
+            if b.current is not self:
+                return  # it could not start and fell back: the new mode begins next tick
+        if self.running and not b.failsafes.stop_thrusters and inp.nav_fresh:
+            self.follow(inp, out)
+
+    def start(self, inp, out) -> None:
+        """Start the route (only modes with one)."""
+
+    def follow(self, inp, out) -> None:
+        p = self.b.step_pilot(inp, out)
+        if p.guidance.complete:
+            self.arrived(inp, out)
+        elif p.active:
+            out.command(p)
+
+    def arrived(self, inp, out) -> None:
+        """The route's end was reached this tick."""
+
+    def end(self, complete: bool = False) -> None:
+        """End the route (``complete``: it reached its end)."""
+        self.running = False
+
+    def disarmed(self) -> None:
+        self.end()
+
+
+class ManualMode(VehicleMode):
+    number = Mode.MANUAL
+    summary = (
+        "surge and yaw from the sticks (MANUAL_CONTROL, RC_CHANNELS_OVERRIDE), mixed straight to thrust: "
+        "full stick is both thrusters' full surge force / the pair's full moment"
+    )
+    manual_input = True
+
+    def __init__(self, b):
+        super().__init__(b)
+        self.surge = self.yaw = 0.0
+        self.time_s = -math.inf  # when the sticks came (control clock)
+
+    def sticks(self, surge: float, yaw: float, now: float) -> None:
+        self.surge, self.yaw, self.time_s = surge, yaw, now
+
+    def update(self, inp, out) -> None:
+        b = self.b
+        if b.failsafes.stop_thrusters:
+            return
+        fresh = inp.now - self.time_s <= b.manual_timeout_s  # older sticks count as centred
+        s, y = (self.surge, self.yaw) if fresh else (0.0, 0.0)
+        mixer = b.pilot.mixer
+        mix = mixer.mix(s * 2.0 * mixer.max_thrust_n, y * mixer.max_moment_nm)
+        out.rpm_port, out.rpm_stbd, out.tau_u_n, out.tau_r_nm = mix.rpm_port, mix.rpm_stbd, mix.tau_u_n, mix.tau_r_nm
+
+
+class StationMode(VehicleMode):
+    """Keep station (core.guidance.station_keeping) at a point: where the mode began, unless told otherwise."""
+
+    def start(self, inp, out) -> None:
+        n, e = self.point(inp)
+        self.b.pilot.start_loiter(inp.nav, n, e)
+        self.running = True
+
+    def point(self, inp) -> tuple[float, float]:
+        return float(inp.nav.x_m), float(inp.nav.y_m)
+
+
+class HoldMode(StationMode):
+    number = Mode.HOLD
+    summary = (
+        "stop where it is: with HOLD_KEEP_POS = 1 (default) keep station where HOLD began (as LOITER); "
+        "0: thrusters stopped, the vehicle drifts (Rover's Hold)"
+    )
+    route = Route.HOLD
+
+    def update(self, inp, out) -> None:
+        if self.b.params["HOLD_KEEP_POS"] >= 0.5:
+            super().update(inp, out)
+
+    def params_changed(self, params) -> None:
+        if params["HOLD_KEEP_POS"] < 0.5:
+            self.end()
+
+
+class LoiterMode(StationMode):
+    number = Mode.LOITER
+    summary = (
+        "keep station at a point (where it began, or a finished mission's last waypoint): "
+        "approach it when pushed outside LOIT_RADIUS"
+    )
+    requires_position = True
+    auto = guided = True
+    route = Route.LOITER
+
+    def __init__(self, b):
+        super().__init__(b)
+        self.at: tuple[float, float] | None = None  # where to keep station (None: where the mode began)
+
+    def point(self, inp) -> tuple[float, float]:
+        return self.at if self.at is not None else super().point(inp)
+
+    def exit(self) -> None:
+        super().exit()
+        self.at = None
+
+
+class LegMode(VehicleMode):
+    """One leg to a point, then keep station there (RTL, GUIDED: as Rover's boats do)."""
+
+    done_cause: Cause
+
+    def __init__(self, b):
+        super().__init__(b)
+        self.end_point = (0.0, 0.0)  # m N, E
+
+    def start_leg(self, inp, north: float, east: float, speed: float) -> None:
+        self.b.pilot.start_mission(inp.nav, [north], [east], None, [speed if speed > 0 else math.nan])
+        self.end_point = (north, east)
+        self.running = True
+
+    def arrived(self, inp, out) -> None:
+        b = self.b
+        b.pilot.start_loiter(inp.nav, *self.end_point)
+        v = b.vehicle
+        out.events.append(Event(Kind.ARRIVED, v.armed, v.mode, self.done_cause))
+
+
+class RtlMode(LegMode):
+    number = Mode.RTL
+    summary = "a leg straight to home, then keep station there (still RTL, as Rover's boats)"
+    requires_position = requires_home = True
+    auto = guided = True
+    route = Route.RTL
+    done_cause = Cause.HOME_REACHED
+
+    def start(self, inp, out) -> None:
+        b = self.b
+        home = b.missions.home or b.origin
+        n, e = b.origin.to_ne(home.lat_deg, home.lon_deg)
+        self.start_leg(inp, n, e, -1.0)
+
+
+class GuidedMode(LegMode):
+    number = Mode.GUIDED
+    summary = "go to a DO_REPOSITION / SET_POSITION_TARGET / guided MISSION_ITEM point, then keep station there"
+    requires_position = True
+    guided = True
+    route = Route.GUIDED
+    done_cause = Cause.GUIDED_TARGET_REACHED
+
+    def __init__(self, b):
+        super().__init__(b)
+        self.target = None  # a GuidedTarget waiting for its leg
+
+    def go_to(self, target) -> None:
+        """A new target: its leg starts at the next tick."""
+        self.target = target
+        self.end()
+
+    def start(self, inp, out) -> None:
+        if self.target is not None:
+            g, self.target = self.target, None
+            self.start_leg(inp, g.north_m, g.east_m, g.speed_ms)
+
+    def exit(self) -> None:
+        super().exit()
+        self.target = None  # a target is for the GUIDED it was sent in
+
+
+class AutoMode(VehicleMode):
+    number = Mode.AUTO
+    summary = (
+        "follow the mission (core.vehicle.mission_run); then HOLD or LOITER (MIS_DONE_BEHAVE); left mid-leg, "
+        "the mission is paused and resumes that leg"
+    )
+    requires_position = requires_mission = True
+    auto = guided = True
+    route = Route.MISSION
+
+    def start(self, inp, out) -> None:
+        b = self.b
+        if b.runner.start(inp, out):
+            self.running = True
+        else:
+            out.events += b.vehicle.fall_back(Mode.HOLD, Cause.NO_WAYPOINT)
+
+    def follow(self, inp, out) -> None:
+        b = self.b
+        k_before = b.pilot.guidance.k
+        p = b.step_pilot(inp, out)
+        if not b.runner.update(inp, out, k_before, p.guidance):
+            if p.active:
+                out.command(p)
+            return
+        self.end(complete=True)  # MIS_DONE_BEHAVE, as ArduPilot Rover
+        loiter = b.params.choice("MIS_DONE_BEHAVE") == "loiter"
+        if loiter:
+            b.modes[Mode.LOITER].at = b.runner.end_point
+        out.events += b.vehicle.fall_back(Mode.LOITER if loiter else Mode.HOLD, Cause.MISSION_COMPLETE)
+
+    def end(self, complete: bool = False) -> None:
+        if self.running:
+            self.b.runner.end(complete)
+        self.running = False
+
+
+class SysidMode(VehicleMode):
+    number = Mode.SYSID
+    summary = (
+        "fly the identification manoeuvre where the vehicle is (core.guidance.sysid: surge steps, yaw PRBS at two "
+        "speeds, a 10/10 zigzag, a spin; 6 min) for uuv-identify, then HOLD; any failsafe in force, or "
+        "leaving SID_RADIUS, ends it in HOLD"
+    )
+    requires_position = True
+    auto = True
+
+    @classmethod
+    def failsafes(cls) -> list:
+        from autopilot.core.vehicle.failsafes import Failsafe
+
+        return list(Failsafe)  # it ends itself in HOLD on any of them (follow), whatever the table's action
+
+    def __init__(self, b):
+        super().__init__(b)
+        self.manoeuvre: Manoeuvre | None = None
+        self.origin = (0.0, 0.0)  # where it began (m N, E)
+        self._tau_u = 0.0  # the surge force given on the tick before (N)
+
+    def start(self, inp, out) -> None:
+        nav = inp.nav
+        self.manoeuvre = Manoeuvre(SysidSettings.from_params(self.b.params), inp.now, float(nav.psi_rad))
+        self.origin = (float(nav.x_m), float(nav.y_m))
+        self._tau_u = 0.0
+        self.b.pilot.start_excite(nav)
+        self.running = True
+
+    def follow(self, inp, out) -> None:
+        b, m = self.b, self.manoeuvre
+        if b.failsafes.active:  # even one that only reports: an excitation is no time to fly on regardless
+            out.events += b.vehicle.fall_back(Mode.HOLD, failsafe=min(b.failsafes.active, key=lambda f: f.value))
+            return
+        nav = inp.nav
+        if math.hypot(float(nav.x_m) - self.origin[0], float(nav.y_m) - self.origin[1]) > m.s.radius_m:
+            out.events += b.vehicle.fall_back(Mode.HOLD, Cause.SYSID_RADIUS)
+            return
+        ex = m.step(inp.now, float(nav.psi_rad), self._tau_u)
+        if ex.done:
+            self.end(complete=True)
+            out.events += b.vehicle.fall_back(Mode.HOLD, Cause.SYSID_COMPLETE)
+            return
+        p = b.step_pilot(inp, out, ex)
+        self._tau_u = float(p.mix.tau_u_n)
+        if p.active:
+            out.command(p)
+
+
+MODES: dict[Mode, type[VehicleMode]] = {
+    cls.number: cls for cls in (ManualMode, HoldMode, LoiterMode, AutoMode, RtlMode, GuidedMode, SysidMode)
+}
+
+
+def mode_table() -> str:
+    """The modes section of docs/vehicle.md, made from :data:`MODES` and the failsafe table."""
+    lines = ["| mode | number | what it does | needs | failsafes that change it |", "|---|---|---|---|---|"]
+    for number, cls in sorted(MODES.items()):
+        needs = [
+            w
+            for w, on in (
+                ("position", cls.requires_position),
+                ("mission", cls.requires_mission),
+                ("home", cls.requires_home),
+            )
+            if on
+        ]
+        lines.append(
+            f"| {number.name} | {int(number)} | {cls.summary} | {', '.join(needs) or '-'} | "
+            f"{', '.join(f.value for f in cls.failsafes()) or '-'} |"
+        )
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,100 @@
+"""Arming and the mode: the state a GCS commands and the failsafes change, returning events. Pure.
+
+What each mode requires and does is its class's (core.vehicle.modes); what each failsafe watches and
+does is its row's (core.vehicle.failsafes). This is the state machine between them: arm (the pre-arm
+checks, refusals as text), disarm, set_mode (a GCS's request, checked against the mode's
+requirements) and fall_back (a change the vehicle makes itself: mission complete, a failsafe;
+never refused). Every change is returned as an :class:`~autopilot.core.vehicle.events.Event` and told
+to the :attr:`VehicleState.listener` (the vehicle's behaviour, which runs the modes' exit and enter
+at once).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol
+
+from autopilot.core.vehicle.events import Cause, Event, Kind
+from autopilot.core.vehicle.modes import MODES, Mode
+
+
+@dataclass(frozen=True)
+class Health:
+    """What the pre-arm and mode checks look at (filled by the runtime)."""
+
+    nav_fresh: bool = False
+    thrusters_ok: bool = False
+    mission_ready: bool = False  # the mission has at least one waypoint
+    home_set: bool = False
+    inside_fence: bool = True  # the vehicle is inside the geofence (or none is enabled)
+    position_known: bool = True  # the onboard estimator's uncertainty within FS_POS_SIGMA (or not reported)
+
+
+class VehicleListener(Protocol):
+    def mode_changed(self, old: Mode, new: Mode) -> None: ...
+
+    def disarmed(self) -> None: ...
+
+
+class VehicleState:
+    def __init__(self, mode: Mode = Mode.HOLD):
+        self.armed = False
+        self.mode = mode
+        self.listener: VehicleListener | None = None
+
+    def _event(self, kind: Kind, cause: Cause | None = None, failsafe=None) -> Event:
+        return Event(kind, self.armed, self.mode, cause, failsafe)
+
+    def pre_arm_failure(self, health: Health) -> str | None:
+        if not health.nav_fresh:
+            return "navigation not fresh"
+        if not health.position_known:
+            return "position uncertain (sigma above FS_POS_SIGMA)"
+        if not health.thrusters_ok:
+            return "thrusters not answering"
+        why = MODES[self.mode].pre_arm_failure(health)
+        if why:
+            return why
+        if not health.inside_fence:
+            return "outside the geofence"
+        return None
+
+    def arm(self, health: Health, force: bool = False) -> tuple[str | None, list[Event]]:
+        """Arm if the checks pass (``force`` skips them); returns (refusal or None, events)."""
+        if self.armed:
+            return None, []
+        why = None if force else self.pre_arm_failure(health)
+        if why:
+            return f"Arm refused: {why}", []
+        self.armed = True
+        return None, [self._event(Kind.ARMED, Cause.FORCED if force else None)]
+
+    def disarm(self, cause: Cause | None = None, failsafe=None) -> list[Event]:
+        if not self.armed:
+            return []
+        self.armed = False
+        if self.listener is not None:
+            self.listener.disarmed()
+        return [self._event(Kind.DISARMED, Cause.FAILSAFE if failsafe is not None else cause, failsafe)]
+
+    def set_mode(self, mode: Mode, health: Health) -> tuple[str | None, list[Event]]:
+        """A GCS's request: refused (text) when the mode's requirements are not met."""
+        if mode is self.mode:
+            return None, []
+        why = MODES[mode].refusal(health)
+        if why:
+            return f"{mode.name} refused: {why}", []
+        self._change(mode)
+        return None, [self._event(Kind.MODE)]
+
+    def fall_back(self, mode: Mode, cause: Cause | None = None, failsafe=None) -> list[Event]:
+        """A change the vehicle makes itself (mission complete, a failsafe): never refused."""
+        if mode is self.mode:
+            return []
+        self._change(mode)
+        return [self._event(Kind.MODE, Cause.FAILSAFE if failsafe is not None else cause, failsafe)]
+
+    def _change(self, mode: Mode) -> None:
+        old, self.mode = self.mode, mode
+        if self.listener is not None:
+            self.listener.mode_changed(old, mode)

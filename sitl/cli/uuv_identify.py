@@ -1,0 +1,240 @@
+"""``uuv-identify``: a vehicle's hull and thrusters from the control logs of its SYSID manoeuvre.
+
+Fits the equations of motion to the logged manoeuvre (sitl.bringup.identify; docs/identification.md),
+prints every coefficient with its standard error and whether the manoeuvre or the prior gave it,
+validates the model on the zigzag it did not see, and writes a vehicle file (``--out``) that
+uuv-sim and uuv-sitl fly with ``--vehicle`` and uuv-tune tunes on.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import yaml
+
+from autopilot.config import ConfigError
+from sitl.bringup.identify import UNKNOWNS, Identification, IdentifyError, Prior, concat, identify, read_control_log
+from sitl.cli.uuv_sim import base_params
+from sitl.plant.thrusters import ThrusterSpec
+from sitl.scenarios.vehicle import hull_mapping, load_vehicle
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="uuv-identify", description=__doc__.split("\n\n")[0])
+    p.add_argument("logs", nargs="+", metavar="LOG", help="control log(s) (control_*.csv) holding a SYSID manoeuvre")
+    p.add_argument(
+        "--prior",
+        default="mkii",
+        metavar="VEHICLE",
+        help="vehicle file the fit starts from: its dry mass m and inertia Iz are taken as known, "
+        "its thrusters' max_rpm and max_thrust_n give the thrust coefficient (default: mkii)",
+    )
+    p.add_argument("--config", metavar="FILE", help="the vehicle's parameter file (MIX_ARM: the thrusters' arm)")
+    p.add_argument(
+        "--param", action="append", default=[], metavar="NAME=VALUE", help="one parameter, e.g. MIX_ARM=0.25"
+    )
+    p.add_argument(
+        "--current-term",
+        choices=("auto", "paper", "textbook"),
+        default="auto",
+        help="the current term of the sway equation: the paper's -m*uc*r, the textbook's none "
+        "(docs/method.md), or auto (default): the one the manoeuvre fits better, the prior's if "
+        "it cannot tell (still water)",
+    )
+    p.add_argument("--out", metavar="VEHICLE.yaml", help="write the identified vehicle file here")
+    p.add_argument("--plot", metavar="PNG", help="plot the validation (measured and simulated u, v, r)")
+    p.add_argument("--json", metavar="PATH|-", help="write the result as JSON")
+    return p
+
+
+def _plain(x):
+    """Numbers as Python floats (YAML and JSON know no numpy scalars)."""
+    if isinstance(x, dict):
+        return {k: _plain(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_plain(v) for v in x]
+    return x if isinstance(x, (str, bool, int)) or x is None else float(x)
+
+
+def result(ident: Identification, logs: list[str]) -> dict:
+    pv = ident.prior.values()
+    coef = {
+        n: {
+            "value": round(ident.value(n), 6),
+            "se": round(ident.se(n), 6),
+            "prior": round(float(pv[i]), 6),
+            "from": "manoeuvre" if ident.identified(n) else "prior",
+        }
+        for i, n in enumerate(UNKNOWNS)
+    }
+    b = ident.b0()
+    d11, d66 = ident.d11(1.0), ident.d66(0.2)
+    return _plain(
+        {
+            "logs": logs,
+            "seconds": round(ident.seconds, 1),
+            "coefficients": coef,
+            "b0_surge": {"value": b["surge"][0], "se": b["surge"][1], "param": "ADS_B0"},
+            "b0_yaw": {"value": b["yaw"][0], "se": b["yaw"][1], "param": "ADH_B0"},
+            "d11_at_1ms": {"value": d11[0], "se": d11[1]},
+            "d66_at_0.2rads": {"value": d66[0], "se": d66[1]},
+            "dead_band_rpm": ident.fit.dead_band_rpm,
+            "spin_up_s": ident.tau_up_s,
+            "spin_down_s": ident.tau_down_s,
+            "residual_sigma": {
+                "surge_n": float(ident.fit.sigma_eq[0]),
+                "sway_n": float(ident.fit.sigma_eq[1]),
+                "yaw_nm": float(ident.fit.sigma_eq[2]),
+            },
+            "current_term": ident.current_term,
+            "validation": ident.validation,
+            "notes": ident.notes,
+        }
+    )
+
+
+def vehicle_yaml(ident: Identification, prior_thrusters: ThrusterSpec, res: dict) -> str:
+    def finite(x: float, fallback: float) -> float:
+        return float(x) if math.isfinite(x) else fallback
+
+    th = {
+        "max_rpm": prior_thrusters.max_rpm,
+        "max_thrust_n": prior_thrusters.max_thrust_n,
+        "time_constant_s": round(finite(ident.tau_up_s, prior_thrusters.time_constant_s), 4),
+        "spin_down_s": round(
+            finite(ident.tau_down_s, prior_thrusters.spin_down_s or prior_thrusters.time_constant_s), 4
+        ),
+        "astern_ratio": round(min(1.0, max(0.05, ident.value("astern_ratio"))), 4),
+        "dead_band_rpm": float(ident.fit.dead_band_rpm),
+        "command_timeout_s": prior_thrusters.command_timeout_s,
+    }
+    hull = {k: round(v, 6) if isinstance(v, float) else v for k, v in hull_mapping(ident.hull()).items()}
+    v = ident.validation
+    head = (
+        f"# Identified by uuv-identify on {datetime.date.today().isoformat()} from {', '.join(res['logs'])}\n"
+        f"# ({res['seconds']:.0f} s of SYSID manoeuvre). m and Iz are the prior's (weighed, not identified):\n"
+        f"# the added masses carry what the fit found beyond them. Controllers: ADS_B0 "
+        f"{res['b0_surge']['value']:.5g}, ADH_B0 {res['b0_yaw']['value']:.5g}, THR_ASTERN {th['astern_ratio']:g}.\n"
+    )
+    if v:
+        head += (
+            f"# Validated on the held-out zigzag: RMS u {v['rms_u']:.3f} m/s, v {v['rms_v']:.3f} m/s, "
+            f"r {math.degrees(v['rms_r']):.2f} deg/s.\n"
+        )
+    body = {
+        "hull": hull,
+        "thrusters": th,
+        "identified": {
+            k: res[k]
+            for k in (
+                "coefficients",
+                "b0_surge",
+                "b0_yaw",
+                "d11_at_1ms",
+                "d66_at_0.2rads",
+                "residual_sigma",
+                "current_term",
+                "validation",
+                "notes",
+            )
+        },
+    }
+    bad = _non_finite(body)
+    if bad:
+        raise IdentifyError(f"the vehicle file would hold non-finite values ({', '.join(bad)}): not written")
+    return head + yaml.safe_dump(body, sort_keys=False, default_flow_style=None, width=100)
+
+
+def _non_finite(x, where: str = "") -> list[str]:
+    """The dotted keys of a nested mapping whose numbers are not finite."""
+    if isinstance(x, dict):
+        return [b for k, v in x.items() for b in _non_finite(v, f"{where}.{k}" if where else str(k))]
+    if isinstance(x, (list, tuple)):
+        return [b for i, v in enumerate(x) for b in _non_finite(v, f"{where}[{i}]")]
+    return [where] if isinstance(x, float) and not math.isfinite(x) else []
+
+
+def plot(ident: Identification, log: dict, path: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from sitl.bringup.identify import HELD_OUT, VALIDATION_WINDOW_S, manoeuvre_series, simulate_states
+
+    parts = [p for s in manoeuvre_series(log) for p in s.parts(s.segment == HELD_OUT)]
+    fig, ax = plt.subplots(3, 1, sharex=True, figsize=(9, 7))
+    for s in parts:
+        ur, vr, r, _ = simulate_states(
+            s,
+            ident.hull(),
+            ident.prior.k,
+            ident.prior.arm_m,
+            ident.value("astern_ratio"),
+            ident.fit.dead_band_rpm,
+            VALIDATION_WINDOW_S,
+        )
+        t = s.t - parts[0].t[0]
+        for a, meas, sim, label in (
+            (ax[0], s.u, ur + s.u_c, "u (m/s)"),
+            (ax[1], s.v, vr + s.v_c, "v (m/s)"),
+            (ax[2], np.degrees(s.r), np.degrees(r), "r (deg/s)"),
+        ):
+            a.plot(t, meas, lw=0.8, color="0.4", label="measured")
+            a.plot(t, sim, lw=1.2, label=f"identified model, restarted every {VALIDATION_WINDOW_S:g} s")
+            a.set_ylabel(label)
+    ax[0].legend(loc="best", fontsize=8)
+    ax[2].set_xlabel(f"s into the held-out {HELD_OUT.name.lower()}")
+    fig.suptitle("uuv-identify: validation on data the fit did not see")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        params = base_params(args)
+        vehicle = load_vehicle(args.prior)
+        logs = [read_control_log(p) for p in args.logs]
+        log = concat(logs) if len(logs) > 1 else logs[0]
+        spec = vehicle.thrusters
+        prior = Prior(
+            vehicle.hull, spec.max_thrust_n / spec.max_rpm**2, params["MIX_ARM"], spec.max_rpm, spec.max_thrust_n
+        )
+        t0 = time.perf_counter()
+        ident = identify(log, prior, paper_term={"auto": None, "paper": True, "textbook": False}[args.current_term])
+        wall = time.perf_counter() - t0
+    except (ConfigError, IdentifyError) as e:
+        print(f"uuv-identify: {e}", file=sys.stderr)
+        return 2
+    for note in ident.notes:
+        print(f"uuv-identify: warning: {note}", file=sys.stderr)
+    print(ident.table())
+    print(f"({ident.seconds:.0f} s of manoeuvre fitted in {wall:.1f} s)")
+    res = result(ident, args.logs)
+    if args.out:
+        try:
+            text = vehicle_yaml(ident, spec, res)
+        except IdentifyError as e:
+            print(f"uuv-identify: {e}", file=sys.stderr)
+            return 2
+        Path(args.out).write_text(text)
+        print(f"wrote {args.out} (fly it: uuv-sim --vehicle {args.out}; tune on it: uuv-tune {args.out})")
+    if args.json:
+        text = json.dumps(res, indent=1, default=float)
+        print(text) if args.json == "-" else Path(args.json).write_text(text)
+    if args.plot:
+        plot(ident, log, args.plot)
+        print(f"wrote {args.plot}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

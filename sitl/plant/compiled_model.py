@@ -1,0 +1,159 @@
+"""The plant's RK4 step compiled by numba, for N lanes or one vehicle: optional, same numbers.
+
+:func:`sitl.plant.model.rk4_components` is the reference: the hull's eq. 1-2 written once over floats
+or numpy arrays. On N lanes numpy evaluates it as ~250 whole-array operations a step (each lane's
+state is read and written ~250 times); one compiled loop over the lanes does each lane's step in
+registers. With numba installed (``pip install '.[jit]'``) :func:`sitl.plant.model.rk4_step` uses this
+module; without it, or with ``UUV_NUMBA=0`` in the environment, the reference runs. Written out
+in the reference's operation order (no fast-math, no fused multiply-add), so the two agree to
+rounding of the trigonometric functions (~1e-16 relative per step; tests/unit/test_model.py
+holds them to 1e-12).
+
+The coefficients are the hull's fields (floats, or (N,) arrays for a perturbed hull per lane),
+packed once per hull into a (15, N) array in the order of ``_COEFFICIENTS``. numba caches the
+compiled kernels on disk, read or written at the first call in a process: the only I/O here. The
+cache lives outside the checkout, in ``$XDG_CACHE_HOME/uuv-autopilot/numba`` (``~/.cache/...``),
+unless ``NUMBA_CACHE_DIR`` says otherwise: a checkout stays as git left it.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+
+# read by numba when it is imported: the compiled kernels go to the user's cache, not the source tree
+os.environ.setdefault(
+    "NUMBA_CACHE_DIR", str(Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "uuv-autopilot" / "numba")
+)
+
+try:
+    if os.environ.get("UUV_NUMBA", "1") == "0":
+        raise ImportError("UUV_NUMBA=0")
+    import numba
+except ImportError:  # the numpy reference runs instead
+    numba = None
+
+AVAILABLE = numba is not None
+
+_COEFFICIENTS = ("X_u", "X_uu", "Y_v", "Y_vv", "N_r", "N_rr", "Y_r", "N_v", "_c26", "_c62", "m")
+
+
+def _derivative(u_r, v_r, r, psi, tau_u, tau_r, cur_n, cur_e, k, paper):
+    """sitl.plant.model._derivative on floats; k: the packed coefficients of one lane."""
+    c = math.cos(psi)
+    s = math.sin(psi)
+    u_c = cur_n * c + cur_e * s
+    v_c = -cur_n * s + cur_e * c
+    d11 = k[0] + k[1] * abs(u_r)
+    d22 = k[2] + k[3] * abs(v_r)
+    d66 = k[4] + k[5] * abs(r)
+    a_coef = k[6] - u_r * k[8]
+    if paper:
+        a_coef = a_coef - k[10] * u_c
+    a = a_coef * r - d22 * v_r
+    b = (k[7] - u_r * k[9]) * v_r - d66 * r + tau_r
+    du = (tau_u - d11 * u_r) * k[11]
+    dv = a * k[12] - b * k[13]
+    dr = b * k[14] - a * k[13]
+    u = u_r + u_c
+    v = v_r + v_c
+    return du, dv, dr, u * c - v * s, u * s + v * c, r
+
+
+def _rk4_lane(u_r, v_r, r, x, y, psi, tau_u, tau_r, cur_n, cur_e, h, k, paper):
+    """sitl.plant.model.rk4_components for one lane on floats."""
+    a1, b1, c1, d1, e1, f1 = _derivative(u_r, v_r, r, psi, tau_u, tau_r, cur_n, cur_e, k, paper)
+    hh = 0.5 * h
+    a2, b2, c2, d2, e2, f2 = _derivative(
+        u_r + hh * a1, v_r + hh * b1, r + hh * c1, psi + hh * f1, tau_u, tau_r, cur_n, cur_e, k, paper
+    )
+    a3, b3, c3, d3, e3, f3 = _derivative(
+        u_r + hh * a2, v_r + hh * b2, r + hh * c2, psi + hh * f2, tau_u, tau_r, cur_n, cur_e, k, paper
+    )
+    a4, b4, c4, d4, e4, f4 = _derivative(
+        u_r + h * a3, v_r + h * b3, r + h * c3, psi + h * f3, tau_u, tau_r, cur_n, cur_e, k, paper
+    )
+    h6 = h / 6.0
+    return (
+        u_r + h6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4),
+        v_r + h6 * (b1 + 2.0 * b2 + 2.0 * b3 + b4),
+        r + h6 * (c1 + 2.0 * c2 + 2.0 * c3 + c4),
+        x + h6 * (d1 + 2.0 * d2 + 2.0 * d3 + d4),
+        y + h6 * (e1 + 2.0 * e2 + 2.0 * e3 + e4),
+        psi + h6 * (f1 + 2.0 * f2 + 2.0 * f3 + f4),
+    )
+
+
+def _rk4_lanes(u_r, v_r, r, x, y, psi, tau_u, tau_r, cur_n, cur_e, h, k, paper, out):
+    for j in range(out.shape[1]):
+        out[0, j], out[1, j], out[2, j], out[3, j], out[4, j], out[5, j] = _rk4_lane(
+            u_r[j], v_r[j], r[j], x[j], y[j], psi[j], tau_u[j], tau_r[j], cur_n[j], cur_e[j], h, k[:, j], paper
+        )
+
+
+def _thrusters_lanes(cmd_p, cmd_s, rpm_p, rpm_s, lim, decay, mean_w, k, out):
+    """sitl.plant.thrusters.ThrusterBank.step per lane: out = (rpm port, rpm stbd, thrust port, thrust stbd)."""
+    for j in range(out.shape[1]):
+        for i in range(2):
+            c = cmd_p[j] if i == 0 else cmd_s[j]
+            if c < -lim:  # np.clip (a NaN stays NaN)
+                c = -lim
+            if c > lim:
+                c = lim
+            rpm = rpm_p[j] if i == 0 else rpm_s[j]
+            mean = c + (rpm - c) * mean_w
+            out[i, j] = c + (rpm - c) * decay
+            out[2 + i, j] = k * mean * abs(mean)
+
+
+if AVAILABLE:
+    _thrusters_lanes = numba.njit(cache=True)(_thrusters_lanes)
+    _derivative = numba.njit(cache=True)(_derivative)
+    _rk4_lane = numba.njit(cache=True)(_rk4_lane)
+    _rk4_lanes = numba.njit(cache=True)(_rk4_lanes)
+
+
+def pack(hull, n: int) -> np.ndarray:
+    """The hull's coefficients for n lanes, (15, n): the fields of _COEFFICIENTS, then 1/m11 and
+    the three ratios of eq. 2's determinant (Hull._k)."""
+    inv_m11, m66_det, m26_det, m22_det = hull._k
+    rows = [getattr(hull, name) for name in _COEFFICIENTS] + [inv_m11, m66_det, m26_det, m22_det]
+    return np.array([np.broadcast_to(np.asarray(v, float), (n,)) for v in rows])
+
+
+def rk4_lanes(coefficients: np.ndarray, paper: bool, s: tuple, tau_u, tau_r, cur_n, cur_e, h: float) -> tuple:
+    """One RK4 step of N lanes (``s``: 6 arrays (N,), inputs arrays or floats); the new state."""
+    n = coefficients.shape[1]
+    lanes = [
+        v
+        if type(v) is np.ndarray and v.shape == (n,) and v.dtype == np.float64
+        else np.broadcast_to(np.asarray(v, float), (n,))
+        for v in (*s, tau_u, tau_r, cur_n, cur_e)
+    ]
+    out = np.empty((6, n))
+    _rk4_lanes(*lanes, float(h), coefficients, bool(paper), out)
+    return tuple(out)
+
+
+def thrusters_lanes(cmd_port, cmd_stbd, rpm_port, rpm_stbd, lim: float, decay: float, mean_w: float, k: float):
+    """One step of N lanes' thrusters (sitl.plant.thrusters): (rpm port, rpm stbd, thrust port, thrust stbd)."""
+    n = len(rpm_port)
+    lanes = [
+        v
+        if type(v) is np.ndarray and v.shape == (n,) and v.dtype == np.float64
+        else np.broadcast_to(np.asarray(v, float), (n,))
+        for v in (cmd_port, cmd_stbd, rpm_port, rpm_stbd)
+    ]
+    out = np.empty((4, n))
+    _thrusters_lanes(*lanes, float(lim), float(decay), float(mean_w), float(k), out)
+    return tuple(out)
+
+
+def rk4_one(
+    coefficients: np.ndarray, paper: bool, s: tuple, tau_u: float, tau_r: float, cur_n: float, cur_e: float, h: float
+) -> tuple:
+    """One RK4 step of one vehicle on floats (``coefficients``: pack(hull, 1)[:, 0])."""
+    return _rk4_lane(*s, tau_u, tau_r, cur_n, cur_e, h, coefficients, paper)

@@ -1,0 +1,166 @@
+"""Ocean current and external disturbances as functions of time and place. Pure.
+
+An :class:`Environment` answers, for a sim time t (s) and a position (north, east m): the
+current's north/east velocity (m/s, the direction it flows *towards*, from north clockwise) and
+an external yaw moment (N m). Components add up, so a scenario can combine a constant current, a
+step change in it, a sinusoidal yaw moment (the paper's case 2), a slowly rotating current and
+one whose speed changes across the area (``gradient_ms_per_km`` along ``gradient_direction_deg``
+from the origin: a tidal channel's shear).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+from autopilot.config import ConfigError, check_number
+from autopilot.core.lanes.elementwise import Value, maximum
+
+
+@dataclass(frozen=True)
+class Current:
+    speed_ms: float = 0.0
+    direction_rad: float = 0.0  # direction the water flows towards
+    start_s: float = 0.0  # active from this time (a step change when > 0)
+    rotation_rads: float = 0.0  # direction turns at this rate (time-varying current)
+    end_s: float = math.inf  # and until this time (a sequence of segments steps the current)
+    gradient_ms_per_km: float = 0.0  # the speed changes by this per km ...
+    gradient_direction_rad: float = 0.0  # ... along this direction from the origin (never below 0)
+
+    def ne(self, t: float, x_m: Value = 0.0, y_m: Value = 0.0) -> tuple[Value, Value]:
+        """(north, east) m/s at sim time t and position (x_m north, y_m east); arrays: one per lane."""
+        if not self.start_s <= t < self.end_s:
+            return 0.0, 0.0
+        d = self.direction_rad + self.rotation_rads * (t - self.start_s)
+        speed = self.speed_ms
+        if self.gradient_ms_per_km:
+            g = self.gradient_direction_rad
+            speed = maximum(0.0, speed + 1e-3 * self.gradient_ms_per_km * (x_m * math.cos(g) + y_m * math.sin(g)))
+        return speed * math.cos(d), speed * math.sin(d)
+
+
+@dataclass(frozen=True)
+class YawDisturbance:
+    """tau_ext = amplitude * sin(2 pi t / period + phase) (N m); the paper: 0.2 N m, 20 pi s."""
+
+    amplitude_nm: float = 0.0
+    period_s: float = 20.0 * math.pi
+    phase_rad: float = 0.0
+    bias_nm: float = 0.0
+
+    def moment(self, t: float) -> float:
+        return self.bias_nm + self.amplitude_nm * math.sin(2.0 * math.pi * t / self.period_s + self.phase_rad)
+
+
+@dataclass(frozen=True)
+class Environment:
+    currents: tuple[Current, ...] = ()
+    disturbances: tuple[YawDisturbance, ...] = ()
+
+    def current_ne(self, t: float, x_m: Value = 0.0, y_m: Value = 0.0) -> tuple[Value, Value]:
+        n = e = 0.0
+        for c in self.currents:
+            cn, ce = c.ne(t, x_m, y_m)
+            n += cn
+            e += ce
+        return n, e
+
+    def yaw_moment(self, t: float) -> float:
+        return sum(d.moment(t) for d in self.disturbances)
+
+    @classmethod
+    def from_mapping(cls, d: dict[str, Any] | None, source: str = "environment") -> Environment:
+        """From a scenario's ``environment:`` section (degrees at this edge)."""
+        d = d or {}
+        currents, dists = [], []
+        for i, c in enumerate(_as_list(d.get("current"), f"{source}.current")):
+            w = f"{source}.current[{i}]"
+            currents.append(
+                Current(
+                    speed_ms=_num(c, "speed_ms", 0.0, w, lo=0.0),
+                    direction_rad=math.radians(_num(c, "direction_deg", 0.0, w)),
+                    start_s=_num(c, "start_s", 0.0, w, lo=0.0),
+                    rotation_rads=math.radians(_num(c, "rotation_dps", 0.0, w)),
+                    end_s=_num(c, "end_s", math.inf, w, lo=0.0),
+                    gradient_ms_per_km=_num(c, "gradient_ms_per_km", 0.0, w),
+                    gradient_direction_rad=math.radians(_num(c, "gradient_direction_deg", 0.0, w)),
+                )
+            )
+        for i, c in enumerate(_as_list(d.get("yaw_disturbance"), f"{source}.yaw_disturbance")):
+            w = f"{source}.yaw_disturbance[{i}]"
+            dists.append(
+                YawDisturbance(
+                    amplitude_nm=_num(c, "amplitude_nm", 0.0, w),
+                    period_s=_num(c, "period_s", 20.0 * math.pi, w, lo=1e-6),
+                    phase_rad=math.radians(_num(c, "phase_deg", 0.0, w)),
+                    bias_nm=_num(c, "bias_nm", 0.0, w),
+                )
+            )
+        unknown = set(d) - {"current", "yaw_disturbance"}
+        if unknown:
+            raise ConfigError(f"{source}: unknown key(s) {', '.join(sorted(unknown))}")
+        return cls(tuple(currents), tuple(dists))
+
+    def describe(self) -> dict[str, Any]:
+        return {
+            "current": [
+                {
+                    "speed_ms": c.speed_ms,
+                    "direction_deg": math.degrees(c.direction_rad),
+                    "start_s": c.start_s,
+                    "rotation_dps": math.degrees(c.rotation_rads),
+                    **(
+                        {
+                            "gradient_ms_per_km": c.gradient_ms_per_km,
+                            "gradient_direction_deg": math.degrees(c.gradient_direction_rad),
+                        }
+                        if c.gradient_ms_per_km
+                        else {}
+                    ),
+                    **({"end_s": c.end_s} if math.isfinite(c.end_s) else {}),
+                }
+                for c in self.currents
+            ],
+            "yaw_disturbance": [
+                {
+                    "amplitude_nm": y.amplitude_nm,
+                    "period_s": y.period_s,
+                    "phase_deg": math.degrees(y.phase_rad),
+                    "bias_nm": y.bias_nm,
+                }
+                for y in self.disturbances
+            ],
+        }
+
+
+def _as_list(x: Any, where: str) -> list[dict]:
+    if x is None:
+        return []
+    if isinstance(x, dict):
+        x = [x]
+    if not isinstance(x, list) or not all(isinstance(i, dict) for i in x):
+        raise ConfigError(f"{where}: expected a mapping or a list of mappings")
+    return x
+
+
+def _num(d: dict, key: str, default: float, where: str, lo: float | None = None) -> float:
+    allowed = {
+        "speed_ms",
+        "direction_deg",
+        "start_s",
+        "end_s",
+        "rotation_dps",
+        "gradient_ms_per_km",
+        "gradient_direction_deg",
+        "amplitude_nm",
+        "period_s",
+        "phase_deg",
+        "bias_nm",
+    }
+    for k in d:
+        if k not in allowed:
+            raise ConfigError(f"{where}: unknown key {k!r}")
+    if key not in d:
+        return float(default)
+    return check_number(d[key], f"{where}.{key}", lo)

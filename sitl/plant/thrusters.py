@@ -1,0 +1,139 @@
+"""Thruster plant: RPM command -> motor lag -> thrust. Pure; vectorised like the hull model.
+
+Thrust T = k n |n| with k = T_max / n_max^2 (80 N at 2000 rpm, docs/method.md), commands clipped
+to +/- n_max, and a first-order motor lag tau_m (s) integrated exactly over each step. The
+thrust handed to the hull for the step is the one at the step's mean RPM: the mean of the
+exponential approach, so a slow lag and a fast one both apply the right impulse.
+
+Real thrusters are not symmetric (a scenario's ``thrusters:`` section): astern they give
+``astern_ratio`` of the thrust ahead (a propeller shaped for ahead: 0.6-0.8), below
+``dead_band_rpm`` none at all, and they spin down (``spin_down_s``) at another rate than up
+(``time_constant_s``). The MkII of the paper is the symmetric default; the autopilot's mixer
+assumes it, so a scenario with other thrusters flies the vehicle a team really has against a
+mixer that does not know it yet.
+
+An ESC stops a thruster whose commands stop arriving for ``command_timeout_s`` (handled by the
+SITL ESC emulation, which calls :meth:`ThrusterBank.step` with a zero command then).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from autopilot.config import ConfigError, check_number
+from autopilot.core.lanes.elementwise import clip
+from sitl.plant import compiled_model
+
+
+@dataclass(frozen=True)
+class ThrusterSpec:
+    max_rpm: float = 2000.0
+    max_thrust_n: float = 80.0
+    time_constant_s: float = 0.1  # spinning up (|n| growing towards the command)
+    command_timeout_s: float = 0.5
+    astern_ratio: float = 1.0  # thrust astern over thrust ahead at the same |rpm|
+    dead_band_rpm: float = 0.0  # below this |rpm| no thrust
+    spin_down_s: float | None = None  # the lag while |n| falls or reverses (None: time_constant_s)
+
+    @property
+    def symmetric(self) -> bool:
+        """The ideal thruster of the paper (what the compiled lane kernel integrates)."""
+        return (
+            self.astern_ratio == 1.0
+            and self.dead_band_rpm == 0.0
+            and (self.spin_down_s is None or self.spin_down_s == self.time_constant_s)
+        )
+
+    @property
+    def k(self) -> float:
+        """Thrust coefficient (N/rpm^2)."""
+        return self.max_thrust_n / self.max_rpm**2
+
+    @classmethod
+    def from_mapping(cls, d: dict[str, Any], source: str = "thrusters") -> ThrusterSpec:
+        kw = {}
+        for key, value in d.items():
+            if key not in cls.__dataclass_fields__:
+                raise ConfigError(f"{source}: unknown setting {key!r}")
+            kw[key] = check_number(value, f"{source}.{key}", 0.0)
+        spec = cls(**kw)
+        if spec.max_rpm <= 0 or spec.max_thrust_n <= 0:
+            raise ConfigError(f"{source}: max_rpm and max_thrust_n must be positive")
+        if not 0.0 < spec.astern_ratio <= 1.0:
+            raise ConfigError(f"{source}.astern_ratio: expected a share in (0, 1], got {spec.astern_ratio:g}")
+        if spec.dead_band_rpm >= spec.max_rpm:
+            raise ConfigError(f"{source}.dead_band_rpm: must be below max_rpm")
+        return spec
+
+
+def thrust_n(spec: ThrusterSpec, rpm):
+    """Static thrust (N) at ``rpm``: k n |n| ahead, astern_ratio of it astern, none in the dead band."""
+    t = spec.k * rpm * abs(rpm)
+    if spec.symmetric:
+        return t
+    t = np.where(rpm < 0.0, spec.astern_ratio * t, t)
+    t = np.where(abs(rpm) < spec.dead_band_rpm, 0.0, t)
+    return float(t) if t.ndim == 0 else t
+
+
+class ThrusterBank:
+    """Port and starboard thrusters of one or N vehicles (RPM state kept here).
+
+    ``alive`` (per thruster) lets a test kill one ESC: a dead thruster spins down to zero.
+    """
+
+    def __init__(self, spec: ThrusterSpec, n: int | None = None):
+        self.spec = spec
+        zero = 0.0 if n is None else np.zeros(n)
+        self.rpm_port = zero
+        self.rpm_stbd = zero if n is None else np.zeros(n)
+
+    def step(self, cmd_port, cmd_stbd, h: float):
+        """Advance the motors h seconds towards the commands; return (T_port, T_stbd) in N."""
+        spec = self.spec
+        lim = spec.max_rpm
+        cp = clip(cmd_port, -lim, lim)
+        cs = clip(cmd_stbd, -lim, lim)
+        tau = spec.time_constant_s
+        if tau <= 0.0:
+            decay, mean_w = 0.0, 0.0
+        else:
+            decay = math.exp(-h / tau)
+            mean_w = tau / h * (1.0 - decay)  # mean over the step of exp(-t/tau)
+        if not spec.symmetric:
+            return self._step_real(cp, cs, h)
+        if compiled_model.AVAILABLE and type(self.rpm_port) is np.ndarray and self.rpm_port.ndim:  # lanes, compiled
+            self.rpm_port, self.rpm_stbd, tp, ts = compiled_model.thrusters_lanes(
+                cmd_port, cmd_stbd, self.rpm_port, self.rpm_stbd, lim, decay, mean_w, spec.k
+            )
+            return tp, ts
+        mean_p = cp + (self.rpm_port - cp) * mean_w
+        mean_s = cs + (self.rpm_stbd - cs) * mean_w
+        self.rpm_port = cp + (self.rpm_port - cp) * decay
+        self.rpm_stbd = cs + (self.rpm_stbd - cs) * decay
+        return thrust_n(spec, mean_p), thrust_n(spec, mean_s)
+
+    def _step_real(self, cp, cs, h: float):
+        """As :meth:`step`, each thruster on its own lag: time_constant_s spinning up (|n| growing
+        towards the command, same sign), spin_down_s otherwise."""
+        spec = self.spec
+        down = spec.time_constant_s if spec.spin_down_s is None else spec.spin_down_s
+
+        def one(cmd, rpm):
+            up = (cmd * rpm >= 0.0) & (abs(cmd) > abs(rpm))
+            tau = np.where(up, spec.time_constant_s, down)
+            decay = np.where(tau > 0.0, np.exp(-h / np.maximum(tau, 1e-12)), 0.0)
+            mean_w = np.where(tau > 0.0, np.maximum(tau, 1e-12) / h * (1.0 - decay), 0.0)
+            mean = cmd + (rpm - cmd) * mean_w
+            new = cmd + (rpm - cmd) * decay
+            if np.ndim(new) == 0:
+                return float(new), thrust_n(spec, float(mean))
+            return new, thrust_n(spec, mean)
+
+        self.rpm_port, tp = one(cp, self.rpm_port)
+        self.rpm_stbd, ts = one(cs, self.rpm_stbd)
+        return tp, ts

@@ -1,0 +1,429 @@
+"""Monte Carlo campaigns: what to draw, how the runs are cut into chunks of lanes, and one chunk run. Pure.
+
+A campaign (YAML, :func:`load_campaign`) names scenarios, controllers, the distributions to draw,
+an optional grid over parameters, N and a seed. Every run i of a campaign has the draws
+
+    current speed and direction, disturbance amplitude and period, start heading,
+    a factor on each hydrodynamic coefficient, nav conditions (rates, latencies, sigmas)
+
+computed from (seed, variable, i) alone (sitl.sim.counter_rng), so results do not depend on the chunk
+size, the number of workers or the order chunks run in, and every scenario, controller and grid
+point sees the same draws (a gain sweep compares like with like). The nav noise of run i is keyed
+by i too (LaneNoise). A :class:`Chunk` is (scenario, controller, grid point, runs [start, stop));
+:func:`run_chunk` simulates it as numpy lanes (sitl.sim.closed_loop.simulate_batch) and returns its
+per-run table: the draws and every metric. Where chunks run (this process, worker processes, a
+Dask cluster) is sitl.sim.campaign_runner's business.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import re
+import zlib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from autopilot.config import (
+    CONTROLLERS,
+    GUIDANCE_LAWS,
+    SPECS,
+    ConfigError,
+    Params,
+    check_number,
+    load_yaml,
+    params_from_mapping,
+)
+from autopilot.core.model.hull import COEFFICIENTS
+from sitl.plant.sensors import DRAWN, PRESETS, NavConditions, conditions_from_uniforms, nav_conditions
+from sitl.scenarios.scenario import load_scenario
+from sitl.sim import counter_rng
+
+# stream ids of the draws (fixed: a campaign file's results must not change when a field is added)
+_STREAMS = {
+    "current_speed_ms": 1,
+    "current_dir_deg": 2,
+    "disturbance_amp_nm": 3,
+    "disturbance_period_s": 4,
+    "disturbance_phase_deg": 5,
+    "start_psi_deg": 6,
+}
+_HULL_STREAM = 20  # + coefficient index
+_NAV_STREAM = 50  # + nav field index
+NAV_NOISE_SEED_OFFSET = 7919  # the nav noise's seed: the campaign's plus this
+NAV_DRAWN = DRAWN  # their streams: _NAV_STREAM + the index here
+
+
+@dataclass(frozen=True)
+class Dist:
+    """A distribution: ``const`` (a), ``uniform`` [a, b), ``normal`` (mean a, sd b), ``loguniform`` [a, b)."""
+
+    kind: str
+    a: float
+    b: float = 0.0
+
+    def draw(self, seed: int, stream: int, runs: np.ndarray) -> np.ndarray:
+        if self.kind == "const":
+            return np.full(len(runs), self.a)
+        if self.kind == "normal":
+            return self.a + self.b * counter_rng.normal(seed, stream, runs)
+        u = counter_rng.uniform(seed, stream, runs)
+        if self.kind == "loguniform":
+            return np.exp(math.log(self.a) + u * (math.log(self.b) - math.log(self.a)))
+        return self.a + u * (self.b - self.a)
+
+    def describe(self) -> Any:
+        return self.a if self.kind == "const" else {self.kind: [self.a, self.b]}
+
+
+def _dist(v: Any, where: str, lo: float | None = None) -> Dist:
+    if isinstance(v, (int, float)) and not isinstance(v, bool):
+        return Dist("const", check_number(v, where, lo))
+    if isinstance(v, dict) and len(v) == 1:
+        ((kind, args),) = v.items()
+        if kind in ("uniform", "normal", "loguniform"):
+            if not (isinstance(args, (list, tuple)) and len(args) == 2):
+                raise ConfigError(f"{where}.{kind}: expected [a, b]")
+            a, b = (check_number(x, f"{where}.{kind}", lo if kind != "normal" else None) for x in args)
+            if kind == "normal":
+                if b < 0:
+                    raise ConfigError(f"{where}.normal: the standard deviation must be >= 0, got {b:g}")
+            elif b < a:
+                raise ConfigError(f"{where}.{kind}: expected a <= b, got [{a:g}, {b:g}]")
+            if kind == "loguniform" and a <= 0:
+                raise ConfigError(f"{where}.loguniform: expected a > 0, got {a:g}")
+            return Dist(kind, a, b)
+    raise ConfigError(
+        f"{where}: expected a number or one of {{uniform: [a, b]}}, {{normal: [mean, sd]}}, "
+        f"{{loguniform: [a, b]}}, got {v!r}"
+    )
+
+
+@dataclass(frozen=True)
+class Campaign:
+    name: str = "default"
+    scenarios: tuple[str, ...] = ("paper-current", "paper-disturbance")
+    controllers: tuple[str, ...] = ("ds-adrc", "dsc", "pid")
+    guidance: str | None = None
+    n: int = 1000
+    seed: int = 1
+    chunk: int = 1000  # runs per chunk (lanes simulated together)
+    current_speed_ms: Dist = Dist("uniform", 0.0, 0.5)
+    current_dir_deg: Dist = Dist("uniform", 0.0, 360.0)
+    disturbance_amp_nm: Dist | None = None  # None: the scenario's disturbance
+    disturbance_period_s: Dist = Dist("const", 20.0)
+    disturbance_phase_deg: Dist = Dist("const", 0.0)
+    start_psi_deg: Dist | None = None  # None: the scenario's start heading
+    hull_error: float = 0.3  # each coefficient times U(1 - e, 1 + e)
+    nav: str | NavConditions = "drawn"  # "drawn": each run's between ideal and nav_hi; or fixed conditions
+    nav_hi: NavConditions = PRESETS["dvl"]
+    grid: tuple[tuple[str, tuple[float, ...]], ...] = ()  # (MAVLink param name, values)
+    params: dict = field(default_factory=dict)  # parameter overrides for every run
+    hull_model: str | None = None  # the simulated hull's current term: paper, textbook (None: the scenario's)
+    vehicle: str | None = (
+        None  # a vehicle file flown in every scenario (sitl.scenarios.vehicle; None: the scenario's hull)
+    )
+    hull_sd: tuple[tuple[str, float], ...] = ()  # (coefficient, relative sd): normal hull draws instead of hull_error's
+    points: tuple[tuple[tuple[str, float], ...], ...] = ()  # explicit grid points (several parameters each; uuv-tune)
+    source: str = "built-in"
+
+    @property
+    def grid_points(self) -> list[dict[str, float]]:
+        if self.points:
+            return [dict(pt) for pt in self.points]
+        if not self.grid:
+            return [{}]
+        names = [g[0] for g in self.grid]
+        return [dict(zip(names, combo)) for combo in itertools.product(*(g[1] for g in self.grid))]
+
+    def describe(self) -> dict:
+        return {
+            "name": self.name,
+            "scenarios": list(self.scenarios),
+            "controllers": list(self.controllers),
+            "guidance": self.guidance,
+            "n": self.n,
+            "seed": self.seed,
+            "chunk": self.chunk,
+            "draws": {k: (getattr(self, k).describe() if getattr(self, k) is not None else None) for k in _STREAMS},
+            "hull_error": self.hull_error,
+            "nav": self.nav if isinstance(self.nav, str) else self.nav.describe(),
+            "grid": {k: list(v) for k, v in self.grid},
+            "params": dict(self.params),
+            "vehicle": self.vehicle,
+            "hull_sd": dict(self.hull_sd),
+            "points": self.grid_points if self.points else [],
+        }
+
+
+_TOP = ("name", "scenarios", "controllers", "guidance", "n", "seed", "chunk", "draws", "grid", "params", "vehicle")
+_DRAWS = (*_STREAMS, "hull_error", "nav")
+
+
+def load_campaign(source: str | Path | dict, n: int | None = None, seed: int | None = None) -> Campaign:
+    """A campaign file (or its mapping); one clear ConfigError naming the field when it is wrong."""
+    if isinstance(source, dict):
+        tree, src = source, "campaign"
+    else:
+        tree, src = load_yaml(source), str(source)
+    if not isinstance(tree, dict):
+        raise ConfigError(f"{src}: expected a mapping with {', '.join(_TOP)}")
+    unknown = [str(k) for k in tree if k not in _TOP]
+    if unknown:
+        raise ConfigError(f"{src}: unknown key(s) {', '.join(unknown)} (known: {', '.join(_TOP)})")
+    d = Campaign()
+    kw: dict[str, Any] = {"source": src}
+    if "name" in tree:
+        kw["name"] = str(tree["name"])
+    for key, choices in (("scenarios", None), ("controllers", CONTROLLERS)):
+        if key in tree:
+            v = tree[key]
+            v = [v] if isinstance(v, str) else v
+            if not isinstance(v, list) or not v or not all(isinstance(x, str) for x in v):
+                raise ConfigError(f"{src}: {key}: expected a name or a list of names")
+            for x in v:
+                if choices is not None and x not in choices:
+                    raise ConfigError(f"{src}: {key}: unknown {x!r} (expected {', '.join(choices)})")
+                if choices is None:
+                    try:
+                        load_scenario(x)
+                    except ConfigError as exc:
+                        raise ConfigError(f"{src}: scenarios: {exc}") from None
+            kw[key] = tuple(v)
+    if tree.get("guidance") is not None:
+        if tree["guidance"] not in GUIDANCE_LAWS:
+            raise ConfigError(f"{src}: guidance: expected one of {', '.join(GUIDANCE_LAWS)}, got {tree['guidance']!r}")
+        kw["guidance"] = tree["guidance"]
+    for key, lo, hi in (("n", 1, 10**8), ("seed", 0, 2**63 - 1), ("chunk", 1, 10**6)):
+        if key in tree:
+            kw[key] = int(check_number(tree[key], f"{src}: {key}", lo, hi, integer=True))
+    draws = tree.get("draws") or {}
+    if not isinstance(draws, dict):
+        raise ConfigError(f"{src}: draws: expected a mapping")
+    bad = [str(k) for k in draws if k not in _DRAWS]
+    if bad:
+        raise ConfigError(f"{src}: draws: unknown key(s) {', '.join(bad)} (known: {', '.join(_DRAWS)})")
+    for key in _STREAMS:
+        if key in draws:
+            v = draws[key]
+            kw[key] = (
+                None
+                if v is None and key in ("disturbance_amp_nm", "start_psi_deg")
+                else _dist(
+                    v, f"{src}: draws.{key}", 0.0 if key in ("current_speed_ms", "disturbance_period_s") else None
+                )
+            )
+    if (
+        "disturbance_period_s" in kw
+        and kw["disturbance_period_s"].kind in ("const", "uniform", "loguniform")
+        and kw["disturbance_period_s"].a <= 0
+    ):
+        raise ConfigError(f"{src}: draws.disturbance_period_s: periods must be > 0")
+    if "hull_error" in draws:
+        kw["hull_error"] = check_number(draws["hull_error"], f"{src}: draws.hull_error", 0.0, 0.9)
+    if "nav" in draws:
+        kw.update(_nav(draws["nav"], f"{src}: draws.nav"))
+    grid = tree.get("grid") or {}
+    if not isinstance(grid, dict):
+        raise ConfigError(f"{src}: grid: expected a mapping of parameter name to a list of values")
+    g = []
+    for name, values in grid.items():
+        spec = SPECS.get(str(name))
+        if spec is None:
+            raise ConfigError(f"{src}: grid: unknown parameter {name!r} (MAVLink names, as in docs/parameters.md)")
+        if not isinstance(values, list) or not values:
+            raise ConfigError(f"{src}: grid.{name}: expected a list of values")
+        g.append((str(name), tuple(spec.check(v, f"{src}: grid.{name}") for v in values)))
+    kw["grid"] = tuple(g)
+    if tree.get("params") is not None:
+        if not isinstance(tree["params"], dict):
+            raise ConfigError(f"{src}: params: expected a mapping")
+        params_from_mapping(tree["params"], Params(), f"{src}: params")  # the check; kept as given
+        kw["params"] = dict(tree["params"])
+    if tree.get("vehicle") is not None:
+        from sitl.scenarios.vehicle import load_vehicle
+
+        try:
+            load_vehicle(str(tree["vehicle"]))
+        except ConfigError as exc:
+            raise ConfigError(f"{src}: vehicle: {exc}") from None
+        kw["vehicle"] = str(tree["vehicle"])
+    if n is not None:
+        kw["n"] = n
+    if seed is not None:
+        kw["seed"] = seed
+    return Campaign(**{**d.__dict__, **kw})
+
+
+def _nav(v: Any, where: str) -> dict:
+    if v == "drawn" or (isinstance(v, dict) and "drawn" in v):
+        hi = PRESETS["dvl"] if v == "drawn" else nav_conditions(v["drawn"], f"{where}.drawn")
+        if isinstance(v, dict) and len(v) > 1:
+            raise ConfigError(f"{where}: 'drawn' takes the upper conditions alone, e.g. {{drawn: dvl}}")
+        return {"nav": "drawn", "nav_hi": hi}
+    return {"nav": nav_conditions(v, where)}
+
+
+def default_campaign(n: int = 1000, seed: int = 1) -> Campaign:
+    """``uuv-sim --monte-carlo N``: the paper's two scenarios x three controllers, current 0-0.5 m/s
+    from any direction, +/-30 % on every hydrodynamic coefficient, nav drawn between ideal and dvl."""
+    return Campaign(n=n, seed=seed, chunk=min(n, 1000))
+
+
+# -- the draws -----------------------------------------------------------------------------------
+def draws(c: Campaign, runs: np.ndarray) -> dict[str, np.ndarray]:
+    """Every drawn value of runs ``runs`` (run indices), as arrays of len(runs)."""
+    runs = np.asarray(runs, dtype=np.int64)
+    out: dict[str, np.ndarray] = {}
+    for key, stream in _STREAMS.items():
+        dist = getattr(c, key)
+        if dist is not None:
+            out[key] = dist.draw(c.seed, stream, runs)
+    e = c.hull_error
+    sd = dict(c.hull_sd)
+    for j, name in enumerate(COEFFICIENTS):
+        if c.hull_sd:  # an identified hull's uncertainty: normal, each coefficient its own standard error
+            out[f"hull_{name}"] = np.maximum(
+                0.05, 1.0 + sd.get(name, 0.0) * counter_rng.normal(c.seed, _HULL_STREAM + j, runs)
+            )
+        else:
+            out[f"hull_{name}"] = 1.0 - e + 2.0 * e * counter_rng.uniform(c.seed, _HULL_STREAM + j, runs)
+    if c.nav == "drawn":
+        lanes = conditions_from_uniforms(
+            lambda name: counter_rng.uniform(c.seed, _NAV_STREAM + NAV_DRAWN.index(name), runs), len(runs), c.nav_hi
+        )
+        out.update({f"nav_{name}": lanes[name] for name in NAV_DRAWN})
+    return out
+
+
+# -- the chunks ----------------------------------------------------------------------------------
+def scenario_label(scenario: str) -> str:
+    """A file-name-safe name: a shipped scenario's own, a file's stem and a checksum of its path."""
+    if "/" in scenario or scenario.endswith((".yaml", ".yml")):
+        return re.sub(r"[^A-Za-z0-9_.-]", "_", Path(scenario).stem) + f"-{zlib.crc32(scenario.encode()):08x}"
+    return scenario
+
+
+@dataclass(frozen=True)
+class Chunk:
+    scenario: str
+    controller: str
+    grid_index: int
+    start: int
+    stop: int
+
+    @property
+    def key(self) -> str:
+        """A file-name-safe identity (the resume key); a scenario given as a file is named by its
+        file name and a checksum of its path (two short.yaml in two folders are two scenarios)."""
+        span = f"{self.start:09d}-{self.stop:09d}"
+        return f"{scenario_label(self.scenario)}__{self.controller}__g{self.grid_index:03d}__{span}"
+
+
+def chunks(c: Campaign) -> list[Chunk]:
+    out = []
+    for sc in c.scenarios:
+        for ctl in c.controllers:
+            for gi in range(len(c.grid_points)):
+                for a in range(0, c.n, c.chunk):
+                    out.append(Chunk(sc, ctl, gi, a, min(a + c.chunk, c.n)))
+    return out
+
+
+METRICS = (
+    "complete",
+    "xtrack_rms_m",
+    "xtrack_max_m",
+    "xtrack_ss_m",
+    "settle_mean_s",
+    "legs_reached",
+    "reversals_per_min",
+    "reversals_per_min_port",
+    "reversals_per_min_stbd",
+    "saturation_fraction",
+    "thrust_step_rms_n",
+    "duration_s",
+)
+
+
+def run_chunk(c: Campaign, chunk: Chunk) -> dict[str, np.ndarray]:
+    """Simulate one chunk; its per-run table (run index, the grid values, the draws, the metrics)."""
+    from sitl.sim.closed_loop import simulate_batch  # here: a worker imports what it runs
+
+    runs = np.arange(chunk.start, chunk.stop, dtype=np.int64)
+    dr = draws(c, runs)
+    sc = load_scenario(chunk.scenario)
+    if c.vehicle:
+        from sitl.scenarios.vehicle import load_vehicle
+
+        sc = load_vehicle(c.vehicle).fly_in(sc)
+    point = c.grid_points[chunk.grid_index]
+    base = params_from_mapping(c.params, Params(), "params") if c.params else None
+    params = sc.params_for(chunk.controller, base)
+    if point:
+        params = params.replace(**point)
+    yaw = None
+    if c.disturbance_amp_nm is not None:
+        amp, period = dr["disturbance_amp_nm"], dr["disturbance_period_s"]
+        phase = np.radians(dr["disturbance_phase_deg"])
+        w = 2.0 * np.pi / period
+        yaw = lambda t: amp * np.sin(w * t + phase)  # noqa: E731
+    nav, lanes, noise = None, None, None
+    if c.nav == "drawn":
+        nav = c.nav_hi
+        lanes = {name: dr[f"nav_{name}"] for name in NAV_DRAWN}
+        lanes["rate_hz"] = np.full(len(runs), c.nav_hi.rate_hz)
+    else:
+        nav = c.nav
+    if not nav.is_ideal or lanes is not None:
+        noise = counter_rng.LaneNoise(c.seed + NAV_NOISE_SEED_OFFSET, runs)
+    factors = {name: dr[f"hull_{name}"] for name in COEFFICIENTS}
+    hull = sc.make_hull()
+    if c.hull_model is not None:
+        from dataclasses import replace
+
+        hull = replace(hull, paper_current_term=c.hull_model == "paper")
+    b = simulate_batch(
+        sc,
+        chunk.controller,
+        dr["current_speed_ms"],
+        np.radians(dr["current_dir_deg"]),
+        factors,
+        c.guidance,
+        params,
+        hull=hull,
+        nav=nav,
+        nav_lanes=lanes,
+        nav_noise=noise,
+        yaw_moment=yaw,
+        start_psi=np.radians(dr["start_psi_deg"]) if "start_psi_deg" in dr else None,
+    )
+    out: dict[str, np.ndarray] = {"run": runs}
+    for name, v in point.items():
+        out[name] = np.full(len(runs), v)
+    out.update(dr)
+    ms = b.metrics
+    out["complete"] = np.array([m.mission_complete for m in ms])
+    for key in (
+        "xtrack_rms_m",
+        "xtrack_max_m",
+        "xtrack_ss_m",
+        "legs_reached",
+        "reversals_per_min",
+        "reversals_per_min_port",
+        "reversals_per_min_stbd",
+        "saturation_fraction",
+        "thrust_step_rms_n",
+        "duration_s",
+    ):
+        out[key] = np.array([getattr(m, key) for m in ms], dtype=float)
+    out["settle_mean_s"] = np.array(
+        [
+            np.mean([s for s in m.settle_s if s is not None]) if any(s is not None for s in m.settle_s) else math.nan
+            for m in ms
+        ]
+    )
+    return out

@@ -1,0 +1,337 @@
+"""In-process closed loop behind ``uuv-sim``: the Pilot against the MkII model, no I/O.
+
+Per tick of h = 0.02 s at time t: the nav state is read off the model (over-ground body
+velocity, as a DVL-aided INS gives it) -- exactly, as the paper assumes, or through
+:class:`sitl.plant.sensors.NavSensor` with the scenario's nav conditions (rate, latency, noise, ...);
+the pilot steps at t with the sample it has; the thrusters lag towards its RPM
+and give the step's thrust; the hull integrates one RK4 step with the current at t and the
+external yaw moment at t + h/2. The run ends when the mission completes or at max_time_s.
+
+:func:`simulate` runs one vehicle on floats and records every tick; :func:`simulate_batch`
+runs N vehicles (each with its own current and hull) as numpy lanes and records what the
+metrics need at 10 Hz.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from autopilot.config import Params
+from autopilot.core.geometry.angles import heading_cs, ne_to_body
+from autopilot.core.lanes.elementwise import all_true
+from autopilot.core.model.hull import Hull
+from autopilot.core.pilot import CONTROL_STEP_S, Pilot
+from autopilot.core.vehicle.record import COLUMNS, tick_record
+from autopilot.core.vehicle.thruster_health import ThrusterHealth
+from autopilot.types import NavState
+from sitl.plant.model import over_ground, rk4_step
+from sitl.plant.sensors import NavConditions, NavSensor
+from sitl.plant.thrusters import ThrusterBank, ThrusterSpec
+from sitl.scenarios.scenario import Scenario
+from sitl.sim import compiled_pilot
+from sitl.sim.metrics import RunMetrics, batch_metrics, run_metrics
+
+compiled_pilot.install()  # lanes run the pilot's ESOs and TDs compiled when numba is here
+
+LOG_COLUMNS = COLUMNS  # the vehicle's control log's (core.vehicle.record): x..r are the truth here, tau_u/tau_r
+# what the thruster model delivered; the vehicle-only columns (loop timing, reversals) stay empty
+
+
+@dataclass
+class RunResult:
+    scenario: Scenario
+    controller: str
+    guidance: str
+    metrics: RunMetrics
+    wall_s: float
+    log: dict[str, np.ndarray] | None = None  # LOG_COLUMNS at loop rate
+    params: Params | None = None
+    nav: NavConditions = field(default_factory=NavConditions)
+
+    def summary(self) -> dict:
+        return {
+            "scenario": self.scenario.name,
+            "controller": self.controller,
+            "guidance": self.guidance,
+            "nav": self.nav.name,
+            **self.metrics.as_dict(),
+            "wall_s": round(self.wall_s, 4),
+        }
+
+
+def _nav(t: float, s: tuple, cur_n, cur_e, cs=None) -> NavState:
+    u, v = over_ground(s, cur_n, cur_e, cs)
+    return NavState(t, s[3], s[4], s[5], u, v, s[2], cur_n, cur_e)
+
+
+def _initial_state(scenario: Scenario, cur_n, cur_e) -> tuple:
+    """Start state given over ground (the paper's 'at rest'); the model wants it through the water."""
+    x, y, psi, u, v, r = scenario.start
+    u_c, v_c = ne_to_body(cur_n, cur_e, psi)
+    return (u - u_c, v - v_c, r, x, y, psi)
+
+
+def _fly(
+    pilot: Pilot,
+    hull: Hull,
+    bank: ThrusterBank,
+    scenario: Scenario,
+    s: tuple,
+    current: Callable,
+    sensor,
+    arm: float,
+    record: Callable,
+    progress: Callable[[float, float], None] | None,
+    yaw_moment: Callable | None = None,
+    step: Callable | None = None,
+) -> int:
+    """The closed loop, for one vehicle (floats) or N lanes (arrays): per step of h the nav
+    sample (truth, or the sensor's), the pilot's step (``step(got, t)``, default Pilot.step), the
+    thrusters, ``record(i, t, s, truth, got, out, thrust_port, thrust_stbd, esc_rpm)`` (esc_rpm:
+    the motors' RPM at t, as ESCs report it), then RK4 with the scenario's yaw disturbance;
+    ``current(t, x, y)`` is (north, east) m/s where the vehicle is. Ends when every lane's route
+    is complete or at the scenario's time limit; returns the number of steps recorded."""
+    env, h = scenario.environment, CONTROL_STEP_S
+    yaw_moment = yaw_moment or env.yaw_moment
+    step = step or pilot.step
+    n_max = int(math.ceil(scenario.max_time_s / h)) + 1
+    i = 0
+    while i < n_max:
+        t = i * h
+        cur_n, cur_e = current(t, s[3], s[4])
+        cs = heading_cs(s[5])  # the nav read and the first RK4 stage rotate at the same heading
+        truth = _nav(t, s, cur_n, cur_e, cs)
+        got = truth if sensor is None else sensor.sample(truth)
+        out = step(got, t)
+        if all_true(out.guidance.complete):
+            break
+        esc = (bank.rpm_port, bank.rpm_stbd)
+        tp, ts = bank.step(out.command.rpm_port, out.command.rpm_stbd, h)
+        if hasattr(sensor, "thrust"):  # an onboard estimator is told what the thrusters give (its water model)
+            sensor.thrust(t, tp + ts, arm * (tp - ts))
+        record(i, t, s, truth, got, out, tp, ts, esc)
+        s = rk4_step(hull, s, tp + ts, arm * (tp - ts) + yaw_moment(t + 0.5 * h), cur_n, cur_e, h, cs)
+        i += 1
+        if progress is not None and i % 2500 == 0:
+            progress(t, scenario.max_time_s)
+    return i
+
+
+def simulate(
+    scenario: Scenario,
+    controller: str = "ds-adrc",
+    guidance: str | None = None,
+    params: Params | None = None,
+    hull: Hull | None = None,
+    thrusters: ThrusterSpec | None = None,
+    record: bool = True,
+    progress: Callable[[float, float], None] | None = None,
+    nav: NavConditions | None = None,
+    sensor=None,
+) -> RunResult:
+    """One vehicle through ``scenario`` with ``controller`` (ds-adrc, dsc, pid); navigation as
+    ``nav`` (default: the scenario's nav conditions), or from ``sensor`` (an object whose
+    ``sample(truth)`` gives the nav state: sitl.devices.estimated_nav.EstimatedNav)."""
+    p = scenario.params_for(controller, params)
+    if guidance:
+        p = p.replace(LOS_LAW=guidance)
+    hull = hull or scenario.make_hull()
+    bank = ThrusterBank(thrusters or scenario.thrusters)
+    pilot = Pilot(p)
+    env, h = scenario.environment, CONTROL_STEP_S
+    arm = p["MIX_ARM"]
+    n_max = int(math.ceil(scenario.max_time_s / h)) + 1
+    cols = {c: np.full(n_max, "AUTO") if c == "mode" else np.empty(n_max) for c in LOG_COLUMNS} if record else None
+    eps_log = np.empty(n_max)
+    k_log = np.empty(n_max, dtype=np.int16)
+    leg_log = np.empty(n_max)
+    arc_log = np.empty(n_max, dtype=bool)
+    tau_u_log = np.empty(n_max)
+    tau_r_log = np.empty(n_max)
+    thrust_log = np.empty((n_max, 2))
+    sat_log = np.empty(n_max, dtype=bool)
+    nav = scenario.nav if nav is None else nav
+    if sensor is None:
+        sensor = None if nav.is_ideal else NavSensor(nav, h)
+
+    cur_n, cur_e = env.current_ne(0.0, *scenario.start[:2])
+    s = _initial_state(scenario, cur_n, cur_e)
+    pilot.start_mission(_nav(0.0, s, cur_n, cur_e), scenario.path[:, 0], scenario.path[:, 1])
+
+    def keep(i, t, s, truth, got, out, tp, ts, esc):
+        g, mix = out.guidance, out.mix
+        eps_log[i], k_log[i] = g.xtrack_m, g.wp_index
+        leg_log[i], arc_log[i] = g.xtrack_leg_m, g.on_arc
+        tau_u_log[i], tau_r_log[i] = out.tau_u_cmd, out.tau_r_cmd
+        thrust_log[i] = mix.thrust_port_n, mix.thrust_stbd_n
+        sat_log[i] = mix.saturated
+        if cols is not None:
+            rec = tick_record(
+                t,
+                truth,
+                out,
+                tp + ts,
+                arm * (tp - ts),
+                mix.rpm_port,
+                mix.rpm_stbd,
+                mix.thrust_port_n,
+                mix.thrust_stbd_n,
+            )
+            rec.nav_meas_age_ms, rec.vel_ok = (t - got.t_s) * 1e3, int(bool(got.vel_ok))
+            rec.att_meas_age_ms = (t - got.att_time_s) * 1e3
+            rec.esc_rpm_port, rec.esc_rpm_stbd = float(esc[0]), float(esc[1])
+            for c in LOG_COLUMNS:
+                cols[c][i] = getattr(rec, c)
+
+    wall0 = time.perf_counter()
+    i = _fly(pilot, hull, bank, scenario, s, env.current_ne, sensor, arm, keep, progress)
+    wall = time.perf_counter() - wall0
+    complete = bool(pilot.complete)
+    metrics = run_metrics(
+        h,
+        eps_log[:i],
+        k_log[:i],
+        tau_u_log[:i],
+        tau_r_log[:i],
+        thrust_log[:i],
+        sat_log[:i],
+        complete,
+        len(scenario.path),
+        ThrusterHealth.from_series(thrust_log[:i], p["THR_MAX_N"], h, sat_log[:i]),
+        arc_log[:i],
+        leg_log[:i],
+    )
+    log = {c: v[:i] for c, v in cols.items()} if cols is not None else None
+    return RunResult(scenario, controller, p.choice("LOS_LAW"), metrics, wall, log, p, nav)
+
+
+@dataclass
+class BatchResult:
+    scenario: Scenario
+    controller: str
+    guidance: str
+    metrics: list[RunMetrics]
+    wall_s: float
+    sim_s: float  # simulated seconds (the longest lane)
+    current_speed: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    current_dir_deg: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+
+def monte_carlo_inputs(n: int, seed: int = 1, max_current_ms: float = 0.5, coef_error: float = 0.3):
+    """Random current (speed U(0, max), direction U(0, 360) deg) and hull factors U(1 -/+ err)."""
+    from autopilot.core.model.hull import COEFFICIENTS
+
+    rng = np.random.default_rng(seed)
+    speed = rng.uniform(0.0, max_current_ms, n)
+    direction = rng.uniform(0.0, 2.0 * math.pi, n)
+    factors = {name: rng.uniform(1.0 - coef_error, 1.0 + coef_error, n) for name in COEFFICIENTS}
+    return speed, direction, factors
+
+
+def simulate_batch(
+    scenario: Scenario,
+    controller: str,
+    current_speed: np.ndarray,
+    current_dir: np.ndarray,
+    hull_factors: dict[str, np.ndarray] | None = None,
+    guidance: str | None = None,
+    params: Params | None = None,
+    thrusters: ThrusterSpec | None = None,
+    hull: Hull | None = None,
+    progress: Callable[[float, float], None] | None = None,
+    nav: NavConditions | None = None,
+    nav_lanes: dict[str, np.ndarray] | None = None,
+    seed: int = 1,
+    nav_noise=None,
+    yaw_moment: Callable | None = None,
+    start_psi: np.ndarray | None = None,
+) -> BatchResult:
+    """N vehicles at once, lane j in a constant current (speed_j, dir_j) plus the scenario's
+    yaw disturbance, with hull coefficients scaled by ``hull_factors[name][j]``; navigation as
+    ``nav`` (default: the scenario's), its rates, latencies and sigmas per lane from ``nav_lanes``
+    (:func:`sitl.plant.sensors.draw_conditions`), its noise per lane from ``nav_noise``
+    (sitl.sim.counter_rng.LaneNoise: a campaign's, the same whatever the lanes beside); ``yaw_moment(t)``
+    (N m, per lane) replaces the scenario's disturbance and ``start_psi`` (rad, per lane) its start
+    heading."""
+    n = len(current_speed)
+    p = scenario.params_for(controller, params)
+    if guidance:
+        p = p.replace(LOS_LAW=guidance)
+    hull = hull or scenario.make_hull()
+    if hull_factors:
+        hull = hull.scaled(hull_factors)
+    bank = ThrusterBank(thrusters or scenario.thrusters, n)
+    pilot = Pilot(p)
+    h = CONTROL_STEP_S
+    arm = p["MIX_ARM"]
+    cur_n = np.asarray(current_speed, float) * np.cos(current_dir)
+    cur_e = np.asarray(current_speed, float) * np.sin(current_dir)
+    x, y, psi, u, v, r = scenario.start
+    if start_psi is not None:
+        psi = np.asarray(start_psi, float)
+    u_c, v_c = ne_to_body(cur_n, cur_e, psi)
+    ones = np.ones(n)
+    s = (u - u_c, v - v_c, r * ones, x * ones, y * ones, psi * ones)
+    pilot.start_mission(_nav(0.0, s, cur_n, cur_e), scenario.path[:, 0], scenario.path[:, 1])
+    nav = scenario.nav if nav is None else nav
+    sensor = None if nav.is_ideal and not nav_lanes else NavSensor(nav, h, n, nav_lanes, seed, nav_noise)
+    health = ThrusterHealth(p["THR_MAX_N"], h, n)
+    n_max = int(math.ceil(scenario.max_time_s / h)) + 1
+    every = 5  # record at 10 Hz
+    rows = n_max // every + 1
+    eps = np.zeros((rows, n), np.float32)
+    eps_leg = np.zeros((rows, n), np.float32)
+    on_arc = np.zeros((rows, n), bool)
+    kk = np.zeros((rows, n), np.int16)
+    tu = np.zeros((rows, n), np.float32)
+    tr = np.zeros((rows, n), np.float32)
+    thrust = np.zeros((rows, n, 2), np.float32)
+    sat = np.zeros((rows, n), bool)
+    alive = np.zeros((rows, n), bool)
+
+    def keep(i, t, s, truth, got, out, tp, ts, esc):
+        g, mix = out.guidance, out.mix
+        health.update(mix.thrust_port_n, mix.thrust_stbd_n, mix.saturated, ~g.complete)
+        if i % every == 0:
+            j = i // every
+            eps[j], kk[j], tu[j], tr[j] = g.xtrack_m, g.wp_index, out.tau_u_cmd, out.tau_r_cmd
+            eps_leg[j], on_arc[j] = g.xtrack_leg_m, g.on_arc
+            thrust[j, :, 0], thrust[j, :, 1] = mix.thrust_port_n, mix.thrust_stbd_n
+            sat[j], alive[j] = mix.saturated, ~g.complete
+
+    wall0 = time.perf_counter()
+    i = _fly(pilot, hull, bank, scenario, s, lambda t, x, y: (cur_n, cur_e), sensor, arm, keep, progress, yaw_moment)
+    wall = time.perf_counter() - wall0
+    complete = np.broadcast_to(np.asarray(pilot.complete), (n,))
+    ran = alive.any(axis=0)
+    length = np.where(ran, len(alive) - np.argmax(alive[::-1], axis=0), 0)  # rows up to the last alive one
+    metrics = batch_metrics(
+        h * every,
+        eps,
+        kk,
+        tu,
+        tr,
+        thrust,
+        sat,
+        length,
+        complete,
+        len(scenario.path),
+        health,
+        on_arc=on_arc,
+        eps_leg=eps_leg,
+    )
+    return BatchResult(
+        scenario,
+        controller,
+        p.choice("LOS_LAW"),
+        metrics,
+        wall,
+        i * h,
+        np.asarray(current_speed),
+        np.degrees(np.asarray(current_dir)),
+    )

@@ -1,0 +1,752 @@
+"""The pilot's hottest lane code compiled by numba: optional, the same arithmetic as the core's.
+
+A batch of N vehicles runs the core's control code on (N,) arrays, each operation one numpy
+call over all lanes. Most of a step goes to the DS-ADRC observers' timed correction (per tick
+``substeps`` Euler steps of the ESO with two fal evaluations each: ~120 numpy calls for the
+heading ESO alone) and the two tracking differentiators. This module writes those functions out
+per lane, in the core's operation order (no fast-math, no fused multiply-add), and fills the
+slots of :mod:`autopilot.core.lanes.kernels` with them; the core stays numpy only and its code
+is the reference (tests/unit/test_compiled_pilot.py holds the two equal to 1e-12; here they are
+bitwise equal). One vehicle on floats never runs this: it flies the core's own code.
+
+``install()`` (called when sitl.sim.closed_loop is imported) fills the slots if numba imports and
+``UUV_NUMBA`` is not 0 (sitl.plant.compiled_model decides); ``uninstall()`` empties them.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from autopilot.core.lanes import kernels as lane_kernels
+from autopilot.core.navigation.nav_stats import CLIP, full_bandwidth_density
+from sitl.plant.compiled_model import AVAILABLE, numba
+
+_PI = math.pi
+_TWO_PI = 2.0 * math.pi
+_INV_TWO_PI = 1.0 / _TWO_PI
+_HALF_PI = 0.5 * math.pi
+
+
+def _wrap_pi(a):
+    """core.geometry.angles.wrap_pi's array form on one float."""
+    return a - _TWO_PI * np.ceil(a * _INV_TWO_PI - 0.5)
+
+
+def _sign(x):
+    """np.sign on one float: -1, 0 (for either zero) or +1, NaN for NaN (numba's np.sign keeps -0.0)."""
+    return x if x != x else (x > 0.0) - (x < 0.0) + 0.0
+
+
+def _fal(e, alpha, delta, linear):
+    """core.control.eso.fal's array form on one float; ``linear`` = delta ** (alpha - 1). Both
+    sides are formed and one chosen (a select, not a branch: the lane loops vectorise)."""
+    a = abs(e)
+    if alpha == 0.5:
+        p = math.sqrt(a)
+    elif alpha == 0.25:
+        p = math.sqrt(math.sqrt(a))
+    else:
+        p = a**alpha
+    return e * linear if a <= delta else p * _sign(e)
+
+
+def _fal_half_quarter(e, delta, lin5, lin25):
+    """(fal(e, 0.5), fal(e, 0.25)) of the heading ESO: sqrt(sqrt(a)) starts from sqrt(a), so one
+    square root serves both (the same values as two calls)."""
+    a = abs(e)
+    p = math.sqrt(a)
+    q = math.sqrt(p)
+    s = _sign(e)
+    inside = a <= delta
+    return (e * lin5 if inside else p * s), (e * lin25 if inside else q * s)
+
+
+def _overlap(a, b, t0, end, n):
+    """eso._pieces for one lane: whether the input piece [a, b] overlaps the lane's [t0, end] (s),
+    the time from t0 to where it starts there, and the substep length over the overlap."""
+    start = a if a > t0 else t0  # as np.maximum and np.minimum: a NaN time gives NaN, no overlap
+    length = (b if b < end else end) - start
+    return length > 0.0, start - t0, length / n
+
+
+def _piece_lanes(a, b, u, t0, end, b0, n, on, since, hs, bu):
+    """_overlap of the input piece [a, b] (input u per lane) for every lane, into on, since, hs
+    and bu = b0 u."""
+    for lane in range(t0.shape[0]):
+        on[lane], since[lane], hs[lane] = _overlap(a, b, t0[lane], end[lane], n)
+        bu[lane] = b0 * u[lane]
+
+
+# The ESO kernels run substep by substep over all lanes (the lane loop innermost, without
+# branches), as numpy does, rather than lane by lane: the lanes then vectorise, and a lane's
+# fal inside or outside its linear band costs no mispredicted branch.
+
+
+def _heading_lanes(z1, z2, z3, y0, slope, t0, end, seg_a, seg_b, seg_u, b1, b2, b3, b0, delta, lin5, lin25, n):
+    """eso._catch_up(HeadingESO._piece): each piece of input on the lanes it overlaps, in order."""
+    m = z1.shape[0]
+    a1, a2, a3 = z1.copy(), z2.copy(), z3.copy()
+    on, since, hs, bu = np.empty(m, np.bool_), np.empty(m), np.empty(m), np.empty(m)
+    for k in range(seg_a.shape[0]):
+        _piece_lanes(seg_a[k], seg_b[k], seg_u[k], t0, end, b0, n, on, since, hs, bu)
+        for j in range(n):
+            for lane in range(m):
+                h, x1, x2, x3 = hs[lane], a1[lane], a2[lane], a3[lane]
+                e = x1 - (y0[lane] + slope[lane] * (since[lane] + j * h))
+                fe, fe1 = _fal_half_quarter(e, delta, lin5, lin25)
+                go = on[lane]
+                a1[lane] = x1 + h * (x2 - b1 * e) if go else x1
+                a2[lane] = x2 + h * (x3 - b2 * fe + bu[lane]) if go else x2
+                a3[lane] = x3 - (h * b3) * fe1 if go else x3
+    return a1, a2, a3
+
+
+def _surge_lanes(z1, z2, y0, slope, t0, end, seg_a, seg_b, seg_u, b1, b2, b0, alpha, delta, lin, n):
+    """eso._catch_up(SurgeESO._piece)."""
+    m = z1.shape[0]
+    a1, a2 = z1.copy(), z2.copy()
+    on, since, hs, bu = np.empty(m, np.bool_), np.empty(m), np.empty(m), np.empty(m)
+    for k in range(seg_a.shape[0]):
+        _piece_lanes(seg_a[k], seg_b[k], seg_u[k], t0, end, b0, n, on, since, hs, bu)
+        for j in range(n):
+            for lane in range(m):
+                h, x1, x2 = hs[lane], a1[lane], a2[lane]
+                e = x1 - (y0[lane] + slope[lane] * (since[lane] + j * h))
+                f = _fal(e, alpha, delta, lin)
+                go = on[lane]
+                a1[lane] = x1 + h * (x2 - b1 * e + bu[lane]) if go else x1
+                a2[lane] = x2 - (h * b2) * f if go else x2
+    return a1, a2
+
+
+def _heading_update_lanes(z1, z2, z3, y_prev, psi, u, h, b1, b2, b3, b0, delta, lin5, lin25, n):
+    """HeadingESO.update."""
+    m = z1.shape[0]
+    hs = h / n
+    a1, a2, a3, dy, bu = np.empty(m), z2.copy(), z3.copy(), np.empty(m), np.empty(m)
+    for lane in range(m):
+        y0 = y_prev[lane]
+        dy[lane] = _wrap_pi(psi[lane] - y0) / n
+        a1[lane] = y0 + _wrap_pi(z1[lane] - y0)
+        bu[lane] = b0 * u[lane]
+    for j in range(n):
+        for lane in range(m):
+            x1, x2, x3 = a1[lane], a2[lane], a3[lane]
+            e = x1 - (y_prev[lane] + j * dy[lane])
+            fe, fe1 = _fal_half_quarter(e, delta, lin5, lin25)
+            a1[lane] = x1 + hs * (x2 - b1 * e)
+            a2[lane] = x2 + hs * (x3 - b2 * fe + bu[lane])
+            a3[lane] = x3 - hs * b3 * fe1
+    for lane in range(m):
+        a1[lane] = _wrap_pi(a1[lane])
+    return a1, a2, a3
+
+
+def _surge_update_lanes(z1, z2, y_prev, speed, u, h, b1, b2, b0, alpha, delta, lin, n):
+    """SurgeESO.update."""
+    m = z1.shape[0]
+    hs = h / n
+    a1, a2, dy, bu = z1.copy(), z2.copy(), np.empty(m), np.empty(m)
+    for lane in range(m):
+        dy[lane] = (speed[lane] - y_prev[lane]) / n
+        bu[lane] = b0 * u[lane]
+    for j in range(n):
+        for lane in range(m):
+            x1, x2 = a1[lane], a2[lane]
+            e = x1 - (y_prev[lane] + j * dy[lane])
+            a1[lane] = x1 + hs * (x2 - b1 * e + bu[lane])
+            a2[lane] = x2 - hs * b2 * _fal(e, alpha, delta, lin)
+    return a1, a2
+
+
+def _predict_lanes(x1, x2, accel, b0, t_from, t_to, seg_a, seg_b, seg_u, second):
+    """eso.predict_chain per lane (t_from per lane, t_to common); x2 only if ``second``."""
+    m = x1.shape[0]
+    o1, o2 = np.empty(m), np.empty(m)
+    for lane in range(m):
+        a1, a2, tf = x1[lane], x2[lane], t_from[lane]
+        for k in range(seg_a.shape[0]):
+            b = seg_b[k] if seg_b[k] < t_to else t_to
+            dt = b - (seg_a[k] if seg_a[k] > tf else tf)  # np.maximum: a NaN time gives NaN
+            if dt < 0.0:
+                dt = 0.0
+            acc = accel[lane] + b0 * seg_u[k, lane]
+            if second:
+                a1 = a1 + dt * (a2 + 0.5 * acc * dt)
+                a2 = a2 + acc * dt
+            else:
+                a1 = a1 + acc * dt
+        o1[lane], o2[lane] = a1, a2
+    return o1, o2
+
+
+def _heading_law_lanes(psi, r, v1, v2, alpha, z3, ok, k1, k2, tau, b0, decay):
+    """DsAdrcHeading.step's law per lane (eq. 31-32), after the TD and the ESO."""
+    m = psi.shape[0]
+    s1, s2, u0, out, alpha_new = np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m)
+    good = np.empty(m, np.bool_)
+    for lane in range(m):
+        a = alpha[lane]
+        e1 = _wrap_pi(psi[lane] - v1[lane])
+        alpha_bar = v2[lane] - k1 * e1
+        e2 = r[lane] - a
+        w0 = (alpha_bar - a) / tau - k2 * e2
+        o = (w0 - z3[lane]) / b0
+        s1[lane], s2[lane], u0[lane], out[lane] = e1, e2, w0, o
+        alpha_new[lane] = alpha_bar + (a - alpha_bar) * decay
+        good[lane] = ok[lane] and math.isfinite(o)
+    return s1, s2, u0, out, alpha_new, good
+
+
+def _all_finite_lanes(xs):
+    """elementwise.all_finite over a tuple of (N,) arrays."""
+    m = xs[0].shape[0]
+    ok = np.ones(m, np.bool_)
+    for x in xs:
+        for lane in range(m):
+            if not math.isfinite(x[lane]):
+                ok[lane] = False
+    return ok
+
+
+def _leg_check_lanes(x, y, xk, yk, x0, y0, radius, default_radius, complete, switch_passed):
+    """WaypointGuidance.step's leg test per lane: (distance to the leg's end, waypoint reached)."""
+    m = x.shape[0]
+    d, reached = np.empty(m), np.empty(m, np.bool_)
+    for lane in range(m):
+        rad = radius[lane] if radius[lane] == radius[lane] else default_radius  # NaN -> parameter
+        dx, dy = xk[lane] - x[lane], yk[lane] - y[lane]
+        dist = math.sqrt(dx * dx + dy * dy)
+        near = dist < rad
+        if switch_passed:
+            near = (
+                near
+                or (x[lane] - xk[lane]) * (xk[lane] - x0[lane]) + (y[lane] - yk[lane]) * (yk[lane] - y0[lane]) >= 0.0
+            )
+        d[lane], reached[lane] = dist, near and not complete[lane]
+    return d, reached
+
+
+def _los_angle_parts_lanes(d, beta_i, at, delta):
+    """The LOS law's cross-track error and what its asin needs: (eps, eps/Delta clipped, |eps| <= Delta)."""
+    m = d.shape[0]
+    eps, q, inside = np.empty(m), np.empty(m), np.empty(m, np.bool_)
+    for lane in range(m):
+        e = d[lane] * math.sin(_wrap_pi(beta_i[lane] - at[lane]))
+        eps[lane], q[lane], inside[lane] = e, _clip(e / delta, -1.0, 1.0), abs(e) <= delta
+    return eps, q, inside
+
+
+def _los_tail_lanes(
+    eps, inside, asin_q, atan_vu, u, beta_i, beta_f, beta_f1, a, order, u0, u1, speed_leg, cruise, complete
+):
+    """The rest of the LOS step per lane (eq. 4-5): the LOS angle, the sideslip faded in with speed
+    and low-passed (order 0, 1 or 2 stages; a = the stage's 1 - exp(-h/tau)), psi_d, the speed."""
+    m = eps.shape[0]
+    alpha, beta, f_out, f1_out, psi_d, speed_d = (
+        np.empty(m),
+        np.empty(m),
+        np.empty(m),
+        np.empty(m),
+        np.empty(m),
+        np.empty(m),
+    )
+    span = u1 - u0
+    for lane in range(m):
+        al = asin_q[lane] if inside[lane] else _HALF_PI * _sign(eps[lane])
+        if span > 0.0:
+            w = _clip((u[lane] - u0) / span, 0.0, 1.0)
+        else:
+            w = 1.0 if u[lane] >= u1 else 0.0
+        now = w * atan_vu[lane]
+        f1 = beta_f1[lane]
+        if order == 2:
+            f1 = f1 + a[lane] * _wrap_pi(now - f1)
+            f = beta_f[lane] + a[lane] * _wrap_pi(f1 - beta_f[lane])
+        elif order == 1:
+            f = beta_f[lane] + a[lane] * _wrap_pi(now - beta_f[lane])
+        else:
+            f = now
+        speed = speed_leg[lane] if speed_leg[lane] == speed_leg[lane] else cruise
+        alpha[lane], beta[lane], f_out[lane], f1_out[lane] = al, f, f, f1
+        psi_d[lane] = _wrap_pi(beta_i[lane] - al - f)
+        speed_d[lane] = 0.0 if complete[lane] else speed
+    return alpha, beta, f_out, f1_out, psi_d, speed_d
+
+
+def _fhan(x1, x2, r, h):
+    """core.control.td.fhan on floats (its array form: both branches' arithmetic as numpy's)."""
+    d = r * h
+    d0 = h * d
+    y = x1 + h * x2
+    a0 = math.sqrt(d * d + 8.0 * r * abs(y))
+    a = x2 + 0.5 * (a0 - d) * _sign(y) if abs(y) > d0 else x2 + y / h
+    return -r * _sign(a) if abs(a) > d else -r * a / d
+
+
+def _td_lanes(v1, v2, target, r, h0, h, angular, rate_max):
+    """TrackingDifferentiator.step per lane."""
+    m = v1.shape[0]
+    o1, o2 = np.empty(m), np.empty(m)
+    for lane in range(m):
+        e = v1[lane] - target[lane]
+        if angular:
+            e = _wrap_pi(e)
+        fh = _fhan(e, v2[lane], r, h0)
+        w1 = v1[lane] + h * v2[lane]
+        o1[lane] = _wrap_pi(w1) if angular else w1
+        w2 = v2[lane] + h * fh
+        if rate_max > 0.0:
+            if w2 < -rate_max:
+                w2 = -rate_max
+            if w2 > rate_max:
+                w2 = rate_max
+        o2[lane] = w2
+    return o1, o2
+
+
+def _mix_lanes(tau_u, tau_r, arm, tmax, k, reverse_max, out, flags):
+    """Mixer.mix per lane: out = (rpm port, rpm stbd, thrust port, thrust stbd, tau_u, tau_r),
+    flags = (surge_hi, surge_lo, yaw_hi, yaw_lo)."""
+    tmin = -reverse_max * tmax
+    for lane in range(tau_u.shape[0]):
+        qu, qr = tau_u[lane], tau_r[lane]
+        if not (math.isfinite(qu) and math.isfinite(qr)):
+            qu, qr = 0.0, 0.0
+        if reverse_max >= 1.0:
+            mmax = 2.0 * arm * tmax
+            tr = _clip(qr, -mmax, mmax)
+            umax = 2.0 * tmax - abs(tr) / arm
+            tu = _clip(qu, -umax, umax)
+        else:
+            tu = _clip(qu, 2.0 * tmin, 2.0 * tmax)
+            mmax = arm * min(2.0 * tmax - tu, tu - 2.0 * tmin)
+            tr = _clip(qr, -mmax, mmax)
+        tp = _clip(0.5 * tu + 0.5 * tr / arm, tmin, tmax)
+        ts = _clip(0.5 * tu - 0.5 * tr / arm, tmin, tmax)
+        out[0, lane] = _sign(tp) * math.sqrt(abs(tp) / k)
+        out[1, lane] = _sign(ts) * math.sqrt(abs(ts) / k)
+        out[2, lane], out[3, lane] = tp, ts
+        out[4, lane], out[5, lane] = tp + ts, arm * (tp - ts)
+        flags[0, lane], flags[1, lane] = qu > tu, qu < tu
+        flags[2, lane], flags[3, lane] = qr > tr, qr < tr
+
+
+def _clip(x, lo, hi):
+    """np.clip on floats (a NaN stays NaN)."""
+    if x < lo:
+        x = lo
+    if x > hi:
+        x = hi
+    return x
+
+
+def _health_lanes(
+    tp, ts, saturated, use_saturated, alive, limit, sat_limit, started, side, reversals, sq, last, sat_steps, steps
+):
+    """ThrusterHealth.update per lane, in place on its (2, N) and (N,) accumulators."""
+    for lane in range(tp.shape[0]):
+        live = alive[lane]
+        at_limit = False
+        for i in range(2):
+            x = tp[lane] if i == 0 else ts[lane]
+            before = side[i, lane]
+            s = _sign(x) if abs(x) > limit else before
+            at_limit = at_limit or abs(x) >= sat_limit
+            if live:
+                if s * before < 0.0:
+                    reversals[i, lane] += 1
+                side[i, lane] = s
+                if started:
+                    d = x - last[i, lane]
+                    sq[i, lane] += d * d
+                last[i, lane] = x
+        if live:
+            if saturated[lane] if use_saturated else at_limit:
+                sat_steps[lane] += 1
+            steps[lane] += 1
+
+
+def _schedule_lanes(
+    t1,
+    t0,
+    y1,
+    y0,
+    chain,
+    n_int,
+    n_d,
+    interval,
+    abs_d,
+    y,
+    t,
+    ok,
+    k,
+    max_gap,
+    angular,
+    min_d,
+    gauss,
+    clip,
+    w_cfg,
+    w_ref,
+    density_ref,
+    power,
+    full,
+    tau,
+    tau_samples,
+    scale,
+    tau_now,
+):
+    """ChannelStats.update per lane in place (its state arrays), then for the lanes that took a
+    sample bandwidth_scale into ``scale`` and tau11's schedule into ``tau_now``; whether any took one."""
+    took = False
+    for lane in range(t.shape[0]):
+        if not (t[lane] > t1[lane] + 1e-9 and ok[lane]):
+            continue
+        took = True
+        dt1 = t[lane] - t1[lane]
+        step1, step0 = y[lane] - y1[lane], y1[lane] - y0[lane]
+        if angular and not (-_PI < step1 <= _PI):  # (wrapped only when it must be: the same numbers)
+            step1 = _wrap_pi(step1)
+        if angular and not (-_PI < step0 <= _PI):
+            step0 = _wrap_pi(step0)
+        linked = chain[lane] >= 1.0 and dt1 <= max_gap
+        if linked:
+            n = min(n_int[lane] + 1.0, 2.0**30)
+            n_int[lane] = n
+            interval[lane] = dt1 if n == 1.0 else interval[lane] + max(k, 1.0 / max(n, 1.0)) * (dt1 - interval[lane])
+            if chain[lane] >= 2.0:
+                q = dt1 / (t1[lane] - t0[lane])
+                d = abs(step1 - step0 * q) / math.sqrt(1.0 + (1.0 + q) ** 2 + q * q)
+                if n_d[lane] >= min_d:
+                    d = min(d, clip * abs_d[lane])
+                nd = min(n_d[lane] + 1.0, 2.0**30)
+                n_d[lane] = nd
+                abs_d[lane] = abs_d[lane] + max(k, 1.0 / max(nd, 1.0)) * (d - abs_d[lane])
+            chain[lane] = min(chain[lane] + 1.0, 2.0)
+        else:
+            chain[lane] = 1.0
+        t0[lane], t1[lane], y0[lane], y1[lane] = t1[lane], t[lane], y1[lane], y[lane]
+        dt = interval[lane]
+        if w_ref > 0.0 and w_cfg > 0.0 and n_d[lane] >= min_d:
+            sig = abs_d[lane] * gauss
+            dens = sig * sig * dt
+            scale[lane] = w_ref * (density_ref / dens) ** power / w_cfg if dens > full else 1.0
+        else:
+            scale[lane] = 1.0
+        tau_now[lane] = max(tau, tau_samples * dt) if dt > 0.0 else tau
+    return took
+
+
+if AVAILABLE:
+    _schedule_lanes = numba.njit(cache=True)(_schedule_lanes)
+    _wrap_pi = numba.njit(cache=True)(_wrap_pi)
+    _clip = numba.njit(cache=True)(_clip)
+    _overlap = numba.njit(cache=True)(_overlap)
+    _piece_lanes = numba.njit(cache=True)(_piece_lanes)
+    _fal_half_quarter = numba.njit(cache=True)(_fal_half_quarter)
+    _mix_lanes = numba.njit(cache=True)(_mix_lanes)
+    _health_lanes = numba.njit(cache=True)(_health_lanes)
+    _sign = numba.njit(cache=True)(_sign)
+    _fal = numba.njit(cache=True)(_fal)
+    _fhan = numba.njit(cache=True)(_fhan)
+    _heading_lanes = numba.njit(cache=True)(_heading_lanes)
+    _surge_lanes = numba.njit(cache=True)(_surge_lanes)
+    _td_lanes = numba.njit(cache=True)(_td_lanes)
+    _predict_lanes = numba.njit(cache=True)(_predict_lanes)
+    _heading_law_lanes = numba.njit(cache=True)(_heading_law_lanes)
+    _all_finite_lanes = numba.njit(cache=True)(_all_finite_lanes)
+    _leg_check_lanes = numba.njit(cache=True)(_leg_check_lanes)
+    _los_angle_parts_lanes = numba.njit(cache=True)(_los_angle_parts_lanes)
+    _los_tail_lanes = numba.njit(cache=True)(_los_tail_lanes)
+    _heading_update_lanes = numba.njit(cache=True)(_heading_update_lanes)
+    _surge_update_lanes = numba.njit(cache=True)(_surge_update_lanes)
+
+
+def _count(*vs) -> int:
+    """The lane count of a kernel's inputs: max(np.size(v)), without np.size's Python-level cost
+    (~30 calls a step: most of a one-lane step's wrapper time)."""
+    return max([v.size if type(v) is np.ndarray else 1 for v in vs])
+
+
+_F8, _B1 = np.dtype(np.float64), np.dtype(np.bool_)  # "is": another equal dtype takes the slow, same, path
+
+
+def _lanes(x, m: int) -> np.ndarray:
+    if type(x) is np.ndarray and x.dtype is _F8 and x.ndim == 1 and x.shape[0] == m:
+        return x
+    return np.broadcast_to(np.asarray(x, float), (m,))
+
+
+def _segments(segments: list, m: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    seg_a = np.array([s[0] for s in segments], float)
+    seg_b = np.array([s[1] for s in segments], float)
+    seg_u = np.empty((len(segments), m))
+    for k, s in enumerate(segments):
+        seg_u[k] = s[2]
+    return seg_a, seg_b, seg_u
+
+
+def heading_catch_up(z1, z2, z3, y0, slope, t0, end, segments, beta1, beta2, beta3, b0, delta, n):
+    """lane_kernels.heading_catch_up (see there): (z1, z2, z3) arrays."""
+    m = _count(z1, z2, z3, y0, slope, t0, end)
+    return _heading_lanes(
+        *(_lanes(v, m) for v in (z1, z2, z3, y0, slope, t0, end)),
+        *_segments(segments, m),
+        beta1,
+        beta2,
+        beta3,
+        b0,
+        delta,
+        delta ** (0.5 - 1.0),
+        delta ** (0.25 - 1.0),
+        int(n),
+    )
+
+
+def surge_catch_up(z1, z2, y0, slope, t0, end, segments, beta1, beta2, b0, alpha, delta, n):
+    """lane_kernels.surge_catch_up (see there): (z1, z2) arrays."""
+    m = _count(z1, z2, y0, slope, t0, end)
+    return _surge_lanes(
+        *(_lanes(v, m) for v in (z1, z2, y0, slope, t0, end)),
+        *_segments(segments, m),
+        beta1,
+        beta2,
+        b0,
+        float(alpha),
+        delta,
+        delta ** (alpha - 1.0),
+        int(n),
+    )
+
+
+def heading_update(z1, z2, z3, y_prev, psi, u, h, beta1, beta2, beta3, b0, delta, n):
+    """lane_kernels.heading_update (see there): (z1, z2, z3) arrays."""
+    m = _count(z1, z2, z3, y_prev, psi, u)
+    return _heading_update_lanes(
+        *(_lanes(v, m) for v in (z1, z2, z3, y_prev, psi, u)),
+        float(h),
+        beta1,
+        beta2,
+        beta3,
+        b0,
+        delta,
+        delta ** (0.5 - 1.0),
+        delta ** (0.25 - 1.0),
+        int(n),
+    )
+
+
+def surge_update(z1, z2, y_prev, speed, u, h, beta1, beta2, b0, alpha, delta, n):
+    """lane_kernels.surge_update (see there): (z1, z2) arrays."""
+    m = _count(z1, z2, y_prev, speed, u)
+    return _surge_update_lanes(
+        *(_lanes(v, m) for v in (z1, z2, y_prev, speed, u)),
+        float(h),
+        beta1,
+        beta2,
+        b0,
+        float(alpha),
+        delta,
+        delta ** (alpha - 1.0),
+        int(n),
+    )
+
+
+def predict_chain(x1, x2, accel, b0, t_from, t_to, segments):
+    """lane_kernels.predict_chain (see there): (x1, x2) arrays, x2 None if given None."""
+    second = x2 is not None
+    m = _count(x1, x2 if second else 0.0, accel, t_from)
+    o1, o2 = _predict_lanes(
+        _lanes(x1, m),
+        _lanes(x2 if second else 0.0, m),
+        _lanes(accel, m),
+        float(b0),
+        _lanes(t_from, m),
+        float(t_to),
+        *_segments(segments, m),
+        second,
+    )
+    return o1, (o2 if second else None)
+
+
+def heading_law(psi, r, v1, v2, alpha, z3, ok, k1, k2, tau, b0, decay):
+    """lane_kernels.heading_law (see there)."""
+    m = _count(psi, r, v1, v2, alpha, z3, ok)
+    good = np.broadcast_to(np.asarray(ok, bool), (m,))
+    return _heading_law_lanes(
+        *(_lanes(v, m) for v in (psi, r, v1, v2, alpha, z3)),
+        good,
+        float(k1),
+        float(k2),
+        float(tau),
+        float(b0),
+        float(decay),
+    )
+
+
+def all_finite(xs):
+    """lane_kernels.all_finite (see there): a bool array."""
+    m = _count(*xs)
+    # one array type for the tuple (numba compiles a kernel per tuple type)
+    return _all_finite_lanes(
+        tuple(
+            x
+            if type(x) is np.ndarray and x.dtype is _F8 and x.ndim == 1 and x.shape[0] == m and x.flags.c_contiguous
+            else np.full(m, x, float)
+            for x in xs
+        )
+    )
+
+
+def _bools(x, m: int) -> np.ndarray:
+    if type(x) is np.ndarray and x.dtype is _B1 and x.ndim == 1 and x.shape[0] == m:
+        return x
+    return np.broadcast_to(np.asarray(x, bool), (m,))
+
+
+def leg_check(x, y, xk, yk, x0, y0, radius, default_radius, complete, switch_passed):
+    """lane_kernels.leg_check (see there)."""
+    m = _count(x, y, xk, yk, x0, y0, radius, complete)
+    return _leg_check_lanes(
+        *(_lanes(v, m) for v in (x, y, xk, yk, x0, y0, radius)),
+        float(default_radius),
+        _bools(complete, m),
+        bool(switch_passed),
+    )
+
+
+def los_angle_parts(d, beta_i, at, delta):
+    """lane_kernels.los_angle_parts (see there)."""
+    m = _count(d, beta_i, at)
+    return _los_angle_parts_lanes(_lanes(d, m), _lanes(beta_i, m), _lanes(at, m), float(delta))
+
+
+def los_tail(eps, inside, asin_q, atan_vu, u, beta_i, beta_f, beta_f1, a, order, u0, u1, speed_leg, cruise, complete):
+    """lane_kernels.los_tail (see there)."""
+    m = _count(eps, asin_q, atan_vu, u, beta_i, beta_f, beta_f1, speed_leg)
+    return _los_tail_lanes(
+        _lanes(eps, m),
+        _bools(inside, m),
+        *(_lanes(v, m) for v in (asin_q, atan_vu, u, beta_i, beta_f, beta_f1, a)),
+        int(order),
+        float(u0),
+        float(u1),
+        _lanes(speed_leg, m),
+        float(cruise),
+        _bools(complete, m),
+    )
+
+
+def td_step(v1, v2, target, r, h0, h, angular, rate_max):
+    """lane_kernels.td_step (see there): (v1, v2) arrays."""
+    m = _count(v1, v2, target)
+    return _td_lanes(
+        _lanes(v1, m), _lanes(v2, m), _lanes(target, m), float(r), float(h0), float(h), bool(angular), float(rate_max)
+    )
+
+
+def mix(tau_u, tau_r, arm, max_thrust, k, reverse_max):
+    """lane_kernels.mix (see there): (rpm_port, rpm_stbd, thrust_port, thrust_stbd, tau_u, tau_r,
+    surge_hi, surge_lo, yaw_hi, yaw_lo) arrays."""
+    m = _count(tau_u, tau_r)
+    out, flags = np.empty((6, m)), np.empty((4, m), bool)
+    _mix_lanes(
+        _lanes(tau_u, m), _lanes(tau_r, m), float(arm), float(max_thrust), float(k), float(reverse_max), out, flags
+    )
+    return (*out, *flags)
+
+
+def health_update(tp, ts, saturated, alive, limit, sat_limit, started, side, reversals, sq, last, sat_steps, steps):
+    """lane_kernels.health_update (see there): the accumulators updated in place."""
+    m = steps.shape[0]
+    use = saturated is not None
+    sat = np.broadcast_to(np.asarray(saturated if use else False, bool), (m,))
+    live = np.broadcast_to(np.asarray(alive, bool), (m,))
+    _health_lanes(
+        _lanes(tp, m),
+        _lanes(ts, m),
+        sat,
+        use,
+        live,
+        float(limit),
+        float(sat_limit),
+        bool(started),
+        side,
+        reversals,
+        sq,
+        last,
+        sat_steps,
+        steps,
+    )
+
+
+def _full(w_cfg, w_ref, density_ref, order) -> float:
+    return full_bandwidth_density(w_cfg, w_ref, density_ref, order) if w_ref > 0.0 and w_cfg > 0.0 else 0.0
+
+
+def channel_schedule(stats, y, t, ok, w_cfg, w_ref, density_ref, order, tau, tau_samples, scale, tau_now):
+    """core.navigation.nav_stats.ChannelStats.update on lanes plus the schedule it feeds (bandwidth_scale, and
+    tau11's floor: ``tau`` / ``tau_samples`` x interval), the scale and tau arrays updated in place
+    in the lanes that took a sample; whether any did."""
+    m = _count(y, t)
+    stats.materialise(m)
+    return _schedule_lanes(
+        stats.t1,
+        stats.t0,
+        stats.y1,
+        stats.y0,
+        stats.chain,
+        stats.n_int,
+        stats.n_d,
+        stats.interval_s,
+        stats.abs_d,
+        _lanes(y, m),
+        _lanes(t, m),
+        _bools(ok, m),
+        stats.k,
+        float(stats.max_gap_s),
+        bool(stats.angular),
+        float(stats.min_differences),
+        math.sqrt(math.pi / 2.0),
+        CLIP,
+        float(w_cfg),
+        float(w_ref),
+        float(density_ref),
+        1.0 / (2 * order - 1),
+        _full(w_cfg, w_ref, density_ref, order),
+        float(tau),
+        float(tau_samples),
+        scale,
+        tau_now,
+    )
+
+
+KERNELS = {
+    "heading_catch_up": heading_catch_up,
+    "surge_catch_up": surge_catch_up,
+    "heading_update": heading_update,
+    "surge_update": surge_update,
+    "predict_chain": predict_chain,
+    "td_step": td_step,
+    "mix": mix,
+    "health_update": health_update,
+    "heading_law": heading_law,
+    "all_finite": all_finite,
+    "leg_check": leg_check,
+    "los_angle_parts": los_angle_parts,
+    "los_tail": los_tail,
+    "channel_schedule": channel_schedule,
+}
+
+
+def install() -> bool:
+    """Fill core.lanes.kernels' slots with this module's kernels if numba is here; True if it did."""
+    if AVAILABLE:
+        lane_kernels.install(KERNELS)
+    return AVAILABLE
+
+
+def uninstall() -> None:
+    lane_kernels.install(dict.fromkeys(lane_kernels.NAMES))
