@@ -297,14 +297,7 @@ async def _amain(args) -> int:
 
     from drivers.can_thrusters import open_bus
 
-    if (args.auto or args.sysid) and not args.autopilot:
-        raise ConfigError("--auto and --sysid need --autopilot")
-    if args.auto and args.sysid:
-        raise ConfigError("--auto flies the mission, --sysid the identification manoeuvre: one of them")
-    if args.speedup <= 0 or not math.isfinite(args.speedup):
-        raise ConfigError("--speedup: expected a positive number")
-    if args.wall_clock and args.speedup != 1.0:
-        raise ConfigError("--wall-clock runs the autopilot in real time: it needs --speedup 1")
+    _check_args(args)
     sc = _scenario(args)
     nav = with_overrides(load_nav(args.nav) if args.nav else sc.nav, args.nav_set)
     faults = _faults(args, sc)
@@ -317,24 +310,7 @@ async def _amain(args) -> int:
     p = ports(args.instance)
     iface, group, opts = can_bus_for_instance(args.instance)
     bus = open_bus(iface, group, opts)
-    pack = PackSpec(capacity_ah=args.battery[0], soc=args.battery[1]) if args.battery else None
-    if args.battery and not (args.battery[0] > 0 and 0.0 <= args.battery[1] <= 1.0):
-        raise ConfigError("--battery: capacity must be > 0 Ah and the charge within 0-1")
-    server = SitlServer(
-        sc,
-        bus,
-        f"udpout:127.0.0.1:{p['nav']}",
-        args.speedup,
-        faults=faults,
-        lockstep=not args.wall_clock,
-        nav=nav,
-        pack=pack,
-        sensors=sensor_ports_for_instance(args.instance) if args.sensors else None,
-        home=home,
-        truth_log=args.truth_log,
-        clocks=_clocks(args),
-        scenario_clock=args.scenario_clock,
-    )
+    server = _server(args, sc, nav, faults, home, bus)
     loop = asyncio.get_running_loop()
     tmp = Path(tempfile.mkdtemp(prefix=f"uuv-sitl-{args.instance}-"))
     ap = None
@@ -369,29 +345,7 @@ async def _amain(args) -> int:
                 preexec_fn=_die_with_parent,
             )
         if not args.quiet:
-            print(
-                f"uuv-sitl: instance {args.instance}, scenario {sc.name}, speedup {args.speedup:g}; "
-                f"CAN udp_multicast {group}:{opts['port']}; "
-                + (
-                    f"ATTITUDE -> udp 127.0.0.1:{p['nav']}, DVL A50 tcp 127.0.0.1:{server.sensors.dvl_port}, "
-                    f"GPS NMEA -> udp 127.0.0.1:{server.sensors.gps_port}"
-                    + (f", Underwater GPS http://127.0.0.1:{server.sensors.ugps_port}" if server.ugps else "")
-                    if args.sensors
-                    else f"ODOMETRY -> udp 127.0.0.1:{p['nav']}"
-                )
-            )
-            if args.autopilot:
-                qgc = (
-                    "UDP: it listens on 14550 by default"
-                    if p["udp"] == 14550
-                    else f"add a UDP link listening on port {p['udp']} (QGC's default 14550 is instance 0's)"
-                )
-                print(
-                    f"  connect QGroundControl: {qgc}, or TCP 127.0.0.1:{p['tcp']}\n"
-                    f"  MAVProxy: mavproxy.py --master=tcp:127.0.0.1:{p['tcp']}\n"
-                    f"  MAVSDK:   add_any_connection('tcpout://127.0.0.1:{p['tcp']}')",
-                    flush=True,
-                )
+            _print_banner(args, p, sc, group, opts, server)
         sim = asyncio.create_task(server.run())
         if args.sysid:
             rc = await _fly_sysid(args, p, server, stopping, nav, ap)
@@ -399,48 +353,7 @@ async def _amain(args) -> int:
         if args.auto:
             if mission is None:
                 raise ConfigError("--auto needs --mission")
-            from sitl.ground_station import run_mission
-
-            tty = sys.stdout.isatty()
-            last_line = [-math.inf]
-
-            def show(k, n, xt, dist, t):
-                if args.quiet:
-                    return
-                text = f"  leg {k} of {n}  xtrack {xt:+7.3f} m  to go {dist:6.1f} m  t {t:6.1f} s "
-                if tty:
-                    print(f"\r{text}", end="", flush=True)
-                elif time.monotonic() - last_line[0] >= PROGRESS_EVERY_S:  # piped, or under systemd
-                    last_line[0] = time.monotonic()
-                    print(text.strip(), flush=True)
-
-            from autopilot.runtime.signing import load_key
-
-            key = load_key(args.signing_key) if args.signing_key else None
-            summary = await asyncio.to_thread(
-                run_mission,
-                f"tcp:127.0.0.1:{p['tcp']}",
-                mission,
-                home,
-                sc.max_time_s,
-                show,
-                key=key,
-                stop=stopping,
-                truth=lambda: server.nav_state()[:2],
-                alive=lambda: ap is None or ap.poll() is None,
-            )
-            if not args.quiet:
-                print(
-                    f"\nuuv-sitl: mission {'complete' if summary.mission_complete else 'FAILED: ' + summary.reason}: "
-                    f"{summary.items_reached} waypoints, xtrack RMS {summary.xtrack_rms_m:.3f} m max "
-                    f"{summary.xtrack_max_m:.3f} m, steady {summary.xtrack_ss_m:.3f} m (true position: RMS "
-                    f"{summary.true_xtrack_rms_m:.3f} m, steady {summary.true_xtrack_ss_m:.3f} m), "
-                    f"{summary.duration_sim_s:.0f} s sim in {summary.wall_s:.1f} s wall"
-                )
-            if args.quiet and not summary.mission_complete:
-                print(f"uuv-sitl: mission FAILED: {summary.reason}", file=sys.stderr)
-            _report(args, summary, server.health.figures(), nav, server.counters)
-            rc = 0 if summary.mission_complete else 1
+            rc = await _fly_mission(args, p, server, stopping, nav, ap, mission, home, sc.max_time_s)
             server.stop()
         await sim
     finally:
@@ -455,6 +368,115 @@ async def _amain(args) -> int:
         await server.close()
         bus.shutdown()
     return 128 + got[0] if got else rc  # 130 after SIGINT, 143 after SIGTERM
+
+
+def _server(args, sc, nav, faults, home: Home, bus) -> SitlServer:
+    """The simulated vehicle the options describe, its ESCs on ``bus``."""
+    p = ports(args.instance)
+    pack = PackSpec(capacity_ah=args.battery[0], soc=args.battery[1]) if args.battery else None
+    return SitlServer(
+        sc,
+        bus,
+        f"udpout:127.0.0.1:{p['nav']}",
+        args.speedup,
+        faults=faults,
+        lockstep=not args.wall_clock,
+        nav=nav,
+        pack=pack,
+        sensors=sensor_ports_for_instance(args.instance) if args.sensors else None,
+        home=home,
+        truth_log=args.truth_log,
+        clocks=_clocks(args),
+        scenario_clock=args.scenario_clock,
+    )
+
+
+def _check_args(args) -> None:
+    """ConfigError for a combination of options that cannot run."""
+    if (args.auto or args.sysid) and not args.autopilot:
+        raise ConfigError("--auto and --sysid need --autopilot")
+    if args.auto and args.sysid:
+        raise ConfigError("--auto flies the mission, --sysid the identification manoeuvre: one of them")
+    if args.speedup <= 0 or not math.isfinite(args.speedup):
+        raise ConfigError("--speedup: expected a positive number")
+    if args.wall_clock and args.speedup != 1.0:
+        raise ConfigError("--wall-clock runs the autopilot in real time: it needs --speedup 1")
+    if args.battery and not (args.battery[0] > 0 and 0.0 <= args.battery[1] <= 1.0):
+        raise ConfigError("--battery: capacity must be > 0 Ah and the charge within 0-1")
+
+
+def _print_banner(args, p: dict, sc, group: str, opts: dict, server) -> None:
+    """Where everything listens, and how each ground station connects."""
+    print(
+        f"uuv-sitl: instance {args.instance}, scenario {sc.name}, speedup {args.speedup:g}; "
+        f"CAN udp_multicast {group}:{opts['port']}; "
+        + (
+            f"ATTITUDE -> udp 127.0.0.1:{p['nav']}, DVL A50 tcp 127.0.0.1:{server.sensors.dvl_port}, "
+            f"GPS NMEA -> udp 127.0.0.1:{server.sensors.gps_port}"
+            + (f", Underwater GPS http://127.0.0.1:{server.sensors.ugps_port}" if server.ugps else "")
+            if args.sensors
+            else f"ODOMETRY -> udp 127.0.0.1:{p['nav']}"
+        )
+    )
+    if args.autopilot:
+        qgc = (
+            "UDP: it listens on 14550 by default"
+            if p["udp"] == 14550
+            else f"add a UDP link listening on port {p['udp']} (QGC's default 14550 is instance 0's)"
+        )
+        print(
+            f"  connect QGroundControl: {qgc}, or TCP 127.0.0.1:{p['tcp']}\n"
+            f"  MAVProxy: mavproxy.py --master=tcp:127.0.0.1:{p['tcp']}\n"
+            f"  MAVSDK:   add_any_connection('tcpout://127.0.0.1:{p['tcp']}')",
+            flush=True,
+        )
+
+
+async def _fly_mission(args, p: dict, server, stopping, nav, ap, mission, home: Home, max_time_s: float) -> int:
+    """uuv-sitl --auto: the mission flown by a small GCS over the autopilot's TCP port, the summary
+    printed; 0 when the mission completed, 1 when it failed."""
+    from sitl.ground_station import run_mission
+
+    tty = sys.stdout.isatty()
+    last_line = [-math.inf]
+
+    def show(k, n, xt, dist, t):
+        if args.quiet:
+            return
+        text = f"  leg {k} of {n}  xtrack {xt:+7.3f} m  to go {dist:6.1f} m  t {t:6.1f} s "
+        if tty:
+            print(f"\r{text}", end="", flush=True)
+        elif time.monotonic() - last_line[0] >= PROGRESS_EVERY_S:  # piped, or under systemd
+            last_line[0] = time.monotonic()
+            print(text.strip(), flush=True)
+
+    from autopilot.runtime.signing import load_key
+
+    key = load_key(args.signing_key) if args.signing_key else None
+    summary = await asyncio.to_thread(
+        run_mission,
+        f"tcp:127.0.0.1:{p['tcp']}",
+        mission,
+        home,
+        max_time_s,
+        show,
+        key=key,
+        stop=stopping,
+        truth=lambda: server.nav_state()[:2],
+        alive=lambda: ap is None or ap.poll() is None,
+    )
+    if not args.quiet:
+        print(
+            f"\nuuv-sitl: mission {'complete' if summary.mission_complete else 'FAILED: ' + summary.reason}: "
+            f"{summary.items_reached} waypoints, xtrack RMS {summary.xtrack_rms_m:.3f} m max "
+            f"{summary.xtrack_max_m:.3f} m, steady {summary.xtrack_ss_m:.3f} m (true position: RMS "
+            f"{summary.true_xtrack_rms_m:.3f} m, steady {summary.true_xtrack_ss_m:.3f} m), "
+            f"{summary.duration_sim_s:.0f} s sim in {summary.wall_s:.1f} s wall"
+        )
+    if args.quiet and not summary.mission_complete:
+        print(f"uuv-sitl: mission FAILED: {summary.reason}", file=sys.stderr)
+    _report(args, summary, server.health.figures(), nav, server.counters)
+    return 0 if summary.mission_complete else 1
 
 
 async def _fly_sysid(args, p, server, stopping, nav, ap) -> int:
