@@ -32,6 +32,7 @@ from autopilot.core.control.pid import PidHeading, PidSurge
 from autopilot.core.guidance.los import GuidanceInfo, WaypointGuidance
 from autopilot.core.guidance.station_keeping import LoiterInfo, StationKeeping
 from autopilot.core.guidance.sysid import Excitation
+from autopilot.core.lanes.backend import REFERENCE, LaneBackend
 from autopilot.core.lanes.elementwise import Value, all_finite, all_true, clip, maximum, where
 from autopilot.core.model.hull import Hull
 from autopilot.core.model.mixer import Mixer, MixerOutput
@@ -66,15 +67,22 @@ def _zero_mix(mixer: Mixer, like: Value) -> MixerOutput:
 
 
 class Pilot:
-    def __init__(self, params: Params | None = None, hull: Hull | None = None, h: float = CONTROL_STEP_S):
+    def __init__(
+        self,
+        params: Params | None = None,
+        hull: Hull | None = None,
+        h: float = CONTROL_STEP_S,
+        lanes: LaneBackend = REFERENCE,
+    ):
         self.h = h
+        self.lanes = lanes  # how a batch runs its lane code (core.lanes.backend); one vehicle ignores it
         self.hull = hull or Hull()  # nominal model, used only by the DSC baseline
         self.params = params or Params()
         self._pending: Params | None = None
-        self.guidance = WaypointGuidance(self.params)
+        self.guidance = WaypointGuidance(self.params, lanes)
         self.station = StationKeeping(self.params)
         self.loitering = False  # keeping station (start_loiter) instead of following waypoints
-        self.mixer = Mixer(self.params)
+        self.mixer = Mixer(self.params, lanes)
         self.thrust_lag = ThrustLag(
             self.params, self.mixer
         )  # what the controllers are told acted: the command through the motors' lag
@@ -97,7 +105,7 @@ class Pilot:
         self.params = new
         self.guidance.set_params(new)
         self.station.set_params(new)
-        self.mixer = Mixer(new)
+        self.mixer = Mixer(new, self.lanes)
         self.thrust_lag.set_params(new, self.mixer)
         self._cache_params()
         if any(k.startswith(_CONTROLLER_PARAMS) for k in changed):
@@ -116,11 +124,11 @@ class Pilot:
         kind = p.choice("PILOT_CTRL")
         self.controller = kind
         if kind == "ds-adrc":
-            hc, sc = DsAdrcHeading(p), DsAdrcSurge(p)
+            hc, sc = DsAdrcHeading(p, self.lanes), DsAdrcSurge(p, self.lanes)
         elif kind == "dsc":
-            hc, sc = DscHeading(p, self.hull), DscSurge(p, self.hull)
+            hc, sc = DscHeading(p, self.hull, self.lanes), DscSurge(p, self.hull, self.lanes)
         else:
-            hc, sc = PidHeading(p), PidSurge(p)
+            hc, sc = PidHeading(p, self.lanes), PidSurge(p, self.lanes)
         self.heading_ctl: Controller = hc
         self.surge_ctl: Controller = sc
 
@@ -228,7 +236,9 @@ class Pilot:
         tau_u = self.surge_ctl.control(g.speed_d, seen, last, h, t if timed else None)
         # a nav state with a non-finite field, or a controller that could not answer, stops both
         # thrusters for this step (the runtime's failsafes decide what happens next)
-        valid = all_finite(nav.x_m, nav.y_m, nav.psi_rad, nav.u_ms, nav.v_ms, nav.r_rads) & all_finite(tau_u, tau_r)
+        valid = all_finite(
+            nav.x_m, nav.y_m, nav.psi_rad, nav.u_ms, nav.v_ms, nav.r_rads, lanes=self.lanes
+        ) & all_finite(tau_u, tau_r, lanes=self.lanes)
         if type(g.complete) is bool:
             run = self.active is True and valid and not g.complete
         else:
@@ -266,7 +276,9 @@ class Pilot:
         tau_u = self.surge_ctl.control(speed_ref, seen, self._last, h, t if timed else None)
         tau_r = tau_r if ex.tau_r is None else ex.tau_r
         tau_u = tau_u if ex.tau_u is None else ex.tau_u
-        valid = all_finite(nav.x_m, nav.y_m, nav.psi_rad, nav.u_ms, nav.v_ms, nav.r_rads) & all_finite(tau_u, tau_r)
+        valid = all_finite(
+            nav.x_m, nav.y_m, nav.psi_rad, nav.u_ms, nav.v_ms, nav.r_rads, lanes=self.lanes
+        ) & all_finite(tau_u, tau_r, lanes=self.lanes)
         run = self.active is True and valid and not ex.done
         mix = self.mixer.mix(tau_u if run else 0.0, tau_r if run else 0.0)
         self._last = self.thrust_lag.applied(mix, h)
@@ -306,7 +318,9 @@ class Pilot:
         seen = nav if timed and self.controller == "ds-adrc" else now
         tau_r = self.heading_ctl.control(g.psi_d, seen, self._last, h, t if timed else None)
         tau_u = self.surge_ctl.control(g.speed_d, seen, self._last, h, t if timed else None)
-        valid = all_finite(nav.x_m, nav.y_m, nav.psi_rad, nav.u_ms, nav.v_ms, nav.r_rads) & all_finite(tau_u, tau_r)
+        valid = all_finite(
+            nav.x_m, nav.y_m, nav.psi_rad, nav.u_ms, nav.v_ms, nav.r_rads, lanes=self.lanes
+        ) & all_finite(tau_u, tau_r, lanes=self.lanes)
         run = self.active is True and valid
         mix = self.mixer.mix(tau_u if run else 0.0, tau_r if run else 0.0, LOITER_REVERSE_MAX)
         self._last = self.thrust_lag.applied(mix, h)

@@ -23,6 +23,7 @@ import numpy as np
 
 from autopilot.config import Params
 from autopilot.core.geometry.angles import heading_cs, ne_to_body
+from autopilot.core.lanes.backend import LaneBackend
 from autopilot.core.lanes.elementwise import all_true
 from autopilot.core.model.hull import Hull
 from autopilot.core.pilot import CONTROL_STEP_S, Pilot
@@ -35,8 +36,6 @@ from sitl.plant.thrusters import ThrusterBank, ThrusterSpec
 from sitl.scenarios.scenario import Scenario
 from sitl.sim import compiled_pilot
 from sitl.sim.metrics import RunMetrics, batch_metrics, run_metrics
-
-compiled_pilot.install()  # lanes run the pilot's ESOs and TDs compiled when numba is here
 
 LOG_COLUMNS = COLUMNS  # the vehicle's control log's (core.vehicle.record): x..r are the truth here, tau_u/tau_r
 # what the thruster model delivered; the vehicle-only columns (loop timing, reversals) stay empty
@@ -250,6 +249,7 @@ def simulate_batch(
     nav_noise=None,
     yaw_moment: Callable | None = None,
     start_psi: np.ndarray | None = None,
+    lanes: LaneBackend | None = None,
 ) -> BatchResult:
     """N vehicles at once, lane j in a constant current (speed_j, dir_j) plus the scenario's
     yaw disturbance, with hull coefficients scaled by ``hull_factors[name][j]``; navigation as
@@ -257,7 +257,8 @@ def simulate_batch(
     (:func:`sitl.plant.sensors.draw_conditions`), its noise per lane from ``nav_noise``
     (sitl.sim.counter_rng.LaneNoise: a campaign's, the same whatever the lanes beside); ``yaw_moment(t)``
     (N m, per lane) replaces the scenario's disturbance and ``start_psi`` (rad, per lane) its start
-    heading."""
+    heading. ``lanes``: how the pilot runs its lane code (default: numba's kernels when numba is
+    here, sitl.sim.compiled_pilot; the numpy reference otherwise), the same numbers either way."""
     n = len(current_speed)
     p = scenario.params_for(controller, params)
     if guidance:
@@ -266,7 +267,8 @@ def simulate_batch(
     if hull_factors:
         hull = hull.scaled(hull_factors)
     bank = ThrusterBank(thrusters or scenario.thrusters, n)
-    pilot = Pilot(p)
+    lanes = compiled_pilot.lane_backend() if lanes is None else lanes
+    pilot = Pilot(p, lanes=lanes)
     h = CONTROL_STEP_S
     arm = p["MIX_ARM"]
     cur_n = np.asarray(current_speed, float) * np.cos(current_dir)
@@ -280,7 +282,7 @@ def simulate_batch(
     pilot.start_mission(_nav(0.0, s, cur_n, cur_e), scenario.path[:, 0], scenario.path[:, 1])
     nav = scenario.nav if nav is None else nav
     sensor = None if nav.is_ideal and not nav_lanes else NavSensor(nav, h, n, nav_lanes, seed, nav_noise)
-    health = ThrusterHealth(p["THR_MAX_N"], h, n)
+    health = ThrusterHealth(p["THR_MAX_N"], h, n, lanes=lanes)
     n_max = int(math.ceil(scenario.max_time_s / h)) + 1
     every = 5  # record at 10 Hz
     rows = n_max // every + 1

@@ -4,13 +4,15 @@ A batch of N vehicles runs the core's control code on (N,) arrays, each operatio
 call over all lanes. Most of a step goes to the DS-ADRC observers' timed correction (per tick
 ``substeps`` Euler steps of the ESO with two fal evaluations each: ~120 numpy calls for the
 heading ESO alone) and the two tracking differentiators. This module writes those functions out
-per lane, in the core's operation order (no fast-math, no fused multiply-add), and fills the
-slots of :mod:`autopilot.core.lanes.kernels` with them; the core stays numpy only and its code
+per lane, in the core's operation order (no fast-math, no fused multiply-add), and hands them
+out as a :class:`autopilot.core.lanes.backend.LaneBackend`; the core stays numpy only and its code
 is the reference (tests/unit/test_compiled_pilot.py holds the two equal to 1e-12; here they are
 bitwise equal). One vehicle on floats never runs this: it flies the core's own code.
 
-``install()`` (called when sitl.sim.closed_loop is imported) fills the slots if numba imports and
-``UUV_NUMBA`` is not 0 (sitl.plant.compiled_model decides); ``uninstall()`` empties them.
+:func:`lane_backend` is that backend when numba imports and ``UUV_NUMBA`` is not 0
+(sitl.plant.compiled_model decides), else the reference; the in-process simulator hands it to
+the pilot of a batch (sitl.sim.closed_loop.simulate_batch). Importing this module installs
+nothing anywhere.
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ import math
 
 import numpy as np
 
-from autopilot.core.lanes import kernels as lane_kernels
+from autopilot.core.lanes.backend import REFERENCE, LaneBackend
 from autopilot.core.navigation.nav_stats import CLIP, full_bandwidth_density
 from sitl.plant.compiled_model import AVAILABLE, numba
 
@@ -489,7 +491,7 @@ def _segments(segments: list, m: int) -> tuple[np.ndarray, np.ndarray, np.ndarra
 
 
 def heading_catch_up(z1, z2, z3, y0, slope, t0, end, segments, beta1, beta2, beta3, b0, delta, n):
-    """lane_kernels.heading_catch_up (see there): (z1, z2, z3) arrays."""
+    """LaneBackend.heading_catch_up (see core.lanes.backend): (z1, z2, z3) arrays."""
     m = _count(z1, z2, z3, y0, slope, t0, end)
     return _heading_lanes(
         *(_lanes(v, m) for v in (z1, z2, z3, y0, slope, t0, end)),
@@ -506,7 +508,7 @@ def heading_catch_up(z1, z2, z3, y0, slope, t0, end, segments, beta1, beta2, bet
 
 
 def surge_catch_up(z1, z2, y0, slope, t0, end, segments, beta1, beta2, b0, alpha, delta, n):
-    """lane_kernels.surge_catch_up (see there): (z1, z2) arrays."""
+    """LaneBackend.surge_catch_up (see core.lanes.backend): (z1, z2) arrays."""
     m = _count(z1, z2, y0, slope, t0, end)
     return _surge_lanes(
         *(_lanes(v, m) for v in (z1, z2, y0, slope, t0, end)),
@@ -522,7 +524,7 @@ def surge_catch_up(z1, z2, y0, slope, t0, end, segments, beta1, beta2, b0, alpha
 
 
 def heading_update(z1, z2, z3, y_prev, psi, u, h, beta1, beta2, beta3, b0, delta, n):
-    """lane_kernels.heading_update (see there): (z1, z2, z3) arrays."""
+    """LaneBackend.heading_update (see core.lanes.backend): (z1, z2, z3) arrays."""
     m = _count(z1, z2, z3, y_prev, psi, u)
     return _heading_update_lanes(
         *(_lanes(v, m) for v in (z1, z2, z3, y_prev, psi, u)),
@@ -539,7 +541,7 @@ def heading_update(z1, z2, z3, y_prev, psi, u, h, beta1, beta2, beta3, b0, delta
 
 
 def surge_update(z1, z2, y_prev, speed, u, h, beta1, beta2, b0, alpha, delta, n):
-    """lane_kernels.surge_update (see there): (z1, z2) arrays."""
+    """LaneBackend.surge_update (see core.lanes.backend): (z1, z2) arrays."""
     m = _count(z1, z2, y_prev, speed, u)
     return _surge_update_lanes(
         *(_lanes(v, m) for v in (z1, z2, y_prev, speed, u)),
@@ -555,7 +557,7 @@ def surge_update(z1, z2, y_prev, speed, u, h, beta1, beta2, b0, alpha, delta, n)
 
 
 def predict_chain(x1, x2, accel, b0, t_from, t_to, segments):
-    """lane_kernels.predict_chain (see there): (x1, x2) arrays, x2 None if given None."""
+    """LaneBackend.predict_chain (see core.lanes.backend): (x1, x2) arrays, x2 None if given None."""
     second = x2 is not None
     m = _count(x1, x2 if second else 0.0, accel, t_from)
     o1, o2 = _predict_lanes(
@@ -572,7 +574,7 @@ def predict_chain(x1, x2, accel, b0, t_from, t_to, segments):
 
 
 def heading_law(psi, r, v1, v2, alpha, z3, ok, k1, k2, tau, b0, decay):
-    """lane_kernels.heading_law (see there)."""
+    """LaneBackend.heading_law (see core.lanes.backend)."""
     m = _count(psi, r, v1, v2, alpha, z3, ok)
     good = np.broadcast_to(np.asarray(ok, bool), (m,))
     return _heading_law_lanes(
@@ -587,7 +589,7 @@ def heading_law(psi, r, v1, v2, alpha, z3, ok, k1, k2, tau, b0, decay):
 
 
 def all_finite(xs):
-    """lane_kernels.all_finite (see there): a bool array."""
+    """LaneBackend.all_finite (see core.lanes.backend): a bool array."""
     m = _count(*xs)
     # one array type for the tuple (numba compiles a kernel per tuple type)
     return _all_finite_lanes(
@@ -607,7 +609,7 @@ def _bools(x, m: int) -> np.ndarray:
 
 
 def leg_check(x, y, xk, yk, x0, y0, radius, default_radius, complete, switch_passed):
-    """lane_kernels.leg_check (see there)."""
+    """LaneBackend.leg_check (see core.lanes.backend)."""
     m = _count(x, y, xk, yk, x0, y0, radius, complete)
     return _leg_check_lanes(
         *(_lanes(v, m) for v in (x, y, xk, yk, x0, y0, radius)),
@@ -618,13 +620,13 @@ def leg_check(x, y, xk, yk, x0, y0, radius, default_radius, complete, switch_pas
 
 
 def los_angle_parts(d, beta_i, at, delta):
-    """lane_kernels.los_angle_parts (see there)."""
+    """LaneBackend.los_angle_parts (see core.lanes.backend)."""
     m = _count(d, beta_i, at)
     return _los_angle_parts_lanes(_lanes(d, m), _lanes(beta_i, m), _lanes(at, m), float(delta))
 
 
 def los_tail(eps, inside, asin_q, atan_vu, u, beta_i, beta_f, beta_f1, a, order, u0, u1, speed_leg, cruise, complete):
-    """lane_kernels.los_tail (see there)."""
+    """LaneBackend.los_tail (see core.lanes.backend)."""
     m = _count(eps, asin_q, atan_vu, u, beta_i, beta_f, beta_f1, speed_leg)
     return _los_tail_lanes(
         _lanes(eps, m),
@@ -640,7 +642,7 @@ def los_tail(eps, inside, asin_q, atan_vu, u, beta_i, beta_f, beta_f1, a, order,
 
 
 def td_step(v1, v2, target, r, h0, h, angular, rate_max):
-    """lane_kernels.td_step (see there): (v1, v2) arrays."""
+    """LaneBackend.td_step (see core.lanes.backend): (v1, v2) arrays."""
     m = _count(v1, v2, target)
     return _td_lanes(
         _lanes(v1, m), _lanes(v2, m), _lanes(target, m), float(r), float(h0), float(h), bool(angular), float(rate_max)
@@ -648,7 +650,7 @@ def td_step(v1, v2, target, r, h0, h, angular, rate_max):
 
 
 def mix(tau_u, tau_r, arm, max_thrust, k, reverse_max):
-    """lane_kernels.mix (see there): (rpm_port, rpm_stbd, thrust_port, thrust_stbd, tau_u, tau_r,
+    """LaneBackend.mix (see core.lanes.backend): (rpm_port, rpm_stbd, thrust_port, thrust_stbd, tau_u, tau_r,
     surge_hi, surge_lo, yaw_hi, yaw_lo) arrays."""
     m = _count(tau_u, tau_r)
     out, flags = np.empty((6, m)), np.empty((4, m), bool)
@@ -659,7 +661,7 @@ def mix(tau_u, tau_r, arm, max_thrust, k, reverse_max):
 
 
 def health_update(tp, ts, saturated, alive, limit, sat_limit, started, side, reversals, sq, last, sat_steps, steps):
-    """lane_kernels.health_update (see there): the accumulators updated in place."""
+    """LaneBackend.health_update (see core.lanes.backend): the accumulators updated in place."""
     m = steps.shape[0]
     use = saturated is not None
     sat = np.broadcast_to(np.asarray(saturated if use else False, bool), (m,))
@@ -741,12 +743,6 @@ KERNELS = {
 }
 
 
-def install() -> bool:
-    """Fill core.lanes.kernels' slots with this module's kernels if numba is here; True if it did."""
-    if AVAILABLE:
-        lane_kernels.install(KERNELS)
-    return AVAILABLE
-
-
-def uninstall() -> None:
-    lane_kernels.install(dict.fromkeys(lane_kernels.NAMES))
+def lane_backend() -> LaneBackend:
+    """This module's kernels as a lane backend if numba is here, else the numpy reference."""
+    return LaneBackend(**KERNELS) if AVAILABLE else REFERENCE

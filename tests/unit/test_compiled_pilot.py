@@ -1,12 +1,12 @@
 """sitl.sim.compiled_pilot (numba) against the core's numpy lane code, the reference, to 1e-12.
 
-Each slot of autopilot.core.lanes.kernels is driven through the core object that uses it (an ESO,
-a TD, the mixer, the thruster health), once with the slots empty and once filled; a counter
-proves the compiled function really ran. Edge lanes: no new sample, a NaN sample, samples
-between input records, inputs beyond the thrusters' limits, non-finite requests, finished lanes.
+Each field of a LaneBackend (autopilot.core.lanes.backend) is driven through the core object that
+uses it (an ESO, a TD, the mixer, the thruster health), once handed the reference backend and
+once the compiled one; a counter proves the compiled function really ran. Edge lanes: no new
+sample, a NaN sample, samples between input records, inputs beyond the thrusters' limits,
+non-finite requests, finished lanes.
 """
 
-from contextlib import contextmanager
 from dataclasses import asdict, replace
 
 import numpy as np
@@ -16,7 +16,7 @@ from autopilot.config import Params
 from autopilot.core.control.eso import HeadingESO, SurgeESO, predict_chain
 from autopilot.core.control.input_history import InputHistory
 from autopilot.core.control.td import TrackingDifferentiator
-from autopilot.core.lanes import kernels as lane_kernels
+from autopilot.core.lanes.backend import REFERENCE, LaneBackend
 from autopilot.core.model.mixer import Mixer
 from autopilot.core.vehicle.thruster_health import ThrusterHealth
 from sitl.plant import compiled_model
@@ -27,11 +27,9 @@ H = 0.02
 N = 67  # odd, more than 64 (clip changes method there)
 
 
-@contextmanager
-def kernels(on: bool):
-    """The slots empty (the reference) or filled with counting wrappers of the compiled kernels."""
-    saved = lane_kernels.installed()
-    calls = dict.fromkeys(lane_kernels.NAMES, 0)
+def counting() -> tuple[LaneBackend, dict[str, int]]:
+    """The compiled backend with each kernel wrapped to count its calls, and the counts."""
+    calls = dict.fromkeys(LaneBackend.names(), 0)
 
     def counted(name, fn):
         def call(*args):
@@ -40,19 +38,15 @@ def kernels(on: bool):
 
         return call
 
-    try:
-        lane_kernels.install({k: counted(k, f) if on else None for k, f in compiled_pilot.KERNELS.items()})
-        yield calls
-    finally:
-        lane_kernels.install(saved)
+    compiled = compiled_pilot.lane_backend()
+    return LaneBackend(**{k: counted(k, getattr(compiled, k)) for k in LaneBackend.names()}), calls
 
 
 def both(run, *slots: str):
-    """run() with the reference, then with the compiled kernels (``slots`` must be called)."""
-    with kernels(False):
-        ref = run()
-    with kernels(True) as calls:
-        got = run()
+    """run(lanes) with the reference backend, then with the compiled one (``slots`` must be called)."""
+    ref = run(REFERENCE)
+    lanes, calls = counting()
+    got = run(lanes)
     for slot in slots:
         assert calls[slot] > 0, f"{slot} was not used"
     return ref, got
@@ -79,9 +73,9 @@ def timed_samples(rng, t: float):
 
 
 def test_heading_eso_timed_correction_equals_the_reference():
-    def run():
+    def run(lanes):
         rng = np.random.default_rng(1)
-        eso = HeadingESO(60.0, 900.0, 3000.0, 0.8, 0.02, 4)
+        eso = HeadingESO(60.0, 900.0, 3000.0, 0.8, 0.02, 4, lanes)
         eso.reset(rng.uniform(-3.1, 3.1, N), rng.uniform(-0.3, 0.3, N), rng.uniform(-1, 1, N), 0.0)
         inputs = history(rng, 12)
         psi = rng.uniform(-3.14, 3.14, N)  # far from the estimate: fal outside its linear band too
@@ -97,9 +91,9 @@ def test_heading_eso_timed_correction_equals_the_reference():
 def test_surge_eso_timed_correction_equals_the_reference_for_any_fal_exponent():
     for alpha in (0.5, 0.25, 0.7):
 
-        def run():
+        def run(lanes):
             rng = np.random.default_rng(2)
-            eso = SurgeESO(8.0, 25.0, 0.02, alpha, 0.05, 4)
+            eso = SurgeESO(8.0, 25.0, 0.02, alpha, 0.05, 4, lanes)
             eso.reset(rng.uniform(0.0, 2.0, N), rng.uniform(-1, 1, N), 0.0)
             inputs = history(rng, 12)
             speed = rng.uniform(0.0, 2.5, N)
@@ -111,9 +105,10 @@ def test_surge_eso_timed_correction_equals_the_reference_for_any_fal_exponent():
 
 
 def test_the_per_tick_eso_updates_equal_the_reference():
-    def run():
+    def run(lanes):
         rng = np.random.default_rng(3)
-        heading, surge = HeadingESO(60.0, 900.0, 3000.0, 0.8, 0.02, 4), SurgeESO(8.0, 25.0, 0.02, 0.5, 0.05, 4)
+        heading = HeadingESO(60.0, 900.0, 3000.0, 0.8, 0.02, 4, lanes)
+        surge = SurgeESO(8.0, 25.0, 0.02, 0.5, 0.05, 4, lanes)
         heading.reset(rng.uniform(-3.1, 3.1, N), 0.0 * np.ones(N))
         surge.reset(rng.uniform(0.0, 2.0, N))
         psi, u = heading.z1.copy(), surge.z1.copy()
@@ -131,7 +126,7 @@ def test_the_per_tick_eso_updates_equal_the_reference():
 
 @pytest.mark.parametrize("second", [True, False])
 def test_the_prediction_to_the_control_instant_equals_the_reference(second):
-    def run():
+    def run(lanes):
         rng = np.random.default_rng(9)
         inputs = history(rng, 12)
         t_from = timed_samples(rng, 11 * H)
@@ -139,7 +134,9 @@ def test_the_prediction_to_the_control_instant_equals_the_reference(second):
         x2 = rng.uniform(-0.4, 0.4, N) if second else None
         return [
             v
-            for v in predict_chain(rng.uniform(-3, 3, N), x2, rng.uniform(-2, 2, N), 0.7, t_from, 11.3 * H, inputs)
+            for v in predict_chain(
+                rng.uniform(-3, 3, N), x2, rng.uniform(-2, 2, N), 0.7, t_from, 11.3 * H, inputs, lanes
+            )
             if v is not None
         ]
 
@@ -150,9 +147,9 @@ def test_the_prediction_to_the_control_instant_equals_the_reference(second):
 
 @pytest.mark.parametrize("angular, rate_max", [(True, 0.35), (False, 0.0), (True, 0.0)])
 def test_the_tracking_differentiator_equals_the_reference(angular, rate_max):
-    def run():
+    def run(lanes):
         rng = np.random.default_rng(4)
-        td = TrackingDifferentiator(2.0, 0.05, angular=angular, rate_max=rate_max)
+        td = TrackingDifferentiator(2.0, 0.05, angular=angular, rate_max=rate_max, lanes=lanes)
         td.reset(rng.uniform(-3.1, 3.1, N), rng.uniform(-0.5, 0.5, N))
         out, target = [], None
         for i in range(300):  # targets that jump across +/-pi, then a scalar target
@@ -176,9 +173,9 @@ def test_los_guidance_on_lanes_equals_the_reference(settings):
     params = Params().replace(WP_FILLET=0, **settings)
     wps_x, wps_y = np.array([20.0, 40.0, 40.0]), np.array([0.0, 15.0, 40.0])
 
-    def run():
+    def run(lanes):
         rng = np.random.default_rng(10)
-        g = WaypointGuidance(params)
+        g = WaypointGuidance(params, lanes)
         x, y = rng.uniform(-5, 35, N), rng.uniform(-12, 12, N)  # off the first leg, inside and outside Delta
         g.start(
             np.zeros(N),
@@ -218,9 +215,9 @@ def test_los_guidance_on_lanes_equals_the_reference(settings):
 def test_the_heading_law_and_the_finite_test_equal_the_reference():
     from autopilot.core.control.ds_adrc import DsAdrcHeading
 
-    def run():
+    def run(lanes):
         rng = np.random.default_rng(12)
-        ctl = DsAdrcHeading(Params().replace(NAV_PRED=0))
+        ctl = DsAdrcHeading(Params().replace(NAV_PRED=0), lanes)
         psi = rng.uniform(-3.1, 3.1, N)
         ctl.reset(psi, rng.uniform(-0.2, 0.2, N))
         out = []
@@ -250,15 +247,15 @@ def test_the_finite_test_of_lanes_equals_the_reference():
     xs = [rng.normal(size=N) for _ in range(5)]
     xs[0][1], xs[2][3], xs[4][5], xs[1][6] = np.nan, np.inf, -np.inf, np.nan
     for args in (xs, xs[:1], (xs[0], 2.0, xs[1]), (xs[0], np.nan)):
-        ref, got = both(lambda: [all_finite(*args)], "all_finite")
+        ref, got = both(lambda lanes: [all_finite(*args, lanes=lanes)], "all_finite")
         assert ref[0].dtype == got[0].dtype == bool and np.array_equal(ref[0], got[0])
 
 
 @pytest.mark.parametrize("reverse_max", [1.0, 0.2])
 def test_the_mixer_equals_the_reference(reverse_max):
-    def run():
+    def run(lanes):
         rng = np.random.default_rng(5)
-        mixer = Mixer(Params())
+        mixer = Mixer(Params(), lanes)
         tau_u, tau_r = rng.uniform(-250, 250, N), rng.uniform(-90, 90, N)
         tau_u[:3], tau_r[3:6] = (np.nan, np.inf, -np.inf), (np.nan, np.inf, 0.0)
         tau_u[6:9] = 0.0
@@ -272,9 +269,9 @@ def test_the_mixer_equals_the_reference(reverse_max):
 
 @pytest.mark.parametrize("given", [True, False])
 def test_the_thruster_health_equals_the_reference(given):
-    def run():
+    def run(lanes):
         rng = np.random.default_rng(6)
-        health = ThrusterHealth(80.0, H, N)
+        health = ThrusterHealth(80.0, H, N, lanes=lanes)
         alive = np.ones(N, bool)
         for i in range(400):
             tp = rng.uniform(-85, 85, N) * (1 + np.sin(i / 20.0)) / 2
@@ -298,19 +295,18 @@ def test_a_batch_of_vehicles_with_ideal_and_drawn_nav_equals_the_reference():
 
     sc = replace(load_scenario("paper-disturbance"), max_time_s=12.0)
     speed, direction, factors = monte_carlo_inputs(12, 7)
-    lanes = draw_conditions(12, np.random.default_rng(8))
+    drawn = draw_conditions(12, np.random.default_rng(8))
 
-    def run():
+    def run(lanes):
         return [
-            [asdict(m) for m in simulate_batch(sc, "ds-adrc", speed, direction, factors, **kw).metrics]
-            for kw in ({}, {"nav_lanes": lanes})
+            [asdict(m) for m in simulate_batch(sc, "ds-adrc", speed, direction, factors, lanes=lanes, **kw).metrics]
+            for kw in ({}, {"nav_lanes": drawn})
         ]
 
-    with kernels(False):
-        ref = run()
-    with kernels(True) as calls:
-        got = run()
-    assert all(calls[name] > 0 for name in lane_kernels.NAMES), calls
+    ref = run(REFERENCE)
+    lanes, calls = counting()
+    got = run(lanes)
+    assert all(n > 0 for n in calls.values()), calls
     for a, b in zip(sum(ref, []), sum(got, [])):
         assert a.keys() == b.keys()
         for key in a:
@@ -320,17 +316,21 @@ def test_a_batch_of_vehicles_with_ideal_and_drawn_nav_equals_the_reference():
                 assert a[key] == b[key], key
 
 
-def test_uninstall_empties_every_slot_and_install_fills_them():
-    saved = lane_kernels.installed()
-    try:
-        compiled_pilot.uninstall()
-        assert all(v is None for v in lane_kernels.installed().values())
-        assert compiled_pilot.install()
-        assert all(v is not None for v in lane_kernels.installed().values())
-        with pytest.raises(KeyError):
-            lane_kernels.install({"no_such_slot": None})
-    finally:
-        lane_kernels.install(saved)
+def test_the_compiled_backend_fills_every_field_and_the_reference_none():
+    assert all(getattr(compiled_pilot.lane_backend(), k) is not None for k in LaneBackend.names())
+    assert all(getattr(REFERENCE, k) is None for k in LaneBackend.names())
+    assert set(compiled_pilot.KERNELS) == set(LaneBackend.names())
+
+
+def test_importing_the_simulator_installs_nothing():
+    """A pilot built without a backend runs the reference even after the simulator is imported:
+    no kernel reaches it by a side effect (two pilots in a process may run two backends)."""
+    import sitl.sim.closed_loop  # noqa: F401
+    from autopilot.core.pilot import Pilot
+
+    pilot = Pilot()
+    assert pilot.lanes is REFERENCE and pilot.mixer.lanes is REFERENCE
+    assert pilot.heading_ctl.lanes is REFERENCE and pilot.heading_ctl.eso.lanes is REFERENCE
 
 
 def test_the_observer_schedule_on_lanes():
@@ -342,8 +342,8 @@ def test_the_observer_schedule_on_lanes():
     rate = np.where(np.arange(N) % 3 == 0, 5.0, np.where(np.arange(N) % 3 == 1, 10.0, 50.0))
     sigma = rng.uniform(0.0, 0.02, N)
 
-    def run():
-        heading, surge = DsAdrcHeading(Params()), DsAdrcSurge(Params())
+    def run(lanes):
+        heading, surge = DsAdrcHeading(Params(), lanes), DsAdrcSurge(Params(), lanes)
         heading.reset(np.zeros(N), np.zeros(N), np.zeros(N))
         surge.reset(np.zeros(N), np.zeros(N))
         noise = np.random.default_rng(8)

@@ -41,8 +41,8 @@ from autopilot.core.control.eso import HeadingESO, SurgeESO, any_true, predict_c
 from autopilot.core.control.input_history import InputHistory
 from autopilot.core.control.td import TrackingDifferentiator
 from autopilot.core.geometry.angles import wrap_pi
-from autopilot.core.lanes import kernels as lane_kernels
-from autopilot.core.lanes.elementwise import Value, all_finite, all_true, isfinite, keep_good, maximum, where
+from autopilot.core.lanes.backend import REFERENCE, LaneBackend
+from autopilot.core.lanes.elementwise import Value, all_finite, all_true, isfinite, keep_good, maximum, on_lanes, where
 from autopilot.core.model.mixer import MixerOutput
 from autopilot.core.navigation.nav_stats import ChannelStats, bandwidth_scale
 from autopilot.types import NavState
@@ -72,12 +72,12 @@ def _schedule(
     """NAV_SCHED: the channel's measured interval and noise set the ESO's bandwidth scale and (heading)
     tau11's floor ``tau_samples`` x interval, when a new sample came."""
     eso, stats = ctl.eso, ctl.stats
-    if lane_kernels.channel_schedule is not None and type(y) is np.ndarray and y.ndim:  # lanes, compiled
+    if ctl.lanes.channel_schedule is not None and on_lanes(y):  # lanes, compiled
         m = y.shape[0]
         if ctl._scale_lanes is None or ctl._scale_lanes[0].shape != (m,):
             ctl._scale_lanes = (np.ones(m), np.full(m, tau))
         scale, tau_now = ctl._scale_lanes
-        if lane_kernels.channel_schedule(
+        if ctl.lanes.channel_schedule(
             stats, y, t_meas, ok, eso.bandwidth, ctl.w_noise, noise_ref, order, tau, tau_samples, scale, tau_now
         ):
             eso.scale = _held(_one_if_uniform(scale))  # (the kernel writes these arrays again next time)
@@ -126,9 +126,14 @@ def _take_sample(ctl, y: Value, applied: Value, ok, h: float, t: float, t_meas: 
 class DsAdrcHeading:
     """Heading DS-ADRC. ``step(psi_ref, psi, r, applied, h) -> tau_r`` (N m)."""
 
-    def __init__(self, params: Params):
+    def __init__(self, params: Params, lanes: LaneBackend = REFERENCE):
+        self.lanes = lanes
         self.td = TrackingDifferentiator(
-            params["ADH_TD_R"], params["ADH_TD_H"], angular=True, rate_max=math.radians(params["ADH_RATE_MAX"])
+            params["ADH_TD_R"],
+            params["ADH_TD_H"],
+            angular=True,
+            rate_max=math.radians(params["ADH_RATE_MAX"]),
+            lanes=lanes,
         )
         self.eso = HeadingESO(
             params["ADH_BETA1"],
@@ -137,6 +142,7 @@ class DsAdrcHeading:
             params["ADH_B0"],
             params["ADH_DELTA"],
             int(params["ADH_ESO_SUB"]),
+            lanes,
         )
         self.b0 = params["ADH_B0"]
         self.k1, self.k2, self.tau = params["ADH_K1"], params["ADH_K2"], params["ADH_TAU"]
@@ -174,7 +180,7 @@ class DsAdrcHeading:
     ) -> Value:
         """``applied``: the moment (N m) that acted since the previous step; ``t``: this step's time,
         ``t_meas``: when psi and r were measured (s; used when NAV_PRED = 1)."""
-        ok = all_finite(psi_ref, psi, r, applied)
+        ok = all_finite(psi_ref, psi, r, applied, lanes=self.lanes)
         td, eso = self.td, self.eso
         old = (td.v1, td.v2, eso.z1, eso.z2, eso.z3, eso.y_prev, eso.t_obs, self.alpha)
         v1, v2 = td.step(psi_ref, h)
@@ -183,19 +189,19 @@ class DsAdrcHeading:
                 _schedule(self, psi, t_meas, ok, 3, HEADING_NOISE_REF, self.tau, self.tau_samples)
             lost = _take_sample(self, psi, applied, ok, h, t, t_meas)
             if self.fb_est:  # feedback from the observer's estimate, carried to t
-                psi_p, r_p = predict_chain(eso.z1, eso.z2, eso.z3, self.b0, eso.t_obs, t, self.inputs)
+                psi_p, r_p = predict_chain(eso.z1, eso.z2, eso.z3, self.b0, eso.t_obs, t, self.inputs, self.lanes)
                 psi_p = wrap_pi(psi_p)
             else:
-                psi_p, r_p = predict_chain(psi, r, eso.z3, self.b0, t_meas, t, self.inputs)
+                psi_p, r_p = predict_chain(psi, r, eso.z3, self.b0, t_meas, t, self.inputs, self.lanes)
             psi, r = (psi_p, r_p) if lost is False else (where(lost, eso.z1, psi_p), where(lost, eso.z2, r_p))
         else:
             eso.update(psi, applied, h)
         tau = self.tau_now
         decay = math.exp(-h / tau) if type(tau) is float else np.exp(-h / tau)
         if (
-            lane_kernels.heading_law is not None and type(psi) is np.ndarray and psi.ndim and type(tau) is float
+            self.lanes.heading_law is not None and on_lanes(psi) and type(tau) is float
         ):  # lanes, compiled (one tau11 for all)
-            s1, s2, u0, out, alpha_new, ok = lane_kernels.heading_law(
+            s1, s2, u0, out, alpha_new, ok = self.lanes.heading_law(
                 psi, r, v1, v2, self.alpha, eso.z3, ok, self.k1, self.k2, tau, self.b0, decay
             )
         else:
@@ -236,8 +242,9 @@ def hold_gain(h: float) -> float:
 class DsAdrcSurge:
     """Surge-speed DS-ADRC. ``step(speed_ref, u, applied, h) -> tau_u`` (N)."""
 
-    def __init__(self, params: Params):
-        self.td = TrackingDifferentiator(params["ADS_TD_R"], params["ADS_TD_H"])
+    def __init__(self, params: Params, lanes: LaneBackend = REFERENCE):
+        self.lanes = lanes
+        self.td = TrackingDifferentiator(params["ADS_TD_R"], params["ADS_TD_H"], lanes=lanes)
         self.eso = SurgeESO(
             params["ADS_BETA1"],
             params["ADS_BETA2"],
@@ -245,6 +252,7 @@ class DsAdrcSurge:
             params["ADS_ALPHA"],
             params["ADS_DELTA"],
             int(params["ADS_ESO_SUB"]),
+            lanes,
         )
         self.b0 = params["ADS_B0"]
         self.k1 = params["ADS_K1"]
@@ -281,7 +289,7 @@ class DsAdrcSurge:
     ) -> Value:
         """``applied``: the force (N) that acted since the previous step; ``t``: this step's time,
         ``t_meas``: when u was measured, ``u_ok``: whether it was (DVL bottom lock; NAV_PRED = 1)."""
-        ok = all_finite(speed_ref, u, applied)
+        ok = all_finite(speed_ref, u, applied, lanes=self.lanes)
         td, eso = self.td, self.eso
         old = (td.v1, td.v2, eso.z1, eso.z2, eso.y_prev, eso.t_obs)
         v1, v2 = td.step(speed_ref, h)
@@ -304,9 +312,9 @@ class DsAdrcSurge:
                 self.z2_avg = where(lost, avg, grown)
                 eso.z2 = where(lost, avg, eso.z2)
             if self.fb_est:
-                u_p, _ = predict_chain(eso.z1, None, eso.z2, self.b0, eso.t_obs, t, self.inputs)
+                u_p, _ = predict_chain(eso.z1, None, eso.z2, self.b0, eso.t_obs, t, self.inputs, self.lanes)
             else:
-                u_p, _ = predict_chain(u, None, eso.z2, self.b0, t_meas, t, self.inputs)
+                u_p, _ = predict_chain(u, None, eso.z2, self.b0, t_meas, t, self.inputs, self.lanes)
             u = u_p if lost is False else where(lost, eso.z1, u_p)
         else:
             eso.update(u, applied, h)

@@ -21,6 +21,7 @@ from autopilot.config import Params
 from autopilot.core.control.controller import ControllerInfo
 from autopilot.core.control.td import TrackingDifferentiator
 from autopilot.core.geometry.angles import ne_to_body, wrap_pi
+from autopilot.core.lanes.backend import REFERENCE, LaneBackend
 from autopilot.core.lanes.elementwise import Value, all_finite, isfinite, keep_good, where
 from autopilot.core.model.hull import Hull, accelerations  # the hull's own equations, at nominal coefficients
 from autopilot.core.model.mixer import MixerOutput
@@ -30,8 +31,9 @@ from autopilot.types import NavState
 class DscHeading:
     """``step(psi_ref, psi, r, u, v, applied, h) -> tau_r`` (N m)."""
 
-    def __init__(self, params: Params, hull: Hull):
-        self.td = TrackingDifferentiator(params["ADH_TD_R"], params["ADH_TD_H"], angular=True)
+    def __init__(self, params: Params, hull: Hull, lanes: LaneBackend = REFERENCE):
+        self.lanes = lanes
+        self.td = TrackingDifferentiator(params["ADH_TD_R"], params["ADH_TD_H"], angular=True, lanes=lanes)
         self.k1, self.k2, self.tau = params["DSC_K11"], params["DSC_K12"], params["DSC_TAU"]
         self.hull = hull
         self.b = hull.b_yaw
@@ -47,7 +49,7 @@ class DscHeading:
         self, psi_ref: Value, psi: Value, r: Value, u: Value, v: Value, cur_n: Value, cur_e: Value, h: float
     ) -> Value:
         """u, v: over-ground body velocity (m/s); cur_n, cur_e: the current (m/s, NED)."""
-        ok = all_finite(psi_ref, psi, r, u, v)
+        ok = all_finite(psi_ref, psi, r, u, v, lanes=self.lanes)
         u_c = v_c = 0.0
         if self.knows_current:
             u_c, v_c = ne_to_body(cur_n, cur_e, psi)
@@ -91,8 +93,9 @@ class DscHeading:
 class DscSurge:
     """``step(speed_ref, u, h) -> tau_u`` (N)."""
 
-    def __init__(self, params: Params, hull: Hull):
-        self.td = TrackingDifferentiator(params["ADS_TD_R"], params["ADS_TD_H"])
+    def __init__(self, params: Params, hull: Hull, lanes: LaneBackend = REFERENCE):
+        self.lanes = lanes
+        self.td = TrackingDifferentiator(params["ADS_TD_R"], params["ADS_TD_H"], lanes=lanes)
         self.k1 = params["DSC_K21"]
         self.hull = hull
         self.b = hull.b_surge
@@ -104,7 +107,7 @@ class DscSurge:
 
     def step(self, speed_ref: Value, u: Value, psi: Value, cur_n: Value, cur_e: Value, r: Value, h: float) -> Value:
         """u: over-ground surge (m/s); the current (m/s, NED) turns with the hull: du_c/dt = r v_c."""
-        ok = all_finite(speed_ref, u)
+        ok = all_finite(speed_ref, u, lanes=self.lanes)
         u_r, du_c = u, 0.0
         if self.knows_current:
             u_c, v_c = ne_to_body(cur_n, cur_e, psi)

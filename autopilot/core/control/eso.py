@@ -33,8 +33,8 @@ import numpy as np
 
 from autopilot.core.control.input_history import InputHistory
 from autopilot.core.geometry.angles import wrap_pi
-from autopilot.core.lanes import kernels as lane_kernels
-from autopilot.core.lanes.elementwise import Value, clip, maximum, minimum, sign, sqrt, where
+from autopilot.core.lanes.backend import REFERENCE, LaneBackend
+from autopilot.core.lanes.elementwise import Value, clip, maximum, minimum, on_lanes, sign, sqrt, where
 
 _NEW_S = 1e-9  # a sample must be this much newer than the last one taken to count as new
 
@@ -112,7 +112,14 @@ def _catch_up(
 
 
 def predict_chain(
-    x1: Value, x2: Value | None, accel: Value, b0: float, t_from: Value, t_to: float, inputs: InputHistory
+    x1: Value,
+    x2: Value | None,
+    accel: Value,
+    b0: float,
+    t_from: Value,
+    t_to: float,
+    inputs: InputHistory,
+    lanes: LaneBackend = REFERENCE,
 ) -> tuple[Value, Value | None]:
     """Carry x1 (and its rate x2, for a second-order chain) from t_from to t_to (s): the highest
     derivative is ``accel + b0 u`` with u the inputs applied over the interval (piecewise constant)."""
@@ -120,8 +127,8 @@ def predict_chain(
     if scalar and t_from >= t_to:  # nothing to carry (a sample of this very instant)
         return x1, x2
     lo, hi = _span(t_from, t_to)
-    if lane_kernels.predict_chain is not None and type(t_from) is np.ndarray and t_from.ndim:  # lanes, compiled
-        return lane_kernels.predict_chain(x1, x2, accel, b0, t_from, t_to, inputs.segments(lo, hi))
+    if lanes.predict_chain is not None and on_lanes(t_from):  # lanes, compiled
+        return lanes.predict_chain(x1, x2, accel, b0, t_from, t_to, inputs.segments(lo, hi))
     for a, b, u in inputs.segments(lo, hi):
         dt = (min(b, t_to) - max(a, t_from)) if scalar else clip(minimum(b, t_to) - maximum(a, t_from), 0.0, np.inf)
         acc = accel + b0 * u
@@ -165,9 +172,33 @@ def fal(e: Value, alpha: float, delta: float) -> Value:
 class HeadingESO:
     """Third-order ESO (eq. 14): z1 ~ psi (rad), z2 ~ r (rad/s), z3 ~ total disturbance (rad/s^2)."""
 
-    __slots__ = ("beta1", "beta2", "beta3", "b0", "delta", "substeps", "z1", "z2", "z3", "y_prev", "t_obs", "scale")
+    __slots__ = (
+        "beta1",
+        "beta2",
+        "beta3",
+        "b0",
+        "delta",
+        "substeps",
+        "z1",
+        "z2",
+        "z3",
+        "y_prev",
+        "t_obs",
+        "scale",
+        "lanes",
+    )
 
-    def __init__(self, beta1: float, beta2: float, beta3: float, b0: float, delta: float, substeps: int = 4):
+    def __init__(
+        self,
+        beta1: float,
+        beta2: float,
+        beta3: float,
+        b0: float,
+        delta: float,
+        substeps: int = 4,
+        lanes: LaneBackend = REFERENCE,
+    ):
+        self.lanes = lanes
         self.beta1, self.beta2, self.beta3 = beta1, beta2, beta3
         self.b0, self.delta, self.substeps = b0, delta, int(substeps)
         self.scale: Value = 1.0  # on the bandwidth: the gains used are beta1 s, beta2 s^2, beta3 s^3
@@ -212,7 +243,7 @@ class HeadingESO:
             end,
             inputs,
             self.substeps,
-            lane_kernels.heading_catch_up,
+            self.lanes.heading_catch_up,
             (*self.gains(), self.b0, self.delta),
         )
         self.z1, self.z2, self.z3 = wrap_pi(z1), z2, z3
@@ -235,17 +266,15 @@ class HeadingESO:
     def coast(self, t: float, inputs: InputHistory, lanes: Value = True) -> None:
         """Without samples: carry the estimate open-loop to t (s) in ``lanes``; the next sample is
         then compared with this estimate rather than with a sample from before the gap."""
-        z1, z2 = predict_chain(self.z1, self.z2, self.z3, self.b0, self.t_obs, t, inputs)
+        z1, z2 = predict_chain(self.z1, self.z2, self.z3, self.b0, self.t_obs, t, inputs, self.lanes)
         self.z1, self.z2 = where(lanes, wrap_pi(z1), self.z1), where(lanes, z2, self.z2)
         self.y_prev, self.t_obs = where(lanes, self.z1, self.y_prev), where(lanes, t, self.t_obs)
 
     def update(self, psi: Value, u: Value, h: float) -> None:
         """Assimilate heading ``psi`` (rad); ``u`` (N m) was applied since the previous sample."""
         b1, b2, b3 = self.gains()
-        if (
-            lane_kernels.heading_update is not None and type(self.z1) is np.ndarray and self.z1.ndim and not np.ndim(b1)
-        ):  # lanes, one set of gains
-            self.z1, self.z2, self.z3 = lane_kernels.heading_update(
+        if self.lanes.heading_update is not None and on_lanes(self.z1) and not np.ndim(b1):  # lanes, one set of gains
+            self.z1, self.z2, self.z3 = self.lanes.heading_update(
                 self.z1, self.z2, self.z3, self.y_prev, psi, u, h, b1, b2, b3, self.b0, self.delta, self.substeps
             )
             self.y_prev = psi
@@ -279,9 +308,19 @@ class HeadingESO:
 class SurgeESO:
     """Second-order ESO for eq. 33: z1 ~ surge speed (m/s), z2 ~ total disturbance (m/s^2)."""
 
-    __slots__ = ("beta1", "beta2", "b0", "alpha", "delta", "substeps", "z1", "z2", "y_prev", "t_obs", "scale")
+    __slots__ = ("beta1", "beta2", "b0", "alpha", "delta", "substeps", "z1", "z2", "y_prev", "t_obs", "scale", "lanes")
 
-    def __init__(self, beta1: float, beta2: float, b0: float, alpha: float, delta: float, substeps: int = 4):
+    def __init__(
+        self,
+        beta1: float,
+        beta2: float,
+        b0: float,
+        alpha: float,
+        delta: float,
+        substeps: int = 4,
+        lanes: LaneBackend = REFERENCE,
+    ):
+        self.lanes = lanes
         self.beta1, self.beta2, self.b0 = beta1, beta2, b0
         self.alpha, self.delta, self.substeps = alpha, delta, int(substeps)
         self.scale: Value = 1.0  # on the bandwidth: the gains used are beta1 s, beta2 s^2
@@ -326,7 +365,7 @@ class SurgeESO:
             end,
             inputs,
             self.substeps,
-            lane_kernels.surge_catch_up,
+            self.lanes.surge_catch_up,
             gains,
         )
         self.y_prev = speed if new is True else where(new, speed, y0)
@@ -345,17 +384,15 @@ class SurgeESO:
 
     def coast(self, t: float, inputs: InputHistory, lanes: Value = True) -> None:
         """As :meth:`HeadingESO.coast`: the estimate carried open-loop to t (s) in ``lanes``."""
-        z1, _ = predict_chain(self.z1, None, self.z2, self.b0, self.t_obs, t, inputs)
+        z1, _ = predict_chain(self.z1, None, self.z2, self.b0, self.t_obs, t, inputs, self.lanes)
         self.z1 = where(lanes, z1, self.z1)
         self.y_prev, self.t_obs = where(lanes, self.z1, self.y_prev), where(lanes, t, self.t_obs)
 
     def update(self, speed: Value, u: Value, h: float) -> None:
         """Assimilate measured ``speed`` (m/s); force ``u`` (N) was applied since the previous sample."""
         b1, b2 = self.gains()
-        if (
-            lane_kernels.surge_update is not None and type(self.z1) is np.ndarray and self.z1.ndim and not np.ndim(b1)
-        ):  # lanes, one set of gains
-            self.z1, self.z2 = lane_kernels.surge_update(
+        if self.lanes.surge_update is not None and on_lanes(self.z1) and not np.ndim(b1):  # lanes, one set of gains
+            self.z1, self.z2 = self.lanes.surge_update(
                 self.z1, self.z2, self.y_prev, speed, u, h, b1, b2, self.b0, self.alpha, self.delta, self.substeps
             )
             self.y_prev = speed

@@ -13,6 +13,7 @@ import math
 from autopilot.config import Params
 from autopilot.core.control.controller import ControllerInfo
 from autopilot.core.geometry.angles import wrap_pi
+from autopilot.core.lanes.backend import REFERENCE, LaneBackend
 from autopilot.core.lanes.elementwise import Value, all_finite, clip, where
 from autopilot.core.model.mixer import MixerOutput
 from autopilot.types import NavState
@@ -27,7 +28,8 @@ def _integrate(i_term, gain_err_h, imax, limit_hi, limit_lo):
 class PidHeading:
     """``step(psi_ref, psi, r, limit_hi, limit_lo, h) -> tau_r`` (N m)."""
 
-    def __init__(self, params: Params):
+    def __init__(self, params: Params, lanes: LaneBackend = REFERENCE):
+        self.lanes = lanes
         self.hdg_p = params["PID_HDG_P"]
         self.rate_max = math.radians(params["PID_RATE_MAX"])
         self.ff, self.p, self.i, self.d = (
@@ -46,7 +48,7 @@ class PidHeading:
         self.prev_err = 0.0 * psi
 
     def step(self, psi_ref: Value, psi: Value, r: Value, limit_hi, limit_lo, h: float) -> Value:
-        ok = all_finite(psi_ref, psi, r)
+        ok = all_finite(psi_ref, psi, r, lanes=self.lanes)
         err_psi = wrap_pi(psi_ref - psi)
         rate_ref = clip(self.hdg_p * err_psi, -self.rate_max, self.rate_max)
         err = rate_ref - r
@@ -69,7 +71,8 @@ class PidHeading:
 class PidSurge:
     """``step(speed_ref, u, limit_hi, limit_lo, h) -> tau_u`` (N)."""
 
-    def __init__(self, params: Params):
+    def __init__(self, params: Params, lanes: LaneBackend = REFERENCE):
+        self.lanes = lanes
         self.ff, self.p, self.i = params["PID_SPD_FF"], params["PID_SPD_P"], params["PID_SPD_I"]
         self.imax = params["PID_SPD_IMAX"]
         self.i_term: Value = 0.0
@@ -79,7 +82,7 @@ class PidSurge:
         self.i_term = 0.0 * u
 
     def step(self, speed_ref: Value, u: Value, limit_hi, limit_lo, h: float) -> Value:
-        ok = all_finite(speed_ref, u)
+        ok = all_finite(speed_ref, u, lanes=self.lanes)
         err = speed_ref - u
         i_new = _integrate(self.i_term, self.i * err * h, self.imax, limit_hi, limit_lo)
         out = self.ff * speed_ref + self.p * err + i_new

@@ -8,11 +8,9 @@ acceleration r and v2 = dv1/dt, with no overshoot.
 
 from __future__ import annotations
 
-import numpy as np
-
 from autopilot.core.geometry.angles import wrap_pi
-from autopilot.core.lanes import kernels as lane_kernels
-from autopilot.core.lanes.elementwise import Value, clip, sign, sqrt, where
+from autopilot.core.lanes.backend import REFERENCE, LaneBackend
+from autopilot.core.lanes.elementwise import Value, clip, on_lanes, sign, sqrt, where
 
 
 def fhan(x1: Value, x2: Value, r: float, h: float) -> Value:
@@ -33,9 +31,12 @@ class TrackingDifferentiator:
     limit: fhan then decelerates from the limited rate; 0 = unbounded, as eq. 12).
     """
 
-    __slots__ = ("r", "h0", "angular", "rate_max", "v1", "v2")
+    __slots__ = ("r", "h0", "angular", "rate_max", "v1", "v2", "lanes")
 
-    def __init__(self, r: float, h0: float, angular: bool = False, rate_max: float = 0.0):
+    def __init__(
+        self, r: float, h0: float, angular: bool = False, rate_max: float = 0.0, lanes: LaneBackend = REFERENCE
+    ):
+        self.lanes = lanes
         self.r = r
         self.h0 = h0
         self.angular = angular
@@ -49,8 +50,8 @@ class TrackingDifferentiator:
 
     def step(self, target: Value, h: float) -> tuple[Value, Value]:
         """Advance one control step of h seconds; returns (v1, v2)."""
-        if lane_kernels.td_step is not None and type(self.v1) is np.ndarray and self.v1.ndim:  # lanes, compiled
-            self.v1, self.v2 = lane_kernels.td_step(
+        if self.lanes.td_step is not None and on_lanes(self.v1):  # lanes, compiled
+            self.v1, self.v2 = self.lanes.td_step(
                 self.v1, self.v2, target, self.r, self.h0, h, self.angular, self.rate_max
             )
             return self.v1, self.v2

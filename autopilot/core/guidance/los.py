@@ -66,7 +66,7 @@ import numpy as np
 from autopilot.config import Params
 from autopilot.core.geometry.angles import wrap_pi
 from autopilot.core.guidance.path import FILLET, NONE, PIVOT, Corners, corners_for, leg_piece, planned_path
-from autopilot.core.lanes import kernels as lane_kernels
+from autopilot.core.lanes.backend import REFERENCE, LaneBackend
 from autopilot.core.lanes.elementwise import (
     Value,
     asin,
@@ -150,7 +150,8 @@ class WaypointGuidance:
     hot path): copy the values you keep.
     """
 
-    def __init__(self, params: Params):
+    def __init__(self, params: Params, lanes: LaneBackend = REFERENCE):
+        self._backend = lanes  # how a batch's lanes run (self._lanes: their indices)
         self._px = self._py = self._rad = self._spd = None
         self.set_params(params)
         self.info = GuidanceInfo()
@@ -325,12 +326,12 @@ class WaypointGuidance:
         radius = self._leg(self._rad, k)
         corners = self._c
         compiled = (
-            self._lanes is not None and lane_kernels.leg_check is not None and corners is None and not self.ss_triangle
+            self._lanes is not None and self._backend.leg_check is not None and corners is None and not self.ss_triangle
         )
         if corners is not None:
             d, reached = self._corner_reached(x, y, k, xk, yk, x0, y0, radius)
         elif compiled:
-            d, reached = lane_kernels.leg_check(
+            d, reached = self._backend.leg_check(
                 x, y, xk, yk, x0, y0, radius, self.radius, self.complete, self.switch_passed
             )
         else:
@@ -428,7 +429,7 @@ class WaypointGuidance:
     def _corner_reached(self, x, y, k, xk, yk, x0, y0, radius):
         """(distance to waypoint k (m), whether it is reached): a filleted one once past the line
         through it across its arc's middle; another as without corners (within R_accept, or past
-        its perpendicular). The corner path's counterpart of lane_kernels.leg_check."""
+        its perpendicular). The corner path's counterpart of the backend's leg_check."""
         c = self._c
         fillet = self._at(c.kind, k) == FILLET
         radius = where(radius == radius, radius, self.radius)
@@ -501,14 +502,14 @@ class WaypointGuidance:
         return where(pivoting, ref, psi_d), where(pivoting, 0.0, speed)
 
     def _los_compiled(self, x, y, u, v, h, ss_tau, k, xk, yk, beta_i, d, reached) -> GuidanceInfo:
-        """The LOS law's step on lanes through core.lanes.kernels: the arithmetic compiled, the
+        """The LOS law's step on lanes through the backend's kernels: the arithmetic compiled, the
         transcendental functions numpy's as in :meth:`step` (numpy's atan2, asin and exp need not
         round as a C library's do), the same numbers."""
-        eps, q, inside = lane_kernels.los_angle_parts(d, beta_i, atan2(yk - y, xk - x), self.delta)
+        eps, q, inside = self._backend.los_angle_parts(d, beta_i, atan2(yk - y, xk - x), self.delta)
         tau = self.ss_tau if ss_tau is None else ss_tau
         order = 0 if self.ss_tau <= 0.0 else 2 if self.ss_order == 2 else 1
         a = 0.0 if order == 0 else 1.0 - exp((-2.0 if order == 2 else -1.0) * h / tau)
-        alpha, beta, self.beta_f, self.beta_f1, psi_d, speed_d = lane_kernels.los_tail(
+        alpha, beta, self.beta_f, self.beta_f1, psi_d, speed_d = self._backend.los_tail(
             eps,
             inside,
             asin(q),

@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 
-from autopilot.core.lanes import kernels as lane_kernels
+from autopilot.core.lanes.backend import REFERENCE, LaneBackend
 
 Value = float | np.ndarray
 
@@ -84,10 +84,16 @@ def isfinite(x: Value):
     return math.isfinite(x) if type(x) is float else np.isfinite(x)
 
 
-def all_finite(*xs: Value):
+def on_lanes(x) -> bool:
+    """True for a batch, an (N,) numpy array; False for one vehicle (a float, a 0-d array). Where
+    a backend's compiled function may stand in for the numpy code."""
+    return type(x) is np.ndarray and x.ndim > 0
+
+
+def all_finite(*xs: Value, lanes: LaneBackend = REFERENCE):
     """Per lane: True where every one of ``xs`` is finite."""
-    if lane_kernels.all_finite is not None and type(xs[0]) is np.ndarray and xs[0].ndim:  # lanes, compiled
-        return lane_kernels.all_finite(xs)
+    if lanes.all_finite is not None and on_lanes(xs[0]):  # lanes, compiled
+        return lanes.all_finite(xs)
     ok = isfinite(xs[0])
     for x in xs[1:]:
         ok = ok & isfinite(x)

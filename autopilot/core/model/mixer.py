@@ -22,11 +22,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
-
 from autopilot.config import Params
-from autopilot.core.lanes import kernels as lane_kernels
-from autopilot.core.lanes.elementwise import Value, all_finite, clip, minimum, sign, sqrt, where
+from autopilot.core.lanes.backend import REFERENCE, LaneBackend
+from autopilot.core.lanes.elementwise import Value, all_finite, clip, minimum, on_lanes, sign, sqrt, where
 
 
 @dataclass(slots=True)
@@ -48,7 +46,8 @@ class MixerOutput:
 
 
 class Mixer:
-    def __init__(self, params: Params):
+    def __init__(self, params: Params, lanes: LaneBackend = REFERENCE):
+        self.lanes = lanes
         self.arm_m = params["MIX_ARM"]
         self.max_thrust_n = params["THR_MAX_N"]
         self.max_rpm = params["THR_MAX_RPM"]
@@ -80,10 +79,10 @@ class Mixer:
 
     def mix(self, tau_u: Value, tau_r: Value, reverse_max: float = 1.0) -> MixerOutput:
         if (
-            lane_kernels.mix is not None and type(tau_u) is np.ndarray and tau_u.ndim and self.astern == 1.0
+            self.lanes.mix is not None and on_lanes(tau_u) and self.astern == 1.0
         ):  # lanes, compiled (the symmetric curve)
-            return MixerOutput(*lane_kernels.mix(tau_u, tau_r, self.arm_m, self.max_thrust_n, self.k, reverse_max))
-        ok = all_finite(tau_u, tau_r)
+            return MixerOutput(*self.lanes.mix(tau_u, tau_r, self.arm_m, self.max_thrust_n, self.k, reverse_max))
+        ok = all_finite(tau_u, tau_r, lanes=self.lanes)
         tau_u = where(ok, tau_u, 0.0)
         tau_r = where(ok, tau_r, 0.0)
         arm, tmax = self.arm_m, self.max_thrust_n

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from autopilot.core.lanes import kernels as lane_kernels
+from autopilot.core.lanes.backend import REFERENCE, LaneBackend
 
 REVERSAL_FRACTION = 0.25  # of full thrust, each side of zero
 SATURATED_FRACTION = 0.999  # |thrust| at or above this share of full thrust counts as at the limit
@@ -55,7 +55,8 @@ class HealthFigures:
 class ThrusterHealth:
     """Accumulates thruster health step by step for one vehicle or N lanes."""
 
-    def __init__(self, max_thrust_n: float, dt_s: float, n: int | None = None):
+    def __init__(self, max_thrust_n: float, dt_s: float, n: int | None = None, lanes: LaneBackend = REFERENCE):
+        self.lanes = lanes
         self.limit = REVERSAL_FRACTION * max_thrust_n
         self.max_thrust_n = max_thrust_n
         self.dt = dt_s
@@ -72,8 +73,8 @@ class ThrusterHealth:
         """One step's thrust commands (N); ``saturated`` from the mixer (None: |T| >= full thrust)."""
         if self.steps.ndim == 0 and alive is True:
             return self._update_one(float(thrust_port_n), float(thrust_stbd_n), saturated)
-        if lane_kernels.health_update is not None and self.steps.ndim == 1:  # lanes, compiled
-            lane_kernels.health_update(
+        if self.lanes.health_update is not None and self.steps.ndim == 1:  # lanes, compiled
+            self.lanes.health_update(
                 thrust_port_n,
                 thrust_stbd_n,
                 saturated,

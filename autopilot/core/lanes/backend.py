@@ -1,11 +1,15 @@
-"""Slots for compiled versions of the lane code a batch of vehicles spends its time in.
+"""How a batch of vehicles runs the lane code it spends its time in: an explicit backend.
 
-The core is numpy only: on (N,) arrays its functions are the reference. A simulator may fill
-these slots with compiled functions of the *same arithmetic* (sitl.sim.compiled_pilot, numba), which
-its tests hold equal to the reference; empty slots (None) run the numpy code. One vehicle on
-floats never looks here: the vehicle flies the reference.
+The core is numpy only: on (N,) arrays its functions are the reference. A :class:`LaneBackend`
+is handed to the objects that run lanes (the Pilot, which passes it on to its guidance,
+controllers and mixer; ThrusterHealth): a field left None runs the numpy code, a field given
+runs that function instead, of the *same arithmetic* (sitl.sim.compiled_pilot builds one with
+numba kernels; its tests hold them equal to the reference). :data:`REFERENCE` has every field
+None, and is every object's default. One vehicle on floats never looks at its backend: the
+vehicle flies the reference. Nothing is installed anywhere: two pilots in one process may run
+two backends.
 
-The slots (each as the function named, on arrays; times in s):
+The fields (each as the function named, on arrays; times in s):
 
 - ``heading_catch_up(z1, z2, z3, y0, slope, t0, end, segments, beta1, beta2, beta3, b0, delta, n)``,
   ``surge_catch_up(z1, z2, y0, slope, t0, end, segments, beta1, beta2, b0, alpha, delta, n)``:
@@ -41,47 +45,31 @@ The slots (each as the function named, on arrays; times in s):
 from __future__ import annotations
 
 from collections.abc import Callable
-
-heading_catch_up: Callable | None = None
-surge_catch_up: Callable | None = None
-heading_update: Callable | None = None
-surge_update: Callable | None = None
-predict_chain: Callable | None = None
-td_step: Callable | None = None
-mix: Callable | None = None
-health_update: Callable | None = None
-heading_law: Callable | None = None
-all_finite: Callable | None = None
-leg_check: Callable | None = None
-los_angle_parts: Callable | None = None
-los_tail: Callable | None = None
-channel_schedule: Callable | None = None
-
-NAMES = (
-    "heading_catch_up",
-    "surge_catch_up",
-    "heading_update",
-    "surge_update",
-    "predict_chain",
-    "heading_law",
-    "td_step",
-    "mix",
-    "health_update",
-    "all_finite",
-    "leg_check",
-    "los_angle_parts",
-    "los_tail",
-    "channel_schedule",
-)
+from dataclasses import dataclass, fields
 
 
-def install(kernels: dict[str, Callable | None]) -> None:
-    """Fill (or, with None, empty) the named slots."""
-    unknown = set(kernels) - set(NAMES)
-    if unknown:
-        raise KeyError(f"no lane kernel slot {sorted(unknown)}")
-    globals().update(kernels)
+@dataclass(frozen=True)
+class LaneBackend:
+    """The compiled equals a batch runs (None: the numpy reference); see the module's text."""
+
+    heading_catch_up: Callable | None = None
+    surge_catch_up: Callable | None = None
+    heading_update: Callable | None = None
+    surge_update: Callable | None = None
+    predict_chain: Callable | None = None
+    heading_law: Callable | None = None
+    td_step: Callable | None = None
+    mix: Callable | None = None
+    health_update: Callable | None = None
+    all_finite: Callable | None = None
+    leg_check: Callable | None = None
+    los_angle_parts: Callable | None = None
+    los_tail: Callable | None = None
+    channel_schedule: Callable | None = None
+
+    @classmethod
+    def names(cls) -> tuple[str, ...]:
+        return tuple(f.name for f in fields(cls))
 
 
-def installed() -> dict[str, Callable | None]:
-    return {name: globals()[name] for name in NAMES}
+REFERENCE = LaneBackend()  # the numpy code everywhere
