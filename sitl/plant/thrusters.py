@@ -1,9 +1,9 @@
 """Thruster plant: RPM command -> motor lag -> thrust. Pure; vectorised like the hull model.
 
-Thrust T = k n |n| with k = T_max / n_max^2 (80 N at 2000 rpm, docs/method.md), commands clipped
-to +/- n_max, and a first-order motor lag tau_m (s) integrated exactly over each step. The
-thrust handed to the hull for the step is the one at the step's mean RPM: the mean of the
-exponential approach, so a slow lag and a fast one both apply the right impulse.
+The law is the autopilot's own (core.model.thruster_law): thrust T = k n |n| with
+k = T_max / n_max^2 (80 N at 2000 rpm, docs/method.md), commands clipped to +/- n_max, a
+first-order motor lag tau_m (s) integrated exactly over each step, and the thrust handed to the
+hull for the step the one at the step's mean RPM. Here it meets a vehicle's thrusters.
 
 Real thrusters are not symmetric (a scenario's ``thrusters:`` section): astern they give
 ``astern_ratio`` of the thrust ahead (a propeller shaped for ahead: 0.6-0.8), below
@@ -18,7 +18,6 @@ SITL ESC emulation, which calls :meth:`ThrusterBank.step` with a zero command th
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -26,6 +25,7 @@ import numpy as np
 
 from autopilot.config import ConfigError, check_number
 from autopilot.core.lanes.elementwise import clip
+from autopilot.core.model import thruster_law
 from sitl.plant import compiled_model
 
 
@@ -71,13 +71,14 @@ class ThrusterSpec:
 
 
 def thrust_n(spec: ThrusterSpec, rpm):
-    """Static thrust (N) at ``rpm``: k n |n| ahead, astern_ratio of it astern, none in the dead band."""
-    t = spec.k * rpm * abs(rpm)
+    """Static thrust (N) at ``rpm``: the thrust curve (core.model.thruster_law) with the spec's
+    astern ratio, none in the dead band."""
+    t = thruster_law.thrust_n(spec.k, spec.astern_ratio, rpm)
     if spec.symmetric:
         return t
-    t = np.where(rpm < 0.0, spec.astern_ratio * t, t)
-    t = np.where(abs(rpm) < spec.dead_band_rpm, 0.0, t)
-    return float(t) if t.ndim == 0 else t
+    if spec.dead_band_rpm > 0.0:
+        t = np.where(abs(rpm) < spec.dead_band_rpm, 0.0, t)
+    return float(t) if np.ndim(t) == 0 else t
 
 
 class ThrusterBank:
@@ -99,11 +100,7 @@ class ThrusterBank:
         cp = clip(cmd_port, -lim, lim)
         cs = clip(cmd_stbd, -lim, lim)
         tau = spec.time_constant_s
-        if tau <= 0.0:
-            decay, mean_w = 0.0, 0.0
-        else:
-            decay = math.exp(-h / tau)
-            mean_w = tau / h * (1.0 - decay)  # mean over the step of exp(-t/tau)
+        decay, mean_w = (0.0, 0.0) if tau <= 0.0 else thruster_law.lag_weights(tau, h)
         if not spec.symmetric:
             return self._step_real(cp, cs, h)
         if compiled_model.AVAILABLE and type(self.rpm_port) is np.ndarray and self.rpm_port.ndim:  # lanes, compiled
@@ -111,10 +108,8 @@ class ThrusterBank:
                 cmd_port, cmd_stbd, self.rpm_port, self.rpm_stbd, lim, decay, mean_w, spec.k
             )
             return tp, ts
-        mean_p = cp + (self.rpm_port - cp) * mean_w
-        mean_s = cs + (self.rpm_stbd - cs) * mean_w
-        self.rpm_port = cp + (self.rpm_port - cp) * decay
-        self.rpm_stbd = cs + (self.rpm_stbd - cs) * decay
+        self.rpm_port, mean_p = thruster_law.lag_step(cp, self.rpm_port, decay, mean_w)
+        self.rpm_stbd, mean_s = thruster_law.lag_step(cs, self.rpm_stbd, decay, mean_w)
         return thrust_n(spec, mean_p), thrust_n(spec, mean_s)
 
     def _step_real(self, cp, cs, h: float):
@@ -124,12 +119,10 @@ class ThrusterBank:
         down = spec.time_constant_s if spec.spin_down_s is None else spec.spin_down_s
 
         def one(cmd, rpm):
-            up = (cmd * rpm >= 0.0) & (abs(cmd) > abs(rpm))
-            tau = np.where(up, spec.time_constant_s, down)
+            tau = np.where(thruster_law.spinning_up(cmd, rpm), spec.time_constant_s, down)
             decay = np.where(tau > 0.0, np.exp(-h / np.maximum(tau, 1e-12)), 0.0)
             mean_w = np.where(tau > 0.0, np.maximum(tau, 1e-12) / h * (1.0 - decay), 0.0)
-            mean = cmd + (rpm - cmd) * mean_w
-            new = cmd + (rpm - cmd) * decay
+            new, mean = thruster_law.lag_step(cmd, rpm, decay, mean_w)
             if np.ndim(new) == 0:
                 return float(new), thrust_n(spec, float(mean))
             return new, thrust_n(spec, mean)

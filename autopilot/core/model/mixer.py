@@ -25,6 +25,7 @@ from dataclasses import dataclass
 from autopilot.config import Params
 from autopilot.core.lanes.backend import REFERENCE, LaneBackend
 from autopilot.core.lanes.elementwise import Value, all_finite, clip, minimum, on_lanes, sign, sqrt, where
+from autopilot.core.model import thruster_law
 
 
 @dataclass(slots=True)
@@ -57,8 +58,7 @@ class Mixer:
     def thrust_n(self, rpm: Value) -> Value:
         """The thrust (N) a thruster commanded to ``rpm`` gives: k n |n| ahead, THR_ASTERN of it
         astern (the inverse of the RPM below)."""
-        t = self.k * rpm * abs(rpm)
-        return t if self.astern == 1.0 else where(rpm < 0.0, self.astern * t, t)
+        return thruster_law.thrust_n(self.k, self.astern, rpm)
 
     def rpm(self, thrust_n: Value) -> Value:
         """The RPM that gives ``thrust_n`` (N): the inverse of :meth:`thrust_n`."""

@@ -9,7 +9,8 @@ reversed the thrusters 29 times a minute (bench/bench_thrusters.py).
 
 :class:`ThrustLag` runs the motors' model on the commands: each thruster's RPM n follows its
 command with THR_TAU_UP while |n| grows towards it (same sign), THR_TAU_DN while it falls or
-reverses -- the lag ``uuv-identify`` fits, as sitl/plant/thrusters.py simulates it -- and the thrust
+reverses -- the lag ``uuv-identify`` fits, the law core.model.thruster_law writes once for this and SITL's
+plant -- and the thrust
 of the step is the mixer's curve (k n|n|, THR_ASTERN of it astern) at the step's mean RPM, the
 mean of the exponential approach. THR_TAU_UP = 0 (the default) is the paper's reading: the
 observers take the commanded thrust, and the model is not run.
@@ -19,12 +20,12 @@ Fields may be floats (one vehicle) or (N,) arrays (N vehicles).
 
 from __future__ import annotations
 
-import math
 from dataclasses import replace
 
 from autopilot.config import Params
 from autopilot.core.lanes.elementwise import Value, where
 from autopilot.core.model.mixer import Mixer, MixerOutput
+from autopilot.core.model.thruster_law import lag_step, lag_weights, spinning_up
 
 
 class ThrustLag:
@@ -55,15 +56,9 @@ class ThrustLag:
 
     def _one(self, cmd: Value, rpm: Value, h: float) -> tuple[Value, Value]:
         if self._w[0] != h:
-            self._w = (h, *_weights(self.tau_up, h), *_weights(self.tau_dn, h))
+            self._w = (h, *lag_weights(self.tau_up, h), *lag_weights(self.tau_dn, h))
         _, up_decay, up_mean, dn_decay, dn_mean = self._w
-        up = (cmd * rpm >= 0.0) & (abs(cmd) > abs(rpm))
+        up = spinning_up(cmd, rpm)
         decay, mean_w = where(up, up_decay, dn_decay), where(up, up_mean, dn_mean)
-        mean = cmd + (rpm - cmd) * mean_w
-        return cmd + (rpm - cmd) * decay, self.mixer.thrust_n(mean)
-
-
-def _weights(tau: float, h: float) -> tuple[float, float]:
-    """(exp(-h/tau), the mean of exp(-t/tau) over the step): the first-order lag's exact step."""
-    decay = math.exp(-h / tau)
-    return decay, tau / h * (1.0 - decay)
+        new, mean = lag_step(cmd, rpm, decay, mean_w)
+        return new, self.mixer.thrust_n(mean)
