@@ -20,7 +20,7 @@ from autopilot.core.mission.geofence import FenceStore
 from autopilot.core.mission.items import clamped_speed
 from autopilot.core.mission.store import MissionStore
 from autopilot.core.vehicle.events import Cause, Event
-from autopilot.core.vehicle.modes import MODES, Mode
+from autopilot.core.vehicle.modes import MODES, STICKS_MODE, TARGET_MODE, Mode
 from autopilot.core.vehicle.requests import (
     GuidedTarget,
     HomeSet,
@@ -133,7 +133,7 @@ class VehicleEndpoint:
                 self.gcs_seen[peer.link] = now
             return Reply()
         if kind == "MANUAL_CONTROL":
-            if msg.target not in (0, self.sysid) or self.vehicle.mode is not Mode.MANUAL:
+            if msg.target not in (0, self.sysid) or self.vehicle.mode is not STICKS_MODE:
                 return Reply()
             clamp = lambda v: max(-1.0, min(1.0, v / 1000.0))  # noqa: E731
             self._rc = [clamp(msg.x), clamp(msg.r)]
@@ -169,7 +169,7 @@ class VehicleEndpoint:
         channel at 0 is released (centred); at 65535 it is left as it was (the spec's "ignore")."""
         if (
             not addressed_to_us(msg, self.sysid, self.compid, has_component=False)
-            or self.vehicle.mode is not Mode.MANUAL
+            or self.vehicle.mode is not STICKS_MODE
         ):
             return Reply()
         for i, pwm in enumerate((msg.chan3_raw, msg.chan1_raw)):  # surge, yaw
@@ -187,8 +187,8 @@ class VehicleEndpoint:
             return Reply()
         warn = lambda text: Reply(statustext(MAV.MAV_SEVERITY_WARNING, f"Position target: {text}", peer.link))  # noqa: E731
         xy_ignored = MAV.POSITION_TARGET_TYPEMASK_X_IGNORE | MAV.POSITION_TARGET_TYPEMASK_Y_IGNORE
-        if self.vehicle.mode is not Mode.GUIDED or not self.vehicle.armed:
-            return warn("only while armed in GUIDED")
+        if self.vehicle.mode is not TARGET_MODE or not self.vehicle.armed:
+            return warn(f"only while armed in {TARGET_MODE.name}")
         if msg.type_mask & xy_ignored:
             return warn("no position, only velocity")
         if msg.coordinate_frame not in TARGET_FRAMES:
@@ -217,8 +217,8 @@ class VehicleEndpoint:
 
         if msg.current == 3:
             return ack(MAV.MAV_MISSION_ACCEPTED)
-        if self.vehicle.mode is not Mode.GUIDED or not self.vehicle.armed:
-            return ack(MAV.MAV_MISSION_ERROR, "only while armed in GUIDED")
+        if self.vehicle.mode is not TARGET_MODE or not self.vehicle.armed:
+            return ack(MAV.MAV_MISSION_ERROR, f"only while armed in {TARGET_MODE.name}")
         scale = 1e-7 if msg.get_type() == "MISSION_ITEM_INT" else 1.0
         lat, lon = msg.x * scale, msg.y * scale
         origin = self.snapshot.origin or self.missions.store.home
@@ -340,7 +340,7 @@ class VehicleEndpoint:
             return Answer(TEMPORARILY_REJECTED, "reposition: no home position yet")
         if not self.vehicle.armed:
             return Answer(DENIED, "reposition: vehicle disarmed")
-        why, tr = self.vehicle.set_mode(Mode.GUIDED, self._live_health())
+        why, tr = self.vehicle.set_mode(TARGET_MODE, self._live_health())
         if why:
             return Answer(DENIED, why)
         n, e = home.to_ne(lat, lon)

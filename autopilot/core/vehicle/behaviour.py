@@ -29,7 +29,7 @@ from autopilot.core.vehicle.battery import BatteryMonitor
 from autopilot.core.vehicle.events import Cause, Event, Kind
 from autopilot.core.vehicle.failsafes import FailsafeInputs, Failsafes, FailsafeSettings
 from autopilot.core.vehicle.mission_run import MissionRunner
-from autopilot.core.vehicle.modes import MODES, Mode, Route, VehicleMode
+from autopilot.core.vehicle.modes import MODES, STICKS_MODE, Mode, Route, VehicleMode
 from autopilot.core.vehicle.record import TickRecord, tick_record
 from autopilot.core.vehicle.requests import (
     CurrentItemSet,
@@ -110,8 +110,7 @@ class VehicleBehaviour:
         self.pilot.set_params(req.params)
         self.fs_settings = FailsafeSettings.from_params(req.params)
         self.battery.set_params(req.params)
-        if self.vehicle.mode is Mode.HOLD:
-            self.current.params_changed(req.params)
+        self.current.params_changed(req.params)
 
     def _mission_replaced(self, req: MissionReplaced, now: float):
         if self.route is Route.MISSION:
@@ -132,7 +131,7 @@ class VehicleBehaviour:
         self.missions.set_current(index)
 
     def _guided_target(self, req: GuidedTarget, now: float):
-        if self.vehicle.mode is Mode.GUIDED:  # a target is for the GUIDED it was sent in
+        if self.current.takes_target:  # a target is for the GUIDED it was sent in
             self.current.go_to(req)
 
     def _speed_change(self, req: SpeedChange, now: float):  # on the latest set: one still pending for the pilot is kept
@@ -140,7 +139,7 @@ class VehicleBehaviour:
         self.pilot.set_params(self.params)
 
     def _manual_input(self, req: ManualInput, now: float):
-        self.modes[Mode.MANUAL].sticks(req.surge, req.yaw, now)
+        self.modes[STICKS_MODE].sticks(req.surge, req.yaw, now)
 
     def _motor_test_asked(self, req: MotorTest, now: float):
         live = req.duration_s > 0.0 and not self.vehicle.armed

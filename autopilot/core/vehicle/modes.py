@@ -57,6 +57,7 @@ class VehicleMode:
     manual_input = False  # HEARTBEAT base_mode: MANUAL_INPUT_ENABLED
     auto = False  # ... AUTO_ENABLED
     guided = False  # ... GUIDED_ENABLED
+    takes_target = False  # go-to points (SET_POSITION_TARGET, guided MISSION_ITEM, DO_REPOSITION) are for it
     route: Route | None = None  # what it follows once started
 
     def __init__(self, b):
@@ -130,6 +131,9 @@ class VehicleMode:
 
     def disarmed(self) -> None:
         self.end()
+
+    def params_changed(self, params) -> None:
+        """A new parameter set was accepted while this mode is on (default: nothing to do)."""
 
 
 class ManualMode(VehicleMode):
@@ -250,7 +254,7 @@ class GuidedMode(LegMode):
     number = Mode.GUIDED
     summary = "go to a DO_REPOSITION / SET_POSITION_TARGET / guided MISSION_ITEM point, then keep station there"
     requires_position = True
-    guided = True
+    guided = takes_target = True
     route = Route.GUIDED
     done_cause = Cause.GUIDED_TARGET_REACHED
 
@@ -363,6 +367,9 @@ class SysidMode(VehicleMode):
 MODES: dict[Mode, type[VehicleMode]] = {
     cls.number: cls for cls in (ManualMode, HoldMode, LoiterMode, AutoMode, RtlMode, GuidedMode, SysidMode)
 }
+STICKS_MODE = next(m for m, cls in MODES.items() if cls.manual_input)  # the one mode the sticks fly
+# the one mode a go-to point is for (DO_REPOSITION enters it)
+TARGET_MODE = next(m for m, cls in MODES.items() if cls.takes_target)
 
 
 def mode_table() -> str:
