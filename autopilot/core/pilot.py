@@ -93,6 +93,7 @@ class Pilot:
         self._vel_t: Value = -1e308  # time of the last new velocity sample (s)
         self._vel_dt: Value = h  # the interval between the last two (s)
         self.bottom_lock = BottomLockTimer()  # how long velocity over ground has not been measured
+        self._lock_t: float | None = None  # the tick the timer last took (observe_bottom_lock)
 
     # -- configuration ---------------------------------------------------------------
     def set_params(self, params: Params) -> None:
@@ -184,9 +185,15 @@ class Pilot:
     def _learn_crab(self, nav: NavState, t: float) -> Value:
         """True (per lane) once velocity has not been measured for FS_DVL_TOUT with FS_DVL_ACT
         crab: the guidance learns the crab angle from the cross-track error instead."""
-        lock = self.bottom_lock
-        lock.update(t, nav.vel_ok)
-        return False if self._crab_after is None else lock.lost_s(t) > self._crab_after
+        self.observe_bottom_lock(t, nav.vel_ok)
+        return False if self._crab_after is None else self.bottom_lock.lost_s(t) > self._crab_after
+
+    def observe_bottom_lock(self, t: float, vel_ok) -> None:
+        """The tick at ``t`` (s) into the bottom-lock timer, once: the vehicle's behaviour gives it
+        every tick (the failsafe needs it in every mode), a simulator's step gives it here."""
+        if t != self._lock_t:
+            self._lock_t = t
+            self.bottom_lock.update(t, vel_ok)
 
     # -- the step --------------------------------------------------------------------
     def step(self, nav: NavState, t_s: float | None = None) -> PilotOutput:

@@ -187,8 +187,8 @@ class VehicleBehaviour:
             not self.fs_settings.position_uncertain(inp.position_sigma_m),
         )
         batt = self.battery.update(inp.now, inp.battery_v, inp.battery_a)
+        self.pilot.observe_bottom_lock(inp.now, True if inp.nav is None else bool(inp.nav.vel_ok))
         lock = self.pilot.bottom_lock
-        lock.update(inp.now, True if inp.nav is None else bool(inp.nav.vel_ok))
         out.events += self.failsafes.evaluate(
             v,
             FailsafeInputs(
