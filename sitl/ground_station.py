@@ -331,6 +331,56 @@ def run_sysid(
     return out  # the link failed (_session says why)
 
 
+class _Track:
+    """What a GCS measures of a mission from the reported positions (GLOBAL_POSITION_INT): the
+    cross-track error against the path the vehicle means to fly, per leg, and with SITL's
+    ``truth()`` the true position's; the time since the first position (sim s)."""
+
+    def __init__(self, legs, origin: Home, params: Params, truth=None):
+        self.legs, self.origin, self.params, self.truth = legs, origin, params, truth
+        self.path: PlannedPath | None = None  # planned from the first position
+        self.t_sim = 0.0
+        self.t_start: float | None = None
+        self.xt: list[float] = []
+        self.xt_true: list[float] = []
+        self.ks: list[int] = []
+        self.arcs: list[bool] = []  # on a corner arc (not steady state)
+
+    @property
+    def elapsed_s(self) -> float:
+        """Sim s since the first position (0 before it; a first report at t = 0 counts too)."""
+        return self.t_sim - self.t_start if self.t_start is not None else 0.0
+
+    def add(self, msg, k: int) -> tuple[float, float]:
+        """A position report on leg ``k``: (its cross-track error m, the distance to go to the leg's waypoint m)."""
+        self.t_sim = msg.time_boot_ms * 1e-3
+        n, e = self.origin.to_ne(msg.lat * 1e-7, msg.lon * 1e-7)
+        p = np.array([n, e])
+        if self.path is None:
+            self.t_start = self.t_sim
+            self.path = PlannedPath(self.legs, p, self.params)
+        b = np.array([self.legs.north[k], self.legs.east[k]])
+        e_x, arc = self.path.error(k, p)
+        self.xt.append(e_x)
+        self.ks.append(k)
+        self.arcs.append(arc)
+        if self.truth is not None:
+            self.xt_true.append(self.path.cross_track(k, np.asarray(self.truth(), float)))
+        return e_x, float(math.hypot(*(b - p)))
+
+    def fill(self, out: RunSummary) -> None:
+        """The summary's cross-track figures and duration."""
+        xt, ks = self.xt, self.ks
+        if xt:
+            a = np.abs(np.array(xt))
+            out.xtrack_rms_m, out.xtrack_max_m, out.samples = float(np.sqrt(np.mean(a**2))), float(a.max()), len(xt)
+            out.xtrack_ss_m = steady_rms(xt, ks, ~np.array(self.arcs))
+        if self.xt_true:
+            out.true_xtrack_rms_m = float(np.sqrt(np.mean(np.square(self.xt_true))))
+            out.true_xtrack_ss_m = steady_rms(self.xt_true, ks, ~np.array(self.arcs))
+        out.duration_sim_s = self.elapsed_s
+
+
 def run_mission(
     url: str,
     mission: Mission,
@@ -363,18 +413,12 @@ def run_mission(
             return out
         params = why
         conn.mav.command_long_send(1, 1, m.MAV_CMD_MISSION_START, 0, 0, 0, 0, 0, 0, 0, 0)
-        start_pos = None
-        t_start = None
-        xt: list[float] = []
-        xt_true: list[float] = []
-        ks: list[int] = []
-        arcs: list[bool] = []  # on a corner arc (not steady state)
+        track = _Track(legs, origin, params, truth)
         reached = set()
         health = ""  # what the latest SYS_STATUS says is unhealthy
         in_auto = False
         armed_now = True
         left_auto_at = None  # (wall time, mode) the vehicle left AUTO: its MISSION_CURRENT says why
-        t_sim = 0.0
         stream = _Stream(conn, stop)
         for msg in stream:
             kind = msg.get_type()
@@ -407,35 +451,16 @@ def run_mission(
             elif kind == "MISSION_ITEM_REACHED":
                 reached.add(msg.seq)
             elif kind == "GLOBAL_POSITION_INT":
-                t_sim = msg.time_boot_ms * 1e-3
-                n, e = origin.to_ne(msg.lat * 1e-7, msg.lon * 1e-7)
-                p = np.array([n, e])
-                if start_pos is None:
-                    start_pos, t_start = p, t_sim
-                    path = PlannedPath(legs, start_pos, params)
                 k = min(len(reached), n_wp - 1)
-                b = np.array([legs.north[k], legs.east[k]])
-                e_x, arc = path.error(k, p)
-                xt.append(e_x)
-                ks.append(k)
-                arcs.append(arc)
-                if truth is not None:
-                    xt_true.append(path.cross_track(k, np.asarray(truth(), float)))
+                e_x, to_go = track.add(msg, k)
                 if progress is not None:
-                    progress(k + 1, n_wp, e_x, float(math.hypot(*(b - p))), t_sim - (t_start or t_sim))
-                if t_start is not None and t_sim - t_start > max_sim_s:
+                    progress(k + 1, n_wp, e_x, to_go, track.elapsed_s)
+                if track.elapsed_s > max_sim_s:
                     out.reason = f"mission not complete after {max_sim_s:g} s"
                     break
         out.reason = out.reason or stream.ended
         out.items_reached = len(reached)
-        if xt:
-            a = np.abs(np.array(xt))
-            out.xtrack_rms_m, out.xtrack_max_m, out.samples = float(np.sqrt(np.mean(a**2))), float(a.max()), len(xt)
-            out.xtrack_ss_m = steady_rms(xt, ks, ~np.array(arcs))
-        if xt_true:
-            out.true_xtrack_rms_m = float(np.sqrt(np.mean(np.square(xt_true))))
-            out.true_xtrack_ss_m = steady_rms(xt_true, ks, ~np.array(arcs))
-        out.duration_sim_s = t_sim - (t_start or t_sim)
+        track.fill(out)
         if not out.mission_complete and not out.reason:
             out.reason = "mission not complete"
         return out
