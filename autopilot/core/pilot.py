@@ -182,6 +182,11 @@ class Pilot:
         p = self.params
         return maximum(p["LOS_SS_TAU"], p["LOS_SS_SAMPLES"] * dt)
 
+    def _finite(self, nav: NavState, tau_u: Value, tau_r: Value) -> Value:
+        """Per lane: the nav state and the controllers' outputs all finite (else zero thrust)."""
+        ok = all_finite(nav.x_m, nav.y_m, nav.psi_rad, nav.u_ms, nav.v_ms, nav.r_rads, lanes=self.lanes)
+        return ok & all_finite(tau_u, tau_r, lanes=self.lanes)
+
     def _learn_crab(self, nav: NavState, t: float) -> Value:
         """True (per lane) once velocity has not been measured for FS_DVL_TOUT with FS_DVL_ACT
         crab: the guidance learns the crab angle from the cross-track error instead."""
@@ -243,9 +248,7 @@ class Pilot:
         tau_u = self.surge_ctl.control(g.speed_d, seen, last, h, t if timed else None)
         # a nav state with a non-finite field, or a controller that could not answer, stops both
         # thrusters for this step (the runtime's failsafes decide what happens next)
-        valid = all_finite(
-            nav.x_m, nav.y_m, nav.psi_rad, nav.u_ms, nav.v_ms, nav.r_rads, lanes=self.lanes
-        ) & all_finite(tau_u, tau_r, lanes=self.lanes)
+        valid = self._finite(nav, tau_u, tau_r)
         if type(g.complete) is bool:
             run = self.active is True and valid and not g.complete
         else:
@@ -283,9 +286,7 @@ class Pilot:
         tau_u = self.surge_ctl.control(speed_ref, seen, self._last, h, t if timed else None)
         tau_r = tau_r if ex.tau_r is None else ex.tau_r
         tau_u = tau_u if ex.tau_u is None else ex.tau_u
-        valid = all_finite(
-            nav.x_m, nav.y_m, nav.psi_rad, nav.u_ms, nav.v_ms, nav.r_rads, lanes=self.lanes
-        ) & all_finite(tau_u, tau_r, lanes=self.lanes)
+        valid = self._finite(nav, tau_u, tau_r)
         run = self.active is True and valid and not ex.done
         mix = self.mixer.mix(tau_u if run else 0.0, tau_r if run else 0.0)
         self._last = self.thrust_lag.applied(mix, h)
@@ -325,9 +326,7 @@ class Pilot:
         seen = nav if timed and self.controller == "ds-adrc" else now
         tau_r = self.heading_ctl.control(g.psi_d, seen, self._last, h, t if timed else None)
         tau_u = self.surge_ctl.control(g.speed_d, seen, self._last, h, t if timed else None)
-        valid = all_finite(
-            nav.x_m, nav.y_m, nav.psi_rad, nav.u_ms, nav.v_ms, nav.r_rads, lanes=self.lanes
-        ) & all_finite(tau_u, tau_r, lanes=self.lanes)
+        valid = self._finite(nav, tau_u, tau_r)
         run = self.active is True and valid
         mix = self.mixer.mix(tau_u if run else 0.0, tau_r if run else 0.0, LOITER_REVERSE_MAX)
         self._last = self.thrust_lag.applied(mix, h)
