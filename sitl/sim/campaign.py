@@ -174,10 +174,26 @@ def load_campaign(source: str | Path | dict, n: int | None = None, seed: int | N
     unknown = [str(k) for k in tree if k not in _TOP]
     if unknown:
         raise ConfigError(f"{src}: unknown key(s) {', '.join(unknown)} (known: {', '.join(_TOP)})")
-    d = Campaign()
     kw: dict[str, Any] = {"source": src}
     if "name" in tree:
         kw["name"] = str(tree["name"])
+    kw |= _what_flies(tree, src)
+    for key, lo, hi in (("n", 1, 10**8), ("seed", 0, 2**63 - 1), ("chunk", 1, 10**6)):
+        if key in tree:
+            kw[key] = int(check_number(tree[key], f"{src}: {key}", lo, hi, integer=True))
+    kw |= _draws(tree.get("draws") or {}, src)
+    kw["grid"] = _grid(tree.get("grid") or {}, src)
+    kw |= _overrides(tree, src)
+    if n is not None:
+        kw["n"] = n
+    if seed is not None:
+        kw["seed"] = seed
+    return Campaign(**{**Campaign().__dict__, **kw})
+
+
+def _what_flies(tree: dict, src: str) -> dict[str, Any]:
+    """``scenarios``, ``controllers`` (a name or a list) and ``guidance``, each checked."""
+    kw: dict[str, Any] = {}
     for key, choices in (("scenarios", None), ("controllers", CONTROLLERS)):
         if key in tree:
             v = tree[key]
@@ -197,15 +213,17 @@ def load_campaign(source: str | Path | dict, n: int | None = None, seed: int | N
         if tree["guidance"] not in GUIDANCE_LAWS:
             raise ConfigError(f"{src}: guidance: expected one of {', '.join(GUIDANCE_LAWS)}, got {tree['guidance']!r}")
         kw["guidance"] = tree["guidance"]
-    for key, lo, hi in (("n", 1, 10**8), ("seed", 0, 2**63 - 1), ("chunk", 1, 10**6)):
-        if key in tree:
-            kw[key] = int(check_number(tree[key], f"{src}: {key}", lo, hi, integer=True))
-    draws = tree.get("draws") or {}
+    return kw
+
+
+def _draws(draws: Any, src: str) -> dict[str, Any]:
+    """The ``draws:`` section: each stream's distribution, the hull error, the nav conditions."""
     if not isinstance(draws, dict):
         raise ConfigError(f"{src}: draws: expected a mapping")
     bad = [str(k) for k in draws if k not in _DRAWS]
     if bad:
         raise ConfigError(f"{src}: draws: unknown key(s) {', '.join(bad)} (known: {', '.join(_DRAWS)})")
+    kw: dict[str, Any] = {}
     for key in _STREAMS:
         if key in draws:
             v = draws[key]
@@ -226,7 +244,11 @@ def load_campaign(source: str | Path | dict, n: int | None = None, seed: int | N
         kw["hull_error"] = check_number(draws["hull_error"], f"{src}: draws.hull_error", 0.0, 0.9)
     if "nav" in draws:
         kw.update(_nav(draws["nav"], f"{src}: draws.nav"))
-    grid = tree.get("grid") or {}
+    return kw
+
+
+def _grid(grid: Any, src: str) -> tuple:
+    """The ``grid:`` section: (MAVLink parameter name, its values), each value checked."""
     if not isinstance(grid, dict):
         raise ConfigError(f"{src}: grid: expected a mapping of parameter name to a list of values")
     g = []
@@ -237,7 +259,12 @@ def load_campaign(source: str | Path | dict, n: int | None = None, seed: int | N
         if not isinstance(values, list) or not values:
             raise ConfigError(f"{src}: grid.{name}: expected a list of values")
         g.append((str(name), tuple(spec.check(v, f"{src}: grid.{name}") for v in values)))
-    kw["grid"] = tuple(g)
+    return tuple(g)
+
+
+def _overrides(tree: dict, src: str) -> dict[str, Any]:
+    """``params:`` (checked, kept as given) and ``vehicle:`` (a vehicle file that loads)."""
+    kw: dict[str, Any] = {}
     if tree.get("params") is not None:
         if not isinstance(tree["params"], dict):
             raise ConfigError(f"{src}: params: expected a mapping")
@@ -251,11 +278,7 @@ def load_campaign(source: str | Path | dict, n: int | None = None, seed: int | N
         except ConfigError as exc:
             raise ConfigError(f"{src}: vehicle: {exc}") from None
         kw["vehicle"] = str(tree["vehicle"])
-    if n is not None:
-        kw["n"] = n
-    if seed is not None:
-        kw["seed"] = seed
-    return Campaign(**{**d.__dict__, **kw})
+    return kw
 
 
 def _nav(v: Any, where: str) -> dict:

@@ -20,7 +20,7 @@ from autopilot.core.vehicle.failsafes import (
     acting_in,
     failsafe_table,
 )
-from autopilot.core.vehicle.modes import MODES, Mode, mode_table
+from autopilot.core.vehicle.modes import MODES, STICKS_MODE, TARGET_MODE, Mode, mode_table
 from autopilot.core.vehicle.vehicle_state import Health, VehicleState
 
 GOOD = Health(nav_fresh=True, thrusters_ok=True, mission_ready=True, home_set=True)
@@ -316,3 +316,10 @@ def test_the_pilot_learns_the_crab_exactly_when_the_bottom_lock_row_says_crab():
         p = Params().replace(FS_DVL_ACT=k, FS_DVL_TOUT=4.0)
         assert (crab_after_s(p) == 4.0) is (Action.of(choice) is Action.CRAB), choice
         assert crab_after_s(p) is None or Action.of(choice) is Action.CRAB
+
+
+def test_the_sticks_fly_manual_and_go_to_points_are_for_guided_as_in_ardupilot_rover():
+    """Which mode takes which request is read from the mode classes: one each."""
+    assert STICKS_MODE is Mode.MANUAL and TARGET_MODE is Mode.GUIDED
+    assert [m for m, c in MODES.items() if c.manual_input] == [Mode.MANUAL]
+    assert [m for m, c in MODES.items() if c.takes_target] == [Mode.GUIDED]

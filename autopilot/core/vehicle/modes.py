@@ -367,9 +367,18 @@ class SysidMode(VehicleMode):
 MODES: dict[Mode, type[VehicleMode]] = {
     cls.number: cls for cls in (ManualMode, HoldMode, LoiterMode, AutoMode, RtlMode, GuidedMode, SysidMode)
 }
-STICKS_MODE = next(m for m, cls in MODES.items() if cls.manual_input)  # the one mode the sticks fly
-# the one mode a go-to point is for (DO_REPOSITION enters it)
-TARGET_MODE = next(m for m, cls in MODES.items() if cls.takes_target)
+
+
+def _the_one(flag: str) -> Mode:
+    """The one mode whose class sets ``flag`` (a registry with none or two is a programming error)."""
+    found = [m for m, cls in MODES.items() if getattr(cls, flag)]
+    if len(found) != 1:
+        raise RuntimeError(f"exactly one mode may set {flag}, found {[m.name for m in found]}")
+    return found[0]
+
+
+STICKS_MODE = _the_one("manual_input")  # the mode the sticks fly
+TARGET_MODE = _the_one("takes_target")  # the mode a go-to point is for (DO_REPOSITION enters it)
 
 
 def mode_table() -> str:
