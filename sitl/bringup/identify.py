@@ -492,8 +492,7 @@ def instrument_hull(theta: np.ndarray, prior: Prior, paper_term: bool) -> Hull:
     th = np.array(theta, float)
     for name in ("X_uu", "Y_vv", "N_rr"):
         th[UNKNOWNS.index(name)] = max(th[UNKNOWNS.index(name)], 0.0)
-    v = dict(zip(UNKNOWNS, th))
-    if not (np.isfinite(th).all() and v["m11"] > 0.0 and v["m22"] > 0.0 and v["m22"] * v["m66"] > v["m26"] ** 2):
+    if not _is_hull(th):
         th = prior.values()
     return hull_of(th, prior, paper_term)
 

@@ -17,6 +17,7 @@ import yaml
 from autopilot.config import CONTROLLERS, GUIDANCE_LAWS, SPECS, ConfigError, Params, load_yaml, params_from_mapping
 from autopilot.core.model.hull import Hull
 from autopilot.core.vehicle.record import format_values
+from sitl.cli.options import add_nav_set
 from sitl.plant.sensors import PRESETS, load_nav, with_overrides
 from sitl.scenarios.scenario import load_scenario, scenario_names
 from sitl.scenarios.vehicle import load_vehicle
@@ -73,14 +74,7 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"navigation the pilot gets: {', '.join(PRESETS)} or a YAML nav mapping (rate, latency, "
         "noise, bias, dropouts, bottom-lock loss); default: each scenario's (ideal)",
     )
-    p.add_argument(
-        "--nav-set",
-        action="append",
-        default=[],
-        metavar="FIELD=VALUE",
-        help="override one nav field of --nav (or of the scenario's), e.g. velocity_rate_hz=8, "
-        "velocity_latency_s=0.1, bottom_lock_lost=[[100,10]] (repeatable)",
-    )
+    add_nav_set(p)
     p.add_argument(
         "--monte-carlo",
         type=int,

@@ -29,6 +29,7 @@ from autopilot.config import ConfigError
 from autopilot.core.geometry.geo import DEFAULT_HOME, Home
 from autopilot.core.mission.files import MissionFileError
 from autopilot.runtime.storage import load_mission_file
+from sitl.cli.options import add_nav_set
 from sitl.devices.clocks import SHARED, SensorClocks
 from sitl.devices.server import SCENARIO_CLOCKS, Faults, SitlServer, can_bus_for_instance, sensor_ports_for_instance
 from sitl.plant.battery import PackSpec
@@ -113,14 +114,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="write the true state (t, x, y, psi, u, v, r) at 10 Hz, to "
         "compare with the autopilot's control log (its estimate)",
     )
-    p.add_argument(
-        "--nav-set",
-        action="append",
-        default=[],
-        metavar="FIELD=VALUE",
-        help="override one nav field of --nav (or of the scenario's), e.g. velocity_rate_hz=8, "
-        "velocity_latency_s=0.1, bottom_lock_lost=[[100,10]] (repeatable)",
-    )
+    add_nav_set(p)
     p.add_argument(
         "--nav-dropout",
         nargs=2,
