@@ -17,12 +17,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import cantools
 
-from autopilot.config import ConfigError, check_number
+from autopilot.config import ConfigError
 from autopilot.resources import config_file
+from autopilot.schema import Section, convert, number
 
 INT32 = 2**31 - 1
 
@@ -233,47 +234,69 @@ class ThrusterCodec:
 
     @classmethod
     def from_mapping(cls, d: dict[str, Any] | None, base_dir: Path | None = None) -> ThrusterCodec:
-        d = d or {}
-        known = {"dbc", "command", "status", "power", "node_bits", "thrusters"}
-        for k in d:
-            if k not in known:
-                raise ConfigError(f"can.{k}: unknown key (expected {', '.join(sorted(known))})")
-        cmd, st, pw = d.get("command") or {}, d.get("status") or {}, d.get("power") or {}
+        """From the ``can:`` section's protocol keys (:class:`CanCodecSection`); errors name the key."""
+        c = convert(d, CanCodecSection, "", "can.")
+        cmd, st, pw = c.command or CommandSection(), c.status or StatusSection(), c.power or PowerSection()
         proto = CanProtocol(
-            dbc=str(d.get("dbc", "vesc.dbc")),
-            command_message=str(cmd.get("message", "VESC_SET_RPM")),
-            command_signal=str(cmd.get("signal", "ERPM")),
-            command_scale=str(cmd.get("scale", "pole_pairs")),
-            status_message=str(st.get("message", "VESC_STATUS_1")),
-            status_rpm_signal=str(st.get("rpm_signal", "ERPM")),
-            status_current_signal=str(st.get("current_signal", "CURRENT")),
-            status_duty_signal=str(st.get("duty_signal", "DUTY")),
-            node_bits=_int(d.get("node_bits", 8), "can.node_bits", 1, 28),
-            voltage_message=str(pw.get("voltage_message", "VESC_STATUS_5")),
-            voltage_signal=str(pw.get("voltage_signal", "V_IN")),
-            input_current_message=str(pw.get("current_message", "VESC_STATUS_4")),
-            input_current_signal=str(pw.get("current_signal", "CURRENT_IN")),
+            dbc=c.dbc,
+            command_message=cmd.message,
+            command_signal=cmd.signal,
+            command_scale=cmd.scale,
+            status_message=st.message,
+            status_rpm_signal=st.rpm_signal,
+            status_current_signal=st.current_signal,
+            status_duty_signal=st.duty_signal,
+            node_bits=c.node_bits,
+            voltage_message=pw.voltage_message,
+            voltage_signal=pw.voltage_signal,
+            input_current_message=pw.current_message,
+            input_current_signal=pw.current_signal,
         )
-        th = d.get("thrusters") or {"port": {"node": 1}, "stbd": {"node": 2}}
-        if not isinstance(th, dict):
-            raise ConfigError("can.thrusters: expected a mapping with port and stbd")
-        channels = []
-        for name, spec in th.items():
-            if not isinstance(spec, dict):
-                raise ConfigError(f"can.thrusters.{name}: expected a mapping")
-            unknown = set(spec) - {"node", "pole_pairs", "direction"}
-            if unknown:
-                raise ConfigError(f"can.thrusters.{name}: unknown key(s) {', '.join(sorted(unknown))}")
-            channels.append(
-                ThrusterChannel(
-                    str(name),
-                    _int(spec.get("node"), f"can.thrusters.{name}.node", 0, 2**28),
-                    _int(spec.get("pole_pairs", 7), f"can.thrusters.{name}.pole_pairs", 1, 1000),
-                    _int(spec.get("direction", 1), f"can.thrusters.{name}.direction", -1, 1),
-                )
-            )
-        return cls(proto, tuple(channels), base_dir)
+        th = c.thrusters if c.thrusters is not None else {"port": ChannelSection(node=1), "stbd": ChannelSection(2)}
+        channels = tuple(ThrusterChannel(name, t.node, t.pole_pairs, t.direction) for name, t in th.items())
+        return cls(proto, channels, base_dir)
 
 
-def _int(v: Any, where: str, lo: int, hi: int) -> int:
-    return int(check_number(v, where, lo, hi, integer=True))
+class CommandSection(Section):
+    """``can.command``: the RPM command's DBC message, its signal, and how RPM scales into it."""
+
+    message: str = "VESC_SET_RPM"
+    signal: str = "ERPM"
+    scale: str = "pole_pairs"
+
+
+class StatusSection(Section):
+    """``can.status``: the ESC's status message and its RPM, current and duty signals."""
+
+    message: str = "VESC_STATUS_1"
+    rpm_signal: str = "ERPM"
+    current_signal: str = "CURRENT"
+    duty_signal: str = "DUTY"
+
+
+class PowerSection(Section):
+    """``can.power``: the messages and signals of the ESC's supply voltage and input current."""
+
+    voltage_message: str = "VESC_STATUS_5"
+    voltage_signal: str = "V_IN"
+    current_message: str = "VESC_STATUS_4"
+    current_signal: str = "CURRENT_IN"
+
+
+class ChannelSection(Section):
+    """``can.thrusters.NAME``: the ESC's node id, the motor's pole pairs, +1 or -1 (a mirrored propeller)."""
+
+    node: number(0, 2**28, integer=True)
+    pole_pairs: number(1, 1000, integer=True) = 7
+    direction: Literal[-1, 1] = 1
+
+
+class CanCodecSection(Section):
+    """The ESCs' protocol keys of the ``can:`` section (the bus's own: interface, channel, options)."""
+
+    dbc: str = "vesc.dbc"
+    command: CommandSection | None = None
+    status: StatusSection | None = None
+    power: PowerSection | None = None
+    node_bits: number(1, 28, integer=True) = 8
+    thrusters: dict[str, ChannelSection] | None = None

@@ -14,8 +14,8 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from autopilot.config import ConfigError, check_number
 from autopilot.core.lanes.elementwise import Value, maximum
+from autopilot.schema import Section, convert, number
 
 
 @dataclass(frozen=True)
@@ -70,37 +70,35 @@ class Environment:
         return sum(d.moment(t) for d in self.disturbances)
 
     @classmethod
-    def from_mapping(cls, d: dict[str, Any] | None, source: str = "environment") -> Environment:
+    def from_mapping(cls, d: dict[str, Any] | None, source: str = "scenario") -> Environment:
         """From a scenario's ``environment:`` section (degrees at this edge)."""
-        d = d or {}
-        currents, dists = [], []
-        for i, c in enumerate(_as_list(d.get("current"), f"{source}.current")):
-            w = f"{source}.current[{i}]"
-            currents.append(
+        return cls.from_section(convert(as_lists(d), EnvironmentSection, source, "environment."))
+
+    @classmethod
+    def from_section(cls, e: EnvironmentSection) -> Environment:
+        return cls(
+            tuple(
                 Current(
-                    speed_ms=_num(c, "speed_ms", 0.0, w, lo=0.0),
-                    direction_rad=math.radians(_num(c, "direction_deg", 0.0, w)),
-                    start_s=_num(c, "start_s", 0.0, w, lo=0.0),
-                    rotation_rads=math.radians(_num(c, "rotation_dps", 0.0, w)),
-                    end_s=_num(c, "end_s", math.inf, w, lo=0.0),
-                    gradient_ms_per_km=_num(c, "gradient_ms_per_km", 0.0, w),
-                    gradient_direction_rad=math.radians(_num(c, "gradient_direction_deg", 0.0, w)),
+                    speed_ms=c.speed_ms,
+                    direction_rad=math.radians(c.direction_deg),
+                    start_s=c.start_s,
+                    rotation_rads=math.radians(c.rotation_dps),
+                    end_s=math.inf if c.end_s is None else c.end_s,
+                    gradient_ms_per_km=c.gradient_ms_per_km,
+                    gradient_direction_rad=math.radians(c.gradient_direction_deg),
                 )
-            )
-        for i, c in enumerate(_as_list(d.get("yaw_disturbance"), f"{source}.yaw_disturbance")):
-            w = f"{source}.yaw_disturbance[{i}]"
-            dists.append(
+                for c in _listed(e.current)
+            ),
+            tuple(
                 YawDisturbance(
-                    amplitude_nm=_num(c, "amplitude_nm", 0.0, w),
-                    period_s=_num(c, "period_s", 20.0 * math.pi, w, lo=1e-6),
-                    phase_rad=math.radians(_num(c, "phase_deg", 0.0, w)),
-                    bias_nm=_num(c, "bias_nm", 0.0, w),
+                    amplitude_nm=y.amplitude_nm,
+                    period_s=y.period_s,
+                    phase_rad=math.radians(y.phase_deg),
+                    bias_nm=y.bias_nm,
                 )
-            )
-        unknown = set(d) - {"current", "yaw_disturbance"}
-        if unknown:
-            raise ConfigError(f"{source}: unknown key(s) {', '.join(sorted(unknown))}")
-        return cls(tuple(currents), tuple(dists))
+                for y in _listed(e.yaw_disturbance)
+            ),
+        )
 
     def describe(self) -> dict[str, Any]:
         return {
@@ -134,33 +132,36 @@ class Environment:
         }
 
 
-def _as_list(x: Any, where: str) -> list[dict]:
-    if x is None:
-        return []
-    if isinstance(x, dict):
-        x = [x]
-    if not isinstance(x, list) or not all(isinstance(i, dict) for i in x):
-        raise ConfigError(f"{where}: expected a mapping or a list of mappings")
-    return x
+class CurrentSection(Section):
+    """One current in ``environment.current`` (degrees, towards which the water flows)."""
+
+    speed_ms: number(0.0) = 0.0
+    direction_deg: number() = 0.0
+    start_s: number(0.0) = 0.0
+    rotation_dps: number() = 0.0
+    end_s: number(0.0) | None = None  # none: for ever
+    gradient_ms_per_km: number() = 0.0
+    gradient_direction_deg: number() = 0.0
 
 
-def _num(d: dict, key: str, default: float, where: str, lo: float | None = None) -> float:
-    allowed = {
-        "speed_ms",
-        "direction_deg",
-        "start_s",
-        "end_s",
-        "rotation_dps",
-        "gradient_ms_per_km",
-        "gradient_direction_deg",
-        "amplitude_nm",
-        "period_s",
-        "phase_deg",
-        "bias_nm",
-    }
-    for k in d:
-        if k not in allowed:
-            raise ConfigError(f"{where}: unknown key {k!r}")
-    if key not in d:
-        return float(default)
-    return check_number(d[key], f"{where}.{key}", lo)
+class YawDisturbanceSection(Section):
+    amplitude_nm: number() = 0.0
+    period_s: number(1e-6) = 20.0 * math.pi
+    phase_deg: number() = 0.0
+    bias_nm: number() = 0.0
+
+
+class EnvironmentSection(Section):
+    """A scenario's ``environment:``; each part a list (a lone mapping is read as a list of one)."""
+
+    current: list[CurrentSection] | None = None
+    yaw_disturbance: list[YawDisturbanceSection] | None = None
+
+
+def as_lists(d: Any) -> Any:
+    """An ``environment:`` tree with each lone mapping (one current) made a list of one."""
+    return {k: [v] if isinstance(v, dict) else v for k, v in d.items()} if isinstance(d, dict) else d
+
+
+def _listed(x: list | None) -> list:
+    return x or []

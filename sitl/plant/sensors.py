@@ -26,9 +26,10 @@ from typing import Any
 
 import numpy as np
 
-from autopilot.config import ConfigError, check_number
+from autopilot.config import ConfigError
 from autopilot.core.geometry.angles import wrap_pi
 from autopilot.core.lanes.elementwise import clip
+from autopilot.schema import Section, convert, number
 from autopilot.types import NavState
 
 # (x, y, psi, u, v, r) rows of the true-state history
@@ -86,42 +87,56 @@ PRESETS: dict[str, NavConditions] = {
     # an AHRS at 50 Hz as `ins`, position and velocity straight from a DVL at 5 Hz
     "dvl": NavConditions("dvl", 50.0, 0.02, 5.0, 0.06, 0.0, 0.2, 0.02, 0.2),
 }
-_NUMBERS = {f.name: f for f in fields(NavConditions) if f.type in ("float", "int")}
-_POSITIVE = ("rate_hz", "velocity_rate_hz", "gps_rate_hz")
 _WINDOWS = ("dropouts", "bottom_lock_lost", "surfaced")
+Hz = number(0.1, 1000.0, unit="Hz")
+Latency = number(0.0, 5.0, unit="s")
+Sigma = number(0.0)
+Windows = list[tuple[number(), number(0.0)]]  # [start_s, duration_s >= 0]
 
 
-def nav_conditions(value: Any, source: str = "nav") -> NavConditions:
-    """A preset name, or a mapping ``{preset: NAME, <field>: value, ...}``; errors name the field."""
+class NavSection(Section):
+    """``nav:`` as a file gives it: a preset and the fields that differ from it (NavConditions')."""
+
+    preset: str | None = None
+    name: str | None = None
+    rate_hz: Hz | None = None
+    latency_s: Latency | None = None
+    velocity_rate_hz: Hz | None = None
+    velocity_latency_s: Latency | None = None
+    position_sigma_m: Sigma | None = None
+    heading_sigma_deg: Sigma | None = None
+    velocity_sigma_ms: Sigma | None = None
+    yaw_rate_sigma_dps: Sigma | None = None
+    heading_bias_deg: number() | None = None
+    heading_walk_deg_per_sqrt_s: Sigma | None = None
+    dropouts: Windows | None = None
+    bottom_lock_lost: Windows | None = None
+    surfaced: Windows | None = None
+    gps_rate_hz: Hz | None = None
+    gps_sigma_m: Sigma | None = None
+    acoustic_rate_hz: number(0.0, 50.0, unit="Hz") | None = None
+    acoustic_latency_s: Latency | None = None
+    acoustic_sigma_m: Sigma | None = None
+    acoustic_outlier_rate: number(0.0, 1.0) | None = None
+    seed: int | None = None
+
+
+def nav_conditions(value: Any, where: str = "nav") -> NavConditions:
+    """A preset name, or a mapping ``{preset: NAME, <field>: value, ...}``; errors name ``where`` and the field."""
     if value is None:
         return IDEAL
     if isinstance(value, str):
-        return _preset(value, source)
+        return _preset(value, where)
     if not isinstance(value, dict):
-        raise ConfigError(f"{source}: expected a preset name ({', '.join(PRESETS)}) or a mapping")
-    d = dict(value)
-    base = _preset(d.pop("preset"), f"{source}.preset") if "preset" in d else IDEAL
-    kw: dict[str, Any] = {"name": str(d.pop("name", base.name if "preset" in value else "custom"))}
-    for key, v in d.items():
-        where = f"{source}.{key}"
-        if key in _WINDOWS:
-            kw[key] = _windows(v, where)
-        elif key in _NUMBERS:
-            if key == "seed":
-                kw[key] = int(check_number(v, where, integer=True))
-            elif key in _POSITIVE:
-                kw[key] = check_number(v, where, 0.1, 1000.0, unit="Hz")
-            elif key.endswith("latency_s"):
-                kw[key] = check_number(v, where, 0.0, 5.0, unit="s")
-            elif key == "acoustic_rate_hz":
-                kw[key] = check_number(v, where, 0.0, 50.0, unit="Hz")
-            elif key == "acoustic_outlier_rate":
-                kw[key] = check_number(v, where, 0.0, 1.0)
-            else:
-                kw[key] = check_number(v, where, None if key == "heading_bias_deg" else 0.0)
-        else:
-            known = ", ".join(["preset", "name", *[f.name for f in fields(NavConditions) if f.name != "name"]])
-            raise ConfigError(f"{source}: unknown key {key!r} (known: {known})")
+        raise ConfigError(f"{where}: expected a preset name ({', '.join(PRESETS)}) or a mapping")
+    nav = convert(value, NavSection, "", f"{where}.")
+    base = _preset(nav.preset, f"{where}.preset") if nav.preset is not None else IDEAL
+    kw: dict[str, Any] = {k: getattr(nav, k) for k in nav.__struct_fields__ if getattr(nav, k) is not None}
+    kw.pop("preset", None)
+    kw["name"] = nav.name or (base.name if nav.preset is not None else "custom")
+    for key in _WINDOWS:
+        if key in kw:
+            kw[key] = tuple(kw[key])
     return replace(base, **kw)
 
 
@@ -166,19 +181,6 @@ def _preset(name: Any, where: str) -> NavConditions:
     if key not in PRESETS:
         raise ConfigError(f"{where}: unknown nav preset {name!r} (presets: {', '.join(PRESETS)})")
     return PRESETS[key]
-
-
-def _windows(v: Any, where: str) -> tuple[tuple[float, float], ...]:
-    ok = isinstance(v, (list, tuple)) and all(
-        isinstance(w, (list, tuple))
-        and len(w) == 2
-        and all(not isinstance(x, bool) and isinstance(x, (int, float)) and math.isfinite(x) for x in w)
-        and w[1] >= 0
-        for w in v
-    )
-    if not ok:
-        raise ConfigError(f"{where}: expected a list of [start_s, duration_s] with duration >= 0, got {v!r}")
-    return tuple((float(a), float(b)) for a, b in v)
 
 
 DRAWN = (

@@ -23,9 +23,11 @@ from typing import Any
 
 import numpy as np
 
-from autopilot.config import ConfigError, check_number
+from autopilot.config import ConfigError
 from autopilot.core.lanes.elementwise import clip
 from autopilot.core.model import thruster_law
+from autopilot.schema import convert
+from autopilot.vehicle_file import ThrustersSection
 from sitl.plant import compiled_model
 
 
@@ -54,19 +56,22 @@ class ThrusterSpec:
         return self.max_thrust_n / self.max_rpm**2
 
     @classmethod
-    def from_mapping(cls, d: dict[str, Any], source: str = "thrusters") -> ThrusterSpec:
-        kw = {}
-        for key, value in d.items():
-            if key not in cls.__dataclass_fields__:
-                raise ConfigError(f"{source}: unknown setting {key!r}")
-            kw[key] = check_number(value, f"{source}.{key}", 0.0)
-        spec = cls(**kw)
+    def from_mapping(cls, d: Any, source: str = "vehicle file", prefix: str = "thrusters.") -> ThrusterSpec:
+        """From a ``thrusters:`` section (autopilot.vehicle_file.ThrustersSection); ConfigError
+        naming ``source`` and the key."""
+        return cls.from_settings(convert(d, ThrustersSection, source, prefix).given(), source, prefix)
+
+    @classmethod
+    def from_settings(cls, given: dict[str, float], source: str, prefix: str = "thrusters.") -> ThrusterSpec:
+        """The spec with the ``given`` settings, the rest the MkII's; its rules checked."""
+        spec = cls(**given)
+        where = f"{source}: {prefix}"
         if spec.max_rpm <= 0 or spec.max_thrust_n <= 0:
-            raise ConfigError(f"{source}: max_rpm and max_thrust_n must be positive")
+            raise ConfigError(f"{where.rstrip('.')}: max_rpm and max_thrust_n must be positive")
         if not 0.0 < spec.astern_ratio <= 1.0:
-            raise ConfigError(f"{source}.astern_ratio: expected a share in (0, 1], got {spec.astern_ratio:g}")
+            raise ConfigError(f"{where}astern_ratio: expected a share in (0, 1], got {spec.astern_ratio:g}")
         if spec.dead_band_rpm >= spec.max_rpm:
-            raise ConfigError(f"{source}.dead_band_rpm: must be below max_rpm")
+            raise ConfigError(f"{where}dead_band_rpm: must be below max_rpm")
         return spec
 
 

@@ -15,33 +15,56 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
-from autopilot.config import CONTROLLERS, ConfigError, Params, check_number, load_yaml, params_from_mapping
+from autopilot.config import CONTROLLERS, ConfigError, Params, load_yaml, params_from_mapping
 from autopilot.core.model.hull import Hull
 from autopilot.resources import config_dir, config_file
-from sitl.plant.environment import Environment
-from sitl.plant.sensors import IDEAL, NavConditions, nav_conditions
+from autopilot.schema import Section, convert, number
+from autopilot.vehicle_file import ThrustersSection
+from sitl.plant.environment import Environment, EnvironmentSection, as_lists
+from sitl.plant.sensors import IDEAL, NavConditions, NavSection, nav_conditions
 from sitl.plant.thrusters import ThrusterSpec
 
-_KEYS = {
-    "name",
-    "description",
-    "start",
-    "path",
-    "speed_ms",
-    "environment",
-    "max_time_s",
-    "params",
-    "controller_params",
-    "hull",
-    "faults",
-    "nav",
-    "thrusters",
-}
 _START_KEYS = ("x_m", "y_m", "psi_deg", "u_ms", "v_ms", "r_dps")
+
+
+class StartSection(Section):
+    x_m: number() = 0.0
+    y_m: number() = 0.0
+    psi_deg: number() = 0.0
+    u_ms: number() = 0.0
+    v_ms: number() = 0.0
+    r_dps: number() = 0.0
+
+
+class FaultsSection(Section):
+    """For uuv-sitl: ``nav_dropout: [[start_s, duration_s], ...]``, ``esc_dead: {port|stbd: from_s}``,
+    ``can_drop: rate``; a current step is an environment current with ``start_s``."""
+
+    nav_dropout: list[tuple[number(), number()]] = []
+    esc_dead: dict[Literal["port", "stbd"], number()] = {}
+    can_drop: number(0.0, 1.0) = 0.0
+
+
+class ScenarioFile(Section):
+    """A scenario file's shape; the sections below it are their own modules' (environment, nav, thrusters)."""
+
+    name: str | None = None
+    description: str = ""
+    start: StartSection | None = None
+    path: list[tuple[number(), number()]] | None = None
+    speed_ms: number() = 1.0
+    environment: EnvironmentSection | None = None
+    max_time_s: number() = 900.0
+    params: dict[str, Any] | None = None  # checked against the parameter table (autopilot.config)
+    controller_params: dict[Literal[CONTROLLERS], dict[str, Any]] | None = None
+    hull: dict[str, Any] | None = None  # coefficient overrides, checked as a hull (core.model.hull.HullSection)
+    faults: FaultsSection | None = None
+    nav: NavSection | str | None = None
+    thrusters: ThrustersSection | None = None
 
 
 @dataclass(frozen=True)
@@ -78,7 +101,7 @@ class Scenario:
         merged = {k: v for k, v in asdict(base or Hull()).items() if k != "paper_current_term"}
         merged["current_coriolis"] = "paper" if (base or Hull()).paper_current_term else "textbook"
         merged.update(self.hull)
-        return Hull.from_mapping(merged, f"{self.source}: hull")
+        return Hull.from_mapping(merged, self.source)
 
     def describe(self) -> dict[str, Any]:
         x, y, psi, u, v, r = self.start
@@ -99,14 +122,6 @@ def scenario_names() -> list[str]:
     return sorted(p.stem for p in (config_dir() / "scenarios").glob("*.yaml"))
 
 
-def _thrusters(d: Any, source: str) -> ThrusterSpec:
-    if d is None:
-        return ThrusterSpec()
-    if not isinstance(d, dict):
-        raise ConfigError(f"{source}: thrusters: expected a mapping")
-    return ThrusterSpec.from_mapping(d, f"{source}: thrusters")
-
-
 def load_scenario(name_or_path: str) -> Scenario:
     p = Path(name_or_path)
     if not p.suffix and not p.exists():
@@ -119,72 +134,33 @@ def load_scenario(name_or_path: str) -> Scenario:
 
 
 def scenario_from_mapping(d: Any, source: str = "scenario") -> Scenario:
-    if not isinstance(d, dict):
-        raise ConfigError(f"{source}: expected a mapping at the top level")
-    unknown = set(d) - _KEYS
-    if unknown:
-        raise ConfigError(f"{source}: unknown key(s) {', '.join(sorted(map(str, unknown)))}")
-    start = d.get("start") or {}
-    if not isinstance(start, dict) or set(start) - set(_START_KEYS):
-        raise ConfigError(f"{source}: start: expected a mapping with keys among {', '.join(_START_KEYS)}")
-    sv = [_finite(start.get(k, 0.0), f"{source}: start.{k}") for k in _START_KEYS]
-    sv[2], sv[5] = math.radians(sv[2]), math.radians(sv[5])
-    path = d.get("path")
-    try:
-        arr = np.asarray(path, dtype=float)
-    except (TypeError, ValueError):
-        arr = None
-    if arr is None or arr.ndim != 2 or arr.shape[1] != 2 or arr.shape[0] == 0 or not np.isfinite(arr).all():
+    if isinstance(d, dict) and isinstance(d.get("environment"), dict):
+        d = {**d, "environment": as_lists(d["environment"])}
+    f = convert(d, ScenarioFile, source)
+    if not f.path:
         raise ConfigError(f"{source}: path: expected a non-empty list of [north_m, east_m] pairs")
-    cp = d.get("controller_params") or {}
-    if not isinstance(cp, dict) or set(cp) - set(CONTROLLERS):
-        raise ConfigError(f"{source}: controller_params: expected a mapping keyed by {', '.join(CONTROLLERS)}")
+    sv = [getattr(f.start or StartSection(), k) for k in _START_KEYS]
+    sv[2], sv[5] = math.radians(sv[2]), math.radians(sv[5])
+    faults = f.faults
     scenario = Scenario(
-        name=str(d.get("name") or Path(source).stem),
-        description=str(d.get("description", "")),
+        name=f.name or Path(source).stem,
+        description=f.description,
         start=tuple(sv),
-        path=arr,
-        speed_ms=_finite(d.get("speed_ms", 1.0), f"{source}: speed_ms"),
-        environment=Environment.from_mapping(d.get("environment"), f"{source}: environment"),
-        max_time_s=_finite(d.get("max_time_s", 900.0), f"{source}: max_time_s"),
-        params=d.get("params") or {},
-        controller_params=cp,
-        hull=d.get("hull") or {},
-        faults=_faults(d.get("faults"), source),
+        path=np.asarray(f.path, dtype=float),
+        speed_ms=f.speed_ms,
+        environment=Environment.from_section(f.environment or EnvironmentSection()),
+        max_time_s=f.max_time_s,
+        params=f.params or {},
+        controller_params=f.controller_params or {},
+        hull=f.hull or {},
+        faults={}
+        if faults is None
+        else {"nav_dropout": list(faults.nav_dropout), "esc_dead": dict(faults.esc_dead), "can_drop": faults.can_drop},
         nav=nav_conditions(d.get("nav"), f"{source}: nav"),
-        thrusters=_thrusters(d.get("thrusters"), source),
+        thrusters=ThrusterSpec.from_settings(f.thrusters.given(), source) if f.thrusters else ThrusterSpec(),
         source=source,
     )
     for c in CONTROLLERS:  # validate overrides now, not in the middle of a batch
         scenario.params_for(c)
     scenario.make_hull()
     return scenario
-
-
-def _faults(f: Any, source: str) -> dict:
-    """``faults: {nav_dropout: [[start_s, duration_s], ...], esc_dead: {port: from_s}, can_drop: rate}``;
-    a current step is an environment current with ``start_s``."""
-    if not f:
-        return {}
-    if not isinstance(f, dict) or set(f) - {"nav_dropout", "esc_dead", "can_drop"}:
-        raise ConfigError(f"{source}: faults: expected a mapping with nav_dropout, esc_dead, can_drop")
-    out: dict = {}
-    nd = f.get("nav_dropout") or []
-    if not isinstance(nd, list) or not all(isinstance(p, list) and len(p) == 2 for p in nd):
-        raise ConfigError(f"{source}: faults.nav_dropout: expected a list of [start_s, duration_s]")
-    out["nav_dropout"] = [
-        (_finite(a, f"{source}: faults.nav_dropout"), _finite(b, f"{source}: faults.nav_dropout")) for a, b in nd
-    ]
-    ed = f.get("esc_dead") or {}
-    if not isinstance(ed, dict) or set(ed) - {"port", "stbd"}:
-        raise ConfigError(f"{source}: faults.esc_dead: expected {{port|stbd: from_s}}")
-    out["esc_dead"] = {k: _finite(v, f"{source}: faults.esc_dead.{k}") for k, v in ed.items()}
-    rate = _finite(f.get("can_drop", 0.0), f"{source}: faults.can_drop")
-    if not 0.0 <= rate <= 1.0:
-        raise ConfigError(f"{source}: faults.can_drop: expected a rate in [0, 1]")
-    out["can_drop"] = rate
-    return out
-
-
-def _finite(v: Any, where: str) -> float:
-    return check_number(v, where)

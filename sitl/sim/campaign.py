@@ -23,7 +23,7 @@ import re
 import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
@@ -33,11 +33,12 @@ from autopilot.config import (
     SPECS,
     ConfigError,
     Params,
-    check_number,
     load_yaml,
     params_from_mapping,
 )
 from autopilot.core.model.hull import COEFFICIENTS
+from autopilot.schema import Section, convert, number
+from autopilot.vehicle_file import load_vehicle_file
 from sitl.plant.sensors import DRAWN, PRESETS, NavConditions, conditions_from_uniforms, nav_conditions
 from sitl.scenarios.scenario import load_scenario
 from sitl.sim import counter_rng
@@ -79,27 +80,66 @@ class Dist:
         return self.a if self.kind == "const" else {self.kind: [self.a, self.b]}
 
 
+class DistSection(Section):
+    """One of ``{uniform: [a, b]}``, ``{normal: [mean, sd]}``, ``{loguniform: [a, b]}``."""
+
+    KEY_NOUN = "distribution"
+
+    uniform: tuple[number(), number()] | None = None
+    normal: tuple[number(), number()] | None = None
+    loguniform: tuple[number(), number()] | None = None
+
+
+Drawn = number() | DistSection | None  # a constant, or a distribution
+
+
+class DrawsSection(Section):
+    current_speed_ms: Drawn = None
+    current_dir_deg: Drawn = None
+    disturbance_amp_nm: Drawn = None
+    disturbance_period_s: Drawn = None
+    disturbance_phase_deg: Drawn = None
+    start_psi_deg: Drawn = None
+    hull_error: number(0.0, 0.9) | None = None  # each coefficient times U(1 - e, 1 + e)
+    nav: Any = None  # "drawn", {drawn: CONDITIONS} (the upper ones), or fixed conditions (sitl.plant.sensors)
+
+
+class CampaignFile(Section):
+    name: str | None = None
+    scenarios: list[str] | str | None = None
+    controllers: list[str] | str | None = None
+    guidance: Literal[GUIDANCE_LAWS] | None = None
+    n: number(1, 10**8, integer=True) | None = None
+    seed: number(0, 2**63 - 1, integer=True) | None = None
+    chunk: number(1, 10**6, integer=True) | None = None
+    draws: DrawsSection | None = None
+    grid: dict[str, Any] | None = None  # MAVLink parameter name -> its values, checked by the parameter table
+    params: dict[str, Any] | None = None  # overrides for every run, checked by the parameter table
+    vehicle: str | None = None  # a vehicle file flown in every scenario
+
+
 def _dist(v: Any, where: str, lo: float | None = None) -> Dist:
-    if isinstance(v, (int, float)) and not isinstance(v, bool):
-        return Dist("const", check_number(v, where, lo))
-    if isinstance(v, dict) and len(v) == 1:
-        ((kind, args),) = v.items()
-        if kind in ("uniform", "normal", "loguniform"):
-            if not (isinstance(args, (list, tuple)) and len(args) == 2):
-                raise ConfigError(f"{where}.{kind}: expected [a, b]")
-            a, b = (check_number(x, f"{where}.{kind}", lo if kind != "normal" else None) for x in args)
-            if kind == "normal":
-                if b < 0:
-                    raise ConfigError(f"{where}.normal: the standard deviation must be >= 0, got {b:g}")
-            elif b < a:
-                raise ConfigError(f"{where}.{kind}: expected a <= b, got [{a:g}, {b:g}]")
-            if kind == "loguniform" and a <= 0:
-                raise ConfigError(f"{where}.loguniform: expected a > 0, got {a:g}")
-            return Dist(kind, a, b)
-    raise ConfigError(
-        f"{where}: expected a number or one of {{uniform: [a, b]}}, {{normal: [mean, sd]}}, "
-        f"{{loguniform: [a, b]}}, got {v!r}"
-    )
+    if isinstance(v, float):
+        if lo is not None and v < lo:
+            raise ConfigError(f"{where}: must be >= {lo:g}, got {v!r}")
+        return Dist("const", v)
+    given = [(k, getattr(v, k)) for k in v.__struct_fields__ if getattr(v, k) is not None]
+    if len(given) != 1:
+        raise ConfigError(
+            f"{where}: expected a number or one of {{uniform: [a, b]}}, {{normal: [mean, sd]}}, "
+            f"{{loguniform: [a, b]}}, got {len(given)} of them"
+        )
+    ((kind, (a, b)),) = given
+    if lo is not None and kind != "normal" and min(a, b) < lo:
+        raise ConfigError(f"{where}.{kind}: must be >= {lo:g}, got [{a:g}, {b:g}]")
+    if kind == "normal":
+        if b < 0:
+            raise ConfigError(f"{where}.normal: the standard deviation must be >= 0, got {b:g}")
+    elif b < a:
+        raise ConfigError(f"{where}.{kind}: expected a <= b, got [{a:g}, {b:g}]")
+    if kind == "loguniform" and a <= 0:
+        raise ConfigError(f"{where}.loguniform: expected a > 0, got {a:g}")
+    return Dist(kind, a, b)
 
 
 @dataclass(frozen=True)
@@ -159,31 +199,21 @@ class Campaign:
         }
 
 
-_TOP = ("name", "scenarios", "controllers", "guidance", "n", "seed", "chunk", "draws", "grid", "params", "vehicle")
-_DRAWS = (*_STREAMS, "hull_error", "nav")
-
-
 def load_campaign(source: str | Path | dict, n: int | None = None, seed: int | None = None) -> Campaign:
     """A campaign file (or its mapping); one clear ConfigError naming the field when it is wrong."""
     if isinstance(source, dict):
         tree, src = source, "campaign"
     else:
         tree, src = load_yaml(source), str(source)
-    if not isinstance(tree, dict):
-        raise ConfigError(f"{src}: expected a mapping with {', '.join(_TOP)}")
-    unknown = [str(k) for k in tree if k not in _TOP]
-    if unknown:
-        raise ConfigError(f"{src}: unknown key(s) {', '.join(unknown)} (known: {', '.join(_TOP)})")
+    f = convert(tree, CampaignFile, src)
     kw: dict[str, Any] = {"source": src}
-    if "name" in tree:
-        kw["name"] = str(tree["name"])
-    kw |= _what_flies(tree, src)
-    for key, lo, hi in (("n", 1, 10**8), ("seed", 0, 2**63 - 1), ("chunk", 1, 10**6)):
-        if key in tree:
-            kw[key] = int(check_number(tree[key], f"{src}: {key}", lo, hi, integer=True))
-    kw |= _draws(tree.get("draws") or {}, src)
-    kw["grid"] = _grid(tree.get("grid") or {}, src)
-    kw |= _overrides(tree, src)
+    if f.name is not None:
+        kw["name"] = f.name
+    kw |= _what_flies(f, src)
+    kw |= {k: getattr(f, k) for k in ("n", "seed", "chunk") if getattr(f, k) is not None}
+    kw |= _draws(f.draws or DrawsSection(), tree.get("draws") or {}, src)
+    kw["grid"] = _grid(f.grid or {}, src)
+    kw |= _overrides(f, src)
     if n is not None:
         kw["n"] = n
     if seed is not None:
@@ -191,93 +221,75 @@ def load_campaign(source: str | Path | dict, n: int | None = None, seed: int | N
     return Campaign(**{**Campaign().__dict__, **kw})
 
 
-def _what_flies(tree: dict, src: str) -> dict[str, Any]:
+def _what_flies(f: CampaignFile, src: str) -> dict[str, Any]:
     """``scenarios``, ``controllers`` (a name or a list) and ``guidance``, each checked."""
     kw: dict[str, Any] = {}
     for key, choices in (("scenarios", None), ("controllers", CONTROLLERS)):
-        if key in tree:
-            v = tree[key]
-            v = [v] if isinstance(v, str) else v
-            if not isinstance(v, list) or not v or not all(isinstance(x, str) for x in v):
-                raise ConfigError(f"{src}: {key}: expected a name or a list of names")
-            for x in v:
-                if choices is not None and x not in choices:
-                    raise ConfigError(f"{src}: {key}: unknown {x!r} (expected {', '.join(choices)})")
-                if choices is None:
-                    try:
-                        load_scenario(x)
-                    except ConfigError as exc:
-                        raise ConfigError(f"{src}: scenarios: {exc}") from None
-            kw[key] = tuple(v)
-    if tree.get("guidance") is not None:
-        if tree["guidance"] not in GUIDANCE_LAWS:
-            raise ConfigError(f"{src}: guidance: expected one of {', '.join(GUIDANCE_LAWS)}, got {tree['guidance']!r}")
-        kw["guidance"] = tree["guidance"]
+        v = getattr(f, key)
+        if v is None:
+            continue
+        v = [v] if isinstance(v, str) else v
+        if not v:
+            raise ConfigError(f"{src}: {key}: expected a name or a list of names")
+        for x in v:
+            if choices is not None and x not in choices:
+                raise ConfigError(f"{src}: {key}: unknown {x!r} (expected {', '.join(choices)})")
+            if choices is None:
+                try:
+                    load_scenario(x)
+                except ConfigError as exc:
+                    raise ConfigError(f"{src}: scenarios: {exc}") from None
+        kw[key] = tuple(v)
+    if f.guidance is not None:
+        kw["guidance"] = f.guidance
     return kw
 
 
-def _draws(draws: Any, src: str) -> dict[str, Any]:
+def _draws(d: DrawsSection, given: dict, src: str) -> dict[str, Any]:
     """The ``draws:`` section: each stream's distribution, the hull error, the nav conditions."""
-    if not isinstance(draws, dict):
-        raise ConfigError(f"{src}: draws: expected a mapping")
-    bad = [str(k) for k in draws if k not in _DRAWS]
-    if bad:
-        raise ConfigError(f"{src}: draws: unknown key(s) {', '.join(bad)} (known: {', '.join(_DRAWS)})")
     kw: dict[str, Any] = {}
     for key in _STREAMS:
-        if key in draws:
-            v = draws[key]
-            kw[key] = (
-                None
-                if v is None and key in ("disturbance_amp_nm", "start_psi_deg")
-                else _dist(
-                    v, f"{src}: draws.{key}", 0.0 if key in ("current_speed_ms", "disturbance_period_s") else None
-                )
-            )
-    if (
-        "disturbance_period_s" in kw
-        and kw["disturbance_period_s"].kind in ("const", "uniform", "loguniform")
-        and kw["disturbance_period_s"].a <= 0
-    ):
+        v = getattr(d, key)
+        if v is not None:
+            lo = 0.0 if key in ("current_speed_ms", "disturbance_period_s") else None
+            kw[key] = _dist(v, f"{src}: draws.{key}", lo)
+        elif key in given and key in ("disturbance_amp_nm", "start_psi_deg"):
+            kw[key] = None  # given as null: the scenario's
+    period = kw.get("disturbance_period_s")
+    if period is not None and period.kind != "normal" and period.a <= 0:
         raise ConfigError(f"{src}: draws.disturbance_period_s: periods must be > 0")
-    if "hull_error" in draws:
-        kw["hull_error"] = check_number(draws["hull_error"], f"{src}: draws.hull_error", 0.0, 0.9)
-    if "nav" in draws:
-        kw.update(_nav(draws["nav"], f"{src}: draws.nav"))
+    if d.hull_error is not None:
+        kw["hull_error"] = d.hull_error
+    if "nav" in given:
+        kw.update(_nav(given["nav"], f"{src}: draws.nav"))
     return kw
 
 
-def _grid(grid: Any, src: str) -> tuple:
+def _grid(grid: dict, src: str) -> tuple:
     """The ``grid:`` section: (MAVLink parameter name, its values), each value checked."""
-    if not isinstance(grid, dict):
-        raise ConfigError(f"{src}: grid: expected a mapping of parameter name to a list of values")
     g = []
     for name, values in grid.items():
-        spec = SPECS.get(str(name))
+        spec = SPECS.get(name)
         if spec is None:
             raise ConfigError(f"{src}: grid: unknown parameter {name!r} (MAVLink names, as in docs/parameters.md)")
         if not isinstance(values, list) or not values:
             raise ConfigError(f"{src}: grid.{name}: expected a list of values")
-        g.append((str(name), tuple(spec.check(v, f"{src}: grid.{name}") for v in values)))
+        g.append((name, tuple(spec.check(v, f"{src}: grid.{name}") for v in values)))
     return tuple(g)
 
 
-def _overrides(tree: dict, src: str) -> dict[str, Any]:
+def _overrides(f: CampaignFile, src: str) -> dict[str, Any]:
     """``params:`` (checked, kept as given) and ``vehicle:`` (a vehicle file that loads)."""
     kw: dict[str, Any] = {}
-    if tree.get("params") is not None:
-        if not isinstance(tree["params"], dict):
-            raise ConfigError(f"{src}: params: expected a mapping")
-        params_from_mapping(tree["params"], Params(), f"{src}: params")  # the check; kept as given
-        kw["params"] = dict(tree["params"])
-    if tree.get("vehicle") is not None:
-        from sitl.scenarios.vehicle import load_vehicle
-
+    if f.params is not None:
+        params_from_mapping(f.params, Params(), f"{src}: params")  # the check; kept as given
+        kw["params"] = dict(f.params)
+    if f.vehicle is not None:
         try:
-            load_vehicle(str(tree["vehicle"]))
+            load_vehicle_file(f.vehicle)
         except ConfigError as exc:
             raise ConfigError(f"{src}: vehicle: {exc}") from None
-        kw["vehicle"] = str(tree["vehicle"])
+        kw["vehicle"] = f.vehicle
     return kw
 
 

@@ -144,13 +144,13 @@ def test_ctrl_c_keeps_what_finished(scenario, tmp_path):
         ({"n": 0}, "n: 0 is outside [1, "),
         ({"controllers": ["lqr"]}, "controllers: unknown 'lqr'"),
         ({"draws": {"current_speed_ms": {"uniform": [0.5, 0.1]}}}, "draws.current_speed_ms.uniform: expected a <= b"),
-        ({"draws": {"current_speed_ms": {"gamma": [1, 2]}}}, "draws.current_speed_ms: expected a number or one of"),
-        ({"draws": {"currents": 1}}, "draws: unknown key(s) currents"),
+        ({"draws": {"current_speed_ms": {"gamma": [1, 2]}}}, "draws.current_speed_ms: unknown distribution 'gamma'"),
+        ({"draws": {"currents": 1}}, "draws: unknown key 'currents'"),
         ({"grid": {"LOS_DELTAX": [1, 2]}}, "grid: unknown parameter 'LOS_DELTAX'"),
         ({"grid": {"LOS_DELTA": [0.1]}}, "grid.LOS_DELTA"),
         ({"scenarios": ["atlantis"]}, "scenarios:"),
         ({"draws": {"nav": {"preset": "fast"}}}, "draws.nav.preset: unknown nav preset"),
-        ({"turbo": True}, "unknown key(s) turbo"),
+        ({"turbo": True}, "unknown key 'turbo'"),
     ],
 )
 def test_a_bad_campaign_file_is_one_error_naming_the_field(tmp_path, tree, needle):

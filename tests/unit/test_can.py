@@ -47,7 +47,7 @@ def test_mirrored_propeller_direction():
         ({"thrusters": {"port": {"node": 1}, "stbd": {"node": 1}}}, "different node"),
         ({"thrusters": {"port": {"node": 1}, "stbd": {"node": 2, "direction": 0}}}, "direction"),
         ({"thrusters": {"port": {"node": "a"}, "stbd": {"node": 2}}}, "node"),
-        ({"speed": 3}, "can.speed"),
+        ({"speed": 3}, "can: unknown key 'speed'"),
     ],
 )
 def test_bad_can_config_is_named(cfg, needle):

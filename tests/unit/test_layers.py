@@ -17,19 +17,21 @@ CORE = tuple(f"autopilot.core.{name}" for name in CORE_ORDER)
 # the drivers (it stands in for the hardware around the real autopilot)
 SITL_ORDER = ("plant", "scenarios", "devices", "sim", "bringup", "ground_station", "cli")
 SITL = tuple(f"sitl.{name}" for name in SITL_ORDER)
-AUTOPILOT = {"autopilot.config", "autopilot.types", *CORE}
+AUTOPILOT = {"autopilot.config", "autopilot.schema", "autopilot.types", *CORE}
 
 # layer -> the project's layers it may import (stdlib and third-party packages are not checked)
 ALLOWED = {
-    **{layer: {"autopilot.config", "autopilot.types", *CORE[:k]} for k, layer in enumerate(CORE)},
+    **{layer: {"autopilot.config", "autopilot.schema", "autopilot.types", *CORE[:k]} for k, layer in enumerate(CORE)},
     "autopilot.types": {"autopilot.core.lanes"},  # NavState's components are elementwise values
     "autopilot.config": set(),
+    "autopilot.schema": {"autopilot.config"},  # the YAML files' shapes are checked by one loader
+    "autopilot.vehicle_file": {"autopilot.config", "autopilot.schema", "autopilot.resources", *CORE},
     "autopilot.param_files": {"autopilot.config"},  # parameter sets as the files ground stations load
     "autopilot.reference": {"autopilot.config", *CORE},  # prints the generated docs tables
     "autopilot.resources": set(),
     "autopilot.protocol": AUTOPILOT,
     "drivers": {*AUTOPILOT, "autopilot.resources"},
-    "autopilot.runtime": {*AUTOPILOT, "autopilot.protocol", "autopilot.resources", "drivers"},
+    "autopilot.runtime": {*AUTOPILOT, "autopilot.protocol", "autopilot.resources", "autopilot.vehicle_file", "drivers"},
 }
 ALLOWED["autopilot.core.lanes"] = set()  # below the types: floats and arrays only
 EDGE = set(ALLOWED) | {"autopilot.param_files", "autopilot.reference", "autopilot.resources"}

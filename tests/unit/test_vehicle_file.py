@@ -28,7 +28,7 @@ def test_a_vehicle_flies_in_a_scenario_under_the_scenarios_own_hull_entries():
 @pytest.mark.parametrize(
     "doc, says",
     [
-        ({"hull": {"m": 40.0}, "engine": {}}, "unknown section(s) engine"),
+        ({"hull": {"m": 40.0}, "engine": {}}, "unknown section 'engine'"),
         ({"thrusters": {}}, "hull: expected a mapping"),
         ({"hull": {"m": -1.0}}, "hull.m"),
         ({"hull": {"X_uuu": 1.0}}, "unknown coefficient 'X_uuu'"),
@@ -73,5 +73,5 @@ def test_the_autopilot_takes_its_hull_model_from_a_vehicle_file(tmp_path):
         load_app_config(cfg)
     (tmp_path / "bad.yaml").write_text("thrusters: {}\n")
     cfg.write_text("vehicle: bad.yaml\n")
-    with pytest.raises(ConfigError, match="has no hull: section"):
+    with pytest.raises(ConfigError, match="bad.yaml: hull: expected a mapping"):
         load_app_config(cfg)

@@ -12,11 +12,12 @@ per Monte Carlo lane); the equations are written once for both.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields, replace
-from typing import Any
+from dataclasses import dataclass, replace
+from typing import Any, Literal
 
-from autopilot.config import ConfigError, check_number
+from autopilot.config import ConfigError
 from autopilot.core.lanes.elementwise import Value
+from autopilot.schema import Section, convert, number
 
 COEFFICIENTS = ("X_udot", "Y_vdot", "Y_rdot", "N_rdot", "X_u", "X_uu", "Y_v", "Y_vv", "Y_r", "N_v", "N_r", "N_rr")
 
@@ -89,23 +90,44 @@ class Hull:
         return replace(self, **{k: getattr(self, k) * f for k, f in factors.items()})
 
     @classmethod
-    def from_mapping(cls, d: dict[str, Any], source: str = "hull") -> Hull:
-        known = {f.name for f in fields(cls)} - {"paper_current_term"}
-        kw: dict[str, Any] = {}
-        for key, value in d.items():
-            if key == "current_coriolis":
-                if value not in ("paper", "textbook"):
-                    raise ConfigError(f"{source}.current_coriolis: expected paper or textbook, got {value!r}")
-                kw["paper_current_term"] = value == "paper"
-            elif key in known:
-                kw[key] = check_number(value, f"{source}.{key}")
-            else:
-                raise ConfigError(f"{source}: unknown coefficient {key!r}")
+    def from_mapping(cls, d: Any, source: str = "vehicle file", prefix: str = "hull.") -> Hull:
+        """From a ``hull:`` section (Table 1's names, ``current_coriolis: paper|textbook``);
+        ConfigError naming ``source`` and the key."""
+        return cls.from_section(convert(d, HullSection, source, prefix), source, prefix)
+
+    @classmethod
+    def from_section(cls, h: HullSection, source: str = "vehicle file", prefix: str = "hull.") -> Hull:
+        kw: dict[str, Any] = {k: getattr(h, k) for k in h.__struct_fields__ if getattr(h, k) is not None}
+        if "current_coriolis" in kw:
+            kw["paper_current_term"] = kw.pop("current_coriolis") == "paper"
         hull = cls(**kw)
         for key in ("m", "Iz"):
             if not getattr(hull, key) > 0:
-                raise ConfigError(f"{source}.{key}: must be positive")
+                raise ConfigError(f"{source}: {prefix}{key}: must be positive")
         return hull
+
+
+class HullSection(Section):
+    """A ``hull:`` section as a file gives it: any of Table 1's coefficients (the rest default)."""
+
+    KEY_NOUN = "coefficient"
+
+    m: number() | None = None
+    Iz: number() | None = None
+    X_udot: number() | None = None
+    Y_vdot: number() | None = None
+    Y_rdot: number() | None = None
+    N_rdot: number() | None = None
+    N_vdot: number() | None = None
+    X_u: number() | None = None
+    X_uu: number() | None = None
+    Y_v: number() | None = None
+    Y_vv: number() | None = None
+    Y_r: number() | None = None
+    N_v: number() | None = None
+    N_r: number() | None = None
+    N_rr: number() | None = None
+    current_coriolis: Literal["paper", "textbook"] | None = None
 
 
 def accelerations(
