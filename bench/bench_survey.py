@@ -108,7 +108,7 @@ def fly(seed: int, acoustic: bool) -> dict:
         "err_end": float(err[-1]),
         "in_2sig": float(np.mean(err <= 2.0 * sig)),
         "step_max": float(step.max()),
-        "fed_max": en.est.fed_max_m,
+        "fed_max": en.est.corrections.fed_max_m,
         "fixes": len(out),
         "taken": sum(o[3] for o in out),
         "big": len(big),

@@ -204,7 +204,7 @@ def test_underwater_gps_fixes_reach_the_estimate_at_their_measurement_time_and_o
             await until(lambda: src.counters["acoustic_refused"] == 1)
             assert src.counters["acoustic"] == fixes
             est = src.est
-            assert (est.x + est.pending_n, est.y + est.pending_e) == (
+            assert (est.x + est.corrections.pending_n, est.y + est.corrections.pending_e) == (
                 pytest.approx(3.0, abs=0.1),
                 pytest.approx(1.0, abs=0.1),
             )

@@ -146,11 +146,11 @@ def test_without_lock_the_held_velocity_is_the_average_since_the_last_turn():
     for k in range(50):  # heading 0, vy alternating +-0.1 around 0.3
         est.ahrs(0.2 * k, 0.0, 0.0)
         est.dvl(0.2 * k, 1.0, 0.3 + (0.1 if k % 2 else -0.1), 0.02, True)
-    assert est.v_hold == pytest.approx(0.3, abs=0.01) and est.v == pytest.approx(0.4)
+    assert est.held.v == pytest.approx(0.3, abs=0.01) and est.v == pytest.approx(0.4)
     for k in range(50, 60):  # turned 90 deg: a new average from the first sample after the turn
         est.ahrs(0.2 * k, math.pi / 2, 0.0)
         est.dvl(0.2 * k, 1.0, -0.2, 0.02, True)
-    assert (est.u_hold, est.v_hold) == (pytest.approx(1.0), pytest.approx(-0.2))
+    assert (est.held.u, est.held.v) == (pytest.approx(1.0), pytest.approx(-0.2))
     n = est.nav(0.2 * 59 + 2.0)  # lock lost: the average is what is held
     assert not n.vel_ok and (n.u_ms, n.v_ms) == (pytest.approx(1.0), pytest.approx(-0.2))
 
@@ -239,9 +239,9 @@ def test_a_second_late_fix_sees_the_first_ones_correction_even_while_it_is_still
     t = run(est, 5.0, vx=0.0)  # at rest at the origin; truth: 1 m north
     assert est.fix(t - 1.0, 1.0, 0.0, sigma_m=1e-3)  # ~1 m correction, now being fed in
     t2 = run(est, 0.5, vx=0.0, t0=t + 0.02)  # half a second later ...
-    assert abs(est.pending_n) > 0.1  # ... much of it still to come
+    assert abs(est.corrections.pending_n) > 0.1  # ... much of it still to come
     assert est.fix(t2 - 1.0, 1.0, 0.0, sigma_m=1e-3)  # measured after the first, the same truth
-    assert est.fix_ratio < 0.05 and est.x + est.pending_n == pytest.approx(1.0, abs=1e-2)
+    assert est.fix_ratio < 0.05 and est.x + est.corrections.pending_n == pytest.approx(1.0, abs=1e-2)
 
 
 def test_a_reset_after_agreeing_refusals_is_fed_in_not_stepped():
@@ -250,7 +250,7 @@ def test_a_reset_after_agreeing_refusals_is_fed_in_not_stepped():
     x = est.x
     for _ in range(5):  # the estimate is 12 m off: five agreeing fixes reset it ...
         est.fix(t, x + 12.0, 0.0, 1.0)
-    assert est.pending_n == pytest.approx(12.0, abs=0.5) and est.x == x  # ... fed in, not stepped
+    assert est.corrections.pending_n == pytest.approx(12.0, abs=0.5) and est.x == x  # ... fed in, not stepped
     est.ahrs(t + 0.02, 0.0, 0.0)
     assert est.x - x == pytest.approx(0.02, abs=1e-9)  # 1 m/s x one tick
 

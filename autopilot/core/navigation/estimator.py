@@ -65,20 +65,16 @@ observers ignore u, v without lock.
 from __future__ import annotations
 
 import math
-from bisect import bisect_right
-from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
 
 from autopilot.core.geometry.angles import body_to_ne, heading_cs, ne_to_body, wrap_pi
 from autopilot.core.model.hull import Hull
+from autopilot.core.navigation.corrections import Corrections
+from autopilot.core.navigation.held_velocity import HeldVelocity
 from autopilot.core.navigation.water_speed import WaterSpeed
 from autopilot.types import NavState
-
-
-def _time(entry: tuple) -> float:
-    return entry[0]
 
 
 def _symmetric(P: np.ndarray) -> np.ndarray:
@@ -174,9 +170,7 @@ class DeadReckoning:
         self.on_water = False  # without lock: dead reckoning on the water model plus the current
         self.psi = self.r = 0.0
         self.u = self.v = 0.0
-        self.u_hold = self.v_hold = 0.0  # the velocity averaged (hold_tau_s): what is held without lock
-        self._n_hold = 0  # samples in that average since the last turn
-        self._psi_hold = 0.0  # the heading when that average began (rad)
+        self.held = HeldVelocity(settings.hold_tau_s, settings.hold_turn_rad)  # what is held without lock
         self._psi_vel = 0.0  # the heading when the last DVL sample was taken in (rad)
         self.t = None  # the instant the position refers to
         self.att_t = -math.inf
@@ -192,10 +186,7 @@ class DeadReckoning:
             "fixes_late": 0,
             "current": 0,
         }
-        self.history: deque = deque()  # (t, x, y) of the estimate, history_s long, less the shift below
-        self._shift_n = self._shift_e = 0.0  # every correction taken so far: the kept estimates move with them
-        self.pending_n = self.pending_e = 0.0  # the part of the fixes' corrections not fed in yet (m)
-        self.fed_max_m = 0.0  # the largest correction fed into the position in one step (m; a snap not counted)
+        self.corrections = Corrections(settings.history_s, settings.spread_s, settings.spread_max_ms)
         self.fix_ratio = 0.0
         self.fix_t = -math.inf  # when the last fix (taken or refused) was measured
         self.refused_m = self.refused_ratio = 0.0  # the last fix refused by the gate: how far off (m), x its gate
@@ -260,19 +251,7 @@ class DeadReckoning:
         self.x = self.vel_x + n_new * late
         self.y = self.vel_y + e_new * late
         self._psi_vel = psi
-        # the average held if lock is lost: over hold_tau_s, or since the last turn (the body-frame
-        # velocity over ground changes in a turn as the current's part turns with the hull)
-        if (
-            math.isfinite(self.vel_t)
-            and self.s.hold_tau_s > 0
-            and abs(wrap_pi(self.psi - self._psi_hold)) <= self.s.hold_turn_rad
-        ):
-            self._n_hold += 1
-            a = max(1.0 / self._n_hold, 1.0 - math.exp(-(t - self.vel_t) / self.s.hold_tau_s))
-            self.u_hold += a * (u - self.u_hold)
-            self.v_hold += a * (v - self.v_hold)
-        else:
-            self.u_hold, self.v_hold, self._n_hold, self._psi_hold = u, v, 1, self.psi
+        self.held.take(u, v, self.psi, t - self.vel_t)
         self.u, self.v = u, v
         self.vel_t, self.sigma_v = t, max(fom, 1e-6)
         self.counters["dvl"] += 1
@@ -363,16 +342,7 @@ class DeadReckoning:
         self.cn += dcn
         self.ce += dce
         self.b = wrap_pi(self.b + db)
-        self._correct(dn, de)
-
-    def _correct(self, cn: float, ce: float) -> None:
-        """A correction of the position (m), fed in over spread_s (no step into the pilot)."""
-        self.pending_n += cn
-        self.pending_e += ce
-        # the whole trajectory kept moves with it (dead reckoning's positions differ by velocity
-        # alone): a later fix measured before this one's arrival is compared with the corrected one
-        self._shift_n += cn
-        self._shift_e += ce
+        self.corrections.add(dn, de)  # fed in over spread_s (no step into the pilot)
 
     def _agree(self, sigma_m: float) -> bool:
         """The last fix_gate_reset refused innovations lie within a few fix sigmas of each other."""
@@ -384,47 +354,21 @@ class DeadReckoning:
     def position_at(self, t: float) -> tuple[float, float] | None:
         """The estimate at ``t``, with every correction taken so far (fed in or not); None: before
         the history kept."""
+        c = self.corrections
         if self.t is None or t >= self.t:
-            return (self.x + self.pending_n, self.y + self.pending_e)
-        h = self.history
-        if not h or t < h[0][0]:
-            return None
-        k = bisect_right(h, t, key=_time)
-        if k >= len(h):
-            x, y = h[-1][1], h[-1][2]
-        else:
-            (t0, x0, y0), (t1, x1, y1) = h[k - 1], h[k]
-            a = 0.0 if t1 <= t0 else (t - t0) / (t1 - t0)
-            x, y = x0 + a * (x1 - x0), y0 + a * (y1 - y0)
-        return (x + self._shift_n, y + self._shift_e)
+            return (self.x + c.pending_n, self.y + c.pending_e)
+        return c.position_at(t)
 
     def _feed(self, dt: float) -> None:
-        """Feed the pending correction in: a share dt / spread_s, at most spread_max_ms x dt."""
-        pn, pe = self.pending_n, self.pending_e
-        if pn == 0.0 and pe == 0.0:
+        """Feed the pending correction in (Corrections.feed): the position and the one at vel_t move."""
+        c = self.corrections
+        if c.pending_n == 0.0 and c.pending_e == 0.0:
             return
-        s = self.s
-        share = 1.0 if s.spread_s <= 0.0 or dt == math.inf else min(1.0, dt / s.spread_s)
-        cn, ce = pn * share, pe * share
-        step = math.hypot(cn, ce)
-        cap = s.spread_max_ms * dt if s.spread_s > 0.0 and dt != math.inf else math.inf
-        if step > cap:
-            cn, ce = cn * cap / step, ce * cap / step
+        cn, ce = c.feed(dt)
         self.x += cn
         self.y += ce
         self.vel_x += cn
         self.vel_y += ce
-        if dt != math.inf:
-            self.fed_max_m = max(self.fed_max_m, math.hypot(cn, ce))
-        self.pending_n, self.pending_e = pn - cn, pe - ce
-        if abs(self.pending_n) < 1e-6 and abs(self.pending_e) < 1e-6:
-            self.pending_n = self.pending_e = 0.0
-
-    def _remember(self) -> None:
-        h = self.history
-        h.append((self.t, self.x + self.pending_n - self._shift_n, self.y + self.pending_e - self._shift_e))
-        while h and h[0][0] < self.t - self.s.history_s:
-            h.popleft()
 
     # -- the state ---------------------------------------------------------------------------
     def _advance(self, t: float) -> None:
@@ -451,7 +395,7 @@ class DeadReckoning:
             n, e = hn + self.cn, he + self.ce
             self.lost_sd += s.water_sigma_ms * dt
         else:
-            n, e = body_to_ne(self.u_hold, self.v_hold, psi, cs)  # one sample's noise held for minutes is metres
+            n, e = body_to_ne(self.held.u, self.held.v, psi, cs)  # one sample's noise held for minutes is metres
             hn, he = n, e
             self.lost_sd += s.lost_sigma_ms * dt
         self._propagate(dt, hn, he)
@@ -459,7 +403,7 @@ class DeadReckoning:
         self.y += e * dt
         self.t = t
         self._feed(dt)
-        self._remember()
+        self.corrections.remember(t, self.x, self.y)
 
     def _propagate(self, dt: float, hn: float, he: float) -> None:
         """P = F P F' + Q over dt: the position moves with the current (on the water model) and is
@@ -488,7 +432,8 @@ class DeadReckoning:
     def position_sigma(self) -> float:
         """The uncertainty of the position the pilot is given (m, each axis): the filter's, and the
         part of the fixes' corrections not fed in yet (the pilot's position is off by that much)."""
-        return math.sqrt(self.variance() + 0.5 * (self.pending_n**2 + self.pending_e**2))
+        c = self.corrections
+        return math.sqrt(self.variance() + 0.5 * (c.pending_n**2 + c.pending_e**2))
 
     def current_sigma(self) -> float:
         """The current's standard deviation, each axis (m/s)."""
@@ -519,7 +464,7 @@ class DeadReckoning:
                 att_t_s=self.att_t,
             )
         t = self.t if self.t is not None else now
-        u, v = self.u_hold, self.v_hold
+        u, v = self.held.u, self.held.v
         if self.on_water:  # the water model's velocity plus the current, in the body frame
             cn, ce = ne_to_body(self.cn, self.ce, self.heading)
             u, v = self.water.u_r + cn, self.water.v_r + ce
