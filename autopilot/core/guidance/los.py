@@ -323,108 +323,133 @@ class WaypointGuidance:
             raise RuntimeError("no mission started")
         k = self.k
         xk, yk, x0, y0, beta_i = self._ends(k)
-        radius = self._leg(self._rad, k)
         corners = self._c
         compiled = (
             self._lanes is not None and self._backend.leg_check is not None and corners is None and not self.ss_triangle
         )
-        if corners is not None:
-            d, reached = self._corner_reached(x, y, k, xk, yk, x0, y0, radius)
-        elif compiled:
-            d, reached = self._backend.leg_check(
-                x, y, xk, yk, x0, y0, radius, self.radius, self.complete, self.switch_passed
-            )
-        else:
-            radius = where(radius == radius, radius, self.radius)  # NaN -> parameter
-            d = sqrt((xk - x) ** 2 + (yk - y) ** 2)
-            near = d < radius
-            if self.switch_passed:
-                near = near | ((x - xk) * (xk - x0) + (y - yk) * (yk - y0) >= 0.0)
-            reached = near & ~self.complete if self._lanes is not None else (near and not self.complete)
-        last = self.n_waypoints
+        d, reached = self._reached(x, y, k, xk, yk, x0, y0, compiled)
         if reached is True or (reached is not False and reached.any()):
-            at_end = k >= last
-            self.complete = where(reached & at_end, True, self.complete)
-            go_on = reached & ~at_end if self._lanes is not None else (reached and not at_end)
-            if corners is not None:  # a pivot starts from the heading the vehicle has
-                pivot = go_on & (self._at(corners.kind, k) == PIVOT)
-                self.pivoting = where(pivot, True, self.pivoting)
-                self.pivot_psi = where(pivot, psi, self.pivot_psi)
-            k = where(go_on, k + 1, k)
-            self.k = k
-            self.y_int = where(reached, 0.0, self.y_int)
-            self.beta_hat = where(reached, 0.0, self.beta_hat)
-            xk, yk, x0, y0, beta_i = self._ends(k)
+            k, xk, yk, x0, y0, beta_i = self._switch(k, reached, psi)
             d = sqrt((xk - x) ** 2 + (yk - y) ** 2)
-
-        D = self.delta
         law = self.law
         if compiled and law == "los" and learn_crab is False:
             return self._los_compiled(x, y, u, v, h, ss_tau, k, xk, yk, beta_i, d, reached)
         delta_ang = wrap_pi(beta_i - atan2(yk - y, xk - x))
         eps = eps_leg = d * sin(delta_ang)
-        beta_path = beta_i
+        beta_path, corner_speed, on_arc = beta_i, None, False
         if corners is not None:
             eps, beta_path, corner_speed, on_arc = self._corner_path(x, y, k, x0, y0, beta_i, eps)
-        else:
-            on_arc = False
         if law == "los":
-            alpha = los_angle(eps, D)
-            if self.ss_triangle:
-                beta_now, crab_d = self._triangle(u, v, psi, cur_n, cur_e, beta_path - alpha, h, on_arc)
-            else:
-                beta_now = sideslip(u, v, self.ss_u0, self.ss_u1)
-            tau = self.ss_tau if ss_tau is None else ss_tau
-            if self.ss_tau > 0.0 and self.ss_order == 2:  # two stages of tau/2: same lag, -40 dB/decade
-                a = 1.0 - exp(-2.0 * h / tau)
-                self.beta_f1 = self.beta_f1 + a * wrap_pi(beta_now - self.beta_f1)
-                self.beta_f = beta = self.beta_f + a * wrap_pi(self.beta_f1 - self.beta_f)
-            elif self.ss_tau > 0.0:
-                self.beta_f = self.beta_f + (1.0 - exp(-h / tau)) * wrap_pi(beta_now - self.beta_f)
-                beta = self.beta_f
-            else:
-                beta = self.beta_f = beta_now
-            if self.ss_triangle:
-                beta = beta + crab_d
-            if learn_crab is False:
-                self.beta_hat = beta  # the seed, should the velocity be lost
-            else:
-                grown = clip(
-                    self.beta_hat + h * self.gamma * D * eps / sqrt(D * D + eps * eps), -self.beta_max, self.beta_max
-                )
-                self.beta_hat = where(learn_crab, grown, beta)
-                beta = where(learn_crab, self.beta_hat, beta)
-                alpha = where(learn_crab, atan2(eps, D), alpha)
-                # the filter restarts from the learned crab less what it does not filter (the
-                # current's part, LOS_SS_SRC = 1), so beta does not jump when velocity returns
-                rest = self.beta_hat - (crab_d if self.ss_triangle else 0.0)
-                self.beta_f = where(learn_crab, rest, self.beta_f)
-                self.beta_f1 = where(learn_crab, rest, self.beta_f1)
+            alpha, beta = self._los(eps, u, v, h, ss_tau, learn_crab, psi, cur_n, cur_e, beta_path, on_arc)
         elif law == "ilos":
-            e_int = eps + self.sigma * self.y_int
-            alpha = atan2(e_int, D)
-            beta = 0.0 * eps
-            self.y_int = self.y_int + h * D * eps / (e_int * e_int + D * D)
-        else:  # alos
-            alpha = atan2(eps, D)
-            beta = self.beta_hat
-            self.beta_hat = clip(
-                self.beta_hat + h * self.gamma * D * eps / sqrt(D * D + eps * eps), -self.beta_max, self.beta_max
-            )
-        speed = self._leg(self._spd, k)
-        speed = where(speed == speed, speed, self.cruise)
-        psi_d = wrap_pi(beta_path - alpha - beta)
+            alpha, beta = self._ilos(eps, h)
+        else:
+            alpha, beta = self._alos(eps, h)
         i = self.info
-        if corners is not None:
-            speed = minimum(speed, corner_speed)
-            if self.pivoting is not False:
-                psi_d, speed = self._pivot(psi, beta_i, h, psi_d, speed)
-        i.psi_d = psi_d
-        i.speed_d = where(self.complete, 0.0, speed)
+        i.psi_d, i.speed_d = self._course_and_speed(k, psi, h, beta_i, beta_path, alpha, beta, corner_speed)
         i.xtrack_m, i.dist_m, i.beta_i, i.alpha, i.beta = eps, d, beta_i, alpha, beta
         i.xtrack_leg_m, i.beta_path, i.pivoting, i.on_arc = eps_leg, beta_path, self.pivoting, on_arc
         i.wp_index, i.complete, i.switched = k - 1, self.complete, reached
         return i
+
+    # -- the steps of step() -------------------------------------------------------------------
+    def _reached(self, x, y, k, xk, yk, x0, y0, compiled):
+        """(distance to waypoint k (m), whether it is reached this step): within its acceptance
+        radius (or WP_RADIUS), or past its perpendicular (WP_PASS); a corner's by its own rule."""
+        radius = self._leg(self._rad, k)
+        if self._c is not None:
+            return self._corner_reached(x, y, k, xk, yk, x0, y0, radius)
+        if compiled:
+            return self._backend.leg_check(x, y, xk, yk, x0, y0, radius, self.radius, self.complete, self.switch_passed)
+        radius = where(radius == radius, radius, self.radius)  # NaN -> parameter
+        d = sqrt((xk - x) ** 2 + (yk - y) ** 2)
+        near = d < radius
+        if self.switch_passed:
+            near = near | ((x - xk) * (xk - x0) + (y - yk) * (yk - y0) >= 0.0)
+        return d, (near & ~self.complete if self._lanes is not None else (near and not self.complete))
+
+    def _switch(self, k, reached, psi):
+        """Waypoint k reached (per lane): the mission complete at the last, else the next leg
+        (a pivot starting from heading psi where its corner is one); the new leg's ends."""
+        at_end = k >= self.n_waypoints
+        self.complete = where(reached & at_end, True, self.complete)
+        go_on = reached & ~at_end if self._lanes is not None else (reached and not at_end)
+        corners = self._c
+        if corners is not None:  # a pivot starts from the heading the vehicle has
+            pivot = go_on & (self._at(corners.kind, k) == PIVOT)
+            self.pivoting = where(pivot, True, self.pivoting)
+            self.pivot_psi = where(pivot, psi, self.pivot_psi)
+        k = where(go_on, k + 1, k)
+        self.k = k
+        self.y_int = where(reached, 0.0, self.y_int)
+        self.beta_hat = where(reached, 0.0, self.beta_hat)
+        return (k, *self._ends(k))
+
+    def _los(self, eps, u, v, h, ss_tau, learn_crab, psi, cur_n, cur_e, beta_path, on_arc):
+        """LOS with sideslip compensation: (alpha, beta) in rad. The measured sideslip (or, with
+        LOS_SS_SRC = 1, the current triangle's) low-passed over LOS_SS_TAU; where the velocity is
+        not measured (``learn_crab``) the crab is learned from eps as ALOS does."""
+        D = self.delta
+        alpha = los_angle(eps, D)
+        if self.ss_triangle:
+            beta_now, crab_d = self._triangle(u, v, psi, cur_n, cur_e, beta_path - alpha, h, on_arc)
+        else:
+            beta_now = sideslip(u, v, self.ss_u0, self.ss_u1)
+        tau = self.ss_tau if ss_tau is None else ss_tau
+        if self.ss_tau > 0.0 and self.ss_order == 2:  # two stages of tau/2: same lag, -40 dB/decade
+            a = 1.0 - exp(-2.0 * h / tau)
+            self.beta_f1 = self.beta_f1 + a * wrap_pi(beta_now - self.beta_f1)
+            self.beta_f = beta = self.beta_f + a * wrap_pi(self.beta_f1 - self.beta_f)
+        elif self.ss_tau > 0.0:
+            self.beta_f = self.beta_f + (1.0 - exp(-h / tau)) * wrap_pi(beta_now - self.beta_f)
+            beta = self.beta_f
+        else:
+            beta = self.beta_f = beta_now
+        if self.ss_triangle:
+            beta = beta + crab_d
+        if learn_crab is False:
+            self.beta_hat = beta  # the seed, should the velocity be lost
+            return alpha, beta
+        grown = clip(self.beta_hat + h * self.gamma * D * eps / sqrt(D * D + eps * eps), -self.beta_max, self.beta_max)
+        self.beta_hat = where(learn_crab, grown, beta)
+        beta = where(learn_crab, self.beta_hat, beta)
+        alpha = where(learn_crab, atan2(eps, D), alpha)
+        # the filter restarts from the learned crab less what it does not filter (the current's
+        # part, LOS_SS_SRC = 1), so beta does not jump when velocity returns
+        rest = self.beta_hat - (crab_d if self.ss_triangle else 0.0)
+        self.beta_f = where(learn_crab, rest, self.beta_f)
+        self.beta_f1 = where(learn_crab, rest, self.beta_f1)
+        return alpha, beta
+
+    def _ilos(self, eps, h):
+        """Integral LOS: (alpha, beta = 0) in rad; the integral state grows with eps."""
+        D = self.delta
+        e_int = eps + self.sigma * self.y_int
+        alpha = atan2(e_int, D)
+        self.y_int = self.y_int + h * D * eps / (e_int * e_int + D * D)
+        return alpha, 0.0 * eps
+
+    def _alos(self, eps, h):
+        """Adaptive LOS: (alpha, the crab estimate) in rad; the estimate adapts with eps."""
+        D = self.delta
+        alpha = atan2(eps, D)
+        beta = self.beta_hat
+        self.beta_hat = clip(
+            self.beta_hat + h * self.gamma * D * eps / sqrt(D * D + eps * eps), -self.beta_max, self.beta_max
+        )
+        return alpha, beta
+
+    def _course_and_speed(self, k, psi, h, beta_i, beta_path, alpha, beta, corner_speed):
+        """(psi_d rad, speed_d m/s): the course the law asks for; the leg's speed (or WP_SPEED),
+        capped for the corners, none in a pivot or once the mission is complete."""
+        speed = self._leg(self._spd, k)
+        speed = where(speed == speed, speed, self.cruise)
+        psi_d = wrap_pi(beta_path - alpha - beta)
+        if corner_speed is not None:
+            speed = minimum(speed, corner_speed)
+            if self.pivoting is not False:
+                psi_d, speed = self._pivot(psi, beta_i, h, psi_d, speed)
+        return psi_d, where(self.complete, 0.0, speed)
 
     def _corner_reached(self, x, y, k, xk, yk, x0, y0, radius):
         """(distance to waypoint k (m), whether it is reached): a filleted one once past the line
