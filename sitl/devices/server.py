@@ -80,10 +80,10 @@ from sitl.devices.dvl_emulator import DvlEmulator, velocity_report
 from sitl.devices.estimated_nav import MIN_FOM_MS
 from sitl.devices.gps_emulator import UERE_M, GpsEmulator, gga
 from sitl.devices.ugps_emulator import UgpsEmulator
-from sitl.plant.battery import Pack, PackSpec
-from sitl.plant.model import over_ground, rk4_step
+from sitl.plant.battery import PackSpec
 from sitl.plant.sensors import NavConditions, NavSensor, _inside, scenario_time
-from sitl.plant.thrusters import ThrusterBank, ThrusterSpec, thrust_n
+from sitl.plant.thrusters import ThrusterSpec, thrust_n
+from sitl.plant.vessel import THRUSTERS, Vessel
 from sitl.scenarios.scenario import Scenario
 
 LOG = logging.getLogger(__name__)
@@ -163,13 +163,11 @@ class SitlServer:
         self.scenario = scenario
         self.bus = bus
         self.codec = codec or ThrusterCodec()
-        self.hull = hull or scenario.make_hull()
         self.spec = thrusters or scenario.thrusters
-        self.bank = ThrusterBank(self.spec)
-        self.pack = Pack(pack or PackSpec())
-        self._esc_current = {"port": 0.0, "stbd": 0.0}
+        self.vessel = Vessel(
+            hull or scenario.make_hull(), self.spec, scenario.environment, scenario.start, pack or PackSpec(), arm_m
+        )
         self.faults = faults or Faults()
-        self.arm_m = arm_m
         self.speedup = speedup
         self.lockstep, self.lockstep_timeout_s, self.lockstep_patience_s = (
             lockstep,
@@ -183,11 +181,6 @@ class SitlServer:
         self.clocks = clocks
         self.links = LinkManager([nav_url], 250, 1, self._on_nav_link)
         self._step_wall = time.monotonic()  # when the last step was taken (wall clock)
-        env = scenario.environment
-        x, y, psi, u, v, r = scenario.start
-        cn, ce = env.current_ne(0.0, x, y)
-        u_c, v_c = ne_to_body(cn, ce, psi)
-        self.state = (u - u_c, v - v_c, r, x, y, psi)
         self.t = 0.0
         self.cmd = {"port": 0.0, "stbd": 0.0}
         self.cmd_time = {"port": -math.inf, "stbd": -math.inf}
@@ -250,7 +243,9 @@ class SitlServer:
         self.counters["cmd_rx"] += 1
 
     def _send_status(self) -> None:
-        for name, rpm in (("port", self.bank.rpm_port), ("stbd", self.bank.rpm_stbd)):
+        vessel = self.vessel
+        for name in THRUSTERS:
+            rpm = vessel.rpm(name)
             if not self.faults.esc_alive(name, self.scenario_t(self.t)):
                 continue
             if self.faults.can_drop_rate and self.rng.random() < self.faults.can_drop_rate:
@@ -258,7 +253,7 @@ class SitlServer:
                 continue
             frames = [self.codec.encode_status(name, rpm, abs(rpm) * 0.005, rpm / self.spec.max_rpm)]
             if self.counters["steps"] % POWER_EVERY_STEPS == 0:  # STATUS_4/5 at 10 Hz, as a VESC is usually set
-                frames += self.codec.encode_power(name, self.pack.voltage_v(), self._esc_current[name])
+                frames += self.codec.encode_power(name, vessel.pack.voltage_v(), vessel.esc_current[name])
             for arb, data, ext in frames:
                 try:
                     self.bus.send(can.Message(arbitration_id=arb, data=data, is_extended_id=ext), timeout=0.0)
@@ -295,26 +290,20 @@ class SitlServer:
         return scenario_time(t, self.epoch_s)
 
     def step(self) -> None:
-        t, f, env = self.t, self.faults, self.scenario.environment
+        t, f = self.t, self.faults
         if self.epoch_s is None and (self.cmd["port"] or self.cmd["stbd"]):
             self._start_scenario(t)  # the thrusters are asked to turn: the scenario starts
         t_sc = self.scenario_t(t)
-        cmds = {}
-        for name in ("port", "stbd"):
-            live = f.esc_alive(name, t_sc) and t - self.cmd_time[name] < self.spec.command_timeout_s
-            cmds[name] = self.cmd[name] if live else 0.0
+        alive = {name: f.esc_alive(name, t_sc) for name in THRUSTERS}
+        # an ESC stops a thruster whose commands stop arriving (command_timeout_s)
+        cmds = {
+            name: self.cmd[name] if alive[name] and t - self.cmd_time[name] < self.spec.command_timeout_s else 0.0
+            for name in THRUSTERS
+        }
         if self._commanded or self.counters["cmd_rx"]:
             self._commanded = True
             self.health.update(thrust_n(self.spec, self.cmd["port"]), thrust_n(self.spec, self.cmd["stbd"]))
-        tp, ts = self.bank.step(cmds["port"], cmds["stbd"], H)
-        for name, rpm in (("port", self.bank.rpm_port), ("stbd", self.bank.rpm_stbd)):
-            self._esc_current[name] = (
-                self.pack.esc_current_a(rpm, self.spec.max_rpm) if f.esc_alive(name, t_sc) else 0.0
-            )
-        self.pack.step(sum(self._esc_current.values()), H)
-        cn, ce = env.current_ne(t_sc, self.state[3], self.state[4])
-        tau_ext = env.yaw_moment(self.scenario_t(t + 0.5 * H))
-        self.state = rk4_step(self.hull, self.state, tp + ts, self.arm_m * (tp - ts) + tau_ext, cn, ce, H)
+        self.vessel.step(cmds, alive, t_sc, self.scenario_t(t + 0.5 * H), H)
         self.t = t = (self.counters["steps"] + 1) * H
         self._step_wall = time.monotonic()
         self.counters["steps"] += 1
@@ -324,10 +313,8 @@ class SitlServer:
             self._truth.write("%.2f,%.4f,%.4f,%.5f,%.4f,%.4f,%.5f\n" % (self.t, *self.nav_state()))
 
     def nav_state(self) -> tuple[float, float, float, float, float, float]:
-        cn, ce = self.scenario.environment.current_ne(self.scenario_t(self.t), self.state[3], self.state[4])
-        u, v = over_ground(self.state, cn, ce)
-        s = self.state
-        return s[3], s[4], s[5], u, v, s[2]
+        """The true (x, y, psi, u, v, r) over ground now (sitl.plant.vessel.Vessel.over_ground)."""
+        return self.vessel.over_ground(self.scenario_t(self.t))
 
     def _send_nav(self) -> None:
         from pymavlink.dialects.v20 import common as mavlink

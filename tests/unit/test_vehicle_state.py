@@ -77,7 +77,7 @@ class Recorder:
     def __init__(self):
         self.calls = []
 
-    def mode_changed(self, old, new):
+    def mode_changed(self, old, new, cause=None):
         self.calls.append((old, new))
 
     def disarmed(self):

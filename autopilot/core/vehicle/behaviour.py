@@ -91,9 +91,9 @@ class VehicleBehaviour:
         return m.route if m.running else None
 
     # -- the vehicle's changes (core.vehicle.vehicle_state.VehicleListener) -----------------------------
-    def mode_changed(self, old: Mode, new: Mode) -> None:
+    def mode_changed(self, old: Mode, new: Mode, cause: Cause | None = None) -> None:
         self.modes[old].exit()
-        self.modes[new].enter()
+        self.modes[new].enter(cause)
 
     def disarmed(self) -> None:
         self.current.disarmed()

@@ -95,8 +95,9 @@ class VehicleMode:
             return f"no home position for {cls.number.name}"
         return None
 
-    def enter(self) -> None:
-        """The mode begins (the route starts at the first armed tick with fresh navigation)."""
+    def enter(self, cause: Cause | None = None) -> None:
+        """The mode begins, for ``cause`` (None: a command); the route starts at the first armed
+        tick with fresh navigation."""
 
     def exit(self) -> None:
         """The mode ends: so does its route."""
@@ -206,6 +207,10 @@ class LoiterMode(StationMode):
         super().__init__(b)
         self.at: tuple[float, float] | None = None  # where to keep station (None: where the mode began)
 
+    def enter(self, cause: Cause | None = None) -> None:
+        # after a mission (MIS_DONE_BEHAVE = loiter, as Rover): at its last waypoint, not where it stopped
+        self.at = self.b.runner.end_point if cause is Cause.MISSION_COMPLETE else None
+
     def point(self, inp) -> tuple[float, float]:
         return self.at if self.at is not None else super().point(inp)
 
@@ -304,8 +309,6 @@ class AutoMode(VehicleMode):
             return
         self.end(complete=True)  # MIS_DONE_BEHAVE, as ArduPilot Rover
         loiter = b.params.choice("MIS_DONE_BEHAVE") == "loiter"
-        if loiter:
-            b.modes[Mode.LOITER].at = b.runner.end_point
         out.events += b.vehicle.fall_back(Mode.LOITER if loiter else Mode.HOLD, Cause.MISSION_COMPLETE)
 
     def end(self, complete: bool = False) -> None:

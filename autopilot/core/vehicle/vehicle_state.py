@@ -31,7 +31,7 @@ class Health:
 
 
 class VehicleListener(Protocol):
-    def mode_changed(self, old: Mode, new: Mode) -> None: ...
+    def mode_changed(self, old: Mode, new: Mode, cause: Cause | None = None) -> None: ...
 
     def disarmed(self) -> None: ...
 
@@ -91,10 +91,11 @@ class VehicleState:
         """A change the vehicle makes itself (mission complete, a failsafe): never refused."""
         if mode is self.mode:
             return []
-        self._change(mode)
-        return [self._event(Kind.MODE, Cause.FAILSAFE if failsafe is not None else cause, failsafe)]
+        cause = Cause.FAILSAFE if failsafe is not None else cause
+        self._change(mode, cause)
+        return [self._event(Kind.MODE, cause, failsafe)]
 
-    def _change(self, mode: Mode) -> None:
+    def _change(self, mode: Mode, cause: Cause | None = None) -> None:
         old, self.mode = self.mode, mode
         if self.listener is not None:
-            self.listener.mode_changed(old, mode)
+            self.listener.mode_changed(old, mode, cause)
