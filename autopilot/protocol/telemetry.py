@@ -63,7 +63,7 @@ class Snapshot:
     origin: Home | None = None  # the nav frame's origin: x, y of ODOMETRY are metres from here
     armed: bool = False
     mode: Mode = Mode.HOLD
-    system_status: int = MAV.MAV_STATE_STANDBY
+    failsafe_active: bool = False  # a failsafe is in force (HEARTBEAT: MAV_STATE_CRITICAL, as ArduPilot)
     psi_d_rad: float = math.nan
     xtrack_m: float = math.nan
     wp_dist_m: float = math.nan
@@ -101,6 +101,13 @@ class Snapshot:
         )
         if rec.wp_index >= 0:
             self.eso_heading, self.eso_surge = rec.eso_hdg_z3, rec.eso_spd_z2
+
+
+def system_status(s: Snapshot) -> int:
+    """HEARTBEAT's MAV_STATE: CRITICAL while a failsafe is in force, ACTIVE armed, STANDBY disarmed."""
+    if s.failsafe_active:
+        return MAV.MAV_STATE_CRITICAL
+    return MAV.MAV_STATE_ACTIVE if s.armed else MAV.MAV_STATE_STANDBY
 
 
 DEFAULT_INTERVALS_S = {
@@ -168,7 +175,7 @@ class Telemetry:
     # -- builders --------------------------------------------------------------------
     def heartbeat(self, s: Snapshot) -> list:
         base = BASE_CUSTOM | MODE_FLAGS[s.mode] | (MAV.MAV_MODE_FLAG_SAFETY_ARMED if s.armed else 0)
-        return [MAV.MAVLink_heartbeat_message(MAV_TYPE, MAV_AUTOPILOT, base, int(s.mode), s.system_status, 3)]
+        return [MAV.MAVLink_heartbeat_message(MAV_TYPE, MAV_AUTOPILOT, base, int(s.mode), system_status(s), 3)]
 
     def protocol_version(self, s: Snapshot) -> list:
         """MAVLink 2 spoken, 1 understood (QGroundControl falls back to MAVLink 1, signing off, when

@@ -20,7 +20,6 @@ from autopilot.core.vehicle.behaviour import VehicleBehaviour
 from autopilot.core.vehicle.events import Event, Kind
 from autopilot.core.vehicle.requests import HomeSet, ParamsChanged
 from autopilot.core.vehicle.tick import ItemReached, TickInput
-from autopilot.protocol.common import MAV
 from autopilot.protocol.endpoint import VehicleEndpoint
 from autopilot.protocol.telemetry import Snapshot
 from autopilot.runtime.control_log import ControlLog, CornerPathLog
@@ -225,13 +224,7 @@ class Autopilot:
             b.fence_breached,
         )
         s.max_rpm = self.pilot.params["THR_MAX_RPM"]
-        s.system_status = (
-            MAV.MAV_STATE_CRITICAL
-            if b.failsafes.active
-            else MAV.MAV_STATE_ACTIVE
-            if b.vehicle.armed
-            else MAV.MAV_STATE_STANDBY
-        )
+        s.failsafe_active = bool(b.failsafes.active)
         st = self.loop.stats
         s.loop_period_ms = st.last_period_s * 1e3
         s.load_permille = (
