@@ -14,9 +14,10 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from autopilot.config import Params
-from autopilot.core.guidance.sysid import TOTAL_S, Manoeuvre, SysidSettings
+from autopilot.core.guidance.sysid import TOTAL_S
 from autopilot.core.model.hull import Hull
 from autopilot.core.pilot import CONTROL_STEP_S, Pilot
+from autopilot.core.vehicle.modes import SysidRun
 from autopilot.core.vehicle.record import COLUMNS, tick_record
 from autopilot.core.vehicle.thruster_health import HealthFigures, ThrusterHealth
 from sitl.plant.sensors import NavConditions, NavSensor
@@ -64,17 +65,14 @@ def fly_sysid(
     sensor = None if nav.is_ideal else NavSensor(nav, h, seed=seed)
     cur_n, cur_e = env.current_ne(0.0, *scenario.start[:2])
     s = _initial_state(scenario, cur_n, cur_e)
-    nav0 = _nav(0.0, s, cur_n, cur_e)
-    pilot.start_excite(nav0)
-    manoeuvre = Manoeuvre(SysidSettings.from_params(p), 0.0, float(nav0.psi_rad))
-    given = [0.0]  # the surge force the thrusters were asked for on the tick before
+    run = SysidRun(pilot, p, _nav(0.0, s, cur_n, cur_e), 0.0)  # SYSID mode's own run of the manoeuvre
     done = [False]  # the manoeuvre's last excitation said it is over
 
     def step(got, t):
-        ex = manoeuvre.step(t, float(got.psi_rad), given[0])
+        ex = run.excitation(t, float(got.psi_rad))
         done[0] = ex.done
         out = pilot.excite(got, t, ex)
-        given[0] = float(out.mix.tau_u_n)
+        run.flown(out)
         return out
 
     n_max = int(math.ceil((TOTAL_S + 1.0) / h)) + 1

@@ -317,6 +317,26 @@ class AutoMode(VehicleMode):
         self.running = False
 
 
+class SysidRun:
+    """The identification manoeuvre as a pilot flies it, on the vehicle (SysidMode) and in process
+    (sitl.bringup.sysid_flight): begun at a nav sample, each tick's excitation given the surge
+    force the thrusters were given the tick before (the observers' input)."""
+
+    def __init__(self, pilot, params, nav, now: float):
+        self.manoeuvre = Manoeuvre(SysidSettings.from_params(params), now, float(nav.psi_rad))
+        self.origin = (float(nav.x_m), float(nav.y_m))  # where it began (m N, E)
+        self._tau_u = 0.0  # the surge force given on the tick before (N)
+        pilot.start_excite(nav)
+
+    def excitation(self, now: float, psi_rad: float):
+        """This tick's excitation (core.guidance.sysid.Excitation)."""
+        return self.manoeuvre.step(now, psi_rad, self._tau_u)
+
+    def flown(self, out) -> None:
+        """The pilot's step (core.pilot.PilotOutput) that flew it."""
+        self._tau_u = float(out.mix.tau_u_n)
+
+
 class SysidMode(VehicleMode):
     number = Mode.SYSID
     summary = (
@@ -335,34 +355,29 @@ class SysidMode(VehicleMode):
 
     def __init__(self, b):
         super().__init__(b)
-        self.manoeuvre: Manoeuvre | None = None
-        self.origin = (0.0, 0.0)  # where it began (m N, E)
-        self._tau_u = 0.0  # the surge force given on the tick before (N)
+        self.run: SysidRun | None = None
 
     def start(self, inp, out) -> None:
-        nav = inp.nav
-        self.manoeuvre = Manoeuvre(SysidSettings.from_params(self.b.params), inp.now, float(nav.psi_rad))
-        self.origin = (float(nav.x_m), float(nav.y_m))
-        self._tau_u = 0.0
-        self.b.pilot.start_excite(nav)
+        self.run = SysidRun(self.b.pilot, self.b.params, inp.nav, inp.now)
         self.running = True
 
     def follow(self, inp, out) -> None:
-        b, m = self.b, self.manoeuvre
+        b, run = self.b, self.run
         if b.failsafes.active:  # even one that only reports: an excitation is no time to fly on regardless
             out.events += b.vehicle.fall_back(Mode.HOLD, failsafe=min(b.failsafes.active, key=lambda f: f.value))
             return
         nav = inp.nav
-        if math.hypot(float(nav.x_m) - self.origin[0], float(nav.y_m) - self.origin[1]) > m.s.radius_m:
+        x0, y0 = run.origin
+        if math.hypot(float(nav.x_m) - x0, float(nav.y_m) - y0) > run.manoeuvre.s.radius_m:
             out.events += b.vehicle.fall_back(Mode.HOLD, Cause.SYSID_RADIUS)
             return
-        ex = m.step(inp.now, float(nav.psi_rad), self._tau_u)
+        ex = run.excitation(inp.now, float(nav.psi_rad))
         if ex.done:
             self.end(complete=True)
             out.events += b.vehicle.fall_back(Mode.HOLD, Cause.SYSID_COMPLETE)
             return
         p = b.step_pilot(inp, out, ex)
-        self._tau_u = float(p.mix.tau_u_n)
+        run.flown(p)
         if p.active:
             out.command(p)
 
