@@ -81,7 +81,8 @@ from sitl.devices.estimated_nav import MIN_FOM_MS
 from sitl.devices.gps_emulator import UERE_M, GpsEmulator, gga
 from sitl.devices.ugps_emulator import UgpsEmulator
 from sitl.plant.battery import PackSpec
-from sitl.plant.sensors import NavConditions, NavSensor, _inside, scenario_time
+from sitl.plant.scenario_clock import ScenarioClock
+from sitl.plant.sensors import NavConditions, NavSensor, _inside
 from sitl.plant.thrusters import ThrusterSpec, thrust_n
 from sitl.plant.vessel import THRUSTERS, Vessel
 from sitl.scenarios.scenario import Scenario
@@ -198,7 +199,9 @@ class SitlServer:
         self.nav = scenario.nav if nav is None else nav
         self.sensors = sensors
         self.sensor = None if self.nav.is_ideal and sensors is None else NavSensor(self.nav, H)
-        self._start_scenario(None if scenario_clock == "thrust" else 0.0)
+        self.scenario_clock = ScenarioClock(None if scenario_clock == "thrust" else 0.0)
+        if self.sensor is not None:
+            self.sensor.clock = self.scenario_clock  # the nav windows count from the same t = 0
         self.home = home
         self._truth = open(truth_log, "w", buffering=1 << 16) if truth_log else None  # noqa: SIM115 - closed in close()
         if self._truth is not None:
@@ -279,20 +282,14 @@ class SitlServer:
             self.counters["timesync"] = self.counters.get("timesync", 0) + 1
 
     # -- one simulation step ----------------------------------------------------------------
-    def _start_scenario(self, epoch_s: float | None) -> None:
-        """The scenario's t = 0 is sim time ``epoch_s`` (None: not started), for the nav sensor too."""
-        self.epoch_s = epoch_s
-        if self.sensor is not None:
-            self.sensor.epoch = epoch_s
-
     def scenario_t(self, t: float) -> float:
-        """Sim time t (s) on the scenario's clock: from :attr:`epoch_s`, 0 before it is known."""
-        return scenario_time(t, self.epoch_s)
+        """Sim time t (s) on the scenario's clock (sitl.plant.scenario_clock)."""
+        return self.scenario_clock.at(t)
 
     def step(self) -> None:
         t, f = self.t, self.faults
-        if self.epoch_s is None and (self.cmd["port"] or self.cmd["stbd"]):
-            self._start_scenario(t)  # the thrusters are asked to turn: the scenario starts
+        if not self.scenario_clock.started and (self.cmd["port"] or self.cmd["stbd"]):
+            self.scenario_clock.start(t)  # the thrusters are asked to turn: the scenario starts
         t_sc = self.scenario_t(t)
         alive = {name: f.esc_alive(name, t_sc) for name in THRUSTERS}
         # an ESC stops a thruster whose commands stop arriving (command_timeout_s)

@@ -31,6 +31,7 @@ from autopilot.core.geometry.angles import wrap_pi
 from autopilot.core.lanes.elementwise import clip
 from autopilot.schema import Section, convert, number
 from autopilot.types import NavState
+from sitl.plant.scenario_clock import ScenarioClock
 
 # (x, y, psi, u, v, r) rows of the true-state history
 _X, _Y, _PSI, _U, _V, _R = range(6)
@@ -277,7 +278,7 @@ class NavSensor:
         self.walk_sigma = math.radians(c.heading_walk_deg_per_sqrt_s) * math.sqrt(h)
         self.walk = np.zeros(m)
         self.dropouts, self.bottom_lock_lost = c.dropouts, c.bottom_lock_lost
-        self.epoch: float | None = 0.0  # the windows' t = 0 in sim time; None: not yet, every window reads t = 0
+        self.clock = ScenarioClock()  # the windows' t = 0 (a simulator shares its own: sitl.devices.server)
         self.rng = np.random.default_rng(c.seed if seed is None else seed)
         self.noise = noise  # sitl.sim.counter_rng.LaneNoise: each lane's noise from its run index, not from rng
         oldest = float(np.max(self.vel.latency + self.vel.period)), float(np.max(self.att.latency + self.att.period))
@@ -321,7 +322,7 @@ class NavSensor:
 
     def window_t(self, ts: np.ndarray) -> np.ndarray:
         """Sim times ts (s) on the windows' clock (``dropouts``, ``bottom_lock_lost``)."""
-        return scenario_time(ts, self.epoch)
+        return self.clock.at(ts)
 
     def sample(self, truth: NavState) -> NavState:
         """:meth:`observe` for a true NavState (its t_s is the step's time)."""
@@ -384,14 +385,6 @@ class NavSensor:
         if self.noise is None:
             return self.rng.standard_normal((len(streams), self.n))[:, lanes]
         return self.noise.normal(streams, k[lanes], lanes)
-
-
-def scenario_time(t, epoch: float | None):
-    """Sim time t (s; float or array) on a scenario's clock that starts at sim time ``epoch``: 0
-    before it, and while ``epoch`` is None (not started yet)."""
-    if epoch is None:
-        return 0.0 * t
-    return t if epoch == 0.0 else np.maximum(t - epoch, 0.0)
 
 
 def _inside(ts: np.ndarray, windows) -> np.ndarray:

@@ -49,8 +49,8 @@ def _dropout(rows):
 
 def test_the_scenario_starts_with_the_first_thrust_command():
     server, rows = _run("thrust", "scenario-clock-thrust")
-    assert server.epoch_s == pytest.approx(WAIT_S, abs=H)
-    t0 = server.epoch_s
+    assert server.scenario_clock.epoch_s == pytest.approx(WAIT_S, abs=H)
+    t0 = server.scenario_clock.epoch_s
     first, last = _dropout(rows)
     assert first == pytest.approx(t0 + 2.0, abs=1.5 * H) and last == pytest.approx(t0 + 3.0 - H, abs=1.5 * H)
     on = [t for t, _, cn in rows if cn > 0.0]
@@ -61,7 +61,7 @@ def test_the_scenario_starts_with_the_first_thrust_command():
 
 def test_the_simulators_clock_is_kept_on_request():
     server, rows = _run("sitl", "scenario-clock-sitl")
-    assert server.epoch_s == 0.0
+    assert server.scenario_clock.epoch_s == 0.0
     first, last = _dropout(rows)
     assert first == pytest.approx(2.0, abs=1.5 * H) and last == pytest.approx(3.0 - H, abs=1.5 * H)
     assert min(t for t, _, cn in rows if cn > 0.0) == pytest.approx(4.0, abs=1.5 * H)
@@ -72,10 +72,10 @@ def test_a_window_from_zero_is_in_force_while_the_vehicle_waits():
     from sitl.plant.sensors import NavConditions, NavSensor
 
     sensor = NavSensor(NavConditions("x", velocity_rate_hz=10.0, bottom_lock_lost=((0.0, 5.0),)), H)
-    sensor.epoch = None
+    sensor.clock.epoch_s = None
     ok = [sensor.observe(k * H, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0).vel_ok for k in range(200)]
     assert not any(ok[10:])  # 4 s waiting: the window is in force
-    sensor.epoch = 4.0
+    sensor.clock.epoch_s = 4.0
     ok = [sensor.observe(4.0 + k * H, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0).vel_ok for k in range(1, 400)]
     t_back = 4.0 + H * (1 + ok.index(True))
     assert t_back == pytest.approx(4.0 + 5.0, abs=0.1 + 2 * H)  # ... and 5 s of the mission, then lock is back
