@@ -1,7 +1,9 @@
 """The vehicle side of MAVLink in one sans-I/O object: heartbeat, missions, parameters,
 commands, manual control, telemetry. Messages, peers and time in; messages and events out.
 
-The runtime owns the sockets and the clock. It passes every decoded message from a GCS link
+What a command does to the vehicle is protocol.vehicle_commands'; this object routes the
+messages to the protocols (missions, fence, parameters, commands, FTP, logs) and keeps the
+telemetry. The runtime owns the sockets and the clock. It passes every decoded message from a GCS link
 to :meth:`VehicleEndpoint.handle`, calls :meth:`tick` a few times a second (wall time) with
 the latest :class:`~autopilot.protocol.telemetry.Snapshot` and ships the returned
 :class:`~autopilot.protocol.common.Send` messages; the other returned objects are events for
@@ -15,36 +17,25 @@ from __future__ import annotations
 import math
 from dataclasses import replace
 
-from autopilot.core.geometry.geo import Home
 from autopilot.core.mission.geofence import FenceStore
-from autopilot.core.mission.items import clamped_speed
 from autopilot.core.mission.store import MissionStore
-from autopilot.core.vehicle.events import Cause, Event
-from autopilot.core.vehicle.modes import MODES, STICKS_MODE, TARGET_MODE, Mode
+from autopilot.core.vehicle.events import Event
+from autopilot.core.vehicle.modes import STICKS_MODE, TARGET_MODE
 from autopilot.core.vehicle.requests import (
     GuidedTarget,
     HomeSet,
     ManualInput,
     MissionStart,
-    MotorTest,
     ParamsChanged,
     SpeedChange,
 )
 from autopilot.core.vehicle.vehicle_state import Health, VehicleState
 from autopilot.protocol import metadata
 from autopilot.protocol.commands import (
-    ACCEPTED,
-    DENIED,
-    FAILED,
-    TEMPORARILY_REJECTED,
-    UNSUPPORTED,
-    Answer,
     CommandProtocol,
 )
 from autopilot.protocol.common import (
     MAV,
-    MSG_ID_COMPONENT_METADATA,
-    ComponentMetadataMessage,
     Peer,
     Reply,
     Send,
@@ -57,9 +48,9 @@ from autopilot.protocol.logs import LogProtocol, LogSource, NoLogs
 from autopilot.protocol.mission import MissionProtocol
 from autopilot.protocol.param_pack import pack_params
 from autopilot.protocol.params import ParamProtocol, ParamStore
-from autopilot.protocol.telemetry import BUILDERS, Snapshot, Telemetry
+from autopilot.protocol.telemetry import Snapshot, Telemetry
+from autopilot.protocol.vehicle_commands import RC_CENTRE_US, RC_HALF_RANGE_US, VehicleCommands
 
-MODE_NAMES = {int(m): m for m in MODES}  # custom_mode -> Mode, from the mode registry
 # the global frames a go-to point may come in (its altitude is ignored: the vehicle steers in the plane)
 TARGET_FRAMES = frozenset(
     {
@@ -71,18 +62,6 @@ TARGET_FRAMES = frozenset(
         MAV.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT,
     }
 )
-# ArduPilot Rover's other modes, offered by a GCS's mode menu for this MAV_TYPE: refused by name
-ROVER_ONLY_MODES = {
-    1: "ACRO",
-    3: "STEERING",
-    6: "FOLLOW",
-    7: "SIMPLE",
-    8: "DOCK",
-    9: "CIRCLE",
-    12: "SMART_RTL",
-    16: "INITIALISING",
-}
-RC_CENTRE_US, RC_HALF_RANGE_US = 1500.0, 400.0  # ArduPilot's default RC range, 1100-1900 us
 __all__ = ["GuidedTarget", "HomeSet", "ManualInput", "MissionStart", "SpeedChange", "VehicleEndpoint"]
 
 
@@ -105,7 +84,7 @@ class VehicleEndpoint:
             item0 = int(params.params["MIS_ITEM0_HOME"])
         self.missions = MissionProtocol(missions, sysid, compid, item0)
         self.fence = FenceProtocol(fence if fence is not None else FenceStore(), sysid, compid)
-        self.commands = CommandProtocol(self, sysid, compid)
+        self.commands = CommandProtocol(VehicleCommands(self), sysid, compid)
         self.ftp = FtpProtocol(sysid, compid, self._ftp_file)
         self.logs = LogProtocol(logs if logs is not None else NoLogs(), sysid, compid)
         self.telemetry = Telemetry(sysid, compid)
@@ -259,171 +238,9 @@ class VehicleEndpoint:
                 out += statustext(MAV.MAV_SEVERITY_WARNING if it.warning else MAV.MAV_SEVERITY_NOTICE, it.text)
         return Reply(out)
 
-    def _live_health(self) -> Health:
+    def live_health(self) -> Health:
         """:attr:`health` as of the last control tick, with what this endpoint itself knows now:
         a GCS that uploads a mission and starts it in the next breath (MAVSDK does) must not be
         refused "no mission" because the upload landed between two ticks."""
         store = self.missions.store
         return replace(self.health, mission_ready=store.mission.has_waypoints, home_set=store.home is not None)
-
-    # -- CommandTarget ------------------------------------------------------------------
-    def _with_transitions(self, refusal: str | None, transitions: list, extra: tuple = ()) -> Answer:
-        if refusal:
-            return Answer(DENIED if self.health.nav_fresh else TEMPORARILY_REJECTED, refusal)
-        return Answer(ACCEPTED, events=tuple(transitions) + extra, sends=tuple(self.announce(transitions).sends))
-
-    def cmd_arm(self, arm: bool, force: bool) -> Answer:
-        if arm:
-            why, tr = self.vehicle.arm(self._live_health(), force)
-            return self._with_transitions(why, tr)
-        tr = self.vehicle.disarm(Cause.COMMAND)
-        return Answer(ACCEPTED, events=tuple(tr), sends=tuple(self.announce(tr).sends))
-
-    def cmd_set_mode(self, base_mode: int, custom_mode: int) -> Answer:
-        if not base_mode & MAV.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
-            return Answer(DENIED, "set mode: only custom modes (base_mode bit 1) are supported")
-        mode = MODE_NAMES.get(int(custom_mode))
-        if mode is None:
-            name = ROVER_ONLY_MODES.get(int(custom_mode))
-            what = f"{name} is not available on this vehicle" if name else f"unknown mode {custom_mode}"
-            return Answer(DENIED, f"set mode: {what} ({', '.join(f'{m.name} {m.value}' for m in MODES)})")
-        why, tr = self.vehicle.set_mode(mode, self._live_health())
-        if why:
-            return Answer(DENIED, why)
-        extra = (MissionStart(),) if mode is Mode.AUTO and tr else ()
-        return Answer(ACCEPTED, events=tuple(tr) + extra, sends=tuple(self.announce(tr).sends))
-
-    def cmd_mission_start(self, first: int, last: int) -> Answer:
-        """MAV_CMD_MISSION_START: AUTO from item ``first``; 0 0 (QGC, MAVProxy) starts or resumes
-        from the current item, as ArduPilot does."""
-        store = self.missions.store
-        index = None if first <= 0 and last <= 0 else first - self.missions.offset
-        if index is not None and not 0 <= index < len(store.mission):
-            return Answer(DENIED, f"mission start: no item {first}")
-        if not self.vehicle.armed:
-            return Answer(DENIED, "mission start: vehicle disarmed")
-        why, tr = self.vehicle.set_mode(Mode.AUTO, self._live_health())
-        if why:
-            return Answer(DENIED, why)
-        return Answer(ACCEPTED, events=(*tr, MissionStart(index)), sends=tuple(self.announce(tr).sends))
-
-    def cmd_set_mission_current(self, seq: int) -> Answer:
-        out = self.missions.set_current(seq, None)
-        if not out.events:
-            return Answer(DENIED, f"set mission current: no item {seq}")
-        return Answer(ACCEPTED, sends=tuple(out.sends), events=tuple(out.events))
-
-    def cmd_set_home(self, use_current: bool, lat: float, lon: float, alt: float) -> Answer:
-        store = self.missions.store
-        if use_current:
-            nav, origin = self.snapshot.nav, self.snapshot.origin or store.home
-            if nav is None or origin is None or not self.health.nav_fresh:
-                return Answer(TEMPORARILY_REJECTED, "set home: no current position")
-            lat, lon = origin.to_latlon(float(nav.x_m), float(nav.y_m))
-        new = Home(lat, lon, alt)
-        store.home = new
-        return Answer(
-            ACCEPTED,
-            f"Home set to {lat:.7f}, {lon:.7f}",
-            events=(HomeSet(new),),
-            sends=tuple(Send(m) for m in self.telemetry.build(MAV.MAVLINK_MSG_ID_HOME_POSITION, self._snap_home())),
-        )
-
-    def _snap_home(self) -> Snapshot:
-        s = self.snapshot
-        s.home = self.missions.store.home
-        return s
-
-    def cmd_reposition(self, speed: float, lat: float, lon: float) -> Answer:
-        home = self.snapshot.origin or self.missions.store.home
-        if home is None:
-            return Answer(TEMPORARILY_REJECTED, "reposition: no home position yet")
-        if not self.vehicle.armed:
-            return Answer(DENIED, "reposition: vehicle disarmed")
-        why, tr = self.vehicle.set_mode(TARGET_MODE, self._live_health())
-        if why:
-            return Answer(DENIED, why)
-        n, e = home.to_ne(lat, lon)
-        return Answer(ACCEPTED, events=(*tr, GuidedTarget(n, e, speed)), sends=tuple(self.announce(tr).sends))
-
-    def cmd_change_speed(self, speed: float) -> Answer:
-        if speed == -1.0:
-            return Answer(ACCEPTED)
-        if not speed > 0.0:
-            return Answer(DENIED, f"change speed: {speed:g} m/s must be > 0")
-        used = clamped_speed(speed)
-        return Answer(
-            ACCEPTED,
-            f"change speed: {speed:g} m/s clamped to {used:g}" if used < speed else "",
-            events=(SpeedChange(used),),
-        )
-
-    def cmd_rtl(self) -> Answer:
-        why, tr = self.vehicle.set_mode(Mode.RTL, self._live_health())
-        if why:
-            return Answer(DENIED, why)
-        return Answer(ACCEPTED, events=tuple(tr), sends=tuple(self.announce(tr).sends))
-
-    def cmd_request_message(self, msg_id: int, peer: Peer) -> Answer:
-        if msg_id == MSG_ID_COMPONENT_METADATA:  # where the metadata files are (QGC asks at connect)
-            msg = ComponentMetadataMessage(
-                int(self.snapshot.time_s * 1e3),
-                metadata.crc(metadata.general_json()),
-                metadata.uri(metadata.GENERAL_PATH),
-            )
-            return Answer(ACCEPTED, sends=(Send(msg, peer.link),))
-        if msg_id not in BUILDERS:
-            return Answer(UNSUPPORTED, f"request message: {msg_id} not available")
-        snap = self._snap_home()
-        msgs = self.telemetry.build(msg_id, snap)
-        if msg_id == MAV.MAVLINK_MSG_ID_MISSION_CURRENT:
-            msgs = [self.missions.mission_current_message()]
-        if not msgs:
-            return Answer(TEMPORARILY_REJECTED, f"request message: {msg_id} has no data yet")
-        return Answer(ACCEPTED, sends=tuple(Send(m, peer.link) for m in msgs))
-
-    def cmd_get_home_position(self, peer: Peer) -> Answer:
-        """MAV_CMD_GET_HOME_POSITION (deprecated for REQUEST_MESSAGE, still what MAVProxy sends at
-        connect) as ArduPilot answers it (GCS_Common.cpp): FAILED while there is no home, else
-        ACCEPTED with HOME_POSITION. (ArduPilot also sends GPS_GLOBAL_ORIGIN, its EKF's origin;
-        this vehicle's positions are relative to the home: there is no other origin to send.)"""
-        msgs = self.telemetry.build(MAV.MAVLINK_MSG_ID_HOME_POSITION, self._snap_home())
-        if not msgs:
-            return Answer(FAILED, "home position: no home yet")
-        return Answer(ACCEPTED, sends=tuple(Send(m, peer.link) for m in msgs))
-
-    def cmd_set_message_interval(self, msg_id: int, interval_us: float) -> Answer:
-        if not self.telemetry.set_interval(msg_id, interval_us):
-            return Answer(DENIED, f"message interval: {msg_id} is not streamed")
-        return Answer(ACCEPTED)
-
-    def cmd_motor_test(self, motor: int, throttle_type: int, value: float, timeout_s: float, count: int) -> Answer:
-        """MAV_CMD_DO_MOTOR_TEST as ArduPilot Rover numbers the motors of a skid-steer vehicle:
-        1 throttle (both thrusters), 2 steering (port ahead, starboard astern), 3 throttle left
-        (port), 4 throttle right (starboard). Throttle as a percentage (type 0) or PWM (type 1,
-        1100-1900 us around 1500). Disarmed only; bounded by MOT_TEST_MAX (% of full thrust) and
-        MOT_TEST_TMAX (s), said in a STATUSTEXT when it is cut; timeout 0 stops a test."""
-        if self.vehicle.armed:
-            return Answer(DENIED, "motor test: only while disarmed")
-        if count > 1:
-            return Answer(DENIED, "motor test: one motor at a time (motor count 0 or 1)")
-        if throttle_type == MAV.MOTOR_TEST_THROTTLE_PERCENT:
-            pct = value
-        elif throttle_type == MAV.MOTOR_TEST_THROTTLE_PWM:
-            pct = (value - RC_CENTRE_US) / RC_HALF_RANGE_US * 100.0
-        else:
-            return Answer(DENIED, f"motor test: throttle type {throttle_type} not supported (0 percent, 1 PWM)")
-        sides = {1: (1.0, 1.0), 2: (1.0, -1.0), 3: (1.0, 0.0), 4: (0.0, 1.0)}.get(motor)
-        if sides is None:
-            return Answer(DENIED, f"motor test: motor {motor} does not exist (1 throttle, 2 steering, 3 port, 4 stbd)")
-        p = self.params.store.params
-        cap, tmax = p["MOT_TEST_MAX"], p["MOT_TEST_TMAX"]
-        used_pct, used_s = max(-cap, min(cap, pct)), max(0.0, min(tmax, timeout_s))
-        note = []
-        if used_pct != pct:
-            note.append(f"{pct:g} % cut to {used_pct:g} % (MOT_TEST_MAX)")
-        if used_s != timeout_s:
-            note.append(f"{timeout_s:g} s cut to {used_s:g} s (MOT_TEST_TMAX)")
-        frac = used_pct / 100.0
-        test = MotorTest(sides[0] * frac, sides[1] * frac, used_s)
-        return Answer(ACCEPTED, "motor test: " + ", ".join(note) if note else "", events=(test,))

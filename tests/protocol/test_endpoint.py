@@ -683,6 +683,12 @@ def test_a_mission_uploaded_between_two_ticks_can_be_started_at_once():
     ep = endpoint(
         health=Health(nav_fresh=True, thrusters_ok=True, mission_ready=False, home_set=True), mission=Mission(())
     )
-    assert ep.cmd_set_mode(MAV.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, int(Mode.AUTO)).result == MAV.MAV_RESULT_DENIED
+    assert (
+        ep.commands.target.cmd_set_mode(MAV.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, int(Mode.AUTO)).result
+        == MAV.MAV_RESULT_DENIED
+    )
     ep.missions.store.replace(MISSION)  # the upload completes; no tick since
-    assert ep.cmd_set_mode(MAV.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, int(Mode.AUTO)).result == MAV.MAV_RESULT_ACCEPTED
+    assert (
+        ep.commands.target.cmd_set_mode(MAV.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, int(Mode.AUTO)).result
+        == MAV.MAV_RESULT_ACCEPTED
+    )
