@@ -62,6 +62,7 @@ TARGET_FRAMES = frozenset(
         MAV.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT,
     }
 )
+PARAM_FILE = "@PARAM/param.pck"  # every parameter, packed as ArduPilot packs it (protocol.param_pack)
 __all__ = ["GuidedTarget", "HomeSet", "ManualInput", "MissionStart", "SpeedChange", "VehicleEndpoint"]
 
 
@@ -85,7 +86,7 @@ class VehicleEndpoint:
         self.missions = MissionProtocol(missions, sysid, compid, item0)
         self.fence = FenceProtocol(fence if fence is not None else FenceStore(), sysid, compid)
         self.commands = CommandProtocol(VehicleCommands(self), sysid, compid)
-        self.ftp = FtpProtocol(sysid, compid, self._ftp_file)
+        self.ftp = FtpProtocol(sysid, compid, self._ftp_file, lambda: (PARAM_FILE, *metadata.FILES))
         self.logs = LogProtocol(logs if logs is not None else NoLogs(), sysid, compid)
         self.telemetry = Telemetry(sysid, compid)
         self.health = Health()
@@ -99,7 +100,7 @@ class VehicleEndpoint:
         parameter, ArduPilot's packing; ``?withdefaults=1``: with their defaults) and the component
         metadata files (protocol.metadata)."""
         name, _, query = path.lstrip("/").partition("?")
-        if name == "@PARAM/param.pck":
+        if name == PARAM_FILE:
             return pack_params(self.params.store.params, "withdefaults=1" in query.split("&"))
         made = metadata.FILES.get(name)
         return made() if made is not None else None

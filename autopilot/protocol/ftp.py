@@ -12,7 +12,13 @@ metadata files). What MAVProxy's ftp module and ArduPilot's GCS_FTP.cpp do:
 - BurstReadFile(session, offset, size): up to BURST_PACKETS ACKs of min(size, 239) bytes from
   offset, the last with burst_complete; a short packet is the end of the file (MAVProxy reads
   it so); at or past the end, NAK EndOfFile. MAVProxy asks for the next burst from where the
-  last ended.
+  last ended. Each packet of a burst has its own sequence number, the request's + 1, + 2, ...
+  as ArduPilot's GCS_FTP.cpp counts them (MAVSDK drops a reply whose number it has seen).
+- ListDirectory(path, offset): as ArduPilot lists (GCS_FTP.cpp list_dir): entries
+  ``F<name>\t<size>\0`` (a file) and ``D<name>\0`` (a directory), as many as fit in one reply,
+  ``offset`` of them skipped; none left: NAK EndOfFile; a path that is not a directory: NAK
+  FileNotFound. The root holds the virtual directories (``@PARAM``, ``@META``) of the files
+  served.
 - TerminateSession closes the session, ResetSessions all; both ACK.
 - A write, remove or any other request that names a path: NAK FileNotFound (nothing here is
   writable); a read in a session that is not open: NAK InvalidSession; an unknown opcode: NAK
@@ -22,7 +28,7 @@ metadata files). What MAVProxy's ftp module and ArduPilot's GCS_FTP.cpp do:
 from __future__ import annotations
 
 import struct
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 
 from pymavlink import mavftp_op as op
 
@@ -36,7 +42,6 @@ _HEADER = struct.Struct("<HBBBBBBI")  # seq, session, opcode, size, req_opcode, 
 
 _ACKED = {op.OP_TerminateSession, op.OP_ResetSessions}
 _NAMED = {
-    op.OP_ListDirectory,
     op.OP_CreateFile,
     op.OP_RemoveFile,
     op.OP_CreateDirectory,
@@ -50,9 +55,17 @@ _IN_SESSION = {op.OP_ReadFile, op.OP_WriteFile, op.OP_BurstReadFile}
 
 
 class FtpProtocol:
-    def __init__(self, sysid: int = 1, compid: int = 1, files: Callable[[str], bytes | None] = lambda path: None):
+    def __init__(
+        self,
+        sysid: int = 1,
+        compid: int = 1,
+        files: Callable[[str], bytes | None] = lambda path: None,
+        paths: Callable[[], Iterable[str]] = tuple,
+    ):
+        """``files(path)``: a file's bytes (None: no such file); ``paths()``: the paths served, for
+        the listing (``@PARAM/param.pck``: directory ``@PARAM``, file ``param.pck``)."""
         self.sysid, self.compid = sysid, compid
-        self.files = files
+        self.files, self.paths = files, paths
         self._open: dict[int, bytes] = {}  # session -> the file it reads
         self.counters = {"requests": 0, "opened": 0, "bytes": 0}
 
@@ -113,13 +126,48 @@ class FtpProtocol:
             for k in range(BURST_PACKETS):
                 ofs = offset + k * step
                 last = k == BURST_PACKETS - 1 or ofs + step >= len(content)
-                out.append(self._data(ack, content, ofs, step, 1 if last else 0))
+                data = content[ofs : ofs + step]
+                self.counters["bytes"] += len(data)
+                out.append(self._reply(peer, seq + k, session, op.OP_Ack, opcode, data, ofs, 1 if last else 0))
                 if last:
                     break
             return Reply(out)
+        if opcode == op.OP_ListDirectory:
+            path = payload[_HEADER.size : _HEADER.size + size].split(b"\0", 1)[0].decode("utf-8", "replace")
+            entries = self._listing(path)
+            if entries is None:
+                return Reply([nak(ERR_FILE_NOT_FOUND)])
+            data = b""
+            for entry in entries[offset:]:
+                if len(data) + len(entry) > MAX_DATA:
+                    break
+                data += entry
+            if not data:
+                return Reply([self._reply(peer, seq, session, op.OP_Nack, opcode, bytes([ERR_EOF]), offset)])
+            return Reply([ack(data, offset)])
         if opcode in _NAMED:
             return Reply([nak(ERR_FILE_NOT_FOUND)])
         return Reply([nak(ERR_UNKNOWN_COMMAND)])
+
+    def _listing(self, path: str) -> list[bytes] | None:
+        """The entries of directory ``path`` (sorted, directories first), None: not a directory."""
+        want = path.strip("/")
+        dirs, files = set(), {}
+        for p in self.paths():
+            parent, _, name = p.strip("/").rpartition("/")
+            if parent == want:
+                files[name] = p
+            elif want == "" and parent:
+                dirs.add(parent.split("/", 1)[0])
+            elif parent.startswith(want + "/"):
+                dirs.add(parent[len(want) + 1 :].split("/", 1)[0])
+        if not dirs and not files and want != "":
+            return None
+        out = [f"D{d}\0".encode() for d in sorted(dirs)]
+        for name in sorted(files):
+            content = self.files(files[name])
+            out.append(f"F{name}\t{0 if content is None else len(content)}\0".encode())
+        return out
 
     def _data(self, ack, content: bytes, offset: int, step: int, complete: int = 0) -> Send:
         data = content[offset : offset + step]

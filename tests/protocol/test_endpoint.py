@@ -692,3 +692,49 @@ def test_a_mission_uploaded_between_two_ticks_can_be_started_at_once():
         ep.commands.target.cmd_set_mode(MAV.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, int(Mode.AUTO)).result
         == MAV.MAV_RESULT_ACCEPTED
     )
+
+
+def test_each_packet_of_a_burst_has_its_own_sequence_number_as_ardupilot_counts_them():
+    """ArduPilot's GCS_FTP.cpp: the first reply request seq + 1, then + 1 a packet (MAVSDK drops a
+    burst reply whose number it has already seen)."""
+    ep, g = endpoint(), Gcs()
+    path = b"@META/parameter.json"
+    _ftp(ep, g, 100, 3, 4, len(path), 0, path)
+    replies = _ftp(ep, g, 200, 3, 15, 239, 0)
+    assert len(replies) > 2 and [r[0] for r in replies] == [201 + k for k in range(len(replies))]
+    assert [r[4] for r in replies] == [0] * (len(replies) - 1) + [1]  # burst_complete on the last only
+
+
+def test_list_directory_as_ardupilot_lists_it_and_every_listed_file_opens_at_its_size():
+    """ListDirectory (GCS_FTP.cpp list_dir): ``D<name>\\0`` and ``F<name>\\t<size>\\0`` entries, the
+    request's offset entries skipped, NAK EndOfFile when none are left, FileNotFound for a
+    path that is not a directory."""
+    from autopilot.protocol import metadata
+
+    ep, g = endpoint(), Gcs()
+
+    def listing(path: bytes, offset: int = 0):
+        (r,) = _ftp(ep, g, 10, 1, 3, len(path) + 1, offset, path + b"\0")
+        return r
+
+    root = listing(b"/")
+    assert root[2] == 128 and root[3] == 3 and root[6] == b"D@META\0D@PARAM\0"
+    assert listing(b"", 1)[6] == b"D@PARAM\0"  # the root without the slash too; one skipped
+    eof = listing(b"/", 2)
+    assert eof[2] == 129 and eof[6] == bytes([6])
+    meta = listing(b"@META/")
+    entries = [e for e in meta[6].split(b"\0") if e]
+    assert [e.split(b"\t")[0] for e in entries] == [b"Fgeneral.json", b"Fparameter.json"]
+    for e in entries:
+        name, size = e[1:].split(b"\t")
+        assert (
+            int(size)
+            == len(_ftp_get(ep, g, f"@META/{name.decode()}"))
+            == len(metadata.FILES[f"@META/{name.decode()}"]())
+        )
+    (param,) = [e for e in listing(b"@PARAM")[6].split(b"\0") if e]
+    assert param.split(b"\t")[0] == b"Fparam.pck" and int(param.split(b"\t")[1]) == len(
+        _ftp_get(ep, g, "@PARAM/param.pck")
+    )
+    nope = listing(b"@NOPE")
+    assert nope[2] == 129 and nope[6] == bytes([10])
