@@ -143,10 +143,12 @@ def test_mavproxy_lists_and_downloads_a_tlog_that_pymavlink_reads_back(tmp_path)
     assert n == 6000
 
 
-def test_mavproxy_downloads_the_parameters_over_ftp_and_shows_them(tmp_path):
+def test_mavproxy_downloads_the_parameters_over_ftp_shows_them_and_lists_the_files(tmp_path):
     """MAVProxy asks for @PARAM/param.pck?withdefaults=1 at connect; it reads every parameter in
-    one FTP download (it fell back to the paced PARAM_VALUE list while FTP was all NAKs)."""
+    one FTP download (it fell back to the paced PARAM_VALUE list while FTP was all NAKs). Its
+    ``ftp list`` (ListDirectoryWithTime first, then, refused, ListDirectory) sees the files."""
     from autopilot.config import PARAMS
+    from autopilot.protocol import metadata
 
     state = tmp_path / "state"
     port = free_port(1)
@@ -158,5 +160,11 @@ def test_mavproxy_downloads_the_parameters_over_ftp_and_shows_them(tmp_path):
             con.send("param show LOS_DELTA")
             con.expect(r"LOS_DELTA\s+4\.25")
             assert v.endpoint.ftp.counters["opened"] >= 1
+            con.send("ftp list /")
+            con.expect(r"^\s*D @META")
+            con.expect(r"^\s*D @PARAM")
+            con.send("ftp list @META")
+            con.expect(rf"^\s*general\.json\t{len(metadata.general_json())}")
+            con.expect(rf"^\s*parameter\.json\t{len(metadata.parameter_json())}")
         finally:
             con.close()
