@@ -24,9 +24,17 @@ MARKER_OF_FOLDER = {
 }
 
 
-# the two workers (pyproject's addopts) take files in this order: the end-to-end files, a minute or
-# two each, first, so that no long file starts last and runs alone while the other worker idles
-FIRST = ("e2e", "runtime")
+# the two workers (pyproject's addopts) take whole files in this order: the longest first (a
+# minute or two each, measured with --durations), then the other end-to-end files, then the rest,
+# so that no long file starts last and runs alone while the other worker idles
+LONGEST = (
+    "e2e/test_sitl_sysid.py",
+    "e2e/test_sitl_wall_clock.py",
+    "e2e/test_load.py",
+    "e2e/test_sitl_e2e.py",
+    "e2e/test_mavsdk_flight.py",
+)
+FIRST = (*LONGEST, "e2e", "runtime")
 
 
 def pytest_collection_modifyitems(items):
@@ -36,5 +44,10 @@ def pytest_collection_modifyitems(items):
         if folder not in MARKER_OF_FOLDER:
             raise pytest.UsageError(f"{item.nodeid}: a test lives in one of tests/{', tests/'.join(MARKER_OF_FOLDER)}")
         item.add_marker(getattr(pytest.mark, MARKER_OF_FOLDER[folder]))
-    rank = {folder: i for i, folder in enumerate(FIRST)}
-    items.sort(key=lambda it: rank.get(Path(it.fspath).relative_to(here).parts[0], len(FIRST)))
+    rank = {key: i for i, key in enumerate(FIRST)}
+
+    def order(item) -> int:
+        rel = Path(item.fspath).relative_to(here)
+        return rank.get(rel.as_posix(), rank.get(rel.parts[0], len(FIRST)))
+
+    items.sort(key=order)

@@ -49,7 +49,10 @@ def test_mavsdk_lists_the_vehicles_files_and_bursts_one_down_byte_for_byte(tmp_p
     assert (tmp_path / "parameter.json").read_bytes() == metadata.parameter_json()  # 60+ packets, in bursts
 
 
-def test_mavsdk_component_metadata_gets_every_parameters_metadata(tmp_path):
+def test_mavsdk_component_metadata_gets_every_parameters_metadata(tmp_path, monkeypatch):
+    """Through FTP, not MAVSDK's cache: it keeps fetched files in $HOME/.cache/mavsdk (fs_utils.cpp
+    get_cache_directory), here an empty HOME."""
+    monkeypatch.setenv("HOME", str(tmp_path / "home"))
     from mavsdk.asyncio.plugins.component_metadata import ComponentMetadataAsync
     from mavsdk.plugins.component_metadata import MetadataType
 
@@ -65,7 +68,8 @@ def test_mavsdk_component_metadata_gets_every_parameters_metadata(tmp_path):
                 if update.type == MetadataType.PARAMETER:
                     return update
 
-    with VehicleThread([f"udpout:127.0.0.1:{port}"], tmp_path / "state"):
+    with VehicleThread([f"udpout:127.0.0.1:{port}"], tmp_path / "state") as v:
         update = asyncio.run(asyncio.wait_for(gcs(), 60))
+        assert v.endpoint.ftp.counters["opened"] >= 2  # the general file, then the parameter file
     got = json.loads(update.json_metadata)
     assert [p["name"] for p in got["parameters"]] == [s.name for s in PARAMS]
