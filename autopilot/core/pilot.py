@@ -78,7 +78,7 @@ class Pilot:
         self.lanes = lanes  # how a batch runs its lane code (core.lanes.backend); one vehicle ignores it
         self.hull = hull or Hull()  # nominal model, used only by the DSC baseline
         self.params = params or Params()
-        self._pending: Params | None = None
+        self._reengage = False  # controllers rebuilt by a parameter change: engaged at the next step
         self.guidance = WaypointGuidance(self.params, lanes)
         self.station = StationKeeping(self.params)
         self.loitering = False  # keeping station (start_loiter) instead of following waypoints
@@ -97,21 +97,23 @@ class Pilot:
 
     # -- configuration ---------------------------------------------------------------
     def set_params(self, params: Params) -> None:
-        """Use ``params`` from the next step on."""
-        self._pending = params
-
-    def _apply_pending(self, nav: NavState) -> None:
-        new, self._pending = self._pending, None
-        changed = {k for k in new if new[k] != self.params[k]}
-        self.params = new
-        self.guidance.set_params(new)
-        self.station.set_params(new)
-        self.mixer = Mixer(new, self.lanes)
-        self.thrust_lag.set_params(new, self.mixer)
+        """Use ``params`` at once, armed or not (the mixer a motor test or the sticks use, the
+        guidance, the caches); controllers a change rebuilds are engaged at the next step, on its
+        navigation sample."""
+        changed = {k for k in params if params[k] != self.params[k]}
+        self.params = params
+        self.guidance.set_params(params)
+        self.station.set_params(params)
+        self.mixer = Mixer(params, self.lanes)
+        self.thrust_lag.set_params(params, self.mixer)
         self._cache_params()
         if any(k.startswith(_CONTROLLER_PARAMS) for k in changed):
             self._build_controllers()
-            self._engage(nav)
+            self._reengage = True
+
+    def _engage_rebuilt(self, nav: NavState) -> None:
+        self._reengage = False
+        self._engage(nav)
 
     def _cache_params(self) -> None:
         p = self.params  # read once per parameter change, not per step
@@ -203,8 +205,8 @@ class Pilot:
     # -- the step --------------------------------------------------------------------
     def step(self, nav: NavState, t_s: float | None = None) -> PilotOutput:
         """One control step at time ``t_s`` (default: ``nav.t_s``) with the latest nav sample ``nav``."""
-        if self._pending is not None:
-            self._apply_pending(nav)
+        if self._reengage:
+            self._engage_rebuilt(nav)
         h = self.h
         t = nav.t_s if t_s is None else t_s
         timed = self._timed
@@ -275,8 +277,8 @@ class Pilot:
         ``ex.speed_d``, and an open-loop ``ex.tau_r`` / ``ex.tau_u`` replaces a controller's
         output. Both controllers run every step, their observers fed what the thrusters were
         given, so a loop closes again without a bump. One vehicle."""
-        if self._pending is not None:
-            self._apply_pending(nav)
+        if self._reengage:
+            self._engage_rebuilt(nav)
         h, timed = self.h, self._timed
         now = predict_nav(nav, t, self._pred_max) if timed else nav
         seen = nav if timed and self.controller == "ds-adrc" else now

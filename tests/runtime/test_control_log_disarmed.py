@@ -39,3 +39,49 @@ def test_disarmed_ticks_are_logged_only_with_log_disarmed(tmp_path, log_disarmed
             clock.close()
 
     assert asyncio.run(run()) == rows
+
+
+def test_a_parameter_set_while_disarmed_acts_at_once(tmp_path):
+    """LOG_DISARMED set to 1 over MAVLink on a disarmed vehicle starts the log at the next tick,
+    and THR_MAX_N reaches the mixer a motor test and the sticks use (before, the pilot took new
+    parameters in its armed step only)."""
+    from pymavlink.dialects.v20 import common as mavlink
+
+    from autopilot.protocol.common import Peer
+
+    cfg = load_app_config()
+    cfg = with_overrides(
+        cfg,
+        gcs=(f"udpin:127.0.0.1:{free_port()}",),
+        nav=f"udpin:127.0.0.1:{free_port()}",
+        can_interface="virtual",
+        can_channel="log-disarmed-set",
+        can_options={},
+        state_dir=tmp_path / "state",
+        log_dir=tmp_path / "logs",
+    )
+
+    def param_set(app, name: str, value: float, now: float) -> None:
+        msg = mavlink.MAVLink_param_set_message(1, 1, name.encode(), value, mavlink.MAV_PARAM_TYPE_REAL32)
+        app.gcs.dispatch(app.endpoint.handle(msg, Peer(255, 190, 0), now))
+
+    async def run():
+        clock = WallClock()
+        app = Autopilot(cfg, clock)
+        await app.start()
+        try:
+            for k in range(10):
+                app.step(100.0 + 0.02 * k)
+            before = app.control_log.counters["rows"]
+            param_set(app, "LOG_DISARMED", 1.0, 100.2)
+            param_set(app, "THR_MAX_N", 40.0, 100.2)
+            for k in range(10, 20):
+                app.step(100.0 + 0.02 * k)
+            assert not app.endpoint.vehicle.armed
+            return before, app.control_log.counters["rows"], app.pilot.mixer.max_thrust_n
+        finally:
+            await app.close()
+            clock.close()
+
+    before, after, max_thrust = asyncio.run(run())
+    assert (before, after, max_thrust) == (0, 10, 40.0)

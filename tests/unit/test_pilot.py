@@ -28,14 +28,15 @@ def test_mission_drives_forward_and_ends_with_zero_thrust():
     assert out.command.rpm_port == 0.0 and out.command.rpm_stbd == 0.0
 
 
-def test_params_take_effect_on_the_next_step_only():
+def test_params_take_effect_when_set_and_the_next_step_flies_them():
+    """Set between two steps, a parameter acts at once (armed or not: issue 38), so the next step
+    is the first to fly it; a controller rebuilt by it is engaged on that step's navigation."""
     p = Pilot()
     p.start_mission(nav(), [50.0], [0.0])
     p.step(nav(0.0, y=1.0, u=1.0))
-    p.set_params(p.params.replace(LOS_DELTA=2.0))
-    assert p.guidance.delta == 6.0  # not yet
+    p.set_params(p.params.replace(LOS_DELTA=2.0, THR_MAX_N=40.0))
+    assert p.guidance.delta == 2.0 and p.mixer.max_thrust_n == 40.0
     out = p.step(nav(0.02, y=1.0, u=1.0))
-    assert p.guidance.delta == 2.0
     assert out.guidance.alpha == pytest.approx(math.asin(0.5))
 
 
