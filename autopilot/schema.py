@@ -33,6 +33,10 @@ class Section(msgspec.Struct, forbid_unknown_fields=True, frozen=True, kw_only=T
 
     KEY_NOUN: ClassVar[str] = "key"  # what a key is called in messages ("coefficient", "setting")
 
+    def given(self) -> dict[str, Any]:
+        """The fields the file gave (those not None): what overrides the defaults of the value built."""
+        return {k: v for k in self.__struct_fields__ if (v := getattr(self, k)) is not None}
+
 
 def number(lo: float | None = None, hi: float | None = None, unit: str = "", integer: bool = False) -> Any:
     """A number annotation in [lo, hi] (either side open when None), with its unit for messages."""
@@ -45,16 +49,15 @@ def convert(tree: Any, schema: type[T], source: str, prefix: str = "") -> T:
     try:
         out = msgspec.convert({} if tree is None else tree, schema, strict=True)
     except msgspec.ValidationError as exc:
-        raise ConfigError(_message(str(exc), tree, schema, source, prefix)) from None
+        raise ConfigError(_named(source, _where_what(str(exc), tree, schema, prefix))) from None
     bad = _non_finite(out, prefix.rstrip("."))  # keys below the prefix are dotted onto it
     if bad is not None:
-        raise ConfigError((f"{source}: " if source else "") + f"{bad}: expected a finite number")
+        raise ConfigError(_named(source, f"{bad}: expected a finite number"))
     return out
 
 
-def fields_of(schema: type) -> tuple[str, ...]:
-    """The keys a section takes, in declaration order."""
-    return tuple(f.name for f in msgspec.structs.fields(schema))
+def _named(source: str, text: str) -> str:
+    return f"{source}: {text}" if source else text
 
 
 _AT = re.compile(r"^(?P<what>.*?)(?: - at `(?P<key>key` in `)?\$(?P<path>[^`]*)`)?$", re.S)
@@ -67,10 +70,6 @@ _KIND = {
     "array": "a list",
     "null": "null",
 }
-
-
-def _message(text: str, tree: Any, schema: type, source: str, prefix: str) -> str:
-    return (f"{source}: " if source else "") + _where_what(text, tree, schema, prefix)
 
 
 def _where_what(text: str, tree: Any, schema: type, prefix: str) -> str:

@@ -33,9 +33,6 @@ class ThrustersSection(Section):
     dead_band_rpm: number(0.0, unit="rpm") | None = None
     spin_down_s: number(0.0, unit="s") | None = None
 
-    def given(self) -> dict[str, float]:
-        return {k: getattr(self, k) for k in self.__struct_fields__ if getattr(self, k) is not None}
-
 
 class VehicleFile(Section):
     """The file's shape."""

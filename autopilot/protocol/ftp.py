@@ -121,14 +121,12 @@ class FtpProtocol:
                 )
             step = min(size or MAX_DATA, MAX_DATA)
             if opcode == op.OP_ReadFile:
-                return Reply([self._data(ack, content, offset, step)])
+                return Reply([self._data(peer, seq, session, opcode, content, offset, step)])
             out = []
             for k in range(BURST_PACKETS):
                 ofs = offset + k * step
                 last = k == BURST_PACKETS - 1 or ofs + step >= len(content)
-                data = content[ofs : ofs + step]
-                self.counters["bytes"] += len(data)
-                out.append(self._reply(peer, seq + k, session, op.OP_Ack, opcode, data, ofs, 1 if last else 0))
+                out.append(self._data(peer, seq + k, session, opcode, content, ofs, step, 1 if last else 0))
                 if last:
                     break
             return Reply(out)
@@ -169,10 +167,13 @@ class FtpProtocol:
             out.append(f"F{name}\t{0 if content is None else len(content)}\0".encode())
         return out
 
-    def _data(self, ack, content: bytes, offset: int, step: int, complete: int = 0) -> Send:
+    def _data(
+        self, peer: Peer, seq: int, session: int, req_opcode: int, content: bytes, offset: int, step: int, complete=0
+    ) -> Send:
+        """An ACK with ``step`` bytes of ``content`` from ``offset``, answering request ``seq``."""
         data = content[offset : offset + step]
         self.counters["bytes"] += len(data)
-        return ack(data, offset, complete)
+        return self._reply(peer, seq, session, op.OP_Ack, req_opcode, data, offset, complete)
 
     def _reply(
         self,

@@ -20,7 +20,7 @@ from autopilot.runtime.links import LinkSpec
 from autopilot.schema import Section, convert, number
 from autopilot.vehicle_file import load_vehicle_file
 from drivers.can_codec import CanCodecSection
-from drivers.sensor_nav import DVL_PORT, SensorNavSettings
+from drivers.sensor_nav import SensorNavSettings
 from drivers.timesync import TIME_MODES
 from drivers.ugps import UgpsError, parse_url
 
@@ -91,34 +91,35 @@ class OriginSection(Section):
     alt: number(-12000.0, 10000.0, unit="m") = 0.0
 
 
+# what a section does not give, drivers.sensor_nav.SensorNavSettings (and the estimator's settings) default
 class AhrsSection(Section):
-    sysid: number(0, 255, integer=True) = 0
-    yaw_offset_deg: Degrees = 0.0
+    sysid: number(0, 255, integer=True) | None = None
+    yaw_offset_deg: Degrees | None = None
 
 
 class DvlSection(Section):
     host: str
-    port: number(1, 65535, integer=True) = DVL_PORT
-    mount_yaw_deg: Degrees = 0.0
+    port: number(1, 65535, integer=True) | None = None
+    mount_yaw_deg: Degrees | None = None
     max_fom_ms: number(0.001, 10.0, unit="m/s") | None = None
 
 
 class GpsSection(Section):
     link: Link
-    uere_m: number(0.01, 100.0, unit="m") = 2.5
+    uere_m: number(0.01, 100.0, unit="m") | None = None
 
 
 class UgpsSection(Section):
     url: str = ""
-    rate_hz: number(0.1, 50.0, unit="Hz") = 4.0
-    latency_s: number(0.0, 10.0, unit="s") = 1.5
+    rate_hz: number(0.1, 50.0, unit="Hz") | None = None
+    latency_s: number(0.0, 10.0, unit="s") | None = None
     depth_m: number(0.0, 1000.0, unit="m") | None = None
 
 
 class UsblSection(Section):
     link: Link
-    sigma_m: number(0.01, 100.0, unit="m") = 2.0
-    latency_s: number(0.0, 10.0, unit="s") = 1.0
+    sigma_m: number(0.01, 100.0, unit="m") | None = None
+    latency_s: number(0.0, 10.0, unit="s") | None = None
 
 
 class EstimatorSection(Section):
@@ -128,7 +129,7 @@ class EstimatorSection(Section):
     velocity_sigma_ms: Sigma | None = None
     lock_timeout_s: number(0.05, 60.0, unit="s") | None = None
     lost_sigma_ms: Sigma | None = None
-    initial_sigma_m: number(0.0, 1e5, unit="m") = 0.0
+    initial_sigma_m: number(0.0, 1e5, unit="m") | None = None
     current_sigma_ms: Sigma | None = None
     current_walk_ms: Sigma | None = None
     water_sigma_ms: Sigma | None = None
@@ -206,7 +207,7 @@ class NavTimeSettings:
 def _navigation(nav: NavigationSection, src: str) -> SensorNavSettings:
     """The sensors' settings from the ``navigation:`` section; errors name the field."""
     where = f"{src}: navigation"
-    ahrs, dvl, gps, ugps, usbl = nav.ahrs or AhrsSection(), nav.dvl, nav.gps, nav.ugps, nav.usbl
+    ahrs, dvl, gps, ugps, usbl = nav.ahrs, nav.dvl, nav.gps, nav.ugps, nav.usbl
     if gps is not None:
         _link(gps.link, f"{where}.gps.link")
     if usbl is not None:
@@ -218,32 +219,31 @@ def _navigation(nav: NavigationSection, src: str) -> SensorNavSettings:
             raise ConfigError(f"{where}.ugps.url: {exc}") from None
     if nav.source == "sensors" and dvl is None:
         raise ConfigError(f"{where}.dvl: source 'sensors' needs a DVL (navigation.dvl.host)")
-    u, b, est = ugps or UgpsSection(), usbl or UsblSection(link=""), nav.estimator or EstimatorSection()
-    given = {k: getattr(est, k) for k in ("velocity_sigma_ms", "lock_timeout_s", "lost_sigma_ms", *WALKS)}
-    if est.heading_sigma_deg is not None:
-        given["heading_sigma_rad"] = math.radians(est.heading_sigma_deg)
-    if dvl is not None and dvl.max_fom_ms is not None:
-        given["max_fom_ms"] = dvl.max_fom_ms
-    return SensorNavSettings(
-        ahrs_sysid=ahrs.sysid,
-        ahrs_yaw_offset_rad=math.radians(ahrs.yaw_offset_deg),
-        dvl_host=dvl.host if dvl else None,
-        dvl_port=dvl.port if dvl else DVL_PORT,
-        gps_link=gps.link if gps else None,
-        gps_uere_m=gps.uere_m if gps else GpsSection(link="").uere_m,
-        initial_sigma_m=est.initial_sigma_m,
-        ugps_url=ugps.url if ugps else None,
-        ugps_rate_hz=u.rate_hz,
-        ugps_latency_s=u.latency_s,
-        ugps_depth_m=u.depth_m,
-        usbl_link=usbl.link if usbl else None,
-        usbl_sigma_m=b.sigma_m,
-        usbl_latency_s=b.latency_s,
-        estimator=EstimatorSettings(
-            mount_yaw_rad=math.radians(dvl.mount_yaw_deg if dvl else 0.0),
-            **{k: v for k, v in given.items() if v is not None},
-        ),
+    # what is given, under SensorNavSettings' and EstimatorSettings' names (in radians); the rest
+    # their defaults. The devices' keys are SensorNavSettings' less the prefix (gps.uere_m: gps_uere_m)
+    kw = {
+        f"{name}_{k}": v
+        for name, s in (("gps", gps), ("ugps", ugps), ("usbl", usbl))
+        if s
+        for k, v in s.given().items()
+    }
+    a, d = ahrs.given() if ahrs else {}, dvl.given() if dvl else {}
+    e = nav.estimator.given() if nav.estimator else {}
+    renamed = (
+        (a, "sysid", kw, "ahrs_sysid", None),
+        (a, "yaw_offset_deg", kw, "ahrs_yaw_offset_rad", math.radians),
+        (d, "host", kw, "dvl_host", None),
+        (d, "port", kw, "dvl_port", None),
+        (e, "initial_sigma_m", kw, "initial_sigma_m", None),
+        (d, "mount_yaw_deg", e, "mount_yaw_rad", math.radians),
+        (d, "max_fom_ms", e, "max_fom_ms", None),
+        (e, "heading_sigma_deg", e, "heading_sigma_rad", math.radians),
     )
+    for src, key, dst, name, to in renamed:
+        if key in src:
+            v = src.pop(key)
+            dst[name] = v if to is None else to(v)
+    return SensorNavSettings(**kw, estimator=EstimatorSettings(**e))
 
 
 def _user_file(path: str | Path) -> dict:

@@ -27,12 +27,6 @@ class ScenarioClock:
     def at(self, t):
         """Sim time t (s; float or array) on the scenario's clock: 0 before the epoch, and while it
         is not known."""
-        return scenario_time(t, self.epoch_s)
-
-
-def scenario_time(t, epoch: float | None):
-    """Sim time t (s; float or array) on a clock that starts at sim time ``epoch``: 0 before it,
-    and while ``epoch`` is None (not started yet)."""
-    if epoch is None:
-        return 0.0 * t
-    return t if epoch == 0.0 else np.maximum(t - epoch, 0.0)
+        if self.epoch_s is None:
+            return 0.0 * t
+        return t if self.epoch_s == 0.0 else np.maximum(t - self.epoch_s, 0.0)

@@ -123,16 +123,20 @@ class NavSection(Section):
 
 
 def nav_conditions(value: Any, where: str = "nav") -> NavConditions:
-    """A preset name, or a mapping ``{preset: NAME, <field>: value, ...}``; errors name ``where`` and the field."""
+    """A preset name, or a mapping ``{preset: NAME, <field>: value, ...}`` (or a NavSection a file's
+    schema already made of it); errors name ``where`` and the field."""
     if value is None:
         return IDEAL
     if isinstance(value, str):
         return _preset(value, where)
-    if not isinstance(value, dict):
+    if isinstance(value, NavSection):
+        nav = value
+    elif isinstance(value, dict):
+        nav = convert(value, NavSection, "", f"{where}.")
+    else:
         raise ConfigError(f"{where}: expected a preset name ({', '.join(PRESETS)}) or a mapping")
-    nav = convert(value, NavSection, "", f"{where}.")
     base = _preset(nav.preset, f"{where}.preset") if nav.preset is not None else IDEAL
-    kw: dict[str, Any] = {k: getattr(nav, k) for k in nav.__struct_fields__ if getattr(nav, k) is not None}
+    kw: dict[str, Any] = nav.given()
     kw.pop("preset", None)
     kw["name"] = nav.name or (base.name if nav.preset is not None else "custom")
     for key in _WINDOWS:

@@ -156,7 +156,7 @@ def scenario_from_mapping(d: Any, source: str = "scenario") -> Scenario:
         faults={}
         if faults is None
         else {"nav_dropout": list(faults.nav_dropout), "esc_dead": dict(faults.esc_dead), "can_drop": faults.can_drop},
-        nav=nav_conditions(d.get("nav"), f"{source}: nav"),
+        nav=nav_conditions(f.nav, f"{source}: nav"),
         thrusters=ThrusterSpec.from_settings(f.thrusters.given(), source) if f.thrusters else ThrusterSpec(),
         source=source,
     )

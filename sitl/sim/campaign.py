@@ -123,7 +123,7 @@ def _dist(v: Any, where: str, lo: float | None = None) -> Dist:
         if lo is not None and v < lo:
             raise ConfigError(f"{where}: must be >= {lo:g}, got {v!r}")
         return Dist("const", v)
-    given = [(k, getattr(v, k)) for k in v.__struct_fields__ if getattr(v, k) is not None]
+    given = list(v.given().items())
     if len(given) != 1:
         raise ConfigError(
             f"{where}: expected a number or one of {{uniform: [a, b]}}, {{normal: [mean, sd]}}, "

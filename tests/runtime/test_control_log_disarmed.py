@@ -10,20 +10,25 @@ from autopilot.runtime.loop import WallClock
 from autopilot.runtime.settings import load_app_config, with_overrides
 
 
-@pytest.mark.parametrize("log_disarmed,rows", [(0, 0), (1, 25)])
-def test_disarmed_ticks_are_logged_only_with_log_disarmed(tmp_path, log_disarmed, rows):
+def _config(tmp_path, can_channel: str, **params):
+    """The shipped configuration on free loopback ports and a virtual CAN bus, files in tmp_path."""
     cfg = load_app_config()
-    cfg = with_overrides(
+    return with_overrides(
         cfg,
         gcs=(f"udpin:127.0.0.1:{free_port()}",),
         nav=f"udpin:127.0.0.1:{free_port()}",
         can_interface="virtual",
-        can_channel=f"log-disarmed-{log_disarmed}",
+        can_channel=can_channel,
         can_options={},
         state_dir=tmp_path / "state",
         log_dir=tmp_path / "logs",
-        params=cfg.params.replace(LOG_DISARMED=log_disarmed),
+        params=cfg.params.replace(**params),
     )
+
+
+@pytest.mark.parametrize("log_disarmed,rows", [(0, 0), (1, 25)])
+def test_disarmed_ticks_are_logged_only_with_log_disarmed(tmp_path, log_disarmed, rows):
+    cfg = _config(tmp_path, f"log-disarmed-{log_disarmed}", LOG_DISARMED=log_disarmed)
 
     async def run():
         clock = WallClock()
@@ -49,17 +54,7 @@ def test_a_parameter_set_while_disarmed_acts_at_once(tmp_path):
 
     from autopilot.protocol.common import Peer
 
-    cfg = load_app_config()
-    cfg = with_overrides(
-        cfg,
-        gcs=(f"udpin:127.0.0.1:{free_port()}",),
-        nav=f"udpin:127.0.0.1:{free_port()}",
-        can_interface="virtual",
-        can_channel="log-disarmed-set",
-        can_options={},
-        state_dir=tmp_path / "state",
-        log_dir=tmp_path / "logs",
-    )
+    cfg = _config(tmp_path, "log-disarmed-set")
 
     def param_set(app, name: str, value: float, now: float) -> None:
         msg = mavlink.MAVLink_param_set_message(1, 1, name.encode(), value, mavlink.MAV_PARAM_TYPE_REAL32)

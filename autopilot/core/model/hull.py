@@ -97,7 +97,7 @@ class Hull:
 
     @classmethod
     def from_section(cls, h: HullSection, source: str = "vehicle file", prefix: str = "hull.") -> Hull:
-        kw: dict[str, Any] = {k: getattr(h, k) for k in h.__struct_fields__ if getattr(h, k) is not None}
+        kw: dict[str, Any] = h.given()
         if "current_coriolis" in kw:
             kw["paper_current_term"] = kw.pop("current_coriolis") == "paper"
         hull = cls(**kw)

@@ -134,7 +134,7 @@ class VehicleBehaviour:
         if self.current.takes_target:  # a target is for the GUIDED it was sent in
             self.current.go_to(req)
 
-    def _speed_change(self, req: SpeedChange, now: float):  # on the latest set: one still pending for the pilot is kept
+    def _speed_change(self, req: SpeedChange, now: float):  # on the latest set, as every other change
         self.params = self.params.replace(WP_SPEED=req.speed_ms)
         self.pilot.set_params(self.params)
 
