@@ -225,6 +225,47 @@
       <param humanName="ESO Euler substeps per control step" name="ADS_ESO_SUB" documentation="ESO Euler substeps per control step. YAML: ds_adrc.surge.eso_substeps." user="Standard">
         <field name="Range">1 64</field>
       </param>
+      <param humanName="Depth TD speed factor r" name="ADZ_TD_R" documentation="Depth TD speed factor r (largest acceleration). YAML: ds_adrc.depth.td_r." user="Standard">
+        <field name="Range">0.001 10</field>
+        <field name="Units">m/s^2</field>
+      </param>
+      <param humanName="Depth TD filter step h0 of fhan" name="ADZ_TD_H" documentation="Depth TD filter step h0 of fhan. YAML: ds_adrc.depth.td_h." user="Standard">
+        <field name="Range">0.001 1</field>
+        <field name="Units">s</field>
+      </param>
+      <param humanName="Depth ESO fal linear band delta" name="ADZ_DELTA" documentation="Depth ESO fal linear band delta. YAML: ds_adrc.depth.fal_delta." user="Standard">
+        <field name="Range">0.0001 10</field>
+        <field name="Units">m</field>
+      </param>
+      <param humanName="Depth ESO gain beta1" name="ADZ_BETA1" documentation="Depth ESO gain beta1 (bandwidth 2 rad/s: 3 w). YAML: ds_adrc.depth.beta1." user="Standard">
+        <field name="Range">0 100000</field>
+        <field name="Units">1/s</field>
+      </param>
+      <param humanName="Depth ESO gain beta2" name="ADZ_BETA2" documentation="Depth ESO gain beta2 (3 w^2 delta^0.5). YAML: ds_adrc.depth.beta2." user="Standard">
+        <field name="Range">0 1e+06</field>
+      </param>
+      <param humanName="Depth ESO gain beta3" name="ADZ_BETA3" documentation="Depth ESO gain beta3 (w^3 delta^0.75). YAML: ds_adrc.depth.beta3." user="Standard">
+        <field name="Range">0 1e+07</field>
+      </param>
+      <param humanName="Heave input gain b0 = 1/(m - Z_wdot)" name="ADZ_B0" documentation="Heave input gain b0 = 1/(m - Z_wdot) (model: 1/78.4 kg). YAML: ds_adrc.depth.b0." user="Standard">
+        <field name="Range">1e-05 10</field>
+        <field name="Units">m/s^2/N</field>
+      </param>
+      <param humanName="Depth first surface gain" name="ADZ_K1" documentation="Depth first surface gain. YAML: ds_adrc.depth.k1." user="Standard">
+        <field name="Range">0 100</field>
+        <field name="Units">1/s</field>
+      </param>
+      <param humanName="Heave-rate second surface gain" name="ADZ_K2" documentation="Heave-rate second surface gain. YAML: ds_adrc.depth.k2." user="Standard">
+        <field name="Range">0 100</field>
+        <field name="Units">1/s</field>
+      </param>
+      <param humanName="Depth DSC filter time constant" name="ADZ_TAU" documentation="Depth DSC filter time constant. YAML: ds_adrc.depth.tau." user="Standard">
+        <field name="Range">0.001 10</field>
+        <field name="Units">s</field>
+      </param>
+      <param humanName="Depth ESO Euler substeps per step" name="ADZ_ESO_SUB" documentation="Depth ESO Euler substeps per step. YAML: ds_adrc.depth.eso_substeps." user="Standard">
+        <field name="Range">1 64</field>
+      </param>
     </parameters>
     <parameters name="dsc">
       <param humanName="DSC first heading surface gain" name="DSC_K11" documentation="DSC first heading surface gain. YAML: dsc.k11." user="Standard">
@@ -292,8 +333,32 @@
         <field name="Range">0 500</field>
         <field name="Units">N</field>
       </param>
+      <param humanName="Depth error to desired heave rate" name="PIDZ_POS_P" documentation="Depth error to desired heave rate. YAML: pid.depth.position_p." user="Standard">
+        <field name="Range">0 10</field>
+        <field name="Units">1/s</field>
+      </param>
+      <param humanName="Heave-rate error to force" name="PIDZ_VEL_P" documentation="Heave-rate error to force. YAML: pid.depth.velocity_p." user="Standard">
+        <field name="Range">0 5000</field>
+        <field name="Units">N s/m</field>
+      </param>
+      <param humanName="Heave-rate integrator" name="PIDZ_VEL_I" documentation="Heave-rate integrator (holds the net buoyancy). YAML: pid.depth.velocity_i." user="Standard">
+        <field name="Range">0 5000</field>
+        <field name="Units">N/m</field>
+      </param>
+      <param humanName="Heave integrator limit" name="PIDZ_IMAX" documentation="Heave integrator limit. YAML: pid.depth.imax_n." user="Standard">
+        <field name="Range">0 100</field>
+        <field name="Units">N</field>
+      </param>
+      <param humanName="Low-pass of the heave rate differenced" name="PIDZ_VEL_TAU" documentation="Low-pass of the heave rate differenced. YAML: pid.depth.velocity_filter_s." user="Standard">
+        <field name="Range">0 5</field>
+        <field name="Units">s</field>
+      </param>
     </parameters>
     <parameters name="failsafe">
+      <param humanName="A depth older than this is stale" name="FS_DEPTH_TOUT" documentation="A depth older than this is stale: the vertical thruster stops, depth modes are refused. YAML: failsafe.depth_timeout_s." user="Standard">
+        <field name="Range">0.1 10</field>
+        <field name="Units">s</field>
+      </param>
       <param humanName="Navigation older than this" name="FS_NAV_TOUT" documentation="Navigation older than this: thrusters stop, mode HOLD. YAML: failsafe.nav_timeout_s." user="Standard">
         <field name="Range">0.05 10</field>
         <field name="Units">s</field>
@@ -444,8 +509,35 @@
       <param humanName="Specific gravity of the water for depth from pressure" name="BARO_SPEC_GRAV" documentation="Specific gravity of the water for depth from pressure: 1.0 fresh, 1.024 salt (ArduSub's parameter; density = 1000 kg/m^3 x it). YAML: depth.specific_gravity." user="Standard">
         <field name="Range">0.9 1.1</field>
       </param>
+      <param humanName="Depth controller" name="DEPTH_CTRL" documentation="Depth controller: DS-ADRC (the paper's structure in heave) or a PID. YAML: depth.controller." user="Standard">
+        <field name="Range">0 1</field>
+        <values>
+          <value code="0">ds-adrc</value>
+          <value code="1">pid</value>
+        </values>
+      </param>
+      <param humanName="Fastest descent the depth reference asks" name="DEPTH_SPD_DN" documentation="Fastest descent the depth reference asks. YAML: depth.descent_speed_ms." user="Standard">
+        <field name="Range">0.01 1</field>
+        <field name="Units">m/s</field>
+      </param>
+      <param humanName="Fastest ascent the depth reference asks" name="DEPTH_SPD_UP" documentation="Fastest ascent the depth reference asks. YAML: depth.ascent_speed_ms." user="Standard">
+        <field name="Range">0.01 1</field>
+        <field name="Units">m/s</field>
+      </param>
+      <param humanName="Deepest a mission" name="DEPTH_MAX" documentation="Deepest a mission, target or hold may ask (m). YAML: depth.max_depth_m." user="Standard">
+        <field name="Range">0.5 1000</field>
+        <field name="Units">m</field>
+      </param>
     </parameters>
     <parameters name="mixer">
+      <param humanName="Thrust of the vertical thruster at full RPM" name="THR_V_MAX_N" documentation="Thrust of the vertical thruster at full RPM. YAML: mixer.vertical_max_thrust_n. Cannot change while armed." user="Standard">
+        <field name="Range">1 1000</field>
+        <field name="Units">N</field>
+      </param>
+      <param humanName="RPM limit of the vertical thruster" name="THR_V_MAX_RPM" documentation="RPM limit of the vertical thruster. YAML: mixer.vertical_max_rpm. Cannot change while armed." user="Standard">
+        <field name="Range">1 20000</field>
+        <field name="Units">rpm</field>
+      </param>
       <param humanName="Lateral distance of each thruster from the centreline" name="MIX_ARM" documentation="Lateral distance of each thruster from the centreline. YAML: mixer.arm_m. Cannot change while armed." user="Standard">
         <field name="Range">0.01 2</field>
         <field name="Units">m</field>

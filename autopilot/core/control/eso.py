@@ -169,8 +169,15 @@ def fal(e: Value, alpha: float, delta: float) -> Value:
     return where(a <= delta, e * delta ** (alpha - 1.0), p * sign(e))
 
 
+def _same(x: Value) -> Value:
+    return x
+
+
 class HeadingESO:
-    """Third-order ESO (eq. 14): z1 ~ psi (rad), z2 ~ r (rad/s), z3 ~ total disturbance (rad/s^2)."""
+    """Third-order ESO (eq. 14): z1 ~ psi (rad), z2 ~ r (rad/s), z3 ~ total disturbance (rad/s^2).
+
+    ``angular=False`` makes it the same observer of a quantity that is not an angle (depth, m):
+    nothing is wrapped (the depth loop, core.control.depth)."""
 
     __slots__ = (
         "beta1",
@@ -186,6 +193,8 @@ class HeadingESO:
         "t_obs",
         "scale",
         "lanes",
+        "wrap",
+        "compiled",
     )
 
     def __init__(
@@ -197,8 +206,11 @@ class HeadingESO:
         delta: float,
         substeps: int = 4,
         lanes: LaneBackend = REFERENCE,
+        angular: bool = True,
     ):
         self.lanes = lanes
+        self.wrap = wrap_pi if angular else _same
+        self.compiled = angular  # the compiled kernels wrap: an angle's only
         self.beta1, self.beta2, self.beta3 = beta1, beta2, beta3
         self.b0, self.delta, self.substeps = b0, delta, int(substeps)
         self.scale: Value = 1.0  # on the bandwidth: the gains used are beta1 s, beta2 s^2, beta3 s^3
@@ -232,10 +244,11 @@ class HeadingESO:
         if not any_true(new):
             return
         y0 = self.y_prev
-        slope, end = _slope_and_end(new, wrap_pi(psi - y0), t_meas, t0)  # rad/s between the two samples
+        wrap = self.wrap
+        slope, end = _slope_and_end(new, wrap(psi - y0), t_meas, t0)  # rad/s between the two samples
         z1, z2, z3 = _catch_up(
             self._piece,
-            (y0 + wrap_pi(self.z1 - y0), self.z2, self.z3),
+            (y0 + wrap(self.z1 - y0), self.z2, self.z3),
             y0,
             slope,
             new,
@@ -243,10 +256,10 @@ class HeadingESO:
             end,
             inputs,
             self.substeps,
-            self.lanes.heading_catch_up,
+            self.lanes.heading_catch_up if self.compiled else None,
             (*self.gains(), self.b0, self.delta),
         )
-        self.z1, self.z2, self.z3 = wrap_pi(z1), z2, z3
+        self.z1, self.z2, self.z3 = wrap(z1), z2, z3
         self.y_prev = psi if new is True else where(new, psi, y0)
         self.t_obs = end
 
@@ -267,13 +280,15 @@ class HeadingESO:
         """Without samples: carry the estimate open-loop to t (s) in ``lanes``; the next sample is
         then compared with this estimate rather than with a sample from before the gap."""
         z1, z2 = predict_chain(self.z1, self.z2, self.z3, self.b0, self.t_obs, t, inputs, self.lanes)
-        self.z1, self.z2 = where(lanes, wrap_pi(z1), self.z1), where(lanes, z2, self.z2)
+        self.z1, self.z2 = where(lanes, self.wrap(z1), self.z1), where(lanes, z2, self.z2)
         self.y_prev, self.t_obs = where(lanes, self.z1, self.y_prev), where(lanes, t, self.t_obs)
 
     def update(self, psi: Value, u: Value, h: float) -> None:
         """Assimilate heading ``psi`` (rad); ``u`` (N m) was applied since the previous sample."""
         b1, b2, b3 = self.gains()
-        if self.lanes.heading_update is not None and on_lanes(self.z1) and not np.ndim(b1):  # lanes, one set of gains
+        if (
+            self.compiled and self.lanes.heading_update is not None and on_lanes(self.z1) and not np.ndim(b1)
+        ):  # lanes, one set of gains
             self.z1, self.z2, self.z3 = self.lanes.heading_update(
                 self.z1, self.z2, self.z3, self.y_prev, psi, u, h, b1, b2, b3, self.b0, self.delta, self.substeps
             )
@@ -282,8 +297,9 @@ class HeadingESO:
         n = self.substeps
         hs = h / n
         y0 = self.y_prev
-        dy = wrap_pi(psi - y0) / n  # per substep; within one tick psi moves far less than pi
-        z1 = y0 + wrap_pi(self.z1 - y0)  # unwrapped next to the samples
+        wrap = self.wrap
+        dy = wrap(psi - y0) / n  # per substep; within one tick psi moves far less than pi
+        z1 = y0 + wrap(self.z1 - y0)  # unwrapped next to the samples
         z2, z3 = self.z2, self.z3
         bu = self.b0 * u
         for j in range(n):
@@ -291,7 +307,7 @@ class HeadingESO:
             fe = fal(e, 0.5, self.delta)
             fe1 = fal(e, 0.25, self.delta)
             z1, z2, z3 = (z1 + hs * (z2 - b1 * e), z2 + hs * (z3 - b2 * fe + bu), z3 - hs * b3 * fe1)
-        self.z1, self.z2, self.z3 = wrap_pi(z1), z2, z3
+        self.z1, self.z2, self.z3 = wrap(z1), z2, z3
         self.y_prev = psi
 
     def discrete_matrix(self, h: float) -> np.ndarray:

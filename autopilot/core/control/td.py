@@ -28,19 +28,28 @@ class TrackingDifferentiator:
 
     ``angular=True`` wraps the error to (-pi, pi] and keeps v1 wrapped, so a target crossing
     +/-180 deg is approached the short way round. ``rate_max`` > 0 bounds |v2| (a turn-rate
-    limit: fhan then decelerates from the limited rate; 0 = unbounded, as eq. 12).
+    limit: fhan then decelerates from the limited rate; 0 = unbounded, as eq. 12);
+    ``rate_min`` < 0, if given, bounds v2 from below instead of -rate_max (a depth reference
+    that descends and ascends at different speeds).
     """
 
-    __slots__ = ("r", "h0", "angular", "rate_max", "v1", "v2", "lanes")
+    __slots__ = ("r", "h0", "angular", "rate_max", "rate_min", "v1", "v2", "lanes")
 
     def __init__(
-        self, r: float, h0: float, angular: bool = False, rate_max: float = 0.0, lanes: LaneBackend = REFERENCE
+        self,
+        r: float,
+        h0: float,
+        angular: bool = False,
+        rate_max: float = 0.0,
+        lanes: LaneBackend = REFERENCE,
+        rate_min: float | None = None,
     ):
         self.lanes = lanes
         self.r = r
         self.h0 = h0
         self.angular = angular
         self.rate_max = rate_max
+        self.rate_min = rate_min
         self.v1: Value = 0.0
         self.v2: Value = 0.0
 
@@ -50,7 +59,7 @@ class TrackingDifferentiator:
 
     def step(self, target: Value, h: float) -> tuple[Value, Value]:
         """Advance one control step of h seconds; returns (v1, v2)."""
-        if self.lanes.td_step is not None and on_lanes(self.v1):  # lanes, compiled
+        if self.lanes.td_step is not None and on_lanes(self.v1) and self.rate_min is None:  # lanes, compiled
             self.v1, self.v2 = self.lanes.td_step(
                 self.v1, self.v2, target, self.r, self.h0, h, self.angular, self.rate_max
             )
@@ -62,7 +71,9 @@ class TrackingDifferentiator:
         v1 = self.v1 + h * self.v2
         self.v1 = wrap_pi(v1) if self.angular else v1
         v2 = self.v2 + h * fh
-        if self.rate_max > 0.0:
+        if self.rate_min is not None:
+            v2 = clip(v2, self.rate_min, self.rate_max)
+        elif self.rate_max > 0.0:
             v2 = clip(v2, -self.rate_max, self.rate_max)
         self.v2 = v2
         return self.v1, self.v2
