@@ -144,12 +144,12 @@ PARAMS: tuple[ParamSpec, ...] = (
         "mission.done_behaviour",
         0,
         0,
-        1,
+        2,
         "",
-        "After the last mission item: HOLD where the vehicle is (keeping station if HOLD_KEEP_POS) or LOITER at the "
-        "last waypoint (ArduPilot Rover's parameter)",
+        "After the last mission item: HOLD where the vehicle is (keeping station if HOLD_KEEP_POS), LOITER at the "
+        "last waypoint (ArduPilot Rover's parameter), or SURFACE",
         integer=True,
-        choices=("hold", "loiter"),
+        choices=("hold", "loiter", "surface"),
     ),
     P(
         "HOLD_KEEP_POS",

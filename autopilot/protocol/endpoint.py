@@ -20,7 +20,7 @@ from dataclasses import replace
 from autopilot.core.mission.geofence import FenceStore
 from autopilot.core.mission.store import MissionStore
 from autopilot.core.vehicle.events import Event
-from autopilot.core.vehicle.modes import STICKS_MODE, TARGET_MODE
+from autopilot.core.vehicle.modes import STICK_MODES, TARGET_MODE
 from autopilot.core.vehicle.requests import (
     GuidedTarget,
     HomeSet,
@@ -51,7 +51,7 @@ from autopilot.protocol.params import ParamProtocol, ParamStore
 from autopilot.protocol.telemetry import Snapshot, Telemetry
 from autopilot.protocol.vehicle_commands import RC_CENTRE_US, RC_HALF_RANGE_US, VehicleCommands
 
-# the global frames a go-to point may come in (its altitude is ignored: the vehicle steers in the plane)
+# the global frames a go-to point may come in (a relative altitude is a depth: target_depth)
 TARGET_FRAMES = frozenset(
     {
         MAV.MAV_FRAME_GLOBAL,
@@ -64,6 +64,24 @@ TARGET_FRAMES = frozenset(
 )
 PARAM_FILE = "@PARAM/param.pck"  # every parameter, packed as ArduPilot packs it (protocol.param_pack)
 __all__ = ["GuidedTarget", "HomeSet", "ManualInput", "MissionStart", "SpeedChange", "VehicleEndpoint"]
+
+
+RELATIVE_FRAMES = frozenset({MAV.MAV_FRAME_GLOBAL_RELATIVE_ALT, MAV.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT})
+
+
+def target_depth(frame: int, alt_m: float, max_depth_m: float) -> tuple[float | None, str]:
+    """(depth m or None: keep the depth, why it is refused or "") of a go-to point's altitude,
+    as a mission item's (core.mission.items): relative to home, negative is a depth, 0 keeps it;
+    an AMSL or terrain altitude says nothing of depth and is ignored."""
+    if frame not in RELATIVE_FRAMES:
+        return None, ""
+    if not math.isfinite(alt_m):
+        return None, f"altitude {alt_m} is not a number"
+    if alt_m > 0.0:
+        return None, f"altitude above home must be negative, got {alt_m:g} m"
+    if -alt_m > max_depth_m:
+        return None, f"depth {-alt_m:g} m is beyond DEPTH_MAX ({max_depth_m:g} m)"
+    return (None if alt_m == 0.0 else -alt_m), ""
 
 
 class VehicleEndpoint:
@@ -83,7 +101,9 @@ class VehicleEndpoint:
         self.params = ParamProtocol(params, sysid, compid)
         if item0 is None:
             item0 = int(params.params["MIS_ITEM0_HOME"])
-        self.missions = MissionProtocol(missions, sysid, compid, item0)
+        self.missions = MissionProtocol(
+            missions, sysid, compid, item0, max_depth_m=lambda: self.params.store.params["DEPTH_MAX"]
+        )
         self.fence = FenceProtocol(fence if fence is not None else FenceStore(), sysid, compid)
         self.commands = CommandProtocol(VehicleCommands(self), sysid, compid)
         self.ftp = FtpProtocol(sysid, compid, self._ftp_file, lambda: (PARAM_FILE, *metadata.FILES))
@@ -113,7 +133,7 @@ class VehicleEndpoint:
                 self.gcs_seen[peer.link] = now
             return Reply()
         if kind == "MANUAL_CONTROL":
-            if msg.target not in (0, self.sysid) or self.vehicle.mode is not STICKS_MODE:
+            if msg.target not in (0, self.sysid) or self.vehicle.mode not in STICK_MODES:
                 return Reply()
             clamp = lambda v: max(-1.0, min(1.0, v / 1000.0))  # noqa: E731
             self._rc = [clamp(msg.x), clamp(msg.r)]
@@ -150,7 +170,7 @@ class VehicleEndpoint:
         channel at 0 is released (centred); at 65535 it is left as it was (the spec's "ignore")."""
         if (
             not addressed_to_us(msg, self.sysid, self.compid, has_component=False)
-            or self.vehicle.mode is not STICKS_MODE
+            or self.vehicle.mode not in STICK_MODES
         ):
             return Reply()
         for i, pwm in enumerate((msg.chan3_raw, msg.chan1_raw)):  # surge, yaw
@@ -162,8 +182,9 @@ class VehicleEndpoint:
 
     def _position_target(self, msg, peer: Peer) -> Reply:
         """SET_POSITION_TARGET_GLOBAL_INT as ArduPilot Rover takes it: in GUIDED, a new go-to point
-        (altitude, velocity, acceleration and yaw fields ignored: the vehicle steers in the
-        horizontal plane); anywhere else, or without a position, refused with a STATUSTEXT."""
+        (velocity, acceleration and yaw fields ignored); its altitude, unless ignored by the type
+        mask, is a depth as ArduSub reads one (:func:`target_depth`); anywhere else, or without a
+        position, refused with a STATUSTEXT."""
         if not addressed_to_us(msg, self.sysid, self.compid):
             return Reply()
         warn = lambda text: Reply(statustext(MAV.MAV_SEVERITY_WARNING, f"Position target: {text}", peer.link))  # noqa: E731
@@ -178,8 +199,13 @@ class VehicleEndpoint:
         origin = self.snapshot.origin or self.missions.store.home
         if origin is None or not (abs(lat) <= 90.0 and abs(lon) <= 180.0):
             return warn("latitude/longitude out of range" if origin is not None else "no home position yet")
+        depth = None
+        if not msg.type_mask & MAV.POSITION_TARGET_TYPEMASK_Z_IGNORE:
+            depth, why = target_depth(msg.coordinate_frame, msg.alt, self.params.store.params["DEPTH_MAX"])
+            if why:
+                return warn(why)
         n, e = origin.to_ne(lat, lon)
-        return Reply(events=[GuidedTarget(n, e, -1.0)])
+        return Reply(events=[GuidedTarget(n, e, -1.0, depth)])
 
     def _guided_item(self, msg, peer: Peer) -> Reply:
         """ArduPilot's guided go-to (QGroundControl's "Go to location" for an ArduPilot vehicle):
@@ -205,8 +231,11 @@ class VehicleEndpoint:
         origin = self.snapshot.origin or self.missions.store.home
         if msg.frame not in TARGET_FRAMES or origin is None or not (abs(lat) <= 90.0 and abs(lon) <= 180.0):
             return ack(MAV.MAV_MISSION_INVALID, "no home position yet" if origin is None else "not a global position")
+        depth, why = target_depth(msg.frame, msg.z, self.params.store.params["DEPTH_MAX"])
+        if why:
+            return ack(MAV.MAV_MISSION_INVALID_PARAM7, why)
         n, e = origin.to_ne(lat, lon)
-        return Reply(ack(MAV.MAV_MISSION_ACCEPTED).sends, [GuidedTarget(n, e, -1.0)])
+        return Reply(ack(MAV.MAV_MISSION_ACCEPTED).sends, [GuidedTarget(n, e, -1.0, depth)])
 
     def tick(self, now: float, snapshot: Snapshot | None = None) -> Reply:
         if snapshot is not None:

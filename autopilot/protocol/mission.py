@@ -106,8 +106,12 @@ class MissionProtocol:
     mission_type = TYPE_MISSION  # the list this protocol keeps (protocol.fence: MISSION_TYPE_FENCE)
     list_name = "Mission"
 
-    def __init__(self, store: MissionStore, sysid: int = 1, compid: int = 1, item0: int = AUTO):
+    def __init__(
+        self, store: MissionStore, sysid: int = 1, compid: int = 1, item0: int = AUTO, max_depth_m=lambda: math.inf
+    ):
+        """``max_depth_m()``: the deepest a mission item may ask now (DEPTH_MAX), m."""
         self.store = store
+        self.max_depth_m = max_depth_m
         self.sysid, self.compid = sysid, compid
         self.item0 = item0
         self._upload: _Upload | None = None
@@ -272,7 +276,7 @@ class MissionProtocol:
 
     # -- what differs from one list to the other (protocol.fence overrides these) ------------
     def _check_item(self, item: MissionItem, index: int, count: int):
-        return check_item(item, index, count)
+        return check_item(item, index, count, self.max_depth_m())
 
     def _check_list(self, items: Mission):
         """The whole list, once every item arrived (a mission's items are checked one by one)."""

@@ -45,11 +45,12 @@
       </param>
     </parameters>
     <parameters name="mission">
-      <param humanName="After the last mission item" name="MIS_DONE_BEHAVE" documentation="After the last mission item: HOLD where the vehicle is (keeping station if HOLD_KEEP_POS) or LOITER at the last waypoint (ArduPilot Rover's parameter). YAML: mission.done_behaviour." user="Standard">
-        <field name="Range">0 1</field>
+      <param humanName="After the last mission item" name="MIS_DONE_BEHAVE" documentation="After the last mission item: HOLD where the vehicle is (keeping station if HOLD_KEEP_POS), LOITER at the last waypoint (ArduPilot Rover's parameter), or SURFACE. YAML: mission.done_behaviour." user="Standard">
+        <field name="Range">0 2</field>
         <values>
           <value code="0">hold</value>
           <value code="1">loiter</value>
+          <value code="2">surface</value>
         </values>
       </param>
     </parameters>

@@ -91,12 +91,25 @@ def test_qgc_null_params_are_accepted():
         "mission": {
             "plannedHomePosition": [59.88, 10.65, 0],
             "items": [
-                {"type": "SimpleItem", "command": 16, "frame": 3, "params": [0, 0, 0, None, 59.8801, 10.6501, 5]}
+                {"type": "SimpleItem", "command": 16, "frame": 3, "params": [0, 0, 0, None, 59.8801, 10.6501, -5]}
             ],
         },
     }
     home, m = parse_plan(json.dumps(doc))
     assert m.items[0].param4 == 0.0 and home.lat_deg == 59.88
+    assert m.items[0].depth_m == 5.0  # 5 m below home
+
+
+def test_a_waypoint_above_home_is_refused_as_ardusub_does():
+    doc = {
+        "fileType": "Plan",
+        "mission": {
+            "plannedHomePosition": [59.88, 10.65, 0],
+            "items": [{"type": "SimpleItem", "command": 16, "frame": 3, "params": [0, 0, 0, 0, 59.8801, 10.6501, 5]}],
+        },
+    }
+    with pytest.raises(MissionFileError, match="mission.items 0: altitude above home must be negative, got 5 m"):
+        parse_plan(json.dumps(doc))
 
 
 def test_do_jump_is_unrolled_and_rtl_ends_the_route():

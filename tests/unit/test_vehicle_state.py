@@ -20,7 +20,7 @@ from autopilot.core.vehicle.failsafes import (
     acting_in,
     failsafe_table,
 )
-from autopilot.core.vehicle.modes import MODES, STICKS_MODE, TARGET_MODE, Mode, mode_table
+from autopilot.core.vehicle.modes import MODES, STICK_MODES, TARGET_MODE, Mode, mode_table
 from autopilot.core.vehicle.vehicle_state import Health, VehicleState
 
 GOOD = Health(nav_fresh=True, thrusters_ok=True, mission_ready=True, home_set=True)
@@ -96,7 +96,7 @@ def test_set_mode_and_fall_back_tell_the_listener_at_once_and_disarm_too():
 
 def test_the_registry_numbers_every_mode_and_its_heartbeat_flags():
     assert sorted(MODES) == list(Mode) and all(cls.number is m for m, cls in MODES.items())
-    assert [m for m, c in MODES.items() if c.manual_input] == [Mode.MANUAL]
+    assert [m for m, c in MODES.items() if c.manual_input] == [Mode.MANUAL, Mode.ALT_HOLD]
     # SYSID flies itself (ArduPilot Copter's SystemId adds its excitation to a pilot's sticks; ours has none)
     assert [m for m, c in MODES.items() if c.auto] == [Mode.LOITER, Mode.AUTO, Mode.RTL, Mode.SYSID]
     assert not MODES[Mode.HOLD].guided and MODES[Mode.GUIDED].guided and not MODES[Mode.GUIDED].auto
@@ -319,7 +319,8 @@ def test_the_pilot_learns_the_crab_exactly_when_the_bottom_lock_row_says_crab():
 
 
 def test_the_sticks_fly_manual_and_go_to_points_are_for_guided_as_in_ardupilot_rover():
-    """Which mode takes which request is read from the mode classes: one each."""
-    assert STICKS_MODE is Mode.MANUAL and TARGET_MODE is Mode.GUIDED
-    assert [m for m, c in MODES.items() if c.manual_input] == [Mode.MANUAL]
+    """Which mode takes which request is read from the mode classes: the sticks fly MANUAL and
+    ALT_HOLD (ArduSub's, the depth held), go-to points are for GUIDED alone."""
+    assert STICK_MODES == {Mode.MANUAL, Mode.ALT_HOLD} and TARGET_MODE is Mode.GUIDED
+    assert not MODES[Mode.MANUAL].holds_depth and MODES[Mode.ALT_HOLD].holds_depth
     assert [m for m, c in MODES.items() if c.takes_target] == [Mode.GUIDED]

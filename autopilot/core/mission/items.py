@@ -5,7 +5,14 @@ index 0 is the first item; the home position is kept apart). It is immutable: an
 replaces the whole mission at once. :func:`plan_legs` turns it into the waypoint arrays the
 guidance follows, relative to home.
 
-Supported items (a boat/UUV in the horizontal plane; z, the altitude, is ignored):
+Depth, as ArduSub reads a mission: a place's altitude relative to home is minus its depth
+(GLOBAL_RELATIVE_ALT, _INT: z = -2 is 2 m down; LOCAL_NED: z is down, the depth itself); 0 keeps
+the depth the vehicle has when it gets there (every 2-D mission flies as before); an altitude
+above home (z > 0; LOCAL_NED z < 0) is refused, as is a depth beyond DEPTH_MAX. An AMSL
+altitude (GLOBAL, GLOBAL_INT) says nothing of depth here: its z must be 0 or it is refused
+(:meth:`MissionItem.depth_m`).
+
+Supported items:
 - MAV_CMD_NAV_WAYPOINT (16): param2 = acceptance radius (m, 0: use WP_RADIUS); param1 = hold
   time (s): keep station there (core.guidance.station_keeping) that long before going on;
 - MAV_CMD_NAV_LOITER_UNLIM (17): go there and keep station until the GCS says otherwise;
@@ -104,8 +111,15 @@ class MissionItem:
     param4: float = 0.0
     x: float = 0.0  # latitude (deg) in global frames, north (m) in LOCAL_NED
     y: float = 0.0  # longitude (deg) / east (m)
-    z: float = 0.0  # altitude (m); unused in the horizontal plane
+    z: float = 0.0  # altitude (m): relative to home, minus the depth (module docstring)
     autocontinue: int = 1
+
+    @property
+    def depth_m(self) -> float | None:
+        """The depth (m, down) this place asks; None: keep the depth (z = 0, or no place)."""
+        if self.z == 0.0 or self.command not in POSITION_CMDS:
+            return None
+        return self.z if self.frame == Frame.LOCAL_NED else -self.z
 
     @property
     def is_nav(self) -> bool:
@@ -119,12 +133,31 @@ class ItemError:
     text: str
 
 
-def check_item(item: MissionItem, index: int, count: int) -> ItemError | None:
-    """Why ``item`` (at ``index`` of ``count``) can't be accepted, or None."""
+def check_item(item: MissionItem, index: int, count: int, max_depth_m: float = math.inf) -> ItemError | None:
+    """Why ``item`` (at ``index`` of ``count``) can't be accepted, or None. ``max_depth_m``: the
+    deepest a place may ask (DEPTH_MAX)."""
     spec = COMMANDS.get(item.command)
     if spec is None:
         return ItemError(Result.UNSUPPORTED, f"item {index}: command {item.command} not supported")
-    return spec.check(item, index, count, f"item {index}")
+    return spec.check(item, index, count, f"item {index}") or _check_depth(item, f"item {index}", max_depth_m)
+
+
+def _check_depth(item: MissionItem, name: str, max_depth_m: float) -> ItemError | None:
+    if item.command not in POSITION_CMDS or item.z == 0.0:
+        return None
+    if not math.isfinite(item.z):
+        return ItemError(Result.INVALID_PARAM7, f"{name}: altitude {item.z:g} m is not a number")
+    if item.frame in (Frame.GLOBAL, Frame.GLOBAL_INT):
+        return ItemError(
+            Result.INVALID_PARAM7,
+            f"{name}: an AMSL altitude ({item.z:g} m) gives no depth: use a relative-altitude frame (negative: depth)",
+        )
+    depth = item.depth_m
+    if depth < 0.0:
+        return ItemError(Result.INVALID_PARAM7, f"{name}: altitude above home must be negative, got {-depth:g} m")
+    if depth > max_depth_m:
+        return ItemError(Result.INVALID_PARAM7, f"{name}: depth {depth:g} m is beyond DEPTH_MAX ({max_depth_m:g} m)")
+    return None
 
 
 def _check_seconds(
@@ -221,6 +254,11 @@ class Mission:
     def has_waypoints(self) -> bool:
         return any(it.is_nav for it in self.items)
 
+    @property
+    def asks_depth(self) -> bool:
+        """Some place of it is below the surface (its altitude not 0)."""
+        return any(it.depth_m is not None for it in self.items)
+
 
 @dataclass(frozen=True)
 class Stop:
@@ -263,6 +301,7 @@ class Legs:
     east: np.ndarray
     radius: np.ndarray  # m, NaN: WP_RADIUS
     speed: np.ndarray  # m/s, NaN: WP_SPEED
+    depth: np.ndarray = field(default_factory=lambda: np.zeros(0))  # m down, NaN: keep the depth
     item_seq: tuple[int, ...] = field(default=())  # mission item behind each waypoint
     stops: tuple[tuple[Stop, ...], ...] = field(default=())
     homes: tuple[tuple[HomeChange, ...], ...] = field(default=())
@@ -286,6 +325,7 @@ class _Planner:
         self.east: list[float] = []
         self.radius: list[float] = []
         self.speed: list[float] = []
+        self.depth: list[float] = []
         self.seqs: list[int] = []
         self.stops: list[list[Stop]] = []
         self.homes: list[list[HomeChange]] = []
@@ -306,7 +346,8 @@ class _Planner:
     def here_homes(self) -> list[HomeChange]:
         return self.homes[-1] if self.homes else self.first_homes
 
-    def add_leg(self, i: int, n: float, e: float, radius: float, stops: list[Stop]) -> None:
+    def add_leg(self, i: int, n: float, e: float, radius: float, stops: list[Stop], depth: float | None = None) -> None:
+        self.depth.append(math.nan if depth is None else depth)
         self.north.append(n)
         self.east.append(e)
         self.radius.append(radius)
@@ -321,6 +362,7 @@ class _Planner:
             np.array(self.east),
             np.array(self.radius),
             np.array(self.speed),
+            np.array(self.depth),
             tuple(self.seqs),
             tuple(tuple(x) for x in self.stops),
             tuple(tuple(x) for x in self.homes),
@@ -340,6 +382,7 @@ def _plan_place(pl: _Planner, it: MissionItem, i: int) -> int | None:
         e,
         it.param2 if it.command == Cmd.NAV_WAYPOINT and it.param2 > 0.0 else math.nan,
         [Stop(i, hold)] if hold > 0.0 else [],
+        it.depth_m,
     )
     return None
 

@@ -26,10 +26,11 @@ from autopilot.core.mission.geofence import FenceNE, FenceStore
 from autopilot.core.mission.store import MissionStore
 from autopilot.core.pilot import Pilot, PilotOutput
 from autopilot.core.vehicle.battery import BatteryMonitor
+from autopilot.core.vehicle.depth_keeping import DepthKeeping
 from autopilot.core.vehicle.events import Cause, Event, Kind
 from autopilot.core.vehicle.failsafes import FailsafeInputs, Failsafes, FailsafeSettings
 from autopilot.core.vehicle.mission_run import MissionRunner
-from autopilot.core.vehicle.modes import MODES, STICKS_MODE, Mode, Route, VehicleMode
+from autopilot.core.vehicle.modes import MODES, Mode, Route, VehicleMode
 from autopilot.core.vehicle.record import TickRecord, tick_record
 from autopilot.core.vehicle.requests import (
     CurrentItemSet,
@@ -70,6 +71,7 @@ class VehicleBehaviour:
         self.fs_settings = FailsafeSettings.from_params(params)
         self.thrust_health = ThrusterHealth(self.pilot.mixer.max_thrust_n, h)
         self.battery = BatteryMonitor(params)
+        self.depth = DepthKeeping(params, h)
         self.fence = fence if fence is not None else FenceStore()
         self.fence_breached = False  # as of the last tick with a position
         self._fence_cache: tuple | None = None  # (the Fence, it in the nav frame)
@@ -93,10 +95,12 @@ class VehicleBehaviour:
     # -- the vehicle's changes (core.vehicle.vehicle_state.VehicleListener) -----------------------------
     def mode_changed(self, old: Mode, new: Mode, cause: Cause | None = None) -> None:
         self.modes[old].exit()
+        self.depth.mode_began()
         self.modes[new].enter(cause)
 
     def disarmed(self) -> None:
         self.current.disarmed()
+        self.depth.mode_began()
 
     # -- between ticks ------------------------------------------------------------------
     def request(self, req, now: float) -> list[Event]:
@@ -110,6 +114,7 @@ class VehicleBehaviour:
         self.pilot.set_params(req.params)
         self.fs_settings = FailsafeSettings.from_params(req.params)
         self.battery.set_params(req.params)
+        self.depth.set_params(req.params)
         self.current.params_changed(req.params)
 
     def _mission_replaced(self, req: MissionReplaced, now: float):
@@ -139,7 +144,8 @@ class VehicleBehaviour:
         self.pilot.set_params(self.params)
 
     def _manual_input(self, req: ManualInput, now: float):
-        self.modes[STICKS_MODE].sticks(req.surge, req.yaw, now)
+        if self.current.manual_input:  # the endpoint passes sticks only in a mode that takes them
+            self.current.sticks(req.surge, req.yaw, now)
 
     def _motor_test_asked(self, req: MotorTest, now: float):
         live = req.duration_s > 0.0 and not self.vehicle.armed
@@ -185,6 +191,8 @@ class VehicleBehaviour:
             home is not None,
             not self.fence_breached,
             not self.fs_settings.position_uncertain(inp.position_sigma_m),
+            self.depth.fresh(inp.depth, inp.now),
+            mission.asks_depth,
         )
         batt = self.battery.update(inp.now, inp.battery_v, inp.battery_a)
         self.pilot.observe_bottom_lock(inp.now, True if inp.nav is None else bool(inp.nav.vel_ok))
@@ -209,6 +217,7 @@ class VehicleBehaviour:
         self._controller_ok = True
         if v.armed:
             self.current.update(inp, out)
+            self._keep_depth(inp, out)
         elif self._motor_test is not None:
             self._run_motor_test(inp.now, out)
         mixer = self.pilot.mixer
@@ -216,6 +225,14 @@ class VehicleBehaviour:
         if v.armed:
             self.thrust_health.update(out.thrust_port_n, out.thrust_stbd_n)
         return out
+
+    def _keep_depth(self, inp: TickInput, out: TickOutput) -> None:
+        """The vertical plane, apart from the horizontal one: the depth the mode asks, held."""
+        d = self.depth
+        d.observe(inp.depth, inp.now)
+        cmd = d.step(self.current.depth_target() if self.vehicle.armed else None, inp.depth, inp.now)
+        out.rpm_vert, out.thrust_vert_n, out.vertical = cmd.rpm, cmd.thrust_n, cmd
+        d.count(cmd)
 
     def record(self, inp: TickInput, out: TickOutput) -> TickRecord:
         """The tick's record (core.vehicle.record), as far as the vehicle knows it."""

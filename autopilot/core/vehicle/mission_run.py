@@ -36,6 +36,16 @@ class Run:
     stop_at: tuple[float, float] = (0.0, 0.0)
     speed: np.ndarray | None = None  # the legs' speeds, with the delayed changes that have fired
     timers: list = field(default_factory=list)  # (due s, Delayed) of DO items behind a CONDITION_DELAY
+    depth: np.ndarray | None = None  # each waypoint's depth, a 0 altitude keeping the one before (NaN: none yet)
+
+
+def _carried(depth: np.ndarray, n: int) -> np.ndarray:
+    """Each leg's depth with a NaN (a 0 altitude: keep the depth) carried from the leg before."""
+    out = np.full(n, math.nan) if len(depth) != n else np.array(depth, float)
+    for j in range(1, n):
+        if not math.isfinite(out[j]):
+            out[j] = out[j - 1]
+    return out
 
 
 class MissionRunner:
@@ -56,7 +66,7 @@ class MissionRunner:
         legs = store.start(self.origin)
         if len(legs) == 0:
             return False
-        self.run = run = Run(legs, speed=np.array(legs.speed, float))
+        self.run = run = Run(legs, speed=np.array(legs.speed, float), depth=_carried(legs.depth, len(legs)))
         self._schedule(-1, inp.now)
         self.end_point = (float(legs.north[-1]), float(legs.east[-1]))
         self._change_home(legs.first_homes, inp.nav, out)
@@ -67,6 +77,18 @@ class MissionRunner:
         else:
             self._start_segment(0, start, inp.nav)
         return True
+
+    def depth_target(self) -> float | None:
+        """The depth (m) of the waypoint flown to, or kept station at; None: no waypoint so far
+        asked one (keep the depth where the run began)."""
+        run = self.run
+        if run is None or run.depth is None or len(run.depth) == 0:
+            return None
+        j = run.seg_last if run.stops else run.seg_first + max(int(self.pilot.guidance.k), 1) - 1
+        if j < 0:
+            return None
+        d = float(run.depth[min(j, len(run.depth) - 1)])
+        return d if math.isfinite(d) else None
 
     def end(self, complete: bool) -> None:
         """The run is over: ``complete`` (it reached its end), else left mid-run (paused, to

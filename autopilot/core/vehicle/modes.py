@@ -28,10 +28,12 @@ class Mode(IntEnum):
     """A mode's number: ArduPilot Rover's custom_mode."""
 
     MANUAL = 0
+    ALT_HOLD = 2  # not Rover's (Rover has no 2): ArduSub's ALT_HOLD number
     HOLD = 4
     LOITER = 5
     AUTO = 10
     RTL = 11
+    SURFACE = 14  # not Rover's (Rover has no 14; ArduSub's SURFACE is 9, Rover's CIRCLE)
     GUIDED = 15
     SYSID = 25  # not Rover's: ArduPilot Copter's System ID mode number (Rover has none)
 
@@ -59,6 +61,8 @@ class VehicleMode:
     guided = False  # ... GUIDED_ENABLED
     takes_target = False  # go-to points (SET_POSITION_TARGET, guided MISSION_ITEM, DO_REPOSITION) are for it
     route: Route | None = None  # what it follows once started
+    holds_depth = True  # the depth loop runs (core.vehicle.depth_keeping); False: the vertical thruster is off
+    requires_depth = False  # a measured depth to enter it
 
     def __init__(self, b):
         self.b = b
@@ -77,6 +81,8 @@ class VehicleMode:
             return "no home position"
         if cls.requires_position and not health.nav_fresh:
             return "navigation not fresh"
+        if cls.requires_depth and not health.depth_ok:
+            return "depth sensor not connected or stale"
         return None
 
     @classmethod
@@ -93,6 +99,8 @@ class VehicleMode:
             return f"no mission with a waypoint for {cls.number.name}"
         if cls.requires_home and not health.home_set:
             return f"no home position for {cls.number.name}"
+        if cls.requires_depth and not health.depth_ok:
+            return f"depth sensor not connected or stale, {cls.number.name} needs it"
         return None
 
     def enter(self, cause: Cause | None = None) -> None:
@@ -126,6 +134,11 @@ class VehicleMode:
     def arrived(self, inp, out) -> None:
         """The route's end was reached this tick."""
 
+    def depth_target(self) -> float | None:
+        """The depth (m, down; 0: the surface) to hold this tick; None: the vertical thruster off.
+        By default the depth where the mode began (core.vehicle.depth_keeping.DepthKeeping.held)."""
+        return self.b.depth.held if self.holds_depth else None
+
     def end(self, complete: bool = False) -> None:
         """End the route (``complete``: it reached its end)."""
         self.running = False
@@ -144,6 +157,7 @@ class ManualMode(VehicleMode):
         "full stick is both thrusters' full surge force / the pair's full moment"
     )
     manual_input = True
+    holds_depth = False
 
     def __init__(self, b):
         super().__init__(b)
@@ -162,6 +176,26 @@ class ManualMode(VehicleMode):
         mixer = b.pilot.mixer
         mix = mixer.mix(s * 2.0 * mixer.max_thrust_n, y * mixer.max_moment_nm)
         out.rpm_port, out.rpm_stbd, out.tau_u_n, out.tau_r_nm = mix.rpm_port, mix.rpm_stbd, mix.tau_u_n, mix.tau_r_nm
+
+
+class AltHoldMode(ManualMode):
+    number = Mode.ALT_HOLD
+    summary = "the sticks as MANUAL, and the depth where the mode began held by the depth loop (ArduSub's ALT_HOLD)"
+    holds_depth = requires_depth = True
+
+
+class SurfaceMode(VehicleMode):
+    number = Mode.SURFACE
+    summary = (
+        "climb to the surface at DEPTH_SPD_UP, the horizontal thrusters off (ArduSub's SURFACE); without a "
+        "depth, the vertical thruster pushes up open loop; it stays at the surface"
+    )
+
+    def update(self, inp, out) -> None:
+        """No horizontal route: only the vertical thruster works (core.vehicle.behaviour)."""
+
+    def depth_target(self) -> float | None:
+        return 0.0
 
 
 class StationMode(VehicleMode):
@@ -254,6 +288,9 @@ class RtlMode(LegMode):
         n, e = b.origin.to_ne(home.lat_deg, home.lon_deg)
         self.start_leg(inp, n, e, -1.0)
 
+    def depth_target(self) -> float | None:
+        return 0.0  # home on the surface: seen, and with GPS
+
 
 class GuidedMode(LegMode):
     number = Mode.GUIDED
@@ -266,6 +303,7 @@ class GuidedMode(LegMode):
     def __init__(self, b):
         super().__init__(b)
         self.target = None  # a GuidedTarget waiting for its leg
+        self.depth_m: float | None = None  # the target's depth (None: the depth where GUIDED began)
 
     def go_to(self, target) -> None:
         """A new target: its leg starts at the next tick."""
@@ -275,11 +313,17 @@ class GuidedMode(LegMode):
     def start(self, inp, out) -> None:
         if self.target is not None:
             g, self.target = self.target, None
+            if g.depth_m is not None:
+                self.depth_m = g.depth_m
             self.start_leg(inp, g.north_m, g.east_m, g.speed_ms)
+
+    def depth_target(self) -> float | None:
+        return self.depth_m if self.depth_m is not None else super().depth_target()
 
     def exit(self) -> None:
         super().exit()
         self.target = None  # a target is for the GUIDED it was sent in
+        self.depth_m = None
 
 
 class AutoMode(VehicleMode):
@@ -291,6 +335,13 @@ class AutoMode(VehicleMode):
     requires_position = requires_mission = True
     auto = guided = True
     route = Route.MISSION
+
+    @classmethod
+    def pre_arm_failure(cls, health) -> str | None:
+        why = super().pre_arm_failure(health)
+        if why is None and health.mission_depth and not health.depth_ok:
+            return "depth sensor not connected or stale, the mission has depths"
+        return why
 
     def start(self, inp, out) -> None:
         b = self.b
@@ -307,9 +358,14 @@ class AutoMode(VehicleMode):
             if p.active:
                 out.command(p)
             return
-        self.end(complete=True)  # MIS_DONE_BEHAVE, as ArduPilot Rover
-        loiter = b.params.choice("MIS_DONE_BEHAVE") == "loiter"
-        out.events += b.vehicle.fall_back(Mode.LOITER if loiter else Mode.HOLD, Cause.MISSION_COMPLETE)
+        self.end(complete=True)  # MIS_DONE_BEHAVE, as ArduPilot Rover (and ArduSub's SURFACE)
+        done = {"loiter": Mode.LOITER, "surface": Mode.SURFACE}.get(b.params.choice("MIS_DONE_BEHAVE"), Mode.HOLD)
+        out.events += b.vehicle.fall_back(done, Cause.MISSION_COMPLETE)
+
+    def depth_target(self) -> float | None:
+        """The depth of the leg being flown (core.vehicle.mission_run), or the one held where AUTO began."""
+        d = self.b.runner.depth_target() if self.running else None
+        return d if d is not None else super().depth_target()
 
     def end(self, complete: bool = False) -> None:
         if self.running:
@@ -383,7 +439,8 @@ class SysidMode(VehicleMode):
 
 
 MODES: dict[Mode, type[VehicleMode]] = {
-    cls.number: cls for cls in (ManualMode, HoldMode, LoiterMode, AutoMode, RtlMode, GuidedMode, SysidMode)
+    cls.number: cls
+    for cls in (ManualMode, AltHoldMode, HoldMode, LoiterMode, AutoMode, RtlMode, GuidedMode, SurfaceMode, SysidMode)
 }
 
 
@@ -395,7 +452,7 @@ def _the_one(flag: str) -> Mode:
     return found[0]
 
 
-STICKS_MODE = _the_one("manual_input")  # the mode the sticks fly
+STICK_MODES = frozenset(m for m, cls in MODES.items() if cls.manual_input)  # the modes the sticks fly
 TARGET_MODE = _the_one("takes_target")  # the mode a go-to point is for (DO_REPOSITION enters it)
 
 
@@ -409,6 +466,7 @@ def mode_table() -> str:
                 ("position", cls.requires_position),
                 ("mission", cls.requires_mission),
                 ("home", cls.requires_home),
+                ("depth", cls.requires_depth),
             )
             if on
         ]

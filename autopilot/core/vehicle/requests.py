@@ -52,6 +52,7 @@ class GuidedTarget:
     north_m: float
     east_m: float
     speed_ms: float  # <= 0: the cruise speed
+    depth_m: float | None = None  # the depth to go at (m, down); None: keep the depth
 
 
 @dataclass(frozen=True)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from autopilot.core.control.depth import DepthSample
 from autopilot.core.pilot import PilotOutput
 from autopilot.types import NavState
 
@@ -21,6 +22,8 @@ class TickInput:
     battery_v: float | None = None  # pack voltage from the ESCs (None: not reported)
     battery_a: float | None = None  # pack current (A)
     position_sigma_m: float = math.nan  # the onboard estimator's position uncertainty (m; NaN: not reported)
+    depth: DepthSample | None = None  # the latest depth (its measurement time; ok: usable); None: no sensor
+    altitude_m: float = math.nan  # over the seabed, from the DVL (NaN: not measured)
 
 
 @dataclass(frozen=True)
@@ -38,6 +41,9 @@ class TickOutput:
     thrust_port_n: float = 0.0  # the thrust of each commanded RPM (N)
     thrust_stbd_n: float = 0.0
     pilot: PilotOutput | None = None  # the pilot's step, when a route was followed
+    rpm_vert: float = 0.0  # the vertical thruster (rpm, positive pushes down)
+    thrust_vert_n: float = 0.0  # its thrust (N, down)
+    vertical: object = None  # the depth keeping's command (core.vehicle.depth_keeping.VerticalCommand)
     events: list = field(default_factory=list)  # Event and ItemReached, in the order they happened
 
     def command(self, p: PilotOutput) -> None:

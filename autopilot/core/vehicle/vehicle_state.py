@@ -28,6 +28,8 @@ class Health:
     home_set: bool = False
     inside_fence: bool = True  # the vehicle is inside the geofence (or none is enabled)
     position_known: bool = True  # the onboard estimator's uncertainty within FS_POS_SIGMA (or not reported)
+    depth_ok: bool = False  # a depth measured within FS_DEPTH_TOUT
+    mission_depth: bool = False  # the mission asks for a depth somewhere
 
 
 class VehicleListener(Protocol):

@@ -1,0 +1,91 @@
+"""The vehicle's depth: the depth it holds, the loop that holds it, surfacing. Pure.
+
+Each armed tick the mode says what depth it wants (core.vehicle.modes: ``depth_target``): a
+depth (m, down), 0 (the surface), or None (the vertical thruster off: MANUAL, or no depth
+sensor). The depth a mode holds where it began (``held``) is taken at its first tick with a
+measured depth, as ArduSub's ALT_HOLD takes the depth where it was engaged.
+
+- A target at or above the surface: with the vehicle within SURFACE_M of it, the thruster is off
+  (a buoyant hull floats at the top); deeper, the loop climbs at DEPTH_SPD_UP.
+- Surfacing without a depth (the sensor lost): the thruster pushes up at OPEN_LOOP_UP of its
+  thrust, open loop, which cannot harm a vehicle at the surface; never down.
+- Every other target is the loop's (core.control.depth), which gives no thrust on a stale depth.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from autopilot.config import Params
+from autopilot.core.control.depth import DepthLoop, DepthOutput, DepthSample
+from autopilot.core.vehicle.thruster_health import ThrusterHealth
+
+SURFACE_M = 0.1  # within this of the surface, asked for the surface, the vertical thruster is off
+OPEN_LOOP_UP = 0.5  # of the vertical thruster's thrust, up, surfacing without a depth
+_LOOP_PARAMS = ("ADZ_", "PIDZ_", "DEPTH_", "THR_V_", "NAV_PRED", "FS_DEPTH")  # a change rebuilds the loop
+
+
+@dataclass(slots=True)
+class VerticalCommand:
+    rpm: float = 0.0  # the vertical thruster (rpm, positive pushes down)
+    thrust_n: float = 0.0  # its thrust (N, down)
+    target_m: float = math.nan  # the depth asked (m; NaN: none)
+    loop: DepthOutput | None = None  # the loop's step, when it ran
+
+
+class DepthKeeping:
+    def __init__(self, params: Params, h: float = 0.02):
+        self.h = h
+        self.params = params
+        self.loop = DepthLoop(params)
+        self.stale_s = params["FS_DEPTH_TOUT"]
+        self.held: float | None = None  # the depth the mode holds where it began (m)
+        self.health = ThrusterHealth(params["THR_V_MAX_N"], h)  # the vertical thruster's, as "port"
+
+    def set_params(self, params: Params) -> None:
+        """Only a change of the loop's own parameters rebuilds it (its observer's estimate is kept otherwise)."""
+        changed = any(params[k] != self.params[k] for k in params if k.startswith(_LOOP_PARAMS))
+        self.params, self.stale_s = params, params["FS_DEPTH_TOUT"]
+        if changed:
+            self.loop.set_params(params)
+
+    def fresh(self, sample: DepthSample | None, now: float) -> bool:
+        """A depth measured within FS_DEPTH_TOUT."""
+        return (
+            sample is not None
+            and bool(sample.ok)
+            and math.isfinite(sample.depth_m)
+            and now - sample.t_s <= self.stale_s
+        )
+
+    def mode_began(self) -> None:
+        """A new mode: the depth it holds is taken afresh."""
+        self.held = None
+        self.loop.disengage()
+
+    def observe(self, sample: DepthSample | None, now: float) -> None:
+        """Take the depth to hold, if none is held yet and one is measured."""
+        if self.held is None and self.fresh(sample, now):
+            self.held = max(0.0, float(sample.depth_m))
+
+    def step(self, target_m: float | None, sample: DepthSample | None, now: float) -> VerticalCommand:
+        """The vertical thruster's command this tick for ``target_m`` (None: off)."""
+        if target_m is None or sample is None:
+            self.loop.disengage()
+            return VerticalCommand()
+        fresh = self.fresh(sample, now)
+        law = self.loop.thruster
+        if target_m <= 0.0 and (not fresh or sample.depth_m <= SURFACE_M):
+            self.loop.disengage()
+            if fresh:  # at the surface
+                return VerticalCommand(target_m=0.0)
+            up = -OPEN_LOOP_UP * law.max_n
+            rpm, applied = law.command(up)
+            return VerticalCommand(rpm, applied.tau_z_n, 0.0)
+        out = self.loop.step(max(0.0, target_m), sample, now, self.h)
+        return VerticalCommand(out.rpm, out.applied.tau_z_n if out.active else 0.0, max(0.0, target_m), out)
+
+    def count(self, cmd: VerticalCommand) -> None:
+        """An armed tick's vertical thrust into the thruster health."""
+        self.health.update(cmd.thrust_n, 0.0)
