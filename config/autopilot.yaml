@@ -41,6 +41,7 @@ can:
   thrusters:
     port: {node: 1, pole_pairs: 7, direction: 1}
     stbd: {node: 2, pole_pairs: 7, direction: 1}
+    vert: {node: 3, pole_pairs: 7, direction: 1}   # the vertical thruster (positive RPM pushes down); omit on a surface vehicle
 loop:
   rate_hz: 50
   rt_priority: 0             # SCHED_FIFO priority 1-99 for the process; 0 = the OS default scheduler

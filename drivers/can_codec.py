@@ -75,6 +75,10 @@ class CanProtocol:
 
 
 DEFAULT_CHANNELS = (ThrusterChannel("port", 1, 7, 1), ThrusterChannel("stbd", 2, 7, 1))
+# the MkII's three ESCs: the vertical thruster's too (positive RPM pushes down); SITL's and the
+# configuration's default
+MKII_CHANNELS = (*DEFAULT_CHANNELS, ThrusterChannel("vert", 3, 7, 1))
+THRUSTER_NAMES = ("port", "stbd", "vert")  # vert: optional (a surface vehicle has none)
 
 
 class ThrusterCodec:
@@ -125,8 +129,11 @@ class ThrusterCodec:
             raise ConfigError("can.command.scale: expected pole_pairs or rpm")
         self.mask = (1 << protocol.node_bits) - 1
         names = [c.name for c in channels]
-        if sorted(names) != ["port", "stbd"] or len({c.node for c in channels}) != 2:
-            raise ConfigError("can.thrusters: expected port and stbd with different node ids")
+        if not {"port", "stbd"} <= set(names) <= set(THRUSTER_NAMES) or len({c.node for c in channels}) < len(names):
+            raise ConfigError(
+                "can.thrusters: expected port, stbd and optionally vert, with different node ids; "
+                f"got {', '.join(names)}"
+            )
         for c in channels:
             if not 0 <= c.node <= self.mask or c.pole_pairs < 1 or c.direction not in (1, -1):
                 raise ConfigError(f"can.thrusters.{c.name}: node 0-{self.mask}, pole_pairs >= 1, direction 1 or -1")
@@ -135,6 +142,11 @@ class ThrusterCodec:
         self._status_base = self.status.frame_id & ~self.mask
         self._last_command: dict[str, tuple[int, tuple[int, bytes, bool]]] = {}
         self._last_status: dict[int, tuple[bytes, EscStatus]] = {}
+
+    @property
+    def has_vertical(self) -> bool:
+        """A vertical thruster's ESC is configured (``can.thrusters.vert``)."""
+        return "vert" in self.channels
 
     def _scale(self, c: ThrusterChannel) -> int:
         """Frame units per mechanical RPM: pole pairs for ERPM, 1 for plain RPM."""
@@ -252,7 +264,7 @@ class ThrusterCodec:
             input_current_message=pw.current_message,
             input_current_signal=pw.current_signal,
         )
-        th = c.thrusters if c.thrusters is not None else {"port": ChannelSection(node=1), "stbd": ChannelSection(2)}
+        th = c.thrusters if c.thrusters is not None else {d.name: ChannelSection(node=d.node) for d in MKII_CHANNELS}
         channels = tuple(ThrusterChannel(name, t.node, t.pole_pairs, t.direction) for name, t in th.items())
         return cls(proto, channels, base_dir)
 

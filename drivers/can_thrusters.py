@@ -48,8 +48,9 @@ class ThrusterDriver(abc.ABC):
     async def start(self) -> None: ...
 
     @abc.abstractmethod
-    def send(self, rpm_port: float, rpm_stbd: float) -> None:
-        """Command both thrusters (RPM, positive = forward thrust). Never blocks, never raises."""
+    def send(self, rpm_port: float, rpm_stbd: float, rpm_vert: float = 0.0) -> None:
+        """Command the thrusters (RPM, positive = forward thrust; the vertical one's positive pushes
+        down, sent where one is configured). Never blocks, never raises."""
 
     @abc.abstractmethod
     def health(self, now: float) -> ThrusterStatus: ...
@@ -120,11 +121,10 @@ class CanThrusterDriver(ThrusterDriver):
         if self.bus is None:
             self.bus = open_bus(self.interface, self.channel, self.bus_options)
         LOG.info(
-            "thrusters: CAN %s:%s, ESC nodes port %d stbd %d",
+            "thrusters: CAN %s:%s, ESC nodes %s",
             self.interface,
             self.channel,
-            self.codec.channels["port"].node,
-            self.codec.channels["stbd"].node,
+            " ".join(f"{name} {c.node}" for name, c in self.codec.channels.items()),
         )
 
     def poll(self) -> None:
@@ -179,10 +179,12 @@ class CanThrusterDriver(ThrusterDriver):
         volts, amps = fresh("voltage_v"), fresh("current_a")
         return (sum(volts) / len(volts) if volts else None), (sum(amps) if amps else None)
 
-    def send(self, rpm_port: float, rpm_stbd: float) -> None:
+    def send(self, rpm_port: float, rpm_stbd: float, rpm_vert: float = 0.0) -> None:
         if self.bus is None or self._closed:
             return
-        for name, rpm in (("port", rpm_port), ("stbd", rpm_stbd)):
+        # the vertical first: SITL's lockstep steps once port and stbd have their commands
+        sends = ((("vert", rpm_vert),) if self.codec.has_vertical else ()) + (("port", rpm_port), ("stbd", rpm_stbd))
+        for name, rpm in sends:
             arb, data, ext = self.codec.encode_command(name, rpm)
             try:
                 self.bus.send(can.Message(arbitration_id=arb, data=data, is_extended_id=ext), timeout=0.0)
@@ -206,7 +208,7 @@ class CanThrusterDriver(ThrusterDriver):
     def health(self, now: float) -> ThrusterStatus:
         """The thrusters' state at ``now``, after reading what the ESCs have sent since the last call."""
         self.poll()
-        ages = {n: (now - self.last_seen[n]) if n in self.last_seen else math.inf for n in ("port", "stbd")}
+        ages = {n: (now - self.last_seen[n]) if n in self.last_seen else math.inf for n in self.codec.channels}
         rpm = {n: s.rpm for n, s in self.last_status.items()}
         volts, amps = self.battery(now)
         bus_ok = self.bus_state_ok()
@@ -220,7 +222,7 @@ class CanThrusterDriver(ThrusterDriver):
     async def close(self) -> None:
         if self.bus is None or self._closed:
             return
-        self.send(0.0, 0.0)
+        self.send(0.0, 0.0, 0.0)
         self._closed = True
         try:
             self.bus.shutdown()

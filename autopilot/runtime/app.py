@@ -177,6 +177,8 @@ class Autopilot:
             getattr(th, "voltage_v", None),
             getattr(th, "current_a", None),
             sample.sigma_m,
+            self.nav.depth.sample(now),
+            self.nav.altitude(now, self.pilot.params["FS_DVL_TOUT"]),
         )
         out = self.vehicle.tick(inp)
         self.endpoint.health = self.vehicle.health
@@ -185,14 +187,16 @@ class Autopilot:
                 self.gcs.dispatch(self.endpoint.item_reached(ev.index))
             else:
                 self._announce([ev])
-        self.thrusters.send(out.rpm_port, out.rpm_stbd)
+        self.thrusters.send(out.rpm_port, out.rpm_stbd, out.rpm_vert)
         self.nav.thrust(now, *self._thrust(th, out))
         self.corner_paths.update(self.pilot.guidance)
         rec = self.vehicle.record(inp, out)
         st = self.loop.stats
         rec.loop_period_ms, rec.loop_late_ms, rec.overruns = st.last_period_s * 1e3, st.last_late_s * 1e3, st.overruns
         rec.nav_age_ms = sample.age_s * 1e3 if math.isfinite(sample.age_s) else math.nan
-        rec.esc_rpm_port, rec.esc_rpm_stbd = (float(th.rpm.get(k, math.nan)) for k in ("port", "stbd"))
+        rec.esc_rpm_port, rec.esc_rpm_stbd, rec.esc_rpm_vert = (
+            float(th.rpm.get(k, math.nan)) for k in ("port", "stbd", "vert")
+        )
         estimator = self.nav.status(now)
         if estimator is not None:
             rec.pos_sigma_m, rec.fixes, rec.fixes_refused = (
@@ -207,7 +211,7 @@ class Autopilot:
                 self._announce([Event(Kind.FIX_REFUSED, v.armed, v.mode, detail=refused)])
         depth = self.nav.depth.state(now)
         rec.depth = depth.depth_m
-        rec.altitude = self.nav.altitude(now, self.pilot.params["FS_DVL_TOUT"])
+        rec.altitude = inp.altitude_m
         self.snapshot.pressure_pa, self.snapshot.water_temp_c = depth.pressure_pa, depth.temperature_c
         self._update_snapshot(rec, sample, th, estimator)  # depth and altitude from the record
         if (

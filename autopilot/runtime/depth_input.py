@@ -7,7 +7,7 @@ the surface pressure is taken from the first ``calibration_s`` of samples after 
 ArduSub takes its ground pressure, and BARO_SPEC_GRAV gives the water's density.
 
 :meth:`DepthInput.state` says what the vehicle knows of its depth now: the last depth, its age,
-whether it is fresh (younger than FS_NAV_TOUT), and why not when it is not (no sensor, the
+whether it is fresh (younger than FS_DEPTH_TOUT), and why not when it is not (no sensor, the
 surface pressure still being taken, the Bar30's fault). A Bar30 that cannot be opened or whose
 PROM fails its CRC is said once and leaves depth unknown; the loop goes on.
 """
@@ -18,6 +18,7 @@ import logging
 import math
 from dataclasses import dataclass
 
+from autopilot.core.control.depth import DepthSample as LoopSample
 from autopilot.runtime.settings import DepthSettings
 from drivers.depth import DepthFromPressure, DepthSample, PressureSample, ScaledPressureReader
 from drivers.ms5837 import Bar30, Bar30Error
@@ -30,6 +31,7 @@ LOG = logging.getLogger(__name__)
 class DepthState:
     depth_m: float = math.nan  # below the surface, positive down (NaN: unknown)
     age_s: float = math.inf
+    t_s: float = math.nan  # when it was measured (our clock)
     fresh: bool = False
     pressure_pa: float = math.nan
     temperature_c: float = math.nan
@@ -44,7 +46,7 @@ class DepthInput:
     def __init__(self, settings: DepthSettings, params, nav_clock: NavClock, bus=None):
         """``bus``: an smbus2.SMBus-like object for ``bar30`` (None: opened from ``i2c_bus``)."""
         self.settings = settings
-        self.timeout_s = float(params["FS_NAV_TOUT"])
+        self.timeout_s = float(params["FS_DEPTH_TOUT"])
         self.depth = DepthFromPressure(density_kgm3(params), settings.calibration_s)
         self.reader = ScaledPressureReader(settings.instance, clock=nav_clock) if settings.source == "mavlink" else None
         self.bar30: Bar30 | None = None
@@ -68,7 +70,7 @@ class DepthInput:
             LOG.warning("depth: %s; depth unknown", self.error)
 
     def set_params(self, params) -> None:
-        self.timeout_s = float(params["FS_NAV_TOUT"])
+        self.timeout_s = float(params["FS_DEPTH_TOUT"])
         self.depth.density_kgm3 = density_kgm3(params)
 
     def on_message(self, msg, arrival_s: float) -> None:
@@ -104,4 +106,11 @@ class DepthInput:
         age = now - d.t_s
         fresh = age <= self.timeout_s and not (self.bar30 is not None and self.bar30.fault)
         why = "" if fresh else (self.bar30.fault if self.bar30 is not None and self.bar30.fault else "depth stale")
-        return DepthState(d.depth_m, age, fresh, *pressure, why_not=why)
+        return DepthState(d.depth_m, age, d.t_s, fresh, *pressure, why_not=why)
+
+    def sample(self, now: float) -> LoopSample | None:
+        """The vehicle's depth input (core.control.depth.DepthSample; ok: fresh), None without a sensor configured."""
+        if self.settings.source == "none":
+            return None
+        st = self.state(now)
+        return LoopSample(st.depth_m, st.t_s, st.fresh)

@@ -73,7 +73,7 @@ from autopilot.core.model.hull import Hull
 from autopilot.core.vehicle.thruster_health import ThrusterHealth
 from autopilot.runtime.links import LinkManager
 from autopilot.runtime.loop import WallClock
-from drivers.can_codec import CodecError, ThrusterCodec
+from drivers.can_codec import MKII_CHANNELS, CodecError, ThrusterCodec
 from drivers.nav import attitude_message, odometry_message
 from sitl.devices.clocks import SensorClocks
 from sitl.devices.dvl_emulator import DvlEmulator, velocity_report
@@ -165,7 +165,7 @@ class SitlServer:
             raise ConfigError(f"scenario clock {scenario_clock!r}: expected one of {', '.join(SCENARIO_CLOCKS)}")
         self.scenario = scenario
         self.bus = bus
-        self.codec = codec or ThrusterCodec()
+        self.codec = codec or ThrusterCodec(channels=MKII_CHANNELS)
         self.spec = thrusters or scenario.thrusters
         hull = hull or scenario.make_hull()
         self.vessel = Vessel(
@@ -197,8 +197,8 @@ class SitlServer:
         self.links = LinkManager([nav_url], 250, 1, self._on_nav_link)
         self._step_wall = time.monotonic()  # when the last step was taken (wall clock)
         self.t = 0.0
-        self.cmd = {"port": 0.0, "stbd": 0.0}
-        self.cmd_time = {"port": -math.inf, "stbd": -math.inf}
+        self.cmd = {"port": 0.0, "stbd": 0.0, "vert": 0.0}
+        self.cmd_time = {"port": -math.inf, "stbd": -math.inf, "vert": -math.inf}
         self.counters = {
             "steps": 0,
             "cmd_rx": 0,
@@ -229,6 +229,7 @@ class SitlServer:
         n = self.nav
         self._split = (n.rate_hz, n.latency_s) != (n.velocity_rate_hz, n.velocity_latency_s)
         self.health = ThrusterHealth(self.spec.max_thrust_n, H)
+        self.health_vert = ThrusterHealth(self.vessel.vertical.spec.max_thrust_n, H)  # the vertical, as "port"
         self._commanded = False
         self._notifier: can.Notifier | None = None
         self._stop = False
@@ -250,7 +251,7 @@ class SitlServer:
             return
         name, rpm = got
         self._fresh.add(name)  # the autopilot answered, whether or not the frame survives the faults
-        if len(self._fresh) == 2:
+        if {"port", "stbd"} <= self._fresh:  # (the vertical's command comes before these)
             self._both.set()
         if self.faults.can_drop_rate and self.rng.random() < self.faults.can_drop_rate:
             self.counters["cmd_dropped"] += 1
@@ -261,14 +262,15 @@ class SitlServer:
 
     def _send_status(self) -> None:
         vessel = self.vessel
-        for name in THRUSTERS:
+        for name in self.codec.channels:
             rpm = vessel.rpm(name)
             if not self.faults.esc_alive(name, self.scenario_t(self.t)):
                 continue
             if self.faults.can_drop_rate and self.rng.random() < self.faults.can_drop_rate:
                 self.counters["status_dropped"] += 1
                 continue
-            frames = [self.codec.encode_status(name, rpm, abs(rpm) * 0.005, rpm / self.spec.max_rpm)]
+            max_rpm = vessel.vertical.spec.max_rpm if name == "vert" else self.spec.max_rpm
+            frames = [self.codec.encode_status(name, rpm, abs(rpm) * 0.005, rpm / max_rpm)]
             if self.counters["steps"] % POWER_EVERY_STEPS == 0:  # STATUS_4/5 at 10 Hz, as a VESC is usually set
                 frames += self.codec.encode_power(name, vessel.pack.voltage_v(), vessel.esc_current[name])
             for arb, data, ext in frames:
@@ -305,15 +307,16 @@ class SitlServer:
         if not self.scenario_clock.started and (self.cmd["port"] or self.cmd["stbd"]):
             self.scenario_clock.start(t)  # the thrusters are asked to turn: the scenario starts
         t_sc = self.scenario_t(t)
-        alive = {name: f.esc_alive(name, t_sc) for name in THRUSTERS}
+        alive = {name: f.esc_alive(name, t_sc) for name in (*THRUSTERS, "vert")}
         # an ESC stops a thruster whose commands stop arriving (command_timeout_s)
         cmds = {
             name: self.cmd[name] if alive[name] and t - self.cmd_time[name] < self.spec.command_timeout_s else 0.0
-            for name in THRUSTERS
+            for name in (*THRUSTERS, "vert")
         }
         if self._commanded or self.counters["cmd_rx"]:
             self._commanded = True
             self.health.update(thrust_n(self.spec, self.cmd["port"]), thrust_n(self.spec, self.cmd["stbd"]))
+            self.health_vert.update(thrust_n(self.vessel.vertical.spec, self.cmd["vert"]), 0.0)
         self.vessel.step(cmds, alive, t_sc, self.scenario_t(t + 0.5 * H), H)
         self.t = t = (self.counters["steps"] + 1) * H
         self._step_wall = time.monotonic()

@@ -45,7 +45,7 @@ class Vessel:
         self.w, self.depth_m = 0.0, float(start_depth_m)  # heave velocity (m/s, down), depth (m)
         self.bank = ThrusterBank(thrusters)
         self.pack = Pack(pack)
-        self.esc_current = {"port": 0.0, "stbd": 0.0}  # A, each ESC's draw in the last step
+        self.esc_current = {"port": 0.0, "stbd": 0.0, "vert": 0.0}  # A, each ESC's draw in the last step
         x, y, psi, u, v, r = start
         cn, ce = environment.current_ne(0.0, x, y)
         u_c, v_c = ne_to_body(cn, ce, psi)
@@ -68,6 +68,8 @@ class Vessel:
 
     def rpm(self, name: str) -> float:
         """A thruster's motor RPM now."""
+        if name == "vert":
+            return float(self.vertical.rpm)
         return self.bank.rpm_port if name == "port" else self.bank.rpm_stbd
 
     def over_ground(self, t_s: float) -> tuple[float, float, float, float, float, float]:

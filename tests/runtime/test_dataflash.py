@@ -107,7 +107,7 @@ def test_every_field_unit_parameter_mode_and_event_reads_back(tmp_path):
 
 def test_each_rotated_file_opens_with_its_formats_and_parameters(tmp_path):
     mode = [int(Mode.AUTO)]
-    log = DataFlashLog(tmp_path, 2000, 5, lambda: (Params(), mode[0]), clock=lambda: 1.0)
+    log = DataFlashLog(tmp_path, 2000, 100, lambda: (Params(), mode[0]), clock=lambda: 1.0)
     for k in range(40):
         mode[0] = int(Mode.AUTO if k < 20 else Mode.LOITER)
         log.write(distinct_record(k))
@@ -119,7 +119,7 @@ def test_each_rotated_file_opens_with_its_formats_and_parameters(tmp_path):
         r, msgs = read_all(path)
         assert len([m for m, _ in msgs if m.get_type() == "PARM"]) == len(PARAMS)
         assert [m.get_type() for m, _ in msgs].count("MODE") == 1  # the mode when it opened
-        seen += len({m.TimeUS for m, _ in msgs if m.get_type() == "TK8"})
+        seen += len({m.TimeUS for m, _ in msgs if m.get_type() == dataflash.TICK[-1][0].name})
     assert seen == 40
     assert read_all(files[-1])[1][-1][1] == "LOITER"  # the mode the vehicle was in when the file opened
 

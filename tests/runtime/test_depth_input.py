@@ -40,7 +40,7 @@ def test_scaled_pressure2_gives_depth_after_the_surface_is_taken_and_goes_stale(
     st = d.state(2.1)
     assert st.fresh and st.depth_m == pytest.approx(4.0, abs=1e-3) and st.temperature_c == 12.34
     assert st.pressure_pa == pytest.approx(SURFACE + 1000.0 * G * 4.0, abs=1.0)
-    stale = d.state(2.0 + Params()["FS_NAV_TOUT"] + 0.1)
+    stale = d.state(2.0 + Params()["FS_DEPTH_TOUT"] + 0.1)
     assert not stale.fresh and stale.why_not == "depth stale"
     d.set_params(Params().replace(BARO_SPEC_GRAV=1.024))  # salt water: the same pressure is shallower
     d.on_message(pressure_msg(3.0, 4.0), 3.0)

@@ -249,6 +249,14 @@ class VehicleBehaviour:
         )
         rec.mode, rec.armed = self.vehicle.mode.name, int(self.vehicle.armed)
         rec.reversals_port, rec.reversals_stbd = (int(n) for n in self.thrust_health.reversals)
+        rec.rpm_vert, rec.thrust_vert = float(out.rpm_vert), float(out.thrust_vert_n)
+        rec.reversals_vert = int(self.depth.health.reversals[0])
+        cmd = out.vertical
+        if cmd is not None:
+            rec.depth_d = cmd.target_m
+            if cmd.loop is not None:
+                info = cmd.loop.info
+                rec.depth_v1, rec.eso_dep_z3, rec.tau_z_cmd = float(info.v1), float(info.z3), float(cmd.loop.tau_z_cmd)
         return rec
 
     def step_pilot(self, inp: TickInput, out: TickOutput, excitation=None) -> PilotOutput:

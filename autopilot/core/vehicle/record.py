@@ -64,21 +64,29 @@ class TickRecord:
     sysid: int = 0  # the identification manoeuvre's segment (core.guidance.sysid.Segment; 0: not flying it)
     depth: float = nan  # below the surface, from the pressure sensor (m, down; NaN: unknown)
     altitude: float = nan  # over the seabed, from the DVL (m; NaN: none, or no bottom in range)
+    depth_d: float = nan  # the depth asked (m, down; NaN: no depth held)
+    depth_v1: float = nan  # ... as the depth loop's reference shapes it (DS-ADRC's TD, the PID's ramp)
+    eso_dep_z3: float = nan  # the depth ESO's total-disturbance estimate (m/s^2)
+    tau_z_cmd: float = 0.0  # the depth loop's vertical force (N, down), before the thruster's limit
+    thrust_vert: float = 0.0  # the vertical thruster's thrust of the commanded RPM (N, down)
+    rpm_vert: float = 0.0  # its commanded RPM
+    reversals_vert: int = 0  # its hard reversals so far
+    esc_rpm_vert: float = nan  # the RPM its ESC reports
 
 
 COLUMNS: tuple[str, ...] = tuple(f.name for f in fields(TickRecord))
 # Each column's unit ("" a count, a flag, a name or an index): the DataFlash log's FMTU says them
 _UNIT_OF = {
     "s": ("t",),
-    "m": ("x", "y", "xtrack", "pos_sigma_m", "xtrack_leg", "wp_dist", "depth", "altitude"),
+    "m": ("x", "y", "xtrack", "pos_sigma_m", "xtrack_leg", "wp_dist", "depth", "altitude", "depth_d", "depth_v1"),
     "rad": ("psi", "psi_d", "target_bearing"),
     "m/s": ("u", "v", "speed_d", "current_n", "current_e"),
     "rad/s": ("r",),
     "rad/s/s": ("eso_hdg_z3",),
-    "m/s/s": ("eso_spd_z2",),
-    "N": ("tau_u_cmd", "tau_u", "thrust_port", "thrust_stbd"),
+    "m/s/s": ("eso_spd_z2", "eso_dep_z3"),
+    "N": ("tau_u_cmd", "tau_u", "thrust_port", "thrust_stbd", "tau_z_cmd", "thrust_vert"),
     "N.m": ("tau_r_cmd", "tau_r"),
-    "rpm": ("rpm_port", "rpm_stbd", "esc_rpm_port", "esc_rpm_stbd"),
+    "rpm": ("rpm_port", "rpm_stbd", "esc_rpm_port", "esc_rpm_stbd", "rpm_vert", "esc_rpm_vert"),
     "ms": ("loop_period_ms", "loop_late_ms", "nav_age_ms", "nav_meas_age_ms", "att_meas_age_ms"),
 }
 UNITS: dict[str, str] = {c: next((u for u, cs in _UNIT_OF.items() if c in cs), "") for c in COLUMNS}
