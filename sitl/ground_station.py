@@ -38,6 +38,8 @@ class RunSummary:
     xtrack_ss_m: float = math.nan  # RMS over the second half of every leg after the first
     true_xtrack_rms_m: float = math.nan  # the same figures for the true position (when SITL's truth is given)
     true_xtrack_ss_m: float = math.nan
+    depth_rms_m: float = math.nan  # NAV_CONTROLLER_OUTPUT's alt_error (depth less its reference) in AUTO
+    depth_max_m: float = math.nan  # the deepest GLOBAL_POSITION_INT said
     statustexts: list = field(default_factory=list)
 
     def as_dict(self) -> dict:
@@ -56,6 +58,8 @@ class RunSummary:
                 "xtrack_ss_m",
                 "true_xtrack_rms_m",
                 "true_xtrack_ss_m",
+                "depth_rms_m",
+                "depth_max_m",
                 "duration_sim_s",
                 "wall_s",
                 "reason",
@@ -419,6 +423,7 @@ def run_mission(
         in_auto = False
         armed_now = True
         left_auto_at = None  # (wall time, mode) the vehicle left AUTO: its MISSION_CURRENT says why
+        depth_errors, depths = [], []
         stream = _Stream(conn, stop)
         for msg in stream:
             kind = msg.get_type()
@@ -450,7 +455,10 @@ def run_mission(
                 break
             elif kind == "MISSION_ITEM_REACHED":
                 reached.add(msg.seq)
+            elif kind == "NAV_CONTROLLER_OUTPUT" and in_auto:
+                depth_errors.append(msg.alt_error)
             elif kind == "GLOBAL_POSITION_INT":
+                depths.append(-msg.relative_alt * 1e-3)
                 k = min(len(reached), n_wp - 1)
                 e_x, to_go = track.add(msg, k)
                 if progress is not None:
@@ -461,6 +469,10 @@ def run_mission(
         out.reason = out.reason or stream.ended
         out.items_reached = len(reached)
         track.fill(out)
+        if depth_errors:
+            out.depth_rms_m = float(np.sqrt(np.mean(np.square(depth_errors))))
+        if depths:
+            out.depth_max_m = max(depths)
         if not out.mission_complete and not out.reason:
             out.reason = "mission not complete"
         return out

@@ -91,6 +91,7 @@ class Snapshot:
     pressure_pa: float = math.nan  # the depth sensor's absolute pressure and temperature (NaN: none)
     water_temp_c: float = math.nan
     altitude_m: float = math.nan  # over the seabed, the DVL's (NaN: none)
+    depth_error_m: float = math.nan  # depth less the depth loop's reference (m; > 0: deeper than asked)
 
     def take(self, rec) -> None:
         """The control tick's record (core.vehicle.record.TickRecord): what was commanded and, while the
@@ -104,6 +105,8 @@ class Snapshot:
             rec.target_bearing,
         )
         self.depth_m, self.altitude_m = rec.depth, rec.altitude
+        ref = rec.depth_v1 if math.isfinite(rec.depth_v1) else rec.depth_d
+        self.depth_error_m = rec.depth - ref  # (NaN without a depth held)
         if rec.wp_index >= 0:
             self.eso_heading, self.eso_surge = rec.eso_hdg_z3, rec.eso_spd_z2
 
@@ -418,7 +421,7 @@ class Telemetry:
                 deg(s.psi_d_rad),
                 deg(s.target_bearing_rad),
                 _i(s.wp_dist_m, 0, 65535),
-                0.0,
+                s.depth_error_m if math.isfinite(s.depth_error_m) else 0.0,  # ArduSub's alt_error: target - alt
                 0.0,
                 s.xtrack_m if math.isfinite(s.xtrack_m) else 0.0,
             )

@@ -476,7 +476,7 @@ async def _fly_mission(args, p: dict, server, stopping, nav, ap, mission, home: 
         )
     if args.quiet and not summary.mission_complete:
         print(f"uuv-sitl: mission FAILED: {summary.reason}", file=sys.stderr)
-    _report(args, summary, server.health.figures(), nav, server.counters)
+    _report(args, summary, server.health.figures(), nav, server.counters, server.health_vert.figures())
     return 0 if summary.mission_complete else 1
 
 
@@ -506,13 +506,25 @@ async def _fly_sysid(args, p, server, stopping, nav, ap) -> int:
         )
     if args.quiet and not summary.complete:
         print(f"uuv-sitl: identification manoeuvre FAILED: {summary.reason}", file=sys.stderr)
-    _report(args, summary, server.health.figures(), nav, server.counters)
+    _report(args, summary, server.health.figures(), nav, server.counters, server.health_vert.figures())
     if not args.quiet and args.log_dir:
         print(f"  fit it: uuv-identify {args.log_dir}/control_*.csv")
     return 0 if summary.complete else 1
 
 
-def _report(args, summary, health, nav, counters: dict) -> None:
+def _vertical(f) -> dict | None:
+    """The vertical thruster's health as its ESC saw the commands (counted as ThrusterHealth's "port")."""
+    if f is None:
+        return None
+    return {
+        "reversals_per_min": round(f.reversals_per_min[0], 3),
+        "reversals": f.reversals[0],
+        "thrust_step_rms_n": round(f.step_rms_n[0], 4),
+        "saturation_fraction": round(f.saturation_fraction, 6),
+    }
+
+
+def _report(args, summary, health, nav, counters: dict, vertical=None) -> None:
     """A run's thruster health as the ESCs saw it (printed), and its summary (--summary-json)."""
     if not args.quiet:
         print(
@@ -521,6 +533,13 @@ def _report(args, summary, health, nav, counters: dict) -> None:
             f"{health.saturation_fraction:.1%} of steps at a limit, step RMS "
             f"{max(health.step_rms_n):.2f} N; nav {nav.name}"
         )
+        rms = getattr(summary, "depth_rms_m", math.nan)
+        if vertical is not None and math.isfinite(rms):
+            print(
+                f"  depth: RMS {rms:.3f} m from its reference, deepest {summary.depth_max_m:.2f} m; vertical "
+                f"thruster {vertical.reversals_per_min[0]:.1f} hard reversals per minute, "
+                f"step RMS {vertical.step_rms_n[0]:.2f} N"
+            )
     if args.summary_json:
         Path(args.summary_json).write_text(
             json.dumps(
@@ -530,6 +549,7 @@ def _report(args, summary, health, nav, counters: dict) -> None:
                     "sensors": bool(args.sensors),
                     "statustexts": summary.statustexts,
                     "thrusters": health.as_dict(),
+                    "vertical_thruster": _vertical(vertical),
                     "sitl": dict(counters),
                 },
                 indent=2,

@@ -2,13 +2,17 @@
 its flight controller sends SCALED_PRESSURE2 on the nav link on its own clock, the real
 uuv-autopilot takes the surface pressure at start-up and reports the depth to a ground station
 as ArduSub does (GLOBAL_POSITION_INT relative_alt = -depth, VFR_HUD alt, LOCAL_POSITION_NED z,
-SCALED_PRESSURE2). Nothing commands the vertical thruster yet: the vehicle sinks at the
-terminal speed of its 1 N, which the test computes from the heave model.
+SCALED_PRESSURE2). Disarmed, nothing commands the vertical thruster: the vehicle sinks at the
+terminal speed of its 1 N, which the test computes from the heave model. Then the paper mission
+flown at depth over CAN, the vertical thruster as the third ESC.
 
-Instance 41 (ports and CAN offset by it)."""
+Instances 41 and 42 (ports and CAN offset by them)."""
 
 from __future__ import annotations
 
+import json
+import subprocess
+import sys
 import time
 from dataclasses import replace
 
@@ -72,3 +76,44 @@ def test_a_sinking_vehicle_reports_its_depth_as_ardusub_does(tmp_path):
     for t, kind, d in others:
         if t >= 10.0:  # VFR_HUD up to one ATTITUDE period (2 s of sim time at 20x: 0.1 m) behind its stamp
             assert d == pytest.approx(model_depth(hv, t), abs=0.15 if kind == "VFR_HUD" else 0.06), (kind, t)
+
+
+def test_the_paper_mission_at_3_m_then_6_m_over_can(tmp_path):
+    """config/missions/paper-dive.waypoints (the paper's waypoints, -3 m to the third, -6 m after)
+    under the paper's disturbance, SITL's depth sensor on the nav link: the depth held within
+    0.1 m RMS of its reference (NAV_CONTROLLER_OUTPUT alt_error), 6 m reached without more than
+    5 % overshoot of the 3 m descent, every thruster (the vertical one's commands counted by
+    SITL's third ESC) <= 3 hard reversals a minute."""
+    out = tmp_path / "summary.json"
+    rc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "sitl.cli.uuv_sitl",
+            "--autopilot",
+            "--auto",
+            "--quiet",
+            "--instance",
+            "42",
+            "--mission",
+            str(config_file("missions", "paper-dive.waypoints")),
+            "--scenario",
+            "paper-disturbance",
+            "--depth-sensor",
+            "--speedup",
+            "20",
+            "--summary-json",
+            str(out),
+            "--state-dir",
+            str(tmp_path / "s"),
+            "--log-dir",
+            str(tmp_path / "l"),
+        ],
+        timeout=300,
+    ).returncode
+    s = json.loads(out.read_text())
+    assert rc == 0 and s["mission_complete"], s["reason"]
+    assert s["depth_rms_m"] <= 0.1 and 5.9 <= s["depth_max_m"] <= 6.0 + 0.05 * 3.0, s
+    assert s["thrusters"]["reversals_per_min"] <= 3.0 and s["vertical_thruster"]["reversals_per_min"] <= 3.0, s
+    assert s["vertical_thruster"]["thrust_step_rms_n"] > 0.0  # the third ESC was commanded over CAN
+    assert s["xtrack_rms_m"] < 0.5, s

@@ -211,8 +211,10 @@ def test_paper_mission_end_to_end_with_can_traffic(tmp_path):
     assert rev[1] <= 3.0 and rev[2] <= 3.0, rev
     cmds = [f for f in frames if f[1] >> 8 == 3]
     status = [f for f in frames if f[1] >> 8 == 9]
-    assert {f[1] & 0xFF for f in cmds} == {1, 2} and {f[1] & 0xFF for f in status} == {1, 2}
+    assert {f[1] & 0xFF for f in cmds} == {1, 2, 3} and {f[1] & 0xFF for f in status} == {1, 2, 3}  # 3: vertical
     assert max(abs(struct.unpack(">i", f[2][:4])[0]) for f in cmds) > 0  # thrust was commanded
+    # a 2-D mission at the surface never turns the vertical thruster (the surface is held, buoyant)
+    assert all(struct.unpack(">i", f[2][:4])[0] == 0 for f in cmds if f[1] & 0xFF == 3)
     assert_dataflash_log_is_the_csv(tmp_path / "logs")
 
 

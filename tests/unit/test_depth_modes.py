@@ -5,6 +5,7 @@ without a depth. The vehicle is ticked by hand against the heave plant."""
 from __future__ import annotations
 
 import math
+import random
 
 from autopilot.config import Params
 from autopilot.core.control.depth import DepthSample
@@ -50,9 +51,13 @@ class DivingSim(Sim):
 
 
 def test_a_2d_mission_at_the_surface_never_turns_the_vertical_thruster():
+    """The depth measured at the surface is noise about 0 (+-2 mm here): still the surface."""
     s = DivingSim().armed_in(Mode.AUTO)
-    rpms = [s.tick().rpm_vert for _ in range(500)]
-    assert rpms == [0.0] * 500 and s.z == 0.0
+    rng = random.Random(3)
+    rpms = []
+    for _ in range(500):
+        rpms.append(s.tick(depth=DepthSample(rng.gauss(0.0, 0.002), s.t)).rpm_vert)
+    assert rpms == [0.0] * 500 and s.z == 0.0 and s.b.depth.held == 0.0
 
 
 def test_auto_dives_to_each_waypoints_depth_and_a_zero_altitude_keeps_it():

@@ -5,8 +5,9 @@ depth (m, down), 0 (the surface), or None (the vertical thruster off: MANUAL, or
 sensor). The depth a mode holds where it began (``held``) is taken at its first tick with a
 measured depth, as ArduSub's ALT_HOLD takes the depth where it was engaged.
 
-- A target at or above the surface: with the vehicle within SURFACE_M of it, the thruster is off
-  (a buoyant hull floats at the top); deeper, the loop climbs at DEPTH_SPD_UP.
+- A target within SURFACE_M of the surface is the surface: with the vehicle there too, the thruster
+  is off (a buoyant hull floats at the top); deeper, the loop climbs at DEPTH_SPD_UP. A mode begun
+  at the surface (the sensor's noise about 0) holds the surface, so a 2-D mission never turns it.
 - Surfacing without a depth (the sensor lost): the thruster pushes up at OPEN_LOOP_UP of its
   thrust, open loop, which cannot harm a vehicle at the surface; never down.
 - Every other target is the loop's (core.control.depth), which gives no thrust on a stale depth.
@@ -67,7 +68,8 @@ class DepthKeeping:
     def observe(self, sample: DepthSample | None, now: float) -> None:
         """Take the depth to hold, if none is held yet and one is measured."""
         if self.held is None and self.fresh(sample, now):
-            self.held = max(0.0, float(sample.depth_m))
+            d = float(sample.depth_m)
+            self.held = d if d > SURFACE_M else 0.0  # at the surface (the sensor's noise about 0): the surface
 
     def step(self, target_m: float | None, sample: DepthSample | None, now: float) -> VerticalCommand:
         """The vertical thruster's command this tick for ``target_m`` (None: off)."""
@@ -76,7 +78,7 @@ class DepthKeeping:
             return VerticalCommand()
         fresh = self.fresh(sample, now)
         law = self.loop.thruster
-        if target_m <= 0.0 and (not fresh or sample.depth_m <= SURFACE_M):
+        if target_m <= SURFACE_M and (not fresh or sample.depth_m <= SURFACE_M):
             self.loop.disengage()
             if fresh:  # at the surface
                 return VerticalCommand(target_m=0.0)
