@@ -118,7 +118,7 @@ def test_one_signal_stops_sitl_and_the_autopilot(tmp_path, sig, extra, instance)
     assert "Traceback" not in err
     assert "uuv-autopilot: stopped after" in out  # the autopilot closed down itself, not SIGKILLed
     assert not any(alive(k) for k in kids)
-    assert last_rpm_commands(sniff.frames) == {1: 0, 2: 0}  # zero RPM sent on exit
+    assert last_rpm_commands(sniff.frames) == {1: 0, 2: 0, 3: 0}  # zero RPM sent on exit, every ESC
 
 
 def test_a_second_ctrl_c_kills_at_once(tmp_path):
@@ -203,4 +203,4 @@ def test_the_autopilot_stops_when_its_simulator_has_stalled(tmp_path, sig):
         bus.shutdown()
     assert ap.returncode == 128 + sig and took < DEADLINE_S and "Traceback" not in err
     assert "stopped after" in out
-    assert last_rpm_commands(frames) == {1: 0, 2: 0}
+    assert last_rpm_commands(frames) == {1: 0, 2: 0, 3: 0}

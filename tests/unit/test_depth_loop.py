@@ -5,7 +5,6 @@ net buoyancy, anti-windup, and no thrust on a stale depth."""
 from __future__ import annotations
 
 import math
-import random
 
 import numpy as np
 import pytest
@@ -13,57 +12,19 @@ import pytest
 from autopilot.config import Params
 from autopilot.core.control.depth import DepthLoop, DepthSample
 from autopilot.core.model.heave import Heave
-from sitl.plant.heave import heave_step
-from sitl.plant.thrusters import VerticalThruster
+from sitl.sim.depth_steps import DepthRun, fly_depth
 
 H = 0.02
 
 
-def fly(
-    params: Params,
-    targets,
-    t_end: float,
-    hv: Heave | None = None,
-    rate_hz=10.0,
-    noise_m=0.002,
-    latency_s=0.0,
-    disturbance=lambda t: 0.0,
-    z0=0.0,
-    seed=1,
-):
-    """The loop against the plant: depth sampled at ``rate_hz`` with Gaussian noise, ``latency_s``
-    old when it arrives. ``targets(t)`` the depth asked (m). Returns arrays t, z, tau_z applied, v2."""
-    hv = hv or Heave()
-    loop, thruster, rng = DepthLoop(params), VerticalThruster(), random.Random(seed)
-    z, w = z0, 0.0
-    every = round(1.0 / (rate_hz * H))
-    pending, sample = [], DepthSample(z0, 0.0)
-    out = {"t": [], "z": [], "tau": [], "v2": [], "rpm": [], "z3": []}
-    for k in range(int(round(t_end / H))):
-        t = k * H
-        if k % every == 0:
-            pending.append((t + latency_s, DepthSample(z + rng.gauss(0.0, noise_m), t)))
-        while pending and pending[0][0] <= t + 1e-9:
-            sample = pending.pop(0)[1]
-        step = loop.step(targets(t), sample, t, H)
-        force = thruster.step(step.rpm, H)
-        w, z = heave_step(hv, w, z, force + disturbance(t), H, 30.0)
-        for key, v in (
-            ("t", t),
-            ("z", z),
-            ("tau", step.applied.tau_z_n),
-            ("v2", step.info.v2),
-            ("rpm", step.rpm),
-            ("z3", step.info.z3),
-        ):
-            out[key].append(v)
-    return {k: np.array(v) for k, v in out.items()}
+def fly(params: Params, targets, t_end: float, **kw):
+    """sitl.sim.depth_steps.fly_depth as a dict of arrays: t, z, tau, v2, z3."""
+    r = fly_depth(params, targets, t_end, **kw)
+    return {"t": r.t, "z": r.z, "tau": r.tau, "v2": r.v2, "z3": r.z3}
 
 
-def hard_reversals_per_min(tau, limit_n=20.0, share=0.25):
-    side = np.where(tau > share * limit_n, 1, np.where(tau < -share * limit_n, -1, 0))
-    marked = side[side != 0]
-    return np.count_nonzero(marked[1:] != marked[:-1]) / (len(tau) * H / 60.0)
+def hard_reversals_per_min(tau):
+    return DepthRun(np.arange(len(tau)) * H, tau * 0, tau, tau * 0, tau * 0).health().reversals_per_min[0]
 
 
 @pytest.mark.parametrize("controller", ["ds-adrc", "pid"])

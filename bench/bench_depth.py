@@ -1,0 +1,61 @@
+"""Depth steps 0 -> 5 -> 2 m as the issue measures them, and a Monte Carlo of the heave.
+
+The depth loop alone against the heave plant (sitl.sim.depth_steps) with a Bar30's rate, noise
+and latency and a slow 1 N vertical push; each controller (DEPTH_CTRL) with the model's
+coefficients, then with the heave coefficients (added mass, both dampings, net buoyancy) drawn
+uniformly within +-30 % (``--runs``). Prints overshoot, steady error and the vertical
+thruster's health; targets: overshoot <= 5 %, steady <= 0.05 m, <= 3 hard reversals a minute.
+
+    python bench/bench_depth.py [--runs 30] [--seed 1]
+"""
+
+from __future__ import annotations
+
+import argparse
+from dataclasses import replace
+
+import numpy as np
+
+from autopilot.config import Params
+from autopilot.core.model.heave import Heave
+from sitl.sim.depth_steps import BAR30, fly_depth, paper_like_push, step_figures
+
+
+def one(controller: str, heave: Heave, seed: int) -> dict:
+    p = Params().replace(DEPTH_CTRL=controller)
+    run = fly_depth(
+        p, lambda t: 5.0 if t < 120.0 else 2.0, 240.0, heave, disturbance=paper_like_push(), seed=seed, **BAR30
+    )
+    return step_figures(run, 5.0, 2.0, 120.0)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--runs", type=int, default=30)
+    ap.add_argument("--seed", type=int, default=1)
+    args = ap.parse_args()
+    rng = np.random.default_rng(args.seed)
+    nominal = Heave()
+    print(f"Bar30 {BAR30}; 1 N push at 0.2 rad/s; steps 0 -> 5 m, 2 m at 120 s")
+    for controller in ("ds-adrc", "pid"):
+        f = one(controller, nominal, args.seed)
+        print(f"{controller:8s} nominal  {f}")
+        worst = {k: 0.0 for k in f}
+        for i in range(args.runs):
+            s = rng.uniform(0.7, 1.3, 4)
+            hv = replace(
+                nominal,
+                Z_wdot=nominal.Z_wdot * s[0],
+                Z_w=nominal.Z_w * s[1],
+                Z_ww=nominal.Z_ww * s[2],
+                net_buoyancy_n=nominal.net_buoyancy_n * s[3],
+            )
+            g = one(controller, hv, args.seed + i + 1)
+            worst = {k: max(worst[k], g[k]) for k in g}
+        ok = worst["overshoot_1_pct"] <= 5 and worst["overshoot_2_pct"] <= 5 and worst["steady_max_m"] <= 0.05
+        ok = ok and worst["reversals_per_min"] <= 3
+        print(f"{controller:8s} +-30 % worst of {args.runs}: {worst}  targets {'met' if ok else 'MISSED'}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,99 @@
+"""The depth loop flown alone against the heave plant: what a depth step does. Pure.
+
+The autopilot's depth loop (core.control.depth.DepthLoop) against the simulators' heave
+(sitl.plant.heave) and vertical thruster (its curve and lag), the depth measured as a pressure
+sensor gives it: ``rate_hz`` samples with Gaussian noise, ``latency_s`` old on arrival. Used by
+the depth tests and ``bench/bench_depth.py``.
+"""
+
+from __future__ import annotations
+
+import math
+import random
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from autopilot.config import Params
+from autopilot.core.control.depth import DepthLoop, DepthSample
+from autopilot.core.model.heave import Heave
+from autopilot.core.vehicle.thruster_health import HealthFigures, ThrusterHealth
+from sitl.plant.heave import heave_step
+from sitl.plant.thrusters import VERTICAL, VerticalThruster
+
+H = 0.02
+BAR30 = {"rate_hz": 10.0, "noise_m": 0.002, "latency_s": 0.05}  # a Bar30 at OSR 4096 polled at 10 Hz
+
+
+@dataclass
+class DepthRun:
+    t: np.ndarray  # s
+    z: np.ndarray  # true depth (m)
+    tau: np.ndarray  # the vertical force commanded (N, down, within the thruster's limit)
+    v2: np.ndarray  # the reference's rate (m/s)
+    z3: np.ndarray  # the observer's total disturbance (m/s^2)
+
+    def health(self) -> HealthFigures:
+        """The vertical thruster's health (its figures in the "port" place)."""
+        return ThrusterHealth.from_series(np.c_[self.tau, np.zeros_like(self.tau)], VERTICAL.max_thrust_n, H)
+
+
+def fly_depth(
+    params: Params,
+    target: Callable[[float], float],
+    t_end: float,
+    heave: Heave | None = None,
+    rate_hz: float = 10.0,
+    noise_m: float = 0.002,
+    latency_s: float = 0.0,
+    disturbance: Callable[[float], float] = lambda t: 0.0,
+    z0: float = 0.0,
+    seed: int = 1,
+    water_depth_m: float = 30.0,
+) -> DepthRun:
+    """``target(t)``: the depth asked (m); ``disturbance(t)``: an extra vertical force (N, down)."""
+    hv = heave or Heave()
+    loop, thruster, rng = DepthLoop(params), VerticalThruster(), random.Random(seed)
+    z, w = z0, 0.0
+    every = max(1, round(1.0 / (rate_hz * H)))
+    pending: list[tuple[float, DepthSample]] = []
+    sample = DepthSample(z0, 0.0)
+    n = int(round(t_end / H))
+    out = np.zeros((5, n))
+    for k in range(n):
+        t = k * H
+        if k % every == 0:
+            pending.append((t + latency_s, DepthSample(z + rng.gauss(0.0, noise_m), t)))
+        while pending and pending[0][0] <= t + 1e-9:
+            sample = pending.pop(0)[1]
+        step = loop.step(target(t), sample, t, H)
+        force = thruster.step(step.rpm, H)
+        w, z = heave_step(hv, w, z, force + disturbance(t), H, water_depth_m)
+        out[:, k] = (t, z, step.applied.tau_z_n, step.info.v2, step.info.z3)
+    return DepthRun(*out)
+
+
+def step_figures(run: DepthRun, first_m: float, second_m: float, t_switch: float) -> dict:
+    """Overshoot (% of each step), the steady error over the last 30 s before each change (m)."""
+    t, z = run.t, run.z
+    a, b = z[t < t_switch], z[t >= t_switch]
+    up = second_m < first_m
+    over1 = (a.max() - first_m) / first_m
+    over2 = ((second_m - b.min()) if up else (b.max() - second_m)) / abs(first_m - second_m)
+    steady = np.r_[np.abs(z[(t > t_switch - 30.0) & (t < t_switch)] - first_m), np.abs(z[t > t[-1] - 30.0] - second_m)]
+    f = run.health()
+    return {
+        "overshoot_1_pct": round(100.0 * max(float(over1), 0.0), 2),
+        "overshoot_2_pct": round(100.0 * max(float(over2), 0.0), 2),
+        "steady_max_m": round(float(steady.max()), 4),
+        "reversals_per_min": round(f.reversals_per_min[0], 2),
+        "saturation_pct": round(100.0 * f.saturation_fraction, 2),
+        "step_rms_n": round(f.step_rms_n[0], 3),
+    }
+
+
+def paper_like_push(amplitude_n: float = 1.0, w_rads: float = 0.2) -> Callable[[float], float]:
+    """A slow vertical force (N): the paper's disturbances are horizontal, so this stands for what a
+    vertical one would be (an internal wave, a tether's tug)."""
+    return lambda t: amplitude_n * math.sin(w_rads * t)
