@@ -360,6 +360,25 @@
         <field name="Range">0.1 10</field>
         <field name="Units">s</field>
       </param>
+      <param humanName="Action when the depth goes stale below the surface" name="FS_DEPTH_ACT" documentation="Action when the depth goes stale below the surface: SURFACE (the vertical thruster up, open loop) or HOLD (station keeping; unpowered, the buoyant vehicle rises). YAML: failsafe.depth_action." user="Standard">
+        <field name="Range">0 1</field>
+        <values>
+          <value code="0">surface</value>
+          <value code="1">hold</value>
+        </values>
+      </param>
+      <param humanName="Depth more than this from the depth loop's reference for FS_DEPTH_ERR_T" name="FS_DEPTH_ERR" documentation="Depth more than this from the depth loop's reference for FS_DEPTH_ERR_T: SURFACE (0: off). YAML: failsafe.depth_error_m." user="Standard">
+        <field name="Range">0 100</field>
+        <field name="Units">m</field>
+      </param>
+      <param humanName="How long the depth error may last" name="FS_DEPTH_ERR_T" documentation="How long the depth error may last. YAML: failsafe.depth_error_s." user="Standard">
+        <field name="Range">0.5 600</field>
+        <field name="Units">s</field>
+      </param>
+      <param humanName="The DVL's altitude over the seabed below this" name="FS_ALT_MIN" documentation="The DVL's altitude over the seabed below this, below the surface: SURFACE (0: off). YAML: failsafe.min_altitude_m." user="Standard">
+        <field name="Range">0 100</field>
+        <field name="Units">m</field>
+      </param>
       <param humanName="Navigation older than this" name="FS_NAV_TOUT" documentation="Navigation older than this: thrusters stop, mode HOLD. YAML: failsafe.nav_timeout_s." user="Standard">
         <field name="Range">0.05 10</field>
         <field name="Units">s</field>

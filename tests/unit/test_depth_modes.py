@@ -11,6 +11,7 @@ from autopilot.config import Params
 from autopilot.core.control.depth import DepthSample
 from autopilot.core.mission.items import Mission, MissionItem
 from autopilot.core.model.heave import Heave
+from autopilot.core.vehicle.failsafes import Failsafe as F
 from autopilot.core.vehicle.modes import Mode
 from autopilot.core.vehicle.requests import GuidedTarget
 from sitl.plant.heave import heave_step
@@ -124,12 +125,45 @@ def test_surfacing_without_a_depth_pushes_up_open_loop_never_down():
     assert max(rpms) <= 0.0 and s.z < 5.0
 
 
-def test_no_downward_thrust_on_a_stale_depth_while_holding():
+def test_a_stale_depth_below_the_surface_surfaces_and_never_pushes_down():
+    """FS_DEPTH_ACT surface (default): the DEPTH failsafe takes ALT_HOLD to SURFACE, which pushes
+    up open loop; with hold, HOLD keeps station and the vertical thruster stays off."""
     s = DivingSim(z0=5.0).armed_in(Mode.ALT_HOLD)
     s.run(5.0)
     stale = DepthSample(5.0, s.t)
-    rpms = [s.tick(depth=stale).rpm_vert for _ in range(int(5.0 / H))]
-    assert all(r == 0.0 for r in rpms[int(1.1 / H) :])
+    outs = [s.tick(depth=stale) for _ in range(int(5.0 / H))]
+    assert all(o.rpm_vert <= 0.0 for o in outs[int(1.0 / H) :]) and outs[-1].rpm_vert < 0.0
+    assert s.b.vehicle.mode is Mode.SURFACE and F.DEPTH in s.b.failsafes.active
+    texts = [e.text for o in outs for e in o.events if hasattr(e, "text")]
+    assert any("depth not measured (last 5.0 m), action surface" in t for t in texts), texts
+    h = DivingSim(z0=5.0, params=Params().replace(FS_DEPTH_ACT="hold")).armed_in(Mode.ALT_HOLD)
+    h.run(5.0)
+    stale = DepthSample(5.0, h.t)
+    outs = [h.tick(depth=stale) for _ in range(int(5.0 / H))]
+    assert h.b.vehicle.mode is Mode.HOLD and all(o.rpm_vert == 0.0 for o in outs[int(1.0 / H) :])
+
+
+def test_deeper_than_depth_max_surfaces():
+    s = DivingSim(Mission((wp(300.0, 0.0, -8.0),)), Params().replace(DEPTH_MAX=6.0)).armed_in(Mode.AUTO)
+    s.run(80.0)
+    assert F.DEPTH_LIMIT in s.b.failsafes.active or s.b.vehicle.mode is Mode.SURFACE
+    assert s.b.vehicle.mode is Mode.SURFACE and s.z <= 6.3
+
+
+def test_too_close_to_the_seabed_surfaces():
+    s = DivingSim(z0=5.0).armed_in(Mode.ALT_HOLD)
+    s.run(2.0, altitude_m=3.0)
+    assert s.b.vehicle.mode is Mode.ALT_HOLD
+    s.run(1.0, altitude_m=0.8)
+    assert s.b.vehicle.mode is Mode.SURFACE
+
+
+def test_a_depth_that_cannot_be_held_surfaces_after_fs_depth_err_t():
+    """A thruster that gives nothing (its RPM ignored): the vehicle floats up off its 5 m."""
+    s = DivingSim(z0=5.0).armed_in(Mode.ALT_HOLD)
+    s.thruster.step = lambda rpm, h: 0.0
+    s.run(40.0)
+    assert s.b.vehicle.mode is Mode.SURFACE
 
 
 def test_guided_goes_to_the_targets_depth():

@@ -195,6 +195,9 @@ class VehicleBehaviour:
             mission.asks_depth,
         )
         batt = self.battery.update(inp.now, inp.battery_v, inp.battery_a)
+        depth = self.depth
+        depth.observe(inp.depth, inp.now)
+        below = depth.below_surface
         self.pilot.observe_bottom_lock(inp.now, True if inp.nav is None else bool(inp.nav.vel_ok))
         lock = self.pilot.bottom_lock
         out.events += self.failsafes.evaluate(
@@ -211,6 +214,10 @@ class VehicleBehaviour:
                 self.fence_breached,
                 lock.lost_s(inp.now),
                 inp.position_sigma_m,
+                inp.depth is not None and below and self.current.holds_depth and not depth.fresh(inp.depth, inp.now),
+                depth.last_depth,
+                depth.error_s(inp.now),
+                inp.altitude_m if below else math.nan,
             ),
             self.fs_settings,
         )
@@ -228,8 +235,7 @@ class VehicleBehaviour:
 
     def _keep_depth(self, inp: TickInput, out: TickOutput) -> None:
         """The vertical plane, apart from the horizontal one: the depth the mode asks, held."""
-        d = self.depth
-        d.observe(inp.depth, inp.now)
+        d = self.depth  # (the tick's depth observed before the failsafes)
         cmd = d.step(self.current.depth_target() if self.vehicle.armed else None, inp.depth, inp.now)
         out.rpm_vert, out.thrust_vert_n, out.vertical = cmd.rpm, cmd.thrust_n, cmd
         d.count(cmd)

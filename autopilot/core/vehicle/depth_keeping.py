@@ -42,6 +42,8 @@ class DepthKeeping:
         self.loop = DepthLoop(params)
         self.stale_s = params["FS_DEPTH_TOUT"]
         self.held: float | None = None  # the depth the mode holds where it began (m)
+        self.last_depth = math.nan  # the last fresh depth (m)
+        self._off_since: float | None = None  # since when the depth is FS_DEPTH_ERR off its reference
         self.health = ThrusterHealth(params["THR_V_MAX_N"], h)  # the vertical thruster's, as "port"
 
     def set_params(self, params: Params) -> None:
@@ -63,11 +65,15 @@ class DepthKeeping:
     def mode_began(self) -> None:
         """A new mode: the depth it holds is taken afresh."""
         self.held = None
+        self._off_since = None
         self.loop.disengage()
 
     def observe(self, sample: DepthSample | None, now: float) -> None:
-        """Take the depth to hold, if none is held yet and one is measured."""
-        if self.held is None and self.fresh(sample, now):
+        """A tick's depth: the last fresh one kept; the depth to hold taken, if none is held yet."""
+        if not self.fresh(sample, now):
+            return
+        self.last_depth = float(sample.depth_m)
+        if self.held is None:
             d = float(sample.depth_m)
             self.held = d if d > SURFACE_M else 0.0  # at the surface (the sensor's noise about 0): the surface
 
@@ -86,7 +92,19 @@ class DepthKeeping:
             rpm, applied = law.command(up)
             return VerticalCommand(rpm, applied.tau_z_n, 0.0)
         out = self.loop.step(max(0.0, target_m), sample, now, self.h)
+        limit = self.params["FS_DEPTH_ERR"]
+        off = out.active and limit > 0.0 and abs(float(sample.depth_m) - float(out.info.v1)) > limit
+        self._off_since = (self._off_since if self._off_since is not None else now) if off else None
         return VerticalCommand(out.rpm, out.applied.tau_z_n if out.active else 0.0, max(0.0, target_m), out)
+
+    @property
+    def below_surface(self) -> bool:
+        """Last known deeper than SURFACE_M."""
+        return self.last_depth > SURFACE_M
+
+    def error_s(self, now: float) -> float:
+        """How long the depth has been more than FS_DEPTH_ERR from the loop's reference (s)."""
+        return 0.0 if self._off_since is None else now - self._off_since
 
     def count(self, cmd: VerticalCommand) -> None:
         """An armed tick's vertical thrust into the thruster health."""

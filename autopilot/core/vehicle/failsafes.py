@@ -40,6 +40,10 @@ class Failsafe(Enum):
     VELOCITY = "velocity"
     POSITION = "position"
     GCS = "gcs"
+    DEPTH = "depth"
+    DEPTH_LIMIT = "depth_limit"
+    DEPTH_ERROR = "depth_error"
+    ALTITUDE = "altitude"
 
     @property
     def label(self) -> str:
@@ -63,6 +67,10 @@ _LABELS = {
     Failsafe.VELOCITY: "bottom lock",
     Failsafe.POSITION: "position uncertainty",
     Failsafe.GCS: "GCS",
+    Failsafe.DEPTH: "depth sensor",
+    Failsafe.DEPTH_LIMIT: "maximum depth",
+    Failsafe.DEPTH_ERROR: "depth error",
+    Failsafe.ALTITUDE: "minimum altitude",
 }
 _MODE_REASONS = {  # BATTERY_FAILSAFE 4, GCS_FAILSAFE 5, EKF_FAILSAFE 6 (the navigation), FENCE_BREACHED 10
     Failsafe.BATTERY_LOW: 4,
@@ -81,6 +89,7 @@ class Action(Enum):
     HOLD = "hold"
     LOITER = "loiter"
     RTL = "rtl"
+    SURFACE = "surface"
     DISARM = "disarm"
 
     @classmethod
@@ -102,6 +111,10 @@ class FailsafeInputs:
     fence_breached: bool = False
     velocity_lost_s: float = 0.0  # how long velocity over ground has not been measured (BottomLockTimer)
     position_sigma_m: float = math.nan  # the onboard estimator's position uncertainty (NaN: not reported)
+    depth_stale: bool = False  # a depth is held below the surface and the sensor's depth is stale
+    depth_m: float = math.nan  # the last fresh depth (m)
+    depth_error_s: float = 0.0  # how long the depth has been FS_DEPTH_ERR from its reference
+    altitude_m: float = math.nan  # the DVL's altitude over the seabed, below the surface (NaN: none)
 
 
 @dataclass(frozen=True)
@@ -118,6 +131,11 @@ class FailsafeSettings:
     velocity_action: str = "crab"  # crab | hold | loiter
     position_limit_m: float = 20.0  # FS_POS_SIGMA (0: no limit)
     position_action: str = "hold"  # report | hold
+    depth_action: str = "surface"  # surface | hold
+    max_depth_m: float = 50.0  # DEPTH_MAX
+    depth_error_s: float = 10.0  # FS_DEPTH_ERR_T (the error's size is the depth keeping's: FS_DEPTH_ERR)
+    depth_error_on: bool = True  # FS_DEPTH_ERR > 0
+    min_altitude_m: float = 1.0  # FS_ALT_MIN (0: off)
 
     @classmethod
     def from_params(cls, p) -> FailsafeSettings:
@@ -132,6 +150,11 @@ class FailsafeSettings:
             p.choice("FS_DVL_ACT"),
             p["FS_POS_SIGMA"],
             p.choice("FS_POS_ACT"),
+            p.choice("FS_DEPTH_ACT"),
+            p["DEPTH_MAX"],
+            p["FS_DEPTH_ERR_T"],
+            p["FS_DEPTH_ERR"] > 0.0,
+            p["FS_ALT_MIN"],
         )
 
     def position_uncertain(self, sigma_m: float) -> bool:
@@ -140,6 +163,9 @@ class FailsafeSettings:
 
 
 ROUTE_MODES = frozenset({Mode.AUTO, Mode.GUIDED, Mode.RTL})  # steer along a route (need a velocity)
+# the modes a depth failsafe takes the vehicle out of: those holding a depth below the surface
+# (RTL and SURFACE climb already; SYSID ends itself on any failsafe)
+DEPTH_MODES = frozenset({Mode.ALT_HOLD, Mode.HOLD, Mode.LOITER, Mode.AUTO, Mode.GUIDED})
 
 
 @dataclass(frozen=True)
@@ -278,9 +304,54 @@ TABLE: tuple[Row, ...] = (
         (Action.REPORT, Action.HOLD, Action.RTL),
         acts_in={Action.HOLD: frozenset({Mode.AUTO, Mode.GUIDED, Mode.MANUAL})},
     ),
+    Row(
+        Failsafe.DEPTH,
+        "the depth stale (FS_DEPTH_TOUT) in a mode that holds one, the vehicle last known below the surface",
+        "FS_DEPTH_TOUT",
+        "FS_DEPTH_ACT",
+        lambda f, s: f.depth_stale,
+        lambda s: Action(s.depth_action),
+        lambda f, s: f"depth not measured (last {f.depth_m:.1f} m), action {s.depth_action}",
+        (Action.SURFACE, Action.HOLD),
+        acts_in={Action.HOLD: DEPTH_MODES, Action.SURFACE: DEPTH_MODES},
+        clears="when the depth is measured again (the mode stays)",
+    ),
+    Row(
+        Failsafe.DEPTH_LIMIT,
+        "deeper than DEPTH_MAX",
+        "-",
+        "",
+        lambda f, s: f.depth_m > s.max_depth_m,
+        lambda s: Action.SURFACE,
+        lambda f, s: f"depth {f.depth_m:.1f} m beyond DEPTH_MAX {s.max_depth_m:g} m, surfacing",
+        (Action.SURFACE,),
+        acts_in={Action.SURFACE: DEPTH_MODES | {Mode.MANUAL}},
+    ),
+    Row(
+        Failsafe.DEPTH_ERROR,
+        "the depth more than FS_DEPTH_ERR from the depth loop's reference (0: off)",
+        "FS_DEPTH_ERR_T",
+        "",
+        lambda f, s: s.depth_error_on and f.depth_error_s > s.depth_error_s,
+        lambda s: Action.SURFACE,
+        lambda f, s: f"depth off its reference for {s.depth_error_s:g} s, surfacing",
+        (Action.SURFACE,),
+        acts_in={Action.SURFACE: DEPTH_MODES},
+    ),
+    Row(
+        Failsafe.ALTITUDE,
+        "the DVL's altitude over the seabed below FS_ALT_MIN, below the surface (0: off)",
+        "- (the DVL's report)",
+        "",
+        lambda f, s: s.min_altitude_m > 0 and f.altitude_m < s.min_altitude_m,
+        lambda s: Action.SURFACE,
+        lambda f, s: f"{f.altitude_m:.1f} m over the seabed, below FS_ALT_MIN {s.min_altitude_m:g} m: surfacing",
+        (Action.SURFACE,),
+        acts_in={Action.SURFACE: DEPTH_MODES | {Mode.MANUAL}},
+    ),
 )
 
-_TARGET = {Action.HOLD: Mode.HOLD, Action.LOITER: Mode.LOITER, Action.RTL: Mode.RTL}
+_TARGET = {Action.HOLD: Mode.HOLD, Action.LOITER: Mode.LOITER, Action.RTL: Mode.RTL, Action.SURFACE: Mode.SURFACE}
 
 
 class Failsafes:
