@@ -178,7 +178,8 @@ class VehicleCommands:
     def cmd_motor_test(self, motor: int, throttle_type: int, value: float, timeout_s: float, count: int) -> Answer:
         """MAV_CMD_DO_MOTOR_TEST as ArduPilot Rover numbers the motors of a skid-steer vehicle:
         1 throttle (both thrusters), 2 steering (port ahead, starboard astern), 3 throttle left
-        (port), 4 throttle right (starboard). Throttle as a percentage (type 0) or PWM (type 1,
+        (port), 4 throttle right (starboard); 5 the vertical thruster, positive down (Rover's 5 is
+        a mainsail; a UUV has none). Throttle as a percentage (type 0) or PWM (type 1,
         1100-1900 us around 1500). Disarmed only; bounded by MOT_TEST_MAX (% of full thrust) and
         MOT_TEST_TMAX (s), said in a STATUSTEXT when it is cut; timeout 0 stops a test."""
         if self.ep.vehicle.armed:
@@ -191,9 +192,12 @@ class VehicleCommands:
             pct = (value - RC_CENTRE_US) / RC_HALF_RANGE_US * 100.0
         else:
             return Answer(DENIED, f"motor test: throttle type {throttle_type} not supported (0 percent, 1 PWM)")
-        sides = {1: (1.0, 1.0), 2: (1.0, -1.0), 3: (1.0, 0.0), 4: (0.0, 1.0)}.get(motor)
+        sides = {1: (1.0, 1.0, 0.0), 2: (1.0, -1.0, 0.0), 3: (1.0, 0.0, 0.0), 4: (0.0, 1.0, 0.0), 5: (0.0, 0.0, 1.0)}
+        sides = sides.get(motor)
         if sides is None:
-            return Answer(DENIED, f"motor test: motor {motor} does not exist (1 throttle, 2 steering, 3 port, 4 stbd)")
+            return Answer(
+                DENIED, f"motor test: motor {motor} does not exist (1 throttle, 2 steering, 3 port, 4 stbd, 5 vertical)"
+            )
         p = self.ep.params.store.params
         cap, tmax = p["MOT_TEST_MAX"], p["MOT_TEST_TMAX"]
         used_pct, used_s = max(-cap, min(cap, pct)), max(0.0, min(tmax, timeout_s))
@@ -203,5 +207,5 @@ class VehicleCommands:
         if used_s != timeout_s:
             note.append(f"{timeout_s:g} s cut to {used_s:g} s (MOT_TEST_TMAX)")
         frac = used_pct / 100.0
-        test = MotorTest(sides[0] * frac, sides[1] * frac, used_s)
+        test = MotorTest(sides[0] * frac, sides[1] * frac, used_s, sides[2] * frac)
         return Answer(ACCEPTED, "motor test: " + ", ".join(note) if note else "", events=(test,))

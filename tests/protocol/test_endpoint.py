@@ -560,15 +560,18 @@ def test_qgc_go_to_location_on_ardupilot_is_a_guided_mission_item_with_current_2
     assert a.type == MAV.MAV_MISSION_ACCEPTED  # an altitude change: nothing to do in the horizontal plane
 
 
-@pytest.mark.parametrize("motor,port,stbd", [(1, 1, 1), (2, 1, -1), (3, 1, 0), (4, 0, 1)])
-def test_motor_test_numbers_the_motors_as_ardupilot_rover_and_is_bounded(motor, port, stbd):
+@pytest.mark.parametrize(
+    "motor,port,stbd,vert", [(1, 1, 1, 0), (2, 1, -1, 0), (3, 1, 0, 0), (4, 0, 1, 0), (5, 0, 0, 1)]
+)
+def test_motor_test_numbers_the_motors_as_ardupilot_rover_and_is_bounded(motor, port, stbd, vert):
+    """Rover's 1-4; 5 is the vertical thruster (Rover's mainsail), positive pushing down."""
     from autopilot.core.vehicle.requests import MotorTest
 
     ep, g = endpoint(), Gcs()
     out = ep.handle(g.command_long(MAV.MAV_CMD_DO_MOTOR_TEST, motor, 0, 20.0, 3.0, 1, 0), g.peer, 0.0)
     assert ack(out).result == MAV.MAV_RESULT_ACCEPTED
     (mt,) = events(out, MotorTest)
-    assert (mt.port, mt.stbd, mt.duration_s) == (0.2 * port, 0.2 * stbd, 3.0)
+    assert (mt.port, mt.stbd, mt.vert, mt.duration_s) == (0.2 * port, 0.2 * stbd, 0.2 * vert, 3.0)
     out = ep.handle(
         g.command_long(MAV.MAV_CMD_DO_MOTOR_TEST, motor, 1, 1100.0, 60.0, 0, 0), g.peer, 0.0
     )  # PWM full astern
@@ -584,7 +587,7 @@ def test_motor_test_numbers_the_motors_as_ardupilot_rover_and_is_bounded(motor, 
 def test_motor_test_refused_armed_unknown_motor_or_type():
     ep, g = endpoint(), Gcs()
     for args, needle in (
-        ((5, 0, 10, 1), "motor 5 does not exist"),
+        ((6, 0, 10, 1), "motor 6 does not exist"),
         ((1, 2, 10, 1), "throttle type 2"),
         ((1, 0, 10, 1, 4), "one motor at a time"),
     ):

@@ -574,6 +574,10 @@ def test_a_motor_test_turns_the_thrusters_while_disarmed_for_its_time_and_arming
     assert out.thrust_port_n == pytest.approx(0.25 * MAX_N) and out.thrust_stbd_n == pytest.approx(-0.1 * MAX_N)
     out = run_until(s, lambda o: said(o), 1.5)
     assert said(out) == [(Kind.MOTOR_TEST_DONE, None, Mode.HOLD)] and (out.rpm_port, out.rpm_stbd) == (0.0, 0.0)
+    s.b.request(MotorTest(0.0, 0.0, 1.0, -0.5), s.t)  # the vertical thruster, half up
+    out = s.tick()
+    assert out.thrust_vert_n == pytest.approx(-0.5 * P["THR_V_MAX_N"])
+    assert out.rpm_vert == pytest.approx(-P["THR_V_MAX_RPM"] * math.sqrt(0.5)) and out.rpm_port == 0.0
     s.b.request(MotorTest(0.25, 0.25, 5.0), s.t)
     assert s.tick().rpm_port > 0.0
     s.armed_in(Mode.HOLD)

@@ -286,3 +286,6 @@ class VehicleBehaviour:
         out.rpm_port, out.rpm_stbd = m.rpm(mt.port * m.max_thrust_n), m.rpm(mt.stbd * m.max_thrust_n)
         tp, ts = m.thrust_n(out.rpm_port), m.thrust_n(out.rpm_stbd)
         out.tau_u_n, out.tau_r_nm = tp + ts, m.arm_m * (tp - ts)
+        law = self.depth.loop.thruster
+        out.rpm_vert, applied = law.command(mt.vert * law.max_n)
+        out.thrust_vert_n = float(applied.tau_z_n)

@@ -82,3 +82,4 @@ class MotorTest:
     port: float
     stbd: float
     duration_s: float
+    vert: float = 0.0  # the vertical thruster's share (positive pushes down)
