@@ -32,6 +32,7 @@ from __future__ import annotations
 import asyncio
 import logging
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from autopilot.core.geometry.geo import Home
@@ -102,7 +103,13 @@ class SensorNavSource:
         self.gps = NmeaLink(s.gps_link, self._on_gps, clock=clock) if s.gps_link else None
         self.ugps = (
             UgpsClient(
-                s.ugps_url, self._on_acoustic, clock or _no_clock, s.ugps_rate_hz, s.ugps_latency_s, s.ugps_depth_m
+                s.ugps_url,
+                self._on_acoustic,
+                clock or _no_clock,
+                s.ugps_rate_hz,
+                s.ugps_latency_s,
+                s.ugps_depth_m,
+                depth=lambda: self.depth_source() if self.depth_source is not None else None,
             )
             if s.ugps_url
             else None
@@ -115,6 +122,7 @@ class SensorNavSource:
         self.nav = None
         self.gps_last_s = -math.inf if self.gps is not None else None
         self.sim_time_s: float | None = None
+        self.depth_source: Callable[[], tuple[float, float] | None] | None = None  # the vehicle's depth, for the UGPS
 
     async def start(self) -> None:
         for part in (self.dvl, self.gps, self.ugps, self.usbl):

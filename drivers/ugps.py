@@ -9,7 +9,8 @@ The API (Water Linked's published OpenAPI and examples; no authorization):
 - ``GET /api/v1/position/acoustic/filtered``: the locator relative to the topside (``x``, ``y``,
   ``z`` m), ``std`` (m, the position's accuracy) and ``position_valid``;
 - ``PUT /api/v1/external/depth`` with ``{"depth": m, "temp": degC}``: the locator's depth, which
-  a Locator-A1 needs from the vehicle.
+  a Locator-A1 needs from the vehicle: the vehicle's measured depth each poll (the pressure
+  sensor's, ``depth`` of :class:`UgpsClient`), else a fixed configured one.
 
 A fix is the global position with the acoustic ``std`` as its sigma; neither response carries a
 time, so it is dated ``latency_s`` (the acoustic round trip and the topside's filter, 1-2 s: the
@@ -105,10 +106,11 @@ class UgpsProtocol:
     when one is set); feed what the socket reads to :meth:`receive`; after both responses,
     :meth:`fix` turns them into an :class:`AcousticFix` (None: no new valid fix)."""
 
-    def __init__(self, host: str, latency_s: float, depth_m: float | None = None):
+    def __init__(self, host: str, latency_s: float, depth_m: float | None = None, temp_c: float = 10.0):
         self.host = host
         self.latency_s = latency_s
-        self.depth_m = depth_m
+        self.depth_m = depth_m  # sent with the next poll (None: not sent)
+        self.temp_c = temp_c
         self.conn = h11.Connection(h11.CLIENT)
         self.bodies: dict[str, bytes] = {}
         self._expect: list[str] = []  # the paths whose responses are still to come, in order
@@ -136,7 +138,7 @@ class UgpsProtocol:
     def _request(self, path: str) -> bytes:
         headers = [("Host", self.host), ("Accept", "application/json")]
         if path == DEPTH_PATH:
-            body = json.dumps({"depth": self.depth_m, "temp": 10.0}).encode()
+            body = json.dumps({"depth": round(self.depth_m, 3), "temp": round(self.temp_c, 2)}).encode()
             headers += [("Content-Type", "application/json"), ("Content-Length", str(len(body)))]
             return (
                 self.conn.send(h11.Request(method="PUT", target=path, headers=headers))
@@ -207,7 +209,8 @@ class UgpsProtocol:
 
 class UgpsClient:
     """Polls the topside at ``rate_hz``; ``on_fix(fix)`` for every new fix (``clock``: the
-    autopilot's monotonic clock, for the arrival time)."""
+    autopilot's monotonic clock, for the arrival time). ``depth()``: the vehicle's measured
+    (depth m, water temperature degC) for the locator, or None, when ``depth_m`` (fixed) is sent."""
 
     def __init__(
         self,
@@ -217,13 +220,14 @@ class UgpsClient:
         rate_hz: float = 4.0,
         latency_s: float = 1.5,
         depth_m: float | None = None,
+        depth: Callable[[], tuple[float, float] | None] | None = None,
         timeout_s: float = 1.0,
         retry_s: float = 0.5,
         retry_max_s: float = 5.0,
     ):
         self.host, self.port = parse_url(url)
         self.on_fix, self.clock = on_fix, clock
-        self.period_s, self.latency_s, self.depth_m = 1.0 / rate_hz, latency_s, depth_m
+        self.period_s, self.latency_s, self.depth_m, self.depth = 1.0 / rate_hz, latency_s, depth_m, depth
         self.timeout_s, self.retry_s, self.retry_max_s = timeout_s, retry_s, retry_max_s
         self.connected = False
         self.protocol: UgpsProtocol | None = None
@@ -272,6 +276,8 @@ class UgpsClient:
             delay = min(delay * 2.0, self.retry_max_s)
 
     async def _poll(self, proto: UgpsProtocol, reader: asyncio.StreamReader, writer: asyncio.StreamWriter) -> None:
+        measured = self.depth() if self.depth is not None else None
+        proto.depth_m, proto.temp_c = measured if measured is not None else (self.depth_m, proto.temp_c)
         writer.write(proto.requests())
         while True:
             data = await reader.read(65536)

@@ -48,6 +48,8 @@ class NavInput:
         else:
             self.source = NavSource(params["FS_NAV_TOUT"], clock=self.nav_clock)
         self.depth = DepthInput(cfg.depth, params, self.nav_clock)
+        if isinstance(self.source, SensorNavSource):
+            self.source.depth_source = self._measured_depth  # the Underwater GPS's locator takes it
         spec = LinkSpec.parse(cfg.nav)
         self.poller = PolledUdpIn(spec, cfg.sysid, cfg.compid) if spec.kind == "udpin" and not self.sim_clock else None
         self.links = LinkManager([] if self.poller else [cfg.nav], cfg.sysid, cfg.compid, self._on_message)
@@ -78,6 +80,13 @@ class NavInput:
         request = self.nav_clock.request(now)
         if request is not None:
             self._out.send(request)
+
+    def _measured_depth(self) -> tuple[float, float] | None:
+        """(depth m, water temperature degC) if fresh now, else None."""
+        st = self.depth.state(self.clock.now())
+        if not st.fresh:
+            return None
+        return st.depth_m, st.temperature_c if math.isfinite(st.temperature_c) else 10.0
 
     def latest(self, now: float):
         return self.source.latest(now)

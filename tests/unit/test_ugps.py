@@ -205,3 +205,33 @@ def test_the_emulator_publishes_latency_later_and_makes_outliers_at_its_rate():
     assert 0.2 < emu.counters["outliers"] / emu.counters["fixes"] < 0.3
     status, body = emu.answer("GET", "/api/v1/nothing", b"")
     assert status == 404
+
+
+def test_the_measured_depth_goes_to_the_locator_each_poll_the_fixed_one_without_it():
+    """The vehicle's pressure depth (and water temperature) is PUT each poll; while the sensor has
+    none fresh, the configured fixed depth is."""
+
+    async def run():
+        emu = UgpsEmulator(HOME, rate_hz=5.0, latency_s=0.4, sigma_m=0.0)
+        port = await emu.start()
+        measured = [None]
+        client = UgpsClient(
+            f"http://127.0.0.1:{port}",
+            lambda fix: None,
+            lambda: 0.0,
+            rate_hz=50.0,
+            depth_m=12.5,
+            depth=lambda: measured[0],
+        )
+        await client.start()
+        try:
+            await _until(lambda: emu.depth_m == 12.5)
+            measured[0] = (4.321, 15.0)
+            await _until(lambda: emu.depth_m == 4.321)
+            measured[0] = None
+            await _until(lambda: emu.depth_m == 12.5)
+        finally:
+            await client.close()
+            await emu.close()
+
+    asyncio.run(run())
