@@ -117,7 +117,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--truth-log",
         metavar="CSV",
-        help="write the true state (t, x, y, psi, u, v, r) at 10 Hz, to "
+        help="write the true state (t, x, y, psi, u, v, r, depth) at 10 Hz, to "
         "compare with the autopilot's control log (its estimate)",
     )
     add_nav_set(p)
@@ -128,6 +128,14 @@ def build_parser() -> argparse.ArgumentParser:
         action="append",
         metavar=("START_S", "DURATION_S"),
         help="fault: no ODOMETRY for DURATION_S from START_S (the scenario's clock, below)",
+    )
+    p.add_argument(
+        "--depth-dropout",
+        nargs=2,
+        type=float,
+        action="append",
+        metavar=("START_S", "DURATION_S"),
+        help="fault: no SCALED_PRESSURE2 (--depth-sensor) for DURATION_S from START_S (the scenario's clock)",
     )
     p.add_argument("--esc-dead", nargs=2, action="append", metavar=("port|stbd", "FROM_S"), help="fault: an ESC dies")
     p.add_argument(
@@ -214,7 +222,8 @@ def _faults(args, scenario) -> Faults:
     if not 0.0 <= args.can_drop <= 1.0:
         raise ConfigError("--can-drop: expected a rate in [0, 1]")
     drops = list(sf.get("nav_dropout", [])) + [tuple(x) for x in args.nav_dropout or []]
-    return Faults(drops, dead, max(args.can_drop, sf.get("can_drop", 0.0)))
+    depth = [tuple(x) for x in args.depth_dropout or []]
+    return Faults(drops, dead, max(args.can_drop, sf.get("can_drop", 0.0)), depth)
 
 
 def _clocks(args) -> SensorClocks:

@@ -119,9 +119,13 @@ class Faults:
     nav_dropouts: list = field(default_factory=list)  # [(start_s, duration_s)]
     esc_dead: dict = field(default_factory=dict)  # {"port"|"stbd": from_s}
     can_drop_rate: float = 0.0  # probability a frame is lost, each direction
+    depth_dropouts: list = field(default_factory=list)  # [(start_s, duration_s)]: no SCALED_PRESSURE2
 
     def nav_out(self, t: float) -> bool:
         return any(s <= t < s + d for s, d in self.nav_dropouts)
+
+    def depth_out(self, t: float) -> bool:
+        return any(s <= t < s + d for s, d in self.depth_dropouts)
 
     def esc_alive(self, name: str, t: float) -> bool:
         return t < self.esc_dead.get(name, math.inf)
@@ -219,7 +223,7 @@ class SitlServer:
         self.home = home
         self._truth = open(truth_log, "w", buffering=1 << 16) if truth_log else None  # noqa: SIM115 - closed in close()
         if self._truth is not None:
-            self._truth.write("t,x,y,psi,u,v,r\n")
+            self._truth.write("t,x,y,psi,u,v,r,depth\n")
         self.dvl = None
         self._dvl_out: list[dict] = []  # reports made this step, sent by _send_dvl
         self.gps = None
@@ -324,7 +328,9 @@ class SitlServer:
         self._send_status()
         self._send_nav()
         if self._truth is not None and self.counters["steps"] % 5 == 0:  # 10 Hz
-            self._truth.write("%.2f,%.4f,%.4f,%.5f,%.4f,%.4f,%.5f\n" % (self.t, *self.nav_state()))
+            self._truth.write(
+                "%.2f,%.4f,%.4f,%.5f,%.4f,%.4f,%.5f,%.4f\n" % (self.t, *self.nav_state(), self.vessel.depth_m)
+            )
 
     def nav_state(self) -> tuple[float, float, float, float, float, float]:
         """The true (x, y, psi, u, v, r) over ground now (sitl.plant.vessel.Vessel.over_ground)."""
@@ -339,7 +345,7 @@ class SitlServer:
         self._send_nav_samples()
         # the flight controller's depth sensor (--depth-sensor), after the samples the control step waits for
         pressure = self.pressure.due(self.t, self.vessel.depth_m, self.clocks.nav) if self.pressure else None
-        if pressure is not None:
+        if pressure is not None and not self.faults.depth_out(self.scenario_t(self.t)):
             self.links.send(pressure)
 
     def _send_nav_samples(self) -> None:

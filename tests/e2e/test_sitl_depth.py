@@ -117,3 +117,56 @@ def test_the_paper_mission_at_3_m_then_6_m_over_can(tmp_path):
     assert s["thrusters"]["reversals_per_min"] <= 3.0 and s["vertical_thruster"]["reversals_per_min"] <= 3.0, s
     assert s["vertical_thruster"]["thrust_step_rms_n"] > 0.0  # the third ESC was commanded over CAN
     assert s["xtrack_rms_m"] < 0.5, s
+
+
+def test_the_depth_sensor_lost_at_6_m_surfaces_in_the_time_the_docs_state(tmp_path):
+    """paper-dive with SITL's depth stream cut from 200 s (the vehicle at 6 m): the DEPTH failsafe
+    takes AUTO to SURFACE, whose open-loop half thrust up brings the vehicle (SITL's truth) from
+    6 m to the surface in about 30 s (docs/results.md, "Depth"): within 45 s here."""
+    import csv
+
+    from pymavlink import mavutil
+    from test_sitl_e2e import arm_and_start, upload_plan
+
+    from autopilot.runtime.storage import load_mission_file
+
+    truth = tmp_path / "truth.csv"
+    _, mission = load_mission_file(config_file("missions", "paper-dive.waypoints"))
+    sitl = Sitl(
+        43,
+        tmp_path,
+        "--scenario",
+        "calm",
+        "--depth-sensor",
+        "--depth-dropout",
+        "200",
+        "600",
+        "--truth-log",
+        str(truth),
+    )
+    texts, surface_seen, boot_s = [], None, 0.0
+    try:
+        conn = connect(43)
+        assert upload_plan(conn, mission) == mavutil.mavlink.MAV_MISSION_ACCEPTED
+        arm_and_start(conn)
+        end = time.monotonic() + 240
+        while time.monotonic() < end and (surface_seen is None or boot_s < surface_seen + 60.0):
+            msg = conn.recv_match(blocking=True, timeout=1.0)
+            if msg is None or msg.get_srcSystem() != 1:
+                continue
+            if msg.get_type() == "STATUSTEXT":
+                texts.append(msg.text)
+            elif msg.get_type() == "GLOBAL_POSITION_INT":
+                boot_s = msg.time_boot_ms * 1e-3  # the autopilot's clock: SITL's simulated time
+            elif msg.get_type() == "HEARTBEAT" and msg.custom_mode == 14 and surface_seen is None:
+                surface_seen = boot_s  # then 60 s of simulated time
+            conn.mav.heartbeat_send(6, 8, 0, 0, 0) if msg.get_type() == "HEARTBEAT" else None
+        conn.close()
+    finally:
+        sitl.close()
+    assert surface_seen is not None, texts[-8:]
+    assert any("depth not measured (last 6.0 m)" in t for t in texts), texts[-8:]
+    rows = [(float(r["t"]), float(r["depth"])) for r in csv.DictReader(truth.open())]
+    left = max(t for t, d in rows if d >= 5.9)  # the failsafe: the last instant at 6 m
+    up = min((t for t, d in rows if t > left and d <= 0.1), default=None)
+    assert up is not None and up - left <= 45.0, (left, up, rows[-3:])
