@@ -760,6 +760,24 @@ PARAMS: tuple[ParamSpec, ...] = (
         "SYSID ends in HOLD when the vehicle is farther than this from where the manoeuvre began (it drifts with the "
         "water: 0.5 m/s of current is 180 m in its 6 minutes)",
     ),
+    P(
+        "SID_DEPTH",
+        "sysid.heave_depth_m",
+        3.0,
+        0.0,
+        100.0,
+        "m",
+        "Depth of the manoeuvre's heave segments, flown last when a depth is measured (0: none)",
+    ),
+    P(
+        "SID_HEAVE",
+        "sysid.heave_force_percent",
+        30.0,
+        1.0,
+        80.0,
+        "%",
+        "The heave segment's vertical force excitation, as a share of the vertical thruster's (THR_V_MAX_N)",
+    ),
     # --- logging ---
     P(
         "LOG_DISARMED",

@@ -509,6 +509,14 @@
         <field name="Range">10 10000</field>
         <field name="Units">m</field>
       </param>
+      <param humanName="Depth of the manoeuvre's heave segments" name="SID_DEPTH" documentation="Depth of the manoeuvre's heave segments, flown last when a depth is measured (0: none). YAML: sysid.heave_depth_m." user="Standard">
+        <field name="Range">0 100</field>
+        <field name="Units">m</field>
+      </param>
+      <param humanName="The heave segment's vertical force excitation" name="SID_HEAVE" documentation="The heave segment's vertical force excitation, as a share of the vertical thruster's (THR_V_MAX_N). YAML: sysid.heave_force_percent." user="Standard">
+        <field name="Range">1 80</field>
+        <field name="Units">%</field>
+      </param>
     </parameters>
     <parameters name="log">
       <param humanName="Write the control log while disarmed too" name="LOG_DISARMED" documentation="Write the control log while disarmed too (as ArduPilot's LOG_DISARMED; 0: from arming to disarming only). YAML: log.disarmed." user="Standard">

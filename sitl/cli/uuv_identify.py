@@ -20,6 +20,7 @@ import yaml
 
 from autopilot.config import ConfigError
 from sitl.bringup.identify import UNKNOWNS, Identification, IdentifyError, Prior, concat, identify, read_control_log
+from sitl.bringup.identify_heave import HeaveFit, fit_heave, heave_rows
 from sitl.cli.uuv_sim import base_params
 from sitl.scenarios.vehicle import Vehicle, heave_mapping, hull_mapping, load_vehicle, thruster_mapping
 
@@ -98,9 +99,32 @@ def result(ident: Identification, logs: list[str]) -> dict:
     )
 
 
-def vehicle_yaml(ident: Identification, prior: Vehicle, res: dict) -> str:
-    """The identified vehicle file: the fitted hull and thrusters; the prior's heave and vertical
-    thruster carried over as they were (the manoeuvre does not excite heave yet)."""
+def heave_result(log: dict, prior: Vehicle) -> HeaveFit | None:
+    """The heave fit when the log holds the manoeuvre's heave segment (a depth was measured),
+    else None (the prior's heave is carried over)."""
+    t, z, tau = heave_rows(log) if "thrust_vert" in log and "depth" in log else ((), (), ())
+    if len(t) == 0:
+        return None
+    return fit_heave(t, z, tau, prior.heave, lag_s=prior.vertical.time_constant_s)
+
+
+def heave_json(fit: HeaveFit | None) -> dict | None:
+    if fit is None:
+        return None
+    b, se = fit.b0
+    return _plain(
+        {
+            "coefficients": {k: {"value": fit.values[k], "se": fit.se[k]} for k in fit.values},
+            "b0_heave": {"value": b, "se": se, "param": "ADZ_B0"},
+            "seconds": round(fit.seconds, 1),
+            "validation": {"rms_depth_m": fit.rms_fit_m, "rms_depth_prior_m": fit.rms_prior_m},
+        }
+    )
+
+
+def vehicle_yaml(ident: Identification, prior: Vehicle, res: dict, heave: HeaveFit | None = None) -> str:
+    """The identified vehicle file: the fitted hull and thrusters; the heave fitted where the log
+    holds the heave segment, else the prior's carried over (``assumed`` as it was)."""
     prior_thrusters = prior.thrusters
 
     def finite(x: float, fallback: float) -> float:
@@ -130,9 +154,16 @@ def vehicle_yaml(ident: Identification, prior: Vehicle, res: dict) -> str:
             f"# Validated on the held-out zigzag: RMS u {v['rms_u']:.3f} m/s, v {v['rms_v']:.3f} m/s, "
             f"r {math.degrees(v['rms_r']):.2f} deg/s.\n"
         )
+    if heave is not None:
+        head += (
+            f"# Heave from {heave.seconds:.0f} s of the heave segment: ADZ_B0 {heave.b0[0]:.5g}; held-out "
+            f"depth RMS {heave.rms_fit_m:.3f} m (the prior's {heave.rms_prior_m:.3f} m).\n"
+        )
+    else:
+        head += "# Heave: the prior's (the log has no heave segment: fly SYSID with a depth sensor).\n"
     body = {
         "hull": hull,
-        "heave": heave_mapping(prior.heave),
+        "heave": heave_mapping(prior.heave if heave is None else heave.heave(float(prior.hull.m))),
         "thrusters": th,
         "vertical_thruster": thruster_mapping(prior.vertical),
         "identified": {
@@ -215,6 +246,7 @@ def main(argv: list[str] | None = None) -> int:
         )
         t0 = time.perf_counter()
         ident = identify(log, prior, paper_term={"auto": None, "paper": True, "textbook": False}[args.current_term])
+        heave = heave_result(log, vehicle)
         wall = time.perf_counter() - t0
     except (ConfigError, IdentifyError) as e:
         print(f"uuv-identify: {e}", file=sys.stderr)
@@ -222,11 +254,15 @@ def main(argv: list[str] | None = None) -> int:
     for note in ident.notes:
         print(f"uuv-identify: warning: {note}", file=sys.stderr)
     print(ident.table())
+    if heave is not None:
+        print(heave.table())
+        print(f"heave held out: depth RMS {heave.rms_fit_m:.3f} m (the prior: {heave.rms_prior_m:.3f} m)")
     print(f"({ident.seconds:.0f} s of manoeuvre fitted in {wall:.1f} s)")
     res = result(ident, args.logs)
+    res["heave"] = heave_json(heave)
     if args.out:
         try:
-            text = vehicle_yaml(ident, vehicle, res)
+            text = vehicle_yaml(ident, vehicle, res, heave)
         except IdentifyError as e:
             print(f"uuv-identify: {e}", file=sys.stderr)
             return 2

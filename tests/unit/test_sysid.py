@@ -2,6 +2,7 @@
 against its table, the excitation each segment gives, and how the mode ends."""
 
 import math
+from dataclasses import replace
 
 import pytest
 from test_behaviour import ARM, MAX_N, Sim, said
@@ -9,6 +10,7 @@ from test_behaviour import ARM, MAX_N, Sim, said
 from autopilot.config import Params
 from autopilot.core.guidance.sysid import (
     DURATION_S,
+    HEAVE_SEGMENTS,
     PRBS_S,
     SETTLE_MEAN_S,
     SETTLE_S,
@@ -44,11 +46,26 @@ def test_the_segments_follow_each_other_for_their_durations_then_it_is_done():
         if not seen or seen[-1][0] is not ex.segment:
             seen.append((ex.segment, t))
         t += 0.02
-    assert [s for s, _ in seen] == list(Segment)
+    horizontal = [s for s in Segment if s not in HEAVE_SEGMENTS]  # no depth measured: no heave segments
+    assert [s for s, _ in seen] == horizontal
     starts = [t0 - 10.0 for _, t0 in seen]
-    expected = [sum(DURATION_S[s] for s in list(Segment)[:i]) for i in range(len(Segment))]
+    expected = [sum(DURATION_S[s] for s in horizontal[:i]) for i in range(len(horizontal))]
     assert starts == pytest.approx(expected, abs=0.021)
     assert t - 10.0 == pytest.approx(TOTAL_S, abs=0.021) and TOTAL_S <= 600.0  # the issue's ten minutes
+
+
+def test_with_a_depth_the_heave_segments_come_last_dive_then_steps_with_a_force_prbs():
+    m = Manoeuvre(S, 0.0, 0.3, heave=True)
+    dive = m.step(TOTAL_S + 1.0, 0.3, 0.0)
+    assert dive.segment is Segment.DIVE and dive.depth_d == S.heave_depth_m and dive.tau_z == 0.0
+    assert (dive.psi_d, dive.speed_d) == (0.3, 0.0)  # heading held at rest
+    t0 = TOTAL_S + DURATION_S[Segment.DIVE]
+    heave = [m.step(t0 + k * 0.02, 0.3, 0.0) for k in range(int(DURATION_S[Segment.HEAVE] / 0.02))]
+    assert {ex.segment for ex in heave} == {Segment.HEAVE}
+    assert {ex.depth_d for ex in heave} == {S.heave_depth_m + 1.0, S.heave_depth_m - 1.0}
+    assert {abs(ex.tau_z) for ex in heave} == {S.heave_force_n} and len({ex.tau_z for ex in heave}) == 2
+    assert m.step(t0 + DURATION_S[Segment.HEAVE] + 0.1, 0.3, 0.0).done
+    assert Manoeuvre(replace(S, heave_depth_m=0.0), 0.0, 0.3, heave=True).step(TOTAL_S + 1.0, 0.3, 0.0).done
 
 
 def test_surge_steps_are_multiples_of_the_force_that_held_the_speed():

@@ -217,7 +217,11 @@ class DepthLoop:
     def disengage(self) -> None:
         self.engaged = False
 
-    def step(self, target_m: Value | None, sample: DepthSample, t: float, h: float) -> DepthOutput:
+    def step(
+        self, target_m: Value | None, sample: DepthSample, t: float, h: float, extra_n: float = 0.0
+    ) -> DepthOutput:
+        """``extra_n``: a force (N, down) added to the law's before the thruster's limit; the
+        observer is told the sum, as every force that acted."""
         fresh = bool(sample.ok) and math.isfinite(sample.depth_m) and t - sample.t_s <= self.stale_s
         if target_m is None or not fresh:
             self.engaged = False  # engaged afresh, from the depth measured, when there is one again
@@ -225,7 +229,7 @@ class DepthLoop:
             return DepthOutput(0.0, 0.0, self.last, self.ctl.info, False)
         if not self.engaged:
             self.engage(sample)
-        tau = self.ctl.control(target_m, sample, self.last, h, t)
+        tau = self.ctl.control(target_m, sample, self.last, h, t) + extra_n
         rpm, applied = self.thruster.command(tau)
         self.last = applied
         return DepthOutput(rpm, tau, applied, self.ctl.info, True)

@@ -19,9 +19,15 @@ ZIGZAG     speed held at SID_SPEED; moment +/-M, reversed each time the heading 
            zigzag, with the moment for the rudder)
 SPIN       no surge force; moment PRBS: one thruster ahead, the other astern, so       40
            the net surge force shows how much less a propeller gives astern
+DIVE       (with a depth measured and SID_DEPTH > 0) heading held, at rest: the depth   60
+           loop takes the vehicle to SID_DEPTH
+HEAVE      the depth loop holds SID_DEPTH -/+ 1 m, switched every 15 s (dives and      90
+           climbs at the vertical speed limits), with a vertical force +/-Z added
+           open loop, switched after pseudo-random 1-4 s intervals (a PRBS)
 =========  ==========================================================================  =======
 
-M is SID_MOMENT percent of the pair's full moment. Six minutes in all; the mode
+M is SID_MOMENT percent of the pair's full moment, Z SID_HEAVE percent of the vertical
+thruster's. Six minutes in all (two and a half more with the heave segments); the mode
 (core.vehicle.modes.SysidMode) ends it early, in HOLD, on any failsafe or beyond SID_RADIUS.
 """
 
@@ -38,6 +44,7 @@ SURGE_STEP_S = 15.0
 SETTLE_S = 20.0
 SETTLE_MEAN_S = 8.0  # F is the held force's mean over the settle's last seconds
 PRBS_S = (1.0, 2.0, 3.0, 4.0)  # the PRBS's intervals, drawn from these
+HEAVE_STEP_M, HEAVE_STEP_S = 1.0, 15.0  # the heave segment's depth steps: +/- 1 m every 15 s
 _PRBS_SEED = 0x5EED
 
 
@@ -50,6 +57,8 @@ class Segment(IntEnum):
     YAW = 4
     ZIGZAG = 5
     SPIN = 6
+    DIVE = 7
+    HEAVE = 8
 
 
 DURATION_S = {
@@ -59,8 +68,12 @@ DURATION_S = {
     Segment.YAW: 60.0,
     Segment.ZIGZAG: 60.0,
     Segment.SPIN: 40.0,
+    Segment.DIVE: 60.0,
+    Segment.HEAVE: 90.0,
 }
-TOTAL_S = sum(DURATION_S.values())
+HEAVE_SEGMENTS = (Segment.DIVE, Segment.HEAVE)
+TOTAL_S = sum(d for s, d in DURATION_S.items() if s not in HEAVE_SEGMENTS)  # without the heave segments
+HEAVE_TOTAL_S = sum(DURATION_S[s] for s in HEAVE_SEGMENTS)
 
 
 @dataclass(frozen=True)
@@ -70,6 +83,8 @@ class SysidSettings:
     zigzag_rad: float = math.radians(10.0)  # SID_ZZ_DEG
     radius_m: float = 300.0  # SID_RADIUS: ended (HOLD) farther than this from where it began
     max_force_n: float = 160.0  # both thrusters' full surge force: F is kept to a third of it
+    heave_depth_m: float = 3.0  # SID_DEPTH (0: no heave segments)
+    heave_force_n: float = 6.0  # the heave excitation's amplitude (N): SID_HEAVE % of THR_V_MAX_N
 
     @classmethod
     def from_params(cls, p) -> SysidSettings:
@@ -80,6 +95,8 @@ class SysidSettings:
             math.radians(p["SID_ZZ_DEG"]),
             p["SID_RADIUS"],
             2.0 * p["THR_MAX_N"],
+            p["SID_DEPTH"],
+            p["SID_HEAVE"] / 100.0 * p["THR_V_MAX_N"],
         )
 
 
@@ -97,6 +114,8 @@ class Excitation:
     tau_u: float | None = None
     tau_r: float | None = None
     done: bool = False  # the manoeuvre is over
+    depth_d: float | None = None  # the heave segments: the depth the depth loop holds (m)
+    tau_z: float = 0.0  # ... and the vertical force added to its output open loop (N, down)
     # what a GuidanceInfo also carries, so the record and the telemetry read any route's alike
     xtrack_m: float = math.nan
     dist_m: float = math.nan
@@ -124,8 +143,10 @@ def prbs_switches(duration_s: float, seed: int = _PRBS_SEED) -> list[float]:
 class Manoeuvre:
     """The schedule, stepped once per control tick from where and how the vehicle began."""
 
-    def __init__(self, settings: SysidSettings, t0: float, psi0_rad: float):
+    def __init__(self, settings: SysidSettings, t0: float, psi0_rad: float, heave: bool = False):
+        """``heave``: fly the heave segments too (a depth is measured and SID_DEPTH > 0)."""
         self.s = settings
+        self.segments = tuple(s for s in Segment if s not in HEAVE_SEGMENTS or (heave and settings.heave_depth_m > 0.0))
         self.t0 = t0
         self.psi0 = psi0_rad
         self.force_n = math.nan  # F, known once SETTLE is over
@@ -133,7 +154,7 @@ class Manoeuvre:
         self._settle_n = 0
         self._switches = {
             seg: prbs_switches(DURATION_S[seg], _PRBS_SEED + int(seg))
-            for seg in (Segment.YAW_SLOW, Segment.YAW, Segment.SPIN)
+            for seg in (Segment.YAW_SLOW, Segment.YAW, Segment.SPIN, Segment.HEAVE)
         }
         self._zz_sign = 1.0
         self._zz_psi0: float | None = None
@@ -142,16 +163,16 @@ class Manoeuvre:
     def _where(self, t: float) -> tuple[Segment, float] | None:
         """The segment at ``t`` and the time into it; None once the manoeuvre is over."""
         dt = t - self.t0
-        for seg in Segment:
+        for seg in self.segments:
             d = DURATION_S[seg]
             if dt < d:
                 return seg, dt
             dt -= d
         return None
 
-    def _prbs(self, seg: Segment, dt: float) -> float:
+    def _prbs(self, seg: Segment, dt: float, amplitude: float | None = None) -> float:
         flips = sum(1 for ts in self._switches[seg] if ts <= dt)
-        return self.s.moment_nm * (1.0 if flips % 2 == 0 else -1.0)
+        return (self.s.moment_nm if amplitude is None else amplitude) * (1.0 if flips % 2 == 0 else -1.0)
 
     def step(self, t: float, psi_rad: float, tau_u_applied: float) -> Excitation:
         """The excitation at control time ``t`` (s), the vehicle at heading ``psi_rad`` having
@@ -186,4 +207,10 @@ class Manoeuvre:
             elif self._zz_sign < 0 and off <= -self.s.zigzag_rad:
                 self._zz_sign = 1.0
             return Excitation(seg, math.nan, speed, tau_r=self._zz_sign * self.s.moment_nm)
+        if seg is Segment.DIVE:
+            return Excitation(seg, self.psi0, 0.0, depth_d=self.s.heave_depth_m)
+        if seg is Segment.HEAVE:
+            force = self._prbs(seg, dt, self.s.heave_force_n)
+            depth = self.s.heave_depth_m + (HEAVE_STEP_M if int(dt // HEAVE_STEP_S) % 2 == 0 else -HEAVE_STEP_M)
+            return Excitation(seg, self.psi0, 0.0, depth_d=max(depth, HEAVE_STEP_M), tau_z=force)
         return Excitation(seg, math.nan, math.nan, tau_u=0.0, tau_r=self._prbs(seg, dt))

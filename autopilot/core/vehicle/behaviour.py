@@ -236,7 +236,8 @@ class VehicleBehaviour:
     def _keep_depth(self, inp: TickInput, out: TickOutput) -> None:
         """The vertical plane, apart from the horizontal one: the depth the mode asks, held."""
         d = self.depth  # (the tick's depth observed before the failsafes)
-        cmd = d.step(self.current.depth_target() if self.vehicle.armed else None, inp.depth, inp.now)
+        mode = self.current
+        cmd = d.step(mode.depth_target() if self.vehicle.armed else None, inp.depth, inp.now, mode.depth_force_n())
         out.rpm_vert, out.thrust_vert_n, out.vertical = cmd.rpm, cmd.thrust_n, cmd
         d.count(cmd)
 

@@ -77,8 +77,11 @@ class DepthKeeping:
             d = float(sample.depth_m)
             self.held = d if d > SURFACE_M else 0.0  # at the surface (the sensor's noise about 0): the surface
 
-    def step(self, target_m: float | None, sample: DepthSample | None, now: float) -> VerticalCommand:
-        """The vertical thruster's command this tick for ``target_m`` (None: off)."""
+    def step(
+        self, target_m: float | None, sample: DepthSample | None, now: float, extra_n: float = 0.0
+    ) -> VerticalCommand:
+        """The vertical thruster's command this tick for ``target_m`` (None: off); ``extra_n``: a
+        force (N, down) added to the loop's, open loop (an identification's excitation)."""
         if target_m is None or sample is None:
             self.loop.disengage()
             return VerticalCommand()
@@ -91,7 +94,7 @@ class DepthKeeping:
             up = -OPEN_LOOP_UP * law.max_n
             rpm, applied = law.command(up)
             return VerticalCommand(rpm, applied.tau_z_n, 0.0)
-        out = self.loop.step(max(0.0, target_m), sample, now, self.h)
+        out = self.loop.step(max(0.0, target_m), sample, now, self.h, extra_n)
         limit = self.params["FS_DEPTH_ERR"]
         off = out.active and limit > 0.0 and abs(float(sample.depth_m) - float(out.info.v1)) > limit
         self._off_since = (self._off_since if self._off_since is not None else now) if off else None

@@ -139,6 +139,10 @@ class VehicleMode:
         By default the depth where the mode began (core.vehicle.depth_keeping.DepthKeeping.held)."""
         return self.b.depth.held if self.holds_depth else None
 
+    def depth_force_n(self) -> float:
+        """A vertical force (N, down) added open loop to the depth loop's (the SYSID heave segment's)."""
+        return 0.0
+
     def end(self, complete: bool = False) -> None:
         """End the route (``complete``: it reached its end)."""
         self.running = False
@@ -378,8 +382,9 @@ class SysidRun:
     (sitl.bringup.sysid_flight): begun at a nav sample, each tick's excitation given the surge
     force the thrusters were given the tick before (the observers' input)."""
 
-    def __init__(self, pilot, params, nav, now: float):
-        self.manoeuvre = Manoeuvre(SysidSettings.from_params(params), now, float(nav.psi_rad))
+    def __init__(self, pilot, params, nav, now: float, heave: bool = False):
+        """``heave``: a depth is measured, so the heave segments are flown too."""
+        self.manoeuvre = Manoeuvre(SysidSettings.from_params(params), now, float(nav.psi_rad), heave)
         self.origin = (float(nav.x_m), float(nav.y_m))  # where it began (m N, E)
         self._tau_u = 0.0  # the surge force given on the tick before (N)
         pilot.start_excite(nav)
@@ -412,10 +417,24 @@ class SysidMode(VehicleMode):
     def __init__(self, b):
         super().__init__(b)
         self.run: SysidRun | None = None
+        self.excitation = None  # this tick's (core.guidance.sysid.Excitation)
 
     def start(self, inp, out) -> None:
-        self.run = SysidRun(self.b.pilot, self.b.params, inp.nav, inp.now)
+        heave = self.b.depth.fresh(inp.depth, inp.now)
+        self.run = SysidRun(self.b.pilot, self.b.params, inp.nav, inp.now, heave)
         self.running = True
+
+    def depth_target(self) -> float | None:
+        ex = self.excitation
+        return ex.depth_d if ex is not None and ex.depth_d is not None else super().depth_target()
+
+    def depth_force_n(self) -> float:
+        ex = self.excitation
+        return ex.tau_z if ex is not None and ex.depth_d is not None else 0.0
+
+    def end(self, complete: bool = False) -> None:
+        self.excitation = None
+        super().end(complete)
 
     def follow(self, inp, out) -> None:
         b, run = self.b, self.run
@@ -427,7 +446,7 @@ class SysidMode(VehicleMode):
         if math.hypot(float(nav.x_m) - x0, float(nav.y_m) - y0) > run.manoeuvre.s.radius_m:
             out.events += b.vehicle.fall_back(Mode.HOLD, Cause.SYSID_RADIUS)
             return
-        ex = run.excitation(inp.now, float(nav.psi_rad))
+        ex = self.excitation = run.excitation(inp.now, float(nav.psi_rad))
         if ex.done:
             self.end(complete=True)
             out.events += b.vehicle.fall_back(Mode.HOLD, Cause.SYSID_COMPLETE)
