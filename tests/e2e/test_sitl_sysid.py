@@ -1,7 +1,8 @@
 """The bring-up path a team runs, end to end: uuv-sitl flies a vehicle the autopilot does not know
 (config/vehicle/survey-pod.yaml: every coefficient off the MkII's by up to 40 %, thrust astern
 70 %, a slower spin-down) through the real uuv-autopilot's SYSID mode, over CAN, with a DVL's
-navigation on its own clock; uuv-identify fits the autopilot's control log and meets the
+navigation on its own clock and a depth sensor (so the heave segments are flown too);
+uuv-identify fits the autopilot's control log and meets the
 issue's targets against the vehicle file's truth; uuv-tune tunes on the fit; the parameters go
 to the vehicle over MAVLink the way MAVProxy's `param load` sends them (pymavlink's mavparm);
 and the vehicle, restarted with the fit's vehicle file and its own sensors, flies the paper
@@ -50,7 +51,17 @@ def sitl(*args, tmp: Path, timeout: float = 1200) -> subprocess.CompletedProcess
 @pytest.fixture(scope="module")
 def flown(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("sysid")
-    run = sitl("--sysid", "--scenario", "calm", "--nav", "dvl", "--summary-json", str(tmp / "summary.json"), tmp=tmp)
+    run = sitl(
+        "--sysid",
+        "--scenario",
+        "calm",
+        "--nav",
+        "dvl",
+        "--depth-sensor",
+        "--summary-json",
+        str(tmp / "summary.json"),
+        tmp=tmp,
+    )
     summary = json.loads((tmp / "summary.json").read_text())
     assert run.returncode == 0 and summary["sysid_complete"], summary
     # every step of the manoeuvre waited for the autopilot's answer: the log is decided by sim
@@ -106,9 +117,15 @@ def test_sysid_through_the_autopilot_identifies_the_unknown_vehicle(flown):
     identified = load_vehicle(str(out))  # the file written is a vehicle file the simulators fly
     assert identified.thrusters.astern_ratio == pytest.approx(0.7, rel=0.05)
     assert yaml.safe_load(out.read_text())["identified"]["b0_yaw"]["param"] == "ADH_B0"
-    # the manoeuvre does not excite heave: the prior's heave and vertical thruster carry over, still assumed
-    prior = load_vehicle("mkii")
-    assert (identified.heave, identified.vertical) == (prior.heave, prior.vertical) and identified.heave.assumed
+    # the heave segment, fitted against the pod's heave (m33 = 48 + 26.88 kg, B_net 1 N), not the
+    # MkII prior's (78.4 kg, 2 N); the damping's split is not asserted (docs/identification.md)
+    pod = load_vehicle("survey-pod").heave
+    hv = res["heave"]
+    assert hv["coefficients"]["m33"]["value"] == pytest.approx(pod.m33, rel=0.10)
+    assert hv["coefficients"]["net_buoyancy_n"]["value"] == pytest.approx(pod.net_buoyancy_n, abs=0.2)
+    assert hv["b0_heave"]["param"] == "ADZ_B0" and hv["b0_heave"]["value"] == pytest.approx(1.0 / pod.m33, rel=0.10)
+    assert not identified.heave.assumed and identified.heave.m33 == pytest.approx(pod.m33, rel=0.10)
+    assert identified.vertical == load_vehicle("mkii").vertical  # the vertical thruster: the prior's
 
 
 def test_tuned_on_the_fit_loaded_over_mavlink_and_flown(flown, tmp_path):
