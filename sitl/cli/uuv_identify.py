@@ -178,7 +178,9 @@ def vehicle_yaml(ident: Identification, prior: Vehicle, res: dict, heave: HeaveF
                 "current_term",
                 "validation",
                 "notes",
+                "heave",
             )
+            if k != "heave" or res.get(k) is not None
         },
     }
     bad = _non_finite(body)

@@ -18,6 +18,7 @@ from pathlib import Path
 from autopilot.config import ConfigError, Params
 from autopilot.param_files import to_mavproxy, to_qgc, to_yaml
 from sitl.bringup.tune import REVERSALS_MAX, SATURATION_MAX, choose, tune_campaign
+from sitl.bringup.tune_depth import tune_depth
 from sitl.plant.sensors import PRESETS, load_nav
 from sitl.scenarios.vehicle import load_vehicle
 from sitl.sim.campaign_runner import run_campaign
@@ -106,6 +107,19 @@ def main(argv: list[str] | None = None) -> int:
             )
         )
     chosen = {k: float(ch.row[k]) for k in camp.grid_points[ch.index]}
+    depth = tune_depth(vehicle, seed=args.seed)  # the vertical plane, on the vehicle's heave
+    chosen.update(depth.params)
+    if not args.quiet:
+        print(f"uuv-tune: the depth loop on {args.vehicle}'s heave ({len(depth.rows)} candidates, steps 0-3-1 m):")
+        d0 = Params()
+        for i, r in enumerate(depth.rows):
+            mark = " <- chosen" if i == depth.index else "  (defaults)" if i == 0 else ""
+            w, k1 = r.get("ADZ_BETA1", d0["ADZ_BETA1"]) / 3.0, r.get("ADZ_K1", d0["ADZ_K1"])
+            print(
+                f"  {i:3d} w {w:4.1f} k1 {k1:4.2f} b0 {r['ADZ_B0']:.5f}: overshoot {100 * r['overshoot']:4.1f} %, "
+                f"tracking {r['tracking_rms_m']:.4f} m, {r['reversals_per_min']:.1f} rev/min, "
+                f"step {r['step_rms_n']:.2f} N{mark}"
+            )
     note = (
         f"uuv-tune {args.vehicle} --scenario {args.scenario} --nav {args.nav} --runs {args.runs} --seed {args.seed}:\n"
         f"candidate {ch.index}, steady cross-track p95 {ch.row['xtrack_ss_p95_m']:.4f} m, "

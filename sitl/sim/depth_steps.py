@@ -33,6 +33,7 @@ class DepthRun:
     tau: np.ndarray  # the vertical force commanded (N, down, within the thruster's limit)
     v2: np.ndarray  # the reference's rate (m/s)
     z3: np.ndarray  # the observer's total disturbance (m/s^2)
+    v1: np.ndarray | None = None  # the loop's reference (m)
 
     def health(self) -> HealthFigures:
         """The vertical thruster's health (its figures in the "port" place)."""
@@ -60,7 +61,7 @@ def fly_depth(
     pending: list[tuple[float, DepthSample]] = []
     sample = DepthSample(z0, 0.0)
     n = int(round(t_end / H))
-    out = np.zeros((5, n))
+    out = np.zeros((6, n))
     for k in range(n):
         t = k * H
         if k % every == 0:
@@ -70,7 +71,7 @@ def fly_depth(
         step = loop.step(target(t), sample, t, H)
         force = thruster.step(step.rpm, H)
         w, z = heave_step(hv, w, z, force + disturbance(t), H, water_depth_m)
-        out[:, k] = (t, z, step.applied.tau_z_n, step.info.v2, step.info.z3)
+        out[:, k] = (t, z, step.applied.tau_z_n, step.info.v2, step.info.z3, step.info.v1)
     return DepthRun(*out)
 
 
