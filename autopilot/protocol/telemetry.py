@@ -80,6 +80,8 @@ class Snapshot:
     eso_surge: float = 0.0
     loop_period_ms: float = math.nan
     nav_ok: bool = False
+    depth_present: bool = False  # a depth sensor is configured (SYS_STATUS ABSOLUTE_PRESSURE, as ArduSub's)
+    depth_ok: bool = False  # ... and its depth is fresh
     thrusters_ok: bool = False
     battery: BatteryState = field(default_factory=BatteryState)
     fence_present: bool = False  # a fence with a zone is stored
@@ -214,6 +216,10 @@ class Telemetry:
             | (0 if s.fence_breached else fence)
             | (batt if b.voltage_v is not None and b.level <= BatteryLevel.OK else 0)
         )
+        if s.depth_present:  # the depth sensor, as ArduSub reports its external one
+            pressure = MAV.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
+            present, enabled = present | pressure, enabled | pressure
+            health |= pressure if s.depth_ok else 0
         e = s.estimator
         if e is not None:  # the sensors themselves: the AHRS, the DVL (as ArduSub's, a vision position source), a GPS
             ahrs, dvl = MAV.MAV_SYS_STATUS_AHRS, MAV.MAV_SYS_STATUS_SENSOR_VISION_POSITION

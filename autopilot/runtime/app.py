@@ -213,6 +213,7 @@ class Autopilot:
         rec.depth = depth.depth_m
         rec.altitude = inp.altitude_m
         self.snapshot.pressure_pa, self.snapshot.water_temp_c = depth.pressure_pa, depth.temperature_c
+        self.snapshot.depth_present, self.snapshot.depth_ok = inp.depth is not None, depth.fresh
         self._update_snapshot(rec, sample, th, estimator)  # depth and altitude from the record
         if (
             self.vehicle.vehicle.armed or self.pilot.params["LOG_DISARMED"]

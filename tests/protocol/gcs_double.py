@@ -16,7 +16,7 @@ class Gcs:
     def count(self, n, mission_type=0):
         return MAV.MAVLink_mission_count_message(self.ts, self.tc, n, mission_type)
 
-    def item_int(self, seq, lat, lon, command=16, frame=6, p=(0, 0, 0, 0), current=0, mission_type=0):
+    def item_int(self, seq, lat, lon, command=16, frame=6, p=(0, 0, 0, 0), current=0, mission_type=0, z=0.0):
         return MAV.MAVLink_mission_item_int_message(
             self.ts,
             self.tc,
@@ -28,7 +28,7 @@ class Gcs:
             *p,
             int(round(lat * 1e7)),
             int(round(lon * 1e7)),
-            0.0,
+            z,
             mission_type,
         )
 

@@ -752,3 +752,47 @@ def test_endpoint_refuses_a_disarmed_only_parameter_once_armed():
     ep.handle(g.command_long(400, 0), g.peer, 0.2)
     ep.handle(set_rpm, g.peer, 0.3)
     assert ep.params.store.params["THR_MAX_RPM"] == 1500.0
+
+
+def test_sys_status_reports_the_depth_sensor_as_ardusub_does():
+    """ABSOLUTE_PRESSURE present and enabled with a depth sensor configured, healthy while its
+    depth is fresh (ArduSub's GCS_MAVLINK_Sub); absent without one."""
+    ep, p = endpoint(), MAV.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
+    for k, (snap, present, healthy) in enumerate(
+        (
+            (Snapshot(), False, False),
+            (Snapshot(depth_present=True), True, False),
+            (Snapshot(depth_present=True, depth_ok=True), True, True),
+        )
+    ):
+        (st,) = of_type(ep.tick(2.0 * k, snap), "SYS_STATUS")  # (once a second)
+        assert bool(st.onboard_control_sensors_present & p) == present
+        assert bool(st.onboard_control_sensors_enabled & p) == present
+        assert bool(st.onboard_control_sensors_health & p) == healthy
+
+
+def test_a_go_to_points_relative_altitude_is_its_depth_as_ardusub_reads_it():
+    ep, g = endpoint(), Gcs()
+    ep.snapshot = Snapshot(origin=HOME)
+    ep.vehicle.arm(GOOD)
+    ep.vehicle.set_mode(Mode.GUIDED, GOOD)
+    lat, lon = HOME.to_latlon(30.0, -40.0)
+
+    def target(alt, frame=6, mask=0b110111111000):
+        msg = _position_target(lat, lon, frame=frame, mask=mask)
+        msg.alt = alt
+        return ep.handle(msg, g.peer, 0.0)
+
+    assert events(target(-4.0), GuidedTarget)[0].depth_m == 4.0
+    assert events(target(0.0), GuidedTarget)[0].depth_m is None  # 0 keeps the depth
+    assert events(target(-4.0, frame=5), GuidedTarget)[0].depth_m is None  # AMSL: no depth
+    assert events(target(-4.0, mask=0b110111111100), GuidedTarget)[0].depth_m is None  # Z ignored
+    out = target(2.0)
+    assert events(out) == [] and "altitude above home must be negative, got 2 m" in "".join(texts(out))
+    out = target(-60.0)
+    assert events(out) == [] and "beyond DEPTH_MAX (50 m)" in "".join(texts(out))
+    # QGC's go-to (MISSION_ITEM_INT current = 2) the same
+    (gt,) = events(ep.handle(g.item_int(0, lat, lon, frame=6, current=2, z=-3.0), g.peer, 0.0), GuidedTarget)
+    assert gt.depth_m == 3.0
+    (a,) = of_type(ep.handle(g.item_int(0, lat, lon, frame=6, current=2, z=5.0), g.peer, 0.0), "MISSION_ACK")
+    assert a.type == MAV.MAV_MISSION_INVALID_PARAM7

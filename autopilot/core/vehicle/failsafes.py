@@ -12,7 +12,8 @@ and the pilot's LOS learns the crab angle from the cross-track error: core.pilot
 LOITER, RTL (HOLD where there is no home), DISARM. A row's mode action takes effect only in
 the modes it lists for that action (``acts_in``; any mode when it lists none); the vehicle
 changes mode as ArduPilot's failsafes do, with the failsafe as the cause
-(core.vehicle.vehicle_state.VehicleState.fall_back). Some rows also stop the thrusters every tick they hold.
+(core.vehicle.vehicle_state.VehicleState.fall_back). Some rows also stop the horizontal thrusters every tick they
+hold; the depth loop goes on (the vertical plane needs no navigation), and DISARM stops all.
 """
 
 from __future__ import annotations
@@ -415,8 +416,8 @@ def acting_in(mode: Mode) -> list[Failsafe]:
 
 def _thrusters(stops: bool | frozenset) -> str:
     if isinstance(stops, bool):
-        return "stopped" if stops else "as the mode says"
-    return f"stopped with {', '.join(a.value for a in stops)}; else as the mode says"
+        return "horizontal stopped (the depth still held)" if stops else "as the mode says"
+    return f"horizontal stopped with {', '.join(a.value for a in stops)}; else as the mode says"
 
 
 def failsafe_table() -> str:
