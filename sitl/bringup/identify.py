@@ -47,7 +47,7 @@ from threadpoolctl import threadpool_limits
 
 from autopilot.config import Params
 from autopilot.core.geometry.angles import ne_to_body
-from autopilot.core.guidance.sysid import Segment
+from autopilot.core.guidance.sysid import HEAVE_SEGMENTS, Segment
 from autopilot.core.model.hull import Hull, accelerations
 from autopilot.core.pilot import CONTROL_STEP_S
 
@@ -172,6 +172,9 @@ def manoeuvre_series(log: dict[str, np.ndarray], gap_s: float = 0.5, notes: list
     Stretches under MIN_SERIES_S are left out. What was cut, and why, is appended to ``notes``."""
     notes = [] if notes is None else notes
     seg = np.nan_to_num(log["sysid"]).astype(int)
+    # the heave segments are the heave fit's (sitl.bringup.identify_heave): the horizontal model
+    # is not excited there, and the vehicle below the surface is not the one this fit describes
+    seg = np.where(np.isin(seg, [int(s) for s in HEAVE_SEGMENTS]), 0, seg)
     if not (seg > 0).any():
         raise IdentifyError("no identification manoeuvre in the log (the sysid column is 0 throughout: fly SYSID mode)")
     t_all = log["t"]

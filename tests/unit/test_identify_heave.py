@@ -69,3 +69,18 @@ def test_a_log_without_the_heave_segment_is_refused_with_its_reason():
     del log["depth"]
     with pytest.raises(IdentifyError, match="no depth column"):
         heave_rows(log)
+
+
+def test_the_horizontal_fit_leaves_the_heave_segments_to_the_heave_fit():
+    """A log of SPIN then DIVE and HEAVE (as the manoeuvre flies with a depth): the horizontal
+    fit's stretches end where SPIN does (the vehicle at depth, at rest, is not what it fits)."""
+    from sitl.bringup.identify import manoeuvre_series
+
+    n = 1500  # 30 s of each
+    seg = np.r_[np.full(n, int(Segment.SPIN)), np.full(n, int(Segment.DIVE)), np.full(n, int(Segment.HEAVE))]
+    t = np.arange(len(seg)) * H
+    log = {c: np.zeros(len(seg)) for c in ("psi", "u", "v", "r", "rpm_port", "rpm_stbd")}
+    log.update(t=t, sysid=seg.astype(float))
+    series = manoeuvre_series(log)
+    assert series and all(set(np.unique(s.segment)) == {int(Segment.SPIN)} for s in series)
+    assert max(s.t[-1] for s in series) < n * H
