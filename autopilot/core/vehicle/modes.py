@@ -192,7 +192,7 @@ class SurfaceMode(VehicleMode):
     number = Mode.SURFACE
     summary = (
         "climb to the surface at DEPTH_SPD_UP, the horizontal thrusters off (ArduSub's SURFACE); without a "
-        "depth, the vertical thruster pushes up open loop; it stays at the surface"
+        "depth (the sensor stale), the vertical thruster pushes up open loop; it stays at the surface"
     )
 
     def update(self, inp, out) -> None:
