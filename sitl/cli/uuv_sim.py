@@ -225,6 +225,15 @@ def _run(args) -> int:
     wall = time.perf_counter() - t0
     if show:
         _say(args, format_table([r.summary() for r in results]))
+        for r in results:
+            if r.depth is not None:  # a scenario with depths: the vertical plane too
+                d = r.depth
+                _say(
+                    args,
+                    f"depth ({r.scenario.name}, {r.controller}): RMS {d['depth_rms_m']:.4f} m from its reference, "
+                    f"deepest {d['depth_max_m']:.2f} m; vertical thruster {d['vertical_reversals_per_min']:.1f} hard "
+                    f"reversals per minute, step RMS {d['vertical_step_rms_n']:.2f} N",
+                )
         _say(args, f"\n{len(results)} runs in {wall:.2f} s wall")
     if args.log:
         _write_logs(Path(args.log), results)

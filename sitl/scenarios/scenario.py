@@ -2,7 +2,8 @@
 
 A scenario is given by name (a file shipped in ``config/scenarios``) or by a path. Keys:
 ``name``, ``description``, ``start`` {x_m, y_m, psi_deg, u_ms, v_ms, r_dps, depth_m}, ``path``
-[[north, east], ...] (m), ``speed_ms``, ``environment`` (see sitl.plant.environment),
+[[north, east], ...] (m), ``depths`` (one per waypoint, m down, 0 keeps the depth: uuv-sim flies
+the depth loop and the heave with them, one vehicle), ``speed_ms``, ``environment`` (see sitl.plant.environment),
 ``max_time_s``, ``params`` (parameter overrides for every controller), ``controller_params``
 {controller: overrides} (e.g. the paper's DSC gain set per case), ``hull`` (coefficient
 overrides of the simulated vehicle, e.g. ``current_coriolis: textbook``), ``nav`` (how
@@ -58,6 +59,7 @@ class ScenarioFile(Section):
     description: str = ""
     start: StartSection | None = None
     path: list[tuple[number(), number()]] | None = None
+    depths: list[number(0.0, 11000.0, unit="m")] | None = None
     speed_ms: number() = 1.0
     environment: EnvironmentSection | None = None
     max_time_s: number() = 900.0
@@ -90,6 +92,7 @@ class Scenario:
     start_depth_m: float = 0.0  # m below the surface
     heave: Heave = Heave()  # the simulated vehicle's vertical plane (a vehicle file's ``heave:``)
     vertical_thruster: ThrusterSpec = VERTICAL
+    depths: np.ndarray | None = None  # (M,) each waypoint's depth (m, down; 0 keeps it); None: a 2-D scenario
 
     def params_for(self, controller: str, base: Params | None = None) -> Params:
         """The parameter set a run of ``controller`` uses in this scenario."""
@@ -123,6 +126,7 @@ class Scenario:
                 "depth_m": self.start_depth_m,
             },
             "path": self.path.tolist(),
+            **({"depths": self.depths.tolist()} if self.depths is not None else {}),
             "speed_ms": self.speed_ms,
             "environment": self.environment.describe(),
             "max_time_s": self.max_time_s,
@@ -173,7 +177,12 @@ def scenario_from_mapping(d: Any, source: str = "scenario") -> Scenario:
         thrusters=ThrusterSpec.from_settings(f.thrusters.given(), source) if f.thrusters else ThrusterSpec(),
         source=source,
         start_depth_m=(f.start or StartSection()).depth_m,
+        depths=None if f.depths is None else np.asarray(f.depths, dtype=float),
     )
+    if scenario.depths is not None and len(scenario.depths) != len(scenario.path):
+        raise ConfigError(
+            f"{source}: depths: {len(scenario.depths)} given for {len(scenario.path)} waypoints (one each, 0 keeps)"
+        )
     if scenario.start_depth_m > scenario.environment.water_depth_m:
         raise ConfigError(
             f"{source}: start.depth_m: {scenario.start_depth_m:g} m is below the seabed "

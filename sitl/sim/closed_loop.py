@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -51,6 +51,7 @@ class RunResult:
     log: dict[str, np.ndarray] | None = None  # LOG_COLUMNS at loop rate
     params: Params | None = None
     nav: NavConditions = field(default_factory=NavConditions)
+    depth: dict | None = None  # a scenario with depths: depth_figures
 
     def summary(self) -> dict:
         return {
@@ -59,6 +60,7 @@ class RunResult:
             "guidance": self.guidance,
             "nav": self.nav.name,
             **self.metrics.as_dict(),
+            **({"depth": self.depth} if self.depth is not None else {}),
             "wall_s": round(self.wall_s, 4),
         }
 
@@ -161,6 +163,24 @@ def simulate(
     cur_n, cur_e = env.current_ne(0.0, *scenario.start[:2])
     s = _initial_state(scenario, cur_n, cur_e)
     pilot.start_mission(_nav(0.0, s, cur_n, cur_e), scenario.path[:, 0], scenario.path[:, 1])
+    depth = None
+    if scenario.depths is not None:  # the vertical plane: the depth loop against the heave
+        from sitl.sim.depth_steps import DepthChannel
+
+        depth = DepthChannel(
+            p,
+            scenario.depths,
+            replace(scenario.heave, m=float(hull.m)),
+            scenario.start_depth_m,
+            env.water_depth_m,
+        )
+    depth_log = np.full((n_max, 3), np.nan)  # depth, its reference (the loop's v1), vertical thrust
+
+    def step(got, t):
+        out = pilot.step(got, t)
+        if depth is not None:
+            depth.step(t, pilot.guidance.k)
+        return out
 
     def keep(i, t, s, truth, got, out, tp, ts, esc):
         g, mix = out.guidance, out.mix
@@ -169,6 +189,10 @@ def simulate(
         tau_u_log[i], tau_r_log[i] = out.tau_u_cmd, out.tau_r_cmd
         thrust_log[i] = mix.thrust_port_n, mix.thrust_stbd_n
         sat_log[i] = mix.saturated
+        if depth is not None:
+            c = depth.cmd
+            ref = c.loop.info.v1 if c.loop is not None and c.loop.active else c.target_m
+            depth_log[i] = depth.z, ref, c.thrust_n
         if cols is not None:
             rec = tick_record(
                 t,
@@ -184,11 +208,14 @@ def simulate(
             rec.nav_meas_age_ms, rec.vel_ok = (t - got.t_s) * 1e3, int(bool(got.vel_ok))
             rec.att_meas_age_ms = (t - got.att_time_s) * 1e3
             rec.esc_rpm_port, rec.esc_rpm_stbd = float(esc[0]), float(esc[1])
+            if depth is not None:
+                rec.depth, rec.depth_d, rec.thrust_vert = depth.z, depth.cmd.target_m, depth.cmd.thrust_n
+                rec.rpm_vert, rec.reversals_vert = depth.cmd.rpm, int(depth.keep.health.reversals[0])
             for c in LOG_COLUMNS:
                 cols[c][i] = getattr(rec, c)
 
     wall0 = time.perf_counter()
-    i = _fly(pilot, hull, bank, scenario, s, env.current_ne, sensor, arm, keep, progress)
+    i = _fly(pilot, hull, bank, scenario, s, env.current_ne, sensor, arm, keep, progress, step=step)
     wall = time.perf_counter() - wall0
     complete = bool(pilot.complete)
     metrics = run_metrics(
@@ -206,7 +233,23 @@ def simulate(
         leg_log[:i],
     )
     log = {c: v[:i] for c, v in cols.items()} if cols is not None else None
-    return RunResult(scenario, controller, p.choice("LOS_LAW"), metrics, wall, log, p, nav)
+    res = RunResult(scenario, controller, p.choice("LOS_LAW"), metrics, wall, log, p, nav)
+    if depth is not None:
+        res.depth = depth_figures(depth_log[:i], depth.keep.health.figures())
+    return res
+
+
+def depth_figures(log: np.ndarray, health) -> dict:
+    """A run's depth: RMS from the loop's reference (m), the deepest, the vertical thruster's health."""
+    z, ref = log[:, 0], log[:, 1]
+    ok = np.isfinite(ref)
+    return {
+        "depth_rms_m": round(float(np.sqrt(np.mean((z[ok] - ref[ok]) ** 2))), 5) if ok.any() else None,
+        "depth_max_m": round(float(np.max(z)), 4) if len(z) else None,
+        "vertical_reversals_per_min": round(health.reversals_per_min[0], 3),
+        "vertical_step_rms_n": round(health.step_rms_n[0], 4),
+        "vertical_saturation": round(health.saturation_fraction, 6),
+    }
 
 
 @dataclass

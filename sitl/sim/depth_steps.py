@@ -75,6 +75,55 @@ def fly_depth(
     return DepthRun(*out)
 
 
+class DepthChannel:
+    """The vertical plane of a uuv-sim run (one vehicle): each waypoint's depth (0 keeps the one
+    before) held by the autopilot's depth keeping (core.vehicle.depth_keeping: the surface, the
+    loop) against the heave plant, the depth measured as a Bar30 gives it. Decoupled from the
+    horizontal plane: stepped after the pilot, given the leg it flies."""
+
+    def __init__(
+        self,
+        params: Params,
+        depths: np.ndarray,
+        heave: Heave,
+        start_m: float = 0.0,
+        water_m: float = 30.0,
+        seed: int = 1,
+    ):
+        from autopilot.core.vehicle.depth_keeping import DepthKeeping
+
+        carried, last = [], None
+        for d in depths:
+            last = float(d) if d > 0.0 else last
+            carried.append(last)
+        self.depths = carried  # per waypoint; None before any asks one (keep the start's)
+        self.keep, self.heave, self.water_m = DepthKeeping(params, H), heave, water_m
+        self.thruster, self.rng = VerticalThruster(), random.Random(seed)
+        self.z, self.w = start_m, 0.0
+        self.sample = DepthSample(start_m, 0.0)
+        self._pending: list[tuple[float, DepthSample]] = []
+        self._k = 0
+        self.cmd = None
+
+    def step(self, t: float, leg: int) -> None:
+        """One control step at ``t`` with the guidance on leg ``leg`` (1-based: towards waypoint leg - 1)."""
+        if self._k % max(1, round(1.0 / (BAR30["rate_hz"] * H))) == 0:
+            self._pending.append(
+                (t + BAR30["latency_s"], DepthSample(self.z + self.rng.gauss(0.0, BAR30["noise_m"]), t))
+            )
+        self._k += 1
+        while self._pending and self._pending[0][0] <= t + 1e-9:
+            self.sample = self._pending.pop(0)[1]
+        keep = self.keep
+        keep.observe(self.sample, t)
+        j = min(max(int(leg), 1), len(self.depths)) - 1
+        target = self.depths[j] if self.depths[j] is not None else keep.held
+        self.cmd = keep.step(target, self.sample, t)
+        keep.count(self.cmd)
+        force = self.thruster.step(self.cmd.rpm, H)
+        self.w, self.z = heave_step(self.heave, self.w, self.z, force, H, self.water_m)
+
+
 def step_figures(run: DepthRun, first_m: float, second_m: float, t_switch: float) -> dict:
     """Overshoot (% of each step), the steady error over the last 30 s before each change (m)."""
     t, z = run.t, run.z
