@@ -166,6 +166,7 @@ class Autopilot:
         sample = self.nav.latest(now)
         th = self.thrusters.health(now)
         gcs_seen = max(self.endpoint.gcs_seen.values(), default=None)
+        depth = self.nav.depth.state(now)
         inp = TickInput(
             now,
             sample.nav,
@@ -177,7 +178,7 @@ class Autopilot:
             getattr(th, "voltage_v", None),
             getattr(th, "current_a", None),
             sample.sigma_m,
-            self.nav.depth.sample(now),
+            self.nav.depth.sample(depth),
             self.nav.altitude(now, self.pilot.params["FS_DVL_TOUT"]),
         )
         out = self.vehicle.tick(inp)
@@ -209,12 +210,9 @@ class Autopilot:
             if refused is not None:
                 v = self.vehicle.vehicle
                 self._announce([Event(Kind.FIX_REFUSED, v.armed, v.mode, detail=refused)])
-        depth = self.nav.depth.state(now)
         rec.depth = depth.depth_m
         rec.altitude = inp.altitude_m
-        self.snapshot.pressure_pa, self.snapshot.water_temp_c = depth.pressure_pa, depth.temperature_c
-        self.snapshot.depth_present, self.snapshot.depth_ok = inp.depth is not None, depth.fresh
-        self._update_snapshot(rec, sample, th, estimator)  # depth and altitude from the record
+        self._update_snapshot(rec, sample, th, estimator, depth, inp.depth is not None)
         if (
             self.vehicle.vehicle.armed or self.pilot.params["LOG_DISARMED"]
         ):  # a vehicle sits disarmed for hours: no log by default
@@ -228,9 +226,17 @@ class Autopilot:
             return out.tau_u_n, out.tau_r_nm
         return self.pilot.mixer.forces(port, stbd)
 
-    def _update_snapshot(self, rec, sample, th, estimator) -> None:
+    def _update_snapshot(self, rec, sample, th, estimator, depth, depth_present: bool) -> None:
+        """The telemetry's view of the tick (``depth``: the depth input's DepthState; its depth and
+        the DVL's altitude come with the record)."""
         s, b = self.snapshot, self.vehicle
         s.take(rec)
+        s.pressure_pa, s.water_temp_c, s.depth_present, s.depth_ok = (
+            depth.pressure_pa,
+            depth.temperature_c,
+            depth_present,
+            depth.fresh,
+        )
         s.nav, s.home, s.nav_ok, s.thrusters_ok, s.estimator = (
             sample.nav,
             self.missions.home,

@@ -108,9 +108,9 @@ class DepthInput:
         why = "" if fresh else (self.bar30.fault if self.bar30 is not None and self.bar30.fault else "depth stale")
         return DepthState(d.depth_m, age, d.t_s, fresh, *pressure, why_not=why)
 
-    def sample(self, now: float) -> LoopSample | None:
-        """The vehicle's depth input (core.control.depth.DepthSample; ok: fresh), None without a sensor configured."""
+    def sample(self, st: DepthState) -> LoopSample | None:
+        """The vehicle's depth input from the tick's :meth:`state` (core.control.depth.DepthSample;
+        ok: fresh), None without a sensor configured."""
         if self.settings.source == "none":
             return None
-        st = self.state(now)
         return LoopSample(st.depth_m, st.t_s, st.fresh)

@@ -51,19 +51,19 @@ def heave_draws(vehicle: Vehicle, draws: int, seed: int) -> list[Heave]:
     out = [hv]
     for _ in range(draws - 1):
 
-        def drawn(name: str, value: float, key: str) -> float:
+        def drawn(value: float, key: str) -> float:
             se = (coef.get(key) or {}).get("se")
             width = 2.0 * float(se) if se is not None and not hv.assumed else 0.3 * abs(value)
             return float(value + rng.uniform(-width, width))
 
-        m33 = max(drawn("m33", float(hv.m33), "m33"), 0.5 * float(hv.m33))
+        m33 = max(drawn(float(hv.m33), "m33"), 0.5 * float(hv.m33))
         out.append(
             replace(
                 hv,
                 Z_wdot=float(hv.m) - m33,
-                Z_w=max(0.0, drawn("Z_w", float(hv.Z_w), "Z_w")),
-                Z_ww=max(0.0, drawn("Z_ww", float(hv.Z_ww), "Z_ww")),
-                net_buoyancy_n=drawn("B", float(hv.net_buoyancy_n), "net_buoyancy_n"),
+                Z_w=max(0.0, drawn(float(hv.Z_w), "Z_w")),
+                Z_ww=max(0.0, drawn(float(hv.Z_ww), "Z_ww")),
+                net_buoyancy_n=drawn(float(hv.net_buoyancy_n), "net_buoyancy_n"),
             )
         )
     return out

@@ -102,7 +102,9 @@ def result(ident: Identification, logs: list[str]) -> dict:
 def heave_result(log: dict, prior: Vehicle) -> HeaveFit | None:
     """The heave fit when the log holds the manoeuvre's heave segment (a depth was measured),
     else None (the prior's heave is carried over)."""
-    t, z, tau = heave_rows(log) if "thrust_vert" in log and "depth" in log else ((), (), ())
+    if "thrust_vert" not in log or "depth" not in log:  # a log from before depth
+        return None
+    t, z, tau = heave_rows(log)
     if len(t) == 0:
         return None
     return fit_heave(t, z, tau, prior.heave, lag_s=prior.vertical.time_constant_s)

@@ -122,13 +122,18 @@ class Faults:
     depth_dropouts: list = field(default_factory=list)  # [(start_s, duration_s)]: no SCALED_PRESSURE2
 
     def nav_out(self, t: float) -> bool:
-        return any(s <= t < s + d for s, d in self.nav_dropouts)
+        return _in_window(self.nav_dropouts, t)
 
     def depth_out(self, t: float) -> bool:
-        return any(s <= t < s + d for s, d in self.depth_dropouts)
+        return _in_window(self.depth_dropouts, t)
 
     def esc_alive(self, name: str, t: float) -> bool:
         return t < self.esc_dead.get(name, math.inf)
+
+
+def _in_window(windows: list, t: float) -> bool:
+    """``t`` inside one of the [(start_s, duration_s)] windows."""
+    return any(s <= t < s + d for s, d in windows)
 
 
 def can_bus_for_instance(instance: int) -> tuple[str, str, dict]:

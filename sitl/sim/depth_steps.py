@@ -17,6 +17,7 @@ import numpy as np
 
 from autopilot.config import Params
 from autopilot.core.control.depth import DepthLoop, DepthSample
+from autopilot.core.mission.items import carry_depths
 from autopilot.core.model.heave import Heave
 from autopilot.core.vehicle.thruster_health import HealthFigures, ThrusterHealth
 from sitl.plant.heave import heave_step
@@ -40,6 +41,27 @@ class DepthRun:
         return ThrusterHealth.from_series(np.c_[self.tau, np.zeros_like(self.tau)], VERTICAL.max_thrust_n, H)
 
 
+class SampledDepth:
+    """A pressure sensor's depth as the loop has it: one sample every 1/``rate_hz`` with Gaussian
+    noise, dated when it was measured and arriving ``latency_s`` later."""
+
+    def __init__(self, rate_hz: float, noise_m: float, latency_s: float, seed: int, z0: float = 0.0):
+        self.every = max(1, round(1.0 / (rate_hz * H)))
+        self.noise_m, self.latency_s, self.rng = noise_m, latency_s, random.Random(seed)
+        self.sample = DepthSample(z0, 0.0)
+        self._pending: list[tuple[float, DepthSample]] = []
+        self._k = 0
+
+    def read(self, t: float, z: float) -> DepthSample:
+        """The latest sample the loop has at control step ``t`` (s), the true depth being ``z`` (m)."""
+        if self._k % self.every == 0:
+            self._pending.append((t + self.latency_s, DepthSample(z + self.rng.gauss(0.0, self.noise_m), t)))
+        self._k += 1
+        while self._pending and self._pending[0][0] <= t + 1e-9:
+            self.sample = self._pending.pop(0)[1]
+        return self.sample
+
+
 def fly_depth(
     params: Params,
     target: Callable[[float], float],
@@ -55,20 +77,13 @@ def fly_depth(
 ) -> DepthRun:
     """``target(t)``: the depth asked (m); ``disturbance(t)``: an extra vertical force (N, down)."""
     hv = heave or Heave()
-    loop, thruster, rng = DepthLoop(params), VerticalThruster(), random.Random(seed)
+    loop, thruster, sensor = DepthLoop(params), VerticalThruster(), SampledDepth(rate_hz, noise_m, latency_s, seed, z0)
     z, w = z0, 0.0
-    every = max(1, round(1.0 / (rate_hz * H)))
-    pending: list[tuple[float, DepthSample]] = []
-    sample = DepthSample(z0, 0.0)
     n = int(round(t_end / H))
     out = np.zeros((6, n))
     for k in range(n):
         t = k * H
-        if k % every == 0:
-            pending.append((t + latency_s, DepthSample(z + rng.gauss(0.0, noise_m), t)))
-        while pending and pending[0][0] <= t + 1e-9:
-            sample = pending.pop(0)[1]
-        step = loop.step(target(t), sample, t, H)
+        step = loop.step(target(t), sensor.read(t, z), t, H)
         force = thruster.step(step.rpm, H)
         w, z = heave_step(hv, w, z, force + disturbance(t), H, water_depth_m)
         out[:, k] = (t, z, step.applied.tau_z_n, step.info.v2, step.info.z3, step.info.v1)
@@ -92,33 +107,19 @@ class DepthChannel:
     ):
         from autopilot.core.vehicle.depth_keeping import DepthKeeping
 
-        carried, last = [], None
-        for d in depths:
-            last = float(d) if d > 0.0 else last
-            carried.append(last)
-        self.depths = carried  # per waypoint; None before any asks one (keep the start's)
+        # per waypoint, a 0 keeping the one before (as a mission's altitude 0); NaN before any asks one
+        self.depths = carry_depths(np.where(np.asarray(depths, float) > 0.0, depths, np.nan))
         self.keep, self.heave, self.water_m = DepthKeeping(params, H), heave, water_m
-        self.thruster, self.rng = VerticalThruster(), random.Random(seed)
+        self.thruster, self.sensor = VerticalThruster(), SampledDepth(**BAR30, seed=seed, z0=start_m)
         self.z, self.w = start_m, 0.0
-        self.sample = DepthSample(start_m, 0.0)
-        self._pending: list[tuple[float, DepthSample]] = []
-        self._k = 0
         self.cmd = None
 
     def step(self, t: float, leg: int) -> None:
         """One control step at ``t`` with the guidance on leg ``leg`` (1-based: towards waypoint leg - 1)."""
-        if self._k % max(1, round(1.0 / (BAR30["rate_hz"] * H))) == 0:
-            self._pending.append(
-                (t + BAR30["latency_s"], DepthSample(self.z + self.rng.gauss(0.0, BAR30["noise_m"]), t))
-            )
-        self._k += 1
-        while self._pending and self._pending[0][0] <= t + 1e-9:
-            self.sample = self._pending.pop(0)[1]
-        keep = self.keep
-        keep.observe(self.sample, t)
-        j = min(max(int(leg), 1), len(self.depths)) - 1
-        target = self.depths[j] if self.depths[j] is not None else keep.held
-        self.cmd = keep.step(target, self.sample, t)
+        sample, keep = self.sensor.read(t, self.z), self.keep
+        keep.observe(sample, t)
+        d = float(self.depths[min(max(int(leg), 1), len(self.depths)) - 1])
+        self.cmd = keep.step(d if math.isfinite(d) else keep.held, sample, t)
         keep.count(self.cmd)
         force = self.thruster.step(self.cmd.rpm, H)
         self.w, self.z = heave_step(self.heave, self.w, self.z, force, H, self.water_m)

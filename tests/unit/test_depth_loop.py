@@ -12,7 +12,8 @@ import pytest
 from autopilot.config import Params
 from autopilot.core.control.depth import DepthLoop, DepthSample
 from autopilot.core.model.heave import Heave
-from sitl.sim.depth_steps import DepthRun, fly_depth
+from autopilot.core.vehicle.thruster_health import ThrusterHealth
+from sitl.sim.depth_steps import fly_depth
 
 H = 0.02
 
@@ -24,7 +25,7 @@ def fly(params: Params, targets, t_end: float, **kw):
 
 
 def hard_reversals_per_min(tau):
-    return DepthRun(np.arange(len(tau)) * H, tau * 0, tau, tau * 0, tau * 0).health().reversals_per_min[0]
+    return ThrusterHealth.from_series(np.c_[tau, 0.0 * tau], 20.0, H).reversals_per_min[0]
 
 
 @pytest.mark.parametrize("controller", ["ds-adrc", "pid"])

@@ -35,6 +35,7 @@ from autopilot.core.control.input_history import InputHistory
 from autopilot.core.control.pid import _integrate
 from autopilot.core.control.td import TrackingDifferentiator
 from autopilot.core.lanes.elementwise import Value, all_finite, all_true, clip, isfinite, keep_good, where
+from autopilot.core.model import thruster_law
 
 
 @dataclass(slots=True)
@@ -179,18 +180,22 @@ class DepthOutput:
     active: Value  # the loop holds a depth this step (False: zero thrust)
 
 
+def fresh(sample: DepthSample | None, now: float, stale_s: float) -> bool:
+    """A depth measured, and within ``stale_s`` (FS_DEPTH_TOUT) of ``now``. One vehicle."""
+    return sample is not None and bool(sample.ok) and math.isfinite(sample.depth_m) and now - sample.t_s <= stale_s
+
+
 class VerticalThrusterLaw:
-    """Force (N, down) to the vertical thruster's RPM and back: T = k n|n|, |T| <= THR_V_MAX_N."""
+    """Force (N, down) to the vertical thruster's RPM (core.model.thruster_law: T = k n|n|),
+    |T| <= THR_V_MAX_N."""
 
     def __init__(self, params: Params):
         self.max_n = params["THR_V_MAX_N"]
-        self.max_rpm = params["THR_V_MAX_RPM"]
-        self.k = self.max_n / self.max_rpm**2
+        self.k = self.max_n / params["THR_V_MAX_RPM"] ** 2
 
     def command(self, tau_z: Value) -> tuple[Value, Applied]:
         f = clip(tau_z, -self.max_n, self.max_n)
-        rpm = where(f < 0.0, -1.0, 1.0) * (abs(f) / self.k) ** 0.5
-        return rpm, Applied(f, tau_z > f, tau_z < f)
+        return thruster_law.rpm_for(self.k, 1.0, f), Applied(f, tau_z > f, tau_z < f)
 
 
 class DepthLoop:
@@ -222,8 +227,7 @@ class DepthLoop:
     ) -> DepthOutput:
         """``extra_n``: a force (N, down) added to the law's before the thruster's limit; the
         observer is told the sum, as every force that acted."""
-        fresh = bool(sample.ok) and math.isfinite(sample.depth_m) and t - sample.t_s <= self.stale_s
-        if target_m is None or not fresh:
+        if target_m is None or not fresh(sample, t, self.stale_s):
             self.engaged = False  # engaged afresh, from the depth measured, when there is one again
             self.last = Applied()
             return DepthOutput(0.0, 0.0, self.last, self.ctl.info, False)

@@ -453,6 +453,16 @@ COMMANDS: dict[int, CommandSpec] = {
 }
 
 
+def carry_depths(depth: np.ndarray) -> np.ndarray:
+    """Each waypoint's depth (m) with a NaN (altitude 0: keep the depth) carried from the one before;
+    NaN until one asks a depth."""
+    out = np.array(depth, float)
+    for j in range(1, len(out)):
+        if not math.isfinite(out[j]):
+            out[j] = out[j - 1]
+    return out
+
+
 def plan_legs(mission: Mission, home: Home, first_item: int = 0) -> Legs:
     """Waypoints from ``first_item`` on, with DO_JUMPs unrolled, DO_CHANGE_SPEED applied and the
     stops and home changes attached to the waypoint they follow."""

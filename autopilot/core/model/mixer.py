@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 from autopilot.config import Params
 from autopilot.core.lanes.backend import REFERENCE, LaneBackend
-from autopilot.core.lanes.elementwise import Value, all_finite, clip, minimum, on_lanes, sign, sqrt, where
+from autopilot.core.lanes.elementwise import Value, all_finite, clip, minimum, on_lanes, where
 from autopilot.core.model import thruster_law
 
 
@@ -62,10 +62,7 @@ class Mixer:
 
     def rpm(self, thrust_n: Value) -> Value:
         """The RPM that gives ``thrust_n`` (N): the inverse of :meth:`thrust_n`."""
-        if self.astern == 1.0:
-            return sign(thrust_n) * sqrt(abs(thrust_n) / self.k)
-        k = where(thrust_n < 0.0, self.astern * self.k, self.k)
-        return sign(thrust_n) * sqrt(abs(thrust_n) / k)
+        return thruster_law.rpm_for(self.k, self.astern, thrust_n)
 
     def forces(self, rpm_port: float, rpm_stbd: float) -> tuple[float, float]:
         """(tau_u N, tau_r N m) two thrusters turning at these RPM give: the inverse of :meth:`mix`'s sum."""

@@ -18,13 +18,20 @@ from __future__ import annotations
 
 import math
 
-from autopilot.core.lanes.elementwise import Value, where
+from autopilot.core.lanes.elementwise import Value, sign, sqrt, where
 
 
 def thrust_n(k: float, astern: float, rpm: Value) -> Value:
     """Static thrust (N) at ``rpm``: k n|n| ahead, ``astern`` of it astern."""
     t = k * rpm * abs(rpm)
     return t if astern == 1.0 else where(rpm < 0.0, astern * t, t)
+
+
+def rpm_for(k: float, astern: float, thrust: Value) -> Value:
+    """The RPM that gives ``thrust`` (N): the inverse of :func:`thrust_n`."""
+    if astern == 1.0:
+        return sign(thrust) * sqrt(abs(thrust) / k)
+    return sign(thrust) * sqrt(abs(thrust) / where(thrust < 0.0, astern * k, k))
 
 
 def lag_weights(tau_s: float, h_s: float) -> tuple[float, float]:

@@ -184,6 +184,8 @@ class VehicleBehaviour:
             self.fence_breached = False
         elif inp.nav is not None and inp.nav_fresh:
             self.fence_breached = not self._fence_ne().contains(float(inp.nav.x_m), float(inp.nav.y_m))
+        depth = self.depth
+        depth_fresh = depth.observe(inp.depth, inp.now)
         self.health = Health(
             inp.nav_fresh,
             inp.thrusters_ok,
@@ -191,12 +193,10 @@ class VehicleBehaviour:
             home is not None,
             not self.fence_breached,
             not self.fs_settings.position_uncertain(inp.position_sigma_m),
-            self.depth.fresh(inp.depth, inp.now),
+            depth_fresh,
             mission.asks_depth,
         )
         batt = self.battery.update(inp.now, inp.battery_v, inp.battery_a)
-        depth = self.depth
-        depth.observe(inp.depth, inp.now)
         below = depth.below_surface
         self.pilot.observe_bottom_lock(inp.now, True if inp.nav is None else bool(inp.nav.vel_ok))
         lock = self.pilot.bottom_lock
@@ -214,7 +214,7 @@ class VehicleBehaviour:
                 self.fence_breached,
                 lock.lost_s(inp.now),
                 inp.position_sigma_m,
-                inp.depth is not None and below and self.current.holds_depth and not depth.fresh(inp.depth, inp.now),
+                inp.depth is not None and below and self.current.holds_depth and not depth_fresh,
                 depth.last_depth,
                 depth.error_s(inp.now),
                 inp.altitude_m if below else math.nan,

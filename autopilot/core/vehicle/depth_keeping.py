@@ -19,7 +19,7 @@ import math
 from dataclasses import dataclass
 
 from autopilot.config import Params
-from autopilot.core.control.depth import DepthLoop, DepthOutput, DepthSample
+from autopilot.core.control.depth import DepthLoop, DepthOutput, DepthSample, fresh
 from autopilot.core.vehicle.thruster_health import ThrusterHealth
 
 SURFACE_M = 0.1  # within this of the surface, asked for the surface, the vertical thruster is off
@@ -55,12 +55,7 @@ class DepthKeeping:
 
     def fresh(self, sample: DepthSample | None, now: float) -> bool:
         """A depth measured within FS_DEPTH_TOUT."""
-        return (
-            sample is not None
-            and bool(sample.ok)
-            and math.isfinite(sample.depth_m)
-            and now - sample.t_s <= self.stale_s
-        )
+        return fresh(sample, now, self.stale_s)
 
     def mode_began(self) -> None:
         """A new mode: the depth it holds is taken afresh."""
@@ -68,14 +63,15 @@ class DepthKeeping:
         self._off_since = None
         self.loop.disengage()
 
-    def observe(self, sample: DepthSample | None, now: float) -> None:
-        """A tick's depth: the last fresh one kept; the depth to hold taken, if none is held yet."""
+    def observe(self, sample: DepthSample | None, now: float) -> bool:
+        """A tick's depth: the last fresh one kept; the depth to hold taken, if none is held yet.
+        Returns whether it is fresh."""
         if not self.fresh(sample, now):
-            return
-        self.last_depth = float(sample.depth_m)
+            return False
+        d = self.last_depth = float(sample.depth_m)
         if self.held is None:
-            d = float(sample.depth_m)
             self.held = d if d > SURFACE_M else 0.0  # at the surface (the sensor's noise about 0): the surface
+        return True
 
     def step(
         self, target_m: float | None, sample: DepthSample | None, now: float, extra_n: float = 0.0

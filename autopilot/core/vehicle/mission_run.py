@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from autopilot.core.geometry.geo import Home
-from autopilot.core.mission.items import HomeChange, Legs, Stop
+from autopilot.core.mission.items import HomeChange, Legs, Stop, carry_depths
 from autopilot.core.mission.store import MissionState, MissionStore
 from autopilot.core.vehicle.events import Event, Kind
 from autopilot.core.vehicle.tick import ItemReached, TickInput, TickOutput
@@ -39,15 +39,6 @@ class Run:
     depth: np.ndarray | None = None  # each waypoint's depth, a 0 altitude keeping the one before (NaN: none yet)
 
 
-def _carried(depth: np.ndarray, n: int) -> np.ndarray:
-    """Each leg's depth with a NaN (a 0 altitude: keep the depth) carried from the leg before."""
-    out = np.full(n, math.nan) if len(depth) != n else np.array(depth, float)
-    for j in range(1, n):
-        if not math.isfinite(out[j]):
-            out[j] = out[j - 1]
-    return out
-
-
 class MissionRunner:
     def __init__(self, missions: MissionStore, origin: Home, pilot, vehicle):
         self.missions = missions
@@ -66,7 +57,11 @@ class MissionRunner:
         legs = store.start(self.origin)
         if len(legs) == 0:
             return False
-        self.run = run = Run(legs, speed=np.array(legs.speed, float), depth=_carried(legs.depth, len(legs)))
+        self.run = run = Run(
+            legs,
+            speed=np.array(legs.speed, float),
+            depth=carry_depths(legs.depth) if len(legs.depth) == len(legs) else np.full(len(legs), math.nan),
+        )
         self._schedule(-1, inp.now)
         self.end_point = (float(legs.north[-1]), float(legs.east[-1]))
         self._change_home(legs.first_homes, inp.nav, out)
