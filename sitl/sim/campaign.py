@@ -36,6 +36,7 @@ from autopilot.config import (
     load_yaml,
     params_from_mapping,
 )
+from autopilot.core.model.heave import HEAVE_COEFFICIENTS
 from autopilot.core.model.hull import COEFFICIENTS
 from autopilot.schema import Section, convert, number
 from autopilot.vehicle_file import load_vehicle_file
@@ -53,6 +54,7 @@ _STREAMS = {
     "start_psi_deg": 6,
 }
 _HULL_STREAM = 20  # + coefficient index
+_HEAVE_STREAM = 40  # + heave coefficient index
 _NAV_STREAM = 50  # + nav field index
 NAV_NOISE_SEED_OFFSET = 7919  # the nav noise's seed: the campaign's plus this
 NAV_DRAWN = DRAWN  # their streams: _NAV_STREAM + the index here
@@ -317,20 +319,30 @@ def draws(c: Campaign, runs: np.ndarray) -> dict[str, np.ndarray]:
         dist = getattr(c, key)
         if dist is not None:
             out[key] = dist.draw(c.seed, stream, runs)
-    e = c.hull_error
-    sd = dict(c.hull_sd)
-    for j, name in enumerate(COEFFICIENTS):
-        if c.hull_sd:  # an identified hull's uncertainty: normal, each coefficient its own standard error
-            out[f"hull_{name}"] = np.maximum(
-                0.05, 1.0 + sd.get(name, 0.0) * counter_rng.normal(c.seed, _HULL_STREAM + j, runs)
-            )
-        else:
-            out[f"hull_{name}"] = 1.0 - e + 2.0 * e * counter_rng.uniform(c.seed, _HULL_STREAM + j, runs)
+    out.update(_factors(c, "hull", COEFFICIENTS, _HULL_STREAM, runs))
     if c.nav == "drawn":
         lanes = conditions_from_uniforms(
             lambda name: counter_rng.uniform(c.seed, _NAV_STREAM + NAV_DRAWN.index(name), runs), len(runs), c.nav_hi
         )
         out.update({f"nav_{name}": lanes[name] for name in NAV_DRAWN})
+    return out
+
+
+def heave_draws(c: Campaign, runs: np.ndarray) -> dict[str, np.ndarray]:
+    """The heave factors of runs ``runs`` (a scenario with depths), drawn as the hull's: ``heave_<name>``."""
+    return _factors(c, "heave", HEAVE_COEFFICIENTS, _HEAVE_STREAM, np.asarray(runs, dtype=np.int64))
+
+
+def _factors(c: Campaign, prefix: str, names: tuple[str, ...], stream: int, runs: np.ndarray) -> dict:
+    """Each coefficient's factor: U(1 -/+ hull_error), or normal with its standard error (hull_sd)."""
+    e, sd, out = c.hull_error, dict(c.hull_sd), {}
+    for j, name in enumerate(names):
+        if c.hull_sd:  # an identified hull's uncertainty: normal, each coefficient its own standard error
+            out[f"{prefix}_{name}"] = np.maximum(
+                0.05, 1.0 + sd.get(name, 0.0) * counter_rng.normal(c.seed, stream + j, runs)
+            )
+        else:
+            out[f"{prefix}_{name}"] = 1.0 - e + 2.0 * e * counter_rng.uniform(c.seed, stream + j, runs)
     return out
 
 
@@ -384,6 +396,15 @@ METRICS = (
 )
 
 
+DEPTH_METRICS = (  # sitl.sim.closed_loop.depth_figures; NaN in a 2-D scenario's rows
+    "depth_rms_m",
+    "depth_max_m",
+    "vertical_reversals_per_min",
+    "vertical_step_rms_n",
+    "vertical_saturation",
+)
+
+
 def run_chunk(c: Campaign, chunk: Chunk) -> dict[str, np.ndarray]:
     """Simulate one chunk; its per-run table (run index, the grid values, the draws, the metrics)."""
     from sitl.sim.closed_loop import simulate_batch  # here: a worker imports what it runs
@@ -421,6 +442,7 @@ def run_chunk(c: Campaign, chunk: Chunk) -> dict[str, np.ndarray]:
         from dataclasses import replace
 
         hull = replace(hull, paper_current_term=c.hull_model == "paper")
+    heave = heave_draws(c, runs) if sc.depths is not None else {}
     b = simulate_batch(
         sc,
         chunk.controller,
@@ -435,11 +457,13 @@ def run_chunk(c: Campaign, chunk: Chunk) -> dict[str, np.ndarray]:
         nav_noise=noise,
         yaw_moment=yaw,
         start_psi=np.radians(dr["start_psi_deg"]) if "start_psi_deg" in dr else None,
+        heave_factors={k.removeprefix("heave_"): v for k, v in heave.items()},
     )
     out: dict[str, np.ndarray] = {"run": runs}
     for name, v in point.items():
         out[name] = np.full(len(runs), v)
     out.update(dr)
+    out.update(heave)
     ms = b.metrics
     out["complete"] = np.array([m.mission_complete for m in ms])
     for key in (
@@ -461,4 +485,6 @@ def run_chunk(c: Campaign, chunk: Chunk) -> dict[str, np.ndarray]:
             for m in ms
         ]
     )
+    for key in DEPTH_METRICS:  # NaN for a 2-D scenario: one table for every scenario of a campaign
+        out[key] = np.array([math.nan if b.depth is None else b.depth[j][key] for j in range(len(runs))], float)
     return out

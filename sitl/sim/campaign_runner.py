@@ -223,8 +223,8 @@ def load_runs(c: Campaign, out: str | Path) -> dict[str, np.ndarray]:
             **t,
         }
         parts.append(t)
-    keys = list(parts[0])
-    return {k: np.concatenate([p[k] for p in parts]) for k in keys}
+    keys = list(dict.fromkeys(k for p in parts for k in p))  # a 2-D scenario's rows have no heave draws: NaN
+    return {k: np.concatenate([p[k] if k in p else np.full(len(p["run"]), np.nan) for p in parts]) for k in keys}
 
 
 def write_table(runs: dict[str, np.ndarray], out: Path) -> list[Path]:
@@ -287,6 +287,15 @@ def summarise(c: Campaign, out: str | Path) -> list[dict]:
                         "thrust_step_rms_p95_n": _pct(runs["thrust_step_rms_n"][sel], 95),
                     }
                 )
+                if "depth_rms_m" in runs and np.isfinite(runs["depth_rms_m"][sel]).any():  # a scenario with depths
+                    rows[-1].update(
+                        {
+                            "depth_rms_p95_m": _pct(runs["depth_rms_m"][sel], 95),
+                            "depth_max_m": _pct(runs["depth_max_m"][sel], 100),
+                            "vertical_reversals_per_min_p95": _pct(runs["vertical_reversals_per_min"][sel], 95),
+                            "vertical_saturation_p95": _pct(runs["vertical_saturation"][sel], 95),
+                        }
+                    )
     (out / "summary.json").write_text(json.dumps({"campaign": c.describe(), "summary": rows}, indent=2) + "\n")
     return rows
 
@@ -307,6 +316,16 @@ def print_summary(rows: list[dict], grid_names: list[str], file=sys.stdout) -> N
             f"{r['saturation_p95']:8.3f}",
             file=file,
         )
+    for r in rows:
+        if "depth_rms_p95_m" in r:
+            print(
+                f"depth ({scenario_label(r['scenario'])}, {r['controller']}"
+                + "".join(f", {g} {r[g]:g}" for g in grid_names)
+                + f"): RMS p95 {r['depth_rms_p95_m']:.4f} m from its reference, deepest {r['depth_max_m']:.2f} m; "
+                f"vertical thruster {r['vertical_reversals_per_min_p95']:.1f} hard reversals/min p95, "
+                f"saturated {100.0 * r['vertical_saturation_p95']:.2f} % p95",
+                file=file,
+            )
 
 
 def plot_campaign(c: Campaign, out: str | Path, plot_dir: str | Path) -> list[Path]:

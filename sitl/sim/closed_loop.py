@@ -262,6 +262,7 @@ class BatchResult:
     sim_s: float  # simulated seconds (the longest lane)
     current_speed: np.ndarray = field(default_factory=lambda: np.zeros(0))
     current_dir_deg: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    depth: list[dict] | None = None  # a scenario with depths: depth_figures per lane
 
 
 def monte_carlo_inputs(n: int, seed: int = 1, max_current_ms: float = 0.5, coef_error: float = 0.3):
@@ -293,6 +294,7 @@ def simulate_batch(
     yaw_moment: Callable | None = None,
     start_psi: np.ndarray | None = None,
     lanes: LaneBackend | None = None,
+    heave_factors: dict[str, np.ndarray] | None = None,
 ) -> BatchResult:
     """N vehicles at once, lane j in a constant current (speed_j, dir_j) plus the scenario's
     yaw disturbance, with hull coefficients scaled by ``hull_factors[name][j]``; navigation as
@@ -301,7 +303,10 @@ def simulate_batch(
     (sitl.sim.counter_rng.LaneNoise: a campaign's, the same whatever the lanes beside); ``yaw_moment(t)``
     (N m, per lane) replaces the scenario's disturbance and ``start_psi`` (rad, per lane) its start
     heading. ``lanes``: how the pilot runs its lane code (default: numba's kernels when numba is
-    here, sitl.sim.compiled_pilot; the numpy reference otherwise), the same numbers either way."""
+    here, sitl.sim.compiled_pilot; the numpy reference otherwise), the same numbers either way.
+    A scenario with depths flies the vertical plane too (sitl.sim.depth_steps.DepthLanes), lane
+    j's heave coefficients scaled by ``heave_factors[name][j]``, its depth noise ``nav_noise``'s
+    (or one keyed by the lane's index)."""
     n = len(current_speed)
     p = scenario.params_for(controller, params)
     if guidance:
@@ -329,6 +334,29 @@ def simulate_batch(
     n_max = int(math.ceil(scenario.max_time_s / h)) + 1
     every = 5  # record at 10 Hz
     rows = n_max // every + 1
+    depth, step = None, None
+    if scenario.depths is not None:  # the vertical plane: the depth loop against each lane's heave
+        from sitl.sim.counter_rng import LaneNoise
+        from sitl.sim.depth_steps import DepthLanes
+
+        hv = replace(scenario.heave, m=hull.m)
+        depth = DepthLanes(
+            p,
+            scenario.depths,
+            hv.scaled(heave_factors) if heave_factors else hv,
+            nav_noise if nav_noise is not None else LaneNoise(seed, np.arange(n)),
+            scenario.start_depth_m,
+            scenario.environment.water_depth_m,
+            lanes,
+        )
+        depth_z = np.zeros((rows, n), np.float32)
+        depth_ref = np.full((rows, n), np.nan, np.float32)
+
+        def step(got, t):
+            out = pilot.step(got, t)
+            depth.step(t, pilot.guidance.k, ~out.guidance.complete)
+            return out
+
     eps = np.zeros((rows, n), np.float32)
     eps_leg = np.zeros((rows, n), np.float32)
     on_arc = np.zeros((rows, n), bool)
@@ -348,9 +376,12 @@ def simulate_batch(
             eps_leg[j], on_arc[j] = g.xtrack_leg_m, g.on_arc
             thrust[j, :, 0], thrust[j, :, 1] = mix.thrust_port_n, mix.thrust_stbd_n
             sat[j], alive[j] = mix.saturated, ~g.complete
+            if depth is not None:
+                depth_z[j], depth_ref[j] = depth.z, depth.ref_m
 
     wall0 = time.perf_counter()
-    i = _fly(pilot, hull, bank, scenario, s, lambda t, x, y: (cur_n, cur_e), sensor, arm, keep, progress, yaw_moment)
+    current = lambda t, x, y: (cur_n, cur_e)  # noqa: E731
+    i = _fly(pilot, hull, bank, scenario, s, current, sensor, arm, keep, progress, yaw_moment, step)
     wall = time.perf_counter() - wall0
     complete = np.broadcast_to(np.asarray(pilot.complete), (n,))
     ran = alive.any(axis=0)
@@ -379,4 +410,14 @@ def simulate_batch(
         i * h,
         np.asarray(current_speed),
         np.degrees(np.asarray(current_dir)),
+        None if depth is None else depth_lane_figures(depth_z, depth_ref, length, depth.health),
     )
+
+
+def depth_lane_figures(z: np.ndarray, ref: np.ndarray, length: np.ndarray, health: ThrusterHealth) -> list[dict]:
+    """:func:`depth_figures` per lane of a batch: rows (10 Hz) up to each lane's ``length``."""
+    out = []
+    for j, f in enumerate(health.lane_figures()):
+        log = np.c_[z[: length[j], j], ref[: length[j], j]].astype(float)
+        out.append(depth_figures(log, f))
+    return out

@@ -3,13 +3,15 @@
 The autopilot's depth loop (core.control.depth.DepthLoop) against the simulators' heave
 (sitl.plant.heave) and vertical thruster (its curve and lag), the depth measured as a pressure
 sensor gives it: ``rate_hz`` samples with Gaussian noise, ``latency_s`` old on arrival. Used by
-the depth tests and ``bench/bench_depth.py``.
+the depth tests and ``bench/bench_depth.py``; :class:`DepthChannel` (one vehicle) and
+:class:`DepthLanes` (a batch) are uuv-sim's vertical plane.
 """
 
 from __future__ import annotations
 
 import math
 import random
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -17,14 +19,18 @@ import numpy as np
 
 from autopilot.config import Params
 from autopilot.core.control.depth import DepthLoop, DepthSample
+from autopilot.core.lanes.backend import REFERENCE, LaneBackend
 from autopilot.core.mission.items import carry_depths
 from autopilot.core.model.heave import Heave
+from autopilot.core.vehicle.depth_keeping import DepthKeeping, at_surface, depth_to_hold
 from autopilot.core.vehicle.thruster_health import HealthFigures, ThrusterHealth
 from sitl.plant.heave import heave_step
 from sitl.plant.thrusters import VERTICAL, VerticalThruster
+from sitl.sim.counter_rng import LaneNoise
 
 H = 0.02
 BAR30 = {"rate_hz": 10.0, "noise_m": 0.002, "latency_s": 0.05}  # a Bar30 at OSR 4096 polled at 10 Hz
+DEPTH_NOISE_STREAM = 16  # the depth sensor's noise stream of a LaneNoise (the nav sensor's are below)
 
 
 @dataclass
@@ -104,13 +110,13 @@ class DepthChannel:
         start_m: float = 0.0,
         water_m: float = 30.0,
         seed: int = 1,
+        noise_m: float = BAR30["noise_m"],
     ):
-        from autopilot.core.vehicle.depth_keeping import DepthKeeping
-
         # per waypoint, a 0 keeping the one before (as a mission's altitude 0); NaN before any asks one
         self.depths = carry_depths(np.where(np.asarray(depths, float) > 0.0, depths, np.nan))
         self.keep, self.heave, self.water_m = DepthKeeping(params, H), heave, water_m
-        self.thruster, self.sensor = VerticalThruster(), SampledDepth(**BAR30, seed=seed, z0=start_m)
+        sensor = {**BAR30, "noise_m": noise_m}
+        self.thruster, self.sensor = VerticalThruster(), SampledDepth(**sensor, seed=seed, z0=start_m)
         self.z, self.w = start_m, 0.0
         self.cmd = None
 
@@ -123,6 +129,74 @@ class DepthChannel:
         keep.count(self.cmd)
         force = self.thruster.step(self.cmd.rpm, H)
         self.w, self.z = heave_step(self.heave, self.w, self.z, force, H, self.water_m)
+
+
+class SampledDepthLanes:
+    """:class:`SampledDepth` for N lanes: one schedule (rate and latency) for all, the noise of
+    sample k on lane j from ``noise`` (sitl.sim.counter_rng.LaneNoise: the same whatever the
+    lanes beside it, as a campaign needs)."""
+
+    def __init__(self, rate_hz: float, noise_m: float, latency_s: float, noise: LaneNoise, z0: float = 0.0):
+        self.every = max(1, round(1.0 / (rate_hz * H)))
+        self.noise_m, self.latency_s, self.noise = noise_m, latency_s, noise
+        self.sample = DepthSample(np.full(len(noise.runs), z0), 0.0)
+        self._pending: deque[tuple[float, DepthSample]] = deque()
+        self._k = 0
+
+    def read(self, t: float, z: np.ndarray) -> DepthSample:
+        """The latest sample the lanes have at control step ``t`` (s), the true depths being ``z`` (m)."""
+        if self._k % self.every == 0:
+            e = self.noise.normal(DEPTH_NOISE_STREAM, self._k // self.every)
+            self._pending.append((t + self.latency_s, DepthSample(z + self.noise_m * e, t)))
+        self._k += 1
+        while self._pending and self._pending[0][0] <= t + 1e-9:
+            self.sample = self._pending.popleft()[1]
+        return self.sample
+
+
+class DepthLanes:
+    """:class:`DepthChannel` for N lanes of a batch: lane j's heave the coefficients' j-th
+    (``heave`` with (N,) arrays), its own sensor noise, the vehicle's rule for the surface
+    (core.vehicle.depth_keeping: the depth held where the run began, the thruster off at the
+    surface when asked for it) and its depth loop on lanes. Finished lanes (``alive`` False)
+    go on holding their depth; their thruster health stops counting."""
+
+    def __init__(
+        self,
+        params: Params,
+        depths: np.ndarray,
+        heave: Heave,
+        noise: LaneNoise,
+        start_m: float = 0.0,
+        water_m: float = 30.0,
+        lanes: LaneBackend = REFERENCE,
+        noise_m: float = BAR30["noise_m"],
+    ):
+        n = len(noise.runs)
+        self.depths = carry_depths(np.where(np.asarray(depths, float) > 0.0, depths, np.nan))
+        self.loop, self.heave, self.water_m = DepthLoop(params), heave, water_m
+        self.thruster = VerticalThruster(n=n)
+        self.sensor = SampledDepthLanes(**{**BAR30, "noise_m": noise_m}, noise=noise, z0=start_m)
+        self.z, self.w = np.full(n, float(start_m)), np.zeros(n)
+        self.held: np.ndarray | None = None
+        self.health = ThrusterHealth(params["THR_V_MAX_N"], H, n, lanes=lanes)
+        self.zeros = np.zeros(n)
+        self.thrust_n, self.ref_m = self.zeros, np.full(n, np.nan)
+
+    def step(self, t: float, leg: np.ndarray, alive: np.ndarray) -> None:
+        """One control step at ``t``, lane j's guidance on leg ``leg[j]`` (1-based, as DepthChannel.step)."""
+        sample = self.sensor.read(t, self.z)
+        if self.held is None:
+            self.held = depth_to_hold(sample.depth_m)
+        d = self.depths[np.clip(np.asarray(leg, int), 1, len(self.depths)) - 1]
+        target = np.where(np.isfinite(d), d, self.held)
+        run = ~at_surface(target, sample.depth_m)
+        out = self.loop.step_lanes(np.maximum(target, 0.0), sample, t, H, run)
+        force = self.thruster.step(out.rpm, H)
+        self.w, self.z = heave_step(self.heave, self.w, self.z, force, H, self.water_m)
+        self.thrust_n = out.applied.tau_z_n
+        self.ref_m = np.where(run, out.info.v1, target)
+        self.health.update(self.thrust_n, self.zeros, None, alive)
 
 
 def step_figures(run: DepthRun, first_m: float, second_m: float, t_switch: float) -> dict:

@@ -3,6 +3,7 @@ are bitwise the same whatever the chunk size, the executor (this process, worker
 LocalCluster) and the order; the grid sees the same draws at every point; resume skips what is
 done; a bad file names the field."""
 
+import io
 import json
 import math
 
@@ -14,7 +15,7 @@ from autopilot.config import ConfigError
 from sitl.cli.uuv_sim import main
 from sitl.sim import counter_rng
 from sitl.sim.campaign import Chunk, chunks, draws, load_campaign, run_chunk
-from sitl.sim.campaign_runner import load_runs, run_campaign
+from sitl.sim.campaign_runner import load_runs, print_summary, run_campaign
 
 SHORT = {
     "name": "short",
@@ -321,3 +322,28 @@ def test_the_shipped_campaign_files_load(name, n):
 
     c = load_campaign(config_file("campaigns", f"{name}.yaml"))
     assert c.n == n and c.name == name
+
+
+def test_a_campaign_with_a_diving_scenario_draws_heave_per_run_and_reports_depth(tmp_path):
+    """Beside a 2-D scenario, one with depths: its runs' heave factors and depth noise come from
+    (seed, run) alone, so its rows are bitwise the same however the chunks are cut; the depth
+    columns are NaN in the 2-D rows; the summary and the printed table carry the depth."""
+    flat, dive = tmp_path / "flat.yaml", tmp_path / "dive.yaml"
+    flat.write_text(yaml.safe_dump(SHORT))
+    dive.write_text(yaml.safe_dump({**SHORT, "name": "dive", "depths": [2, 2], "max_time_s": 60}))
+    c = campaign(str(flat), scenarios=[str(flat), str(dive)], n=4, chunk=4)
+    whole = run_chunk(c, Chunk(str(dive), "ds-adrc", 0, 0, 4))
+    a, b = run_chunk(c, Chunk(str(dive), "ds-adrc", 0, 0, 1)), run_chunk(c, Chunk(str(dive), "ds-adrc", 0, 1, 4))
+    same(whole, {k: np.concatenate([a[k], b[k]]) for k in whole})
+    assert len(set(whole["heave_Z_wdot"])) == 4 and np.all(np.abs(whole["heave_Z_w"] - 1.0) <= 0.3)
+    assert np.all(whole["depth_rms_m"] < 0.2) and np.all(whole["depth_max_m"] > 1.8)
+    res = run_campaign(c, tmp_path / "out", quiet=True)
+    runs = load_runs(c, tmp_path / "out")
+    is_flat = runs["scenario"] == str(flat)
+    assert np.isnan(runs["depth_rms_m"][is_flat]).all() and np.isnan(runs["heave_Z_w"][is_flat]).all()
+    assert np.isfinite(runs["depth_rms_m"][~is_flat]).all()
+    flat_row, dive_row = res.summary
+    assert "depth_rms_p95_m" not in flat_row and dive_row["depth_max_m"] == runs["depth_max_m"][~is_flat].max()
+    printed = io.StringIO()
+    print_summary(res.summary, [], printed)
+    assert "depth (dive-" in printed.getvalue() and "depth (flat-" not in printed.getvalue()

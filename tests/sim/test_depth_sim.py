@@ -3,11 +3,18 @@ paper's case 2 at 3 m then 6 m, and a scenario's depths checked when it is read.
 
 from __future__ import annotations
 
+import math
+from dataclasses import replace
+
+import numpy as np
 import pytest
 
-from autopilot.config import ConfigError
+from autopilot.config import ConfigError, Params
+from autopilot.core.model.heave import HEAVE_COEFFICIENTS, Heave
 from sitl.scenarios.scenario import load_scenario, scenario_from_mapping
-from sitl.sim.closed_loop import simulate
+from sitl.sim.closed_loop import simulate, simulate_batch
+from sitl.sim.counter_rng import LaneNoise
+from sitl.sim.depth_steps import DepthChannel, DepthLanes
 
 
 def test_the_paper_mission_at_depth_holds_its_depths_and_flies_the_same_horizontal_path():
@@ -31,3 +38,59 @@ def test_a_scenarios_depths_are_one_per_waypoint_and_not_negative():
         scenario_from_mapping(base, "s.yaml")
     with pytest.raises(ConfigError, match="depths"):
         scenario_from_mapping({**base, "depths": [3, -1]}, "s.yaml")
+
+
+def _legs(t: float) -> int:
+    """Leg 1 (towards a waypoint at depth 0: keep the surface) for 20 s, then 2 (3 m), then 3 (1 m) at 60 s."""
+    return 1 if t < 20.0 else 2 if t < 60.0 else 3
+
+
+def test_each_lane_of_a_batch_dives_as_one_vehicle_with_its_heave():
+    """DepthLanes against DepthChannel, noise-free so the two are the same arithmetic: lane j
+    (nominal, heavier added mass, less damping and twice the buoyancy) follows the one vehicle
+    with lane j's heave to 1e-6 m, through the surface held (thruster off), a lane engaged from
+    the surface 20 s in, and a climb. Lanes engaged later than others observe from other times."""
+    p = Params()
+    depths = np.array([0.0, 3.0, 1.0])
+    factors = {
+        "Z_wdot": np.array([1.0, 1.3, 1.0]),
+        "Z_w": np.array([1.0, 1.0, 0.7]),
+        "net_buoyancy_n": np.array([1.0, 1.0, 2.0]),
+    }
+    heave = Heave()
+    lanes = DepthLanes(p, depths, heave.scaled(factors), LaneNoise(1, np.arange(3)), noise_m=0.0)
+    ones = [
+        DepthChannel(p, depths, heave.scaled({k: float(v[j]) for k, v in factors.items()}), noise_m=0.0)
+        for j in range(3)
+    ]
+    alive = np.ones(3, bool)
+    z = np.zeros((4500, 3))
+    for k in range(4500):
+        t = k * 0.02
+        lanes.step(t, np.full(3, _legs(t)), alive)
+        for j, one in enumerate(ones):
+            one.step(t, _legs(t))
+            z[k, j] = one.z
+        assert np.allclose(lanes.z, z[k], atol=1e-6, rtol=0.0), t
+        if k == 999:  # on the surface, asked for it: off
+            assert np.all(z[k] == 0.0) and np.all(lanes.thruster.rpm == 0.0)
+    assert np.all(np.abs(z[2999] - 3.0) < 0.05) and np.all(np.abs(z[-1] - 1.0) < 0.05)
+    for j, f in enumerate(lanes.health.lane_figures()):  # the climb's designed reversals, counted alike
+        assert f.reversals == ones[j].keep.health.figures().reversals
+
+
+def test_a_batch_at_depth_reports_each_lanes_depth_and_flies_the_2d_batch():
+    """simulate_batch on paper-dive: every lane completes, its horizontal figures those of the
+    2-D batch (heave decoupled), its depth within 0.1 m RMS of its reference at +-30 % heave."""
+    s = replace(load_scenario("paper-dive"), max_time_s=400.0)
+    n = 4
+    cur, dirs = np.full(n, 0.3), np.linspace(0.0, math.pi, n)
+    rng = np.random.default_rng(3)
+    factors = {k: rng.uniform(0.7, 1.3, n) for k in HEAVE_COEFFICIENTS}
+    dive = simulate_batch(s, "ds-adrc", cur, dirs, heave_factors=factors)
+    flat = simulate_batch(replace(s, depths=None), "ds-adrc", cur, dirs)
+    assert flat.depth is None and len(dive.depth) == n
+    for m, f, d in zip(dive.metrics, flat.metrics, dive.depth):
+        assert m.legs_reached == f.legs_reached and m.xtrack_ss_m == f.xtrack_ss_m
+        assert d["depth_rms_m"] <= 0.1 and 5.9 <= d["depth_max_m"] <= 6.15
+        assert d["vertical_reversals_per_min"] <= 3.0 and d["vertical_saturation"] == 0.0

@@ -27,6 +27,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from autopilot.config import Params
 from autopilot.core.control.controller import ControllerInfo
 from autopilot.core.control.ds_adrc import _take_sample
@@ -93,6 +95,15 @@ class DsAdrcDepth:
         self.inputs.clear(0.0 * z)
         self.t_prev = None
 
+    def engage_where(self, mask, sample: DepthSample) -> None:
+        """Lanes: those in ``mask`` engaged afresh, as :meth:`engage`; the others untouched (the
+        inputs they applied stay in the history: an engaged lane's were 0, as after a clear)."""
+        z, td, eso = sample.depth_m, self.td, self.eso
+        td.v1, td.v2 = where(mask, z, td.v1), where(mask, 0.0, td.v2)
+        eso.z1, eso.z2, eso.z3 = where(mask, z, eso.z1), where(mask, 0.0, eso.z2), where(mask, 0.0, eso.z3)
+        eso.y_prev, eso.t_obs = where(mask, z, eso.y_prev), where(mask, sample.t_s, eso.t_obs)
+        self.alpha = where(mask, 0.0, self.alpha)
+
     def control(self, target: Value, sample: DepthSample, applied: Applied, h: float, t: float | None) -> Value:
         z, t_meas = sample.depth_m, sample.t_s
         ok = all_finite(target, z, applied.tau_z_n)
@@ -147,6 +158,17 @@ class PidDepth:
         self.i_term = 0.0 * sample.depth_m
         self.w = w
         self._last = (sample.depth_m, sample.t_s)
+
+    def engage_where(self, mask, sample: DepthSample) -> None:
+        """Lanes: those in ``mask`` engaged afresh, as :meth:`engage`; the others untouched."""
+        z, ts = sample.depth_m, sample.t_s
+        self.ref, self.i_term, self.w = (
+            where(mask, z, self.ref),
+            where(mask, 0.0, self.i_term),
+            where(mask, 0.0, self.w),
+        )
+        z0, t0 = self._last if self._last is not None else (z, ts)
+        self._last = (where(mask, z, z0), where(mask, ts, t0))
 
     def control(self, target: Value, sample: DepthSample, applied: Applied, h: float, t: float | None) -> Value:
         z, ts = sample.depth_m, sample.t_s
@@ -237,3 +259,20 @@ class DepthLoop:
         rpm, applied = self.thruster.command(tau)
         self.last = applied
         return DepthOutput(rpm, tau, applied, self.ctl.info, True)
+
+    def step_lanes(self, target_m: np.ndarray, sample: DepthSample, t: float, h: float, run: np.ndarray) -> DepthOutput:
+        """N vehicles at once, the sample's time common to all (one sensor schedule): the loop
+        holds ``target_m`` where ``run`` (N,) is True; elsewhere it commands 0 and the lane is
+        engaged afresh, from its depth measured, at its next running step (as :meth:`step`).
+        The caller keeps the samples fresh (a simulator's sensor does not fail)."""
+        if not self.engaged:
+            self.engage(sample)
+            self._on = np.ones(len(run), bool)
+        newly = run & ~self._on
+        if newly.any():
+            self.ctl.engage_where(newly, sample)
+        self._on = run
+        tau = where(run, self.ctl.control(target_m, sample, self.last, h, t), 0.0)
+        rpm, applied = self.thruster.command(tau)
+        self.last = applied
+        return DepthOutput(rpm, tau, applied, self.ctl.info, run)

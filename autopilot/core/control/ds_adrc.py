@@ -107,6 +107,7 @@ def _take_sample(ctl, y: Value, applied: Value, ok, h: float, t: float, t_meas: 
         good
         and measured is True
         and type(t_meas) is float
+        and np.ndim(eso.t_obs) == 0  # lanes engaged at different samples observe from different times
         and abs(t_meas - eso.t_obs - h) < 1e-9
         and ctl.inputs.last_start == eso.t_obs
     ):

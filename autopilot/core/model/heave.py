@@ -22,11 +22,13 @@ Any coefficient may be an (N,) array (one perturbed vehicle per lane), like the 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from autopilot.config import ConfigError
 from autopilot.core.lanes.elementwise import Value
 from autopilot.schema import Section, number
+
+HEAVE_COEFFICIENTS = ("Z_wdot", "Z_w", "Z_ww", "net_buoyancy_n")  # what a campaign perturbs per lane
 
 
 @dataclass(frozen=True)
@@ -46,6 +48,10 @@ class Heave:
     def b_heave(self) -> Value:
         """d(w_dot)/d(tau_z) = 1/m33 (the true b0 of a heave observer), 1/kg."""
         return 1.0 / self.m33
+
+    def scaled(self, factors: dict[str, Value]) -> Heave:
+        """A copy with coefficients multiplied by ``factors`` (e.g. 1 +/- 0.3 per lane)."""
+        return replace(self, **{k: getattr(self, k) * f for k, f in factors.items()})
 
     @classmethod
     def from_section(cls, h: HeaveSection | None, m: float, source: str = "vehicle file") -> Heave:

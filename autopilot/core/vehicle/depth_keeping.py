@@ -20,11 +20,22 @@ from dataclasses import dataclass
 
 from autopilot.config import Params
 from autopilot.core.control.depth import DepthLoop, DepthOutput, DepthSample, fresh
+from autopilot.core.lanes.elementwise import Value, where
 from autopilot.core.vehicle.thruster_health import ThrusterHealth
 
 SURFACE_M = 0.1  # within this of the surface, asked for the surface, the vertical thruster is off
 OPEN_LOOP_UP = 0.5  # of the vertical thruster's thrust, up, surfacing without a depth
 _LOOP_PARAMS = ("ADZ_", "PIDZ_", "DEPTH_", "THR_V_", "NAV_PRED", "FS_DEPTH")  # a change rebuilds the loop
+
+
+def depth_to_hold(depth_m: Value) -> Value:
+    """The depth a mode holds where it began at ``depth_m`` (m): the surface within SURFACE_M of it."""
+    return where(depth_m > SURFACE_M, depth_m, 0.0)
+
+
+def at_surface(target_m: Value, depth_m: Value) -> Value:
+    """Asked for the surface and there: the vertical thruster is off (floats or lanes, m)."""
+    return (target_m <= SURFACE_M) & (depth_m <= SURFACE_M)
 
 
 @dataclass(slots=True)
@@ -70,7 +81,7 @@ class DepthKeeping:
             return False
         d = self.last_depth = float(sample.depth_m)
         if self.held is None:
-            self.held = d if d > SURFACE_M else 0.0  # at the surface (the sensor's noise about 0): the surface
+            self.held = float(depth_to_hold(d))  # at the surface (the sensor's noise about 0): the surface
         return True
 
     def step(
@@ -83,7 +94,7 @@ class DepthKeeping:
             return VerticalCommand()
         fresh = self.fresh(sample, now)
         law = self.loop.thruster
-        if target_m <= SURFACE_M and (not fresh or sample.depth_m <= SURFACE_M):
+        if target_m <= SURFACE_M and (not fresh or at_surface(target_m, sample.depth_m)):
             self.loop.disengage()
             if fresh:  # at the surface
                 return VerticalCommand(target_m=0.0)
