@@ -147,7 +147,7 @@ class SensorNavSource:
         t = self.nav_clock.local_stated(
             DVL_PEER, "DVL velocity", report.time_of_validity_s, report.time_of_transmission_s, arrival_s
         )
-        used = self.est.dvl(t, report.vx, report.vy, report.fom, report.valid)
+        used = self.est.dvl(t, report.vx, report.vy, report.fom, report.valid, report.vz)
         if report.valid and report.altitude_m >= 0.0:  # -1: no bottom (Water Linked's protocol)
             self.altitude_sample = (t, report.altitude_m)
         self.counters["dvl_used" if used else "dvl_refused"] += 1

@@ -248,9 +248,12 @@ class Telemetry:
                 if e.position_ok
                 else 0
             )
+            | (APM.EKF_POS_VERT_ABS if e.depth_ok else 0)
         )
         return [
-            APM.MAVLink_ekf_status_report_message(flags, e.velocity_ratio, e.position_ratio, 0.0, e.attitude_ratio, 0.0)
+            APM.MAVLink_ekf_status_report_message(
+                flags, e.velocity_ratio, e.position_ratio, e.depth_ratio, e.attitude_ratio, 0.0
+            )
         ]
 
     def gps2_raw(self, s: Snapshot) -> list:

@@ -210,7 +210,8 @@ class Autopilot:
             if refused is not None:
                 v = self.vehicle.vehicle
                 self._announce([Event(Kind.FIX_REFUSED, v.armed, v.mode, detail=refused)])
-        rec.depth = depth.depth_m
+        # the estimator's depth (carried to now by the DVL's vz) where there is one, else the sensor's last
+        rec.depth = estimator.depth_m if estimator is not None and math.isfinite(estimator.depth_m) else depth.depth_m
         rec.altitude = inp.altitude_m
         self._update_snapshot(rec, sample, th, estimator, depth, inp.depth is not None)
         if (

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import logging
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from autopilot.core.control.depth import DepthSample as LoopSample
@@ -53,6 +54,7 @@ class DepthInput:
         self.error = ""  # why the sensor could not be used at all
         self._last: DepthSample | None = None
         self._pressure: PressureSample | None = None
+        self.on_depth: Callable[[float, float], None] | None = None  # each new depth (t s, m): the estimator's
         if settings.source == "bar30":
             self._open_bar30(bus)
 
@@ -91,6 +93,8 @@ class DepthInput:
         d = self.depth.take(s)
         if d is not None:
             self._last = d
+            if self.on_depth is not None and not (self.bar30 is not None and self.bar30.fault):
+                self.on_depth(d.t_s, d.depth_m)
 
     def state(self, now: float) -> DepthState:
         p = self._pressure

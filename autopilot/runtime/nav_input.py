@@ -50,6 +50,7 @@ class NavInput:
         self.depth = DepthInput(cfg.depth, params, self.nav_clock)
         if isinstance(self.source, SensorNavSource):
             self.source.depth_source = self._measured_depth  # the Underwater GPS's locator takes it
+            self.depth.on_depth = self.source.est.depth  # and the estimator's third axis
         spec = LinkSpec.parse(cfg.nav)
         self.poller = PolledUdpIn(spec, cfg.sysid, cfg.compid) if spec.kind == "udpin" and not self.sim_clock else None
         self.links = LinkManager([] if self.poller else [cfg.nav], cfg.sysid, cfg.compid, self._on_message)

@@ -62,6 +62,7 @@ import logging
 import math
 import random
 import time
+from collections import deque
 from dataclasses import dataclass, field, replace
 
 import can
@@ -234,6 +235,8 @@ class SitlServer:
         self.gps = None
         self.ugps: UgpsEmulator | None = None
         self._gps_rng = random.Random(seed + 1)
+        self._vz_rng = random.Random(seed + 2)
+        self._w_hist: deque[tuple[float, float]] = deque([(0.0, self.vessel.w)], maxlen=100)  # (t, heave m/s), 2 s
         self._next_fix = 0.0
         n = self.nav
         self._split = (n.rate_hz, n.latency_s) != (n.velocity_rate_hz, n.velocity_latency_s)
@@ -328,6 +331,7 @@ class SitlServer:
             self.health_vert.update(thrust_n(self.vessel.vertical.spec, self.cmd["vert"]), 0.0)
         self.vessel.step(cmds, alive, t_sc, self.scenario_t(t + 0.5 * H), H)
         self.t = t = (self.counters["steps"] + 1) * H
+        self._w_hist.append((t, self.vessel.w))
         self._step_wall = time.monotonic()
         self.counters["steps"] += 1
         self._send_status()
@@ -387,13 +391,14 @@ class SitlServer:
             vx, vy = ne_to_body(got.u_ms, got.v_ms, a)
             fom = max(self.nav.velocity_sigma_ms, MIN_FOM_MS)
             dvl_clock = self.clocks.dvl.at  # validity: the ping's centre; transmission: now
+            w = next((w for tw, w in reversed(self._w_hist) if tw <= got.t_s + 1e-9), self._w_hist[0][1])
             self._dvl_out.append(
                 velocity_report(
                     dvl_clock(got.t_s),
                     dvl_clock(self.t),
                     vx,
                     vy,
-                    0.0,
+                    w + self._vz_rng.gauss(0.0, self.nav.velocity_sigma_ms),  # the heave at the ping, as measured
                     fom,
                     bool(got.vel_ok),
                     self.scenario.environment.water_depth_m - self.vessel.depth_m,  # altitude over the seabed

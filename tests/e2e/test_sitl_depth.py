@@ -34,15 +34,21 @@ def model_depth(hv: Heave, t_s: float) -> float:
     return z
 
 
-def test_a_sinking_vehicle_reports_its_depth_as_ardusub_does(tmp_path):
+@pytest.mark.parametrize("nav", ["odometry", "sensors"])
+def test_a_sinking_vehicle_reports_its_depth_as_ardusub_does(tmp_path, nav):
+    """With ODOMETRY the depth reported is the pressure's; with the drivers (--sensors) the
+    onboard estimator's, carried to the tick by the DVL's vertical velocity, its vertical position
+    flagged in EKF_STATUS_REPORT with a small ratio."""
     vehicle = yaml.safe_load(config_file("vehicle", "mkii.yaml").read_text())
     vehicle["heave"]["net_buoyancy_n"] = -1.0  # ballasted heavy: it sinks unpowered
     vfile = tmp_path / "heavy.yaml"
     vfile.write_text(yaml.safe_dump(vehicle))
     hv = replace(Heave(), net_buoyancy_n=-1.0)
-    sitl = Sitl(INSTANCE, tmp_path, "--vehicle", str(vfile), "--scenario", "calm", "--depth-sensor")
+    extra = ("--sensors",) if nav == "sensors" else ()
+    sitl = Sitl(INSTANCE, tmp_path, "--vehicle", str(vfile), "--scenario", "calm", "--depth-sensor", *extra)
+    ekf = []  # (stamp, flags, pos_vert_variance)
     try:
-        conn = connect(INSTANCE)
+        conn = connect(INSTANCE, dialect="ardupilotmega")
         pairs = []  # (autopilot time s, reported depth m) from GLOBAL_POSITION_INT
         others = []  # (the last stamp before it, kind, the depth it says)
         stamp = 0.0
@@ -61,6 +67,8 @@ def test_a_sinking_vehicle_reports_its_depth_as_ardusub_does(tmp_path):
                 others.append((stamp, kind, -msg.alt))
             elif kind == "LOCAL_POSITION_NED":
                 others.append((stamp, kind, msg.z))
+            elif kind == "EKF_STATUS_REPORT":
+                ekf.append((stamp, msg.flags, msg.pos_vert_variance))
             elif kind == "SCALED_PRESSURE2":  # hPa: the surface taken at start, water of specific gravity 1
                 others.append((stamp, kind, (msg.press_abs - 1013.25) * 100.0 / (1000.0 * 9.80665)))
         conn.close()
@@ -76,6 +84,11 @@ def test_a_sinking_vehicle_reports_its_depth_as_ardusub_does(tmp_path):
     for t, kind, d in others:
         if t >= 10.0:  # VFR_HUD up to one ATTITUDE period (2 s of sim time at 20x: 0.1 m) behind its stamp
             assert d == pytest.approx(model_depth(hv, t), abs=0.15 if kind == "VFR_HUD" else 0.06), (kind, t)
+    if nav == "odometry":
+        assert not ekf  # an external navigator's: no onboard estimator to report
+    else:
+        late_ekf = [(f, v) for t, f, v in ekf if t >= 10.0]
+        assert late_ekf and all(f & 32 and v < 0.2 for f, v in late_ekf), (ekf[:3], ekf[-3:])  # EKF_POS_VERT_ABS
 
 
 def test_the_paper_mission_at_3_m_then_6_m_over_can(tmp_path):

@@ -81,14 +81,14 @@ class CanSniffer(threading.Thread):
         self.bus.shutdown()
 
 
-def connect(instance, timeout=60):
+def connect(instance, timeout=60, dialect="common"):
     # pymavlink tries a TCP connect `retries` times a second apart (3 by default): give the SITL
     # process the whole timeout to start listening, as a slow machine may need
     conn = mavutil.mavlink_connection(
         f"tcp:127.0.0.1:{5760 + 10 * instance}",
         source_system=255,
         source_component=190,
-        dialect="common",
+        dialect=dialect,
         autoreconnect=True,
         retries=timeout,
     )

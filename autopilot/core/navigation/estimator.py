@@ -72,6 +72,7 @@ import numpy as np
 from autopilot.core.geometry.angles import body_to_ne, heading_cs, ne_to_body, wrap_pi
 from autopilot.core.model.hull import Hull
 from autopilot.core.navigation.corrections import Corrections
+from autopilot.core.navigation.depth_track import DEPTH_SIGMA_LIMIT_M, DepthTrack
 from autopilot.core.navigation.held_velocity import HeldVelocity
 from autopilot.core.navigation.water_speed import WaterSpeed
 from autopilot.types import NavState
@@ -138,6 +139,8 @@ class EstimatorHealth:
     current_e_ms: float = 0.0
     current_sigma_ms: float = 0.0  # ... its standard deviation, each axis
     heading_bias_rad: float = 0.0  # the AHRS's heading bias the filter estimates (measured = true + bias)
+    depth_m: float = math.nan  # the depth now (m, down; core.navigation.depth_track), NaN before any
+    depth_sigma_m: float = math.nan
 
 
 class DeadReckoning:
@@ -192,6 +195,11 @@ class DeadReckoning:
         self.refused_m = self.refused_ratio = 0.0  # the last fix refused by the gate: how far off (m), x its gate
         self.vel_ratio = 0.0  # the last current measurement's innovation over its gate
         self._refused: list[tuple[float, float]] = []  # the innovations of the fixes refused in a row
+        self.vertical = DepthTrack()  # the third axis: pressure depth carried by the DVL's vz
+
+    def depth(self, t: float, depth_m: float) -> None:
+        """A depth from pressure (m, down) measured at ``t`` (s)."""
+        self.vertical.pressure(t, depth_m)
 
     @property
     def heading(self) -> float:
@@ -214,8 +222,9 @@ class DeadReckoning:
                 self._advance(t)
             self.water.thrust(t, tau_u_n, tau_r_nm)
 
-    def dvl(self, t: float, vx: float, vy: float, fom_ms: float | None, valid: bool) -> bool:
-        """A DVL velocity; False when it was not used (no bottom lock, fom too large, not finite)."""
+    def dvl(self, t: float, vx: float, vy: float, fom_ms: float | None, valid: bool, vz: float = math.nan) -> bool:
+        """A DVL velocity (``vz``: its vertical one, m/s down, NaN: not given); False when it was
+        not used (no bottom lock, fom too large, not finite)."""
         fom = self.s.velocity_sigma_ms if fom_ms is None else fom_ms
         if (
             not valid
@@ -254,6 +263,7 @@ class DeadReckoning:
         self.held.take(u, v, self.psi, t - self.vel_t)
         self.u, self.v = u, v
         self.vel_t, self.sigma_v = t, max(fom, 1e-6)
+        self.vertical.vertical_velocity(t, vz, fom)
         self.counters["dvl"] += 1
         self._measure_current(t, u, v, cs, max(fom, 1e-6))
         return True
@@ -487,6 +497,7 @@ class DeadReckoning:
             self.ce,
             self.current_sigma(),
             self.b,
+            *self.vertical.at(now),
         )
 
 
@@ -511,6 +522,18 @@ class EstimatorStatus:
     current_sigma_ms: float = math.nan  # ... and its standard deviation, each axis
     heading_bias_rad: float = 0.0  # the AHRS's heading bias as estimated
     acoustic: AcousticReport | None = None  # the last acoustic fix (None: none yet, or none configured)
+    depth_m: float = math.nan  # the depth now (m, down; NaN: no pressure depth yet) ...
+    depth_sigma_m: float = math.nan  # ... and its standard deviation
+
+    @property
+    def depth_ok(self) -> bool:
+        """The depth known within DEPTH_SIGMA_LIMIT_M (EKF_STATUS_REPORT's vertical position flag)."""
+        return self.depth_sigma_m <= DEPTH_SIGMA_LIMIT_M  # False for NaN
+
+    @property
+    def depth_ratio(self) -> float:
+        """The depth's sigma over DEPTH_SIGMA_LIMIT_M (1 at the limit; 0 with no depth sensor)."""
+        return min(self.depth_sigma_m / DEPTH_SIGMA_LIMIT_M, 99.0) if math.isfinite(self.depth_sigma_m) else 0.0
 
 
 @dataclass(frozen=True)
@@ -580,4 +603,6 @@ def estimator_status(
         h.current_sigma_ms,
         h.heading_bias_rad,
         acoustic,
+        h.depth_m,
+        h.depth_sigma_m,
     )
