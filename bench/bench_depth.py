@@ -5,13 +5,17 @@ and latency and a slow 1 N vertical push; each controller (DEPTH_CTRL) with the 
 coefficients, then with the heave coefficients (added mass, both dampings, net buoyancy) drawn
 uniformly within +-30 % (``--runs``). Prints overshoot, steady error and the vertical
 thruster's health; targets: overshoot <= 5 %, steady <= 0.05 m, <= 3 hard reversals a minute.
+``--lanes N``: instead, what depth costs uuv-sim's lanes: paper-dive and the same scenario in 2-D
+(no depths) as N lanes, alternated in one process (the 2-D run is the baseline), 200 s each.
 
-    python bench/bench_depth.py [--runs 30] [--seed 1]
+    python bench/bench_depth.py [--runs 30] [--seed 1] [--lanes 1000]
 """
 
 from __future__ import annotations
 
 import argparse
+import math
+import time
 from dataclasses import replace
 
 import numpy as np
@@ -29,11 +33,34 @@ def one(controller: str, heave: Heave, seed: int) -> dict:
     return step_figures(run, 5.0, 2.0, 120.0)
 
 
+def lane_cost(n: int, repeats: int = 3) -> None:
+    """us a vehicle-step with and without depth, the best of ``repeats`` each, and their ratio."""
+    from sitl.scenarios.scenario import load_scenario
+    from sitl.sim.closed_loop import simulate_batch
+
+    dive = replace(load_scenario("paper-dive"), max_time_s=200.0)
+    flat = replace(dive, depths=None)
+    cur, dirs = np.full(n, 0.5), np.full(n, math.pi / 4)
+    simulate_batch(dive, "ds-adrc", cur[:2], dirs[:2])  # compile the kernels first
+    best = {"2-D": math.inf, "depth": math.inf}
+    for _ in range(repeats):
+        for name, sc in (("2-D", flat), ("depth", dive)):
+            t0 = time.perf_counter()
+            b = simulate_batch(sc, "ds-adrc", cur, dirs)
+            best[name] = min(best[name], (time.perf_counter() - t0) / (n * b.sim_s / 0.02) * 1e6)
+    print(f"{n} lanes, paper-dive 200 s: 2-D {best['2-D']:.3f} us/vehicle-step, with depth {best['depth']:.3f}")
+    print(f"depth / 2-D: {best['depth'] / best['2-D']:.2f}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=30)
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--lanes", type=int, default=None)
     args = ap.parse_args()
+    if args.lanes:
+        lane_cost(args.lanes)
+        return
     rng = np.random.default_rng(args.seed)
     nominal = Heave()
     print(f"Bar30 {BAR30}; 1 N push at 0.2 rad/s; steps 0 -> 5 m, 2 m at 120 s")

@@ -288,8 +288,8 @@ def _fhan(x1, x2, r, h):
     return -r * _sign(a) if abs(a) > d else -r * a / d
 
 
-def _td_lanes(v1, v2, target, r, h0, h, angular, rate_max):
-    """TrackingDifferentiator.step per lane."""
+def _td_lanes(v1, v2, target, r, h0, h, angular, lo, hi):
+    """TrackingDifferentiator.step per lane, v2 kept within [lo, hi]."""
     m = v1.shape[0]
     o1, o2 = np.empty(m), np.empty(m)
     for lane in range(m):
@@ -300,11 +300,10 @@ def _td_lanes(v1, v2, target, r, h0, h, angular, rate_max):
         w1 = v1[lane] + h * v2[lane]
         o1[lane] = _wrap_pi(w1) if angular else w1
         w2 = v2[lane] + h * fh
-        if rate_max > 0.0:
-            if w2 < -rate_max:
-                w2 = -rate_max
-            if w2 > rate_max:
-                w2 = rate_max
+        if w2 < lo:
+            w2 = lo
+        if w2 > hi:
+            w2 = hi
         o2[lane] = w2
     return o1, o2
 
@@ -641,11 +640,15 @@ def los_tail(eps, inside, asin_q, atan_vu, u, beta_i, beta_f, beta_f1, a, order,
     )
 
 
-def td_step(v1, v2, target, r, h0, h, angular, rate_max):
+def td_step(v1, v2, target, r, h0, h, angular, rate_max, rate_min=None):
     """LaneBackend.td_step (see core.lanes.backend): (v1, v2) arrays."""
     m = _count(v1, v2, target)
+    if rate_min is not None:
+        lo, hi = float(rate_min), float(rate_max)
+    else:
+        lo, hi = (-float(rate_max), float(rate_max)) if rate_max > 0.0 else (-math.inf, math.inf)
     return _td_lanes(
-        _lanes(v1, m), _lanes(v2, m), _lanes(target, m), float(r), float(h0), float(h), bool(angular), float(rate_max)
+        _lanes(v1, m), _lanes(v2, m), _lanes(target, m), float(r), float(h0), float(h), bool(angular), lo, hi
     )
 
 

@@ -174,7 +174,7 @@ class DepthLanes:
     ):
         n = len(noise.runs)
         self.depths = carry_depths(np.where(np.asarray(depths, float) > 0.0, depths, np.nan))
-        self.loop, self.heave, self.water_m = DepthLoop(params), heave, water_m
+        self.loop, self.heave, self.water_m = DepthLoop(params, lanes), heave, water_m
         self.thruster = VerticalThruster(n=n)
         self.sensor = SampledDepthLanes(**{**BAR30, "noise_m": noise_m}, noise=noise, z0=start_m)
         self.z, self.w = np.full(n, float(start_m)), np.zeros(n)

@@ -94,3 +94,24 @@ def test_a_batch_at_depth_reports_each_lanes_depth_and_flies_the_2d_batch():
         assert m.legs_reached == f.legs_reached and m.xtrack_ss_m == f.xtrack_ss_m
         assert d["depth_rms_m"] <= 0.1 and 5.9 <= d["depth_max_m"] <= 6.15
         assert d["vertical_reversals_per_min"] <= 3.0 and d["vertical_saturation"] == 0.0
+
+
+def test_a_batchs_compiled_depth_loop_is_the_numpy_reference():
+    """DepthLanes on numba's kernels (the heading observer's catch-up and chain prediction, the
+    TD bounded both sides, climbing slower than it dives) against the numpy reference, with noise,
+    through the surface, a dive and a climb: the same depths to 1e-9 m."""
+    pytest.importorskip("numba")
+    from autopilot.core.lanes.backend import REFERENCE
+    from sitl.sim.compiled_pilot import lane_backend
+
+    p, depths = Params().replace(DEPTH_SPD_UP=0.08), np.array([0.0, 3.0, 1.0])
+    heave = Heave().scaled({"Z_w": np.array([0.8, 1.0, 1.2, 1.3])})
+    ref, fast = (DepthLanes(p, depths, heave, LaneNoise(5, np.arange(4)), lanes=b) for b in (REFERENCE, lane_backend()))
+    assert fast.loop.lanes is not REFERENCE
+    alive = np.ones(4, bool)
+    for k in range(4500):
+        t = k * 0.02
+        ref.step(t, np.full(4, _legs(t)), alive)
+        fast.step(t, np.full(4, _legs(t)), alive)
+        assert np.allclose(fast.z, ref.z, atol=1e-9, rtol=0.0), t
+    assert np.all(np.abs(ref.z - 1.0) < 0.05)

@@ -18,8 +18,8 @@ asked for. Timed use (NAV_PRED = 1): each depth sample is taken once at its meas
 the heading's (core.control.ds_adrc). A depth older than ``stale_s`` (FS_DEPTH_TOUT) gives no
 thrust at all: the vehicle never pushes down on a depth it no longer measures.
 
-One vehicle (floats) or lanes ((N,) arrays, the numpy reference: the compiled kernels are the
-heading's, which wrap angles).
+One vehicle (floats) or lanes ((N,) arrays; a batch's compiled kernels are the heading
+observer's and the TD's, core.lanes.backend).
 """
 
 from __future__ import annotations
@@ -36,6 +36,7 @@ from autopilot.core.control.eso import HeadingESO, predict_chain
 from autopilot.core.control.input_history import InputHistory
 from autopilot.core.control.pid import _integrate
 from autopilot.core.control.td import TrackingDifferentiator
+from autopilot.core.lanes.backend import REFERENCE, LaneBackend
 from autopilot.core.lanes.elementwise import Value, all_finite, all_true, clip, isfinite, keep_good, where
 from autopilot.core.model import thruster_law
 
@@ -61,12 +62,13 @@ class Applied:
 class DsAdrcDepth:
     """``control(target, sample, applied, h, t) -> tau_z`` (N, down)."""
 
-    def __init__(self, params: Params):
+    def __init__(self, params: Params, lanes: LaneBackend = REFERENCE):
         self.td = TrackingDifferentiator(
             params["ADZ_TD_R"],
             params["ADZ_TD_H"],
             rate_max=params["DEPTH_SPD_DN"],
             rate_min=-params["DEPTH_SPD_UP"],
+            lanes=lanes,
         )
         self.eso = HeadingESO(
             params["ADZ_BETA1"],
@@ -75,6 +77,7 @@ class DsAdrcDepth:
             params["ADZ_B0"],
             params["ADZ_DELTA"],
             int(params["ADZ_ESO_SUB"]),
+            lanes=lanes,
             angular=False,
         )
         self.b0 = params["ADZ_B0"]
@@ -112,7 +115,7 @@ class DsAdrcDepth:
         v1, v2 = td.step(target, h)
         if self.timed and t is not None:
             lost = _take_sample(self, z, applied.tau_z_n, ok, h, t, t_meas, sample.ok)
-            z_p, w_p = predict_chain(eso.z1, eso.z2, eso.z3, self.b0, eso.t_obs, t, self.inputs)
+            z_p, w_p = predict_chain(eso.z1, eso.z2, eso.z3, self.b0, eso.t_obs, t, self.inputs, eso.lanes)
             z_now, w = (z_p, w_p) if lost is False else (where(lost, eso.z1, z_p), where(lost, eso.z2, w_p))
         else:
             eso.update(z, applied.tau_z_n, h)
@@ -224,14 +227,16 @@ class DepthLoop:
     """The depth channel's control step: a target and a depth sample in, the vertical thruster's
     RPM out. ``step(None, ...)`` (no depth held: a surface vehicle, disarmed) commands 0."""
 
-    def __init__(self, params: Params):
+    def __init__(self, params: Params, lanes: LaneBackend = REFERENCE):
+        """``lanes``: how a batch runs its lane code (core.lanes.backend; one vehicle: the reference)."""
+        self.lanes = lanes
         self.set_params(params)
 
     def set_params(self, params: Params) -> None:
         self.params = params
         self.stale_s = params["FS_DEPTH_TOUT"]
         self.kind = params.choice("DEPTH_CTRL")
-        self.ctl = DsAdrcDepth(params) if self.kind == "ds-adrc" else PidDepth(params)
+        self.ctl = DsAdrcDepth(params, self.lanes) if self.kind == "ds-adrc" else PidDepth(params)
         self.thruster = VerticalThrusterLaw(params)
         self.engaged = False
         self.last = Applied()

@@ -94,12 +94,13 @@ def _catch_up(
     private copies (the old arrays may still be held, e.g. for keep_good), or all of it by
     ``compiled(*z, y0, slope, t0, end, segments, *gains, n)`` (a core.lanes.kernels slot) if given
     and the gains are the same in every lane."""
-    if np.ndim(new) == 0:  # one vehicle (its flag may be a numpy bool)
-        for _, since, hs, u in _pieces(t0, end, True, inputs, n):
+    per_lane = any(np.ndim(g) for g in gains)  # gains scheduled lane by lane: the numpy reference
+    compiled = None if per_lane or np.ndim(z[0]) == 0 else compiled
+    if np.ndim(new) == 0 and compiled is None:  # one vehicle (its flag may be a numpy bool), or lanes
+        for _, since, hs, u in _pieces(t0, end, True, inputs, n):  # of one sample time on numpy's code
             z = piece(z, y0, slope, since, hs, u, gains)
         return z
-    per_lane = any(np.ndim(g) for g in gains)  # gains scheduled lane by lane: the numpy reference
-    if compiled is not None and not per_lane:
+    if compiled is not None:
         return compiled(*z, y0, slope, t0, end, inputs.segments(*_span(t0, end)), *gains, n)
     m = len(new)
     z = tuple(np.array(np.broadcast_to(a, (m,)), float) for a in z)
@@ -194,7 +195,7 @@ class HeadingESO:
         "scale",
         "lanes",
         "wrap",
-        "compiled",
+        "compiled_update",
     )
 
     def __init__(
@@ -210,7 +211,7 @@ class HeadingESO:
     ):
         self.lanes = lanes
         self.wrap = wrap_pi if angular else _same
-        self.compiled = angular  # the compiled kernels wrap: an angle's only
+        self.compiled_update = angular  # the compiled update wraps: an angle's only (the catch-up wraps nothing)
         self.beta1, self.beta2, self.beta3 = beta1, beta2, beta3
         self.b0, self.delta, self.substeps = b0, delta, int(substeps)
         self.scale: Value = 1.0  # on the bandwidth: the gains used are beta1 s, beta2 s^2, beta3 s^3
@@ -256,7 +257,7 @@ class HeadingESO:
             end,
             inputs,
             self.substeps,
-            self.lanes.heading_catch_up if self.compiled else None,
+            self.lanes.heading_catch_up,
             (*self.gains(), self.b0, self.delta),
         )
         self.z1, self.z2, self.z3 = wrap(z1), z2, z3
@@ -287,7 +288,7 @@ class HeadingESO:
         """Assimilate heading ``psi`` (rad); ``u`` (N m) was applied since the previous sample."""
         b1, b2, b3 = self.gains()
         if (
-            self.compiled and self.lanes.heading_update is not None and on_lanes(self.z1) and not np.ndim(b1)
+            self.compiled_update and self.lanes.heading_update is not None and on_lanes(self.z1) and not np.ndim(b1)
         ):  # lanes, one set of gains
             self.z1, self.z2, self.z3 = self.lanes.heading_update(
                 self.z1, self.z2, self.z3, self.y_prev, psi, u, h, b1, b2, b3, self.b0, self.delta, self.substeps

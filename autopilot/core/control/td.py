@@ -59,9 +59,9 @@ class TrackingDifferentiator:
 
     def step(self, target: Value, h: float) -> tuple[Value, Value]:
         """Advance one control step of h seconds; returns (v1, v2)."""
-        if self.lanes.td_step is not None and on_lanes(self.v1) and self.rate_min is None:  # lanes, compiled
+        if self.lanes.td_step is not None and on_lanes(self.v1):  # lanes, compiled
             self.v1, self.v2 = self.lanes.td_step(
-                self.v1, self.v2, target, self.r, self.h0, h, self.angular, self.rate_max
+                self.v1, self.v2, target, self.r, self.h0, h, self.angular, self.rate_max, self.rate_min
             )
             return self.v1, self.v2
         e = self.v1 - target

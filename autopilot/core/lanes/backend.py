@@ -31,7 +31,11 @@ The fields (each as the function named, on arrays; times in s):
   beta_f1, a, order, u0, u1, speed_leg, cruise, complete)``: the rest of its step with the asin and
   the sideslip's atan2 given (WaypointGuidance._los_compiled); (alpha, beta, beta_f, beta_f1,
   psi_d, speed_d). The transcendental functions other than sin and cos stay numpy's.
-- ``td_step(v1, v2, target, r, h0, h, angular, rate_max)``: TrackingDifferentiator.step; (v1, v2).
+- ``td_step(v1, v2, target, r, h0, h, angular, rate_max, rate_min=None)``: TrackingDifferentiator.step;
+  (v1, v2).
+- The heading observer's kernels serve the depth's too (HeadingESO with angular=False): the
+  catch-up and the chain prediction wrap nothing; ``heading_update`` wraps, so an observer not of
+  an angle runs numpy's update.
 - ``mix(tau_u, tau_r, arm, max_thrust, k, reverse_max)``: core.model.mixer.Mixer.mix; MixerOutput's
   ten fields in order.
 - ``health_update(tp, ts, saturated, alive, limit, sat_limit, started, side, reversals, sq, last,
