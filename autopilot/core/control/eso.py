@@ -128,7 +128,7 @@ def predict_chain(
     if scalar and t_from >= t_to:  # nothing to carry (a sample of this very instant)
         return x1, x2
     lo, hi = _span(t_from, t_to)
-    if lanes.predict_chain is not None and on_lanes(t_from):  # lanes, compiled
+    if lanes.predict_chain is not None and (on_lanes(t_from) or on_lanes(x1)):  # lanes, compiled
         return lanes.predict_chain(x1, x2, accel, b0, t_from, t_to, inputs.segments(lo, hi))
     for a, b, u in inputs.segments(lo, hi):
         dt = (min(b, t_to) - max(a, t_from)) if scalar else clip(minimum(b, t_to) - maximum(a, t_from), 0.0, np.inf)
