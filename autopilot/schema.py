@@ -57,7 +57,12 @@ def convert(tree: Any, schema: type[T], source: str, prefix: str = "") -> T:
 
 
 def _named(source: str, text: str) -> str:
+    """One line whatever the file held: control characters (a key with a newline) escaped."""
+    text = _CONTROL.sub(lambda m: repr(m[0])[1:-1], text)
     return f"{source}: {text}" if source else text
+
+
+_CONTROL = re.compile(r"[\x00-\x1f\x7f]")
 
 
 _AT = re.compile(r"^(?P<what>.*?)(?: - at `(?P<key>key` in `)?\$(?P<path>[^`]*)`)?$", re.S)
@@ -79,10 +84,10 @@ def _where_what(text: str, tree: Any, schema: type, prefix: str) -> str:
     where = where.rstrip(".") or "top level"
     if m["key"]:
         return f"{where}: keys must be names (strings), got {_value(tree, path)!r}"
-    if u := re.match(r"Object contains unknown field `(.*)`", what):
+    if u := re.match(r"Object contains unknown field `(.*)`", what, re.S):
         noun, known = _known(schema, path)
         return f"{where}: unknown {noun} {u[1]!r}" + (f" (known: {', '.join(known)})" if known else "")
-    if u := re.match(r"Object missing required field `(.*)`", what):
+    if u := re.match(r"Object missing required field `(.*)`", what, re.S):
         kind = _english(f"`{_kind(_type_at(schema, [*path, u[1]]))}`")
         return f"{(prefix + _dotted([*path, u[1]])).rstrip('.')}: expected {kind} (none given)"
     got = _value(tree, path)

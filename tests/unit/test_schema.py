@@ -40,6 +40,9 @@ class Outer(Section):
         ({"windows": [[1, -2]]}, "f.yaml: windows[0][1]: must be >= 0, got -2"),
         ({"windows": [[1]]}, "f.yaml: windows[0]: expected a list of length 2"),
         ({1: 2}, "f.yaml: top level: keys must be names (strings)"),
+        # a key with a newline (hypothesis found it): named, escaped, still one line
+        ({"inner": {"host": "h", "a\nb": 1}}, "f.yaml: inner: unknown key 'a\\nb' (known: host, rate_hz)"),
+        ({"inner": {"host": "h\n"}, "gain": "x\ty"}, "f.yaml: gain: expected a number >= 0, got 'x\\ty'"),
         ([1, 2], "f.yaml: top level: expected a mapping, got [1, 2]"),
     ],
 )
