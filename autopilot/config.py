@@ -611,7 +611,38 @@ PARAMS: tuple[ParamSpec, ...] = (
         "Consecutive loop overruns that switch to HOLD (the overrun failsafe; 0: off)",
         integer=True,
     ),
+    # --- arming (ArduPilot's AP_Arming; core.vehicle.arming) ---
+    P(
+        "ARMING_CHECK",
+        "arming.checks",
+        1,
+        0,
+        2**28 - 1,
+        "",
+        "Pre-arm checks to run, a bitmask (ArduPilot's bits): 1 all, 2 depth sensor (baro), 8 GPS, 16 navigation "
+        "(INS), 32 parameters, 256 battery, 1024 logging; the UUV's: 2^24 DVL, 2^25 acoustic positioning, "
+        "2^26 ESCs, 2^27 clock sync; 0 none (the mode's own needs and the fence are always checked)",
+        integer=True,
+    ),
     # --- battery (ArduPilot's BATT_* names; voltage and current from the ESCs' status frames) ---
+    P(
+        "BATT_ARM_VOLT",
+        "battery.arm_voltage_v",
+        0.0,
+        0.0,
+        100.0,
+        "V",
+        "Arming refused below this pack voltage (0: off)",
+    ),
+    P(
+        "BATT_ARM_MAH",
+        "battery.arm_mah",
+        0.0,
+        0.0,
+        1e6,
+        "mAh",
+        "Arming refused with less than this charge left (0: off; needs BATT_CAPACITY)",
+    ),
     P(
         "BATT_CAPACITY",
         "battery.capacity_mah",

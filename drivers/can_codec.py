@@ -72,6 +72,7 @@ class CanProtocol:
     voltage_signal: str = "V_IN"
     input_current_message: str = "VESC_STATUS_4"
     input_current_signal: str = "CURRENT_IN"
+    battery_monitor: bool = True  # the ESCs' supply is the battery monitor (ArduPilot's BATT_MONITOR 9, ESC)
 
 
 DEFAULT_CHANNELS = (ThrusterChannel("port", 1, 7, 1), ThrusterChannel("stbd", 2, 7, 1))
@@ -98,6 +99,16 @@ class ThrusterCodec:
                 f"can.dbc: cannot load {path} ({str(exc).splitlines()[0] if str(exc) else type(exc).__name__})"
             ) from None
         self.protocol = protocol
+        nodes: dict[int, str] = {}
+        for c in channels:  # two thrusters on one node would each steer the other's ESC
+            if c.node in nodes:
+                raise ConfigError(f"can.thrusters.{c.name}.node: {c.node} is {nodes[c.node]}'s node too")
+            nodes[c.node] = c.name
+        if protocol.battery_monitor and not protocol.voltage_message:
+            raise ConfigError(
+                "can.power.battery: the battery monitor needs can.power.voltage_message (the ESC frame with its "
+                "supply voltage, VESC_STATUS_5), or battery: false for none"
+            )
         try:
             self.cmd = self.db.get_message_by_name(protocol.command_message)
             self.status = self.db.get_message_by_name(protocol.status_message)
@@ -111,7 +122,8 @@ class ThrusterCodec:
         ):
             if sig not in [s.name for s in msg.signals]:
                 raise ConfigError(f"can: signal {sig!r} not in message {msg.name} of {path.name}")
-        self.power_msgs: dict[int, tuple[Any, str, str]] = {}  # frame id base -> (message, signal, field)
+        # frame id base -> (message, {field: signal}): voltage and current in one frame or in two
+        self.power_msgs: dict[int, tuple[Any, dict[str, str]]] = {}
         for name, sig, fld in (
             (protocol.voltage_message, protocol.voltage_signal, "voltage_v"),
             (protocol.input_current_message, protocol.input_current_signal, "current_a"),
@@ -124,7 +136,8 @@ class ThrusterCodec:
                 raise ConfigError(f"can.power: message {name!r} not in {path.name}") from None
             if sig not in [s.name for s in m.signals]:
                 raise ConfigError(f"can.power: signal {sig!r} not in message {name} of {path.name}")
-            self.power_msgs[m.frame_id & ~((1 << protocol.node_bits) - 1)] = (m, sig, fld)
+            base = m.frame_id & ~((1 << protocol.node_bits) - 1)
+            self.power_msgs.setdefault(base, (m, {}))[1][fld] = sig
         if protocol.command_scale not in ("pole_pairs", "rpm"):
             raise ConfigError("can.command.scale: expected pole_pairs or rpm")
         self.mask = (1 << protocol.node_bits) - 1
@@ -201,23 +214,25 @@ class ThrusterCodec:
         c = self._by_node.get(arbitration_id & self.mask)
         if spec is None or c is None:
             return None
-        m, sig, fld = spec
+        m, signals = spec
         if len(data) < m.length:
             raise CodecError(f"power frame 0x{arbitration_id:x}: {len(data)} bytes, expected {m.length}")
         try:
-            value = float(m.decode(bytes(data[: m.length]), decode_choices=False)[sig])
+            got = m.decode(bytes(data[: m.length]), decode_choices=False)
+            values = {fld: float(got[sig]) for fld, sig in signals.items()}
         except Exception as exc:
             raise CodecError(f"power frame 0x{arbitration_id:x}: {exc}") from None
-        return EscPower(c.name, **{fld: value})
+        return EscPower(c.name, **values)
 
     # -- the ESC side (SITL's emulated ESCs use the same DBC) -------------------------------
     def encode_power(self, name: str, voltage_v: float, current_a: float) -> list[tuple[int, bytes, bool]]:
         """The frames an ESC sends of its supply (those the DBC has), other signals zero."""
         c = self.channels[name]
         out = []
-        for base, (m, sig, fld) in self.power_msgs.items():
+        for base, (m, signals) in self.power_msgs.items():
             values = {s.name: 0 for s in m.signals}
-            values[sig] = voltage_v if fld == "voltage_v" else current_a
+            for fld, sig in signals.items():
+                values[sig] = voltage_v if fld == "voltage_v" else current_a
             out.append((base | c.node, bytes(m.encode(values, strict=False)), m.is_extended_frame))
         return out
 
@@ -263,6 +278,7 @@ class ThrusterCodec:
             voltage_signal=pw.voltage_signal,
             input_current_message=pw.current_message,
             input_current_signal=pw.current_signal,
+            battery_monitor=pw.battery,
         )
         th = c.thrusters if c.thrusters is not None else {d.name: ChannelSection(node=d.node) for d in MKII_CHANNELS}
         channels = tuple(ThrusterChannel(name, t.node, t.pole_pairs, t.direction) for name, t in th.items())
@@ -293,6 +309,7 @@ class PowerSection(Section):
     voltage_signal: str = "V_IN"
     current_message: str = "VESC_STATUS_4"
     current_signal: str = "CURRENT_IN"
+    battery: bool = True  # these frames are the battery monitor: its pre-arm checks and failsafes apply
 
 
 class ChannelSection(Section):

@@ -31,7 +31,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from drivers.background import stop_task
+from drivers.background import os_reason, stop_task
 from drivers.lines import LineParser
 
 LOG = logging.getLogger(__name__)
@@ -191,6 +191,7 @@ class DvlClient:
         self.retry_s, self.retry_max_s = retry_s, retry_max_s
         self.parser = DvlParser()
         self.connected = False
+        self.last_error = ""  # why the last connection attempt failed or the connection was lost
         self.counters = {"connects": 0, "disconnects": 0}
         self._writer: asyncio.StreamWriter | None = None
         self._task: asyncio.Task | None = None
@@ -217,11 +218,12 @@ class DvlClient:
             try:
                 reader, self._writer = await asyncio.open_connection(self.host, self.port)
             except OSError as exc:
+                self.last_error = os_reason(exc)
                 LOG.debug("dvl: %s:%d not reachable (%s), again in %.1f s", self.host, self.port, exc, delay)
                 await asyncio.sleep(delay)
                 delay = min(delay * 2.0, self.retry_max_s)
                 continue
-            self.connected, delay = True, self.retry_s
+            self.connected, delay, self.last_error = True, self.retry_s, ""
             self.counters["connects"] += 1
             LOG.info("dvl: connected to %s:%d", self.host, self.port)
             try:
@@ -230,6 +232,7 @@ class DvlClient:
                     for rep in self.parser.feed(data):
                         self.on_report(rep, now)
             except (OSError, asyncio.IncompleteReadError) as exc:
+                self.last_error = f"connection lost ({os_reason(exc) if isinstance(exc, OSError) else exc})"
                 LOG.warning("dvl: connection lost (%s)", exc)
             self._drop()
             self.counters["disconnects"] += 1

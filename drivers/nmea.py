@@ -27,7 +27,7 @@ from typing import Any
 
 import pynmea2
 
-from drivers.background import stop_task
+from drivers.background import os_reason, stop_task
 from drivers.lines import LineParser
 
 LOG = logging.getLogger(__name__)
@@ -125,6 +125,9 @@ class _Udp(asyncio.DatagramProtocol):
         self.link.deliver(data if data.endswith(b"\n") else data + b"\n")
 
 
+SERIAL_RETRY_S = 5.0  # a serial port that cannot be opened is tried again this often
+
+
 class NmeaLink:
     """One NMEA source; ``on_data(item, arrival_s)`` for each fix or heading."""
 
@@ -148,6 +151,7 @@ class NmeaLink:
         self._task: asyncio.Task | None = None
         self._stop = threading.Event()
         self.serial_port = None  # the pyserial port of a serial link, once started
+        self.last_error = ""  # why the link is not open ("" while it is)
 
     def deliver(self, data: bytes) -> None:
         now = self.clock()
@@ -162,18 +166,37 @@ class NmeaLink:
             self._closers.append(transport.close)
         elif self.kind == "tcp":
             self._task = asyncio.create_task(self._tcp(*_host_port(self.rest, self.url)), name="nmea-tcp")
-        else:
-            import serial  # pyserial
+        elif not self._try_serial():
+            self._task = asyncio.create_task(self._reopen_serial(), name="nmea-serial-open")
 
-            device, _, baud = (
-                self.rest.rpartition(":")
-                if self.rest.count(":") and self.rest.rsplit(":", 1)[1].isdigit()
-                else (self.rest, "", "4800")
-            )
+    def _try_serial(self) -> bool:
+        """Open the serial port and start reading it; False (``last_error`` says why) when it cannot be."""
+        import serial  # pyserial
+
+        device, _, baud = (
+            self.rest.rpartition(":")
+            if self.rest.count(":") and self.rest.rsplit(":", 1)[1].isdigit()
+            else (self.rest, "", "4800")
+        )
+        try:
             port = self.serial_port = serial.serial_for_url(device, baudrate=int(baud), timeout=0.2)
-            thread = threading.Thread(target=self._serial, args=(port,), name="nmea-serial", daemon=True)
-            thread.start()
-            self._closers.append(lambda: (self._stop.set(), thread.join(2.0), port.close()))
+        except (serial.SerialException, OSError, ValueError) as exc:
+            if not self.last_error:
+                LOG.warning("nmea: cannot open %s (%s); again every %g s", self.url, exc, SERIAL_RETRY_S)
+            self.last_error = f"cannot open {device} ({exc})"
+            return False
+        self.last_error = ""
+        thread = threading.Thread(target=self._serial, args=(port,), name="nmea-serial", daemon=True)
+        thread.start()
+        self._closers.append(lambda: (self._stop.set(), thread.join(2.0), port.close()))
+        return True
+
+    async def _reopen_serial(self) -> None:
+        """Again every few seconds while the port cannot be opened (unplugged, no permission)."""
+        while True:
+            await asyncio.sleep(SERIAL_RETRY_S)
+            if self._try_serial():
+                return
 
     def _serial(self, port) -> None:
         while not self._stop.is_set():
@@ -189,9 +212,11 @@ class NmeaLink:
         while True:
             try:
                 reader, writer = await asyncio.open_connection(host, port)
-            except OSError:
+            except OSError as exc:
+                self.last_error = f"cannot connect to {host}:{port} ({os_reason(exc)})"
                 await asyncio.sleep(self.retry_s)
                 continue
+            self.last_error = ""
             try:
                 while data := await reader.read(1024):
                     self.deliver(data)

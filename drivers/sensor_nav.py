@@ -46,6 +46,7 @@ from autopilot.core.navigation.estimator import (
     RefusalNotice,
     estimator_status,
 )
+from autopilot.core.vehicle.arming import Check, DeviceStatus
 from drivers.ahrs import AhrsReader
 from drivers.dvl_a50 import PORT as DVL_PORT
 from drivers.dvl_a50 import DvlClient, DvlVelocity
@@ -56,6 +57,16 @@ from drivers.ugps import AcousticFix, UgpsClient
 
 LOG = logging.getLogger(__name__)
 DVL_PEER = (-1, 0)  # the DVL's clock, among the nav link's (system, component) keys
+
+
+SILENT_S = {"dvl": 2.0, "gps": 3.0, "usbl": 10.0, "ugps": 3.0}  # a device silent this long is not healthy (s)
+
+
+def _silence(heard: float | None, now: float, limit_s: float, what: str) -> str:
+    """ "" when heard within ``limit_s``, else ``what`` and for how long."""
+    if heard is not None and now - heard <= limit_s:
+        return ""
+    return f"{what} yet" if heard is None else f"{what} for {now - heard:.0f} s"
 
 
 def _no_clock() -> float:
@@ -116,6 +127,7 @@ class SensorNavSource:
         )
         self.usbl = NmeaLink(s.usbl_link, self._on_usbl, clock=clock) if s.usbl_link else None
         self.counters = {"dvl_used": 0, "dvl_refused": 0, "fixes": 0, "no_fix": 0, "acoustic": 0, "acoustic_refused": 0}
+        self.heard: dict[str, float] = {}  # device -> when it last sent anything (our clock)
         self.altitude_sample: tuple[float, float] | None = None  # (measured at s, m over the seabed): the DVL's
         self.acoustic: AcousticReport | None = None  # the last acoustic fix as it came
         self.refusals = RefusalNotice()
@@ -144,6 +156,7 @@ class SensorNavSource:
     def _on_dvl(self, report, arrival_s: float) -> None:
         if not isinstance(report, DvlVelocity):
             return
+        self.heard["dvl"] = arrival_s
         t = self.nav_clock.local_stated(
             DVL_PEER, "DVL velocity", report.time_of_validity_s, report.time_of_transmission_s, arrival_s
         )
@@ -155,6 +168,7 @@ class SensorNavSource:
     def _on_gps(self, item, arrival_s: float) -> None:
         if not isinstance(item, GpsFix):
             return
+        self.heard["gps"] = arrival_s
         if not item.valid:
             self.counters["no_fix"] += 1
             return
@@ -169,6 +183,8 @@ class SensorNavSource:
         self._acoustic(fix.t_s, north, east, fix.sigma_m)
 
     def _on_usbl(self, item, arrival_s: float) -> None:
+        if isinstance(item, GpsFix):
+            self.heard["usbl"] = arrival_s
         if isinstance(item, GpsFix) and item.valid:
             north, east = self.origin.to_ne(item.lat_deg, item.lon_deg)
             self._acoustic(arrival_s - self.settings.usbl_latency_s, north, east, self.settings.usbl_sigma_m)
@@ -177,6 +193,37 @@ class SensorNavSource:
         taken = self.est.fix(t, north, east, sigma_m)
         self.acoustic = AcousticReport(t, north, east, sigma_m, taken)
         self.counters["acoustic" if taken else "acoustic_refused"] += 1
+
+    def devices(self, now: float) -> tuple[DeviceStatus, ...]:
+        """Each configured sensor's health for the pre-arm checks: heard within its SILENT_S, or what
+        is wrong and where to look."""
+        out = []
+        s = self.settings
+        if self.dvl is not None:
+            where = f"{s.dvl_host}:{s.dvl_port}"
+            if not self.dvl.connected:
+                why = f"not connected to {where}" + (f" ({self.dvl.last_error})" if self.dvl.last_error else "")
+            else:
+                why = _silence(self.heard.get("dvl"), now, SILENT_S["dvl"], f"connected to {where}, no velocity report")
+            out.append(DeviceStatus("DVL", Check.DVL, not why, why))
+        for key, link, name in (("gps", self.gps, "GPS 1"), ("usbl", self.usbl, "USBL")):
+            if link is not None:
+                why = (
+                    f"{link.last_error}"
+                    if link.last_error
+                    else _silence(self.heard.get(key), now, SILENT_S[key], f"no NMEA position from {link.url}")
+                )
+                out.append(DeviceStatus(name, Check.GPS if key == "gps" else Check.ACOUSTIC, not why, why))
+        if self.ugps is not None:
+            u, err = self.ugps, f" ({self.ugps.last_error})" if self.ugps.last_error else ""
+            if not u.connected:
+                why = f"not connected to {s.ugps_url}{err}"
+            elif now - u.last_answer_s > SILENT_S["ugps"]:
+                why = f"connected to {s.ugps_url}, no whole answer for {SILENT_S['ugps']:g} s{err}"
+            else:
+                why = ""
+            out.append(DeviceStatus("Underwater GPS", Check.ACOUSTIC, not why, why))
+        return tuple(out)
 
     # -- the sample out ------------------------------------------------------------------------
     def set_params(self, params) -> None:

@@ -34,7 +34,7 @@ from dataclasses import dataclass
 
 import h11
 
-from drivers.background import stop_task
+from drivers.background import os_reason, stop_task
 
 LOG = logging.getLogger(__name__)
 GLOBAL_PATH = "/api/v1/position/global"
@@ -233,6 +233,7 @@ class UgpsClient:
         self.protocol: UgpsProtocol | None = None
         self.counters = {"connects": 0, "errors": 0, "timeouts": 0}
         self.last_error = ""
+        self.last_answer_s = -math.inf  # when a poll was last answered whole (our clock)
         self._task: asyncio.Task | None = None
 
     async def start(self) -> None:
@@ -266,7 +267,7 @@ class UgpsClient:
                 self.last_error = f"no answer within {self.timeout_s:g} s"
             except (OSError, UgpsError, h11.LocalProtocolError) as exc:
                 self.counters["errors"] += 1
-                self.last_error = str(exc)
+                self.last_error = os_reason(exc) if isinstance(exc, OSError) else str(exc)
             finally:
                 self.connected = False
                 if writer is not None:
@@ -286,7 +287,8 @@ class UgpsClient:
                 writer.write(out)
             if done:
                 break
-        fix = proto.fix(self.clock())
+        self.last_answer_s = self.clock()
+        fix = proto.fix(self.last_answer_s)
         if fix is not None:
             self.on_fix(fix)
 

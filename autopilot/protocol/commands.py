@@ -17,6 +17,7 @@ import math
 from dataclasses import dataclass
 from typing import Protocol
 
+from autopilot.core.vehicle.arming import FORCE_ARM_MAGIC, FORCE_DISARM_MAGIC
 from autopilot.protocol.common import MAV, MSG_ID_PROTOCOL_VERSION, Peer, Reply, Send, addressed_to_us, statustext
 
 ACCEPTED = MAV.MAV_RESULT_ACCEPTED
@@ -24,8 +25,6 @@ DENIED = MAV.MAV_RESULT_DENIED
 UNSUPPORTED = MAV.MAV_RESULT_UNSUPPORTED
 FAILED = MAV.MAV_RESULT_FAILED
 TEMPORARILY_REJECTED = MAV.MAV_RESULT_TEMPORARILY_REJECTED
-
-FORCE_MAGIC = 21196  # COMPONENT_ARM_DISARM param2: arm/disarm without checks
 
 
 @dataclass(frozen=True)
@@ -44,6 +43,7 @@ class Answer:
     text: str = ""  # reason, sent as STATUSTEXT when not empty
     sends: tuple = ()  # extra messages (e.g. a requested message)
     events: tuple = ()
+    severity: int | None = None  # the text's MAV_SEVERITY (None: INFO when accepted, else WARNING)
 
 
 class CommandTarget(Protocol):
@@ -111,6 +111,7 @@ class CommandProtocol:
         out = [Send(MAV.MAVLink_command_ack_message(command, ans.result, 0, 0, peer.sysid, peer.compid), peer.link)]
         if ans.text:
             sev = MAV.MAV_SEVERITY_INFO if ans.result == ACCEPTED else MAV.MAV_SEVERITY_WARNING
+            sev = sev if ans.severity is None else ans.severity
             out += statustext(sev, ans.text, peer.link)
         return Reply([*out, *ans.sends], list(ans.events))
 
@@ -123,7 +124,8 @@ class CommandProtocol:
 def _arm(t: CommandTarget, c: Command, peer: Peer) -> Answer:
     if c.p(1) not in (0.0, 1.0):
         return Answer(DENIED, "arm: param1 must be 0 or 1")
-    return t.cmd_arm(c.p(1) == 1.0, c.p(2) == FORCE_MAGIC)
+    arm = c.p(1) == 1.0
+    return t.cmd_arm(arm, c.p(2) in FORCE_ARM_MAGIC if arm else c.p(2) == FORCE_DISARM_MAGIC)
 
 
 def _set_mode(t: CommandTarget, c: Command, peer: Peer) -> Answer:

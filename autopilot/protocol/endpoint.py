@@ -266,7 +266,7 @@ class VehicleEndpoint:
         out = []
         for it in transitions:
             if isinstance(it, Event):
-                out += statustext(MAV.MAV_SEVERITY_WARNING if it.warning else MAV.MAV_SEVERITY_NOTICE, it.text)
+                out += statustext(it.severity, it.text)
         return Reply(out)
 
     def live_health(self) -> Health:

@@ -29,6 +29,7 @@ import xml.etree.ElementTree as ET
 import zlib
 
 from autopilot.config import PARAMS, ParamSpec
+from autopilot.core.vehicle.arming import LABELS
 
 COMP_METADATA_TYPE_PARAMETER = 1
 GENERAL_PATH = "@META/general.json"
@@ -91,6 +92,10 @@ def _human_name(description: str) -> str:
     return re.split(r" \(|: |; |, ", description, maxsplit=1)[0]
 
 
+# a bitmask parameter's bits (ArduPilot's "Bitmask" field: bit:name), from the bits' own home
+BITMASKS = {"ARMING_CHECK": tuple((c.value.bit_length() - 1, label) for c, label in LABELS.items())}
+
+
 def parameter_xml() -> bytes:
     """Every parameter in ArduPilot's parameter-documentation XML as MAVProxy reads it: the
     ``pilot.*`` parameters under ``vehicles`` (named ``UUV:NAME``), each other YAML section a
@@ -111,7 +116,9 @@ def parameter_xml() -> bytes:
             groups[group], "param", humanName=_human_name(s.description), name=name, documentation=_long_description(s)
         )
         p.set("user", "Standard")
-        ET.SubElement(p, "field", name="Range").text = f"{s.min:g} {s.max:g}"
+        ET.SubElement(p, "field", name="Range").text = f"{s.min:.12g} {s.max:.12g}"
+        if s.name in BITMASKS:
+            ET.SubElement(p, "field", name="Bitmask").text = ",".join(f"{b}:{n}" for b, n in BITMASKS[s.name])
         if s.unit:
             ET.SubElement(p, "field", name="Units").text = s.unit
         if s.choices:

@@ -24,6 +24,7 @@ from pymavlink.dialects.v20 import ardupilotmega as APM
 from autopilot.core.geometry.angles import body_to_ne
 from autopilot.core.geometry.geo import Home
 from autopilot.core.navigation.estimator import FIX_FRESH_S, EstimatorStatus
+from autopilot.core.vehicle.arming import Check
 from autopilot.core.vehicle.battery import BatteryLevel, BatteryState
 from autopilot.core.vehicle.modes import MODES, Mode
 from autopilot.protocol.common import MAV, MSG_ID_PROTOCOL_VERSION, ProtocolVersionMessage
@@ -94,6 +95,11 @@ class Snapshot:
     water_temp_c: float = math.nan
     altitude_m: float = math.nan  # over the seabed, the DVL's (NaN: none)
     depth_error_m: float = math.nan  # depth less the depth loop's reference (m; > 0: deeper than asked)
+    battery_monitored: bool = False  # a battery monitor is configured (SYS_STATUS BATTERY present even when silent)
+    devices: tuple = ()  # every configured device's health (core.vehicle.arming.DeviceStatus)
+    log_ok: bool = True  # the log directory writable (SYS_STATUS LOGGING)
+    prearm_enabled: bool = True  # ARMING_CHECK is not 0
+    prearm_ok: bool = False  # every pre-arm check passes now (SYS_STATUS PREARM_CHECK)
 
     def take(self, rec) -> None:
         """The control tick's record (core.vehicle.record.TickRecord): what was commanded and, while the
@@ -203,11 +209,18 @@ class Telemetry:
         ]
 
     def sys_status(self, s: Snapshot) -> list:
+        """What is there, switched on and healthy, as ArduPilot's GCS_MAVLINK::get_sensor_status_flags
+        sets them: the nav solution as GPS (ODOMETRY) or each sensor (the onboard estimator), the
+        depth sensor as ABSOLUTE_PRESSURE (ArduSub's), acoustic positioning as GPS (an Underwater GPS
+        is ArduSub's GPS), the ESCs as MOTOR_OUTPUTS, the battery monitor even while it reads nothing,
+        the log, the fence, and the pre-arm verdict in PREARM_CHECK (QGroundControl's "ready")."""
         gps, motors = MAV.MAV_SYS_STATUS_SENSOR_GPS, MAV.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
         b, batt = s.battery, MAV.MAV_SYS_STATUS_SENSOR_BATTERY
-        fence = MAV.MAV_SYS_STATUS_GEOFENCE
-        present = gps | motors | (batt if b.voltage_v is not None else 0) | (fence if s.fence_present else 0)
-        enabled = present & ~(0 if s.fence_enabled else fence)
+        fence, logging = MAV.MAV_SYS_STATUS_GEOFENCE, MAV.MAV_SYS_STATUS_LOGGING
+        prearm = MAV.MAV_SYS_STATUS_PREARM_CHECK
+        monitored = s.battery_monitored or b.voltage_v is not None
+        present = gps | motors | logging | prearm | (batt if monitored else 0) | (fence if s.fence_present else 0)
+        enabled = present & ~(0 if s.fence_enabled else fence) & ~(0 if s.prearm_enabled else prearm)
         # the GEOFENCE health bit is set whenever no fence is breached, as ArduPilot sets it
         # (MAVProxy starts "fence healthy" and says "fence breach" when it is not)
         health = (
@@ -215,6 +228,8 @@ class Telemetry:
             | (motors if s.thrusters_ok else 0)
             | (0 if s.fence_breached else fence)
             | (batt if b.voltage_v is not None and b.level <= BatteryLevel.OK else 0)
+            | (logging if s.log_ok else 0)
+            | (prearm if s.armed or s.prearm_ok else 0)
         )
         if s.depth_present:  # the depth sensor, as ArduSub reports its external one
             pressure = MAV.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
@@ -229,6 +244,11 @@ class Telemetry:
             health = (
                 (health & ~gps) | (ahrs if e.attitude_ok else 0) | (dvl if e.velocity_ok else 0) | (gps if e.gps else 0)
             )
+        acoustic = [d for d in s.devices if d.check is Check.ACOUSTIC]
+        if acoustic:  # an Underwater GPS or a USBL: a GPS to a ground station, healthy when every one is
+            ok = all(d.healthy for d in acoustic) and (e is None or e.gps is None or e.gps)
+            present, enabled = present | gps, enabled | gps
+            health = (health & ~gps) | (gps if ok else 0)
         mv, ca, pct = _battery_fields(b)
         return [
             MAV.MAVLink_sys_status_message(present, enabled, health, s.load_permille, mv, ca, pct, 0, 0, 0, 0, 0, 0)

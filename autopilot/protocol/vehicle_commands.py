@@ -51,8 +51,10 @@ class VehicleCommands:
         return Answer(ACCEPTED, events=tuple(transitions) + extra, sends=tuple(self.ep.announce(transitions).sends))
 
     def cmd_arm(self, arm: bool, force: bool) -> Answer:
-        if arm:
+        if arm:  # refused as ArduPilot refuses: FAILED, "Arm: <the first failing check>" at CRITICAL
             why, tr = self.ep.vehicle.arm(self.ep.live_health(), force)
+            if why:
+                return Answer(FAILED, why, severity=MAV.MAV_SEVERITY_CRITICAL)
             return self._with_transitions(why, tr)
         tr = self.ep.vehicle.disarm(Cause.COMMAND)
         return Answer(ACCEPTED, events=tuple(tr), sends=tuple(self.ep.announce(tr).sends))

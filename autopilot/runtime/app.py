@@ -15,6 +15,7 @@ import logging
 import math
 import time
 
+from autopilot.config import ConfigError
 from autopilot.core.pilot import Pilot
 from autopilot.core.vehicle.behaviour import VehicleBehaviour
 from autopilot.core.vehicle.events import Event, Kind
@@ -93,7 +94,13 @@ class Autopilot:
             tap=self.tlog.write,
         )
         self.nav = NavInput(cfg, clock, p, self.pilot.hull)
-        codec = ThrusterCodec.from_mapping(cfg.can, cfg.base_dir)
+        try:
+            codec = ThrusterCodec.from_mapping(cfg.can, cfg.base_dir)
+        except ConfigError as exc:  # the ESCs' keys, the DBC: named with the file they came from
+            raise ConfigError(
+                f"{cfg.source}: {exc}" if cfg.source and not str(exc).startswith(cfg.source) else str(exc)
+            ) from None
+        self.battery_monitored = codec.protocol.battery_monitor  # can.power.battery: its pre-arm checks apply
         self.thrusters = thrusters or CanThrusterDriver(
             codec, cfg.can_interface, cfg.can_channel, clock.now, p["FS_ESC_TOUT"], cfg.can_options
         )
@@ -180,6 +187,9 @@ class Autopilot:
             sample.sigma_m,
             self.nav.depth.sample(depth),
             self.nav.altitude(now, self.pilot.params["FS_DVL_TOUT"]),
+            self.battery_monitored,
+            self.control_log.problem(),
+            self.nav.devices(now),
         )
         out = self.vehicle.tick(inp)
         self.endpoint.health = self.vehicle.health
@@ -246,6 +256,9 @@ class Autopilot:
             estimator,
         )
         s.battery = b.battery.state
+        h = b.health
+        s.battery_monitored, s.devices, s.log_ok = self.battery_monitored, h.devices, not h.log_failure
+        s.prearm_enabled, s.prearm_ok = h.arming_check != 0, not b.prearm_failures
         s.fence_present, s.fence_enabled, s.fence_breached = (
             not self.fence.fence.empty,
             b.fence_active,

@@ -57,6 +57,10 @@ class ControlLog:
         """The files being written (CSV, DataFlash)."""
         return self.file.path, self.dataflash.file.path
 
+    def problem(self) -> str:
+        """Why the control log could not be written now ("": it could), the logging pre-arm check's."""
+        return self.file.problem() or self.dataflash.file.problem()
+
     def write(self, rec: TickRecord) -> None:
         self.file.write(format_row(rec) + "\n")
         self.dataflash.write(rec)

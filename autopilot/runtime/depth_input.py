@@ -96,6 +96,11 @@ class DepthInput:
             if self.on_depth is not None and not (self.bar30 is not None and self.bar30.fault):
                 self.on_depth(d.t_s, d.depth_m)
 
+    @property
+    def heard(self) -> bool:
+        """A pressure sample has come (from the Bar30 or the nav link)."""
+        return self._pressure is not None
+
     def state(self, now: float) -> DepthState:
         p = self._pressure
         pressure = (p.pressure_pa, p.temperature_c) if p is not None else (math.nan, math.nan)

@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 import time
 
+from autopilot.core.vehicle.arming import Check, DeviceStatus
 from autopilot.runtime.depth_input import DepthInput
 from autopilot.runtime.links import LinkManager, LinkSpec, PolledUdpIn
 from autopilot.runtime.loop import Clock, SimClock
@@ -91,6 +92,26 @@ class NavInput:
 
     def latest(self, now: float):
         return self.source.latest(now)
+
+    def devices(self, now: float) -> tuple[DeviceStatus, ...]:
+        """Every configured device's health for the pre-arm checks: the sensors', the depth
+        sensor's, the nav link's clock when navigation.time asks for TIMESYNC."""
+        out = list(self.source.devices(now)) if isinstance(self.source, SensorNavSource) else []
+        d = self.depth
+        # a Bar30 is configured; a flight controller's pressure stream counts once heard (ArduPilot
+        # probes its external barometer so: absent at boot, depth modes still refuse without it)
+        if d.settings.source == "bar30" or (d.settings.source == "mavlink" and d.heard):
+            st = self.depth.state(now)
+            why = "" if st.fresh else st.why_not
+            if why == "no pressure received" and self.depth.settings.source == "mavlink":
+                why = f"no SCALED_PRESSURE{self.depth.settings.instance} on the nav link (navigation.depth)"
+            out.append(DeviceStatus("Depth sensor", Check.BARO, st.fresh, why))
+        clock = self.nav_clock
+        if clock.mode == "timesync":
+            synced = any(p.converged for p in clock.peers.values())
+            why = "" if synced else "no TIMESYNC answer on the nav link (else navigation.time: synced or jitter)"
+            out.append(DeviceStatus("Clock", Check.CLOCK, synced, why))
+        return tuple(out)
 
     def altitude(self, now: float, max_age_s: float) -> float:
         """The DVL's altitude over the seabed (m) if measured within ``max_age_s``, else NaN

@@ -9,11 +9,17 @@ vehicle.
 from __future__ import annotations
 
 import logging
+import math
+import os
+import shutil
 import time
 from collections.abc import Callable
 from pathlib import Path
 
 LOG = logging.getLogger(__name__)
+
+
+MIN_FREE_BYTES = 16 << 20  # less free than this in the log directory fails the logging pre-arm check
 
 
 class RotatingFile:
@@ -38,6 +44,8 @@ class RotatingFile:
         self._n = 0
         self._paused_until = 0.0
         self.counters = {"records": 0, "dropped": 0, "files": 0}
+        self.last_error = ""  # the last write's failure ("" once one succeeds)
+        self._checked = (-math.inf, "")  # (when, what) of the last problem() look at the directory
 
     def _open(self) -> None:
         self.dir.mkdir(parents=True, exist_ok=True)
@@ -82,13 +90,36 @@ class RotatingFile:
             self._f.write(record)
             self._written += len(record)
             self.counters["records"] += 1
+            self.last_error = ""
             return True
         except OSError as exc:
+            self.last_error = exc.strerror or str(exc)
             self.counters["dropped"] += 1
             self._paused_until = now + self.retry_s
             LOG.error("%s log: write failed (%s); paused %g s, control goes on", self.prefix, exc, self.retry_s)
             self._f = None
             return False
+
+    def problem(self) -> str:
+        """Why records would not be written now ("": they would): the last write failed, or the
+        directory cannot be made, is not writable or has less than MIN_FREE_BYTES free. The
+        directory is looked at once a second at most (a pre-arm check runs every tick)."""
+        if self.last_error:
+            return f"writing {self.dir} failed ({self.last_error})"
+        now = time.monotonic()
+        if now - self._checked[0] < 1.0:
+            return self._checked[1]
+        why = ""
+        try:
+            self.dir.mkdir(parents=True, exist_ok=True)
+            if not os.access(self.dir, os.W_OK):
+                why = f"{self.dir} is not writable"
+            elif (free := shutil.disk_usage(self.dir).free) < MIN_FREE_BYTES:
+                why = f"only {free / 1e6:.1f} MB free in {self.dir}"
+        except OSError as exc:
+            why = f"cannot make {self.dir} ({exc.strerror or exc})"
+        self._checked = (now, why)
+        return why
 
     def close(self) -> None:
         if self._f is not None:

@@ -152,10 +152,10 @@
         <field name="Units">1/s</field>
       </param>
       <param humanName="ESO gain beta12" name="ADH_BETA2" documentation="ESO gain beta12 (paper 300; default 3 w^2 delta^0.5). YAML: ds_adrc.heading.beta2." user="Standard">
-        <field name="Range">0 1e+06</field>
+        <field name="Range">0 1000000</field>
       </param>
       <param humanName="ESO gain beta13" name="ADH_BETA3" documentation="ESO gain beta13 (paper 1000; default w^3 delta^0.75). YAML: ds_adrc.heading.beta3." user="Standard">
-        <field name="Range">0 1e+07</field>
+        <field name="Range">0 10000000</field>
       </param>
       <param humanName="Input gain b10" name="ADH_B0" documentation="Input gain b10 (model: 0.0595; paper prints 0.025). YAML: ds_adrc.heading.b0." user="Standard">
         <field name="Range">0.0001 10</field>
@@ -206,7 +206,7 @@
         <field name="Units">1/s</field>
       </param>
       <param humanName="ESO gain beta22" name="ADS_BETA2" documentation="ESO gain beta22 (paper 1000; default w^2 delta^0.5). YAML: ds_adrc.surge.beta2." user="Standard">
-        <field name="Range">0 1e+07</field>
+        <field name="Range">0 10000000</field>
       </param>
       <param humanName="Input gain b20" name="ADS_B0" documentation="Input gain b20 (model: 1/m11 = 0.0241; paper prints 0.06). YAML: ds_adrc.surge.b0." user="Standard">
         <field name="Range">0.0001 10</field>
@@ -243,10 +243,10 @@
         <field name="Units">1/s</field>
       </param>
       <param humanName="Depth ESO gain beta2" name="ADZ_BETA2" documentation="Depth ESO gain beta2 (3 w^2 delta^0.5). YAML: ds_adrc.depth.beta2." user="Standard">
-        <field name="Range">0 1e+06</field>
+        <field name="Range">0 1000000</field>
       </param>
       <param humanName="Depth ESO gain beta3" name="ADZ_BETA3" documentation="Depth ESO gain beta3 (w^3 delta^0.75). YAML: ds_adrc.depth.beta3." user="Standard">
-        <field name="Range">0 1e+07</field>
+        <field name="Range">0 10000000</field>
       </param>
       <param humanName="Heave input gain b0 = 1/(m - Z_wdot)" name="ADZ_B0" documentation="Heave input gain b0 = 1/(m - Z_wdot) (model: 1/78.4 kg). YAML: ds_adrc.depth.b0." user="Standard">
         <field name="Range">1e-05 10</field>
@@ -426,9 +426,23 @@
         <field name="Range">0 1000</field>
       </param>
     </parameters>
+    <parameters name="arming">
+      <param humanName="Pre-arm checks to run" name="ARMING_CHECK" documentation="Pre-arm checks to run, a bitmask (ArduPilot's bits): 1 all, 2 depth sensor (baro), 8 GPS, 16 navigation (INS), 32 parameters, 256 battery, 1024 logging; the UUV's: 2^24 DVL, 2^25 acoustic positioning, 2^26 ESCs, 2^27 clock sync; 0 none (the mode's own needs and the fence are always checked). YAML: arming.checks." user="Standard">
+        <field name="Range">0 268435455</field>
+        <field name="Bitmask">0:All,1:Barometer (depth sensor),3:GPS,4:Navigation (INS),5:Parameters,8:Battery Level,10:Logging Available,24:DVL,25:Acoustic positioning,26:ESC status,27:Clock sync</field>
+      </param>
+    </parameters>
     <parameters name="battery">
+      <param humanName="Arming refused below this pack voltage" name="BATT_ARM_VOLT" documentation="Arming refused below this pack voltage (0: off). YAML: battery.arm_voltage_v." user="Standard">
+        <field name="Range">0 100</field>
+        <field name="Units">V</field>
+      </param>
+      <param humanName="Arming refused with less than this charge left" name="BATT_ARM_MAH" documentation="Arming refused with less than this charge left (0: off; needs BATT_CAPACITY). YAML: battery.arm_mah." user="Standard">
+        <field name="Range">0 1000000</field>
+        <field name="Units">mAh</field>
+      </param>
       <param humanName="Pack capacity" name="BATT_CAPACITY" documentation="Pack capacity (0: remaining unknown; default a Blue Robotics 18 Ah pack). YAML: battery.capacity_mah." user="Standard">
-        <field name="Range">0 1e+06</field>
+        <field name="Range">0 1000000</field>
         <field name="Units">mAh</field>
       </param>
       <param humanName="Low battery below this voltage for BATT_LOW_TIMER" name="BATT_LOW_VOLT" documentation="Low battery below this voltage for BATT_LOW_TIMER (0: off). YAML: battery.low_voltage_v." user="Standard">
@@ -440,11 +454,11 @@
         <field name="Units">V</field>
       </param>
       <param humanName="Low battery when less than this charge is left" name="BATT_LOW_MAH" documentation="Low battery when less than this charge is left (0: off). YAML: battery.low_mah." user="Standard">
-        <field name="Range">0 1e+06</field>
+        <field name="Range">0 1000000</field>
         <field name="Units">mAh</field>
       </param>
       <param humanName="Critical battery when less than this charge is left" name="BATT_CRT_MAH" documentation="Critical battery when less than this charge is left (0: off). YAML: battery.critical_mah." user="Standard">
-        <field name="Range">0 1e+06</field>
+        <field name="Range">0 1000000</field>
         <field name="Units">mAh</field>
       </param>
       <param humanName="The voltage must stay below a threshold this long" name="BATT_LOW_TIMER" documentation="The voltage must stay below a threshold this long (sag under load is not a low battery). YAML: battery.low_timer_s." user="Standard">

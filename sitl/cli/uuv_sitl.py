@@ -142,6 +142,11 @@ def build_parser() -> argparse.ArgumentParser:
         "--can-drop", type=float, default=0.0, metavar="RATE", help="fault: CAN frames lost at this rate (0-1)"
     )
     p.add_argument(
+        "--no-power-frames",
+        action="store_true",
+        help="fault: the ESCs send their STATUS_1 only, not the STATUS_4/5 with the battery's current and voltage",
+    )
+    p.add_argument(
         "--current-step",
         nargs=3,
         type=float,
@@ -223,7 +228,7 @@ def _faults(args, scenario) -> Faults:
         raise ConfigError("--can-drop: expected a rate in [0, 1]")
     drops = list(sf.get("nav_dropout", [])) + [tuple(x) for x in args.nav_dropout or []]
     depth = [tuple(x) for x in args.depth_dropout or []]
-    return Faults(drops, dead, max(args.can_drop, sf.get("can_drop", 0.0)), depth)
+    return Faults(drops, dead, max(args.can_drop, sf.get("can_drop", 0.0)), depth, args.no_power_frames)
 
 
 def _clocks(args) -> SensorClocks:

@@ -121,6 +121,7 @@ class Faults:
     esc_dead: dict = field(default_factory=dict)  # {"port"|"stbd": from_s}
     can_drop_rate: float = 0.0  # probability a frame is lost, each direction
     depth_dropouts: list = field(default_factory=list)  # [(start_s, duration_s)]: no SCALED_PRESSURE2
+    no_power_frames: bool = False  # the ESCs send STATUS_1 only (set up without STATUS_4/5): no battery data
 
     def nav_out(self, t: float) -> bool:
         return _in_window(self.nav_dropouts, t)
@@ -283,7 +284,8 @@ class SitlServer:
                 continue
             max_rpm = vessel.vertical.spec.max_rpm if name == "vert" else self.spec.max_rpm
             frames = [self.codec.encode_status(name, rpm, abs(rpm) * 0.005, rpm / max_rpm)]
-            if self.counters["steps"] % POWER_EVERY_STEPS == 0:  # STATUS_4/5 at 10 Hz, as a VESC is usually set
+            if self.counters["steps"] % POWER_EVERY_STEPS == 0 and not self.faults.no_power_frames:
+                # STATUS_4/5 at 10 Hz, as a VESC is usually set
                 frames += self.codec.encode_power(name, vessel.pack.voltage_v(), vessel.esc_current[name])
             for arb, data, ext in frames:
                 try:

@@ -63,22 +63,28 @@ def test_arm_refused_with_the_reason_then_accepted():
     ep, g = endpoint(Health(nav_fresh=True, thrusters_ok=False)), Gcs(link=2)
     out = ep.handle(g.command_long(MAV.MAV_CMD_COMPONENT_ARM_DISARM, 1), g.peer, 0.0)
     a = ack(out)
-    assert a.result == MAV.MAV_RESULT_DENIED and a.command == MAV.MAV_CMD_COMPONENT_ARM_DISARM
+    assert a.result == MAV.MAV_RESULT_FAILED and a.command == MAV.MAV_CMD_COMPONENT_ARM_DISARM
     assert (a.target_system, a.target_component) == (255, 190) and sends(out)[0].link == 2
-    assert "thrusters not answering" in texts(out)[0] and not ep.vehicle.armed
+    assert texts(out)[0] == "Arm: ESCs not answering: no status" and not ep.vehicle.armed
     ep.health = GOOD
     out = ep.handle(g.command_long(MAV.MAV_CMD_COMPONENT_ARM_DISARM, 1), g.peer, 0.1)
     assert ack(out).result == MAV.MAV_RESULT_ACCEPTED and ep.vehicle.armed
     assert events(out, Event) and "Armed" in texts(out)[0]
 
 
-def test_no_nav_is_temporarily_rejected_and_force_arms():
-    ep, g = endpoint(Health()), Gcs()
-    assert ack(ep.handle(g.command_long(400, 1), g.peer, 0.0)).result == MAV.MAV_RESULT_TEMPORARILY_REJECTED
-    assert ack(ep.handle(g.command_long(400, 1, 21196), g.peer, 0.0)).result == MAV.MAV_RESULT_ACCEPTED
-    assert ep.vehicle.armed
-    assert ack(ep.handle(g.command_long(400, 0), g.peer, 0.0)).result == MAV.MAV_RESULT_ACCEPTED
-    assert not ep.vehicle.armed
+def test_no_nav_fails_as_ardupilot_and_force_arms_with_either_magic_value():
+    """ArduPilot answers a refused arm FAILED with "Arm: <reason>" at CRITICAL; param2 2989
+    (ArduPilot's, Mission Planner's and QGC's force) or 21196 (the MAVLink spec's) arms past the checks."""
+    for magic in (2989, 21196):
+        ep, g = endpoint(Health()), Gcs()
+        out = ep.handle(g.command_long(400, 1), g.peer, 0.0)
+        assert ack(out).result == MAV.MAV_RESULT_FAILED and not ep.vehicle.armed
+        (text,) = [m for m in out.sends if m.msg.get_type() == "STATUSTEXT"]
+        assert text.msg.text == "Arm: Navigation not fresh" and text.msg.severity == MAV.MAV_SEVERITY_CRITICAL
+        assert ack(ep.handle(g.command_long(400, 1, magic), g.peer, 0.0)).result == MAV.MAV_RESULT_ACCEPTED
+        assert ep.vehicle.armed
+        assert ack(ep.handle(g.command_long(400, 0), g.peer, 0.0)).result == MAV.MAV_RESULT_ACCEPTED
+        assert not ep.vehicle.armed
 
 
 def test_auto_needs_a_mission_and_mission_start_needs_arming():

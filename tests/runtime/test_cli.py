@@ -17,7 +17,10 @@ from autopilot.runtime.settings import load_app_config
         ("loop: {rt_priority: 100}\n", "loop.rt_priority"),
         ("loop: {rt_priority: 2.5}\n", "loop.rt_priority"),
         ("params: {guidance: {lookahead_m: -1}}\n", "guidance.lookahead_m"),
-        ("can: {thrusters: {port: {node: 1}, stbd: {node: 1}}}\n", "different node"),
+        (
+            "can: {thrusters: {port: {node: 1}, stbd: {node: 1}}}\n",
+            "bad.yaml: can.thrusters.stbd.node: 1 is port's node too",
+        ),
         ("cann: {}\n", "unknown section"),
         ("mavlink: [1, 2\n", "invalid YAML"),
     ],

@@ -244,3 +244,61 @@ def test_sitl_says_which_port_is_taken_when_its_dvl_cannot_listen():
             taken.close()
 
     asyncio.run(run())
+
+
+def free_tcp_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_each_configured_sensor_says_what_is_wrong_for_the_prearm_checks():
+    """A DVL with nothing listening at its address, a GPS on a serial port that is not there, an
+    Underwater GPS URL where nothing answers: each named, with the address and what failed; then
+    the DVL and the GPS speak and are healthy, and go silent and say for how long."""
+    from autopilot.core.vehicle.arming import Check
+
+    async def run():
+        now = [0.0]
+        dvl_port, ugps_port, gps_port = free_tcp_port(), free_tcp_port(), free_udp_port()
+        src = SensorNavSource(
+            SensorNavSettings(
+                dvl_host="127.0.0.1",
+                dvl_port=dvl_port,
+                gps_link="serial:/dev/nonexistent-uuv-gps:9600",
+                ugps_url=f"http://127.0.0.1:{ugps_port}",
+                usbl_link=f"udp:127.0.0.1:{gps_port}",
+            ),
+            HOME,
+            nav_clock=NavClock("synced"),
+            clock=lambda: now[0],
+        )
+        await src.start()
+        try:
+            await until(lambda: src.dvl.last_error and src.ugps.last_error)
+            got = {d.name: d for d in src.devices(0.0)}
+            assert [(d.check, d.healthy) for d in got.values()] == [
+                (Check.DVL, False),
+                (Check.GPS, False),
+                (Check.ACOUSTIC, False),
+                (Check.ACOUSTIC, False),
+            ]
+            assert got["DVL"].why == f"not connected to 127.0.0.1:{dvl_port} (Connection refused)"
+            assert got["GPS 1"].why.startswith("cannot open /dev/nonexistent-uuv-gps (")
+            assert got["Underwater GPS"].why.startswith(f"not connected to http://127.0.0.1:{ugps_port} (")
+            assert got["USBL"].why == f"no NMEA position from udp:127.0.0.1:{gps_port} yet"
+            dvl = DvlEmulator()
+            src.dvl.port = await dvl.start()  # the DVL found at another port: connects on its next try
+            try:
+                await until(lambda: src.dvl.connected, timeout=10.0)
+                dvl.publish(velocity_report(0.0, 0.0, 0.5, 0.0, 0.0, 0.002, True, 10.0, 200.0))
+                await until(lambda: "dvl" in src.heard)
+                assert {d.name: d.healthy for d in src.devices(now[0])}["DVL"]
+                silent = {d.name: d for d in src.devices(now[0] + 5.0)}["DVL"]
+                assert not silent.healthy and silent.why.endswith("no velocity report for 5 s")
+            finally:
+                await dvl.close()
+        finally:
+            await src.close()
+
+    asyncio.run(run())

@@ -111,7 +111,7 @@ def test_the_vesc_supply_frames_decode_as_the_firmware_lays_them_out():
     i = c.decode_power((16 << 8) | 2, bytes([0xFF, 0xC9, 0xF5, 0x56, 0xFF, 0x38, 0xFF, 0xFF]))
     assert (i.name, i.current_a) == ("stbd", pytest.approx(-20.0))
     assert c.decode_power((27 << 8) | 9, bytes(8)) is None  # not our ESC
-    quiet = ThrusterCodec(CanProtocol(voltage_message="", input_current_message=""))
+    quiet = ThrusterCodec(CanProtocol(voltage_message="", input_current_message="", battery_monitor=False))
     assert quiet.decode_power((27 << 8) | 1, bytes(8)) is None  # an ESC protocol without them
 
 

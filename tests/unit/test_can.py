@@ -44,7 +44,7 @@ def test_mirrored_propeller_direction():
         ({"dbc": "nope.dbc"}, "cannot load"),
         ({"command": {"message": "NOPE"}}, "NOPE"),
         ({"command": {"signal": "RPMX"}}, "RPMX"),
-        ({"thrusters": {"port": {"node": 1}, "stbd": {"node": 1}}}, "different node"),
+        ({"thrusters": {"port": {"node": 1}, "stbd": {"node": 1}}}, r"can.thrusters.stbd.node: 1 is port.s node too"),
         ({"thrusters": {"port": {"node": 1}, "stbd": {"node": 2, "direction": 0}}}, "direction"),
         ({"thrusters": {"port": {"node": "a"}, "stbd": {"node": 2}}}, "node"),
         ({"speed": 3}, "can: unknown key 'speed'"),

@@ -94,7 +94,7 @@ def test_alt_hold_and_a_mission_with_depths_are_refused_without_a_depth():
     deep.tick()
     deep.b.vehicle.set_mode(Mode.AUTO, deep.b.health)
     why, _ = deep.b.vehicle.arm(deep.b.health)
-    assert why == "Arm refused: depth sensor not connected or stale, the mission has depths"
+    assert why == "Arm: Depth sensor not connected or stale, the mission has depths"
     # a stale depth is no depth
     stale = DivingSim(Mission((wp(60.0, 0.0, -4.0),)))
     stale.tick(depth=DepthSample(2.0, stale.t - 5.0))

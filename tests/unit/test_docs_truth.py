@@ -218,3 +218,31 @@ def test_a_default_the_docs_state_in_brackets_is_the_parameters_default():
                 if abs(float(value) - SPECS[name].default) > 1e-9:
                     wrong.append(f"{f.name}: {m.group(0)} (default {SPECS[name].default:g})")
     assert stated >= 10 and not wrong, wrong
+
+
+def test_the_another_esc_example_works_as_written(tmp_path):
+    """docs/vehicle.md's other ESC: its DBC block and its YAML, the YAML's dbc path pointed at the
+    block, through the autopilot's config loader and codec: a command in plain RPM, a status and a
+    power frame read back, the battery monitor on its voltage."""
+    import cantools
+
+    from autopilot.runtime.settings import load_app_config
+    from drivers.can_codec import ThrusterCodec
+
+    text = (ROOT / "docs" / "vehicle.md").read_text()
+    section = text.split("### Another ESC", 1)[1].split("\n## ", 1)[0]
+    (dbc,) = re.findall(r"```dbc\n(.*?)```", section, re.S)
+    (block,) = re.findall(r"```yaml\n(.*?)```", section, re.S)
+    (tmp_path / "myesc.dbc").write_text(dbc)
+    (tmp_path / "c.yaml").write_text(block.replace("/etc/uuv/myesc.dbc", "myesc.dbc"))
+    cfg = load_app_config(tmp_path / "c.yaml")
+    codec = ThrusterCodec.from_mapping(cfg.can, cfg.base_dir)
+    assert codec.protocol.battery_monitor
+    arb, data, _ = codec.encode_command("stbd", 1234.0)
+    db = cantools.database.load_file(str(tmp_path / "myesc.dbc"))
+    assert arb == 768 + 2 and db.decode_message("ESC_CMD", data)["RPM"] == 1234  # plain RPM, node 2
+    st = db.get_message_by_name("ESC_STAT").encode({"RPM": -500, "AMPS": 2.5, "DUTY": -0.25})
+    got = codec.decode_status(1024 + 1, st)
+    assert (got.name, got.rpm) == ("port", -500.0)
+    pw = codec.decode_power(1280 + 1, db.get_message_by_name("ESC_POWER").encode({"VOLTS": 15.2, "AMPS_IN": 3.1}))
+    assert pw is not None and pw.voltage_v == pytest.approx(15.2) and pw.current_a == pytest.approx(3.1)

@@ -147,7 +147,7 @@ def test_arming_outside_the_fence_is_refused_and_fence_enable_0_ignores_it():
     s = Sim()
     s.x = 120.0
     s.tick()
-    assert "outside the geofence" in s.b.vehicle.arm(s.b.health)[0]
+    assert "Outside the geofence" in s.b.vehicle.arm(s.b.health)[0]
     off = Sim(P.replace(FENCE_ENABLE=0))
     off.x = 120.0
     off.tick()

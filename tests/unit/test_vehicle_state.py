@@ -43,10 +43,10 @@ def said(events):
 
 def test_pre_arm_checks_say_why():
     v = VehicleState()
-    assert v.arm(Health())[0] == "Arm refused: navigation not fresh"
-    assert v.arm(Health(nav_fresh=True))[0] == "Arm refused: thrusters not answering"
+    assert v.arm(Health())[0] == "Arm: Navigation not fresh"
+    assert v.arm(Health(nav_fresh=True))[0] == "Arm: ESCs not answering: no status"
     v.set_mode(Mode.AUTO, GOOD)
-    assert v.arm(replace(GOOD, mission_ready=False))[0] == "Arm refused: no mission with a waypoint for AUTO"
+    assert v.arm(replace(GOOD, mission_ready=False))[0] == "Arm: No mission with a waypoint for AUTO"
     v.set_mode(Mode.MANUAL, GOOD)
     why, tr = v.arm(Health(nav_fresh=True, thrusters_ok=True))
     assert why is None and v.armed and tr == [Event(Kind.ARMED, True, Mode.MANUAL)]
@@ -239,7 +239,7 @@ def test_a_position_known_worse_than_fs_pos_sigma_says_so_and_acts_per_fs_pos_ac
 def test_arming_is_refused_while_the_position_is_not_known_well_enough():
     v = VehicleState()
     why, _ = v.arm(Health(nav_fresh=True, thrusters_ok=True, mission_ready=True, home_set=True, position_known=False))
-    assert why == "Arm refused: position uncertain (sigma above FS_POS_SIGMA)" and not v.armed
+    assert why == "Arm: Position uncertain (sigma above FS_POS_SIGMA)" and not v.armed
 
 
 def test_disarmed_vehicle_has_no_failsafe_actions():

@@ -80,6 +80,27 @@ class BatteryMonitor:
         self.state = BatteryState(voltage_v, current_a, self.consumed_mah, remaining, self.level)
         return self.state
 
+    def arming_failure(self, arm_volt: float = 0.0, arm_mah: float = 0.0) -> str | None:
+        """Why this battery forbids arming, in ArduPilot's words and order (AP_BattMonitor's
+        arming checks, battery 1), or None: not reporting; below BATT_ARM_VOLT / BATT_ARM_MAH (0:
+        off); at a failsafe threshold now (voltage, or charge left); thresholds inverted."""
+        v, left = self.state.voltage_v, self.capacity_mah - self.consumed_mah
+        cap = self.capacity_mah > 0
+        mah_inverted = self.crt_mah > 0 and self.low_mah > 0 and not self.low_mah > self.crt_mah
+        volt_inverted = self.crt_v > 0 and self.low_v > 0 and not self.low_v > self.crt_v
+        checks = (
+            (v is None, "unhealthy"),
+            (v is not None and arm_volt > 0 and v < arm_volt, "below minimum arming voltage"),
+            (cap and arm_mah > 0 and left < arm_mah, "below minimum arming capacity"),
+            (v is not None and self.low_v > 0 and v < self.low_v, "low voltage failsafe"),
+            (cap and self.low_mah > 0 and left < self.low_mah, "low capacity failsafe"),
+            (v is not None and self.crt_v > 0 and v < self.crt_v, "critical voltage failsafe"),
+            (cap and self.crt_mah > 0 and left < self.crt_mah, "critical capacity failsafe"),
+            (mah_inverted, "capacity failsafe critical >= low"),
+            (volt_inverted, "voltage failsafe critical >= low"),
+        )
+        return next((f"Battery 1 {why}" for bad, why in checks if bad), None)
+
     def _remaining(self) -> float | None:
         if self.capacity_mah <= 0:
             return None

@@ -25,6 +25,7 @@ from autopilot.core.geometry.geo import Home
 from autopilot.core.mission.geofence import FenceNE, FenceStore
 from autopilot.core.mission.store import MissionStore
 from autopilot.core.pilot import Pilot, PilotOutput
+from autopilot.core.vehicle.arming import PreArmReport, parameter_problems
 from autopilot.core.vehicle.battery import BatteryMonitor
 from autopilot.core.vehicle.depth_keeping import DepthKeeping
 from autopilot.core.vehicle.events import Cause, Event, Kind
@@ -78,6 +79,8 @@ class VehicleBehaviour:
         self.runner = MissionRunner(missions, origin, self.pilot, self.vehicle)
         self.modes: dict[Mode, VehicleMode] = {m: cls(self) for m, cls in MODES.items()}
         self.health = Health()  # what the pre-arm and mode checks see, as of the last tick
+        self.prearm_report = PreArmReport()  # when to tell the failing pre-arm checks again
+        self.prearm_failures: list = []  # the pre-arm checks failing as of the last tick (core.vehicle.arming.Failure)
         self._controller_ok = True  # the last pilot step's output was finite
         self._motor_test: tuple[MotorTest, float] | None = None  # the test and when it ends (control clock)
 
@@ -186,6 +189,8 @@ class VehicleBehaviour:
             self.fence_breached = not self._fence_ne().contains(float(inp.nav.x_m), float(inp.nav.y_m))
         depth = self.depth
         depth_fresh = depth.observe(inp.depth, inp.now)
+        batt = self.battery.update(inp.now, inp.battery_v, inp.battery_a)
+        p = self.params
         self.health = Health(
             inp.nav_fresh,
             inp.thrusters_ok,
@@ -195,8 +200,16 @@ class VehicleBehaviour:
             not self.fs_settings.position_uncertain(inp.position_sigma_m),
             depth_fresh,
             mission.asks_depth,
+            inp.thrusters_reason,
+            int(p["ARMING_CHECK"]),
+            self.battery.arming_failure(p["BATT_ARM_VOLT"], p["BATT_ARM_MAH"]) if inp.battery_monitored else None,
+            inp.log_failure,
+            parameter_problems(p),
+            inp.devices,
         )
-        batt = self.battery.update(inp.now, inp.battery_v, inp.battery_a)
+        self.prearm_failures = v.pre_arm_failures(self.health)
+        if self.prearm_report.due(inp.now, bool(self.prearm_failures), v.armed):
+            out.events += [Event(Kind.PRE_ARM, v.armed, v.mode, detail=f.reason) for f in self.prearm_failures]
         below = depth.below_surface
         self.pilot.observe_bottom_lock(inp.now, True if inp.nav is None else bool(inp.nav.vel_ok))
         lock = self.pilot.bottom_lock

@@ -31,6 +31,10 @@ class Kind(Enum):
     FIX_REFUSED = (
         "position fix refused"  # the estimator's innovation gate refused fixes (``detail``: how many, how far)
     )
+    PRE_ARM = "pre-arm"  # a pre-arm check fails, told every 30 s while disarmed (``detail``: the reason)
+
+
+CRITICAL, WARNING, NOTICE = 2, 4, 5  # MAVLink's MAV_SEVERITY of the texts
 
 
 class Cause(Enum):
@@ -59,9 +63,10 @@ class Event:
     detail: str = ""  # what the text says beyond kind and cause: a failsafe's reading, a position
 
     @property
-    def warning(self) -> bool:
-        """Told as a warning (STATUSTEXT severity WARNING), not a notice: the navigation doubts itself."""
-        return self.kind is Kind.FIX_REFUSED
+    def severity(self) -> int:
+        """The STATUSTEXT's MAV_SEVERITY: CRITICAL for a failing pre-arm check (as ArduPilot), WARNING
+        when the navigation doubts itself, else NOTICE."""
+        return {Kind.PRE_ARM: CRITICAL, Kind.FIX_REFUSED: WARNING}.get(self.kind, NOTICE)
 
     @property
     def reason(self) -> str:
@@ -106,4 +111,6 @@ class Event:
             return f"{self.mode.name}: {why}, keeping station there"
         if k is Kind.FIX_REFUSED:
             return f"Fix refused: {self.detail}"
+        if k is Kind.PRE_ARM:
+            return f"PreArm: {self.detail}"
         return "Motor test finished"

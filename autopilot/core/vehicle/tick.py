@@ -24,6 +24,9 @@ class TickInput:
     position_sigma_m: float = math.nan  # the onboard estimator's position uncertainty (m; NaN: not reported)
     depth: DepthSample | None = None  # the latest depth (its measurement time; ok: usable); None: no sensor
     altitude_m: float = math.nan  # over the seabed, from the DVL (NaN: not measured)
+    battery_monitored: bool = False  # a battery monitor is configured (battery.monitor), its checks apply
+    log_failure: str = ""  # why the log cannot be written ("": it can)
+    devices: tuple = ()  # every configured device's health (core.vehicle.arming.DeviceStatus)
 
 
 @dataclass(frozen=True)

@@ -14,6 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Protocol
 
+from autopilot.core.vehicle.arming import Check, DeviceStatus, Failure, device_failures, enabled
 from autopilot.core.vehicle.events import Cause, Event, Kind
 from autopilot.core.vehicle.modes import MODES, Mode
 
@@ -30,6 +31,12 @@ class Health:
     position_known: bool = True  # the onboard estimator's uncertainty within FS_POS_SIGMA (or not reported)
     depth_ok: bool = False  # a depth measured within FS_DEPTH_TOUT
     mission_depth: bool = False  # the mission asks for a depth somewhere
+    thrusters_why: str = ""  # why the ESCs are not answering
+    arming_check: int = int(Check.ALL)  # ARMING_CHECK: the checks run (core.vehicle.arming)
+    battery: str | None = None  # why the battery monitor forbids arming (None: fine, or no monitor)
+    log_failure: str = ""  # why the log cannot be written ("": it can)
+    parameters: str = ""  # what parameters disagree ("": none)
+    devices: tuple[DeviceStatus, ...] = ()  # every configured device's health
 
 
 class VehicleListener(Protocol):
@@ -47,19 +54,33 @@ class VehicleState:
     def _event(self, kind: Kind, cause: Cause | None = None, failsafe=None) -> Event:
         return Event(kind, self.armed, self.mode, cause, failsafe)
 
-    def pre_arm_failure(self, health: Health) -> str | None:
-        if not health.nav_fresh:
-            return "navigation not fresh"
-        if not health.position_known:
-            return "position uncertain (sigma above FS_POS_SIGMA)"
-        if not health.thrusters_ok:
-            return "thrusters not answering"
+    def pre_arm_failures(self, health: Health) -> list[Failure]:
+        """Every check failing now, in the order they are run (core.vehicle.arming)."""
+        mask, out = health.arming_check, []
+
+        def check(bit: Check, bad: bool, reason: str) -> None:
+            if bad and enabled(mask, bit):
+                out.append(Failure(bit, reason))
+
+        check(Check.INS, not health.nav_fresh, "Navigation not fresh")
+        uncertain = health.nav_fresh and not health.position_known
+        check(Check.INS, uncertain, "Position uncertain (sigma above FS_POS_SIGMA)")
+        check(Check.ESC, not health.thrusters_ok, f"ESCs not answering: {health.thrusters_why or 'no status'}")
+        out += device_failures(health.devices, mask)
+        check(Check.BATTERY, health.battery is not None, health.battery or "")
+        check(Check.LOGGING, bool(health.log_failure), f"Logging failed: {health.log_failure}")
+        check(Check.PARAMETERS, bool(health.parameters), f"Parameters: {health.parameters}")
         why = MODES[self.mode].pre_arm_failure(health)
         if why:
-            return why
+            out.append(Failure(None, why[0].upper() + why[1:]))
         if not health.inside_fence:
-            return "outside the geofence"
-        return None
+            out.append(Failure(None, "Outside the geofence"))
+        return out
+
+    def pre_arm_failure(self, health: Health) -> str | None:
+        """The first failing check's reason, or None: the vehicle may arm."""
+        failures = self.pre_arm_failures(health)
+        return failures[0].reason if failures else None
 
     def arm(self, health: Health, force: bool = False) -> tuple[str | None, list[Event]]:
         """Arm if the checks pass (``force`` skips them); returns (refusal or None, events)."""
@@ -67,7 +88,7 @@ class VehicleState:
             return None, []
         why = None if force else self.pre_arm_failure(health)
         if why:
-            return f"Arm refused: {why}", []
+            return f"Arm: {why}", []
         self.armed = True
         return None, [self._event(Kind.ARMED, Cause.FORCED if force else None)]
 
