@@ -106,6 +106,8 @@ def test_the_written_unit_carries_this_installation_and_verifies(tmp_path, capsy
         "bitrate 250000",
         "can1",
         "AmbientCapabilities=CAP_SYS_NICE",
+        "ProtectHome=read-only",  # a venv under /home must stay readable
+        "SuccessExitStatus=130 143 SIGINT SIGTERM",  # systemctl stop (SIGINT) and kill (SIGTERM) are clean exits
     ):
         assert needle in text, needle
     assert "@" not in exec_line and "@CAN@" not in text and "@USER@" not in text
