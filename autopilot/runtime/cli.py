@@ -129,11 +129,28 @@ def make_config(args):
     )
 
 
+def navigation_line(cfg) -> str:
+    """What navigates the vehicle, as configured: ODOMETRY from an external estimator, or the
+    onboard estimator on the sensors named (their addresses), the depth's source, the origin."""
+    origin = f"origin {cfg.origin.lat_deg:.6f}, {cfg.origin.lon_deg:.6f}"
+    depth = (
+        cfg.depth.source if cfg.depth.source != "mavlink" else f"SCALED_PRESSURE{cfg.depth.instance} on the nav link"
+    )
+    if cfg.nav_source != "sensors":
+        return f"  navigation: ODOMETRY on {cfg.nav}; depth {depth}; {origin}"
+    s = cfg.sensors
+    parts = [f"AHRS (ATTITUDE) on {cfg.nav}", f"DVL {s.dvl_host}:{s.dvl_port}"]
+    parts += [f"GPS {s.gps_link}"] if s.gps_link else []
+    parts += [f"Underwater GPS {s.ugps_url}"] if s.ugps_url else []
+    parts += [f"USBL {s.usbl_link}"] if s.usbl_link else []
+    return f"  navigation: the onboard estimator on {', '.join(parts)}; depth {depth}; {origin}"
+
+
 def report(cfg, mission_file) -> str:
     lines = [
         f"uuv-autopilot: config {cfg.source}",
         f"  system {cfg.sysid} component {cfg.compid}; GCS links: {', '.join(cfg.gcs)}",
-        f"  navigation (ODOMETRY): {cfg.nav}; origin {cfg.origin.lat_deg:.6f}, {cfg.origin.lon_deg:.6f}",
+        navigation_line(cfg),
         f"  thrusters: CAN {cfg.can_interface}:{cfg.can_channel}",
         f"  loop {cfg.rate_hz:g} Hz{f' at SCHED_FIFO {cfg.rt_priority}' if cfg.rt_priority else ''}; logs in "
         f"{cfg.log_dir}; state in {cfg.state_dir}" + ("; MAVLink signing on" if cfg.signing_key else ""),

@@ -298,23 +298,30 @@ def load_app_config(path: str | Path | None = None) -> AppConfig:
     defaults = load_yaml(config_file("autopilot.yaml"))
     tree, src, base_dir = defaults, str(config_file("autopilot.yaml")), Path.cwd()
     if path is not None:
-        tree = _merge(defaults, _user_file(path))
+        user = _user_file(path)
+        tree = _merge(defaults, user)
         src, base_dir = str(path), Path(path).resolve().parent
     f = convert(tree, AppFile, src)
+    nav = f.navigation or NavigationSection()
+    sensors = _navigation(nav, src)
+    if path is not None and nav.source == "sensors" and sensors.initial_sigma_m == 0 and "origin" not in user:
+        raise ConfigError(
+            f"{src}: origin: required with navigation.estimator.initial_sigma_m 0, which says the vehicle starts "
+            "exactly there (give origin: {lat: ..., lon: ...}, or a large initial_sigma_m to wait for a GPS fix)"
+        )
     mav = f.mavlink
     gcs = [mav.gcs] if isinstance(mav.gcs, str) else list(mav.gcs or [])
     for u in (*gcs, mav.nav):
         LinkSpec.parse(u)
     can = f.can
     codec_part = {k: v for k, v in tree["can"].items() if k not in ("interface", "channel", "options")}
-    nav = f.navigation or NavigationSection()
     return AppConfig(
         sysid=mav.sysid,
         compid=mav.compid,
         gcs=tuple(gcs),
         nav=mav.nav,
         nav_source=nav.source,
-        sensors=_navigation(nav, src),
+        sensors=sensors,
         nav_time=NavTimeSettings(nav.time, nav.timesync_max_rtt_ms * 1e-3),
         signing_key=mav.signing_key,
         origin=Home(f.origin.lat, f.origin.lon, f.origin.alt),

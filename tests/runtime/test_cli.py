@@ -160,3 +160,36 @@ def test_parameter_sections_beside_a_params_that_is_not_a_mapping_is_an_error_no
     f.write_text("guidance: null\nparams: 1\n")  # what the loader fuzz test found
     with pytest.raises(ConfigError, match="params: expected a mapping, got 1"):
         load_app_config(f)
+
+
+def test_the_banner_names_the_navigation_as_configured(tmp_path):
+    """ODOMETRY from an external estimator, or the onboard estimator and the sensors it reads."""
+    from autopilot.runtime.cli import report
+    from autopilot.runtime.settings import load_app_config
+
+    assert "navigation: ODOMETRY on udpin:127.0.0.1:14660" in report(load_app_config(), None)
+    f = tmp_path / "s.yaml"
+    f.write_text(
+        "origin: {lat: 59.9, lon: 10.7}\n"
+        "navigation: {source: sensors, dvl: {host: 192.168.194.95}, ugps: {url: 'http://192.168.2.94'}}\n"
+    )
+    line = report(load_app_config(f), None).splitlines()[2]
+    assert line.startswith("  navigation: the onboard estimator on AHRS (ATTITUDE) on udpin:127.0.0.1:14660")
+    assert "DVL 192.168.194.95:16171" in line and "Underwater GPS http://192.168.2.94" in line
+    assert "ODOMETRY" not in line
+
+
+def test_a_zero_sigma_start_without_an_origin_is_refused(tmp_path):
+    """navigation.estimator.initial_sigma_m 0 says the vehicle starts at the origin: a file that
+    does not give one would fly from the shipped default's, silently."""
+    from autopilot.config import ConfigError
+    from autopilot.runtime.settings import load_app_config
+
+    f = tmp_path / "s.yaml"
+    f.write_text("navigation: {source: sensors, dvl: {host: 192.168.194.95}}\n")
+    with pytest.raises(ConfigError, match=r"s.yaml: origin: required with navigation.estimator.initial_sigma_m 0"):
+        load_app_config(f)
+    f.write_text("origin: {lat: 59.9, lon: 10.7}\nnavigation: {source: sensors, dvl: {host: 192.168.194.95}}\n")
+    assert load_app_config(f).origin.lat_deg == 59.9
+    f.write_text("navigation: {source: sensors, dvl: {host: h}, estimator: {initial_sigma_m: 1000}}\n")
+    load_app_config(f)  # waits for a GPS fix: no origin claimed

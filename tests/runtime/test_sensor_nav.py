@@ -127,6 +127,7 @@ def test_the_navigation_section_names_what_is_wrong(tmp_path, text, needle):
 def test_a_sensor_configuration_loads_with_its_units_converted(tmp_path):
     f = tmp_path / "c.yaml"
     f.write_text(
+        "origin: {lat: 59.9, lon: 10.7}\n"
         "navigation:\n  source: sensors\n  dvl: {host: 192.168.194.95, mount_yaw_deg: 45}\n"
         "  gps: {link: 'serial:/dev/ttyUSB0:9600', uere_m: 3}\n  ahrs: {sysid: 1, yaw_offset_deg: -90}\n"
     )
@@ -154,7 +155,7 @@ def test_the_shipped_configuration_states_the_estimators_defaults():
 def test_acoustic_positioning_loads(tmp_path):
     f = tmp_path / "c.yaml"
     f.write_text(
-        "navigation:\n  source: sensors\n  dvl: {host: 192.168.194.95}\n"
+        "origin: {lat: 59.9, lon: 10.7}\nnavigation:\n  source: sensors\n  dvl: {host: 192.168.194.95}\n"
         "  ugps: {url: 'http://192.168.2.94', latency_s: 1.2, depth_m: 8}\n"
         "  usbl: {link: 'udp:0.0.0.0:10120', sigma_m: 3}\n"
     )
