@@ -20,6 +20,7 @@ from __future__ import annotations
 import abc
 import logging
 import math
+from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -108,6 +109,7 @@ class CanThrusterDriver(ThrusterDriver):
         self.last_seen: dict[str, float] = {}
         self.power: dict[tuple[str, str], tuple[float, float]] = {}  # (thruster, field) -> (value, time)
         self.counters = {"tx": 0, "tx_errors": 0, "rx_status": 0, "rx_bad": 0, "rx_errors": 0, "error_frames": 0}
+        self.frames: Counter[tuple[str, str]] = Counter()  # (thruster, "status" | "voltage_v" | "current_a") received
         self._consecutive_tx_errors = 0
         self._closed = False
 
@@ -159,6 +161,7 @@ class CanThrusterDriver(ThrusterDriver):
         if st is None:
             return
         self.counters["rx_status"] += 1
+        self.frames[(st.name, "status")] += 1
         self.last_status[st.name] = st
         self.last_seen[st.name] = self.clock()
 
@@ -168,6 +171,7 @@ class CanThrusterDriver(ThrusterDriver):
             v = getattr(pw, fld)
             if v is not None and math.isfinite(v):
                 self.power[(pw.name, fld)] = (v, now)
+                self.frames[(pw.name, fld)] += 1
 
     def battery(self, now: float) -> tuple[float | None, float | None]:
         """(voltage, current) of the pack from the ESCs' reports younger than the status timeout:

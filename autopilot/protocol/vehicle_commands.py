@@ -186,6 +186,8 @@ class VehicleCommands:
         MOT_TEST_TMAX (s), said in a STATUSTEXT when it is cut; timeout 0 stops a test."""
         if self.ep.vehicle.armed:
             return Answer(DENIED, "motor test: only while disarmed")
+        if self.ep.vehicle.locked:
+            return Answer(DENIED, f"motor test: {self.ep.vehicle.locked}")
         if count > 1:
             return Answer(DENIED, "motor test: one motor at a time (motor count 0 or 1)")
         if throttle_type == MAV.MOTOR_TEST_THROTTLE_PERCENT:

@@ -33,6 +33,15 @@ def build_parser() -> argparse.ArgumentParser:
         help="python-can bus, e.g. socketcan:can0, virtual:test, udp_multicast:239.74.163.2",
     )
     p.add_argument("--mission", metavar="FILE", help="load this mission (.plan or .waypoints) at start-up")
+    p.add_argument(
+        "--check",
+        nargs="?",
+        const=10.0,
+        type=float,
+        metavar="SECONDS",
+        help="bring-up check: open every configured device, listen SECONDS (default 10) without arming or "
+        "thrust, print what arrived with a verdict and a fix for each, exit 1 if the vehicle would refuse to arm",
+    )
     p.add_argument("--signing-key", metavar="KEY|FILE", help="MAVLink 2 signing key: 64 hex characters or a file")
     p.add_argument("--log-dir", metavar="DIR", help="control log and .tlog directory")
     p.add_argument("--state-dir", metavar="DIR", help="persisted mission and parameters")
@@ -184,10 +193,29 @@ async def _amain(cfg, args, clock=None) -> int:
         except (NotImplementedError, RuntimeError):
             pass
     print(report(cfg, args.mission), flush=True)
+    if args.check is not None:
+        return await _check(app, args.check)
     await app.run()
     st = app.loop.stats
     print(f"uuv-autopilot: stopped after {st.ticks} ticks, {st.overruns} overruns; thrusters at zero", flush=True)
     return 128 + got[0] if got else 0  # 130 after SIGINT, 143 after SIGTERM, as a shell reports them
+
+
+async def _check(app, seconds: float) -> int:
+    """The bring-up check (runtime.bringup): the vehicle as it runs, locked (no arming, no motor
+    test: zero RPM every tick), for ``seconds``; the table; 1 when it would refuse to arm."""
+    from autopilot.runtime.bringup import BringUp, table
+
+    app.vehicle.vehicle.locked = "uuv-autopilot --check is running"
+    run = asyncio.ensure_future(app.run())
+    await asyncio.sleep(min(2.0, seconds / 4))  # links up, first samples in
+    window = BringUp(app)
+    await asyncio.sleep(seconds)
+    rows, failures = window.rows(app), list(app.vehicle.prearm_failures)
+    app.stop()
+    await run
+    print(table(rows, failures), flush=True)
+    return 1 if failures else 0
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections import Counter
 
 from autopilot.core.vehicle.arming import Check, DeviceStatus
 from autopilot.runtime.depth_input import DepthInput
@@ -49,6 +50,7 @@ class NavInput:
         else:
             self.source = NavSource(params["FS_NAV_TOUT"], clock=self.nav_clock)
         self.depth = DepthInput(cfg.depth, params, self.nav_clock)
+        self.kinds: Counter[str] = Counter()  # the nav link's messages by type (the bring-up check's rates)
         if isinstance(self.source, SensorNavSource):
             self.source.depth_source = self._measured_depth  # the Underwater GPS's locator takes it
             self.depth.on_depth = self.source.est.depth  # and the estimator's third axis
@@ -137,6 +139,7 @@ class NavInput:
         self._message(msg, peer, self.clock.now())
 
     def _message(self, msg, peer, arrival: float) -> None:
+        self.kinds[msg.get_type()] += 1
         if msg.get_type() == "TIMESYNC":
             answer = self.nav_clock.on_timesync(msg, arrival)
             if answer is not None:

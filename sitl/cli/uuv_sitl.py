@@ -72,6 +72,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--gcs", action="append", metavar="URL", help="extra GCS link for the autopilot (repeatable)")
     p.add_argument("--signing-key", metavar="KEY|FILE", help="passed to the autopilot")
     p.add_argument(
+        "--check",
+        nargs="?",
+        const=10.0,
+        type=float,
+        metavar="SECONDS",
+        help="run the autopilot's bring-up check (uuv-autopilot --check) against this simulator and its "
+        "faults instead of a mission; print its table; exit with its status",
+    )
+    p.add_argument(
         "--sysid",
         action="store_true",
         help="with --autopilot: arm, fly SYSID mode's identification manoeuvre (6 min), exit 0 when it "
@@ -293,6 +302,8 @@ def _autopilot_cmd(args, home: Home, tmp: Path, server=None) -> list[str]:
         cmd += ["--mission", args.mission]
     if args.signing_key:
         cmd += ["--signing-key", args.signing_key]
+    if args.check is not None:
+        cmd += ["--check", f"{args.check:g}"]
     return cmd
 
 
@@ -350,10 +361,10 @@ async def _amain(args) -> int:
             pass
     try:
         await server.start()
-        if args.autopilot:
+        if args.autopilot or args.check is not None:
             ap = subprocess.Popen(
                 _autopilot_cmd(args, home, tmp, server),
-                stdout=None if not args.quiet else subprocess.DEVNULL,
+                stdout=None if not args.quiet or args.check is not None else subprocess.DEVNULL,
                 stderr=None if not args.quiet else subprocess.DEVNULL,
                 process_group=0,
                 preexec_fn=_die_with_parent,
@@ -361,6 +372,9 @@ async def _amain(args) -> int:
         if not args.quiet:
             _print_banner(args, p, sc, group, opts, server)
         sim = asyncio.create_task(server.run())
+        if args.check is not None:  # the check ends itself: its exit status is ours
+            rc = await asyncio.to_thread(ap.wait)
+            server.stop()
         if args.sysid:
             rc = await _fly_sysid(args, p, server, stopping, nav, ap)
             server.stop()
@@ -410,8 +424,10 @@ def _check_args(args) -> None:
     """ConfigError for a combination of options that cannot run."""
     if (args.auto or args.sysid) and not args.autopilot:
         raise ConfigError("--auto and --sysid need --autopilot")
-    if args.auto and args.sysid:
-        raise ConfigError("--auto flies the mission, --sysid the identification manoeuvre: one of them")
+    if sum(bool(x) for x in (args.auto, args.sysid, args.check is not None)) > 1:
+        raise ConfigError("--auto flies the mission, --sysid the identification manoeuvre, --check checks: one of them")
+    if args.check is not None and not args.check > 0:
+        raise ConfigError("--check: expected a positive number of seconds")
     if args.speedup <= 0 or not math.isfinite(args.speedup):
         raise ConfigError("--speedup: expected a positive number")
     if args.wall_clock and args.speedup != 1.0:

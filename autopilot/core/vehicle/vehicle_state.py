@@ -50,6 +50,7 @@ class VehicleState:
         self.armed = False
         self.mode = mode
         self.listener: VehicleListener | None = None
+        self.locked = ""  # why the vehicle may not arm nor turn a thruster at all (a bring-up check runs)
 
     def _event(self, kind: Kind, cause: Cause | None = None, failsafe=None) -> Event:
         return Event(kind, self.armed, self.mode, cause, failsafe)
@@ -86,6 +87,8 @@ class VehicleState:
         """Arm if the checks pass (``force`` skips them); returns (refusal or None, events)."""
         if self.armed:
             return None, []
+        if self.locked:
+            return f"Arm: {self.locked}", []
         why = None if force else self.pre_arm_failure(health)
         if why:
             return f"Arm: {why}", []
