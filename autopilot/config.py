@@ -965,6 +965,13 @@ del P
 
 SPECS: dict[str, ParamSpec] = {s.name: s for s in PARAMS}
 _BY_PATH: dict[str, ParamSpec] = {s.path: s for s in PARAMS}
+
+
+def spec_for(key: str) -> ParamSpec | None:
+    """A parameter by its YAML path ("guidance.lookahead_m") or its MAVLink name ("LOS_DELTA")."""
+    return _BY_PATH.get(key) or SPECS.get(key)
+
+
 assert all(len(s.name) <= 16 for s in PARAMS), "MAVLink param_id is at most 16 characters"
 assert len(SPECS) == len(PARAMS) and len(_BY_PATH) == len(PARAMS)
 

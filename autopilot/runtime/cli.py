@@ -18,7 +18,16 @@ LOG = logging.getLogger("uuv-autopilot")
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="uuv-autopilot", description=__doc__)
-    p.add_argument("--config", metavar="FILE", help="YAML configuration (overrides config/autopilot.yaml)")
+    p.add_argument(
+        "--config",
+        action="append",
+        metavar="FILE",
+        help="YAML configuration over config/autopilot.yaml; repeat it to lay files over each other in order "
+        "(a vehicle's file, then uuv-tune's parameters: a later file wins a value)",
+    )
+    p.add_argument(
+        "--show-config", action="store_true", help="print every value the files set and which file set it, then exit"
+    )
     p.add_argument(
         "--gcs",
         action="append",
@@ -155,9 +164,22 @@ def navigation_line(cfg) -> str:
     return f"  navigation: the onboard estimator on {', '.join(parts)}; depth {depth}; {origin}"
 
 
+def config_sources(cfg, limit: int | None = 6) -> list[str]:
+    """Per file, the values it set (dotted keys; at most ``limit`` named, None: all)."""
+    by: dict[str, list[str]] = {}
+    for key, f in cfg.set_by:
+        by.setdefault(f, []).append(key)
+    out = []
+    for f, keys in by.items():
+        named = keys if limit is None or len(keys) <= limit else keys[:limit] + [f"and {len(keys) - limit} more"]
+        out.append(f"  {f} sets {len(keys)}: {', '.join(named)}")
+    return out
+
+
 def report(cfg, mission_file) -> str:
     lines = [
         f"uuv-autopilot: config {cfg.source}",
+        *(config_sources(cfg) if len({f for _, f in cfg.set_by}) > 1 else []),
         f"  system {cfg.sysid} component {cfg.compid}; GCS links: {', '.join(cfg.gcs)}",
         navigation_line(cfg),
         f"  thrusters: CAN {cfg.can_interface}:{cfg.can_channel}",
@@ -231,6 +253,11 @@ def main(argv: list[str] | None = None) -> int:
     )
     try:
         cfg = make_config(args)
+        if args.show_config:
+            print("\n".join([f"uuv-autopilot: config {cfg.source}", *config_sources(cfg, None)]))
+            for key, f in cfg.set_by:
+                print(f"  {key}: {f}")
+            return 0
         from autopilot.runtime.realtime import use_fifo
         from autopilot.runtime.settings import with_overrides
 

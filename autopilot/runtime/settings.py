@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
-from autopilot.config import PARAMS, ConfigError, Params, load_yaml, params_from_mapping
+from autopilot.config import PARAMS, ConfigError, Params, load_yaml, params_from_mapping, spec_for
 from autopilot.core.geometry.geo import Home
 from autopilot.core.model.hull import Hull
 from autopilot.core.navigation.estimator import EstimatorSettings
@@ -70,6 +70,7 @@ class AppConfig:
     base_dir: Path = field(default=Path("."))
     hull: Hull = field(default_factory=Hull)  # the autopilot's own model: the DSC's terms, the estimator's water model
     depth: DepthSettings = field(default_factory=DepthSettings)
+    set_by: tuple[tuple[str, str], ...] = ()  # (dotted key, the file that set it) of every value not a default
 
 
 # the estimator's current and error model (core.navigation.estimator.EstimatorSettings: m/s, m/s or rad per sqrt s)
@@ -294,17 +295,61 @@ def _user_file(path: str | Path) -> dict:
     return user
 
 
-def load_app_config(path: str | Path | None = None) -> AppConfig:
-    defaults = load_yaml(config_file("autopilot.yaml"))
-    tree, src, base_dir = defaults, str(config_file("autopilot.yaml")), Path.cwd()
-    if path is not None:
-        user = _user_file(path)
-        tree = _merge(defaults, user)
-        src, base_dir = str(path), Path(path).resolve().parent
-    f = convert(tree, AppFile, src)
+def _leaves(tree: dict, prefix: str = "") -> list[str]:
+    """The dotted paths of a tree's values (a mapping is walked, anything else is a leaf)."""
+    out = []
+    for k, v in tree.items():
+        path = f"{prefix}{k}"
+        out += _leaves(v, path + ".") if isinstance(v, dict) and v else [path]
+    return out
+
+
+def read_config_files(paths) -> tuple[dict, dict[str, str]]:
+    """The shipped defaults with each user file merged over them in order (a later file wins a
+    value), and which file set each value that is not a default (dotted path -> file)."""
+    tree = load_yaml(config_file("autopilot.yaml"))
+    by: dict[str, str] = {}
+    for p in paths:
+        user = _user_file(p)
+        params_from_mapping(user.get("params") or {}, Params(), f"{p}: params")  # each file's own parameters named
+        tree = _merge(tree, user)
+        for leaf in _leaves(user):
+            spec = spec_for(leaf.removeprefix("params.")) if leaf.startswith("params.") else None
+            leaf = f"params.{spec.name}" if spec is not None else leaf  # a parameter by its one name
+            for old in [k for k in by if k.startswith(leaf + ".") or leaf.startswith(k + ".")]:
+                del by[old]  # a mapping replaced by a value, or the reverse: the new file's now
+            by[leaf] = str(p)
+    return tree, by
+
+
+def _blame(error: str, by: dict[str, str], default: str) -> str:
+    """``error`` ("KEY: what", from a check of the merged tree) named with the file that set KEY."""
+    where = error.split(": ", 1)[0].split("[", 1)[0]  # mavlink.gcs[0] is mavlink.gcs's
+    files = {f for k, f in by.items() if k == where or k.startswith(where + ".") or where.startswith(k + ".")}
+    return f"{' or '.join(sorted(files)) if files else default}: {error}"
+
+
+def load_app_config(path=None) -> AppConfig:
+    """The configuration from the shipped defaults and ``path``: one file, or several merged in
+    order (a vehicle file's settings, then a tuned parameter file, ...); an error names the file
+    that set the value it is about."""
+    paths = [] if path is None else [path] if isinstance(path, (str, Path)) else list(path)
+    tree, by = read_config_files(paths)
+    src = " + ".join(map(str, paths)) if paths else str(config_file("autopilot.yaml"))
+    base_dir = Path(paths[0]).resolve().parent if paths else Path.cwd()
+    try:
+        f = convert(tree, AppFile, "")
+        params = params_from_mapping(f.params or {}, Params(), "params")
+    except ConfigError as exc:
+        raise ConfigError(_blame(str(exc), by, str(config_file("autopilot.yaml")))) from None
     nav = f.navigation or NavigationSection()
     sensors = _navigation(nav, src)
-    if path is not None and nav.source == "sensors" and sensors.initial_sigma_m == 0 and "origin" not in user:
+    if (
+        paths
+        and nav.source == "sensors"
+        and sensors.initial_sigma_m == 0
+        and not any(k.startswith("origin.") for k in by)
+    ):
         raise ConfigError(
             f"{src}: origin: required with navigation.estimator.initial_sigma_m 0, which says the vehicle starts "
             "exactly there (give origin: {lat: ..., lon: ...}, or a large initial_sigma_m to wait for a GPS fix)"
@@ -337,11 +382,12 @@ def load_app_config(path: str | Path | None = None) -> AppConfig:
         tlog_max_mb=f.logs.tlog_max_mb,
         log_keep=f.logs.keep,
         state_dir=Path(f.state_dir or "state"),
-        params=params_from_mapping(f.params or {}, Params(), f"{src}: params"),
+        params=params,
         source=src,
         base_dir=base_dir,
         hull=_hull(f.vehicle, base_dir, src),
         depth=_depth(nav.depth),
+        set_by=tuple(sorted(by.items())),
     )
 
 

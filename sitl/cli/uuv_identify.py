@@ -35,7 +35,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="vehicle file the fit starts from: its dry mass m and inertia Iz are taken as known, "
         "its thrusters' max_rpm and max_thrust_n give the thrust coefficient (default: mkii)",
     )
-    p.add_argument("--config", metavar="FILE", help="the vehicle's parameter file (MIX_ARM: the thrusters' arm)")
+    p.add_argument(
+        "--config",
+        action="append",
+        metavar="FILE",
+        help="the vehicle's parameters (MIX_ARM: the thrusters' arm): a parameter file or the autopilot's "
+        "configuration, repeatable as uuv-autopilot takes them",
+    )
     p.add_argument(
         "--param", action="append", default=[], metavar="NAME=VALUE", help="one parameter, e.g. MIX_ARM=0.25"
     )

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import yaml
 
-from autopilot.config import CONTROLLERS, GUIDANCE_LAWS, SPECS, ConfigError, Params, load_yaml, params_from_mapping
+from autopilot.config import CONTROLLERS, GUIDANCE_LAWS, SPECS, ConfigError, Params, params_from_mapping
 from autopilot.core.model.hull import Hull
 from autopilot.core.vehicle.record import format_values
 from sitl.cli.options import add_nav_set
@@ -43,7 +43,13 @@ def build_parser() -> argparse.ArgumentParser:
         "--controller", action="append", choices=CONTROLLERS, help="controller to run (repeatable; default: all)"
     )
     p.add_argument("--guidance", choices=GUIDANCE_LAWS, help="guidance law (default: the parameter LOS_LAW, los)")
-    p.add_argument("--config", metavar="FILE", help="YAML parameter overrides (same keys as the autopilot config)")
+    p.add_argument(
+        "--config",
+        action="append",
+        metavar="FILE",
+        help="parameter overrides: a parameter file or the autopilot's configuration (its params:); repeatable, "
+        "a later file wins",
+    )
     p.add_argument(
         "--param",
         action="append",
@@ -128,11 +134,15 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def base_params(args) -> Params:
-    """Params from ``args.config`` (a parameter file, or a config with params:) and ``args.param`` (NAME=VALUE)."""
+    """Params from ``args.config`` (parameter files, or the autopilot's configuration with its
+    ``params:``; several laid over each other in order, as uuv-autopilot takes them) and
+    ``args.param`` (NAME=VALUE)."""
     params = Params()
     if args.config:
-        tree = load_yaml(args.config) or {}
-        params = params_from_mapping(tree.get("params", tree) if isinstance(tree, dict) else tree, params, args.config)
+        from autopilot.runtime.settings import read_config_files
+
+        tree, _ = read_config_files(args.config)
+        params = params_from_mapping(tree.get("params") or {}, params, " + ".join(args.config))
     for item in args.param:
         name, sep, value = item.partition("=")
         name = name.strip().upper()

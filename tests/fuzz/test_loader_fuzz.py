@@ -130,7 +130,7 @@ def test_dbc_loader_fails_cleanly(tmp_path, data):
 
 
 def test_corpus_config_is_refused_with_a_field_name(tmp_path):
-    with pytest.raises(ConfigError, match="mavlink"):
+    with pytest.raises(ConfigError, match=r"config_types\.yaml: (mavlink|origin|can|params)\b"):
         load_app_config(CORPUS / "config_types.yaml")
 
 

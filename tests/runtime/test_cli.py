@@ -193,3 +193,48 @@ def test_a_zero_sigma_start_without_an_origin_is_refused(tmp_path):
     assert load_app_config(f).origin.lat_deg == 59.9
     f.write_text("navigation: {source: sensors, dvl: {host: h}, estimator: {initial_sigma_m: 1000}}\n")
     load_app_config(f)  # waits for a GPS fix: no origin claimed
+
+
+def test_configuration_files_overlay_in_order_and_each_value_names_its_file(tmp_path, capsys):
+    """A vehicle's configuration, then a tuned parameter file (top-level parameter sections, as
+    uuv-tune --out writes them): the later file wins a value, by YAML path or MAVLink name alike;
+    --show-config says which file set each; a bad value is blamed on the file that gave it."""
+    from autopilot.config import ConfigError
+    from autopilot.runtime.settings import load_app_config
+
+    base, tuned, bad = tmp_path / "vehicle.yaml", tmp_path / "tuned.yaml", tmp_path / "bad.yaml"
+    base.write_text("mavlink: {sysid: 3}\nparams: {LOS_DELTA: 5, WP_SPEED: 0.8}\n")
+    tuned.write_text("guidance: {lookahead_m: 7}\nds_adrc: {heading: {b0: 0.02}}\n")
+    bad.write_text("mavlink: {sysid: 300}\n")
+    cfg = load_app_config([base, tuned])
+    assert cfg.sysid == 3 and cfg.params["LOS_DELTA"] == 7 and cfg.params["WP_SPEED"] == 0.8
+    assert cfg.params["ADH_B0"] == 0.02
+    assert dict(cfg.set_by) == {
+        "mavlink.sysid": str(base),
+        "params.LOS_DELTA": str(tuned),
+        "params.WP_SPEED": str(base),
+        "params.ADH_B0": str(tuned),
+    }
+    with pytest.raises(ConfigError, match=r"bad.yaml: mavlink.sysid: 300 is outside"):
+        load_app_config([base, bad])
+    bad.write_text("guidance: {lookahed_m: 7}\n")
+    with pytest.raises(ConfigError, match=r"bad.yaml: params: unknown parameter 'guidance.lookahed_m'"):
+        load_app_config([base, bad])
+    assert main(["--config", str(base), "--config", str(tuned), "--show-config"]) == 0
+    out = capsys.readouterr().out
+    assert f"  params.LOS_DELTA: {tuned}" in out and f"{base} sets 2: mavlink.sysid, params.WP_SPEED" in out
+
+
+def test_the_simulators_take_the_autopilots_configuration_and_overlays(tmp_path):
+    """uuv-sim and uuv-identify --config: the application configuration (its params:, its other
+    sections ignored) and a parameter file over it, as uuv-autopilot reads them."""
+    import argparse
+
+    from sitl.cli.uuv_sim import base_params
+
+    app, tuned = tmp_path / "autopilot.yaml", tmp_path / "tuned.yaml"
+    app.write_text("mavlink: {sysid: 2}\ncan: {interface: socketcan, channel: can0}\nparams: {MIX_ARM: 0.3}\n")
+    tuned.write_text("mixer: {arm_m: 0.25}\n")
+    p = base_params(argparse.Namespace(config=[str(app)], param=[]))
+    assert p["MIX_ARM"] == 0.3
+    assert base_params(argparse.Namespace(config=[str(app), str(tuned)], param=[]))["MIX_ARM"] == 0.25
