@@ -244,6 +244,12 @@ def _navigation(nav: NavigationSection, src: str) -> SensorNavSettings:
             raise ConfigError(f"{where}.ugps.url: {exc}") from None
     if nav.source == "sensors" and dvl is None:
         raise ConfigError(f"{where}.dvl: source 'sensors' needs a DVL (navigation.dvl.host)")
+    seen: dict[str, str] = {}  # one device a link: two readers of one port would each take half its data
+    for key, link in (("gps.link", gps and gps.link), ("usbl.link", usbl and usbl.link)):
+        if link:
+            if link in seen:
+                raise ConfigError(f"{where}.{key}: {link} is navigation.{seen[link]}'s too: one device, one link")
+            seen[link] = key
     # what is given, under SensorNavSettings' and EstimatorSettings' names (in radians); the rest
     # their defaults. The devices' keys are SensorNavSettings' less the prefix (gps.uere_m: gps_uere_m)
     kw = {

@@ -18,7 +18,8 @@ from pathlib import Path
 
 import yaml
 
-from autopilot.config import ConfigError
+from autopilot.config import SPECS, ConfigError
+from autopilot.param_files import to_yaml
 from sitl.bringup.identify import UNKNOWNS, Identification, IdentifyError, Prior, concat, identify, read_control_log
 from sitl.bringup.identify_heave import HeaveFit, fit_heave, heave_rows
 from sitl.cli.uuv_sim import base_params
@@ -54,6 +55,12 @@ def build_parser() -> argparse.ArgumentParser:
         "it cannot tell (still water)",
     )
     p.add_argument("--out", metavar="VEHICLE.yaml", help="write the identified vehicle file here")
+    p.add_argument(
+        "--params-out",
+        metavar="PARAMS.yaml",
+        help="write the parameters found (ADS_B0, ADH_B0, THR_ASTERN, THR_TAU_UP, THR_TAU_DN, and ADZ_B0 with a "
+        "heave segment) as a file to lay over the vehicle's configuration (uuv-autopilot --config A --config THIS)",
+    )
     p.add_argument("--plot", metavar="PNG", help="plot the validation (measured and simulated u, v, r)")
     p.add_argument("--json", metavar="PATH|-", help="write the result as JSON")
     return p
@@ -243,6 +250,24 @@ def plot(ident: Identification, log: dict, path: str) -> None:
     fig.savefig(path, dpi=110)
 
 
+def identified_params(ident, res: dict, heave) -> dict[str, float]:
+    """The autopilot's parameters the identification measured: the observers' input gains, the
+    propellers' astern ratio and the motors' lags (each within its parameter's range)."""
+    clamp = lambda name, v: min(SPECS[name].max, max(SPECS[name].min, float(v)))  # noqa: E731
+    out = {
+        "ADS_B0": clamp("ADS_B0", res["b0_surge"]["value"]),
+        "ADH_B0": clamp("ADH_B0", res["b0_yaw"]["value"]),
+        "THR_ASTERN": clamp("THR_ASTERN", ident.value("astern_ratio")),
+    }
+    if math.isfinite(ident.tau_up_s):
+        out["THR_TAU_UP"] = clamp("THR_TAU_UP", ident.tau_up_s)
+    if math.isfinite(ident.tau_down_s):
+        out["THR_TAU_DN"] = clamp("THR_TAU_DN", ident.tau_down_s)
+    if heave is not None:
+        out["ADZ_B0"] = clamp("ADZ_B0", heave.b0[0])
+    return {k: round(v, 6) for k, v in out.items()}
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
@@ -278,6 +303,16 @@ def main(argv: list[str] | None = None) -> int:
             return 2
         Path(args.out).write_text(text)
         print(f"wrote {args.out} (fly it: uuv-sim --vehicle {args.out}; tune on it: uuv-tune {args.out})")
+    if args.params_out:
+        found = identified_params(ident, res, heave)
+        Path(args.params_out).write_text(
+            to_yaml(
+                found,
+                f"Identified by uuv-identify from {', '.join(res['logs'])}: lay it over the vehicle's\n"
+                f"configuration: uuv-autopilot --config YOURS.yaml --config {Path(args.params_out).name}",
+            )
+        )
+        print(f"wrote {args.params_out} ({', '.join(f'{k} {v:.5g}' for k, v in found.items())})")
     if args.json:
         text = json.dumps(res, indent=1, default=float)
         print(text) if args.json == "-" else Path(args.json).write_text(text)

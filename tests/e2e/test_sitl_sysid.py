@@ -79,6 +79,8 @@ def flown(tmp_path_factory):
             "mkii",
             "--out",
             str(out),
+            "--params-out",
+            str(tmp / "found.yaml"),
             "--json",
             str(tmp / "fit.json"),
         ],
@@ -114,6 +116,14 @@ def test_sysid_through_the_autopilot_identifies_the_unknown_vehicle(flown):
     ):
         assert c[name]["value"] == pytest.approx(truth, rel=rel), name
     assert res["spin_down_s"] == pytest.approx(0.2, rel=0.1)
+    # the parameters found, as a file laid over a vehicle's configuration
+    from autopilot.runtime.settings import load_app_config
+
+    tmp = out.parent
+    (tmp / "mine.yaml").write_text("mavlink: {sysid: 4}\n")
+    cfg = load_app_config([tmp / "mine.yaml", tmp / "found.yaml"])
+    assert cfg.sysid == 4 and cfg.params["THR_ASTERN"] == pytest.approx(0.7, rel=0.05)
+    assert cfg.params["ADH_B0"] == pytest.approx(b_y["value"], rel=1e-4) and cfg.params["THR_TAU_DN"] > 0
     identified = load_vehicle(str(out))  # the file written is a vehicle file the simulators fly
     assert identified.thrusters.astern_ratio == pytest.approx(0.7, rel=0.05)
     assert yaml.safe_load(out.read_text())["identified"]["b0_yaw"]["param"] == "ADH_B0"

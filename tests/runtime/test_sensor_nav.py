@@ -303,3 +303,13 @@ def test_each_configured_sensor_says_what_is_wrong_for_the_prearm_checks():
             await src.close()
 
     asyncio.run(run())
+
+
+def test_one_link_configured_for_two_devices_is_refused_naming_both(tmp_path):
+    f = tmp_path / "c.yaml"
+    f.write_text(
+        "origin: {lat: 59.9, lon: 10.7}\nnavigation:\n  source: sensors\n  dvl: {host: 192.168.194.95}\n"
+        "  gps: {link: 'udp:0.0.0.0:10120'}\n  usbl: {link: 'udp:0.0.0.0:10120'}\n"
+    )
+    with pytest.raises(ConfigError, match=r"c.yaml: navigation.usbl.link: udp:0.0.0.0:10120 is navigation.gps.link's"):
+        load_app_config(f)
