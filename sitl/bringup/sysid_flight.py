@@ -35,11 +35,13 @@ class SysidFlight:
     max_speed_ms: float  # over ground
     health: HealthFigures
     complete: bool
+    left_radius: bool = False  # ended beyond SID_RADIUS, as SYSID mode ends it
 
     def summary(self) -> str:
         h = self.health
+        why = " (ended beyond SID_RADIUS, as the vehicle ends it)" if self.left_radius else ""
         return (
-            f"manoeuvre {'complete' if self.complete else 'NOT complete'}: {self.log['t'][-1]:.0f} s, "
+            f"manoeuvre {'complete' if self.complete else 'NOT complete'}{why}: {self.log['t'][-1]:.0f} s, "
             f"at most {self.max_distance_m:.0f} m from its start, {self.max_speed_ms:.2f} m/s; thrusters "
             f"{h.reversals_per_min[0]:.1f} / {h.reversals_per_min[1]:.1f} hard reversals per minute "
             f"(port / stbd, the PRBS's own switching included), {100 * h.saturation_fraction:.1f} % of steps at a limit"
@@ -67,8 +69,12 @@ def fly_sysid(
     s = _initial_state(scenario, cur_n, cur_e)
     run = SysidRun(pilot, p, _nav(0.0, s, cur_n, cur_e), 0.0)  # SYSID mode's own run of the manoeuvre
     done = [False]  # the manoeuvre's last excitation said it is over
+    left = [False]  # it went beyond SID_RADIUS (by the nav the pilot has, as the mode judges it)
 
     def step(got, t):
+        if run.outside(got):
+            left[0] = True
+            raise _Ended
         ex = run.excitation(t, float(got.psi_rad))
         done[0] = ex.done
         out = pilot.excite(got, t, ex)
@@ -96,8 +102,24 @@ def fly_sysid(
         sat[i] = bool(mix.saturated)
 
     long_enough = replace(scenario, max_time_s=TOTAL_S + 1.0)
-    i = _fly(pilot, hull, bank, long_enough, s, env.current_ne, sensor, arm, keep, None, step=step)
+    i = [0]
+
+    def counted(i_, *rest):
+        i[0] = i_ + 1
+        keep(i_, *rest)
+
+    try:
+        _fly(pilot, hull, bank, long_enough, s, env.current_ne, sensor, arm, counted, None, step=step)
+    except _Ended:
+        pass
+    i = i[0]
     log = {c: v[:i] for c, v in cols.items()}
     dist = np.hypot(*(true_xy[:i] - true_xy[0]).T)
     health = ThrusterHealth.from_series(thrust[:i], p["THR_MAX_N"], h, sat[:i])
-    return SysidFlight(log, float(dist.max()), float(np.hypot(log["u"], log["v"]).max()), health, done[0])
+    return SysidFlight(
+        log, float(dist.max()), float(np.hypot(log["u"], log["v"]).max()), health, done[0] and not left[0], left[0]
+    )
+
+
+class _Ended(Exception):
+    """The manoeuvre ended early (beyond SID_RADIUS): the flight stops at that tick."""

@@ -171,3 +171,16 @@ def test_the_manoeuvre_series_takes_velocity_at_its_measurement_time():
     s = manoeuvre_series(log)[0]
     inside = (t > 0.3) & (t <= meas[-1])  # beyond the last sample nothing is known: held
     assert np.allclose(s.u[inside], true_u(t[inside]), atol=1e-9)  # linear in time: interpolation is exact
+
+
+def test_in_process_the_manoeuvre_ends_beyond_sid_radius_as_the_vehicle_ends_it():
+    """SYSID mode ends the manoeuvre once the vehicle is farther than SID_RADIUS from where it
+    began (core.vehicle.modes.SysidRun.outside); the in-process flight is the same run and stops
+    there too, not 30 % beyond it."""
+    from sitl.bringup.sysid_flight import fly_sysid
+
+    f = fly_sysid(load_scenario("calm"), Params().replace(SID_RADIUS=100.0))
+    assert f.left_radius and not f.complete and "beyond SID_RADIUS" in f.summary()
+    assert 99.0 <= f.max_distance_m <= 100.0 + 0.05  # one tick past the line at 1.5 m/s
+    whole = fly_sysid(load_scenario("calm"), Params())
+    assert whole.complete and not whole.left_radius and whole.max_distance_m < 300.0

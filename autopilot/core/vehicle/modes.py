@@ -393,6 +393,11 @@ class SysidRun:
         """This tick's excitation (core.guidance.sysid.Excitation)."""
         return self.manoeuvre.step(now, psi_rad, self._tau_u)
 
+    def outside(self, nav) -> bool:
+        """Farther than SID_RADIUS from where it began: the manoeuvre ends (on the vehicle and in process)."""
+        x0, y0 = self.origin
+        return math.hypot(float(nav.x_m) - x0, float(nav.y_m) - y0) > self.manoeuvre.s.radius_m
+
     def flown(self, out) -> None:
         """The pilot's step (core.pilot.PilotOutput) that flew it."""
         self._tau_u = float(out.mix.tau_u_n)
@@ -442,8 +447,7 @@ class SysidMode(VehicleMode):
             out.events += b.vehicle.fall_back(Mode.HOLD, failsafe=min(b.failsafes.active, key=lambda f: f.value))
             return
         nav = inp.nav
-        x0, y0 = run.origin
-        if math.hypot(float(nav.x_m) - x0, float(nav.y_m) - y0) > run.manoeuvre.s.radius_m:
+        if run.outside(nav):
             out.events += b.vehicle.fall_back(Mode.HOLD, Cause.SYSID_RADIUS)
             return
         ex = self.excitation = run.excitation(inp.now, float(nav.psi_rad))
