@@ -59,7 +59,7 @@ LOG = logging.getLogger(__name__)
 DVL_PEER = (-1, 0)  # the DVL's clock, among the nav link's (system, component) keys
 
 
-SILENT_S = {"dvl": 2.0, "gps": 3.0, "usbl": 10.0, "ugps": 3.0}  # a device silent this long is not healthy (s)
+SILENT_S = {"dvl": 2.0, "usbl": 10.0, "ugps": 3.0}  # a device silent this long is not healthy (s); a GPS: never heard
 
 
 def _silence(heard: float | None, now: float, limit_s: float, what: str) -> str:
@@ -208,10 +208,12 @@ class SensorNavSource:
             out.append(DeviceStatus("DVL", Check.DVL, not why, why))
         for key, link, name in (("gps", self.gps, "GPS 1"), ("usbl", self.usbl, "USBL")):
             if link is not None:
+                # a GPS heard once and silent since is under water, as expected: its link is what can fail
+                limit = SILENT_S.get(key, math.inf)
                 why = (
                     f"{link.last_error}"
                     if link.last_error
-                    else _silence(self.heard.get(key), now, SILENT_S[key], f"no NMEA position from {link.url}")
+                    else _silence(self.heard.get(key), now, limit, f"no NMEA position from {link.url}")
                 )
                 out.append(DeviceStatus(name, Check.GPS if key == "gps" else Check.ACOUSTIC, not why, why))
         if self.ugps is not None:
