@@ -782,6 +782,26 @@ PARAMS: tuple[ParamSpec, ...] = (
         "The zigzag's heading switch angle either side of its start (the classic 10/10)",
     ),
     P(
+        "SID_B0_SCALE",
+        "sysid.b0_scale",
+        2.0,
+        1.0,
+        10.0,
+        "",
+        "The manoeuvre's closed loops (its heading and speed holds) use b0 this many times ADH_B0 and ADS_B0: on a "
+        "hull not identified yet a b0 above the true one only slows them, one below it makes them chatter",
+    ),
+    P(
+        "SID_REV_MAX",
+        "sysid.max_reversals_per_min",
+        30.0,
+        0.0,
+        600.0,
+        "1/min",
+        "SYSID ends in HOLD when either thruster reverses hard more often than this over the last 30 s (its PRBS "
+        "asks for under 15 a minute; 0: never)",
+    ),
+    P(
         "SID_RADIUS",
         "sysid.radius_m",
         300.0,

@@ -519,6 +519,13 @@
         <field name="Range">2 45</field>
         <field name="Units">deg</field>
       </param>
+      <param humanName="The manoeuvre's closed loops" name="SID_B0_SCALE" documentation="The manoeuvre's closed loops (its heading and speed holds) use b0 this many times ADH_B0 and ADS_B0: on a hull not identified yet a b0 above the true one only slows them, one below it makes them chatter. YAML: sysid.b0_scale." user="Standard">
+        <field name="Range">1 10</field>
+      </param>
+      <param humanName="SYSID ends in HOLD when either thruster reverses hard more often than this over the last 30 s" name="SID_REV_MAX" documentation="SYSID ends in HOLD when either thruster reverses hard more often than this over the last 30 s (its PRBS asks for under 15 a minute; 0: never). YAML: sysid.max_reversals_per_min." user="Standard">
+        <field name="Range">0 600</field>
+        <field name="Units">1/min</field>
+      </param>
       <param humanName="SYSID ends in HOLD when the vehicle is farther than this from where the manoeuvre began" name="SID_RADIUS" documentation="SYSID ends in HOLD when the vehicle is farther than this from where the manoeuvre began (it drifts with the water: 0.5 m/s of current is 180 m in its 6 minutes). YAML: sysid.radius_m." user="Standard">
         <field name="Range">10 10000</field>
         <field name="Units">m</field>

@@ -17,6 +17,7 @@ from autopilot.config import Params
 from autopilot.core.guidance.sysid import TOTAL_S
 from autopilot.core.model.hull import Hull
 from autopilot.core.pilot import CONTROL_STEP_S, Pilot
+from autopilot.core.vehicle.events import Cause
 from autopilot.core.vehicle.modes import SysidRun
 from autopilot.core.vehicle.record import COLUMNS, tick_record
 from autopilot.core.vehicle.thruster_health import HealthFigures, ThrusterHealth
@@ -35,11 +36,15 @@ class SysidFlight:
     max_speed_ms: float  # over ground
     health: HealthFigures
     complete: bool
-    left_radius: bool = False  # ended beyond SID_RADIUS, as SYSID mode ends it
+    stopped: Cause | None = None  # why it ended early, as SYSID mode ends it (beyond SID_RADIUS, SID_REV_MAX)
+
+    @property
+    def left_radius(self) -> bool:
+        return self.stopped is Cause.SYSID_RADIUS
 
     def summary(self) -> str:
         h = self.health
-        why = " (ended beyond SID_RADIUS, as the vehicle ends it)" if self.left_radius else ""
+        why = f" ({self.stopped.value}, as the vehicle ends it)" if self.stopped is not None else ""
         return (
             f"manoeuvre {'complete' if self.complete else 'NOT complete'}{why}: {self.log['t'][-1]:.0f} s, "
             f"at most {self.max_distance_m:.0f} m from its start, {self.max_speed_ms:.2f} m/s; thrusters "
@@ -69,16 +74,16 @@ def fly_sysid(
     s = _initial_state(scenario, cur_n, cur_e)
     run = SysidRun(pilot, p, _nav(0.0, s, cur_n, cur_e), 0.0)  # SYSID mode's own run of the manoeuvre
     done = [False]  # the manoeuvre's last excitation said it is over
-    left = [False]  # it went beyond SID_RADIUS (by the nav the pilot has, as the mode judges it)
+    stopped: list[Cause | None] = [None]  # why SYSID mode would end it early (by the nav the pilot has)
 
     def step(got, t):
-        if run.outside(got):
-            left[0] = True
+        stopped[0] = run.stop_cause(got)
+        if stopped[0] is not None:
             raise _Ended
         ex = run.excitation(t, float(got.psi_rad))
         done[0] = ex.done
         out = pilot.excite(got, t, ex)
-        run.flown(out)
+        run.flown(out, t)
         return out
 
     n_max = int(math.ceil((TOTAL_S + 1.0) / h)) + 1
@@ -116,8 +121,14 @@ def fly_sysid(
     log = {c: v[:i] for c, v in cols.items()}
     dist = np.hypot(*(true_xy[:i] - true_xy[0]).T)
     health = ThrusterHealth.from_series(thrust[:i], p["THR_MAX_N"], h, sat[:i])
+    run.finish()
     return SysidFlight(
-        log, float(dist.max()), float(np.hypot(log["u"], log["v"]).max()), health, done[0] and not left[0], left[0]
+        log,
+        float(dist.max()),
+        float(np.hypot(log["u"], log["v"]).max()),
+        health,
+        done[0] and not stopped[0],
+        stopped[0],
     )
 
 

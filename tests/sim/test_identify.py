@@ -180,7 +180,42 @@ def test_in_process_the_manoeuvre_ends_beyond_sid_radius_as_the_vehicle_ends_it(
     from sitl.bringup.sysid_flight import fly_sysid
 
     f = fly_sysid(load_scenario("calm"), Params().replace(SID_RADIUS=100.0))
-    assert f.left_radius and not f.complete and "beyond SID_RADIUS" in f.summary()
+    assert f.left_radius and not f.complete and "left SID_RADIUS" in f.summary()
     assert 99.0 <= f.max_distance_m <= 100.0 + 0.05  # one tick past the line at 1.5 m/s
     whole = fly_sysid(load_scenario("calm"), Params())
     assert whole.complete and not whole.left_radius and whole.max_distance_m < 300.0
+
+
+def _untuned_hull():
+    """A hull the MkII's gains do not know: 54 kg, Iz 6.4, yaw added inertia and damping a quarter
+    of the MkII's: its true yaw b is 2x ADH_B0 (a b0 below the true one makes the loop chatter)."""
+    import yaml
+
+    from autopilot.resources import config_file
+    from sitl.scenarios.vehicle import vehicle_from_mapping
+
+    v = yaml.safe_load(config_file("vehicle", "mkii.yaml").read_text())
+    v["hull"].update(m=54.0, Iz=6.4, N_rdot=-2.0, N_r=1.0, N_rr=3.0)
+    return vehicle_from_mapping(v, "untuned")
+
+
+def test_on_an_untuned_hull_the_manoeuvre_holds_gently_or_stops_saying_why():
+    """The closed-loop segments' b0 x SID_B0_SCALE (2): SETTLE and the surge steps with at most 6
+    hard reversals a minute (with the MkII's b0 as they are, 102 and 106); with SID_B0_SCALE 1 the
+    thrusters reverse beyond SID_REV_MAX and the manoeuvre stops, as SYSID mode stops it, saying so."""
+    from autopilot.core.guidance.sysid import Segment
+    from autopilot.core.vehicle.events import Cause
+    from autopilot.core.vehicle.thruster_health import ThrusterHealth
+    from sitl.plant.sensors import nav_conditions
+
+    sc = _untuned_hull().fly_in(load_scenario("paper-current"))
+    f = fly_sysid(sc, Params(), nav=nav_conditions("dvl"))
+    assert f.complete and f.stopped is None
+    seg, log = f.log["sysid"], f.log
+    for s in (Segment.SETTLE, Segment.SURGE):
+        m = seg == int(s)
+        h = ThrusterHealth.from_series(np.c_[log["thrust_port"][m], log["thrust_stbd"][m]], 80.0, 0.02)
+        assert max(h.reversals_per_min) <= 6.0, (s.name, h.reversals_per_min)
+    raw = fly_sysid(sc, Params().replace(SID_B0_SCALE=1.0), nav=nav_conditions("dvl"))
+    assert raw.stopped is Cause.SYSID_THRUSTERS and not raw.complete
+    assert raw.log["t"][-1] < 60.0 and "SID_REV_MAX" in raw.summary()

@@ -51,6 +51,7 @@ class Cause(Enum):
     HOME_REACHED = "home reached"
     SYSID_COMPLETE = "identification manoeuvre complete"
     SYSID_RADIUS = "identification manoeuvre left SID_RADIUS"
+    SYSID_THRUSTERS = "identification manoeuvre stopped: the thrusters reversed more often than SID_REV_MAX"
 
 
 @dataclass(frozen=True)

@@ -18,10 +18,12 @@ the documentation (:func:`mode_table`) read.
 from __future__ import annotations
 
 import math
+from collections import deque
 from enum import Enum, IntEnum
 
 from autopilot.core.guidance.sysid import Manoeuvre, SysidSettings
 from autopilot.core.vehicle.events import Cause, Event, Kind
+from autopilot.core.vehicle.thruster_health import ThrusterHealth
 
 
 class Mode(IntEnum):
@@ -382,12 +384,21 @@ class SysidRun:
     (sitl.bringup.sysid_flight): begun at a nav sample, each tick's excitation given the surge
     force the thrusters were given the tick before (the observers' input)."""
 
+    WINDOW_S = 30.0  # SID_REV_MAX's window
+
     def __init__(self, pilot, params, nav, now: float, heave: bool = False):
-        """``heave``: a depth is measured, so the heave segments are flown too."""
+        """``heave``: a depth is measured, so the heave segments are flown too. The pilot's
+        controllers take b0 x SID_B0_SCALE for the manoeuvre (``finish`` gives it ``params`` back)."""
         self.manoeuvre = Manoeuvre(SysidSettings.from_params(params), now, float(nav.psi_rad), heave)
         self.origin = (float(nav.x_m), float(nav.y_m))  # where it began (m N, E)
         self._tau_u = 0.0  # the surge force given on the tick before (N)
+        self.pilot, self.params = pilot, params
+        k = params["SID_B0_SCALE"]
+        pilot.set_params(params.replace(ADH_B0=k * params["ADH_B0"], ADS_B0=k * params["ADS_B0"]))
         pilot.start_excite(nav)
+        self.health = ThrusterHealth(params["THR_MAX_N"], pilot.h)
+        self._reversals: deque[tuple[float, int]] = deque()  # (t, the more reversing thruster's count)
+        self.max_per_min = params["SID_REV_MAX"]
 
     def excitation(self, now: float, psi_rad: float):
         """This tick's excitation (core.guidance.sysid.Excitation)."""
@@ -398,17 +409,39 @@ class SysidRun:
         x0, y0 = self.origin
         return math.hypot(float(nav.x_m) - x0, float(nav.y_m) - y0) > self.manoeuvre.s.radius_m
 
-    def flown(self, out) -> None:
-        """The pilot's step (core.pilot.PilotOutput) that flew it."""
+    def flown(self, out, now: float) -> None:
+        """The pilot's step (core.pilot.PilotOutput) that flew it, at ``now``."""
         self._tau_u = float(out.mix.tau_u_n)
+        self.health.update(out.mix.thrust_port_n, out.mix.thrust_stbd_n)
+        self._reversals.append((now, int(max(self.health.reversals))))
+        while self._reversals[0][0] < now - self.WINDOW_S:
+            self._reversals.popleft()
+
+    def reversals_per_min(self) -> float:
+        """Hard reversals a minute of the more reversing thruster over the last WINDOW_S."""
+        (t0, n0), (t1, n1) = self._reversals[0], self._reversals[-1]
+        return (n1 - n0) * 60.0 / self.WINDOW_S if t1 - t0 >= self.WINDOW_S - 1.0 else 0.0
+
+    def stop_cause(self, nav) -> Cause | None:
+        """Why the manoeuvre must end now (None: it goes on): beyond SID_RADIUS, or the thrusters
+        reversing more than SID_REV_MAX a minute. The same on the vehicle and in process."""
+        if self.outside(nav):
+            return Cause.SYSID_RADIUS
+        if self.max_per_min > 0 and self._reversals and self.reversals_per_min() > self.max_per_min:
+            return Cause.SYSID_THRUSTERS
+        return None
+
+    def finish(self) -> None:
+        """The pilot gets its own parameters back."""
+        self.pilot.set_params(self.params)
 
 
 class SysidMode(VehicleMode):
     number = Mode.SYSID
     summary = (
         "fly the identification manoeuvre where the vehicle is (core.guidance.sysid: surge steps, yaw PRBS at two "
-        "speeds, a 10/10 zigzag, a spin; 6 min) for uuv-identify, then HOLD; any failsafe in force, or "
-        "leaving SID_RADIUS, ends it in HOLD"
+        "speeds, a 10/10 zigzag, a spin; 6 min; its holds at b0 x SID_B0_SCALE) for uuv-identify, then HOLD; any "
+        "failsafe in force, leaving SID_RADIUS, or a thruster reversing beyond SID_REV_MAX ends it in HOLD"
     )
     requires_position = True
     auto = True
@@ -439,6 +472,9 @@ class SysidMode(VehicleMode):
 
     def end(self, complete: bool = False) -> None:
         self.excitation = None
+        if self.run is not None:
+            self.run.finish()
+            self.run = None
         super().end(complete)
 
     def follow(self, inp, out) -> None:
@@ -447,8 +483,9 @@ class SysidMode(VehicleMode):
             out.events += b.vehicle.fall_back(Mode.HOLD, failsafe=min(b.failsafes.active, key=lambda f: f.value))
             return
         nav = inp.nav
-        if run.outside(nav):
-            out.events += b.vehicle.fall_back(Mode.HOLD, Cause.SYSID_RADIUS)
+        cause = run.stop_cause(nav)
+        if cause is not None:
+            out.events += b.vehicle.fall_back(Mode.HOLD, cause)
             return
         ex = self.excitation = run.excitation(inp.now, float(nav.psi_rad))
         if ex.done:
@@ -456,7 +493,7 @@ class SysidMode(VehicleMode):
             out.events += b.vehicle.fall_back(Mode.HOLD, Cause.SYSID_COMPLETE)
             return
         p = b.step_pilot(inp, out, ex)
-        run.flown(p)
+        run.flown(p, inp.now)
         if p.active:
             out.command(p)
 
