@@ -147,6 +147,8 @@ def tune_campaign(
         nav=nav,
         vehicle=vehicle_file,
         points=tuple(tuple(sorted(p.items())) for p in pts),
+        # the vehicle's own parameters under every candidate (its MIX_ARM, THR_MAX_N, ...)
+        params={} if base is None else {k: base[k] for k in base if base[k] != Params()[k]},
     )
 
 

@@ -7,7 +7,8 @@ import yaml
 from autopilot.config import Params, params_from_mapping
 from autopilot.core.control.eso import heading_gains, surge_gains
 from autopilot.param_files import to_mavproxy, to_qgc, to_yaml
-from sitl.bringup.tune import candidates, choose, hull_sd, model_params
+from sitl.bringup.tune import candidates, choose, hull_sd, model_params, tune_campaign
+from sitl.plant.sensors import load_nav
 from sitl.scenarios.vehicle import load_vehicle, vehicle_from_mapping
 
 P = Params()
@@ -91,3 +92,21 @@ def test_the_choice_is_the_best_candidate_that_keeps_the_thrusters_healthy():
     none = choose([row(0.05, 2.0), row(0.01, 9.0), row(0.02, 5.0)])
     assert not none.feasible and none.index == 2  # the fewest reversals; the defaults never "win"
     assert choose([row(0.05, 2.0), row(0.01, 1.0, complete=0.9), row(0.02, 1.0)]).index == 2
+
+
+def test_the_vehicles_own_parameters_run_under_every_candidate(tmp_path):
+    """uuv-tune --config: the vehicle's parameters (its arm, its thrust) are every run's, each
+    candidate's gains over them; the MkII's defaults leave nothing to carry."""
+    import argparse
+
+    from sitl.cli.uuv_sim import base_params
+    from sitl.sim.campaign import Chunk, run_chunk
+
+    mine = tmp_path / "mine.yaml"
+    mine.write_text("mavlink: {sysid: 2}\nparams: {MIX_ARM: 0.3}\n")
+    base = base_params(argparse.Namespace(config=[str(mine)], param=[]))
+    pod, ideal = load_vehicle("survey-pod"), load_nav("ideal")
+    camp = tune_campaign("survey-pod", pod, "paper-disturbance", ideal, 12, 1, base)
+    assert camp.params == {"MIX_ARM": 0.3}
+    assert tune_campaign("survey-pod", pod, "paper-disturbance", ideal, 12).params == {}
+    assert run_chunk(camp, Chunk("paper-disturbance", "ds-adrc", 1, 0, 1))["complete"].all()
