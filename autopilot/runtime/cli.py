@@ -16,6 +16,14 @@ from autopilot.core.mission.files import MissionFileError
 LOG = logging.getLogger("uuv-autopilot")
 
 
+CHECK_S = 10.0  # --check's default listening time (s)
+
+
+def add_check_option(p: argparse.ArgumentParser, help: str) -> None:
+    """--check [SECONDS]: the bring-up check (runtime.bringup), here or through uuv-sitl."""
+    p.add_argument("--check", nargs="?", const=CHECK_S, type=float, metavar="SECONDS", help=help)
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="uuv-autopilot", description=__doc__)
     p.add_argument(
@@ -42,13 +50,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="python-can bus, e.g. socketcan:can0, virtual:test, udp_multicast:239.74.163.2",
     )
     p.add_argument("--mission", metavar="FILE", help="load this mission (.plan or .waypoints) at start-up")
-    p.add_argument(
-        "--check",
-        nargs="?",
-        const=10.0,
-        type=float,
-        metavar="SECONDS",
-        help="bring-up check: open every configured device, listen SECONDS (default 10) without arming or "
+    add_check_option(
+        p,
+        "bring-up check: open every configured device, listen SECONDS (default 10) without arming or "
         "thrust, print what arrived with a verdict and a fix for each, exit 1 if the vehicle would refuse to arm",
     )
     p.add_argument("--signing-key", metavar="KEY|FILE", help="MAVLink 2 signing key: 64 hex characters or a file")

@@ -22,6 +22,7 @@ from autopilot.config import SPECS, ConfigError
 from autopilot.param_files import to_yaml
 from sitl.bringup.identify import UNKNOWNS, Identification, IdentifyError, Prior, concat, identify, read_control_log
 from sitl.bringup.identify_heave import HeaveFit, fit_heave, heave_rows
+from sitl.cli.options import add_params
 from sitl.cli.uuv_sim import base_params
 from sitl.scenarios.vehicle import Vehicle, heave_mapping, hull_mapping, load_vehicle, thruster_mapping
 
@@ -36,16 +37,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="vehicle file the fit starts from: its dry mass m and inertia Iz are taken as known, "
         "its thrusters' max_rpm and max_thrust_n give the thrust coefficient (default: mkii)",
     )
-    p.add_argument(
-        "--config",
-        action="append",
-        metavar="FILE",
-        help="the vehicle's parameters (MIX_ARM: the thrusters' arm): a parameter file or the autopilot's "
-        "configuration, repeatable as uuv-autopilot takes them",
-    )
-    p.add_argument(
-        "--param", action="append", default=[], metavar="NAME=VALUE", help="one parameter, e.g. MIX_ARM=0.25"
-    )
+    add_params(p, "the vehicle's parameters (MIX_ARM: the thrusters' arm)")
     p.add_argument(
         "--current-term",
         choices=("auto", "paper", "textbook"),

@@ -17,7 +17,7 @@ import yaml
 from autopilot.config import CONTROLLERS, GUIDANCE_LAWS, SPECS, ConfigError, Params, params_from_mapping
 from autopilot.core.model.hull import Hull
 from autopilot.core.vehicle.record import format_values
-from sitl.cli.options import add_nav_set
+from sitl.cli.options import add_nav_set, add_params
 from sitl.plant.sensors import PRESETS, load_nav, with_overrides
 from sitl.scenarios.scenario import load_scenario, scenario_names
 from sitl.scenarios.vehicle import load_vehicle
@@ -43,20 +43,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--controller", action="append", choices=CONTROLLERS, help="controller to run (repeatable; default: all)"
     )
     p.add_argument("--guidance", choices=GUIDANCE_LAWS, help="guidance law (default: the parameter LOS_LAW, los)")
-    p.add_argument(
-        "--config",
-        action="append",
-        metavar="FILE",
-        help="parameter overrides: a parameter file or the autopilot's configuration (its params:); repeatable, "
-        "a later file wins",
-    )
-    p.add_argument(
-        "--param",
-        action="append",
-        default=[],
-        metavar="NAME=VALUE",
-        help="one parameter override by MAVLink name, e.g. LOS_DELTA=6 (repeatable)",
-    )
+    add_params(p, "parameter overrides")
     p.add_argument(
         "--vehicle",
         metavar="NAME|FILE",

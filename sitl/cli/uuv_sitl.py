@@ -28,6 +28,7 @@ from pathlib import Path
 from autopilot.config import ConfigError
 from autopilot.core.geometry.geo import DEFAULT_HOME, Home
 from autopilot.core.mission.files import MissionFileError
+from autopilot.runtime.cli import add_check_option
 from autopilot.runtime.storage import load_mission_file
 from sitl.cli.options import add_nav_set
 from sitl.devices.clocks import SHARED, SensorClocks
@@ -71,13 +72,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--mission", metavar="FILE", help="mission for the autopilot (.plan or .waypoints)")
     p.add_argument("--gcs", action="append", metavar="URL", help="extra GCS link for the autopilot (repeatable)")
     p.add_argument("--signing-key", metavar="KEY|FILE", help="passed to the autopilot")
-    p.add_argument(
-        "--check",
-        nargs="?",
-        const=10.0,
-        type=float,
-        metavar="SECONDS",
-        help="run the autopilot's bring-up check (uuv-autopilot --check) against this simulator and its "
+    add_check_option(
+        p,
+        "run the autopilot's bring-up check (uuv-autopilot --check) against this simulator and its "
         "faults instead of a mission; print its table; exit with its status",
     )
     p.add_argument(

@@ -19,6 +19,7 @@ from autopilot.config import ConfigError, Params
 from autopilot.param_files import to_mavproxy, to_qgc, to_yaml
 from sitl.bringup.tune import REVERSALS_MAX, SATURATION_MAX, choose, tune_campaign
 from sitl.bringup.tune_depth import tune_depth
+from sitl.cli.options import add_params
 from sitl.cli.uuv_sim import base_params
 from sitl.plant.sensors import PRESETS, load_nav
 from sitl.scenarios.vehicle import load_vehicle
@@ -47,16 +48,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--workers", type=int, default=2, metavar="K", help="local processes (default 2)")
     p.add_argument("--seed", type=int, default=1)
-    p.add_argument(
-        "--config",
-        action="append",
-        metavar="FILE",
-        help="the vehicle's parameters the candidates start from (MIX_ARM, THR_MAX_N, ...): a parameter file or "
-        "the autopilot's configuration, repeatable as uuv-autopilot takes them (default: the MkII's)",
-    )
-    p.add_argument(
-        "--param", action="append", default=[], metavar="NAME=VALUE", help="one parameter over those (repeatable)"
-    )
+    add_params(p, "the vehicle's parameters the candidates start from (MIX_ARM, THR_MAX_N, ...; default the MkII's)")
     p.add_argument("--campaign-dir", metavar="DIR", help="keep the campaign here (default: a temporary directory)")
     p.add_argument("--out", metavar="PARAMS.yaml", help="write the chosen parameters as YAML (uuv-autopilot --config)")
     p.add_argument("--mavproxy", metavar="FILE.parm", help="... as a MAVProxy param file (param load FILE)")
