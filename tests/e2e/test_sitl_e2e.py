@@ -175,13 +175,17 @@ def fly_paper_mission(tmp_path, instance, *extra):
         arm_and_start(conn)
         reached, xt, texts = set(), [], []
         start = None
-        end = time.monotonic() + 120
+        # no wall-clock budget for the mission itself (a busy machine runs the lockstep slower, not
+        # differently): it fails when the vehicle's own clock stops for 60 s, or after 15 minutes
+        end, stalled, boot_ms = time.monotonic() + 900, time.monotonic() + 60, -1
         done = False
-        while time.monotonic() < end and not done:
+        while time.monotonic() < min(end, stalled) and not done:
             msg = conn.recv_match(blocking=True, timeout=1.0)
             if msg is None or msg.get_srcSystem() != 1:
                 continue
             kind = msg.get_type()
+            if getattr(msg, "time_boot_ms", -1) > boot_ms:
+                boot_ms, stalled = msg.time_boot_ms, time.monotonic() + 60
             if kind == "MISSION_ITEM_REACHED":
                 reached.add(msg.seq)
             elif kind == "STATUSTEXT":
@@ -193,7 +197,7 @@ def fly_paper_mission(tmp_path, instance, *extra):
                     start, path = p, PlannedPath(legs, p, Params())
                 xt.append(path.cross_track(min(len(reached), len(legs) - 1), p))
             conn.mav.heartbeat_send(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0) if kind == "HEARTBEAT" else None
-        assert done, f"no 'mission complete'; statustexts: {texts[-8:]}"
+        assert done, f"no 'mission complete' (the vehicle at {boot_ms / 1e3:.0f} s); statustexts: {texts[-8:]}"
         assert reached == set(legs.item_seq)  # every waypoint, by its mission item number
         conn.close()
     finally:
