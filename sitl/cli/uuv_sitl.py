@@ -3,10 +3,10 @@
   uuv-sitl [--scenario NAME|FILE] [--speedup X] [--instance N] [--autopilot [--auto]] ...
 
 Instance N offsets every port like ArduPilot's -I: CAN bus udp_multicast 239.74.163.2 port
-43113+N (hop_limit 0: never leaves the host), nav (ODOMETRY) udp 14660+10N,
-with --sensors the DVL A50 tcp 16171+10N and the GPS
-(NMEA) udp 10110+10N, and with
---autopilot the autopilot's GCS links tcpin:127.0.0.1:5760+10N and udpout:127.0.0.1:14550+10N.
+43113+N (hop_limit 0: never leaves the host), nav (ODOMETRY) udp 14665+10N (not 14660+10N: that
+is instance N+11's GCS port, whose ATTITUDE would be taken for the AHRS), with --sensors the DVL
+A50 tcp 16171+10N and the GPS (NMEA) udp 10110+10N, and with --autopilot the autopilot's GCS
+links tcpin:127.0.0.1:5760+10N and udpout:127.0.0.1:14550+10N.
 """
 
 from __future__ import annotations
@@ -203,7 +203,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def ports(instance: int) -> dict:
-    return {"tcp": 5760 + 10 * instance, "udp": 14550 + 10 * instance, "nav": 14660 + 10 * instance}
+    """The autopilot's links for instance N: ArduPilot's GCS ports (TCP 5760+10N, UDP 14550+10N) and the
+    nav link's UDP port, ending in 5 so that it is no instance's GCS port."""
+    return {"tcp": 5760 + 10 * instance, "udp": 14550 + 10 * instance, "nav": 14665 + 10 * instance}
 
 
 def _scenario(args):

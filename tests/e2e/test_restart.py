@@ -10,6 +10,7 @@ import time
 
 from test_sitl_e2e import PLAN, CanSniffer, M, arm_and_start, connect
 
+from sitl.cli.uuv_sitl import ports
 from sitl.devices.server import LOCKSTEP_PATIENCE_S
 
 INSTANCE = 14
@@ -30,9 +31,9 @@ def autopilot(tmp):
             str(cfg),
             "--sim-clock",
             "--nav",
-            f"udpin:127.0.0.1:{14660 + 10 * INSTANCE}",
+            f"udpin:127.0.0.1:{ports(INSTANCE)['nav']}",
             "--gcs",
-            f"tcpin:127.0.0.1:{5760 + 10 * INSTANCE}",
+            f"tcpin:127.0.0.1:{ports(INSTANCE)['tcp']}",
             "--state-dir",
             str(tmp / "state"),
             "--log-dir",
@@ -79,9 +80,9 @@ def test_sigkill_and_restart(tmp_path):
                 str(cfg),
                 "--sim-clock",
                 "--nav",
-                f"udpin:127.0.0.1:{14660 + 10 * INSTANCE}",
+                f"udpin:127.0.0.1:{ports(INSTANCE)['nav']}",
                 "--gcs",
-                f"tcpin:127.0.0.1:{5760 + 10 * INSTANCE}",
+                f"tcpin:127.0.0.1:{ports(INSTANCE)['tcp']}",
                 "--state-dir",
                 str(tmp_path / "state"),
                 "--log-dir",
