@@ -4,7 +4,8 @@ A flight controller (ArduPilot, PX4, or any AHRS that speaks MAVLink) streams it
 heading psi is its yaw (rad from north, clockwise), the yaw rate r its body yawspeed (rad/s: for a
 level vehicle the same), both measured at ``time_boot_ms``. ``yaw_offset_rad`` is the unit's
 mounting (its x axis turned that far to starboard of the hull's): psi_hull = yaw - offset.
-``sysid`` (0: any) keeps another system's attitude on the same link out (a GCS's, a second FC).
+``sysid`` (0: the first system and component heard) keeps another system's attitude on the same
+link out (drivers.sender: a second FC, another vehicle's GCS stream sent to the wrong port).
 
 Times: the flight controller's boot clock is mapped onto ours by the nav link's
 :class:`drivers.timesync.NavClock` (its TIMESYNC answers, or the jitter correction). A boot
@@ -18,6 +19,7 @@ import math
 from dataclasses import dataclass
 
 from drivers.nav import yaw_from_quaternion
+from drivers.sender import StreamSender
 from drivers.timesync import NavClock
 
 KINDS = ("ATTITUDE", "ATTITUDE_QUATERNION")
@@ -32,7 +34,7 @@ class AhrsSample:
 
 class AhrsReader:
     def __init__(self, sysid: int = 0, yaw_offset_rad: float = 0.0, clock: NavClock | None = None):
-        self.sysid, self.yaw_offset_rad = sysid, yaw_offset_rad
+        self.sender, self.yaw_offset_rad = StreamSender("the AHRS", sysid), yaw_offset_rad
         self.clock = clock or NavClock("jitter")
         self.counters = {"attitude": 0, "refused": 0, "other_system": 0, "reboots": 0}
         self.last_error = ""
@@ -43,8 +45,9 @@ class AhrsReader:
         kind = msg.get_type()
         if kind not in KINDS:
             return None
-        if self.sysid and msg.get_srcSystem() != self.sysid:
+        if not self.sender.admits(msg):
             self.counters["other_system"] += 1
+            self.last_error = self.sender.last_refusal
             return None
         if kind == "ATTITUDE":
             yaw, rate = msg.yaw, msg.yawspeed

@@ -19,6 +19,7 @@ import math
 from dataclasses import dataclass
 
 from drivers.ms5837 import FRESH_WATER, G
+from drivers.sender import StreamSender
 from drivers.timesync import NavClock
 
 PRESSURE_KINDS = ("SCALED_PRESSURE", "SCALED_PRESSURE2", "SCALED_PRESSURE3")
@@ -73,13 +74,14 @@ class DepthFromPressure:
 
 
 class ScaledPressureReader:
-    """SCALED_PRESSURE``instance`` (1: SCALED_PRESSURE, 2: SCALED_PRESSURE2, 3) from ``sysid`` (0: any)."""
+    """SCALED_PRESSURE``instance`` (1: SCALED_PRESSURE, 2: SCALED_PRESSURE2, 3) from ``sysid`` (0: the first
+    system and component heard: drivers.sender)."""
 
     def __init__(self, instance: int = 2, sysid: int = 0, clock: NavClock | None = None):
         if instance not in (1, 2, 3):
             raise ValueError(f"pressure instance {instance}: expected 1, 2 or 3")
         self.kind = PRESSURE_KINDS[instance - 1]
-        self.sysid = sysid
+        self.sender = StreamSender("the pressure sensor", sysid)
         self.clock = clock or NavClock("jitter")
         self.counters = {"pressure": 0, "refused": 0, "other_system": 0, "reboots": 0}
         self.last_error = ""
@@ -88,8 +90,9 @@ class ScaledPressureReader:
     def on_message(self, msg, arrival_s: float) -> PressureSample | None:
         if msg.get_type() != self.kind:
             return None
-        if self.sysid and msg.get_srcSystem() != self.sysid:
+        if not self.sender.admits(msg):
             self.counters["other_system"] += 1
+            self.last_error = self.sender.last_refusal
             return None
         p_hpa, t_cdeg = msg.press_abs, msg.temperature
         if not (math.isfinite(p_hpa) and p_hpa > 0.0):

@@ -21,7 +21,12 @@ its samples timed by arrival.
 An AHRS beside the position/velocity source (a 50 Hz heading with a 5 Hz DVL) sends ATTITUDE
 on the same link: once one has been seen, heading and yaw rate come from ATTITUDE
 (``time_boot_ms`` its measurement time, ``yaw``, ``yawspeed``) and position and velocity from
-ODOMETRY, each with its own time (NavState.att_t_s and t_s). Freshness follows ODOMETRY.
+ODOMETRY, each with its own time (NavState.att_t_s and t_s). The sample is fresh while both
+have been heard within the timeout: a heading that stopped is no heading to steer by.
+
+Each stream is read from one sender (drivers.sender: the first system and component heard):
+another process's ATTITUDE sent to this port (a second vehicle's GCS stream) is refused and
+counted ("other_sender"), never taken for the AHRS.
 """
 
 from __future__ import annotations
@@ -34,6 +39,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.core.geometry.angles import ne_to_body
 from autopilot.types import NavState
+from drivers.sender import StreamSender
 from drivers.timesync import NavClock
 
 LOG = logging.getLogger(__name__)
@@ -62,18 +68,27 @@ class NavSource:
         self.timeout_s = timeout_s
         self.clock = clock or NavClock("jitter")
         self.nav: NavState | None = None
-        self.received_at = -math.inf
-        self.counters = {"odometry": 0, "attitude": 0, "refused": 0}
+        self.received_at = -math.inf  # the last ODOMETRY's arrival (s, ours)
+        self.attitude_at = -math.inf  # the last ATTITUDE's (s, ours)
+        self.counters = {"odometry": 0, "attitude": 0, "refused": 0, "other_sender": 0}
+        self.senders = {"ODOMETRY": StreamSender("the navigator"), "ATTITUDE": StreamSender("the AHRS")}
         self._warned = False
+        self._warned_sender = False
         self._att: tuple[float, float, float] | None = None  # psi (rad), r (rad/s), measured at (s, ours)
         self._last_stamp: float | None = None  # the last ODOMETRY time_usec (s, the sender's)
 
     def on_message(self, msg, peer=None, now: float = 0.0) -> NavState | None:
         kind = msg.get_type()
+        if kind not in self.senders:
+            return None
+        if not self.senders[kind].admits(msg):
+            self.counters["other_sender"] += 1
+            if not self._warned_sender:
+                LOG.warning("nav: %s", self.senders[kind].last_refusal)
+                self._warned_sender = True
+            return None
         if kind == "ATTITUDE":
             return self._on_attitude(msg, now)
-        if kind != "ODOMETRY":
-            return None
         nav = odometry_to_nav(msg)
         if nav is None:
             self.counters["refused"] += 1
@@ -108,6 +123,7 @@ class NavSource:
             self.counters["refused"] += 1
             return None
         self.counters["attitude"] += 1
+        self.attitude_at = now
         t = self.clock.local(_sender(msg), "ATTITUDE", msg.time_boot_ms * 1e-3, now)
         self._att = (math.remainder(float(msg.yaw), 2.0 * math.pi), float(msg.yawspeed), t)
         if self.nav is not None:
@@ -119,7 +135,8 @@ class NavSource:
         self.timeout_s = params["FS_NAV_TOUT"]
 
     def latest(self, now: float) -> NavSample:
-        age = now - self.received_at
+        """The last state; its age that of the older stream (ODOMETRY, and ATTITUDE once heard)."""
+        age = now - min(self.received_at, self.attitude_at if self._att is not None else math.inf)
         return NavSample(self.nav, self.nav is not None and age <= self.timeout_s, age)
 
     # what drivers.sensor_nav.SensorNavSource has too: no sockets of its own (the runtime owns the

@@ -54,6 +54,7 @@ class BringUp:
         self.frames0 = dict(getattr(app.thrusters, "frames", {}))
         self.kinds0 = dict(app.nav.kinds)
         self.counters0 = dict(getattr(app.nav.source, "counters", {}))
+        self.ahrs0 = dict(app.nav.source.ahrs.counters) if hasattr(app.nav.source, "ahrs") else {}
 
     def rows(self, app) -> list[Row]:
         now = app.clock.now()
@@ -116,17 +117,18 @@ class BringUp:
                 if sample.fresh
                 else f"no fresh ODOMETRY on {cfg.nav}: is the INS bridge sending to this address and port?"
             )
-            return [Row("Navigation (ODOMETRY)", cfg.nav, arrived, sample.fresh, fix)]
+            stray = self._delta(nav.source.counters, self.counters0, "other_sender")
+            if stray:
+                last = max(nav.source.senders.values(), key=lambda s: s.refused).last_refusal
+                fix = f"{stray} messages from another sender ({last}): what else sends to this port?"
+            return [Row("Navigation (ODOMETRY)", cfg.nav, arrived, sample.fresh and not stray, fix)]
         att = kinds["ATTITUDE"] + kinds["ATTITUDE_QUATERNION"]
-        rows = [
-            Row(
-                "AHRS",
-                cfg.nav,
-                f"ATTITUDE {_rate(att, window)}",
-                att > 0,
-                "" if att else f"no ATTITUDE on {cfg.nav}: the flight controller's stream to this port (its SRn rates)",
-            )
-        ]
+        ahrs = nav.source.ahrs
+        stray = self._delta(ahrs.counters, self.ahrs0, "other_system")
+        fix = "" if att else f"no ATTITUDE on {cfg.nav}: the flight controller's stream to this port (its SRn rates)"
+        if stray:
+            fix = f"{stray} from another sender ({ahrs.last_error}): navigation.ahrs.sysid names the flight controller"
+        rows = [Row("AHRS", cfg.nav, f"ATTITUDE {_rate(att, window)}", att > 0 and not stray, fix)]
         c, c0 = nav.source.counters, self.counters0
         used, refused = c["dvl_used"] - c0.get("dvl_used", 0), c["dvl_refused"] - c0.get("dvl_refused", 0)
         alt = nav.altitude(now, math.inf)

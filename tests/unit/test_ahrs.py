@@ -86,3 +86,13 @@ def test_ten_thousand_fuzzed_attitude_messages_never_raise_and_bad_ones_are_coun
             assert math.isfinite(s.t_s) and -math.pi <= s.psi_rad <= math.pi and math.isfinite(s.r_rads)
     c = rd.counters
     assert out == c["attitude"] and out + c["refused"] + c["other_system"] == 10_000 and c["refused"] > 1000
+
+
+def test_without_a_system_id_the_first_attitude_heard_is_the_ahrs():
+    """sysid 0: the first system and component heard; another's ATTITUDE after it (a second
+    vehicle's GCS stream on this port) is refused and named."""
+    rd = AhrsReader(clock=NavClock("synced"))
+    assert rd.on_message(attitude(0, 0.4, src=1), 0.0) is not None
+    assert rd.on_message(attitude(20, 0.0, src=2), 0.02) is None and rd.counters["other_system"] == 1
+    assert rd.last_error == "ATTITUDE from 2/0 ignored: the AHRS is 1/0 (the first heard)"
+    assert rd.on_message(attitude(40, 0.41, src=1), 0.04).psi_rad == 0.41

@@ -112,3 +112,35 @@ def test_a_bridge_without_timestamps_is_timed_by_arrival():
     src.on_message(odometry_message(7.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0), None, now=5.06)
     nav = src.on_message(odometry_message(7.0, 2.0, 0.0, 0.0, 1.0, 0.0, 0.0), None, now=5.08)  # repeated stamp
     assert nav.t_s == pytest.approx(5.08) and src.counters["unstamped"] == 4
+
+
+def _from(msg, sysid: int, compid: int):
+    msg._header = m.MAVLink_header(msg.id, srcSystem=sysid, srcComponent=compid)
+    return msg
+
+
+def test_a_heading_that_stopped_is_stale_though_odometry_goes_on():
+    """The AHRS's ATTITUDE stops while ODOMETRY still comes: the sample is stale once the
+    heading is older than the timeout (it was steered by a heading frozen for an hour)."""
+    src = NavSource(timeout_s=0.5, clock=NavClock("synced"))
+    src.on_message(attitude_message(1.0, 0.5, 0.0), None, now=1.0)
+    for k in range(20):
+        t = 1.0 + 0.1 * k
+        src.on_message(odometry_message(t, 5.0, 6.0, 0.1, 1.0, 0.0, 0.0), None, now=t)
+        assert src.latest(t).fresh == (t - 1.0 <= 0.5), t
+    assert src.latest(2.9).age_s == pytest.approx(1.9)
+
+
+def test_another_senders_attitude_is_not_taken_for_the_ahrs():
+    """ODOMETRY from the navigator (1/197) alone, then a second vehicle's GCS stream (1/1) sent to
+    this port by mistake: its ATTITUDE (heading 0) is refused, counted and named; the heading stays
+    ODOMETRY's. The AHRS a stream is read from is the first heard: a second one is refused too."""
+    src = NavSource(clock=NavClock("synced"))
+    src.on_message(_from(odometry_message(1.0, 5.0, 6.0, 0.8, 1.0, 0.0, 0.0), 1, 197), None, now=1.0)
+    assert src.on_message(_from(odometry_message(1.1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0), 2, 197), None, now=1.1) is None
+    src.on_message(_from(attitude_message(1.1, 0.7, 0.01), 1, 198), None, now=1.1)  # the AHRS
+    assert src.on_message(_from(attitude_message(1.2, 0.0, 0.0), 1, 1), None, now=1.2) is None
+    nav = src.on_message(_from(odometry_message(1.2, 5.1, 6.0, 0.8, 1.0, 0.0, 0.0), 1, 197), None, now=1.2)
+    assert (nav.x_m, nav.psi_rad, nav.att_t_s) == (5.1, pytest.approx(0.7), pytest.approx(1.1))
+    assert src.counters["other_sender"] == 2 and src.counters["attitude"] == 1
+    assert src.senders["ATTITUDE"].last_refusal == "ATTITUDE from 1/1 ignored: the AHRS is 1/198 (the first heard)"
