@@ -19,8 +19,11 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 
 from autopilot.core.geometry.geo import DEFAULT_HOME
+
+pytestmark = pytest.mark.alone  # the wall clock measured is the vehicle computer's, not the other worker's load
 
 POINTS_NE = [(5.0, 0.0), (30.0, 25.0), (30.0, 50.0)]  # m from home; start (0, 0) heading north
 
