@@ -96,6 +96,14 @@ def build_parser() -> argparse.ArgumentParser:
         "as on a vehicle brought up with uuv-identify: its DSC's terms and its estimator's water "
         "model; default: none, the MkII's)",
     )
+    p.add_argument(
+        "--autopilot-config",
+        action="append",
+        default=[],
+        metavar="FILE",
+        help="with --autopilot or --check: a configuration file merged over the one SITL writes (a later "
+        "file wins a value; repeatable): your vehicle's settings, or a fault (a DVL port nothing listens on)",
+    )
     p.add_argument("--summary-json", metavar="PATH", help="with --auto or --sysid: write the run's summary")
     p.add_argument("--state-dir", metavar="DIR", help="autopilot state directory (default: a fresh temporary one)")
     p.add_argument("--log-dir", metavar="DIR", help="autopilot log directory (default: a temporary one)")
@@ -281,6 +289,7 @@ def _autopilot_cmd(args, home: Home, tmp: Path, server=None) -> list[str]:
         "autopilot.runtime.cli",
         "--config",
         str(cfg),
+        *(a for f in args.autopilot_config for a in ("--config", f)),
         *([] if args.wall_clock else ["--sim-clock"]),
         *(["--uvloop"] if args.uvloop else []),
         *(["--rt-priority", str(args.rt_priority)] if args.rt_priority is not None else []),

@@ -488,6 +488,8 @@ class SitlServer:
                     )
                     self._answering = True
                 except TimeoutError:
+                    if self._stop:  # stopped while waiting (the autopilot's --check ended): no news
+                        break
                     self.counters["lockstep_timeouts"] += 1
                     if self._answering:
                         self.counters["lockstep_gave_up"] += 1
