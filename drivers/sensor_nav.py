@@ -85,7 +85,9 @@ class SensorNavSettings:
     ugps_url: str | None = None  # http://HOST[:PORT] of a Water Linked Underwater GPS topside; None: none
     ugps_rate_hz: float = 4.0  # how often it is polled (its filtered position updates at ~4 Hz)
     ugps_latency_s: float = 1.5  # how long before its answer a fix was measured (acoustics + its filter)
-    ugps_depth_m: float | None = None  # the locator's depth to tell it (a Locator-A1 needs one); None: not sent
+    ugps_depth_m: float | None = None  # a fixed locator depth the user states (with ugps_temp_c); None: the measured
+    ugps_temp_c: float | None = None  # the water temperature the user states (degC), for a depth without one
+    ugps_gnss_uere_m: float = 0.5  # the topside GNSS's error per unit of its HDOP (m), beyond the acoustic std
     usbl_link: str | None = None  # a USBL's fixes as NMEA GGA (udp:/tcp:/serial:, as gps_link); None: none
     usbl_sigma_m: float = 2.0  # one USBL fix's error (m)
     usbl_latency_s: float = 1.0  # how long before it arrives a USBL fix was measured (s)
@@ -121,6 +123,8 @@ class SensorNavSource:
                 s.ugps_latency_s,
                 s.ugps_depth_m,
                 depth=lambda: self.depth_source() if self.depth_source is not None else None,
+                temp_c=s.ugps_temp_c,
+                gnss_uere_m=s.ugps_gnss_uere_m,
             )
             if s.ugps_url
             else None

@@ -1,25 +1,36 @@
 """Water Linked Underwater GPS (G2, and the Explorer kit): the locator's position from the
 topside unit's HTTP JSON API, as position fixes with their uncertainty and measurement time.
 
-The API (Water Linked's published OpenAPI and examples; no authorization):
+The API (Water Linked's published OpenAPI document; no authorization):
 
-- ``GET /api/v1/position/global``: the locator's latitude and longitude (``lat``, ``lon``, degrees;
-  ``fix_quality``, ``numsats``, ``hdop`` of the topside's own GNSS, -1 or 0 for no data), updated
-  at about 4 Hz;
-- ``GET /api/v1/position/acoustic/filtered``: the locator relative to the topside (``x``, ``y``,
-  ``z`` m), ``std`` (m, the position's accuracy) and ``position_valid``;
-- ``PUT /api/v1/external/depth`` with ``{"depth": m, "temp": degC}``: the locator's depth, which
-  a Locator-A1 needs from the vehicle: the vehicle's measured depth each poll (the pressure
-  sensor's, ``depth`` of :class:`UgpsClient`), else a fixed configured one.
+- ``GET /api/v1/position/acoustic/filtered``: the locator relative to the topside (``x``, ``y``
+  in the topside housing's frame, ``z`` the depth, m), ``std`` (m: the topside's filtered
+  acoustic position's accuracy), ``position_valid``, and per receiver ``receiver_valid`` (and
+  distances, NSD, RSSI);
+- ``GET /api/v1/position/global``: the locator's latitude and longitude (``lat``, ``lon``), the
+  topside's acoustic position placed by its own GNSS, whose ``fix_quality`` (0: no data),
+  ``numsats`` and ``hdop`` (-1: no data) it gives; updated at about 4 Hz;
+- ``PUT /api/v1/external/depth`` with ``{"depth": m, "temp": degC}`` (both required): the
+  locator's depth, which a Locator-A1 needs from the vehicle.
 
-A fix is the global position with the acoustic ``std`` as its sigma; neither response carries a
-time, so it is dated ``latency_s`` (the acoustic round trip and the topside's filter, 1-2 s: the
-user states it, as a DVL states its own delay) before it was published, and it was published
-between the previous poll's answer (which did not have it) and this one's: their midpoint (at
-4 Hz polling, taking the arrival would date every fix 0.125 s late on average, 0.12 m at 1 m/s).
-A response equal to the last one is the same fix, not a new one. :class:`UgpsProtocol` is the sans-I/O part (h11:
-requests out, responses in, fixes out); :class:`UgpsClient` polls it over one keep-alive TCP
-connection, each request bounded by ``timeout_s``, reconnecting with a doubling back-off: a
+A fix is the global position. Its sigma counts both errors: the acoustic ``std`` and the
+topside GNSS's, ``hdop`` x ``gnss_uere_m`` (``std`` is the acoustic accuracy alone). It is
+refused, with the reason, when the topside has no GNSS fix (``fix_quality`` 0), fewer than 4
+satellites, or fewer than 3 receivers hear the locator. The depth is sent only as the vehicle
+measures it (depth and water temperature), or as the user states it (``depth_m`` and ``temp_c``
+together): never an invented value.
+
+Times. Neither response carries a time (the API has none), so a fix is dated ``latency_s`` (the
+acoustic round trip and the topside's filter, 1-2 s: the user states it, as a DVL states its
+own delay) before it was published, and it was published between the previous acoustic
+answer (which did not have it) and the one that first had it: the midpoint of their answer
+instants, each the middle of its own request's round trip (not of the whole poll, whose depth
+PUT and other GET come after). The global position is paired with it: a fix is made when both
+the acoustic and the global answer are new since the last fix, the global one of the same
+poll or, when a publication fell between the two GETs of a poll, of the next. A repeat of the
+last fix is not a new one, across reconnections too. :class:`UgpsProtocol` is the sans-I/O part
+(h11: requests out, responses in, fixes out); :class:`UgpsClient` polls it over one keep-alive
+TCP connection, each request bounded by ``timeout_s``, reconnecting with a doubling back-off: a
 topside that is slow, silent or gone never holds up the control loop (it only reads the fixes).
 """
 
@@ -40,6 +51,8 @@ LOG = logging.getLogger(__name__)
 GLOBAL_PATH = "/api/v1/position/global"
 ACOUSTIC_PATH = "/api/v1/position/acoustic/filtered"
 DEPTH_PATH = "/api/v1/external/depth"
+MIN_SATS = 4  # a topside GNSS fix from fewer is no position
+MIN_RECEIVERS = 3  # a locator heard by fewer has no acoustic position
 
 
 @dataclass(frozen=True)
@@ -53,30 +66,59 @@ class AcousticFix:
     sigma_m: float
 
 
+@dataclass(frozen=True)
+class GlobalPosition:
+    """A ``/position/global`` answer: the locator's position and the topside GNSS's quality
+    (``numsats``, ``hdop``: -1 when not given)."""
+
+    lat_deg: float
+    lon_deg: float
+    fix_quality: float
+    numsats: float
+    hdop: float
+
+
+@dataclass(frozen=True)
+class AcousticPosition:
+    """A ``/position/acoustic/filtered`` answer (x, y, z m in the topside's frame; std m)."""
+
+    x_m: float
+    y_m: float
+    z_m: float
+    std_m: float
+    valid: bool
+    receivers: int  # how many receivers hear the locator (-1: not given)
+
+
 class UgpsError(ValueError):
     """A response that is not what the API documents (the message says what and where)."""
 
 
-def parse_global(body: bytes) -> tuple[float, float] | None:
-    """(lat, lon) from a ``/position/global`` response; None when it has none yet (0, 0: the API's
-    "no data", e.g. answered just before the acoustic position the next GET reports valid)."""
+def parse_global(body: bytes) -> GlobalPosition | None:
+    """A ``/position/global`` response; None when it has none yet (0, 0: the API's "no data")."""
     obj = _json(body, GLOBAL_PATH)
     lat, lon = _num(obj, "lat", GLOBAL_PATH), _num(obj, "lon", GLOBAL_PATH)
     if lat == 0.0 and lon == 0.0:
         return None
     if not (-90.0 <= lat <= 90.0 and -180.0 <= lon <= 180.0):
         raise UgpsError(f"{GLOBAL_PATH}: lat {lat:g}, lon {lon:g} is not a position")
-    return lat, lon
+    quality = {k: _num(obj, k, GLOBAL_PATH) if k in obj else -1.0 for k in ("fix_quality", "numsats", "hdop")}
+    return GlobalPosition(lat, lon, **quality)
 
 
-def parse_acoustic(body: bytes) -> tuple[float, bool]:
-    """(std m, position_valid) from a ``/position/acoustic/filtered`` response."""
+def parse_acoustic(body: bytes) -> AcousticPosition:
+    """A ``/position/acoustic/filtered`` response."""
     obj = _json(body, ACOUSTIC_PATH)
     std = _num(obj, "std", ACOUSTIC_PATH)
     valid = obj.get("position_valid")
     if not isinstance(valid, bool):
         raise UgpsError(f"{ACOUSTIC_PATH}: position_valid {valid!r} is not true or false")
-    return std, valid
+    xyz = [_num(obj, k, ACOUSTIC_PATH) if k in obj else math.nan for k in ("x", "y", "z")]
+    heard = obj.get("receiver_valid")
+    if heard is not None and not (isinstance(heard, list) and all(isinstance(v, (int, float)) for v in heard)):
+        raise UgpsError(f"{ACOUSTIC_PATH}: receiver_valid {heard!r} is not a list of numbers")
+    receivers = sum(1 for v in heard if v > 0.5) if heard else -1
+    return AcousticPosition(*xyz, std, valid, receivers)
 
 
 def _json(body: bytes, where: str) -> dict:
@@ -96,49 +138,57 @@ def _num(obj: dict, key: str, where: str) -> float:
     return float(v)
 
 
-MAX_POLL_GAP_S = 1.0  # polls further apart than this (a reconnect, a stall): the fix is dated by its arrival
+MAX_POLL_GAP_S = 1.0  # answers further apart than this (a reconnect, a stall): the fix is dated by its own
 
 
 class UgpsProtocol:
-    """One keep-alive HTTP/1.1 connection's worth of the API, without I/O.
+    """The API without I/O: the requests of each poll, the responses fed in as they arrive, the
+    fixes out. One object for the client's life: :meth:`connect` starts each new connection,
+    keeping what the fixes need (the last fix, the last answers) across them.
 
-    :meth:`requests` gives the bytes of one poll (the global and the acoustic position, the depth
-    when one is set); feed what the socket reads to :meth:`receive`; after both responses,
-    :meth:`fix` turns them into an :class:`AcousticFix` (None: no new valid fix)."""
+    :meth:`requests` gives the bytes of one poll (the acoustic and the global position, then the
+    depth when there is one to send); feed what the socket reads to :meth:`receive` with its
+    arrival time; after the poll, :meth:`fix` gives the new fix, or None with :attr:`why` saying
+    why not."""
 
-    def __init__(self, host: str, latency_s: float, depth_m: float | None = None, temp_c: float = 10.0):
+    def __init__(self, host: str, latency_s: float, gnss_uere_m: float = 0.5):
         self.host = host
-        self.latency_s = latency_s
-        self.depth_m = depth_m  # sent with the next poll (None: not sent)
-        self.temp_c = temp_c
-        self.conn = h11.Connection(h11.CLIENT)
+        self.latency_s, self.gnss_uere_m = latency_s, gnss_uere_m
+        self.depth: tuple[float, float] | None = None  # (m, degC) sent with the next poll; None: not sent
         self.bodies: dict[str, bytes] = {}
+        self.counters = {"polls": 0, "fixes": 0, "repeats": 0, "invalid": 0, "bad": 0, "refused": 0, "connects": 0}
+        self.why = ""  # why the last poll gave no fix ("": it gave one, or nothing new)
+        self._fixed: tuple | None = None  # (acoustic, global) of the last fix: a repeat is not a new one
+        self._acoustic: tuple[AcousticPosition, float] | None = None  # the newest acoustic answer, first seen at
+        self._answered: float | None = None  # the last acoustic answer's instant (s)
+        self._sent: dict[str, float] = {}
+        self._arrived: dict[str, float] = {}
+        self.connect()
+
+    def connect(self) -> None:
+        """A new connection: HTTP state from scratch, the fixes' memory kept."""
+        self.conn = h11.Connection(h11.CLIENT)
         self._expect: list[str] = []  # the paths whose responses are still to come, in order
         self._pending: list[str] = []  # the poll's requests not sent yet (one at a time on the connection)
         self._status = 0
         self._body = bytearray()
-        self._last: tuple | None = None  # the last fix's (lat, lon, std): a repeat is not a new fix
-        self._prev_arrival: float | None = None  # the previous poll's answer (s): a new fix appeared after it
-        self.counters = {"polls": 0, "fixes": 0, "repeats": 0, "invalid": 0, "bad": 0}
+        self.counters["connects"] += 1
 
-    def requests(self) -> bytes:
-        """The next poll's requests (pipelined on the connection)."""
+    def requests(self, now: float) -> bytes:
+        """The next poll's first request (the others follow each answer on the same connection)."""
         if self.conn.our_state is h11.DONE and self.conn.their_state is h11.DONE:
             self.conn.start_next_cycle()
-        out = bytearray()
-        paths = [GLOBAL_PATH, ACOUSTIC_PATH] + ([DEPTH_PATH] if self.depth_m is not None else [])
-        # h11 handles one request at a time: the others go on the same connection after it
-        self._pending = paths[1:]
-        out += self._request(paths[0])
-        self._expect = list(paths)
-        self.bodies = {}
+        paths = [ACOUSTIC_PATH, GLOBAL_PATH] + ([DEPTH_PATH] if self.depth is not None else [])
+        self._pending, self._expect = paths[1:], list(paths)
+        self.bodies, self._sent, self._arrived = {}, {paths[0]: now}, {}
         self.counters["polls"] += 1
-        return bytes(out)
+        return self._request(paths[0])
 
     def _request(self, path: str) -> bytes:
         headers = [("Host", self.host), ("Accept", "application/json")]
         if path == DEPTH_PATH:
-            body = json.dumps({"depth": round(self.depth_m, 3), "temp": round(self.temp_c, 2)}).encode()
+            depth, temp = self.depth
+            body = json.dumps({"depth": round(depth, 3), "temp": round(temp, 2)}).encode()
             headers += [("Content-Type", "application/json"), ("Content-Length", str(len(body)))]
             return (
                 self.conn.send(h11.Request(method="PUT", target=path, headers=headers))
@@ -149,9 +199,9 @@ class UgpsProtocol:
             h11.EndOfMessage()
         )
 
-    def receive(self, data: bytes) -> tuple[bytes, bool]:
-        """Feed bytes read (b"": the peer closed). Returns (bytes to send next, whether the poll is
-        complete). Raises UgpsError on a response the connection cannot go on after."""
+    def receive(self, data: bytes, now: float) -> tuple[bytes, bool]:
+        """Feed bytes read at ``now`` (b"": the peer closed). Returns (bytes to send next, whether
+        the poll is complete). Raises UgpsError on a response the connection cannot go on after."""
         self.conn.receive_data(data)
         out = bytearray()
         while True:
@@ -171,46 +221,63 @@ class UgpsProtocol:
                 path = self._expect.pop(0)
                 if self._status != 200:
                     raise UgpsError(f"{path}: HTTP {self._status}")
-                self.bodies[path] = bytes(self._body)
+                self.bodies[path], self._arrived[path] = bytes(self._body), now
                 if not self._pending:
                     return bytes(out), True
                 self.conn.start_next_cycle()
-                out += self._request(self._pending.pop(0))
+                nxt = self._pending.pop(0)
+                self._sent[nxt] = now
+                out += self._request(nxt)
 
-    def fix(self, arrival_s: float) -> AcousticFix | None:
-        """The poll's fix, dated ``latency_s`` before it was published (midway between the previous
-        poll's ``arrival_s`` and this one's); None when the topside has no valid acoustic position or
-        it repeats the last one. Raises UgpsError on a bad body."""
-        prev, self._prev_arrival = self._prev_arrival, arrival_s
-        published = (
-            arrival_s if prev is None or not 0.0 <= arrival_s - prev <= MAX_POLL_GAP_S else 0.5 * (prev + arrival_s)
-        )
+    def fix(self) -> AcousticFix | None:
+        """The poll's new fix (see the module's "Times"); None when there is none, with
+        :attr:`why` set when one was there and could not be taken. Raises UgpsError on a bad body."""
+        self.why = ""
+        answered = 0.5 * (self._sent[ACOUSTIC_PATH] + self._arrived[ACOUSTIC_PATH])
+        prev, self._answered = self._answered, answered
         try:
-            std, valid = parse_acoustic(self.bodies[ACOUSTIC_PATH])
-            if not valid or not std > 0.0:  # no acoustic position (the global one is then not the locator's)
-                self.counters["invalid"] += 1
-                return None
-            got = parse_global(self.bodies[GLOBAL_PATH])
-            if got is None:  # the two GETs straddled the first publication: no fix this poll
-                self.counters["invalid"] += 1
-                return None
-            lat, lon = got
+            ac = parse_acoustic(self.bodies[ACOUSTIC_PATH])
+            glob = parse_global(self.bodies[GLOBAL_PATH])
         except UgpsError:
             self.counters["bad"] += 1
             raise
-        key = (lat, lon, std)
-        if key == self._last:
-            self.counters["repeats"] += 1
+        if self._acoustic is None or ac != self._acoustic[0]:  # a new publication since the last answer
+            near = prev is not None and 0.0 <= answered - prev <= MAX_POLL_GAP_S
+            self._acoustic = (ac, 0.5 * (prev + answered) if near else answered)
+        ac, published = self._acoustic
+        if not ac.valid or not ac.std_m > 0.0 or glob is None:  # no acoustic position (or not placed yet)
+            self.counters["invalid"] += 1
             return None
-        self._last = key
+        if self._fixed is not None and (ac == self._fixed[0] or glob == self._fixed[1]):
+            self.counters["repeats"] += 1  # not new, or its global answer still to come (the next poll's)
+            return None
+        self._fixed = (ac, glob)
+        self.why = _refusal(ac, glob)
+        if self.why:
+            self.counters["refused"] += 1
+            return None
+        gnss = (glob.hdop if glob.hdop > 0.0 else 2.0) * self.gnss_uere_m  # unknown HDOP: taken as 2
         self.counters["fixes"] += 1
-        return AcousticFix(published - self.latency_s, lat, lon, std)
+        return AcousticFix(published - self.latency_s, glob.lat_deg, glob.lon_deg, math.hypot(ac.std_m, gnss))
+
+
+def _refusal(ac: AcousticPosition, glob: GlobalPosition) -> str:
+    """Why a fix with these answers is no position ("": it is one)."""
+    if glob.fix_quality == 0:
+        return "the topside has no GNSS fix (fix_quality 0)"
+    if 0 <= glob.numsats < MIN_SATS:
+        return f"the topside's GNSS has {glob.numsats:.0f} satellites (fewer than {MIN_SATS})"
+    if 0 <= ac.receivers < MIN_RECEIVERS:
+        return f"{ac.receivers} receivers hear the locator (fewer than {MIN_RECEIVERS})"
+    return ""
 
 
 class UgpsClient:
     """Polls the topside at ``rate_hz``; ``on_fix(fix)`` for every new fix (``clock``: the
-    autopilot's monotonic clock, for the arrival time). ``depth()``: the vehicle's measured
-    (depth m, water temperature degC) for the locator, or None, when ``depth_m`` (fixed) is sent."""
+    autopilot's monotonic clock, for the times of requests and answers). The locator's depth:
+    ``depth()``, the vehicle's measured (depth m, water temperature degC, NaN when the sensor
+    gives none) or None; else ``depth_m`` with ``temp_c`` as the user states them; else none is
+    sent. A measured depth without a temperature takes ``temp_c`` if given, else is not sent."""
 
     def __init__(
         self,
@@ -224,15 +291,19 @@ class UgpsClient:
         timeout_s: float = 1.0,
         retry_s: float = 0.5,
         retry_max_s: float = 5.0,
+        temp_c: float | None = None,
+        gnss_uere_m: float = 0.5,
     ):
         self.host, self.port = parse_url(url)
         self.on_fix, self.clock = on_fix, clock
-        self.period_s, self.latency_s, self.depth_m, self.depth = 1.0 / rate_hz, latency_s, depth_m, depth
+        self.period_s, self.latency_s, self.depth = 1.0 / rate_hz, latency_s, depth
+        self.depth_m, self.temp_c = depth_m, temp_c
         self.timeout_s, self.retry_s, self.retry_max_s = timeout_s, retry_s, retry_max_s
         self.connected = False
-        self.protocol: UgpsProtocol | None = None
+        self.protocol = UgpsProtocol(self.host, latency_s, gnss_uere_m)
         self.counters = {"connects": 0, "errors": 0, "timeouts": 0}
         self.last_error = ""
+        self.last_refusal = ""  # why the last fix refused was no position
         self.last_answer_s = -math.inf  # when a poll was last answered whole (our clock)
         self._task: asyncio.Task | None = None
 
@@ -243,8 +314,20 @@ class UgpsClient:
         await stop_task(self._task)
         self._task = None
 
+    def locator_depth(self) -> tuple[float, float] | None:
+        """(depth m, temperature degC) to send now, or None (see the class)."""
+        measured = self.depth() if self.depth is not None else None
+        if measured is not None:
+            depth, temp = measured
+            temp = temp if math.isfinite(temp) else self.temp_c
+            return None if temp is None else (max(depth, 0.0), temp)
+        if self.depth_m is not None and self.temp_c is not None:
+            return self.depth_m, self.temp_c
+        return None
+
     async def _run(self) -> None:
         delay = self.retry_s
+        proto = self.protocol
         while True:
             writer = None
             try:
@@ -254,7 +337,7 @@ class UgpsClient:
                     reader, writer = await asyncio.open_connection(self.host, self.port)
                 self.connected, delay = True, self.retry_s
                 self.counters["connects"] += 1
-                self.protocol = proto = UgpsProtocol(self.host, self.latency_s, self.depth_m)
+                proto.connect()
                 LOG.info("ugps: polling http://%s:%d at %.1f Hz", self.host, self.port, 1.0 / self.period_s)
                 loop = asyncio.get_running_loop()
                 while True:
@@ -277,18 +360,19 @@ class UgpsClient:
             delay = min(delay * 2.0, self.retry_max_s)
 
     async def _poll(self, proto: UgpsProtocol, reader: asyncio.StreamReader, writer: asyncio.StreamWriter) -> None:
-        measured = self.depth() if self.depth is not None else None
-        proto.depth_m, proto.temp_c = measured if measured is not None else (self.depth_m, proto.temp_c)
-        writer.write(proto.requests())
+        proto.depth = self.locator_depth()
+        writer.write(proto.requests(self.clock()))
         while True:
             data = await reader.read(65536)
-            out, done = proto.receive(data)
+            out, done = proto.receive(data, self.clock())
             if out:
                 writer.write(out)
             if done:
                 break
         self.last_answer_s = self.clock()
-        fix = proto.fix(self.last_answer_s)
+        fix = proto.fix()
+        if proto.why:
+            self.last_refusal = proto.why
         if fix is not None:
             self.on_fix(fix)
 

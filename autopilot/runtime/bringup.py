@@ -42,6 +42,11 @@ HINTS = (
 )
 
 
+def _refusal(source) -> str:
+    """The Underwater GPS driver's last refusal ("" without one, or without an Underwater GPS)."""
+    return getattr(getattr(source, "ugps", None), "last_refusal", "")
+
+
 def hint(reason: str) -> str:
     return next((fix for needle, fix in HINTS if needle in reason), "")
 
@@ -138,7 +143,8 @@ class BringUp:
             "DVL": f"velocity {_rate(used + refused, window)}, bottom lock {lock:.0f} %"
             + (f", altitude {alt:.1f} m" if math.isfinite(alt) else ""),
             "GPS 1": f"fixes {_rate(n['fixes'], window)}, without fix {n['no_fix']}",
-            "Underwater GPS": f"fixes {n['acoustic']} taken, {n['acoustic_refused']} refused",
+            "Underwater GPS": f"fixes {n['acoustic']} taken, {n['acoustic_refused']} refused"
+            + (f"; the topside's last refused: {nav.source.ugps.last_refusal}" if _refusal(nav.source) else ""),
             "USBL": f"fixes {n['acoustic']}",
         }
         links = {

@@ -86,11 +86,9 @@ class NavInput:
             self._out.send(request)
 
     def _measured_depth(self) -> tuple[float, float] | None:
-        """(depth m, water temperature degC) if fresh now, else None."""
+        """(depth m, water temperature degC, NaN when the sensor gives none) if fresh now, else None."""
         st = self.depth.state(self.clock.now())
-        if not st.fresh:
-            return None
-        return st.depth_m, st.temperature_c if math.isfinite(st.temperature_c) else 10.0
+        return (st.depth_m, st.temperature_c) if st.fresh else None
 
     def latest(self, now: float):
         return self.source.latest(now)

@@ -126,7 +126,9 @@ class UgpsSection(Section):
     url: str = ""
     rate_hz: number(0.1, 50.0, unit="Hz") | None = None
     latency_s: number(0.0, 10.0, unit="s") | None = None
-    depth_m: number(0.0, 1000.0, unit="m") | None = None
+    depth_m: number(0.0, 500.0, unit="m") | None = None
+    temp_c: number(-10.0, 60.0, unit="degC") | None = None
+    gnss_uere_m: number(0.0, 100.0, unit="m") | None = None
 
 
 class UsblSection(Section):
@@ -242,6 +244,10 @@ def _navigation(nav: NavigationSection, src: str) -> SensorNavSettings:
             parse_url(ugps.url)
         except UgpsError as exc:
             raise ConfigError(f"{where}.ugps.url: {exc}") from None
+        if ugps.depth_m is not None and ugps.temp_c is None:
+            raise ConfigError(
+                f"{where}.ugps.depth_m: needs temp_c beside it (the depth sent carries the water temperature)"
+            )
     if nav.source == "sensors" and dvl is None:
         raise ConfigError(f"{where}.dvl: source 'sensors' needs a DVL (navigation.dvl.host)")
     seen: dict[str, str] = {}  # one device a link: two readers of one port would each take half its data

@@ -156,11 +156,21 @@ def test_acoustic_positioning_loads(tmp_path):
     f = tmp_path / "c.yaml"
     f.write_text(
         "origin: {lat: 59.9, lon: 10.7}\nnavigation:\n  source: sensors\n  dvl: {host: 192.168.194.95}\n"
-        "  ugps: {url: 'http://192.168.2.94', latency_s: 1.2, depth_m: 8}\n"
+        "  ugps: {url: 'http://192.168.2.94', latency_s: 1.2, depth_m: 8, temp_c: 6.5}\n"
         "  usbl: {link: 'udp:0.0.0.0:10120', sigma_m: 3}\n"
     )
     s = load_app_config(f).sensors
-    assert (s.ugps_url, s.ugps_latency_s, s.ugps_depth_m, s.ugps_rate_hz) == ("http://192.168.2.94", 1.2, 8.0, 4.0)
+    assert (s.ugps_url, s.ugps_latency_s, s.ugps_depth_m, s.ugps_temp_c, s.ugps_rate_hz) == (
+        "http://192.168.2.94",
+        1.2,
+        8.0,
+        6.5,
+        4.0,
+    )
+    # a stated depth without the temperature the API's depth carries beside it: an error naming both
+    f.write_text(f.read_text().replace(", temp_c: 6.5", ""))
+    with pytest.raises(ConfigError, match=r"navigation.ugps.depth_m: needs temp_c beside it"):
+        load_app_config(f)
     assert (s.usbl_link, s.usbl_sigma_m, s.usbl_latency_s) == ("udp:0.0.0.0:10120", 3.0, 1.0)
 
 
