@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from autopilot.core.navigation.estimator import DeadReckoning, EstimatorSettings
+from autopilot.core.navigation.estimator import DeadReckoning, EstimatorSettings, RefusalNotice
 
 
 def run(est, seconds, dvl_hz=5.0, ahrs_hz=50.0, psi=0.0, vx=1.0, vy=0.0, fom=0.01, valid=True, t0=0.0):
@@ -176,11 +176,30 @@ def test_a_late_fix_is_compared_with_where_the_vehicle_was_when_it_was_measured(
     assert est.x == pytest.approx(x_now + 0.8, abs=1e-3)
 
 
-def test_a_fix_older_than_the_history_is_not_placed():
+def test_a_fix_older_than_the_history_is_not_placed_and_the_notice_says_why():
     est = DeadReckoning(EstimatorSettings(history_s=2.0))
     t = run(est, 10.0)
     assert not est.fix(t - 3.0, 7.0, 0.0, 1.0) and est.counters["fixes_late"] == 1
     assert est.health(t).fixes_refused == 1
+    assert RefusalNotice().news(t, est) == "1 (1 in all), measured 3.0 s ago, before the 2.0 s of estimate kept"
+
+
+def test_the_position_at_the_tick_moves_on_through_a_lock_loss_without_a_freeze_or_a_step():
+    """The DVL's pings stop at 0.74 m/s: the position carried to each 50 Hz tick (what the ground
+    station is sent) moves 0.74 m/s x 20 ms a tick through the lock timeout (1 s) and after it;
+    carried by the sample's age it froze for the second and then stepped by 0.74 m."""
+    from autopilot.core.navigation.nav_predict import predict_nav
+    from autopilot.runtime.app import TELEMETRY_CARRY_MAX_S
+
+    est = DeadReckoning(EstimatorSettings(lock_timeout_s=1.0))
+    t = run(est, 5.0, vx=0.74)
+    xs = []
+    for i in range(1, 150):  # 3 s of ticks after the last ping, the AHRS going on
+        now = t + 0.02 * i
+        est.ahrs(now, 0.0, 0.0)
+        xs.append(predict_nav(est.nav(now), now, TELEMETRY_CARRY_MAX_S).x_m)
+    steps = [b - a for a, b in zip(xs, xs[1:])]
+    assert min(steps) == pytest.approx(0.74 * 0.02, abs=2e-3) and max(steps) == pytest.approx(0.0148, abs=2e-3)
 
 
 def test_outliers_beyond_the_gate_are_refused_and_counted():

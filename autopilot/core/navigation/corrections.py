@@ -67,6 +67,10 @@ class Corrections:
         while h and h[0][0] < t - self.history_s:
             h.popleft()
 
+    def oldest_t(self) -> float:
+        """The earliest time the track kept reaches back to (s; inf: nothing kept yet)."""
+        return self.history[0][0] if self.history else math.inf
+
     def position_at(self, t: float) -> tuple[float, float] | None:
         """The estimate at a past ``t`` with every correction taken so far (fed in or not); None:
         before the track kept."""

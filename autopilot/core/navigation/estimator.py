@@ -193,6 +193,7 @@ class DeadReckoning:
         self.fix_ratio = 0.0
         self.fix_t = -math.inf  # when the last fix (taken or refused) was measured
         self.refused_m = self.refused_ratio = 0.0  # the last fix refused by the gate: how far off (m), x its gate
+        self.last_refusal = ""  # why the last fix refused was: its distance and gate, or its age
         self.vel_ratio = 0.0  # the last current measurement's innovation over its gate
         self._refused: list[tuple[float, float]] = []  # the innovations of the fixes refused in a row
         self.vertical = DepthTrack()  # the third axis: pressure depth carried by the DVL's vz
@@ -313,6 +314,12 @@ class DeadReckoning:
         at = self.position_at(t)
         if at is None:
             self.counters["fixes_late"] += 1
+            first = self.corrections.oldest_t()
+            self.last_refusal = (
+                f"measured {self.t - t:.1f} s ago, before the {self.t - first:.1f} s of estimate kept"
+                if self.t is not None and math.isfinite(first)
+                else "measured before the estimate began"
+            )
             return False
         s = self.s
         dn, de = north_m - at[0], east_m - at[1]
@@ -328,6 +335,7 @@ class DeadReckoning:
         self.fix_ratio, self.fix_t = ratio, max(t, self.fix_t)
         if ratio > 1.0:
             self.refused_m, self.refused_ratio = math.hypot(dn, de), ratio
+            self.last_refusal = f"{self.refused_m:.1f} m off, {ratio:.1f}x gate"
             self._refused.append((dn, de))
             if len(self._refused) < s.fix_gate_reset or not self._agree(sigma_m):
                 self.counters["fixes_refused"] += 1
@@ -562,7 +570,7 @@ class RefusalNotice:
         if n <= self.told or now - self.told_t < self.every_s:
             return None
         new, self.told, self.told_t = n - self.told, n, now
-        return f"{new} ({n} in all), {est.refused_m:.1f} m off, {est.refused_ratio:.1f}x gate"
+        return f"{new} ({n} in all), {est.last_refusal}"
 
 
 GPS_FRESH_S = 5.0
