@@ -1,17 +1,19 @@
 """Position that stays true: the autopilot's onboard estimator through its real drivers in SITL,
 with and without acoustic positioning, bottom lock lost for 60 s across a turn.
 
-  python bench/bench_acoustic.py [--speedup 10] [--seeds 1 2]
+  python bench/bench_acoustic.py [--speedup 10] [--seeds 1 2 3] [--bias-deg 1.0] [--laps 2]
 
-Each case runs ``uuv-sitl --autopilot --auto --sensors --mission config/missions/paper.plan
---scenario paper-current --nav dvl --nav-set bottom_lock_lost=[[100, 60]]`` (the loss begins on
-the eastbound leg and spans the turn at waypoint 3), once as it is and once with an emulated
-Water Linked Underwater GPS (``acoustic_rate_hz=1``, 1.5 s late, sigma 1 m, 10 % multipath
-outliers 5-20 m off). From the autopilot's control log (its estimate) against ``--truth-log``:
-the estimate's error when the loss ends and at p95 / max, how often the truth lay within the
-reported 2 sigma, fixes taken and refused, the largest position step the pilot saw (the logged
-position carried to the control instant by its velocity), and the run's summary: true steady
-cross-track, hard reversals per minute and saturation.
+Each case runs ``uuv-sitl --autopilot --auto --sensors --scenario paper-current --nav dvl
+--nav-set bottom_lock_lost=[[100, 60]]`` on the paper mission's waypoints (``--laps 2``: out
+and back, ~10 minutes), the AHRS ``--bias-deg`` off true north, once as it is and once with the
+emulated Water Linked Underwater GPS (``acoustic_rate_hz=1``, 1.5 s late, sigma 1 m, 10 %
+multipath outliers 5-20 m off; sitl/devices/ugps_emulator.py follows Water Linked's API: a
+tracker's correlated answers, a wandering topside GNSS). From the autopilot's control log (its
+estimate, at its own time) against ``--truth-log``, by phase (bottom lock, lock lost, on a
+turn's arc, the 10 s after a refused outlier, all): the 2-D coverage (how often the truth lay
+inside the reported 2-sigma circle; a filter whose sigma is right covers 86 %, 1 - exp(-2)), the
+RMS and maximum error; the largest position step the pilot saw; the heading bias's error at the
+end; the run's true steady cross-track, hard reversals per minute and saturation.
 """
 
 from __future__ import annotations
@@ -32,7 +34,20 @@ LOSS = (100.0, 60.0)
 ACOUSTIC = ["acoustic_rate_hz=1", "acoustic_latency_s=1.5", "acoustic_sigma_m=1", "acoustic_outlier_rate=0.1"]
 
 
-def fly(tmp: Path, speedup: float, acoustic: bool, seed: int, instance: int) -> dict:
+def mission_file(tmp: Path, laps: int) -> Path:
+    """The paper mission's waypoints, ``laps`` > 1: out and back (and out...) as one mission."""
+    lines = (ROOT / "config/missions/paper.waypoints").read_text().splitlines()
+    head, wps = lines[:3], lines[3:]  # header, home, the speed command; then the waypoints
+    legs = list(wps)
+    for k in range(1, laps):
+        legs += (wps[::-1] if k % 2 else wps)[1:]
+    out = head + ["\t".join([str(2 + i), *w.split("\t")[1:]]) for i, w in enumerate(legs)]
+    path = tmp / "mission.waypoints"
+    path.write_text("\n".join(out) + "\n")
+    return path
+
+
+def fly(tmp: Path, speedup: float, acoustic: bool, seed: int, instance: int, bias_deg: float, laps: int) -> dict:
     logs, truth, summary = tmp / "logs", tmp / "truth.csv", tmp / "summary.json"
     cmd = [
         sys.executable,
@@ -45,7 +60,7 @@ def fly(tmp: Path, speedup: float, acoustic: bool, seed: int, instance: int) -> 
         "--instance",
         str(instance),
         "--mission",
-        str(ROOT / "config/missions/paper.plan"),
+        str(mission_file(tmp, laps)),
         "--scenario",
         "paper-current",
         "--speedup",
@@ -56,6 +71,8 @@ def fly(tmp: Path, speedup: float, acoustic: bool, seed: int, instance: int) -> 
         f"bottom_lock_lost=[[{LOSS[0]:g}, {LOSS[1]:g}]]",
         "--nav-set",
         f"seed={seed}",
+        "--nav-set",
+        f"heading_bias_deg={bias_deg:g}",
         "--truth-log",
         str(truth),
         "--log-dir",
@@ -65,11 +82,29 @@ def fly(tmp: Path, speedup: float, acoustic: bool, seed: int, instance: int) -> 
     ]
     for item in ACOUSTIC if acoustic else []:
         cmd += ["--nav-set", item]
-    subprocess.run(cmd, cwd=ROOT, timeout=1800, check=False)
-    return measure(logs, truth, json.loads(summary.read_text()))
+    subprocess.run(cmd, cwd=ROOT, timeout=3600, check=False)
+    return measure(logs, truth, json.loads(summary.read_text()), bias_deg)
 
 
-def measure(logs: Path, truth_csv: Path, summary: dict) -> dict:
+PHASES = ("lock", "lost", "turns", "outliers", "all")
+
+
+def phase_masks(d) -> dict:
+    """Each phase's ticks: bottom lock, lock lost, on a turn's arc, the 10 s after a refused fix."""
+    t, refused = d["t"], d["fixes_refused"]
+    after = np.zeros(len(t), bool)
+    for k in np.flatnonzero(np.diff(refused) > 0) + 1:
+        after |= (t >= t[k]) & (t <= t[k] + 10.0)
+    return {
+        "lock": d["vel_ok"] == 1,
+        "lost": d["vel_ok"] == 0,
+        "turns": d["on_arc"] == 1,
+        "outliers": after,
+        "all": np.ones(len(t), bool),
+    }
+
+
+def measure(logs: Path, truth_csv: Path, summary: dict, bias_deg: float = 0.0) -> dict:
     truth = np.genfromtxt(truth_csv, delimiter=",", names=True)
     parts = [
         np.genfromtxt(f, delimiter=",", names=True, dtype=None, encoding=None)
@@ -93,7 +128,23 @@ def measure(logs: Path, truth_csv: Path, summary: dict) -> dict:
     t0 = truth["t"][0]
     k_end = int(np.searchsorted(t, t0 + LOSS[0] + LOSS[1]))
     th = summary.get("thrusters", {})
+    phases = {}
+    for name, m in phase_masks(d).items():
+        e, sg = err[m], sig[m]
+        phases[name] = (
+            {
+                "share": float(m.mean()),
+                "within_2_sigma": float(np.mean(e <= 2.0 * sg)),
+                "rms_m": float(np.sqrt(np.mean(e**2))),
+                "max_m": float(e.max()),
+            }
+            if m.any()
+            else None
+        )
+    bias = d["hdg_bias"] if "hdg_bias" in d.dtype.names else np.full(len(t), np.nan)
     return {
+        "phases": phases,
+        "bias_err_deg": float(np.degrees(bias[-1]) - bias_deg),
         "err_end_of_loss_m": float(err[min(k_end, len(err) - 1)]),
         "err_p95_m": float(np.percentile(err, 95)),
         "err_max_m": float(err.max()),
@@ -112,22 +163,29 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--speedup", type=float, default=10.0)
     ap.add_argument("--seeds", type=int, nargs="+", default=[1])
+    ap.add_argument("--bias-deg", type=float, default=1.0, help="the AHRS's heading bias (deg)")
+    ap.add_argument("--laps", type=int, default=1, help="the paper mission's waypoints out and back this often")
     args = ap.parse_args()
     os.environ.setdefault("MAVLINK20", "1")
     print(
-        f"{'case':<22}{'seed':>5}{'err@end':>9}{'p95':>7}{'max':>7}{'in 2sig':>8}{'fixes':>7}{'refused':>8}"
-        f"{'step':>7}{'true ss':>8}{'rev/min':>8}{'sat':>7}"
+        f"{'case':<24}{'seed':>5}{'err@end':>9}{'max':>7}{'fixes':>7}{'refused':>8}"
+        f"{'step':>7}{'bias err':>9}{'true ss':>8}{'rev/min':>8}{'sat':>7}   2-D coverage / RMS / max by phase"
     )
     for seed in args.seeds:
         for acoustic in (False, True):
             with tempfile.TemporaryDirectory() as tmp:
-                m = fly(Path(tmp), args.speedup, acoustic, seed, 40 + seed % 20)
+                m = fly(Path(tmp), args.speedup, acoustic, seed, 40 + seed % 20, args.bias_deg, args.laps)
             name = "acoustic 1 Hz, 10 % out" if acoustic else "DVL + AHRS only"
+            by_phase = "  ".join(
+                f"{k} {100 * p['within_2_sigma']:.0f}%/{p['rms_m']:.2f}/{p['max_m']:.2f}"
+                for k, p in m["phases"].items()
+                if p is not None
+            )
             print(
-                f"{name:<22}{seed:>5}{m['err_end_of_loss_m']:>9.2f}{m['err_p95_m']:>7.2f}{m['err_max_m']:>7.2f}"
-                f"{100 * m['within_2_sigma']:>7.0f}%{m['fixes']:>7}{m['refused']:>8}{m['max_step_m']:>7.3f}"
+                f"{name:<24}{seed:>5}{m['err_end_of_loss_m']:>9.2f}{m['err_max_m']:>7.2f}"
+                f"{m['fixes']:>7}{m['refused']:>8}{m['max_step_m']:>7.3f}{m['bias_err_deg']:>9.2f}"
                 f"{(m['true_xtrack_ss_m'] or float('nan')):>8.3f}{(m['rev_min'] or float('nan')):>8.1f}"
-                f"{100 * (m['sat'] or 0.0):>6.1f}%" + ("" if m["complete"] else "  (not complete)")
+                f"{100 * (m['sat'] or 0.0):>6.1f}%   {by_phase}" + ("" if m["complete"] else "  (not complete)")
             )
 
 

@@ -44,7 +44,7 @@ OUTLIER_M = (5.0, 20.0)  # how far off a multipath outlier is
 RANGE_SIGMA = 0.01  # the acoustic sigma's growth with horizontal range (m per m)
 GNSS_TAU_S = 60.0  # the topside GNSS error's correlation time
 DEPTH_STALE_S = 5.0  # a Locator-A1's depth older than this: no position
-ALPHA, BETA = 0.5, 0.1  # the topside tracker's gains
+ALPHA, BETA = 0.7, 0.3  # the topside tracker's gains (a turn at 0.1 m/s^2 lags it by ~a T^2 (1 - ALPHA) / BETA)
 # its steady position error over the measurement's, for white measurement noise (Kalata's alpha-beta result)
 TRACKER_SIGMA = math.sqrt((2 * ALPHA**2 + 2 * BETA - 3 * ALPHA * BETA) / (ALPHA * (4 - 2 * ALPHA - BETA)))
 RECEIVERS = ((0.25, 0.0), (0.0, 0.25), (-0.25, 0.0), (0.0, -0.25))  # the antenna's four, m in the housing frame
