@@ -184,7 +184,7 @@ class SensorNavSource:
 
     def _on_acoustic(self, fix: AcousticFix) -> None:
         north, east = self.origin.to_ne(fix.lat_deg, fix.lon_deg)
-        self._acoustic(fix.t_s, north, east, fix.sigma_m)
+        self._acoustic(fix.t_s, north, east, fix.sigma_m, fix.shared_sigma_m)
 
     def _on_usbl(self, item, arrival_s: float) -> None:
         if isinstance(item, GpsFix):
@@ -193,9 +193,9 @@ class SensorNavSource:
             north, east = self.origin.to_ne(item.lat_deg, item.lon_deg)
             self._acoustic(arrival_s - self.settings.usbl_latency_s, north, east, self.settings.usbl_sigma_m)
 
-    def _acoustic(self, t: float, north: float, east: float, sigma_m: float) -> None:
-        taken = self.est.fix(t, north, east, sigma_m)
-        self.acoustic = AcousticReport(t, north, east, sigma_m, taken)
+    def _acoustic(self, t: float, north: float, east: float, sigma_m: float, shared_sigma_m: float = 0.0) -> None:
+        taken = self.est.fix(t, north, east, sigma_m, shared_sigma_m)
+        self.acoustic = AcousticReport(t, north, east, math.hypot(sigma_m, shared_sigma_m), taken)
         self.counters["acoustic" if taken else "acoustic_refused"] += 1
 
     def devices(self, now: float) -> tuple[DeviceStatus, ...]:

@@ -13,8 +13,9 @@ The API (Water Linked's published OpenAPI document; no authorization):
 - ``PUT /api/v1/external/depth`` with ``{"depth": m, "temp": degC}`` (both required): the
   locator's depth, which a Locator-A1 needs from the vehicle.
 
-A fix is the global position. Its sigma counts both errors: the acoustic ``std`` and the
-topside GNSS's, ``hdop`` x ``gnss_uere_m`` (``std`` is the acoustic accuracy alone). It is
+A fix is the global position. Its error has two parts: the acoustic ``std``, its own, and the
+topside GNSS's, ``hdop`` x ``gnss_uere_m``, which every fix shares while it wanders (the
+estimator carries it in its covariance: core.navigation.estimator). It is
 refused, with the reason, when the topside has no GNSS fix (``fix_quality`` 0), fewer than 4
 satellites, or fewer than 3 receivers hear the locator. The depth is sent only as the vehicle
 measures it (depth and water temperature), or as the user states it (``depth_m`` and ``temp_c``
@@ -57,13 +58,15 @@ MIN_RECEIVERS = 3  # a locator heard by fewer has no acoustic position
 
 @dataclass(frozen=True)
 class AcousticFix:
-    """A position of the locator: latitude, longitude (deg), sigma (m) and when it was measured
-    (the caller's clock, s)."""
+    """A position of the locator: latitude, longitude (deg), when it was measured (the caller's
+    clock, s), and its error (m, each axis): ``sigma_m`` its own (the acoustic std),
+    ``shared_sigma_m`` the part every fix shares (the topside GNSS's, wandering over a minute)."""
 
     t_s: float
     lat_deg: float
     lon_deg: float
     sigma_m: float
+    shared_sigma_m: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -258,7 +261,7 @@ class UgpsProtocol:
             return None
         gnss = (glob.hdop if glob.hdop > 0.0 else 2.0) * self.gnss_uere_m  # unknown HDOP: taken as 2
         self.counters["fixes"] += 1
-        return AcousticFix(published - self.latency_s, glob.lat_deg, glob.lon_deg, math.hypot(ac.std_m, gnss))
+        return AcousticFix(published - self.latency_s, glob.lat_deg, glob.lon_deg, ac.std_m, gnss)
 
 
 def _refusal(ac: AcousticPosition, glob: GlobalPosition) -> str:

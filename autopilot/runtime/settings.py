@@ -150,6 +150,7 @@ class EstimatorSection(Section):
     water_sigma_ms: Sigma | None = None
     position_walk_ms: Sigma | None = None
     heading_walk_rads: Sigma | None = None
+    shared_tau_s: number(0.0, 3600.0, unit="s") | None = None
 
 
 class DepthSection(Section):

@@ -402,3 +402,31 @@ def test_one_vehicles_nav_state_stays_in_floats_through_fixes_and_current_update
             type(getattr(n, f)) is float
             for f in ("t_s", "x_m", "y_m", "psi_rad", "u_ms", "v_ms", "r_rads", "current_n_ms", "current_e_ms")
         ), n
+
+
+def test_a_shared_fix_error_keeps_the_sigma_from_shrinking_below_it():
+    """Five minutes of 1 Hz acoustic fixes whose topside GNSS puts them all 0.4 m north of the truth
+    (its error wanders over a minute: constant over these few), each with 0.3 m of its own noise.
+    Taken as independent (their GNSS part added to each one's sigma) the filter averages the bias
+    in and believes itself to ~0.13 m: the truth 3 sigma off. With the shared part in its
+    covariance, its sigma stays at the shared error's and the truth lies within 2 sigma; the
+    position is the fixes' mean either way (nothing else tells the bias)."""
+    import random
+
+    rng = random.Random(5)
+    gnss = 0.9 * 0.5  # HDOP x UERE: the shared part's sigma (m)
+    results = {}
+    for shared in (False, True):
+        est = DeadReckoning(EstimatorSettings(spread_s=0.0))
+        t = 0.0
+        for _ in range(300):
+            t = run(est, 1.0, t0=t) + 0.02  # 1 m/s north, DVL and AHRS; the truth's north is t
+            n, e = est.t + 0.4 + rng.gauss(0.0, 0.3), rng.gauss(0.0, 0.3)
+            if shared:
+                est.fix(est.t, n, e, 0.3, shared_sigma_m=gnss)
+            else:
+                est.fix(est.t, n, e, math.hypot(0.3, gnss))
+        results[shared] = (math.hypot(est.x - est.t, est.y), est.position_sigma())
+    (err_i, sig_i), (err_s, sig_s) = results[False], results[True]
+    assert err_i == pytest.approx(0.4, abs=0.1) and err_i > 2.5 * sig_i  # overconfident: 3 sigma off
+    assert err_s == pytest.approx(0.4, abs=0.1) and sig_s == pytest.approx(gnss, rel=0.25) and err_s < 2.0 * sig_s

@@ -97,7 +97,7 @@ def test_a_fix_is_dated_latency_before_its_acoustic_answer_and_a_repeat_is_not_a
     p = UgpsProtocol("topside", latency_s=1.5, gnss_uere_m=0.5)
     fix = poll(p, 100.0, GLOBAL).fix()  # the first: dated by its own answer (100.01)
     assert (fix.t_s, fix.lat_deg, fix.lon_deg) == (pytest.approx(98.51), 59.88, 10.65)
-    assert fix.sigma_m == pytest.approx((0.7**2 + (0.8 * 0.5) ** 2) ** 0.5)  # acoustic std and topside GNSS
+    assert (fix.sigma_m, fix.shared_sigma_m) == (0.7, pytest.approx(0.8 * 0.5))  # acoustic std; topside GNSS
     assert poll(p, 100.25, GLOBAL).fix() is None and p.counters["repeats"] == 1
     # new since the answer at 100.26: published between the two acoustic answers, dated from their
     # midpoint; the depth PUT and the global GET after it do not move it

@@ -12,7 +12,8 @@ Samples come with their measurement times (s, the autopilot's clock):
   time: GPS while surfaced, acoustic positioning (USBL, Water Linked Underwater GPS) underwater.
 
 A Kalman filter over five states: position (north, east m), the water current (north, east
-m/s) and the AHRS's heading bias b (rad; measured heading = true + b), one 5 x 5 covariance P.
+m/s), the AHRS's heading bias b (rad; measured heading = true + b), and the error acoustic
+fixes share (an Underwater GPS's topside GNSS: in the covariance only), one 7 x 7 covariance P.
 
 Between samples the position is carried forward with the last body velocity rotated by the
 heading estimate psi - b at each step (dead reckoning: x' = u cos psi - v sin psi, y' = u sin psi +
@@ -88,12 +89,30 @@ def _inv2(a: float, b: float, d: float) -> np.ndarray:
     return np.array([[d / det, -b / det], [-b / det, a / det]])
 
 
+def _fix_gain(P: np.ndarray, r: float, shared: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(P H', H P H' + R, its inverse) for a position fix of variance ``r`` an axis: H picks the
+    position, and with ``shared`` the shared fix error beside it (z = p + f + v)."""
+    PH = P[:, 0:2] + P[:, 5:7] if shared else P[:, 0:2].copy()
+    S = PH[0:2] + PH[5:7] if shared else PH[0:2].copy()
+    S[0, 0] += r
+    S[1, 1] += r
+    return PH, S, _inv2(S[0, 0], 0.5 * (S[0, 1] + S[1, 0]), S[1, 1])
+
+
+def _schmidt(P: np.ndarray, K: np.ndarray, PH: np.ndarray, S: np.ndarray) -> np.ndarray:
+    """The covariance after an update with gain ``K`` whose consider rows are zero:
+    P - K (P H')' - P H' K' + K S K' (for the optimal K, the usual P - K H P)."""
+    KPH = K @ PH.T
+    return _symmetric(P - KPH - KPH.T + K @ S @ K.T)
+
+
 def _mahalanobis2(inv: np.ndarray, x: float, y: float) -> float:
     """(x, y) inv (x, y)' for a symmetric 2 x 2 ``inv``."""
     return float(inv[0, 0] * x * x + 2.0 * inv[0, 1] * x * y + inv[1, 1] * y * y)
 
 
-_DIAG = np.diag_indices(5)
+_DIAG = np.diag_indices(7)
+_CONSIDER = slice(5, 7)  # the shared fix error: in P, never estimated (a Schmidt filter's consider states)
 MAX_SPEED_MS = 10.0  # a DVL velocity beyond this is not this vehicle's (a corrupted report)
 MAX_RATE_RADS = 20.0  # ... nor a yaw rate beyond this
 
@@ -121,6 +140,7 @@ class EstimatorSettings:
     position_walk_ms: float = 0.03  # what the DVL's stated noise leaves out (scale, alignment, timing): a random
     # walk of the position, m/s per sqrt(s); without it a filter fed 1 Hz fixes believes itself to 0.1 m
     current_walk_ms: float = 0.005  # how fast the current may change: a random walk, m/s per sqrt(s)
+    shared_tau_s: float = 60.0  # the correlation time of an acoustic system's shared fix error (its topside GNSS's)
     water_sigma_ms: float = 0.03  # how wrong the hull model's speed through the water may be (a bias, m/s):
     # the current learnt with lock absorbs it at that heading; after a turn it shows, growing with the time lost
 
@@ -156,9 +176,11 @@ class DeadReckoning:
         self.x, self.y = x_m, y_m
         self.cn = self.ce = 0.0  # the water current, north and east (m/s)
         self.b = 0.0  # the AHRS's heading bias (rad): measured = true + b
-        self._F = np.eye(5)  # the step's transition matrix (kept: only its coupling terms change)
-        # covariance of (north, east, current north, current east, heading bias): the position's
-        # random walk, the current and the bias, with what dead reckoning on them couples
+        self._shared_sigma = 0.0  # the acoustic fixes' shared error (m, each axis; 0 before any says so)
+        self._F = np.eye(7)  # the step's transition matrix (kept: only its coupling terms change)
+        # covariance of (north, east, current north, current east, heading bias, shared fix error
+        # north, east): the position's random walk, the current and the bias, with what dead
+        # reckoning on them couples, and the error acoustic fixes share (zero until one says so)
         self.P = np.diag(
             [
                 position_sigma_m**2,
@@ -166,6 +188,8 @@ class DeadReckoning:
                 settings.current_sigma_ms**2,
                 settings.current_sigma_ms**2,
                 settings.heading_sigma_rad**2,
+                0.0,
+                0.0,
             ]
         )
         self.water = WaterSpeed(hull) if hull is not None else None  # speed through the water (None: no model)
@@ -286,14 +310,17 @@ class DeadReckoning:
         S = PH[2:4] + np.outer((-ze, zn), PH[4])  # H P H'
         inv = _inv2(S[0, 0] + r, 0.5 * (S[0, 1] + S[1, 0]), S[1, 1] + r)
         K = PH @ inv
+        K[_CONSIDER] = 0.0
         yn, ye = zn - self.cn, ze - self.ce
         if self.s.fix_gate > 0:
             self.vel_ratio = math.sqrt(max(_mahalanobis2(inv, yn, ye), 0.0)) / self.s.fix_gate
         self._update(K @ (yn, ye))
-        self.P = _symmetric(P - K @ PH.T)  # (I - K H) P
+        S[0, 0] += r
+        S[1, 1] += r
+        self.P = _schmidt(P, K, PH, S)
         self.counters["current"] += 1
 
-    def fix(self, t: float, north_m: float, east_m: float, sigma_m: float) -> bool:
+    def fix(self, t: float, north_m: float, east_m: float, sigma_m: float, shared_sigma_m: float = 0.0) -> bool:
         """A position fix measured at ``t`` (m from the origin) with its standard deviation (m);
         False when it was refused.
 
@@ -302,7 +329,13 @@ class DeadReckoning:
         refused (a multipath outlier) unless ``fix_gate_reset`` refused in a row agree with each
         other (then the estimate had drifted, and is reset to them). The correction is the same
         at t and now (dead reckoning carries positions by velocity alone) and is fed in over
-        ``spread_s`` (at once when the estimate was more than ``snap_sigma_m`` uncertain)."""
+        ``spread_s`` (at once when the estimate was more than ``snap_sigma_m`` uncertain).
+
+        ``shared_sigma_m`` > 0: the fix's error has a part every fix of its system shares (an
+        Underwater GPS's topside GNSS, wandering over ``shared_tau_s``); ``sigma_m`` is its own
+        part alone. The shared part is carried in the covariance and never estimated (a Schmidt
+        filter's consider state): so many fixes are not taken to average it out, and it cannot
+        soak up the drift of a heading bias."""
         if not (
             math.isfinite(t)
             and math.isfinite(north_m)
@@ -322,6 +355,11 @@ class DeadReckoning:
             )
             return False
         s = self.s
+        shared = shared_sigma_m > 0.0 and math.isfinite(shared_sigma_m)
+        if shared:
+            if self._shared_sigma == 0.0:  # the first: the shared error's prior
+                self.P[5, 5] = self.P[6, 6] = shared_sigma_m**2
+            self._shared_sigma = shared_sigma_m
         dn, de = north_m - at[0], east_m - at[1]
         prior = self.variance()
         P = self.P.copy()  # the position's covariance with the terms kept beside it folded in
@@ -329,7 +367,7 @@ class DeadReckoning:
         P[0, 0] += extra
         P[1, 1] += extra
         r = sigma_m**2
-        inv = _inv2(P[0, 0] + r, P[0, 1], P[1, 1] + r)
+        PH, S, inv = _fix_gain(P, r, shared)
         d2 = _mahalanobis2(inv, dn, de)  # squared Mahalanobis distance (chi-square, 2 dof)
         ratio = math.sqrt(d2) / s.fix_gate if s.fix_gate > 0 else 0.0
         self.fix_ratio, self.fix_t = ratio, max(t, self.fix_t)
@@ -343,20 +381,21 @@ class DeadReckoning:
             grow = max(0.0, dn * dn + de * de - prior)  # they agree: the estimate was wrong, take them
             P[0, 0] += grow
             P[1, 1] += grow
-            inv = _inv2(P[0, 0] + r, P[0, 1], P[1, 1] + r)
+            PH, S, inv = _fix_gain(P, r, shared)
         self._refused.clear()
-        K = P[:, :2] @ inv
+        K = PH @ inv
+        K[_CONSIDER] = 0.0
         self._update(K @ (dn, de))
         if s.spread_s <= 0.0 or prior > s.snap_sigma_m**2:  # (a reset after refusals is fed in, capped)
             self._feed(math.inf)
-        self.P = _symmetric(P - K @ P[:2])  # (I - K H) P, H = [I 0]
+        self.P = _schmidt(P, K, PH, S)  # H = [I 0 0 0 0] (+ [0 0 0 I] with the shared error)
         self.lost_sd = 0.0
         self.counters["fixes"] += 1
         return True
 
     def _update(self, dx: np.ndarray) -> None:
         """A Kalman correction of the state: the position fed in, the current and bias at once."""
-        dn, de, dcn, dce, db = (float(v) for v in dx)  # (floats: one vehicle's nav state is never numpy's)
+        dn, de, dcn, dce, db = (float(v) for v in dx[:5])  # (floats: one vehicle's nav state is never numpy's)
         self.cn += dcn
         self.ce += dce
         self.b = wrap_pi(self.b + db)
@@ -431,13 +470,18 @@ class DeadReckoning:
         F[0, 2] = F[1, 3] = c
         F[0, 4], F[1, 4] = he * dt, -hn * dt
         s = self.s
+        a = math.exp(-dt / s.shared_tau_s) if s.shared_tau_s > 0 else 0.0  # the shared error: Gauss-Markov
+        F[5, 5] = F[6, 6] = a
         P = F @ self.P @ F.T
+        shared_q = self._shared_sigma**2 * (1.0 - a * a)
         P[_DIAG] += (
             s.position_walk_ms**2 * dt,
             s.position_walk_ms**2 * dt,
             s.current_walk_ms**2 * dt,
             s.current_walk_ms**2 * dt,
             s.heading_walk_rads**2 * dt,
+            shared_q,
+            shared_q,
         )
         self.P = P
 
