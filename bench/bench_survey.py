@@ -97,7 +97,7 @@ def fly(seed: int, acoustic: bool) -> dict:
     step = np.hypot(np.diff(px) - np.diff(xn), np.diff(py) - np.diff(yn))
     ss = steady(true_xtrack(sc, log), log["wp_index"].astype(int), len(sc.path))
     out = en.outcomes
-    big = [o for o in out if o[2] > 5.0]
+    big = [o for o in out if o[1]]  # the emulator's multipath outliers (5-20 m off)
     dist = float(np.sum(np.hypot(np.diff(log["x"]), np.diff(log["y"]))))
     return {
         "complete": bool(m.mission_complete),
@@ -147,7 +147,7 @@ def main() -> None:
             )
             if acoustic:
                 print(
-                    f"    fixes {m['fixes']}, taken {m['taken']}; more than 5 m off: {m['big']}, refused "
+                    f"    fixes {m['fixes']}, taken {m['taken']}; multipath outliers: {m['big']}, refused "
                     f"{m['big_refused']} (target all: {ok(m['big_refused'] == m['big'])})"
                 )
             print(

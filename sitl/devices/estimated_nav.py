@@ -27,7 +27,10 @@ from autopilot.core.geometry.geo import Home
 from autopilot.core.model.hull import Hull
 from autopilot.core.navigation.estimator import DeadReckoning, EstimatorSettings
 from autopilot.types import NavState
+from drivers.sensor_nav import SensorNavSettings
 from sitl.devices.ugps_emulator import UgpsEmulator
+
+GNSS_UERE_M = SensorNavSettings().ugps_gnss_uere_m  # the driver's default: the topside GNSS's error per HDOP
 from sitl.plant.sensors import NavConditions, NavSensor, _inside
 
 MIN_FOM_MS = 0.001  # a noiseless DVL still reports some figure of merit
@@ -92,8 +95,10 @@ class EstimatedNav:
             before = a.counters["fixes"]
             a.update(t, truth.x_m, truth.y_m)
             if a.counters["fixes"] > before:
-                n, e = a.published
-                taken = est.fix(a.published_t, n, e, max(c.acoustic_sigma_m, 0.01))
+                # as the driver takes it (drivers.ugps): the global position, the acoustic std, the
+                # topside GNSS's part shared by every fix
+                n, e = a.locator_ne()
+                taken = est.fix(a.published_t, n, e, a.published_std, a.hdop * GNSS_UERE_M)
                 self.outcomes.append((a.published_t, a.published_outlier, self._fix_error(a.published_t, n, e), taken))
                 self.delivered["acoustic"] += 1
         self._truth.append((t, truth.x_m, truth.y_m))

@@ -6,8 +6,8 @@ north; its own GNSS reads its position with an error that wanders (first-order G
 ``gnss_sigma_m`` a horizontal axis, 60 s correlation) and reports ``hdop``, ``numsats`` and
 ``fix_quality`` 1 (0 and -1 before it has a fix). :meth:`UgpsEmulator.update` is called every
 step with the true position; at ``rate_hz`` the acoustics measure the locator -- the truth plus
-noise whose sigma grows with the horizontal range (``sigma_m`` at the topside, + 1 % of the
-range), or with ``outlier_rate`` a multipath outlier 5-20 m off -- and the topside's tracker
+noise whose sigma grows with the horizontal range (``sigma_m`` at the topside and 1 % of the
+range, in quadrature: Water Linked's accuracy figure), or with ``outlier_rate`` a multipath outlier 5-20 m off -- and the topside's tracker
 (alpha-beta, constant velocity) smooths the measurements, so consecutive answers share their
 error as the real unit's filtered ones do. The filtered position is published ``latency_s`` after
 its measurement; between publications the API answers with the last one.
@@ -114,7 +114,7 @@ class UgpsEmulator:
     def _measure(self, t_s: float, north_m: float, east_m: float) -> None:
         rng = self.rng
         rel_n, rel_e = north_m - self.topside[0], east_m - self.topside[1]
-        sigma = self.sigma_m * (1.0 + RANGE_SIGMA * math.hypot(rel_n, rel_e)) if self.sigma_m > 0 else 0.0
+        sigma = math.hypot(self.sigma_m, RANGE_SIGMA * math.hypot(rel_n, rel_e)) if self.sigma_m > 0 else 0.0
         outlier = rng.random() < self.outlier_rate
         if outlier:
             d, a = rng.uniform(*OUTLIER_M), rng.uniform(0.0, 2.0 * math.pi)
@@ -149,6 +149,13 @@ class UgpsEmulator:
         a = math.exp(-dt / GNSS_TAU_S)
         w = self.gnss_sigma_m * math.sqrt(1.0 - a * a)
         self._gnss_err = [a * x + self.rng.gauss(0.0, w) for x in self._gnss_err]
+
+    def locator_ne(self) -> tuple[float, float] | None:
+        """The locator's position the API gives now (m N, E of the origin): the published fix as
+        the topside's GNSS places it (None: none yet). What a driver reads, for in-process use."""
+        if not self._valid():
+            return None
+        return self.published[0] + self._gnss_err[0], self.published[1] + self._gnss_err[1]
 
     # -- the API ---------------------------------------------------------------------------
     def _valid(self) -> bool:
