@@ -29,10 +29,9 @@ from autopilot.core.navigation.estimator import DeadReckoning, EstimatorSettings
 from autopilot.types import NavState
 from drivers.sensor_nav import SensorNavSettings
 from sitl.devices.ugps_emulator import UgpsEmulator
-
-GNSS_UERE_M = SensorNavSettings().ugps_gnss_uere_m  # the driver's default: the topside GNSS's error per HDOP
 from sitl.plant.sensors import NavConditions, NavSensor, _inside
 
+GNSS_UERE_M = SensorNavSettings().ugps_gnss_uere_m  # the driver's default: the topside GNSS's error per HDOP
 MIN_FOM_MS = 0.001  # a noiseless DVL still reports some figure of merit
 
 

@@ -7,10 +7,11 @@ north; its own GNSS reads its position with an error that wanders (first-order G
 ``fix_quality`` 1 (0 and -1 before it has a fix). :meth:`UgpsEmulator.update` is called every
 step with the true position; at ``rate_hz`` the acoustics measure the locator -- the truth plus
 noise whose sigma grows with the horizontal range (``sigma_m`` at the topside and 1 % of the
-range, in quadrature: Water Linked's accuracy figure), or with ``outlier_rate`` a multipath outlier 5-20 m off -- and the topside's tracker
-(alpha-beta, constant velocity) smooths the measurements, so consecutive answers share their
-error as the real unit's filtered ones do. The filtered position is published ``latency_s`` after
-its measurement; between publications the API answers with the last one.
+range, in quadrature: Water Linked's accuracy figure), or with ``outlier_rate`` a multipath
+outlier 5-20 m off -- and the topside's tracker (alpha-beta, constant velocity) smooths the
+measurements, so consecutive answers share their error as the real unit's filtered ones do.
+The filtered position is published ``latency_s`` after its measurement; between publications
+the API answers with the last one.
 
 Served (h11, keep-alive), each with the media type the API document gives it:
 
