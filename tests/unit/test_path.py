@@ -118,6 +118,37 @@ def test_a_pivot_stops_turns_at_the_pivot_rate_and_sets_off_within_10_deg():
     assert g.step(19.0, 0.0, 0.0, 0.0, H, psi=leg).speed_d == pytest.approx(math.sqrt(2.0 * 0.1 * 1.0), rel=0.01)
 
 
+def test_an_out_and_back_reversal_is_a_plain_corner_not_an_arc_to_a_point():
+    """With pivots off, a reversal's arc (cut within R_accept) shrinks to a point: braked to a
+    standstill there, with no direction across its middle, the vehicle never passed it (SITL: an
+    out-and-back mission stood beside its far end for 500 s). It is switched as a plain corner."""
+    for back in ((0.0, 0.0), (0.0, 0.5)):  # exactly back, and nearly
+        c = corners([(0, 0), (20, 0), back], accept=2.0)
+        assert c.kind[1] == NONE
+    assert corners([(0, 0), (20, 0), (0, 10)], accept=2.0).kind[1] == FILLET  # 153 deg keeps its arc (0.6 m)
+    g = WaypointGuidance(Params().replace(WP_RADIUS=2.0, LOS_SS_TAU=0.0))
+    g.start(0.0, 0.0, [20.0, 0.0], [0.0, 0.0])
+    i = g.step(18.0, 4.7, 0.5, 0.0, H, psi=0.0)  # braking in, a current set it 4.7 m off
+    assert not i.switched and i.speed_d > 0.5
+    assert g.step(20.01, 4.7, 0.5, 0.0, H, psi=0.0).switched  # past the perpendicular: the way back
+
+
+def test_set_off_the_leg_while_braking_to_a_pivot_the_vehicle_still_reaches_it():
+    """A current sets the vehicle 4.7 m off the leg as it brakes into an out-and-back pivot (seen in
+    SITL: an out-and-back mission in paper-current stood still beside its pivot for 500 s). Abreast
+    of the waypoint, outside its acceptance radius, the leg still asks for the pivot's approach
+    speed (braking to a standstill it asked for ~0 and the line was never crossed); once across
+    the line the pivot starts."""
+    from autopilot.core.guidance.los import PIVOT_APPROACH_MS
+
+    g = WaypointGuidance(Params().replace(WP_RADIUS=2.0, WP_PIVOT_ANGLE=120.0, LOS_SS_TAU=0.0))
+    g.start(0.0, 0.0, [20.0, 0.0], [0.0, 0.0])  # out and straight back
+    i = g.step(19.999, 4.7, 0.0, 0.0, H, psi=0.0)  # abreast, 4.7 m off, stopped, heading out
+    assert not i.switched and not i.pivoting and i.speed_d == pytest.approx(PIVOT_APPROACH_MS, rel=0.01)
+    i = g.step(20.001, 4.7, PIVOT_APPROACH_MS, 0.0, H, psi=0.0)
+    assert i.switched and i.pivoting and i.speed_d == 0.0
+
+
 def test_path_error_is_what_the_guidance_reports():
     pts = [(0, 0), (30, 0), (30, 30), (0, 45)]
     g = WaypointGuidance(Params().replace(WP_RADIUS=3.0, LOS_SS_TAU=0.0))

@@ -84,6 +84,7 @@ from autopilot.core.lanes.elementwise import (
 
 HALF_PI = 0.5 * math.pi
 PIVOT_DONE_RAD = math.radians(10.0)  # a pivot ends within this of the next leg (ArduPilot's AR_PivotTurn)
+PIVOT_APPROACH_MS = 0.1  # the speed a leg brakes to at a pivot's waypoint (m/s): it stops there, pivoting
 
 
 @dataclass(slots=True)
@@ -505,10 +506,13 @@ class WaypointGuidance:
         at, a = self._at, self.accel
         kind_p, kind_k = at(c.kind, k - 1), at(c.kind, k)
         v_p, v_k = at(c.speed, k - 1), at(c.speed, k)
+        # into a pivot at a creep, not to a standstill: stopped short of its line (a current set
+        # the vehicle off the leg while it braked) it would never reach it and never pivot
+        v_in = where(kind_k == PIVOT, maximum(v_k, PIVOT_APPROACH_MS), v_k)
         big = 1e9
         cap = minimum(
             where(kind_p != NONE, sqrt(v_p * v_p + 2.0 * a * maximum(s, 0.0)), big),
-            where(kind_k != NONE, sqrt(v_k * v_k + 2.0 * a * maximum(length - s, 0.0)), big),
+            where(kind_k != NONE, sqrt(v_in * v_in + 2.0 * a * maximum(length - s, 0.0)), big),
         )
         if on_prev is False and on_next is False:
             return eps, beta, cap, False

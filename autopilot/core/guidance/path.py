@@ -20,7 +20,8 @@ m) gets one of:
 - a **pivot** when theta > WP_PIVOT_ANGLE (0: never): the vehicle stops at the waypoint, turns
   on the spot at WP_PIVOT_RATE and sets off along the next leg (ArduPilot Rover's pivot turn).
 - nothing: the first point (where the mission started), the last waypoint, a straight-on
-  waypoint (theta < 1e-6 rad), or WP_FILLET = 0 (the paper: legs switched at R_accept).
+  waypoint (theta < 1e-6 rad), a corner whose arc would be tighter than MIN_ARC_RADIUS_M (a
+  reversal, when pivots are off), or WP_FILLET = 0 (the paper: legs switched at R_accept).
 
 Tables are arrays over the points (M + 1,) for one vehicle, (N, M + 1) for N vehicles (each
 starting at a point of its own, so its first corner is its own).
@@ -39,6 +40,8 @@ from autopilot.core.lanes.elementwise import atan2, cos, sin, sqrt, where
 NONE, FILLET, PIVOT = 0, 1, 2
 MIN_DEFLECTION_RAD = 1e-6
 MAX_RADIUS_M = 1e6  # a nearly straight corner's arc: radius bounded so its centre stays finite
+MIN_ARC_RADIUS_M = 0.5  # a corner whose arc would be tighter is switched as a plain one (an out-and-back's
+# reversal: its arc, cut within R_accept, shrinks to a point the vehicle would brake to a stop at)
 
 
 @dataclass(frozen=True)
@@ -115,7 +118,7 @@ def build_corners(
             if stops is not None:
                 ok = ok & ~np.asarray(stops, bool)[1:-1]
             pivot = ok & (pivot_angle_rad > 0.0) & (theta > pivot_angle_rad)
-            arc = ok & ~pivot & fillet
+            arc = ok & ~pivot & fillet & (r >= MIN_ARC_RADIUS_M)  # a reversal's arc shrinks to a point
             t = r * half_tan
             bx, by = e2x - e1x, e2y - e1y  # towards the inside of the turn
             bl = np.hypot(bx, by)
