@@ -24,6 +24,7 @@ from pymavlink.dialects.v20 import ardupilotmega as APM
 from autopilot.core.geometry.angles import body_to_ne
 from autopilot.core.geometry.geo import Home
 from autopilot.core.navigation.estimator import FIX_FRESH_S, EstimatorStatus
+from autopilot.core.navigation.nav_predict import predict_nav
 from autopilot.core.vehicle.arming import Check
 from autopilot.core.vehicle.battery import BatteryLevel, BatteryState
 from autopilot.core.vehicle.modes import MODES, Mode
@@ -54,6 +55,9 @@ CAPABILITIES = (
     | MAV.MAV_PROTOCOL_CAPABILITY_FTP
 )
 # not claimed: MISSION_RALLY (answered UNSUPPORTED), FTP (answered with NAKs), SET_POSITION_TARGET_*
+
+
+NAV_CARRY_MAX_S = 2.0  # the longest a nav sample is carried to the tick for the ground station (s)
 
 
 @dataclass
@@ -100,6 +104,12 @@ class Snapshot:
     log_ok: bool = True  # the log directory writable (SYS_STATUS LOGGING)
     prearm_enabled: bool = True  # ARMING_CHECK is not 0
     prearm_ok: bool = False  # every pre-arm check passes now (SYS_STATUS PREARM_CHECK)
+
+    def take_nav(self, nav: NavState | None) -> None:
+        """The nav sample the tick steered by, carried from its measurement to the tick (``take``
+        first): the ground station sees the vehicle where it is, not where a DVL's last ping was
+        (up to the estimator's lock timeout before lock is lost)."""
+        self.nav = None if nav is None else predict_nav(nav, self.time_s, NAV_CARRY_MAX_S)
 
     def take(self, rec) -> None:
         """The control tick's record (core.vehicle.record.TickRecord): what was commanded and, while the

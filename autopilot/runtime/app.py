@@ -16,7 +16,6 @@ import math
 import time
 
 from autopilot.config import ConfigError
-from autopilot.core.navigation.nav_predict import predict_nav
 from autopilot.core.pilot import Pilot
 from autopilot.core.vehicle.behaviour import VehicleBehaviour
 from autopilot.core.vehicle.events import Event, Kind
@@ -39,7 +38,6 @@ from drivers.can_codec import ThrusterCodec
 from drivers.can_thrusters import CanThrusterDriver, ThrusterDriver
 
 LOG = logging.getLogger(__name__)
-TELEMETRY_CARRY_MAX_S = 2.0  # the longest a sample is carried to the tick for the ground station (s)
 
 
 class Autopilot:
@@ -251,10 +249,8 @@ class Autopilot:
             depth_present,
             depth.fresh,
         )
-        # the ground station sees the vehicle where it is at the tick: the sample carried from its
-        # measurement (a DVL's last ping, up to the estimator's lock timeout before lock is lost)
-        s.nav, s.home, s.nav_ok, s.thrusters_ok, s.estimator = (
-            None if sample.nav is None else predict_nav(sample.nav, rec.t, TELEMETRY_CARRY_MAX_S),
+        s.take_nav(sample.nav)
+        s.home, s.nav_ok, s.thrusters_ok, s.estimator = (
             self.missions.home,
             sample.fresh,
             th.ok,

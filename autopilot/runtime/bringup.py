@@ -42,11 +42,6 @@ HINTS = (
 )
 
 
-def _refusal(source) -> str:
-    """The Underwater GPS driver's last refusal ("" without one, or without an Underwater GPS)."""
-    return getattr(getattr(source, "ugps", None), "last_refusal", "")
-
-
 def hint(reason: str) -> str:
     return next((fix for needle, fix in HINTS if needle in reason), "")
 
@@ -138,13 +133,14 @@ class BringUp:
         used, refused = c["dvl_used"] - c0.get("dvl_used", 0), c["dvl_refused"] - c0.get("dvl_refused", 0)
         alt = nav.altitude(now, math.inf)
         n = {k: c[k] - c0.get(k, 0) for k in ("fixes", "no_fix", "acoustic", "acoustic_refused")}
+        topside = nav.source.ugps.last_refusal if nav.source.ugps is not None else ""
         lock = 100.0 * used / max(used + refused, 1)
         details = {
             "DVL": f"velocity {_rate(used + refused, window)}, bottom lock {lock:.0f} %"
             + (f", altitude {alt:.1f} m" if math.isfinite(alt) else ""),
             "GPS 1": f"fixes {_rate(n['fixes'], window)}, without fix {n['no_fix']}",
             "Underwater GPS": f"fixes {n['acoustic']} taken, {n['acoustic_refused']} refused"
-            + (f"; the topside's last refused: {nav.source.ugps.last_refusal}" if _refusal(nav.source) else ""),
+            + (f"; the topside's last refused: {topside}" if topside else ""),
             "USBL": f"fixes {n['acoustic']}",
         }
         links = {

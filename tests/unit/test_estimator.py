@@ -188,16 +188,17 @@ def test_the_position_at_the_tick_moves_on_through_a_lock_loss_without_a_freeze_
     """The DVL's pings stop at 0.74 m/s: the position carried to each 50 Hz tick (what the ground
     station is sent) moves 0.74 m/s x 20 ms a tick through the lock timeout (1 s) and after it;
     carried by the sample's age it froze for the second and then stepped by 0.74 m."""
-    from autopilot.core.navigation.nav_predict import predict_nav
-    from autopilot.runtime.app import TELEMETRY_CARRY_MAX_S
+    from autopilot.protocol.telemetry import Snapshot
 
-    est = DeadReckoning(EstimatorSettings(lock_timeout_s=1.0))
+    est, snap = DeadReckoning(EstimatorSettings(lock_timeout_s=1.0)), Snapshot()
     t = run(est, 5.0, vx=0.74)
     xs = []
     for i in range(1, 150):  # 3 s of ticks after the last ping, the AHRS going on
         now = t + 0.02 * i
         est.ahrs(now, 0.0, 0.0)
-        xs.append(predict_nav(est.nav(now), now, TELEMETRY_CARRY_MAX_S).x_m)
+        snap.time_s = now
+        snap.take_nav(est.nav(now))
+        xs.append(snap.nav.x_m)
     steps = [b - a for a, b in zip(xs, xs[1:])]
     assert min(steps) == pytest.approx(0.74 * 0.02, abs=2e-3) and max(steps) == pytest.approx(0.0148, abs=2e-3)
 

@@ -216,8 +216,7 @@ class DeadReckoning:
         self.corrections = Corrections(settings.history_s, settings.spread_s, settings.spread_max_ms)
         self.fix_ratio = 0.0
         self.fix_t = -math.inf  # when the last fix (taken or refused) was measured
-        self.refused_m = self.refused_ratio = 0.0  # the last fix refused by the gate: how far off (m), x its gate
-        self.last_refusal = ""  # why the last fix refused was: its distance and gate, or its age
+        self.last_refusal = ""  # why the last fix refused was: how far off and by how much of its gate, or its age
         self.vel_ratio = 0.0  # the last current measurement's innovation over its gate
         self._refused: list[tuple[float, float]] = []  # the innovations of the fixes refused in a row
         self.vertical = DepthTrack()  # the third axis: pressure depth carried by the DVL's vz
@@ -308,15 +307,15 @@ class DeadReckoning:
         # z = R(psi - b) dv: the current, and a wrong bias turns it (dz/db = (ze, -zn))
         PH = P[:, 2:4] + np.outer(P[:, 4], (-ze, zn))  # P H', H = [[0 0 1 0 -ze], [0 0 0 1 zn]]
         S = PH[2:4] + np.outer((-ze, zn), PH[4])  # H P H'
-        inv = _inv2(S[0, 0] + r, 0.5 * (S[0, 1] + S[1, 0]), S[1, 1] + r)
+        S[0, 0] += r
+        S[1, 1] += r
+        inv = _inv2(S[0, 0], 0.5 * (S[0, 1] + S[1, 0]), S[1, 1])
         K = PH @ inv
         K[_CONSIDER] = 0.0
         yn, ye = zn - self.cn, ze - self.ce
         if self.s.fix_gate > 0:
             self.vel_ratio = math.sqrt(max(_mahalanobis2(inv, yn, ye), 0.0)) / self.s.fix_gate
         self._update(K @ (yn, ye))
-        S[0, 0] += r
-        S[1, 1] += r
         self.P = _schmidt(P, K, PH, S)
         self.counters["current"] += 1
 
@@ -372,8 +371,7 @@ class DeadReckoning:
         ratio = math.sqrt(d2) / s.fix_gate if s.fix_gate > 0 else 0.0
         self.fix_ratio, self.fix_t = ratio, max(t, self.fix_t)
         if ratio > 1.0:
-            self.refused_m, self.refused_ratio = math.hypot(dn, de), ratio
-            self.last_refusal = f"{self.refused_m:.1f} m off, {ratio:.1f}x gate"
+            self.last_refusal = f"{math.hypot(dn, de):.1f} m off, {ratio:.1f}x gate"
             self._refused.append((dn, de))
             if len(self._refused) < s.fix_gate_reset or not self._agree(sigma_m):
                 self.counters["fixes_refused"] += 1
