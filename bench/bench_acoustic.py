@@ -13,7 +13,8 @@ estimate, at its own time) against ``--truth-log``, by phase (bottom lock, lock 
 turn's arc, the 10 s after a refused outlier, all): the 2-D coverage (how often the truth lay
 inside the reported 2-sigma circle; a filter whose sigma is right covers 86 %, 1 - exp(-2)), the
 RMS and maximum error; the largest position step the pilot saw; the heading bias's error at the
-end; the run's true steady cross-track, hard reversals per minute and saturation.
+end, and 5 and 10 minutes after the first fix with the sigma the estimator gives it; the run's
+true steady cross-track, hard reversals per minute and saturation.
 """
 
 from __future__ import annotations
@@ -141,10 +142,18 @@ def measure(logs: Path, truth_csv: Path, summary: dict, bias_deg: float = 0.0) -
             if m.any()
             else None
         )
-    bias = d["hdg_bias"] if "hdg_bias" in d.dtype.names else np.full(len(t), np.nan)
+    bias = np.degrees(d["hdg_bias"]) - bias_deg
+    bias_sd = np.degrees(d["hdg_bias_sd"])
+    taken = np.flatnonzero(d["fixes"] > 0)
+    after = {}  # the bias's error and its own sigma 5 and 10 minutes after the first fix
+    for minutes in (5, 10):
+        k = int(np.searchsorted(t, t[taken[0]] + 60.0 * minutes)) if len(taken) else len(t)
+        after[minutes] = (float(bias[k]), float(bias_sd[k])) if k < len(t) else None
     return {
         "phases": phases,
-        "bias_err_deg": float(np.degrees(bias[-1]) - bias_deg),
+        "bias_err_deg": float(bias[-1]),
+        "bias_sd_deg": float(bias_sd[-1]),
+        "bias_after": after,
         "err_end_of_loss_m": float(err[min(k_end, len(err) - 1)]),
         "err_p95_m": float(np.percentile(err, 95)),
         "err_max_m": float(err.max()),
@@ -169,7 +178,8 @@ def main() -> None:
     os.environ.setdefault("MAVLINK20", "1")
     print(
         f"{'case':<24}{'seed':>5}{'err@end':>9}{'max':>7}{'fixes':>7}{'refused':>8}"
-        f"{'step':>7}{'bias err':>9}{'true ss':>8}{'rev/min':>8}{'sat':>7}   2-D coverage / RMS / max by phase"
+        f"{'step':>7}{'bias err':>9}{'bias 5 / 10 min':>26}{'true ss':>8}{'rev/min':>8}{'sat':>7}"
+        "   2-D coverage / RMS / max by phase"
     )
     for seed in args.seeds:
         for acoustic in (False, True):
@@ -181,9 +191,10 @@ def main() -> None:
                 for k, p in m["phases"].items()
                 if p is not None
             )
+            bias_after = " / ".join("-" if b is None else f"{b[0]:+.2f} +-{b[1]:.2f}" for b in m["bias_after"].values())
             print(
                 f"{name:<24}{seed:>5}{m['err_end_of_loss_m']:>9.2f}{m['err_max_m']:>7.2f}"
-                f"{m['fixes']:>7}{m['refused']:>8}{m['max_step_m']:>7.3f}{m['bias_err_deg']:>9.2f}"
+                f"{m['fixes']:>7}{m['refused']:>8}{m['max_step_m']:>7.3f}{m['bias_err_deg']:>9.2f}{bias_after:>26}"
                 f"{(m['true_xtrack_ss_m'] or float('nan')):>8.3f}{(m['rev_min'] or float('nan')):>8.1f}"
                 f"{100 * (m['sat'] or 0.0):>6.1f}%   {by_phase}" + ("" if m["complete"] else "  (not complete)")
             )

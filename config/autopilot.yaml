@@ -24,7 +24,7 @@ navigation:
           instance: 2,       # bar30: the Bar30 on I2C bus i2c_bus at oversampling osr (256-8192); none
           i2c_bus: 1, osr: 4096,
           calibration_s: 2.0}  # the surface pressure: the first seconds of samples (start at the surface)
-  estimator: {heading_sigma_deg: 0.5, velocity_sigma_ms: 0.02, lock_timeout_s: 1.0, lost_sigma_ms: 0.1,
+  estimator: {heading_sigma_deg: 1.0, velocity_sigma_ms: 0.02, lock_timeout_s: 1.0, lost_sigma_ms: 0.1,
               initial_sigma_m: 0.0,   # initial_sigma_m 0: launched at the origin; large: wait for a GPS fix
               current_sigma_ms: 0.5,  # the water current before anything is known of it (m/s, each axis)
               current_walk_ms: 0.005, # ... how fast it may change (m/s per sqrt s)

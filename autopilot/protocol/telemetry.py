@@ -10,7 +10,7 @@ Controller internals go out as NAMED_VALUE_FLOAT (names <= 10 chars): ``psi_d`` 
 ``eso_spd`` (surge ESO z2, m/s^2), ``tau_u`` (N), ``tau_r`` (N m), ``loop_dt`` (ms); with the onboard
 estimator ``cur_n``, ``cur_e`` (the water current it estimates, m/s north, east), ``cur_sd`` (its
 sigma, m/s), ``pos_sd`` (the position's sigma, m) and ``hdg_bias`` (the AHRS's heading bias it
-estimates, deg). The last acoustic position fix goes out as
+estimates, deg) with ``hdg_sd`` (its sigma, deg). The last acoustic position fix goes out as
 GPS2_RAW (h_acc its sigma; fix type 2D while it was taken and is recent, NO_FIX when refused).
 """
 
@@ -492,6 +492,7 @@ class Telemetry:
                 ("cur_sd", e.current_sigma_ms),
                 ("pos_sd", e.position_sigma_m),
                 ("hdg_bias", math.degrees(e.heading_bias_rad)),
+                ("hdg_sd", math.degrees(e.heading_bias_sigma_rad)),
             )
         return [
             MAV.MAVLink_named_value_float_message(t, name.encode(), float(v)) for name, v in vals if math.isfinite(v)

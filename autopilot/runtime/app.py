@@ -216,7 +216,7 @@ class Autopilot:
                 estimator.fixes_refused,
             )
             rec.current_n, rec.current_e = estimator.current_n_ms, estimator.current_e_ms
-            rec.hdg_bias = estimator.heading_bias_rad
+            rec.hdg_bias, rec.hdg_bias_sd = estimator.heading_bias_rad, estimator.heading_bias_sigma_rad
             refused = self.nav.refusal_news(now)
             if refused is not None:
                 v = self.vehicle.vehicle

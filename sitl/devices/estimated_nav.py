@@ -28,7 +28,7 @@ from autopilot.core.model.hull import Hull
 from autopilot.core.navigation.estimator import DeadReckoning, EstimatorSettings
 from autopilot.types import NavState
 from drivers.sensor_nav import SensorNavSettings
-from sitl.devices.ugps_emulator import UgpsEmulator
+from sitl.devices.ugps_emulator import GNSS_SIGMA_M, UgpsEmulator
 from sitl.plant.sensors import NavConditions, NavSensor, _inside
 
 GNSS_UERE_M = SensorNavSettings().ugps_gnss_uere_m  # the driver's default: the topside GNSS's error per HDOP
@@ -44,7 +44,11 @@ class EstimatedNav:
         start_xy: tuple[float, float] = (0.0, 0.0),
         start_sigma_m: float = 0.0,
         hull: Hull | None = None,
+        gnss_uere_m: float = GNSS_UERE_M,
+        topside_gnss_sigma_m: float = GNSS_SIGMA_M,
     ):
+        """``gnss_uere_m``: the estimator's shared-error model (the driver's ugps_gnss_uere_m);
+        ``topside_gnss_sigma_m``: the emulated topside GNSS's wandering error (m, each axis)."""
         self.c = conditions
         self.settings = settings or EstimatorSettings(velocity_sigma_ms=max(conditions.velocity_sigma_ms, MIN_FOM_MS))
         self.sensor = NavSensor(conditions, h)
@@ -61,10 +65,12 @@ class EstimatedNav:
                 conditions.acoustic_sigma_m,
                 conditions.acoustic_outlier_rate,
                 conditions.seed,
+                gnss_sigma_m=topside_gnss_sigma_m,
             )
             if conditions.acoustic_rate_hz > 0
             else None
         )
+        self.gnss_uere_m = gnss_uere_m
         self._truth: deque = deque(maxlen=500)  # the last 10 s of truth (t, x, y): a fix's error at its time
         self.outcomes: list[tuple[float, bool, float, bool]] = []  # per acoustic fix: (t, outlier, error m, taken)
 
@@ -97,7 +103,7 @@ class EstimatedNav:
                 # as the driver takes it (drivers.ugps): the global position, the acoustic std, the
                 # topside GNSS's part shared by every fix
                 n, e = a.locator_ne()
-                taken = est.fix(a.published_t, n, e, a.published_std, a.hdop * GNSS_UERE_M)
+                taken = est.fix(a.published_t, n, e, a.published_std, a.hdop * self.gnss_uere_m)
                 self.outcomes.append((a.published_t, a.published_outlier, self._fix_error(a.published_t, n, e), taken))
                 self.delivered["acoustic"] += 1
         self._truth.append((t, truth.x_m, truth.y_m))

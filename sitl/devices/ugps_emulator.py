@@ -43,7 +43,8 @@ from autopilot.core.geometry.geo import Home
 
 OUTLIER_M = (5.0, 20.0)  # how far off a multipath outlier is
 RANGE_SIGMA = 0.01  # the acoustic sigma's growth with horizontal range (m per m)
-GNSS_TAU_S = 60.0  # the topside GNSS error's correlation time
+GNSS_TAU_S = 60.0  # the topside GNSS error's correlation time ...
+GNSS_SIGMA_M = 0.3  # ... and its size (m, each horizontal axis)
 DEPTH_STALE_S = 5.0  # a Locator-A1's depth older than this: no position
 ALPHA, BETA = 0.7, 0.3  # the topside tracker's gains (a turn at 0.1 m/s^2 lags it by ~a T^2 (1 - ALPHA) / BETA)
 # its steady position error over the measurement's, for white measurement noise (Kalata's alpha-beta result)
@@ -65,7 +66,7 @@ class UgpsEmulator:
         seed: int = 1,
         topside_ne: tuple[float, float] = (0.0, 0.0),
         topside_heading_deg: float = 30.0,
-        gnss_sigma_m: float = 0.3,
+        gnss_sigma_m: float = GNSS_SIGMA_M,
         hdop: float = 0.9,
         numsats: int = 11,
         needs_depth: bool = False,

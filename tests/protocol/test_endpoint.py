@@ -657,6 +657,7 @@ def test_the_acoustic_fix_goes_out_as_gps2_raw_and_the_current_as_named_values()
         current_e_ms=-0.1,
         current_sigma_ms=0.02,
         heading_bias_rad=math.radians(0.2),
+        heading_bias_sigma_rad=math.radians(0.05),
         acoustic=fix,
     )
     out = ep.tick(100.0, Snapshot(time_s=100.0, nav_ok=True, origin=HOME, estimator=st))
@@ -666,9 +667,8 @@ def test_the_acoustic_fix_goes_out_as_gps2_raw_and_the_current_as_named_values()
     assert g.fix_type == MAV.GPS_FIX_TYPE_2D_FIX and g.eph == 65535  # HDOP means nothing acoustic: unknown
     g.pack(MAV.MAVLink(None, 1, 1))
     values = {m.name: m.value for m in of_type(out, "NAMED_VALUE_FLOAT")}
-    assert (values["cur_n"], values["cur_e"], values["cur_sd"], values["pos_sd"], values["hdg_bias"]) == pytest.approx(
-        (0.25, -0.1, 0.02, 1.0, 0.2)
-    )
+    named = ("cur_n", "cur_e", "cur_sd", "pos_sd", "hdg_bias", "hdg_sd")
+    assert tuple(values[k] for k in named) == pytest.approx((0.25, -0.1, 0.02, 1.0, 0.2, 0.05))
     refused = EstimatorStatus(
         True, True, True, 0.1, 0.4, 0.05, 1.0, acoustic=AcousticReport(101.0, 0.0, 0.0, 1.0, False)
     )

@@ -137,6 +137,8 @@ def test_a_fix_is_weighed_against_the_whole_uncertainty_and_tells_the_heading_bi
     assert est.P[1, 1] == pytest.approx(side2 / 2.0)
     # the offset is the heading bias's doing: b -= 2 m / 100 m (the AHRS read west of the truth)
     assert est.b == pytest.approx(-0.02, rel=1e-3) and est.heading == pytest.approx(0.02, rel=1e-3)
+    # all of the sideways variance was the bias's, and the fix as good: its variance halves too
+    assert est.health(t).heading_bias_sigma_rad == pytest.approx(math.radians(1.0) / math.sqrt(2.0), rel=1e-3)
 
 
 def test_without_lock_the_held_velocity_is_the_average_since_the_last_turn():

@@ -122,7 +122,8 @@ class EstimatorSettings:
     mount_yaw_rad: float = 0.0  # DVL x axis from the vehicle's x, positive to starboard
     max_fom_ms: float = 0.05  # DVL samples with a worse figure of merit are not used
     velocity_sigma_ms: float = 0.02  # when the DVL gives no fom
-    heading_sigma_rad: float = math.radians(0.5)  # the AHRS's heading bias before fixes tell it (a state of the filter)
+    heading_sigma_rad: float = math.radians(1.0)  # the AHRS's heading bias before fixes tell it (a state of the filter;
+    # a magnetic heading's is commonly 1-2 deg)
     heading_walk_rads: float = 2e-5  # how fast that bias may drift: a random walk, rad per sqrt(s)
     lock_timeout_s: float = 1.0  # bottom lock lost this long: velocity not measured (vel_ok False)
     lost_sigma_ms: float = 0.1  # how wrong the held velocity may be while bottom lock is lost
@@ -158,7 +159,8 @@ class EstimatorHealth:
     current_n_ms: float = 0.0  # the water current's estimate, north and east (m/s)
     current_e_ms: float = 0.0
     current_sigma_ms: float = 0.0  # ... its standard deviation, each axis
-    heading_bias_rad: float = 0.0  # the AHRS's heading bias the filter estimates (measured = true + bias)
+    heading_bias_rad: float = 0.0  # the AHRS's heading bias the filter estimates (measured = true + bias) ...
+    heading_bias_sigma_rad: float = 0.0  # ... and its standard deviation
     depth_m: float = math.nan  # the depth now (m, down; core.navigation.depth_track), NaN before any
     depth_sigma_m: float = math.nan
 
@@ -547,6 +549,7 @@ class DeadReckoning:
             self.ce,
             self.current_sigma(),
             self.b,
+            math.sqrt(self.P[4, 4]),
             *self.vertical.at(now),
         )
 
@@ -570,7 +573,8 @@ class EstimatorStatus:
     current_n_ms: float = 0.0  # the water current's estimate (m/s, north, east) ...
     current_e_ms: float = 0.0
     current_sigma_ms: float = math.nan  # ... and its standard deviation, each axis
-    heading_bias_rad: float = 0.0  # the AHRS's heading bias as estimated
+    heading_bias_rad: float = 0.0  # the AHRS's heading bias as estimated ...
+    heading_bias_sigma_rad: float = math.nan  # ... and its standard deviation
     acoustic: AcousticReport | None = None  # the last acoustic fix (None: none yet, or none configured)
     depth_m: float = math.nan  # the depth now (m, down; NaN: no pressure depth yet) ...
     depth_sigma_m: float = math.nan  # ... and its standard deviation
@@ -652,6 +656,7 @@ def estimator_status(
         h.current_e_ms,
         h.current_sigma_ms,
         h.heading_bias_rad,
+        h.heading_bias_sigma_rad,
         acoustic,
         h.depth_m,
         h.depth_sigma_m,

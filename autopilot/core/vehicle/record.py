@@ -54,7 +54,8 @@ class TickRecord:
     fixes_refused: int = 0  # ... and refused (outliers beyond its innovation gate, or too late)
     current_n: float = nan  # the water current the onboard estimator learnt (m/s, north, east; NaN: none)
     current_e: float = nan
-    hdg_bias: float = nan  # the AHRS's heading bias the onboard estimator learnt (rad; NaN: none)
+    hdg_bias: float = nan  # the AHRS's heading bias the onboard estimator learnt (rad; NaN: none) ...
+    hdg_bias_sd: float = nan  # ... and its standard deviation (rad)
     xtrack_leg: float = nan  # cross-track error from the leg's straight line, the polyline (m)
     on_arc: int = 0  # on a corner's arc (core.guidance.path)
     saturated: int = 0  # the mixer limited a thruster this step
@@ -80,7 +81,7 @@ COLUMNS: tuple[str, ...] = tuple(f.name for f in fields(TickRecord))
 _UNIT_OF = {
     "s": ("t",),
     "m": ("x", "y", "xtrack", "pos_sigma_m", "xtrack_leg", "wp_dist", "depth", "altitude", "depth_d", "depth_v1"),
-    "rad": ("psi", "psi_d", "target_bearing", "hdg_bias"),
+    "rad": ("psi", "psi_d", "target_bearing", "hdg_bias", "hdg_bias_sd"),
     "m/s": ("u", "v", "speed_d", "current_n", "current_e"),
     "rad/s": ("r",),
     "rad/s/s": ("eso_hdg_z3",),
