@@ -68,7 +68,10 @@ class Environment:
         return n, e
 
     def yaw_moment(self, t: float) -> float:
-        return sum(d.moment(t) for d in self.disturbances)
+        m = 0.0
+        for d in self.disturbances:
+            m += d.moment(t)
+        return m
 
     @classmethod
     def from_mapping(cls, d: dict[str, Any] | None, source: str = "scenario") -> Environment:

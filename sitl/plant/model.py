@@ -65,7 +65,7 @@ def rk4_step(hull: Hull, s: tuple, tau_u, tau_r, cur_n, cur_e, h: float, cs=None
     if not compiled_model.AVAILABLE:
         return rk4_components(hull, s, tau_u, tau_r, cur_n, cur_e, h, cs)
     global _packed
-    one = np.ndim(s[0]) == 0
+    one = type(s[0]) is float or np.ndim(s[0]) == 0
     n = 0 if one else len(s[0])  # 0: one vehicle on floats
     if _packed[0] is not hull or _packed[1] != n:
         _packed = (hull, n, compiled_model.pack(hull, 1)[:, 0].copy() if one else compiled_model.pack(hull, n))
@@ -74,7 +74,7 @@ def rk4_step(hull: Hull, s: tuple, tau_u, tau_r, cur_n, cur_e, h: float, cs=None
         return compiled_model.rk4_one(
             k,
             hull.paper_current_term,
-            tuple(float(v) for v in s),
+            tuple(map(float, s)),
             float(tau_u),
             float(tau_r),
             float(cur_n),

@@ -18,7 +18,9 @@ SITL ESC emulation, which calls :meth:`ThrusterBank.step` with a zero command th
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -41,7 +43,7 @@ class ThrusterSpec:
     dead_band_rpm: float = 0.0  # below this |rpm| no thrust
     spin_down_s: float | None = None  # the lag while |n| falls or reverses (None: time_constant_s)
 
-    @property
+    @cached_property  # (a frozen spec: each is worked out once, not at every step)
     def symmetric(self) -> bool:
         """The ideal thruster of the paper (what the compiled lane kernel integrates)."""
         return (
@@ -50,7 +52,7 @@ class ThrusterSpec:
             and (self.spin_down_s is None or self.spin_down_s == self.time_constant_s)
         )
 
-    @property
+    @cached_property
     def k(self) -> float:
         """Thrust coefficient (N/rpm^2)."""
         return self.max_thrust_n / self.max_rpm**2
@@ -83,7 +85,7 @@ def thrust_n(spec: ThrusterSpec, rpm):
         return t
     if spec.dead_band_rpm > 0.0:
         t = np.where(abs(rpm) < spec.dead_band_rpm, 0.0, t)
-    return float(t) if np.ndim(t) == 0 else t
+    return t if type(t) is float else float(t) if np.ndim(t) == 0 else t
 
 
 class ThrusterBank:
@@ -97,6 +99,7 @@ class ThrusterBank:
         zero = 0.0 if n is None else np.zeros(n)
         self.rpm_port = zero
         self.rpm_stbd = zero if n is None else np.zeros(n)
+        self._lag = ((math.nan, math.nan), (0.0, 0.0))  # ((time constant, h), the lag's weights)
 
     def step(self, cmd_port, cmd_stbd, h: float):
         """Advance the motors h seconds towards the commands; return (T_port, T_stbd) in N."""
@@ -105,7 +108,9 @@ class ThrusterBank:
         cp = clip(cmd_port, -lim, lim)
         cs = clip(cmd_stbd, -lim, lim)
         tau = spec.time_constant_s
-        decay, mean_w = (0.0, 0.0) if tau <= 0.0 else thruster_law.lag_weights(tau, h)
+        if self._lag[0] != (tau, h):  # (the same every step: the weights once)
+            self._lag = ((tau, h), (0.0, 0.0) if tau <= 0.0 else thruster_law.lag_weights(tau, h))
+        decay, mean_w = self._lag[1]
         if not spec.symmetric:
             return self._step_real(cp, cs, h)
         if compiled_model.AVAILABLE and type(self.rpm_port) is np.ndarray and self.rpm_port.ndim:  # lanes, compiled
@@ -134,7 +139,7 @@ def motor_step(spec: ThrusterSpec, cmd, rpm, h: float):
     decay = np.where(tau > 0.0, np.exp(-h / np.maximum(tau, 1e-12)), 0.0)
     mean_w = np.where(tau > 0.0, np.maximum(tau, 1e-12) / h * (1.0 - decay), 0.0)
     new, mean = thruster_law.lag_step(cmd, rpm, decay, mean_w)
-    if np.ndim(new) == 0:
+    if type(new) is float or np.ndim(new) == 0:
         return float(new), thrust_n(spec, float(mean))
     return new, thrust_n(spec, mean)
 

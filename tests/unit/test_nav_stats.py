@@ -112,6 +112,23 @@ def test_heading_at_5_hz_with_noise_slows_the_observer_and_the_dsc_filter():
     assert fast.eso.scale == 1.0 and fast.tau_now == p["ADH_TAU"]
 
 
+def test_one_vehicle_agrees_with_lanes_across_the_wrap_gaps_held_and_refused_samples():
+    """One vehicle's float path against the lanes' arrays, sample by sample: headings around
+    +-180 deg, a 20 s gap, samples held (the same time again) and samples not ok."""
+    t, y = sampled(5.0, math.radians(0.5), n=200, seed=5, psi0=math.pi)
+    t = np.where(np.arange(len(t)) >= 120, t + 20.0, t)  # the gap
+    t[60:64] = t[59]  # held: no new sample
+    ok = np.ones(len(t), bool)
+    ok[90:93] = False
+    y = np.array([math.remainder(float(v), 2 * math.pi) for v in y])
+    one, lanes = ChannelStats(angular=True), ChannelStats(angular=True)
+    for k in range(len(t)):
+        took = one.update(float(y[k]), float(t[k]), bool(ok[k]))
+        assert lanes.update(np.array([y[k]] * 2), np.array([t[k]] * 2), np.array([ok[k]] * 2)) == took
+        for name in ("interval_s", "sigma", "density", "t1", "y1", "chain"):
+            assert np.asarray(getattr(lanes, name))[0] == pytest.approx(getattr(one, name), abs=1e-12, nan_ok=True)
+
+
 def test_a_gap_is_no_sample_interval_and_restarts_the_chain():
     """A controller idle for 20 s while loitering (no samples taken), then samples again: the
     interval stays the 5 Hz one and the heading turned meanwhile is not read as noise."""

@@ -94,9 +94,9 @@ def all_finite(*xs: Value, lanes: LaneBackend = REFERENCE):
     """Per lane: True where every one of ``xs`` is finite."""
     if lanes.all_finite is not None and on_lanes(xs[0]):  # lanes, compiled
         return lanes.all_finite(xs)
-    ok = isfinite(xs[0])
-    for x in xs[1:]:
-        ok = ok & isfinite(x)
+    ok = True
+    for x in xs:  # (isfinite inlined: one vehicle's step takes ~10 of these)
+        ok = ok & (math.isfinite(x) if type(x) is float else np.isfinite(x))
     return ok
 
 

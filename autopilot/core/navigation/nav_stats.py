@@ -30,6 +30,8 @@ from autopilot.core.lanes.elementwise import Value, where
 _NEW_S = 1e-9
 CLIP = 4.0  # a second difference counts at most this many times the mean so far (3.2 sigma of Gaussian noise):
 # a start from rest or a turn's onset is a step of the signal, not noise
+_CAP = 1 << 30  # the counts stop here
+_PI = math.pi
 _NEVER = -1e300  # the time of a sample not yet seen (finite: differences of two stay 0, not nan)
 _GAUSS = math.sqrt(math.pi / 2.0)  # sigma / E|x| of a Gaussian
 
@@ -80,28 +82,16 @@ class ChannelStats:
     def update(self, y: Value, t: Value, ok: Value = True) -> bool:
         """Take the sample ``y`` measured at ``t`` (s) if it is newer than the last one and ``ok``;
         whether any lane took one."""
+        if type(t) is float and type(ok) is bool:  # one vehicle (its y a float)
+            return self._update_one(y, t, ok)
         new = (t > self.t1 + _NEW_S) & ok
-        scalar = type(new) is bool or np.ndim(new) == 0
-        if not (new if scalar else new.any()):
+        if np.ndim(new) == 0:
+            return self._update_one(y, t, new)
+        if not new.any():
             return False
         dt1 = t - self.t1
         step1 = wrap_pi(y - self.y1) if self.angular else y - self.y1
         step0 = wrap_pi(self.y1 - self.y0) if self.angular else self.y1 - self.y0
-        if scalar:  # one vehicle
-            linked = self.chain >= 1 and dt1 <= self.max_gap_s
-            if linked:  # an interval: followed, at first as the mean of those seen
-                self.n_int = n = min(self.n_int + 1, 1 << 30)
-                self.interval_s = dt1 if n == 1 else self.interval_s + max(self.k, 1.0 / n) * (dt1 - self.interval_s)
-                if self.chain >= 2:  # and a second difference
-                    q = dt1 / (self.t1 - self.t0)
-                    d = abs(step1 - step0 * q) / math.sqrt(1.0 + (1.0 + q) ** 2 + q * q)
-                    if self.n_d >= self.min_differences:
-                        d = min(d, CLIP * self.abs_d)
-                    self.n_d = n = min(self.n_d + 1, 1 << 30)
-                    self.abs_d += max(self.k, 1.0 / n) * (d - self.abs_d)
-            self.chain = min(self.chain + 1, 2) if linked else 1
-            self.t0, self.t1, self.y0, self.y1 = self.t1, t, self.y1, y
-            return True
         shape = np.shape(new)
         chain, n_int, n_d = (np.broadcast_to(np.asarray(a, float), shape) for a in (self.chain, self.n_int, self.n_d))
         linked = new & (chain >= 1.0) & (dt1 <= self.max_gap_s)
@@ -124,6 +114,53 @@ class ChannelStats:
         self.y1 = np.where(new, y, self.y1)
         return True
 
+    def _update_one(self, y: float, t: float, ok) -> bool:
+        """:meth:`update` for one vehicle (the same arithmetic, on floats, without builtin calls)."""
+        t1 = self.t1
+        if not (ok and t > t1 + _NEW_S):
+            return False
+        dt1 = t - t1
+        chain = self.chain
+        linked = chain >= 1 and dt1 <= self.max_gap_s
+        if linked:  # an interval: followed, at first as the mean of those seen
+            n = self.n_int + 1
+            if n > _CAP:
+                n = _CAP
+            self.n_int = n
+            if n == 1:
+                self.interval_s = dt1
+            else:
+                g = 1.0 / n
+                if g < self.k:
+                    g = self.k
+                self.interval_s += g * (dt1 - self.interval_s)
+            if chain >= 2:  # and a second difference
+                y1, y0 = self.y1, self.y0
+                step1, step0 = y - y1, y1 - y0
+                if self.angular:
+                    if not -_PI < step1 <= _PI:
+                        step1 = wrap_pi(step1)
+                    if not -_PI < step0 <= _PI:
+                        step0 = wrap_pi(step0)
+                q = dt1 / (t1 - self.t0)
+                d = abs(step1 - step0 * q) / math.sqrt(1.0 + (1.0 + q) ** 2 + q * q)
+                abs_d = self.abs_d
+                if self.n_d >= self.min_differences and d > CLIP * abs_d:
+                    d = CLIP * abs_d
+                n = self.n_d + 1
+                if n > _CAP:
+                    n = _CAP
+                self.n_d = n
+                g = 1.0 / n
+                if g < self.k:
+                    g = self.k
+                self.abs_d = abs_d + g * (d - abs_d)
+            self.chain = 2
+        else:
+            self.chain = 1
+        self.t0, self.t1, self.y0, self.y1 = t1, t, self.y1, y
+        return True
+
 
 DEAD_BAND = 0.9  # a bandwidth is lowered only below this share of the configured one
 
@@ -142,6 +179,8 @@ def bandwidth_scale(density: Value, w_cfg: float, w_ref: float, density_ref: flo
     measured within about +-40 % over 50 samples, and a 10 % change of bandwidth buys nothing
     (lanes near the limit keep one set of gains, and the compiled kernels, between them)."""
     if w_ref <= 0.0 or w_cfg <= 0.0:
+        return 1.0
+    if type(density) is float and not density > 0.0:  # one vehicle, no noise or none known (nan): as below
         return 1.0
     full = full_bandwidth_density(w_cfg, w_ref, density_ref, order)
     power = 1.0 / (2 * order - 1)
