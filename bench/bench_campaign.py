@@ -81,6 +81,20 @@ def lane_costs(n: int, sim_s: float) -> None:
             f"  simulate_batch, {n} lanes, {label}: {w:.2f} s = {w / (n * steps) * 1e6:.3f} us per vehicle-step "
             f"(target <= 0.3 us; best of 2)"
         )
+    # depth at no cost: paper-dive (paper case 2 at 3 m, then 6 m) with its depths and without
+    # (the same run, the horizontal plane alone), each ratio within this run
+    dive = replace(load_scenario("paper-dive"), max_time_s=sim_s)
+    flat = replace(dive, depths=None)
+    simulate_batch(
+        replace(dive, max_time_s=0.1), "ds-adrc", speed[:2], direction[:2], {k: v[:2] for k, v in factors.items()}
+    )
+    for label, kw in (("ideal nav", {}), ("drawn nav", {"nav_lanes": lanes})):
+        w_flat = best(lambda: simulate_batch(flat, "ds-adrc", speed, direction, factors, **kw), 2)
+        w_dive = best(lambda: simulate_batch(dive, "ds-adrc", speed, direction, factors, **kw), 2)
+        print(
+            f"  with depth (paper-dive), {n} lanes, {label}: {w_dive / (n * steps) * 1e6:.3f} us per vehicle-step "
+            f"against {w_flat / (n * steps) * 1e6:.3f} without, {w_dive / w_flat:.2f}x (target <= 1.15x)"
+        )
     one = {k: v[:1] for k, v in factors.items() if k in COEFFICIENTS}
     w = best(lambda: simulate_batch(sc, "ds-adrc", speed[:1], direction[:1], one), 3)
     print(f"  simulate_batch, 1 lane: {w / steps * 1e6:.0f} us per step, the fixed cost (target <= 200 us)")
