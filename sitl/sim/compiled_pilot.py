@@ -474,9 +474,17 @@ def _count(*vs) -> int:
 _F8, _B1 = np.dtype(np.float64), np.dtype(np.bool_)  # "is": another equal dtype takes the slow, same, path
 
 
+_FULL_MAX = 4096  # lanes up to which a scalar is filled into a new array: faster than a broadcast view
+# (np.broadcast_to is ~3 us of Python a call, ~20 calls a step: most of a small batch's fixed cost)
+
+
 def _lanes(x, m: int) -> np.ndarray:
     if type(x) is np.ndarray and x.dtype is _F8 and x.ndim == 1 and x.shape[0] == m:
         return x
+    if m <= _FULL_MAX and (type(x) is float or type(x) is np.float64 or type(x) is bool or type(x) is int):
+        a = np.empty(m)
+        a.fill(x)  # (the same float64 values the broadcast gives)
+        return a
     return np.broadcast_to(np.asarray(x, float), (m,))
 
 
