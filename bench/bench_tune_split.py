@@ -1,7 +1,7 @@
 """Where ``uuv-tune``'s wall time goes: start-up, compilation, set-up, lanes, the per-step fixed
 cost, gathering, and how they add up to the campaign's wall time.
 
-  python bench/bench_tune_split.py [--vehicle survey-pod] [--runs 2000] [--workers 2] [--full]
+  python bench/bench_tune_split.py [--vehicle survey-pod] [--scenario S] [--nav N] [--runs 2000] [--workers 2] [--full]
 
 Measured here, one piece at a time, on the campaign uuv-tune builds (sitl.bringup.tune's
 tune_campaign: every candidate a chunk of runs/candidates lanes):
@@ -38,6 +38,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from sitl.bringup.tune import tune_campaign  # noqa: E402
+from sitl.cli.uuv_tune import build_parser  # noqa: E402
 from sitl.plant.sensors import load_nav  # noqa: E402
 from sitl.scenarios.vehicle import load_vehicle  # noqa: E402
 from sitl.sim.campaign import chunks, run_chunk  # noqa: E402
@@ -79,14 +80,16 @@ print((t1 - t0) - (time.perf_counter() - t1))
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--vehicle", default="survey-pod")
-    ap.add_argument("--scenario", default="paper-current")
-    ap.add_argument("--nav", default="dvl")
+    tune_defaults = build_parser().parse_args(["survey-pod"])  # uuv-tune's own defaults
+    ap.add_argument("--vehicle", default=tune_defaults.vehicle)
+    ap.add_argument("--scenario", default=tune_defaults.scenario)
+    ap.add_argument("--nav", default=tune_defaults.nav)
     ap.add_argument("--runs", type=int, default=2000)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--full", action="store_true", help="also time the real uuv-tune (minutes)")
     args = ap.parse_args()
     camp = tune_campaign(args.vehicle, load_vehicle(args.vehicle), args.scenario, load_nav(args.nav), args.runs)
+    print(f"scenario {args.scenario}, nav {args.nav}")
     todo = chunks(camp)
     lanes = camp.n
     one = replace(todo[1], stop=todo[1].start + 1)  # a candidate's chunk cut to one lane
@@ -94,9 +97,6 @@ def main() -> None:
     t_start = startup_s()
     t_compile = compile_s(short, replace(one, stop=one.start + 1))
     table = run_chunk(camp, todo[1])  # (a warm-up, and the table gathering saves)
-    t0 = time.perf_counter()
-    run_chunk(camp, one)
-    t_one = time.perf_counter() - t0
     import sitl.sim.closed_loop as closed_loop
 
     calls = []
@@ -108,17 +108,23 @@ def main() -> None:
         calls.append((time.perf_counter() - t, b.sim_s))
         return b
 
+    # the one-lane chunk and the whole one alternately, best of two each (a shared machine)
+    best = {"one": (math.inf, 0.0, 0.0), "all": (math.inf, 0.0, 0.0)}  # (batch s, run_chunk s, sim s)
     closed_loop.simulate_batch = timed
     try:
-        t0 = time.perf_counter()
-        run_chunk(camp, todo[1])
-        t_chunk2 = time.perf_counter() - t0
+        for _ in range(2):
+            for name, ch in (("one", one), ("all", todo[1])):
+                t0 = time.perf_counter()
+                run_chunk(camp, ch)
+                whole = time.perf_counter() - t0
+                if calls[-1][0] < best[name][0]:
+                    best[name] = (calls[-1][0], whole, calls[-1][1])
     finally:
         closed_loop.simulate_batch = orig
-    batch_s, sim_s = calls[-1]
-    t_setup = t_chunk2 - batch_s
+    batch_s, whole, sim_s = best["all"]
+    t_setup = whole - batch_s
     steps = sim_s / 0.02
-    fixed = t_one - t_setup  # one lane: the batch's per-step fixed cost (and one lane's own, negligible)
+    fixed = best["one"][0]  # one lane: the batch's per-step fixed cost (and one lane's own, negligible)
     lane_part = max(0.0, batch_s - fixed)
     with tempfile.TemporaryDirectory() as tmp:  # each chunk's table saved as it comes, then the summary
         (Path(tmp) / "chunks").mkdir()
