@@ -35,14 +35,19 @@ LOSS = (100.0, 60.0)
 ACOUSTIC = ["acoustic_rate_hz=1", "acoustic_latency_s=1.5", "acoustic_sigma_m=1", "acoustic_outlier_rate=0.1"]
 
 
+def laps_of(wps: list, laps: int) -> list:
+    """The waypoints ``wps`` flown ``laps`` times: out, back, out... (each turning point once)."""
+    legs = list(wps)
+    for k in range(1, laps):
+        legs += (wps[::-1] if k % 2 else wps)[1:]
+    return legs
+
+
 def mission_file(tmp: Path, laps: int) -> Path:
     """The paper mission's waypoints, ``laps`` > 1: out and back (and out...) as one mission."""
     lines = (ROOT / "config/missions/paper.waypoints").read_text().splitlines()
     head, wps = lines[:3], lines[3:]  # header, home, the speed command; then the waypoints
-    legs = list(wps)
-    for k in range(1, laps):
-        legs += (wps[::-1] if k % 2 else wps)[1:]
-    out = head + ["\t".join([str(2 + i), *w.split("\t")[1:]]) for i, w in enumerate(legs)]
+    out = head + ["\t".join([str(2 + i), *w.split("\t")[1:]]) for i, w in enumerate(laps_of(wps, laps))]
     path = tmp / "mission.waypoints"
     path.write_text("\n".join(out) + "\n")
     return path

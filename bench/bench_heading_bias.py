@@ -35,8 +35,10 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+from bench_acoustic import laps_of  # noqa: E402
 from bench_sensor_nav import A50, steady  # noqa: E402
 
+from autopilot.core.geometry.angles import body_to_ne  # noqa: E402
 from autopilot.core.navigation.estimator import EstimatorSettings  # noqa: E402
 from sitl.devices.estimated_nav import EstimatedNav  # noqa: E402
 from sitl.devices.ugps_emulator import GNSS_SIGMA_M  # noqa: E402
@@ -59,8 +61,7 @@ class Recorded(EstimatedNav):
 
     def sample(self, truth):
         n = super().sample(truth)
-        vn = n.u_ms * math.cos(n.psi_rad) - n.v_ms * math.sin(n.psi_rad)
-        ve = n.u_ms * math.sin(n.psi_rad) + n.v_ms * math.cos(n.psi_rad)
+        vn, ve = body_to_ne(n.u_ms, n.v_ms, n.psi_rad)
         age = truth.t_s - n.t_s  # the sample carried to the control instant, as the pilot does
         err = math.hypot(n.x_m + vn * age - truth.x_m, n.y_m + ve * age - truth.y_m)
         est = self.est
@@ -85,11 +86,7 @@ def cases() -> dict[str, dict]:
 
 def fly(seed: int, laps: int, **nav_kw) -> dict:
     sc = load_scenario("paper-current")
-    wps = [tuple(p) for p in sc.path]
-    legs = list(wps)
-    for k in range(1, laps):
-        legs += (wps[::-1] if k % 2 else wps)[1:]
-    sc = replace(sc, path=np.array(legs), max_time_s=sc.max_time_s * laps)
+    sc = replace(sc, path=np.array(laps_of([tuple(p) for p in sc.path], laps)), max_time_s=sc.max_time_s * laps)
     cond = replace(A50, seed=seed, heading_bias_deg=BIAS_DEG, bottom_lock_lost=((100.0, 60.0),), **ACOUSTIC)
     en = Recorded(cond, 0.02, start_xy=tuple(sc.start[:2]), **nav_kw)
     r = simulate(sc, nav=cond, sensor=en)

@@ -95,7 +95,7 @@ def main() -> None:
     one = replace(todo[1], stop=todo[1].start + 1)  # a candidate's chunk cut to one lane
     short = replace(camp, n=1, chunk=1)
     t_start = startup_s()
-    t_compile = compile_s(short, replace(one, stop=one.start + 1))
+    t_compile = compile_s(short, one)
     table = run_chunk(camp, todo[1])  # (a warm-up, and the table gathering saves)
     import sitl.sim.closed_loop as closed_loop
 

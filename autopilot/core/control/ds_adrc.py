@@ -72,13 +72,6 @@ def _schedule(
     """NAV_SCHED: the channel's measured interval and noise set the ESO's bandwidth scale and (heading)
     tau11's floor ``tau_samples`` x interval, when a new sample came."""
     eso, stats = ctl.eso, ctl.stats
-    if type(y) is float:  # one vehicle
-        if stats.update(y, t_meas, ok):
-            if ctl.w_noise > 0.0:
-                eso.scale = bandwidth_scale(stats.density, eso.bandwidth, ctl.w_noise, noise_ref, order)
-            dt = stats.interval_s  # (nan until two samples)
-            ctl.tau_now = max(tau, tau_samples * dt) if dt > 0.0 else tau
-        return
     if ctl.lanes.channel_schedule is not None and on_lanes(y):  # lanes, compiled
         m = y.shape[0]
         if ctl._scale_lanes is None or ctl._scale_lanes[0].shape != (m,):
@@ -114,8 +107,8 @@ def _take_sample(ctl, y: Value, applied: Value, ok, h: float, t: float, t_meas: 
         good
         and measured is True
         and type(t_meas) is float
-        and (type(eso.t_obs) is float or np.ndim(eso.t_obs) == 0)  # lanes engaged at different samples observe
-        # from different times
+        # (lanes engaged at different samples observe from different times)
+        and (type(eso.t_obs) is float or np.ndim(eso.t_obs) == 0)
         and abs(t_meas - eso.t_obs - h) < 1e-9
         and ctl.inputs.last_start == eso.t_obs
     ):
