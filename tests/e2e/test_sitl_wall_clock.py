@@ -90,11 +90,14 @@ def test_on_the_wall_clock_samples_are_dated_at_their_measurement_and_the_thrust
     mission = write_mission(tmp_path / "short.waypoints")
     cases = {"dvl": ("--sensors", "--nav", "dvl", "--nav-set", "velocity_latency_s=0.19"), "odometry": ("--nav", "dvl")}
     rcs = {}
-    # SITL's clock first (seconds at 20x; run beside the wall-clock ones they would starve them of CPU)
-    for wall in (False, True):
+    # SITL's clock first, both at once (seconds at 20x; beside the wall-clock ones they would starve
+    # them of CPU), then each wall-clock case alone: two of them together are four processes on a
+    # 2-core machine, and the timing the test measures would be the machine's load
+    batches = [[(name, False) for name in cases]] + [[(name, True)] for name in cases]
+    for batch in batches:
         runs = {
-            (name, wall): start(tmp_path, f"{name}-{'wall' if wall else 'sim'}", 30 + k, mission, wall, *extra)
-            for k, (name, extra) in enumerate(cases.items())
+            (name, wall): start(tmp_path, f"{name}-{'wall' if wall else 'sim'}", 30 + k, mission, wall, *cases[name])
+            for k, (name, wall) in enumerate(batch)
         }
         try:
             rcs.update({key: p.wait(timeout=200) for key, p in runs.items()})
