@@ -11,11 +11,12 @@ accepted set is never half-updated.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import yaml
 
 
@@ -1030,6 +1031,74 @@ class Params(Mapping[str, float]):
     def __repr__(self) -> str:
         changed = {k: v for k, v in self._values.items() if v != SPECS[k].default}
         return f"Params({changed})"
+
+
+# -- parameters that differ lane by lane -----------------------------------------------------
+# A tuning campaign flies each candidate gain set over the same draws; one candidate a batch,
+# every candidate pays the batch step's fixed cost again (sitl.bringup.tune). A LaneParams is a
+# Params whose values for some of LANE_PARAMS are (N,) arrays, one value a lane: the pilot built
+# from it flies every candidate in one batch, each lane with its own gains and the arithmetic it
+# would have on its own (tests/unit/test_lane_params.py holds a lane of a mixed batch bitwise
+# equal to the same lane flown with its own Params). LANE_PARAMS is the one list of what the
+# core's lane code takes per lane: the heading loop's observer, surfaces and TD, both loops' b0,
+# the sideslip's source and filter (its time constant 0 in all lanes or none) and the thrust
+# curve's astern ratio. Another parameter given per lane is refused by name.
+LANE_PARAMS = frozenset(
+    {
+        "ADH_BETA1",
+        "ADH_BETA2",
+        "ADH_BETA3",
+        "ADH_K1",
+        "ADH_K2",
+        "ADH_TD_R",
+        "ADH_B0",
+        "ADS_B0",
+        "LOS_SS_SRC",
+        "LOS_SS_TAU",
+        "THR_ASTERN",
+    }
+)
+
+
+class LaneParams(Params):
+    """``base`` with the parameters of ``per_lane`` as (N,) float arrays (each value checked as
+    the parameter's own); ``lanes[name]`` is that array, any other name the base's value."""
+
+    __slots__ = ("lanes", "n")
+
+    def __init__(self, base: Params, per_lane: Mapping[str, Sequence[float]]):
+        super().__init__(dict(base))
+        lanes: dict[str, np.ndarray] = {}
+        n = None
+        for name, values in per_lane.items():
+            if name not in LANE_PARAMS:
+                known = ", ".join(sorted(LANE_PARAMS))
+                raise ConfigError(f"{name}: cannot differ lane by lane (those that can: {known})")
+            spec = SPECS[name]
+            checked = np.array([spec.check(v, f"{name}[{j}]") for j, v in enumerate(values)], float)
+            if n is not None and len(checked) != n:
+                raise ConfigError(f"{name}: {len(checked)} lanes, the others have {n}")
+            n = len(checked)
+            lanes[name] = checked
+        self.lanes = lanes
+        self.n = n or 0
+
+    def __getitem__(self, name: str):
+        a = self.lanes.get(name)
+        return self._values[name] if a is None else a
+
+    def replace(self, **values) -> LaneParams:
+        """A new set with some single values changed; a name given here no longer differs by lane."""
+        base = Params(self._values).replace(**values)
+        return LaneParams(base, {k: v for k, v in self.lanes.items() if k not in values})
+
+    def choice(self, name: str) -> str:
+        if name in self.lanes:
+            raise ConfigError(f"{name} differs lane by lane: no one choice")
+        return super().choice(name)
+
+    def __repr__(self) -> str:
+        return f"LaneParams({super().__repr__()}, per lane: {', '.join(sorted(self.lanes))}; {self.n} lanes)"
 
 
 def params_from_mapping(tree: Mapping[str, Any], base: Params | None = None, source: str = "config") -> Params:

@@ -24,6 +24,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from autopilot.config import Params
 from autopilot.core.control.controller import Controller, ControllerInfo
 from autopilot.core.control.ds_adrc import DsAdrcHeading, DsAdrcSurge
@@ -119,7 +121,8 @@ class Pilot:
         p = self.params  # read once per parameter change, not per step
         self._timed = p["NAV_PRED"] >= 1
         self._pred_max = p["NAV_PRED_MAX"]
-        self._ss_one_tick = p["LOS_SS_SAMPLES"] * self.h <= p["LOS_SS_TAU"]  # at 50 Hz the schedule is moot
+        # at 50 Hz the schedule is moot (LOS_SS_TAU may differ lane by lane: core.lanes.lane_params)
+        self._ss_one_tick = bool(np.all(p["LOS_SS_SAMPLES"] * self.h <= p["LOS_SS_TAU"]))
         self._crab_after = crab_after_s(p)
 
     def _build_controllers(self) -> None:

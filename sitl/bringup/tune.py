@@ -32,8 +32,6 @@ from sitl.scenarios.scenario import load_scenario
 from sitl.scenarios.vehicle import Vehicle
 from sitl.sim.campaign import Campaign, Dist
 
-# each campaign chunk (one candidate) costs about 11 s of fixed per-step overhead beside 0.13 s
-# a run (2 workers): 25 candidates keep 2000 runs inside the 5 minutes
 HEADING_W = (4.5, 6.5)  # rad/s (the MkII's defaults are placed from 4.5)
 SURFACE_K = (1.0, 1.5)  # k11 = k12 (1/s; the MkII's 2)
 TD_R = (0.3, 0.5)  # the heading TD's acceleration limit r (the paper's 0.8)
@@ -124,9 +122,12 @@ def tune_campaign(
     runs: int,
     seed: int = 1,
     base: Params | None = None,
+    workers: int = 1,
 ) -> Campaign:
     """The campaign: every candidate on ``runs`` / len(candidates) draws of the vehicle, in the
-    scenario's own water (its current and disturbance), with ``nav``."""
+    scenario's own water (its current and disturbance), with ``nav``. The candidates fly as lanes
+    of the same chunks (core's LaneParams), one chunk a worker: a batch step's fixed cost (~1 ms,
+    ~90 % of a one-candidate chunk of 80 runs) is paid once a worker, not once a candidate."""
     sc = load_scenario(scenario)
     cur = sc.environment.currents[0] if sc.environment.currents else None
     speed, direction = (cur.speed_ms, math.degrees(cur.direction_rad)) if cur is not None else (0.0, 0.0)
@@ -139,7 +140,8 @@ def tune_campaign(
         controllers=("ds-adrc",),
         n=n,
         seed=seed,
-        chunk=n,
+        chunk=math.ceil(n * len(pts) / max(1, workers)),
+        points_as_lanes=True,
         current_speed_ms=Dist("const", speed),
         current_dir_deg=Dist("const", direction),
         hull_error=0.0,

@@ -64,7 +64,9 @@ def main(argv: list[str] | None = None) -> int:
             raise ConfigError(f"--runs {args.runs}: expected at least 1")
         vehicle = load_vehicle(args.vehicle)
         base = base_params(args)
-        camp = tune_campaign(args.vehicle, vehicle, args.scenario, load_nav(args.nav), args.runs, args.seed, base)
+        camp = tune_campaign(
+            args.vehicle, vehicle, args.scenario, load_nav(args.nav), args.runs, args.seed, base, max(1, args.workers)
+        )
         out = Path(args.campaign_dir or tempfile.mkdtemp(prefix="uuv-tune-"))
         t0 = time.perf_counter()
         res = run_campaign(camp, out, workers=args.workers, quiet=args.quiet)

@@ -30,6 +30,7 @@ import numpy as np
 from autopilot.config import (
     CONTROLLERS,
     GUIDANCE_LAWS,
+    LANE_PARAMS,
     SPECS,
     ConfigError,
     Params,
@@ -116,6 +117,7 @@ class CampaignFile(Section):
     chunk: number(1, 10**6, integer=True) | None = None
     draws: DrawsSection | None = None
     grid: dict[str, Any] | None = None  # MAVLink parameter name -> its values, checked by the parameter table
+    points_as_lanes: bool | None = None  # the grid's points flown as lanes of the same chunks (LANE_PARAMS only)
     params: dict[str, Any] | None = None  # overrides for every run, checked by the parameter table
     vehicle: str | None = None  # a vehicle file flown in every scenario
 
@@ -170,6 +172,9 @@ class Campaign:
     )
     hull_sd: tuple[tuple[str, float], ...] = ()  # (coefficient, relative sd): normal hull draws instead of hull_error's
     points: tuple[tuple[tuple[str, float], ...], ...] = ()  # explicit grid points (several parameters each; uuv-tune)
+    # the grid points fly as lanes of the same chunks, each lane its point's parameters (only
+    # core.lanes.lane_params.LANE_PARAMS): the batch's fixed cost is paid once, not once a point
+    points_as_lanes: bool = False
     source: str = "built-in"
 
     @property
@@ -198,6 +203,7 @@ class Campaign:
             "vehicle": self.vehicle,
             "hull_sd": dict(self.hull_sd),
             "points": self.grid_points if self.points else [],
+            "points_as_lanes": self.points_as_lanes,
         }
 
 
@@ -215,6 +221,14 @@ def load_campaign(source: str | Path | dict, n: int | None = None, seed: int | N
     kw |= {k: getattr(f, k) for k in ("n", "seed", "chunk") if getattr(f, k) is not None}
     kw |= _draws(f.draws or DrawsSection(), tree.get("draws") or {}, src)
     kw["grid"] = _grid(f.grid or {}, src)
+    if f.points_as_lanes:
+        for name, _ in kw["grid"]:
+            if name not in LANE_PARAMS:
+                raise ConfigError(
+                    f"{src}: points_as_lanes: {name} cannot differ lane by lane "
+                    f"(grid over {', '.join(sorted(LANE_PARAMS))}, or points_as_lanes: false)"
+                )
+        kw["points_as_lanes"] = True
     kw |= _overrides(f, src)
     if n is not None:
         kw["n"] = n
@@ -354,8 +368,14 @@ def scenario_label(scenario: str) -> str:
     return scenario
 
 
+ALL_POINTS = -1  # a Chunk's grid_index when the grid points are its lanes (Campaign.points_as_lanes)
+
+
 @dataclass(frozen=True)
 class Chunk:
+    """Runs [start, stop) of one grid point, or with grid_index ALL_POINTS lanes [start, stop) of
+    every point's runs in order (lane L: point L // n, run L % n)."""
+
     scenario: str
     controller: str
     grid_index: int
@@ -367,13 +387,18 @@ class Chunk:
         """A file-name-safe identity (the resume key); a scenario given as a file is named by its
         file name and a checksum of its path (two short.yaml in two folders are two scenarios)."""
         span = f"{self.start:09d}-{self.stop:09d}"
-        return f"{scenario_label(self.scenario)}__{self.controller}__g{self.grid_index:03d}__{span}"
+        grid = "gall" if self.grid_index == ALL_POINTS else f"g{self.grid_index:03d}"
+        return f"{scenario_label(self.scenario)}__{self.controller}__{grid}__{span}"
 
 
 def chunks(c: Campaign) -> list[Chunk]:
     out = []
     for sc in c.scenarios:
         for ctl in c.controllers:
+            if c.points_as_lanes:
+                total = len(c.grid_points) * c.n
+                out.extend(Chunk(sc, ctl, ALL_POINTS, a, min(a + c.chunk, total)) for a in range(0, total, c.chunk))
+                continue
             for gi in range(len(c.grid_points)):
                 for a in range(0, c.n, c.chunk):
                     out.append(Chunk(sc, ctl, gi, a, min(a + c.chunk, c.n)))
@@ -405,20 +430,40 @@ DEPTH_METRICS = (  # sitl.sim.closed_loop.depth_figures; NaN in a 2-D scenario's
 )
 
 
+def _points_on_lanes(points: list[dict], lane_points: np.ndarray, params: Params) -> tuple[dict, Params]:
+    """(the grid values' columns, the parameters a lane) of lanes flying ``points[lane_points]``
+    (Campaign.points_as_lanes); a point without a name flies ``params``' value, and its column
+    holds NaN there (as that point's own chunk's table would have no such column)."""
+    from autopilot.config import LaneParams
+
+    names = list(dict.fromkeys(k for p in points for k in p))
+    cols = {k: np.array([points[g].get(k, math.nan) for g in lane_points], float) for k in names}
+    per_lane = {k: [points[g].get(k, params[k]) for g in lane_points] for k in names}
+    return cols, LaneParams(params, per_lane)
+
+
 def run_chunk(c: Campaign, chunk: Chunk) -> dict[str, np.ndarray]:
-    """Simulate one chunk; its per-run table (run index, the grid values, the draws, the metrics)."""
+    """Simulate one chunk; its per-run table (run index, the grid values, the draws, the metrics;
+    with the points as lanes, each lane's grid point too)."""
     from sitl.sim.closed_loop import simulate_batch  # here: a worker imports what it runs
 
     runs = np.arange(chunk.start, chunk.stop, dtype=np.int64)
+    lane_points = None
+    if chunk.grid_index == ALL_POINTS:  # lane L: point L // n, run L % n
+        runs, lane_points = runs % c.n, runs // c.n
     dr = draws(c, runs)
     sc = load_scenario(chunk.scenario)
     if c.vehicle:
         from sitl.scenarios.vehicle import load_vehicle
 
         sc = load_vehicle(c.vehicle).fly_in(sc)
-    point = c.grid_points[chunk.grid_index]
     base = params_from_mapping(c.params, Params(), "params") if c.params else None
     params = sc.params_for(chunk.controller, base)
+    point, point_cols = {}, {}
+    if lane_points is not None:
+        point_cols, params = _points_on_lanes(c.grid_points, lane_points, params)
+    else:
+        point = c.grid_points[chunk.grid_index]
     if point:
         params = params.replace(**point)
     yaw = None
@@ -460,6 +505,9 @@ def run_chunk(c: Campaign, chunk: Chunk) -> dict[str, np.ndarray]:
         heave_factors={k.removeprefix("heave_"): v for k, v in heave.items()},
     )
     out: dict[str, np.ndarray] = {"run": runs}
+    if lane_points is not None:
+        out["grid_point"] = lane_points
+        out.update(point_cols)
     for name, v in point.items():
         out[name] = np.full(len(runs), v)
     out.update(dr)

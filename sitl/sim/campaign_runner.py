@@ -219,7 +219,7 @@ def load_runs(c: Campaign, out: str | Path) -> dict[str, np.ndarray]:
         t = {
             "scenario": np.array([ch.scenario] * n),
             "controller": np.array([ch.controller] * n),
-            "grid_point": np.full(n, ch.grid_index),
+            "grid_point": np.full(n, ch.grid_index),  # (the points as lanes: the table's own column)
             **t,
         }
         parts.append(t)

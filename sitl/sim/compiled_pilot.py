@@ -22,6 +22,7 @@ import math
 import numpy as np
 
 from autopilot.core.lanes.backend import REFERENCE, LaneBackend
+from autopilot.core.lanes.elementwise import per_lane
 from autopilot.core.navigation.nav_stats import CLIP, full_bandwidth_density
 from sitl.plant.compiled_model import AVAILABLE, numba
 
@@ -75,15 +76,17 @@ def _overlap(a, b, t0, end, n):
 
 def _piece_lanes(a, b, u, t0, end, b0, n, on, since, hs, bu):
     """_overlap of the input piece [a, b] (input u per lane) for every lane, into on, since, hs
-    and bu = b0 u."""
+    and bu = b0 u (b0 one a lane)."""
     for lane in range(t0.shape[0]):
         on[lane], since[lane], hs[lane] = _overlap(a, b, t0[lane], end[lane], n)
-        bu[lane] = b0 * u[lane]
+        bu[lane] = b0[lane] * u[lane]
 
 
 # The ESO kernels run substep by substep over all lanes (the lane loop innermost, without
 # branches), as numpy does, rather than lane by lane: the lanes then vectorise, and a lane's
-# fal inside or outside its linear band costs no mispredicted branch.
+# fal inside or outside its linear band costs no mispredicted branch. Every gain of a kernel is
+# an (N,) array, one value a lane (the wrappers fill one given for all): a batch may fly several
+# gain sets (core.lanes.lane_params).
 
 
 def _heading_lanes(z1, z2, z3, y0, slope, t0, end, seg_a, seg_b, seg_u, b1, b2, b3, b0, delta, lin5, lin25, n):
@@ -99,9 +102,9 @@ def _heading_lanes(z1, z2, z3, y0, slope, t0, end, seg_a, seg_b, seg_u, b1, b2, 
                 e = x1 - (y0[lane] + slope[lane] * (since[lane] + j * h))
                 fe, fe1 = _fal_half_quarter(e, delta, lin5, lin25)
                 go = on[lane]
-                a1[lane] = x1 + h * (x2 - b1 * e) if go else x1
-                a2[lane] = x2 + h * (x3 - b2 * fe + bu[lane]) if go else x2
-                a3[lane] = x3 - (h * b3) * fe1 if go else x3
+                a1[lane] = x1 + h * (x2 - b1[lane] * e) if go else x1
+                a2[lane] = x2 + h * (x3 - b2[lane] * fe + bu[lane]) if go else x2
+                a3[lane] = x3 - (h * b3[lane]) * fe1 if go else x3
     return a1, a2, a3
 
 
@@ -118,8 +121,8 @@ def _surge_lanes(z1, z2, y0, slope, t0, end, seg_a, seg_b, seg_u, b1, b2, b0, al
                 e = x1 - (y0[lane] + slope[lane] * (since[lane] + j * h))
                 f = _fal(e, alpha, delta, lin)
                 go = on[lane]
-                a1[lane] = x1 + h * (x2 - b1 * e + bu[lane]) if go else x1
-                a2[lane] = x2 - (h * b2) * f if go else x2
+                a1[lane] = x1 + h * (x2 - b1[lane] * e + bu[lane]) if go else x1
+                a2[lane] = x2 - (h * b2[lane]) * f if go else x2
     return a1, a2
 
 
@@ -132,15 +135,15 @@ def _heading_update_lanes(z1, z2, z3, y_prev, psi, u, h, b1, b2, b3, b0, delta, 
         y0 = y_prev[lane]
         dy[lane] = _wrap_pi(psi[lane] - y0) / n
         a1[lane] = y0 + _wrap_pi(z1[lane] - y0)
-        bu[lane] = b0 * u[lane]
+        bu[lane] = b0[lane] * u[lane]
     for j in range(n):
         for lane in range(m):
             x1, x2, x3 = a1[lane], a2[lane], a3[lane]
             e = x1 - (y_prev[lane] + j * dy[lane])
             fe, fe1 = _fal_half_quarter(e, delta, lin5, lin25)
-            a1[lane] = x1 + hs * (x2 - b1 * e)
-            a2[lane] = x2 + hs * (x3 - b2 * fe + bu[lane])
-            a3[lane] = x3 - hs * b3 * fe1
+            a1[lane] = x1 + hs * (x2 - b1[lane] * e)
+            a2[lane] = x2 + hs * (x3 - b2[lane] * fe + bu[lane])
+            a3[lane] = x3 - hs * b3[lane] * fe1
     for lane in range(m):
         a1[lane] = _wrap_pi(a1[lane])
     return a1, a2, a3
@@ -153,13 +156,13 @@ def _surge_update_lanes(z1, z2, y_prev, speed, u, h, b1, b2, b0, alpha, delta, l
     a1, a2, dy, bu = z1.copy(), z2.copy(), np.empty(m), np.empty(m)
     for lane in range(m):
         dy[lane] = (speed[lane] - y_prev[lane]) / n
-        bu[lane] = b0 * u[lane]
+        bu[lane] = b0[lane] * u[lane]
     for j in range(n):
         for lane in range(m):
             x1, x2 = a1[lane], a2[lane]
             e = x1 - (y_prev[lane] + j * dy[lane])
-            a1[lane] = x1 + hs * (x2 - b1 * e + bu[lane])
-            a2[lane] = x2 - hs * b2 * _fal(e, alpha, delta, lin)
+            a1[lane] = x1 + hs * (x2 - b1[lane] * e + bu[lane])
+            a2[lane] = x2 - hs * b2[lane] * _fal(e, alpha, delta, lin)
     return a1, a2
 
 
@@ -174,7 +177,7 @@ def _predict_lanes(x1, x2, accel, b0, t_from, t_to, seg_a, seg_b, seg_u, second)
             dt = b - (seg_a[k] if seg_a[k] > tf else tf)  # np.maximum: a NaN time gives NaN
             if dt < 0.0:
                 dt = 0.0
-            acc = accel[lane] + b0 * seg_u[k, lane]
+            acc = accel[lane] + b0[lane] * seg_u[k, lane]
             if second:
                 a1 = a1 + dt * (a2 + 0.5 * acc * dt)
                 a2 = a2 + acc * dt
@@ -192,12 +195,12 @@ def _heading_law_lanes(psi, r, v1, v2, alpha, z3, ok, k1, k2, tau, b0, decay):
     for lane in range(m):
         a = alpha[lane]
         e1 = _wrap_pi(psi[lane] - v1[lane])
-        alpha_bar = v2[lane] - k1 * e1
+        alpha_bar = v2[lane] - k1[lane] * e1
         e2 = r[lane] - a
-        w0 = (alpha_bar - a) / tau - k2 * e2
-        o = (w0 - z3[lane]) / b0
+        w0 = (alpha_bar - a) / tau[lane] - k2[lane] * e2
+        o = (w0 - z3[lane]) / b0[lane]
         s1[lane], s2[lane], u0[lane], out[lane] = e1, e2, w0, o
-        alpha_new[lane] = alpha_bar + (a - alpha_bar) * decay
+        alpha_new[lane] = alpha_bar + (a - alpha_bar) * decay[lane]
         good[lane] = ok[lane] and math.isfinite(o)
     return s1, s2, u0, out, alpha_new, good
 
@@ -296,7 +299,7 @@ def _td_lanes(v1, v2, target, r, h0, h, angular, lo, hi):
         e = v1[lane] - target[lane]
         if angular:
             e = _wrap_pi(e)
-        fh = _fhan(e, v2[lane], r, h0)
+        fh = _fhan(e, v2[lane], r[lane], h0)
         w1 = v1[lane] + h * v2[lane]
         o1[lane] = _wrap_pi(w1) if angular else w1
         w2 = v2[lane] + h * fh
@@ -308,27 +311,37 @@ def _td_lanes(v1, v2, target, r, h0, h, angular, lo, hi):
     return o1, o2
 
 
-def _mix_lanes(tau_u, tau_r, arm, tmax, k, reverse_max, out, flags):
-    """Mixer.mix per lane: out = (rpm port, rpm stbd, thrust port, thrust stbd, tau_u, tau_r),
-    flags = (surge_hi, surge_lo, yaw_hi, yaw_lo)."""
-    tmin = -reverse_max * tmax
+def _mix_lanes(tau_u, tau_r, arm, tmax, k, reverse_max, astern, out, flags):
+    """Mixer.mix per lane (astern: THR_ASTERN a lane): out = (rpm port, rpm stbd, thrust port,
+    thrust stbd, tau_u, tau_r), flags = (surge_hi, surge_lo, yaw_hi, yaw_lo)."""
     for lane in range(tau_u.shape[0]):
         qu, qr = tau_u[lane], tau_r[lane]
         if not (math.isfinite(qu) and math.isfinite(qr)):
             qu, qr = 0.0, 0.0
-        if reverse_max >= 1.0:
+        ast = astern[lane]
+        tmin = -reverse_max * ast * tmax
+        if reverse_max >= 1.0 and ast == 1.0:
             mmax = 2.0 * arm * tmax
             tr = _clip(qr, -mmax, mmax)
             umax = 2.0 * tmax - abs(tr) / arm
             tu = _clip(qu, -umax, umax)
+        elif reverse_max >= 1.0:
+            mmax = arm * (tmax - tmin)
+            tr = _clip(qr, -mmax, mmax)
+            d = abs(tr) / arm
+            tu = _clip(qu, 2.0 * tmin + d, 2.0 * tmax - d)
         else:
             tu = _clip(qu, 2.0 * tmin, 2.0 * tmax)
             mmax = arm * min(2.0 * tmax - tu, tu - 2.0 * tmin)
             tr = _clip(qr, -mmax, mmax)
         tp = _clip(0.5 * tu + 0.5 * tr / arm, tmin, tmax)
         ts = _clip(0.5 * tu - 0.5 * tr / arm, tmin, tmax)
-        out[0, lane] = _sign(tp) * math.sqrt(abs(tp) / k)
-        out[1, lane] = _sign(ts) * math.sqrt(abs(ts) / k)
+        if ast == 1.0:
+            out[0, lane] = _sign(tp) * math.sqrt(abs(tp) / k)
+            out[1, lane] = _sign(ts) * math.sqrt(abs(ts) / k)
+        else:  # thruster_law.rpm_for: astern thrust from the weaker curve
+            out[0, lane] = _sign(tp) * math.sqrt(abs(tp) / (ast * k if tp < 0.0 else k))
+            out[1, lane] = _sign(ts) * math.sqrt(abs(ts) / (ast * k if ts < 0.0 else k))
         out[2, lane], out[3, lane] = tp, ts
         out[4, lane], out[5, lane] = tp + ts, arm * (tp - ts)
         flags[0, lane], flags[1, lane] = qu > tu, qu < tu
@@ -430,10 +443,11 @@ def _schedule_lanes(
             chain[lane] = 1.0
         t0[lane], t1[lane], y0[lane], y1[lane] = t1[lane], t[lane], y1[lane], y[lane]
         dt = interval[lane]
-        if w_ref > 0.0 and w_cfg > 0.0 and n_d[lane] >= min_d:
+        w = w_cfg[lane]
+        if w_ref > 0.0 and w > 0.0 and n_d[lane] >= min_d:
             sig = abs_d[lane] * gauss
             dens = sig * sig * dt
-            scale[lane] = w_ref * (density_ref / dens) ** power / w_cfg if dens > full else 1.0
+            scale[lane] = w_ref * (density_ref / dens) ** power / w if dens > full[lane] else 1.0
         else:
             scale[lane] = 1.0
         tau_now[lane] = max(tau, tau_samples * dt) if dt > 0.0 else tau
@@ -471,7 +485,9 @@ def _count(*vs) -> int:
     return max([v.size if type(v) is np.ndarray else 1 for v in vs])
 
 
-_F8, _B1 = np.dtype(np.float64), np.dtype(np.bool_)  # "is": another equal dtype takes the slow, same, path
+_F8, _B1 = np.dtype(np.float64), np.dtype(np.bool_)
+# (a kernel's returned arrays carry dtype objects of numba's making, equal but not these: "is"
+# first, then ==; a broadcast view of an array already right is ~4 us wasted a call)
 
 
 _FULL_MAX = 4096  # lanes up to which a scalar is filled into a new array: faster than a broadcast view
@@ -479,7 +495,7 @@ _FULL_MAX = 4096  # lanes up to which a scalar is filled into a new array: faste
 
 
 def _lanes(x, m: int) -> np.ndarray:
-    if type(x) is np.ndarray and x.dtype is _F8 and x.ndim == 1 and x.shape[0] == m:
+    if type(x) is np.ndarray and x.ndim == 1 and x.shape[0] == m and (x.dtype is _F8 or x.dtype == _F8):
         return x
     if m <= _FULL_MAX and (type(x) is float or type(x) is np.float64 or type(x) is bool or type(x) is int):
         a = np.empty(m)
@@ -503,10 +519,7 @@ def heading_catch_up(z1, z2, z3, y0, slope, t0, end, segments, beta1, beta2, bet
     return _heading_lanes(
         *(_lanes(v, m) for v in (z1, z2, z3, y0, slope, t0, end)),
         *_segments(segments, m),
-        beta1,
-        beta2,
-        beta3,
-        b0,
+        *(_lanes(g, m) for g in (beta1, beta2, beta3, b0)),
         delta,
         delta ** (0.5 - 1.0),
         delta ** (0.25 - 1.0),
@@ -520,9 +533,7 @@ def surge_catch_up(z1, z2, y0, slope, t0, end, segments, beta1, beta2, b0, alpha
     return _surge_lanes(
         *(_lanes(v, m) for v in (z1, z2, y0, slope, t0, end)),
         *_segments(segments, m),
-        beta1,
-        beta2,
-        b0,
+        *(_lanes(g, m) for g in (beta1, beta2, b0)),
         float(alpha),
         delta,
         delta ** (alpha - 1.0),
@@ -536,10 +547,7 @@ def heading_update(z1, z2, z3, y_prev, psi, u, h, beta1, beta2, beta3, b0, delta
     return _heading_update_lanes(
         *(_lanes(v, m) for v in (z1, z2, z3, y_prev, psi, u)),
         float(h),
-        beta1,
-        beta2,
-        beta3,
-        b0,
+        *(_lanes(g, m) for g in (beta1, beta2, beta3, b0)),
         delta,
         delta ** (0.5 - 1.0),
         delta ** (0.25 - 1.0),
@@ -553,9 +561,7 @@ def surge_update(z1, z2, y_prev, speed, u, h, beta1, beta2, b0, alpha, delta, n)
     return _surge_update_lanes(
         *(_lanes(v, m) for v in (z1, z2, y_prev, speed, u)),
         float(h),
-        beta1,
-        beta2,
-        b0,
+        *(_lanes(g, m) for g in (beta1, beta2, b0)),
         float(alpha),
         delta,
         delta ** (alpha - 1.0),
@@ -571,7 +577,7 @@ def predict_chain(x1, x2, accel, b0, t_from, t_to, segments):
         _lanes(x1, m),
         _lanes(x2 if second else 0.0, m),
         _lanes(accel, m),
-        float(b0),
+        _lanes(b0, m),
         _lanes(t_from, m),
         float(t_to),
         *_segments(segments, m),
@@ -587,11 +593,7 @@ def heading_law(psi, r, v1, v2, alpha, z3, ok, k1, k2, tau, b0, decay):
     return _heading_law_lanes(
         *(_lanes(v, m) for v in (psi, r, v1, v2, alpha, z3)),
         good,
-        float(k1),
-        float(k2),
-        float(tau),
-        float(b0),
-        float(decay),
+        *(_lanes(g, m) for g in (k1, k2, tau, b0, decay)),
     )
 
 
@@ -602,7 +604,11 @@ def all_finite(xs):
     return _all_finite_lanes(
         tuple(
             x
-            if type(x) is np.ndarray and x.dtype is _F8 and x.ndim == 1 and x.shape[0] == m and x.flags.c_contiguous
+            if type(x) is np.ndarray
+            and x.ndim == 1
+            and x.shape[0] == m
+            and (x.dtype is _F8 or x.dtype == _F8)
+            and x.flags.c_contiguous
             else np.full(m, x, float)
             for x in xs
         )
@@ -610,7 +616,7 @@ def all_finite(xs):
 
 
 def _bools(x, m: int) -> np.ndarray:
-    if type(x) is np.ndarray and x.dtype is _B1 and x.ndim == 1 and x.shape[0] == m:
+    if type(x) is np.ndarray and x.ndim == 1 and x.shape[0] == m and (x.dtype is _B1 or x.dtype == _B1):
         return x
     return np.broadcast_to(np.asarray(x, bool), (m,))
 
@@ -656,17 +662,25 @@ def td_step(v1, v2, target, r, h0, h, angular, rate_max, rate_min=None):
     else:
         lo, hi = (-float(rate_max), float(rate_max)) if rate_max > 0.0 else (-math.inf, math.inf)
     return _td_lanes(
-        _lanes(v1, m), _lanes(v2, m), _lanes(target, m), float(r), float(h0), float(h), bool(angular), lo, hi
+        _lanes(v1, m), _lanes(v2, m), _lanes(target, m), _lanes(r, m), float(h0), float(h), bool(angular), lo, hi
     )
 
 
-def mix(tau_u, tau_r, arm, max_thrust, k, reverse_max):
+def mix(tau_u, tau_r, arm, max_thrust, k, reverse_max, astern=1.0):
     """LaneBackend.mix (see core.lanes.backend): (rpm_port, rpm_stbd, thrust_port, thrust_stbd, tau_u, tau_r,
     surge_hi, surge_lo, yaw_hi, yaw_lo) arrays."""
     m = _count(tau_u, tau_r)
     out, flags = np.empty((6, m)), np.empty((4, m), bool)
     _mix_lanes(
-        _lanes(tau_u, m), _lanes(tau_r, m), float(arm), float(max_thrust), float(k), float(reverse_max), out, flags
+        _lanes(tau_u, m),
+        _lanes(tau_r, m),
+        float(arm),
+        float(max_thrust),
+        float(k),
+        float(reverse_max),
+        _lanes(astern, m),
+        out,
+        flags,
     )
     return (*out, *flags)
 
@@ -695,8 +709,26 @@ def health_update(tp, ts, saturated, alive, limit, sat_limit, started, side, rev
     )
 
 
-def _full(w_cfg, w_ref, density_ref, order) -> float:
+def _full_one(w_cfg: float, w_ref: float, density_ref: float, order: int) -> float:
     return full_bandwidth_density(w_cfg, w_ref, density_ref, order) if w_ref > 0.0 and w_cfg > 0.0 else 0.0
+
+
+_FULL_OF: dict = {}  # (id of a bandwidth a lane, w_ref, density_ref, order) -> (that array, its densities)
+
+
+def _full(w_cfg, w_ref, density_ref, order, m: int) -> np.ndarray:
+    """The density each lane's bandwidth is kept to (nav_stats.full_bandwidth_density), computed
+    on floats lane by lane as one vehicle's; an observer's per-lane bandwidth is one array for its
+    life, so its densities are computed once."""
+    if type(w_cfg) is not np.ndarray:
+        return _lanes(_full_one(float(w_cfg), w_ref, density_ref, order), m)
+    key = (id(w_cfg), w_ref, density_ref, order)
+    held = _FULL_OF.get(key)
+    if held is None or held[0] is not w_cfg:
+        if len(_FULL_OF) > 64:
+            _FULL_OF.clear()
+        held = _FULL_OF[key] = (w_cfg, per_lane(lambda w: _full_one(w, w_ref, density_ref, order), w_cfg))
+    return held[1]
 
 
 def channel_schedule(stats, y, t, ok, w_cfg, w_ref, density_ref, order, tau, tau_samples, scale, tau_now):
@@ -724,11 +756,11 @@ def channel_schedule(stats, y, t, ok, w_cfg, w_ref, density_ref, order, tau, tau
         float(stats.min_differences),
         math.sqrt(math.pi / 2.0),
         CLIP,
-        float(w_cfg),
+        _lanes(w_cfg, m),
         float(w_ref),
         float(density_ref),
         1.0 / (2 * order - 1),
-        _full(w_cfg, w_ref, density_ref, order),
+        _full(w_cfg, float(w_ref), float(density_ref), order, m),
         float(tau),
         float(tau_samples),
         scale,

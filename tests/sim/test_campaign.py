@@ -118,6 +118,20 @@ def test_a_grid_gives_every_point_the_same_draws_and_its_own_parameters(scenario
     assert [r["LOS_DELTA"] for r in res.summary] == [3.0, 9.0]
 
 
+def test_grid_points_flown_as_lanes_give_the_table_of_one_chunk_a_point(scenario, tmp_path):
+    """points_as_lanes (uuv-tune's): the points' runs as lanes of shared chunks, each lane its
+    point's gains; the joined table and the summary are bitwise those of a chunk a point."""
+    grid = {"ADH_K1": [1.0, 2.5], "LOS_SS_SRC": [0, 1], "THR_ASTERN": [1.0, 0.7]}
+    apart = campaign(scenario, n=3, chunk=3, grid=grid)
+    mixed = campaign(scenario, n=3, chunk=5, grid=grid, points_as_lanes=True)
+    assert len(chunks(apart)) == 8 and len(chunks(mixed)) == 5  # 24 lanes, 5 a chunk
+    a = run_campaign(apart, tmp_path / "apart", quiet=True)
+    b = run_campaign(mixed, tmp_path / "mixed", quiet=True)
+    same(load_runs(apart, tmp_path / "apart"), load_runs(mixed, tmp_path / "mixed"))
+    assert a.summary == b.summary
+    assert len({r["xtrack_rms_p95_m"] for r in b.summary}) == 8  # every point flew its own gains
+
+
 def test_a_second_run_resumes_skipping_the_chunks_already_done(scenario, tmp_path):
     c = campaign(scenario, chunk=3)
     seen = []
@@ -152,6 +166,7 @@ def test_ctrl_c_keeps_what_finished(scenario, tmp_path):
         ({"scenarios": ["atlantis"]}, "scenarios:"),
         ({"draws": {"nav": {"preset": "fast"}}}, "draws.nav.preset: unknown nav preset"),
         ({"turbo": True}, "unknown key 'turbo'"),
+        ({"grid": {"LOS_DELTA": [3, 9]}, "points_as_lanes": True}, "points_as_lanes: LOS_DELTA cannot differ"),
     ],
 )
 def test_a_bad_campaign_file_is_one_error_naming_the_field(tmp_path, tree, needle):

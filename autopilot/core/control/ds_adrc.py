@@ -53,7 +53,7 @@ SURGE_NOISE_REF = 1e-4  # (m/s)^2 s: 0.022 m/s at 5 Hz
 
 
 def _one_if_uniform(scale: Value) -> Value:
-    """A lanes' scale that is the same everywhere as one float (the compiled kernels take one set of gains)."""
+    """A lanes' scale that is the same everywhere as one float (the gains then stay the configured ones' type)."""
     if type(scale) is float:
         return scale
     if np.ndim(scale) == 0:
@@ -200,9 +200,7 @@ class DsAdrcHeading:
             eso.update(psi, applied, h)
         tau = self.tau_now
         decay = math.exp(-h / tau) if type(tau) is float else np.exp(-h / tau)
-        if (
-            self.lanes.heading_law is not None and on_lanes(psi) and type(tau) is float
-        ):  # lanes, compiled (one tau11 for all)
+        if self.lanes.heading_law is not None and on_lanes(psi):  # lanes, compiled
             s1, s2, u0, out, alpha_new, ok = self.lanes.heading_law(
                 psi, r, v1, v2, self.alpha, eso.z3, ok, self.k1, self.k2, tau, self.b0, decay
             )

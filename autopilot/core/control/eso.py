@@ -34,7 +34,7 @@ import numpy as np
 from autopilot.core.control.input_history import InputHistory
 from autopilot.core.geometry.angles import wrap_pi
 from autopilot.core.lanes.backend import REFERENCE, LaneBackend
-from autopilot.core.lanes.elementwise import Value, clip, maximum, minimum, on_lanes, sign, sqrt, where
+from autopilot.core.lanes.elementwise import Value, clip, maximum, minimum, on_lanes, per_lane, sign, sqrt, where
 
 _NEW_S = 1e-9  # a sample must be this much newer than the last one taken to count as new
 
@@ -92,10 +92,10 @@ def _catch_up(
     """The estimates ``z`` integrated from t0 to end by ``piece(z, y0, slope, since, hs, u)`` over
     each piece of constant input; lanes: each piece on the lanes it overlaps only, written into
     private copies (the old arrays may still be held, e.g. for keep_good), or all of it by
-    ``compiled(*z, y0, slope, t0, end, segments, *gains, n)`` (a core.lanes.kernels slot) if given
-    and the gains are the same in every lane."""
-    per_lane = any(np.ndim(g) for g in gains)  # gains scheduled lane by lane: the numpy reference
-    compiled = None if per_lane or np.ndim(z[0]) == 0 else compiled
+    ``compiled(*z, y0, slope, t0, end, segments, *gains, n)`` (a core.lanes.backend slot) if given
+    (gains one value or one a lane)."""
+    lanewise = any(np.ndim(g) for g in gains)  # gains scheduled or configured lane by lane
+    compiled = None if np.ndim(z[0]) == 0 else compiled
     if np.ndim(new) == 0 and compiled is None:  # one vehicle (its flag may be a numpy bool), or lanes
         for _, since, hs, u in _pieces(t0, end, True, inputs, n):  # of one sample time on numpy's code
             z = piece(z, y0, slope, since, hs, u, gains)
@@ -106,7 +106,7 @@ def _catch_up(
     z = tuple(np.array(np.broadcast_to(a, (m,)), float) for a in z)
     y0, slope = np.broadcast_to(y0, (m,)), np.broadcast_to(slope, (m,))
     for lanes, since, hs, u in _pieces(t0, end, False, inputs, n):
-        g = tuple(x[lanes] if np.ndim(x) else x for x in gains) if per_lane else gains
+        g = tuple(x[lanes] if np.ndim(x) else x for x in gains) if lanewise else gains
         for a, v in zip(z, piece(tuple(a[lanes] for a in z), y0[lanes], slope[lanes], since, hs, u, g)):
             a[lanes] = v
     return z
@@ -196,6 +196,7 @@ class HeadingESO:
         "lanes",
         "wrap",
         "compiled_update",
+        "bandwidth",
     )
 
     def __init__(
@@ -214,6 +215,8 @@ class HeadingESO:
         self.compiled_update = angular  # the compiled update wraps: an angle's only (the catch-up wraps nothing)
         self.beta1, self.beta2, self.beta3 = beta1, beta2, beta3
         self.b0, self.delta, self.substeps = b0, delta, int(substeps)
+        # the configured gains' bandwidth (rad/s): the cube root of the linearised beta3 (the poles' product)
+        self.bandwidth: Value = per_lane(lambda b3: (b3 / delta**0.75) ** (1.0 / 3.0), beta3)
         self.scale: Value = 1.0  # on the bandwidth: the gains used are beta1 s, beta2 s^2, beta3 s^3
         self.z1: Value = 0.0
         self.z2: Value = 0.0
@@ -225,11 +228,6 @@ class HeadingESO:
         self.z1, self.z2, self.z3 = psi, r, disturbance
         self.y_prev = psi
         self.t_obs = t
-
-    @property
-    def bandwidth(self) -> float:
-        """The configured gains' bandwidth (rad/s): the cube root of the linearised beta3 (the poles' product)."""
-        return (self.beta3 / self.delta**0.75) ** (1.0 / 3.0)
 
     def gains(self) -> tuple:
         """(beta1, beta2, beta3) at the current bandwidth scale."""
@@ -287,9 +285,7 @@ class HeadingESO:
     def update(self, psi: Value, u: Value, h: float) -> None:
         """Assimilate heading ``psi`` (rad); ``u`` (N m) was applied since the previous sample."""
         b1, b2, b3 = self.gains()
-        if (
-            self.compiled_update and self.lanes.heading_update is not None and on_lanes(self.z1) and not np.ndim(b1)
-        ):  # lanes, one set of gains
+        if self.compiled_update and self.lanes.heading_update is not None and on_lanes(self.z1):  # lanes, compiled
             self.z1, self.z2, self.z3 = self.lanes.heading_update(
                 self.z1, self.z2, self.z3, self.y_prev, psi, u, h, b1, b2, b3, self.b0, self.delta, self.substeps
             )
@@ -325,7 +321,21 @@ class HeadingESO:
 class SurgeESO:
     """Second-order ESO for eq. 33: z1 ~ surge speed (m/s), z2 ~ total disturbance (m/s^2)."""
 
-    __slots__ = ("beta1", "beta2", "b0", "alpha", "delta", "substeps", "z1", "z2", "y_prev", "t_obs", "scale", "lanes")
+    __slots__ = (
+        "beta1",
+        "beta2",
+        "b0",
+        "alpha",
+        "delta",
+        "substeps",
+        "z1",
+        "z2",
+        "y_prev",
+        "t_obs",
+        "scale",
+        "lanes",
+        "bandwidth",
+    )
 
     def __init__(
         self,
@@ -340,6 +350,8 @@ class SurgeESO:
         self.lanes = lanes
         self.beta1, self.beta2, self.b0 = beta1, beta2, b0
         self.alpha, self.delta, self.substeps = alpha, delta, int(substeps)
+        # the configured gains' bandwidth (rad/s): the square root of the linearised beta2
+        self.bandwidth: Value = per_lane(lambda b2: math.sqrt(b2 / delta ** (1.0 - alpha)), beta2)
         self.scale: Value = 1.0  # on the bandwidth: the gains used are beta1 s, beta2 s^2
         self.z1: Value = 0.0
         self.z2: Value = 0.0
@@ -350,11 +362,6 @@ class SurgeESO:
         self.z1, self.z2 = u, disturbance
         self.y_prev = u
         self.t_obs = t
-
-    @property
-    def bandwidth(self) -> float:
-        """The configured gains' bandwidth (rad/s): the square root of the linearised beta2."""
-        return math.sqrt(self.beta2 / self.delta ** (1.0 - self.alpha))
 
     def gains(self) -> tuple:
         """(beta1, beta2) at the current bandwidth scale."""
@@ -408,7 +415,7 @@ class SurgeESO:
     def update(self, speed: Value, u: Value, h: float) -> None:
         """Assimilate measured ``speed`` (m/s); force ``u`` (N) was applied since the previous sample."""
         b1, b2 = self.gains()
-        if self.lanes.surge_update is not None and on_lanes(self.z1) and not np.ndim(b1):  # lanes, one set of gains
+        if self.lanes.surge_update is not None and on_lanes(self.z1):  # lanes, compiled
             self.z1, self.z2 = self.lanes.surge_update(
                 self.z1, self.z2, self.y_prev, speed, u, h, b1, b2, self.b0, self.alpha, self.delta, self.substeps
             )

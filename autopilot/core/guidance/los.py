@@ -63,7 +63,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from autopilot.config import Params
+from autopilot.config import ConfigError, Params
 from autopilot.core.geometry.angles import wrap_pi
 from autopilot.core.guidance.path import FILLET, NONE, PIVOT, Corners, corners_for, leg_piece, planned_path
 from autopilot.core.lanes.backend import REFERENCE, LaneBackend
@@ -103,6 +103,18 @@ class GuidanceInfo:
     switched: Value = False  # a waypoint was reached this step
     pivoting: Value = False  # turning on the spot at a pivot waypoint
     on_arc: Value = False  # on a corner's arc (not the leg's straight line)
+
+
+def _uniform(flag, mixed: str | None = None):
+    """A flag of a parameter as one bool if it is the same in every lane, else the lanes' array
+    (``mixed`` given: a ConfigError with that text instead)."""
+    if type(flag) is not np.ndarray:
+        return bool(flag)
+    if flag.all() or not flag.any():
+        return bool(flag.all())
+    if mixed is not None:
+        raise ConfigError(mixed)
+    return flag
 
 
 def los_angle(eps: Value, delta: float) -> Value:
@@ -182,8 +194,10 @@ class WaypointGuidance:
         self.switch_passed = params["WP_PASS"] >= 0.5
         self.ss_u0, self.ss_u1 = params["LOS_SS_U0"], params["LOS_SS_U1"]
         self.ss_tau = params["LOS_SS_TAU"]
+        # (either may differ lane by lane: core.lanes.lane_params; the filter on or off in all)
+        self.ss_filtered = _uniform(self.ss_tau > 0.0, "LOS_SS_TAU: 0 (no filter) in some lanes, not in all")
         self.ss_order = int(params["LOS_SS_ORDER"])
-        self.ss_triangle = params["LOS_SS_SRC"] >= 0.5
+        self.ss_triangle = _uniform(params["LOS_SS_SRC"] >= 0.5)  # True, False, or which lanes
         self.ss_water_tau = params["LOS_SS_WTAU"]
         self.sigma = params["ILOS_SIGMA"]
         self.gamma = params["ALOS_GAMMA"]
@@ -326,7 +340,10 @@ class WaypointGuidance:
         xk, yk, x0, y0, beta_i = self._ends(k)
         corners = self._c
         compiled = (
-            self._lanes is not None and self._backend.leg_check is not None and corners is None and not self.ss_triangle
+            self._lanes is not None
+            and self._backend.leg_check is not None
+            and corners is None
+            and self.ss_triangle is False
         )
         d, reached = self._reached(x, y, k, xk, yk, x0, y0, compiled)
         if reached is True or (reached is not False and reached.any()):
@@ -392,22 +409,28 @@ class WaypointGuidance:
         not measured (``learn_crab``) the crab is learned from eps as ALOS does."""
         D = self.delta
         alpha = los_angle(eps, D)
-        if self.ss_triangle:
-            beta_now, crab_d = self._triangle(u, v, psi, cur_n, cur_e, beta_path - alpha, h, on_arc)
-        else:
+        tri, crab_d = self.ss_triangle, 0.0
+        if tri is False:
             beta_now = sideslip(u, v, self.ss_u0, self.ss_u1)
+        else:
+            beta_now, crab_d = self._triangle(u, v, psi, cur_n, cur_e, beta_path - alpha, h, on_arc)
+            if tri is not True:  # some lanes the triangle's, the others the measured crab
+                beta_now = where(tri, beta_now, sideslip(u, v, self.ss_u0, self.ss_u1))
+                crab_d = where(tri, crab_d, 0.0)
         tau = self.ss_tau if ss_tau is None else ss_tau
-        if self.ss_tau > 0.0 and self.ss_order == 2:  # two stages of tau/2: same lag, -40 dB/decade
+        if self.ss_filtered and self.ss_order == 2:  # two stages of tau/2: same lag, -40 dB/decade
             a = 1.0 - exp(-2.0 * h / tau)
             self.beta_f1 = self.beta_f1 + a * wrap_pi(beta_now - self.beta_f1)
             self.beta_f = beta = self.beta_f + a * wrap_pi(self.beta_f1 - self.beta_f)
-        elif self.ss_tau > 0.0:
+        elif self.ss_filtered:
             self.beta_f = self.beta_f + (1.0 - exp(-h / tau)) * wrap_pi(beta_now - self.beta_f)
             beta = self.beta_f
         else:
             beta = self.beta_f = beta_now
-        if self.ss_triangle:
+        if tri is True:
             beta = beta + crab_d
+        elif tri is not False:
+            beta = where(tri, beta + crab_d, beta)
         if learn_crab is False:
             self.beta_hat = beta  # the seed, should the velocity be lost
             return alpha, beta
@@ -417,7 +440,7 @@ class WaypointGuidance:
         alpha = where(learn_crab, atan2(eps, D), alpha)
         # the filter restarts from the learned crab less what it does not filter (the current's
         # part, LOS_SS_SRC = 1), so beta does not jump when velocity returns
-        rest = self.beta_hat - (crab_d if self.ss_triangle else 0.0)
+        rest = self.beta_hat - crab_d
         self.beta_f = where(learn_crab, rest, self.beta_f)
         self.beta_f1 = where(learn_crab, rest, self.beta_f1)
         return alpha, beta
@@ -536,7 +559,7 @@ class WaypointGuidance:
         round as a C library's do), the same numbers."""
         eps, q, inside = self._backend.los_angle_parts(d, beta_i, atan2(yk - y, xk - x), self.delta)
         tau = self.ss_tau if ss_tau is None else ss_tau
-        order = 0 if self.ss_tau <= 0.0 else 2 if self.ss_order == 2 else 1
+        order = 0 if not self.ss_filtered else 2 if self.ss_order == 2 else 1
         a = 0.0 if order == 0 else 1.0 - exp((-2.0 if order == 2 else -1.0) * h / tau)
         alpha, beta, self.beta_f, self.beta_f1, psi_d, speed_d = self._backend.los_tail(
             eps,

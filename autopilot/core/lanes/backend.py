@@ -9,7 +9,9 @@ None, and is every object's default. One vehicle on floats never looks at its ba
 vehicle flies the reference. Nothing is installed anywhere: two pilots in one process may run
 two backends.
 
-The fields (each as the function named, on arrays; times in s):
+The fields (each as the function named, on arrays; times in s). A gain (beta, b0, k, r, tau,
+an astern ratio, a bandwidth) may be one float or an (N,) array, one a lane: a batch may fly
+several gain sets at once (autopilot.config.LaneParams).
 
 - ``heading_catch_up(z1, z2, z3, y0, slope, t0, end, segments, beta1, beta2, beta3, b0, delta, n)``,
   ``surge_catch_up(z1, z2, y0, slope, t0, end, segments, beta1, beta2, b0, alpha, delta, n)``:
@@ -36,8 +38,8 @@ The fields (each as the function named, on arrays; times in s):
 - The heading observer's kernels serve the depth's too (HeadingESO with angular=False): the
   catch-up and the chain prediction wrap nothing; ``heading_update`` wraps, so an observer not of
   an angle runs numpy's update.
-- ``mix(tau_u, tau_r, arm, max_thrust, k, reverse_max)``: core.model.mixer.Mixer.mix; MixerOutput's
-  ten fields in order.
+- ``mix(tau_u, tau_r, arm, max_thrust, k, reverse_max, astern)``: core.model.mixer.Mixer.mix
+  (astern: THR_ASTERN); MixerOutput's ten fields in order.
 - ``health_update(tp, ts, saturated, alive, limit, sat_limit, started, side, reversals, sq, last,
   sat_steps, steps)``: ThrusterHealth.update, its accumulators updated in place.
 - ``channel_schedule(stats, y, t, ok, w_cfg, w_ref, density_ref, order, tau, tau_samples, scale,

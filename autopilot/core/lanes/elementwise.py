@@ -84,6 +84,16 @@ def isfinite(x: Value):
     return math.isfinite(x) if type(x) is float else np.isfinite(x)
 
 
+def per_lane(f, *xs):
+    """``f`` of floats, lane by lane where an argument is an (N,) array (per-lane parameters): each
+    lane's value exactly the one vehicle's, whatever numpy's vector math would round to."""
+    if not any(type(x) is np.ndarray for x in xs):
+        return f(*xs)
+    m = max(x.shape[0] for x in xs if type(x) is np.ndarray)
+    cols = [x.tolist() if type(x) is np.ndarray else [x] * m for x in xs]
+    return np.array([f(*vals) for vals in zip(*cols)], float)
+
+
 def on_lanes(x) -> bool:
     """True for a batch, an (N,) numpy array; False for one vehicle (a float, a 0-d array). Where
     a backend's compiled function may stand in for the numpy code."""

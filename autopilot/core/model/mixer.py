@@ -22,6 +22,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from autopilot.config import Params
 from autopilot.core.lanes.backend import REFERENCE, LaneBackend
 from autopilot.core.lanes.elementwise import Value, all_finite, clip, minimum, on_lanes, where
@@ -53,7 +55,10 @@ class Mixer:
         self.max_thrust_n = params["THR_MAX_N"]
         self.max_rpm = params["THR_MAX_RPM"]
         self.k = self.max_thrust_n / self.max_rpm**2  # N/rpm^2
-        self.astern = params["THR_ASTERN"]  # thrust astern over ahead at the same RPM (1: symmetric)
+        self.astern = params["THR_ASTERN"]  # thrust astern over ahead at the same RPM (1: symmetric; or one a lane)
+        # the symmetric curve's shortcut: steering first with astern as strong is the general
+        # case's arithmetic with tmin = -T_max, to the last bit (lanes of both kinds mix alike)
+        self._symmetric = type(self.astern) is not np.ndarray and self.astern == 1.0
 
     def thrust_n(self, rpm: Value) -> Value:
         """The thrust (N) a thruster commanded to ``rpm`` gives: k n |n| ahead, THR_ASTERN of it
@@ -75,16 +80,18 @@ class Mixer:
         return self.arm_m * (1.0 + self.astern) * self.max_thrust_n
 
     def mix(self, tau_u: Value, tau_r: Value, reverse_max: float = 1.0) -> MixerOutput:
-        if (
-            self.lanes.mix is not None and on_lanes(tau_u) and self.astern == 1.0
-        ):  # lanes, compiled (the symmetric curve)
-            return MixerOutput(*self.lanes.mix(tau_u, tau_r, self.arm_m, self.max_thrust_n, self.k, reverse_max))
+        if type(tau_u) is float and not self._symmetric and type(self.astern) is np.ndarray:
+            tau_u, tau_r = tau_u + 0.0 * self.astern, tau_r + 0.0 * self.astern  # one request, curves a lane
+        if self.lanes.mix is not None and on_lanes(tau_u):  # lanes, compiled
+            return MixerOutput(
+                *self.lanes.mix(tau_u, tau_r, self.arm_m, self.max_thrust_n, self.k, reverse_max, self.astern)
+            )
         ok = all_finite(tau_u, tau_r, lanes=self.lanes)
         tau_u = where(ok, tau_u, 0.0)
         tau_r = where(ok, tau_r, 0.0)
         arm, tmax = self.arm_m, self.max_thrust_n
         tmin = -reverse_max * self.astern * tmax
-        if reverse_max >= 1.0 and self.astern == 1.0:  # steering first
+        if reverse_max >= 1.0 and self._symmetric:  # steering first
             mmax = 2.0 * arm * tmax
             tr = clip(tau_r, -mmax, mmax)
             umax = 2.0 * tmax - abs(tr) / arm

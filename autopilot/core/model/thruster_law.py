@@ -3,7 +3,7 @@
 The autopilot's mixer and thrust-lag model (core.model.mixer, core.model.thrust_lag) and SITL's
 thruster plant (sitl.plant.thrusters) all use these; sitl.plant.compiled_model holds a numba
 copy of the symmetric case for lanes, tested equal to them. Values may be floats (one vehicle)
-or (N,) arrays (N vehicles).
+or (N,) arrays (N vehicles), the astern ratio too (one a lane: autopilot.config.LaneParams).
 
 - Thrust T = k n|n| (k = T_max / n_max^2, N/rpm^2), ``astern`` of it when n < 0 (a propeller
   shaped for ahead gives 0.6-0.8 astern).
@@ -18,19 +18,21 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from autopilot.core.lanes.elementwise import Value, sign, sqrt, where
 
 
 def thrust_n(k: float, astern: float, rpm: Value) -> Value:
     """Static thrust (N) at ``rpm``: k n|n| ahead, ``astern`` of it astern."""
     t = k * rpm * abs(rpm)
-    return t if astern == 1.0 else where(rpm < 0.0, astern * t, t)
+    return t if type(astern) is not np.ndarray and astern == 1.0 else where(rpm < 0.0, astern * t, t)
 
 
 def rpm_for(k: float, astern: float, thrust: Value) -> Value:
     """The RPM that gives ``thrust`` (N): the inverse of :func:`thrust_n`."""
-    if astern == 1.0:
-        return sign(thrust) * sqrt(abs(thrust) / k)
+    if type(astern) is not np.ndarray and astern == 1.0:  # (an astern ratio a lane: the general form,
+        return sign(thrust) * sqrt(abs(thrust) / k)  # the same numbers where it is 1)
     return sign(thrust) * sqrt(abs(thrust) / where(thrust < 0.0, astern * k, k))
 
 

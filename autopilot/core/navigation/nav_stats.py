@@ -25,7 +25,7 @@ import math
 import numpy as np
 
 from autopilot.core.geometry.angles import wrap_pi
-from autopilot.core.lanes.elementwise import Value, where
+from autopilot.core.lanes.elementwise import Value, per_lane, where
 
 _NEW_S = 1e-9
 CLIP = 4.0  # a second difference counts at most this many times the mean so far (3.2 sigma of Gaussian noise):
@@ -178,8 +178,13 @@ def bandwidth_scale(density: Value, w_cfg: float, w_ref: float, density_ref: flo
     and while the allowed bandwidth is above DEAD_BAND of the configured one: the density is
     measured within about +-40 % over 50 samples, and a 10 % change of bandwidth buys nothing
     (lanes near the limit keep one set of gains, and the compiled kernels, between them)."""
-    if w_ref <= 0.0 or w_cfg <= 0.0:
+    if w_ref <= 0.0 or (type(w_cfg) is not np.ndarray and w_cfg <= 0.0):
         return 1.0
+    if type(w_cfg) is np.ndarray:  # a bandwidth a lane (per-lane gains): each lane's own rule
+        full = per_lane(lambda w: full_bandwidth_density(w, w_ref, density_ref, order) if w > 0.0 else math.inf, w_cfg)
+        lower = density > full
+        safe = where(lower, density, full)
+        return where(lower, w_ref * (density_ref / safe) ** (1.0 / (2 * order - 1)) / w_cfg, 1.0)
     if type(density) is float and not density > 0.0:  # one vehicle, no noise or none known (nan): as below
         return 1.0
     full = full_bandwidth_density(w_cfg, w_ref, density_ref, order)
