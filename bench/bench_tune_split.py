@@ -1,10 +1,12 @@
 """Where ``uuv-tune``'s wall time goes: start-up, compilation, set-up, lanes, the per-step fixed
-cost, gathering, and how they add up to the campaign's wall time.
+cost, gathering, and how they add up to the campaign's wall time, beside the layout it replaced.
 
-  python bench/bench_tune_split.py [--vehicle survey-pod] [--scenario S] [--nav N] [--runs 2000] [--workers 2] [--full]
+  python bench/bench_tune_split.py [--vehicle survey-pod] [--scenario S] [--nav N] [--runs 2000] [--workers 2]
+                                   [--rounds 1] [--full]
 
 Measured here, one piece at a time, on the campaign uuv-tune builds (sitl.bringup.tune's
-tune_campaign: every candidate a chunk of runs/candidates lanes):
+tune_campaign: the candidates' runs as lanes of one chunk a worker, each lane its candidate's
+gains):
 
 - start-up: a fresh interpreter importing what a worker imports (sitl.sim.campaign and the
   closed loop), and loading the compiled kernels from numba's cache (the first batch of one lane
@@ -16,9 +18,11 @@ tune_campaign: every candidate a chunk of runs/candidates lanes):
 - gathering: every chunk's table saved as the runner saves it, then the summary
   (sitl.sim.campaign_runner).
 
-Then the sum as the campaign would pay it on ``--workers`` processes (chunks shared evenly) beside
-the target (60 s for 2000 runs on 2 workers), and with ``--full`` the real ``uuv-tune`` wall time
-in the same run (minutes), so the split is checked against the whole.
+The baseline, measured in the same run: the layout before (one candidate a chunk of runs /
+candidates lanes, so the fixed cost is paid once a candidate), one such chunk timed and counted
+as many times as there are candidates. Printed: each layout's sum on ``--workers`` processes,
+their ratio, the target (60 s for 2000 runs on 2 workers), and with ``--full`` the real
+``uuv-tune`` wall time in the same run, so the split is checked against the whole.
 """
 
 from __future__ import annotations
@@ -78,29 +82,11 @@ print((t1 - t0) - (time.perf_counter() - t1))
     return max(0.0, float(r.stdout.split()[-1]))
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    tune_defaults = build_parser().parse_args(["survey-pod"])  # uuv-tune's own defaults
-    ap.add_argument("--vehicle", default=tune_defaults.vehicle)
-    ap.add_argument("--scenario", default=tune_defaults.scenario)
-    ap.add_argument("--nav", default=tune_defaults.nav)
-    ap.add_argument("--runs", type=int, default=2000)
-    ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--full", action="store_true", help="also time the real uuv-tune (minutes)")
-    args = ap.parse_args()
-    camp = tune_campaign(args.vehicle, load_vehicle(args.vehicle), args.scenario, load_nav(args.nav), args.runs)
-    print(f"scenario {args.scenario}, nav {args.nav}")
-    todo = chunks(camp)
-    lanes = camp.n
-    one = replace(todo[1], stop=todo[1].start + 1)  # a candidate's chunk cut to one lane
-    short = replace(camp, n=1, chunk=1)
-    t_start = startup_s()
-    t_compile = compile_s(short, one)
-    table = run_chunk(camp, todo[1])  # (a warm-up, and the table gathering saves)
+def _batch_s(camp, ch, rounds: int) -> tuple[float, float, float]:
+    """(the batch's s, run_chunk's s, simulated s) of chunk ``ch``, the best of ``rounds``."""
     import sitl.sim.closed_loop as closed_loop
 
-    calls = []
-    orig = closed_loop.simulate_batch
+    calls, orig = [], closed_loop.simulate_batch
 
     def timed(*a, **kw):
         t = time.perf_counter()
@@ -108,75 +94,90 @@ def main() -> None:
         calls.append((time.perf_counter() - t, b.sim_s))
         return b
 
-    # the one-lane chunk and the whole one alternately, best of two each (a shared machine)
-    best = {"one": (math.inf, 0.0, 0.0), "all": (math.inf, 0.0, 0.0)}  # (batch s, run_chunk s, sim s)
+    best = (math.inf, 0.0, 0.0)
     closed_loop.simulate_batch = timed
     try:
-        for _ in range(2):
-            for name, ch in (("one", one), ("all", todo[1])):
-                t0 = time.perf_counter()
-                run_chunk(camp, ch)
-                whole = time.perf_counter() - t0
-                if calls[-1][0] < best[name][0]:
-                    best[name] = (calls[-1][0], whole, calls[-1][1])
+        for _ in range(rounds):
+            t0 = time.perf_counter()
+            run_chunk(camp, ch)
+            whole = time.perf_counter() - t0
+            if calls[-1][0] < best[0]:
+                best = (calls[-1][0], whole, calls[-1][1])
     finally:
         closed_loop.simulate_batch = orig
-    batch_s, whole, sim_s = best["all"]
-    t_setup = whole - batch_s
-    steps = sim_s / 0.02
-    fixed = best["one"][0]  # one lane: the batch's per-step fixed cost (and one lane's own, negligible)
-    lane_part = max(0.0, batch_s - fixed)
+    return best
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    tune_defaults = build_parser().parse_args(["survey-pod"])  # uuv-tune's own defaults
+    ap.add_argument("--vehicle", default=tune_defaults.vehicle)
+    ap.add_argument("--scenario", default=tune_defaults.scenario)
+    ap.add_argument("--nav", default=tune_defaults.nav)
+    ap.add_argument("--runs", type=int, default=tune_defaults.runs)
+    ap.add_argument("--workers", type=int, default=tune_defaults.workers)
+    ap.add_argument("--rounds", type=int, default=1, help="each batch timed this many times, the best kept")
+    ap.add_argument("--full", action="store_true", help="also time the real uuv-tune (about a minute)")
+    args = ap.parse_args()
+    w = max(1, args.workers)
+    vehicle, nav = load_vehicle(args.vehicle), load_nav(args.nav)
+    camp = tune_campaign(args.vehicle, vehicle, args.scenario, nav, args.runs, 1, None, w)
+    before = replace(camp, points_as_lanes=False, chunk=camp.n)  # a chunk a candidate
+    print(f"scenario {args.scenario}, nav {args.nav}")
+    todo, n_points = chunks(camp), len(camp.grid_points)
+    one = replace(todo[0], stop=todo[0].start + 1)  # a chunk cut to one lane
+    t_start = startup_s()
+    t_compile = compile_s(replace(camp, chunk=1), one)
+    table = run_chunk(camp, one)  # (a warm-up, and the table gathering saves)
+    lanes_s, whole, sim_s = _batch_s(camp, todo[0], args.rounds)
+    fixed = _batch_s(camp, one, args.rounds)[0]  # one lane: the per-step fixed cost (one lane's own is negligible)
+    old_s = _batch_s(before, chunks(before)[1], args.rounds)[0]  # a candidate's chunk of the layout before
+    t_setup, steps, lanes = whole - lanes_s, sim_s / 0.02, todo[0].stop - todo[0].start
+    lane_part = max(0.0, lanes_s - fixed)
     with tempfile.TemporaryDirectory() as tmp:  # each chunk's table saved as it comes, then the summary
         (Path(tmp) / "chunks").mkdir()
         t0 = time.perf_counter()
         for ch in todo:
-            _save(Path(tmp), ch, {**table, "run": np.arange(ch.start, ch.stop)})
+            lanes_of = np.arange(ch.start, ch.stop)
+            saved = {k: np.resize(v, len(lanes_of)) for k, v in table.items()}
+            _save(Path(tmp), ch, {**saved, "run": lanes_of % camp.n, "grid_point": lanes_of // camp.n})
         summarise(camp, tmp)
         t_gather = time.perf_counter() - t0
-    n_chunks, w = len(todo), max(1, args.workers)
-    per_worker = math.ceil(n_chunks / w)
-    total = t_start + t_compile + per_worker * (t_setup + fixed + lane_part) + t_gather
-    print(f"uuv-tune {args.vehicle}: {n_chunks} candidates x {lanes} lanes = {n_chunks * lanes} runs, {w} workers")
+    per_worker = math.ceil(len(todo) / w)
+    total = t_start + t_compile + per_worker * (t_setup + lanes_s) + t_gather
+    total_before = t_start + t_compile + math.ceil(n_points / w) * (t_setup + old_s) + t_gather
     print(
-        f"  a chunk: {steps:.0f} batch steps ({sim_s:.0f} s simulated), {batch_s:.2f} s batch, set-up {t_setup:.3f} s"
+        f"uuv-tune {args.vehicle}: {n_points} candidates x {camp.n} runs = {n_points * camp.n} lanes in "
+        f"{len(todo)} chunks of {lanes}, {w} workers"
     )
+    print(f"  a chunk: {steps:.0f} batch steps ({sim_s:.0f} s simulated), {lanes_s:.2f} s batch")
     print(f"  start-up (imports, a fresh interpreter): {t_start:.2f} s a worker")
     print(f"  compilation (the kernels from numba's cache): {t_compile:.2f} s a worker")
-    print(f"  set-up: {t_setup:.3f} s a chunk, {n_chunks * t_setup:.1f} s in all")
+    print(f"  set-up: {t_setup:.3f} s a chunk")
     print(
-        f"  per-step fixed cost: {fixed / steps * 1e6:.0f} us a step, {fixed:.2f} s a chunk, "
-        f"{n_chunks * fixed:.1f} s in all ({100 * fixed / (fixed + lane_part):.0f} % of the batch)"
+        f"  per-step fixed cost: {fixed / steps * 1e6:.0f} us a step, {fixed:.2f} s a chunk "
+        f"({100 * fixed / lanes_s:.0f} % of the batch)"
     )
-    print(
-        f"  lanes: {lane_part / (steps * lanes) * 1e6:.2f} us a vehicle-step, {lane_part:.2f} s a chunk, "
-        f"{n_chunks * lane_part:.1f} s in all"
-    )
+    print(f"  lanes: {lane_part / (steps * lanes) * 1e6:.2f} us a vehicle-step, {lane_part:.2f} s a chunk")
     print(f"  gathering: {t_gather:.2f} s")
     print(
-        f"  sum on {w} workers: {total:.0f} s  (target {TARGET_S:.0f} s: {'OK' if total <= TARGET_S else 'MISS'}; "
-        f"the fixed cost paid once a worker instead of once a chunk: "
-        f"{t_start + t_compile + math.ceil(n_chunks * lanes / w) / lanes * lane_part + fixed + t_gather:.0f} s)"
+        f"  before (a chunk a candidate, {camp.n} lanes, measured in this run): {old_s:.2f} s a chunk, "
+        f"{n_points} chunks: {total_before:.0f} s on {w} workers"
+    )
+    print(
+        f"  sum on {w} workers: {total:.0f} s, {total_before / total:.1f}x faster than before  "
+        f"(target {TARGET_S:.0f} s: {'OK' if total <= TARGET_S else 'MISS'})"
     )
     if args.full:
         with tempfile.TemporaryDirectory() as tmp:
             t0 = time.perf_counter()
             subprocess.run(
-                [
-                    sys.executable,
-                    "-m",
-                    "sitl.cli.uuv_tune",
-                    args.vehicle,
-                    "--runs",
-                    str(args.runs),
-                    "--workers",
-                    str(w),
-                    "--quiet",
-                    "--campaign-dir",
-                    tmp,
-                ],
+                [sys.executable, "-m", "sitl.cli.uuv_tune", args.vehicle, "--runs", str(args.runs),
+                 "--workers", str(w), "--quiet", "--campaign-dir", tmp],
                 cwd=ROOT,
-            )
-            print(f"  uuv-tune itself (with its depth tuning): {time.perf_counter() - t0:.0f} s")
+                check=True,
+            )  # fmt: skip
+            print(f"  uuv-tune itself (its depth tuning beside the campaign): {time.perf_counter() - t0:.0f} s")
 
 
 if __name__ == "__main__":

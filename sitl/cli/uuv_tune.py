@@ -57,8 +57,32 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _tune_depth_of(vehicle: str, seed: int):
+    """tune_depth in a process of its own (it needs nothing of the horizontal campaign)."""
+    return tune_depth(load_vehicle(vehicle), seed=seed)
+
+
+def _depth_beside(workers: int):
+    """A one-process pool the depth tuning runs in while the campaign's workers run (the 2-core
+    machine's wall time: ~10 s of depth spread over the campaign's ~50 s), or None with one worker."""
+    if workers <= 1:
+        return None
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    return ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("forkserver"))
+
+
+def _stop(pool) -> None:
+    """The depth pool shut down at once, its process stopped if still running (Ctrl-C, an error)."""
+    for proc in list(getattr(pool, "_processes", {}).values()):
+        proc.terminate()
+    pool.shutdown(wait=False, cancel_futures=True)
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    pool = None
     try:
         if args.runs < 1:
             raise ConfigError(f"--runs {args.runs}: expected at least 1")
@@ -69,14 +93,21 @@ def main(argv: list[str] | None = None) -> int:
         )
         out = Path(args.campaign_dir or tempfile.mkdtemp(prefix="uuv-tune-"))
         t0 = time.perf_counter()
+        pool = _depth_beside(args.workers)
+        depth_job = None if pool is None else pool.submit(_tune_depth_of, args.vehicle, args.seed)
         res = run_campaign(camp, out, workers=args.workers, quiet=args.quiet)
         wall = time.perf_counter() - t0
+        # the vertical plane, on the vehicle's heave
+        depth = tune_depth(vehicle, seed=args.seed) if depth_job is None else depth_job.result()
     except ConfigError as e:
         print(f"uuv-tune: {e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("uuv-tune: interrupted", file=sys.stderr)
         return 130
+    finally:
+        if pool is not None:
+            _stop(pool)
     if res.summary is None:
         print("uuv-tune: the campaign did not finish", file=sys.stderr)
         return 1
@@ -113,7 +144,6 @@ def main(argv: list[str] | None = None) -> int:
             )
         )
     chosen = {k: float(ch.row[k]) for k in camp.grid_points[ch.index]}
-    depth = tune_depth(vehicle, seed=args.seed)  # the vertical plane, on the vehicle's heave
     chosen.update(depth.params)
     if not args.quiet:
         print(f"uuv-tune: the depth loop on {args.vehicle}'s heave ({len(depth.rows)} candidates, steps 0-3-1 m):")
