@@ -109,7 +109,43 @@ def _thrusters_lanes(cmd_p, cmd_s, rpm_p, rpm_s, lim, decay, mean_w, k, out):
             out[2 + i, j] = k * mean * abs(mean)
 
 
+def _vertical_lanes(cmd, rpm, w, z, lim, decay, mean_w, k, nb, z_w, z_ww, m33, h, floor, out):
+    """The vertical thruster (sitl.plant.thrusters.VerticalThruster, a symmetric spec) and the
+    heave it drives (sitl.plant.heave.heave_step) per lane: out = (rpm, thrust, w, z)."""
+    hh, h6 = 0.5 * h, h / 6.0
+    for j in range(out.shape[1]):
+        c = cmd[j]
+        if c < -lim:  # np.clip (a NaN stays NaN)
+            c = -lim
+        if c > lim:
+            c = lim
+        n = rpm[j]
+        mean = c + (n - c) * mean_w[j]
+        f = k * mean * abs(mean)
+        a, b, cz, m = nb[j], z_w[j], z_ww[j], m33[j]
+        w0 = w[j]
+        k1 = (f - a - (b + cz * abs(w0)) * w0) / m
+        w1 = w0 + hh * k1
+        k2 = (f - a - (b + cz * abs(w1)) * w1) / m
+        w2 = w0 + hh * k2
+        k3 = (f - a - (b + cz * abs(w2)) * w2) / m
+        w3 = w0 + h * k3
+        k4 = (f - a - (b + cz * abs(w3)) * w3) / m
+        w_new = w0 + h6 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        z_new = z[j] + h6 * (w0 + 2.0 * w1 + 2.0 * w2 + w3)
+        if z_new <= 0.0 and w_new < 0.0:  # at the surface or the seabed it stays there
+            w_new = 0.0
+        if z_new >= floor and w_new > 0.0:
+            w_new = 0.0
+        if z_new < 0.0:
+            z_new = 0.0
+        if z_new > floor:
+            z_new = floor
+        out[0, j], out[1, j], out[2, j], out[3, j] = c + (n - c) * decay[j], f, w_new, z_new
+
+
 if AVAILABLE:
+    _vertical_lanes = numba.njit(cache=True)(_vertical_lanes)
     _thrusters_lanes = numba.njit(cache=True)(_thrusters_lanes)
     _derivative = numba.njit(cache=True)(_derivative)
     _rk4_lane = numba.njit(cache=True)(_rk4_lane)
@@ -149,6 +185,22 @@ def thrusters_lanes(cmd_port, cmd_stbd, rpm_port, rpm_stbd, lim: float, decay: f
     ]
     out = np.empty((4, n))
     _thrusters_lanes(*lanes, float(lim), float(decay), float(mean_w), float(k), out)
+    return tuple(out)
+
+
+def vertical_lanes(cmd, rpm, w, z, lim: float, decay, mean_w, k: float, heave, h: float, floor: float) -> tuple:
+    """One step of N lanes' vertical thruster and heave: (rpm, thrust N, w, z). ``decay``,
+    ``mean_w``: the lag's weights per lane, as sitl.plant.thrusters.motor_step forms them;
+    ``heave``: a core.model.heave.Heave, floats or (N,) arrays."""
+    n = len(rpm)
+    lanes = [
+        v
+        if type(v) is np.ndarray and v.shape == (n,) and v.dtype == np.float64
+        else np.broadcast_to(np.asarray(v, float), (n,)).copy()
+        for v in (cmd, rpm, w, z, decay, mean_w, heave.net_buoyancy_n, heave.Z_w, heave.Z_ww, heave.m33)
+    ]
+    out = np.empty((4, n))
+    _vertical_lanes(*lanes[:4], float(lim), *lanes[4:6], float(k), *lanes[6:], float(h), float(floor), out)
     return tuple(out)
 
 

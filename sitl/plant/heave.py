@@ -14,6 +14,8 @@ from __future__ import annotations
 
 from autopilot.core.lanes.elementwise import Value, clip, where
 from autopilot.core.model.heave import Heave, heave_acceleration
+from sitl.plant import compiled_model
+from sitl.plant.thrusters import VerticalThruster
 
 
 def _rk4(hv: Heave, w: Value, tau_z: Value, h: float) -> tuple[Value, Value]:
@@ -38,3 +40,21 @@ def heave_step(hv: Heave, w: Value, z: Value, tau_z: Value, h: float, floor_m: V
     w_new = where(at_top, where(w_new < 0.0, 0.0, w_new), w_new)
     w_new = where(at_bottom, where(w_new > 0.0, 0.0, w_new), w_new)
     return w_new, clip(z_new, 0.0, floor_m)
+
+
+def thrust_and_heave(
+    thruster: VerticalThruster, hv: Heave, cmd: Value, w: Value, z: Value, h: float, floor_m: float
+) -> tuple[Value, Value, Value]:
+    """The vertical thruster commanded ``cmd`` (rpm) for h seconds and the heave it drives: (its
+    thrust N down, w, z). Lanes of a symmetric thruster with numba here: one compiled loop
+    (sitl.plant.compiled_model.vertical_lanes, the same numbers as the two steps it stands for)."""
+    lag = thruster.uniform_lag(h) if compiled_model.AVAILABLE else None
+    if lag is None:
+        thrust = thruster.step(cmd, h)
+        w, z = heave_step(hv, w, z, thrust, h, floor_m)
+        return thrust, w, z
+    spec = thruster.spec
+    thruster.rpm, thrust, w, z = compiled_model.vertical_lanes(
+        cmd, thruster.rpm, w, z, spec.max_rpm, *lag, spec.k, hv, h, floor_m
+    )
+    return thrust, w, z

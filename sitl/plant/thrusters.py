@@ -154,9 +154,22 @@ class VerticalThruster:
     def __init__(self, spec: ThrusterSpec = VERTICAL, n: int | None = None):
         self.spec = spec
         self.rpm = 0.0 if n is None else np.zeros(n)
+        self._lag: tuple = (None, None)  # (h, the lanes' lag weights): uniform_lag's
 
     def step(self, cmd, h: float):
         """Advance the motor h seconds towards ``cmd`` (rpm); the step's thrust (N, down)."""
         lim = self.spec.max_rpm
         self.rpm, thrust = motor_step(self.spec, clip(cmd, -lim, lim), self.rpm, h)
         return thrust
+
+    def uniform_lag(self, h: float) -> tuple[np.ndarray, np.ndarray] | None:
+        """Lanes of a symmetric spec (one lag whether spinning up or down): (decay, mean weight) per
+        lane, formed as motor_step forms them, once; None otherwise."""
+        if not (self.spec.symmetric and type(self.rpm) is np.ndarray and self.rpm.ndim):
+            return None
+        if self._lag[0] != h:
+            tau = np.full(self.rpm.shape, self.spec.time_constant_s)
+            decay = np.where(tau > 0.0, np.exp(-h / np.maximum(tau, 1e-12)), 0.0)
+            mean_w = np.where(tau > 0.0, np.maximum(tau, 1e-12) / h * (1.0 - decay), 0.0)
+            self._lag = (h, (decay, mean_w))
+        return self._lag[1]

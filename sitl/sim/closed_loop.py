@@ -415,9 +415,29 @@ def simulate_batch(
 
 
 def depth_lane_figures(z: np.ndarray, ref: np.ndarray, length: np.ndarray, health: ThrusterHealth) -> list[dict]:
-    """:func:`depth_figures` per lane of a batch: rows (10 Hz) up to each lane's ``length``."""
+    """:func:`depth_figures` per lane of a batch: rows (10 Hz) up to each lane's ``length``; the
+    same numbers, each lane's rows taken from one transposed copy (a lane's own slicing and
+    stacking was ~90 us a lane: 0.15 us a vehicle-step of a 20 s batch)."""
+    zt, rt = np.ascontiguousarray(z.T, float), np.ascontiguousarray(ref.T, float)
+    known = np.isfinite(rt)
+    every = known.all(axis=1)  # lanes whose reference is known at every row (the common case)
     out = []
     for j, f in enumerate(health.lane_figures()):
-        log = np.c_[z[: length[j], j], ref[: length[j], j]].astype(float)
-        out.append(depth_figures(log, f))
+        n = int(length[j])
+        zj, rj = zt[j, :n], rt[j, :n]
+        if not every[j]:
+            ok = known[j, :n]
+            zj_ok, rj_ok = zj[ok], rj[ok]
+        else:
+            zj_ok, rj_ok = zj, rj
+        d = zj_ok - rj_ok
+        out.append(
+            {
+                "depth_rms_m": round(float(np.sqrt(np.mean(d * d))), 5) if d.size else None,
+                "depth_max_m": round(float(np.max(zj)), 4) if n else None,
+                "vertical_reversals_per_min": round(f.reversals_per_min[0], 3),
+                "vertical_step_rms_n": round(f.step_rms_n[0], 4),
+                "vertical_saturation": round(f.saturation_fraction, 6),
+            }
+        )
     return out

@@ -490,14 +490,13 @@ _F8, _B1 = np.dtype(np.float64), np.dtype(np.bool_)
 # first, then ==; a broadcast view of an array already right is ~4 us wasted a call)
 
 
-_FULL_MAX = 4096  # lanes up to which a scalar is filled into a new array: faster than a broadcast view
-# (np.broadcast_to is ~3 us of Python a call, ~20 calls a step: most of a small batch's fixed cost)
-
-
 def _lanes(x, m: int) -> np.ndarray:
+    """``x`` as the (m,) float64 array a kernel takes. A scalar is filled into a new array, not
+    broadcast to a view: np.broadcast_to is ~4 us of Python a call (some 40 a step), and a kernel
+    handed a stride-0 view of a gain compiles for any layout and no longer vectorises its lane loop."""
     if type(x) is np.ndarray and x.ndim == 1 and x.shape[0] == m and (x.dtype is _F8 or x.dtype == _F8):
         return x
-    if m <= _FULL_MAX and (type(x) is float or type(x) is np.float64 or type(x) is bool or type(x) is int):
+    if type(x) is float or type(x) is np.float64 or type(x) is bool or type(x) is int:
         a = np.empty(m)
         a.fill(x)  # (the same float64 values the broadcast gives)
         return a

@@ -24,7 +24,7 @@ from autopilot.core.mission.items import carry_depths
 from autopilot.core.model.heave import Heave
 from autopilot.core.vehicle.depth_keeping import DepthKeeping, at_surface, depth_to_hold
 from autopilot.core.vehicle.thruster_health import HealthFigures, ThrusterHealth
-from sitl.plant.heave import heave_step
+from sitl.plant.heave import heave_step, thrust_and_heave
 from sitl.plant.thrusters import VERTICAL, VerticalThruster
 from sitl.sim.counter_rng import LaneNoise
 
@@ -192,8 +192,7 @@ class DepthLanes:
         target = np.where(np.isfinite(d), d, self.held)
         run = ~at_surface(target, sample.depth_m)
         out = self.loop.step_lanes(np.maximum(target, 0.0), sample, t, H, run)
-        force = self.thruster.step(out.rpm, H)
-        self.w, self.z = heave_step(self.heave, self.w, self.z, force, H, self.water_m)
+        _, self.w, self.z = thrust_and_heave(self.thruster, self.heave, out.rpm, self.w, self.z, H, self.water_m)
         self.thrust_n = out.applied.tau_z_n
         self.ref_m = np.where(run, out.info.v1, target)
         self.health.update(self.thrust_n, self.zeros, None, alive)

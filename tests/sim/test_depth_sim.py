@@ -115,3 +115,28 @@ def test_a_batchs_compiled_depth_loop_is_the_numpy_reference():
         fast.step(t, np.full(4, _legs(t)), alive)
         assert np.allclose(fast.z, ref.z, atol=1e-9, rtol=0.0), t
     assert np.all(np.abs(ref.z - 1.0) < 0.05)
+
+
+def test_a_batchs_depth_figures_are_each_lanes_own_figures():
+    """depth_lane_figures (one transposed copy, sliced a lane at a time) gives every lane exactly
+    what depth_figures gives its own log: lanes of any length, references unknown for a while."""
+    from autopilot.core.vehicle.thruster_health import ThrusterHealth
+    from sitl.sim.closed_loop import depth_figures, depth_lane_figures
+
+    rng = np.random.default_rng(1)
+    rows, n = 300, 50
+    z = rng.normal(3.0, 0.1, (rows, n)).astype(np.float32)
+    ref = rng.normal(3.0, 0.1, (rows, n)).astype(np.float32)
+    ref[:20, ::3], ref[:, 7] = np.nan, np.nan  # before the loop engaged; never engaged
+    length = rng.integers(1, rows + 1, n)
+    length[4], length[5] = 0, rows
+    health = ThrusterHealth(10.0, 0.02, n)
+    for _ in range(100):
+        health.update(rng.normal(0.0, 5.0, n), np.zeros(n), None, True)
+    lanes = depth_lane_figures(z, ref, length, health)
+    own = [
+        depth_figures(np.c_[z[: length[j], j], ref[: length[j], j]].astype(float), f)
+        for j, f in enumerate(health.lane_figures())
+    ]
+    assert lanes == own
+    assert lanes[7]["depth_rms_m"] is None and lanes[4]["depth_max_m"] is None

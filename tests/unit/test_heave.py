@@ -134,3 +134,32 @@ def test_a_vehicle_files_heave_section_is_read_and_its_errors_named():
             vehicle_file({"hull": hull, "heave": bad}, "my.yaml")
     with pytest.raises(ConfigError, match="vertical_thruster.max_rpm"):
         vehicle_file({"hull": hull, "vertical_thruster": {"max_rpm": "fast"}}, "my.yaml")
+
+
+def test_the_compiled_vertical_plant_is_the_thruster_and_heave_steps_bitwise():
+    """thrust_and_heave on lanes (one compiled loop when numba is here) against the thruster's
+    and the heave's own steps: the same thrust, w, z and RPM to the bit, through the surface,
+    the seabed and a NaN command."""
+    pytest.importorskip("numba")
+    from sitl.plant.heave import heave_step, thrust_and_heave
+    from sitl.plant.thrusters import VerticalThruster
+
+    rng = np.random.default_rng(2)
+    n = 200
+    hv = Heave().scaled({"Z_w": rng.uniform(0.7, 1.3, n), "net_buoyancy_n": rng.uniform(0.5, 1.5, n)})
+    ref, fast = VerticalThruster(n=n), VerticalThruster(n=n)
+    assert fast.uniform_lag(0.02) is not None
+    w_a = w_b = np.zeros(n)
+    z_a = z_b = np.full(n, 0.5)
+    top = bottom = 0
+    for i in range(3000):
+        cmd = rng.uniform(-40.0, 40.0, n) + 130.0 * math.sin(i / 300.0)
+        if i == 50:
+            cmd[3] = np.nan
+        t_a = ref.step(cmd, 0.02)
+        w_a, z_a = heave_step(hv, w_a, z_a, t_a, 0.02, 1.0)
+        t_b, w_b, z_b = thrust_and_heave(fast, hv, cmd, w_b, z_b, 0.02, 1.0)
+        for a, b in ((t_a, t_b), (w_a, w_b), (z_a, z_b), (ref.rpm, fast.rpm)):
+            assert np.array_equal(a, b, equal_nan=True), i
+        top, bottom = top + int((z_a == 0.0).sum()), bottom + int((z_a == 1.0).sum())
+    assert top > 0 and bottom > 0
