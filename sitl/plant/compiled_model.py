@@ -113,12 +113,10 @@ def _vertical_lanes(cmd, rpm, w, z, lim, decay, mean_w, k, nb, z_w, z_ww, m33, h
     """The vertical thruster (sitl.plant.thrusters.VerticalThruster, a symmetric spec) and the
     heave it drives (sitl.plant.heave.heave_step) per lane: out = (rpm, thrust, w, z)."""
     hh, h6 = 0.5 * h, h / 6.0
-    for j in range(out.shape[1]):
+    for j in range(out.shape[1]):  # selects, not branches: the lanes vectorise (4 divisions a lane)
         c = cmd[j]
-        if c < -lim:  # np.clip (a NaN stays NaN)
-            c = -lim
-        if c > lim:
-            c = lim
+        c = -lim if c < -lim else c  # np.clip (a NaN stays NaN)
+        c = lim if c > lim else c
         n = rpm[j]
         mean = c + (n - c) * mean_w[j]
         f = k * mean * abs(mean)
@@ -133,14 +131,10 @@ def _vertical_lanes(cmd, rpm, w, z, lim, decay, mean_w, k, nb, z_w, z_ww, m33, h
         k4 = (f - a - (b + cz * abs(w3)) * w3) / m
         w_new = w0 + h6 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         z_new = z[j] + h6 * (w0 + 2.0 * w1 + 2.0 * w2 + w3)
-        if z_new <= 0.0 and w_new < 0.0:  # at the surface or the seabed it stays there
-            w_new = 0.0
-        if z_new >= floor and w_new > 0.0:
-            w_new = 0.0
-        if z_new < 0.0:
-            z_new = 0.0
-        if z_new > floor:
-            z_new = floor
+        w_new = 0.0 if (z_new <= 0.0) & (w_new < 0.0) else w_new  # at the surface or the seabed it stays
+        w_new = 0.0 if (z_new >= floor) & (w_new > 0.0) else w_new
+        z_new = 0.0 if z_new < 0.0 else z_new
+        z_new = floor if z_new > floor else z_new
         out[0, j], out[1, j], out[2, j], out[3, j] = c + (n - c) * decay[j], f, w_new, z_new
 
 

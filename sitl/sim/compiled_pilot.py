@@ -126,15 +126,16 @@ def _surge_lanes(z1, z2, y0, slope, t0, end, seg_a, seg_b, seg_u, b1, b2, b0, al
     return a1, a2
 
 
-def _heading_update_lanes(z1, z2, z3, y_prev, psi, u, h, b1, b2, b3, b0, delta, lin5, lin25, n):
-    """HeadingESO.update."""
+def _heading_update_lanes(z1, z2, z3, y_prev, psi, u, h, b1, b2, b3, b0, delta, lin5, lin25, n, angular):
+    """HeadingESO.update (``angular`` False: the same observer of a depth, nothing wrapped)."""
     m = z1.shape[0]
     hs = h / n
     a1, a2, a3, dy, bu = np.empty(m), z2.copy(), z3.copy(), np.empty(m), np.empty(m)
     for lane in range(m):
         y0 = y_prev[lane]
-        dy[lane] = _wrap_pi(psi[lane] - y0) / n
-        a1[lane] = y0 + _wrap_pi(z1[lane] - y0)
+        step, off = psi[lane] - y0, z1[lane] - y0
+        dy[lane] = (_wrap_pi(step) if angular else step) / n
+        a1[lane] = y0 + (_wrap_pi(off) if angular else off)
         bu[lane] = b0[lane] * u[lane]
     for j in range(n):
         for lane in range(m):
@@ -144,8 +145,9 @@ def _heading_update_lanes(z1, z2, z3, y_prev, psi, u, h, b1, b2, b3, b0, delta, 
             a1[lane] = x1 + hs * (x2 - b1[lane] * e)
             a2[lane] = x2 + hs * (x3 - b2[lane] * fe + bu[lane])
             a3[lane] = x3 - hs * b3[lane] * fe1
-    for lane in range(m):
-        a1[lane] = _wrap_pi(a1[lane])
+    if angular:
+        for lane in range(m):
+            a1[lane] = _wrap_pi(a1[lane])
     return a1, a2, a3
 
 
@@ -540,7 +542,7 @@ def surge_catch_up(z1, z2, y0, slope, t0, end, segments, beta1, beta2, b0, alpha
     )
 
 
-def heading_update(z1, z2, z3, y_prev, psi, u, h, beta1, beta2, beta3, b0, delta, n):
+def heading_update(z1, z2, z3, y_prev, psi, u, h, beta1, beta2, beta3, b0, delta, n, angular=True):
     """LaneBackend.heading_update (see core.lanes.backend): (z1, z2, z3) arrays."""
     m = _count(z1, z2, z3, y_prev, psi, u)
     return _heading_update_lanes(
@@ -551,6 +553,7 @@ def heading_update(z1, z2, z3, y_prev, psi, u, h, beta1, beta2, beta3, b0, delta
         delta ** (0.5 - 1.0),
         delta ** (0.25 - 1.0),
         int(n),
+        bool(angular),
     )
 
 

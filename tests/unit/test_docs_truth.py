@@ -246,3 +246,22 @@ def test_the_another_esc_example_works_as_written(tmp_path):
     assert (got.name, got.rpm) == ("port", -500.0)
     pw = codec.decode_power(1280 + 1, db.get_message_by_name("ESC_POWER").encode({"VOLTS": 15.2, "AMPS_IN": 3.1}))
     assert pw is not None and pw.voltage_v == pytest.approx(15.2) and pw.current_a == pytest.approx(3.1)
+
+
+def test_the_speed_table_is_written_between_its_markers_in_the_results(tmp_path):
+    """bench/speed_table.py --write: docs/results.md has the markers, and only what is between
+    them is replaced (the page around it stays as it was)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("speed_table", ROOT / "bench" / "speed_table.py")
+    speed_table = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(speed_table)
+    results = (ROOT / "docs" / "results.md").read_text()
+    assert results.count(speed_table.BEGIN) == 1 and results.count(speed_table.END) == 1
+    page = tmp_path / "results.md"
+    page.write_text(f"before\n{speed_table.BEGIN}\nold table\n{speed_table.END}\nafter\n")
+    speed_table.write("| new | table |\n", page)
+    assert page.read_text() == f"before\n{speed_table.BEGIN}\n| new | table |\n{speed_table.END}\nafter\n"
+    page.write_text("no markers\n")
+    with pytest.raises(SystemExit, match="markers"):
+        speed_table.write("x\n", page)

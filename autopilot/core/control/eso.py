@@ -34,7 +34,18 @@ import numpy as np
 from autopilot.core.control.input_history import InputHistory
 from autopilot.core.geometry.angles import wrap_pi
 from autopilot.core.lanes.backend import REFERENCE, LaneBackend
-from autopilot.core.lanes.elementwise import Value, clip, maximum, minimum, on_lanes, per_lane, sign, sqrt, where
+from autopilot.core.lanes.elementwise import (
+    Value,
+    all_true,
+    clip,
+    maximum,
+    minimum,
+    on_lanes,
+    per_lane,
+    sign,
+    sqrt,
+    where,
+)
 
 _NEW_S = 1e-9  # a sample must be this much newer than the last one taken to count as new
 
@@ -92,10 +103,13 @@ def _catch_up(
     """The estimates ``z`` integrated from t0 to end by ``piece(z, y0, slope, since, hs, u)`` over
     each piece of constant input; lanes: each piece on the lanes it overlaps only, written into
     private copies (the old arrays may still be held, e.g. for keep_good), or all of it by
-    ``compiled(*z, y0, slope, t0, end, segments, *gains, n)`` (a core.lanes.backend slot) if given
-    (gains one value or one a lane)."""
+    ``compiled(*z, y0, slope, t0, end, segments, *gains, n)`` (a core.lanes.backend slot) if given,
+    with gains one value, or one a lane where every lane took this sample (candidates flying the
+    same navigation): the kernel steps every lane through every piece, which costs more than
+    numpy's overlapped lanes when the lanes' samples come at their own times (drawn rates)."""
     lanewise = any(np.ndim(g) for g in gains)  # gains scheduled or configured lane by lane
-    compiled = None if np.ndim(z[0]) == 0 else compiled
+    if np.ndim(z[0]) == 0 or (lanewise and not all_true(new)):
+        compiled = None
     if np.ndim(new) == 0 and compiled is None:  # one vehicle (its flag may be a numpy bool), or lanes
         for _, since, hs, u in _pieces(t0, end, True, inputs, n):  # of one sample time on numpy's code
             z = piece(z, y0, slope, since, hs, u, gains)
@@ -195,7 +209,7 @@ class HeadingESO:
         "scale",
         "lanes",
         "wrap",
-        "compiled_update",
+        "angular",
         "bandwidth",
     )
 
@@ -212,7 +226,7 @@ class HeadingESO:
     ):
         self.lanes = lanes
         self.wrap = wrap_pi if angular else _same
-        self.compiled_update = angular  # the compiled update wraps: an angle's only (the catch-up wraps nothing)
+        self.angular = angular
         self.beta1, self.beta2, self.beta3 = beta1, beta2, beta3
         self.b0, self.delta, self.substeps = b0, delta, int(substeps)
         # the configured gains' bandwidth (rad/s): the cube root of the linearised beta3 (the poles' product)
@@ -285,9 +299,10 @@ class HeadingESO:
     def update(self, psi: Value, u: Value, h: float) -> None:
         """Assimilate heading ``psi`` (rad); ``u`` (N m) was applied since the previous sample."""
         b1, b2, b3 = self.gains()
-        if self.compiled_update and self.lanes.heading_update is not None and on_lanes(self.z1):  # lanes, compiled
+        if self.lanes.heading_update is not None and on_lanes(self.z1):  # lanes, compiled
+            z, y, delta, n = (self.z1, self.z2, self.z3), self.y_prev, self.delta, self.substeps
             self.z1, self.z2, self.z3 = self.lanes.heading_update(
-                self.z1, self.z2, self.z3, self.y_prev, psi, u, h, b1, b2, b3, self.b0, self.delta, self.substeps
+                *z, y, psi, u, h, b1, b2, b3, self.b0, delta, n, self.angular
             )
             self.y_prev = psi
             return

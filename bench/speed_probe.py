@@ -1,0 +1,74 @@
+"""One round of bench/speed_table.py's figures for one checkout of this project, as JSON on stdout.
+
+  python bench/speed_probe.py CHECKOUT [--lanes 10000] [--sim-s 20]
+
+Runs CHECKOUT's own code (its directory first on sys.path, an editable install's finder of
+another tree removed), only through interfaces every version since the lanes has had
+(load_scenario, simulate, simulate_batch, monte_carlo_inputs, draw_conditions), so the same
+probe measures this tree and an older checkout alike. Figures: one vehicle's closed loop on
+the paper mission (us a step), the lanes at ``--lanes`` on paper-disturbance cut to ``--sim-s``
+with ideal and drawn navigation (us a vehicle-step), a batch step's fixed cost (one lane, us a
+step), and paper-dive with and without its depths (us a vehicle-step each).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("checkout", type=Path)
+    ap.add_argument("--lanes", type=int, default=10_000)
+    ap.add_argument("--sim-s", type=float, default=20.0)
+    args = ap.parse_args()
+    root = str(args.checkout.resolve())
+    sys.meta_path[:] = [f for f in sys.meta_path if "Editable" not in type(f).__name__]
+    sys.path.insert(0, root)
+    import numpy as np
+
+    import sitl
+
+    if not sitl.__file__.startswith(root):
+        raise SystemExit(f"{args.checkout}: imported sitl from {sitl.__file__}, not from the checkout")
+    from sitl.plant.sensors import draw_conditions
+    from sitl.scenarios.scenario import load_scenario
+    from sitl.sim.closed_loop import monte_carlo_inputs, simulate, simulate_batch
+
+    n, h = args.lanes, 0.02
+    speed, direction, factors = monte_carlo_inputs(n, 1)
+    drawn = draw_conditions(n, np.random.default_rng(2))
+    paper = load_scenario("paper-disturbance")
+    short = replace(paper, max_time_s=args.sim_s)
+    dive = replace(load_scenario("paper-dive"), max_time_s=args.sim_s)
+    flat = replace(dive, depths=None)
+    first = {k: v[:2] for k, v in factors.items()}
+    for sc in (replace(short, max_time_s=0.1), replace(dive, max_time_s=0.1)):  # kernels loaded before timing
+        simulate_batch(sc, "ds-adrc", speed[:2], direction[:2], first)
+    simulate(replace(paper, max_time_s=0.1), "ds-adrc", record=False)
+
+    def batch_s(sc, kw, lanes=n) -> float:
+        f = {k: v[:lanes] for k, v in factors.items()}
+        t = time.perf_counter()
+        b = simulate_batch(sc, "ds-adrc", speed[:lanes], direction[:lanes], f, **kw)
+        return (time.perf_counter() - t) / (b.sim_s / h)  # s a step
+
+    out = {}
+    r = simulate(paper, "ds-adrc", record=False)
+    out["one_vehicle_us"] = r.wall_s / round(r.metrics.duration_s / h) * 1e6
+    out["one_vehicle_real_time"] = r.metrics.duration_s / r.wall_s
+    for label, kw in (("ideal", {}), ("drawn", {"nav_lanes": drawn})):
+        out[f"lanes_{label}_us"] = batch_s(short, kw) / n * 1e6
+        out[f"flat_{label}_us"] = batch_s(flat, kw) / n * 1e6
+        out[f"dive_{label}_us"] = batch_s(dive, kw) / n * 1e6
+    out["fixed_us"] = batch_s(short, {}, 1) * 1e6
+    print(json.dumps(out))
+
+
+if __name__ == "__main__":
+    main()
