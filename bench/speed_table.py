@@ -90,9 +90,10 @@ def rows(ours: dict, base: dict | None, peer_us: float | None, lanes: int) -> li
 
 
 def table(lines, baseline: str, rounds: int) -> str:
+    flag = " --baseline CHECKOUT" if baseline != "-" else ""
     head = [
-        f"Measured by `python bench/speed_table.py{' --baseline ' + baseline if baseline != '-' else ''} --write` "
-        f"({time.strftime('%Y-%m-%d')}, best of {rounds} alternating rounds; baseline: {baseline}):",
+        f"Measured by `python bench/speed_table.py{flag} --peer PATH --write` "
+        f"({time.strftime('%Y-%m-%d')}, best of {rounds} alternating rounds; the baseline: {baseline}):",
         "",
         "| figure | this version | the baseline (ours against it) | target |",
         "|---|---|---|---|",
@@ -129,13 +130,19 @@ def main() -> None:
             peer_us = min(peer_us, peer_step_us(*peer, steps, 0.02))
         print(f"round {i + 1} of {args.rounds} done", file=sys.stderr)
     ours, base = best(mine), (best(theirs) if theirs else None)
-    label = "-" if args.baseline is None else f"`{args.baseline}`"
+    label = "-" if args.baseline is None else commit_of(args.baseline)
     lines = rows(ours, base, None if peer is None else peer_us, args.lanes)
     text = table(lines, label, args.rounds)
     print(text, end="")
     if args.write:
         write(text)
         print(f"wrote the table in {ROOT / 'docs' / 'results.md'}")
+
+
+def commit_of(checkout: Path) -> str:
+    """The checkout's commit (short), or its path when it is not a git checkout."""
+    r = subprocess.run(["git", "-C", str(checkout), "rev-parse", "--short", "HEAD"], capture_output=True, text=True)
+    return f"commit {r.stdout.strip()}" if r.returncode == 0 else str(checkout)
 
 
 def load_paper_steps() -> float:
