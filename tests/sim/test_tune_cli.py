@@ -10,14 +10,7 @@ import pytest
 import yaml
 
 from autopilot.config import LANE_PARAMS
-
-SHORT = {
-    "name": "short",
-    "path": [[5, 0], [15, 5]],
-    "speed_ms": 1.0,
-    "max_time_s": 40,
-    "environment": {"current": {"speed_ms": 0.3, "direction_deg": 90}},
-}
+from tests.sim.test_campaign import SHORT
 
 
 def test_uuv_tune_flies_the_candidates_as_lanes_of_a_chunk_a_worker_and_writes_both_planes(tmp_path):
