@@ -12,9 +12,7 @@
 from __future__ import annotations
 
 import argparse
-import math
 import resource
-import statistics
 import sys
 import time
 import tracemalloc
@@ -22,6 +20,9 @@ from dataclasses import replace
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import speed_probe  # noqa: E402
 
 from autopilot.core.pilot import Pilot  # noqa: E402
 from autopilot.types import NavState  # noqa: E402
@@ -31,27 +32,8 @@ from sitl.sim.closed_loop import monte_carlo_inputs, simulate, simulate_batch  #
 
 
 def step_cost_us(n_steps: int = 20000, dvl: bool = False, arcs: bool = False) -> float:
-    """Median cost of one Pilot.step; ``dvl``: position/velocity samples at 5 Hz 60 ms late and
-    heading 20 ms late (the observers integrate over the sample intervals and predict); ``arcs``:
-    the vehicle's default corner arcs (the paper's scenario keeps its legs)."""
-    sc = load_scenario("paper-disturbance")
-    if arcs:
-        sc = replace(sc, params={})
-    pilot = Pilot(sc.params_for("ds-adrc"))
-    nav = NavState(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    pilot.start_mission(nav, sc.path[:, 0], sc.path[:, 1])
-    samples = []
-    x = 0.0
-    for i in range(n_steps):
-        t = i * 0.02
-        nav = NavState(t, x, 0.1 * math.sin(i * 1e-3), 0.05 * math.sin(i * 2e-3), 1.0, 0.01, 0.001)
-        if dvl:
-            nav.t_s, nav.att_t_s = max(0.0, math.floor((t - 0.06) / 0.2) * 0.2), max(0.0, t - 0.02)
-        t0 = time.perf_counter_ns()
-        pilot.step(nav, t)
-        samples.append(time.perf_counter_ns() - t0)
-        x += 0.02
-    return statistics.median(samples) / 1e3
+    """Median cost of one Pilot.step (us): bench/speed_probe.py's, on this tree's classes."""
+    return speed_probe.step_cost_us(Pilot, NavState, load_scenario, n_steps, dvl, arcs)
 
 
 def main() -> int:

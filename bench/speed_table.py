@@ -33,8 +33,18 @@ from bench_peer import PEER_RATIO_TARGET, load_peer, peer_step_us  # noqa: E402
 
 DEPTH_TARGET = 1.15
 BEGIN, END = "<!-- speed-table -->", "<!-- /speed-table -->"
-LOWER_BETTER = ("one_vehicle_us", "lanes_ideal_us", "lanes_drawn_us", "fixed_us", "flat_ideal_us", "flat_drawn_us",
-                "dive_ideal_us", "dive_drawn_us")  # fmt: skip
+LOWER_BETTER = (
+    "control_step_us",
+    "control_step_dvl_us",
+    "one_vehicle_us",
+    "lanes_ideal_us",
+    "lanes_drawn_us",
+    "fixed_us",
+    "flat_ideal_us",
+    "flat_drawn_us",
+    "dive_ideal_us",
+    "dive_drawn_us",
+)
 
 
 def probe(checkout: Path, lanes: int, sim_s: float) -> dict:
@@ -68,6 +78,10 @@ def rows(ours: dict, base: dict | None, peer_us: float | None, lanes: int) -> li
         "" if peer_us is None else f": {ok(peer_us / ours['one_vehicle_us'] >= PEER_RATIO_TARGET)}"
     )
     out = [
+        ("the control step alone (Pilot.step), median us", f"{ours['control_step_us']:.1f}",
+         vs("control_step_us", "{:.1f}"), "<= 50 us (absolute, this host)"),
+        ("... with 5 Hz DVL samples 60 ms late", f"{ours['control_step_dvl_us']:.1f}",
+         vs("control_step_dvl_us", "{:.1f}"), "-"),
         ("one vehicle, paper mission, us a step", f"{ours['one_vehicle_us']:.1f}", vs("one_vehicle_us", "{:.1f}"),
          target_peer + f" (the peer's Otter loop {peer})"),
         ("... x real time", f"{ours['one_vehicle_real_time']:.0f}x",
