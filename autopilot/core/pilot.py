@@ -121,7 +121,7 @@ class Pilot:
         p = self.params  # read once per parameter change, not per step
         self._timed = p["NAV_PRED"] >= 1
         self._pred_max = p["NAV_PRED_MAX"]
-        # at 50 Hz the schedule is moot (LOS_SS_TAU may differ lane by lane: core.lanes.lane_params)
+        # at 50 Hz the schedule is moot (LOS_SS_TAU may differ lane by lane: autopilot.config.LaneParams)
         self._ss_one_tick = bool(np.all(p["LOS_SS_SAMPLES"] * self.h <= p["LOS_SS_TAU"]))
         self._crab_after = crab_after_s(p)
 

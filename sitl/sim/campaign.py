@@ -173,7 +173,7 @@ class Campaign:
     hull_sd: tuple[tuple[str, float], ...] = ()  # (coefficient, relative sd): normal hull draws instead of hull_error's
     points: tuple[tuple[tuple[str, float], ...], ...] = ()  # explicit grid points (several parameters each; uuv-tune)
     # the grid points fly as lanes of the same chunks, each lane its point's parameters (only
-    # core.lanes.lane_params.LANE_PARAMS): the batch's fixed cost is paid once, not once a point
+    # autopilot.config.LANE_PARAMS): the batch's fixed cost is paid once, not once a point
     points_as_lanes: bool = False
     source: str = "built-in"
 

@@ -86,7 +86,7 @@ def _piece_lanes(a, b, u, t0, end, b0, n, on, since, hs, bu):
 # branches), as numpy does, rather than lane by lane: the lanes then vectorise, and a lane's
 # fal inside or outside its linear band costs no mispredicted branch. Every gain of a kernel is
 # an (N,) array, one value a lane (the wrappers fill one given for all): a batch may fly several
-# gain sets (core.lanes.lane_params).
+# gain sets (autopilot.config.LaneParams).
 
 
 def _heading_lanes(z1, z2, z3, y0, slope, t0, end, seg_a, seg_b, seg_u, b1, b2, b3, b0, delta, lin5, lin25, n):

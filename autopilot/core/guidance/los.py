@@ -194,7 +194,7 @@ class WaypointGuidance:
         self.switch_passed = params["WP_PASS"] >= 0.5
         self.ss_u0, self.ss_u1 = params["LOS_SS_U0"], params["LOS_SS_U1"]
         self.ss_tau = params["LOS_SS_TAU"]
-        # (either may differ lane by lane: core.lanes.lane_params; the filter on or off in all)
+        # (either may differ lane by lane: autopilot.config.LaneParams; the filter on or off in all)
         self.ss_filtered = _uniform(self.ss_tau > 0.0, "LOS_SS_TAU: 0 (no filter) in some lanes, not in all")
         self.ss_order = int(params["LOS_SS_ORDER"])
         self.ss_triangle = _uniform(params["LOS_SS_SRC"] >= 0.5)  # True, False, or which lanes
