@@ -73,8 +73,11 @@ def test_every_documented_flag_is_an_option_of_its_program():
 
 @pytest.mark.parametrize("script", sorted((ROOT / "bench").glob("*.py")), ids=lambda p: p.name)
 def test_every_documented_bench_flag_is_in_its_script(script):
-    """`python bench/X.py --flag`: the script's own text defines the flag (add_argument)."""
+    """`python bench/X.py --flag`: the script's own text defines the flag (add_argument), or
+    bench/same_run.py does for a script that ends in it (--baseline)."""
     source = script.read_text()
+    if "same_run.main(" in source:
+        source += (ROOT / "bench" / "same_run.py").read_text()
     used = set()
     for f in DOCS:
         for m in re.finditer(rf"bench/{re.escape(script.name)}([^`\n]*)", f.read_text()):
