@@ -2,6 +2,7 @@
 processes, the cost of a lane-step, memory. Prints each figure beside its target.
 
     python bench/bench_campaign.py [--n 10000] [--sim-s 20] [--skip-dask] [--lanes-only] [--repeat 2]
+        [--baseline REV]
     UUV_NUMBA=0 python bench/bench_campaign.py --lanes-only   # the numpy reference plant
 
 The campaign is the built-in one (nav drawn between ideal and dvl, current 0-0.5 m/s, +/-30 % hull)
@@ -16,16 +17,16 @@ from __future__ import annotations
 
 import argparse
 import resource
-import sys
 import tempfile
 import time
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
+import same_run  # noqa: E402
 import yaml
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+same_run.use_code()
 
 from sitl.scenarios.scenario import load_scenario  # noqa: E402
 from sitl.sim.campaign import default_campaign  # noqa: E402
@@ -77,6 +78,7 @@ def lane_costs(n: int, sim_s: float) -> None:
 
     for label, kw in (("ideal nav", {}), ("drawn nav", {"nav_lanes": lanes})):
         w = best(lambda: simulate_batch(sc, "ds-adrc", speed, direction, factors, **kw), 2)
+        same_run.figure(f"{n} lanes, {label}", w / (n * steps) * 1e6, "us/vehicle-step", target=0.3)
         print(
             f"  simulate_batch, {n} lanes, {label}: {w:.2f} s = {w / (n * steps) * 1e6:.3f} us per vehicle-step "
             f"(target <= 0.3 us; best of 2)"
@@ -91,30 +93,33 @@ def lane_costs(n: int, sim_s: float) -> None:
     for label, kw in (("ideal nav", {}), ("drawn nav", {"nav_lanes": lanes})):
         w_flat = best(lambda: simulate_batch(flat, "ds-adrc", speed, direction, factors, **kw), 2)
         w_dive = best(lambda: simulate_batch(dive, "ds-adrc", speed, direction, factors, **kw), 2)
+        same_run.figure(f"{n} lanes with depth / without, {label}", w_dive / w_flat, "x", target=1.15)
         print(
             f"  with depth (paper-dive), {n} lanes, {label}: {w_dive / (n * steps) * 1e6:.3f} us per vehicle-step "
             f"against {w_flat / (n * steps) * 1e6:.3f} without, {w_dive / w_flat:.2f}x (target <= 1.15x)"
         )
     one = {k: v[:1] for k, v in factors.items() if k in COEFFICIENTS}
     w = best(lambda: simulate_batch(sc, "ds-adrc", speed[:1], direction[:1], one), 3)
+    same_run.figure("a batch step's fixed cost", w / steps * 1e6, "us", target=200)
     print(f"  simulate_batch, 1 lane: {w / steps * 1e6:.0f} us per step, the fixed cost (target <= 200 us)")
     sc_full = load_scenario("paper-disturbance")
     r = simulate(sc_full, "ds-adrc", record=False)
     one = best(lambda: simulate(sc_full, "ds-adrc", record=False), 3)
+    same_run.figure("one vehicle, paper mission", r.metrics.duration_s / one, "x real time", "higher", 500)
     print(
         f"  one vehicle, the paper mission ({r.metrics.duration_s:.0f} s simulated): {one:.2f} s wall, "
         f"{r.metrics.duration_s / one:.0f}x real time (target >= 500x)"
     )
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--n", type=int, default=10_000)
     ap.add_argument("--sim-s", type=float, default=20.0)
     ap.add_argument("--skip-dask", action="store_true")
     ap.add_argument("--lanes-only", action="store_true", help="only the lane-step and fixed per-step costs")
     ap.add_argument("--repeat", type=int, default=2, help="rounds of the in-process / --workers 2 comparison")
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     from sitl.plant import compiled_model
 
     print(
@@ -143,6 +148,7 @@ def main() -> None:
         ok = True if ref is None else same(ref, runs)
         ref = runs if ref is None else ref
         us = timing[chunk] / (args.n * steps) * 1e6
+        same_run.figure(f"campaign in process, chunks of {chunk}", args.n / timing[chunk], "runs/s", "higher")
         print(
             f"  in process, chunks of {chunk:6d}: {timing[chunk]:7.1f} s, {args.n / timing[chunk]:7.1f} runs/s, "
             f"{us:.3f} us per vehicle-step; identical to chunks of 100: {ok}"
@@ -164,6 +170,7 @@ def main() -> None:
             if r + 1 < args.repeat:
                 one.append(timed(ref_c, f"again-{against}-{r}"))
         w2 = min(two)
+        same_run.figure(f"campaign --workers 2, chunks of {chunk}", args.n / w2, "runs/s", "higher")
         print(
             f"  --workers 2, chunks of {chunk}: {w2:7.1f} s, {args.n / w2:7.1f} runs/s; identical: "
             f"{same(ref, load_runs(c, tmp / f'w2-{chunk}-0'))}; speed-up over in process (chunks of {against}): "
@@ -182,10 +189,13 @@ def main() -> None:
             t = time.perf_counter()
             run_campaign(c, tmp / "dask", dask=cl.scheduler_address, quiet=True)
             dk = time.perf_counter() - t
+        same_run.figure("campaign on Dask (2 workers)", args.n / dk, "runs/s", "higher")
         print(
             f"  Dask LocalCluster (2 workers), chunks of 1000: {dk:7.1f} s, {args.n / dk:7.1f} runs/s; identical: "
             f"{same(ref, load_runs(c, tmp / 'dask'))}"
         )
+    same_run.figure("peak RSS, this process", rss_mib(resource.RUSAGE_SELF), "MiB")
+    same_run.figure("peak RSS, the largest worker", rss_mib(resource.RUSAGE_CHILDREN), "MiB")
     print(
         f"  peak resident memory: this process {rss_mib(resource.RUSAGE_SELF):.0f} MiB, its worker processes "
         f"{rss_mib(resource.RUSAGE_CHILDREN):.0f} MiB (the largest child)"
@@ -193,4 +203,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    same_run.main(main)

@@ -2,6 +2,7 @@
 
     python bench/bench_campaign_memory.py [--campaign config/campaigns/paper-100k.yaml] [--n N]
                                           [--workers 2 | --dask ADDRESS] [--chunk RUNS]
+                                          [--baseline REV]
 
 Starts ``uuv-sim --campaign FILE`` (a subprocess, results in a temporary directory) and samples the
 resident set of it and all its descendants (psutil) twice a second; prints the wall time, runs per
@@ -20,8 +21,10 @@ import time
 from pathlib import Path
 
 import psutil
+import same_run
 
 ROOT = Path(__file__).resolve().parents[1]
+CODE = same_run.use_code()  # the code under test (cwd of the uuv-sim child)
 
 
 def tree_rss(p: psutil.Process) -> tuple[int, int]:
@@ -40,14 +43,14 @@ def tree_rss(p: psutil.Process) -> tuple[int, int]:
     return total, len(procs)
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--campaign", default=str(ROOT / "config" / "campaigns" / "paper-100k.yaml"))
     ap.add_argument("--n", type=int)
     ap.add_argument("--chunk", type=int)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--dask")
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     out = Path(tempfile.mkdtemp(prefix="bench-campaign-memory-"))
     cmd = [sys.executable, "-m", "sitl.cli.uuv_sim", "--campaign", args.campaign, "--out", str(out / "c"), "--quiet"]
     cmd += ["--n", str(args.n)] if args.n else []
@@ -55,7 +58,7 @@ def main() -> None:
     cmd += ["--dask", args.dask] if args.dask else (["--workers", str(args.workers)] if args.workers > 1 else [])
     print("running:", " ".join(cmd[2:]))
     t0 = time.perf_counter()
-    proc = subprocess.Popen(cmd, cwd=ROOT)
+    proc = subprocess.Popen(cmd, cwd=CODE)
     peak, peak_n, ps = 0, 0, psutil.Process(proc.pid)
     try:
         while proc.poll() is None:
@@ -69,6 +72,8 @@ def main() -> None:
             proc.wait(30)
     wall = time.perf_counter() - t0
     runs = sum(1 for _ in open(out / "c" / "runs.csv")) - 1 if (out / "c" / "runs.csv").exists() else 0
+    same_run.figure("campaign", runs / wall, "runs/s", "higher")
+    same_run.figure("peak RSS, all processes", peak / 2**20, "MiB", target=2048)
     print(f"  exit {proc.returncode}; {runs} runs in {wall:.0f} s wall = {runs / wall:.1f} runs/s")
     print(
         f"  peak resident memory, all processes together: {peak / 2**20:.0f} MiB ({peak_n} processes) "
@@ -78,4 +83,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    same_run.main(main)

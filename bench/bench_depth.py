@@ -8,7 +8,7 @@ thruster's health; targets: overshoot <= 5 %, steady <= 0.05 m, <= 3 hard revers
 ``--lanes N``: instead, what depth costs uuv-sim's lanes: paper-dive and the same scenario in 2-D
 (no depths) as N lanes, alternated in one process (the 2-D run is the baseline), 200 s each.
 
-    python bench/bench_depth.py [--runs 30] [--seed 1] [--lanes 1000]
+    python bench/bench_depth.py [--runs 30] [--seed 1] [--lanes 1000] [--baseline REV]
 """
 
 from __future__ import annotations
@@ -19,10 +19,13 @@ import time
 from dataclasses import replace
 
 import numpy as np
+import same_run
 
-from autopilot.config import Params
-from autopilot.core.model.heave import Heave
-from sitl.sim.depth_steps import BAR30, fly_depth, paper_like_push, step_figures
+same_run.use_code()
+
+from autopilot.config import Params  # noqa: E402
+from autopilot.core.model.heave import Heave  # noqa: E402
+from sitl.sim.depth_steps import BAR30, fly_depth, paper_like_push, step_figures  # noqa: E402
 
 
 def one(controller: str, heave: Heave, seed: int) -> dict:
@@ -50,14 +53,17 @@ def lane_cost(n: int, repeats: int = 3) -> None:
             best[name] = min(best[name], (time.perf_counter() - t0) / (n * b.sim_s / 0.02) * 1e6)
     print(f"{n} lanes, paper-dive 200 s: 2-D {best['2-D']:.3f} us/vehicle-step, with depth {best['depth']:.3f}")
     print(f"depth / 2-D: {best['depth'] / best['2-D']:.2f}")
+    same_run.figure(f"{n} lanes, 2-D", best["2-D"], "us/vehicle-step")
+    same_run.figure(f"{n} lanes, with depth", best["depth"], "us/vehicle-step")
+    same_run.figure("depth / 2-D", best["depth"] / best["2-D"], "x", target=1.15)
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=30)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--lanes", type=int, default=None)
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     if args.lanes:
         lane_cost(args.lanes)
         return
@@ -81,8 +87,11 @@ def main() -> None:
             worst = {k: max(worst[k], g[k]) for k in g}
         ok = worst["overshoot_1_pct"] <= 5 and worst["overshoot_2_pct"] <= 5 and worst["steady_max_m"] <= 0.05
         ok = ok and worst["reversals_per_min"] <= 3
+        for key, target in (("overshoot_1_pct", 5), ("overshoot_2_pct", 5), ("steady_max_m", 0.05)):
+            same_run.figure(f"{controller}: worst {key}", worst[key], key.rsplit("_", 1)[1], target=target)
+        same_run.figure(f"{controller}: worst reversals", worst["reversals_per_min"], "/min", target=3)
         print(f"{controller:8s} +-30 % worst of {args.runs}: {worst}  targets {'met' if ok else 'MISSED'}")
 
 
 if __name__ == "__main__":
-    main()
+    same_run.main(main)

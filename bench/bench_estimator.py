@@ -1,6 +1,6 @@
 """The onboard estimator's cost in the 50 Hz tick (issue target: <= 200 us a tick).
 
-  python bench/bench_estimator.py [--seconds 600]
+  python bench/bench_estimator.py [--seconds 600] [--baseline REV]
 
 One vehicle's samples as the drivers hand them: the AHRS at 50 Hz, the DVL at 5 Hz, an acoustic
 fix at 1 Hz 1.5 s late (so every fix is looked up in the 5 s history and shifts it), and the
@@ -12,23 +12,22 @@ from __future__ import annotations
 
 import argparse
 import math
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
+import same_run  # noqa: E402
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+same_run.use_code()
 
 from autopilot.core.navigation.estimator import DeadReckoning, EstimatorSettings  # noqa: E402
 
 TARGET_US = 200.0
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=600.0)
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     est = DeadReckoning(EstimatorSettings(), position_sigma_m=1.0)
     rng = np.random.default_rng(1)
     n = int(args.seconds * 50)
@@ -46,6 +45,10 @@ def main() -> None:
         est.nav(t)
         (with_fix if fix else plain).append(time.perf_counter() - t0)
     p, f = np.array(plain) * 1e6, np.array(with_fix) * 1e6
+    same_run.figure("a tick, median", np.median(p), "us")
+    same_run.figure("a tick, p99", np.percentile(p, 99), "us", target=TARGET_US)
+    same_run.figure("a tick with a fix, median", np.median(f), "us")
+    same_run.figure("a tick with a fix, p99", np.percentile(f, 99), "us", target=TARGET_US)
     print(
         f"estimator per tick over {args.seconds:g} s: median {np.median(p):.1f} us, p99 {np.percentile(p, 99):.1f} us, "
         f"max {p.max():.1f} us"
@@ -62,4 +65,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    same_run.main(main)

@@ -2,7 +2,7 @@
 fitted by uuv-identify's code, every target of the issue printed against the truth.
 
   python bench/bench_identify.py [--vehicle survey-pod] [--scenario paper-current] [--nav dvl]
-                                 [--seeds 1 2 3] [--sitl] [--speedup 10]
+                                 [--seeds 1 2 3] [--sitl] [--speedup 10] [--baseline REV]
 
 In process by default (sitl.bringup.sysid_flight: the vehicle's pilot and manoeuvre against the model);
 ``--sitl`` flies it through uuv-sitl and the real uuv-autopilot instead (ODOMETRY on its own
@@ -20,7 +20,9 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+import same_run  # noqa: E402
+
+CODE = same_run.use_code()  # the code under test (cwd of its -m children)
 
 from autopilot.config import Params  # noqa: E402
 from autopilot.core.model.hull import Hull  # noqa: E402
@@ -72,7 +74,7 @@ def fly_in_sitl(vehicle: str, scenario: str, nav: str, speedup: float, seed: int
         "--summary-json",
         str(d / "summary.json"),
     ]
-    rc = subprocess.run(cmd, cwd=ROOT, timeout=1800).returncode
+    rc = subprocess.run(cmd, cwd=CODE, timeout=1800).returncode
     if rc != 0:
         raise SystemExit(
             f"uuv-sitl --sysid exited {rc}: {(d / 'summary.json').read_text() if (d / 'summary.json').exists() else ''}"
@@ -81,7 +83,7 @@ def fly_in_sitl(vehicle: str, scenario: str, nav: str, speedup: float, seed: int
     return concat([read_control_log(f) for f in logs]) if len(logs) > 1 else read_control_log(logs[0]), str(d)
 
 
-def main() -> int:
+def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--vehicle", default="survey-pod")
     ap.add_argument("--scenario", default="paper-current")
@@ -89,7 +91,7 @@ def main() -> int:
     ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3])
     ap.add_argument("--sitl", action="store_true")
     ap.add_argument("--speedup", type=float, default=10.0)
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     veh = load_vehicle(args.vehicle)
     true, astern = veh.hull, veh.thrusters.astern_ratio
     prior = Prior.from_params(Params(), Hull(m=true.m))  # the MkII, weighed
@@ -97,7 +99,7 @@ def main() -> int:
         f"vehicle {args.vehicle} (the truth, not told to the fit); scenario {args.scenario}; nav {args.nav}; "
         f"{'SITL + uuv-autopilot' if args.sitl else 'in process'}"
     )
-    worst = {}
+    worst, fit_s = {}, []
     for seed in args.seeds:
         if args.sitl:
             log, where = fly_in_sitl(args.vehicle, args.scenario, args.nav, args.speedup, seed)
@@ -109,6 +111,7 @@ def main() -> int:
         t0 = time.perf_counter()
         ident = identify(log, prior)
         wall = time.perf_counter() - t0
+        fit_s.append(wall / ident.seconds * 600.0)
         print(f"  fitted {ident.seconds:.0f} s of manoeuvre in {wall:.2f} s (target 10 s for 10 min)")
         print(f"  {'':18s} {'fit':>9s} {'std err':>9s} {'truth':>9s} {'error':>8s} {'in se':>6s}  target")
         for name, value, se, truth, tol in targets(ident, true, astern):
@@ -134,8 +137,11 @@ def main() -> int:
             f"r {v['rms_r'] * 57.29578:.2f} deg/s"
         )
     print("\nworst error over the seeds: " + ", ".join(f"{k} {100 * e:.1f} %" for k, e in worst.items()))
+    same_run.figure("fit, s for 10 min of manoeuvre (slowest seed)", max(fit_s), "s", target=10.0)
+    for k, e in worst.items():
+        same_run.figure(f"{k}, worst error", 100 * e, "%")
     return 0
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    same_run.main(main)

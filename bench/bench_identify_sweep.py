@@ -4,7 +4,7 @@ once more damaged as a real log is (tests/sim/test_identify_robust.py's damage).
 many fitted, how many were refused and why, how many gave a non-finite figure (must be 0),
 and the b0 errors against the truth.
 
-  python bench/bench_identify_sweep.py [--logs 60] [--workers 2] [--damage]
+  python bench/bench_identify_sweep.py [--logs 60] [--workers 2] [--damage] [--baseline REV]
 """
 
 from __future__ import annotations
@@ -18,7 +18,9 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+import same_run  # noqa: E402
+
+same_run.use_code()
 sys.path.insert(0, str(ROOT / "tests" / "sim"))
 
 import numpy as np  # noqa: E402
@@ -78,16 +80,19 @@ def one(k: int, damage: bool) -> list[tuple]:
     return out
 
 
-def main() -> int:
+def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--logs", type=int, default=60, help="manoeuvres to fly")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--damage", action="store_true", help="fit each log damaged too")
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     t0 = time.perf_counter()
     with ProcessPoolExecutor(args.workers) as pool:
         rows = [r for rs in pool.map(one, range(args.logs), [args.damage] * args.logs) for r in rs]
     verdicts = Counter(r[4] for r in rows)
+    same_run.figure("the sweep", time.perf_counter() - t0, "s")
+    same_run.figure("fits refused", verdicts.get("refused", 0), "")
+    same_run.figure("non-finite fits", verdicts.get("NON-FINITE", 0), "", target=0)
     print(
         f"{len(rows)} fits of {args.logs} manoeuvres in {time.perf_counter() - t0:.0f} s: "
         + ", ".join(f"{n} {v}" for v, n in verdicts.items())
@@ -101,6 +106,7 @@ def main() -> int:
             continue
         for i, name in ((6, "b0 surge"), (7, "b0 yaw")):
             e = np.abs([r[i] for r in sel]) * 100
+            same_run.figure(f"{what} {name}, |error| p95", np.percentile(e, 95), "%")
             print(
                 f"{what:>9s} {name}: |error| median {np.median(e):.2f} %, p95 {np.percentile(e, 95):.2f} %, "
                 f"max {e.max():.2f} %, within 5 %: {np.mean(e <= 5.0):.0%} of {len(sel)}"
@@ -109,4 +115,4 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    same_run.main(main)

@@ -2,6 +2,7 @@
 what a bulk transfer costs the control loop, against the same run's idle loop.
 
   python bench/bench_log_download.py [--client mavproxy|mavsdk] [--mb 5] [--busy 1] [--rt-priority 50]
+      [--baseline REV]
 
 A tlog of ``--mb`` MB is put in the app's log directory; the app runs in this process on the wall
 clock with ODOMETRY and emulated ESCs in another (bench_loop's peripherals); the client (MAVProxy
@@ -26,7 +27,9 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+import same_run  # noqa: E402
+
+same_run.use_code()
 sys.path.insert(0, str(ROOT / "bench"))
 sys.path.insert(0, str(ROOT / "tests" / "runtime"))
 
@@ -193,6 +196,11 @@ async def run(args) -> None:
     idle, idle_overruns = phases["idle"]
     p_idle, p_during = p99(idle), p99(during)
     ok = p_during <= p_idle + 1.0 and overruns == 0
+    same_run.figure(f"{args.client} download", rate, "kB/s", "higher", 200)
+    same_run.figure("byte for byte", float(same), "", "higher", 1)
+    same_run.figure("loop lateness p99, idle", p_idle, "ms")
+    same_run.figure("loop lateness p99, downloading", p_during, "ms")
+    same_run.figure("loop overruns, downloading", overruns, "", target=0)
     print(f"{args.client}: {line}")
     print(
         f"{size / 1e6:.2f} MB in {wall:.1f} s from the command: {rate:.0f} kB/s (target >= 200: "
@@ -249,7 +257,7 @@ async def mavsdk_with_go(udp: int, cwd: Path, connected) -> tuple[str, float]:
         await p.wait()
 
 
-def main() -> int:
+def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--client", choices=("mavproxy", "mavsdk"), default="mavproxy")
     ap.add_argument("--mb", type=float, default=5.0)
@@ -258,7 +266,7 @@ def main() -> int:
     ap.add_argument("--rt-priority", type=int, default=0)
     ap.add_argument("--mavsdk-client", nargs=2, metavar=("UDP", "OUT"), help=argparse.SUPPRESS)
     ap.add_argument("--spin", type=float, help=argparse.SUPPRESS)
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     if args.mavsdk_client:
         mavsdk_client(int(args.mavsdk_client[0]), args.mavsdk_client[1])
         return 0
@@ -270,4 +278,4 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    same_run.main(main)

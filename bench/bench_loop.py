@@ -1,6 +1,6 @@
 """Control-loop timing of the real uuv-autopilot app at 50 Hz while a GCS loads it.
 
-  python bench/bench_loop.py [--seconds 60] [--uvloop] [--no-load]
+  python bench/bench_loop.py [--seconds 60] [--uvloop] [--no-load] [--baseline REV]
 
 The app runs with the wall clock, a host-local udp_multicast CAN bus, and -- in another process,
 so the CPU figure is the autopilot's own -- emulated ESCs and ODOMETRY at 50 Hz on its nav
@@ -23,7 +23,9 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+import same_run  # noqa: E402
+
+same_run.use_code()
 sys.path.insert(0, str(ROOT / "tests" / "runtime"))
 
 import can  # noqa: E402
@@ -148,15 +150,19 @@ async def run(args) -> None:
     await others.wait()
     lat = sorted(app.loop.lateness)
     cpu = (ru1.ru_utime + ru1.ru_stime - ru0.ru_utime - ru0.ru_stime) / (w1 - w0)
-    p99 = lat[int(0.99 * (len(lat) - 1))] * 1e3
+    target = 1.0 if args.rt_priority else 2.0
+    p99 = same_run.figure("lateness p99", lat[int(0.99 * (len(lat) - 1))] * 1e3, "ms", target=target)
+    same_run.figure("lateness mean", 1e3 * sum(lat) / len(lat), "ms")
+    same_run.figure("lateness max", lat[-1] * 1e3, "ms")
     ticks, overruns = app.loop.stats.ticks - st0[0], app.loop.stats.overruns - st0[1]
+    same_run.figure("overruns", overruns, "")
+    same_run.figure("autopilot CPU", 100 * cpu, "% of a core", target=4.0 if args.no_load else None)
     load = "none" if args.no_load else f"{counts['uploads']} mission uploads, {counts['param_lists']} param lists"
     print(
         f"event loop: {'uvloop' if args.uvloop else 'asyncio'}; sleep {clock.method}; {args.seconds:g} s; "
         f"GCS load: {load}"
     )
     print(f"ticks {ticks} (expected {args.seconds * 50:.0f}), overruns {overruns}")
-    target = 1.0 if args.rt_priority else 2.0
     print(
         f"lateness after deadline: mean {1e3 * sum(lat) / len(lat):.3f} ms, p99 {p99:.3f} ms "
         f"(target <= {target:g} ms: {'OK' if p99 <= target else 'MISS'}), max {lat[-1] * 1e3:.3f} ms"
@@ -171,7 +177,7 @@ async def run(args) -> None:
     )
 
 
-def main() -> int:
+def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--seconds", type=float, default=60.0)
     ap.add_argument("--uvloop", action="store_true")
@@ -183,7 +189,7 @@ def main() -> int:
     )
     ap.add_argument("--gcs-load", nargs=2, metavar=("URL", "SECONDS"), help=argparse.SUPPRESS)
     ap.add_argument("--peripherals", nargs=3, metavar=("NAV", "CAN", "SECONDS"), help=argparse.SUPPRESS)
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     if args.peripherals:
         peripherals(int(args.peripherals[0]), int(args.peripherals[1]), float(args.peripherals[2]))
         return 0
@@ -199,4 +205,4 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    same_run.main(main)

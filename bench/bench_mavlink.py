@@ -1,6 +1,6 @@
 """MAVLink endpoint over loopback: 100-item mission upload and a full parameter list.
 
-  python bench/bench_mavlink.py [--transport udp|tcp] [--repeat 5]
+  python bench/bench_mavlink.py [--transport udp|tcp] [--repeat 5] [--baseline REV]
 
 Targets (MAVLink issue): upload of 100 items < 1 s wall; the whole parameter list < 1 s.
 Runs the real GcsService (asyncio links, file stores in a temp dir) in a thread and
@@ -18,7 +18,9 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+import same_run  # noqa: E402
+
+same_run.use_code()
 sys.path.insert(0, str(ROOT / "tests" / "runtime"))
 
 from helpers import HOME, VehicleThread, free_port, gcs, hello, mavutil, upload, wait  # noqa: E402
@@ -26,11 +28,11 @@ from helpers import HOME, VehicleThread, free_port, gcs, hello, mavutil, upload,
 from autopilot.config import SPECS  # noqa: E402
 
 
-def main() -> int:
+def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--transport", choices=("udp", "tcp"), default="udp")
     ap.add_argument("--repeat", type=int, default=5)
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     pts = [HOME.to_latlon(5.0 * k, 3.0 * math.sin(k)) for k in range(1, 101)]
     if args.transport == "udp":
         port = free_port()
@@ -56,7 +58,8 @@ def main() -> int:
                 seen.add(m.param_id)
             lists.append(time.perf_counter() - t0)
         conn.close()
-    up, pl = statistics.median(ups), statistics.median(lists)
+    up = same_run.figure(f"{args.transport}: 100-item upload", statistics.median(ups), "s", target=1.0)
+    pl = same_run.figure(f"{args.transport}: parameter list", statistics.median(lists), "s", target=1.0)
     print(
         f"{args.transport}: 100-item mission upload median {up * 1000:.1f} ms (target < 1000 ms: "
         f"{'OK' if up < 1 else 'MISS'}), ratio {1 / up:.0f}x under target"
@@ -69,4 +72,4 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    same_run.main(main)

@@ -1,7 +1,7 @@
 """MAVProxy's parameter download at connect: over MAVLink FTP (@PARAM/param.pck) against the
 paced PARAM_VALUE list (the vehicle's FTP answering FileNotFound, as before it served files).
 
-  python bench/bench_mavproxy_params.py [--runs 3]
+  python bench/bench_mavproxy_params.py [--runs 3] [--baseline REV]
 
 Prints, per way, the time from MAVProxy seeing the vehicle ("online system 1") to "Received N
 parameters" (median of runs), the ratio, and the whole start (process start to parameters: its
@@ -21,7 +21,9 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+import same_run  # noqa: E402
+
+same_run.use_code()
 sys.path.insert(0, str(ROOT / "tests" / "runtime"))
 
 from helpers import VehicleThread, free_port  # noqa: E402
@@ -76,13 +78,16 @@ def one(ftp: bool) -> tuple[float, float, float]:
                 p.wait(5)
 
 
-def main() -> int:
+def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--runs", type=int, default=3)
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     runs = {way: [one(way) for _ in range(args.runs)] for way in (True, False)}
     ftp, listed = (statistics.median(r[0] for r in runs[w]) for w in (True, False))
     ftp_all, listed_all = (statistics.median(r[1] for r in runs[w]) for w in (True, False))
+    same_run.figure("seen to all parameters, FTP", ftp, "s")
+    same_run.figure("seen to all parameters, list", listed, "s")
+    same_run.figure("FTP's speed-up over the list", listed / ftp, "x", "higher", 5)
     print(
         f"vehicle seen to all parameters: FTP {ftp:.3f} s, PARAM_VALUE list {listed:.3f} s (median of {args.runs}); "
         f"ratio {listed / ftp:.1f}x (target >= 5x: {'OK' if listed / ftp >= 5 else 'MISS'})"
@@ -97,4 +102,4 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    same_run.main(main)

@@ -1,6 +1,7 @@
 """Loop jitter on the wall clock while SITL flies the paper mission and GCS links flood the vehicle.
 
   python bench/bench_mission_load.py [--links 2] [--rt-priority N] [--uvloop] [--no-load] [--trace]
+      [--baseline REV]
 
 ``uuv-sitl --autopilot --wall-clock`` (SITL free-running at 1x, the autopilot on its own clock,
 as on the vehicle), the paper mission flown by the --auto runner, and each of ``--links`` extra
@@ -27,7 +28,9 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+import same_run  # noqa: E402
+
+CODE = same_run.use_code()  # the code under test (cwd of its -m children)
 os.environ.setdefault("MAVLINK20", "1")
 
 INSTANCE = 40
@@ -66,7 +69,7 @@ def wait_port(port: int, timeout_s: float = 60.0) -> None:
     raise SystemExit(f"no autopilot on tcp 127.0.0.1:{port}")
 
 
-def main() -> int:
+def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--links", type=int, default=2, help="flooding GCS links (default 2)")
     ap.add_argument("--uvloop", action="store_true", help="run the autopilot on uvloop")
@@ -93,7 +96,7 @@ def main() -> int:
     )
     ap.add_argument("--flood-child", type=int, metavar="PORT", help=argparse.SUPPRESS)
     ap.add_argument("--seconds", type=float, default=0.0, help=argparse.SUPPRESS)
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     if args.flood_child:
         flood(args.flood_child, args.seconds)
         return 0
@@ -133,7 +136,7 @@ def main() -> int:
             str(args.rt_priority),
             *extra,
         ],
-        cwd=ROOT,
+        cwd=CODE,
         env=env,
     )
     floods = []
@@ -169,6 +172,10 @@ def main() -> int:
         late.append(log["loop_late_ms"][armed])
         over = max(over, int(np.max(log["overruns"])))
     late = np.concatenate(late) if late else np.array([np.nan])
+    same_run.figure("tick lateness p50", np.percentile(late, 50), "ms")
+    same_run.figure("tick lateness p99", np.percentile(late, 99), "ms", target=1.0)
+    same_run.figure("tick lateness max", np.max(late), "ms")
+    same_run.figure("overruns", over, "")
     print(
         f"mission-load: paper mission in SITL at 1x, autopilot on the wall clock{' (uvloop)' if args.uvloop else ''}"
         f"{f' at SCHED_FIFO {args.rt_priority}' if args.rt_priority else ' on the default scheduler'}, "
@@ -196,4 +203,4 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    same_run.main(main)

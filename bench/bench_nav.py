@@ -1,6 +1,7 @@
 """Path following under real navigation: presets, the rate x latency x noise sweep, the Monte Carlo.
 
     python bench/bench_nav.py [--presets] [--sweep] [--monte-carlo N] [--jobs K] [--config FILE]
+        [--baseline REV]
 
 Every figure is uuv-sim's (sitl.sim.closed_loop) on paper-disturbance, and every cross-track figure
 comes with thruster health: hard reversals per minute (the worse thruster), share of steps at a
@@ -13,14 +14,13 @@ from __future__ import annotations
 import argparse
 import itertools
 import os
-import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
-from pathlib import Path
 
 import numpy as np
+import same_run  # noqa: E402
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+same_run.use_code()
 
 from autopilot.config import Params, load_yaml, params_from_mapping  # noqa: E402
 from sitl.plant.sensors import PRESETS, draw_conditions, nav_conditions  # noqa: E402
@@ -70,6 +70,8 @@ def presets(pool, config) -> bool:
             and a.xtrack_ss_m <= pid.xtrack_ss_m
         )
         ok &= hit
+        same_run.figure(f"{n}: DS-ADRC xtrack_ss", a.xtrack_ss_m, "m", target=PRESET_TARGET_SS[n])
+        same_run.figure(f"{n}: DS-ADRC reversals", a.reversals_per_min, "/min", target=3.0)
         print(
             f"  target {n}: DS-ADRC ss <= {PRESET_TARGET_SS[n]} m and <= PID's ({pid.xtrack_ss_m:.4f}), "
             f"<= 3 reversals/min per thruster, <= 2 % saturated: {'OK' if hit else 'MISS'}"
@@ -114,6 +116,8 @@ def sweep(pool, config) -> bool:
         )
     worst_ss = max(m.xtrack_ss_m for m in res)
     worst_rev = max(m.reversals_per_min for m in res)
+    same_run.figure("sweep: worst xtrack_ss", worst_ss, "m", target=0.05)
+    same_run.figure("sweep: worst reversals", worst_rev, "/min", target=6.0)
     print(
         f"  target: every cell completes, xtrack_ss <= 0.05 m (worst {worst_ss:.4f}), <= 6 reversals/min "
         f"(worst {worst_rev:.1f}): {'OK' if ok else 'MISS'}"
@@ -153,6 +157,9 @@ def monte_carlo(pool, n, seed, jobs, config) -> bool:
     sat = np.array([m.saturation_fraction for m in ms])
     done = np.mean([m.mission_complete for m in ms])
     sim_s = max(p[1] for p in parts)
+    same_run.figure("Monte Carlo: xtrack_ss p95", np.percentile(ss, 95), "m", target=0.05)
+    same_run.figure("Monte Carlo: reversals p95", np.percentile(rev, 95), "/min", target=6.0)
+    same_run.figure("Monte Carlo: vehicle-s/s", n * sim_s / wall, "vehicle-s/s", "higher")
     print(
         f"\nMonte Carlo: {n} vehicles, DS-ADRC, {SCENARIO}, current 0-0.5 m/s any direction, +/-30 % hull, "
         f"nav drawn between ideal and dvl, seed {seed} ({wall:.0f} s wall on {jobs} workers, "
@@ -168,7 +175,7 @@ def monte_carlo(pool, n, seed, jobs, config) -> bool:
     return ok
 
 
-def main() -> int:
+def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--presets", action="store_true")
     ap.add_argument("--sweep", action="store_true")
@@ -176,7 +183,7 @@ def main() -> int:
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--config", metavar="FILE", help="parameter file (e.g. config/params/paper-gains.yaml)")
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     everything = not (args.presets or args.sweep or args.monte_carlo)
     ok = True
     with ProcessPoolExecutor(args.jobs) as pool:
@@ -191,4 +198,4 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    same_run.main(main)

@@ -15,7 +15,7 @@ the answer QGC waits for (src/Vehicle/InitialConnectStateMachine.cc):
   8. rally: skipped, MISSION_RALLY is not claimed.
 Prints the time of each step and the total (the issue's bar: under 3 s, on MAVLink 2).
 
-    python bench/bench_qgc_connect.py            # starts its own vehicle (in-process, loopback UDP)
+    python bench/bench_qgc_connect.py [--baseline REV]   # starts its own vehicle (in-process, loopback UDP)
 """
 
 from __future__ import annotations
@@ -27,7 +27,9 @@ import time
 from pathlib import Path
 
 os.environ.setdefault("MAVLINK20", "1")
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+import same_run  # noqa: E402
+
+same_run.use_code()
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "runtime"))
 
 from pymavlink import mavutil  # noqa: E402
@@ -163,7 +165,7 @@ def connect_like_qgc(conn, timeout=10.0) -> dict:
     return got
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     from helpers import VehicleThread, free_port, gcs, hello
 
     port = free_port()
@@ -174,8 +176,9 @@ def main() -> None:
         conn.close()
     for step, value in got.items():
         print(f"{step:20s} {value}")
+    same_run.figure("QGC connect sequence", got["total_s"], "s", target=3.0)
     print(f"QGC connect sequence: {got['total_s']:.3f} s (bar: < 3 s)")
 
 
 if __name__ == "__main__":
-    main()
+    same_run.main(main)

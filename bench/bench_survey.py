@@ -1,7 +1,7 @@
 """An hour of lawnmower survey through the onboard estimator, with and without acoustic fixes:
 issue 27's survey targets, each figure printed beside its target.
 
-    python bench/bench_survey.py [--seeds 1 2]
+    python bench/bench_survey.py [--seeds 1 2] [--baseline REV]
 
 In process (sitl.sim.closed_loop with sitl.devices.estimated_nav): twelve 280 m lines 20 m apart (3.58 km,
 about an hour at 1 m/s), a 0.3 m/s current whose direction turns 90 deg over the hour and whose
@@ -24,8 +24,9 @@ from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
+import same_run  # noqa: E402
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+same_run.use_code()
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from bench_sensor_nav import A50, ok, steady  # noqa: E402
@@ -122,10 +123,10 @@ def fly(seed: int, acoustic: bool) -> dict:
     }
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, nargs="+", default=[1])
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     print(
         f"Lawnmower survey: {LINES} lines of {LINE_M:g} m, {SPACING_M:g} m apart; 0.3 m/s current turning 90 deg "
         "in the hour, 0.3 m/s per km faster eastward; DVL 5 Hz, AHRS 0.2 deg + 0.2 deg bias"
@@ -136,6 +137,13 @@ def main() -> None:
             name = "acoustic 1 Hz, 10 % out" if acoustic else "DVL + AHRS only"
             cn, ce = m["current"]
             tn, te = m["true_current"]
+            f = lambda what, *a, **k: same_run.figure(f"seed {seed} {name}: {what}", *a, **k)  # noqa: E731
+            f("position error p95", m["err_p95"], "m", target=1.5)
+            f("within 2 sigma", 100 * m["in_2sig"], "%", "higher", 95)
+            f("largest correction in a tick", m["fed_max"], "m", target=0.05)
+            f("steady cross-track RMS", m["ss"], "m", target=0.15)
+            f("hard reversals", m["rev"], "/min", target=3)
+            f("wall", m["wall_s"], "s")
             print(
                 f"  seed {seed} {name}: {m['dist_km']:.2f} km in {m['sim_s']:.0f} s"
                 f"{'' if m['complete'] else ' (NOT complete)'} ({m['wall_s']:.0f} s wall)"
@@ -161,4 +169,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    same_run.main(main)

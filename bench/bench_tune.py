@@ -4,6 +4,7 @@ flown on the true hull with the MkII's defaults, the tuned gains, and the gains 
 model, side by side.
 
   python bench/bench_tune.py [--vehicle survey-pod] [--runs 2000] [--workers 2] [--seed 1] [--from DIR]
+      [--baseline REV]
 
 The targets (the issue's): the tuned controller's steady cross-track within 20 % of the one tuned
 on the true model, <= 3 hard reversals per minute per thruster, clearly better than the defaults.
@@ -21,7 +22,9 @@ from pathlib import Path
 import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+import same_run  # noqa: E402
+
+CODE = same_run.use_code()  # the code under test (cwd of its -m children)
 
 from bench_sensor_nav import steady  # noqa: E402
 
@@ -56,7 +59,7 @@ def tune(vehicle: str, runs: int, workers: int, seed: int, out: Path) -> tuple[d
             str(out),
             "--quiet",
         ],
-        cwd=ROOT,
+        cwd=CODE,
     )
     wall = time.perf_counter() - t0
     if r.returncode not in (0, 1):
@@ -64,7 +67,7 @@ def tune(vehicle: str, runs: int, workers: int, seed: int, out: Path) -> tuple[d
     return yaml.safe_load(out.read_text()), wall, "" if r.returncode == 0 else " (no candidate met the thruster limits)"
 
 
-def main() -> int:
+def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--vehicle", default="survey-pod")
     ap.add_argument("--runs", type=int, default=2000)
@@ -77,7 +80,7 @@ def main() -> int:
         help="fly the files an earlier run left in DIR (identified.yaml, tuned.yaml, tuned-true.yaml) "
         "instead of identifying and tuning again",
     )
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     truth = load_vehicle(args.vehicle)
     if args.reuse:
         d = Path(args.reuse)
@@ -110,7 +113,8 @@ def identify_and_tune(args, d: Path, truth):
 
     # 2. tuned on the fit, and on the truth
     tuned, wall, note = tune(str(fitted), args.runs, args.workers, args.seed, d / "tuned.yaml")
-    print(f"3. uuv-tune on the fit: {args.runs} runs in {wall:.0f} s on {args.workers} workers (target 300 s){note}")
+    same_run.figure(f"uuv-tune, {args.runs} runs on {args.workers} workers", wall, "s", target=60)
+    print(f"3. uuv-tune on the fit: {args.runs} runs in {wall:.0f} s on {args.workers} workers (target 60 s){note}")
     ref, wall_ref, note_ref = tune(args.vehicle, args.runs, args.workers, args.seed, d / "tuned-true.yaml")
     print(f"   uuv-tune on the true model: {wall_ref:.0f} s{note_ref}")
     return fitted, tuned, ref
@@ -164,6 +168,10 @@ def fly_side_by_side(args, truth, fitted: Path, tuned: dict, ref: dict) -> None:
         a, r, base = (figures[(k, nav)] for k in ("tuned on the fit", "tuned on the true model", "MkII defaults"))
         within = a.xtrack_ss_m <= 1.2 * r.xtrack_ss_m
         healthy = max(a.reversals_per_min_port, a.reversals_per_min_stbd) <= 3.0
+        same_run.figure(f"{nav}: tuned on the fit's xtrack_ss", a.xtrack_ss_m, "m")
+        same_run.figure(f"{nav}: tuned-on-fit / tuned-on-truth", a.xtrack_ss_m / r.xtrack_ss_m, "x", target=1.2)
+        rev = max(a.reversals_per_min_port, a.reversals_per_min_stbd)
+        same_run.figure(f"{nav}: tuned on the fit's reversals", rev, "/min", target=3.0)
         print(
             f"   {nav}: tuned-on-fit / tuned-on-truth = {a.xtrack_ss_m / r.xtrack_ss_m:.2f} (target <= 1.2: "
             f"{'OK' if within else 'MISS'}); reversals <= 3/min: {'OK' if healthy else 'MISS'}; against the defaults "
@@ -172,4 +180,4 @@ def fly_side_by_side(args, truth, fitted: Path, tuned: dict, ref: dict) -> None:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    same_run.main(main)

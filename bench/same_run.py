@@ -72,14 +72,14 @@ def figure(name: str, value: float, unit: str, better: str = "lower", target: fl
 
 
 def use_code() -> Path:
-    """The code under test first on sys.path and on the child processes' PYTHONPATH: this tree, or
-    in a baseline's probe the baseline checkout (an editable install's finder of this tree removed,
-    else it would hand out this tree's modules). Returns its root."""
+    """The code under test first on sys.path: this tree, or in a baseline's probe the baseline
+    checkout, then also first on the child processes' PYTHONPATH, and an editable install's finder
+    of this tree removed (else it would hand out this tree's modules). Returns its root."""
     root = Path(os.environ.get(_CODE) or ROOT).resolve()
-    if root != ROOT:
-        sys.meta_path[:] = [f for f in sys.meta_path if "editable" not in type(f).__name__.lower()]
     sys.path.insert(0, str(root))
-    os.environ["PYTHONPATH"] = os.pathsep.join(p for p in (str(root), os.environ.get("PYTHONPATH")) if p)
+    if root != ROOT:  # (this tree's own run leaves the environment as it was)
+        sys.meta_path[:] = [f for f in sys.meta_path if "editable" not in type(f).__name__.lower()]
+        os.environ["PYTHONPATH"] = os.pathsep.join(p for p in (str(root), os.environ.get("PYTHONPATH")) if p)
     return root
 
 
@@ -166,7 +166,7 @@ def main(run: Callable[[list[str]], int | None], argv: list[str] | None = None) 
     ap.add_argument("--baseline")
     ap.add_argument("--baseline-rounds", type=int, default=1)
     opts, rest = ap.parse_known_args(sys.argv[1:] if argv is None else argv)
-    out = os.environ.get(_FIGURES)
+    out = os.environ.pop(_FIGURES, None)  # (a child process running this bench file again is no probe)
     if out or opts.baseline is None:
         rc = run(rest) or 0
         if out:

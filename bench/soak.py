@@ -1,6 +1,6 @@
 """Soak: SITL missions back to back for a given time, with random currents and faults.
 
-  python bench/soak.py [--minutes 10] [--speedup 20] [--seed 1]
+  python bench/soak.py [--minutes 10] [--speedup 20] [--seed 1] [--baseline REV]
 
 One long-lived uuv-sitl --autopilot (so memory growth is the autopilot's over the whole soak),
 a current that steps to a random speed (0-0.5 m/s) and direction every ~200 s of sim time, and
@@ -28,7 +28,9 @@ import numpy as np
 import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+import same_run  # noqa: E402
+
+same_run.use_code()
 os.environ.setdefault("MAVLINK20", "1")
 
 from pymavlink import mavutil  # noqa: E402
@@ -108,13 +110,13 @@ def wait_for_autopilot(sitl: subprocess.Popen, port: int, timeout_s: float = 60.
     raise SystemExit(f"soak: no autopilot on tcp 127.0.0.1:{port} after {timeout_s:g} s")
 
 
-def main() -> int:
+def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--minutes", type=float, default=10.0)
     ap.add_argument("--speedup", type=float, default=20.0)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--instance", type=int, default=30)
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     rng = random.Random(args.seed)
     sim_total = args.minutes * 60 * args.speedup
     tmp = Path(tempfile.mkdtemp(prefix="soak-"))
@@ -190,6 +192,12 @@ def main() -> int:
         late.append(log["loop_late_ms"][np.isfinite(log["loop_late_ms"])])
     held_share = float(np.mean(np.concatenate(held))) if held else float("nan")
     late = np.concatenate(late) if late else np.array([np.nan])
+    same_run.figure("missions completed", completed, "", "higher")
+    same_run.figure("failsafes survived", failsafes, "", "higher")
+    same_run.figure("ticks 20 ms of sim time apart", 100 * held_share, "%", "higher")
+    same_run.figure("ticks started late", int(np.sum(late > 1e-3)), "")
+    if rss:
+        same_run.figure("autopilot RSS, second-half growth", (rss[-1] - rss[len(rss) // 2]) / 1024, "MiB")
     print(f"soak: {args.minutes:g} min wall at {args.speedup:g}x ({sim_total:.0f} s sim planned), seed {args.seed}")
     print(
         f"missions completed: {completed}; failsafes survived (mission restarted after): {failsafes} "
@@ -211,4 +219,4 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    same_run.main(main)
