@@ -1,7 +1,7 @@
 """Position that stays true: the autopilot's onboard estimator through its real drivers in SITL,
 with and without acoustic positioning, bottom lock lost for 60 s across a turn.
 
-  python bench/bench_acoustic.py [--speedup 10] [--seeds 1 2 3] [--bias-deg 1.0] [--laps 2]
+  python bench/bench_acoustic.py [--speedup 10] [--seeds 1 2 3] [--bias-deg 1.0] [--laps 2] [--baseline REV]
 
 Each case runs ``uuv-sitl --autopilot --auto --sensors --scenario paper-current --nav dvl
 --nav-set bottom_lock_lost=[[100, 60]]`` on the paper mission's waypoints (``--laps 2``: out
@@ -29,8 +29,10 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+import same_run
 
 ROOT = Path(__file__).resolve().parents[1]
+CODE = same_run.use_code()  # the code under test (cwd of the uuv-sitl child)
 LOSS = (100.0, 60.0)
 ACOUSTIC = ["acoustic_rate_hz=1", "acoustic_latency_s=1.5", "acoustic_sigma_m=1", "acoustic_outlier_rate=0.1"]
 
@@ -88,7 +90,7 @@ def fly(tmp: Path, speedup: float, acoustic: bool, seed: int, instance: int, bia
     ]
     for item in ACOUSTIC if acoustic else []:
         cmd += ["--nav-set", item]
-    subprocess.run(cmd, cwd=ROOT, timeout=3600, check=False)
+    subprocess.run(cmd, cwd=CODE, timeout=3600, check=False)
     return measure(logs, truth, json.loads(summary.read_text()), bias_deg)
 
 
@@ -173,13 +175,13 @@ def measure(logs: Path, truth_csv: Path, summary: dict, bias_deg: float = 0.0) -
     }
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--speedup", type=float, default=10.0)
     ap.add_argument("--seeds", type=int, nargs="+", default=[1])
     ap.add_argument("--bias-deg", type=float, default=1.0, help="the AHRS's heading bias (deg)")
     ap.add_argument("--laps", type=int, default=1, help="the paper mission's waypoints out and back this often")
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     os.environ.setdefault("MAVLINK20", "1")
     print(
         f"{'case':<24}{'seed':>5}{'err@end':>9}{'max':>7}{'fixes':>7}{'refused':>8}"
@@ -191,6 +193,13 @@ def main() -> None:
             with tempfile.TemporaryDirectory() as tmp:
                 m = fly(Path(tmp), args.speedup, acoustic, seed, 40 + seed % 20, args.bias_deg, args.laps)
             name = "acoustic 1 Hz, 10 % out" if acoustic else "DVL + AHRS only"
+            f = lambda what, *a, **k: same_run.figure(f"seed {seed} {name}: {what}", *a, **k)  # noqa: E731
+            f("position error p95", m["err_p95_m"], "m")
+            f("position error max", m["err_max_m"], "m")
+            f("within 2 sigma", 100 * m["within_2_sigma"], "%", "higher", 95)
+            f("largest step", m["max_step_m"], "m")
+            f("hard reversals", m["rev_min"] or float("nan"), "/min", target=3)
+            f("saturated", 100 * (m["sat"] or 0.0), "%")
             by_phase = "  ".join(
                 f"{k} {100 * p['within_2_sigma']:.0f}%/{p['rms_m']:.2f}/{p['max_m']:.2f}"
                 for k, p in m["phases"].items()
@@ -206,4 +215,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    same_run.main(main)

@@ -2,7 +2,7 @@
 filter told the simulated errors exactly, so a slow bias is put down to the filter or to the
 information in the fixes.
 
-  python bench/bench_heading_bias.py [--seeds 1 2 3] [--laps 2]
+  python bench/bench_heading_bias.py [--seeds 1 2 3] [--laps 2] [--baseline REV]
 
 In process (sitl.sim.closed_loop with sitl.devices.estimated_nav), bench/bench_acoustic.py's
 conditions: the paper mission's waypoints ``--laps`` times out and back in paper-current, the
@@ -31,8 +31,9 @@ from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
+import same_run  # noqa: E402
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+same_run.use_code()
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from bench_acoustic import laps_of  # noqa: E402
@@ -108,11 +109,11 @@ def fly(seed: int, laps: int, **nav_kw) -> dict:
     }
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3])
     ap.add_argument("--laps", type=int, default=2)
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     print(
         f"{'case':<36}{'seed':>5}{'bias err 5 min':>18}{'10 min':>16}{'2-D cov':>9}{'RMS':>7}{'true ss':>9}"
         f"{'rev/min':>8}{'sat':>7}"
@@ -121,6 +122,13 @@ def main() -> None:
         for seed in args.seeds:
             m = fly(seed, args.laps, **kw)
             after = [("-" if a is None else f"{a[0]:+.3f} +-{a[1]:.3f}") for a in m["after"].values()]
+            f = lambda what, *a, **k: same_run.figure(f"{name} seed {seed}: {what}", *a, **k)  # noqa: E731
+            if m["after"][10] is not None:
+                f("|bias error| 10 min after the first fix", abs(m["after"][10][0]), "deg", target=0.1)
+            f("2-D coverage", 100 * m["coverage"], "%", "higher", 95)
+            f("position RMS", m["rms"], "m")
+            f("true steady cross-track", m["ss"], "m")
+            f("hard reversals", m["rev"], "/min", target=3)
             print(
                 f"{name:<36}{seed:>5}{after[0]:>18}{after[1]:>16}{100 * m['coverage']:>8.0f}%{m['rms']:>7.2f}"
                 f"{m['ss']:>9.3f}{m['rev']:>8.1f}{100 * m['sat']:>6.1f}%"
@@ -130,4 +138,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    same_run.main(main)

@@ -19,12 +19,11 @@ from __future__ import annotations
 
 import argparse
 import math
-import sys
-from pathlib import Path
 
 import numpy as np
+import same_run  # noqa: E402
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+same_run.use_code()
 
 from autopilot.config import Params  # noqa: E402
 from autopilot.core.pilot import CONTROL_STEP_S, Pilot  # noqa: E402
@@ -80,7 +79,7 @@ def run(current_ms: float, direction_deg: float, minutes: float, nav: str, distu
     }
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--current", type=float, default=0.5, help="current speed (m/s)")
     ap.add_argument("--directions", type=int, default=8, help="current directions, evenly spread")
@@ -88,7 +87,7 @@ def main() -> None:
     ap.add_argument("--nav", default="ideal", help="ideal, or a nav preset (ins, dvl)")
     ap.add_argument("--disturbance", action="store_true", help="add the paper's yaw disturbance")
     ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="a parameter (repeatable)")
-    a = ap.parse_args()
+    a = ap.parse_args(argv)
     params = Params().replace(**{k: float(v) for k, v in (x.split("=", 1) for x in a.set)})
     print(
         f"LOITER, current {a.current:g} m/s, nav {a.nav}, {a.minutes:g} min, LOIT_RADIUS {params['LOIT_RADIUS']:g} m"
@@ -103,6 +102,10 @@ def main() -> None:
             f"{r['dir']:8.0f} {r['rms']:7.2f} {r['max']:7.2f} {r['rev']:8.2f} {100 * r['sat']:8.2f} "
             f"{100 * r['cut']:6.1f}"
         )
+    same_run.figure("worst RMS from the point", max(r["rms"] for r in rows), "m", target=3)
+    same_run.figure("worst max from the point", max(r["max"] for r in rows), "m")
+    same_run.figure("worst hard reversals", max(r["rev"] for r in rows), "/min", target=3)
+    same_run.figure("worst at a limit", 100 * max(r["sat"] for r in rows), "%")
     print(
         f"{'worst':>8} {max(r['rms'] for r in rows):7.2f} {max(r['max'] for r in rows):7.2f} "
         f"{max(r['rev'] for r in rows):8.2f} {100 * max(r['sat'] for r in rows):8.2f} "
@@ -112,4 +115,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    same_run.main(main)

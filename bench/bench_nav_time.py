@@ -1,6 +1,6 @@
 """The vehicle's clock and slow heading: what the thrusters feel when samples are dated as on a vehicle.
 
-    python bench/bench_nav_time.py [--no-wall-clock] [--instance N]
+    python bench/bench_nav_time.py [--no-wall-clock] [--instance N] [--baseline REV]
 
 (a) uuv-sitl with the autopilot, paper mission, paper-disturbance, through two nav paths: the
     emulated sensors (a DVL A50 at 5 Hz reporting 0.19 s after its ping, the AHRS at 50 Hz) and
@@ -27,7 +27,9 @@ import sys
 import tempfile
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+import same_run  # noqa: E402
+
+CODE = same_run.use_code()  # the code under test (cwd of the uuv-sitl children)
 
 from sitl.plant.sensors import nav_conditions  # noqa: E402
 from sitl.scenarios.scenario import load_scenario  # noqa: E402
@@ -67,7 +69,7 @@ def _sitl(tmp: Path, name: str, instance: int, wall: bool, extra: list[str]) -> 
             str(d / "logs"),
             *extra,
         ],
-        cwd=ROOT,
+        cwd=CODE,
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
     )
@@ -105,6 +107,10 @@ def sitl_table(instance: int, wall_clock: bool) -> bool:
                 continue
             th = s["thrusters"]
             true_ss = s.get("true_xtrack_ss_m")
+            clock = "wall clock" if wall else "SITL's clock"
+            same_run.figure(f"{name}, {clock}: xtrack_ss", s["xtrack_ss_m"], "m")
+            rev = max(th["reversals_per_min_port"], th["reversals_per_min_stbd"])
+            same_run.figure(f"{name}, {clock}: hard reversals", rev, "/min", target=3)
             print(
                 f"{name:22s} {'wall' if wall else 'sim':6s} {'yes' if s['mission_complete'] else 'NO':>4s} "
                 f"{s['xtrack_ss_m']:7.4f} {true_ss if true_ss is not None else float('nan'):7.4f} "
@@ -149,6 +155,9 @@ def slow_table() -> bool:
             and m.xtrack_ss_m <= 0.05
         )
         ok &= good
+        same_run.figure(f"5 Hz, {lat * 1e3:.0f} ms: xtrack_ss", m.xtrack_ss_m, "m", target=0.05)
+        rev = max(m.reversals_per_min_port, m.reversals_per_min_stbd)
+        same_run.figure(f"5 Hz, {lat * 1e3:.0f} ms: hard reversals", rev, "/min", target=6)
         print(
             f"{lat * 1e3:6.0f}ms {'yes' if m.mission_complete else 'NO':>4s} {m.xtrack_ss_m:7.4f} "
             f"{m.reversals_per_min_port:5.1f} /{m.reversals_per_min_stbd:5.1f} {m.saturation_fraction:6.3f} "
@@ -158,15 +167,15 @@ def slow_table() -> bool:
     return ok
 
 
-def main() -> int:
+def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--no-wall-clock", action="store_true", help="SITL's clock only (seconds instead of 5 minutes)")
     ap.add_argument("--instance", type=int, default=40, help="first SITL instance (2 are used)")
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     ok = sitl_table(args.instance, not args.no_wall_clock)
     ok &= slow_table()
     return 0 if ok else 1
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    same_run.main(main)

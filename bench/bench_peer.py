@@ -1,7 +1,7 @@
 """One vehicle's closed loop against a peer's, side by side in one process: the project's paper
 mission (uuv-sim's, DS-ADRC, the MkII model, 50 Hz) against PythonVehicleSimulator's Otter loop.
 
-  python bench/bench_peer.py [--peer PATH] [--against CHECKOUT ...] [--rounds 5]
+  python bench/bench_peer.py [--peer PATH] [--rounds 5] [--baseline REV]
 
 PATH: a checkout of https://github.com/cybergalactic/PythonVehicleSimulator (not on the package
 index; the directory holding ``src/python_vehicle_simulator`` or that package itself). The peer's
@@ -16,9 +16,9 @@ it holds on a slower or busier day when the absolute times do not.
 Printed: the cost of one step of each loop (us), their ratio (target >= 4x the peer), the
 project's real-time factor on the paper mission (target >= 1000x), and the cost of the control
 step alone (Pilot.step, bench/bench_core.py's (a)). Without PATH: "peer not given", and our
-figures alone. ``--against CHECKOUT``: the same closed loop from another checkout of this
-project (``git worktree add /tmp/old COMMIT``), in a subprocess each round, and its ratio to
-this one: a regression is measured side by side, not against a figure from another day.
+figures alone. ``--baseline REV`` (bench/same_run.py): every figure beside another revision's
+measured in the same run, the peer's too: a regression is measured side by side, not against a
+figure from another day.
 """
 
 from __future__ import annotations
@@ -27,13 +27,13 @@ import argparse
 import importlib
 import math
 import os
-import subprocess
 import sys
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+import same_run
+
+same_run.use_code()
 
 from bench_core import step_cost_us  # noqa: E402
 
@@ -77,33 +77,6 @@ def peer_step_us(otter, attitude_euler, steps: int, h: float) -> float:
     return wall / steps * 1e6
 
 
-# the closed loop of another checkout, its own modules first (an editable install's finder would
-# hand out this checkout's); its layout may be older (sitl.closed_loop before sitl.sim)
-_AGAINST = """
-import sys
-sys.path.insert(0, sys.argv[1])
-sys.meta_path[:] = [f for f in sys.meta_path if "editable" not in type(f).__name__.lower()]
-try:
-    from sitl.scenarios.scenario import load_scenario
-    from sitl.sim.closed_loop import simulate
-except ImportError:
-    from sitl.scenario import load_scenario
-    from sitl.closed_loop import simulate
-sc = load_scenario("paper-disturbance")
-simulate(sc, "ds-adrc", record=False)
-r = simulate(sc, "ds-adrc", record=False)
-print(r.wall_s / round(r.metrics.duration_s / 0.02) * 1e6)
-"""
-
-
-def against_step_us(checkout: Path) -> float:
-    """us a step of the paper mission's closed loop as ``checkout``'s code flies it (a subprocess)."""
-    r = subprocess.run([sys.executable, "-c", _AGAINST, str(checkout)], capture_output=True, text=True)
-    if r.returncode != 0:
-        raise SystemExit(f"--against {checkout}: {r.stderr.strip().splitlines()[-1] if r.stderr else 'failed'}")
-    return float(r.stdout.split()[-1])
-
-
 def ours() -> tuple[float, float, int]:
     """(us a step, real-time factor, steps) of one vehicle on the paper mission, closed loop."""
     r = simulate(load_scenario("paper-disturbance"), "ds-adrc", record=False)
@@ -111,39 +84,36 @@ def ours() -> tuple[float, float, int]:
     return r.wall_s / steps * 1e6, r.metrics.duration_s / r.wall_s, steps
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--peer", type=Path, help="a checkout of cybergalactic/PythonVehicleSimulator")
-    ap.add_argument("--against", type=Path, action="append", default=[], help="another checkout of this project")
     ap.add_argument("--rounds", type=int, default=5)
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     peer = load_peer(args.peer) if args.peer else None
     ours()  # the compiled plant loaded (or compiled) first
     best_us, best_rate, steps = math.inf, 0.0, 0
     best_peer = math.inf
-    best_against = {c: math.inf for c in args.against}
     for _ in range(args.rounds):
         us, rate, steps = ours()
         best_us, best_rate = min(best_us, us), max(best_rate, rate)
         if peer is not None:
             best_peer = min(best_peer, peer_step_us(*peer, steps, CONTROL_STEP_S))
-        for c in args.against:
-            best_against[c] = min(best_against[c], against_step_us(c))
-    control = min(step_cost_us() for _ in range(3))
+    control = same_run.figure("the control step alone", min(step_cost_us() for _ in range(3)), "us")
+    same_run.figure("one vehicle, paper mission, a step", best_us, "us")
+    same_run.figure("one vehicle, paper mission, real time", best_rate, "x", "higher", REAL_TIME_TARGET)
     ok = lambda good: "OK" if good else "MISS"  # noqa: E731
     print(f"one vehicle, paper mission ({steps} steps of {CONTROL_STEP_S * 1e3:.0f} ms), best of {args.rounds} rounds:")
     print(f"  ours: {best_us:.1f} us a step (control step alone {control:.1f} us)")
     print(f"  real time: {best_rate:.0f}x  (target >= {REAL_TIME_TARGET:.0f}x: {ok(best_rate >= REAL_TIME_TARGET)})")
-    for c, us in best_against.items():
-        print(f"  {c}: {us:.1f} us a step, {us / best_us:.2f}x ours")
     if peer is None:
         print("  peer: peer not given (--peer PATH to a PythonVehicleSimulator checkout)")
         return
-    ratio = best_peer / best_us
+    same_run.figure("the peer's Otter loop (its code, the same on both sides)", best_peer, "us a step")
+    ratio = same_run.figure("ours against the peer", best_peer / best_us, "x its speed", "higher", PEER_RATIO_TARGET)
     print(f"  peer, PythonVehicleSimulator's Otter loop: {best_peer:.1f} us a step")
     verdict = ok(ratio >= PEER_RATIO_TARGET)
     print(f"  ratio: ours is {ratio:.2f}x the peer's speed  (target >= {PEER_RATIO_TARGET:.0f}x: {verdict})")
 
 
 if __name__ == "__main__":
-    main()
+    same_run.main(main)

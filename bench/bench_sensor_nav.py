@@ -1,7 +1,7 @@
 """Navigation through the onboard estimator: the paper mission on emulated DVL + AHRS, dead-reckoning
 drift, a surface GPS fix, 60 s of bottom-lock loss. Prints each figure beside its target.
 
-    python bench/bench_sensor_nav.py
+    python bench/bench_sensor_nav.py [--baseline REV]
 
 In process (sitl.sim.closed_loop with sitl.devices.estimated_nav: NavSensor's samples into
 autopilot.core.navigation.estimator, then the Pilot): the DVL A50 at 5 Hz, velocity sigma 0.02 m/s, 60 ms
@@ -13,14 +13,14 @@ SITL through the real drivers and sockets: tests/e2e/test_sitl_sensors.py.
 
 from __future__ import annotations
 
+import argparse
 import math
-import sys
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
+import same_run  # noqa: E402
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+same_run.use_code()
 
 from sitl.devices.estimated_nav import EstimatedNav  # noqa: E402
 from sitl.plant.sensors import PRESETS  # noqa: E402
@@ -79,6 +79,8 @@ def mission_through_sensors(seeds: int = 6) -> None:
             )
         a = np.array(rows, float)
         rev = a[:, 3:5].max()
+        same_run.figure(f"{name}: true xtrack_ss, worst seed", a[:, 2].max(), "m", target=0.05)
+        same_run.figure(f"{name}: hard reversals, worst", rev, "/min", target=3)
         print(
             f"   {name:18s} complete {int(a[:, 0].sum())}/{seeds}  xtrack steady: pilot {a[:, 1].mean():.3f} / "
             f"{a[:, 1].max():.3f} m, truth {a[:, 2].mean():.3f} / {a[:, 2].max():.3f} m (target <= 0.05: "
@@ -96,6 +98,7 @@ def drift_and_fix() -> None:
     log = r.log
     dist = float(np.sum(np.hypot(np.diff(log["x"]), np.diff(log["y"]))))
     err = en.error_m(log["x"][-1], log["y"][-1])
+    same_run.figure("drift, share of distance", 100 * err / dist, "%", target=1)
     print(
         f"   travelled {dist:.0f} m, estimate off by {err:.2f} m = {100 * err / dist:.2f} % of distance "
         f"(target <= 1 %: {ok(err / dist <= 0.01)}); reported sigma {math.sqrt(en.est.variance()):.2f} m"
@@ -106,6 +109,7 @@ def drift_and_fix() -> None:
     r, en = fly(sc, cond)
     err2 = en.error_m(r.log["x"][-1], r.log["y"][-1])
     sigma = math.sqrt(en.est.variance())
+    same_run.figure("surfaced: off by", err2, "m", target=3.0)
     print(
         f"   surfaced for the last 20 s ({en.delivered['fixes']} fixes, 1.5 m each): off by {err2:.2f} m, "
         f"reported sigma {sigma:.2f} m (target: within 2 sigma of the fix: {ok(err2 <= 2 * 1.5)})"
@@ -133,6 +137,8 @@ def lock_loss() -> None:
         out = np.nonzero(np.abs(log["xtrack"][back]) > 0.05)[0]
         settle = float(t[back][out[-1]] - 160.0) if out.size else 0.0
         pilot_after = np.abs(log["xtrack"][after]).max()
+        same_run.figure(f"lock lost, {action}: truth max during", np.abs(xt[during]).max(), "m", target=1)
+        same_run.figure(f"lock lost, {action}: settled after", settle, "s", target=30)
         print(
             f"   {action:11s} during the loss: truth max {np.abs(xt[during]).max():.2f} m (target <= 1: "
             f"{ok(np.abs(xt[during]).max() <= 1.0)}), pilot max {np.abs(log['xtrack'][during]).max():.3f} m; "
@@ -143,7 +149,12 @@ def lock_loss() -> None:
         )
 
 
-if __name__ == "__main__":
+def main(argv: list[str]) -> None:
+    argparse.ArgumentParser(description=__doc__.splitlines()[0]).parse_args(argv)
     mission_through_sensors()
     drift_and_fix()
     lock_loss()
+
+
+if __name__ == "__main__":
+    same_run.main(main)

@@ -1,6 +1,6 @@
 """The paper mission end to end in SITL (real processes) against uuv-sim, and the speedup limit.
 
-  python bench/bench_sitl.py [--speedups 20 40 80 120] [--scenario paper-current]
+  python bench/bench_sitl.py [--speedups 20 40 80 120] [--scenario paper-current] [--baseline REV]
 
 For each speedup: uuv-sitl --autopilot --auto on config/missions/paper.plan, its summary
 (mission complete, xtrack RMS / max from GLOBAL_POSITION_INT, sim and wall time), and from the
@@ -23,7 +23,9 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+import same_run  # noqa: E402
+
+same_run.use_code()
 
 from dataclasses import replace  # noqa: E402
 
@@ -31,11 +33,11 @@ from sitl.scenarios.scenario import load_scenario  # noqa: E402
 from sitl.sim.closed_loop import simulate  # noqa: E402
 
 
-def main() -> int:
+def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--speedups", type=float, nargs="+", default=[20, 40, 80, 120])
     ap.add_argument("--scenario", default="paper-current")
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     # the autopilot in SITL flies its own parameters (corner arcs): uuv-sim without the scenario's
     # parameter overrides (the paper's scenarios keep the paper's legs) flies the same
     ref = simulate(replace(load_scenario(args.scenario), params={}), "ds-adrc", record=False).metrics
@@ -87,6 +89,9 @@ def main() -> int:
         rms = r.get("xtrack_rms_m") or float("nan")
         wall = r.get("wall_s") or float("nan")
         sim = r.get("duration_sim_s") or float("nan")
+        same_run.figure(f"{s:g}x: xtrack RMS over uuv-sim's", rms - ref.xtrack_rms_m, "m")
+        same_run.figure(f"{s:g}x: real time reached", sim / wall, "x", "higher", s)
+        same_run.figure(f"{s:g}x: ticks 20 ms apart", 100 * held, "%", "higher")
         print(
             f"{s:7g} {str(r.get('mission_complete')):>8s} {rms:8.3f} {rms - ref.xtrack_rms_m:+8.3f} "
             f"{(r.get('xtrack_max_m') or float('nan')):8.3f} {sim:6.0f} {wall:6.1f} {sim / wall:6.1f} {held:10.1%}"
@@ -95,4 +100,4 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    same_run.main(main)

@@ -1,7 +1,7 @@
 """The paper mission (case 2) on thrusters like real ones, against the autopilot's mixer that
 assumes the MkII's symmetric k n|n| unless told THR_ASTERN: each departure alone, then all three.
 
-    python bench/bench_thrusters.py [--nav ideal|ins|dvl|FILE]
+    python bench/bench_thrusters.py [--nav ideal|ins|dvl|FILE] [--baseline REV]
 
 In process (sitl.sim.closed_loop, ideal navigation unless --nav): the scenario's ``thrusters:`` section
 (sitl.plant.thrusters) with 70 % thrust astern, a 150 rpm dead band, a spin-down three times slower
@@ -14,11 +14,11 @@ the share of steps at a limit, per controller.
 from __future__ import annotations
 
 import argparse
-import sys
 from dataclasses import replace
-from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+import same_run  # noqa: E402
+
+same_run.use_code()
 
 from sitl.plant.sensors import load_nav  # noqa: E402
 from sitl.plant.thrusters import ThrusterSpec  # noqa: E402
@@ -42,10 +42,10 @@ CASES = [
 ]
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--nav", default="ideal", help="navigation preset or file (default ideal)")
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     base = replace(load_scenario("paper-disturbance"), nav=load_nav(args.nav))
     print(f"nav {args.nav}")
     print(f"{'thrusters':<32}" + "".join(f"{c + ': ss m / rev/min / sat':>32}" for c in ("ds-adrc", "dsc", "pid")))
@@ -55,6 +55,8 @@ def main() -> None:
         for controller in ("ds-adrc", "dsc", "pid"):
             m = simulate(sc, controller, params=sc.params_for(controller).replace(**told), record=False).metrics
             rev = max(m.reversals_per_min_port, m.reversals_per_min_stbd)
+            same_run.figure(f"{name}, {controller}: xtrack_ss", m.xtrack_ss_m, "m")
+            same_run.figure(f"{name}, {controller}: hard reversals", rev, "/min")
             cells.append(
                 f"{m.xtrack_ss_m:.4f} / {rev:4.1f} / {100 * m.saturation_fraction:4.1f} %"
                 + ("" if m.mission_complete else " (incomplete)")
@@ -63,4 +65,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    same_run.main(main)

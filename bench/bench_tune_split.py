@@ -2,7 +2,7 @@
 cost, gathering, and how they add up to the campaign's wall time, beside the layout it replaced.
 
   python bench/bench_tune_split.py [--vehicle survey-pod] [--scenario S] [--nav N] [--runs 2000] [--workers 2]
-                                   [--rounds 1] [--full]
+                                   [--rounds 1] [--full] [--baseline REV]
 
 Measured here, one piece at a time, on the campaign uuv-tune builds (sitl.bringup.tune's
 tune_campaign: the candidates' runs as lanes of one chunk a worker, each lane its candidate's
@@ -37,9 +37,9 @@ from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
+import same_run
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+CODE = same_run.use_code()  # the code under test (cwd of the interpreters started here)
 
 from sitl.bringup.tune import tune_campaign  # noqa: E402
 from sitl.cli.uuv_tune import build_parser  # noqa: E402
@@ -63,7 +63,7 @@ def startup_s() -> float:
     """A fresh interpreter's imports (s), best of three."""
     best = math.inf
     for _ in range(3):
-        r = subprocess.run([sys.executable, "-c", _STARTUP], capture_output=True, text=True, cwd=ROOT, check=True)
+        r = subprocess.run([sys.executable, "-c", _STARTUP], capture_output=True, text=True, cwd=CODE, check=True)
         best = min(best, float(r.stdout.split()[-1]))
     return best
 
@@ -78,7 +78,7 @@ camp, chunk = pickle.loads({__import__("pickle").dumps((camp, chunk))!r})
 t0 = time.perf_counter(); run_chunk(camp, chunk); t1 = time.perf_counter(); run_chunk(camp, chunk)
 print((t1 - t0) - (time.perf_counter() - t1))
 """
-    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, check=True)
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=CODE, check=True)
     return max(0.0, float(r.stdout.split()[-1]))
 
 
@@ -108,7 +108,7 @@ def _batch_s(camp, ch, rounds: int) -> tuple[float, float, float]:
     return best
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     tune_defaults = build_parser().parse_args(["survey-pod"])  # uuv-tune's own defaults
     ap.add_argument("--vehicle", default=tune_defaults.vehicle)
@@ -118,7 +118,7 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=tune_defaults.workers)
     ap.add_argument("--rounds", type=int, default=1, help="each batch timed this many times, the best kept")
     ap.add_argument("--full", action="store_true", help="also time the real uuv-tune (about a minute)")
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     w = max(1, args.workers)
     vehicle, nav = load_vehicle(args.vehicle), load_nav(args.nav)
     camp = tune_campaign(args.vehicle, vehicle, args.scenario, nav, args.runs, 1, None, w)
@@ -146,6 +146,14 @@ def main() -> None:
     per_worker = math.ceil(len(todo) / w)
     total = t_start + t_compile + per_worker * (t_setup + lanes_s) + t_gather
     total_before = t_start + t_compile + math.ceil(n_points / w) * (t_setup + old_s) + t_gather
+    same_run.figure("start-up a worker", t_start, "s")
+    same_run.figure("compilation a worker", t_compile, "s")
+    same_run.figure("set-up a chunk", t_setup, "s")
+    same_run.figure("per-step fixed cost", fixed / steps * 1e6, "us")
+    same_run.figure("lanes", lane_part / (steps * lanes) * 1e6, "us/vehicle-step")
+    same_run.figure("gathering", t_gather, "s")
+    same_run.figure(f"sum on {w} workers", total, "s", target=TARGET_S)
+    same_run.figure("against the layout before", total_before / total, "x", "higher")
     print(
         f"uuv-tune {args.vehicle}: {n_points} candidates x {camp.n} runs = {n_points * camp.n} lanes in "
         f"{len(todo)} chunks of {lanes}, {w} workers"
@@ -174,11 +182,12 @@ def main() -> None:
             subprocess.run(
                 [sys.executable, "-m", "sitl.cli.uuv_tune", args.vehicle, "--runs", str(args.runs),
                  "--workers", str(w), "--quiet", "--campaign-dir", tmp],
-                cwd=ROOT,
+                cwd=CODE,
                 check=True,
             )  # fmt: skip
-            print(f"  uuv-tune itself (its depth tuning beside the campaign): {time.perf_counter() - t0:.0f} s")
+            wall = same_run.figure("uuv-tune itself", time.perf_counter() - t0, "s", target=TARGET_S)
+            print(f"  uuv-tune itself (its depth tuning beside the campaign): {wall:.0f} s")
 
 
 if __name__ == "__main__":
-    main()
+    same_run.main(main)

@@ -6,21 +6,30 @@ on the straights, RMS on the arcs (against the planned corner path), RMS against
 duration; then the targets (<= 3 reversals/min per thruster, <= 2 % saturated, steady <= 0.05 m,
 turn RMS <= 0.15 m) as OK/MISS; then the paper's mission on arcs beside its legs, in its current.
 
-    python bench/bench_turns.py
+    python bench/bench_turns.py [--baseline REV]
 """
 
 from __future__ import annotations
 
+import argparse
 import math
 from dataclasses import replace
 
-from autopilot.config import Params
-from sitl.scenarios.scenario import load_scenario
-from sitl.scenarios.turns import cases, scenario
-from sitl.sim.closed_loop import simulate
+import same_run
+
+same_run.use_code()
+
+from autopilot.config import Params  # noqa: E402
+from sitl.scenarios.scenario import load_scenario  # noqa: E402
+from sitl.scenarios.turns import cases, scenario  # noqa: E402
+from sitl.sim.closed_loop import simulate  # noqa: E402
 
 
 def row(name, m):
+    same_run.figure(f"{name}: hard reversals", max(m.reversals_per_min_port, m.reversals_per_min_stbd), "/min")
+    same_run.figure(f"{name}: xtrack_ss", m.xtrack_ss_m, "m")
+    if math.isfinite(m.xtrack_turn_rms_m):
+        same_run.figure(f"{name}: turn RMS", m.xtrack_turn_rms_m, "m")
     f = lambda v, d=3: "-" if not math.isfinite(v) else f"{v:.{d}f}"  # noqa: E731
     print(
         f"{name:24s} {m.reversals_per_min_port:5.1f} / {m.reversals_per_min_stbd:<5.1f} "
@@ -30,7 +39,8 @@ def row(name, m):
     )
 
 
-def main() -> None:
+def main(argv: list[str]) -> None:
+    argparse.ArgumentParser(description=__doc__.splitlines()[0]).parse_args(argv)
     head = f"{'':24s} {'rev/min p/s':13s} {'sat %':>6s} {'ss (m)':>8s} {'turn':>7s} {'vs poly':>7s} {'t (s)':>7s}"
     misses = []
     for fillet in (0, 1):
@@ -38,7 +48,7 @@ def main() -> None:
         p = Params().replace(WP_FILLET=fillet)
         for name, path in cases().items():
             m = simulate(scenario(path), "ds-adrc", params=p, record=False).metrics
-            row(name, m)
+            row(f"{name}, WP_FILLET {fillet}", m)
             if fillet:
                 ok = (
                     max(m.reversals_per_min_port, m.reversals_per_min_stbd) <= 3.0
@@ -63,4 +73,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    same_run.main(main)

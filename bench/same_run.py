@@ -67,15 +67,18 @@ def figure(name: str, value: float, unit: str, better: str = "lower", target: fl
     """Record one figure this bench reports (``better``: "lower" or "higher"); returns ``value``."""
     if better not in ("lower", "higher"):
         raise ValueError(f"figure {name!r}: better must be 'lower' or 'higher', not {better!r}")
+    if any(f.name == name for f in _recorded):  # (the baseline's figure is found by its name)
+        raise ValueError(f"figure {name!r} recorded twice")
     _recorded.append(Figure(name, float(value), unit, better, target))
     return value
 
 
-def use_code() -> Path:
-    """The code under test first on sys.path: this tree, or in a baseline's probe the baseline
-    checkout, then also first on the child processes' PYTHONPATH, and an editable install's finder
-    of this tree removed (else it would hand out this tree's modules). Returns its root."""
-    root = Path(os.environ.get(_CODE) or ROOT).resolve()
+def use_code(root: Path | None = None) -> Path:
+    """The code under test first on sys.path: ``root``, or this tree, or in a baseline's probe the
+    baseline checkout, then also first on the child processes' PYTHONPATH, and an editable
+    install's finder of this tree removed (else it would hand out this tree's modules). Returns
+    its root."""
+    root = Path(root or os.environ.get(_CODE) or ROOT).resolve()
     sys.path.insert(0, str(root))
     if root != ROOT:  # (this tree's own run leaves the environment as it was)
         sys.meta_path[:] = [f for f in sys.meta_path if "editable" not in type(f).__name__.lower()]

@@ -2,8 +2,8 @@
 
   python bench/speed_probe.py CHECKOUT [--lanes 10000] [--sim-s 20]
 
-Runs CHECKOUT's own code (its directory first on sys.path, an editable install's finder of
-another tree removed), only through interfaces every version since the lanes has had
+Runs CHECKOUT's own code (bench/same_run.py's use_code: its directory first on sys.path, an
+editable install's finder of another tree removed), only through interfaces every version since the lanes has had
 (load_scenario, simulate, simulate_batch, monte_carlo_inputs, draw_conditions), so the same
 probe measures this tree and an older checkout alike. Figures: the control step alone (Pilot.step,
 median us, with ideal and with 5 Hz DVL samples; bench/bench_core.py's (a)), one vehicle's closed loop on
@@ -18,7 +18,6 @@ import argparse
 import json
 import math
 import statistics
-import sys
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -55,9 +54,9 @@ def main() -> None:
     ap.add_argument("--lanes", type=int, default=10_000)
     ap.add_argument("--sim-s", type=float, default=20.0)
     args = ap.parse_args()
-    root = str(args.checkout.resolve())
-    sys.meta_path[:] = [f for f in sys.meta_path if "Editable" not in type(f).__name__]
-    sys.path.insert(0, root)
+    import same_run
+
+    root = str(same_run.use_code(args.checkout))
     import numpy as np
 
     import sitl
