@@ -10,7 +10,8 @@ rounding of the trigonometric functions (~1e-16 relative per step; tests/unit/te
 holds them to 1e-12).
 
 The coefficients are the hull's fields (floats, or (N,) arrays for a perturbed hull per lane),
-packed once per hull into a (15, N) array in the order of ``_COEFFICIENTS``. numba caches the
+packed once per hull into an (N, 15) array in the order of ``_COEFFICIENTS``: a lane's 15 side by
+side (two cache lines a lane, not 15 rows read at a stride). numba caches the
 compiled kernels on disk, read or written at the first call in a process: the only I/O here. The
 cache lives outside the checkout, in ``$XDG_CACHE_HOME/uuv-autopilot/numba`` (``~/.cache/...``),
 unless ``NUMBA_CACHE_DIR`` says otherwise: a checkout stays as git left it.
@@ -90,7 +91,7 @@ def _rk4_lane(u_r, v_r, r, x, y, psi, tau_u, tau_r, cur_n, cur_e, h, k, paper):
 def _rk4_lanes(u_r, v_r, r, x, y, psi, tau_u, tau_r, cur_n, cur_e, h, k, paper, out):
     for j in range(out.shape[1]):
         out[0, j], out[1, j], out[2, j], out[3, j], out[4, j], out[5, j] = _rk4_lane(
-            u_r[j], v_r[j], r[j], x[j], y[j], psi[j], tau_u[j], tau_r[j], cur_n[j], cur_e[j], h, k[:, j], paper
+            u_r[j], v_r[j], r[j], x[j], y[j], psi[j], tau_u[j], tau_r[j], cur_n[j], cur_e[j], h, k[j], paper
         )
 
 
@@ -147,16 +148,16 @@ if AVAILABLE:
 
 
 def pack(hull, n: int) -> np.ndarray:
-    """The hull's coefficients for n lanes, (15, n): the fields of _COEFFICIENTS, then 1/m11 and
+    """The hull's coefficients for n lanes, (n, 15): the fields of _COEFFICIENTS, then 1/m11 and
     the three ratios of eq. 2's determinant (Hull._k)."""
     inv_m11, m66_det, m26_det, m22_det = hull._k
     rows = [getattr(hull, name) for name in _COEFFICIENTS] + [inv_m11, m66_det, m26_det, m22_det]
-    return np.array([np.broadcast_to(np.asarray(v, float), (n,)) for v in rows])
+    return np.ascontiguousarray(np.array([np.broadcast_to(np.asarray(v, float), (n,)) for v in rows]).T)
 
 
 def rk4_lanes(coefficients: np.ndarray, paper: bool, s: tuple, tau_u, tau_r, cur_n, cur_e, h: float) -> tuple:
     """One RK4 step of N lanes (``s``: 6 arrays (N,), inputs arrays or floats); the new state."""
-    n = coefficients.shape[1]
+    n = coefficients.shape[0]
     lanes = [
         v
         if type(v) is np.ndarray and v.shape == (n,) and v.dtype == np.float64
@@ -201,5 +202,5 @@ def vertical_lanes(cmd, rpm, w, z, lim: float, decay, mean_w, k: float, heave, h
 def rk4_one(
     coefficients: np.ndarray, paper: bool, s: tuple, tau_u: float, tau_r: float, cur_n: float, cur_e: float, h: float
 ) -> tuple:
-    """One RK4 step of one vehicle on floats (``coefficients``: pack(hull, 1)[:, 0])."""
+    """One RK4 step of one vehicle on floats (``coefficients``: pack(hull, 1)[0])."""
     return _rk4_lane(*s, tau_u, tau_r, cur_n, cur_e, h, coefficients, paper)

@@ -68,7 +68,7 @@ def rk4_step(hull: Hull, s: tuple, tau_u, tau_r, cur_n, cur_e, h: float, cs=None
     one = type(s[0]) is float or np.ndim(s[0]) == 0
     n = 0 if one else len(s[0])  # 0: one vehicle on floats
     if _packed[0] is not hull or _packed[1] != n:
-        _packed = (hull, n, compiled_model.pack(hull, 1)[:, 0].copy() if one else compiled_model.pack(hull, n))
+        _packed = (hull, n, compiled_model.pack(hull, 1)[0].copy() if one else compiled_model.pack(hull, n))
     k = _packed[2]
     if one:
         return compiled_model.rk4_one(

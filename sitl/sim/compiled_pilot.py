@@ -84,9 +84,12 @@ def _piece_lanes(a, b, u, t0, end, b0, n, on, since, hs, bu):
 
 # The ESO kernels run substep by substep over all lanes (the lane loop innermost, without
 # branches), as numpy does, rather than lane by lane: the lanes then vectorise, and a lane's
-# fal inside or outside its linear band costs no mispredicted branch. Every gain of a kernel is
-# an (N,) array, one value a lane (the wrappers fill one given for all): a batch may fly several
-# gain sets (autopilot.config.LaneParams).
+# fal inside or outside its linear band costs no mispredicted branch. A catch-up where few lanes
+# took a sample (drawn rates: most lanes, most steps) runs lane by lane instead (``_each``, and the
+# surge's always), each lane through the pieces its own interval overlaps: the same arithmetic in
+# another order. Every
+# gain of a kernel is an (N,) array, one value a lane (the wrappers fill one given for all): a
+# batch may fly several gain sets (autopilot.config.LaneParams).
 
 
 def _heading_lanes(z1, z2, z3, y0, slope, t0, end, seg_a, seg_b, seg_u, b1, b2, b3, b0, delta, lin5, lin25, n):
@@ -108,21 +111,47 @@ def _heading_lanes(z1, z2, z3, y0, slope, t0, end, seg_a, seg_b, seg_u, b1, b2, 
     return a1, a2, a3
 
 
+def _heading_lanes_each(z1, z2, z3, y0, slope, t0, end, seg_a, seg_b, seg_u, b1, b2, b3, b0, delta, lin5, lin25, n):
+    """_heading_lanes lane by lane: a lane without a new sample (or with a NaN time) takes no piece."""
+    m = z1.shape[0]
+    a1, a2, a3 = z1.copy(), z2.copy(), z3.copy()
+    for lane in range(m):
+        if not end[lane] > t0[lane]:
+            continue
+        x1, x2, x3 = a1[lane], a2[lane], a3[lane]
+        for k in range(seg_a.shape[0]):
+            on, since, h = _overlap(seg_a[k], seg_b[k], t0[lane], end[lane], n)
+            if not on:
+                continue
+            bu = b0[lane] * seg_u[k, lane]
+            for j in range(n):
+                e = x1 - (y0[lane] + slope[lane] * (since + j * h))
+                fe, fe1 = _fal_half_quarter(e, delta, lin5, lin25)
+                x1, x2, x3 = x1 + h * (x2 - b1[lane] * e), x2 + h * (x3 - b2[lane] * fe + bu), x3 - (h * b3[lane]) * fe1
+        a1[lane], a2[lane], a3[lane] = x1, x2, x3
+    return a1, a2, a3
+
+
 def _surge_lanes(z1, z2, y0, slope, t0, end, seg_a, seg_b, seg_u, b1, b2, b0, alpha, delta, lin, n):
-    """eso._catch_up(SurgeESO._piece)."""
+    """eso._catch_up(SurgeESO._piece), lane by lane as _heading_lanes_each (its fal with any exponent
+    does not vectorise over the lanes: lane by lane is faster here even when every lane takes a
+    sample, 4.3 against 6.2 ms for 10 000 lanes through 15 pieces)."""
     m = z1.shape[0]
     a1, a2 = z1.copy(), z2.copy()
-    on, since, hs, bu = np.empty(m, np.bool_), np.empty(m), np.empty(m), np.empty(m)
-    for k in range(seg_a.shape[0]):
-        _piece_lanes(seg_a[k], seg_b[k], seg_u[k], t0, end, b0, n, on, since, hs, bu)
-        for j in range(n):
-            for lane in range(m):
-                h, x1, x2 = hs[lane], a1[lane], a2[lane]
-                e = x1 - (y0[lane] + slope[lane] * (since[lane] + j * h))
+    for lane in range(m):
+        if not end[lane] > t0[lane]:
+            continue
+        x1, x2 = a1[lane], a2[lane]
+        for k in range(seg_a.shape[0]):
+            on, since, h = _overlap(seg_a[k], seg_b[k], t0[lane], end[lane], n)
+            if not on:
+                continue
+            bu = b0[lane] * seg_u[k, lane]
+            for j in range(n):
+                e = x1 - (y0[lane] + slope[lane] * (since + j * h))
                 f = _fal(e, alpha, delta, lin)
-                go = on[lane]
-                a1[lane] = x1 + h * (x2 - b1[lane] * e + bu[lane]) if go else x1
-                a2[lane] = x2 - (h * b2[lane]) * f if go else x2
+                x1, x2 = x1 + h * (x2 - b1[lane] * e + bu), x2 - (h * b2[lane]) * f
+        a1[lane], a2[lane] = x1, x2
     return a1, a2
 
 
@@ -461,15 +490,16 @@ if AVAILABLE:
     _wrap_pi = numba.njit(cache=True)(_wrap_pi)
     _clip = numba.njit(cache=True)(_clip)
     _overlap = numba.njit(cache=True)(_overlap)
-    _piece_lanes = numba.njit(cache=True)(_piece_lanes)
     _fal_half_quarter = numba.njit(cache=True)(_fal_half_quarter)
     _mix_lanes = numba.njit(cache=True)(_mix_lanes)
     _health_lanes = numba.njit(cache=True)(_health_lanes)
     _sign = numba.njit(cache=True)(_sign)
     _fal = numba.njit(cache=True)(_fal)
     _fhan = numba.njit(cache=True)(_fhan)
+    _piece_lanes = numba.njit(cache=True)(_piece_lanes)
     _heading_lanes = numba.njit(cache=True)(_heading_lanes)
     _surge_lanes = numba.njit(cache=True)(_surge_lanes)
+    _heading_lanes_each = numba.njit(cache=True)(_heading_lanes_each)
     _td_lanes = numba.njit(cache=True)(_td_lanes)
     _predict_lanes = numba.njit(cache=True)(_predict_lanes)
     _heading_law_lanes = numba.njit(cache=True)(_heading_law_lanes)
@@ -492,17 +522,39 @@ _F8, _B1 = np.dtype(np.float64), np.dtype(np.bool_)
 # first, then ==; a broadcast view of an array already right is ~4 us wasted a call)
 
 
+_FILLED: dict = {}  # (a scalar, m) -> the (m,) array of it: the kernels only read their inputs
+_FILLED_MAX = 64  # arrays kept (the gains of a step are ~30; a value new every step churns it)
+
+
 def _lanes(x, m: int) -> np.ndarray:
-    """``x`` as the (m,) float64 array a kernel takes. A scalar is filled into a new array, not
+    """``x`` as the (m,) float64 array a kernel takes. A scalar is filled into an array, not
     broadcast to a view: np.broadcast_to is ~4 us of Python a call (some 40 a step), and a kernel
-    handed a stride-0 view of a gain compiles for any layout and no longer vectorises its lane loop."""
+    handed a stride-0 view of a gain compiles for any layout and no longer vectorises its lane loop.
+    A gain is the same scalar every step: its array is filled once and kept (zero is not kept, as
+    -0.0 and 0.0 are one key)."""
     if type(x) is np.ndarray and x.ndim == 1 and x.shape[0] == m and (x.dtype is _F8 or x.dtype == _F8):
         return x
     if type(x) is float or type(x) is np.float64 or type(x) is bool or type(x) is int:
-        a = np.empty(m)
-        a.fill(x)  # (the same float64 values the broadcast gives)
+        key = (x, m)
+        a = _FILLED.get(key) if x != 0.0 else None
+        if a is None:
+            a = np.empty(m)
+            a.fill(x)  # (the same float64 values the broadcast gives)
+            if x != 0.0:
+                if len(_FILLED) >= _FILLED_MAX:
+                    _FILLED.clear()
+                _FILLED[key] = a
         return a
     return np.broadcast_to(np.asarray(x, float), (m,))
+
+
+def _few_take(t0: np.ndarray, end: np.ndarray) -> bool:
+    """Whether under half the lanes take a sample (their interval is not empty): then the heading's
+    catch-up runs lane by lane, each active lane through its own pieces, else over all lanes at
+    once, vectorised (the same numbers either way; 10 000 lanes through 15 pieces: 0.2 / 0.5 / 1.2
+    / 2.4 / 4.6 ms lane by lane with 5 / 10 / 25 / 50 / 100 % of them taking a sample, 2.4-2.7 ms
+    vectorised)."""
+    return 2 * int(np.count_nonzero(end > t0)) < t0.shape[0]
 
 
 def _segments(segments: list, m: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -517,8 +569,15 @@ def _segments(segments: list, m: int) -> tuple[np.ndarray, np.ndarray, np.ndarra
 def heading_catch_up(z1, z2, z3, y0, slope, t0, end, segments, beta1, beta2, beta3, b0, delta, n):
     """LaneBackend.heading_catch_up (see core.lanes.backend): (z1, z2, z3) arrays."""
     m = _count(z1, z2, z3, y0, slope, t0, end)
-    return _heading_lanes(
-        *(_lanes(v, m) for v in (z1, z2, z3, y0, slope, t0, end)),
+    z1, z2, z3, y0, slope, t0, end = (_lanes(v, m) for v in (z1, z2, z3, y0, slope, t0, end))
+    return (_heading_lanes_each if _few_take(t0, end) else _heading_lanes)(
+        z1,
+        z2,
+        z3,
+        y0,
+        slope,
+        t0,
+        end,
         *_segments(segments, m),
         *(_lanes(g, m) for g in (beta1, beta2, beta3, b0)),
         delta,
@@ -531,8 +590,14 @@ def heading_catch_up(z1, z2, z3, y0, slope, t0, end, segments, beta1, beta2, bet
 def surge_catch_up(z1, z2, y0, slope, t0, end, segments, beta1, beta2, b0, alpha, delta, n):
     """LaneBackend.surge_catch_up (see core.lanes.backend): (z1, z2) arrays."""
     m = _count(z1, z2, y0, slope, t0, end)
+    z1, z2, y0, slope, t0, end = (_lanes(v, m) for v in (z1, z2, y0, slope, t0, end))
     return _surge_lanes(
-        *(_lanes(v, m) for v in (z1, z2, y0, slope, t0, end)),
+        z1,
+        z2,
+        y0,
+        slope,
+        t0,
+        end,
         *_segments(segments, m),
         *(_lanes(g, m) for g in (beta1, beta2, b0)),
         float(alpha),
@@ -591,7 +656,7 @@ def predict_chain(x1, x2, accel, b0, t_from, t_to, segments):
 def heading_law(psi, r, v1, v2, alpha, z3, ok, k1, k2, tau, b0, decay):
     """LaneBackend.heading_law (see core.lanes.backend)."""
     m = _count(psi, r, v1, v2, alpha, z3, ok)
-    good = np.broadcast_to(np.asarray(ok, bool), (m,))
+    good = _bools(ok, m)
     return _heading_law_lanes(
         *(_lanes(v, m) for v in (psi, r, v1, v2, alpha, z3)),
         good,
@@ -611,15 +676,30 @@ def all_finite(xs):
             and x.shape[0] == m
             and (x.dtype is _F8 or x.dtype == _F8)
             and x.flags.c_contiguous
+            else _lanes(x, m)
+            if type(x) is float or type(x) is np.float64 or type(x) is bool or type(x) is int
             else np.full(m, x, float)
             for x in xs
         )
     )
 
 
+_ALL: dict = {}  # (flag, m) -> the (m,) bool array of it (kept writable: numba compiles a kernel
+# again for a read-only argument; the kernels only read their inputs)
+
+
 def _bools(x, m: int) -> np.ndarray:
+    """``x`` as the (m,) bool array a kernel takes; one flag for all lanes kept as its array."""
     if type(x) is np.ndarray and x.ndim == 1 and x.shape[0] == m and (x.dtype is _B1 or x.dtype == _B1):
         return x
+    if type(x) is bool or type(x) is np.bool_:
+        key = (bool(x), m)
+        a = _ALL.get(key)
+        if a is None:
+            if len(_ALL) >= _FILLED_MAX:
+                _ALL.clear()
+            a = _ALL[key] = np.full(m, bool(x))
+        return a
     return np.broadcast_to(np.asarray(x, bool), (m,))
 
 
@@ -691,8 +771,8 @@ def health_update(tp, ts, saturated, alive, limit, sat_limit, started, side, rev
     """LaneBackend.health_update (see core.lanes.backend): the accumulators updated in place."""
     m = steps.shape[0]
     use = saturated is not None
-    sat = np.broadcast_to(np.asarray(saturated if use else False, bool), (m,))
-    live = np.broadcast_to(np.asarray(alive, bool), (m,))
+    sat = _bools(saturated if use else False, m)
+    live = _bools(alive, m)
     _health_lanes(
         _lanes(tp, m),
         _lanes(ts, m),

@@ -104,6 +104,57 @@ def test_surge_eso_timed_correction_equals_the_reference_for_any_fal_exponent():
         close(*both(run, "surge_catch_up"))
 
 
+def few_samples(rng, t: float, share: float):
+    """Per lane: a measurement time within the last 0.13 s for ``share`` of the lanes, the rest
+    none newer than the observer (drawn rates: most lanes take no sample at a given step)."""
+    t_meas = np.zeros(N)
+    took = rng.uniform(size=N) < share
+    t_meas[took] = t - rng.uniform(0.0, 0.13, int(took.sum()))
+    return t_meas
+
+
+@pytest.mark.parametrize("share", [0.1, 0.6])
+def test_a_catch_up_where_few_lanes_took_a_sample_equals_the_reference(share):
+    """Under a quarter of the lanes taking a sample, the catch-up runs lane by lane: the reference's
+    numbers all the same, heading and surge, with per-lane gains too."""
+
+    def run(lanes):
+        rng = np.random.default_rng(4)
+        heading = HeadingESO(rng.uniform(40.0, 80.0, N), 900.0, 3000.0, 0.8, 0.02, 4, lanes)
+        heading.reset(rng.uniform(-3.1, 3.1, N), rng.uniform(-0.3, 0.3, N), rng.uniform(-1, 1, N), 0.0)
+        surge = SurgeESO(8.0, rng.uniform(20.0, 30.0, N), 0.02, 0.5, 0.05, 4, lanes)
+        surge.reset(rng.uniform(0.0, 2.0, N), rng.uniform(-1, 1, N), 0.0)
+        inputs = history(rng, 12)
+        psi = rng.uniform(-3.14, 3.14, N)
+        psi[2] = np.nan
+        heading.correct(psi, few_samples(rng, 11 * H, share), inputs)
+        surge.correct(rng.uniform(0.0, 2.5, N), few_samples(rng, 11 * H, share), inputs)
+        return heading.z1, heading.z2, heading.z3, heading.t_obs, surge.z1, surge.z2, surge.t_obs
+
+    close(*both(run, "heading_catch_up", "surge_catch_up"))
+
+
+def test_the_heading_catch_up_lane_by_lane_gives_the_vectorised_kernels_numbers_bitwise():
+    """The two orders of the same arithmetic: every lane bitwise equal, lanes with and without a
+    sample, a NaN time, pieces a lane's interval only partly overlaps."""
+    rng = np.random.default_rng(5)
+    m, pieces, n = 41, 9, 4
+    seg_a = np.arange(pieces) * H
+    seg_b, seg_u = seg_a + H, rng.uniform(-30.0, 30.0, (pieces, m))
+    t0 = rng.uniform(0.0, pieces * H, m)
+    end = np.where(rng.uniform(size=m) < 0.5, t0 + rng.uniform(0.0, 0.1, m), t0)
+    t0[3] = np.nan
+    z = [rng.uniform(-1.0, 1.0, m) for _ in range(3)]
+    y0, slope = rng.uniform(-1.0, 1.0, m), rng.uniform(-2.0, 2.0, m)
+    gains = [rng.uniform(10.0, 60.0, m), rng.uniform(100.0, 900.0, m), rng.uniform(500.0, 3000.0, m)]
+    b0 = rng.uniform(0.5, 1.0, m)
+    heading = (*z, y0, slope, t0, end, seg_a, seg_b, seg_u, *gains, b0, 0.02, 0.02**-0.5, 0.02**-0.75, n)
+    a, b = compiled_pilot._heading_lanes(*heading), compiled_pilot._heading_lanes_each(*heading)
+    for x, y in zip(a, b):
+        assert np.array_equal(x, y, equal_nan=True)
+    assert not np.array_equal(a[0], z[0])  # (the lanes with a sample did move)
+
+
 def test_the_per_tick_eso_updates_equal_the_reference():
     def run(lanes):
         rng = np.random.default_rng(3)

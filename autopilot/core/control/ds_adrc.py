@@ -59,6 +59,8 @@ def _one_if_uniform(scale: Value) -> Value:
     if np.ndim(scale) == 0:
         return float(scale)
     first = float(scale.flat[0]) if scale.size else 1.0
+    if scale.size == 1 and first == first:  # (one lane: nothing to compare)
+        return first
     return first if bool(np.all(scale == first)) else scale
 
 

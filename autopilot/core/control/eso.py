@@ -36,7 +36,6 @@ from autopilot.core.geometry.angles import wrap_pi
 from autopilot.core.lanes.backend import REFERENCE, LaneBackend
 from autopilot.core.lanes.elementwise import (
     Value,
-    all_true,
     clip,
     maximum,
     minimum,
@@ -104,11 +103,9 @@ def _catch_up(
     each piece of constant input; lanes: each piece on the lanes it overlaps only, written into
     private copies (the old arrays may still be held, e.g. for keep_good), or all of it by
     ``compiled(*z, y0, slope, t0, end, segments, *gains, n)`` (a core.lanes.backend slot) if given,
-    with gains one value, or one a lane where every lane took this sample (candidates flying the
-    same navigation): the kernel steps every lane through every piece, which costs more than
-    numpy's overlapped lanes when the lanes' samples come at their own times (drawn rates)."""
+    gains one value or one a lane (the kernel takes each lane through the pieces it overlaps)."""
     lanewise = any(np.ndim(g) for g in gains)  # gains scheduled or configured lane by lane
-    if np.ndim(z[0]) == 0 or (lanewise and not all_true(new)):
+    if np.ndim(z[0]) == 0:
         compiled = None
     if np.ndim(new) == 0 and compiled is None:  # one vehicle (its flag may be a numpy bool), or lanes
         for _, since, hs, u in _pieces(t0, end, True, inputs, n):  # of one sample time on numpy's code
