@@ -147,6 +147,44 @@ if AVAILABLE:
     _rk4_lanes = numba.njit(cache=True)(_rk4_lanes)
 
 
+_F8 = np.dtype(np.float64)
+_FILLED: dict = {}  # (a scalar, m) -> the (m,) array of it: the kernels only read their inputs
+FILLED_MAX = 64  # arrays kept (the gains of a step are ~30; a value new every step churns them)
+
+
+def lane_array(x, m: int) -> np.ndarray:
+    """``x`` as the (m,) float64 array a lane kernel takes. A scalar is filled into an array, not
+    broadcast to a view: np.broadcast_to is ~4 us of Python a call, and a kernel handed a stride-0
+    view compiles for any layout and no longer vectorises its lane loop. A gain or a coefficient
+    is the same scalar every step: its array is filled once and kept (zero is not kept, as -0.0
+    and 0.0 are one key). (A kernel's own returned arrays carry dtype objects of numba's making,
+    equal to numpy's but not the same object: "is" first, then ==.)"""
+    if type(x) is np.ndarray and x.ndim == 1 and x.shape[0] == m and (x.dtype is _F8 or x.dtype == _F8):
+        return x
+    if type(x) is float or type(x) is np.float64 or type(x) is bool or type(x) is int:
+        key = (x, m)
+        a = _FILLED.get(key) if x != 0.0 else None
+        if a is None:
+            a = np.empty(m)
+            a.fill(x)  # (the same float64 values the broadcast gives)
+            if x != 0.0:
+                if len(_FILLED) >= FILLED_MAX:
+                    _FILLED.clear()
+                _FILLED[key] = a
+        return a
+    return np.broadcast_to(np.asarray(x, float), (m,))
+
+
+def _contiguous(v, n: int) -> np.ndarray:
+    """``v`` as a C-contiguous (n,) float64 array (numba compiles a kernel again for another
+    layout): a scalar's kept array (lane_array), an array as it is or copied."""
+    if type(v) is np.ndarray and v.shape == (n,) and v.dtype == np.float64 and v.flags.c_contiguous:
+        return v
+    if type(v) is float or type(v) is np.float64 or type(v) is int:
+        return lane_array(v, n)
+    return np.ascontiguousarray(np.broadcast_to(np.asarray(v, float), (n,)))
+
+
 def pack(hull, n: int) -> np.ndarray:
     """The hull's coefficients for n lanes, (n, 15): the fields of _COEFFICIENTS, then 1/m11 and
     the three ratios of eq. 2's determinant (Hull._k)."""
@@ -189,9 +227,7 @@ def vertical_lanes(cmd, rpm, w, z, lim: float, decay, mean_w, k: float, heave, h
     ``heave``: a core.model.heave.Heave, floats or (N,) arrays."""
     n = len(rpm)
     lanes = [
-        v
-        if type(v) is np.ndarray and v.shape == (n,) and v.dtype == np.float64
-        else np.broadcast_to(np.asarray(v, float), (n,)).copy()
+        _contiguous(v, n)
         for v in (cmd, rpm, w, z, decay, mean_w, heave.net_buoyancy_n, heave.Z_w, heave.Z_ww, heave.m33)
     ]
     out = np.empty((4, n))

@@ -414,27 +414,36 @@ def simulate_batch(
     )
 
 
+_add = np.add.reduce
+
+
 def depth_lane_figures(z: np.ndarray, ref: np.ndarray, length: np.ndarray, health: ThrusterHealth) -> list[dict]:
     """:func:`depth_figures` per lane of a batch: rows (10 Hz) up to each lane's ``length``; the
-    same numbers, each lane's rows taken from one transposed copy (a lane's own slicing and
-    stacking was ~90 us a lane: 0.15 us a vehicle-step of a 20 s batch)."""
+    same numbers. The squares and the deepest are formed for all lanes at once (one transposed
+    copy); a lane's own work is the mean of its squares (its row of them, summed as np.mean sums
+    a lane's own array), ~4 us a lane where slicing and stacking each lane's arrays was ~90."""
     zt, rt = np.ascontiguousarray(z.T, float), np.ascontiguousarray(ref.T, float)
     known = np.isfinite(rt)
     every = known.all(axis=1)  # lanes whose reference is known at every row (the common case)
+    n_of = np.asarray(length, np.int64)
+    inside = np.arange(zt.shape[1])[None, :] < n_of[:, None]
+    d = zt - rt
+    sq = d * d
+    deepest = np.where(inside, zt, -np.inf).max(axis=1, initial=-np.inf)
     out = []
     for j, f in enumerate(health.lane_figures()):
-        n = int(length[j])
-        zj, rj = zt[j, :n], rt[j, :n]
-        if not every[j]:
-            ok = known[j, :n]
-            zj_ok, rj_ok = zj[ok], rj[ok]
+        n = int(n_of[j])
+        if every[j]:
+            rms = round(float(np.sqrt(_add(sq[j, :n]) / n)), 5) if n else None  # (np.mean's sum and division)
         else:
-            zj_ok, rj_ok = zj, rj
-        d = zj_ok - rj_ok
+            zj, rj = zt[j, :n], rt[j, :n]
+            ok = known[j, :n]
+            dj = zj[ok] - rj[ok]
+            rms = round(float(np.sqrt(np.mean(dj * dj))), 5) if dj.size else None
         out.append(
             {
-                "depth_rms_m": round(float(np.sqrt(np.mean(d * d))), 5) if d.size else None,
-                "depth_max_m": round(float(np.max(zj)), 4) if n else None,
+                "depth_rms_m": rms,
+                "depth_max_m": round(float(deepest[j]), 4) if n else None,
                 "vertical_reversals_per_min": round(f.reversals_per_min[0], 3),
                 "vertical_step_rms_n": round(f.step_rms_n[0], 4),
                 "vertical_saturation": round(f.saturation_fraction, 6),

@@ -24,7 +24,8 @@ import numpy as np
 from autopilot.core.lanes.backend import REFERENCE, LaneBackend
 from autopilot.core.lanes.elementwise import per_lane
 from autopilot.core.navigation.nav_stats import CLIP, full_bandwidth_density
-from sitl.plant.compiled_model import AVAILABLE, numba
+from sitl.plant.compiled_model import AVAILABLE, FILLED_MAX, numba
+from sitl.plant.compiled_model import lane_array as _lanes
 
 _PI = math.pi
 _TWO_PI = 2.0 * math.pi
@@ -218,14 +219,15 @@ def _predict_lanes(x1, x2, accel, b0, t_from, t_to, seg_a, seg_b, seg_u, second)
     return o1, o2
 
 
-def _heading_law_lanes(psi, r, v1, v2, alpha, z3, ok, k1, k2, tau, b0, decay):
-    """DsAdrcHeading.step's law per lane (eq. 31-32), after the TD and the ESO."""
+def _heading_law_lanes(psi, r, v1, v2, alpha, z3, ok, k1, k2, tau, b0, decay, angular):
+    """DsAdrcHeading.step's law per lane (eq. 31-32), after the TD and the ESO (``angular`` False:
+    DsAdrcDepth's, the same law on a depth, nothing wrapped)."""
     m = psi.shape[0]
     s1, s2, u0, out, alpha_new = np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m)
     good = np.empty(m, np.bool_)
     for lane in range(m):
         a = alpha[lane]
-        e1 = _wrap_pi(psi[lane] - v1[lane])
+        e1 = _wrap_pi(psi[lane] - v1[lane]) if angular else psi[lane] - v1[lane]
         alpha_bar = v2[lane] - k1[lane] * e1
         e2 = r[lane] - a
         w0 = (alpha_bar - a) / tau[lane] - k2[lane] * e2
@@ -522,32 +524,6 @@ _F8, _B1 = np.dtype(np.float64), np.dtype(np.bool_)
 # first, then ==; a broadcast view of an array already right is ~4 us wasted a call)
 
 
-_FILLED: dict = {}  # (a scalar, m) -> the (m,) array of it: the kernels only read their inputs
-_FILLED_MAX = 64  # arrays kept (the gains of a step are ~30; a value new every step churns it)
-
-
-def _lanes(x, m: int) -> np.ndarray:
-    """``x`` as the (m,) float64 array a kernel takes. A scalar is filled into an array, not
-    broadcast to a view: np.broadcast_to is ~4 us of Python a call (some 40 a step), and a kernel
-    handed a stride-0 view of a gain compiles for any layout and no longer vectorises its lane loop.
-    A gain is the same scalar every step: its array is filled once and kept (zero is not kept, as
-    -0.0 and 0.0 are one key)."""
-    if type(x) is np.ndarray and x.ndim == 1 and x.shape[0] == m and (x.dtype is _F8 or x.dtype == _F8):
-        return x
-    if type(x) is float or type(x) is np.float64 or type(x) is bool or type(x) is int:
-        key = (x, m)
-        a = _FILLED.get(key) if x != 0.0 else None
-        if a is None:
-            a = np.empty(m)
-            a.fill(x)  # (the same float64 values the broadcast gives)
-            if x != 0.0:
-                if len(_FILLED) >= _FILLED_MAX:
-                    _FILLED.clear()
-                _FILLED[key] = a
-        return a
-    return np.broadcast_to(np.asarray(x, float), (m,))
-
-
 def _few_take(t0: np.ndarray, end: np.ndarray) -> bool:
     """Whether under half the lanes take a sample (their interval is not empty): then the heading's
     catch-up runs lane by lane, each active lane through its own pieces, else over all lanes at
@@ -653,7 +629,7 @@ def predict_chain(x1, x2, accel, b0, t_from, t_to, segments):
     return o1, (o2 if second else None)
 
 
-def heading_law(psi, r, v1, v2, alpha, z3, ok, k1, k2, tau, b0, decay):
+def heading_law(psi, r, v1, v2, alpha, z3, ok, k1, k2, tau, b0, decay, angular=True):
     """LaneBackend.heading_law (see core.lanes.backend)."""
     m = _count(psi, r, v1, v2, alpha, z3, ok)
     good = _bools(ok, m)
@@ -661,6 +637,7 @@ def heading_law(psi, r, v1, v2, alpha, z3, ok, k1, k2, tau, b0, decay):
         *(_lanes(v, m) for v in (psi, r, v1, v2, alpha, z3)),
         good,
         *(_lanes(g, m) for g in (k1, k2, tau, b0, decay)),
+        bool(angular),
     )
 
 
@@ -696,7 +673,7 @@ def _bools(x, m: int) -> np.ndarray:
         key = (bool(x), m)
         a = _ALL.get(key)
         if a is None:
-            if len(_ALL) >= _FILLED_MAX:
+            if len(_ALL) >= FILLED_MAX:
                 _ALL.clear()
             a = _ALL[key] = np.full(m, bool(x))
         return a

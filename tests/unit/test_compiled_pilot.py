@@ -291,6 +291,36 @@ def test_the_heading_law_and_the_finite_test_equal_the_reference():
     assert not ref[5 + 7 * 50][4] and ref[5 + 7 * 51][4]  # the bad lane was invalid for that step only
 
 
+def test_the_depth_law_on_lanes_equals_the_reference():
+    """DsAdrcDepth on lanes takes the heading's law unwrapped (a depth far from any multiple of pi
+    would wrap): the reference's numbers, lanes with a bad depth or a bad target at one step."""
+    from autopilot.core.control.depth import Applied, DepthSample, DsAdrcDepth
+
+    def run(lanes):
+        rng = np.random.default_rng(14)
+        ctl = DsAdrcDepth(Params(), lanes)
+        z = rng.uniform(0.0, 12.0, N)
+        ctl.engage(DepthSample(z, 0.0))
+        target = rng.uniform(0.0, 12.0, N)
+        out = []
+        for i in range(1, 200):
+            z = z + rng.normal(0.0, 0.01, N) + (5.0 if i == 60 else 0.0)  # a 5 m jump: s1 past pi
+            sample = DepthSample(z.copy(), i * H)
+            if i == 40:
+                sample.depth_m[3], target[6] = np.nan, np.inf
+            with np.errstate(invalid="ignore"):
+                tau = ctl.control(target, sample, Applied(rng.uniform(-20.0, 20.0, N)), H, i * H)
+            j = ctl.info
+            out += [tau, j.s1, j.s2, j.u0, j.alpha, j.valid, j.z3]
+            target[6] = 5.0
+        return out
+
+    ref, got = both(run, "heading_law", "all_finite")
+    close(ref, got)
+    assert not ref[5 + 7 * 39][3] and ref[5 + 7 * 40][3]  # the bad lane was invalid for that step only
+    assert max(np.nanmax(np.abs(ref[1 + 7 * k])) for k in range(199)) > np.pi  # where a wrap would show
+
+
 def test_the_finite_test_of_lanes_equals_the_reference():
     from autopilot.core.lanes.elementwise import all_finite
 

@@ -37,7 +37,7 @@ from autopilot.core.control.input_history import InputHistory
 from autopilot.core.control.pid import _integrate
 from autopilot.core.control.td import TrackingDifferentiator
 from autopilot.core.lanes.backend import REFERENCE, LaneBackend
-from autopilot.core.lanes.elementwise import Value, all_finite, all_true, clip, isfinite, keep_good, where
+from autopilot.core.lanes.elementwise import Value, all_finite, all_true, clip, isfinite, keep_good, on_lanes, where
 from autopilot.core.model import thruster_law
 
 
@@ -109,8 +109,8 @@ class DsAdrcDepth:
 
     def control(self, target: Value, sample: DepthSample, applied: Applied, h: float, t: float | None) -> Value:
         z, t_meas = sample.depth_m, sample.t_s
-        ok = all_finite(target, z, applied.tau_z_n)
         td, eso = self.td, self.eso
+        ok = all_finite(target, z, applied.tau_z_n, lanes=eso.lanes)
         old = (td.v1, td.v2, eso.z1, eso.z2, eso.z3, eso.y_prev, eso.t_obs, self.alpha)
         v1, v2 = td.step(target, h)
         if self.timed and t is not None:
@@ -120,14 +120,20 @@ class DsAdrcDepth:
         else:
             eso.update(z, applied.tau_z_n, h)
             z_now, w = z, eso.z2
-        s1 = z_now - v1
-        alpha_bar = v2 - self.k1 * s1
-        alpha_dot = (alpha_bar - self.alpha) / self.tau
-        s2 = w - self.alpha
-        u0 = alpha_dot - self.k2 * s2
-        out = (u0 - eso.z3) / self.b0
-        alpha_new = alpha_bar + (self.alpha - alpha_bar) * math.exp(-h / self.tau)
-        ok = ok & isfinite(out)
+        decay = math.exp(-h / self.tau)
+        if eso.lanes.heading_law is not None and on_lanes(z_now):  # lanes, compiled: the heading's law unwrapped
+            s1, s2, u0, out, alpha_new, ok = eso.lanes.heading_law(
+                z_now, w, v1, v2, self.alpha, eso.z3, ok, self.k1, self.k2, self.tau, self.b0, decay, False
+            )
+        else:
+            s1 = z_now - v1
+            alpha_bar = v2 - self.k1 * s1
+            alpha_dot = (alpha_bar - self.alpha) / self.tau
+            s2 = w - self.alpha
+            u0 = alpha_dot - self.k2 * s2
+            out = (u0 - eso.z3) / self.b0
+            alpha_new = alpha_bar + (self.alpha - alpha_bar) * decay
+            ok = ok & isfinite(out)
         td.v1, td.v2, eso.z1, eso.z2, eso.z3, eso.y_prev, eso.t_obs, self.alpha = keep_good(
             ok, (td.v1, td.v2, eso.z1, eso.z2, eso.z3, eso.y_prev, eso.t_obs, alpha_new), old
         )

@@ -22,8 +22,9 @@ several gain sets at once (autopilot.config.LaneParams).
   update over one tick, as HeadingESO.update, SurgeESO.update; the new estimates.
 - ``predict_chain(x1, x2, accel, b0, t_from, t_to, segments)``: core.control.eso.predict_chain
   with t_from per lane over ``segments`` (InputHistory.segments); (x1, x2), x2 None if given None.
-- ``heading_law(psi, r, v1, v2, alpha, z3, ok, k1, k2, tau, b0, decay)``: the DS-ADRC heading
-  law after its TD and ESO (core.control.ds_adrc.DsAdrcHeading.step; decay = exp(-h/tau));
+- ``heading_law(psi, r, v1, v2, alpha, z3, ok, k1, k2, tau, b0, decay, angular=True)``: the
+  DS-ADRC heading law after its TD and ESO (core.control.ds_adrc.DsAdrcHeading.step; decay =
+  exp(-h/tau)); ``angular`` False: the depth's (core.control.depth.DsAdrcDepth, nothing wrapped);
   (s1, s2, u0, out, alpha_new, ok & isfinite(out)).
 - ``all_finite(xs)``: core.lanes.elementwise.all_finite of the tuple ``xs``.
 - ``leg_check(x, y, xk, yk, x0, y0, radius, default_radius, complete, switch_passed)``:
