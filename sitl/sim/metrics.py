@@ -32,6 +32,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from autopilot.core.vehicle.thruster_health import HealthFigures, ThrusterHealth
+from sitl.sim import compiled_metrics
 
 SETTLE_BAND_M = 0.1
 CHATTER_STEP_N = 0.2
@@ -193,7 +194,7 @@ def batch_metrics(
         rows = max(int(length[sl].max(initial=0)), 1)  # lanes of no rows are replaced below
         arc = np.zeros((rows, sl.stop - sl.start), bool) if on_arc is None else on_arc[:rows, sl]
         leg = eps[:rows, sl] if eps_leg is None else eps_leg[:rows, sl]
-        part = _block_metrics(
+        args = (
             dt,
             eps[:rows, sl],
             k[:rows, sl],
@@ -207,6 +208,10 @@ def batch_metrics(
             arc,
             leg,
         )
+        if compiled_metrics.AVAILABLE and sl.stop - sl.start > 1:  # (one lane numpy sums pairwise: kept)
+            part = compiled_metrics.block_metrics(*args, SETTLE_BAND_M, CHATTER_STEP_N)
+        else:
+            part = _block_metrics(*args)
         for key, v in part.items():
             cols.setdefault(key, []).extend(v)
     figures = health.lane_figures() if health is not None else None
