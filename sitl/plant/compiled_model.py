@@ -175,12 +175,13 @@ def lane_array(x, m: int) -> np.ndarray:
     return np.broadcast_to(np.asarray(x, float), (m,))
 
 
-def _contiguous(v, n: int) -> np.ndarray:
-    """``v`` as a C-contiguous (n,) float64 array (numba compiles a kernel again for another
-    layout): a scalar's kept array (lane_array), an array as it is or copied."""
-    if type(v) is np.ndarray and v.shape == (n,) and v.dtype == np.float64 and v.flags.c_contiguous:
+def contiguous_lanes(v, n: int) -> np.ndarray:
+    """``v`` as a C-contiguous (n,) float64 array, the one layout the lane kernels compile for
+    (numba compiles a kernel again for another): a scalar's kept array (lane_array), an array as
+    it is or copied."""
+    if type(v) is np.ndarray and v.shape == (n,) and (v.dtype is _F8 or v.dtype == _F8) and v.flags.c_contiguous:
         return v
-    if type(v) is float or type(v) is np.float64 or type(v) is int:
+    if type(v) is float or type(v) is np.float64 or type(v) is bool or type(v) is int:
         return lane_array(v, n)
     return np.ascontiguousarray(np.broadcast_to(np.asarray(v, float), (n,)))
 
@@ -196,12 +197,7 @@ def pack(hull, n: int) -> np.ndarray:
 def rk4_lanes(coefficients: np.ndarray, paper: bool, s: tuple, tau_u, tau_r, cur_n, cur_e, h: float) -> tuple:
     """One RK4 step of N lanes (``s``: 6 arrays (N,), inputs arrays or floats); the new state."""
     n = coefficients.shape[0]
-    lanes = [
-        v
-        if type(v) is np.ndarray and v.shape == (n,) and v.dtype == np.float64
-        else np.broadcast_to(np.asarray(v, float), (n,))
-        for v in (*s, tau_u, tau_r, cur_n, cur_e)
-    ]
+    lanes = [contiguous_lanes(v, n) for v in (*s, tau_u, tau_r, cur_n, cur_e)]
     out = np.empty((6, n))
     _rk4_lanes(*lanes, float(h), coefficients, bool(paper), out)
     return tuple(out)
@@ -210,12 +206,7 @@ def rk4_lanes(coefficients: np.ndarray, paper: bool, s: tuple, tau_u, tau_r, cur
 def thrusters_lanes(cmd_port, cmd_stbd, rpm_port, rpm_stbd, lim: float, decay: float, mean_w: float, k: float):
     """One step of N lanes' thrusters (sitl.plant.thrusters): (rpm port, rpm stbd, thrust port, thrust stbd)."""
     n = len(rpm_port)
-    lanes = [
-        v
-        if type(v) is np.ndarray and v.shape == (n,) and v.dtype == np.float64
-        else np.broadcast_to(np.asarray(v, float), (n,))
-        for v in (cmd_port, cmd_stbd, rpm_port, rpm_stbd)
-    ]
+    lanes = [contiguous_lanes(v, n) for v in (cmd_port, cmd_stbd, rpm_port, rpm_stbd)]
     out = np.empty((4, n))
     _thrusters_lanes(*lanes, float(lim), float(decay), float(mean_w), float(k), out)
     return tuple(out)
@@ -227,7 +218,7 @@ def vertical_lanes(cmd, rpm, w, z, lim: float, decay, mean_w, k: float, heave, h
     ``heave``: a core.model.heave.Heave, floats or (N,) arrays."""
     n = len(rpm)
     lanes = [
-        _contiguous(v, n)
+        contiguous_lanes(v, n)
         for v in (cmd, rpm, w, z, decay, mean_w, heave.net_buoyancy_n, heave.Z_w, heave.Z_ww, heave.m33)
     ]
     out = np.empty((4, n))

@@ -414,7 +414,7 @@ def simulate_batch(
     )
 
 
-_add = np.add.reduce
+_add = np.add.reduce  # (np.mean is this sum over the size, with ~4 us of Python around it)
 
 
 def depth_lane_figures(z: np.ndarray, ref: np.ndarray, length: np.ndarray, health: ThrusterHealth) -> list[dict]:
@@ -433,16 +433,10 @@ def depth_lane_figures(z: np.ndarray, ref: np.ndarray, length: np.ndarray, healt
     out = []
     for j, f in enumerate(health.lane_figures()):
         n = int(n_of[j])
-        if every[j]:
-            rms = round(float(np.sqrt(_add(sq[j, :n]) / n)), 5) if n else None  # (np.mean's sum and division)
-        else:
-            zj, rj = zt[j, :n], rt[j, :n]
-            ok = known[j, :n]
-            dj = zj[ok] - rj[ok]
-            rms = round(float(np.sqrt(np.mean(dj * dj))), 5) if dj.size else None
+        own = sq[j, :n] if every[j] else sq[j, :n][known[j, :n]]  # (the rows whose reference is known)
         out.append(
             {
-                "depth_rms_m": rms,
+                "depth_rms_m": round(float(np.sqrt(_add(own) / own.size)), 5) if own.size else None,
                 "depth_max_m": round(float(deepest[j]), 4) if n else None,
                 "vertical_reversals_per_min": round(f.reversals_per_min[0], 3),
                 "vertical_step_rms_n": round(f.step_rms_n[0], 4),

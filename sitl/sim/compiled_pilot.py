@@ -24,7 +24,7 @@ import numpy as np
 from autopilot.core.lanes.backend import REFERENCE, LaneBackend
 from autopilot.core.lanes.elementwise import per_lane
 from autopilot.core.navigation.nav_stats import CLIP, full_bandwidth_density
-from sitl.plant.compiled_model import AVAILABLE, FILLED_MAX, numba
+from sitl.plant.compiled_model import AVAILABLE, FILLED_MAX, contiguous_lanes, numba
 from sitl.plant.compiled_model import lane_array as _lanes
 
 _PI = math.pi
@@ -88,9 +88,8 @@ def _piece_lanes(a, b, u, t0, end, b0, n, on, since, hs, bu):
 # fal inside or outside its linear band costs no mispredicted branch. A catch-up where few lanes
 # took a sample (drawn rates: most lanes, most steps) runs lane by lane instead (``_each``, and the
 # surge's always), each lane through the pieces its own interval overlaps: the same arithmetic in
-# another order. Every
-# gain of a kernel is an (N,) array, one value a lane (the wrappers fill one given for all): a
-# batch may fly several gain sets (autopilot.config.LaneParams).
+# another order. Every gain of a kernel is an (N,) array, one value a lane (the wrappers fill one
+# given for all): a batch may fly several gain sets (autopilot.config.LaneParams).
 
 
 def _heading_lanes(z1, z2, z3, y0, slope, t0, end, seg_a, seg_b, seg_u, b1, b2, b3, b0, delta, lin5, lin25, n):
@@ -519,8 +518,8 @@ def _count(*vs) -> int:
     return max([v.size if type(v) is np.ndarray else 1 for v in vs])
 
 
-_F8, _B1 = np.dtype(np.float64), np.dtype(np.bool_)
-# (a kernel's returned arrays carry dtype objects of numba's making, equal but not these: "is"
+_B1 = np.dtype(np.bool_)
+# (a kernel's returned arrays carry dtype objects of numba's making, equal but not this one: "is"
 # first, then ==; a broadcast view of an array already right is ~4 us wasted a call)
 
 
@@ -645,20 +644,7 @@ def all_finite(xs):
     """LaneBackend.all_finite (see core.lanes.backend): a bool array."""
     m = _count(*xs)
     # one array type for the tuple (numba compiles a kernel per tuple type)
-    return _all_finite_lanes(
-        tuple(
-            x
-            if type(x) is np.ndarray
-            and x.ndim == 1
-            and x.shape[0] == m
-            and (x.dtype is _F8 or x.dtype == _F8)
-            and x.flags.c_contiguous
-            else _lanes(x, m)
-            if type(x) is float or type(x) is np.float64 or type(x) is bool or type(x) is int
-            else np.full(m, x, float)
-            for x in xs
-        )
-    )
+    return _all_finite_lanes(tuple(contiguous_lanes(x, m) for x in xs))
 
 
 _ALL: dict = {}  # (flag, m) -> the (m,) bool array of it (kept writable: numba compiles a kernel
