@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from autopilot.core.control.eso import HeadingESO, SurgeESO, fal
+from autopilot.core.control.eso import HeadingESO, SurgeESO, fal, fal_half_quarter
 
 H = 0.02
 B0 = 0.0595
@@ -37,6 +37,36 @@ def test_fal_is_continuous_and_linear_inside_delta():
         assert fal(d * (1 + 1e-9), a, d) == pytest.approx(d**a, rel=1e-6)
         assert fal(0.5 * d, a, d) == pytest.approx(0.5 * d**a)
         assert fal(-4.0, a, d) == pytest.approx(-(4.0**a))
+
+
+def test_the_heading_fal_pair_on_one_float_is_fal_to_the_bit():
+    d = 0.1
+    es = [0.0, -0.0, d, -d, d * (1 + 1e-15), -d * (1 + 1e-15), 1e-300, -3.7, 12.0, 0.05, math.nan, math.inf]
+    for e in es + list(np.random.default_rng(5).normal(0, 0.3, 200)):
+        e = float(e)
+        pair = fal_half_quarter(e, d, d**-0.5, d**-0.75)
+        want = (fal(e, 0.5, d), fal(e, 0.25, d))
+        assert repr(pair) == repr(want), e  # (repr: NaN and the sign of zero compared too)
+
+
+@pytest.mark.parametrize(
+    "make", [lambda: HeadingESO(100.0, 300.0, 1000.0, B0, 0.1, 4), lambda: SurgeESO(20.0, 40.0, 0.1, 0.5, 0.05, 4)]
+)
+def test_one_vehicle_update_is_the_lane_update_to_the_bit(make):
+    """The float path (fal inlined) and the numpy path on one lane: the same numbers."""
+    one, lane = make(), make()
+    rng = np.random.default_rng(11)
+    one.reset(0.2, 0.0, 0.0)
+    lane.reset(np.array([0.2]), np.array([0.0]), np.array([0.0]))
+    y = 0.2
+    for _ in range(300):
+        y += float(rng.normal(0.0, 0.03))  # inside and outside fal's linear band
+        u = float(rng.normal(0.0, 5.0))
+        one.update(y, u, H)
+        lane.update(np.array([y]), np.array([u]), H)
+    got = (one.z1, one.z2) + ((one.z3,) if isinstance(one, HeadingESO) else ())
+    want = (lane.z1[0], lane.z2[0]) + ((lane.z3[0],) if isinstance(lane, HeadingESO) else ())
+    assert got == tuple(float(w) for w in want)
 
 
 def test_heading_eso_tracks_constant_disturbance():

@@ -46,8 +46,11 @@ def test_fhan_is_zero_at_rest_on_target_and_odd():
 def test_scalar_and_array_lanes_agree():
     rng = np.random.default_rng(3)
     x1, x2 = rng.normal(0, 2, 200), rng.normal(0, 1, 200)
+    x1[:20], x2[:20] = 0.0, 0.0  # at rest, and on the linear zone's edges
+    x1[20:40] = np.concatenate([[0.8 * H * H, -0.8 * H * H]] * 10) - H * x2[20:40]
     vec = fhan(x1, x2, 0.8, H)
-    assert np.allclose(vec, [fhan(float(a), float(b), 0.8, H) for a, b in zip(x1, x2)], atol=1e-12, rtol=0)
+    # the float branch (one vehicle's, without numpy) is the array form's arithmetic to the bit
+    np.testing.assert_array_equal(vec, [fhan(float(a), float(b), 0.8, H) for a, b in zip(x1, x2)])
 
 
 def test_angular_td_takes_the_short_way_across_180_deg():

@@ -163,6 +163,18 @@ def surge_gains(w: float, delta: float) -> tuple[float, float]:
     return 2.0 * w, w * w * delta**0.5
 
 
+def fal_half_quarter(e: float, delta: float, lin5: float, lin25: float) -> tuple[float, float]:
+    """(fal(e, 0.5, delta), fal(e, 0.25, delta)) on one float, the heading observer's pair: the
+    fourth root taken from the square root (the same numbers); lin5, lin25 = delta ** -0.5,
+    delta ** -0.75 (fal's linear slopes, computed once a tick)."""
+    a = abs(e)
+    if a <= delta:
+        return e * lin5, e * lin25
+    p = math.sqrt(a)
+    q = math.sqrt(p)
+    return (p, q) if e > 0.0 else (-p, -q)
+
+
 def fal(e: Value, alpha: float, delta: float) -> Value:
     """Han's fal (eq. 15): |e|^alpha sign(e), linear e/delta^(1-alpha) inside |e| <= delta."""
     if type(e) is float:  # one vehicle: the observers' inner loop, kept free of numpy calls
@@ -279,10 +291,11 @@ class HeadingESO:
         z1, z2, z3 = z
         b1, b2, b3, b0, delta = gains
         bu, hb3 = b0 * u, hs * b3  # the same every substep (lanes: one array each, not four)
+        one = type(z1) is float and type(y0) is float and type(slope) is float
+        lin5, lin25 = (delta**-0.5, delta**-0.75) if one else (0.0, 0.0)
         for j in range(self.substeps):
             e = z1 - (y0 + slope * (since + j * hs))
-            fe = fal(e, 0.5, delta)
-            fe1 = fal(e, 0.25, delta)
+            fe, fe1 = fal_half_quarter(e, delta, lin5, lin25) if one else (fal(e, 0.5, delta), fal(e, 0.25, delta))
             z1, z2, z3 = (z1 + hs * (z2 - b1 * e), z2 + hs * (z3 - b2 * fe + bu), z3 - hb3 * fe1)
         return z1, z2, z3
 
@@ -311,11 +324,19 @@ class HeadingESO:
         z1 = y0 + wrap(self.z1 - y0)  # unwrapped next to the samples
         z2, z3 = self.z2, self.z3
         bu = self.b0 * u
-        for j in range(n):
-            e = z1 - (y0 + j * dy)
-            fe = fal(e, 0.5, self.delta)
-            fe1 = fal(e, 0.25, self.delta)
-            z1, z2, z3 = (z1 + hs * (z2 - b1 * e), z2 + hs * (z3 - b2 * fe + bu), z3 - hs * b3 * fe1)
+        delta = self.delta
+        if type(z1) is float and type(dy) is float and type(bu) is float:  # one vehicle: no numpy, no fal calls
+            lin5, lin25 = delta**-0.5, delta**-0.75
+            for j in range(n):
+                e = z1 - (y0 + j * dy)
+                fe, fe1 = fal_half_quarter(e, delta, lin5, lin25)
+                z1, z2, z3 = (z1 + hs * (z2 - b1 * e), z2 + hs * (z3 - b2 * fe + bu), z3 - hs * b3 * fe1)
+        else:
+            for j in range(n):
+                e = z1 - (y0 + j * dy)
+                fe = fal(e, 0.5, delta)
+                fe1 = fal(e, 0.25, delta)
+                z1, z2, z3 = (z1 + hs * (z2 - b1 * e), z2 + hs * (z3 - b2 * fe + bu), z3 - hs * b3 * fe1)
         self.z1, self.z2, self.z3 = wrap(z1), z2, z3
         self.y_prev = psi
 
@@ -439,8 +460,17 @@ class SurgeESO:
         dy = (speed - y0) / n
         z1, z2 = self.z1, self.z2
         bu = self.b0 * u
-        for j in range(n):
-            e = z1 - (y0 + j * dy)
-            z1, z2 = z1 + hs * (z2 - b1 * e + bu), z2 - hs * b2 * fal(e, self.alpha, self.delta)
+        alpha, delta = self.alpha, self.delta
+        if type(z1) is float and type(dy) is float and type(bu) is float and alpha == 0.5:  # one vehicle, sqrt's fal
+            lin = delta ** (alpha - 1.0)
+            for j in range(n):
+                e = z1 - (y0 + j * dy)
+                a = abs(e)
+                f = e * lin if a <= delta else math.sqrt(a) if e > 0.0 else -math.sqrt(a)
+                z1, z2 = z1 + hs * (z2 - b1 * e + bu), z2 - hs * b2 * f
+        else:
+            for j in range(n):
+                e = z1 - (y0 + j * dy)
+                z1, z2 = z1 + hs * (z2 - b1 * e + bu), z2 - hs * b2 * fal(e, alpha, delta)
         self.z1, self.z2 = z1, z2
         self.y_prev = speed

@@ -8,6 +8,8 @@ acceleration r and v2 = dv1/dt, with no overshoot.
 
 from __future__ import annotations
 
+import math
+
 from autopilot.core.geometry.angles import wrap_pi
 from autopilot.core.lanes.backend import REFERENCE, LaneBackend
 from autopilot.core.lanes.elementwise import Value, clip, on_lanes, sign, sqrt, where
@@ -15,6 +17,14 @@ from autopilot.core.lanes.elementwise import Value, clip, on_lanes, sign, sqrt, 
 
 def fhan(x1: Value, x2: Value, r: float, h: float) -> Value:
     """Han's fhan (eq. 13). r: speed factor (max |acceleration|), h: filter step (s)."""
+    if type(x1) is float and type(x2) is float:  # one vehicle: the same arithmetic without calls
+        d = r * h
+        d0 = h * d
+        y = x1 + h * x2
+        ay = abs(y)
+        a0 = math.sqrt(d * d + 8.0 * r * ay)
+        a = x2 + 0.5 * (a0 - d) * ((y > 0.0) - (y < 0.0) + 0.0) if ay > d0 else x2 + y / h
+        return -r * ((a > 0.0) - (a < 0.0) + 0.0) if abs(a) > d else -r * a / d
     d = r * h
     d0 = h * d
     y = x1 + h * x2
