@@ -34,7 +34,7 @@ from sitl.plant.model import over_ground, rk4_step
 from sitl.plant.sensors import NavConditions, NavSensor
 from sitl.plant.thrusters import ThrusterBank, ThrusterSpec
 from sitl.scenarios.scenario import Scenario
-from sitl.sim import compiled_pilot
+from sitl.sim import compiled_pilot, compiled_vehicle
 from sitl.sim.metrics import RunMetrics, batch_metrics, run_metrics
 
 LOG_COLUMNS = COLUMNS  # the vehicle's control log's (core.vehicle.record): x..r are the truth here, tau_u/tau_r
@@ -143,7 +143,7 @@ def simulate(
         p = p.replace(LOS_LAW=guidance)
     hull = hull or scenario.make_hull()
     bank = ThrusterBank(thrusters or scenario.thrusters)
-    pilot = Pilot(p)
+    pilot = Pilot(p, lanes=compiled_vehicle.vehicle_backend())  # the controllers' usual tick compiled
     env, h = scenario.environment, CONTROL_STEP_S
     arm = p["MIX_ARM"]
     n_max = int(math.ceil(scenario.max_time_s / h)) + 1

@@ -127,6 +127,27 @@ def _take_sample(ctl, y: Value, applied: Value, ok, h: float, t: float, t_meas: 
     return lost
 
 
+def _usual_tick(ctl, y: float, applied, h: float, t: float | None, t_meas) -> bool:
+    """One vehicle, timed (NAV_PRED = 1): whether this tick of controller ``ctl`` is the usual one,
+    the one a backend's compiled tick computes (core.lanes.backend): not its first since engaging,
+    the sample ``y`` (finite) measured one tick after the last one taken, the input that acted
+    (finite) the last one recorded when it was, the sample not older than NAV_PRED_MAX, and at
+    most that one piece of input to predict over. Anything else takes the step's own code."""
+    if not (ctl.timed and t is not None and ctl.t_prev is not None and type(t_meas) is float):
+        return False
+    if not (type(applied) is float and math.isfinite(y) and math.isfinite(applied)):
+        return False
+    eso = ctl.eso
+    last = ctl.inputs.last_start_after(ctl.t_prev)
+    return (
+        type(eso.t_obs) is float
+        and abs(t_meas - eso.t_obs - h) < 1e-9
+        and last == eso.t_obs
+        and not t - t_meas > ctl.max_pred
+        and (t_meas >= t or t_meas >= last)
+    )
+
+
 class DsAdrcHeading:
     """Heading DS-ADRC. ``step(psi_ref, psi, r, applied, h) -> tau_r`` (N m)."""
 
@@ -184,6 +205,16 @@ class DsAdrcHeading:
     ) -> Value:
         """``applied``: the moment (N m) that acted since the previous step; ``t``: this step's time,
         ``t_meas``: when psi and r were measured (s; used when NAV_PRED = 1)."""
+        if (
+            self.lanes.heading_tick is not None
+            and type(psi) is float
+            and type(psi_ref) is float
+            and type(r) is float
+            and math.isfinite(psi_ref)
+            and math.isfinite(r)
+            and _usual_tick(self, psi, applied, h, t, t_meas)
+        ):
+            return self._tick(psi_ref, psi, r, applied, h, t, t_meas)
         ok = all_finite(psi_ref, psi, r, applied, lanes=self.lanes)
         td, eso = self.td, self.eso
         old = (td.v1, td.v2, eso.z1, eso.z2, eso.z3, eso.y_prev, eso.t_obs, self.alpha)
@@ -221,6 +252,91 @@ class DsAdrcHeading:
         out = out if all_true(ok) else where(ok, out, 0.0)
         self.alpha = alpha_new
         i = self.info
+        i.ref, i.v1, i.v2, i.s1, i.s2, i.alpha = psi_ref, td.v1, td.v2, s1, s2, self.alpha
+        i.z1, i.z2, i.z3, i.disturbance, i.u0, i.out, i.valid = eso.z1, eso.z2, eso.z3, eso.z3, u0, out, ok
+        return out
+
+    def _tick(self, psi_ref, psi, r, applied, h, t, t_meas) -> float:
+        """:meth:`step`'s usual tick through the backend's compiled ``heading_tick``: the same numbers."""
+        td, eso, st, i = self.td, self.eso, self.stats, self.info
+        self.inputs.record(self.t_prev, applied)
+        self.t_prev = t
+        (
+            (
+                td.v1,
+                td.v2,
+                st.t1,
+                st.t0,
+                st.y1,
+                st.y0,
+                st.chain,
+                st.n_int,
+                st.n_d,
+                st.interval_s,
+                st.abs_d,
+                eso.scale,
+                self.tau_now,
+                eso.z1,
+                eso.z2,
+                eso.z3,
+                eso.y_prev,
+                eso.t_obs,
+                self.alpha,
+            ),
+            (out, s1, s2, u0, ok),
+        ) = self.lanes.heading_tick(
+            psi_ref,
+            psi,
+            r,
+            applied,
+            t,
+            t_meas,
+            h,
+            td.v1,
+            td.v2,
+            td.r,
+            td.h0,
+            td.rate_max,
+            self.sched,
+            self.w_noise,
+            eso.bandwidth,
+            HEADING_NOISE_REF,
+            3.0,
+            st.t1,
+            st.t0,
+            st.y1,
+            st.y0,
+            st.chain,
+            st.n_int,
+            st.n_d,
+            st.interval_s,
+            st.abs_d,
+            st.k,
+            st.max_gap_s,
+            st.min_differences,
+            self.tau,
+            self.tau_samples,
+            eso.scale,
+            self.tau_now,
+            eso.z1,
+            eso.z2,
+            eso.z3,
+            eso.y_prev,
+            eso.t_obs,
+            eso.beta1,
+            eso.beta2,
+            eso.beta3,
+            eso.b0,
+            eso.delta,
+            eso.lin5,
+            eso.lin25,
+            eso.substeps,
+            self.fb_est,
+            self.alpha,
+            self.k1,
+            self.k2,
+            2.0,
+        )
         i.ref, i.v1, i.v2, i.s1, i.s2, i.alpha = psi_ref, td.v1, td.v2, s1, s2, self.alpha
         i.z1, i.z2, i.z3, i.disturbance, i.u0, i.out, i.valid = eso.z1, eso.z2, eso.z3, eso.z3, u0, out, ok
         return out
@@ -291,6 +407,15 @@ class DsAdrcSurge:
     ) -> Value:
         """``applied``: the force (N) that acted since the previous step; ``t``: this step's time,
         ``t_meas``: when u was measured, ``u_ok``: whether it was (DVL bottom lock; NAV_PRED = 1)."""
+        if (
+            self.lanes.surge_tick is not None
+            and type(u) is float
+            and u_ok is True
+            and type(speed_ref) is float
+            and math.isfinite(speed_ref)
+            and _usual_tick(self, u, applied, h, t, t_meas)
+        ):
+            return self._tick(speed_ref, u, applied, h, t, t_meas)
         ok = all_finite(speed_ref, u, applied, lanes=self.lanes)
         td, eso = self.td, self.eso
         old = (td.v1, td.v2, eso.z1, eso.z2, eso.y_prev, eso.t_obs)
@@ -329,6 +454,99 @@ class DsAdrcSurge:
         )
         out = out if all_true(ok) else where(ok, out, 0.0)
         i = self.info
+        i.ref, i.v1, i.v2, i.s1, i.z1, i.z2, i.disturbance, i.u0, i.out, i.valid = (
+            speed_ref,
+            td.v1,
+            td.v2,
+            s1,
+            eso.z1,
+            eso.z2,
+            eso.z2,
+            u0,
+            out,
+            ok,
+        )
+        return out
+
+    def _tick(self, speed_ref, u, applied, h, t, t_meas) -> float:
+        """:meth:`step`'s usual tick (_usual_tick, bottom lock) through the backend's compiled
+        ``surge_tick``: the same numbers."""
+        td, eso, st, i = self.td, self.eso, self.stats, self.info
+        self.inputs.record(self.t_prev, applied)
+        self.t_prev = t
+        if self._hold[0] != h:
+            self._hold = (h, hold_gain(h))
+        (
+            (
+                td.v1,
+                td.v2,
+                st.t1,
+                st.t0,
+                st.y1,
+                st.y0,
+                st.chain,
+                st.n_int,
+                st.n_d,
+                st.interval_s,
+                st.abs_d,
+                eso.scale,
+                self.tau_now,
+                eso.z1,
+                eso.z2,
+                eso.y_prev,
+                eso.t_obs,
+                self.z2_avg,
+            ),
+            (out, s1, u0, ok),
+        ) = self.lanes.surge_tick(
+            speed_ref,
+            u,
+            applied,
+            t,
+            t_meas,
+            h,
+            td.v1,
+            td.v2,
+            td.r,
+            td.h0,
+            td.rate_max,
+            self.sched,
+            self.w_noise,
+            eso.bandwidth,
+            SURGE_NOISE_REF,
+            2.0,
+            st.t1,
+            st.t0,
+            st.y1,
+            st.y0,
+            st.chain,
+            st.n_int,
+            st.n_d,
+            st.interval_s,
+            st.abs_d,
+            st.k,
+            st.max_gap_s,
+            st.min_differences,
+            eso.scale,
+            self.tau_now,
+            eso.z1,
+            eso.z2,
+            eso.y_prev,
+            eso.t_obs,
+            eso.beta1,
+            eso.beta2,
+            eso.b0,
+            eso.alpha,
+            eso.delta,
+            eso.lin,
+            eso.substeps,
+            self.fb_est,
+            self.z2_avg is not None,
+            0.0 if self.z2_avg is None else self.z2_avg,
+            self._hold[1],
+            self.k1,
+            2.0,
+        )
         i.ref, i.v1, i.v2, i.s1, i.z1, i.z2, i.disturbance, i.u0, i.out, i.valid = (
             speed_ref,
             td.v1,

@@ -220,6 +220,8 @@ class HeadingESO:
         "wrap",
         "angular",
         "bandwidth",
+        "lin5",
+        "lin25",
     )
 
     def __init__(
@@ -238,6 +240,7 @@ class HeadingESO:
         self.angular = angular
         self.beta1, self.beta2, self.beta3 = beta1, beta2, beta3
         self.b0, self.delta, self.substeps = b0, delta, int(substeps)
+        self.lin5, self.lin25 = delta ** (0.5 - 1.0), delta ** (0.25 - 1.0)  # fal's linear slopes (one vehicle's)
         # the configured gains' bandwidth (rad/s): the cube root of the linearised beta3 (the poles' product)
         self.bandwidth: Value = per_lane(lambda b3: (b3 / delta**0.75) ** (1.0 / 3.0), beta3)
         self.scale: Value = 1.0  # on the bandwidth: the gains used are beta1 s, beta2 s^2, beta3 s^3
@@ -292,7 +295,7 @@ class HeadingESO:
         b1, b2, b3, b0, delta = gains
         bu, hb3 = b0 * u, hs * b3  # the same every substep (lanes: one array each, not four)
         one = type(z1) is float and type(y0) is float and type(slope) is float
-        lin5, lin25 = (delta**-0.5, delta**-0.75) if one else (0.0, 0.0)
+        lin5, lin25 = self.lin5, self.lin25
         for j in range(self.substeps):
             e = z1 - (y0 + slope * (since + j * hs))
             fe, fe1 = fal_half_quarter(e, delta, lin5, lin25) if one else (fal(e, 0.5, delta), fal(e, 0.25, delta))
@@ -326,7 +329,7 @@ class HeadingESO:
         bu = self.b0 * u
         delta = self.delta
         if type(z1) is float and type(dy) is float and type(bu) is float:  # one vehicle: no numpy, no fal calls
-            lin5, lin25 = delta**-0.5, delta**-0.75
+            lin5, lin25 = self.lin5, self.lin25
             for j in range(n):
                 e = z1 - (y0 + j * dy)
                 fe, fe1 = fal_half_quarter(e, delta, lin5, lin25)
@@ -368,6 +371,7 @@ class SurgeESO:
         "scale",
         "lanes",
         "bandwidth",
+        "lin",
     )
 
     def __init__(
@@ -383,6 +387,7 @@ class SurgeESO:
         self.lanes = lanes
         self.beta1, self.beta2, self.b0 = beta1, beta2, b0
         self.alpha, self.delta, self.substeps = alpha, delta, int(substeps)
+        self.lin = delta ** (alpha - 1.0)  # fal's linear slope (one vehicle's)
         # the configured gains' bandwidth (rad/s): the square root of the linearised beta2
         self.bandwidth: Value = per_lane(lambda b2: math.sqrt(b2 / delta ** (1.0 - alpha)), beta2)
         self.scale: Value = 1.0  # on the bandwidth: the gains used are beta1 s, beta2 s^2
@@ -462,7 +467,7 @@ class SurgeESO:
         bu = self.b0 * u
         alpha, delta = self.alpha, self.delta
         if type(z1) is float and type(dy) is float and type(bu) is float and alpha == 0.5:  # one vehicle, sqrt's fal
-            lin = delta ** (alpha - 1.0)
+            lin = self.lin
             for j in range(n):
                 e = z1 - (y0 + j * dy)
                 a = abs(e)

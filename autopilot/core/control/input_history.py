@@ -44,6 +44,10 @@ class InputHistory:
         """When the newest input began to act (s; -inf before any)."""
         return self._t[-1] if self._t else -math.inf
 
+    def last_start_after(self, t_start: float) -> float:
+        """:attr:`last_start` as it will be once an input from ``t_start`` (s) is recorded."""
+        return self._t[-1] if self._t and t_start <= self._t[-1] else t_start
+
     def segments(self, lo: float, hi: float) -> list[tuple[float, float, Value]]:
         """(start, end, input) of the pieces of constant input covering [lo, hi] (s), in order."""
         if hi <= lo:

@@ -5,7 +5,8 @@ is handed to the objects that run lanes (the Pilot, which passes it on to its gu
 controllers and mixer; ThrusterHealth): a field left None runs the numpy code, a field given
 runs that function instead, of the *same arithmetic* (sitl.sim.compiled_pilot builds one with
 numba kernels; its tests hold them equal to the reference). :data:`REFERENCE` has every field
-None, and is every object's default. One vehicle on floats never looks at its backend: the
+None, and is every object's default. One vehicle on floats looks only at the two ``*_tick``
+fields, which only the fast simulator's one vehicle fills (sitl.sim.compiled_vehicle): the
 vehicle flies the reference. Nothing is installed anywhere: two pilots in one process may run
 two backends.
 
@@ -47,6 +48,13 @@ several gain sets at once (autopilot.config.LaneParams).
   tau_now)``: core.navigation.nav_stats.ChannelStats.update on lanes, then bandwidth_scale and tau11's
   floor into ``scale`` / ``tau_now`` (arrays, in place) where a sample was taken; whether one was
   (core.control.ds_adrc._schedule).
+
+One vehicle (floats), each controller's usual tick in one call (core.control.ds_adrc decides
+when a tick is usual: DsAdrcHeading._tick, DsAdrcSurge._tick, which pass their state in order):
+
+- ``heading_tick(...)``: DsAdrcHeading.step's TD, schedule, ESO update, prediction and law;
+  (the new state, (out, s1, s2, u0, ok)).
+- ``surge_tick(...)``: DsAdrcSurge.step's; (the new state, (out, s1, u0, ok)).
 """
 
 from __future__ import annotations
@@ -73,10 +81,15 @@ class LaneBackend:
     los_angle_parts: Callable | None = None
     los_tail: Callable | None = None
     channel_schedule: Callable | None = None
+    heading_tick: Callable | None = None
+    surge_tick: Callable | None = None
+
+    TICKS = ("heading_tick", "surge_tick")  # one vehicle's, not lane code
 
     @classmethod
     def names(cls) -> tuple[str, ...]:
-        return tuple(f.name for f in fields(cls))
+        """The lane kernels' fields (not the one-vehicle ticks)."""
+        return tuple(f.name for f in fields(cls) if f.name not in cls.TICKS)
 
 
 REFERENCE = LaneBackend()  # the numpy code everywhere
