@@ -22,6 +22,21 @@ def north_leg(g, start=(0.0, 0.0), end=(100.0, 0.0)):
     g.start(start[0], start[1], [end[0]], [end[1]])
 
 
+def test_the_law_and_the_crab_angle_on_one_float_are_eq_4_and_the_faded_atan2_to_the_bit():
+    """One vehicle's branch-only forms against the formulas with both sides evaluated (numpy's
+    arcsin and arctan2 round differently from libm's: the lanes agree to ~1e-16, not the bit)."""
+    rng = np.random.default_rng(2)
+    for e in [0.0, -0.0, 3.0, -3.0, 3.0000001, -3.0000001, math.nan] + list(rng.normal(0.0, 4.0, 200)):
+        e = float(e)
+        q = min(max(e / 3.0, -1.0), 1.0)
+        want = math.asin(q) if abs(e) <= 3.0 else math.pi / 2 * ((e > 0.0) - (e < 0.0))
+        assert repr(los_angle(e, 3.0)) == repr(want), e
+    for u in [0.0, -0.1, 0.05, 0.1, 0.3, 0.2] + list(rng.uniform(-0.5, 2.0, 200)):
+        u, v = float(u), float(rng.normal(0.0, 0.2))
+        fade = min(max((u - 0.05) / (0.3 - 0.05), 0.0), 1.0)
+        assert repr(sideslip(u, v, 0.05, 0.3)) == repr(fade * math.atan2(v, u if u > 0.0 else 1.0)), u
+
+
 def test_on_the_path_heads_along_it():
     g = guidance()
     north_leg(g)

@@ -58,11 +58,18 @@ def test_limits_hold_and_achievable_requests_are_met(tu, tr):
 def test_vectorised_lanes_match_scalar():
     rng = np.random.default_rng(1)
     tu, tr = rng.normal(0, 100, 300), rng.normal(0, 20, 300)
+    tu[:6], tr[:6] = [math.nan, 1.0, math.inf, 0.0, -0.0, 160.0], [0.0, -math.inf, 1.0, 0.0, -0.0, 32.0]
     vec = MIX.mix(tu, tr)
+    fields = ("rpm_port", "rpm_stbd", "thrust_port_n", "thrust_stbd_n", "tau_u_n", "tau_r_nm")
     for i in range(300):
-        one = MIX.mix(float(tu[i]), float(tr[i]))
-        assert vec.rpm_port[i] == pytest.approx(one.rpm_port) and vec.rpm_stbd[i] == pytest.approx(one.rpm_stbd)
-        assert bool(vec.saturated[i]) == bool(one.saturated)
+        one = MIX.mix(float(tu[i]), float(tr[i]))  # (one vehicle's own path: the same arithmetic to the bit)
+        assert [float(getattr(vec, f)[i]) for f in fields] == [getattr(one, f) for f in fields], i
+        assert [bool(getattr(vec, f)[i]) for f in ("surge_hi", "surge_lo", "yaw_hi", "yaw_lo")] == [
+            one.surge_hi,
+            one.surge_lo,
+            one.yaw_hi,
+            one.yaw_lo,
+        ], i
 
 
 def test_the_forces_of_two_rpms_are_the_inverse_of_the_mix():

@@ -119,6 +119,11 @@ def _uniform(flag, mixed: str | None = None):
 
 def los_angle(eps: Value, delta: float) -> Value:
     """Paper eq. 4: asin(eps/Delta) inside the lookahead circle, +/- pi/2 outside."""
+    if type(eps) is float:  # one vehicle: the branch taken, the other not computed
+        if abs(eps) <= delta:
+            q = eps / delta
+            return math.asin(-1.0 if q < -1.0 else 1.0 if q > 1.0 else q)
+        return HALF_PI * ((eps > 0.0) - (eps < 0.0) + 0.0)
     return where(abs(eps) <= delta, asin(clip(eps / delta, -1.0, 1.0)), HALF_PI * sign(eps))
 
 
@@ -131,6 +136,9 @@ def fade_in(u: Value, fade_start: float, fade_full: float) -> Value:
 
 def sideslip(u: Value, v: Value, fade_start: float, fade_full: float) -> Value:
     """Over-ground crab angle atan2(v, u), faded in with surge speed (rad)."""
+    if type(u) is float and type(v) is float and fade_full > fade_start:  # one vehicle, without calls
+        w = (u - fade_start) / (fade_full - fade_start)
+        return (0.0 if w < 0.0 else 1.0 if w > 1.0 else w) * math.atan2(v, u if u > 0.0 else 1.0)
     return fade_in(u, fade_start, fade_full) * atan2(v, where(u > 0.0, u, 1.0))
 
 
@@ -179,7 +187,7 @@ class WaypointGuidance:
         self.cur_nf: Value = 0.0  # ... and current estimate (m/s, NED)
         self.cur_ef: Value = 0.0
         self._lanes = None
-        self._ends_of = None  # (k, xk, yk, x0, y0, beta_i) of the lanes' active legs
+        self._ends_of = None  # (k, xk, yk, x0, y0, beta_i) of the active leg(s)
         self.corners: Corners | None = None  # the corner paths (None: none, the polyline's legs)
         self._c: Corners | None = None  # the same, as the step reads them
         self.pivoting: Value = False
@@ -290,14 +298,16 @@ class WaypointGuidance:
         """The active leg's end and start points and its direction (xk, yk, x0, y0 in m, beta_i in
         rad). Lanes: formed again only when k is a new array (it is replaced, never changed in
         place, when a waypoint is reached)."""
-        if self._lanes is None:
-            xk, yk, x0, y0 = (
-                self._at(self._px, k),
-                self._at(self._py, k),
-                self._at(self._px, k - 1),
-                self._at(self._py, k - 1),
-            )
-            return xk, yk, x0, y0, atan2(yk - y0, xk - x0)
+        if self._lanes is None:  # one vehicle: formed again when k changes
+            if self._ends_of is None or self._ends_of[0] != k:
+                xk, yk, x0, y0 = (
+                    self._at(self._px, k),
+                    self._at(self._py, k),
+                    self._at(self._px, k - 1),
+                    self._at(self._py, k - 1),
+                )
+                self._ends_of = (k, xk, yk, x0, y0, atan2(yk - y0, xk - x0))
+            return self._ends_of[1:]
         if self._ends_of is None or self._ends_of[0] is not k:
             xk, yk, x0, y0 = (
                 self._at(self._px, k),

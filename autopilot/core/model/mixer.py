@@ -20,6 +20,7 @@ turn it asked for.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -86,6 +87,8 @@ class Mixer:
             return MixerOutput(
                 *self.lanes.mix(tau_u, tau_r, self.arm_m, self.max_thrust_n, self.k, reverse_max, self.astern)
             )
+        if type(tau_u) is float and type(tau_r) is float and reverse_max == 1.0 and self._symmetric:
+            return self._mix_one(tau_u, tau_r)
         ok = all_finite(tau_u, tau_r, lanes=self.lanes)
         tau_u = where(ok, tau_u, 0.0)
         tau_r = where(ok, tau_r, 0.0)
@@ -121,4 +124,25 @@ class Mixer:
             surge_lo=tau_u < tu,
             yaw_hi=tau_r > tr,
             yaw_lo=tau_r < tr,
+        )
+
+    def _mix_one(self, tau_u: float, tau_r: float) -> MixerOutput:
+        """:meth:`mix` of one vehicle, steering first, astern as strong: its arithmetic without calls."""
+        if not (math.isfinite(tau_u) and math.isfinite(tau_r)):
+            tau_u = tau_r = 0.0
+        arm, tmax = self.arm_m, self.max_thrust_n
+        tmin = -1.0 * self.astern * tmax
+        mmax = 2.0 * arm * tmax
+        tr = -mmax if tau_r < -mmax else mmax if tau_r > mmax else tau_r
+        umax = 2.0 * tmax - abs(tr) / arm
+        tu = -umax if tau_u < -umax else umax if tau_u > umax else tau_u
+        tp = 0.5 * tu + 0.5 * tr / arm
+        ts = 0.5 * tu - 0.5 * tr / arm
+        tp = tmin if tp < tmin else tmax if tp > tmax else tp
+        ts = tmin if ts < tmin else tmax if ts > tmax else ts
+        k = self.k
+        rpm_port = ((tp > 0.0) - (tp < 0.0) + 0.0) * math.sqrt(abs(tp) / k)
+        rpm_stbd = ((ts > 0.0) - (ts < 0.0) + 0.0) * math.sqrt(abs(ts) / k)
+        return MixerOutput(
+            rpm_port, rpm_stbd, tp, ts, tp + ts, arm * (tp - ts), tau_u > tu, tau_u < tu, tau_r > tr, tau_r < tr
         )
