@@ -22,6 +22,7 @@ Fields may be floats (one vehicle) or (N,) arrays (N vehicles in one call).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -189,6 +190,11 @@ class Pilot:
 
     def _finite(self, nav: NavState, tau_u: Value, tau_r: Value) -> Value:
         """Per lane: the nav state and the controllers' outputs all finite (else zero thrust)."""
+        if type(nav.x_m) is float and type(nav.psi_rad) is float and type(tau_u) is float and type(tau_r) is float:
+            f = math.isfinite  # one vehicle: all_finite's arithmetic without its calls
+            return (
+                f(nav.x_m) and f(nav.y_m) and f(nav.psi_rad) and f(nav.u_ms) and f(nav.v_ms) and f(nav.r_rads)
+            ) and (f(tau_u) and f(tau_r))
         ok = all_finite(nav.x_m, nav.y_m, nav.psi_rad, nav.u_ms, nav.v_ms, nav.r_rads, lanes=self.lanes)
         return ok & all_finite(tau_u, tau_r, lanes=self.lanes)
 

@@ -71,16 +71,9 @@ def rk4_step(hull: Hull, s: tuple, tau_u, tau_r, cur_n, cur_e, h: float, cs=None
         _packed = (hull, n, compiled_model.pack(hull, 1)[0].copy() if one else compiled_model.pack(hull, n))
     k = _packed[2]
     if one:
-        return compiled_model.rk4_one(
-            k,
-            hull.paper_current_term,
-            tuple(map(float, s)),
-            float(tau_u),
-            float(tau_r),
-            float(cur_n),
-            float(cur_e),
-            h,
-        )
+        if not (type(s[0]) is float and type(tau_u) is float and type(tau_r) is float and type(cur_n) is float):
+            s, tau_u, tau_r, cur_n = tuple(map(float, s)), float(tau_u), float(tau_r), float(cur_n)
+        return compiled_model.rk4_one(k, hull.paper_current_term, s, tau_u, tau_r, cur_n, float(cur_e), h)
     return compiled_model.rk4_lanes(k, hull.paper_current_term, s, tau_u, tau_r, cur_n, cur_e, h)
 
 

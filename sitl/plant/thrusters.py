@@ -120,6 +120,9 @@ class ThrusterBank:
             return tp, ts
         self.rpm_port, mean_p = thruster_law.lag_step(cp, self.rpm_port, decay, mean_w)
         self.rpm_stbd, mean_s = thruster_law.lag_step(cs, self.rpm_stbd, decay, mean_w)
+        if type(mean_p) is float and type(mean_s) is float:  # one vehicle: thruster_law.thrust_n, symmetric
+            k = spec.k
+            return k * mean_p * abs(mean_p), k * mean_s * abs(mean_s)
         return thrust_n(spec, mean_p), thrust_n(spec, mean_s)
 
     def _step_real(self, cp, cs, h: float):

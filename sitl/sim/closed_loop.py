@@ -148,14 +148,7 @@ def simulate(
     arm = p["MIX_ARM"]
     n_max = int(math.ceil(scenario.max_time_s / h)) + 1
     cols = {c: np.full(n_max, "AUTO") if c == "mode" else np.empty(n_max) for c in LOG_COLUMNS} if record else None
-    eps_log = np.empty(n_max)
-    k_log = np.empty(n_max, dtype=np.int16)
-    leg_log = np.empty(n_max)
-    arc_log = np.empty(n_max, dtype=bool)
-    tau_u_log = np.empty(n_max)
-    tau_r_log = np.empty(n_max)
-    thrust_log = np.empty((n_max, 2))
-    sat_log = np.empty(n_max, dtype=bool)
+    rows: list[tuple] = []  # what the metrics need, a tuple a step (a list append: ~10x cheaper than 8 array writes)
     nav = scenario.nav if nav is None else nav
     if sensor is None:
         sensor = None if nav.is_ideal else NavSensor(nav, h)
@@ -184,11 +177,19 @@ def simulate(
 
     def keep(i, t, s, truth, got, out, tp, ts, esc):
         g, mix = out.guidance, out.mix
-        eps_log[i], k_log[i] = g.xtrack_m, g.wp_index
-        leg_log[i], arc_log[i] = g.xtrack_leg_m, g.on_arc
-        tau_u_log[i], tau_r_log[i] = out.tau_u_cmd, out.tau_r_cmd
-        thrust_log[i] = mix.thrust_port_n, mix.thrust_stbd_n
-        sat_log[i] = mix.saturated
+        rows.append(
+            (
+                g.xtrack_m,
+                g.wp_index,
+                g.xtrack_leg_m,
+                g.on_arc,
+                out.tau_u_cmd,
+                out.tau_r_cmd,
+                mix.thrust_port_n,
+                mix.thrust_stbd_n,
+                mix.saturated,
+            )
+        )
         if depth is not None:
             c = depth.cmd
             ref = c.loop.info.v1 if c.loop is not None and c.loop.active else c.target_m
@@ -216,7 +217,12 @@ def simulate(
 
     wall0 = time.perf_counter()
     i = _fly(pilot, hull, bank, scenario, s, env.current_ne, sensor, arm, keep, progress, step=step)
-    wall = time.perf_counter() - wall0
+    cols_of = list(zip(*rows)) if rows else [()] * 9
+    eps_log, leg_log, tau_u_log, tau_r_log = (np.array(cols_of[j], float) for j in (0, 2, 4, 5))
+    k_log, arc_log, sat_log = np.array(cols_of[1], np.int16), np.array(cols_of[3], bool), np.array(cols_of[8], bool)
+    thrust_log = np.empty((i, 2))
+    thrust_log[:, 0], thrust_log[:, 1] = cols_of[6], cols_of[7]
+    wall = time.perf_counter() - wall0  # (the rows gathered counted: they were written in the loop)
     complete = bool(pilot.complete)
     metrics = run_metrics(
         h,
