@@ -148,14 +148,6 @@ def _heading_tick(
     h,
     v1,
     v2,
-    td_r,
-    td_h0,
-    rate_max,
-    sched,
-    w_noise,
-    bandwidth,
-    noise_ref,
-    order,
     st_t1,
     st_t0,
     st_y1,
@@ -165,11 +157,6 @@ def _heading_tick(
     st_n_d,
     st_interval,
     st_abs_d,
-    st_k,
-    st_max_gap,
-    st_min_d,
-    tau,
-    tau_samples,
     scale,
     tau_now,
     z1,
@@ -177,22 +164,17 @@ def _heading_tick(
     z3,
     y_prev,
     t_obs,
-    beta1,
-    beta2,
-    beta3,
-    b0,
-    delta,
-    lin5,
-    lin25,
-    n,
-    fb_est,
     alpha,
-    k1,
-    k2,
-    two,
+    c,
 ):
-    """DsAdrcHeading.step's usual tick (see the module): the new (v1, v2, the statistics' nine,
+    """DsAdrcHeading.step's usual tick (see the module; ``c``: its constants, in the order of
+    core.control.ds_adrc.DsAdrcHeading._tick_constants): the new (v1, v2, the statistics' nine,
     scale, tau_now, z1, z2, z3, y_prev, t_obs, alpha) and (out, s1, s2, u0, ok)."""
+    td_r, td_h0, rate_max, sched = c[0], c[1], c[2], c[3] != 0.0
+    w_noise, bandwidth, noise_ref, order = c[4], c[5], c[6], c[7]
+    st_k, st_max_gap, st_min_d, tau, tau_samples = c[8], c[9], c[10], c[11], c[12]
+    beta1, beta2, beta3, b0, delta, lin5, lin25, n = c[13], c[14], c[15], c[16], c[17], c[18], c[19], int(c[20])
+    fb_est, k1, k2, two = c[21] != 0.0, c[22], c[23], c[24]
     nv1, nv2 = _td(v1, v2, psi_ref, td_r, td_h0, h, True, rate_max)
     if sched:
         took, st_t1, st_t0, st_y1, st_y0, st_chain, st_n_int, st_n_d, st_interval, st_abs_d = _stats(
@@ -271,14 +253,6 @@ def _surge_tick(
     h,
     v1,
     v2,
-    td_r,
-    td_h0,
-    rate_max,
-    sched,
-    w_noise,
-    bandwidth,
-    noise_ref,
-    order,
     st_t1,
     st_t0,
     st_y1,
@@ -288,31 +262,25 @@ def _surge_tick(
     st_n_d,
     st_interval,
     st_abs_d,
-    st_k,
-    st_max_gap,
-    st_min_d,
     scale,
     tau_now,
     z1,
     z2,
     y_prev,
     t_obs,
-    beta1,
-    beta2,
-    b0,
-    fal_alpha,
-    delta,
-    lin,
-    n,
-    fb_est,
     has_avg,
     z2_avg,
     hold,
-    k1,
-    two,
+    c,
 ):
-    """DsAdrcSurge.step's usual tick (see the module; ``has_avg`` False: no z2_avg yet): the new (v1, v2,
-    the statistics' nine, scale, tau_now, z1, z2, y_prev, t_obs, z2_avg) and (out, s1, u0, ok)."""
+    """DsAdrcSurge.step's usual tick (see the module; ``has_avg`` False: no z2_avg yet; ``c`` its
+    constants, DsAdrcSurge._tick_constants): the new (v1, v2, the statistics' nine, scale, tau_now, z1, z2,
+    y_prev, t_obs, z2_avg) and (out, s1, u0, ok)."""
+    td_r, td_h0, rate_max, sched = c[0], c[1], c[2], c[3] != 0.0
+    w_noise, bandwidth, noise_ref, order = c[4], c[5], c[6], c[7]
+    st_k, st_max_gap, st_min_d = c[8], c[9], c[10]
+    beta1, beta2, b0, fal_alpha, delta, lin, n = c[11], c[12], c[13], c[14], c[15], c[16], int(c[17])
+    fb_est, k1, two = c[18] != 0.0, c[19], c[20]
     nv1, nv2 = _td(v1, v2, speed_ref, td_r, td_h0, h, False, rate_max)
     if sched:
         took, st_t1, st_t0, st_y1, st_y0, st_chain, st_n_int, st_n_d, st_interval, st_abs_d = _stats(

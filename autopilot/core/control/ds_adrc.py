@@ -184,6 +184,7 @@ class DsAdrcHeading:
         self.stats = ChannelStats(angular=True)  # the heading samples' interval and noise (kept across resets)
         self.tau_now: Value = self.tau  # tau11 at the measured interval
         self._scale_lanes = None  # lanes, compiled: the scale and tau arrays the kernel writes
+        self._constants: np.ndarray | None = None  # one vehicle, compiled: _tick_constants
 
     def reset(self, psi: Value, r: Value, t: Value = 0.0) -> None:
         """Bumpless engagement: references start at the vehicle's heading and rate (measured at t)."""
@@ -256,6 +257,23 @@ class DsAdrcHeading:
         i.z1, i.z2, i.z3, i.disturbance, i.u0, i.out, i.valid = eso.z1, eso.z2, eso.z3, eso.z3, u0, out, ok
         return out
 
+    def _tick_constants(self) -> np.ndarray:
+        """What a compiled tick needs of this controller that a step does not change, in the
+        kernel's order (sitl.sim.compiled_vehicle): the TD's, the schedule's, the statistics', the
+        ESO's and the law's gains; flags as 0/1; 2.0 last (an exponent the kernel must not see
+        as a constant). Kept: a change of gains builds a new controller."""
+        td, eso, st = self.td, self.eso, self.stats
+        self._constants = np.array(
+            [
+                *(td.r, td.h0, td.rate_max, float(self.sched), self.w_noise, eso.bandwidth, HEADING_NOISE_REF, 3.0),
+                *(st.k, st.max_gap_s, st.min_differences, self.tau, self.tau_samples),
+                *(eso.beta1, eso.beta2, eso.beta3, eso.b0, eso.delta, eso.lin5, eso.lin25, eso.substeps),
+                *(float(self.fb_est), self.k1, self.k2, 2.0),
+            ],
+            float,
+        )
+        return self._constants
+
     def _tick(self, psi_ref, psi, r, applied, h, t, t_meas) -> float:
         """:meth:`step`'s usual tick through the backend's compiled ``heading_tick``: the same numbers."""
         td, eso, st, i = self.td, self.eso, self.stats, self.info
@@ -294,14 +312,6 @@ class DsAdrcHeading:
             h,
             td.v1,
             td.v2,
-            td.r,
-            td.h0,
-            td.rate_max,
-            self.sched,
-            self.w_noise,
-            eso.bandwidth,
-            HEADING_NOISE_REF,
-            3.0,
             st.t1,
             st.t0,
             st.y1,
@@ -311,11 +321,6 @@ class DsAdrcHeading:
             st.n_d,
             st.interval_s,
             st.abs_d,
-            st.k,
-            st.max_gap_s,
-            st.min_differences,
-            self.tau,
-            self.tau_samples,
             eso.scale,
             self.tau_now,
             eso.z1,
@@ -323,19 +328,8 @@ class DsAdrcHeading:
             eso.z3,
             eso.y_prev,
             eso.t_obs,
-            eso.beta1,
-            eso.beta2,
-            eso.beta3,
-            eso.b0,
-            eso.delta,
-            eso.lin5,
-            eso.lin25,
-            eso.substeps,
-            self.fb_est,
             self.alpha,
-            self.k1,
-            self.k2,
-            2.0,
+            self._constants if self._constants is not None else self._tick_constants(),
         )
         i.ref, i.v1, i.v2, i.s1, i.s2, i.alpha = psi_ref, td.v1, td.v2, s1, s2, self.alpha
         i.z1, i.z2, i.z3, i.disturbance, i.u0, i.out, i.valid = eso.z1, eso.z2, eso.z3, eso.z3, u0, out, ok
@@ -386,6 +380,7 @@ class DsAdrcSurge:
         self.stats = ChannelStats()  # the speed samples' interval and noise (kept across resets)
         self.tau_now = 0.0  # (no DSC filter here: the schedule's tau output unused)
         self._scale_lanes = None
+        self._constants: np.ndarray | None = None  # one vehicle, compiled: _tick_constants
         self._hold = (0.0, 0.0)  # (h, hold_gain(h)), computed once per step size
 
     def reset(self, u: Value, t: Value = 0.0) -> None:
@@ -468,6 +463,20 @@ class DsAdrcSurge:
         )
         return out
 
+    def _tick_constants(self) -> np.ndarray:
+        """As DsAdrcHeading._tick_constants, the surge's (sitl.sim.compiled_vehicle's order)."""
+        td, eso, st = self.td, self.eso, self.stats
+        self._constants = np.array(
+            [
+                *(td.r, td.h0, td.rate_max, float(self.sched), self.w_noise, eso.bandwidth, SURGE_NOISE_REF, 2.0),
+                *(st.k, st.max_gap_s, st.min_differences),
+                *(eso.beta1, eso.beta2, eso.b0, eso.alpha, eso.delta, eso.lin, eso.substeps),
+                *(float(self.fb_est), self.k1, 2.0),
+            ],
+            float,
+        )
+        return self._constants
+
     def _tick(self, speed_ref, u, applied, h, t, t_meas) -> float:
         """:meth:`step`'s usual tick (_usual_tick, bottom lock) through the backend's compiled
         ``surge_tick``: the same numbers."""
@@ -507,14 +516,6 @@ class DsAdrcSurge:
             h,
             td.v1,
             td.v2,
-            td.r,
-            td.h0,
-            td.rate_max,
-            self.sched,
-            self.w_noise,
-            eso.bandwidth,
-            SURGE_NOISE_REF,
-            2.0,
             st.t1,
             st.t0,
             st.y1,
@@ -524,28 +525,16 @@ class DsAdrcSurge:
             st.n_d,
             st.interval_s,
             st.abs_d,
-            st.k,
-            st.max_gap_s,
-            st.min_differences,
             eso.scale,
             self.tau_now,
             eso.z1,
             eso.z2,
             eso.y_prev,
             eso.t_obs,
-            eso.beta1,
-            eso.beta2,
-            eso.b0,
-            eso.alpha,
-            eso.delta,
-            eso.lin,
-            eso.substeps,
-            self.fb_est,
             self.z2_avg is not None,
             0.0 if self.z2_avg is None else self.z2_avg,
             self._hold[1],
-            self.k1,
-            2.0,
+            self._constants if self._constants is not None else self._tick_constants(),
         )
         i.ref, i.v1, i.v2, i.s1, i.z1, i.z2, i.disturbance, i.u0, i.out, i.valid = (
             speed_ref,
