@@ -328,6 +328,49 @@ def _surge_tick(
     return (nv1, nv2) + stats + (scale, tau_now, e1, e2, u, t_meas, z2_avg), (out, s1, u0, True)
 
 
+def _guidance_tick(x, y, u, v, h, tau, xk, yk, x0, y0, beta_i, radius, speed, complete, beta_f, beta_f1, c):
+    """WaypointGuidance.step's usual tick (LOS, no corner paths, the crab measured, the leg kept;
+    ``c``: its constants, in the order of core.guidance.los.WaypointGuidance._tick_constants;
+    ``radius``, ``speed``: the leg's, NaN for the parameter's): (reached, d, eps, alpha, beta_f,
+    beta_f1, psi_d, speed_d). Reached: a new leg, which the caller's own code takes instead."""
+    default_radius, switch_passed, delta, u0, u1, filtered, order, cruise, two = (
+        c[0],
+        c[1] != 0.0,
+        c[2],
+        c[3],
+        c[4],
+        c[5] != 0.0,
+        c[6],
+        c[7],
+        c[8],
+    )
+    radius = radius if radius == radius else default_radius
+    d = math.sqrt((xk - x) ** two + (yk - y) ** two)
+    near = d < radius
+    if switch_passed:
+        near = near or (x - xk) * (xk - x0) + (y - yk) * (yk - y0) >= 0.0
+    reached = near and not complete
+    eps = d * math.sin(_wrap(beta_i - math.atan2(yk - y, xk - x)))
+    if abs(eps) <= delta:  # los_angle (eq. 4)
+        q = eps / delta
+        alpha = math.asin(-1.0 if q < -1.0 else 1.0 if q > 1.0 else q)
+    else:
+        alpha = 0.5 * math.pi * ((eps > 0.0) - (eps < 0.0) + 0.0)
+    w = (u - u0) / (u1 - u0)  # sideslip: atan2(v, u) faded in with u
+    beta_now = (0.0 if w < 0.0 else 1.0 if w > 1.0 else w) * math.atan2(v, u if u > 0.0 else 1.0)
+    if filtered and order == 2.0:
+        a = 1.0 - math.exp(-2.0 * h / tau)
+        beta_f1 = beta_f1 + a * _wrap(beta_now - beta_f1)
+        beta_f = beta_f + a * _wrap(beta_f1 - beta_f)
+    elif filtered:
+        beta_f = beta_f + (1.0 - math.exp(-h / tau)) * _wrap(beta_now - beta_f)
+    else:
+        beta_f = beta_now
+    speed = speed if speed == speed else cruise
+    psi_d = _wrap(beta_i - alpha - beta_f)
+    return reached, d, eps, alpha, beta_f, beta_f1, psi_d, 0.0 if complete else speed
+
+
 if AVAILABLE:
     _wrap = numba.njit(cache=True)(_wrap)
     _fhan = numba.njit(cache=True)(_fhan)
@@ -337,8 +380,11 @@ if AVAILABLE:
     _fal = numba.njit(cache=True)(_fal)
     _heading_tick = numba.njit(cache=True)(_heading_tick)
     _surge_tick = numba.njit(cache=True)(_surge_tick)
+    _guidance_tick = numba.njit(cache=True)(_guidance_tick)
 
 
 def vehicle_backend() -> LaneBackend:
     """The ticks as a backend for one vehicle's pilot if numba is here, else the reference."""
-    return LaneBackend(heading_tick=_heading_tick, surge_tick=_surge_tick) if AVAILABLE else REFERENCE
+    if not AVAILABLE:
+        return REFERENCE
+    return LaneBackend(heading_tick=_heading_tick, surge_tick=_surge_tick, guidance_tick=_guidance_tick)

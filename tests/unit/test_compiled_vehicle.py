@@ -11,6 +11,7 @@ import pytest
 
 from autopilot.config import Params
 from autopilot.core.control.ds_adrc import DsAdrcHeading, DsAdrcSurge
+from autopilot.core.guidance.los import WaypointGuidance
 from autopilot.core.lanes.backend import REFERENCE, LaneBackend
 from sitl.plant import compiled_model
 from sitl.plant.sensors import IDEAL, NavConditions
@@ -25,7 +26,7 @@ NOISY = NavConditions("noisy", heading_sigma_deg=1.0, velocity_sigma_ms=0.05, ya
 
 
 def counted() -> tuple[LaneBackend, dict[str, int]]:
-    calls = {"heading_tick": 0, "surge_tick": 0}
+    calls = dict.fromkeys(LaneBackend.TICKS, 0)
 
     def wrap(name):
         def call(*args):
@@ -34,7 +35,7 @@ def counted() -> tuple[LaneBackend, dict[str, int]]:
 
         return call
 
-    return LaneBackend(heading_tick=wrap("heading_tick"), surge_tick=wrap("surge_tick")), calls
+    return LaneBackend(**{name: wrap(name) for name in LaneBackend.TICKS}), calls
 
 
 def fly(monkeypatch, scenario, nav, backend):
@@ -51,7 +52,7 @@ def test_a_run_with_the_compiled_ticks_is_the_reference_run_to_the_bit(monkeypat
     backend, calls = counted()
     got = fly(monkeypatch, scenario, nav, backend)
     steps = len(ref.log["t"])
-    assert calls["heading_tick"] > 0.9 * steps and calls["surge_tick"] > 0.9 * steps  # the kernels flew it
+    assert all(n > 0.9 * steps for n in calls.values()), calls  # the kernels flew it
     for column, want in ref.log.items():
         np.testing.assert_array_equal(got.log[column], want, err_msg=column)
     assert repr(got.metrics) == repr(ref.metrics) and repr(got.depth) == repr(ref.depth)
@@ -112,3 +113,44 @@ def test_a_controller_with_the_compiled_tick_steps_as_the_reference(cls, feedbac
     assert 600 < usual < 699  # the usual ticks compiled; the held, late and first ones not
     assert invalid > 0 or (cls is DsAdrcHeading and feedback)  # (the rate does not enter the law fed back)
     assert lowest < 1.0  # (the schedule lowered the bandwidth)
+
+
+@pytest.mark.parametrize(
+    "params",
+    [
+        {"WP_FILLET": 0},  # the paper's legs: first-order crab filter, a waypoint passed is reached
+        {"WP_FILLET": 0, "LOS_SS_ORDER": 2, "WP_PASS": 0, "LOS_DELTA": 3.0},
+        {"WP_FILLET": 0, "LOS_SS_TAU": 0.0, "WP_SPEED": 0.8},
+        {"WP_FILLET": 1},  # corner arcs: the step's own code throughout
+    ],
+)
+def test_the_guidance_with_the_compiled_tick_steps_as_the_reference(params):
+    """A vehicle driven along and across four legs (waypoint radius and speed given for some,
+    NaN for the others), past the last: state and info the same every step; the compiled tick
+    flies the legs and leaves the switches and the route's end to the step's own code."""
+    backend, calls = counted()
+    p = Params().replace(**params)
+    ref, got = WaypointGuidance(p), WaypointGuidance(p, backend)
+    wps = (np.array([40.0, 40.0, 0.0, -10.0]), np.array([0.0, 30.0, 30.0, -5.0]))
+    for g in (ref, got):
+        g.start(0.0, 0.0, *wps, radius=np.array([np.nan, 2.0, np.nan, 4.0]), speed=np.array([1.2, np.nan, 0.5, np.nan]))
+    rng = np.random.default_rng(3)
+    x = y = 0.0
+    switches = 0
+    for k in range(6000):
+        g_ref = ref.step(x, y, 0.8, 0.05, H, None if k % 3 else 0.9)
+        info_ref = tuple(getattr(g_ref, f) for f in g_ref.__slots__)
+        g_got = got.step(x, y, 0.8, 0.05, H, None if k % 3 else 0.9)
+        info_got = tuple(getattr(g_got, f) for f in g_got.__slots__)
+        assert repr(info_got) == repr(info_ref), k
+        assert repr((got.k, got.complete, got.beta_f, got.beta_f1, got.beta_hat)) == repr(
+            (ref.k, ref.complete, ref.beta_f, ref.beta_f1, ref.beta_hat)
+        ), k
+        switches += bool(g_ref.switched)
+        x += H * math.cos(g_ref.psi_d) * 2.0 + float(rng.normal(0.0, 0.01))  # heads where it is told
+        y += H * math.sin(g_ref.psi_d) * 2.0 + float(rng.normal(0.0, 0.01))
+    assert ref.complete and switches == 4
+    if params["WP_FILLET"]:
+        assert calls["guidance_tick"] == 0
+    else:
+        assert 0.9 * 6000 < calls["guidance_tick"] <= 6000

@@ -188,6 +188,7 @@ class WaypointGuidance:
         self.cur_ef: Value = 0.0
         self._lanes = None
         self._ends_of = None  # (k, xk, yk, x0, y0, beta_i) of the active leg(s)
+        self._constants: tuple | None = None  # (the params, the compiled tick's constants: _tick_constants)
         self.corners: Corners | None = None  # the corner paths (None: none, the polyline's legs)
         self._c: Corners | None = None  # the same, as the step reads them
         self.pivoting: Value = False
@@ -346,6 +347,18 @@ class WaypointGuidance:
         LOS_SS_SRC = 1 compensates on the desired course."""
         if self._px is None:
             raise RuntimeError("no mission started")
+        if (
+            self._backend.guidance_tick is not None
+            and learn_crab is False
+            and type(x) is float
+            and self._usual()
+            and type(y) is float
+            and type(u) is float
+            and type(v) is float
+        ):
+            i = self._tick(x, y, u, v, h, ss_tau)
+            if i is not None:
+                return i
         k = self.k
         xk, yk, x0, y0, beta_i = self._ends(k)
         corners = self._c
@@ -378,6 +391,61 @@ class WaypointGuidance:
         i.xtrack_m, i.dist_m, i.beta_i, i.alpha, i.beta = eps, d, beta_i, alpha, beta
         i.xtrack_leg_m, i.beta_path, i.pivoting, i.on_arc = eps_leg, beta_path, self.pivoting, on_arc
         i.wp_index, i.complete, i.switched = k - 1, self.complete, reached
+        return i
+
+    def _usual(self) -> bool:
+        """One vehicle: whether a backend's compiled ``guidance_tick`` can take this step (LOS with
+        the measured crab, no corner paths; the leg kept, which it tells)."""
+        return (
+            self._lanes is None
+            and self._c is None
+            and self.law == "los"
+            and self.ss_triangle is False
+            and self.ss_u1 > self.ss_u0
+            and self.pivoting is False
+        )
+
+    def _tick_constants(self) -> np.ndarray:
+        """What the compiled tick needs that a step does not change, in the kernel's order
+        (sitl.sim.compiled_vehicle); 2.0 last (an exponent the kernel must not see as a constant)."""
+        c = (self.radius, self.switch_passed, self.delta, self.ss_u0, self.ss_u1, self.ss_filtered, self.ss_order)
+        self._constants = (self._params, np.array([*c, self.cruise, 2.0], float))
+        return self._constants[1]
+
+    def _tick(self, x: float, y: float, u: float, v: float, h: float, ss_tau) -> GuidanceInfo | None:
+        """:meth:`step`'s usual tick through the backend's compiled ``guidance_tick`` (the same
+        numbers); None when a waypoint is reached (the step's own code then switches the leg)."""
+        k = self.k
+        xk, yk, x0, y0, beta_i = self._ends(k)
+        c = self._constants
+        reached, d, eps, alpha, beta_f, beta_f1, psi_d, speed_d = self._backend.guidance_tick(
+            x,
+            y,
+            u,
+            v,
+            h,
+            self.ss_tau if ss_tau is None else ss_tau,
+            xk,
+            yk,
+            x0,
+            y0,
+            beta_i,
+            self._rad[k],
+            self._spd[k],
+            self.complete,
+            self.beta_f,
+            self.beta_f1,
+            c[1] if c is not None and c[0] is self._params else self._tick_constants(),
+        )
+        if reached:
+            return None
+        self.beta_f = self.beta_hat = beta_f
+        self.beta_f1 = beta_f1
+        i = self.info
+        i.psi_d, i.speed_d = psi_d, speed_d
+        i.xtrack_m, i.dist_m, i.beta_i, i.alpha, i.beta = eps, d, beta_i, alpha, beta_f
+        i.xtrack_leg_m, i.beta_path, i.pivoting, i.on_arc = eps, beta_i, False, False
+        i.wp_index, i.complete, i.switched = k - 1, self.complete, False
         return i
 
     # -- the steps of step() -------------------------------------------------------------------

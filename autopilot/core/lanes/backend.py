@@ -5,7 +5,7 @@ is handed to the objects that run lanes (the Pilot, which passes it on to its gu
 controllers and mixer; ThrusterHealth): a field left None runs the numpy code, a field given
 runs that function instead, of the *same arithmetic* (sitl.sim.compiled_pilot builds one with
 numba kernels; its tests hold them equal to the reference). :data:`REFERENCE` has every field
-None, and is every object's default. One vehicle on floats looks only at the two ``*_tick``
+None, and is every object's default. One vehicle on floats looks only at the ``*_tick``
 fields, which only the fast simulator's one vehicle fills (sitl.sim.compiled_vehicle): the
 vehicle flies the reference. Nothing is installed anywhere: two pilots in one process may run
 two backends.
@@ -49,12 +49,16 @@ several gain sets at once (autopilot.config.LaneParams).
   floor into ``scale`` / ``tau_now`` (arrays, in place) where a sample was taken; whether one was
   (core.control.ds_adrc._schedule).
 
-One vehicle (floats), each controller's usual tick in one call (core.control.ds_adrc decides
-when a tick is usual: DsAdrcHeading._tick, DsAdrcSurge._tick, which pass their state in order):
+One vehicle (floats), the usual tick of each controller and of the guidance in one call (the
+core decides when a tick is usual: core.control.ds_adrc._usual_tick, WaypointGuidance._usual;
+each passes its state in the kernel's order and its constants as one array, _tick_constants):
 
 - ``heading_tick(...)``: DsAdrcHeading.step's TD, schedule, ESO update, prediction and law;
   (the new state, (out, s1, s2, u0, ok)).
 - ``surge_tick(...)``: DsAdrcSurge.step's; (the new state, (out, s1, u0, ok)).
+- ``guidance_tick(...)``: WaypointGuidance.step's on a leg it keeps, LOS with the measured crab
+  and no corner paths (WaypointGuidance._tick); (reached, d, eps, alpha, beta_f, beta_f1, psi_d,
+  speed_d), reached: the step's own code runs instead.
 """
 
 from __future__ import annotations
@@ -83,8 +87,9 @@ class LaneBackend:
     channel_schedule: Callable | None = None
     heading_tick: Callable | None = None
     surge_tick: Callable | None = None
+    guidance_tick: Callable | None = None
 
-    TICKS = ("heading_tick", "surge_tick")  # one vehicle's, not lane code
+    TICKS = ("heading_tick", "surge_tick", "guidance_tick")  # one vehicle's, not lane code
 
     @classmethod
     def names(cls) -> tuple[str, ...]:
