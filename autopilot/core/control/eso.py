@@ -104,13 +104,13 @@ def _catch_up(
     private copies (the old arrays may still be held, e.g. for keep_good), or all of it by
     ``compiled(*z, y0, slope, t0, end, segments, *gains, n)`` (a core.lanes.backend slot) if given,
     gains one value or one a lane (the kernel takes each lane through the pieces it overlaps)."""
-    lanewise = any(np.ndim(g) for g in gains)  # gains scheduled or configured lane by lane
-    if np.ndim(z[0]) == 0:
+    if type(z[0]) is float or np.ndim(z[0]) == 0:  # (np.ndim of a float: ~1.5 us, a dozen a step)
         compiled = None
-    if np.ndim(new) == 0 and compiled is None:  # one vehicle (its flag may be a numpy bool), or lanes
-        for _, since, hs, u in _pieces(t0, end, True, inputs, n):  # of one sample time on numpy's code
-            z = piece(z, y0, slope, since, hs, u, gains)
+    if compiled is None and (type(new) is bool or np.ndim(new) == 0):  # one vehicle (its flag may be a
+        for _, since, hs, u in _pieces(t0, end, True, inputs, n):  # numpy bool), or lanes of one sample
+            z = piece(z, y0, slope, since, hs, u, gains)  # time on numpy's code
         return z
+    lanewise = any(np.ndim(g) for g in gains)  # gains scheduled or configured lane by lane
     if compiled is not None:
         return compiled(*z, y0, slope, t0, end, inputs.segments(*_span(t0, end)), *gains, n)
     m = len(new)
