@@ -343,6 +343,8 @@ class NavSensor:
         )
 
     def observe(self, t: float, x, y, psi, u, v, r, cur_n=0.0, cur_e=0.0) -> NavState:
+        if self.scalar and self.noise is None:
+            return self._observe_one(t, x, y, psi, u, v, r, cur_n, cur_e)
         self._record((x, y, psi, u, v, r))
         held = self.held
         k, ts = self.att.due(t)
@@ -382,6 +384,49 @@ class NavSensor:
             self.t_vel.copy(), *(a.copy() for a in held), cur_n, cur_e, self.t_att.copy(), self.vel_ok.copy()
         )
 
+    def _observe_one(self, t: float, x, y, psi, u, v, r, cur_n, cur_e) -> NavState:
+        """:meth:`observe` of one vehicle, on floats where the arrays had one element: the same
+        numbers (the arrays' form of wrap_pi, the same draws from rng in the same order)."""
+        self._record((x, y, psi, u, v, r))
+        held, sig, att, vel = self.held, self.sigma, self.att, self.vel
+        k, ts = _due_one(att, t)
+        if k != att.k[0] and ts >= 0.0 and not _inside_one(self.clock.at(ts), self.dropouts):
+            m_psi, m_r = self._truth_one(ts, (_PSI, _R))
+            z = self.rng.standard_normal((2, 1))
+            held[_PSI, 0] = _wrap_as_arrays(m_psi + self.bias + self.walk[0] + sig[_PSI, 0] * z[0, 0])
+            held[_R, 0] = m_r + sig[_R, 0] * z[1, 0]
+            self.t_att[0], att.k[0] = ts, k
+            self.delivered["attitude"] += 1
+        k, ts = _due_one(vel, t)
+        if k != vel.k[0] and ts >= 0.0 and not _inside_one(self.clock.at(ts), self.dropouts):
+            m_x, m_y, m_u, m_v = self._truth_one(ts, (_X, _Y, _U, _V))
+            z = self.rng.standard_normal((4, 1))
+            lock = not _inside_one(self.clock.at(ts), self.bottom_lock_lost)
+            held[_X, 0] = m_x + sig[_X, 0] * z[0, 0]
+            held[_Y, 0] = m_y + sig[_Y, 0] * z[1, 0]
+            if lock:
+                held[_U, 0] = m_u + sig[_U, 0] * z[2, 0]
+                held[_V, 0] = m_v + sig[_V, 0] * z[3, 0]
+            self.vel_ok[0], self.t_vel[0], vel.k[0] = lock, ts, k
+            self.delivered["velocity"] += 1
+        hx, hy, hp, hu, hv, hr = held[:, 0].tolist()
+        return NavState(
+            float(self.t_vel[0]), hx, hy, hp, hu, hv, hr, cur_n, cur_e, float(self.t_att[0]), bool(self.vel_ok[0])
+        )
+
+    def _truth_one(self, ts: float, rows: tuple[int, ...]) -> list:
+        """:meth:`_truth_at` of the one lane at instant ts."""
+        pos, lo, hi = ts / self.h, self.steps - self.depth + 1, self.steps - 1
+        pos = float(hi if max(pos, lo) > hi else max(pos, lo))  # (np.minimum(np.maximum(pos, lo), hi))
+        j = math.floor(pos)
+        w = pos - j
+        a_slot, b_slot = self.hist[j % self.depth, :, 0], self.hist[(j + 1) % self.depth, :, 0]
+        out = []
+        for row in rows:
+            a, b = float(a_slot[row]), float(b_slot[row])
+            out.append(a + w * (_wrap_as_arrays(b - a) if row == _PSI else b - a))
+        return out
+
     def _noise(self, streams: tuple[int, ...], k: np.ndarray, lanes: np.ndarray) -> np.ndarray:
         """Standard normals (len(streams), len(lanes)) for sample k of the given lanes: from the
         campaign's counter noise, or from rng (drawn for every lane, so its stream does not depend
@@ -389,6 +434,27 @@ class NavSensor:
         if self.noise is None:
             return self.rng.standard_normal((len(streams), self.n))[:, lanes]
         return self.noise.normal(streams, k[lanes], lanes)
+
+
+def _due_one(group: _Group, t: float) -> tuple[int, float]:
+    """_Group.due of its one lane."""
+    period = float(group.period[0])
+    k = math.floor((t - float(group.latency[0])) / period + _EPS_S)
+    return k, k * period
+
+
+def _inside_one(t: float, windows) -> bool:
+    return any(start <= t < start + dur for start, dur in windows)
+
+
+_TWO_PI = 2.0 * math.pi
+
+
+def _wrap_as_arrays(a: float) -> float:
+    """core.geometry.angles.wrap_pi's array form on a float (the lanes' numbers, not the float form's;
+    np.ceil leaves inf and NaN as they are, math.ceil would raise)."""
+    c = a * (1.0 / _TWO_PI) - 0.5
+    return a - _TWO_PI * (math.ceil(c) if math.isfinite(c) else c)
 
 
 def _inside(ts: np.ndarray, windows) -> np.ndarray:

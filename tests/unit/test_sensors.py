@@ -130,3 +130,37 @@ def test_a_scenario_carries_its_nav_section():
     assert sc.nav.velocity_rate_hz == 8 and sc.nav.velocity_latency_s == 0.06 and sc.nav.name == "dvl"
     with pytest.raises(ConfigError, match=r"s\.yaml: nav\.latency_s"):
         scenario_from_mapping({**base, "nav": {"latency_s": "late"}}, "s.yaml")
+
+
+def test_one_vehicle_on_floats_is_the_one_lane_arrays_to_the_bit():
+    """NavSensor's one-vehicle path (floats where the arrays had one element) against the lanes'
+    path on one lane: the same samples, times and lock flags every step, through latency, noise,
+    a heading bias and walk, a dropout, a loss of bottom lock and a heading across +-180 deg."""
+    c = NavConditions(
+        "odd",
+        rate_hz=20.0,
+        latency_s=0.03,
+        velocity_rate_hz=4.0,
+        velocity_latency_s=0.11,
+        position_sigma_m=0.3,
+        heading_sigma_deg=0.5,
+        velocity_sigma_ms=0.02,
+        yaw_rate_sigma_dps=0.3,
+        heading_bias_deg=1.5,
+        heading_walk_deg_per_sqrt_s=0.05,
+        dropouts=((3.0, 1.2),),
+        bottom_lock_lost=((6.0, 2.0),),
+    )
+    one, lane = NavSensor(c, 0.02), NavSensor(c, 0.02, n=1)
+    for i in range(600):
+        t = i * 0.02
+        psi = math.pi - 0.2 + 0.05 * t  # crosses +-180 deg at t = 4 s
+        truth = (3.0 * t, -0.5 * t, psi, 1.0 + 0.1 * math.sin(t), 0.05, 0.05)
+        a = one.observe(t, *truth, 0.1, 0.2)
+        b = lane.observe(t, *(np.array([v]) for v in truth), 0.1, 0.2)
+        got = (a.t_s, a.x_m, a.y_m, a.psi_rad, a.u_ms, a.v_ms, a.r_rads, a.att_time_s, a.vel_ok)
+        want = tuple(
+            x.item() for x in (b.t_s, b.x_m, b.y_m, b.psi_rad, b.u_ms, b.v_ms, b.r_rads, b.att_time_s, b.vel_ok)
+        )
+        assert repr(got) == repr(want), i
+    assert one.delivered == lane.delivered and one.delivered["velocity"] < 4 * 12
