@@ -1,4 +1,5 @@
-"""How a batch of vehicles runs the lane code it spends its time in: an explicit backend.
+"""How a batch of vehicles runs the lane code it spends its time in (and uuv-sim's one vehicle its
+usual ticks): an explicit backend.
 
 The core is numpy only: on (N,) arrays its functions are the reference. A :class:`LaneBackend`
 is handed to the objects that run lanes (the Pilot, which passes it on to its guidance,
@@ -69,7 +70,7 @@ from dataclasses import dataclass, fields
 
 @dataclass(frozen=True)
 class LaneBackend:
-    """The compiled equals a batch runs (None: the numpy reference); see the module's text."""
+    """The compiled equals a batch (or uuv-sim's one vehicle) runs (None: the reference); see the module's text."""
 
     heading_catch_up: Callable | None = None
     surge_catch_up: Callable | None = None
