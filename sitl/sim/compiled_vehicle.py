@@ -71,11 +71,13 @@ def _td(v1, v2, target, r, h0, h, angular, rate_max):
     return w1, w2
 
 
-def _stats(y, t, t1, t0, y1, y0, chain, n_int, n_d, interval, abs_d, angular, k, max_gap, min_d, two):
-    """ChannelStats._update_one (ok): (took, t1, t0, y1, y0, chain, n_int, n_d, interval, abs_d);
-    ``two`` is 2.0 (a runtime exponent: CPython's (1 + q) ** 2 is libm's pow, not a product)."""
+def _stats(y, t, st, angular, k, max_gap, min_d, two):
+    """ChannelStats._update_one (ok) on ``st`` = (t1, t0, y1, y0, chain, n_int, n_d, interval_s,
+    abs_d): (took, the new nine); ``two`` is 2.0 (a runtime exponent: CPython's (1 + q) ** 2 is
+    libm's pow, not a product)."""
+    t1, t0, y1, y0, chain, n_int, n_d, interval, abs_d = st
     if not t > t1 + _NEW_S:
-        return False, t1, t0, y1, y0, chain, n_int, n_d, interval, abs_d
+        return False, st
     dt1 = t - t1
     if chain >= 1 and dt1 <= max_gap:
         n = n_int + 1
@@ -111,7 +113,7 @@ def _stats(y, t, t1, t0, y1, y0, chain, n_int, n_d, interval, abs_d, angular, k,
         chain = 2
     else:
         chain = 1
-    return True, t, t1, y, y1, chain, n_int, n_d, interval, abs_d
+    return True, (t, t1, y, y1, chain, n_int, n_d, interval, abs_d)
 
 
 def _scale(n_d, min_d, abs_d, interval, w_cfg, w_ref, density_ref, order):
@@ -129,6 +131,26 @@ def _scale(n_d, min_d, abs_d, interval, w_cfg, w_ref, density_ref, order):
     return w_ref * (density_ref / density) ** (1.0 / (2.0 * order - 1.0)) / w_cfg
 
 
+def _schedule(y, t_meas, st, angular, c, tau, tau_samples, scale, tau_now):
+    """core.control.ds_adrc._schedule on floats (NAV_SCHED; the sample ok): the statistics ``st``
+    updated and, on a new sample, the bandwidth scale and tau11's floor tau_samples x interval
+    (the surge's tau and tau_samples 0); (st, scale, tau_now). ``c``: a tick's constants, whose
+    first twelve both controllers share (DsAdrcHeading._tick_constants)."""
+    if c[3] == 0.0:
+        return st, scale, tau_now
+    took, st = _stats(y, t_meas, st, angular, c[8], c[9], c[10], c[11])
+    if took:
+        if c[4] > 0.0:
+            scale = _scale(st[6], c[10], st[8], st[7], c[5], c[4], c[6], c[7])
+        dt = st[7]
+        if dt > 0.0:
+            x = tau_samples * dt
+            tau_now = x if x > tau else tau
+        else:
+            tau_now = tau
+    return st, scale, tau_now
+
+
 def _fal(e, alpha, delta, lin):
     """core.control.eso.fal on a float (lin = delta ** (alpha - 1))."""
     a = abs(e)
@@ -139,71 +161,16 @@ def _fal(e, alpha, delta, lin):
 
 
 def _heading_tick(
-    psi_ref,
-    psi,
-    r,
-    applied,
-    t,
-    t_meas,
-    h,
-    v1,
-    v2,
-    st_t1,
-    st_t0,
-    st_y1,
-    st_y0,
-    st_chain,
-    st_n_int,
-    st_n_d,
-    st_interval,
-    st_abs_d,
-    scale,
-    tau_now,
-    z1,
-    z2,
-    z3,
-    y_prev,
-    t_obs,
-    alpha,
-    c,
+    psi_ref, psi, r, applied, t, t_meas, h, v1, v2, st, scale, tau_now, z1, z2, z3, y_prev, t_obs, alpha, c
 ):
-    """DsAdrcHeading.step's usual tick (see the module; ``c``: its constants, in the order of
-    core.control.ds_adrc.DsAdrcHeading._tick_constants): the new (v1, v2, the statistics' nine,
-    scale, tau_now, z1, z2, z3, y_prev, t_obs, alpha) and (out, s1, s2, u0, ok)."""
-    td_r, td_h0, rate_max, sched = c[0], c[1], c[2], c[3] != 0.0
-    w_noise, bandwidth, noise_ref, order = c[4], c[5], c[6], c[7]
-    st_k, st_max_gap, st_min_d, tau, tau_samples = c[8], c[9], c[10], c[11], c[12]
-    beta1, beta2, beta3, b0, delta, lin5, lin25, n = c[13], c[14], c[15], c[16], c[17], c[18], c[19], int(c[20])
-    fb_est, k1, k2, two = c[21] != 0.0, c[22], c[23], c[24]
-    nv1, nv2 = _td(v1, v2, psi_ref, td_r, td_h0, h, True, rate_max)
-    if sched:
-        took, st_t1, st_t0, st_y1, st_y0, st_chain, st_n_int, st_n_d, st_interval, st_abs_d = _stats(
-            psi,
-            t_meas,
-            st_t1,
-            st_t0,
-            st_y1,
-            st_y0,
-            st_chain,
-            st_n_int,
-            st_n_d,
-            st_interval,
-            st_abs_d,
-            True,
-            st_k,
-            st_max_gap,
-            st_min_d,
-            two,
-        )
-        if took:
-            if w_noise > 0.0:
-                scale = _scale(st_n_d, st_min_d, st_abs_d, st_interval, bandwidth, w_noise, noise_ref, order)
-            dt = st_interval
-            if dt > 0.0:
-                x = tau_samples * dt
-                tau_now = x if x > tau else tau
-            else:
-                tau_now = tau
+    """DsAdrcHeading.step's usual tick (see the module; ``st``: the statistics' nine, as _stats;
+    ``c``: its constants, in the order of core.control.ds_adrc.DsAdrcHeading._tick_constants):
+    (v1, v2), st, (scale, tau_now, z1, z2, z3, y_prev, t_obs, alpha), (out, s1, s2, u0, ok), new."""
+    tau, tau_samples = c[12], c[13]
+    beta1, beta2, beta3, b0, delta, lin5, lin25, n = c[14], c[15], c[16], c[17], c[18], c[19], c[20], int(c[21])
+    fb_est, k1, k2 = c[22] != 0.0, c[23], c[24]
+    nv1, nv2 = _td(v1, v2, psi_ref, c[0], c[1], h, True, c[2])
+    st, scale, tau_now = _schedule(psi, t_meas, st, True, c, tau, tau_samples, scale, tau_now)
     # HeadingESO.update at the scheduled gains: the sample one tick after the last
     b1, b2, b3 = beta1 * scale, beta2 * (scale * scale), beta3 * (scale * scale * scale)
     hs = h / n
@@ -238,73 +205,21 @@ def _heading_tick(
     u0 = alpha_dot - k2 * s2
     out = (u0 - nz3) / b0
     alpha_new = alpha_bar + (alpha - alpha_bar) * decay
-    stats = (st_t1, st_t0, st_y1, st_y0, st_chain, st_n_int, st_n_d, st_interval, st_abs_d)
     if not math.isfinite(out):  # keep_good: the controller's state as it was, 0 out
-        return (v1, v2) + stats + (scale, tau_now, z1, z2, z3, y_prev, t_obs, alpha), (0.0, s1, s2, u0, False)
-    return (nv1, nv2) + stats + (scale, tau_now, nz1, nz2, nz3, psi, t_meas, alpha_new), (out, s1, s2, u0, True)
+        return (v1, v2), st, (scale, tau_now, z1, z2, z3, y_prev, t_obs, alpha), (0.0, s1, s2, u0, False)
+    return (nv1, nv2), st, (scale, tau_now, nz1, nz2, nz3, psi, t_meas, alpha_new), (out, s1, s2, u0, True)
 
 
 def _surge_tick(
-    speed_ref,
-    u,
-    applied,
-    t,
-    t_meas,
-    h,
-    v1,
-    v2,
-    st_t1,
-    st_t0,
-    st_y1,
-    st_y0,
-    st_chain,
-    st_n_int,
-    st_n_d,
-    st_interval,
-    st_abs_d,
-    scale,
-    tau_now,
-    z1,
-    z2,
-    y_prev,
-    t_obs,
-    has_avg,
-    z2_avg,
-    hold,
-    c,
+    speed_ref, u, applied, t, t_meas, h, v1, v2, st, scale, tau_now, z1, z2, y_prev, t_obs, has_avg, z2_avg, hold, c
 ):
-    """DsAdrcSurge.step's usual tick (see the module; ``has_avg`` False: no z2_avg yet; ``c`` its
-    constants, DsAdrcSurge._tick_constants): the new (v1, v2, the statistics' nine, scale, tau_now, z1, z2,
-    y_prev, t_obs, z2_avg) and (out, s1, u0, ok)."""
-    td_r, td_h0, rate_max, sched = c[0], c[1], c[2], c[3] != 0.0
-    w_noise, bandwidth, noise_ref, order = c[4], c[5], c[6], c[7]
-    st_k, st_max_gap, st_min_d = c[8], c[9], c[10]
-    beta1, beta2, b0, fal_alpha, delta, lin, n = c[11], c[12], c[13], c[14], c[15], c[16], int(c[17])
-    fb_est, k1, two = c[18] != 0.0, c[19], c[20]
-    nv1, nv2 = _td(v1, v2, speed_ref, td_r, td_h0, h, False, rate_max)
-    if sched:
-        took, st_t1, st_t0, st_y1, st_y0, st_chain, st_n_int, st_n_d, st_interval, st_abs_d = _stats(
-            u,
-            t_meas,
-            st_t1,
-            st_t0,
-            st_y1,
-            st_y0,
-            st_chain,
-            st_n_int,
-            st_n_d,
-            st_interval,
-            st_abs_d,
-            False,
-            st_k,
-            st_max_gap,
-            st_min_d,
-            two,
-        )
-        if took:
-            if w_noise > 0.0:
-                scale = _scale(st_n_d, st_min_d, st_abs_d, st_interval, bandwidth, w_noise, noise_ref, order)
-            tau_now = 0.0  # (max(0, 0 x interval): the surge has no filter to schedule)
+    """DsAdrcSurge.step's usual tick (see the module; ``has_avg`` False: no z2_avg yet; ``c``: its
+    constants, DsAdrcSurge._tick_constants): (v1, v2), st, (scale, tau_now, z1, z2, y_prev, t_obs,
+    z2_avg), (out, s1, u0, ok), new."""
+    beta1, beta2, b0, fal_alpha, delta, lin, n = c[12], c[13], c[14], c[15], c[16], c[17], int(c[18])
+    fb_est, k1 = c[19] != 0.0, c[20]
+    nv1, nv2 = _td(v1, v2, speed_ref, c[0], c[1], h, False, c[2])
+    st, scale, tau_now = _schedule(u, t_meas, st, False, c, 0.0, 0.0, scale, tau_now)
     # SurgeESO.update at the scheduled gains
     b1, b2 = beta1 * scale, beta2 * (scale * scale)
     hs = h / n
@@ -322,10 +237,9 @@ def _surge_tick(
     s1 = x1 - nv1
     u0 = nv2 - k1 * s1
     out = (u0 - e2) / b0
-    stats = (st_t1, st_t0, st_y1, st_y0, st_chain, st_n_int, st_n_d, st_interval, st_abs_d)
     if not math.isfinite(out):
-        return (v1, v2) + stats + (scale, tau_now, z1, z2, y_prev, t_obs, z2_avg), (0.0, s1, u0, False)
-    return (nv1, nv2) + stats + (scale, tau_now, e1, e2, u, t_meas, z2_avg), (out, s1, u0, True)
+        return (v1, v2), st, (scale, tau_now, z1, z2, y_prev, t_obs, z2_avg), (0.0, s1, u0, False)
+    return (nv1, nv2), st, (scale, tau_now, e1, e2, u, t_meas, z2_avg), (out, s1, u0, True)
 
 
 def _guidance_tick(x, y, u, v, h, tau, xk, yk, x0, y0, beta_i, radius, speed, complete, beta_f, beta_f1, c):
@@ -377,6 +291,7 @@ if AVAILABLE:
     _td = numba.njit(cache=True)(_td)
     _stats = numba.njit(cache=True)(_stats)
     _scale = numba.njit(cache=True)(_scale)
+    _schedule = numba.njit(cache=True)(_schedule)
     _fal = numba.njit(cache=True)(_fal)
     _heading_tick = numba.njit(cache=True)(_heading_tick)
     _surge_tick = numba.njit(cache=True)(_surge_tick)

@@ -259,16 +259,17 @@ class DsAdrcHeading:
 
     def _tick_constants(self) -> np.ndarray:
         """What a compiled tick needs of this controller that a step does not change, in the
-        kernel's order (sitl.sim.compiled_vehicle): the TD's, the schedule's, the statistics', the
-        ESO's and the law's gains; flags as 0/1; 2.0 last (an exponent the kernel must not see
-        as a constant). Kept: a change of gains builds a new controller."""
+        kernel's order (sitl.sim.compiled_vehicle): the TD's, the schedule's and the statistics'
+        (the first twelve, the surge's the same), 2.0 the twelfth (an exponent the kernel must not
+        see as a constant), then the ESO's and the law's gains; flags as 0/1. Kept: a change of
+        gains builds a new controller."""
         td, eso, st = self.td, self.eso, self.stats
         self._constants = np.array(
             [
                 *(td.r, td.h0, td.rate_max, float(self.sched), self.w_noise, eso.bandwidth, HEADING_NOISE_REF, 3.0),
-                *(st.k, st.max_gap_s, st.min_differences, self.tau, self.tau_samples),
+                *(st.k, st.max_gap_s, st.min_differences, 2.0, self.tau, self.tau_samples),
                 *(eso.beta1, eso.beta2, eso.beta3, eso.b0, eso.delta, eso.lin5, eso.lin25, eso.substeps),
-                *(float(self.fb_est), self.k1, self.k2, 2.0),
+                *(float(self.fb_est), self.k1, self.k2),
             ],
             float,
         )
@@ -279,30 +280,7 @@ class DsAdrcHeading:
         td, eso, st, i = self.td, self.eso, self.stats, self.info
         self.inputs.record(self.t_prev, applied)
         self.t_prev = t
-        (
-            (
-                td.v1,
-                td.v2,
-                st.t1,
-                st.t0,
-                st.y1,
-                st.y0,
-                st.chain,
-                st.n_int,
-                st.n_d,
-                st.interval_s,
-                st.abs_d,
-                eso.scale,
-                self.tau_now,
-                eso.z1,
-                eso.z2,
-                eso.z3,
-                eso.y_prev,
-                eso.t_obs,
-                self.alpha,
-            ),
-            (out, s1, s2, u0, ok),
-        ) = self.lanes.heading_tick(
+        (td.v1, td.v2), stats, new, (out, s1, s2, u0, ok) = self.lanes.heading_tick(
             psi_ref,
             psi,
             r,
@@ -312,15 +290,7 @@ class DsAdrcHeading:
             h,
             td.v1,
             td.v2,
-            st.t1,
-            st.t0,
-            st.y1,
-            st.y0,
-            st.chain,
-            st.n_int,
-            st.n_d,
-            st.interval_s,
-            st.abs_d,
+            st.state(),
             eso.scale,
             self.tau_now,
             eso.z1,
@@ -331,6 +301,8 @@ class DsAdrcHeading:
             self.alpha,
             self._constants if self._constants is not None else self._tick_constants(),
         )
+        st.set_state(stats)
+        eso.scale, self.tau_now, eso.z1, eso.z2, eso.z3, eso.y_prev, eso.t_obs, self.alpha = new
         i.ref, i.v1, i.v2, i.s1, i.s2, i.alpha = psi_ref, td.v1, td.v2, s1, s2, self.alpha
         i.z1, i.z2, i.z3, i.disturbance, i.u0, i.out, i.valid = eso.z1, eso.z2, eso.z3, eso.z3, u0, out, ok
         return out
@@ -469,9 +441,9 @@ class DsAdrcSurge:
         self._constants = np.array(
             [
                 *(td.r, td.h0, td.rate_max, float(self.sched), self.w_noise, eso.bandwidth, SURGE_NOISE_REF, 2.0),
-                *(st.k, st.max_gap_s, st.min_differences),
+                *(st.k, st.max_gap_s, st.min_differences, 2.0),
                 *(eso.beta1, eso.beta2, eso.b0, eso.alpha, eso.delta, eso.lin, eso.substeps),
-                *(float(self.fb_est), self.k1, 2.0),
+                *(float(self.fb_est), self.k1),
             ],
             float,
         )
@@ -485,29 +457,7 @@ class DsAdrcSurge:
         self.t_prev = t
         if self._hold[0] != h:
             self._hold = (h, hold_gain(h))
-        (
-            (
-                td.v1,
-                td.v2,
-                st.t1,
-                st.t0,
-                st.y1,
-                st.y0,
-                st.chain,
-                st.n_int,
-                st.n_d,
-                st.interval_s,
-                st.abs_d,
-                eso.scale,
-                self.tau_now,
-                eso.z1,
-                eso.z2,
-                eso.y_prev,
-                eso.t_obs,
-                self.z2_avg,
-            ),
-            (out, s1, u0, ok),
-        ) = self.lanes.surge_tick(
+        (td.v1, td.v2), stats, new, (out, s1, u0, ok) = self.lanes.surge_tick(
             speed_ref,
             u,
             applied,
@@ -516,15 +466,7 @@ class DsAdrcSurge:
             h,
             td.v1,
             td.v2,
-            st.t1,
-            st.t0,
-            st.y1,
-            st.y0,
-            st.chain,
-            st.n_int,
-            st.n_d,
-            st.interval_s,
-            st.abs_d,
+            st.state(),
             eso.scale,
             self.tau_now,
             eso.z1,
@@ -536,6 +478,8 @@ class DsAdrcSurge:
             self._hold[1],
             self._constants if self._constants is not None else self._tick_constants(),
         )
+        st.set_state(stats)
+        eso.scale, self.tau_now, eso.z1, eso.z2, eso.y_prev, eso.t_obs, self.z2_avg = new
         i.ref, i.v1, i.v2, i.s1, i.z1, i.z2, i.disturbance, i.u0, i.out, i.valid = (
             speed_ref,
             td.v1,

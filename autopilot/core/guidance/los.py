@@ -297,27 +297,18 @@ class WaypointGuidance:
 
     def _ends(self, k) -> tuple:
         """The active leg's end and start points and its direction (xk, yk, x0, y0 in m, beta_i in
-        rad). Lanes: formed again only when k is a new array (it is replaced, never changed in
-        place, when a waypoint is reached)."""
-        if self._lanes is None:  # one vehicle: formed again when k changes
-            if self._ends_of is None or self._ends_of[0] != k:
-                xk, yk, x0, y0 = (
-                    self._at(self._px, k),
-                    self._at(self._py, k),
-                    self._at(self._px, k - 1),
-                    self._at(self._py, k - 1),
-                )
-                self._ends_of = (k, xk, yk, x0, y0, atan2(yk - y0, xk - x0))
-            return self._ends_of[1:]
-        if self._ends_of is None or self._ends_of[0] is not k:
+        rad), formed again only when k changes (lanes: when it is a new array; it is replaced,
+        never changed in place, when a waypoint is reached)."""
+        held = self._ends_of
+        if held is None or (held[0] != k if self._lanes is None else held[0] is not k):
             xk, yk, x0, y0 = (
                 self._at(self._px, k),
                 self._at(self._py, k),
                 self._at(self._px, k - 1),
                 self._at(self._py, k - 1),
             )
-            self._ends_of = (k, xk, yk, x0, y0, atan2(yk - y0, xk - x0))
-        return self._ends_of[1:]
+            self._ends_of = held = (k, xk, yk, x0, y0, atan2(yk - y0, xk - x0))
+        return held[1:]
 
     @staticmethod
     def _leg(table: np.ndarray, k):

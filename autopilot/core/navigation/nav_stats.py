@@ -59,6 +59,14 @@ class ChannelStats:
     def reset(self) -> None:
         self.__init__(self.angular, self.window, self.max_gap_s, self.min_differences)
 
+    def state(self) -> tuple:
+        """(t1, t0, y1, y0, chain, n_int, n_d, interval_s, abs_d): what :meth:`update` changes."""
+        return self.t1, self.t0, self.y1, self.y0, self.chain, self.n_int, self.n_d, self.interval_s, self.abs_d
+
+    def set_state(self, st: tuple) -> None:
+        """The figures :meth:`state` gave, as a compiled update left them."""
+        self.t1, self.t0, self.y1, self.y0, self.chain, self.n_int, self.n_d, self.interval_s, self.abs_d = st
+
     def materialise(self, m: int) -> None:
         """Hold the state as (m,) float arrays, written in place (a compiled lane kernel's form)."""
         for name in ("t1", "t0", "y1", "y0", "chain", "n_int", "n_d", "interval_s", "abs_d"):
