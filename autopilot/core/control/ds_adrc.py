@@ -252,10 +252,13 @@ class DsAdrcHeading:
         )
         out = out if all_true(ok) else where(ok, out, 0.0)
         self.alpha = alpha_new
-        i = self.info
+        self._inform(psi_ref, s1, s2, u0, out, ok)
+        return out
+
+    def _inform(self, psi_ref, s1, s2, u0, out, ok) -> None:
+        td, eso, i = self.td, self.eso, self.info
         i.ref, i.v1, i.v2, i.s1, i.s2, i.alpha = psi_ref, td.v1, td.v2, s1, s2, self.alpha
         i.z1, i.z2, i.z3, i.disturbance, i.u0, i.out, i.valid = eso.z1, eso.z2, eso.z3, eso.z3, u0, out, ok
-        return out
 
     def _tick_constants(self) -> np.ndarray:
         """What a compiled tick needs of this controller that a step does not change, in the
@@ -277,7 +280,7 @@ class DsAdrcHeading:
 
     def _tick(self, psi_ref, psi, r, applied, h, t, t_meas) -> float:
         """:meth:`step`'s usual tick through the backend's compiled ``heading_tick``: the same numbers."""
-        td, eso, st, i = self.td, self.eso, self.stats, self.info
+        td, eso, st = self.td, self.eso, self.stats
         self.inputs.record(self.t_prev, applied)
         self.t_prev = t
         (td.v1, td.v2), stats, new, (out, s1, s2, u0, ok) = self.lanes.heading_tick(
@@ -303,8 +306,7 @@ class DsAdrcHeading:
         )
         st.set_state(stats)
         eso.scale, self.tau_now, eso.z1, eso.z2, eso.z3, eso.y_prev, eso.t_obs, self.alpha = new
-        i.ref, i.v1, i.v2, i.s1, i.s2, i.alpha = psi_ref, td.v1, td.v2, s1, s2, self.alpha
-        i.z1, i.z2, i.z3, i.disturbance, i.u0, i.out, i.valid = eso.z1, eso.z2, eso.z3, eso.z3, u0, out, ok
+        self._inform(psi_ref, s1, s2, u0, out, ok)
         return out
 
     # -- the controller interface (core.control.Controller) --------------------------------
@@ -420,20 +422,13 @@ class DsAdrcSurge:
             ok, (td.v1, td.v2, eso.z1, eso.z2, eso.y_prev, eso.t_obs), old
         )
         out = out if all_true(ok) else where(ok, out, 0.0)
-        i = self.info
-        i.ref, i.v1, i.v2, i.s1, i.z1, i.z2, i.disturbance, i.u0, i.out, i.valid = (
-            speed_ref,
-            td.v1,
-            td.v2,
-            s1,
-            eso.z1,
-            eso.z2,
-            eso.z2,
-            u0,
-            out,
-            ok,
-        )
+        self._inform(speed_ref, s1, u0, out, ok)
         return out
+
+    def _inform(self, speed_ref, s1, u0, out, ok) -> None:
+        td, eso, i = self.td, self.eso, self.info
+        i.ref, i.v1, i.v2, i.s1, i.z1, i.z2, i.disturbance = speed_ref, td.v1, td.v2, s1, eso.z1, eso.z2, eso.z2
+        i.u0, i.out, i.valid = u0, out, ok
 
     def _tick_constants(self) -> np.ndarray:
         """As DsAdrcHeading._tick_constants, the surge's (sitl.sim.compiled_vehicle's order)."""
@@ -452,7 +447,7 @@ class DsAdrcSurge:
     def _tick(self, speed_ref, u, applied, h, t, t_meas) -> float:
         """:meth:`step`'s usual tick (_usual_tick, bottom lock) through the backend's compiled
         ``surge_tick``: the same numbers."""
-        td, eso, st, i = self.td, self.eso, self.stats, self.info
+        td, eso, st = self.td, self.eso, self.stats
         self.inputs.record(self.t_prev, applied)
         self.t_prev = t
         if self._hold[0] != h:
@@ -480,18 +475,7 @@ class DsAdrcSurge:
         )
         st.set_state(stats)
         eso.scale, self.tau_now, eso.z1, eso.z2, eso.y_prev, eso.t_obs, self.z2_avg = new
-        i.ref, i.v1, i.v2, i.s1, i.z1, i.z2, i.disturbance, i.u0, i.out, i.valid = (
-            speed_ref,
-            td.v1,
-            td.v2,
-            s1,
-            eso.z1,
-            eso.z2,
-            eso.z2,
-            u0,
-            out,
-            ok,
-        )
+        self._inform(speed_ref, s1, u0, out, ok)
         return out
 
     # -- the controller interface (core.control.Controller) --------------------------------

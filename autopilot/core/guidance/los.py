@@ -432,11 +432,15 @@ class WaypointGuidance:
             return None
         self.beta_f = self.beta_hat = beta_f
         self.beta_f1 = beta_f1
+        return self._inform_leg(psi_d, speed_d, eps, d, beta_i, alpha, beta_f, k, False)
+
+    def _inform_leg(self, psi_d, speed_d, eps, d, beta_i, alpha, beta, k, switched) -> GuidanceInfo:
+        """``self.info`` on a straight leg (no corner path, no pivot), as step() fills it."""
         i = self.info
         i.psi_d, i.speed_d = psi_d, speed_d
-        i.xtrack_m, i.dist_m, i.beta_i, i.alpha, i.beta = eps, d, beta_i, alpha, beta_f
+        i.xtrack_m, i.dist_m, i.beta_i, i.alpha, i.beta = eps, d, beta_i, alpha, beta
         i.xtrack_leg_m, i.beta_path, i.pivoting, i.on_arc = eps, beta_i, False, False
-        i.wp_index, i.complete, i.switched = k - 1, self.complete, False
+        i.wp_index, i.complete, i.switched = k - 1, self.complete, switched
         return i
 
     # -- the steps of step() -------------------------------------------------------------------
@@ -648,9 +652,4 @@ class WaypointGuidance:
             self.complete,
         )
         self.beta_hat = beta  # the seed, should the velocity be lost
-        i = self.info
-        i.psi_d, i.speed_d = psi_d, speed_d
-        i.xtrack_m, i.dist_m, i.beta_i, i.alpha, i.beta = eps, d, beta_i, alpha, beta
-        i.xtrack_leg_m, i.beta_path, i.pivoting, i.on_arc = eps, beta_i, False, False
-        i.wp_index, i.complete, i.switched = k - 1, self.complete, reached
-        return i
+        return self._inform_leg(psi_d, speed_d, eps, d, beta_i, alpha, beta, k, reached)
