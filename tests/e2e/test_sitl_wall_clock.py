@@ -126,8 +126,11 @@ def test_on_the_wall_clock_samples_are_dated_at_their_measurement_and_the_thrust
             sim["thrusters"],
         )
         assert w["xtrack_ss_m"] <= 1.5 * sim["xtrack_ss_m"] + 0.02, (name, w["xtrack_ss_m"], sim["xtrack_ss_m"])
-    # a report is first used 0.19 s after its ping at the least, 0.19 + 0.2 + a tick (+ jitter) at the most
+    # a report is first used 0.19 s after its ping at the least (an age taken from arrival reads ~0:
+    # the bug this guards against), 0.19 + 0.2 + a tick at the most, plus what SITL's loop falls
+    # behind the wall clock on a busy host: one CI run read 213 / 314 / 514 ms (p1 / p50 / p99), its
+    # reports ~280 ms apart, where 190 / 300 / 410 is usual; a delay counted twice would read ~600
     dvl = sample_ages_ms(tmp_path, "dvl-wall")
-    assert 185.0 <= np.percentile(dvl, 1) and np.percentile(dvl, 99) <= 440.0, np.percentile(dvl, [1, 50, 99])
-    odo = sample_ages_ms(tmp_path, "odometry-wall")  # ODOMETRY 60 ms late at 5 Hz: 60 to 280 ms
-    assert 55.0 <= np.percentile(odo, 1) and np.percentile(odo, 99) <= 300.0, np.percentile(odo, [1, 50, 99])
+    assert 185.0 <= np.percentile(dvl, 1) and np.percentile(dvl, 99) <= 540.0, np.percentile(dvl, [1, 50, 99])
+    odo = sample_ages_ms(tmp_path, "odometry-wall")  # ODOMETRY 60 ms late at 5 Hz: 60 to 280 ms (+ the same)
+    assert 55.0 <= np.percentile(odo, 1) and np.percentile(odo, 99) <= 400.0, np.percentile(odo, [1, 50, 99])
