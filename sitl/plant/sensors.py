@@ -398,10 +398,10 @@ class NavSensor:
             self.t_att[0], att.k[0] = ts, k
             self.delivered["attitude"] += 1
         k, ts = _due_one(vel, t)
-        if k != vel.k[0] and ts >= 0.0 and not _inside_one(self.clock.at(ts), self.dropouts):
+        if k != vel.k[0] and ts >= 0.0 and not _inside_one(tw := self.clock.at(ts), self.dropouts):
             m_x, m_y, m_u, m_v = self._truth_one(ts, (_X, _Y, _U, _V))
             z = self.rng.standard_normal((4, 1))
-            lock = not _inside_one(self.clock.at(ts), self.bottom_lock_lost)
+            lock = not _inside_one(tw, self.bottom_lock_lost)
             held[_X, 0] = m_x + sig[_X, 0] * z[0, 0]
             held[_Y, 0] = m_y + sig[_Y, 0] * z[1, 0]
             if lock:
@@ -416,8 +416,7 @@ class NavSensor:
 
     def _truth_one(self, ts: float, rows: tuple[int, ...]) -> list:
         """:meth:`_truth_at` of the one lane at instant ts."""
-        pos, lo, hi = ts / self.h, self.steps - self.depth + 1, self.steps - 1
-        pos = float(hi if max(pos, lo) > hi else max(pos, lo))  # (np.minimum(np.maximum(pos, lo), hi))
+        pos = float(min(max(ts / self.h, self.steps - self.depth + 1), self.steps - 1))  # (clip's)
         j = math.floor(pos)
         w = pos - j
         a_slot, b_slot = self.hist[j % self.depth, :, 0], self.hist[(j + 1) % self.depth, :, 0]

@@ -26,11 +26,14 @@ import math
 import numpy as np
 
 from autopilot.core.lanes.backend import REFERENCE, LaneBackend
-from autopilot.core.navigation.nav_stats import _CAP, _GAUSS, _NEW_S, CLIP, DEAD_BAND
 from sitl.plant.compiled_model import AVAILABLE, numba
 
 _PI = math.pi
 _TWO_PI = 2.0 * math.pi
+# The kernels call only functions of this file and take the core's constants as data: numba's
+# disk cache checks a kernel's own source file, not those of what it inlines or freezes, so a
+# helper imported from compiled_pilot (its _fhan, _fal) or a constant from nav_stats (CLIP) could
+# change there and leave these cached with the old code. Hence the float forms here.
 
 
 def _wrap(a):
@@ -71,18 +74,18 @@ def _td(v1, v2, target, r, h0, h, angular, rate_max):
     return w1, w2
 
 
-def _stats(y, t, st, angular, k, max_gap, min_d, two):
+def _stats(y, t, st, angular, k, max_gap, min_d, new_s, clip, cap, two):
     """ChannelStats._update_one (ok) on ``st`` = (t1, t0, y1, y0, chain, n_int, n_d, interval_s,
-    abs_d): (took, the new nine); ``two`` is 2.0 (a runtime exponent: CPython's (1 + q) ** 2 is
-    libm's pow, not a product)."""
+    abs_d), with ChannelStats.constants(): (took, the new nine); ``two`` is 2.0 (a runtime
+    exponent: CPython's (1 + q) ** 2 is libm's pow, not a product)."""
     t1, t0, y1, y0, chain, n_int, n_d, interval, abs_d = st
-    if not t > t1 + _NEW_S:
+    if not t > t1 + new_s:
         return False, st
     dt1 = t - t1
     if chain >= 1 and dt1 <= max_gap:
         n = n_int + 1
-        if n > _CAP:
-            n = _CAP
+        if n > cap:
+            n = cap
         n_int = n
         if n == 1:
             interval = dt1
@@ -100,11 +103,11 @@ def _stats(y, t, st, angular, k, max_gap, min_d, two):
                     step0 = _wrap(step0)
             q = dt1 / (t1 - t0)
             d = abs(step1 - step0 * q) / math.sqrt(1.0 + (1.0 + q) ** two + q * q)
-            if n_d >= min_d and d > CLIP * abs_d:
-                d = CLIP * abs_d
+            if n_d >= min_d and d > clip * abs_d:
+                d = clip * abs_d
             n = n_d + 1
-            if n > _CAP:
-                n = _CAP
+            if n > cap:
+                n = cap
             n_d = n
             g = 1.0 / n
             if g < k:
@@ -116,16 +119,16 @@ def _stats(y, t, st, angular, k, max_gap, min_d, two):
     return True, (t, t1, y, y1, chain, n_int, n_d, interval, abs_d)
 
 
-def _scale(n_d, min_d, abs_d, interval, w_cfg, w_ref, density_ref, order):
+def _scale(n_d, min_d, abs_d, interval, w_cfg, w_ref, density_ref, order, gauss, dead_band):
     """bandwidth_scale(ChannelStats.density, ...) on floats; ``order`` a float from the caller (a
     constant exponent would let the compiler turn a power into products)."""
-    sigma = abs_d * _GAUSS if n_d >= min_d else math.nan
+    sigma = abs_d * gauss if n_d >= min_d else math.nan
     density = sigma * sigma * interval
     if w_ref <= 0.0 or w_cfg <= 0.0:
         return 1.0
     if not density > 0.0:
         return 1.0
-    full = density_ref * (w_ref / (DEAD_BAND * w_cfg)) ** (2.0 * order - 1.0)
+    full = density_ref * (w_ref / (dead_band * w_cfg)) ** (2.0 * order - 1.0)
     if not density > full:
         return 1.0
     return w_ref * (density_ref / density) ** (1.0 / (2.0 * order - 1.0)) / w_cfg
@@ -135,13 +138,13 @@ def _schedule(y, t_meas, st, angular, c, tau, tau_samples, scale, tau_now):
     """core.control.ds_adrc._schedule on floats (NAV_SCHED; the sample ok): the statistics ``st``
     updated and, on a new sample, the bandwidth scale and tau11's floor tau_samples x interval
     (the surge's tau and tau_samples 0); (st, scale, tau_now). ``c``: a tick's constants, whose
-    first twelve both controllers share (DsAdrcHeading._tick_constants)."""
+    first seventeen both controllers share (core.control.ds_adrc._tick_common)."""
     if c[3] == 0.0:
         return st, scale, tau_now
-    took, st = _stats(y, t_meas, st, angular, c[8], c[9], c[10], c[11])
+    took, st = _stats(y, t_meas, st, angular, c[9], c[10], c[11], c[12], c[13], int(c[14]), c[8])
     if took:
         if c[4] > 0.0:
-            scale = _scale(st[6], c[10], st[8], st[7], c[5], c[4], c[6], c[7])
+            scale = _scale(st[6], c[11], st[8], st[7], c[5], c[4], c[6], c[7], c[15], c[16])
         dt = st[7]
         if dt > 0.0:
             x = tau_samples * dt
@@ -166,9 +169,9 @@ def _heading_tick(
     """DsAdrcHeading.step's usual tick (see the module; ``st``: the statistics' nine, as _stats;
     ``c``: its constants, in the order of core.control.ds_adrc.DsAdrcHeading._tick_constants):
     (v1, v2), st, (scale, tau_now, z1, z2, z3, y_prev, t_obs, alpha), (out, s1, s2, u0, ok), new."""
-    tau, tau_samples = c[12], c[13]
-    beta1, beta2, beta3, b0, delta, lin5, lin25, n = c[14], c[15], c[16], c[17], c[18], c[19], c[20], int(c[21])
-    fb_est, k1, k2 = c[22] != 0.0, c[23], c[24]
+    tau, tau_samples = c[17], c[18]
+    beta1, beta2, beta3, b0, delta, lin5, lin25, n = c[19], c[20], c[21], c[22], c[23], c[24], c[25], int(c[26])
+    fb_est, k1, k2 = c[27] != 0.0, c[28], c[29]
     nv1, nv2 = _td(v1, v2, psi_ref, c[0], c[1], h, True, c[2])
     st, scale, tau_now = _schedule(psi, t_meas, st, True, c, tau, tau_samples, scale, tau_now)
     # HeadingESO.update at the scheduled gains: the sample one tick after the last
@@ -216,8 +219,8 @@ def _surge_tick(
     """DsAdrcSurge.step's usual tick (see the module; ``has_avg`` False: no z2_avg yet; ``c``: its
     constants, DsAdrcSurge._tick_constants): (v1, v2), st, (scale, tau_now, z1, z2, y_prev, t_obs,
     z2_avg), (out, s1, u0, ok), new."""
-    beta1, beta2, b0, fal_alpha, delta, lin, n = c[12], c[13], c[14], c[15], c[16], c[17], int(c[18])
-    fb_est, k1 = c[19] != 0.0, c[20]
+    beta1, beta2, b0, fal_alpha, delta, lin, n = c[17], c[18], c[19], c[20], c[21], c[22], int(c[23])
+    fb_est, k1 = c[24] != 0.0, c[25]
     nv1, nv2 = _td(v1, v2, speed_ref, c[0], c[1], h, False, c[2])
     st, scale, tau_now = _schedule(u, t_meas, st, False, c, 0.0, 0.0, scale, tau_now)
     # SurgeESO.update at the scheduled gains

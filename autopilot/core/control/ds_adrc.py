@@ -148,6 +148,17 @@ def _usual_tick(ctl, y: float, applied, h: float, t: float | None, t_meas) -> bo
     )
 
 
+def _tick_common(ctl, noise_ref: float, order: float) -> tuple:
+    """The first seventeen of a compiled tick's constants, alike for both controllers: the TD's
+    (r, h0, rate_max), the schedule's (NAV_SCHED, the noise bandwidth, the configured bandwidth,
+    the noise reference, the observer's order), 2.0 (an exponent the kernel must not see as a
+    constant), then ChannelStats.constants()."""
+    td = ctl.td
+    return (td.r, td.h0, td.rate_max, float(ctl.sched), ctl.w_noise, ctl.eso.bandwidth, noise_ref, order, 2.0) + (
+        ctl.stats.constants()
+    )
+
+
 class DsAdrcHeading:
     """Heading DS-ADRC. ``step(psi_ref, psi, r, applied, h) -> tau_r`` (N m)."""
 
@@ -262,15 +273,13 @@ class DsAdrcHeading:
 
     def _tick_constants(self) -> np.ndarray:
         """What a compiled tick needs of this controller that a step does not change, in the
-        kernel's order (sitl.sim.compiled_vehicle): the TD's, the schedule's and the statistics'
-        (the first twelve, the surge's the same), 2.0 the twelfth (an exponent the kernel must not
-        see as a constant), then the ESO's and the law's gains; flags as 0/1. Kept: a change of
-        gains builds a new controller."""
-        td, eso, st = self.td, self.eso, self.stats
+        kernel's order (sitl.sim.compiled_vehicle): :func:`_tick_common`, then tau11's, the ESO's
+        and the law's gains; flags as 0/1. Kept: a change of gains builds a new controller."""
+        eso = self.eso
         self._constants = np.array(
             [
-                *(td.r, td.h0, td.rate_max, float(self.sched), self.w_noise, eso.bandwidth, HEADING_NOISE_REF, 3.0),
-                *(st.k, st.max_gap_s, st.min_differences, 2.0, self.tau, self.tau_samples),
+                *_tick_common(self, HEADING_NOISE_REF, 3.0),
+                *(self.tau, self.tau_samples),
                 *(eso.beta1, eso.beta2, eso.beta3, eso.b0, eso.delta, eso.lin5, eso.lin25, eso.substeps),
                 *(float(self.fb_est), self.k1, self.k2),
             ],
@@ -432,11 +441,10 @@ class DsAdrcSurge:
 
     def _tick_constants(self) -> np.ndarray:
         """As DsAdrcHeading._tick_constants, the surge's (sitl.sim.compiled_vehicle's order)."""
-        td, eso, st = self.td, self.eso, self.stats
+        eso = self.eso
         self._constants = np.array(
             [
-                *(td.r, td.h0, td.rate_max, float(self.sched), self.w_noise, eso.bandwidth, SURGE_NOISE_REF, 2.0),
-                *(st.k, st.max_gap_s, st.min_differences, 2.0),
+                *_tick_common(self, SURGE_NOISE_REF, 2.0),
                 *(eso.beta1, eso.beta2, eso.b0, eso.alpha, eso.delta, eso.lin, eso.substeps),
                 *(float(self.fb_est), self.k1),
             ],

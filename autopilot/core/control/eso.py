@@ -175,12 +175,15 @@ def fal_half_quarter(e: float, delta: float, lin5: float, lin25: float) -> tuple
     return (p, q) if e > 0.0 else (-p, -q)
 
 
-def fal(e: Value, alpha: float, delta: float) -> Value:
-    """Han's fal (eq. 15): |e|^alpha sign(e), linear e/delta^(1-alpha) inside |e| <= delta."""
+def fal(e: Value, alpha: float, delta: float, linear: float | None = None) -> Value:
+    """Han's fal (eq. 15): |e|^alpha sign(e), linear e/delta^(1-alpha) inside |e| <= delta
+    (``linear``: delta ** (alpha - 1), if the caller keeps it)."""
+    if linear is None:
+        linear = delta ** (alpha - 1.0)
     if type(e) is float:  # one vehicle: the observers' inner loop, kept free of numpy calls
         a = abs(e)
         if a <= delta:
-            return e * delta ** (alpha - 1.0)
+            return e * linear
         p = math.sqrt(a) if alpha == 0.5 else math.sqrt(math.sqrt(a)) if alpha == 0.25 else a**alpha
         return p if e > 0.0 else -p
     a = abs(e)
@@ -190,7 +193,7 @@ def fal(e: Value, alpha: float, delta: float) -> Value:
         p = sqrt(sqrt(a))
     else:
         p = a**alpha
-    return where(a <= delta, e * delta ** (alpha - 1.0), p * sign(e))
+    return where(a <= delta, e * linear, p * sign(e))
 
 
 def _same(x: Value) -> Value:
@@ -327,19 +330,12 @@ class HeadingESO:
         z1 = y0 + wrap(self.z1 - y0)  # unwrapped next to the samples
         z2, z3 = self.z2, self.z3
         bu = self.b0 * u
-        delta = self.delta
-        if type(z1) is float and type(dy) is float and type(bu) is float:  # one vehicle: no numpy, no fal calls
-            lin5, lin25 = self.lin5, self.lin25
-            for j in range(n):
-                e = z1 - (y0 + j * dy)
-                fe, fe1 = fal_half_quarter(e, delta, lin5, lin25)
-                z1, z2, z3 = (z1 + hs * (z2 - b1 * e), z2 + hs * (z3 - b2 * fe + bu), z3 - hs * b3 * fe1)
-        else:
-            for j in range(n):
-                e = z1 - (y0 + j * dy)
-                fe = fal(e, 0.5, delta)
-                fe1 = fal(e, 0.25, delta)
-                z1, z2, z3 = (z1 + hs * (z2 - b1 * e), z2 + hs * (z3 - b2 * fe + bu), z3 - hs * b3 * fe1)
+        delta, lin5, lin25 = self.delta, self.lin5, self.lin25
+        one = type(z1) is float and type(dy) is float and type(bu) is float  # one vehicle: no numpy
+        for j in range(n):
+            e = z1 - (y0 + j * dy)
+            fe, fe1 = fal_half_quarter(e, delta, lin5, lin25) if one else (fal(e, 0.5, delta), fal(e, 0.25, delta))
+            z1, z2, z3 = (z1 + hs * (z2 - b1 * e), z2 + hs * (z3 - b2 * fe + bu), z3 - hs * b3 * fe1)
         self.z1, self.z2, self.z3 = wrap(z1), z2, z3
         self.y_prev = psi
 
@@ -466,16 +462,8 @@ class SurgeESO:
         z1, z2 = self.z1, self.z2
         bu = self.b0 * u
         alpha, delta = self.alpha, self.delta
-        if type(z1) is float and type(dy) is float and type(bu) is float and alpha == 0.5:  # one vehicle, sqrt's fal
-            lin = self.lin
-            for j in range(n):
-                e = z1 - (y0 + j * dy)
-                a = abs(e)
-                f = e * lin if a <= delta else math.sqrt(a) if e > 0.0 else -math.sqrt(a)
-                z1, z2 = z1 + hs * (z2 - b1 * e + bu), z2 - hs * b2 * f
-        else:
-            for j in range(n):
-                e = z1 - (y0 + j * dy)
-                z1, z2 = z1 + hs * (z2 - b1 * e + bu), z2 - hs * b2 * fal(e, alpha, delta)
+        for j in range(n):
+            e = z1 - (y0 + j * dy)
+            z1, z2 = z1 + hs * (z2 - b1 * e + bu), z2 - hs * b2 * fal(e, alpha, delta, self.lin)
         self.z1, self.z2 = z1, z2
         self.y_prev = speed

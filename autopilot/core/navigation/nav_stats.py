@@ -67,6 +67,12 @@ class ChannelStats:
         """The figures :meth:`state` gave, as a compiled update left them."""
         self.t1, self.t0, self.y1, self.y0, self.chain, self.n_int, self.n_d, self.interval_s, self.abs_d = st
 
+    def constants(self) -> tuple:
+        """What an update uses besides :meth:`state` (a compiled copy takes them as data, not as
+        its own globals): (k, max_gap_s, min_differences, the newness margin, CLIP, the counts'
+        cap, sigma / E|x|, DEAD_BAND)."""
+        return self.k, self.max_gap_s, self.min_differences, _NEW_S, CLIP, _CAP, _GAUSS, DEAD_BAND
+
     def materialise(self, m: int) -> None:
         """Hold the state as (m,) float arrays, written in place (a compiled lane kernel's form)."""
         for name in ("t1", "t0", "y1", "y0", "chain", "n_int", "n_d", "interval_s", "abs_d"):
