@@ -139,12 +139,18 @@ def _vertical_lanes(cmd, rpm, w, z, lim, decay, mean_w, k, nb, z_w, z_ww, m33, h
         out[0, j], out[1, j], out[2, j], out[3, j] = c + (n - c) * decay[j], f, w_new, z_new
 
 
+# numpy's error model: a division by zero gives inf or NaN, as the numpy reference's does, where
+# Python's raises ZeroDivisionError; its test before every division keeps LLVM from vectorising a
+# lane loop (~7x on the heave kernel, bitwise the same). Stated in each kernel module: numba's
+# cache checks only the kernel's own source file.
+_JIT = {"cache": True, "error_model": "numpy"}
+
 if AVAILABLE:
-    _vertical_lanes = numba.njit(cache=True)(_vertical_lanes)
-    _thrusters_lanes = numba.njit(cache=True)(_thrusters_lanes)
-    _derivative = numba.njit(cache=True)(_derivative)
-    _rk4_lane = numba.njit(cache=True)(_rk4_lane)
-    _rk4_lanes = numba.njit(cache=True)(_rk4_lanes)
+    _vertical_lanes = numba.njit(**_JIT)(_vertical_lanes)
+    _thrusters_lanes = numba.njit(**_JIT)(_thrusters_lanes)
+    _derivative = numba.njit(**_JIT)(_derivative)
+    _rk4_lane = numba.njit(**_JIT)(_rk4_lane)
+    _rk4_lanes = numba.njit(**_JIT)(_rk4_lanes)
 
 
 _F8 = np.dtype(np.float64)

@@ -85,11 +85,11 @@ def _piece_lanes(a, b, u, t0, end, b0, n, on, since, hs, bu):
 
 # The ESO kernels run substep by substep over all lanes (the lane loop innermost, without
 # branches), as numpy does, rather than lane by lane: the lanes then vectorise, and a lane's
-# fal inside or outside its linear band costs no mispredicted branch. A catch-up where few lanes
-# took a sample (drawn rates: most lanes, most steps) runs lane by lane instead (``_each``, and the
-# surge's always), each lane through the pieces its own interval overlaps: the same arithmetic in
-# another order. Every gain of a kernel is an (N,) array, one value a lane (the wrappers fill one
-# given for all): a batch may fly several gain sets (autopilot.config.LaneParams).
+# fal inside or outside its linear band costs no mispredicted branch. A catch-up runs on the lanes
+# that took a sample only, gathered side by side (_taking: with drawn rates, most steps a few
+# lanes): a lane without one would go through every piece with its substeps selected away. Every
+# gain of a kernel is an (N,) array, one value a lane (the wrappers fill one given for all): a
+# batch may fly several gain sets (autopilot.config.LaneParams).
 
 
 def _heading_lanes(z1, z2, z3, y0, slope, t0, end, seg_a, seg_b, seg_u, b1, b2, b3, b0, delta, lin5, lin25, n):
@@ -111,47 +111,30 @@ def _heading_lanes(z1, z2, z3, y0, slope, t0, end, seg_a, seg_b, seg_u, b1, b2, 
     return a1, a2, a3
 
 
-def _heading_lanes_each(z1, z2, z3, y0, slope, t0, end, seg_a, seg_b, seg_u, b1, b2, b3, b0, delta, lin5, lin25, n):
-    """_heading_lanes lane by lane: a lane without a new sample (or with a NaN time) takes no piece."""
-    m = z1.shape[0]
-    a1, a2, a3 = z1.copy(), z2.copy(), z3.copy()
-    for lane in range(m):
-        if not end[lane] > t0[lane]:
-            continue
-        x1, x2, x3 = a1[lane], a2[lane], a3[lane]
-        for k in range(seg_a.shape[0]):
-            on, since, h = _overlap(seg_a[k], seg_b[k], t0[lane], end[lane], n)
-            if not on:
-                continue
-            bu = b0[lane] * seg_u[k, lane]
-            for j in range(n):
-                e = x1 - (y0[lane] + slope[lane] * (since + j * h))
-                fe, fe1 = _fal_half_quarter(e, delta, lin5, lin25)
-                x1, x2, x3 = x1 + h * (x2 - b1[lane] * e), x2 + h * (x3 - b2[lane] * fe + bu), x3 - (h * b3[lane]) * fe1
-        a1[lane], a2[lane], a3[lane] = x1, x2, x3
-    return a1, a2, a3
-
-
 def _surge_lanes(z1, z2, y0, slope, t0, end, seg_a, seg_b, seg_u, b1, b2, b0, alpha, delta, lin, n):
-    """eso._catch_up(SurgeESO._piece), lane by lane as _heading_lanes_each (its fal with any exponent
-    does not vectorise over the lanes: lane by lane is faster here even when every lane takes a
-    sample, 4.3 against 6.2 ms for 10 000 lanes through 15 pieces)."""
+    """eso._catch_up(SurgeESO._piece): each piece of input on the lanes it overlaps, in order."""
     m = z1.shape[0]
     a1, a2 = z1.copy(), z2.copy()
-    for lane in range(m):
-        if not end[lane] > t0[lane]:
-            continue
-        x1, x2 = a1[lane], a2[lane]
-        for k in range(seg_a.shape[0]):
-            on, since, h = _overlap(seg_a[k], seg_b[k], t0[lane], end[lane], n)
-            if not on:
+    on, since, hs, bu = np.empty(m, np.bool_), np.empty(m), np.empty(m), np.empty(m)
+    for k in range(seg_a.shape[0]):
+        _piece_lanes(seg_a[k], seg_b[k], seg_u[k], t0, end, b0, n, on, since, hs, bu)
+        for j in range(n):
+            if alpha == 0.5:  # (the default: a square root, which vectorises, where a power does not)
+                for lane in range(m):
+                    h, x1, x2 = hs[lane], a1[lane], a2[lane]
+                    e = x1 - (y0[lane] + slope[lane] * (since[lane] + j * h))
+                    f = e * lin if abs(e) <= delta else math.sqrt(abs(e)) * _sign(e)
+                    go = on[lane]
+                    a1[lane] = x1 + h * (x2 - b1[lane] * e + bu[lane]) if go else x1
+                    a2[lane] = x2 - (h * b2[lane]) * f if go else x2
                 continue
-            bu = b0[lane] * seg_u[k, lane]
-            for j in range(n):
-                e = x1 - (y0[lane] + slope[lane] * (since + j * h))
+            for lane in range(m):
+                h, x1, x2 = hs[lane], a1[lane], a2[lane]
+                e = x1 - (y0[lane] + slope[lane] * (since[lane] + j * h))
                 f = _fal(e, alpha, delta, lin)
-                x1, x2 = x1 + h * (x2 - b1[lane] * e + bu), x2 - (h * b2[lane]) * f
-        a1[lane], a2[lane] = x1, x2
+                go = on[lane]
+                a1[lane] = x1 + h * (x2 - b1[lane] * e + bu[lane]) if go else x1
+                a2[lane] = x2 - (h * b2[lane]) * f if go else x2
     return a1, a2
 
 
@@ -198,23 +181,24 @@ def _surge_update_lanes(z1, z2, y_prev, speed, u, h, b1, b2, b0, alpha, delta, l
 
 
 def _predict_lanes(x1, x2, accel, b0, t_from, t_to, seg_a, seg_b, seg_u, second):
-    """eso.predict_chain per lane (t_from per lane, t_to common); x2 only if ``second``."""
-    m = x1.shape[0]
-    o1, o2 = np.empty(m), np.empty(m)
-    for lane in range(m):
-        a1, a2, tf = x1[lane], x2[lane], t_from[lane]
-        for k in range(seg_a.shape[0]):
-            b = seg_b[k] if seg_b[k] < t_to else t_to
-            dt = b - (seg_a[k] if seg_a[k] > tf else tf)  # np.maximum: a NaN time gives NaN
-            if dt < 0.0:
-                dt = 0.0
-            acc = accel[lane] + b0[lane] * seg_u[k, lane]
+    """eso.predict_chain per lane (t_from per lane, t_to common); x2 only if ``second``. A piece
+    at a time over all lanes (each lane's pieces in order, as the reference: the same numbers),
+    so the lane loop reads each piece's inputs in a row and vectorises."""
+    o1, o2 = x1.copy(), x2.copy()
+    for k in range(seg_a.shape[0]):
+        a, b = seg_a[k], (seg_b[k] if seg_b[k] < t_to else t_to)
+        u = seg_u[k]
+        for lane in range(o1.shape[0]):
+            tf = t_from[lane]
+            dt = b - (a if a > tf else tf)  # np.maximum: a NaN time gives NaN
+            dt = 0.0 if dt < 0.0 else dt
+            acc = accel[lane] + b0[lane] * u[lane]
             if second:
-                a1 = a1 + dt * (a2 + 0.5 * acc * dt)
-                a2 = a2 + acc * dt
+                v = o2[lane]
+                o1[lane] = o1[lane] + dt * (v + 0.5 * acc * dt)
+                o2[lane] = v + acc * dt
             else:
-                a1 = a1 + acc * dt
-        o1[lane], o2[lane] = a1, a2
+                o1[lane] = o1[lane] + acc * dt
     return o1, o2
 
 
@@ -486,30 +470,35 @@ def _schedule_lanes(
     return took
 
 
+# numpy's error model: a division by zero gives inf or NaN, as the numpy reference's does, where
+# Python's raises ZeroDivisionError; its test before every division keeps LLVM from vectorising a
+# lane loop (~7x on the heave kernel, bitwise the same). Stated in each kernel module: numba's
+# cache checks only the kernel's own source file.
+_JIT = {"cache": True, "error_model": "numpy"}
+
 if AVAILABLE:
-    _schedule_lanes = numba.njit(cache=True)(_schedule_lanes)
-    _wrap_pi = numba.njit(cache=True)(_wrap_pi)
-    _clip = numba.njit(cache=True)(_clip)
-    _overlap = numba.njit(cache=True)(_overlap)
-    _fal_half_quarter = numba.njit(cache=True)(_fal_half_quarter)
-    _mix_lanes = numba.njit(cache=True)(_mix_lanes)
-    _health_lanes = numba.njit(cache=True)(_health_lanes)
-    _sign = numba.njit(cache=True)(_sign)
-    _fal = numba.njit(cache=True)(_fal)
-    _fhan = numba.njit(cache=True)(_fhan)
-    _piece_lanes = numba.njit(cache=True)(_piece_lanes)
-    _heading_lanes = numba.njit(cache=True)(_heading_lanes)
-    _surge_lanes = numba.njit(cache=True)(_surge_lanes)
-    _heading_lanes_each = numba.njit(cache=True)(_heading_lanes_each)
-    _td_lanes = numba.njit(cache=True)(_td_lanes)
-    _predict_lanes = numba.njit(cache=True)(_predict_lanes)
-    _heading_law_lanes = numba.njit(cache=True)(_heading_law_lanes)
-    _all_finite_lanes = numba.njit(cache=True)(_all_finite_lanes)
-    _leg_check_lanes = numba.njit(cache=True)(_leg_check_lanes)
-    _los_angle_parts_lanes = numba.njit(cache=True)(_los_angle_parts_lanes)
-    _los_tail_lanes = numba.njit(cache=True)(_los_tail_lanes)
-    _heading_update_lanes = numba.njit(cache=True)(_heading_update_lanes)
-    _surge_update_lanes = numba.njit(cache=True)(_surge_update_lanes)
+    _schedule_lanes = numba.njit(**_JIT)(_schedule_lanes)
+    _wrap_pi = numba.njit(**_JIT)(_wrap_pi)
+    _clip = numba.njit(**_JIT)(_clip)
+    _overlap = numba.njit(**_JIT)(_overlap)
+    _fal_half_quarter = numba.njit(**_JIT)(_fal_half_quarter)
+    _mix_lanes = numba.njit(**_JIT)(_mix_lanes)
+    _health_lanes = numba.njit(**_JIT)(_health_lanes)
+    _sign = numba.njit(**_JIT)(_sign)
+    _fal = numba.njit(**_JIT)(_fal)
+    _fhan = numba.njit(**_JIT)(_fhan)
+    _piece_lanes = numba.njit(**_JIT)(_piece_lanes)
+    _heading_lanes = numba.njit(**_JIT)(_heading_lanes)
+    _surge_lanes = numba.njit(**_JIT)(_surge_lanes)
+    _td_lanes = numba.njit(**_JIT)(_td_lanes)
+    _predict_lanes = numba.njit(**_JIT)(_predict_lanes)
+    _heading_law_lanes = numba.njit(**_JIT)(_heading_law_lanes)
+    _all_finite_lanes = numba.njit(**_JIT)(_all_finite_lanes)
+    _leg_check_lanes = numba.njit(**_JIT)(_leg_check_lanes)
+    _los_angle_parts_lanes = numba.njit(**_JIT)(_los_angle_parts_lanes)
+    _los_tail_lanes = numba.njit(**_JIT)(_los_tail_lanes)
+    _heading_update_lanes = numba.njit(**_JIT)(_heading_update_lanes)
+    _surge_update_lanes = numba.njit(**_JIT)(_surge_update_lanes)
 
 
 def _count(*vs) -> int:
@@ -523,21 +512,36 @@ _B1 = np.dtype(np.bool_)
 # first, then ==; a broadcast view of an array already right is ~4 us wasted a call)
 
 
-def _few_take(t0: np.ndarray, end: np.ndarray) -> bool:
-    """Whether under half the lanes take a sample (their interval is not empty): then the heading's
-    catch-up runs lane by lane, each active lane through its own pieces, else over all lanes at
-    once, vectorised (the same numbers either way; 10 000 lanes through 15 pieces: 0.2 / 0.5 / 1.2
-    / 2.4 / 4.6 ms lane by lane with 5 / 10 / 25 / 50 / 100 % of them taking a sample, 2.4-2.7 ms
-    vectorised)."""
-    return 2 * int(np.count_nonzero(end > t0)) < t0.shape[0]
+def _taking(kernel, states: tuple, y0, slope, t0, end, segments: list, gains: tuple, rest: tuple) -> tuple:
+    """``kernel(*states, y0, slope, t0, end, *segments, *gains, *rest)`` (a catch-up, every argument
+    but ``rest`` an (m,) array) on the lanes whose interval is not empty only, gathered side by side;
+    the others keep their estimates (in copies), as they would through the kernel's pieces. 10 000
+    lanes through 15 pieces, the heading's: ~0.56 ms all of them, ~0.03 ms when 5 % take a sample."""
+    m = t0.shape[0]
+    taking = end > t0  # (a NaN time takes none)
+    k = int(np.count_nonzero(taking))
+    if k == m:
+        return kernel(*states, y0, slope, t0, end, *_segments(segments, m), *gains, *rest)
+    out = tuple(x.copy() for x in states)
+    if k == 0:
+        return out
+    idx = np.flatnonzero(taking)
+    pieces = _segments(segments, m, idx)
+    got = kernel(*(x[idx] for x in (*states, y0, slope, t0, end)), *pieces, *(g[idx] for g in gains), *rest)
+    for x, v in zip(out, got):
+        x[idx] = v
+    return out
 
 
-def _segments(segments: list, m: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _segments(segments: list, m: int, lanes: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """InputHistory.segments as the kernels take them: starts, ends (K,) and inputs (K, m), or
+    (K, len(lanes)) of the lanes indexed by ``lanes`` only."""
     seg_a = np.array([s[0] for s in segments], float)
     seg_b = np.array([s[1] for s in segments], float)
-    seg_u = np.empty((len(segments), m))
+    seg_u = np.empty((len(segments), m if lanes is None else len(lanes)))
     for k, s in enumerate(segments):
-        seg_u[k] = s[2]
+        u = s[2]
+        seg_u[k] = u if lanes is None or type(u) is not np.ndarray or u.ndim == 0 else u[lanes]
     return seg_a, seg_b, seg_u
 
 
@@ -545,41 +549,18 @@ def heading_catch_up(z1, z2, z3, y0, slope, t0, end, segments, beta1, beta2, bet
     """LaneBackend.heading_catch_up (see core.lanes.backend): (z1, z2, z3) arrays."""
     m = _count(z1, z2, z3, y0, slope, t0, end)
     z1, z2, z3, y0, slope, t0, end = (_lanes(v, m) for v in (z1, z2, z3, y0, slope, t0, end))
-    return (_heading_lanes_each if _few_take(t0, end) else _heading_lanes)(
-        z1,
-        z2,
-        z3,
-        y0,
-        slope,
-        t0,
-        end,
-        *_segments(segments, m),
-        *(_lanes(g, m) for g in (beta1, beta2, beta3, b0)),
-        delta,
-        delta ** (0.5 - 1.0),
-        delta ** (0.25 - 1.0),
-        int(n),
-    )
+    gains = tuple(_lanes(g, m) for g in (beta1, beta2, beta3, b0))
+    rest = (delta, delta ** (0.5 - 1.0), delta ** (0.25 - 1.0), int(n))
+    return _taking(_heading_lanes, (z1, z2, z3), y0, slope, t0, end, segments, gains, rest)
 
 
 def surge_catch_up(z1, z2, y0, slope, t0, end, segments, beta1, beta2, b0, alpha, delta, n):
     """LaneBackend.surge_catch_up (see core.lanes.backend): (z1, z2) arrays."""
     m = _count(z1, z2, y0, slope, t0, end)
     z1, z2, y0, slope, t0, end = (_lanes(v, m) for v in (z1, z2, y0, slope, t0, end))
-    return _surge_lanes(
-        z1,
-        z2,
-        y0,
-        slope,
-        t0,
-        end,
-        *_segments(segments, m),
-        *(_lanes(g, m) for g in (beta1, beta2, b0)),
-        float(alpha),
-        delta,
-        delta ** (alpha - 1.0),
-        int(n),
-    )
+    gains = tuple(_lanes(g, m) for g in (beta1, beta2, b0))
+    rest = (float(alpha), delta, delta ** (alpha - 1.0), int(n))
+    return _taking(_surge_lanes, (z1, z2), y0, slope, t0, end, segments, gains, rest)
 
 
 def heading_update(z1, z2, z3, y_prev, psi, u, h, beta1, beta2, beta3, b0, delta, n, angular=True):

@@ -134,25 +134,35 @@ def test_a_catch_up_where_few_lanes_took_a_sample_equals_the_reference(share):
     close(*both(run, "heading_catch_up", "surge_catch_up"))
 
 
-def test_the_heading_catch_up_lane_by_lane_gives_the_vectorised_kernels_numbers_bitwise():
-    """The two orders of the same arithmetic: every lane bitwise equal, lanes with and without a
-    sample, a NaN time, pieces a lane's interval only partly overlaps."""
+@pytest.mark.parametrize("share", [0.0, 0.3, 1.0])
+def test_a_catch_up_on_the_lanes_taking_a_sample_gives_the_kernels_numbers_over_all_lanes_bitwise(share):
+    """The catch-up gathers the lanes that took a sample and runs the kernel on them alone: every
+    lane bitwise what the kernel gives over all lanes (the others unmoved), a NaN time, pieces a
+    lane's interval only partly overlaps."""
     rng = np.random.default_rng(5)
     m, pieces, n = 41, 9, 4
     seg_a = np.arange(pieces) * H
     seg_b, seg_u = seg_a + H, rng.uniform(-30.0, 30.0, (pieces, m))
+    segments = [(a, b, u) for a, b, u in zip(seg_a, seg_b, seg_u)]
     t0 = rng.uniform(0.0, pieces * H, m)
-    end = np.where(rng.uniform(size=m) < 0.5, t0 + rng.uniform(0.0, 0.1, m), t0)
+    end = np.where(rng.uniform(size=m) < share, t0 + rng.uniform(0.0, 0.1, m), t0)
     t0[3] = np.nan
     z = [rng.uniform(-1.0, 1.0, m) for _ in range(3)]
     y0, slope = rng.uniform(-1.0, 1.0, m), rng.uniform(-2.0, 2.0, m)
     gains = [rng.uniform(10.0, 60.0, m), rng.uniform(100.0, 900.0, m), rng.uniform(500.0, 3000.0, m)]
     b0 = rng.uniform(0.5, 1.0, m)
-    heading = (*z, y0, slope, t0, end, seg_a, seg_b, seg_u, *gains, b0, 0.02, 0.02**-0.5, 0.02**-0.75, n)
-    a, b = compiled_pilot._heading_lanes(*heading), compiled_pilot._heading_lanes_each(*heading)
-    for x, y in zip(a, b):
+    every = compiled_pilot._heading_lanes(
+        *z, y0, slope, t0, end, seg_a, seg_b, seg_u, *gains, b0, 0.02, 0.02**-0.5, 0.02**-0.75, n
+    )
+    got = compiled_pilot.heading_catch_up(*z, y0, slope, t0, end, segments, *gains, b0, 0.02, n)
+    every_surge = compiled_pilot._surge_lanes(
+        *z[:2], y0, slope, t0, end, seg_a, seg_b, seg_u, *gains[:2], b0, 0.5, 0.02, 0.02**-0.5, n
+    )
+    got_surge = compiled_pilot.surge_catch_up(*z[:2], y0, slope, t0, end, segments, *gains[:2], b0, 0.5, 0.02, n)
+    for x, y in zip((*every, *every_surge), (*got, *got_surge)):
         assert np.array_equal(x, y, equal_nan=True)
-    assert not np.array_equal(a[0], z[0])  # (the lanes with a sample did move)
+    moved = ~np.isclose(got[0], z[0]) | ~np.isclose(got_surge[0], z[0])
+    assert np.array_equal(moved, end > t0)  # the lanes with a sample moved, the others not
 
 
 def test_the_per_tick_eso_updates_equal_the_reference():
