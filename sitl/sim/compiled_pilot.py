@@ -221,6 +221,97 @@ def _heading_law_lanes(psi, r, v1, v2, alpha, z3, ok, k1, k2, tau, b0, decay, an
     return s1, s2, u0, out, alpha_new, good
 
 
+# The depth's step in four passes over the lanes, each few enough arrays that LLVM vectorises it
+# (one loop over all of them did not: ~2.5x slower), its intermediate arrays the kernel's own.
+
+
+def _depth_td(target, v1, v2, r, h0, h, lo, hi, n1, n2):
+    """_td_lanes unwrapped, into n1, n2."""
+    for lane in range(target.shape[0]):
+        x1, x2 = v1[lane], v2[lane]
+        w = x2 + h * _fhan(x1 - target[lane], x2, r[lane], h0)
+        w = lo if w < lo else w
+        n1[lane], n2[lane] = x1 + h * x2, hi if w > hi else w
+
+
+def _depth_law(z1, z2, zp, wp, lost, n1, n2, alpha, z3, k1, k2, tau, b0, ok, s1, s2, u0, out, bar, good):
+    """_heading_law_lanes unwrapped on the predicted depth and rate (a ``lost`` lane's coasted
+    estimate), its output 0 where not valid; alpha_bar into ``bar``."""
+    for lane in range(z1.shape[0]):
+        a, gone = alpha[lane], lost[lane]
+        e1 = (z1[lane] if gone else zp[lane]) - n1[lane]
+        alpha_bar = n2[lane] - k1[lane] * e1
+        e2 = (z2[lane] if gone else wp[lane]) - a
+        w0 = (alpha_bar - a) / tau[lane] - k2[lane] * e2
+        o = (w0 - z3[lane]) / b0[lane]
+        g = ok[lane] & (abs(o) < math.inf)
+        s1[lane], s2[lane], u0[lane], out[lane], bar[lane], good[lane] = e1, e2, w0, o if g else 0.0, alpha_bar, g
+
+
+def _depth_state(good, n1, n2, v1, v2, alpha, bar, decay, o1, o2, o3):
+    """The TD's state and the filtered alpha, kept where the step was not valid (keep_good)."""
+    for lane in range(good.shape[0]):
+        g, a, ab = good[lane], alpha[lane], bar[lane]
+        o1[lane] = n1[lane] if g else v1[lane]
+        o2[lane] = n2[lane] if g else v2[lane]
+        o3[lane] = ab + (a - ab) * decay[lane] if g else a
+
+
+def _depth_thrust(out, run, max_n, k, tau, force, rpm, hi, lo):
+    """0 where not ``run``, then VerticalThrusterLaw.command: |T| <= max_n, rpm_for(k, 1, T)."""
+    for lane in range(out.shape[0]):
+        x = out[lane] if run[lane] else 0.0
+        y = -max_n if x < -max_n else x  # np.clip
+        y = max_n if x > max_n else y
+        tau[lane], force[lane], rpm[lane], hi[lane], lo[lane] = x, y, _sign(y) * math.sqrt(abs(y) / k), x > y, x < y
+
+
+def _depth_lanes(
+    target,
+    v1,
+    v2,
+    r,
+    h0,
+    h,
+    lo,
+    hi,
+    z1,
+    z2,
+    z3,
+    b0,
+    t_obs,
+    t,
+    seg_a,
+    seg_b,
+    seg_u,
+    lost,
+    alpha,
+    k1,
+    k2,
+    tau,
+    decay,
+    ok,
+    run,
+    max_n,
+    k_rpm,
+    f,
+    b,
+):
+    """DsAdrcDepth.control's TD, prediction (_predict_lanes, from the ESO's sample to t) and law
+    (_heading_law_lanes unwrapped), then DepthLoop.step_lanes's zero where not ``run`` and the
+    vertical thruster's law (VerticalThrusterLaw.command) per lane; a ``lost`` lane's estimate as
+    it coasted. f (10, m): v1, v2, alpha (the state, kept where the law's input or output was not
+    finite), s1, s2, u0, the law's output (0 where not valid), tau_z asked (0 where not ``run``),
+    the force allowed, rpm; b (3, m): valid, cut from above, cut from below."""
+    zp, wp = _predict_lanes(z1, z2, z3, b0, t_obs, t, seg_a, seg_b, seg_u, True)
+    m = target.shape[0]
+    n1, n2, bar = np.empty(m), np.empty(m), np.empty(m)
+    _depth_td(target, v1, v2, r, h0, h, lo, hi, n1, n2)
+    _depth_law(z1, z2, zp, wp, lost, n1, n2, alpha, z3, k1, k2, tau, b0, ok, f[3], f[4], f[5], f[6], bar, b[0])
+    _depth_state(b[0], n1, n2, v1, v2, alpha, bar, decay, f[0], f[1], f[2])
+    _depth_thrust(f[6], run, max_n, k_rpm, f[7], f[8], f[9], b[1], b[2])
+
+
 def _all_finite_lanes(xs):
     """elementwise.all_finite over a tuple of (N,) arrays."""
     m = xs[0].shape[0]
@@ -499,6 +590,11 @@ if AVAILABLE:
     _los_tail_lanes = numba.njit(**_JIT)(_los_tail_lanes)
     _heading_update_lanes = numba.njit(**_JIT)(_heading_update_lanes)
     _surge_update_lanes = numba.njit(**_JIT)(_surge_update_lanes)
+    _depth_td = numba.njit(**_JIT)(_depth_td)
+    _depth_law = numba.njit(**_JIT)(_depth_law)
+    _depth_state = numba.njit(**_JIT)(_depth_state)
+    _depth_thrust = numba.njit(**_JIT)(_depth_thrust)
+    _depth_lanes = numba.njit(**_JIT)(_depth_lanes)
 
 
 def _count(*vs) -> int:
@@ -794,7 +890,59 @@ def channel_schedule(stats, y, t, ok, w_cfg, w_ref, density_ref, order, tau, tau
     )
 
 
+def depth_step(
+    target,
+    v1,
+    v2,
+    r,
+    h0,
+    h,
+    rate_min,
+    rate_max,
+    z1,
+    z2,
+    z3,
+    b0,
+    t_obs,
+    t,
+    segments,
+    lost,
+    alpha,
+    k1,
+    k2,
+    tau,
+    decay,
+    ok,
+    run,
+    max_n,
+    k_rpm,
+):
+    """LaneBackend.depth_step (see core.lanes.backend): f (10, m), b (3, m) arrays."""
+    m = _count(target, v1, v2, z1, z2, z3, alpha, t_obs)
+    f, b = np.empty((10, m)), np.empty((3, m), bool)
+    _depth_lanes(
+        *(_lanes(x, m) for x in (target, v1, v2, r)),
+        float(h0),
+        float(h),
+        float(rate_min),
+        float(rate_max),
+        *(_lanes(x, m) for x in (z1, z2, z3, b0, t_obs)),
+        float(t),
+        *_segments(segments, m),
+        _bools(lost, m),
+        *(_lanes(x, m) for x in (alpha, k1, k2, tau, decay)),
+        _bools(ok, m),
+        _bools(run, m),
+        float(max_n),
+        float(k_rpm),
+        f,
+        b,
+    )
+    return f, b
+
+
 KERNELS = {
+    "depth_step": depth_step,
     "heading_catch_up": heading_catch_up,
     "surge_catch_up": surge_catch_up,
     "heading_update": heading_update,

@@ -22,7 +22,7 @@ from autopilot.core.control.depth import DepthLoop, DepthSample
 from autopilot.core.lanes.backend import REFERENCE, LaneBackend
 from autopilot.core.mission.items import carry_depths
 from autopilot.core.model.heave import Heave
-from autopilot.core.vehicle.depth_keeping import DepthKeeping, at_surface, depth_to_hold
+from autopilot.core.vehicle.depth_keeping import SURFACE_M, DepthKeeping, at_surface, depth_to_hold
 from autopilot.core.vehicle.thruster_health import HealthFigures, ThrusterHealth
 from sitl.plant.heave import heave_step, thrust_and_heave
 from sitl.plant.thrusters import VERTICAL, VerticalThruster
@@ -182,19 +182,25 @@ class DepthLanes:
         self.health = ThrusterHealth(params["THR_V_MAX_N"], H, n, lanes=lanes)
         self.zeros = np.zeros(n)
         self.thrust_n, self.ref_m = self.zeros, np.full(n, np.nan)
+        # every waypoint asks a depth below the surface band (the usual mission): the target is
+        # the leg's depth, and no lane is at the surface asked for it (at_surface is False)
+        self.below = bool(np.all(self.depths > SURFACE_M))
 
     def step(self, t: float, leg: np.ndarray, alive: np.ndarray) -> None:
         """One control step at ``t``, lane j's guidance on leg ``leg[j]`` (1-based, as DepthChannel.step)."""
         sample = self.sensor.read(t, self.z)
         if self.held is None:
             self.held = depth_to_hold(sample.depth_m)
-        d = self.depths[np.clip(np.asarray(leg, int), 1, len(self.depths)) - 1]
-        target = np.where(np.isfinite(d), d, self.held)
-        run = ~at_surface(target, sample.depth_m)
-        out = self.loop.step_lanes(np.maximum(target, 0.0), sample, t, H, run)
+        d = np.take(self.depths, np.asarray(leg) - 1, mode="clip")  # (legs 1..len: its waypoint's depth)
+        if self.below:
+            target, run = d, True
+        else:
+            target = np.maximum(np.where(np.isfinite(d), d, self.held), 0.0)
+            run = ~at_surface(target, sample.depth_m)
+        out = self.loop.step_lanes(target, sample, t, H, run)
         _, self.w, self.z = thrust_and_heave(self.thruster, self.heave, out.rpm, self.w, self.z, H, self.water_m)
         self.thrust_n = out.applied.tau_z_n
-        self.ref_m = np.where(run, out.info.v1, target)
+        self.ref_m = out.info.v1 if run is True else np.where(run, out.info.v1, target)
         self.health.update(self.thrust_n, self.zeros, None, alive)
 
 

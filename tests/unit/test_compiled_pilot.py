@@ -379,25 +379,30 @@ def test_the_thruster_health_equals_the_reference(given):
 
 
 def test_a_batch_of_vehicles_with_ideal_and_drawn_nav_equals_the_reference():
-    """Ideal nav takes the per-tick ESO updates, drawn nav the timed corrections: every slot runs."""
+    """Ideal nav takes the per-tick ESO updates, drawn nav the timed corrections, the depth its
+    own step: every slot runs. The depth's figures to the bit."""
     from sitl.plant.sensors import draw_conditions
     from sitl.scenarios.scenario import load_scenario
     from sitl.sim.closed_loop import monte_carlo_inputs, simulate_batch
 
-    sc = replace(load_scenario("paper-disturbance"), max_time_s=12.0)
+    sc = replace(load_scenario("paper-dive"), max_time_s=12.0)
     speed, direction, factors = monte_carlo_inputs(12, 7)
     drawn = draw_conditions(12, np.random.default_rng(8))
+    depths = {}
 
     def run(lanes):
-        return [
-            [asdict(m) for m in simulate_batch(sc, "ds-adrc", speed, direction, factors, lanes=lanes, **kw).metrics]
-            for kw in ({}, {"nav_lanes": drawn})
-        ]
+        out = []
+        for kw in ({}, {"nav_lanes": drawn}):
+            b = simulate_batch(sc, "ds-adrc", speed, direction, factors, lanes=lanes, **kw)
+            depths.setdefault(lanes is REFERENCE, []).append(b.depth)
+            out.append([asdict(m) for m in b.metrics])
+        return out
 
     ref = run(REFERENCE)
     lanes, calls = counting()
     got = run(lanes)
     assert all(n > 0 for n in calls.values()), calls
+    assert depths[True] == depths[False] and all(d is not None for d in depths[True])
     for a, b in zip(sum(ref, []), sum(got, [])):
         assert a.keys() == b.keys()
         for key in a:
@@ -405,6 +410,47 @@ def test_a_batch_of_vehicles_with_ideal_and_drawn_nav_equals_the_reference():
                 assert b[key] == pytest.approx(a[key], rel=1e-9, abs=1e-12, nan_ok=True), key
             else:
                 assert a[key] == b[key], key
+
+
+def test_the_depth_loops_step_on_lanes_is_the_references_to_the_bit():
+    """DepthLoop.step_lanes through the compiled depth_step against the reference: samples at
+    10 Hz 50 ms late with noise, a lane not running for a while (engaged afresh),
+    a NaN sample on one lane and a NaN target on another (the step undone there), a lane asked
+    far beyond the thruster's limit, and every lane's samples stopping for longer than
+    NAV_PRED_MAX (the estimates coast). Every output, the limit flags and the state bitwise."""
+    from autopilot.core.control.depth import DepthLoop, DepthSample
+
+    def run(lanes):
+        rng = np.random.default_rng(11)
+        p = Params().replace(NAV_PRED_MAX=0.5)
+        loop = DepthLoop(p, lanes)
+        z = rng.uniform(1.0, 5.0, N)
+        sample = DepthSample(z.copy(), 0.0)
+        rows = []
+        for i in range(400):
+            t = i * H
+            if i % 5 == 0 and not 200 <= i < 260:  # a sample every 0.1 s, none for 1.2 s at 4 s
+                sample = DepthSample(z + rng.normal(0.0, 0.002, N), max(t - 0.05, 0.0))
+            target = np.full(N, 3.0)
+            target[7] = 40.0 if i > 50 else 3.0  # far below: the thruster at its limit
+            y = sample.depth_m.copy()
+            if i == 120:
+                y[3], target[4] = np.nan, np.nan
+            run = np.ones(N, bool)
+            run[9] = not 80 <= i < 150
+            out = loop.step_lanes(target, DepthSample(y, sample.t_s), t, H, run)
+            z = z + H * 0.05 * np.tanh(np.asarray(out.applied.tau_z_n, float))
+            c = loop.ctl
+            rows.append((out.rpm, out.tau_z_cmd, out.applied.tau_z_n, out.applied.hi, out.applied.lo,
+                         out.info.s1, out.info.s2, out.info.u0, out.info.out, out.info.valid,
+                         c.td.v1, c.td.v2, c.eso.z1, c.eso.z2, c.eso.z3, c.eso.t_obs, c.alpha))  # fmt: skip
+        return rows
+
+    ref, got = both(run, "depth_step")
+    for i, (a, b) in enumerate(zip(ref, got)):
+        for x, y in zip(a, b):
+            assert np.array_equal(np.broadcast_to(x, (N,)), np.broadcast_to(y, (N,)), equal_nan=True), i
+    assert np.any(ref[300][3]) and not np.all(ref[120][9]) and np.all(ref[121][9])  # (a limit hit, a step undone)
 
 
 def test_the_compiled_backend_fills_every_field_and_the_reference_none():

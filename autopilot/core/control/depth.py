@@ -32,7 +32,7 @@ import numpy as np
 from autopilot.config import Params
 from autopilot.core.control.controller import ControllerInfo
 from autopilot.core.control.ds_adrc import _take_sample
-from autopilot.core.control.eso import HeadingESO, predict_chain
+from autopilot.core.control.eso import HeadingESO, _span, predict_chain
 from autopilot.core.control.input_history import InputHistory
 from autopilot.core.control.pid import _integrate
 from autopilot.core.control.td import TrackingDifferentiator
@@ -143,6 +143,34 @@ class DsAdrcDepth:
         i.z1, i.z2, i.z3, i.disturbance, i.u0, i.out, i.valid = eso.z1, eso.z2, eso.z3, eso.z3, u0, out, ok
         return out
 
+    def control_lanes(self, target, sample: DepthSample, applied: Applied, h: float, t: float, run, law) -> tuple:
+        """DepthLoop.step_lanes's control: :meth:`control` where ``run``, 0 elsewhere, through the
+        thruster's ``law`` (VerticalThrusterLaw); (tau_z asked, rpm, Applied). Timed, with the
+        backend's ``depth_step``: everything after the observer took its sample in one kernel
+        (the TD, the prediction, the law, the thruster's), the same numbers."""
+        td, eso = self.td, self.eso
+        if eso.lanes.depth_step is None or not self.timed:
+            return _thrust_where(law, run, self.control(target, sample, applied, h, t))
+        z = sample.depth_m
+        ok = all_finite(target, z, applied.tau_z_n, lanes=eso.lanes)
+        old = (eso.z1, eso.z2, eso.z3, eso.y_prev, eso.t_obs)
+        lost = _take_sample(self, z, applied.tau_z_n, ok, h, t, sample.t_s, sample.ok)
+        f, b = eso.lanes.depth_step(
+            target, td.v1, td.v2, td.r, td.h0, h, td.rate_min, td.rate_max,
+            eso.z1, eso.z2, eso.z3, self.b0, eso.t_obs, t, self.inputs.segments(*_span(eso.t_obs, t)), lost,
+            self.alpha, self.k1, self.k2, self.tau, math.exp(-h / self.tau), ok, run, law.max_n, law.k,
+        )  # fmt: skip
+        td.v1, td.v2, self.alpha = f[0], f[1], f[2]
+        ok = b[0]
+        if not all_true(ok):  # the observer's sample undone where the law's input or output was not finite
+            eso.z1, eso.z2, eso.z3, eso.y_prev, eso.t_obs = keep_good(
+                ok, (eso.z1, eso.z2, eso.z3, eso.y_prev, eso.t_obs), old
+            )
+        i = self.info
+        i.ref, i.v1, i.v2, i.s1, i.alpha, i.s2 = target, td.v1, td.v2, f[3], self.alpha, f[4]
+        i.z1, i.z2, i.z3, i.disturbance, i.u0, i.out, i.valid = eso.z1, eso.z2, eso.z3, eso.z3, f[5], f[6], ok
+        return f[7], f[9], Applied(f[8], b[1], b[2])
+
 
 class PidDepth:
     """ArduSub's shape (AC_PosControl's z axis): the depth error times PIDZ_POS_P is a heave
@@ -200,6 +228,18 @@ class PidDepth:
         i = self.info
         i.ref, i.v1, i.s1, i.alpha, i.s2, i.z2, i.out, i.valid = target, self.ref, -err, w_ref, -e_w, self.w, out, ok
         return out
+
+    def control_lanes(self, target, sample: DepthSample, applied: Applied, h: float, t: float, run, law) -> tuple:
+        """As DsAdrcDepth.control_lanes."""
+        return _thrust_where(law, run, self.control(target, sample, applied, h, t))
+
+
+def _thrust_where(law, run, out) -> tuple:
+    """(tau_z, rpm, Applied): the law's output ``out`` (N, down) where ``run``, 0 elsewhere, through
+    the thruster's ``law``."""
+    tau = where(run, out, 0.0)
+    rpm, applied = law.command(tau)
+    return tau, rpm, applied
 
 
 @dataclass(slots=True)
@@ -271,19 +311,19 @@ class DepthLoop:
         self.last = applied
         return DepthOutput(rpm, tau, applied, self.ctl.info, True)
 
-    def step_lanes(self, target_m: np.ndarray, sample: DepthSample, t: float, h: float, run: np.ndarray) -> DepthOutput:
+    def step_lanes(self, target_m: np.ndarray, sample: DepthSample, t: float, h: float, run) -> DepthOutput:
         """N vehicles at once, the sample's time common to all (one sensor schedule): the loop
-        holds ``target_m`` where ``run`` (N,) is True; elsewhere it commands 0 and the lane is
+        holds ``target_m`` where ``run`` ((N,), or True for all) is True; elsewhere it commands 0 and the lane is
         engaged afresh, from its depth measured, at its next running step (as :meth:`step`).
         The caller keeps the samples fresh (a simulator's sensor does not fail)."""
         if not self.engaged:
             self.engage(sample)
-            self._on = np.ones(len(run), bool)
-        newly = run & ~self._on
-        if newly.any():
+            self._on = True
+        on = self._on  # (True: every lane ran the step before, as ``run`` True: every lane runs)
+        newly = False if on is True else ~on if run is True else run & ~on
+        if newly is not False and newly.any():
             self.ctl.engage_where(newly, sample)
         self._on = run
-        tau = where(run, self.ctl.control(target_m, sample, self.last, h, t), 0.0)
-        rpm, applied = self.thruster.command(tau)
+        tau, rpm, applied = self.ctl.control_lanes(target_m, sample, self.last, h, t, run, self.thruster)
         self.last = applied
         return DepthOutput(rpm, tau, applied, self.ctl.info, run)

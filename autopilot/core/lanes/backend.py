@@ -49,6 +49,13 @@ several gain sets at once (autopilot.config.LaneParams).
   tau_now)``: core.navigation.nav_stats.ChannelStats.update on lanes, then bandwidth_scale and tau11's
   floor into ``scale`` / ``tau_now`` (arrays, in place) where a sample was taken; whether one was
   (core.control.ds_adrc._schedule).
+- ``depth_step(target, v1, v2, r, h0, h, rate_min, rate_max, z1, z2, z3, b0, t_obs, t, segments, lost,
+  alpha, k1, k2, tau, decay, ok, run, max_n, k)``: core.control.depth.DsAdrcDepth.control_lanes's
+  step once its observer took the sample: the TD, the prediction from t_obs to t (z1, z2 where
+  ``lost``), the law, zero where not ``run`` and the vertical thruster's law (VerticalThrusterLaw,
+  T = k n|n|, |T| <= max_n); (f, b): f (10, m) the new v1, v2, alpha (kept where not valid), s1,
+  s2, u0, the law's output, tau_z asked, the force allowed, rpm; b (3, m) valid, cut from above,
+  cut from below.
 
 One vehicle (floats), the usual tick of each controller and of the guidance in one call (the
 core decides when a tick is usual: core.control.ds_adrc._usual_tick, WaypointGuidance._usual;
@@ -86,6 +93,7 @@ class LaneBackend:
     los_angle_parts: Callable | None = None
     los_tail: Callable | None = None
     channel_schedule: Callable | None = None
+    depth_step: Callable | None = None
     heading_tick: Callable | None = None
     surge_tick: Callable | None = None
     guidance_tick: Callable | None = None
