@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from sitl.plant.compiled_model import AVAILABLE, numba
+
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
 _M1 = np.uint64(0xBF58476D1CE4E5B9)
 _M2 = np.uint64(0x94D049BB133111EB)
@@ -45,10 +47,67 @@ def uniform(seed: int, stream, index, sub=0) -> np.ndarray:
 
 def normal(seed: int, stream, index, sub=0) -> np.ndarray:
     """Standard normal (Box-Muller on two uniforms of the coordinates)."""
-    sub = np.asarray(sub, dtype=np.int64) * 2
-    u1 = 1.0 - uniform(seed, stream, index, sub)  # (0, 1]: log is finite
-    u2 = uniform(seed, stream, index, sub + 1)
+    pair = _pair_compiled(seed, stream, index, sub) if _pairs is not None else None
+    if pair is None:
+        sub = np.asarray(sub, dtype=np.int64) * 2
+        u1 = 1.0 - uniform(seed, stream, index, sub)  # (0, 1]: log is finite
+        u2 = uniform(seed, stream, index, sub + 1)
+    else:
+        u1, u2 = pair
     return np.sqrt(-2.0 * np.log(u1)) * np.cos(2.0 * np.pi * u2)
+
+
+def _mix(z):
+    """_splitmix on one uint64 (the kernel's)."""
+    z = (z ^ (z >> _S30)) * _M1
+    z = (z ^ (z >> _S27)) * _M2
+    return z ^ (z >> _S31)
+
+
+def _pairs_lanes(keys, index, sub, u1, u2):
+    """Box-Muller's two uniforms (u1 = 1 - the first) of (keys[i], index[j], sub[j]) into [i, j]:
+    bits()'s hashes (the index's inner one serves both), uniform()'s scaling."""
+    for i in range(keys.shape[0]):
+        for j in range(index.shape[0]):
+            inner = _mix(keys[i] ^ (index[j] * _GOLDEN))
+            s2 = sub[j] * _TWO
+            a = _mix(inner ^ (s2 * _K_SUB))
+            b = _mix(inner ^ ((s2 + _ONE) * _K_SUB))
+            u1[i, j] = 1.0 - np.float64(a >> _S11) * _INV_2_53
+            u2[i, j] = np.float64(b >> _S11) * _INV_2_53
+
+
+_TWO, _ONE, _INV_2_53 = np.uint64(2), np.uint64(1), 1.0 / 9007199254740992.0
+
+
+def _pair_compiled(seed: int, stream, index, sub):
+    """normal()'s two uniforms by the kernel, for one stream or a sequence of them over one index
+    array (a LaneNoise's shapes: (n,) or (m, n)); None for any other shape (numpy's code then)."""
+    index, sub, streams = np.asarray(index), np.asarray(sub), np.asarray(stream)
+    if index.ndim == 2 and index.shape[0] == 1:  # (a sequence of streams against (1, n) lanes)
+        index = index[0]
+    if index.ndim != 1 or sub.ndim > 1 or streams.ndim > 2 or (sub.ndim == 1 and sub.shape != index.shape):
+        return None
+    if streams.ndim == 2 and streams.shape[1] != 1:
+        return None
+    n = index.shape[0]
+    with np.errstate(over="ignore"):
+        keys = _splitmix(
+            np.uint64(seed & 0xFFFFFFFFFFFFFFFF) * _GOLDEN + streams.reshape(-1).astype(np.uint64) * _K_STREAM
+        )
+    u1, u2 = np.empty((keys.shape[0], n)), np.empty((keys.shape[0], n))
+    subs = np.ascontiguousarray(np.broadcast_to(sub, (n,)), dtype=np.uint64)
+    _pairs(keys, np.ascontiguousarray(index, dtype=np.uint64), subs, u1, u2)
+    shape = (streams.shape[0], n) if streams.ndim else (n,)
+    return u1.reshape(shape), u2.reshape(shape)
+
+
+_pairs = None
+if AVAILABLE:
+    # numpy's error model (no ZeroDivisionError tests: the loop vectorises); stated here, as
+    # numba's cache checks only this file
+    _mix = numba.njit(cache=True, error_model="numpy")(_mix)
+    _pairs = numba.njit(cache=True, error_model="numpy")(_pairs_lanes)
 
 
 class LaneNoise:

@@ -71,6 +71,31 @@ def test_counter_draws_depend_on_seed_stream_and_index_only():
     assert abs(z.mean()) < 0.03 and abs(z.std() - 1.0) < 0.03
 
 
+def test_the_compiled_normals_are_numpys_draws_to_the_bit(monkeypatch):
+    """The kernel of normal()'s two uniforms (numba) against numpy's code, in a LaneNoise's shapes
+    (one stream, a sequence of streams, a sample index per lane, a subset of lanes, coordinates
+    near 2^64), and both against values pinned before the kernel (a campaign's draws stay its own)."""
+    pytest.importorskip("numba")
+    runs = np.arange(0, 30000, 7)
+    noise = counter_rng.LaneNoise(3, runs)
+    k = runs % 5
+    cases = [
+        lambda: noise.normal(16, 4),
+        lambda: noise.normal([0, 1, 2, 5], 9),
+        lambda: noise.normal((0, 1), k),
+        lambda: noise.normal([3], k[::3], np.arange(0, len(runs), 3)),
+        lambda: counter_rng.normal(2**64 - 5, 2**40, runs, 2**33),
+        lambda: counter_rng.normal(7, 16, np.array([0, 1, 123456]), np.array([0, 3, 99])),
+    ]
+    compiled = [f() for f in cases]
+    monkeypatch.setattr(counter_rng, "_pairs", None)
+    for got, f in zip(compiled, cases):
+        ref = f()
+        assert got.shape == ref.shape and np.array_equal(got, ref)
+    pinned = [1.33668131, -0.46577378, 0.47965261]  # (d9bc1a7's numbers, to 8 decimals)
+    assert np.allclose(compiled[-1], pinned, rtol=0.0, atol=5e-9)
+
+
 def test_a_runs_draws_do_not_depend_on_the_runs_beside_it(scenario):
     c = campaign(scenario)
     whole = draws(c, np.arange(6))
