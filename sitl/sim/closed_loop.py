@@ -426,27 +426,37 @@ _add = np.add.reduce  # (np.mean is this sum over the size, with ~4 us of Python
 def depth_lane_figures(z: np.ndarray, ref: np.ndarray, length: np.ndarray, health: ThrusterHealth) -> list[dict]:
     """:func:`depth_figures` per lane of a batch: rows (10 Hz) up to each lane's ``length``; the
     same numbers. The squares and the deepest are formed for all lanes at once (one transposed
-    copy); a lane's own work is the mean of its squares (its row of them, summed as np.mean sums
-    a lane's own array), ~4 us a lane where slicing and stacking each lane's arrays was ~90."""
-    zt, rt = np.ascontiguousarray(z.T, float), np.ascontiguousarray(ref.T, float)
-    known = np.isfinite(rt)
-    every = known.all(axis=1)  # lanes whose reference is known at every row (the common case)
+    copy); the mean of a lane's squares is its row summed as np.mean sums a lane's own array
+    (np.add.reduce over the rows' contiguous axis sums each row as it sums that row alone): at
+    once for the lanes of one length whose reference is known throughout (the common case), a
+    lane at a time for the others."""
+    zt, sq = np.ascontiguousarray(z.T, float), np.ascontiguousarray(ref.T, float)  # (two copies in all: a
+    known = np.isfinite(sq)  # batch's rows x lanes, fresh memory, cost more to touch than to compute)
+    every = known.all(axis=1)  # lanes whose reference is known at every row
     n_of = np.asarray(length, np.int64)
-    inside = np.arange(zt.shape[1])[None, :] < n_of[:, None]
-    d = zt - rt
-    sq = d * d
-    deepest = np.where(inside, zt, -np.inf).max(axis=1, initial=-np.inf)
-    out = []
-    for j, f in enumerate(health.lane_figures()):
-        n = int(n_of[j])
-        own = sq[j, :n] if every[j] else sq[j, :n][known[j, :n]]  # (the rows whose reference is known)
-        out.append(
-            {
-                "depth_rms_m": round(float(np.sqrt(_add(own) / own.size)), 5) if own.size else None,
-                "depth_max_m": round(float(deepest[j]), 4) if n else None,
-                "vertical_reversals_per_min": round(f.reversals_per_min[0], 3),
-                "vertical_step_rms_n": round(f.step_rms_n[0], 4),
-                "vertical_saturation": round(f.saturation_fraction, 6),
-            }
+    np.subtract(zt, sq, out=sq)
+    np.multiply(sq, sq, out=sq)
+    zt[np.arange(zt.shape[1])[None, :] >= n_of[:, None]] = -np.inf  # (rows past a lane's length)
+    deepest = zt.max(axis=1, initial=-np.inf)
+    rms: list = [None] * len(n_of)
+    for n in np.unique(n_of[every]).tolist():
+        if n:
+            lanes = np.flatnonzero(every & (n_of == n))
+            for j, x in zip(lanes.tolist(), np.sqrt(_add(sq[lanes, :n], axis=1) / n).tolist()):
+                rms[j] = round(x, 5)
+    for j in np.flatnonzero(~every).tolist():
+        own = sq[j, : n_of[j]][known[j, : n_of[j]]]  # (the rows whose reference is known)
+        rms[j] = round(float(np.sqrt(_add(own) / own.size)), 5) if own.size else None
+    per_min, sat, step_rms = health.lane_arrays()
+    return [
+        {
+            "depth_rms_m": r,
+            "depth_max_m": round(deep, 4) if n else None,
+            "vertical_reversals_per_min": round(p, 3),
+            "vertical_step_rms_n": round(q, 4),
+            "vertical_saturation": round(s, 6),
+        }
+        for r, deep, n, p, q, s in zip(
+            rms, deepest.tolist(), n_of.tolist(), per_min[0].tolist(), step_rms[0].tolist(), sat.tolist()
         )
-    return out
+    ]

@@ -118,8 +118,9 @@ def test_a_batchs_compiled_depth_loop_is_the_numpy_reference():
 
 
 def test_a_batchs_depth_figures_are_each_lanes_own_figures():
-    """depth_lane_figures (one transposed copy, sliced a lane at a time) gives every lane exactly
-    what depth_figures gives its own log: lanes of any length, references unknown for a while."""
+    """depth_lane_figures (the lanes of one length summed at once, the others a lane at a time)
+    gives every lane exactly what depth_figures gives its own log: lanes of any length, several
+    of the same length, references unknown for a while."""
     from autopilot.core.vehicle.thruster_health import ThrusterHealth
     from sitl.sim.closed_loop import depth_figures, depth_lane_figures
 
@@ -130,6 +131,7 @@ def test_a_batchs_depth_figures_are_each_lanes_own_figures():
     ref[:20, ::3], ref[:, 7] = np.nan, np.nan  # before the loop engaged; never engaged
     length = rng.integers(1, rows + 1, n)
     length[4], length[5] = 0, rows
+    length[20:30], length[31:35] = rows, 17
     health = ThrusterHealth(10.0, 0.02, n)
     for _ in range(100):
         health.update(rng.normal(0.0, 5.0, n), np.zeros(n), None, True)

@@ -155,14 +155,19 @@ class ThrusterHealth:
         per_min = tuple(r / minutes if minutes > 0 else 0.0 for r in rev)
         return HealthFigures((rev[0], rev[1]), per_min, float(np.mean(sat)) if n else 0.0, rms, n * dt_s)
 
-    def lane_figures(self) -> list[HealthFigures]:
-        """:meth:`figures` of every lane (lanes only), without a numpy call per lane."""
+    def lane_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Every lane's (reversals a minute (2, N), saturated fraction (N,), step RMS (2, N), N):
+        the numbers of :meth:`lane_figures`, as arrays (lanes only)."""
         steps = self.steps.astype(float)
         minutes = steps * self.dt / 60.0
         with np.errstate(invalid="ignore", divide="ignore"):
             per_min = np.where(minutes > 0, self.reversals / minutes, 0.0)
             sat = np.where(steps > 0, self.sat_steps / steps, 0.0)
-        rms = np.sqrt(self.sq / np.maximum(self.steps - 1, 1))
+        return per_min, sat, np.sqrt(self.sq / np.maximum(self.steps - 1, 1))
+
+    def lane_figures(self) -> list[HealthFigures]:
+        """:meth:`figures` of every lane (lanes only), without a numpy call per lane."""
+        per_min, sat, rms = self.lane_arrays()
         return [
             HealthFigures((r0, r1), (p0, p1), s, (q0, q1), n * self.dt)
             for r0, r1, p0, p1, s, q0, q1, n in zip(
