@@ -188,7 +188,9 @@ def block_metrics(dt, eps, k, tau_u, tau_r, thrust, saturated, length, complete,
     )
     length = np.asarray(length, np.int64)
     complete = np.asarray(complete, bool)
-    per_leg = [[None if v != v else v for v in lane] for lane in settle.T.tolist()]
+    per_leg = settle.T.tolist()  # a leg never settled (NaN) is None; most lanes have none
+    for j in np.flatnonzero(np.isnan(settle).any(axis=0)).tolist():
+        per_leg[j] = [None if v != v else v for v in per_leg[j]]
     return {
         "mission_complete": complete.tolist(),
         "duration_s": (length * dt).tolist(),
