@@ -420,33 +420,43 @@ def simulate_batch(
     )
 
 
+FIGURE_BLOCK = 1 << 19  # depth_lane_figures' buffers: lanes x rows (~4 MB each)
 _add = np.add.reduce  # (np.mean is this sum over the size, with ~4 us of Python around it)
 
 
 def depth_lane_figures(z: np.ndarray, ref: np.ndarray, length: np.ndarray, health: ThrusterHealth) -> list[dict]:
     """:func:`depth_figures` per lane of a batch: rows (10 Hz) up to each lane's ``length``; the
-    same numbers. The squares and the deepest are formed for all lanes at once (one transposed
-    copy); the mean of a lane's squares is its row summed as np.mean sums a lane's own array
-    (np.add.reduce over the rows' contiguous axis sums each row as it sums that row alone): at
-    once for the lanes of one length whose reference is known throughout (the common case), a
-    lane at a time for the others."""
-    zt, sq = np.ascontiguousarray(z.T, float), np.ascontiguousarray(ref.T, float)  # (two copies in all: a
-    known = np.isfinite(sq)  # batch's rows x lanes, fresh memory, cost more to touch than to compute)
-    every = known.all(axis=1)  # lanes whose reference is known at every row
+    same numbers. A block of lanes at a time, transposed into two buffers kept for the whole call
+    (a batch's rows x lanes in fresh memory cost more to touch than to compute); the mean of a
+    lane's squares is its row summed as np.mean sums a lane's own array (np.add.reduce over the
+    rows' contiguous axis sums each row as it sums that row alone): at once for the lanes of one
+    length whose reference is known throughout (the common case), a lane at a time for the others."""
+    rows, lanes = z.shape
     n_of = np.asarray(length, np.int64)
-    np.subtract(zt, sq, out=sq)
-    np.multiply(sq, sq, out=sq)
-    zt[np.arange(zt.shape[1])[None, :] >= n_of[:, None]] = -np.inf  # (rows past a lane's length)
-    deepest = zt.max(axis=1, initial=-np.inf)
-    rms: list = [None] * len(n_of)
-    for n in np.unique(n_of[every]).tolist():
-        if n:
-            lanes = np.flatnonzero(every & (n_of == n))
-            for j, x in zip(lanes.tolist(), np.sqrt(_add(sq[lanes, :n], axis=1) / n).tolist()):
-                rms[j] = round(x, 5)
-    for j in np.flatnonzero(~every).tolist():
-        own = sq[j, : n_of[j]][known[j, : n_of[j]]]  # (the rows whose reference is known)
-        rms[j] = round(float(np.sqrt(_add(own) / own.size)), 5) if own.size else None
+    rms: list = [None] * lanes
+    deepest = np.empty(lanes)
+    block = max(1, FIGURE_BLOCK // max(rows, 1))
+    zb, sb = np.empty((block, rows)), np.empty((block, rows))
+    after = np.arange(rows)[None, :]
+    for s0 in range(0, lanes, block):
+        s1 = min(s0 + block, lanes)
+        zt, sq, n_b = zb[: s1 - s0], sb[: s1 - s0], n_of[s0:s1]
+        np.copyto(zt, z[:, s0:s1].T)
+        np.copyto(sq, ref[:, s0:s1].T)
+        known = np.isfinite(sq)
+        every = known.all(axis=1)  # lanes whose reference is known at every row
+        np.subtract(zt, sq, out=sq)
+        np.multiply(sq, sq, out=sq)
+        zt[after >= n_b[:, None]] = -np.inf  # (rows past a lane's length)
+        zt.max(axis=1, initial=-np.inf, out=deepest[s0:s1])
+        for n in np.unique(n_b[every]).tolist():
+            if n:
+                idx = np.flatnonzero(every & (n_b == n))
+                for j, x in zip(idx.tolist(), np.sqrt(_add(sq[idx, :n], axis=1) / n).tolist()):
+                    rms[s0 + j] = round(x, 5)
+        for j in np.flatnonzero(~every).tolist():
+            own = sq[j, : n_b[j]][known[j, : n_b[j]]]  # (the rows whose reference is known)
+            rms[s0 + j] = round(float(np.sqrt(_add(own) / own.size)), 5) if own.size else None
     per_min, sat, step_rms = health.lane_arrays()
     return [
         {

@@ -117,13 +117,16 @@ def test_a_batchs_compiled_depth_loop_is_the_numpy_reference():
     assert np.all(np.abs(ref.z - 1.0) < 0.05)
 
 
-def test_a_batchs_depth_figures_are_each_lanes_own_figures():
+@pytest.mark.parametrize("block", [1 << 19, 7 * 300])
+def test_a_batchs_depth_figures_are_each_lanes_own_figures(block, monkeypatch):
     """depth_lane_figures (the lanes of one length summed at once, the others a lane at a time)
     gives every lane exactly what depth_figures gives its own log: lanes of any length, several
     of the same length, references unknown for a while."""
     from autopilot.core.vehicle.thruster_health import ThrusterHealth
+    from sitl.sim import closed_loop
     from sitl.sim.closed_loop import depth_figures, depth_lane_figures
 
+    monkeypatch.setattr(closed_loop, "FIGURE_BLOCK", block)  # (all lanes in one block, or 7 a block)
     rng = np.random.default_rng(1)
     rows, n = 300, 50
     z = rng.normal(3.0, 0.1, (rows, n)).astype(np.float32)
