@@ -180,6 +180,23 @@ def _surge_update_lanes(z1, z2, y_prev, speed, u, h, b1, b2, b0, alpha, delta, l
     return a1, a2
 
 
+def _at(x, lane):
+    """x[lane] of a lane array, x itself of one value for all lanes: a kernel typed for either
+    (numba compiles one for each), so a gain the same on every lane is a register, not an array
+    read from memory every step."""
+    return x[lane] if type(x) is np.ndarray else x
+
+
+if AVAILABLE:
+    import numba.extending
+
+    @numba.extending.overload(_at, inline="always")
+    def _at_typed(x, lane):
+        if isinstance(x, numba.types.Array):
+            return lambda x, lane: x[lane]
+        return lambda x, lane: x
+
+
 def _predict_lanes(x1, x2, accel, b0, t_from, t_to, seg_a, seg_b, seg_u, second):
     """eso.predict_chain per lane (t_from per lane, t_to common); x2 only if ``second``. A piece
     at a time over all lanes (each lane's pieces in order, as the reference: the same numbers),
@@ -192,7 +209,7 @@ def _predict_lanes(x1, x2, accel, b0, t_from, t_to, seg_a, seg_b, seg_u, second)
             tf = t_from[lane]
             dt = b - (a if a > tf else tf)  # np.maximum: a NaN time gives NaN
             dt = 0.0 if dt < 0.0 else dt
-            acc = accel[lane] + b0[lane] * u[lane]
+            acc = accel[lane] + _at(b0, lane) * u[lane]
             if second:
                 v = o2[lane]
                 o1[lane] = o1[lane] + dt * (v + 0.5 * acc * dt)
@@ -229,7 +246,7 @@ def _depth_td(target, v1, v2, r, h0, h, lo, hi, n1, n2):
     """_td_lanes unwrapped, into n1, n2."""
     for lane in range(target.shape[0]):
         x1, x2 = v1[lane], v2[lane]
-        w = x2 + h * _fhan(x1 - target[lane], x2, r[lane], h0)
+        w = x2 + h * _fhan(x1 - target[lane], x2, _at(r, lane), h0)
         w = lo if w < lo else w
         n1[lane], n2[lane] = x1 + h * x2, hi if w > hi else w
 
@@ -238,13 +255,13 @@ def _depth_law(z1, z2, zp, wp, lost, n1, n2, alpha, z3, k1, k2, tau, b0, ok, s1,
     """_heading_law_lanes unwrapped on the predicted depth and rate (a ``lost`` lane's coasted
     estimate), its output 0 where not valid; alpha_bar into ``bar``."""
     for lane in range(z1.shape[0]):
-        a, gone = alpha[lane], lost[lane]
+        a, gone = alpha[lane], _at(lost, lane)
         e1 = (z1[lane] if gone else zp[lane]) - n1[lane]
-        alpha_bar = n2[lane] - k1[lane] * e1
+        alpha_bar = n2[lane] - _at(k1, lane) * e1
         e2 = (z2[lane] if gone else wp[lane]) - a
-        w0 = (alpha_bar - a) / tau[lane] - k2[lane] * e2
-        o = (w0 - z3[lane]) / b0[lane]
-        g = ok[lane] & (abs(o) < math.inf)
+        w0 = (alpha_bar - a) / _at(tau, lane) - _at(k2, lane) * e2
+        o = (w0 - z3[lane]) / _at(b0, lane)
+        g = _at(ok, lane) & (abs(o) < math.inf)
         s1[lane], s2[lane], u0[lane], out[lane], bar[lane], good[lane] = e1, e2, w0, o if g else 0.0, alpha_bar, g
 
 
@@ -254,13 +271,13 @@ def _depth_state(good, n1, n2, v1, v2, alpha, bar, decay, o1, o2, o3):
         g, a, ab = good[lane], alpha[lane], bar[lane]
         o1[lane] = n1[lane] if g else v1[lane]
         o2[lane] = n2[lane] if g else v2[lane]
-        o3[lane] = ab + (a - ab) * decay[lane] if g else a
+        o3[lane] = ab + (a - ab) * _at(decay, lane) if g else a
 
 
 def _depth_thrust(out, run, max_n, k, tau, force, rpm, hi, lo):
     """0 where not ``run``, then VerticalThrusterLaw.command: |T| <= max_n, rpm_for(k, 1, T)."""
     for lane in range(out.shape[0]):
-        x = out[lane] if run[lane] else 0.0
+        x = out[lane] if _at(run, lane) else 0.0
         y = -max_n if x < -max_n else x  # np.clip
         y = max_n if x > max_n else y
         tau[lane], force[lane], rpm[lane], hi[lane], lo[lane] = x, y, _sign(y) * math.sqrt(abs(y) / k), x > y, x < y
@@ -303,8 +320,8 @@ def _depth_lanes(
     it coasted. f (10, m): v1, v2, alpha (the state, kept where the law's input or output was not
     finite), s1, s2, u0, the law's output (0 where not valid), tau_z asked (0 where not ``run``),
     the force allowed, rpm; b (3, m): valid, cut from above, cut from below."""
-    zp, wp = _predict_lanes(z1, z2, z3, b0, t_obs, t, seg_a, seg_b, seg_u, True)
     m = target.shape[0]
+    zp, wp = _predict_lanes(z1, z2, z3, b0, t_obs, t, seg_a, seg_b, seg_u, True)
     n1, n2, bar = np.empty(m), np.empty(m), np.empty(m)
     _depth_td(target, v1, v2, r, h0, h, lo, hi, n1, n2)
     _depth_law(z1, z2, zp, wp, lost, n1, n2, alpha, z3, k1, k2, tau, b0, ok, f[3], f[4], f[5], f[6], bar, b[0])
@@ -921,24 +938,38 @@ def depth_step(
     m = _count(target, v1, v2, z1, z2, z3, alpha, t_obs)
     f, b = np.empty((10, m)), np.empty((3, m), bool)
     _depth_lanes(
-        *(_lanes(x, m) for x in (target, v1, v2, r)),
+        *(_lanes(x, m) for x in (target, v1, v2)),
+        _one_or_lanes(r, m),
         float(h0),
         float(h),
         float(rate_min),
         float(rate_max),
-        *(_lanes(x, m) for x in (z1, z2, z3, b0, t_obs)),
+        *(_lanes(x, m) for x in (z1, z2, z3)),
+        _one_or_lanes(b0, m),
+        _lanes(t_obs, m),
         float(t),
         *_segments(segments, m),
-        _bools(lost, m),
-        *(_lanes(x, m) for x in (alpha, k1, k2, tau, decay)),
-        _bools(ok, m),
-        _bools(run, m),
+        _one_or_bools(lost, m),
+        _lanes(alpha, m),
+        *(_one_or_lanes(x, m) for x in (k1, k2, tau, decay)),
+        _one_or_bools(ok, m),
+        _one_or_bools(run, m),
         float(max_n),
         float(k_rpm),
         f,
         b,
     )
     return f, b
+
+
+def _one_or_lanes(x, m: int):
+    """A gain as a kernel with _at takes it: one float for all lanes, else its (m,) array."""
+    return float(x) if type(x) is float or type(x) is int or np.ndim(x) == 0 else _lanes(x, m)
+
+
+def _one_or_bools(x, m: int):
+    """A flag as a kernel with _at takes it: one bool for all lanes, else its (m,) array."""
+    return bool(x) if type(x) is bool or np.ndim(x) == 0 else _bools(x, m)
 
 
 KERNELS = {
