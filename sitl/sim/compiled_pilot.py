@@ -67,6 +67,23 @@ def _fal_half_quarter(e, delta, lin5, lin25):
     return (e * lin5 if inside else p * s), (e * lin25 if inside else q * s)
 
 
+def _at(x, lane):
+    """x[lane] of a lane array, x itself of one value for all lanes: a kernel typed for either
+    (numba compiles one for each), so a gain the same on every lane is a register, not an array
+    read from memory every step."""
+    return x[lane] if type(x) is np.ndarray else x
+
+
+if AVAILABLE:
+    import numba.extending
+
+    @numba.extending.overload(_at, inline="always")
+    def _at_typed(x, lane):
+        if isinstance(x, numba.types.Array):
+            return lambda x, lane: x[lane]
+        return lambda x, lane: x
+
+
 def _overlap(a, b, t0, end, n):
     """eso._pieces for one lane: whether the input piece [a, b] overlaps the lane's [t0, end] (s),
     the time from t0 to where it starts there, and the substep length over the overlap."""
@@ -80,7 +97,7 @@ def _piece_lanes(a, b, u, t0, end, b0, n, on, since, hs, bu):
     and bu = b0 u (b0 one a lane)."""
     for lane in range(t0.shape[0]):
         on[lane], since[lane], hs[lane] = _overlap(a, b, t0[lane], end[lane], n)
-        bu[lane] = b0[lane] * u[lane]
+        bu[lane] = _at(b0, lane) * u[lane]
 
 
 # The ESO kernels run substep by substep over all lanes (the lane loop innermost, without
@@ -105,9 +122,9 @@ def _heading_lanes(z1, z2, z3, y0, slope, t0, end, seg_a, seg_b, seg_u, b1, b2, 
                 e = x1 - (y0[lane] + slope[lane] * (since[lane] + j * h))
                 fe, fe1 = _fal_half_quarter(e, delta, lin5, lin25)
                 go = on[lane]
-                a1[lane] = x1 + h * (x2 - b1[lane] * e) if go else x1
-                a2[lane] = x2 + h * (x3 - b2[lane] * fe + bu[lane]) if go else x2
-                a3[lane] = x3 - (h * b3[lane]) * fe1 if go else x3
+                a1[lane] = x1 + h * (x2 - _at(b1, lane) * e) if go else x1
+                a2[lane] = x2 + h * (x3 - _at(b2, lane) * fe + bu[lane]) if go else x2
+                a3[lane] = x3 - (h * _at(b3, lane)) * fe1 if go else x3
     return a1, a2, a3
 
 
@@ -125,16 +142,16 @@ def _surge_lanes(z1, z2, y0, slope, t0, end, seg_a, seg_b, seg_u, b1, b2, b0, al
                     e = x1 - (y0[lane] + slope[lane] * (since[lane] + j * h))
                     f = e * lin if abs(e) <= delta else math.sqrt(abs(e)) * _sign(e)
                     go = on[lane]
-                    a1[lane] = x1 + h * (x2 - b1[lane] * e + bu[lane]) if go else x1
-                    a2[lane] = x2 - (h * b2[lane]) * f if go else x2
+                    a1[lane] = x1 + h * (x2 - _at(b1, lane) * e + bu[lane]) if go else x1
+                    a2[lane] = x2 - (h * _at(b2, lane)) * f if go else x2
                 continue
             for lane in range(m):
                 h, x1, x2 = hs[lane], a1[lane], a2[lane]
                 e = x1 - (y0[lane] + slope[lane] * (since[lane] + j * h))
                 f = _fal(e, alpha, delta, lin)
                 go = on[lane]
-                a1[lane] = x1 + h * (x2 - b1[lane] * e + bu[lane]) if go else x1
-                a2[lane] = x2 - (h * b2[lane]) * f if go else x2
+                a1[lane] = x1 + h * (x2 - _at(b1, lane) * e + bu[lane]) if go else x1
+                a2[lane] = x2 - (h * _at(b2, lane)) * f if go else x2
     return a1, a2
 
 
@@ -148,15 +165,15 @@ def _heading_update_lanes(z1, z2, z3, y_prev, psi, u, h, b1, b2, b3, b0, delta, 
         step, off = psi[lane] - y0, z1[lane] - y0
         dy[lane] = (_wrap_pi(step) if angular else step) / n
         a1[lane] = y0 + (_wrap_pi(off) if angular else off)
-        bu[lane] = b0[lane] * u[lane]
+        bu[lane] = _at(b0, lane) * u[lane]
     for j in range(n):
         for lane in range(m):
             x1, x2, x3 = a1[lane], a2[lane], a3[lane]
             e = x1 - (y_prev[lane] + j * dy[lane])
             fe, fe1 = _fal_half_quarter(e, delta, lin5, lin25)
-            a1[lane] = x1 + hs * (x2 - b1[lane] * e)
-            a2[lane] = x2 + hs * (x3 - b2[lane] * fe + bu[lane])
-            a3[lane] = x3 - hs * b3[lane] * fe1
+            a1[lane] = x1 + hs * (x2 - _at(b1, lane) * e)
+            a2[lane] = x2 + hs * (x3 - _at(b2, lane) * fe + bu[lane])
+            a3[lane] = x3 - hs * _at(b3, lane) * fe1
     if angular:
         for lane in range(m):
             a1[lane] = _wrap_pi(a1[lane])
@@ -170,31 +187,14 @@ def _surge_update_lanes(z1, z2, y_prev, speed, u, h, b1, b2, b0, alpha, delta, l
     a1, a2, dy, bu = z1.copy(), z2.copy(), np.empty(m), np.empty(m)
     for lane in range(m):
         dy[lane] = (speed[lane] - y_prev[lane]) / n
-        bu[lane] = b0[lane] * u[lane]
+        bu[lane] = _at(b0, lane) * u[lane]
     for j in range(n):
         for lane in range(m):
             x1, x2 = a1[lane], a2[lane]
             e = x1 - (y_prev[lane] + j * dy[lane])
-            a1[lane] = x1 + hs * (x2 - b1[lane] * e + bu[lane])
-            a2[lane] = x2 - hs * b2[lane] * _fal(e, alpha, delta, lin)
+            a1[lane] = x1 + hs * (x2 - _at(b1, lane) * e + bu[lane])
+            a2[lane] = x2 - hs * _at(b2, lane) * _fal(e, alpha, delta, lin)
     return a1, a2
-
-
-def _at(x, lane):
-    """x[lane] of a lane array, x itself of one value for all lanes: a kernel typed for either
-    (numba compiles one for each), so a gain the same on every lane is a register, not an array
-    read from memory every step."""
-    return x[lane] if type(x) is np.ndarray else x
-
-
-if AVAILABLE:
-    import numba.extending
-
-    @numba.extending.overload(_at, inline="always")
-    def _at_typed(x, lane):
-        if isinstance(x, numba.types.Array):
-            return lambda x, lane: x[lane]
-        return lambda x, lane: x
 
 
 def _predict_lanes(x1, x2, accel, b0, t_from, t_to, seg_a, seg_b, seg_u, second):
@@ -228,12 +228,12 @@ def _heading_law_lanes(psi, r, v1, v2, alpha, z3, ok, k1, k2, tau, b0, decay, an
     for lane in range(m):
         a = alpha[lane]
         e1 = _wrap_pi(psi[lane] - v1[lane]) if angular else psi[lane] - v1[lane]
-        alpha_bar = v2[lane] - k1[lane] * e1
+        alpha_bar = v2[lane] - _at(k1, lane) * e1
         e2 = r[lane] - a
-        w0 = (alpha_bar - a) / tau[lane] - k2[lane] * e2
-        o = (w0 - z3[lane]) / b0[lane]
+        w0 = (alpha_bar - a) / _at(tau, lane) - _at(k2, lane) * e2
+        o = (w0 - z3[lane]) / _at(b0, lane)
         s1[lane], s2[lane], u0[lane], out[lane] = e1, e2, w0, o
-        alpha_new[lane] = alpha_bar + (a - alpha_bar) * decay[lane]
+        alpha_new[lane] = alpha_bar + (a - alpha_bar) * _at(decay, lane)
         good[lane] = ok[lane] and math.isfinite(o)
     return s1, s2, u0, out, alpha_new, good
 
@@ -423,7 +423,7 @@ def _td_lanes(v1, v2, target, r, h0, h, angular, lo, hi):
         e = v1[lane] - target[lane]
         if angular:
             e = _wrap_pi(e)
-        fh = _fhan(e, v2[lane], r[lane], h0)
+        fh = _fhan(e, v2[lane], _at(r, lane), h0)
         w1 = v1[lane] + h * v2[lane]
         o1[lane] = _wrap_pi(w1) if angular else w1
         w2 = v2[lane] + h * fh
@@ -640,7 +640,12 @@ def _taking(kernel, states: tuple, y0, slope, t0, end, segments: list, gains: tu
         return out
     idx = np.flatnonzero(taking)
     pieces = _segments(segments, m, idx)
-    got = kernel(*(x[idx] for x in (*states, y0, slope, t0, end)), *pieces, *(g[idx] for g in gains), *rest)
+    got = kernel(
+        *(x[idx] for x in (*states, y0, slope, t0, end)),
+        *pieces,
+        *(g[idx] if type(g) is np.ndarray else g for g in gains),
+        *rest,
+    )
     for x, v in zip(out, got):
         x[idx] = v
     return out
@@ -662,7 +667,7 @@ def heading_catch_up(z1, z2, z3, y0, slope, t0, end, segments, beta1, beta2, bet
     """LaneBackend.heading_catch_up (see core.lanes.backend): (z1, z2, z3) arrays."""
     m = _count(z1, z2, z3, y0, slope, t0, end)
     z1, z2, z3, y0, slope, t0, end = (_lanes(v, m) for v in (z1, z2, z3, y0, slope, t0, end))
-    gains = tuple(_lanes(g, m) for g in (beta1, beta2, beta3, b0))
+    gains = tuple(_one_or_lanes(g, m) for g in (beta1, beta2, beta3, b0))
     rest = (delta, delta ** (0.5 - 1.0), delta ** (0.25 - 1.0), int(n))
     return _taking(_heading_lanes, (z1, z2, z3), y0, slope, t0, end, segments, gains, rest)
 
@@ -671,7 +676,7 @@ def surge_catch_up(z1, z2, y0, slope, t0, end, segments, beta1, beta2, b0, alpha
     """LaneBackend.surge_catch_up (see core.lanes.backend): (z1, z2) arrays."""
     m = _count(z1, z2, y0, slope, t0, end)
     z1, z2, y0, slope, t0, end = (_lanes(v, m) for v in (z1, z2, y0, slope, t0, end))
-    gains = tuple(_lanes(g, m) for g in (beta1, beta2, b0))
+    gains = tuple(_one_or_lanes(g, m) for g in (beta1, beta2, b0))
     rest = (float(alpha), delta, delta ** (alpha - 1.0), int(n))
     return _taking(_surge_lanes, (z1, z2), y0, slope, t0, end, segments, gains, rest)
 
@@ -682,7 +687,7 @@ def heading_update(z1, z2, z3, y_prev, psi, u, h, beta1, beta2, beta3, b0, delta
     return _heading_update_lanes(
         *(_lanes(v, m) for v in (z1, z2, z3, y_prev, psi, u)),
         float(h),
-        *(_lanes(g, m) for g in (beta1, beta2, beta3, b0)),
+        *(_one_or_lanes(g, m) for g in (beta1, beta2, beta3, b0)),
         delta,
         delta ** (0.5 - 1.0),
         delta ** (0.25 - 1.0),
@@ -697,7 +702,7 @@ def surge_update(z1, z2, y_prev, speed, u, h, beta1, beta2, b0, alpha, delta, n)
     return _surge_update_lanes(
         *(_lanes(v, m) for v in (z1, z2, y_prev, speed, u)),
         float(h),
-        *(_lanes(g, m) for g in (beta1, beta2, b0)),
+        *(_one_or_lanes(g, m) for g in (beta1, beta2, b0)),
         float(alpha),
         delta,
         delta ** (alpha - 1.0),
@@ -729,7 +734,7 @@ def heading_law(psi, r, v1, v2, alpha, z3, ok, k1, k2, tau, b0, decay, angular=T
     return _heading_law_lanes(
         *(_lanes(v, m) for v in (psi, r, v1, v2, alpha, z3)),
         good,
-        *(_lanes(g, m) for g in (k1, k2, tau, b0, decay)),
+        *(_one_or_lanes(g, m) for g in (k1, k2, tau, b0, decay)),
         bool(angular),
     )
 
@@ -801,7 +806,7 @@ def td_step(v1, v2, target, r, h0, h, angular, rate_max, rate_min=None):
     else:
         lo, hi = (-float(rate_max), float(rate_max)) if rate_max > 0.0 else (-math.inf, math.inf)
     return _td_lanes(
-        _lanes(v1, m), _lanes(v2, m), _lanes(target, m), _lanes(r, m), float(h0), float(h), bool(angular), lo, hi
+        _lanes(v1, m), _lanes(v2, m), _lanes(target, m), _one_or_lanes(r, m), float(h0), float(h), bool(angular), lo, hi
     )
 
 
