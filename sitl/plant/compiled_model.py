@@ -110,6 +110,13 @@ def _thrusters_lanes(cmd_p, cmd_s, rpm_p, rpm_s, lim, decay, mean_w, k, out):
             out[2 + i, j] = k * mean * abs(mean)
 
 
+def _at(x, j):
+    """x[j] of a lane array, x itself of one value for all lanes (a numba overload below: a kernel
+    typed for either, so a coefficient the same on every lane is not read from memory). This
+    module's own, as numba's cache checks only a kernel's file."""
+    return x[j] if type(x) is np.ndarray else x
+
+
 def _vertical_lanes(cmd, rpm, w, z, lim, decay, mean_w, k, nb, z_w, z_ww, m33, h, floor, out):
     """The vertical thruster (sitl.plant.thrusters.VerticalThruster, a symmetric spec) and the
     heave it drives (sitl.plant.heave.heave_step) per lane: out = (rpm, thrust, w, z)."""
@@ -119,9 +126,9 @@ def _vertical_lanes(cmd, rpm, w, z, lim, decay, mean_w, k, nb, z_w, z_ww, m33, h
         c = -lim if c < -lim else c  # np.clip (a NaN stays NaN)
         c = lim if c > lim else c
         n = rpm[j]
-        mean = c + (n - c) * mean_w[j]
+        mean = c + (n - c) * _at(mean_w, j)
         f = k * mean * abs(mean)
-        a, b, cz, m = nb[j], z_w[j], z_ww[j], m33[j]
+        a, b, cz, m = _at(nb, j), _at(z_w, j), _at(z_ww, j), _at(m33, j)
         w0 = w[j]
         k1 = (f - a - (b + cz * abs(w0)) * w0) / m
         w1 = w0 + hh * k1
@@ -136,7 +143,7 @@ def _vertical_lanes(cmd, rpm, w, z, lim, decay, mean_w, k, nb, z_w, z_ww, m33, h
         w_new = 0.0 if (z_new >= floor) & (w_new > 0.0) else w_new
         z_new = 0.0 if z_new < 0.0 else z_new
         z_new = floor if z_new > floor else z_new
-        out[0, j], out[1, j], out[2, j], out[3, j] = c + (n - c) * decay[j], f, w_new, z_new
+        out[0, j], out[1, j], out[2, j], out[3, j] = c + (n - c) * _at(decay, j), f, w_new, z_new
 
 
 # numpy's error model: a division by zero gives inf or NaN, as the numpy reference's does, where
@@ -146,6 +153,14 @@ def _vertical_lanes(cmd, rpm, w, z, lim, decay, mean_w, k, nb, z_w, z_ww, m33, h
 _JIT = {"cache": True, "error_model": "numpy"}
 
 if AVAILABLE:
+    import numba.extending
+
+    @numba.extending.overload(_at, inline="always")
+    def _at_typed(x, j):
+        if isinstance(x, numba.types.Array):
+            return lambda x, j: x[j]
+        return lambda x, j: x
+
     _vertical_lanes = numba.njit(**_JIT)(_vertical_lanes)
     _thrusters_lanes = numba.njit(**_JIT)(_thrusters_lanes)
     _derivative = numba.njit(**_JIT)(_derivative)
@@ -223,12 +238,13 @@ def vertical_lanes(cmd, rpm, w, z, lim: float, decay, mean_w, k: float, heave, h
     ``mean_w``: the lag's weights per lane, as sitl.plant.thrusters.motor_step forms them;
     ``heave``: a core.model.heave.Heave, floats or (N,) arrays."""
     n = len(rpm)
-    lanes = [
-        contiguous_lanes(v, n)
-        for v in (cmd, rpm, w, z, decay, mean_w, heave.net_buoyancy_n, heave.Z_w, heave.Z_ww, heave.m33)
+    lanes = [contiguous_lanes(v, n) for v in (cmd, rpm, w, z)]
+    coefficients = [
+        float(v) if np.ndim(v) == 0 else contiguous_lanes(v, n)
+        for v in (decay, mean_w, heave.net_buoyancy_n, heave.Z_w, heave.Z_ww, heave.m33)
     ]
     out = np.empty((4, n))
-    _vertical_lanes(*lanes[:4], float(lim), *lanes[4:6], float(k), *lanes[6:], float(h), float(floor), out)
+    _vertical_lanes(*lanes, float(lim), *coefficients[:2], float(k), *coefficients[2:], float(h), float(floor), out)
     return tuple(out)
 
 

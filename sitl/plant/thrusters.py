@@ -165,14 +165,17 @@ class VerticalThruster:
         self.rpm, thrust = motor_step(self.spec, clip(cmd, -lim, lim), self.rpm, h)
         return thrust
 
-    def uniform_lag(self, h: float) -> tuple[np.ndarray, np.ndarray] | None:
+    def uniform_lag(self, h: float) -> tuple | None:
         """Lanes of a symmetric spec (one lag whether spinning up or down): (decay, mean weight) per
-        lane, formed as motor_step forms them, once; None otherwise."""
+        lane, formed as motor_step forms them, once (one float each where every lane has the same);
+        None otherwise."""
         if not (self.spec.symmetric and type(self.rpm) is np.ndarray and self.rpm.ndim):
             return None
         if self._lag[0] != h:
             tau = np.full(self.rpm.shape, self.spec.time_constant_s)
             decay = np.where(tau > 0.0, np.exp(-h / np.maximum(tau, 1e-12)), 0.0)
             mean_w = np.where(tau > 0.0, np.maximum(tau, 1e-12) / h * (1.0 - decay), 0.0)
+            if (decay == decay[0]).all() and (mean_w == mean_w[0]).all():  # (one spec: one lag for all)
+                decay, mean_w = float(decay[0]), float(mean_w[0])
             self._lag = (h, (decay, mean_w))
         return self._lag[1]

@@ -486,10 +486,10 @@ def _health_lanes(
 ):
     """ThrusterHealth.update per lane, in place on its (2, N) and (N,) accumulators."""
     for lane in range(tp.shape[0]):
-        live = alive[lane]
+        live = _at(alive, lane)
         at_limit = False
         for i in range(2):
-            x = tp[lane] if i == 0 else ts[lane]
+            x = tp[lane] if i == 0 else _at(ts, lane)
             before = side[i, lane]
             s = _sign(x) if abs(x) > limit else before
             at_limit = at_limit or abs(x) >= sat_limit
@@ -502,7 +502,7 @@ def _health_lanes(
                     sq[i, lane] += d * d
                 last[i, lane] = x
         if live:
-            if saturated[lane] if use_saturated else at_limit:
+            if _at(saturated, lane) if use_saturated else at_limit:
                 sat_steps[lane] += 1
             steps[lane] += 1
 
@@ -833,11 +833,11 @@ def health_update(tp, ts, saturated, alive, limit, sat_limit, started, side, rev
     """LaneBackend.health_update (see core.lanes.backend): the accumulators updated in place."""
     m = steps.shape[0]
     use = saturated is not None
-    sat = _bools(saturated if use else False, m)
-    live = _bools(alive, m)
+    sat = _one_or_bools(saturated if use else False, m)
+    live = _one_or_bools(alive, m)
     _health_lanes(
         _lanes(tp, m),
-        _lanes(ts, m),
+        _one_or_lanes(ts, m),
         sat,
         use,
         live,

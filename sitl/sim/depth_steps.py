@@ -201,7 +201,7 @@ class DepthLanes:
         _, self.w, self.z = thrust_and_heave(self.thruster, self.heave, out.rpm, self.w, self.z, H, self.water_m)
         self.thrust_n = out.applied.tau_z_n
         self.ref_m = out.info.v1 if run is True else np.where(run, out.info.v1, target)
-        self.health.update(self.thrust_n, self.zeros, None, alive)
+        self.health.update(self.thrust_n, 0.0, None, alive)  # (the vertical thruster in the port place)
 
 
 def step_figures(run: DepthRun, first_m: float, second_m: float, t_switch: float) -> dict:
