@@ -198,10 +198,30 @@ def _surge_update_lanes(z1, z2, y_prev, speed, u, h, b1, b2, b0, alpha, delta, l
 
 
 def _predict_lanes(x1, x2, accel, b0, t_from, t_to, seg_a, seg_b, seg_u, second):
-    """eso.predict_chain per lane (t_from per lane, t_to common); x2 only if ``second``. A piece
-    at a time over all lanes (each lane's pieces in order, as the reference: the same numbers),
-    so the lane loop reads each piece's inputs in a row and vectorises."""
-    o1, o2 = x1.copy(), x2.copy()
+    """eso.predict_chain per lane (t_from per lane, t_to common); x2 only if ``second``."""
+    o1, o2 = np.empty(x1.shape[0]), np.empty(x1.shape[0])
+    if second:
+        _predict_into(x1, x2, accel, b0, t_from, t_to, seg_a, seg_b, seg_u, o1, o2)
+        return o1, o2
+    o1[:] = x1
+    for k in range(seg_a.shape[0]):
+        a, b = seg_a[k], (seg_b[k] if seg_b[k] < t_to else t_to)
+        u = seg_u[k]
+        for lane in range(o1.shape[0]):
+            tf = t_from[lane]
+            dt = b - (a if a > tf else tf)  # np.maximum: a NaN time gives NaN
+            dt = 0.0 if dt < 0.0 else dt
+            o1[lane] = o1[lane] + (accel[lane] + _at(b0, lane) * u[lane]) * dt
+    o2[:] = x2
+    return o1, o2
+
+
+def _predict_into(x1, x2, accel, b0, t_from, t_to, seg_a, seg_b, seg_u, o1, o2):
+    """The second-order chain of _predict_lanes into o1, o2: a piece at a time over all lanes
+    (each lane's pieces in order, as the reference: the same numbers), so the lane loop reads each
+    piece's inputs in a row and vectorises."""
+    o1[:] = x1
+    o2[:] = x2
     for k in range(seg_a.shape[0]):
         a, b = seg_a[k], (seg_b[k] if seg_b[k] < t_to else t_to)
         u = seg_u[k]
@@ -210,13 +230,9 @@ def _predict_lanes(x1, x2, accel, b0, t_from, t_to, seg_a, seg_b, seg_u, second)
             dt = b - (a if a > tf else tf)  # np.maximum: a NaN time gives NaN
             dt = 0.0 if dt < 0.0 else dt
             acc = accel[lane] + _at(b0, lane) * u[lane]
-            if second:
-                v = o2[lane]
-                o1[lane] = o1[lane] + dt * (v + 0.5 * acc * dt)
-                o2[lane] = v + acc * dt
-            else:
-                o1[lane] = o1[lane] + acc * dt
-    return o1, o2
+            v = o2[lane]
+            o1[lane] = o1[lane] + dt * (v + 0.5 * acc * dt)
+            o2[lane] = v + acc * dt
 
 
 def _heading_law_lanes(psi, r, v1, v2, alpha, z3, ok, k1, k2, tau, b0, decay, angular):
@@ -284,47 +300,22 @@ def _depth_thrust(out, run, max_n, k, tau, force, rpm, hi, lo):
 
 
 def _depth_lanes(
-    target,
-    v1,
-    v2,
-    r,
-    h0,
-    h,
-    lo,
-    hi,
-    z1,
-    z2,
-    z3,
-    b0,
-    t_obs,
-    t,
-    seg_a,
-    seg_b,
-    seg_u,
-    lost,
-    alpha,
-    k1,
-    k2,
-    tau,
-    decay,
-    ok,
-    run,
-    max_n,
-    k_rpm,
-    f,
-    b,
-):
-    """DsAdrcDepth.control's TD, prediction (_predict_lanes, from the ESO's sample to t) and law
+    target, v1, v2, r, h0, h, lo, hi, z1, z2, z3, x1, x2, b0, t_from, t, seg_a, seg_b, seg_u, lost, alpha, k1, k2,
+    tau, decay, ok, run, max_n, k_rpm, f, b,
+):  # fmt: skip
+    """DsAdrcDepth.control's TD, prediction (_predict_lanes from (x1, x2) at t_from to t: the ESO's
+    (z1, z2) at its sample's time, or an earlier step's prediction carried on) and law
     (_heading_law_lanes unwrapped), then DepthLoop.step_lanes's zero where not ``run`` and the
     vertical thruster's law (VerticalThrusterLaw.command) per lane; a ``lost`` lane's estimate as
-    it coasted. f (10, m): v1, v2, alpha (the state, kept where the law's input or output was not
+    it coasted. f (12, m): v1, v2, alpha (the state, kept where the law's input or output was not
     finite), s1, s2, u0, the law's output (0 where not valid), tau_z asked (0 where not ``run``),
-    the force allowed, rpm; b (3, m): valid, cut from above, cut from below."""
+    the force allowed, rpm, the predicted depth and rate; b (3, m): valid, cut from above, cut
+    from below."""
     m = target.shape[0]
-    zp, wp = _predict_lanes(z1, z2, z3, b0, t_obs, t, seg_a, seg_b, seg_u, True)
+    _predict_into(x1, x2, z3, b0, t_from, t, seg_a, seg_b, seg_u, f[10], f[11])
     n1, n2, bar = np.empty(m), np.empty(m), np.empty(m)
     _depth_td(target, v1, v2, r, h0, h, lo, hi, n1, n2)
-    _depth_law(z1, z2, zp, wp, lost, n1, n2, alpha, z3, k1, k2, tau, b0, ok, f[3], f[4], f[5], f[6], bar, b[0])
+    _depth_law(z1, z2, f[10], f[11], lost, n1, n2, alpha, z3, k1, k2, tau, b0, ok, f[3], f[4], f[5], f[6], bar, b[0])
     _depth_state(b[0], n1, n2, v1, v2, alpha, bar, decay, f[0], f[1], f[2])
     _depth_thrust(f[6], run, max_n, k_rpm, f[7], f[8], f[9], b[1], b[2])
 
@@ -608,6 +599,7 @@ if AVAILABLE:
     _heading_update_lanes = numba.njit(**_JIT)(_heading_update_lanes)
     _surge_update_lanes = numba.njit(**_JIT)(_surge_update_lanes)
     _depth_td = numba.njit(**_JIT)(_depth_td)
+    _predict_into = numba.njit(**_JIT)(_predict_into)
     _depth_law = numba.njit(**_JIT)(_depth_law)
     _depth_state = numba.njit(**_JIT)(_depth_state)
     _depth_thrust = numba.njit(**_JIT)(_depth_thrust)
@@ -913,35 +905,12 @@ def channel_schedule(stats, y, t, ok, w_cfg, w_ref, density_ref, order, tau, tau
 
 
 def depth_step(
-    target,
-    v1,
-    v2,
-    r,
-    h0,
-    h,
-    rate_min,
-    rate_max,
-    z1,
-    z2,
-    z3,
-    b0,
-    t_obs,
-    t,
-    segments,
-    lost,
-    alpha,
-    k1,
-    k2,
-    tau,
-    decay,
-    ok,
-    run,
-    max_n,
-    k_rpm,
-):
-    """LaneBackend.depth_step (see core.lanes.backend): f (10, m), b (3, m) arrays."""
-    m = _count(target, v1, v2, z1, z2, z3, alpha, t_obs)
-    f, b = np.empty((10, m)), np.empty((3, m), bool)
+    target, v1, v2, r, h0, h, rate_min, rate_max, z1, z2, z3, x1, x2, b0, t_from, t, segments, lost, alpha, k1, k2,
+    tau, decay, ok, run, max_n, k_rpm,
+):  # fmt: skip
+    """LaneBackend.depth_step (see core.lanes.backend): f (12, m), b (3, m) arrays."""
+    m = _count(target, v1, v2, z1, z2, z3, alpha, t_from)
+    f, b = np.empty((12, m)), np.empty((3, m), bool)
     _depth_lanes(
         *(_lanes(x, m) for x in (target, v1, v2)),
         _one_or_lanes(r, m),
@@ -949,9 +918,9 @@ def depth_step(
         float(h),
         float(rate_min),
         float(rate_max),
-        *(_lanes(x, m) for x in (z1, z2, z3)),
+        *(_lanes(x, m) for x in (z1, z2, z3, x1, x2)),
         _one_or_lanes(b0, m),
-        _lanes(t_obs, m),
+        _lanes(t_from, m),
         float(t),
         *_segments(segments, m),
         _one_or_bools(lost, m),

@@ -88,9 +88,11 @@ class DsAdrcDepth:
         self.t_prev: float | None = None
         self.alpha: Value = 0.0
         self.info = ControllerInfo()
+        self._carry: tuple | None = None  # lanes: the last step's prediction (control_lanes)
 
     def engage(self, sample: DepthSample, w: Value = 0.0) -> None:
         """Bumpless: the reference starts at the measured depth, at rest (or at heave rate ``w``)."""
+        self._carry = None
         z = sample.depth_m
         self.td.reset(z, w)
         self.eso.reset(z, w, 0.0 * z, sample.t_s)
@@ -102,6 +104,7 @@ class DsAdrcDepth:
         """Lanes: those in ``mask`` engaged afresh, as :meth:`engage`; the others untouched (the
         inputs they applied stay in the history: an engaged lane's were 0, as after a clear)."""
         z, td, eso = sample.depth_m, self.td, self.eso
+        self._carry = None
         td.v1, td.v2 = where(mask, z, td.v1), where(mask, 0.0, td.v2)
         eso.z1, eso.z2, eso.z3 = where(mask, z, eso.z1), where(mask, 0.0, eso.z2), where(mask, 0.0, eso.z3)
         eso.y_prev, eso.t_obs = where(mask, z, eso.y_prev), where(mask, sample.t_s, eso.t_obs)
@@ -155,17 +158,25 @@ class DsAdrcDepth:
         ok = all_finite(target, z, applied.tau_z_n, lanes=eso.lanes)
         old = (eso.z1, eso.z2, eso.z3, eso.y_prev, eso.t_obs)
         lost = _take_sample(self, z, applied.tau_z_n, ok, h, t, sample.t_s, sample.ok)
+        # Between samples the prediction from the observer's sample to t is the last step's carried
+        # over the one input since (each lane's pieces in the same order: the same numbers); the
+        # observer's arrays are replaced, never changed in place, so holding them tells whether it moved.
+        key, c = (eso.z1, eso.z2, eso.z3, eso.t_obs), self._carry
+        carried = c is not None and all(a is k for a, k in zip(c[0], key)) and self.inputs.last_start == c[1] < t
+        x1, x2, t_from = (c[2], c[3], c[1]) if carried else (eso.z1, eso.z2, eso.t_obs)
         f, b = eso.lanes.depth_step(
-            target, td.v1, td.v2, td.r, td.h0, h, td.rate_min, td.rate_max,
-            eso.z1, eso.z2, eso.z3, self.b0, eso.t_obs, t, self.inputs.segments(*_span(eso.t_obs, t)), lost,
+            target, td.v1, td.v2, td.r, td.h0, h, td.rate_min, td.rate_max, eso.z1, eso.z2, eso.z3, x1, x2,
+            self.b0, t_from, t, self.inputs.segments(*_span(t_from, t)), lost,
             self.alpha, self.k1, self.k2, self.tau, math.exp(-h / self.tau), ok, run, law.max_n, law.k,
         )  # fmt: skip
         td.v1, td.v2, self.alpha = f[0], f[1], f[2]
         ok = b[0]
+        self._carry = (key, t, f[10], f[11])
         if not all_true(ok):  # the observer's sample undone where the law's input or output was not finite
             eso.z1, eso.z2, eso.z3, eso.y_prev, eso.t_obs = keep_good(
                 ok, (eso.z1, eso.z2, eso.z3, eso.y_prev, eso.t_obs), old
             )
+            self._carry = None
         i = self.info
         i.ref, i.v1, i.v2, i.s1, i.alpha, i.s2 = target, td.v1, td.v2, f[3], self.alpha, f[4]
         i.z1, i.z2, i.z3, i.disturbance, i.u0, i.out, i.valid = eso.z1, eso.z2, eso.z3, eso.z3, f[5], f[6], ok

@@ -49,13 +49,14 @@ several gain sets at once (autopilot.config.LaneParams).
   tau_now)``: core.navigation.nav_stats.ChannelStats.update on lanes, then bandwidth_scale and tau11's
   floor into ``scale`` / ``tau_now`` (arrays, in place) where a sample was taken; whether one was
   (core.control.ds_adrc._schedule).
-- ``depth_step(target, v1, v2, r, h0, h, rate_min, rate_max, z1, z2, z3, b0, t_obs, t, segments, lost,
-  alpha, k1, k2, tau, decay, ok, run, max_n, k)``: core.control.depth.DsAdrcDepth.control_lanes's
-  step once its observer took the sample: the TD, the prediction from t_obs to t (z1, z2 where
+- ``depth_step(target, v1, v2, r, h0, h, rate_min, rate_max, z1, z2, z3, x1, x2, b0, t_from, t, segments,
+  lost, alpha, k1, k2, tau, decay, ok, run, max_n, k)``: core.control.depth.DsAdrcDepth.control_lanes's
+  step once its observer took the sample: the TD, the prediction of (x1, x2) from t_from to t (the
+  observer's (z1, z2) from its sample, or the last step's prediction carried on; z1, z2 where
   ``lost``), the law, zero where not ``run`` and the vertical thruster's law (VerticalThrusterLaw,
-  T = k n|n|, |T| <= max_n); (f, b): f (10, m) the new v1, v2, alpha (kept where not valid), s1,
-  s2, u0, the law's output, tau_z asked, the force allowed, rpm; b (3, m) valid, cut from above,
-  cut from below.
+  T = k n|n|, |T| <= max_n); (f, b): f (12, m) the new v1, v2, alpha (kept where not valid), s1,
+  s2, u0, the law's output, tau_z asked, the force allowed, rpm, the predicted depth and rate; b
+  (3, m) valid, cut from above, cut from below.
 
 One vehicle (floats), the usual tick of each controller and of the guidance in one call (the
 core decides when a tick is usual: core.control.ds_adrc._usual_tick, WaypointGuidance._usual;
