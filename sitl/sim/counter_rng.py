@@ -6,7 +6,9 @@ generator cannot (its output depends on what was drawn before); a counter-based 
 value is a hash of its coordinates. The hash is SplitMix64's finaliser (Steele, Lea, Flood,
 "Fast splittable pseudorandom number generators", OOPSLA 2014), applied to the coordinates
 mixed with odd constants; uniforms take its top 53 bits, normals come from two uniforms
-by Box-Muller. Vectorised over the index (numpy uint64 arithmetic wraps modulo 2^64).
+by Box-Muller. Vectorised over the index (numpy uint64 arithmetic wraps modulo 2^64); with numba
+the two uniforms of a LaneNoise's normals come from one compiled loop of the same integer
+arithmetic, and numpy's log and cos finish them (the same bits with or without numba).
 """
 
 from __future__ import annotations
