@@ -200,26 +200,14 @@ def _surge_update_lanes(z1, z2, y_prev, speed, u, h, b1, b2, b0, alpha, delta, l
 def _predict_lanes(x1, x2, accel, b0, t_from, t_to, seg_a, seg_b, seg_u, second):
     """eso.predict_chain per lane (t_from per lane, t_to common); x2 only if ``second``."""
     o1, o2 = np.empty(x1.shape[0]), np.empty(x1.shape[0])
-    if second:
-        _predict_into(x1, x2, accel, b0, t_from, t_to, seg_a, seg_b, seg_u, o1, o2)
-        return o1, o2
-    o1[:] = x1
-    for k in range(seg_a.shape[0]):
-        a, b = seg_a[k], (seg_b[k] if seg_b[k] < t_to else t_to)
-        u = seg_u[k]
-        for lane in range(o1.shape[0]):
-            tf = t_from[lane]
-            dt = b - (a if a > tf else tf)  # np.maximum: a NaN time gives NaN
-            dt = 0.0 if dt < 0.0 else dt
-            o1[lane] = o1[lane] + (accel[lane] + _at(b0, lane) * u[lane]) * dt
-    o2[:] = x2
+    _predict_into(x1, x2, accel, b0, t_from, t_to, seg_a, seg_b, seg_u, second, o1, o2)
     return o1, o2
 
 
-def _predict_into(x1, x2, accel, b0, t_from, t_to, seg_a, seg_b, seg_u, o1, o2):
-    """The second-order chain of _predict_lanes into o1, o2: a piece at a time over all lanes
-    (each lane's pieces in order, as the reference: the same numbers), so the lane loop reads each
-    piece's inputs in a row and vectorises."""
+def _predict_into(x1, x2, accel, b0, t_from, t_to, seg_a, seg_b, seg_u, second, o1, o2):
+    """_predict_lanes into o1, o2: a piece at a time over all lanes (each lane's pieces in order,
+    as the reference: the same numbers), so the lane loop reads each piece's inputs in a row and
+    vectorises."""
     o1[:] = x1
     o2[:] = x2
     for k in range(seg_a.shape[0]):
@@ -230,9 +218,12 @@ def _predict_into(x1, x2, accel, b0, t_from, t_to, seg_a, seg_b, seg_u, o1, o2):
             dt = b - (a if a > tf else tf)  # np.maximum: a NaN time gives NaN
             dt = 0.0 if dt < 0.0 else dt
             acc = accel[lane] + _at(b0, lane) * u[lane]
-            v = o2[lane]
-            o1[lane] = o1[lane] + dt * (v + 0.5 * acc * dt)
-            o2[lane] = v + acc * dt
+            if second:
+                v = o2[lane]
+                o1[lane] = o1[lane] + dt * (v + 0.5 * acc * dt)
+                o2[lane] = v + acc * dt
+            else:
+                o1[lane] = o1[lane] + acc * dt
 
 
 def _heading_law_lanes(psi, r, v1, v2, alpha, z3, ok, k1, k2, tau, b0, decay, angular):
@@ -312,7 +303,7 @@ def _depth_lanes(
     the force allowed, rpm, the predicted depth and rate; b (3, m): valid, cut from above, cut
     from below."""
     m = target.shape[0]
-    _predict_into(x1, x2, z3, b0, t_from, t, seg_a, seg_b, seg_u, f[10], f[11])
+    _predict_into(x1, x2, z3, b0, t_from, t, seg_a, seg_b, seg_u, True, f[10], f[11])
     n1, n2, bar = np.empty(m), np.empty(m), np.empty(m)
     _depth_td(target, v1, v2, r, h0, h, lo, hi, n1, n2)
     _depth_law(z1, z2, f[10], f[11], lost, n1, n2, alpha, z3, k1, k2, tau, b0, ok, f[3], f[4], f[5], f[6], bar, b[0])
