@@ -110,6 +110,38 @@ def _thrusters_lanes(cmd_p, cmd_s, rpm_p, rpm_s, lim, decay, mean_w, k, out):
             out[2 + i, j] = k * mean * abs(mean)
 
 
+_TWO_PI = 2.0 * math.pi
+_INV_TWO_PI = 1.0 / _TWO_PI
+
+
+def _take_samples(hist, steps, h, got, tg, rows, z, sigma, held, bias, walk, lock):
+    """NavSensor's sample taking for the lanes ``got`` measured at tg (s): each true row of
+    ``rows`` interpolated between the steps in ``hist`` (its _truth_at: clipped to the steps kept,
+    the heading the short way round), plus sigma z, into ``held``; the heading (row 2) with bias
+    and the lane's walk added and wrapped (wrap_pi's array form); where ``lock`` is False the
+    velocity rows (3, 4) are kept. The numpy code's operations in its order: the same numbers."""
+    depth = hist.shape[0]
+    lo, hi = steps - depth + 1, steps - 1
+    for i in range(got.shape[0]):
+        lane = got[i]
+        pos = tg[i] / h
+        pos = lo if pos < lo else pos  # np.clip
+        pos = hi if pos > hi else pos
+        j = math.floor(pos)
+        w = pos - j
+        ja, jb = j % depth, (j + 1) % depth
+        for q in range(rows.shape[0]):
+            r = rows[q]
+            a, b = hist[ja, r, lane], hist[jb, r, lane]
+            d = b - a
+            if r == 2:
+                m = a + w * (d - _TWO_PI * np.ceil(d * _INV_TWO_PI - 0.5))
+                x = m + bias + walk[lane] + sigma[r, lane] * z[q, i]
+                held[r, lane] = x - _TWO_PI * np.ceil(x * _INV_TWO_PI - 0.5)
+            elif lock[i] or not (r == 3 or r == 4):
+                held[r, lane] = a + w * d + sigma[r, lane] * z[q, i]
+
+
 def _at(x, j):
     """x[j] of a lane array, x itself of one value for all lanes (a numba overload below: a kernel
     typed for either, so a coefficient the same on every lane is not read from memory). This
@@ -162,6 +194,7 @@ if AVAILABLE:
         return lambda x, j: x
 
     _vertical_lanes = numba.njit(**_JIT)(_vertical_lanes)
+    _take_samples = numba.njit(**_JIT)(_take_samples)
     _thrusters_lanes = numba.njit(**_JIT)(_thrusters_lanes)
     _derivative = numba.njit(**_JIT)(_derivative)
     _rk4_lane = numba.njit(**_JIT)(_rk4_lane)
@@ -253,3 +286,11 @@ def rk4_one(
 ) -> tuple:
     """One RK4 step of one vehicle on floats (``coefficients``: pack(hull, 1)[0])."""
     return _rk4_lane(*s, tau_u, tau_r, cur_n, cur_e, h, coefficients, paper)
+
+
+def take_samples(hist, steps, h, got, tg, rows, z, sigma, held, bias, walk, lock) -> None:
+    """_take_samples (see there): ``held`` (6, N) updated in place; lock None: every lane's."""
+    _take_samples(
+        hist, int(steps), float(h), got, np.ascontiguousarray(tg, float), rows, np.ascontiguousarray(z, float),
+        sigma, held, float(bias), walk, np.ones(len(got), bool) if lock is None else lock,
+    )  # fmt: skip

@@ -31,10 +31,12 @@ from autopilot.core.geometry.angles import wrap_pi
 from autopilot.core.lanes.elementwise import clip
 from autopilot.schema import Section, convert, number
 from autopilot.types import NavState
+from sitl.plant import compiled_model
 from sitl.plant.scenario_clock import ScenarioClock
 
 # (x, y, psi, u, v, r) rows of the true-state history
 _X, _Y, _PSI, _U, _V, _R = range(6)
+_ATT_ROWS, _VEL_ROWS = np.array([_PSI, _R]), np.array([_X, _Y, _U, _V])  # (the rows a sample of each sets)
 _WALK = 6  # the heading random walk's noise stream (LaneNoise)
 _EPS_S = 1e-9  # a sample due at exactly a step's time is delivered at that step
 
@@ -307,6 +309,27 @@ class NavSensor:
             self.walk += self.walk_sigma * z
         self.steps += 1
 
+    def _take(self, got: np.ndarray, tg: np.ndarray, rows: np.ndarray, z: np.ndarray, lock) -> None:
+        """The lanes ``got`` take the samples measured at tg: the true ``rows`` there plus their
+        sigma times the standard normals z (len(rows), len(got)) into the held sample, the heading
+        with bias and walk and wrapped; ``lock`` False (per lane of got; None: all True) keeps the
+        velocity. With numba one compiled loop (sitl.plant.compiled_model.take_samples), the same
+        numbers."""
+        if compiled_model.AVAILABLE:
+            compiled_model.take_samples(self.hist, self.steps, self.h, got, tg, rows, z, self.sigma, self.held,
+                                        self.bias, self.walk, lock)  # fmt: skip
+            return
+        held = self.held
+        noise = self.sigma[rows][:, got] * z
+        truth = self._truth_at(tg, tuple(rows.tolist()), got)
+        for q, r in enumerate(rows.tolist()):
+            if r == _PSI:
+                held[r, got] = wrap_pi(truth[q] + self.bias + self.walk[got] + noise[q])
+            elif lock is None or r not in (_U, _V):
+                held[r, got] = truth[q] + noise[q]
+            else:
+                held[r, got[lock]] = (truth[q] + noise[q])[lock]
+
     def _truth_at(self, ts: np.ndarray, rows: tuple[int, ...], lanes: np.ndarray) -> list[np.ndarray]:
         """The true state ``rows`` at instants ts (one per lane in ``lanes``), interpolated between
         steps; the heading the short way round. Only those lanes' values are gathered."""
@@ -352,10 +375,7 @@ class NavSensor:
         got = np.flatnonzero(new)  # the lanes with a new sample: only theirs are interpolated and noised
         if got.size:
             tg = ts[got]
-            m_psi, m_r = self._truth_at(tg, (_PSI, _R), got)
-            noise = self.sigma[[_PSI, _R]][:, got] * self._noise((_PSI, _R), k, got)
-            held[_PSI, got] = wrap_pi(m_psi + self.bias + self.walk[got] + noise[0])
-            held[_R, got] = m_r + noise[1]
+            self._take(got, tg, _ATT_ROWS, self._noise((_PSI, _R), k, got), None)
             self.t_att[got] = tg
             self.att.k[got] = k[got]
             self.delivered["attitude"] += int(got.size)
@@ -364,13 +384,9 @@ class NavSensor:
         got = np.flatnonzero(new)
         if got.size:
             tg = ts[got]
-            m_x, m_y, m_u, m_v = self._truth_at(tg, (_X, _Y, _U, _V), got)
-            noise = self.sigma[[_X, _Y, _U, _V]][:, got] * self._noise((_X, _Y, _U, _V), k, got)
+            z = self._noise((_X, _Y, _U, _V), k, got)
             lock = ~_inside(self.window_t(tg), self.bottom_lock_lost)
-            held[_X, got] = m_x + noise[0]
-            held[_Y, got] = m_y + noise[1]
-            held[_U, got[lock]] = (m_u + noise[2])[lock]
-            held[_V, got[lock]] = (m_v + noise[3])[lock]
+            self._take(got, tg, _VEL_ROWS, z, lock)
             self.vel_ok[got] = lock
             self.t_vel[got] = tg
             self.vel.k[got] = k[got]

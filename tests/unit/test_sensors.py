@@ -164,3 +164,53 @@ def test_one_vehicle_on_floats_is_the_one_lane_arrays_to_the_bit():
         )
         assert repr(got) == repr(want), i
     assert one.delivered == lane.delivered and one.delivered["velocity"] < 4 * 12
+
+
+@pytest.mark.parametrize("counter", [False, True])
+def test_the_compiled_sample_taking_is_the_numpy_codes_to_the_bit(monkeypatch, counter):
+    """NavSensor on lanes with numba's sample taking (sitl.plant.compiled_model.take_samples)
+    against its numpy code: drawn rates and latencies per lane, a heading bias and walk, headings
+    across +-180 deg, a dropout and a loss of bottom lock, noise from rng or from a LaneNoise.
+    Every held value, time and flag at every step bitwise the same."""
+    from sitl.plant import compiled_model
+    from sitl.sim.counter_rng import LaneNoise
+
+    pytest.importorskip("numba")
+    c = NavConditions(
+        "odd",
+        rate_hz=20.0,
+        latency_s=0.03,
+        velocity_rate_hz=4.0,
+        velocity_latency_s=0.11,
+        position_sigma_m=0.3,
+        heading_sigma_deg=0.5,
+        velocity_sigma_ms=0.02,
+        yaw_rate_sigma_dps=0.3,
+        heading_bias_deg=1.5,
+        heading_walk_deg_per_sqrt_s=0.05,
+        dropouts=((3.0, 1.2),),
+        bottom_lock_lost=((6.0, 2.0),),
+    )
+    n = 37
+    drawn = draw_conditions(n, np.random.default_rng(4))
+
+    def run():
+        noise = LaneNoise(3, np.arange(n)) if counter else None
+        sensor = NavSensor(c, 0.02, n=n, lanes=drawn, seed=5, noise=noise)
+        rows = []
+        phase = np.linspace(0.0, 1.0, n)
+        for i in range(500):
+            t = i * 0.02
+            psi = np.pi - 0.2 + (0.05 + 0.1 * phase) * t  # crosses +-180 deg
+            truth = (3.0 * t + phase, -0.5 * t * phase, psi, 1.0 + 0.1 * np.sin(t + phase), 0.05 * phase, 0.05 + phase)
+            s = sensor.observe(t, *truth, 0.1, 0.2)
+            rows.append((s.t_s, s.x_m, s.y_m, s.psi_rad, s.u_ms, s.v_ms, s.r_rads, s.att_time_s, s.vel_ok))
+        return rows, sensor.delivered
+
+    got, delivered = run()
+    monkeypatch.setattr(compiled_model, "AVAILABLE", False)
+    ref, ref_delivered = run()
+    for i, (a, b) in enumerate(zip(got, ref)):
+        assert all(np.array_equal(x, y) for x, y in zip(a, b)), i
+    assert delivered == ref_delivered and 0 < delivered["velocity"] < delivered["attitude"]
+    assert not np.all(ref[350][8])  # (lanes without bottom lock at 7 s)
