@@ -132,25 +132,28 @@ def test_a_scenario_carries_its_nav_section():
         scenario_from_mapping({**base, "nav": {"latency_s": "late"}}, "s.yaml")
 
 
+ODD = NavConditions(  # every effect at once: latency, noise, bias, walk, a dropout, a bottom-lock loss
+    "odd",
+    rate_hz=20.0,
+    latency_s=0.03,
+    velocity_rate_hz=4.0,
+    velocity_latency_s=0.11,
+    position_sigma_m=0.3,
+    heading_sigma_deg=0.5,
+    velocity_sigma_ms=0.02,
+    yaw_rate_sigma_dps=0.3,
+    heading_bias_deg=1.5,
+    heading_walk_deg_per_sqrt_s=0.05,
+    dropouts=((3.0, 1.2),),
+    bottom_lock_lost=((6.0, 2.0),),
+)
+
+
 def test_one_vehicle_on_floats_is_the_one_lane_arrays_to_the_bit():
     """NavSensor's one-vehicle path (floats where the arrays had one element) against the lanes'
     path on one lane: the same samples, times and lock flags every step, through latency, noise,
     a heading bias and walk, a dropout, a loss of bottom lock and a heading across +-180 deg."""
-    c = NavConditions(
-        "odd",
-        rate_hz=20.0,
-        latency_s=0.03,
-        velocity_rate_hz=4.0,
-        velocity_latency_s=0.11,
-        position_sigma_m=0.3,
-        heading_sigma_deg=0.5,
-        velocity_sigma_ms=0.02,
-        yaw_rate_sigma_dps=0.3,
-        heading_bias_deg=1.5,
-        heading_walk_deg_per_sqrt_s=0.05,
-        dropouts=((3.0, 1.2),),
-        bottom_lock_lost=((6.0, 2.0),),
-    )
+    c = ODD
     one, lane = NavSensor(c, 0.02), NavSensor(c, 0.02, n=1)
     for i in range(600):
         t = i * 0.02
@@ -176,21 +179,7 @@ def test_the_compiled_sample_taking_is_the_numpy_codes_to_the_bit(monkeypatch, c
     from sitl.sim.counter_rng import LaneNoise
 
     pytest.importorskip("numba")
-    c = NavConditions(
-        "odd",
-        rate_hz=20.0,
-        latency_s=0.03,
-        velocity_rate_hz=4.0,
-        velocity_latency_s=0.11,
-        position_sigma_m=0.3,
-        heading_sigma_deg=0.5,
-        velocity_sigma_ms=0.02,
-        yaw_rate_sigma_dps=0.3,
-        heading_bias_deg=1.5,
-        heading_walk_deg_per_sqrt_s=0.05,
-        dropouts=((3.0, 1.2),),
-        bottom_lock_lost=((6.0, 2.0),),
-    )
+    c = ODD
     n = 37
     drawn = draw_conditions(n, np.random.default_rng(4))
 
