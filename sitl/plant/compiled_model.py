@@ -240,6 +240,12 @@ def contiguous_lanes(v, n: int) -> np.ndarray:
     return np.ascontiguousarray(np.broadcast_to(np.asarray(v, float), (n,)))
 
 
+def one_or_lanes(v, n: int):
+    """A gain or coefficient as a kernel reading it through _at takes it: one float where it is
+    one value for all lanes, else its (n,) array (contiguous_lanes)."""
+    return float(v) if type(v) is float or type(v) is int or np.ndim(v) == 0 else contiguous_lanes(v, n)
+
+
 def pack(hull, n: int) -> np.ndarray:
     """The hull's coefficients for n lanes, (n, 15): the fields of _COEFFICIENTS, then 1/m11 and
     the three ratios of eq. 2's determinant (Hull._k)."""
@@ -272,10 +278,7 @@ def vertical_lanes(cmd, rpm, w, z, lim: float, decay, mean_w, k: float, heave, h
     ``heave``: a core.model.heave.Heave, floats or (N,) arrays."""
     n = len(rpm)
     lanes = [contiguous_lanes(v, n) for v in (cmd, rpm, w, z)]
-    coefficients = [
-        float(v) if np.ndim(v) == 0 else contiguous_lanes(v, n)
-        for v in (decay, mean_w, heave.net_buoyancy_n, heave.Z_w, heave.Z_ww, heave.m33)
-    ]
+    coefficients = [one_or_lanes(v, n) for v in (decay, mean_w, heave.net_buoyancy_n, heave.Z_w, heave.Z_ww, heave.m33)]
     out = np.empty((4, n))
     _vertical_lanes(*lanes, float(lim), *coefficients[:2], float(k), *coefficients[2:], float(h), float(floor), out)
     return tuple(out)

@@ -24,7 +24,7 @@ import numpy as np
 from autopilot.core.lanes.backend import REFERENCE, LaneBackend
 from autopilot.core.lanes.elementwise import per_lane
 from autopilot.core.navigation.nav_stats import CLIP, full_bandwidth_density
-from sitl.plant.compiled_model import AVAILABLE, FILLED_MAX, contiguous_lanes, numba
+from sitl.plant.compiled_model import AVAILABLE, FILLED_MAX, contiguous_lanes, numba, one_or_lanes
 from sitl.plant.compiled_model import lane_array as _lanes
 
 _PI = math.pi
@@ -650,7 +650,7 @@ def heading_catch_up(z1, z2, z3, y0, slope, t0, end, segments, beta1, beta2, bet
     """LaneBackend.heading_catch_up (see core.lanes.backend): (z1, z2, z3) arrays."""
     m = _count(z1, z2, z3, y0, slope, t0, end)
     z1, z2, z3, y0, slope, t0, end = (_lanes(v, m) for v in (z1, z2, z3, y0, slope, t0, end))
-    gains = tuple(_one_or_lanes(g, m) for g in (beta1, beta2, beta3, b0))
+    gains = tuple(one_or_lanes(g, m) for g in (beta1, beta2, beta3, b0))
     rest = (delta, delta ** (0.5 - 1.0), delta ** (0.25 - 1.0), int(n))
     return _taking(_heading_lanes, (z1, z2, z3), y0, slope, t0, end, segments, gains, rest)
 
@@ -659,7 +659,7 @@ def surge_catch_up(z1, z2, y0, slope, t0, end, segments, beta1, beta2, b0, alpha
     """LaneBackend.surge_catch_up (see core.lanes.backend): (z1, z2) arrays."""
     m = _count(z1, z2, y0, slope, t0, end)
     z1, z2, y0, slope, t0, end = (_lanes(v, m) for v in (z1, z2, y0, slope, t0, end))
-    gains = tuple(_one_or_lanes(g, m) for g in (beta1, beta2, b0))
+    gains = tuple(one_or_lanes(g, m) for g in (beta1, beta2, b0))
     rest = (float(alpha), delta, delta ** (alpha - 1.0), int(n))
     return _taking(_surge_lanes, (z1, z2), y0, slope, t0, end, segments, gains, rest)
 
@@ -670,7 +670,7 @@ def heading_update(z1, z2, z3, y_prev, psi, u, h, beta1, beta2, beta3, b0, delta
     return _heading_update_lanes(
         *(_lanes(v, m) for v in (z1, z2, z3, y_prev, psi, u)),
         float(h),
-        *(_one_or_lanes(g, m) for g in (beta1, beta2, beta3, b0)),
+        *(one_or_lanes(g, m) for g in (beta1, beta2, beta3, b0)),
         delta,
         delta ** (0.5 - 1.0),
         delta ** (0.25 - 1.0),
@@ -685,7 +685,7 @@ def surge_update(z1, z2, y_prev, speed, u, h, beta1, beta2, b0, alpha, delta, n)
     return _surge_update_lanes(
         *(_lanes(v, m) for v in (z1, z2, y_prev, speed, u)),
         float(h),
-        *(_one_or_lanes(g, m) for g in (beta1, beta2, b0)),
+        *(one_or_lanes(g, m) for g in (beta1, beta2, b0)),
         float(alpha),
         delta,
         delta ** (alpha - 1.0),
@@ -717,7 +717,7 @@ def heading_law(psi, r, v1, v2, alpha, z3, ok, k1, k2, tau, b0, decay, angular=T
     return _heading_law_lanes(
         *(_lanes(v, m) for v in (psi, r, v1, v2, alpha, z3)),
         good,
-        *(_one_or_lanes(g, m) for g in (k1, k2, tau, b0, decay)),
+        *(one_or_lanes(g, m) for g in (k1, k2, tau, b0, decay)),
         bool(angular),
     )
 
@@ -789,7 +789,7 @@ def td_step(v1, v2, target, r, h0, h, angular, rate_max, rate_min=None):
     else:
         lo, hi = (-float(rate_max), float(rate_max)) if rate_max > 0.0 else (-math.inf, math.inf)
     return _td_lanes(
-        _lanes(v1, m), _lanes(v2, m), _lanes(target, m), _one_or_lanes(r, m), float(h0), float(h), bool(angular), lo, hi
+        _lanes(v1, m), _lanes(v2, m), _lanes(target, m), one_or_lanes(r, m), float(h0), float(h), bool(angular), lo, hi
     )
 
 
@@ -820,7 +820,7 @@ def health_update(tp, ts, saturated, alive, limit, sat_limit, started, side, rev
     live = _one_or_bools(alive, m)
     _health_lanes(
         _lanes(tp, m),
-        _one_or_lanes(ts, m),
+        one_or_lanes(ts, m),
         sat,
         use,
         live,
@@ -904,19 +904,19 @@ def depth_step(
     f, b = np.empty((12, m)), np.empty((3, m), bool)
     _depth_lanes(
         *(_lanes(x, m) for x in (target, v1, v2)),
-        _one_or_lanes(r, m),
+        one_or_lanes(r, m),
         float(h0),
         float(h),
         float(rate_min),
         float(rate_max),
         *(_lanes(x, m) for x in (z1, z2, z3, x1, x2)),
-        _one_or_lanes(b0, m),
+        one_or_lanes(b0, m),
         _lanes(t_from, m),
         float(t),
         *_segments(segments, m),
         _one_or_bools(lost, m),
         _lanes(alpha, m),
-        *(_one_or_lanes(x, m) for x in (k1, k2, tau, decay)),
+        *(one_or_lanes(x, m) for x in (k1, k2, tau, decay)),
         _one_or_bools(ok, m),
         _one_or_bools(run, m),
         float(max_n),
@@ -925,11 +925,6 @@ def depth_step(
         b,
     )
     return f, b
-
-
-def _one_or_lanes(x, m: int):
-    """A gain as a kernel with _at takes it: one float for all lanes, else its (m,) array."""
-    return float(x) if type(x) is float or type(x) is int or np.ndim(x) == 0 else _lanes(x, m)
 
 
 def _one_or_bools(x, m: int):

@@ -59,11 +59,7 @@ def normal(seed: int, stream, index, sub=0) -> np.ndarray:
     return np.sqrt(-2.0 * np.log(u1)) * np.cos(2.0 * np.pi * u2)
 
 
-def _mix(z):
-    """_splitmix on one uint64 (the kernel's)."""
-    z = (z ^ (z >> _S30)) * _M1
-    z = (z ^ (z >> _S27)) * _M2
-    return z ^ (z >> _S31)
+_mix = _splitmix  # (on one uint64 in the kernel: the same function, compiled below)
 
 
 def _pairs_lanes(keys, index, sub, u1, u2):
@@ -108,7 +104,7 @@ _pairs = None
 if AVAILABLE:
     # numpy's error model (no ZeroDivisionError tests: the loop vectorises); stated here, as
     # numba's cache checks only this file
-    _mix = numba.njit(cache=True, error_model="numpy")(_mix)
+    _mix = numba.njit(cache=True, error_model="numpy")(_splitmix)
     _pairs = numba.njit(cache=True, error_model="numpy")(_pairs_lanes)
 
 

@@ -180,8 +180,7 @@ class DepthLanes:
         self.z, self.w = np.full(n, float(start_m)), np.zeros(n)
         self.held: np.ndarray | None = None
         self.health = ThrusterHealth(params["THR_V_MAX_N"], H, n, lanes=lanes)
-        self.zeros = np.zeros(n)
-        self.thrust_n, self.ref_m = self.zeros, np.full(n, np.nan)
+        self.thrust_n, self.ref_m = np.zeros(n), np.full(n, np.nan)
         # every waypoint asks a depth below the surface band (the usual mission): the target is
         # the leg's depth, and no lane is at the surface asked for it (at_surface is False)
         self.below = bool(np.all(self.depths > SURFACE_M))

@@ -141,10 +141,13 @@ class DsAdrcDepth:
             ok, (td.v1, td.v2, eso.z1, eso.z2, eso.z3, eso.y_prev, eso.t_obs, alpha_new), old
         )
         out = out if all_true(ok) else where(ok, out, 0.0)
-        i = self.info
+        self._inform(target, s1, s2, u0, out, ok)
+        return out
+
+    def _inform(self, target, s1, s2, u0, out, ok) -> None:
+        td, eso, i = self.td, self.eso, self.info
         i.ref, i.v1, i.v2, i.s1, i.alpha, i.s2 = target, td.v1, td.v2, s1, self.alpha, s2
         i.z1, i.z2, i.z3, i.disturbance, i.u0, i.out, i.valid = eso.z1, eso.z2, eso.z3, eso.z3, u0, out, ok
-        return out
 
     def control_lanes(self, target, sample: DepthSample, applied: Applied, h: float, t: float, run, law) -> tuple:
         """DepthLoop.step_lanes's control: :meth:`control` where ``run``, 0 elsewhere, through the
@@ -177,9 +180,7 @@ class DsAdrcDepth:
                 ok, (eso.z1, eso.z2, eso.z3, eso.y_prev, eso.t_obs), old
             )
             self._carry = None
-        i = self.info
-        i.ref, i.v1, i.v2, i.s1, i.alpha, i.s2 = target, td.v1, td.v2, f[3], self.alpha, f[4]
-        i.z1, i.z2, i.z3, i.disturbance, i.u0, i.out, i.valid = eso.z1, eso.z2, eso.z3, eso.z3, f[5], f[6], ok
+        self._inform(target, f[3], f[4], f[5], f[6], ok)
         return f[7], f[9], Applied(f[8], b[1], b[2])
 
 
