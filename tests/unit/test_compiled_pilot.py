@@ -359,14 +359,17 @@ def test_the_mixer_equals_the_reference(reverse_max):
 
 
 @pytest.mark.parametrize("given", [True, False])
-def test_the_thruster_health_equals_the_reference(given):
+@pytest.mark.parametrize("one_stbd", [False, True])
+def test_the_thruster_health_equals_the_reference(given, one_stbd):
+    """Both thrusters on lanes, and one value for every lane's second (the depth's: 0.0)."""
+
     def run(lanes):
         rng = np.random.default_rng(6)
         health = ThrusterHealth(80.0, H, N, lanes=lanes)
         alive = np.ones(N, bool)
         for i in range(400):
             tp = rng.uniform(-85, 85, N) * (1 + np.sin(i / 20.0)) / 2
-            ts = np.clip(rng.normal(0, 40, N), -80, 80)
+            ts = 0.0 if one_stbd else np.clip(rng.normal(0, 40, N), -80, 80)
             if i == 100:
                 alive[:10] = False  # lanes whose mission completed
             sat = (np.abs(tp) >= 79.9) | (np.abs(ts) >= 79.9) if given else None
