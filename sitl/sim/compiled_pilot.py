@@ -92,30 +92,34 @@ def _overlap(a, b, t0, end, n):
     return length > 0.0, start - t0, length / n
 
 
-def _piece_lanes(a, b, u, t0, end, b0, n, on, since, hs, bu):
-    """_overlap of the input piece [a, b] (input u per lane) for every lane, into on, since, hs
-    and bu = b0 u (b0 one a lane)."""
+def _piece_lanes(a, b, u, lanes, t0, end, b0, n, on, since, hs, bu):
+    """_overlap of the input piece [a, b] for every lane, into on, since, hs and bu = b0 u (b0 one
+    a lane; u the input of every lane of the batch, lane i's at u[lanes[i]])."""
     for lane in range(t0.shape[0]):
         on[lane], since[lane], hs[lane] = _overlap(a, b, t0[lane], end[lane], n)
-        bu[lane] = _at(b0, lane) * u[lane]
+        bu[lane] = _at(b0, lane) * u[lanes[lane]]
 
 
 # The ESO kernels run substep by substep over all lanes (the lane loop innermost, without
 # branches), as numpy does, rather than lane by lane: the lanes then vectorise, and a lane's
 # fal inside or outside its linear band costs no mispredicted branch. A catch-up runs on the lanes
 # that took a sample only, gathered side by side (_taking: with drawn rates, most steps a few
-# lanes): a lane without one would go through every piece with its substeps selected away. Every
+# lanes): a lane without one would go through every piece with its substeps selected away. Piece
+# k's input is row rows[k] of ``inputs`` (the InputHistory's ring of every lane's inputs, read at
+# the lanes' indices ``lanes``: nothing gathered for the pieces). Every
 # gain of a kernel is an (N,) array, one value a lane (the wrappers fill one given for all): a
 # batch may fly several gain sets (autopilot.config.LaneParams).
 
 
-def _heading_lanes(z1, z2, z3, y0, slope, t0, end, seg_a, seg_b, seg_u, b1, b2, b3, b0, delta, lin5, lin25, n):
+def _heading_lanes(
+    z1, z2, z3, y0, slope, t0, end, seg_a, seg_b, inputs, rows, lanes, b1, b2, b3, b0, delta, lin5, lin25, n
+):
     """eso._catch_up(HeadingESO._piece): each piece of input on the lanes it overlaps, in order."""
     m = z1.shape[0]
     a1, a2, a3 = z1.copy(), z2.copy(), z3.copy()
     on, since, hs, bu = np.empty(m, np.bool_), np.empty(m), np.empty(m), np.empty(m)
     for k in range(seg_a.shape[0]):
-        _piece_lanes(seg_a[k], seg_b[k], seg_u[k], t0, end, b0, n, on, since, hs, bu)
+        _piece_lanes(seg_a[k], seg_b[k], inputs[rows[k]], lanes, t0, end, b0, n, on, since, hs, bu)
         for j in range(n):
             for lane in range(m):
                 h, x1, x2, x3 = hs[lane], a1[lane], a2[lane], a3[lane]
@@ -128,13 +132,13 @@ def _heading_lanes(z1, z2, z3, y0, slope, t0, end, seg_a, seg_b, seg_u, b1, b2, 
     return a1, a2, a3
 
 
-def _surge_lanes(z1, z2, y0, slope, t0, end, seg_a, seg_b, seg_u, b1, b2, b0, alpha, delta, lin, n):
+def _surge_lanes(z1, z2, y0, slope, t0, end, seg_a, seg_b, inputs, rows, lanes, b1, b2, b0, alpha, delta, lin, n):
     """eso._catch_up(SurgeESO._piece): each piece of input on the lanes it overlaps, in order."""
     m = z1.shape[0]
     a1, a2 = z1.copy(), z2.copy()
     on, since, hs, bu = np.empty(m, np.bool_), np.empty(m), np.empty(m), np.empty(m)
     for k in range(seg_a.shape[0]):
-        _piece_lanes(seg_a[k], seg_b[k], seg_u[k], t0, end, b0, n, on, since, hs, bu)
+        _piece_lanes(seg_a[k], seg_b[k], inputs[rows[k]], lanes, t0, end, b0, n, on, since, hs, bu)
         for j in range(n):
             if alpha == 0.5:  # (the default: a square root, which vectorises, where a power does not)
                 for lane in range(m):
@@ -197,14 +201,15 @@ def _surge_update_lanes(z1, z2, y_prev, speed, u, h, b1, b2, b0, alpha, delta, l
     return a1, a2
 
 
-def _predict_lanes(x1, x2, accel, b0, t_from, t_to, seg_a, seg_b, seg_u, second):
-    """eso.predict_chain per lane (t_from per lane, t_to common); x2 only if ``second``."""
+def _predict_lanes(x1, x2, accel, b0, t_from, t_to, seg_a, seg_b, inputs, rows, second):
+    """eso.predict_chain per lane (t_from per lane, t_to common; piece k's inputs the row
+    rows[k] of ``inputs``); x2 only if ``second``."""
     o1, o2 = np.empty(x1.shape[0]), np.empty(x1.shape[0])
-    _predict_into(x1, x2, accel, b0, t_from, t_to, seg_a, seg_b, seg_u, second, o1, o2)
+    _predict_into(x1, x2, accel, b0, t_from, t_to, seg_a, seg_b, inputs, rows, second, o1, o2)
     return o1, o2
 
 
-def _predict_into(x1, x2, accel, b0, t_from, t_to, seg_a, seg_b, seg_u, second, o1, o2):
+def _predict_into(x1, x2, accel, b0, t_from, t_to, seg_a, seg_b, inputs, rows, second, o1, o2):
     """_predict_lanes into o1, o2: a piece at a time over all lanes (each lane's pieces in order,
     as the reference: the same numbers), so the lane loop reads each piece's inputs in a row and
     vectorises."""
@@ -212,7 +217,7 @@ def _predict_into(x1, x2, accel, b0, t_from, t_to, seg_a, seg_b, seg_u, second, 
     o2[:] = x2
     for k in range(seg_a.shape[0]):
         a, b = seg_a[k], (seg_b[k] if seg_b[k] < t_to else t_to)
-        u = seg_u[k]
+        u = inputs[rows[k]]
         for lane in range(o1.shape[0]):
             tf = t_from[lane]
             dt = b - (a if a > tf else tf)  # np.maximum: a NaN time gives NaN
@@ -291,8 +296,8 @@ def _depth_thrust(out, run, max_n, k, tau, force, rpm, hi, lo):
 
 
 def _depth_lanes(
-    target, v1, v2, r, h0, h, lo, hi, z1, z2, z3, x1, x2, b0, t_from, t, seg_a, seg_b, seg_u, lost, alpha, k1, k2,
-    tau, decay, ok, run, max_n, k_rpm, f, b,
+    target, v1, v2, r, h0, h, lo, hi, z1, z2, z3, x1, x2, b0, t_from, t, seg_a, seg_b, inputs, rows, lost, alpha,
+    k1, k2, tau, decay, ok, run, max_n, k_rpm, f, b,
 ):  # fmt: skip
     """DsAdrcDepth.control's TD, prediction (_predict_lanes from (x1, x2) at t_from to t: the ESO's
     (z1, z2) at its sample's time, or an earlier step's prediction carried on) and law
@@ -303,7 +308,7 @@ def _depth_lanes(
     the force allowed, rpm, the predicted depth and rate; b (3, m): valid, cut from above, cut
     from below."""
     m = target.shape[0]
-    _predict_into(x1, x2, z3, b0, t_from, t, seg_a, seg_b, seg_u, True, f[10], f[11])
+    _predict_into(x1, x2, z3, b0, t_from, t, seg_a, seg_b, inputs, rows, True, f[10], f[11])
     n1, n2, bar = np.empty(m), np.empty(m), np.empty(m)
     _depth_td(target, v1, v2, r, h0, h, lo, hi, n1, n2)
     _depth_law(z1, z2, f[10], f[11], lost, n1, n2, alpha, z3, k1, k2, tau, b0, ok, f[3], f[4], f[5], f[6], bar, b[0])
@@ -610,41 +615,71 @@ _B1 = np.dtype(np.bool_)
 
 
 def _taking(kernel, states: tuple, y0, slope, t0, end, segments: list, gains: tuple, rest: tuple) -> tuple:
-    """``kernel(*states, y0, slope, t0, end, *segments, *gains, *rest)`` (a catch-up, every argument
-    but ``rest`` an (m,) array) on the lanes whose interval is not empty only, gathered side by side;
-    the others keep their estimates (in copies), as they would through the kernel's pieces. 10 000
+    """``kernel(*states, y0, slope, t0, end, seg_a, seg_b, inputs, rows, lanes, *gains, *rest)`` (a
+    catch-up, every argument but ``rest`` an (m,) array) on the lanes whose interval is not empty
+    only, gathered side by side; the others keep their estimates (in copies), as they would
+    through the kernel's pieces. The pieces' inputs are read where the history keeps them
+    (:class:`~autopilot.core.control.input_history.Pieces`), else copied into (K, m) first. 10 000
     lanes through 15 pieces, the heading's: ~0.56 ms all of them, ~0.03 ms when 5 % take a sample."""
     m = t0.shape[0]
     taking = end > t0  # (a NaN time takes none)
     k = int(np.count_nonzero(taking))
-    if k == m:
-        return kernel(*states, y0, slope, t0, end, *_segments(segments, m), *gains, *rest)
-    out = tuple(x.copy() for x in states)
     if k == 0:
-        return out
+        return tuple(x.copy() for x in states)
+    seg_a, seg_b = _bounds(segments)
+    inputs, rows = _input_rows(segments, m)
+    if k == m:
+        return kernel(*states, y0, slope, t0, end, seg_a, seg_b, inputs, rows, _index(m), *gains, *rest)
     idx = np.flatnonzero(taking)
-    pieces = _segments(segments, m, idx)
     got = kernel(
         *(x[idx] for x in (*states, y0, slope, t0, end)),
-        *pieces,
+        seg_a,
+        seg_b,
+        inputs,
+        rows,
+        idx,
         *(g[idx] if type(g) is np.ndarray else g for g in gains),
         *rest,
     )
+    out = tuple(x.copy() for x in states)
     for x, v in zip(out, got):
         x[idx] = v
     return out
 
 
-def _segments(segments: list, m: int, lanes: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """InputHistory.segments as the kernels take them: starts, ends (K,) and inputs (K, m), or
-    (K, len(lanes)) of the lanes indexed by ``lanes`` only."""
-    seg_a = np.array([s[0] for s in segments], float)
-    seg_b = np.array([s[1] for s in segments], float)
-    seg_u = np.empty((len(segments), m if lanes is None else len(lanes)))
+def _input_rows(segments: list, m: int) -> tuple[np.ndarray, np.ndarray]:
+    """The pieces' inputs as (inputs (R, m), rows (K,) int64): piece k's of every lane in row
+    rows[k]; the history's ring itself when it holds them all, else a (K, m) copy."""
+    rows = getattr(segments, "rows", None)
+    buf = getattr(segments, "buf", None)
+    if rows is not None and buf.shape[1] == m:
+        return buf, np.array(rows, np.int64)
+    return _inputs(segments, m), np.arange(len(segments), dtype=np.int64)
+
+
+_INDEX: dict[int, np.ndarray] = {}
+
+
+def _index(m: int) -> np.ndarray:
+    """np.arange(m) (int64), kept: every lane of a batch in its place."""
+    a = _INDEX.get(m)
+    if a is None:
+        _INDEX.clear()
+        a = _INDEX[m] = np.arange(m, dtype=np.int64)
+    return a
+
+
+def _bounds(segments: list) -> tuple[np.ndarray, np.ndarray]:
+    """The pieces' starts and ends (s), (K,) each."""
+    return np.array([s[0] for s in segments], float), np.array([s[1] for s in segments], float)
+
+
+def _inputs(segments: list, m: int) -> np.ndarray:
+    """The pieces' inputs (K, m) (one value: on every lane)."""
+    seg_u = np.empty((len(segments), m))
     for k, s in enumerate(segments):
-        u = s[2]
-        seg_u[k] = u if lanes is None or type(u) is not np.ndarray or u.ndim == 0 else u[lanes]
-    return seg_a, seg_b, seg_u
+        seg_u[k] = s[2]
+    return seg_u
 
 
 def heading_catch_up(z1, z2, z3, y0, slope, t0, end, segments, beta1, beta2, beta3, b0, delta, n):
@@ -705,7 +740,8 @@ def predict_chain(x1, x2, accel, b0, t_from, t_to, segments):
         _lanes(b0, m),
         _lanes(t_from, m),
         float(t_to),
-        *_segments(segments, m),
+        *_bounds(segments),
+        *_input_rows(segments, m),
         second,
     )
     return o1, (o2 if second else None)
@@ -914,7 +950,8 @@ def depth_step(
         one_or_lanes(b0, m),
         _lanes(t_from, m),
         float(t),
-        *_segments(segments, m),
+        *_bounds(segments),
+        *_input_rows(segments, m),
         _one_or_bools(lost, m),
         _lanes(alpha, m),
         *(one_or_lanes(x, m) for x in (k1, k2, tau, decay)),

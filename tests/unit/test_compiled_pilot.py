@@ -142,7 +142,10 @@ def test_a_catch_up_on_the_lanes_taking_a_sample_gives_the_kernels_numbers_over_
     rng = np.random.default_rng(5)
     m, pieces, n = 41, 9, 4
     seg_a = np.arange(pieces) * H
-    seg_b, seg_u = seg_a + H, rng.uniform(-30.0, 30.0, (pieces, m))
+    seg_b, seg_u = (
+        np.arange(1, pieces + 1) * H,
+        rng.uniform(-30.0, 30.0, (pieces, m)),
+    )  # (each ends where the next begins)
     segments = [(a, b, u) for a, b, u in zip(seg_a, seg_b, seg_u)]
     t0 = rng.uniform(0.0, pieces * H, m)
     end = np.where(rng.uniform(size=m) < share, t0 + rng.uniform(0.0, 0.1, m), t0)
@@ -151,16 +154,30 @@ def test_a_catch_up_on_the_lanes_taking_a_sample_gives_the_kernels_numbers_over_
     y0, slope = rng.uniform(-1.0, 1.0, m), rng.uniform(-2.0, 2.0, m)
     gains = [rng.uniform(10.0, 60.0, m), rng.uniform(100.0, 900.0, m), rng.uniform(500.0, 3000.0, m)]
     b0 = rng.uniform(0.5, 1.0, m)
+    rows, lanes = np.arange(pieces), np.arange(m)
     every = compiled_pilot._heading_lanes(
-        *z, y0, slope, t0, end, seg_a, seg_b, seg_u, *gains, b0, 0.02, 0.02**-0.5, 0.02**-0.75, n
+        *z, y0, slope, t0, end, seg_a, seg_b, seg_u, rows, lanes, *gains, b0, 0.02, 0.02**-0.5, 0.02**-0.75, n
     )
-    got = compiled_pilot.heading_catch_up(*z, y0, slope, t0, end, segments, *gains, b0, 0.02, n)
     every_surge = compiled_pilot._surge_lanes(
-        *z[:2], y0, slope, t0, end, seg_a, seg_b, seg_u, *gains[:2], b0, 0.5, 0.02, 0.02**-0.5, n
+        *z[:2], y0, slope, t0, end, seg_a, seg_b, seg_u, rows, lanes, *gains[:2], b0, 0.5, 0.02, 0.02**-0.5, n
     )
-    got_surge = compiled_pilot.surge_catch_up(*z[:2], y0, slope, t0, end, segments, *gains[:2], b0, 0.5, 0.02, n)
-    for x, y in zip((*every, *every_surge), (*got, *got_surge)):
-        assert np.array_equal(x, y, equal_nan=True)
+    small = InputHistory(depth=5)  # a ring smaller than the pieces wraps round: the last 5 kept
+    for a, u in zip(seg_a, seg_u):
+        small.record(float(a), u)
+    last = small.segments(float(seg_a[-5]), float(seg_b[-1]))
+    assert [tuple(last.buf[r]) for r in last.rows] == [tuple(u) for u in seg_u[-5:]]
+    kept = InputHistory(depth=pieces)
+    for a, u in zip(seg_a, seg_u):
+        kept.record(float(a), u)
+    ring = kept.segments(float(seg_a[0]), float(seg_b[-1]))
+    assert ring.rows is not None and [p[:2] for p in ring] == [p[:2] for p in segments]
+    for pieces_given in (segments, ring):  # copied into (K, m), and read from the history's ring
+        got = compiled_pilot.heading_catch_up(*z, y0, slope, t0, end, pieces_given, *gains, b0, 0.02, n)
+        got_surge = compiled_pilot.surge_catch_up(
+            *z[:2], y0, slope, t0, end, pieces_given, *gains[:2], b0, 0.5, 0.02, n
+        )
+        for x, y in zip((*every, *every_surge), (*got, *got_surge)):
+            assert np.array_equal(x, y, equal_nan=True)
     moved = ~np.isclose(got[0], z[0]) | ~np.isclose(got_surge[0], z[0])
     assert np.array_equal(moved, end > t0)  # the lanes with a sample moved, the others not
 
