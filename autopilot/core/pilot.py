@@ -237,7 +237,7 @@ class Pilot:
         ss_tau = None
         if timed:
             fresh = type(nav.t_s) is float and nav.t_s == t and nav.att_time_s == t
-            now = nav if fresh else predict_nav(nav, t, self._pred_max)
+            now = nav if fresh else predict_nav(nav, t, self._pred_max, self.lanes)
             ss_tau = None if fresh and self._ss_one_tick else self._sideslip_tau(nav)
         else:
             now = nav
@@ -289,7 +289,7 @@ class Pilot:
         if self._reengage:
             self._engage_rebuilt(nav)
         h, timed = self.h, self._timed
-        now = predict_nav(nav, t, self._pred_max) if timed else nav
+        now = predict_nav(nav, t, self._pred_max, self.lanes) if timed else nav
         seen = nav if timed and self.controller == "ds-adrc" else now
         psi_ref = float(now.psi_rad) if ex.tau_r is not None else ex.psi_d
         speed_ref = float(now.u_ms) if ex.tau_u is not None else ex.speed_d
@@ -317,7 +317,7 @@ class Pilot:
         thrusters are off and the controllers are engaged afresh at the next approach."""
         h = self.h
         timed = self._timed
-        now = predict_nav(nav, t, self._pred_max) if timed else nav
+        now = predict_nav(nav, t, self._pred_max, self.lanes) if timed else nav
         g = self.station.step(now.x_m, now.y_m, now.psi_rad, now.u_ms)
         if g.started:
             self._engage(nav)

@@ -105,7 +105,7 @@ def _fly(
     while i < n_max:
         t = i * h
         cur_n, cur_e = current(t, s[3], s[4])
-        cs = heading_cs(s[5])  # the nav read and the first RK4 stage rotate at the same heading
+        cs = heading_cs(s[5], pilot.lanes)  # the nav read and the first RK4 stage rotate at the same heading
         truth = _nav(t, s, cur_n, cur_e, cs)
         got = truth if sensor is None else sensor.sample(truth)
         out = step(got, t)

@@ -473,6 +473,26 @@ def test_the_depth_loops_step_on_lanes_is_the_references_to_the_bit():
     assert np.any(ref[300][3]) and not np.all(ref[120][9]) and np.all(ref[121][9])  # (a limit hit, a step undone)
 
 
+def test_cos_sin_on_lanes_is_numpys_to_the_bit():
+    """The paired loop against np.cos and np.sin: headings, angles far out (range reduction),
+    zeros of either sign, infinities and NaN; and through the rotation that uses it."""
+    from autopilot.core.geometry.angles import body_to_ne, heading_cs
+
+    rng = np.random.default_rng(12)
+    x = np.concatenate(
+        [rng.uniform(-np.pi, np.pi, 2000), rng.uniform(-1e6, 1e6, 500), [0.0, -0.0, np.inf, -np.inf, np.nan, 1e300]]
+    )
+    lanes, calls = counting()
+    c, s = heading_cs(x, lanes)
+    assert calls["cos_sin"] == 1
+    u, v = rng.uniform(-2.0, 2.0, (2, x.size))
+    with np.errstate(invalid="ignore"):  # (cos and sin of an infinity)
+        assert np.array_equal(c, np.cos(x), equal_nan=True) and np.array_equal(s, np.sin(x), equal_nan=True)
+        assert np.array_equal(np.signbit(s), np.signbit(np.sin(x)))  # (sin -0.0 is -0.0)
+        for a, b in zip(body_to_ne(u, v, x, heading_cs(x, lanes)), body_to_ne(u, v, x)):
+            assert np.array_equal(a, b, equal_nan=True)
+
+
 def test_the_compiled_backend_fills_every_field_and_the_reference_none():
     assert all(getattr(compiled_pilot.lane_backend(), k) is not None for k in LaneBackend.names())
     assert all(getattr(REFERENCE, k) is None for k in LaneBackend.names())

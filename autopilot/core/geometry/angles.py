@@ -10,7 +10,8 @@ import math
 
 import numpy as np
 
-from autopilot.core.lanes.elementwise import Value, cos, sin
+from autopilot.core.lanes.backend import REFERENCE, LaneBackend
+from autopilot.core.lanes.elementwise import Value, cos, cos_sin, sin
 
 _PI = math.pi
 _TWO_PI = 2.0 * math.pi
@@ -28,9 +29,10 @@ def wrap_pi(a: Value) -> Value:
     return a - _TWO_PI * np.ceil(a * (1.0 / _TWO_PI) - 0.5)  # (-pi, pi]: pi stays, -pi -> pi
 
 
-def heading_cs(psi: Value) -> tuple[Value, Value]:
-    """(cos psi, sin psi): for a caller that rotates both ways at one heading (``cs=``)."""
-    return cos(psi), sin(psi)
+def heading_cs(psi: Value, lanes: LaneBackend = REFERENCE) -> tuple[Value, Value]:
+    """(cos psi, sin psi): for a caller that rotates both ways at one heading, or rotates lanes
+    with a backend (``cs=``)."""
+    return cos_sin(psi, lanes)
 
 
 def body_to_ne(u: Value, v: Value, psi: Value, cs: tuple[Value, Value] | None = None) -> tuple[Value, Value]:

@@ -29,6 +29,8 @@ several gain sets at once (autopilot.config.LaneParams).
   exp(-h/tau)); ``angular`` False: the depth's (core.control.depth.DsAdrcDepth, nothing wrapped);
   (s1, s2, u0, out, alpha_new, ok & isfinite(out)).
 - ``all_finite(xs)``: core.lanes.elementwise.all_finite of the tuple ``xs``.
+- ``cos_sin(x)``: (cos x, sin x) of an (N,) array, core.lanes.elementwise.cos_sin (libm's both:
+  a compiled loop pairs them into one sincos call, the same bits at ~0.6 of numpy's two passes).
 - ``leg_check(x, y, xk, yk, x0, y0, radius, default_radius, complete, switch_passed)``:
   core.guidance.los.WaypointGuidance.step's leg test; (distance to the waypoint, reached).
 - ``los_angle_parts(d, beta_i, atan, delta)``: the LOS law's (eps, clip(eps/Delta), |eps| <= Delta)
@@ -90,6 +92,7 @@ class LaneBackend:
     mix: Callable | None = None
     health_update: Callable | None = None
     all_finite: Callable | None = None
+    cos_sin: Callable | None = None
     leg_check: Callable | None = None
     los_angle_parts: Callable | None = None
     los_tail: Callable | None = None

@@ -66,6 +66,13 @@ def cos(x: Value) -> Value:
     return math.cos(x) if type(x) is float else np.cos(x)
 
 
+def cos_sin(x: Value, lanes: LaneBackend = REFERENCE) -> tuple[Value, Value]:
+    """(cos x, sin x): one rotation's pair (a backend's ``cos_sin`` on lanes)."""
+    if lanes.cos_sin is not None and on_lanes(x):
+        return lanes.cos_sin(x)
+    return cos(x), sin(x)
+
+
 def asin(x: Value) -> Value:
     return math.asin(x) if type(x) is float else np.arcsin(x)
 

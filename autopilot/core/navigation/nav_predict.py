@@ -12,7 +12,8 @@ they carry them with their observers' disturbance estimate and the inputs applie
 
 from __future__ import annotations
 
-from autopilot.core.geometry.angles import body_to_ne, wrap_pi
+from autopilot.core.geometry.angles import body_to_ne, heading_cs, wrap_pi
+from autopilot.core.lanes.backend import REFERENCE, LaneBackend
 from autopilot.core.lanes.elementwise import clip
 from autopilot.types import NavState
 
@@ -23,11 +24,12 @@ def sample_ages(nav: NavState, t: float, max_s: float):
     return clip(t - nav.t_s, 0.0, max_s), clip(t - t_att, 0.0, max_s)
 
 
-def predict_nav(nav: NavState, t: float, max_s: float) -> NavState:
-    """``nav`` as it would read at time t (s); its times become t."""
+def predict_nav(nav: NavState, t: float, max_s: float, lanes: LaneBackend = REFERENCE) -> NavState:
+    """``nav`` as it would read at time t (s); its times become t (``lanes``: a batch's backend)."""
     age_p, age_a = sample_ages(nav, t, max_s)
     psi = wrap_pi(nav.psi_rad + nav.r_rads * age_a)
-    dn, de = body_to_ne(nav.u_ms, nav.v_ms, psi - 0.5 * nav.r_rads * age_p)
+    mid = psi - 0.5 * nav.r_rads * age_p
+    dn, de = body_to_ne(nav.u_ms, nav.v_ms, mid, heading_cs(mid, lanes) if lanes.cos_sin is not None else None)
     return NavState(
         t,
         nav.x_m + dn * age_p,
