@@ -44,8 +44,11 @@ _COEFFICIENTS = ("X_u", "X_uu", "Y_v", "Y_vv", "N_r", "N_rr", "Y_r", "N_v", "_c2
 
 def _derivative(u_r, v_r, r, psi, tau_u, tau_r, cur_n, cur_e, k, paper):
     """sitl.plant.model._derivative on floats; k: the packed coefficients of one lane."""
-    c = math.cos(psi)
-    s = math.sin(psi)
+    return _derivative_cs(u_r, v_r, r, math.cos(psi), math.sin(psi), tau_u, tau_r, cur_n, cur_e, k, paper)
+
+
+def _derivative_cs(u_r, v_r, r, c, s, tau_u, tau_r, cur_n, cur_e, k, paper):
+    """:func:`_derivative` with the heading's cos c and sin s given."""
     u_c = cur_n * c + cur_e * s
     v_c = -cur_n * s + cur_e * c
     d11 = k[0] + k[1] * abs(u_r)
@@ -66,7 +69,12 @@ def _derivative(u_r, v_r, r, psi, tau_u, tau_r, cur_n, cur_e, k, paper):
 
 def _rk4_lane(u_r, v_r, r, x, y, psi, tau_u, tau_r, cur_n, cur_e, h, k, paper):
     """sitl.plant.model.rk4_components for one lane on floats."""
-    a1, b1, c1, d1, e1, f1 = _derivative(u_r, v_r, r, psi, tau_u, tau_r, cur_n, cur_e, k, paper)
+    return _rk4_lane_cs(u_r, v_r, r, x, y, psi, math.cos(psi), math.sin(psi), tau_u, tau_r, cur_n, cur_e, h, k, paper)
+
+
+def _rk4_lane_cs(u_r, v_r, r, x, y, psi, c, s, tau_u, tau_r, cur_n, cur_e, h, k, paper):
+    """:func:`_rk4_lane` with cos c and sin s of psi given (its first stage's)."""
+    a1, b1, c1, d1, e1, f1 = _derivative_cs(u_r, v_r, r, c, s, tau_u, tau_r, cur_n, cur_e, k, paper)
     hh = 0.5 * h
     a2, b2, c2, d2, e2, f2 = _derivative(
         u_r + hh * a1, v_r + hh * b1, r + hh * c1, psi + hh * f1, tau_u, tau_r, cur_n, cur_e, k, paper
@@ -88,11 +96,20 @@ def _rk4_lane(u_r, v_r, r, x, y, psi, tau_u, tau_r, cur_n, cur_e, h, k, paper):
     )
 
 
-def _rk4_lanes(u_r, v_r, r, x, y, psi, tau_u, tau_r, cur_n, cur_e, h, k, paper, out):
+def _rk4_lanes(u_r, v_r, r, x, y, psi, c, s, tau_u, tau_r, cur_n, cur_e, h, k, paper, out):
+    """_rk4_lane per lane, cos c and sin s of psi given (the simulator's step has them)."""
     for j in range(out.shape[1]):
-        out[0, j], out[1, j], out[2, j], out[3, j], out[4, j], out[5, j] = _rk4_lane(
-            u_r[j], v_r[j], r[j], x[j], y[j], psi[j], tau_u[j], tau_r[j], cur_n[j], cur_e[j], h, k[j], paper
+        out[0, j], out[1, j], out[2, j], out[3, j], out[4, j], out[5, j] = _rk4_lane_cs(
+            u_r[j], v_r[j], r[j], x[j], y[j], psi[j], c[j], s[j], tau_u[j], tau_r[j], cur_n[j], cur_e[j], h, k[j], paper
         )
+
+
+def _cos_sin_lanes(x):
+    """(cos x, sin x) per lane (one sincos each)."""
+    c, s = np.empty(x.shape[0]), np.empty(x.shape[0])
+    for j in range(x.shape[0]):
+        c[j], s[j] = math.cos(x[j]), math.sin(x[j])
+    return c, s
 
 
 def _thrusters_lanes(cmd_p, cmd_s, rpm_p, rpm_s, lim, decay, mean_w, k, out):
@@ -196,8 +213,11 @@ if AVAILABLE:
     _vertical_lanes = numba.njit(**_JIT)(_vertical_lanes)
     _take_samples = numba.njit(**_JIT)(_take_samples)
     _thrusters_lanes = numba.njit(**_JIT)(_thrusters_lanes)
+    _derivative_cs = numba.njit(**_JIT)(_derivative_cs)
     _derivative = numba.njit(**_JIT)(_derivative)
+    _rk4_lane_cs = numba.njit(**_JIT)(_rk4_lane_cs)
     _rk4_lane = numba.njit(**_JIT)(_rk4_lane)
+    _cos_sin_lanes = numba.njit(**_JIT)(_cos_sin_lanes)
     _rk4_lanes = numba.njit(**_JIT)(_rk4_lanes)
 
 
@@ -254,12 +274,16 @@ def pack(hull, n: int) -> np.ndarray:
     return np.ascontiguousarray(np.array([np.broadcast_to(np.asarray(v, float), (n,)) for v in rows]).T)
 
 
-def rk4_lanes(coefficients: np.ndarray, paper: bool, s: tuple, tau_u, tau_r, cur_n, cur_e, h: float) -> tuple:
-    """One RK4 step of N lanes (``s``: 6 arrays (N,), inputs arrays or floats); the new state."""
+def rk4_lanes(coefficients: np.ndarray, paper: bool, s: tuple, tau_u, tau_r, cur_n, cur_e, h: float, cs=None) -> tuple:
+    """One RK4 step of N lanes (``s``: 6 arrays (N,), inputs arrays or floats); the new state.
+    ``cs``: (cos, sin) of s's heading, when the caller has them (one sincos a lane fewer)."""
     n = coefficients.shape[0]
-    lanes = [contiguous_lanes(v, n) for v in (*s, tau_u, tau_r, cur_n, cur_e)]
+    psi = contiguous_lanes(s[5], n)
+    c, sn = _cos_sin_lanes(psi) if cs is None else (contiguous_lanes(cs[0], n), contiguous_lanes(cs[1], n))
+    lanes = [contiguous_lanes(v, n) for v in s[:5]]
+    inputs = [contiguous_lanes(v, n) for v in (tau_u, tau_r, cur_n, cur_e)]
     out = np.empty((6, n))
-    _rk4_lanes(*lanes, float(h), coefficients, bool(paper), out)
+    _rk4_lanes(*lanes, psi, c, sn, *inputs, float(h), coefficients, bool(paper), out)
     return tuple(out)
 
 

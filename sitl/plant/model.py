@@ -61,7 +61,8 @@ _packed: tuple = (None, 0, None)  # (hull, lanes, its packed coefficients): the 
 
 def rk4_step(hull: Hull, s: tuple, tau_u, tau_r, cur_n, cur_e, h: float, cs=None) -> tuple:
     """:func:`rk4_components`, compiled when numba is installed (sitl.plant.compiled_model: the same
-    operations, one loop over the lanes); ``cs`` is only the reference's shortcut."""
+    operations, one loop over the lanes); ``cs``: (cos, sin) of s's heading when the caller has
+    them (heading_cs: the same numbers)."""
     if not compiled_model.AVAILABLE:
         return rk4_components(hull, s, tau_u, tau_r, cur_n, cur_e, h, cs)
     global _packed
@@ -74,7 +75,7 @@ def rk4_step(hull: Hull, s: tuple, tau_u, tau_r, cur_n, cur_e, h: float, cs=None
         if not (type(s[0]) is float and type(tau_u) is float and type(tau_r) is float and type(cur_n) is float):
             s, tau_u, tau_r, cur_n = tuple(map(float, s)), float(tau_u), float(tau_r), float(cur_n)
         return compiled_model.rk4_one(k, hull.paper_current_term, s, tau_u, tau_r, cur_n, float(cur_e), h)
-    return compiled_model.rk4_lanes(k, hull.paper_current_term, s, tau_u, tau_r, cur_n, cur_e, h)
+    return compiled_model.rk4_lanes(k, hull.paper_current_term, s, tau_u, tau_r, cur_n, cur_e, h, cs)
 
 
 def over_ground(s: tuple, cur_n: Value, cur_e: Value, cs=None) -> tuple[Value, Value]:

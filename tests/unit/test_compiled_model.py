@@ -44,6 +44,16 @@ def test_lanes_with_a_perturbed_hull_each_equal_the_reference(paper):
     close(got, rk4_components(hull, s, tau_u, tau_r, cn, ce, H))
 
 
+def test_lanes_given_the_headings_cos_and_sin_step_to_the_bit_as_without():
+    s, (tau_u, tau_r, cn, ce), factors = lanes()
+    k = compiled_model.pack(Hull().scaled(factors), len(s[0]))
+    given = compiled_model.rk4_lanes(k, True, s, tau_u, tau_r, cn, ce, H, (np.cos(s[5]), np.sin(s[5])))
+    own = compiled_model.rk4_lanes(k, True, s, tau_u, tau_r, cn, ce, H)
+    assert all(np.array_equal(a, b) for a, b in zip(given, own))
+    wrong = compiled_model.rk4_lanes(k, True, s, tau_u, tau_r, cn, ce, H, (np.cos(s[5] + 0.1), np.sin(s[5] + 0.1)))
+    assert not np.array_equal(wrong[3], own[3])  # (the given pair is the one used)
+
+
 def test_lanes_of_one_hull_and_scalar_inputs_equal_the_reference():
     s, (tau_u, tau_r, _, _), _ = lanes(33)
     hull = Hull()
