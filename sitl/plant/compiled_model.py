@@ -69,12 +69,7 @@ def _derivative_cs(u_r, v_r, r, c, s, tau_u, tau_r, cur_n, cur_e, k, paper):
 
 def _rk4_lane(u_r, v_r, r, x, y, psi, tau_u, tau_r, cur_n, cur_e, h, k, paper):
     """sitl.plant.model.rk4_components for one lane on floats."""
-    return _rk4_lane_cs(u_r, v_r, r, x, y, psi, math.cos(psi), math.sin(psi), tau_u, tau_r, cur_n, cur_e, h, k, paper)
-
-
-def _rk4_lane_cs(u_r, v_r, r, x, y, psi, c, s, tau_u, tau_r, cur_n, cur_e, h, k, paper):
-    """:func:`_rk4_lane` with cos c and sin s of psi given (its first stage's)."""
-    a1, b1, c1, d1, e1, f1 = _derivative_cs(u_r, v_r, r, c, s, tau_u, tau_r, cur_n, cur_e, k, paper)
+    a1, b1, c1, d1, e1, f1 = _derivative(u_r, v_r, r, psi, tau_u, tau_r, cur_n, cur_e, k, paper)
     hh = 0.5 * h
     a2, b2, c2, d2, e2, f2 = _derivative(
         u_r + hh * a1, v_r + hh * b1, r + hh * c1, psi + hh * f1, tau_u, tau_r, cur_n, cur_e, k, paper
@@ -96,12 +91,48 @@ def _rk4_lane_cs(u_r, v_r, r, x, y, psi, c, s, tau_u, tau_r, cur_n, cur_e, h, k,
     )
 
 
+_RK4_BLOCK = 256  # lanes a pass: the stages' buffers stay in L1
+
+
 def _rk4_lanes(u_r, v_r, r, x, y, psi, c, s, tau_u, tau_r, cur_n, cur_e, h, k, paper, out):
-    """_rk4_lane per lane, cos c and sin s of psi given (the simulator's step has them)."""
-    for j in range(out.shape[1]):
-        out[0, j], out[1, j], out[2, j], out[3, j], out[4, j], out[5, j] = _rk4_lane_cs(
-            u_r[j], v_r[j], r[j], x[j], y[j], psi[j], c[j], s[j], tau_u[j], tau_r[j], cur_n[j], cur_e[j], h, k[j], paper
-        )
+    """_rk4_lane per lane (cos c and sin s of psi given: the simulator's step has them), a block
+    of lanes at a time and stage by stage: a stage's cos and sin in one loop (libm's sincos, a
+    call a lane), its arithmetic in another, which vectorises (with the calls in it, it cannot).
+    Each lane's operations are _rk4_lane's, in its order: the same numbers."""
+    n = out.shape[1]
+    hh, h6 = 0.5 * h, h / 6.0
+    d = np.empty((4, 6, _RK4_BLOCK))  # the stages' derivatives (du, dv, dr, dx, dy, dpsi)
+    cc, ss = np.empty(_RK4_BLOCK), np.empty(_RK4_BLOCK)
+    for j0 in range(0, n, _RK4_BLOCK):
+        m = min(_RK4_BLOCK, n - j0)
+        for i in range(m):
+            j = j0 + i
+            cc[i], ss[i] = c[j], s[j]
+        for st in range(4):
+            w = 0.0 if st == 0 else hh if st < 3 else h
+            if st > 0:
+                for i in range(m):
+                    p = psi[j0 + i] + w * d[st - 1, 5, i]
+                    cc[i], ss[i] = math.cos(p), math.sin(p)
+            q = d[st - 1] if st > 0 else d[3]  # (stage 1 reads nothing of it: w is 0 there)
+            for i in range(m):
+                j = j0 + i
+                if st == 0:
+                    ur, vr, rr = u_r[j], v_r[j], r[j]
+                else:
+                    ur, vr, rr = u_r[j] + w * q[0, i], v_r[j] + w * q[1, i], r[j] + w * q[2, i]
+                a, b, e, f, g, o = _derivative_cs(
+                    ur, vr, rr, cc[i], ss[i], tau_u[j], tau_r[j], cur_n[j], cur_e[j], k[j], paper
+                )
+                d[st, 0, i], d[st, 1, i], d[st, 2, i], d[st, 3, i], d[st, 4, i], d[st, 5, i] = a, b, e, f, g, o
+        for i in range(m):
+            j = j0 + i
+            out[0, j] = u_r[j] + h6 * (d[0, 0, i] + 2.0 * d[1, 0, i] + 2.0 * d[2, 0, i] + d[3, 0, i])
+            out[1, j] = v_r[j] + h6 * (d[0, 1, i] + 2.0 * d[1, 1, i] + 2.0 * d[2, 1, i] + d[3, 1, i])
+            out[2, j] = r[j] + h6 * (d[0, 2, i] + 2.0 * d[1, 2, i] + 2.0 * d[2, 2, i] + d[3, 2, i])
+            out[3, j] = x[j] + h6 * (d[0, 3, i] + 2.0 * d[1, 3, i] + 2.0 * d[2, 3, i] + d[3, 3, i])
+            out[4, j] = y[j] + h6 * (d[0, 4, i] + 2.0 * d[1, 4, i] + 2.0 * d[2, 4, i] + d[3, 4, i])
+            out[5, j] = psi[j] + h6 * (d[0, 5, i] + 2.0 * d[1, 5, i] + 2.0 * d[2, 5, i] + d[3, 5, i])
 
 
 def _cos_sin_lanes(x):
@@ -215,7 +246,6 @@ if AVAILABLE:
     _thrusters_lanes = numba.njit(**_JIT)(_thrusters_lanes)
     _derivative_cs = numba.njit(**_JIT)(_derivative_cs)
     _derivative = numba.njit(**_JIT)(_derivative)
-    _rk4_lane_cs = numba.njit(**_JIT)(_rk4_lane_cs)
     _rk4_lane = numba.njit(**_JIT)(_rk4_lane)
     _cos_sin_lanes = numba.njit(**_JIT)(_cos_sin_lanes)
     _rk4_lanes = numba.njit(**_JIT)(_rk4_lanes)

@@ -54,6 +54,19 @@ def test_lanes_given_the_headings_cos_and_sin_step_to_the_bit_as_without():
     assert not np.array_equal(wrong[3], own[3])  # (the given pair is the one used)
 
 
+def test_lanes_stepped_in_blocks_and_stages_equal_one_lane_at_a_time_to_the_bit():
+    """More lanes than a block and not a multiple of one: each lane what the one-vehicle step gives."""
+    n = 2 * compiled_model._RK4_BLOCK + 37
+    s, (tau_u, tau_r, cn, ce), factors = lanes(n, seed=9)
+    k = compiled_model.pack(Hull().scaled(factors), n)
+    got = compiled_model.rk4_lanes(k, True, s, tau_u, tau_r, cn, ce, H)
+    for j in range(n):
+        one = compiled_model.rk4_one(
+            k[j].copy(), True, tuple(float(a[j]) for a in s), *(float(v[j]) for v in (tau_u, tau_r, cn, ce)), H
+        )
+        assert one == tuple(float(a[j]) for a in got), j
+
+
 def test_lanes_of_one_hull_and_scalar_inputs_equal_the_reference():
     s, (tau_u, tau_r, _, _), _ = lanes(33)
     hull = Hull()
