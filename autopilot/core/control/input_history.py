@@ -36,7 +36,7 @@ class InputHistory:
     def __init__(self, depth: int = 64, initial: Value = 0.0):
         self._t: deque[float] = deque(maxlen=depth)
         self._u: deque[Value] = deque(maxlen=depth)
-        self._row: deque[int] = deque(maxlen=depth)  # lanes: each entry's row of _buf (-1: not in it)
+        self._row: deque[int] = deque(maxlen=depth)  # lanes (once _buf is): each entry's row of it, -1: not in it
         self._buf: np.ndarray | None = None  # lanes: (depth, N), a row a recorded (N,) input
         self._next = 0  # the row the next record takes (the oldest entry's, once full)
         self.initial = initial
@@ -50,27 +50,40 @@ class InputHistory:
 
     def record(self, t_start: float, u: Value) -> None:
         """``u`` acts from ``t_start`` (s) until the next record's start."""
-        if self._t and t_start <= self._t[-1]:  # a clock that stood still: the newer input wins
-            row = self._row[-1]
-            if row >= 0 and _fits(u, self._buf):
-                np.copyto(self._buf[row], u)
-            else:  # (kept as it is: a row taken now could be one an older entry still holds)
-                self._u[-1], self._row[-1] = u, -1
+        ts = self._t
+        if ts and t_start <= ts[-1]:  # a clock that stood still: the newer input wins
+            self._overwrite(u)
+            return
+        if self._buf is None and type(u) is not np.ndarray:  # (one vehicle's floats: kept as they are)
+            ts.append(t_start)
+            self._u.append(u)
             return
         row = -1
         if type(u) is np.ndarray and u.ndim == 1 and u.dtype == np.float64:  # lanes: into the ring
             if not _fits(u, self._buf):
-                self._buf = np.empty((self._t.maxlen, u.shape[0]))
-                self._row = deque([-1] * len(self._row), maxlen=self._t.maxlen)  # (the old ring's)
+                self._buf = np.empty((ts.maxlen, u.shape[0]))
+                self._row = deque([-1] * len(ts), maxlen=ts.maxlen)  # (none in the new ring)
                 self._next = 0
             # each record takes at most one row, round the ring: the row taken depth records ago
             # belongs to an entry the deque has let go
-            row, self._next = self._next, (self._next + 1) % self._t.maxlen
+            row, self._next = self._next, (self._next + 1) % ts.maxlen
             np.copyto(self._buf[row], u)
             u = self._buf[row]
-        self._t.append(t_start)
+        ts.append(t_start)
         self._u.append(u)
-        self._row.append(row)
+        if self._buf is not None:
+            self._row.append(row)
+
+    def _overwrite(self, u: Value) -> None:
+        """The newest entry's input replaced by ``u``."""
+        if self._buf is None:
+            self._u[-1] = u
+            return
+        row = self._row[-1]
+        if row >= 0 and _fits(u, self._buf):
+            np.copyto(self._buf[row], u)
+        else:  # (kept as it is: a row taken now could be one an older entry still holds)
+            self._u[-1], self._row[-1] = u, -1
 
     @property
     def last_start(self) -> float:
@@ -92,14 +105,15 @@ class InputHistory:
                 return [(lo, hi, us[-1])]
             return self._pieces([(lo, hi, us[-1])], [self._row[-1]])
         n = len(ts)
-        pieces, rows = [], []
+        pieces, rows, ring = [], [], self._buf is not None
         end = math.inf
         i = n - 1
         while i >= 0:  # newest first: the pieces asked for are nearly always the last few
             a = ts[i]
             if a < hi:
                 pieces.append((max(a, lo), min(end, hi), us[i]))
-                rows.append(self._row[i])
+                if ring:
+                    rows.append(self._row[i])
             if a <= lo:
                 break
             end = a
@@ -108,9 +122,10 @@ class InputHistory:
             if lo < end:  # before the oldest record (or with none): the input we started with
                 full = n == ts.maxlen
                 pieces.append((lo, min(end, hi), us[0] if full else self.initial))
-                rows.append(self._row[0] if full else -1)
+                if ring:
+                    rows.append(self._row[0] if full else -1)
         pieces.reverse()
-        if self._buf is None:
+        if not ring:
             return pieces
         rows.reverse()
         return self._pieces(pieces, rows)

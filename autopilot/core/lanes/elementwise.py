@@ -68,9 +68,11 @@ def cos(x: Value) -> Value:
 
 def cos_sin(x: Value, lanes: LaneBackend = REFERENCE) -> tuple[Value, Value]:
     """(cos x, sin x): one rotation's pair (a backend's ``cos_sin`` on lanes)."""
+    if type(x) is float:
+        return math.cos(x), math.sin(x)
     if lanes.cos_sin is not None and on_lanes(x):
         return lanes.cos_sin(x)
-    return cos(x), sin(x)
+    return np.cos(x), np.sin(x)
 
 
 def asin(x: Value) -> Value:
