@@ -9,7 +9,8 @@ probe measures this tree and an older checkout alike. Figures: the control step 
 median us, with ideal and with 5 Hz DVL samples; bench/bench_core.py's (a)), one vehicle's closed loop on
 the paper mission (us a step), the lanes at ``--lanes`` on paper-disturbance cut to ``--sim-s``
 with ideal and drawn navigation (us a vehicle-step), a batch step's fixed cost (one lane, us a
-step), and paper-dive with and without its depths (us a vehicle-step each).
+step), and paper-dive with and without its depths (us a vehicle-step each; null for a version
+before depth, as e543ab1, the one the speed issue's figures were measured at).
 """
 
 from __future__ import annotations
@@ -65,20 +66,29 @@ def main() -> None:
         raise SystemExit(f"{args.checkout}: imported sitl from {sitl.__file__}, not from the checkout")
     from autopilot.core.pilot import Pilot
     from autopilot.types import NavState
-    from sitl.plant.sensors import draw_conditions
-    from sitl.scenarios.scenario import load_scenario
-    from sitl.sim.closed_loop import monte_carlo_inputs, simulate, simulate_batch
+
+    try:
+        from sitl.plant.sensors import draw_conditions
+        from sitl.scenarios.scenario import load_scenario
+        from sitl.sim.closed_loop import monte_carlo_inputs, simulate, simulate_batch
+    except ImportError:  # (sitl before its rooms: e543ab1, the version the speed issue was filed at)
+        from sitl.closed_loop import monte_carlo_inputs, simulate, simulate_batch
+        from sitl.scenario import load_scenario
+        from sitl.sensors import draw_conditions
 
     n, h = args.lanes, 0.02
     speed, direction, factors = monte_carlo_inputs(n, 1)
     drawn = draw_conditions(n, np.random.default_rng(2))
     paper = load_scenario("paper-disturbance")
     short = replace(paper, max_time_s=args.sim_s)
-    dive = replace(load_scenario("paper-dive"), max_time_s=args.sim_s)
-    flat = replace(dive, depths=None)
+    try:
+        dive = replace(load_scenario("paper-dive"), max_time_s=args.sim_s)
+    except (FileNotFoundError, ValueError, KeyError):  # a version before depth: its figures None
+        dive = None
     first = {k: v[:2] for k, v in factors.items()}
-    for sc in (replace(short, max_time_s=0.1), replace(dive, max_time_s=0.1)):  # kernels loaded before timing
-        simulate_batch(sc, "ds-adrc", speed[:2], direction[:2], first)
+    for sc in (short, dive):  # kernels loaded before timing
+        if sc is not None:
+            simulate_batch(replace(sc, max_time_s=0.1), "ds-adrc", speed[:2], direction[:2], first)
     simulate(replace(paper, max_time_s=0.1), "ds-adrc", record=False)
 
     def batch_s(sc, kw, lanes=n) -> float:
@@ -96,8 +106,8 @@ def main() -> None:
     out["one_vehicle_real_time"] = r.metrics.duration_s / r.wall_s
     for label, kw in (("ideal", {}), ("drawn", {"nav_lanes": drawn})):
         out[f"lanes_{label}_us"] = batch_s(short, kw) / n * 1e6
-        out[f"flat_{label}_us"] = batch_s(flat, kw) / n * 1e6
-        out[f"dive_{label}_us"] = batch_s(dive, kw) / n * 1e6
+        out[f"flat_{label}_us"] = None if dive is None else batch_s(replace(dive, depths=None), kw) / n * 1e6
+        out[f"dive_{label}_us"] = None if dive is None else batch_s(dive, kw) / n * 1e6
     out["fixed_us"] = batch_s(short, {}, 1) * 1e6
     print(json.dumps(out))
 

@@ -58,10 +58,12 @@ def probe(checkout: Path, lanes: int, sim_s: float) -> dict:
 
 
 def best(rounds: list[dict]) -> dict:
-    out = {k: min(r[k] for r in rounds) for k in LOWER_BETTER}
+    """Each figure's best over the rounds (None where a version has none: depth before depth)."""
+    out = {k: None if rounds[0][k] is None else min(r[k] for r in rounds) for k in LOWER_BETTER}
     out["one_vehicle_real_time"] = max(r["one_vehicle_real_time"] for r in rounds)
     for nav in ("ideal", "drawn"):
-        out[f"depth_{nav}_ratio"] = out[f"dive_{nav}_us"] / out[f"flat_{nav}_us"]
+        dive, flat = out[f"dive_{nav}_us"], out[f"flat_{nav}_us"]
+        out[f"depth_{nav}_ratio"] = None if dive is None else dive / flat
     return out
 
 
@@ -99,7 +101,7 @@ def rows(ours: dict, base: dict | None, peer_us: float | None, lanes: int) -> li
                 "<= 150 us (absolute, this host)"))  # fmt: skip
     for nav in ("ideal", "drawn"):
         r = ours[f"depth_{nav}_ratio"]
-        b = "-" if base is None else f"{base[f'depth_{nav}_ratio']:.2f}x"
+        b = "-" if base is None or base[f"depth_{nav}_ratio"] is None else f"{base[f'depth_{nav}_ratio']:.2f}x"
         out.append((f"paper-dive with its depths against without, {nav} nav", f"{r:.2f}x", b,
                     f"<= {DEPTH_TARGET:.2f}x: {ok(r <= DEPTH_TARGET)}"))  # fmt: skip
     return out
