@@ -136,7 +136,8 @@ def _rk4_lanes(u_r, v_r, r, x, y, psi, c, s, tau_u, tau_r, cur_n, cur_e, h, k, p
 
 
 def _cos_sin_lanes(x):
-    """(cos x, sin x) per lane (one sincos each)."""
+    """(cos x, sin x) per lane: libm's both, as numpy's float64 cos and sin (LLVM pairs the two
+    calls into one sincos)."""
     c, s = np.empty(x.shape[0]), np.empty(x.shape[0])
     for j in range(x.shape[0]):
         c[j], s[j] = math.cos(x[j]), math.sin(x[j])
@@ -302,6 +303,12 @@ def pack(hull, n: int) -> np.ndarray:
     inv_m11, m66_det, m26_det, m22_det = hull._k
     rows = [getattr(hull, name) for name in _COEFFICIENTS] + [inv_m11, m66_det, m26_det, m22_det]
     return np.ascontiguousarray(np.array([np.broadcast_to(np.asarray(v, float), (n,)) for v in rows]).T)
+
+
+def cos_sin(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(cos x, sin x) of an (N,) array in one compiled loop: np.cos's and np.sin's bits at ~0.6 of
+    their two passes (core.lanes.backend's ``cos_sin``)."""
+    return _cos_sin_lanes(contiguous_lanes(x, x.shape[0]))
 
 
 def rk4_lanes(coefficients: np.ndarray, paper: bool, s: tuple, tau_u, tau_r, cur_n, cur_e, h: float, cs=None) -> tuple:

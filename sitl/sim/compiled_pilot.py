@@ -24,7 +24,7 @@ import numpy as np
 from autopilot.core.lanes.backend import REFERENCE, LaneBackend
 from autopilot.core.lanes.elementwise import per_lane
 from autopilot.core.navigation.nav_stats import CLIP, full_bandwidth_density
-from sitl.plant.compiled_model import AVAILABLE, FILLED_MAX, contiguous_lanes, numba, one_or_lanes
+from sitl.plant.compiled_model import AVAILABLE, FILLED_MAX, contiguous_lanes, cos_sin, numba, one_or_lanes
 from sitl.plant.compiled_model import lane_array as _lanes
 
 _PI = math.pi
@@ -316,14 +316,6 @@ def _depth_lanes(
     _depth_thrust(f[6], run, max_n, k_rpm, f[7], f[8], f[9], b[1], b[2])
 
 
-def _cos_sin_lanes(x):
-    """(cos x, sin x) per lane: libm's both (LLVM pairs the two calls into one sincos)."""
-    c, s = np.empty(x.shape[0]), np.empty(x.shape[0])
-    for lane in range(x.shape[0]):
-        c[lane], s[lane] = math.cos(x[lane]), math.sin(x[lane])
-    return c, s
-
-
 def _all_finite_lanes(xs):
     """elementwise.all_finite over a tuple of (N,) arrays."""
     m = xs[0].shape[0]
@@ -609,7 +601,6 @@ if AVAILABLE:
     _depth_state = numba.njit(**_JIT)(_depth_state)
     _depth_thrust = numba.njit(**_JIT)(_depth_thrust)
     _depth_lanes = numba.njit(**_JIT)(_depth_lanes)
-    _cos_sin_lanes = numba.njit(**_JIT)(_cos_sin_lanes)
 
 
 def _count(*vs) -> int:
@@ -766,11 +757,6 @@ def heading_law(psi, r, v1, v2, alpha, z3, ok, k1, k2, tau, b0, decay, angular=T
         *(one_or_lanes(g, m) for g in (k1, k2, tau, b0, decay)),
         bool(angular),
     )
-
-
-def cos_sin(x):
-    """LaneBackend.cos_sin (see core.lanes.backend)."""
-    return _cos_sin_lanes(contiguous_lanes(x, x.shape[0]))
 
 
 def all_finite(xs):
