@@ -105,26 +105,18 @@ def _rk4_lanes(u_r, v_r, r, x, y, psi, c, s, tau_u, tau_r, cur_n, cur_e, h, k, p
     cc, ss = np.empty(_RK4_BLOCK), np.empty(_RK4_BLOCK)
     for j0 in range(0, n, _RK4_BLOCK):
         m = min(_RK4_BLOCK, n - j0)
-        for i in range(m):
+        for i in range(m):  # stage 1, at the heading's given cos and sin
             j = j0 + i
-            cc[i], ss[i] = c[j], s[j]
-        for st in range(4):
-            w = 0.0 if st == 0 else hh if st < 3 else h
-            if st > 0:
-                for i in range(m):
-                    p = psi[j0 + i] + w * d[st - 1, 5, i]
-                    cc[i], ss[i] = math.cos(p), math.sin(p)
-            q = d[st - 1] if st > 0 else d[3]  # (stage 1 reads nothing of it: w is 0 there)
+            _stage_into(d, 0, i, u_r[j], v_r[j], r[j], c[j], s[j], tau_u[j], tau_r[j], cur_n[j], cur_e[j], k[j], paper)
+        for st in range(1, 4):
+            w = hh if st < 3 else h
+            for i in range(m):
+                p = psi[j0 + i] + w * d[st - 1, 5, i]
+                cc[i], ss[i] = math.cos(p), math.sin(p)
             for i in range(m):
                 j = j0 + i
-                if st == 0:
-                    ur, vr, rr = u_r[j], v_r[j], r[j]
-                else:
-                    ur, vr, rr = u_r[j] + w * q[0, i], v_r[j] + w * q[1, i], r[j] + w * q[2, i]
-                a, b, e, f, g, o = _derivative_cs(
-                    ur, vr, rr, cc[i], ss[i], tau_u[j], tau_r[j], cur_n[j], cur_e[j], k[j], paper
-                )
-                d[st, 0, i], d[st, 1, i], d[st, 2, i], d[st, 3, i], d[st, 4, i], d[st, 5, i] = a, b, e, f, g, o
+                ur, vr, rr = u_r[j] + w * d[st - 1, 0, i], v_r[j] + w * d[st - 1, 1, i], r[j] + w * d[st - 1, 2, i]
+                _stage_into(d, st, i, ur, vr, rr, cc[i], ss[i], tau_u[j], tau_r[j], cur_n[j], cur_e[j], k[j], paper)
         for i in range(m):
             j = j0 + i
             out[0, j] = u_r[j] + h6 * (d[0, 0, i] + 2.0 * d[1, 0, i] + 2.0 * d[2, 0, i] + d[3, 0, i])
@@ -133,6 +125,12 @@ def _rk4_lanes(u_r, v_r, r, x, y, psi, c, s, tau_u, tau_r, cur_n, cur_e, h, k, p
             out[3, j] = x[j] + h6 * (d[0, 3, i] + 2.0 * d[1, 3, i] + 2.0 * d[2, 3, i] + d[3, 3, i])
             out[4, j] = y[j] + h6 * (d[0, 4, i] + 2.0 * d[1, 4, i] + 2.0 * d[2, 4, i] + d[3, 4, i])
             out[5, j] = psi[j] + h6 * (d[0, 5, i] + 2.0 * d[1, 5, i] + 2.0 * d[2, 5, i] + d[3, 5, i])
+
+
+def _stage_into(d, st, i, u_r, v_r, r, c, s, tau_u, tau_r, cur_n, cur_e, k, paper):
+    """_derivative_cs of one lane into d[st, :, i]."""
+    a, b, e, f, g, o = _derivative_cs(u_r, v_r, r, c, s, tau_u, tau_r, cur_n, cur_e, k, paper)
+    d[st, 0, i], d[st, 1, i], d[st, 2, i], d[st, 3, i], d[st, 4, i], d[st, 5, i] = a, b, e, f, g, o
 
 
 def _cos_sin_lanes(x):
@@ -246,6 +244,7 @@ if AVAILABLE:
     _take_samples = numba.njit(**_JIT)(_take_samples)
     _thrusters_lanes = numba.njit(**_JIT)(_thrusters_lanes)
     _derivative_cs = numba.njit(**_JIT)(_derivative_cs)
+    _stage_into = numba.njit(**_JIT)(_stage_into)
     _derivative = numba.njit(**_JIT)(_derivative)
     _rk4_lane = numba.njit(**_JIT)(_rk4_lane)
     _cos_sin_lanes = numba.njit(**_JIT)(_cos_sin_lanes)

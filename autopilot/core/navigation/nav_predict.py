@@ -29,7 +29,7 @@ def predict_nav(nav: NavState, t: float, max_s: float, lanes: LaneBackend = REFE
     age_p, age_a = sample_ages(nav, t, max_s)
     psi = wrap_pi(nav.psi_rad + nav.r_rads * age_a)
     mid = psi - 0.5 * nav.r_rads * age_p
-    dn, de = body_to_ne(nav.u_ms, nav.v_ms, mid, None if type(mid) is float else heading_cs(mid, lanes))
+    dn, de = body_to_ne(nav.u_ms, nav.v_ms, mid, heading_cs(mid, lanes))
     return NavState(
         t,
         nav.x_m + dn * age_p,
