@@ -242,7 +242,7 @@ class SitlServer:
         n = self.nav
         self._split = (n.rate_hz, n.latency_s) != (n.velocity_rate_hz, n.velocity_latency_s)
         self.health = ThrusterHealth(self.spec.max_thrust_n, H)
-        self.health_vert = ThrusterHealth(self.vessel.vertical.spec.max_thrust_n, H)  # the vertical, as "port"
+        self.health_vert = ThrusterHealth(self.vessel.vertical.spec.max_thrust_n, H, thrusters=1)
         self._commanded = False
         self._notifier: can.Notifier | None = None
         self._stop = False

@@ -471,12 +471,12 @@ def _clip(x, lo, hi):
 def _health_lanes(
     tp, ts, saturated, use_saturated, alive, limit, sat_limit, started, side, reversals, sq, last, sat_steps, steps
 ):
-    """ThrusterHealth.update per lane, in place on its (2, N) and (N,) accumulators: a thruster at
-    a time over the lanes, every update a select (so the lane loop vectorises: ~5x the loop with
-    branches, lanes outer, at 10 000 lanes)."""
+    """ThrusterHealth.update per lane, in place on its (2, N) (or a lone thruster's (1, N)) and
+    (N,) accumulators: a thruster at a time over the lanes, every update a select (so the lane
+    loop vectorises: ~5x the loop with branches, lanes outer, at 10 000 lanes)."""
     m = tp.shape[0]
     at_limit = np.zeros(m, np.bool_)
-    for i in range(2):
+    for i in range(side.shape[0]):
         sd, rv, q, la = side[i], reversals[i], sq[i], last[i]
         for lane in range(m):
             live = _at(alive, lane)

@@ -179,7 +179,7 @@ class DepthLanes:
         self.sensor = SampledDepthLanes(**{**BAR30, "noise_m": noise_m}, noise=noise, z0=start_m)
         self.z, self.w = np.full(n, float(start_m)), np.zeros(n)
         self.held: np.ndarray | None = None
-        self.health = ThrusterHealth(params["THR_V_MAX_N"], H, n, lanes=lanes)
+        self.health = ThrusterHealth(params["THR_V_MAX_N"], H, n, lanes=lanes, thrusters=1)
         self.thrust_n, self.ref_m = np.zeros(n), np.full(n, np.nan)
         # every waypoint asks a depth below the surface band (the usual mission): the target is
         # the leg's depth, and no lane is at the surface asked for it (at_surface is False)
@@ -200,7 +200,7 @@ class DepthLanes:
         _, self.w, self.z = thrust_and_heave(self.thruster, self.heave, out.rpm, self.w, self.z, H, self.water_m)
         self.thrust_n = out.applied.tau_z_n
         self.ref_m = out.info.v1 if run is True else np.where(run, out.info.v1, target)
-        self.health.update(self.thrust_n, 0.0, None, alive)  # (the vertical thruster in the port place)
+        self.health.update(self.thrust_n, 0.0, None, alive)  # (the lone vertical thruster: no second)
 
 
 def step_figures(run: DepthRun, first_m: float, second_m: float, t_switch: float) -> dict:

@@ -376,13 +376,13 @@ def test_the_mixer_equals_the_reference(reverse_max):
 
 
 @pytest.mark.parametrize("given", [True, False])
-@pytest.mark.parametrize("one_stbd", [False, True])
-def test_the_thruster_health_equals_the_reference(given, one_stbd):
-    """Both thrusters on lanes, and one value for every lane's second (the depth's: 0.0)."""
+@pytest.mark.parametrize("one_stbd, thrusters", [(False, 2), (True, 2), (True, 1)])
+def test_the_thruster_health_equals_the_reference(given, one_stbd, thrusters):
+    """Both thrusters on lanes, one value for every lane's second, and a lone thruster (the depth's)."""
 
     def run(lanes):
         rng = np.random.default_rng(6)
-        health = ThrusterHealth(80.0, H, N, lanes=lanes)
+        health = ThrusterHealth(80.0, H, N, lanes=lanes, thrusters=thrusters)
         alive = np.ones(N, bool)
         for i in range(400):
             tp = rng.uniform(-85, 85, N) * (1 + np.sin(i / 20.0)) / 2

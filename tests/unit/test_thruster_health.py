@@ -70,3 +70,24 @@ def test_the_recorded_series_gives_what_the_step_by_step_count_gives():
     step, whole = h.figures(), ThrusterHealth.from_series(t, 80.0, DT)
     assert step.reversals == whole.reversals and step.reversals[0] > 5
     assert step.step_rms_n == pytest.approx(whole.step_rms_n) and step.saturation_fraction == whole.saturation_fraction
+
+
+@pytest.mark.parametrize("n", [None, 5])
+def test_a_lone_thruster_counts_as_the_first_of_a_pair_whose_second_never_moves(n):
+    """The vertical thruster's health (thrusters=1): one vehicle and lanes, the figures of one."""
+    rng = np.random.default_rng(9)
+    pair, lone = ThrusterHealth(80.0, DT, n), ThrusterHealth(80.0, DT, n, thrusters=1)
+    shape = () if n is None else (n,)
+    for k in range(3000):
+        t = (85.0 * np.sin(k / 40.0) + rng.normal(0.0, 10.0, shape)).clip(-80, 80)
+        alive = True if n is None else np.arange(n) * 600 > k - 600
+        for h in (pair, lone):
+            h.update(float(t) if n is None else t, 0.0, None, alive)
+    for lane in [None] if n is None else range(n):
+        a, b = pair.figures(lane), lone.figures(lane)
+        assert a.reversals[0] > 2 and b.reversals == a.reversals[:1] and b.step_rms_n == a.step_rms_n[:1]
+        assert b.reversals_per_min == a.reversals_per_min[:1] and b.saturation_fraction == a.saturation_fraction > 0.0
+    if n is not None:
+        assert lone.lane_figures() == [lone.figures(j) for j in range(n)]
+    with pytest.raises(ValueError, match="thrusters"):
+        ThrusterHealth(80.0, DT, n, thrusters=3)

@@ -55,7 +55,7 @@ class DepthKeeping:
         self.held: float | None = None  # the depth the mode holds where it began (m)
         self.last_depth = math.nan  # the last fresh depth (m)
         self._off_since: float | None = None  # since when the depth is FS_DEPTH_ERR off its reference
-        self.health = ThrusterHealth(params["THR_V_MAX_N"], h)  # the vertical thruster's, as "port"
+        self.health = ThrusterHealth(params["THR_V_MAX_N"], h, thrusters=1)  # the vertical thruster's
 
     def set_params(self, params: Params) -> None:
         """Only a change of the loop's own parameters rebuilds it (its observer's estimate is kept otherwise)."""

@@ -28,12 +28,12 @@ SATURATED_FRACTION = 0.999  # |thrust| at or above this share of full thrust cou
 
 @dataclass
 class HealthFigures:
-    """Thruster health of one run (per thruster, port then starboard)."""
+    """Thruster health of one run (per thruster, port then starboard; a lone thruster's: tuples of one)."""
 
-    reversals: tuple[int, int]
-    reversals_per_min: tuple[float, float]
+    reversals: tuple[int, ...]
+    reversals_per_min: tuple[float, ...]
     saturation_fraction: float  # steps with either thruster at a limit
-    step_rms_n: tuple[float, float]
+    step_rms_n: tuple[float, ...]
     duration_s: float
 
     @property
@@ -55,12 +55,18 @@ class HealthFigures:
 class ThrusterHealth:
     """Accumulates thruster health step by step for one vehicle or N lanes."""
 
-    def __init__(self, max_thrust_n: float, dt_s: float, n: int | None = None, lanes: LaneBackend = REFERENCE):
+    def __init__(
+        self, max_thrust_n: float, dt_s: float, n: int | None = None, lanes: LaneBackend = REFERENCE, thrusters: int = 2
+    ):
+        """``thrusters``: 2 (port, starboard), or 1 for a lone thruster (the vertical: its figures'
+        tuples of one; the second thrust given to :meth:`update` is ignored)."""
+        if thrusters not in (1, 2):
+            raise ValueError(f"thrusters: 1 or 2, not {thrusters}")
         self.lanes = lanes
         self.limit = REVERSAL_FRACTION * max_thrust_n
         self.max_thrust_n = max_thrust_n
         self.dt = dt_s
-        shape = (2,) if n is None else (2, n)
+        shape = (thrusters,) if n is None else (thrusters, n)
         self.side = np.zeros(shape)  # -1 / 0 / +1: beyond which threshold the command last was
         self.reversals = np.zeros(shape, np.int64)
         self.sq = np.zeros(shape)
@@ -91,8 +97,10 @@ class ThrusterHealth:
             )
             self._started = True
             return
-        t = np.empty(self.side.shape)  # (2, N): port, starboard
-        t[0], t[1] = thrust_port_n, thrust_stbd_n
+        t = np.empty(self.side.shape)  # (2, N): port, starboard (or (1, N): the lone thruster's)
+        t[0] = thrust_port_n
+        if len(t) == 2:
+            t[1] = thrust_stbd_n
         beyond = np.abs(t) > self.limit
         side = np.where(beyond, np.sign(t), self.side)
         flipped = side * self.side < 0.0  # beyond a threshold now, the other one before (0 * x: never)
@@ -121,7 +129,7 @@ class ThrusterHealth:
     def _update_one(self, tp: float, ts: float, saturated) -> None:
         """The same for one vehicle on floats (the control loop's rate: no numpy per step)."""
         lim, side, last = self.limit, self.side, self.last
-        for i, t in ((0, tp), (1, ts)):
+        for i, t in ((0, tp), (1, ts))[: len(side)]:
             s = 1.0 if t > lim else -1.0 if t < -lim else side[i]
             if s * side[i] < 0.0:
                 self.reversals[i] += 1
@@ -169,9 +177,13 @@ class ThrusterHealth:
         """:meth:`figures` of every lane (lanes only), without a numpy call per lane."""
         per_min, sat, rms = self.lane_arrays()
         return [
-            HealthFigures((r0, r1), (p0, p1), s, (q0, q1), n * self.dt)
-            for r0, r1, p0, p1, s, q0, q1, n in zip(
-                *self.reversals.tolist(), *per_min.tolist(), sat.tolist(), *rms.tolist(), self.steps.tolist()
+            HealthFigures(r, p, s, q, n * self.dt)
+            for r, p, s, q, n in zip(
+                zip(*self.reversals.tolist()),
+                zip(*per_min.tolist()),
+                sat.tolist(),
+                zip(*rms.tolist()),
+                self.steps.tolist(),
             )
         ]
 
@@ -183,4 +195,4 @@ class ThrusterHealth:
         minutes = steps * self.dt / 60.0
         per_min = tuple(float(x) / minutes if minutes > 0 else 0.0 for x in rev)
         rms = tuple(float(np.sqrt(x / max(steps - 1, 1))) for x in self.sq[sel])
-        return HealthFigures((int(rev[0]), int(rev[1])), per_min, sat / steps if steps else 0.0, rms, steps * self.dt)
+        return HealthFigures(tuple(int(x) for x in rev), per_min, sat / steps if steps else 0.0, rms, steps * self.dt)
