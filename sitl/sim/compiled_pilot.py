@@ -605,11 +605,18 @@ if AVAILABLE:
 
 def _count(*vs) -> int:
     """The lane count of a kernel's inputs: max(np.size(v)), without np.size's Python-level cost
-    (~30 calls a step: most of a one-lane step's wrapper time)."""
-    return max([v.size if type(v) is np.ndarray else 1 for v in vs])
+    (~30 calls a step: most of a one-lane step's wrapper time; a loop, half a list and max's)."""
+    m = 1
+    for v in vs:
+        if type(v) is _ND and v.size > m:
+            m = v.size
+    return m
 
 
-_B1 = np.dtype(np.bool_)
+_ND = np.ndarray
+
+
+_B1, _F8 = np.dtype(np.bool_), np.dtype(np.float64)
 # (a kernel's returned arrays carry dtype objects of numba's making, equal but not this one: "is"
 # first, then ==; a broadcast view of an array already right is ~4 us wasted a call)
 
@@ -762,8 +769,12 @@ def heading_law(psi, r, v1, v2, alpha, z3, ok, k1, k2, tau, b0, decay, angular=T
 def all_finite(xs):
     """LaneBackend.all_finite (see core.lanes.backend): a bool array."""
     m = _count(*xs)
-    # one array type for the tuple (numba compiles a kernel per tuple type)
-    return _all_finite_lanes(tuple(contiguous_lanes(x, m) for x in xs))
+    # one array type for the tuple (numba compiles a kernel per tuple type): the usual tuple, of
+    # (m,) float64 arrays, as it is (the checks contiguous_lanes makes, without a call per array)
+    for x in xs:
+        if not (type(x) is _ND and x.shape == (m,) and (x.dtype is _F8 or x.dtype == _F8) and x.flags.c_contiguous):
+            return _all_finite_lanes(tuple(contiguous_lanes(v, m) for v in xs))
+    return _all_finite_lanes(xs if type(xs) is tuple else tuple(xs))
 
 
 _ALL: dict = {}  # (flag, m) -> the (m,) bool array of it (kept writable: numba compiles a kernel

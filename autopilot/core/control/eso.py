@@ -55,7 +55,7 @@ def _span(t_from: Value, t_to: Value) -> tuple[float, float]:
 
 
 def any_true(x) -> bool:
-    return x if type(x) is bool else bool(np.any(x))
+    return x if type(x) is bool else np.count_nonzero(x) > 0  # (a third of np.any's Python)
 
 
 def _slope_and_end(new: Value, dy: Value, t_meas: Value, t0: Value) -> tuple[Value, Value]:

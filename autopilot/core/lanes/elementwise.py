@@ -121,7 +121,7 @@ def all_finite(*xs: Value, lanes: LaneBackend = REFERENCE):
 
 def all_true(ok) -> bool:
     """True when every lane of ``ok`` holds (the common case: skip the per-lane repair)."""
-    return ok if type(ok) is bool else bool(ok.all())
+    return ok if type(ok) is bool else np.count_nonzero(ok) == ok.size  # (a third of ok.all()'s Python)
 
 
 def keep_good(ok, new: tuple, old: tuple) -> tuple:

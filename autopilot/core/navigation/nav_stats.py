@@ -75,10 +75,19 @@ class ChannelStats:
 
     def materialise(self, m: int) -> None:
         """Hold the state as (m,) float arrays, written in place (a compiled lane kernel's form)."""
+        held = self.__dict__.get("_materialised")  # (m, the arrays it made or kept, in state() order)
+        if held is not None and held[0] == m:
+            t1, t0, y1, y0, chain, n_int, n_d, interval_s, abs_d = self.state()
+            if (
+                held[1] is t1 and held[2] is t0 and held[3] is y1 and held[4] is y0 and held[5] is chain
+                and held[6] is n_int and held[7] is n_d and held[8] is interval_s and held[9] is abs_d
+            ):  # fmt: skip
+                return  # (every step of a batch: the arrays made last time, still the state)
         for name in ("t1", "t0", "y1", "y0", "chain", "n_int", "n_d", "interval_s", "abs_d"):
             v = getattr(self, name)
             if not (type(v) is np.ndarray and v.dtype == np.float64 and v.shape == (m,) and v.flags.writeable):
                 setattr(self, name, np.array(np.broadcast_to(np.asarray(v, float), (m,))))
+        self._materialised = (m, *self.state())
 
     @property
     def sigma(self) -> Value:
