@@ -195,8 +195,7 @@ class Pilot:
             return (
                 f(nav.x_m) and f(nav.y_m) and f(nav.psi_rad) and f(nav.u_ms) and f(nav.v_ms) and f(nav.r_rads)
             ) and (f(tau_u) and f(tau_r))
-        ok = all_finite(nav.x_m, nav.y_m, nav.psi_rad, nav.u_ms, nav.v_ms, nav.r_rads, lanes=self.lanes)
-        return ok & all_finite(tau_u, tau_r, lanes=self.lanes)
+        return all_finite(nav.x_m, nav.y_m, nav.psi_rad, nav.u_ms, nav.v_ms, nav.r_rads, tau_u, tau_r, lanes=self.lanes)
 
     def _learn_crab(self, nav: NavState, t: float) -> Value:
         """True (per lane) once velocity has not been measured for FS_DVL_TOUT with FS_DVL_ACT

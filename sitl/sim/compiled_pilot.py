@@ -692,8 +692,8 @@ def _inputs(segments: list, m: int) -> np.ndarray:
 def heading_catch_up(z1, z2, z3, y0, slope, t0, end, segments, beta1, beta2, beta3, b0, delta, n):
     """LaneBackend.heading_catch_up (see core.lanes.backend): (z1, z2, z3) arrays."""
     m = _count(z1, z2, z3, y0, slope, t0, end)
-    z1, z2, z3, y0, slope, t0, end = (_lanes(v, m) for v in (z1, z2, z3, y0, slope, t0, end))
-    gains = tuple(one_or_lanes(g, m) for g in (beta1, beta2, beta3, b0))
+    z1, z2, z3, y0, slope, t0, end = [_lanes(v, m) for v in (z1, z2, z3, y0, slope, t0, end)]
+    gains = tuple([one_or_lanes(g, m) for g in (beta1, beta2, beta3, b0)])
     rest = (delta, delta ** (0.5 - 1.0), delta ** (0.25 - 1.0), int(n))
     return _taking(_heading_lanes, (z1, z2, z3), y0, slope, t0, end, segments, gains, rest)
 
@@ -701,8 +701,8 @@ def heading_catch_up(z1, z2, z3, y0, slope, t0, end, segments, beta1, beta2, bet
 def surge_catch_up(z1, z2, y0, slope, t0, end, segments, beta1, beta2, b0, alpha, delta, n):
     """LaneBackend.surge_catch_up (see core.lanes.backend): (z1, z2) arrays."""
     m = _count(z1, z2, y0, slope, t0, end)
-    z1, z2, y0, slope, t0, end = (_lanes(v, m) for v in (z1, z2, y0, slope, t0, end))
-    gains = tuple(one_or_lanes(g, m) for g in (beta1, beta2, b0))
+    z1, z2, y0, slope, t0, end = [_lanes(v, m) for v in (z1, z2, y0, slope, t0, end)]
+    gains = tuple([one_or_lanes(g, m) for g in (beta1, beta2, b0)])
     rest = (float(alpha), delta, delta ** (alpha - 1.0), int(n))
     return _taking(_surge_lanes, (z1, z2), y0, slope, t0, end, segments, gains, rest)
 
@@ -711,9 +711,9 @@ def heading_update(z1, z2, z3, y_prev, psi, u, h, beta1, beta2, beta3, b0, delta
     """LaneBackend.heading_update (see core.lanes.backend): (z1, z2, z3) arrays."""
     m = _count(z1, z2, z3, y_prev, psi, u)
     return _heading_update_lanes(
-        *(_lanes(v, m) for v in (z1, z2, z3, y_prev, psi, u)),
+        *[_lanes(v, m) for v in (z1, z2, z3, y_prev, psi, u)],
         float(h),
-        *(one_or_lanes(g, m) for g in (beta1, beta2, beta3, b0)),
+        *[one_or_lanes(g, m) for g in (beta1, beta2, beta3, b0)],
         delta,
         delta ** (0.5 - 1.0),
         delta ** (0.25 - 1.0),
@@ -726,9 +726,9 @@ def surge_update(z1, z2, y_prev, speed, u, h, beta1, beta2, b0, alpha, delta, n)
     """LaneBackend.surge_update (see core.lanes.backend): (z1, z2) arrays."""
     m = _count(z1, z2, y_prev, speed, u)
     return _surge_update_lanes(
-        *(_lanes(v, m) for v in (z1, z2, y_prev, speed, u)),
+        *[_lanes(v, m) for v in (z1, z2, y_prev, speed, u)],
         float(h),
-        *(one_or_lanes(g, m) for g in (beta1, beta2, b0)),
+        *[one_or_lanes(g, m) for g in (beta1, beta2, b0)],
         float(alpha),
         delta,
         delta ** (alpha - 1.0),
@@ -759,9 +759,9 @@ def heading_law(psi, r, v1, v2, alpha, z3, ok, k1, k2, tau, b0, decay, angular=T
     m = _count(psi, r, v1, v2, alpha, z3, ok)
     good = _bools(ok, m)
     return _heading_law_lanes(
-        *(_lanes(v, m) for v in (psi, r, v1, v2, alpha, z3)),
+        *[_lanes(v, m) for v in (psi, r, v1, v2, alpha, z3)],
         good,
-        *(one_or_lanes(g, m) for g in (k1, k2, tau, b0, decay)),
+        *[one_or_lanes(g, m) for g in (k1, k2, tau, b0, decay)],
         bool(angular),
     )
 
@@ -800,7 +800,7 @@ def leg_check(x, y, xk, yk, x0, y0, radius, default_radius, complete, switch_pas
     """LaneBackend.leg_check (see core.lanes.backend)."""
     m = _count(x, y, xk, yk, x0, y0, radius, complete)
     return _leg_check_lanes(
-        *(_lanes(v, m) for v in (x, y, xk, yk, x0, y0, radius)),
+        *[_lanes(v, m) for v in (x, y, xk, yk, x0, y0, radius)],
         float(default_radius),
         _bools(complete, m),
         bool(switch_passed),
@@ -819,7 +819,7 @@ def los_tail(eps, inside, asin_q, atan_vu, u, beta_i, beta_f, beta_f1, a, order,
     return _los_tail_lanes(
         _lanes(eps, m),
         _bools(inside, m),
-        *(_lanes(v, m) for v in (asin_q, atan_vu, u, beta_i, beta_f, beta_f1, a)),
+        *[_lanes(v, m) for v in (asin_q, atan_vu, u, beta_i, beta_f, beta_f1, a)],
         int(order),
         float(u0),
         float(u1),
@@ -951,13 +951,13 @@ def depth_step(
     m = _count(target, v1, v2, z1, z2, z3, alpha, t_from)
     f, b = np.empty((12, m)), np.empty((3, m), bool)
     _depth_lanes(
-        *(_lanes(x, m) for x in (target, v1, v2)),
+        *[_lanes(x, m) for x in (target, v1, v2)],
         one_or_lanes(r, m),
         float(h0),
         float(h),
         float(rate_min),
         float(rate_max),
-        *(_lanes(x, m) for x in (z1, z2, z3, x1, x2)),
+        *[_lanes(x, m) for x in (z1, z2, z3, x1, x2)],
         one_or_lanes(b0, m),
         _lanes(t_from, m),
         float(t),
@@ -965,7 +965,7 @@ def depth_step(
         *_input_rows(segments, m),
         _one_or_bools(lost, m),
         _lanes(alpha, m),
-        *(one_or_lanes(x, m) for x in (k1, k2, tau, decay)),
+        *[one_or_lanes(x, m) for x in (k1, k2, tau, decay)],
         _one_or_bools(ok, m),
         _one_or_bools(run, m),
         float(max_n),
