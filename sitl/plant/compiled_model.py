@@ -231,6 +231,22 @@ def _vertical_lanes(cmd, rpm, w, z, lim, decay, mean_w, k, nb, z_w, z_ww, m33, h
 # cache checks only the kernel's own source file.
 _JIT = {"cache": True, "error_model": "numpy"}
 
+
+def _normals_kept(rng, n, lanes, out):
+    """rng.standard_normal((rows, n))[:, lanes] into ``out`` (rows, len(lanes)), ``lanes``
+    ascending: every normal of the (rows, n) draw taken in its order (numba's Generator is a port
+    of numpy's ziggurat on the same bit generator: the same values, the state left the same), only
+    those of ``lanes`` kept."""
+    rows, k = out.shape
+    for s in range(rows):
+        p = 0
+        for j in range(n):
+            z = rng.standard_normal()
+            if p < k and lanes[p] == j:
+                out[s, p] = z
+                p += 1
+
+
 if AVAILABLE:
     import numba.extending
 
@@ -242,6 +258,7 @@ if AVAILABLE:
 
     _vertical_lanes = numba.njit(**_JIT)(_vertical_lanes)
     _take_samples = numba.njit(**_JIT)(_take_samples)
+    _normals_kept = numba.njit(**_JIT)(_normals_kept)
     _thrusters_lanes = numba.njit(**_JIT)(_thrusters_lanes)
     _derivative_cs = numba.njit(**_JIT)(_derivative_cs)
     _stage_into = numba.njit(**_JIT)(_stage_into)
@@ -349,6 +366,16 @@ def rk4_one(
 ) -> tuple:
     """One RK4 step of one vehicle on floats (``coefficients``: pack(hull, 1)[0])."""
     return _rk4_lane(*s, tau_u, tau_r, cur_n, cur_e, h, coefficients, paper)
+
+
+def normals_kept(rng: np.random.Generator, rows: int, n: int, lanes: np.ndarray) -> np.ndarray:
+    """``rng.standard_normal((rows, n))[:, lanes]`` (``lanes`` ascending, as np.flatnonzero
+    gives them), the generator advanced as by that draw: the same values at ~1/3 the cost (numpy
+    draws each normal through a call of its bit generator; here the loop is compiled), and only
+    the lanes' written."""
+    out = np.empty((rows, len(lanes)))
+    _normals_kept(rng, int(n), np.ascontiguousarray(lanes, np.int64), out)
+    return out
 
 
 def take_samples(hist, steps, h, got, tg, rows, z, sigma, held, bias, walk, lock) -> None:

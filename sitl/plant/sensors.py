@@ -283,6 +283,7 @@ class NavSensor:
         self.bias = math.radians(c.heading_bias_deg)
         self.walk_sigma = math.radians(c.heading_walk_deg_per_sqrt_s) * math.sqrt(h)
         self.walk = np.zeros(m)
+        self._every_lane = np.arange(m)
         self.dropouts, self.bottom_lock_lost = c.dropouts, c.bottom_lock_lost
         self.clock = ScenarioClock()  # the windows' t = 0 (a simulator shares its own: sitl.devices.server)
         self.rng = np.random.default_rng(c.seed if seed is None else seed)
@@ -305,7 +306,10 @@ class NavSensor:
             self.hist[:] = slot
             self.held[:] = slot
         if self.walk_sigma:
-            z = self.rng.standard_normal(self.n) if self.noise is None else self.noise.normal(_WALK, self.steps)
+            if self.noise is None:
+                z = self._standard_normals(1, self._every_lane)[0]
+            else:
+                z = self.noise.normal(_WALK, self.steps)
             self.walk += self.walk_sigma * z
         self.steps += 1
 
@@ -447,8 +451,15 @@ class NavSensor:
         campaign's counter noise, or from rng (drawn for every lane, so its stream does not depend
         on which lanes had a sample)."""
         if self.noise is None:
-            return self.rng.standard_normal((len(streams), self.n))[:, lanes]
+            return self._standard_normals(len(streams), lanes)
         return self.noise.normal(streams, k[lanes], lanes)
+
+    def _standard_normals(self, rows: int, lanes: np.ndarray) -> np.ndarray:
+        """rng.standard_normal((rows, n))[:, lanes]: with numba a compiled draw of the same values
+        (sitl.plant.compiled_model.normals_kept)."""
+        if compiled_model.AVAILABLE:
+            return compiled_model.normals_kept(self.rng, rows, self.n, lanes)
+        return self.rng.standard_normal((rows, self.n))[:, lanes]
 
 
 def _due_one(group: _Group, t: float) -> tuple[int, float]:

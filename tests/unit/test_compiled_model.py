@@ -124,3 +124,17 @@ def test_the_thrusters_lag_on_lanes_equals_the_reference(monkeypatch):
     ref = run()
     for a, b in zip(ref, got):
         np.testing.assert_allclose(b, a, rtol=1e-12, atol=1e-12, equal_nan=True)
+
+
+def test_the_kept_normals_are_numpys_draw_of_every_lane_and_leave_its_state():
+    """normals_kept: rng.standard_normal((rows, n))[:, lanes] to the bit, for any lanes (none,
+    some, all), and the generator where that draw leaves it (the next draws the same)."""
+    pytest.importorskip("numba")
+    pick = np.random.default_rng(0)
+    ours, numpys = np.random.default_rng(9), np.random.default_rng(9)
+    for trial in range(60):
+        n, rows = int(pick.integers(1, 2000)), int(pick.integers(1, 5))
+        lanes = np.flatnonzero(pick.random(n) < (0.0 if trial == 0 else 1.0 if trial == 1 else pick.random()))
+        got, want = compiled_model.normals_kept(ours, rows, n, lanes), numpys.standard_normal((rows, n))[:, lanes]
+        assert got.shape == want.shape == (rows, len(lanes)) and np.array_equal(got, want), trial
+    assert np.array_equal(ours.standard_normal(50), numpys.standard_normal(50))
