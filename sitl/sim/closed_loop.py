@@ -14,6 +14,8 @@ metrics need at 10 Hz.
 
 from __future__ import annotations
 
+import functools
+import gc
 import math
 import time
 from collections.abc import Callable
@@ -77,6 +79,28 @@ def _initial_state(scenario: Scenario, cur_n, cur_e) -> tuple:
     return (u - u_c, v - v_c, r, x, y, psi)
 
 
+def spare_the_collector(run: Callable) -> Callable:
+    """``run`` with the objects alive before it left out of the garbage collector's passes
+    (gc.freeze, undone after; nothing done where objects are frozen already, by a caller or by
+    whoever froze them). A full collection walks every tracked object: with the project and numba
+    loaded, ~80 ms, triggered at random by a run's allocations (one 20 s batch of 10 000 lanes in
+    two paid one, ~85 us a step; one vehicle's mission ~4 us a step). A run's own objects, the
+    ones a collection may free, are still collected."""
+
+    @functools.wraps(run)
+    def spared(*args, **kwargs):
+        if gc.get_freeze_count():
+            return run(*args, **kwargs)
+        gc.freeze()
+        try:
+            return run(*args, **kwargs)
+        finally:
+            gc.unfreeze()
+
+    return spared
+
+
+@spare_the_collector
 def _fly(
     pilot: Pilot,
     hull: Hull,
@@ -123,6 +147,7 @@ def _fly(
     return i
 
 
+@spare_the_collector
 def simulate(
     scenario: Scenario,
     controller: str = "ds-adrc",
@@ -282,6 +307,7 @@ def monte_carlo_inputs(n: int, seed: int = 1, max_current_ms: float = 0.5, coef_
     return speed, direction, factors
 
 
+@spare_the_collector
 def simulate_batch(
     scenario: Scenario,
     controller: str,

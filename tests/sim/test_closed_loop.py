@@ -96,3 +96,34 @@ def test_small_monte_carlo_completes():
     ss = np.array([m.xtrack_ss_m for m in b.metrics])
     assert all(m.mission_complete for m in b.metrics)
     assert np.percentile(ss, 95) < 0.05
+
+
+def test_a_run_leaves_the_objects_before_it_out_of_the_collectors_passes_and_undoes_that():
+    """Frozen during the run (a full collection walks only the run's own objects), as before it
+    after, also when the run fails; objects a caller froze are left frozen."""
+    import gc
+
+    sc = replace(load_scenario("paper-disturbance"), max_time_s=0.5)
+    speed, direction, factors = monte_carlo_inputs(3, 1)
+    seen = []
+
+    def yaw(t):
+        seen.append(gc.get_freeze_count())
+        if t > 0.3 and fail:
+            raise RuntimeError("a disturbance that fails")
+        return np.zeros(3)
+
+    fail = False
+    simulate_batch(sc, "ds-adrc", speed, direction, factors, yaw_moment=yaw)
+    assert min(seen) > 0 and gc.get_freeze_count() == 0
+    fail = True
+    with pytest.raises(RuntimeError, match="fails"):
+        simulate_batch(sc, "ds-adrc", speed, direction, factors, yaw_moment=yaw)
+    assert gc.get_freeze_count() == 0
+    gc.freeze()  # a caller's own freeze (a server before it forks): left as it is
+    try:
+        frozen = gc.get_freeze_count()
+        simulate(sc, "ds-adrc", record=False)
+        assert gc.get_freeze_count() > frozen // 2  # (not unfrozen: only the ones that died left)
+    finally:
+        gc.unfreeze()
