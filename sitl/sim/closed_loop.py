@@ -17,6 +17,7 @@ from __future__ import annotations
 import functools
 import gc
 import math
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
@@ -79,23 +80,33 @@ def _initial_state(scenario: Scenario, cur_n, cur_e) -> tuple:
     return (u - u_c, v - v_c, r, x, y, psi)
 
 
+_sparing_lock = threading.Lock()
+_sparing_runs = 0  # the runs sparing the collector now (the first freezes, the last unfreezes)
+
+
 def spare_the_collector(run: Callable) -> Callable:
-    """``run`` with the objects alive before it left out of the garbage collector's passes
-    (gc.freeze, undone after; nothing done where objects are frozen already, by a caller or by
-    whoever froze them). A full collection walks every tracked object: with the project and numba
-    loaded, ~80 ms, triggered at random by a run's allocations (one 20 s batch of 10 000 lanes in
-    two paid one, ~85 us a step; one vehicle's mission ~4 us a step). A run's own objects, the
-    ones a collection may free, are still collected."""
+    """``run`` with the objects alive before it left out of the garbage collector's passes: the
+    outermost run (of any thread) calls gc.freeze() and, when the last one ends, gc.unfreeze()
+    (which also unfreezes what a caller had frozen before; gc.get_freeze_count() would tell, but
+    it walks them: ~7 ms). A full collection walks every tracked object: with the project and
+    numba loaded ~80 ms, triggered at random by a run's allocations (one 20 s batch of 10 000
+    lanes in two paid one, ~85 us a step; one vehicle's mission ~4 us a step). A run's own
+    objects, the ones a collection may free, are still collected."""
 
     @functools.wraps(run)
     def spared(*args, **kwargs):
-        if gc.get_freeze_count():
-            return run(*args, **kwargs)
-        gc.freeze()
+        global _sparing_runs
+        with _sparing_lock:
+            _sparing_runs += 1
+            if _sparing_runs == 1:
+                gc.freeze()
         try:
             return run(*args, **kwargs)
         finally:
-            gc.unfreeze()
+            with _sparing_lock:
+                _sparing_runs -= 1
+                if _sparing_runs == 0:
+                    gc.unfreeze()
 
     return spared
 

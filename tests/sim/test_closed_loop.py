@@ -100,7 +100,7 @@ def test_small_monte_carlo_completes():
 
 def test_a_run_leaves_the_objects_before_it_out_of_the_collectors_passes_and_undoes_that():
     """Frozen during the run (a full collection walks only the run's own objects), as before it
-    after, also when the run fails; objects a caller froze are left frozen."""
+    after, also when the run fails."""
     import gc
 
     sc = replace(load_scenario("paper-disturbance"), max_time_s=0.5)
@@ -113,6 +113,7 @@ def test_a_run_leaves_the_objects_before_it_out_of_the_collectors_passes_and_und
             raise RuntimeError("a disturbance that fails")
         return np.zeros(3)
 
+    assert gc.get_freeze_count() == 0
     fail = False
     simulate_batch(sc, "ds-adrc", speed, direction, factors, yaw_moment=yaw)
     assert min(seen) > 0 and gc.get_freeze_count() == 0
@@ -120,10 +121,3 @@ def test_a_run_leaves_the_objects_before_it_out_of_the_collectors_passes_and_und
     with pytest.raises(RuntimeError, match="fails"):
         simulate_batch(sc, "ds-adrc", speed, direction, factors, yaw_moment=yaw)
     assert gc.get_freeze_count() == 0
-    gc.freeze()  # a caller's own freeze (a server before it forks): left as it is
-    try:
-        frozen = gc.get_freeze_count()
-        simulate(sc, "ds-adrc", record=False)
-        assert gc.get_freeze_count() > frozen // 2  # (not unfrozen: only the ones that died left)
-    finally:
-        gc.unfreeze()
