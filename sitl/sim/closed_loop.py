@@ -88,7 +88,7 @@ def spare_the_collector(run: Callable) -> Callable:
     """``run`` with the objects alive before it left out of the garbage collector's passes: the
     outermost run (of any thread) calls gc.freeze() and, when the last one ends, gc.unfreeze()
     (which also unfreezes what a caller had frozen before; gc.get_freeze_count() would tell, but
-    it walks them: ~7 ms). A full collection walks every tracked object: with the project and
+    it walks them: 4-7 ms). A full collection walks every tracked object: with the project and
     numba loaded ~80 ms, triggered at random by a run's allocations (one 20 s batch of 10 000
     lanes in two paid one, ~85 us a step; one vehicle's mission ~4 us a step). A run's own
     objects, the ones a collection may free, are still collected."""
