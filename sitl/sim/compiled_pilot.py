@@ -24,7 +24,7 @@ import numpy as np
 from autopilot.core.lanes.backend import REFERENCE, LaneBackend
 from autopilot.core.lanes.elementwise import per_lane
 from autopilot.core.navigation.nav_stats import CLIP, full_bandwidth_density
-from sitl.plant.compiled_model import AVAILABLE, FILLED_MAX, contiguous_lanes, cos_sin, numba, one_or_lanes
+from sitl.plant.compiled_model import _F8, AVAILABLE, FILLED_MAX, contiguous_lanes, cos_sin, numba, one_or_lanes
 from sitl.plant.compiled_model import lane_array as _lanes
 
 _PI = math.pi
@@ -616,7 +616,7 @@ def _count(*vs) -> int:
 _ND = np.ndarray
 
 
-_B1, _F8 = np.dtype(np.bool_), np.dtype(np.float64)
+_B1 = np.dtype(np.bool_)
 # (a kernel's returned arrays carry dtype objects of numba's making, equal but not this one: "is"
 # first, then ==; a broadcast view of an array already right is ~4 us wasted a call)
 

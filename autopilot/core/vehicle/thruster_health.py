@@ -138,7 +138,8 @@ class ThrusterHealth:
                 self.sq[i] += (t - last[i]) ** 2
             last[i] = t
         if saturated is None:
-            saturated = max(abs(tp), abs(ts)) >= SATURATED_FRACTION * self.max_thrust_n
+            worst = max(abs(tp), abs(ts)) if len(side) == 2 else abs(tp)  # (a lone thruster's second ignored)
+            saturated = worst >= SATURATED_FRACTION * self.max_thrust_n
         if saturated:
             self.sat_steps += 1
         self.steps += 1
