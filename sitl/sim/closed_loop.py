@@ -38,7 +38,7 @@ from sitl.plant.sensors import NavConditions, NavSensor
 from sitl.plant.thrusters import ThrusterBank, ThrusterSpec
 from sitl.scenarios.scenario import Scenario
 from sitl.sim import compiled_pilot, compiled_vehicle
-from sitl.sim.metrics import RunMetrics, batch_metrics, run_metrics
+from sitl.sim.metrics import RunMetrics, batch_metrics, rounded, run_metrics
 
 LOG_COLUMNS = COLUMNS  # the vehicle's control log's (core.vehicle.record): x..r are the truth here, tau_u/tau_r
 # what the thruster model delivered; the vehicle-only columns (loop timing, reversals) stay empty
@@ -470,7 +470,7 @@ def depth_lane_figures(z: np.ndarray, ref: np.ndarray, length: np.ndarray, healt
     length whose reference is known throughout (the common case), a lane at a time for the others."""
     rows, lanes = z.shape
     n_of = np.asarray(length, np.int64)
-    rms: list = [None] * lanes
+    rms, has = np.zeros(lanes), np.zeros(lanes, bool)  # (has: a row of known reference, else None)
     deepest = np.empty(lanes)
     block = max(1, FIGURE_BLOCK // max(rows, 1))
     zb, sb = np.empty((block, rows)), np.empty((block, rows))
@@ -489,21 +489,21 @@ def depth_lane_figures(z: np.ndarray, ref: np.ndarray, length: np.ndarray, healt
         for n in np.unique(n_b[every]).tolist():
             if n:
                 idx = np.flatnonzero(every & (n_b == n))
-                for j, x in zip(idx.tolist(), np.sqrt(_add(sq[idx, :n], axis=1) / n).tolist()):
-                    rms[s0 + j] = round(x, 5)
+                rms[s0 + idx], has[s0 + idx] = np.sqrt(_add(sq[idx, :n], axis=1) / n), True
         for j in np.flatnonzero(~every).tolist():
             own = sq[j, : n_b[j]][known[j, : n_b[j]]]  # (the rows whose reference is known)
-            rms[s0 + j] = round(float(np.sqrt(_add(own) / own.size)), 5) if own.size else None
+            if own.size:
+                rms[s0 + j], has[s0 + j] = np.sqrt(_add(own) / own.size), True
     per_min, sat, step_rms = health.lane_arrays()
+    rms_m = [r if h else None for r, h in zip(rounded(rms, 5), has.tolist())]
+    max_m = [d if n else None for d, n in zip(rounded(deepest, 4), n_of.tolist())]
     return [
         {
             "depth_rms_m": r,
-            "depth_max_m": round(deep, 4) if n else None,
-            "vertical_reversals_per_min": round(p, 3),
-            "vertical_step_rms_n": round(q, 4),
-            "vertical_saturation": round(s, 6),
+            "depth_max_m": deep,
+            "vertical_reversals_per_min": p,
+            "vertical_step_rms_n": q,
+            "vertical_saturation": s,
         }
-        for r, deep, n, p, q, s in zip(
-            rms, deepest.tolist(), n_of.tolist(), per_min[0].tolist(), step_rms[0].tolist(), sat.tolist()
-        )
+        for r, deep, p, q, s in zip(rms_m, max_m, rounded(per_min[0], 3), rounded(step_rms[0], 4), rounded(sat, 6))
     ]

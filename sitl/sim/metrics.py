@@ -68,6 +68,23 @@ class RunMetrics:
         return d
 
 
+def rounded(x, ndigits: int) -> list:
+    """``[round(v, ndigits) for v in x]`` (Python floats, 0 <= ndigits <= 22), vectorised:
+    rint(v 10^n) / 10^n. Python rounds v's exact decimal value half to even and returns the double
+    nearest the result, which is the exact integer divided by the exact 10^n. The product, rounded,
+    is on the same side of every half as the exact one, or on it (rounding is monotone), so rint
+    gives that integer unless it landed on a half: those, and products past 2^52, take round."""
+    x = np.asarray(x, dtype=float).reshape(-1)
+    p = 10.0**ndigits
+    with np.errstate(invalid="ignore", over="ignore"):
+        y = x * p
+        out = (np.rint(y) / p).tolist()  # (NaN and inf: Python's round too)
+        odd = (np.abs(y - np.trunc(y)) == 0.5) | ((np.abs(y) >= 2.0**52) & np.isfinite(x))
+    for i in np.flatnonzero(odd).tolist():
+        out[i] = round(float(x[i]), ndigits)
+    return out
+
+
 def second_halves(k, legs, straight=None) -> np.ndarray:
     """The samples in the second half (in time) of each leg in ``legs``, from the leg index of
     every sample: where the steady state is measured. ``straight`` (bool per sample): only the

@@ -81,3 +81,30 @@ def test_thruster_health_of_every_lane_equals_each_lane_figures():
         h.update(rng.normal(0, 20, 6), rng.normal(0, 20, 6), rng.random(6) < 0.1, alive)
     for j, f in enumerate(h.lane_figures()):
         assert f == h.figures(j)
+
+
+@pytest.mark.parametrize("ndigits", [0, 1, 3, 4, 5, 6, 9, 15])
+def test_rounded_is_pythons_round_bit_for_bit(ndigits):
+    """rounded() against round() itself: random values over many decades; exact ties (0.125); the
+    doubles nearest the halves of the last digit and either side of them (many a product rounds
+    onto the half); one just under a half in binary (2.675); signed zeros, NaN, infinities; a
+    product past 2^52, and one that overflows."""
+    from sitl.sim.metrics import rounded
+
+    rng = np.random.default_rng(ndigits)
+    halves = (rng.integers(0, 10**6, 5000) + 0.5) / 10.0**ndigits
+    x = np.concatenate(
+        [
+            rng.random(20000) * 10.0 ** rng.integers(-8, 8, 20000),
+            -rng.random(2000) * 3.0,
+            np.nextafter(halves, np.inf),  # (products that round onto a half, or past it)
+            halves,
+            np.nextafter(halves, -np.inf),
+            [0.125, 2.675, 0.5, 1.5, 2.5, -0.5, -2.5, -1e-9, 0.0, -0.0, 5e-324, 4503599627370497.0, 1e22, 1e300],
+            [math.nan, math.inf, -math.inf],
+        ]
+    )
+    got, want = rounded(x, ndigits), [round(v, ndigits) for v in x.tolist()]
+    assert all(type(g) is float for g in got)
+    same = [g == w and math.copysign(1.0, g) == math.copysign(1.0, w) or (g != g and w != w) for g, w in zip(got, want)]
+    assert all(same), [(v, g, w) for v, g, w, ok in zip(x.tolist(), got, want, same) if not ok][:5]
