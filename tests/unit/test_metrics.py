@@ -97,7 +97,7 @@ def test_rounded_is_pythons_round_bit_for_bit(ndigits):
         [
             rng.random(20000) * 10.0 ** rng.integers(-8, 8, 20000),
             -rng.random(2000) * 3.0,
-            np.nextafter(halves, np.inf),  # (products that round onto a half, or past it)
+            np.nextafter(halves, np.inf),  # (many of these products round onto the half)
             halves,
             np.nextafter(halves, -np.inf),
             [0.125, 2.675, 0.5, 1.5, 2.5, -0.5, -2.5, -1e-9, 0.0, -0.0, 5e-324, 4503599627370497.0, 1e22, 1e300],
