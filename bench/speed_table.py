@@ -8,7 +8,8 @@ bench/same_run.py does) or another checkout, to measure beside this tree (defaul
 ratios to it left out); PATH: PythonVehicleSimulator's
 checkout (bench/bench_peer.py; "peer not given" without it). Each round runs bench/speed_probe.py
 for this tree and for the baseline (subprocesses, alternately) and the peer's Otter loop (here);
-each figure is the best of the rounds, and every ratio is taken within the run: these machines
+each figure is the best of the rounds (the depth's ratios with each round's own beside them),
+and every ratio is taken within the run: these machines
 are shared and absolute times move by 2x from day to day, the ratios hold. Printed beside the
 issue's targets that are ratios (the peer 4x, depth at most 1.15x the same case without it, the
 horizontal lanes not slower than the baseline); the absolute targets (us, x real time) are shown
@@ -64,6 +65,9 @@ def best(rounds: list[dict]) -> dict:
     for nav in ("ideal", "drawn"):
         dive, flat = out[f"dive_{nav}_us"], out[f"flat_{nav}_us"]
         out[f"depth_{nav}_ratio"] = None if dive is None else dive / flat
+        # each round's own ratio, its two cases measured back to back: how far one run can be trusted
+        each = None if dive is None else [r[f"dive_{nav}_us"] / r[f"flat_{nav}_us"] for r in rounds]
+        out[f"depth_{nav}_rounds"] = each
     return out
 
 
@@ -99,10 +103,15 @@ def rows(ours: dict, base: dict | None, peer_us: float | None, lanes: int) -> li
                     f"{target} (absolute, this host){not_slower}"))  # fmt: skip
     out.append(("a batch step's fixed cost (one lane), us", f"{ours['fixed_us']:.0f}", vs("fixed_us", "{:.0f}"),
                 "<= 150 us (absolute, this host)"))  # fmt: skip
+
+    def spread(each) -> str:
+        return f" (rounds {min(each):.2f}-{max(each):.2f}x)" if len(each) > 1 else ""
+
     for nav in ("ideal", "drawn"):
-        r = ours[f"depth_{nav}_ratio"]
-        b = "-" if base is None or base[f"depth_{nav}_ratio"] is None else f"{base[f'depth_{nav}_ratio']:.2f}x"
-        out.append((f"paper-dive with its depths against without, {nav} nav", f"{r:.2f}x", b,
+        r, each = ours[f"depth_{nav}_ratio"], ours[f"depth_{nav}_rounds"]
+        theirs = None if base is None else base[f"depth_{nav}_ratio"]
+        b = "-" if theirs is None else f"{theirs:.2f}x{spread(base[f'depth_{nav}_rounds'])}"
+        out.append((f"paper-dive with its depths against without, {nav} nav", f"{r:.2f}x{spread(each)}", b,
                     f"<= {DEPTH_TARGET:.2f}x: {ok(r <= DEPTH_TARGET)}"))  # fmt: skip
     return out
 

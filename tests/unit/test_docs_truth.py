@@ -268,3 +268,24 @@ def test_the_speed_table_is_written_between_its_markers_in_the_results(tmp_path)
     page.write_text("no markers\n")
     with pytest.raises(SystemExit, match="markers"):
         speed_table.write("x\n", page)
+
+
+def test_the_speed_tables_depth_ratio_is_of_the_best_rounds_with_each_rounds_own_beside():
+    """bench/speed_table.py: the depth's ratio is the best dive over the best flat case, and its
+    row shows each round's own ratio (its two cases back to back) as a range."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("speed_table", ROOT / "bench" / "speed_table.py")
+    speed_table = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(speed_table)
+    keys = dict.fromkeys(speed_table.LOWER_BETTER, 1.0)
+    rounds = [
+        {**keys, "one_vehicle_real_time": 900.0, "flat_ideal_us": 0.20, "dive_ideal_us": 0.26},
+        {**keys, "one_vehicle_real_time": 1000.0, "flat_ideal_us": 0.25, "dive_ideal_us": 0.24},
+    ]
+    best = speed_table.best(rounds)
+    assert best["depth_ideal_ratio"] == pytest.approx(0.24 / 0.20)
+    assert best["depth_ideal_rounds"] == pytest.approx([1.3, 0.96])
+    assert best["one_vehicle_real_time"] == 1000.0
+    row = [r for r in speed_table.rows(best, None, None, 10) if r[0].endswith("ideal nav") and "depths" in r[0]]
+    assert row[0][1] == "1.20x (rounds 0.96-1.30x)" and row[0][3].endswith("not met")
