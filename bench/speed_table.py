@@ -22,6 +22,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import statistics
 import subprocess
 import sys
 import time
@@ -105,7 +106,9 @@ def rows(ours: dict, base: dict | None, peer_us: float | None, lanes: int) -> li
                 "<= 150 us (absolute, this host)"))  # fmt: skip
 
     def spread(each) -> str:
-        return f" (rounds {min(each):.2f}-{max(each):.2f}x)" if len(each) > 1 else ""
+        if len(each) < 2:
+            return ""
+        return f" (rounds {min(each):.2f}-{max(each):.2f}x, median {statistics.median(each):.2f}x)"
 
     for nav in ("ideal", "drawn"):
         r, each = ours[f"depth_{nav}_ratio"], ours[f"depth_{nav}_rounds"]

@@ -272,7 +272,7 @@ def test_the_speed_table_is_written_between_its_markers_in_the_results(tmp_path)
 
 def test_the_speed_tables_depth_ratio_is_of_the_best_rounds_with_each_rounds_own_beside():
     """bench/speed_table.py: the depth's ratio is the best dive over the best flat case, and its
-    row shows each round's own ratio (its two cases back to back) as a range."""
+    row shows each round's own ratio (its two cases back to back): their range and median."""
     import importlib.util
 
     spec = importlib.util.spec_from_file_location("speed_table", ROOT / "bench" / "speed_table.py")
@@ -288,4 +288,4 @@ def test_the_speed_tables_depth_ratio_is_of_the_best_rounds_with_each_rounds_own
     assert best["depth_ideal_rounds"] == pytest.approx([1.3, 0.96])
     assert best["one_vehicle_real_time"] == 1000.0
     row = [r for r in speed_table.rows(best, None, None, 10) if r[0].endswith("ideal nav") and "depths" in r[0]]
-    assert row[0][1] == "1.20x (rounds 0.96-1.30x)" and row[0][3].endswith("not met")
+    assert row[0][1] == "1.20x (rounds 0.96-1.30x, median 1.13x)" and row[0][3].endswith("not met")
