@@ -603,6 +603,9 @@ if AVAILABLE:
     _depth_lanes = numba.njit(**_JIT)(_depth_lanes)
 
 
+_ND = np.ndarray
+
+
 def _count(*vs) -> int:
     """The lane count of a kernel's inputs: max(np.size(v)), without np.size's Python-level cost
     (~30 calls a step: most of a one-lane step's wrapper time; a loop, half a list and max's)."""
@@ -611,9 +614,6 @@ def _count(*vs) -> int:
         if type(v) is _ND and v.size > m:
             m = v.size
     return m
-
-
-_ND = np.ndarray
 
 
 _B1 = np.dtype(np.bool_)
