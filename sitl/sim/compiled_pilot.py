@@ -212,14 +212,15 @@ def _predict_lanes(x1, x2, accel, b0, t_from, t_to, seg_a, seg_b, inputs, rows, 
 def _predict_into(x1, x2, accel, b0, t_from, t_to, seg_a, seg_b, inputs, rows, second, o1, o2):
     """_predict_lanes into o1, o2: a piece at a time over all lanes (each lane's pieces in order,
     as the reference: the same numbers), so the lane loop reads each piece's inputs in a row and
-    vectorises."""
+    vectorises. ``t_from`` one time for all lanes (a batch's depth observer: one sensor schedule)
+    or one a lane."""
     o1[:] = x1
     o2[:] = x2
     for k in range(seg_a.shape[0]):
         a, b = seg_a[k], (seg_b[k] if seg_b[k] < t_to else t_to)
         u = inputs[rows[k]]
         for lane in range(o1.shape[0]):
-            tf = t_from[lane]
+            tf = _at(t_from, lane)
             dt = b - (a if a > tf else tf)  # np.maximum: a NaN time gives NaN
             dt = 0.0 if dt < 0.0 else dt
             acc = accel[lane] + _at(b0, lane) * u[lane]
@@ -959,7 +960,7 @@ def depth_step(
         float(rate_max),
         *[_lanes(x, m) for x in (z1, z2, z3, x1, x2)],
         one_or_lanes(b0, m),
-        _lanes(t_from, m),
+        one_or_lanes(t_from, m),
         float(t),
         *_bounds(segments),
         *_input_rows(segments, m),
