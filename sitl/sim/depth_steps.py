@@ -184,13 +184,26 @@ class DepthLanes:
         # every waypoint asks a depth below the surface band (the usual mission): the target is
         # the leg's depth, and no lane is at the surface asked for it (at_surface is False)
         self.below = bool(np.all(self.depths > SURFACE_M))
+        self._legs: tuple | None = None  # (the leg array last given, a copy of it, its depths)
+
+    def _leg_depths(self, leg) -> np.ndarray:
+        """Each lane's waypoint depth on leg ``leg`` (1..len: its waypoint's). The legs change only
+        at a waypoint, so the last step's depths serve while ``leg`` is the same array with the
+        same values (the check ~6 us at 10 000 lanes, the gather it spares ~14)."""
+        held = self._legs
+        if held is not None and held[0] is leg and np.array_equal(held[1], leg):
+            return held[2]
+        leg = np.asarray(leg)
+        d = np.take(self.depths, leg - 1, mode="clip")
+        self._legs = (leg, leg.copy(), d)
+        return d
 
     def step(self, t: float, leg: np.ndarray, alive: np.ndarray) -> None:
         """One control step at ``t``, lane j's guidance on leg ``leg[j]`` (1-based, as DepthChannel.step)."""
         sample = self.sensor.read(t, self.z)
         if self.held is None:
             self.held = depth_to_hold(sample.depth_m)
-        d = np.take(self.depths, np.asarray(leg) - 1, mode="clip")  # (legs 1..len: its waypoint's depth)
+        d = self._leg_depths(leg)
         if self.below:
             target, run = d, True
         else:

@@ -79,6 +79,19 @@ def test_each_lane_of_a_batch_dives_as_one_vehicle_with_its_heave():
         assert f.reversals == ones[j].keep.health.figures().reversals
 
 
+def test_a_batchs_lanes_take_their_legs_depth_however_the_legs_array_is_kept():
+    """The depths DepthLanes holds for a leg array follow the legs whether the caller replaces its
+    array at a waypoint (as the LOS guidance does) or changes it in place; 0 keeps the depth of
+    the waypoint before, and a leg past the last takes the last."""
+    lanes = DepthLanes(Params(), np.array([2.0, 0.0, 5.0]), Heave(), LaneNoise(1, np.arange(3)))
+    leg = np.array([1, 1, 2])
+    assert lanes._leg_depths(leg).tolist() == [2.0, 2.0, 2.0]
+    assert lanes._leg_depths(leg).tolist() == [2.0, 2.0, 2.0]  # (the same array, unchanged)
+    leg[0] = 3
+    assert lanes._leg_depths(leg).tolist() == [5.0, 2.0, 2.0]  # (changed in place)
+    assert lanes._leg_depths(np.array([3, 4, 1])).tolist() == [5.0, 5.0, 2.0]  # (replaced)
+
+
 def test_a_batch_at_depth_reports_each_lanes_depth_and_flies_the_2d_batch():
     """simulate_batch on paper-dive: every lane completes, its horizontal figures those of the
     2-D batch (heave decoupled), its depth within 0.1 m RMS of its reference at +-30 % heave."""
