@@ -7,13 +7,18 @@ uniformly within +-30 % (``--runs``). Prints overshoot, steady error and the ver
 thruster's health; targets: overshoot <= 5 %, steady <= 0.05 m, <= 3 hard reversals a minute.
 ``--lanes N``: instead, what depth costs uuv-sim's lanes: paper-dive and the same scenario in 2-D
 (no depths) as N lanes, alternated in one process (the 2-D run is the baseline), 200 s each.
+``--parts N``: where a batch's depth plane spends its time, timed in place inside N-lane
+paper-dive batches (20 s) beside the same batches in 2-D, and the bytes of lane arrays the
+compiled kernels take and return each step, the horizontal plane's and the depth's (a batch's
+time goes mostly to moving lane arrays: these tell how much of it the depth can save).
 
-    python bench/bench_depth.py [--runs 30] [--seed 1] [--lanes 1000] [--baseline REV]
+    python bench/bench_depth.py [--runs 30] [--seed 1] [--lanes 1000 | --parts 10000] [--baseline REV]
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import time
 from dataclasses import replace
@@ -58,14 +63,138 @@ def lane_cost(n: int, repeats: int = 3) -> None:
     same_run.figure("depth / 2-D", best["depth"] / best["2-D"], "x", target=1.15)
 
 
+class _Parts:
+    """Seconds spent in chosen calls (the depth plane's parts) and the bytes of lane arrays through
+    the compiled kernels, the depth plane's apart from the rest, while patched in."""
+
+    def __init__(self, lanes: int, stack: contextlib.ExitStack):
+        self.lanes, self.stack = lanes, stack
+        self.seconds: dict[str, float] = {}
+        self.bytes = {"horizontal": 0, "depth": 0}
+        self.in_depth = False
+
+    def _size(self, x) -> int:
+        if isinstance(x, np.ndarray):
+            return x.nbytes if x.size >= self.lanes else 0
+        return sum(self._size(y) for y in x) if isinstance(x, tuple | list) else 0
+
+    def timed(self, owner, name: str, label: str, depth_plane: bool = False) -> None:
+        """``owner.name`` (or a kernel table's entry) timed under ``label`` when the depth plane
+        calls it (``depth_plane``: it is the depth plane's step)."""
+        f = _get(owner, name)
+
+        def run(*a, **k):
+            if not (depth_plane or self.in_depth):
+                return f(*a, **k)
+            self.in_depth = True
+            t0 = time.perf_counter()
+            try:
+                return f(*a, **k)
+            finally:
+                self.seconds[label] = self.seconds.get(label, 0.0) + time.perf_counter() - t0
+                self.in_depth = not depth_plane
+
+        self.stack.enter_context(_patched(owner, name, run))
+
+    def counted(self, owner, name: str) -> None:
+        """The lane arrays ``owner.name`` takes and returns, counted for the plane that calls it."""
+        f = _get(owner, name)
+
+        def run(*a, **k):
+            r = f(*a, **k)
+            self.bytes["depth" if self.in_depth else "horizontal"] += self._size(a) + self._size(r)
+            return r
+
+        self.stack.enter_context(_patched(owner, name, run))
+
+
+def _get(owner, name: str):
+    return owner[name] if isinstance(owner, dict) else getattr(owner, name)
+
+
+@contextlib.contextmanager
+def _patched(owner, name: str, value):
+    """``owner.name`` (an attribute, or a dict's entry) set to ``value`` while inside."""
+    old = _get(owner, name)
+    put = owner.__setitem__ if isinstance(owner, dict) else lambda k, v: setattr(owner, k, v)
+    put(name, value)
+    try:
+        yield
+    finally:
+        put(name, old)
+
+
+def depth_parts(n: int, rounds: int = 3, sim_s: float = 20.0) -> None:
+    """The depth plane's parts in place (us a batch step, the best round's: a third batch a round,
+    the timed one), beside the 2-D step and the depth's (each round's first two batches)."""
+    from autopilot.core.control import depth as depth_loop
+    from autopilot.core.vehicle.thruster_health import ThrusterHealth
+    from sitl.plant import compiled_model
+    from sitl.scenarios.scenario import load_scenario
+    from sitl.sim import compiled_pilot, counter_rng, depth_steps
+    from sitl.sim.closed_loop import monte_carlo_inputs, simulate_batch
+
+    speed, direction, factors = monte_carlo_inputs(n, 1)
+    dive = replace(load_scenario("paper-dive"), max_time_s=sim_s)
+    flat = replace(dive, depths=None)
+    first = {k: v[:2] for k, v in factors.items()}
+    for sc in (flat, dive):  # kernels loaded first (0.3 s: the depth observer's first catch-up too)
+        simulate_batch(replace(sc, max_time_s=0.3), "ds-adrc", speed[:2], direction[:2], first)
+    best: dict[str, float] = {}
+    volume: dict[str, float] = {}
+    order = ["2-D step", "with depth", "depth plane"]
+    for _ in range(rounds):
+        for label, sc in (("2-D step", flat), ("with depth", dive)):  # (untimed inside: the ratio's)
+            t0 = time.perf_counter()
+            b = simulate_batch(sc, "ds-adrc", speed, direction, factors)
+            steps = b.sim_s / 0.02
+            best[label] = min(best.get(label, math.inf), (time.perf_counter() - t0) / steps * 1e6)
+        with contextlib.ExitStack() as stack:
+            parts = _Parts(n, stack)
+            kernels = compiled_pilot.KERNELS  # (a batch's backend takes its kernels from here)
+            parts.timed(depth_steps.DepthLanes, "step", "depth plane", depth_plane=True)
+            for owner, name, label in (
+                (depth_steps.SampledDepthLanes, "read", "  pressure sensor"),
+                (counter_rng.LaneNoise, "normal", "    its noise (10 Hz)"),
+                (depth_loop.DepthLoop, "step_lanes", "  depth loop"),
+                (kernels, "heading_catch_up", "    observer catch-up (10 Hz)"),
+                (kernels, "depth_step", "    TD, prediction, law (one kernel)"),
+                (depth_steps, "thrust_and_heave", "  thruster and heave"),
+                (ThrusterHealth, "update", "  thruster health"),
+            ):
+                parts.timed(owner, name, label)
+                order.append(label)
+            for name in kernels:
+                parts.counted(kernels, name)
+            for name in ("rk4_lanes", "thrusters_lanes", "vertical_lanes"):
+                parts.counted(compiled_model, name)
+            parts.counted(counter_rng, "_pair_compiled")
+            simulate_batch(dive, "ds-adrc", speed, direction, factors)
+        for label, sec in parts.seconds.items():
+            best[label] = min(best.get(label, math.inf), sec / steps * 1e6)
+        volume = {k: v / steps / 1e6 for k, v in parts.bytes.items()}
+    print(f"{n} lanes, paper-dive {sim_s:.0f} s, the best of {rounds} rounds (us a batch step):")
+    for label in dict.fromkeys(order):
+        print(f"  {label:40s} {best.get(label, 0.0):8.1f}")
+    print(f"with depth / 2-D: {best['with depth'] / best['2-D step']:.2f}")
+    print(
+        f"lane arrays through the kernels a step: horizontal {volume['horizontal']:.3g} MB, depth"
+        f" {volume['depth']:.3g} MB ({volume['depth'] / volume['horizontal']:.2f} of it)"
+    )
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=30)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--lanes", type=int, default=None)
+    ap.add_argument("--parts", type=int, default=None)
     args = ap.parse_args(argv)
     if args.lanes:
         lane_cost(args.lanes)
+        return
+    if args.parts:
+        depth_parts(args.parts)
         return
     rng = np.random.default_rng(args.seed)
     nominal = Heave()

@@ -158,3 +158,29 @@ def test_a_batchs_depth_figures_are_each_lanes_own_figures(block, monkeypatch):
     ]
     assert lanes == own
     assert lanes[7]["depth_rms_m"] is None and lanes[4]["depth_max_m"] is None
+
+
+def test_the_depth_benchs_parts_nest_inside_the_depth_plane_and_both_planes_move_lane_arrays():
+    """bench/bench_depth.py --parts (its own process): every part of the depth plane was timed
+    in place, each within the part it belongs to (the sensor's noise within the sensor, the
+    catch-up and the law's kernel within the loop, the four parts within the plane), and the
+    kernels' lane arrays were counted for both planes."""
+    import re
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    bench = Path(__file__).resolve().parents[2] / "bench" / "bench_depth.py"
+    out = subprocess.run(
+        [sys.executable, str(bench), "--parts", "20"], capture_output=True, text=True, timeout=300, check=True
+    ).stdout
+    us = {m[1].strip(): float(m[2]) for m in re.finditer(r"^ {2,}(\S.*?)\s+([\d.]+)$", out, re.M)}
+    plane, sensor, loop = us["depth plane"], us["pressure sensor"], us["depth loop"]
+    assert (
+        us["its noise (10 Hz)"] <= sensor
+        and us["observer catch-up (10 Hz)"] + us["TD, prediction, law (one kernel)"] <= loop
+    )
+    assert 0.0 < sensor + loop + us["thruster and heave"] + us["thruster health"] <= plane
+    assert min(us.values()) > 0.0
+    moved = re.search(r"horizontal ([\d.e-]+) MB, depth ([\d.e-]+) MB", out)
+    assert moved and float(moved[1]) > 0.0 and float(moved[2]) > 0.0
