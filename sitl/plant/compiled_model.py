@@ -166,27 +166,41 @@ def _take_samples(hist, steps, h, got, tg, rows, z, sigma, held, bias, walk, loc
     ``rows`` interpolated between the steps in ``hist`` (its _truth_at: clipped to the steps kept,
     the heading the short way round), plus sigma z, into ``held``; the heading (row 2) with bias
     and the lane's walk added and wrapped (wrap_pi's array form); where ``lock`` is False the
-    velocity rows (3, 4) are kept. The numpy code's operations in its order: the same numbers."""
+    velocity rows (3, 4) are kept. The numpy code's operations in its order: the same numbers.
+    Each lane's place between the kept steps first, then a row at a time over the lanes (their
+    reads of a row in order, the row's kind decided once: ~2x lane by lane, rows inner)."""
     depth = hist.shape[0]
     lo, hi = steps - depth + 1, steps - 1
-    for i in range(got.shape[0]):
-        lane = got[i]
+    k = got.shape[0]
+    ja, jb, w = np.empty(k, np.int64), np.empty(k, np.int64), np.empty(k)
+    for i in range(k):
         pos = tg[i] / h
         pos = lo if pos < lo else pos  # np.clip
         pos = hi if pos > hi else pos
         j = math.floor(pos)
-        w = pos - j
-        ja, jb = j % depth, (j + 1) % depth
-        for q in range(rows.shape[0]):
-            r = rows[q]
-            a, b = hist[ja, r, lane], hist[jb, r, lane]
-            d = b - a
-            if r == 2:
-                m = a + w * (d - _TWO_PI * np.ceil(d * _INV_TWO_PI - 0.5))
-                x = m + bias + walk[lane] + sigma[r, lane] * z[q, i]
-                held[r, lane] = x - _TWO_PI * np.ceil(x * _INV_TWO_PI - 0.5)
-            elif lock[i] or not (r == 3 or r == 4):
-                held[r, lane] = a + w * d + sigma[r, lane] * z[q, i]
+        w[i] = pos - j
+        ja[i], jb[i] = j % depth, (j + 1) % depth
+    for q in range(rows.shape[0]):
+        r = rows[q]
+        out, sd, zq = held[r], sigma[r], z[q]
+        if r == 2:
+            for i in range(k):
+                lane = got[i]
+                a, b = hist[ja[i], r, lane], hist[jb[i], r, lane]
+                d = b - a
+                m = a + w[i] * (d - _TWO_PI * np.ceil(d * _INV_TWO_PI - 0.5))
+                x = m + bias + walk[lane] + sd[lane] * zq[i]
+                out[lane] = x - _TWO_PI * np.ceil(x * _INV_TWO_PI - 0.5)
+        elif r == 3 or r == 4:
+            for i in range(k):
+                lane = got[i]
+                a, b = hist[ja[i], r, lane], hist[jb[i], r, lane]
+                out[lane] = a + w[i] * (b - a) + sd[lane] * zq[i] if lock[i] else out[lane]
+        else:
+            for i in range(k):
+                lane = got[i]
+                a, b = hist[ja[i], r, lane], hist[jb[i], r, lane]
+                out[lane] = a + w[i] * (b - a) + sd[lane] * zq[i]
 
 
 def _at(x, j):
