@@ -256,9 +256,9 @@ def _normals_kept(rng, n, lanes, out):
         p = 0
         for j in range(n):
             z = rng.standard_normal()
-            if p < k and lanes[p] == j:
+            if p < k:  # (written, and kept once lane j is the next wanted: no branch on the lanes)
                 out[s, p] = z
-                p += 1
+                p += lanes[p] == j
 
 
 if AVAILABLE:
