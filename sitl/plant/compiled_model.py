@@ -191,16 +191,12 @@ def _take_samples(hist, steps, h, got, tg, rows, z, sigma, held, bias, walk, loc
                 m = a + w[i] * (d - _TWO_PI * np.ceil(d * _INV_TWO_PI - 0.5))
                 x = m + bias + walk[lane] + sd[lane] * zq[i]
                 out[lane] = x - _TWO_PI * np.ceil(x * _INV_TWO_PI - 0.5)
-        elif r == 3 or r == 4:
-            for i in range(k):
-                lane = got[i]
-                a, b = hist[ja[i], r, lane], hist[jb[i], r, lane]
-                out[lane] = a + w[i] * (b - a) + sd[lane] * zq[i] if lock[i] else out[lane]
         else:
+            every = not (r == 3 or r == 4)  # (the velocity rows are kept where lock is False)
             for i in range(k):
                 lane = got[i]
                 a, b = hist[ja[i], r, lane], hist[jb[i], r, lane]
-                out[lane] = a + w[i] * (b - a) + sd[lane] * zq[i]
+                out[lane] = a + w[i] * (b - a) + sd[lane] * zq[i] if every or lock[i] else out[lane]
 
 
 def _at(x, j):
