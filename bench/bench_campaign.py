@@ -87,9 +87,8 @@ def lane_costs(n: int, sim_s: float) -> None:
     # (the same run, the horizontal plane alone), each ratio within this run
     dive = replace(load_scenario("paper-dive"), max_time_s=sim_s)
     flat = replace(dive, depths=None)
-    simulate_batch(  # (0.3 s: the depth sensor's second sample arrives, its catch-up's kernel loaded)
-        replace(dive, max_time_s=0.3), "ds-adrc", speed[:2], direction[:2], {k: v[:2] for k, v in factors.items()}
-    )
+    first = {k: v[:2] for k, v in factors.items()}
+    simulate_batch(replace(dive, max_time_s=same_run.WARM_S), "ds-adrc", speed[:2], direction[:2], first)
     for label, kw in (("ideal nav", {}), ("drawn nav", {"nav_lanes": lanes})):
         w_flat = best(lambda: simulate_batch(flat, "ds-adrc", speed, direction, factors, **kw), 2)
         w_dive = best(lambda: simulate_batch(dive, "ds-adrc", speed, direction, factors, **kw), 2)

@@ -138,11 +138,20 @@ def depth_parts(n: int, rounds: int = 3, sim_s: float = 20.0) -> None:
     dive = replace(load_scenario("paper-dive"), max_time_s=sim_s)
     flat = replace(dive, depths=None)
     first = {k: v[:2] for k, v in factors.items()}
-    for sc in (flat, dive):  # kernels loaded first (0.3 s: the depth observer's first catch-up too)
-        simulate_batch(replace(sc, max_time_s=0.3), "ds-adrc", speed[:2], direction[:2], first)
+    for sc in (flat, dive):
+        simulate_batch(replace(sc, max_time_s=same_run.WARM_S), "ds-adrc", speed[:2], direction[:2], first)
+    kernels = compiled_pilot.KERNELS  # (a batch's backend takes its kernels from here)
+    inside = (  # (the parts of DepthLanes.step, each timed where the depth plane calls it)
+        (depth_steps.SampledDepthLanes, "read", "  pressure sensor"),
+        (counter_rng.LaneNoise, "normal", "    its noise (10 Hz)"),
+        (depth_loop.DepthLoop, "step_lanes", "  depth loop"),
+        (kernels, "heading_catch_up", "    observer catch-up (10 Hz)"),
+        (kernels, "depth_step", "    TD, prediction, law (one kernel)"),
+        (depth_steps, "thrust_and_heave", "  thruster and heave"),
+        (ThrusterHealth, "update", "  thruster health"),
+    )
     best: dict[str, float] = {}
     volume: dict[str, float] = {}
-    order = ["2-D step", "with depth", "depth plane"]
     for _ in range(rounds):
         for label, sc in (("2-D step", flat), ("with depth", dive)):  # (untimed inside: the ratio's)
             t0 = time.perf_counter()
@@ -151,19 +160,9 @@ def depth_parts(n: int, rounds: int = 3, sim_s: float = 20.0) -> None:
             best[label] = min(best.get(label, math.inf), (time.perf_counter() - t0) / steps * 1e6)
         with contextlib.ExitStack() as stack:
             parts = _Parts(n, stack)
-            kernels = compiled_pilot.KERNELS  # (a batch's backend takes its kernels from here)
             parts.timed(depth_steps.DepthLanes, "step", "depth plane", depth_plane=True)
-            for owner, name, label in (
-                (depth_steps.SampledDepthLanes, "read", "  pressure sensor"),
-                (counter_rng.LaneNoise, "normal", "    its noise (10 Hz)"),
-                (depth_loop.DepthLoop, "step_lanes", "  depth loop"),
-                (kernels, "heading_catch_up", "    observer catch-up (10 Hz)"),
-                (kernels, "depth_step", "    TD, prediction, law (one kernel)"),
-                (depth_steps, "thrust_and_heave", "  thruster and heave"),
-                (ThrusterHealth, "update", "  thruster health"),
-            ):
+            for owner, name, label in inside:
                 parts.timed(owner, name, label)
-                order.append(label)
             for name in kernels:
                 parts.counted(kernels, name)
             for name in ("rk4_lanes", "thrusters_lanes", "vertical_lanes"):
@@ -174,7 +173,7 @@ def depth_parts(n: int, rounds: int = 3, sim_s: float = 20.0) -> None:
             best[label] = min(best.get(label, math.inf), sec / steps * 1e6)
         volume = {k: v / steps / 1e6 for k, v in parts.bytes.items()}
     print(f"{n} lanes, paper-dive {sim_s:.0f} s, the best of {rounds} rounds (us a batch step):")
-    for label in dict.fromkeys(order):
+    for label in ("2-D step", "with depth", "depth plane", *(label for _, _, label in inside)):
         print(f"  {label:40s} {best.get(label, 0.0):8.1f}")
     print(f"with depth / 2-D: {best['with depth'] / best['2-D step']:.2f}")
     print(

@@ -38,6 +38,10 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]  # this tree (the bench files' own)
 _CODE = "UUV_BENCH_CODE"  # env: the checkout whose packages a probe process runs
 _FIGURES = "UUV_BENCH_FIGURES"  # env: where a probe process writes its figures (JSON)
+# a lane batch's warm-up before timing (s): kernels loaded or compiled, and long enough that the
+# depth sensor's second sample has arrived (10 Hz, 50 ms late: at 0.15 s), so the depth observer's
+# first catch-up has loaded its kernel, which no flat case with ideal nav runs (~11 ms, once a process)
+WARM_S = 0.3
 
 
 @dataclass

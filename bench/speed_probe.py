@@ -23,11 +23,6 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-# the warm-up runs (kernels loaded or compiled before timing) long enough that the depth sensor's
-# second sample has arrived (10 Hz, 50 ms late: at 0.15 s): the depth observer's first catch-up
-# loads its kernel, which no flat case with ideal nav runs (~11 ms, once a process)
-WARM_S = 0.3
-
 
 def step_cost_us(pilot_class, nav_class, load_scenario, n_steps: int = 20000, dvl: bool = False, arcs: bool = False):
     """Median cost of one Pilot.step (us) on the paper mission's legs with a made-up track, the
@@ -93,8 +88,8 @@ def main() -> None:
     first = {k: v[:2] for k, v in factors.items()}
     for sc in (short, dive):  # kernels loaded before timing
         if sc is not None:
-            simulate_batch(replace(sc, max_time_s=WARM_S), "ds-adrc", speed[:2], direction[:2], first)
-    simulate(replace(paper, max_time_s=WARM_S), "ds-adrc", record=False)
+            simulate_batch(replace(sc, max_time_s=same_run.WARM_S), "ds-adrc", speed[:2], direction[:2], first)
+    simulate(replace(paper, max_time_s=same_run.WARM_S), "ds-adrc", record=False)
 
     def batch_s(sc, kw, lanes=n) -> float:
         f = {k: v[:lanes] for k, v in factors.items()}
